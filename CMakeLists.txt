@@ -1,0 +1,114 @@
+cmake_minimum_required(VERSION 3.20)
+project(brachio VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Gait design workbench for underactuated two-link brachiating robots")
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(BRACHIO_BUILD_TESTS "Build the test suite" ON)
+option(BRACHIO_BUILD_BENCHMARKS "Build the benchmarks" ON)
+
+include(GNUInstallDirs)
+
+# --- Third-party libraries: Debian packages, imported targets only -------------------------
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvodes nvecserial sunmatrixdense sunlinsoldense
+             sunnonlinsolfixedpoint)
+find_package(NLopt REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(Threads REQUIRED)
+
+# --- Provenance: version and git revision baked into the library ---------------------------
+execute_process(COMMAND git rev-parse --short=12 HEAD
+                WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE BRACHIO_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET RESULT_VARIABLE _git_rc)
+if(NOT _git_rc EQUAL 0 OR BRACHIO_GIT_REVISION STREQUAL "")
+  set(BRACHIO_GIT_REVISION "unknown")
+endif()
+
+# --- Model presets: the YAML files in problems/models are compiled into the library --------
+set(BRACHIO_PRESETS table1 ladder-tuned swingup-tuned point-mass)
+set(_preset_entries "")
+foreach(preset IN LISTS BRACHIO_PRESETS)
+  set(_file ${CMAKE_SOURCE_DIR}/problems/models/${preset}.yaml)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_file})
+  file(READ ${_file} _text)
+  string(APPEND _preset_entries
+         "    {\"${preset}\", \"problems/models/${preset}.yaml\", R\"brachio_yaml(${_text})brachio_yaml\"},\n")
+endforeach()
+configure_file(cmake/presets.cc.in ${CMAKE_BINARY_DIR}/generated/presets.cc @ONLY)
+configure_file(cmake/version.cc.in ${CMAKE_BINARY_DIR}/generated/version.cc @ONLY)
+
+set(BRACHIO_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+
+# --- The library -----------------------------------------------------------------------------
+add_library(brachio_core
+  src/common/error.cc
+  src/common/quantity.cc
+  src/model/parameters.cc
+  src/model/dynamics.cc
+  src/model/model_io.cc
+  src/control/target_dynamics.cc
+  src/control/voltage_source.cc
+  src/sim/friction.cc
+  src/sim/cvodes_adapter.cc
+  src/sim/simulator.cc
+  src/sim/report.cc
+  src/io/csv.cc
+  src/io/atomic_file.cc
+  src/io/plot.cc
+  ${CMAKE_BINARY_DIR}/generated/presets.cc
+  ${CMAKE_BINARY_DIR}/generated/version.cc
+)
+add_library(brachio::core ALIAS brachio_core)
+set_target_properties(brachio_core PROPERTIES OUTPUT_NAME brachio EXPORT_NAME core)
+target_include_directories(brachio_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(brachio_core
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense
+          SUNDIALS::sunlinsoldense SUNDIALS::sunnonlinsolfixedpoint
+          NLopt::nlopt PkgConfig::IPOPT yaml-cpp fmt::fmt
+          Threads::Threads)
+target_compile_options(brachio_core PRIVATE ${BRACHIO_WARNINGS})
+target_compile_definitions(brachio_core PUBLIC EIGEN_MPL2_ONLY)
+
+# --- The command ------------------------------------------------------------------------------
+add_executable(brachio src/cli/main.cc src/cli/simulate_command.cc src/cli/model_command.cc)
+target_link_libraries(brachio PRIVATE brachio::core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
+target_compile_options(brachio PRIVATE ${BRACHIO_WARNINGS})
+
+# --- Tests and benchmarks --------------------------------------------------------------------
+if(BRACHIO_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(BRACHIO_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+# --- Install: library, headers, command, presets, package config -----------------------------
+install(TARGETS brachio_core EXPORT brachioTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS brachio RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/brachio DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY problems DESTINATION ${CMAKE_INSTALL_DATADIR}/brachio)
+install(EXPORT brachioTargets NAMESPACE brachio:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/brachio)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/brachioConfig.cmake.in
+  ${CMAKE_BINARY_DIR}/brachioConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/brachio)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/brachioConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/brachioConfig.cmake ${CMAKE_BINARY_DIR}/brachioConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/brachio)

@@ -1,0 +1,97 @@
+#pragma once
+/// @file The "target dynamics" control laws: ladder (eq. 8) and swing-up (eqs. 9–10).
+///
+/// Input/output linearisation of the output θ = θ1 + θ2/2 (eq. 4). Along the model
+/// M q̈ = h(x) − C s + (0, K v)ᵀ with h = −B − k − D q̇, the output's acceleration is
+///
+///     θ̈ = a M⁻¹ (h − C s) + K (n12 + n22/2) v,      a = (1, 1/2),
+///
+/// so the voltage that makes θ̈ equal a target θ̈* is
+///
+///     v = (θ̈* − a M⁻¹ (h − C s)) / (K (n12 + n22/2)).                                 (8)
+///
+/// Expanding a M⁻¹ gives the paper's form of eq. (8). The printed eq. (5) also carries a term
+/// −(D_q h) q̇; since h is linear in q its time derivative of D_q h is zero and the term drops
+/// out, as the second line of eq. (5) shows. The law is evaluated with the **controller's
+/// model**, which may differ from the plant's.
+///
+/// Targets:
+///  - ladder:   θ̈* = −ω² θ                                                          (2)
+///  - swing-up: θ̈* = −ω² θ − K_e (Ē − Ē*) θ̇,  Ē = ½θ̇² + ½ω²θ²                       (9)
+///    so dĒ/dt = −K_e (Ē − Ē*) θ̇² and Ē → Ē*. Eq. (10) as printed multiplies the K_e term by θ
+///    instead of θ̇ (a misprint, NOTES.md); that form does not pump energy toward Ē*. It is kept
+///    as EnergyPumping::kPrintedEq10 for comparison only.
+
+#include "brachio/model/dynamics.h"
+#include "brachio/model/parameters.h"
+
+namespace brachio::control {
+
+using model::State;
+using model::Vector2;
+
+/// Which factor multiplies the energy-pumping term of the swing-up target.
+enum class EnergyPumping {
+  kVelocity,     ///< −K_e (Ē − Ē*) θ̇: eq. (9), pumps Ē toward Ē* (the default, correct form)
+  kPrintedEq10,  ///< −K_e (Ē − Ē*) θ: eq. (10) as printed; for comparison only
+};
+
+/// Pseudo-energy Ē = ½θ̇² + ½ω²θ², rad²/s².
+inline double PseudoEnergy(double omega, double theta, double theta_dot) noexcept {
+  return 0.5 * theta_dot * theta_dot + 0.5 * omega * omega * theta * theta;
+}
+
+/// Ē*_nom = ½ω²(π/2)²: the pseudo-energy of the ladder orbit θ = −(π/2) cos ωt, rad²/s².
+double NominalPseudoEnergy(double omega) noexcept;
+
+/// The target dynamical system for θ: a harmonic oscillator, optionally with energy pumping.
+struct TargetDynamics {
+  double omega = 0.0;          ///< oscillator frequency ω, rad/s
+  double ke = 0.0;             ///< energy-pumping gain K_e (0 for the ladder law), s/rad²
+  double energy_target = 0.0;  ///< desired pseudo-energy Ē*, rad²/s²
+  EnergyPumping pumping = EnergyPumping::kVelocity;
+
+  /// θ̈* = −ω²θ (eq. 2).
+  static TargetDynamics Ladder(double omega) noexcept;
+  /// θ̈* = −ω²θ − K_e(Ē − R·Ē*_nom)θ̇ (eq. 9).
+  static TargetDynamics SwingUp(double omega, double ke, double energy_ratio,
+                                EnergyPumping pumping = EnergyPumping::kVelocity) noexcept;
+
+  /// The target acceleration θ̈* at (θ, θ̇), rad/s².
+  double Acceleration(double theta, double theta_dot) const noexcept;
+
+  bool operator==(const TargetDynamics& o) const noexcept {
+    return omega == o.omega && ke == o.ke && energy_target == o.energy_target && pumping == o.pumping;
+  }
+};
+
+/// The elbow voltage that gives θ̈ = theta_ddot under model `p` at state x, with Coulomb
+/// friction compensated for the sign vector `friction_sign` (sgn q̇ as the controller sees
+/// it). Eq. (8) with an arbitrary target acceleration. V.
+double VoltageForPolarAcceleration(const model::Parameters& p, const State& x,
+                                   const Vector2& friction_sign, double theta_ddot) noexcept;
+
+/// A target-dynamics control law bound to the controller's model. Pure: the voltage is a
+/// function of the state and the friction sign alone. Voltage() is noexcept and allocation-free.
+class TargetDynamicsLaw {
+ public:
+  /// @param controller_model the model the law cancels (may differ from the plant's).
+  TargetDynamicsLaw(const model::Parameters& controller_model, const TargetDynamics& target);
+
+  /// Voltage command v_r, V, with the friction compensation using `friction_sign`.
+  double Voltage(const State& x, const Vector2& friction_sign) const noexcept {
+    return VoltageForPolarAcceleration(model_, x, friction_sign,
+                                       target_.Acceleration(model::PolarAngle(x), model::PolarRate(x)));
+  }
+  /// Voltage command with sgn(q̇) taken from the state itself (sgn 0 = 0).
+  double Voltage(const State& x) const noexcept { return Voltage(x, model::VelocitySign(x)); }
+
+  const model::Parameters& controller_model() const noexcept { return model_; }
+  const TargetDynamics& target() const noexcept { return target_; }
+
+ private:
+  model::Parameters model_;
+  TargetDynamics target_;
+};
+
+}  // namespace brachio::control

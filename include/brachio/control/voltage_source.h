@@ -1,0 +1,124 @@
+#pragma once
+/// @file What drives the elbow during a simulation: an open-loop voltage or a control law.
+///
+/// A VoltageSource gives v_r(t, x, s) where s is the friction sign vector the controller sees
+/// (sgn q̇). Sources may be discontinuous in time only at their breakpoints, which the
+/// simulator stops at, so the right-hand side between breakpoints is smooth. Voltage() is
+/// noexcept and allocation-free for every source.
+///
+/// Open-loop inputs are those of the identification runs (Fig. 4): zero, a step, a sine, and a
+/// table read from a CSV file (linear interpolation, the last value held after the end).
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "brachio/control/target_dynamics.h"
+
+namespace brachio::control {
+
+class VoltageSource {
+ public:
+  virtual ~VoltageSource() = default;
+  /// v_r at time t (s) and state x, V.
+  virtual double Voltage(double t, const State& x, const Vector2& friction_sign) const noexcept = 0;
+  /// The first time > t at which the source may jump or kink, or +inf.
+  virtual double NextBreakpoint(double t) const noexcept;
+  /// One line for reports ("sin: 1 V, 0.5 Hz").
+  virtual std::string Describe() const = 0;
+  /// True when the voltage depends on the state (a feedback law).
+  virtual bool IsFeedback() const noexcept { return false; }
+  /// True when the voltage depends on sgn q̇_joint (friction compensation), joint 0 or 1.
+  virtual bool ReadsFrictionSign(int /*joint*/) const noexcept { return false; }
+};
+
+/// v_r = 0.
+class ZeroVoltage final : public VoltageSource {
+ public:
+  double Voltage(double, const State&, const Vector2&) const noexcept override { return 0.0; }
+  std::string Describe() const override;
+};
+
+/// v_r = V for t ≥ 0.
+class StepVoltage final : public VoltageSource {
+ public:
+  explicit StepVoltage(double volts) : volts_(volts) {}
+  double Voltage(double, const State&, const Vector2&) const noexcept override { return volts_; }
+  std::string Describe() const override;
+
+ private:
+  double volts_;
+};
+
+/// v_r = V sin(2π f t).
+class SineVoltage final : public VoltageSource {
+ public:
+  SineVoltage(double amplitude, double frequency_hz) : amplitude_(amplitude), frequency_(frequency_hz) {}
+  double Voltage(double t, const State&, const Vector2&) const noexcept override;
+  std::string Describe() const override;
+
+ private:
+  double amplitude_;
+  double frequency_;
+};
+
+/// Piecewise-linear voltage through (t_i, v_i); v_0 before t_0, the last value after the end.
+class TableVoltage final : public VoltageSource {
+ public:
+  /// Times strictly increasing, at least one point. Throws InputError naming `source` otherwise.
+  TableVoltage(std::vector<double> times, std::vector<double> volts, std::string source);
+  /// Reads a CSV file with a header line and columns t (s) and voltage (V).
+  static std::unique_ptr<TableVoltage> FromCsv(const std::string& path);
+
+  double Voltage(double t, const State&, const Vector2&) const noexcept override;
+  double NextBreakpoint(double t) const noexcept override;
+  std::string Describe() const override;
+
+ private:
+  std::vector<double> times_;
+  std::vector<double> volts_;
+  std::string source_;
+};
+
+/// The feedback voltage of a target-dynamics law.
+class LawVoltage final : public VoltageSource {
+ public:
+  explicit LawVoltage(TargetDynamicsLaw law) : law_(std::move(law)) {}
+  double Voltage(double, const State& x, const Vector2& s) const noexcept override {
+    return law_.Voltage(x, s);
+  }
+  std::string Describe() const override;
+  bool IsFeedback() const noexcept override { return true; }
+  bool ReadsFrictionSign(int joint) const noexcept override {
+    return (joint == 0 ? law_.controller_model().c1 : law_.controller_model().c2) > 0.0;
+  }
+  const TargetDynamicsLaw& law() const noexcept { return law_; }
+
+ private:
+  TargetDynamicsLaw law_;
+};
+
+/// A voltage pulse of V volts for T seconds, then `after` (time continues: `after` sees t ≥ T).
+/// This is the paper's impulse-like kick before the controller starts (sec. 4.2.2).
+class PulseThen final : public VoltageSource {
+ public:
+  PulseThen(double volts, double duration, std::shared_ptr<const VoltageSource> after);
+  double Voltage(double t, const State& x, const Vector2& s) const noexcept override {
+    return t < duration_ ? volts_ : after_->Voltage(t, x, s);
+  }
+  double NextBreakpoint(double t) const noexcept override;
+  std::string Describe() const override;
+  bool IsFeedback() const noexcept override { return after_->IsFeedback(); }
+  bool ReadsFrictionSign(int joint) const noexcept override { return after_->ReadsFrictionSign(joint); }
+
+ private:
+  double volts_;
+  double duration_;
+  std::shared_ptr<const VoltageSource> after_;
+};
+
+/// Parses an open-loop input spec: `zero`, `step:V`, `sin:V,HZ` or a path to a CSV table.
+/// `flag` names the option in errors ("--voltage").
+std::unique_ptr<VoltageSource> ParseVoltageSpec(const std::string& spec, const std::string& flag);
+
+}  // namespace brachio::control

@@ -1,0 +1,94 @@
+#pragma once
+/// @file Dynamics and kinematics of eq. (7): M(q) q̈ + B(q, q̇) + k(q) + D q̇ + C sgn(q̇) = [0, K v_r]ᵀ.
+///
+/// Free functions of (parameters, state, input). Fixed-size Eigen types; nothing allocates.
+/// The state is x = (θ1, θ2, θ̇1, θ̇2) in rad and rad/s; q = (θ1, θ2).
+///
+///   m11 = m1 lc1² + I1 + m2 (l1² + 2 l1 lc2 cos θ2 + lc2²) + I2
+///   m12 = m21 = m2 (lc2² + l1 lc2 cos θ2) + I2
+///   m22 = m2 lc2² + I2
+///   B   = −m2 l1 lc2 sin θ2 (2 θ̇1 θ̇2 + θ̇2², −θ̇1²)
+///   k   = (m1 g lc1 sin θ1 + m2 g (l1 sin θ1 + lc2 sin(θ1+θ2)),  m2 g lc2 sin(θ1+θ2))
+///
+/// Coulomb friction enters through an explicit sign vector s ∈ {−1, 0, +1}²: the simulator holds
+/// s constant between friction events so that the right-hand side stays smooth, and a stuck
+/// joint (s_i = 0) is handled by the constrained dynamics in sim/friction.h.
+
+#include <Eigen/Core>
+
+#include "brachio/model/parameters.h"
+
+namespace brachio::model {
+
+using Vector2 = Eigen::Vector2d;
+using Matrix2 = Eigen::Matrix2d;
+/// (θ1, θ2, θ̇1, θ̇2), rad and rad/s.
+using State = Eigen::Matrix<double, 4, 1>;
+
+/// Inertia matrix M(θ2), kg·m². Symmetric positive definite for valid parameters.
+Matrix2 MassMatrix(const Parameters& p, double theta2) noexcept;
+
+/// Closed-form inverse of M(θ2); its entries are the n_ij of eq. (5).
+Matrix2 InverseMassMatrix(const Parameters& p, double theta2) noexcept;
+
+/// Coriolis and centrifugal vector B(q, q̇), N·m.
+Vector2 CoriolisCentrifugal(const Parameters& p, const State& x) noexcept;
+
+/// Gravity vector k(q) = ∂V/∂q, N·m.
+Vector2 Gravity(const Parameters& p, const Vector2& q) noexcept;
+
+/// Viscous friction D q̇, N·m.
+Vector2 ViscousFriction(const Parameters& p, const Vector2& qdot) noexcept;
+
+/// Coulomb friction C s for a sign vector s (each −1, 0 or +1), N·m.
+Vector2 CoulombFriction(const Parameters& p, const Vector2& sign) noexcept;
+
+/// sgn(q̇) componentwise with sgn(0) = 0.
+Vector2 VelocitySign(const State& x) noexcept;
+
+/// Generalised force on the joints other than Coulomb friction:
+/// h = −B − k − D q̇ + (0, K v_r), N·m.
+Vector2 NonCoulombForce(const Parameters& p, const State& x, double voltage) noexcept;
+
+/// Forward dynamics q̈ = M⁻¹(h − C s) with both joints slipping in the directions s, rad/s².
+Vector2 ForwardDynamics(const Parameters& p, const State& x, double voltage,
+                        const Vector2& friction_sign) noexcept;
+
+/// Kinetic energy ½ q̇ᵀ M q̇, J.
+double KineticEnergy(const Parameters& p, const State& x) noexcept;
+/// Potential energy, zero with both links' centres of mass at the pivot height, J.
+double PotentialEnergy(const Parameters& p, const Vector2& q) noexcept;
+/// Mechanical energy, J.
+double MechanicalEnergy(const Parameters& p, const State& x) noexcept;
+
+/// Elbow (joint 2) position relative to the pivot, m.
+Vector2 ElbowPosition(const Parameters& p, const Vector2& q) noexcept;
+/// Free gripper position relative to the pivot:
+/// p = l1 (sin θ1, −cos θ1) + l2 (sin(θ1+θ2), −cos(θ1+θ2)), m.
+Vector2 GripperPosition(const Parameters& p, const Vector2& q) noexcept;
+/// Jacobian ∂p/∂q of the free gripper position, m/rad.
+Matrix2 GripperJacobian(const Parameters& p, const Vector2& q) noexcept;
+/// Free gripper velocity, m/s.
+Vector2 GripperVelocity(const Parameters& p, const State& x) noexcept;
+
+/// Polar coordinates of the free gripper about the pivot (eq. 3), with l1 = l2 = l:
+/// r = l·sqrt(2(1 + cos θ2)) = 2l|cos(θ2/2)|, θ = θ1 + θ2/2 (from the downward vertical).
+struct Polar {
+  double r = 0.0;          ///< m
+  double theta = 0.0;      ///< rad
+  double r_dot = 0.0;      ///< m/s
+  double theta_dot = 0.0;  ///< rad/s
+};
+Polar PolarCoordinates(const Parameters& p, const State& x) noexcept;
+
+/// The output of eq. (4), θ = θ1 + θ2/2, rad.
+inline double PolarAngle(const State& x) noexcept { return x[0] + 0.5 * x[1]; }
+/// Its rate θ̇ = θ̇1 + θ̇2/2, rad/s.
+inline double PolarRate(const State& x) noexcept { return x[2] + 0.5 * x[3]; }
+
+/// Rest pose with the free gripper on the bar a distance d behind the pivot, both hands on
+/// bars at the pivot's height, elbow below the bars (NOTES.md):
+/// θ2 = −2 acos(d/(2l)), θ1 = −π/2 + acos(d/(2l)). Requires 0 < d < l1 + l2.
+State LadderStartState(const Parameters& p, double spacing) noexcept;
+
+}  // namespace brachio::model

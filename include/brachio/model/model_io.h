@@ -1,0 +1,77 @@
+#pragma once
+/// @file Robot models from YAML: the presets in problems/models/ and user files.
+///
+/// A model argument anywhere in brachio is a preset name (`table1`, `ladder-tuned`,
+/// `swingup-tuned`, `point-mass`) or a path to a YAML file of the same form:
+///
+///     model: table1
+///     description: Table 1 of the paper
+///     parameters:
+///       m1: 3.499 kg
+///       ...            # every field of Parameters, each with its unit
+///     limits:
+///       voltage: 10 V
+///       elbow_speed: 720 deg/s
+///       theta2: 170 deg
+///
+/// Every field is required, unknown keys are rejected, and the parameters are validated.
+/// The presets are compiled into the library from problems/models/*.yaml.
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "brachio/common/quantity.h"
+#include "brachio/model/parameters.h"
+
+namespace YAML {
+class Node;
+}
+
+namespace brachio::model {
+
+/// One parameter's name, unit and meaning, in the order files list them.
+struct ParameterField {
+  const char* name;
+  double Parameters::*member;
+  Unit unit;
+  const char* meaning;
+};
+const std::vector<ParameterField>& ParameterFields();
+
+struct LimitField {
+  const char* name;
+  double Limits::*member;
+  Unit unit;
+  const char* meaning;
+};
+const std::vector<LimitField>& LimitFields();
+
+/// Names of the built-in presets.
+std::vector<std::string> PresetNames();
+
+/// Loads a preset by name or a model file by path. Throws InputError on bad input.
+RobotModel LoadModel(const std::string& name_or_path);
+
+/// Parses a model from YAML text; `source` names it in errors.
+RobotModel ParseModel(std::string_view yaml_text, const std::string& source);
+
+/// Reads the `parameters` and `limits` maps of a YAML node (a model file, or the model section
+/// of a controller config). `where` prefixes field names in errors ("model.").
+Parameters ParametersFromYaml(const YAML::Node& node, const std::string& source,
+                              const std::string& where);
+Limits LimitsFromYaml(const YAML::Node& node, const std::string& source, const std::string& where);
+
+/// Writes a model as YAML text in the file format above (round-trips through ParseModel).
+std::string ModelToYaml(const RobotModel& model);
+
+namespace internal {
+struct EmbeddedPreset {
+  const char* name;
+  const char* path;
+  const char* text;
+};
+const std::vector<EmbeddedPreset>& EmbeddedPresets();
+}  // namespace internal
+
+}  // namespace brachio::model

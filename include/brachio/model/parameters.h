@@ -1,0 +1,70 @@
+#pragma once
+/// @file Robot parameters of the two-link brachiating robot (eq. 7 of the paper), in SI units.
+///
+/// Conventions (NOTES.md): the robot hangs from the bar held by gripper 1 (the pivot, joint 1,
+/// unactuated, at the origin). θ1 is the angle of link 1 from the downward vertical, θ2 the
+/// elbow angle of link 2 relative to link 1, both counter-clockwise positive; x points right,
+/// y up. The elbow (joint 2) is driven by a motor whose torque is τ = K·v_r.
+///
+/// The polar output θ = θ1 + θ2/2 of eq. (4) is the polar angle of the free gripper only when
+/// the two links are equally long, so brachio requires l1 = l2 (Validate() enforces it).
+
+#include <string>
+
+namespace brachio::model {
+
+/// Physical parameters, an immutable value type. Every field is SI.
+struct Parameters {
+  double m1 = 0.0;   ///< mass of link 1 (pivot side, includes the elbow motors), kg
+  double m2 = 0.0;   ///< mass of link 2, kg
+  double I1 = 0.0;   ///< moment of inertia of link 1 about its centre of mass, kg·m²
+  double I2 = 0.0;   ///< moment of inertia of link 2 about its centre of mass, kg·m²
+  double l1 = 0.0;   ///< length of link 1 (pivot to elbow), m
+  double l2 = 0.0;   ///< length of link 2 (elbow to free gripper), m
+  double lc1 = 0.0;  ///< distance from the pivot to the centre of mass of link 1, m
+  double lc2 = 0.0;  ///< distance from the elbow to the centre of mass of link 2, m
+  double d1 = 0.0;   ///< viscous friction coefficient at the pivot (joint 1), N·m·s/rad
+  double d2 = 0.0;   ///< viscous friction coefficient at the elbow (joint 2), N·m·s/rad
+  double c1 = 0.0;   ///< Coulomb friction torque at the pivot (joint 1), N·m
+  double c2 = 0.0;   ///< Coulomb friction torque at the elbow (joint 2), N·m
+  double K = 0.0;    ///< elbow torque constant, τ = K·v_r, N·m/V
+  double g = 9.81;   ///< gravitational acceleration, m/s² (project convention, NOTES.md)
+
+  /// m11/2 − m12 = (m1·lc1² + I1 + m2·l1² − m2·lc2² − I2)/2, kg·m². Derived: the θ2-dependent
+  /// terms of m11/2 and m12 cancel, so this is configuration independent. The controllability
+  /// term of eq. (6) is n12 + n22/2 = (m11/2 − m12)/det M, which is therefore non-zero over the
+  /// whole configuration space exactly when this is non-zero (det M > 0 always).
+  double ControllabilityNumerator() const noexcept;
+
+  bool operator==(const Parameters& other) const noexcept;
+  bool operator!=(const Parameters& other) const noexcept { return !(*this == other); }
+};
+
+/// Limits of the actuator and the joints, part of a robot model. SI units.
+struct Limits {
+  double voltage = 0.0;      ///< largest |v_r| the motor driver accepts, V
+  double elbow_speed = 0.0;  ///< largest |θ̇2| the elbow drive reaches, rad/s
+  double theta2 = 0.0;       ///< largest |θ2| before the links hit the mechanical stop, rad
+
+  bool operator==(const Limits& other) const noexcept;
+  bool operator!=(const Limits& other) const noexcept { return !(*this == other); }
+};
+
+/// A named robot model: parameters, limits, and where they came from.
+struct RobotModel {
+  std::string name;    ///< preset name or file stem ("table1")
+  std::string source;  ///< where it was read from ("problems/models/table1.yaml")
+  std::string description;
+  Parameters parameters;
+  Limits limits;
+};
+
+/// Checks that `p` describes a physical robot this controller can drive: positive masses,
+/// lengths and K, non-negative inertias and friction, lc ≤ l, l1 = l2, g > 0, and the
+/// controllability condition of eq. (6). Throws InputError naming `source` and the field.
+void Validate(const Parameters& p, const std::string& source);
+
+/// Checks that every limit is positive and θ2 limit ≤ π. Throws InputError.
+void Validate(const Limits& limits, const std::string& source);
+
+}  // namespace brachio::model

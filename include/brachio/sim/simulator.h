@@ -1,0 +1,118 @@
+#pragma once
+/// @file The event-accurate hybrid simulator.
+///
+/// Integrates eq. (7) for a plant model driven by a VoltageSource, with CVODES (sim/
+/// cvodes_adapter.h). The right-hand side is smooth between events; everything discontinuous is
+/// an event located by root finding:
+///  - friction: a slipping joint's velocity reaches zero, or a stuck joint's static-friction
+///    reaction reaches the friction cone c_i (sim/friction.h decides stick or slip);
+///  - capture: the free gripper comes within the capture tolerance of a bar (terminal by
+///    default: the gripper closes);
+///  - closest approach: the gripper-to-bar distance has a local minimum (recorded, with the
+///    distance, so a near miss is measured exactly);
+///  - joint limit: |θ2| reaches the model's θ2 limit (terminal by default);
+///  - breakpoints of the voltage source (the end of a kick pulse, table nodes) and the end time.
+/// The state is augmented by two energy accounts integrated with it: the actuator work
+/// ∫ K v θ̇2 dt and the friction loss ∫ (q̇ᵀ D q̇ + Σ c_i |q̇_i|) dt (J), so that
+/// E(t) − E(0) = work − loss can be checked.
+
+#include <string>
+#include <vector>
+
+#include "brachio/control/voltage_source.h"
+#include "brachio/model/dynamics.h"
+#include "brachio/sim/cvodes_adapter.h"
+
+namespace brachio::sim {
+
+using model::State;
+using model::Vector2;
+
+struct SimulationOptions {
+  double t_final = 2.0;             ///< end time, s (the start time is 0)
+  IntegratorOptions integrator;     ///< tolerances and method
+  double output_rate = 1000.0;      ///< trajectory samples per second, Hz (0: start and end only)
+  std::vector<Vector2> bars;        ///< target bar positions relative to the pivot, m
+  double capture_tolerance = 0.02;  ///< capture radius around a bar, m
+  bool stop_at_capture = true;      ///< end the run at the first capture
+  bool stop_at_joint_limit = true;  ///< end the run when |θ2| reaches the θ2 limit
+  double theta2_limit = 0.0;        ///< |θ2| limit, rad (0: no limit event)
+  long max_events = 100000;         ///< safety cap on the number of events
+};
+
+enum class EventKind {
+  kCapture,          ///< the gripper entered the capture tolerance of a bar
+  kClosestApproach,  ///< local minimum of the gripper-to-bar distance
+  kStick,            ///< a joint stuck (static friction holds it)
+  kSlip,             ///< a joint started slipping or reversed
+  kJointLimit,       ///< |θ2| reached its limit
+};
+const char* EventKindName(EventKind kind) noexcept;
+
+struct Event {
+  EventKind kind = EventKind::kCapture;
+  double t = 0.0;                             ///< s
+  int index = 0;                              ///< bar index (capture, approach) or joint 0/1
+  double distance = 0.0;                      ///< gripper-to-bar distance, m (capture, approach)
+  Vector2 gripper_velocity = Vector2::Zero(); ///< m/s
+  State state = State::Zero();                ///< state at the event
+  double direction = 0.0;                     ///< slip direction for kSlip (−1/+1), limit side for kJointLimit
+};
+
+struct Sample {
+  double t = 0.0;         ///< s
+  State x = State::Zero();
+  double voltage = 0.0;   ///< v_r, V
+};
+
+enum class SimulationStatus {
+  kCompleted,         ///< reached the end time
+  kCaptured,          ///< stopped at a capture
+  kJointLimit,        ///< stopped at the θ2 limit
+  kIntegratorFailure, ///< CVODES failed (message says why)
+  kEventLimit,        ///< too many events (chattering)
+};
+const char* SimulationStatusName(SimulationStatus status) noexcept;
+
+struct SimulationStatistics {
+  long steps = 0;            ///< CVODES internal steps
+  long rhs_evaluations = 0;  ///< right-hand-side evaluations
+  long guard_evaluations = 0;
+  long failures = 0;         ///< error-test and nonlinear-solver failures
+  long resets = 0;           ///< re-initialisations (mode changes, breakpoints)
+  long inconsistent_modes = 0;  ///< friction mode resolutions with no consistent choice
+  double wall_seconds = 0.0;
+};
+
+struct SimulationResult {
+  SimulationStatus status = SimulationStatus::kCompleted;
+  std::string message;
+  std::vector<Sample> trajectory;  ///< first row at t = 0, last row at the end time exactly
+  std::vector<Event> events;
+  SimulationStatistics stats;
+  double t_end = 0.0;
+  State final_state = State::Zero();
+  double peak_voltage = 0.0;       ///< max |v_r| over steps and samples, V
+  double peak_elbow_speed = 0.0;   ///< max |θ̇2| over steps and samples, rad/s
+  double actuator_work = 0.0;      ///< ∫ K v θ̇2 dt, J
+  double friction_loss = 0.0;      ///< ∫ (q̇ᵀ D q̇ + Σ c_i |q̇_i|) dt, J
+  std::vector<double> closest_approach;  ///< per bar: smallest distance seen, m
+  std::vector<double> closest_approach_time;  ///< per bar: when, s
+
+  bool ok() const noexcept {
+    return status != SimulationStatus::kIntegratorFailure && status != SimulationStatus::kEventLimit;
+  }
+  /// The first capture event, or nullptr.
+  const Event* FirstCapture() const noexcept;
+};
+
+/// Simulates `plant` from x0 at t = 0 driven by `source`. Never throws for numerical trouble:
+/// failures are a status. Throws InputError for invalid options (t_final ≤ 0, tolerances ≤ 0).
+SimulationResult Simulate(const model::Parameters& plant, const control::VoltageSource& source,
+                          const State& x0, const SimulationOptions& options);
+
+/// The state after an ideal elbow impulse at x that sets θ̇ = θ̇1 + θ̇2/2 to `theta_dot`, the
+/// pose unchanged: Δq̇ = J M⁻¹ (0, 1)ᵀ with J = (θ̇* − θ̇)/(n12 + n22/2).
+State ApplyElbowImpulse(const model::Parameters& p, const State& x, double theta_dot) noexcept;
+
+}  // namespace brachio::sim

@@ -1,0 +1,290 @@
+// `brachio simulate`: one run of the plant under a control law or an open-loop voltage.
+#include <fmt/format.h>
+
+#include <charconv>
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <optional>
+
+#include "brachio/common/error.h"
+#include "brachio/control/voltage_source.h"
+#include "brachio/io/csv.h"
+#include "brachio/io/plot.h"
+#include "brachio/model/dynamics.h"
+#include "brachio/model/model_io.h"
+#include "brachio/sim/report.h"
+#include "brachio/sim/simulator.h"
+#include "commands.h"
+
+namespace brachio::cli {
+namespace {
+
+struct SimulateOptions {
+  std::string model = "table1";
+  std::string controller_model;
+  std::string controller;
+  std::optional<double> omega;
+  std::optional<double> ke;
+  double energy_ratio = 1.1;
+  std::string pumping = "velocity";
+  std::string voltage;
+  std::string start;
+  std::string initial;
+  std::optional<double> kick_speed;
+  std::optional<double> kick_voltage;
+  std::optional<double> kick_duration;
+  double duration = 2.0;
+  std::vector<std::string> bars;
+  double tolerance = 0.02;
+  bool keep_going = false;
+  double output_rate = 1000.0;
+  double rtol = 1e-9;
+  double atol = 1e-9;
+  std::string method = "adams";
+  std::string output;
+  std::string plot;
+  bool json = false;
+};
+
+std::vector<double> ParseNumbers(const std::string& text, std::size_t count, const std::string& flag,
+                                 const std::string& expected) {
+  std::vector<double> values;
+  std::size_t begin = 0;
+  while (begin <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', begin), text.size());
+    double v = 0.0;
+    const char* first = text.data() + begin;
+    const char* last = text.data() + comma;
+    const auto [ptr, ec] = std::from_chars(first, last, v);
+    if (ec != std::errc() || ptr != last || first == last || !std::isfinite(v)) {
+      throw InputError(flag, "", fmt::format("'{}': expected {}", text, expected));
+    }
+    values.push_back(v);
+    begin = comma + 1;
+  }
+  if (values.size() != count) throw InputError(flag, "", fmt::format("'{}': expected {}", text, expected));
+  return values;
+}
+
+double ParsePositive(const std::string& text, const std::string& flag, const std::string& expected) {
+  const double v = ParseNumbers(text, 1, flag, expected)[0];
+  if (!(v > 0.0)) throw InputError(flag, "", fmt::format("'{}': expected {}", text, expected));
+  return v;
+}
+
+void RequirePositive(const std::optional<double>& v, const char* flag, const char* what) {
+  if (!v) throw InputError(flag, "", fmt::format("missing (expected {})", what));
+  if (!(*v > 0.0) || !std::isfinite(*v)) {
+    throw InputError(flag, "", fmt::format("must be > 0 (expected {}), got {}", what, FormatNumber(*v)));
+  }
+}
+
+// Builds what drives the elbow from the options. Validates everything before any run.
+std::shared_ptr<const control::VoltageSource> MakeSource(const SimulateOptions& o,
+                                                         const model::RobotModel& controller_model) {
+  if (!o.controller.empty() && !o.voltage.empty()) {
+    throw InputError("--voltage", "", "give either --controller or --voltage, not both");
+  }
+  std::shared_ptr<const control::VoltageSource> source;
+  if (!o.voltage.empty()) {
+    if (o.omega || o.ke) throw InputError("--omega", "", "--omega/--ke need --controller ladder|swingup");
+    source = control::ParseVoltageSpec(o.voltage, "--voltage");
+  } else if (o.controller == "ladder" || o.controller == "swingup") {
+    RequirePositive(o.omega, "--omega", "the target frequency omega in rad/s");
+    control::TargetDynamics target = control::TargetDynamics::Ladder(*o.omega);
+    if (o.controller == "swingup") {
+      RequirePositive(o.ke, "--ke", "the energy-pumping gain K_e > 0");
+      if (!(o.energy_ratio > 0.0)) {
+        throw InputError("--energy-ratio", "", fmt::format("must be > 0 (E* = R * E*_nom), got {}", FormatNumber(o.energy_ratio)));
+      }
+      control::EnergyPumping pumping = control::EnergyPumping::kVelocity;
+      if (o.pumping == "printed-eq10") {
+        pumping = control::EnergyPumping::kPrintedEq10;
+      } else if (o.pumping != "velocity") {
+        throw InputError("--pumping", "", fmt::format("'{}': expected velocity or printed-eq10", o.pumping));
+      }
+      target = control::TargetDynamics::SwingUp(*o.omega, *o.ke, o.energy_ratio, pumping);
+    } else if (o.ke) {
+      throw InputError("--ke", "", "only for --controller swingup");
+    }
+    source = std::make_shared<control::LawVoltage>(control::TargetDynamicsLaw(controller_model.parameters, target));
+  } else if (!o.controller.empty()) {
+    throw InputError("--controller", "", fmt::format("'{}': expected ladder or swingup", o.controller));
+  } else {
+    throw InputError("--controller", "", "missing: give --controller ladder|swingup or --voltage SPEC");
+  }
+  if (o.kick_voltage || o.kick_duration) {
+    if (!o.kick_voltage) throw InputError("--kick-voltage", "", "missing (--kick-duration needs it), expected volts");
+    RequirePositive(o.kick_duration, "--kick-duration", "the kick pulse length in s");
+    if (!std::isfinite(*o.kick_voltage)) throw InputError("--kick-voltage", "", "must be finite");
+    source = std::make_shared<control::PulseThen>(*o.kick_voltage, *o.kick_duration, source);
+  }
+  return source;
+}
+
+model::State MakeStart(const SimulateOptions& o, const model::Parameters& plant,
+                       std::vector<model::Vector2>& bars, std::string& description) {
+  if (!o.start.empty() && !o.initial.empty()) {
+    throw InputError("--initial", "", "give either --start or --initial, not both");
+  }
+  model::State x = model::State::Zero();
+  if (!o.initial.empty()) {
+    const auto v = ParseNumbers(o.initial, 4, "--initial", "theta1,theta2,theta1_dot,theta2_dot (rad, rad/s)");
+    x << v[0], v[1], v[2], v[3];
+    description = "initial state given";
+  } else if (o.start.empty() || o.start == "hanging") {
+    description = "hanging at rest";
+  } else if (o.start.rfind("ladder:", 0) == 0) {
+    const double reach = plant.l1 + plant.l2;
+    const double d = ParsePositive(o.start.substr(7), "--start",
+                                   fmt::format("ladder:D with 0 < D < l1 + l2 = {} m", FormatNumber(reach)));
+    if (!(d < reach)) {
+      throw InputError("--start", "", fmt::format("ladder:{}: the spacing must be < l1 + l2 = {} m", FormatNumber(d), FormatNumber(reach)));
+    }
+    x = model::LadderStartState(plant, d);
+    if (bars.empty()) bars.emplace_back(d, 0.0);  // the next rung, at the pivot's height
+    description = fmt::format("ladder start, bars {} m apart", d);
+  } else {
+    throw InputError("--start", "", fmt::format("'{}': expected ladder:D or hanging", o.start));
+  }
+  if (o.kick_speed) {
+    if (!std::isfinite(*o.kick_speed)) throw InputError("--kick-speed", "", "must be finite (rad/s)");
+    if (o.kick_voltage) throw InputError("--kick-speed", "", "give either --kick-speed or --kick-voltage, not both");
+    x = sim::ApplyElbowImpulse(plant, x, *o.kick_speed);
+    description += fmt::format(", elbow impulse to theta_dot = {} rad/s", *o.kick_speed);
+  }
+  return x;
+}
+
+int Run(const SimulateOptions& o) {
+  // Everything is read and checked before the run; outputs are written only after it.
+  const model::RobotModel plant = model::LoadModel(o.model);
+  const model::RobotModel controller_model =
+      o.controller_model.empty() ? plant : model::LoadModel(o.controller_model);
+  const auto source = MakeSource(o, controller_model);
+
+  sim::SimulationOptions options;
+  for (const std::string& bar : o.bars) {
+    const auto v = ParseNumbers(bar, 2, "--bar", "X,Y (m, relative to the pivot)");
+    options.bars.emplace_back(v[0], v[1]);
+  }
+  std::string start_description;
+  const model::State x0 = MakeStart(o, plant.parameters, options.bars, start_description);
+  if (!(o.duration > 0.0) || !std::isfinite(o.duration)) {
+    throw InputError("--duration", "", fmt::format("must be > 0 s, got {}", FormatNumber(o.duration)));
+  }
+  if (!(o.tolerance > 0.0)) throw InputError("--tolerance", "", fmt::format("must be > 0 m, got {}", FormatNumber(o.tolerance)));
+  if (!(o.output_rate >= 0.0)) throw InputError("--output-rate", "", "must be >= 0 Hz");
+  if (!(o.rtol > 0.0 && o.rtol < 1.0)) throw InputError("--rtol", "", "must be in (0, 1)");
+  if (!(o.atol > 0.0)) throw InputError("--atol", "", "must be > 0");
+  options.t_final = o.duration;
+  options.capture_tolerance = o.tolerance;
+  options.stop_at_capture = !o.keep_going;
+  options.output_rate = o.output_rate;
+  options.theta2_limit = plant.limits.theta2;
+  options.integrator.rtol = o.rtol;
+  options.integrator.atol = o.atol;
+  if (o.method == "bdf") {
+    options.integrator.method = sim::OdeMethod::kBdf;
+  } else if (o.method != "adams") {
+    throw InputError("--method", "", fmt::format("'{}': expected adams or bdf", o.method));
+  }
+  if (!o.plot.empty()) {
+    io::TerminalFor(o.plot, "--plot");
+    if (!io::GnuplotAvailable()) throw InputError("--plot", "", "gnuplot is not installed (Debian package gnuplot-nox)");
+  }
+
+  const sim::SimulationResult result = sim::Simulate(plant.parameters, *source, x0, options);
+
+  if (result.ok()) {
+    if (!o.output.empty()) io::WriteCsv(o.output, sim::TrajectoryTable(plant.parameters, result));
+    if (!o.plot.empty()) {
+      sim::PlotTrajectory(plant.parameters, result, o.plot,
+                          fmt::format("{} on {}: {}", source->Describe(), plant.name, start_description));
+    }
+  }
+
+  if (o.json) {
+    nlohmann::json j = sim::SummaryJson(plant, result, options);
+    j["model"] = plant.name;
+    j["controller_model"] = controller_model.name;
+    j["input"] = source->Describe();
+    j["start"] = start_description;
+    if (!o.output.empty() && result.ok()) j["output"] = o.output;
+    if (!o.plot.empty() && result.ok()) j["plot"] = o.plot;
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::cout << fmt::format("brachio simulate: {} on {} (controller model {})\n", source->Describe(), plant.name,
+                             controller_model.name);
+    std::cout << fmt::format("  start      {}\n", start_description);
+    std::cout << fmt::format("  result     {} at t = {:.6f} s: {}\n", sim::SimulationStatusName(result.status),
+                             result.t_end, result.message);
+    if (const sim::Event* c = result.FirstCapture()) {
+      std::cout << fmt::format("  capture    bar {} at ({:.3f}, {:.3f}) m, t = {:.6f} s, gripper speed {:.4f} m/s\n", c->index,
+                               options.bars[static_cast<std::size_t>(c->index)][0],
+                               options.bars[static_cast<std::size_t>(c->index)][1], c->t, c->gripper_velocity.norm());
+    }
+    for (std::size_t b = 0; b < options.bars.size(); ++b) {
+      std::cout << fmt::format("  bar {}      closest approach {:.6f} m at t = {:.6f} s (tolerance {} m)\n", b,
+                               result.closest_approach[b], result.closest_approach_time[b], options.capture_tolerance);
+    }
+    const model::State& x = result.final_state;
+    std::cout << fmt::format("  final      theta1 {:+.6f} rad, theta2 {:+.6f} rad, rates {:+.5f}, {:+.5f} rad/s\n", x[0],
+                             x[1], x[2], x[3]);
+    std::cout << fmt::format("  peaks      |v_r| {:.3f} V (limit {} V{}), |theta2_dot| {:.3f} rad/s (limit {:.3f}{})\n",
+                             result.peak_voltage, plant.limits.voltage,
+                             result.peak_voltage > plant.limits.voltage ? ", EXCEEDED" : "", result.peak_elbow_speed,
+                             plant.limits.elbow_speed,
+                             result.peak_elbow_speed > plant.limits.elbow_speed ? ", EXCEEDED" : "");
+    std::cout << fmt::format("  energy     actuator work {:.6f} J, friction loss {:.6f} J\n", result.actuator_work,
+                             result.friction_loss);
+    std::cout << fmt::format("  integrator {} steps, {} RHS evaluations, {} resets, {:.3f} ms wall ({:.0f}x real time)\n",
+                             result.stats.steps, result.stats.rhs_evaluations, result.stats.resets,
+                             1e3 * result.stats.wall_seconds,
+                             result.stats.wall_seconds > 0 ? result.t_end / result.stats.wall_seconds : 0.0);
+    if (result.ok()) {
+      if (!o.output.empty()) std::cout << fmt::format("  wrote      {} ({} samples)\n", o.output, result.trajectory.size());
+      if (!o.plot.empty()) std::cout << fmt::format("  wrote      {}\n", o.plot);
+    }
+  }
+  if (!result.ok()) {
+    std::cerr << fmt::format("brachio simulate: run failed: {}\n", result.message);
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+Runner AddSimulateCommand(CLI::App& app) {
+  auto o = std::make_shared<SimulateOptions>();
+  CLI::App* cmd = app.add_subcommand("simulate", "Simulate the robot under a control law or an open-loop voltage");
+  cmd->add_option("--model", o->model, "plant model: preset name or YAML path")->capture_default_str();
+  cmd->add_option("--controller-model", o->controller_model, "model the law cancels (default: the plant's)");
+  cmd->add_option("--controller", o->controller, "ladder (eq. 8) or swingup (eq. 9)");
+  cmd->add_option("--omega", o->omega, "target frequency omega, rad/s");
+  cmd->add_option("--ke", o->ke, "swing-up energy gain K_e");
+  cmd->add_option("--energy-ratio", o->energy_ratio, "swing-up E* = R * (1/2) omega^2 (pi/2)^2")->capture_default_str();
+  cmd->add_option("--pumping", o->pumping, "velocity (eq. 9) or printed-eq10 (comparison only)")->capture_default_str();
+  cmd->add_option("--voltage", o->voltage, "open-loop input: zero | step:V | sin:V,HZ | FILE.csv");
+  cmd->add_option("--start", o->start, "ladder:D (both hands on bars D m apart) or hanging");
+  cmd->add_option("--initial", o->initial, "theta1,theta2,theta1_dot,theta2_dot (rad, rad/s)");
+  cmd->add_option("--kick-speed", o->kick_speed, "ideal elbow impulse leaving theta_dot = S rad/s");
+  cmd->add_option("--kick-voltage", o->kick_voltage, "voltage pulse V before the controller starts");
+  cmd->add_option("--kick-duration", o->kick_duration, "length of the voltage pulse, s");
+  cmd->add_option("--duration", o->duration, "end time, s")->capture_default_str();
+  cmd->add_option("--bar", o->bars, "target bar X,Y in m relative to the pivot (repeatable)");
+  cmd->add_option("--tolerance", o->tolerance, "capture tolerance, m")->capture_default_str();
+  cmd->add_flag("--no-stop-at-capture", o->keep_going, "keep simulating after a capture");
+  cmd->add_option("--output-rate", o->output_rate, "trajectory samples per second, Hz")->capture_default_str();
+  cmd->add_option("--rtol", o->rtol, "CVODES relative tolerance")->capture_default_str();
+  cmd->add_option("--atol", o->atol, "CVODES absolute tolerance")->capture_default_str();
+  cmd->add_option("--method", o->method, "adams or bdf")->capture_default_str();
+  cmd->add_option("-o,--output", o->output, "write the trajectory CSV here");
+  cmd->add_option("--plot", o->plot, "write a figure (.svg or .png) here");
+  cmd->add_flag("--json", o->json, "print a JSON summary on stdout");
+  return [o] { return Run(*o); };
+}
+
+}  // namespace brachio::cli

@@ -1,0 +1,53 @@
+#include "brachio/control/target_dynamics.h"
+
+#include <cmath>
+
+namespace brachio::control {
+
+double NominalPseudoEnergy(double omega) noexcept {
+  const double half_pi = 0.5 * M_PI;
+  return 0.5 * omega * omega * half_pi * half_pi;
+}
+
+TargetDynamics TargetDynamics::Ladder(double omega) noexcept {
+  TargetDynamics t;
+  t.omega = omega;
+  return t;
+}
+
+TargetDynamics TargetDynamics::SwingUp(double omega, double ke, double energy_ratio,
+                                       EnergyPumping pumping) noexcept {
+  TargetDynamics t;
+  t.omega = omega;
+  t.ke = ke;
+  t.energy_target = energy_ratio * NominalPseudoEnergy(omega);
+  t.pumping = pumping;
+  return t;
+}
+
+double TargetDynamics::Acceleration(double theta, double theta_dot) const noexcept {
+  double accel = -omega * omega * theta;
+  if (ke != 0.0) {
+    const double excess = PseudoEnergy(omega, theta, theta_dot) - energy_target;
+    accel -= ke * excess * (pumping == EnergyPumping::kVelocity ? theta_dot : theta);
+  }
+  return accel;
+}
+
+double VoltageForPolarAcceleration(const model::Parameters& p, const State& x,
+                                   const Vector2& friction_sign, double theta_ddot) noexcept {
+  const model::Matrix2 n = model::InverseMassMatrix(p, x[1]);
+  // Drift of θ̈ with zero voltage: a M⁻¹ (h − C s), a = (1, 1/2).
+  Vector2 force = -model::CoriolisCentrifugal(p, x) - model::Gravity(p, x.head<2>()) -
+                  model::ViscousFriction(p, x.tail<2>()) - model::CoulombFriction(p, friction_sign);
+  const Vector2 accel = n * force;
+  const double drift = accel[0] + 0.5 * accel[1];
+  const double gain = p.K * (n(0, 1) + 0.5 * n(1, 1));  // K (n12 + n22/2), eq. (6)
+  return (theta_ddot - drift) / gain;
+}
+
+TargetDynamicsLaw::TargetDynamicsLaw(const model::Parameters& controller_model,
+                                     const TargetDynamics& target)
+    : model_(controller_model), target_(target) {}
+
+}  // namespace brachio::control

@@ -1,0 +1,147 @@
+#include "brachio/control/voltage_source.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <limits>
+
+#include "brachio/common/error.h"
+
+namespace brachio::control {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+bool ParseDouble(const std::string& text, double& out) {
+  const char* first = text.data();
+  const char* last = first + text.size();
+  while (first < last && *first == ' ') ++first;
+  while (last > first && (last[-1] == ' ' || last[-1] == '\r')) --last;
+  const auto [ptr, ec] = std::from_chars(first, last, out);
+  return ec == std::errc() && ptr == last && ptr != first && std::isfinite(out);
+}
+
+}  // namespace
+
+double VoltageSource::NextBreakpoint(double) const noexcept { return kInf; }
+
+std::string ZeroVoltage::Describe() const { return "zero voltage"; }
+std::string StepVoltage::Describe() const { return fmt::format("step: {} V", volts_); }
+
+double SineVoltage::Voltage(double t, const State&, const Vector2&) const noexcept {
+  return amplitude_ * std::sin(2.0 * M_PI * frequency_ * t);
+}
+std::string SineVoltage::Describe() const {
+  return fmt::format("sine: {} V, {} Hz", amplitude_, frequency_);
+}
+
+TableVoltage::TableVoltage(std::vector<double> times, std::vector<double> volts, std::string source)
+    : times_(std::move(times)), volts_(std::move(volts)), source_(std::move(source)) {
+  if (times_.empty() || times_.size() != volts_.size()) {
+    throw InputError(source_, "", "a voltage table needs at least one row of t,voltage");
+  }
+  for (std::size_t i = 1; i < times_.size(); ++i) {
+    if (!(times_[i] > times_[i - 1])) {
+      throw InputError(source_, fmt::format("row {}", i + 1),
+                       fmt::format("times must increase strictly (t = {} s after {} s)",
+                                   FormatNumber(times_[i]), FormatNumber(times_[i - 1])));
+    }
+  }
+}
+
+std::unique_ptr<TableVoltage> TableVoltage::FromCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, "", "cannot open voltage table (no such file or not readable)");
+  std::string line;
+  std::vector<double> times, volts;
+  int line_number = 0;
+  bool header_seen = false;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    const auto comma = line.find(',');
+    if (!header_seen) {
+      header_seen = true;
+      double probe = 0.0;
+      if (comma == std::string::npos || !ParseDouble(line.substr(0, comma), probe)) continue;  // header
+    }
+    double t = 0.0, v = 0.0;
+    if (comma == std::string::npos || !ParseDouble(line.substr(0, comma), t) ||
+        !ParseDouble(line.substr(comma + 1), v)) {
+      throw InputError(path, fmt::format("line {}", line_number),
+                       fmt::format("expected 't,voltage' (two numbers, s and V), got '{}'", line));
+    }
+    times.push_back(t);
+    volts.push_back(v);
+  }
+  return std::make_unique<TableVoltage>(std::move(times), std::move(volts), path);
+}
+
+double TableVoltage::Voltage(double t, const State&, const Vector2&) const noexcept {
+  if (t <= times_.front()) return volts_.front();
+  if (t >= times_.back()) return volts_.back();
+  const auto it = std::upper_bound(times_.begin(), times_.end(), t);
+  const std::size_t i = static_cast<std::size_t>(it - times_.begin());
+  const double w = (t - times_[i - 1]) / (times_[i] - times_[i - 1]);
+  return (1.0 - w) * volts_[i - 1] + w * volts_[i];
+}
+
+double TableVoltage::NextBreakpoint(double t) const noexcept {
+  const auto it = std::upper_bound(times_.begin(), times_.end(), t);
+  return it == times_.end() ? kInf : *it;
+}
+
+std::string TableVoltage::Describe() const {
+  return fmt::format("voltage table {} ({} rows, {} to {} s)", source_, times_.size(),
+                     times_.front(), times_.back());
+}
+
+std::string LawVoltage::Describe() const {
+  const TargetDynamics& t = law_.target();
+  if (t.ke == 0.0) return fmt::format("ladder law, omega = {} rad/s", t.omega);
+  return fmt::format("swing-up law, omega = {} rad/s, K_e = {}, E* = {} rad^2/s^2{}", t.omega, t.ke,
+                     t.energy_target,
+                     t.pumping == EnergyPumping::kPrintedEq10 ? " (printed eq. 10 form)" : "");
+}
+
+PulseThen::PulseThen(double volts, double duration, std::shared_ptr<const VoltageSource> after)
+    : volts_(volts), duration_(duration), after_(std::move(after)) {}
+
+double PulseThen::NextBreakpoint(double t) const noexcept {
+  return t < duration_ ? duration_ : after_->NextBreakpoint(t);
+}
+
+std::string PulseThen::Describe() const {
+  return fmt::format("kick {} V for {} s, then {}", volts_, duration_, after_->Describe());
+}
+
+std::unique_ptr<VoltageSource> ParseVoltageSpec(const std::string& spec, const std::string& flag) {
+  if (spec == "zero") return std::make_unique<ZeroVoltage>();
+  if (spec.rfind("step:", 0) == 0) {
+    double v = 0.0;
+    if (!ParseDouble(spec.substr(5), v)) {
+      throw InputError(flag, "", fmt::format("'{}': expected step:V with V in volts", spec));
+    }
+    return std::make_unique<StepVoltage>(v);
+  }
+  if (spec.rfind("sin:", 0) == 0) {
+    const std::string rest = spec.substr(4);
+    const auto comma = rest.find(',');
+    double amplitude = 0.0, hz = 0.0;
+    if (comma == std::string::npos || !ParseDouble(rest.substr(0, comma), amplitude) ||
+        !ParseDouble(rest.substr(comma + 1), hz) || !(hz > 0.0)) {
+      throw InputError(flag, "",
+                       fmt::format("'{}': expected sin:V,HZ (amplitude in volts, frequency > 0 in Hz)", spec));
+    }
+    return std::make_unique<SineVoltage>(amplitude, hz);
+  }
+  if (spec.size() > 4 && spec.compare(spec.size() - 4, 4, ".csv") == 0) return TableVoltage::FromCsv(spec);
+  throw InputError(flag, "",
+                   fmt::format("'{}': expected zero, step:V, sin:V,HZ or a .csv voltage table", spec));
+}
+
+}  // namespace brachio::control

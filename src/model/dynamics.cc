@@ -1,0 +1,121 @@
+#include "brachio/model/dynamics.h"
+
+#include <cmath>
+
+namespace brachio::model {
+
+Matrix2 MassMatrix(const Parameters& p, double theta2) noexcept {
+  const double c2 = std::cos(theta2);
+  const double m22 = p.m2 * p.lc2 * p.lc2 + p.I2;
+  const double m12 = p.m2 * (p.lc2 * p.lc2 + p.l1 * p.lc2 * c2) + p.I2;
+  const double m11 = p.m1 * p.lc1 * p.lc1 + p.I1 +
+                     p.m2 * (p.l1 * p.l1 + 2.0 * p.l1 * p.lc2 * c2 + p.lc2 * p.lc2) + p.I2;
+  Matrix2 m;
+  m << m11, m12, m12, m22;
+  return m;
+}
+
+Matrix2 InverseMassMatrix(const Parameters& p, double theta2) noexcept {
+  const Matrix2 m = MassMatrix(p, theta2);
+  const double det = m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0);
+  Matrix2 inv;
+  inv << m(1, 1), -m(0, 1), -m(1, 0), m(0, 0);
+  return inv / det;
+}
+
+Vector2 CoriolisCentrifugal(const Parameters& p, const State& x) noexcept {
+  const double h = -p.m2 * p.l1 * p.lc2 * std::sin(x[1]);
+  return Vector2(h * (2.0 * x[2] * x[3] + x[3] * x[3]), -h * x[2] * x[2]);
+}
+
+Vector2 Gravity(const Parameters& p, const Vector2& q) noexcept {
+  const double s1 = std::sin(q[0]);
+  const double s12 = std::sin(q[0] + q[1]);
+  return Vector2(p.m1 * p.g * p.lc1 * s1 + p.m2 * p.g * (p.l1 * s1 + p.lc2 * s12),
+                 p.m2 * p.g * p.lc2 * s12);
+}
+
+Vector2 ViscousFriction(const Parameters& p, const Vector2& qdot) noexcept {
+  return Vector2(p.d1 * qdot[0], p.d2 * qdot[1]);
+}
+
+Vector2 CoulombFriction(const Parameters& p, const Vector2& sign) noexcept {
+  return Vector2(p.c1 * sign[0], p.c2 * sign[1]);
+}
+
+Vector2 VelocitySign(const State& x) noexcept {
+  const auto sgn = [](double v) { return v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0); };
+  return Vector2(sgn(x[2]), sgn(x[3]));
+}
+
+Vector2 NonCoulombForce(const Parameters& p, const State& x, double voltage) noexcept {
+  Vector2 h = -CoriolisCentrifugal(p, x) - Gravity(p, x.head<2>()) - ViscousFriction(p, x.tail<2>());
+  h[1] += p.K * voltage;
+  return h;
+}
+
+Vector2 ForwardDynamics(const Parameters& p, const State& x, double voltage,
+                        const Vector2& friction_sign) noexcept {
+  return InverseMassMatrix(p, x[1]) *
+         (NonCoulombForce(p, x, voltage) - CoulombFriction(p, friction_sign));
+}
+
+double KineticEnergy(const Parameters& p, const State& x) noexcept {
+  const Vector2 qdot = x.tail<2>();
+  return 0.5 * qdot.dot(MassMatrix(p, x[1]) * qdot);
+}
+
+double PotentialEnergy(const Parameters& p, const Vector2& q) noexcept {
+  const double c1 = std::cos(q[0]);
+  const double c12 = std::cos(q[0] + q[1]);
+  return -p.m1 * p.g * p.lc1 * c1 - p.m2 * p.g * (p.l1 * c1 + p.lc2 * c12);
+}
+
+double MechanicalEnergy(const Parameters& p, const State& x) noexcept {
+  return KineticEnergy(p, x) + PotentialEnergy(p, x.head<2>());
+}
+
+Vector2 ElbowPosition(const Parameters& p, const Vector2& q) noexcept {
+  return Vector2(p.l1 * std::sin(q[0]), -p.l1 * std::cos(q[0]));
+}
+
+Vector2 GripperPosition(const Parameters& p, const Vector2& q) noexcept {
+  const double a = q[0] + q[1];
+  return Vector2(p.l1 * std::sin(q[0]) + p.l2 * std::sin(a),
+                 -p.l1 * std::cos(q[0]) - p.l2 * std::cos(a));
+}
+
+Matrix2 GripperJacobian(const Parameters& p, const Vector2& q) noexcept {
+  const double a = q[0] + q[1];
+  const double c1 = std::cos(q[0]), s1 = std::sin(q[0]);
+  const double ca = std::cos(a), sa = std::sin(a);
+  Matrix2 j;
+  j << p.l1 * c1 + p.l2 * ca, p.l2 * ca, p.l1 * s1 + p.l2 * sa, p.l2 * sa;
+  return j;
+}
+
+Vector2 GripperVelocity(const Parameters& p, const State& x) noexcept {
+  return GripperJacobian(p, x.head<2>()) * x.tail<2>();
+}
+
+Polar PolarCoordinates(const Parameters& p, const State& x) noexcept {
+  const double l = p.l1;
+  const double half = 0.5 * x[1];
+  const double c = std::cos(half);
+  Polar out;
+  out.r = 2.0 * l * std::abs(c);
+  // d/dt 2l|cos(θ2/2)| = −l sgn(cos(θ2/2)) sin(θ2/2) θ̇2.
+  out.r_dot = -l * (c >= 0.0 ? 1.0 : -1.0) * std::sin(half) * x[3];
+  out.theta = PolarAngle(x);
+  out.theta_dot = PolarRate(x);
+  return out;
+}
+
+State LadderStartState(const Parameters& p, double spacing) noexcept {
+  const double a = std::acos(spacing / (p.l1 + p.l2));
+  State x;
+  x << -0.5 * M_PI + a, -2.0 * a, 0.0, 0.0;
+  return x;
+}
+
+}  // namespace brachio::model

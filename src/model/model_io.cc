@@ -1,0 +1,198 @@
+#include "brachio/model/model_io.h"
+
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "brachio/common/error.h"
+
+namespace brachio::model {
+
+const std::vector<ParameterField>& ParameterFields() {
+  static const std::vector<ParameterField> fields = {
+      {"m1", &Parameters::m1, Unit::kKilogram, "mass of link 1 (pivot side, with the elbow motors)"},
+      {"m2", &Parameters::m2, Unit::kKilogram, "mass of link 2"},
+      {"I1", &Parameters::I1, Unit::kKilogramMeter2, "inertia of link 1 about its centre of mass"},
+      {"I2", &Parameters::I2, Unit::kKilogramMeter2, "inertia of link 2 about its centre of mass"},
+      {"l1", &Parameters::l1, Unit::kMeter, "length of link 1 (pivot to elbow)"},
+      {"l2", &Parameters::l2, Unit::kMeter, "length of link 2 (elbow to free gripper)"},
+      {"lc1", &Parameters::lc1, Unit::kMeter, "pivot to centre of mass of link 1"},
+      {"lc2", &Parameters::lc2, Unit::kMeter, "elbow to centre of mass of link 2"},
+      {"d1", &Parameters::d1, Unit::kNewtonMeterSecond, "viscous friction at the pivot"},
+      {"d2", &Parameters::d2, Unit::kNewtonMeterSecond, "viscous friction at the elbow"},
+      {"c1", &Parameters::c1, Unit::kNewtonMeter, "Coulomb friction at the pivot"},
+      {"c2", &Parameters::c2, Unit::kNewtonMeter, "Coulomb friction at the elbow"},
+      {"K", &Parameters::K, Unit::kNewtonMeterPerVolt, "elbow torque constant (tau = K v_r)"},
+      {"g", &Parameters::g, Unit::kMeterPerSecond2, "gravitational acceleration"},
+  };
+  return fields;
+}
+
+const std::vector<LimitField>& LimitFields() {
+  static const std::vector<LimitField> fields = {
+      {"voltage", &Limits::voltage, Unit::kVolt, "largest |v_r| the motor driver accepts"},
+      {"elbow_speed", &Limits::elbow_speed, Unit::kRadianPerSecond, "largest |theta2_dot| of the elbow drive"},
+      {"theta2", &Limits::theta2, Unit::kRadian, "largest |theta2| before the mechanical stop"},
+  };
+  return fields;
+}
+
+std::vector<std::string> PresetNames() {
+  std::vector<std::string> names;
+  for (const auto& preset : internal::EmbeddedPresets()) names.emplace_back(preset.name);
+  return names;
+}
+
+namespace {
+
+std::string Field(const std::string& where, const std::string& name) { return where + name; }
+
+// Rejects keys of `node` not in `allowed`.
+void RejectUnknownKeys(const YAML::Node& node, const std::set<std::string>& allowed,
+                       const std::string& source, const std::string& where) {
+  for (const auto& kv : node) {
+    const std::string key = kv.first.as<std::string>();
+    if (allowed.count(key) == 0) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      throw InputError(source, Field(where, key),
+                       fmt::format("unknown key (line {}; expected one of: {})",
+                                   kv.first.Mark().line + 1, list));
+    }
+  }
+}
+
+YAML::Node RequireMap(const YAML::Node& parent, const char* key, const std::string& source,
+                      const std::string& where) {
+  const YAML::Node node = parent[key];
+  if (!node) throw InputError(source, Field(where, key), "missing (expected a map)");
+  if (!node.IsMap()) {
+    throw InputError(source, Field(where, key),
+                     fmt::format("expected a map (line {})", node.Mark().line + 1));
+  }
+  return node;
+}
+
+double ReadQuantity(const YAML::Node& map, const char* key, Unit unit, const std::string& source,
+                    const std::string& where) {
+  const YAML::Node node = map[key];
+  const std::string field = Field(where, key);
+  if (!node) {
+    throw InputError(source, field,
+                     fmt::format("missing (expected a number with unit '{}')", UnitName(unit)));
+  }
+  if (!node.IsScalar()) {
+    throw InputError(source, field,
+                     fmt::format("expected a number with unit '{}' (line {})", UnitName(unit),
+                                 node.Mark().line + 1));
+  }
+  return ParseQuantity(node.Scalar(), unit, source, field);
+}
+
+YAML::Node ParseYamlText(std::string_view text, const std::string& source) {
+  try {
+    return YAML::Load(std::string(text));
+  } catch (const YAML::Exception& e) {
+    throw InputError(source, fmt::format("line {}, column {}", e.mark.line + 1, e.mark.column + 1),
+                     fmt::format("YAML syntax error: {}", e.msg));
+  }
+}
+
+}  // namespace
+
+Parameters ParametersFromYaml(const YAML::Node& node, const std::string& source,
+                              const std::string& where) {
+  const YAML::Node map = RequireMap(node, "parameters", source, where);
+  const std::string inner = where + "parameters.";
+  std::set<std::string> allowed;
+  for (const auto& f : ParameterFields()) allowed.insert(f.name);
+  RejectUnknownKeys(map, allowed, source, inner);
+  Parameters p;
+  for (const auto& f : ParameterFields()) p.*f.member = ReadQuantity(map, f.name, f.unit, source, inner);
+  // Field names in validation errors carry the same prefix as the file's nesting.
+  try {
+    Validate(p, source);
+  } catch (const InputError& e) {
+    throw InputError(e.source(), inner + e.field(), e.message());
+  }
+  return p;
+}
+
+Limits LimitsFromYaml(const YAML::Node& node, const std::string& source, const std::string& where) {
+  const YAML::Node map = RequireMap(node, "limits", source, where);
+  const std::string inner = where + "limits.";
+  std::set<std::string> allowed;
+  for (const auto& f : LimitFields()) allowed.insert(f.name);
+  RejectUnknownKeys(map, allowed, source, inner);
+  Limits limits;
+  for (const auto& f : LimitFields()) limits.*f.member = ReadQuantity(map, f.name, f.unit, source, inner);
+  try {
+    Validate(limits, source);
+  } catch (const InputError& e) {
+    // Validate names fields "limits.x"; re-prefix with the nesting of this node.
+    throw InputError(e.source(), where + e.field(), e.message());
+  }
+  return limits;
+}
+
+RobotModel ParseModel(std::string_view yaml_text, const std::string& source) {
+  const YAML::Node root = ParseYamlText(yaml_text, source);
+  if (!root.IsMap()) throw InputError(source, "", "expected a YAML map with keys model, parameters, limits");
+  RejectUnknownKeys(root, {"model", "description", "parameters", "limits"}, source, "");
+  RobotModel model;
+  const YAML::Node name = root["model"];
+  if (!name || !name.IsScalar() || name.Scalar().empty()) {
+    throw InputError(source, "model", "missing (expected the model's name)");
+  }
+  model.name = name.Scalar();
+  model.source = source;
+  if (const YAML::Node d = root["description"]) {
+    if (!d.IsScalar()) throw InputError(source, "description", "expected a string");
+    model.description = d.Scalar();
+  }
+  model.parameters = ParametersFromYaml(root, source, "");
+  model.limits = LimitsFromYaml(root, source, "");
+  return model;
+}
+
+RobotModel LoadModel(const std::string& name_or_path) {
+  const bool looks_like_path = name_or_path.find('/') != std::string::npos ||
+                               name_or_path.find('.') != std::string::npos;
+  if (!looks_like_path) {
+    for (const auto& preset : internal::EmbeddedPresets()) {
+      if (name_or_path == preset.name) return ParseModel(preset.text, preset.path);
+    }
+    std::string list;
+    for (const auto& n : PresetNames()) list += (list.empty() ? "" : ", ") + n;
+    throw InputError(name_or_path, "model",
+                     fmt::format("unknown preset (expected one of {}, or a path to a .yaml file)", list));
+  }
+  std::ifstream in(name_or_path);
+  if (!in) throw InputError(name_or_path, "", "cannot open model file (no such file or not readable)");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return ParseModel(buffer.str(), name_or_path);
+}
+
+std::string ModelToYaml(const RobotModel& model) {
+  std::string out = fmt::format("model: {}\n", model.name);
+  if (!model.description.empty()) {
+    YAML::Emitter e;
+    e << model.description;
+    out += fmt::format("description: {}\n", e.c_str());
+  }
+  out += "parameters:\n";
+  for (const auto& f : ParameterFields()) {
+    out += fmt::format("  {}: {}  # {}\n", f.name, FormatQuantity(model.parameters.*f.member, f.unit), f.meaning);
+  }
+  out += "limits:\n";
+  for (const auto& f : LimitFields()) {
+    out += fmt::format("  {}: {}  # {}\n", f.name, FormatQuantity(model.limits.*f.member, f.unit), f.meaning);
+  }
+  return out;
+}
+
+}  // namespace brachio::model

@@ -1,0 +1,109 @@
+#include "brachio/model/parameters.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "brachio/common/error.h"
+
+namespace brachio::model {
+
+double Parameters::ControllabilityNumerator() const noexcept {
+  return 0.5 * (m1 * lc1 * lc1 + I1 + m2 * l1 * l1 - m2 * lc2 * lc2 - I2);
+}
+
+bool Parameters::operator==(const Parameters& o) const noexcept {
+  return m1 == o.m1 && m2 == o.m2 && I1 == o.I1 && I2 == o.I2 && l1 == o.l1 && l2 == o.l2 &&
+         lc1 == o.lc1 && lc2 == o.lc2 && d1 == o.d1 && d2 == o.d2 && c1 == o.c1 && c2 == o.c2 &&
+         K == o.K && g == o.g;
+}
+
+bool Limits::operator==(const Limits& o) const noexcept {
+  return voltage == o.voltage && elbow_speed == o.elbow_speed && theta2 == o.theta2;
+}
+
+namespace {
+
+void RequireFinite(double value, const char* field, const std::string& source) {
+  if (!std::isfinite(value)) throw InputError(source, field, "must be a finite number");
+}
+
+void RequirePositive(double value, const char* field, const char* unit, const std::string& source) {
+  RequireFinite(value, field, source);
+  if (!(value > 0.0)) {
+    throw InputError(source, field,
+                     fmt::format("must be > 0 {}, got {}", unit, FormatNumber(value)));
+  }
+}
+
+void RequireNonNegative(double value, const char* field, const char* unit,
+                        const std::string& source) {
+  RequireFinite(value, field, source);
+  if (value < 0.0) {
+    throw InputError(source, field,
+                     fmt::format("must be >= 0 {}, got {}", unit, FormatNumber(value)));
+  }
+}
+
+}  // namespace
+
+void Validate(const Parameters& p, const std::string& source) {
+  RequirePositive(p.m1, "m1", "kg", source);
+  RequirePositive(p.m2, "m2", "kg", source);
+  RequireNonNegative(p.I1, "I1", "kg*m^2", source);
+  RequireNonNegative(p.I2, "I2", "kg*m^2", source);
+  RequirePositive(p.l1, "l1", "m", source);
+  RequirePositive(p.l2, "l2", "m", source);
+  RequireNonNegative(p.lc1, "lc1", "m", source);
+  RequireNonNegative(p.lc2, "lc2", "m", source);
+  RequireNonNegative(p.d1, "d1", "N*m*s/rad", source);
+  RequireNonNegative(p.d2, "d2", "N*m*s/rad", source);
+  RequireNonNegative(p.c1, "c1", "N*m", source);
+  RequireNonNegative(p.c2, "c2", "N*m", source);
+  RequirePositive(p.K, "K", "N*m/V", source);
+  RequirePositive(p.g, "g", "m/s^2", source);
+  if (p.lc1 > p.l1) {
+    throw InputError(source, "lc1",
+                     fmt::format("lc1 = {} m exceeds l1 = {} m (the centre of mass lies on the link)",
+                                 FormatNumber(p.lc1), FormatNumber(p.l1)));
+  }
+  if (p.lc2 > p.l2) {
+    throw InputError(source, "lc2",
+                     fmt::format("lc2 = {} m exceeds l2 = {} m (the centre of mass lies on the link)",
+                                 FormatNumber(p.lc2), FormatNumber(p.l2)));
+  }
+  if (std::abs(p.l1 - p.l2) > 1e-12 * p.l1) {
+    throw InputError(source, "l2",
+                     fmt::format("l2 = {} m differs from l1 = {} m; the polar output θ = θ1 + θ2/2 "
+                                 "(eq. 4) is the gripper's polar angle only for equal links",
+                                 FormatNumber(p.l2), FormatNumber(p.l1)));
+  }
+  // Mass matrix positive definite for every θ2: m22 > 0 and det M > 0. With l1 = l2 and
+  // m1, m2 > 0 this holds whenever m22 > 0; check the weakest configuration anyway.
+  const double m22 = p.m2 * p.lc2 * p.lc2 + p.I2;
+  if (!(m22 > 0.0)) {
+    throw InputError(source, "I2",
+                     "m2*lc2^2 + I2 must be > 0 (link 2 needs inertia about the elbow)");
+  }
+  const double numerator = p.ControllabilityNumerator();
+  const double scale = p.m1 * p.lc1 * p.lc1 + p.I1 + p.m2 * p.l1 * p.l1 + p.m2 * p.lc2 * p.lc2 + p.I2;
+  if (!(std::abs(numerator) > 1e-9 * scale)) {
+    throw InputError(
+        source, "controllability",
+        fmt::format("m11/2 - m12 = (m1*lc1^2 + I1 + m2*l1^2 - m2*lc2^2 - I2)/2 = {} kg*m^2; eq. (6) "
+                    "needs it non-zero so that the elbow can drive theta = theta1 + theta2/2",
+                    FormatNumber(numerator)));
+  }
+}
+
+void Validate(const Limits& limits, const std::string& source) {
+  RequirePositive(limits.voltage, "limits.voltage", "V", source);
+  RequirePositive(limits.elbow_speed, "limits.elbow_speed", "rad/s", source);
+  RequirePositive(limits.theta2, "limits.theta2", "rad", source);
+  if (limits.theta2 > M_PI) {
+    throw InputError(source, "limits.theta2",
+                     fmt::format("must be <= pi rad (180 deg), got {} rad", FormatNumber(limits.theta2)));
+  }
+}
+
+}  // namespace brachio::model

@@ -1,0 +1,161 @@
+#include "brachio/sim/cvodes_adapter.h"
+
+#include <cvodes/cvodes.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace brachio::sim {
+
+struct CvodesIntegrator::Impl {
+  OdeSystem* system = nullptr;
+  int n = 0;
+  int n_guards = 0;
+  SUNContext context = nullptr;
+  void* memory = nullptr;
+  N_Vector y = nullptr;
+  N_Vector dense = nullptr;  // dense-output buffer, created once
+  SUNNonlinearSolver nonlinear_solver = nullptr;
+  SUNMatrix matrix = nullptr;
+  SUNLinearSolver linear_solver = nullptr;
+  std::vector<int> directions;
+  long steps_before_reset = 0;
+  long failures_before_reset = 0;
+  std::string last_error;
+
+  static int Rhs(realtype t, N_Vector y, N_Vector ydot, void* user) {
+    auto* self = static_cast<Impl*>(user);
+    return self->system->Rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+  }
+  static int Guards(realtype t, N_Vector y, realtype* g, void* user) {
+    auto* self = static_cast<Impl*>(user);
+    self->system->Guards(t, N_VGetArrayPointer(y), g);
+    return 0;
+  }
+  static void ErrorHandler(int code, const char* module, const char* function, char* message,
+                           void* user) {
+    auto* self = static_cast<Impl*>(user);
+    if (code < 0) {
+      self->last_error = std::string(module) + "/" + function + ": " + message;
+    }
+  }
+  void Check(int flag, const char* what) const {
+    if (flag < 0) throw std::runtime_error(std::string("CVODES setup failed in ") + what);
+  }
+  long CurrentSteps() const {
+    long steps = 0;
+    CVodeGetNumSteps(memory, &steps);
+    return steps;
+  }
+  long CurrentFailures() const {
+    long err = 0, nonlinear = 0;
+    CVodeGetNumErrTestFails(memory, &err);
+    CVodeGetNumNonlinSolvConvFails(memory, &nonlinear);
+    return err + nonlinear;
+  }
+  ~Impl() {
+    if (memory) CVodeFree(&memory);
+    if (nonlinear_solver) SUNNonlinSolFree(nonlinear_solver);
+    if (linear_solver) SUNLinSolFree(linear_solver);
+    if (matrix) SUNMatDestroy(matrix);
+    if (dense) N_VDestroy(dense);
+    if (y) N_VDestroy(y);
+    if (context) SUNContext_Free(&context);
+  }
+};
+
+CvodesIntegrator::CvodesIntegrator(int n, int n_guards, OdeSystem& system,
+                                   const IntegratorOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& s = *impl_;
+  s.system = &system;
+  s.n = n;
+  s.n_guards = n_guards;
+  s.Check(SUNContext_Create(nullptr, &s.context), "SUNContext_Create");
+  s.y = N_VNew_Serial(n, s.context);
+  if (!s.y) throw std::runtime_error("CVODES setup failed in N_VNew_Serial");
+  N_VConst(0.0, s.y);
+  s.dense = N_VClone(s.y);
+  if (!s.dense) throw std::runtime_error("CVODES setup failed in N_VClone");
+  s.memory = CVodeCreate(options.method == OdeMethod::kAdams ? CV_ADAMS : CV_BDF, s.context);
+  if (!s.memory) throw std::runtime_error("CVODES setup failed in CVodeCreate");
+  s.Check(CVodeSetErrHandlerFn(s.memory, &Impl::ErrorHandler, &s), "CVodeSetErrHandlerFn");
+  s.Check(CVodeInit(s.memory, &Impl::Rhs, 0.0, s.y), "CVodeInit");
+  s.Check(CVodeSetUserData(s.memory, &s), "CVodeSetUserData");
+  s.Check(CVodeSStolerances(s.memory, options.rtol, options.atol), "CVodeSStolerances");
+  if (options.method == OdeMethod::kAdams) {
+    s.nonlinear_solver = SUNNonlinSol_FixedPoint(s.y, 0, s.context);
+    if (!s.nonlinear_solver) throw std::runtime_error("CVODES setup failed in SUNNonlinSol_FixedPoint");
+    s.Check(CVodeSetNonlinearSolver(s.memory, s.nonlinear_solver), "CVodeSetNonlinearSolver");
+  } else {
+    s.matrix = SUNDenseMatrix(n, n, s.context);
+    s.linear_solver = SUNLinSol_Dense(s.y, s.matrix, s.context);
+    if (!s.matrix || !s.linear_solver) throw std::runtime_error("CVODES setup failed in SUNLinSol_Dense");
+    s.Check(CVodeSetLinearSolver(s.memory, s.linear_solver, s.matrix), "CVodeSetLinearSolver");
+  }
+  // One CVode call is one step here; the cap guards against a stalled step-size sequence.
+  s.Check(CVodeSetMaxNumSteps(s.memory, 100000), "CVodeSetMaxNumSteps");
+  if (options.max_step > 0.0) s.Check(CVodeSetMaxStep(s.memory, options.max_step), "CVodeSetMaxStep");
+  if (n_guards > 0) {
+    s.Check(CVodeRootInit(s.memory, n_guards, &Impl::Guards), "CVodeRootInit");
+    s.directions.assign(static_cast<std::size_t>(n_guards), -1);  // positive → negative only
+    s.Check(CVodeSetRootDirection(s.memory, s.directions.data()), "CVodeSetRootDirection");
+    s.Check(CVodeSetNoInactiveRootWarn(s.memory), "CVodeSetNoInactiveRootWarn");
+  }
+}
+
+CvodesIntegrator::~CvodesIntegrator() = default;
+
+void CvodesIntegrator::Reset(double t, const double* y) {
+  Impl& s = *impl_;
+  s.steps_before_reset += s.CurrentSteps();
+  s.failures_before_reset += s.CurrentFailures();
+  double* data = N_VGetArrayPointer(s.y);
+  for (int i = 0; i < s.n; ++i) data[i] = y[i];
+  s.Check(CVodeReInit(s.memory, t, s.y), "CVodeReInit");
+  if (s.n_guards > 0) s.Check(CVodeSetRootDirection(s.memory, s.directions.data()), "CVodeSetRootDirection");
+}
+
+StepOutcome CvodesIntegrator::Step(double t_stop, double* t_out, double* y_out) {
+  Impl& s = *impl_;
+  CVodeSetStopTime(s.memory, t_stop);
+  realtype t_reached = 0.0;
+  const int flag = CVode(s.memory, t_stop, s.y, &t_reached, CV_ONE_STEP);
+  *t_out = t_reached;
+  const double* data = N_VGetArrayPointer(s.y);
+  for (int i = 0; i < s.n; ++i) y_out[i] = data[i];
+  switch (flag) {
+    case CV_SUCCESS: return StepOutcome::kStep;
+    case CV_ROOT_RETURN: return StepOutcome::kRoot;
+    case CV_TSTOP_RETURN: return StepOutcome::kStopTime;
+    default:
+      if (s.last_error.empty()) s.last_error = std::string("CVode returned ") + CVodeGetReturnFlagName(flag);
+      return StepOutcome::kFailure;
+  }
+}
+
+bool CvodesIntegrator::Interpolate(double t, double* y) const {
+  Impl& s = *impl_;
+  if (CVodeGetDky(s.memory, t, 0, s.dense) != CV_SUCCESS) return false;
+  const double* data = N_VGetArrayPointer(s.dense);
+  for (int i = 0; i < s.n; ++i) y[i] = data[i];
+  return true;
+}
+
+void CvodesIntegrator::RootsFound(int* flags) const { CVodeGetRootInfo(impl_->memory, flags); }
+
+long CvodesIntegrator::Steps() const { return impl_->steps_before_reset + impl_->CurrentSteps(); }
+
+long CvodesIntegrator::Failures() const {
+  return impl_->failures_before_reset + impl_->CurrentFailures();
+}
+
+const std::string& CvodesIntegrator::LastError() const noexcept { return impl_->last_error; }
+
+}  // namespace brachio::sim

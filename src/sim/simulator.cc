@@ -1,0 +1,387 @@
+#include "brachio/sim/simulator.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "brachio/common/error.h"
+#include "brachio/sim/friction.h"
+
+namespace brachio::sim {
+
+const char* EventKindName(EventKind kind) noexcept {
+  switch (kind) {
+    case EventKind::kCapture: return "capture";
+    case EventKind::kClosestApproach: return "closest_approach";
+    case EventKind::kStick: return "stick";
+    case EventKind::kSlip: return "slip";
+    case EventKind::kJointLimit: return "joint_limit";
+  }
+  return "unknown";
+}
+
+const char* SimulationStatusName(SimulationStatus status) noexcept {
+  switch (status) {
+    case SimulationStatus::kCompleted: return "completed";
+    case SimulationStatus::kCaptured: return "captured";
+    case SimulationStatus::kJointLimit: return "joint_limit";
+    case SimulationStatus::kIntegratorFailure: return "integrator_failure";
+    case SimulationStatus::kEventLimit: return "event_limit";
+  }
+  return "unknown";
+}
+
+const Event* SimulationResult::FirstCapture() const noexcept {
+  for (const Event& e : events) {
+    if (e.kind == EventKind::kCapture) return &e;
+  }
+  return nullptr;
+}
+
+State ApplyElbowImpulse(const model::Parameters& p, const State& x, double theta_dot) noexcept {
+  const model::Matrix2 n = model::InverseMassMatrix(p, x[1]);
+  const double gain = n(0, 1) + 0.5 * n(1, 1);  // θ̇ per unit elbow impulse, eq. (6)
+  const double impulse = (theta_dot - model::PolarRate(x)) / gain;
+  State out = x;
+  out[2] += impulse * n(0, 1);
+  out[3] += impulse * n(1, 1);
+  return out;
+}
+
+namespace {
+
+constexpr int kStateSize = 6;  // θ1, θ2, θ̇1, θ̇2, actuator work, friction loss
+constexpr int kJointGuards = 4;  // two per joint
+constexpr int kLimitGuards = 2;
+constexpr int kGuardsPerBar = 2;  // capture, closest approach
+
+// The smooth system of one hybrid mode. Allocation-free in Rhs and Guards.
+class HybridSystem final : public OdeSystem {
+ public:
+  HybridSystem(const model::Parameters& plant, const control::VoltageSource& source,
+               const SimulationOptions& options, std::array<bool, 2> relevant)
+      : plant_(plant), source_(source), options_(options), relevant_(relevant),
+        tolerance_squared_(options.capture_tolerance * options.capture_tolerance) {}
+
+  int Rhs(double t, const double* y, double* ydot) noexcept override {
+    ++rhs_evaluations;
+    const Eigen::Map<const State> x(y);
+    const double v = source_.Voltage(t, x, mode.sign);
+    const ModeDynamics d = ConstrainedDynamics(plant_, x, v, mode);
+    ydot[0] = y[2];
+    ydot[1] = y[3];
+    ydot[2] = d.qddot[0];
+    ydot[3] = d.qddot[1];
+    ydot[4] = plant_.K * v * y[3];
+    ydot[5] = plant_.d1 * y[2] * y[2] + plant_.d2 * y[3] * y[3] + d.coulomb[0] * y[2] +
+              d.coulomb[1] * y[3];
+    return std::isfinite(ydot[2]) && std::isfinite(ydot[3]) && std::isfinite(ydot[4]) ? 0 : 1;
+  }
+
+  void Guards(double t, const double* y, double* g) noexcept override {
+    ++guard_evaluations;
+    const Eigen::Map<const State> x(y);
+    const double cone[2] = {plant_.c1, plant_.c2};
+    bool any_stuck = mode.stuck[0] || mode.stuck[1];
+    ModeDynamics d;
+    if (any_stuck) d = ConstrainedDynamics(plant_, x, source_.Voltage(t, x, mode.sign), mode);
+    for (int i = 0; i < 2; ++i) {
+      double* slot = g + 2 * i;
+      if (!relevant_[i]) {
+        slot[0] = slot[1] = 1.0;
+      } else if (mode.stuck[i]) {
+        slot[0] = cone[i] - d.coulomb[i];  // reaction reaches +c_i: breaks away forward
+        slot[1] = cone[i] + d.coulomb[i];  // reaction reaches −c_i: breaks away backward
+      } else {
+        slot[0] = mode.sign[i] * y[2 + i];  // velocity reaches zero
+        slot[1] = 1.0;
+      }
+    }
+    double* limit = g + kJointGuards;
+    if (options_.theta2_limit > 0.0) {
+      limit[0] = options_.theta2_limit - y[1];
+      limit[1] = options_.theta2_limit + y[1];
+    } else {
+      limit[0] = limit[1] = 1.0;
+    }
+    if (options_.bars.empty()) return;
+    const Vector2 p = model::GripperPosition(plant_, x.head<2>());
+    const Vector2 pdot = model::GripperVelocity(plant_, x);
+    double* bars = g + kJointGuards + kLimitGuards;
+    for (std::size_t b = 0; b < options_.bars.size(); ++b) {
+      const Vector2 offset = p - options_.bars[b];
+      bars[kGuardsPerBar * b] = offset.squaredNorm() - tolerance_squared_;
+      bars[kGuardsPerBar * b + 1] = -offset.dot(pdot);
+    }
+  }
+
+  FrictionMode mode;
+  long rhs_evaluations = 0;
+  long guard_evaluations = 0;
+
+ private:
+  const model::Parameters& plant_;
+  const control::VoltageSource& source_;
+  const SimulationOptions& options_;
+  std::array<bool, 2> relevant_;
+  double tolerance_squared_;
+};
+
+void ValidateOptions(const SimulationOptions& o) {
+  if (!(o.t_final > 0.0) || !std::isfinite(o.t_final)) {
+    throw InputError("--duration", "", fmt::format("must be > 0 s, got {}", FormatNumber(o.t_final)));
+  }
+  if (!(o.integrator.rtol > 0.0) || !(o.integrator.atol > 0.0)) {
+    throw InputError("--rtol/--atol", "", "tolerances must be > 0");
+  }
+  if (!(o.output_rate >= 0.0) || !std::isfinite(o.output_rate)) {
+    throw InputError("--output-rate", "", fmt::format("must be >= 0 Hz, got {}", FormatNumber(o.output_rate)));
+  }
+  if (!(o.capture_tolerance > 0.0)) {
+    throw InputError("--tolerance", "",
+                     fmt::format("must be > 0 m, got {}", FormatNumber(o.capture_tolerance)));
+  }
+  if (!(o.theta2_limit >= 0.0)) throw InputError("theta2_limit", "", "must be >= 0 rad");
+}
+
+}  // namespace
+
+SimulationResult Simulate(const model::Parameters& plant, const control::VoltageSource& source,
+                          const State& x0, const SimulationOptions& options) {
+  ValidateOptions(options);
+  const auto wall_start = std::chrono::steady_clock::now();
+  SimulationResult result;
+  const std::array<bool, 2> relevant = FrictionRelevantJoints(plant, source);
+  HybridSystem system(plant, source, options, relevant);
+  const int n_bars = static_cast<int>(options.bars.size());
+  const int n_guards = kJointGuards + kLimitGuards + kGuardsPerBar * n_bars;
+
+  double y[kStateSize] = {x0[0], x0[1], x0[2], x0[3], 0.0, 0.0};
+  auto state_of = [](const double* v) { return State(v[0], v[1], v[2], v[3]); };
+
+  // Initial mode: joints at rest are undecided; the others slip with sgn q̇.
+  {
+    FrictionMode initial;
+    std::array<bool, 2> undecided{{false, false}};
+    for (int i = 0; i < 2; ++i) {
+      initial.sign[i] = relevant[i] ? (x0[2 + i] > 0.0 ? 1.0 : (x0[2 + i] < 0.0 ? -1.0 : 0.0)) : 0.0;
+      undecided[i] = relevant[i] && x0[2 + i] == 0.0;
+    }
+    const ModeResolution r = ResolveMode(plant, source, 0.0, x0, relevant, initial, undecided, {{false, false}});
+    system.mode = r.mode;
+    if (!r.consistent) ++result.stats.inconsistent_modes;
+  }
+
+  auto voltage_at = [&](double t, const double* v) {
+    return source.Voltage(t, state_of(v), system.mode.sign);
+  };
+  auto push_sample = [&](double t, const double* v) {
+    Sample s;
+    s.t = t;
+    s.x = state_of(v);
+    s.voltage = voltage_at(t, v);
+    result.trajectory.push_back(s);
+    result.peak_voltage = std::max(result.peak_voltage, std::abs(s.voltage));
+    result.peak_elbow_speed = std::max(result.peak_elbow_speed, std::abs(v[3]));
+  };
+  auto distance_to = [&](int b, const double* v) {
+    return (model::GripperPosition(plant, Vector2(v[0], v[1])) - options.bars[static_cast<std::size_t>(b)]).norm();
+  };
+
+  result.closest_approach.resize(static_cast<std::size_t>(n_bars));
+  result.closest_approach_time.assign(static_cast<std::size_t>(n_bars), 0.0);
+  for (int b = 0; b < n_bars; ++b) result.closest_approach[static_cast<std::size_t>(b)] = distance_to(b, y);
+
+  std::unique_ptr<CvodesIntegrator> integrator;
+  try {
+    integrator = std::make_unique<CvodesIntegrator>(kStateSize, n_guards, system, options.integrator);
+    integrator->Reset(0.0, y);
+  } catch (const std::runtime_error& e) {
+    result.status = SimulationStatus::kIntegratorFailure;
+    result.message = e.what();
+    return result;
+  }
+
+  const double sample_period = options.output_rate > 0.0 ? 1.0 / options.output_rate : 0.0;
+  long next_sample = 1;
+  push_sample(0.0, y);
+
+  double t = 0.0;
+  double last_reset_time = 0.0;
+  int resets_at_same_time = 0;
+  std::vector<int> flags(static_cast<std::size_t>(n_guards), 0);
+  double y_new[kStateSize];
+  double y_dense[kStateSize];
+  bool running = true;
+
+  while (running) {
+    const double t_stop = std::min(options.t_final, source.NextBreakpoint(t));
+    double t_new = t;
+    const StepOutcome outcome = integrator->Step(t_stop, &t_new, y_new);
+    if (outcome == StepOutcome::kFailure) {
+      result.status = SimulationStatus::kIntegratorFailure;
+      result.message = fmt::format("integrator failed at t = {} s: {}", t_new, integrator->LastError());
+      std::copy(y_new, y_new + kStateSize, y);
+      t = t_new;
+      break;
+    }
+    // Trajectory samples inside the step come from the dense output.
+    while (sample_period > 0.0) {
+      const double ts = static_cast<double>(next_sample) * sample_period;
+      if (ts >= options.t_final || ts > t_new) break;
+      if (ts == t_new) {
+        push_sample(ts, y_new);
+      } else if (integrator->Interpolate(ts, y_dense)) {
+        push_sample(ts, y_dense);
+      }
+      ++next_sample;
+    }
+    result.peak_voltage = std::max(result.peak_voltage, std::abs(voltage_at(t_new, y_new)));
+    result.peak_elbow_speed = std::max(result.peak_elbow_speed, std::abs(y_new[3]));
+    t = t_new;
+    std::copy(y_new, y_new + kStateSize, y);
+
+    bool reset = false;
+    std::array<bool, 2> undecided{{false, false}};
+    std::array<bool, 2> no_stick{{false, false}};
+    if (outcome == StepOutcome::kRoot) {
+      integrator->RootsFound(flags.data());
+      const State x = state_of(y);
+      const Vector2 p_dot = model::GripperVelocity(plant, x);
+      for (int i = 0; i < 2; ++i) {
+        if (!flags[2 * i] && !flags[2 * i + 1]) continue;
+        undecided[i] = true;
+        no_stick[i] = system.mode.stuck[i];  // a stuck joint fired: it left the cone
+        y[2 + i] = 0.0;                      // the velocity is zero at this event
+        reset = true;
+      }
+      for (int side = 0; side < 2; ++side) {
+        if (!flags[kJointGuards + side]) continue;
+        Event e;
+        e.kind = EventKind::kJointLimit;
+        e.t = t;
+        e.index = 1;
+        e.state = x;
+        e.direction = side == 0 ? 1.0 : -1.0;
+        e.gripper_velocity = p_dot;
+        result.events.push_back(e);
+        if (options.stop_at_joint_limit) {
+          result.status = SimulationStatus::kJointLimit;
+          result.message = fmt::format("theta2 reached its limit {} rad at t = {} s",
+                                       e.direction * options.theta2_limit, t);
+          running = false;
+        }
+      }
+      for (int b = 0; b < n_bars; ++b) {
+        const int base = kJointGuards + kLimitGuards + kGuardsPerBar * b;
+        const auto bi = static_cast<std::size_t>(b);
+        if (flags[base + 1]) {
+          Event e;
+          e.kind = EventKind::kClosestApproach;
+          e.t = t;
+          e.index = b;
+          e.distance = distance_to(b, y);
+          e.gripper_velocity = p_dot;
+          e.state = x;
+          result.events.push_back(e);
+          if (e.distance < result.closest_approach[bi]) {
+            result.closest_approach[bi] = e.distance;
+            result.closest_approach_time[bi] = t;
+          }
+        }
+        if (flags[base]) {
+          Event e;
+          e.kind = EventKind::kCapture;
+          e.t = t;
+          e.index = b;
+          e.distance = distance_to(b, y);
+          e.gripper_velocity = p_dot;
+          e.state = x;
+          result.events.push_back(e);
+          if (e.distance < result.closest_approach[bi]) {
+            result.closest_approach[bi] = e.distance;
+            result.closest_approach_time[bi] = t;
+          }
+          if (options.stop_at_capture && running) {
+            result.status = SimulationStatus::kCaptured;
+            result.message = fmt::format("captured bar {} at t = {} s", b, t);
+            running = false;
+          }
+        }
+      }
+    } else if (outcome == StepOutcome::kStopTime) {
+      if (t >= options.t_final) {
+        result.status = SimulationStatus::kCompleted;
+        running = false;
+      } else {
+        // A breakpoint of the voltage source: the input may jump, so restart the integrator
+        // and re-decide any stuck joint (its cone test depends on the voltage).
+        reset = true;
+        for (int i = 0; i < 2; ++i) undecided[i] = system.mode.stuck[i];
+      }
+    }
+
+    if (reset && running) {
+      const FrictionMode before = system.mode;
+      if (undecided[0] || undecided[1]) {
+        const ModeResolution r = ResolveMode(plant, source, t, state_of(y), relevant, before, undecided, no_stick);
+        if (!r.consistent) ++result.stats.inconsistent_modes;
+        system.mode = r.mode;
+        for (int i = 0; i < 2; ++i) {
+          if (system.mode.stuck[i]) y[2 + i] = 0.0;
+          if (system.mode.stuck[i] == before.stuck[i] && system.mode.sign[i] == before.sign[i]) continue;
+          Event e;
+          e.kind = system.mode.stuck[i] ? EventKind::kStick : EventKind::kSlip;
+          e.t = t;
+          e.index = i;
+          e.state = state_of(y);
+          e.direction = system.mode.sign[i];
+          e.gripper_velocity = model::GripperVelocity(plant, e.state);
+          result.events.push_back(e);
+        }
+      }
+      resets_at_same_time = (t - last_reset_time <= 1e-12 * std::max(1.0, t)) ? resets_at_same_time + 1 : 0;
+      last_reset_time = t;
+      if (resets_at_same_time > 50) {
+        result.status = SimulationStatus::kEventLimit;
+        result.message = fmt::format("friction modes chatter at t = {} s (over 50 mode changes at one instant)", t);
+        break;
+      }
+      integrator->Reset(t, y);
+      ++result.stats.resets;
+    }
+    if (static_cast<long>(result.events.size()) > options.max_events) {
+      result.status = SimulationStatus::kEventLimit;
+      result.message = fmt::format("more than {} events by t = {} s", options.max_events, t);
+      break;
+    }
+  }
+
+  if (result.trajectory.empty() || result.trajectory.back().t != t) push_sample(t, y);
+  result.t_end = t;
+  result.final_state = state_of(y);
+  result.actuator_work = y[4];
+  result.friction_loss = y[5];
+  for (int b = 0; b < n_bars; ++b) {
+    const auto bi = static_cast<std::size_t>(b);
+    const double d = distance_to(b, y);
+    if (d < result.closest_approach[bi]) {
+      result.closest_approach[bi] = d;
+      result.closest_approach_time[bi] = t;
+    }
+  }
+  result.stats.steps = integrator->Steps();
+  result.stats.failures = integrator->Failures();
+  result.stats.rhs_evaluations = system.rhs_evaluations;
+  result.stats.guard_evaluations = system.guard_evaluations;
+  result.stats.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  if (result.status == SimulationStatus::kCompleted) result.message = "reached the end time";
+  return result;
+}
+
+}  // namespace brachio::sim
