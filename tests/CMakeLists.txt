@@ -1,1 +1,23 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+# One executable per area; each links the library. Test data lives in tests/data.
+function(brachio_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE brachio::core GTest::gtest_main)
+  target_compile_options(${name} PRIVATE ${BRACHIO_WARNINGS})
+  target_compile_definitions(${name} PRIVATE
+    BRACHIO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    BRACHIO_CLI="$<TARGET_FILE:brachio>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+brachio_test(dynamics_test dynamics_test.cc)
+brachio_test(control_test control_test.cc)
+brachio_test(simulator_test simulator_test.cc)
+brachio_test(model_io_test model_io_test.cc)
+brachio_test(cli_test cli_test.cc)
+add_dependencies(cli_test brachio)
+
+# The malloc guard replaces the global allocator, so it gets a process of its own.
+brachio_test(no_allocation_test no_allocation_test.cc malloc_guard.cc)
