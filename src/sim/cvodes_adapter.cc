@@ -81,6 +81,9 @@ CvodesIntegrator::CvodesIntegrator(int n, int n_guards, OdeSystem& system,
   s.y = N_VNew_Serial(n, s.context);
   if (!s.y) throw std::runtime_error("CVODES setup failed in N_VNew_Serial");
   N_VConst(0.0, s.y);
+  // Fused vector operations let CVODES do its Nordsieck-array updates in one pass instead of
+  // O(q²) separate N_VLinearSum calls; on a 6-element state that overhead dominates a step.
+  s.Check(N_VEnableFusedOps_Serial(s.y, SUNTRUE), "N_VEnableFusedOps_Serial");
   s.dense = N_VClone(s.y);
   if (!s.dense) throw std::runtime_error("CVODES setup failed in N_VClone");
   s.memory = CVodeCreate(options.method == OdeMethod::kAdams ? CV_ADAMS : CV_BDF, s.context);
@@ -101,6 +104,7 @@ CvodesIntegrator::CvodesIntegrator(int n, int n_guards, OdeSystem& system,
   }
   // One CVode call is one step here; the cap guards against a stalled step-size sequence.
   s.Check(CVodeSetMaxNumSteps(s.memory, 100000), "CVodeSetMaxNumSteps");
+  if (options.max_order > 0) s.Check(CVodeSetMaxOrd(s.memory, options.max_order), "CVodeSetMaxOrd");
   if (options.max_step > 0.0) s.Check(CVodeSetMaxStep(s.memory, options.max_step), "CVodeSetMaxStep");
   if (n_guards > 0) {
     s.Check(CVodeRootInit(s.memory, n_guards, &Impl::Guards), "CVodeRootInit");

@@ -137,6 +137,7 @@ SimulationResult Simulate(const model::Parameters& plant, const control::Voltage
   }
 
   const double sample_period = options.output_rate > 0.0 ? 1.0 / options.output_rate : 0.0;
+  result.trajectory.reserve(static_cast<std::size_t>(options.t_final * options.output_rate) + 2);
   long next_sample = 1;
   push_sample(0.0, y);
 

@@ -20,6 +20,7 @@ struct IntegratorOptions {
   double atol = 1e-9;       ///< absolute tolerance (all components)
   OdeMethod method = OdeMethod::kAdams;
   double max_step = 0.0;    ///< largest step, s (0: no limit)
+  int max_order = 0;        ///< largest method order (0: CVODES default, 12 Adams / 5 BDF)
 };
 
 /// The equations and guards being integrated. Implementations must not throw or allocate.

@@ -1,0 +1,109 @@
+// Benchmarks of the simulation hot path: the right-hand side, the control law, and whole
+// closed-loop runs. Run: ./build/bench/brachio_bench (Release build). Report medians:
+//   ./build/bench/brachio_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include "brachio/control/target_dynamics.h"
+#include "brachio/control/voltage_source.h"
+#include "brachio/model/dynamics.h"
+#include "brachio/model/model_io.h"
+#include "brachio/sim/hybrid_system.h"
+#include "brachio/sim/simulator.h"
+
+namespace {
+
+using brachio::control::LawVoltage;
+using brachio::control::TargetDynamics;
+using brachio::control::TargetDynamicsLaw;
+using brachio::model::State;
+
+constexpr double kOmega = 3.36;  // the paper's ω for 0.6 m
+
+void BM_ForwardDynamics(benchmark::State& state) {
+  const auto p = brachio::model::LoadModel("table1").parameters;
+  State x(-0.6, -1.8, 0.7, 2.1);
+  const brachio::model::Vector2 s(1.0, 1.0);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(x);
+    benchmark::DoNotOptimize(brachio::model::ForwardDynamics(p, x, 1.3, s));
+  }
+}
+BENCHMARK(BM_ForwardDynamics);
+
+void BM_SwingUpLawVoltage(benchmark::State& state) {
+  const auto p = brachio::model::LoadModel("swingup-tuned").parameters;
+  const TargetDynamicsLaw law(p, TargetDynamics::SwingUp(kOmega, 0.47, 1.1));
+  State x(-0.6, -1.8, 0.7, 2.1);
+  const brachio::model::Vector2 s(1.0, 1.0);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(x);
+    benchmark::DoNotOptimize(law.Voltage(x, s));
+  }
+}
+BENCHMARK(BM_SwingUpLawVoltage);
+
+// The full right-hand side CVODES calls: law voltage + dynamics + energy accounts.
+void BM_RightHandSide(benchmark::State& state) {
+  const auto p = brachio::model::LoadModel("swingup-tuned").parameters;
+  const LawVoltage source(TargetDynamicsLaw(p, TargetDynamics::SwingUp(kOmega, 0.47, 1.1)));
+  brachio::sim::SimulationOptions options;
+  options.bars = {{0.6, 0.0}, {-0.6, 0.0}};
+  brachio::sim::internal::HybridSystem system(p, source, options, {{true, true}});
+  system.mode.sign = brachio::model::Vector2(1.0, 1.0);
+  double y[6] = {-0.6, -1.8, 0.7, 2.1, 0.0, 0.0};
+  double ydot[6];
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(y);
+    system.Rhs(0.1, y, ydot);
+    benchmark::DoNotOptimize(ydot);
+  }
+}
+BENCHMARK(BM_RightHandSide);
+
+// A 15 s closed-loop swing-up (swingup-tuned, K_e = 0.47, R = 1.1, kick θ̇ = 1 rad/s) with
+// both neighbouring bars watched for capture and closest approach, not stopping at capture,
+// so the whole 15 s is integrated. Reports simulated seconds per wall second.
+void BM_SwingUp15s(benchmark::State& state) {
+  const auto model = brachio::model::LoadModel("swingup-tuned");
+  const LawVoltage source(TargetDynamicsLaw(model.parameters, TargetDynamics::SwingUp(kOmega, 0.47, 1.1)));
+  brachio::sim::SimulationOptions options;
+  options.t_final = 15.0;
+  options.bars = {{0.6, 0.0}, {-0.6, 0.0}};
+  options.stop_at_capture = false;
+  options.stop_at_joint_limit = false;
+  options.output_rate = static_cast<double>(state.range(0));
+  options.integrator.max_order = static_cast<int>(state.range(1));
+  options.integrator.rtol = 1e-9;
+  options.integrator.atol = 1e-9;
+  const State x0 = brachio::sim::ApplyElbowImpulse(model.parameters, State::Zero(), 1.0);
+  long steps = 0;
+  for (auto _ : state) {
+    const auto result = brachio::sim::Simulate(model.parameters, source, x0, options);
+    steps = result.stats.steps;
+    benchmark::DoNotOptimize(result.final_state);
+  }
+  state.counters["sim_s_per_wall_s"] =
+      benchmark::Counter(15.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["steps"] = static_cast<double>(steps);
+}
+BENCHMARK(BM_SwingUp15s)->ArgsProduct({{0, 500}, {0, 4, 6, 8}})->ArgNames({"output_hz", "max_order"})->Unit(benchmark::kMillisecond);
+
+// The paper's ladder swing on table1 from the 0.6 m start until capture.
+void BM_LadderSwing(benchmark::State& state) {
+  const auto model = brachio::model::LoadModel("table1");
+  const LawVoltage source(TargetDynamicsLaw(model.parameters, TargetDynamics::Ladder(kOmega)));
+  brachio::sim::SimulationOptions options;
+  options.t_final = 1.5;
+  options.bars = {{0.6, 0.0}};
+  options.output_rate = 0.0;
+  const State x0 = brachio::model::LadderStartState(model.parameters, 0.6);
+  for (auto _ : state) {
+    const auto result = brachio::sim::Simulate(model.parameters, source, x0, options);
+    benchmark::DoNotOptimize(result.final_state);
+  }
+}
+BENCHMARK(BM_LadderSwing)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
