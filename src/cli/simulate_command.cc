@@ -38,6 +38,7 @@ struct SimulateOptions {
   std::vector<std::string> bars;
   double tolerance = 0.02;
   bool keep_going = false;
+  bool ignore_joint_limit = false;
   double output_rate = 1000.0;
   double rtol = 1e-9;
   double atol = 1e-9;
@@ -181,6 +182,7 @@ int Run(const SimulateOptions& o) {
   options.t_final = o.duration;
   options.capture_tolerance = o.tolerance;
   options.stop_at_capture = !o.keep_going;
+  options.stop_at_joint_limit = !o.ignore_joint_limit;
   options.output_rate = o.output_rate;
   options.theta2_limit = plant.limits.theta2;
   options.integrator.rtol = o.rtol;
@@ -277,6 +279,8 @@ Runner AddSimulateCommand(CLI::App& app) {
   cmd->add_option("--bar", o->bars, "target bar X,Y in m relative to the pivot (repeatable)");
   cmd->add_option("--tolerance", o->tolerance, "capture tolerance, m")->capture_default_str();
   cmd->add_flag("--no-stop-at-capture", o->keep_going, "keep simulating after a capture");
+  cmd->add_flag("--no-stop-at-joint-limit", o->ignore_joint_limit,
+                "record reaching the model's theta2 limit as an event but keep simulating");
   cmd->add_option("--output-rate", o->output_rate, "trajectory samples per second, Hz")->capture_default_str();
   cmd->add_option("--rtol", o->rtol, "CVODES relative tolerance")->capture_default_str();
   cmd->add_option("--atol", o->atol, "CVODES absolute tolerance")->capture_default_str();
