@@ -5,18 +5,64 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "brachio/common/error.h"
 #include "brachio/common/version.h"
 #include "commands.h"
 
+namespace {
+
+// CLI11's messages, in the project's `error: <flag>: <what>` form where they name a flag.
+std::string DescribeParseError(const CLI::ParseError& e) {
+  const int code = e.get_exit_code();
+  const std::string message = e.what();
+  if (code == static_cast<int>(CLI::ExitCodes::ExtrasError)) {
+    const auto colon = message.find(": ");
+    const std::string args = colon == std::string::npos ? message : message.substr(colon + 2);
+    return args + ": unknown option or argument (see --help)";
+  }
+  if (code == static_cast<int>(CLI::ExitCodes::ConversionError)) {
+    // "Could not convert: --omega = abc"
+    const auto colon = message.find(": ");
+    const auto equals = message.find(" = ");
+    if (colon != std::string::npos && equals != std::string::npos && equals > colon) {
+      const std::string flag = message.substr(colon + 2, equals - colon - 2);
+      return flag + ": '" + message.substr(equals + 3) + "' is not a valid value (expected a number)";
+    }
+  }
+  if (code == static_cast<int>(CLI::ExitCodes::ArgumentMismatch)) {
+    const auto colon = message.find(": ");
+    if (colon != std::string::npos) return message.substr(0, colon) + ": given more than once or with the wrong number of values";
+  }
+  return message;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{"brachio: target-dynamics gait design for two-link brachiating robots", "brachio"};
   app.set_version_flag("--version", fmt::format("brachio {} ({})", brachio::Version(), brachio::GitRevision()));
   app.require_subcommand(1);
-  brachio::cli::Runner runner;
-  const brachio::cli::Runner model = brachio::cli::AddModelCommand(app);
-  const brachio::cli::Runner simulate = brachio::cli::AddSimulateCommand(app);
+  // Every subcommand, in the order --help lists them.
+  const std::vector<std::pair<std::string, brachio::cli::Runner>> commands = {
+      {"model", brachio::cli::AddModelCommand(app)},
+      {"simulate", brachio::cli::AddSimulateCommand(app)},
+  };
+  const auto known = [&](const std::string& name) {
+    for (const auto& c : commands) {
+      if (c.first == name) return true;
+    }
+    return false;
+  };
+  if (argc > 1 && argv[1][0] != '-' && !known(argv[1])) {
+    std::string names;
+    for (const auto& c : commands) names += (names.empty() ? "" : ", ") + c.first;
+    std::fprintf(stderr, "error: %s: unknown command (expected one of %s; see --help)\n", argv[1], names.c_str());
+    return 2;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {
@@ -38,13 +84,14 @@ int main(int argc, char** argv) {
       std::cout << app.help();
       return 0;
     }
-    std::fprintf(stderr, "error: %s\n", e.what());
+    std::fprintf(stderr, "error: %s\n", DescribeParseError(e).c_str());
     return 2;
   }
   try {
     for (const CLI::App* sub : app.get_subcommands()) {
-      if (sub->get_name() == "model") return model();
-      if (sub->get_name() == "simulate") return simulate();
+      for (const auto& c : commands) {
+        if (c.first == sub->get_name()) return c.second();
+      }
     }
   } catch (const brachio::InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

@@ -7,6 +7,7 @@
 
 #include "brachio/model/dynamics.h"
 #include "brachio/model/model_io.h"
+#include "cli_util.h"
 #include "commands.h"
 
 namespace brachio::cli {
@@ -43,7 +44,7 @@ nlohmann::json Derived(const model::RobotModel& m) {
 }
 
 int Show(const ModelShowOptions& o) {
-  const model::RobotModel m = model::LoadModel(o.model);
+  const model::RobotModel m = LoadModelFor("MODEL", o.model);
   const nlohmann::json derived = Derived(m);
   if (o.json) {
     nlohmann::json params = nlohmann::json::object();

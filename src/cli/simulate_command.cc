@@ -15,6 +15,7 @@
 #include "brachio/model/model_io.h"
 #include "brachio/sim/report.h"
 #include "brachio/sim/simulator.h"
+#include "cli_util.h"
 #include "commands.h"
 
 namespace brachio::cli {
@@ -96,7 +97,7 @@ std::shared_ptr<const control::VoltageSource> MakeSource(const SimulateOptions& 
     control::TargetDynamics target = control::TargetDynamics::Ladder(*o.omega);
     if (o.controller == "swingup") {
       RequirePositive(o.ke, "--ke", "the energy-pumping gain K_e > 0");
-      if (!(o.energy_ratio > 0.0)) {
+      if (!(o.energy_ratio > 0.0) || !std::isfinite(o.energy_ratio)) {
         throw InputError("--energy-ratio", "", fmt::format("must be > 0 (E* = R * E*_nom), got {}", FormatNumber(o.energy_ratio)));
       }
       control::EnergyPumping pumping = control::EnergyPumping::kVelocity;
@@ -160,9 +161,9 @@ model::State MakeStart(const SimulateOptions& o, const model::Parameters& plant,
 
 int Run(const SimulateOptions& o) {
   // Everything is read and checked before the run; outputs are written only after it.
-  const model::RobotModel plant = model::LoadModel(o.model);
+  const model::RobotModel plant = LoadModelFor("--model", o.model);
   const model::RobotModel controller_model =
-      o.controller_model.empty() ? plant : model::LoadModel(o.controller_model);
+      o.controller_model.empty() ? plant : LoadModelFor("--controller-model", o.controller_model);
   const auto source = MakeSource(o, controller_model);
 
   sim::SimulationOptions options;
@@ -175,10 +176,18 @@ int Run(const SimulateOptions& o) {
   if (!(o.duration > 0.0) || !std::isfinite(o.duration)) {
     throw InputError("--duration", "", fmt::format("must be > 0 s, got {}", FormatNumber(o.duration)));
   }
-  if (!(o.tolerance > 0.0)) throw InputError("--tolerance", "", fmt::format("must be > 0 m, got {}", FormatNumber(o.tolerance)));
-  if (!(o.output_rate >= 0.0)) throw InputError("--output-rate", "", "must be >= 0 Hz");
-  if (!(o.rtol > 0.0 && o.rtol < 1.0)) throw InputError("--rtol", "", "must be in (0, 1)");
-  if (!(o.atol > 0.0)) throw InputError("--atol", "", "must be > 0");
+  if (!(o.tolerance > 0.0) || !std::isfinite(o.tolerance)) {
+    throw InputError("--tolerance", "", fmt::format("must be a finite number > 0 m, got {}", FormatNumber(o.tolerance)));
+  }
+  if (!(o.output_rate >= 0.0) || !std::isfinite(o.output_rate)) {
+    throw InputError("--output-rate", "", fmt::format("must be a finite number >= 0 Hz, got {}", FormatNumber(o.output_rate)));
+  }
+  if (!(o.rtol > 0.0 && o.rtol < 1.0)) throw InputError("--rtol", "", fmt::format("must be in (0, 1), got {}", FormatNumber(o.rtol)));
+  if (!(o.atol > 0.0) || !std::isfinite(o.atol)) {
+    throw InputError("--atol", "", fmt::format("must be a finite number > 0, got {}", FormatNumber(o.atol)));
+  }
+  RequireOutputDirectory(o.output, "--output");
+  RequireOutputDirectory(o.plot, "--plot");
   options.t_final = o.duration;
   options.capture_tolerance = o.tolerance;
   options.stop_at_capture = !o.keep_going;

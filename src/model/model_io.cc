@@ -50,11 +50,17 @@ namespace {
 
 std::string Field(const std::string& where, const std::string& name) { return where + name; }
 
-// Rejects keys of `node` not in `allowed`.
+// Rejects keys of `node` not in `allowed`, and keys given twice (YAML requires unique keys;
+// yaml-cpp would silently keep the first).
 void RejectUnknownKeys(const YAML::Node& node, const std::set<std::string>& allowed,
                        const std::string& source, const std::string& where) {
+  std::set<std::string> seen;
   for (const auto& kv : node) {
     const std::string key = kv.first.as<std::string>();
+    if (!seen.insert(key).second) {
+      throw InputError(source, Field(where, key),
+                       fmt::format("given twice (line {}); each key may appear once", kv.first.Mark().line + 1));
+    }
     if (allowed.count(key) == 0) {
       std::string list;
       for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
@@ -178,12 +184,13 @@ RobotModel LoadModel(const std::string& name_or_path) {
 }
 
 std::string ModelToYaml(const RobotModel& model) {
-  std::string out = fmt::format("model: {}\n", model.name);
-  if (!model.description.empty()) {
+  const auto scalar = [](const std::string& text) {
     YAML::Emitter e;
-    e << model.description;
-    out += fmt::format("description: {}\n", e.c_str());
-  }
+    e << YAML::DoubleQuoted << text;
+    return std::string(e.c_str());
+  };
+  std::string out = fmt::format("model: {}\n", scalar(model.name));
+  if (!model.description.empty()) out += fmt::format("description: {}\n", scalar(model.description));
   out += "parameters:\n";
   for (const auto& f : ParameterFields()) {
     out += fmt::format("  {}: {}  # {}\n", f.name, FormatQuantity(model.parameters.*f.member, f.unit), f.meaning);
