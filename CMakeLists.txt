@@ -64,6 +64,7 @@ add_library(brachio_core
   src/sim/cvodes_adapter.cc
   src/sim/simulator.cc
   src/sim/report.cc
+  src/design/ladder.cc
   src/io/csv.cc
   src/io/atomic_file.cc
   src/io/plot.cc
@@ -85,7 +86,7 @@ target_compile_options(brachio_core PRIVATE ${BRACHIO_WARNINGS})
 target_compile_definitions(brachio_core PUBLIC EIGEN_MPL2_ONLY)
 
 # --- The command ------------------------------------------------------------------------------
-add_executable(brachio src/cli/main.cc src/cli/simulate_command.cc src/cli/model_command.cc)
+add_executable(brachio src/cli/main.cc src/cli/cli_util.cc src/cli/simulate_command.cc src/cli/model_command.cc)
 target_link_libraries(brachio PRIVATE brachio::core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_options(brachio PRIVATE ${BRACHIO_WARNINGS})
 

@@ -7,6 +7,7 @@
 #include <sunmatrix/sunmatrix_dense.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -22,6 +23,9 @@ struct CvodesIntegrator::Impl {
   N_Vector y = nullptr;
   N_Vector dense = nullptr;  // dense-output buffer, created once
   SUNNonlinearSolver nonlinear_solver = nullptr;
+  SUNNonlinearSolver sensitivity_solver = nullptr;
+  N_Vector* sensitivity = nullptr;  // one vector: dy/dp
+  bool adams = true;
   SUNMatrix matrix = nullptr;
   SUNLinearSolver linear_solver = nullptr;
   std::vector<int> directions;
@@ -62,6 +66,8 @@ struct CvodesIntegrator::Impl {
   ~Impl() {
     if (memory) CVodeFree(&memory);
     if (nonlinear_solver) SUNNonlinSolFree(nonlinear_solver);
+    if (sensitivity_solver) SUNNonlinSolFree(sensitivity_solver);
+    if (sensitivity) N_VDestroyVectorArray(sensitivity, 1);
     if (linear_solver) SUNLinSolFree(linear_solver);
     if (matrix) SUNMatDestroy(matrix);
     if (dense) N_VDestroy(dense);
@@ -86,7 +92,8 @@ CvodesIntegrator::CvodesIntegrator(int n, int n_guards, OdeSystem& system,
   s.Check(N_VEnableFusedOps_Serial(s.y, SUNTRUE), "N_VEnableFusedOps_Serial");
   s.dense = N_VClone(s.y);
   if (!s.dense) throw std::runtime_error("CVODES setup failed in N_VClone");
-  s.memory = CVodeCreate(options.method == OdeMethod::kAdams ? CV_ADAMS : CV_BDF, s.context);
+  s.adams = options.method == OdeMethod::kAdams;
+  s.memory = CVodeCreate(s.adams ? CV_ADAMS : CV_BDF, s.context);
   if (!s.memory) throw std::runtime_error("CVODES setup failed in CVodeCreate");
   s.Check(CVodeSetErrHandlerFn(s.memory, &Impl::ErrorHandler, &s), "CVodeSetErrHandlerFn");
   s.Check(CVodeInit(s.memory, &Impl::Rhs, 0.0, s.y), "CVodeInit");
@@ -149,6 +156,53 @@ bool CvodesIntegrator::Interpolate(double t, double* y) const {
   if (CVodeGetDky(s.memory, t, 0, s.dense) != CV_SUCCESS) return false;
   const double* data = N_VGetArrayPointer(s.dense);
   for (int i = 0; i < s.n; ++i) y[i] = data[i];
+  return true;
+}
+
+void CvodesIntegrator::EnableSensitivity(double* parameter, double scale, const double* s0) {
+  Impl& s = *impl_;
+  if (s.sensitivity) throw std::logic_error("CvodesIntegrator::EnableSensitivity called twice");
+  s.sensitivity = N_VCloneVectorArray(1, s.y);
+  if (!s.sensitivity) throw std::runtime_error("CVODES setup failed in N_VCloneVectorArray");
+  double* data = N_VGetArrayPointer(s.sensitivity[0]);
+  for (int i = 0; i < s.n; ++i) data[i] = s0[i];
+  s.Check(CVodeSensInit1(s.memory, 1, CV_STAGGERED, nullptr, s.sensitivity), "CVodeSensInit1");
+  double pbar[1] = {scale != 0.0 ? std::abs(scale) : 1.0};
+  s.Check(CVodeSetSensParams(s.memory, parameter, pbar, nullptr), "CVodeSetSensParams");
+  s.Check(CVodeSensEEtolerances(s.memory), "CVodeSensEEtolerances");
+  s.Check(CVodeSetSensErrCon(s.memory, SUNTRUE), "CVodeSetSensErrCon");
+  if (s.adams) {
+    // Without this CVODES would attach a Newton solver, which needs a linear solver.
+    s.sensitivity_solver = SUNNonlinSol_FixedPointSens(1, s.y, 0, s.context);
+    if (!s.sensitivity_solver) throw std::runtime_error("CVODES setup failed in SUNNonlinSol_FixedPointSens");
+    s.Check(CVodeSetNonlinearSolverSensStg(s.memory, s.sensitivity_solver), "CVodeSetNonlinearSolverSensStg");
+  }
+}
+
+void CvodesIntegrator::ResetSensitivity(const double* values) {
+  Impl& s = *impl_;
+  if (!s.sensitivity) throw std::logic_error("CvodesIntegrator::ResetSensitivity without EnableSensitivity");
+  double* data = N_VGetArrayPointer(s.sensitivity[0]);
+  for (int i = 0; i < s.n; ++i) data[i] = values[i];
+  s.Check(CVodeSensReInit(s.memory, CV_STAGGERED, s.sensitivity), "CVodeSensReInit");
+}
+
+bool CvodesIntegrator::Sensitivity(double* values) const {
+  Impl& s = *impl_;
+  if (!s.sensitivity) return false;
+  realtype t = 0.0;
+  if (CVodeGetSens(s.memory, &t, s.sensitivity) != CV_SUCCESS) return false;
+  const double* data = N_VGetArrayPointer(s.sensitivity[0]);
+  for (int i = 0; i < s.n; ++i) values[i] = data[i];
+  return true;
+}
+
+bool CvodesIntegrator::InterpolateSensitivity(double t, double* values) const {
+  Impl& s = *impl_;
+  if (!s.sensitivity) return false;
+  if (CVodeGetSensDky(s.memory, t, 0, s.sensitivity) != CV_SUCCESS) return false;
+  const double* data = N_VGetArrayPointer(s.sensitivity[0]);
+  for (int i = 0; i < s.n; ++i) values[i] = data[i];
   return true;
 }
 

@@ -130,6 +130,11 @@ SimulationResult Simulate(const model::Parameters& plant, const control::Voltage
   try {
     integrator = std::make_unique<CvodesIntegrator>(kStateSize, n_guards, system, options.integrator);
     integrator->Reset(0.0, y);
+    if (options.sensitivity_parameter) {
+      const double s0[kStateSize] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};  // x0 does not depend on p
+      integrator->EnableSensitivity(options.sensitivity_parameter, options.sensitivity_scale, s0);
+      result.sensitivity_valid = true;
+    }
   } catch (const std::runtime_error& e) {
     result.status = SimulationStatus::kIntegratorFailure;
     result.message = e.what();
@@ -258,6 +263,11 @@ SimulationResult Simulate(const model::Parameters& plant, const control::Voltage
 
     if (reset && running) {
       const FrictionMode before = system.mode;
+      double s_before[kStateSize] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+      double f_before[kStateSize] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+      const bool track = result.sensitivity_valid && integrator->Sensitivity(s_before);
+      if (options.sensitivity_parameter && !track) result.sensitivity_valid = false;
+      if (track) system.Rhs(t, y, f_before);
       if (undecided[0] || undecided[1]) {
         const ModeResolution r = ResolveMode(plant, source, t, state_of(y), relevant, before, undecided, no_stick);
         if (!r.consistent) ++result.stats.inconsistent_modes;
@@ -284,6 +294,31 @@ SimulationResult Simulate(const model::Parameters& plant, const control::Voltage
       }
       integrator->Reset(t, y);
       ++result.stats.resets;
+      if (track) {
+        // Saltation across the mode change: state continuous, right-hand side jumps.
+        double f_after[kStateSize];
+        system.Rhs(t, y, f_after);
+        double s_after[kStateSize];
+        std::copy(s_before, s_before + kStateSize, s_after);
+        for (int i = 0; i < 2; ++i) {
+          if (!undecided[i]) continue;
+          if (before.stuck[i] || system.mode.stuck[i]) {
+            result.sensitivity_valid = false;  // constrained motion: not handled
+            continue;
+          }
+          const double rate = f_before[2 + i];
+          if (rate == 0.0) {
+            result.sensitivity_valid = false;
+            continue;
+          }
+          const double event_time_sensitivity = -s_before[2 + i] / rate;
+          for (int k = 0; k < kStateSize; ++k) s_after[k] += (f_before[k] - f_after[k]) * event_time_sensitivity;
+        }
+        integrator->ResetSensitivity(s_after);
+      } else if (options.sensitivity_parameter) {
+        const double zero[kStateSize] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+        integrator->ResetSensitivity(zero);
+      }
     }
     if (static_cast<long>(result.events.size()) > options.max_events) {
       result.status = SimulationStatus::kEventLimit;
@@ -303,6 +338,14 @@ SimulationResult Simulate(const model::Parameters& plant, const control::Voltage
     if (d < result.closest_approach[bi]) {
       result.closest_approach[bi] = d;
       result.closest_approach_time[bi] = t;
+    }
+  }
+  if (result.sensitivity_valid) {
+    double s_end[kStateSize];
+    if (integrator->Sensitivity(s_end)) {
+      result.final_sensitivity = state_of(s_end);
+    } else {
+      result.sensitivity_valid = false;
     }
   }
   result.stats.steps = integrator->Steps();

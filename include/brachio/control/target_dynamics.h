@@ -88,6 +88,9 @@ class TargetDynamicsLaw {
 
   const model::Parameters& controller_model() const noexcept { return model_; }
   const TargetDynamics& target() const noexcept { return target_; }
+  /// Mutable access to the target, for shooting: forward sensitivities with respect to ω are
+  /// taken by perturbing target().omega in place (sim::SimulationOptions::sensitivity_parameter).
+  TargetDynamics& mutable_target() noexcept { return target_; }
 
  private:
   model::Parameters model_;

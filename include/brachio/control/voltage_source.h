@@ -93,6 +93,7 @@ class LawVoltage final : public VoltageSource {
     return (joint == 0 ? law_.controller_model().c1 : law_.controller_model().c2) > 0.0;
   }
   const TargetDynamicsLaw& law() const noexcept { return law_; }
+  TargetDynamicsLaw& mutable_law() noexcept { return law_; }
 
  private:
   TargetDynamicsLaw law_;

@@ -59,6 +59,19 @@ class CvodesIntegrator {
   /// Dense output at t within the last step. Returns false if t is outside it.
   bool Interpolate(double t, double* y) const;
 
+  /// Enables forward sensitivities dy/dp with respect to one scalar parameter `*parameter`
+  /// that OdeSystem::Rhs reads on every call. CVODES forms the sensitivity right-hand side by
+  /// centred difference quotients, perturbing `*parameter` in place (by about
+  /// sqrt(rtol)·|scale|) and restoring it. Call once, after construction; `s0` is dy/dp at the
+  /// start. Sensitivities are error-controlled with the state's tolerances.
+  void EnableSensitivity(double* parameter, double scale, const double* s0);
+  /// Restarts the sensitivity at the time of the last Reset() with dy/dp = s.
+  void ResetSensitivity(const double* s);
+  /// dy/dp at the time the last Step() returned. False if sensitivities are off or failed.
+  bool Sensitivity(double* s) const;
+  /// dy/dp interpolated at t within the last step.
+  bool InterpolateSensitivity(double t, double* s) const;
+
   /// After kRoot: flags[i] != 0 for each guard that crossed.
   void RootsFound(int* flags) const;
 

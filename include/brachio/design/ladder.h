@@ -1,0 +1,103 @@
+#pragma once
+/// @file Shooting for the ladder frequency ω (sec. 4.1.1 of the paper, NOTES.md).
+///
+/// The robot starts at rest with both hands on bars a distance d apart (model::
+/// LadderStartState), the rear gripper opens and the ladder law drives θ = θ1 + θ2/2 along
+/// θ(t) = −(π/2) cos ωt. The elbow's other degree of freedom, r, is not controlled: ω must be
+/// chosen so that the free gripper arrives at the front bar. Conditions:
+///
+///  - symmetric: θ2(π/(2ω); ω) = 0. The arm passes straight at the midpoint; for a model whose
+///    closed loop is time-reversible (no uncancelled joint-1 friction) the orbit is then the
+///    "neutral orbit" of [8] and ends at rest at the mirror pose.
+///  - reach:     r(π/ω; ω) = d. The gripper is at the bar's distance when θ reaches π/2.
+///  - capture:   p(t_c; ω) = bar for unknowns (ω, t_c): the gripper position meets the bar
+///    exactly, for models where joint-1 friction breaks the symmetry (sec. 3.2.3).
+///
+/// Each is solved by bracketing (a scan in ω at loose tolerance), then Newton's method on the
+/// forward sensitivity dx/dω from CVODES, safeguarded to stay in the bracket, with Brent's
+/// method as the fallback. Residuals at a time that depends on ω carry the event-time term:
+/// d/dω x(T(ω); ω) = S(T) + ẋ(T) dT/dω. Every converged root is checked for being physical: the
+/// elbow passes straight exactly once over the swing, θ2 never wraps (|θ2| < π), and the swing
+/// ends with the elbow mirrored (θ2 > 0). Of the physical roots the one with the smallest
+/// arrival miss is returned; the others are reported.
+
+#include <string>
+#include <vector>
+
+#include "brachio/design/solver_result.h"
+#include "brachio/model/dynamics.h"
+#include "brachio/model/parameters.h"
+
+namespace brachio::design {
+
+enum class LadderCondition { kSymmetric, kReach, kCapture };
+const char* LadderConditionName(LadderCondition condition) noexcept;
+/// Parses "symmetric", "reach" or "capture"; throws InputError naming `flag` otherwise.
+LadderCondition ParseLadderCondition(const std::string& text, const std::string& flag);
+
+struct LadderProblem {
+  model::Parameters plant;       ///< the robot simulated
+  model::Parameters controller;  ///< the model the ladder law cancels (usually the plant's)
+  model::Limits limits;          ///< drive limits the design is checked against
+  double spacing = 0.6;          ///< bar spacing d, m (bars at the pivot's height)
+  LadderCondition condition = LadderCondition::kSymmetric;
+};
+
+struct LadderOptions {
+  double rtol = 1e-10;           ///< CVODES tolerances of the refinement and the checks
+  double atol = 1e-10;
+  double scan_rtol = 1e-6;       ///< tolerances of the bracketing scan
+  double omega_min = 0.0;        ///< scan range, rad/s (0: 0.4 × the straight-arm pendulum frequency)
+  double omega_max = 0.0;        ///< (0: 2.5 × the straight-arm pendulum frequency)
+  int scan_points = 24;          ///< scan samples, geometrically spaced
+  double omega_tolerance = 1e-10;  ///< Newton/Brent step tolerance on ω, rad/s
+  double residual_tolerance = 1e-10;  ///< |residual| tolerance (rad, m)
+  int max_iterations = 30;
+  /// Warm start (continuation): refine from this ω without a scan when > 0; the scan runs only
+  /// if the refinement fails or the root is not physical.
+  double omega_guess = 0.0;
+};
+
+/// One root of the shooting condition and how it fares.
+struct LadderRoot {
+  double omega = 0.0;           ///< rad/s
+  bool converged = false;
+  bool physical = false;
+  std::string rejection;        ///< why it is not physical (empty when physical)
+  double capture_error = 0.0;   ///< |gripper − bar| at the arrival time, m
+  double arrival_speed = 0.0;   ///< |gripper velocity| at the arrival time, m/s
+};
+
+struct LadderDesign {
+  SolverReport report;
+  double omega = 0.0;            ///< rad/s
+  double locomotion_time = 0.0;  ///< π/ω, s
+  double arrival_time = 0.0;     ///< t_c for the capture condition, π/ω otherwise, s
+  double capture_error = 0.0;    ///< |gripper − bar| at the arrival time, m
+  double arrival_speed = 0.0;    ///< |gripper velocity| at the arrival time, m/s
+  model::State arrival_state = model::State::Zero();
+  double peak_voltage = 0.0;     ///< max |v_r| over the swing, V
+  double peak_elbow_speed = 0.0; ///< max |θ̇2| over the swing, rad/s
+  bool within_limits = false;    ///< peaks within the model's voltage and elbow-speed limits
+  std::vector<LadderRoot> roots; ///< every root found (the chosen one included)
+  /// For no-solution results: the scan sample with the smallest |residual| and its value.
+  double closest_omega = 0.0;
+  double closest_residual = 0.0;
+};
+
+/// Solves the ladder problem. Throws InputError for an unreachable spacing (d ≤ 0 or
+/// d ≥ l1 + l2) or invalid options; everything numerical is a status in the report.
+LadderDesign DesignLadder(const LadderProblem& problem, const LadderOptions& options);
+
+/// The shooting residual and its derivative dF/dω at ω (sensitivities from CVODES), for tests
+/// and diagnostics. For kCapture the residual is the gripper's distance to the bar at π/ω.
+struct ShootingEvaluation {
+  bool ok = false;
+  double residual = 0.0;
+  double derivative = 0.0;  ///< dF/dω (NaN when unavailable)
+  model::State state = model::State::Zero();  ///< state at the condition's time
+};
+ShootingEvaluation EvaluateLadderResidual(const LadderProblem& problem, double omega, double rtol,
+                                          double atol, bool with_derivative);
+
+}  // namespace brachio::design

@@ -1,0 +1,519 @@
+#include "brachio/design/ladder.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "brachio/common/error.h"
+#include "brachio/control/voltage_source.h"
+#include "brachio/sim/simulator.h"
+
+namespace brachio::design {
+
+const char* SolverStatusName(SolverStatus status) noexcept {
+  switch (status) {
+    case SolverStatus::kConverged: return "converged";
+    case SolverStatus::kNoSolution: return "no_solution";
+    case SolverStatus::kMaxIterations: return "max_iterations";
+    case SolverStatus::kNumericalFailure: return "numerical_failure";
+  }
+  return "unknown";
+}
+
+const char* LadderConditionName(LadderCondition condition) noexcept {
+  switch (condition) {
+    case LadderCondition::kSymmetric: return "symmetric";
+    case LadderCondition::kReach: return "reach";
+    case LadderCondition::kCapture: return "capture";
+  }
+  return "unknown";
+}
+
+LadderCondition ParseLadderCondition(const std::string& text, const std::string& flag) {
+  if (text == "symmetric") return LadderCondition::kSymmetric;
+  if (text == "reach") return LadderCondition::kReach;
+  if (text == "capture") return LadderCondition::kCapture;
+  throw InputError(flag, "", fmt::format("'{}': expected symmetric, reach or capture", text));
+}
+
+namespace {
+
+using model::State;
+using model::Vector2;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// One simulation of the ladder swing from the ladder start under the ladder law with ω.
+struct Shot {
+  sim::SimulationResult result;
+  State x = State::Zero();     // state at t_end
+  State xdot = State::Zero();  // its time derivative
+  bool ok = false;
+};
+
+class Shooter {
+ public:
+  Shooter(const LadderProblem& problem, SolverReport& report)
+      : problem_(problem), report_(report), x0_(model::LadderStartState(problem.plant, problem.spacing)) {}
+
+  Shot Run(double omega, double t_end, double rtol, double atol, bool sensitivity, double output_rate) {
+    control::LawVoltage source(
+        control::TargetDynamicsLaw(problem_.controller, control::TargetDynamics::Ladder(omega)));
+    sim::SimulationOptions o;
+    o.t_final = t_end;
+    o.output_rate = output_rate;
+    o.integrator.rtol = rtol;
+    o.integrator.atol = atol;
+    o.stop_at_capture = false;
+    o.stop_at_joint_limit = false;
+    if (sensitivity) {
+      o.sensitivity_parameter = &source.mutable_law().mutable_target().omega;
+      o.sensitivity_scale = omega;
+    }
+    Shot shot;
+    shot.result = sim::Simulate(problem_.plant, source, x0_, o);
+    ++report_.simulations;
+    report_.rhs_evaluations += shot.result.stats.rhs_evaluations;
+    shot.ok = shot.result.ok() && std::abs(shot.result.t_end - t_end) <= 1e-12 * t_end;
+    shot.x = shot.result.final_state;
+    const double v = source.Voltage(t_end, shot.x, model::VelocitySign(shot.x));
+    shot.xdot << shot.x[2], shot.x[3],
+        model::ForwardDynamics(problem_.plant, shot.x, v, model::VelocitySign(shot.x));
+    return shot;
+  }
+
+  Vector2 Bar() const { return Vector2(problem_.spacing, 0.0); }
+
+ private:
+  const LadderProblem& problem_;
+  SolverReport& report_;
+  State x0_;
+};
+
+// Time of the scalar conditions and the residual with its ω-derivative.
+double ConditionTime(LadderCondition c, double omega) {
+  return c == LadderCondition::kSymmetric ? 0.5 * M_PI / omega : M_PI / omega;
+}
+
+struct Residual {
+  bool ok = false;
+  double value = kNaN;
+  double derivative = kNaN;
+  State x = State::Zero();
+};
+
+Residual EvaluateResidual(Shooter& shooter, const LadderProblem& p, double omega, double rtol, double atol,
+                          bool with_derivative) {
+  const double t = ConditionTime(p.condition, omega);
+  const Shot shot = shooter.Run(omega, t, rtol, atol, with_derivative, 0.0);
+  Residual r;
+  r.x = shot.x;
+  if (!shot.ok) return r;
+  r.ok = true;
+  const double dt_domega = -t / omega;  // T = c/ω
+  const double dtheta2 = shot.result.final_sensitivity[1] + shot.xdot[1] * dt_domega;
+  const bool derivative_ok = with_derivative && shot.result.sensitivity_valid;
+  switch (p.condition) {
+    case LadderCondition::kSymmetric:
+      r.value = shot.x[1];
+      r.derivative = derivative_ok ? dtheta2 : kNaN;
+      break;
+    case LadderCondition::kReach: {
+      const double l = p.plant.l1;
+      const double half = 0.5 * shot.x[1];
+      const double c = std::cos(half);
+      r.value = 2.0 * l * std::abs(c) - p.spacing;
+      r.derivative = derivative_ok ? -l * (c >= 0.0 ? 1.0 : -1.0) * std::sin(half) * dtheta2 : kNaN;
+      break;
+    }
+    case LadderCondition::kCapture: {
+      const Vector2 offset = model::GripperPosition(p.plant, shot.x.head<2>()) - shooter.Bar();
+      r.value = offset.norm();
+      if (derivative_ok && r.value > 0.0) {
+        const State total = shot.result.final_sensitivity + shot.xdot * dt_domega;
+        const Vector2 dp = model::GripperJacobian(p.plant, shot.x.head<2>()) * total.head<2>();
+        r.derivative = offset.dot(dp) / r.value;
+      }
+      break;
+    }
+  }
+  return r;
+}
+
+// Brent's method (zeroin) on [a, b] with f(a), f(b) of opposite signs.
+template <typename F>
+bool Brent(F&& f, double a, double b, double fa, double fb, double xtol, double ftol, int max_iter,
+           double& root, double& froot, int& iterations) {
+  double c = a, fc = fa, d = b - a, e = d;
+  for (iterations = 0; iterations < max_iter; ++iterations) {
+    if ((fb > 0.0) == (fc > 0.0)) {
+      c = a;
+      fc = fa;
+      d = e = b - a;
+    }
+    if (std::abs(fc) < std::abs(fb)) {
+      a = b; b = c; c = a;
+      fa = fb; fb = fc; fc = fa;
+    }
+    const double tol = 2.0 * std::numeric_limits<double>::epsilon() * std::abs(b) + 0.5 * xtol;
+    const double m = 0.5 * (c - b);
+    if (std::abs(m) <= tol || std::abs(fb) <= ftol) {
+      root = b;
+      froot = fb;
+      return true;
+    }
+    if (std::abs(e) >= tol && std::abs(fa) > std::abs(fb)) {
+      double p, q, r;
+      const double s = fb / fa;
+      if (a == c) {
+        p = 2.0 * m * s;
+        q = 1.0 - s;
+      } else {
+        q = fa / fc;
+        r = fb / fc;
+        p = s * (2.0 * m * q * (q - r) - (b - a) * (r - 1.0));
+        q = (q - 1.0) * (r - 1.0) * (s - 1.0);
+      }
+      if (p > 0.0) q = -q; else p = -p;
+      if (2.0 * p < std::min(3.0 * m * q - std::abs(tol * q), std::abs(e * q))) {
+        e = d;
+        d = p / q;
+      } else {
+        d = m;
+        e = m;
+      }
+    } else {
+      d = m;
+      e = m;
+    }
+    a = b;
+    fa = fb;
+    b += std::abs(d) > tol ? d : (m > 0.0 ? tol : -tol);
+    bool ok = true;
+    fb = f(b, ok);
+    if (!ok) return false;
+  }
+  root = b;
+  froot = fb;
+  return false;
+}
+
+struct Refined {
+  bool converged = false;
+  double omega = kNaN;
+  double residual = kNaN;
+  int iterations = 0;
+};
+
+// Safeguarded Newton in [lo, hi] (f(lo), f(hi) of opposite signs), Brent when Newton stalls.
+Refined RefineInBracket(Shooter& shooter, const LadderProblem& p, const LadderOptions& o, double lo, double hi,
+                        double flo, double fhi, double guess) {
+  Refined out;
+  double omega = guess;
+  int newton_failures = 0;
+  for (int it = 1; it <= o.max_iterations; ++it) {
+    out.iterations = it;
+    const Residual r = EvaluateResidual(shooter, p, omega, o.rtol, o.atol, true);
+    if (!r.ok) break;
+    out.omega = omega;
+    out.residual = r.value;
+    if (std::abs(r.value) <= o.residual_tolerance) {
+      out.converged = true;
+      return out;
+    }
+    if ((r.value > 0.0) == (fhi > 0.0)) {
+      hi = omega;
+      fhi = r.value;
+    } else {
+      lo = omega;
+      flo = r.value;
+    }
+    double next = std::isfinite(r.derivative) && r.derivative != 0.0 ? omega - r.value / r.derivative : kNaN;
+    if (!(next > std::min(lo, hi) && next < std::max(lo, hi))) {
+      if (++newton_failures >= 2) break;
+      next = 0.5 * (lo + hi);
+    }
+    if (std::abs(next - omega) <= o.omega_tolerance) {
+      out.omega = next;
+      out.converged = true;  // the step is below the tolerance; the residual is at its noise floor
+      return out;
+    }
+    omega = next;
+  }
+  // Fallback: Brent on the current bracket (derivative-free).
+  auto f = [&](double w, bool& ok) {
+    const Residual r = EvaluateResidual(shooter, p, w, o.rtol, o.atol, false);
+    ok = r.ok;
+    return r.value;
+  };
+  bool ok_lo = true, ok_hi = true;
+  flo = f(lo, ok_lo);
+  fhi = f(hi, ok_hi);
+  if (!ok_lo || !ok_hi || (flo > 0.0) == (fhi > 0.0)) return out;
+  int brent_iterations = 0;
+  double root = kNaN, froot = kNaN;
+  out.converged = Brent(f, lo, hi, flo, fhi, o.omega_tolerance, o.residual_tolerance, o.max_iterations, root,
+                        froot, brent_iterations);
+  out.iterations += brent_iterations;
+  out.omega = root;
+  out.residual = froot;
+  return out;
+}
+
+// Capture condition: Newton on (ω, t_c) with p(t_c; ω) = bar.
+Refined RefineCapture(Shooter& shooter, const LadderProblem& p, const LadderOptions& o, double omega_guess,
+                      double& capture_time) {
+  Refined out;
+  double omega = omega_guess;
+  double t_c = M_PI / omega;
+  double previous_norm = std::numeric_limits<double>::infinity();
+  double damping = 1.0;
+  for (int it = 1; it <= o.max_iterations; ++it) {
+    out.iterations = it;
+    const Shot shot = shooter.Run(omega, t_c, o.rtol, o.atol, true, 0.0);
+    if (!shot.ok || !shot.result.sensitivity_valid) break;
+    const Vector2 offset = model::GripperPosition(p.plant, shot.x.head<2>()) - shooter.Bar();
+    const double norm = offset.norm();
+    if (norm > previous_norm && damping > 1.0 / 64.0) {
+      // Backtrack: halve the last step.
+      damping *= 0.5;
+      omega -= damping * (omega - out.omega);
+      t_c -= damping * (t_c - capture_time);
+      continue;
+    }
+    out.omega = omega;
+    out.residual = norm;
+    capture_time = t_c;
+    previous_norm = norm;
+    damping = 1.0;
+    if (norm <= o.residual_tolerance) {
+      out.converged = true;
+      return out;
+    }
+    const model::Matrix2 jp = model::GripperJacobian(p.plant, shot.x.head<2>());
+    model::Matrix2 jac;
+    jac.col(0) = jp * shot.result.final_sensitivity.head<2>();  // ∂p/∂ω at fixed t
+    jac.col(1) = jp * shot.x.tail<2>();                          // ∂p/∂t = gripper velocity
+    const double det = jac(0, 0) * jac(1, 1) - jac(0, 1) * jac(1, 0);
+    if (!(std::abs(det) > 0.0)) break;
+    const Vector2 step(-(jac(1, 1) * offset[0] - jac(0, 1) * offset[1]) / det,
+                       -(-jac(1, 0) * offset[0] + jac(0, 0) * offset[1]) / det);
+    if (!std::isfinite(step[0]) || !std::isfinite(step[1])) break;
+    omega += step[0];
+    t_c += step[1];
+    if (!(omega > 0.0) || !(t_c > 0.0)) break;
+    if (std::abs(step[0]) <= o.omega_tolerance && std::abs(step[1]) <= o.omega_tolerance) {
+      out.converged = true;
+      out.omega = omega;
+      capture_time = t_c;
+      return out;
+    }
+  }
+  return out;
+}
+
+// Runs the whole swing with a root and fills in the physical checks and the arrival report.
+LadderRoot CheckRoot(Shooter& shooter, const LadderProblem& p, const LadderOptions& o, double omega,
+                     double arrival_time, Shot* keep) {
+  LadderRoot root;
+  root.omega = omega;
+  root.converged = true;
+  Shot shot = shooter.Run(omega, arrival_time, o.rtol, o.atol, false, 2000.0);
+  if (!shot.ok) {
+    root.rejection = "the swing simulation failed";
+    return root;
+  }
+  int crossings = 0;
+  double max_theta2 = 0.0;
+  const auto& traj = shot.result.trajectory;
+  for (std::size_t i = 0; i < traj.size(); ++i) {
+    max_theta2 = std::max(max_theta2, std::abs(traj[i].x[1]));
+    if (i > 0 && (traj[i].x[1] > 0.0) != (traj[i - 1].x[1] > 0.0)) ++crossings;
+  }
+  const Vector2 gripper = model::GripperPosition(p.plant, shot.x.head<2>());
+  root.capture_error = (gripper - shooter.Bar()).norm();
+  root.arrival_speed = model::GripperVelocity(p.plant, shot.x).norm();
+  if (max_theta2 >= M_PI) {
+    root.rejection = fmt::format("the elbow wraps round (|theta2| reaches {:.3f} rad)", max_theta2);
+  } else if (crossings != 1) {
+    root.rejection = fmt::format("the elbow passes straight {} times, not once", crossings);
+  } else if (!(shot.x[1] > 0.0)) {
+    root.rejection = "the swing does not end with the elbow mirrored (theta2 <= 0)";
+  } else {
+    root.physical = true;
+  }
+  if (keep) *keep = std::move(shot);
+  return root;
+}
+
+}  // namespace
+
+ShootingEvaluation EvaluateLadderResidual(const LadderProblem& problem, double omega, double rtol, double atol,
+                                          bool with_derivative) {
+  SolverReport scratch;
+  Shooter shooter(problem, scratch);
+  const Residual r = EvaluateResidual(shooter, problem, omega, rtol, atol, with_derivative);
+  ShootingEvaluation e;
+  e.ok = r.ok;
+  e.residual = r.value;
+  e.derivative = r.derivative;
+  e.state = r.x;
+  return e;
+}
+
+LadderDesign DesignLadder(const LadderProblem& problem, const LadderOptions& options) {
+  const double reach = problem.plant.l1 + problem.plant.l2;
+  if (!(problem.spacing > 0.0) || !(problem.spacing < reach) || !std::isfinite(problem.spacing)) {
+    throw InputError("--spacing", "",
+                     fmt::format("{} m is unreachable: expected 0 < d < l1 + l2 = {} m",
+                                 FormatNumber(problem.spacing), FormatNumber(reach)));
+  }
+  if (!(options.rtol > 0.0) || !(options.atol > 0.0) || !(options.scan_rtol > 0.0) || options.scan_points < 2 ||
+      options.max_iterations < 1) {
+    throw InputError("options", "", "tolerances must be > 0, scan_points >= 2, max_iterations >= 1");
+  }
+  const auto start = std::chrono::steady_clock::now();
+  LadderDesign design;
+  SolverReport& report = design.report;
+  Shooter shooter(problem, report);
+
+  const model::Matrix2 m0 = model::MassMatrix(problem.plant, 0.0);
+  const double pendulum = std::sqrt((problem.plant.m1 * problem.plant.lc1 +
+                                     problem.plant.m2 * (problem.plant.l1 + problem.plant.lc2)) *
+                                    problem.plant.g / m0(0, 0));
+  const double omega_min = options.omega_min > 0.0 ? options.omega_min : 0.4 * pendulum;
+  const double omega_max = options.omega_max > 0.0 ? options.omega_max : 2.5 * pendulum;
+  if (!(omega_max > omega_min)) throw InputError("options", "omega_max", "must exceed omega_min");
+
+  // The scalar condition used to bracket: capture brackets on the reach condition.
+  LadderProblem scalar = problem;
+  if (problem.condition == LadderCondition::kCapture) scalar.condition = LadderCondition::kReach;
+
+  std::vector<Refined> candidates;
+  auto try_guess = [&](double guess) {
+    // Newton from a warm start, bracketed by a small window around it.
+    Refined r;
+    const double lo = guess * 0.97, hi = guess * 1.03;
+    const Residual flo = EvaluateResidual(shooter, scalar, lo, options.scan_rtol, options.scan_rtol, false);
+    const Residual fhi = EvaluateResidual(shooter, scalar, hi, options.scan_rtol, options.scan_rtol, false);
+    if (flo.ok && fhi.ok && (flo.value > 0.0) != (fhi.value > 0.0)) {
+      r = RefineInBracket(shooter, scalar, options, lo, hi, flo.value, fhi.value, guess);
+    }
+    return r;
+  };
+
+  double closest_omega = kNaN, closest_residual = std::numeric_limits<double>::infinity();
+  bool scanned = false;
+  auto scan = [&]() {
+    scanned = true;
+    const double ratio = std::pow(omega_max / omega_min, 1.0 / (options.scan_points - 1));
+    double prev_w = kNaN, prev_f = kNaN;
+    for (int i = 0; i < options.scan_points; ++i) {
+      const double w = omega_min * std::pow(ratio, i);
+      const Residual r = EvaluateResidual(shooter, scalar, w, options.scan_rtol, options.scan_rtol, false);
+      if (!r.ok) {
+        prev_w = prev_f = kNaN;
+        continue;
+      }
+      if (std::abs(r.value) < std::abs(closest_residual)) {
+        closest_residual = r.value;
+        closest_omega = w;
+      }
+      if (std::isfinite(prev_f) && (prev_f > 0.0) != (r.value > 0.0)) {
+        const double guess = prev_w - prev_f * (w - prev_w) / (r.value - prev_f);  // secant
+        candidates.push_back(RefineInBracket(shooter, scalar, options, prev_w, w, prev_f, r.value, guess));
+      }
+      prev_w = w;
+      prev_f = r.value;
+    }
+  };
+
+  auto choose = [&]() -> bool {
+    // Check every converged candidate; pick the physical one with the smallest arrival miss.
+    design.roots.clear();
+    int best = -1;
+    double best_capture_time = 0.0;
+    for (const Refined& c : candidates) {
+      if (!c.converged) continue;
+      double omega = c.omega;
+      double arrival = M_PI / omega;
+      if (problem.condition == LadderCondition::kCapture) {
+        const Refined cap = RefineCapture(shooter, problem, options, c.omega, arrival);
+        if (!cap.converged) {
+          LadderRoot failed;
+          failed.omega = c.omega;
+          failed.rejection = "the capture refinement (omega, t_c) did not converge from this root";
+          design.roots.push_back(failed);
+          continue;
+        }
+        omega = cap.omega;
+        report.iterations = std::max(report.iterations, cap.iterations);
+      }
+      LadderRoot root = CheckRoot(shooter, problem, options, omega, arrival, nullptr);
+      design.roots.push_back(root);
+      if (root.physical && (best < 0 || root.capture_error < design.roots[static_cast<std::size_t>(best)].capture_error)) {
+        best = static_cast<int>(design.roots.size()) - 1;
+        best_capture_time = arrival;
+        report.iterations = std::max(report.iterations, c.iterations);
+        report.residual = c.residual;
+      }
+    }
+    if (best < 0) return false;
+    const LadderRoot& chosen = design.roots[static_cast<std::size_t>(best)];
+    design.omega = chosen.omega;
+    design.arrival_time = best_capture_time;
+    return true;
+  };
+
+  bool found = false;
+  if (options.omega_guess > 0.0) {
+    const Refined warm = try_guess(options.omega_guess);
+    if (warm.converged) {
+      candidates.push_back(warm);
+      found = choose();
+    }
+  }
+  if (!found) {
+    candidates.clear();
+    scan();
+    found = choose();
+  }
+
+  if (found) {
+    Shot shot;
+    const LadderRoot final_root = CheckRoot(shooter, problem, options, design.omega, design.arrival_time, &shot);
+    design.locomotion_time = M_PI / design.omega;
+    design.capture_error = final_root.capture_error;
+    design.arrival_speed = final_root.arrival_speed;
+    design.arrival_state = shot.x;
+    design.peak_voltage = shot.result.peak_voltage;
+    design.peak_elbow_speed = shot.result.peak_elbow_speed;
+    design.within_limits = design.peak_voltage <= problem.limits.voltage &&
+                           design.peak_elbow_speed <= problem.limits.elbow_speed;
+    if (problem.condition == LadderCondition::kCapture) report.residual = design.capture_error;
+    report.status = SolverStatus::kConverged;
+    report.message = fmt::format("{} condition met at omega = {:.10g} rad/s", LadderConditionName(problem.condition),
+                                 design.omega);
+  } else {
+    bool any_converged = false;
+    for (const Refined& c : candidates) any_converged = any_converged || c.converged;
+    report.status = (candidates.empty() || any_converged) ? SolverStatus::kNoSolution : SolverStatus::kMaxIterations;
+    design.closest_omega = closest_omega;
+    design.closest_residual = closest_residual;
+    if (report.status == SolverStatus::kNoSolution) {
+      report.message = fmt::format(
+          "no physical solution for d = {} m with omega in [{:.3g}, {:.3g}] rad/s ({} roots found, none physical); "
+          "closest scan sample omega = {:.4g} rad/s with residual {:.3g}",
+          problem.spacing, omega_min, omega_max, design.roots.size(), closest_omega, closest_residual);
+    } else {
+      report.message = "the refinement did not converge within the iteration budget";
+    }
+  }
+  (void)scanned;
+  report.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return design;
+}
+
+}  // namespace brachio::design
