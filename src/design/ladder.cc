@@ -213,16 +213,19 @@ Refined RefineInBracket(Shooter& shooter, const LadderProblem& p, const LadderOp
   Refined out;
   double omega = guess;
   int newton_failures = 0;
+  double previous = std::numeric_limits<double>::infinity();
   for (int it = 1; it <= o.max_iterations; ++it) {
     out.iterations = it;
     const Residual r = EvaluateResidual(shooter, p, omega, o.rtol, o.atol, true);
     if (!r.ok) break;
     out.omega = omega;
     out.residual = r.value;
-    if (std::abs(r.value) <= o.residual_tolerance) {
+    const bool at_noise_floor = std::abs(r.value) <= 100.0 * o.rtol && std::abs(r.value) > 0.5 * previous;
+    if (std::abs(r.value) <= o.residual_tolerance || at_noise_floor) {
       out.converged = true;
       return out;
     }
+    previous = std::abs(r.value);
     if ((r.value > 0.0) == (fhi > 0.0)) {
       hi = omega;
       fhi = r.value;
@@ -235,7 +238,7 @@ Refined RefineInBracket(Shooter& shooter, const LadderProblem& p, const LadderOp
       if (++newton_failures >= 2) break;
       next = 0.5 * (lo + hi);
     }
-    if (std::abs(next - omega) <= o.omega_tolerance) {
+    if (std::abs(next - omega) <= o.omega_tolerance * omega) {
       out.omega = next;
       out.converged = true;  // the step is below the tolerance; the residual is at its noise floor
       return out;
@@ -254,7 +257,7 @@ Refined RefineInBracket(Shooter& shooter, const LadderProblem& p, const LadderOp
   if (!ok_lo || !ok_hi || (flo > 0.0) == (fhi > 0.0)) return out;
   int brent_iterations = 0;
   double root = kNaN, froot = kNaN;
-  out.converged = Brent(f, lo, hi, flo, fhi, o.omega_tolerance, o.residual_tolerance, o.max_iterations, root,
+  out.converged = Brent(f, lo, hi, flo, fhi, o.omega_tolerance * hi, o.residual_tolerance, o.max_iterations, root,
                         froot, brent_iterations);
   out.iterations += brent_iterations;
   out.omega = root;
@@ -304,7 +307,7 @@ Refined RefineCapture(Shooter& shooter, const LadderProblem& p, const LadderOpti
     omega += step[0];
     t_c += step[1];
     if (!(omega > 0.0) || !(t_c > 0.0)) break;
-    if (std::abs(step[0]) <= o.omega_tolerance && std::abs(step[1]) <= o.omega_tolerance) {
+    if (std::abs(step[0]) <= o.omega_tolerance * omega && std::abs(step[1]) <= o.omega_tolerance * t_c) {
       out.converged = true;
       out.omega = omega;
       capture_time = t_c;
@@ -316,11 +319,10 @@ Refined RefineCapture(Shooter& shooter, const LadderProblem& p, const LadderOpti
 
 // Runs the whole swing with a root and fills in the physical checks and the arrival report.
 LadderRoot CheckRoot(Shooter& shooter, const LadderProblem& p, const LadderOptions& o, double omega,
-                     double arrival_time, Shot* keep) {
+                     double arrival_time, double tolerance, Shot* keep) {
   LadderRoot root;
   root.omega = omega;
-  root.converged = true;
-  Shot shot = shooter.Run(omega, arrival_time, o.rtol, o.atol, false, 2000.0);
+  Shot shot = shooter.Run(omega, arrival_time, tolerance, tolerance, false, 2000.0);
   if (!shot.ok) {
     root.rejection = "the swing simulation failed";
     return root;
@@ -341,6 +343,10 @@ LadderRoot CheckRoot(Shooter& shooter, const LadderProblem& p, const LadderOptio
     root.rejection = fmt::format("the elbow passes straight {} times, not once", crossings);
   } else if (!(shot.x[1] > 0.0)) {
     root.rejection = "the swing does not end with the elbow mirrored (theta2 <= 0)";
+  } else if (root.arrival_speed > o.max_arrival_speed_ratio * omega * p.spacing) {
+    root.rejection = fmt::format("the gripper arrives at {:.3f} m/s (more than {} x omega*d = {:.3f} m/s)",
+                                 root.arrival_speed, o.max_arrival_speed_ratio,
+                                 o.max_arrival_speed_ratio * omega * p.spacing);
   } else {
     root.physical = true;
   }
@@ -391,127 +397,140 @@ LadderDesign DesignLadder(const LadderProblem& problem, const LadderOptions& opt
   LadderProblem scalar = problem;
   if (problem.condition == LadderCondition::kCapture) scalar.condition = LadderCondition::kReach;
 
-  std::vector<Refined> candidates;
-  auto try_guess = [&](double guess) {
-    // Newton from a warm start, bracketed by a small window around it.
-    Refined r;
-    const double lo = guess * 0.97, hi = guess * 1.03;
-    const Residual flo = EvaluateResidual(shooter, scalar, lo, options.scan_rtol, options.scan_rtol, false);
-    const Residual fhi = EvaluateResidual(shooter, scalar, hi, options.scan_rtol, options.scan_rtol, false);
-    if (flo.ok && fhi.ok && (flo.value > 0.0) != (fhi.value > 0.0)) {
-      r = RefineInBracket(shooter, scalar, options, lo, hi, flo.value, fhi.value, guess);
-    }
-    return r;
+  // A bracket [lo, hi] of the scalar condition with its secant estimate of the root.
+  struct Bracket {
+    double lo, hi, flo, fhi, guess;
   };
-
   double closest_omega = kNaN, closest_residual = std::numeric_limits<double>::infinity();
-  bool scanned = false;
-  auto scan = [&]() {
-    scanned = true;
-    const double ratio = std::pow(omega_max / omega_min, 1.0 / (options.scan_points - 1));
-    double prev_w = kNaN, prev_f = kNaN;
-    for (int i = 0; i < options.scan_points; ++i) {
-      const double w = omega_min * std::pow(ratio, i);
-      const Residual r = EvaluateResidual(shooter, scalar, w, options.scan_rtol, options.scan_rtol, false);
-      if (!r.ok) {
-        prev_w = prev_f = kNaN;
-        continue;
+  const int n = options.scan_points;
+  const double ratio = std::pow(omega_max / omega_min, 1.0 / (n - 1));
+  std::vector<double> grid_value(static_cast<std::size_t>(n), kNaN);
+  std::vector<char> grid_done(static_cast<std::size_t>(n), 0);
+  const auto grid_omega = [&](int i) { return omega_min * std::pow(ratio, i); };
+  // Evaluates grid point i and returns the brackets it closes with its evaluated neighbours.
+  auto evaluate_grid = [&](int i) {
+    std::vector<Bracket> found;
+    const double w = grid_omega(i);
+    const Residual r = EvaluateResidual(shooter, scalar, w, options.scan_rtol, options.scan_rtol, false);
+    grid_done[static_cast<std::size_t>(i)] = 1;
+    grid_value[static_cast<std::size_t>(i)] = r.ok ? r.value : kNaN;
+    design.scan.emplace_back(w, grid_value[static_cast<std::size_t>(i)]);
+    if (!r.ok) return found;
+    if (std::abs(r.value) < std::abs(closest_residual)) {
+      closest_residual = r.value;
+      closest_omega = w;
+    }
+    for (const int j : {i - 1, i + 1}) {
+      if (j < 0 || j >= n || !grid_done[static_cast<std::size_t>(j)]) continue;
+      const double fj = grid_value[static_cast<std::size_t>(j)];
+      if (!std::isfinite(fj) || (fj > 0.0) == (r.value > 0.0)) continue;
+      const int lo = std::min(i, j), hi = std::max(i, j);
+      const double flo = grid_value[static_cast<std::size_t>(lo)], fhi = grid_value[static_cast<std::size_t>(hi)];
+      const double wlo = grid_omega(lo), whi = grid_omega(hi);
+      found.push_back({wlo, whi, flo, fhi, wlo - flo * (whi - wlo) / (fhi - flo)});
+    }
+    return found;
+  };
+  // Refines one bracket if its estimate looks physical; returns the checked root.
+  auto solve_bracket = [&](const Bracket& b, Shot* keep, double* arrival_out) {
+    LadderRoot pre = CheckRoot(shooter, problem, options, b.guess, M_PI / b.guess, options.scan_rtol, nullptr);
+    if (!pre.physical) return pre;  // reported with the scan's estimate, not refined
+    const Refined refined = RefineInBracket(shooter, scalar, options, b.lo, b.hi, b.flo, b.fhi, b.guess);
+    report.iterations += refined.iterations;
+    if (!refined.converged) {
+      LadderRoot failed;
+      failed.omega = refined.omega;
+      failed.rejection = "the refinement did not converge";
+      return failed;
+    }
+    double omega = refined.omega;
+    double arrival = M_PI / omega;
+    double residual = refined.residual;
+    if (problem.condition == LadderCondition::kCapture) {
+      const Refined capture = RefineCapture(shooter, problem, options, omega, arrival);
+      report.iterations += capture.iterations;
+      if (!capture.converged) {
+        LadderRoot failed;
+        failed.omega = omega;
+        failed.rejection = "the capture refinement of (omega, t_c) did not converge from this root";
+        return failed;
       }
-      if (std::abs(r.value) < std::abs(closest_residual)) {
-        closest_residual = r.value;
-        closest_omega = w;
-      }
-      if (std::isfinite(prev_f) && (prev_f > 0.0) != (r.value > 0.0)) {
-        const double guess = prev_w - prev_f * (w - prev_w) / (r.value - prev_f);  // secant
-        candidates.push_back(RefineInBracket(shooter, scalar, options, prev_w, w, prev_f, r.value, guess));
-      }
-      prev_w = w;
-      prev_f = r.value;
+      omega = capture.omega;
+      residual = capture.residual;
+    }
+    LadderRoot root = CheckRoot(shooter, problem, options, omega, arrival, options.rtol, keep);
+    root.converged = true;
+    *arrival_out = arrival;
+    if (root.physical) report.residual = residual;
+    return root;
+  };
+
+  const auto score = [&](const LadderRoot& r) {
+    return r.capture_error / problem.spacing + r.arrival_speed / (r.omega * problem.spacing);
+  };
+  Shot best_shot;
+  double best_arrival = 0.0;
+  int best = -1;
+  auto consider = [&](const Bracket& b) {
+    Shot shot;
+    double arrival = 0.0;
+    const double residual_before = report.residual;
+    LadderRoot root = solve_bracket(b, &shot, &arrival);
+    design.roots.push_back(root);
+    if (root.physical && (best < 0 || score(root) < score(design.roots[static_cast<std::size_t>(best)]))) {
+      best = static_cast<int>(design.roots.size()) - 1;
+      best_shot = std::move(shot);
+      best_arrival = arrival;
+    } else {
+      report.residual = residual_before;
     }
   };
 
-  auto choose = [&]() -> bool {
-    // Check every converged candidate; pick the physical one with the smallest arrival miss.
-    design.roots.clear();
-    int best = -1;
-    double best_capture_time = 0.0;
-    for (const Refined& c : candidates) {
-      if (!c.converged) continue;
-      double omega = c.omega;
-      double arrival = M_PI / omega;
-      if (problem.condition == LadderCondition::kCapture) {
-        const Refined cap = RefineCapture(shooter, problem, options, c.omega, arrival);
-        if (!cap.converged) {
-          LadderRoot failed;
-          failed.omega = c.omega;
-          failed.rejection = "the capture refinement (omega, t_c) did not converge from this root";
-          design.roots.push_back(failed);
-          continue;
-        }
-        omega = cap.omega;
-        report.iterations = std::max(report.iterations, cap.iterations);
-      }
-      LadderRoot root = CheckRoot(shooter, problem, options, omega, arrival, nullptr);
-      design.roots.push_back(root);
-      if (root.physical && (best < 0 || root.capture_error < design.roots[static_cast<std::size_t>(best)].capture_error)) {
-        best = static_cast<int>(design.roots.size()) - 1;
-        best_capture_time = arrival;
-        report.iterations = std::max(report.iterations, c.iterations);
-        report.residual = c.residual;
-      }
+  // Grid order: outward from the expected root, or plain order for all roots.
+  const double expected = options.omega_guess > 0.0 ? options.omega_guess : 0.85 * pendulum;
+  int center = static_cast<int>(std::lround(std::log(expected / omega_min) / std::log(ratio)));
+  center = std::clamp(center, 0, n - 1);
+  std::vector<int> order;
+  if (options.all_roots) {
+    for (int i = 0; i < n; ++i) order.push_back(i);
+  } else {
+    order.push_back(center);
+    for (int k = 1; k < n; ++k) {
+      if (center + k < n) order.push_back(center + k);
+      if (center - k >= 0) order.push_back(center - k);
     }
-    if (best < 0) return false;
+  }
+  for (const int i : order) {
+    for (const Bracket& b : evaluate_grid(i)) consider(b);
+    if (best >= 0 && !options.all_roots) break;
+  }
+
+  if (best >= 0) {
     const LadderRoot& chosen = design.roots[static_cast<std::size_t>(best)];
     design.omega = chosen.omega;
-    design.arrival_time = best_capture_time;
-    return true;
-  };
-
-  bool found = false;
-  if (options.omega_guess > 0.0) {
-    const Refined warm = try_guess(options.omega_guess);
-    if (warm.converged) {
-      candidates.push_back(warm);
-      found = choose();
-    }
-  }
-  if (!found) {
-    candidates.clear();
-    scan();
-    found = choose();
-  }
-
-  if (found) {
-    Shot shot;
-    const LadderRoot final_root = CheckRoot(shooter, problem, options, design.omega, design.arrival_time, &shot);
+    design.arrival_time = best_arrival;
     design.locomotion_time = M_PI / design.omega;
-    design.capture_error = final_root.capture_error;
-    design.arrival_speed = final_root.arrival_speed;
-    design.arrival_state = shot.x;
-    design.peak_voltage = shot.result.peak_voltage;
-    design.peak_elbow_speed = shot.result.peak_elbow_speed;
+    design.capture_error = chosen.capture_error;
+    design.arrival_speed = chosen.arrival_speed;
+    design.arrival_state = best_shot.x;
+    design.peak_voltage = best_shot.result.peak_voltage;
+    design.peak_elbow_speed = best_shot.result.peak_elbow_speed;
     design.within_limits = design.peak_voltage <= problem.limits.voltage &&
                            design.peak_elbow_speed <= problem.limits.elbow_speed;
-    if (problem.condition == LadderCondition::kCapture) report.residual = design.capture_error;
     report.status = SolverStatus::kConverged;
     report.message = fmt::format("{} condition met at omega = {:.10g} rad/s", LadderConditionName(problem.condition),
                                  design.omega);
   } else {
-    bool any_converged = false;
-    for (const Refined& c : candidates) any_converged = any_converged || c.converged;
-    report.status = (candidates.empty() || any_converged) ? SolverStatus::kNoSolution : SolverStatus::kMaxIterations;
+    bool refinement_failed = false;
+    for (const LadderRoot& r : design.roots) refinement_failed = refinement_failed || r.rejection.find("did not converge") != std::string::npos;
+    report.status = refinement_failed ? SolverStatus::kMaxIterations : SolverStatus::kNoSolution;
     design.closest_omega = closest_omega;
     design.closest_residual = closest_residual;
-    if (report.status == SolverStatus::kNoSolution) {
-      report.message = fmt::format(
-          "no physical solution for d = {} m with omega in [{:.3g}, {:.3g}] rad/s ({} roots found, none physical); "
-          "closest scan sample omega = {:.4g} rad/s with residual {:.3g}",
-          problem.spacing, omega_min, omega_max, design.roots.size(), closest_omega, closest_residual);
-    } else {
-      report.message = "the refinement did not converge within the iteration budget";
-    }
+    report.message = fmt::format(
+        "no physical solution for d = {} m with omega in [{:.4g}, {:.4g}] rad/s ({} roots, none physical); "
+        "the scan came closest at omega = {:.4g} rad/s with residual {:.3g}",
+        problem.spacing, omega_min, omega_max, design.roots.size(), closest_omega, closest_residual);
   }
-  (void)scanned;
   report.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return design;
 }

@@ -170,7 +170,9 @@ void CvodesIntegrator::EnableSensitivity(double* parameter, double scale, const 
   double pbar[1] = {scale != 0.0 ? std::abs(scale) : 1.0};
   s.Check(CVodeSetSensParams(s.memory, parameter, pbar, nullptr), "CVodeSetSensParams");
   s.Check(CVodeSensEEtolerances(s.memory), "CVodeSensEEtolerances");
-  s.Check(CVodeSetSensErrCon(s.memory, SUNTRUE), "CVodeSetSensErrCon");
+  // Difference-quotient sensitivities carry O(sqrt(rtol)²) noise; under error control that noise
+  // forces tiny steps at tight tolerances, so the steps follow the state alone.
+  s.Check(CVodeSetSensErrCon(s.memory, SUNFALSE), "CVodeSetSensErrCon");
   if (s.adams) {
     // Without this CVODES would attach a Newton solver, which needs a linear solver.
     s.sensitivity_solver = SUNNonlinSol_FixedPointSens(1, s.y, 0, s.context);

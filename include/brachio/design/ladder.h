@@ -13,15 +13,19 @@
 ///  - capture:   p(t_c; ω) = bar for unknowns (ω, t_c): the gripper position meets the bar
 ///    exactly, for models where joint-1 friction breaks the symmetry (sec. 3.2.3).
 ///
-/// Each is solved by bracketing (a scan in ω at loose tolerance), then Newton's method on the
+/// Each is solved by bracketing (a scan of a geometric grid in ω at loose tolerance, outward
+/// from the expected root), then Newton's method on the
 /// forward sensitivity dx/dω from CVODES, safeguarded to stay in the bracket, with Brent's
 /// method as the fallback. Residuals at a time that depends on ω carry the event-time term:
 /// d/dω x(T(ω); ω) = S(T) + ẋ(T) dT/dω. Every converged root is checked for being physical: the
 /// elbow passes straight exactly once over the swing, θ2 never wraps (|θ2| < π), and the swing
-/// ends with the elbow mirrored (θ2 > 0). Of the physical roots the one with the smallest
-/// arrival miss is returned; the others are reported.
+/// ends with the elbow mirrored (θ2 > 0), and the gripper arrives slowly (below a fraction of
+/// ω·d). Brackets are pre-checked at the scan's tolerance and only physical ones refined. Of the
+/// physical roots the one with the smallest arrival miss plus speed (each scaled by d and ω·d)
+/// is returned; the others are reported.
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "brachio/design/solver_result.h"
@@ -44,24 +48,35 @@ struct LadderProblem {
 };
 
 struct LadderOptions {
-  double rtol = 1e-10;           ///< CVODES tolerances of the refinement and the checks
-  double atol = 1e-10;
-  double scan_rtol = 1e-6;       ///< tolerances of the bracketing scan
+  /// CVODES tolerances of the refinement and the checks. 1e-9 puts the residual's error near
+  /// 1e-9 rad and ω's near 1e-9 rad/s, far inside the 1e-6 a design needs.
+  double rtol = 1e-9;
+  double atol = 1e-9;
+  double scan_rtol = 1e-5;       ///< tolerances of the bracketing scan and the physical pre-check
   double omega_min = 0.0;        ///< scan range, rad/s (0: 0.4 × the straight-arm pendulum frequency)
   double omega_max = 0.0;        ///< (0: 2.5 × the straight-arm pendulum frequency)
-  int scan_points = 24;          ///< scan samples, geometrically spaced
-  double omega_tolerance = 1e-10;  ///< Newton/Brent step tolerance on ω, rad/s
-  double residual_tolerance = 1e-10;  ///< |residual| tolerance (rad, m)
+  int scan_points = 24;          ///< scan grid points, geometrically spaced over the range
+  /// false: search the grid outward from the expected ω (0.85 × the pendulum frequency, or the
+  /// warm start) and stop at the first physical root. true: scan the whole grid and refine every
+  /// physical bracket (the others are reported either way as they are met).
+  bool all_roots = false;
+  /// Newton/Brent step tolerance on ω, relative. The residual is only known to about the
+  /// integration tolerance, so tighter tolerances buy nothing; Newton also stops at that noise
+  /// floor (|residual| below 100 rtol and no longer halving).
+  double omega_tolerance = 1e-9;
+  double residual_tolerance = 1e-9;  ///< |residual| tolerance (rad, m)
+  /// A root is physical only if the gripper arrives slower than this fraction of ω·d (the
+  /// swing's speed scale); other roots cross the bar at speed.
+  double max_arrival_speed_ratio = 0.1;
   int max_iterations = 30;
-  /// Warm start (continuation): refine from this ω without a scan when > 0; the scan runs only
-  /// if the refinement fails or the root is not physical.
+  /// Warm start (continuation): the outward search starts here when > 0.
   double omega_guess = 0.0;
 };
 
 /// One root of the shooting condition and how it fares.
 struct LadderRoot {
   double omega = 0.0;           ///< rad/s
-  bool converged = false;
+  bool converged = false;       ///< refined to tolerance (non-physical brackets are not refined)
   bool physical = false;
   std::string rejection;        ///< why it is not physical (empty when physical)
   double capture_error = 0.0;   ///< |gripper − bar| at the arrival time, m
@@ -80,6 +95,8 @@ struct LadderDesign {
   double peak_elbow_speed = 0.0; ///< max |θ̇2| over the swing, rad/s
   bool within_limits = false;    ///< peaks within the model's voltage and elbow-speed limits
   std::vector<LadderRoot> roots; ///< every root found (the chosen one included)
+  /// The bracketing scan: (ω, residual) per sample; NaN residual where the simulation failed.
+  std::vector<std::pair<double, double>> scan;
   /// For no-solution results: the scan sample with the smallest |residual| and its value.
   double closest_omega = 0.0;
   double closest_residual = 0.0;

@@ -63,7 +63,8 @@ class CvodesIntegrator {
   /// that OdeSystem::Rhs reads on every call. CVODES forms the sensitivity right-hand side by
   /// centred difference quotients, perturbing `*parameter` in place (by about
   /// sqrt(rtol)·|scale|) and restoring it. Call once, after construction; `s0` is dy/dp at the
-  /// start. Sensitivities are error-controlled with the state's tolerances.
+  /// start. The steps are chosen by the state's error test alone (no error control on
+  /// the sensitivity): the difference quotients' noise would otherwise force tiny steps.
   void EnableSensitivity(double* parameter, double scale, const double* s0);
   /// Restarts the sensitivity at the time of the last Reset() with dy/dp = s.
   void ResetSensitivity(const double* s);
