@@ -65,6 +65,7 @@ add_library(brachio_core
   src/sim/simulator.cc
   src/sim/report.cc
   src/design/ladder.cc
+  src/config/controller_config.cc
   src/io/csv.cc
   src/io/atomic_file.cc
   src/io/plot.cc

@@ -56,6 +56,7 @@ double Factor(Unit unit, const std::string& spelled) {
       return spelled == "rad/s" ? 1.0 : spelled == "deg/s" ? kDegree : 0.0;
     case Unit::kSecond: return spelled == "s" ? 1.0 : 0.0;
     case Unit::kHertz: return spelled == "Hz" ? 1.0 : 0.0;
+    case Unit::kSecondPerRadian2: return spelled == "s/rad^2" ? 1.0 : 0.0;
     case Unit::kDimensionless: return spelled.empty() ? 1.0 : 0.0;
   }
   return 0.0;
@@ -77,6 +78,7 @@ std::string_view UnitName(Unit unit) noexcept {
     case Unit::kRadianPerSecond: return "rad/s";
     case Unit::kSecond: return "s";
     case Unit::kHertz: return "Hz";
+    case Unit::kSecondPerRadian2: return "s/rad^2";
     case Unit::kDimensionless: return "";
   }
   return "";

@@ -50,10 +50,12 @@ namespace {
 
 std::string Field(const std::string& where, const std::string& name) { return where + name; }
 
-// Rejects keys of `node` not in `allowed`, and keys given twice (YAML requires unique keys;
-// yaml-cpp would silently keep the first).
-void RejectUnknownKeys(const YAML::Node& node, const std::set<std::string>& allowed,
+}  // namespace
+
+// yaml-cpp would silently keep the first of two equal keys; YAML requires them unique.
+void RejectUnknownKeys(const YAML::Node& node, const std::vector<std::string>& allowed_list,
                        const std::string& source, const std::string& where) {
+  const std::set<std::string> allowed(allowed_list.begin(), allowed_list.end());
   std::set<std::string> seen;
   for (const auto& kv : node) {
     const std::string key = kv.first.as<std::string>();
@@ -63,13 +65,15 @@ void RejectUnknownKeys(const YAML::Node& node, const std::set<std::string>& allo
     }
     if (allowed.count(key) == 0) {
       std::string list;
-      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      for (const auto& a : allowed_list) list += (list.empty() ? "" : ", ") + a;
       throw InputError(source, Field(where, key),
                        fmt::format("unknown key (line {}; expected one of: {})",
                                    kv.first.Mark().line + 1, list));
     }
   }
 }
+
+namespace {
 
 YAML::Node RequireMap(const YAML::Node& parent, const char* key, const std::string& source,
                       const std::string& where) {
@@ -81,6 +85,8 @@ YAML::Node RequireMap(const YAML::Node& parent, const char* key, const std::stri
   }
   return node;
 }
+
+}  // namespace
 
 double ReadQuantity(const YAML::Node& map, const char* key, Unit unit, const std::string& source,
                     const std::string& where) {
@@ -107,14 +113,12 @@ YAML::Node ParseYamlText(std::string_view text, const std::string& source) {
   }
 }
 
-}  // namespace
-
 Parameters ParametersFromYaml(const YAML::Node& node, const std::string& source,
                               const std::string& where) {
   const YAML::Node map = RequireMap(node, "parameters", source, where);
   const std::string inner = where + "parameters.";
-  std::set<std::string> allowed;
-  for (const auto& f : ParameterFields()) allowed.insert(f.name);
+  std::vector<std::string> allowed;
+  for (const auto& f : ParameterFields()) allowed.emplace_back(f.name);
   RejectUnknownKeys(map, allowed, source, inner);
   Parameters p;
   for (const auto& f : ParameterFields()) p.*f.member = ReadQuantity(map, f.name, f.unit, source, inner);
@@ -130,8 +134,8 @@ Parameters ParametersFromYaml(const YAML::Node& node, const std::string& source,
 Limits LimitsFromYaml(const YAML::Node& node, const std::string& source, const std::string& where) {
   const YAML::Node map = RequireMap(node, "limits", source, where);
   const std::string inner = where + "limits.";
-  std::set<std::string> allowed;
-  for (const auto& f : LimitFields()) allowed.insert(f.name);
+  std::vector<std::string> allowed;
+  for (const auto& f : LimitFields()) allowed.emplace_back(f.name);
   RejectUnknownKeys(map, allowed, source, inner);
   Limits limits;
   for (const auto& f : LimitFields()) limits.*f.member = ReadQuantity(map, f.name, f.unit, source, inner);
@@ -184,20 +188,26 @@ RobotModel LoadModel(const std::string& name_or_path) {
 }
 
 std::string ModelToYaml(const RobotModel& model) {
-  const auto scalar = [](const std::string& text) {
-    YAML::Emitter e;
-    e << YAML::DoubleQuoted << text;
-    return std::string(e.c_str());
-  };
-  std::string out = fmt::format("model: {}\n", scalar(model.name));
-  if (!model.description.empty()) out += fmt::format("description: {}\n", scalar(model.description));
-  out += "parameters:\n";
+  std::string out = fmt::format("model: {}\n", QuotedYaml(model.name));
+  if (!model.description.empty()) out += fmt::format("description: {}\n", QuotedYaml(model.description));
+  return out + ParametersAndLimitsYaml(model, 0);
+}
+
+std::string QuotedYaml(const std::string& text) {
+  YAML::Emitter e;
+  e << YAML::DoubleQuoted << text;
+  return e.c_str();
+}
+
+std::string ParametersAndLimitsYaml(const RobotModel& model, int indent) {
+  const std::string pad(static_cast<std::size_t>(indent), ' ');
+  std::string out = pad + "parameters:\n";
   for (const auto& f : ParameterFields()) {
-    out += fmt::format("  {}: {}  # {}\n", f.name, FormatQuantity(model.parameters.*f.member, f.unit), f.meaning);
+    out += fmt::format("{}  {}: {}  # {}\n", pad, f.name, FormatQuantity(model.parameters.*f.member, f.unit), f.meaning);
   }
-  out += "limits:\n";
+  out += pad + "limits:\n";
   for (const auto& f : LimitFields()) {
-    out += fmt::format("  {}: {}  # {}\n", f.name, FormatQuantity(model.limits.*f.member, f.unit), f.meaning);
+    out += fmt::format("{}  {}: {}  # {}\n", pad, f.name, FormatQuantity(model.limits.*f.member, f.unit), f.meaning);
   }
   return out;
 }

@@ -24,6 +24,7 @@ enum class Unit {
   kRadianPerSecond,   ///< rad/s (also deg/s)
   kSecond,            ///< s
   kHertz,             ///< Hz
+  kSecondPerRadian2,  ///< s/rad^2 (the swing-up gain K_e)
   kDimensionless,     ///< a bare number
 };
 

@@ -65,6 +65,24 @@ Limits LimitsFromYaml(const YAML::Node& node, const std::string& source, const s
 /// Writes a model as YAML text in the file format above (round-trips through ParseModel).
 std::string ModelToYaml(const RobotModel& model);
 
+/// The `parameters:` and `limits:` maps of a model as YAML lines indented by `indent` spaces
+/// (the part a model file and a controller config's model section share).
+std::string ParametersAndLimitsYaml(const RobotModel& model, int indent);
+
+/// A YAML scalar, double-quoted and escaped.
+std::string QuotedYaml(const std::string& text);
+
+/// Parses YAML text, reporting a syntax error as InputError(source, "line L, column C", ...).
+YAML::Node ParseYamlText(std::string_view text, const std::string& source);
+
+/// Rejects keys of a YAML map not in `allowed` and keys given twice; `where` prefixes the field.
+void RejectUnknownKeys(const YAML::Node& node, const std::vector<std::string>& allowed,
+                       const std::string& source, const std::string& where);
+
+/// Reads `key` of `map` as a quantity in `unit` (SI value). Throws InputError if missing or wrong.
+double ReadQuantity(const YAML::Node& map, const char* key, Unit unit, const std::string& source,
+                    const std::string& where);
+
 namespace internal {
 struct EmbeddedPreset {
   const char* name;
