@@ -72,7 +72,6 @@ void BM_SwingUp15s(benchmark::State& state) {
   options.stop_at_capture = false;
   options.stop_at_joint_limit = false;
   options.output_rate = static_cast<double>(state.range(0));
-  options.integrator.max_order = static_cast<int>(state.range(1));
   options.integrator.rtol = 1e-9;
   options.integrator.atol = 1e-9;
   const State x0 = brachio::sim::ApplyElbowImpulse(model.parameters, State::Zero(), 1.0);
@@ -86,7 +85,7 @@ void BM_SwingUp15s(benchmark::State& state) {
       benchmark::Counter(15.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["steps"] = static_cast<double>(steps);
 }
-BENCHMARK(BM_SwingUp15s)->ArgsProduct({{0, 500}, {0, 4, 6, 8}})->ArgNames({"output_hz", "max_order"})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SwingUp15s)->Arg(0)->Arg(500)->ArgName("output_hz")->Unit(benchmark::kMillisecond);
 
 // The paper's ladder swing on table1 from the 0.6 m start until capture.
 void BM_LadderSwing(benchmark::State& state) {
