@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <string>
 
 namespace brachio::cli {
 
@@ -11,5 +12,8 @@ using Runner = std::function<int()>;
 
 Runner AddModelCommand(CLI::App& app);
 Runner AddSimulateCommand(CLI::App& app);
+/// `command_line` is recorded in the provenance of the configs it writes.
+Runner AddDesignCommand(CLI::App& app, const std::string& command_line);
+Runner AddConfigCommand(CLI::App& app);
 
 }  // namespace brachio::cli

@@ -46,10 +46,14 @@ int main(int argc, char** argv) {
   CLI::App app{"brachio: target-dynamics gait design for two-link brachiating robots", "brachio"};
   app.set_version_flag("--version", fmt::format("brachio {} ({})", brachio::Version(), brachio::GitRevision()));
   app.require_subcommand(1);
+  std::string command_line = "brachio";
+  for (int i = 1; i < argc; ++i) command_line += std::string(" ") + argv[i];
   // Every subcommand, in the order --help lists them.
   const std::vector<std::pair<std::string, brachio::cli::Runner>> commands = {
       {"model", brachio::cli::AddModelCommand(app)},
       {"simulate", brachio::cli::AddSimulateCommand(app)},
+      {"design", brachio::cli::AddDesignCommand(app, command_line)},
+      {"config", brachio::cli::AddConfigCommand(app)},
   };
   const auto known = [&](const std::string& name) {
     for (const auto& c : commands) {

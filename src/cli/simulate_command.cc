@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "brachio/common/error.h"
+#include "brachio/config/controller_config.h"
 #include "brachio/control/voltage_source.h"
 #include "brachio/io/csv.h"
 #include "brachio/io/plot.h"
@@ -22,7 +23,9 @@ namespace brachio::cli {
 namespace {
 
 struct SimulateOptions {
-  std::string model = "table1";
+  std::string config;
+  int rung = 1;
+  std::string model;
   std::string controller_model;
   std::string controller;
   std::optional<double> omega;
@@ -37,7 +40,7 @@ struct SimulateOptions {
   std::optional<double> kick_duration;
   double duration = 2.0;
   std::vector<std::string> bars;
-  double tolerance = 0.02;
+  std::optional<double> tolerance;
   bool keep_going = false;
   bool ignore_joint_limit = false;
   double output_rate = 1000.0;
@@ -84,12 +87,24 @@ void RequirePositive(const std::optional<double>& v, const char* flag, const cha
 
 // Builds what drives the elbow from the options. Validates everything before any run.
 std::shared_ptr<const control::VoltageSource> MakeSource(const SimulateOptions& o,
-                                                         const model::RobotModel& controller_model) {
+                                                         const model::RobotModel& controller_model,
+                                                         const std::optional<config::ControllerConfig>& cfg) {
   if (!o.controller.empty() && !o.voltage.empty()) {
     throw InputError("--voltage", "", "give either --controller or --voltage, not both");
   }
+  if (cfg && (!o.controller.empty() || !o.voltage.empty() || o.omega || o.ke)) {
+    throw InputError("--config", "", "the config sets the law: give --config or --controller/--voltage/--omega/--ke, not both");
+  }
   std::shared_ptr<const control::VoltageSource> source;
-  if (!o.voltage.empty()) {
+  if (cfg) {
+    const std::size_t rung = static_cast<std::size_t>(o.rung - 1);
+    control::TargetDynamics target = cfg->LadderTarget(rung);
+    if (cfg->law == config::LawKind::kSwingUp) {
+      target = control::TargetDynamics::SwingUp(cfg->swingup.omega, cfg->swingup.ke, cfg->swingup.energy_ratio,
+                                                cfg->swingup.pumping);
+    }
+    source = std::make_shared<control::LawVoltage>(control::TargetDynamicsLaw(controller_model.parameters, target));
+  } else if (!o.voltage.empty()) {
     if (o.omega || o.ke) throw InputError("--omega", "", "--omega/--ke need --controller ladder|swingup");
     source = control::ParseVoltageSpec(o.voltage, "--voltage");
   } else if (o.controller == "ladder" || o.controller == "swingup") {
@@ -161,10 +176,22 @@ model::State MakeStart(const SimulateOptions& o, const model::Parameters& plant,
 
 int Run(const SimulateOptions& o) {
   // Everything is read and checked before the run; outputs are written only after it.
-  const model::RobotModel plant = LoadModelFor("--model", o.model);
+  std::optional<config::ControllerConfig> cfg;
+  if (!o.config.empty()) {
+    cfg = config::LoadConfig(o.config);
+    if (o.rung < 1 || o.rung > static_cast<int>(cfg->rungs.size())) {
+      throw InputError("--rung", "", fmt::format("{}: expected 1 to {} (the config's rungs)", o.rung, cfg->rungs.size()));
+    }
+    if (!o.controller_model.empty()) {
+      throw InputError("--controller-model", "", "the config holds the controller's model; drop --controller-model");
+    }
+  }
+  // The plant defaults to the config's model when simulating a config, else to table1.
+  const model::RobotModel plant =
+      !o.model.empty() ? LoadModelFor("--model", o.model) : (cfg ? cfg->model : LoadModelFor("--model", "table1"));
   const model::RobotModel controller_model =
-      o.controller_model.empty() ? plant : LoadModelFor("--controller-model", o.controller_model);
-  const auto source = MakeSource(o, controller_model);
+      cfg ? cfg->model : (o.controller_model.empty() ? plant : LoadModelFor("--controller-model", o.controller_model));
+  const auto source = MakeSource(o, controller_model, cfg);
 
   sim::SimulationOptions options;
   for (const std::string& bar : o.bars) {
@@ -172,12 +199,17 @@ int Run(const SimulateOptions& o) {
     options.bars.emplace_back(v[0], v[1]);
   }
   std::string start_description;
-  const model::State x0 = MakeStart(o, plant.parameters, options.bars, start_description);
+  SimulateOptions resolved = o;
+  if (cfg && o.start.empty() && o.initial.empty()) {
+    resolved.start = fmt::format("ladder:{}", cfg->rungs[static_cast<std::size_t>(o.rung - 1)].spacing);
+  }
+  const model::State x0 = MakeStart(resolved, plant.parameters, options.bars, start_description);
+  const double tolerance = o.tolerance ? *o.tolerance : (cfg ? cfg->capture_tolerance : 0.02);
   if (!(o.duration > 0.0) || !std::isfinite(o.duration)) {
     throw InputError("--duration", "", fmt::format("must be > 0 s, got {}", FormatNumber(o.duration)));
   }
-  if (!(o.tolerance > 0.0) || !std::isfinite(o.tolerance)) {
-    throw InputError("--tolerance", "", fmt::format("must be a finite number > 0 m, got {}", FormatNumber(o.tolerance)));
+  if (!(tolerance > 0.0) || !std::isfinite(tolerance)) {
+    throw InputError("--tolerance", "", fmt::format("must be a finite number > 0 m, got {}", FormatNumber(tolerance)));
   }
   if (!(o.output_rate >= 0.0) || !std::isfinite(o.output_rate)) {
     throw InputError("--output-rate", "", fmt::format("must be a finite number >= 0 Hz, got {}", FormatNumber(o.output_rate)));
@@ -189,7 +221,7 @@ int Run(const SimulateOptions& o) {
   RequireOutputDirectory(o.output, "--output");
   RequireOutputDirectory(o.plot, "--plot");
   options.t_final = o.duration;
-  options.capture_tolerance = o.tolerance;
+  options.capture_tolerance = tolerance;
   options.stop_at_capture = !o.keep_going;
   options.stop_at_joint_limit = !o.ignore_joint_limit;
   options.output_rate = o.output_rate;
@@ -271,7 +303,9 @@ int Run(const SimulateOptions& o) {
 Runner AddSimulateCommand(CLI::App& app) {
   auto o = std::make_shared<SimulateOptions>();
   CLI::App* cmd = app.add_subcommand("simulate", "Simulate the robot under a control law or an open-loop voltage");
-  cmd->add_option("--model", o->model, "plant model: preset name or YAML path")->capture_default_str();
+  cmd->add_option("--config", o->config, "run the law of a controller config (from brachio design)");
+  cmd->add_option("--rung", o->rung, "with --config: which rung's omega to use (1-based)")->capture_default_str();
+  cmd->add_option("--model", o->model, "plant model: preset name or YAML path (default: the config's model, else table1)");
   cmd->add_option("--controller-model", o->controller_model, "model the law cancels (default: the plant's)");
   cmd->add_option("--controller", o->controller, "ladder (eq. 8) or swingup (eq. 9)");
   cmd->add_option("--omega", o->omega, "target frequency omega, rad/s");
@@ -286,7 +320,7 @@ Runner AddSimulateCommand(CLI::App& app) {
   cmd->add_option("--kick-duration", o->kick_duration, "length of the voltage pulse, s");
   cmd->add_option("--duration", o->duration, "end time, s")->capture_default_str();
   cmd->add_option("--bar", o->bars, "target bar X,Y in m relative to the pivot (repeatable)");
-  cmd->add_option("--tolerance", o->tolerance, "capture tolerance, m")->capture_default_str();
+  cmd->add_option("--tolerance", o->tolerance, "capture tolerance, m (default: the config's, else 0.02)");
   cmd->add_flag("--no-stop-at-capture", o->keep_going, "keep simulating after a capture");
   cmd->add_flag("--no-stop-at-joint-limit", o->ignore_joint_limit,
                 "record reaching the model's theta2 limit as an event but keep simulating");

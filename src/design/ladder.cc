@@ -535,4 +535,18 @@ LadderDesign DesignLadder(const LadderProblem& problem, const LadderOptions& opt
   return design;
 }
 
+std::vector<LadderDesign> DesignLadderFamily(const LadderProblem& problem, const std::vector<double>& spacings,
+                                             const LadderOptions& options) {
+  std::vector<LadderDesign> out;
+  out.reserve(spacings.size());
+  LadderProblem p = problem;
+  LadderOptions o = options;
+  for (const double d : spacings) {
+    p.spacing = d;
+    out.push_back(DesignLadder(p, o));
+    if (out.back().report.converged()) o.omega_guess = out.back().omega;
+  }
+  return out;
+}
+
 }  // namespace brachio::design

@@ -106,6 +106,11 @@ struct LadderDesign {
 /// d ≥ l1 + l2) or invalid options; everything numerical is a status in the report.
 LadderDesign DesignLadder(const LadderProblem& problem, const LadderOptions& options);
 
+/// Designs ω for each spacing in turn, warm-starting each solve from its neighbour's ω
+/// (continuation); a solve that fails falls back to the full search by itself.
+std::vector<LadderDesign> DesignLadderFamily(const LadderProblem& problem, const std::vector<double>& spacings,
+                                             const LadderOptions& options);
+
 /// The shooting residual and its derivative dF/dω at ω (sensitivities from CVODES), for tests
 /// and diagnostics. For kCapture the residual is the gripper's distance to the bar at π/ω.
 struct ShootingEvaluation {

@@ -1,0 +1,50 @@
+// `brachio config check FILE`: validate a controller config and say what it would run.
+#include <fmt/format.h>
+
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "brachio/config/controller_config.h"
+#include "commands.h"
+
+namespace brachio::cli {
+namespace {
+struct ConfigCheckOptions {
+  std::string file;
+  bool json = false;
+};
+
+int Check(const ConfigCheckOptions& o) {
+  const config::ControllerConfig c = config::LoadConfig(o.file);
+  if (o.json) {
+    nlohmann::json rungs = nlohmann::json::array();
+    for (const auto& r : c.rungs) rungs.push_back({{"spacing", r.spacing}, {"omega", r.omega}});
+    nlohmann::json j = {{"valid", true}, {"file", o.file}, {"schema_version", c.schema_version},
+                        {"law", config::LawKindName(c.law)}, {"rungs", rungs}, {"model", c.model.name},
+                        {"control_rate", c.control_rate}, {"gripper_open_lead", c.gripper_open_lead},
+                        {"capture_tolerance", c.capture_tolerance}, {"tool", c.provenance.tool},
+                        {"git_revision", c.provenance.git_revision}, {"created", c.provenance.created}};
+    if (c.law == config::LawKind::kSwingUp) {
+      j["swingup"] = {{"omega", c.swingup.omega}, {"ke", c.swingup.ke}, {"energy_ratio", c.swingup.energy_ratio}};
+    }
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::cout << fmt::format("{}: valid controller config (schema {} v{})\n", o.file, config::kSchemaName,
+                             c.schema_version);
+    std::cout << config::Describe(c) << "\n";
+  }
+  return 0;
+}
+}  // namespace
+
+Runner AddConfigCommand(CLI::App& app) {
+  auto o = std::make_shared<ConfigCheckOptions>();
+  CLI::App* cfg = app.add_subcommand("config", "Controller configs");
+  cfg->require_subcommand(1);
+  CLI::App* check = cfg->add_subcommand("check", "Validate a controller config and print what it would run");
+  check->add_option("FILE", o->file, "controller config (YAML)")->required();
+  check->add_flag("--json", o->json, "print JSON");
+  return [o] { return Check(*o); };
+}
+
+}  // namespace brachio::cli
