@@ -15,5 +15,6 @@ Runner AddSimulateCommand(CLI::App& app);
 /// `command_line` is recorded in the provenance of the configs it writes.
 Runner AddDesignCommand(CLI::App& app, const std::string& command_line);
 Runner AddConfigCommand(CLI::App& app);
+Runner AddStudyCommand(CLI::App& app, const std::string& command_line);
 
 }  // namespace brachio::cli

@@ -1,0 +1,61 @@
+#pragma once
+/// @file Studies: sweeps described as data in studies/*.yaml, run by `brachio study FILE`.
+///
+///     study: omega-vs-spacing
+///     description: "..."
+///     command: design-ladder            # what each point runs
+///     parameters:
+///       spacing: {from: 0.3 m, to: 0.95 m, count: 66}
+///       models: [table1, ladder-tuned, point-mass]
+///       condition: symmetric            # optional, default symmetric
+///     outputs:
+///       table: omega-vs-spacing.csv     # written into the output folder
+///       plot: omega-vs-spacing.svg      # optional
+///
+/// The output folder receives the table, the plot and `manifest.json` (what produced them: the
+/// study file's text, tool version, git revision, date, command line, per-series statistics).
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace brachio::study {
+
+struct LadderSweep {
+  double spacing_from = 0.0;  ///< m
+  double spacing_to = 0.0;    ///< m
+  int count = 0;
+  std::vector<std::string> models;
+  std::string condition = "symmetric";
+};
+
+struct Study {
+  std::string name;
+  std::string description;
+  std::string command;  ///< "design-ladder"
+  LadderSweep sweep;
+  std::string table;    ///< output file name (inside the output folder)
+  std::string plot;     ///< output file name, may be empty
+  std::string source;   ///< the study file's path
+  std::string text;     ///< the study file's text (recorded in the manifest)
+};
+
+/// Reads and validates a study file; every model is loaded to check it exists. Throws InputError.
+Study LoadStudy(const std::string& path);
+
+/// Progress callback: points done, points in all, a short label.
+using Progress = std::function<void(int, int, const std::string&)>;
+
+struct StudyResult {
+  int points = 0;
+  int converged = 0;
+  double wall_seconds = 0.0;
+  std::vector<std::string> written;  ///< paths of the files written
+};
+
+/// Runs the study and writes its outputs into `output_dir` (created if missing). Throws
+/// InputError for an unwritable folder. `command_line` goes into the manifest.
+StudyResult RunStudy(const Study& study, const std::string& output_dir, const std::string& command_line,
+                     const Progress& progress);
+
+}  // namespace brachio::study

@@ -1,0 +1,50 @@
+// `brachio study FILE [-o DIR]`: run a sweep described in a study file.
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+
+#include "brachio/study/study.h"
+#include "commands.h"
+
+namespace brachio::cli {
+namespace {
+struct StudyOptions {
+  std::string file;
+  std::string output;
+  std::string command_line;
+};
+
+int Run(const StudyOptions& o) {
+  const study::Study s = study::LoadStudy(o.file);
+  const std::string dir = o.output.empty() ? "out/" + s.name : o.output;
+  // A progress bar on a terminal; nothing when stderr is not one (logs, CI).
+  const bool tty = ::isatty(STDERR_FILENO) != 0;
+  const study::Progress progress = [tty](int done, int total, const std::string& label) {
+    if (!tty) return;
+    const int width = 30;
+    const int filled = total > 0 ? done * width / total : width;
+    std::fprintf(stderr, "\r[%s%s] %d/%d %-32s", std::string(static_cast<std::size_t>(filled), '#').c_str(),
+                 std::string(static_cast<std::size_t>(width - filled), '.').c_str(), done, total, label.c_str());
+    if (done == total) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  };
+  const study::StudyResult r = study::RunStudy(s, dir, o.command_line, progress);
+  std::cout << fmt::format("brachio study {}: {} points, {} converged, {:.2f} s\n", s.name, r.points, r.converged,
+                           r.wall_seconds);
+  for (const auto& w : r.written) std::cout << fmt::format("  wrote {}\n", w);
+  return r.converged == r.points ? 0 : 1;
+}
+}  // namespace
+
+Runner AddStudyCommand(CLI::App& app, const std::string& command_line) {
+  auto o = std::make_shared<StudyOptions>();
+  o->command_line = command_line;
+  CLI::App* cmd = app.add_subcommand("study", "Run a sweep described in a study file (studies/*.yaml)");
+  cmd->add_option("FILE", o->file, "study file")->required();
+  cmd->add_option("-o,--output", o->output, "output folder (default: out/<study name>)");
+  return [o] { return Run(*o); };
+}
+
+}  // namespace brachio::cli
