@@ -214,14 +214,27 @@ Refined RefineInBracket(Shooter& shooter, const LadderProblem& p, const LadderOp
   double omega = guess;
   int newton_failures = 0;
   double previous = std::numeric_limits<double>::infinity();
+  bool expect_convergence = false;
   for (int it = 1; it <= o.max_iterations; ++it) {
     out.iterations = it;
-    const Residual r = EvaluateResidual(shooter, p, omega, o.rtol, o.atol, true);
+    // The first step, from the bracket's secant estimate, needs no more accuracy than the
+    // scan's; the tight tolerance is spent on the steps that decide convergence.
+    const bool coarse = it == 1 && o.scan_rtol > o.rtol;
+    // After a small step in the quadratic regime the next point is expected to pass: confirm it
+    // without sensitivities, and only pay for them if it does not.
+    Residual r = EvaluateResidual(shooter, p, omega, coarse ? o.scan_rtol : o.rtol, coarse ? o.scan_rtol : o.atol,
+                                  !expect_convergence);
+    if (r.ok && expect_convergence) {
+      const bool passes = std::abs(r.value) <= o.residual_tolerance ||
+                          (std::abs(r.value) <= 100.0 * o.rtol && std::abs(r.value) > 0.5 * previous);
+      if (!passes) r = EvaluateResidual(shooter, p, omega, o.rtol, o.atol, true);
+    }
+    expect_convergence = false;
     if (!r.ok) break;
     out.omega = omega;
     out.residual = r.value;
     const bool at_noise_floor = std::abs(r.value) <= 100.0 * o.rtol && std::abs(r.value) > 0.5 * previous;
-    if (std::abs(r.value) <= o.residual_tolerance || at_noise_floor) {
+    if (!coarse && (std::abs(r.value) <= o.residual_tolerance || at_noise_floor)) {
       out.converged = true;
       return out;
     }
@@ -238,11 +251,12 @@ Refined RefineInBracket(Shooter& shooter, const LadderProblem& p, const LadderOp
       if (++newton_failures >= 2) break;
       next = 0.5 * (lo + hi);
     }
-    if (std::abs(next - omega) <= o.omega_tolerance * omega) {
+    if (!coarse && std::abs(next - omega) <= o.omega_tolerance * omega) {
       out.omega = next;
       out.converged = true;  // the step is below the tolerance; the residual is at its noise floor
       return out;
     }
+    expect_convergence = !coarse && std::abs(next - omega) <= 1e-5 * omega;
     omega = next;
   }
   // Fallback: Brent on the current bracket (derivative-free).
@@ -322,7 +336,8 @@ LadderRoot CheckRoot(Shooter& shooter, const LadderProblem& p, const LadderOptio
                      double arrival_time, double tolerance, Shot* keep) {
   LadderRoot root;
   root.omega = omega;
-  Shot shot = shooter.Run(omega, arrival_time, tolerance, tolerance, false, 2000.0);
+  // 250 samples per second resolve the elbow's zero crossings (it passes straight in ~0.1 s).
+  Shot shot = shooter.Run(omega, arrival_time, tolerance, tolerance, false, 250.0);
   if (!shot.ok) {
     root.rejection = "the swing simulation failed";
     return root;
