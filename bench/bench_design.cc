@@ -16,23 +16,12 @@ brachio::design::LadderProblem Problem(const char* model, double spacing) {
   return p;
 }
 
-void BM_LadderSolveCold(benchmark::State& state) {
-  const auto p = Problem("table1", 0.6);
-  const brachio::design::LadderOptions o;
-  int simulations = 0;
-  for (auto _ : state) {
-    const auto d = brachio::design::DesignLadder(p, o);
-    simulations = d.report.simulations;
-    benchmark::DoNotOptimize(d.omega);
-  }
-  state.counters["simulations"] = simulations;
-}
-BENCHMARK(BM_LadderSolveCold)->Unit(benchmark::kMillisecond);
-
-void BM_LadderSolveWarm(benchmark::State& state) {
+// Arg 0: a cold solve (outward scan from the pendulum-based estimate). Arg 1: a warm start
+// from the neighbouring spacing's answer, 0.01 m away, as in a family.
+void BM_LadderSolve(benchmark::State& state) {
   const auto p = Problem("table1", 0.6);
   brachio::design::LadderOptions o;
-  o.omega_guess = 3.3425;  // the neighbouring spacing's answer, 0.01 m away
+  if (state.range(0) == 1) o.omega_guess = 3.3425;
   int simulations = 0;
   for (auto _ : state) {
     const auto d = brachio::design::DesignLadder(p, o);
@@ -41,7 +30,7 @@ void BM_LadderSolveWarm(benchmark::State& state) {
   }
   state.counters["simulations"] = simulations;
 }
-BENCHMARK(BM_LadderSolveWarm)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LadderSolve)->Arg(0)->Arg(1)->ArgName("warm")->Unit(benchmark::kMillisecond);
 
 void BM_LadderFamily66(benchmark::State& state) {
   const auto p = Problem("table1", 0.6);
