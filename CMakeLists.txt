@@ -66,6 +66,11 @@ add_library(brachio_core
   src/sim/report.cc
   src/design/ladder.cc
   src/design/ladder_report.cc
+  src/design/swingup.cc
+  src/design/swingup_report.cc
+  src/design/swingup_search.cc
+  src/design/nlopt_adapter.cc
+  src/design/ipopt_adapter.cc
   src/config/controller_config.cc
   src/study/study.cc
   src/io/csv.cc

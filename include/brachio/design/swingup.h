@@ -1,0 +1,154 @@
+#pragma once
+/// @file Swing-up design: evaluating gains (K_e, Ē*) for capture, capture maps, and searches.
+///
+/// The robot hangs at rest from the pivot bar (one hand on) and is kicked (an ideal elbow
+/// impulse leaving θ̇ = S, or a voltage pulse V for T seconds before the law starts, as in
+/// the paper). The swing-up law (eq. 9) then pumps the pseudo-energy toward Ē* = R·Ē*_nom.
+/// Capture is the first time the free gripper enters the capture tolerance of a target bar,
+/// a distance d from the pivot at its height, in front (+x), behind (−x) or either; it is an
+/// event of the simulator, so a short dip inside the tolerance is never missed. A design is
+/// capture-consistent when it captures within the horizon without exceeding the model's
+/// voltage, elbow-speed or θ2 limits on the way.
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "brachio/control/target_dynamics.h"
+#include "brachio/design/solver_result.h"
+#include "brachio/model/dynamics.h"
+#include "brachio/model/parameters.h"
+
+namespace brachio::design {
+
+/// Which bars count for capture.
+enum class CaptureSide { kEither, kFront, kRear };
+const char* CaptureSideName(CaptureSide side) noexcept;
+CaptureSide ParseCaptureSide(const std::string& text, const std::string& flag);
+
+/// The initial kick from hanging at rest.
+struct Kick {
+  double speed = 0.5;     ///< ideal impulse: θ̇ right after it, rad/s (used when duration == 0)
+  double voltage = 0.0;   ///< pulse voltage, V
+  double duration = 0.0;  ///< pulse length, s (> 0 selects the pulse)
+  bool IsPulse() const noexcept { return duration > 0.0; }
+};
+
+struct SwingUpProblem {
+  model::Parameters plant;
+  model::Parameters controller;
+  model::Limits limits;
+  double spacing = 0.6;      ///< m
+  double omega = 0.0;        ///< rad/s (the ladder design's ω for this spacing and model)
+  double ke = 0.47;          ///< K_e, s/rad²
+  double energy_ratio = 1.1; ///< R
+  control::EnergyPumping pumping = control::EnergyPumping::kVelocity;
+  Kick kick;
+  double tolerance = 0.02;   ///< capture tolerance, m
+  double horizon = 15.0;     ///< s
+  CaptureSide side = CaptureSide::kEither;
+  double rtol = 1e-9;        ///< CVODES tolerances
+  double output_rate = 100.0;  ///< samples per second used to count swings
+};
+
+/// Checks the problem; throws InputError naming the flag for bad values.
+void ValidateSwingUp(const SwingUpProblem& problem);
+
+struct SwingUpEvaluation {
+  bool ok = false;               ///< the simulation ran (false: integrator failure)
+  bool captured = false;         ///< the gripper entered the tolerance of a target bar
+  bool capture_consistent = false;  ///< captured and no limit exceeded before it
+  double capture_time = 0.0;     ///< s from the start (the kick pulse included)
+  int side = 0;                  ///< +1 the bar in front (x = +d), −1 behind, 0 none
+  int swings = 0;                ///< swings up to capture: turning points of θ before it + 1
+  double min_miss = 0.0;         ///< closest approach to a target bar over the run, m
+  double min_miss_time = 0.0;    ///< when, s
+  double capture_speed = 0.0;    ///< gripper speed at capture, m/s
+  double peak_voltage = 0.0;     ///< V, up to capture or the end
+  double peak_elbow_speed = 0.0; ///< rad/s
+  bool voltage_exceeded = false;
+  bool elbow_speed_exceeded = false;
+  bool joint_limit_reached = false;
+  double t_end = 0.0;
+  long steps = 0;
+  std::string message;
+};
+
+/// Simulates one design. Never throws for numerical trouble (ok = false).
+SwingUpEvaluation EvaluateSwingUp(const SwingUpProblem& problem);
+
+/// A grid of designs over K_e × R, evaluated in parallel (one simulation, hence one SUNDIALS
+/// context, per task; `threads` workers). Results in row-major order: ke index outer.
+struct CaptureMap {
+  std::vector<double> ke;
+  std::vector<double> energy_ratio;
+  std::vector<SwingUpEvaluation> cells;  ///< ke.size() × energy_ratio.size()
+  double wall_seconds = 0.0;
+  const SwingUpEvaluation& at(std::size_t i, std::size_t j) const { return cells[i * energy_ratio.size() + j]; }
+};
+using MapProgress = std::function<void(std::size_t done, std::size_t total)>;
+CaptureMap EvaluateCaptureMap(const SwingUpProblem& base, const std::vector<double>& ke,
+                              const std::vector<double>& energy_ratio, int threads, const MapProgress& progress);
+
+}  // namespace brachio::design
+
+namespace brachio::design {
+
+enum class SwingUpObjective {
+  kTime,    ///< capture as early as possible (Ipopt then minimises t_c at exact capture)
+  kMargin,  ///< the largest distance in (K_e, R) to a non-capturing design (Ipopt then
+            ///< minimises the gripper speed at exact capture, in a small box around it)
+};
+SwingUpObjective ParseSwingUpObjective(const std::string& text, const std::string& flag);
+
+struct SwingUpSearchOptions {
+  double ke_min = 0.01, ke_max = 1.5;  ///< bounds on K_e
+  double ratio_min = 0.9, ratio_max = 1.3;  ///< bounds on R
+  SwingUpObjective objective = SwingUpObjective::kTime;
+  /// NLopt DIRECT-L budget (0: 400 for the time objective, 120 for margin, whose every
+  /// capturing evaluation costs ~40 probe rollouts)
+  int global_evaluations = 0;
+  int local_evaluations = 0;     ///< NLopt Sbplx budget (0: 80 for time, 30 for margin)
+  unsigned seed = 1;
+  bool refine = true;            ///< run the Ipopt refinement
+  int threads = 2;               ///< for the margin probes
+};
+
+struct SwingUpDesign {
+  SolverReport report;           ///< overall status (kConverged: a capture-consistent design)
+  double ke = 0.0;
+  double energy_ratio = 0.0;
+  SwingUpEvaluation evaluation;  ///< of the returned design
+  double margin = 0.0;           ///< normalised distance to the nearest non-capturing design probed
+  SolverReport global;           ///< the NLopt global pass
+  SolverReport local;            ///< the NLopt local polish
+  SolverReport refinement;       ///< the Ipopt refinement (status kNumericalFailure if not run)
+  bool refined = false;          ///< the returned design is the Ipopt one
+  double exact_capture_time = 0.0;   ///< t_c of the refinement, s
+  double exact_capture_error = 0.0;  ///< |gripper(t_c) − bar| after refinement, m
+  int rollouts = 0;
+};
+
+/// Objective value of one design (finite always): capture time for a capture-consistent
+/// design; otherwise horizon + 1 + 10·(closest approach / d), plus 1 if it captured only by
+/// exceeding a limit. Lower is better.
+double SwingUpTimeObjective(const SwingUpProblem& problem, const SwingUpEvaluation& e) noexcept;
+
+/// Global NLopt pass, local polish, Ipopt refinement. See SwingUpSearchOptions.
+SwingUpDesign SearchSwingUp(const SwingUpProblem& base, const SwingUpSearchOptions& options);
+
+/// The capture constraint and its derivatives at (K_e, R, t_c): gripper(t_c) − bar, with
+/// ∂/∂K_e and ∂/∂R from CVODES forward sensitivities and ∂/∂t_c the gripper velocity. For
+/// tests and the Ipopt refinement. Returns false if the simulation fails.
+struct CaptureConstraint {
+  model::Vector2 offset = model::Vector2::Zero();   ///< gripper − bar, m
+  model::Vector2 d_ke = model::Vector2::Zero();     ///< m per unit K_e
+  model::Vector2 d_ratio = model::Vector2::Zero();  ///< m per unit R
+  model::Vector2 velocity = model::Vector2::Zero(); ///< m/s
+  model::Vector2 acceleration = model::Vector2::Zero();  ///< m/s²
+  model::Matrix2 dvelocity = model::Matrix2::Zero();      ///< ∂velocity/∂(K_e, R), columns
+};
+bool EvaluateCaptureConstraint(const SwingUpProblem& problem, double ke, double ratio, double t_c, int side,
+                               CaptureConstraint& out);
+
+}  // namespace brachio::design

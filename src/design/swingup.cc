@@ -1,0 +1,160 @@
+#include "brachio/design/swingup.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "brachio/common/error.h"
+#include "brachio/control/voltage_source.h"
+#include "brachio/sim/simulator.h"
+
+namespace brachio::design {
+
+const char* CaptureSideName(CaptureSide side) noexcept {
+  switch (side) {
+    case CaptureSide::kEither: return "either";
+    case CaptureSide::kFront: return "front";
+    case CaptureSide::kRear: return "rear";
+  }
+  return "either";
+}
+
+CaptureSide ParseCaptureSide(const std::string& text, const std::string& flag) {
+  if (text == "either") return CaptureSide::kEither;
+  if (text == "front") return CaptureSide::kFront;
+  if (text == "rear") return CaptureSide::kRear;
+  throw InputError(flag, "", fmt::format("'{}': expected either, front or rear", text));
+}
+
+void ValidateSwingUp(const SwingUpProblem& p) {
+  const double reach = p.plant.l1 + p.plant.l2;
+  if (!(p.spacing > 0.0 && p.spacing < reach)) {
+    throw InputError("--spacing", "", fmt::format("{} m is unreachable: expected 0 < d < l1 + l2 = {} m",
+                                                  FormatNumber(p.spacing), FormatNumber(reach)));
+  }
+  if (!(p.omega > 0.0) || !std::isfinite(p.omega)) {
+    throw InputError("--omega", "", fmt::format("must be > 0 rad/s, got {}", FormatNumber(p.omega)));
+  }
+  if (!(p.ke > 0.0) || !std::isfinite(p.ke)) {
+    throw InputError("--ke", "", fmt::format("K_e must be > 0, got {}", FormatNumber(p.ke)));
+  }
+  if (!(p.energy_ratio > 0.0) || !std::isfinite(p.energy_ratio)) {
+    throw InputError("--energy-ratio", "", fmt::format("R must be > 0, got {}", FormatNumber(p.energy_ratio)));
+  }
+  if (!(p.tolerance > 0.0 && p.tolerance <= 0.2)) {
+    throw InputError("--tolerance", "", fmt::format("{} m: expected a capture tolerance in (0, 0.2] m", FormatNumber(p.tolerance)));
+  }
+  if (!(p.horizon > 0.0 && p.horizon <= 600.0)) {
+    throw InputError("--horizon", "", fmt::format("{} s: expected 0 < horizon <= 600 s", FormatNumber(p.horizon)));
+  }
+  if (p.kick.IsPulse()) {
+    if (!std::isfinite(p.kick.voltage) || p.kick.voltage == 0.0) {
+      throw InputError("--kick-voltage", "", "must be a non-zero finite voltage (its sign picks the swing direction)");
+    }
+    if (!(p.kick.duration < p.horizon)) throw InputError("--kick-duration", "", "must be shorter than the horizon");
+  } else if (!std::isfinite(p.kick.speed) || p.kick.speed == 0.0) {
+    throw InputError("--kick-speed", "", "must be a non-zero finite rate in rad/s (its sign picks the swing direction)");
+  }
+}
+
+SwingUpEvaluation EvaluateSwingUp(const SwingUpProblem& p) {
+  SwingUpEvaluation e;
+  std::shared_ptr<const control::VoltageSource> source = std::make_shared<control::LawVoltage>(
+      control::TargetDynamicsLaw(p.controller, control::TargetDynamics::SwingUp(p.omega, p.ke, p.energy_ratio, p.pumping)));
+  model::State x0 = model::State::Zero();
+  if (p.kick.IsPulse()) {
+    source = std::make_shared<control::PulseThen>(p.kick.voltage, p.kick.duration, source);
+  } else {
+    x0 = sim::ApplyElbowImpulse(p.plant, x0, p.kick.speed);
+  }
+  sim::SimulationOptions o;
+  o.t_final = p.horizon;
+  o.integrator.rtol = o.integrator.atol = p.rtol;
+  o.output_rate = p.output_rate;
+  o.capture_tolerance = p.tolerance;
+  o.theta2_limit = p.limits.theta2;
+  std::vector<int> side_of_bar;
+  if (p.side != CaptureSide::kRear) {
+    o.bars.emplace_back(p.spacing, 0.0);
+    side_of_bar.push_back(1);
+  }
+  if (p.side != CaptureSide::kFront) {
+    o.bars.emplace_back(-p.spacing, 0.0);
+    side_of_bar.push_back(-1);
+  }
+  const sim::SimulationResult r = sim::Simulate(p.plant, *source, x0, o);
+  e.ok = r.ok();
+  e.t_end = r.t_end;
+  e.steps = r.stats.steps;
+  e.message = r.message;
+  e.min_miss = std::numeric_limits<double>::infinity();
+  for (std::size_t b = 0; b < o.bars.size(); ++b) {
+    if (r.closest_approach[b] < e.min_miss) {
+      e.min_miss = r.closest_approach[b];
+      e.min_miss_time = r.closest_approach_time[b];
+    }
+  }
+  if (const sim::Event* c = r.FirstCapture()) {
+    e.captured = true;
+    e.capture_time = c->t;
+    e.side = side_of_bar[static_cast<std::size_t>(c->index)];
+    e.capture_speed = c->gripper_velocity.norm();
+  }
+  // Swings: turning points of θ (θ̇ changes sign) before the capture, plus the catching swing.
+  int turning = 0;
+  double previous = 0.0;
+  for (const sim::Sample& s : r.trajectory) {
+    const double rate = model::PolarRate(s.x);
+    if (previous != 0.0 && rate != 0.0 && (rate > 0.0) != (previous > 0.0)) ++turning;
+    if (rate != 0.0) previous = rate;
+  }
+  e.swings = e.captured ? turning + 1 : turning;
+  e.peak_voltage = r.peak_voltage;
+  e.peak_elbow_speed = r.peak_elbow_speed;
+  e.voltage_exceeded = r.peak_voltage > p.limits.voltage;
+  e.elbow_speed_exceeded = r.peak_elbow_speed > p.limits.elbow_speed;
+  e.joint_limit_reached = r.status == sim::SimulationStatus::kJointLimit;
+  e.capture_consistent = e.ok && e.captured && !e.voltage_exceeded && !e.elbow_speed_exceeded;
+  return e;
+}
+
+CaptureMap EvaluateCaptureMap(const SwingUpProblem& base, const std::vector<double>& ke,
+                              const std::vector<double>& energy_ratio, int threads, const MapProgress& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  CaptureMap map;
+  map.ke = ke;
+  map.energy_ratio = energy_ratio;
+  const std::size_t total = ke.size() * energy_ratio.size();
+  map.cells.resize(total);
+  std::atomic<std::size_t> next{0};
+  std::atomic<std::size_t> done{0};
+  std::mutex progress_mutex;
+  auto worker = [&] {
+    for (std::size_t k = next++; k < total; k = next++) {
+      SwingUpProblem p = base;
+      p.ke = ke[k / energy_ratio.size()];
+      p.energy_ratio = energy_ratio[k % energy_ratio.size()];
+      map.cells[k] = EvaluateSwingUp(p);  // each simulation owns its SUNDIALS context
+      const std::size_t finished = ++done;
+      if (progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(finished, total);
+      }
+    }
+  };
+  const int n = std::max(1, std::min<int>(threads, static_cast<int>(total)));
+  std::vector<std::thread> pool;
+  for (int i = 1; i < n; ++i) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  map.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return map;
+}
+
+}  // namespace brachio::design

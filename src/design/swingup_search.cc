@@ -1,0 +1,295 @@
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <thread>
+
+#include "brachio/common/error.h"
+#include "brachio/control/voltage_source.h"
+#include "brachio/design/optimizers.h"
+#include "brachio/design/swingup.h"
+#include "brachio/sim/simulator.h"
+
+namespace brachio::design {
+
+SwingUpObjective ParseSwingUpObjective(const std::string& text, const std::string& flag) {
+  if (text == "time") return SwingUpObjective::kTime;
+  if (text == "margin") return SwingUpObjective::kMargin;
+  throw InputError(flag, "", fmt::format("'{}': expected time or margin", text));
+}
+
+double SwingUpTimeObjective(const SwingUpProblem& p, const SwingUpEvaluation& e) noexcept {
+  if (e.capture_consistent) return e.capture_time;
+  double penalty = p.horizon + 1.0 + 10.0 * std::min(e.min_miss, 10.0) / p.spacing;
+  if (e.captured) penalty += 1.0;  // captured only by exceeding a limit
+  return std::isfinite(penalty) ? penalty : p.horizon + 1e3;
+}
+
+namespace {
+
+// ∂ṗ/∂q for ṗ = J(q) q̇ (columns θ1, θ2).
+model::Matrix2 VelocityPositionJacobian(const model::Parameters& p, const model::State& x) {
+  const double a = x[0] + x[1];
+  const double w12 = x[2] + x[3];
+  const model::Vector2 v = model::GripperVelocity(p, x);
+  model::Matrix2 m;
+  m << -v[1], -p.l2 * std::sin(a) * w12, v[0], p.l2 * std::cos(a) * w12;
+  return m;
+}
+
+}  // namespace
+
+bool EvaluateCaptureConstraint(const SwingUpProblem& p, double ke, double ratio, double t_c, int side,
+                               CaptureConstraint& out) {
+  if (!(t_c > 0.0) || !(ke > 0.0) || !(ratio > 0.0)) return false;
+  const model::Vector2 bar(side >= 0 ? p.spacing : -p.spacing, 0.0);
+  model::State x_end = model::State::Zero();
+  model::State s_ke = model::State::Zero(), s_energy = model::State::Zero();
+  double voltage_end = 0.0;
+  for (int which = 0; which < 2; ++which) {
+    auto law = std::make_shared<control::LawVoltage>(
+        control::TargetDynamicsLaw(p.controller, control::TargetDynamics::SwingUp(p.omega, ke, ratio, p.pumping)));
+    std::shared_ptr<const control::VoltageSource> source = law;
+    model::State x0 = model::State::Zero();
+    if (p.kick.IsPulse()) {
+      source = std::make_shared<control::PulseThen>(p.kick.voltage, p.kick.duration, law);
+    } else {
+      x0 = sim::ApplyElbowImpulse(p.plant, x0, p.kick.speed);
+    }
+    control::TargetDynamics& target = law->mutable_law().mutable_target();
+    sim::SimulationOptions o;
+    o.t_final = t_c;
+    o.output_rate = 0.0;
+    o.integrator.rtol = o.integrator.atol = p.rtol;
+    o.stop_at_joint_limit = false;
+    o.sensitivity_parameter = which == 0 ? &target.ke : &target.energy_target;
+    o.sensitivity_scale = which == 0 ? ke : target.energy_target;
+    const sim::SimulationResult r = sim::Simulate(p.plant, *source, x0, o);
+    if (!r.ok() || r.t_end < t_c * (1.0 - 1e-12) || !r.sensitivity_valid) return false;
+    x_end = r.final_state;
+    (which == 0 ? s_ke : s_energy) = r.final_sensitivity;
+    voltage_end = source->Voltage(t_c, x_end, model::VelocitySign(x_end));
+  }
+  const double energy_nominal = control::NominalPseudoEnergy(p.omega);  // dE*/dR
+  const model::Matrix2 j = model::GripperJacobian(p.plant, x_end.head<2>());
+  const model::Matrix2 dv_dq = VelocityPositionJacobian(p.plant, x_end);
+  out.offset = model::GripperPosition(p.plant, x_end.head<2>()) - bar;
+  out.d_ke = j * s_ke.head<2>();
+  out.d_ratio = j * s_energy.head<2>() * energy_nominal;
+  out.velocity = j * x_end.tail<2>();
+  out.dvelocity.col(0) = dv_dq * s_ke.head<2>() + j * s_ke.tail<2>();
+  out.dvelocity.col(1) = (dv_dq * s_energy.head<2>() + j * s_energy.tail<2>()) * energy_nominal;
+  const model::Vector2 qddot = model::ForwardDynamics(p.plant, x_end, voltage_end, model::VelocitySign(x_end));
+  out.acceleration = j * qddot + dv_dq * x_end.tail<2>();
+  return std::isfinite(out.offset.squaredNorm()) && std::isfinite(out.d_ke.squaredNorm()) &&
+         std::isfinite(out.d_ratio.squaredNorm());
+}
+
+namespace {
+
+// (K_e, R, t_c) with gripper(t_c) = bar; minimise t_c, or |ṗ(t_c)|² for a soft catch.
+class CaptureNlp final : public SmallNlp {
+ public:
+  CaptureNlp(const SwingUpProblem& p, int side, bool minimise_speed)
+      : p_(p), side_(side), minimise_speed_(minimise_speed) {}
+  int variables() const override { return 3; }
+  int constraints() const override { return 2; }
+  bool Evaluate(const double* x, double& f, double* grad_f, double* g, double* jac) override {
+    CaptureConstraint c;
+    ++evaluations;
+    if (!EvaluateCaptureConstraint(p_, x[0], x[1], x[2], side_, c)) return false;
+    if (minimise_speed_) {
+      f = c.velocity.squaredNorm();
+      grad_f[0] = 2.0 * c.velocity.dot(c.dvelocity.col(0));
+      grad_f[1] = 2.0 * c.velocity.dot(c.dvelocity.col(1));
+      grad_f[2] = 2.0 * c.velocity.dot(c.acceleration);
+    } else {
+      f = x[2];
+      grad_f[0] = grad_f[1] = 0.0;
+      grad_f[2] = 1.0;
+    }
+    for (int k = 0; k < 2; ++k) {
+      g[k] = c.offset[k];
+      jac[3 * k + 0] = c.d_ke[k];
+      jac[3 * k + 1] = c.d_ratio[k];
+      jac[3 * k + 2] = c.velocity[k];
+    }
+    return true;
+  }
+  int evaluations = 0;
+
+ private:
+  const SwingUpProblem& p_;
+  int side_;
+  bool minimise_speed_;
+};
+
+struct Searcher {
+  const SwingUpProblem& base;
+  const SwingUpSearchOptions& options;
+  int rollouts = 0;
+
+  SwingUpEvaluation Evaluate(double ke, double ratio) {
+    SwingUpProblem p = base;
+    p.ke = ke;
+    p.energy_ratio = ratio;
+    ++rollouts;
+    return EvaluateSwingUp(p);
+  }
+  // Normalised coordinates: the box maps to the unit square.
+  double KeOf(double u) const { return options.ke_min + u * (options.ke_max - options.ke_min); }
+  double RatioOf(double v) const { return options.ratio_min + v * (options.ratio_max - options.ratio_min); }
+
+  // The smallest normalised distance, over 8 directions, at which a design stops capturing
+  // (probed at radii 0.02·2^k up to 0.16, then one bisection). 0.16 when none fails.
+  double Margin(double u, double v) {
+    static constexpr double kMax = 0.16;
+    double radii[8];
+    auto probe = [&](int k) {
+      const double angle = M_PI * k / 4.0;
+      double good = 0.0, bad = -1.0;
+      for (double r = 0.02; r <= kMax + 1e-12; r *= 2.0) {
+        const double uu = u + r * std::cos(angle), vv = v + r * std::sin(angle);
+        const bool inside = uu >= 0.0 && uu <= 1.0 && vv >= 0.0 && vv <= 1.0;
+        SwingUpProblem p = base;
+        p.ke = KeOf(std::clamp(uu, 0.0, 1.0));
+        p.energy_ratio = RatioOf(std::clamp(vv, 0.0, 1.0));
+        if (!inside || !EvaluateSwingUp(p).capture_consistent) {
+          bad = r;
+          break;
+        }
+        good = r;
+      }
+      if (bad < 0.0) {
+        radii[k] = kMax;
+        return;
+      }
+      const double mid = 0.5 * (good + bad);
+      SwingUpProblem p = base;
+      p.ke = KeOf(std::clamp(u + mid * std::cos(M_PI * k / 4.0), 0.0, 1.0));
+      p.energy_ratio = RatioOf(std::clamp(v + mid * std::sin(M_PI * k / 4.0), 0.0, 1.0));
+      radii[k] = EvaluateSwingUp(p).capture_consistent ? mid : good;
+    };
+    std::vector<std::thread> pool;
+    const int workers = std::max(1, std::min(options.threads, 8));
+    for (int w = 1; w < workers; ++w) {
+      pool.emplace_back([&, w] {
+        for (int k = w; k < 8; k += workers) probe(k);
+      });
+    }
+    for (int k = 0; k < 8; k += workers) probe(k);
+    for (auto& t : pool) t.join();
+    rollouts += 8 * 5;  // an upper bound of the probes' rollouts
+    return *std::min_element(radii, radii + 8);
+  }
+
+  double Objective(const std::vector<double>& z) {
+    const double ke = KeOf(z[0]), ratio = RatioOf(z[1]);
+    const SwingUpEvaluation e = Evaluate(ke, ratio);
+    const double time = SwingUpTimeObjective(base, e);
+    if (options.objective == SwingUpObjective::kTime || !e.capture_consistent) {
+      return options.objective == SwingUpObjective::kTime ? time : 1.0 + time / base.horizon;
+    }
+    return -Margin(z[0], z[1]);  // capture-consistent designs all score below 0
+  }
+};
+
+double ObjectiveTrampoline(void* searcher, const std::vector<double>& z) {
+  return static_cast<Searcher*>(searcher)->Objective(z);
+}
+
+}  // namespace
+
+SwingUpDesign SearchSwingUp(const SwingUpProblem& base, const SwingUpSearchOptions& options) {
+  ValidateSwingUp(base);
+  if (!(options.ke_min > 0.0 && options.ke_max > options.ke_min && options.ratio_min > 0.0 &&
+        options.ratio_max > options.ratio_min)) {
+    throw InputError("--ke-range/--ratio-range", "", "bounds must satisfy 0 < min < max");
+  }
+  const auto start = std::chrono::steady_clock::now();
+  SwingUpDesign d;
+  Searcher searcher{base, options};
+  const BoxObjective f = [&searcher](const std::vector<double>& z) { return ObjectiveTrampoline(&searcher, z); };
+  std::vector<double> z = {0.5, 0.5};
+  const std::vector<double> lower = {0.0, 0.0}, upper = {1.0, 1.0};
+  double value = 0.0;
+  const bool margin = options.objective == SwingUpObjective::kMargin;
+  const int global_budget = options.global_evaluations > 0 ? options.global_evaluations : (margin ? 120 : 400);
+  const int local_budget = options.local_evaluations > 0 ? options.local_evaluations : (margin ? 30 : 80);
+  d.global = MinimizeBox(f, z, lower, upper, BoxAlgorithm::kGlobalDirect, global_budget, options.seed, &value);
+  d.local = MinimizeBox(f, z, lower, upper, BoxAlgorithm::kLocalSubplex, local_budget, options.seed, &value);
+  d.ke = searcher.KeOf(z[0]);
+  d.energy_ratio = searcher.RatioOf(z[1]);
+  d.evaluation = searcher.Evaluate(d.ke, d.energy_ratio);
+  if (options.objective == SwingUpObjective::kMargin && d.evaluation.capture_consistent) {
+    d.margin = searcher.Margin(z[0], z[1]);
+  }
+
+  d.refinement.status = SolverStatus::kNumericalFailure;
+  d.refinement.message = "not run";
+  if (d.evaluation.capture_consistent && options.refine) {
+    // Start at the closest approach that follows the capture (the gripper entered the tolerance
+    // circle there and is about to pass the bar).
+    double t_guess = d.evaluation.capture_time + base.tolerance / std::max(d.evaluation.capture_speed, 1e-3);
+    t_guess = std::min(t_guess, base.horizon);
+    const bool soft = options.objective == SwingUpObjective::kMargin;
+    // Stay near the searched design: the NLP knows the capture constraint but not the voltage
+    // and elbow-speed limits, nor which swing first touches the tolerance, which the search's
+    // rollouts respected. Boxes of ±5 %, ±1.5 % and ±0.5 % of the ranges are tried in turn; the
+    // first whose exact-capture design is still capture-consistent on the same side is kept.
+    for (const double fraction : {0.05, 0.015, 0.005}) {
+      CaptureNlp nlp(base, d.evaluation.side, soft);
+      std::vector<double> x = {d.ke, d.energy_ratio, t_guess};
+      const double ke_span = fraction * (options.ke_max - options.ke_min);
+      const double r_span = fraction * (options.ratio_max - options.ratio_min);
+      const std::vector<double> lo = {std::max(options.ke_min, d.ke - ke_span),
+                                      std::max(options.ratio_min, d.energy_ratio - r_span), std::max(0.05, 0.5 * t_guess)};
+      const std::vector<double> hi = {std::min(options.ke_max, d.ke + ke_span),
+                                      std::min(options.ratio_max, d.energy_ratio + r_span), std::min(base.horizon, 1.5 * t_guess)};
+      d.refinement = SolveWithIpopt(nlp, x, lo, hi, IpoptOptions{});
+      searcher.rollouts += 2 * nlp.evaluations;
+      if (!d.refinement.converged()) continue;
+      CaptureConstraint c;
+      if (!EvaluateCaptureConstraint(base, x[0], x[1], x[2], d.evaluation.side, c)) continue;
+      const SwingUpEvaluation refined = searcher.Evaluate(x[0], x[1]);
+      if (refined.capture_consistent && refined.side == d.evaluation.side) {
+        d.ke = x[0];
+        d.energy_ratio = x[1];
+        d.evaluation = refined;
+        d.refined = true;
+        d.exact_capture_time = x[2];
+        d.exact_capture_error = c.offset.norm();
+        d.refinement.message += fmt::format(" (box ±{:g} % of the ranges)", 100.0 * fraction);
+        break;
+      }
+      d.refinement.message += fmt::format(
+          "; but the rollout with the refined gains (K_e {:.6g}, R {:.6g}) {}", x[0], x[1],
+          !refined.captured ? fmt::format("does not capture (closest {:.3g} m)", refined.min_miss)
+          : refined.side != d.evaluation.side ? "first captures the other bar"
+                                               : "exceeds a limit");
+    }
+    if (!d.refined) d.refinement.message += "; the search's design is kept";
+  }
+  d.rollouts = searcher.rollouts;
+  d.report.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  d.report.simulations = searcher.rollouts;
+  d.report.iterations = d.global.iterations + d.local.iterations + d.refinement.iterations;
+  if (d.evaluation.capture_consistent) {
+    d.report.status = SolverStatus::kConverged;
+    d.report.residual = d.refined ? d.exact_capture_error : d.evaluation.min_miss;
+    d.report.message = d.refined ? "capture-consistent design, capture made exact by Ipopt"
+                                 : "capture-consistent design (Ipopt refinement: " + d.refinement.message + ")";
+  } else {
+    d.report.status = SolverStatus::kNoSolution;
+    d.report.residual = d.evaluation.min_miss;
+    d.report.message = fmt::format("no capture-consistent design in K_e [{}, {}], R [{}, {}]; the best passes {:.4g} m from the bar",
+                                   options.ke_min, options.ke_max, options.ratio_min, options.ratio_max,
+                                   d.evaluation.min_miss);
+  }
+  return d;
+}
+
+}  // namespace brachio::design
