@@ -16,5 +16,8 @@ Runner AddSimulateCommand(CLI::App& app);
 Runner AddDesignCommand(CLI::App& app, const std::string& command_line);
 Runner AddConfigCommand(CLI::App& app);
 Runner AddStudyCommand(CLI::App& app, const std::string& command_line);
+/// `design swingup`, registered on the `design` subcommand.
+Runner AddSwingUpDesignCommand(CLI::App& design, const std::string& command_line);
+Runner AddMapCommand(CLI::App& app);
 
 }  // namespace brachio::cli

@@ -222,7 +222,8 @@ Runner AddDesignCommand(CLI::App& app, const std::string& command_line) {
   ladder->add_option("--tolerance", o->tolerance, "capture tolerance recorded in the config, m")->capture_default_str();
   ladder->add_option("--rtol", o->rtol, "CVODES tolerance of the refinement")->capture_default_str();
   ladder->add_flag("--json", o->json, "print JSON");
-  return [o] { return Run(*o); };
+  const Runner swingup = AddSwingUpDesignCommand(*design, command_line);
+  return [o, ladder, swingup] { return ladder->parsed() ? Run(*o) : swingup(); };
 }
 
 }  // namespace brachio::cli

@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
       {"simulate", brachio::cli::AddSimulateCommand(app)},
       {"design", brachio::cli::AddDesignCommand(app, command_line)},
       {"config", brachio::cli::AddConfigCommand(app)},
+      {"map", brachio::cli::AddMapCommand(app)},
       {"study", brachio::cli::AddStudyCommand(app, command_line)},
   };
   const auto known = [&](const std::string& name) {

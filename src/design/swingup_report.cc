@@ -61,29 +61,36 @@ void PlotCaptureMap(const CaptureMap& map, const std::string& output_path, const
                            e.capture_consistent ? fmt::format("{}", e.capture_time) : std::string("NaN"),
                            std::log10(std::max(e.min_miss, 1e-4)));
       }
-      out << "\n";
     }
   }
+  // Cells as filled boxes (missing capture times simply leave the cell white).
+  const double half_dk = map.ke.size() > 1 ? 0.5 * (map.ke[1] - map.ke[0]) : 0.05;
+  const double half_dr = map.energy_ratio.size() > 1 ? 0.5 * (map.energy_ratio[1] - map.energy_ratio[0]) : 0.05;
   const std::string script = fmt::format(R"GP({terminal}
 set output '@OUTPUT@'
 set multiplot layout 1,2 title "{title}"
 set xlabel 'K_e (s/rad^2)'
 set ylabel 'energy ratio R = E*/E*_{{nom}}'
-set view map
-set size ratio 1
+set xrange [{kmin}:{kmax}]
+set yrange [{rmin}:{rmax}]
 set datafile missing 'NaN'
+set style fill solid 1.0 noborder
 set palette defined (0 '#2a9d8f', 0.5 '#e9c46a', 1 '#e76f51')
 set cblabel 'capture time (s)'
 set title 'capture time (capture-consistent designs; white: none)'
-plot '{data}' using 1:2:3 with image notitle
+plot '{data}' using 1:2:({dk}):({dr}):3 with boxxyerror lc palette notitle
 set palette defined (0 '#264653', 0.5 '#2a9d8f', 1 '#f4f1de')
 set cblabel 'log_{{10}} closest approach (m)'
 set title 'closest approach to a target bar'
-plot '{data}' using 1:2:4 with image notitle
+plot '{data}' using 1:2:({dk}):({dr}):4 with boxxyerror lc palette notitle
 unset multiplot
 )GP",
                                          fmt::arg("terminal", io::TerminalFor(output_path, "--plot", 1300, 600)),
-                                         fmt::arg("title", title), fmt::arg("data", data));
+                                         fmt::arg("title", title), fmt::arg("data", data), fmt::arg("dk", half_dk),
+                                         fmt::arg("dr", half_dr), fmt::arg("kmin", map.ke.front() - half_dk),
+                                         fmt::arg("kmax", map.ke.back() + half_dk),
+                                         fmt::arg("rmin", map.energy_ratio.front() - half_dr),
+                                         fmt::arg("rmax", map.energy_ratio.back() + half_dr));
   std::error_code ignored;
   try {
     io::RunGnuplot(script, output_path);
