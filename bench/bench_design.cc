@@ -44,3 +44,50 @@ void BM_LadderFamily66(benchmark::State& state) {
 BENCHMARK(BM_LadderFamily66)->Unit(benchmark::kMillisecond);
 
 }  // namespace
+
+#include "brachio/design/swingup.h"
+
+namespace {
+
+brachio::design::SwingUpProblem SwingUp() {
+  const auto m = brachio::model::LoadModel("swingup-tuned");
+  brachio::design::SwingUpProblem p;
+  p.plant = p.controller = m.parameters;
+  p.limits = m.limits;
+  p.omega = 3.3353577233;  // the ladder design for 0.6 m on this model
+  p.kick.speed = 0.5;
+  return p;
+}
+
+// One 15 s swing-up rollout with capture events on both neighbouring bars, at rtol 1e-9. The
+// design (K_e 0.2, R 1.1) never captures, so the whole horizon is integrated.
+void BM_SwingUpRollout(benchmark::State& state) {
+  brachio::design::SwingUpProblem p = SwingUp();
+  p.ke = 0.03;
+  p.energy_ratio = 0.95;
+  double t_end = 0.0;
+  for (auto _ : state) {
+    const auto e = brachio::design::EvaluateSwingUp(p);
+    t_end = e.t_end;
+    benchmark::DoNotOptimize(e.min_miss);
+  }
+  state.counters["simulated_s"] = t_end;
+}
+BENCHMARK(BM_SwingUpRollout)->Unit(benchmark::kMillisecond);
+
+// The 100 × 100 capture map over K_e 0.01–1.5, R 0.9–1.3 on 2 threads.
+void BM_CaptureMap100x100(benchmark::State& state) {
+  const brachio::design::SwingUpProblem p = SwingUp();
+  std::vector<double> ke, ratio;
+  for (int i = 0; i < 100; ++i) {
+    ke.push_back(0.01 + 1.49 * i / 99.0);
+    ratio.push_back(0.9 + 0.4 * i / 99.0);
+  }
+  for (auto _ : state) {
+    const auto map = brachio::design::EvaluateCaptureMap(p, ke, ratio, 2, nullptr);
+    benchmark::DoNotOptimize(map.cells.size());
+  }
+}
+BENCHMARK(BM_CaptureMap100x100)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+
+}  // namespace
