@@ -16,6 +16,8 @@
 #include "brachio/config/controller_config.h"
 #include "brachio/design/ladder.h"
 #include "brachio/design/ladder_report.h"
+#include "brachio/design/swingup.h"
+#include "brachio/design/swingup_report.h"
 #include "brachio/io/atomic_file.h"
 #include "brachio/io/plot.h"
 #include "brachio/model/model_io.h"
@@ -38,6 +40,95 @@ bool SafeFileName(const std::string& name) {
   return !name.empty() && name.find('/') == std::string::npos && name != "." && name != "..";
 }
 
+struct GridSpec {
+  double from = 0.0, to = 0.0;
+  int count = 0;
+};
+
+GridSpec ReadGrid(const YAML::Node& node, const std::string& path, const std::string& where, Unit unit) {
+  model::RejectUnknownKeys(node, {"from", "to", "count"}, path, where);
+  GridSpec g;
+  g.from = model::ReadQuantity(node, "from", unit, path, where);
+  g.to = model::ReadQuantity(node, "to", unit, path, where);
+  const double count = model::ReadQuantity(node, "count", Unit::kDimensionless, path, where);
+  if (count < 2 || count > 10000 || count != std::floor(count)) {
+    throw InputError(path, where + "count", fmt::format("{}: expected an integer from 2 to 10000", FormatNumber(count)));
+  }
+  g.count = static_cast<int>(count);
+  if (!(g.to > g.from) || !(g.from > 0.0)) throw InputError(path, where.substr(0, where.size() - 1), "expected 0 < from < to");
+  return g;
+}
+
+model::RobotModel LoadStudyModel(const std::string& name, const std::string& path, const std::string& field) {
+  try {
+    return model::LoadModel(name);
+  } catch (const InputError& e) {
+    throw InputError(path, field, e.what());
+  }
+}
+
+}  // namespace
+
+namespace {
+
+void LoadLadderSweep(const YAML::Node& params, const std::string& path, LadderSweep& sweep) {
+  model::RejectUnknownKeys(params, {"spacing", "models", "condition"}, path, "parameters.");
+  const YAML::Node spacing = params["spacing"];
+  if (!spacing || !spacing.IsMap()) throw InputError(path, "parameters.spacing", "missing (expected {from, to, count})");
+  const GridSpec grid = ReadGrid(spacing, path, "parameters.spacing.", Unit::kMeter);
+  sweep.spacing_from = grid.from;
+  sweep.spacing_to = grid.to;
+  sweep.count = grid.count;
+  const YAML::Node models = params["models"];
+  if (!models || !models.IsSequence() || models.size() == 0) {
+    throw InputError(path, "parameters.models", "missing (expected a list of model presets or YAML paths)");
+  }
+  for (std::size_t i = 0; i < models.size(); ++i) {
+    if (!models[i].IsScalar()) throw InputError(path, fmt::format("parameters.models[{}]", i), "expected a model name");
+    const std::string name = models[i].Scalar();
+    const model::RobotModel m = LoadStudyModel(name, path, fmt::format("parameters.models[{}]", i));
+    if (!(sweep.spacing_to < m.parameters.l1 + m.parameters.l2)) {
+      throw InputError(path, "parameters.spacing.to",
+                       fmt::format("{} m is unreachable for {} (l1 + l2 = {} m)", sweep.spacing_to, name,
+                                   m.parameters.l1 + m.parameters.l2));
+    }
+    sweep.models.push_back(name);
+  }
+  sweep.condition = params["condition"] ? Scalar(params, "condition", path, "parameters.", true) : "symmetric";
+  design::ParseLadderCondition(sweep.condition, path + ": parameters.condition");
+}
+
+void LoadMapSweep(const YAML::Node& params, const std::string& path, MapSweep& map) {
+  model::RejectUnknownKeys(params, {"spacing", "model", "ke", "energy_ratio", "kick_speed", "tolerance", "threads"},
+                           path, "parameters.");
+  map.spacing = model::ReadQuantity(params, "spacing", Unit::kMeter, path, "parameters.");
+  map.model = Scalar(params, "model", path, "parameters.", true);
+  const model::RobotModel m = LoadStudyModel(map.model, path, "parameters.model");
+  if (!(map.spacing > 0.0 && map.spacing < m.parameters.l1 + m.parameters.l2)) {
+    throw InputError(path, "parameters.spacing", fmt::format("{} m is unreachable (expected 0 < d < l1 + l2)", map.spacing));
+  }
+  for (const char* key : {"ke", "energy_ratio"}) {
+    const YAML::Node node = params[key];
+    if (!node || !node.IsMap()) throw InputError(path, std::string("parameters.") + key, "missing (expected {from, to, count})");
+    const GridSpec grid = ReadGrid(node, path, std::string("parameters.") + key + ".", Unit::kDimensionless);
+    if (std::string(key) == "ke") {
+      map.ke_from = grid.from, map.ke_to = grid.to, map.ke_count = grid.count;
+    } else {
+      map.ratio_from = grid.from, map.ratio_to = grid.to, map.ratio_count = grid.count;
+    }
+  }
+  if (params["kick_speed"]) map.kick_speed = model::ReadQuantity(params, "kick_speed", Unit::kRadianPerSecond, path, "parameters.");
+  if (params["tolerance"]) map.tolerance = model::ReadQuantity(params, "tolerance", Unit::kMeter, path, "parameters.");
+  if (params["threads"]) {
+    const double t = model::ReadQuantity(params, "threads", Unit::kDimensionless, path, "parameters.");
+    if (t < 1 || t > 256 || t != std::floor(t)) throw InputError(path, "parameters.threads", "expected an integer from 1 to 256");
+    map.threads = static_cast<int>(t);
+  }
+  if (!(map.kick_speed != 0.0) || !(map.tolerance > 0.0 && map.tolerance <= 0.2)) {
+    throw InputError(path, "parameters", "kick_speed must be non-zero and tolerance in (0, 0.2] m");
+  }
+}
+
 }  // namespace
 
 Study LoadStudy(const std::string& path) {
@@ -52,49 +143,18 @@ Study LoadStudy(const std::string& path) {
   if (!root.IsMap()) throw InputError(path, "", "expected a YAML map (a brachio study)");
   model::RejectUnknownKeys(root, {"study", "description", "command", "parameters", "outputs"}, path, "");
   s.name = Scalar(root, "study", path, "", true);
+  if (!SafeFileName(s.name)) throw InputError(path, "study", "expected a plain name (it names the output folder)");
   s.description = Scalar(root, "description", path, "", false);
   s.command = Scalar(root, "command", path, "", true);
-  if (s.command != "design-ladder") {
-    throw InputError(path, "command", fmt::format("'{}': expected design-ladder", s.command));
-  }
   const YAML::Node params = root["parameters"];
   if (!params || !params.IsMap()) throw InputError(path, "parameters", "missing (expected a map)");
-  model::RejectUnknownKeys(params, {"spacing", "models", "condition"}, path, "parameters.");
-  const YAML::Node spacing = params["spacing"];
-  if (!spacing || !spacing.IsMap()) throw InputError(path, "parameters.spacing", "missing (expected {from, to, count})");
-  model::RejectUnknownKeys(spacing, {"from", "to", "count"}, path, "parameters.spacing.");
-  s.sweep.spacing_from = model::ReadQuantity(spacing, "from", Unit::kMeter, path, "parameters.spacing.");
-  s.sweep.spacing_to = model::ReadQuantity(spacing, "to", Unit::kMeter, path, "parameters.spacing.");
-  const double count = model::ReadQuantity(spacing, "count", Unit::kDimensionless, path, "parameters.spacing.");
-  if (count < 2 || count > 10000 || count != std::floor(count)) {
-    throw InputError(path, "parameters.spacing.count", fmt::format("{}: expected an integer from 2 to 10000", FormatNumber(count)));
+  if (s.command == "design-ladder") {
+    LoadLadderSweep(params, path, s.sweep);
+  } else if (s.command == "map-swingup") {
+    LoadMapSweep(params, path, s.map);
+  } else {
+    throw InputError(path, "command", fmt::format("'{}': expected design-ladder or map-swingup", s.command));
   }
-  s.sweep.count = static_cast<int>(count);
-  if (!(s.sweep.spacing_to > s.sweep.spacing_from) || !(s.sweep.spacing_from > 0.0)) {
-    throw InputError(path, "parameters.spacing", "expected 0 < from < to");
-  }
-  const YAML::Node models = params["models"];
-  if (!models || !models.IsSequence() || models.size() == 0) {
-    throw InputError(path, "parameters.models", "missing (expected a list of model presets or YAML paths)");
-  }
-  for (std::size_t i = 0; i < models.size(); ++i) {
-    if (!models[i].IsScalar()) throw InputError(path, fmt::format("parameters.models[{}]", i), "expected a model name");
-    const std::string name = models[i].Scalar();
-    try {
-      const model::RobotModel m = model::LoadModel(name);
-      if (!(s.sweep.spacing_to < m.parameters.l1 + m.parameters.l2)) {
-        throw InputError(path, "parameters.spacing.to",
-                         fmt::format("{} m is unreachable for {} (l1 + l2 = {} m)", s.sweep.spacing_to, name,
-                                     m.parameters.l1 + m.parameters.l2));
-      }
-    } catch (const InputError& e) {
-      if (e.source() == path) throw;
-      throw InputError(path, fmt::format("parameters.models[{}]", i), e.what());
-    }
-    s.sweep.models.push_back(name);
-  }
-  s.sweep.condition = params["condition"] ? Scalar(params, "condition", path, "parameters.", true) : "symmetric";
-  design::ParseLadderCondition(s.sweep.condition, path + ": parameters.condition");
   const YAML::Node outputs = root["outputs"];
   if (!outputs || !outputs.IsMap()) throw InputError(path, "outputs", "missing (expected {table, plot})");
   model::RejectUnknownKeys(outputs, {"table", "plot"}, path, "outputs.");
@@ -108,18 +168,12 @@ Study LoadStudy(const std::string& path) {
   return s;
 }
 
-StudyResult RunStudy(const Study& s, const std::string& output_dir, const std::string& command_line,
-                     const Progress& progress) {
-  std::error_code ec;
-  std::filesystem::create_directories(output_dir, ec);
-  if (ec || !std::filesystem::is_directory(output_dir)) {
-    throw InputError(output_dir, "", "cannot create the output folder: " + ec.message());
-  }
-  if (!s.plot.empty() && !io::GnuplotAvailable()) {
-    throw InputError(s.source, "outputs.plot", "gnuplot is not installed (Debian package gnuplot-nox)");
-  }
-  const auto start = std::chrono::steady_clock::now();
-  StudyResult result;
+namespace {
+
+// The ω(d) families of a design-ladder study: writes the table and the plot, returns the
+// manifest's per-series records.
+nlohmann::json RunLadder(const Study& s, const std::filesystem::path& dir, const Progress& progress,
+                         StudyResult& result) {
   std::vector<double> spacings;
   for (int i = 0; i < s.sweep.count; ++i) {
     spacings.push_back(s.sweep.spacing_from + (s.sweep.spacing_to - s.sweep.spacing_from) * i / (s.sweep.count - 1));
@@ -141,17 +195,17 @@ StudyResult RunStudy(const Study& s, const std::string& output_dir, const std::s
     one.table.columns = design::FamilyColumns();
     int converged = 0;
     double seconds = 0.0;
-    for (std::size_t i = 0; i < spacings.size(); ++i) {
-      problem.spacing = spacings[i];
-      const design::LadderDesign d = design::DesignLadder(problem, options);
-      if (d.report.converged()) {
-        options.omega_guess = d.omega;  // continuation
+    for (const double d : spacings) {
+      problem.spacing = d;
+      const design::LadderDesign design = design::DesignLadder(problem, options);
+      if (design.report.converged()) {
+        options.omega_guess = design.omega;  // continuation
         ++converged;
       }
-      seconds += d.report.solve_seconds;
-      one.table.rows.push_back(design::FamilyRow(d, spacings[i]));
+      seconds += design.report.solve_seconds;
+      one.table.rows.push_back(design::FamilyRow(design, d));
       ++result.points;
-      if (progress) progress(result.points, total, fmt::format("{} d = {:.3f} m", m.name, spacings[i]));
+      if (progress) progress(result.points, total, fmt::format("{} d = {:.3f} m", m.name, d));
     }
     result.converged += converged;
     for (const auto& row : one.table.rows) {
@@ -163,7 +217,6 @@ StudyResult RunStudy(const Study& s, const std::string& output_dir, const std::s
                          {"converged", converged}, {"solve_seconds", seconds}});
     series.push_back(std::move(one));
   }
-  const std::filesystem::path dir(output_dir);
   const std::string table_path = (dir / s.table).string();
   io::WriteFileAtomically(table_path, csv);
   result.written.push_back(table_path);
@@ -173,6 +226,69 @@ StudyResult RunStudy(const Study& s, const std::string& output_dir, const std::s
                                                       s.sweep.condition));
     result.written.push_back(plot_path);
   }
+  return per_model;
+}
+
+// A swing-up capture map: ω from the ladder design for the spacing, the grid in parallel.
+nlohmann::json RunMap(const Study& s, const std::filesystem::path& dir, const Progress& progress, StudyResult& result) {
+  const MapSweep& m = s.map;
+  const model::RobotModel robot = model::LoadModel(m.model);
+  design::LadderProblem ladder;
+  ladder.plant = ladder.controller = robot.parameters;
+  ladder.limits = robot.limits;
+  ladder.spacing = m.spacing;
+  const design::LadderDesign ld = design::DesignLadder(ladder, {});
+  if (!ld.report.converged()) {
+    throw InputError(s.source, "parameters.spacing", "no ladder omega for this spacing: " + ld.report.message);
+  }
+  design::SwingUpProblem p;
+  p.plant = p.controller = robot.parameters;
+  p.limits = robot.limits;
+  p.spacing = m.spacing;
+  p.omega = ld.omega;
+  p.kick.speed = m.kick_speed;
+  p.tolerance = m.tolerance;
+  std::vector<double> ke, ratio;
+  for (int i = 0; i < m.ke_count; ++i) ke.push_back(m.ke_from + (m.ke_to - m.ke_from) * i / (m.ke_count - 1));
+  for (int i = 0; i < m.ratio_count; ++i) ratio.push_back(m.ratio_from + (m.ratio_to - m.ratio_from) * i / (m.ratio_count - 1));
+  const design::CaptureMap map = design::EvaluateCaptureMap(p, ke, ratio, m.threads, [&](std::size_t done, std::size_t total) {
+    if (progress && (done % 20 == 0 || done == total)) progress(static_cast<int>(done), static_cast<int>(total), m.model);
+  });
+  result.points = static_cast<int>(map.cells.size());
+  int consistent = 0;
+  for (const auto& c : map.cells) consistent += c.capture_consistent;
+  result.converged = result.points;  // every rollout ran; capture is the result, not a failure
+  const std::string table_path = (dir / s.table).string();
+  io::WriteCsv(table_path, design::CaptureMapTable(map));
+  result.written.push_back(table_path);
+  if (!s.plot.empty()) {
+    const std::string plot_path = (dir / s.plot).string();
+    design::PlotCaptureMap(map, plot_path, fmt::format("{}: {} at d = {} m, omega {:.4f} rad/s, kick {} rad/s", s.name,
+                                                       robot.name, m.spacing, p.omega, m.kick_speed));
+    result.written.push_back(plot_path);
+  }
+  return nlohmann::json::array({{{"model", robot.name}, {"omega", p.omega}, {"rollouts", map.cells.size()},
+                                 {"capture_consistent", consistent}, {"threads", m.threads},
+                                 {"wall_seconds", map.wall_seconds}}});
+}
+
+}  // namespace
+
+StudyResult RunStudy(const Study& s, const std::string& output_dir, const std::string& command_line,
+                     const Progress& progress) {
+  std::error_code ec;
+  std::filesystem::create_directories(output_dir, ec);
+  if (ec || !std::filesystem::is_directory(output_dir)) {
+    throw InputError(output_dir, "", "cannot create the output folder: " + ec.message());
+  }
+  if (!s.plot.empty() && !io::GnuplotAvailable()) {
+    throw InputError(s.source, "outputs.plot", "gnuplot is not installed (Debian package gnuplot-nox)");
+  }
+  const auto start = std::chrono::steady_clock::now();
+  StudyResult result;
+  const std::filesystem::path dir(output_dir);
+  const nlohmann::json series = s.command == "map-swingup" ? RunMap(s, dir, progress, result)
+                                                            : RunLadder(s, dir, progress, result);
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const config::Provenance provenance = config::MakeProvenance(command_line);
   nlohmann::json outputs = nlohmann::json::array();
@@ -180,11 +296,11 @@ StudyResult RunStudy(const Study& s, const std::string& output_dir, const std::s
   const nlohmann::json manifest = {
       {"study", s.name},           {"description", s.description},
       {"study_file", s.source},    {"study_text", s.text},
-      {"tool", provenance.tool},   {"git_revision", provenance.git_revision},
-      {"created", provenance.created}, {"command", command_line},
-      {"outputs", outputs},        {"points", result.points},
-      {"converged", result.converged}, {"wall_seconds", result.wall_seconds},
-      {"series", per_model},
+      {"command_kind", s.command}, {"tool", provenance.tool},
+      {"git_revision", provenance.git_revision}, {"created", provenance.created},
+      {"command", command_line},   {"outputs", outputs},
+      {"points", result.points},   {"converged", result.converged},
+      {"wall_seconds", result.wall_seconds}, {"series", series},
   };
   const std::string manifest_path = (dir / "manifest.json").string();
   io::WriteFileAtomically(manifest_path, manifest.dump(2) + "\n");

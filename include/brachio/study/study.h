@@ -12,6 +12,20 @@
 ///       table: omega-vs-spacing.csv     # written into the output folder
 ///       plot: omega-vs-spacing.svg      # optional
 ///
+/// or a swing-up capture map:
+///
+///     study: swingup-capture-map
+///     command: map-swingup
+///     parameters:
+///       spacing: 0.6 m
+///       model: swingup-tuned
+///       ke: {from: 0.01, to: 1.5, count: 60}
+///       energy_ratio: {from: 0.9, to: 1.3, count: 40}
+///       kick_speed: 0.5 rad/s
+///       tolerance: 0.02 m
+///       threads: 2
+///     outputs: {table: map.csv, plot: map.png}
+///
 /// The output folder receives the table, the plot and `manifest.json` (what produced them: the
 /// study file's text, tool version, git revision, date, command line, per-series statistics).
 
@@ -29,11 +43,24 @@ struct LadderSweep {
   std::string condition = "symmetric";
 };
 
+struct MapSweep {
+  double spacing = 0.6;  ///< m
+  std::string model;
+  double ke_from = 0.0, ke_to = 0.0;
+  int ke_count = 0;
+  double ratio_from = 0.0, ratio_to = 0.0;
+  int ratio_count = 0;
+  double kick_speed = 0.5;  ///< rad/s
+  double tolerance = 0.02;  ///< m
+  int threads = 2;
+};
+
 struct Study {
   std::string name;
   std::string description;
-  std::string command;  ///< "design-ladder"
-  LadderSweep sweep;
+  std::string command;  ///< "design-ladder" or "map-swingup"
+  LadderSweep sweep;    ///< for design-ladder
+  MapSweep map;         ///< for map-swingup
   std::string table;    ///< output file name (inside the output folder)
   std::string plot;     ///< output file name, may be empty
   std::string source;   ///< the study file's path
