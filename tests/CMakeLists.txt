@@ -18,6 +18,10 @@ brachio_test(simulator_test simulator_test.cc)
 brachio_test(model_io_test model_io_test.cc)
 brachio_test(cli_test cli_test.cc)
 add_dependencies(cli_test brachio)
+brachio_test(ladder_design_test ladder_design_test.cc)
+brachio_test(config_test config_test.cc)
+brachio_test(design_cli_test design_cli_test.cc)
+add_dependencies(design_cli_test brachio)
 
 # The malloc guard replaces the global allocator, so it gets a process of its own.
 brachio_test(no_allocation_test no_allocation_test.cc malloc_guard.cc)

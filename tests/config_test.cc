@@ -1,0 +1,407 @@
+// Tests of the controller config artefact (brachio::config): save → load round trips exactly
+// (awkward doubles included), the file states units, loading rejects every kind of bad input
+// with an InputError naming the field, and an invalid config is never written.
+//
+// The rejection tests mutate a hand-written valid file, tests/data/config_valid.yaml (not one
+// produced by ConfigToYaml), one line at a time.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "brachio/common/error.h"
+#include "brachio/config/controller_config.h"
+#include "brachio/model/model_io.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using brachio::InputError;
+using brachio::config::ControllerConfig;
+using brachio::config::LawKind;
+using brachio::config::Rung;
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+std::string Data(const std::string& name) { return std::string(BRACHIO_SOURCE_DIR) + "/tests/data/" + name; }
+
+std::string ValidText() {
+  static const std::string text = ReadText(Data("config_valid.yaml"));
+  return text;
+}
+
+// `text` with the one occurrence of `from` replaced by `to` (fails the test if not exactly one).
+std::string Replace(const std::string& text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << "'" << from << "' not in the fixture";
+  if (at == std::string::npos) return text;
+  EXPECT_EQ(text.find(from, at + 1), std::string::npos) << "'" << from << "' occurs twice";
+  return text.substr(0, at) + to + text.substr(at + from.size());
+}
+
+ControllerConfig BaseConfig() {
+  ControllerConfig c;
+  c.model = brachio::model::LoadModel("table1");
+  c.law = LawKind::kLadder;
+  c.rungs = {Rung{0.6, 3.3587702432199618}};
+  c.provenance.tool = "brachio 0.1.0";
+  c.provenance.git_revision = "7278a663b245";
+  c.provenance.created = "2026-12-13T01:57:34Z";
+  // Characters YAML cares about: quotes, colon-space, '#', backslash, braces, non-ASCII.
+  c.provenance.command = "brachio design ladder --spacing 0.6 -o 'my \"file\": #1 \\ {x}.yaml' (θ₂)";
+  c.provenance.solver_status = "converged";
+  c.provenance.residual = -2.669637907962343e-09;
+  c.provenance.condition = "symmetric";
+  return c;
+}
+
+// Three configs: a ladder, a swing-up with gains, and an irregular ladder of three rungs whose
+// numbers are awkward doubles (not short decimals, one ulp off short decimals, sums that do not
+// round, a subnormal residual).
+std::vector<ControllerConfig> Configs() {
+  std::vector<ControllerConfig> out;
+  out.push_back(BaseConfig());
+
+  ControllerConfig swing = BaseConfig();
+  swing.law = LawKind::kSwingUp;
+  swing.swingup.omega = 1.1 * M_PI;
+  swing.swingup.ke = 0.47;
+  swing.swingup.energy_ratio = 1.1;
+  swing.swingup.pumping = brachio::control::EnergyPumping::kPrintedEq10;
+  swing.model = brachio::model::LoadModel("swingup-tuned");
+  swing.provenance.condition = "";  // optional field, absent from the file
+  out.push_back(swing);
+
+  ControllerConfig irregular = BaseConfig();
+  irregular.rungs = {Rung{0.1 + 0.2, M_PI}, Rung{1.0 / 3.0, std::nextafter(3.36, 4.0)},
+                     Rung{std::nextafter(0.6, 0.0), 10.0 / 3.0}};
+  irregular.control_rate = 1000.0 / 3.0;
+  irregular.gripper_open_lead = 0.1 + 0.2 - 0.2;
+  irregular.capture_tolerance = 0.02 * 1.1;
+  irregular.model.parameters.m1 = std::nextafter(3.499, 0.0);
+  irregular.model.parameters.g = 9.80665;
+  irregular.model.limits.elbow_speed = 4.0 * M_PI;
+  irregular.model.description = "";
+  irregular.provenance.residual = 5e-324;
+  out.push_back(irregular);
+  return out;
+}
+
+class ConfigFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() / (std::string("brachio_config_") + info->name() + "_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    std::error_code ignored;
+    fs::remove_all(dir_, ignored);
+  }
+  std::vector<std::string> Files() const {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir_)) names.push_back(e.path().filename().string());
+    return names;
+  }
+  fs::path dir_;
+};
+
+// --- round trip ------------------------------------------------------------------------------
+
+// ConfigToYaml → ParseConfig gives back the identical config (operator==, exact doubles): the
+// writer must print every double with round-trip precision.
+TEST(ControllerConfig, YamlRoundTripIsExact) {
+  for (const ControllerConfig& c : Configs()) {
+    SCOPED_TRACE(brachio::config::LawKindName(c.law) + std::string(" with ") + std::to_string(c.rungs.size()) + " rungs");
+    const std::string yaml = brachio::config::ConfigToYaml(c);
+    ControllerConfig back;
+    ASSERT_NO_THROW(back = brachio::config::ParseConfig(yaml, "round-trip")) << yaml;
+    EXPECT_TRUE(back == c) << yaml;
+    // Field by field for the awkward ones, so a failure says which (exact equality intended).
+    ASSERT_EQ(back.rungs.size(), c.rungs.size());
+    for (std::size_t i = 0; i < c.rungs.size(); ++i) {
+      EXPECT_EQ(back.rungs[i].spacing, c.rungs[i].spacing) << i;
+      EXPECT_EQ(back.rungs[i].omega, c.rungs[i].omega) << i;
+    }
+    EXPECT_EQ(back.control_rate, c.control_rate);
+    EXPECT_EQ(back.gripper_open_lead, c.gripper_open_lead);
+    EXPECT_EQ(back.capture_tolerance, c.capture_tolerance);
+    EXPECT_EQ(back.provenance.residual, c.provenance.residual);
+    EXPECT_EQ(back.provenance.command, c.provenance.command);
+    EXPECT_TRUE(back.model.parameters == c.model.parameters);
+    EXPECT_TRUE(back.model.limits == c.model.limits);
+    EXPECT_EQ(back.law, c.law);
+    if (c.law == LawKind::kSwingUp) {
+      EXPECT_EQ(back.swingup.omega, c.swingup.omega);
+      EXPECT_EQ(back.swingup.ke, c.swingup.ke);
+      EXPECT_EQ(back.swingup.energy_ratio, c.swingup.energy_ratio);
+      EXPECT_EQ(back.swingup.pumping, c.swingup.pumping);
+    }
+  }
+}
+
+// The 3-rung config keeps its rung order and the ladder target of rung i is rung i's ω.
+TEST(ControllerConfig, IrregularLadderKeepsRungOrder) {
+  const ControllerConfig c = Configs()[2];
+  const ControllerConfig back = brachio::config::ParseConfig(brachio::config::ConfigToYaml(c), "irregular");
+  ASSERT_EQ(back.rungs.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(back.LadderTarget(i).omega, c.rungs[i].omega);
+  EXPECT_THROW(back.LadderTarget(3), std::out_of_range);
+}
+
+TEST_F(ConfigFiles, SaveLoadRoundTripAndUnits) {
+  int n = 0;
+  for (const ControllerConfig& c : Configs()) {
+    const fs::path path = dir_ / ("config" + std::to_string(n++) + ".yaml");
+    ASSERT_NO_THROW(brachio::config::SaveConfig(path.string(), c));
+    const ControllerConfig back = brachio::config::LoadConfig(path.string());
+    EXPECT_TRUE(back == c) << ReadText(path);
+    const std::string text = ReadText(path);
+    // Every number carries its unit: ω in rad/s, spacing and tolerance in m, rate in Hz, lead in s.
+    EXPECT_NE(text.find(" rad/s\n"), std::string::npos) << text;
+    EXPECT_NE(text.find(" m\n"), std::string::npos) << text;
+    EXPECT_NE(text.find(" Hz\n"), std::string::npos) << text;
+    EXPECT_NE(text.find(" s  #"), std::string::npos) << text;  // gripper_open_lead: 0.08 s  # ...
+    EXPECT_NE(text.find("schema: brachio.controller-config"), std::string::npos);
+    EXPECT_NE(text.find("schema_version: 1"), std::string::npos);
+  }
+  const std::string ladder = ReadText(dir_ / "config0.yaml");
+  EXPECT_NE(ladder.find("spacing: 0.6 m\n"), std::string::npos) << ladder;
+  EXPECT_NE(ladder.find("omega: 3.3587702432199618 rad/s\n"), std::string::npos) << ladder;
+  EXPECT_NE(ladder.find("control_rate: 500 Hz\n"), std::string::npos) << ladder;
+  EXPECT_NE(ladder.find("gripper_open_lead: 0.08 s"), std::string::npos) << ladder;
+  EXPECT_NE(ladder.find("tolerance: 0.02 m\n"), std::string::npos) << ladder;
+  // Nothing but the three configs is left in the folder (no temporaries).
+  EXPECT_EQ(Files().size(), 3u);
+}
+
+// The hand-written fixture itself is valid and reads as written (unit conversion of the
+// limits: 720 deg/s = 4π rad/s and 170 deg = 17π/18 rad, to 1 ulp-scale rounding, 1e-12).
+TEST(ControllerConfig, HandWrittenFixtureLoads) {
+  const ControllerConfig c = brachio::config::LoadConfig(Data("config_valid.yaml"));
+  ASSERT_EQ(c.rungs.size(), 1u);
+  EXPECT_EQ(c.rungs[0].spacing, 0.6);
+  EXPECT_EQ(c.rungs[0].omega, 3.36);
+  EXPECT_EQ(c.law, LawKind::kLadder);
+  EXPECT_EQ(c.control_rate, 500.0);
+  EXPECT_EQ(c.gripper_open_lead, 0.08);
+  EXPECT_EQ(c.capture_tolerance, 0.02);
+  EXPECT_EQ(c.model.name, "table1");
+  EXPECT_EQ(c.model.parameters.m1, 3.499);
+  EXPECT_EQ(c.model.parameters.K, 1.752);
+  EXPECT_NEAR(c.model.limits.elbow_speed, 4.0 * M_PI, 1e-12);
+  EXPECT_NEAR(c.model.limits.theta2, 17.0 * M_PI / 18.0, 1e-12);
+  EXPECT_EQ(c.provenance.tool, "brachio 0.1.0");
+  EXPECT_EQ(c.provenance.residual, 1e-10);
+}
+
+// --- rejections --------------------------------------------------------------------------------
+
+struct BadCase {
+  const char* what;
+  std::string text;
+  std::string field;    // InputError::field() must contain this
+  std::string message;  // and the message this (may be empty)
+};
+
+void ExpectRejected(const BadCase& c) {
+  SCOPED_TRACE(c.what);
+  try {
+    brachio::config::ParseConfig(c.text, "bad.yaml");
+    ADD_FAILURE() << "accepted:\n" << c.text;
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.source(), "bad.yaml") << e.what();
+    EXPECT_NE(e.field().find(c.field), std::string::npos) << "field '" << e.field() << "', expected '" << c.field
+                                                          << "': " << e.what();
+    EXPECT_NE(std::string(e.what()).find(c.field), std::string::npos) << e.what();
+    if (!c.message.empty()) {
+      EXPECT_NE(std::string(e.what()).find(c.message), std::string::npos) << e.what();
+    }
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "not an InputError: " << e.what();
+  }
+}
+
+TEST(ControllerConfig, RejectsUnknownKeys) {
+  const std::string v = ValidText();
+  ExpectRejected({"top level", Replace(v, "law:\n", "extra: 1\nlaw:\n"), "extra", "unknown key"});
+  ExpectRejected({"in timing", Replace(v, "  control_rate: 500 Hz\n", "  control_rate: 500 Hz\n  rate: 500 Hz\n"),
+                  "timing.rate", "unknown key"});
+  ExpectRejected({"in a rung", Replace(v, "    omega: 3.36 rad/s\n", "    omega: 3.36 rad/s\n    height: 0 m\n"),
+                  "rungs[0].height", "unknown key"});
+  ExpectRejected({"in model.parameters", Replace(v, "    m2: 1.232 kg\n", "    m2: 1.232 kg\n    m3: 1 kg\n"),
+                  "model.parameters.m3", "unknown key"});
+  ExpectRejected({"in provenance", Replace(v, "  tool: \"brachio 0.1.0\"\n", "  tool: \"brachio 0.1.0\"\n  user: x\n"),
+                  "provenance.user", "unknown key"});
+}
+
+TEST(ControllerConfig, RejectsMissingFields) {
+  const std::string v = ValidText();
+  ExpectRejected({"rungs", Replace(v, "rungs:\n  - spacing: 0.6 m\n    omega: 3.36 rad/s\n", ""), "rungs", "missing"});
+  ExpectRejected({"empty rungs", Replace(v, "rungs:\n  - spacing: 0.6 m\n    omega: 3.36 rad/s\n", "rungs: []\n"),
+                  "rungs", ""});
+  ExpectRejected({"rung omega", Replace(v, "    omega: 3.36 rad/s\n", ""), "rungs[0].omega", "missing"});
+  ExpectRejected({"timing.control_rate", Replace(v, "  control_rate: 500 Hz\n", ""), "timing.control_rate", "missing"});
+  ExpectRejected({"model.parameters.m1", Replace(v, "    m1: 3.499 kg\n", ""), "model.parameters.m1", "missing"});
+  ExpectRejected({"provenance.tool", Replace(v, "  tool: \"brachio 0.1.0\"\n", ""), "provenance.tool", "missing"});
+  ExpectRejected({"law.kind", Replace(v, "law:\n  kind: ladder\n", "law: {}\n"), "law.kind", "missing"});
+  ExpectRejected({"law", Replace(v, "law:\n  kind: ladder\n", ""), "law", "missing"});
+  ExpectRejected({"capture", Replace(v, "capture:\n  tolerance: 0.02 m\n", ""), "capture", "missing"});
+}
+
+TEST(ControllerConfig, RejectsWrongUnits) {
+  const std::string v = ValidText();
+  ExpectRejected({"omega in Hz", Replace(v, "omega: 3.36 rad/s", "omega: 3.36 Hz"), "rungs[0].omega", "Hz"});
+  ExpectRejected({"omega in deg", Replace(v, "omega: 3.36 rad/s", "omega: 3.36 deg"), "rungs[0].omega", "deg"});
+  ExpectRejected({"omega without unit", Replace(v, "omega: 3.36 rad/s", "omega: 3.36"), "rungs[0].omega", "no unit"});
+  ExpectRejected({"spacing in rad", Replace(v, "spacing: 0.6 m", "spacing: 0.6 rad"), "rungs[0].spacing", "rad"});
+  ExpectRejected({"control rate in s", Replace(v, "control_rate: 500 Hz", "control_rate: 500 s"),
+                  "timing.control_rate", ""});
+  ExpectRejected({"m1 in g", Replace(v, "m1: 3.499 kg", "m1: 3499 g"), "model.parameters.m1", ""});
+}
+
+TEST(ControllerConfig, RejectsOutOfRange) {
+  const std::string v = ValidText();
+  ExpectRejected({"omega 0", Replace(v, "omega: 3.36 rad/s", "omega: 0 rad/s"), "rungs[0].omega", "out of range"});
+  ExpectRejected({"omega < 0", Replace(v, "omega: 3.36 rad/s", "omega: -3.36 rad/s"), "rungs[0].omega", "out of range"});
+  ExpectRejected({"control rate 0", Replace(v, "control_rate: 500 Hz", "control_rate: 0 Hz"), "timing.control_rate",
+                  "out of range"});
+  ExpectRejected({"spacing = l1 + l2", Replace(v, "spacing: 0.6 m", "spacing: 1 m"), "rungs[0].spacing", "out of range"});
+  ExpectRejected({"spacing > l1 + l2", Replace(v, "spacing: 0.6 m", "spacing: 1.2 m"), "rungs[0].spacing",
+                  "out of range"});
+  ExpectRejected({"spacing 0", Replace(v, "spacing: 0.6 m", "spacing: 0 m"), "rungs[0].spacing", "out of range"});
+  ExpectRejected({"negative tolerance", Replace(v, "tolerance: 0.02 m", "tolerance: -0.01 m"), "capture.tolerance",
+                  "out of range"});
+  ExpectRejected({"negative lead", Replace(v, "gripper_open_lead: 0.08 s", "gripper_open_lead: -0.08 s"),
+                  "timing.gripper_open_lead", "out of range"});
+  ExpectRejected({"negative mass", Replace(v, "m2: 1.232 kg", "m2: -1.232 kg"), "model.parameters.m2", ""});
+  ExpectRejected({"infinite omega", Replace(v, "omega: 3.36 rad/s", "omega: inf rad/s"), "rungs[0].omega", ""});
+}
+
+TEST(ControllerConfig, RejectsSchemaProblems) {
+  const std::string v = ValidText();
+  ExpectRejected({"newer version", Replace(v, "schema_version: 1", "schema_version: 2"), "schema_version", "upgrade"});
+  ExpectRejected({"version 0", Replace(v, "schema_version: 1", "schema_version: 0"), "schema_version", ""});
+  ExpectRejected({"version not an integer", Replace(v, "schema_version: 1", "schema_version: one"), "schema_version", ""});
+  ExpectRejected({"wrong schema", Replace(v, "schema: brachio.controller-config", "schema: brachio.model"), "schema",
+                  "not a controller config"});
+  ExpectRejected({"no schema", Replace(v, "schema: brachio.controller-config\n", ""), "schema", "missing"});
+  // A newer file is reported as newer even when it also has keys this version does not know.
+  ExpectRejected({"newer version with new keys",
+                  Replace(Replace(v, "schema_version: 1", "schema_version: 2"), "law:\n", "gains: {}\nlaw:\n"),
+                  "schema_version", "upgrade"});
+  ExpectRejected({"unknown law", Replace(v, "kind: ladder", "kind: rope"), "law.kind", "rope"});
+}
+
+TEST(ControllerConfig, RejectsDuplicateKeys) {
+  const std::string v = ValidText();
+  ExpectRejected({"duplicate top-level", Replace(v, "capture:\n  tolerance: 0.02 m\n",
+                                                 "capture:\n  tolerance: 0.02 m\ncapture:\n  tolerance: 0.03 m\n"),
+                  "capture", "twice"});
+  ExpectRejected({"duplicate in a rung", Replace(v, "    omega: 3.36 rad/s\n", "    omega: 3.36 rad/s\n    omega: 3.4 rad/s\n"),
+                  "rungs[0].omega", "twice"});
+  ExpectRejected({"duplicate parameter", Replace(v, "    m1: 3.499 kg\n", "    m1: 3.499 kg\n    m1: 3.39 kg\n"),
+                  "model.parameters.m1", "twice"});
+}
+
+// A YAML syntax error is reported with its line (1-based, as an editor shows it).
+TEST(ControllerConfig, RejectsYamlSyntaxErrorWithLine) {
+  const std::string v = ValidText();
+  // The fixture's line 11 is "  control_rate: 500 Hz"; an unclosed flow sequence there.
+  std::vector<std::string> lines;
+  {
+    std::size_t begin = 0;
+    while (begin < v.size()) {
+      const std::size_t end = v.find('\n', begin);
+      lines.push_back(v.substr(begin, end - begin));
+      begin = end + 1;
+    }
+  }
+  ASSERT_GE(lines.size(), 11u);
+  ASSERT_EQ(lines[10], "  control_rate: 500 Hz");
+  const std::string bad = Replace(v, "  control_rate: 500 Hz\n", "  control_rate: [500 Hz\n");
+  try {
+    brachio::config::ParseConfig(bad, "bad.yaml");
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("line"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("YAML syntax error"), std::string::npos) << e.what();
+    // yaml-cpp notices the unclosed '[' at or after the line it opens on.
+    const auto at = e.field().find("line ");
+    ASSERT_NE(at, std::string::npos) << e.what();
+    const int line = std::stoi(e.field().substr(at + 5));
+    EXPECT_GE(line, 11) << e.what();
+    EXPECT_LE(line, 13) << e.what();
+  }
+  // A tab in the indentation: YAML forbids it.
+  try {
+    brachio::config::ParseConfig(Replace(v, "  kind: ladder\n", "\tkind: ladder\n"), "bad.yaml");
+    ADD_FAILURE() << "accepted a tab";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("line"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ControllerConfig, LoadMissingFileIsInputError) {
+  const std::string path = Data("no_such_config.yaml");
+  try {
+    brachio::config::LoadConfig(path);
+    ADD_FAILURE() << "loaded a missing file";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.source(), path);
+  }
+}
+
+// --- saving an invalid config --------------------------------------------------------------------
+
+TEST_F(ConfigFiles, SaveOfInvalidConfigWritesNothing) {
+  std::vector<ControllerConfig> bad;
+  ControllerConfig no_rungs = BaseConfig();
+  no_rungs.rungs.clear();
+  bad.push_back(no_rungs);
+  ControllerConfig zero_omega = BaseConfig();
+  zero_omega.rungs[0].omega = 0.0;
+  bad.push_back(zero_omega);
+  ControllerConfig far = BaseConfig();
+  far.rungs.push_back(Rung{1.5, 3.0});
+  bad.push_back(far);
+  ControllerConfig rate = BaseConfig();
+  rate.control_rate = 0.0;
+  bad.push_back(rate);
+  ControllerConfig nan_tolerance = BaseConfig();
+  nan_tolerance.capture_tolerance = std::numeric_limits<double>::quiet_NaN();
+  bad.push_back(nan_tolerance);
+  ControllerConfig mass = BaseConfig();
+  mass.model.parameters.m1 = -1.0;
+  bad.push_back(mass);
+  ControllerConfig swing = BaseConfig();
+  swing.law = LawKind::kSwingUp;  // gains left at zero
+  bad.push_back(swing);
+  for (std::size_t i = 0; i < bad.size(); ++i) {
+    SCOPED_TRACE(i);
+    const fs::path path = dir_ / "c.yaml";
+    EXPECT_THROW(brachio::config::SaveConfig(path.string(), bad[i]), InputError);
+    EXPECT_FALSE(fs::exists(path));
+    EXPECT_TRUE(Files().empty()) << "left behind: " << (Files().empty() ? "" : Files()[0]);
+  }
+  // An existing file is not touched by a failed save.
+  const fs::path path = dir_ / "c.yaml";
+  brachio::config::SaveConfig(path.string(), BaseConfig());
+  const std::string before = ReadText(path);
+  EXPECT_THROW(brachio::config::SaveConfig(path.string(), zero_omega), InputError);
+  EXPECT_EQ(ReadText(path), before);
+  EXPECT_EQ(Files().size(), 1u);
+}
+
+}  // namespace

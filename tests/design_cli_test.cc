@@ -1,0 +1,436 @@
+// The new commands end to end: `brachio design ladder`, `brachio config check`,
+// `brachio simulate --config` and `brachio study`. Each test runs the built binary (BRACHIO_CLI)
+// in a fresh directory and looks at its exit code, stdout, stderr and the files it leaves.
+//
+// Project standard (tests/cli_test.cc): bad input is exit 2 with exactly one stderr line
+// `error: <file or flag>: ...` and no output file (not even a temporary); numerical failure,
+// including "no physical solution", is exit 1.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+using Args = std::vector<std::string>;
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+std::string Quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) {
+    if (c == '\'') {
+      out += "'\\''";
+    } else {
+      out += c;
+    }
+  }
+  return out + "'";
+}
+
+std::string Data(const std::string& name) { return std::string(BRACHIO_SOURCE_DIR) + "/tests/data/" + name; }
+std::string StudyFile() { return std::string(BRACHIO_SOURCE_DIR) + "/studies/omega-vs-spacing.yaml"; }
+
+// Shortest round-trip text of a double, as the tool prints numbers with "{}".
+std::string Shortest(double v) {
+  char buffer[64];
+  const auto r = std::to_chars(buffer, buffer + sizeof buffer, v);
+  return std::string(buffer, r.ptr);
+}
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+  std::string command;
+};
+
+std::ostream& operator<<(std::ostream& os, const RunResult& r) {
+  return os << "$ " << r.command << "\nexit " << r.exit_code << "\n--- stdout\n"
+            << r.out.substr(0, 3000) << "\n--- stderr\n"
+            << r.err;
+}
+
+// A CSV file as text cells: header and rows.
+struct Csv {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  int Column(const std::string& name) const {
+    const auto it = std::find(header.begin(), header.end(), name);
+    return it == header.end() ? -1 : static_cast<int>(it - header.begin());
+  }
+  double Number(std::size_t row, const std::string& column) const {
+    const int c = Column(column);
+    EXPECT_GE(c, 0) << column;
+    if (c < 0) return std::nan("");
+    const std::string& cell = rows.at(row).at(static_cast<std::size_t>(c));
+    char* end = nullptr;
+    const double v = std::strtod(cell.c_str(), &end);
+    EXPECT_EQ(*end, '\0') << "not a number: '" << cell << "'";
+    return v;
+  }
+};
+
+Csv ParseCsv(const std::string& text) {
+  Csv csv;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    if (csv.header.empty()) {
+      csv.header = cells;
+    } else {
+      EXPECT_EQ(cells.size(), csv.header.size()) << line;
+      csv.rows.push_back(cells);
+    }
+  }
+  return csv;
+}
+
+class DesignCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    root_ = fs::temp_directory_path() / (std::string("brachio_design_cli_") + info->name() + "_" + std::to_string(::getpid()));
+    fs::remove_all(root_);
+    work_ = root_ / "work";
+    capture_ = root_ / "capture";
+    fs::create_directories(work_);
+    fs::create_directories(capture_);
+  }
+  void TearDown() override {
+    std::error_code ignored;
+    fs::remove_all(root_, ignored);
+  }
+
+  // Runs `brachio args...` in the work directory; stdout and stderr go to files outside it
+  // (so stderr is not a terminal).
+  RunResult Run(const Args& args) {
+    RunResult r;
+    std::string command = Quote(BRACHIO_CLI);
+    for (const auto& a : args) command += " " + Quote(a);
+    r.command = command;
+    const fs::path out = capture_ / "stdout", err = capture_ / "stderr";
+    const std::string shell =
+        "cd " + Quote(work_.string()) + " && " + command + " >" + Quote(out.string()) + " 2>" + Quote(err.string());
+    const int status = std::system(shell.c_str());
+    r.exit_code = (status != -1 && WIFEXITED(status)) ? WEXITSTATUS(status) : -1;
+    r.out = ReadText(out);
+    r.err = ReadText(err);
+    return r;
+  }
+
+  std::vector<std::string> WorkFiles() const {
+    std::vector<std::string> names;
+    for (const auto& e : fs::recursive_directory_iterator(work_)) names.push_back(fs::relative(e.path(), work_).string());
+    return names;
+  }
+
+  // A run that must succeed with nothing on stderr; parses stdout as JSON when --json is given.
+  nlohmann::json ExpectSuccess(const Args& args, RunResult* result = nullptr) {
+    const RunResult r = Run(args);
+    EXPECT_EQ(r.exit_code, 0) << r;
+    EXPECT_TRUE(r.err.empty()) << r;
+    for (const auto& name : WorkFiles()) {
+      EXPECT_EQ(name.find(".tmp"), std::string::npos) << "temporary file left behind: " << name << "\n" << r;
+    }
+    nlohmann::json j;
+    if (std::find(args.begin(), args.end(), "--json") != args.end()) {
+      try {
+        j = nlohmann::json::parse(r.out);
+      } catch (const std::exception& e) {
+        ADD_FAILURE() << "stdout is not JSON: " << e.what() << "\n" << r;
+      }
+    }
+    if (result) *result = r;
+    return j;
+  }
+
+  // Bad input: exit 2, exactly one stderr line starting "error: " and containing `mentions`,
+  // nothing on stdout, and the work directory exactly as before (no output, no temporary).
+  void ExpectBadInput(const Args& args, const std::vector<std::string>& mentions) {
+    const std::vector<std::string> before = WorkFiles();
+    const RunResult r = Run(args);
+    EXPECT_EQ(r.exit_code, 2) << r;
+    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r;
+    ASSERT_FALSE(r.err.empty()) << r;
+    EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "stderr is not exactly one line\n" << r;
+    EXPECT_TRUE(r.out.empty()) << "bad input printed on stdout\n" << r;
+    for (const auto& m : mentions) EXPECT_NE(r.err.find(m), std::string::npos) << "'" << m << "' not in\n" << r;
+    EXPECT_EQ(WorkFiles(), before) << "files changed\n" << r;
+  }
+
+  fs::path work_, capture_, root_;
+};
+
+// --- design ladder: one spacing ---------------------------------------------------------------
+
+// Paper, sec. 4.1.1: ω = 3.36 rad/s for 0.6 m (3 significant figures, so |ω − 3.36| < 0.005).
+TEST_F(DesignCli, SingleSpacingJson) {
+  const nlohmann::json j = ExpectSuccess({"design", "ladder", "--spacing", "0.6", "--json"});
+  ASSERT_TRUE(j.is_object());
+  for (const char* key : {"omega", "locomotion_time", "spacing", "model", "condition", "converged", "residual",
+                          "capture_error", "arrival_speed", "peak_voltage", "peak_elbow_speed", "solve_seconds"}) {
+    EXPECT_TRUE(j.contains(key)) << key << "\n" << j.dump(2);
+  }
+  const double omega = j.value("omega", 0.0);
+  EXPECT_LT(std::abs(omega - 3.36), 0.005) << omega;
+  // π/ω = 0.935 s (paper, 3 significant figures) and the identity T = π/ω to rounding.
+  EXPECT_LT(std::abs(j.value("locomotion_time", 0.0) - 0.935), 0.0005);
+  EXPECT_NEAR(j.value("locomotion_time", 0.0), M_PI / omega, 1e-12);
+  EXPECT_EQ(j.value("spacing", 0.0), 0.6);
+  EXPECT_EQ(j.value("model", ""), "table1");
+  EXPECT_EQ(j.value("condition", ""), "symmetric");
+  EXPECT_EQ(j.value("converged", false), true);
+  // The symmetric residual θ2(π/(2ω)) is solved to 1e-9 rad (the default tolerance; 1e-8 margin).
+  EXPECT_LT(std::abs(j.value("residual", 1.0)), 1e-8);
+  // Physical arrival: within the default 0.02 m capture tolerance of the bar, arriving slowly
+  // (below 0.1·ω·d ≈ 0.2 m/s), with the peaks inside Table 1's drive (10 V, 720 deg/s).
+  EXPECT_LT(j.value("capture_error", 1.0), 0.02);
+  EXPECT_LT(j.value("arrival_speed", 1.0), 0.1 * omega * 0.6);
+  EXPECT_GT(j.value("peak_voltage", 0.0), 0.0);
+  EXPECT_LE(j.value("peak_voltage", 1e9), 10.0);
+  EXPECT_GT(j.value("peak_elbow_speed", 0.0), 0.0);
+  EXPECT_LE(j.value("peak_elbow_speed", 1e9), 4.0 * M_PI);
+  EXPECT_GE(j.value("solve_seconds", -1.0), 0.0);
+  EXPECT_TRUE(WorkFiles().empty());
+}
+
+// Design → config → check → simulate: the artefact drives a run that captures the next bar.
+TEST_F(DesignCli, ConfigCheckAndSimulate) {
+  const nlohmann::json design = ExpectSuccess({"design", "ladder", "--spacing", "0.6", "-o", "c.yaml", "--json"});
+  ASSERT_TRUE(fs::exists(work_ / "c.yaml"));
+  EXPECT_EQ(design.value("config", ""), "c.yaml");
+  const double omega = design.value("omega", 0.0);
+
+  RunResult check;
+  ExpectSuccess({"config", "check", "c.yaml"}, &check);
+  EXPECT_NE(check.out.find(Shortest(omega)), std::string::npos) << "omega " << Shortest(omega) << " not in\n" << check;
+  EXPECT_NE(check.out.find("rad/s"), std::string::npos) << check;
+
+  const nlohmann::json cj = ExpectSuccess({"config", "check", "c.yaml", "--json"});
+  ASSERT_EQ(cj["rungs"].size(), 1u);
+  EXPECT_EQ(cj["rungs"][0]["omega"].get<double>(), omega);  // written with round-trip precision
+  EXPECT_EQ(cj["rungs"][0]["spacing"].get<double>(), 0.6);
+  EXPECT_EQ(cj.value("law", ""), "ladder");
+  EXPECT_EQ(cj.value("valid", false), true);
+
+  const nlohmann::json sim = ExpectSuccess({"simulate", "--config", "c.yaml", "--json"});
+  EXPECT_EQ(sim.value("status", ""), "captured") << sim.dump(2);
+  bool captured = false;
+  for (const auto& e : sim["events"]) {
+    if (e["kind"] == "capture") {
+      captured = true;
+      EXPECT_EQ(e["bar"], 0);
+      EXPECT_LE(e["distance"].get<double>(), 0.02 + 1e-12);  // the config's capture tolerance
+    }
+  }
+  EXPECT_TRUE(captured) << sim.dump(2);
+  // The capture happens near the end of the swing: between 0.8 and 1.0 of π/ω (the gripper
+  // enters the 0.02 m circle shortly before arriving; measured ~0.935 × π/ω).
+  const double t = sim.value("capture_time", 0.0);
+  EXPECT_GT(t, 0.8 * M_PI / omega);
+  EXPECT_LT(t, 1.0 * M_PI / omega + 1e-9);
+}
+
+// --- design ladder: a family and an irregular ladder ------------------------------------------
+
+TEST_F(DesignCli, FamilyWritesTableAndPlot) {
+  ExpectSuccess({"design", "ladder", "--spacing", "0.3:0.95:14", "--table", "t.csv", "--plot", "t.svg"});
+  ASSERT_TRUE(fs::exists(work_ / "t.csv"));
+  ASSERT_TRUE(fs::exists(work_ / "t.svg"));
+  const Csv csv = ParseCsv(ReadText(work_ / "t.csv"));
+  ASSERT_GE(csv.header.size(), 2u);
+  EXPECT_EQ(csv.header[0], "spacing");
+  EXPECT_EQ(csv.header[1], "omega");
+  ASSERT_EQ(csv.rows.size(), 14u);
+  for (std::size_t i = 0; i < csv.rows.size(); ++i) {
+    // 14 evenly spaced values from 0.3 to 0.95: step 0.05 (1e-12: decimal rounding of the grid).
+    EXPECT_NEAR(csv.Number(i, "spacing"), 0.3 + 0.05 * static_cast<double>(i), 1e-12);
+    const double w = csv.Number(i, "omega");
+    EXPECT_TRUE(std::isfinite(w)) << i;
+    // The physical ω stays between 2.5 and 4 rad/s on this range (the pendulum frequency of the
+    // hanging robot is ~3.9 rad/s; ω(0.6) = 3.36): a sanity bound, not a pinned value.
+    EXPECT_GT(w, 2.5) << i;
+    EXPECT_LT(w, 4.0) << i;
+    EXPECT_EQ(csv.Number(i, "converged"), 1.0) << i;
+  }
+  // d = 0.6 is row 6 of the grid: ω rounds to the paper's 3.36.
+  EXPECT_LT(std::abs(csv.Number(6, "omega") - 3.36), 0.005);
+  const std::string svg = ReadText(work_ / "t.svg");
+  EXPECT_NE(svg.find("<svg"), std::string::npos) << svg.substr(0, 200);
+}
+
+TEST_F(DesignCli, IrregularLadderConfigHasThreeRungs) {
+  ExpectSuccess({"design", "ladder", "--spacing", "0.5,0.6,0.55", "-o", "c.yaml"});
+  const nlohmann::json j = ExpectSuccess({"config", "check", "c.yaml", "--json"});
+  ASSERT_TRUE(j["rungs"].is_array());
+  ASSERT_EQ(j["rungs"].size(), 3u);
+  // The rungs in the order given.
+  EXPECT_EQ(j["rungs"][0]["spacing"].get<double>(), 0.5);
+  EXPECT_EQ(j["rungs"][1]["spacing"].get<double>(), 0.6);
+  EXPECT_EQ(j["rungs"][2]["spacing"].get<double>(), 0.55);
+  // ω grows with d on this range: ω(0.5) < ω(0.55) < ω(0.6), and ω(0.6) rounds to 3.36.
+  const double w05 = j["rungs"][0]["omega"].get<double>(), w06 = j["rungs"][1]["omega"].get<double>(),
+               w055 = j["rungs"][2]["omega"].get<double>();
+  EXPECT_LT(w05, w055);
+  EXPECT_LT(w055, w06);
+  EXPECT_LT(std::abs(w06 - 3.36), 0.005);
+  // Rung 3 can be simulated from the config and captures its bar (0.55 m).
+  const nlohmann::json sim = ExpectSuccess({"simulate", "--config", "c.yaml", "--rung", "3", "--json"});
+  EXPECT_EQ(sim.value("status", ""), "captured") << sim.dump(2);
+  ASSERT_EQ(sim["bars"].size(), 1u);
+  EXPECT_EQ(sim["bars"][0]["position"][0].get<double>(), 0.55);
+}
+
+// --- bad input ---------------------------------------------------------------------------------
+
+TEST_F(DesignCli, DesignBadInput) {
+  const Args base = {"design", "ladder"};
+  auto with = [&](Args more) {
+    Args a = base;
+    a.insert(a.end(), more.begin(), more.end());
+    return a;
+  };
+  ExpectBadInput(with({"--spacing", "0", "-o", "c.yaml"}), {"--spacing"});
+  ExpectBadInput(with({"--spacing", "1.2", "-o", "c.yaml"}), {"--spacing", "1.2"});
+  ExpectBadInput(with({"--spacing", "1", "-o", "c.yaml"}), {"--spacing"});  // d = l1 + l2
+  ExpectBadInput(with({"--spacing", "abc", "-o", "c.yaml"}), {"--spacing", "abc"});
+  ExpectBadInput(with({"--spacing", "0.5,,0.6", "-o", "c.yaml"}), {"--spacing"});
+  ExpectBadInput(with({"--spacing", "0.3:0.2:5", "--table", "t.csv"}), {"--spacing"});
+  ExpectBadInput(with({"--spacing", "0.3:0.95:1.5", "--table", "t.csv"}), {"--spacing"});
+  ExpectBadInput(with({"--spacing", "0.6", "--condition", "foo", "-o", "c.yaml"}), {"--condition", "foo"});
+  ExpectBadInput(with({"--spacing", "0.6", "--model", "nosuch", "-o", "c.yaml"}), {"--model", "nosuch"});
+  ExpectBadInput(with({"--spacing", "0.3:0.95:14", "-o", "c.yaml"}), {"--output"});
+  ExpectBadInput(with({"--spacing", "0.6", "--table", "t.csv"}), {"--table"});
+  ExpectBadInput(with({"--spacing", "0.6", "--tolerance", "0", "-o", "c.yaml"}), {"--tolerance"});
+  ExpectBadInput(with({"--spacing", "0.6", "-o", "no/such/dir/c.yaml"}), {"--output"});
+  ExpectBadInput(with({"-o", "c.yaml"}), {"--spacing"});  // required
+}
+
+TEST_F(DesignCli, ConfigCheckBadInput) {
+  ExpectBadInput({"config", "check", "missing.yaml"}, {"missing.yaml"});
+  ExpectBadInput({"config", "check", Data("config_schema_v2.yaml")}, {"config_schema_v2.yaml", "schema_version", "upgrade"});
+  ExpectBadInput({"config", "check", Data("config_unknown_key.yaml"), "--json"},
+                 {"config_unknown_key.yaml", "capture.radius", "unknown key"});
+  // A model file is not a controller config.
+  ExpectBadInput({"config", "check", Data("model_valid.yaml")}, {"model_valid.yaml", "schema"});
+  // The hand-written valid fixture passes.
+  RunResult r;
+  ExpectSuccess({"config", "check", Data("config_valid.yaml")}, &r);
+  EXPECT_NE(r.out.find("3.36"), std::string::npos) << r;
+}
+
+TEST_F(DesignCli, SimulateConfigBadInput) {
+  ExpectBadInput({"simulate", "--config", Data("config_valid.yaml"), "--rung", "5", "-o", "run.csv"}, {"--rung", "5"});
+  ExpectBadInput({"simulate", "--config", Data("config_valid.yaml"), "--rung", "0", "-o", "run.csv"}, {"--rung"});
+  ExpectBadInput({"simulate", "--config", Data("config_schema_v2.yaml"), "-o", "run.csv"}, {"schema_version"});
+  ExpectBadInput({"simulate", "--config", Data("config_valid.yaml"), "--omega", "3", "-o", "run.csv"}, {"--config"});
+  // The valid fixture (ω = 3.36 rad/s, the paper's rounded value) drives a capturing run.
+  const nlohmann::json sim = ExpectSuccess({"simulate", "--config", Data("config_valid.yaml"), "--json"});
+  EXPECT_EQ(sim.value("status", ""), "captured") << sim.dump(2);
+}
+
+// --- no physical solution: exit 1 ----------------------------------------------------------------
+
+// Plant ladder-tuned (c2 = 0.73 N·m, d2 = 0.33 N·m·s) under a law cancelling Table 1's elbow
+// friction (0.45, 0.14): the swing falls > 0.3 m short of the bar for every ω near 3.36 rad/s
+// (tests/ladder_design_test.cc, CaptureWithLargeFrictionMismatchIsNoSolution), so the capture
+// condition has no physical solution. That is a numerical result, exit 1, and no config.
+TEST_F(DesignCli, NoPhysicalSolutionExitsOne) {
+  const Args args = {"design", "ladder", "--spacing", "0.6", "--model", "ladder-tuned", "--controller-model", "table1",
+                     "--condition", "capture"};
+  Args text = args;
+  text.insert(text.end(), {"-o", "c.yaml"});
+  const RunResult r = Run(text);
+  EXPECT_EQ(r.exit_code, 1) << r;
+  EXPECT_NE(r.out.find("no physical solution"), std::string::npos) << r;
+  EXPECT_FALSE(fs::exists(work_ / "c.yaml")) << r;
+  EXPECT_TRUE(WorkFiles().empty()) << r;
+
+  Args json = args;
+  json.push_back("--json");
+  const RunResult rj = Run(json);
+  EXPECT_EQ(rj.exit_code, 1) << rj;
+  nlohmann::json j;
+  ASSERT_NO_THROW(j = nlohmann::json::parse(rj.out)) << rj;
+  EXPECT_EQ(j.value("converged", true), false);
+  EXPECT_EQ(j.value("status", ""), "no_solution") << j.dump(2);
+}
+
+// --- study ---------------------------------------------------------------------------------------
+
+TEST_F(DesignCli, StudyWritesTablePlotAndManifest) {
+  RunResult r;
+  ExpectSuccess({"study", StudyFile(), "-o", "out"}, &r);
+  // stderr is a file here, not a terminal: no progress bar, nothing at all (checked by
+  // ExpectSuccess: stderr empty).
+  EXPECT_TRUE(r.err.empty()) << r;
+  const fs::path dir = work_ / "out";
+  ASSERT_TRUE(fs::exists(dir / "omega-vs-spacing.csv")) << r;
+  ASSERT_TRUE(fs::exists(dir / "omega-vs-spacing.svg")) << r;
+  ASSERT_TRUE(fs::exists(dir / "manifest.json")) << r;
+
+  const Csv csv = ParseCsv(ReadText(dir / "omega-vs-spacing.csv"));
+  ASSERT_GE(csv.header.size(), 3u);
+  EXPECT_EQ(csv.header[0], "model");
+  EXPECT_EQ(csv.header[1], "spacing");
+  EXPECT_EQ(csv.header[2], "omega");
+  ASSERT_EQ(csv.rows.size(), 3u * 66u);
+  std::map<std::string, int> per_model;
+  for (std::size_t i = 0; i < csv.rows.size(); ++i) {
+    ++per_model[csv.rows[i][0]];
+    EXPECT_TRUE(std::isfinite(csv.Number(i, "omega"))) << i;
+  }
+  EXPECT_EQ(per_model, (std::map<std::string, int>{{"table1", 66}, {"ladder-tuned", 66}, {"point-mass", 66}}));
+  // The table1 row at d = 0.6 m (row 30 of 0.3 + 0.01 i) rounds to the paper's 3.36 rad/s.
+  bool found = false;
+  for (std::size_t i = 0; i < csv.rows.size(); ++i) {
+    if (csv.rows[i][0] == "table1" && std::abs(csv.Number(i, "spacing") - 0.6) < 1e-9) {
+      found = true;
+      EXPECT_LT(std::abs(csv.Number(i, "omega") - 3.36), 0.005);
+    }
+  }
+  EXPECT_TRUE(found);
+  EXPECT_NE(ReadText(dir / "omega-vs-spacing.svg").find("<svg"), std::string::npos);
+
+  nlohmann::json m;
+  ASSERT_NO_THROW(m = nlohmann::json::parse(ReadText(dir / "manifest.json")));
+  for (const char* key : {"tool", "git_revision", "created", "command", "study_text"}) {
+    EXPECT_TRUE(m.contains(key)) << key << "\n" << m.dump(2);
+  }
+  EXPECT_EQ(m.value("study_text", ""), ReadText(StudyFile()));
+  EXPECT_EQ(m.value("tool", "").rfind("brachio ", 0), 0u) << m.dump(2);
+  EXPECT_NE(m.value("command", "").find("study"), std::string::npos) << m.dump(2);
+  EXPECT_FALSE(m.value("git_revision", "").empty());
+  EXPECT_FALSE(m.value("created", "").empty());
+}
+
+TEST_F(DesignCli, StudyBadUnitIsBadInput) {
+  ExpectBadInput({"study", Data("study_bad_unit.yaml"), "-o", "out"},
+                 {"study_bad_unit.yaml", "parameters.spacing.from", "rad"});
+  EXPECT_FALSE(fs::exists(work_ / "out"));
+  ExpectBadInput({"study", Data("no_such_study.yaml"), "-o", "out"}, {"no_such_study.yaml"});
+}
+
+}  // namespace
