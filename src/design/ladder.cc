@@ -239,12 +239,16 @@ Refined RefineInBracket(Shooter& shooter, const LadderProblem& p, const LadderOp
       return out;
     }
     previous = std::abs(r.value);
-    if ((r.value > 0.0) == (fhi > 0.0)) {
-      hi = omega;
-      fhi = r.value;
-    } else {
-      lo = omega;
-      flo = r.value;
+    // A loose residual may have the wrong sign near the root: only accurate ones shrink the
+    // bracket, else the root could fall outside it.
+    if (!coarse) {
+      if ((r.value > 0.0) == (fhi > 0.0)) {
+        hi = omega;
+        fhi = r.value;
+      } else {
+        lo = omega;
+        flo = r.value;
+      }
     }
     double next = std::isfinite(r.derivative) && r.derivative != 0.0 ? omega - r.value / r.derivative : kNaN;
     if (!(next > std::min(lo, hi) && next < std::max(lo, hi))) {
