@@ -72,6 +72,10 @@ add_library(brachio_core
   src/design/nlopt_adapter.cc
   src/design/ipopt_adapter.cc
   src/config/controller_config.cc
+  src/runtime/simulated_robot.cc
+  src/runtime/estimator.cc
+  src/runtime/supervisor.cc
+  src/runtime/run.cc
   src/study/study.cc
   src/io/csv.cc
   src/io/atomic_file.cc
@@ -96,7 +100,7 @@ target_compile_definitions(brachio_core PUBLIC EIGEN_MPL2_ONLY)
 # --- The command ------------------------------------------------------------------------------
 add_executable(brachio src/cli/main.cc src/cli/cli_util.cc src/cli/simulate_command.cc src/cli/model_command.cc
   src/cli/design_command.cc src/cli/config_command.cc src/cli/study_command.cc
-  src/cli/swingup_command.cc)
+  src/cli/swingup_command.cc src/cli/run_command.cc)
 target_link_libraries(brachio PRIVATE brachio::core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_options(brachio PRIVATE ${BRACHIO_WARNINGS})
 

@@ -19,5 +19,6 @@ Runner AddStudyCommand(CLI::App& app, const std::string& command_line);
 /// `design swingup`, registered on the `design` subcommand.
 Runner AddSwingUpDesignCommand(CLI::App& design, const std::string& command_line);
 Runner AddMapCommand(CLI::App& app);
+Runner AddRunCommand(CLI::App& app, const std::string& command_line);
 
 }  // namespace brachio::cli

@@ -56,6 +56,7 @@ int main(int argc, char** argv) {
       {"config", brachio::cli::AddConfigCommand(app)},
       {"map", brachio::cli::AddMapCommand(app)},
       {"study", brachio::cli::AddStudyCommand(app, command_line)},
+      {"run", brachio::cli::AddRunCommand(app, command_line)},
   };
   const auto known = [&](const std::string& name) {
     for (const auto& c : commands) {

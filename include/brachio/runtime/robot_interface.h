@@ -1,0 +1,43 @@
+#pragma once
+/// @file What crosses between the runtime controller and a robot, once per control tick.
+///
+/// The robot has two physical arms, A (index 0) and B (index 1), joined at the elbow; each ends
+/// in a gripper. Sensors as on the paper's robot: a rate gyro on arm A (its absolute angular
+/// rate, rad/s), an optical encoder on the elbow (counts of φ_B − φ_A, the angle of arm B
+/// relative to arm A), and on each gripper an encoder and a closed switch. Whichever arm hangs
+/// from the bar is "link 1" of the model: the controller maps sensors to (θ1, θ2) through the
+/// pivot's identity (runtime/estimator.h).
+
+#include <cstdint>
+
+namespace brachio::runtime {
+
+struct SensorReading {
+  std::uint32_t sequence = 0;
+  double robot_time = 0.0;        ///< s, the robot's clock
+  double gyro_rate = 0.0;         ///< rad/s, absolute angular rate of arm A (bias and noise included)
+  std::int32_t elbow_counts = 0;  ///< encoder counts of φ_B − φ_A
+  bool gripper_closed[2] = {false, false};  ///< switches: gripper A, gripper B holds a bar
+  std::uint32_t echoed_command = 0;         ///< sequence of the last command the robot applied
+  std::uint32_t status = 0;       ///< fault flags (robot side), 0 = healthy
+};
+
+struct Command {
+  std::uint32_t sequence = 0;
+  std::uint32_t echoed_sensor = 0;  ///< sequence of the sensor reading this answers
+  double voltage = 0.0;             ///< elbow voltage command v_r, V
+  bool gripper_open[2] = {false, false};  ///< true: open (release) gripper A / B
+  bool enable = false;              ///< false: e-stop (the robot zeroes its drive)
+};
+
+/// One exchange per tick: apply `command` for one control period, then report the sensors.
+/// Returns false when the link failed (no fresh reading this tick); `reading` is then stale.
+class RobotInterface {
+ public:
+  virtual ~RobotInterface() = default;
+  virtual bool Exchange(const Command& command, SensorReading& reading) noexcept = 0;
+  /// The robot's true state for logs and tests, when the robot is simulated (else false).
+  virtual bool TrueJointState(double* q_and_rates) const noexcept { (void)q_and_rates; return false; }
+};
+
+}  // namespace brachio::runtime

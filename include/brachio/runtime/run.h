@@ -1,0 +1,50 @@
+#pragma once
+/// @file Running a task: the control loop around a Supervisor and a RobotInterface, the run log.
+///
+/// As fast as possible (simulation, lock-step links) or on the wall clock: CLOCK_MONOTONIC with
+/// absolute deadlines every control period, SCHED_FIFO and locked memory when permitted (said
+/// when not), overruns counted, tick jitter (wake-up lateness) reported as p50/p99/max. The log
+/// is a CSV line per tick, flushed as it goes so that a crash still leaves a readable log, and a
+/// JSON manifest written at the end.
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+#include "brachio/config/controller_config.h"
+#include "brachio/runtime/robot_interface.h"
+#include "brachio/runtime/supervisor.h"
+
+namespace brachio::runtime {
+
+struct RunOptions {
+  bool realtime = false;      ///< pace ticks on the wall clock
+  double max_time = 120.0;    ///< s, a hard end (safe stop) whatever happens
+  std::string log_path;       ///< CSV per tick ("" for none); manifest at log_path + ".json"
+  std::string command_line;   ///< recorded in the manifest
+  std::uint64_t seed = 1;     ///< recorded in the manifest
+  const std::atomic<bool>* interrupt = nullptr;  ///< set → safe stop (Ctrl-C)
+};
+
+struct RunResult {
+  Outcome outcome = Outcome::kRunning;
+  std::string reason;
+  int rungs_completed = 0;
+  long ticks = 0;
+  long overruns = 0;
+  double jitter_p50_us = 0.0, jitter_p99_us = 0.0, jitter_max_us = 0.0;
+  long packets_lost = 0;      ///< exchanges that returned no fresh reading
+  long packets_rejected = 0;  ///< reported by the link (UDP), 0 in simulation
+  double peak_voltage = 0.0;
+  double duration = 0.0;      ///< s of task time
+  double wall_seconds = 0.0;
+  bool realtime_scheduling = false;  ///< SCHED_FIFO was granted
+  std::string scheduling_note;
+};
+
+/// Runs the configured supervisor against the robot until done, safe stop or max_time.
+/// Throws InputError only for an unwritable log path (checked before anything moves).
+RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config, RobotInterface& robot,
+                  const RunOptions& options);
+
+}  // namespace brachio::runtime

@@ -1,0 +1,90 @@
+#pragma once
+/// @file The robot in simulation: the plant of sim/ behind RobotInterface, one tick at a time.
+///
+/// World: bars at the pivot's height (y = 0) at the given x positions. The arm whose gripper
+/// holds the pivot bar is link 1 of the model; when the pivot releases while the other gripper
+/// holds, the roles swap ("flipped over", the same model, sec. 4.3), with the coordinate map
+///   θ1' = θ1 + θ2 + π (wrapped to (−π, π]),  θ2' = −θ2,  θ̇1' = θ̇1 + θ̇2,  θ̇2' = −θ̇2,
+/// which keeps every point of the arm where it is (derived: the new link 1 is the old link 2
+/// reversed). With both grippers on bars the arm cannot move and is held at the two-bar pose;
+/// with one, the plant swings under the voltage held for the tick, integrated by
+/// sim::Simulate (events, exact friction); with none, it has fallen (status fault).
+///
+/// Actuator: the voltage saturates at the model's limit; at the elbow-speed limit the drive
+/// gives no more torque in the direction of motion. Sensors: gyro rate with a constant bias, a
+/// random-walk drift and white noise; elbow encoder quantised; gripper switches. Grippers
+/// release a random 0.08–0.1 s after the open command and take a closing time to close, when
+/// they grab a bar within the grab radius. Everything random is seeded.
+
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "brachio/model/dynamics.h"
+#include "brachio/runtime/robot_interface.h"
+
+namespace brachio::runtime {
+
+struct SimulatedRobotOptions {
+  double control_period = 0.002;     ///< s
+  double release_delay_min = 0.08;   ///< s, open command to release (sec. 4.1.1)
+  double release_delay_max = 0.10;   ///< s
+  double close_time = 0.03;          ///< s, close command to closed
+  double grab_radius = 0.03;         ///< m, a closing gripper grabs a bar this near
+  double voltage_limit = 10.0;       ///< V, drive saturation
+  double elbow_speed_limit = 12.566; ///< rad/s, drive speed limit
+  double gyro_bias = 0.005;          ///< rad/s
+  double gyro_noise = 0.002;         ///< rad/s, standard deviation per sample
+  double gyro_drift = 0.0005;        ///< rad/s per sqrt(s), bias random walk
+  double encoder_resolution = 2.0 * 3.14159265358979323846 / 20000.0;  ///< rad per count
+  std::uint64_t seed = 1;
+  double rtol = 1e-8;                ///< plant integration tolerance per tick
+};
+
+enum class StartPose {
+  kCeiling,  ///< both hands on bars 0 and 1: arm A on bar 1 (pivot), arm B on bar 0 (rear)
+  kHanging,  ///< arm A on bar 0, at rest straight down, arm B free
+};
+
+class SimulatedRobot final : public RobotInterface {
+ public:
+  /// `bars`: x positions (m) in increasing order.
+  SimulatedRobot(const model::Parameters& plant, std::vector<double> bars, StartPose start,
+                 const SimulatedRobotOptions& options);
+
+  bool Exchange(const Command& command, SensorReading& reading) noexcept override;
+  bool TrueJointState(double* q_and_rates) const noexcept override;
+
+  int pivot_arm() const noexcept { return pivot_; }
+  int pivot_bar() const noexcept { return pivot_bar_; }
+  /// The bar gripper `arm` holds, or −1.
+  int held_bar(int arm) const noexcept { return held_[arm]; }
+  bool fallen() const noexcept { return fallen_; }
+  double time() const noexcept { return t_; }
+  const model::State& state() const noexcept { return x_; }
+  /// World position of the free gripper (the non-pivot arm's end), m.
+  model::Vector2 FreeGripperPosition() const noexcept;
+
+ private:
+  void Settle(int free_bar) noexcept;
+  void Flip() noexcept;
+  SensorReading Sense() noexcept;
+
+  model::Parameters plant_;
+  std::vector<double> bars_;
+  SimulatedRobotOptions o_;
+  model::State x_ = model::State::Zero();
+  int pivot_ = 0;        // arm whose gripper is the pivot
+  int pivot_bar_ = 0;
+  int held_[2] = {-1, -1};
+  double release_at_[2] = {-1.0, -1.0};
+  double closed_at_[2] = {-1.0, -1.0};
+  bool fallen_ = false;
+  double t_ = 0.0;
+  double gyro_bias_ = 0.0;
+  std::uint32_t sequence_ = 0;
+  std::uint32_t last_command_ = 0;
+  std::mt19937_64 rng_;
+};
+
+}  // namespace brachio::runtime

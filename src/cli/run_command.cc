@@ -1,0 +1,135 @@
+// `brachio run CONFIG --robot sim`: execute a controller config with the runtime controller.
+#include <fmt/format.h>
+
+#include <atomic>
+#include <csignal>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <optional>
+
+#include "brachio/common/error.h"
+#include "brachio/config/controller_config.h"
+#include "brachio/runtime/run.h"
+#include "brachio/runtime/simulated_robot.h"
+#include "brachio/runtime/supervisor.h"
+#include "cli_util.h"
+#include "commands.h"
+
+namespace brachio::cli {
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+extern "C" void OnInterrupt(int) { g_interrupted.store(true); }
+
+struct RunCommandOptions {
+  std::string config;
+  std::string robot = "sim";
+  std::string model;
+  std::string start = "ceiling";
+  std::optional<int> rungs;
+  std::string log;
+  std::uint64_t seed = 1;
+  bool json = false;
+  bool realtime = false;
+  double kick_voltage = 3.0;
+  double kick_duration = 0.1;
+  double max_time = 120.0;
+  std::string command_line;
+};
+
+int Run(const RunCommandOptions& o) {
+  const config::ControllerConfig cfg = config::LoadConfig(o.config);
+  runtime::SupervisorOptions so;
+  if (o.start == "ceiling") {
+    so.start = runtime::TaskStart::kCeiling;
+  } else if (o.start == "hanging") {
+    so.start = runtime::TaskStart::kHanging;
+  } else {
+    throw InputError("--start", "", fmt::format("'{}': expected ceiling or hanging", o.start));
+  }
+  so.rungs = o.rungs ? *o.rungs : static_cast<int>(std::max<std::size_t>(cfg.rungs.size(), 3));
+  so.kick_voltage = o.kick_voltage;
+  so.kick_duration = o.kick_duration;
+  if (o.robot.rfind("udp://", 0) == 0) {
+    throw InputError("--robot", "", fmt::format("'{}': the UDP hardware link is not available in this version; use sim", o.robot));
+  }
+  if (o.robot != "sim") throw InputError("--robot", "", fmt::format("'{}': expected sim", o.robot));
+  if (!(o.max_time > 0.0)) throw InputError("--max-time", "", "must be > 0 s");
+  RequireOutputDirectory(o.log, "--log");
+  runtime::Supervisor supervisor;
+  supervisor.Configure(cfg, so);  // everything is checked before anything moves
+
+  const model::RobotModel plant = o.model.empty() ? cfg.model : LoadModelFor("--model", o.model);
+  // Bars: the two held (ceiling) or the one (hanging), then one per swing ahead.
+  std::vector<double> bars = {0.0};
+  const int swings = so.rungs + (so.start == runtime::TaskStart::kHanging ? 1 : 0) + (so.start == runtime::TaskStart::kCeiling ? 1 : 0);
+  for (int k = 0; k < swings; ++k) {
+    const int rung = so.start == runtime::TaskStart::kCeiling ? std::max(0, k - 1) : k;
+    bars.push_back(bars.back() + cfg.rungs[std::min<std::size_t>(static_cast<std::size_t>(rung), cfg.rungs.size() - 1)].spacing);
+  }
+  runtime::SimulatedRobotOptions ro;
+  ro.control_period = 1.0 / cfg.control_rate;
+  ro.voltage_limit = plant.limits.voltage;
+  ro.elbow_speed_limit = plant.limits.elbow_speed;
+  ro.seed = o.seed;
+  runtime::SimulatedRobot robot(plant.parameters, bars,
+                                so.start == runtime::TaskStart::kCeiling ? runtime::StartPose::kCeiling
+                                                                         : runtime::StartPose::kHanging,
+                                ro);
+  runtime::RunOptions run;
+  run.realtime = o.realtime;
+  run.max_time = o.max_time;
+  run.log_path = o.log;
+  run.command_line = o.command_line;
+  run.seed = o.seed;
+  run.interrupt = &g_interrupted;
+  std::signal(SIGINT, OnInterrupt);
+  const runtime::RunResult r = runtime::RunTask(supervisor, cfg, robot, run);
+  std::signal(SIGINT, SIG_DFL);
+
+  if (o.json) {
+    std::cout << nlohmann::json({{"rungs_completed", r.rungs_completed}, {"outcome", runtime::OutcomeName(r.outcome)},
+                                 {"reason", r.reason}, {"ticks", r.ticks}, {"overruns", r.overruns},
+                                 {"jitter_p50_us", r.jitter_p50_us}, {"jitter_p99_us", r.jitter_p99_us},
+                                 {"jitter_max_us", r.jitter_max_us}, {"packets_lost", r.packets_lost},
+                                 {"packets_rejected", r.packets_rejected}, {"peak_voltage", r.peak_voltage},
+                                 {"duration", r.duration}, {"wall_seconds", r.wall_seconds}, {"seed", o.seed},
+                                 {"robot", o.robot}, {"start", o.start}, {"scheduling", r.scheduling_note},
+                                 {"fallen", robot.fallen()}})
+                     .dump(2)
+              << "\n";
+  } else {
+    std::cout << fmt::format("brachio run: {} on the simulated {} from {} ({} rungs asked)\n", o.config, plant.name, o.start,
+                             so.rungs);
+    std::cout << fmt::format("  outcome    {}: {} after {:.3f} s ({} ticks)\n", runtime::OutcomeName(r.outcome), r.reason,
+                             r.duration, r.ticks);
+    std::cout << fmt::format("  rungs      {} completed; peak |v_r| {:.3f} V\n", r.rungs_completed, r.peak_voltage);
+    std::cout << fmt::format("  loop       {}; {} overruns; jitter p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us\n",
+                             r.scheduling_note, r.overruns, r.jitter_p50_us, r.jitter_p99_us, r.jitter_max_us);
+    if (!o.log.empty()) std::cout << fmt::format("  wrote      {} and {}.json\n", o.log, o.log);
+  }
+  return r.outcome == runtime::Outcome::kCompleted ? 0 : 1;
+}
+
+}  // namespace
+
+Runner AddRunCommand(CLI::App& app, const std::string& command_line) {
+  auto o = std::make_shared<RunCommandOptions>();
+  o->command_line = command_line;
+  CLI::App* cmd = app.add_subcommand("run", "Execute a controller config with the runtime controller (500 Hz)");
+  cmd->add_option("CONFIG", o->config, "controller config (from brachio design)")->required();
+  cmd->add_option("--robot", o->robot, "sim (the simulated robot)")->capture_default_str();
+  cmd->add_option("--model", o->model, "plant model of the simulated robot (default: the config's model)");
+  cmd->add_option("--start", o->start, "ceiling (both hands on) or hanging (one hand on)")->capture_default_str();
+  cmd->add_option("--rungs", o->rungs, "ladder swings to complete (default: the config's rungs, at least 3)");
+  cmd->add_option("--log", o->log, "write the per-tick log (CSV) here, and a manifest beside it");
+  cmd->add_option("--seed", o->seed, "seed of the simulated sensors and grippers")->capture_default_str();
+  cmd->add_option("--kick-voltage", o->kick_voltage, "from hanging: kick pulse voltage, V")->capture_default_str();
+  cmd->add_option("--kick-duration", o->kick_duration, "from hanging: kick pulse length, s")->capture_default_str();
+  cmd->add_option("--max-time", o->max_time, "hard end of the task, s")->capture_default_str();
+  cmd->add_flag("--realtime", o->realtime, "pace the loop on the wall clock at the control rate");
+  cmd->add_flag("--json", o->json, "print a JSON summary");
+  return [o] { return Run(*o); };
+}
+
+}  // namespace brachio::cli

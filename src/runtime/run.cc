@@ -1,0 +1,136 @@
+#include "brachio/runtime/run.h"
+
+#include <fmt/format.h>
+#include <sched.h>
+#include <sys/mman.h>
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "brachio/common/error.h"
+#include "brachio/common/version.h"
+#include "brachio/io/atomic_file.h"
+
+namespace brachio::runtime {
+namespace {
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  const std::size_t k = static_cast<std::size_t>(std::min<double>(static_cast<double>(v.size() - 1), q * static_cast<double>(v.size() - 1)));
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
+  return v[k];
+}
+
+double Now() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+}  // namespace
+
+RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config, RobotInterface& robot,
+                  const RunOptions& options) {
+  RunResult result;
+  std::ofstream log;
+  if (!options.log_path.empty()) {
+    log.open(options.log_path, std::ios::trunc);
+    if (!log) throw InputError("--log", "", "'" + options.log_path + "': cannot write the log");
+    log << "t,phase,event,voltage,open_a,open_b,gyro_rate,elbow_counts,closed_a,closed_b,fresh,"
+           "theta1_est,theta2_est,theta1_dot_est,theta2_dot_est,gripper_distance,"
+           "theta1_true,theta2_true,theta1_dot_true,theta2_dot_true\n";
+  }
+  const double period = 1.0 / config.control_rate;
+  if (options.realtime) {
+    sched_param param{};
+    param.sched_priority = 80;
+    result.realtime_scheduling = sched_setscheduler(0, SCHED_FIFO, &param) == 0;
+    const bool locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+    result.scheduling_note = fmt::format("SCHED_FIFO {}, memory {}", result.realtime_scheduling ? "granted" : "not permitted",
+                                         locked ? "locked" : "not locked (not permitted)");
+  } else {
+    result.scheduling_note = "as fast as possible (no real-time pacing)";
+  }
+  std::vector<double> jitter;
+  if (options.realtime) jitter.reserve(static_cast<std::size_t>(options.max_time * config.control_rate) + 16);
+
+  const auto wall_start = std::chrono::steady_clock::now();
+  Command command;  // the first exchange sends a zero, enabled-off command
+  SensorReading reading;
+  bool fresh = robot.Exchange(command, reading);
+  double start = Now();
+  double deadline = start;
+  double q_true[4] = {0, 0, 0, 0};
+  for (long tick = 0;; ++tick) {
+    const double t = static_cast<double>(tick) * period;
+    if (options.realtime) {
+      deadline = start + static_cast<double>(tick) * period;
+      timespec ts{};
+      ts.tv_sec = static_cast<time_t>(deadline);
+      ts.tv_nsec = static_cast<long>((deadline - static_cast<double>(ts.tv_sec)) * 1e9);
+      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+      jitter.push_back(1e6 * (Now() - deadline));
+    }
+    if (options.interrupt && options.interrupt->load()) supervisor.Interrupt(t);
+    if (t > options.max_time && supervisor.outcome() == Outcome::kRunning) supervisor.Interrupt(t);
+    StepReport report;
+    command = supervisor.Step(t, reading, fresh, report);
+    result.ticks = tick + 1;
+    if (log.is_open()) {
+      const bool have_truth = robot.TrueJointState(q_true);
+      log << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", t, PhaseName(report.phase), report.event,
+                         command.voltage, command.gripper_open[0] ? 1 : 0, command.gripper_open[1] ? 1 : 0,
+                         reading.gyro_rate, reading.elbow_counts, reading.gripper_closed[0] ? 1 : 0,
+                         reading.gripper_closed[1] ? 1 : 0, fresh ? 1 : 0, report.estimate[0], report.estimate[1],
+                         report.estimate[2], report.estimate[3], report.gripper_distance);
+      if (have_truth) {
+        log << fmt::format(",{},{},{},{}\n", q_true[0], q_true[1], q_true[2], q_true[3]);
+      } else {
+        log << ",,,,\n";
+      }
+      if (tick % 25 == 0 || report.event[0] != '\0') log.flush();
+    }
+    if (supervisor.outcome() != Outcome::kRunning) {
+      robot.Exchange(command, reading);  // deliver the final (zero, disabled) command
+      result.duration = t;
+      break;
+    }
+    fresh = robot.Exchange(command, reading);
+    if (!fresh) ++result.packets_lost;
+    if (options.realtime && Now() > deadline + period) ++result.overruns;
+  }
+  result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  result.outcome = supervisor.outcome();
+  result.reason = supervisor.reason();
+  result.rungs_completed = supervisor.rungs_completed();
+  result.peak_voltage = supervisor.peak_voltage();
+  if (!jitter.empty()) {
+    result.jitter_p50_us = Percentile(jitter, 0.5);
+    result.jitter_p99_us = Percentile(jitter, 0.99);
+    result.jitter_max_us = *std::max_element(jitter.begin(), jitter.end());
+  }
+  if (log.is_open()) {
+    log.flush();
+    const std::string text = config::ConfigToYaml(config);
+    const nlohmann::json manifest = {
+        {"tool", fmt::format("brachio {}", Version())}, {"git_revision", GitRevision()},
+        {"command", options.command_line},            {"seed", options.seed},
+        {"config_hash", fmt::format("{:016x}", std::hash<std::string>{}(text))},
+        {"outcome", OutcomeName(result.outcome)},     {"reason", result.reason},
+        {"rungs_completed", result.rungs_completed},  {"ticks", result.ticks},
+        {"overruns", result.overruns},                {"packets_lost", result.packets_lost},
+        {"peak_voltage", result.peak_voltage},        {"duration", result.duration},
+        {"scheduling", result.scheduling_note},
+    };
+    io::WriteFileAtomically(options.log_path + ".json", manifest.dump(2) + "\n");
+  }
+  return result;
+}
+
+}  // namespace brachio::runtime

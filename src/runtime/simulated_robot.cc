@@ -1,0 +1,156 @@
+#include "brachio/runtime/simulated_robot.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "brachio/control/voltage_source.h"
+#include "brachio/sim/simulator.h"
+
+namespace brachio::runtime {
+namespace {
+
+double Wrap(double a) {
+  while (a > M_PI) a -= 2.0 * M_PI;
+  while (a <= -M_PI) a += 2.0 * M_PI;
+  return a;
+}
+
+}  // namespace
+
+SimulatedRobot::SimulatedRobot(const model::Parameters& plant, std::vector<double> bars, StartPose start,
+                               const SimulatedRobotOptions& options)
+    : plant_(plant), bars_(std::move(bars)), o_(options), rng_(options.seed) {
+  gyro_bias_ = o_.gyro_bias;
+  if (start == StartPose::kCeiling) {
+    pivot_ = 0;
+    pivot_bar_ = 1;
+    held_[0] = 1;
+    held_[1] = 0;
+    x_ = model::LadderStartState(plant_, bars_[1] - bars_[0]);
+  } else {
+    pivot_ = 0;
+    pivot_bar_ = 0;
+    held_[0] = 0;
+    held_[1] = -1;
+    x_.setZero();
+  }
+}
+
+model::Vector2 SimulatedRobot::FreeGripperPosition() const noexcept {
+  return model::Vector2(bars_[static_cast<std::size_t>(pivot_bar_)], 0.0) + model::GripperPosition(plant_, x_.head<2>());
+}
+
+bool SimulatedRobot::TrueJointState(double* q) const noexcept {
+  for (int i = 0; i < 4; ++i) q[i] = x_[i];
+  return true;
+}
+
+void SimulatedRobot::Settle(int free_bar) noexcept {
+  // Both grippers on bars: the arm is held at the two-bar pose, elbow below, at rest.
+  const double offset = bars_[static_cast<std::size_t>(free_bar)] - bars_[static_cast<std::size_t>(pivot_bar_)];
+  const double distance = std::abs(offset);
+  const double a = std::acos(std::min(1.0, distance / (plant_.l1 + plant_.l2)));
+  if (offset >= 0.0) {
+    x_ << 0.5 * M_PI - a, 2.0 * a, 0.0, 0.0;  // free gripper ahead: the mirror of the ladder start
+  } else {
+    x_ << -0.5 * M_PI + a, -2.0 * a, 0.0, 0.0;
+  }
+}
+
+void SimulatedRobot::Flip() noexcept {
+  const model::State old = x_;
+  x_ << Wrap(old[0] + old[1] + M_PI), -old[1], old[2] + old[3], -old[3];
+  pivot_ = 1 - pivot_;
+  pivot_bar_ = held_[pivot_];
+}
+
+SensorReading SimulatedRobot::Sense() noexcept {
+  SensorReading r;
+  r.sequence = ++sequence_;
+  r.robot_time = t_;
+  // Arm A is link 1 when it pivots; otherwise it is link 2 with angle θ1 + θ2.
+  const double rate_a = pivot_ == 0 ? x_[2] : x_[2] + x_[3];
+  const double elbow = pivot_ == 0 ? x_[1] : -x_[1];  // φ_B − φ_A
+  std::normal_distribution<double> noise(0.0, 1.0);
+  gyro_bias_ += o_.gyro_drift * std::sqrt(o_.control_period) * noise(rng_);
+  r.gyro_rate = rate_a + gyro_bias_ + o_.gyro_noise * noise(rng_);
+  r.elbow_counts = static_cast<std::int32_t>(std::lround(elbow / o_.encoder_resolution));
+  r.gripper_closed[0] = held_[0] >= 0;
+  r.gripper_closed[1] = held_[1] >= 0;
+  r.echoed_command = last_command_;
+  r.status = fallen_ ? 1u : 0u;
+  return r;
+}
+
+bool SimulatedRobot::Exchange(const Command& command, SensorReading& reading) noexcept {
+  last_command_ = command.sequence;
+  const double dt = o_.control_period;
+  // Grippers: an open command starts a release timer, a close command a closing timer.
+  for (int arm = 0; arm < 2; ++arm) {
+    if (command.gripper_open[arm]) {
+      closed_at_[arm] = -1.0;
+      if (held_[arm] >= 0 && release_at_[arm] < 0.0) {
+        std::uniform_real_distribution<double> delay(o_.release_delay_min, o_.release_delay_max);
+        release_at_[arm] = t_ + delay(rng_);
+      }
+    } else {
+      release_at_[arm] = -1.0;
+      if (held_[arm] < 0 && closed_at_[arm] < 0.0) closed_at_[arm] = t_ + o_.close_time;
+    }
+  }
+  // The drive: e-stop, saturation, and no torque past the speed limit in the direction of motion.
+  double v = command.enable && std::isfinite(command.voltage) ? command.voltage : 0.0;
+  v = std::clamp(v, -o_.voltage_limit, o_.voltage_limit);
+  const bool free_swing = !fallen_ && held_[pivot_] >= 0 && held_[1 - pivot_] < 0;
+  if (free_swing) {
+    const double elbow_rate = x_[3];
+    if (std::abs(elbow_rate) >= o_.elbow_speed_limit && v * elbow_rate > 0.0) v = 0.0;
+    const control::StepVoltage held(v);
+    sim::SimulationOptions so;
+    so.t_final = dt;
+    so.output_rate = 0.0;
+    so.integrator.rtol = so.integrator.atol = o_.rtol;
+    so.stop_at_joint_limit = false;
+    const sim::SimulationResult r = sim::Simulate(plant_, held, x_, so);
+    if (r.ok()) x_ = r.final_state;
+    else fallen_ = true;  // the plant could not be integrated: report a fault
+  }
+  t_ += dt;
+  // Releases and closings that complete within this tick.
+  for (int arm = 0; arm < 2; ++arm) {
+    if (release_at_[arm] >= 0.0 && t_ >= release_at_[arm]) {
+      release_at_[arm] = -1.0;
+      held_[arm] = -1;
+      if (arm == pivot_) {
+        if (held_[1 - arm] >= 0) {
+          Flip();
+        } else {
+          fallen_ = true;
+        }
+      }
+    }
+    if (closed_at_[arm] >= 0.0 && t_ >= closed_at_[arm]) {
+      closed_at_[arm] = -1.0;
+      if (arm != pivot_ && held_[arm] < 0 && !fallen_) {
+        const model::Vector2 g = FreeGripperPosition();
+        int nearest = -1;
+        double best = o_.grab_radius;
+        for (std::size_t k = 0; k < bars_.size(); ++k) {
+          const double d = (g - model::Vector2(bars_[k], 0.0)).norm();
+          if (d <= best && static_cast<int>(k) != pivot_bar_) {
+            best = d;
+            nearest = static_cast<int>(k);
+          }
+        }
+        if (nearest >= 0) {
+          held_[arm] = nearest;
+          Settle(nearest);
+        }
+      }
+    }
+  }
+  reading = Sense();
+  return true;
+}
+
+}  // namespace brachio::runtime
