@@ -132,6 +132,9 @@ Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, Ste
   const model::Vector2 target(Spacing(rung_), 0.0);
   const model::Vector2 gripper = model::GripperPosition(config_.model.parameters, x.head<2>());
   report.gripper_distance = (gripper - target).norm();
+  const model::Vector2 gripper_when_closed =
+      gripper + o_.gripper_close_time * model::GripperVelocity(config_.model.parameters, x);
+  const double closing_distance = (gripper_when_closed - target).norm();
   const int free_arm = 1 - pivot_;
   const control::TargetDynamicsLaw& ladder =
       ladder_laws_[std::min<std::size_t>(static_cast<std::size_t>(rung_), ladder_laws_.size() - 1)];
@@ -170,7 +173,7 @@ Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, Ste
     case Phase::kSwingUp: {
       const bool swingup = phase_ == Phase::kSwingUp;
       voltage = swingup ? swingup_law_.front().Voltage(x, SignOf(x)) : ladder.Voltage(x, SignOf(x));
-      if (report.gripper_distance <= config_.capture_tolerance) {
+      if (closing_distance <= config_.capture_tolerance) {
         grippers_open_[free_arm] = false;
         Enter(Phase::kClosing, t);
         report.event = "capture_close_gripper";

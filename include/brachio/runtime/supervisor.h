@@ -3,8 +3,9 @@
 ///
 /// From the ceiling (both hands on bars): calibrate (the arm is still: estimate the gyro bias),
 /// open the rear gripper, start the ladder law the config's lead (0.08 s) later, swing, detect
-/// capture from the *sensed* state (the estimated gripper within the capture tolerance of the
-/// bar ahead), close the front gripper, wait for its switch, settle (zero voltage, re-zero the
+/// capture from the *sensed* state (the estimated gripper, moved on by its estimated velocity
+/// over the gripper's closing time, within the capture tolerance of the bar ahead), close the
+/// front gripper, wait for its switch, settle (zero voltage, re-zero the
 /// gyro from the two-bar geometry), swap the arms' roles, and go on to the next rung.
 /// From hanging (one hand on): calibrate, kick (a voltage pulse), swing-up law until capture of
 /// the bar ahead, then ladder swings for the following rungs.
@@ -36,6 +37,10 @@ struct SupervisorOptions {
   double calibration_time = 0.2;    ///< s still at the start, to estimate the gyro bias
   double settle_time = 0.2;         ///< s on two bars before the next release
   double close_timeout = 0.15;      ///< s for a gripper switch to report closed
+  /// s the gripper takes to close: the close command goes out when the gripper, moving on at
+  /// its estimated velocity, will be within the capture tolerance once closed (a swing-up
+  /// arrives at ~1 m/s and would otherwise be 3 cm past the bar).
+  double gripper_close_time = 0.03;
   double kick_voltage = 3.0;        ///< V, from hanging
   double kick_duration = 0.1;       ///< s
   double swingup_horizon = 15.0;    ///< s
