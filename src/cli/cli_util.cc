@@ -1,5 +1,9 @@
 #include "cli_util.h"
 
+#include <fmt/format.h>
+
+#include <charconv>
+#include <cmath>
 #include <filesystem>
 
 #include "brachio/common/error.h"
@@ -16,6 +20,38 @@ model::RobotModel LoadModelFor(const std::string& flag, const std::string& name_
     }
     throw;
   }
+}
+
+std::vector<double> ParseNumberList(const std::string& text, char separator, const std::string& flag,
+                                    const std::string& expected) {
+  std::vector<double> values;
+  std::size_t begin = 0;
+  while (begin <= text.size()) {
+    const std::size_t end = std::min(text.find(separator, begin), text.size());
+    double v = 0.0;
+    const char* first = text.data() + begin;
+    const char* last = text.data() + end;
+    const auto [ptr, ec] = std::from_chars(first, last, v);
+    if (ec != std::errc() || ptr != last || first == last || !std::isfinite(v)) {
+      throw InputError(flag, "", fmt::format("'{}': expected {}", text, expected));
+    }
+    values.push_back(v);
+    begin = end + 1;
+  }
+  return values;
+}
+
+std::vector<double> ParseGrid(const std::string& text, const std::string& flag, int max_count) {
+  const std::string expected = fmt::format("A:B:N with A < B and an integer 2 <= N <= {}", max_count);
+  const std::vector<double> parts = ParseNumberList(text, ':', flag, expected);
+  if (parts.size() != 3 || !(parts[1] > parts[0]) || parts[2] < 2 || parts[2] > max_count ||
+      parts[2] != std::floor(parts[2])) {
+    throw InputError(flag, "", fmt::format("'{}': expected {}", text, expected));
+  }
+  const int n = static_cast<int>(parts[2]);
+  std::vector<double> grid;
+  for (int i = 0; i < n; ++i) grid.push_back(parts[0] + (parts[1] - parts[0]) * i / (n - 1));
+  return grid;
 }
 
 void RequireOutputDirectory(const std::string& path, const std::string& flag) {

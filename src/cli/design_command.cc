@@ -34,38 +34,10 @@ struct DesignLadderOptions {
 
 // The spacings a --spacing value asks for, and whether it is a family (A:B:N).
 std::vector<double> ParseSpacings(const std::string& text, bool& family) {
-  const std::string expected = "D, D1,D2,... (an irregular ladder) or A:B:N (N spacings from A to B), in m";
-  auto number = [&](const std::string& s) {
-    double v = 0.0;
-    const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-    if (ec != std::errc() || ptr != s.data() + s.size() || s.empty() || !std::isfinite(v)) {
-      throw InputError("--spacing", "", fmt::format("'{}': expected {}", text, expected));
-    }
-    return v;
-  };
-  std::vector<double> out;
   family = text.find(':') != std::string::npos;
-  if (family) {
-    const auto a = text.find(':');
-    const auto b = text.find(':', a + 1);
-    if (b == std::string::npos) throw InputError("--spacing", "", fmt::format("'{}': expected {}", text, expected));
-    const double from = number(text.substr(0, a));
-    const double to = number(text.substr(a + 1, b - a - 1));
-    const double count = number(text.substr(b + 1));
-    if (count < 2 || count != std::floor(count) || count > 10000 || !(to > from)) {
-      throw InputError("--spacing", "", fmt::format("'{}': A:B:N needs A < B and an integer 2 <= N <= 10000", text));
-    }
-    const int n = static_cast<int>(count);
-    for (int i = 0; i < n; ++i) out.push_back(from + (to - from) * i / (n - 1));
-    return out;
-  }
-  std::size_t begin = 0;
-  while (begin <= text.size()) {
-    const std::size_t comma = std::min(text.find(',', begin), text.size());
-    out.push_back(number(text.substr(begin, comma - begin)));
-    begin = comma + 1;
-  }
-  return out;
+  if (family) return ParseGrid(text, "--spacing", 10000);
+  return ParseNumberList(text, ',', "--spacing",
+                         "D, D1,D2,... (an irregular ladder) or A:B:N (N spacings from A to B), in m");
 }
 
 int Run(const DesignLadderOptions& o) {

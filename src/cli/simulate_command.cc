@@ -54,20 +54,7 @@ struct SimulateOptions {
 
 std::vector<double> ParseNumbers(const std::string& text, std::size_t count, const std::string& flag,
                                  const std::string& expected) {
-  std::vector<double> values;
-  std::size_t begin = 0;
-  while (begin <= text.size()) {
-    const std::size_t comma = std::min(text.find(',', begin), text.size());
-    double v = 0.0;
-    const char* first = text.data() + begin;
-    const char* last = text.data() + comma;
-    const auto [ptr, ec] = std::from_chars(first, last, v);
-    if (ec != std::errc() || ptr != last || first == last || !std::isfinite(v)) {
-      throw InputError(flag, "", fmt::format("'{}': expected {}", text, expected));
-    }
-    values.push_back(v);
-    begin = comma + 1;
-  }
+  const std::vector<double> values = ParseNumberList(text, ',', flag, expected);
   if (values.size() != count) throw InputError(flag, "", fmt::format("'{}': expected {}", text, expected));
   return values;
 }

@@ -50,33 +50,19 @@ struct SwingUpOptions {
   std::string command_line;
 };
 
-std::vector<double> ParseRange(const std::string& text, const std::string& flag, bool with_count) {
-  std::vector<double> parts;
-  std::size_t begin = 0;
-  while (begin <= text.size()) {
-    const std::size_t colon = std::min(text.find(':', begin), text.size());
-    double v = 0.0;
-    const char* first = text.data() + begin;
-    const char* last = text.data() + colon;
-    const auto [ptr, ec] = std::from_chars(first, last, v);
-    if (ec != std::errc() || ptr != last || first == last || !std::isfinite(v)) {
-      throw InputError(flag, "", fmt::format("'{}': expected {}", text, with_count ? "A:B:N" : "A:B"));
-    }
-    parts.push_back(v);
-    begin = colon + 1;
+// A:B bounds with 0 < A < B.
+std::vector<double> ParseBounds(const std::string& text, const std::string& flag) {
+  const std::vector<double> parts = ParseNumberList(text, ':', flag, "A:B with 0 < A < B");
+  if (parts.size() != 2 || !(parts[0] > 0.0) || !(parts[1] > parts[0])) {
+    throw InputError(flag, "", fmt::format("'{}': expected A:B with 0 < A < B", text));
   }
-  const std::size_t expected = with_count ? 3 : 2;
-  if (parts.size() != expected || !(parts[0] > 0.0) || !(parts[1] > parts[0])) {
-    throw InputError(flag, "", fmt::format("'{}': expected {} with 0 < A < B{}", text, with_count ? "A:B:N" : "A:B",
-                                           with_count ? " and an integer N >= 2" : ""));
-  }
-  if (!with_count) return parts;
-  if (parts[2] < 2 || parts[2] > 1000 || parts[2] != std::floor(parts[2])) {
-    throw InputError(flag, "", fmt::format("'{}': N must be an integer from 2 to 1000", text));
-  }
-  std::vector<double> grid;
-  const int n = static_cast<int>(parts[2]);
-  for (int i = 0; i < n; ++i) grid.push_back(parts[0] + (parts[1] - parts[0]) * i / (n - 1));
+  return parts;
+}
+
+// An A:B:N grid of a positive gain.
+std::vector<double> ParsePositiveGrid(const std::string& text, const std::string& flag) {
+  const std::vector<double> grid = ParseGrid(text, flag, 1000);
+  if (!(grid.front() > 0.0)) throw InputError(flag, "", fmt::format("'{}': the grid must start above 0", text));
   return grid;
 }
 
@@ -154,8 +140,8 @@ int RunDesign(const SwingUpOptions& o) {
   const design::SwingUpProblem p = MakeProblem(o, plant, controller, ladder_omega);
   design::SwingUpSearchOptions so;
   so.objective = design::ParseSwingUpObjective(o.objective, "--objective");
-  const auto ke_range = ParseRange(o.ke_range, "--ke-range", false);
-  const auto ratio_range = ParseRange(o.ratio_range, "--ratio-range", false);
+  const auto ke_range = ParseBounds(o.ke_range, "--ke-range");
+  const auto ratio_range = ParseBounds(o.ratio_range, "--ratio-range");
   so.ke_min = ke_range[0];
   so.ke_max = ke_range[1];
   so.ratio_min = ratio_range[0];
@@ -248,8 +234,8 @@ int RunMap(const SwingUpOptions& o) {
   double ladder_omega = 0.0;
   if (o.ke_grid.empty()) throw InputError("--ke", "", "missing: expected a grid A:B:N");
   if (o.ratio_grid.empty()) throw InputError("--energy-ratio", "", "missing: expected a grid A:B:N");
-  const auto ke = ParseRange(o.ke_grid, "--ke", true);
-  const auto ratio = ParseRange(o.ratio_grid, "--energy-ratio", true);
+  const auto ke = ParsePositiveGrid(o.ke_grid, "--ke");
+  const auto ratio = ParsePositiveGrid(o.ratio_grid, "--energy-ratio");
   if (o.threads < 1 || o.threads > 256) throw InputError("-j", "", fmt::format("{}: expected 1 to 256 threads", o.threads));
   if (o.output.empty()) throw InputError("--output", "", "missing: -o map.csv");
   RequireOutputDirectory(o.output, "--output");
