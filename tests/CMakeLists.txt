@@ -25,3 +25,8 @@ add_dependencies(design_cli_test brachio)
 
 # The malloc guard replaces the global allocator, so it gets a process of its own.
 brachio_test(no_allocation_test no_allocation_test.cc malloc_guard.cc)
+
+# Swing-up design layer: library tests and the design/map swingup CLI end to end.
+brachio_test(swingup_test swingup_test.cc)
+brachio_test(swingup_cli_test swingup_cli_test.cc)
+add_dependencies(swingup_cli_test brachio)
