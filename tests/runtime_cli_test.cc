@@ -1,0 +1,336 @@
+// `brachio run CONFIG --robot sim` end to end: the built binary (BRACHIO_CLI) in a fresh
+// directory, its exit code, stdout (JSON summary), stderr, and the log and manifest it writes.
+//
+// Project standard (tests/cli_test.cc): bad input is exit 2 with exactly one stderr line
+// `error: <file or flag>: ...` and no output file; a task that does not complete (missed bar,
+// safe stop) is exit 1; a completed task is exit 0.
+//
+// The configs are written once per process by `brachio design ladder` / `design swingup`, the
+// way a user gets them; the bad ones are fixtures in tests/data (run_*.yaml, config_schema_v2.yaml).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+using Args = std::vector<std::string>;
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+std::string Quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) {
+    if (c == '\'') {
+      out += "'\\''";
+    } else {
+      out += c;
+    }
+  }
+  return out + "'";
+}
+
+std::string Data(const std::string& name) { return std::string(BRACHIO_SOURCE_DIR) + "/tests/data/" + name; }
+
+struct Result {
+  int exit_code = -1;
+  bool signaled = false;
+  std::string out, err, command;
+};
+
+std::ostream& operator<<(std::ostream& os, const Result& r) {
+  return os << "$ " << r.command << "\nexit " << r.exit_code << (r.signaled ? " (signal)" : "") << "\n--- stdout\n"
+            << r.out.substr(0, 3000) << "\n--- stderr\n"
+            << r.err.substr(0, 3000);
+}
+
+// Runs `brachio args...` in `dir` under a 120 s timeout; stdout/stderr go to files in `capture`.
+Result RunIn(const fs::path& dir, const fs::path& capture, const Args& args) {
+  Result r;
+  std::string command = Quote(BRACHIO_CLI);
+  for (const auto& a : args) command += " " + Quote(a);
+  r.command = command;
+  const fs::path out = capture / "stdout", err = capture / "stderr";
+  const std::string shell = "cd " + Quote(dir.string()) + " && timeout 120 " + command + " >" + Quote(out.string()) +
+                            " 2>" + Quote(err.string());
+  const int status = std::system(shell.c_str());
+  if (status != -1 && WIFEXITED(status)) {
+    r.exit_code = WEXITSTATUS(status);
+    // The shell reports a child killed by a signal as 128 + signal; timeout as 124.
+    r.signaled = r.exit_code > 128 || r.exit_code == 124;
+  } else {
+    r.signaled = true;
+  }
+  r.out = ReadText(out);
+  r.err = ReadText(err);
+  return r;
+}
+
+// Configs designed by the CLI once per process (the ladder design takes ~0.1 s).
+class RunCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    shared_ = fs::temp_directory_path() / ("brachio_run_cli_shared_" + std::to_string(::getpid()));
+    fs::remove_all(shared_);
+    fs::create_directories(shared_ / "capture");
+    const Result l = RunIn(shared_, shared_ / "capture", {"design", "ladder", "--spacing", "0.6", "-o", "l.yaml"});
+    ladder_ok_ = l.exit_code == 0 && fs::exists(shared_ / "l.yaml");
+    if (!ladder_ok_) std::cerr << l << "\n";
+  }
+  // The swing-up search takes ~1 s: only the test that needs it runs it (ctest gives every test
+  // a process of its own).
+  static bool EnsureSwingUp() {
+    if (!swingup_ok_ && !fs::exists(shared_ / "s.yaml")) {
+      const Result s = RunIn(shared_, shared_ / "capture",
+                             {"design", "swingup", "--model", "swingup-tuned", "--search", "--kick-voltage", "3",
+                              "--kick-duration", "0.1", "-o", "s.yaml"});
+      swingup_ok_ = s.exit_code == 0 && fs::exists(shared_ / "s.yaml");
+      if (!swingup_ok_) std::cerr << s << "\n";
+    }
+    return swingup_ok_;
+  }
+  static void TearDownTestSuite() {
+    std::error_code ignored;
+    fs::remove_all(shared_, ignored);
+  }
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    root_ = fs::temp_directory_path() / (std::string("brachio_run_cli_") + info->name() + "_" + std::to_string(::getpid()));
+    fs::remove_all(root_);
+    work_ = root_ / "work";
+    capture_ = root_ / "capture";
+    fs::create_directories(work_);
+    fs::create_directories(capture_);
+  }
+  void TearDown() override {
+    std::error_code ignored;
+    fs::remove_all(root_, ignored);
+  }
+
+  Result Run(const Args& args) { return RunIn(work_, capture_, args); }
+  static std::string Ladder() { return (shared_ / "l.yaml").string(); }
+  static std::string SwingUp() { return (shared_ / "s.yaml").string(); }
+
+  std::vector<std::string> WorkFiles() const {
+    std::vector<std::string> names;
+    for (const auto& e : fs::recursive_directory_iterator(work_)) names.push_back(fs::relative(e.path(), work_).string());
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+
+  static nlohmann::json ParseJson(const Result& r) {
+    try {
+      return nlohmann::json::parse(r.out);
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "stdout is not JSON: " << e.what() << "\n" << r;
+      return {};
+    }
+  }
+
+  // Bad input: exit 2, exactly one stderr line "error: ..." mentioning `mentions`, nothing on
+  // stdout, and no file written in the work directory (the --log target included).
+  void ExpectBadInput(const Args& args, const std::vector<std::string>& mentions) {
+    const Result r = Run(args);
+    EXPECT_FALSE(r.signaled) << r;
+    EXPECT_EQ(r.exit_code, 2) << r;
+    ASSERT_FALSE(r.err.empty()) << r;
+    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r;
+    EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "stderr is not exactly one line\n" << r;
+    EXPECT_TRUE(r.out.empty()) << r;
+    for (const auto& m : mentions) EXPECT_NE(r.err.find(m), std::string::npos) << "'" << m << "' not in\n" << r;
+    EXPECT_TRUE(WorkFiles().empty()) << "a file was written on bad input\n" << r;
+  }
+
+  static inline fs::path shared_;
+  static inline bool ladder_ok_ = false;
+  static inline bool swingup_ok_ = false;
+  fs::path root_, work_, capture_;
+};
+
+// Sec. 4.3: 3 rungs from the ceiling with the designed 0.6 m config: exit 0 and a JSON summary
+// with every documented key; 3 rungs, completed, no lost or rejected packets in simulation,
+// and a peak voltage within the model's 10 V limit.
+TEST_F(RunCli, LadderFromTheCeilingJson) {
+  ASSERT_TRUE(ladder_ok_);
+  const Result r = Run({"run", Ladder(), "--robot", "sim", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_TRUE(r.err.empty()) << r;
+  const nlohmann::json j = ParseJson(r);
+  for (const char* key : {"rungs_completed", "outcome", "reason", "ticks", "overruns", "jitter_p99_us", "packets_lost",
+                          "packets_rejected", "peak_voltage"}) {
+    EXPECT_TRUE(j.contains(key)) << key << "\n" << j.dump(2);
+  }
+  EXPECT_EQ(j.value("rungs_completed", -1), 3);
+  EXPECT_EQ(j.value("outcome", ""), "completed");
+  EXPECT_FALSE(j.value("reason", "").empty());
+  // 3 swings of ~0.94 s plus calibration, leads, closing and settling: 3-6 s at 500 Hz.
+  EXPECT_GT(j.value("ticks", 0L), 1500);
+  EXPECT_LT(j.value("ticks", 0L), 3000);
+  EXPECT_EQ(j.value("packets_lost", -1L), 0);      // the simulated link never drops
+  EXPECT_EQ(j.value("packets_rejected", -1L), 0);
+  EXPECT_EQ(j.value("overruns", -1L), 0);          // no real-time pacing: nothing to overrun
+  const double peak = j.value("peak_voltage", -1.0);
+  EXPECT_GT(peak, 1.0);  // the law did drive the elbow
+  EXPECT_LE(peak, 10.0); // table1's voltage limit
+  EXPECT_TRUE(WorkFiles().empty()) << "no --log: nothing written";
+}
+
+// --log run.csv: a CSV with a header naming t, phase, voltage (one row per tick, every voltage
+// finite and within 10 V, times 2 ms apart) and a manifest run.csv.json that parses and records
+// config_hash, the seed and the outcome, consistent with the JSON summary.
+TEST_F(RunCli, LogAndManifest) {
+  ASSERT_TRUE(ladder_ok_);
+  const Result r = Run({"run", Ladder(), "--robot", "sim", "--json", "--log", "run.csv", "--seed", "17"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  const nlohmann::json j = ParseJson(r);
+  ASSERT_TRUE(fs::exists(work_ / "run.csv"));
+  ASSERT_TRUE(fs::exists(work_ / "run.csv.json"));
+  EXPECT_EQ(WorkFiles(), (std::vector<std::string>{"run.csv", "run.csv.json"})) << "no temporaries left";
+
+  std::istringstream in(ReadText(work_ / "run.csv"));
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  std::vector<std::string> header;
+  {
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) header.push_back(cell);
+  }
+  const auto column = [&](const std::string& name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    return it == header.end() ? -1 : static_cast<int>(it - header.begin());
+  };
+  const int ct = column("t"), cp = column("phase"), cv = column("voltage");
+  ASSERT_GE(ct, 0) << line;
+  ASSERT_GE(cp, 0) << line;
+  ASSERT_GE(cv, 0) << line;
+  long rows = 0, bad_voltage = 0, bad_dt = 0;
+  double last_t = -1.0;
+  std::string last_phase;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    if (line.back() == ',') cells.push_back("");
+    ASSERT_EQ(cells.size(), header.size()) << line;
+    const double t = std::strtod(cells[static_cast<std::size_t>(ct)].c_str(), nullptr);
+    const double v = std::strtod(cells[static_cast<std::size_t>(cv)].c_str(), nullptr);
+    if (!std::isfinite(v) || std::abs(v) > 10.0) ++bad_voltage;
+    if (rows > 0 && std::abs(t - last_t - 0.002) > 1e-9) ++bad_dt;  // 500 Hz ticks
+    last_t = t;
+    last_phase = cells[static_cast<std::size_t>(cp)];
+    ++rows;
+  }
+  EXPECT_EQ(rows, j.value("ticks", 0L));  // one row per tick
+  EXPECT_EQ(bad_voltage, 0);
+  EXPECT_EQ(bad_dt, 0);
+  EXPECT_EQ(last_phase, "done");
+
+  nlohmann::json m;
+  try {
+    m = nlohmann::json::parse(ReadText(work_ / "run.csv.json"));
+  } catch (const std::exception& e) {
+    FAIL() << "manifest does not parse: " << e.what();
+  }
+  ASSERT_TRUE(m.contains("config_hash")) << m.dump(2);
+  ASSERT_TRUE(m.contains("seed")) << m.dump(2);
+  ASSERT_TRUE(m.contains("outcome")) << m.dump(2);
+  EXPECT_FALSE(m["config_hash"].get<std::string>().empty());
+  EXPECT_EQ(m["seed"].get<long>(), 17);
+  EXPECT_EQ(m["outcome"].get<std::string>(), "completed");
+  EXPECT_EQ(m.value("ticks", 0L), j.value("ticks", -1L));
+
+  // The same config hashes the same on another run; a different config differently.
+  const Result again = Run({"run", Ladder(), "--log", "again.csv", "--seed", "18"});
+  ASSERT_EQ(again.exit_code, 0) << again;
+  const nlohmann::json m2 = nlohmann::json::parse(ReadText(work_ / "again.csv.json"));
+  EXPECT_EQ(m2["config_hash"], m["config_hash"]);
+  EXPECT_EQ(m2["seed"].get<long>(), 18);
+  const Result other = Run({"run", Data("run_missed_bar_omega4.yaml"), "--log", "other.csv"});
+  EXPECT_EQ(other.exit_code, 1) << other;
+  const nlohmann::json m3 = nlohmann::json::parse(ReadText(work_ / "other.csv.json"));
+  EXPECT_NE(m3["config_hash"], m["config_hash"]);
+  EXPECT_EQ(m3["outcome"].get<std::string>(), "missed_bar");
+}
+
+// Swing-up from hanging with the searched swingup-tuned config, then 3 rungs: exit 0.
+TEST_F(RunCli, SwingUpFromHanging) {
+  ASSERT_TRUE(EnsureSwingUp());
+  const Result r = Run({"run", SwingUp(), "--start", "hanging", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  const nlohmann::json j = ParseJson(r);
+  EXPECT_EQ(j.value("outcome", ""), "completed");
+  EXPECT_EQ(j.value("rungs_completed", -1), 3);
+}
+
+// A missed bar (ω = 4.0 rad/s for 0.6 m, designed 3.359) is a task failure, exit 1, with a summary that says so.
+TEST_F(RunCli, MissedBarExitsOne) {
+  const Result r = Run({"run", Data("run_missed_bar_omega4.yaml"), "--robot", "sim", "--json"});
+  EXPECT_EQ(r.exit_code, 1) << r;
+  const nlohmann::json j = ParseJson(r);
+  EXPECT_EQ(j.value("outcome", ""), "missed_bar");
+  EXPECT_EQ(j.value("rungs_completed", -1), 0);
+  EXPECT_NE(j.value("reason", "").find("bar"), std::string::npos) << j.dump(2);
+  EXPECT_LE(j.value("peak_voltage", 99.0), 10.0);
+  EXPECT_EQ(j.value("fallen", true), false);  // the pivot hand still holds
+}
+
+// Bad configs: exit 2, one error line naming the problem, and no log file.
+TEST_F(RunCli, NewerSchemaVersionIsBadInput) {
+  ExpectBadInput({"run", Data("config_schema_v2.yaml"), "--robot", "sim", "--log", "run.csv"}, {"schema_version"});
+}
+
+TEST_F(RunCli, MissingFieldIsBadInput) {
+  ExpectBadInput({"run", Data("run_missing_omega.yaml"), "--robot", "sim", "--log", "run.csv"}, {"omega"});
+}
+
+TEST_F(RunCli, LimitOutOfRangeIsBadInput) {
+  ExpectBadInput({"run", Data("run_theta2_limit_out_of_range.yaml"), "--robot", "sim", "--log", "run.csv"},
+                 {"theta2"});
+}
+
+TEST_F(RunCli, MissingConfigFileIsBadInput) {
+  ExpectBadInput({"run", "no-such-config.yaml", "--log", "run.csv"}, {"no-such-config.yaml"});
+}
+
+// A ladder config cannot start from hanging (it has no swing-up law): bad input, nothing written.
+TEST_F(RunCli, HangingWithALadderConfigIsBadInput) {
+  ASSERT_TRUE(ladder_ok_);
+  ExpectBadInput({"run", Ladder(), "--start", "hanging", "--log", "run.csv"}, {"--start"});
+}
+
+TEST_F(RunCli, UnknownStartAndRobotAreBadInput) {
+  ASSERT_TRUE(ladder_ok_);
+  ExpectBadInput({"run", Ladder(), "--start", "sideways"}, {"--start"});
+  ExpectBadInput({"run", Ladder(), "--robot", "teleport"}, {"--robot"});
+}
+
+// `--robot udp://127.0.0.1:1` (nothing listens there; the UDP link is being written now): the
+// process must not crash or hang, and must end with exit 1 or 2 and a single error line.
+TEST_F(RunCli, UdpRobotWithNoPeerFailsCleanly) {
+  ASSERT_TRUE(ladder_ok_);
+  const Result r = Run({"run", Ladder(), "--robot", "udp://127.0.0.1:1", "--max-time", "2"});
+  EXPECT_FALSE(r.signaled) << r;
+  EXPECT_TRUE(r.exit_code == 1 || r.exit_code == 2) << r;
+  ASSERT_FALSE(r.err.empty()) << r;
+  EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r;
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "stderr is not exactly one line\n" << r;
+}
+
+}  // namespace
