@@ -121,14 +121,22 @@ Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, Ste
   const model::Limits& limits = config_.model.limits;
   const bool moving = phase_ == Phase::kSwing || phase_ == Phase::kSwingUp || phase_ == Phase::kClosing ||
                       phase_ == Phase::kKick;
+  const double elapsed = t - phase_start_;
+  const control::TargetDynamicsLaw& ladder =
+      ladder_laws_[std::min<std::size_t>(static_cast<std::size_t>(rung_), ladder_laws_.size() - 1)];
+  // A ladder swing past its arrival time π/ω without a capture has missed the bar, whichever
+  // check then stops it.
+  const bool overdue = phase_ == Phase::kSwing && elapsed > M_PI / ladder.target().omega;
   if (!x.allFinite()) {
     SafeStop("the state estimate is not finite", Outcome::kSafeStop, t);
   } else if (moving && std::abs(x[1]) > limits.theta2) {
-    SafeStop("theta2 beyond its limit", Outcome::kSafeStop, t);
+    SafeStop(overdue ? "missed the bar: past the arrival time, theta2 beyond its limit" : "theta2 beyond its limit",
+             overdue ? Outcome::kMissedBar : Outcome::kSafeStop, t);
   } else if (moving && std::abs(x[3]) > 1.2 * limits.elbow_speed) {
-    SafeStop("elbow speed beyond 1.2 x its limit", Outcome::kSafeStop, t);
+    SafeStop(overdue ? "missed the bar: past the arrival time, elbow speed beyond 1.2 x its limit"
+                     : "elbow speed beyond 1.2 x its limit",
+             overdue ? Outcome::kMissedBar : Outcome::kSafeStop, t);
   }
-  const double elapsed = t - phase_start_;
   const model::Vector2 target(Spacing(rung_), 0.0);
   const model::Vector2 gripper = model::GripperPosition(config_.model.parameters, x.head<2>());
   report.gripper_distance = (gripper - target).norm();
@@ -136,8 +144,6 @@ Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, Ste
       gripper + o_.gripper_close_time * model::GripperVelocity(config_.model.parameters, x);
   const double closing_distance = (gripper_when_closed - target).norm();
   const int free_arm = 1 - pivot_;
-  const control::TargetDynamicsLaw& ladder =
-      ladder_laws_[std::min<std::size_t>(static_cast<std::size_t>(rung_), ladder_laws_.size() - 1)];
   const bool in_swingup = o_.start == TaskStart::kHanging && !swingup_done_;
 
   switch (phase_) {

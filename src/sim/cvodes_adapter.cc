@@ -7,6 +7,7 @@
 #include <sunmatrix/sunmatrix_dense.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -25,7 +26,11 @@ struct CvodesIntegrator::Impl {
   SUNNonlinearSolver nonlinear_solver = nullptr;
   SUNNonlinearSolver sensitivity_solver = nullptr;
   N_Vector* sensitivity = nullptr;  // one vector: dy/dp
+  double* parameter = nullptr;
+  double parameter_scale = 1.0;
+  double difference_step = 1e-5;
   bool adams = true;
+  double rtol = 1e-9;
   SUNMatrix matrix = nullptr;
   SUNLinearSolver linear_solver = nullptr;
   std::vector<int> directions;
@@ -36,6 +41,47 @@ struct CvodesIntegrator::Impl {
   static int Rhs(realtype t, N_Vector y, N_Vector ydot, void* user) {
     auto* self = static_cast<Impl*>(user);
     return self->system->Rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+  }
+  // Sensitivity right-hand side J·s + ∂f/∂p by central differences with separate steps for
+  // the state direction and the parameter, each ~sqrt(rtol) relative to its own scale.
+  // (CVODES's built-in quotient takes one step for both, the smaller, which at tight
+  // tolerances shrinks to ~rtol·|p| and drowns the derivative in round-off.)
+  static int SensitivityRhs(int, realtype t, N_Vector y, N_Vector, int, N_Vector s, N_Vector sdot, void* user,
+                            N_Vector tmp1, N_Vector tmp2) {
+    auto* self = static_cast<Impl*>(user);
+    const int n = self->n;
+    const double* yv = N_VGetArrayPointer(y);
+    const double* sv = N_VGetArrayPointer(s);
+    double* out = N_VGetArrayPointer(sdot);
+    double* a = N_VGetArrayPointer(tmp1);
+    double* b = N_VGetArrayPointer(tmp2);
+    double y_norm = 0.0, s_norm = 0.0;
+    for (int i = 0; i < n; ++i) {
+      y_norm = std::max(y_norm, std::abs(yv[i]));
+      s_norm = std::max(s_norm, std::abs(sv[i]));
+    }
+    const double step = self->difference_step;
+    for (int i = 0; i < n; ++i) out[i] = 0.0;
+    if (s_norm > 0.0) {
+      const double e = step * (1.0 + y_norm) / s_norm;
+      for (int i = 0; i < n; ++i) a[i] = yv[i] + e * sv[i];
+      int flag = self->system->Rhs(t, a, out);
+      for (int i = 0; i < n; ++i) a[i] = yv[i] - e * sv[i];
+      flag = flag ? flag : self->system->Rhs(t, a, b);
+      if (flag) return flag;
+      for (int i = 0; i < n; ++i) out[i] = (out[i] - b[i]) / (2.0 * e);
+    }
+    double& p = *self->parameter;
+    const double p0 = p;
+    const double e = step * std::max(std::abs(p0), self->parameter_scale);
+    p = p0 + e;
+    int flag = self->system->Rhs(t, yv, a);
+    p = p0 - e;
+    flag = flag ? flag : self->system->Rhs(t, yv, b);
+    p = p0;
+    if (flag) return flag;
+    for (int i = 0; i < n; ++i) out[i] += (a[i] - b[i]) / (2.0 * e);
+    return 0;
   }
   static int Guards(realtype t, N_Vector y, realtype* g, void* user) {
     auto* self = static_cast<Impl*>(user);
@@ -93,6 +139,7 @@ CvodesIntegrator::CvodesIntegrator(int n, int n_guards, OdeSystem& system,
   s.dense = N_VClone(s.y);
   if (!s.dense) throw std::runtime_error("CVODES setup failed in N_VClone");
   s.adams = options.method == OdeMethod::kAdams;
+  s.rtol = options.rtol;
   s.memory = CVodeCreate(s.adams ? CV_ADAMS : CV_BDF, s.context);
   if (!s.memory) throw std::runtime_error("CVODES setup failed in CVodeCreate");
   s.Check(CVodeSetErrHandlerFn(s.memory, &Impl::ErrorHandler, &s), "CVodeSetErrHandlerFn");
@@ -166,8 +213,11 @@ void CvodesIntegrator::EnableSensitivity(double* parameter, double scale, const 
   if (!s.sensitivity) throw std::runtime_error("CVODES setup failed in N_VCloneVectorArray");
   double* data = N_VGetArrayPointer(s.sensitivity[0]);
   for (int i = 0; i < s.n; ++i) data[i] = s0[i];
-  s.Check(CVodeSensInit1(s.memory, 1, CV_STAGGERED, nullptr, s.sensitivity), "CVodeSensInit1");
-  double pbar[1] = {scale != 0.0 ? std::abs(scale) : 1.0};
+  s.parameter = parameter;
+  s.parameter_scale = scale != 0.0 ? std::abs(scale) : 1.0;
+  s.difference_step = std::clamp(std::sqrt(s.rtol), 1e-8, 1e-3);
+  s.Check(CVodeSensInit1(s.memory, 1, CV_STAGGERED, &Impl::SensitivityRhs, s.sensitivity), "CVodeSensInit1");
+  double pbar[1] = {s.parameter_scale};
   s.Check(CVodeSetSensParams(s.memory, parameter, pbar, nullptr), "CVodeSetSensParams");
   s.Check(CVodeSensEEtolerances(s.memory), "CVodeSensEEtolerances");
   // Difference-quotient sensitivities carry O(sqrt(rtol)²) noise; under error control that noise

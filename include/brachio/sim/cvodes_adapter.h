@@ -60,11 +60,12 @@ class CvodesIntegrator {
   bool Interpolate(double t, double* y) const;
 
   /// Enables forward sensitivities dy/dp with respect to one scalar parameter `*parameter`
-  /// that OdeSystem::Rhs reads on every call. CVODES forms the sensitivity right-hand side by
-  /// centred difference quotients, perturbing `*parameter` in place (by about
-  /// sqrt(rtol)·|scale|) and restoring it. Call once, after construction; `s0` is dy/dp at the
-  /// start. The steps are chosen by the state's error test alone (no error control on
-  /// the sensitivity): the difference quotients' noise would otherwise force tiny steps.
+  /// that OdeSystem::Rhs reads on every call. The sensitivity right-hand side J·s + ∂f/∂p is
+  /// formed by centred differences with separate steps: the state along s by
+  /// sqrt(rtol)·(1 + |y|∞)/|s|∞, the parameter by sqrt(rtol)·max(|p|, |scale|) (clamped to
+  /// [1e-8, 1e-3] relative), perturbing `*parameter` in place and restoring it. Call once,
+  /// after construction; `s0` is dy/dp at the start. The steps are chosen by the state's error
+  /// test alone (no error control on the sensitivity).
   void EnableSensitivity(double* parameter, double scale, const double* s0);
   /// Restarts the sensitivity at the time of the last Reset() with dy/dp = s.
   void ResetSensitivity(const double* s);

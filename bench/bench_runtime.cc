@@ -1,0 +1,89 @@
+// Benchmarks of the runtime: the supervisor's control step, and the real-time loop's jitter.
+#include <benchmark/benchmark.h>
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <memory>
+#include <vector>
+
+#include "brachio/config/controller_config.h"
+#include "brachio/design/ladder.h"
+#include "brachio/model/model_io.h"
+#include "brachio/runtime/run.h"
+#include "brachio/runtime/simulated_robot.h"
+#include "brachio/runtime/supervisor.h"
+
+namespace {
+
+brachio::config::ControllerConfig LadderConfig() {
+  const auto m = brachio::model::LoadModel("table1");
+  brachio::config::ControllerConfig c;
+  c.model = m;
+  c.rungs.push_back({0.6, 3.3587702432});  // the ladder design for 0.6 m on table1
+  c.provenance.tool = "bench";
+  return c;
+}
+
+// Supervisor::Step during swings: the robot is advanced outside the timed region.
+void BM_SupervisorStep(benchmark::State& state) {
+  const auto c = LadderConfig();
+  brachio::runtime::SupervisorOptions so;
+  so.rungs = 10000;  // does not finish within the benchmark
+  brachio::runtime::Supervisor supervisor;
+  brachio::runtime::SimulatedRobotOptions ro;
+  std::vector<double> bars;
+  for (int i = 0; i < 200; ++i) bars.push_back(0.6 * i);
+  auto robot = std::make_unique<brachio::runtime::SimulatedRobot>(c.model.parameters, bars,
+                                                                 brachio::runtime::StartPose::kCeiling, ro);
+  supervisor.Configure(c, so);
+  brachio::runtime::Command command;
+  brachio::runtime::SensorReading reading;
+  bool fresh = robot->Exchange(command, reading);
+  long tick = 0;
+  for (auto _ : state) {
+    // Manual timing: only the step is timed (PauseTiming itself costs about a microsecond).
+    brachio::runtime::StepReport report;
+    const auto begin = std::chrono::steady_clock::now();
+    command = supervisor.Step(0.002 * static_cast<double>(tick++), reading, fresh, report);
+    benchmark::DoNotOptimize(command.voltage);
+    state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count());
+    fresh = robot->Exchange(command, reading);
+    if (supervisor.outcome() != brachio::runtime::Outcome::kRunning) {  // start over
+      robot = std::make_unique<brachio::runtime::SimulatedRobot>(c.model.parameters, bars,
+                                                                brachio::runtime::StartPose::kCeiling, ro);
+      supervisor.Configure(c, so);
+      tick = 0;
+      fresh = robot->Exchange(command, reading);
+    }
+  }
+}
+BENCHMARK(BM_SupervisorStep)->UseManualTime();
+
+// The 500 Hz loop paced on CLOCK_MONOTONIC with absolute deadlines for `range(0)` seconds:
+// wake-up lateness p50/p99/max in µs (the control work itself is a step and a simulated tick).
+void BM_RealtimeJitter(benchmark::State& state) {
+  const auto c = LadderConfig();
+  for (auto _ : state) {
+    brachio::runtime::SupervisorOptions so;
+    so.rungs = 10000;
+    brachio::runtime::Supervisor supervisor;
+    supervisor.Configure(c, so);
+    std::vector<double> bars;
+    for (int i = 0; i < 400; ++i) bars.push_back(0.6 * i);
+    brachio::runtime::SimulatedRobot robot(c.model.parameters, bars, brachio::runtime::StartPose::kCeiling, {});
+    brachio::runtime::RunOptions run;
+    run.realtime = true;
+    run.max_time = static_cast<double>(state.range(0));
+    const auto r = brachio::runtime::RunTask(supervisor, c, robot, run);
+    state.counters["jitter_p50_us"] = r.jitter_p50_us;
+    state.counters["jitter_p99_us"] = r.jitter_p99_us;
+    state.counters["jitter_max_us"] = r.jitter_max_us;
+    state.counters["overruns"] = static_cast<double>(r.overruns);
+    state.counters["ticks"] = static_cast<double>(r.ticks);
+    state.counters["sched_fifo"] = r.realtime_scheduling ? 1 : 0;
+  }
+}
+BENCHMARK(BM_RealtimeJitter)->Arg(60)->ArgName("seconds")->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
+
+}  // namespace
