@@ -76,6 +76,8 @@ add_library(brachio_core
   src/runtime/estimator.cc
   src/runtime/supervisor.cc
   src/runtime/run.cc
+  src/runtime/protocol.cc
+  src/runtime/udp_link.cc
   src/study/study.cc
   src/io/csv.cc
   src/io/atomic_file.cc
@@ -104,6 +106,10 @@ add_executable(brachio src/cli/main.cc src/cli/cli_util.cc src/cli/simulate_comm
 target_link_libraries(brachio PRIVATE brachio::core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_options(brachio PRIVATE ${BRACHIO_WARNINGS})
 
+add_executable(brachio-emulator src/emulator/main.cc)
+target_link_libraries(brachio-emulator PRIVATE brachio::core CLI11::CLI11 fmt::fmt)
+target_compile_options(brachio-emulator PRIVATE ${BRACHIO_WARNINGS})
+
 # --- Tests and benchmarks --------------------------------------------------------------------
 if(BRACHIO_BUILD_TESTS)
   enable_testing()
@@ -116,7 +122,7 @@ endif()
 # --- Install: library, headers, command, presets, package config -----------------------------
 install(TARGETS brachio_core EXPORT brachioTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(TARGETS brachio RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS brachio brachio-emulator RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/brachio DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY problems DESTINATION ${CMAKE_INSTALL_DATADIR}/brachio)
 install(EXPORT brachioTargets NAMESPACE brachio:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/brachio)

@@ -323,13 +323,25 @@ TEST_F(RunCli, UnknownStartAndRobotAreBadInput) {
 
 // `--robot udp://127.0.0.1:1` (nothing listens there; the UDP link is being written now): the
 // process must not crash or hang, and must end with exit 1 or 2 and a single error line.
-TEST_F(RunCli, UdpRobotWithNoPeerFailsCleanly) {
+TEST_F(RunCli, UdpRobotWithNoPeerStopsSafelyOnTheWatchdog) {
   ASSERT_TRUE(ladder_ok_);
-  const Result r = Run({"run", Ladder(), "--robot", "udp://127.0.0.1:1", "--max-time", "2"});
+  // Nothing listens on port 1: every tick times out, so the supervisor's 0.05 s watchdog (25
+  // ticks at 500 Hz) must stop the task safely; a safe stop is a run result (exit 1), not bad input.
+  const Result r = Run({"run", Ladder(), "--robot", "udp://127.0.0.1:1", "--max-time", "2", "--link-timeout", "0.002", "--json"});
   EXPECT_FALSE(r.signaled) << r;
-  EXPECT_TRUE(r.exit_code == 1 || r.exit_code == 2) << r;
-  ASSERT_FALSE(r.err.empty()) << r;
-  EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r;
+  EXPECT_EQ(r.exit_code, 1) << r;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j.at("outcome").get<std::string>(), "safe_stop") << r;
+  EXPECT_NE(j.at("reason").get<std::string>().find("watchdog"), std::string::npos) << r;
+  EXPECT_GE(j.at("packets_lost").get<long>(), 25) << r;  // at least the watchdog's 25 ticks went unanswered
+  EXPECT_EQ(j.at("rungs_completed").get<int>(), 0) << r;
+}
+
+TEST_F(RunCli, MalformedUdpAddressIsBadInput) {
+  ASSERT_TRUE(ladder_ok_);
+  const Result r = Run({"run", Ladder(), "--robot", "udp://nohost"});
+  EXPECT_EQ(r.exit_code, 2) << r;
+  EXPECT_EQ(r.err.rfind("error: --robot: ", 0), 0u) << r;
   EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "stderr is not exactly one line\n" << r;
 }
 

@@ -5,6 +5,7 @@
 #include <csignal>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <memory>
 #include <optional>
 
 #include "brachio/common/error.h"
@@ -12,6 +13,7 @@
 #include "brachio/runtime/run.h"
 #include "brachio/runtime/simulated_robot.h"
 #include "brachio/runtime/supervisor.h"
+#include "brachio/runtime/udp_link.h"
 #include "cli_util.h"
 #include "commands.h"
 
@@ -34,6 +36,7 @@ struct RunCommandOptions {
   double kick_voltage = 3.0;
   double kick_duration = 0.1;
   double max_time = 120.0;
+  double link_timeout = 0.02;
   std::string command_line;
 };
 
@@ -50,32 +53,33 @@ int Run(const RunCommandOptions& o) {
   so.rungs = o.rungs ? *o.rungs : static_cast<int>(std::max<std::size_t>(cfg.rungs.size(), 3));
   so.kick_voltage = o.kick_voltage;
   so.kick_duration = o.kick_duration;
-  if (o.robot.rfind("udp://", 0) == 0) {
-    throw InputError("--robot", "", fmt::format("'{}': the UDP hardware link is not available in this version; use sim", o.robot));
-  }
-  if (o.robot != "sim") throw InputError("--robot", "", fmt::format("'{}': expected sim", o.robot));
+  const bool udp = o.robot.rfind("udp://", 0) == 0;
+  if (!udp && o.robot != "sim") throw InputError("--robot", "", fmt::format("'{}': expected sim or udp://HOST:PORT", o.robot));
+  if (udp) runtime::ParseUdpAddress(o.robot, "--robot");
+  if (!(o.link_timeout > 0.0 && o.link_timeout <= 1.0)) throw InputError("--link-timeout", "", "must be in (0, 1] s");
   if (!(o.max_time > 0.0)) throw InputError("--max-time", "", "must be > 0 s");
   RequireOutputDirectory(o.log, "--log");
   runtime::Supervisor supervisor;
   supervisor.Configure(cfg, so);  // everything is checked before anything moves
 
   const model::RobotModel plant = o.model.empty() ? cfg.model : LoadModelFor("--model", o.model);
-  // Bars: the two held (ceiling) or the one (hanging), then one per swing ahead.
-  std::vector<double> bars = {0.0};
-  const int swings = so.rungs + (so.start == runtime::TaskStart::kHanging ? 1 : 0) + (so.start == runtime::TaskStart::kCeiling ? 1 : 0);
-  for (int k = 0; k < swings; ++k) {
-    const int rung = so.start == runtime::TaskStart::kCeiling ? std::max(0, k - 1) : k;
-    bars.push_back(bars.back() + cfg.rungs[std::min<std::size_t>(static_cast<std::size_t>(rung), cfg.rungs.size() - 1)].spacing);
+  std::unique_ptr<runtime::RobotInterface> robot;
+  runtime::SimulatedRobot* simulated = nullptr;
+  runtime::UdpRobot* link = nullptr;
+  if (udp) {
+    if (!o.model.empty()) throw InputError("--model", "", "the robot behind a UDP link has its own model; drop --model");
+    auto r = std::make_unique<runtime::UdpRobot>(o.robot, o.link_timeout);
+    link = r.get();
+    robot = std::move(r);
+  } else {
+    runtime::SimulatedRobotOptions ro = runtime::SimulatedRobotOptionsFor(cfg, plant, o.seed);
+    auto r = std::make_unique<runtime::SimulatedRobot>(plant.parameters, runtime::TaskBars(cfg, so.start, so.rungs),
+                                                       so.start == runtime::TaskStart::kCeiling ? runtime::StartPose::kCeiling
+                                                                                                : runtime::StartPose::kHanging,
+                                                       ro);
+    simulated = r.get();
+    robot = std::move(r);
   }
-  runtime::SimulatedRobotOptions ro;
-  ro.control_period = 1.0 / cfg.control_rate;
-  ro.voltage_limit = plant.limits.voltage;
-  ro.elbow_speed_limit = plant.limits.elbow_speed;
-  ro.seed = o.seed;
-  runtime::SimulatedRobot robot(plant.parameters, bars,
-                                so.start == runtime::TaskStart::kCeiling ? runtime::StartPose::kCeiling
-                                                                         : runtime::StartPose::kHanging,
-                                ro);
   runtime::RunOptions run;
   run.realtime = o.realtime;
   run.max_time = o.max_time;
@@ -84,7 +88,11 @@ int Run(const RunCommandOptions& o) {
   run.seed = o.seed;
   run.interrupt = &g_interrupted;
   std::signal(SIGINT, OnInterrupt);
-  const runtime::RunResult r = runtime::RunTask(supervisor, cfg, robot, run);
+  runtime::RunResult r = runtime::RunTask(supervisor, cfg, *robot, run);
+  if (link) {
+    r.packets_lost = link->statistics().lost;
+    r.packets_rejected = link->statistics().rejected + link->statistics().out_of_order;
+  }
   std::signal(SIGINT, SIG_DFL);
 
   if (o.json) {
@@ -95,17 +103,22 @@ int Run(const RunCommandOptions& o) {
                                  {"packets_rejected", r.packets_rejected}, {"peak_voltage", r.peak_voltage},
                                  {"duration", r.duration}, {"wall_seconds", r.wall_seconds}, {"seed", o.seed},
                                  {"robot", o.robot}, {"start", o.start}, {"scheduling", r.scheduling_note},
-                                 {"fallen", robot.fallen()}})
+                                 {"fallen", simulated ? simulated->fallen() : false}})
                      .dump(2)
               << "\n";
   } else {
-    std::cout << fmt::format("brachio run: {} on the simulated {} from {} ({} rungs asked)\n", o.config, plant.name, o.start,
-                             so.rungs);
+    std::cout << fmt::format("brachio run: {} on {} from {} ({} rungs asked)\n", o.config,
+                             udp ? "the robot at " + o.robot : "the simulated " + plant.name, o.start, so.rungs);
     std::cout << fmt::format("  outcome    {}: {} after {:.3f} s ({} ticks)\n", runtime::OutcomeName(r.outcome), r.reason,
                              r.duration, r.ticks);
     std::cout << fmt::format("  rungs      {} completed; peak |v_r| {:.3f} V\n", r.rungs_completed, r.peak_voltage);
     std::cout << fmt::format("  loop       {}; {} overruns; jitter p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us\n",
                              r.scheduling_note, r.overruns, r.jitter_p50_us, r.jitter_p99_us, r.jitter_max_us);
+    if (link) {
+      std::cout << fmt::format("  link       {} sent, {} received, {} lost, {} rejected, {} out of order\n",
+                               link->statistics().sent, link->statistics().received, link->statistics().lost,
+                               link->statistics().rejected, link->statistics().out_of_order);
+    }
     if (!o.log.empty()) std::cout << fmt::format("  wrote      {} and {}.json\n", o.log, o.log);
   }
   return r.outcome == runtime::Outcome::kCompleted ? 0 : 1;
@@ -118,7 +131,8 @@ Runner AddRunCommand(CLI::App& app, const std::string& command_line) {
   o->command_line = command_line;
   CLI::App* cmd = app.add_subcommand("run", "Execute a controller config with the runtime controller (500 Hz)");
   cmd->add_option("CONFIG", o->config, "controller config (from brachio design)")->required();
-  cmd->add_option("--robot", o->robot, "sim (the simulated robot)")->capture_default_str();
+  cmd->add_option("--robot", o->robot, "sim (the simulated robot) or udp://HOST:PORT (the hardware link)")->capture_default_str();
+  cmd->add_option("--link-timeout", o->link_timeout, "udp: wait this long for each reply, s")->capture_default_str();
   cmd->add_option("--model", o->model, "plant model of the simulated robot (default: the config's model)");
   cmd->add_option("--start", o->start, "ceiling (both hands on) or hanging (one hand on)")->capture_default_str();
   cmd->add_option("--rungs", o->rungs, "ladder swings to complete (default: the config's rungs, at least 3)");

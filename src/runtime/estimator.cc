@@ -48,6 +48,20 @@ const model::State& StateEstimator::Update(const SensorReading& r, double theta2
   return x_;
 }
 
+const model::State& StateEstimator::Predict(double theta2_accel) noexcept {
+  const double dt = o_.control_period;
+  const double accel = pivot_ == 0 ? theta2_accel : -theta2_accel;
+  phi_a_ += previous_rate_ * dt;
+  elbow_ += elbow_rate_ * dt + 0.5 * accel * dt * dt;
+  elbow_rate_ += accel * dt;
+  if (pivot_ == 0) {
+    x_ << phi_a_, elbow_, previous_rate_, elbow_rate_;
+  } else {
+    x_ << phi_a_ + elbow_, -elbow_, previous_rate_ + elbow_rate_, -elbow_rate_;
+  }
+  return x_;
+}
+
 void StateEstimator::BeginStill() noexcept {
   still_ = true;
   still_sum_ = 0.0;

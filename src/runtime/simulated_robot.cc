@@ -17,6 +17,16 @@ double Wrap(double a) {
 
 }  // namespace
 
+SimulatedRobotOptions SimulatedRobotOptionsFor(const config::ControllerConfig& config, const model::RobotModel& plant,
+                                               std::uint64_t seed) {
+  SimulatedRobotOptions o;
+  o.control_period = 1.0 / config.control_rate;
+  o.voltage_limit = plant.limits.voltage;
+  o.elbow_speed_limit = plant.limits.elbow_speed;
+  o.seed = seed;
+  return o;
+}
+
 SimulatedRobot::SimulatedRobot(const model::Parameters& plant, std::vector<double> bars, StartPose start,
                                const SimulatedRobotOptions& options)
     : plant_(plant), bars_(std::move(bars)), o_(options), rng_(options.seed) {

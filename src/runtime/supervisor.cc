@@ -34,6 +34,20 @@ const char* OutcomeName(Outcome outcome) noexcept {
   return "unknown";
 }
 
+std::vector<double> TaskBars(const config::ControllerConfig& config, TaskStart start, int rungs) {
+  const auto spacing = [&](int rung) {
+    return config.rungs[std::min<std::size_t>(static_cast<std::size_t>(std::max(rung, 0)), config.rungs.size() - 1)].spacing;
+  };
+  std::vector<double> bars = {0.0};
+  if (start == TaskStart::kCeiling) {
+    bars.push_back(spacing(0));  // the rear and the pivot bar
+    for (int k = 0; k < rungs; ++k) bars.push_back(bars.back() + spacing(k));
+  } else {
+    for (int k = 0; k <= rungs; ++k) bars.push_back(bars.back() + spacing(k));  // swing-up, then rungs
+  }
+  return bars;
+}
+
 void Supervisor::Configure(const config::ControllerConfig& config, const SupervisorOptions& options) {
   config::Validate(config, "config");
   if (options.rungs < 0 || options.rungs > 10000) {
@@ -71,6 +85,8 @@ void Supervisor::Configure(const config::ControllerConfig& config, const Supervi
   peak_voltage_ = 0.0;
   sequence_ = 0;
   last_fresh_ = 0.0;
+  have_last_reading_ = false;
+  frozen_ = false;
   grippers_open_[0] = false;
   grippers_open_[1] = options.start == TaskStart::kHanging;  // the free hand stays open
   estimator_.Reset(options.start == TaskStart::kCeiling ? TwoBarPose(Spacing(0)) : model::State::Zero(), 0);
@@ -110,12 +126,28 @@ void Supervisor::SafeStop(const char* reason, Outcome outcome, double t) noexcep
 Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, StepReport& report) noexcept {
   report.event = "";
   double voltage = 0.0;
+  // A live gyro is never bit-for-bit repeated (noise); a reading identical to the last one in
+  // gyro and encoder is frozen sensors, as stale as no reading at all.
+  if (fresh && have_last_reading_ && reading.gyro_rate == last_gyro_ && reading.elbow_counts == last_counts_) {
+    fresh = false;
+    frozen_ = true;
+  } else if (fresh) {
+    frozen_ = false;
+  }
   if (fresh) {
+    have_last_reading_ = true;
+    last_gyro_ = reading.gyro_rate;
+    last_counts_ = reading.elbow_counts;
     last_fresh_ = t;
     estimator_.Update(reading, predicted_elbow_accel_);
     if (reading.status != 0) SafeStop("the robot reports a fault", Outcome::kSafeStop, t);
-  } else if (t - last_fresh_ > o_.watchdog && phase_ != Phase::kDone) {
-    SafeStop("no fresh sensor reading within the watchdog time", Outcome::kSafeStop, t);
+  } else {
+    estimator_.Predict(predicted_elbow_accel_);
+    if (t - last_fresh_ > o_.watchdog && phase_ != Phase::kDone) {
+      SafeStop(frozen_ ? "the sensors are frozen (identical readings) beyond the watchdog time"
+                       : "no fresh sensor reading within the watchdog time",
+               Outcome::kSafeStop, t);
+    }
   }
   const model::State& x = estimator_.estimate();
   const model::Limits& limits = config_.model.limits;

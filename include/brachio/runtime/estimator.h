@@ -34,6 +34,10 @@ class StateEstimator {
   /// tick (rad/s²; 0 if unknown): the encoder rate is tracked by an α-β filter whose
   /// prediction carries it, so the rate does not lag a swing's large accelerations.
   const model::State& Update(const SensorReading& reading, double theta2_accel = 0.0) noexcept;
+  /// A tick without a reading (lost or rejected packet): the estimate moves on by its rates
+  /// (and the model's predicted elbow acceleration) instead of standing still, so that the
+  /// gyro integral does not lose the tick.
+  const model::State& Predict(double theta2_accel = 0.0) noexcept;
   /// The pivot changed (the arms swapped roles); the estimate follows.
   void SetPivot(int pivot) noexcept { pivot_ = pivot; }
   /// Re-zero at a pose known from the geometry (both hands on bars), averaging the gyro bias

@@ -46,6 +46,17 @@ enum class StartPose {
   kHanging,  ///< arm A on bar 0, at rest straight down, arm B free
 };
 
+}  // namespace brachio::runtime
+
+#include "brachio/config/controller_config.h"
+
+namespace brachio::runtime {
+
+/// The options for a config and plant model: the control period from the config, the drive
+/// limits from the plant's model, the seed; the sensor and gripper models at their defaults.
+SimulatedRobotOptions SimulatedRobotOptionsFor(const config::ControllerConfig& config, const model::RobotModel& plant,
+                                               std::uint64_t seed);
+
 class SimulatedRobot final : public RobotInterface {
  public:
   /// `bars`: x positions (m) in increasing order.

@@ -12,8 +12,9 @@
 /// A missed bar (a swing longer than 1.5 π/ω + 0.5 s, or a swing-up past its horizon, or a
 /// gripper that does not close) ends in a safe stop: zero voltage, grippers closed.
 /// Safety, always on: the command is never NaN and never over the voltage limit; an estimate
-/// beyond the θ2 limit or the elbow-speed limit (by 20 %), stale sensors beyond the watchdog,
-/// or a robot fault stops safely. Every stop has a reason.
+/// beyond the θ2 limit or the elbow-speed limit (by 20 %), stale or frozen sensors (readings
+/// repeated bit for bit) beyond the watchdog, or a robot fault stops safely. A tick without a
+/// reading moves the estimate on by its rates. Every stop has a reason.
 ///
 /// Configure() allocates and may throw; Step() is noexcept, bounded and allocation-free, with
 /// the time passed in.
@@ -56,6 +57,10 @@ const char* PhaseName(Phase phase) noexcept;
 
 enum class Outcome { kRunning, kCompleted, kMissedBar, kSafeStop };
 const char* OutcomeName(Outcome outcome) noexcept;
+
+/// Bar positions (x, m) for a task: the bars held at the start (two from the ceiling, one
+/// hanging), then one per swing, each the config rung's spacing ahead (the last rung repeats).
+std::vector<double> TaskBars(const config::ControllerConfig& config, TaskStart start, int rungs);
 
 /// What Step() reports for the log, besides the command.
 struct StepReport {
@@ -105,6 +110,10 @@ class Supervisor {
   const char* reason_ = "";
   double peak_voltage_ = 0.0;
   double predicted_elbow_accel_ = 0.0;
+  bool have_last_reading_ = false;
+  bool frozen_ = false;
+  double last_gyro_ = 0.0;
+  std::int32_t last_counts_ = 0;
   std::uint32_t sequence_ = 0;
   bool grippers_open_[2] = {false, false};
 };

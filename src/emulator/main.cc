@@ -1,0 +1,245 @@
+// brachio-emulator: a SimulatedRobot served behind the UDP wire protocol (docs/protocol.md).
+//
+//   brachio-emulator --listen udp://127.0.0.1:PORT --config CONFIG.yaml [--start ceiling|hanging]
+//       [--rungs N] [--model MODEL] [--seed S] [--lockstep] [--faults SPEC] [--idle-exit SECONDS]
+//
+// The task geometry (bars) comes from the config, the start and the rungs, as for
+// `brachio run --robot sim`, so that the same seed gives the same robot. --lockstep advances
+// one tick per command datagram and answers it (deterministic); otherwise the robot runs on
+// the wall clock at the control rate, applies the newest command each tick, sends a reading
+// each tick, and zeroes its drive when commands stop for 0.1 s (its own watchdog).
+// --faults takes comma-separated items: drop=P, dup=P, reorder=P, corrupt=P (fractions of
+// replies), stall=MS@T (no replies for MS milliseconds of robot time from T s), freeze@T (sensor
+// values frozen from T), nan@T (a NaN gyro rate from T). Faults are seeded.
+#include <arpa/inet.h>
+#include <fmt/format.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <optional>
+#include <random>
+#include <thread>
+
+#include "brachio/common/error.h"
+#include "brachio/config/controller_config.h"
+#include "brachio/model/model_io.h"
+#include "brachio/runtime/protocol.h"
+#include "brachio/runtime/simulated_robot.h"
+#include "brachio/runtime/supervisor.h"
+#include "brachio/runtime/udp_link.h"
+
+namespace {
+
+using namespace brachio;
+
+struct Faults {
+  double drop = 0.0, dup = 0.0, reorder = 0.0, corrupt = 0.0;
+  double stall_ms = 0.0, stall_at = -1.0;
+  double freeze_at = -1.0, nan_at = -1.0;
+};
+
+Faults ParseFaults(const std::string& spec) {
+  Faults f;
+  if (spec.empty()) return f;
+  std::size_t begin = 0;
+  while (begin <= spec.size()) {
+    const std::size_t end = std::min(spec.find(',', begin), spec.size());
+    const std::string item = spec.substr(begin, end - begin);
+    auto number = [&](const std::string& text) {
+      char* stop = nullptr;
+      const double v = std::strtod(text.c_str(), &stop);
+      if (text.empty() || *stop != '\0' || !std::isfinite(v) || v < 0.0) {
+        throw InputError("--faults", "", fmt::format("'{}': expected drop=P, dup=P, reorder=P, corrupt=P, stall=MS@T, freeze@T or nan@T", item));
+      }
+      return v;
+    };
+    const auto eq = item.find('='), at = item.find('@');
+    const std::string key = item.substr(0, std::min(eq, at));
+    if (key == "drop" || key == "dup" || key == "reorder" || key == "corrupt") {
+      if (eq == std::string::npos) throw InputError("--faults", "", fmt::format("'{}': expected {}=P", item, key));
+      const double p = number(item.substr(eq + 1));
+      if (p > 1.0) throw InputError("--faults", "", fmt::format("'{}': a fraction must be <= 1", item));
+      (key == "drop" ? f.drop : key == "dup" ? f.dup : key == "reorder" ? f.reorder : f.corrupt) = p;
+    } else if (key == "stall" && eq != std::string::npos && at != std::string::npos && at > eq) {
+      f.stall_ms = number(item.substr(eq + 1, at - eq - 1));
+      f.stall_at = number(item.substr(at + 1));
+    } else if ((key == "freeze" || key == "nan") && at != std::string::npos) {
+      (key == "freeze" ? f.freeze_at : f.nan_at) = number(item.substr(at + 1));
+    } else {
+      throw InputError("--faults", "", fmt::format("'{}': expected drop=P, dup=P, reorder=P, corrupt=P, stall=MS@T, freeze@T or nan@T", item));
+    }
+    begin = end + 1;
+  }
+  return f;
+}
+
+double Now() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+struct Options {
+  std::string listen, config, start = "ceiling", model, faults;
+  int rungs = 3;
+  std::uint64_t seed = 1;
+  bool lockstep = false;
+  double idle_exit = 5.0;
+};
+
+int Serve(const Options& o) {
+  const sockaddr_in address = runtime::ParseUdpAddress(o.listen, "--listen");
+  const config::ControllerConfig cfg = config::LoadConfig(o.config);
+  const Faults faults = ParseFaults(o.faults);
+  runtime::TaskStart start;
+  if (o.start == "ceiling") start = runtime::TaskStart::kCeiling;
+  else if (o.start == "hanging") start = runtime::TaskStart::kHanging;
+  else throw InputError("--start", "", fmt::format("'{}': expected ceiling or hanging", o.start));
+  if (o.rungs < 0 || o.rungs > 10000) throw InputError("--rungs", "", "expected 0 to 10000");
+  const model::RobotModel plant = o.model.empty() ? cfg.model : model::LoadModel(o.model);
+  runtime::SimulatedRobot robot(plant.parameters, runtime::TaskBars(cfg, start, o.rungs),
+                                start == runtime::TaskStart::kCeiling ? runtime::StartPose::kCeiling
+                                                                      : runtime::StartPose::kHanging,
+                                runtime::SimulatedRobotOptionsFor(cfg, plant, o.seed));
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  if (fd < 0 || ::bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
+    throw InputError("--listen", "", fmt::format("'{}': cannot bind: {}", o.listen, std::strerror(errno)));
+  }
+  std::fprintf(stderr, "brachio-emulator: %s on %s (%s)\n", plant.name.c_str(), o.listen.c_str(),
+               o.lockstep ? "lock-step" : "real time");
+  std::mt19937_64 rng(o.seed ^ 0x5eedULL);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  sockaddr_in peer{};
+  bool have_peer = false;
+  const double period = 1.0 / cfg.control_rate;
+  runtime::Command latest;
+  double last_command_wall = Now();
+  runtime::SensorReading frozen;
+  bool have_frozen = false;
+  bool stalled = false;
+  std::optional<runtime::protocol::SensorPacket> held;  // a reply held back to reorder
+  double next_tick = Now();
+  std::uint8_t buffer[512];
+  for (;;) {
+    // Receive: lock-step blocks for a command; real time drains what has arrived.
+    bool got = false;
+    const int wait_ms = o.lockstep ? static_cast<int>(o.idle_exit * 1000.0) : 0;
+    for (;;) {
+      pollfd p{fd, POLLIN, 0};
+      const int ready = ::poll(&p, 1, got ? 0 : wait_ms);
+      if (ready <= 0) break;
+      sockaddr_in from{};
+      socklen_t size = sizeof from;
+      const ssize_t n = ::recvfrom(fd, buffer, sizeof buffer, 0, reinterpret_cast<sockaddr*>(&from), &size);
+      if (n < 0) continue;
+      if (!have_peer) {
+        peer = from;
+        have_peer = true;
+      } else if (from.sin_addr.s_addr != peer.sin_addr.s_addr || from.sin_port != peer.sin_port) {
+        continue;  // only the first peer controls this robot
+      }
+      runtime::Command c;
+      if (runtime::protocol::Decode(buffer, static_cast<std::size_t>(n), c) != runtime::protocol::DecodeStatus::kOk) continue;
+      latest = c;
+      got = true;
+      last_command_wall = Now();
+      if (o.lockstep) break;
+    }
+    if (o.lockstep && !got) break;  // the controller has gone quiet: done
+    if (!o.lockstep) {
+      if (Now() - last_command_wall > o.idle_exit && have_peer) break;
+      // Pace on the wall clock.
+      next_tick += period;
+      const double sleep = next_tick - Now();
+      if (sleep > 0) std::this_thread::sleep_for(std::chrono::duration<double>(sleep));
+    }
+    runtime::Command applied = latest;
+    if (!o.lockstep && Now() - last_command_wall > 0.1) applied.enable = false;  // robot-side watchdog
+    runtime::SensorReading reading;
+    robot.Exchange(applied, reading);
+    const double t = robot.time();
+    if (faults.freeze_at >= 0.0 && t >= faults.freeze_at) {
+      if (!have_frozen) {
+        frozen = reading;
+        have_frozen = true;
+      }
+      const std::uint32_t sequence = reading.sequence, echo = reading.echoed_command;
+      const double robot_time = reading.robot_time;
+      reading = frozen;
+      reading.sequence = sequence;
+      reading.echoed_command = echo;
+      reading.robot_time = robot_time;
+    }
+    if (faults.nan_at >= 0.0 && t >= faults.nan_at) reading.gyro_rate = std::numeric_limits<double>::quiet_NaN();
+    if (!have_peer) continue;
+    if (faults.stall_at >= 0.0 && t >= faults.stall_at && t < faults.stall_at + 1e-3 * faults.stall_ms) {
+      // A stall: no replies for the stall's length of robot time (in real time the wall clock
+      // and the robot's clock agree; in lock-step the controller times each tick out).
+      if (!stalled && !o.lockstep) std::this_thread::sleep_for(std::chrono::duration<double>(faults.stall_ms * 1e-3));
+      stalled = true;
+      continue;
+    }
+    if (uniform(rng) < faults.drop) continue;
+    runtime::protocol::SensorPacket packet;
+    runtime::protocol::Encode(reading, packet);
+    if (uniform(rng) < faults.corrupt) packet[static_cast<std::size_t>(uniform(rng) * 51.0)] ^= 0x5A;
+    const auto send = [&](const runtime::protocol::SensorPacket& pk) {
+      ::sendto(fd, pk.data(), pk.size(), 0, reinterpret_cast<const sockaddr*>(&peer), sizeof peer);
+    };
+    if (held) {
+      send(packet);
+      send(*held);  // the held one now arrives after a newer one
+      held.reset();
+    } else if (uniform(rng) < faults.reorder) {
+      held = packet;
+      continue;
+    } else {
+      send(packet);
+    }
+    if (uniform(rng) < faults.dup) send(packet);
+  }
+  ::close(fd);
+  std::fprintf(stderr, "brachio-emulator: done at robot time %.3f s%s\n", robot.time(), robot.fallen() ? " (fallen)" : "");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"brachio-emulator: a simulated brachiating robot behind the UDP wire protocol", "brachio-emulator"};
+  Options o;
+  app.add_option("--listen", o.listen, "udp://HOST:PORT to listen on")->required();
+  app.add_option("--config", o.config, "the controller config (task geometry, control rate, model)")->required();
+  app.add_option("--start", o.start, "ceiling or hanging")->capture_default_str();
+  app.add_option("--rungs", o.rungs, "rungs of the task (bars ahead)")->capture_default_str();
+  app.add_option("--model", o.model, "plant model (default: the config's)");
+  app.add_option("--seed", o.seed, "seed of sensors, grippers and faults")->capture_default_str();
+  app.add_flag("--lockstep", o.lockstep, "advance one tick per command, as fast as the link allows");
+  app.add_option("--faults", o.faults, "drop=P,dup=P,reorder=P,corrupt=P,stall=MS@T,freeze@T,nan@T");
+  app.add_option("--idle-exit", o.idle_exit, "exit after this many seconds without commands")->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) {
+      std::printf("%s", app.help().c_str());
+      return 0;
+    }
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  }
+  try {
+    return Serve(o);
+  } catch (const brachio::InputError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  }
+}

@@ -1,0 +1,102 @@
+#include "brachio/runtime/udp_link.h"
+
+#include <arpa/inet.h>
+#include <fmt/format.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include "brachio/common/error.h"
+#include "brachio/runtime/protocol.h"
+
+namespace brachio::runtime {
+
+sockaddr_in ParseUdpAddress(const std::string& url, const std::string& flag) {
+  const std::string prefix = "udp://";
+  const std::string expected = "udp://HOST:PORT with an IPv4 HOST (or localhost) and a PORT from 1 to 65535";
+  if (url.rfind(prefix, 0) != 0) throw InputError(flag, "", fmt::format("'{}': expected {}", url, expected));
+  const std::string rest = url.substr(prefix.size());
+  const auto colon = rest.rfind(':');
+  if (colon == std::string::npos) throw InputError(flag, "", fmt::format("'{}': expected {}", url, expected));
+  std::string host = rest.substr(0, colon);
+  if (host == "localhost") host = "127.0.0.1";
+  const std::string port_text = rest.substr(colon + 1);
+  char* end = nullptr;
+  const long port = std::strtol(port_text.c_str(), &end, 10);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  if (port_text.empty() || *end != '\0' || port < 1 || port > 65535 ||
+      inet_pton(AF_INET, host.c_str(), &address.sin_addr) != 1) {
+    throw InputError(flag, "", fmt::format("'{}': expected {}", url, expected));
+  }
+  address.sin_port = htons(static_cast<std::uint16_t>(port));
+  return address;
+}
+
+UdpRobot::UdpRobot(const std::string& url, double reply_timeout) : peer_(ParseUdpAddress(url, "--robot")), timeout_(reply_timeout) {
+  socket_ = ::socket(AF_INET, SOCK_DGRAM, 0);
+  if (socket_ < 0) throw InputError("--robot", "", std::string("cannot open a UDP socket: ") + std::strerror(errno));
+}
+
+UdpRobot::~UdpRobot() {
+  if (socket_ >= 0) ::close(socket_);
+}
+
+namespace {
+double Now() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+}  // namespace
+
+bool UdpRobot::Exchange(const Command& command, SensorReading& reading) noexcept {
+  protocol::CommandPacket out;
+  protocol::Encode(command, out);
+  if (::sendto(socket_, out.data(), out.size(), 0, reinterpret_cast<const sockaddr*>(&peer_), sizeof peer_) ==
+      static_cast<ssize_t>(out.size())) {
+    ++stats_.sent;
+  }
+  const double deadline = Now() + timeout_;
+  std::uint8_t buffer[512];
+  for (;;) {
+    const double remaining = deadline - Now();
+    if (remaining <= 0.0) break;
+    pollfd p{socket_, POLLIN, 0};
+    const int ready = ::poll(&p, 1, static_cast<int>(remaining * 1000.0) + 1);
+    if (ready <= 0) {
+      if (ready < 0 && errno == EINTR) continue;
+      break;
+    }
+    sockaddr_in from{};
+    socklen_t from_size = sizeof from;
+    const ssize_t n = ::recvfrom(socket_, buffer, sizeof buffer, 0, reinterpret_cast<sockaddr*>(&from), &from_size);
+    if (n < 0) continue;
+    if (from.sin_addr.s_addr != peer_.sin_addr.s_addr || from.sin_port != peer_.sin_port) {
+      ++stats_.rejected;  // only the configured peer speaks for the robot
+      continue;
+    }
+    SensorReading candidate;
+    if (protocol::Decode(buffer, static_cast<std::size_t>(n), candidate) != protocol::DecodeStatus::kOk) {
+      ++stats_.rejected;
+      continue;
+    }
+    if (have_sequence_ && static_cast<std::int32_t>(candidate.sequence - last_sequence_) <= 0) {
+      ++stats_.out_of_order;
+      continue;
+    }
+    have_sequence_ = true;
+    last_sequence_ = candidate.sequence;
+    reading = candidate;
+    ++stats_.received;
+    return true;
+  }
+  ++stats_.lost;
+  return false;
+}
+
+}  // namespace brachio::runtime
