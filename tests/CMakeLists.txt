@@ -37,3 +37,10 @@ brachio_test(runtime_test runtime_test.cc)
 brachio_test(runtime_cli_test runtime_cli_test.cc)
 add_dependencies(runtime_cli_test brachio)
 brachio_test(runtime_no_allocation_test runtime_no_allocation_test.cc malloc_guard.cc)
+
+# UDP hardware link: the wire protocol (CRC32, layout, round trips, rejection); UdpRobot in
+# process; brachio-emulator + `brachio run --robot udp://` end to end over loopback.
+brachio_test(protocol_test protocol_test.cc)
+brachio_test(udp_test udp_test.cc)
+add_dependencies(udp_test brachio brachio-emulator)
+target_compile_definitions(udp_test PRIVATE BRACHIO_EMULATOR="$<TARGET_FILE:brachio-emulator>")
