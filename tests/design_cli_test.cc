@@ -290,17 +290,21 @@ TEST_F(DesignCli, IrregularLadderConfigHasThreeRungs) {
   EXPECT_EQ(j["rungs"][0]["spacing"].get<double>(), 0.5);
   EXPECT_EQ(j["rungs"][1]["spacing"].get<double>(), 0.6);
   EXPECT_EQ(j["rungs"][2]["spacing"].get<double>(), 0.55);
-  // ω grows with d on this range: ω(0.5) < ω(0.55) < ω(0.6), and ω(0.6) rounds to 3.36.
-  const double w05 = j["rungs"][0]["omega"].get<double>(), w06 = j["rungs"][1]["omega"].get<double>(),
-               w055 = j["rungs"][2]["omega"].get<double>();
-  EXPECT_LT(w05, w055);
-  EXPECT_LT(w055, w06);
-  EXPECT_LT(std::abs(w06 - 3.36), 0.005);
-  // Rung 3 can be simulated from the config and captures its bar (0.55 m).
-  const nlohmann::json sim = ExpectSuccess({"simulate", "--config", "c.yaml", "--rung", "3", "--json"});
-  EXPECT_EQ(sim.value("status", ""), "captured") << sim.dump(2);
-  ASSERT_EQ(sim["bars"].size(), 1u);
-  EXPECT_EQ(sim["bars"][0]["position"][0].get<double>(), 0.55);
+  // Rung 1 starts on a regular span (0.5 m behind, 0.5 m ahead): the symmetric design for 0.5 m.
+  const nlohmann::json regular = ExpectSuccess({"design", "ladder", "--spacing", "0.5", "--json"});
+  EXPECT_NEAR(j["rungs"][0]["omega"].get<double>(), regular["omega"].get<double>(), 1e-9);  // same solve, same tolerances
+  // Rungs 2 and 3 start from the bar they came from (0.5 m, then 0.6 m behind): each swing,
+  // simulated from that start, must catch the bar ahead.
+  const nlohmann::json second =
+      ExpectSuccess({"simulate", "--config", "c.yaml", "--rung", "2", "--start", "ladder:0.5", "--bar", "0.6,0", "--json"});
+  EXPECT_EQ(second.value("status", ""), "captured") << second.dump(2);
+  const nlohmann::json third =
+      ExpectSuccess({"simulate", "--config", "c.yaml", "--rung", "3", "--start", "ladder:0.6", "--bar", "0.55,0", "--json"});
+  EXPECT_EQ(third.value("status", ""), "captured") << third.dump(2);
+  // And the runtime walks the whole irregular ladder.
+  const nlohmann::json run = ExpectSuccess({"run", "c.yaml", "--robot", "sim", "--json"});
+  EXPECT_EQ(run.value("outcome", ""), "completed") << run.dump(2);
+  EXPECT_EQ(run.value("rungs_completed", 0), 3);
 }
 
 // --- bad input ---------------------------------------------------------------------------------

@@ -78,7 +78,27 @@ int Run(const DesignLadderOptions& o) {
   options.all_roots = o.all_roots;
   options.rtol = options.atol = o.rtol;
 
-  const std::vector<design::LadderDesign> designs = design::DesignLadderFamily(problem, spacings, options);
+  // A family is a sweep over regular ladders; a list is an irregular ladder, whose rung i
+  // starts from the bar D(i−1) behind (the first from D(0)) and, where the two differ, is
+  // designed for reach instead of the symmetric orbit, which then does not exist.
+  std::vector<design::LadderDesign> designs;
+  std::vector<std::string> conditions;
+  if (family) {
+    designs = design::DesignLadderFamily(problem, spacings, options);
+    conditions.assign(designs.size(), o.condition);
+  } else {
+    for (std::size_t i = 0; i < spacings.size(); ++i) {
+      design::LadderProblem rung = problem;
+      rung.spacing = spacings[i];
+      rung.rear_spacing = spacings[i == 0 ? 0 : i - 1];
+      if (rung.rear_spacing != rung.spacing && rung.condition == design::LadderCondition::kSymmetric) {
+        rung.condition = design::LadderCondition::kReach;
+      }
+      conditions.push_back(design::LadderConditionName(rung.condition));
+      designs.push_back(design::DesignLadder(rung, options));
+      if (designs.back().report.converged()) options.omega_guess = designs.back().omega;
+    }
+  }
   bool all_converged = true;
   for (const auto& d : designs) all_converged = all_converged && d.report.converged();
 
@@ -90,11 +110,11 @@ int Run(const DesignLadderOptions& o) {
       table.rows.push_back(design::FamilyRow(designs[i], spacings[i]));
       total += designs[i].report.solve_seconds;
     }
-    if (!o.table.empty()) io::WriteCsv(o.table, table);
     if (!o.plot.empty()) {
       design::PlotFamily({{plant.name, table}}, o.plot,
                          fmt::format("ladder omega against bar spacing ({} condition, {})", o.condition, plant.name));
     }
+    if (!o.table.empty()) io::WriteCsv(o.table, table);  // after the figure, which can fail
     if (o.json) {
       nlohmann::json rows = nlohmann::json::array();
       for (std::size_t i = 0; i < designs.size(); ++i) {
@@ -134,8 +154,9 @@ int Run(const DesignLadderOptions& o) {
   } else {
     for (std::size_t i = 0; i < designs.size(); ++i) {
       const design::LadderDesign& d = designs[i];
-      std::cout << fmt::format("brachio design ladder: d = {} m on {} ({} condition, controller model {})\n",
-                               spacings[i], plant.name, o.condition, controller.name);
+      std::cout << fmt::format("brachio design ladder: d = {} m{} on {} ({} condition, controller model {})\n",
+                               spacings[i], i > 0 && spacings[i - 1] != spacings[i] ? fmt::format(" after {} m", spacings[i - 1]) : "",
+                               plant.name, conditions[i], controller.name);
       if (d.report.converged()) {
         std::cout << fmt::format("  omega            {:.6f} rad/s (locomotion time pi/omega = {:.4f} s)\n", d.omega,
                                  d.locomotion_time);
@@ -168,7 +189,10 @@ int Run(const DesignLadderOptions& o) {
     c.provenance = config::MakeProvenance(o.command_line);
     c.provenance.solver_status = design::SolverStatusName(designs.back().report.status);
     for (const auto& d : designs) c.provenance.residual = std::max(c.provenance.residual, std::abs(d.report.residual));
-    c.provenance.condition = o.condition;
+    c.provenance.condition = conditions.front();
+    for (std::size_t i = 1; i < conditions.size(); ++i) {
+      if (conditions[i] != conditions.front()) c.provenance.condition += "," + conditions[i];
+    }
     config::SaveConfig(o.output, c);
     if (!o.json) std::cout << fmt::format("  wrote            {}\n", o.output);
   }

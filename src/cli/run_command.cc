@@ -57,7 +57,7 @@ int Run(const RunCommandOptions& o) {
   if (!udp && o.robot != "sim") throw InputError("--robot", "", fmt::format("'{}': expected sim or udp://HOST:PORT", o.robot));
   if (udp) runtime::ParseUdpAddress(o.robot, "--robot");
   if (!(o.link_timeout > 0.0 && o.link_timeout <= 1.0)) throw InputError("--link-timeout", "", "must be in (0, 1] s");
-  if (!(o.max_time > 0.0)) throw InputError("--max-time", "", "must be > 0 s");
+  if (!(o.max_time > 0.0 && o.max_time <= 86400.0)) throw InputError("--max-time", "", "must be > 0 s and at most a day (86400 s)");
   RequireOutputDirectory(o.log, "--log");
   runtime::Supervisor supervisor;
   supervisor.Configure(cfg, so);  // everything is checked before anything moves

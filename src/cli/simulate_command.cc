@@ -191,6 +191,11 @@ int Run(const SimulateOptions& o) {
     resolved.start = fmt::format("ladder:{}", cfg->rungs[static_cast<std::size_t>(o.rung - 1)].spacing);
   }
   const model::State x0 = MakeStart(resolved, plant.parameters, options.bars, start_description);
+  if (std::abs(x0[1]) >= plant.limits.theta2) {
+    throw InputError(o.initial.empty() ? "--start" : "--initial", "",
+                     fmt::format("theta2 = {} rad starts at or beyond the model's limit of {} rad", FormatNumber(x0[1]),
+                                 FormatNumber(plant.limits.theta2)));
+  }
   const double tolerance = o.tolerance ? *o.tolerance : (cfg ? cfg->capture_tolerance : 0.02);
   if (!(o.duration > 0.0) || !std::isfinite(o.duration)) {
     throw InputError("--duration", "", fmt::format("must be > 0 s, got {}", FormatNumber(o.duration)));
@@ -228,11 +233,12 @@ int Run(const SimulateOptions& o) {
   const sim::SimulationResult result = sim::Simulate(plant.parameters, *source, x0, options);
 
   if (result.ok()) {
-    if (!o.output.empty()) io::WriteCsv(o.output, sim::TrajectoryTable(plant.parameters, result));
+    // The figure first: it is the output that can still fail (gnuplot), and then no CSV is left.
     if (!o.plot.empty()) {
       sim::PlotTrajectory(plant.parameters, result, o.plot,
                           fmt::format("{} on {}: {}", source->Describe(), plant.name, start_description));
     }
+    if (!o.output.empty()) io::WriteCsv(o.output, sim::TrajectoryTable(plant.parameters, result));
   }
 
   if (o.json) {

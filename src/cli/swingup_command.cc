@@ -257,13 +257,13 @@ int RunMap(const SwingUpOptions& o) {
     std::fflush(stderr);
   };
   const design::CaptureMap map = design::EvaluateCaptureMap(p, ke, ratio, o.threads, progress);
-  io::WriteCsv(o.output, design::CaptureMapTable(map));
   if (!o.plot.empty()) {
     design::PlotCaptureMap(map, o.plot, fmt::format("swing-up capture map: {} at d = {} m, omega {:.4f} rad/s, kick {}", plant.name,
                                                     p.spacing, p.omega,
                                                     p.kick.IsPulse() ? fmt::format("{} V x {} s", p.kick.voltage, p.kick.duration)
                                                                      : fmt::format("{} rad/s", p.kick.speed)));
   }
+  io::WriteCsv(o.output, design::CaptureMapTable(map));  // after the figure, which can fail
   std::size_t captured = 0, consistent = 0;
   for (const auto& c : map.cells) {
     captured += c.captured;

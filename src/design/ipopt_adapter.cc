@@ -102,6 +102,8 @@ class Adapter final : public Ipopt::TNLP {
     ok_ = nlp_.Evaluate(x, f_, grad_.data(), g_.data(), jac_.data());
     for (double v : grad_) ok_ = ok_ && std::isfinite(v);
     for (double v : g_) ok_ = ok_ && std::isfinite(v);
+    for (double v : jac_) ok_ = ok_ && std::isfinite(v);
+    ok_ = ok_ && std::isfinite(f_);
     valid_ = true;
     return ok_;
   }

@@ -49,14 +49,14 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 struct Shot {
   sim::SimulationResult result;
   State x = State::Zero();     // state at t_end
-  State xdot = State::Zero();  // its time derivative
+  State xdot = State::Zero();  // its time derivative (the q̇ part; q̈ is not needed)
   bool ok = false;
 };
 
 class Shooter {
  public:
   Shooter(const LadderProblem& problem, SolverReport& report)
-      : problem_(problem), report_(report), x0_(model::LadderStartState(problem.plant, problem.spacing)) {}
+      : problem_(problem), report_(report), x0_(model::LadderStartState(problem.plant, problem.StartSpacing())) {}
 
   Shot Run(double omega, double t_end, double rtol, double atol, bool sensitivity, double output_rate) {
     control::LawVoltage source(
@@ -78,9 +78,8 @@ class Shooter {
     report_.rhs_evaluations += shot.result.stats.rhs_evaluations;
     shot.ok = shot.result.ok() && std::abs(shot.result.t_end - t_end) <= 1e-12 * t_end;
     shot.x = shot.result.final_state;
-    const double v = source.Voltage(t_end, shot.x, model::VelocitySign(shot.x));
-    shot.xdot << shot.x[2], shot.x[3],
-        model::ForwardDynamics(problem_.plant, shot.x, v, model::VelocitySign(shot.x));
+    shot.xdot.setZero();
+    shot.xdot.head<2>() = shot.x.tail<2>();  // the event-time terms need only q̇(T)
     return shot;
   }
 
@@ -291,6 +290,7 @@ Refined RefineCapture(Shooter& shooter, const LadderProblem& p, const LadderOpti
   double t_c = M_PI / omega;
   double previous_norm = std::numeric_limits<double>::infinity();
   double damping = 1.0;
+  Vector2 last_step = Vector2::Zero();
   for (int it = 1; it <= o.max_iterations; ++it) {
     out.iterations = it;
     const Shot shot = shooter.Run(omega, t_c, o.rtol, o.atol, true, 0.0);
@@ -298,10 +298,10 @@ Refined RefineCapture(Shooter& shooter, const LadderProblem& p, const LadderOpti
     const Vector2 offset = model::GripperPosition(p.plant, shot.x.head<2>()) - shooter.Bar();
     const double norm = offset.norm();
     if (norm > previous_norm && damping > 1.0 / 64.0) {
-      // Backtrack: halve the last step.
+      // Backtrack: halve the last step from the last accepted point.
       damping *= 0.5;
-      omega -= damping * (omega - out.omega);
-      t_c -= damping * (t_c - capture_time);
+      omega = out.omega + damping * last_step[0];
+      t_c = capture_time + damping * last_step[1];
       continue;
     }
     out.omega = omega;
@@ -322,6 +322,7 @@ Refined RefineCapture(Shooter& shooter, const LadderProblem& p, const LadderOpti
     const Vector2 step(-(jac(1, 1) * offset[0] - jac(0, 1) * offset[1]) / det,
                        -(-jac(1, 0) * offset[0] + jac(0, 0) * offset[1]) / det);
     if (!std::isfinite(step[0]) || !std::isfinite(step[1])) break;
+    last_step = step;
     omega += step[0];
     t_c += step[1];
     if (!(omega > 0.0) || !(t_c > 0.0)) break;
@@ -390,10 +391,14 @@ ShootingEvaluation EvaluateLadderResidual(const LadderProblem& problem, double o
 
 LadderDesign DesignLadder(const LadderProblem& problem, const LadderOptions& options) {
   const double reach = problem.plant.l1 + problem.plant.l2;
-  if (!(problem.spacing > 0.0) || !(problem.spacing < reach) || !std::isfinite(problem.spacing)) {
-    throw InputError("--spacing", "",
-                     fmt::format("{} m is unreachable: expected 0 < d < l1 + l2 = {} m",
-                                 FormatNumber(problem.spacing), FormatNumber(reach)));
+  for (const double d : {problem.spacing, problem.StartSpacing()}) {
+    if (!(d > 0.0) || !(d < reach) || !std::isfinite(d)) {
+      throw InputError("--spacing", "",
+                       fmt::format("{} m is unreachable: expected 0 < d < l1 + l2 = {} m", FormatNumber(d), FormatNumber(reach)));
+    }
+  }
+  if (problem.condition == LadderCondition::kSymmetric && problem.StartSpacing() != problem.spacing) {
+    throw InputError("--condition", "", "the symmetric orbit needs equal spacings behind and ahead; use reach or capture");
   }
   if (!(options.rtol > 0.0) || !(options.atol > 0.0) || !(options.scan_rtol > 0.0) || options.scan_points < 2 ||
       options.max_iterations < 1) {

@@ -141,14 +141,14 @@ int Serve(const Options& o) {
       socklen_t size = sizeof from;
       const ssize_t n = ::recvfrom(fd, buffer, sizeof buffer, 0, reinterpret_cast<sockaddr*>(&from), &size);
       if (n < 0) continue;
-      if (!have_peer) {
-        peer = from;
-        have_peer = true;
-      } else if (from.sin_addr.s_addr != peer.sin_addr.s_addr || from.sin_port != peer.sin_port) {
-        continue;  // only the first peer controls this robot
-      }
       runtime::Command c;
       if (runtime::protocol::Decode(buffer, static_cast<std::size_t>(n), c) != runtime::protocol::DecodeStatus::kOk) continue;
+      if (!have_peer) {
+        peer = from;  // the first valid command's sender controls this robot
+        have_peer = true;
+      } else if (from.sin_addr.s_addr != peer.sin_addr.s_addr || from.sin_port != peer.sin_port) {
+        continue;
+      }
       latest = c;
       got = true;
       last_command_wall = Now();
@@ -156,7 +156,7 @@ int Serve(const Options& o) {
     }
     if (o.lockstep && !got) break;  // the controller has gone quiet: done
     if (!o.lockstep) {
-      if (Now() - last_command_wall > o.idle_exit && have_peer) break;
+      if (Now() - last_command_wall > o.idle_exit) break;  // no controller (any more)
       // Pace on the wall clock.
       next_tick += period;
       const double sleep = next_tick - Now();
@@ -241,5 +241,8 @@ int main(int argc, char** argv) {
   } catch (const brachio::InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: internal: %s\n", e.what());
+    return 1;
   }
 }

@@ -1,11 +1,16 @@
 #include "brachio/io/plot.h"
 
+#include <spawn.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <vector>
+
+extern char** environ;
 
 #include "brachio/common/error.h"
 #include "brachio/io/atomic_file.h"
@@ -15,6 +20,12 @@ namespace brachio::io {
 bool GnuplotAvailable() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
 
 std::string TerminalFor(const std::string& output_path, const std::string& flag, int width, int height) {
+  // The path goes into a gnuplot script between single quotes: refuse what would break out.
+  for (const char c : output_path) {
+    if (c == '\'' || c == '"' || static_cast<unsigned char>(c) < 0x20) {
+      throw InputError(flag, "", "'" + output_path + "': quotes and control characters are not allowed in a figure's path");
+    }
+  }
   const std::string ext = std::filesystem::path(output_path).extension().string();
   if (ext == ".svg") {
     return "set terminal svg size " + std::to_string(width) + "," + std::to_string(height) +
@@ -41,14 +52,27 @@ void RunGnuplot(const std::string& script, const std::string& output_path) {
     std::ofstream out(script_path);
     out << text;
   }
-  const std::string command = "gnuplot '" + script_path + "' 2>&1";
+  // Run gnuplot directly (no shell), its output captured through a pipe.
   std::string log;
-  FILE* pipe = ::popen(command.c_str(), "r");
   int status = -1;
-  if (pipe) {
+  int pipe_fds[2];
+  if (::pipe(pipe_fds) == 0) {
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_adddup2(&actions, pipe_fds[1], STDOUT_FILENO);
+    posix_spawn_file_actions_adddup2(&actions, pipe_fds[1], STDERR_FILENO);
+    posix_spawn_file_actions_addclose(&actions, pipe_fds[0]);
+    std::string program = "gnuplot";
+    std::vector<char*> argv = {program.data(), const_cast<char*>(script_path.c_str()), nullptr};
+    pid_t pid = 0;
+    const int spawned = posix_spawnp(&pid, "gnuplot", &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    ::close(pipe_fds[1]);
     char buffer[512];
-    while (std::fgets(buffer, sizeof buffer, pipe)) log += buffer;
-    status = ::pclose(pipe);
+    ssize_t n = 0;
+    while ((n = ::read(pipe_fds[0], buffer, sizeof buffer)) > 0) log.append(buffer, static_cast<std::size_t>(n));
+    ::close(pipe_fds[0]);
+    if (spawned == 0 && ::waitpid(pid, &status, 0) < 0) status = -1;
   }
   std::error_code ignored;
   std::filesystem::remove(script_path, ignored);

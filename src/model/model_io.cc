@@ -58,7 +58,11 @@ void RejectUnknownKeys(const YAML::Node& node, const std::vector<std::string>& a
   const std::set<std::string> allowed(allowed_list.begin(), allowed_list.end());
   std::set<std::string> seen;
   for (const auto& kv : node) {
-    const std::string key = kv.first.as<std::string>();
+    if (!kv.first.IsScalar()) {
+      throw InputError(source, where.empty() ? "key" : where.substr(0, where.size() - 1),
+                       fmt::format("line {}: keys must be plain names", kv.first.Mark().line + 1));
+    }
+    const std::string key = kv.first.Scalar();
     if (!seen.insert(key).second) {
       throw InputError(source, Field(where, key),
                        fmt::format("given twice (line {}); each key may appear once", kv.first.Mark().line + 1));

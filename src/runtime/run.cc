@@ -58,7 +58,9 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
     result.scheduling_note = "as fast as possible (no real-time pacing)";
   }
   std::vector<double> jitter;
-  if (options.realtime) jitter.reserve(static_cast<std::size_t>(options.max_time * config.control_rate) + 16);
+  if (options.realtime) {
+    jitter.reserve(static_cast<std::size_t>(std::min(options.max_time * config.control_rate, 1e7)) + 16);
+  }
 
   const auto wall_start = std::chrono::steady_clock::now();
   Command command;  // the first exchange sends a zero, enabled-off command
@@ -78,7 +80,7 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
       jitter.push_back(1e6 * (Now() - deadline));
     }
     if (options.interrupt && options.interrupt->load()) supervisor.Interrupt(t);
-    if (t > options.max_time && supervisor.outcome() == Outcome::kRunning) supervisor.Interrupt(t);
+    if (t > options.max_time && supervisor.outcome() == Outcome::kRunning) supervisor.Stop("the task's time limit (--max-time) was reached", t);
     StepReport report;
     command = supervisor.Step(t, reading, fresh, report);
     result.ticks = tick + 1;

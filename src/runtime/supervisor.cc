@@ -53,6 +53,9 @@ void Supervisor::Configure(const config::ControllerConfig& config, const Supervi
   if (options.rungs < 0 || options.rungs > 10000) {
     throw InputError("--rungs", "", fmt::format("{}: expected 0 to 10000 ladder swings", options.rungs));
   }
+  if (options.start == TaskStart::kCeiling && options.rungs < 1) {
+    throw InputError("--rungs", "", "from the ceiling the task needs at least 1 rung");
+  }
   if (options.start == TaskStart::kHanging && config.law != config::LawKind::kSwingUp) {
     throw InputError("--start", "", "hanging needs a swing-up config (law kind swingup, from brachio design swingup -o)");
   }
@@ -83,6 +86,7 @@ void Supervisor::Configure(const config::ControllerConfig& config, const Supervi
   outcome_ = Outcome::kRunning;
   reason_ = "";
   peak_voltage_ = 0.0;
+  predicted_elbow_accel_ = 0.0;
   sequence_ = 0;
   last_fresh_ = 0.0;
   have_last_reading_ = false;

@@ -156,7 +156,8 @@ CvodesIntegrator::CvodesIntegrator(int n, int n_guards, OdeSystem& system,
     if (!s.matrix || !s.linear_solver) throw std::runtime_error("CVODES setup failed in SUNLinSol_Dense");
     s.Check(CVodeSetLinearSolver(s.memory, s.linear_solver, s.matrix), "CVodeSetLinearSolver");
   }
-  // One CVode call is one step here; the cap guards against a stalled step-size sequence.
+  // One CVode call is one step here (CV_ONE_STEP), so this cap never binds; the simulator
+  // keeps its own step budget (SimulationOptions::max_steps).
   s.Check(CVodeSetMaxNumSteps(s.memory, 100000), "CVodeSetMaxNumSteps");
   if (options.max_order > 0) s.Check(CVodeSetMaxOrd(s.memory, options.max_order), "CVodeSetMaxOrd");
   if (options.max_step > 0.0) s.Check(CVodeSetMaxStep(s.memory, options.max_step), "CVodeSetMaxStep");

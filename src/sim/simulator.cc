@@ -76,6 +76,11 @@ void ValidateOptions(const SimulationOptions& o) {
                      fmt::format("must be > 0 m, got {}", FormatNumber(o.capture_tolerance)));
   }
   if (!(o.theta2_limit >= 0.0)) throw InputError("theta2_limit", "", "must be >= 0 rad");
+  if (o.t_final * o.output_rate > 1e7) {
+    throw InputError("--output-rate", "", fmt::format("{} s at {} Hz is more than 1e7 samples; lower the rate or the duration",
+                                                       FormatNumber(o.t_final), FormatNumber(o.output_rate)));
+  }
+  if (o.max_steps < 1) throw InputError("max_steps", "", "must be >= 1");
 }
 
 }  // namespace
@@ -319,6 +324,11 @@ SimulationResult Simulate(const model::Parameters& plant, const control::Voltage
         const double zero[kStateSize] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
         integrator->ResetSensitivity(zero);
       }
+    }
+    if (integrator->Steps() > options.max_steps) {
+      result.status = SimulationStatus::kIntegratorFailure;
+      result.message = fmt::format("step budget of {} steps exhausted at t = {} s", options.max_steps, t);
+      break;
     }
     if (static_cast<long>(result.events.size()) > options.max_events) {
       result.status = SimulationStatus::kEventLimit;

@@ -217,15 +217,15 @@ nlohmann::json RunLadder(const Study& s, const std::filesystem::path& dir, const
                          {"converged", converged}, {"solve_seconds", seconds}});
     series.push_back(std::move(one));
   }
-  const std::string table_path = (dir / s.table).string();
-  io::WriteFileAtomically(table_path, csv);
-  result.written.push_back(table_path);
-  if (!s.plot.empty()) {
+  if (!s.plot.empty()) {  // the figure first: it can still fail, and then no table is left
     const std::string plot_path = (dir / s.plot).string();
     design::PlotFamily(series, plot_path, fmt::format("{}: ladder omega against bar spacing ({} condition)", s.name,
                                                       s.sweep.condition));
     result.written.push_back(plot_path);
   }
+  const std::string table_path = (dir / s.table).string();
+  io::WriteFileAtomically(table_path, csv);
+  result.written.push_back(table_path);
   return per_model;
 }
 
@@ -258,15 +258,15 @@ nlohmann::json RunMap(const Study& s, const std::filesystem::path& dir, const Pr
   int consistent = 0;
   for (const auto& c : map.cells) consistent += c.capture_consistent;
   result.converged = result.points;  // every rollout ran; capture is the result, not a failure
-  const std::string table_path = (dir / s.table).string();
-  io::WriteCsv(table_path, design::CaptureMapTable(map));
-  result.written.push_back(table_path);
   if (!s.plot.empty()) {
     const std::string plot_path = (dir / s.plot).string();
     design::PlotCaptureMap(map, plot_path, fmt::format("{}: {} at d = {} m, omega {:.4f} rad/s, kick {} rad/s", s.name,
                                                        robot.name, m.spacing, p.omega, m.kick_speed));
     result.written.push_back(plot_path);
   }
+  const std::string table_path = (dir / s.table).string();
+  io::WriteCsv(table_path, design::CaptureMapTable(map));
+  result.written.push_back(table_path);
   return nlohmann::json::array({{{"model", robot.name}, {"omega", p.omega}, {"rollouts", map.cells.size()},
                                  {"capture_consistent", consistent}, {"threads", m.threads},
                                  {"wall_seconds", map.wall_seconds}}});

@@ -43,8 +43,13 @@ struct LadderProblem {
   model::Parameters plant;       ///< the robot simulated
   model::Parameters controller;  ///< the model the ladder law cancels (usually the plant's)
   model::Limits limits;          ///< drive limits the design is checked against
-  double spacing = 0.6;          ///< bar spacing d, m (bars at the pivot's height)
+  double spacing = 0.6;          ///< bar spacing d, m (bars at the pivot's height): the bar ahead
+  /// Distance to the bar behind, where the swing starts, m (0: the same as `spacing`). On an
+  /// irregular ladder the two differ and the symmetric orbit does not exist; use reach or capture.
+  double rear_spacing = 0.0;
   LadderCondition condition = LadderCondition::kSymmetric;
+
+  double StartSpacing() const noexcept { return rear_spacing > 0.0 ? rear_spacing : spacing; }
 };
 
 struct LadderOptions {
@@ -66,8 +71,9 @@ struct LadderOptions {
   double omega_tolerance = 1e-9;
   double residual_tolerance = 1e-9;  ///< |residual| tolerance (rad, m)
   /// A root is physical only if the gripper arrives slower than this fraction of ω·d (the
-  /// swing's speed scale); other roots cross the bar at speed.
-  double max_arrival_speed_ratio = 0.1;
+  /// swing's speed scale, about 2 m/s at 0.6 m); the spurious roots cross the bar at 4–5 m/s, an
+  /// irregular ladder's reach roots arrive at 0.2–0.5 m/s.
+  double max_arrival_speed_ratio = 0.3;
   int max_iterations = 30;
   /// Warm start (continuation): the outward search starts here when > 0.
   double omega_guess = 0.0;

@@ -80,6 +80,8 @@ class Supervisor {
 
   /// An operator stop (Ctrl-C): the same safe stop, with that reason.
   void Interrupt(double t) noexcept { SafeStop("interrupted by the operator", Outcome::kSafeStop, t); }
+  /// A safe stop for a reason of the caller's (a static string), e.g. the task's time limit.
+  void Stop(const char* reason, double t) noexcept { SafeStop(reason, Outcome::kSafeStop, t); }
 
   Outcome outcome() const noexcept { return outcome_; }
   const char* reason() const noexcept { return reason_; }

@@ -38,6 +38,7 @@ struct SimulationOptions {
   bool stop_at_joint_limit = true;  ///< end the run when |θ2| reaches the θ2 limit
   double theta2_limit = 0.0;        ///< |θ2| limit, rad (0: no limit event)
   long max_events = 100000;         ///< safety cap on the number of events
+  long max_steps = 2000000;         ///< integrator steps before the run fails (a stalled step size)
   /// Forward sensitivity of the final state with respect to one scalar parameter that the
   /// voltage source reads on every call (e.g. the target ω of a law built for shooting).
   /// nullptr: no sensitivities. See CvodesIntegrator::EnableSensitivity.
