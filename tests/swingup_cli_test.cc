@@ -7,6 +7,8 @@
 // code 2, and no output file (not even a temporary) left behind. "Not capture-consistent" is a
 // result, exit 1.
 #include <gtest/gtest.h>
+
+#include <memory>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -123,19 +125,27 @@ struct Rollout {
   double peak_elbow_speed = 0.0;
 };
 
-Rollout Independent(double omega, double ke, double ratio) {
+// The kick: the CLI's default ideal impulse to 0.5 rad/s, or (pulse_duration > 0) a voltage
+// pulse; a config is designed with a pulse toward the bar ahead only (front_only).
+Rollout Independent(double omega, double ke, double ratio, double pulse_voltage = 0.0, double pulse_duration = 0.0,
+                    bool front_only = false) {
   static const brachio::model::RobotModel m = brachio::model::LoadModel("swingup-tuned");
-  const brachio::control::LawVoltage law(brachio::control::TargetDynamicsLaw(
+  const auto law = std::make_shared<brachio::control::LawVoltage>(brachio::control::TargetDynamicsLaw(
       m.parameters, brachio::control::TargetDynamics::SwingUp(omega, ke, ratio)));
   brachio::sim::SimulationOptions o;
   o.t_final = 15.0;
   o.integrator.rtol = o.integrator.atol = 1e-9;
   o.output_rate = 100.0;
-  o.bars = {Vector2(0.6, 0.0), Vector2(-0.6, 0.0)};
+  o.bars = {Vector2(0.6, 0.0)};
+  if (!front_only) o.bars.push_back(Vector2(-0.6, 0.0));
   o.capture_tolerance = 0.02;
   o.theta2_limit = m.limits.theta2;
-  const State x0 = brachio::sim::ApplyElbowImpulse(m.parameters, State::Zero(), 0.5);
-  const brachio::sim::SimulationResult r = brachio::sim::Simulate(m.parameters, law, x0, o);
+  const bool pulse = pulse_duration > 0.0;
+  const State x0 = pulse ? State::Zero() : brachio::sim::ApplyElbowImpulse(m.parameters, State::Zero(), 0.5);
+  const brachio::control::PulseThen kicked(pulse_voltage, pulse_duration > 0.0 ? pulse_duration : 1.0, law);
+  const brachio::control::VoltageSource& source = pulse ? static_cast<const brachio::control::VoltageSource&>(kicked)
+                                                        : static_cast<const brachio::control::VoltageSource&>(*law);
+  const brachio::sim::SimulationResult r = brachio::sim::Simulate(m.parameters, source, x0, o);
   EXPECT_TRUE(r.ok()) << r.message;
   Rollout out;
   out.min_miss = std::min(r.closest_approach[0], r.closest_approach[1]);
@@ -263,10 +273,9 @@ TEST_F(SwingUpCli, DesignOneEvaluationJson) {
               j["captured"].get<bool>() ? 1 : 0, j["min_miss"].get<double>(), ind.min_miss);
 }
 
-// A capturing design: exit 0, capture time, side and speed match the independent run; -o
-// writes a swing-up config with these gains.
-TEST_F(SwingUpCli, DesignCapturingEvaluationWritesConfig) {
-  const RunResult r = Run(With(kDesign, {"--ke", "0.2374", "--energy-ratio", "1.0569", "--json", "-o", "e.yaml"}));
+// A capturing design: exit 0, capture time, side and speed match the independent run.
+TEST_F(SwingUpCli, DesignCapturingEvaluationMatchesAnIndependentRun) {
+  const RunResult r = Run(With(kDesign, {"--ke", "0.2374", "--energy-ratio", "1.0569", "--json"}));
   ASSERT_EQ(r.exit_code, 0) << r;
   const nlohmann::json j = Json(r);
   const Rollout ind = Independent(j["omega"].get<double>(), 0.2374, 1.0569);
@@ -275,17 +284,22 @@ TEST_F(SwingUpCli, DesignCapturingEvaluationWritesConfig) {
   EXPECT_NEAR(j["capture_time"].get<double>(), ind.capture_time, 1e-9);
   EXPECT_NEAR(j["capture_speed"].get<double>(), ind.capture_speed, 1e-7);
   EXPECT_EQ(j["side"], ind.side > 0 ? "front" : "rear");
-  ASSERT_TRUE(fs::exists(work_ / "e.yaml"));
-  const brachio::config::ControllerConfig c = brachio::config::LoadConfig((work_ / "e.yaml").string());
-  EXPECT_EQ(c.law, brachio::config::LawKind::kSwingUp);
-  EXPECT_EQ(c.swingup.ke, 0.2374);
-  EXPECT_EQ(c.swingup.energy_ratio, 1.0569);
+}
+
+// What is designed is what runs: a config needs the voltage-pulse kick the runtime applies, so
+// a design kicked by the ideal impulse writes none (bad input, nothing left behind).
+TEST_F(SwingUpCli, ImpulseKickedDesignWritesNoConfig) {
+  const RunResult r = Run(With(kDesign, {"--ke", "0.2374", "--energy-ratio", "1.0569", "-o", "e.yaml"}));
+  EXPECT_EQ(r.exit_code, 2) << r;
+  EXPECT_EQ(r.err.rfind("error: --output: ", 0), 0u) << r;
+  EXPECT_FALSE(fs::exists(work_ / "e.yaml")) << r;
+  EXPECT_TRUE(WorkFiles().empty()) << r;
 }
 
 // A design that does not capture: exit 1 and no config written even with -o.
 TEST_F(SwingUpCli, DesignNotCapturingWritesNothing) {
-  const RunResult r = Run(With(kDesign, {"--ke", "0.03", "-o", "c.yaml"}));
-  const Rollout ind = Independent(kLadderOmega, 0.03, 1.1);
+  const RunResult r = Run(With(kDesign, {"--ke", "0.03", "--kick-voltage", "1", "--kick-duration", "0.05", "-o", "c.yaml"}));
+  const Rollout ind = Independent(kLadderOmega, 0.03, 1.1, 1.0, 0.05, true);
   ASSERT_FALSE(ind.captured) << "precondition: K_e 0.03 must not capture (independent run)";
   EXPECT_EQ(r.exit_code, 1) << r;
   EXPECT_FALSE(fs::exists(work_ / "c.yaml")) << r;
@@ -297,7 +311,7 @@ TEST_F(SwingUpCli, DesignNotCapturingWritesNothing) {
 // The time search (about 1.5 s): exit 0, a config with law kind swingup that `config check`
 // accepts, holding the gains the JSON reports; the design captures in an independent run.
 TEST_F(SwingUpCli, SearchWritesACheckedConfig) {
-  const RunResult r = Run(With(kDesign, {"--search", "-o", "c.yaml", "--json"}));
+  const RunResult r = Run(With(kDesign, {"--search", "--kick-voltage", "3", "--kick-duration", "0.1", "-o", "c.yaml", "--json"}));
   ASSERT_EQ(r.exit_code, 0) << r;
   const nlohmann::json j = Json(r);
   EXPECT_EQ(j["status"], "converged");
@@ -333,7 +347,9 @@ TEST_F(SwingUpCli, SearchWritesACheckedConfig) {
   ASSERT_EQ(c.rungs.size(), 1u);
   EXPECT_EQ(c.rungs[0].spacing, 0.6);
 
-  const Rollout ind = Independent(c.swingup.omega, ke, ratio);
+  EXPECT_EQ(c.swingup.kick_voltage, 3.0);  // the kick the design used travels with the gains
+  EXPECT_EQ(c.swingup.kick_duration, 0.1);
+  const Rollout ind = Independent(c.swingup.omega, ke, ratio, 3.0, 0.1, true);
   ASSERT_TRUE(ind.captured);
   EXPECT_NEAR(j["capture_time"].get<double>(), ind.capture_time, 1e-9);
   EXPECT_LE(ind.peak_voltage, c.model.limits.voltage);

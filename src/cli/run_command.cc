@@ -33,8 +33,8 @@ struct RunCommandOptions {
   std::uint64_t seed = 1;
   bool json = false;
   bool realtime = false;
-  double kick_voltage = 3.0;
-  double kick_duration = 0.1;
+  std::optional<double> kick_voltage;
+  std::optional<double> kick_duration;
   double max_time = 120.0;
   double link_timeout = 0.02;
   std::string command_line;
@@ -51,8 +51,9 @@ int Run(const RunCommandOptions& o) {
     throw InputError("--start", "", fmt::format("'{}': expected ceiling or hanging", o.start));
   }
   so.rungs = o.rungs ? *o.rungs : static_cast<int>(std::max<std::size_t>(cfg.rungs.size(), 3));
-  so.kick_voltage = o.kick_voltage;
-  so.kick_duration = o.kick_duration;
+  // The kick the swing-up was designed with, unless overridden.
+  so.kick_voltage = o.kick_voltage ? *o.kick_voltage : cfg.swingup.kick_voltage;
+  so.kick_duration = o.kick_duration ? *o.kick_duration : cfg.swingup.kick_duration;
   const bool udp = o.robot.rfind("udp://", 0) == 0;
   if (!udp && o.robot != "sim") throw InputError("--robot", "", fmt::format("'{}': expected sim or udp://HOST:PORT", o.robot));
   if (udp) runtime::ParseUdpAddress(o.robot, "--robot");
@@ -138,8 +139,8 @@ Runner AddRunCommand(CLI::App& app, const std::string& command_line) {
   cmd->add_option("--rungs", o->rungs, "ladder swings to complete (default: the config's rungs, at least 3)");
   cmd->add_option("--log", o->log, "write the per-tick log (CSV) here, and a manifest beside it");
   cmd->add_option("--seed", o->seed, "seed of the simulated sensors and grippers")->capture_default_str();
-  cmd->add_option("--kick-voltage", o->kick_voltage, "from hanging: kick pulse voltage, V")->capture_default_str();
-  cmd->add_option("--kick-duration", o->kick_duration, "from hanging: kick pulse length, s")->capture_default_str();
+  cmd->add_option("--kick-voltage", o->kick_voltage, "from hanging: kick pulse voltage, V (default: the config's)");
+  cmd->add_option("--kick-duration", o->kick_duration, "from hanging: kick pulse length, s (default: the config's)");
   cmd->add_option("--max-time", o->max_time, "hard end of the task, s")->capture_default_str();
   cmd->add_flag("--realtime", o->realtime, "pace the loop on the wall clock at the control rate");
   cmd->add_flag("--json", o->json, "print a JSON summary");

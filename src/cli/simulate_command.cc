@@ -91,6 +91,9 @@ std::shared_ptr<const control::VoltageSource> MakeSource(const SimulateOptions& 
                                                 cfg->swingup.pumping);
     }
     source = std::make_shared<control::LawVoltage>(control::TargetDynamicsLaw(controller_model.parameters, target));
+    if (cfg->law == config::LawKind::kSwingUp && !o.kick_voltage && !o.kick_speed) {
+      source = std::make_shared<control::PulseThen>(cfg->swingup.kick_voltage, cfg->swingup.kick_duration, source);
+    }
   } else if (!o.voltage.empty()) {
     if (o.omega || o.ke) throw InputError("--omega", "", "--omega/--ke need --controller ladder|swingup");
     source = control::ParseVoltageSpec(o.voltage, "--voltage");
@@ -188,7 +191,13 @@ int Run(const SimulateOptions& o) {
   std::string start_description;
   SimulateOptions resolved = o;
   if (cfg && o.start.empty() && o.initial.empty()) {
-    resolved.start = fmt::format("ladder:{}", cfg->rungs[static_cast<std::size_t>(o.rung - 1)].spacing);
+    const double spacing = cfg->rungs[static_cast<std::size_t>(o.rung - 1)].spacing;
+    if (cfg->law == config::LawKind::kSwingUp) {
+      resolved.start = "hanging";  // a swing-up starts hanging and swings toward the bar ahead
+      if (options.bars.empty()) options.bars.emplace_back(spacing, 0.0);
+    } else {
+      resolved.start = fmt::format("ladder:{}", spacing);
+    }
   }
   const model::State x0 = MakeStart(resolved, plant.parameters, options.bars, start_description);
   if (std::abs(x0[1]) >= plant.limits.theta2) {

@@ -137,7 +137,6 @@ int RunDesign(const SwingUpOptions& o) {
   if (o.search && (o.ke || o.energy_ratio)) throw InputError("--search", "", "give either --search or --ke/--energy-ratio");
   if (!o.search && !o.ke) throw InputError("--ke", "", "missing: give --ke K [--energy-ratio R] or --search");
   RequireOutputDirectory(o.output, "--output");
-  const design::SwingUpProblem p = MakeProblem(o, plant, controller, ladder_omega);
   design::SwingUpSearchOptions so;
   so.objective = design::ParseSwingUpObjective(o.objective, "--objective");
   const auto ke_range = ParseBounds(o.ke_range, "--ke-range");
@@ -148,6 +147,17 @@ int RunDesign(const SwingUpOptions& o) {
   so.ratio_max = ratio_range[1];
   so.seed = o.seed;
 
+  SwingUpOptions resolved = o;
+  if (!o.output.empty() && (o.side == "either" || o.side == "front")) resolved.side = "front";
+  const design::SwingUpProblem p = MakeProblem(resolved, plant, controller, ladder_omega);
+  if (!o.output.empty()) {
+    // What is designed is what runs: the runtime kicks with a voltage pulse and swings toward
+    // the bar ahead, so a config is designed that way.
+    if (!p.kick.IsPulse()) {
+      throw InputError("--output", "", "a config needs a voltage-pulse kick the runtime can apply: add --kick-voltage V --kick-duration T");
+    }
+    if (p.side != design::CaptureSide::kFront) throw InputError("--side", "", "a config swings toward the bar ahead: use --side front");
+  }
   design::SwingUpDesign d;
   if (o.search) {
     d = design::SearchSwingUp(p, so);
@@ -216,7 +226,7 @@ int RunDesign(const SwingUpOptions& o) {
     config::ControllerConfig c;
     c.model = controller;
     c.law = config::LawKind::kSwingUp;
-    c.swingup = {p.omega, d.ke, d.energy_ratio, p.pumping};
+    c.swingup = {p.omega, d.ke, d.energy_ratio, p.pumping, p.kick.voltage, p.kick.duration};
     c.rungs.push_back({p.spacing, ladder_omega});
     c.capture_tolerance = p.tolerance;
     c.provenance = config::MakeProvenance(o.command_line);

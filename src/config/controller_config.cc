@@ -73,6 +73,10 @@ void Validate(const ControllerConfig& c, const std::string& source) {
     Range(c.swingup.omega > 0.0, source, "law.swingup.omega", "> 0 rad/s", c.swingup.omega);
     Range(c.swingup.ke > 0.0, source, "law.swingup.ke", "K_e > 0 s/rad^2", c.swingup.ke);
     Range(c.swingup.energy_ratio > 0.0, source, "law.swingup.energy_ratio", "R > 0", c.swingup.energy_ratio);
+    Range(c.swingup.kick_voltage != 0.0 && std::abs(c.swingup.kick_voltage) <= c.model.limits.voltage, source,
+          "law.swingup.kick.voltage", "non-zero, within the voltage limit", c.swingup.kick_voltage);
+    Range(c.swingup.kick_duration > 0.0 && c.swingup.kick_duration <= 2.0, source, "law.swingup.kick.duration",
+          "0 < T <= 2 s", c.swingup.kick_duration);
   }
   Range(c.control_rate >= 50.0 && c.control_rate <= 20000.0, source, "timing.control_rate", "50 to 20000 Hz",
         c.control_rate);
@@ -114,7 +118,11 @@ ControllerConfig ParseConfig(const std::string& text, const std::string& source)
   } else if (kind == "swingup") {
     c.law = LawKind::kSwingUp;
     const YAML::Node s = Map(law, "swingup", source, "law.");
-    model::RejectUnknownKeys(s, {"omega", "ke", "energy_ratio", "pumping"}, source, "law.swingup.");
+    model::RejectUnknownKeys(s, {"omega", "ke", "energy_ratio", "pumping", "kick"}, source, "law.swingup.");
+    const YAML::Node kick = Map(s, "kick", source, "law.swingup.");
+    model::RejectUnknownKeys(kick, {"voltage", "duration"}, source, "law.swingup.kick.");
+    c.swingup.kick_voltage = model::ReadQuantity(kick, "voltage", Unit::kVolt, source, "law.swingup.kick.");
+    c.swingup.kick_duration = model::ReadQuantity(kick, "duration", Unit::kSecond, source, "law.swingup.kick.");
     c.swingup.omega = model::ReadQuantity(s, "omega", Unit::kRadianPerSecond, source, "law.swingup.");
     c.swingup.ke = model::ReadQuantity(s, "ke", Unit::kSecondPerRadian2, source, "law.swingup.");
     c.swingup.energy_ratio = model::ReadQuantity(s, "energy_ratio", Unit::kDimensionless, source, "law.swingup.");
@@ -196,6 +204,8 @@ std::string ConfigToYaml(const ControllerConfig& c) {
     out += fmt::format("    energy_ratio: {}\n", FormatQuantity(c.swingup.energy_ratio, Unit::kDimensionless));
     out += fmt::format("    pumping: {}\n",
                        c.swingup.pumping == control::EnergyPumping::kVelocity ? "velocity" : "printed-eq10");
+    out += fmt::format("    kick:  # the pulse before the law starts, as designed\n      voltage: {}\n      duration: {}\n",
+                       FormatQuantity(c.swingup.kick_voltage, Unit::kVolt), FormatQuantity(c.swingup.kick_duration, Unit::kSecond));
   }
   out += "rungs:  # spacing to the next bar and the ladder omega designed for it\n";
   for (const Rung& r : c.rungs) {
@@ -241,8 +251,8 @@ Provenance MakeProvenance(const std::string& command) {
 std::string Describe(const ControllerConfig& c) {
   std::string out;
   if (c.law == LawKind::kSwingUp) {
-    out += fmt::format("swing-up law (eq. 9) with omega = {} rad/s, K_e = {} s/rad^2, E* = {} x E*_nom{}, then ",
-                       c.swingup.omega, c.swingup.ke, c.swingup.energy_ratio,
+    out += fmt::format("kick {} V for {} s, swing-up law (eq. 9) with omega = {} rad/s, K_e = {} s/rad^2, E* = {} x E*_nom{}, then ",
+                       c.swingup.kick_voltage, c.swingup.kick_duration, c.swingup.omega, c.swingup.ke, c.swingup.energy_ratio,
                        c.swingup.pumping == control::EnergyPumping::kPrintedEq10 ? " (printed eq. 10 form)" : "");
   }
   out += fmt::format("ladder law (eq. 8) over {} rung{}:\n", c.rungs.size(), c.rungs.size() == 1 ? "" : "s");

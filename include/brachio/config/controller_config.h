@@ -3,8 +3,9 @@
 ///
 /// A versioned YAML file (schema `brachio.controller-config`, version 1) that records
 ///  - the controller's model: every parameter and limit with its unit;
-///  - the law: `ladder` with ω, or `swingup` with ω, K_e, the energy ratio R (Ē* = R·Ē*_nom) and
-///    the pumping form, plus the ladder ω to continue with after capture;
+///  - the law: `ladder` with ω, or `swingup` with ω, K_e, the energy ratio R (Ē* = R·Ē*_nom),
+///    the pumping form and the kick pulse it was designed with (the bar ahead, +x, is the
+///    target), plus the ladder ω to continue with after capture;
 ///  - the ladder geometry: one or more rungs, each a spacing with its designed ω (an irregular
 ///    ladder lists several);
 ///  - timing: the control rate (500 Hz) and the gripper-open lead (0.08 s, sec. 4.1.1);
@@ -39,8 +40,11 @@ struct SwingUpGains {
   double ke = 0.0;            ///< K_e
   double energy_ratio = 1.1;  ///< R, Ē* = R·½ω²(π/2)²
   control::EnergyPumping pumping = control::EnergyPumping::kVelocity;
+  double kick_voltage = 3.0;   ///< V, the pulse before the law starts (what the design used)
+  double kick_duration = 0.1;  ///< s
   bool operator==(const SwingUpGains& o) const noexcept {
-    return omega == o.omega && ke == o.ke && energy_ratio == o.energy_ratio && pumping == o.pumping;
+    return omega == o.omega && ke == o.ke && energy_ratio == o.energy_ratio && pumping == o.pumping &&
+           kick_voltage == o.kick_voltage && kick_duration == o.kick_duration;
   }
 };
 
