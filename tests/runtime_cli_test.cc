@@ -270,6 +270,25 @@ TEST_F(RunCli, LogAndManifest) {
 }
 
 // Swing-up from hanging with the searched swingup-tuned config, then 3 rungs: exit 0.
+// The cable drag (sec. 4.3): a disturbance the controller does not model. A light drag is
+// absorbed (the capture tolerance covers it); a heavy one keeps the gripper from the bar, which
+// must end as a missed bar, not a crash or a flail.
+TEST_F(RunCli, CableDragLightIsAbsorbedHeavyMissesTheBar) {
+  ASSERT_TRUE(ladder_ok_);
+  const Result light = Run({"run", Ladder(), "--robot", "sim", "--cable-drag", "0.1", "--json"});
+  EXPECT_EQ(light.exit_code, 0) << light;
+  EXPECT_EQ(nlohmann::json::parse(light.out).at("outcome").get<std::string>(), "completed") << light;
+  const Result heavy = Run({"run", Ladder(), "--robot", "sim", "--cable-drag", "1.0", "--json"});
+  EXPECT_EQ(heavy.exit_code, 1) << heavy;
+  const nlohmann::json j = nlohmann::json::parse(heavy.out);
+  EXPECT_EQ(j.at("outcome").get<std::string>(), "missed_bar") << heavy;
+  EXPECT_EQ(j.at("rungs_completed").get<int>(), 0) << heavy;
+  EXPECT_LE(j.at("peak_voltage").get<double>(), 10.0) << heavy;  // never over the limit
+  const Result bad = Run({"run", Ladder(), "--robot", "sim", "--cable-drag", "-1"});
+  EXPECT_EQ(bad.exit_code, 2) << bad;
+  EXPECT_EQ(bad.err.rfind("error: --cable-drag: ", 0), 0u) << bad;
+}
+
 TEST_F(RunCli, SwingUpFromHanging) {
   ASSERT_TRUE(EnsureSwingUp());
   const Result r = Run({"run", SwingUp(), "--start", "hanging", "--json"});

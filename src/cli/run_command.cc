@@ -37,6 +37,7 @@ struct RunCommandOptions {
   std::optional<double> kick_duration;
   double max_time = 120.0;
   double link_timeout = 0.02;
+  double cable_drag = 0.0;
   std::string command_line;
 };
 
@@ -73,7 +74,9 @@ int Run(const RunCommandOptions& o) {
     link = r.get();
     robot = std::move(r);
   } else {
+    if (!(o.cable_drag >= 0.0 && o.cable_drag <= 10.0)) throw InputError("--cable-drag", "", "must be in [0, 10] N*m*s/rad");
     runtime::SimulatedRobotOptions ro = runtime::SimulatedRobotOptionsFor(cfg, plant, o.seed);
+    ro.cable_drag = o.cable_drag;
     auto r = std::make_unique<runtime::SimulatedRobot>(plant.parameters, runtime::TaskBars(cfg, so.start, so.rungs),
                                                        so.start == runtime::TaskStart::kCeiling ? runtime::StartPose::kCeiling
                                                                                                 : runtime::StartPose::kHanging,
@@ -142,6 +145,7 @@ Runner AddRunCommand(CLI::App& app, const std::string& command_line) {
   cmd->add_option("--kick-voltage", o->kick_voltage, "from hanging: kick pulse voltage, V (default: the config's)");
   cmd->add_option("--kick-duration", o->kick_duration, "from hanging: kick pulse length, s (default: the config's)");
   cmd->add_option("--max-time", o->max_time, "hard end of the task, s")->capture_default_str();
+  cmd->add_option("--cable-drag", o->cable_drag, "sim: drag on the pivot the controller does not model, N*m*s/rad")->capture_default_str();
   cmd->add_flag("--realtime", o->realtime, "pace the loop on the wall clock at the control rate");
   cmd->add_flag("--json", o->json, "print a JSON summary");
   return [o] { return Run(*o); };

@@ -94,6 +94,7 @@ struct Options {
   std::uint64_t seed = 1;
   bool lockstep = false;
   double idle_exit = 5.0;
+  double cable_drag = 0.0;
 };
 
 int Serve(const Options& o) {
@@ -109,7 +110,14 @@ int Serve(const Options& o) {
   runtime::SimulatedRobot robot(plant.parameters, runtime::TaskBars(cfg, start, o.rungs),
                                 start == runtime::TaskStart::kCeiling ? runtime::StartPose::kCeiling
                                                                       : runtime::StartPose::kHanging,
-                                runtime::SimulatedRobotOptionsFor(cfg, plant, o.seed));
+                                [&] {
+                                  if (!(o.cable_drag >= 0.0 && o.cable_drag <= 10.0)) {
+                                    throw InputError("--cable-drag", "", "must be in [0, 10] N*m*s/rad");
+                                  }
+                                  runtime::SimulatedRobotOptions ro = runtime::SimulatedRobotOptionsFor(cfg, plant, o.seed);
+                                  ro.cable_drag = o.cable_drag;
+                                  return ro;
+                                }());
   const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
   if (fd < 0 || ::bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
     throw InputError("--listen", "", fmt::format("'{}': cannot bind: {}", o.listen, std::strerror(errno)));
@@ -226,6 +234,7 @@ int main(int argc, char** argv) {
   app.add_flag("--lockstep", o.lockstep, "advance one tick per command, as fast as the link allows");
   app.add_option("--faults", o.faults, "drop=P,dup=P,reorder=P,corrupt=P,stall=MS@T,freeze@T,nan@T");
   app.add_option("--idle-exit", o.idle_exit, "exit after this many seconds without commands")->capture_default_str();
+  app.add_option("--cable-drag", o.cable_drag, "drag on the pivot the controller does not model, N*m*s/rad")->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -30,6 +30,7 @@ SimulatedRobotOptions SimulatedRobotOptionsFor(const config::ControllerConfig& c
 SimulatedRobot::SimulatedRobot(const model::Parameters& plant, std::vector<double> bars, StartPose start,
                                const SimulatedRobotOptions& options)
     : plant_(plant), bars_(std::move(bars)), o_(options), rng_(options.seed) {
+  plant_.d1 += o_.cable_drag;  // the drag acts as extra viscous friction at the pivot
   gyro_bias_ = o_.gyro_bias;
   if (start == StartPose::kCeiling) {
     pivot_ = 0;

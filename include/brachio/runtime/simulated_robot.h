@@ -14,7 +14,8 @@
 /// gives no more torque in the direction of motion. Sensors: gyro rate with a constant bias, a
 /// random-walk drift and white noise; elbow encoder quantised; gripper switches. Grippers
 /// release a random 0.08–0.1 s after the open command and take a closing time to close, when
-/// they grab a bar within the grab radius. Everything random is seeded.
+/// they grab a bar within the grab radius. An optional cable drag on the pivot joint is a
+/// disturbance the controller does not model. Everything random is seeded.
 
 #include <cstdint>
 #include <random>
@@ -39,6 +40,9 @@ struct SimulatedRobotOptions {
   double encoder_resolution = 2.0 * 3.14159265358979323846 / 20000.0;  ///< rad per count
   std::uint64_t seed = 1;
   double rtol = 1e-8;                ///< plant integration tolerance per tick
+  /// A disturbance the controller's model does not know: drag on the pivot joint, as from the
+  /// paper's cable hanging from above (sec. 4.3), torque −cable_drag·θ̇1, N·m·s/rad.
+  double cable_drag = 0.0;
 };
 
 enum class StartPose {
