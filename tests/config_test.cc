@@ -405,3 +405,22 @@ TEST_F(ConfigFiles, SaveOfInvalidConfigWritesNothing) {
 }
 
 }  // namespace
+
+namespace {
+
+// The sensor watchdog: optional in a file (files from before it existed keep the 0.05 s
+// default), read with its unit when present, and bounded from two control periods to 1 s.
+TEST(ControllerConfig, WatchdogIsOptionalReadAndBounded) {
+  const std::string v = ValidText();
+  EXPECT_EQ(brachio::config::ParseConfig(v, "v.yaml").watchdog, 0.05);  // the fixture has none: the default
+  const std::string with = Replace(v, "  control_rate: 500 Hz\n", "  control_rate: 500 Hz\n  watchdog: 0.1 s\n");
+  EXPECT_EQ(brachio::config::ParseConfig(with, "w.yaml").watchdog, 0.1);
+  ExpectRejected({"watchdog in Hz", Replace(v, "  control_rate: 500 Hz\n", "  control_rate: 500 Hz\n  watchdog: 10 Hz\n"),
+                  "timing.watchdog", "unit"});
+  ExpectRejected({"watchdog under two ticks", Replace(v, "  control_rate: 500 Hz\n", "  control_rate: 500 Hz\n  watchdog: 0.001 s\n"),
+                  "timing.watchdog", "out of range"});
+  ExpectRejected({"watchdog over 1 s", Replace(v, "  control_rate: 500 Hz\n", "  control_rate: 500 Hz\n  watchdog: 2 s\n"),
+                  "timing.watchdog", "out of range"});
+}
+
+}  // namespace

@@ -27,7 +27,7 @@ bool ControllerConfig::operator==(const ControllerConfig& o) const noexcept {
          model.description == o.model.description && model.parameters == o.model.parameters &&
          model.limits == o.model.limits && law == o.law && (law != LawKind::kSwingUp || swingup == o.swingup) &&
          rungs == o.rungs && control_rate == o.control_rate && gripper_open_lead == o.gripper_open_lead &&
-         capture_tolerance == o.capture_tolerance && provenance == o.provenance;
+         capture_tolerance == o.capture_tolerance && watchdog == o.watchdog && provenance == o.provenance;
 }
 
 namespace {
@@ -84,6 +84,8 @@ void Validate(const ControllerConfig& c, const std::string& source) {
         c.gripper_open_lead);
   Range(c.capture_tolerance > 0.0 && c.capture_tolerance <= 0.2, source, "capture.tolerance", "0 < tolerance <= 0.2 m",
         c.capture_tolerance);
+  Range(c.watchdog >= 2.0 / c.control_rate && c.watchdog <= 1.0, source, "timing.watchdog",
+        "two control periods to 1 s", c.watchdog);
 }
 
 ControllerConfig ParseConfig(const std::string& text, const std::string& source) {
@@ -152,9 +154,10 @@ ControllerConfig ParseConfig(const std::string& text, const std::string& source)
   }
 
   const YAML::Node timing = Map(root, "timing", source, "");
-  model::RejectUnknownKeys(timing, {"control_rate", "gripper_open_lead"}, source, "timing.");
+  model::RejectUnknownKeys(timing, {"control_rate", "gripper_open_lead", "watchdog"}, source, "timing.");
   c.control_rate = model::ReadQuantity(timing, "control_rate", Unit::kHertz, source, "timing.");
   c.gripper_open_lead = model::ReadQuantity(timing, "gripper_open_lead", Unit::kSecond, source, "timing.");
+  if (timing["watchdog"]) c.watchdog = model::ReadQuantity(timing, "watchdog", Unit::kSecond, source, "timing.");
 
   const YAML::Node capture = Map(root, "capture", source, "");
   model::RejectUnknownKeys(capture, {"tolerance"}, source, "capture.");
@@ -212,8 +215,10 @@ std::string ConfigToYaml(const ControllerConfig& c) {
     out += fmt::format("  - spacing: {}\n    omega: {}\n", FormatQuantity(r.spacing, Unit::kMeter),
                        FormatQuantity(r.omega, Unit::kRadianPerSecond));
   }
-  out += fmt::format("timing:\n  control_rate: {}\n  gripper_open_lead: {}  # open command before the law starts\n",
-                     FormatQuantity(c.control_rate, Unit::kHertz), FormatQuantity(c.gripper_open_lead, Unit::kSecond));
+  out += fmt::format("timing:\n  control_rate: {}\n  gripper_open_lead: {}  # open command before the law starts\n"
+                     "  watchdog: {}  # no fresh sensor reading this long: safe stop\n",
+                     FormatQuantity(c.control_rate, Unit::kHertz), FormatQuantity(c.gripper_open_lead, Unit::kSecond),
+                     FormatQuantity(c.watchdog, Unit::kSecond));
   out += fmt::format("capture:\n  tolerance: {}\n", FormatQuantity(c.capture_tolerance, Unit::kMeter));
   out += "model:  # the controller's model: what the law cancels\n";
   out += fmt::format("  name: {}\n", QuotedYaml(c.model.name));
@@ -263,8 +268,8 @@ std::string Describe(const ControllerConfig& c) {
   out += fmt::format("controller model {} ({} kg + {} kg, K = {} N*m/V); limits {} V, {:.4g} rad/s elbow, |theta2| <= {:.4g} rad\n",
                      c.model.name, c.model.parameters.m1, c.model.parameters.m2, c.model.parameters.K,
                      c.model.limits.voltage, c.model.limits.elbow_speed, c.model.limits.theta2);
-  out += fmt::format("control at {} Hz; gripper opens {} s before the law starts; capture within {} m\n",
-                     c.control_rate, c.gripper_open_lead, c.capture_tolerance);
+  out += fmt::format("control at {} Hz; gripper opens {} s before the law starts; capture within {} m; watchdog {} s\n",
+                     c.control_rate, c.gripper_open_lead, c.capture_tolerance, c.watchdog);
   out += fmt::format("written by {} ({}) on {}: {}", c.provenance.tool, c.provenance.git_revision, c.provenance.created,
                      c.provenance.command);
   if (!c.provenance.solver_status.empty()) {

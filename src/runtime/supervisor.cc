@@ -64,6 +64,7 @@ void Supervisor::Configure(const config::ControllerConfig& config, const Supervi
   }
   config_ = config;
   o_ = options;
+  o_.watchdog = config.watchdog;  // the config's watchdog is the one that runs
   ladder_laws_.clear();
   for (const config::Rung& r : config.rungs) {
     ladder_laws_.emplace_back(config.model.parameters, control::TargetDynamics::Ladder(r.omega));

@@ -8,7 +8,8 @@
 ///    target), plus the ladder ω to continue with after capture;
 ///  - the ladder geometry: one or more rungs, each a spacing with its designed ω (an irregular
 ///    ladder lists several);
-///  - timing: the control rate (500 Hz) and the gripper-open lead (0.08 s, sec. 4.1.1);
+///  - timing: the control rate (500 Hz), the gripper-open lead (0.08 s, sec. 4.1.1) and the
+///    sensor watchdog (0.05 s; optional in files, for those written before it existed);
 ///  - the capture tolerance;
 ///  - provenance: tool version, git revision, date, the command, solver status and residual.
 /// Loading rejects unknown keys, missing fields, wrong units, values out of range and a newer
@@ -70,6 +71,7 @@ struct ControllerConfig {
   std::vector<Rung> rungs;     ///< at least one
   double control_rate = 500.0;       ///< Hz
   double gripper_open_lead = 0.08;   ///< s, open command before the law starts
+  double watchdog = 0.05;            ///< s without a fresh sensor reading before a safe stop
   double capture_tolerance = 0.02;   ///< m
   Provenance provenance;
 

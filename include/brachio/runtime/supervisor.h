@@ -45,7 +45,7 @@ struct SupervisorOptions {
   double kick_voltage = 3.0;        ///< V, from hanging
   double kick_duration = 0.1;       ///< s
   double swingup_horizon = 15.0;    ///< s
-  double watchdog = 0.05;           ///< s without a fresh reading → safe stop
+  double watchdog = 0.05;           ///< s without a fresh reading → safe stop (Configure takes the config's)
   double sign_deadband = 0.05;      ///< rad/s: |q̇_i| below this compensates no Coulomb friction
   double encoder_resolution = 2.0 * 3.14159265358979323846 / 20000.0;
 };
