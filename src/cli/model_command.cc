@@ -38,8 +38,7 @@ nlohmann::json Derived(const model::RobotModel& m) {
       {"controllability_gain_hanging", numerator / det0},
       // Small-oscillation frequency of the free double pendulum's slow mode is not the target
       // ω; the pendulum frequency of the whole arm hanging straight is a useful scale.
-      {"pendulum_frequency_straight",
-       std::sqrt((p.m1 * p.lc1 + p.m2 * (p.l1 + p.lc2)) * p.g / hanging(0, 0))},
+      {"pendulum_frequency_straight", model::StraightArmPendulumFrequency(p)},
   };
 }
 

@@ -409,10 +409,7 @@ LadderDesign DesignLadder(const LadderProblem& problem, const LadderOptions& opt
   SolverReport& report = design.report;
   Shooter shooter(problem, report);
 
-  const model::Matrix2 m0 = model::MassMatrix(problem.plant, 0.0);
-  const double pendulum = std::sqrt((problem.plant.m1 * problem.plant.lc1 +
-                                     problem.plant.m2 * (problem.plant.l1 + problem.plant.lc2)) *
-                                    problem.plant.g / m0(0, 0));
+  const double pendulum = model::StraightArmPendulumFrequency(problem.plant);
   const double omega_min = options.omega_min > 0.0 ? options.omega_min : 0.4 * pendulum;
   const double omega_max = options.omega_max > 0.0 ? options.omega_max : 2.5 * pendulum;
   if (!(omega_max > omega_min)) throw InputError("options", "omega_max", "must exceed omega_min");

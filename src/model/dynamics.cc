@@ -111,6 +111,10 @@ Polar PolarCoordinates(const Parameters& p, const State& x) noexcept {
   return out;
 }
 
+double StraightArmPendulumFrequency(const Parameters& p) noexcept {
+  return std::sqrt(p.g * (p.m1 * p.lc1 + p.m2 * (p.l1 + p.lc2)) / MassMatrix(p, 0.0)(0, 0));
+}
+
 State LadderStartState(const Parameters& p, double spacing) noexcept {
   const double a = std::acos(spacing / (p.l1 + p.l2));
   State x;

@@ -86,6 +86,10 @@ inline double PolarAngle(const State& x) noexcept { return x[0] + 0.5 * x[1]; }
 /// Its rate θ̇ = θ̇1 + θ̇2/2, rad/s.
 inline double PolarRate(const State& x) noexcept { return x[2] + 0.5 * x[3]; }
 
+/// Small-oscillation frequency of the arm swinging rigidly straight (θ2 locked at 0) about the
+/// pivot, sqrt(g (m1 lc1 + m2 (l1 + lc2)) / m11(0)), rad/s: the scale of a ladder's ω.
+double StraightArmPendulumFrequency(const Parameters& p) noexcept;
+
 /// Rest pose with the free gripper on the bar a distance d behind the pivot, both hands on
 /// bars at the pivot's height, elbow below the bars (NOTES.md):
 /// θ2 = −2 acos(d/(2l)), θ1 = −π/2 + acos(d/(2l)). Requires 0 < d < l1 + l2.
