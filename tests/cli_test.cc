@@ -4,6 +4,8 @@
 // Project standard for bad input: exactly one stderr line `error: <file or flag>: ...`, exit
 // code 2, and no output file (not even a temporary) left behind. Numerical failure is exit 1.
 #include <gtest/gtest.h>
+
+#include "cli_harness.h"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -21,44 +23,19 @@
 namespace {
 
 namespace fs = std::filesystem;
-using Args = std::vector<std::string>;
+using brachio::testing::Args;
+using brachio::testing::Data;
+using brachio::testing::Quote;
+using brachio::testing::ReadText;
+using brachio::testing::WriteText;
+using RunResult = brachio::testing::CliResult;
+using Result = brachio::testing::CliResult;
 
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
 
-void WriteText(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-}
 
-std::string Quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) {
-    if (c == '\'') {
-      out += "'\\''";
-    } else {
-      out += c;
-    }
-  }
-  return out + "'";
-}
 
-std::string Data(const std::string& name) { return std::string(BRACHIO_SOURCE_DIR) + "/tests/data/" + name; }
 
-struct RunResult {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-  std::string command;
-};
 
-std::ostream& operator<<(std::ostream& os, const RunResult& r) {
-  return os << "$ " << r.command << "\nexit " << r.exit_code << "\n--- stdout\n"
-            << r.out.substr(0, 2000) << "\n--- stderr\n"
-            << r.err;
-}
 
 // The rows of a CSV file: header names and numeric rows (parsed with strtod).
 struct Csv {
@@ -116,20 +93,7 @@ class Cli : public ::testing::Test {
   }
 
   // Runs `brachio args...` in the work directory; stdout and stderr go to files outside it.
-  RunResult Run(const Args& args) {
-    RunResult r;
-    std::string command = Quote(BRACHIO_CLI);
-    for (const auto& a : args) command += " " + Quote(a);
-    r.command = command;
-    const fs::path out = capture_ / "stdout", err = capture_ / "stderr";
-    const std::string shell =
-        "cd " + Quote(work_.string()) + " && " + command + " >" + Quote(out.string()) + " 2>" + Quote(err.string());
-    const int status = std::system(shell.c_str());
-    r.exit_code = (status != -1 && WIFEXITED(status)) ? WEXITSTATUS(status) : -1;
-    r.out = ReadText(out);
-    r.err = ReadText(err);
-    return r;
-  }
+  RunResult Run(const Args& args) { return brachio::testing::RunBrachio(work_, capture_, args); }
 
   // Files in the work directory, recursively, relative to it.
   std::vector<std::string> WorkFiles() const {

@@ -8,6 +8,8 @@
 // The configs are written once per process by `brachio design ladder` / `design swingup`, the
 // way a user gets them; the bad ones are fixtures in tests/data (run_*.yaml, config_schema_v2.yaml).
 #include <gtest/gtest.h>
+
+#include "cli_harness.h"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -25,59 +27,22 @@
 namespace {
 
 namespace fs = std::filesystem;
-using Args = std::vector<std::string>;
+using brachio::testing::Args;
+using brachio::testing::Data;
+using brachio::testing::Quote;
+using brachio::testing::ReadText;
+using brachio::testing::WriteText;
+using RunResult = brachio::testing::CliResult;
+using Result = brachio::testing::CliResult;
 
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
 
-std::string Quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) {
-    if (c == '\'') {
-      out += "'\\''";
-    } else {
-      out += c;
-    }
-  }
-  return out + "'";
-}
 
-std::string Data(const std::string& name) { return std::string(BRACHIO_SOURCE_DIR) + "/tests/data/" + name; }
 
-struct Result {
-  int exit_code = -1;
-  bool signaled = false;
-  std::string out, err, command;
-};
 
-std::ostream& operator<<(std::ostream& os, const Result& r) {
-  return os << "$ " << r.command << "\nexit " << r.exit_code << (r.signaled ? " (signal)" : "") << "\n--- stdout\n"
-            << r.out.substr(0, 3000) << "\n--- stderr\n"
-            << r.err.substr(0, 3000);
-}
 
 // Runs `brachio args...` in `dir` under a 120 s timeout; stdout/stderr go to files in `capture`.
 Result RunIn(const fs::path& dir, const fs::path& capture, const Args& args) {
-  Result r;
-  std::string command = Quote(BRACHIO_CLI);
-  for (const auto& a : args) command += " " + Quote(a);
-  r.command = command;
-  const fs::path out = capture / "stdout", err = capture / "stderr";
-  const std::string shell = "cd " + Quote(dir.string()) + " && timeout 120 " + command + " >" + Quote(out.string()) +
-                            " 2>" + Quote(err.string());
-  const int status = std::system(shell.c_str());
-  if (status != -1 && WIFEXITED(status)) {
-    r.exit_code = WEXITSTATUS(status);
-    // The shell reports a child killed by a signal as 128 + signal; timeout as 124.
-    r.signaled = r.exit_code > 128 || r.exit_code == 124;
-  } else {
-    r.signaled = true;
-  }
-  r.out = ReadText(out);
-  r.err = ReadText(err);
-  return r;
+  return brachio::testing::RunBrachio(dir, capture, args);
 }
 
 // Configs designed by the CLI once per process (the ladder design takes ~0.1 s).

@@ -8,6 +8,8 @@
 // result, exit 1.
 #include <gtest/gtest.h>
 
+#include "cli_harness.h"
+
 #include <memory>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -37,43 +39,22 @@
 namespace {
 
 namespace fs = std::filesystem;
-using Args = std::vector<std::string>;
+using brachio::testing::Args;
+using brachio::testing::Data;
+using brachio::testing::Quote;
+using brachio::testing::ReadText;
+using brachio::testing::WriteText;
+using RunResult = brachio::testing::CliResult;
+using Result = brachio::testing::CliResult;
 using brachio::model::State;
 using brachio::model::Vector2;
 
 // ω of the ladder design for swingup-tuned at 0.6 m (brachio design ladder), 3.3353577 rad/s.
 constexpr double kLadderOmega = 3.3353577;
 
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
 
-std::string Quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) {
-    if (c == '\'') {
-      out += "'\\''";
-    } else {
-      out += c;
-    }
-  }
-  return out + "'";
-}
 
-struct RunResult {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-  std::string command;
-  double seconds = 0.0;
-};
 
-std::ostream& operator<<(std::ostream& os, const RunResult& r) {
-  return os << "$ " << r.command << "\nexit " << r.exit_code << "\n--- stdout\n"
-            << r.out.substr(0, 2000) << "\n--- stderr\n"
-            << r.err;
-}
 
 struct Csv {
   std::vector<std::string> header;
@@ -177,22 +158,7 @@ class SwingUpCli : public ::testing::Test {
     fs::remove_all(root_, ignored);
   }
 
-  RunResult Run(const Args& args) {
-    RunResult r;
-    std::string command = Quote(BRACHIO_CLI);
-    for (const auto& a : args) command += " " + Quote(a);
-    r.command = command;
-    const fs::path out = capture_ / "stdout", err = capture_ / "stderr";
-    const std::string shell =
-        "cd " + Quote(work_.string()) + " && " + command + " >" + Quote(out.string()) + " 2>" + Quote(err.string());
-    const auto start = std::chrono::steady_clock::now();
-    const int status = std::system(shell.c_str());
-    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    r.exit_code = (status != -1 && WIFEXITED(status)) ? WEXITSTATUS(status) : -1;
-    r.out = ReadText(out);
-    r.err = ReadText(err);
-    return r;
-  }
+  RunResult Run(const Args& args) { return brachio::testing::RunBrachio(work_, capture_, args); }
 
   std::vector<std::string> WorkFiles() const {
     std::vector<std::string> names;

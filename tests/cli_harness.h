@@ -1,0 +1,80 @@
+#pragma once
+// What the command-line tests share: running `brachio` in a directory with stdout and stderr
+// captured in files outside it (so stderr is never a terminal), under a 120 s timeout, and
+// reading files back. BRACHIO_CLI and BRACHIO_SOURCE_DIR come from tests/CMakeLists.txt.
+
+#include <sys/wait.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace brachio::testing {
+
+using Args = std::vector<std::string>;
+
+inline std::string ReadText(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+inline void WriteText(const std::filesystem::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+}
+
+/// A shell single-quoted word.
+inline std::string Quote(const std::string& s) {
+  std::string out = "'";
+  for (const char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+/// A fixture under tests/data.
+inline std::string Data(const std::string& name) {
+  return std::string(BRACHIO_SOURCE_DIR) + "/tests/data/" + name;
+}
+
+struct CliResult {
+  int exit_code = -1;
+  bool signaled = false;  ///< killed by a signal or by the timeout
+  std::string out, err, command;
+  double seconds = 0.0;   ///< wall time of the command
+};
+
+inline std::ostream& operator<<(std::ostream& os, const CliResult& r) {
+  return os << "$ " << r.command << "\nexit " << r.exit_code << (r.signaled ? " (signal)" : "") << "\n--- stdout\n"
+            << r.out.substr(0, 3000) << "\n--- stderr\n"
+            << r.err.substr(0, 3000);
+}
+
+/// Runs `brachio args...` in `dir`; stdout and stderr go to files in `capture`.
+inline CliResult RunBrachio(const std::filesystem::path& dir, const std::filesystem::path& capture, const Args& args) {
+  CliResult r;
+  std::string command = Quote(BRACHIO_CLI);
+  for (const auto& a : args) command += " " + Quote(a);
+  r.command = command;
+  const std::filesystem::path out = capture / "stdout", err = capture / "stderr";
+  const std::string shell = "cd " + Quote(dir.string()) + " && timeout 120 " + command + " >" + Quote(out.string()) +
+                            " 2>" + Quote(err.string());
+  const auto start = std::chrono::steady_clock::now();
+  const int status = std::system(shell.c_str());
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (status != -1 && WIFEXITED(status)) {
+    r.exit_code = WEXITSTATUS(status);
+    // The shell reports a child killed by a signal as 128 + signal; timeout as 124.
+    r.signaled = r.exit_code > 128 || r.exit_code == 124;
+  } else {
+    r.signaled = true;
+  }
+  r.out = ReadText(out);
+  r.err = ReadText(err);
+  return r;
+}
+
+}  // namespace brachio::testing
