@@ -82,6 +82,7 @@ add_library(brachio_core
   src/io/csv.cc
   src/io/atomic_file.cc
   src/io/plot.cc
+  src/viz/robot_figure.cc
   ${CMAKE_BINARY_DIR}/generated/presets.cc
   ${CMAKE_BINARY_DIR}/generated/version.cc
 )
@@ -102,7 +103,7 @@ target_compile_definitions(brachio_core PUBLIC EIGEN_MPL2_ONLY)
 # --- The command ------------------------------------------------------------------------------
 add_executable(brachio src/cli/main.cc src/cli/cli_util.cc src/cli/simulate_command.cc src/cli/model_command.cc
   src/cli/design_command.cc src/cli/config_command.cc src/cli/study_command.cc
-  src/cli/swingup_command.cc src/cli/run_command.cc)
+  src/cli/swingup_command.cc src/cli/run_command.cc src/cli/animate_command.cc)
 target_link_libraries(brachio PRIVATE brachio::core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_options(brachio PRIVATE ${BRACHIO_WARNINGS})
 

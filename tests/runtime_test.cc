@@ -154,7 +154,7 @@ class RecordingRobot : public rt::RobotInterface {
     commands.push_back(c);
     return inner_.Exchange(c, r);
   }
-  bool TrueJointState(double* q) const noexcept override { return inner_.TrueJointState(q); }
+  bool Truth(rt::RobotTruth& t) const noexcept override { return inner_.Truth(t); }
   std::vector<rt::Command> commands;
 
  private:
@@ -171,7 +171,7 @@ class FaultingRobot : public rt::RobotInterface {
     if (n_++ >= from_) r.status = 4u;
     return ok;
   }
-  bool TrueJointState(double* q) const noexcept override { return inner_.TrueJointState(q); }
+  bool Truth(rt::RobotTruth& t) const noexcept override { return inner_.Truth(t); }
 
  private:
   rt::RobotInterface& inner_;
@@ -191,7 +191,7 @@ class StaleLinkRobot : public rt::RobotInterface {
     r = fresh;
     return true;
   }
-  bool TrueJointState(double* q) const noexcept override { return inner_.TrueJointState(q); }
+  bool Truth(rt::RobotTruth& t) const noexcept override { return inner_.Truth(t); }
 
  private:
   rt::RobotInterface& inner_;

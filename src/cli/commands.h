@@ -20,5 +20,6 @@ Runner AddStudyCommand(CLI::App& app, const std::string& command_line);
 Runner AddSwingUpDesignCommand(CLI::App& design, const std::string& command_line);
 Runner AddMapCommand(CLI::App& app);
 Runner AddRunCommand(CLI::App& app, const std::string& command_line);
+Runner AddAnimateCommand(CLI::App& app);
 
 }  // namespace brachio::cli

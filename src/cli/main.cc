@@ -57,6 +57,7 @@ int main(int argc, char** argv) {
       {"map", brachio::cli::AddMapCommand(app)},
       {"study", brachio::cli::AddStudyCommand(app, command_line)},
       {"run", brachio::cli::AddRunCommand(app, command_line)},
+      {"animate", brachio::cli::AddAnimateCommand(app)},
   };
   const auto known = [&](const std::string& name) {
     for (const auto& c : commands) {

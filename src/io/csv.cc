@@ -4,7 +4,6 @@
 
 #include <charconv>
 #include <fstream>
-#include <sstream>
 
 #include "brachio/common/error.h"
 #include "brachio/io/atomic_file.h"
@@ -29,41 +28,69 @@ std::string ToCsv(const Table& table) {
 
 void WriteCsv(const std::string& path, const Table& table) { WriteFileAtomically(path, ToCsv(table)); }
 
-Table ReadCsv(const std::string& path) {
+TextTable ReadCsvText(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw InputError(path, "", "cannot open CSV file (no such file or not readable)");
-  Table table;
+  TextTable table;
   std::string line;
   int line_number = 0;
   while (std::getline(in, line)) {
     ++line_number;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
+    // Split on every comma, keeping empty cells (a trailing ",," is two empty cells).
     std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    std::size_t begin = 0;
+    for (std::size_t comma = line.find(','); comma != std::string::npos; comma = line.find(',', begin)) {
+      cells.push_back(line.substr(begin, comma - begin));
+      begin = comma + 1;
+    }
+    cells.push_back(line.substr(begin));
     if (table.columns.empty()) {
-      table.columns = cells;
+      table.columns = std::move(cells);
       continue;
     }
     if (cells.size() != table.columns.size()) {
       throw InputError(path, fmt::format("line {}", line_number),
                        fmt::format("expected {} columns, got {}", table.columns.size(), cells.size()));
     }
-    std::vector<double> row(cells.size());
-    for (std::size_t c = 0; c < cells.size(); ++c) {
-      const char* first = cells[c].data();
-      const char* last = first + cells[c].size();
-      const auto [ptr, ec] = std::from_chars(first, last, row[c]);
-      if (ec != std::errc() || ptr != last) {
-        throw InputError(path, fmt::format("line {}, column {}", line_number, table.columns[c]),
-                         fmt::format("'{}' is not a number", cells[c]));
-      }
-    }
-    table.rows.push_back(std::move(row));
+    table.rows.push_back(std::move(cells));
+    table.line_numbers.push_back(line_number);
   }
   if (table.columns.empty()) throw InputError(path, "", "empty CSV file (expected a header line)");
+  return table;
+}
+
+int TextTable::Column(const std::string& name) const noexcept {
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    if (columns[c] == name) return static_cast<int>(c);
+  }
+  return -1;
+}
+
+double ParseCsvNumber(const TextTable& table, std::size_t row, std::size_t column, const std::string& path) {
+  const std::string& cell = table.rows[row][column];
+  double value = 0.0;
+  const char* first = cell.data();
+  const char* last = first + cell.size();
+  const auto [ptr, ec] = std::from_chars(first, last, value);
+  if (cell.empty() || ec != std::errc() || ptr != last) {
+    throw InputError(path, fmt::format("line {}, column {}", table.line_numbers[row], table.columns[column]),
+                     fmt::format("'{}' is not a number", cell));
+  }
+  return value;
+}
+
+Table ReadCsv(const std::string& path) {
+  const TextTable text = ReadCsvText(path);
+  Table table;
+  table.columns = text.columns;
+  table.rows.reserve(text.rows.size());
+  for (std::size_t r = 0; r < text.rows.size(); ++r) {
+    std::vector<double> row(text.columns.size());
+    for (std::size_t c = 0; c < row.size(); ++c) row[c] = ParseCsvNumber(text, r, c, path);
+    table.rows.push_back(std::move(row));
+  }
   return table;
 }
 

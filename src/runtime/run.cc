@@ -43,8 +43,8 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
     log.open(options.log_path, std::ios::trunc);
     if (!log) throw InputError("--log", "", "'" + options.log_path + "': cannot write the log");
     log << "t,phase,event,voltage,open_a,open_b,gyro_rate,elbow_counts,closed_a,closed_b,fresh,"
-           "theta1_est,theta2_est,theta1_dot_est,theta2_dot_est,gripper_distance,"
-           "theta1_true,theta2_true,theta1_dot_true,theta2_dot_true\n";
+           "theta1_est,theta2_est,theta1_dot_est,theta2_dot_est,gripper_distance,pivot_arm,pivot_x,target_x,"
+           "theta1_true,theta2_true,theta1_dot_true,theta2_dot_true,pivot_arm_true,pivot_x_true\n";
   }
   const double period = 1.0 / config.control_rate;
   if (options.realtime) {
@@ -68,7 +68,7 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
   bool fresh = robot.Exchange(command, reading);
   double start = Now();
   double deadline = start;
-  double q_true[4] = {0, 0, 0, 0};
+  RobotTruth truth;
   for (long tick = 0;; ++tick) {
     const double t = static_cast<double>(tick) * period;
     if (options.realtime) {
@@ -85,16 +85,18 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
     command = supervisor.Step(t, reading, fresh, report);
     result.ticks = tick + 1;
     if (log.is_open()) {
-      const bool have_truth = robot.TrueJointState(q_true);
-      log << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", t, PhaseName(report.phase), report.event,
-                         command.voltage, command.gripper_open[0] ? 1 : 0, command.gripper_open[1] ? 1 : 0,
-                         reading.gyro_rate, reading.elbow_counts, reading.gripper_closed[0] ? 1 : 0,
-                         reading.gripper_closed[1] ? 1 : 0, fresh ? 1 : 0, report.estimate[0], report.estimate[1],
-                         report.estimate[2], report.estimate[3], report.gripper_distance);
+      const bool have_truth = robot.Truth(truth);
+      log << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", t, PhaseName(report.phase),
+                         report.event, command.voltage, command.gripper_open[0] ? 1 : 0,
+                         command.gripper_open[1] ? 1 : 0, reading.gyro_rate, reading.elbow_counts,
+                         reading.gripper_closed[0] ? 1 : 0, reading.gripper_closed[1] ? 1 : 0, fresh ? 1 : 0,
+                         report.estimate[0], report.estimate[1], report.estimate[2], report.estimate[3],
+                         report.gripper_distance, report.pivot_arm, report.pivot_x, report.target_x);
       if (have_truth) {
-        log << fmt::format(",{},{},{},{}\n", q_true[0], q_true[1], q_true[2], q_true[3]);
+        log << fmt::format(",{},{},{},{},{},{}\n", truth.q[0], truth.q[1], truth.q[2], truth.q[3], truth.pivot_arm,
+                           truth.pivot_x);
       } else {
-        log << ",,,,\n";
+        log << ",,,,,,\n";
       }
       if (tick % 25 == 0 || report.event[0] != '\0') log.flush();
     }

@@ -51,8 +51,10 @@ model::Vector2 SimulatedRobot::FreeGripperPosition() const noexcept {
   return model::Vector2(bars_[static_cast<std::size_t>(pivot_bar_)], 0.0) + model::GripperPosition(plant_, x_.head<2>());
 }
 
-bool SimulatedRobot::TrueJointState(double* q) const noexcept {
-  for (int i = 0; i < 4; ++i) q[i] = x_[i];
+bool SimulatedRobot::Truth(RobotTruth& truth) const noexcept {
+  for (int i = 0; i < 4; ++i) truth.q[i] = x_[i];
+  truth.pivot_arm = pivot_;
+  truth.pivot_x = bars_[static_cast<std::size_t>(pivot_bar_)];
   return true;
 }
 

@@ -82,6 +82,7 @@ void Supervisor::Configure(const config::ControllerConfig& config, const Supervi
   estimator_ = StateEstimator(eo);
   pivot_ = 0;
   rung_ = 0;
+  pivot_x_ = o_.start == TaskStart::kCeiling ? Spacing(0) : 0.0;  // as TaskBars lays the bars out
   rungs_completed_ = 0;
   swingup_done_ = false;
   outcome_ = Outcome::kRunning;
@@ -242,6 +243,7 @@ Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, Ste
         // The arm that caught is the new pivot; the old pivot, now behind, is the free hand.
         const double rear = Spacing(rung_);
         pivot_ = free_arm;
+        pivot_x_ += rear;
         estimator_.SetPivot(pivot_);
         estimator_.Rezero(TwoBarPose(rear));
         if (in_swingup) {
@@ -291,6 +293,9 @@ Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, Ste
   c.enable = phase_ != Phase::kSafeStop && phase_ != Phase::kDone;
   report.phase = phase_;
   report.estimate = x;
+  report.pivot_arm = pivot_;
+  report.pivot_x = pivot_x_;
+  report.target_x = pivot_x_ + Spacing(rung_);
   return c;
 }
 

@@ -17,6 +17,23 @@ std::string ToCsv(const Table& table);
 /// Writes the table to `path` atomically.
 void WriteCsv(const std::string& path, const Table& table);
 
+/// A CSV file's cells as text: for logs that mix numbers and words (phase names, events).
+struct TextTable {
+  std::vector<std::string> columns;
+  std::vector<std::vector<std::string>> rows;  ///< each as wide as `columns`; empty cells kept
+  std::vector<int> line_numbers;               ///< the file line of each row, for messages
+  /// Index of the named column, or −1.
+  int Column(const std::string& name) const noexcept;
+};
+
+/// Reads a CSV file with a header line; every row must have the header's width. Throws
+/// InputError naming the file and line.
+TextTable ReadCsvText(const std::string& path);
+
+/// The number in one cell; throws InputError naming the file, line and column when it is not
+/// one (an empty cell included).
+double ParseCsvNumber(const TextTable& table, std::size_t row, std::size_t column, const std::string& path);
+
 /// Reads a CSV file with a header line of column names and numeric rows. Throws InputError.
 Table ReadCsv(const std::string& path);
 

@@ -30,6 +30,13 @@ struct Command {
   bool enable = false;              ///< false: e-stop (the robot zeroes its drive)
 };
 
+/// What a simulated robot knows of itself, for logs and tests.
+struct RobotTruth {
+  double q[4] = {0, 0, 0, 0};  ///< θ1, θ2 (rad), θ̇1, θ̇2 (rad/s) in the frame of the arm on the pivot
+  int pivot_arm = 0;           ///< the arm whose gripper is the pivot: 0 = A, 1 = B
+  double pivot_x = 0.0;        ///< world x of the pivot bar, m (bars at y = 0)
+};
+
 /// One exchange per tick: apply `command` for one control period, then report the sensors.
 /// Returns false when the link failed (no fresh reading this tick); `reading` is then stale.
 class RobotInterface {
@@ -37,7 +44,7 @@ class RobotInterface {
   virtual ~RobotInterface() = default;
   virtual bool Exchange(const Command& command, SensorReading& reading) noexcept = 0;
   /// The robot's true state for logs and tests, when the robot is simulated (else false).
-  virtual bool TrueJointState(double* q_and_rates) const noexcept { (void)q_and_rates; return false; }
+  virtual bool Truth(RobotTruth& truth) const noexcept { (void)truth; return false; }
 };
 
 }  // namespace brachio::runtime

@@ -68,7 +68,7 @@ class SimulatedRobot final : public RobotInterface {
                  const SimulatedRobotOptions& options);
 
   bool Exchange(const Command& command, SensorReading& reading) noexcept override;
-  bool TrueJointState(double* q_and_rates) const noexcept override;
+  bool Truth(RobotTruth& truth) const noexcept override;
 
   int pivot_arm() const noexcept { return pivot_; }
   int pivot_bar() const noexcept { return pivot_bar_; }

@@ -67,6 +67,9 @@ struct StepReport {
   Phase phase = Phase::kCalibrate;
   model::State estimate = model::State::Zero();
   double gripper_distance = 0.0;  ///< estimated free gripper to the target bar, m
+  int pivot_arm = 0;              ///< the arm the controller takes to hang from the pivot (0 = A, 1 = B)
+  double pivot_x = 0.0;           ///< world x of the bar it hangs from, m (the task's first bar is x = 0)
+  double target_x = 0.0;          ///< world x of the bar it is going for, m
   const char* event = "";         ///< a static string naming what happened this tick, or ""
 };
 
@@ -105,6 +108,7 @@ class Supervisor {
   double phase_start_ = 0.0;
   double last_fresh_ = 0.0;
   int pivot_ = 0;
+  double pivot_x_ = 0.0;      // world x of the pivot bar (TaskBars' frame)
   int rung_ = 0;              // index of the swing under way (0-based over the task)
   int rungs_completed_ = 0;
   bool swingup_done_ = false;

@@ -1,0 +1,350 @@
+#include "brachio/viz/robot_figure.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "brachio/common/error.h"
+#include "brachio/io/csv.h"
+#include "brachio/io/plot.h"
+
+namespace brachio::viz {
+namespace {
+
+// Adds a bar unless one is already within a micrometre.
+void AddBar(std::vector<Vector2>& bars, const Vector2& bar) {
+  for (const Vector2& b : bars) {
+    if ((b - bar).norm() < 1e-6) return;
+  }
+  bars.push_back(bar);
+}
+
+// The column's index; throws InputError naming it when the file lacks it.
+std::size_t RequireColumn(const io::TextTable& table, const std::string& name, const std::string& path,
+                          const std::string& kind) {
+  const int c = table.Column(name);
+  if (c < 0) throw InputError(path, name, fmt::format("missing column (expected in a {})", kind));
+  return static_cast<std::size_t>(c);
+}
+
+RobotScene LoadRunLog(const io::TextTable& table, const model::Parameters& p, const std::string& path) {
+  const std::string kind = "brachio run log of this version; re-run the task to get one";
+  const std::size_t t = RequireColumn(table, "t", path, kind);
+  const std::size_t phase = RequireColumn(table, "phase", path, kind);
+  const std::size_t closed_a = RequireColumn(table, "closed_a", path, kind);
+  const std::size_t closed_b = RequireColumn(table, "closed_b", path, kind);
+  const std::size_t th1 = RequireColumn(table, "theta1_est", path, kind);
+  const std::size_t th2 = RequireColumn(table, "theta2_est", path, kind);
+  const std::size_t arm = RequireColumn(table, "pivot_arm", path, kind);
+  const std::size_t pivot = RequireColumn(table, "pivot_x", path, kind);
+  const std::size_t target = RequireColumn(table, "target_x", path, kind);
+  const std::size_t th1_true = RequireColumn(table, "theta1_true", path, kind);
+  const std::size_t th2_true = RequireColumn(table, "theta2_true", path, kind);
+  const std::size_t arm_true = RequireColumn(table, "pivot_arm_true", path, kind);
+  const std::size_t pivot_true = RequireColumn(table, "pivot_x_true", path, kind);
+
+  RobotScene scene;
+  scene.geometry = p;
+  scene.source = path;
+  scene.bars.emplace_back(0.0, 0.0);
+  scene.poses.reserve(table.rows.size());
+  for (std::size_t r = 0; r < table.rows.size(); ++r) {
+    const auto number = [&](std::size_t c) { return io::ParseCsvNumber(table, r, c, path); };
+    RobotPose pose;
+    pose.t = number(t);
+    pose.phase = table.rows[r][phase];
+    pose.closed[0] = number(closed_a) != 0.0;
+    pose.closed[1] = number(closed_b) != 0.0;
+    const bool truth = !table.rows[r][th1_true].empty();
+    pose.theta1 = number(truth ? th1_true : th1);
+    pose.theta2 = number(truth ? th2_true : th2);
+    pose.pivot_arm = number(truth ? arm_true : arm) != 0.0 ? 1 : 0;
+    pose.pivot = Vector2(number(truth ? pivot_true : pivot), 0.0);
+    AddBar(scene.bars, pose.pivot);
+    AddBar(scene.bars, Vector2(number(pivot), 0.0));
+    // The bar it goes for, while it goes for it (after the last rung the supervisor's next
+    // target is a bar the task does not have).
+    if (pose.phase == "swing" || pose.phase == "swingup" || pose.phase == "closing") {
+      AddBar(scene.bars, Vector2(number(target), 0.0));
+    }
+    if (!scene.poses.empty() && pose.t < scene.poses.back().t) {
+      throw InputError(path, fmt::format("line {}, column t", table.line_numbers[r]), "time goes backwards");
+    }
+    scene.poses.push_back(std::move(pose));
+  }
+  return scene;
+}
+
+RobotScene LoadTrajectory(const io::TextTable& table, const model::Parameters& p, const std::string& path) {
+  const std::string kind = "brachio simulate trajectory";
+  const std::size_t t = RequireColumn(table, "t", path, kind);
+  const std::size_t th1 = RequireColumn(table, "theta1", path, kind);
+  const std::size_t th2 = RequireColumn(table, "theta2", path, kind);
+  const std::size_t gx = RequireColumn(table, "gripper_x", path, kind);
+  const std::size_t gy = RequireColumn(table, "gripper_y", path, kind);
+  RobotScene scene;
+  scene.geometry = p;
+  scene.source = path;
+  scene.bars.emplace_back(0.0, 0.0);
+  scene.poses.reserve(table.rows.size());
+  for (std::size_t r = 0; r < table.rows.size(); ++r) {
+    const auto number = [&](std::size_t c) { return io::ParseCsvNumber(table, r, c, path); };
+    RobotPose pose;
+    pose.t = number(t);
+    pose.theta1 = number(th1);
+    pose.theta2 = number(th2);
+    const Vector2 logged(number(gx), number(gy));
+    const Vector2 drawn = model::GripperPosition(p, Vector2(pose.theta1, pose.theta2));
+    if ((logged - drawn).norm() > 1e-6) {
+      throw InputError(path, fmt::format("line {}, column gripper_x", table.line_numbers[r]),
+                       fmt::format("the logged gripper is {:.3g} m from where links of l1 = {} m, l2 = {} m put it; "
+                                   "pass the model the trajectory was simulated with (--model)",
+                                   (logged - drawn).norm(), p.l1, p.l2));
+    }
+    if (r == 0 && std::abs(logged.y()) < 1e-6 && std::abs(logged.x()) > 1e-6) {
+      AddBar(scene.bars, Vector2(logged.x(), 0.0));   // a ladder start: the gripper on the rear bar
+      AddBar(scene.bars, Vector2(-logged.x(), 0.0));  // and the bar ahead
+    }
+    if (!scene.poses.empty() && pose.t < scene.poses.back().t) {
+      throw InputError(path, fmt::format("line {}, column t", table.line_numbers[r]), "time goes backwards");
+    }
+    scene.poses.push_back(std::move(pose));
+  }
+  return scene;
+}
+
+// The x and y ranges that hold every drawn point, with a margin, m.
+struct Extent {
+  double x0 = 0, x1 = 0, y0 = 0, y1 = 0;
+};
+
+Extent ExtentOf(const RobotScene& scene, const std::vector<RobotPose>& poses) {
+  Extent e{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+           std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+  const auto take = [&](const Vector2& v) {
+    e.x0 = std::min(e.x0, v.x());
+    e.x1 = std::max(e.x1, v.x());
+    e.y0 = std::min(e.y0, v.y());
+    e.y1 = std::max(e.y1, v.y());
+  };
+  for (const Vector2& b : scene.bars) take(b);
+  for (const RobotPose& pose : poses) {
+    const ArmPoints a = PointsOf(scene.geometry, pose);
+    take(a.gripper_a);
+    take(a.elbow);
+    take(a.gripper_b);
+  }
+  const double margin = 0.12;
+  e.x0 -= margin;
+  e.x1 += margin;
+  e.y0 -= margin;
+  e.y1 = std::max(e.y1 + margin, 0.15);
+  return e;
+}
+
+std::string Point(const Vector2& v) { return fmt::format("{:.6f} {:.6f}", v.x(), v.y()); }
+
+// gnuplot string literal in double quotes (titles are drawn noenhanced).
+std::string Quoted(const std::string& text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    if (c == '"' || c == '\\') out += '\\';
+    if (static_cast<unsigned char>(c) >= 0x20) out += c;
+  }
+  return out + "\"";
+}
+
+void CheckScene(const RobotScene& scene, const std::string& flag) {
+  if (scene.poses.empty()) throw InputError(scene.source.empty() ? flag : scene.source, "", "no poses to draw");
+}
+
+}  // namespace
+
+ArmPoints PointsOf(const model::Parameters& p, const RobotPose& pose) noexcept {
+  const Vector2 q(pose.theta1, pose.theta2);
+  const Vector2 elbow = pose.pivot + model::ElbowPosition(p, q);
+  const Vector2 free_gripper = pose.pivot + model::GripperPosition(p, q);
+  ArmPoints a;
+  a.elbow = elbow;
+  a.gripper_a = pose.pivot_arm == 0 ? pose.pivot : free_gripper;
+  a.gripper_b = pose.pivot_arm == 0 ? free_gripper : pose.pivot;
+  return a;
+}
+
+RobotScene SceneFromSimulation(const model::Parameters& p, const sim::SimulationResult& result,
+                               const std::vector<Vector2>& bars) {
+  RobotScene scene;
+  scene.geometry = p;
+  scene.source = "simulation";
+  scene.bars.emplace_back(0.0, 0.0);
+  for (const Vector2& b : bars) AddBar(scene.bars, b);
+  scene.poses.reserve(result.trajectory.size());
+  for (const sim::Sample& s : result.trajectory) {
+    RobotPose pose;
+    pose.t = s.t;
+    pose.theta1 = s.x[0];
+    pose.theta2 = s.x[1];
+    scene.poses.push_back(pose);
+  }
+  return scene;
+}
+
+RobotScene LoadScene(const std::string& path, const model::Parameters& p, const std::vector<Vector2>& extra_bars) {
+  const io::TextTable table = io::ReadCsvText(path);
+  if (table.rows.empty()) throw InputError(path, "", "no rows after the header (nothing to draw)");
+  RobotScene scene;
+  if (table.Column("phase") >= 0) {
+    scene = LoadRunLog(table, p, path);
+  } else if (table.Column("theta1") >= 0) {
+    scene = LoadTrajectory(table, p, path);
+  } else {
+    throw InputError(path, "columns",
+                     "neither a brachio simulate trajectory (t,theta1,theta2,...,gripper_x,gripper_y) nor a "
+                     "brachio run log (t,phase,...)");
+  }
+  for (const Vector2& b : extra_bars) AddBar(scene.bars, b);
+  return scene;
+}
+
+std::vector<RobotPose> Resample(const RobotScene& scene, double t_begin, double t_end, double step) {
+  std::vector<RobotPose> out;
+  if (scene.poses.empty() || !(step > 0.0)) return out;
+  t_begin = std::max(t_begin, scene.poses.front().t);
+  t_end = std::min(t_end, scene.poses.back().t);
+  const auto at = [&](double t) {
+    auto it = std::upper_bound(scene.poses.begin(), scene.poses.end(), t,
+                               [](double value, const RobotPose& pose) { return value < pose.t; });
+    return it == scene.poses.begin() ? *it : *(it - 1);
+  };
+  const double span = t_end - t_begin;
+  const long n = span > 0.0 ? static_cast<long>(std::floor(span / step + 1e-9)) : 0;
+  out.reserve(static_cast<std::size_t>(n) + 2);
+  for (long k = 0; k <= n; ++k) {
+    const double t = t_begin + static_cast<double>(k) * step;
+    RobotPose pose = at(t);
+    pose.t = t;
+    out.push_back(std::move(pose));
+  }
+  if (t_begin + static_cast<double>(n) * step < t_end - 1e-9) out.push_back(at(t_end));
+  return out;
+}
+
+int PlotStroboscope(const RobotScene& scene, const std::string& output_path, const StroboscopeOptions& o,
+                    const std::string& flag) {
+  CheckScene(scene, flag);
+  if (!(o.interval > 0.0)) throw InputError("--interval", "", "must be > 0 s");
+  const std::string terminal = io::TerminalFor(output_path, flag, o.width, o.height);
+  const std::vector<RobotPose> poses = Resample(scene, o.t_begin, o.t_end, o.interval);
+  if (poses.empty()) throw InputError(flag, "", "the time window holds no pose to draw");
+  const Extent e = ExtentOf(scene, poses);
+
+  std::string arm_a, arm_b, held, bars, targets;
+  for (const RobotPose& pose : poses) {
+    const ArmPoints a = PointsOf(scene.geometry, pose);
+    arm_a += fmt::format("{} {:.6f}\n{} {:.6f}\n\n", Point(a.gripper_a), pose.t, Point(a.elbow), pose.t);
+    arm_b += fmt::format("{} {:.6f}\n{} {:.6f}\n\n", Point(a.elbow), pose.t, Point(a.gripper_b), pose.t);
+    if (pose.closed[0]) held += Point(a.gripper_a) + "\n";
+    if (pose.closed[1]) held += Point(a.gripper_b) + "\n";
+  }
+  const auto is_target = [&](const Vector2& b) {
+    return std::any_of(o.targets.begin(), o.targets.end(), [&](const Vector2& t) { return (t - b).norm() < 1e-6; });
+  };
+  for (const Vector2& b : scene.bars) (is_target(b) ? targets : bars) += Point(b) + "\n";
+  for (const Vector2& t : o.targets) {
+    if (std::none_of(scene.bars.begin(), scene.bars.end(), [&](const Vector2& b) { return (t - b).norm() < 1e-6; })) {
+      targets += Point(t) + "\n";
+    }
+  }
+
+  const double t0 = poses.front().t;
+  const double t1 = std::max(poses.back().t, t0 + 1e-6);
+  std::string s = terminal + "\nset output '@OUTPUT@'\n";
+  s += "$armA << EOD\n" + arm_a + "EOD\n$armB << EOD\n" + arm_b + "EOD\n";
+  if (!held.empty()) s += "$held << EOD\n" + held + "EOD\n";
+  if (!bars.empty()) s += "$bars << EOD\n" + bars + "EOD\n";
+  if (!targets.empty()) s += "$targets << EOD\n" + targets + "EOD\n";
+  s += "set title " + Quoted(o.title) + " noenhanced\n";
+  s += "set xlabel 'x (m)'\nset ylabel 'y (m)'\nset size ratio -1\nset grid lc rgb '#dddddd'\n";
+  s += fmt::format("set xrange [{:.4f}:{:.4f}]\nset yrange [{:.4f}:{:.4f}]\n", e.x0, e.x1, e.y0, e.y1);
+  s += fmt::format("set cbrange [{:.6f}:{:.6f}]\nset cblabel 't (s)'\n", t0, t1);
+  s += "set palette defined (0 '#440154', 0.25 '#3b528b', 0.5 '#21918c', 0.75 '#5ec962', 1 '#fde725')\n";
+  s += "set key below horizontal\n";
+  s += "plot $armA using 1:2:3 with lines lw 2.5 lc palette title 'arm A (solid)', "
+       "$armB using 1:2:3 with lines lw 1.5 dt 2 lc palette title 'arm B (dashed)'";
+  if (!held.empty()) s += ", $held using 1:2 with points pt 7 ps 0.7 lc rgb 'black' title 'gripper holding'";
+  if (!bars.empty()) s += ", $bars using 1:2 with points pt 6 ps 1.6 lw 2 lc rgb '#555555' title 'bar'";
+  if (!targets.empty()) s += ", $targets using 1:2 with points pt 1 ps 3 lw 2.5 lc rgb '#d62728' title 'target bar'";
+  s += "\n";
+  io::RunGnuplot(s, output_path);
+  return static_cast<int>(poses.size());
+}
+
+AnimationSummary Animate(const RobotScene& scene, const std::string& gif_path, const AnimationOptions& o,
+                         const std::string& flag) {
+  CheckScene(scene, flag);
+  for (const char c : gif_path) {
+    if (c == '\'' || c == '"' || static_cast<unsigned char>(c) < 0x20) {
+      throw InputError(flag, "", "'" + gif_path + "': quotes and control characters are not allowed in a figure's path");
+    }
+  }
+  if (gif_path.size() < 4 || gif_path.compare(gif_path.size() - 4, 4, ".gif") != 0) {
+    throw InputError(flag, "", "'" + gif_path + "': expected a .gif file name for an animation");
+  }
+  if (!(o.fps >= 1.0 && o.fps <= 50.0)) throw InputError("--fps", "", fmt::format("{}: expected 1 to 50 frames per second", o.fps));
+  if (!(o.speed > 0.0 && o.speed <= 100.0)) throw InputError("--speed", "", fmt::format("{}: expected a playback speed in (0, 100]", o.speed));
+  const int delay = std::max(2, static_cast<int>(std::lround(100.0 / o.fps)));  // GIF delays are in 1/100 s
+  AnimationSummary summary;
+  summary.fps = 100.0 / delay;
+  const double step = o.speed / summary.fps;
+  const std::vector<RobotPose> frames =
+      Resample(scene, scene.poses.front().t, scene.poses.back().t, step);
+  if (static_cast<int>(frames.size()) > o.max_frames) {
+    throw InputError("--fps", "", fmt::format("{} frames is more than {}: lower --fps or raise --speed",
+                                              frames.size(), o.max_frames));
+  }
+  summary.frames = static_cast<int>(frames.size());
+  summary.duration = frames.back().t - frames.front().t;
+  const Extent e = ExtentOf(scene, frames);
+
+  std::string arm_a, arm_b, grips, trail, times, phases, bars;
+  const int n = summary.frames;
+  for (int i = 0; i < n; ++i) {
+    const RobotPose& pose = frames[static_cast<std::size_t>(i)];
+    const ArmPoints a = PointsOf(scene.geometry, pose);
+    const char* sep = i + 1 < n ? "\n\n" : "";
+    arm_a += Point(a.gripper_a) + "\n" + Point(a.elbow) + "\n" + sep;
+    arm_b += Point(a.elbow) + "\n" + Point(a.gripper_b) + "\n" + sep;
+    // Point type 7 filled (closed), 6 ring (open); colours of arms A and B.
+    grips += fmt::format("{} {} {}\n{} {} {}\n{}", Point(a.gripper_a), pose.closed[0] ? 7 : 6, 0x1f77b4,
+                         Point(a.gripper_b), pose.closed[1] ? 7 : 6, 0xd62728, sep);
+    trail += Point(pose.pivot_arm == 0 ? a.gripper_b : a.gripper_a) + "\n";
+    times += fmt::format("T[{}] = {:.4f}\n", i + 1, pose.t);
+    phases += fmt::format("P[{}] = {}\n", i + 1, Quoted(pose.phase));
+  }
+  for (const Vector2& b : scene.bars) bars += Point(b) + "\n";
+  const int trail_frames = static_cast<int>(std::lround(1.5 * summary.fps));  // the last 1.5 s of playback
+
+  std::string s = fmt::format("set terminal gif animate delay {} loop 0 size {},{} font 'DejaVuSans,11' "
+                              "background rgb 'white'\nset output '@OUTPUT@'\n",
+                              delay, o.width, o.height);
+  s += "$armA << EOD\n" + arm_a + "\nEOD\n$armB << EOD\n" + arm_b + "\nEOD\n$grips << EOD\n" + grips +
+       "\nEOD\n$trail << EOD\n" + trail + "EOD\n$bars << EOD\n" + bars + "EOD\n";
+  s += fmt::format("array T[{}]\narray P[{}]\n", n, n) + times + phases;
+  s += "set xlabel 'x (m)'\nset ylabel 'y (m)'\nset size ratio -1\nset grid lc rgb '#e5e5e5'\nunset key\n";
+  s += fmt::format("set xrange [{:.4f}:{:.4f}]\nset yrange [{:.4f}:{:.4f}]\n", e.x0, e.x1, e.y0, e.y1);
+  s += "TITLE = " + Quoted(o.title) + "\n";
+  s += fmt::format("do for [i=0:{}] {{\n", n - 1);
+  s += "  set title sprintf('%s   t = %.2f s   %s', TITLE, T[i+1], P[i+1]) noenhanced\n";
+  s += fmt::format("  plot $bars using 1:2 with points pt 1 ps 3 lw 2 lc rgb 'black', \\\n"
+                   "       $trail every ::(i > {0} ? i - {0} : 0)::i using 1:2 with points pt 7 ps 0.4 lc rgb '#999999', \\\n"
+                   "       $armA index i using 1:2 with lines lw 5 lc rgb '#1f77b4', \\\n"
+                   "       $armB index i using 1:2 with lines lw 5 lc rgb '#d62728', \\\n"
+                   "       $grips index i using 1:2:3:4 with points pt variable ps 2.2 lw 2 lc rgb variable\n",
+                   std::max(1, trail_frames));
+  s += "}\n";
+  io::RunGnuplot(s, gif_path);
+  return summary;
+}
+
+}  // namespace brachio::viz
