@@ -11,6 +11,7 @@ endif()
 
 option(BRACHIO_BUILD_TESTS "Build the test suite" ON)
 option(BRACHIO_BUILD_BENCHMARKS "Build the benchmarks" ON)
+option(BRACHIO_BUILD_NOTEBOOKS "Build the notebooks and the report target" ON)
 
 include(GNUInstallDirs)
 
@@ -111,7 +112,10 @@ add_executable(brachio-emulator src/emulator/main.cc)
 target_link_libraries(brachio-emulator PRIVATE brachio::core CLI11::CLI11 fmt::fmt)
 target_compile_options(brachio-emulator PRIVATE ${BRACHIO_WARNINGS})
 
-# --- Tests and benchmarks --------------------------------------------------------------------
+# --- Notebooks (the report), tests and benchmarks ----------------------------------------------
+if(BRACHIO_BUILD_NOTEBOOKS)
+  add_subdirectory(notebooks-cpp)
+endif()
 if(BRACHIO_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

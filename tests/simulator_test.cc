@@ -766,4 +766,42 @@ TEST(Simulate, ElbowBreaksAwayWhenRampedTorqueReachesTheCone) {
   EXPECT_GT(r.final_state[3], 0.0);
 }
 
+TEST(Simulate, SlowSineBreaksTheHeldElbowAwayWhereKvReachesTheCone) {
+  // v = sin(πt) from hanging at rest (the slow input of Fig. 4). While both joints are held the
+  // state is constant and the integrator's steps grow long; a step across whole periods would
+  // see the breakaway guard c2 − |K v| positive at both ends and never break the elbow loose.
+  // The sine's quarter-period breakpoints keep v monotonic over each step, so breakaway comes
+  // exactly where K sin(π t_b) = c2.
+  const Parameters p = Load("table1");
+  const brachio::control::SineVoltage slow(1.0, 0.5);
+  SimulationOptions o = TightOptions(3.0, 1e-10);
+  o.output_rate = 100.0;
+  const SimulationResult r = Simulate(p, slow, State::Zero(), o);
+  ASSERT_EQ(r.status, SimulationStatus::kCompleted) << r.message;
+  const double t_b = std::asin(p.c2 / p.K) / M_PI;
+  const brachio::sim::Event* first_slip = nullptr;
+  for (const brachio::sim::Event& e : r.events) {
+    if (e.kind == EventKind::kSlip && e.index == 1) {
+      first_slip = &e;
+      break;
+    }
+  }
+  ASSERT_NE(first_slip, nullptr) << "the elbow never broke away";
+  std::printf("[ measured ] slow sine: elbow breakaway at %.12f s (asin(c2/K)/pi = %.12f s)\n", first_slip->t, t_b);
+  EXPECT_NEAR(first_slip->t, t_b, 1e-8);
+  // And it swings: the elbow moves tens of degrees, as under the 1 Hz input.
+  double peak = 0.0;
+  for (const brachio::sim::Sample& s : r.trajectory) peak = std::max(peak, std::abs(s.x[1]));
+  EXPECT_GT(peak, 0.3);
+}
+
+TEST(SineVoltage, BreakpointsAreTheQuarterPeriodsStrictlyAfterT) {
+  const brachio::control::SineVoltage s(2.0, 0.5);  // period 2 s, quarter 0.5 s
+  EXPECT_DOUBLE_EQ(s.NextBreakpoint(0.0), 0.5);
+  EXPECT_DOUBLE_EQ(s.NextBreakpoint(0.5), 1.0);
+  EXPECT_DOUBLE_EQ(s.NextBreakpoint(0.74), 1.0);
+  EXPECT_DOUBLE_EQ(s.NextBreakpoint(3.2), 3.5);
+  EXPECT_TRUE(std::isinf(brachio::control::SineVoltage(1.0, 0.0).NextBreakpoint(1.0)));
+}
+
 }  // namespace

@@ -34,6 +34,14 @@ std::string StepVoltage::Describe() const { return fmt::format("step: {} V", vol
 double SineVoltage::Voltage(double t, const State&, const Vector2&) const noexcept {
   return amplitude_ * std::sin(2.0 * M_PI * frequency_ * t);
 }
+double SineVoltage::NextBreakpoint(double t) const noexcept {
+  if (!(std::abs(frequency_) > 0.0)) return std::numeric_limits<double>::infinity();
+  const double quarter = 0.25 / std::abs(frequency_);
+  double next = (std::floor(t / quarter) + 1.0) * quarter;
+  if (next <= t) next += quarter;
+  return next;
+}
+
 std::string SineVoltage::Describe() const {
   return fmt::format("sine: {} V, {} Hz", amplitude_, frequency_);
 }

@@ -63,8 +63,7 @@ void ValidateSwingUp(const SwingUpProblem& p) {
   }
 }
 
-SwingUpEvaluation EvaluateSwingUp(const SwingUpProblem& p) {
-  SwingUpEvaluation e;
+sim::SimulationResult SimulateSwingUp(const SwingUpProblem& p, double output_rate, std::vector<int>* side_of_bar) {
   std::shared_ptr<const control::VoltageSource> source = std::make_shared<control::LawVoltage>(
       control::TargetDynamicsLaw(p.controller, control::TargetDynamics::SwingUp(p.omega, p.ke, p.energy_ratio, p.pumping)));
   model::State x0 = model::State::Zero();
@@ -76,25 +75,32 @@ SwingUpEvaluation EvaluateSwingUp(const SwingUpProblem& p) {
   sim::SimulationOptions o;
   o.t_final = p.horizon;
   o.integrator.rtol = o.integrator.atol = p.rtol;
-  o.output_rate = p.output_rate;
+  o.output_rate = output_rate;
   o.capture_tolerance = p.tolerance;
   o.theta2_limit = p.limits.theta2;
-  std::vector<int> side_of_bar;
+  std::vector<int> sides;
   if (p.side != CaptureSide::kRear) {
     o.bars.emplace_back(p.spacing, 0.0);
-    side_of_bar.push_back(1);
+    sides.push_back(1);
   }
   if (p.side != CaptureSide::kFront) {
     o.bars.emplace_back(-p.spacing, 0.0);
-    side_of_bar.push_back(-1);
+    sides.push_back(-1);
   }
-  const sim::SimulationResult r = sim::Simulate(p.plant, *source, x0, o);
+  if (side_of_bar) *side_of_bar = sides;
+  return sim::Simulate(p.plant, *source, x0, o);
+}
+
+SwingUpEvaluation EvaluateSwingUp(const SwingUpProblem& p) {
+  SwingUpEvaluation e;
+  std::vector<int> side_of_bar;
+  const sim::SimulationResult r = SimulateSwingUp(p, p.output_rate, &side_of_bar);
   e.ok = r.ok();
   e.t_end = r.t_end;
   e.steps = r.stats.steps;
   e.message = r.message;
   e.min_miss = std::numeric_limits<double>::infinity();
-  for (std::size_t b = 0; b < o.bars.size(); ++b) {
+  for (std::size_t b = 0; b < side_of_bar.size(); ++b) {
     if (r.closest_approach[b] < e.min_miss) {
       e.min_miss = r.closest_approach[b];
       e.min_miss_time = r.closest_approach_time[b];

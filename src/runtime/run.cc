@@ -9,6 +9,8 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <limits>
+#include <string_view>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <vector>
@@ -69,6 +71,9 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
   double start = Now();
   double deadline = start;
   RobotTruth truth;
+  result.swings.reserve(64);
+  double open_time = 0.0;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   for (long tick = 0;; ++tick) {
     const double t = static_cast<double>(tick) * period;
     if (options.realtime) {
@@ -84,6 +89,20 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
     StepReport report;
     command = supervisor.Step(t, reading, fresh, report);
     result.ticks = tick + 1;
+    if (report.event[0] != '\0') {
+      const std::string_view event = report.event;
+      if (event == "open_rear_gripper" || event == "kick" || (event == "swap_arms" && supervisor.outcome() == Outcome::kRunning)) {
+        open_time = t;
+      } else if (event == "ladder_law_on" || event == "swingup_law_on") {
+        if (result.swings.size() < result.swings.capacity()) {
+          result.swings.push_back({event == "swingup_law_on", open_time, t, nan, nan});
+        }
+      } else if (event == "capture_close_gripper" && !result.swings.empty()) {
+        result.swings.back().close = t;
+      } else if (event == "grasped" && !result.swings.empty()) {
+        result.swings.back().grasped = t;
+      }
+    }
     if (log.is_open()) {
       const bool have_truth = robot.Truth(truth);
       log << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", t, PhaseName(report.phase),
@@ -135,6 +154,15 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
     io::WriteFileAtomically(options.log_path + ".json", manifest.dump(2) + "\n");
   }
   return result;
+}
+
+RunResult RunSimulatedTask(const config::ControllerConfig& config, const SupervisorOptions& task,
+                           const model::RobotModel& plant, const SimulatedRobotOptions& robot, const RunOptions& options) {
+  Supervisor supervisor;
+  supervisor.Configure(config, task);
+  SimulatedRobot simulated(plant.parameters, TaskBars(config, task.start, task.rungs),
+                           task.start == TaskStart::kCeiling ? StartPose::kCeiling : StartPose::kHanging, robot);
+  return RunTask(supervisor, config, simulated, options);
 }
 
 }  // namespace brachio::runtime

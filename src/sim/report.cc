@@ -108,7 +108,7 @@ void PlotTrajectory(const model::Parameters& plant, const SimulationResult& resu
   for (const Event& e : result.events) {
     if (e.kind == EventKind::kCapture) {
       events += fmt::format("set arrow from {0},graph 0 to {0},graph 1 nohead dt 2 lc rgb '#2a9d8f'\n", e.t);
-      events += fmt::format("set label 'capture' at {},graph 0.95 offset 0.5,0 tc rgb '#2a9d8f'\n", e.t);
+      events += fmt::format("set label 'capture' at {},graph 0.95 right offset -0.5,0 tc rgb '#2a9d8f'\n", e.t);
     }
   }
   const std::string script = fmt::format(R"GP({terminal}

@@ -50,11 +50,14 @@ class StepVoltage final : public VoltageSource {
   double volts_;
 };
 
-/// v_r = V sin(2π f t).
+/// v_r = V sin(2π f t). Its breakpoints are the quarter periods (zeros and peaks), so that v is
+/// monotonic between two of them: a robot held still by static friction (its state constant,
+/// the integrator's steps long) cannot step over the moment the input breaks it loose.
 class SineVoltage final : public VoltageSource {
  public:
   SineVoltage(double amplitude, double frequency_hz) : amplitude_(amplitude), frequency_(frequency_hz) {}
   double Voltage(double t, const State&, const Vector2&) const noexcept override;
+  double NextBreakpoint(double t) const noexcept override;
   std::string Describe() const override;
 
  private:

@@ -18,6 +18,7 @@
 #include "brachio/design/solver_result.h"
 #include "brachio/model/dynamics.h"
 #include "brachio/model/parameters.h"
+#include "brachio/sim/simulator.h"
 
 namespace brachio::design {
 
@@ -73,6 +74,13 @@ struct SwingUpEvaluation {
   long steps = 0;
   std::string message;
 };
+
+/// The simulation one evaluation runs (kick, then the swing-up law; bars at ±spacing as
+/// `side` asks, stopping at the first capture or the θ2 stop), sampled at `output_rate` Hz, for
+/// figures and for checks of an evaluation. `side_of_bar`, when given, receives +1 (front) or −1
+/// (rear) for each of the simulation's bars.
+sim::SimulationResult SimulateSwingUp(const SwingUpProblem& problem, double output_rate,
+                                      std::vector<int>* side_of_bar = nullptr);
 
 /// Simulates one design. Never throws for numerical trouble (ok = false).
 SwingUpEvaluation EvaluateSwingUp(const SwingUpProblem& problem);

@@ -10,9 +10,11 @@
 #include <atomic>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "brachio/config/controller_config.h"
 #include "brachio/runtime/robot_interface.h"
+#include "brachio/runtime/simulated_robot.h"
 #include "brachio/runtime/supervisor.h"
 
 namespace brachio::runtime {
@@ -24,6 +26,17 @@ struct RunOptions {
   std::string command_line;   ///< recorded in the manifest
   std::uint64_t seed = 1;     ///< recorded in the manifest
   const std::atomic<bool>* interrupt = nullptr;  ///< set → safe stop (Ctrl-C)
+};
+
+/// One swing of a task, from its events: ladder swings from the open command of the rear
+/// gripper, the swing-up from the start of the kick. Times in s of task time; a swing that did
+/// not get that far has NaN there.
+struct SwingRecord {
+  bool swingup = false;
+  double start = 0.0;      ///< open command (ladder) or kick start (swing-up)
+  double law_on = 0.0;     ///< the law starts
+  double close = 0.0;      ///< capture called: the close command goes out
+  double grasped = 0.0;    ///< the gripper's switch reports it closed on the bar
 };
 
 struct RunResult {
@@ -40,11 +53,18 @@ struct RunResult {
   double wall_seconds = 0.0;
   bool realtime_scheduling = false;  ///< SCHED_FIFO was granted
   std::string scheduling_note;
+  std::vector<SwingRecord> swings;  ///< in order, the unfinished last one included
 };
 
 /// Runs the configured supervisor against the robot until done, safe stop or max_time.
 /// Throws InputError only for an unwritable log path (checked before anything moves).
 RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config, RobotInterface& robot,
                   const RunOptions& options);
+
+/// The whole task in simulation: a Supervisor configured with `config` and `task`, against a
+/// SimulatedRobot of `plant` on the task's bars (TaskBars) with `robot` options. Throws
+/// InputError for a config the task cannot run.
+RunResult RunSimulatedTask(const config::ControllerConfig& config, const SupervisorOptions& task,
+                           const model::RobotModel& plant, const SimulatedRobotOptions& robot, const RunOptions& options);
 
 }  // namespace brachio::runtime

@@ -1,0 +1,159 @@
+//! ## Figs. 5 and 6: one ladder swing on the 0.6 m ladder
+//!
+//! The ladder problem: both hands on bars d = 0.6 m apart, at rest; the rear gripper lets go and
+//! the ladder law makes θ = θ1 + θ2/2 follow θ(t) = −(π/2) cos ωt, so θ reaches π/2 at t = π/ω.
+//! What is designed is ω, by shooting: the uncontrolled distance r must bring the gripper to the
+//! bar. On the Table 1 model the symmetric condition (the arm passes straight at the midpoint,
+//! θ2(π/2ω) = 0) gives
+//!
+//! - ω = {{omega}} (paper: 3.36 rad/s), so π/ω = {{half_period}} (paper: 0.935 s);
+//! - the exact-arrival conditions (`reach`, `capture`) give {{omega_reach}}: joint-1 friction,
+//!   which the law does not cancel, breaks the time-reversal symmetry, and the symmetric orbit
+//!   arrives {{miss_mm}} short of the bar at π/ω. The paper's number is the symmetric one.
+//!
+//! Simulated from the ladder start, the free gripper enters the {{tolerance}} capture tolerance
+//! at t = {{capture_time}}, moving at {{capture_speed}}; the peak command is {{peak_voltage}}
+//! and the elbow's peak speed {{peak_elbow_speed}} (drive limit {{elbow_limit}}).
+//!
+//! {{figure:stroboscope}}
+//!
+//! {{figure:trajectories}}
+//!
+//! The paper's locomotion time, 0.973 ± 0.015 s over ten runs, is longer than π/ω. A swing on the
+//! robot is more than the law's half period: the gripper is told to open 0.08 s before the law
+//! starts and lets go 0.08–0.1 s after the command, and the front gripper takes time to close.
+//! The runtime controller does all of that, so we ran the same task through it: a config
+//! with this ω, executed at 500 Hz by the built-in supervisor against the simulated robot
+//! (gyro bias and noise, quantised encoder, random release delay, 30 ms gripper closing), one
+//! rung from the ceiling, {{runs}} seeds; {{completed}} caught the bar. From the open command to
+//! the front gripper's closed switch took {{open_to_grasp}} (± {{open_to_grasp_sd}}, one standard
+//! deviation); from the law's start to the close command, {{law_to_close}}. The paper does not
+//! say where its clock starts; taking the first as its measure, we are {{open_to_grasp_vs_paper}}
+//! from 0.973 s, {{within_spread}} the paper's ± 0.015 s.
+
+#include <cmath>
+#include <vector>
+
+#include "brachio/config/controller_config.h"
+#include "brachio/control/voltage_source.h"
+#include "brachio/design/ladder.h"
+#include "brachio/model/model_io.h"
+#include "brachio/runtime/run.h"
+#include "brachio/sim/report.h"
+#include "brachio/sim/simulator.h"
+#include "brachio/viz/robot_figure.h"
+#include "notebook.h"
+
+using namespace brachio;
+
+int main(int argc, char** argv) {
+  return notebook::Main(argc, argv, [](const notebook::Options& options) {
+    notebook::Notebook nb("fig05_06_ladder", options);
+    const model::RobotModel table1 = model::LoadModel("table1");
+    const double d = 0.6;
+
+    // The design: symmetric condition (the paper's), and the exact-arrival one for comparison.
+    design::LadderProblem problem;
+    problem.plant = problem.controller = table1.parameters;
+    problem.limits = table1.limits;
+    problem.spacing = d;
+    const design::LadderDesign symmetric = design::DesignLadder(problem, design::LadderOptions{});
+    if (symmetric.report.status != design::SolverStatus::kConverged) throw std::runtime_error("the ladder design failed");
+    problem.condition = design::LadderCondition::kReach;
+    const design::LadderDesign reach = design::DesignLadder(problem, design::LadderOptions{});
+    const double omega = nb.Number("omega", symmetric.omega, "rad/s", 4);
+    nb.Number("half_period", symmetric.locomotion_time, "s", 4);
+    nb.Number("omega_reach", reach.omega, "rad/s", 4);
+    nb.Number("miss_mm", 1000.0 * symmetric.capture_error, "mm", 1);
+
+    // The swing, simulated from the ladder start to capture.
+    const double tolerance = nb.Number("tolerance", 0.02, "m", 2);
+    const control::LawVoltage law(control::TargetDynamicsLaw(table1.parameters, control::TargetDynamics::Ladder(omega)));
+    sim::SimulationOptions o;
+    o.t_final = 1.5;
+    o.output_rate = 500.0;
+    o.bars = {model::Vector2(d, 0.0)};
+    o.capture_tolerance = tolerance;
+    o.theta2_limit = table1.limits.theta2;
+    const sim::SimulationResult swing = sim::Simulate(table1.parameters, law, model::LadderStartState(table1.parameters, d), o);
+    const sim::Event* capture = swing.FirstCapture();
+    if (capture == nullptr) throw std::runtime_error("the designed swing did not reach the bar");
+    nb.Number("capture_time", capture->t, "s", 3);
+    nb.Number("capture_speed", capture->gripper_velocity.norm(), "m/s", 2);
+    nb.Number("peak_voltage", swing.peak_voltage, "V", 2);
+    nb.Number("peak_elbow_speed", swing.peak_elbow_speed, "rad/s", 1);
+    nb.Number("elbow_limit", table1.limits.elbow_speed, "rad/s", 1);
+
+    // Fig. 5: the swing as stick figures every 0.1 s, the target bar marked "+".
+    const viz::RobotScene scene = viz::SceneFromSimulation(table1.parameters, swing, {{-d, 0.0}, {d, 0.0}});
+    viz::StroboscopeOptions strobe;
+    strobe.interval = 0.1;
+    strobe.title = "Fig. 5: one ladder swing, Table 1 model, d = 0.6 m (every 0.1 s)";
+    strobe.targets = {{d, 0.0}};
+    strobe.width = 760;
+    strobe.height = 520;
+    nb.Figure(
+        "stroboscope",
+        "Fig. 5: the designed ladder swing as stick figures every 0.1 s from release to capture; arm A "
+        "(solid) hangs from the pivot, the target bar is the red +.",
+        [&](const std::string& path) { viz::PlotStroboscope(scene, path, strobe); }, "ladder-swing.png");
+
+    // Fig. 6: joint trajectories and the voltage command.
+    nb.Figure(
+        "trajectories",
+        "Fig. 6: joint angles, θ and the voltage command of the same swing.",
+        [&](const std::string& path) {
+          sim::PlotTrajectory(table1.parameters, swing, path,
+                              "Fig. 6: ladder swing, Table 1, d = 0.6 m, omega = " + notebook::Fixed(omega, 4) + " rad/s");
+        },
+        "ladder-0.6.png");
+
+    // The locomotion time through the runtime controller, over several seeds.
+    config::ControllerConfig cfg;
+    cfg.model = table1;
+    cfg.law = config::LawKind::kLadder;
+    cfg.rungs = {{d, omega}};
+    cfg.capture_tolerance = tolerance;
+    cfg.provenance = config::MakeProvenance("notebook fig05_06_ladder");
+    runtime::SupervisorOptions task;
+    task.start = runtime::TaskStart::kCeiling;
+    task.rungs = 1;
+    const int runs = options.fast ? 3 : 10;
+    nb.Number("runs", runs, "", 0);
+    std::vector<double> open_to_grasp, law_to_close;
+    int completed = 0;
+    for (int seed = 1; seed <= runs; ++seed) {
+      const runtime::RunResult r = runtime::RunSimulatedTask(
+          cfg, task, table1, runtime::SimulatedRobotOptionsFor(cfg, table1, static_cast<std::uint64_t>(seed)), {});
+      if (r.outcome != runtime::Outcome::kCompleted || r.swings.empty()) continue;
+      ++completed;
+      open_to_grasp.push_back(r.swings.front().grasped - r.swings.front().start);
+      law_to_close.push_back(r.swings.front().close - r.swings.front().law_on);
+    }
+    nb.Number("completed", completed, "", 0);
+    if (completed == 0) throw std::runtime_error("no run of the ladder task completed");
+    const auto mean = [](const std::vector<double>& v) {
+      double s = 0.0;
+      for (const double x : v) s += x;
+      return s / static_cast<double>(v.size());
+    };
+    const double m = nb.Number("open_to_grasp", mean(open_to_grasp), "s", 3);
+    double var = 0.0;
+    for (const double x : open_to_grasp) var += (x - m) * (x - m);
+    nb.Number("open_to_grasp_sd", open_to_grasp.size() > 1 ? std::sqrt(var / static_cast<double>(open_to_grasp.size() - 1)) : 0.0,
+              "s", 3);
+    nb.Number("law_to_close", mean(law_to_close), "s", 3);
+    nb.Number("open_to_grasp_vs_paper", std::abs(m - 0.973), "s", 3);
+    nb.Words("within_spread", std::abs(m - 0.973) <= 0.015 ? "inside" : "outside");
+
+    nb.Compare("ω, Table 1, d = 0.6 m", "omega", "3.36 rad/s",
+               "Agrees to the printed digits (symmetric condition). The exact-arrival ω is {{omega_reach}}: "
+               "uncancelled joint-1 friction leaves the symmetric orbit {{miss_mm}} short.");
+    nb.Compare("π/ω", "half_period", "0.935 s", "Agrees to the printed digits.");
+    nb.Compare("ladder locomotion time", "open_to_grasp", "0.973 ± 0.015 s (ten runs)",
+               "Open command to gripper closed, through the runtime controller and the simulated robot "
+               "(mean of {{completed}} seeds, ± {{open_to_grasp_sd}}): the 0.08 s release lead and the gripper's "
+               "closing time account for the difference from π/ω.");
+    nb.Finish();
+  });
+}
