@@ -44,3 +44,20 @@ brachio_test(protocol_test protocol_test.cc)
 brachio_test(udp_test udp_test.cc)
 add_dependencies(udp_test brachio brachio-emulator)
 target_compile_definitions(udp_test PRIVATE BRACHIO_EMULATOR="$<TARGET_FILE:brachio-emulator>")
+
+# Pictures of the robot: stick-figure geometry, resampling, reading simulate trajectories and run
+# logs into scenes, the CSV text reader; `brachio animate` end to end (GIF frames and delays,
+# SVG/PNG, bad input). As brachio_test, with the tests named after their file
+# (viz_test.Suite.Test), so that `ctest -R 'viz|animate'` selects them.
+function(brachio_named_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE brachio::core GTest::gtest_main)
+  target_compile_options(${name} PRIVATE ${BRACHIO_WARNINGS})
+  target_compile_definitions(${name} PRIVATE
+    BRACHIO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    BRACHIO_CLI="$<TARGET_FILE:brachio>")
+  gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+brachio_named_test(viz_test viz_test.cc)
+brachio_named_test(animate_cli_test animate_cli_test.cc)
+add_dependencies(animate_cli_test brachio)

@@ -36,8 +36,9 @@ int Animate(const AnimateOptions& o) {
     if (v.size() != 2) throw InputError("--bar", "", fmt::format("'{}': expected X,Y (two numbers, m)", text));
     bars.emplace_back(v[0], v[1]);
   }
-  if (!(o.width >= 0 && o.width <= 4000) || !(o.height >= 0 && o.height <= 4000)) {
-    throw InputError(!(o.width >= 0 && o.width <= 4000) ? "--width" : "--height", "", "expected 100 to 4000 pixels");
+  const auto size_ok = [](int pixels) { return pixels == 0 || (pixels >= 100 && pixels <= 4000); };  // 0: default
+  if (!size_ok(o.width) || !size_ok(o.height)) {
+    throw InputError(!size_ok(o.width) ? "--width" : "--height", "", "expected 100 to 4000 pixels");
   }
   RequireOutputDirectory(o.output, "-o");
   const std::string extension = std::filesystem::path(o.output).extension().string();

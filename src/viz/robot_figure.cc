@@ -34,8 +34,10 @@ RobotScene LoadRunLog(const io::TextTable& table, const model::Parameters& p, co
   const std::size_t phase = RequireColumn(table, "phase", path, kind);
   const std::size_t closed_a = RequireColumn(table, "closed_a", path, kind);
   const std::size_t closed_b = RequireColumn(table, "closed_b", path, kind);
+  const std::size_t event = RequireColumn(table, "event", path, kind);
   const std::size_t th1 = RequireColumn(table, "theta1_est", path, kind);
   const std::size_t th2 = RequireColumn(table, "theta2_est", path, kind);
+  const std::size_t distance = RequireColumn(table, "gripper_distance", path, kind);
   const std::size_t arm = RequireColumn(table, "pivot_arm", path, kind);
   const std::size_t pivot = RequireColumn(table, "pivot_x", path, kind);
   const std::size_t target = RequireColumn(table, "target_x", path, kind);
@@ -61,6 +63,19 @@ RobotScene LoadRunLog(const io::TextTable& table, const model::Parameters& p, co
     pose.theta2 = number(truth ? th2_true : th2);
     pose.pivot_arm = number(truth ? arm_true : arm) != 0.0 ? 1 : 0;
     pose.pivot = Vector2(number(truth ? pivot_true : pivot), 0.0);
+    // The controller's distance from its estimated gripper to the target, with its model's links
+    // (on a row without an event, where the estimate, pivot and target logged are the ones it used).
+    if (table.rows[r][event].empty()) {
+      const Vector2 gripper = model::GripperPosition(p, Vector2(number(th1), number(th2)));
+      const double drawn = (gripper - Vector2(number(target) - number(pivot), 0.0)).norm();
+      const double logged = number(distance);
+      if (std::abs(drawn - logged) > 1e-6) {
+        throw InputError(path, fmt::format("line {}, column gripper_distance", table.line_numbers[r]),
+                         fmt::format("the logged gripper distance {:.6g} m is not the {:.6g} m that links of l1 = {} m, "
+                                     "l2 = {} m give; pass the model the run was made with (--model)",
+                                     logged, drawn, p.l1, p.l2));
+      }
+    }
     AddBar(scene.bars, pose.pivot);
     AddBar(scene.bars, Vector2(number(pivot), 0.0));
     // The bar it goes for, while it goes for it (after the last rung the supervisor's next
@@ -212,6 +227,7 @@ std::vector<RobotPose> Resample(const RobotScene& scene, double t_begin, double 
   if (scene.poses.empty() || !(step > 0.0)) return out;
   t_begin = std::max(t_begin, scene.poses.front().t);
   t_end = std::min(t_end, scene.poses.back().t);
+  if (t_end < t_begin) return out;  // the window holds no part of the scene
   const auto at = [&](double t) {
     auto it = std::upper_bound(scene.poses.begin(), scene.poses.end(), t,
                                [](double value, const RobotPose& pose) { return value < pose.t; });
