@@ -12,6 +12,10 @@ target_compile_options(brachio_notebook PRIVATE ${BRACHIO_WARNINGS})
 set(BRACHIO_NOTEBOOKS
   fig04_sine_response
   fig05_06_ladder
+  fig07_09_swingup
+  fig10_11_locomotion
+  omega_vs_spacing
+  swingup_capture_map
 )
 set(_notebook_targets "")
 set(_notebook_sources "")

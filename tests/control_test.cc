@@ -303,7 +303,9 @@ TEST(VoltageSources, SineIsAmplitudeTimesSinTwoPiFT) {
   // Quarter period is the peak, half period a zero (period 1/0.75 s): rounding of π, 1e-14.
   EXPECT_NEAR(sine.Voltage(1.0 / (4.0 * hz), kAnyState, kAnySign), amplitude, 1e-14 * amplitude);
   EXPECT_NEAR(sine.Voltage(1.0 / (2.0 * hz), kAnyState, kAnySign), 0.0, 1e-14 * amplitude);
-  EXPECT_EQ(sine.NextBreakpoint(0.3), kInf);  // smooth: no breakpoints
+  // Breakpoints at the quarter periods (1/3 s here), where v is at a zero or a peak.
+  EXPECT_NEAR(sine.NextBreakpoint(0.3), 1.0 / (4.0 * hz), 1e-15);
+  EXPECT_NEAR(sine.NextBreakpoint(1.0 / (4.0 * hz)), 2.0 / (4.0 * hz), 1e-15);
 }
 
 TEST(VoltageSources, TableInterpolatesLinearlyAndHoldsEnds) {
