@@ -9,7 +9,8 @@ function(brachio_test name)
   target_compile_definitions(${name} PRIVATE
     BRACHIO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     BRACHIO_CLI="$<TARGET_FILE:brachio>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  # Named after their file (viz_test.Suite.Test), so that `ctest -R viz` selects a file's tests.
+  gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 
 brachio_test(dynamics_test dynamics_test.cc)
@@ -47,17 +48,28 @@ target_compile_definitions(udp_test PRIVATE BRACHIO_EMULATOR="$<TARGET_FILE:brac
 
 # Pictures of the robot: stick-figure geometry, resampling, reading simulate trajectories and run
 # logs into scenes, the CSV text reader; `brachio animate` end to end (GIF frames and delays,
-# SVG/PNG, bad input). As brachio_test, with the tests named after their file
-# (viz_test.Suite.Test), so that `ctest -R 'viz|animate'` selects them.
-function(brachio_named_test name)
-  add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE brachio::core GTest::gtest_main)
-  target_compile_options(${name} PRIVATE ${BRACHIO_WARNINGS})
-  target_compile_definitions(${name} PRIVATE
-    BRACHIO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-    BRACHIO_CLI="$<TARGET_FILE:brachio>")
-  gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
-endfunction()
-brachio_named_test(viz_test viz_test.cc)
-brachio_named_test(animate_cli_test animate_cli_test.cc)
+# SVG/PNG, bad input).
+brachio_test(viz_test viz_test.cc)
+brachio_test(animate_cli_test animate_cli_test.cc)
 add_dependencies(animate_cli_test brachio)
+
+# The notebooks in fast mode (a fixture: every notebook, then brachio-report, into
+# report-fast/), then a check that the report's numbers are the library's.
+if(BRACHIO_BUILD_NOTEBOOKS)
+  string(REPLACE ";" "," _notebook_names "${BRACHIO_NOTEBOOK_NAMES}")
+  add_test(NAME notebooks_fast
+           COMMAND ${CMAKE_COMMAND} -DBIN=${BRACHIO_NOTEBOOK_BIN_DIR} -DSRC=${CMAKE_SOURCE_DIR}/notebooks-cpp
+                   -DNAMES=${_notebook_names} -DOUT=${CMAKE_BINARY_DIR}/report-fast -DFAST=ON
+                   -P ${CMAKE_SOURCE_DIR}/notebooks-cpp/run_notebooks.cmake)
+  set_tests_properties(notebooks_fast PROPERTIES FIXTURES_SETUP report_fast TIMEOUT 600)
+  add_executable(report_test report_test.cc)
+  target_link_libraries(report_test PRIVATE brachio::core GTest::gtest_main nlohmann_json::nlohmann_json)
+  target_compile_options(report_test PRIVATE ${BRACHIO_WARNINGS})
+  target_compile_definitions(report_test PRIVATE
+    BRACHIO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    BRACHIO_REPORT_DIR="${CMAKE_BINARY_DIR}/report-fast"
+    BRACHIO_REPORT_TOOL="$<TARGET_FILE:brachio-report>")
+  add_dependencies(report_test brachio-report)
+  gtest_discover_tests(report_test TEST_PREFIX "report_test." DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED report_fast)
+endif()
