@@ -285,7 +285,8 @@ int PlotStroboscope(const RobotScene& scene, const std::string& output_path, con
   s += fmt::format("set xrange [{:.4f}:{:.4f}]\nset yrange [{:.4f}:{:.4f}]\n", e.x0, e.x1, e.y0, e.y1);
   s += fmt::format("set cbrange [{:.6f}:{:.6f}]\nset cblabel 't (s)'\n", t0, t1);
   s += "set palette defined (0 '#440154', 0.25 '#3b528b', 0.5 '#21918c', 0.75 '#5ec962', 1 '#fde725')\n";
-  s += "set key below horizontal\n";
+  s += "set bmargin 5\nset key at screen 0.5, screen 0.01 center bottom horizontal\n";  // the legend under the x label
+
   s += "plot $armA using 1:2:3 with lines lw 2.5 lc palette title 'arm A (solid)', "
        "$armB using 1:2:3 with lines lw 1.5 dt 2 lc palette title 'arm B (dashed)'";
   if (!held.empty()) s += ", $held using 1:2 with points pt 7 ps 0.7 lc rgb 'black' title 'gripper holding'";
