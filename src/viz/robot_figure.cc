@@ -285,11 +285,11 @@ int PlotStroboscope(const RobotScene& scene, const std::string& output_path, con
   s += fmt::format("set xrange [{:.4f}:{:.4f}]\nset yrange [{:.4f}:{:.4f}]\n", e.x0, e.x1, e.y0, e.y1);
   s += fmt::format("set cbrange [{:.6f}:{:.6f}]\nset cblabel 't (s)'\n", t0, t1);
   s += "set palette defined (0 '#440154', 0.25 '#3b528b', 0.5 '#21918c', 0.75 '#5ec962', 1 '#fde725')\n";
-  s += "set bmargin 5\nset key at screen 0.5, screen 0.01 center bottom horizontal\n";  // the legend under the x label
+  s += "set bmargin 6\nset key at screen 0.5, screen 0.01 center bottom horizontal samplen 2\n";  // the legend under the x label
 
-  s += "plot $armA using 1:2:3 with lines lw 2.5 lc palette title 'arm A (solid)', "
+  s += "plot $armA using 1:2:3 with lines lw 2.5 lc palette title 'arm A', "
        "$armB using 1:2:3 with lines lw 1.5 dt 2 lc palette title 'arm B (dashed)'";
-  if (!held.empty()) s += ", $held using 1:2 with points pt 7 ps 0.7 lc rgb 'black' title 'gripper holding'";
+  if (!held.empty()) s += ", $held using 1:2 with points pt 7 ps 0.7 lc rgb 'black' title 'gripper on a bar'";
   if (!bars.empty()) s += ", $bars using 1:2 with points pt 6 ps 1.6 lw 2 lc rgb '#555555' title 'bar'";
   if (!targets.empty()) s += ", $targets using 1:2 with points pt 1 ps 3 lw 2.5 lc rgb '#d62728' title 'target bar'";
   s += "\n";
