@@ -6,25 +6,25 @@
 //! that comparison, the model's responses, together with the question a reader of Fig. 4 should
 //! ask: how much would the traces move if the model were somewhat wrong? Each input is run on
 //! Table 1 and on three variants: the elbow's Coulomb friction c2 30 % lower and 30 % higher,
-//! and the paper's own swing-up tuning (`swingup-tuned`: m1 3.39 kg, m2 1.30 kg).
+//! and the paper's own swing-up tuning (`swingup-tuned`: m1 {{tuned_m1}}, m2 {{tuned_m2}}).
 //!
 //! {{figure:responses}}
 //!
 //! Only the elbow is driven: with 1 V the drive gives K·1 V = {{torque}} at the peak, against
 //! an elbow Coulomb friction of {{c2}}, so the elbow is held still until the command passes
-//! {{stick_voltage}} (the flat start of the c2 + 30 % traces, and again at each reversal), and the
-//! shoulder moves only through the coupling ({{theta1_peak_slow}} peak to peak at 0.5 Hz).
+//! c2/K: {{stick_voltage}} for Table 1, {{stick_voltage_high}} for c2 + 30 % (the flat start of those
+//! traces). The shoulder moves only through the coupling ({{theta1_peak_slow}} peak to peak at 0.5 Hz).
 //! Over {{duration}} the root-mean-square change of θ2 from the Table 1 trace is:
 //!
 //! {{table:sensitivity}}
 //!
 //! A 30 % error in the elbow's Coulomb friction moves the traces {{friction_vs_mass}} times as
 //! much as the mass retuning of sec. 4.2.2 does (the smallest friction effect over the largest
-//! mass effect), so a close match in Fig. 4 is evidence above all that c2 is right, and says
-//! little about m1 and m2. The simulator holds a joint by static friction exactly (stick and
+//! mass effect), so {{friction_verdict}}. The simulator holds a joint by static friction exactly (stick and
 //! slip are events), so the flat stretches are exact, not the slow creep of a smoothed friction.
 
 #include <cmath>
+#include <stdexcept>
 #include <vector>
 
 #include "brachio/control/voltage_source.h"
@@ -68,6 +68,9 @@ int main(int argc, char** argv) {
     nb.Number("torque", table1.K * 1.0, "N·m", 2);
     nb.Number("c2", table1.c2, "N·m", 2);
     nb.Number("stick_voltage", table1.c2 / table1.K, "V", 2);
+    nb.Number("stick_voltage_high", variants[2].plant.c2 / variants[2].plant.K, "V", 2);
+    nb.Number("tuned_m1", variants[3].plant.m1, "kg", 2);
+    nb.Number("tuned_m2", variants[3].plant.m2, "kg", 2);
 
     // Both inputs on every variant, sampled at 100 Hz: one table per input, angles in degrees.
     const std::vector<std::pair<std::string, double>> inputs = {{"fast", 1.0}, {"slow", 0.5}};
@@ -85,6 +88,12 @@ int main(int argc, char** argv) {
         table.columns.push_back("theta2_" + std::to_string(v));
       }
       const std::size_t n = runs.front().trajectory.size();
+      for (const sim::SimulationResult& r : runs) {
+        // Same end time and output rate: every run has the same sample times.
+        if (r.trajectory.size() != n || r.trajectory.back().t != runs.front().trajectory.back().t) {
+          throw std::runtime_error("the variants' runs are not sampled alike");
+        }
+      }
       double theta1_min = 0.0, theta1_max = 0.0;
       std::vector<double> rms(variants.size(), 0.0);
       for (std::size_t k = 0; k < n; ++k) {
@@ -108,7 +117,11 @@ int main(int argc, char** argv) {
       smallest_friction_effect = std::min({smallest_friction_effect, std::sqrt(rms[1]), std::sqrt(rms[2])});
       largest_mass_effect = std::max(largest_mass_effect, std::sqrt(rms[3]));
     }
-    nb.Number("friction_vs_mass", smallest_friction_effect / largest_mass_effect, "", 1);
+    const double ratio = nb.Number("friction_vs_mass", smallest_friction_effect / largest_mass_effect, "", 1);
+    nb.Words("friction_verdict", ratio > 1.0 ? "a close match in Fig. 4 is evidence above all that c2 is right, and says "
+                                               "less about m1 and m2"
+                                             : "a close match in Fig. 4 constrains the masses at least as much as the "
+                                               "elbow friction");
     for (std::size_t v = 1; v < variants.size(); ++v) {
       const std::string i = std::to_string(v);
       sensitivity.push_back({variants[v].name, "{{rms_fast_" + i + "}}", "{{rms_slow_" + i + "}}"});

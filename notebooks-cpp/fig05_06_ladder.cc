@@ -7,9 +7,10 @@
 //! θ2(π/2ω) = 0) gives
 //!
 //! - ω = {{omega}} (paper: 3.36 rad/s), so π/ω = {{half_period}} (paper: 0.935 s);
-//! - the exact-arrival conditions (`reach`, `capture`) give {{omega_reach}}: joint-1 friction,
-//!   which the law does not cancel, breaks the time-reversal symmetry, and the symmetric orbit
-//!   arrives {{miss_mm}} short of the bar at π/ω. The paper's number is the symmetric one.
+//! - the exact-arrival conditions give {{omega_reach}} (`reach`: r(π/ω) = d) and
+//!   {{omega_capture}} (`capture`: the gripper on the bar at some t_c): joint-1 friction, which
+//!   the law does not cancel, breaks the time-reversal symmetry, and at π/ω the symmetric orbit
+//!   leaves the gripper {{miss_mm}} {{miss_side}} the bar. The paper's number is the symmetric one.
 //!
 //! Simulated from the ladder start, the free gripper enters the {{tolerance}} capture tolerance
 //! at t = {{capture_time}}, moving at {{capture_speed}}; the peak command is {{peak_voltage}}
@@ -20,16 +21,24 @@
 //! {{figure:trajectories}}
 //!
 //! The paper's locomotion time, 0.973 ± 0.015 s over ten runs, is longer than π/ω. A swing on the
-//! robot is more than the law's half period: the gripper is told to open 0.08 s before the law
-//! starts and lets go 0.08–0.1 s after the command, and the front gripper takes time to close.
-//! The runtime controller does all of that, so we ran the same task through it: a config
-//! with this ω, executed at 500 Hz by the built-in supervisor against the simulated robot
-//! (gyro bias and noise, quantised encoder, random release delay, 30 ms gripper closing), one
-//! rung from the ceiling, {{runs}} seeds; {{completed}} caught the bar. From the open command to
-//! the front gripper's closed switch took {{open_to_grasp}} (± {{open_to_grasp_sd}}, one standard
-//! deviation); from the law's start to the close command, {{law_to_close}}. The paper does not
-//! say where its clock starts; taking the first as its measure, we are {{open_to_grasp_vs_paper}}
-//! from 0.973 s, {{within_spread}} the paper's ± 0.015 s.
+//! robot is more than the law's half period: the gripper is told to open before the law starts,
+//! lets go some time after the command, and the front gripper takes time to close. The runtime
+//! controller does all of that, so we ran the same task through it: a config with this ω,
+//! executed at {{control_rate}} by the built-in supervisor against the simulated robot (gyro bias
+//! and noise, quantised encoder, release {{release_min}}–{{release_max}} after the command,
+//! {{close_time}} to close), one rung from the ceiling, {{runs}} seeds; {{completed}} caught the
+//! bar. From the open command to the front gripper's closed switch took {{open_to_grasp}}
+//! (± {{open_to_grasp_sd}}, one standard deviation over the seeds), which is
+//!
+//! - {{lead}} from the open command to the law's start (the config's lead),
+//! - {{law_to_close}} from there to the close command, which the supervisor sends when the gripper,
+//!   moved on by its estimated velocity over the closing time, is within the capture tolerance:
+//!   {{early}} before π/ω,
+//! - {{close_to_grasp}} for the gripper to close and its switch to report it.
+//!
+//! The paper does not say where its clock starts. Taken from the open command, our mean is
+//! {{open_to_grasp_vs_paper}} from its 0.973 s; its ± 0.015 s is the spread of single runs, ours
+//! {{open_to_grasp_sd}}.
 
 #include <cmath>
 #include <vector>
@@ -53,18 +62,23 @@ int main(int argc, char** argv) {
     const double d = 0.6;
 
     // The design: symmetric condition (the paper's), and the exact-arrival one for comparison.
-    design::LadderProblem problem;
-    problem.plant = problem.controller = table1.parameters;
-    problem.limits = table1.limits;
-    problem.spacing = d;
+    design::LadderProblem problem = design::LadderProblemFor(table1, d);
     const design::LadderDesign symmetric = design::DesignLadder(problem, design::LadderOptions{});
     if (symmetric.report.status != design::SolverStatus::kConverged) throw std::runtime_error("the ladder design failed");
-    problem.condition = design::LadderCondition::kReach;
-    const design::LadderDesign reach = design::DesignLadder(problem, design::LadderOptions{});
     const double omega = nb.Number("omega", symmetric.omega, "rad/s", 4);
     nb.Number("half_period", symmetric.locomotion_time, "s", 4);
-    nb.Number("omega_reach", reach.omega, "rad/s", 4);
+    for (const auto& [condition, key] : {std::pair{design::LadderCondition::kReach, "omega_reach"},
+                                         std::pair{design::LadderCondition::kCapture, "omega_capture"}}) {
+      problem.condition = condition;
+      const design::LadderDesign exact = design::DesignLadder(problem, design::LadderOptions{});
+      if (exact.report.status != design::SolverStatus::kConverged) throw std::runtime_error(std::string(key) + ": no design");
+      nb.Number(key, exact.omega, "rad/s", 4);
+    }
     nb.Number("miss_mm", 1000.0 * symmetric.capture_error, "mm", 1);
+    // Short of the bar or past it: the gripper's distance from the pivot against d.
+    const double reach_at_arrival =
+        model::GripperPosition(table1.parameters, symmetric.arrival_state.head<2>()).norm();
+    nb.Words("miss_side", reach_at_arrival < d ? "short of" : "beyond");
 
     // The swing, simulated from the ladder start to capture.
     const double tolerance = nb.Number("tolerance", 0.02, "m", 2);
@@ -120,15 +134,23 @@ int main(int argc, char** argv) {
     task.rungs = 1;
     const int runs = options.fast ? 3 : 10;
     nb.Number("runs", runs, "", 0);
-    std::vector<double> open_to_grasp, law_to_close;
+    const runtime::SimulatedRobotOptions robot_options = runtime::SimulatedRobotOptionsFor(cfg, table1, 1);
+    nb.Number("control_rate", cfg.control_rate, "Hz", 0);
+    nb.Number("release_min", robot_options.release_delay_min, "s", 2);
+    nb.Number("release_max", robot_options.release_delay_max, "s", 2);
+    nb.Number("close_time", robot_options.close_time, "s", 2);
+    std::vector<double> open_to_grasp, lead, law_to_close, close_to_grasp;
     int completed = 0;
     for (int seed = 1; seed <= runs; ++seed) {
       const runtime::RunResult r = runtime::RunSimulatedTask(
           cfg, task, table1, runtime::SimulatedRobotOptionsFor(cfg, table1, static_cast<std::uint64_t>(seed)), {});
       if (r.outcome != runtime::Outcome::kCompleted || r.swings.empty()) continue;
       ++completed;
-      open_to_grasp.push_back(r.swings.front().grasped - r.swings.front().start);
-      law_to_close.push_back(r.swings.front().close - r.swings.front().law_on);
+      const runtime::SwingRecord& first = r.swings.front();
+      open_to_grasp.push_back(first.grasped - first.start);
+      lead.push_back(first.law_on - first.start);
+      law_to_close.push_back(first.close - first.law_on);
+      close_to_grasp.push_back(first.grasped - first.close);
     }
     nb.Number("completed", completed, "", 0);
     if (completed == 0) throw std::runtime_error("no run of the ladder task completed");
@@ -142,18 +164,20 @@ int main(int argc, char** argv) {
     for (const double x : open_to_grasp) var += (x - m) * (x - m);
     nb.Number("open_to_grasp_sd", open_to_grasp.size() > 1 ? std::sqrt(var / static_cast<double>(open_to_grasp.size() - 1)) : 0.0,
               "s", 3);
+    nb.Number("lead", mean(lead), "s", 3);
     nb.Number("law_to_close", mean(law_to_close), "s", 3);
+    nb.Number("early", symmetric.locomotion_time - mean(law_to_close), "s", 3);
+    nb.Number("close_to_grasp", mean(close_to_grasp), "s", 3);
     nb.Number("open_to_grasp_vs_paper", std::abs(m - 0.973), "s", 3);
-    nb.Words("within_spread", std::abs(m - 0.973) <= 0.015 ? "inside" : "outside");
 
     nb.Compare("ω, Table 1, d = 0.6 m", "omega", "3.36 rad/s",
                "Agrees to the printed digits (symmetric condition). The exact-arrival ω is {{omega_reach}}: "
-               "uncancelled joint-1 friction leaves the symmetric orbit {{miss_mm}} short.");
+               "uncancelled joint-1 friction leaves the symmetric orbit's gripper {{miss_mm}} {{miss_side}} the bar.");
     nb.Compare("π/ω", "half_period", "0.935 s", "Agrees to the printed digits.");
     nb.Compare("ladder locomotion time", "open_to_grasp", "0.973 ± 0.015 s (ten runs)",
                "Open command to gripper closed, through the runtime controller and the simulated robot "
-               "(mean of {{completed}} seeds, ± {{open_to_grasp_sd}}): the 0.08 s release lead and the gripper's "
-               "closing time account for the difference from π/ω.");
+               "(mean of {{completed}} seeds, ± {{open_to_grasp_sd}}): {{lead}} lead + {{law_to_close}} swing to the "
+               "capture call ({{early}} before π/ω) + {{close_to_grasp}} closing.");
     nb.Finish();
   });
 }

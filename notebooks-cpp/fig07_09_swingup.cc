@@ -2,7 +2,7 @@
 //!
 //! From hanging at rest the robot is kicked (a {{kick_voltage}}, {{kick_duration}} voltage pulse,
 //! the "impulse-like torque" of sec. 4.2.2), then the swing-up law pumps the pseudo-energy
-//! Ē = ½θ̇² + ½ω²θ² toward Ē* = R·½ω²(π/2)² with gain K_e (eq. 9, with the θ̇ factor; eq. 10 as
+//! Ē = ½θ̇² + ½ω²θ² toward Ē\* = R·½ω²(π/2)² with gain K_e (eq. 9, with the θ̇ factor; eq. 10 as
 //! printed has θ, a misprint). The model is the paper's swing-up tuning (`swingup-tuned`), the
 //! bar {{spacing}} away on either side, ω = {{omega}} from the ladder design for that model,
 //! R = {{ratio}}, capture tolerance {{tolerance}}. The paper's three gains:
@@ -13,7 +13,7 @@
 //!
 //! **K_e = 0.03** captures, but in {{time_slow}} rather than the paper's 7.47 s. With so little
 //! pumping the time is a whole number of swings and depends on how much the kick gave; over kick
-//! pulses of 2–6 V (0.1 s):
+//! pulses of {{kick_range}} for {{kick_duration}}:
 //!
 //! {{table:kicks}}
 //!
@@ -22,10 +22,10 @@
 //! {{figure:ke_faster}}
 //!
 //! **K_e = 0.47 and 0.9 are not reproduced.** Near rest (Ē ≈ 0) the target
-//! θ̈ = −ω²θ + K_e(Ē* − Ē)θ̇ is a linear oscillator with negative damping K_e·Ē*; once that
-//! exceeds 2ω = {{two_omega}} it no longer oscillates but runs away exponentially. K_e·Ē* is
-//! {{ke_e_slow}} for K_e = 0.03 (an oscillation growing at {{growth_slow}}), but {{ke_e_fast}} for
-//! 0.47 (real roots {{roots_fast}}) and {{ke_e_faster}} for 0.9 (real roots {{roots_faster}}):
+//! θ̈ = −ω²θ + K_e(Ē\* − Ē)θ̇ is a linear oscillator with negative damping K_e·Ē\*; once that
+//! exceeds 2ω = {{two_omega}} it no longer oscillates but runs away exponentially
+//! (`control::LinearisationAtRest`). K_e·Ē\* is {{ke_e_slow}} for K_e = 0.03 ({{rest_slow}}), but
+//! {{ke_e_fast}} for 0.47 ({{rest_fast}}) and {{ke_e_faster}} for 0.9 ({{rest_faster}}):
 //! the law asks θ to reach its energy level within half a swing, which the unactuated shoulder
 //! cannot follow, so the elbow folds to its {{theta2_stop}} stop at {{stop_fast}} and
 //! {{stop_faster}}. The robot in the paper took three swings at K_e = 0.9, so its effective gain
@@ -35,13 +35,13 @@
 //! What the paper's fast swing-ups show, capture in a few swings, the model does reach, at a
 //! smaller gain. A search over (K_e, R) (NLopt DIRECT-L, then Sbplx; `brachio design swingup
 //! --search`) with the same kick finds K_e = {{search_ke}}, R = {{search_ratio}}: capture at
-//! {{search_time}} after {{search_swings}} swings, with a peak elbow speed of {{search_elbow}}
-//! against the drive's {{elbow_limit}}: {{search_elbow_note}}.
+//! {{search_time}} after {{search_swings}} swings, at {{search_gain_ratio}} times less gain than
+//! the paper's 0.9, with a peak elbow speed of {{search_elbow}} against the drive's
+//! {{elbow_limit}}: {{search_elbow_note}}.
 //!
 //! {{figure:searched}}
 
 #include <cmath>
-#include <complex>
 #include <vector>
 
 #include "brachio/control/target_dynamics.h"
@@ -84,13 +84,6 @@ void SwingUpFigure(notebook::Notebook& nb, const std::string& key, const std::st
   nb.GnuplotFigure(key, caption, s, 900, 720, headline);
 }
 
-std::string Roots(double ke_e, double omega) {
-  // λ² − K_e Ē* λ + ω² = 0: the linearisation about rest.
-  const std::complex<double> disc = std::sqrt(std::complex<double>(ke_e * ke_e - 4.0 * omega * omega, 0.0));
-  const std::complex<double> a = 0.5 * (ke_e + disc), b = 0.5 * (ke_e - disc);
-  return notebook::Fixed(a.real(), 1) + " and " + notebook::Fixed(b.real(), 1) + " s⁻¹";
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -99,20 +92,12 @@ int main(int argc, char** argv) {
     const model::RobotModel robot = model::LoadModel("swingup-tuned");
     const double d = nb.Number("spacing", 0.6, "m", 1);
 
-    design::LadderProblem ladder;
-    ladder.plant = ladder.controller = robot.parameters;
-    ladder.limits = robot.limits;
-    ladder.spacing = d;
-    const design::LadderDesign ladder_design = design::DesignLadder(ladder, design::LadderOptions{});
+    const design::LadderDesign ladder_design = design::DesignLadder(design::LadderProblemFor(robot, d), design::LadderOptions{});
     if (ladder_design.report.status != design::SolverStatus::kConverged) throw std::runtime_error("ladder design failed");
     const double omega = nb.Number("omega", ladder_design.omega, "rad/s", 4);
     nb.Number("two_omega", 2.0 * omega, "s⁻¹", 2);
 
-    design::SwingUpProblem base;
-    base.plant = base.controller = robot.parameters;
-    base.limits = robot.limits;
-    base.spacing = d;
-    base.omega = omega;
+    design::SwingUpProblem base = design::SwingUpProblemFor(robot, d, omega);
     base.energy_ratio = nb.Number("ratio", 1.1, "", 1);
     base.tolerance = nb.Number("tolerance", 0.02, "m", 2);
     base.horizon = 15.0;
@@ -125,12 +110,15 @@ int main(int argc, char** argv) {
     struct Case {
       std::string key, name;
       double ke;
-      double kick_sign;  // the paper kicks the K_e = 0.9 run the other way (CCW)
+      // The paper kicks the first two runs one way and the K_e = 0.9 run the other, to start it
+      // counter-clockwise: a positive voltage drives θ up, which is counter-clockwise here. The
+      // bars on both sides make the model mirror-symmetric, so the sign changes no number.
+      double kick_sign;
       const char* paper;
     };
-    const std::vector<Case> cases = {{"slow", "0.03", 0.03, 1.0, "7.474 ± 0.080 s"},
-                                     {"fast", "0.47", 0.47, 1.0, "3.843 s"},
-                                     {"faster", "0.9", 0.9, -1.0, "2.913 ± 0.025 s"}};
+    const std::vector<Case> cases = {{"slow", "0.03", 0.03, -1.0, "7.474 ± 0.080 s"},
+                                     {"fast", "0.47", 0.47, -1.0, "3.843 s"},
+                                     {"faster", "0.9", 0.9, 1.0, "2.913 ± 0.025 s"}};
     std::vector<std::vector<std::string>> rows;
     for (const Case& c : cases) {
       design::SwingUpProblem p = base;
@@ -138,13 +126,11 @@ int main(int argc, char** argv) {
       p.kick.voltage = c.kick_sign * base.kick.voltage;
       const design::SwingUpEvaluation e = design::EvaluateSwingUp(p);
       const sim::SimulationResult run = design::SimulateSwingUp(p, 200.0);
-      const double ke_e = c.ke * energy_target;
-      nb.Number("ke_e_" + c.key, ke_e, "s⁻¹", 2);
-      if (ke_e < 2.0 * omega) {
-        nb.Number("growth_" + c.key, 0.5 * ke_e, "s⁻¹", 2);
-      } else {
-        nb.Words("roots_" + c.key, Roots(ke_e, omega));
-      }
+      const control::RestLinearisation rest = control::LinearisationAtRest(omega, c.ke, energy_target);
+      nb.Number("ke_e_" + c.key, rest.pumping_rate, "s⁻¹", 2);
+      nb.Words("rest_" + c.key, rest.oscillates ? "an oscillation growing at " + notebook::Fixed(rest.growth_rate, 2) + " s⁻¹"
+                                                : "no oscillation: real roots " + notebook::Fixed(rest.fast_root, 1) +
+                                                      " and " + notebook::Fixed(rest.slow_root, 1) + " s⁻¹");
       std::string outcome;
       if (e.capture_consistent) {
         nb.Number("time_" + c.key, e.capture_time, "s", 2);
@@ -168,10 +154,13 @@ int main(int argc, char** argv) {
                         c.name + ": joint angles, voltage command and pseudo-energy (Ē* dashed).",
                     run, omega, energy_target, robot.limits.voltage, c.key == "fast" ? "swingup-ke-0.47.png" : "");
       nb.Compare("swing-up time, K_e = " + c.name, "outcome_" + c.key, c.paper,
-                 c.key == "slow" ? "Captures, {{swings_slow}} swings; with this little pumping the time moves by whole "
-                                   "swings with the kick (table in the Figs. 7–9 section)."
-                                 : "K_e·Ē* = {{ke_e_" + c.key + "}} > 2ω: the target runs away instead of oscillating "
-                                   "and the elbow folds to its stop; the robot's effective gain must have been far smaller.");
+                 e.capture_consistent
+                     ? "Captures after {{swings_" + c.key + "}} swings; with this little pumping the time moves by whole "
+                       "swings with the kick (table in the Figs. 7–9 section)."
+                     : rest.oscillates
+                           ? "No capture, though the target still oscillates at rest (K_e·Ē\\* = {{ke_e_" + c.key + "}})."
+                           : "K_e·Ē\\* = {{ke_e_" + c.key + "}} exceeds 2ω: the target runs away instead of oscillating "
+                             "and the elbow folds to its stop; the robot's effective gain must have been far smaller.");
     }
     nb.Table("runs", {"K_e", "kick", "model", "peak v_r", "paper"}, rows);
 
@@ -194,6 +183,9 @@ int main(int argc, char** argv) {
       }
     }
     nb.Table("kicks", {"kick pulse", "capture time", "swings"}, kick_rows);
+    std::string range;
+    for (const double v : kicks) range += (range.empty() ? "" : ", ") + notebook::Fixed(v, 0);
+    nb.Words("kick_range", range + " V");
 
     // The fastest capture-consistent design the search finds with the same kick.
     design::SwingUpSearchOptions search;
@@ -205,10 +197,10 @@ int main(int argc, char** argv) {
     nb.Number("search_time", found.evaluation.capture_time, "s", 2);
     nb.Number("search_swings", found.evaluation.swings, "", 0);
     nb.Number("search_elbow", found.evaluation.peak_elbow_speed, "rad/s", 2);
+    nb.Number("search_gain_ratio", 0.9 / found.ke, "", 1);
     nb.Words("search_elbow_note", found.evaluation.peak_elbow_speed > 0.99 * robot.limits.elbow_speed
-                                      ? "the fastest swing-up sits on the drive's speed limit, which is what stops it "
-                                        "being faster"
-                                      : "the drive's speed limit is not what bounds it");
+                                      ? "the fastest design sits on the drive's speed limit"
+                                      : "within the drive's speed limit");
     nb.Words("search_summary", notebook::Fixed(found.evaluation.capture_time, 2) + " s, " +
                                    std::to_string(found.evaluation.swings) + " swings (K_e " + notebook::Fixed(found.ke, 3) +
                                    ", R " + notebook::Fixed(found.energy_ratio, 3) + ")");
@@ -221,8 +213,8 @@ int main(int argc, char** argv) {
                   design::SimulateSwingUp(best, 200.0), omega, found.energy_ratio * control::NominalPseudoEnergy(omega),
                   robot.limits.voltage);
     nb.Compare("fastest swing-up", "search_summary", "2.913 s, 3 swings (K_e = 0.9)",
-               "The model's fastest capture-consistent design, found by search with the same kick: capture in a few "
-               "swings as on the robot, at a far smaller K_e.");
+               "The model's fastest capture-consistent design, found by search with the same kick: {{search_swings}} "
+               "swings, at {{search_gain_ratio}} times less gain than the paper's.");
     nb.Finish();
   });
 }

@@ -3,9 +3,10 @@
 //! Sec. 4.3 of the paper strings the swings together: after each catch the robot settles, the
 //! arms swap roles (the same model, "flipped over") and the next swing starts. Here that is the
 //! built-in runtime controller (`brachio run`): a Supervisor executing a controller config at
-//! 500 Hz against the simulated robot, which has the drive's saturation and speed limit, a
-//! biased and noisy gyro, a quantised elbow encoder, and grippers that let go 0.08–0.1 s after
-//! the command and take 30 ms to close. Bars {{spacing}} apart.
+//! {{control_rate}} against the simulated robot, which has the drive's saturation and speed limit,
+//! a biased and noisy gyro, a quantised elbow encoder, and grippers that let go
+//! {{release_min}}–{{release_max}} after the command and take {{close_time}} to close. Bars
+//! {{spacing}} apart.
 //!
 //! **From the ceiling** (Fig. 10), with the ladder config of the Table 1 model (ω = {{omega_ladder}}):
 //! {{rungs_ceiling}} rungs in {{duration_ceiling}} of task time (calibration and settling
@@ -46,11 +47,7 @@ using namespace brachio;
 namespace {
 
 double LadderOmega(const model::RobotModel& m, double d) {
-  design::LadderProblem p;
-  p.plant = p.controller = m.parameters;
-  p.limits = m.limits;
-  p.spacing = d;
-  const design::LadderDesign design = design::DesignLadder(p, design::LadderOptions{});
+  const design::LadderDesign design = design::DesignLadder(design::LadderProblemFor(m, d), design::LadderOptions{});
   if (design.report.status != design::SolverStatus::kConverged) throw std::runtime_error("the ladder design failed");
   return design.omega;
 }
@@ -103,6 +100,11 @@ int main(int argc, char** argv) {
     ladder.law = config::LawKind::kLadder;
     ladder.rungs = {{d, nb.Number("omega_ladder", LadderOmega(ladder.model, d), "rad/s", 4)}};
     ladder.provenance = config::MakeProvenance("notebook fig10_11_locomotion");
+    const runtime::SimulatedRobotOptions robot_options = runtime::SimulatedRobotOptionsFor(ladder, ladder.model, 1);
+    nb.Number("control_rate", ladder.control_rate, "Hz", 0);
+    nb.Number("release_min", robot_options.release_delay_min, "s", 2);
+    nb.Number("release_max", robot_options.release_delay_max, "s", 2);
+    nb.Number("close_time", robot_options.close_time, "s", 2);
     runtime::SupervisorOptions ceiling;
     ceiling.start = runtime::TaskStart::kCeiling;
     ceiling.rungs = rungs;
@@ -121,14 +123,11 @@ int main(int argc, char** argv) {
     config::ControllerConfig swingup;
     swingup.model = model::LoadModel("swingup-tuned");
     const double omega = nb.Number("omega_swingup", LadderOmega(swingup.model, d), "rad/s", 4);
-    design::SwingUpProblem problem;
-    problem.plant = problem.controller = swingup.model.parameters;
-    problem.limits = swingup.model.limits;
-    problem.spacing = d;
-    problem.omega = omega;
+    design::SwingUpProblem problem = design::SwingUpProblemFor(swingup.model, d, omega);
     problem.kick.voltage = 3.0;
     problem.kick.duration = 0.1;
-    nb.Words("kick", "a 3 V pulse for 0.1 s");
+    nb.Words("kick", "a " + notebook::Fixed(problem.kick.voltage, 0) + " V pulse for " +
+                         notebook::Fixed(problem.kick.duration, 2) + " s");
     problem.side = design::CaptureSide::kFront;  // the runtime goes for the bar ahead
     const design::SwingUpDesign found = design::SearchSwingUp(problem, design::SwingUpSearchOptions{});
     if (found.report.status != design::SolverStatus::kConverged) throw std::runtime_error("the swing-up search found no design");

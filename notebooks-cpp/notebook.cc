@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <stdexcept>
 
 #include "brachio/common/error.h"
 #include "brachio/io/atomic_file.h"
@@ -56,6 +57,11 @@ void Notebook::Words(const std::string& key, const std::string& text) {
 
 void Notebook::Table(const std::string& key, const std::vector<std::string>& header,
                      const std::vector<std::vector<std::string>>& rows) {
+  for (const auto& row : rows) {
+    for (const std::string& cell : row) {
+      if (cell.find('|') != std::string::npos) throw std::invalid_argument("table " + key + ": a cell holds '|'");
+    }
+  }
   std::string md = "|";
   std::string rule = "|";
   for (const std::string& h : header) {

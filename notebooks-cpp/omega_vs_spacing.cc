@@ -10,11 +10,9 @@
 //!
 //! {{table:omega}}
 //!
-//! ω rises with the spacing, steeply at first, to a maximum at about d = {{peak_d}} for Table 1,
-//! and eases off toward full reach (l1 + l2 = 1 m); the locomotion time π/ω is shortest there.
-//! The two tunings give the same ω to {{tunings_difference}}: they differ only in the elbow's
-//! friction, which the law cancels. They lie at most {{largest_spread}} below Table 1 over the
-//! range. The lossless point-mass model of [8] lies {{point_mass_relation}} them (ω =
+//! For Table 1, ω {{shape}}; the locomotion time π/ω is shortest where ω is largest. The two
+//! tunings give the same ω to {{tunings_difference}}: they differ only in the elbow's friction,
+//! which the law cancels. Against Table 1 they are {{tunings_offset}}. The lossless point-mass model of [8] lies {{point_mass_relation}} them (ω =
 //! {{omega_point-mass_0.6}} at 0.6 m against {{omega_table1_0.6}} for Table 1).
 
 #include <algorithm>
@@ -47,9 +45,7 @@ int main(int argc, char** argv) {
     const auto start = std::chrono::steady_clock::now();
     for (const std::string& name : model::PresetNames()) {
       const model::RobotModel m = model::LoadModel(name);
-      design::LadderProblem p;
-      p.plant = p.controller = m.parameters;
-      p.limits = m.limits;
+      const design::LadderProblem p = design::LadderProblemFor(m, 0.0);
       const std::vector<design::LadderDesign> family = design::DesignLadderFamily(p, spacings, design::LadderOptions{});
       design::FamilySeries s;
       s.name = name;
@@ -79,25 +75,41 @@ int main(int argc, char** argv) {
     nb.Number("designs", designs, "", 0);
     for (std::string& h : header) h = h == "d" ? "d" : "ω, " + h + " (rad/s)";
     nb.Table("omega", header, rows);
-    // The spread of the three robot models (all presets but the point-mass one) over the range.
-    double spread = 0.0;
     const std::vector<std::string> names = model::PresetNames();
-    for (std::size_t i = 0; i < spacings.size(); ++i) {
-      double lo = 1e300, hi = -1e300;
-      for (std::size_t s = 0; s < names.size(); ++s) {
-        if (names[s] == "point-mass" || std::isnan(omegas[s][i])) continue;
-        lo = std::min(lo, omegas[s][i]);
-        hi = std::max(hi, omegas[s][i]);
-      }
-      if (hi >= lo) spread = std::max(spread, hi - lo);
-    }
-    nb.Number("largest_spread", spread, "rad/s", 3);
     const auto index_of = [&](const std::string& name) {
       return static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin());
     };
     const std::vector<double>& table1 = omegas[index_of("table1")];
-    const auto peak = std::max_element(table1.begin(), table1.end());
-    nb.Number("peak_d", spacings[static_cast<std::size_t>(peak - table1.begin())], "m", 2);
+    // The tunings against Table 1: the smallest and largest offset over the range.
+    double lowest = 1e300, highest = -1e300;
+    for (const char* tuned : {"ladder-tuned", "swingup-tuned"}) {
+      for (std::size_t i = 0; i < spacings.size(); ++i) {
+        const double offset = omegas[index_of(tuned)][i] - table1[i];
+        lowest = std::min(lowest, offset);
+        highest = std::max(highest, offset);
+      }
+    }
+    nb.Words("tunings_offset", highest < 0.0 ? "below it everywhere, by " + notebook::Fixed(-highest, 3) + " to " +
+                                                   notebook::Fixed(-lowest, 3) + " rad/s"
+                               : lowest > 0.0 ? "above it everywhere, by " + notebook::Fixed(lowest, 3) + " to " +
+                                                    notebook::Fixed(highest, 3) + " rad/s"
+                                              : "within " + notebook::Fixed(std::max(-lowest, highest), 3) +
+                                                    " rad/s of it, on both sides");
+    // The shape of Table 1's curve: where its maximum lies, and whether it falls again after it.
+    const std::size_t peak = static_cast<std::size_t>(std::max_element(table1.begin(), table1.end()) - table1.begin());
+    const double d_peak = spacings[peak];
+    if (peak + 1 == spacings.size()) {
+      nb.Words("shape", "rises with the spacing over the whole range, to " + notebook::Fixed(table1[peak], 4) +
+                            " rad/s at " + notebook::Fixed(d_peak, 2) + " m");
+    } else if (peak == 0) {
+      nb.Words("shape", "falls with the spacing over the whole range");
+    } else {
+      nb.Words("shape", "rises with the spacing to a maximum of " + notebook::Fixed(table1[peak], 4) + " rad/s at d = " +
+                            notebook::Fixed(d_peak, 2) + " m, then falls to " + notebook::Fixed(table1.back(), 4) +
+                            " rad/s at " + notebook::Fixed(spacings.back(), 2) + " m, toward full reach (l1 + l2 = " +
+                            notebook::Fixed(model::LoadModel("table1").parameters.l1 + model::LoadModel("table1").parameters.l2, 1) +
+                            " m)");
+    }
     double tunings = 0.0;
     for (std::size_t i = 0; i < spacings.size(); ++i) {
       tunings = std::max(tunings, std::abs(omegas[index_of("ladder-tuned")][i] - omegas[index_of("swingup-tuned")][i]));
@@ -121,7 +133,7 @@ int main(int argc, char** argv) {
     const int n = static_cast<int>(spacings.size());
     nb.Words("point_mass_relation", below == n ? "below all of" : above == n ? "above all of" : "crosses");
     nb.Figure(
-        "family", "ω(d) of the symmetric ladder orbit for every preset, with the locomotion time π/ω on the right axis.",
+        "family", "ω(d) of the symmetric ladder orbit for every preset (above) and the locomotion time π/ω (below).",
         [&](const std::string& path) { design::PlotFamily(series, path, "Ladder frequency against bar spacing"); },
         "omega-vs-spacing.png");
     nb.Finish();

@@ -9,6 +9,7 @@
 // run produced. --docs copies the figures marked as headline figures into DIR (README images).
 #include <fmt/format.h>
 
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -27,13 +28,14 @@ using nlohmann::json;
 
 namespace {
 
+// Bad input to the report (a missing record, a placeholder no run recorded): exit 2.
 struct Failure : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
 std::string ReadText(const fs::path& path) {
   std::ifstream in(path);
-  if (!in) throw Failure(path.string() + ": cannot read");
+  if (!in) throw Failure(path.string() + ": cannot read it");
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
@@ -60,15 +62,29 @@ std::string Prose(const std::string& source) {
   return out;
 }
 
+// Markdown's emphasis markers in recorded text (Ē* in a caption) are escaped.
+std::string EscapeEmphasis(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    if (c == '*' || c == '_' || c == '`') out += '\\';
+    out += c;
+  }
+  return out;
+}
+
+std::string FigureFile(const json& figure) {
+  return figure.contains("png") ? figure.at("png").get<std::string>() : figure.at("gif").get<std::string>();
+}
+
 std::string FigureMarkdown(const json& figure) {
   const std::string caption = figure.value("caption", "");
-  const std::string file = figure.contains("png") ? figure["png"].get<std::string>() : figure["gif"].get<std::string>();
-  std::string md = fmt::format("![{}]({})\n\n*{}*", caption, file, caption);
-  if (figure.contains("svg")) md += fmt::format(" ([SVG]({}))", figure["svg"].get<std::string>());
+  std::string md = fmt::format("![{}]({})\n\n*{}*", caption, FigureFile(figure), EscapeEmphasis(caption));
+  if (figure.contains("svg")) md += fmt::format(" ([SVG]({}))", figure.at("svg").get<std::string>());
   return md;
 }
 
-// Replaces every {{...}} in `text` from the notebook's record; throws naming what is missing.
+// Replaces every {{...}} in `text` from the notebook's record; throws naming what is missing
+// (`id` is the notebook's source file, for the message).
 std::string Fill(std::string text, const json& record, const std::string& id) {
   for (int pass = 0; pass < 4; ++pass) {
     std::string out;
@@ -76,23 +92,23 @@ std::string Fill(std::string text, const json& record, const std::string& id) {
     std::size_t at = 0;
     for (std::size_t open = text.find("{{"); open != std::string::npos; open = text.find("{{", at)) {
       const std::size_t close = text.find("}}", open);
-      if (close == std::string::npos) throw Failure(id + ": an unclosed {{ in the text");
+      if (close == std::string::npos) throw Failure(id + ": text: an unclosed {{");
       out += text.substr(at, open - at);
       const std::string key = text.substr(open + 2, close - open - 2);
       std::string value;
       if (key.rfind("table:", 0) == 0) {
         const std::string name = key.substr(6);
-        if (!record["tables"].contains(name)) throw Failure(id + ": {{" + key + "}}: the run recorded no such table");
-        value = record["tables"][name].get<std::string>();
+        if (!record.at("tables").contains(name)) throw Failure(id + ": {{" + key + "}}: the run recorded no such table");
+        value = record.at("tables").at(name).get<std::string>();
       } else if (key.rfind("figure:", 0) == 0) {
         const std::string name = key.substr(7);
-        if (!record["figures"].contains(name)) throw Failure(id + ": {{" + key + "}}: the run recorded no such figure");
-        value = FigureMarkdown(record["figures"][name]);
+        if (!record.at("figures").contains(name)) throw Failure(id + ": {{" + key + "}}: the run recorded no such figure");
+        value = FigureMarkdown(record.at("figures").at(name));
       } else {
         const bool bare = key.size() > 5 && key.compare(key.size() - 5, 5, ":bare") == 0;
         const std::string name = bare ? key.substr(0, key.size() - 5) : key;
-        if (!record["numbers"].contains(name)) throw Failure(id + ": {{" + key + "}}: the run recorded no such number");
-        value = record["numbers"][name][bare ? "bare" : "text"].get<std::string>();
+        if (!record.at("numbers").contains(name)) throw Failure(id + ": {{" + key + "}}: the run recorded no such number");
+        value = record.at("numbers").at(name).at(bare ? "bare" : "text").get<std::string>();
       }
       out += value;
       changed = true;
@@ -102,7 +118,7 @@ std::string Fill(std::string text, const json& record, const std::string& id) {
     text = out;
     if (!changed) return text;
   }
-  if (text.find("{{") != std::string::npos) throw Failure(id + ": placeholders nested too deep");
+  if (text.find("{{") != std::string::npos) throw Failure(id + ": text: placeholders nested more than 4 deep");
   return text;
 }
 
@@ -122,9 +138,33 @@ std::string Escape(const std::string& s) {
   return out;
 }
 
+bool Space(const std::string& s, std::size_t i) { return i >= s.size() || s[i] == ' '; }
+
+// Emphasis opens at a `*` after a space, an opening bracket or the start and before a
+// non-space, and closes at a `*` after a non-space and before a space, punctuation or the end
+// (so Ē* in the middle of a sentence stays a star). `\x` is a literal x.
+bool Opens(const std::string& s, std::size_t i, std::size_t width) {
+  const bool after_space = i == 0 || s[i - 1] == ' ' || s[i - 1] == '(' || s[i - 1] == '[';
+  return after_space && !Space(s, i + width);
+}
+std::size_t Closing(const std::string& s, std::size_t from, const std::string& marker) {
+  for (std::size_t j = s.find(marker, from); j != std::string::npos; j = s.find(marker, j + 1)) {
+    const std::size_t after = j + marker.size();
+    const bool before_ok = j > 0 && s[j - 1] != ' ' && s[j - 1] != '\\';
+    const bool after_ok = after >= s.size() || std::string(" .,;:)!?]").find(s[after]) != std::string::npos;
+    if (before_ok && after_ok) return j;
+  }
+  return std::string::npos;
+}
+
 std::string Inline(const std::string& s) {
   std::string out;
   for (std::size_t i = 0; i < s.size();) {
+    if (s[i] == '\\' && i + 1 < s.size() && std::ispunct(static_cast<unsigned char>(s[i + 1]))) {
+      out += Escape(std::string(1, s[i + 1]));
+      i += 2;
+      continue;
+    }
     if (s[i] == '`') {
       const auto end = s.find('`', i + 1);
       if (end != std::string::npos) {
@@ -133,26 +173,26 @@ std::string Inline(const std::string& s) {
         continue;
       }
     }
-    if (s.compare(i, 2, "**") == 0) {
-      const auto end = s.find("**", i + 2);
+    if (s.compare(i, 2, "**") == 0 && Opens(s, i, 2)) {
+      const auto end = Closing(s, i + 2, "**");
       if (end != std::string::npos) {
         out += "<strong>" + Inline(s.substr(i + 2, end - i - 2)) + "</strong>";
         i = end + 2;
         continue;
       }
     }
-    if (s[i] == '*' && i + 1 < s.size() && s[i + 1] != ' ') {
-      const auto end = s.find('*', i + 1);
+    if (s[i] == '*' && s.compare(i, 2, "**") != 0 && Opens(s, i, 1)) {
+      const auto end = Closing(s, i + 1, "*");
       if (end != std::string::npos) {
         out += "<em>" + Inline(s.substr(i + 1, end - i - 1)) + "</em>";
         i = end + 1;
         continue;
       }
     }
-    if (s[i] == '[') {
-      const auto mid = s.find("](", i);
-      const auto end = mid == std::string::npos ? mid : s.find(')', mid);
-      if (mid != std::string::npos && end != std::string::npos) {
+    if (s[i] == '[' && (i == 0 || s[i - 1] != '!')) {
+      const auto mid = s.find(']', i);
+      const auto end = mid == std::string::npos || mid + 1 >= s.size() || s[mid + 1] != '(' ? std::string::npos : s.find(')', mid);
+      if (end != std::string::npos) {
         const std::string href = s.substr(mid + 2, end - mid - 2);
         out += "<a href=\"" + Escape(href) + "\">" + Inline(s.substr(i + 1, mid - i - 1)) + "</a>";
         i = end + 1;
@@ -208,10 +248,11 @@ std::string Html(const std::string& markdown, const fs::path& out_dir) {
       body += "<pre><code>";
       for (++i; i < lines.size() && lines[i].rfind("```", 0) != 0; ++i) body += Escape(lines[i]) + "\n";
       body += "</code></pre>\n";
-    } else if (line[0] == '#') {
+    } else if (line[0] == '#' && line.find_first_not_of('#') != std::string::npos && line.find_first_not_of('#') <= 6 &&
+               line[line.find_first_not_of('#')] == ' ') {
       flush();
-      std::size_t level = line.find_first_not_of('#');
-      const std::string text = line.substr(std::min(level + 1, line.size()));
+      const std::size_t level = line.find_first_not_of('#');
+      const std::string text = line.substr(level + 1);
       body += fmt::format("<h{0}>{1}</h{0}>\n", level, Inline(text));
     } else if (line.rfind("![", 0) == 0 && line.back() == ')') {
       flush();
@@ -261,35 +302,52 @@ std::string Html(const std::string& markdown, const fs::path& out_dir) {
          body + "</body>\n</html>\n";
 }
 
+json ReadRecord(const fs::path& path, const std::string& id) {
+  if (!fs::exists(path)) throw Failure(path.string() + ": missing (run the notebook " + id + " first)");
+  try {
+    return json::parse(ReadText(path));
+  } catch (const json::exception& e) {
+    throw Failure(path.string() + ": not a notebook record (" + e.what() + ")");
+  }
+}
+
 int Build(const fs::path& out_dir, const fs::path& docs_dir, const std::vector<fs::path>& sources) {
-  std::vector<json> records;
   std::string sections;
   std::string comparison = "| quantity | brachio | paper | why they differ |\n|---|---|---|---|\n";
   json numbers = json::object();
+  std::vector<std::pair<std::string, std::string>> headlines;  // report file → docs name
   bool fast = false;
   for (const fs::path& source : sources) {
     const std::string id = source.stem().string();
-    const fs::path record_path = out_dir / (id + ".json");
-    if (!fs::exists(record_path)) throw Failure(record_path.string() + ": missing (run the notebook " + id + " first)");
-    const json record = json::parse(ReadText(record_path));
-    fast = fast || record.value("fast", false);
-    sections += Fill(Prose(ReadText(source)), record, id) + "\n";
-    for (const json& c : record["comparisons"]) {
-      const std::string ours = Fill("{{" + c["ours"].get<std::string>() + "}}", record, id);
-      comparison += fmt::format("| {} | {} | {} | {} |\n", c["quantity"].get<std::string>(), ours,
-                                c["paper"].get<std::string>(), Fill(c["explanation"].get<std::string>(), record, id));
+    const json record = ReadRecord(out_dir / (id + ".json"), id);
+    try {
+      fast = fast || record.value("fast", false);
+      sections += Fill(Prose(ReadText(source)), record, source.string()) + "\n";
+      for (const json& c : record.at("comparisons")) {
+        const std::string ours = Fill("{{" + c.at("ours").get<std::string>() + "}}", record, source.string());
+        comparison += fmt::format("| {} | {} | {} | {} |\n", c.at("quantity").get<std::string>(), ours,
+                                  c.at("paper").get<std::string>(),
+                                  Fill(c.at("explanation").get<std::string>(), record, source.string()));
+      }
+      for (const auto& [key, figure] : record.at("figures").items()) {
+        const std::string file = FigureFile(figure);
+        if (!fs::exists(out_dir / file)) throw Failure((out_dir / file).string() + ": missing (figure " + key + ")");
+        const std::string headline = figure.value("headline", "");
+        if (!headline.empty()) headlines.emplace_back(file, headline);
+      }
+      numbers[id] = record.at("numbers");
+    } catch (const json::exception& e) {
+      throw Failure((out_dir / (id + ".json")).string() + ": not a notebook record (" + e.what() + ")");
     }
-    numbers[id] = record["numbers"];
-    records.push_back(record);
   }
   std::string md = "# brachio: the paper's results, regenerated\n\n";
   md += fmt::format(
-      "Built by `cmake --build build --target report` with brachio {} (revision {}){}. Every number and figure "
-      "below was computed by the notebooks in `notebooks-cpp/` through the library; their text is the "
-      "notebooks' comments. Models: `problems/models/`; conventions: x right, y up, θ1 from the downward "
-      "vertical, θ2 relative to link 1.\n\n",
+      "Written by brachio-report from brachio {} (revision {}){}; `cmake --build build --target report` makes "
+      "it. Every number and figure below was computed by the notebooks in `notebooks-cpp/` through the "
+      "library; their text is the notebooks' comments. Models: `problems/models/`; conventions: x right, y "
+      "up, θ1 from the downward vertical, θ2 relative to link 1.\n\n",
       brachio::Version(), brachio::GitRevision(),
-      fast ? ", **fast mode** (smaller grids and fewer seeds than the full report)" : "");
+      fast ? ", in **fast mode** (smaller grids and fewer seeds than the full report)" : "");
   md += "## Our numbers beside the paper's\n\n" + comparison + "\n" + sections;
 
   brachio::io::WriteFileAtomically((out_dir / "index.md").string(), md);
@@ -299,14 +357,9 @@ int Build(const fs::path& out_dir, const fs::path& docs_dir, const std::vector<f
                            sources.size());
   if (!docs_dir.empty()) {
     fs::create_directories(docs_dir);
-    for (const json& record : records) {
-      for (const auto& [key, figure] : record["figures"].items()) {
-        const std::string headline = figure.value("headline", "");
-        if (headline.empty()) continue;
-        const std::string file = figure.contains("png") ? figure["png"].get<std::string>() : figure["gif"].get<std::string>();
-        fs::copy_file(out_dir / file, docs_dir / headline, fs::copy_options::overwrite_existing);
-        std::cout << fmt::format("  {} -> {}\n", file, (docs_dir / headline).string());
-      }
+    for (const auto& [file, headline] : headlines) {
+      fs::copy_file(out_dir / file, docs_dir / headline, fs::copy_options::overwrite_existing);
+      std::cout << fmt::format("  {} -> {}\n", file, (docs_dir / headline).string());
     }
   }
   return 0;
@@ -338,6 +391,9 @@ int main(int argc, char** argv) {
   }
   try {
     return Build(out_dir, docs_dir, sources);
+  } catch (const Failure& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: brachio-report: %s\n", e.what());
     return 1;

@@ -12,9 +12,10 @@
 //! {{consistent}} of the {{cells}} designs are capture-consistent, none with K_e above
 //! {{largest_consistent_ke:bare}}; {{stopped}} end with the elbow at its {{theta2_stop}} stop
 //! (the runaway of Figs. 8–9). The fastest capture on the grid is {{fastest_time}} (K_e = {{fastest_ke:bare}},
-//! R = {{fastest_ratio:bare}}). The landscape is not smooth: the capture time jumps by whole
-//! swings between neighbouring cells, which is why the swing-up search starts with a global
-//! method (DIRECT-L) on a graded objective rather than a gradient method.
+//! R = {{fastest_ratio:bare}}). The landscape is not smooth: between neighbouring
+//! capture-consistent cells the number of swings changes by up to {{largest_swing_jump}}, and the
+//! capture time by up to {{largest_time_jump}}, which is why the swing-up search starts with a
+//! global method (DIRECT-L) on a graded objective rather than a gradient method.
 
 #include <algorithm>
 #include <cmath>
@@ -32,18 +33,11 @@ int main(int argc, char** argv) {
   return notebook::Main(argc, argv, [](const notebook::Options& options) {
     notebook::Notebook nb("swingup_capture_map", options);
     const model::RobotModel robot = model::LoadModel("swingup-tuned");
-    design::LadderProblem ladder;
-    ladder.plant = ladder.controller = robot.parameters;
-    ladder.limits = robot.limits;
-    ladder.spacing = nb.Number("spacing", 0.6, "m", 1);
-    const design::LadderDesign ladder_design = design::DesignLadder(ladder, design::LadderOptions{});
+    const double d = nb.Number("spacing", 0.6, "m", 1);
+    const design::LadderDesign ladder_design = design::DesignLadder(design::LadderProblemFor(robot, d), design::LadderOptions{});
     if (ladder_design.report.status != design::SolverStatus::kConverged) throw std::runtime_error("ladder design failed");
 
-    design::SwingUpProblem base;
-    base.plant = base.controller = robot.parameters;
-    base.limits = robot.limits;
-    base.spacing = ladder.spacing;
-    base.omega = nb.Number("omega", ladder_design.omega, "rad/s", 4);
+    design::SwingUpProblem base = design::SwingUpProblemFor(robot, d, nb.Number("omega", ladder_design.omega, "rad/s", 4));
     base.kick.speed = nb.Number("kick_speed", 0.5, "rad/s", 1);
     base.tolerance = nb.Number("tolerance", 0.02, "m", 2);
     base.horizon = nb.Number("horizon", 15.0, "s", 0);
@@ -79,6 +73,24 @@ int main(int argc, char** argv) {
       }
     }
     if (consistent == 0) throw std::runtime_error("no capture-consistent design on the grid");
+    // The largest change between neighbouring capture-consistent cells.
+    int swing_jump = 0;
+    double time_jump = 0.0;
+    for (std::size_t i = 0; i < ke.size(); ++i) {
+      for (std::size_t j = 0; j < ratio.size(); ++j) {
+        const design::SwingUpEvaluation& e = map.at(i, j);
+        if (!e.capture_consistent) continue;
+        for (const auto& [di, dj] : {std::pair<std::size_t, std::size_t>{1, 0}, {0, 1}}) {
+          if (i + di >= ke.size() || j + dj >= ratio.size()) continue;
+          const design::SwingUpEvaluation& f = map.at(i + di, j + dj);
+          if (!f.capture_consistent) continue;
+          swing_jump = std::max(swing_jump, std::abs(e.swings - f.swings));
+          time_jump = std::max(time_jump, std::abs(e.capture_time - f.capture_time));
+        }
+      }
+    }
+    nb.Number("largest_swing_jump", swing_jump, "", 0);
+    nb.Number("largest_time_jump", time_jump, "s", 1);
     nb.Number("consistent", consistent, "", 0);
     nb.Number("stopped", stopped, "", 0);
     nb.Number("largest_consistent_ke", largest_ke, "", 2);

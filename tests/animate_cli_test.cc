@@ -383,6 +383,29 @@ TEST_F(AnimateCli, ZeroSpeedIsBadInput) {
   ExpectBadInput({"animate", Swing(), "-o", "out.gif", "--speed", "0"}, {"--speed"});
 }
 
+// Frame and figure counts are checked before anything is made: a tiny step is refused, not
+// turned into an allocation failure.
+TEST_F(AnimateCli, TooManyFramesOrFiguresIsBadInput) {
+  ExpectBadInput({"animate", Swing(), "-o", "out.gif", "--speed", "1e-9"}, {"--speed", "frames"});
+  ExpectBadInput({"animate", Swing(), "-o", "out.png", "--interval", "1e-9"}, {"--interval", "stick figures"});
+}
+
+// NaN and infinity are not coordinates.
+TEST_F(AnimateCli, NonFiniteNumbersAreBadInput) {
+  std::istringstream in(ReadText(Swing()));
+  std::string line, out;
+  for (int n = 0; std::getline(in, line); ++n) {
+    if (n == 3) {  // the third data row (file line 4): theta1, the second cell, becomes nan
+      const std::size_t first = line.find(',');
+      line = line.substr(0, first + 1) + "nan" + line.substr(line.find(',', first + 1));
+    }
+    out += line + "\n";
+  }
+  const std::string path = (inputs_ / "nan.csv").string();
+  WriteText(path, out);
+  ExpectBadInput({"animate", path, "-o", "out.gif"}, {"nan.csv", "line 4", "finite"});
+}
+
 TEST_F(AnimateCli, BarWithOneNumberIsBadInput) {
   ExpectBadInput({"animate", Swing(), "-o", "out.gif", "--bar", "1"}, {"--bar"});
 }

@@ -448,4 +448,28 @@ TEST(ParseVoltageSpec, RejectsBadSpecsWithInputError) {
   }
 }
 
+TEST(LinearisationAtRest, OscillatesBelowTwoOmegaAndRunsAwayAbove) {
+  // λ² − K_e Ē* λ + ω² = 0. Below 2ω: a complex pair with real part K_e Ē*/2; above: two real
+  // roots with sum K_e Ē* and product ω² (Vieta), both positive.
+  const double omega = 3.3354;
+  const double energy_target = 1.1 * brachio::control::NominalPseudoEnergy(omega);
+  const auto slow = brachio::control::LinearisationAtRest(omega, 0.03, energy_target);
+  EXPECT_TRUE(slow.oscillates);
+  EXPECT_NEAR(slow.pumping_rate, 0.03 * energy_target, 1e-15);
+  EXPECT_NEAR(slow.growth_rate, 0.5 * 0.03 * energy_target, 1e-15);
+  for (const double ke : {0.47, 0.9}) {
+    const auto fast = brachio::control::LinearisationAtRest(omega, ke, energy_target);
+    ASSERT_FALSE(fast.oscillates) << ke;
+    EXPECT_NEAR(fast.fast_root + fast.slow_root, ke * energy_target, 1e-12);
+    EXPECT_NEAR(fast.fast_root * fast.slow_root, omega * omega, 1e-11);
+    EXPECT_GT(fast.slow_root, 0.0);
+    for (const double l : {fast.fast_root, fast.slow_root}) {
+      EXPECT_NEAR(l * l - ke * energy_target * l + omega * omega, 0.0, 1e-10) << ke;
+    }
+  }
+  // The boundary: K_e Ē* = 2ω is the first gain that does not oscillate.
+  EXPECT_FALSE(brachio::control::LinearisationAtRest(omega, 2.0 * omega / energy_target, energy_target).oscillates);
+  EXPECT_TRUE(brachio::control::LinearisationAtRest(omega, 0.999 * 2.0 * omega / energy_target, energy_target).oscillates);
+}
+
 }  // namespace

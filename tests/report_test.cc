@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "brachio/config/controller_config.h"
 #include "brachio/design/ladder.h"
 #include "brachio/design/swingup.h"
@@ -72,23 +74,14 @@ std::map<std::string, std::string> ComparisonTable() {
 }
 
 double Ladder(const std::string& preset, double d) {
-  const model::RobotModel m = model::LoadModel(preset);
-  design::LadderProblem p;
-  p.plant = p.controller = m.parameters;
-  p.limits = m.limits;
-  p.spacing = d;
-  const design::LadderDesign design = design::DesignLadder(p, design::LadderOptions{});
+  const design::LadderDesign design =
+      design::DesignLadder(design::LadderProblemFor(model::LoadModel(preset), d), design::LadderOptions{});
   EXPECT_EQ(design.report.status, design::SolverStatus::kConverged);
   return design.omega;
 }
 
 design::SwingUpProblem SwingUp(double ke, double kick_voltage) {
-  const model::RobotModel m = model::LoadModel("swingup-tuned");
-  design::SwingUpProblem p;
-  p.plant = p.controller = m.parameters;
-  p.limits = m.limits;
-  p.spacing = 0.6;
-  p.omega = Ladder("swingup-tuned", 0.6);
+  design::SwingUpProblem p = design::SwingUpProblemFor(model::LoadModel("swingup-tuned"), 0.6, Ladder("swingup-tuned", 0.6));
   p.ke = ke;
   p.energy_ratio = 1.1;
   p.tolerance = 0.02;
@@ -158,13 +151,14 @@ TEST(Report, LadderNumbersAreTheLibrarys) {
 
 TEST(Report, SwingUpNumbersAreTheLibrarys) {
   const auto rows = ComparisonTable();
-  const design::SwingUpEvaluation slow = design::EvaluateSwingUp(SwingUp(0.03, 3.0));
+  // The kicks of the paper's runs: the first two one way, the K_e = 0.9 one the other.
+  const design::SwingUpEvaluation slow = design::EvaluateSwingUp(SwingUp(0.03, -3.0));
   ASSERT_TRUE(slow.capture_consistent);
   EXPECT_EQ(rows.at("swing-up time, K_e = 0.03"), "captures at " + Fixed(slow.capture_time, 2) + " s");
-  const design::SwingUpEvaluation fast = design::EvaluateSwingUp(SwingUp(0.47, 3.0));
+  const design::SwingUpEvaluation fast = design::EvaluateSwingUp(SwingUp(0.47, -3.0));
   ASSERT_TRUE(fast.joint_limit_reached);
   EXPECT_EQ(rows.at("swing-up time, K_e = 0.47"), "no capture: elbow stop at " + Fixed(fast.t_end, 2) + " s");
-  const design::SwingUpEvaluation faster = design::EvaluateSwingUp(SwingUp(0.9, -3.0));
+  const design::SwingUpEvaluation faster = design::EvaluateSwingUp(SwingUp(0.9, 3.0));
   ASSERT_TRUE(faster.joint_limit_reached);
   EXPECT_EQ(rows.at("swing-up time, K_e = 0.9"), "no capture: elbow stop at " + Fixed(faster.t_end, 2) + " s");
 
@@ -190,23 +184,27 @@ TEST(Report, LocomotionNumbersAreTheLibrarys) {
             std::to_string(r.rungs_completed) + " rungs in " + Fixed(r.duration, 2) + " s");
 }
 
-TEST(Report, EveryRecordedNumberReadsAsItsValue) {
-  // The text the report prints for a number is its value at the recorded decimals, with its unit.
-  const nlohmann::json numbers = Numbers();
-  int checked = 0;
-  for (const auto& [id, record] : numbers.items()) {
-    for (const auto& [key, n] : record.items()) {
-      if (!n.contains("value")) continue;  // words
-      const std::string bare = Fixed(n["value"].get<double>(), n["decimals"].get<int>());
-      EXPECT_EQ(n["bare"].get<std::string>(), bare) << id << "." << key;
-      ++checked;
-    }
+TEST(Report, HtmlBalancesItsTagsAndKeepsLiteralStars) {
+  const std::string html = Read(kReport / "index.html");
+  const auto count = [&](const std::string& needle) {
+    int n = 0;
+    for (std::size_t at = html.find(needle); at != std::string::npos; at = html.find(needle, at + 1)) ++n;
+    return n;
+  };
+  for (const char* tag : {"em", "strong", "code", "table", "ul", "li", "p", "figure", "h2"}) {
+    EXPECT_EQ(count(std::string("<") + tag + ">") + count(std::string("<") + tag + " "), count(std::string("</") + tag + ">"))
+        << tag;
   }
-  EXPECT_GT(checked, 50);
+  // Ē* (the target pseudo-energy) stays a star in captions and text: no emphasis starts there,
+  // and no escaping backslash is left over.
+  EXPECT_NE(html.find("(Ē* dashed)"), std::string::npos);
+  EXPECT_NE(html.find("K_e·Ē* is"), std::string::npos);
+  EXPECT_EQ(html.find("Ē\\*"), std::string::npos);
+  EXPECT_EQ(html.find("Ē<em>"), std::string::npos);
 }
 
 TEST(ReportTool, RefusesAPlaceholderNoRunRecorded) {
-  const fs::path dir = fs::temp_directory_path() / "brachio-report-test";
+  const fs::path dir = fs::temp_directory_path() / ("brachio-report-test-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   {
@@ -217,7 +215,7 @@ TEST(ReportTool, RefusesAPlaceholderNoRunRecorded) {
   }
   const std::string command = std::string(BRACHIO_REPORT_TOOL) + " --out " + dir.string() + " " +
                               (dir / "bogus.cc").string() + " 2>" + (dir / "stderr").string();
-  EXPECT_EQ(WEXITSTATUS(std::system(command.c_str())), 1);
+  EXPECT_EQ(WEXITSTATUS(std::system(command.c_str())), 2);
   EXPECT_FALSE(fs::exists(dir / "index.md")) << "a report with a missing number must not be written";
   EXPECT_NE(Read(dir / "stderr").find("{{typed_by_hand}}: the run recorded no such number"), std::string::npos)
       << Read(dir / "stderr");

@@ -719,6 +719,14 @@ TEST(ResolveMode, NoStickForbidsHoldingAJointThatJustBrokeAway) {
   EXPECT_TRUE(r.mode.stuck[0]);  // not undecided: kept from `current`
 }
 
+// The first event at which the elbow (joint 1) starts slipping, or nullptr.
+const brachio::sim::Event* FirstElbowSlip(const SimulationResult& r) {
+  for (const brachio::sim::Event& e : r.events) {
+    if (e.kind == EventKind::kSlip && e.index == 1) return &e;
+  }
+  return nullptr;
+}
+
 TEST(Simulate, ElbowStaysHeldBelowBreakawayVoltage) {
   const Parameters p = Load("table1");
   const brachio::control::StepVoltage weak(0.9 * p.c2 / p.K);
@@ -743,13 +751,7 @@ TEST(Simulate, ElbowBreaksAwayWhenRampedTorqueReachesTheCone) {
   const SimulationResult r = Simulate(p, ramp, State::Zero(), o);
   ASSERT_EQ(r.status, SimulationStatus::kCompleted) << r.message;
   const double t_b = p.c2 / p.K;
-  const brachio::sim::Event* first_slip = nullptr;
-  for (const brachio::sim::Event& e : r.events) {
-    if (e.kind == EventKind::kSlip && e.index == 1) {
-      first_slip = &e;
-      break;
-    }
-  }
+  const brachio::sim::Event* first_slip = FirstElbowSlip(r);
   ASSERT_NE(first_slip, nullptr) << "the elbow never broke away";
   std::printf("[ measured ] elbow breakaway at %.12f s (c2/K = %.12f s)\n", first_slip->t, t_b);
   // The breakaway guard c2 − K v(t) is linear in t: located to root-finding accuracy, 1e-9 s.
@@ -779,13 +781,7 @@ TEST(Simulate, SlowSineBreaksTheHeldElbowAwayWhereKvReachesTheCone) {
   const SimulationResult r = Simulate(p, slow, State::Zero(), o);
   ASSERT_EQ(r.status, SimulationStatus::kCompleted) << r.message;
   const double t_b = std::asin(p.c2 / p.K) / M_PI;
-  const brachio::sim::Event* first_slip = nullptr;
-  for (const brachio::sim::Event& e : r.events) {
-    if (e.kind == EventKind::kSlip && e.index == 1) {
-      first_slip = &e;
-      break;
-    }
-  }
+  const brachio::sim::Event* first_slip = FirstElbowSlip(r);
   ASSERT_NE(first_slip, nullptr) << "the elbow never broke away";
   std::printf("[ measured ] slow sine: elbow breakaway at %.12f s (asin(c2/K)/pi = %.12f s)\n", first_slip->t, t_b);
   EXPECT_NEAR(first_slip->t, t_b, 1e-8);

@@ -65,24 +65,14 @@ int Run(const RunCommandOptions& o) {
   supervisor.Configure(cfg, so);  // everything is checked before anything moves
 
   const model::RobotModel plant = o.model.empty() ? cfg.model : LoadModelFor("--model", o.model);
-  std::unique_ptr<runtime::RobotInterface> robot;
-  runtime::SimulatedRobot* simulated = nullptr;
-  runtime::UdpRobot* link = nullptr;
+  std::unique_ptr<runtime::UdpRobot> link;
+  runtime::SimulatedRobotOptions ro = runtime::SimulatedRobotOptionsFor(cfg, plant, o.seed);
   if (udp) {
     if (!o.model.empty()) throw InputError("--model", "", "the robot behind a UDP link has its own model; drop --model");
-    auto r = std::make_unique<runtime::UdpRobot>(o.robot, o.link_timeout);
-    link = r.get();
-    robot = std::move(r);
+    link = std::make_unique<runtime::UdpRobot>(o.robot, o.link_timeout);
   } else {
     if (!(o.cable_drag >= 0.0 && o.cable_drag <= 10.0)) throw InputError("--cable-drag", "", "must be in [0, 10] N*m*s/rad");
-    runtime::SimulatedRobotOptions ro = runtime::SimulatedRobotOptionsFor(cfg, plant, o.seed);
     ro.cable_drag = o.cable_drag;
-    auto r = std::make_unique<runtime::SimulatedRobot>(plant.parameters, runtime::TaskBars(cfg, so.start, so.rungs),
-                                                       so.start == runtime::TaskStart::kCeiling ? runtime::StartPose::kCeiling
-                                                                                                : runtime::StartPose::kHanging,
-                                                       ro);
-    simulated = r.get();
-    robot = std::move(r);
   }
   runtime::RunOptions run;
   run.realtime = o.realtime;
@@ -92,7 +82,8 @@ int Run(const RunCommandOptions& o) {
   run.seed = o.seed;
   run.interrupt = &g_interrupted;
   std::signal(SIGINT, OnInterrupt);
-  runtime::RunResult r = runtime::RunTask(supervisor, cfg, *robot, run);
+  runtime::RunResult r = link ? runtime::RunTask(supervisor, cfg, *link, run)
+                               : runtime::RunSimulatedTask(cfg, so, plant, ro, run);
   if (link) {
     r.packets_lost = link->statistics().lost;
     r.packets_rejected = link->statistics().rejected + link->statistics().out_of_order;
@@ -107,7 +98,7 @@ int Run(const RunCommandOptions& o) {
                                  {"packets_rejected", r.packets_rejected}, {"peak_voltage", r.peak_voltage},
                                  {"duration", r.duration}, {"wall_seconds", r.wall_seconds}, {"seed", o.seed},
                                  {"robot", o.robot}, {"start", o.start}, {"scheduling", r.scheduling_note},
-                                 {"fallen", simulated ? simulated->fallen() : false}})
+                                 {"fallen", r.fallen}})
                      .dump(2)
               << "\n";
   } else {

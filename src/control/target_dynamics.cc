@@ -4,6 +4,21 @@
 
 namespace brachio::control {
 
+RestLinearisation LinearisationAtRest(double omega, double ke, double energy_target) noexcept {
+  RestLinearisation r;
+  r.pumping_rate = ke * energy_target;
+  const double discriminant = r.pumping_rate * r.pumping_rate - 4.0 * omega * omega;
+  r.oscillates = discriminant < 0.0;
+  if (r.oscillates) {
+    r.growth_rate = 0.5 * r.pumping_rate;
+  } else {
+    const double root = std::sqrt(discriminant);
+    r.fast_root = 0.5 * (r.pumping_rate + root);
+    r.slow_root = 0.5 * (r.pumping_rate - root);
+  }
+  return r;
+}
+
 double NominalPseudoEnergy(double omega) noexcept {
   const double half_pi = 0.5 * M_PI;
   return 0.5 * omega * omega * half_pi * half_pi;

@@ -389,6 +389,15 @@ ShootingEvaluation EvaluateLadderResidual(const LadderProblem& problem, double o
   return e;
 }
 
+LadderProblem LadderProblemFor(const model::RobotModel& robot, double spacing, LadderCondition condition) {
+  LadderProblem p;
+  p.plant = p.controller = robot.parameters;
+  p.limits = robot.limits;
+  p.spacing = spacing;
+  p.condition = condition;
+  return p;
+}
+
 LadderDesign DesignLadder(const LadderProblem& problem, const LadderOptions& options) {
   const double reach = problem.plant.l1 + problem.plant.l2;
   for (const double d : {problem.spacing, problem.StartSpacing()}) {

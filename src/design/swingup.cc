@@ -91,6 +91,15 @@ sim::SimulationResult SimulateSwingUp(const SwingUpProblem& p, double output_rat
   return sim::Simulate(p.plant, *source, x0, o);
 }
 
+SwingUpProblem SwingUpProblemFor(const model::RobotModel& robot, double spacing, double omega) {
+  SwingUpProblem p;
+  p.plant = p.controller = robot.parameters;
+  p.limits = robot.limits;
+  p.spacing = spacing;
+  p.omega = omega;
+  return p;
+}
+
 SwingUpEvaluation EvaluateSwingUp(const SwingUpProblem& p) {
   SwingUpEvaluation e;
   std::vector<int> side_of_bar;

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <charconv>
+#include <cmath>
 #include <fstream>
 
 #include "brachio/common/error.h"
@@ -68,7 +69,8 @@ int TextTable::Column(const std::string& name) const noexcept {
   return -1;
 }
 
-double ParseCsvNumber(const TextTable& table, std::size_t row, std::size_t column, const std::string& path) {
+double ParseCsvNumber(const TextTable& table, std::size_t row, std::size_t column, const std::string& path,
+                      bool finite) {
   const std::string& cell = table.rows[row][column];
   double value = 0.0;
   const char* first = cell.data();
@@ -77,6 +79,10 @@ double ParseCsvNumber(const TextTable& table, std::size_t row, std::size_t colum
   if (cell.empty() || ec != std::errc() || ptr != last) {
     throw InputError(path, fmt::format("line {}, column {}", table.line_numbers[row], table.columns[column]),
                      fmt::format("'{}' is not a number", cell));
+  }
+  if (finite && !std::isfinite(value)) {
+    throw InputError(path, fmt::format("line {}, column {}", table.line_numbers[row], table.columns[column]),
+                     fmt::format("'{}' is not a finite number", cell));
   }
   return value;
 }

@@ -19,13 +19,17 @@ namespace brachio::io {
 
 bool GnuplotAvailable() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
 
-std::string TerminalFor(const std::string& output_path, const std::string& flag, int width, int height) {
+void CheckFigurePath(const std::string& output_path, const std::string& flag) {
   // The path goes into a gnuplot script between single quotes: refuse what would break out.
   for (const char c : output_path) {
     if (c == '\'' || c == '"' || static_cast<unsigned char>(c) < 0x20) {
       throw InputError(flag, "", "'" + output_path + "': quotes and control characters are not allowed in a figure's path");
     }
   }
+}
+
+std::string TerminalFor(const std::string& output_path, const std::string& flag, int width, int height) {
+  CheckFigurePath(output_path, flag);
   const std::string ext = std::filesystem::path(output_path).extension().string();
   if (ext == ".svg") {
     return "set terminal svg size " + std::to_string(width) + "," + std::to_string(height) +

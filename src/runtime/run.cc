@@ -71,7 +71,9 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
   double start = Now();
   double deadline = start;
   RobotTruth truth;
-  result.swings.reserve(64);
+  // Every swing the task can have (the swing-up, the rungs), so that recording them never
+  // allocates inside the loop.
+  result.swings.reserve(static_cast<std::size_t>(supervisor.options().rungs) + 2);
   double open_time = 0.0;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (long tick = 0;; ++tick) {
@@ -162,7 +164,9 @@ RunResult RunSimulatedTask(const config::ControllerConfig& config, const Supervi
   supervisor.Configure(config, task);
   SimulatedRobot simulated(plant.parameters, TaskBars(config, task.start, task.rungs),
                            task.start == TaskStart::kCeiling ? StartPose::kCeiling : StartPose::kHanging, robot);
-  return RunTask(supervisor, config, simulated, options);
+  RunResult result = RunTask(supervisor, config, simulated, options);
+  result.fallen = simulated.fallen();
+  return result;
 }
 
 }  // namespace brachio::runtime

@@ -186,10 +186,8 @@ nlohmann::json RunLadder(const Study& s, const std::filesystem::path& dir, const
   csv += "\n";
   for (const std::string& name : s.sweep.models) {
     const model::RobotModel m = model::LoadModel(name);
-    design::LadderProblem problem;
-    problem.plant = problem.controller = m.parameters;
-    problem.limits = m.limits;
-    problem.condition = design::ParseLadderCondition(s.sweep.condition, "condition");
+    design::LadderProblem problem =
+        design::LadderProblemFor(m, 0.0, design::ParseLadderCondition(s.sweep.condition, "condition"));
     design::LadderOptions options;
     design::FamilySeries one{m.name, {}};
     one.table.columns = design::FamilyColumns();
@@ -233,19 +231,11 @@ nlohmann::json RunLadder(const Study& s, const std::filesystem::path& dir, const
 nlohmann::json RunMap(const Study& s, const std::filesystem::path& dir, const Progress& progress, StudyResult& result) {
   const MapSweep& m = s.map;
   const model::RobotModel robot = model::LoadModel(m.model);
-  design::LadderProblem ladder;
-  ladder.plant = ladder.controller = robot.parameters;
-  ladder.limits = robot.limits;
-  ladder.spacing = m.spacing;
-  const design::LadderDesign ld = design::DesignLadder(ladder, {});
+  const design::LadderDesign ld = design::DesignLadder(design::LadderProblemFor(robot, m.spacing), {});
   if (!ld.report.converged()) {
     throw InputError(s.source, "parameters.spacing", "no ladder omega for this spacing: " + ld.report.message);
   }
-  design::SwingUpProblem p;
-  p.plant = p.controller = robot.parameters;
-  p.limits = robot.limits;
-  p.spacing = m.spacing;
-  p.omega = ld.omega;
+  design::SwingUpProblem p = design::SwingUpProblemFor(robot, m.spacing, ld.omega);
   p.kick.speed = m.kick_speed;
   p.tolerance = m.tolerance;
   std::vector<double> ke, ratio;

@@ -52,7 +52,7 @@ RobotScene LoadRunLog(const io::TextTable& table, const model::Parameters& p, co
   scene.bars.emplace_back(0.0, 0.0);
   scene.poses.reserve(table.rows.size());
   for (std::size_t r = 0; r < table.rows.size(); ++r) {
-    const auto number = [&](std::size_t c) { return io::ParseCsvNumber(table, r, c, path); };
+    const auto number = [&](std::size_t c) { return io::ParseCsvNumber(table, r, c, path, true); };
     RobotPose pose;
     pose.t = number(t);
     pose.phase = table.rows[r][phase];
@@ -104,7 +104,7 @@ RobotScene LoadTrajectory(const io::TextTable& table, const model::Parameters& p
   scene.bars.emplace_back(0.0, 0.0);
   scene.poses.reserve(table.rows.size());
   for (std::size_t r = 0; r < table.rows.size(); ++r) {
-    const auto number = [&](std::size_t c) { return io::ParseCsvNumber(table, r, c, path); };
+    const auto number = [&](std::size_t c) { return io::ParseCsvNumber(table, r, c, path, true); };
     RobotPose pose;
     pose.t = number(t);
     pose.theta1 = number(th1);
@@ -222,6 +222,17 @@ RobotScene LoadScene(const std::string& path, const model::Parameters& p, const 
   return scene;
 }
 
+long ResampleCount(const RobotScene& scene, double t_begin, double t_end, double step) noexcept {
+  if (scene.poses.empty() || !(step > 0.0)) return 0;
+  t_begin = std::max(t_begin, scene.poses.front().t);
+  t_end = std::min(t_end, scene.poses.back().t);
+  if (t_end < t_begin) return 0;
+  const double intervals = std::floor((t_end - t_begin) / step + 1e-9);
+  if (!(intervals < 1e15)) return std::numeric_limits<long>::max();
+  const long n = static_cast<long>(intervals);
+  return n + 1 + (t_begin + static_cast<double>(n) * step < t_end - 1e-9 ? 1 : 0);
+}
+
 std::vector<RobotPose> Resample(const RobotScene& scene, double t_begin, double t_end, double step) {
   std::vector<RobotPose> out;
   if (scene.poses.empty() || !(step > 0.0)) return out;
@@ -229,12 +240,14 @@ std::vector<RobotPose> Resample(const RobotScene& scene, double t_begin, double 
   t_end = std::min(t_end, scene.poses.back().t);
   if (t_end < t_begin) return out;  // the window holds no part of the scene
   const auto at = [&](double t) {
-    auto it = std::upper_bound(scene.poses.begin(), scene.poses.end(), t,
+    // The last pose at or before t, allowing for rounding in t = t_begin + k·step.
+    auto it = std::upper_bound(scene.poses.begin(), scene.poses.end(), t + 1e-9,
                                [](double value, const RobotPose& pose) { return value < pose.t; });
     return it == scene.poses.begin() ? *it : *(it - 1);
   };
-  const double span = t_end - t_begin;
-  const long n = span > 0.0 ? static_cast<long>(std::floor(span / step + 1e-9)) : 0;
+  const long n = ResampleCount(scene, t_begin, t_end, step) > 0
+                     ? static_cast<long>(std::floor((t_end - t_begin) / step + 1e-9))
+                     : 0;
   out.reserve(static_cast<std::size_t>(n) + 2);
   for (long k = 0; k <= n; ++k) {
     const double t = t_begin + static_cast<double>(k) * step;
@@ -251,6 +264,11 @@ int PlotStroboscope(const RobotScene& scene, const std::string& output_path, con
   CheckScene(scene, flag);
   if (!(o.interval > 0.0)) throw InputError("--interval", "", "must be > 0 s");
   const std::string terminal = io::TerminalFor(output_path, flag, o.width, o.height);
+  const long count = ResampleCount(scene, o.t_begin, o.t_end, o.interval);
+  if (count > o.max_figures) {
+    throw InputError("--interval", "", fmt::format("{} s apart makes {} stick figures, more than {}: raise --interval",
+                                                   o.interval, count, o.max_figures));
+  }
   const std::vector<RobotPose> poses = Resample(scene, o.t_begin, o.t_end, o.interval);
   if (poses.empty()) throw InputError(flag, "", "the time window holds no pose to draw");
   const Extent e = ExtentOf(scene, poses);
@@ -300,11 +318,7 @@ int PlotStroboscope(const RobotScene& scene, const std::string& output_path, con
 AnimationSummary Animate(const RobotScene& scene, const std::string& gif_path, const AnimationOptions& o,
                          const std::string& flag) {
   CheckScene(scene, flag);
-  for (const char c : gif_path) {
-    if (c == '\'' || c == '"' || static_cast<unsigned char>(c) < 0x20) {
-      throw InputError(flag, "", "'" + gif_path + "': quotes and control characters are not allowed in a figure's path");
-    }
-  }
+  io::CheckFigurePath(gif_path, flag);
   if (gif_path.size() < 4 || gif_path.compare(gif_path.size() - 4, 4, ".gif") != 0) {
     throw InputError(flag, "", "'" + gif_path + "': expected a .gif file name for an animation");
   }
@@ -314,12 +328,14 @@ AnimationSummary Animate(const RobotScene& scene, const std::string& gif_path, c
   AnimationSummary summary;
   summary.fps = 100.0 / delay;
   const double step = o.speed / summary.fps;
-  const std::vector<RobotPose> frames =
-      Resample(scene, scene.poses.front().t, scene.poses.back().t, step);
-  if (static_cast<int>(frames.size()) > o.max_frames) {
-    throw InputError("--fps", "", fmt::format("{} frames is more than {}: lower --fps or raise --speed",
-                                              frames.size(), o.max_frames));
+  const long count = ResampleCount(scene, scene.poses.front().t, scene.poses.back().t, step);
+  if (count > o.max_frames) {
+    throw InputError(o.speed < 1.0 ? "--speed" : "--fps", "",
+                     fmt::format("{:.4g} s of the run at {:.4g} fps and {}x speed is {} frames, more than {}: "
+                                 "lower --fps or raise --speed",
+                                 scene.poses.back().t - scene.poses.front().t, summary.fps, o.speed, count, o.max_frames));
   }
+  const std::vector<RobotPose> frames = Resample(scene, scene.poses.front().t, scene.poses.back().t, step);
   summary.frames = static_cast<int>(frames.size());
   summary.duration = frames.back().t - frames.front().t;
   const Extent e = ExtentOf(scene, frames);

@@ -41,6 +41,19 @@ inline double PseudoEnergy(double omega, double theta, double theta_dot) noexcep
   return 0.5 * theta_dot * theta_dot + 0.5 * omega * omega * theta * theta;
 }
 
+/// The roots λ of the target's linearisation about rest (θ = θ̇ = 0, so Ē = 0):
+/// θ̈ = −ω²θ + K_e Ē* θ̇, i.e. λ² − K_e Ē* λ + ω² = 0. For K_e Ē* < 2ω they are a complex pair
+/// (an oscillation growing at K_e Ē*/2); above, two real positive roots (an exponential runaway
+/// that never swings). (The printed eq. (10) form has no θ̇ in the K_e term; this is eq. (9).)
+struct RestLinearisation {
+  double pumping_rate = 0.0;   ///< K_e Ē*, 1/s
+  bool oscillates = true;      ///< K_e Ē* < 2ω
+  double growth_rate = 0.0;    ///< real part of the roots when it oscillates, 1/s
+  double fast_root = 0.0;      ///< the real roots when it does not, 1/s
+  double slow_root = 0.0;
+};
+RestLinearisation LinearisationAtRest(double omega, double ke, double energy_target) noexcept;
+
 /// Ē*_nom = ½ω²(π/2)²: the pseudo-energy of the ladder orbit θ = −(π/2) cos ωt, rad²/s².
 double NominalPseudoEnergy(double omega) noexcept;
 

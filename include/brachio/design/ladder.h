@@ -52,6 +52,11 @@ struct LadderProblem {
   double StartSpacing() const noexcept { return rear_spacing > 0.0 ? rear_spacing : spacing; }
 };
 
+/// The problem for one robot on bars `spacing` apart: its model is both the plant and the
+/// controller's, its limits are what the design is checked against.
+LadderProblem LadderProblemFor(const model::RobotModel& robot, double spacing,
+                               LadderCondition condition = LadderCondition::kSymmetric);
+
 struct LadderOptions {
   /// CVODES tolerances of the refinement and the checks. 1e-9 puts the residual's error near
   /// 1e-9 rad and ω's near 1e-9 rad/s, far inside the 1e-6 a design needs.

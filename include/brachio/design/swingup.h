@@ -55,6 +55,10 @@ struct SwingUpProblem {
 /// Checks the problem; throws InputError naming the flag for bad values.
 void ValidateSwingUp(const SwingUpProblem& problem);
 
+/// The problem for one robot (its model both plant and controller, its limits the checks) on
+/// bars `spacing` away, with the target's ω; gains, kick and the rest at their defaults.
+SwingUpProblem SwingUpProblemFor(const model::RobotModel& robot, double spacing, double omega);
+
 struct SwingUpEvaluation {
   bool ok = false;               ///< the simulation ran (false: integrator failure)
   bool captured = false;         ///< the gripper entered the tolerance of a target bar

@@ -31,8 +31,9 @@ struct TextTable {
 TextTable ReadCsvText(const std::string& path);
 
 /// The number in one cell; throws InputError naming the file, line and column when it is not
-/// one (an empty cell included).
-double ParseCsvNumber(const TextTable& table, std::size_t row, std::size_t column, const std::string& path);
+/// one (an empty cell included), or, with `finite`, when it is NaN or infinite.
+double ParseCsvNumber(const TextTable& table, std::size_t row, std::size_t column, const std::string& path,
+                      bool finite = false);
 
 /// Reads a CSV file with a header line of column names and numeric rows. Throws InputError.
 Table ReadCsv(const std::string& path);

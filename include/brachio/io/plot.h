@@ -8,6 +8,10 @@ namespace brachio::io {
 /// True when a gnuplot executable is on PATH.
 bool GnuplotAvailable();
 
+/// Throws InputError naming `flag` for a figure path gnuplot's script cannot carry (quotes,
+/// control characters).
+void CheckFigurePath(const std::string& output_path, const std::string& flag);
+
 /// The gnuplot terminal line for an output path ending in .svg or .png (throws InputError
 /// naming `flag` for any other extension).
 std::string TerminalFor(const std::string& output_path, const std::string& flag, int width = 900,

@@ -29,8 +29,8 @@ struct RunOptions {
 };
 
 /// One swing of a task, from its events: ladder swings from the open command of the rear
-/// gripper, the swing-up from the start of the kick. Times in s of task time; a swing that did
-/// not get that far has NaN there.
+/// gripper, the swing-up from the start of the kick. Recorded when its law starts; times in s
+/// of task time, NaN for a capture call or grasp that did not happen.
 struct SwingRecord {
   bool swingup = false;
   double start = 0.0;      ///< open command (ladder) or kick start (swing-up)
@@ -54,6 +54,7 @@ struct RunResult {
   bool realtime_scheduling = false;  ///< SCHED_FIFO was granted
   std::string scheduling_note;
   std::vector<SwingRecord> swings;  ///< in order, the unfinished last one included
+  bool fallen = false;        ///< the simulated robot lost both grips (RunSimulatedTask only)
 };
 
 /// Runs the configured supervisor against the robot until done, safe stop or max_time.

@@ -91,6 +91,7 @@ class Supervisor {
   int rungs_completed() const noexcept { return rungs_completed_; }
   double peak_voltage() const noexcept { return peak_voltage_; }
   int pivot_arm() const noexcept { return pivot_; }
+  const SupervisorOptions& options() const noexcept { return o_; }
 
  private:
   void Enter(Phase phase, double t) noexcept;

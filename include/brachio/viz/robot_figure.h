@@ -71,6 +71,7 @@ struct StroboscopeOptions {
   int height = 420;
   /// Bars drawn as the target ("+", larger); the others are drawn as small circles.
   std::vector<Vector2> targets;
+  long max_figures = 2000;  ///< more is refused (raise the interval)
 };
 
 /// Overlaid stick figures every `interval`, coloured by time, the grippers that hold marked,
@@ -84,7 +85,7 @@ struct AnimationOptions {
   int width = 720;
   int height = 400;
   std::string title;
-  int max_frames = 4000;   ///< more is refused (lower fps or raise the speed)
+  long max_frames = 4000;  ///< more is refused (lower fps or raise the speed)
 };
 
 struct AnimationSummary {
@@ -101,5 +102,7 @@ AnimationSummary Animate(const RobotScene& scene, const std::string& gif_path, c
 
 /// The poses at t0, t0 + step, … up to the scene's end: each the last pose at or before that time.
 std::vector<RobotPose> Resample(const RobotScene& scene, double t_begin, double t_end, double step);
+/// How many poses Resample would return (computed without making them).
+long ResampleCount(const RobotScene& scene, double t_begin, double t_end, double step) noexcept;
 
 }  // namespace brachio::viz
