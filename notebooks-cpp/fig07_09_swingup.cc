@@ -68,7 +68,7 @@ void SwingUpFigure(notebook::Notebook& nb, const std::string& key, const std::st
   if (run.FirstCapture() != nullptr) end_label = "capture";
   if (run.status == sim::SimulationStatus::kJointLimit) end_label = "elbow stop";
   std::string s = "@TERMINAL@\nset output '@OUTPUT@'\n" + nb.Data(key, t);
-  s += "set multiplot layout 3,1 title '" + title + "'\nset grid lc rgb '#dddddd'\nset key top left horizontal\n";
+  s += "set multiplot layout 3,1 title '" + title + "'\nset grid lc rgb '#dddddd'\nset key top left horizontal opaque\n";
   s += "set arrow 1 from " + notebook::Fixed(run.t_end, 6) + ", graph 0 to " + notebook::Fixed(run.t_end, 6) +
        ", graph 1 nohead dt 2 lc rgb '#2a9d8f'\n";
   s += "set label 1 '" + end_label + "' at " + notebook::Fixed(run.t_end, 6) +
@@ -77,7 +77,7 @@ void SwingUpFigure(notebook::Notebook& nb, const std::string& key, const std::st
        "with lines lw 2 lc rgb '#e76f51' title 'θ_2', '' using 1:4 with lines lw 1.5 dt 3 lc rgb '#2a9d8f' title 'θ'\n";
   s += "set ylabel 'v_r (V)'\nset yrange [" + notebook::Fixed(-voltage_limit, 1) + ":" + notebook::Fixed(voltage_limit, 1) +
        "]\nplot $" + key + " using 1:5 with lines lw 1.5 lc rgb '#6a4c93' title 'v_r'\nset yrange [*:*]\n";
-  s += "set key bottom right\nset xlabel 't (s)'\nset ylabel 'Ē (rad^2/s^2)'\nplot $" + key +
+  s += "set key bottom right opaque\nset xlabel 't (s)'\nset ylabel 'Ē (rad^2/s^2)'\nplot $" + key +
        " using 1:6 with lines lw 2 lc rgb '#264653' title 'Ē', " + notebook::Fixed(energy_target, 6) +
        " with lines dt 2 lw 1.5 lc rgb '#d62728' title 'Ē*'\n";
   s += "unset multiplot\n";
