@@ -3,6 +3,8 @@
 // captured in files outside it (so stderr is never a terminal), under a 120 s timeout, and
 // reading files back. BRACHIO_CLI and BRACHIO_SOURCE_DIR come from tests/CMakeLists.txt.
 
+#include <gtest/gtest.h>
+
 #include <sys/wait.h>
 
 #include <chrono>
@@ -75,6 +77,18 @@ inline CliResult RunBrachio(const std::filesystem::path& dir, const std::filesys
   r.out = ReadText(out);
   r.err = ReadText(err);
   return r;
+}
+
+/// What bad input must look like: exit 2, exactly one stderr line "error: ..." naming each of
+/// `mentions`, nothing on stdout. (Whether files were written is for the caller to check.)
+inline void ExpectBadInputResult(const CliResult& r, const std::vector<std::string>& mentions) {
+  EXPECT_FALSE(r.signaled) << r;
+  EXPECT_EQ(r.exit_code, 2) << r;
+  ASSERT_FALSE(r.err.empty()) << r;
+  EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r;
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "stderr is not exactly one line\n" << r;
+  EXPECT_TRUE(r.out.empty()) << "bad input printed on stdout\n" << r;
+  for (const auto& m : mentions) EXPECT_NE(r.err.find(m), std::string::npos) << "'" << m << "' not in\n" << r;
 }
 
 }  // namespace brachio::testing

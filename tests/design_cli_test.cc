@@ -139,12 +139,7 @@ class DesignCli : public ::testing::Test {
   void ExpectBadInput(const Args& args, const std::vector<std::string>& mentions) {
     const std::vector<std::string> before = WorkFiles();
     const RunResult r = Run(args);
-    EXPECT_EQ(r.exit_code, 2) << r;
-    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r;
-    ASSERT_FALSE(r.err.empty()) << r;
-    EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "stderr is not exactly one line\n" << r;
-    EXPECT_TRUE(r.out.empty()) << "bad input printed on stdout\n" << r;
-    for (const auto& m : mentions) EXPECT_NE(r.err.find(m), std::string::npos) << "'" << m << "' not in\n" << r;
+    brachio::testing::ExpectBadInputResult(r, mentions);
     EXPECT_EQ(WorkFiles(), before) << "files changed\n" << r;
   }
 

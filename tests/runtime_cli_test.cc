@@ -110,13 +110,7 @@ class RunCli : public ::testing::Test {
   // stdout, and no file written in the work directory (the --log target included).
   void ExpectBadInput(const Args& args, const std::vector<std::string>& mentions) {
     const Result r = Run(args);
-    EXPECT_FALSE(r.signaled) << r;
-    EXPECT_EQ(r.exit_code, 2) << r;
-    ASSERT_FALSE(r.err.empty()) << r;
-    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r;
-    EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "stderr is not exactly one line\n" << r;
-    EXPECT_TRUE(r.out.empty()) << r;
-    for (const auto& m : mentions) EXPECT_NE(r.err.find(m), std::string::npos) << "'" << m << "' not in\n" << r;
+    brachio::testing::ExpectBadInputResult(r, mentions);
     EXPECT_TRUE(WorkFiles().empty()) << "a file was written on bad input\n" << r;
   }
 

@@ -179,12 +179,7 @@ class SwingUpCli : public ::testing::Test {
   // on stdout, and the work directory still empty (no output file, no temporary).
   void ExpectBadInput(const Args& args, const std::string& flag) {
     const RunResult r = Run(args);
-    EXPECT_EQ(r.exit_code, 2) << r;
-    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r;
-    ASSERT_FALSE(r.err.empty()) << r;
-    EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "stderr is not exactly one line\n" << r;
-    EXPECT_NE(r.err.find(flag), std::string::npos) << "'" << flag << "' not named\n" << r;
-    EXPECT_TRUE(r.out.empty()) << r;
+    brachio::testing::ExpectBadInputResult(r, {flag});
     EXPECT_TRUE(WorkFiles().empty()) << "files left behind, first: " << WorkFiles().front() << "\n" << r;
     std::error_code ignored;
     for (const auto& name : WorkFiles()) fs::remove_all(work_ / name, ignored);

@@ -284,16 +284,22 @@ brachio::sim::SimulationResult SimulateLadderSwing(const Parameters& p, double t
   return brachio::sim::Simulate(p, law, brachio::model::LadderStartState(p, kSpacing), o);
 }
 
+// Writes a ladder swing of `t_final` s as a simulate trajectory CSV in `dir`; returns its path.
+std::string WriteLadderSwing(TempDir& dir, const Parameters& p, double t_final, const std::string& name) {
+  const brachio::sim::SimulationResult r = SimulateLadderSwing(p, t_final);
+  EXPECT_TRUE(r.ok()) << r.message;
+  const std::string path = dir.File(name);
+  io::WriteCsv(path, brachio::sim::TrajectoryTable(p, r));
+  return path;
+}
+
 // A ladder-start trajectory: the poses are the file's rows (pivot at the origin on arm A, arm B
 // free); the drawn free gripper is the file's gripper_x, gripper_y; the bars are the pivot's
 // (0, 0), the rear bar where the gripper starts (−0.6, 0) and its mirror ahead (0.6, 0).
 TEST(VizLoadScene, SimulateTrajectoryLadderStart) {
   TempDir dir;
   const Parameters p = Table1();
-  const brachio::sim::SimulationResult r = SimulateLadderSwing(p, 0.5);
-  ASSERT_TRUE(r.ok()) << r.message;
-  const std::string path = dir.File("swing.csv");
-  io::WriteCsv(path, brachio::sim::TrajectoryTable(p, r));
+  const std::string path = WriteLadderSwing(dir, p, 0.5, "swing.csv");
 
   const viz::RobotScene scene = viz::LoadScene(path, p, {});
   EXPECT_EQ(scene.source, path);
@@ -335,10 +341,7 @@ TEST(VizLoadScene, SimulateTrajectoryLadderStart) {
 TEST(VizLoadScene, ExtraBarsAddedOnce) {
   TempDir dir;
   const Parameters p = Table1();
-  const brachio::sim::SimulationResult r = SimulateLadderSwing(p, 0.1);
-  ASSERT_TRUE(r.ok()) << r.message;
-  const std::string path = dir.File("swing.csv");
-  io::WriteCsv(path, brachio::sim::TrajectoryTable(p, r));
+  const std::string path = WriteLadderSwing(dir, p, 0.1, "swing.csv");
   const viz::RobotScene scene =
       viz::LoadScene(path, p, {Vector2(1.2, 0.0), Vector2(kSpacing, 0.0), Vector2(kSpacing + 1e-8, 0.0), Vector2(0.3, -0.2)});
   ExpectSameBars(scene.bars,
@@ -368,10 +371,7 @@ TEST(VizLoadScene, SimulateTrajectoryHangingHasOnlyThePivotBar) {
 TEST(VizLoadScene, OtherLinkLengthsAreRejected) {
   TempDir dir;
   const Parameters p = Table1();
-  const brachio::sim::SimulationResult r = SimulateLadderSwing(p, 0.1);
-  ASSERT_TRUE(r.ok()) << r.message;
-  const std::string path = dir.File("swing.csv");
-  io::WriteCsv(path, brachio::sim::TrajectoryTable(p, r));
+  const std::string path = WriteLadderSwing(dir, p, 0.1, "swing.csv");
   Parameters longer = p;
   longer.l1 = longer.l2 = 0.6;
   try {

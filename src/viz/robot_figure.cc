@@ -28,6 +28,24 @@ std::size_t RequireColumn(const io::TextTable& table, const std::string& name, c
   return static_cast<std::size_t>(c);
 }
 
+// A scene of `p`'s links with the pivot's bar and room for `poses` poses.
+RobotScene EmptyScene(const model::Parameters& p, const std::string& path, std::size_t poses) {
+  RobotScene scene;
+  scene.geometry = p;
+  scene.source = path;
+  scene.bars.emplace_back(0.0, 0.0);
+  scene.poses.reserve(poses);
+  return scene;
+}
+
+// Adds a pose read from file line `line`; time must not go backwards.
+void Append(RobotScene& scene, RobotPose pose, int line) {
+  if (!scene.poses.empty() && pose.t < scene.poses.back().t) {
+    throw InputError(scene.source, fmt::format("line {}, column t", line), "time goes backwards");
+  }
+  scene.poses.push_back(std::move(pose));
+}
+
 RobotScene LoadRunLog(const io::TextTable& table, const model::Parameters& p, const std::string& path) {
   const std::string kind = "brachio run log of this version; re-run the task to get one";
   const std::size_t t = RequireColumn(table, "t", path, kind);
@@ -46,11 +64,7 @@ RobotScene LoadRunLog(const io::TextTable& table, const model::Parameters& p, co
   const std::size_t arm_true = RequireColumn(table, "pivot_arm_true", path, kind);
   const std::size_t pivot_true = RequireColumn(table, "pivot_x_true", path, kind);
 
-  RobotScene scene;
-  scene.geometry = p;
-  scene.source = path;
-  scene.bars.emplace_back(0.0, 0.0);
-  scene.poses.reserve(table.rows.size());
+  RobotScene scene = EmptyScene(p, path, table.rows.size());
   for (std::size_t r = 0; r < table.rows.size(); ++r) {
     const auto number = [&](std::size_t c) { return io::ParseCsvNumber(table, r, c, path, true); };
     RobotPose pose;
@@ -83,10 +97,7 @@ RobotScene LoadRunLog(const io::TextTable& table, const model::Parameters& p, co
     if (pose.phase == "swing" || pose.phase == "swingup" || pose.phase == "closing") {
       AddBar(scene.bars, Vector2(number(target), 0.0));
     }
-    if (!scene.poses.empty() && pose.t < scene.poses.back().t) {
-      throw InputError(path, fmt::format("line {}, column t", table.line_numbers[r]), "time goes backwards");
-    }
-    scene.poses.push_back(std::move(pose));
+    Append(scene, std::move(pose), table.line_numbers[r]);
   }
   return scene;
 }
@@ -98,11 +109,7 @@ RobotScene LoadTrajectory(const io::TextTable& table, const model::Parameters& p
   const std::size_t th2 = RequireColumn(table, "theta2", path, kind);
   const std::size_t gx = RequireColumn(table, "gripper_x", path, kind);
   const std::size_t gy = RequireColumn(table, "gripper_y", path, kind);
-  RobotScene scene;
-  scene.geometry = p;
-  scene.source = path;
-  scene.bars.emplace_back(0.0, 0.0);
-  scene.poses.reserve(table.rows.size());
+  RobotScene scene = EmptyScene(p, path, table.rows.size());
   for (std::size_t r = 0; r < table.rows.size(); ++r) {
     const auto number = [&](std::size_t c) { return io::ParseCsvNumber(table, r, c, path, true); };
     RobotPose pose;
@@ -121,10 +128,7 @@ RobotScene LoadTrajectory(const io::TextTable& table, const model::Parameters& p
       AddBar(scene.bars, Vector2(logged.x(), 0.0));   // a ladder start: the gripper on the rear bar
       AddBar(scene.bars, Vector2(-logged.x(), 0.0));  // and the bar ahead
     }
-    if (!scene.poses.empty() && pose.t < scene.poses.back().t) {
-      throw InputError(path, fmt::format("line {}, column t", table.line_numbers[r]), "time goes backwards");
-    }
-    scene.poses.push_back(std::move(pose));
+    Append(scene, std::move(pose), table.line_numbers[r]);
   }
   return scene;
 }
