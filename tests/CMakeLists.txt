@@ -53,23 +53,24 @@ brachio_test(viz_test viz_test.cc)
 brachio_test(animate_cli_test animate_cli_test.cc)
 add_dependencies(animate_cli_test brachio)
 
-# The notebooks in fast mode (a fixture: every notebook, then brachio-report, into
-# report-fast/), then a check that the report's numbers are the library's.
+# The notebooks (a fixture: every notebook, then brachio-report, into report-ci/), then a check
+# that the report's numbers are the library's. The full report takes seconds, so the suite
+# builds the full one; `--fast` (fewer seeds, smaller grids) is there for slower machines.
 if(BRACHIO_BUILD_NOTEBOOKS)
   string(REPLACE ";" "," _notebook_names "${BRACHIO_NOTEBOOK_NAMES}")
-  add_test(NAME notebooks_fast
+  add_test(NAME notebooks
            COMMAND ${CMAKE_COMMAND} -DBIN=${BRACHIO_NOTEBOOK_BIN_DIR} -DSRC=${CMAKE_SOURCE_DIR}/notebooks-cpp
-                   -DNAMES=${_notebook_names} -DOUT=${CMAKE_BINARY_DIR}/report-fast -DFAST=ON
+                   -DNAMES=${_notebook_names} -DOUT=${CMAKE_BINARY_DIR}/report-ci -DFAST=OFF
                    -P ${CMAKE_SOURCE_DIR}/notebooks-cpp/run_notebooks.cmake)
-  set_tests_properties(notebooks_fast PROPERTIES FIXTURES_SETUP report_fast TIMEOUT 600)
+  set_tests_properties(notebooks PROPERTIES FIXTURES_SETUP report TIMEOUT 600)
   add_executable(report_test report_test.cc)
   target_link_libraries(report_test PRIVATE brachio::core GTest::gtest_main nlohmann_json::nlohmann_json)
   target_compile_options(report_test PRIVATE ${BRACHIO_WARNINGS})
   target_compile_definitions(report_test PRIVATE
     BRACHIO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-    BRACHIO_REPORT_DIR="${CMAKE_BINARY_DIR}/report-fast"
+    BRACHIO_REPORT_DIR="${CMAKE_BINARY_DIR}/report-ci"
     BRACHIO_REPORT_TOOL="$<TARGET_FILE:brachio-report>")
   add_dependencies(report_test brachio-report)
   gtest_discover_tests(report_test TEST_PREFIX "report_test." DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED report_fast)
+                       PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED report)
 endif()

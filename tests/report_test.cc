@@ -1,5 +1,5 @@
-// The results report (built in fast mode by the notebooks_fast fixture): its numbers are the
-// library's. Each row of the table of our numbers beside the paper's is recomputed here through
+// The results report (built by the `notebooks` fixture, as the `report` target builds it): its
+// numbers are the library's. Each row of the table of our numbers beside the paper's is recomputed here through
 // the library, independently of the notebooks, and must read exactly as the report prints it;
 // the report keeps no placeholder and names only figures that exist; and brachio-report refuses
 // a text whose placeholder no run recorded.
@@ -94,11 +94,11 @@ design::SwingUpProblem SwingUp(double ke, double kick_voltage) {
 nlohmann::json Numbers() { return nlohmann::json::parse(Read(kReport / "numbers.json")); }
 
 TEST(Report, IsCompleteAndNamesOnlyFiguresThatExist) {
-  ASSERT_TRUE(fs::exists(kReport / "index.md")) << "the notebooks_fast fixture did not build the report";
+  ASSERT_TRUE(fs::exists(kReport / "index.md")) << "the notebooks fixture did not build the report";
   ASSERT_TRUE(fs::exists(kReport / "index.html"));
   const std::string md = Read(kReport / "index.md");
   EXPECT_EQ(md.find("{{"), std::string::npos) << "an unfilled placeholder";
-  EXPECT_NE(md.find("fast mode"), std::string::npos) << "a fast-mode report must say so";
+  EXPECT_EQ(md.find("fast mode"), std::string::npos) << "the suite checks the full report";
   // Every image the Markdown shows, and every file the HTML names, is in the report directory.
   const std::regex image(R"(!\[[^\]]*\]\(([^)]+)\))");
   int images = 0;
