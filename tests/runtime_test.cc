@@ -382,6 +382,35 @@ TEST(RuntimeTask, SwingUpThenThreeRungsFromHangingFor20Seeds) {
               longest, peak);
 }
 
+// RunTask's record of each swing, against the supervisor's timing: the law starts the config's
+// lead after the open command (the kick's length after the kick from hanging), the capture call
+// comes after the law starts, the gripper's switch reports closed its closing time later (to a
+// tick), and the next swing's open command follows the settle time after the grasp.
+TEST(RuntimeTask, SwingRecordsFollowTheSupervisorsTiming) {
+  for (const rt::TaskStart start : {rt::TaskStart::kCeiling, rt::TaskStart::kHanging}) {
+    const bool hanging = start == rt::TaskStart::kHanging;
+    const cfg::ControllerConfig& c = hanging ? GetSwingUp().config : GetLadder().config;
+    const TaskRun r = RunWithRunTask(c, start, 5, RobotOptions(c, 5));
+    ASSERT_EQ(r.result.outcome, rt::Outcome::kCompleted) << r.result.reason;
+    const std::vector<rt::SwingRecord>& swings = r.result.swings;
+    ASSERT_EQ(swings.size(), static_cast<std::size_t>(kRungs + (hanging ? 1 : 0)));
+    const rt::SupervisorOptions defaults;
+    const double tick = 1.0 / c.control_rate;
+    for (std::size_t k = 0; k < swings.size(); ++k) {
+      const rt::SwingRecord& w = swings[k];
+      const bool swingup = hanging && k == 0;
+      EXPECT_EQ(w.swingup, swingup) << k;
+      EXPECT_NEAR(w.law_on - w.start, swingup ? defaults.kick_duration : c.gripper_open_lead, 1e-9) << k;
+      EXPECT_GT(w.close, w.law_on) << k;
+      EXPECT_GE(w.grasped - w.close, defaults.gripper_close_time - 1e-9) << k;
+      EXPECT_LE(w.grasped - w.close, defaults.gripper_close_time + 2.0 * tick + 1e-9) << k;
+      if (k + 1 < swings.size()) EXPECT_NEAR(swings[k + 1].start - w.grasped, defaults.settle_time, tick + 1e-9) << k;
+    }
+    std::printf("[measured] %s: first swing open->grasp %.3f s, law->close %.3f s\n", hanging ? "hanging" : "ceiling",
+                swings.front().grasped - swings.front().start, swings.front().close - swings.front().law_on);
+  }
+}
+
 // --- 2. the flipped-over coordinate map --------------------------------------------------------
 
 struct WorldPoints {

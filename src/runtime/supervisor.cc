@@ -159,7 +159,11 @@ Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, Ste
   const model::Limits& limits = config_.model.limits;
   const bool moving = phase_ == Phase::kSwing || phase_ == Phase::kSwingUp || phase_ == Phase::kClosing ||
                       phase_ == Phase::kKick;
+  // Time in the phase. Times are ticks × period, so a duration of a whole number of ticks can
+  // come out a rounding error short (0.28 − 0.2 < 0.08); phases that last a given time end
+  // when `elapsed` reaches it to within 1 ns, not one tick later.
   const double elapsed = t - phase_start_;
+  const auto lasted = [elapsed](double duration) { return elapsed >= duration - 1e-9; };
   const control::TargetDynamicsLaw& ladder =
       ladder_laws_[std::min<std::size_t>(static_cast<std::size_t>(rung_), ladder_laws_.size() - 1)];
   // A ladder swing past its arrival time π/ω without a capture has missed the bar, whichever
@@ -186,7 +190,7 @@ Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, Ste
 
   switch (phase_) {
     case Phase::kCalibrate:
-      if (elapsed >= o_.calibration_time) {
+      if (lasted(o_.calibration_time)) {
         estimator_.Rezero(o_.start == TaskStart::kCeiling ? TwoBarPose(Spacing(0)) : model::State::Zero());
         report.event = "calibrated";
         if (o_.start == TaskStart::kCeiling) {
@@ -200,7 +204,7 @@ Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, Ste
       }
       break;
     case Phase::kRelease:
-      if (elapsed >= config_.gripper_open_lead) {
+      if (lasted(config_.gripper_open_lead)) {
         Enter(Phase::kSwing, t);
         report.event = "ladder_law_on";
         voltage = ladder.Voltage(x, SignOf(x));
@@ -208,7 +212,7 @@ Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, Ste
       break;
     case Phase::kKick:
       voltage = o_.kick_voltage;
-      if (elapsed >= o_.kick_duration) {
+      if (lasted(o_.kick_duration)) {
         Enter(Phase::kSwingUp, t);
         report.event = "swingup_law_on";
       }
@@ -239,7 +243,7 @@ Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, Ste
       }
       break;
     case Phase::kSettle:
-      if (elapsed >= o_.settle_time) {
+      if (lasted(o_.settle_time)) {
         // The arm that caught is the new pivot; the old pivot, now behind, is the free hand.
         const double rear = Spacing(rung_);
         pivot_ = free_arm;
