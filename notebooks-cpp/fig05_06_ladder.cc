@@ -6,15 +6,21 @@
 //! bar. On the Table 1 model the symmetric condition (the arm passes straight at the midpoint,
 //! θ2(π/2ω) = 0) gives
 //!
-//! - ω = {{omega}} (paper: 3.36 rad/s), so π/ω = {{half_period}} (paper: 0.935 s);
+//! - ω = {{omega}} (paper: 3.36 rad/s), so π/ω = {{half_period}} (paper: 0.935 s): {{omega_agreement}};
 //! - the exact-arrival conditions give {{omega_reach}} (`reach`: r(π/ω) = d) and
 //!   {{omega_capture}} (`capture`: the gripper on the bar at some t_c): joint-1 friction, which
 //!   the law does not cancel, breaks the time-reversal symmetry, and at π/ω the symmetric orbit
-//!   leaves the gripper {{miss_mm}} {{miss_side}} the bar. The paper's number is the symmetric one.
+//!   leaves the gripper {{miss_mm}} {{miss_side}} the bar. {{which_condition}}
 //!
 //! Simulated from the ladder start, the free gripper enters the {{tolerance}} capture tolerance
 //! at t = {{capture_time}}, moving at {{capture_speed}}; the peak command is {{peak_voltage}}
 //! and the elbow's peak speed {{peak_elbow_speed}} (drive limit {{elbow_limit}}).
+//!
+//! On the robot the paper then tuned the controller's model (sec. 4.1.1: m1 3.39 kg, m2 1.30 kg,
+//! c2 0.73 N·m, d2 0.33 N·m·s/rad, our `ladder-tuned`) to make the catch. In the model, the law
+//! cancelling `ladder-tuned` on the Table 1 plant leaves the gripper {{tuned_miss}} from the bar
+//! at its closest, {{tuned_verdict}}. Everything below uses Table 1 for both the plant and the
+//! controller.
 //!
 //! {{figure:stroboscope}}
 //!
@@ -33,12 +39,12 @@
 //! - {{lead}} from the open command to the law's start (the config's lead),
 //! - {{law_to_close}} from there to the close command, which the supervisor sends when the gripper,
 //!   moved on by its estimated velocity over the closing time, is within the capture tolerance:
-//!   {{early}} before π/ω,
+//!   {{early}} {{early_side}} π/ω,
 //! - {{close_to_grasp}} for the gripper to close and its switch to report it.
 //!
 //! The paper does not say where its clock starts. Taken from the open command, our mean is
-//! {{open_to_grasp_vs_paper}} from its 0.973 s; its ± 0.015 s is the spread of single runs, ours
-//! {{open_to_grasp_sd}}.
+//! {{open_to_grasp_vs_paper}} from its 0.973 s (the paper gives ± 0.015 s over its ten runs; our
+//! seeds spread by {{open_to_grasp_sd}}).
 
 #include <cmath>
 #include <vector>
@@ -67,13 +73,26 @@ int main(int argc, char** argv) {
     if (symmetric.report.status != design::SolverStatus::kConverged) throw std::runtime_error("the ladder design failed");
     const double omega = nb.Number("omega", symmetric.omega, "rad/s", 4);
     nb.Number("half_period", symmetric.locomotion_time, "s", 4);
+    // The paper prints ω = 3.36 rad/s and π/ω = 0.935 s: do ours round to them?
+    const bool omega_agrees = notebook::Fixed(omega, 2) == "3.36";
+    const bool period_agrees = notebook::Fixed(symmetric.locomotion_time, 3) == "0.935";
+    nb.Words("omega_agreement", omega_agrees && period_agrees ? "both the paper's values to the printed digits"
+                                                              : "not the paper's values to the printed digits");
+    bool exact_rounds_to_paper = false;
+    double nb_reach_omega = 0.0;
     for (const auto& [condition, key] : {std::pair{design::LadderCondition::kReach, "omega_reach"},
                                          std::pair{design::LadderCondition::kCapture, "omega_capture"}}) {
       problem.condition = condition;
       const design::LadderDesign exact = design::DesignLadder(problem, design::LadderOptions{});
       if (exact.report.status != design::SolverStatus::kConverged) throw std::runtime_error(std::string(key) + ": no design");
       nb.Number(key, exact.omega, "rad/s", 4);
+      exact_rounds_to_paper = exact_rounds_to_paper || notebook::Fixed(exact.omega, 2) == "3.36";
+      if (condition == design::LadderCondition::kReach) nb_reach_omega = exact.omega;
     }
+    nb.Words("which_condition", omega_agrees && !exact_rounds_to_paper
+                                    ? "The paper's 3.36 is the symmetric condition's ω; the exact-arrival ones round to " +
+                                          notebook::Fixed(nb_reach_omega, 2) + "."
+                                    : "Which condition the paper used cannot be told from its printed digits.");
     nb.Number("miss_mm", 1000.0 * symmetric.capture_error, "mm", 1);
     // Short of the bar or past it: the gripper's distance from the pivot against d.
     const double reach_at_arrival =
@@ -97,6 +116,23 @@ int main(int argc, char** argv) {
     nb.Number("peak_voltage", swing.peak_voltage, "V", 2);
     nb.Number("peak_elbow_speed", swing.peak_elbow_speed, "rad/s", 1);
     nb.Number("elbow_limit", table1.limits.elbow_speed, "rad/s", 1);
+
+    // The paper's ladder tuning as the controller's model, on the Table 1 plant, same ω.
+    {
+      const model::RobotModel tuned = model::LoadModel("ladder-tuned");
+      const control::LawVoltage tuned_law(control::TargetDynamicsLaw(tuned.parameters, control::TargetDynamics::Ladder(omega)));
+      sim::SimulationOptions to = o;
+      to.stop_at_capture = false;
+      const sim::SimulationResult r = sim::Simulate(table1.parameters, tuned_law, model::LadderStartState(table1.parameters, d), to);
+      if (!r.ok() || r.closest_approach.empty()) throw std::runtime_error("the tuned-controller swing failed: " + r.message);
+      nb.Number("tuned_miss", r.closest_approach.front(), "m", 3);
+      nb.Words("tuned_verdict",
+               r.closest_approach.front() <= tolerance
+                   ? "inside the capture tolerance: the tuning keeps the catch"
+                   : "outside the " + notebook::Fixed(tolerance, 2) +
+                         " m capture tolerance: in the model the tuning loses the catch it won on the robot, so it "
+                         "made up for ways in which the robot differed from Table 1 that the model does not have");
+    }
 
     // Fig. 5: the swing as stick figures every 0.1 s, the target bar marked "+".
     const viz::RobotScene scene = viz::SceneFromSimulation(table1.parameters, swing, {{-d, 0.0}, {d, 0.0}});
@@ -166,18 +202,22 @@ int main(int argc, char** argv) {
               "s", 3);
     nb.Number("lead", mean(lead), "s", 3);
     nb.Number("law_to_close", mean(law_to_close), "s", 3);
-    nb.Number("early", symmetric.locomotion_time - mean(law_to_close), "s", 3);
+    const double early = symmetric.locomotion_time - mean(law_to_close);
+    nb.Number("early", std::abs(early), "s", 3);
+    nb.Words("early_side", early >= 0.0 ? "before" : "after");
     nb.Number("close_to_grasp", mean(close_to_grasp), "s", 3);
     nb.Number("open_to_grasp_vs_paper", std::abs(m - 0.973), "s", 3);
 
+    nb.Words("omega_compare", omega_agrees ? "Agrees to the printed digits" : "Differs in the printed digits");
+    nb.Words("period_compare", period_agrees ? "Agrees to the printed digits." : "Differs in the printed digits.");
     nb.Compare("ω, Table 1, d = 0.6 m", "omega", "3.36 rad/s",
-               "Agrees to the printed digits (symmetric condition). The exact-arrival ω is {{omega_reach}}: "
+               "{{omega_compare}} (symmetric condition). The exact-arrival ω is {{omega_reach}}: "
                "uncancelled joint-1 friction leaves the symmetric orbit's gripper {{miss_mm}} {{miss_side}} the bar.");
-    nb.Compare("π/ω", "half_period", "0.935 s", "Agrees to the printed digits.");
+    nb.Compare("π/ω", "half_period", "0.935 s", "{{period_compare}}");
     nb.Compare("ladder locomotion time", "open_to_grasp", "0.973 ± 0.015 s (ten runs)",
                "Open command to gripper closed, through the runtime controller and the simulated robot "
                "(mean of {{completed}} seeds, ± {{open_to_grasp_sd}}): {{lead}} lead + {{law_to_close}} swing to the "
-               "capture call ({{early}} before π/ω) + {{close_to_grasp}} closing.");
+               "capture call ({{early}} {{early_side}} π/ω) + {{close_to_grasp}} closing.");
     nb.Finish();
   });
 }

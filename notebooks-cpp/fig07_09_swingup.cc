@@ -12,8 +12,8 @@
 //! {{figure:ke_slow}}
 //!
 //! **K_e = 0.03** captures, but in {{time_slow}} rather than the paper's 7.47 s. With so little
-//! pumping the time is a whole number of swings and depends on how much the kick gave; over kick
-//! pulses of {{kick_range}} for {{kick_duration}}:
+//! pumping the capture time depends on how much energy the kick gave, and not monotonically; over
+//! kick pulses of {{kick_range}} for {{kick_duration}}:
 //!
 //! {{table:kicks}}
 //!
@@ -35,7 +35,7 @@
 //! What the paper's fast swing-ups show, capture in a few swings, the model does reach, at a
 //! smaller gain. A search over (K_e, R) (NLopt DIRECT-L, then Sbplx; `brachio design swingup
 //! --search`) with the same kick finds K_e = {{search_ke}}, R = {{search_ratio}}: capture at
-//! {{search_time}} after {{search_swings}} swings, at {{search_gain_ratio}} times less gain than
+//! {{search_time}} after {{search_swings}} swings, at {{search_gain_ratio}} times {{less_or_more}} gain than
 //! the paper's 0.9, with a peak elbow speed of {{search_elbow}} against the drive's
 //! {{elbow_limit}}: {{search_elbow_note}}.
 //!
@@ -117,7 +117,7 @@ int main(int argc, char** argv) {
       const char* paper;
     };
     const std::vector<Case> cases = {{"slow", "0.03", 0.03, -1.0, "7.474 ± 0.080 s"},
-                                     {"fast", "0.47", 0.47, -1.0, "3.843 s"},
+                                     {"fast", "0.47", 0.47, -1.0, "3.843 ± 0.146 s"},
                                      {"faster", "0.9", 0.9, 1.0, "2.913 ± 0.025 s"}};
     std::vector<std::vector<std::string>> rows;
     for (const Case& c : cases) {
@@ -155,8 +155,8 @@ int main(int argc, char** argv) {
                     run, omega, energy_target, robot.limits.voltage, c.key == "fast" ? "swingup-ke-0.47.png" : "");
       nb.Compare("swing-up time, K_e = " + c.name, "outcome_" + c.key, c.paper,
                  e.capture_consistent
-                     ? "Captures after {{swings_" + c.key + "}} swings; with this little pumping the time moves by whole "
-                       "swings with the kick (table in the Figs. 7–9 section)."
+                     ? "Captures after {{swings_" + c.key + "}} swings; with this little pumping the time depends on "
+                       "the kick (table in the Figs. 7–9 section)."
                      : rest.oscillates
                            ? "No capture, though the target still oscillates at rest (K_e·Ē\\* = {{ke_e_" + c.key + "}})."
                            : "K_e·Ē\\* = {{ke_e_" + c.key + "}} exceeds 2ω: the target runs away instead of oscillating "
@@ -197,7 +197,8 @@ int main(int argc, char** argv) {
     nb.Number("search_time", found.evaluation.capture_time, "s", 2);
     nb.Number("search_swings", found.evaluation.swings, "", 0);
     nb.Number("search_elbow", found.evaluation.peak_elbow_speed, "rad/s", 2);
-    nb.Number("search_gain_ratio", 0.9 / found.ke, "", 1);
+    nb.Number("search_gain_ratio", found.ke < 0.9 ? 0.9 / found.ke : found.ke / 0.9, "", 1);
+    nb.Words("less_or_more", found.ke < 0.9 ? "less" : "more");
     nb.Words("search_elbow_note", found.evaluation.peak_elbow_speed > 0.99 * robot.limits.elbow_speed
                                       ? "the fastest design sits on the drive's speed limit"
                                       : "within the drive's speed limit");
@@ -214,7 +215,7 @@ int main(int argc, char** argv) {
                   robot.limits.voltage);
     nb.Compare("fastest swing-up", "search_summary", "2.913 s, 3 swings (K_e = 0.9)",
                "The model's fastest capture-consistent design, found by search with the same kick: {{search_swings}} "
-               "swings, at {{search_gain_ratio}} times less gain than the paper's.");
+               "swings, at {{search_gain_ratio}} times {{less_or_more}} gain than the paper's.");
     nb.Finish();
   });
 }

@@ -127,6 +127,11 @@ void Notebook::Animation(const std::string& key, const std::string& caption,
 
 void Notebook::Compare(const std::string& quantity, const std::string& ours_key, const std::string& paper,
                        const std::string& explanation) {
+  for (const std::string* field : {&quantity, &ours_key, &paper, &explanation}) {
+    if (field->find_first_of("|\n") != std::string::npos) {
+      throw std::invalid_argument("comparison " + quantity + ": a field holds '|' or a line break");
+    }
+  }
   record_["comparisons"].push_back(
       {{"quantity", quantity}, {"ours", ours_key}, {"paper", paper}, {"explanation", explanation}});
 }

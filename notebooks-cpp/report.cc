@@ -148,10 +148,23 @@ bool Opens(const std::string& s, std::size_t i, std::size_t width) {
   return after_space && !Space(s, i + width);
 }
 std::size_t Closing(const std::string& s, std::size_t from, const std::string& marker) {
-  for (std::size_t j = s.find(marker, from); j != std::string::npos; j = s.find(marker, j + 1)) {
+  for (std::size_t j = from; j < s.size(); ++j) {
+    if (s[j] == '`') {  // code spans hold no emphasis
+      const std::size_t end = s.find('`', j + 1);
+      if (end == std::string::npos) return std::string::npos;
+      j = end;
+      continue;
+    }
+    if (s.compare(j, marker.size(), marker) != 0) continue;
     const std::size_t after = j + marker.size();
+    // A run of stars closes only as a whole: `*` does not close on one star of `**`.
+    if ((after < s.size() && s[after] == '*') || (j > 0 && s[j - 1] == '*')) {
+      while (j + 1 < s.size() && s[j + 1] == '*') ++j;
+      continue;
+    }
     const bool before_ok = j > 0 && s[j - 1] != ' ' && s[j - 1] != '\\';
-    const bool after_ok = after >= s.size() || std::string(" .,;:)!?]").find(s[after]) != std::string::npos;
+    const bool after_ok = after >= s.size() || std::ispunct(static_cast<unsigned char>(s[after])) ||
+                          s[after] == ' ' || static_cast<unsigned char>(s[after]) >= 0x80;
     if (before_ok && after_ok) return j;
   }
   return std::string::npos;
@@ -264,7 +277,8 @@ std::string Html(const std::string& markdown, const fs::path& out_dir) {
         if (fs::exists(out_dir / svg)) src = svg;
       }
       body += "<figure><img src=\"" + Escape(src) + "\" alt=\"" + Escape(line.substr(2, mid - 2)) + "\"></figure>\n";
-    } else if (line[0] == '|' && i + 1 < lines.size() && lines[i + 1].rfind("|-", 0) == 0) {
+    } else if (line[0] == '|' && i + 1 < lines.size() &&
+               (lines[i + 1].rfind("|-", 0) == 0 || lines[i + 1].rfind("|:", 0) == 0)) {
       flush();
       body += "<table>\n<thead><tr>";
       for (const std::string& c : Cells(line)) body += "<th>" + Inline(c) + "</th>";

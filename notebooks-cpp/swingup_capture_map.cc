@@ -12,10 +12,9 @@
 //! {{consistent}} of the {{cells}} designs are capture-consistent, none with K_e above
 //! {{largest_consistent_ke:bare}}; {{stopped}} end with the elbow at its {{theta2_stop}} stop
 //! (the runaway of Figs. 8–9). The fastest capture on the grid is {{fastest_time}} (K_e = {{fastest_ke:bare}},
-//! R = {{fastest_ratio:bare}}). The landscape is not smooth: between neighbouring
-//! capture-consistent cells the number of swings changes by up to {{largest_swing_jump}}, and the
-//! capture time by up to {{largest_time_jump}}, which is why the swing-up search starts with a
-//! global method (DIRECT-L) on a graded objective rather than a gradient method.
+//! R = {{fastest_ratio:bare}}). Between neighbouring capture-consistent cells the number of
+//! swings changes by up to {{largest_swing_jump}} and the capture time by up to
+//! {{largest_time_jump}}: {{smoothness}}.
 
 #include <algorithm>
 #include <cmath>
@@ -90,6 +89,9 @@ int main(int argc, char** argv) {
       }
     }
     nb.Number("largest_swing_jump", swing_jump, "", 0);
+    nb.Words("smoothness", swing_jump > 1 ? "the landscape jumps, which is why the swing-up search starts with a global "
+                                            "method (DIRECT-L) on a graded objective rather than a gradient method"
+                                          : "the landscape is smooth at this resolution");
     nb.Number("largest_time_jump", time_jump, "s", 1);
     nb.Number("consistent", consistent, "", 0);
     nb.Number("stopped", stopped, "", 0);
