@@ -404,7 +404,9 @@ TEST(RuntimeTask, SwingRecordsFollowTheSupervisorsTiming) {
       EXPECT_GT(w.close, w.law_on) << k;
       EXPECT_GE(w.grasped - w.close, defaults.gripper_close_time - 1e-9) << k;
       EXPECT_LE(w.grasped - w.close, defaults.gripper_close_time + 2.0 * tick + 1e-9) << k;
-      if (k + 1 < swings.size()) EXPECT_NEAR(swings[k + 1].start - w.grasped, defaults.settle_time, tick + 1e-9) << k;
+      if (k + 1 < swings.size()) {
+        EXPECT_NEAR(swings[k + 1].start - w.grasped, defaults.settle_time, tick + 1e-9) << k;
+      }
     }
     std::printf("[measured] %s: first swing open->grasp %.3f s, law->close %.3f s\n", hanging ? "hanging" : "ceiling",
                 swings.front().grasped - swings.front().start, swings.front().close - swings.front().law_on);

@@ -566,7 +566,7 @@ LadderDesign DesignLadder(const LadderProblem& problem, const LadderOptions& opt
 }
 
 std::vector<LadderDesign> DesignLadderFamily(const LadderProblem& problem, const std::vector<double>& spacings,
-                                             const LadderOptions& options) {
+                                             const LadderOptions& options, const FamilyProgress& progress) {
   std::vector<LadderDesign> out;
   out.reserve(spacings.size());
   LadderProblem p = problem;
@@ -575,6 +575,7 @@ std::vector<LadderDesign> DesignLadderFamily(const LadderProblem& problem, const
     p.spacing = d;
     out.push_back(DesignLadder(p, o));
     if (out.back().report.converged()) o.omega_guess = out.back().omega;
+    if (progress) progress(out.size() - 1, out.back());
   }
   return out;
 }

@@ -186,25 +186,20 @@ nlohmann::json RunLadder(const Study& s, const std::filesystem::path& dir, const
   csv += "\n";
   for (const std::string& name : s.sweep.models) {
     const model::RobotModel m = model::LoadModel(name);
-    design::LadderProblem problem =
+    const design::LadderProblem problem =
         design::LadderProblemFor(m, 0.0, design::ParseLadderCondition(s.sweep.condition, "condition"));
-    design::LadderOptions options;
     design::FamilySeries one{m.name, {}};
     one.table.columns = design::FamilyColumns();
     int converged = 0;
     double seconds = 0.0;
-    for (const double d : spacings) {
-      problem.spacing = d;
-      const design::LadderDesign design = design::DesignLadder(problem, options);
-      if (design.report.converged()) {
-        options.omega_guess = design.omega;  // continuation
-        ++converged;
-      }
-      seconds += design.report.solve_seconds;
-      one.table.rows.push_back(design::FamilyRow(design, d));
-      ++result.points;
-      if (progress) progress(result.points, total, fmt::format("{} d = {:.3f} m", m.name, d));
-    }
+    design::DesignLadderFamily(problem, spacings, design::LadderOptions{},
+                               [&](std::size_t i, const design::LadderDesign& design) {
+                                 if (design.report.converged()) ++converged;
+                                 seconds += design.report.solve_seconds;
+                                 one.table.rows.push_back(design::FamilyRow(design, spacings[i]));
+                                 ++result.points;
+                                 if (progress) progress(result.points, total, fmt::format("{} d = {:.3f} m", m.name, spacings[i]));
+                               });
     result.converged += converged;
     for (const auto& row : one.table.rows) {
       csv += m.name;

@@ -24,6 +24,7 @@
 /// physical roots the one with the smallest arrival miss plus speed (each scaled by d and ω·d)
 /// is returned; the others are reported.
 
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -117,10 +118,13 @@ struct LadderDesign {
 /// d ≥ l1 + l2) or invalid options; everything numerical is a status in the report.
 LadderDesign DesignLadder(const LadderProblem& problem, const LadderOptions& options);
 
+/// Called after each design of a family with its index and the design (for progress).
+using FamilyProgress = std::function<void(std::size_t index, const LadderDesign& design)>;
+
 /// Designs ω for each spacing in turn, warm-starting each solve from its neighbour's ω
 /// (continuation); a solve that fails falls back to the full search by itself.
 std::vector<LadderDesign> DesignLadderFamily(const LadderProblem& problem, const std::vector<double>& spacings,
-                                             const LadderOptions& options);
+                                             const LadderOptions& options, const FamilyProgress& progress = nullptr);
 
 /// The shooting residual and its derivative dF/dω at ω (sensitivities from CVODES), for tests
 /// and diagnostics. For kCapture the residual is the gripper's distance to the bar at π/ω.
