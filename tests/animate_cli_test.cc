@@ -137,7 +137,7 @@ GifInfo WalkGif(const std::string& bytes) {
 
 // Inputs made by the CLI once per process, lazily (ctest gives every test a process of its own):
 // a 1 s ladder swing (simulate, 100 samples/s, first row t = 0, last t = 1) and a 1-rung run log.
-class AnimateCli : public ::testing::Test {
+class AnimateCli : public brachio::testing::CliTest {
  protected:
   static void SetUpTestSuite() {
     shared_ = fs::temp_directory_path() / ("brachio_animate_cli_shared_" + std::to_string(::getpid()));
@@ -149,23 +149,12 @@ class AnimateCli : public ::testing::Test {
     fs::remove_all(shared_, ignored);
   }
   void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    root_ = fs::temp_directory_path() / (std::string("brachio_animate_cli_") + info->name() + "_" + std::to_string(::getpid()));
-    fs::remove_all(root_);
-    work_ = root_ / "work";
-    capture_ = root_ / "capture";
+    CliTest::SetUp();
     inputs_ = root_ / "inputs";
-    fs::create_directories(work_);
-    fs::create_directories(capture_);
     fs::create_directories(inputs_);
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(root_, ignored);
   }
 
   static Result RunShared(const Args& args) { return brachio::testing::RunBrachio(shared_, shared_ / "capture", args); }
-  Result Run(const Args& args) { return brachio::testing::RunBrachio(work_, capture_, args); }
 
   static std::string Swing() {
     const fs::path path = shared_ / "swing.csv";
@@ -217,12 +206,6 @@ class AnimateCli : public ::testing::Test {
     return {std::stod(first.substr(0, first.find(','))), std::stod(last.substr(0, last.find(',')))};
   }
 
-  std::vector<std::string> WorkFiles() const {
-    std::vector<std::string> names;
-    for (const auto& e : fs::recursive_directory_iterator(work_)) names.push_back(fs::relative(e.path(), work_).string());
-    std::sort(names.begin(), names.end());
-    return names;
-  }
 
   // Bad input: exit 2, exactly one stderr line "error: ..." naming each of `mentions`, nothing
   // on stdout, and no file written in the work directory.
@@ -233,7 +216,7 @@ class AnimateCli : public ::testing::Test {
   }
 
   static inline fs::path shared_;
-  fs::path root_, work_, capture_, inputs_;
+  fs::path inputs_;
 };
 
 #define SKIP_WITHOUT_GNUPLOT() \

@@ -8,6 +8,10 @@
 #include <sys/wait.h>
 
 #include <chrono>
+#include <unistd.h>
+#include <sstream>
+#include <cmath>
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -78,6 +82,98 @@ inline CliResult RunBrachio(const std::filesystem::path& dir, const std::filesys
   r.err = ReadText(err);
   return r;
 }
+
+/// A CSV file's text as header, cells and numbers (strtod of each cell; "nan" parses as NaN).
+struct CsvText {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> cells;
+  std::vector<std::vector<double>> rows;  ///< the cells as numbers (NaN where a cell is not one)
+  int Column(const std::string& name) const {
+    for (std::size_t i = 0; i < header.size(); ++i) {
+      if (header[i] == name) return static_cast<int>(i);
+    }
+    return -1;
+  }
+  /// The number in `column` of `row`; a failure if the column is missing or the cell not a number.
+  double Number(std::size_t row, const std::string& column) const {
+    const int c = Column(column);
+    EXPECT_GE(c, 0) << column;
+    if (c < 0) return std::nan("");
+    const std::string& cell = cells.at(row).at(static_cast<std::size_t>(c));
+    char* end = nullptr;
+    const double v = std::strtod(cell.c_str(), &end);
+    EXPECT_EQ(*end, '\0') << "not a number: '" << cell << "'";
+    return v;
+  }
+};
+
+/// Parses CSV text; every row must be as wide as the header, and with `numeric` every cell must
+/// be a number (both checked as test failures).
+inline CsvText ParseCsv(const std::string& text, bool numeric = true) {
+  CsvText csv;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    if (csv.header.empty()) {
+      csv.header = cells;
+      continue;
+    }
+    EXPECT_EQ(cells.size(), csv.header.size()) << line;
+    std::vector<double> row;
+    for (const auto& c : cells) {
+      char* end = nullptr;
+      const double v = std::strtod(c.c_str(), &end);
+      const bool is_number = !c.empty() && *end == '\0';
+      if (numeric) {
+        EXPECT_TRUE(is_number) << "not a number: '" << c << "' in line: " << line;
+      }
+      row.push_back(is_number ? v : std::nan(""));
+    }
+    csv.cells.push_back(std::move(cells));
+    csv.rows.push_back(std::move(row));
+  }
+  return csv;
+}
+
+/// A fixture for command-line tests: a fresh work directory per test (where the command runs and
+/// writes) and a capture directory beside it for stdout and stderr, both removed afterwards.
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    root_ = std::filesystem::temp_directory_path() / ("brachio_" + std::string(info->test_suite_name()) + "_" +
+                                                      info->name() + "_" + std::to_string(::getpid()));
+    std::filesystem::remove_all(root_);
+    work_ = root_ / "work";
+    capture_ = root_ / "capture";
+    std::filesystem::create_directories(work_);
+    std::filesystem::create_directories(capture_);
+  }
+  void TearDown() override {
+    std::error_code ignored;
+    std::filesystem::remove_all(root_, ignored);
+  }
+
+  /// Runs `brachio args...` in the work directory.
+  CliResult Run(const Args& args) { return RunBrachio(work_, capture_, args); }
+
+  /// Files in the work directory, recursively, relative to it, sorted.
+  std::vector<std::string> WorkFiles() const {
+    std::vector<std::string> names;
+    for (const auto& e : std::filesystem::recursive_directory_iterator(work_)) {
+      names.push_back(std::filesystem::relative(e.path(), work_).string());
+    }
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+
+  std::filesystem::path root_, work_, capture_;
+};
 
 /// What bad input must look like: exit 2, exactly one stderr line "error: ..." naming each of
 /// `mentions`, nothing on stdout. (Whether files were written is for the caller to check.)

@@ -38,71 +38,13 @@ using Result = brachio::testing::CliResult;
 
 
 // The rows of a CSV file: header names and numeric rows (parsed with strtod).
-struct Csv {
-  std::vector<std::string> header;
-  std::vector<std::vector<double>> rows;
-  int Column(const std::string& name) const {
-    for (std::size_t i = 0; i < header.size(); ++i) {
-      if (header[i] == name) return static_cast<int>(i);
-    }
-    return -1;
-  }
-};
+using Csv = brachio::testing::CsvText;
+using brachio::testing::ParseCsv;
 
-Csv ParseCsv(const std::string& text) {
-  Csv csv;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) cells.push_back(cell);
-    if (csv.header.empty()) {
-      csv.header = cells;
-      continue;
-    }
-    std::vector<double> row;
-    for (const auto& c : cells) {
-      char* end = nullptr;
-      row.push_back(std::strtod(c.c_str(), &end));
-      EXPECT_EQ(*end, '\0') << "not a number: '" << c << "' in line: " << line;
-    }
-    EXPECT_EQ(row.size(), csv.header.size()) << line;
-    csv.rows.push_back(row);
-  }
-  return csv;
-}
-
-class Cli : public ::testing::Test {
+class Cli : public brachio::testing::CliTest {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    root_ = fs::temp_directory_path() /
-            (std::string("brachio_cli_") + info->name() + "_" + std::to_string(::getpid()));
-    fs::remove_all(root_);
-    work_ = root_ / "work";
-    capture_ = root_ / "capture";
-    fs::create_directories(work_);
-    fs::create_directories(capture_);
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(root_, ignored);
-  }
 
-  // Runs `brachio args...` in the work directory; stdout and stderr go to files outside it.
-  RunResult Run(const Args& args) { return brachio::testing::RunBrachio(work_, capture_, args); }
 
-  // Files in the work directory, recursively, relative to it.
-  std::vector<std::string> WorkFiles() const {
-    std::vector<std::string> names;
-    for (const auto& e : fs::recursive_directory_iterator(work_)) {
-      names.push_back(fs::relative(e.path(), work_).string());
-    }
-    return names;
-  }
 
   // Runs a command that must be rejected as bad input, with `-o run.csv` added.
   // `mentions` must appear in the error line (the flag or file it names, and the field).
@@ -157,9 +99,6 @@ class Cli : public ::testing::Test {
     return j;
   }
 
-  fs::path work_;
-  fs::path capture_;
-  fs::path root_;
 
 };
 

@@ -49,70 +49,13 @@ std::string Shortest(double v) {
 
 
 // A CSV file as text cells: header and rows.
-struct Csv {
-  std::vector<std::string> header;
-  std::vector<std::vector<std::string>> rows;
-  int Column(const std::string& name) const {
-    const auto it = std::find(header.begin(), header.end(), name);
-    return it == header.end() ? -1 : static_cast<int>(it - header.begin());
-  }
-  double Number(std::size_t row, const std::string& column) const {
-    const int c = Column(column);
-    EXPECT_GE(c, 0) << column;
-    if (c < 0) return std::nan("");
-    const std::string& cell = rows.at(row).at(static_cast<std::size_t>(c));
-    char* end = nullptr;
-    const double v = std::strtod(cell.c_str(), &end);
-    EXPECT_EQ(*end, '\0') << "not a number: '" << cell << "'";
-    return v;
-  }
-};
+using Csv = brachio::testing::CsvText;
+using brachio::testing::ParseCsv;
 
-Csv ParseCsv(const std::string& text) {
-  Csv csv;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) cells.push_back(cell);
-    if (csv.header.empty()) {
-      csv.header = cells;
-    } else {
-      EXPECT_EQ(cells.size(), csv.header.size()) << line;
-      csv.rows.push_back(cells);
-    }
-  }
-  return csv;
-}
-
-class DesignCli : public ::testing::Test {
+class DesignCli : public brachio::testing::CliTest {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    root_ = fs::temp_directory_path() / (std::string("brachio_design_cli_") + info->name() + "_" + std::to_string(::getpid()));
-    fs::remove_all(root_);
-    work_ = root_ / "work";
-    capture_ = root_ / "capture";
-    fs::create_directories(work_);
-    fs::create_directories(capture_);
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(root_, ignored);
-  }
 
-  // Runs `brachio args...` in the work directory; stdout and stderr go to files outside it
-  // (so stderr is not a terminal).
-  RunResult Run(const Args& args) { return brachio::testing::RunBrachio(work_, capture_, args); }
 
-  std::vector<std::string> WorkFiles() const {
-    std::vector<std::string> names;
-    for (const auto& e : fs::recursive_directory_iterator(work_)) names.push_back(fs::relative(e.path(), work_).string());
-    return names;
-  }
 
   // A run that must succeed with nothing on stderr; parses stdout as JSON when --json is given.
   nlohmann::json ExpectSuccess(const Args& args, RunResult* result = nullptr) {
@@ -143,7 +86,6 @@ class DesignCli : public ::testing::Test {
     EXPECT_EQ(WorkFiles(), before) << "files changed\n" << r;
   }
 
-  fs::path work_, capture_, root_;
 };
 
 // --- design ladder: one spacing ---------------------------------------------------------------
@@ -222,7 +164,7 @@ TEST_F(DesignCli, FamilyWritesTableAndPlot) {
   ExpectSuccess({"design", "ladder", "--spacing", "0.3:0.95:14", "--table", "t.csv", "--plot", "t.svg"});
   ASSERT_TRUE(fs::exists(work_ / "t.csv"));
   ASSERT_TRUE(fs::exists(work_ / "t.svg"));
-  const Csv csv = ParseCsv(ReadText(work_ / "t.csv"));
+  const Csv csv = ParseCsv(ReadText(work_ / "t.csv"), false);
   ASSERT_GE(csv.header.size(), 2u);
   EXPECT_EQ(csv.header[0], "spacing");
   EXPECT_EQ(csv.header[1], "omega");
@@ -358,7 +300,7 @@ TEST_F(DesignCli, StudyWritesTablePlotAndManifest) {
   ASSERT_TRUE(fs::exists(dir / "omega-vs-spacing.svg")) << r;
   ASSERT_TRUE(fs::exists(dir / "manifest.json")) << r;
 
-  const Csv csv = ParseCsv(ReadText(dir / "omega-vs-spacing.csv"));
+  const Csv csv = ParseCsv(ReadText(dir / "omega-vs-spacing.csv"), false);
   ASSERT_GE(csv.header.size(), 3u);
   EXPECT_EQ(csv.header[0], "model");
   EXPECT_EQ(csv.header[1], "spacing");
@@ -366,14 +308,14 @@ TEST_F(DesignCli, StudyWritesTablePlotAndManifest) {
   ASSERT_EQ(csv.rows.size(), 3u * 66u);
   std::map<std::string, int> per_model;
   for (std::size_t i = 0; i < csv.rows.size(); ++i) {
-    ++per_model[csv.rows[i][0]];
+    ++per_model[csv.cells[i][0]];
     EXPECT_TRUE(std::isfinite(csv.Number(i, "omega"))) << i;
   }
   EXPECT_EQ(per_model, (std::map<std::string, int>{{"table1", 66}, {"ladder-tuned", 66}, {"point-mass", 66}}));
   // The table1 row at d = 0.6 m (row 30 of 0.3 + 0.01 i) rounds to the paper's 3.36 rad/s.
   bool found = false;
   for (std::size_t i = 0; i < csv.rows.size(); ++i) {
-    if (csv.rows[i][0] == "table1" && std::abs(csv.Number(i, "spacing") - 0.6) < 1e-9) {
+    if (csv.cells[i][0] == "table1" && std::abs(csv.Number(i, "spacing") - 0.6) < 1e-9) {
       found = true;
       EXPECT_LT(std::abs(csv.Number(i, "omega") - 3.36), 0.005);
     }

@@ -40,19 +40,15 @@ using Result = brachio::testing::CliResult;
 
 
 
-// Runs `brachio args...` in `dir` under a 120 s timeout; stdout/stderr go to files in `capture`.
-Result RunIn(const fs::path& dir, const fs::path& capture, const Args& args) {
-  return brachio::testing::RunBrachio(dir, capture, args);
-}
 
 // Configs designed by the CLI once per process (the ladder design takes ~0.1 s).
-class RunCli : public ::testing::Test {
+class RunCli : public brachio::testing::CliTest {
  protected:
   static void SetUpTestSuite() {
     shared_ = fs::temp_directory_path() / ("brachio_run_cli_shared_" + std::to_string(::getpid()));
     fs::remove_all(shared_);
     fs::create_directories(shared_ / "capture");
-    const Result l = RunIn(shared_, shared_ / "capture", {"design", "ladder", "--spacing", "0.6", "-o", "l.yaml"});
+    const Result l = brachio::testing::RunBrachio(shared_, shared_ / "capture", {"design", "ladder", "--spacing", "0.6", "-o", "l.yaml"});
     ladder_ok_ = l.exit_code == 0 && fs::exists(shared_ / "l.yaml");
     if (!ladder_ok_) std::cerr << l << "\n";
   }
@@ -60,7 +56,7 @@ class RunCli : public ::testing::Test {
   // a process of its own).
   static bool EnsureSwingUp() {
     if (!swingup_ok_ && !fs::exists(shared_ / "s.yaml")) {
-      const Result s = RunIn(shared_, shared_ / "capture",
+      const Result s = brachio::testing::RunBrachio(shared_, shared_ / "capture",
                              {"design", "swingup", "--model", "swingup-tuned", "--search", "--kick-voltage", "3",
                               "--kick-duration", "0.1", "-o", "s.yaml"});
       swingup_ok_ = s.exit_code == 0 && fs::exists(shared_ / "s.yaml");
@@ -72,30 +68,10 @@ class RunCli : public ::testing::Test {
     std::error_code ignored;
     fs::remove_all(shared_, ignored);
   }
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    root_ = fs::temp_directory_path() / (std::string("brachio_run_cli_") + info->name() + "_" + std::to_string(::getpid()));
-    fs::remove_all(root_);
-    work_ = root_ / "work";
-    capture_ = root_ / "capture";
-    fs::create_directories(work_);
-    fs::create_directories(capture_);
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(root_, ignored);
-  }
 
-  Result Run(const Args& args) { return RunIn(work_, capture_, args); }
   static std::string Ladder() { return (shared_ / "l.yaml").string(); }
   static std::string SwingUp() { return (shared_ / "s.yaml").string(); }
 
-  std::vector<std::string> WorkFiles() const {
-    std::vector<std::string> names;
-    for (const auto& e : fs::recursive_directory_iterator(work_)) names.push_back(fs::relative(e.path(), work_).string());
-    std::sort(names.begin(), names.end());
-    return names;
-  }
 
   static nlohmann::json ParseJson(const Result& r) {
     try {
@@ -117,7 +93,6 @@ class RunCli : public ::testing::Test {
   static inline fs::path shared_;
   static inline bool ladder_ok_ = false;
   static inline bool swingup_ok_ = false;
-  fs::path root_, work_, capture_;
 };
 
 // Sec. 4.3: 3 rungs from the ceiling with the designed 0.6 m config: exit 0 and a JSON summary

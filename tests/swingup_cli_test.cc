@@ -56,43 +56,8 @@ constexpr double kLadderOmega = 3.3353577;
 
 
 
-struct Csv {
-  std::vector<std::string> header;
-  std::vector<std::vector<double>> rows;
-  int Column(const std::string& name) const {
-    for (std::size_t i = 0; i < header.size(); ++i) {
-      if (header[i] == name) return static_cast<int>(i);
-    }
-    return -1;
-  }
-};
-
-// Header names and numeric rows (strtod: "nan" parses as NaN).
-Csv ParseCsv(const std::string& text) {
-  Csv csv;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) cells.push_back(cell);
-    if (csv.header.empty()) {
-      csv.header = cells;
-      continue;
-    }
-    std::vector<double> row;
-    for (const auto& c : cells) {
-      char* end = nullptr;
-      row.push_back(std::strtod(c.c_str(), &end));
-      EXPECT_EQ(*end, '\0') << "not a number: '" << c << "' in line: " << line;
-    }
-    EXPECT_EQ(row.size(), csv.header.size()) << line;
-    csv.rows.push_back(row);
-  }
-  return csv;
-}
+using Csv = brachio::testing::CsvText;
+using brachio::testing::ParseCsv;
 
 // The swing-up run the CLI describes (swingup-tuned, d = 0.6 m, kick θ̇ = 0.5 rad/s, 2 cm,
 // 15 s, both bars, rtol 1e-9), simulated independently of the design layer.
@@ -141,30 +106,10 @@ Rollout Independent(double omega, double ke, double ratio, double pulse_voltage 
   return out;
 }
 
-class SwingUpCli : public ::testing::Test {
+class SwingUpCli : public brachio::testing::CliTest {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    root_ = fs::temp_directory_path() /
-            (std::string("brachio_swingup_cli_") + info->name() + "_" + std::to_string(::getpid()));
-    fs::remove_all(root_);
-    work_ = root_ / "work";
-    capture_ = root_ / "capture";
-    fs::create_directories(work_);
-    fs::create_directories(capture_);
-  }
-  void TearDown() override {
-    std::error_code ignored;
-    fs::remove_all(root_, ignored);
-  }
 
-  RunResult Run(const Args& args) { return brachio::testing::RunBrachio(work_, capture_, args); }
 
-  std::vector<std::string> WorkFiles() const {
-    std::vector<std::string> names;
-    for (const auto& e : fs::recursive_directory_iterator(work_)) names.push_back(fs::relative(e.path(), work_).string());
-    return names;
-  }
 
   nlohmann::json Json(const RunResult& r) {
     try {
@@ -185,7 +130,6 @@ class SwingUpCli : public ::testing::Test {
     for (const auto& name : WorkFiles()) fs::remove_all(work_ / name, ignored);
   }
 
-  fs::path root_, work_, capture_;
 };
 
 const Args kDesign = {"design", "swingup", "--model", "swingup-tuned"};
