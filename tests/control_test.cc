@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "test_models.h"
 #include "brachio/common/error.h"
 #include "brachio/control/target_dynamics.h"
 #include "brachio/control/voltage_source.h"
@@ -20,34 +21,16 @@
 
 namespace {
 
+using brachio::testing::Load;
+using brachio::testing::Presets;
+using brachio::testing::StateSampler;
+
 using brachio::control::EnergyPumping;
 using brachio::control::TargetDynamics;
 using brachio::control::TargetDynamicsLaw;
 using brachio::model::Parameters;
 using brachio::model::State;
 using brachio::model::Vector2;
-
-const std::vector<std::string>& Presets() {
-  static const std::vector<std::string> names = {"table1", "ladder-tuned", "swingup-tuned",
-                                                 "point-mass"};
-  return names;
-}
-
-Parameters Load(const std::string& name) { return brachio::model::LoadModel(name).parameters; }
-
-struct Sampler {
-  std::mt19937 rng;
-  explicit Sampler(unsigned seed) : rng(seed) {}
-  double Uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); }
-  // Angles over two turns, rates up to 10 rad/s.
-  State NextState() {
-    State x;
-    x << Uniform(-2.0 * M_PI, 2.0 * M_PI), Uniform(-2.0 * M_PI, 2.0 * M_PI), Uniform(-10.0, 10.0),
-        Uniform(-10.0, 10.0);
-    return x;
-  }
-  double Sign() { return static_cast<double>(std::uniform_int_distribution<int>(-1, 1)(rng)); }
-};
 
 double PolarAcceleration(const Vector2& qdd) { return qdd[0] + 0.5 * qdd[1]; }
 
@@ -63,10 +46,10 @@ TEST(LadderLaw, PlantEqualsControllerGivesHarmonicOutputAtRandomStates) {
     const Parameters p = Load(name);
     const double omega = 3.36;
     const TargetDynamicsLaw law(p, TargetDynamics::Ladder(omega));
-    Sampler sampler(101);
+    StateSampler sampler(101);
     double worst = 0.0;
     for (int n = 0; n < 1000; ++n) {
-      const State x = sampler.NextState();
+      const State x = sampler.Next();
       const Vector2 s(sampler.Sign(), sampler.Sign());
       const double v = law.Voltage(x, s);
       const double theta_ddot = PolarAcceleration(brachio::model::ForwardDynamics(p, x, v, s));
@@ -83,9 +66,9 @@ TEST(LadderLaw, PlantEqualsControllerGivesHarmonicOutputAtRandomStates) {
 TEST(LadderLaw, StateSignOverloadUsesVelocitySigns) {
   const Parameters p = Load("table1");
   const TargetDynamicsLaw law(p, TargetDynamics::Ladder(3.36));
-  Sampler sampler(5);
+  StateSampler sampler(5);
   for (int n = 0; n < 100; ++n) {
-    State x = sampler.NextState();
+    State x = sampler.Next();
     if (n % 4 == 0) x[2] = 0.0;  // sgn 0 = 0
     if (n % 4 == 1) x[3] = 0.0;
     const Vector2 s(x[2] > 0 ? 1.0 : (x[2] < 0 ? -1.0 : 0.0), x[3] > 0 ? 1.0 : (x[3] < 0 ? -1.0 : 0.0));
@@ -101,9 +84,9 @@ TEST(LadderLaw, VoltageMatchesExpandedFormOfEquationEight) {
     const Parameters p = Load(name);
     const double omega = 3.36;
     const TargetDynamicsLaw law(p, TargetDynamics::Ladder(omega));
-    Sampler sampler(202);
+    StateSampler sampler(202);
     for (int n = 0; n < 500; ++n) {
-      const State x = sampler.NextState();
+      const State x = sampler.Next();
       const Vector2 s(sampler.Sign(), sampler.Sign());
       const double c2 = std::cos(x[1]);
       const double m11 = p.m1 * p.lc1 * p.lc1 + p.I1 +
@@ -138,10 +121,10 @@ TEST(LadderLaw, MismatchedControllerModelDoesNotCancelExactly) {
   const Parameters controller = Load("ladder-tuned");
   const TargetDynamicsLaw law(controller, TargetDynamics::Ladder(3.36));
   EXPECT_EQ(law.controller_model(), controller);
-  Sampler sampler(17);
+  StateSampler sampler(17);
   int mismatched = 0;
   for (int n = 0; n < 100; ++n) {
-    const State x = sampler.NextState();
+    const State x = sampler.Next();
     const Vector2 s(1.0, 1.0);
     const double v = law.Voltage(x, s);
     const double target = -3.36 * 3.36 * (x[0] + 0.5 * x[1]);
@@ -157,7 +140,7 @@ TEST(LadderLaw, MismatchedControllerModelDoesNotCancelExactly) {
 }
 
 TEST(SwingUpTarget, AccelerationIsHarmonicPlusVelocityEnergyPumping) {
-  Sampler sampler(303);
+  StateSampler sampler(303);
   for (int n = 0; n < 1000; ++n) {
     const double omega = sampler.Uniform(1.0, 6.0);
     const double ke = sampler.Uniform(0.01, 1.0);
@@ -188,7 +171,7 @@ TEST(SwingUpTarget, AccelerationIsHarmonicPlusVelocityEnergyPumping) {
 TEST(SwingUpTarget, PseudoEnergyRateAlongTargetIsMinusKeExcessThetaDotSquared) {
   // Along θ̈ = θ̈*(θ, θ̇): dĒ/dt = θ̇ θ̈ + ω² θ θ̇, analytically. For the eq. (9) form it must equal
   // −K_e (Ē − Ē*) θ̇², so Ē moves toward Ē* whenever θ̇ ≠ 0.
-  Sampler sampler(404);
+  StateSampler sampler(404);
   int printed_wrong_way = 0;
   for (int n = 0; n < 1000; ++n) {
     const double omega = sampler.Uniform(1.0, 6.0);
@@ -227,9 +210,9 @@ TEST(SwingUpLaw, ClosedLoopPseudoEnergyRateUnderMatchedPlant) {
     const double omega = 3.36, ke = 0.47;
     const TargetDynamics target = TargetDynamics::SwingUp(omega, ke, 1.1);
     const TargetDynamicsLaw law(p, target);
-    Sampler sampler(505);
+    StateSampler sampler(505);
     for (int n = 0; n < 500; ++n) {
-      State x = sampler.NextState();
+      State x = sampler.Next();
       x[2] = sampler.Uniform(-3.0, 3.0);
       x[3] = sampler.Uniform(-3.0, 3.0);
       const Vector2 s(sampler.Sign(), sampler.Sign());

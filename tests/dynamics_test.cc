@@ -13,39 +13,21 @@
 #include <string>
 #include <vector>
 
+#include "test_models.h"
 #include "brachio/model/dynamics.h"
 #include "brachio/model/model_io.h"
 #include "brachio/model/parameters.h"
 
 namespace {
 
+using brachio::testing::Load;
+using brachio::testing::Presets;
+using brachio::testing::StateSampler;
+
 using brachio::model::Matrix2;
 using brachio::model::Parameters;
 using brachio::model::State;
 using brachio::model::Vector2;
-
-const std::vector<std::string>& Presets() {
-  static const std::vector<std::string> names = {"table1", "ladder-tuned", "swingup-tuned",
-                                                 "point-mass"};
-  return names;
-}
-
-Parameters Load(const std::string& name) { return brachio::model::LoadModel(name).parameters; }
-
-// Random states: angles over two full turns (the dynamics are 2π-periodic, and θ2 beyond ±π is
-// still a valid configuration), rates up to 10 rad/s (the elbow drive reaches about 12.6 rad/s).
-struct StateSampler {
-  std::mt19937 rng;
-  explicit StateSampler(unsigned seed) : rng(seed) {}
-  double Uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); }
-  State Next() {
-    State x;
-    x << Uniform(-2.0 * M_PI, 2.0 * M_PI), Uniform(-2.0 * M_PI, 2.0 * M_PI), Uniform(-10.0, 10.0),
-        Uniform(-10.0, 10.0);
-    return x;
-  }
-  double Sign() { return static_cast<double>(std::uniform_int_distribution<int>(-1, 1)(rng)); }
-};
 
 // ---------------------------------------------------------------------------------------------
 // Independent reference: the Lagrangian of two rigid links built from link kinematics, in a

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "test_models.h"
 #include "brachio/common/error.h"
 #include "brachio/control/target_dynamics.h"
 #include "brachio/control/voltage_source.h"
@@ -27,6 +28,9 @@
 #include "brachio/sim/simulator.h"
 
 namespace {
+
+using brachio::testing::Load;
+using brachio::testing::Presets;
 
 using brachio::InputError;
 using brachio::design::DesignLadder;
@@ -40,11 +44,6 @@ using brachio::design::SolverStatus;
 using brachio::model::Parameters;
 using brachio::model::State;
 using brachio::model::Vector2;
-
-const std::vector<std::string>& Presets() {
-  static const std::vector<std::string> names = {"table1", "ladder-tuned", "swingup-tuned", "point-mass"};
-  return names;
-}
 
 LadderProblem Problem(const std::string& plant, double spacing, LadderCondition condition,
                       const std::string& controller = "") {

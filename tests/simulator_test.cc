@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "test_models.h"
 #include "brachio/common/error.h"
 #include "brachio/control/target_dynamics.h"
 #include "brachio/control/voltage_source.h"
@@ -22,6 +23,9 @@
 #include "brachio/sim/simulator.h"
 
 namespace {
+
+using brachio::testing::Load;
+using brachio::testing::Presets;
 
 using brachio::control::LawVoltage;
 using brachio::control::TargetDynamics;
@@ -34,14 +38,6 @@ using brachio::sim::SimulationOptions;
 using brachio::sim::SimulationResult;
 using brachio::sim::SimulationStatus;
 using brachio::sim::Simulate;
-
-const std::vector<std::string>& Presets() {
-  static const std::vector<std::string> names = {"table1", "ladder-tuned", "swingup-tuned",
-                                                 "point-mass"};
-  return names;
-}
-
-Parameters Load(const std::string& name) { return brachio::model::LoadModel(name).parameters; }
 
 State MakeState(double th1, double th2, double w1, double w2) {
   State x;
