@@ -107,7 +107,7 @@ struct CsvText {
   }
 };
 
-/// Parses CSV text; every row must be as wide as the header, and with `numeric` every cell must
+/// Parses CSV text (empty cells kept); every row must be as wide as the header, and with `numeric` every cell must
 /// be a number (both checked as test failures).
 inline CsvText ParseCsv(const std::string& text, bool numeric = true) {
   CsvText csv;
@@ -115,10 +115,15 @@ inline CsvText ParseCsv(const std::string& text, bool numeric = true) {
   std::string line;
   while (std::getline(in, line)) {
     if (line.empty()) continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    // Split at every comma, keeping empty cells (a run log's truth columns are empty over UDP).
+    std::vector<std::string> cells(1);
+    for (const char c : line) {
+      if (c == ',') {
+        cells.emplace_back();
+      } else {
+        cells.back() += c;
+      }
+    }
     if (csv.header.empty()) {
       csv.header = cells;
       continue;

@@ -135,40 +135,20 @@ TEST_F(RunCli, LogAndManifest) {
   ASSERT_TRUE(fs::exists(work_ / "run.csv.json"));
   EXPECT_EQ(WorkFiles(), (std::vector<std::string>{"run.csv", "run.csv.json"})) << "no temporaries left";
 
-  std::istringstream in(ReadText(work_ / "run.csv"));
-  std::string line;
-  ASSERT_TRUE(std::getline(in, line));
-  std::vector<std::string> header;
-  {
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) header.push_back(cell);
-  }
-  const auto column = [&](const std::string& name) {
-    const auto it = std::find(header.begin(), header.end(), name);
-    return it == header.end() ? -1 : static_cast<int>(it - header.begin());
-  };
-  const int ct = column("t"), cp = column("phase"), cv = column("voltage");
-  ASSERT_GE(ct, 0) << line;
-  ASSERT_GE(cp, 0) << line;
-  ASSERT_GE(cv, 0) << line;
+  // Every row as wide as the header (checked by the parser), text columns included.
+  const brachio::testing::CsvText log = brachio::testing::ParseCsv(ReadText(work_ / "run.csv"), false);
+  const int cp = log.Column("phase");
+  ASSERT_GE(cp, 0);
   long rows = 0, bad_voltage = 0, bad_dt = 0;
   double last_t = -1.0;
   std::string last_phase;
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) cells.push_back(cell);
-    if (line.back() == ',') cells.push_back("");
-    ASSERT_EQ(cells.size(), header.size()) << line;
-    const double t = std::strtod(cells[static_cast<std::size_t>(ct)].c_str(), nullptr);
-    const double v = std::strtod(cells[static_cast<std::size_t>(cv)].c_str(), nullptr);
+  for (std::size_t i = 0; i < log.cells.size(); ++i) {
+    const double t = log.Number(i, "t");
+    const double v = log.Number(i, "voltage");
     if (!std::isfinite(v) || std::abs(v) > 10.0) ++bad_voltage;
     if (rows > 0 && std::abs(t - last_t - 0.002) > 1e-9) ++bad_dt;  // 500 Hz ticks
     last_t = t;
-    last_phase = cells[static_cast<std::size_t>(cp)];
+    last_phase = log.cells[i][static_cast<std::size_t>(cp)];
     ++rows;
   }
   EXPECT_EQ(rows, j.value("ticks", 0L));  // one row per tick
