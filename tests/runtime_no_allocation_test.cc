@@ -31,11 +31,7 @@ void* volatile g_escape = nullptr;
 constexpr double kSpacing = 0.6;
 
 double LadderOmega(const brachio::model::RobotModel& m) {
-  brachio::design::LadderProblem p;
-  p.plant = p.controller = m.parameters;
-  p.limits = m.limits;
-  p.spacing = kSpacing;
-  const auto d = brachio::design::DesignLadder(p, {});
+  const auto d = brachio::design::DesignLadder(brachio::design::LadderProblemFor(m, kSpacing), {});
   EXPECT_TRUE(d.report.converged()) << d.report.message;
   return d.omega;
 }
@@ -120,11 +116,7 @@ TEST(RuntimeNoAllocation, StepOverAWholeCeilingTask) {
 TEST(RuntimeNoAllocation, StepOverAWholeSwingUpTask) {
   const auto tuned = brachio::model::LoadModel("swingup-tuned");
   const double omega = LadderOmega(tuned);
-  brachio::design::SwingUpProblem p;
-  p.plant = p.controller = tuned.parameters;
-  p.limits = tuned.limits;
-  p.spacing = kSpacing;
-  p.omega = omega;
+  brachio::design::SwingUpProblem p = brachio::design::SwingUpProblemFor(tuned, kSpacing, omega);
   p.kick.voltage = 3.0;
   p.kick.duration = 0.1;
   const auto d = brachio::design::SearchSwingUp(p, {});

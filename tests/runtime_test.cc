@@ -60,11 +60,7 @@ cfg::ControllerConfig LadderConfigFor(const brachio::model::RobotModel& m, doubl
 }
 
 double DesignLadderOmega(const brachio::model::RobotModel& m) {
-  design::LadderProblem p;
-  p.plant = p.controller = m.parameters;
-  p.limits = m.limits;
-  p.spacing = kSpacing;
-  const design::LadderDesign d = design::DesignLadder(p, {});
+  const design::LadderDesign d = design::DesignLadder(design::LadderProblemFor(m, kSpacing), {});
   EXPECT_TRUE(d.report.converged()) << d.report.message;
   return d.omega;
 }
@@ -98,11 +94,7 @@ const SwingUpDesign& GetSwingUp() {
     SwingUpDesign out;
     const brachio::model::RobotModel tuned = brachio::model::LoadModel("swingup-tuned");
     out.ladder_omega = DesignLadderOmega(tuned);
-    design::SwingUpProblem p;
-    p.plant = p.controller = tuned.parameters;
-    p.limits = tuned.limits;
-    p.spacing = kSpacing;
-    p.omega = out.ladder_omega;
+    design::SwingUpProblem p = design::SwingUpProblemFor(tuned, kSpacing, out.ladder_omega);
     p.kick.voltage = 3.0;  // the same pulse the supervisor applies (SupervisorOptions defaults)
     p.kick.duration = 0.1;
     p.tolerance = 0.02;
@@ -325,21 +317,36 @@ TEST(RuntimeDesigns, LadderOmegaIsThePapers) {
 
 // --- 1. whole tasks in simulation, 20 seeds each ---------------------------------------------
 
+// Runs the task for seeds 1..20 and checks each: completed, every rung, not fallen, no command
+// NaN or over the voltage limit; `more` adds checks of its own to each run.
+struct SeedSweep {
+  int completed = 0;
+  double peak = 0.0, longest = 0.0, shortest = 1e9;
+};
+SeedSweep RunTwentySeeds(const cfg::ControllerConfig& c, rt::TaskStart start,
+                         const std::function<void(const TaskRun&, const std::string&)>& more = nullptr) {
+  SeedSweep sweep;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    const TaskRun r = RunWithRunTask(c, start, seed, RobotOptions(c, seed));
+    const std::string what = "seed " + std::to_string(seed) + ": " + r.result.reason;
+    EXPECT_EQ(r.result.outcome, rt::Outcome::kCompleted) << what;
+    EXPECT_EQ(r.result.rungs_completed, kRungs) << what;
+    EXPECT_FALSE(r.fallen) << what;
+    if (r.result.outcome == rt::Outcome::kCompleted && r.result.rungs_completed == kRungs) ++sweep.completed;
+    sweep.peak = std::max(sweep.peak, CheckCommands(r.commands, c.model.limits.voltage, what));
+    sweep.longest = std::max(sweep.longest, r.result.duration);
+    sweep.shortest = std::min(sweep.shortest, r.result.duration);
+    if (more) more(r, what);
+  }
+  return sweep;
+}
+
 // Sec. 4.3: three rungs from the ceiling, with default sensor noise, gyro bias/drift and the
 // random 0.08-0.1 s gripper release, for 20 seeds. Also (item 5): no command of any of these
 // runs is NaN or above the config's 10 V limit.
 TEST(RuntimeTask, ThreeRungsFromTheCeilingFor20Seeds) {
   const cfg::ControllerConfig& c = GetLadder().config;
-  int completed = 0;
-  double peak = 0.0, longest = 0.0, shortest = 1e9;
-  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
-    const TaskRun r = RunWithRunTask(c, rt::TaskStart::kCeiling, seed, RobotOptions(c, seed));
-    const std::string what = "seed " + std::to_string(seed) + ": " + r.result.reason;
-    EXPECT_EQ(r.result.outcome, rt::Outcome::kCompleted) << what;
-    EXPECT_EQ(r.result.rungs_completed, kRungs) << what;
-    EXPECT_FALSE(r.fallen) << what;
-    if (r.result.outcome == rt::Outcome::kCompleted && r.result.rungs_completed == kRungs) ++completed;
-    peak = std::max(peak, CheckCommands(r.commands, c.model.limits.voltage, what));
+  const SeedSweep sweep = RunTwentySeeds(c, rt::TaskStart::kCeiling, [](const TaskRun& r, const std::string& what) {
     // RunTask's own peak is the largest |command| it sent (the same numbers, so exact).
     double sent = 0.0;
     for (const auto& cmd : r.commands) sent = std::max(sent, std::abs(cmd.voltage));
@@ -348,38 +355,23 @@ TEST(RuntimeTask, ThreeRungsFromTheCeilingFor20Seeds) {
     ASSERT_FALSE(r.commands.empty());
     EXPECT_FALSE(r.commands.back().enable) << what;
     EXPECT_EQ(r.commands.back().voltage, 0.0) << what;
-    longest = std::max(longest, r.result.duration);
-    shortest = std::min(shortest, r.result.duration);
-  }
-  EXPECT_EQ(completed, 20);
+  });
+  EXPECT_EQ(sweep.completed, 20);
   // Sanity of the task time: 3 swings of ~pi/omega = 0.935 s plus calibration, release leads,
   // closing and settling (~0.4 s per rung) lie within 3..6 s.
-  EXPECT_GT(shortest, 3.0);
-  EXPECT_LT(longest, 6.0);
-  RecordProperty("ceiling_completed", completed);
-  std::printf("[measured] ceiling: %d/20 completed, task %.3f..%.3f s, peak |v| %.3f V\n", completed, shortest,
-              longest, peak);
+  EXPECT_GT(sweep.shortest, 3.0);
+  EXPECT_LT(sweep.longest, 6.0);
+  RecordProperty("ceiling_completed", sweep.completed);
+  std::printf("[measured] ceiling: %d/20 completed, task %.3f..%.3f s, peak |v| %.3f V\n", sweep.completed,
+              sweep.shortest, sweep.longest, sweep.peak);
 }
 
 // From hanging: calibrate, kick, swing-up law to the bar 0.6 m ahead, then 3 ladder rungs; 20 seeds.
 TEST(RuntimeTask, SwingUpThenThreeRungsFromHangingFor20Seeds) {
-  const cfg::ControllerConfig& c = GetSwingUp().config;
-  int completed = 0;
-  double peak = 0.0, longest = 0.0, shortest = 1e9;
-  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
-    const TaskRun r = RunWithRunTask(c, rt::TaskStart::kHanging, seed, RobotOptions(c, seed));
-    const std::string what = "seed " + std::to_string(seed) + ": " + r.result.reason;
-    EXPECT_EQ(r.result.outcome, rt::Outcome::kCompleted) << what;
-    EXPECT_EQ(r.result.rungs_completed, kRungs) << what;
-    EXPECT_FALSE(r.fallen) << what;
-    if (r.result.outcome == rt::Outcome::kCompleted && r.result.rungs_completed == kRungs) ++completed;
-    peak = std::max(peak, CheckCommands(r.commands, c.model.limits.voltage, what));
-    longest = std::max(longest, r.result.duration);
-    shortest = std::min(shortest, r.result.duration);
-  }
-  EXPECT_EQ(completed, 20);
-  std::printf("[measured] hanging: %d/20 completed, task %.3f..%.3f s, peak |v| %.3f V\n", completed, shortest,
-              longest, peak);
+  const SeedSweep sweep = RunTwentySeeds(GetSwingUp().config, rt::TaskStart::kHanging);
+  EXPECT_EQ(sweep.completed, 20);
+  std::printf("[measured] hanging: %d/20 completed, task %.3f..%.3f s, peak |v| %.3f V\n", sweep.completed,
+              sweep.shortest, sweep.longest, sweep.peak);
 }
 
 // RunTask's record of each swing, against the supervisor's timing: the law starts the config's

@@ -52,11 +52,7 @@ constexpr double kFastRatio = 1.0569;
 
 SwingUpProblem Problem(double ke = kFastKe, double ratio = kFastRatio) {
   const brachio::model::RobotModel m = brachio::model::LoadModel("swingup-tuned");
-  SwingUpProblem p;
-  p.plant = p.controller = m.parameters;
-  p.limits = m.limits;
-  p.spacing = 0.6;
-  p.omega = kOmega;
+  SwingUpProblem p = brachio::design::SwingUpProblemFor(m, 0.6, kOmega);
   p.ke = ke;
   p.energy_ratio = ratio;
   p.kick.speed = 0.5;

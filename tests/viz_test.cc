@@ -431,11 +431,8 @@ const RunLog& GetRunLog() {
   static const RunLog log = [] {
     RunLog out;
     const brachio::model::RobotModel table1 = brachio::model::LoadModel("table1");
-    brachio::design::LadderProblem problem;
-    problem.plant = problem.controller = table1.parameters;
-    problem.limits = table1.limits;
-    problem.spacing = kSpacing;
-    const brachio::design::LadderDesign d = brachio::design::DesignLadder(problem, {});
+    const brachio::design::LadderDesign d =
+        brachio::design::DesignLadder(brachio::design::LadderProblemFor(table1, kSpacing), {});
     EXPECT_TRUE(d.report.converged()) << d.report.message;
     cfg::ControllerConfig& c = out.config;
     c.model = table1;
@@ -708,11 +705,8 @@ TEST_F(VizRunLog, SwingUpFromHanging) {
   const RunLog& log = Log();  // for its directory
   ASSERT_TRUE(log.ok);
   const brachio::model::RobotModel tuned = brachio::model::LoadModel("swingup-tuned");
-  brachio::design::LadderProblem lp;
-  lp.plant = lp.controller = tuned.parameters;
-  lp.limits = tuned.limits;
-  lp.spacing = kSpacing;
-  const brachio::design::LadderDesign ld = brachio::design::DesignLadder(lp, {});
+  const brachio::design::LadderDesign ld =
+      brachio::design::DesignLadder(brachio::design::LadderProblemFor(tuned, kSpacing), {});
   ASSERT_TRUE(ld.report.converged()) << ld.report.message;
   brachio::design::SwingUpProblem sp;
   sp.plant = sp.controller = tuned.parameters;
