@@ -242,8 +242,7 @@ TEST(NoAllocation, HybridSystemRhsAndGuardsInSlipAndStuckModes) {
   options.capture_tolerance = 0.02;
   const std::array<bool, 2> relevant = brachio::sim::FrictionRelevantJoints(p, law);
   brachio::sim::internal::HybridSystem system(p, law, options, relevant);
-  const int n_guards = brachio::sim::internal::kJointGuards + brachio::sim::internal::kLimitGuards +
-                       brachio::sim::internal::kGuardsPerBar * static_cast<int>(options.bars.size());
+  const int n_guards = static_cast<int>(system.guards().size());
   std::vector<double> guards(static_cast<std::size_t>(n_guards));
   std::vector<brachio::sim::FrictionMode> modes(4);
   modes[0].sign = Vector2(1, -1);

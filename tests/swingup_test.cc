@@ -507,15 +507,18 @@ class ParameterSpy final : public brachio::control::VoltageSource {
  public:
   ParameterSpy(const LawVoltage& law, double nominal, double documented)
       : law_(law), nominal_(nominal), documented_(documented) {}
-  double Voltage(double t, const State& x, const Vector2& s) const noexcept override {
-    const double d = std::abs(law_.law().target().ke - nominal_);
+  double Voltage(double t, const State& x, const Vector2& s) const noexcept override { return law_.Voltage(t, x, s); }
+  double VoltageWith(const brachio::control::LawParameters& p, double t, const State& x,
+                     const Vector2& s) const noexcept override {
+    const double d = std::abs(p[brachio::control::TargetDynamicsLaw::kKe] - nominal_);
     if (d > 0.0) {
       ++perturbed;
       if (d < 1e-2 * documented_) ++tiny;
       smallest = std::min(smallest, d);
     }
-    return law_.Voltage(t, x, s);
+    return law_.VoltageWith(p, t, x, s);
   }
+  brachio::control::LawParameters Parameters() const noexcept override { return law_.Parameters(); }
   std::string Describe() const override { return "parameter spy"; }
   bool IsFeedback() const noexcept override { return true; }
   bool ReadsFrictionSign(int joint) const noexcept override { return law_.ReadsFrictionSign(joint); }
@@ -538,8 +541,7 @@ TEST(SwingUpCaptureConstraint, SensitivityQuotientStepIsAsDocumented) {
     o.output_rate = 0.0;
     o.integrator.rtol = o.integrator.atol = rtol;
     o.stop_at_joint_limit = false;
-    o.sensitivity_parameter = &law.mutable_law().mutable_target().ke;  // what EvaluateCaptureConstraint does
-    o.sensitivity_scale = p.ke;
+    o.sensitivity_parameters = {brachio::control::TargetDynamicsLaw::kKe};  // what EvaluateCaptureConstraint does
     const brachio::sim::SimulationResult r = brachio::sim::Simulate(p.plant, spy, Kicked(p), o);
     ASSERT_TRUE(r.ok() && r.sensitivity_valid);
     ASSERT_GT(spy.perturbed, 0);

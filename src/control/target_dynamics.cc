@@ -1,5 +1,7 @@
 #include "brachio/control/target_dynamics.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 
 namespace brachio::control {
@@ -57,12 +59,40 @@ double VoltageForPolarAcceleration(const model::Parameters& p, const State& x,
                   model::ViscousFriction(p, x.tail<2>()) - model::CoulombFriction(p, friction_sign);
   const Vector2 accel = n * force;
   const double drift = accel[0] + 0.5 * accel[1];
-  const double gain = p.K * (n(0, 1) + 0.5 * n(1, 1));  // K (n12 + n22/2), eq. (6)
+  const double gain = p.K * model::PolarControlGain(p, x[1]);  // K (n12 + n22/2), eq. (6)
   return (theta_ddot - drift) / gain;
 }
 
 TargetDynamicsLaw::TargetDynamicsLaw(const model::Parameters& controller_model,
                                      const TargetDynamics& target)
-    : model_(controller_model), target_(target) {}
+    : model_(controller_model), target_(target) {
+  parameters_.size = 3;
+  parameters_[kOmega] = target.omega;
+  parameters_[kKe] = target.ke;
+  parameters_[kEnergyTarget] = target.energy_target;
+}
+
+const char* TargetDynamicsLaw::ParameterName(int i) const noexcept {
+  switch (i) {
+    case kOmega: return "omega";
+    case kKe: return "ke";
+    case kEnergyTarget: return "energy_target";
+    default: return "";
+  }
+}
+
+std::string TargetDynamicsLaw::Describe() const {
+  const TargetDynamics& t = target_;
+  if (t.ke == 0.0) return fmt::format("ladder law, omega = {} rad/s", t.omega);
+  return fmt::format("swing-up law, omega = {} rad/s, K_e = {}, E* = {} rad^2/s^2{}", t.omega, t.ke, t.energy_target,
+                     t.pumping == EnergyPumping::kPrintedEq10 ? " (printed eq. 10 form)" : "");
+}
+
+int Law::ParameterIndex(const std::string& name) const noexcept {
+  for (int i = 0; i < parameters().size; ++i) {
+    if (name == ParameterName(i)) return i;
+  }
+  return -1;
+}
 
 }  // namespace brachio::control

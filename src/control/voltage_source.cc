@@ -108,13 +108,7 @@ std::string TableVoltage::Describe() const {
                      times_.front(), times_.back());
 }
 
-std::string LawVoltage::Describe() const {
-  const TargetDynamics& t = law_.target();
-  if (t.ke == 0.0) return fmt::format("ladder law, omega = {} rad/s", t.omega);
-  return fmt::format("swing-up law, omega = {} rad/s, K_e = {}, E* = {} rad^2/s^2{}", t.omega, t.ke,
-                     t.energy_target,
-                     t.pumping == EnergyPumping::kPrintedEq10 ? " (printed eq. 10 form)" : "");
-}
+std::string LawVoltage::Describe() const { return law_->Describe(); }
 
 PulseThen::PulseThen(double volts, double duration, std::shared_ptr<const VoltageSource> after)
     : volts_(volts), duration_(duration), after_(std::move(after)) {}

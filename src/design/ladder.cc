@@ -50,6 +50,7 @@ struct Shot {
   sim::SimulationResult result;
   State x = State::Zero();     // state at t_end
   State xdot = State::Zero();  // its time derivative (the q̇ part; q̈ is not needed)
+  State dx_domega = State::Zero();  // d x(t_end) / dω at fixed t_end, when asked for and valid
   bool ok = false;
 };
 
@@ -68,16 +69,14 @@ class Shooter {
     o.integrator.atol = atol;
     o.stop_at_capture = false;
     o.stop_at_joint_limit = false;
-    if (sensitivity) {
-      o.sensitivity_parameter = &source.mutable_law().mutable_target().omega;
-      o.sensitivity_scale = omega;
-    }
+    if (sensitivity) o.sensitivity_parameters = {control::TargetDynamicsLaw::kOmega};
     Shot shot;
     shot.result = sim::Simulate(problem_.plant, source, x0_, o);
     ++report_.simulations;
     report_.rhs_evaluations += shot.result.stats.rhs_evaluations;
     shot.ok = shot.result.ok() && std::abs(shot.result.t_end - t_end) <= 1e-12 * t_end;
     shot.x = shot.result.final_state;
+    if (shot.result.sensitivity_valid) shot.dx_domega = shot.result.final_sensitivity[0];
     shot.xdot.setZero();
     shot.xdot.head<2>() = shot.x.tail<2>();  // the event-time terms need only q̇(T)
     return shot;
@@ -112,26 +111,22 @@ Residual EvaluateResidual(Shooter& shooter, const LadderProblem& p, double omega
   if (!shot.ok) return r;
   r.ok = true;
   const double dt_domega = -t / omega;  // T = c/ω
-  const double dtheta2 = shot.result.final_sensitivity[1] + shot.xdot[1] * dt_domega;
+  const double dtheta2 = shot.dx_domega[1] + shot.xdot[1] * dt_domega;
   const bool derivative_ok = with_derivative && shot.result.sensitivity_valid;
   switch (p.condition) {
     case LadderCondition::kSymmetric:
       r.value = shot.x[1];
       r.derivative = derivative_ok ? dtheta2 : kNaN;
       break;
-    case LadderCondition::kReach: {
-      const double l = p.plant.l1;
-      const double half = 0.5 * shot.x[1];
-      const double c = std::cos(half);
-      r.value = 2.0 * l * std::abs(c) - p.spacing;
-      r.derivative = derivative_ok ? -l * (c >= 0.0 ? 1.0 : -1.0) * std::sin(half) * dtheta2 : kNaN;
+    case LadderCondition::kReach:
+      r.value = model::PolarRadius(p.plant, shot.x[1]) - p.spacing;
+      r.derivative = derivative_ok ? model::PolarRadiusSlope(p.plant, shot.x[1]) * dtheta2 : kNaN;
       break;
-    }
     case LadderCondition::kCapture: {
       const Vector2 offset = model::GripperPosition(p.plant, shot.x.head<2>()) - shooter.Bar();
       r.value = offset.norm();
       if (derivative_ok && r.value > 0.0) {
-        const State total = shot.result.final_sensitivity + shot.xdot * dt_domega;
+        const State total = shot.dx_domega + shot.xdot * dt_domega;
         const Vector2 dp = model::GripperJacobian(p.plant, shot.x.head<2>()) * total.head<2>();
         r.derivative = offset.dot(dp) / r.value;
       }
@@ -315,7 +310,7 @@ Refined RefineCapture(Shooter& shooter, const LadderProblem& p, const LadderOpti
     }
     const model::Matrix2 jp = model::GripperJacobian(p.plant, shot.x.head<2>());
     model::Matrix2 jac;
-    jac.col(0) = jp * shot.result.final_sensitivity.head<2>();  // ∂p/∂ω at fixed t
+    jac.col(0) = jp * shot.dx_domega.head<2>();  // ∂p/∂ω at fixed t
     jac.col(1) = jp * shot.x.tail<2>();                          // ∂p/∂t = gripper velocity
     const double det = jac(0, 0) * jac(1, 1) - jac(0, 1) * jac(1, 0);
     if (!(std::abs(det) > 0.0)) break;

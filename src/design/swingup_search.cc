@@ -46,33 +46,27 @@ bool EvaluateCaptureConstraint(const SwingUpProblem& p, double ke, double ratio,
                                CaptureConstraint& out) {
   if (!(t_c > 0.0) || !(ke > 0.0) || !(ratio > 0.0)) return false;
   const model::Vector2 bar(side >= 0 ? p.spacing : -p.spacing, 0.0);
-  model::State x_end = model::State::Zero();
-  model::State s_ke = model::State::Zero(), s_energy = model::State::Zero();
-  double voltage_end = 0.0;
-  for (int which = 0; which < 2; ++which) {
-    auto law = std::make_shared<control::LawVoltage>(
-        control::TargetDynamicsLaw(p.controller, control::TargetDynamics::SwingUp(p.omega, ke, ratio, p.pumping)));
-    std::shared_ptr<const control::VoltageSource> source = law;
-    model::State x0 = model::State::Zero();
-    if (p.kick.IsPulse()) {
-      source = std::make_shared<control::PulseThen>(p.kick.voltage, p.kick.duration, law);
-    } else {
-      x0 = sim::ApplyElbowImpulse(p.plant, x0, p.kick.speed);
-    }
-    control::TargetDynamics& target = law->mutable_law().mutable_target();
-    sim::SimulationOptions o;
-    o.t_final = t_c;
-    o.output_rate = 0.0;
-    o.integrator.rtol = o.integrator.atol = p.rtol;
-    o.stop_at_joint_limit = false;
-    o.sensitivity_parameter = which == 0 ? &target.ke : &target.energy_target;
-    o.sensitivity_scale = which == 0 ? ke : target.energy_target;
-    const sim::SimulationResult r = sim::Simulate(p.plant, *source, x0, o);
-    if (!r.ok() || r.t_end < t_c * (1.0 - 1e-12) || !r.sensitivity_valid) return false;
-    x_end = r.final_state;
-    (which == 0 ? s_ke : s_energy) = r.final_sensitivity;
-    voltage_end = source->Voltage(t_c, x_end, model::VelocitySign(x_end));
+  // Both sensitivities, ∂x/∂K_e and ∂x/∂Ē*, in one CVODES solve (Ns = 2).
+  std::shared_ptr<const control::VoltageSource> source = std::make_shared<control::LawVoltage>(
+      control::TargetDynamicsLaw(p.controller, control::TargetDynamics::SwingUp(p.omega, ke, ratio, p.pumping)));
+  model::State x0 = model::State::Zero();
+  if (p.kick.IsPulse()) {
+    source = std::make_shared<control::PulseThen>(p.kick.voltage, p.kick.duration, source);
+  } else {
+    x0 = sim::ApplyElbowImpulse(p.plant, x0, p.kick.speed);
   }
+  sim::SimulationOptions o;
+  o.t_final = t_c;
+  o.output_rate = 0.0;
+  o.integrator.rtol = o.integrator.atol = p.rtol;
+  o.stop_at_joint_limit = false;
+  o.sensitivity_parameters = {control::TargetDynamicsLaw::kKe, control::TargetDynamicsLaw::kEnergyTarget};
+  const sim::SimulationResult r = sim::Simulate(p.plant, *source, x0, o);
+  if (!r.ok() || r.t_end < t_c * (1.0 - 1e-12) || !r.sensitivity_valid) return false;
+  const model::State& x_end = r.final_state;
+  const model::State& s_ke = r.final_sensitivity[0];
+  const model::State& s_energy = r.final_sensitivity[1];
+  const double voltage_end = source->Voltage(t_c, x_end, model::VelocitySign(x_end));
   const double energy_nominal = control::NominalPseudoEnergy(p.omega);  // dE*/dR
   const model::Matrix2 j = model::GripperJacobian(p.plant, x_end.head<2>());
   const model::Matrix2 dv_dq = VelocityPositionJacobian(p.plant, x_end);

@@ -1,6 +1,11 @@
 #include "brachio/model/dynamics.h"
 
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <cmath>
+
+#include "brachio/common/error.h"
 
 namespace brachio::model {
 
@@ -98,28 +103,66 @@ Vector2 GripperVelocity(const Parameters& p, const State& x) noexcept {
   return GripperJacobian(p, x.head<2>()) * x.tail<2>();
 }
 
+double PolarRadius(const Parameters& p, double theta2) noexcept {
+  return 2.0 * p.l1 * std::abs(std::cos(0.5 * theta2));
+}
+
+double PolarRadiusSlope(const Parameters& p, double theta2) noexcept {
+  const double half = 0.5 * theta2;
+  return -p.l1 * (std::cos(half) >= 0.0 ? 1.0 : -1.0) * std::sin(half);
+}
+
 Polar PolarCoordinates(const Parameters& p, const State& x) noexcept {
-  const double l = p.l1;
-  const double half = 0.5 * x[1];
-  const double c = std::cos(half);
   Polar out;
-  out.r = 2.0 * l * std::abs(c);
-  // d/dt 2l|cos(θ2/2)| = −l sgn(cos(θ2/2)) sin(θ2/2) θ̇2.
-  out.r_dot = -l * (c >= 0.0 ? 1.0 : -1.0) * std::sin(half) * x[3];
+  out.r = PolarRadius(p, x[1]);
+  out.r_dot = PolarRadiusSlope(p, x[1]) * x[3];
   out.theta = PolarAngle(x);
   out.theta_dot = PolarRate(x);
   return out;
+}
+
+double PolarControlGain(const Parameters& p, double theta2) noexcept {
+  const Matrix2 n = InverseMassMatrix(p, theta2);
+  return n(0, 1) + 0.5 * n(1, 1);
+}
+
+bool Reachable(const Parameters& p, double spacing) noexcept {
+  return spacing > 0.0 && spacing < p.l1 + p.l2 && std::isfinite(spacing);
+}
+
+void RequireReachable(const Parameters& p, double spacing, const std::string& source, const std::string& field) {
+  if (Reachable(p, spacing)) return;
+  throw InputError(source, field,
+                   fmt::format("{} m is unreachable: expected 0 < d < l1 + l2 = {} m", FormatNumber(spacing),
+                               FormatNumber(p.l1 + p.l2)));
 }
 
 double StraightArmPendulumFrequency(const Parameters& p) noexcept {
   return std::sqrt(p.g * (p.m1 * p.lc1 + p.m2 * (p.l1 + p.lc2)) / MassMatrix(p, 0.0)(0, 0));
 }
 
-State LadderStartState(const Parameters& p, double spacing) noexcept {
-  const double a = std::acos(spacing / (p.l1 + p.l2));
+State TwoBarPose(const Parameters& p, double offset) noexcept {
+  const double a = std::acos(std::min(1.0, std::abs(offset) / (p.l1 + p.l2)));
   State x;
-  x << -0.5 * M_PI + a, -2.0 * a, 0.0, 0.0;
+  if (offset >= 0.0) {
+    x << 0.5 * M_PI - a, 2.0 * a, 0.0, 0.0;
+  } else {
+    x << -0.5 * M_PI + a, -2.0 * a, 0.0, 0.0;
+  }
   return x;
+}
+
+State LadderStartState(const Parameters& p, double spacing) noexcept { return TwoBarPose(p, -spacing); }
+
+double WrapAngle(double angle) noexcept {
+  const double wrapped = std::remainder(angle, 2.0 * M_PI);  // in [−π, π]
+  return wrapped <= -M_PI ? wrapped + 2.0 * M_PI : wrapped;
+}
+
+State SwapArms(const State& x) noexcept {
+  State out;
+  out << WrapAngle(x[0] + x[1] + M_PI), -x[1], x[2] + x[3], -x[3];
+  return out;
 }
 
 }  // namespace brachio::model

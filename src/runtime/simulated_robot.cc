@@ -7,16 +7,6 @@
 #include "brachio/sim/simulator.h"
 
 namespace brachio::runtime {
-namespace {
-
-double Wrap(double a) {
-  while (a > M_PI) a -= 2.0 * M_PI;
-  while (a <= -M_PI) a += 2.0 * M_PI;
-  return a;
-}
-
-}  // namespace
-
 SimulatedRobotOptions SimulatedRobotOptionsFor(const config::ControllerConfig& config, const model::RobotModel& plant,
                                                std::uint64_t seed) {
   SimulatedRobotOptions o;
@@ -60,19 +50,11 @@ bool SimulatedRobot::Truth(RobotTruth& truth) const noexcept {
 
 void SimulatedRobot::Settle(int free_bar) noexcept {
   // Both grippers on bars: the arm is held at the two-bar pose, elbow below, at rest.
-  const double offset = bars_[static_cast<std::size_t>(free_bar)] - bars_[static_cast<std::size_t>(pivot_bar_)];
-  const double distance = std::abs(offset);
-  const double a = std::acos(std::min(1.0, distance / (plant_.l1 + plant_.l2)));
-  if (offset >= 0.0) {
-    x_ << 0.5 * M_PI - a, 2.0 * a, 0.0, 0.0;  // free gripper ahead: the mirror of the ladder start
-  } else {
-    x_ << -0.5 * M_PI + a, -2.0 * a, 0.0, 0.0;
-  }
+  x_ = model::TwoBarPose(plant_, bars_[static_cast<std::size_t>(free_bar)] - bars_[static_cast<std::size_t>(pivot_bar_)]);
 }
 
 void SimulatedRobot::Flip() noexcept {
-  const model::State old = x_;
-  x_ << Wrap(old[0] + old[1] + M_PI), -old[1], old[2] + old[3], -old[3];
+  x_ = model::SwapArms(x_);
   pivot_ = 1 - pivot_;
   pivot_bar_ = held_[pivot_];
 }

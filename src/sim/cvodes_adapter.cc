@@ -25,9 +25,10 @@ struct CvodesIntegrator::Impl {
   N_Vector dense = nullptr;  // dense-output buffer, created once
   SUNNonlinearSolver nonlinear_solver = nullptr;
   SUNNonlinearSolver sensitivity_solver = nullptr;
-  N_Vector* sensitivity = nullptr;  // one vector: dy/dp
-  double* parameter = nullptr;
-  double parameter_scale = 1.0;
+  N_Vector* sensitivity = nullptr;  // sensitivity_count vectors: dy/dp_k
+  int sensitivity_count = 0;
+  int which[kMaxSensitivities] = {0, 0, 0, 0};        // indices into system->parameters()
+  double scale[kMaxSensitivities] = {1.0, 1.0, 1.0, 1.0};  // typical magnitudes
   double difference_step = 1e-5;
   bool adams = true;
   double rtol = 1e-9;
@@ -46,7 +47,7 @@ struct CvodesIntegrator::Impl {
   // the state direction and the parameter, each ~sqrt(rtol) relative to its own scale.
   // (CVODES's built-in quotient takes one step for both, the smaller, which at tight
   // tolerances shrinks to ~rtol·|p| and drowns the derivative in round-off.)
-  static int SensitivityRhs(int, realtype t, N_Vector y, N_Vector, int, N_Vector s, N_Vector sdot, void* user,
+  static int SensitivityRhs(int, realtype t, N_Vector y, N_Vector, int is, N_Vector s, N_Vector sdot, void* user,
                             N_Vector tmp1, N_Vector tmp2) {
     auto* self = static_cast<Impl*>(user);
     const int n = self->n;
@@ -71,9 +72,9 @@ struct CvodesIntegrator::Impl {
       if (flag) return flag;
       for (int i = 0; i < n; ++i) out[i] = (out[i] - b[i]) / (2.0 * e);
     }
-    double& p = *self->parameter;
+    double& p = self->system->parameters()[self->which[is]];
     const double p0 = p;
-    const double e = step * std::max(std::abs(p0), self->parameter_scale);
+    const double e = step * std::max(std::abs(p0), self->scale[is]);
     p = p0 + e;
     int flag = self->system->Rhs(t, yv, a);
     p = p0 - e;
@@ -113,7 +114,7 @@ struct CvodesIntegrator::Impl {
     if (memory) CVodeFree(&memory);
     if (nonlinear_solver) SUNNonlinSolFree(nonlinear_solver);
     if (sensitivity_solver) SUNNonlinSolFree(sensitivity_solver);
-    if (sensitivity) N_VDestroyVectorArray(sensitivity, 1);
+    if (sensitivity) N_VDestroyVectorArray(sensitivity, sensitivity_count);
     if (linear_solver) SUNLinSolFree(linear_solver);
     if (matrix) SUNMatDestroy(matrix);
     if (dense) N_VDestroy(dense);
@@ -207,55 +208,60 @@ bool CvodesIntegrator::Interpolate(double t, double* y) const {
   return true;
 }
 
-void CvodesIntegrator::EnableSensitivity(double* parameter, double scale, const double* s0) {
+void CvodesIntegrator::EnableSensitivities(const int* which, int count, const double* s0) {
   Impl& s = *impl_;
-  if (s.sensitivity) throw std::logic_error("CvodesIntegrator::EnableSensitivity called twice");
-  s.sensitivity = N_VCloneVectorArray(1, s.y);
+  if (s.sensitivity) throw std::logic_error("CvodesIntegrator::EnableSensitivities called twice");
+  if (count < 1 || count > kMaxSensitivities) throw std::logic_error("CvodesIntegrator: 1 to 4 sensitivities");
+  double* p = s.system->parameters();
+  if (!p) throw std::logic_error("CvodesIntegrator: the system has no parameters");
+  for (int k = 0; k < count; ++k) {
+    if (which[k] < 0 || which[k] >= s.system->parameter_count()) throw std::logic_error("CvodesIntegrator: no such parameter");
+    s.which[k] = which[k];
+    s.scale[k] = p[which[k]] != 0.0 ? std::abs(p[which[k]]) : 1.0;
+  }
+  s.sensitivity = N_VCloneVectorArray(count, s.y);
   if (!s.sensitivity) throw std::runtime_error("CVODES setup failed in N_VCloneVectorArray");
-  double* data = N_VGetArrayPointer(s.sensitivity[0]);
-  for (int i = 0; i < s.n; ++i) data[i] = s0[i];
-  s.parameter = parameter;
-  s.parameter_scale = scale != 0.0 ? std::abs(scale) : 1.0;
+  s.sensitivity_count = count;
+  for (int k = 0; k < count; ++k) {
+    double* data = N_VGetArrayPointer(s.sensitivity[k]);
+    for (int i = 0; i < s.n; ++i) data[i] = s0[k * s.n + i];
+  }
   s.difference_step = std::clamp(std::sqrt(s.rtol), 1e-8, 1e-3);
-  s.Check(CVodeSensInit1(s.memory, 1, CV_STAGGERED, &Impl::SensitivityRhs, s.sensitivity), "CVodeSensInit1");
-  double pbar[1] = {s.parameter_scale};
-  s.Check(CVodeSetSensParams(s.memory, parameter, pbar, nullptr), "CVodeSetSensParams");
+  s.Check(CVodeSensInit1(s.memory, count, CV_STAGGERED, &Impl::SensitivityRhs, s.sensitivity), "CVodeSensInit1");
+  s.Check(CVodeSetSensParams(s.memory, p, s.scale, s.which), "CVodeSetSensParams");
   s.Check(CVodeSensEEtolerances(s.memory), "CVodeSensEEtolerances");
   // Difference-quotient sensitivities carry O(sqrt(rtol)²) noise; under error control that noise
   // forces tiny steps at tight tolerances, so the steps follow the state alone.
   s.Check(CVodeSetSensErrCon(s.memory, SUNFALSE), "CVodeSetSensErrCon");
   if (s.adams) {
     // Without this CVODES would attach a Newton solver, which needs a linear solver.
-    s.sensitivity_solver = SUNNonlinSol_FixedPointSens(1, s.y, 0, s.context);
+    s.sensitivity_solver = SUNNonlinSol_FixedPointSens(count, s.y, 0, s.context);
     if (!s.sensitivity_solver) throw std::runtime_error("CVODES setup failed in SUNNonlinSol_FixedPointSens");
     s.Check(CVodeSetNonlinearSolverSensStg(s.memory, s.sensitivity_solver), "CVodeSetNonlinearSolverSensStg");
   }
 }
 
-void CvodesIntegrator::ResetSensitivity(const double* values) {
+void CvodesIntegrator::ResetSensitivities(const double* values) {
   Impl& s = *impl_;
-  if (!s.sensitivity) throw std::logic_error("CvodesIntegrator::ResetSensitivity without EnableSensitivity");
-  double* data = N_VGetArrayPointer(s.sensitivity[0]);
-  for (int i = 0; i < s.n; ++i) data[i] = values[i];
+  if (!s.sensitivity) throw std::logic_error("CvodesIntegrator::ResetSensitivities without EnableSensitivities");
+  for (int k = 0; k < s.sensitivity_count; ++k) {
+    double* data = N_VGetArrayPointer(s.sensitivity[k]);
+    for (int i = 0; i < s.n; ++i) data[i] = values[k * s.n + i];
+  }
   s.Check(CVodeSensReInit(s.memory, CV_STAGGERED, s.sensitivity), "CVodeSensReInit");
 }
 
-bool CvodesIntegrator::Sensitivity(double* values) const {
+int CvodesIntegrator::SensitivityCount() const noexcept { return impl_->sensitivity_count; }
+
+bool CvodesIntegrator::Sensitivities(double* values) const {
   Impl& s = *impl_;
   if (!s.sensitivity) return false;
   realtype t = 0.0;
   if (CVodeGetSens(s.memory, &t, s.sensitivity) != CV_SUCCESS) return false;
-  const double* data = N_VGetArrayPointer(s.sensitivity[0]);
-  for (int i = 0; i < s.n; ++i) values[i] = data[i];
-  return true;
-}
-
-bool CvodesIntegrator::InterpolateSensitivity(double t, double* values) const {
-  Impl& s = *impl_;
-  if (!s.sensitivity) return false;
-  if (CVodeGetSensDky(s.memory, t, 0, s.sensitivity) != CV_SUCCESS) return false;
-  const double* data = N_VGetArrayPointer(s.sensitivity[0]);
-  for (int i = 0; i < s.n; ++i) values[i] = data[i];
+  for (int k = 0; k < s.sensitivity_count; ++k) {
+    const double* data = N_VGetArrayPointer(s.sensitivity[k]);
+    for (int i = 0; i < s.n; ++i) values[k * s.n + i] = data[i];
+  }
   return true;
 }
 

@@ -22,6 +22,9 @@
 ///    instead of θ̇ (a misprint, NOTES.md); that form does not pump energy toward Ē*. It is kept
 ///    as EnergyPumping::kPrintedEq10 for comparison only.
 
+#include <string>
+
+#include "brachio/control/law.h"
 #include "brachio/model/dynamics.h"
 #include "brachio/model/parameters.h"
 
@@ -84,30 +87,38 @@ struct TargetDynamics {
 double VoltageForPolarAcceleration(const model::Parameters& p, const State& x,
                                    const Vector2& friction_sign, double theta_ddot) noexcept;
 
-/// A target-dynamics control law bound to the controller's model. Pure: the voltage is a
-/// function of the state and the friction sign alone. Voltage() is noexcept and allocation-free.
-class TargetDynamicsLaw {
+/// A target-dynamics control law bound to the controller's model: eq. (8) with the target
+/// (eq. 2 for the ladder, eq. 9 for the swing-up). Its parameter vector is (ω, K_e, Ē*), rad/s,
+/// s/rad², rad²/s²; the ladder target has K_e = 0. The pumping form is fixed at construction.
+class TargetDynamicsLaw final : public Law {
  public:
   /// @param controller_model the model the law cancels (may differ from the plant's).
   TargetDynamicsLaw(const model::Parameters& controller_model, const TargetDynamics& target);
 
-  /// Voltage command v_r, V, with the friction compensation using `friction_sign`.
-  double Voltage(const State& x, const Vector2& friction_sign) const noexcept {
-    return VoltageForPolarAcceleration(model_, x, friction_sign,
-                                       target_.Acceleration(model::PolarAngle(x), model::PolarRate(x)));
+  double VoltageWith(const LawParameters& p, const State& x, const Vector2& sign) const noexcept override {
+    TargetDynamics t = target_;
+    t.omega = p[kOmega];
+    t.ke = p[kKe];
+    t.energy_target = p[kEnergyTarget];
+    return VoltageForPolarAcceleration(model_, x, sign, t.Acceleration(model::PolarAngle(x), model::PolarRate(x)));
   }
-  /// Voltage command with sgn(q̇) taken from the state itself (sgn 0 = 0).
-  double Voltage(const State& x) const noexcept { return Voltage(x, model::VelocitySign(x)); }
+  const LawParameters& parameters() const noexcept override { return parameters_; }
+  const char* ParameterName(int i) const noexcept override;
+  const model::Parameters& controller_model() const noexcept override { return model_; }
+  bool ReadsFrictionSign(int joint) const noexcept override {
+    return (joint == 0 ? model_.c1 : model_.c2) > 0.0;
+  }
+  std::string Describe() const override;
 
-  const model::Parameters& controller_model() const noexcept { return model_; }
   const TargetDynamics& target() const noexcept { return target_; }
-  /// Mutable access to the target, for shooting: forward sensitivities with respect to ω are
-  /// taken by perturbing target().omega in place (sim::SimulationOptions::sensitivity_parameter).
-  TargetDynamics& mutable_target() noexcept { return target_; }
+
+  /// Indices into the parameter vector.
+  static constexpr int kOmega = 0, kKe = 1, kEnergyTarget = 2;
 
  private:
   model::Parameters model_;
   TargetDynamics target_;
+  LawParameters parameters_;
 };
 
 }  // namespace brachio::control

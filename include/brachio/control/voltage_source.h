@@ -22,6 +22,14 @@ class VoltageSource {
   virtual ~VoltageSource() = default;
   /// v_r at time t (s) and state x, V.
   virtual double Voltage(double t, const State& x, const Vector2& friction_sign) const noexcept = 0;
+  /// v_r with the feedback law's parameter vector `p` in place of its own (control/law.h): the
+  /// simulator's sensitivities perturb p. Sources without parameters ignore it.
+  virtual double VoltageWith(const LawParameters& p, double t, const State& x, const Vector2& friction_sign) const noexcept {
+    (void)p;
+    return Voltage(t, x, friction_sign);
+  }
+  /// The parameters of the feedback law inside, empty (size 0) for an open-loop source.
+  virtual LawParameters Parameters() const noexcept { return {}; }
   /// The first time > t at which the source may jump or kink, or +inf.
   virtual double NextBreakpoint(double t) const noexcept;
   /// One line for reports ("sin: 1 V, 0.5 Hz").
@@ -83,23 +91,23 @@ class TableVoltage final : public VoltageSource {
   std::string source_;
 };
 
-/// The feedback voltage of a target-dynamics law.
+/// The feedback voltage of a control law (control/law.h).
 class LawVoltage final : public VoltageSource {
  public:
-  explicit LawVoltage(TargetDynamicsLaw law) : law_(std::move(law)) {}
-  double Voltage(double, const State& x, const Vector2& s) const noexcept override {
-    return law_.Voltage(x, s);
+  explicit LawVoltage(std::shared_ptr<const Law> law) : law_(std::move(law)) {}
+  explicit LawVoltage(TargetDynamicsLaw law) : law_(std::make_shared<TargetDynamicsLaw>(std::move(law))) {}
+  double Voltage(double, const State& x, const Vector2& s) const noexcept override { return law_->Voltage(x, s); }
+  double VoltageWith(const LawParameters& p, double, const State& x, const Vector2& s) const noexcept override {
+    return law_->VoltageWith(p, x, s);
   }
+  LawParameters Parameters() const noexcept override { return law_->parameters(); }
   std::string Describe() const override;
   bool IsFeedback() const noexcept override { return true; }
-  bool ReadsFrictionSign(int joint) const noexcept override {
-    return (joint == 0 ? law_.controller_model().c1 : law_.controller_model().c2) > 0.0;
-  }
-  const TargetDynamicsLaw& law() const noexcept { return law_; }
-  TargetDynamicsLaw& mutable_law() noexcept { return law_; }
+  bool ReadsFrictionSign(int joint) const noexcept override { return law_->ReadsFrictionSign(joint); }
+  const Law& law() const noexcept { return *law_; }
 
  private:
-  TargetDynamicsLaw law_;
+  std::shared_ptr<const Law> law_;
 };
 
 /// A voltage pulse of V volts for T seconds, then `after` (time continues: `after` sees t ≥ T).
@@ -110,6 +118,10 @@ class PulseThen final : public VoltageSource {
   double Voltage(double t, const State& x, const Vector2& s) const noexcept override {
     return t < duration_ ? volts_ : after_->Voltage(t, x, s);
   }
+  double VoltageWith(const LawParameters& p, double t, const State& x, const Vector2& s) const noexcept override {
+    return t < duration_ ? volts_ : after_->VoltageWith(p, t, x, s);
+  }
+  LawParameters Parameters() const noexcept override { return after_->Parameters(); }
   double NextBreakpoint(double t) const noexcept override;
   std::string Describe() const override;
   bool IsFeedback() const noexcept override { return after_->IsFeedback(); }

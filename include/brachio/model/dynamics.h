@@ -15,6 +15,7 @@
 /// joint (s_i = 0) is handled by the constrained dynamics in sim/friction.h.
 
 #include <Eigen/Core>
+#include <string>
 
 #include "brachio/model/parameters.h"
 
@@ -81,18 +82,47 @@ struct Polar {
 };
 Polar PolarCoordinates(const Parameters& p, const State& x) noexcept;
 
+/// r = 2l|cos(θ2/2)| (eq. 3, l1 = l2 = l), m, and its derivative ∂r/∂θ2 =
+/// −l sgn(cos(θ2/2)) sin(θ2/2), m/rad. ṙ = (∂r/∂θ2) θ̇2.
+double PolarRadius(const Parameters& p, double theta2) noexcept;
+double PolarRadiusSlope(const Parameters& p, double theta2) noexcept;
+
 /// The output of eq. (4), θ = θ1 + θ2/2, rad.
 inline double PolarAngle(const State& x) noexcept { return x[0] + 0.5 * x[1]; }
 /// Its rate θ̇ = θ̇1 + θ̇2/2, rad/s.
 inline double PolarRate(const State& x) noexcept { return x[2] + 0.5 * x[3]; }
 
+/// How strongly the elbow torque drives the output: n12 + n22/2 with n = M⁻¹(θ2), eq. (6),
+/// 1/(kg·m²). θ̈ = (drift) + K (n12 + n22/2) v_r, and an elbow impulse J changes θ̇ by
+/// (n12 + n22/2) J. Non-zero everywhere for a valid model (Parameters::ControllabilityNumerator).
+double PolarControlGain(const Parameters& p, double theta2) noexcept;
+
+/// True when a bar a distance d from the pivot, at its height, is within reach: 0 < d < l1 + l2.
+bool Reachable(const Parameters& p, double spacing) noexcept;
+/// Throws InputError(source, field) unless Reachable(p, d): the one message for an unreachable bar.
+void RequireReachable(const Parameters& p, double spacing, const std::string& source, const std::string& field);
+
 /// Small-oscillation frequency of the arm swinging rigidly straight (θ2 locked at 0) about the
 /// pivot, sqrt(g (m1 lc1 + m2 (l1 + lc2)) / m11(0)), rad/s: the scale of a ladder's ω.
 double StraightArmPendulumFrequency(const Parameters& p) noexcept;
 
-/// Rest pose with the free gripper on the bar a distance d behind the pivot, both hands on
-/// bars at the pivot's height, elbow below the bars (NOTES.md):
-/// θ2 = −2 acos(d/(2l)), θ1 = −π/2 + acos(d/(2l)). Requires 0 < d < l1 + l2.
+/// Rest pose with both hands on bars at the pivot's height and the elbow below them, the free
+/// gripper on the bar at horizontal offset `offset` from the pivot (negative: behind, positive:
+/// ahead; 0 < |offset| < l1 + l2). With a = acos(|offset|/(2l)): behind, θ1 = −π/2 + a,
+/// θ2 = −2a; ahead, the mirror θ1 = π/2 − a, θ2 = 2a (docs/conventions.md).
+State TwoBarPose(const Parameters& p, double offset) noexcept;
+
+/// The ladder start: the two-bar pose with the free gripper on the bar `spacing` behind,
+/// TwoBarPose(p, −spacing). For d = 0.6 m, l = 0.5 m: θ1 = −0.6435, θ2 = −1.8546 rad.
 State LadderStartState(const Parameters& p, double spacing) noexcept;
+
+/// The same robot described from its other hand: when the free gripper takes the bar and the
+/// pivot lets go, the old link 2 is the new link 1 (the same model "flipped over", sec. 4.3):
+///   θ1' = θ1 + θ2 + π (wrapped to (−π, π]),  θ2' = −θ2,  θ̇1' = θ̇1 + θ̇2,  θ̇2' = −θ̇2.
+/// Every point of the arm stays where it is; applying it twice gives the state back.
+State SwapArms(const State& x) noexcept;
+
+/// An angle wrapped to (−π, π], rad.
+double WrapAngle(double angle) noexcept;
 
 }  // namespace brachio::model

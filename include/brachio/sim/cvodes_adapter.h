@@ -31,6 +31,11 @@ class OdeSystem {
   virtual int Rhs(double t, const double* y, double* ydot) noexcept = 0;
   /// Guard values g(t, y), positive inside the current mode.
   virtual void Guards(double t, const double* y, double* g) noexcept = 0;
+  /// The parameter vector the right-hand side reads, owned by the system (nullptr: none).
+  /// Forward sensitivities are taken with respect to entries of it: the integrator perturbs an
+  /// entry, evaluates Rhs and restores it, exactly as CVODES does with CVodeSetSensParams.
+  virtual double* parameters() noexcept { return nullptr; }
+  virtual int parameter_count() const noexcept { return 0; }
 };
 
 enum class StepOutcome {
@@ -59,20 +64,24 @@ class CvodesIntegrator {
   /// Dense output at t within the last step. Returns false if t is outside it.
   bool Interpolate(double t, double* y) const;
 
-  /// Enables forward sensitivities dy/dp with respect to one scalar parameter `*parameter`
-  /// that OdeSystem::Rhs reads on every call. The sensitivity right-hand side J·s + ∂f/∂p is
-  /// formed by centred differences with separate steps: the state along s by
-  /// sqrt(rtol)·(1 + |y|∞)/|s|∞, the parameter by sqrt(rtol)·max(|p|, |scale|) (clamped to
-  /// [1e-8, 1e-3] relative), perturbing `*parameter` in place and restoring it. Call once,
-  /// after construction; `s0` is dy/dp at the start. The steps are chosen by the state's error
-  /// test alone (no error control on the sensitivity).
-  void EnableSensitivity(double* parameter, double scale, const double* s0);
-  /// Restarts the sensitivity at the time of the last Reset() with dy/dp = s.
-  void ResetSensitivity(const double* s);
-  /// dy/dp at the time the last Step() returned. False if sensitivities are off or failed.
-  bool Sensitivity(double* s) const;
-  /// dy/dp interpolated at t within the last step.
-  bool InterpolateSensitivity(double t, double* s) const;
+  /// The largest number of sensitivities one integration carries.
+  static constexpr int kMaxSensitivities = 4;
+
+  /// Enables forward sensitivities dy/dp_k, k = 0..count−1, with respect to the entries
+  /// `which[k]` of OdeSystem::parameters(), all in one CVODES solve (Ns = count). Each
+  /// sensitivity right-hand side J·s + ∂f/∂p is formed by centred differences with separate
+  /// steps: the state along s by sqrt(rtol)·(1 + |y|∞)/|s|∞, the parameter by
+  /// sqrt(rtol)·max(|p|, 1) (clamped to [1e-8, 1e-3] relative). Call once, after construction;
+  /// `s0` holds the count start values dy/dp_k, n each. The steps are chosen by the state's
+  /// error test alone (no error control on the sensitivities).
+  void EnableSensitivities(const int* which, int count, const double* s0);
+  /// Restarts the sensitivities at the time of the last Reset() with dy/dp_k = s[k·n ..].
+  void ResetSensitivities(const double* s);
+  /// Number of sensitivities carried (0 when off).
+  int SensitivityCount() const noexcept;
+  /// dy/dp_k at the time the last Step() returned, for all k (count·n values). False if
+  /// sensitivities are off or failed.
+  bool Sensitivities(double* s) const;
 
   /// After kRoot: flags[i] != 0 for each guard that crossed.
   void RootsFound(int* flags) const;

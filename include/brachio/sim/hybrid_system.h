@@ -1,17 +1,25 @@
 #pragma once
-/// @file The smooth ODE of one hybrid mode, as the simulator hands it to CVODES. Internal to
-/// sim/, in a header so that tests can call the right-hand side directly (allocation checks).
+/// @file The smooth ODE of one hybrid mode and its guards, as the simulator hands them to
+/// CVODES. Internal to sim/, in a header so that tests can call the right-hand side directly
+/// (allocation checks).
 ///
 /// State layout (kStateSize = 6): θ1, θ2, θ̇1, θ̇2, actuator work ∫ K v θ̇2 dt, friction loss.
-/// Guards (each positive inside the mode, an event when it turns negative):
-///   [0, 4)   per joint i, two slots: slipping → s_i q̇_i (velocity reaches zero);
-///            stuck → c_i − F_i and c_i + F_i (reaction reaches the friction cone)
-///   [4, 6)   θ2 limit: limit − θ2, limit + θ2
-///   then per bar b: |p − bar|² − tol² (capture) and −(p − bar)·ṗ (closest approach)
+/// The guards are data: one GuardSlot per guard function, each positive inside the mode and an
+/// event when it turns negative (CVODES root direction −1). The slots, in order:
+///   per joint i, two slots (kJoint): slipping → s_i q̇_i (velocity reaches zero);
+///                                     stuck → c_i − F_i and c_i + F_i (reaction reaches the cone)
+///   two slots (kTheta2Limit):         limit − θ2, limit + θ2
+///   per bar b, two slots:             kClosestApproach −(p − bar)·ṗ (the distance stops
+///                                     decreasing), then kCapture |p − bar|² − tol²
+/// The simulator (simulator.cc) handles a fired slot by its kind, in slot order.
+///
+/// The right-hand side reads the voltage source's feedback-law parameters from a vector the
+/// system owns (parameters()); forward sensitivities perturb its entries (cvodes_adapter.h).
 
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
+#include <vector>
 
 #include "brachio/sim/friction.h"
 #include "brachio/sim/simulator.h"
@@ -19,9 +27,19 @@
 namespace brachio::sim::internal {
 
 constexpr int kStateSize = 6;  // θ1, θ2, θ̇1, θ̇2, actuator work, friction loss
-constexpr int kJointGuards = 4;  // two per joint
-constexpr int kLimitGuards = 2;
-constexpr int kGuardsPerBar = 2;  // capture, closest approach
+
+enum class GuardKind { kJoint, kTheta2Limit, kClosestApproach, kCapture };
+
+/// One guard function: what it watches, for which joint (0, 1) or bar, and which of a pair it is
+/// (a joint's first or second slot; the θ2 limit's upper (0) or lower (1) side).
+struct GuardSlot {
+  GuardKind kind = GuardKind::kJoint;
+  int index = 0;
+  int side = 0;
+};
+
+/// The guard table for a run with `bars` bars.
+std::vector<GuardSlot> MakeGuardTable(int bars);
 
 /// Rhs() and Guards() are noexcept and allocation-free.
 class HybridSystem final : public OdeSystem {
@@ -29,12 +47,19 @@ class HybridSystem final : public OdeSystem {
   HybridSystem(const model::Parameters& plant, const control::VoltageSource& source,
                const SimulationOptions& options, std::array<bool, 2> relevant)
       : plant_(plant), source_(source), options_(options), relevant_(relevant),
-        tolerance_squared_(options.capture_tolerance * options.capture_tolerance) {}
+        guards_(MakeGuardTable(static_cast<int>(options.bars.size()))),
+        tolerance_squared_(options.capture_tolerance * options.capture_tolerance),
+        parameters_(source.Parameters()) {}
+
+  /// v_r at (t, y) in the current mode with the system's parameter vector.
+  double Voltage(double t, const double* y) const noexcept {
+    return source_.VoltageWith(parameters_, t, Eigen::Map<const State>(y), mode.sign);
+  }
 
   int Rhs(double t, const double* y, double* ydot) noexcept override {
     ++rhs_evaluations;
     const Eigen::Map<const State> x(y);
-    const double v = source_.Voltage(t, x, mode.sign);
+    const double v = Voltage(t, y);
     const ModeDynamics d = ConstrainedDynamics(plant_, x, v, mode);
     ydot[0] = y[2];
     ydot[1] = y[3];
@@ -49,39 +74,46 @@ class HybridSystem final : public OdeSystem {
   void Guards(double t, const double* y, double* g) noexcept override {
     ++guard_evaluations;
     const Eigen::Map<const State> x(y);
+    ModeDynamics d;  // the stuck joints' reactions, needed only when one is stuck
+    if (mode.stuck[0] || mode.stuck[1]) d = ConstrainedDynamics(plant_, x, Voltage(t, y), mode);
+    Vector2 p = Vector2::Zero(), pdot = Vector2::Zero();
+    if (!options_.bars.empty()) {
+      p = model::GripperPosition(plant_, x.head<2>());
+      pdot = model::GripperVelocity(plant_, x);
+    }
     const double cone[2] = {plant_.c1, plant_.c2};
-    bool any_stuck = mode.stuck[0] || mode.stuck[1];
-    ModeDynamics d;
-    if (any_stuck) d = ConstrainedDynamics(plant_, x, source_.Voltage(t, x, mode.sign), mode);
-    for (int i = 0; i < 2; ++i) {
-      double* slot = g + 2 * i;
-      if (!relevant_[i]) {
-        slot[0] = slot[1] = 1.0;
-      } else if (mode.stuck[i]) {
-        slot[0] = cone[i] - d.coulomb[i];  // reaction reaches +c_i: breaks away forward
-        slot[1] = cone[i] + d.coulomb[i];  // reaction reaches −c_i: breaks away backward
-      } else {
-        slot[0] = mode.sign[i] * y[2 + i];  // velocity reaches zero
-        slot[1] = 1.0;
+    for (std::size_t k = 0; k < guards_.size(); ++k) {
+      const GuardSlot& s = guards_[k];
+      switch (s.kind) {
+        case GuardKind::kJoint: {
+          const int i = s.index;
+          if (!relevant_[i]) {
+            g[k] = 1.0;
+          } else if (mode.stuck[i]) {
+            g[k] = s.side == 0 ? cone[i] - d.coulomb[i]    // reaction reaches +c_i: breaks away forward
+                               : cone[i] + d.coulomb[i];   // reaction reaches −c_i: breaks away backward
+          } else {
+            g[k] = s.side == 0 ? mode.sign[i] * y[2 + i] : 1.0;  // velocity reaches zero
+          }
+          break;
+        }
+        case GuardKind::kTheta2Limit:
+          g[k] = options_.theta2_limit > 0.0 ? options_.theta2_limit + (s.side == 0 ? -y[1] : y[1]) : 1.0;
+          break;
+        case GuardKind::kClosestApproach:
+          g[k] = -(p - options_.bars[static_cast<std::size_t>(s.index)]).dot(pdot);
+          break;
+        case GuardKind::kCapture:
+          g[k] = (p - options_.bars[static_cast<std::size_t>(s.index)]).squaredNorm() - tolerance_squared_;
+          break;
       }
     }
-    double* limit = g + kJointGuards;
-    if (options_.theta2_limit > 0.0) {
-      limit[0] = options_.theta2_limit - y[1];
-      limit[1] = options_.theta2_limit + y[1];
-    } else {
-      limit[0] = limit[1] = 1.0;
-    }
-    if (options_.bars.empty()) return;
-    const Vector2 p = model::GripperPosition(plant_, x.head<2>());
-    const Vector2 pdot = model::GripperVelocity(plant_, x);
-    double* bars = g + kJointGuards + kLimitGuards;
-    for (std::size_t b = 0; b < options_.bars.size(); ++b) {
-      const Vector2 offset = p - options_.bars[b];
-      bars[kGuardsPerBar * b] = offset.squaredNorm() - tolerance_squared_;
-      bars[kGuardsPerBar * b + 1] = -offset.dot(pdot);
-    }
   }
+
+  double* parameters() noexcept override { return parameters_.values.data(); }
+  int parameter_count() const noexcept override { return parameters_.size; }
+
+  const std::vector<GuardSlot>& guards() const noexcept { return guards_; }
 
   FrictionMode mode;
   long rhs_evaluations = 0;
@@ -92,7 +124,9 @@ class HybridSystem final : public OdeSystem {
   const control::VoltageSource& source_;
   const SimulationOptions& options_;
   std::array<bool, 2> relevant_;
+  std::vector<GuardSlot> guards_;
   double tolerance_squared_;
+  control::LawParameters parameters_;
 };
 
 }  // namespace brachio::sim::internal

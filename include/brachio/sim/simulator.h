@@ -39,11 +39,10 @@ struct SimulationOptions {
   double theta2_limit = 0.0;        ///< |θ2| limit, rad (0: no limit event)
   long max_events = 100000;         ///< safety cap on the number of events
   long max_steps = 2000000;         ///< integrator steps before the run fails (a stalled step size)
-  /// Forward sensitivity of the final state with respect to one scalar parameter that the
-  /// voltage source reads on every call (e.g. the target ω of a law built for shooting).
-  /// nullptr: no sensitivities. See CvodesIntegrator::EnableSensitivity.
-  double* sensitivity_parameter = nullptr;
-  double sensitivity_scale = 1.0;   ///< typical magnitude of that parameter
+  /// Forward sensitivities of the final state with respect to parameters of the source's
+  /// feedback law: indices into VoltageSource::Parameters() (e.g. TargetDynamicsLaw::kOmega),
+  /// all taken in one CVODES solve. Empty: none. See CvodesIntegrator::EnableSensitivities.
+  std::vector<int> sensitivity_parameters;
 };
 
 enum class EventKind {
@@ -102,10 +101,11 @@ struct SimulationResult {
   double peak_elbow_speed = 0.0;   ///< max |θ̇2| over steps and samples, rad/s
   double actuator_work = 0.0;      ///< ∫ K v θ̇2 dt, J
   double friction_loss = 0.0;      ///< ∫ (q̇ᵀ D q̇ + Σ c_i |q̇_i|) dt, J
-  /// d final_state / d parameter at the end time (held fixed), when sensitivities were asked
-  /// for. Across friction reversals it carries the saltation update
-  /// S⁺ = S⁻ + (f⁻ − f⁺) dt*/dp with dt*/dp = −S⁻_q̇i / f⁻_q̇i; a joint sticking makes it invalid.
-  State final_sensitivity = State::Zero();
+  /// d final_state / d p_k at the end time (held fixed), one per entry of
+  /// SimulationOptions::sensitivity_parameters, when they were asked for. Across friction
+  /// reversals they carry the saltation update S⁺ = S⁻ + (f⁻ − f⁺) dt*/dp with
+  /// dt*/dp = −S⁻_q̇i / f⁻_q̇i; a joint sticking makes them invalid.
+  std::vector<State> final_sensitivity;
   bool sensitivity_valid = false;
   std::vector<double> closest_approach;  ///< per bar: smallest distance seen, m
   std::vector<double> closest_approach_time;  ///< per bar: when, s
