@@ -27,6 +27,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 
 # --- Provenance: version and git revision baked into the library ---------------------------
 execute_process(COMMAND git rev-parse --short=12 HEAD
@@ -56,6 +57,7 @@ set(BRACHIO_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-co
 add_library(brachio_core
   src/common/error.cc
   src/common/quantity.cc
+  src/common/yaml_io.cc
   src/model/parameters.cc
   src/model/dynamics.cc
   src/model/model_io.cc
@@ -72,6 +74,8 @@ add_library(brachio_core
   src/design/swingup_search.cc
   src/design/nlopt_adapter.cc
   src/design/ipopt_adapter.cc
+  src/design/problem.cc
+  src/config/law_config.cc
   src/config/controller_config.cc
   src/runtime/simulated_robot.cc
   src/runtime/estimator.cc
@@ -82,6 +86,7 @@ add_library(brachio_core
   src/study/study.cc
   src/io/csv.cc
   src/io/atomic_file.cc
+  src/io/hash.cc
   src/io/plot.cc
   src/viz/robot_figure.cc
   ${CMAKE_BINARY_DIR}/generated/presets.cc
@@ -92,19 +97,21 @@ set_target_properties(brachio_core PROPERTIES OUTPUT_NAME brachio EXPORT_NAME co
 target_include_directories(brachio_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# The library's internal headers (yaml-cpp readers, adapters) live beside its sources.
+target_include_directories(brachio_core PRIVATE ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(brachio_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense
           SUNDIALS::sunlinsoldense SUNDIALS::sunnonlinsolfixedpoint
           NLopt::nlopt PkgConfig::IPOPT yaml-cpp fmt::fmt
-          Threads::Threads)
+          Threads::Threads OpenSSL::Crypto)
 target_compile_options(brachio_core PRIVATE ${BRACHIO_WARNINGS})
 target_compile_definitions(brachio_core PUBLIC EIGEN_MPL2_ONLY)
 
 # --- The command ------------------------------------------------------------------------------
 add_executable(brachio src/cli/main.cc src/cli/cli_util.cc src/cli/simulate_command.cc src/cli/model_command.cc
   src/cli/design_command.cc src/cli/config_command.cc src/cli/study_command.cc
-  src/cli/swingup_command.cc src/cli/run_command.cc src/cli/animate_command.cc)
+  src/cli/design_flags.cc src/cli/map_command.cc src/cli/run_command.cc src/cli/animate_command.cc)
 target_link_libraries(brachio PRIVATE brachio::core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_options(brachio PRIVATE ${BRACHIO_WARNINGS})
 

@@ -57,6 +57,7 @@
 #include "brachio/sim/report.h"
 #include "brachio/sim/simulator.h"
 #include "brachio/viz/robot_figure.h"
+#include "brachio/design/problem.h"
 #include "notebook.h"
 
 using namespace brachio;
@@ -159,12 +160,16 @@ int main(int argc, char** argv) {
         "ladder-0.6.png");
 
     // The locomotion time through the runtime controller, over several seeds.
-    config::ControllerConfig cfg;
-    cfg.model = table1;
-    cfg.law = config::LawKind::kLadder;
-    cfg.rungs = {{d, omega}};
-    cfg.capture_tolerance = tolerance;
-    cfg.provenance = config::MakeProvenance("notebook fig05_06_ladder");
+    // The config as `brachio design` writes it: the problem, its solution, the config.
+    design::DesignProblem paper;
+    paper.name = "paper-ladder-0.6";
+    paper.plant = "table1";
+    paper.spacings.values = {d};
+    paper.capture_tolerance = tolerance;
+    const design::ProblemModels models = design::LoadModels(paper);
+    const config::ControllerConfig cfg = design::ToControllerConfig(
+        paper, models, design::SolveLadder(paper, models, design::LadderOptions{}), "notebook fig05_06_ladder");
+    if (cfg.rungs.front().omega != symmetric.omega) throw std::runtime_error("the config's omega is not the design's");
     runtime::SupervisorOptions task;
     task.start = runtime::TaskStart::kCeiling;
     task.rungs = 1;

@@ -37,6 +37,7 @@
 #include "brachio/config/controller_config.h"
 #include "brachio/design/ladder.h"
 #include "brachio/design/swingup.h"
+#include "brachio/design/problem.h"
 #include "brachio/model/model_io.h"
 #include "brachio/runtime/run.h"
 #include "brachio/viz/robot_figure.h"
@@ -46,10 +47,13 @@ using namespace brachio;
 
 namespace {
 
-double LadderOmega(const model::RobotModel& m, double d) {
-  const design::LadderDesign design = design::DesignLadder(design::LadderProblemFor(m, d), design::LadderOptions{});
-  if (design.report.status != design::SolverStatus::kConverged) throw std::runtime_error("the ladder design failed");
-  return design.omega;
+// The design problem of the paper's 0.6 m ladder or swing-up on a model, as problems/ states it.
+design::DesignProblem Problem(design::ProblemKind kind, const std::string& model, double d) {
+  design::DesignProblem p;
+  p.kind = kind;
+  p.plant = model;
+  p.spacings.values = {d};
+  return p;
 }
 
 // Runs the task for seeds 1..n; returns how many completed every rung.
@@ -95,11 +99,12 @@ int main(int argc, char** argv) {
     const int seeds = static_cast<int>(nb.Number("seeds", options.fast ? 3 : 10, "", 0));
 
     // From the ceiling: the ladder config of the Table 1 model.
-    config::ControllerConfig ladder;
-    ladder.model = model::LoadModel("table1");
-    ladder.law = config::LawKind::kLadder;
-    ladder.rungs = {{d, nb.Number("omega_ladder", LadderOmega(ladder.model, d), "rad/s", 4)}};
-    ladder.provenance = config::MakeProvenance("notebook fig10_11_locomotion");
+    const design::DesignProblem ladder_problem = Problem(design::ProblemKind::kLadder, "table1", d);
+    const design::ProblemModels table1 = design::LoadModels(ladder_problem);
+    const config::ControllerConfig ladder =
+        design::ToControllerConfig(ladder_problem, table1, design::SolveLadder(ladder_problem, table1, {}),
+                                   "notebook fig10_11_locomotion");
+    nb.Number("omega_ladder", ladder.rungs.front().omega, "rad/s", 4);
     const runtime::SimulatedRobotOptions robot_options = runtime::SimulatedRobotOptionsFor(ladder, ladder.model, 1);
     nb.Number("control_rate", ladder.control_rate, "Hz", 0);
     nb.Number("release_min", robot_options.release_delay_min, "s", 2);
@@ -120,30 +125,24 @@ int main(int argc, char** argv) {
              "From the ceiling", "locomotion-ceiling", true);
 
     // From hanging: the searched swing-up with the runtime's kick, then ladder swings.
-    config::ControllerConfig swingup;
-    swingup.model = model::LoadModel("swingup-tuned");
-    const double omega = nb.Number("omega_swingup", LadderOmega(swingup.model, d), "rad/s", 4);
-    design::SwingUpProblem problem = design::SwingUpProblemFor(swingup.model, d, omega);
-    problem.kick.voltage = 3.0;
-    problem.kick.duration = 0.1;
-    nb.Words("kick", "a " + notebook::Fixed(problem.kick.voltage, 0) + " V pulse for " +
-                         notebook::Fixed(problem.kick.duration, 2) + " s");
-    problem.side = design::CaptureSide::kFront;  // the runtime goes for the bar ahead
-    const design::SwingUpDesign found = design::SearchSwingUp(problem, design::SwingUpSearchOptions{});
-    if (found.report.status != design::SolverStatus::kConverged) throw std::runtime_error("the swing-up search found no design");
-    swingup.law = config::LawKind::kSwingUp;
-    swingup.swingup.omega = omega;
-    swingup.swingup.ke = nb.Number("ke", found.ke, "", 3);
-    swingup.swingup.energy_ratio = nb.Number("ratio", found.energy_ratio, "", 3);
-    swingup.swingup.kick_voltage = problem.kick.voltage;
-    swingup.swingup.kick_duration = problem.kick.duration;
-    swingup.rungs = {{d, omega}};
-    swingup.provenance = config::MakeProvenance("notebook fig10_11_locomotion");
+    design::DesignProblem swingup_problem = Problem(design::ProblemKind::kSwingUp, "swingup-tuned", d);
+    swingup_problem.kick.voltage = 3.0;
+    swingup_problem.kick.duration = 0.1;
+    swingup_problem.side = design::CaptureSide::kFront;  // the runtime goes for the bar ahead
+    swingup_problem.search = true;
+    nb.Words("kick", "a " + notebook::Fixed(swingup_problem.kick.voltage, 0) + " V pulse for " +
+                         notebook::Fixed(swingup_problem.kick.duration, 2) + " s");
+    const design::ProblemModels tuned = design::LoadModels(swingup_problem);
+    const design::SwingUpSolution found = design::SolveSwingUp(swingup_problem, tuned);
+    if (!found.converged()) throw std::runtime_error("the swing-up search found no design");
+    nb.Number("omega_swingup", found.problem.omega, "rad/s", 4);
+    nb.Number("ke", found.design.ke, "", 3);
+    nb.Number("ratio", found.design.energy_ratio, "", 3);
+    const config::ControllerConfig swingup =
+        design::ToControllerConfig(swingup_problem, tuned, found, "notebook fig10_11_locomotion");
     runtime::SupervisorOptions hanging;
     hanging.start = runtime::TaskStart::kHanging;
-    hanging.rungs = rungs;
-    hanging.kick_voltage = swingup.swingup.kick_voltage;
-    hanging.kick_duration = swingup.swingup.kick_duration;
+    hanging.rungs = rungs;  // the kick is the config's
     logged.log_path = nb.Path("hanging.csv");
     const runtime::RunResult h = runtime::RunSimulatedTask(swingup, hanging, swingup.model,
                                                            runtime::SimulatedRobotOptionsFor(swingup, swingup.model, 1), logged);

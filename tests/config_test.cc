@@ -25,7 +25,7 @@ namespace {
 namespace fs = std::filesystem;
 using brachio::InputError;
 using brachio::config::ControllerConfig;
-using brachio::config::LawKind;
+using brachio::config::SwingUpLawConfig;
 using brachio::config::Rung;
 
 std::string ReadText(const fs::path& path) {
@@ -52,8 +52,7 @@ std::string Replace(const std::string& text, const std::string& from, const std:
 ControllerConfig BaseConfig() {
   ControllerConfig c;
   c.model = brachio::model::LoadModel("table1");
-  c.law = LawKind::kLadder;
-  c.rungs = {Rung{0.6, 3.3587702432199618}};
+  c.rungs = {Rung{0.6, 3.3587702432199618}};  // law kind ladder: no swing-up stage
   c.provenance.tool = "brachio 0.1.0";
   c.provenance.git_revision = "7278a663b245";
   c.provenance.created = "2026-12-13T01:57:34Z";
@@ -73,11 +72,12 @@ std::vector<ControllerConfig> Configs() {
   out.push_back(BaseConfig());
 
   ControllerConfig swing = BaseConfig();
-  swing.law = LawKind::kSwingUp;
-  swing.swingup.omega = 1.1 * M_PI;
-  swing.swingup.ke = 0.47;
-  swing.swingup.energy_ratio = 1.1;
-  swing.swingup.pumping = brachio::control::EnergyPumping::kPrintedEq10;
+  SwingUpLawConfig gains;
+  gains.omega = 1.1 * M_PI;
+  gains.ke = 0.47;
+  gains.energy_ratio = 1.1;
+  gains.pumping = brachio::control::EnergyPumping::kPrintedEq10;
+  swing.swingup = gains;
   swing.model = brachio::model::LoadModel("swingup-tuned");
   swing.provenance.condition = "";  // optional field, absent from the file
   out.push_back(swing);
@@ -123,7 +123,7 @@ class ConfigFiles : public ::testing::Test {
 // writer must print every double with round-trip precision.
 TEST(ControllerConfig, YamlRoundTripIsExact) {
   for (const ControllerConfig& c : Configs()) {
-    SCOPED_TRACE(brachio::config::LawKindName(c.law) + std::string(" with ") + std::to_string(c.rungs.size()) + " rungs");
+    SCOPED_TRACE(c.LawKind() + std::string(" with ") + std::to_string(c.rungs.size()) + " rungs");
     const std::string yaml = brachio::config::ConfigToYaml(c);
     ControllerConfig back;
     ASSERT_NO_THROW(back = brachio::config::ParseConfig(yaml, "round-trip")) << yaml;
@@ -141,12 +141,17 @@ TEST(ControllerConfig, YamlRoundTripIsExact) {
     EXPECT_EQ(back.provenance.command, c.provenance.command);
     EXPECT_TRUE(back.model.parameters == c.model.parameters);
     EXPECT_TRUE(back.model.limits == c.model.limits);
-    EXPECT_EQ(back.law, c.law);
-    if (c.law == LawKind::kSwingUp) {
-      EXPECT_EQ(back.swingup.omega, c.swingup.omega);
-      EXPECT_EQ(back.swingup.ke, c.swingup.ke);
-      EXPECT_EQ(back.swingup.energy_ratio, c.swingup.energy_ratio);
-      EXPECT_EQ(back.swingup.pumping, c.swingup.pumping);
+    EXPECT_EQ(std::string(back.LawKind()), c.LawKind());
+    if (c.swingup) {
+      const auto& expected = std::get<SwingUpLawConfig>(*c.swingup);
+      ASSERT_TRUE(back.swingup.has_value());
+      const auto& got = std::get<SwingUpLawConfig>(*back.swingup);
+      EXPECT_EQ(got.omega, expected.omega);
+      EXPECT_EQ(got.ke, expected.ke);
+      EXPECT_EQ(got.energy_ratio, expected.energy_ratio);
+      EXPECT_EQ(got.pumping, expected.pumping);
+      EXPECT_EQ(got.kick.voltage, expected.kick.voltage);
+      EXPECT_EQ(got.kick.duration, expected.kick.duration);
     }
   }
 }
@@ -156,8 +161,12 @@ TEST(ControllerConfig, IrregularLadderKeepsRungOrder) {
   const ControllerConfig c = Configs()[2];
   const ControllerConfig back = brachio::config::ParseConfig(brachio::config::ConfigToYaml(c), "irregular");
   ASSERT_EQ(back.rungs.size(), 3u);
-  for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(back.LadderTarget(i).omega, c.rungs[i].omega);
-  EXPECT_THROW(back.LadderTarget(3), std::out_of_range);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(std::get<brachio::config::LadderLawConfig>(back.RungLaw(i)).omega, c.rungs[i].omega);
+    const auto law = brachio::config::MakeLaw(back.RungLaw(i), back.model.parameters);
+    EXPECT_EQ(law->parameters()[brachio::control::TargetDynamicsLaw::kOmega], c.rungs[i].omega);
+  }
+  EXPECT_THROW(back.RungLaw(3), std::out_of_range);
 }
 
 TEST_F(ConfigFiles, SaveLoadRoundTripAndUnits) {
@@ -193,7 +202,8 @@ TEST(ControllerConfig, HandWrittenFixtureLoads) {
   ASSERT_EQ(c.rungs.size(), 1u);
   EXPECT_EQ(c.rungs[0].spacing, 0.6);
   EXPECT_EQ(c.rungs[0].omega, 3.36);
-  EXPECT_EQ(c.law, LawKind::kLadder);
+  EXPECT_FALSE(c.swingup.has_value());  // law kind ladder
+  EXPECT_EQ(std::string(c.LawKind()), "ladder");
   EXPECT_EQ(c.control_rate, 500.0);
   EXPECT_EQ(c.gripper_open_lead, 0.08);
   EXPECT_EQ(c.capture_tolerance, 0.02);
@@ -386,7 +396,7 @@ TEST_F(ConfigFiles, SaveOfInvalidConfigWritesNothing) {
   mass.model.parameters.m1 = -1.0;
   bad.push_back(mass);
   ControllerConfig swing = BaseConfig();
-  swing.law = LawKind::kSwingUp;  // gains left at zero
+  swing.swingup = SwingUpLawConfig{};  // gains left at zero
   bad.push_back(swing);
   for (std::size_t i = 0; i < bad.size(); ++i) {
     SCOPED_TRACE(i);

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_designs.h"
+
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -114,16 +116,7 @@ TEST(RuntimeNoAllocation, StepOverAWholeCeilingTask) {
 
 // From hanging: kick and the swing-up law (several seconds of Steps), then three rungs.
 TEST(RuntimeNoAllocation, StepOverAWholeSwingUpTask) {
-  const auto tuned = brachio::model::LoadModel("swingup-tuned");
-  const double omega = LadderOmega(tuned);
-  brachio::design::SwingUpProblem p = brachio::design::SwingUpProblemFor(tuned, kSpacing, omega);
-  p.kick.voltage = 3.0;
-  p.kick.duration = 0.1;
-  const auto d = brachio::design::SearchSwingUp(p, {});
-  ASSERT_TRUE(d.report.converged()) << d.report.message;
-  cfg::ControllerConfig c = Config(tuned, omega);
-  c.law = cfg::LawKind::kSwingUp;
-  c.swingup = {omega, d.ke, d.energy_ratio, p.pumping};
+  const cfg::ControllerConfig c = brachio::testing::PaperSwingUpConfig("swingup-tuned", "runtime_no_allocation_test");
   const Guarded g = GuardedRun(c, rt::TaskStart::kHanging);
   EXPECT_EQ(g.outcome, rt::Outcome::kCompleted);
   EXPECT_EQ(g.rungs, 3);

@@ -13,6 +13,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_designs.h"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -25,6 +27,7 @@
 #include "brachio/config/controller_config.h"
 #include "brachio/control/target_dynamics.h"
 #include "brachio/design/ladder.h"
+#include "brachio/design/problem.h"
 #include "brachio/design/swingup.h"
 #include "brachio/model/dynamics.h"
 #include "brachio/model/model_io.h"
@@ -47,24 +50,6 @@ constexpr int kRungs = 3;         // sec. 4.3: continuous locomotion over 3 rung
 
 // --- configs, designed once --------------------------------------------------------------------
 
-cfg::ControllerConfig LadderConfigFor(const brachio::model::RobotModel& m, double omega) {
-  cfg::ControllerConfig c;
-  c.model = m;
-  c.law = cfg::LawKind::kLadder;
-  c.rungs.push_back({kSpacing, omega});
-  c.capture_tolerance = 0.02;
-  c.provenance = cfg::MakeProvenance("runtime_test");
-  c.provenance.solver_status = "converged";
-  c.provenance.condition = "symmetric";
-  return c;
-}
-
-double DesignLadderOmega(const brachio::model::RobotModel& m) {
-  const design::LadderDesign d = design::DesignLadder(design::LadderProblemFor(m, kSpacing), {});
-  EXPECT_TRUE(d.report.converged()) << d.report.message;
-  return d.omega;
-}
-
 // ctest runs every test in a process of its own, so each design is made lazily, once per
 // process, and only by the tests that need it (the swing-up search takes ~1 s).
 struct LadderDesign {
@@ -75,10 +60,8 @@ struct LadderDesign {
 const LadderDesign& GetLadder() {
   static const LadderDesign d = [] {
     LadderDesign out;
-    const brachio::model::RobotModel table1 = brachio::model::LoadModel("table1");
-    out.omega = DesignLadderOmega(table1);
-    out.config = LadderConfigFor(table1, out.omega);
-    cfg::Validate(out.config, "runtime_test ladder");
+    out.config = brachio::testing::PaperLadderConfig("table1", "runtime_test");
+    out.omega = out.config.rungs.front().omega;
     return out;
   }();
   return d;
@@ -92,21 +75,13 @@ struct SwingUpDesign {
 const SwingUpDesign& GetSwingUp() {
   static const SwingUpDesign d = [] {
     SwingUpDesign out;
-    const brachio::model::RobotModel tuned = brachio::model::LoadModel("swingup-tuned");
-    out.ladder_omega = DesignLadderOmega(tuned);
-    design::SwingUpProblem p = design::SwingUpProblemFor(tuned, kSpacing, out.ladder_omega);
-    p.kick.voltage = 3.0;  // the same pulse the supervisor applies (SupervisorOptions defaults)
-    p.kick.duration = 0.1;
-    p.tolerance = 0.02;
-    design::SwingUpSearchOptions so;  // the CLI's defaults: time objective, K_e 0.01:1.5, R 0.9:1.3
-    const design::SwingUpDesign sd = design::SearchSwingUp(p, so);
-    EXPECT_TRUE(sd.report.converged()) << sd.report.message;
-    out.ke = sd.ke;
-    out.ratio = sd.energy_ratio;
-    out.config = LadderConfigFor(tuned, out.ladder_omega);
-    out.config.law = cfg::LawKind::kSwingUp;
-    out.config.swingup = {p.omega, sd.ke, sd.energy_ratio, p.pumping};
-    cfg::Validate(out.config, "runtime_test swingup");
+    // The runtime's 3 V x 0.1 s pulse, the bar ahead, the CLI's search defaults (time
+    // objective, K_e 0.01:1.5, R 0.9:1.3).
+    design::SwingUpSolution sd;
+    out.config = brachio::testing::PaperSwingUpConfig("swingup-tuned", "runtime_test", &sd);
+    out.ladder_omega = sd.ladder_omega;
+    out.ke = sd.design.ke;
+    out.ratio = sd.design.energy_ratio;
     return out;
   }();
   return d;
@@ -196,7 +171,7 @@ class StaleLinkRobot : public rt::RobotInterface {
 struct TickRecord {
   double t = 0.0;
   rt::Phase phase = rt::Phase::kCalibrate;
-  std::string event;
+  rt::TaskEvent event = rt::TaskEvent::kNone;
   rt::Command command;
   State estimate = State::Zero();
   State truth = State::Zero();  // the plant state the reading was taken from
@@ -392,7 +367,7 @@ TEST(RuntimeTask, SwingRecordsFollowTheSupervisorsTiming) {
       const rt::SwingRecord& w = swings[k];
       const bool swingup = hanging && k == 0;
       EXPECT_EQ(w.swingup, swingup) << k;
-      EXPECT_NEAR(w.law_on - w.start, swingup ? defaults.kick_duration : c.gripper_open_lead, 1e-9) << k;
+      EXPECT_NEAR(w.law_on - w.start, swingup ? cfg::KickOf(*c.swingup)->duration : c.gripper_open_lead, 1e-9) << k;
       EXPECT_GT(w.close, w.law_on) << k;
       EXPECT_GE(w.grasped - w.close, defaults.gripper_close_time - 1e-9) << k;
       EXPECT_LE(w.grasped - w.close, defaults.gripper_close_time + 2.0 * tick + 1e-9) << k;
@@ -759,7 +734,7 @@ TEST(RuntimeSafety, StaleDataStopsWithinTheWatchdogTime) {
       break;
     }
   }
-  const long watchdog_ticks = std::lround(so.watchdog * c.control_rate);  // 25
+  const long watchdog_ticks = std::lround(c.watchdog * c.control_rate);  // 25: the config's watchdog runs
   ASSERT_GE(first_safe, 0);
   const long stale_ticks = first_safe - kStaleFrom;  // stale ticks the controller ran through
   EXPECT_GE(stale_ticks, watchdog_ticks - 1) << "stopped before the watchdog time";
@@ -946,16 +921,17 @@ Chatter MeasureChatter(const cfg::ControllerConfig& c, rt::TaskStart start, doub
   using brachio::control::TargetDynamicsLaw;
   const TargetDynamicsLaw ladder(c.model.parameters, TargetDynamics::Ladder(c.rungs[0].omega));
   std::vector<TargetDynamicsLaw> swingup;
-  if (c.law == cfg::LawKind::kSwingUp) {
-    swingup.emplace_back(c.model.parameters, TargetDynamics::SwingUp(c.swingup.omega, c.swingup.ke,
-                                                                     c.swingup.energy_ratio, c.swingup.pumping));
+  if (c.swingup) {
+    const auto& gains = std::get<cfg::SwingUpLawConfig>(*c.swingup);
+    swingup.emplace_back(c.model.parameters,
+                         TargetDynamics::SwingUp(gains.omega, gains.ke, gains.energy_ratio, gains.pumping));
   }
   Chatter ch;
   bool swingup_done = start == rt::TaskStart::kCeiling;
   double last_nonzero[2] = {0.0, 0.0};
   double last_friction = 0.0;
   for (const TickRecord& r : t.ticks) {
-    if (r.event == "swap_arms") swingup_done = true;  // the swing-up's capture settled
+    if (r.event == rt::TaskEvent::kSwapArms) swingup_done = true;  // the swing-up's capture settled
     const bool law_on = r.phase == rt::Phase::kSwing || r.phase == rt::Phase::kSwingUp || r.phase == rt::Phase::kClosing;
     if (!law_on) continue;
     const TargetDynamicsLaw& law = swingup_done ? ladder : swingup.front();

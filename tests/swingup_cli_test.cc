@@ -245,16 +245,18 @@ TEST_F(SwingUpCli, SearchWritesACheckedConfig) {
   EXPECT_EQ(check.exit_code, 0) << check;
   EXPECT_NE(check.out.find("swing-up"), std::string::npos) << check;
   const brachio::config::ControllerConfig c = brachio::config::LoadConfig((work_ / "c.yaml").string());
-  EXPECT_EQ(c.law, brachio::config::LawKind::kSwingUp);
-  EXPECT_EQ(c.swingup.ke, ke);  // full precision round trip
-  EXPECT_EQ(c.swingup.energy_ratio, ratio);
-  EXPECT_NEAR(c.swingup.omega, kLadderOmega, 1e-6);
+  ASSERT_TRUE(c.swingup.has_value());
+  EXPECT_EQ(std::string(c.LawKind()), "swingup");
+  const auto& gains = std::get<brachio::config::SwingUpLawConfig>(*c.swingup);
+  EXPECT_EQ(gains.ke, ke);  // full precision round trip
+  EXPECT_EQ(gains.energy_ratio, ratio);
+  EXPECT_NEAR(gains.omega, kLadderOmega, 1e-6);
   ASSERT_EQ(c.rungs.size(), 1u);
   EXPECT_EQ(c.rungs[0].spacing, 0.6);
 
-  EXPECT_EQ(c.swingup.kick_voltage, 3.0);  // the kick the design used travels with the gains
-  EXPECT_EQ(c.swingup.kick_duration, 0.1);
-  const Rollout ind = Independent(c.swingup.omega, ke, ratio, 3.0, 0.1, true);
+  EXPECT_EQ(gains.kick.voltage, 3.0);  // the kick the design used travels with the gains
+  EXPECT_EQ(gains.kick.duration, 0.1);
+  const Rollout ind = Independent(gains.omega, ke, ratio, 3.0, 0.1, true);
   ASSERT_TRUE(ind.captured);
   EXPECT_NEAR(j["capture_time"].get<double>(), ind.capture_time, 1e-9);
   EXPECT_LE(ind.peak_voltage, c.model.limits.voltage);

@@ -985,41 +985,44 @@ TEST(SolveWithIpopt, ConcurrentSolvesAreSafe) {
 
 // --- validation ------------------------------------------------------------------------------
 
-TEST(SwingUpValidate, NamesTheFlag) {
-  auto expect_flag = [](SwingUpProblem p, const std::string& flag) {
+// The library names the problem's field, never a command-line flag (the CLI maps fields to the
+// flags that set them): the source is the swing-up problem, the field the struct's member.
+TEST(SwingUpValidate, NamesTheField) {
+  auto expect_field = [](SwingUpProblem p, const std::string& field) {
     try {
       design::ValidateSwingUp(p);
-      ADD_FAILURE() << "accepted, expected an error naming " << flag;
+      ADD_FAILURE() << "accepted, expected an error naming " << field;
     } catch (const brachio::InputError& e) {
-      EXPECT_EQ(e.source(), flag);
+      EXPECT_EQ(e.source(), design::kSwingUpProblemSource);
+      EXPECT_EQ(e.field(), field);
     }
   };
   SwingUpProblem p = Problem();
   EXPECT_NO_THROW(design::ValidateSwingUp(p));
   p.spacing = 1.0;  // = l1 + l2: unreachable
-  expect_flag(p, "--spacing");
+  expect_field(p, "spacing");
   p = Problem(0.0);
-  expect_flag(p, "--ke");
+  expect_field(p, "ke");
   p = Problem(std::numeric_limits<double>::infinity());
-  expect_flag(p, "--ke");
+  expect_field(p, "ke");
   p = Problem(0.2, 0.0);
-  expect_flag(p, "--energy-ratio");
+  expect_field(p, "energy_ratio");
   p = Problem();
   p.omega = std::nan("");
-  expect_flag(p, "--omega");
+  expect_field(p, "omega");
   p = Problem();
   p.tolerance = 0.0;
-  expect_flag(p, "--tolerance");
+  expect_field(p, "tolerance");
   p = Problem();
   p.horizon = -1.0;
-  expect_flag(p, "--horizon");
+  expect_field(p, "horizon");
   p = Problem();
   p.kick.speed = 0.0;
-  expect_flag(p, "--kick-speed");
+  expect_field(p, "kick.speed");
   p = Problem();
   p.kick.duration = 0.1;
   p.kick.voltage = 0.0;
-  expect_flag(p, "--kick-voltage");
+  expect_field(p, "kick.voltage");
   EXPECT_THROW(design::ParseCaptureSide("left", "--side"), brachio::InputError);
   EXPECT_THROW(design::ParseSwingUpObjective("foo", "--objective"), brachio::InputError);
   EXPECT_EQ(design::ParseCaptureSide("rear", "--side"), design::CaptureSide::kRear);

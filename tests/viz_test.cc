@@ -7,6 +7,8 @@
 // or from the file the test wrote itself, never from the code under test.
 
 #include <gtest/gtest.h>
+
+#include "test_designs.h"
 #include <unistd.h>
 
 #include <algorithm>
@@ -430,19 +432,8 @@ struct RunLog {
 const RunLog& GetRunLog() {
   static const RunLog log = [] {
     RunLog out;
-    const brachio::model::RobotModel table1 = brachio::model::LoadModel("table1");
-    const brachio::design::LadderDesign d =
-        brachio::design::DesignLadder(brachio::design::LadderProblemFor(table1, kSpacing), {});
-    EXPECT_TRUE(d.report.converged()) << d.report.message;
-    cfg::ControllerConfig& c = out.config;
-    c.model = table1;
-    c.law = cfg::LawKind::kLadder;
-    c.rungs.push_back({kSpacing, d.omega});
-    c.capture_tolerance = 0.02;
-    c.provenance = cfg::MakeProvenance("viz_test");
-    c.provenance.solver_status = "converged";
-    c.provenance.condition = "symmetric";
-    cfg::Validate(c, "viz_test ladder");
+    out.config = brachio::testing::PaperLadderConfig("table1", "viz_test");
+    const cfg::ControllerConfig& c = out.config;
 
     rt::SupervisorOptions so;
     so.start = rt::TaskStart::kCeiling;
@@ -451,7 +442,7 @@ const RunLog& GetRunLog() {
     supervisor.Configure(c, so);
     out.task_bars = rt::TaskBars(c, so.start, so.rungs);
     rt::SimulatedRobot robot(c.model.parameters, out.task_bars, rt::StartPose::kCeiling,
-                             rt::SimulatedRobotOptionsFor(c, table1, 11));
+                             rt::SimulatedRobotOptionsFor(c, c.model, 11));
     out.dir = fs::temp_directory_path() / ("brachio_viz_runlog_" + std::to_string(::getpid()));
     fs::remove_all(out.dir);
     fs::create_directories(out.dir);
@@ -704,26 +695,8 @@ TEST_F(VizRunLog, RunWithoutTruthLogsEmptyCellsAndDrawsTheEstimate) {
 TEST_F(VizRunLog, SwingUpFromHanging) {
   const RunLog& log = Log();  // for its directory
   ASSERT_TRUE(log.ok);
-  const brachio::model::RobotModel tuned = brachio::model::LoadModel("swingup-tuned");
-  const brachio::design::LadderDesign ld =
-      brachio::design::DesignLadder(brachio::design::LadderProblemFor(tuned, kSpacing), {});
-  ASSERT_TRUE(ld.report.converged()) << ld.report.message;
-  brachio::design::SwingUpProblem sp;
-  sp.plant = sp.controller = tuned.parameters;
-  sp.limits = tuned.limits;
-  sp.spacing = kSpacing;
-  sp.omega = ld.omega;
-  sp.kick.voltage = 3.0;  // the supervisor's default kick
-  sp.kick.duration = 0.1;
-  sp.tolerance = 0.02;
-  const brachio::design::SwingUpDesign sd = brachio::design::SearchSwingUp(sp, {});
-  ASSERT_TRUE(sd.report.converged()) << sd.report.message;
-  cfg::ControllerConfig c = log.config;
-  c.model = tuned;
-  c.law = cfg::LawKind::kSwingUp;
-  c.rungs = {{kSpacing, ld.omega}};
-  c.swingup = {sp.omega, sd.ke, sd.energy_ratio, sp.pumping};
-  cfg::Validate(c, "viz_test swingup");
+  const cfg::ControllerConfig c = brachio::testing::PaperSwingUpConfig("swingup-tuned", "viz_test");
+  ASSERT_TRUE(c.swingup.has_value());
 
   rt::SupervisorOptions so;
   so.start = rt::TaskStart::kHanging;
@@ -733,7 +706,7 @@ TEST_F(VizRunLog, SwingUpFromHanging) {
   const std::vector<double> task_bars = rt::TaskBars(c, so.start, so.rungs);
   ASSERT_EQ(task_bars.size(), static_cast<std::size_t>(kRungs + 2));
   rt::SimulatedRobot robot(c.model.parameters, task_bars, rt::StartPose::kHanging,
-                           rt::SimulatedRobotOptionsFor(c, tuned, 3));
+                           rt::SimulatedRobotOptionsFor(c, c.model, 3));
   rt::RunOptions run;
   run.max_time = 40.0;
   run.log_path = (log.dir / "hanging.csv").string();

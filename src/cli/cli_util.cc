@@ -62,4 +62,15 @@ void RequireOutputDirectory(const std::string& path, const std::string& flag) {
   }
 }
 
+InputError FieldFlags::Rename(const InputError& e) const {
+  if (e.source() != origin_) return e;
+  for (const auto& [field, flag] : map_) {
+    const std::string& f = e.field();
+    const bool match = f == field || (f.size() > field.size() && f.compare(0, field.size(), field) == 0 &&
+                                      (f[field.size()] == '.' || f[field.size()] == '['));
+    if (match) return InputError(flag, "", e.message());
+  }
+  return e;
+}
+
 }  // namespace brachio::cli

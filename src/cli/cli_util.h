@@ -2,8 +2,10 @@
 // Small helpers shared by the subcommands: argument checks that name the flag.
 
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "brachio/common/error.h"
 #include "brachio/model/parameters.h"
 
 namespace brachio::cli {
@@ -23,5 +25,30 @@ std::vector<double> ParseGrid(const std::string& text, const std::string& flag, 
 /// Throws InputError(flag) unless the directory an output path goes into exists (checked
 /// before any work, so that a run never ends in an unwritable output).
 void RequireOutputDirectory(const std::string& path, const std::string& flag);
+
+/// Which flag set which field of a structure the library checks, so that an error it raises
+/// about a field (InputError(origin, field)) names the flag the user typed instead. Errors about
+/// fields no flag set (they came from a file, or a default) pass through unchanged.
+class FieldFlags {
+ public:
+  explicit FieldFlags(std::string origin) : origin_(std::move(origin)) {}
+  /// `field` ("ladder.spacing") was set by `flag` ("--spacing"); its sub-fields too.
+  void Map(const std::string& field, const std::string& flag) { map_.emplace_back(field, flag); }
+  /// The error as the user should see it.
+  InputError Rename(const InputError& e) const;
+  /// Runs f, renaming any InputError it throws.
+  template <class F>
+  auto Translate(F&& f) -> decltype(f()) {
+    try {
+      return f();
+    } catch (const InputError& e) {
+      throw Rename(e);
+    }
+  }
+
+ private:
+  std::string origin_;
+  std::vector<std::pair<std::string, std::string>> map_;
+};
 
 }  // namespace brachio::cli

@@ -12,12 +12,11 @@ using Runner = std::function<int()>;
 
 Runner AddModelCommand(CLI::App& app);
 Runner AddSimulateCommand(CLI::App& app);
-/// `command_line` is recorded in the provenance of the configs it writes.
+/// `design FILE`, `design ladder`, `design swingup`; `command_line` is recorded in the
+/// provenance of the configs they write.
 Runner AddDesignCommand(CLI::App& app, const std::string& command_line);
 Runner AddConfigCommand(CLI::App& app);
 Runner AddStudyCommand(CLI::App& app, const std::string& command_line);
-/// `design swingup`, registered on the `design` subcommand.
-Runner AddSwingUpDesignCommand(CLI::App& design, const std::string& command_line);
 Runner AddMapCommand(CLI::App& app);
 Runner AddRunCommand(CLI::App& app, const std::string& command_line);
 Runner AddAnimateCommand(CLI::App& app);

@@ -20,13 +20,12 @@ int Check(const ConfigCheckOptions& o) {
     nlohmann::json rungs = nlohmann::json::array();
     for (const auto& r : c.rungs) rungs.push_back({{"spacing", r.spacing}, {"omega", r.omega}});
     nlohmann::json j = {{"valid", true}, {"file", o.file}, {"schema_version", c.schema_version},
-                        {"law", config::LawKindName(c.law)}, {"rungs", rungs}, {"model", c.model.name},
+                        {"law", c.LawKind()}, {"rungs", rungs}, {"model", c.model.name},
                         {"control_rate", c.control_rate}, {"gripper_open_lead", c.gripper_open_lead},
                         {"capture_tolerance", c.capture_tolerance}, {"tool", c.provenance.tool},
                         {"git_revision", c.provenance.git_revision}, {"created", c.provenance.created}};
-    if (c.law == config::LawKind::kSwingUp) {
-      j["swingup"] = {{"omega", c.swingup.omega}, {"ke", c.swingup.ke}, {"energy_ratio", c.swingup.energy_ratio}};
-    }
+    if (c.swingup) j[c.LawKind()] = config::LawFieldsJson(*c.swingup);
+    if (!c.provenance.problem.empty()) j["problem"] = {{"file", c.provenance.problem}, {"sha256", c.provenance.problem_sha256}};
     std::cout << j.dump(2) << "\n";
   } else {
     std::cout << fmt::format("{}: valid controller config (schema {} v{})\n", o.file, config::kSchemaName,

@@ -1,225 +1,308 @@
-// `brachio design ladder`: shooting for ω, one spacing, an irregular ladder, or the ω(d) family.
+// `brachio design FILE.yaml`, `brachio design ladder` and `brachio design swingup`: flags into a
+// design::DesignProblem (a problem file's fields, each flag overriding the field of the same
+// meaning), the library's solve, and what it prints.
 #include <fmt/format.h>
 
-#include <charconv>
 #include <cmath>
 #include <iostream>
+#include <map>
+#include <optional>
 
 #include "brachio/common/error.h"
 #include "brachio/config/controller_config.h"
-#include "brachio/design/ladder.h"
 #include "brachio/design/ladder_report.h"
+#include "brachio/design/problem.h"
+#include "brachio/design/swingup_report.h"
 #include "brachio/io/csv.h"
 #include "brachio/io/plot.h"
 #include "cli_util.h"
 #include "commands.h"
+#include "design_flags.h"
 
 namespace brachio::cli {
 namespace {
 
-struct DesignLadderOptions {
-  std::string spacing;
-  std::string model = "table1";
-  std::string controller_model;
-  std::string condition = "symmetric";
-  bool all_roots = false;
-  bool json = false;
-  std::string output;
-  std::string table;
-  std::string plot;
-  double tolerance = 0.02;
-  double rtol = 1e-9;
-  std::string command_line;
-};
-
-// The spacings a --spacing value asks for, and whether it is a family (A:B:N).
-std::vector<double> ParseSpacings(const std::string& text, bool& family) {
-  family = text.find(':') != std::string::npos;
-  if (family) return ParseGrid(text, "--spacing", 10000);
-  return ParseNumberList(text, ',', "--spacing",
-                         "D, D1,D2,... (an irregular ladder) or A:B:N (N spacings from A to B), in m");
+// Flags that belong to the other kind of problem are refused rather than ignored.
+void RefuseOtherKindFlags(const design::DesignProblem& p, const DesignFlags& f) {
+  const bool ladder = p.kind == design::ProblemKind::kLadder;
+  const std::vector<std::pair<bool, const char*>> swingup_only = {
+      {f.omega.has_value(), "--omega"}, {f.ke.has_value(), "--ke"}, {f.energy_ratio.has_value(), "--energy-ratio"},
+      {f.kick_speed.has_value(), "--kick-speed"}, {f.kick_voltage.has_value(), "--kick-voltage"},
+      {f.kick_duration.has_value(), "--kick-duration"}, {f.horizon.has_value(), "--horizon"},
+      {f.side.has_value(), "--side"}, {f.search, "--search"}, {f.objective.has_value(), "--objective"},
+      {f.ke_range.has_value(), "--ke-range"}, {f.ratio_range.has_value(), "--ratio-range"},
+      {f.seed.has_value(), "--seed"}, {f.limit_margin.has_value(), "--limit-margin"}};
+  const std::vector<std::pair<bool, const char*>> ladder_only = {
+      {f.condition.has_value(), "--condition"}, {f.all_roots, "--all-roots"}, {!f.table.empty(), "--table"},
+      {!f.plot.empty(), "--plot"}};
+  for (const auto& [given, flag] : ladder ? swingup_only : ladder_only) {
+    if (given) {
+      throw InputError(flag, "", fmt::format("only for a {} problem (this one is kind {})", ladder ? "swingup" : "ladder",
+                                             design::ProblemKindName(p.kind)));
+    }
+  }
 }
 
-int Run(const DesignLadderOptions& o) {
-  bool family = false;
-  const std::vector<double> spacings = ParseSpacings(o.spacing, family);
-  const model::RobotModel plant = LoadModelFor("--model", o.model);
-  const model::RobotModel controller =
-      o.controller_model.empty() ? plant : LoadModelFor("--controller-model", o.controller_model);
-  design::LadderProblem problem;
-  problem.plant = plant.parameters;
-  problem.controller = controller.parameters;
-  problem.limits = plant.limits;
-  problem.condition = design::ParseLadderCondition(o.condition, "--condition");
-  const double reach = plant.parameters.l1 + plant.parameters.l2;
-  for (const double d : spacings) {
-    if (!(d > 0.0 && d < reach)) {
-      throw InputError("--spacing", "", fmt::format("{} m is unreachable: expected 0 < d < l1 + l2 = {} m", FormatNumber(d), FormatNumber(reach)));
-    }
-  }
-  if (!(o.tolerance > 0.0 && o.tolerance <= 0.2)) {
-    throw InputError("--tolerance", "", fmt::format("{} m: expected a capture tolerance in (0, 0.2] m", FormatNumber(o.tolerance)));
-  }
-  if (!(o.rtol > 0.0 && o.rtol < 1e-3)) throw InputError("--rtol", "", fmt::format("{}: expected 0 < rtol < 1e-3", FormatNumber(o.rtol)));
-  if (family && !o.output.empty()) {
-    throw InputError("--output", "", "a config is for one ladder: give --spacing D or D1,D2,...; use --table for a family");
-  }
-  if (!family && (!o.table.empty() || !o.plot.empty())) {
-    throw InputError(o.table.empty() ? "--plot" : "--table", "", "only with a family --spacing A:B:N");
-  }
-  RequireOutputDirectory(o.output, "--output");
-  RequireOutputDirectory(o.table, "--table");
-  RequireOutputDirectory(o.plot, "--plot");
-  if (!o.plot.empty()) {
-    io::TerminalFor(o.plot, "--plot");
-    if (!io::GnuplotAvailable()) throw InputError("--plot", "", "gnuplot is not installed (Debian package gnuplot-nox)");
-  }
-  design::LadderOptions options;
-  options.all_roots = o.all_roots;
-  options.rtol = options.atol = o.rtol;
+// --- ladder ------------------------------------------------------------------------------------
 
-  // A family is a sweep over regular ladders; a list is an irregular ladder, whose rung i
-  // starts from the bar D(i−1) behind (the first from D(0)) and, where the two differ, is
-  // designed for reach instead of the symmetric orbit, which then does not exist.
-  std::vector<design::LadderDesign> designs;
-  std::vector<std::string> conditions;
-  if (family) {
-    designs = design::DesignLadderFamily(problem, spacings, options);
-    conditions.assign(designs.size(), o.condition);
-  } else {
-    for (std::size_t i = 0; i < spacings.size(); ++i) {
-      design::LadderProblem rung = problem;
-      rung.spacing = spacings[i];
-      rung.rear_spacing = spacings[i == 0 ? 0 : i - 1];
-      if (rung.rear_spacing != rung.spacing && rung.condition == design::LadderCondition::kSymmetric) {
-        rung.condition = design::LadderCondition::kReach;
-      }
-      conditions.push_back(design::LadderConditionName(rung.condition));
-      designs.push_back(design::DesignLadder(rung, options));
-      if (designs.back().report.converged()) options.omega_guess = designs.back().omega;
-    }
-  }
-  bool all_converged = true;
-  for (const auto& d : designs) all_converged = all_converged && d.report.converged();
-
-  if (family) {
+int PrintLadder(const design::DesignProblem& p, const design::ProblemModels& m, const design::LadderSolution& s,
+                const DesignFlags& f) {
+  const design::LadderRungs& r = s.rungs;
+  const bool converged = s.converged();
+  design::LadderProblem shown = design::LadderProblemFor(m.plant, 0.0, p.condition);
+  const std::string condition = design::LadderConditionName(p.condition);
+  if (s.family) {
     io::Table table;
     table.columns = design::FamilyColumns();
     double total = 0.0;
-    for (std::size_t i = 0; i < designs.size(); ++i) {
-      table.rows.push_back(design::FamilyRow(designs[i], spacings[i]));
-      total += designs[i].report.solve_seconds;
+    for (std::size_t i = 0; i < r.designs.size(); ++i) {
+      table.rows.push_back(design::FamilyRow(r.designs[i], r.spacings[i]));
+      total += r.designs[i].report.solve_seconds;
     }
-    if (!o.plot.empty()) {
-      design::PlotFamily({{plant.name, table}}, o.plot,
-                         fmt::format("ladder omega against bar spacing ({} condition, {})", o.condition, plant.name));
+    if (!f.plot.empty()) {
+      design::PlotFamily({{m.plant.name, table}}, f.plot,
+                         fmt::format("ladder omega against bar spacing ({} condition, {})", condition, m.plant.name));
     }
-    if (!o.table.empty()) io::WriteCsv(o.table, table);  // after the figure, which can fail
-    if (o.json) {
+    if (!f.table.empty()) io::WriteCsv(f.table, table);  // after the figure, which can fail
+    if (f.json) {
       nlohmann::json rows = nlohmann::json::array();
-      for (std::size_t i = 0; i < designs.size(); ++i) {
-        problem.spacing = spacings[i];
-        rows.push_back(design::LadderDesignJson(designs[i], problem, plant.name));
+      for (std::size_t i = 0; i < r.designs.size(); ++i) {
+        shown.spacing = r.spacings[i];
+        rows.push_back(design::LadderDesignJson(r.designs[i], shown, m.plant.name));
       }
-      std::cout << nlohmann::json({{"model", plant.name}, {"condition", o.condition}, {"spacings", spacings.size()},
-                                   {"converged", all_converged}, {"solve_seconds", total}, {"designs", rows}})
+      std::cout << nlohmann::json({{"model", m.plant.name}, {"condition", condition}, {"spacings", r.spacings.size()},
+                                   {"converged", converged}, {"solve_seconds", total}, {"designs", rows}})
                        .dump(2)
                 << "\n";
     } else {
-      if (o.table.empty()) std::cout << io::ToCsv(table);
+      if (f.table.empty()) std::cout << io::ToCsv(table);
       std::cout << fmt::format("brachio design ladder: {} spacings from {} to {} m on {} ({} condition): {} converged, "
                                "{:.1f} ms in all\n",
-                               spacings.size(), spacings.front(), spacings.back(), plant.name, o.condition,
-                               all_converged ? "all" : "not all", 1e3 * total);
-      if (!o.table.empty()) std::cout << fmt::format("  wrote {}\n", o.table);
-      if (!o.plot.empty()) std::cout << fmt::format("  wrote {}\n", o.plot);
+                               r.spacings.size(), r.spacings.front(), r.spacings.back(), m.plant.name, condition,
+                               converged ? "all" : "not all", 1e3 * total);
+      if (!f.table.empty()) std::cout << fmt::format("  wrote {}\n", f.table);
+      if (!f.plot.empty()) std::cout << fmt::format("  wrote {}\n", f.plot);
     }
-    return all_converged ? 0 : 1;
+    return converged ? 0 : 1;
   }
 
-  if (o.json) {
-    if (designs.size() == 1) {
-      problem.spacing = spacings[0];
-      nlohmann::json j = design::LadderDesignJson(designs[0], problem, plant.name);
-      if (!o.output.empty() && all_converged) j["config"] = o.output;
+  if (f.json) {
+    if (r.designs.size() == 1) {
+      shown.spacing = r.spacings[0];
+      nlohmann::json j = design::LadderDesignJson(r.designs[0], shown, m.plant.name);
+      if (!f.output.empty() && converged) j["config"] = f.output;
       std::cout << j.dump(2) << "\n";
     } else {
       nlohmann::json rows = nlohmann::json::array();
-      for (std::size_t i = 0; i < designs.size(); ++i) {
-        problem.spacing = spacings[i];
-        rows.push_back(design::LadderDesignJson(designs[i], problem, plant.name));
+      for (std::size_t i = 0; i < r.designs.size(); ++i) {
+        shown.spacing = r.spacings[i];
+        rows.push_back(design::LadderDesignJson(r.designs[i], shown, m.plant.name));
       }
-      std::cout << nlohmann::json({{"model", plant.name}, {"converged", all_converged}, {"rungs", rows}}).dump(2) << "\n";
+      std::cout << nlohmann::json({{"model", m.plant.name}, {"converged", converged}, {"rungs", rows}}).dump(2) << "\n";
     }
-  } else {
-    for (std::size_t i = 0; i < designs.size(); ++i) {
-      const design::LadderDesign& d = designs[i];
-      std::cout << fmt::format("brachio design ladder: d = {} m{} on {} ({} condition, controller model {})\n",
-                               spacings[i], i > 0 && spacings[i - 1] != spacings[i] ? fmt::format(" after {} m", spacings[i - 1]) : "",
-                               plant.name, conditions[i], controller.name);
-      if (d.report.converged()) {
-        std::cout << fmt::format("  omega            {:.6f} rad/s (locomotion time pi/omega = {:.4f} s)\n", d.omega,
-                                 d.locomotion_time);
-        std::cout << fmt::format("  arrival          miss {:.3g} m, gripper speed {:.3g} m/s at t = {:.4f} s\n",
-                                 d.capture_error, d.arrival_speed, d.arrival_time);
-        std::cout << fmt::format("  peaks            |v_r| {:.3f} V (limit {} V), |theta2_dot| {:.3f} rad/s (limit {:.3f}){}\n",
-                                 d.peak_voltage, plant.limits.voltage, d.peak_elbow_speed, plant.limits.elbow_speed,
-                                 d.within_limits ? "" : "  EXCEEDS THE LIMITS");
-      } else {
-        std::cout << fmt::format("  no design: {}\n", d.report.message);
-      }
-      std::cout << fmt::format("  solver           {}, {} iterations, {} simulations, residual {:.2g}, {:.2f} ms\n",
-                               design::SolverStatusName(d.report.status), d.report.iterations, d.report.simulations,
-                               d.report.residual, 1e3 * d.report.solve_seconds);
-      for (const auto& r : d.roots) {
-        if (o.all_roots || !r.physical) {
-          std::cout << fmt::format("  other root       omega {:.6f} rad/s: {}\n", r.omega,
-                                   r.physical ? "physical" : r.rejection);
-        }
+    return converged ? 0 : 1;
+  }
+  for (std::size_t i = 0; i < r.designs.size(); ++i) {
+    const design::LadderDesign& d = r.designs[i];
+    std::cout << fmt::format("brachio design ladder: d = {} m{} on {} ({} condition, controller model {})\n", r.spacings[i],
+                             i > 0 && r.spacings[i - 1] != r.spacings[i] ? fmt::format(" after {} m", r.spacings[i - 1]) : "",
+                             m.plant.name, design::LadderConditionName(r.conditions[i]), m.controller.name);
+    if (d.report.converged()) {
+      std::cout << fmt::format("  omega            {:.6f} rad/s (locomotion time pi/omega = {:.4f} s)\n", d.omega,
+                               d.locomotion_time);
+      std::cout << fmt::format("  arrival          miss {:.3g} m, gripper speed {:.3g} m/s at t = {:.4f} s\n",
+                               d.capture_error, d.arrival_speed, d.arrival_time);
+      std::cout << fmt::format("  peaks            |v_r| {:.3f} V (limit {} V), |theta2_dot| {:.3f} rad/s (limit {:.3f}){}\n",
+                               d.peak_voltage, m.plant.limits.voltage, d.peak_elbow_speed, m.plant.limits.elbow_speed,
+                               d.within_limits ? "" : "  EXCEEDS THE LIMITS");
+    } else {
+      std::cout << fmt::format("  no design: {}\n", d.report.message);
+    }
+    std::cout << fmt::format("  solver           {}, {} iterations, {} simulations, residual {:.2g}, {:.2f} ms\n",
+                             design::SolverStatusName(d.report.status), d.report.iterations, d.report.simulations,
+                             d.report.residual, 1e3 * d.report.solve_seconds);
+    for (const auto& root : d.roots) {
+      if (f.all_roots || !root.physical) {
+        std::cout << fmt::format("  other root       omega {:.6f} rad/s: {}\n", root.omega,
+                                 root.physical ? "physical" : root.rejection);
       }
     }
   }
-  if (!all_converged) return 1;
-  if (!o.output.empty()) {
-    config::ControllerConfig c;
-    c.model = controller;
-    c.law = config::LawKind::kLadder;
-    for (std::size_t i = 0; i < designs.size(); ++i) c.rungs.push_back({spacings[i], designs[i].omega});
-    c.capture_tolerance = o.tolerance;
-    c.provenance = config::MakeProvenance(o.command_line);
-    c.provenance.solver_status = design::SolverStatusName(designs.back().report.status);
-    for (const auto& d : designs) c.provenance.residual = std::max(c.provenance.residual, std::abs(d.report.residual));
-    c.provenance.condition = conditions.front();
-    for (std::size_t i = 1; i < conditions.size(); ++i) {
-      if (conditions[i] != conditions.front()) c.provenance.condition += "," + conditions[i];
+  return converged ? 0 : 1;
+}
+
+int RunLadder(const design::DesignProblem& p, const design::ProblemModels& m, const DesignFlags& f) {
+  const bool family = p.spacings.form == design::Spacings::Form::kFamily;
+  if (family && !f.output.empty()) {
+    throw InputError("--output", "", "a config is for one ladder: give --spacing D or D1,D2,...; use --table for a family");
+  }
+  if (!family && (!f.table.empty() || !f.plot.empty())) {
+    throw InputError(f.table.empty() ? "--plot" : "--table", "", "only with a family --spacing A:B:N");
+  }
+  if (!f.plot.empty()) {
+    io::TerminalFor(f.plot, "--plot");
+    if (!io::GnuplotAvailable()) throw InputError("--plot", "", "gnuplot is not installed (Debian package gnuplot-nox)");
+  }
+  design::LadderOptions options;
+  options.all_roots = f.all_roots;
+  const design::LadderSolution s = design::SolveLadder(p, m, options);
+  const int code = PrintLadder(p, m, s, f);
+  if (code != 0 || f.output.empty()) return code;
+  config::SaveConfig(f.output, design::ToControllerConfig(p, m, s, f.command_line));
+  if (!f.json) std::cout << fmt::format("  wrote            {}\n", f.output);
+  return 0;
+}
+
+// --- swing-up ------------------------------------------------------------------------------------
+
+void PrintEvaluation(const design::SwingUpEvaluation& e, const model::Limits& limits) {
+  if (e.captured) {
+    std::cout << fmt::format("  capture          {} bar at t = {:.4f} s after {} swing{}, gripper speed {:.3f} m/s{}\n",
+                             e.side > 0 ? "front" : "rear", e.capture_time, e.swings, e.swings == 1 ? "" : "s",
+                             e.capture_speed, e.capture_consistent ? "" : "  (NOT capture-consistent: a limit is exceeded)");
+  } else {
+    std::cout << fmt::format("  capture          none within {:.3g} s{}; closest approach {:.4f} m at t = {:.3f} s\n", e.t_end,
+                             e.joint_limit_reached ? " (stopped at the theta2 limit)" : "", e.min_miss, e.min_miss_time);
+  }
+  std::cout << fmt::format("  peaks            |v_r| {:.3f} V (limit {}{}), |theta2_dot| {:.3f} rad/s (limit {:.3f}{})\n",
+                           e.peak_voltage, limits.voltage, e.voltage_exceeded ? ", EXCEEDED" : "", e.peak_elbow_speed,
+                           limits.elbow_speed, e.elbow_speed_exceeded ? ", EXCEEDED" : "");
+}
+
+void PrintSwingUp(const design::DesignProblem& p, const design::ProblemModels& m, const design::SwingUpSolution& s,
+                  const DesignFlags& f) {
+  const design::SwingUpDesign& d = s.design;
+  const design::SwingUpProblem& sp = s.problem;
+  const std::string objective = p.box.objective == design::SwingUpObjective::kTime ? "time" : "margin";
+  if (f.json) {
+    nlohmann::json j = design::SwingUpEvaluationJson(d.evaluation);
+    j["ke"] = d.ke;
+    j["energy_ratio"] = d.energy_ratio;
+    j["omega"] = sp.omega;
+    j["ladder_omega"] = s.ladder_omega;
+    j["spacing"] = sp.spacing;
+    j["model"] = m.plant.name;
+    j["status"] = design::SolverStatusName(d.report.status);
+    j["message"] = d.report.message;
+    j["solve_seconds"] = d.report.solve_seconds;
+    j["rollouts"] = d.rollouts;
+    if (p.search) {
+      j["objective"] = objective;
+      j["refined"] = d.refined;
+      j["exact_capture_time"] = d.refined ? nlohmann::json(d.exact_capture_time) : nlohmann::json(nullptr);
+      j["exact_capture_error"] = d.refined ? nlohmann::json(d.exact_capture_error) : nlohmann::json(nullptr);
+      j["margin"] = d.margin;
+      j["global"] = {{"status", design::SolverStatusName(d.global.status)}, {"evaluations", d.global.iterations}, {"message", d.global.message}};
+      j["local"] = {{"status", design::SolverStatusName(d.local.status)}, {"evaluations", d.local.iterations}, {"message", d.local.message}};
+      j["refinement"] = {{"status", design::SolverStatusName(d.refinement.status)}, {"iterations", d.refinement.iterations}, {"message", d.refinement.message}};
     }
-    config::SaveConfig(o.output, c);
-    if (!o.json) std::cout << fmt::format("  wrote            {}\n", o.output);
+    std::cout << j.dump(2) << "\n";
+    return;
+  }
+  std::cout << fmt::format("brachio design swingup: d = {} m on {} ({}), omega {:.6f} rad/s, kick {}\n", sp.spacing, m.plant.name,
+                           p.search ? "search, objective " + objective : "one design", sp.omega,
+                           sp.kick.IsPulse() ? fmt::format("{} V for {} s", sp.kick.voltage, sp.kick.duration)
+                                             : fmt::format("theta_dot = {} rad/s", sp.kick.speed));
+  std::cout << fmt::format("  gains            K_e = {:.6g} s/rad^2, R = {:.6g} (E* = {:.4f} rad^2/s^2)\n", d.ke, d.energy_ratio,
+                           d.energy_ratio * control::NominalPseudoEnergy(sp.omega));
+  PrintEvaluation(d.evaluation, m.plant.limits);
+  if (p.search) {
+    std::cout << fmt::format("  search           global {} evaluations, local {}, {} rollouts in all\n", d.global.iterations,
+                             d.local.iterations, d.rollouts);
+    std::cout << fmt::format("  refinement       {}\n", d.refinement.message);
+    if (d.refined) {
+      std::cout << fmt::format("  exact capture    t_c = {:.6f} s, gripper {:.2e} m from the bar\n", d.exact_capture_time,
+                               d.exact_capture_error);
+    }
+    if (p.box.objective == design::SwingUpObjective::kMargin) {
+      std::cout << fmt::format("  margin           {:.3f} of the (K_e, R) box to the nearest failing design probed\n", d.margin);
+    }
+  }
+  std::cout << fmt::format("  status           {}: {} ({:.3f} s)\n", design::SolverStatusName(d.report.status), d.report.message,
+                           d.report.solve_seconds);
+}
+
+int RunSwingUp(design::DesignProblem p, const design::ProblemModels& m, const DesignFlags& f) {
+  if (!f.output.empty()) {
+    // The config's design aims at the bar ahead with the kick the runtime applies; refused
+    // before anything runs.
+    p = design::ForConfig(p);
+    try {
+      design::RequireConfigurable(p);
+    } catch (const InputError& e) {
+      throw InputError("--output", "", p.source.empty() ? e.message() : e.what());
+    }
+  }
+  const design::SwingUpSolution s = design::SolveSwingUp(p, m);
+  PrintSwingUp(p, m, s, f);
+  if (!s.converged()) return 1;
+  if (!f.output.empty()) {
+    config::SaveConfig(f.output, design::ToControllerConfig(p, m, s, f.command_line));
+    if (!f.json) std::cout << fmt::format("  wrote            {}\n", f.output);
   }
   return 0;
+}
+
+// --- the commands --------------------------------------------------------------------------------
+
+int Run(design::DesignProblem base, const DesignFlags& f) {
+  RefuseOtherKindFlags(base, f);
+  FieldFlags flags(base.Origin());
+  design::DesignProblem p = ApplyFlags(std::move(base), f, flags);
+  RequireOutputDirectory(f.output, "--output");
+  RequireOutputDirectory(f.table, "--table");
+  RequireOutputDirectory(f.plot, "--plot");
+  return flags.Translate([&] {
+    design::Validate(p);
+    const design::ProblemModels m = design::LoadModels(p);
+    return p.kind == design::ProblemKind::kLadder ? RunLadder(p, m, f) : RunSwingUp(p, m, f);
+  });
 }
 
 }  // namespace
 
 Runner AddDesignCommand(CLI::App& app, const std::string& command_line) {
-  auto o = std::make_shared<DesignLadderOptions>();
-  o->command_line = command_line;
-  CLI::App* design = app.add_subcommand("design", "Design controllers by shooting and search");
-  design->require_subcommand(1);
+  auto file = std::make_shared<DesignFlags>();
+  auto ladder_flags = std::make_shared<DesignFlags>();
+  auto swingup_flags = std::make_shared<DesignFlags>();
+  for (auto* f : {file.get(), ladder_flags.get(), swingup_flags.get()}) f->command_line = command_line;
+
+  CLI::App* design = app.add_subcommand("design", "Design controllers: a problem file, or ladder / swingup from flags");
+  design->require_subcommand(0, 1);
+  design->add_option("PROBLEM", file->problem, "design problem (problems/*.yaml); flags override its fields");
+  design->add_option("--spacing", file->spacing, "override the problem's spacing(s), m");
+  AddCommonFlags(design, *file);
+  AddLadderFlags(design, *file);
+  AddSwingUpFlags(design, *file);
+
   CLI::App* ladder = design->add_subcommand("ladder", "Find the ladder frequency omega for a bar spacing");
-  ladder->add_option("--spacing", o->spacing, "D, D1,D2,... (irregular ladder) or A:B:N (family), m")->required();
-  ladder->add_option("--model", o->model, "plant model: preset name or YAML path")->capture_default_str();
-  ladder->add_option("--controller-model", o->controller_model, "model the law cancels (default: the plant's)");
-  ladder->add_option("--condition", o->condition, "symmetric | reach | capture")->capture_default_str();
-  ladder->add_flag("--all-roots", o->all_roots, "scan the whole range and report every root");
-  ladder->add_option("-o,--output", o->output, "write the controller config (YAML) here");
-  ladder->add_option("--table", o->table, "family: write the omega(d) table (CSV) here");
-  ladder->add_option("--plot", o->plot, "family: write the omega(d) figure (.svg or .png) here");
-  ladder->add_option("--tolerance", o->tolerance, "capture tolerance recorded in the config, m")->capture_default_str();
-  ladder->add_option("--rtol", o->rtol, "CVODES tolerance of the refinement")->capture_default_str();
-  ladder->add_flag("--json", o->json, "print JSON");
-  const Runner swingup = AddSwingUpDesignCommand(*design, command_line);
-  return [o, ladder, swingup] { return ladder->parsed() ? Run(*o) : swingup(); };
+  ladder->add_option("--spacing", ladder_flags->spacing, "D, D1,D2,... (irregular ladder) or A:B:N (family), m")->required();
+  AddCommonFlags(ladder, *ladder_flags);
+  AddLadderFlags(ladder, *ladder_flags);
+
+  CLI::App* swingup = design->add_subcommand("swingup", "Evaluate or search swing-up gains (K_e, E*) for capture");
+  swingup->add_option("--spacing", swingup_flags->spacing, "distance to the target bar, m (default 0.6)");
+  AddCommonFlags(swingup, *swingup_flags);
+  AddSwingUpFlags(swingup, *swingup_flags);
+
+  return [=] {
+    if (ladder->parsed()) {
+      design::DesignProblem p;
+      p.kind = design::ProblemKind::kLadder;
+      return Run(p, *ladder_flags);
+    }
+    if (swingup->parsed()) {
+      const DesignFlags& f = *swingup_flags;
+      if (!f.search && !f.ke) throw InputError("--ke", "", "missing: give --ke K [--energy-ratio R] or --search");
+      design::DesignProblem p;
+      p.kind = design::ProblemKind::kSwingUp;
+      return Run(p, f);
+    }
+    if (file->problem.empty()) {
+      throw InputError("design", "", "expected a problem file (brachio design FILE.yaml) or a subcommand: ladder, swingup");
+    }
+    return Run(design::LoadProblem(file->problem), *file);
+  };
 }
 
 }  // namespace brachio::cli

@@ -52,9 +52,19 @@ int Run(const RunCommandOptions& o) {
     throw InputError("--start", "", fmt::format("'{}': expected ceiling or hanging", o.start));
   }
   so.rungs = o.rungs ? *o.rungs : static_cast<int>(std::max<std::size_t>(cfg.rungs.size(), 3));
-  // The kick the swing-up was designed with, unless overridden.
-  so.kick_voltage = o.kick_voltage ? *o.kick_voltage : cfg.swingup.kick_voltage;
-  so.kick_duration = o.kick_duration ? *o.kick_duration : cfg.swingup.kick_duration;
+  // The kick the swing-up was designed with, unless overridden (checked as the config's own).
+  FieldFlags flags(runtime::kTaskSource);
+  flags.Map("rungs", "--rungs");
+  flags.Map("start", "--start");
+  if (o.kick_voltage || o.kick_duration) {
+    const config::Kick* designed = cfg.swingup ? config::KickOf(*cfg.swingup) : nullptr;
+    config::Kick kick = designed ? *designed : config::Kick{};
+    if (o.kick_voltage) kick.voltage = *o.kick_voltage;
+    if (o.kick_duration) kick.duration = *o.kick_duration;
+    so.kick = kick;
+    flags.Map(fmt::format("law.{}.kick.voltage", cfg.LawKind()), "--kick-voltage");
+    flags.Map(fmt::format("law.{}.kick.duration", cfg.LawKind()), "--kick-duration");
+  }
   const bool udp = o.robot.rfind("udp://", 0) == 0;
   if (!udp && o.robot != "sim") throw InputError("--robot", "", fmt::format("'{}': expected sim or udp://HOST:PORT", o.robot));
   if (udp) runtime::ParseUdpAddress(o.robot, "--robot");
@@ -62,7 +72,7 @@ int Run(const RunCommandOptions& o) {
   if (!(o.max_time > 0.0 && o.max_time <= 86400.0)) throw InputError("--max-time", "", "must be > 0 s and at most a day (86400 s)");
   RequireOutputDirectory(o.log, "--log");
   runtime::Supervisor supervisor;
-  supervisor.Configure(cfg, so);  // everything is checked before anything moves
+  flags.Translate([&] { supervisor.Configure(cfg, so); });  // everything is checked before anything moves
 
   const model::RobotModel plant = o.model.empty() ? cfg.model : LoadModelFor("--model", o.model);
   std::unique_ptr<runtime::UdpRobot> link;

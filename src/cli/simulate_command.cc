@@ -72,7 +72,9 @@ void RequirePositive(const std::optional<double>& v, const char* flag, const cha
   }
 }
 
-// Builds what drives the elbow from the options. Validates everything before any run.
+// Builds what drives the elbow from the options. Validates everything before any run: a law
+// from flags is checked by its config's own description (config/law_config.h), errors naming
+// the flag that set the field.
 std::shared_ptr<const control::VoltageSource> MakeSource(const SimulateOptions& o,
                                                          const model::RobotModel& controller_model,
                                                          const std::optional<config::ControllerConfig>& cfg) {
@@ -84,38 +86,34 @@ std::shared_ptr<const control::VoltageSource> MakeSource(const SimulateOptions& 
   }
   std::shared_ptr<const control::VoltageSource> source;
   if (cfg) {
-    const std::size_t rung = static_cast<std::size_t>(o.rung - 1);
-    control::TargetDynamics target = cfg->LadderTarget(rung);
-    if (cfg->law == config::LawKind::kSwingUp) {
-      target = control::TargetDynamics::SwingUp(cfg->swingup.omega, cfg->swingup.ke, cfg->swingup.energy_ratio,
-                                                cfg->swingup.pumping);
-    }
-    source = std::make_shared<control::LawVoltage>(control::TargetDynamicsLaw(controller_model.parameters, target));
-    if (cfg->law == config::LawKind::kSwingUp && !o.kick_voltage && !o.kick_speed) {
-      source = std::make_shared<control::PulseThen>(cfg->swingup.kick_voltage, cfg->swingup.kick_duration, source);
-    }
+    // A swing-up config runs its swing-up law (after its kick); a ladder config the rung's law.
+    const config::LawConfig law = cfg->swingup ? *cfg->swingup : cfg->RungLaw(static_cast<std::size_t>(o.rung - 1));
+    source = std::make_shared<control::LawVoltage>(config::MakeLaw(law, controller_model.parameters));
+    const config::Kick* kick = config::KickOf(law);
+    if (kick && !o.kick_voltage && !o.kick_speed) source = std::make_shared<control::PulseThen>(kick->voltage, kick->duration, source);
   } else if (!o.voltage.empty()) {
     if (o.omega || o.ke) throw InputError("--omega", "", "--omega/--ke need --controller ladder|swingup");
     source = control::ParseVoltageSpec(o.voltage, "--voltage");
-  } else if (o.controller == "ladder" || o.controller == "swingup") {
-    RequirePositive(o.omega, "--omega", "the target frequency omega in rad/s");
-    control::TargetDynamics target = control::TargetDynamics::Ladder(*o.omega);
-    if (o.controller == "swingup") {
-      RequirePositive(o.ke, "--ke", "the energy-pumping gain K_e > 0");
-      if (!(o.energy_ratio > 0.0) || !std::isfinite(o.energy_ratio)) {
-        throw InputError("--energy-ratio", "", fmt::format("must be > 0 (E* = R * E*_nom), got {}", FormatNumber(o.energy_ratio)));
-      }
-      control::EnergyPumping pumping = control::EnergyPumping::kVelocity;
-      if (o.pumping == "printed-eq10") {
-        pumping = control::EnergyPumping::kPrintedEq10;
-      } else if (o.pumping != "velocity") {
-        throw InputError("--pumping", "", fmt::format("'{}': expected velocity or printed-eq10", o.pumping));
-      }
-      target = control::TargetDynamics::SwingUp(*o.omega, *o.ke, o.energy_ratio, pumping);
+  } else if (o.controller == config::LadderLawConfig::kKind || o.controller == config::SwingUpLawConfig::kKind) {
+    if (!o.omega) throw InputError("--omega", "", "missing (expected the target frequency omega in rad/s)");
+    FieldFlags flags("--controller " + o.controller);
+    flags.Map("omega", "--omega");
+    config::LawConfig law = config::LadderLawConfig{*o.omega};
+    if (o.controller == config::SwingUpLawConfig::kKind) {
+      if (!o.ke) throw InputError("--ke", "", "missing (expected the energy-pumping gain K_e > 0)");
+      config::SwingUpLawConfig swingup;
+      swingup.omega = *o.omega;
+      swingup.ke = *o.ke;
+      swingup.energy_ratio = o.energy_ratio;
+      swingup.pumping = ParseChoice(o.pumping, config::kPumpingNames, "--pumping");
+      law = swingup;
+      flags.Map("ke", "--ke");
+      flags.Map("energy_ratio", "--energy-ratio");
     } else if (o.ke) {
       throw InputError("--ke", "", "only for --controller swingup");
     }
-    source = std::make_shared<control::LawVoltage>(control::TargetDynamicsLaw(controller_model.parameters, target));
+    flags.Translate([&] { config::Validate(law, controller_model, "--controller " + o.controller, ""); });
+    source = std::make_shared<control::LawVoltage>(config::MakeLaw(law, controller_model.parameters));
   } else if (!o.controller.empty()) {
     throw InputError("--controller", "", fmt::format("'{}': expected ladder or swingup", o.controller));
   } else {
@@ -192,7 +190,7 @@ int Run(const SimulateOptions& o) {
   SimulateOptions resolved = o;
   if (cfg && o.start.empty() && o.initial.empty()) {
     const double spacing = cfg->rungs[static_cast<std::size_t>(o.rung - 1)].spacing;
-    if (cfg->law == config::LawKind::kSwingUp) {
+    if (cfg->swingup) {
       resolved.start = "hanging";  // a swing-up starts hanging and swings toward the bar ahead
       if (options.bars.empty()) options.bars.emplace_back(spacing, 0.0);
     } else {
@@ -206,19 +204,6 @@ int Run(const SimulateOptions& o) {
                                  FormatNumber(plant.limits.theta2)));
   }
   const double tolerance = o.tolerance ? *o.tolerance : (cfg ? cfg->capture_tolerance : 0.02);
-  if (!(o.duration > 0.0) || !std::isfinite(o.duration)) {
-    throw InputError("--duration", "", fmt::format("must be > 0 s, got {}", FormatNumber(o.duration)));
-  }
-  if (!(tolerance > 0.0) || !std::isfinite(tolerance)) {
-    throw InputError("--tolerance", "", fmt::format("must be a finite number > 0 m, got {}", FormatNumber(tolerance)));
-  }
-  if (!(o.output_rate >= 0.0) || !std::isfinite(o.output_rate)) {
-    throw InputError("--output-rate", "", fmt::format("must be a finite number >= 0 Hz, got {}", FormatNumber(o.output_rate)));
-  }
-  if (!(o.rtol > 0.0 && o.rtol < 1.0)) throw InputError("--rtol", "", fmt::format("must be in (0, 1), got {}", FormatNumber(o.rtol)));
-  if (!(o.atol > 0.0) || !std::isfinite(o.atol)) {
-    throw InputError("--atol", "", fmt::format("must be a finite number > 0, got {}", FormatNumber(o.atol)));
-  }
   RequireOutputDirectory(o.output, "--output");
   RequireOutputDirectory(o.plot, "--plot");
   options.t_final = o.duration;
@@ -234,6 +219,13 @@ int Run(const SimulateOptions& o) {
   } else if (o.method != "adams") {
     throw InputError("--method", "", fmt::format("'{}': expected adams or bdf", o.method));
   }
+  FieldFlags flags(sim::kSimulationOptionsSource);
+  flags.Map("t_final", "--duration");
+  flags.Map("capture_tolerance", "--tolerance");
+  flags.Map("output_rate", "--output-rate");
+  flags.Map("rtol", "--rtol");
+  flags.Map("atol", "--atol");
+  flags.Translate([&] { sim::ValidateOptions(options); });
   if (!o.plot.empty()) {
     io::TerminalFor(o.plot, "--plot");
     if (!io::GnuplotAvailable()) throw InputError("--plot", "", "gnuplot is not installed (Debian package gnuplot-nox)");

@@ -1,5 +1,7 @@
 #include "brachio/common/quantity.h"
 
+#include "brachio/common/fields.h"
+
 #include <fmt/format.h>
 
 #include <charconv>
@@ -118,6 +120,32 @@ double ParseQuantity(std::string_view text, Unit unit, const std::string& source
 std::string FormatQuantity(double value, Unit unit) {
   if (unit == Unit::kDimensionless) return fmt::format("{}", value);
   return fmt::format("{} {}", value, UnitName(unit));
+}
+
+}  // namespace brachio
+
+namespace brachio {
+
+std::string Bounds::Describe(Unit unit) const {
+  const std::string u = unit == Unit::kDimensionless ? "" : " " + std::string(UnitName(unit));
+  const bool has_lower = std::isfinite(lower), has_upper = std::isfinite(upper);
+  std::string out;
+  if (has_lower && has_upper) {
+    if (!lower_open && !upper_open) {
+      out = fmt::format("{} to {}{}", FormatNumber(lower), FormatNumber(upper), u);
+    } else {
+      out = fmt::format("{} {} x {} {}{}", FormatNumber(lower), lower_open ? "<" : "<=", upper_open ? "<" : "<=",
+                        FormatNumber(upper), u);
+    }
+  } else if (has_lower) {
+    out = fmt::format("{} {}{}", lower_open ? ">" : ">=", FormatNumber(lower), u);
+  } else if (has_upper) {
+    out = fmt::format("{} {}{}", upper_open ? "<" : "<=", FormatNumber(upper), u);
+  } else {
+    out = "a finite number" + (u.empty() ? std::string() : " of" + u);
+  }
+  if (non_zero) out += ", not 0";
+  return out;
 }
 
 }  // namespace brachio

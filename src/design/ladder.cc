@@ -394,19 +394,15 @@ LadderProblem LadderProblemFor(const model::RobotModel& robot, double spacing, L
 }
 
 LadderDesign DesignLadder(const LadderProblem& problem, const LadderOptions& options) {
-  const double reach = problem.plant.l1 + problem.plant.l2;
-  for (const double d : {problem.spacing, problem.StartSpacing()}) {
-    if (!(d > 0.0) || !(d < reach) || !std::isfinite(d)) {
-      throw InputError("--spacing", "",
-                       fmt::format("{} m is unreachable: expected 0 < d < l1 + l2 = {} m", FormatNumber(d), FormatNumber(reach)));
-    }
-  }
+  model::RequireReachable(problem.plant, problem.spacing, kLadderProblemSource, "spacing");
+  model::RequireReachable(problem.plant, problem.StartSpacing(), kLadderProblemSource, "rear_spacing");
   if (problem.condition == LadderCondition::kSymmetric && problem.StartSpacing() != problem.spacing) {
-    throw InputError("--condition", "", "the symmetric orbit needs equal spacings behind and ahead; use reach or capture");
+    throw InputError(kLadderProblemSource, "condition",
+                     "the symmetric orbit needs equal spacings behind and ahead; use reach or capture");
   }
   if (!(options.rtol > 0.0) || !(options.atol > 0.0) || !(options.scan_rtol > 0.0) || options.scan_points < 2 ||
       options.max_iterations < 1) {
-    throw InputError("options", "", "tolerances must be > 0, scan_points >= 2, max_iterations >= 1");
+    throw InputError(kLadderProblemSource, "options", "tolerances must be > 0, scan_points >= 2, max_iterations >= 1");
   }
   const auto start = std::chrono::steady_clock::now();
   LadderDesign design;
@@ -416,7 +412,7 @@ LadderDesign DesignLadder(const LadderProblem& problem, const LadderOptions& opt
   const double pendulum = model::StraightArmPendulumFrequency(problem.plant);
   const double omega_min = options.omega_min > 0.0 ? options.omega_min : 0.4 * pendulum;
   const double omega_max = options.omega_max > 0.0 ? options.omega_max : 2.5 * pendulum;
-  if (!(omega_max > omega_min)) throw InputError("options", "omega_max", "must exceed omega_min");
+  if (!(omega_max > omega_min)) throw InputError(kLadderProblemSource, "options.omega_max", "must exceed omega_min");
 
   // The scalar condition used to bracket: capture brackets on the reach condition.
   LadderProblem scalar = problem;

@@ -33,33 +33,30 @@ CaptureSide ParseCaptureSide(const std::string& text, const std::string& flag) {
 }
 
 void ValidateSwingUp(const SwingUpProblem& p) {
-  const double reach = p.plant.l1 + p.plant.l2;
-  if (!(p.spacing > 0.0 && p.spacing < reach)) {
-    throw InputError("--spacing", "", fmt::format("{} m is unreachable: expected 0 < d < l1 + l2 = {} m",
-                                                  FormatNumber(p.spacing), FormatNumber(reach)));
-  }
-  if (!(p.omega > 0.0) || !std::isfinite(p.omega)) {
-    throw InputError("--omega", "", fmt::format("must be > 0 rad/s, got {}", FormatNumber(p.omega)));
-  }
-  if (!(p.ke > 0.0) || !std::isfinite(p.ke)) {
-    throw InputError("--ke", "", fmt::format("K_e must be > 0, got {}", FormatNumber(p.ke)));
-  }
-  if (!(p.energy_ratio > 0.0) || !std::isfinite(p.energy_ratio)) {
-    throw InputError("--energy-ratio", "", fmt::format("R must be > 0, got {}", FormatNumber(p.energy_ratio)));
-  }
+  const char* source = kSwingUpProblemSource;
+  model::RequireReachable(p.plant, p.spacing, source, "spacing");
+  const auto positive = [&](double v, const char* field, const char* what) {
+    if (!(v > 0.0) || !std::isfinite(v)) throw InputError(source, field, fmt::format("{} must be > 0, got {}", what, FormatNumber(v)));
+  };
+  positive(p.omega, "omega", "omega (rad/s)");
+  positive(p.ke, "ke", "K_e");
+  positive(p.energy_ratio, "energy_ratio", "R");
   if (!(p.tolerance > 0.0 && p.tolerance <= 0.2)) {
-    throw InputError("--tolerance", "", fmt::format("{} m: expected a capture tolerance in (0, 0.2] m", FormatNumber(p.tolerance)));
+    throw InputError(source, "tolerance", fmt::format("{} m: expected a capture tolerance in (0, 0.2] m", FormatNumber(p.tolerance)));
   }
   if (!(p.horizon > 0.0 && p.horizon <= 600.0)) {
-    throw InputError("--horizon", "", fmt::format("{} s: expected 0 < horizon <= 600 s", FormatNumber(p.horizon)));
+    throw InputError(source, "horizon", fmt::format("{} s: expected 0 < horizon <= 600 s", FormatNumber(p.horizon)));
+  }
+  if (!(p.limit_margin > 0.0 && p.limit_margin <= 1.0)) {
+    throw InputError(source, "limit_margin", fmt::format("{}: expected 0 < margin <= 1", FormatNumber(p.limit_margin)));
   }
   if (p.kick.IsPulse()) {
     if (!std::isfinite(p.kick.voltage) || p.kick.voltage == 0.0) {
-      throw InputError("--kick-voltage", "", "must be a non-zero finite voltage (its sign picks the swing direction)");
+      throw InputError(source, "kick.voltage", "must be a non-zero finite voltage (its sign picks the swing direction)");
     }
-    if (!(p.kick.duration < p.horizon)) throw InputError("--kick-duration", "", "must be shorter than the horizon");
+    if (!(p.kick.duration < p.horizon)) throw InputError(source, "kick.duration", "must be shorter than the horizon");
   } else if (!std::isfinite(p.kick.speed) || p.kick.speed == 0.0) {
-    throw InputError("--kick-speed", "", "must be a non-zero finite rate in rad/s (its sign picks the swing direction)");
+    throw InputError(source, "kick.speed", "must be a non-zero finite rate in rad/s (its sign picks the swing direction)");
   }
 }
 
@@ -132,8 +129,8 @@ SwingUpEvaluation EvaluateSwingUp(const SwingUpProblem& p) {
   e.swings = e.captured ? turning + 1 : turning;
   e.peak_voltage = r.peak_voltage;
   e.peak_elbow_speed = r.peak_elbow_speed;
-  e.voltage_exceeded = r.peak_voltage > p.limits.voltage;
-  e.elbow_speed_exceeded = r.peak_elbow_speed > p.limits.elbow_speed;
+  e.voltage_exceeded = r.peak_voltage > p.limit_margin * p.limits.voltage;
+  e.elbow_speed_exceeded = r.peak_elbow_speed > p.limit_margin * p.limits.elbow_speed;
   e.joint_limit_reached = r.status == sim::SimulationStatus::kJointLimit;
   e.capture_consistent = e.ok && e.captured && !e.voltage_exceeded && !e.elbow_speed_exceeded;
   return e;

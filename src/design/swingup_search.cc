@@ -197,11 +197,27 @@ double ObjectiveTrampoline(void* searcher, const std::vector<double>& z) {
 
 }  // namespace
 
+SwingUpDesign EvaluateSwingUpDesign(const SwingUpProblem& p) {
+  const auto start = std::chrono::steady_clock::now();
+  SwingUpDesign d;
+  d.ke = p.ke;
+  d.energy_ratio = p.energy_ratio;
+  d.evaluation = EvaluateSwingUp(p);
+  d.rollouts = 1;
+  d.report.status = d.evaluation.capture_consistent ? SolverStatus::kConverged : SolverStatus::kNoSolution;
+  d.report.message = d.evaluation.capture_consistent ? "the design captures the bar within the limits"
+                                                     : "the design is not capture-consistent";
+  d.report.residual = d.evaluation.min_miss;
+  d.report.simulations = 1;
+  d.report.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return d;
+}
+
 SwingUpDesign SearchSwingUp(const SwingUpProblem& base, const SwingUpSearchOptions& options) {
   ValidateSwingUp(base);
   if (!(options.ke_min > 0.0 && options.ke_max > options.ke_min && options.ratio_min > 0.0 &&
         options.ratio_max > options.ratio_min)) {
-    throw InputError("--ke-range/--ratio-range", "", "bounds must satisfy 0 < min < max");
+    throw InputError(kSwingUpProblemSource, "search bounds", "bounds must satisfy 0 < min < max");
   }
   const auto start = std::chrono::steady_clock::now();
   SwingUpDesign d;

@@ -8,6 +8,8 @@
 #include <sstream>
 
 #include "brachio/common/error.h"
+#include "common/yaml_io.h"
+#include "model/model_yaml.h"
 
 namespace brachio::model {
 
@@ -46,86 +48,15 @@ std::vector<std::string> PresetNames() {
   return names;
 }
 
-namespace {
-
-std::string Field(const std::string& where, const std::string& name) { return where + name; }
-
-}  // namespace
-
-// yaml-cpp would silently keep the first of two equal keys; YAML requires them unique.
-void RejectUnknownKeys(const YAML::Node& node, const std::vector<std::string>& allowed_list,
-                       const std::string& source, const std::string& where) {
-  const std::set<std::string> allowed(allowed_list.begin(), allowed_list.end());
-  std::set<std::string> seen;
-  for (const auto& kv : node) {
-    if (!kv.first.IsScalar()) {
-      throw InputError(source, where.empty() ? "key" : where.substr(0, where.size() - 1),
-                       fmt::format("line {}: keys must be plain names", kv.first.Mark().line + 1));
-    }
-    const std::string key = kv.first.Scalar();
-    if (!seen.insert(key).second) {
-      throw InputError(source, Field(where, key),
-                       fmt::format("given twice (line {}); each key may appear once", kv.first.Mark().line + 1));
-    }
-    if (allowed.count(key) == 0) {
-      std::string list;
-      for (const auto& a : allowed_list) list += (list.empty() ? "" : ", ") + a;
-      throw InputError(source, Field(where, key),
-                       fmt::format("unknown key (line {}; expected one of: {})",
-                                   kv.first.Mark().line + 1, list));
-    }
-  }
-}
-
-namespace {
-
-YAML::Node RequireMap(const YAML::Node& parent, const char* key, const std::string& source,
-                      const std::string& where) {
-  const YAML::Node node = parent[key];
-  if (!node) throw InputError(source, Field(where, key), "missing (expected a map)");
-  if (!node.IsMap()) {
-    throw InputError(source, Field(where, key),
-                     fmt::format("expected a map (line {})", node.Mark().line + 1));
-  }
-  return node;
-}
-
-}  // namespace
-
-double ReadQuantity(const YAML::Node& map, const char* key, Unit unit, const std::string& source,
-                    const std::string& where) {
-  const YAML::Node node = map[key];
-  const std::string field = Field(where, key);
-  if (!node) {
-    throw InputError(source, field,
-                     fmt::format("missing (expected a number with unit '{}')", UnitName(unit)));
-  }
-  if (!node.IsScalar()) {
-    throw InputError(source, field,
-                     fmt::format("expected a number with unit '{}' (line {})", UnitName(unit),
-                                 node.Mark().line + 1));
-  }
-  return ParseQuantity(node.Scalar(), unit, source, field);
-}
-
-YAML::Node ParseYamlText(std::string_view text, const std::string& source) {
-  try {
-    return YAML::Load(std::string(text));
-  } catch (const YAML::Exception& e) {
-    throw InputError(source, fmt::format("line {}, column {}", e.mark.line + 1, e.mark.column + 1),
-                     fmt::format("YAML syntax error: {}", e.msg));
-  }
-}
-
 Parameters ParametersFromYaml(const YAML::Node& node, const std::string& source,
                               const std::string& where) {
-  const YAML::Node map = RequireMap(node, "parameters", source, where);
+  const YAML::Node map = yaml::RequireMap(node, "parameters", source, where);
   const std::string inner = where + "parameters.";
   std::vector<std::string> allowed;
   for (const auto& f : ParameterFields()) allowed.emplace_back(f.name);
-  RejectUnknownKeys(map, allowed, source, inner);
+  yaml::RejectUnknownKeys(map, allowed, source, inner);
   Parameters p;
-  for (const auto& f : ParameterFields()) p.*f.member = ReadQuantity(map, f.name, f.unit, source, inner);
+  for (const auto& f : ParameterFields()) p.*f.member = yaml::ReadQuantity(map, f.name, f.unit, source, inner);
   // Field names in validation errors carry the same prefix as the file's nesting.
   try {
     Validate(p, source);
@@ -136,13 +67,13 @@ Parameters ParametersFromYaml(const YAML::Node& node, const std::string& source,
 }
 
 Limits LimitsFromYaml(const YAML::Node& node, const std::string& source, const std::string& where) {
-  const YAML::Node map = RequireMap(node, "limits", source, where);
+  const YAML::Node map = yaml::RequireMap(node, "limits", source, where);
   const std::string inner = where + "limits.";
   std::vector<std::string> allowed;
   for (const auto& f : LimitFields()) allowed.emplace_back(f.name);
-  RejectUnknownKeys(map, allowed, source, inner);
+  yaml::RejectUnknownKeys(map, allowed, source, inner);
   Limits limits;
-  for (const auto& f : LimitFields()) limits.*f.member = ReadQuantity(map, f.name, f.unit, source, inner);
+  for (const auto& f : LimitFields()) limits.*f.member = yaml::ReadQuantity(map, f.name, f.unit, source, inner);
   try {
     Validate(limits, source);
   } catch (const InputError& e) {
@@ -153,9 +84,9 @@ Limits LimitsFromYaml(const YAML::Node& node, const std::string& source, const s
 }
 
 RobotModel ParseModel(std::string_view yaml_text, const std::string& source) {
-  const YAML::Node root = ParseYamlText(yaml_text, source);
+  const YAML::Node root = yaml::Parse(yaml_text, source);
   if (!root.IsMap()) throw InputError(source, "", "expected a YAML map with keys model, parameters, limits");
-  RejectUnknownKeys(root, {"model", "description", "parameters", "limits"}, source, "");
+  yaml::RejectUnknownKeys(root, {"model", "description", "parameters", "limits"}, source, "");
   RobotModel model;
   const YAML::Node name = root["model"];
   if (!name || !name.IsScalar() || name.Scalar().empty()) {
@@ -184,11 +115,7 @@ RobotModel LoadModel(const std::string& name_or_path) {
     throw InputError(name_or_path, "model",
                      fmt::format("unknown preset (expected one of {}, or a path to a .yaml file)", list));
   }
-  std::ifstream in(name_or_path);
-  if (!in) throw InputError(name_or_path, "", "cannot open model file (no such file or not readable)");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return ParseModel(buffer.str(), name_or_path);
+  return ParseModel(yaml::ReadFileText(name_or_path, "model"), name_or_path);
 }
 
 std::string ModelToYaml(const RobotModel& model) {

@@ -10,7 +10,6 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
-#include <string_view>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <vector>
@@ -18,6 +17,7 @@
 #include "brachio/common/error.h"
 #include "brachio/common/version.h"
 #include "brachio/io/atomic_file.h"
+#include "brachio/runtime/run_log.h"
 
 namespace brachio::runtime {
 namespace {
@@ -44,9 +44,7 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
   if (!options.log_path.empty()) {
     log.open(options.log_path, std::ios::trunc);
     if (!log) throw InputError("--log", "", "'" + options.log_path + "': cannot write the log");
-    log << "t,phase,event,voltage,open_a,open_b,gyro_rate,elbow_counts,closed_a,closed_b,fresh,"
-           "theta1_est,theta2_est,theta1_dot_est,theta2_dot_est,gripper_distance,pivot_arm,pivot_x,target_x,"
-           "theta1_true,theta2_true,theta1_dot_true,theta2_dot_true,pivot_arm_true,pivot_x_true\n";
+    log << LogHeader() << "\n";
   }
   const double period = 1.0 / config.control_rate;
   if (options.realtime) {
@@ -91,24 +89,33 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
     StepReport report;
     command = supervisor.Step(t, reading, fresh, report);
     result.ticks = tick + 1;
-    if (report.event[0] != '\0') {
-      const std::string_view event = report.event;
-      if (event == "open_rear_gripper" || event == "kick" || (event == "swap_arms" && supervisor.outcome() == Outcome::kRunning)) {
+    switch (report.event) {
+      case TaskEvent::kOpenRearGripper:
+      case TaskEvent::kKick:
         open_time = t;
-      } else if (event == "ladder_law_on" || event == "swingup_law_on") {
+        break;
+      case TaskEvent::kSwapArms:
+        if (supervisor.outcome() == Outcome::kRunning) open_time = t;  // the next rung's release starts
+        break;
+      case TaskEvent::kLadderLawOn:
+      case TaskEvent::kSwingUpLawOn:
         if (result.swings.size() < result.swings.capacity()) {
-          result.swings.push_back({event == "swingup_law_on", open_time, t, nan, nan});
+          result.swings.push_back({report.event == TaskEvent::kSwingUpLawOn, open_time, t, nan, nan});
         }
-      } else if (event == "capture_close_gripper" && !result.swings.empty()) {
-        result.swings.back().close = t;
-      } else if (event == "grasped" && !result.swings.empty()) {
-        result.swings.back().grasped = t;
-      }
+        break;
+      case TaskEvent::kCaptureCloseGripper:
+        if (!result.swings.empty()) result.swings.back().close = t;
+        break;
+      case TaskEvent::kGrasped:
+        if (!result.swings.empty()) result.swings.back().grasped = t;
+        break;
+      case TaskEvent::kNone:
+        break;
     }
     if (log.is_open()) {
       const bool have_truth = robot.Truth(truth);
       log << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", t, PhaseName(report.phase),
-                         report.event, command.voltage, command.gripper_open[0] ? 1 : 0,
+                         TaskEventName(report.event), command.voltage, command.gripper_open[0] ? 1 : 0,
                          command.gripper_open[1] ? 1 : 0, reading.gyro_rate, reading.elbow_counts,
                          reading.gripper_closed[0] ? 1 : 0, reading.gripper_closed[1] ? 1 : 0, fresh ? 1 : 0,
                          report.estimate[0], report.estimate[1], report.estimate[2], report.estimate[3],
@@ -119,7 +126,7 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
       } else {
         log << ",,,,,,\n";
       }
-      if (tick % 25 == 0 || report.event[0] != '\0') log.flush();
+      if (tick % 25 == 0 || report.event != TaskEvent::kNone) log.flush();
     }
     if (supervisor.outcome() != Outcome::kRunning) {
       robot.Exchange(command, reading);  // deliver the final (zero, disabled) command

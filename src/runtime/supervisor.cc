@@ -48,32 +48,49 @@ std::vector<double> TaskBars(const config::ControllerConfig& config, TaskStart s
   return bars;
 }
 
+const char* TaskEventName(TaskEvent event) noexcept {
+  switch (event) {
+    case TaskEvent::kNone: return "";
+    case TaskEvent::kOpenRearGripper: return "open_rear_gripper";
+    case TaskEvent::kKick: return "kick";
+    case TaskEvent::kLadderLawOn: return "ladder_law_on";
+    case TaskEvent::kSwingUpLawOn: return "swingup_law_on";
+    case TaskEvent::kCaptureCloseGripper: return "capture_close_gripper";
+    case TaskEvent::kGrasped: return "grasped";
+    case TaskEvent::kSwapArms: return "swap_arms";
+  }
+  return "";
+}
+
 void Supervisor::Configure(const config::ControllerConfig& config, const SupervisorOptions& options) {
   config::Validate(config, "config");
-  if (options.rungs < 0 || options.rungs > 10000) {
-    throw InputError("--rungs", "", fmt::format("{}: expected 0 to 10000 ladder swings", options.rungs));
+  if (options.rungs < 0 || options.rungs > static_cast<int>(config::kMaxRungs)) {
+    throw InputError(kTaskSource, "rungs", fmt::format("{}: expected 0 to {} ladder swings", options.rungs, config::kMaxRungs));
   }
   if (options.start == TaskStart::kCeiling && options.rungs < 1) {
-    throw InputError("--rungs", "", "from the ceiling the task needs at least 1 rung");
+    throw InputError(kTaskSource, "rungs", "from the ceiling the task needs at least 1 rung");
   }
-  if (options.start == TaskStart::kHanging && config.law != config::LawKind::kSwingUp) {
-    throw InputError("--start", "", "hanging needs a swing-up config (law kind swingup, from brachio design swingup -o)");
-  }
-  if (!(options.kick_duration > 0.0) || !std::isfinite(options.kick_voltage)) {
-    throw InputError("--kick-duration", "", "the kick needs a finite voltage and a duration > 0 s");
+  if (options.start == TaskStart::kHanging && !config.swingup) {
+    throw InputError(kTaskSource, "start", "hanging needs a swing-up config (law kind swingup, from brachio design swingup -o)");
   }
   config_ = config;
   o_ = options;
-  o_.watchdog = config.watchdog;  // the config's watchdog is the one that runs
-  ladder_laws_.clear();
-  for (const config::Rung& r : config.rungs) {
-    ladder_laws_.emplace_back(config.model.parameters, control::TargetDynamics::Ladder(r.omega));
+  watchdog_ = config.watchdog;  // the config's watchdog is the one that runs
+  rung_laws_.clear();
+  for (std::size_t i = 0; i < config.rungs.size(); ++i) {
+    rung_laws_.push_back(config::MakeLaw(config.RungLaw(i), config.model.parameters));
   }
-  swingup_law_.clear();
-  if (config.law == config::LawKind::kSwingUp) {
-    swingup_law_.emplace_back(config.model.parameters,
-                              control::TargetDynamics::SwingUp(config.swingup.omega, config.swingup.ke,
-                                                               config.swingup.energy_ratio, config.swingup.pumping));
+  swingup_law_.reset();
+  kick_ = config::Kick{};
+  if (config.swingup) {
+    // The kick a task overrides is checked as the config's own would be.
+    config::LawConfig law = *config.swingup;
+    if (options.kick) {
+      if (config::Kick* k = config::KickOf(law)) *k = *options.kick;
+      config::Validate(law, config.model, kTaskSource, fmt::format("law.{}.", config::LawKindName(law)));
+    }
+    if (const config::Kick* k = config::KickOf(law)) kick_ = *k;
+    swingup_law_ = config::MakeLaw(law, config.model.parameters);
   }
   EstimatorOptions eo;
   eo.control_period = 1.0 / config.control_rate;
@@ -100,10 +117,11 @@ void Supervisor::Configure(const config::ControllerConfig& config, const Supervi
   estimator_.BeginStill();
 }
 
-double Supervisor::Spacing(int rung) const noexcept {
-  const std::size_t n = config_.rungs.size();
-  return config_.rungs[std::min<std::size_t>(static_cast<std::size_t>(rung), n - 1)].spacing;
+std::size_t Supervisor::RungIndex(int rung) const noexcept {
+  return std::min<std::size_t>(static_cast<std::size_t>(rung), config_.rungs.size() - 1);
 }
+
+double Supervisor::Spacing(int rung) const noexcept { return config_.rungs[RungIndex(rung)].spacing; }
 
 model::State Supervisor::TwoBarPose(double rear_distance) const noexcept {
   return model::LadderStartState(config_.model.parameters, rear_distance);
@@ -129,9 +147,15 @@ void Supervisor::SafeStop(const char* reason, Outcome outcome, double t) noexcep
   Enter(Phase::kSafeStop, t);
 }
 
-Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, StepReport& report) noexcept {
-  report.event = "";
-  double voltage = 0.0;
+namespace {
+
+bool Swinging(Phase phase) noexcept {
+  return phase == Phase::kSwing || phase == Phase::kSwingUp || phase == Phase::kClosing || phase == Phase::kKick;
+}
+
+}  // namespace
+
+void Supervisor::ReadSensors(double t, const SensorReading& reading, bool fresh) noexcept {
   // A live gyro is never bit-for-bit repeated (noise); a reading identical to the last one in
   // gyro and encoder is frozen sensors, as stale as no reading at all.
   if (fresh && have_last_reading_ && reading.gyro_rate == last_gyro_ && reading.elbow_counts == last_counts_) {
@@ -149,132 +173,118 @@ Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, Ste
     if (reading.status != 0) SafeStop("the robot reports a fault", Outcome::kSafeStop, t);
   } else {
     estimator_.Predict(predicted_elbow_accel_);
-    if (t - last_fresh_ > o_.watchdog && phase_ != Phase::kDone) {
+    if (t - last_fresh_ > watchdog_ && phase_ != Phase::kDone) {
       SafeStop(frozen_ ? "the sensors are frozen (identical readings) beyond the watchdog time"
                        : "no fresh sensor reading within the watchdog time",
                Outcome::kSafeStop, t);
     }
   }
-  const model::State& x = estimator_.estimate();
+}
+
+void Supervisor::MonitorSafety(const Tick& k) noexcept {
   const model::Limits& limits = config_.model.limits;
-  const bool moving = phase_ == Phase::kSwing || phase_ == Phase::kSwingUp || phase_ == Phase::kClosing ||
-                      phase_ == Phase::kKick;
-  // Time in the phase. Times are ticks × period, so a duration of a whole number of ticks can
-  // come out a rounding error short (0.28 − 0.2 < 0.08); phases that last a given time end
-  // when `elapsed` reaches it to within 1 ns, not one tick later.
-  const double elapsed = t - phase_start_;
-  const auto lasted = [elapsed](double duration) { return elapsed >= duration - 1e-9; };
-  const control::TargetDynamicsLaw& ladder =
-      ladder_laws_[std::min<std::size_t>(static_cast<std::size_t>(rung_), ladder_laws_.size() - 1)];
+  const bool moving = Swinging(phase_);
   // A ladder swing past its arrival time π/ω without a capture has missed the bar, whichever
   // check then stops it.
-  const bool overdue = phase_ == Phase::kSwing && elapsed > M_PI / ladder.target().omega;
-  if (!x.allFinite()) {
-    SafeStop("the state estimate is not finite", Outcome::kSafeStop, t);
-  } else if (moving && std::abs(x[1]) > limits.theta2) {
+  const bool overdue = phase_ == Phase::kSwing && k.elapsed > M_PI / k.rung_omega;
+  if (!k.x.allFinite()) {
+    SafeStop("the state estimate is not finite", Outcome::kSafeStop, k.t);
+  } else if (moving && std::abs(k.x[1]) > limits.theta2) {
     SafeStop(overdue ? "missed the bar: past the arrival time, theta2 beyond its limit" : "theta2 beyond its limit",
-             overdue ? Outcome::kMissedBar : Outcome::kSafeStop, t);
-  } else if (moving && std::abs(x[3]) > 1.2 * limits.elbow_speed) {
+             overdue ? Outcome::kMissedBar : Outcome::kSafeStop, k.t);
+  } else if (moving && std::abs(k.x[3]) > 1.2 * limits.elbow_speed) {
     SafeStop(overdue ? "missed the bar: past the arrival time, elbow speed beyond 1.2 x its limit"
                      : "elbow speed beyond 1.2 x its limit",
-             overdue ? Outcome::kMissedBar : Outcome::kSafeStop, t);
+             overdue ? Outcome::kMissedBar : Outcome::kSafeStop, k.t);
   }
-  const model::Vector2 target(Spacing(rung_), 0.0);
-  const model::Vector2 gripper = model::GripperPosition(config_.model.parameters, x.head<2>());
-  report.gripper_distance = (gripper - target).norm();
-  const model::Vector2 gripper_when_closed =
-      gripper + o_.gripper_close_time * model::GripperVelocity(config_.model.parameters, x);
-  const double closing_distance = (gripper_when_closed - target).norm();
-  const int free_arm = 1 - pivot_;
-  const bool in_swingup = o_.start == TaskStart::kHanging && !swingup_done_;
+}
 
-  switch (phase_) {
-    case Phase::kCalibrate:
-      if (lasted(o_.calibration_time)) {
-        estimator_.Rezero(o_.start == TaskStart::kCeiling ? TwoBarPose(Spacing(0)) : model::State::Zero());
-        report.event = "calibrated";
-        if (o_.start == TaskStart::kCeiling) {
-          grippers_open_[free_arm] = true;
-          Enter(Phase::kRelease, t);
-          report.event = "open_rear_gripper";
-        } else {
-          Enter(Phase::kKick, t);
-          report.event = "kick";
-        }
-      }
-      break;
-    case Phase::kRelease:
-      if (lasted(config_.gripper_open_lead)) {
-        Enter(Phase::kSwing, t);
-        report.event = "ladder_law_on";
-        voltage = ladder.Voltage(x, SignOf(x));
-      }
-      break;
-    case Phase::kKick:
-      voltage = o_.kick_voltage;
-      if (lasted(o_.kick_duration)) {
-        Enter(Phase::kSwingUp, t);
-        report.event = "swingup_law_on";
-      }
-      break;
-    case Phase::kSwing:
-    case Phase::kSwingUp: {
-      const bool swingup = phase_ == Phase::kSwingUp;
-      voltage = swingup ? swingup_law_.front().Voltage(x, SignOf(x)) : ladder.Voltage(x, SignOf(x));
-      if (closing_distance <= config_.capture_tolerance) {
-        grippers_open_[free_arm] = false;
-        Enter(Phase::kClosing, t);
-        report.event = "capture_close_gripper";
-      } else if (swingup ? elapsed > o_.swingup_horizon : elapsed > 1.5 * M_PI / ladder.target().omega + 0.5) {
-        SafeStop(swingup ? "the swing-up did not reach the bar within its horizon"
-                         : "the swing did not reach the bar (timeout)",
-                 Outcome::kMissedBar, t);
-      }
-      break;
-    }
-    case Phase::kClosing:
-      voltage = in_swingup ? swingup_law_.front().Voltage(x, SignOf(x)) : ladder.Voltage(x, SignOf(x));
-      if (reading.gripper_closed[free_arm]) {
-        Enter(Phase::kSettle, t);
-        estimator_.BeginStill();
-        report.event = "grasped";
-      } else if (elapsed > o_.close_timeout) {
-        SafeStop("the gripper closed on no bar", Outcome::kMissedBar, t);
-      }
-      break;
-    case Phase::kSettle:
-      if (lasted(o_.settle_time)) {
-        // The arm that caught is the new pivot; the old pivot, now behind, is the free hand.
-        const double rear = Spacing(rung_);
-        pivot_ = free_arm;
-        pivot_x_ += rear;
-        estimator_.SetPivot(pivot_);
-        estimator_.Rezero(TwoBarPose(rear));
-        if (in_swingup) {
-          swingup_done_ = true;
-        } else {
-          ++rungs_completed_;
-        }
-        ++rung_;
-        report.event = "swap_arms";
-        if (rungs_completed_ >= o_.rungs) {
-          outcome_ = Outcome::kCompleted;
-          reason_ = "all rungs completed";
-          Enter(Phase::kDone, t);
-        } else {
-          grippers_open_[1 - pivot_] = true;
-          Enter(Phase::kRelease, t);
-        }
-      }
-      break;
-    case Phase::kDone:
-    case Phase::kSafeStop:
-      break;
+double Supervisor::OnCalibrate(const Tick& k, StepReport& report) noexcept {
+  if (!k.Lasted(o_.calibration_time)) return 0.0;
+  estimator_.Rezero(o_.start == TaskStart::kCeiling ? TwoBarPose(Spacing(0)) : model::State::Zero());
+  if (o_.start == TaskStart::kCeiling) {
+    grippers_open_[k.free_arm] = true;
+    Enter(Phase::kRelease, k.t);
+    report.event = TaskEvent::kOpenRearGripper;
+  } else {
+    Enter(Phase::kKick, k.t);
+    report.event = TaskEvent::kKick;
   }
+  return 0.0;
+}
 
+double Supervisor::OnRelease(const Tick& k, StepReport& report) noexcept {
+  if (!k.Lasted(config_.gripper_open_lead)) return 0.0;
+  Enter(Phase::kSwing, k.t);
+  report.event = TaskEvent::kLadderLawOn;
+  return k.ladder->Voltage(k.x, k.sign);
+}
+
+double Supervisor::OnKick(const Tick& k, StepReport& report) noexcept {
+  if (k.Lasted(kick_.duration)) {
+    Enter(Phase::kSwingUp, k.t);
+    report.event = TaskEvent::kSwingUpLawOn;
+  }
+  return kick_.voltage;
+}
+
+double Supervisor::OnSwing(const Tick& k, StepReport& report) noexcept {
+  const bool swingup = phase_ == Phase::kSwingUp;
+  const double voltage = (swingup ? *swingup_law_ : *k.ladder).Voltage(k.x, k.sign);
+  if (k.closing_distance <= config_.capture_tolerance) {
+    grippers_open_[k.free_arm] = false;
+    Enter(Phase::kClosing, k.t);
+    report.event = TaskEvent::kCaptureCloseGripper;
+  } else if (swingup ? k.elapsed > o_.swingup_horizon : k.elapsed > 1.5 * M_PI / k.rung_omega + 0.5) {
+    SafeStop(swingup ? "the swing-up did not reach the bar within its horizon" : "the swing did not reach the bar (timeout)",
+             Outcome::kMissedBar, k.t);
+  }
+  return voltage;
+}
+
+double Supervisor::OnClosing(const Tick& k, const SensorReading& reading, StepReport& report) noexcept {
+  const double voltage = (k.in_swingup ? *swingup_law_ : *k.ladder).Voltage(k.x, k.sign);
+  if (reading.gripper_closed[k.free_arm]) {
+    Enter(Phase::kSettle, k.t);
+    estimator_.BeginStill();
+    report.event = TaskEvent::kGrasped;
+  } else if (k.elapsed > o_.close_timeout) {
+    SafeStop("the gripper closed on no bar", Outcome::kMissedBar, k.t);
+  }
+  return voltage;
+}
+
+double Supervisor::OnSettle(const Tick& k, StepReport& report) noexcept {
+  if (!k.Lasted(o_.settle_time)) return 0.0;
+  // The arm that caught is the new pivot; the old pivot, now behind, is the free hand.
+  const double rear = Spacing(rung_);
+  pivot_ = k.free_arm;
+  pivot_x_ += rear;
+  estimator_.SetPivot(pivot_);
+  estimator_.Rezero(TwoBarPose(rear));
+  if (k.in_swingup) {
+    swingup_done_ = true;
+  } else {
+    ++rungs_completed_;
+  }
+  ++rung_;
+  report.event = TaskEvent::kSwapArms;
+  if (rungs_completed_ >= o_.rungs) {
+    outcome_ = Outcome::kCompleted;
+    reason_ = "all rungs completed";
+    Enter(Phase::kDone, k.t);
+  } else {
+    grippers_open_[1 - pivot_] = true;
+    Enter(Phase::kRelease, k.t);
+  }
+  return 0.0;
+}
+
+Command Supervisor::Finish(const Tick& k, double voltage, const SensorReading& reading, StepReport& report) noexcept {
+  const model::Limits& limits = config_.model.limits;
   if (!std::isfinite(voltage)) {
     voltage = 0.0;
-    SafeStop("the law produced a non-finite voltage", Outcome::kSafeStop, t);
+    SafeStop("the law produced a non-finite voltage", Outcome::kSafeStop, k.t);
   }
   if (phase_ == Phase::kSafeStop || phase_ == Phase::kDone) voltage = 0.0;
   voltage = std::clamp(voltage, -limits.voltage, limits.voltage);
@@ -282,10 +292,8 @@ Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, Ste
 
   // The elbow acceleration the controller's model expects under this command, for the next
   // estimator update (zero while both hands hold: the arm cannot move).
-  const bool swinging = phase_ == Phase::kSwing || phase_ == Phase::kSwingUp || phase_ == Phase::kClosing ||
-                        phase_ == Phase::kKick;
   predicted_elbow_accel_ =
-      swinging ? model::ForwardDynamics(config_.model.parameters, x, voltage, SignOf(x))[1] : 0.0;
+      Swinging(phase_) ? model::ForwardDynamics(config_.model.parameters, k.x, voltage, k.sign)[1] : 0.0;
   if (!std::isfinite(predicted_elbow_accel_)) predicted_elbow_accel_ = 0.0;
 
   Command c;
@@ -296,11 +304,49 @@ Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, Ste
   c.gripper_open[1] = grippers_open_[1];
   c.enable = phase_ != Phase::kSafeStop && phase_ != Phase::kDone;
   report.phase = phase_;
-  report.estimate = x;
+  report.estimate = k.x;
   report.pivot_arm = pivot_;
   report.pivot_x = pivot_x_;
   report.target_x = pivot_x_ + Spacing(rung_);
   return c;
+}
+
+Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, StepReport& report) noexcept {
+  report.event = TaskEvent::kNone;
+  ReadSensors(t, reading, fresh);
+
+  Tick k;
+  k.t = t;
+  k.elapsed = t - phase_start_;
+  k.x = estimator_.estimate();
+  k.sign = SignOf(k.x);
+  const std::size_t rung = RungIndex(rung_);
+  k.ladder = rung_laws_[rung].get();
+  k.rung_omega = config_.rungs[rung].omega;
+  k.free_arm = 1 - pivot_;
+  k.in_swingup = o_.start == TaskStart::kHanging && !swingup_done_;
+  MonitorSafety(k);
+  // Capture: the estimated gripper, moved on by its estimated velocity over the gripper's
+  // closing time, within the capture tolerance of the bar ahead.
+  const model::Vector2 target(Spacing(rung_), 0.0);
+  const model::Vector2 gripper = model::GripperPosition(config_.model.parameters, k.x.head<2>());
+  report.gripper_distance = (gripper - target).norm();
+  k.closing_distance =
+      (gripper + o_.gripper_close_time * model::GripperVelocity(config_.model.parameters, k.x) - target).norm();
+
+  double voltage = 0.0;
+  switch (phase_) {
+    case Phase::kCalibrate: voltage = OnCalibrate(k, report); break;
+    case Phase::kRelease: voltage = OnRelease(k, report); break;
+    case Phase::kKick: voltage = OnKick(k, report); break;
+    case Phase::kSwing:
+    case Phase::kSwingUp: voltage = OnSwing(k, report); break;
+    case Phase::kClosing: voltage = OnClosing(k, reading, report); break;
+    case Phase::kSettle: voltage = OnSettle(k, report); break;
+    case Phase::kDone:
+    case Phase::kSafeStop: break;
+  }
+  return Finish(k, voltage, reading, report);
 }
 
 }  // namespace brachio::runtime

@@ -72,25 +72,22 @@ std::vector<GuardSlot> MakeGuardTable(int bars) {
 
 }  // namespace internal
 
-namespace {
-
-using internal::GuardKind;
-using internal::GuardSlot;
-using internal::HybridSystem;
-using internal::kStateSize;
-
 // Errors name the option's field; the CLI says which flag set it.
 void ValidateOptions(const SimulationOptions& o) {
-  const std::string source = "simulation options";
+  const std::string source = kSimulationOptionsSource;
   if (!(o.t_final > 0.0) || !std::isfinite(o.t_final)) {
     throw InputError(source, "t_final", fmt::format("must be > 0 s, got {}", FormatNumber(o.t_final)));
   }
-  if (!(o.integrator.rtol > 0.0)) throw InputError(source, "rtol", "tolerances must be > 0");
-  if (!(o.integrator.atol > 0.0)) throw InputError(source, "atol", "tolerances must be > 0");
+  if (!(o.integrator.rtol > 0.0 && o.integrator.rtol < 1.0)) {
+    throw InputError(source, "rtol", fmt::format("must be in (0, 1), got {}", FormatNumber(o.integrator.rtol)));
+  }
+  if (!(o.integrator.atol > 0.0) || !std::isfinite(o.integrator.atol)) {
+    throw InputError(source, "atol", fmt::format("must be a finite number > 0, got {}", FormatNumber(o.integrator.atol)));
+  }
   if (!(o.output_rate >= 0.0) || !std::isfinite(o.output_rate)) {
     throw InputError(source, "output_rate", fmt::format("must be >= 0 Hz, got {}", FormatNumber(o.output_rate)));
   }
-  if (!(o.capture_tolerance > 0.0)) {
+  if (!(o.capture_tolerance > 0.0) || !std::isfinite(o.capture_tolerance)) {
     throw InputError(source, "capture_tolerance", fmt::format("must be > 0 m, got {}", FormatNumber(o.capture_tolerance)));
   }
   if (!(o.theta2_limit >= 0.0)) throw InputError(source, "theta2_limit", "must be >= 0 rad");
@@ -103,6 +100,13 @@ void ValidateOptions(const SimulationOptions& o) {
     throw InputError(source, "sensitivity_parameters", "at most 4 sensitivities");
   }
 }
+
+namespace {
+
+using internal::GuardKind;
+using internal::GuardSlot;
+using internal::HybridSystem;
+using internal::kStateSize;
 
 State StateOf(const double* v) { return State(v[0], v[1], v[2], v[3]); }
 

@@ -21,8 +21,18 @@
 #include "brachio/io/atomic_file.h"
 #include "brachio/io/plot.h"
 #include "brachio/model/model_io.h"
+#include "common/yaml_io.h"
 
 namespace brachio::study {
+
+const char* StudyKindName(StudyKind kind) noexcept {
+  switch (kind) {
+    case StudyKind::kDesignLadder: return "design-ladder";
+    case StudyKind::kMapSwingUp: return "map-swingup";
+  }
+  return "";
+}
+
 namespace {
 
 std::string Scalar(const YAML::Node& map, const char* key, const std::string& source, const std::string& where,
@@ -46,11 +56,11 @@ struct GridSpec {
 };
 
 GridSpec ReadGrid(const YAML::Node& node, const std::string& path, const std::string& where, Unit unit) {
-  model::RejectUnknownKeys(node, {"from", "to", "count"}, path, where);
+  yaml::RejectUnknownKeys(node, {"from", "to", "count"}, path, where);
   GridSpec g;
-  g.from = model::ReadQuantity(node, "from", unit, path, where);
-  g.to = model::ReadQuantity(node, "to", unit, path, where);
-  const double count = model::ReadQuantity(node, "count", Unit::kDimensionless, path, where);
+  g.from = yaml::ReadQuantity(node, "from", unit, path, where);
+  g.to = yaml::ReadQuantity(node, "to", unit, path, where);
+  const double count = yaml::ReadQuantity(node, "count", Unit::kDimensionless, path, where);
   if (count < 2 || count > 10000 || count != std::floor(count)) {
     throw InputError(path, where + "count", fmt::format("{}: expected an integer from 2 to 10000", FormatNumber(count)));
   }
@@ -72,7 +82,7 @@ model::RobotModel LoadStudyModel(const std::string& name, const std::string& pat
 namespace {
 
 void LoadLadderSweep(const YAML::Node& params, const std::string& path, LadderSweep& sweep) {
-  model::RejectUnknownKeys(params, {"spacing", "models", "condition"}, path, "parameters.");
+  yaml::RejectUnknownKeys(params, {"spacing", "models", "condition"}, path, "parameters.");
   const YAML::Node spacing = params["spacing"];
   if (!spacing || !spacing.IsMap()) throw InputError(path, "parameters.spacing", "missing (expected {from, to, count})");
   const GridSpec grid = ReadGrid(spacing, path, "parameters.spacing.", Unit::kMeter);
@@ -99,9 +109,9 @@ void LoadLadderSweep(const YAML::Node& params, const std::string& path, LadderSw
 }
 
 void LoadMapSweep(const YAML::Node& params, const std::string& path, MapSweep& map) {
-  model::RejectUnknownKeys(params, {"spacing", "model", "ke", "energy_ratio", "kick_speed", "tolerance", "threads"},
+  yaml::RejectUnknownKeys(params, {"spacing", "model", "ke", "energy_ratio", "kick_speed", "tolerance", "threads"},
                            path, "parameters.");
-  map.spacing = model::ReadQuantity(params, "spacing", Unit::kMeter, path, "parameters.");
+  map.spacing = yaml::ReadQuantity(params, "spacing", Unit::kMeter, path, "parameters.");
   map.model = Scalar(params, "model", path, "parameters.", true);
   const model::RobotModel m = LoadStudyModel(map.model, path, "parameters.model");
   if (!(map.spacing > 0.0 && map.spacing < m.parameters.l1 + m.parameters.l2)) {
@@ -117,10 +127,10 @@ void LoadMapSweep(const YAML::Node& params, const std::string& path, MapSweep& m
       map.ratio_from = grid.from, map.ratio_to = grid.to, map.ratio_count = grid.count;
     }
   }
-  if (params["kick_speed"]) map.kick_speed = model::ReadQuantity(params, "kick_speed", Unit::kRadianPerSecond, path, "parameters.");
-  if (params["tolerance"]) map.tolerance = model::ReadQuantity(params, "tolerance", Unit::kMeter, path, "parameters.");
+  if (params["kick_speed"]) map.kick_speed = yaml::ReadQuantity(params, "kick_speed", Unit::kRadianPerSecond, path, "parameters.");
+  if (params["tolerance"]) map.tolerance = yaml::ReadQuantity(params, "tolerance", Unit::kMeter, path, "parameters.");
   if (params["threads"]) {
-    const double t = model::ReadQuantity(params, "threads", Unit::kDimensionless, path, "parameters.");
+    const double t = yaml::ReadQuantity(params, "threads", Unit::kDimensionless, path, "parameters.");
     if (t < 1 || t > 256 || t != std::floor(t)) throw InputError(path, "parameters.threads", "expected an integer from 1 to 256");
     map.threads = static_cast<int>(t);
   }
@@ -139,25 +149,27 @@ Study LoadStudy(const std::string& path) {
   Study s;
   s.source = path;
   s.text = buffer.str();
-  const YAML::Node root = model::ParseYamlText(s.text, path);
+  const YAML::Node root = yaml::Parse(s.text, path);
   if (!root.IsMap()) throw InputError(path, "", "expected a YAML map (a brachio study)");
-  model::RejectUnknownKeys(root, {"study", "description", "command", "parameters", "outputs"}, path, "");
+  yaml::RejectUnknownKeys(root, {"study", "description", "command", "parameters", "outputs"}, path, "");
   s.name = Scalar(root, "study", path, "", true);
   if (!SafeFileName(s.name)) throw InputError(path, "study", "expected a plain name (it names the output folder)");
   s.description = Scalar(root, "description", path, "", false);
-  s.command = Scalar(root, "command", path, "", true);
+  const std::string command = Scalar(root, "command", path, "", true);
   const YAML::Node params = root["parameters"];
   if (!params || !params.IsMap()) throw InputError(path, "parameters", "missing (expected a map)");
-  if (s.command == "design-ladder") {
+  if (command == StudyKindName(StudyKind::kDesignLadder)) {
+    s.command = StudyKind::kDesignLadder;
     LoadLadderSweep(params, path, s.sweep);
-  } else if (s.command == "map-swingup") {
+  } else if (command == StudyKindName(StudyKind::kMapSwingUp)) {
+    s.command = StudyKind::kMapSwingUp;
     LoadMapSweep(params, path, s.map);
   } else {
-    throw InputError(path, "command", fmt::format("'{}': expected design-ladder or map-swingup", s.command));
+    throw InputError(path, "command", fmt::format("'{}': expected design-ladder or map-swingup", command));
   }
   const YAML::Node outputs = root["outputs"];
   if (!outputs || !outputs.IsMap()) throw InputError(path, "outputs", "missing (expected {table, plot})");
-  model::RejectUnknownKeys(outputs, {"table", "plot"}, path, "outputs.");
+  yaml::RejectUnknownKeys(outputs, {"table", "plot"}, path, "outputs.");
   s.table = Scalar(outputs, "table", path, "outputs.", true);
   s.plot = Scalar(outputs, "plot", path, "outputs.", false);
   if (!SafeFileName(s.table)) throw InputError(path, "outputs.table", "expected a plain file name (no folders)");
@@ -272,7 +284,7 @@ StudyResult RunStudy(const Study& s, const std::string& output_dir, const std::s
   const auto start = std::chrono::steady_clock::now();
   StudyResult result;
   const std::filesystem::path dir(output_dir);
-  const nlohmann::json series = s.command == "map-swingup" ? RunMap(s, dir, progress, result)
+  const nlohmann::json series = s.command == StudyKind::kMapSwingUp ? RunMap(s, dir, progress, result)
                                                             : RunLadder(s, dir, progress, result);
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const config::Provenance provenance = config::MakeProvenance(command_line);
@@ -281,7 +293,7 @@ StudyResult RunStudy(const Study& s, const std::string& output_dir, const std::s
   const nlohmann::json manifest = {
       {"study", s.name},           {"description", s.description},
       {"study_file", s.source},    {"study_text", s.text},
-      {"command_kind", s.command}, {"tool", provenance.tool},
+      {"command_kind", StudyKindName(s.command)}, {"tool", provenance.tool},
       {"git_revision", provenance.git_revision}, {"created", provenance.created},
       {"command", command_line},   {"outputs", outputs},
       {"points", result.points},   {"converged", result.converged},

@@ -8,6 +8,7 @@
 #include "brachio/common/error.h"
 #include "brachio/io/csv.h"
 #include "brachio/io/plot.h"
+#include "brachio/runtime/run_log.h"
 
 namespace brachio::viz {
 namespace {
@@ -48,21 +49,21 @@ void Append(RobotScene& scene, RobotPose pose, int line) {
 
 RobotScene LoadRunLog(const io::TextTable& table, const model::Parameters& p, const std::string& path) {
   const std::string kind = "brachio run log of this version; re-run the task to get one";
-  const std::size_t t = RequireColumn(table, "t", path, kind);
-  const std::size_t phase = RequireColumn(table, "phase", path, kind);
-  const std::size_t closed_a = RequireColumn(table, "closed_a", path, kind);
-  const std::size_t closed_b = RequireColumn(table, "closed_b", path, kind);
-  const std::size_t event = RequireColumn(table, "event", path, kind);
-  const std::size_t th1 = RequireColumn(table, "theta1_est", path, kind);
-  const std::size_t th2 = RequireColumn(table, "theta2_est", path, kind);
-  const std::size_t distance = RequireColumn(table, "gripper_distance", path, kind);
-  const std::size_t arm = RequireColumn(table, "pivot_arm", path, kind);
-  const std::size_t pivot = RequireColumn(table, "pivot_x", path, kind);
-  const std::size_t target = RequireColumn(table, "target_x", path, kind);
-  const std::size_t th1_true = RequireColumn(table, "theta1_true", path, kind);
-  const std::size_t th2_true = RequireColumn(table, "theta2_true", path, kind);
-  const std::size_t arm_true = RequireColumn(table, "pivot_arm_true", path, kind);
-  const std::size_t pivot_true = RequireColumn(table, "pivot_x_true", path, kind);
+  const std::size_t t = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kTime), path, kind);
+  const std::size_t phase = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kPhase), path, kind);
+  const std::size_t closed_a = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kClosedA), path, kind);
+  const std::size_t closed_b = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kClosedB), path, kind);
+  const std::size_t event = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kEvent), path, kind);
+  const std::size_t th1 = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kTheta1Estimate), path, kind);
+  const std::size_t th2 = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kTheta2Estimate), path, kind);
+  const std::size_t distance = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kGripperDistance), path, kind);
+  const std::size_t arm = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kPivotArm), path, kind);
+  const std::size_t pivot = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kPivotX), path, kind);
+  const std::size_t target = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kTargetX), path, kind);
+  const std::size_t th1_true = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kTheta1True), path, kind);
+  const std::size_t th2_true = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kTheta2True), path, kind);
+  const std::size_t arm_true = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kPivotArmTrue), path, kind);
+  const std::size_t pivot_true = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kPivotXTrue), path, kind);
 
   RobotScene scene = EmptyScene(p, path, table.rows.size());
   for (std::size_t r = 0; r < table.rows.size(); ++r) {
@@ -213,7 +214,7 @@ RobotScene LoadScene(const std::string& path, const model::Parameters& p, const 
   const io::TextTable table = io::ReadCsvText(path);
   if (table.rows.empty()) throw InputError(path, "", "no rows after the header (nothing to draw)");
   RobotScene scene;
-  if (table.Column("phase") >= 0) {
+  if (table.Column(runtime::LogColumnName(runtime::LogColumn::kPhase)) >= 0) {
     scene = LoadRunLog(table, p, path);
   } else if (table.Column("theta1") >= 0) {
     scene = LoadTrajectory(table, p, path);

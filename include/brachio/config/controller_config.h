@@ -3,22 +3,25 @@
 ///
 /// A versioned YAML file (schema `brachio.controller-config`, version 1) that records
 ///  - the controller's model: every parameter and limit with its unit;
-///  - the law: `ladder` with ω, or `swingup` with ω, K_e, the energy ratio R (Ē* = R·Ē*_nom),
-///    the pumping form and the kick pulse it was designed with (the bar ahead, +x, is the
-///    target), plus the ladder ω to continue with after capture;
+///  - the law: `law.kind` names the law the config adds to the ladder rungs. `ladder`: every
+///    swing is a rung. A swing-up law (`swingup`, eq. 9): it swings the robot up from hanging,
+///    after the kick it was designed with, to the bar ahead (+x); its fields are in
+///    `law.<kind>` (config/law_config.h describes each law's fields once);
 ///  - the ladder geometry: one or more rungs, each a spacing with its designed ω (an irregular
-///    ladder lists several);
+///    ladder lists several; at most 10000);
 ///  - timing: the control rate (500 Hz), the gripper-open lead (0.08 s, sec. 4.1.1) and the
 ///    sensor watchdog (0.05 s; optional in files, for those written before it existed);
 ///  - the capture tolerance;
-///  - provenance: tool version, git revision, date, the command, solver status and residual.
+///  - provenance: tool version, git revision, date, the command, solver status and residual,
+///    the shooting condition, and the design problem file and its SHA-256 when there was one.
 /// Loading rejects unknown keys, missing fields, wrong units, values out of range and a newer
 /// schema version, naming the field. Saving is atomic; save → load gives an identical config.
 
+#include <optional>
 #include <string>
 #include <vector>
 
-#include "brachio/control/target_dynamics.h"
+#include "brachio/config/law_config.h"
 #include "brachio/model/parameters.h"
 
 namespace brachio::config {
@@ -26,27 +29,16 @@ namespace brachio::config {
 inline constexpr const char* kSchemaName = "brachio.controller-config";
 inline constexpr int kSchemaVersion = 1;
 
-enum class LawKind { kLadder, kSwingUp };
-const char* LawKindName(LawKind law) noexcept;
+/// Most rungs a config may list.
+inline constexpr std::size_t kMaxRungs = 10000;
 
-/// One rung of the ladder ahead: the spacing to the next bar and the ω designed for it.
+/// One rung of the ladder ahead: the spacing to the next bar and the ω designed for it (the
+/// ladder law's one field).
 struct Rung {
   double spacing = 0.0;  ///< m
   double omega = 0.0;    ///< rad/s
+  LadderLawConfig Law() const noexcept { return LadderLawConfig{omega}; }
   bool operator==(const Rung& o) const noexcept { return spacing == o.spacing && omega == o.omega; }
-};
-
-struct SwingUpGains {
-  double omega = 0.0;         ///< ω of the swing-up target, rad/s
-  double ke = 0.0;            ///< K_e
-  double energy_ratio = 1.1;  ///< R, Ē* = R·½ω²(π/2)²
-  control::EnergyPumping pumping = control::EnergyPumping::kVelocity;
-  double kick_voltage = 3.0;   ///< V, the pulse before the law starts (what the design used)
-  double kick_duration = 0.1;  ///< s
-  bool operator==(const SwingUpGains& o) const noexcept {
-    return omega == o.omega && ke == o.ke && energy_ratio == o.energy_ratio && pumping == o.pumping &&
-           kick_voltage == o.kick_voltage && kick_duration == o.kick_duration;
-  }
 };
 
 struct Provenance {
@@ -57,17 +49,21 @@ struct Provenance {
   std::string solver_status;  ///< design::SolverStatusName of the design
   double residual = 0.0;      ///< the design's final residual
   std::string condition;      ///< the shooting condition ("symmetric", ...)
+  std::string problem;        ///< the design problem file, when the design came from one
+  std::string problem_sha256; ///< SHA-256 of that file's bytes (as `sha256sum` prints it)
   bool operator==(const Provenance& o) const noexcept {
     return tool == o.tool && git_revision == o.git_revision && created == o.created && command == o.command &&
-           solver_status == o.solver_status && residual == o.residual && condition == o.condition;
+           solver_status == o.solver_status && residual == o.residual && condition == o.condition &&
+           problem == o.problem && problem_sha256 == o.problem_sha256;
   }
 };
 
 struct ControllerConfig {
   int schema_version = kSchemaVersion;
   model::RobotModel model;     ///< the controller's model (what the law cancels) with its limits
-  LawKind law = LawKind::kLadder;
-  SwingUpGains swingup;        ///< used when law == kSwingUp
+  /// The swing-up stage: its law (a LawRole::kSwingUp law, law.kind in the file), run from
+  /// hanging after its kick, before the rungs. Empty for law kind `ladder`.
+  std::optional<LawConfig> swingup;
   std::vector<Rung> rungs;     ///< at least one
   double control_rate = 500.0;       ///< Hz
   double gripper_open_lead = 0.08;   ///< s, open command before the law starts
@@ -75,8 +71,10 @@ struct ControllerConfig {
   double capture_tolerance = 0.02;   ///< m
   Provenance provenance;
 
-  /// The ladder target for rung i.
-  control::TargetDynamics LadderTarget(std::size_t rung) const;
+  /// The file's law.kind: the swing-up law's kind, or "ladder".
+  const char* LawKind() const noexcept;
+  /// The law of rung i: the ladder law with that rung's ω.
+  LawConfig RungLaw(std::size_t rung) const { return rungs.at(rung).Law(); }
   bool operator==(const ControllerConfig& o) const noexcept;
 };
 
@@ -85,7 +83,7 @@ void Validate(const ControllerConfig& config, const std::string& source);
 
 /// Parses YAML text; `source` names it in errors. Throws InputError.
 ControllerConfig ParseConfig(const std::string& yaml_text, const std::string& source);
-/// Reads a config file. Throws InputError.
+/// Reads a config file (a regular file only). Throws InputError.
 ControllerConfig LoadConfig(const std::string& path);
 /// The YAML text of a config (every number with its unit, full precision).
 std::string ConfigToYaml(const ControllerConfig& config);

@@ -35,6 +35,10 @@
 
 namespace brachio::design {
 
+/// What errors about a LadderProblem or its options name as their source (fields are the
+/// struct's: "spacing", "condition").
+inline constexpr const char* kLadderProblemSource = "ladder problem";
+
 enum class LadderCondition { kSymmetric, kReach, kCapture };
 const char* LadderConditionName(LadderCondition condition) noexcept;
 /// Parses "symmetric", "reach" or "capture"; throws InputError naming `flag` otherwise.

@@ -22,6 +22,9 @@
 
 namespace brachio::design {
 
+/// What errors about a SwingUpProblem name as their source (fields are the struct's: "ke").
+inline constexpr const char* kSwingUpProblemSource = "swing-up problem";
+
 /// Which bars count for capture.
 enum class CaptureSide { kEither, kFront, kRear };
 const char* CaptureSideName(CaptureSide side) noexcept;
@@ -50,9 +53,12 @@ struct SwingUpProblem {
   CaptureSide side = CaptureSide::kEither;
   double rtol = 1e-9;        ///< CVODES tolerances
   double output_rate = 100.0;  ///< samples per second used to count swings
+  /// A capture-consistent design keeps its peak voltage and elbow speed within this fraction
+  /// of the model's limits (1: the limits themselves).
+  double limit_margin = 1.0;
 };
 
-/// Checks the problem; throws InputError naming the flag for bad values.
+/// Checks the problem; throws InputError(kSwingUpProblemSource, field) for bad values.
 void ValidateSwingUp(const SwingUpProblem& problem);
 
 /// The problem for one robot (its model both plant and controller, its limits the checks) on
@@ -145,6 +151,9 @@ struct SwingUpDesign {
 /// design; otherwise horizon + 1 + 10·(closest approach / d), plus 1 if it captured only by
 /// exceeding a limit. Lower is better.
 double SwingUpTimeObjective(const SwingUpProblem& problem, const SwingUpEvaluation& e) noexcept;
+
+/// One design evaluated as a design result (no search): kConverged when it is capture-consistent.
+SwingUpDesign EvaluateSwingUpDesign(const SwingUpProblem& problem);
 
 /// Global NLopt pass, local polish, Ipopt refinement. See SwingUpSearchOptions.
 SwingUpDesign SearchSwingUp(const SwingUpProblem& base, const SwingUpSearchOptions& options);

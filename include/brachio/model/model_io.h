@@ -24,10 +24,6 @@
 #include "brachio/common/quantity.h"
 #include "brachio/model/parameters.h"
 
-namespace YAML {
-class Node;
-}
-
 namespace brachio::model {
 
 /// One parameter's name, unit and meaning, in the order files list them.
@@ -56,12 +52,6 @@ RobotModel LoadModel(const std::string& name_or_path);
 /// Parses a model from YAML text; `source` names it in errors.
 RobotModel ParseModel(std::string_view yaml_text, const std::string& source);
 
-/// Reads the `parameters` and `limits` maps of a YAML node (a model file, or the model section
-/// of a controller config). `where` prefixes field names in errors ("model.").
-Parameters ParametersFromYaml(const YAML::Node& node, const std::string& source,
-                              const std::string& where);
-Limits LimitsFromYaml(const YAML::Node& node, const std::string& source, const std::string& where);
-
 /// Writes a model as YAML text in the file format above (round-trips through ParseModel).
 std::string ModelToYaml(const RobotModel& model);
 
@@ -71,17 +61,6 @@ std::string ParametersAndLimitsYaml(const RobotModel& model, int indent);
 
 /// A YAML scalar, double-quoted and escaped.
 std::string QuotedYaml(const std::string& text);
-
-/// Parses YAML text, reporting a syntax error as InputError(source, "line L, column C", ...).
-YAML::Node ParseYamlText(std::string_view text, const std::string& source);
-
-/// Rejects keys of a YAML map not in `allowed` and keys given twice; `where` prefixes the field.
-void RejectUnknownKeys(const YAML::Node& node, const std::vector<std::string>& allowed,
-                       const std::string& source, const std::string& where);
-
-/// Reads `key` of `map` as a quantity in `unit` (SI value). Throws InputError if missing or wrong.
-double ReadQuantity(const YAML::Node& map, const char* key, Unit unit, const std::string& source,
-                    const std::string& where);
 
 namespace internal {
 struct EmbeddedPreset {

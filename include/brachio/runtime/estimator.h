@@ -18,7 +18,7 @@ namespace brachio::runtime {
 
 struct EstimatorOptions {
   double control_period = 0.002;       ///< s
-  double encoder_resolution = 2.0 * 3.14159265358979323846 / 20000.0;  ///< rad per count
+  double encoder_resolution = kElbowEncoderResolution;  ///< rad per count
   double alpha = 0.4;                  ///< α-β tracker gains (Benedict–Bordner: β = α²/(2 − α))
   double beta = 0.1;
 };

@@ -12,6 +12,9 @@
 
 namespace brachio::runtime {
 
+/// The elbow encoder's resolution on the paper's robot: 20000 counts per turn, rad per count.
+inline constexpr double kElbowEncoderResolution = 2.0 * 3.14159265358979323846 / 20000.0;
+
 struct SensorReading {
   std::uint32_t sequence = 0;
   double robot_time = 0.0;        ///< s, the robot's clock

@@ -37,7 +37,7 @@ struct SimulatedRobotOptions {
   double gyro_bias = 0.005;          ///< rad/s
   double gyro_noise = 0.002;         ///< rad/s, standard deviation per sample
   double gyro_drift = 0.0005;        ///< rad/s per sqrt(s), bias random walk
-  double encoder_resolution = 2.0 * 3.14159265358979323846 / 20000.0;  ///< rad per count
+  double encoder_resolution = kElbowEncoderResolution;  ///< rad per count
   std::uint64_t seed = 1;
   double rtol = 1e-8;                ///< plant integration tolerance per tick
   /// A disturbance the controller's model does not know: drag on the pivot joint, as from the

@@ -16,21 +16,29 @@
 /// repeated bit for bit) beyond the watchdog, or a robot fault stops safely. A tick without a
 /// reading moves the estimate on by its rates. Every stop has a reason.
 ///
-/// Configure() allocates and may throw; Step() is noexcept, bounded and allocation-free, with
-/// the time passed in.
+/// Step() is one handler per phase between a sensor stage (freshness, watchdog, estimator), an
+/// always-on safety monitor and a command stage (limits, prediction). The laws are built from the
+/// config through config::MakeLaw: any law the config names runs without the supervisor
+/// knowing its kind. Configure() allocates and may throw; Step() is noexcept, bounded and
+/// allocation-free, with the time passed in.
 
 #include <cstdint>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "brachio/config/controller_config.h"
-#include "brachio/control/target_dynamics.h"
+#include "brachio/control/law.h"
 #include "brachio/runtime/estimator.h"
 #include "brachio/runtime/robot_interface.h"
 
 namespace brachio::runtime {
 
 enum class TaskStart { kCeiling, kHanging };
+
+/// Where errors about a task's options say they came from (the CLI names its flags instead).
+inline constexpr const char* kTaskSource = "task";
 
 struct SupervisorOptions {
   TaskStart start = TaskStart::kCeiling;
@@ -42,12 +50,11 @@ struct SupervisorOptions {
   /// its estimated velocity, will be within the capture tolerance once closed (a swing-up
   /// arrives at ~1 m/s and would otherwise be 3 cm past the bar).
   double gripper_close_time = 0.03;
-  double kick_voltage = 3.0;        ///< V, from hanging
-  double kick_duration = 0.1;       ///< s
+  /// The kick from hanging; empty: the one the config's swing-up law was designed with.
+  std::optional<config::Kick> kick;
   double swingup_horizon = 15.0;    ///< s
-  double watchdog = 0.05;           ///< s without a fresh reading → safe stop (Configure takes the config's)
   double sign_deadband = 0.05;      ///< rad/s: |q̇_i| below this compensates no Coulomb friction
-  double encoder_resolution = 2.0 * 3.14159265358979323846 / 20000.0;
+  double encoder_resolution = kElbowEncoderResolution;  ///< rad per count
 };
 
 enum class Phase : int {
@@ -57,6 +64,20 @@ const char* PhaseName(Phase phase) noexcept;
 
 enum class Outcome { kRunning, kCompleted, kMissedBar, kSafeStop };
 const char* OutcomeName(Outcome outcome) noexcept;
+
+/// What happened in a tick, for the log and the per-swing records.
+enum class TaskEvent : int {
+  kNone,
+  kOpenRearGripper,      ///< from the ceiling: the rear gripper's open command
+  kKick,                 ///< from hanging: the kick pulse starts
+  kLadderLawOn,          ///< the ladder law starts a rung
+  kSwingUpLawOn,         ///< the swing-up law starts after the kick
+  kCaptureCloseGripper,  ///< capture detected: the free gripper's close command
+  kGrasped,              ///< the free gripper's switch reports it closed on the bar
+  kSwapArms,             ///< settled on two bars: the arm that caught is the new pivot
+};
+/// The event's name in logs ("open_rear_gripper", ...; "" for kNone).
+const char* TaskEventName(TaskEvent event) noexcept;
 
 /// Bar positions (x, m) for a task: the bars held at the start (two from the ceiling, one
 /// hanging), then one per swing, each the config rung's spacing ahead (the last rung repeats).
@@ -70,12 +91,13 @@ struct StepReport {
   int pivot_arm = 0;              ///< the arm the controller takes to hang from the pivot (0 = A, 1 = B)
   double pivot_x = 0.0;           ///< world x of the bar it hangs from, m (the task's first bar is x = 0)
   double target_x = 0.0;          ///< world x of the bar it is going for, m
-  const char* event = "";         ///< a static string naming what happened this tick, or ""
+  TaskEvent event = TaskEvent::kNone;
 };
 
 class Supervisor {
  public:
-  /// Validates and sizes everything; throws InputError for a config this task cannot run.
+  /// Validates and sizes everything; throws InputError for a config this task cannot run
+  /// (task options are named as fields of kTaskSource: "rungs", "start", "kick.voltage").
   void Configure(const config::ControllerConfig& config, const SupervisorOptions& options);
 
   /// One control tick at time t (s) with a fresh reading (`fresh` false: the link gave none).
@@ -92,18 +114,53 @@ class Supervisor {
   double peak_voltage() const noexcept { return peak_voltage_; }
   int pivot_arm() const noexcept { return pivot_; }
   const SupervisorOptions& options() const noexcept { return o_; }
+  /// The kick the task applies from hanging (the config's, or the options' override).
+  const config::Kick& kick() const noexcept { return kick_; }
 
  private:
+  // What one tick works with, computed once from the estimate.
+  struct Tick {
+    double t = 0.0;
+    double elapsed = 0.0;        // s in the current phase
+    model::State x = model::State::Zero();
+    model::Vector2 sign = model::Vector2::Zero();
+    const control::Law* ladder = nullptr;  // the current rung's law
+    double rung_omega = 0.0;     // its ω
+    double closing_distance = 0.0;  // where the free gripper will be once closed, to the bar
+    int free_arm = 1;
+    bool in_swingup = false;
+    // Phases that last a given time end when `elapsed` reaches it to within 1 ns: times are
+    // ticks × period, so a whole number of ticks can come out a rounding error short.
+    bool Lasted(double duration) const noexcept { return elapsed >= duration - 1e-9; }
+  };
+
+  // Sensors: freshness (frozen readings are stale), the estimator, the watchdog, faults.
+  void ReadSensors(double t, const SensorReading& reading, bool fresh) noexcept;
+  // The always-on checks on the estimate: a stop with its reason, or nothing.
+  void MonitorSafety(const Tick& k) noexcept;
+  // One handler per phase; each returns the voltage it commands.
+  double OnCalibrate(const Tick& k, StepReport& report) noexcept;
+  double OnRelease(const Tick& k, StepReport& report) noexcept;
+  double OnKick(const Tick& k, StepReport& report) noexcept;
+  double OnSwing(const Tick& k, StepReport& report) noexcept;
+  double OnClosing(const Tick& k, const SensorReading& reading, StepReport& report) noexcept;
+  double OnSettle(const Tick& k, StepReport& report) noexcept;
+  // Limits the voltage, predicts the elbow for the estimator and assembles the command.
+  Command Finish(const Tick& k, double voltage, const SensorReading& reading, StepReport& report) noexcept;
+
   void Enter(Phase phase, double t) noexcept;
   void SafeStop(const char* reason, Outcome outcome, double t) noexcept;
   double Spacing(int rung) const noexcept;
+  std::size_t RungIndex(int rung) const noexcept;
   model::State TwoBarPose(double rear_distance) const noexcept;
   model::Vector2 SignOf(const model::State& x) const noexcept;
 
   config::ControllerConfig config_;
   SupervisorOptions o_;
-  std::vector<control::TargetDynamicsLaw> ladder_laws_;  // one per config rung
-  std::vector<control::TargetDynamicsLaw> swingup_law_;  // zero or one
+  config::Kick kick_;
+  double watchdog_ = 0.05;  // the config's
+  std::vector<std::unique_ptr<control::Law>> rung_laws_;  // one per config rung
+  std::unique_ptr<control::Law> swingup_law_;             // from hanging
   StateEstimator estimator_;
   Phase phase_ = Phase::kCalibrate;
   double phase_start_ = 0.0;

@@ -117,6 +117,14 @@ struct SimulationResult {
   const Event* FirstCapture() const noexcept;
 };
 
+/// What errors about SimulationOptions name as their source (fields: "t_final", "rtol", ...).
+inline constexpr const char* kSimulationOptionsSource = "simulation options";
+
+/// Checks the options: t_final finite > 0, 0 < rtol < 1, atol finite > 0, output_rate finite
+/// ≥ 0 (and at most 1e7 samples), capture_tolerance finite > 0, theta2_limit ≥ 0, a step budget,
+/// at most 4 sensitivities. Throws InputError(kSimulationOptionsSource, field).
+void ValidateOptions(const SimulationOptions& options);
+
 /// Simulates `plant` from x0 at t = 0 driven by `source`. Never throws for numerical trouble:
 /// failures are a status. Throws InputError for invalid options (t_final ≤ 0, tolerances ≤ 0).
 SimulationResult Simulate(const model::Parameters& plant, const control::VoltageSource& source,

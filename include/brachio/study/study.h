@@ -55,10 +55,15 @@ struct MapSweep {
   int threads = 2;
 };
 
+/// What each point of a study runs (the file's `command`).
+enum class StudyKind { kDesignLadder, kMapSwingUp };
+/// "design-ladder", "map-swingup".
+const char* StudyKindName(StudyKind kind) noexcept;
+
 struct Study {
   std::string name;
   std::string description;
-  std::string command;  ///< "design-ladder" or "map-swingup"
+  StudyKind command = StudyKind::kDesignLadder;
   LadderSweep sweep;    ///< for design-ladder
   MapSweep map;         ///< for map-swingup
   std::string table;    ///< output file name (inside the output folder)

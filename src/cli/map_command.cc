@@ -1,0 +1,118 @@
+// `brachio map swingup`: a grid of swing-up gains evaluated in parallel.
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+
+#include "brachio/common/error.h"
+#include "brachio/design/problem.h"
+#include "brachio/design/swingup_report.h"
+#include "brachio/io/csv.h"
+#include "brachio/io/plot.h"
+#include "cli_util.h"
+#include "commands.h"
+#include "design_flags.h"
+
+namespace brachio::cli {
+namespace {
+
+struct MapFlags {
+  DesignFlags problem;  // the swing-up problem's flags (spacing, models, kick, ...)
+  std::string ke_grid;
+  std::string ratio_grid;
+  int threads = 2;
+};
+
+// An A:B:N grid of a positive gain.
+std::vector<double> ParsePositiveGrid(const std::string& text, const std::string& flag) {
+  const std::vector<double> grid = ParseGrid(text, flag, 1000);
+  if (!(grid.front() > 0.0)) throw InputError(flag, "", fmt::format("'{}': the grid must start above 0", text));
+  return grid;
+}
+
+int RunMap(const MapFlags& o) {
+  const DesignFlags& f = o.problem;
+  const auto ke = ParsePositiveGrid(o.ke_grid, "--ke");
+  const auto ratio = ParsePositiveGrid(o.ratio_grid, "--energy-ratio");
+  if (o.threads < 1 || o.threads > 256) throw InputError("-j", "", fmt::format("{}: expected 1 to 256 threads", o.threads));
+  RequireOutputDirectory(f.output, "--output");
+  RequireOutputDirectory(f.plot, "--plot");
+  if (!f.plot.empty()) {
+    io::TerminalFor(f.plot, "--plot");
+    if (!io::GnuplotAvailable()) throw InputError("--plot", "", "gnuplot is not installed (Debian package gnuplot-nox)");
+  }
+  design::DesignProblem p;
+  p.kind = design::ProblemKind::kSwingUp;
+  p.ke = ke.front();
+  p.energy_ratio = ratio.front();
+  FieldFlags flags(p.Origin());
+  p = ApplyFlags(p, f, flags);
+  return flags.Translate([&] {
+    design::Validate(p);
+    const design::ProblemModels m = design::LoadModels(p);
+    double ladder_omega = 0.0;
+    const design::SwingUpProblem base = design::SwingUpProblemOf(p, m, ladder_omega);
+    const bool tty = ::isatty(STDERR_FILENO) != 0;
+    const design::MapProgress progress = [tty](std::size_t done, std::size_t total) {
+      if (!tty || (done % 50 != 0 && done != total)) return;
+      const std::size_t width = 30, filled = total ? done * width / total : width;
+      std::fprintf(stderr, "\r[%s%s] %zu/%zu", std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(), done,
+                   total);
+      if (done == total) std::fprintf(stderr, "\n");
+      std::fflush(stderr);
+    };
+    const design::CaptureMap map = design::EvaluateCaptureMap(base, ke, ratio, o.threads, progress);
+    if (!f.plot.empty()) {
+      design::PlotCaptureMap(map, f.plot,
+                             fmt::format("swing-up capture map: {} at d = {} m, omega {:.4f} rad/s, kick {}", m.plant.name,
+                                         base.spacing, base.omega,
+                                         base.kick.IsPulse() ? fmt::format("{} V x {} s", base.kick.voltage, base.kick.duration)
+                                                             : fmt::format("{} rad/s", base.kick.speed)));
+    }
+    io::WriteCsv(f.output, design::CaptureMapTable(map));  // after the figure, which can fail
+    std::size_t captured = 0, consistent = 0;
+    for (const auto& c : map.cells) {
+      captured += c.captured;
+      consistent += c.capture_consistent;
+    }
+    if (f.json) {
+      std::cout << nlohmann::json({{"rollouts", map.cells.size()}, {"wall_seconds", map.wall_seconds}, {"threads", o.threads},
+                                   {"captured", captured}, {"capture_consistent", consistent}, {"omega", base.omega},
+                                   {"spacing", base.spacing}, {"model", m.plant.name}, {"output", f.output}})
+                       .dump(2)
+                << "\n";
+    } else {
+      std::cout << fmt::format("brachio map swingup: {} x {} designs on {} at d = {} m: {} capture, {} capture-consistent; "
+                               "{:.2f} s on {} threads\n  wrote {}\n",
+                               ke.size(), ratio.size(), m.plant.name, base.spacing, captured, consistent, map.wall_seconds,
+                               o.threads, f.output);
+      if (!f.plot.empty()) std::cout << fmt::format("  wrote {}\n", f.plot);
+    }
+    return 0;
+  });
+}
+
+}  // namespace
+
+Runner AddMapCommand(CLI::App& app) {
+  auto o = std::make_shared<MapFlags>();
+  CLI::App* map = app.add_subcommand("map", "Capture maps");
+  map->require_subcommand(1);
+  CLI::App* cmd = map->add_subcommand("swingup", "Evaluate a grid of swing-up gains in parallel");
+  DesignFlags& f = o->problem;
+  cmd->add_option("--spacing", f.spacing, "distance to the target bar, m (default 0.6)");
+  cmd->add_option("--model", f.model, "plant model: preset name or YAML path (default table1)");
+  cmd->add_option("--controller-model", f.controller_model, "model the law cancels (default: the plant's)");
+  cmd->add_option("--tolerance", f.tolerance, "capture tolerance, m (default 0.02)");
+  cmd->add_flag("--json", f.json, "print JSON");
+  AddSwingUpFlags(cmd, f, /*gains=*/false);
+  cmd->add_option("--ke", o->ke_grid, "grid A:B:N of K_e")->required();
+  cmd->add_option("--energy-ratio", o->ratio_grid, "grid A:B:N of R")->required();
+  cmd->add_option("-j,--threads", o->threads, "worker threads")->capture_default_str();
+  cmd->add_option("-o,--output", f.output, "write the map CSV here")->required();
+  cmd->add_option("--plot", f.plot, "write heat maps (.svg or .png) here");
+  return [o] { return RunMap(*o); };
+}
+
+}  // namespace brachio::cli

@@ -1,0 +1,178 @@
+#include "common/yaml_io.h"
+
+#include <fmt/format.h>
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace brachio::yaml {
+
+YAML::Node Parse(std::string_view text, const std::string& source) {
+  try {
+    return YAML::Load(std::string(text));
+  } catch (const YAML::Exception& e) {
+    throw InputError(source, fmt::format("line {}, column {}", e.mark.line + 1, e.mark.column + 1),
+                     fmt::format("YAML syntax error: {}", e.msg));
+  }
+}
+
+// yaml-cpp would silently keep the first of two equal keys; YAML requires them unique.
+void RejectUnknownKeys(const YAML::Node& node, const std::vector<std::string>& allowed_list, const std::string& source,
+                       const std::string& where) {
+  const std::set<std::string> allowed(allowed_list.begin(), allowed_list.end());
+  std::set<std::string> seen;
+  for (const auto& kv : node) {
+    if (!kv.first.IsScalar()) {
+      throw InputError(source, where.empty() ? "key" : where.substr(0, where.size() - 1),
+                       fmt::format("line {}: keys must be plain names", kv.first.Mark().line + 1));
+    }
+    const std::string key = kv.first.Scalar();
+    if (!seen.insert(key).second) {
+      throw InputError(source, where + key,
+                       fmt::format("given twice (line {}); each key may appear once", kv.first.Mark().line + 1));
+    }
+    if (allowed.count(key) == 0) {
+      std::string list;
+      for (const auto& a : allowed_list) list += (list.empty() ? "" : ", ") + a;
+      throw InputError(source, where + key,
+                       fmt::format("unknown key (line {}; expected one of: {})", kv.first.Mark().line + 1, list));
+    }
+  }
+}
+
+double ReadQuantity(const YAML::Node& map, const char* key, Unit unit, const std::string& source,
+                    const std::string& where) {
+  const YAML::Node node = map[key];
+  const std::string field = where + key;
+  if (!node) throw InputError(source, field, fmt::format("missing (expected a number with unit '{}')", UnitName(unit)));
+  if (!node.IsScalar()) {
+    throw InputError(source, field,
+                     fmt::format("expected a number with unit '{}' (line {})", UnitName(unit), node.Mark().line + 1));
+  }
+  return ParseQuantity(node.Scalar(), unit, source, field);
+}
+
+std::string ReadText(const YAML::Node& map, const char* key, const std::string& source, const std::string& where,
+                     bool required) {
+  const YAML::Node node = map[key];
+  if (!node) {
+    if (required) throw InputError(source, where + key, "missing (expected a string)");
+    return "";
+  }
+  if (!node.IsScalar()) throw InputError(source, where + key, fmt::format("expected a string (line {})", node.Mark().line + 1));
+  return node.Scalar();
+}
+
+YAML::Node RequireMap(const YAML::Node& parent, const char* key, const std::string& source, const std::string& where) {
+  const YAML::Node node = parent[key];
+  if (!node) throw InputError(source, where + key, "missing (expected a map)");
+  if (!node.IsMap()) throw InputError(source, where + key, fmt::format("expected a map (line {})", node.Mark().line + 1));
+  return node;
+}
+
+std::string ReadFileText(const std::string& path, const std::string& what) {
+  struct stat info {};
+  if (::stat(path.c_str(), &info) != 0) {
+    throw InputError(path, "", fmt::format("cannot open {} ({})", what, std::strerror(errno)));
+  }
+  if (S_ISDIR(info.st_mode)) throw InputError(path, "", fmt::format("is a directory (expected a {} file)", what));
+  if (!S_ISREG(info.st_mode)) {
+    throw InputError(path, "", fmt::format("is not a regular file (a FIFO, socket or device; expected a {} file)", what));
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "", fmt::format("cannot open {} ({})", what, std::strerror(errno)));
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+// --- FieldReader -------------------------------------------------------------------------------
+
+FieldReader::FieldReader(const YAML::Node& map, std::string source, std::string where) : source_(std::move(source)) {
+  levels_.push_back({map, std::move(where), {}, {}, {}});
+}
+
+void FieldReader::Quantity(const char* name, double& value, Unit unit, const Bounds&, const char*, bool optional) {
+  Known(name);
+  const YAML::Node node = Current()[name];
+  if (!node) {
+    if (!optional) Missing(name, fmt::format("a number with unit '{}'", UnitName(unit)));
+    return;
+  }
+  value = ReadQuantity(Current(), name, unit, source_, Where());
+}
+
+void FieldReader::Text(const char* name, std::string& value, const char*, bool optional) {
+  Known(name);
+  if (!Current()[name]) {
+    if (!optional) Missing(name, "a string");
+    return;
+  }
+  value = ReadText(Current(), name, source_, Where(), true);
+}
+
+void FieldReader::Missing(const char* name, const std::string& expected) {
+  Level& level = levels_.back();
+  if (level.missing_field.empty()) {
+    level.missing_field = level.where + name;
+    level.missing_expected = expected;
+  }
+}
+
+void FieldReader::EndLevel() {
+  const Level level = levels_.back();
+  levels_.pop_back();
+  RejectUnknownKeys(level.node, level.known, source_, level.where);
+  if (!level.missing_field.empty()) {
+    throw InputError(source_, level.missing_field, fmt::format("missing (expected {})", level.missing_expected));
+  }
+}
+
+void FieldReader::Finish() {
+  while (!levels_.empty()) EndLevel();
+}
+
+// --- FieldChecker, FieldWriter -------------------------------------------------------------------
+
+void FieldChecker::Quantity(const char* name, double value, Unit unit, const Bounds& bounds, const char*, bool) const {
+  if (bounds.Contains(value)) return;
+  throw InputError(source_, where_.back() + name,
+                   fmt::format("{} is out of range (expected {})", FormatNumber(value), bounds.Describe(unit)));
+}
+
+void FieldWriter::Quantity(const char* name, double value, Unit unit, const Bounds&, const char* meaning, bool) {
+  Line(name, FormatQuantity(value, unit), meaning);
+}
+
+void FieldWriter::Text(const char* name, const std::string& value, const char* meaning, bool optional) {
+  if (optional && value.empty()) return;
+  std::string quoted;
+  {
+    YAML::Emitter e;
+    e << YAML::DoubleQuoted << value;
+    quoted = e.c_str();
+  }
+  Line(name, quoted, meaning);
+}
+
+void FieldWriter::Line(const char* name, const std::string& value, const char* meaning) {
+  out_ += pad_ + name + ":";
+  if (!value.empty()) out_ += " " + value;
+  if (meaning && *meaning) out_ += std::string(value.empty() ? "  # " : "  # ") + meaning;
+  out_ += "\n";
+}
+
+void FieldSummary::Quantity(const char* name, double value, Unit unit, const Bounds&, const char*, bool) {
+  Item(name, unit == Unit::kDimensionless ? FormatNumber(value)
+                                          : FormatNumber(value) + " " + std::string(UnitName(unit)));
+}
+
+void FieldSummary::Item(const char* name, const std::string& value) {
+  out_ += (out_.empty() ? "" : ", ") + (prefix_.empty() ? std::string() : prefix_.back()) + name + " " + value;
+}
+
+}  // namespace brachio::yaml
