@@ -1,21 +1,23 @@
 // Tests of the swing-up design layer (brachio::design, swingup.h and optimizers.h): capture
 // detection by event, capture maps against serial evaluations, the capture constraint's
 // CVODES sensitivities against finite differences, the Ipopt exact-capture refinement checked
-// by an independent simulation, the search objective, and the NLopt/Ipopt adapters on toy
+// by an independent integration, the search objective, and the NLopt/Ipopt adapters on toy
 // problems with closed-form answers.
 //
-// Expected values come from analytic facts, finite differences or independent runs of
-// brachio::sim::Simulate, never from the function under test. Measured values are printed
-// ("[measured] ...") so that the report can quote them.
+// Expected values come from analytic facts, finite differences, or the RK4 reference below: a
+// fixed-step integration of the closed loop written here, independent of brachio::sim::Simulate
+// (which every evaluation runs on), never from the function under test. Measured values are
+// printed ("[measured] ...") so that the report can quote them.
 
+#include <Eigen/LU>
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <memory>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -46,7 +48,7 @@ using design::SwingUpProblem;
 // ω of the ladder design for swingup-tuned at d = 0.6 m (brachio design ladder); an input here.
 constexpr double kOmega = 3.335357723323351;
 // A design that captures the front bar at about 2.46 s (found with `design swingup --search`);
-// an input, its outcome is checked independently below.
+// an input, its outcome is checked against the RK4 reference below.
 constexpr double kFastKe = 0.2374;
 constexpr double kFastRatio = 1.0569;
 
@@ -61,21 +63,9 @@ SwingUpProblem Problem(double ke = kFastKe, double ratio = kFastRatio) {
   return p;
 }
 
-// The law of eq. (9) built directly from the control layer, for independent simulations.
+// The law of eq. (9) built directly from the control layer.
 LawVoltage Law(const SwingUpProblem& p, double ke, double ratio) {
   return LawVoltage(TargetDynamicsLaw(p.controller, TargetDynamics::SwingUp(p.omega, ke, ratio, p.pumping)));
-}
-
-// Options of an independent run with the problem's tolerances and both bars.
-brachio::sim::SimulationOptions IndependentOptions(const SwingUpProblem& p, double t_final, double rate) {
-  brachio::sim::SimulationOptions o;
-  o.t_final = t_final;
-  o.integrator.rtol = o.integrator.atol = p.rtol;
-  o.output_rate = rate;
-  o.bars = {Vector2(p.spacing, 0.0), Vector2(-p.spacing, 0.0)};
-  o.capture_tolerance = p.tolerance;
-  o.theta2_limit = p.limits.theta2;
-  return o;
 }
 
 State Kicked(const SwingUpProblem& p) { return brachio::sim::ApplyElbowImpulse(p.plant, State::Zero(), p.kick.speed); }
@@ -88,13 +78,369 @@ double NearestBarDistance(const SwingUpProblem& p, const State& x) {
   return std::min(BarDistance(p.plant, x, Vector2(p.spacing, 0.0)), BarDistance(p.plant, x, Vector2(-p.spacing, 0.0)));
 }
 
+// --- the reference: the closed loop by fixed-step RK4 ----------------------------------------
+//
+// An integration of an evaluation's closed loop that shares nothing with sim::Simulate (no
+// CVODES, no hybrid system, no friction-mode or event code): the kick (an elbow impulse computed
+// here from M⁻¹, or the voltage pulse), the plant of eq. (7) through model::ForwardDynamics with
+// its Coulomb friction, and the law of eq. (9) from the control layer (a pure function of the
+// state and the friction sign), stepped by classical fourth-order Runge-Kutta at a fixed step.
+//
+// Coulomb friction makes the right-hand side jump where a joint's velocity changes sign, which
+// RK4 cannot step over accurately. The reference handles these crossings explicitly: the
+// friction signs are held fixed over a step; when a slipping joint's velocity changes sign in a
+// step, the zero is located by bisection on the step length, the step is cut there, and the
+// integration restarts with the new sign. It does not model sticking: at every zero it checks
+// whether static friction could hold the joint (the torque needed to hold it within c_i) and,
+// if it could, stops and records the time in stick_time. A comparison is only meaningful when
+// faithful(): the tests assert it. Capture, closest approach and the θ2 limit are located by
+// bisection within the step in the same way; swings are the sign changes of θ̇ = θ̇1 + θ̇2/2 from
+// step to step before the capture, plus one when captured; peaks are taken at every step.
+//
+// What it shares with an evaluation is the model and the law (model::ForwardDynamics and
+// control::TargetDynamicsLaw, checked on their own in dynamics_test and control_test), so it
+// tests the simulator and the evaluation built on it. At the steps used (1e-4 s and 5e-5 s)
+// its error is at roundoff, ~1e-14 s in capture times: see ReferenceFor.
+struct ReferenceRun {
+  bool captured = false;
+  int side = 0;                 // +1 front, -1 rear, 0 none
+  double capture_time = 0.0;
+  double capture_speed = 0.0;
+  double min_miss = std::numeric_limits<double>::infinity();
+  double min_miss_time = 0.0;
+  int swings = 0;
+  double peak_voltage = 0.0;
+  double peak_law_voltage = 0.0;  // the same, where the law drives (after a pulse kick)
+  double peak_elbow_speed = 0.0;
+  int reversals = 0;            // friction sign changes (zeros of a joint velocity)
+  double stick_time = -1.0;     // first zero where static friction could hold the joint, or -1
+  bool ambiguous = false;       // a zero with no unique consistent slip direction
+  bool joint_limit = false;
+  double t_end = 0.0;
+  State final_state = State::Zero();
+  std::vector<std::pair<double, State>> samples;  // (t, x) at the multiples of sample_period
+  bool faithful() const { return stick_time < 0.0 && !ambiguous; }
+};
+
+struct ReferenceSettings {
+  double step = 1e-4;         // s
+  double t_final = 0.0;       // s
+  std::vector<int> sides;     // bars counted for capture: +1 at x = d, -1 at x = -d
+  bool stop_at_capture = true;
+  bool stop_at_joint_limit = true;  // end at |θ2| = the model's θ2 limit
+  double sample_period = 0.0;       // > 0: the state at every multiple of it goes to samples, s
+};
+
+class ReferenceLoop {
+ public:
+  explicit ReferenceLoop(const SwingUpProblem& p)
+      : p_(p), law_(p.controller, TargetDynamics::SwingUp(p.omega, p.ke, p.energy_ratio, p.pumping)) {}
+
+  ReferenceRun Run(const ReferenceSettings& settings) const;
+
+ private:
+  // The voltage in the pulse (`pulse`: the step lies in [0, T]) or from the law.
+  double Voltage(bool pulse, const State& x, const Vector2& s) const {
+    return pulse ? p_.kick.voltage : law_.Voltage(x, s);
+  }
+  State Rate(bool pulse, const State& x, const Vector2& s) const {
+    State f;
+    f.head<2>() = x.tail<2>();
+    f.tail<2>() = brachio::model::ForwardDynamics(p_.plant, x, Voltage(pulse, x, s), s);
+    return f;
+  }
+  State Rk4(bool pulse, const State& x, const Vector2& s, double h) const {
+    const State k1 = Rate(pulse, x, s);
+    const State k2 = Rate(pulse, x + 0.5 * h * k1, s);
+    const State k3 = Rate(pulse, x + 0.5 * h * k2, s);
+    const State k4 = Rate(pulse, x + h * k3, s);
+    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  }
+  // The first tau in (0, h] (to 1e-15 h) with event(Rk4(x, tau)) <= 0, given event(x) > 0 and
+  // event(Rk4(x, h)) <= 0.
+  template <class Event>
+  double Bisect(bool pulse, const State& x, const Vector2& s, double h, const Event& event) const {
+    double lo = 0.0, hi = h;
+    for (int k = 0; k < 200 && hi - lo > 1e-15 * h; ++k) {
+      const double mid = 0.5 * (lo + hi);
+      (event(Rk4(pulse, x, s, mid)) > 0.0 ? lo : hi) = mid;
+    }
+    return hi;
+  }
+  // Friction signs at a zero of the velocities of the joints in `zero` (set exactly to 0 in x):
+  // a slip direction is consistent when the joint accelerates that way under it; sticking is
+  // possible when, with the joint held (no friction compensation for it in the law), the torque
+  // that holds it is within its friction cone.
+  Vector2 Decide(bool pulse, const State& x, const Vector2& sign, const std::array<bool, 2>& zero, double t,
+                 ReferenceRun& out) const;
+
+  const SwingUpProblem& p_;
+  brachio::control::TargetDynamicsLaw law_;
+};
+
+Vector2 ReferenceLoop::Decide(bool pulse, const State& x, const Vector2& sign, const std::array<bool, 2>& zero,
+                              double t, ReferenceRun& out) const {
+  const double cone[2] = {p_.plant.c1, p_.plant.c2};
+  int slips = 0;
+  Vector2 chosen = sign;
+  for (int a = 0; a < (zero[0] ? 3 : 1); ++a) {
+    for (int b = 0; b < (zero[1] ? 3 : 1); ++b) {
+      const int choice[2] = {a, b};  // 0 held, 1 forward, 2 backward
+      Vector2 s = sign;
+      bool held[2] = {false, false};
+      for (int i = 0; i < 2; ++i) {
+        if (!zero[i]) continue;
+        held[i] = choice[i] == 0;
+        s[i] = choice[i] == 0 ? 0.0 : (choice[i] == 1 ? 1.0 : -1.0);
+      }
+      const double v = Voltage(pulse, x, s);
+      bool consistent = true;
+      if (!held[0] && !held[1]) {
+        const Vector2 qdd = brachio::model::ForwardDynamics(p_.plant, x, v, s);
+        for (int i = 0; i < 2; ++i) consistent = consistent && (!zero[i] || qdd[i] * s[i] > 0.0);
+        if (consistent) {
+          ++slips;
+          chosen = s;
+        }
+        continue;
+      }
+      // M q̈ = h − C s − F e_held: a held joint has q̈ = 0 and takes the reaction F.
+      const Vector2 h = brachio::model::NonCoulombForce(p_.plant, x, v);
+      const brachio::model::Matrix2 m = brachio::model::MassMatrix(p_.plant, x[1]);
+      Vector2 reaction = h;
+      if (!(held[0] && held[1])) {
+        const int j = held[0] ? 0 : 1, i = 1 - j;
+        const double qdd_i = (h[i] - cone[i] * s[i]) / m(i, i);
+        reaction[j] = h[j] - m(j, i) * qdd_i;
+        if (zero[i]) consistent = qdd_i * s[i] > 0.0;
+      }
+      for (int i = 0; i < 2; ++i) consistent = consistent && (!held[i] || std::abs(reaction[i]) <= cone[i]);
+      if (consistent && out.stick_time < 0.0) out.stick_time = t;
+    }
+  }
+  if (slips != 1) out.ambiguous = true;
+  return chosen;
+}
+
+ReferenceRun ReferenceLoop::Run(const ReferenceSettings& settings) const {
+  ReferenceRun out;
+  const brachio::model::Parameters& plant = p_.plant;
+  std::vector<Vector2> bars;
+  for (const int side : settings.sides) bars.emplace_back(side * p_.spacing, 0.0);
+  const double pulse_end = p_.kick.IsPulse() ? p_.kick.duration : 0.0;
+
+  State x = State::Zero();
+  if (!p_.kick.IsPulse()) {
+    // An elbow impulse J changes q̇ by J M⁻¹ (0, 1); θ̇ = S needs J = S / (n12 + n22/2).
+    const Vector2 column = brachio::model::MassMatrix(plant, 0.0).inverse().col(1);
+    x.tail<2>() = p_.kick.speed / (column[0] + 0.5 * column[1]) * column;
+  }
+  const auto sgn = [](double v) { return v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0); };
+  Vector2 sign(sgn(x[2]), sgn(x[3]));
+  double t = 0.0;
+  bool pulse = pulse_end > 0.0;
+  if (x[2] == 0.0 || x[3] == 0.0) sign = Decide(pulse, x, sign, {{x[2] == 0.0, x[3] == 0.0}}, t, out);
+
+  const auto gap = [&](std::size_t b, const State& y) {  // > 0 outside the tolerance
+    return (brachio::model::GripperPosition(plant, y.head<2>()) - bars[b]).squaredNorm() - p_.tolerance * p_.tolerance;
+  };
+  const auto approach = [&](std::size_t b, const State& y) {  // > 0 while closing in
+    const Vector2 offset = brachio::model::GripperPosition(plant, y.head<2>()) - bars[b];
+    return -offset.dot(brachio::model::GripperVelocity(plant, y));
+  };
+  const auto note = [&](double tn, const State& y, const Vector2& s, bool in_pulse) {
+    const double v = std::abs(Voltage(in_pulse, y, s));
+    out.peak_voltage = std::max(out.peak_voltage, v);
+    if (!in_pulse) out.peak_law_voltage = std::max(out.peak_law_voltage, v);
+    out.peak_elbow_speed = std::max(out.peak_elbow_speed, std::abs(y[3]));
+    for (std::size_t b = 0; b < bars.size(); ++b) {
+      const double d = (brachio::model::GripperPosition(plant, y.head<2>()) - bars[b]).norm();
+      if (d < out.min_miss) {
+        out.min_miss = d;
+        out.min_miss_time = tn;
+      }
+    }
+  };
+  note(t, x, sign, pulse);
+  int turning = 0;
+  double previous_rate = x[2] + 0.5 * x[3];
+
+  long next_sample = 1;
+  const auto sample_time = [&] {
+    return settings.sample_period > 0.0 ? static_cast<double>(next_sample) * settings.sample_period
+                                        : std::numeric_limits<double>::infinity();
+  };
+  if (settings.sample_period > 0.0) out.samples.emplace_back(t, x);
+
+  while (t < settings.t_final && out.faithful()) {
+    double t_stop = std::min({t + settings.step, settings.t_final, sample_time()});
+    if (pulse) t_stop = std::min(t_stop, pulse_end);
+    const double h = t_stop - t;
+    State next = Rk4(pulse, x, sign, h);
+    // The earliest event in the step: a velocity zero, a capture or the θ2 limit.
+    enum Kind { kNone, kZero, kCapture, kLimit };
+    Kind kind = kNone;
+    double tau = h;
+    int which = -1;
+    const auto consider = [&](Kind k, int index, const auto& event) {
+      if (event(x) > 0.0 && event(next) <= 0.0) {
+        const double at = Bisect(pulse, x, sign, h, event);
+        if (kind == kNone || at < tau) {
+          kind = k;
+          tau = at;
+          which = index;
+        }
+      }
+    };
+    for (int i = 0; i < 2; ++i) {
+      if (sign[i] != 0.0) consider(kZero, i, [&, i](const State& y) { return sign[i] * y[2 + i]; });
+    }
+    for (std::size_t b = 0; b < bars.size(); ++b) {
+      consider(kCapture, static_cast<int>(b), [&, b](const State& y) { return gap(b, y); });
+    }
+    if (settings.stop_at_joint_limit && p_.limits.theta2 > 0.0) {
+      consider(kLimit, 0, [&](const State& y) { return p_.limits.theta2 - std::abs(y[1]); });
+    }
+    if (kind != kNone) next = Rk4(pulse, x, sign, tau);
+    // A closest approach inside the (possibly cut) step.
+    for (std::size_t b = 0; b < bars.size(); ++b) {
+      const auto closing = [&, b](const State& y) { return approach(b, y); };
+      if (closing(x) > 0.0 && closing(next) <= 0.0) {
+        const double at = Bisect(pulse, x, sign, tau, closing);
+        note(t + at, Rk4(pulse, x, sign, at), sign, pulse);
+      }
+    }
+    t = kind == kNone ? t_stop : t + tau;
+    x = next;
+    note(t, x, sign, pulse);
+    if (t >= sample_time()) {
+      out.samples.emplace_back(t, x);
+      ++next_sample;
+    }
+    const double rate = x[2] + 0.5 * x[3];
+    if (previous_rate != 0.0 && rate != 0.0 && (rate > 0.0) != (previous_rate > 0.0)) ++turning;
+    if (rate != 0.0) previous_rate = rate;
+
+    if (kind == kCapture) {
+      if (!out.captured) {
+        out.captured = true;
+        out.side = settings.sides[static_cast<std::size_t>(which)];
+        out.capture_time = t;
+        out.capture_speed = brachio::model::GripperVelocity(plant, x).norm();
+        out.swings = turning + 1;
+      }
+      if (settings.stop_at_capture) break;
+    } else if (kind == kLimit) {
+      out.joint_limit = true;
+      break;
+    }
+    if (pulse && t >= pulse_end) {
+      pulse = false;
+      note(t, x, sign, pulse);
+    }
+    if (kind == kZero) {
+      std::array<bool, 2> zero{{false, false}};
+      zero[static_cast<std::size_t>(which)] = true;
+      x[2 + which] = 0.0;
+      sign = Decide(pulse, x, sign, zero, t, out);
+      ++out.reversals;
+      note(t, x, sign, pulse);
+    }
+  }
+  if (!out.captured) out.swings = turning;
+  out.t_end = t;
+  out.final_state = x;
+  return out;
+}
+
+ReferenceRun Reference(const SwingUpProblem& p, const ReferenceSettings& settings) {
+  return ReferenceLoop(p).Run(settings);
+}
+
+// The reference's state at time t (no bars, through the θ2 limit, as the capture constraint
+// runs), at step h/2 = 5e-5 s; `halving` receives |x(h) − x(h/2)|, a bound of its error.
+ReferenceRun ReferenceTo(const SwingUpProblem& p, double t, double* halving) {
+  ReferenceSettings s;
+  s.t_final = t;
+  s.stop_at_joint_limit = false;
+  s.step = 1e-4;
+  const ReferenceRun coarse = Reference(p, s);
+  s.step = 0.5e-4;
+  const ReferenceRun run = Reference(p, s);
+  *halving = (coarse.final_state - run.final_state).norm();
+  EXPECT_TRUE(run.faithful() && coarse.faithful()) << "the reference could not follow the run (stick at "
+                                                   << run.stick_time << " s)";
+  EXPECT_EQ(run.t_end, t);
+  return run;
+}
+
+// The bars an evaluation of p counts, as ReferenceSettings::sides.
+std::vector<int> CountedSides(const SwingUpProblem& p) {
+  std::vector<int> sides;
+  if (p.side != design::CaptureSide::kRear) sides.push_back(1);
+  if (p.side != design::CaptureSide::kFront) sides.push_back(-1);
+  return sides;
+}
+
+// The reference at steps h = 1e-4 s and h/2 for an evaluation of p (its counted bars, to its
+// horizon). The h/2 run is the reference; RK4's error falls 16-fold per halving, across the
+// friction reversals too (measured on the fast design: capture-time differences 1.5e-8, 9.8e-10,
+// 6.3e-11, 4.0e-12, 2.5e-13 s between h = 8, 4, 2, 1, 0.5, 0.25 ms), so its error is below
+// |h run − h/2 run|, which ExpectFaithful bounds.
+struct ReferencePair {
+  ReferenceRun run;     // h/2
+  ReferenceRun coarse;  // h
+};
+
+ReferencePair ReferenceFor(const SwingUpProblem& p) {
+  ReferenceSettings s;
+  s.t_final = p.horizon;
+  s.sides = CountedSides(p);
+  s.step = 1e-4;
+  ReferencePair r;
+  r.coarse = Reference(p, s);
+  s.step = 0.5e-4;
+  r.run = Reference(p, s);
+  return r;
+}
+
+// The reference can be trusted on this run: no joint could have stuck, every friction reversal
+// had one consistent direction, both steps agree on the discrete outcome, and their difference
+// (an upper bound of the reference's error; ~1e-14 measured) is 100 times below kTightRtol.
+void ExpectFaithful(const ReferencePair& r) {
+  for (const ReferenceRun* run : {&r.run, &r.coarse}) {
+    EXPECT_LT(run->stick_time, 0.0) << "static friction could hold a joint: the reference does not model sticking";
+    EXPECT_FALSE(run->ambiguous);
+  }
+  EXPECT_EQ(r.run.captured, r.coarse.captured);
+  EXPECT_EQ(r.run.side, r.coarse.side);
+  EXPECT_EQ(r.run.swings, r.coarse.swings);
+  EXPECT_EQ(r.run.reversals, r.coarse.reversals);
+  EXPECT_EQ(r.run.joint_limit, r.coarse.joint_limit);
+  EXPECT_LT(std::abs(r.run.capture_time - r.coarse.capture_time), 1e-11);
+  EXPECT_LT(std::abs(r.run.min_miss - r.coarse.min_miss), 1e-12);
+}
+
+// Tolerances of an evaluation against the reference: the evaluation's own integration error,
+// the reference's being ~1e-14 (ExpectFaithful). Measured on the runs of the tests below
+// (captures at 2.5 to 9.2 s, 6 to 26 friction reversals):
+struct ReferenceTolerance {
+  double rtol;      // the evaluation's CVODES tolerances
+  double time;      // capture and closest-approach times, s
+  double distance;  // closest approach, m
+};
+// The problem's default rtol 1e-9: measured up to 4.5e-8 s (the rear capture at 9.2 s), 1.5e-9 m.
+constexpr ReferenceTolerance kDefaultRtol{1e-9, 1e-7, 1e-8};
+// rtol 1e-12: the evaluation converges to the reference; measured up to 4.5e-11 s and 3e-12 m.
+constexpr ReferenceTolerance kTightRtol{1e-12, 1e-9, 1e-10};
+
 // --- 1. capture detection ------------------------------------------------------------------
 
 // At 5 Hz output the samples are 0.2 s apart; the gripper crosses the 2 cm tolerance circle in
 // a few hundredths of a second, so a sample-based test would miss the capture. The event
-// catches it: the dip is shown independently with a 5 Hz run (every sample outside the
-// tolerance up to the first sample after the capture) and a 5 kHz run (the dip exists, covers
-// the capture time and lasts less than one 5 Hz sample period).
+// catches it: the dip is shown by the RK4 reference sampled at 5 Hz (every sample outside the
+// tolerance up to the first sample after the capture) and at 5 kHz (the dip exists, covers the
+// capture time and lasts less than one 5 Hz sample period).
 TEST(SwingUpCapture, CatchesADipShorterThanOneOutputSample) {
   SwingUpProblem p = Problem();
   p.output_rate = 5.0;
@@ -109,57 +455,63 @@ TEST(SwingUpCapture, CatchesADipShorterThanOneOutputSample) {
   EXPECT_NEAR(e.min_miss_time, e.capture_time, 1e-12);
   EXPECT_NEAR(e.t_end, e.capture_time, 1e-12);
 
-  const LawVoltage law = Law(p, p.ke, p.energy_ratio);
-  // (a) The 5 Hz samples of the same run, not stopped at capture: all outside the tolerance
-  // from the start up to the first sample after the capture.
-  brachio::sim::SimulationOptions coarse = IndependentOptions(p, p.horizon, p.output_rate);
-  coarse.stop_at_capture = false;
-  const brachio::sim::SimulationResult rc = brachio::sim::Simulate(p.plant, law, Kicked(p), coarse);
-  ASSERT_TRUE(rc.ok()) << rc.message;
+  // The RK4 reference of the same closed loop, not stopped at the capture, sampled at 5 kHz
+  // up to one 5 Hz period after the capture; every 1000th sample is a 5 Hz sample.
+  const double fine_period = 2e-4;
+  ReferenceSettings s;
+  s.t_final = e.capture_time + period + 1e-3;
+  s.sides = CountedSides(p);
+  s.stop_at_capture = false;
+  s.sample_period = fine_period;
+  const ReferenceRun r = Reference(p, s);
+  ASSERT_TRUE(r.faithful()) << "the reference could not follow the run";
+  ASSERT_EQ(r.t_end, s.t_final);
+
+  // (a) The 5 Hz samples: all outside the tolerance from the start up to the first sample
+  // after the capture.
   double closest_sample = std::numeric_limits<double>::infinity();
   int checked = 0;
-  for (const auto& s : rc.trajectory) {
-    if (s.t > e.capture_time + period + 1e-9) break;
-    closest_sample = std::min(closest_sample, NearestBarDistance(p, s.x));
+  for (std::size_t k = 0; k < r.samples.size(); k += 1000) {
+    if (r.samples[k].first > e.capture_time + period + 1e-9) break;
+    closest_sample = std::min(closest_sample, NearestBarDistance(p, r.samples[k].second));
     ++checked;
   }
-  EXPECT_GE(checked, static_cast<int>(e.capture_time / period) + 1);
+  EXPECT_GE(checked, static_cast<int>(e.capture_time / period) + 2);
   // Every sample misses by more than a millimetre beyond the tolerance: clearly not captured.
   EXPECT_GT(closest_sample, p.tolerance + 1e-3) << "a 5 Hz sample is inside the tolerance";
-  std::printf("[measured] capture at %.9f s; closest 5 Hz sample up to t_c + 0.2 s: %.6f m (tolerance %.3f m)\n",
+  std::printf("[measured] capture at %.9f s; closest 5 Hz reference sample up to t_c + 0.2 s: %.6f m (tolerance "
+              "%.3f m)\n",
               e.capture_time, closest_sample, p.tolerance);
 
-  // (b) A fine run around the capture: the dip is real and shorter than one 5 Hz period.
-  const double fine_rate = 5000.0;
-  brachio::sim::SimulationOptions fine = IndependentOptions(p, e.capture_time + period, fine_rate);
-  fine.stop_at_capture = false;
-  const brachio::sim::SimulationResult rf = brachio::sim::Simulate(p.plant, law, Kicked(p), fine);
-  ASSERT_TRUE(rf.ok()) << rf.message;
+  // (b) The 5 kHz samples: the dip is real and shorter than one 5 Hz period.
   double first_inside = -1.0, last_inside = -1.0, deepest = std::numeric_limits<double>::infinity();
-  for (const auto& s : rf.trajectory) {
-    const double dist = NearestBarDistance(p, s.x);
+  for (const auto& [t, x] : r.samples) {
+    const double dist = NearestBarDistance(p, x);
     deepest = std::min(deepest, dist);
     if (dist <= p.tolerance) {
-      if (first_inside < 0.0) first_inside = s.t;
-      last_inside = s.t;
+      if (first_inside < 0.0) first_inside = t;
+      last_inside = t;
     }
   }
   ASSERT_GE(first_inside, 0.0) << "no 5 kHz sample inside the tolerance; deepest " << deepest;
-  // The first fine sample inside follows the capture by less than one fine sample period.
-  EXPECT_GE(first_inside, e.capture_time - 1e-9);
-  EXPECT_LE(first_inside, e.capture_time + 1.0 / fine_rate + 1e-9);
-  const double dip = last_inside - first_inside + 1.0 / fine_rate;  // upper bound of the dip length
+  // The first fine sample inside follows the capture by less than one fine sample period
+  // (give or take kDefaultRtol.time, the evaluation's capture-time error against the reference).
+  EXPECT_GE(first_inside, e.capture_time - kDefaultRtol.time);
+  EXPECT_LE(first_inside, e.capture_time + fine_period + kDefaultRtol.time);
+  const double dip = last_inside - first_inside + fine_period;  // upper bound of the dip length
   EXPECT_LT(dip, period) << "the dip is not shorter than one output sample";
   EXPECT_LT(deepest, p.tolerance);
   std::printf("[measured] dip inside the tolerance: %.4f s (< %.1f s), deepest %.6f m\n", dip, period, deepest);
 
-  // (c) The distance at the capture time itself, from an independent run ending there: the
-  // tolerance, to 1e-7 m (integration error at rtol 1e-9 over 2.5 s).
-  brachio::sim::SimulationOptions to_capture = IndependentOptions(p, e.capture_time, 0.0);
-  to_capture.bars.clear();
-  const brachio::sim::SimulationResult rt = brachio::sim::Simulate(p.plant, law, Kicked(p), to_capture);
-  ASSERT_TRUE(rt.ok()) << rt.message;
-  EXPECT_NEAR(BarDistance(p.plant, rt.final_state, Vector2(p.spacing, 0.0)), p.tolerance, 1e-7);
+  // (c) The distance at the evaluation's capture time itself, from the reference ending there:
+  // the tolerance, to 1e-7 m (the capture time's integration error at rtol 1e-9, measured
+  // 2.4e-9 s here and bounded by kDefaultRtol.time = 1e-7 s, times the gripper speed, 1.0 m/s).
+  double halving = 0.0;
+  const ReferenceRun rt = ReferenceTo(p, e.capture_time, &halving);
+  const double at_capture = BarDistance(p.plant, rt.final_state, Vector2(p.spacing, 0.0));
+  EXPECT_NEAR(at_capture, p.tolerance, 1e-7);
+  std::printf("[measured] reference distance at the evaluation's capture time: tolerance %+.3g m\n",
+              at_capture - p.tolerance);
 }
 
 // The capture time does not depend on the output rate (it is an event, not a sample): 5 Hz
@@ -175,25 +527,42 @@ TEST(SwingUpCapture, CaptureTimeIndependentOfOutputRate) {
 }
 
 // Side selection: with only the rear bar counted, a design that first meets the front bar
-// must not report a front capture; the independent run with only the rear bar decides.
-TEST(SwingUpCapture, SideSelectionMatchesAnIndependentRun) {
-  SwingUpProblem p = Problem();
-  p.side = design::CaptureSide::kRear;
-  const SwingUpEvaluation e = design::EvaluateSwingUp(p);
-  ASSERT_TRUE(e.ok);
-  brachio::sim::SimulationOptions o = IndependentOptions(p, p.horizon, 100.0);
-  o.bars = {Vector2(-p.spacing, 0.0)};
-  const LawVoltage law = Law(p, p.ke, p.energy_ratio);
-  const brachio::sim::SimulationResult r = brachio::sim::Simulate(p.plant, law, Kicked(p), o);
-  ASSERT_TRUE(r.ok());
-  const brachio::sim::Event* c = r.FirstCapture();
-  EXPECT_EQ(e.captured, c != nullptr);
-  if (c != nullptr) {
-    EXPECT_EQ(e.side, -1);
-    EXPECT_NEAR(e.capture_time, c->t, 1e-9);  // same settings: the same event
-  } else {
-    EXPECT_EQ(e.side, 0);
-    EXPECT_NEAR(e.min_miss, r.closest_approach[0], 1e-9);
+// (the reference with both bars shows it) must not report a front capture, and must report
+// the rear capture when the reference finds it; with a horizon that ends before the rear
+// capture, nothing is captured and the closest approach to the rear bar is the reference's.
+TEST(SwingUpCapture, SideSelectionMatchesTheReference) {
+  const ReferencePair both = ReferenceFor(Problem());
+  ExpectFaithful(both);
+  ASSERT_TRUE(both.run.captured);
+  EXPECT_EQ(both.run.side, 1) << "the design no longer meets the front bar first";
+
+  for (const double horizon : {15.0, 5.0}) {
+    SwingUpProblem p = Problem();
+    p.side = design::CaptureSide::kRear;
+    p.horizon = horizon;
+    const ReferencePair r = ReferenceFor(p);
+    ExpectFaithful(r);
+    EXPECT_EQ(r.run.captured, horizon > 5.0) << "the rear capture moved; pick another horizon";
+    for (const ReferenceTolerance& tol : {kDefaultRtol, kTightRtol}) {
+      SCOPED_TRACE("horizon " + std::to_string(horizon) + ", rtol " + std::to_string(tol.rtol));
+      p.rtol = tol.rtol;
+      const SwingUpEvaluation e = design::EvaluateSwingUp(p);
+      ASSERT_TRUE(e.ok) << e.message;
+      EXPECT_EQ(e.captured, r.run.captured);
+      EXPECT_EQ(e.side, r.run.side);
+      EXPECT_EQ(e.joint_limit_reached, r.run.joint_limit);
+      if (r.run.captured) {
+        EXPECT_NEAR(e.capture_time, r.run.capture_time, tol.time);
+      } else {
+        EXPECT_NEAR(e.min_miss, r.run.min_miss, tol.distance);
+        EXPECT_NEAR(e.min_miss_time, r.run.min_miss_time, tol.time);
+      }
+      std::printf("[measured] rear bar only, horizon %.0f s, rtol %.0e: captured %d/%d, t_c - reference %.3g s, "
+                  "min_miss - reference %.3g m (at %.3g s); reference halving %.3g s, %d reversals\n",
+                  horizon, tol.rtol, e.captured, r.run.captured, e.capture_time - r.run.capture_time,
+                  e.min_miss - r.run.min_miss, e.min_miss_time - r.run.min_miss_time,
+                  r.coarse.capture_time - r.run.capture_time, r.run.reversals);
+    }
   }
 }
 
@@ -213,49 +582,69 @@ TEST(SwingUpCapture, MirroredKickCapturesTheOtherBarAtTheSameTime) {
   EXPECT_EQ(a.capture_consistent, b.capture_consistent);
 }
 
-// Swings are the turning points of theta before the capture plus the catching swing: counted
-// here from an independent 1 kHz run (sign changes of theta_dot = theta1_dot + theta2_dot / 2).
-TEST(SwingUpCapture, SwingCountMatchesAnIndependentRun) {
+// Swings are the turning points of theta before the capture plus the catching swing: the
+// evaluation counts them on its 100 Hz samples, the reference at every step (sign changes of
+// theta_dot = theta1_dot + theta2_dot / 2). The capture and the peak voltage are compared too.
+TEST(SwingUpCapture, SwingCountMatchesTheReference) {
   for (const auto& [ke, ratio] : std::vector<std::pair<double, double>>{{kFastKe, kFastRatio}, {0.0947, 1.0537}}) {
-    const SwingUpProblem p = Problem(ke, ratio);
-    const SwingUpEvaluation e = design::EvaluateSwingUp(p);
-    ASSERT_TRUE(e.captured) << ke << " " << ratio;
-    const LawVoltage law = Law(p, ke, ratio);
-    const brachio::sim::SimulationResult r =
-        brachio::sim::Simulate(p.plant, law, Kicked(p), IndependentOptions(p, p.horizon, 1000.0));
-    ASSERT_NE(r.FirstCapture(), nullptr);
-    int turning = 0;
-    double previous = 0.0;
-    for (const auto& s : r.trajectory) {
-      const double rate = s.x[2] + 0.5 * s.x[3];
-      if (previous != 0.0 && rate * previous < 0.0) ++turning;
-      if (rate != 0.0) previous = rate;
+    SwingUpProblem p = Problem(ke, ratio);
+    const ReferencePair r = ReferenceFor(p);
+    ExpectFaithful(r);
+    ASSERT_TRUE(r.run.captured);
+    for (const ReferenceTolerance& tol : {kDefaultRtol, kTightRtol}) {
+      SCOPED_TRACE("K_e " + std::to_string(ke) + ", R " + std::to_string(ratio) + ", rtol " + std::to_string(tol.rtol));
+      p.rtol = tol.rtol;
+      const SwingUpEvaluation e = design::EvaluateSwingUp(p);
+      ASSERT_TRUE(e.captured);
+      EXPECT_EQ(e.swings, r.run.swings);
+      EXPECT_EQ(e.side, r.run.side);
+      EXPECT_NEAR(e.capture_time, r.run.capture_time, tol.time);
+      // The evaluation's peak is the largest |v| at its integrator steps and samples, a few ms
+      // apart, so it lies below the peak of the reference's 50 µs grid, by at most about
+      // ½ |v''| (2.5 ms)² ≈ 1e-3 V at the peak (|v''| ≈ 400 V/s²; measured 1.4e-4 V), and
+      // above it only by the integration error (1e-6 V: the reference grid misses the peak by
+      // at most ½ |v''| (25 µs)² ≈ 1.3e-7 V).
+      EXPECT_LE(e.peak_voltage, r.run.peak_voltage + 1e-6);
+      EXPECT_GE(e.peak_voltage, r.run.peak_voltage - 1e-3);
+      std::printf("[measured] K_e %.4g R %.4g rtol %.0e: %d swings (reference %d), t_c %.9f s - reference %.3g s "
+                  "(halving %.3g s), capture speed - reference %.3g m/s, peak %.6f V - reference %.3g V, "
+                  "%d reversals\n",
+                  ke, ratio, tol.rtol, e.swings, r.run.swings, e.capture_time, e.capture_time - r.run.capture_time,
+                  r.coarse.capture_time - r.run.capture_time, e.capture_speed - r.run.capture_speed, e.peak_voltage,
+                  e.peak_voltage - r.run.peak_voltage, r.run.reversals);
     }
-    EXPECT_EQ(e.swings, turning + 1) << "K_e " << ke << ", R " << ratio;
-    std::printf("[measured] K_e %.4g R %.4g: %d swings, capture at %.4f s\n", ke, ratio, e.swings, e.capture_time);
   }
 }
 
-// A voltage-pulse kick (5 V for 0.1 s, then the law): the capture time counts from the start of
-// the pulse, as an independent run with control::PulseThen shows (1e-9 s: same settings).
-TEST(SwingUpCapture, PulseKickMatchesAnIndependentRun) {
+// A voltage-pulse kick (5 V for 0.1 s from rest, then the law): the capture time counts from
+// the start of the pulse, as the reference (which starts from rest with the pulse) shows.
+TEST(SwingUpCapture, PulseKickMatchesTheReference) {
   SwingUpProblem p = Problem(0.0447, 1.3);
   p.kick.voltage = 5.0;
   p.kick.duration = 0.1;
-  const SwingUpEvaluation e = design::EvaluateSwingUp(p);
-  ASSERT_TRUE(e.ok) << e.message;
-  auto law = std::make_shared<LawVoltage>(Law(p, p.ke, p.energy_ratio));
-  const brachio::control::PulseThen source(5.0, 0.1, law);
-  const brachio::sim::SimulationResult r =
-      brachio::sim::Simulate(p.plant, source, State::Zero(), IndependentOptions(p, p.horizon, p.output_rate));
-  ASSERT_TRUE(r.ok());
-  const brachio::sim::Event* c = r.FirstCapture();
-  ASSERT_EQ(e.captured, c != nullptr);
-  ASSERT_TRUE(e.captured) << "the chosen pulse design no longer captures; closest " << e.min_miss;
-  EXPECT_NEAR(e.capture_time, c->t, 1e-9);
-  EXPECT_EQ(e.side, c->index == 0 ? 1 : -1);
-  EXPECT_GE(e.peak_voltage, 5.0);  // the pulse itself counts
-  EXPECT_NEAR(e.peak_voltage, r.peak_voltage, 1e-12);
+  const ReferencePair r = ReferenceFor(p);
+  ExpectFaithful(r);
+  ASSERT_TRUE(r.run.captured) << "the chosen pulse design no longer captures; closest " << r.run.min_miss;
+  // The peak is the pulse's: the law's own peak stays well below 5 V.
+  ASSERT_LT(r.run.peak_law_voltage, 4.9);
+  for (const ReferenceTolerance& tol : {kDefaultRtol, kTightRtol}) {
+    SCOPED_TRACE("rtol " + std::to_string(tol.rtol));
+    p.rtol = tol.rtol;
+    const SwingUpEvaluation e = design::EvaluateSwingUp(p);
+    ASSERT_TRUE(e.ok) << e.message;
+    ASSERT_EQ(e.captured, r.run.captured);
+    EXPECT_NEAR(e.capture_time, r.run.capture_time, tol.time);
+    EXPECT_EQ(e.side, r.run.side);
+    EXPECT_EQ(e.swings, r.run.swings);
+    EXPECT_GE(e.peak_voltage, 5.0);  // the pulse itself counts
+    // Both are the pulse's 5 V exactly (the law's peak is below it, asserted above).
+    EXPECT_NEAR(e.peak_voltage, r.run.peak_voltage, 1e-12);
+    std::printf("[measured] pulse kick, rtol %.0e: t_c %.9f s - reference %.3g s (halving %.3g s), %d swings "
+                "(reference %d), peak %.12f V (reference %.12f V, the law's own %.6f V), %d reversals\n",
+                tol.rtol, e.capture_time, e.capture_time - r.run.capture_time,
+                r.coarse.capture_time - r.run.capture_time,
+                e.swings, r.run.swings, e.peak_voltage, r.run.peak_voltage, r.run.peak_law_voltage, r.run.reversals);
+  }
 }
 
 // --- 2. capture map against serial evaluation -----------------------------------------------
@@ -428,7 +817,7 @@ TEST(SwingUpCaptureConstraint, PulseKickDerivativesMatchCentralDifferences) {
 }
 
 // The constraint at the problem's default rtol (1e-9, what the Ipopt refinement uses): the
-// offset and velocity against an independent run, and the CVODES sensitivities, d velocity and
+// offset and velocity against the RK4 reference, and the CVODES sensitivities, d velocity and
 // the acceleration against the reference differences. Tolerance 1e-5 relative: 3x the
 // reference's own uncertainty (the sensitivities measured ~1e-7 to 1e-6 here).
 TEST(SwingUpCaptureConstraint, DerivativesMatchCentralDifferences) {
@@ -437,17 +826,27 @@ TEST(SwingUpCaptureConstraint, DerivativesMatchCentralDifferences) {
     const SwingUpProblem p = Problem(pt.ke, pt.ratio);
     design::CaptureConstraint c;
     ASSERT_TRUE(design::EvaluateCaptureConstraint(p, pt.ke, pt.ratio, pt.t_c, pt.side, c));
-    // The offset and velocity against an independent run to t_c (no bars, but with the theta2
-    // limit guard, so its steps differ slightly): 1e-8, ten times rtol.
-    brachio::sim::SimulationOptions o = IndependentOptions(p, pt.t_c, 0.0);
-    o.bars.clear();
-    o.stop_at_joint_limit = false;
-    const LawVoltage law = Law(p, pt.ke, pt.ratio);
-    const brachio::sim::SimulationResult r = brachio::sim::Simulate(p.plant, law, Kicked(p), o);
-    ASSERT_TRUE(r.ok());
+    // The offset and velocity against the RK4 reference at t_c (its error, from step halving,
+    // ~1e-13): at the default rtol 1e-9 to 2e-7 (m, m/s), the constraint run's own integration
+    // error (measured up to 6.7e-8); at rtol 1e-12 to 1e-9 (measured up to 1.5e-10).
+    double halving = 0.0;
+    const ReferenceRun r = ReferenceTo(p, pt.t_c, &halving);
+    EXPECT_LT(halving, 1e-11);
     const Vector2 bar(pt.side >= 0 ? p.spacing : -p.spacing, 0.0);
-    EXPECT_LT((c.offset - (brachio::model::GripperPosition(p.plant, r.final_state.head<2>()) - bar)).norm(), 1e-8);
-    EXPECT_LT((c.velocity - brachio::model::GripperVelocity(p.plant, r.final_state)).norm(), 1e-8);
+    const Vector2 offset = brachio::model::GripperPosition(p.plant, r.final_state.head<2>()) - bar;
+    const Vector2 velocity = brachio::model::GripperVelocity(p.plant, r.final_state);
+    EXPECT_LT((c.offset - offset).norm(), 2e-7);
+    EXPECT_LT((c.velocity - velocity).norm(), 2e-7);
+    SwingUpProblem tight = p;
+    tight.rtol = 1e-12;
+    design::CaptureConstraint ct;
+    ASSERT_TRUE(design::EvaluateCaptureConstraint(tight, pt.ke, pt.ratio, pt.t_c, pt.side, ct));
+    EXPECT_LT((ct.offset - offset).norm(), 1e-9);
+    EXPECT_LT((ct.velocity - velocity).norm(), 1e-9);
+    std::printf("[measured] constraint at (%.4g, %.4g, %.3g) vs RK4 reference: rtol 1e-9 offset %.2e m "
+                "velocity %.2e m/s, rtol 1e-12 offset %.2e m velocity %.2e m/s (reference halving %.2e)\n",
+                pt.ke, pt.ratio, pt.t_c, (c.offset - offset).norm(), (c.velocity - velocity).norm(),
+                (ct.offset - offset).norm(), (ct.velocity - velocity).norm(), halving);
 
     const Errors e = Compare(c, ReferenceDerivatives(pt));
     EXPECT_LT(e.d_ke, 1e-5);
@@ -551,19 +950,18 @@ TEST(SwingUpCaptureConstraint, SensitivityQuotientStepIsAsDocumented) {
 }
 
 // A joint that sticks before t_c makes the sensitivities invalid: the constraint reports
-// failure rather than a wrong derivative. The stick is shown by an independent run.
+// failure rather than a wrong derivative. The stick is shown by the RK4 reference, which stops
+// at the first velocity zero where static friction can hold the joint.
 TEST(SwingUpCaptureConstraint, StuckJointIsReportedNotDifferentiated) {
   const SwingUpProblem p = Problem(0.5, 1.2);
-  brachio::sim::SimulationOptions o = IndependentOptions(p, 4.3, 0.0);
-  o.bars.clear();
-  o.stop_at_joint_limit = false;
-  const LawVoltage law = Law(p, 0.5, 1.2);
-  const brachio::sim::SimulationResult r = brachio::sim::Simulate(p.plant, law, Kicked(p), o);
-  ASSERT_TRUE(r.ok());
-  const long sticks = std::count_if(r.events.begin(), r.events.end(), [](const brachio::sim::Event& e) {
-    return e.kind == brachio::sim::EventKind::kStick;
-  });
-  ASSERT_GT(sticks, 0) << "the chosen point no longer sticks; pick another";
+  ReferenceSettings s;
+  s.t_final = 4.3;
+  s.stop_at_joint_limit = false;
+  const ReferenceRun r = Reference(p, s);
+  EXPECT_FALSE(r.ambiguous);
+  ASSERT_GE(r.stick_time, 0.0) << "the chosen point no longer sticks; pick another";
+  EXPECT_LT(r.stick_time, 4.3);
+  std::printf("[measured] (0.5, 1.2): the reference finds a joint that can stick at %.6f s\n", r.stick_time);
   design::CaptureConstraint c;
   EXPECT_FALSE(design::EvaluateCaptureConstraint(p, 0.5, 1.2, 4.3, -1, c));
 }
@@ -580,8 +978,8 @@ TEST(SwingUpCaptureConstraint, RejectsNonPositiveArguments) {
 // --- 4. the Ipopt refinement -----------------------------------------------------------------
 
 // The margin objective with small budgets (20 global + 5 local evaluations, about 2 s unloaded): the refinement must end with the
-// gripper on the bar to 1e-6 m, and an independent simulation to the exact capture time with
-// the refined gains (no bars, so it runs through) must put the gripper there too.
+// gripper on the bar to 1e-6 m, and the RK4 reference to the exact capture time with the
+// refined gains (no bars, so it runs through) must put the gripper there too.
 TEST(SwingUpSearch, MarginSearchRefinementPutsTheGripperOnTheBar) {
   const SwingUpProblem base = Problem(0.47, 1.1);
   design::SwingUpSearchOptions so;
@@ -602,17 +1000,15 @@ TEST(SwingUpSearch, MarginSearchRefinementPutsTheGripperOnTheBar) {
   ASSERT_TRUE(d.evaluation.capture_consistent);
   ASSERT_NE(d.evaluation.side, 0);
 
-  // Independent: simulate the refined design to exact_capture_time, no bars.
+  // The RK4 reference with the refined gains to exact_capture_time (no bars, so it runs through)
+  // puts the gripper on the bar too: 1e-6 m as for the reported error (the reference's own
+  // error, from step halving, is ~1e-13 m).
   SwingUpProblem p = base;
   p.ke = d.ke;
   p.energy_ratio = d.energy_ratio;
-  brachio::sim::SimulationOptions o = IndependentOptions(p, d.exact_capture_time, 0.0);
-  o.bars.clear();
-  o.integrator.rtol = o.integrator.atol = 1e-11;  // tighter than the design's 1e-9
-  o.stop_at_joint_limit = false;
-  const LawVoltage law = Law(p, d.ke, d.energy_ratio);
-  const brachio::sim::SimulationResult r = brachio::sim::Simulate(p.plant, law, Kicked(p), o);
-  ASSERT_TRUE(r.ok()) << r.message;
+  double halving = 0.0;
+  const ReferenceRun r = ReferenceTo(p, d.exact_capture_time, &halving);
+  EXPECT_LT(halving, 1e-11);
   const Vector2 bar(d.evaluation.side * p.spacing, 0.0);
   const double miss = BarDistance(p.plant, r.final_state, bar);
   EXPECT_LE(miss, 1e-6);
@@ -620,18 +1016,21 @@ TEST(SwingUpSearch, MarginSearchRefinementPutsTheGripperOnTheBar) {
   // by at most the time to cross it at the capture speed (with a factor 2 for deceleration).
   EXPECT_LT(d.evaluation.capture_time, d.exact_capture_time);
   EXPECT_LT(d.exact_capture_time - d.evaluation.capture_time, 2.0 * p.tolerance / d.evaluation.capture_speed);
-  // And the independent rollout with bars agrees with the returned evaluation.
-  const brachio::sim::SimulationResult rb =
-      brachio::sim::Simulate(p.plant, law, Kicked(p), IndependentOptions(p, p.horizon, p.output_rate));
-  ASSERT_NE(rb.FirstCapture(), nullptr);
-  EXPECT_NEAR(rb.FirstCapture()->t, d.evaluation.capture_time, 1e-9);
+  // And the reference rollout with bars agrees with the returned evaluation (kDefaultRtol: the
+  // evaluation ran at the default rtol 1e-9).
+  const ReferencePair rb = ReferenceFor(p);
+  ExpectFaithful(rb);
+  ASSERT_TRUE(rb.run.captured);
+  EXPECT_EQ(rb.run.side, d.evaluation.side);
+  EXPECT_NEAR(rb.run.capture_time, d.evaluation.capture_time, kDefaultRtol.time);
   std::printf("[measured] margin search: K_e %.6g R %.6g margin %.3g, exact t_c %.6f s, reported error %.3e m, "
-              "independent |gripper - bar| %.3e m, %d rollouts, %.2f s\n",
-              d.ke, d.energy_ratio, d.margin, d.exact_capture_time, d.exact_capture_error, miss, d.rollouts,
+              "reference |gripper - bar| %.3e m, capture %.9f s - reference %.3g s, %d rollouts, %.2f s\n",
+              d.ke, d.energy_ratio, d.margin, d.exact_capture_time, d.exact_capture_error, miss,
+              d.evaluation.capture_time, d.evaluation.capture_time - rb.run.capture_time, d.rollouts,
               d.report.solve_seconds);
 }
 
-// The time objective: the result must be capture-consistent (checked by an independent run
+// The time objective: the result must be capture-consistent (checked by the RK4 reference
 // against the model limits) and at least as fast as the best capture-consistent design of a
 // 12 x 9 grid over the same box, to 0.02 s (the grid is coarse; DIRECT-L sees 400 points).
 TEST(SwingUpSearch, TimeSearchIsCaptureConsistentAndBeatsAGrid) {
@@ -642,16 +1041,22 @@ TEST(SwingUpSearch, TimeSearchIsCaptureConsistentAndBeatsAGrid) {
   ASSERT_TRUE(d.report.converged()) << d.report.message;
   ASSERT_TRUE(d.evaluation.capture_consistent);
 
+  // The RK4 reference of the design: the same capture (kDefaultRtol: the evaluation ran at
+  // rtol 1e-9), within the model's limits on its 50 µs grid.
   SwingUpProblem p = base;
   p.ke = d.ke;
   p.energy_ratio = d.energy_ratio;
-  const LawVoltage law = Law(p, d.ke, d.energy_ratio);
-  const brachio::sim::SimulationResult r =
-      brachio::sim::Simulate(p.plant, law, Kicked(p), IndependentOptions(p, p.horizon, p.output_rate));
-  ASSERT_NE(r.FirstCapture(), nullptr);
-  EXPECT_NEAR(r.FirstCapture()->t, d.evaluation.capture_time, 1e-9);
-  EXPECT_LE(r.peak_voltage, p.limits.voltage);
-  EXPECT_LE(r.peak_elbow_speed, p.limits.elbow_speed);
+  const ReferencePair r = ReferenceFor(p);
+  ExpectFaithful(r);
+  ASSERT_TRUE(r.run.captured);
+  EXPECT_EQ(r.run.side, d.evaluation.side);
+  EXPECT_NEAR(r.run.capture_time, d.evaluation.capture_time, kDefaultRtol.time);
+  EXPECT_LE(r.run.peak_voltage, p.limits.voltage);
+  EXPECT_LE(r.run.peak_elbow_speed, p.limits.elbow_speed);
+  std::printf("[measured] time search design vs reference: capture %.9f s - reference %.3g s, peak %.6f V (limit %g), "
+              "peak elbow speed %.6f rad/s (limit %.6f)\n",
+              d.evaluation.capture_time, d.evaluation.capture_time - r.run.capture_time, r.run.peak_voltage,
+              p.limits.voltage, r.run.peak_elbow_speed, p.limits.elbow_speed);
   if (d.refined) {
     EXPECT_LE(d.exact_capture_error, 1e-6);
   } else {
