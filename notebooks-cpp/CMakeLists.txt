@@ -27,8 +27,11 @@ foreach(nb IN LISTS BRACHIO_NOTEBOOKS)
   list(APPEND _notebook_sources ${CMAKE_CURRENT_SOURCE_DIR}/${nb}.cc)
 endforeach()
 
-add_executable(brachio-report report.cc)
-target_link_libraries(brachio-report PRIVATE brachio::core nlohmann_json::nlohmann_json fmt::fmt)
+# index.html: CommonMark with GFM tables through libcmark-gfm (its pkg-config file links the
+# extensions library too; Debian ships no CMake config for it).
+pkg_check_modules(CMARK_GFM REQUIRED IMPORTED_TARGET libcmark-gfm)
+add_executable(brachio-report report.cc markdown_html.cc)
+target_link_libraries(brachio-report PRIVATE brachio::core nlohmann_json::nlohmann_json fmt::fmt PkgConfig::CMARK_GFM)
 target_compile_options(brachio-report PRIVATE ${BRACHIO_WARNINGS})
 
 # One script runs them all (also used by the test suite in fast mode).

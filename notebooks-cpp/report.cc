@@ -7,6 +7,7 @@
 // or words), {{key:bare}} (the number alone), {{table:key}}, {{figure:key}}. A placeholder the run
 // did not record is an error, and nothing is written: the report never shows a number that no
 // run produced. --docs copies the figures marked as headline figures into DIR (README images).
+// index.html is index.md rendered as CommonMark with GFM tables (markdown_html.cc, libcmark-gfm).
 #include <fmt/format.h>
 
 #include <cctype>
@@ -22,6 +23,7 @@
 
 #include "brachio/common/version.h"
 #include "brachio/io/atomic_file.h"
+#include "markdown_html.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -62,11 +64,18 @@ std::string Prose(const std::string& source) {
   return out;
 }
 
-// Markdown's emphasis markers in recorded text (Ē* in a caption) are escaped.
-std::string EscapeEmphasis(const std::string& text) {
+// Recorded text (a number with its unit, words, a caption) is text, not Markdown: each character
+// CommonMark could read as inline markup is escaped with a backslash, so Ē* stays a star and a
+// recorded * or _ never starts emphasis. A `_` between two ASCII letters or digits (K_e) can
+// neither open nor close emphasis and is left as it is.
+std::string EscapeText(const std::string& text) {
+  const auto alnum = [&](std::size_t i) { return i < text.size() && std::isalnum(static_cast<unsigned char>(text[i])); };
   std::string out;
-  for (const char c : text) {
-    if (c == '*' || c == '_' || c == '`') out += '\\';
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    const bool markup = c == '\\' || c == '`' || c == '*' || c == '[' || c == ']' || c == '<' || c == '&' || c == '|' ||
+                        (c == '_' && !(i > 0 && alnum(i - 1) && alnum(i + 1)));
+    if (markup) out += '\\';
     out += c;
   }
   return out;
@@ -78,7 +87,8 @@ std::string FigureFile(const json& figure) {
 
 std::string FigureMarkdown(const json& figure) {
   const std::string caption = figure.value("caption", "");
-  std::string md = fmt::format("![{}]({})\n\n*{}*", caption, FigureFile(figure), EscapeEmphasis(caption));
+  const std::string text = EscapeText(caption);
+  std::string md = fmt::format("![{}]({})\n\n*{}*", text, FigureFile(figure), text);
   if (figure.contains("svg")) md += fmt::format(" ([SVG]({}))", figure.at("svg").get<std::string>());
   return md;
 }
@@ -108,7 +118,7 @@ std::string Fill(std::string text, const json& record, const std::string& id) {
         const bool bare = key.size() > 5 && key.compare(key.size() - 5, 5, ":bare") == 0;
         const std::string name = bare ? key.substr(0, key.size() - 5) : key;
         if (!record.at("numbers").contains(name)) throw Failure(id + ": {{" + key + "}}: the run recorded no such number");
-        value = record.at("numbers").at(name).at(bare ? "bare" : "text").get<std::string>();
+        value = EscapeText(record.at("numbers").at(name).at(bare ? "bare" : "text").get<std::string>());
       }
       out += value;
       changed = true;
@@ -122,190 +132,16 @@ std::string Fill(std::string text, const json& record, const std::string& id) {
   return text;
 }
 
-// --- A small Markdown → HTML rendering of what the notebooks write ----------------------------
-// Headings, paragraphs, "- " lists, pipe tables, images on a line of their own, ``` code, and
-// inline `code`, **bold**, *emphasis* and [links](url).
-
-std::string Escape(const std::string& s) {
-  std::string out;
-  for (const char c : s) {
-    if (c == '&') out += "&amp;";
-    else if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '"') out += "&quot;";
-    else out += c;
-  }
-  return out;
-}
-
-bool Space(const std::string& s, std::size_t i) { return i >= s.size() || s[i] == ' '; }
-
-// Emphasis opens at a `*` after a space, an opening bracket or the start and before a
-// non-space, and closes at a `*` after a non-space and before a space, punctuation or the end
-// (so Ē* in the middle of a sentence stays a star). `\x` is a literal x.
-bool Opens(const std::string& s, std::size_t i, std::size_t width) {
-  const bool after_space = i == 0 || s[i - 1] == ' ' || s[i - 1] == '(' || s[i - 1] == '[';
-  return after_space && !Space(s, i + width);
-}
-std::size_t Closing(const std::string& s, std::size_t from, const std::string& marker) {
-  for (std::size_t j = from; j < s.size(); ++j) {
-    if (s[j] == '`') {  // code spans hold no emphasis
-      const std::size_t end = s.find('`', j + 1);
-      if (end == std::string::npos) return std::string::npos;
-      j = end;
-      continue;
-    }
-    if (s.compare(j, marker.size(), marker) != 0) continue;
-    const std::size_t after = j + marker.size();
-    // A run of stars closes only as a whole: `*` does not close on one star of `**`.
-    if ((after < s.size() && s[after] == '*') || (j > 0 && s[j - 1] == '*')) {
-      while (j + 1 < s.size() && s[j + 1] == '*') ++j;
-      continue;
-    }
-    const bool before_ok = j > 0 && s[j - 1] != ' ' && s[j - 1] != '\\';
-    const bool after_ok = after >= s.size() || std::ispunct(static_cast<unsigned char>(s[after])) ||
-                          s[after] == ' ' || static_cast<unsigned char>(s[after]) >= 0x80;
-    if (before_ok && after_ok) return j;
-  }
-  return std::string::npos;
-}
-
-std::string Inline(const std::string& s) {
-  std::string out;
-  for (std::size_t i = 0; i < s.size();) {
-    if (s[i] == '\\' && i + 1 < s.size() && std::ispunct(static_cast<unsigned char>(s[i + 1]))) {
-      out += Escape(std::string(1, s[i + 1]));
-      i += 2;
-      continue;
-    }
-    if (s[i] == '`') {
-      const auto end = s.find('`', i + 1);
-      if (end != std::string::npos) {
-        out += "<code>" + Escape(s.substr(i + 1, end - i - 1)) + "</code>";
-        i = end + 1;
-        continue;
-      }
-    }
-    if (s.compare(i, 2, "**") == 0 && Opens(s, i, 2)) {
-      const auto end = Closing(s, i + 2, "**");
-      if (end != std::string::npos) {
-        out += "<strong>" + Inline(s.substr(i + 2, end - i - 2)) + "</strong>";
-        i = end + 2;
-        continue;
-      }
-    }
-    if (s[i] == '*' && s.compare(i, 2, "**") != 0 && Opens(s, i, 1)) {
-      const auto end = Closing(s, i + 1, "*");
-      if (end != std::string::npos) {
-        out += "<em>" + Inline(s.substr(i + 1, end - i - 1)) + "</em>";
-        i = end + 1;
-        continue;
-      }
-    }
-    if (s[i] == '[' && (i == 0 || s[i - 1] != '!')) {
-      const auto mid = s.find(']', i);
-      const auto end = mid == std::string::npos || mid + 1 >= s.size() || s[mid + 1] != '(' ? std::string::npos : s.find(')', mid);
-      if (end != std::string::npos) {
-        const std::string href = s.substr(mid + 2, end - mid - 2);
-        out += "<a href=\"" + Escape(href) + "\">" + Inline(s.substr(i + 1, mid - i - 1)) + "</a>";
-        i = end + 1;
-        continue;
-      }
-    }
-    out += Escape(std::string(1, s[i]));
-    ++i;
-  }
-  return out;
-}
-
-std::vector<std::string> Cells(const std::string& row) {
-  std::vector<std::string> cells;
-  std::string t = row;
-  const auto a = t.find('|');
-  const auto b = t.rfind('|');
-  if (a == std::string::npos || b == a) return cells;
-  t = t.substr(a + 1, b - a - 1);
-  std::size_t begin = 0;
-  for (std::size_t bar = t.find('|'); bar != std::string::npos; bar = t.find('|', begin)) {
-    cells.push_back(t.substr(begin, bar - begin));
-    begin = bar + 1;
-  }
-  cells.push_back(t.substr(begin));
-  for (std::string& c : cells) {
-    const auto f = c.find_first_not_of(' ');
-    const auto l = c.find_last_not_of(' ');
-    c = f == std::string::npos ? "" : c.substr(f, l - f + 1);
-  }
-  return cells;
-}
-
+// The page: the rendered Markdown in a self-contained HTML file (inline style, no downloads). A
+// figure shows its SVG where the notebook drew one beside the PNG.
 std::string Html(const std::string& markdown, const fs::path& out_dir) {
-  std::vector<std::string> lines;
-  {
-    std::istringstream in(markdown);
-    std::string line;
-    while (std::getline(in, line)) lines.push_back(line);
-  }
-  std::string body;
-  std::string paragraph;
-  const auto flush = [&] {
-    if (!paragraph.empty()) body += "<p>" + Inline(paragraph) + "</p>\n";
-    paragraph.clear();
-  };
-  for (std::size_t i = 0; i < lines.size(); ++i) {
-    const std::string& line = lines[i];
-    if (line.empty()) {
-      flush();
-    } else if (line.rfind("```", 0) == 0) {
-      flush();
-      body += "<pre><code>";
-      for (++i; i < lines.size() && lines[i].rfind("```", 0) != 0; ++i) body += Escape(lines[i]) + "\n";
-      body += "</code></pre>\n";
-    } else if (line[0] == '#' && line.find_first_not_of('#') != std::string::npos && line.find_first_not_of('#') <= 6 &&
-               line[line.find_first_not_of('#')] == ' ') {
-      flush();
-      const std::size_t level = line.find_first_not_of('#');
-      const std::string text = line.substr(level + 1);
-      body += fmt::format("<h{0}>{1}</h{0}>\n", level, Inline(text));
-    } else if (line.rfind("![", 0) == 0 && line.back() == ')') {
-      flush();
-      const auto mid = line.find("](");
-      std::string src = line.substr(mid + 2, line.size() - mid - 3);
-      // Vector figures where there are any.
-      if (src.size() > 4 && src.compare(src.size() - 4, 4, ".png") == 0) {
-        const std::string svg = src.substr(0, src.size() - 4) + ".svg";
-        if (fs::exists(out_dir / svg)) src = svg;
-      }
-      body += "<figure><img src=\"" + Escape(src) + "\" alt=\"" + Escape(line.substr(2, mid - 2)) + "\"></figure>\n";
-    } else if (line[0] == '|' && i + 1 < lines.size() &&
-               (lines[i + 1].rfind("|-", 0) == 0 || lines[i + 1].rfind("|:", 0) == 0)) {
-      flush();
-      body += "<table>\n<thead><tr>";
-      for (const std::string& c : Cells(line)) body += "<th>" + Inline(c) + "</th>";
-      body += "</tr></thead>\n<tbody>\n";
-      for (i += 2; i < lines.size() && !lines[i].empty() && lines[i][0] == '|'; ++i) {
-        body += "<tr>";
-        for (const std::string& c : Cells(lines[i])) body += "<td>" + Inline(c) + "</td>";
-        body += "</tr>\n";
-      }
-      --i;
-      body += "</tbody>\n</table>\n";
-    } else if (line.rfind("- ", 0) == 0) {
-      flush();
-      body += "<ul>\n";
-      while (i < lines.size() && lines[i].rfind("- ", 0) == 0) {
-        std::string item = lines[i].substr(2);
-        while (i + 1 < lines.size() && lines[i + 1].rfind("  ", 0) == 0) item += " " + lines[++i].substr(2);
-        body += "<li>" + Inline(item) + "</li>\n";
-        ++i;
-      }
-      --i;
-      body += "</ul>\n";
-    } else {
-      paragraph += (paragraph.empty() ? "" : " ") + line;
+  const std::string body = brachio::report::MarkdownToHtml(markdown, [&](const std::string& src) {
+    if (src.size() > 4 && src.compare(src.size() - 4, 4, ".png") == 0) {
+      const std::string svg = src.substr(0, src.size() - 4) + ".svg";
+      if (fs::exists(out_dir / svg)) return svg;
     }
-  }
-  flush();
+    return src;
+  });
   return "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
          "<title>brachio: results report</title>\n<style>\n"
          "body{font-family:sans-serif;max-width:62em;margin:2em auto;padding:0 1em;line-height:1.5;color:#222}\n"

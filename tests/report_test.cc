@@ -228,4 +228,51 @@ TEST(ReportTool, RefusesAPlaceholderNoRunRecorded) {
   fs::remove_all(dir);
 }
 
+// The HTML is CommonMark with GFM tables: nested lists and link targets with parentheses render;
+// recorded words and captions stay literal text (no emphasis from * or _, no raw HTML).
+TEST(ReportTool, RendersCommonMarkAndKeepsRecordedTextLiteral) {
+  const fs::path dir = fs::temp_directory_path() / ("brachio-report-markdown-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  {
+    std::ofstream(dir / "bogus.cc") << "//! ## A notebook\n"
+                                       "//! - outer\n"
+                                       "//!   - inner\n"
+                                       "//! - [the data](bogus-data_(1).csv)\n"
+                                       "//!\n"
+                                       "//! Recorded: {{words}}; markup: {{markup}}.\n"
+                                       "//!\n"
+                                       "//! {{table:cells}}\n"
+                                       "//!\n"
+                                       "//! {{figure:plot}}\n"
+                                       "int main() {}\n";
+    std::ofstream(dir / "bogus.json")
+        << R"({"id":"bogus","numbers":{"words":{"text":"a *b* c _d_ K_e Ē*","bare":"a *b* c _d_ K_e Ē*"},)"
+        << R"("markup":{"text":"<b>x</b> & [y](z) `w`","bare":"<b>x</b> & [y](z) `w`"}},)"
+        << R"("tables":{"cells":"| model | ω |\n|---|---|\n| table1 | 3.3588 |\n"},)"
+        << R"("figures":{"plot":{"png":"bogus-plot.png","svg":"bogus-plot.svg","caption":"Ē* against _t_","headline":""}},)"
+        << R"("comparisons":[]})";
+    std::ofstream(dir / "bogus-plot.png") << "png";
+    std::ofstream(dir / "bogus-plot.svg") << "<svg/>";
+  }
+  const std::string command = std::string(BRACHIO_REPORT_TOOL) + " --out " + dir.string() + " " +
+                              (dir / "bogus.cc").string() + " >/dev/null 2>" + (dir / "stderr").string();
+  ASSERT_EQ(WEXITSTATUS(std::system(command.c_str())), 0) << Read(dir / "stderr");
+  const std::string html = Read(dir / "index.html");
+  EXPECT_TRUE(std::regex_search(html, std::regex(R"(<li>outer\s*<ul>\s*<li>inner</li>\s*</ul>\s*</li>)"))) << html;
+  EXPECT_NE(html.find("<a href=\"bogus-data_(1).csv\">the data</a>"), std::string::npos) << html;
+  EXPECT_NE(html.find("Recorded: a *b* c _d_ K_e Ē*; markup: &lt;b&gt;x&lt;/b&gt; &amp; [y](z) `w`."), std::string::npos)
+      << html;
+  EXPECT_TRUE(std::regex_search(html, std::regex(R"(<th>model</th>\s*<th>ω</th>)"))) << html;
+  EXPECT_TRUE(std::regex_search(html, std::regex(R"(<td>table1</td>\s*<td>3\.3588</td>)"))) << html;
+  // The figure shows the SVG beside the PNG; its caption keeps the star and the underscores.
+  EXPECT_TRUE(std::regex_search(html, std::regex(R"(<figure>\s*<img src="bogus-plot\.svg" alt="Ē\* against _t_")")))
+      << html;
+  EXPECT_NE(html.find("<em>Ē* against _t_</em>"), std::string::npos) << html;
+  for (const char* markup : {"<em>b</em>", "<em>d</em>", "<b>", "<code>w</code>", "href=\"z\""}) {
+    EXPECT_EQ(html.find(markup), std::string::npos) << markup;
+  }
+  fs::remove_all(dir);
+}
+
 }  // namespace
