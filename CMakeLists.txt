@@ -27,6 +27,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)
 
 # --- Provenance: version and git revision baked into the library ---------------------------
 execute_process(COMMAND git rev-parse --short=12 HEAD
@@ -97,6 +98,7 @@ target_link_libraries(brachio_core
   PRIVATE SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense
           SUNDIALS::sunlinsoldense SUNDIALS::sunnonlinsolfixedpoint
           NLopt::nlopt PkgConfig::IPOPT yaml-cpp fmt::fmt
+          ZLIB::ZLIB
           Threads::Threads)
 target_compile_options(brachio_core PRIVATE ${BRACHIO_WARNINGS})
 target_compile_definitions(brachio_core PUBLIC EIGEN_MPL2_ONLY)

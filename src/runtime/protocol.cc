@@ -1,20 +1,11 @@
 #include "brachio/runtime/protocol.h"
 
+#include <zlib.h>
+
 #include <cstring>
 
 namespace brachio::runtime::protocol {
 namespace {
-
-struct CrcTable {
-  std::uint32_t entries[256];
-  CrcTable() noexcept {
-    for (std::uint32_t i = 0; i < 256; ++i) {
-      std::uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-      entries[i] = c;
-    }
-  }
-};
 
 void Put32(std::uint8_t* p, std::uint32_t v) noexcept {
   for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
@@ -61,11 +52,9 @@ DecodeStatus Check(const std::uint8_t* data, std::size_t size, std::size_t expec
 
 }  // namespace
 
+// zlib's CRC-32 is this one (IEEE 802.3); crc32_z takes the length as a size_t.
 std::uint32_t Crc32(const std::uint8_t* data, std::size_t size) noexcept {
-  static const CrcTable table;
-  std::uint32_t c = 0xFFFFFFFFu;
-  for (std::size_t i = 0; i < size; ++i) c = table.entries[(c ^ data[i]) & 0xFFu] ^ (c >> 8);
-  return c ^ 0xFFFFFFFFu;
+  return static_cast<std::uint32_t>(crc32_z(0UL, data, size));
 }
 
 void Encode(const SensorReading& r, SensorPacket& packet) noexcept {

@@ -23,7 +23,7 @@ inline constexpr std::size_t kCommandSize = 32;
 using SensorPacket = std::array<std::uint8_t, kSensorSize>;
 using CommandPacket = std::array<std::uint8_t, kCommandSize>;
 
-/// CRC32 (reflected, polynomial 0xEDB88320, initial and final XOR 0xFFFFFFFF).
+/// CRC32 (reflected, polynomial 0xEDB88320, initial and final XOR 0xFFFFFFFF): zlib's crc32.
 std::uint32_t Crc32(const std::uint8_t* data, std::size_t size) noexcept;
 
 void Encode(const SensorReading& reading, SensorPacket& packet) noexcept;
