@@ -36,8 +36,12 @@ std::string TerminalFor(const std::string& output_path, const std::string& flag,
            " dynamic enhanced font 'Helvetica,13' background rgb 'white'";
   }
   if (ext == ".png") {
+    // A PNG's pixels depend on the font fontconfig picks. 'Helvetica' is whatever a machine
+    // aliases to it (DejaVu Sans with fonts-dejavu-core alone, Nimbus Sans once
+    // fonts-urw-base35 is installed), so the PNG names DejaVu Sans (fonts-dejavu-core, which
+    // scripts/setup installs); it has every non-ASCII glyph the figures' text uses.
     return "set terminal pngcairo size " + std::to_string(width) + "," + std::to_string(height) +
-           " enhanced font 'Helvetica,12' background rgb 'white'";
+           " enhanced font 'DejaVu Sans,12' background rgb 'white'";
   }
   throw InputError(flag, "", "'" + output_path + "': expected a .svg or .png file name");
 }

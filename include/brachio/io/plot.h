@@ -13,7 +13,8 @@ bool GnuplotAvailable();
 void CheckFigurePath(const std::string& output_path, const std::string& flag);
 
 /// The gnuplot terminal line for an output path ending in .svg or .png (throws InputError
-/// naming `flag` for any other extension).
+/// naming `flag` for any other extension). A PNG is drawn by cairo in DejaVu Sans 12; an SVG
+/// names Helvetica 13 and leaves the font to its viewer.
 std::string TerminalFor(const std::string& output_path, const std::string& flag, int width = 900,
                         int height = 600);
 
