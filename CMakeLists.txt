@@ -28,6 +28,7 @@ find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+find_package(ZLIB REQUIRED)
 
 # --- Provenance: version and git revision baked into the library ---------------------------
 execute_process(COMMAND git rev-parse --short=12 HEAD
@@ -104,7 +105,8 @@ target_link_libraries(brachio_core
   PRIVATE SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense
           SUNDIALS::sunlinsoldense SUNDIALS::sunnonlinsolfixedpoint
           NLopt::nlopt PkgConfig::IPOPT yaml-cpp fmt::fmt
-          Threads::Threads OpenSSL::Crypto)
+          ZLIB::ZLIB OpenSSL::Crypto
+          Threads::Threads)
 target_compile_options(brachio_core PRIVATE ${BRACHIO_WARNINGS})
 target_compile_definitions(brachio_core PUBLIC EIGEN_MPL2_ONLY)
 
