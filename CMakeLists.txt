@@ -51,6 +51,9 @@ configure_file(cmake/presets.cc.in ${CMAKE_BINARY_DIR}/generated/presets.cc @ONL
 configure_file(cmake/version.cc.in ${CMAKE_BINARY_DIR}/generated/version.cc @ONLY)
 
 set(BRACHIO_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+# Our own code uses only the MPL2-licensed parts of Eigen. A check on our targets (PRIVATE), not
+# a condition imposed on projects that use the library: the public headers include Eigen/Core only.
+set(BRACHIO_DEFINITIONS EIGEN_MPL2_ONLY)
 
 # --- The library -----------------------------------------------------------------------------
 add_library(brachio_core
@@ -92,6 +95,10 @@ set_target_properties(brachio_core PROPERTIES OUTPUT_NAME brachio EXPORT_NAME co
 target_include_directories(brachio_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(brachio_core PUBLIC cxx_std_17)
+# PUBLIC: what the installed headers include (Eigen/Core, nlohmann/json.hpp). Everything else is
+# PRIVATE; for the static library it still reaches the link line of consumers as
+# $<LINK_ONLY:...>, which is why the package config finds those packages too.
 target_link_libraries(brachio_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense
@@ -99,7 +106,7 @@ target_link_libraries(brachio_core
           NLopt::nlopt PkgConfig::IPOPT yaml-cpp fmt::fmt
           Threads::Threads)
 target_compile_options(brachio_core PRIVATE ${BRACHIO_WARNINGS})
-target_compile_definitions(brachio_core PUBLIC EIGEN_MPL2_ONLY)
+target_compile_definitions(brachio_core PRIVATE ${BRACHIO_DEFINITIONS})
 
 # --- The command ------------------------------------------------------------------------------
 add_executable(brachio src/cli/main.cc src/cli/cli_util.cc src/cli/simulate_command.cc src/cli/model_command.cc
@@ -107,10 +114,12 @@ add_executable(brachio src/cli/main.cc src/cli/cli_util.cc src/cli/simulate_comm
   src/cli/swingup_command.cc src/cli/run_command.cc src/cli/animate_command.cc)
 target_link_libraries(brachio PRIVATE brachio::core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_options(brachio PRIVATE ${BRACHIO_WARNINGS})
+target_compile_definitions(brachio PRIVATE ${BRACHIO_DEFINITIONS})
 
 add_executable(brachio-emulator src/emulator/main.cc)
 target_link_libraries(brachio-emulator PRIVATE brachio::core CLI11::CLI11 fmt::fmt)
 target_compile_options(brachio-emulator PRIVATE ${BRACHIO_WARNINGS})
+target_compile_definitions(brachio-emulator PRIVATE ${BRACHIO_DEFINITIONS})
 
 # --- Notebooks (the report), tests and benchmarks ----------------------------------------------
 if(BRACHIO_BUILD_NOTEBOOKS)

@@ -7,6 +7,7 @@ add_library(brachio_notebook STATIC notebook.cc)
 target_include_directories(brachio_notebook PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(brachio_notebook PUBLIC brachio::core nlohmann_json::nlohmann_json PRIVATE fmt::fmt)
 target_compile_options(brachio_notebook PRIVATE ${BRACHIO_WARNINGS})
+target_compile_definitions(brachio_notebook PRIVATE ${BRACHIO_DEFINITIONS})
 
 # In report order.
 set(BRACHIO_NOTEBOOKS
@@ -23,6 +24,7 @@ foreach(nb IN LISTS BRACHIO_NOTEBOOKS)
   add_executable(notebook_${nb} ${nb}.cc)
   target_link_libraries(notebook_${nb} PRIVATE brachio_notebook brachio::core fmt::fmt)
   target_compile_options(notebook_${nb} PRIVATE ${BRACHIO_WARNINGS})
+  target_compile_definitions(notebook_${nb} PRIVATE ${BRACHIO_DEFINITIONS})
   list(APPEND _notebook_targets notebook_${nb})
   list(APPEND _notebook_sources ${CMAKE_CURRENT_SOURCE_DIR}/${nb}.cc)
 endforeach()
@@ -30,6 +32,7 @@ endforeach()
 add_executable(brachio-report report.cc)
 target_link_libraries(brachio-report PRIVATE brachio::core nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_options(brachio-report PRIVATE ${BRACHIO_WARNINGS})
+target_compile_definitions(brachio-report PRIVATE ${BRACHIO_DEFINITIONS})
 
 # One script runs them all (also used by the test suite in fast mode).
 set(BRACHIO_NOTEBOOK_BIN_DIR ${CMAKE_CURRENT_BINARY_DIR} PARENT_SCOPE)

@@ -6,7 +6,7 @@ function(brachio_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE brachio::core GTest::gtest_main)
   target_compile_options(${name} PRIVATE ${BRACHIO_WARNINGS})
-  target_compile_definitions(${name} PRIVATE
+  target_compile_definitions(${name} PRIVATE ${BRACHIO_DEFINITIONS}
     BRACHIO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     BRACHIO_CLI="$<TARGET_FILE:brachio>")
   # Named after their file (viz_test.Suite.Test), so that `ctest -R viz` selects a file's tests.
@@ -66,7 +66,7 @@ if(BRACHIO_BUILD_NOTEBOOKS)
   add_executable(report_test report_test.cc)
   target_link_libraries(report_test PRIVATE brachio::core GTest::gtest_main nlohmann_json::nlohmann_json)
   target_compile_options(report_test PRIVATE ${BRACHIO_WARNINGS})
-  target_compile_definitions(report_test PRIVATE
+  target_compile_definitions(report_test PRIVATE ${BRACHIO_DEFINITIONS}
     BRACHIO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     BRACHIO_REPORT_DIR="${CMAKE_BINARY_DIR}/report-ci"
     BRACHIO_REPORT_TOOL="$<TARGET_FILE:brachio-report>")
