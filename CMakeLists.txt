@@ -5,13 +5,22 @@ project(brachio VERSION 0.1.0 LANGUAGES CXX
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
-if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+
+# Built on its own, brachio builds everything and defaults to Release; added to another project
+# with add_subdirectory, it builds the library and the commands only and leaves the build type
+# to that project. (PROJECT_IS_TOP_LEVEL needs CMake 3.21.)
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(BRACHIO_TOP_LEVEL ON)
+else()
+  set(BRACHIO_TOP_LEVEL OFF)
+endif()
+if(BRACHIO_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(BRACHIO_BUILD_TESTS "Build the test suite" ON)
-option(BRACHIO_BUILD_BENCHMARKS "Build the benchmarks" ON)
-option(BRACHIO_BUILD_NOTEBOOKS "Build the notebooks and the report target" ON)
+option(BRACHIO_BUILD_TESTS "Build the test suite" ${BRACHIO_TOP_LEVEL})
+option(BRACHIO_BUILD_BENCHMARKS "Build the benchmarks" ${BRACHIO_TOP_LEVEL})
+option(BRACHIO_BUILD_NOTEBOOKS "Build the notebooks and the report target" ${BRACHIO_TOP_LEVEL})
 
 include(GNUInstallDirs)
 
@@ -30,7 +39,7 @@ find_package(Threads REQUIRED)
 
 # --- Provenance: version and git revision baked into the library ---------------------------
 execute_process(COMMAND git rev-parse --short=12 HEAD
-                WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                 OUTPUT_VARIABLE BRACHIO_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE
                 ERROR_QUIET RESULT_VARIABLE _git_rc)
 if(NOT _git_rc EQUAL 0 OR BRACHIO_GIT_REVISION STREQUAL "")
@@ -41,14 +50,14 @@ endif()
 set(BRACHIO_PRESETS table1 ladder-tuned swingup-tuned point-mass)
 set(_preset_entries "")
 foreach(preset IN LISTS BRACHIO_PRESETS)
-  set(_file ${CMAKE_SOURCE_DIR}/problems/models/${preset}.yaml)
+  set(_file ${PROJECT_SOURCE_DIR}/problems/models/${preset}.yaml)
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_file})
   file(READ ${_file} _text)
   string(APPEND _preset_entries
          "    {\"${preset}\", \"problems/models/${preset}.yaml\", R\"brachio_yaml(${_text})brachio_yaml\"},\n")
 endforeach()
-configure_file(cmake/presets.cc.in ${CMAKE_BINARY_DIR}/generated/presets.cc @ONLY)
-configure_file(cmake/version.cc.in ${CMAKE_BINARY_DIR}/generated/version.cc @ONLY)
+configure_file(cmake/presets.cc.in ${PROJECT_BINARY_DIR}/generated/presets.cc @ONLY)
+configure_file(cmake/version.cc.in ${PROJECT_BINARY_DIR}/generated/version.cc @ONLY)
 
 set(BRACHIO_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 # Our own code uses only the MPL2-licensed parts of Eigen. A check on our targets (PRIVATE), not
@@ -87,13 +96,13 @@ add_library(brachio_core
   src/io/atomic_file.cc
   src/io/plot.cc
   src/viz/robot_figure.cc
-  ${CMAKE_BINARY_DIR}/generated/presets.cc
-  ${CMAKE_BINARY_DIR}/generated/version.cc
+  ${PROJECT_BINARY_DIR}/generated/presets.cc
+  ${PROJECT_BINARY_DIR}/generated/version.cc
 )
 add_library(brachio::core ALIAS brachio_core)
 set_target_properties(brachio_core PROPERTIES OUTPUT_NAME brachio EXPORT_NAME core)
 target_include_directories(brachio_core PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(brachio_core PUBLIC cxx_std_17)
 # PUBLIC: what the installed headers include (Eigen/Core, nlohmann/json.hpp). Everything else is
@@ -142,8 +151,8 @@ install(DIRECTORY problems DESTINATION ${CMAKE_INSTALL_DATADIR}/brachio)
 install(EXPORT brachioTargets NAMESPACE brachio:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/brachio)
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/brachioConfig.cmake.in
-  ${CMAKE_BINARY_DIR}/brachioConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/brachio)
-write_basic_package_version_file(${CMAKE_BINARY_DIR}/brachioConfigVersion.cmake
+  ${PROJECT_BINARY_DIR}/brachioConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/brachio)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/brachioConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
-install(FILES ${CMAKE_BINARY_DIR}/brachioConfig.cmake ${CMAKE_BINARY_DIR}/brachioConfigVersion.cmake
+install(FILES ${PROJECT_BINARY_DIR}/brachioConfig.cmake ${PROJECT_BINARY_DIR}/brachioConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/brachio)

@@ -41,9 +41,9 @@ set(BRACHIO_NOTEBOOK_NAMES ${BRACHIO_NOTEBOOKS} PARENT_SCOPE)
 string(REPLACE ";" "," _names "${BRACHIO_NOTEBOOKS}")
 add_custom_target(report
   COMMAND ${CMAKE_COMMAND} -DBIN=${CMAKE_CURRENT_BINARY_DIR} -DSRC=${CMAKE_CURRENT_SOURCE_DIR}
-          -DNAMES=${_names} -DOUT=${CMAKE_SOURCE_DIR}/report -DDOCS=${CMAKE_SOURCE_DIR}/docs/images -DFAST=OFF
+          -DNAMES=${_names} -DOUT=${PROJECT_SOURCE_DIR}/report -DDOCS=${PROJECT_SOURCE_DIR}/docs/images -DFAST=OFF
           -P ${CMAKE_CURRENT_SOURCE_DIR}/run_notebooks.cmake
   DEPENDS ${_notebook_targets} brachio-report
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
   COMMENT "Running the notebooks and writing report/"
   USES_TERMINAL)

@@ -7,7 +7,7 @@ function(brachio_test name)
   target_link_libraries(${name} PRIVATE brachio::core GTest::gtest_main)
   target_compile_options(${name} PRIVATE ${BRACHIO_WARNINGS})
   target_compile_definitions(${name} PRIVATE ${BRACHIO_DEFINITIONS}
-    BRACHIO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    BRACHIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     BRACHIO_CLI="$<TARGET_FILE:brachio>")
   # Named after their file (viz_test.Suite.Test), so that `ctest -R viz` selects a file's tests.
   gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
@@ -59,16 +59,16 @@ add_dependencies(animate_cli_test brachio)
 if(BRACHIO_BUILD_NOTEBOOKS)
   string(REPLACE ";" "," _notebook_names "${BRACHIO_NOTEBOOK_NAMES}")
   add_test(NAME notebooks
-           COMMAND ${CMAKE_COMMAND} -DBIN=${BRACHIO_NOTEBOOK_BIN_DIR} -DSRC=${CMAKE_SOURCE_DIR}/notebooks-cpp
-                   -DNAMES=${_notebook_names} -DOUT=${CMAKE_BINARY_DIR}/report-ci -DFAST=OFF
-                   -P ${CMAKE_SOURCE_DIR}/notebooks-cpp/run_notebooks.cmake)
+           COMMAND ${CMAKE_COMMAND} -DBIN=${BRACHIO_NOTEBOOK_BIN_DIR} -DSRC=${PROJECT_SOURCE_DIR}/notebooks-cpp
+                   -DNAMES=${_notebook_names} -DOUT=${PROJECT_BINARY_DIR}/report-ci -DFAST=OFF
+                   -P ${PROJECT_SOURCE_DIR}/notebooks-cpp/run_notebooks.cmake)
   set_tests_properties(notebooks PROPERTIES FIXTURES_SETUP report TIMEOUT 600)
   add_executable(report_test report_test.cc)
   target_link_libraries(report_test PRIVATE brachio::core GTest::gtest_main nlohmann_json::nlohmann_json)
   target_compile_options(report_test PRIVATE ${BRACHIO_WARNINGS})
   target_compile_definitions(report_test PRIVATE ${BRACHIO_DEFINITIONS}
-    BRACHIO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-    BRACHIO_REPORT_DIR="${CMAKE_BINARY_DIR}/report-ci"
+    BRACHIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    BRACHIO_REPORT_DIR="${PROJECT_BINARY_DIR}/report-ci"
     BRACHIO_REPORT_TOOL="$<TARGET_FILE:brachio-report>")
   add_dependencies(report_test brachio-report)
   gtest_discover_tests(report_test TEST_PREFIX "report_test." DISCOVERY_TIMEOUT 60
