@@ -3,3 +3,5 @@ add_executable(brachio_bench bench_simulation.cc bench_design.cc bench_runtime.c
 target_link_libraries(brachio_bench PRIVATE brachio::core benchmark::benchmark)
 target_compile_options(brachio_bench PRIVATE ${BRACHIO_WARNINGS})
 target_compile_definitions(brachio_bench PRIVATE ${BRACHIO_DEFINITIONS})
+# The simulation benchmarks call the library's internal hybrid-system right-hand side.
+target_include_directories(brachio_bench PRIVATE ${PROJECT_SOURCE_DIR}/src)

@@ -7,8 +7,8 @@
 #include "brachio/control/voltage_source.h"
 #include "brachio/model/dynamics.h"
 #include "brachio/model/model_io.h"
-#include "brachio/sim/hybrid_system.h"
 #include "brachio/sim/simulator.h"
+#include "sim/hybrid_system_internal.h"
 
 namespace {
 

@@ -6,6 +6,8 @@ function(brachio_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE brachio::core GTest::gtest_main)
   target_compile_options(${name} PRIVATE ${BRACHIO_WARNINGS})
+  # Tests reach the library's internal headers (src/<layer>/*_internal.h) too.
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_compile_definitions(${name} PRIVATE ${BRACHIO_DEFINITIONS}
     BRACHIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     BRACHIO_CLI="$<TARGET_FILE:brachio>")

@@ -18,8 +18,8 @@
 #include "brachio/model/dynamics.h"
 #include "brachio/model/model_io.h"
 #include "brachio/sim/friction.h"
-#include "brachio/sim/hybrid_system.h"
 #include "brachio/sim/simulator.h"
+#include "sim/hybrid_system_internal.h"
 #include "malloc_guard.h"
 
 namespace {

@@ -499,7 +499,7 @@ TEST(SwingUpCaptureConstraint, TighterToleranceDoesNotDegradeSensitivities) {
   }
 }
 
-// The root cause of the failure above, measured directly: cvodes_adapter.h documents that
+// The root cause of the failure above, measured directly: the CVODES adapter documents that
 // CVODES perturbs the parameter "by about sqrt(rtol)·|scale|" to form the sensitivity
 // right-hand side. A voltage source that records the K_e it reads shows the perturbations
 // actually used. At least half of them should be within a factor 100 of sqrt(rtol)·K_e.

@@ -1,4 +1,4 @@
-#include "brachio/sim/cvodes_adapter.h"
+#include "cvodes_adapter_internal.h"
 
 #include <cvodes/cvodes.h>
 #include <nvector/nvector_serial.h>

@@ -10,7 +10,7 @@
 
 #include "brachio/common/error.h"
 #include "brachio/sim/friction.h"
-#include "brachio/sim/hybrid_system.h"
+#include "hybrid_system_internal.h"
 
 namespace brachio::sim {
 
@@ -108,8 +108,8 @@ State StateOf(const double* v) { return State(v[0], v[1], v[2], v[3]); }
 
 // One run of Simulate: the integrator, the hybrid mode and the result being built. Execute()
 // advances step by step; each guard that fires is handled by its kind (the guard table of
-// hybrid_system.h), and a mode change re-initialises the integrator with the saltation update
-// of the sensitivities.
+// hybrid_system_internal.h), and a mode change re-initialises the integrator with the saltation
+// update of the sensitivities.
 class HybridRun {
  public:
   HybridRun(const model::Parameters& plant, const control::VoltageSource& source, const State& x0,

@@ -1,9 +1,9 @@
 #pragma once
 /// @file The event-accurate hybrid simulator.
 ///
-/// Integrates eq. (7) for a plant model driven by a VoltageSource, with CVODES (sim/
-/// cvodes_adapter.h). The right-hand side is smooth between events; everything discontinuous is
-/// an event located by root finding:
+/// Integrates eq. (7) for a plant model driven by a VoltageSource, with CVODES (behind one
+/// adapter inside the library, src/sim/cvodes_adapter.cc). The right-hand side is smooth between
+/// events; everything discontinuous is an event located by root finding:
 ///  - friction: a slipping joint's velocity reaches zero, or a stuck joint's static-friction
 ///    reaction reaches the friction cone c_i (sim/friction.h decides stick or slip);
 ///  - capture: the free gripper comes within the capture tolerance of a bar (terminal by
@@ -21,7 +21,7 @@
 
 #include "brachio/control/voltage_source.h"
 #include "brachio/model/dynamics.h"
-#include "brachio/sim/cvodes_adapter.h"
+#include "brachio/sim/integrator_options.h"
 
 namespace brachio::sim {
 
@@ -41,7 +41,8 @@ struct SimulationOptions {
   long max_steps = 2000000;         ///< integrator steps before the run fails (a stalled step size)
   /// Forward sensitivities of the final state with respect to parameters of the source's
   /// feedback law: indices into VoltageSource::Parameters() (e.g. TargetDynamicsLaw::kOmega),
-  /// all taken in one CVODES solve. Empty: none. See CvodesIntegrator::EnableSensitivities.
+  /// all taken in one CVODES solve. Empty: none. Each sensitivity right-hand side is formed by
+  /// centred differences, perturbing the parameter by about sqrt(rtol)·max(|p|, 1).
   std::vector<int> sensitivity_parameters;
 };
 

@@ -1,6 +1,7 @@
 #pragma once
 /// @file The one place brachio talks to SUNDIALS CVODES (6.4). Nothing else includes SUNDIALS
-/// headers, so an upgrade (6 → 7) touches this file and its .cc alone.
+/// headers, so an upgrade (6 → 7) touches this file and its .cc alone. Internal to the library
+/// (not installed); the simulator and the tests use it.
 ///
 /// The integrator advances one internal step at a time (CV_ONE_STEP) with a stop time, reports
 /// sign changes of guard functions (each guard is positive inside the current hybrid mode; an
@@ -9,19 +10,9 @@
 #include <memory>
 #include <string>
 
+#include "brachio/sim/integrator_options.h"
+
 namespace brachio::sim {
-
-/// Linear multistep method. Adams–Moulton with fixed-point iteration suits the non-stiff
-/// brachiation dynamics; BDF with Newton and a dense linear solver is there for stiff variants.
-enum class OdeMethod { kAdams, kBdf };
-
-struct IntegratorOptions {
-  double rtol = 1e-9;       ///< relative tolerance
-  double atol = 1e-9;       ///< absolute tolerance (all components)
-  OdeMethod method = OdeMethod::kAdams;
-  double max_step = 0.0;    ///< largest step, s (0: no limit)
-  int max_order = 0;        ///< largest method order (0: CVODES default, 12 Adams / 5 BDF)
-};
 
 /// The equations and guards being integrated. Implementations must not throw or allocate.
 class OdeSystem {

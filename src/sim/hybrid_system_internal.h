@@ -1,7 +1,7 @@
 #pragma once
 /// @file The smooth ODE of one hybrid mode and its guards, as the simulator hands them to
-/// CVODES. Internal to sim/, in a header so that tests can call the right-hand side directly
-/// (allocation checks).
+/// CVODES. Internal to sim/ (not installed), in a header so that tests and benchmarks can call
+/// the right-hand side directly (allocation checks).
 ///
 /// State layout (kStateSize = 6): θ1, θ2, θ̇1, θ̇2, actuator work ∫ K v θ̇2 dt, friction loss.
 /// The guards are data: one GuardSlot per guard function, each positive inside the mode and an
@@ -14,7 +14,8 @@
 /// The simulator (simulator.cc) handles a fired slot by its kind, in slot order.
 ///
 /// The right-hand side reads the voltage source's feedback-law parameters from a vector the
-/// system owns (parameters()); forward sensitivities perturb its entries (cvodes_adapter.h).
+/// system owns (parameters()); forward sensitivities perturb its entries
+/// (cvodes_adapter_internal.h).
 
 #include <Eigen/Core>
 #include <array>
@@ -23,6 +24,7 @@
 
 #include "brachio/sim/friction.h"
 #include "brachio/sim/simulator.h"
+#include "cvodes_adapter_internal.h"
 
 namespace brachio::sim::internal {
 
