@@ -309,13 +309,15 @@ TEST(UdpRobotLink, NoReplyTimesOut) {
 }
 
 TEST(UdpRobotLink, ParsesAddresses) {
-  const sockaddr_in a = rt::ParseUdpAddress("udp://127.0.0.1:47001", "--robot");
-  EXPECT_EQ(ntohs(a.sin_port), 47001);
-  EXPECT_EQ(ntohl(a.sin_addr.s_addr), INADDR_LOOPBACK);
-  const sockaddr_in b = rt::ParseUdpAddress("udp://localhost:1", "--robot");
-  EXPECT_EQ(ntohs(b.sin_port), 1);
-  EXPECT_EQ(ntohl(b.sin_addr.s_addr), INADDR_LOOPBACK);
-  EXPECT_EQ(ntohs(rt::ParseUdpAddress("udp://10.0.0.2:65535", "--robot").sin_port), 65535);
+  const rt::UdpAddress a = rt::ParseUdpAddress("udp://127.0.0.1:47001", "--robot");
+  EXPECT_EQ(a.port, 47001);
+  EXPECT_EQ(a.host, INADDR_LOOPBACK);
+  const rt::UdpAddress b = rt::ParseUdpAddress("udp://localhost:1", "--robot");
+  EXPECT_EQ(b.port, 1);
+  EXPECT_EQ(b.host, INADDR_LOOPBACK);
+  const rt::UdpAddress c = rt::ParseUdpAddress("udp://10.0.0.2:65535", "--robot");
+  EXPECT_EQ(c.port, 65535);
+  EXPECT_EQ(c.host, 0x0a000002u);  // 10.0.0.2 in host byte order
   for (const char* bad : {"127.0.0.1:47001", "tcp://127.0.0.1:1", "udp://127.0.0.1", "udp://127.0.0.1:",
                           "udp://127.0.0.1:0", "udp://127.0.0.1:65536", "udp://127.0.0.1:12x", "udp://nohost:1",
                           "udp://:1", "udp://256.0.0.1:1", ""}) {

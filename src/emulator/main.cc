@@ -98,7 +98,11 @@ struct Options {
 };
 
 int Serve(const Options& o) {
-  const sockaddr_in address = runtime::ParseUdpAddress(o.listen, "--listen");
+  const runtime::UdpAddress listen = runtime::ParseUdpAddress(o.listen, "--listen");
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(listen.host);
+  address.sin_port = htons(listen.port);
   const config::ControllerConfig cfg = config::LoadConfig(o.config);
   const Faults faults = ParseFaults(o.faults);
   runtime::TaskStart start;

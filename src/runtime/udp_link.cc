@@ -2,6 +2,7 @@
 
 #include <arpa/inet.h>
 #include <fmt/format.h>
+#include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <time.h>
@@ -15,7 +16,17 @@
 
 namespace brachio::runtime {
 
-sockaddr_in ParseUdpAddress(const std::string& url, const std::string& flag) {
+namespace {
+sockaddr_in SocketAddress(const UdpAddress& address) noexcept {
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(address.host);
+  a.sin_port = htons(address.port);
+  return a;
+}
+}  // namespace
+
+UdpAddress ParseUdpAddress(const std::string& url, const std::string& flag) {
   const std::string prefix = "udp://";
   const std::string expected = "udp://HOST:PORT with an IPv4 HOST (or localhost) and a PORT from 1 to 65535";
   if (url.rfind(prefix, 0) != 0) throw InputError(flag, "", fmt::format("'{}': expected {}", url, expected));
@@ -27,13 +38,14 @@ sockaddr_in ParseUdpAddress(const std::string& url, const std::string& flag) {
   const std::string port_text = rest.substr(colon + 1);
   char* end = nullptr;
   const long port = std::strtol(port_text.c_str(), &end, 10);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
+  in_addr host_address{};
   if (port_text.empty() || *end != '\0' || port < 1 || port > 65535 ||
-      inet_pton(AF_INET, host.c_str(), &address.sin_addr) != 1) {
+      inet_pton(AF_INET, host.c_str(), &host_address) != 1) {
     throw InputError(flag, "", fmt::format("'{}': expected {}", url, expected));
   }
-  address.sin_port = htons(static_cast<std::uint16_t>(port));
+  UdpAddress address;
+  address.host = ntohl(host_address.s_addr);
+  address.port = static_cast<std::uint16_t>(port);
   return address;
 }
 
@@ -57,7 +69,8 @@ double Now() noexcept {
 bool UdpRobot::Exchange(const Command& command, SensorReading& reading) noexcept {
   protocol::CommandPacket out;
   protocol::Encode(command, out);
-  if (::sendto(socket_, out.data(), out.size(), 0, reinterpret_cast<const sockaddr*>(&peer_), sizeof peer_) ==
+  const sockaddr_in peer = SocketAddress(peer_);
+  if (::sendto(socket_, out.data(), out.size(), 0, reinterpret_cast<const sockaddr*>(&peer), sizeof peer) ==
       static_cast<ssize_t>(out.size())) {
     ++stats_.sent;
   }
@@ -76,7 +89,7 @@ bool UdpRobot::Exchange(const Command& command, SensorReading& reading) noexcept
     socklen_t from_size = sizeof from;
     const ssize_t n = ::recvfrom(socket_, buffer, sizeof buffer, 0, reinterpret_cast<sockaddr*>(&from), &from_size);
     if (n < 0) continue;
-    if (from.sin_addr.s_addr != peer_.sin_addr.s_addr || from.sin_port != peer_.sin_port) {
+    if (from.sin_addr.s_addr != peer.sin_addr.s_addr || from.sin_port != peer.sin_port) {
       ++stats_.rejected;  // only the configured peer speaks for the robot
       continue;
     }

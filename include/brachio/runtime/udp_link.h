@@ -7,8 +7,9 @@
 /// is not newer than the last accepted one (duplicates, reordered or stale packets) are
 /// dropped and counted. A tick with no fresh reading returns false (the supervisor's watchdog
 /// decides what that means). Exchange() is noexcept and allocation-free.
-
-#include <netinet/in.h>
+///
+/// The header carries no system socket types: an address is a UdpAddress of plain integers,
+/// turned into a sockaddr_in only where the socket calls are made.
 
 #include <cstdint>
 #include <string>
@@ -17,9 +18,15 @@
 
 namespace brachio::runtime {
 
+/// An IPv4 UDP endpoint, in host byte order.
+struct UdpAddress {
+  std::uint32_t host = 0;  ///< IPv4 address, host byte order (127.0.0.1 is 0x7f000001)
+  std::uint16_t port = 0;  ///< UDP port, 1 to 65535
+};
+
 /// Parses "udp://HOST:PORT" (HOST an IPv4 address or "localhost"). Throws InputError naming
 /// `flag` otherwise.
-sockaddr_in ParseUdpAddress(const std::string& url, const std::string& flag);
+UdpAddress ParseUdpAddress(const std::string& url, const std::string& flag);
 
 struct UdpLinkStatistics {
   long sent = 0;
@@ -42,7 +49,7 @@ class UdpRobot final : public RobotInterface {
 
  private:
   int socket_ = -1;
-  sockaddr_in peer_{};
+  UdpAddress peer_;
   double timeout_ = 0.02;
   std::uint32_t last_sequence_ = 0;
   bool have_sequence_ = false;
