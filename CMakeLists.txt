@@ -146,9 +146,13 @@ endif()
 install(TARGETS brachio_core EXPORT brachioTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS brachio brachio-emulator RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY include/brachio DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# include/brachio holds the public headers only; the internal ones (src/<layer>/*_internal.h)
+# are not installed.
+install(DIRECTORY include/brachio DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
 install(DIRECTORY problems DESTINATION ${CMAKE_INSTALL_DATADIR}/brachio)
 install(EXPORT brachioTargets NAMESPACE brachio:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/brachio)
+# The same targets for the build tree: -Dbrachio_DIR=<this build directory> finds them there.
+export(EXPORT brachioTargets NAMESPACE brachio:: FILE ${PROJECT_BINARY_DIR}/brachioTargets.cmake)
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/brachioConfig.cmake.in
   ${PROJECT_BINARY_DIR}/brachioConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/brachio)

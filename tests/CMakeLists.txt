@@ -76,3 +76,24 @@ if(BRACHIO_BUILD_NOTEBOOKS)
   gtest_discover_tests(report_test TEST_PREFIX "report_test." DISCOVERY_TIMEOUT 60
                        PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED report)
 endif()
+
+# brachio as a package: tests/consumer, a project of its own, finds brachio (installed into a
+# prefix inside the build tree; the build tree itself), designs the 0.6 m ladder for table1
+# through the public API and checks ω. Same generator, compiler and build type; brachio itself is
+# not rebuilt.
+foreach(_mode IN ITEMS install build-tree)
+  if(_mode STREQUAL "install")
+    set(_name package.ConsumerFindsBrachio)
+  else()
+    set(_name package.ConsumerFindsBrachioBuildTree)
+  endif()
+  add_test(NAME ${_name}
+           COMMAND ${CMAKE_COMMAND} -DMODE=${_mode} -DBUILD=${PROJECT_BINARY_DIR} -DCONFIG=$<CONFIG>
+                   -DPREFIX=${CMAKE_CURRENT_BINARY_DIR}/package/prefix
+                   -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+                   -DWORK=${CMAKE_CURRENT_BINARY_DIR}/package/consumer-${_mode}
+                   -DGENERATOR=${CMAKE_GENERATOR} -DMAKE_PROGRAM=${CMAKE_MAKE_PROGRAM}
+                   -DCXX=${CMAKE_CXX_COMPILER}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/package_test.cmake)
+  set_tests_properties(${_name} PROPERTIES TIMEOUT 300)
+endforeach()
