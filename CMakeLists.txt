@@ -5,13 +5,22 @@ project(brachio VERSION 0.1.0 LANGUAGES CXX
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
-if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+
+# Built on its own, brachio builds everything and defaults to Release; added to another project
+# with add_subdirectory, it builds the library and the commands only and leaves the build type
+# to that project. (PROJECT_IS_TOP_LEVEL needs CMake 3.21.)
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(BRACHIO_TOP_LEVEL ON)
+else()
+  set(BRACHIO_TOP_LEVEL OFF)
+endif()
+if(BRACHIO_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(BRACHIO_BUILD_TESTS "Build the test suite" ON)
-option(BRACHIO_BUILD_BENCHMARKS "Build the benchmarks" ON)
-option(BRACHIO_BUILD_NOTEBOOKS "Build the notebooks and the report target" ON)
+option(BRACHIO_BUILD_TESTS "Build the test suite" ${BRACHIO_TOP_LEVEL})
+option(BRACHIO_BUILD_BENCHMARKS "Build the benchmarks" ${BRACHIO_TOP_LEVEL})
+option(BRACHIO_BUILD_NOTEBOOKS "Build the notebooks and the report target" ${BRACHIO_TOP_LEVEL})
 
 include(GNUInstallDirs)
 
@@ -32,7 +41,7 @@ find_package(ZLIB REQUIRED)
 
 # --- Provenance: version and git revision baked into the library ---------------------------
 execute_process(COMMAND git rev-parse --short=12 HEAD
-                WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                 OUTPUT_VARIABLE BRACHIO_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE
                 ERROR_QUIET RESULT_VARIABLE _git_rc)
 if(NOT _git_rc EQUAL 0 OR BRACHIO_GIT_REVISION STREQUAL "")
@@ -43,16 +52,19 @@ endif()
 set(BRACHIO_PRESETS table1 ladder-tuned swingup-tuned point-mass)
 set(_preset_entries "")
 foreach(preset IN LISTS BRACHIO_PRESETS)
-  set(_file ${CMAKE_SOURCE_DIR}/problems/models/${preset}.yaml)
+  set(_file ${PROJECT_SOURCE_DIR}/problems/models/${preset}.yaml)
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_file})
   file(READ ${_file} _text)
   string(APPEND _preset_entries
          "    {\"${preset}\", \"problems/models/${preset}.yaml\", R\"brachio_yaml(${_text})brachio_yaml\"},\n")
 endforeach()
-configure_file(cmake/presets.cc.in ${CMAKE_BINARY_DIR}/generated/presets.cc @ONLY)
-configure_file(cmake/version.cc.in ${CMAKE_BINARY_DIR}/generated/version.cc @ONLY)
+configure_file(cmake/presets.cc.in ${PROJECT_BINARY_DIR}/generated/presets.cc @ONLY)
+configure_file(cmake/version.cc.in ${PROJECT_BINARY_DIR}/generated/version.cc @ONLY)
 
 set(BRACHIO_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+# Our own code uses only the MPL2-licensed parts of Eigen. A check on our targets (PRIVATE), not
+# a condition imposed on projects that use the library: the public headers include Eigen/Core only.
+set(BRACHIO_DEFINITIONS EIGEN_MPL2_ONLY)
 
 # --- The library -----------------------------------------------------------------------------
 add_library(brachio_core
@@ -90,16 +102,20 @@ add_library(brachio_core
   src/io/hash.cc
   src/io/plot.cc
   src/viz/robot_figure.cc
-  ${CMAKE_BINARY_DIR}/generated/presets.cc
-  ${CMAKE_BINARY_DIR}/generated/version.cc
+  ${PROJECT_BINARY_DIR}/generated/presets.cc
+  ${PROJECT_BINARY_DIR}/generated/version.cc
 )
 add_library(brachio::core ALIAS brachio_core)
 set_target_properties(brachio_core PROPERTIES OUTPUT_NAME brachio EXPORT_NAME core)
 target_include_directories(brachio_core PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # The library's internal headers (yaml-cpp readers, adapters) live beside its sources.
-target_include_directories(brachio_core PRIVATE ${CMAKE_SOURCE_DIR}/src)
+target_include_directories(brachio_core PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_compile_features(brachio_core PUBLIC cxx_std_17)
+# PUBLIC: what the installed headers include (Eigen/Core, nlohmann/json.hpp). Everything else is
+# PRIVATE; for the static library it still reaches the link line of consumers as
+# $<LINK_ONLY:...>, which is why the package config finds those packages too.
 target_link_libraries(brachio_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense
@@ -108,7 +124,7 @@ target_link_libraries(brachio_core
           ZLIB::ZLIB OpenSSL::Crypto
           Threads::Threads)
 target_compile_options(brachio_core PRIVATE ${BRACHIO_WARNINGS})
-target_compile_definitions(brachio_core PUBLIC EIGEN_MPL2_ONLY)
+target_compile_definitions(brachio_core PRIVATE ${BRACHIO_DEFINITIONS})
 
 # --- The command ------------------------------------------------------------------------------
 add_executable(brachio src/cli/main.cc src/cli/cli_util.cc src/cli/simulate_command.cc src/cli/model_command.cc
@@ -116,10 +132,12 @@ add_executable(brachio src/cli/main.cc src/cli/cli_util.cc src/cli/simulate_comm
   src/cli/design_flags.cc src/cli/map_command.cc src/cli/run_command.cc src/cli/animate_command.cc)
 target_link_libraries(brachio PRIVATE brachio::core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_options(brachio PRIVATE ${BRACHIO_WARNINGS})
+target_compile_definitions(brachio PRIVATE ${BRACHIO_DEFINITIONS})
 
 add_executable(brachio-emulator src/emulator/main.cc)
 target_link_libraries(brachio-emulator PRIVATE brachio::core CLI11::CLI11 fmt::fmt)
 target_compile_options(brachio-emulator PRIVATE ${BRACHIO_WARNINGS})
+target_compile_definitions(brachio-emulator PRIVATE ${BRACHIO_DEFINITIONS})
 
 # --- Notebooks (the report), tests and benchmarks ----------------------------------------------
 if(BRACHIO_BUILD_NOTEBOOKS)
@@ -137,13 +155,17 @@ endif()
 install(TARGETS brachio_core EXPORT brachioTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS brachio brachio-emulator RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY include/brachio DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# include/brachio holds the public headers only; the internal ones (src/<layer>/*_internal.h)
+# are not installed.
+install(DIRECTORY include/brachio DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
 install(DIRECTORY problems DESTINATION ${CMAKE_INSTALL_DATADIR}/brachio)
 install(EXPORT brachioTargets NAMESPACE brachio:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/brachio)
+# The same targets for the build tree: -Dbrachio_DIR=<this build directory> finds them there.
+export(EXPORT brachioTargets NAMESPACE brachio:: FILE ${PROJECT_BINARY_DIR}/brachioTargets.cmake)
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/brachioConfig.cmake.in
-  ${CMAKE_BINARY_DIR}/brachioConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/brachio)
-write_basic_package_version_file(${CMAKE_BINARY_DIR}/brachioConfigVersion.cmake
+  ${PROJECT_BINARY_DIR}/brachioConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/brachio)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/brachioConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
-install(FILES ${CMAKE_BINARY_DIR}/brachioConfig.cmake ${CMAKE_BINARY_DIR}/brachioConfigVersion.cmake
+install(FILES ${PROJECT_BINARY_DIR}/brachioConfig.cmake ${PROJECT_BINARY_DIR}/brachioConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/brachio)

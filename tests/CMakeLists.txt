@@ -6,8 +6,10 @@ function(brachio_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE brachio::core GTest::gtest_main)
   target_compile_options(${name} PRIVATE ${BRACHIO_WARNINGS})
-  target_compile_definitions(${name} PRIVATE
-    BRACHIO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  # Tests reach the library's internal headers (src/<layer>/*_internal.h) too.
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_compile_definitions(${name} PRIVATE ${BRACHIO_DEFINITIONS}
+    BRACHIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     BRACHIO_CLI="$<TARGET_FILE:brachio>")
   # Named after their file (viz_test.Suite.Test), so that `ctest -R viz` selects a file's tests.
   gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
@@ -59,18 +61,39 @@ add_dependencies(animate_cli_test brachio)
 if(BRACHIO_BUILD_NOTEBOOKS)
   string(REPLACE ";" "," _notebook_names "${BRACHIO_NOTEBOOK_NAMES}")
   add_test(NAME notebooks
-           COMMAND ${CMAKE_COMMAND} -DBIN=${BRACHIO_NOTEBOOK_BIN_DIR} -DSRC=${CMAKE_SOURCE_DIR}/notebooks-cpp
-                   -DNAMES=${_notebook_names} -DOUT=${CMAKE_BINARY_DIR}/report-ci -DFAST=OFF
-                   -P ${CMAKE_SOURCE_DIR}/notebooks-cpp/run_notebooks.cmake)
+           COMMAND ${CMAKE_COMMAND} -DBIN=${BRACHIO_NOTEBOOK_BIN_DIR} -DSRC=${PROJECT_SOURCE_DIR}/notebooks-cpp
+                   -DNAMES=${_notebook_names} -DOUT=${PROJECT_BINARY_DIR}/report-ci -DFAST=OFF
+                   -P ${PROJECT_SOURCE_DIR}/notebooks-cpp/run_notebooks.cmake)
   set_tests_properties(notebooks PROPERTIES FIXTURES_SETUP report TIMEOUT 600)
   add_executable(report_test report_test.cc)
   target_link_libraries(report_test PRIVATE brachio::core GTest::gtest_main nlohmann_json::nlohmann_json)
   target_compile_options(report_test PRIVATE ${BRACHIO_WARNINGS})
-  target_compile_definitions(report_test PRIVATE
-    BRACHIO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-    BRACHIO_REPORT_DIR="${CMAKE_BINARY_DIR}/report-ci"
+  target_compile_definitions(report_test PRIVATE ${BRACHIO_DEFINITIONS}
+    BRACHIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    BRACHIO_REPORT_DIR="${PROJECT_BINARY_DIR}/report-ci"
     BRACHIO_REPORT_TOOL="$<TARGET_FILE:brachio-report>")
   add_dependencies(report_test brachio-report)
   gtest_discover_tests(report_test TEST_PREFIX "report_test." DISCOVERY_TIMEOUT 60
                        PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED report)
 endif()
+
+# brachio as a package: tests/consumer, a project of its own, finds brachio (installed into a
+# prefix inside the build tree; the build tree itself), designs the 0.6 m ladder for table1
+# through the public API and checks ω. Same generator, compiler and build type; brachio itself is
+# not rebuilt.
+foreach(_mode IN ITEMS install build-tree)
+  if(_mode STREQUAL "install")
+    set(_name package.ConsumerFindsBrachio)
+  else()
+    set(_name package.ConsumerFindsBrachioBuildTree)
+  endif()
+  add_test(NAME ${_name}
+           COMMAND ${CMAKE_COMMAND} -DMODE=${_mode} -DBUILD=${PROJECT_BINARY_DIR} -DCONFIG=$<CONFIG>
+                   -DPREFIX=${CMAKE_CURRENT_BINARY_DIR}/package/prefix
+                   -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+                   -DWORK=${CMAKE_CURRENT_BINARY_DIR}/package/consumer-${_mode}
+                   -DGENERATOR=${CMAKE_GENERATOR} -DMAKE_PROGRAM=${CMAKE_MAKE_PROGRAM}
+                   -DCXX=${CMAKE_CXX_COMPILER}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/package_test.cmake)
+  set_tests_properties(${_name} PROPERTIES TIMEOUT 300)
+endforeach()

@@ -69,7 +69,7 @@ class FieldReader {
     const YAML::Node node = Current()[name];
     if (!node) return Missing(name, "a map");
     if (!node.IsMap()) throw InputError(source_, Where() + name, "expected a map");
-    levels_.push_back({node, Where() + name + "."});
+    levels_.push_back({node, Where() + name + ".", {}, {}, {}});
     fields();
     EndLevel();
   }
