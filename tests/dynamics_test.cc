@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "test_models.h"
+#include "brachio/common/error.h"
 #include "brachio/model/dynamics.h"
 #include "brachio/model/model_io.h"
 #include "brachio/model/parameters.h"
@@ -476,6 +477,115 @@ TEST(LadderStart, GripperLandsOnBarForOtherSpacings) {
     EXPECT_NEAR(g[1], 0.0, 1e-12);
     EXPECT_LT(brachio::model::ElbowPosition(p, x.head<2>())[1], 0.0);
     EXPECT_LT(x[1], 0.0);
+  }
+}
+
+}  // namespace
+
+namespace {
+
+// --- the kinematic identities' one home (model/dynamics.h) -----------------------------------
+
+// The two-bar pose with the free gripper ahead is the mirror of the one behind, the gripper on
+// the bar at the pivot's height, the elbow below, at rest; the ladder start is the pose behind.
+TEST(TwoBarPose, GripperOnTheBarEitherSideWithTheElbowBelow) {
+  const Parameters p = Load("table1");
+  for (const double d : {0.1, 0.34, 0.6, 0.9}) {
+    for (const double side : {-1.0, 1.0}) {
+      SCOPED_TRACE(side * d);
+      const State x = brachio::model::TwoBarPose(p, side * d);
+      const Vector2 g = brachio::model::GripperPosition(p, x.head<2>());
+      EXPECT_NEAR(g[0], side * d, 1e-12);  // rounding of 0.5 m lengths
+      EXPECT_NEAR(g[1], 0.0, 1e-12);
+      EXPECT_LT(brachio::model::ElbowPosition(p, x.head<2>())[1], 0.0);
+      EXPECT_EQ(x[2], 0.0);
+      EXPECT_EQ(x[3], 0.0);
+      EXPECT_EQ(x[1] > 0.0, side > 0.0);  // the elbow bends toward the far bar
+    }
+    const State behind = brachio::model::TwoBarPose(p, -d), ahead = brachio::model::TwoBarPose(p, d);
+    EXPECT_EQ(ahead[0], -behind[0]);  // exact mirror
+    EXPECT_EQ(ahead[1], -behind[1]);
+    EXPECT_EQ(brachio::model::LadderStartState(p, d), behind);
+  }
+}
+
+// The arm swap keeps every point of the arm where it is: the new link 1 hangs from the old free
+// gripper, so the old pivot is the new free gripper and the elbow stays put; twice is the
+// identity (up to 2π in θ1); velocities map so that the points' velocities are kept too.
+TEST(SwapArms, KeepsEveryPointOfTheArmAndIsAnInvolution) {
+  const Parameters p = Load("table1");
+  StateSampler sampler(77);
+  for (int n = 0; n < 1000; ++n) {
+    const State x = sampler.Next();
+    const State y = brachio::model::SwapArms(x);
+    const Vector2 old_gripper = brachio::model::GripperPosition(p, x.head<2>());
+    // Positions relative to the new pivot (the old free gripper).
+    const Vector2 new_elbow = old_gripper + brachio::model::ElbowPosition(p, y.head<2>());
+    const Vector2 new_gripper = old_gripper + brachio::model::GripperPosition(p, y.head<2>());
+    // Rounding of 0.5 m lengths through a few trigonometric evaluations: 1e-12 m.
+    EXPECT_NEAR((new_elbow - brachio::model::ElbowPosition(p, x.head<2>())).norm(), 0.0, 1e-12);
+    EXPECT_NEAR(new_gripper.norm(), 0.0, 1e-12);  // the old pivot
+    // Velocities: the new free gripper (the old pivot, fixed) moves relative to the new pivot
+    // (the old free gripper) at v(old pivot) − v(old gripper) = −v_old.
+    const Vector2 v_old = brachio::model::GripperVelocity(p, x);
+    const Vector2 v_new = brachio::model::GripperVelocity(p, y);
+    EXPECT_NEAR((v_old + v_new).norm(), 0.0, 1e-11);  // rates up to 10 rad/s: 1e-11 m/s
+    EXPECT_GT(y[0], -M_PI);
+    EXPECT_LE(y[0], M_PI);
+    const State back = brachio::model::SwapArms(y);
+    EXPECT_NEAR(std::remainder(back[0] - x[0], 2.0 * M_PI), 0.0, 1e-12);
+    EXPECT_EQ(back[1], x[1]);
+    EXPECT_NEAR(back[2], x[2], 1e-12);
+    EXPECT_EQ(back[3], x[3]);
+  }
+  EXPECT_EQ(brachio::model::WrapAngle(M_PI), M_PI);   // (−π, π]: π stays
+  EXPECT_EQ(brachio::model::WrapAngle(-M_PI), M_PI);  // −π becomes π
+  EXPECT_NEAR(brachio::model::WrapAngle(7.0), 7.0 - 2.0 * M_PI, 1e-15);
+}
+
+// r = 2l|cos(θ2/2)| is the gripper's distance from the pivot, and its slope is the derivative
+// in θ2 (central differences away from the kink at ±π).
+TEST(PolarRadius, IsTheGripperDistanceAndItsSlopeTheDerivative) {
+  const Parameters p = Load("table1");
+  for (double th2 = -3.0; th2 <= 3.0; th2 += 0.1) {
+    EXPECT_NEAR(brachio::model::PolarRadius(p, th2), brachio::model::GripperPosition(p, Vector2(0.3, th2)).norm(), 1e-12);
+    const double h = 1e-6;
+    const double fd = (brachio::model::PolarRadius(p, th2 + h) - brachio::model::PolarRadius(p, th2 - h)) / (2.0 * h);
+    // Truncation h²/6·l ≈ 1e-13, rounding 1e-16/h ≈ 1e-10: 1e-8.
+    EXPECT_NEAR(brachio::model::PolarRadiusSlope(p, th2), fd, 1e-8) << th2;
+  }
+}
+
+// n12 + n22/2 from the inverse mass matrix, and (m11/2 − m12)/det M, for every preset; it is
+// how much an elbow impulse changes θ̇.
+TEST(PolarControlGain, IsNTwelvePlusHalfNTwentyTwo) {
+  for (const std::string& name : Presets()) {
+    SCOPED_TRACE(name);
+    const Parameters p = Load(name);
+    for (double th2 = -3.0; th2 <= 3.0; th2 += 0.25) {
+      const Matrix2 n = brachio::model::InverseMassMatrix(p, th2);
+      const Matrix2 m = brachio::model::MassMatrix(p, th2);
+      const double gain = brachio::model::PolarControlGain(p, th2);
+      EXPECT_EQ(gain, n(0, 1) + 0.5 * n(1, 1));
+      EXPECT_NEAR(gain, p.ControllabilityNumerator() / m.determinant(), 1e-12 * std::abs(gain));
+    }
+  }
+}
+
+TEST(Reach, BarsStrictlyWithinTheArmsLengthAreReachable) {
+  const Parameters p = Load("table1");
+  EXPECT_TRUE(brachio::model::Reachable(p, 0.6));
+  EXPECT_TRUE(brachio::model::Reachable(p, 0.999));
+  for (const double d : {0.0, -0.1, 1.0, 1.2, std::nan(""), HUGE_VAL}) {
+    EXPECT_FALSE(brachio::model::Reachable(p, d)) << d;
+    try {
+      brachio::model::RequireReachable(p, d, "file.yaml", "ladder.spacing");
+      ADD_FAILURE() << "accepted " << d;
+    } catch (const brachio::InputError& e) {
+      EXPECT_EQ(e.source(), "file.yaml");
+      EXPECT_EQ(e.field(), "ladder.spacing");
+      EXPECT_NE(e.message().find("unreachable"), std::string::npos) << e.what();
+    }
   }
 }
 

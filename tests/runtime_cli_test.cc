@@ -9,6 +9,8 @@
 // way a user gets them; the bad ones are fixtures in tests/data (run_*.yaml, config_schema_v2.yaml).
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "cli_harness.h"
 #include <sys/wait.h>
 #include <unistd.h>
@@ -166,6 +168,14 @@ TEST_F(RunCli, LogAndManifest) {
   ASSERT_TRUE(m.contains("seed")) << m.dump(2);
   ASSERT_TRUE(m.contains("outcome")) << m.dump(2);
   EXPECT_FALSE(m["config_hash"].get<std::string>().empty());
+  // The hash is SHA-256 of the config file's bytes: anyone can recompute it with sha256sum.
+  EXPECT_EQ(m.value("config_hash_algorithm", ""), "sha256");
+  std::string sum(64, '\0');
+  FILE* pipe = ::popen(("sha256sum " + brachio::testing::Quote(Ladder())).c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  sum.resize(std::fread(sum.data(), 1, sum.size(), pipe));
+  EXPECT_EQ(::pclose(pipe), 0);
+  EXPECT_EQ(m["config_hash"].get<std::string>(), sum);
   EXPECT_EQ(m["seed"].get<long>(), 17);
   EXPECT_EQ(m["outcome"].get<std::string>(), "completed");
   EXPECT_EQ(m.value("ticks", 0L), j.value("ticks", -1L));

@@ -19,26 +19,19 @@ struct ModelShowOptions {
 };
 
 nlohmann::json Derived(const model::RobotModel& m) {
-  const model::Parameters& p = m.parameters;
-  const model::Matrix2 hanging = model::MassMatrix(p, 0.0);
-  const model::Matrix2 folded = model::MassMatrix(p, 0.5 * M_PI);  // det M = A m22 − (m2 l1 lc2 cos θ2)² is largest here
-  const double numerator = p.ControllabilityNumerator();
-  const double det0 = hanging(0, 0) * hanging(1, 1) - hanging(0, 1) * hanging(1, 0);
-  const double detpi = folded(0, 0) * folded(1, 1) - folded(0, 1) * folded(1, 0);
+  const model::DerivedQuantities d = model::Derive(m.parameters);
   return {
-      {"total_mass", p.m1 + p.m2},
-      {"mass_ratio", p.m1 / p.m2},
-      {"reach", p.l1 + p.l2},
-      {"m22", hanging(1, 1)},
-      {"m11_hanging", hanging(0, 0)},
-      {"m12_hanging", hanging(0, 1)},
-      {"det_M_min", std::min(det0, detpi)},
-      {"det_M_max", std::max(det0, detpi)},
-      {"controllability_m11_half_minus_m12", numerator},
-      {"controllability_gain_hanging", numerator / det0},
-      // Small-oscillation frequency of the free double pendulum's slow mode is not the target
-      // ω; the pendulum frequency of the whole arm hanging straight is a useful scale.
-      {"pendulum_frequency_straight", model::StraightArmPendulumFrequency(p)},
+      {"total_mass", d.total_mass},
+      {"mass_ratio", d.mass_ratio},
+      {"reach", d.reach},
+      {"m22", d.m22},
+      {"m11_hanging", d.m11_hanging},
+      {"m12_hanging", d.m12_hanging},
+      {"det_M_min", d.det_min},
+      {"det_M_max", d.det_max},
+      {"controllability_m11_half_minus_m12", d.controllability_numerator},
+      {"controllability_gain_hanging", d.controllability_gain_hanging},
+      {"pendulum_frequency_straight", d.pendulum_frequency_straight},
   };
 }
 

@@ -42,7 +42,8 @@ struct RunCommandOptions {
 };
 
 int Run(const RunCommandOptions& o) {
-  const config::ControllerConfig cfg = config::LoadConfig(o.config);
+  std::string config_sha256;
+  const config::ControllerConfig cfg = config::LoadConfig(o.config, &config_sha256);
   runtime::SupervisorOptions so;
   if (o.start == "ceiling") {
     so.start = runtime::TaskStart::kCeiling;
@@ -90,6 +91,7 @@ int Run(const RunCommandOptions& o) {
   run.log_path = o.log;
   run.command_line = o.command_line;
   run.seed = o.seed;
+  run.config_sha256 = config_sha256;
   run.interrupt = &g_interrupted;
   std::signal(SIGINT, OnInterrupt);
   runtime::RunResult r = link ? runtime::RunTask(supervisor, cfg, *link, run)

@@ -12,6 +12,7 @@
 #include "brachio/common/quantity.h"
 #include "brachio/common/version.h"
 #include "brachio/io/atomic_file.h"
+#include "brachio/io/hash.h"
 #include "brachio/model/model_io.h"
 #include "common/yaml_io.h"
 #include "config/law_yaml.h"
@@ -189,8 +190,10 @@ ControllerConfig ParseConfig(const std::string& text, const std::string& source)
   return c;
 }
 
-ControllerConfig LoadConfig(const std::string& path) {
-  return ParseConfig(yaml::ReadFileText(path, "controller config"), path);
+ControllerConfig LoadConfig(const std::string& path, std::string* sha256) {
+  const std::string text = yaml::ReadFileText(path, "controller config");
+  if (sha256) *sha256 = io::Sha256Hex(text);
+  return ParseConfig(text, path);
 }
 
 std::string ConfigToYaml(const ControllerConfig& c) {

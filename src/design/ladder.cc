@@ -339,6 +339,7 @@ LadderRoot CheckRoot(Shooter& shooter, const LadderProblem& p, const LadderOptio
   // 250 samples per second resolve the elbow's zero crossings (it passes straight in ~0.1 s).
   Shot shot = shooter.Run(omega, arrival_time, tolerance, tolerance, false, 250.0);
   if (!shot.ok) {
+    root.verdict = RootVerdict::kSimulationFailed;
     root.rejection = "the swing simulation failed";
     return root;
   }
@@ -353,16 +354,21 @@ LadderRoot CheckRoot(Shooter& shooter, const LadderProblem& p, const LadderOptio
   root.capture_error = (gripper - shooter.Bar()).norm();
   root.arrival_speed = model::GripperVelocity(p.plant, shot.x).norm();
   if (max_theta2 >= M_PI) {
+    root.verdict = RootVerdict::kElbowWraps;
     root.rejection = fmt::format("the elbow wraps round (|theta2| reaches {:.3f} rad)", max_theta2);
   } else if (crossings != 1) {
+    root.verdict = RootVerdict::kElbowCrossings;
     root.rejection = fmt::format("the elbow passes straight {} times, not once", crossings);
   } else if (!(shot.x[1] > 0.0)) {
+    root.verdict = RootVerdict::kNotMirrored;
     root.rejection = "the swing does not end with the elbow mirrored (theta2 <= 0)";
   } else if (root.arrival_speed > o.max_arrival_speed_ratio * omega * p.spacing) {
+    root.verdict = RootVerdict::kFastArrival;
     root.rejection = fmt::format("the gripper arrives at {:.3f} m/s (more than {} x omega*d = {:.3f} m/s)",
                                  root.arrival_speed, o.max_arrival_speed_ratio,
                                  o.max_arrival_speed_ratio * omega * p.spacing);
   } else {
+    root.verdict = RootVerdict::kPhysical;
     root.physical = true;
   }
   if (keep) *keep = std::move(shot);
@@ -393,6 +399,195 @@ LadderProblem LadderProblemFor(const model::RobotModel& robot, double spacing, L
   return p;
 }
 
+namespace {
+
+// One solve of DesignLadder: a scan of a geometric ω grid, outward from the expected root (or
+// across it all), each bracket pre-checked for being physical and refined, the best physical
+// root kept with its swing.
+class LadderSolver {
+ public:
+  LadderSolver(const LadderProblem& problem, const LadderOptions& options)
+      : problem_(problem), options_(options), shooter_(problem, design_.report), scalar_(problem) {
+    // The scalar condition used to bracket: capture brackets on the reach condition.
+    if (problem.condition == LadderCondition::kCapture) scalar_.condition = LadderCondition::kReach;
+    const double pendulum = model::StraightArmPendulumFrequency(problem.plant);
+    omega_min_ = options.omega_min > 0.0 ? options.omega_min : 0.4 * pendulum;
+    omega_max_ = options.omega_max > 0.0 ? options.omega_max : 2.5 * pendulum;
+    if (!(omega_max_ > omega_min_)) throw InputError(kLadderProblemSource, "options.omega_max", "must exceed omega_min");
+    n_ = options.scan_points;
+    ratio_ = std::pow(omega_max_ / omega_min_, 1.0 / (n_ - 1));
+    grid_value_.assign(static_cast<std::size_t>(n_), kNaN);
+    grid_done_.assign(static_cast<std::size_t>(n_), 0);
+    expected_ = options.omega_guess > 0.0 ? options.omega_guess : 0.85 * pendulum;
+  }
+
+  LadderDesign Solve() {
+    for (const int i : GridOrder()) {
+      for (const Bracket& b : EvaluateGrid(i)) Consider(b);
+      if (best_ >= 0 && !options_.all_roots) break;
+    }
+    if (best_ >= 0) {
+      Accept();
+    } else {
+      Reject();
+    }
+    return std::move(design_);
+  }
+
+ private:
+  // A bracket [lo, hi] of the scalar condition with its secant estimate of the root.
+  struct Bracket {
+    double lo, hi, flo, fhi, guess;
+  };
+
+  double GridOmega(int i) const { return omega_min_ * std::pow(ratio_, i); }
+
+  // Outward from the expected root, or plain order for all roots.
+  std::vector<int> GridOrder() const {
+    std::vector<int> order;
+    if (options_.all_roots) {
+      for (int i = 0; i < n_; ++i) order.push_back(i);
+      return order;
+    }
+    const int center =
+        std::clamp(static_cast<int>(std::lround(std::log(expected_ / omega_min_) / std::log(ratio_))), 0, n_ - 1);
+    order.push_back(center);
+    for (int k = 1; k < n_; ++k) {
+      if (center + k < n_) order.push_back(center + k);
+      if (center - k >= 0) order.push_back(center - k);
+    }
+    return order;
+  }
+
+  // Evaluates grid point i and returns the brackets it closes with its evaluated neighbours.
+  std::vector<Bracket> EvaluateGrid(int i) {
+    std::vector<Bracket> found;
+    const double w = GridOmega(i);
+    const Residual r = EvaluateResidual(shooter_, scalar_, w, options_.scan_rtol, options_.scan_rtol, false);
+    const auto at = [](int k) { return static_cast<std::size_t>(k); };
+    grid_done_[at(i)] = 1;
+    grid_value_[at(i)] = r.ok ? r.value : kNaN;
+    design_.scan.emplace_back(w, grid_value_[at(i)]);
+    if (!r.ok) return found;
+    if (std::abs(r.value) < std::abs(closest_residual_)) {
+      closest_residual_ = r.value;
+      closest_omega_ = w;
+    }
+    for (const int j : {i - 1, i + 1}) {
+      if (j < 0 || j >= n_ || !grid_done_[at(j)]) continue;
+      const double fj = grid_value_[at(j)];
+      if (!std::isfinite(fj) || (fj > 0.0) == (r.value > 0.0)) continue;
+      const int lo = std::min(i, j), hi = std::max(i, j);
+      const double flo = grid_value_[at(lo)], fhi = grid_value_[at(hi)];
+      const double wlo = GridOmega(lo), whi = GridOmega(hi);
+      found.push_back({wlo, whi, flo, fhi, wlo - flo * (whi - wlo) / (fhi - flo)});
+    }
+    return found;
+  }
+
+  // Refines one bracket if its estimate looks physical; returns the checked root.
+  LadderRoot SolveBracket(const Bracket& b, Shot* keep, double* arrival_out) {
+    SolverReport& report = design_.report;
+    LadderRoot pre = CheckRoot(shooter_, problem_, options_, b.guess, M_PI / b.guess, options_.scan_rtol, nullptr);
+    if (!pre.physical) return pre;  // reported with the scan's estimate, not refined
+    const Refined refined = RefineInBracket(shooter_, scalar_, options_, b.lo, b.hi, b.flo, b.fhi, b.guess);
+    report.iterations += refined.iterations;
+    if (!refined.converged) {
+      LadderRoot failed;
+      failed.omega = refined.omega;
+      failed.verdict = RootVerdict::kRefinementFailed;
+      failed.rejection = "the refinement did not converge";
+      return failed;
+    }
+    double omega = refined.omega;
+    double arrival = M_PI / omega;
+    double residual = refined.residual;
+    if (problem_.condition == LadderCondition::kCapture) {
+      const Refined capture = RefineCapture(shooter_, problem_, options_, omega, arrival);
+      report.iterations += capture.iterations;
+      if (!capture.converged) {
+        LadderRoot failed;
+        failed.omega = omega;
+        failed.verdict = RootVerdict::kRefinementFailed;
+        failed.rejection = "the capture refinement of (omega, t_c) did not converge from this root";
+        return failed;
+      }
+      omega = capture.omega;
+      residual = capture.residual;
+    }
+    LadderRoot root = CheckRoot(shooter_, problem_, options_, omega, arrival, options_.rtol, keep);
+    root.converged = true;
+    *arrival_out = arrival;
+    if (root.physical) report.residual = residual;
+    return root;
+  }
+
+  // How far a root is from an ideal catch: the arrival miss and speed, scaled by d and ω·d.
+  double Score(const LadderRoot& r) const {
+    return r.capture_error / problem_.spacing + r.arrival_speed / (r.omega * problem_.spacing);
+  }
+
+  void Consider(const Bracket& b) {
+    Shot shot;
+    double arrival = 0.0;
+    const double residual_before = design_.report.residual;
+    LadderRoot root = SolveBracket(b, &shot, &arrival);
+    design_.roots.push_back(root);
+    if (root.physical && (best_ < 0 || Score(root) < Score(design_.roots[static_cast<std::size_t>(best_)]))) {
+      best_ = static_cast<int>(design_.roots.size()) - 1;
+      best_shot_ = std::move(shot);
+      best_arrival_ = arrival;
+    } else {
+      design_.report.residual = residual_before;
+    }
+  }
+
+  void Accept() {
+    const LadderRoot& chosen = design_.roots[static_cast<std::size_t>(best_)];
+    design_.omega = chosen.omega;
+    design_.arrival_time = best_arrival_;
+    design_.locomotion_time = M_PI / design_.omega;
+    design_.capture_error = chosen.capture_error;
+    design_.arrival_speed = chosen.arrival_speed;
+    design_.arrival_state = best_shot_.x;
+    design_.peak_voltage = best_shot_.result.peak_voltage;
+    design_.peak_elbow_speed = best_shot_.result.peak_elbow_speed;
+    design_.within_limits = design_.peak_voltage <= problem_.limits.voltage &&
+                            design_.peak_elbow_speed <= problem_.limits.elbow_speed;
+    design_.report.status = SolverStatus::kConverged;
+    design_.report.message = fmt::format("{} condition met at omega = {:.10g} rad/s",
+                                         LadderConditionName(problem_.condition), design_.omega);
+  }
+
+  void Reject() {
+    bool refinement_failed = false;
+    for (const LadderRoot& r : design_.roots) refinement_failed = refinement_failed || r.verdict == RootVerdict::kRefinementFailed;
+    design_.report.status = refinement_failed ? SolverStatus::kMaxIterations : SolverStatus::kNoSolution;
+    design_.closest_omega = closest_omega_;
+    design_.closest_residual = closest_residual_;
+    design_.report.message = fmt::format(
+        "no physical solution for d = {} m with omega in [{:.4g}, {:.4g}] rad/s ({} roots, none physical); "
+        "the scan came closest at omega = {:.4g} rad/s with residual {:.3g}",
+        problem_.spacing, omega_min_, omega_max_, design_.roots.size(), closest_omega_, closest_residual_);
+  }
+
+  const LadderProblem& problem_;
+  const LadderOptions& options_;
+  LadderDesign design_;
+  Shooter shooter_;
+  LadderProblem scalar_;
+  double omega_min_ = 0.0, omega_max_ = 0.0, ratio_ = 1.0, expected_ = 0.0;
+  int n_ = 0;
+  std::vector<double> grid_value_;
+  std::vector<char> grid_done_;
+  double closest_omega_ = kNaN, closest_residual_ = std::numeric_limits<double>::infinity();
+  Shot best_shot_;
+  double best_arrival_ = 0.0;
+  int best_ = -1;
+};
+
+}  // namespace
+
 LadderDesign DesignLadder(const LadderProblem& problem, const LadderOptions& options) {
   model::RequireReachable(problem.plant, problem.spacing, kLadderProblemSource, "spacing");
   model::RequireReachable(problem.plant, problem.StartSpacing(), kLadderProblemSource, "rear_spacing");
@@ -405,154 +600,8 @@ LadderDesign DesignLadder(const LadderProblem& problem, const LadderOptions& opt
     throw InputError(kLadderProblemSource, "options", "tolerances must be > 0, scan_points >= 2, max_iterations >= 1");
   }
   const auto start = std::chrono::steady_clock::now();
-  LadderDesign design;
-  SolverReport& report = design.report;
-  Shooter shooter(problem, report);
-
-  const double pendulum = model::StraightArmPendulumFrequency(problem.plant);
-  const double omega_min = options.omega_min > 0.0 ? options.omega_min : 0.4 * pendulum;
-  const double omega_max = options.omega_max > 0.0 ? options.omega_max : 2.5 * pendulum;
-  if (!(omega_max > omega_min)) throw InputError(kLadderProblemSource, "options.omega_max", "must exceed omega_min");
-
-  // The scalar condition used to bracket: capture brackets on the reach condition.
-  LadderProblem scalar = problem;
-  if (problem.condition == LadderCondition::kCapture) scalar.condition = LadderCondition::kReach;
-
-  // A bracket [lo, hi] of the scalar condition with its secant estimate of the root.
-  struct Bracket {
-    double lo, hi, flo, fhi, guess;
-  };
-  double closest_omega = kNaN, closest_residual = std::numeric_limits<double>::infinity();
-  const int n = options.scan_points;
-  const double ratio = std::pow(omega_max / omega_min, 1.0 / (n - 1));
-  std::vector<double> grid_value(static_cast<std::size_t>(n), kNaN);
-  std::vector<char> grid_done(static_cast<std::size_t>(n), 0);
-  const auto grid_omega = [&](int i) { return omega_min * std::pow(ratio, i); };
-  // Evaluates grid point i and returns the brackets it closes with its evaluated neighbours.
-  auto evaluate_grid = [&](int i) {
-    std::vector<Bracket> found;
-    const double w = grid_omega(i);
-    const Residual r = EvaluateResidual(shooter, scalar, w, options.scan_rtol, options.scan_rtol, false);
-    grid_done[static_cast<std::size_t>(i)] = 1;
-    grid_value[static_cast<std::size_t>(i)] = r.ok ? r.value : kNaN;
-    design.scan.emplace_back(w, grid_value[static_cast<std::size_t>(i)]);
-    if (!r.ok) return found;
-    if (std::abs(r.value) < std::abs(closest_residual)) {
-      closest_residual = r.value;
-      closest_omega = w;
-    }
-    for (const int j : {i - 1, i + 1}) {
-      if (j < 0 || j >= n || !grid_done[static_cast<std::size_t>(j)]) continue;
-      const double fj = grid_value[static_cast<std::size_t>(j)];
-      if (!std::isfinite(fj) || (fj > 0.0) == (r.value > 0.0)) continue;
-      const int lo = std::min(i, j), hi = std::max(i, j);
-      const double flo = grid_value[static_cast<std::size_t>(lo)], fhi = grid_value[static_cast<std::size_t>(hi)];
-      const double wlo = grid_omega(lo), whi = grid_omega(hi);
-      found.push_back({wlo, whi, flo, fhi, wlo - flo * (whi - wlo) / (fhi - flo)});
-    }
-    return found;
-  };
-  // Refines one bracket if its estimate looks physical; returns the checked root.
-  auto solve_bracket = [&](const Bracket& b, Shot* keep, double* arrival_out) {
-    LadderRoot pre = CheckRoot(shooter, problem, options, b.guess, M_PI / b.guess, options.scan_rtol, nullptr);
-    if (!pre.physical) return pre;  // reported with the scan's estimate, not refined
-    const Refined refined = RefineInBracket(shooter, scalar, options, b.lo, b.hi, b.flo, b.fhi, b.guess);
-    report.iterations += refined.iterations;
-    if (!refined.converged) {
-      LadderRoot failed;
-      failed.omega = refined.omega;
-      failed.rejection = "the refinement did not converge";
-      return failed;
-    }
-    double omega = refined.omega;
-    double arrival = M_PI / omega;
-    double residual = refined.residual;
-    if (problem.condition == LadderCondition::kCapture) {
-      const Refined capture = RefineCapture(shooter, problem, options, omega, arrival);
-      report.iterations += capture.iterations;
-      if (!capture.converged) {
-        LadderRoot failed;
-        failed.omega = omega;
-        failed.rejection = "the capture refinement of (omega, t_c) did not converge from this root";
-        return failed;
-      }
-      omega = capture.omega;
-      residual = capture.residual;
-    }
-    LadderRoot root = CheckRoot(shooter, problem, options, omega, arrival, options.rtol, keep);
-    root.converged = true;
-    *arrival_out = arrival;
-    if (root.physical) report.residual = residual;
-    return root;
-  };
-
-  const auto score = [&](const LadderRoot& r) {
-    return r.capture_error / problem.spacing + r.arrival_speed / (r.omega * problem.spacing);
-  };
-  Shot best_shot;
-  double best_arrival = 0.0;
-  int best = -1;
-  auto consider = [&](const Bracket& b) {
-    Shot shot;
-    double arrival = 0.0;
-    const double residual_before = report.residual;
-    LadderRoot root = solve_bracket(b, &shot, &arrival);
-    design.roots.push_back(root);
-    if (root.physical && (best < 0 || score(root) < score(design.roots[static_cast<std::size_t>(best)]))) {
-      best = static_cast<int>(design.roots.size()) - 1;
-      best_shot = std::move(shot);
-      best_arrival = arrival;
-    } else {
-      report.residual = residual_before;
-    }
-  };
-
-  // Grid order: outward from the expected root, or plain order for all roots.
-  const double expected = options.omega_guess > 0.0 ? options.omega_guess : 0.85 * pendulum;
-  int center = static_cast<int>(std::lround(std::log(expected / omega_min) / std::log(ratio)));
-  center = std::clamp(center, 0, n - 1);
-  std::vector<int> order;
-  if (options.all_roots) {
-    for (int i = 0; i < n; ++i) order.push_back(i);
-  } else {
-    order.push_back(center);
-    for (int k = 1; k < n; ++k) {
-      if (center + k < n) order.push_back(center + k);
-      if (center - k >= 0) order.push_back(center - k);
-    }
-  }
-  for (const int i : order) {
-    for (const Bracket& b : evaluate_grid(i)) consider(b);
-    if (best >= 0 && !options.all_roots) break;
-  }
-
-  if (best >= 0) {
-    const LadderRoot& chosen = design.roots[static_cast<std::size_t>(best)];
-    design.omega = chosen.omega;
-    design.arrival_time = best_arrival;
-    design.locomotion_time = M_PI / design.omega;
-    design.capture_error = chosen.capture_error;
-    design.arrival_speed = chosen.arrival_speed;
-    design.arrival_state = best_shot.x;
-    design.peak_voltage = best_shot.result.peak_voltage;
-    design.peak_elbow_speed = best_shot.result.peak_elbow_speed;
-    design.within_limits = design.peak_voltage <= problem.limits.voltage &&
-                           design.peak_elbow_speed <= problem.limits.elbow_speed;
-    report.status = SolverStatus::kConverged;
-    report.message = fmt::format("{} condition met at omega = {:.10g} rad/s", LadderConditionName(problem.condition),
-                                 design.omega);
-  } else {
-    bool refinement_failed = false;
-    for (const LadderRoot& r : design.roots) refinement_failed = refinement_failed || r.rejection.find("did not converge") != std::string::npos;
-    report.status = refinement_failed ? SolverStatus::kMaxIterations : SolverStatus::kNoSolution;
-    design.closest_omega = closest_omega;
-    design.closest_residual = closest_residual;
-    report.message = fmt::format(
-        "no physical solution for d = {} m with omega in [{:.4g}, {:.4g}] rad/s ({} roots, none physical); "
-        "the scan came closest at omega = {:.4g} rad/s with residual {:.3g}",
-        problem.spacing, omega_min, omega_max, design.roots.size(), closest_omega, closest_residual);
-  }
-  report.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  LadderDesign design = LadderSolver(problem, options).Solve();
+  design.report.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return design;
 }
 

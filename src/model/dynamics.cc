@@ -137,6 +137,26 @@ void RequireReachable(const Parameters& p, double spacing, const std::string& so
                                FormatNumber(p.l1 + p.l2)));
 }
 
+DerivedQuantities Derive(const Parameters& p) noexcept {
+  const Matrix2 hanging = MassMatrix(p, 0.0);
+  const Matrix2 folded = MassMatrix(p, 0.5 * M_PI);  // det M = A m22 − (m2 l1 lc2 cos θ2)² is largest here
+  const double det0 = hanging(0, 0) * hanging(1, 1) - hanging(0, 1) * hanging(1, 0);
+  const double det_folded = folded(0, 0) * folded(1, 1) - folded(0, 1) * folded(1, 0);
+  DerivedQuantities d;
+  d.total_mass = p.m1 + p.m2;
+  d.mass_ratio = p.m1 / p.m2;
+  d.reach = p.l1 + p.l2;
+  d.m22 = hanging(1, 1);
+  d.m11_hanging = hanging(0, 0);
+  d.m12_hanging = hanging(0, 1);
+  d.det_min = std::min(det0, det_folded);
+  d.det_max = std::max(det0, det_folded);
+  d.controllability_numerator = p.ControllabilityNumerator();
+  d.controllability_gain_hanging = d.controllability_numerator / det0;
+  d.pendulum_frequency_straight = StraightArmPendulumFrequency(p);
+  return d;
+}
+
 double StraightArmPendulumFrequency(const Parameters& p) noexcept {
   return std::sqrt(p.g * (p.m1 * p.lc1 + p.m2 * (p.l1 + p.lc2)) / MassMatrix(p, 0.0)(0, 0));
 }

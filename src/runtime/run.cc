@@ -17,6 +17,7 @@
 #include "brachio/common/error.h"
 #include "brachio/common/version.h"
 #include "brachio/io/atomic_file.h"
+#include "brachio/io/hash.h"
 #include "brachio/runtime/run_log.h"
 
 namespace brachio::runtime {
@@ -149,11 +150,12 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
   }
   if (log.is_open()) {
     log.flush();
-    const std::string text = config::ConfigToYaml(config);
+    const std::string config_sha256 =
+        options.config_sha256.empty() ? io::Sha256Hex(config::ConfigToYaml(config)) : options.config_sha256;
     const nlohmann::json manifest = {
         {"tool", fmt::format("brachio {}", Version())}, {"git_revision", GitRevision()},
         {"command", options.command_line},            {"seed", options.seed},
-        {"config_hash", fmt::format("{:016x}", std::hash<std::string>{}(text))},
+        {"config_hash", config_sha256},               {"config_hash_algorithm", "sha256"},
         {"outcome", OutcomeName(result.outcome)},     {"reason", result.reason},
         {"rungs_completed", result.rungs_completed},  {"ticks", result.ticks},
         {"overruns", result.overruns},                {"packets_lost", result.packets_lost},

@@ -83,8 +83,9 @@ void Validate(const ControllerConfig& config, const std::string& source);
 
 /// Parses YAML text; `source` names it in errors. Throws InputError.
 ControllerConfig ParseConfig(const std::string& yaml_text, const std::string& source);
-/// Reads a config file (a regular file only). Throws InputError.
-ControllerConfig LoadConfig(const std::string& path);
+/// Reads a config file (a regular file only). Throws InputError. `sha256`, when given, receives
+/// the SHA-256 of the file's bytes (what `sha256sum` prints), for the run manifest.
+ControllerConfig LoadConfig(const std::string& path, std::string* sha256 = nullptr);
 /// The YAML text of a config (every number with its unit, full precision).
 std::string ConfigToYaml(const ControllerConfig& config);
 /// Validates, then writes atomically.

@@ -89,12 +89,24 @@ struct LadderOptions {
   double omega_guess = 0.0;
 };
 
+/// What the checks made of a root.
+enum class RootVerdict {
+  kPhysical,          ///< the elbow passes straight once, ends mirrored, the gripper arrives slowly
+  kSimulationFailed,  ///< the swing could not be simulated
+  kElbowWraps,        ///< |θ2| reaches π
+  kElbowCrossings,    ///< the elbow passes straight more or less than once
+  kNotMirrored,       ///< the swing ends with θ2 ≤ 0
+  kFastArrival,       ///< the gripper arrives faster than max_arrival_speed_ratio · ω·d
+  kRefinementFailed,  ///< Newton/Brent (or the capture Newton) did not converge from the bracket
+};
+
 /// One root of the shooting condition and how it fares.
 struct LadderRoot {
   double omega = 0.0;           ///< rad/s
   bool converged = false;       ///< refined to tolerance (non-physical brackets are not refined)
   bool physical = false;
-  std::string rejection;        ///< why it is not physical (empty when physical)
+  RootVerdict verdict = RootVerdict::kSimulationFailed;
+  std::string rejection;        ///< why it is not physical, in words (empty when physical)
   double capture_error = 0.0;   ///< |gripper − bar| at the arrival time, m
   double arrival_speed = 0.0;   ///< |gripper velocity| at the arrival time, m/s
 };

@@ -106,6 +106,24 @@ void RequireReachable(const Parameters& p, double spacing, const std::string& so
 /// pivot, sqrt(g (m1 lc1 + m2 (l1 + lc2)) / m11(0)), rad/s: the scale of a ladder's ω.
 double StraightArmPendulumFrequency(const Parameters& p) noexcept;
 
+/// The derived quantities `brachio model show` reports, SI units.
+struct DerivedQuantities {
+  double total_mass = 0.0;           ///< m1 + m2, kg
+  double mass_ratio = 0.0;           ///< m1/m2
+  double reach = 0.0;                ///< l1 + l2, m
+  double m22 = 0.0;                  ///< kg·m² (constant)
+  double m11_hanging = 0.0;          ///< m11 at θ2 = 0, kg·m²
+  double m12_hanging = 0.0;          ///< m12 at θ2 = 0, kg·m²
+  /// The range of det M = m11 m22 − m12² over θ2 (its extremes are at θ2 = 0 and π/2), kg²·m⁴
+  double det_min = 0.0, det_max = 0.0;
+  double controllability_numerator = 0.0;  ///< m11/2 − m12, constant in θ2 (eq. 6), kg·m²
+  double controllability_gain_hanging = 0.0;  ///< n12 + n22/2 at θ2 = 0, 1/(kg·m²)
+  /// The pendulum frequency of the whole arm hanging straight: the scale of a ladder's ω
+  /// (not the target ω, nor the slow mode of the free double pendulum), rad/s.
+  double pendulum_frequency_straight = 0.0;
+};
+DerivedQuantities Derive(const Parameters& p) noexcept;
+
 /// Rest pose with both hands on bars at the pivot's height and the elbow below them, the free
 /// gripper on the bar at horizontal offset `offset` from the pivot (negative: behind, positive:
 /// ahead; 0 < |offset| < l1 + l2). With a = acos(|offset|/(2l)): behind, θ1 = −π/2 + a,

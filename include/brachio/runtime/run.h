@@ -25,6 +25,9 @@ struct RunOptions {
   std::string log_path;       ///< CSV per tick ("" for none); manifest at log_path + ".json"
   std::string command_line;   ///< recorded in the manifest
   std::uint64_t seed = 1;     ///< recorded in the manifest
+  /// The manifest's config_hash: SHA-256 of the config file's bytes (as `sha256sum` prints it);
+  /// empty: of the config's YAML text as ConfigToYaml writes it.
+  std::string config_sha256;
   const std::atomic<bool>* interrupt = nullptr;  ///< set → safe stop (Ctrl-C)
 };
 
