@@ -23,6 +23,7 @@ brachio_test(cli_test cli_test.cc)
 add_dependencies(cli_test brachio)
 brachio_test(ladder_design_test ladder_design_test.cc)
 brachio_test(config_test config_test.cc)
+brachio_test(problem_test problem_test.cc)
 brachio_test(design_cli_test design_cli_test.cc)
 add_dependencies(design_cli_test brachio)
 

@@ -434,3 +434,81 @@ TEST(ControllerConfig, WatchdogIsOptionalReadAndBounded) {
 }
 
 }  // namespace
+
+namespace {
+
+// --- the laws a config names (config/law_config.h) -------------------------------------------------
+
+// The swing-up section as a config writes it, parsed back field by field: what a law config's
+// one description of its fields gives the parser, the writer and the checker.
+std::string SwingUpText() { return brachio::config::ConfigToYaml(Configs()[1]); }
+
+TEST(LawConfig, SwingUpSectionIsDescribedOnceForReadingWritingAndChecking) {
+  const std::string text = SwingUpText();
+  EXPECT_NE(text.find("law:\n  kind: swingup\n  swingup:"), std::string::npos) << text;
+  for (const char* line : {"    omega: ", "    ke: ", "    energy_ratio: ", "    pumping: printed-eq10", "    kick:",
+                           "      voltage: 3 V", "      duration: 0.1 s"}) {
+    EXPECT_NE(text.find(line), std::string::npos) << line << "\n" << text;
+  }
+  ExpectRejected({"ke missing", Replace(text, text.substr(text.find("    ke: "), text.find('\n', text.find("    ke: ")) - text.find("    ke: ") + 1), ""),
+                  "law.swingup.ke", "missing"});
+  ExpectRejected({"ke 0", Replace(text, "    ke: 0.47 s/rad^2", "    ke: 0 s/rad^2"), "law.swingup.ke", "out of range"});
+  ExpectRejected({"ke in s", Replace(text, "    ke: 0.47 s/rad^2", "    ke: 0.47 s"), "law.swingup.ke", ""});
+  ExpectRejected({"unknown pumping", Replace(text, "pumping: printed-eq10", "pumping: theta"), "law.swingup.pumping", "theta"});
+  ExpectRejected({"unknown key", Replace(text, "    kick:", "    gain: 1\n    kick:"), "law.swingup.gain", "unknown key"});
+  ExpectRejected({"kick over the limit", Replace(text, "voltage: 3 V", "voltage: 50 V"), "law.swingup.kick.voltage",
+                  "voltage limit"});
+  ExpectRejected({"kick of 0 V", Replace(text, "voltage: 3 V", "voltage: 0 V"), "law.swingup.kick.voltage", "out of range"});
+  ExpectRejected({"kick of 10 s", Replace(text, "duration: 0.1 s", "duration: 10 s"), "law.swingup.kick.duration",
+                  "out of range"});
+  ExpectRejected({"no section", Replace(text, "  swingup:", "  swingup_old:"), "law.swingup_old", "unknown key"});
+}
+
+// MakeLaw builds the law a config names with the config's numbers: its parameter vector is
+// (ω, K_e, Ē* = R·½ω²(π/2)²), and the ladder law of rung i has that rung's ω and no pumping.
+TEST(LawConfig, MakeLawBuildsTheNamedLawWithItsParameters) {
+  const ControllerConfig c = Configs()[1];
+  const auto& gains = std::get<SwingUpLawConfig>(*c.swingup);
+  const auto swingup = brachio::config::MakeLaw(*c.swingup, c.model.parameters);
+  using brachio::control::TargetDynamicsLaw;
+  EXPECT_EQ(swingup->parameters()[TargetDynamicsLaw::kOmega], gains.omega);
+  EXPECT_EQ(swingup->parameters()[TargetDynamicsLaw::kKe], gains.ke);
+  EXPECT_NEAR(swingup->parameters()[TargetDynamicsLaw::kEnergyTarget],
+              gains.energy_ratio * 0.5 * gains.omega * gains.omega * M_PI * M_PI / 4.0, 1e-12);
+  EXPECT_EQ(swingup->ParameterIndex("ke"), TargetDynamicsLaw::kKe);
+  EXPECT_EQ(swingup->ParameterIndex("nothing"), -1);
+  EXPECT_TRUE(swingup->controller_model() == c.model.parameters);
+  const auto ladder = brachio::config::MakeLaw(c.RungLaw(0), c.model.parameters);
+  EXPECT_EQ(ladder->parameters()[TargetDynamicsLaw::kOmega], c.rungs[0].omega);
+  EXPECT_EQ(ladder->parameters()[TargetDynamicsLaw::kKe], 0.0);
+  EXPECT_EQ(brachio::config::RoleOf(*c.swingup), brachio::config::LawRole::kSwingUp);
+  EXPECT_EQ(brachio::config::RoleOf(c.RungLaw(0)), brachio::config::LawRole::kRung);
+  ASSERT_NE(brachio::config::KickOf(*c.swingup), nullptr);
+  EXPECT_EQ(brachio::config::KickOf(c.RungLaw(0)), nullptr);
+  // The summary and the JSON name every field.
+  const std::string summary = brachio::config::DescribeLaw(*c.swingup);
+  for (const char* field : {"omega", "ke", "energy_ratio", "pumping printed-eq10", "kick.voltage 3 V", "kick.duration 0.1 s"}) {
+    EXPECT_NE(summary.find(field), std::string::npos) << field << ": " << summary;
+  }
+  const nlohmann::json j = brachio::config::LawFieldsJson(*c.swingup);
+  EXPECT_EQ(j.at("ke").get<double>(), gains.ke);
+  EXPECT_EQ(j.at("pumping").get<std::string>(), "printed-eq10");
+  EXPECT_EQ(j.at("kick").at("duration").get<double>(), 0.1);
+}
+
+// A rung law is not a swing-up stage.
+TEST(LawConfig, ARungLawCannotBeTheSwingUpStage) {
+  ControllerConfig c = BaseConfig();
+  c.swingup = brachio::config::LadderLawConfig{3.0};
+  EXPECT_THROW(brachio::config::Validate(c, "c.yaml"), InputError);
+}
+
+// A config listing more rungs than a task may run is refused when it is read, not later.
+TEST(ControllerConfig, RejectsMoreThanTenThousandRungs) {
+  std::string rungs;
+  for (int i = 0; i < 10001; ++i) rungs += "  - spacing: 0.6 m\n    omega: 3.36 rad/s\n";
+  ExpectRejected({"10001 rungs", Replace(ValidText(), "rungs:\n  - spacing: 0.6 m\n    omega: 3.36 rad/s\n", "rungs:\n" + rungs),
+                  "rungs", "at most 10000"});
+}
+
+}  // namespace

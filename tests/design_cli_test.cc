@@ -8,12 +8,14 @@
 #include <gtest/gtest.h>
 
 #include "cli_harness.h"
+#include "brachio/config/controller_config.h"
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -340,6 +342,89 @@ TEST_F(DesignCli, StudyBadUnitIsBadInput) {
                  {"study_bad_unit.yaml", "parameters.spacing.from", "rad"});
   EXPECT_FALSE(fs::exists(work_ / "out"));
   ExpectBadInput({"study", Data("no_such_study.yaml"), "-o", "out"}, {"no_such_study.yaml"});
+}
+
+}  // namespace
+
+namespace {
+
+// --- brachio design FILE --------------------------------------------------------------------------
+
+std::string Problem(const std::string& name) { return std::string(BRACHIO_SOURCE_DIR) + "/problems/" + name; }
+
+// A config with what names its run (the time and the command line) blanked, and the problem
+// file's record, for comparing the configs two commands write.
+brachio::config::ControllerConfig Comparable(brachio::config::ControllerConfig c) {
+  c.provenance.created.clear();
+  c.provenance.command.clear();
+  c.provenance.problem.clear();
+  c.provenance.problem_sha256.clear();
+  return c;
+}
+
+std::string Sha256Sum(const std::string& path) {
+  std::string sum(64, '\0');
+  FILE* pipe = ::popen(("sha256sum " + Quote(path)).c_str(), "r");
+  if (!pipe) return "";
+  sum.resize(std::fread(sum.data(), 1, sum.size(), pipe));
+  ::pclose(pipe);
+  return sum;
+}
+
+// The shipped ladder problem gives the config the flags give; its provenance names the file and
+// its SHA-256 (as sha256sum computes it).
+TEST_F(DesignCli, ProblemFileGivesTheConfigOfTheFlags) {
+  ExpectSuccess({"design", Problem("paper-ladder-0.6.yaml"), "-o", "file.yaml"});
+  ExpectSuccess({"design", "ladder", "--spacing", "0.6", "-o", "flags.yaml"});
+  const auto file = brachio::config::LoadConfig((work_ / "file.yaml").string());
+  const auto flags = brachio::config::LoadConfig((work_ / "flags.yaml").string());
+  EXPECT_TRUE(Comparable(file) == Comparable(flags)) << ReadText(work_ / "file.yaml") << ReadText(work_ / "flags.yaml");
+  EXPECT_EQ(file.provenance.problem, Problem("paper-ladder-0.6.yaml"));
+  EXPECT_EQ(file.provenance.problem_sha256, Sha256Sum(Problem("paper-ladder-0.6.yaml")));
+  EXPECT_TRUE(flags.provenance.problem.empty());
+  const RunResult check = Run({"config", "check", "file.yaml"});
+  EXPECT_EQ(check.exit_code, 0) << check;
+  EXPECT_NE(check.out.find("paper-ladder-0.6.yaml"), std::string::npos) << check;
+}
+
+// The swing-up problem (its search takes about a second) against its flags.
+TEST_F(DesignCli, SwingUpProblemFileGivesTheConfigOfTheFlags) {
+  ExpectSuccess({"design", Problem("paper-swingup-0.6.yaml"), "-o", "file.yaml"});
+  ExpectSuccess({"design", "swingup", "--search", "--model", "swingup-tuned", "--kick-voltage", "3", "--kick-duration",
+                 "0.1", "-o", "flags.yaml"});
+  const auto file = brachio::config::LoadConfig((work_ / "file.yaml").string());
+  const auto flags = brachio::config::LoadConfig((work_ / "flags.yaml").string());
+  EXPECT_TRUE(Comparable(file) == Comparable(flags)) << ReadText(work_ / "file.yaml") << ReadText(work_ / "flags.yaml");
+  EXPECT_STREQ(file.LawKind(), "swingup");
+}
+
+// Every flag overrides the file's field of the same meaning: --spacing, --condition, --model.
+TEST_F(DesignCli, FlagsOverrideTheProblemFile) {
+  const nlohmann::json j = ExpectSuccess({"design", Problem("paper-ladder-0.6.yaml"), "--spacing", "0.5", "--condition",
+                                          "reach", "--model", "point-mass", "--json"});
+  EXPECT_EQ(j.value("spacing", 0.0), 0.5);
+  EXPECT_EQ(j.value("condition", ""), "reach");
+  EXPECT_EQ(j.value("model", ""), "point-mass");
+  const nlohmann::json alone = ExpectSuccess({"design", "ladder", "--spacing", "0.5", "--condition", "reach", "--model",
+                                              "point-mass", "--json"});
+  EXPECT_EQ(j.value("omega", 0.0), alone.value("omega", 1.0));
+}
+
+// Bad input: a value the user gave by flag is named by the flag, one from the file by file and
+// field; flags of the other kind of problem are refused; nothing is written.
+TEST_F(DesignCli, ProblemFileBadInput) {
+  ExpectBadInput({"design", Problem("paper-ladder-0.6.yaml"), "--spacing", "1.3", "-o", "c.yaml"}, {"--spacing", "1.3"});
+  ExpectBadInput({"design", Problem("paper-ladder-0.6.yaml"), "--tolerance", "0.5", "-o", "c.yaml"}, {"--tolerance"});
+  ExpectBadInput({"design", Problem("paper-ladder-0.6.yaml"), "--ke", "0.3", "-o", "c.yaml"}, {"--ke", "ladder"});
+  ExpectBadInput({"design", Problem("paper-swingup-0.6.yaml"), "--condition", "reach"}, {"--condition", "swingup"});
+  ExpectBadInput({"design", Problem("paper-swingup-0.6.yaml"), "--kick-speed", "1", "-o", "c.yaml"}, {"--output", "pulse"});
+  std::string text = ReadText(Problem("paper-ladder-0.6.yaml"));
+  text.replace(text.find("condition: symmetric"), 20, "condition: sideways");
+  WriteText(work_ / "bad.yaml", text);
+  ExpectBadInput({"design", "bad.yaml", "-o", "c.yaml"}, {"bad.yaml", "ladder.condition", "sideways"});
+  ExpectBadInput({"design", "no_such_problem.yaml"}, {"no_such_problem.yaml"});
+  ExpectBadInput({"design", Problem("")}, {"directory"});
+  ExpectBadInput({"design"}, {"design", "problem file"});
 }
 
 }  // namespace

@@ -16,6 +16,7 @@
 #include "brachio/config/controller_config.h"
 #include "brachio/design/ladder.h"
 #include "brachio/design/ladder_report.h"
+#include "brachio/design/problem.h"
 #include "brachio/design/swingup.h"
 #include "brachio/design/swingup_report.h"
 #include "brachio/io/atomic_file.h"
@@ -238,7 +239,7 @@ nlohmann::json RunLadder(const Study& s, const std::filesystem::path& dir, const
 nlohmann::json RunMap(const Study& s, const std::filesystem::path& dir, const Progress& progress, StudyResult& result) {
   const MapSweep& m = s.map;
   const model::RobotModel robot = model::LoadModel(m.model);
-  const design::LadderDesign ld = design::DesignLadder(design::LadderProblemFor(robot, m.spacing), {});
+  const design::LadderDesign ld = design::DesignSwingUpLadder(robot, robot, m.spacing);
   if (!ld.report.converged()) {
     throw InputError(s.source, "parameters.spacing", "no ladder omega for this spacing: " + ld.report.message);
   }
