@@ -1,6 +1,6 @@
 // Physics tests of brachio::model: the inertia matrix, the equations of motion of eq. (7)
 // against an independent Lagrangian derivation, the controllability term of eq. (6), the
-// kinematics of the free gripper (eq. 3) and the ladder start pose (NOTES.md).
+// kinematics of the free gripper (eq. 3) and the ladder start pose (docs/conventions.md).
 
 #include <gtest/gtest.h>
 
@@ -450,7 +450,7 @@ TEST(LadderStart, MatchesPublishedPoseForSixtyCentimetreSpacing) {
     ASSERT_EQ(p.l1, 0.5);
     ASSERT_EQ(p.l2, 0.5);
     const State x = brachio::model::LadderStartState(p, 0.6);
-    // NOTES.md prints 4 decimals, so the rounding is at most 5e-5: tolerance 1e-4 rad.
+    // docs/conventions.md prints 4 decimals, so the rounding is at most 5e-5: tolerance 1e-4 rad.
     EXPECT_NEAR(x[0], -0.6435, 1e-4);
     EXPECT_NEAR(x[1], -1.8546, 1e-4);
     EXPECT_EQ(x[2], 0.0);  // at rest

@@ -115,7 +115,7 @@ TEST(LadderDesign, Table1ReachDiffersFromPaperOmega) {
 
 // The point-mass model has no friction, so the closed loop is time-reversible and the symmetric
 // condition θ2(π/(2ω)) = 0 gives an orbit that ends at rest at the mirror pose (θ1, θ2) →
-// (−θ1, −θ2) at t = π/ω (NOTES.md, derived). We simulate the whole swing ourselves at
+// (−θ1, −θ2) at t = π/ω (docs/conventions.md, derived). We simulate the whole swing ourselves at
 // rtol = atol = 1e-11. The design is also solved at 1e-11: with the default 1e-9 the error in ω
 // (~1e-9 relative) times dθ2(T)/dω (~1 rad per rad/s) would already be near the 1e-7 budget.
 // Tolerance 1e-7 rad, rad/s: ~1e4 × the integration tolerance, for the ω error propagated over
@@ -294,7 +294,7 @@ TEST(LadderDesign, SolveMatchesIndependentBisection) {
 // --- root selection ----------------------------------------------------------------------------
 
 // With all_roots the whole scan range is searched: at 0.6 m on table1 more than one root of
-// the condition exists (NOTES.md: others wrap the elbow round or arrive fast), exactly one is
+// the condition exists (docs/conventions.md: others wrap the elbow round or arrive fast), exactly one is
 // physical, that one is chosen, and every other root says why it was rejected.
 TEST(LadderDesign, AllRootsChoosesTheOnePhysicalRoot) {
   const LadderProblem p = Problem("table1", 0.6, LadderCondition::kSymmetric);

@@ -19,7 +19,7 @@
 ///  - ladder:   θ̈* = −ω² θ                                                          (2)
 ///  - swing-up: θ̈* = −ω² θ − K_e (Ē − Ē*) θ̇,  Ē = ½θ̇² + ½ω²θ²                       (9)
 ///    so dĒ/dt = −K_e (Ē − Ē*) θ̇² and Ē → Ē*. Eq. (10) as printed multiplies the K_e term by θ
-///    instead of θ̇ (a misprint, NOTES.md); that form does not pump energy toward Ē*. It is kept
+///    instead of θ̇ (a misprint: docs/conventions.md, "The swing-up law"); that form does not pump energy toward Ē*. It is kept
 ///    as EnergyPumping::kPrintedEq10 for comparison only.
 
 #include <string>

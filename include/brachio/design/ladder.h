@@ -1,5 +1,5 @@
 #pragma once
-/// @file Shooting for the ladder frequency ω (sec. 4.1.1 of the paper, NOTES.md).
+/// @file Shooting for the ladder frequency ω (sec. 4.1.1 of the paper; docs/conventions.md, "The ladder orbit").
 ///
 /// The robot starts at rest with both hands on bars a distance d apart (model::
 /// LadderStartState), the rear gripper opens and the ladder law drives θ = θ1 + θ2/2 along

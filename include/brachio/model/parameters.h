@@ -1,7 +1,7 @@
 #pragma once
 /// @file Robot parameters of the two-link brachiating robot (eq. 7 of the paper), in SI units.
 ///
-/// Conventions (NOTES.md): the robot hangs from the bar held by gripper 1 (the pivot, joint 1,
+/// Conventions (docs/conventions.md, "Coordinates and signs"): the robot hangs from the bar held by gripper 1 (the pivot, joint 1,
 /// unactuated, at the origin). θ1 is the angle of link 1 from the downward vertical, θ2 the
 /// elbow angle of link 2 relative to link 1, both counter-clockwise positive; x points right,
 /// y up. The elbow (joint 2) is driven by a motor whose torque is τ = K·v_r.
@@ -28,7 +28,7 @@ struct Parameters {
   double c1 = 0.0;   ///< Coulomb friction torque at the pivot (joint 1), N·m
   double c2 = 0.0;   ///< Coulomb friction torque at the elbow (joint 2), N·m
   double K = 0.0;    ///< elbow torque constant, τ = K·v_r, N·m/V
-  double g = 9.81;   ///< gravitational acceleration, m/s² (project convention, NOTES.md)
+  double g = 9.81;   ///< gravitational acceleration, m/s² (a choice: docs/conventions.md)
 
   /// m11/2 − m12 = (m1·lc1² + I1 + m2·l1² − m2·lc2² − I2)/2, kg·m². Derived: the θ2-dependent
   /// terms of m11/2 and m12 cancel, so this is configuration independent. The controllability

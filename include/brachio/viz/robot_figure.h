@@ -7,7 +7,7 @@
 /// physical arm hangs from it, and which grippers hold). Points are
 ///   elbow   = pivot + l1 (sin θ1, −cos θ1),
 ///   gripper = elbow + l2 (sin(θ1 + θ2), −cos(θ1 + θ2)),
-/// with x to the right and y up (NOTES.md). Figures go through gnuplot (io/plot.h).
+/// with x to the right and y up (docs/conventions.md). Figures go through gnuplot (io/plot.h).
 
 #include <limits>
 #include <string>
