@@ -46,6 +46,10 @@ int Animate(const AnimateOptions& o) {
     throw InputError("-o", "", fmt::format("'{}': expected a .gif (animation), .svg or .png (stick figures) file name", o.output));
   }
   const viz::RobotScene scene = viz::LoadScene(o.log, m.parameters, bars);
+  FieldFlags flags(viz::kFigureOptionsSource);
+  flags.Map("fps", "--fps");
+  flags.Map("speed", "--speed");
+  flags.Map("interval", "--interval");
   const std::string title = o.title.empty() ? std::filesystem::path(o.log).filename().string() : o.title;
   if (extension == ".gif") {
     viz::AnimationOptions a;
@@ -54,7 +58,7 @@ int Animate(const AnimateOptions& o) {
     a.title = title;
     if (o.width > 0) a.width = std::max(o.width, 100);
     if (o.height > 0) a.height = std::max(o.height, 100);
-    const viz::AnimationSummary s = viz::Animate(scene, o.output, a, "-o");
+    const viz::AnimationSummary s = flags.Translate([&] { return viz::Animate(scene, o.output, a, "-o"); });
     std::cout << fmt::format("brachio animate: {} -> {}: {} frames at {:.4g} fps, {:.3f} s of the run at {}x speed\n",
                              o.log, o.output, s.frames, s.fps, s.duration, o.speed);
   } else {
@@ -63,7 +67,7 @@ int Animate(const AnimateOptions& o) {
     st.title = title;
     if (o.width > 0) st.width = std::max(o.width, 100);
     if (o.height > 0) st.height = std::max(o.height, 100);
-    const int n = viz::PlotStroboscope(scene, o.output, st, "-o");
+    const int n = flags.Translate([&] { return viz::PlotStroboscope(scene, o.output, st, "-o"); });
     std::cout << fmt::format("brachio animate: {} -> {}: {} stick figures, {:.3g} s apart\n", o.log, o.output, n, o.interval);
   }
   return 0;

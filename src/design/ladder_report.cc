@@ -104,7 +104,7 @@ set ylabel 'locomotion time {{/Symbol p}}/{{/Symbol w}} (s)'
 plot {time}
 unset multiplot
 )GP",
-                                         fmt::arg("terminal", io::TerminalFor(output_path, "--plot", 900, 700)),
+                                         fmt::arg("terminal", io::TerminalFor(output_path, "figure path", 900, 700)),
                                          fmt::arg("title", title), fmt::arg("omega", plot_omega),
                                          fmt::arg("time", plot_time));
   auto cleanup = [&] {

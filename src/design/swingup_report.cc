@@ -85,7 +85,7 @@ set title 'closest approach to a target bar'
 plot '{data}' using 1:2:({dk}):({dr}):4 with boxxyerror lc palette notitle
 unset multiplot
 )GP",
-                                         fmt::arg("terminal", io::TerminalFor(output_path, "--plot", 1300, 600)),
+                                         fmt::arg("terminal", io::TerminalFor(output_path, "figure path", 1300, 600)),
                                          fmt::arg("title", title), fmt::arg("data", data), fmt::arg("dk", half_dk),
                                          fmt::arg("dr", half_dr), fmt::arg("kmin", map.ke.front() - half_dk),
                                          fmt::arg("kmax", map.ke.back() + half_dk),

@@ -6,6 +6,8 @@
 #include <time.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -44,7 +46,7 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
   std::ofstream log;
   if (!options.log_path.empty()) {
     log.open(options.log_path, std::ios::trunc);
-    if (!log) throw InputError("--log", "", "'" + options.log_path + "': cannot write the log");
+    if (!log) throw InputError(options.log_path, "", fmt::format("cannot write the run log ({})", std::strerror(errno)));
     log << LogHeader() << "\n";
   }
   const double period = 1.0 / config.control_rate;

@@ -49,9 +49,9 @@ UdpAddress ParseUdpAddress(const std::string& url, const std::string& flag) {
   return address;
 }
 
-UdpRobot::UdpRobot(const std::string& url, double reply_timeout) : peer_(ParseUdpAddress(url, "--robot")), timeout_(reply_timeout) {
+UdpRobot::UdpRobot(const std::string& url, double reply_timeout) : peer_(ParseUdpAddress(url, "robot address")), timeout_(reply_timeout) {
   socket_ = ::socket(AF_INET, SOCK_DGRAM, 0);
-  if (socket_ < 0) throw InputError("--robot", "", std::string("cannot open a UDP socket: ") + std::strerror(errno));
+  if (socket_ < 0) throw InputError(url, "", std::string("cannot open a UDP socket: ") + std::strerror(errno));
 }
 
 UdpRobot::~UdpRobot() {

@@ -129,7 +129,7 @@ set ylabel 'voltage command v_r (V)'
 plot '{data}' using 1:6 with lines lw 2 lc rgb '#6a4c93' title 'v_r'
 unset multiplot
 )GP",
-      fmt::arg("terminal", io::TerminalFor(output_path, "--plot", 900, 700)), fmt::arg("title", title),
+      fmt::arg("terminal", io::TerminalFor(output_path, "figure path", 900, 700)), fmt::arg("title", title),
       fmt::arg("events", events), fmt::arg("data", data_path));
   try {
     io::RunGnuplot(script, output_path);

@@ -267,12 +267,13 @@ std::vector<RobotPose> Resample(const RobotScene& scene, double t_begin, double 
 int PlotStroboscope(const RobotScene& scene, const std::string& output_path, const StroboscopeOptions& o,
                     const std::string& flag) {
   CheckScene(scene, flag);
-  if (!(o.interval > 0.0)) throw InputError("--interval", "", "must be > 0 s");
+  if (!(o.interval > 0.0)) throw InputError(kFigureOptionsSource, "interval", "must be > 0 s");
   const std::string terminal = io::TerminalFor(output_path, flag, o.width, o.height);
   const long count = ResampleCount(scene, o.t_begin, o.t_end, o.interval);
   if (count > o.max_figures) {
-    throw InputError("--interval", "", fmt::format("{} s apart makes {} stick figures, more than {}: raise --interval",
-                                                   o.interval, count, o.max_figures));
+    throw InputError(kFigureOptionsSource, "interval",
+                     fmt::format("{} s apart makes {} stick figures, more than {}: raise the interval", o.interval, count,
+                                 o.max_figures));
   }
   const std::vector<RobotPose> poses = Resample(scene, o.t_begin, o.t_end, o.interval);
   if (poses.empty()) throw InputError(flag, "", "the time window holds no pose to draw");
@@ -327,17 +328,21 @@ AnimationSummary Animate(const RobotScene& scene, const std::string& gif_path, c
   if (gif_path.size() < 4 || gif_path.compare(gif_path.size() - 4, 4, ".gif") != 0) {
     throw InputError(flag, "", "'" + gif_path + "': expected a .gif file name for an animation");
   }
-  if (!(o.fps >= 1.0 && o.fps <= 50.0)) throw InputError("--fps", "", fmt::format("{}: expected 1 to 50 frames per second", o.fps));
-  if (!(o.speed > 0.0 && o.speed <= 100.0)) throw InputError("--speed", "", fmt::format("{}: expected a playback speed in (0, 100]", o.speed));
+  if (!(o.fps >= 1.0 && o.fps <= 50.0)) {
+    throw InputError(kFigureOptionsSource, "fps", fmt::format("{}: expected 1 to 50 frames per second", o.fps));
+  }
+  if (!(o.speed > 0.0 && o.speed <= 100.0)) {
+    throw InputError(kFigureOptionsSource, "speed", fmt::format("{}: expected a playback speed in (0, 100]", o.speed));
+  }
   const int delay = std::max(2, static_cast<int>(std::lround(100.0 / o.fps)));  // GIF delays are in 1/100 s
   AnimationSummary summary;
   summary.fps = 100.0 / delay;
   const double step = o.speed / summary.fps;
   const long count = ResampleCount(scene, scene.poses.front().t, scene.poses.back().t, step);
   if (count > o.max_frames) {
-    throw InputError(o.speed < 1.0 ? "--speed" : "--fps", "",
+    throw InputError(kFigureOptionsSource, o.speed < 1.0 ? "speed" : "fps",
                      fmt::format("{:.4g} s of the run at {:.4g} fps and {}x speed is {} frames, more than {}: "
-                                 "lower --fps or raise --speed",
+                                 "lower the frame rate or raise the speed",
                                  scene.poses.back().t - scene.poses.front().t, summary.fps, o.speed, count, o.max_frames));
   }
   const std::vector<RobotPose> frames = Resample(scene, scene.poses.front().t, scene.poses.back().t, step);

@@ -19,6 +19,10 @@
 
 namespace brachio::viz {
 
+/// What errors about AnimationOptions and StroboscopeOptions name as their source (fields:
+/// "fps", "speed", "interval").
+inline constexpr const char* kFigureOptionsSource = "figure options";
+
 using model::Vector2;
 
 /// The robot at one instant.
