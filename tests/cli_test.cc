@@ -517,3 +517,33 @@ TEST_F(Cli, BadOutputDirectory) {
 }
 
 }  // namespace
+
+namespace {
+
+// Any law's fields by name (--law-field FIELD=VALUE, a unit on every number) run the same law as
+// the convenience flags; a missing unit, an unknown field or a malformed assignment is bad input
+// naming the flag.
+TEST_F(Cli, LawFieldsSetTheSameLawAsTheirFlags) {
+  const Args base = {"simulate", "--controller", "swingup", "--omega", "3.3", "--start", "hanging",
+                     "--kick-speed", "0.5", "--duration", "2", "--json"};
+  Args by_flag = base;
+  by_flag.insert(by_flag.end(), {"--ke", "0.2", "--energy-ratio", "1.2", "--pumping", "printed-eq10"});
+  Args by_field = base;
+  by_field.insert(by_field.end(), {"--law-field", "ke=0.2 s/rad^2", "--law-field", "energy_ratio=1.2", "--law-field",
+                                   "pumping=printed-eq10"});
+  const nlohmann::json a = ExpectSuccess(by_flag), b = ExpectSuccess(by_field);
+  EXPECT_EQ(a.at("input"), b.at("input"));
+  EXPECT_EQ(a.at("final_state"), b.at("final_state"));
+  EXPECT_NE(a.at("input").get<std::string>().find("printed eq. 10"), std::string::npos) << a.at("input");
+  Args bad = base;
+  bad.insert(bad.end(), {"--law-field", "ke=0.2"});
+  ExpectBadInput(bad, {"--law-field ke", "unit"});
+  bad = base;
+  bad.insert(bad.end(), {"--ke", "0.2", "--law-field", "gain=1"});
+  ExpectBadInput(bad, {"--law-field gain", "unknown key"});
+  bad = base;
+  bad.insert(bad.end(), {"--ke", "0.2", "--law-field", "ke"});
+  ExpectBadInput(bad, {"--law-field", "FIELD=VALUE"});
+}
+
+}  // namespace

@@ -1,6 +1,7 @@
 // `brachio simulate`: one run of the plant under a control law or an open-loop voltage.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <iostream>
@@ -30,8 +31,9 @@ struct SimulateOptions {
   std::string controller;
   std::optional<double> omega;
   std::optional<double> ke;
-  double energy_ratio = 1.1;
-  std::string pumping = "velocity";
+  std::optional<double> energy_ratio;
+  std::optional<std::string> pumping;
+  std::vector<std::string> law_fields;
   std::string voltage;
   std::string start;
   std::string initial;
@@ -81,7 +83,7 @@ std::shared_ptr<const control::VoltageSource> MakeSource(const SimulateOptions& 
   if (!o.controller.empty() && !o.voltage.empty()) {
     throw InputError("--voltage", "", "give either --controller or --voltage, not both");
   }
-  if (cfg && (!o.controller.empty() || !o.voltage.empty() || o.omega || o.ke)) {
+  if (cfg && (!o.controller.empty() || !o.voltage.empty() || o.omega || o.ke || !o.law_fields.empty())) {
     throw InputError("--config", "", "the config sets the law: give --config or --controller/--voltage/--omega/--ke, not both");
   }
   std::shared_ptr<const control::VoltageSource> source;
@@ -92,30 +94,50 @@ std::shared_ptr<const control::VoltageSource> MakeSource(const SimulateOptions& 
     const config::Kick* kick = config::KickOf(law);
     if (kick && !o.kick_voltage && !o.kick_speed) source = std::make_shared<control::PulseThen>(kick->voltage, kick->duration, source);
   } else if (!o.voltage.empty()) {
-    if (o.omega || o.ke) throw InputError("--omega", "", "--omega/--ke need --controller ladder|swingup");
-    source = control::ParseVoltageSpec(o.voltage, "--voltage");
-  } else if (o.controller == config::LadderLawConfig::kKind || o.controller == config::SwingUpLawConfig::kKind) {
-    if (!o.omega) throw InputError("--omega", "", "missing (expected the target frequency omega in rad/s)");
-    FieldFlags flags("--controller " + o.controller);
-    flags.Map("omega", "--omega");
-    config::LawConfig law = config::LadderLawConfig{*o.omega};
-    if (o.controller == config::SwingUpLawConfig::kKind) {
-      if (!o.ke) throw InputError("--ke", "", "missing (expected the energy-pumping gain K_e > 0)");
-      config::SwingUpLawConfig swingup;
-      swingup.omega = *o.omega;
-      swingup.ke = *o.ke;
-      swingup.energy_ratio = o.energy_ratio;
-      swingup.pumping = ParseChoice(o.pumping, config::kPumpingNames, "--pumping");
-      law = swingup;
-      flags.Map("ke", "--ke");
-      flags.Map("energy_ratio", "--energy-ratio");
-    } else if (o.ke) {
-      throw InputError("--ke", "", "only for --controller swingup");
+    if (o.omega || o.ke || !o.law_fields.empty()) {
+      throw InputError("--omega", "", "--omega/--ke/--law-field need --controller ladder|swingup");
     }
-    flags.Translate([&] { config::Validate(law, controller_model, "--controller " + o.controller, ""); });
-    source = std::make_shared<control::LawVoltage>(config::MakeLaw(law, controller_model.parameters));
+    source = control::ParseVoltageSpec(o.voltage, "--voltage");
   } else if (!o.controller.empty()) {
-    throw InputError("--controller", "", fmt::format("'{}': expected ladder or swingup", o.controller));
+    // Any law by its kind: the convenience flags and each --law-field set the law's fields as a
+    // config file would; the rest keep the law's defaults, and an unset field a law needs is
+    // reported as missing, naming its flag.
+    const std::string origin = "--controller " + o.controller;
+    std::vector<std::pair<std::string, std::string>> fields;
+    FieldFlags flags(origin);
+    flags.Map("kind", "--controller");
+    const auto give = [&](const std::string& field, const std::string& value, const std::string& flag) {
+      fields.emplace_back(field, value);
+      flags.Map(field, flag);
+    };
+    if (o.omega) give("omega", FormatQuantity(*o.omega, Unit::kRadianPerSecond), "--omega");
+    if (o.ke) give("ke", FormatQuantity(*o.ke, Unit::kSecondPerRadian2), "--ke");
+    if (o.energy_ratio) give("energy_ratio", FormatQuantity(*o.energy_ratio, Unit::kDimensionless), "--energy-ratio");
+    if (o.pumping) give("pumping", *o.pumping, "--pumping");
+    for (const std::string& assignment : o.law_fields) {
+      const auto eq = assignment.find('=');
+      if (eq == std::string::npos || eq == 0) {
+        throw InputError("--law-field", "", fmt::format("'{}': expected FIELD=VALUE with its unit (ke=0.47 s/rad^2)", assignment));
+      }
+      give(assignment.substr(0, eq), assignment.substr(eq + 1), "--law-field " + assignment.substr(0, eq));
+    }
+    const std::vector<std::pair<const char*, const char*>> flag_of = {
+        {"omega", "--omega"}, {"ke", "--ke"}, {"energy_ratio", "--energy-ratio"}, {"pumping", "--pumping"}};
+    const config::LawConfig law = flags.Translate([&] {
+      try {
+        return config::LawFromFields(o.controller, fields, controller_model, origin);
+      } catch (const InputError& e) {
+        // A field no flag set is one the law needs and has no usable default: missing.
+        const bool given = std::any_of(fields.begin(), fields.end(), [&](const auto& f) { return f.first == e.field(); });
+        if (e.source() != origin || given || e.field() == "kind") throw;
+        std::string flag = "--law-field " + e.field() + "=VALUE";
+        for (const auto& [field, f] : flag_of) {
+          if (e.field() == field) flag = f;
+        }
+        throw InputError(flag, "", fmt::format("missing: the {} law's default {}", o.controller, e.message()));
+      }
+    });
+    source = std::make_shared<control::LawVoltage>(config::MakeLaw(law, controller_model.parameters));
   } else {
     throw InputError("--controller", "", "missing: give --controller ladder|swingup or --voltage SPEC");
   }
@@ -301,11 +323,12 @@ Runner AddSimulateCommand(CLI::App& app) {
   cmd->add_option("--rung", o->rung, "with --config: which rung's omega to use (1-based)")->capture_default_str();
   cmd->add_option("--model", o->model, "plant model: preset name or YAML path (default: the config's model, else table1)");
   cmd->add_option("--controller-model", o->controller_model, "model the law cancels (default: the plant's)");
-  cmd->add_option("--controller", o->controller, "ladder (eq. 8) or swingup (eq. 9)");
+  cmd->add_option("--controller", o->controller, "a law kind: ladder (eq. 8) or swingup (eq. 9)");
   cmd->add_option("--omega", o->omega, "target frequency omega, rad/s");
   cmd->add_option("--ke", o->ke, "swing-up energy gain K_e");
-  cmd->add_option("--energy-ratio", o->energy_ratio, "swing-up E* = R * (1/2) omega^2 (pi/2)^2")->capture_default_str();
-  cmd->add_option("--pumping", o->pumping, "velocity (eq. 9) or printed-eq10 (comparison only)")->capture_default_str();
+  cmd->add_option("--energy-ratio", o->energy_ratio, "swing-up E* = R * (1/2) omega^2 (pi/2)^2 (default 1.1)");
+  cmd->add_option("--pumping", o->pumping, "velocity (eq. 9, default) or printed-eq10 (comparison only)");
+  cmd->add_option("--law-field", o->law_fields, "FIELD=VALUE: any field of the --controller law, with its unit (repeatable)");
   cmd->add_option("--voltage", o->voltage, "open-loop input: zero | step:V | sin:V,HZ | FILE.csv");
   cmd->add_option("--start", o->start, "ladder:D (both hands on bars D m apart) or hanging");
   cmd->add_option("--initial", o->initial, "theta1,theta2,theta1_dot,theta2_dot (rad, rad/s)");

@@ -38,8 +38,11 @@ void RejectUnknownKeys(const YAML::Node& node, const std::vector<std::string>& a
     if (allowed.count(key) == 0) {
       std::string list;
       for (const auto& a : allowed_list) list += (list.empty() ? "" : ", ") + a;
-      throw InputError(source, where + key,
-                       fmt::format("unknown key (line {}; expected one of: {})", kv.first.Mark().line + 1, list));
+      // A map built in memory (not read from a file) has no line to point at.
+      const std::string line = kv.first.Mark().is_null() || kv.first.Mark().line < 0
+                                   ? std::string()
+                                   : fmt::format("line {}; ", kv.first.Mark().line + 1);
+      throw InputError(source, where + key, fmt::format("unknown key ({}expected one of: {})", line, list));
     }
   }
 }

@@ -152,4 +152,39 @@ LawConfig ReadLaw(const std::string& kind, const YAML::Node& section, const std:
   return *out;
 }
 
+LawConfig LawFromFields(const std::string& kind, const std::vector<std::pair<std::string, std::string>>& fields,
+                        const model::RobotModel& controller, const std::string& source) {
+  if (!IsLawKind(kind)) throw InputError(source, "kind", fmt::format("'{}': expected one of {}", kind, LawKindNames()));
+  // The defaults as a file would state them, then each assignment over them.
+  LawConfig defaults;
+  ForEachKind([&](auto law) {
+    if (kind == decltype(law)::kKind) defaults = law;
+  });
+  YAML::Node node = YAML::Load(LawFieldsYaml(defaults, 0));
+  if (!node.IsMap()) node = YAML::Node(YAML::NodeType::Map);
+  for (const auto& [name, value] : fields) {
+    // "kick.voltage": nested maps, each level created as needed.
+    std::vector<std::string> path;
+    std::size_t begin = 0;
+    while (begin <= name.size()) {
+      const std::size_t end = std::min(name.find('.', begin), name.size());
+      path.push_back(name.substr(begin, end - begin));
+      begin = end + 1;
+    }
+    std::vector<YAML::Node> chain = {node};
+    for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+      YAML::Node next = chain.back()[path[i]];
+      if (!next.IsMap()) {
+        chain.back()[path[i]] = YAML::Node(YAML::NodeType::Map);
+        next = chain.back()[path[i]];
+      }
+      chain.push_back(next);
+    }
+    chain.back()[path.back()] = value;
+  }
+  const LawConfig law = ReadLaw(kind, node, source, "");
+  Validate(law, controller, source, "");
+  return law;
+}
+
 }  // namespace brachio::config

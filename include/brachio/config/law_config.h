@@ -15,7 +15,9 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <variant>
+#include <vector>
 
 #include "brachio/common/fields.h"
 #include "brachio/control/law.h"
@@ -107,6 +109,13 @@ Kick* KickOf(LawConfig& law) noexcept;
 std::string LawKindNames();
 /// True when `kind` names a law.
 bool IsLawKind(const std::string& kind);
+
+/// A law of kind `kind` from field assignments, as a file would give them ("ke" = "0.47 s/rad^2",
+/// "kick.voltage" = "3 V", a unit on every number), every other field at the law's default. The
+/// command line's generic way to name any law's fields. Throws InputError(source, field) for an
+/// unknown kind or field, a missing unit or a value out of range.
+LawConfig LawFromFields(const std::string& kind, const std::vector<std::pair<std::string, std::string>>& fields,
+                        const model::RobotModel& controller, const std::string& source);
 
 /// Builds the control law for the controller's model. Allocates (configure time only).
 std::unique_ptr<control::Law> MakeLaw(const LawConfig& law, const model::Parameters& controller);
