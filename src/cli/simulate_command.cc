@@ -61,12 +61,6 @@ std::vector<double> ParseNumbers(const std::string& text, std::size_t count, con
   return values;
 }
 
-double ParsePositive(const std::string& text, const std::string& flag, const std::string& expected) {
-  const double v = ParseNumbers(text, 1, flag, expected)[0];
-  if (!(v > 0.0)) throw InputError(flag, "", fmt::format("'{}': expected {}", text, expected));
-  return v;
-}
-
 void RequirePositive(const std::optional<double>& v, const char* flag, const char* what) {
   if (!v) throw InputError(flag, "", fmt::format("missing (expected {})", what));
   if (!(*v > 0.0) || !std::isfinite(*v)) {
@@ -163,12 +157,8 @@ model::State MakeStart(const SimulateOptions& o, const model::Parameters& plant,
   } else if (o.start.empty() || o.start == "hanging") {
     description = "hanging at rest";
   } else if (o.start.rfind("ladder:", 0) == 0) {
-    const double reach = plant.l1 + plant.l2;
-    const double d = ParsePositive(o.start.substr(7), "--start",
-                                   fmt::format("ladder:D with 0 < D < l1 + l2 = {} m", FormatNumber(reach)));
-    if (!(d < reach)) {
-      throw InputError("--start", "", fmt::format("ladder:{}: the spacing must be < l1 + l2 = {} m", FormatNumber(d), FormatNumber(reach)));
-    }
+    const double d = ParseNumbers(o.start.substr(7), 1, "--start", "ladder:D with D in m")[0];
+    model::RequireReachable(plant, d, "--start", "");
     x = model::LadderStartState(plant, d);
     if (bars.empty()) bars.emplace_back(d, 0.0);  // the next rung, at the pivot's height
     description = fmt::format("ladder start, bars {} m apart", d);

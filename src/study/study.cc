@@ -98,11 +98,7 @@ void LoadLadderSweep(const YAML::Node& params, const std::string& path, LadderSw
     if (!models[i].IsScalar()) throw InputError(path, fmt::format("parameters.models[{}]", i), "expected a model name");
     const std::string name = models[i].Scalar();
     const model::RobotModel m = LoadStudyModel(name, path, fmt::format("parameters.models[{}]", i));
-    if (!(sweep.spacing_to < m.parameters.l1 + m.parameters.l2)) {
-      throw InputError(path, "parameters.spacing.to",
-                       fmt::format("{} m is unreachable for {} (l1 + l2 = {} m)", sweep.spacing_to, name,
-                                   m.parameters.l1 + m.parameters.l2));
-    }
+    model::RequireReachable(m.parameters, sweep.spacing_to, path, "parameters.spacing.to");
     sweep.models.push_back(name);
   }
   sweep.condition = params["condition"] ? Scalar(params, "condition", path, "parameters.", true) : "symmetric";
@@ -115,9 +111,7 @@ void LoadMapSweep(const YAML::Node& params, const std::string& path, MapSweep& m
   map.spacing = yaml::ReadQuantity(params, "spacing", Unit::kMeter, path, "parameters.");
   map.model = Scalar(params, "model", path, "parameters.", true);
   const model::RobotModel m = LoadStudyModel(map.model, path, "parameters.model");
-  if (!(map.spacing > 0.0 && map.spacing < m.parameters.l1 + m.parameters.l2)) {
-    throw InputError(path, "parameters.spacing", fmt::format("{} m is unreachable (expected 0 < d < l1 + l2)", map.spacing));
-  }
+  model::RequireReachable(m.parameters, map.spacing, path, "parameters.spacing");
   for (const char* key : {"ke", "energy_ratio"}) {
     const YAML::Node node = params[key];
     if (!node || !node.IsMap()) throw InputError(path, std::string("parameters.") + key, "missing (expected {from, to, count})");
