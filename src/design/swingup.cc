@@ -60,15 +60,19 @@ void ValidateSwingUp(const SwingUpProblem& p) {
   }
 }
 
-sim::SimulationResult SimulateSwingUp(const SwingUpProblem& p, double output_rate, std::vector<int>* side_of_bar) {
+std::shared_ptr<const control::VoltageSource> SwingUpSource(const SwingUpProblem& p, double ke, double ratio,
+                                                            model::State& x0) {
   std::shared_ptr<const control::VoltageSource> source = std::make_shared<control::LawVoltage>(
-      control::TargetDynamicsLaw(p.controller, control::TargetDynamics::SwingUp(p.omega, p.ke, p.energy_ratio, p.pumping)));
-  model::State x0 = model::State::Zero();
-  if (p.kick.IsPulse()) {
-    source = std::make_shared<control::PulseThen>(p.kick.voltage, p.kick.duration, source);
-  } else {
-    x0 = sim::ApplyElbowImpulse(p.plant, x0, p.kick.speed);
-  }
+      control::TargetDynamicsLaw(p.controller, control::TargetDynamics::SwingUp(p.omega, ke, ratio, p.pumping)));
+  x0 = model::State::Zero();
+  if (p.kick.IsPulse()) return std::make_shared<control::PulseThen>(p.kick.voltage, p.kick.duration, source);
+  x0 = sim::ApplyElbowImpulse(p.plant, x0, p.kick.speed);
+  return source;
+}
+
+sim::SimulationResult SimulateSwingUp(const SwingUpProblem& p, double output_rate, std::vector<int>* side_of_bar) {
+  model::State x0;
+  const std::shared_ptr<const control::VoltageSource> source = SwingUpSource(p, p.ke, p.energy_ratio, x0);
   sim::SimulationOptions o;
   o.t_final = p.horizon;
   o.integrator.rtol = o.integrator.atol = p.rtol;

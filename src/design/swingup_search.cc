@@ -47,14 +47,8 @@ bool EvaluateCaptureConstraint(const SwingUpProblem& p, double ke, double ratio,
   if (!(t_c > 0.0) || !(ke > 0.0) || !(ratio > 0.0)) return false;
   const model::Vector2 bar(side >= 0 ? p.spacing : -p.spacing, 0.0);
   // Both sensitivities, ∂x/∂K_e and ∂x/∂Ē*, in one CVODES solve (Ns = 2).
-  std::shared_ptr<const control::VoltageSource> source = std::make_shared<control::LawVoltage>(
-      control::TargetDynamicsLaw(p.controller, control::TargetDynamics::SwingUp(p.omega, ke, ratio, p.pumping)));
-  model::State x0 = model::State::Zero();
-  if (p.kick.IsPulse()) {
-    source = std::make_shared<control::PulseThen>(p.kick.voltage, p.kick.duration, source);
-  } else {
-    x0 = sim::ApplyElbowImpulse(p.plant, x0, p.kick.speed);
-  }
+  model::State x0;
+  const std::shared_ptr<const control::VoltageSource> source = SwingUpSource(p, ke, ratio, x0);
   sim::SimulationOptions o;
   o.t_final = t_c;
   o.output_rate = 0.0;

@@ -36,17 +36,6 @@ const char* StudyKindName(StudyKind kind) noexcept {
 
 namespace {
 
-std::string Scalar(const YAML::Node& map, const char* key, const std::string& source, const std::string& where,
-                   bool required) {
-  const YAML::Node node = map[key];
-  if (!node) {
-    if (required) throw InputError(source, where + key, "missing");
-    return "";
-  }
-  if (!node.IsScalar()) throw InputError(source, where + key, fmt::format("expected a string (line {})", node.Mark().line + 1));
-  return node.Scalar();
-}
-
 bool SafeFileName(const std::string& name) {
   return !name.empty() && name.find('/') == std::string::npos && name != "." && name != "..";
 }
@@ -95,13 +84,13 @@ void LoadLadderSweep(const YAML::Node& params, const std::string& path, LadderSw
     throw InputError(path, "parameters.models", "missing (expected a list of model presets or YAML paths)");
   }
   for (std::size_t i = 0; i < models.size(); ++i) {
-    if (!models[i].IsScalar()) throw InputError(path, fmt::format("parameters.models[{}]", i), "expected a model name");
+    if (!models[i].Isyaml::ReadText()) throw InputError(path, fmt::format("parameters.models[{}]", i), "expected a model name");
     const std::string name = models[i].Scalar();
     const model::RobotModel m = LoadStudyModel(name, path, fmt::format("parameters.models[{}]", i));
     model::RequireReachable(m.parameters, sweep.spacing_to, path, "parameters.spacing.to");
     sweep.models.push_back(name);
   }
-  sweep.condition = params["condition"] ? Scalar(params, "condition", path, "parameters.", true) : "symmetric";
+  sweep.condition = params["condition"] ? yaml::ReadText(params, "condition", path, "parameters.", true) : "symmetric";
   design::ParseLadderCondition(sweep.condition, path + ": parameters.condition");
 }
 
@@ -109,7 +98,7 @@ void LoadMapSweep(const YAML::Node& params, const std::string& path, MapSweep& m
   yaml::RejectUnknownKeys(params, {"spacing", "model", "ke", "energy_ratio", "kick_speed", "tolerance", "threads"},
                            path, "parameters.");
   map.spacing = yaml::ReadQuantity(params, "spacing", Unit::kMeter, path, "parameters.");
-  map.model = Scalar(params, "model", path, "parameters.", true);
+  map.model = yaml::ReadText(params, "model", path, "parameters.", true);
   const model::RobotModel m = LoadStudyModel(map.model, path, "parameters.model");
   model::RequireReachable(m.parameters, map.spacing, path, "parameters.spacing");
   for (const char* key : {"ke", "energy_ratio"}) {
@@ -147,10 +136,10 @@ Study LoadStudy(const std::string& path) {
   const YAML::Node root = yaml::Parse(s.text, path);
   if (!root.IsMap()) throw InputError(path, "", "expected a YAML map (a brachio study)");
   yaml::RejectUnknownKeys(root, {"study", "description", "command", "parameters", "outputs"}, path, "");
-  s.name = Scalar(root, "study", path, "", true);
+  s.name = yaml::ReadText(root, "study", path, "", true);
   if (!SafeFileName(s.name)) throw InputError(path, "study", "expected a plain name (it names the output folder)");
-  s.description = Scalar(root, "description", path, "", false);
-  const std::string command = Scalar(root, "command", path, "", true);
+  s.description = yaml::ReadText(root, "description", path, "", false);
+  const std::string command = yaml::ReadText(root, "command", path, "", true);
   const YAML::Node params = root["parameters"];
   if (!params || !params.IsMap()) throw InputError(path, "parameters", "missing (expected a map)");
   if (command == StudyKindName(StudyKind::kDesignLadder)) {
@@ -165,8 +154,8 @@ Study LoadStudy(const std::string& path) {
   const YAML::Node outputs = root["outputs"];
   if (!outputs || !outputs.IsMap()) throw InputError(path, "outputs", "missing (expected {table, plot})");
   yaml::RejectUnknownKeys(outputs, {"table", "plot"}, path, "outputs.");
-  s.table = Scalar(outputs, "table", path, "outputs.", true);
-  s.plot = Scalar(outputs, "plot", path, "outputs.", false);
+  s.table = yaml::ReadText(outputs, "table", path, "outputs.", true);
+  s.plot = yaml::ReadText(outputs, "plot", path, "outputs.", false);
   if (!SafeFileName(s.table)) throw InputError(path, "outputs.table", "expected a plain file name (no folders)");
   if (!s.plot.empty()) {
     if (!SafeFileName(s.plot)) throw InputError(path, "outputs.plot", "expected a plain file name (no folders)");

@@ -11,10 +11,12 @@
 /// voltage, elbow-speed or θ2 limits on the way.
 
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "brachio/control/target_dynamics.h"
+#include "brachio/control/voltage_source.h"
 #include "brachio/design/solver_result.h"
 #include "brachio/model/dynamics.h"
 #include "brachio/model/parameters.h"
@@ -91,6 +93,11 @@ struct SwingUpEvaluation {
 /// (rear) for each of the simulation's bars.
 sim::SimulationResult SimulateSwingUp(const SwingUpProblem& problem, double output_rate,
                                       std::vector<int>* side_of_bar = nullptr);
+
+/// What drives the elbow in a swing-up with gains (K_e, R): the kick pulse then the swing-up law
+/// (or the law alone after an ideal impulse, which `x0` then receives: hanging at rest, kicked).
+std::shared_ptr<const control::VoltageSource> SwingUpSource(const SwingUpProblem& problem, double ke, double ratio,
+                                                            model::State& x0);
 
 /// Simulates one design. Never throws for numerical trouble (ok = false).
 SwingUpEvaluation EvaluateSwingUp(const SwingUpProblem& problem);
