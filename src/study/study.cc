@@ -84,7 +84,7 @@ void LoadLadderSweep(const YAML::Node& params, const std::string& path, LadderSw
     throw InputError(path, "parameters.models", "missing (expected a list of model presets or YAML paths)");
   }
   for (std::size_t i = 0; i < models.size(); ++i) {
-    if (!models[i].Isyaml::ReadText()) throw InputError(path, fmt::format("parameters.models[{}]", i), "expected a model name");
+    if (!models[i].IsScalar()) throw InputError(path, fmt::format("parameters.models[{}]", i), "expected a model name");
     const std::string name = models[i].Scalar();
     const model::RobotModel m = LoadStudyModel(name, path, fmt::format("parameters.models[{}]", i));
     model::RequireReachable(m.parameters, sweep.spacing_to, path, "parameters.spacing.to");
