@@ -94,7 +94,7 @@ Rollout Independent(double omega, double ke, double ratio, double pulse_voltage 
   const brachio::sim::SimulationResult r = brachio::sim::Simulate(m.parameters, source, x0, o);
   EXPECT_TRUE(r.ok()) << r.message;
   Rollout out;
-  out.min_miss = std::min(r.closest_approach[0], r.closest_approach[1]);
+  out.min_miss = *std::min_element(r.closest_approach.begin(), r.closest_approach.end());  // one bar or two
   out.peak_voltage = r.peak_voltage;
   out.peak_elbow_speed = r.peak_elbow_speed;
   if (const brachio::sim::Event* c = r.FirstCapture()) {
