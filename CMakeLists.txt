@@ -93,6 +93,7 @@ add_library(brachio_core
   src/runtime/simulated_robot.cc
   src/runtime/estimator.cc
   src/runtime/supervisor.cc
+  src/runtime/realtime.cc
   src/runtime/run.cc
   src/runtime/protocol.cc
   src/runtime/udp_link.cc

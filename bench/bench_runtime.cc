@@ -10,6 +10,7 @@
 #include "brachio/config/controller_config.h"
 #include "brachio/design/ladder.h"
 #include "brachio/model/model_io.h"
+#include "brachio/runtime/realtime.h"
 #include "brachio/runtime/run.h"
 #include "brachio/runtime/simulated_robot.h"
 #include "brachio/runtime/supervisor.h"
@@ -85,5 +86,33 @@ void BM_RealtimeJitter(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_RealtimeJitter)->Arg(60)->ArgName("seconds")->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
+
+// The same deadlines with no work at all: what the machine itself allows (its wake-up latency,
+// the hypervisor's preemptions), the floor under BM_RealtimeJitter's figures.
+void BM_DeadlineLoopAlone(benchmark::State& state) {
+  for (auto _ : state) {
+    const brachio::runtime::RealtimeOptions options;
+    const brachio::runtime::RealtimeSetup setup = brachio::runtime::PrepareRealtime(options);
+    const double period = 0.002;
+    const long n = static_cast<long>(static_cast<double>(state.range(0)) / period);
+    std::vector<double> lateness;
+    lateness.reserve(static_cast<std::size_t>(n));
+    long overruns = 0;
+    const double start = brachio::runtime::MonotonicNow();
+    for (long k = 0; k < n; ++k) {
+      const double deadline = start + static_cast<double>(k) * period;
+      lateness.push_back(1e6 * brachio::runtime::SleepUntil(deadline, options.spin));
+      if (brachio::runtime::MonotonicNow() > deadline + period) ++overruns;
+    }
+    const auto j = brachio::runtime::SummarizeJitter(std::move(lateness));
+    state.counters["jitter_p50_us"] = j.p50_us;
+    state.counters["jitter_p99_us"] = j.p99_us;
+    state.counters["jitter_max_us"] = j.max_us;
+    state.counters["overruns"] = static_cast<double>(overruns);
+    state.counters["ticks"] = static_cast<double>(n);
+    state.counters["sched_fifo"] = setup.fifo ? 1 : 0;
+  }
+}
+BENCHMARK(BM_DeadlineLoopAlone)->Arg(10)->Arg(60)->ArgName("seconds")->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
 
 }  // namespace

@@ -2,8 +2,15 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # One executable per area; each links the library. Test data lives in tests/data.
+# brachio_test(NAME SOURCES... [SERIAL]): SERIAL runs its tests one at a time, alone (RUN_SERIAL).
 function(brachio_test name)
-  add_executable(${name} ${ARGN})
+  set(_serial FALSE)
+  set(_sources ${ARGN})
+  if("SERIAL" IN_LIST _sources)
+    set(_serial TRUE)
+    list(REMOVE_ITEM _sources SERIAL)
+  endif()
+  add_executable(${name} ${_sources})
   target_link_libraries(${name} PRIVATE brachio::core GTest::gtest_main)
   target_compile_options(${name} PRIVATE ${BRACHIO_WARNINGS})
   # Tests reach the library's internal headers (src/<layer>/*_internal.h) too.
@@ -12,7 +19,7 @@ function(brachio_test name)
     BRACHIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     BRACHIO_CLI="$<TARGET_FILE:brachio>")
   # Named after their file (viz_test.Suite.Test), so that `ctest -R viz` selects a file's tests.
-  gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  gtest_discover_tests(${name} TEST_PREFIX "${name}." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 RUN_SERIAL ${_serial})
 endfunction()
 
 brachio_test(dynamics_test dynamics_test.cc)
@@ -48,6 +55,10 @@ brachio_test(protocol_test protocol_test.cc)
 brachio_test(udp_test udp_test.cc)
 add_dependencies(udp_test brachio brachio-emulator)
 target_compile_definitions(udp_test PRIVATE BRACHIO_EMULATOR="$<TARGET_FILE:brachio-emulator>")
+# The same in real time with faults: both processes paced on the wall clock, so one at a time.
+brachio_test(realtime_hil_test realtime_hil_test.cc SERIAL)
+add_dependencies(realtime_hil_test brachio brachio-emulator)
+target_compile_definitions(realtime_hil_test PRIVATE BRACHIO_EMULATOR="$<TARGET_FILE:brachio-emulator>")
 
 # Pictures of the robot: stick-figure geometry, resampling, reading simulate trajectories and run
 # logs into scenes, the CSV text reader; `brachio animate` end to end (GIF frames and delays,

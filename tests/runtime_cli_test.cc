@@ -276,7 +276,7 @@ TEST_F(RunCli, UdpRobotWithNoPeerStopsSafelyOnTheWatchdog) {
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j.at("outcome").get<std::string>(), "safe_stop") << r;
   EXPECT_NE(j.at("reason").get<std::string>().find("watchdog"), std::string::npos) << r;
-  EXPECT_GE(j.at("packets_lost").get<long>(), 25) << r;  // at least the watchdog's 25 ticks went unanswered
+  EXPECT_GE(j.at("ticks_without_reading").get<long>(), 25) << r;  // at least the watchdog's 25 ticks went unanswered
   EXPECT_EQ(j.at("rungs_completed").get<int>(), 0) << r;
 }
 

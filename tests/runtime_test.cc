@@ -747,7 +747,7 @@ TEST(RuntimeSafety, StaleDataStopsWithinTheWatchdogTime) {
 }
 
 // The same watchdog through RunTask: packets_lost counts the stale exchanges.
-TEST(RuntimeSafety, StaleDataThroughRunTaskCountsLostPackets) {
+TEST(RuntimeSafety, StaleDataThroughRunTaskCountsTheTicksWithoutAReading) {
   const cfg::ControllerConfig& c = GetLadder().config;
   rt::SupervisorOptions so;
   so.rungs = kRungs;
@@ -760,9 +760,10 @@ TEST(RuntimeSafety, StaleDataThroughRunTaskCountsLostPackets) {
   const rt::RunResult r = rt::RunTask(sup, c, rec, {});
   EXPECT_EQ(r.outcome, rt::Outcome::kSafeStop);
   EXPECT_NE(r.reason.find("watchdog"), std::string::npos) << r.reason;
-  // Ticks 300.. see stale readings until the stop 25-26 ticks later; each counted once.
-  EXPECT_GE(r.packets_lost, 24);
-  EXPECT_LE(r.packets_lost, 27);
+  // Ticks 300.. see stale readings until the stop 25-26 ticks later; each counted once, as a
+  // tick that ran on the prediction.
+  EXPECT_GE(r.ticks_without_reading, 24);
+  EXPECT_LE(r.ticks_without_reading, 27);
   ExpectSafe(rec.commands.back(), "RunTask after stale data");
 }
 

@@ -30,13 +30,15 @@ struct RunCommandOptions {
   std::string start = "ceiling";
   std::optional<int> rungs;
   std::string log;
-  std::uint64_t seed = 1;
+  std::int64_t seed = 1;
   bool json = false;
   bool realtime = false;
+  double spin = 3e-4;
+  int cpu = -1;
   std::optional<double> kick_voltage;
   std::optional<double> kick_duration;
   double max_time = 120.0;
-  double link_timeout = 0.02;
+  std::optional<double> link_timeout;
   double cable_drag = 0.0;
   std::string command_line;
 };
@@ -69,7 +71,22 @@ int Run(const RunCommandOptions& o) {
   const bool udp = o.robot.rfind("udp://", 0) == 0;
   if (!udp && o.robot != "sim") throw InputError("--robot", "", fmt::format("'{}': expected sim or udp://HOST:PORT", o.robot));
   if (udp) runtime::ParseUdpAddress(o.robot, "--robot");
-  if (!(o.link_timeout > 0.0 && o.link_timeout <= 1.0)) throw InputError("--link-timeout", "", "must be in (0, 1] s");
+  // A tick never waits for the robot past its period: in real time the reply timeout is half a
+  // period unless given; a lock-step run waits up to 20 ms for each reply.
+  const double period = 1.0 / cfg.control_rate;
+  const double link_timeout = o.link_timeout ? *o.link_timeout : (o.realtime ? 0.5 * period : 0.02);
+  if (!(link_timeout > 0.0 && link_timeout <= 1.0)) throw InputError("--link-timeout", "", "must be in (0, 1] s");
+  if (o.realtime && !(link_timeout < period)) {
+    throw InputError("--link-timeout", "",
+                     fmt::format("{} s: in real time a reply timeout must be shorter than the control period ({} s)",
+                                 FormatNumber(link_timeout), FormatNumber(period)));
+  }
+  if (o.seed < 0) throw InputError("--seed", "", fmt::format("{}: expected an integer >= 0", o.seed));
+  if (!(o.spin >= 0.0 && o.spin < period)) {
+    throw InputError("--spin", "", fmt::format("{} s: expected 0 <= spin < the control period ({} s)", FormatNumber(o.spin),
+                                               FormatNumber(period)));
+  }
+  if (o.cpu < -1 || o.cpu > 1023) throw InputError("--cpu", "", fmt::format("{}: expected a CPU number (0, 1, ...) or -1", o.cpu));
   if (!(o.max_time > 0.0 && o.max_time <= 86400.0)) throw InputError("--max-time", "", "must be > 0 s and at most a day (86400 s)");
   RequireOutputDirectory(o.log, "--log");
   runtime::Supervisor supervisor;
@@ -77,10 +94,10 @@ int Run(const RunCommandOptions& o) {
 
   const model::RobotModel plant = o.model.empty() ? cfg.model : LoadModelFor("--model", o.model);
   std::unique_ptr<runtime::UdpRobot> link;
-  runtime::SimulatedRobotOptions ro = runtime::SimulatedRobotOptionsFor(cfg, plant, o.seed);
+  runtime::SimulatedRobotOptions ro = runtime::SimulatedRobotOptionsFor(cfg, plant, static_cast<std::uint64_t>(o.seed));
   if (udp) {
     if (!o.model.empty()) throw InputError("--model", "", "the robot behind a UDP link has its own model; drop --model");
-    link = std::make_unique<runtime::UdpRobot>(o.robot, o.link_timeout);
+    link = std::make_unique<runtime::UdpRobot>(o.robot, link_timeout);
   } else {
     if (!(o.cable_drag >= 0.0 && o.cable_drag <= 10.0)) throw InputError("--cable-drag", "", "must be in [0, 10] N*m*s/rad");
     ro.cable_drag = o.cable_drag;
@@ -90,16 +107,15 @@ int Run(const RunCommandOptions& o) {
   run.max_time = o.max_time;
   run.log_path = o.log;
   run.command_line = o.command_line;
-  run.seed = o.seed;
+  run.seed = static_cast<std::uint64_t>(o.seed);
+  run.scheduling.spin = o.spin;
+  run.scheduling.cpu = o.cpu;
   run.config_sha256 = config_sha256;
   run.interrupt = &g_interrupted;
   std::signal(SIGINT, OnInterrupt);
   runtime::RunResult r = link ? runtime::RunTask(supervisor, cfg, *link, run)
                                : runtime::RunSimulatedTask(cfg, so, plant, ro, run);
-  if (link) {
-    r.packets_lost = link->statistics().lost;
-    r.packets_rejected = link->statistics().rejected + link->statistics().out_of_order;
-  }
+  if (link) r.packets_rejected = link->statistics().rejected + link->statistics().out_of_order;
   std::signal(SIGINT, SIG_DFL);
 
   if (o.json) {
@@ -107,6 +123,18 @@ int Run(const RunCommandOptions& o) {
                                  {"reason", r.reason}, {"ticks", r.ticks}, {"overruns", r.overruns},
                                  {"jitter_p50_us", r.jitter_p50_us}, {"jitter_p99_us", r.jitter_p99_us},
                                  {"jitter_max_us", r.jitter_max_us}, {"packets_lost", r.packets_lost},
+                                 {"ticks_without_reading", r.ticks_without_reading},
+                                 {"link_timeout", link ? nlohmann::json(link_timeout) : nlohmann::json(nullptr)},
+                                 {"link", link ? nlohmann::json({{"sent", link->statistics().sent},
+                                                                 {"received", link->statistics().received},
+                                                                 {"lost", link->statistics().lost},
+                                                                 {"superseded", link->statistics().superseded},
+                                                                 {"stale_ticks", link->statistics().stale_ticks},
+                                                                 {"rejected", link->statistics().rejected},
+                                                                 {"out_of_order", link->statistics().out_of_order},
+                                                                 {"first_sequence", link->statistics().first_sequence},
+                                                                 {"last_sequence", link->statistics().last_sequence}})
+                                               : nlohmann::json(nullptr)},
                                  {"packets_rejected", r.packets_rejected}, {"peak_voltage", r.peak_voltage},
                                  {"duration", r.duration}, {"wall_seconds", r.wall_seconds}, {"seed", o.seed},
                                  {"robot", o.robot}, {"start", o.start}, {"scheduling", r.scheduling_note},
@@ -122,9 +150,11 @@ int Run(const RunCommandOptions& o) {
     std::cout << fmt::format("  loop       {}; {} overruns; jitter p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us\n",
                              r.scheduling_note, r.overruns, r.jitter_p50_us, r.jitter_p99_us, r.jitter_max_us);
     if (link) {
-      std::cout << fmt::format("  link       {} sent, {} received, {} lost, {} rejected, {} out of order\n",
-                               link->statistics().sent, link->statistics().received, link->statistics().lost,
-                               link->statistics().rejected, link->statistics().out_of_order);
+      const runtime::UdpLinkStatistics& s = link->statistics();
+      std::cout << fmt::format("  link       {} sent, {} received, {} lost, {} rejected, {} out of order, {} superseded; "
+                               "{} ticks without a reading (reply timeout {} ms)\n",
+                               s.sent, s.received, s.lost, s.rejected, s.out_of_order, s.superseded, r.ticks_without_reading,
+                               1e3 * link_timeout);
     }
     if (!o.log.empty()) std::cout << fmt::format("  wrote      {} and {}.json\n", o.log, o.log);
   }
@@ -139,7 +169,8 @@ Runner AddRunCommand(CLI::App& app, const std::string& command_line) {
   CLI::App* cmd = app.add_subcommand("run", "Execute a controller config with the runtime controller (500 Hz)");
   cmd->add_option("CONFIG", o->config, "controller config (from brachio design)")->required();
   cmd->add_option("--robot", o->robot, "sim (the simulated robot) or udp://HOST:PORT (the hardware link)")->capture_default_str();
-  cmd->add_option("--link-timeout", o->link_timeout, "udp: wait this long for each reply, s")->capture_default_str();
+  cmd->add_option("--link-timeout", o->link_timeout,
+                  "udp: wait at most this long for a reply, s (default: half the control period in real time, 0.02 in lock-step)");
   cmd->add_option("--model", o->model, "plant model of the simulated robot (default: the config's model)");
   cmd->add_option("--start", o->start, "ceiling (both hands on) or hanging (one hand on)")->capture_default_str();
   cmd->add_option("--rungs", o->rungs, "ladder swings to complete (default: the config's rungs, at least 3)");
@@ -150,6 +181,8 @@ Runner AddRunCommand(CLI::App& app, const std::string& command_line) {
   cmd->add_option("--max-time", o->max_time, "hard end of the task, s")->capture_default_str();
   cmd->add_option("--cable-drag", o->cable_drag, "sim: drag on the pivot the controller does not model, N*m*s/rad")->capture_default_str();
   cmd->add_flag("--realtime", o->realtime, "pace the loop on the wall clock at the control rate");
+  cmd->add_option("--spin", o->spin, "real time: busy-wait this long before each deadline, s")->capture_default_str();
+  cmd->add_option("--cpu", o->cpu, "real time: pin the control loop to this CPU (-1: no pinning)")->capture_default_str();
   cmd->add_flag("--json", o->json, "print a JSON summary");
   return [o] { return Run(*o); };
 }

@@ -33,6 +33,7 @@
 #include "brachio/config/controller_config.h"
 #include "brachio/model/model_io.h"
 #include "brachio/runtime/protocol.h"
+#include "brachio/runtime/realtime.h"
 #include "brachio/runtime/simulated_robot.h"
 #include "brachio/runtime/supervisor.h"
 #include "brachio/runtime/udp_link.h"
@@ -82,20 +83,19 @@ Faults ParseFaults(const std::string& spec) {
   return f;
 }
 
-double Now() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
 struct Options {
-  std::string listen, config, start = "ceiling", model, faults;
+  std::string listen, config, start = "ceiling", model, faults, fault_log;
   int rungs = 3;
-  std::uint64_t seed = 1;
+  std::int64_t seed = 1;
   bool lockstep = false;
   double idle_exit = 5.0;
   double cable_drag = 0.0;
+  double spin = 3e-4;
+  int cpu = -1;
 };
+
+// What became of each reading (the fault log): sent, or why not.
+enum class Fate : char { kSent = 's', kDropped = 'd', kCorrupted = 'c', kHeld = 'h', kStalled = 'x' };
 
 int Serve(const Options& o) {
   const runtime::UdpAddress listen = runtime::ParseUdpAddress(o.listen, "--listen");
@@ -118,29 +118,50 @@ int Serve(const Options& o) {
                                   if (!(o.cable_drag >= 0.0 && o.cable_drag <= 10.0)) {
                                     throw InputError("--cable-drag", "", "must be in [0, 10] N*m*s/rad");
                                   }
-                                  runtime::SimulatedRobotOptions ro = runtime::SimulatedRobotOptionsFor(cfg, plant, o.seed);
+                                  runtime::SimulatedRobotOptions ro = runtime::SimulatedRobotOptionsFor(cfg, plant, static_cast<std::uint64_t>(o.seed));
                                   ro.cable_drag = o.cable_drag;
                                   return ro;
                                 }());
+  if (!(o.idle_exit > 0.0 && o.idle_exit <= 3600.0)) {
+    throw InputError("--idle-exit", "", fmt::format("{}: expected 0 < seconds <= 3600", FormatNumber(o.idle_exit)));
+  }
+  if (o.seed < 0) throw InputError("--seed", "", fmt::format("{}: expected an integer >= 0", o.seed));
+  const double period = 1.0 / cfg.control_rate;
+  if (!(o.spin >= 0.0 && o.spin < period)) throw InputError("--spin", "", "expected 0 <= spin < the control period");
+  std::FILE* fault_log = nullptr;
+  if (!o.fault_log.empty()) {
+    fault_log = std::fopen(o.fault_log.c_str(), "w");
+    if (!fault_log) throw InputError(o.fault_log, "", fmt::format("cannot write the fault log ({})", std::strerror(errno)));
+    std::fprintf(fault_log, "sequence,robot_time,fate\n");
+  }
   const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
   if (fd < 0 || ::bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
     throw InputError("--listen", "", fmt::format("'{}': cannot bind: {}", o.listen, std::strerror(errno)));
   }
-  std::fprintf(stderr, "brachio-emulator: %s on %s (%s)\n", plant.name.c_str(), o.listen.c_str(),
-               o.lockstep ? "lock-step" : "real time");
-  std::mt19937_64 rng(o.seed ^ 0x5eedULL);
+  runtime::RealtimeOptions rt_options;
+  rt_options.spin = o.spin;
+  rt_options.cpu = o.cpu;
+  const std::string scheduling = o.lockstep ? "lock-step" : "real time, " + runtime::PrepareRealtime(rt_options).note;
+  std::fprintf(stderr, "brachio-emulator: %s on %s (%s)\n", plant.name.c_str(), o.listen.c_str(), scheduling.c_str());
+  std::mt19937_64 rng(static_cast<std::uint64_t>(o.seed) ^ 0x5eedULL);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   sockaddr_in peer{};
   bool have_peer = false;
-  const double period = 1.0 / cfg.control_rate;
   runtime::Command latest;
-  double last_command_wall = Now();
+  bool have_command = false;
+  long commands_stale = 0;  // not newer than the last one applied: duplicates, reordered, stale
+  double last_command_wall = runtime::MonotonicNow();
   runtime::SensorReading frozen;
   bool have_frozen = false;
-  bool stalled = false;
   std::optional<runtime::protocol::SensorPacket> held;  // a reply held back to reorder
-  double next_tick = Now();
+  std::uint32_t held_sequence = 0;
+  long counts[5] = {0, 0, 0, 0, 0};  // sent, dropped, corrupted, held, stalled
+  double next_tick = runtime::MonotonicNow();
   std::uint8_t buffer[512];
+  const auto note = [&](std::uint32_t sequence, double robot_time, Fate fate) {
+    ++counts[fate == Fate::kSent ? 0 : fate == Fate::kDropped ? 1 : fate == Fate::kCorrupted ? 2 : fate == Fate::kHeld ? 3 : 4];
+    if (fault_log) std::fprintf(fault_log, "%u,%.6f,%c\n", sequence, robot_time, static_cast<char>(fate));
+  };
   for (;;) {
     // Receive: lock-step blocks for a command; real time drains what has arrived.
     bool got = false;
@@ -161,21 +182,27 @@ int Serve(const Options& o) {
       } else if (from.sin_addr.s_addr != peer.sin_addr.s_addr || from.sin_port != peer.sin_port) {
         continue;
       }
+      // Commands as readings: only one newer than the last applied counts (docs/protocol.md).
+      if (have_command && static_cast<std::int32_t>(c.sequence - latest.sequence) <= 0) {
+        ++commands_stale;  // ignored: it neither moves the robot nor gets a reply
+        continue;
+      }
       latest = c;
+      have_command = true;
       got = true;
-      last_command_wall = Now();
+      last_command_wall = runtime::MonotonicNow();
       if (o.lockstep) break;
     }
     if (o.lockstep && !got) break;  // the controller has gone quiet: done
     if (!o.lockstep) {
-      if (Now() - last_command_wall > o.idle_exit) break;  // no controller (any more)
-      // Pace on the wall clock.
+      if (runtime::MonotonicNow() - last_command_wall > o.idle_exit) break;  // no controller (any more)
+      // Pace on the wall clock: absolute deadlines, the last stretch spun.
       next_tick += period;
-      const double sleep = next_tick - Now();
-      if (sleep > 0) std::this_thread::sleep_for(std::chrono::duration<double>(sleep));
+      runtime::SleepUntil(next_tick, o.spin);
     }
     runtime::Command applied = latest;
-    if (!o.lockstep && Now() - last_command_wall > 0.1) applied.enable = false;  // robot-side watchdog
+    // The robot-side watchdog is the config's: no fresh command for that long zeroes the drive.
+    if (!o.lockstep && runtime::MonotonicNow() - last_command_wall > cfg.watchdog) applied.enable = false;
     runtime::SensorReading reading;
     robot.Exchange(applied, reading);
     const double t = robot.time();
@@ -196,14 +223,17 @@ int Serve(const Options& o) {
     if (faults.stall_at >= 0.0 && t >= faults.stall_at && t < faults.stall_at + 1e-3 * faults.stall_ms) {
       // A stall: no replies for the stall's length of robot time (in real time the wall clock
       // and the robot's clock agree; in lock-step the controller times each tick out).
-      if (!stalled && !o.lockstep) std::this_thread::sleep_for(std::chrono::duration<double>(faults.stall_ms * 1e-3));
-      stalled = true;
+      note(reading.sequence, reading.robot_time, Fate::kStalled);
       continue;
     }
-    if (uniform(rng) < faults.drop) continue;
+    if (uniform(rng) < faults.drop) {
+      note(reading.sequence, reading.robot_time, Fate::kDropped);
+      continue;
+    }
     runtime::protocol::SensorPacket packet;
     runtime::protocol::Encode(reading, packet);
-    if (uniform(rng) < faults.corrupt) packet[static_cast<std::size_t>(uniform(rng) * 51.0)] ^= 0x5A;
+    const bool corrupted = uniform(rng) < faults.corrupt;
+    if (corrupted) packet[static_cast<std::size_t>(uniform(rng) * 51.0)] ^= 0x5A;
     const auto send = [&](const runtime::protocol::SensorPacket& pk) {
       ::sendto(fd, pk.data(), pk.size(), 0, reinterpret_cast<const sockaddr*>(&peer), sizeof peer);
     };
@@ -211,14 +241,22 @@ int Serve(const Options& o) {
       send(packet);
       send(*held);  // the held one now arrives after a newer one
       held.reset();
+      note(reading.sequence, reading.robot_time, corrupted ? Fate::kCorrupted : Fate::kSent);
     } else if (uniform(rng) < faults.reorder) {
       held = packet;
+      held_sequence = reading.sequence;
+      note(held_sequence, reading.robot_time, corrupted ? Fate::kCorrupted : Fate::kHeld);
       continue;
     } else {
       send(packet);
+      note(reading.sequence, reading.robot_time, corrupted ? Fate::kCorrupted : Fate::kSent);
     }
     if (uniform(rng) < faults.dup) send(packet);
   }
+  if (fault_log) std::fclose(fault_log);
+  std::fprintf(stderr, "brachio-emulator: readings %ld sent, %ld dropped, %ld corrupted, %ld held back (reordered), "
+                       "%ld not sent in a stall; %ld stale commands ignored\n",
+               counts[0], counts[1], counts[2], counts[3], counts[4], commands_stale);
   ::close(fd);
   std::fprintf(stderr, "brachio-emulator: done at robot time %.3f s%s\n", robot.time(), robot.fallen() ? " (fallen)" : "");
   return 0;
@@ -239,6 +277,9 @@ int main(int argc, char** argv) {
   app.add_option("--faults", o.faults, "drop=P,dup=P,reorder=P,corrupt=P,stall=MS@T,freeze@T,nan@T");
   app.add_option("--idle-exit", o.idle_exit, "exit after this many seconds without commands")->capture_default_str();
   app.add_option("--cable-drag", o.cable_drag, "drag on the pivot the controller does not model, N*m*s/rad")->capture_default_str();
+  app.add_option("--fault-log", o.fault_log, "write what became of each reading (sequence,robot_time,fate) here");
+  app.add_option("--spin", o.spin, "real time: busy-wait this long before each tick, s")->capture_default_str();
+  app.add_option("--cpu", o.cpu, "real time: pin to this CPU (-1: no pinning)")->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,16 +1,16 @@
 #include "brachio/runtime/run.h"
 
 #include <fmt/format.h>
-#include <sched.h>
-#include <sys/mman.h>
-#include <time.h>
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <chrono>
 #include <cmath>
-#include <fstream>
+#include <filesystem>
+#include <iterator>
 #include <limits>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -20,43 +20,92 @@
 #include "brachio/common/version.h"
 #include "brachio/io/atomic_file.h"
 #include "brachio/io/hash.h"
+#include "brachio/runtime/realtime.h"
 #include "brachio/runtime/run_log.h"
 
 namespace brachio::runtime {
 namespace {
 
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  const std::size_t k = static_cast<std::size_t>(std::min<double>(static_cast<double>(v.size() - 1), q * static_cast<double>(v.size() - 1)));
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
-  return v[k];
-}
+// The per-tick CSV and its manifest, trustworthy after a crash: the manifest of this run is
+// written before the first tick (marked incomplete) and replaced atomically at the end, so no
+// stale manifest of another run is ever left beside the log; rows are buffered and written with
+// whole rows only (one write() per batch), so a killed run leaves a CSV that ends on a complete
+// row.
+class RunLog {
+ public:
+  RunLog(const std::string& path, nlohmann::json manifest) : path_(path), manifest_(std::move(manifest)) {
+    if (path_.empty()) return;
+    manifest_["complete"] = false;
+    manifest_["outcome"] = "running";
+    // The manifest first: a crash from here on leaves one that describes this run.
+    io::WriteFileAtomically(path_ + ".json", manifest_.dump(2) + "\n");
+    fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd_ < 0) {
+      const int error = errno;
+      std::error_code ignored;
+      std::filesystem::remove(path_ + ".json", ignored);
+      throw InputError(path_, "", fmt::format("cannot write the run log ({})", std::strerror(error)));
+    }
+    pending_.reserve(kBatch + 4096);
+    pending_ = LogHeader() + "\n";
+    Flush();
+  }
+  ~RunLog() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  RunLog(const RunLog&) = delete;
+  RunLog& operator=(const RunLog&) = delete;
 
-double Now() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
+  bool open() const noexcept { return fd_ >= 0; }
+  std::string& buffer() noexcept { return pending_; }
+  // Writes the complete rows buffered so far, when there are enough of them or `now`.
+  void RowDone(bool now) noexcept {
+    if (now || pending_.size() >= kBatch) Flush();
+  }
+  void Flush() noexcept {
+    std::size_t done = 0;
+    while (done < pending_.size()) {
+      const ssize_t n = ::write(fd_, pending_.data() + done, pending_.size() - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) break;  // disk full or a broken file: the rows are dropped, the run goes on
+      done += static_cast<std::size_t>(n);
+    }
+    pending_.clear();
+  }
+  // The final manifest, atomically over the incomplete one.
+  void Finish(const nlohmann::json& results) {
+    if (fd_ < 0) return;
+    Flush();
+    ::fsync(fd_);
+    for (const auto& [key, value] : results.items()) manifest_[key] = value;
+    manifest_["complete"] = true;
+    io::WriteFileAtomically(path_ + ".json", manifest_.dump(2) + "\n");
+  }
+
+ private:
+  static constexpr std::size_t kBatch = 32 * 1024;
+  std::string path_;
+  nlohmann::json manifest_;
+  int fd_ = -1;
+  std::string pending_;
+};
 
 }  // namespace
 
 RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config, RobotInterface& robot,
                   const RunOptions& options) {
   RunResult result;
-  std::ofstream log;
-  if (!options.log_path.empty()) {
-    log.open(options.log_path, std::ios::trunc);
-    if (!log) throw InputError(options.log_path, "", fmt::format("cannot write the run log ({})", std::strerror(errno)));
-    log << LogHeader() << "\n";
-  }
+  const std::string config_sha256 =
+      options.config_sha256.empty() ? io::Sha256Hex(config::ConfigToYaml(config)) : options.config_sha256;
+  RunLog log(options.log_path, {{"tool", fmt::format("brachio {}", Version())}, {"git_revision", GitRevision()},
+                                {"command", options.command_line}, {"seed", options.seed},
+                                {"config_hash", config_sha256}, {"config_hash_algorithm", "sha256"},
+                                {"realtime", options.realtime}});
   const double period = 1.0 / config.control_rate;
   if (options.realtime) {
-    sched_param param{};
-    param.sched_priority = 80;
-    result.realtime_scheduling = sched_setscheduler(0, SCHED_FIFO, &param) == 0;
-    const bool locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
-    result.scheduling_note = fmt::format("SCHED_FIFO {}, memory {}", result.realtime_scheduling ? "granted" : "not permitted",
-                                         locked ? "locked" : "not locked (not permitted)");
+    const RealtimeSetup setup = PrepareRealtime(options.scheduling);
+    result.realtime_scheduling = setup.fifo;
+    result.scheduling_note = setup.note;
   } else {
     result.scheduling_note = "as fast as possible (no real-time pacing)";
   }
@@ -69,8 +118,7 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
   Command command;  // the first exchange sends a zero, enabled-off command
   SensorReading reading;
   bool fresh = robot.Exchange(command, reading);
-  double start = Now();
-  double deadline = start;
+  const double start = MonotonicNow();
   RobotTruth truth;
   // Every swing the task can have (the swing-up, the rungs), so that recording them never
   // allocates inside the loop.
@@ -79,19 +127,14 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (long tick = 0;; ++tick) {
     const double t = static_cast<double>(tick) * period;
-    if (options.realtime) {
-      deadline = start + static_cast<double>(tick) * period;
-      timespec ts{};
-      ts.tv_sec = static_cast<time_t>(deadline);
-      ts.tv_nsec = static_cast<long>((deadline - static_cast<double>(ts.tv_sec)) * 1e9);
-      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
-      jitter.push_back(1e6 * (Now() - deadline));
-    }
+    const double deadline = start + t;
+    if (options.realtime) jitter.push_back(1e6 * SleepUntil(deadline, options.scheduling.spin));
     if (options.interrupt && options.interrupt->load()) supervisor.Interrupt(t);
     if (t > options.max_time && supervisor.outcome() == Outcome::kRunning) supervisor.Stop("the task's time limit (--max-time) was reached", t);
     StepReport report;
     command = supervisor.Step(t, reading, fresh, report);
     result.ticks = tick + 1;
+    if (!fresh) ++result.ticks_without_reading;
     switch (report.event) {
       case TaskEvent::kOpenRearGripper:
       case TaskEvent::kKick:
@@ -115,21 +158,22 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
       case TaskEvent::kNone:
         break;
     }
-    if (log.is_open()) {
+    if (log.open()) {
       const bool have_truth = robot.Truth(truth);
-      log << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", t, PhaseName(report.phase),
-                         TaskEventName(report.event), command.voltage, command.gripper_open[0] ? 1 : 0,
-                         command.gripper_open[1] ? 1 : 0, reading.gyro_rate, reading.elbow_counts,
-                         reading.gripper_closed[0] ? 1 : 0, reading.gripper_closed[1] ? 1 : 0, fresh ? 1 : 0,
-                         report.estimate[0], report.estimate[1], report.estimate[2], report.estimate[3],
-                         report.gripper_distance, report.pivot_arm, report.pivot_x, report.target_x);
+      std::string& row = log.buffer();
+      fmt::format_to(std::back_inserter(row), "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", t,
+                     PhaseName(report.phase), TaskEventName(report.event), command.voltage,
+                     command.gripper_open[0] ? 1 : 0, command.gripper_open[1] ? 1 : 0, reading.gyro_rate,
+                     reading.elbow_counts, reading.gripper_closed[0] ? 1 : 0, reading.gripper_closed[1] ? 1 : 0,
+                     fresh ? 1 : 0, report.estimate[0], report.estimate[1], report.estimate[2], report.estimate[3],
+                     report.gripper_distance, report.pivot_arm, report.pivot_x, report.target_x);
       if (have_truth) {
-        log << fmt::format(",{},{},{},{},{},{}\n", truth.q[0], truth.q[1], truth.q[2], truth.q[3], truth.pivot_arm,
-                           truth.pivot_x);
+        fmt::format_to(std::back_inserter(row), ",{},{},{},{},{},{}\n", truth.q[0], truth.q[1], truth.q[2], truth.q[3],
+                       truth.pivot_arm, truth.pivot_x);
       } else {
-        log << ",,,,,,\n";
+        row += ",,,,,,\n";
       }
-      if (tick % 25 == 0 || report.event != TaskEvent::kNone) log.flush();
+      log.RowDone(tick % 25 == 0 || report.event != TaskEvent::kNone);
     }
     if (supervisor.outcome() != Outcome::kRunning) {
       robot.Exchange(command, reading);  // deliver the final (zero, disabled) command
@@ -137,35 +181,26 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
       break;
     }
     fresh = robot.Exchange(command, reading);
-    if (!fresh) ++result.packets_lost;
-    if (options.realtime && Now() > deadline + period) ++result.overruns;
+    // The tick's work (step, log, exchange) must end before the next deadline.
+    if (options.realtime && MonotonicNow() > deadline + period) ++result.overruns;
   }
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   result.outcome = supervisor.outcome();
   result.reason = supervisor.reason();
   result.rungs_completed = supervisor.rungs_completed();
   result.peak_voltage = supervisor.peak_voltage();
-  if (!jitter.empty()) {
-    result.jitter_p50_us = Percentile(jitter, 0.5);
-    result.jitter_p99_us = Percentile(jitter, 0.99);
-    result.jitter_max_us = *std::max_element(jitter.begin(), jitter.end());
-  }
-  if (log.is_open()) {
-    log.flush();
-    const std::string config_sha256 =
-        options.config_sha256.empty() ? io::Sha256Hex(config::ConfigToYaml(config)) : options.config_sha256;
-    const nlohmann::json manifest = {
-        {"tool", fmt::format("brachio {}", Version())}, {"git_revision", GitRevision()},
-        {"command", options.command_line},            {"seed", options.seed},
-        {"config_hash", config_sha256},               {"config_hash_algorithm", "sha256"},
-        {"outcome", OutcomeName(result.outcome)},     {"reason", result.reason},
-        {"rungs_completed", result.rungs_completed},  {"ticks", result.ticks},
-        {"overruns", result.overruns},                {"packets_lost", result.packets_lost},
-        {"peak_voltage", result.peak_voltage},        {"duration", result.duration},
-        {"scheduling", result.scheduling_note},
-    };
-    io::WriteFileAtomically(options.log_path + ".json", manifest.dump(2) + "\n");
-  }
+  result.packets_lost = robot.ReadingsLost();
+  const JitterSummary j = SummarizeJitter(std::move(jitter));
+  result.jitter_p50_us = j.p50_us;
+  result.jitter_p99_us = j.p99_us;
+  result.jitter_max_us = j.max_us;
+  log.Finish({{"outcome", OutcomeName(result.outcome)}, {"reason", result.reason},
+              {"rungs_completed", result.rungs_completed}, {"ticks", result.ticks},
+              {"overruns", result.overruns}, {"packets_lost", result.packets_lost},
+              {"ticks_without_reading", result.ticks_without_reading},
+              {"jitter_p50_us", result.jitter_p50_us}, {"jitter_p99_us", result.jitter_p99_us},
+              {"jitter_max_us", result.jitter_max_us}, {"peak_voltage", result.peak_voltage},
+              {"duration", result.duration}, {"scheduling", result.scheduling_note}});
   return result;
 }
 

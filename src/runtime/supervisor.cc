@@ -173,9 +173,11 @@ void Supervisor::ReadSensors(double t, const SensorReading& reading, bool fresh)
     if (reading.status != 0) SafeStop("the robot reports a fault", Outcome::kSafeStop, t);
   } else {
     estimator_.Predict(predicted_elbow_accel_);
-    if (t - last_fresh_ > watchdog_ && phase_ != Phase::kDone) {
+    // The watchdog in the task's time, which a real-time loop keeps with the wall clock: no
+    // fresh reading for `watchdog` seconds (to within 1 ns of tick rounding) is a lost link.
+    if (t - last_fresh_ >= watchdog_ - 1e-9 && phase_ != Phase::kDone) {
       SafeStop(frozen_ ? "the sensors are frozen (identical readings) beyond the watchdog time"
-                       : "no fresh sensor reading within the watchdog time",
+                       : "lost link: no fresh sensor reading within the watchdog time",
                Outcome::kSafeStop, t);
     }
   }

@@ -66,29 +66,19 @@ double Now() noexcept {
 }
 }  // namespace
 
-bool UdpRobot::Exchange(const Command& command, SensorReading& reading) noexcept {
-  protocol::CommandPacket out;
-  protocol::Encode(command, out);
-  const sockaddr_in peer = SocketAddress(peer_);
-  if (::sendto(socket_, out.data(), out.size(), 0, reinterpret_cast<const sockaddr*>(&peer), sizeof peer) ==
-      static_cast<ssize_t>(out.size())) {
-    ++stats_.sent;
-  }
-  const double deadline = Now() + timeout_;
+bool UdpRobot::Receive(SensorReading& newest) noexcept {
   std::uint8_t buffer[512];
+  const sockaddr_in peer = SocketAddress(peer_);
+  bool got = false;
   for (;;) {
-    const double remaining = deadline - Now();
-    if (remaining <= 0.0) break;
-    pollfd p{socket_, POLLIN, 0};
-    const int ready = ::poll(&p, 1, static_cast<int>(remaining * 1000.0) + 1);
-    if (ready <= 0) {
-      if (ready < 0 && errno == EINTR) continue;
-      break;
-    }
     sockaddr_in from{};
     socklen_t from_size = sizeof from;
-    const ssize_t n = ::recvfrom(socket_, buffer, sizeof buffer, 0, reinterpret_cast<sockaddr*>(&from), &from_size);
-    if (n < 0) continue;
+    const ssize_t n =
+        ::recvfrom(socket_, buffer, sizeof buffer, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from), &from_size);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return got;  // nothing more waiting (EAGAIN) or a socket error
+    }
     if (from.sin_addr.s_addr != peer.sin_addr.s_addr || from.sin_port != peer.sin_port) {
       ++stats_.rejected;  // only the configured peer speaks for the robot
       continue;
@@ -98,17 +88,44 @@ bool UdpRobot::Exchange(const Command& command, SensorReading& reading) noexcept
       ++stats_.rejected;
       continue;
     }
-    if (have_sequence_ && static_cast<std::int32_t>(candidate.sequence - last_sequence_) <= 0) {
-      ++stats_.out_of_order;
+    if (have_sequence_ && static_cast<std::int32_t>(candidate.sequence - stats_.last_sequence) <= 0) {
+      ++stats_.out_of_order;  // a duplicate, or older than one already taken
       continue;
     }
+    if (!have_sequence_) stats_.first_sequence = candidate.sequence;
+    if (got) ++stats_.superseded;  // a newer one arrived in the same tick
     have_sequence_ = true;
-    last_sequence_ = candidate.sequence;
-    reading = candidate;
+    stats_.last_sequence = candidate.sequence;
+    newest = candidate;
+    got = true;
     ++stats_.received;
-    return true;
+    // Sequence numbers between the first and the newest that never arrived valid: lost.
+    stats_.lost = static_cast<long>(static_cast<std::uint32_t>(stats_.last_sequence - stats_.first_sequence)) + 1 - stats_.received;
   }
-  ++stats_.lost;
+}
+
+bool UdpRobot::Exchange(const Command& command, SensorReading& reading) noexcept {
+  protocol::CommandPacket out;
+  protocol::Encode(command, out);
+  const sockaddr_in peer = SocketAddress(peer_);
+  if (::sendto(socket_, out.data(), out.size(), 0, reinterpret_cast<const sockaddr*>(&peer), sizeof peer) ==
+      static_cast<ssize_t>(out.size())) {
+    ++stats_.sent;
+  }
+  // Whatever has arrived since the last tick, the newest kept; if nothing has, wait for a
+  // reading until the reply timeout, never longer.
+  const double deadline = Now() + timeout_;
+  for (;;) {
+    if (Receive(reading)) return true;
+    const double remaining = deadline - Now();
+    if (remaining <= 0.0) break;
+    pollfd p{socket_, POLLIN, 0};
+    timespec wait{};
+    wait.tv_sec = static_cast<time_t>(remaining);
+    wait.tv_nsec = static_cast<long>((remaining - static_cast<double>(wait.tv_sec)) * 1e9);
+    if (::ppoll(&p, 1, &wait, nullptr) < 0 && errno != EINTR) break;
+  }
+  ++stats_.stale_ticks;
   return false;
 }
 

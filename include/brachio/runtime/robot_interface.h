@@ -48,6 +48,8 @@ class RobotInterface {
   virtual bool Exchange(const Command& command, SensorReading& reading) noexcept = 0;
   /// The robot's true state for logs and tests, when the robot is simulated (else false).
   virtual bool Truth(RobotTruth& truth) const noexcept { (void)truth; return false; }
+  /// Readings the robot sent that never arrived (a link's count; 0 in process).
+  virtual long ReadingsLost() const noexcept { return 0; }
 };
 
 }  // namespace brachio::runtime

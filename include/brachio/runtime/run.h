@@ -1,11 +1,15 @@
 #pragma once
 /// @file Running a task: the control loop around a Supervisor and a RobotInterface, the run log.
 ///
-/// As fast as possible (simulation, lock-step links) or on the wall clock: CLOCK_MONOTONIC with
-/// absolute deadlines every control period, SCHED_FIFO and locked memory when permitted (said
-/// when not), overruns counted, tick jitter (wake-up lateness) reported as p50/p99/max. The log
-/// is a CSV line per tick, flushed as it goes so that a crash still leaves a readable log, and a
-/// JSON manifest written at the end.
+/// As fast as possible (simulation, lock-step links) or on the wall clock: absolute deadlines
+/// every control period with the last stretch spun (runtime/realtime.h), SCHED_FIFO and locked
+/// memory when permitted (said when not), optional CPU pinning, overruns counted, tick jitter
+/// (wake-up lateness) reported as p50/p99/max. A tick never waits for the robot past its reply
+/// timeout (a fraction of the period in real time): a reading not there runs the tick on the
+/// estimator's prediction. The log is a CSV line per tick written in whole rows, so that a killed
+/// run still leaves a log ending on a complete row; its JSON manifest is written before the first
+/// tick (complete: false) and replaced at the end (complete: true), so no manifest of an earlier
+/// run is ever left beside a new log.
 
 #include <atomic>
 #include <cstdint>
@@ -13,6 +17,7 @@
 #include <vector>
 
 #include "brachio/config/controller_config.h"
+#include "brachio/runtime/realtime.h"
 #include "brachio/runtime/robot_interface.h"
 #include "brachio/runtime/simulated_robot.h"
 #include "brachio/runtime/supervisor.h"
@@ -21,6 +26,7 @@ namespace brachio::runtime {
 
 struct RunOptions {
   bool realtime = false;      ///< pace ticks on the wall clock
+  RealtimeOptions scheduling; ///< spin before each deadline, CPU pinning, SCHED_FIFO (real time only)
   double max_time = 120.0;    ///< s, a hard end (safe stop) whatever happens
   std::string log_path;       ///< CSV per tick ("" for none); manifest at log_path + ".json"
   std::string command_line;   ///< recorded in the manifest
@@ -49,7 +55,8 @@ struct RunResult {
   long ticks = 0;
   long overruns = 0;
   double jitter_p50_us = 0.0, jitter_p99_us = 0.0, jitter_max_us = 0.0;
-  long packets_lost = 0;      ///< exchanges that returned no fresh reading
+  long packets_lost = 0;      ///< readings the robot sent that never arrived (RobotInterface::ReadingsLost)
+  long ticks_without_reading = 0;  ///< ticks that ran on the estimator's prediction
   long packets_rejected = 0;  ///< reported by the link (UDP), 0 in simulation
   double peak_voltage = 0.0;
   double duration = 0.0;      ///< s of task time

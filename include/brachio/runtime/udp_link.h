@@ -1,12 +1,15 @@
 #pragma once
 /// @file The hardware link: a RobotInterface over UDP (docs/protocol.md).
 ///
-/// Each tick sends a command datagram to the configured peer and waits up to the reply
-/// timeout for a sensor datagram. Datagrams from any other address, of the wrong size, magic,
-/// version or type, or with a bad CRC are rejected and counted; readings whose sequence number
-/// is not newer than the last accepted one (duplicates, reordered or stale packets) are
-/// dropped and counted. A tick with no fresh reading returns false (the supervisor's watchdog
-/// decides what that means). Exchange() is noexcept and allocation-free.
+/// Each tick sends a command datagram to the configured peer, takes the newest reading that has
+/// arrived since the last tick, and, when none has, waits for one up to the reply timeout and no
+/// longer (in real time a fraction of the control period, so that a tick keeps its deadline).
+/// Datagrams from any other address, of the wrong size, magic, version or type, or with a bad
+/// CRC are rejected and counted; readings whose sequence number is not newer than the last
+/// accepted one (duplicates, reordered or stale packets) are dropped and counted. Readings that
+/// never arrived are counted from the gaps in the sequence numbers: `lost` is exact, whatever the
+/// ticks' phase. A tick with no fresh reading returns false (the supervisor predicts and its
+/// watchdog decides what that means). Exchange() is noexcept and allocation-free.
 ///
 /// The header carries no system socket types: an address is a UdpAddress of plain integers,
 /// turned into a sockaddr_in only where the socket calls are made.
@@ -30,10 +33,14 @@ UdpAddress ParseUdpAddress(const std::string& url, const std::string& flag);
 
 struct UdpLinkStatistics {
   long sent = 0;
-  long received = 0;     ///< accepted readings
-  long lost = 0;         ///< ticks without a fresh reading
+  long received = 0;     ///< valid readings newer than all before them (the taken and the superseded)
+  long lost = 0;         ///< readings that never arrived valid: gaps in the sequence numbers received
+  long superseded = 0;   ///< valid readings a newer one replaced within the same tick
+  long stale_ticks = 0;  ///< ticks without a fresh reading (the estimate was predicted)
   long rejected = 0;     ///< wrong peer, size, magic, version, type or CRC
   long out_of_order = 0; ///< duplicates and readings not newer than the last
+  std::uint32_t first_sequence = 0;  ///< of the first valid reading
+  std::uint32_t last_sequence = 0;   ///< of the newest
 };
 
 class UdpRobot final : public RobotInterface {
@@ -45,15 +52,19 @@ class UdpRobot final : public RobotInterface {
   UdpRobot& operator=(const UdpRobot&) = delete;
 
   bool Exchange(const Command& command, SensorReading& reading) noexcept override;
+  long ReadingsLost() const noexcept override { return stats_.lost; }
   const UdpLinkStatistics& statistics() const noexcept { return stats_; }
 
  private:
+  // Takes every datagram waiting, without blocking; true when a fresh reading was among them
+  // (the newest is left in `newest`).
+  bool Receive(SensorReading& newest) noexcept;
+
+  UdpLinkStatistics stats_;
   int socket_ = -1;
   UdpAddress peer_;
   double timeout_ = 0.02;
-  std::uint32_t last_sequence_ = 0;
   bool have_sequence_ = false;
-  UdpLinkStatistics stats_;
 };
 
 }  // namespace brachio::runtime
