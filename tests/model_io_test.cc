@@ -281,12 +281,12 @@ RobotModel AwkwardModel() {
   p.lc1 = p.l1;             // lc = l is allowed
   p.lc2 = 2.0 / 7.0;
   p.d1 = 1e-17;
-  p.d2 = 123456789.123456789;
+  p.d2 = 123.456789123456789;  // many digits, within the plausible 1000 N*m*s/rad
   p.c1 = 0.0;
   p.c2 = std::numeric_limits<double>::min();  // smallest normal, 2.2250738585072014e-308
   p.K = 1.0 + std::numeric_limits<double>::epsilon();
   p.g = 9.80665;
-  m.limits.voltage = 1e300;
+  m.limits.voltage = std::nextafter(1000.0, 0.0);  // the largest double under the plausible 1000 V
   m.limits.elbow_speed = 720.0 * kDeg;
   m.limits.theta2 = M_PI;  // the largest allowed
   EXPECT_NO_THROW(model::Validate(m.parameters, "awkward"));
@@ -735,6 +735,37 @@ TEST(AtomicFile, TemporaryPathIsBesideTheTarget) {
   const std::string tmp = io::TemporaryPathFor("/some/dir/run.csv");
   EXPECT_EQ(tmp.rfind("/some/dir/run.csv.tmp-", 0), 0u) << tmp;
   EXPECT_EQ(fs::path(tmp).parent_path(), fs::path("/some/dir"));
+}
+
+// Numbers beyond a brachiating robot's plausible range (a typo or a wrong unit) are refused
+// with the field and the bound named, before anything is simulated with them.
+TEST(BadModel, ImplausibleNumbersAreRefusedWithTheirBound) {
+  const std::vector<std::pair<double Parameters::*, const char*>> fields = {
+      {&Parameters::m1, "m1"}, {&Parameters::m2, "m2"}, {&Parameters::I1, "I1"}, {&Parameters::I2, "I2"},
+      {&Parameters::d1, "d1"}, {&Parameters::d2, "d2"}, {&Parameters::c1, "c1"}, {&Parameters::c2, "c2"},
+      {&Parameters::K, "K"},   {&Parameters::g, "g"}};
+  for (const auto& [member, name] : fields) {
+    Parameters p = Table1Parameters();
+    p.*member = 1e300;
+    try {
+      model::Validate(p, "big.yaml");
+      ADD_FAILURE() << name << " = 1e300 accepted";
+    } catch (const brachio::InputError& e) {
+      EXPECT_EQ(e.field(), name) << e.what();
+      EXPECT_NE(e.message().find("implausible"), std::string::npos) << e.what();
+    }
+  }
+  Parameters long_arm = Table1Parameters();
+  long_arm.l1 = long_arm.l2 = 1e6;
+  EXPECT_THROW(model::Validate(long_arm, "long.yaml"), brachio::InputError);
+  model::Limits limits;
+  limits.voltage = 1e6;
+  limits.elbow_speed = 10.0;
+  limits.theta2 = 2.0;
+  EXPECT_THROW(model::Validate(limits, "limits.yaml"), brachio::InputError);
+  limits.voltage = 10.0;
+  limits.elbow_speed = 1e6;
+  EXPECT_THROW(model::Validate(limits, "limits.yaml"), brachio::InputError);
 }
 
 }  // namespace

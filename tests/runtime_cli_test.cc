@@ -289,3 +289,38 @@ TEST_F(RunCli, MalformedUdpAddressIsBadInput) {
 }
 
 }  // namespace
+
+namespace {
+
+// A run killed with SIGKILL mid-task leaves a log that ends on a complete row and a manifest
+// that describes that run (marked incomplete), not the finished run that wrote the same name
+// before it.
+TEST_F(RunCli, KilledRunLeavesCompleteRowsAndItsOwnIncompleteManifest) {
+  ASSERT_TRUE(ladder_ok_);
+  const Result earlier = Run({"run", Ladder(), "--robot", "sim", "--log", "run.csv", "--seed", "5"});
+  ASSERT_EQ(earlier.exit_code, 0) << earlier;
+  const nlohmann::json before = nlohmann::json::parse(ReadText(work_ / "run.csv.json"));
+  ASSERT_EQ(before.value("complete", false), true);
+
+  // The same log name, a long real-time task, killed after a second.
+  const std::string command = "cd " + brachio::testing::Quote(work_.string()) + " && timeout -s KILL 1 " +
+                              brachio::testing::Quote(BRACHIO_CLI) + " run " + brachio::testing::Quote(Ladder()) +
+                              " --robot sim --realtime --rungs 50 --seed 6 --log run.csv >/dev/null 2>&1";
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status)) << status;
+  EXPECT_EQ(WEXITSTATUS(status), 128 + SIGKILL) << "the run was not killed (it should still have been running)";
+
+  const std::string text = ReadText(work_ / "run.csv");
+  ASSERT_FALSE(text.empty());
+  EXPECT_EQ(text.back(), '\n') << "the log does not end on a complete row";
+  const brachio::testing::CsvText log = brachio::testing::ParseCsv(text, false);  // every row as wide as the header
+  EXPECT_GT(log.cells.size(), 100u) << "the run logged almost nothing before the kill";
+  const nlohmann::json manifest = nlohmann::json::parse(ReadText(work_ / "run.csv.json"));
+  EXPECT_EQ(manifest.value("complete", true), false) << manifest.dump(2);
+  EXPECT_EQ(manifest.value("outcome", ""), "running") << manifest.dump(2);
+  EXPECT_EQ(manifest.value("seed", 0), 6) << "the manifest describes another run: " << manifest.dump(2);
+  EXPECT_NE(manifest.value("command", "").find("--realtime"), std::string::npos) << manifest.dump(2);
+  EXPECT_EQ(WorkFiles(), (std::vector<std::string>{"run.csv", "run.csv.json"})) << "no temporaries left";
+}
+
+}  // namespace

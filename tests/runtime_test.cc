@@ -767,6 +767,46 @@ TEST(RuntimeSafety, StaleDataThroughRunTaskCountsTheTicksWithoutAReading) {
   ExpectSafe(rec.commands.back(), "RunTask after stale data");
 }
 
+// Readings whose stamps jump by more than the watchdog (the robot was silent, then its readings
+// came back in time to beat the controller's own watchdog) are a lost link too, on the first
+// reading back: the gap is the robot's, not the arrivals'.
+class ClockJumpRobot : public rt::RobotInterface {
+ public:
+  ClockJumpRobot(rt::RobotInterface& inner, long at, double jump) : inner_(inner), at_(at), jump_(jump) {}
+  bool Exchange(const rt::Command& c, rt::SensorReading& r) noexcept override {
+    const bool fresh = inner_.Exchange(c, r);
+    if (n_++ >= at_) r.robot_time += jump_;
+    return fresh;
+  }
+  bool Truth(rt::RobotTruth& t) const noexcept override { return inner_.Truth(t); }
+
+ private:
+  rt::RobotInterface& inner_;
+  long at_;
+  double jump_;
+  long n_ = 0;
+};
+
+TEST(RuntimeSafety, AGapInTheReadingsStampsLongerThanTheWatchdogIsALostLink) {
+  const cfg::ControllerConfig& c = GetLadder().config;
+  for (const double jump : {0.06, 0.5}) {
+    SCOPED_TRACE(jump);
+    rt::SupervisorOptions so;
+    so.rungs = kRungs;
+    rt::Supervisor sup;
+    sup.Configure(c, so);
+    rt::SimulatedRobot sim(c.model.parameters, Bars(kRungs, rt::TaskStart::kCeiling), rt::StartPose::kCeiling,
+                           RobotOptions(c, 2));
+    constexpr long kAt = 300;
+    ClockJumpRobot robot(sim, kAt, jump);
+    const rt::RunResult r = rt::RunTask(sup, c, robot, {});
+    ASSERT_GT(jump, c.watchdog);
+    EXPECT_EQ(r.outcome, rt::Outcome::kSafeStop);
+    EXPECT_NE(r.reason.find("lost link"), std::string::npos) << r.reason;
+    EXPECT_EQ(r.ticks, kAt + 1) << "the stop comes on the tick of the first reading after the gap";
+  }
+}
+
 // Supervisor::Interrupt mid-swing: the next command is safe and the reason is the operator's.
 TEST(RuntimeSafety, InterruptStopsSafelyWithItsReason) {
   const cfg::ControllerConfig& c = GetLadder().config;

@@ -279,7 +279,8 @@ TEST_F(SwingUpCli, MapWritesTheGrid) {
   const double omega = j["omega"].get<double>();
   EXPECT_NEAR(omega, kLadderOmega, 1e-6);
 
-  const Csv csv = ParseCsv(ReadText(work_ / "m.csv"));
+  // Cells with no value (no capture: no capture time or speed) are empty, never "nan".
+  const Csv csv = ParseCsv(ReadText(work_ / "m.csv"), /*numeric=*/false);
   const std::vector<std::string> first = {"ke", "energy_ratio", "captured", "capture_time", "min_miss",
                                           "capture_speed", "swings"};
   ASSERT_GE(csv.header.size(), first.size());
@@ -309,8 +310,9 @@ TEST_F(SwingUpCli, MapWritesTheGrid) {
         EXPECT_GE(row[static_cast<std::size_t>(c_sw)], 1.0);  // at least the catching swing
         worst_t = std::max(worst_t, std::abs(row[static_cast<std::size_t>(c_t)] - ind.capture_time));
       } else {
-        EXPECT_TRUE(std::isnan(row[static_cast<std::size_t>(c_t)]));
-        EXPECT_TRUE(std::isnan(row[static_cast<std::size_t>(c_speed)]));
+        const auto& cells = csv.cells[static_cast<std::size_t>(i * 6 + k)];
+        EXPECT_EQ(cells[static_cast<std::size_t>(c_t)], "");
+        EXPECT_EQ(cells[static_cast<std::size_t>(c_speed)], "");
       }
     }
   }
@@ -362,7 +364,7 @@ TEST_F(SwingUpCli, CaptureMapStudy) {
   const std::string study = std::string(BRACHIO_SOURCE_DIR) + "/studies/swingup-capture-map.yaml";
   const RunResult r = Run({"study", study, "-o", "out"});
   ASSERT_EQ(r.exit_code, 0) << r;
-  const Csv csv = ParseCsv(ReadText(work_ / "out" / "swingup-capture-map.csv"));
+  const Csv csv = ParseCsv(ReadText(work_ / "out" / "swingup-capture-map.csv"), /*numeric=*/false);  // no capture: empty cells
   ASSERT_EQ(csv.rows.size(), 60u * 41u);
   std::set<double> ke, ratio;
   for (const auto& row : csv.rows) {

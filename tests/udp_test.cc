@@ -499,7 +499,7 @@ TEST_F(UdpLink, NanSensorStopsSafelyWithinOneTick) {
   const int cg = r.log.Col("gyro_rate"), cv = r.log.Col("voltage"), ct = r.log.Col("t");
   long onset = -1;
   for (std::size_t i = 0; i < r.log.rows.size() && onset < 0; ++i) {
-    if (std::isnan(r.log.Num(i, cg))) onset = static_cast<long>(i);
+    if (r.log.Cell(i, cg).empty()) onset = static_cast<long>(i);  // a NaN reading is logged as an empty cell
   }
   const long stop = r.log.FirstPhase("safe_stop");
   ASSERT_GE(onset, 0) << "no NaN gyro rate in the log\n" << r;

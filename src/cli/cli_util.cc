@@ -57,9 +57,27 @@ std::vector<double> ParseGrid(const std::string& text, const std::string& flag, 
 void RequireOutputDirectory(const std::string& path, const std::string& flag) {
   if (path.empty()) return;
   const std::filesystem::path parent = std::filesystem::path(path).parent_path();
-  if (!parent.empty() && !std::filesystem::is_directory(parent)) {
-    throw InputError(flag, "", "'" + path + "': the directory '" + parent.string() + "' does not exist");
+  std::error_code ec;
+  if (!parent.empty() && !std::filesystem::is_directory(parent, ec)) {
+    const bool exists = std::filesystem::exists(parent, ec);
+    throw InputError(flag, "", "'" + path + "': '" + parent.string() +
+                                   (exists ? "' is not a directory" : "': the directory does not exist"));
   }
+  if (std::filesystem::is_directory(path, ec)) throw InputError(flag, "", "'" + path + "' is a directory (expected a file name)");
+}
+
+std::string Printable(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char c : text) {
+    const auto byte = static_cast<unsigned char>(c);
+    if (byte < 0x20 || byte == 0x7f) {
+      out += fmt::format("\\x{:02x}", byte);
+    } else {
+      out += c;
+    }
+  }
+  return out;
 }
 
 InputError FieldFlags::Rename(const InputError& e) const {

@@ -26,6 +26,10 @@ std::vector<double> ParseGrid(const std::string& text, const std::string& flag, 
 /// before any work, so that a run never ends in an unwritable output).
 void RequireOutputDirectory(const std::string& path, const std::string& flag);
 
+/// `text` with control bytes and DEL written as \xNN, so that a message quoting a binary file or
+/// argument stays one readable line.
+std::string Printable(const std::string& text);
+
 /// Which flag set which field of a structure the library checks, so that an error it raises
 /// about a field (InputError(origin, field)) names the flag the user typed instead. Errors about
 /// fields no flag set (they came from a file, or a default) pass through unchanged.

@@ -11,14 +11,31 @@
 
 #include "brachio/common/error.h"
 #include "brachio/common/version.h"
+#include "cli_util.h"
 #include "commands.h"
 
 namespace {
 
+// The option called `name` on the command line's subcommands (deepest first), or nullptr.
+const CLI::Option* FindOption(const CLI::App& app, const std::string& name) {
+  for (const CLI::App* sub : app.get_subcommands()) {
+    if (const CLI::Option* o = FindOption(*sub, name)) return o;
+  }
+  return app.get_option_no_throw(name);
+}
+
 // CLI11's messages, in the project's `error: <flag>: <what>` form where they name a flag.
-std::string DescribeParseError(const CLI::ParseError& e) {
+std::string DescribeParseError(const CLI::App& app, const CLI::ParseError& e) {
   const int code = e.get_exit_code();
   const std::string message = e.what();
+  if (code == static_cast<int>(CLI::ExitCodes::RequiredError)) {
+    // "--spacing is required": say what is expected.
+    const auto space = message.find(' ');
+    const std::string flag = message.substr(0, space);
+    if (const CLI::Option* o = FindOption(app, flag)) {
+      return flag + ": missing (required: " + o->get_description() + ")";
+    }
+  }
   if (code == static_cast<int>(CLI::ExitCodes::ExtrasError)) {
     const auto colon = message.find(": ");
     const std::string args = colon == std::string::npos ? message : message.substr(colon + 2);
@@ -68,7 +85,8 @@ int main(int argc, char** argv) {
   if (argc > 1 && argv[1][0] != '-' && !known(argv[1])) {
     std::string names;
     for (const auto& c : commands) names += (names.empty() ? "" : ", ") + c.first;
-    std::fprintf(stderr, "error: %s: unknown command (expected one of %s; see --help)\n", argv[1], names.c_str());
+    std::fprintf(stderr, "error: %s: unknown command (expected one of %s; see --help)\n",
+                 brachio::cli::Printable(argv[1]).c_str(), names.c_str());
     return 2;
   }
   try {
@@ -92,7 +110,7 @@ int main(int argc, char** argv) {
       std::cout << app.help();
       return 0;
     }
-    std::fprintf(stderr, "error: %s\n", DescribeParseError(e).c_str());
+    std::fprintf(stderr, "error: %s\n", brachio::cli::Printable(DescribeParseError(app, e)).c_str());
     return 2;
   }
   try {
@@ -102,10 +120,10 @@ int main(int argc, char** argv) {
       }
     }
   } catch (const brachio::InputError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
+    std::fprintf(stderr, "error: %s\n", brachio::cli::Printable(e.text()).c_str());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: internal: %s\n", e.what());
+    std::fprintf(stderr, "error: internal: %s\n", brachio::cli::Printable(e.what()).c_str());
     return 1;
   }
   return 2;

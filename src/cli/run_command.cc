@@ -57,7 +57,7 @@ int Run(const RunCommandOptions& o) {
   so.rungs = o.rungs ? *o.rungs : static_cast<int>(std::max<std::size_t>(cfg.rungs.size(), 3));
   // The kick the swing-up was designed with, unless overridden (checked as the config's own).
   FieldFlags flags(runtime::kTaskSource);
-  flags.Map("rungs", "--rungs");
+  if (o.rungs) flags.Map("rungs", "--rungs");  // a default rung count is no flag of the user's
   flags.Map("start", "--start");
   if (o.kick_voltage || o.kick_duration) {
     const config::Kick* designed = cfg.swingup ? config::KickOf(*cfg.swingup) : nullptr;

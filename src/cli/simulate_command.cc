@@ -153,6 +153,7 @@ model::State MakeStart(const SimulateOptions& o, const model::Parameters& plant,
   if (!o.initial.empty()) {
     const auto v = ParseNumbers(o.initial, 4, "--initial", "theta1,theta2,theta1_dot,theta2_dot (rad, rad/s)");
     x << v[0], v[1], v[2], v[3];
+    model::RequirePlausibleState(x, "--initial", "");
     description = "initial state given";
   } else if (o.start.empty() || o.start == "hanging") {
     description = "hanging at rest";

@@ -18,6 +18,8 @@ InputError::InputError(std::string source, std::string field, std::string messag
       field_(std::move(field)),
       message_(std::move(message)) {}
 
+std::string InputError::text() const { return Compose(source_, field_, message_); }
+
 std::string FormatNumber(double value) { return fmt::format("{:.6g}", value); }
 
 }  // namespace brachio

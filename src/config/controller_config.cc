@@ -54,7 +54,7 @@ void VisitCapture(Self& c, V& v) {
 template <class Self, class V>
 void VisitRung(Self& r, V& v) {
   v.Quantity("spacing", r.spacing, Unit::kMeter, Bounds::Positive(), "");
-  v.Quantity("omega", r.omega, Unit::kRadianPerSecond, Bounds::Positive(), "");
+  v.Quantity("omega", r.omega, Unit::kRadianPerSecond, Bounds::PositiveUpTo(kMaxOmega), "");
 }
 
 template <class Self, class V>

@@ -51,8 +51,13 @@ TableVoltage::TableVoltage(std::vector<double> times, std::vector<double> volts,
   if (times_.empty() || times_.size() != volts_.size()) {
     throw InputError(source_, "", "a voltage table needs at least one row of t,voltage");
   }
-  for (std::size_t i = 1; i < times_.size(); ++i) {
-    if (!(times_[i] > times_[i - 1])) {
+  for (std::size_t i = 0; i < times_.size(); ++i) {
+    if (!std::isfinite(times_[i]) || std::abs(times_[i]) > 1e6 || !(std::abs(volts_[i]) <= model::kMaxVoltage)) {
+      throw InputError(source_, fmt::format("row {}", i + 1),
+                       fmt::format("t = {} s, v = {} V is implausible (expected |t| <= 1e6 s, |v| <= {} V)",
+                                   FormatNumber(times_[i]), FormatNumber(volts_[i]), FormatNumber(model::kMaxVoltage)));
+    }
+    if (i > 0 && !(times_[i] > times_[i - 1])) {
       throw InputError(source_, fmt::format("row {}", i + 1),
                        fmt::format("times must increase strictly (t = {} s after {} s)",
                                    FormatNumber(times_[i]), FormatNumber(times_[i - 1])));
@@ -123,11 +128,20 @@ std::string PulseThen::Describe() const {
 
 std::unique_ptr<VoltageSource> ParseVoltageSpec(const std::string& spec, const std::string& flag) {
   if (spec == "zero") return std::make_unique<ZeroVoltage>();
+  // Plausible inputs only: |V| ≤ 1000 V, 0 < f ≤ 10 kHz (larger is a typo, and would only fill
+  // the results with meaningless or non-finite numbers).
+  const auto plausible_volts = [&](double v) {
+    if (std::abs(v) > model::kMaxVoltage) {
+      throw InputError(flag, "", fmt::format("'{}': {} V is implausible (expected |V| <= {} V)", spec, FormatNumber(v),
+                                             FormatNumber(model::kMaxVoltage)));
+    }
+  };
   if (spec.rfind("step:", 0) == 0) {
     double v = 0.0;
     if (!ParseDouble(spec.substr(5), v)) {
       throw InputError(flag, "", fmt::format("'{}': expected step:V with V in volts", spec));
     }
+    plausible_volts(v);
     return std::make_unique<StepVoltage>(v);
   }
   if (spec.rfind("sin:", 0) == 0) {
@@ -135,10 +149,11 @@ std::unique_ptr<VoltageSource> ParseVoltageSpec(const std::string& spec, const s
     const auto comma = rest.find(',');
     double amplitude = 0.0, hz = 0.0;
     if (comma == std::string::npos || !ParseDouble(rest.substr(0, comma), amplitude) ||
-        !ParseDouble(rest.substr(comma + 1), hz) || !(hz > 0.0)) {
+        !ParseDouble(rest.substr(comma + 1), hz) || !(hz > 0.0 && hz <= 1e4)) {
       throw InputError(flag, "",
-                       fmt::format("'{}': expected sin:V,HZ (amplitude in volts, frequency > 0 in Hz)", spec));
+                       fmt::format("'{}': expected sin:V,HZ (amplitude in volts, frequency in (0, 10000] Hz)", spec));
     }
+    plausible_volts(amplitude);
     return std::make_unique<SineVoltage>(amplitude, hz);
   }
   if (spec.size() > 4 && spec.compare(spec.size() - 4, 4, ".csv") == 0) return TableVoltage::FromCsv(spec);

@@ -93,7 +93,6 @@ void PlotFamily(const std::vector<FamilySeries>& series, const std::string& outp
   const std::string script = fmt::format(R"GP({terminal}
 set output '@OUTPUT@'
 set datafile separator ','
-set datafile missing 'nan'
 set multiplot layout 2,1 title "{title}"
 set grid
 set key top left

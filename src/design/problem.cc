@@ -64,19 +64,20 @@ void VisitSwingUp(Self& p, V& v) {
 
 template <class Self, class V>
 void VisitGains(Self& p, V& v) {
-  v.Quantity("ke", p.ke, Unit::kSecondPerRadian2, Bounds::Positive(), "energy-pumping gain K_e");
-  v.Quantity("energy_ratio", p.energy_ratio, Unit::kDimensionless, Bounds::Positive(), "R: E* = R E*_nom", true);
+  v.Quantity("ke", p.ke, Unit::kSecondPerRadian2, Bounds::PositiveUpTo(config::kMaxKe), "energy-pumping gain K_e");
+  v.Quantity("energy_ratio", p.energy_ratio, Unit::kDimensionless, Bounds::PositiveUpTo(config::kMaxEnergyRatio),
+             "R: E* = R E*_nom", true);
 }
 
 template <class Self, class V>
 void VisitSearch(Self& p, V& v) {
   v.Group("ke", "bounds on K_e", [&] {
-    v.Quantity("from", p.box.ke_min, Unit::kSecondPerRadian2, Bounds::Positive(), "", true);
-    v.Quantity("to", p.box.ke_max, Unit::kSecondPerRadian2, Bounds::Positive(), "", true);
+    v.Quantity("from", p.box.ke_min, Unit::kSecondPerRadian2, Bounds::PositiveUpTo(config::kMaxKe), "", true);
+    v.Quantity("to", p.box.ke_max, Unit::kSecondPerRadian2, Bounds::PositiveUpTo(config::kMaxKe), "", true);
   });
   v.Group("energy_ratio", "bounds on R", [&] {
-    v.Quantity("from", p.box.ratio_min, Unit::kDimensionless, Bounds::Positive(), "", true);
-    v.Quantity("to", p.box.ratio_max, Unit::kDimensionless, Bounds::Positive(), "", true);
+    v.Quantity("from", p.box.ratio_min, Unit::kDimensionless, Bounds::PositiveUpTo(config::kMaxEnergyRatio), "", true);
+    v.Quantity("to", p.box.ratio_max, Unit::kDimensionless, Bounds::PositiveUpTo(config::kMaxEnergyRatio), "", true);
   });
   v.Choice("objective", p.box.objective, {kObjectiveNames[0], kObjectiveNames[1]}, "time | margin", true);
   v.Quantity("seed", p.box.seed, Unit::kDimensionless, Bounds::Between(0.0, 4294967295.0), "seed of the search", true);
@@ -324,8 +325,10 @@ void Validate(const DesignProblem& p) {
   } else {
     check(BRACHIO_VISITOR(VisitGains), "swingup.gains.");
   }
-  if (p.omega && !(*p.omega > 0.0 && std::isfinite(*p.omega))) {
-    throw InputError(source, "swingup.omega", fmt::format("{} is out of range (expected > 0 rad/s)", FormatNumber(*p.omega)));
+  if (p.omega && !Bounds::PositiveUpTo(config::kMaxOmega).Contains(*p.omega)) {
+    throw InputError(source, "swingup.omega",
+                     fmt::format("{} is out of range (expected {})", FormatNumber(*p.omega),
+                                 Bounds::PositiveUpTo(config::kMaxOmega).Describe(Unit::kRadianPerSecond)));
   }
   if (p.kick.IsPulse()) {
     if (!std::isfinite(p.kick.voltage) || p.kick.voltage == 0.0) {

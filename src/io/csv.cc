@@ -20,7 +20,7 @@ std::string ToCsv(const Table& table) {
   for (const auto& row : table.rows) {
     for (std::size_t c = 0; c < row.size(); ++c) {
       if (c) out += ',';
-      out += fmt::format("{}", row[c]);
+      if (std::isfinite(row[c])) out += fmt::format("{}", row[c]);
     }
     out += '\n';
   }

@@ -137,6 +137,16 @@ void RequireReachable(const Parameters& p, double spacing, const std::string& so
                                FormatNumber(p.l1 + p.l2)));
 }
 
+void RequirePlausibleState(const State& x, const std::string& source, const std::string& field) {
+  const bool ok = x.allFinite() && std::abs(x[0]) <= 100.0 && std::abs(x[1]) <= 100.0 && std::abs(x[2]) <= kMaxSpeed &&
+                  std::abs(x[3]) <= kMaxSpeed;
+  if (ok) return;
+  throw InputError(source, field,
+                   fmt::format("({}, {}, {}, {}) is implausible (expected finite angles within 100 rad and rates within {} rad/s)",
+                               FormatNumber(x[0]), FormatNumber(x[1]), FormatNumber(x[2]), FormatNumber(x[3]),
+                               FormatNumber(kMaxSpeed)));
+}
+
 DerivedQuantities Derive(const Parameters& p) noexcept {
   const Matrix2 hanging = MassMatrix(p, 0.0);
   const Matrix2 folded = MassMatrix(p, 0.5 * M_PI);  // det M = A m22 − (m2 l1 lc2 cos θ2)² is largest here

@@ -45,6 +45,16 @@ void RequireNonNegative(double value, const char* field, const char* unit,
   }
 }
 
+// The plausible range of a robot of this kind (a two-link arm a person can carry, not a crane):
+// larger values are a typo or a wrong unit, and would only make the numbers meaningless.
+void RequireAtMost(double value, double most, const char* field, const char* unit, const std::string& source) {
+  if (value > most) {
+    throw InputError(source, field,
+                     fmt::format("{} {} is implausible (expected at most {} {})", FormatNumber(value), unit,
+                                 FormatNumber(most), unit));
+  }
+}
+
 }  // namespace
 
 void Validate(const Parameters& p, const std::string& source) {
@@ -62,6 +72,18 @@ void Validate(const Parameters& p, const std::string& source) {
   RequireNonNegative(p.c2, "c2", "N*m", source);
   RequirePositive(p.K, "K", "N*m/V", source);
   RequirePositive(p.g, "g", "m/s^2", source);
+  RequireAtMost(p.m1, kMaxMass, "m1", "kg", source);
+  RequireAtMost(p.m2, kMaxMass, "m2", "kg", source);
+  RequireAtMost(p.I1, kMaxInertia, "I1", "kg*m^2", source);
+  RequireAtMost(p.I2, kMaxInertia, "I2", "kg*m^2", source);
+  RequireAtMost(p.l1, kMaxLength, "l1", "m", source);
+  RequireAtMost(p.l2, kMaxLength, "l2", "m", source);
+  RequireAtMost(p.d1, kMaxFriction, "d1", "N*m*s/rad", source);
+  RequireAtMost(p.d2, kMaxFriction, "d2", "N*m*s/rad", source);
+  RequireAtMost(p.c1, kMaxFriction, "c1", "N*m", source);
+  RequireAtMost(p.c2, kMaxFriction, "c2", "N*m", source);
+  RequireAtMost(p.K, kMaxTorqueConstant, "K", "N*m/V", source);
+  RequireAtMost(p.g, kMaxGravity, "g", "m/s^2", source);
   if (p.lc1 > p.l1) {
     throw InputError(source, "lc1",
                      fmt::format("lc1 = {} m exceeds l1 = {} m (the centre of mass lies on the link)",
@@ -100,6 +122,8 @@ void Validate(const Limits& limits, const std::string& source) {
   RequirePositive(limits.voltage, "limits.voltage", "V", source);
   RequirePositive(limits.elbow_speed, "limits.elbow_speed", "rad/s", source);
   RequirePositive(limits.theta2, "limits.theta2", "rad", source);
+  RequireAtMost(limits.voltage, kMaxVoltage, "limits.voltage", "V", source);
+  RequireAtMost(limits.elbow_speed, kMaxSpeed, "limits.elbow_speed", "rad/s", source);
   if (limits.theta2 > M_PI) {
     throw InputError(source, "limits.theta2",
                      fmt::format("must be <= pi rad (180 deg), got {} rad", FormatNumber(limits.theta2)));

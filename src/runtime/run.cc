@@ -161,15 +161,27 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
     if (log.open()) {
       const bool have_truth = robot.Truth(truth);
       std::string& row = log.buffer();
-      fmt::format_to(std::back_inserter(row), "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", t,
-                     PhaseName(report.phase), TaskEventName(report.event), command.voltage,
-                     command.gripper_open[0] ? 1 : 0, command.gripper_open[1] ? 1 : 0, reading.gyro_rate,
-                     reading.elbow_counts, reading.gripper_closed[0] ? 1 : 0, reading.gripper_closed[1] ? 1 : 0,
-                     fresh ? 1 : 0, report.estimate[0], report.estimate[1], report.estimate[2], report.estimate[3],
-                     report.gripper_distance, report.pivot_arm, report.pivot_x, report.target_x);
+      // A value that is not finite (a NaN reading from the robot) is an empty cell.
+      const auto cell = [&row](double v) {
+        row += ',';
+        if (std::isfinite(v)) fmt::format_to(std::back_inserter(row), "{}", v);
+      };
+      fmt::format_to(std::back_inserter(row), "{},{},{}", t, PhaseName(report.phase), TaskEventName(report.event));
+      cell(command.voltage);
+      fmt::format_to(std::back_inserter(row), ",{},{}", command.gripper_open[0] ? 1 : 0, command.gripper_open[1] ? 1 : 0);
+      cell(reading.gyro_rate);
+      fmt::format_to(std::back_inserter(row), ",{},{},{},{}", reading.elbow_counts, reading.gripper_closed[0] ? 1 : 0,
+                     reading.gripper_closed[1] ? 1 : 0, fresh ? 1 : 0);
+      for (int i = 0; i < 4; ++i) cell(report.estimate[i]);
+      cell(report.gripper_distance);
+      fmt::format_to(std::back_inserter(row), ",{}", report.pivot_arm);
+      cell(report.pivot_x);
+      cell(report.target_x);
       if (have_truth) {
-        fmt::format_to(std::back_inserter(row), ",{},{},{},{},{},{}\n", truth.q[0], truth.q[1], truth.q[2], truth.q[3],
-                       truth.pivot_arm, truth.pivot_x);
+        for (int i = 0; i < 4; ++i) cell(truth.q[i]);
+        fmt::format_to(std::back_inserter(row), ",{}", truth.pivot_arm);
+        cell(truth.pivot_x);
+        row += '\n';
       } else {
         row += ",,,,,,\n";
       }

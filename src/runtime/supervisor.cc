@@ -171,6 +171,11 @@ void Supervisor::ReadSensors(double t, const SensorReading& reading, bool fresh)
     last_fresh_ = t;
     estimator_.Update(reading, predicted_elbow_accel_);
     if (reading.status != 0) SafeStop("the robot reports a fault", Outcome::kSafeStop, t);
+    // Readings back after a silence: if their stamps are further apart than the watchdog, the
+    // link was lost in the robot's own time, however the arrivals happened to fall.
+    if (estimator_.last_interval() > watchdog_ + 1e-9) {
+      SafeStop("lost link: the readings' stamps show a gap longer than the watchdog time", Outcome::kSafeStop, t);
+    }
   } else {
     estimator_.Predict(predicted_elbow_accel_);
     // The watchdog in the task's time, which a real-time loop keeps with the wall clock: no

@@ -21,6 +21,8 @@ class InputError : public std::runtime_error {
   const std::string& source() const noexcept { return source_; }
   const std::string& field() const noexcept { return field_; }
   const std::string& message() const noexcept { return message_; }
+  /// "source: field: message" as one string, bytes kept (what() stops at a NUL byte).
+  std::string text() const;
 
  private:
   std::string source_;

@@ -38,6 +38,8 @@ struct Bounds {
 
   static Bounds Any() { return {}; }
   static Bounds Positive() { return {0.0, std::numeric_limits<double>::infinity(), true, false, false}; }
+  /// 0 < x ≤ most.
+  static Bounds PositiveUpTo(double most) { return {0.0, most, true, false, false}; }
   static Bounds NonNegative() { return {0.0, std::numeric_limits<double>::infinity(), false, false, false}; }
   static Bounds NonZero() { Bounds b; b.non_zero = true; return b; }
   /// lower ≤ x ≤ upper (open ends as asked).

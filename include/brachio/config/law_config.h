@@ -40,6 +40,12 @@ struct Kick {
   bool operator==(const Kick& o) const noexcept { return voltage == o.voltage && duration == o.duration; }
 };
 
+/// The plausible ranges of the laws' gains (larger is a typo or a wrong unit): ω ≤ 1000 rad/s,
+/// K_e ≤ 1000 s/rad², R ≤ 100.
+inline constexpr double kMaxOmega = 1000.0;
+inline constexpr double kMaxKe = 1000.0;
+inline constexpr double kMaxEnergyRatio = 100.0;
+
 inline constexpr ChoiceName<control::EnergyPumping> kPumpingNames[] = {
     {"velocity", control::EnergyPumping::kVelocity}, {"printed-eq10", control::EnergyPumping::kPrintedEq10}};
 
@@ -54,7 +60,7 @@ struct LadderLawConfig {
 
   template <class Self, class V>
   static void VisitFields(Self& self, V& v) {
-    v.Quantity("omega", self.omega, Unit::kRadianPerSecond, Bounds::Positive(), "target frequency of theta");
+    v.Quantity("omega", self.omega, Unit::kRadianPerSecond, Bounds::PositiveUpTo(kMaxOmega), "target frequency of theta");
   }
   /// Checks against the controller's model beyond the fields' own bounds (nothing here).
   void Check(const model::RobotModel&, const std::string&, const std::string&) const {}
@@ -77,9 +83,9 @@ struct SwingUpLawConfig {
 
   template <class Self, class V>
   static void VisitFields(Self& self, V& v) {
-    v.Quantity("omega", self.omega, Unit::kRadianPerSecond, Bounds::Positive(), "target frequency of theta");
-    v.Quantity("ke", self.ke, Unit::kSecondPerRadian2, Bounds::Positive(), "energy-pumping gain K_e");
-    v.Quantity("energy_ratio", self.energy_ratio, Unit::kDimensionless, Bounds::Positive(),
+    v.Quantity("omega", self.omega, Unit::kRadianPerSecond, Bounds::PositiveUpTo(kMaxOmega), "target frequency of theta");
+    v.Quantity("ke", self.ke, Unit::kSecondPerRadian2, Bounds::PositiveUpTo(kMaxKe), "energy-pumping gain K_e");
+    v.Quantity("energy_ratio", self.energy_ratio, Unit::kDimensionless, Bounds::PositiveUpTo(kMaxEnergyRatio),
                "R: E* = R (1/2) omega^2 (pi/2)^2");
     v.Choice("pumping", self.pumping, {kPumpingNames[0], kPumpingNames[1]},
              "velocity (eq. 9) or printed-eq10 (comparison only)");

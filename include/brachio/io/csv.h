@@ -12,6 +12,8 @@ struct Table {
 };
 
 /// The CSV text of a table: header, then one line per row with round-trip precision.
+/// A value that is not a finite number (a design with no answer, a capture that did not
+/// happen) is an empty cell: no output ever holds "nan" or "inf".
 std::string ToCsv(const Table& table);
 
 /// Writes the table to `path` atomically.

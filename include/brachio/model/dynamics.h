@@ -102,6 +102,10 @@ bool Reachable(const Parameters& p, double spacing) noexcept;
 /// Throws InputError(source, field) unless Reachable(p, d): the one message for an unreachable bar.
 void RequireReachable(const Parameters& p, double spacing, const std::string& source, const std::string& field);
 
+/// Throws InputError(source, field) unless x is a plausible state: finite, |θ1|, |θ2| ≤ 100 rad,
+/// |θ̇1|, |θ̇2| ≤ kMaxSpeed (1000 rad/s).
+void RequirePlausibleState(const State& x, const std::string& source, const std::string& field);
+
 /// Small-oscillation frequency of the arm swinging rigidly straight (θ2 locked at 0) about the
 /// pivot, sqrt(g (m1 lc1 + m2 (l1 + lc2)) / m11(0)), rad/s: the scale of a ladder's ω.
 double StraightArmPendulumFrequency(const Parameters& p) noexcept;

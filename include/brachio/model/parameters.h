@@ -59,12 +59,24 @@ struct RobotModel {
   Limits limits;
 };
 
+/// The plausible range of a brachiating robot's numbers: a larger value is a typo or a wrong
+/// unit, and is refused rather than simulated into meaningless (or non-finite) results.
+inline constexpr double kMaxMass = 1000.0;            ///< kg
+inline constexpr double kMaxInertia = 1000.0;         ///< kg·m²
+inline constexpr double kMaxLength = 100.0;           ///< m
+inline constexpr double kMaxFriction = 1000.0;        ///< N·m·s/rad (viscous), N·m (Coulomb)
+inline constexpr double kMaxTorqueConstant = 1000.0;  ///< N·m/V
+inline constexpr double kMaxGravity = 100.0;          ///< m/s²
+inline constexpr double kMaxVoltage = 1000.0;         ///< V
+inline constexpr double kMaxSpeed = 1000.0;           ///< rad/s
+
 /// Checks that `p` describes a physical robot this controller can drive: positive masses,
-/// lengths and K, non-negative inertias and friction, lc ≤ l, l1 = l2, g > 0, and the
-/// controllability condition of eq. (6). Throws InputError naming `source` and the field.
+/// lengths and K, non-negative inertias and friction, each within its plausible range (above),
+/// lc ≤ l, l1 = l2, g > 0, and the controllability condition of eq. (6). Throws InputError
+/// naming `source` and the field.
 void Validate(const Parameters& p, const std::string& source);
 
-/// Checks that every limit is positive and θ2 limit ≤ π. Throws InputError.
+/// Checks that every limit is positive and plausible, and the θ2 limit ≤ π. Throws InputError.
 void Validate(const Limits& limits, const std::string& source);
 
 }  // namespace brachio::model
