@@ -101,6 +101,7 @@ add_library(brachio_core
   src/io/csv.cc
   src/io/atomic_file.cc
   src/io/hash.cc
+  src/io/read_file.cc
   src/io/plot.cc
   src/viz/robot_figure.cc
   ${PROJECT_BINARY_DIR}/generated/presets.cc

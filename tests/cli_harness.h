@@ -59,10 +59,11 @@ inline std::ostream& operator<<(std::ostream& os, const CliResult& r) {
             << r.err.substr(0, 3000);
 }
 
-/// Runs `brachio args...` in `dir`; stdout and stderr go to files in `capture`.
-inline CliResult RunBrachio(const std::filesystem::path& dir, const std::filesystem::path& capture, const Args& args) {
+/// Runs `program args...` in `dir`; stdout and stderr go to files in `capture`.
+inline CliResult RunProgram(const std::string& program, const std::filesystem::path& dir,
+                            const std::filesystem::path& capture, const Args& args) {
   CliResult r;
-  std::string command = Quote(BRACHIO_CLI);
+  std::string command = Quote(program);
   for (const auto& a : args) command += " " + Quote(a);
   r.command = command;
   const std::filesystem::path out = capture / "stdout", err = capture / "stderr";
@@ -81,6 +82,11 @@ inline CliResult RunBrachio(const std::filesystem::path& dir, const std::filesys
   r.out = ReadText(out);
   r.err = ReadText(err);
   return r;
+}
+
+/// Runs `brachio args...` in `dir`; stdout and stderr go to files in `capture`.
+inline CliResult RunBrachio(const std::filesystem::path& dir, const std::filesystem::path& capture, const Args& args) {
+  return RunProgram(BRACHIO_CLI, dir, capture, args);
 }
 
 /// A CSV file's text as header, cells and numbers (strtod of each cell; "nan" parses as NaN).

@@ -22,6 +22,7 @@ struct MapFlags {
   std::string ke_grid;
   std::string ratio_grid;
   int threads = 2;
+  long max_rollouts = design::kDefaultMaxRollouts;
 };
 
 // An A:B:N grid of a positive gain.
@@ -36,6 +37,7 @@ int RunMap(const MapFlags& o) {
   const auto ke = ParsePositiveGrid(o.ke_grid, "--ke");
   const auto ratio = ParsePositiveGrid(o.ratio_grid, "--energy-ratio");
   if (o.threads < 1 || o.threads > 256) throw InputError("-j", "", fmt::format("{}: expected 1 to 256 threads", o.threads));
+  if (o.max_rollouts < 1) throw InputError("--max-rollouts", "", fmt::format("{}: expected at least 1", o.max_rollouts));
   RequireOutputDirectory(f.output, "--output");
   RequireOutputDirectory(f.plot, "--plot");
   if (!f.plot.empty()) {
@@ -53,6 +55,16 @@ int RunMap(const MapFlags& o) {
     const design::ProblemModels m = design::LoadModels(p);
     double ladder_omega = 0.0;
     const design::SwingUpProblem base = design::SwingUpProblemOf(p, m, ladder_omega);
+    // Bounded work: a grid beyond the bound is refused with what it would cost.
+    const long rollouts = static_cast<long>(ke.size() * ratio.size());
+    if (rollouts > o.max_rollouts) {
+      throw InputError("--ke/--energy-ratio", "",
+                       fmt::format("{} x {} = {} rollouts, about {:.0f} s on {} threads ({:.1f} ms each), is more than the "
+                                   "bound of {}; raise it with --max-rollouts",
+                                   ke.size(), ratio.size(), rollouts,
+                                   static_cast<double>(rollouts) * design::EstimatedRolloutSeconds(base) / o.threads,
+                                   o.threads, 1e3 * design::EstimatedRolloutSeconds(base), o.max_rollouts));
+    }
     const bool tty = ::isatty(STDERR_FILENO) != 0;
     const design::MapProgress progress = [tty](std::size_t done, std::size_t total) {
       if (!tty || (done % 50 != 0 && done != total)) return;
@@ -110,6 +122,7 @@ Runner AddMapCommand(CLI::App& app) {
   cmd->add_option("--ke", o->ke_grid, "grid A:B:N of K_e")->required();
   cmd->add_option("--energy-ratio", o->ratio_grid, "grid A:B:N of R")->required();
   cmd->add_option("-j,--threads", o->threads, "worker threads")->capture_default_str();
+  cmd->add_option("--max-rollouts", o->max_rollouts, "refuse grids of more rollouts than this")->capture_default_str();
   cmd->add_option("-o,--output", f.output, "write the map CSV here")->required();
   cmd->add_option("--plot", f.plot, "write heat maps (.svg or .png) here");
   return [o] { return RunMap(*o); };

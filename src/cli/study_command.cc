@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <iostream>
 
+#include "brachio/common/error.h"
+#include "brachio/design/swingup.h"
 #include "brachio/study/study.h"
 #include "commands.h"
 
@@ -13,11 +15,19 @@ namespace {
 struct StudyOptions {
   std::string file;
   std::string output;
+  long max_rollouts = design::kDefaultMaxRollouts;
   std::string command_line;
 };
 
 int Run(const StudyOptions& o) {
   const study::Study s = study::LoadStudy(o.file);
+  if (o.max_rollouts < 1) throw InputError("--max-rollouts", "", fmt::format("{}: expected at least 1", o.max_rollouts));
+  const study::StudyWork work = study::EstimateWork(s);
+  if (work.rollouts > o.max_rollouts) {
+    throw InputError(o.file, "parameters",
+                     fmt::format("{} rollouts, about {:.0f} s, is more than the bound of {}; raise it with --max-rollouts",
+                                 work.rollouts, work.seconds, o.max_rollouts));
+  }
   const std::string dir = o.output.empty() ? "out/" + s.name : o.output;
   // A progress bar on a terminal; nothing when stderr is not one (logs, CI).
   const bool tty = ::isatty(STDERR_FILENO) != 0;
@@ -44,6 +54,7 @@ Runner AddStudyCommand(CLI::App& app, const std::string& command_line) {
   CLI::App* cmd = app.add_subcommand("study", "Run a sweep described in a study file (studies/*.yaml)");
   cmd->add_option("FILE", o->file, "study file")->required();
   cmd->add_option("-o,--output", o->output, "output folder (default: out/<study name>)");
+  cmd->add_option("--max-rollouts", o->max_rollouts, "refuse studies of more rollouts than this")->capture_default_str();
   return [o] { return Run(*o); };
 }
 

@@ -1,5 +1,7 @@
 #include "common/yaml_io.h"
 
+#include "brachio/io/read_file.h"
+
 #include <fmt/format.h>
 #include <sys/stat.h>
 
@@ -77,21 +79,7 @@ YAML::Node RequireMap(const YAML::Node& parent, const char* key, const std::stri
   return node;
 }
 
-std::string ReadFileText(const std::string& path, const std::string& what) {
-  struct stat info {};
-  if (::stat(path.c_str(), &info) != 0) {
-    throw InputError(path, "", fmt::format("cannot open {} ({})", what, std::strerror(errno)));
-  }
-  if (S_ISDIR(info.st_mode)) throw InputError(path, "", fmt::format("is a directory (expected a {} file)", what));
-  if (!S_ISREG(info.st_mode)) {
-    throw InputError(path, "", fmt::format("is not a regular file (a FIFO, socket or device; expected a {} file)", what));
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", fmt::format("cannot open {} ({})", what, std::strerror(errno)));
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
+std::string ReadFileText(const std::string& path, const std::string& what) { return io::ReadRegularFile(path, what); }
 
 // --- FieldReader -------------------------------------------------------------------------------
 

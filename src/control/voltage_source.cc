@@ -6,9 +6,11 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <sstream>
 #include <limits>
 
 #include "brachio/common/error.h"
+#include "brachio/io/read_file.h"
 
 namespace brachio::control {
 namespace {
@@ -66,8 +68,7 @@ TableVoltage::TableVoltage(std::vector<double> times, std::vector<double> volts,
 }
 
 std::unique_ptr<TableVoltage> TableVoltage::FromCsv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, "", "cannot open voltage table (no such file or not readable)");
+  std::istringstream in(io::ReadRegularFile(path, "voltage table"));
   std::string line;
   std::vector<double> times, volts;
   int line_number = 0;

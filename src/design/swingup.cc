@@ -140,6 +140,8 @@ SwingUpEvaluation EvaluateSwingUp(const SwingUpProblem& p) {
   return e;
 }
 
+double EstimatedRolloutSeconds(const SwingUpProblem& p) noexcept { return 4.2e-3 * p.horizon / 15.0; }
+
 CaptureMap EvaluateCaptureMap(const SwingUpProblem& base, const std::vector<double>& ke,
                               const std::vector<double>& energy_ratio, int threads, const MapProgress& progress) {
   const auto start = std::chrono::steady_clock::now();

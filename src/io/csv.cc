@@ -4,10 +4,11 @@
 
 #include <charconv>
 #include <cmath>
-#include <fstream>
+#include <sstream>
 
 #include "brachio/common/error.h"
 #include "brachio/io/atomic_file.h"
+#include "brachio/io/read_file.h"
 
 namespace brachio::io {
 
@@ -30,8 +31,7 @@ std::string ToCsv(const Table& table) {
 void WriteCsv(const std::string& path, const Table& table) { WriteFileAtomically(path, ToCsv(table)); }
 
 TextTable ReadCsvText(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, "", "cannot open CSV file (no such file or not readable)");
+  std::istringstream in(ReadRegularFile(path, "CSV"));
   TextTable table;
   std::string line;
   int line_number = 0;

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -104,9 +105,18 @@ RobotModel ParseModel(std::string_view yaml_text, const std::string& source) {
 }
 
 RobotModel LoadModel(const std::string& name_or_path) {
+  // A name with a '/' or '.' is a path; so is a plain name that is not a preset but names
+  // something on disk (it is then read, or refused, as the file it is).
+  std::error_code ec;
   const bool looks_like_path = name_or_path.find('/') != std::string::npos ||
                                name_or_path.find('.') != std::string::npos;
-  if (!looks_like_path) {
+  const bool is_preset = [&] {
+    for (const auto& preset : internal::EmbeddedPresets()) {
+      if (name_or_path == preset.name) return true;
+    }
+    return false;
+  }();
+  if (!looks_like_path && (is_preset || !std::filesystem::exists(name_or_path, ec))) {
     for (const auto& preset : internal::EmbeddedPresets()) {
       if (name_or_path == preset.name) return ParseModel(preset.text, preset.path);
     }

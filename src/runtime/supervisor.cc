@@ -24,6 +24,16 @@ const char* PhaseName(Phase phase) noexcept {
   return "unknown";
 }
 
+bool PhaseFromName(const std::string& name, Phase& phase) noexcept {
+  for (int i = 0; i <= static_cast<int>(Phase::kSafeStop); ++i) {
+    if (name == PhaseName(static_cast<Phase>(i))) {
+      phase = static_cast<Phase>(i);
+      return true;
+    }
+  }
+  return false;
+}
+
 const char* OutcomeName(Outcome outcome) noexcept {
   switch (outcome) {
     case Outcome::kRunning: return "running";
@@ -60,6 +70,16 @@ const char* TaskEventName(TaskEvent event) noexcept {
     case TaskEvent::kSwapArms: return "swap_arms";
   }
   return "";
+}
+
+bool TaskEventFromName(const std::string& name, TaskEvent& event) noexcept {
+  for (int i = 0; i <= static_cast<int>(TaskEvent::kSwapArms); ++i) {
+    if (name == TaskEventName(static_cast<TaskEvent>(i))) {
+      event = static_cast<TaskEvent>(i);
+      return true;
+    }
+  }
+  return false;
 }
 
 void Supervisor::Configure(const config::ControllerConfig& config, const SupervisorOptions& options) {

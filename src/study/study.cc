@@ -21,10 +21,14 @@
 #include "brachio/design/swingup_report.h"
 #include "brachio/io/atomic_file.h"
 #include "brachio/io/plot.h"
+#include "brachio/io/read_file.h"
 #include "brachio/model/model_io.h"
 #include "common/yaml_io.h"
 
 namespace brachio::study {
+namespace {
+constexpr const char* kManifestName = "manifest.json";
+}  // namespace
 
 const char* StudyKindName(StudyKind kind) noexcept {
   switch (kind) {
@@ -126,13 +130,9 @@ void LoadMapSweep(const YAML::Node& params, const std::string& path, MapSweep& m
 }  // namespace
 
 Study LoadStudy(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, "", "cannot open study file (no such file or not readable)");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
   Study s;
   s.source = path;
-  s.text = buffer.str();
+  s.text = io::ReadRegularFile(path, "study");
   const YAML::Node root = yaml::Parse(s.text, path);
   if (!root.IsMap()) throw InputError(path, "", "expected a YAML map (a brachio study)");
   yaml::RejectUnknownKeys(root, {"study", "description", "command", "parameters", "outputs"}, path, "");
@@ -157,6 +157,10 @@ Study LoadStudy(const std::string& path) {
   s.table = yaml::ReadText(outputs, "table", path, "outputs.", true);
   s.plot = yaml::ReadText(outputs, "plot", path, "outputs.", false);
   if (!SafeFileName(s.table)) throw InputError(path, "outputs.table", "expected a plain file name (no folders)");
+  // The output folder also holds the manifest; no output may take its name, nor another's.
+  if (s.table == kManifestName) throw InputError(path, "outputs.table", "'manifest.json' is the study's manifest; name the table otherwise");
+  if (s.plot == kManifestName) throw InputError(path, "outputs.plot", "'manifest.json' is the study's manifest; name the plot otherwise");
+  if (!s.plot.empty() && s.plot == s.table) throw InputError(path, "outputs.plot", "the plot and the table need two names");
   if (!s.plot.empty()) {
     if (!SafeFileName(s.plot)) throw InputError(path, "outputs.plot", "expected a plain file name (no folders)");
     io::TerminalFor(s.plot, path + ": outputs.plot");
@@ -255,21 +259,43 @@ nlohmann::json RunMap(const Study& s, const std::filesystem::path& dir, const Pr
 
 }  // namespace
 
+StudyWork EstimateWork(const Study& s) {
+  StudyWork w;
+  if (s.command == StudyKind::kMapSwingUp) {
+    design::SwingUpProblem p;  // the horizon the map runs with (the default)
+    w.rollouts = static_cast<long>(s.map.ke_count) * s.map.ratio_count;
+    w.seconds = static_cast<double>(w.rollouts) * design::EstimatedRolloutSeconds(p) / std::max(1, s.map.threads);
+  } else {
+    // A ladder design is about 7 simulations of one swing, about 2 ms in all.
+    w.rollouts = 7L * s.sweep.count * static_cast<long>(s.sweep.models.size());
+    w.seconds = 2e-3 * s.sweep.count * static_cast<double>(s.sweep.models.size());
+  }
+  return w;
+}
+
 StudyResult RunStudy(const Study& s, const std::string& output_dir, const std::string& command_line,
                      const Progress& progress) {
+  if (!s.plot.empty() && !io::GnuplotAvailable()) {
+    throw InputError(s.source, "outputs.plot", "gnuplot is not installed (Debian package gnuplot-nox)");
+  }
   std::error_code ec;
+  const bool existed = std::filesystem::exists(output_dir, ec);
   std::filesystem::create_directories(output_dir, ec);
   if (ec || !std::filesystem::is_directory(output_dir)) {
     throw InputError(output_dir, "", "cannot create the output folder: " + ec.message());
   }
-  if (!s.plot.empty() && !io::GnuplotAvailable()) {
-    throw InputError(s.source, "outputs.plot", "gnuplot is not installed (Debian package gnuplot-nox)");
-  }
   const auto start = std::chrono::steady_clock::now();
   StudyResult result;
   const std::filesystem::path dir(output_dir);
-  const nlohmann::json series = s.command == StudyKind::kMapSwingUp ? RunMap(s, dir, progress, result)
-                                                            : RunLadder(s, dir, progress, result);
+  nlohmann::json series;
+  try {
+    series = s.command == StudyKind::kMapSwingUp ? RunMap(s, dir, progress, result) : RunLadder(s, dir, progress, result);
+  } catch (...) {
+    // A study that fails leaves nothing behind: not its outputs, nor a folder it created.
+    for (const auto& w : result.written) std::filesystem::remove(w, ec);
+    if (!existed) std::filesystem::remove(output_dir, ec);
+    throw;
+  }
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const config::Provenance provenance = config::MakeProvenance(command_line);
   nlohmann::json outputs = nlohmann::json::array();
@@ -283,7 +309,7 @@ StudyResult RunStudy(const Study& s, const std::string& output_dir, const std::s
       {"points", result.points},   {"converged", result.converged},
       {"wall_seconds", result.wall_seconds}, {"series", series},
   };
-  const std::string manifest_path = (dir / "manifest.json").string();
+  const std::string manifest_path = (dir / kManifestName).string();
   io::WriteFileAtomically(manifest_path, manifest.dump(2) + "\n");
   result.written.push_back(manifest_path);
   return result;

@@ -9,6 +9,7 @@
 #include "brachio/io/csv.h"
 #include "brachio/io/plot.h"
 #include "brachio/runtime/run_log.h"
+#include "brachio/runtime/supervisor.h"
 
 namespace brachio::viz {
 namespace {
@@ -71,6 +72,18 @@ RobotScene LoadRunLog(const io::TextTable& table, const model::Parameters& p, co
     RobotPose pose;
     pose.t = number(t);
     pose.phase = table.rows[r][phase];
+    runtime::Phase known_phase;
+    if (!runtime::PhaseFromName(pose.phase, known_phase)) {
+      throw InputError(path, fmt::format("line {}, column phase", table.line_numbers[r]),
+                       fmt::format("'{}' is not a phase of a brachio run (calibrate, release, swing, kick, swingup, "
+                                   "closing, settle, done or safe_stop)",
+                                   pose.phase));
+    }
+    runtime::TaskEvent known_event;
+    if (!runtime::TaskEventFromName(table.rows[r][event], known_event)) {
+      throw InputError(path, fmt::format("line {}, column event", table.line_numbers[r]),
+                       fmt::format("'{}' is not an event of a brachio run", table.rows[r][event]));
+    }
     pose.closed[0] = number(closed_a) != 0.0;
     pose.closed[1] = number(closed_b) != 0.0;
     const bool truth = !table.rows[r][th1_true].empty();

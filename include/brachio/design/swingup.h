@@ -102,6 +102,14 @@ std::shared_ptr<const control::VoltageSource> SwingUpSource(const SwingUpProblem
 /// Simulates one design. Never throws for numerical trouble (ok = false).
 SwingUpEvaluation EvaluateSwingUp(const SwingUpProblem& problem);
 
+/// About how long one evaluation of `problem` takes on one core, s: 4.2 ms for a 15 s horizon
+/// (the benchmark's median on this project's machine), in proportion to the horizon. For the
+/// work bounds of commands that run many (maps, studies), not a promise.
+double EstimatedRolloutSeconds(const SwingUpProblem& problem) noexcept;
+
+/// The most rollouts a map or study runs unless its caller raises the bound.
+inline constexpr long kDefaultMaxRollouts = 20000;
+
 /// A grid of designs over K_e × R, evaluated in parallel (one simulation, hence one SUNDIALS
 /// context, per task; `threads` workers). Results in row-major order: ke index outer.
 struct CaptureMap {

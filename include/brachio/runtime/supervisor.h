@@ -61,6 +61,8 @@ enum class Phase : int {
   kCalibrate, kRelease, kSwing, kKick, kSwingUp, kClosing, kSettle, kDone, kSafeStop,
 };
 const char* PhaseName(Phase phase) noexcept;
+/// The phase called `name` in a log; false when there is none.
+bool PhaseFromName(const std::string& name, Phase& phase) noexcept;
 
 enum class Outcome { kRunning, kCompleted, kMissedBar, kSafeStop };
 const char* OutcomeName(Outcome outcome) noexcept;
@@ -78,6 +80,8 @@ enum class TaskEvent : int {
 };
 /// The event's name in logs ("open_rear_gripper", ...; "" for kNone).
 const char* TaskEventName(TaskEvent event) noexcept;
+/// The event called `name` in a log ("" is kNone); false when there is none.
+bool TaskEventFromName(const std::string& name, TaskEvent& event) noexcept;
 
 /// Bar positions (x, m) for a task: the bars held at the start (two from the ceiling, one
 /// hanging), then one per swing, each the config rung's spacing ahead (the last rung repeats).

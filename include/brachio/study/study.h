@@ -85,8 +85,16 @@ struct StudyResult {
   std::vector<std::string> written;  ///< paths of the files written
 };
 
+/// The work a study asks for: its rollouts (simulations) and about how long they take, s.
+struct StudyWork {
+  long rollouts = 0;
+  double seconds = 0.0;
+};
+StudyWork EstimateWork(const Study& study);
+
 /// Runs the study and writes its outputs into `output_dir` (created if missing). Throws
-/// InputError for an unwritable folder. `command_line` goes into the manifest.
+/// InputError for an unwritable folder. `command_line` goes into the manifest. A study that
+/// fails removes what it wrote, and the folder if it created it.
 StudyResult RunStudy(const Study& study, const std::string& output_dir, const std::string& command_line,
                      const Progress& progress);
 

@@ -1,0 +1,260 @@
+// Every bad input refused the same way, one table row per case, for every command and every file
+// type (model, config, problem, study, voltage CSV, run log): the expected exit code (2 for bad
+// input), one stderr line "error: ..." holding the expected fragments, nothing on stdout, no
+// output file written, and a bounded time (no command may hang on its input).
+//
+// Each case runs in a fresh directory holding the fixture files it names (written from the
+// texts below: a valid file with one thing changed), so "nothing written" is checked against
+// exactly what the case started with.
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "cli_harness.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using brachio::testing::Args;
+using brachio::testing::Data;
+using brachio::testing::ReadText;
+using brachio::testing::WriteText;
+
+std::string Source(const std::string& relative) { return ReadText(std::string(BRACHIO_SOURCE_DIR) + "/" + relative); }
+
+std::string Replace(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << "'" << from << "' is not in the fixture";
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+// The valid files the cases start from.
+std::string Model() { return Source("problems/models/table1.yaml"); }
+std::string Config() { return ReadText(Data("config_valid.yaml")); }
+std::string SwingUpConfig() {
+  return Replace(Config(), "law:\n  kind: ladder\n",
+                 "law:\n  kind: swingup\n  swingup:\n    omega: 3.3354 rad/s\n    ke: 0.159 s/rad^2\n"
+                 "    energy_ratio: 1.288\n    pumping: velocity\n    kick:\n      voltage: 3 V\n      duration: 0.1 s\n");
+}
+std::string Problem() { return Source("problems/paper-ladder-0.6.yaml"); }
+std::string SwingUpProblem() { return Source("problems/paper-swingup-0.6.yaml"); }
+std::string Study() { return Source("studies/omega-vs-spacing.yaml"); }
+std::string RunLog() {
+  // The header of a run log and one row, as brachio run writes them.
+  return "t,phase,event,voltage,open_a,open_b,gyro_rate,elbow_counts,closed_a,closed_b,fresh,theta1_est,theta2_est,"
+         "theta1_dot_est,theta2_dot_est,gripper_distance,pivot_arm,pivot_x,target_x,theta1_true,theta2_true,"
+         "theta1_dot_true,theta2_dot_true,pivot_arm_true,pivot_x_true\n"
+         "0,calibrate,,0,0,0,0.005,-5903,1,1,1,-0.6435011087932844,-1.8545904360032244,0,0,1.2000000000000002,0,0.6,"
+         "1.2,-0.6435011087932844,-1.8545904360032244,0,0,0,0.6\n";
+}
+
+struct Case {
+  const char* name;
+  std::map<std::string, std::string> files;  // written into the case's directory first
+  Args args;                                  // brachio's arguments (or the emulator's, see `emulator`)
+  std::vector<std::string> mentions;          // each must be in the error line
+  int exit = 2;
+  bool emulator = false;                      // run brachio-emulator instead of brachio
+  std::vector<std::string> fifos = {};        // named pipes created in the directory
+  std::vector<std::string> directories = {};  // directories created in the directory
+};
+
+class BadInput : public brachio::testing::CliTest {
+ protected:
+  void Check(const Case& c) {
+    SCOPED_TRACE(c.name);
+    const fs::path dir = work_ / c.name;
+    fs::create_directories(dir);
+    for (const auto& [name, text] : c.files) WriteText(dir / name, text);
+    for (const auto& name : c.fifos) ASSERT_EQ(::mkfifo((dir / name).c_str(), 0644), 0) << name;
+    for (const auto& name : c.directories) fs::create_directories(dir / name);
+    const auto before = Listing(dir);
+    Args args = c.args;
+    if (c.emulator) {
+      args.insert(args.begin(), {"--listen", "udp://127.0.0.1:1"});
+    }
+    const brachio::testing::CliResult r =
+        c.emulator ? brachio::testing::RunProgram(BRACHIO_EMULATOR, dir, capture_, args)
+                   : brachio::testing::RunBrachio(dir, capture_, args);
+    EXPECT_LT(r.seconds, 30.0) << "took " << r.seconds << " s\n" << r;
+    if (c.exit == 2) {
+      brachio::testing::ExpectBadInputResult(r, c.mentions);
+    } else {
+      EXPECT_EQ(r.exit_code, c.exit) << r;
+      for (const auto& m : c.mentions) EXPECT_NE(r.err.find(m), std::string::npos) << "'" << m << "' not in\n" << r;
+    }
+    EXPECT_EQ(Listing(dir), before) << "files written or removed\n" << r;
+  }
+
+  static std::vector<std::string> Listing(const fs::path& dir) {
+    std::vector<std::string> names;
+    for (const auto& e : fs::recursive_directory_iterator(dir)) names.push_back(fs::relative(e.path(), dir).string());
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+};
+
+// --- files that are not files: nothing may block on them -----------------------------------------
+
+TEST_F(BadInput, WhatIsNotARegularFileIsNamedAndNothingBlocks) {
+  const std::vector<Case> cases = {
+      {"model_fifo", {}, {"model", "show", "m.yaml"}, {"m.yaml", "not a regular file"}, 2, false, {"m.yaml"}},
+      {"model_dir", {}, {"model", "show", "m.yaml"}, {"m.yaml", "is a directory"}, 2, false, {}, {"m.yaml"}},
+      {"model_device", {}, {"simulate", "--model", "/dev/zero.yaml", "--voltage", "zero"}, {"/dev/zero.yaml"}},
+      {"model_chardev", {}, {"model", "show", "/dev/null"}, {"/dev/null", "not a regular file"}},
+      {"config_fifo", {}, {"config", "check", "c.yaml"}, {"c.yaml", "not a regular file"}, 2, false, {"c.yaml"}},
+      {"config_dir_run", {}, {"run", "c.yaml"}, {"c.yaml", "is a directory"}, 2, false, {}, {"c.yaml"}},
+      {"problem_fifo", {}, {"design", "p.yaml"}, {"p.yaml", "not a regular file"}, 2, false, {"p.yaml"}},
+      {"study_fifo", {}, {"study", "s.yaml", "-o", "out"}, {"s.yaml"}, 2, false, {"s.yaml"}},
+      {"study_dir", {}, {"study", "s.yaml", "-o", "out"}, {"s.yaml"}, 2, false, {}, {"s.yaml"}},
+      {"voltage_fifo", {}, {"simulate", "--voltage", "v.csv"}, {"v.csv", "not a regular file"}, 2, false, {"v.csv"}},
+      {"runlog_fifo", {}, {"animate", "log.csv", "-o", "a.gif"}, {"log.csv", "not a regular file"}, 2, false, {"log.csv"}},
+      {"emulator_config_fifo", {}, {"--config", "c.yaml", "--lockstep"}, {"c.yaml", "not a regular file"}, 2, true,
+       {"c.yaml"}},
+  };
+  for (const Case& c : cases) Check(c);
+}
+
+// --- numbers: non-finite, out of range, implausible -------------------------------------------------
+
+TEST_F(BadInput, NumbersThatAreNotNumbersOrNotPlausible) {
+  const std::map<std::string, std::string> config = {{"c.yaml", Config()}};
+  const std::vector<Case> cases = {
+      {"voltage_step_huge", {}, {"simulate", "--voltage", "step:1e300"}, {"--voltage", "implausible"}},
+      {"voltage_sine_fast", {}, {"simulate", "--voltage", "sin:1,1e9"}, {"--voltage"}},
+      {"voltage_table_huge", {{"v.csv", "t,voltage\n0,0\n1,1e300\n"}}, {"simulate", "--voltage", "v.csv"},
+       {"v.csv", "implausible"}},
+      {"initial_huge_rate", {}, {"simulate", "--voltage", "zero", "--initial", "0,0,1e300,0"}, {"--initial", "implausible"}},
+      {"initial_nan", {}, {"simulate", "--voltage", "zero", "--initial", "0,nan,0,0"}, {"--initial"}},
+      {"omega_huge_flag", {}, {"simulate", "--controller", "ladder", "--omega", "1e300"}, {"--omega", "out of range"}},
+      {"ke_huge_flag", {}, {"design", "swingup", "--ke", "1e308"}, {"--ke", "out of range"}},
+      {"omega_huge_config", {{"c.yaml", Replace(Config(), "omega: 3.36 rad/s", "omega: 1e300 rad/s")}},
+       {"config", "check", "c.yaml"}, {"c.yaml", "rungs[0].omega", "out of range"}},
+      {"mass_huge_model", {{"m.yaml", Replace(Model(), "m1: 3.499 kg", "m1: 1e300 kg")}}, {"model", "show", "m.yaml"},
+       {"m.yaml", "m1", "implausible"}},
+      {"mass_huge_in_config", {{"c.yaml", Replace(Config(), "m2: 1.232 kg", "m2: 1e300 kg")}}, {"run", "c.yaml"},
+       {"c.yaml", "m2", "implausible"}},
+      {"duration_nan", {}, {"simulate", "--voltage", "zero", "--duration", "nan"}, {"--duration"}},
+      {"duration_inf", {}, {"simulate", "--voltage", "zero", "--duration", "inf"}, {"--duration"}},
+      {"run_seed_negative", config, {"run", "c.yaml", "--seed", "-1"}, {"--seed"}},
+      {"run_rungs_negative", config, {"run", "c.yaml", "--rungs", "-1"}, {"--rungs"}},
+      {"run_rungs_huge", config, {"run", "c.yaml", "--rungs", "20000"}, {"--rungs"}},
+      {"run_max_time_negative", config, {"run", "c.yaml", "--max-time", "-1"}, {"--max-time"}},
+      {"run_link_timeout_huge", config, {"run", "c.yaml", "--robot", "udp://127.0.0.1:1", "--link-timeout", "5"},
+       {"--link-timeout"}},
+      {"run_link_timeout_past_period", config,
+       {"run", "c.yaml", "--robot", "udp://127.0.0.1:1", "--realtime", "--link-timeout", "0.005"}, {"--link-timeout"}},
+      {"run_spin_negative", config, {"run", "c.yaml", "--spin", "-1"}, {"--spin"}},
+      {"run_cpu_bad", config, {"run", "c.yaml", "--cpu", "-5"}, {"--cpu"}},
+      {"run_cable_drag", config, {"run", "c.yaml", "--cable-drag", "nan"}, {"--cable-drag"}},
+      {"map_threads_zero", {}, {"map", "swingup", "--ke", "0.1:1:3", "--energy-ratio", "1:1.2:3", "-j", "0", "-o", "m.csv"},
+       {"-j"}},
+      {"map_too_big", {},
+       {"map", "swingup", "--ke", "0.01:1:1000", "--energy-ratio", "0.9:1.3:1000", "-o", "m.csv"},
+       {"1000000 rollouts", "--max-rollouts"}},
+      {"animate_fps_zero", {{"log.csv", RunLog()}}, {"animate", "log.csv", "-o", "a.gif", "--fps", "0"}, {"--fps"}},
+      {"animate_speed_huge", {{"log.csv", RunLog()}}, {"animate", "log.csv", "-o", "a.gif", "--speed", "1e9"},
+       {"--speed"}},
+      {"animate_interval_zero", {{"log.csv", RunLog()}}, {"animate", "log.csv", "-o", "a.svg", "--interval", "0"},
+       {"--interval"}},
+      {"emulator_idle_negative", config, {"--config", "c.yaml", "--idle-exit", "-1"}, {"--idle-exit"}, 2, true},
+      {"emulator_idle_nan", config, {"--config", "c.yaml", "--idle-exit", "nan"}, {"--idle-exit"}, 2, true},
+      {"emulator_seed_negative", config, {"--config", "c.yaml", "--seed", "-3"}, {"--seed"}, 2, true},
+  };
+  for (const Case& c : cases) Check(c);
+}
+
+// --- a flag and a config field of the same quantity are checked the same way ------------------------
+
+TEST_F(BadInput, FlagsAndConfigsAgreeAndErrorsNameWhatTheUserGave) {
+  const std::map<std::string, std::string> swingup = {{"s.yaml", SwingUpConfig()}};
+  const std::vector<Case> cases = {
+      {"kick_voltage_flag", swingup, {"run", "s.yaml", "--start", "hanging", "--kick-voltage", "50", "--log", "x.csv"},
+       {"--kick-voltage", "voltage limit"}},
+      {"kick_duration_flag", swingup, {"run", "s.yaml", "--start", "hanging", "--kick-duration", "10", "--log", "x.csv"},
+       {"--kick-duration", "out of range"}},
+      {"kick_voltage_config", {{"s.yaml", Replace(SwingUpConfig(), "voltage: 3 V", "voltage: 50 V")}},
+       {"run", "s.yaml", "--start", "hanging", "--log", "x.csv"}, {"s.yaml", "law.swingup.kick.voltage"}},
+      {"rungs_in_config", {{"c.yaml", Replace(Config(), "rungs:\n", "rungs:\n" + [] {
+                                                  std::string r;
+                                                  for (int i = 0; i < 10001; ++i) r += "  - spacing: 0.6 m\n    omega: 3.36 rad/s\n";
+                                                  return r;
+                                                }())}},
+       {"config", "check", "c.yaml"}, {"c.yaml", "rungs", "at most 10000"}},
+      {"hanging_with_a_ladder_config", {{"c.yaml", Config()}}, {"run", "c.yaml", "--start", "hanging"}, {"--start"}},
+      {"required_flag_says_what", {}, {"design", "ladder"}, {"--spacing", "required"}},
+      {"unknown_flag", {}, {"simulate", "--frobnicate"}, {"--frobnicate"}},
+      {"problem_flag_of_the_other_kind", {{"p.yaml", Problem()}}, {"design", "p.yaml", "--ke", "0.3"}, {"--ke"}},
+      {"problem_field_by_file", {{"p.yaml", Replace(Problem(), "condition: symmetric", "condition: up")}},
+       {"design", "p.yaml"}, {"p.yaml", "ladder.condition", "up"}},
+      {"problem_field_by_flag", {{"p.yaml", Problem()}}, {"design", "p.yaml", "--spacing", "2"}, {"--spacing"}},
+  };
+  for (const Case& c : cases) Check(c);
+}
+
+// --- messages that mislead no one --------------------------------------------------------------------
+
+TEST_F(BadInput, MessagesNameTheUsersPathAndTheReason) {
+  const std::vector<Case> cases = {
+      {"model_is_a_directory", {}, {"model", "show", "models"}, {"models", "is a directory"}, 2, false, {}, {"models"}},
+      {"binary_csv_escaped", {{"v.csv", std::string("t,voltage\n0,1\0\x01,2\n", 19)}}, {"simulate", "--voltage", "v.csv"},
+       {"v.csv", "\\x00\\x01"}},
+      {"output_is_a_directory", {}, {"simulate", "--voltage", "zero", "-o", "out"}, {"--output", "is a directory"}, 2, false,
+       {}, {"out"}},
+      {"output_under_a_file", {{"f", "x"}}, {"simulate", "--voltage", "zero", "-o", "f/run.csv"}, {"--output", "not a directory"}},
+      {"output_dir_missing", {}, {"simulate", "--voltage", "zero", "-o", "no/run.csv"}, {"--output", "does not exist"}},
+      {"missing_file", {}, {"config", "check", "none.yaml"}, {"none.yaml", "No such file"}},
+  };
+  for (const Case& c : cases) Check(c);
+}
+
+// --- files of every type: syntax, keys, units -------------------------------------------------------
+
+TEST_F(BadInput, EveryFileTypeRefusesBadContentNamingTheField) {
+  const std::vector<Case> cases = {
+      {"model_unknown_key", {{"m.yaml", Replace(Model(), "limits:", "extra: 1\nlimits:")}}, {"model", "show", "m.yaml"},
+       {"m.yaml", "extra", "unknown key"}},
+      {"model_wrong_unit", {{"m.yaml", Replace(Model(), "m1: 3.499 kg", "m1: 3.499 m")}}, {"model", "show", "m.yaml"},
+       {"m.yaml", "m1"}},
+      {"model_syntax", {{"m.yaml", "model: [\n"}}, {"model", "show", "m.yaml"}, {"m.yaml", "YAML syntax error"}},
+      {"config_unknown_key", {{"c.yaml", Replace(Config(), "capture:", "gains: {}\ncapture:")}},
+       {"config", "check", "c.yaml"}, {"c.yaml", "gains", "unknown key"}},
+      {"config_wrong_unit", {{"c.yaml", Replace(Config(), "omega: 3.36 rad/s", "omega: 3.36 Hz")}},
+       {"config", "check", "c.yaml"}, {"c.yaml", "rungs[0].omega"}},
+      {"config_unknown_law", {{"c.yaml", Replace(Config(), "kind: ladder", "kind: rope")}}, {"run", "c.yaml"},
+       {"c.yaml", "law.kind", "rope"}},
+      {"problem_unknown_key", {{"p.yaml", Replace(Problem(), "kind: ladder", "kind: ladder\nseed: 1")}},
+       {"design", "p.yaml"}, {"p.yaml", "seed", "unknown key"}},
+      {"problem_wrong_unit", {{"p.yaml", Replace(SwingUpProblem(), "horizon: 15 s", "horizon: 15 m")}},
+       {"design", "p.yaml"}, {"p.yaml", "swingup.horizon"}},
+      {"study_unknown_key", {{"s.yaml", Study() + "extra: 1\n"}}, {"study", "s.yaml", "-o", "out"}, {"s.yaml", "extra"}},
+      {"study_table_is_the_manifest",
+       {{"s.yaml", Replace(Study(), "table: omega-vs-spacing.csv", "table: manifest.json")}},
+       {"study", "s.yaml", "-o", "out"}, {"s.yaml", "outputs.table", "manifest"}},
+      {"study_bad_model_leaves_no_folder", {{"s.yaml", Replace(Study(), "table1", "nosuch")}},
+       {"study", "s.yaml", "-o", "out"}, {"s.yaml", "nosuch"}},
+      {"study_failing_at_run_time_leaves_no_folder",
+       {{"s.yaml", Replace(Replace(Source("studies/swingup-capture-map.yaml"), "spacing: 0.6 m", "spacing: 0.05 m"),
+                           "count: 60", "count: 3")}},
+       {"study", "s.yaml", "-o", "out"}, {"s.yaml", "parameters.spacing", "no ladder omega"}},
+      {"study_too_big", {{"s.yaml", Replace(Source("studies/swingup-capture-map.yaml"), "count: 60", "count: 6000")}},
+       {"study", "s.yaml", "-o", "out"}, {"s.yaml", "rollouts", "--max-rollouts"}},
+      {"voltage_csv_bad_row", {{"v.csv", "t,voltage\n0,1\nx,2\n"}}, {"simulate", "--voltage", "v.csv"}, {"v.csv", "line 3"}},
+      {"voltage_csv_decreasing", {{"v.csv", "t,voltage\n1,1\n0,2\n"}}, {"simulate", "--voltage", "v.csv"},
+       {"v.csv", "increase"}},
+      {"runlog_unknown_phase", {{"log.csv", Replace(RunLog(), ",calibrate,", ",dancing,")}},
+       {"animate", "log.csv", "-o", "a.gif"}, {"log.csv", "phase", "dancing"}},
+      {"runlog_unknown_event", {{"log.csv", Replace(RunLog(), ",calibrate,,", ",calibrate,jump,")}},
+       {"animate", "log.csv", "-o", "a.gif"}, {"log.csv", "event", "jump"}},
+      {"runlog_missing_column", {{"log.csv", Replace(RunLog(), "t,phase,", "t,")}}, {"animate", "log.csv", "-o", "a.gif"},
+       {"log.csv"}},
+  };
+  for (const Case& c : cases) Check(c);
+}
+
+}  // namespace
