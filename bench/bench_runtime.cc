@@ -91,7 +91,8 @@ BENCHMARK(BM_RealtimeJitter)->Arg(60)->ArgName("seconds")->Iterations(1)->UseRea
 // the hypervisor's preemptions), the floor under BM_RealtimeJitter's figures.
 void BM_DeadlineLoopAlone(benchmark::State& state) {
   for (auto _ : state) {
-    const brachio::runtime::RealtimeOptions options;
+    brachio::runtime::RealtimeOptions options;
+    options.spin = 1e-6 * static_cast<double>(state.range(1));
     const brachio::runtime::RealtimeSetup setup = brachio::runtime::PrepareRealtime(options);
     const double period = 0.002;
     const long n = static_cast<long>(static_cast<double>(state.range(0)) / period);
@@ -113,6 +114,51 @@ void BM_DeadlineLoopAlone(benchmark::State& state) {
     state.counters["sched_fifo"] = setup.fifo ? 1 : 0;
   }
 }
-BENCHMARK(BM_DeadlineLoopAlone)->Arg(10)->Arg(60)->ArgName("seconds")->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
+// Arguments: seconds, and the spun last stretch before each deadline in µs (0: sleep only).
+BENCHMARK(BM_DeadlineLoopAlone)
+    ->ArgsProduct({{10, 60}, {0, 300}})
+    ->ArgNames({"seconds", "spin_us"})->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
+
+// How long the machine itself stops a thread that never sleeps: in each 2 ms window the
+// thread (SCHED_FIFO when granted) reads CLOCK_MONOTONIC in a tight loop for 1 ms and records
+// the largest step between two reads; it sleeps the other 1 ms (so the kernel's real-time
+// throttling never applies). A step of milliseconds here cannot be a wake-up latency or the
+// guest's scheduler (nothing of equal priority runs); it is the host taking the virtual CPU.
+// This bounds what any deadline loop on the machine can achieve.
+void BM_MachineStalls(benchmark::State& state) {
+  for (auto _ : state) {
+    brachio::runtime::RealtimeOptions options;
+    const brachio::runtime::RealtimeSetup setup = brachio::runtime::PrepareRealtime(options);
+    const double period = 0.002;
+    const long n = static_cast<long>(static_cast<double>(state.range(0)) / period);
+    std::vector<double> worst;  // the largest step in each window, µs
+    worst.reserve(static_cast<std::size_t>(n));
+    long over_100us = 0;
+    long over_1ms = 0;
+    const double start = brachio::runtime::MonotonicNow();
+    for (long k = 0; k < n; ++k) {
+      const double window = start + static_cast<double>(k) * period;
+      brachio::runtime::SleepUntil(window, 0.0);
+      double last = brachio::runtime::MonotonicNow();
+      double largest = 0;
+      while (last < window + 0.5 * period) {
+        const double now = brachio::runtime::MonotonicNow();
+        largest = std::max(largest, now - last);
+        last = now;
+      }
+      worst.push_back(1e6 * largest);
+      if (largest > 1e-4) ++over_100us;
+      if (largest > 1e-3) ++over_1ms;
+    }
+    const auto j = brachio::runtime::SummarizeJitter(std::move(worst));
+    state.counters["stall_p99_us"] = j.p99_us;
+    state.counters["stall_max_us"] = j.max_us;
+    state.counters["windows"] = static_cast<double>(n);
+    state.counters["windows_over_100us"] = static_cast<double>(over_100us);
+    state.counters["windows_over_1ms"] = static_cast<double>(over_1ms);
+    state.counters["sched_fifo"] = setup.fifo ? 1 : 0;
+  }
+}
+BENCHMARK(BM_MachineStalls)->Arg(10)->Arg(60)->ArgName("seconds")->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
 
 }  // namespace
