@@ -35,9 +35,11 @@ std::map<std::uint32_t, char> ReadFaultLog(const fs::path& path) {
 class RealtimeLink : public UdpLink {
  protected:
   // A real-time run with `faults` and the emulator's fault log.
-  UdpRun Run(const std::string& faults, std::uint64_t seed, int rungs, const std::string& tag) {
-    return RunUdp(faults, seed, rungs, {"--realtime"}, tag + ".csv", /*realtime=*/true, /*idle_exit=*/1.0,
-                  {"--fault-log", tag + "_faults.csv"});
+  UdpRun Run(const std::string& faults, std::uint64_t seed, int rungs, const std::string& tag,
+             double connect_delay = 0.0) {
+    // The emulator exits after idle_exit without commands, from its start too: outlast the delay.
+    return RunUdp(faults, seed, rungs, {"--realtime"}, tag + ".csv", /*realtime=*/true, /*idle_exit=*/1.0 + connect_delay,
+                  {"--fault-log", tag + "_faults.csv"}, connect_delay);
   }
 
   // The readings the emulator did not deliver between the first and the last the controller
@@ -117,17 +119,22 @@ TEST_F(RealtimeLink, SilentRobotIsDisabledWithinTheWatchdogAndOneTick) {
 }
 
 // A 50 ms stall of the readings ends in a safe stop with the lost-link reason (not a spurious
-// elbow-speed stop from a gap taken as one tick).
+// elbow-speed stop from a gap taken as one tick), about 0.05 s after the stall began 1.0 s into
+// the task; also when the controller connects 1.5 s after the emulator started (its fault times
+// count from the first command, not from its own start, so the stall is not over before the task
+// begins).
 TEST_F(RealtimeLink, FiftyMillisecondStallStopsWithTheLostLinkReason) {
-  for (const std::uint64_t seed : {3u, 4u}) {
-    SCOPED_TRACE(seed);
-    const UdpRun r = Run("stall=50@1.0", seed, 3, "stall_" + std::to_string(seed));
+  for (const auto& [seed, delay] : std::vector<std::pair<std::uint64_t, double>>{{3u, 0.0}, {4u, 0.0}, {5u, 1.5}}) {
+    SCOPED_TRACE("seed " + std::to_string(seed) + ", connecting " + std::to_string(delay) + " s late");
+    const UdpRun r = Run("stall=50@1.0", seed, 3, "stall_" + std::to_string(seed), delay);
     ExpectCleanEnd(r);
     ASSERT_TRUE(r.ok);
     EXPECT_EQ(r.summary.value("outcome", ""), "safe_stop") << r;
     EXPECT_NE(r.summary.value("reason", "").find("lost link"), std::string::npos) << r;
-    std::cout << "[measured] 50 ms stall, seed " << seed << ": " << r.summary.value("reason", "") << " at t = "
-              << r.summary.value("duration", 0.0) << " s\n";
+    // Within a few ticks of 1.0 s + the watchdog; the two clocks start a tick or two apart.
+    EXPECT_NEAR(r.summary.value("duration", 0.0), 1.05, 0.02) << r;
+    std::cout << "[measured] 50 ms stall, seed " << seed << ", connected " << delay << " s late: "
+              << r.summary.value("reason", "") << " at t = " << r.summary.value("duration", 0.0) << " s\n";
   }
 }
 

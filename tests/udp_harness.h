@@ -331,7 +331,7 @@ class UdpLink : public ::testing::Test {
   // run` against it, both with `seed` and `rungs`; the emulator is reaped before returning.
   UdpRun RunUdp(const std::string& faults, std::uint64_t seed, int rungs, const Args& extra,
                 const std::string& log_name, bool realtime = false, double idle_exit = 1.5,
-                const Args& emulator_extra = {}) {
+                const Args& emulator_extra = {}, double connect_delay = 0.0) {
     UdpRun run;
     Args emulator_args = {"--config", Ladder(), "--seed", std::to_string(seed), "--rungs", std::to_string(rungs),
                           "--idle-exit", std::to_string(idle_exit)};
@@ -347,6 +347,8 @@ class UdpLink : public ::testing::Test {
       ADD_FAILURE() << "the emulator did not start: " << why;
       return run;
     }
+    // A controller that connects late (in real time the emulator's robot runs from its start).
+    if (connect_delay > 0.0) std::this_thread::sleep_for(std::chrono::duration<double>(connect_delay));
     Args args = {"run", Ladder(), "--robot", emulator.url(), "--seed", std::to_string(seed), "--rungs",
                  std::to_string(rungs), "--json", "--log", log_name, "--max-time", "20"};
     args.insert(args.end(), extra.begin(), extra.end());

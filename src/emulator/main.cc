@@ -7,10 +7,12 @@
 // `brachio run --robot sim`, so that the same seed gives the same robot. --lockstep advances
 // one tick per command datagram and answers it (deterministic); otherwise the robot runs on
 // the wall clock at the control rate, applies the newest command each tick, sends a reading
-// each tick, and zeroes its drive when commands stop for 0.1 s (its own watchdog).
-// --faults takes comma-separated items: drop=P, dup=P, reorder=P, corrupt=P (fractions of
-// replies), stall=MS@T (no replies for MS milliseconds of robot time from T s), freeze@T (sensor
-// values frozen from T), nan@T (a NaN gyro rate from T). Faults are seeded.
+// each tick, and zeroes its drive when commands stop for the config's watchdog time (its own
+// watchdog). --faults takes comma-separated items: drop=P, dup=P, reorder=P, corrupt=P
+// (fractions of replies), stall=MS@T (no replies for MS milliseconds of robot time from T s),
+// freeze@T (sensor values frozen from T), nan@T (a NaN gyro rate from T). T counts from the first
+// command, so a fault falls at the same point of the task however long the controller took to
+// connect (in real time the robot's clock runs from the emulator's start). Faults are seeded.
 #include <arpa/inet.h>
 #include <fmt/format.h>
 #include <poll.h>
@@ -157,6 +159,7 @@ int Serve(const Options& o) {
   std::uint32_t held_sequence = 0;
   long counts[5] = {0, 0, 0, 0, 0};  // sent, dropped, corrupted, held, stalled
   double next_tick = runtime::MonotonicNow();
+  double fault_epoch = 0.0;  // robot time of the first command: fault times count from it
   std::uint8_t buffer[512];
   const auto note = [&](std::uint32_t sequence, double robot_time, Fate fate) {
     ++counts[fate == Fate::kSent ? 0 : fate == Fate::kDropped ? 1 : fate == Fate::kCorrupted ? 2 : fate == Fate::kHeld ? 3 : 4];
@@ -179,6 +182,7 @@ int Serve(const Options& o) {
       if (!have_peer) {
         peer = from;  // the first valid command's sender controls this robot
         have_peer = true;
+        fault_epoch = robot.time();
       } else if (from.sin_addr.s_addr != peer.sin_addr.s_addr || from.sin_port != peer.sin_port) {
         continue;
       }
@@ -205,7 +209,7 @@ int Serve(const Options& o) {
     if (!o.lockstep && runtime::MonotonicNow() - last_command_wall > cfg.watchdog) applied.enable = false;
     runtime::SensorReading reading;
     robot.Exchange(applied, reading);
-    const double t = robot.time();
+    const double t = robot.time() - fault_epoch;
     if (faults.freeze_at >= 0.0 && t >= faults.freeze_at) {
       if (!have_frozen) {
         frozen = reading;
@@ -274,7 +278,7 @@ int main(int argc, char** argv) {
   app.add_option("--model", o.model, "plant model (default: the config's)");
   app.add_option("--seed", o.seed, "seed of sensors, grippers and faults")->capture_default_str();
   app.add_flag("--lockstep", o.lockstep, "advance one tick per command, as fast as the link allows");
-  app.add_option("--faults", o.faults, "drop=P,dup=P,reorder=P,corrupt=P,stall=MS@T,freeze@T,nan@T");
+  app.add_option("--faults", o.faults, "drop=P,dup=P,reorder=P,corrupt=P,stall=MS@T,freeze@T,nan@T (T: s of robot time after the first command)");
   app.add_option("--idle-exit", o.idle_exit, "exit after this many seconds without commands")->capture_default_str();
   app.add_option("--cable-drag", o.cable_drag, "drag on the pivot the controller does not model, N*m*s/rad")->capture_default_str();
   app.add_option("--fault-log", o.fault_log, "write what became of each reading (sequence,robot_time,fate) here");
