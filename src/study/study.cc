@@ -130,9 +130,13 @@ Study LoadStudy(const std::string& path) {
   if (!in) throw InputError(path, "", "cannot open study file (no such file or not readable)");
   std::stringstream buffer;
   buffer << in.rdbuf();
+  return ParseStudy(buffer.str(), path);
+}
+
+Study ParseStudy(const std::string& text, const std::string& path) {
   Study s;
   s.source = path;
-  s.text = buffer.str();
+  s.text = text;
   const YAML::Node root = yaml::Parse(s.text, path);
   if (!root.IsMap()) throw InputError(path, "", "expected a YAML map (a brachio study)");
   yaml::RejectUnknownKeys(root, {"study", "description", "command", "parameters", "outputs"}, path, "");

@@ -75,6 +75,10 @@ struct Study {
 /// Reads and validates a study file; every model is loaded to check it exists. Throws InputError.
 Study LoadStudy(const std::string& path);
 
+/// Parses and validates study text; `source` names it in errors and becomes the study's source.
+/// Every model is loaded to check it exists. Throws InputError.
+Study ParseStudy(const std::string& text, const std::string& source);
+
 /// Progress callback: points done, points in all, a short label.
 using Progress = std::function<void(int, int, const std::string&)>;
 
