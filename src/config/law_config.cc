@@ -49,8 +49,11 @@ struct HasKick<T, std::void_t<decltype(std::declval<T&>().kick)>> : std::true_ty
 
 template <class Law>
 auto* KickIn(Law& law) noexcept {
+  // Kick* or const Kick*, named outside the lambda (Clang 14 crashes on a lambda's return type
+  // that names the enclosing function's parameter).
+  using KickPointer = decltype(&std::get<SwingUpLawConfig>(law).kick);
   return std::visit(
-      [](auto& l) -> decltype(&std::get<SwingUpLawConfig>(law).kick) {
+      [](auto& l) -> KickPointer {
         if constexpr (HasKick<std::decay_t<decltype(l)>>::value) {
           return &l.kick;
         } else {
