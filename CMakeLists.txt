@@ -21,6 +21,7 @@ endif()
 option(BRACHIO_BUILD_TESTS "Build the test suite" ${BRACHIO_TOP_LEVEL})
 option(BRACHIO_BUILD_BENCHMARKS "Build the benchmarks" ${BRACHIO_TOP_LEVEL})
 option(BRACHIO_BUILD_NOTEBOOKS "Build the notebooks and the report target" ${BRACHIO_TOP_LEVEL})
+option(BRACHIO_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (Clang; instruments the library: use a build directory of its own, see scripts/fuzz)" OFF)
 
 include(GNUInstallDirs)
 
@@ -150,6 +151,9 @@ if(BRACHIO_BUILD_TESTS)
 endif()
 if(BRACHIO_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+if(BRACHIO_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 
 # --- Install: library, headers, command, presets, package config -----------------------------
