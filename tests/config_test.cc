@@ -314,6 +314,21 @@ TEST(ControllerConfig, RejectsSchemaProblems) {
   ExpectRejected({"unknown law", Replace(v, "kind: ladder", "kind: rope"), "law.kind", "rope"});
 }
 
+// Text that is not UTF-8 is refused, naming the field: ConfigToYaml could not write it back
+// (yaml-cpp's writer puts U+FFFD for such bytes and for noncharacters). fuzz_config found it
+// (a git_revision with the bytes 0xD1 0xCE); fuzz/corpus/config/regress-*.
+TEST(ControllerConfig, RejectsTextThatIsNotUtf8) {
+  const std::string v = ValidText();
+  ExpectRejected({"bad bytes", Replace(v, "git_revision: \"0123456789ab\"", "git_revision: \"\xd1\xce" "23456789ab\""),
+                  "provenance.git_revision", "not UTF-8"});
+  ExpectRejected({"a noncharacter", Replace(v, "name: \"table1\"", "name: \"table1 \\uFFFE\""), "model.name", "not UTF-8"});
+  ExpectRejected({"a continuation byte alone", Replace(v, "name: \"table1\"", "name: table\x80"), "model.name", "not UTF-8"});
+  // UTF-8 text round-trips.
+  const ControllerConfig c = brachio::config::ParseConfig(Replace(v, "name: \"table1\"", "name: \"θ₂ – 機械\""), "utf8.yaml");
+  EXPECT_EQ(c.model.name, "θ₂ – 機械");
+  EXPECT_TRUE(brachio::config::ParseConfig(brachio::config::ConfigToYaml(c), "again.yaml") == c);
+}
+
 TEST(ControllerConfig, RejectsDuplicateKeys) {
   const std::string v = ValidText();
   ExpectRejected({"duplicate top-level", Replace(v, "capture:\n  tolerance: 0.02 m\n",

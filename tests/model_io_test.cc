@@ -424,6 +424,21 @@ TEST(BadModel, UnequalLinkLengths) {
   ExpectBadLine("  l2:", "  l2: 0.6 m", "parameters.l2", {"0.6", "l1", "0.5"});
 }
 
+// A name or description that is not UTF-8 text is refused: ModelToYaml could not write it back
+// (yaml-cpp's writer puts U+FFFD for such bytes and for noncharacters), nor could --json print
+// it. fuzz_model found it (bytes 0xFF in the description); fuzz/corpus/model/regress-*.
+TEST(BadModel, TextThatIsNotUtf8) {
+  ExpectBadLine("description:", "description: \"Table 1 \xff\xff\"", "description", {"not UTF-8"});
+  ExpectBadLine("model:", "model: tabl\xe5" "1", "model", {"not UTF-8"});
+  ExpectBadLine("model:", "model: \"bad \\uFFFF\"", "model", {"not UTF-8"});      // a noncharacter, escaped
+  ExpectBadLine("model:", "model: cut\xe2\x82", "model", {"not UTF-8"});            // a sequence cut short
+  ExpectBadLine("model:", "model: over\xc0\xaflong", "model", {"not UTF-8"});     // an overlong '/'
+  // Non-ASCII UTF-8 is text like any other.
+  const RobotModel m = ParseModel(WithLine(Table1Text(), "model:", "model: \"θ₂ robot ✓ \U0001F916\""), "utf8.yaml");
+  EXPECT_EQ(m.name, "θ₂ robot ✓ \U0001F916");
+  EXPECT_EQ(ParseModel(ModelToYaml(m), "again.yaml").name, m.name);
+}
+
 TEST(BadModel, UnknownKey) {
   ExpectBadLine("  m1:", "  m1: 3.499 kg\n  m3: 1 kg", "parameters.m3", {"unknown key", "m1"});
   ExpectBadLine("limits:", "limits:\n  torque: 3 N*m", "limits.torque", {"unknown key"});

@@ -184,6 +184,15 @@ TEST(ProblemFiles, RejectsBadLadderInput) {
   ExpectRejected({"syntax error", Replace(v, "spacing: 0.6 m", "spacing: [0.6 m"), "line 11, column 12", "YAML syntax error"});
 }
 
+// Text that is not UTF-8 is refused, naming the field: ProblemToYaml could not write it back
+// (yaml-cpp's writer puts U+FFFD for such bytes). fuzz_problem found it (a plant "tabl\xe51");
+// fuzz/corpus/problem/regress-*.
+TEST(ProblemFiles, RejectsTextThatIsNotUtf8) {
+  const std::string v = ReadText(Problems("paper-ladder-0.6.yaml"));
+  ExpectRejected({"plant", Replace(v, "plant: table1", "plant: tabl\xe5" "1"), "models.plant", "not UTF-8"});
+  ExpectRejected({"name", Replace(v, "problem: paper-ladder-0.6", "problem: \"paper \\uFDD0\""), "problem", "not UTF-8"});
+}
+
 TEST(ProblemFiles, RejectsBadSwingUpInput) {
   const std::string v = ReadText(Problems("paper-swingup-0.6.yaml"));
   ExpectRejected({"two spacings", Replace(v, "  spacing: 0.6 m\n", "  spacing: [0.6 m, 0.5 m]\n"), "swingup.spacing", ""});

@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 
 #include <cerrno>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <set>
@@ -59,6 +60,47 @@ double ReadQuantity(const YAML::Node& map, const char* key, Unit unit, const std
   return ParseQuantity(node.Scalar(), unit, source, field);
 }
 
+std::size_t FirstNonUtf8(std::string_view text) noexcept {
+  std::size_t i = 0;
+  while (i < text.size()) {
+    const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(text[k]); };
+    const unsigned char lead = byte(i);
+    if (lead < 0x80) {
+      ++i;
+      continue;
+    }
+    // The sequence's length and the smallest code point it may encode (longer is overlong).
+    std::size_t length = 0;
+    std::uint32_t code = 0, smallest = 0;
+    if ((lead & 0xE0) == 0xC0) {
+      length = 2, code = lead & 0x1Fu, smallest = 0x80;
+    } else if ((lead & 0xF0) == 0xE0) {
+      length = 3, code = lead & 0x0Fu, smallest = 0x800;
+    } else if ((lead & 0xF8) == 0xF0) {
+      length = 4, code = lead & 0x07u, smallest = 0x10000;
+    } else {
+      return i;  // a continuation byte or 0xF8..0xFF where a sequence should start
+    }
+    if (i + length > text.size()) return i;
+    for (std::size_t k = 1; k < length; ++k) {
+      if ((byte(i + k) & 0xC0) != 0x80) return i;
+      code = (code << 6) | (byte(i + k) & 0x3Fu);
+    }
+    if (code < smallest || code > 0x10FFFF || (code >= 0xD800 && code <= 0xDFFF)) return i;
+    if ((code >= 0xFDD0 && code <= 0xFDEF) || (code & 0xFFFE) == 0xFFFE) return i;
+    i += length;
+  }
+  return std::string_view::npos;
+}
+
+void RequireUtf8(std::string_view text, const std::string& source, const std::string& field) {
+  const std::size_t bad = FirstNonUtf8(text);
+  if (bad == std::string_view::npos) return;
+  throw InputError(source, field,
+                   fmt::format("not UTF-8 text (byte {} of it, 0x{:02X}); brachio reads and writes UTF-8", bad + 1,
+                               static_cast<unsigned char>(text[bad])));
+}
+
 std::string ReadText(const YAML::Node& map, const char* key, const std::string& source, const std::string& where,
                      bool required) {
   const YAML::Node node = map[key];
@@ -67,6 +109,7 @@ std::string ReadText(const YAML::Node& map, const char* key, const std::string& 
     return "";
   }
   if (!node.IsScalar()) throw InputError(source, where + key, fmt::format("expected a string (line {})", node.Mark().line + 1));
+  RequireUtf8(node.Scalar(), source, where + key);
   return node.Scalar();
 }
 

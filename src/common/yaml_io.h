@@ -27,7 +27,16 @@ void RejectUnknownKeys(const YAML::Node& node, const std::vector<std::string>& a
 double ReadQuantity(const YAML::Node& map, const char* key, Unit unit, const std::string& source,
                     const std::string& where);
 
-/// Reads `key` of `map` as a string; "" when absent and not required.
+/// The offset of the first byte of `text` that is not part of UTF-8 text a YAML file can hold
+/// and give back when brachio writes it, or npos. Refused: malformed, truncated and overlong
+/// sequences, surrogates, code points past U+10FFFF and the noncharacters (U+FDD0 to U+FDEF,
+/// U+xFFFE, U+xFFFF), which yaml-cpp's writer replaces with U+FFFD.
+std::size_t FirstNonUtf8(std::string_view text) noexcept;
+
+/// Throws InputError(source, field) when `text` is not such UTF-8 text.
+void RequireUtf8(std::string_view text, const std::string& source, const std::string& field);
+
+/// Reads `key` of `map` as a string (UTF-8 text, RequireUtf8); "" when absent and not required.
 std::string ReadText(const YAML::Node& map, const char* key, const std::string& source, const std::string& where,
                      bool required);
 

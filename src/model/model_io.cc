@@ -92,10 +92,12 @@ RobotModel ParseModel(std::string_view yaml_text, const std::string& source) {
   if (!name || !name.IsScalar() || name.Scalar().empty()) {
     throw InputError(source, "model", "missing (expected the model's name)");
   }
+  yaml::RequireUtf8(name.Scalar(), source, "model");
   model.name = name.Scalar();
   model.source = source;
   if (const YAML::Node d = root["description"]) {
     if (!d.IsScalar()) throw InputError(source, "description", "expected a string");
+    yaml::RequireUtf8(d.Scalar(), source, "description");
     model.description = d.Scalar();
   }
   model.parameters = ParametersFromYaml(root, source, "");
