@@ -344,6 +344,17 @@ TEST_F(DesignCli, StudyBadUnitIsBadInput) {
   ExpectBadInput({"study", Data("no_such_study.yaml"), "-o", "out"}, {"no_such_study.yaml"});
 }
 
+// The study's text goes into its manifest (JSON, UTF-8 text only): a file that is not UTF-8 is
+// refused before anything runs. fuzz_study found one (a byte 0xB7) that ran and then failed
+// writing the manifest with a JSON type error; fuzz/corpus/study/regress-*.
+TEST_F(DesignCli, StudyFileThatIsNotUtf8IsBadInput) {
+  WriteText(work_ / "latin1.yaml",
+            "# spacing sweep \xb7 table1\nstudy: s\ncommand: design-ladder\nparameters:\n"
+            "  spacing: {from: 0.5 m, to: 0.6 m, count: 2}\n  models: [table1]\noutputs: {table: s.csv}\n");
+  ExpectBadInput({"study", (work_ / "latin1.yaml").string(), "-o", "out"}, {"latin1.yaml", "line 1", "not UTF-8"});
+  EXPECT_FALSE(fs::exists(work_ / "out"));
+}
+
 }  // namespace
 
 namespace {

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -134,6 +135,11 @@ Study LoadStudy(const std::string& path) {
 }
 
 Study ParseStudy(const std::string& text, const std::string& path) {
+  // The text goes into the manifest, JSON, which holds UTF-8 text only.
+  if (const std::size_t bad = yaml::FirstNonUtf8(text); bad != std::string::npos) {
+    const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(bad), '\n');
+    throw InputError(path, fmt::format("line {}", line), "not UTF-8 text; brachio reads UTF-8 study files");
+  }
   Study s;
   s.source = path;
   s.text = text;
