@@ -2,6 +2,7 @@
 // The input is written to an in-memory file. An accepted table gives a finite voltage at every
 // time, and its breakpoints increase strictly and are at most as many as its rows.
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -35,7 +36,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   fuzz::MustNotThrow([&] { (void)table->Describe(); }, "Describe of an accepted voltage table");
 
   // Walk the breakpoints from before the first: each later than the last, the voltage finite at
-  // each, halfway between two, and after the end. A table has at most one row per line.
+  // each, just before each, between two, and after the end. A table has at most one row per line.
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const std::size_t most = size / 2 + 1;
   double t = -std::numeric_limits<double>::max();
@@ -47,6 +48,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     fuzz::Require(++count <= most, "no more breakpoints than rows");
     Probe(*table, next);
     Probe(*table, t / 2 + next / 2);
+    Probe(*table, t / 4 + next / 4 * 3);
+    Probe(*table, std::nextafter(next, -kInf));
     t = next;
   }
   Probe(*table, kInf);

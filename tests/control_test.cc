@@ -318,6 +318,21 @@ TEST(VoltageSources, TableInterpolatesLinearlyAndHoldsEnds) {
   EXPECT_EQ(table.NextBreakpoint(5.0), kInf);
 }
 
+// Finite times so far apart that their difference overflows: the voltage between stays finite
+// and linear. fuzz_voltage_csv's finite-voltage check found NaN just before the second row of a
+// table from -1.7e308 s to 1.7e308 s; fuzz/corpus/voltage_csv/regress-huge-span.csv.
+TEST(VoltageSources, TableSpanningMostOfTheDoublesStaysFinite) {
+  const double big = 1.7e308;
+  const brachio::control::TableVoltage table({-big, big}, {1.0, 3.0}, "huge-span");
+  auto v = [&](double t) { return table.Voltage(t, kAnyState, kAnySign); };
+  EXPECT_EQ(v(0.0), 2.0);
+  EXPECT_NEAR(v(big / 2), 2.5, 1e-15);
+  const double just_before = std::nextafter(big, 0.0);
+  EXPECT_TRUE(std::isfinite(v(just_before))) << v(just_before);
+  EXPECT_NEAR(v(just_before), 3.0, 1e-12);
+  EXPECT_TRUE(std::isfinite(v(std::nextafter(-big, 0.0))));
+}
+
 TEST(VoltageSources, TableRejectsBadRows) {
   using brachio::control::TableVoltage;
   EXPECT_THROW(TableVoltage({}, {}, "t"), brachio::InputError);
