@@ -211,6 +211,10 @@ TEST(ProblemFiles, RejectsBadSwingUpInput) {
                   "fastest"});
   ExpectRejected({"seed not an integer", Replace(v, "seed: 1", "seed: 1.5"), "swingup.search.seed", "integer"});
   ExpectRejected({"zero kick", Replace(v, "voltage: 3 V", "voltage: 0 V"), "swingup.kick.voltage", "non-zero"});
+  // A pulse of 0 s was read as the default ideal impulse (0.5 rad/s), its voltage dropped; found
+  // by fuzz_problem's round trip (fuzz/corpus/problem/regress-pulse-of-zero-seconds.yaml).
+  ExpectRejected({"pulse of 0 s", Replace(v, "duration: 0.1 s", "duration: 0.0 s"), "swingup.kick.duration", "> 0 s"});
+  ExpectRejected({"pulse of -0.1 s", Replace(v, "duration: 0.1 s", "duration: -0.1 s"), "swingup.kick.duration", "> 0 s"});
   ExpectRejected({"kick with speed and voltage", Replace(v, "{voltage: 3 V, duration: 0.1 s}", "{voltage: 3 V, speed: 1 rad/s}"),
                   "swingup.kick.voltage", "unknown key"});
   ExpectRejected({"horizon out of range", Replace(v, "horizon: 15 s", "horizon: 1000 s"), "swingup.horizon", "out of range"});

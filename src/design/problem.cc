@@ -156,6 +156,10 @@ void ReadKick(const YAML::Node& node, DesignProblem& p) {
   p.kick = Kick{};
   p.kick.voltage = yaml::ReadQuantity(node, "voltage", Unit::kVolt, p.source, field + ".");
   p.kick.duration = yaml::ReadQuantity(node, "duration", Unit::kSecond, p.source, field + ".");
+  // Not 0 s: a problem with no pulse length would be an ideal impulse at the default speed.
+  if (!(p.kick.duration > 0.0)) {
+    throw InputError(p.source, field + ".duration", "must be > 0 s (an ideal impulse is {speed: S rad/s})");
+  }
 }
 
 template <class Visit>
