@@ -129,6 +129,22 @@ TEST(ProblemFiles, YamlRoundTrip) {
   }
 }
 
+// A family ends on its `to` exactly: 0.3 + (0.95 - 0.3) 56/56 is 0.9499999999999997, which
+// ProblemToYaml wrote as the family's end, so the problem read back was another one. Found by
+// fuzz_problem's round trip (fuzz/corpus/problem/regress-family-end-rounds.yaml).
+TEST(ProblemFiles, FamilyEndsOnItsLastSpacingAndRoundTrips) {
+  const design::Spacings s = design::Spacings::Family(0.3, 0.95, 57);
+  ASSERT_EQ(s.values.size(), 57u);
+  EXPECT_EQ(s.values.front(), 0.3);
+  EXPECT_EQ(s.values.back(), 0.95);
+  const std::string v = ReadText(Problems("paper-ladder-0.6.yaml"));
+  const design::DesignProblem p =
+      design::ParseProblem(Replace(v, "spacing: 0.6 m", "spacing: {from: 0.3 m, to: 0.95 m, count: 57}"), "family.yaml");
+  const design::DesignProblem back = design::ParseProblem(design::ProblemToYaml(p), "back.yaml");
+  EXPECT_EQ(back.spacings.values, p.spacings.values);
+  EXPECT_EQ(design::ProblemToYaml(back), design::ProblemToYaml(p));
+}
+
 // --- bad input: file and field named -----------------------------------------------------------
 
 struct BadCase {

@@ -20,7 +20,10 @@ Spacings Spacings::Family(double from, double to, int count) {
   Spacings s;
   s.form = Form::kFamily;
   s.values.clear();
-  for (int i = 0; i < count; ++i) s.values.push_back(from + (to - from) * i / (count - 1));
+  // The last is `to` itself: from + (to - from) (count - 1)/(count - 1) can round off it, and the
+  // family is written back by its ends.
+  for (int i = 0; i + 1 < count; ++i) s.values.push_back(from + (to - from) * i / (count - 1));
+  s.values.push_back(to);
   return s;
 }
 

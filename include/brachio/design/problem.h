@@ -55,7 +55,8 @@ struct Spacings {
   enum class Form { kOne, kList, kFamily };
   Form form = Form::kOne;
   std::vector<double> values = {0.6};  ///< m, in order (a family's N evenly spaced values)
-  /// The spacings `from` to `to`, `count` evenly spaced (a family).
+  /// The spacings `from` to `to`, `count` evenly spaced (a family); the first is `from` and the
+  /// last `to`, exactly.
   static Spacings Family(double from, double to, int count);
 };
 

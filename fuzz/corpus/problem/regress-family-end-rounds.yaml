@@ -1,0 +1,9 @@
+problem: family
+description: "omega against d"
+kind: ladder
+models: {plant: point-mnnnnnnnnnnnns}
+ladder:
+  spacing: {from: 0.3 m, to: 0.95 m, count: 57}
+  condition: symmetric
+integrator:
+  rtol: 1e-8
