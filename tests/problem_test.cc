@@ -129,6 +129,22 @@ TEST(ProblemFiles, YamlRoundTrip) {
   }
 }
 
+// A family ends on its `to` exactly: 0.3 + (0.95 - 0.3) 56/56 is 0.9499999999999997, which
+// ProblemToYaml wrote as the family's end, so the problem read back was another one. Found by
+// fuzz_problem's round trip (fuzz/corpus/problem/regress-family-end-rounds.yaml).
+TEST(ProblemFiles, FamilyEndsOnItsLastSpacingAndRoundTrips) {
+  const design::Spacings s = design::Spacings::Family(0.3, 0.95, 57);
+  ASSERT_EQ(s.values.size(), 57u);
+  EXPECT_EQ(s.values.front(), 0.3);
+  EXPECT_EQ(s.values.back(), 0.95);
+  const std::string v = ReadText(Problems("paper-ladder-0.6.yaml"));
+  const design::DesignProblem p =
+      design::ParseProblem(Replace(v, "spacing: 0.6 m", "spacing: {from: 0.3 m, to: 0.95 m, count: 57}"), "family.yaml");
+  const design::DesignProblem back = design::ParseProblem(design::ProblemToYaml(p), "back.yaml");
+  EXPECT_EQ(back.spacings.values, p.spacings.values);
+  EXPECT_EQ(design::ProblemToYaml(back), design::ProblemToYaml(p));
+}
+
 // --- bad input: file and field named -----------------------------------------------------------
 
 struct BadCase {
@@ -184,6 +200,15 @@ TEST(ProblemFiles, RejectsBadLadderInput) {
   ExpectRejected({"syntax error", Replace(v, "spacing: 0.6 m", "spacing: [0.6 m"), "line 11, column 12", "YAML syntax error"});
 }
 
+// Text that is not UTF-8 is refused, naming the field: ProblemToYaml could not write it back
+// (yaml-cpp's writer puts U+FFFD for such bytes). fuzz_problem found it (a plant "tabl\xe51");
+// fuzz/corpus/problem/regress-*.
+TEST(ProblemFiles, RejectsTextThatIsNotUtf8) {
+  const std::string v = ReadText(Problems("paper-ladder-0.6.yaml"));
+  ExpectRejected({"plant", Replace(v, "plant: table1", "plant: tabl\xe5" "1"), "models.plant", "not UTF-8"});
+  ExpectRejected({"name", Replace(v, "problem: paper-ladder-0.6", "problem: \"paper \\uFDD0\""), "problem", "not UTF-8"});
+}
+
 TEST(ProblemFiles, RejectsBadSwingUpInput) {
   const std::string v = ReadText(Problems("paper-swingup-0.6.yaml"));
   ExpectRejected({"two spacings", Replace(v, "  spacing: 0.6 m\n", "  spacing: [0.6 m, 0.5 m]\n"), "swingup.spacing", ""});
@@ -202,6 +227,10 @@ TEST(ProblemFiles, RejectsBadSwingUpInput) {
                   "fastest"});
   ExpectRejected({"seed not an integer", Replace(v, "seed: 1", "seed: 1.5"), "swingup.search.seed", "integer"});
   ExpectRejected({"zero kick", Replace(v, "voltage: 3 V", "voltage: 0 V"), "swingup.kick.voltage", "non-zero"});
+  // A pulse of 0 s was read as the default ideal impulse (0.5 rad/s), its voltage dropped; found
+  // by fuzz_problem's round trip (fuzz/corpus/problem/regress-pulse-of-zero-seconds.yaml).
+  ExpectRejected({"pulse of 0 s", Replace(v, "duration: 0.1 s", "duration: 0.0 s"), "swingup.kick.duration", "> 0 s"});
+  ExpectRejected({"pulse of -0.1 s", Replace(v, "duration: 0.1 s", "duration: -0.1 s"), "swingup.kick.duration", "> 0 s"});
   ExpectRejected({"kick with speed and voltage", Replace(v, "{voltage: 3 V, duration: 0.1 s}", "{voltage: 3 V, speed: 1 rad/s}"),
                   "swingup.kick.voltage", "unknown key"});
   ExpectRejected({"horizon out of range", Replace(v, "horizon: 15 s", "horizon: 1000 s"), "swingup.horizon", "out of range"});

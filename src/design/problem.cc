@@ -20,7 +20,10 @@ Spacings Spacings::Family(double from, double to, int count) {
   Spacings s;
   s.form = Form::kFamily;
   s.values.clear();
-  for (int i = 0; i < count; ++i) s.values.push_back(from + (to - from) * i / (count - 1));
+  // The last is `to` itself: from + (to - from) (count - 1)/(count - 1) can round off it, and the
+  // family is written back by its ends.
+  for (int i = 0; i + 1 < count; ++i) s.values.push_back(from + (to - from) * i / (count - 1));
+  s.values.push_back(to);
   return s;
 }
 
@@ -157,6 +160,10 @@ void ReadKick(const YAML::Node& node, DesignProblem& p) {
   p.kick = Kick{};
   p.kick.voltage = yaml::ReadQuantity(node, "voltage", Unit::kVolt, p.source, field + ".");
   p.kick.duration = yaml::ReadQuantity(node, "duration", Unit::kSecond, p.source, field + ".");
+  // Not 0 s: a problem with no pulse length would be an ideal impulse at the default speed.
+  if (!(p.kick.duration > 0.0)) {
+    throw InputError(p.source, field + ".duration", "must be > 0 s (an ideal impulse is {speed: S rad/s})");
+  }
 }
 
 template <class Visit>

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -130,9 +131,18 @@ void LoadMapSweep(const YAML::Node& params, const std::string& path, MapSweep& m
 }  // namespace
 
 Study LoadStudy(const std::string& path) {
+  return ParseStudy(io::ReadRegularFile(path, "study"), path);
+}
+
+Study ParseStudy(const std::string& text, const std::string& path) {
+  // The text goes into the manifest, JSON, which holds UTF-8 text only.
+  if (const std::size_t bad = yaml::FirstNonUtf8(text); bad != std::string::npos) {
+    const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(bad), '\n');
+    throw InputError(path, fmt::format("line {}", line), "not UTF-8 text; brachio reads UTF-8 study files");
+  }
   Study s;
   s.source = path;
-  s.text = io::ReadRegularFile(path, "study");
+  s.text = text;
   const YAML::Node root = yaml::Parse(s.text, path);
   if (!root.IsMap()) throw InputError(path, "", "expected a YAML map (a brachio study)");
   yaml::RejectUnknownKeys(root, {"study", "description", "command", "parameters", "outputs"}, path, "");
