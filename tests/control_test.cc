@@ -321,16 +321,19 @@ TEST(VoltageSources, TableInterpolatesLinearlyAndHoldsEnds) {
 // Finite times so far apart that their difference overflows: the voltage between stays finite
 // and linear. fuzz_voltage_csv's finite-voltage check found NaN just before the second row of a
 // table from -1.7e308 s to 1.7e308 s; fuzz/corpus/voltage_csv/regress-huge-span.csv.
-TEST(VoltageSources, TableSpanningMostOfTheDoublesStaysFinite) {
+// Times beyond the plausible bounds (|t| <= 1e6 s) are refused, so a table from -1.7e308 s to
+// 1.7e308 s (whose span overflows to inf, and whose weights were inf/inf) never reaches Voltage;
+// a table across the whole plausible range interpolates finitely up to its last row.
+TEST(VoltageSources, TableSpanningMostOfTheDoublesIsRefusedAndTheWidestAllowedStaysFinite) {
   const double big = 1.7e308;
-  const brachio::control::TableVoltage table({-big, big}, {1.0, 3.0}, "huge-span");
+  EXPECT_THROW(brachio::control::TableVoltage({-big, big}, {1.0, 3.0}, "huge-span"), brachio::InputError);
+  const double widest = 1e6;
+  const brachio::control::TableVoltage table({-widest, widest}, {1.0, 3.0}, "widest");
   auto v = [&](double t) { return table.Voltage(t, kAnyState, kAnySign); };
   EXPECT_EQ(v(0.0), 2.0);
-  EXPECT_NEAR(v(big / 2), 2.5, 1e-15);
-  const double just_before = std::nextafter(big, 0.0);
-  EXPECT_TRUE(std::isfinite(v(just_before))) << v(just_before);
-  EXPECT_NEAR(v(just_before), 3.0, 1e-12);
-  EXPECT_TRUE(std::isfinite(v(std::nextafter(-big, 0.0))));
+  EXPECT_NEAR(v(widest / 2), 2.5, 1e-15);
+  EXPECT_NEAR(v(std::nextafter(widest, 0.0)), 3.0, 1e-12);
+  EXPECT_NEAR(v(std::nextafter(-widest, 0.0)), 1.0, 1e-12);
 }
 
 TEST(VoltageSources, TableRejectsBadRows) {

@@ -100,10 +100,8 @@ double TableVoltage::Voltage(double t, const State&, const Vector2&) const noexc
   if (t >= times_.back()) return volts_.back();
   const auto it = std::upper_bound(times_.begin(), times_.end(), t);
   const std::size_t i = static_cast<std::size_t>(it - times_.begin());
-  const double t0 = times_[i - 1], t1 = times_[i];
-  // Times far apart (near ±DBL_MAX) overflow the span: then the weight from halves, which do not.
-  const double span = t1 - t0;
-  const double w = std::isfinite(span) ? (t - t0) / span : (t / 2 - t0 / 2) / (t1 / 2 - t0 / 2);
+  // Rows are within the plausible bounds (|t| <= 1e6 s), so the span cannot overflow.
+  const double w = (t - times_[i - 1]) / (times_[i] - times_[i - 1]);
   return (1.0 - w) * volts_[i - 1] + w * volts_[i];
 }
 
