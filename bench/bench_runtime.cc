@@ -93,6 +93,7 @@ void BM_DeadlineLoopAlone(benchmark::State& state) {
   for (auto _ : state) {
     brachio::runtime::RealtimeOptions options;
     options.spin = 1e-6 * static_cast<double>(state.range(1));
+    options.keep_cpus_awake = state.range(2) != 0;
     const brachio::runtime::RealtimeSetup setup = brachio::runtime::PrepareRealtime(options);
     const double period = 0.002;
     const long n = static_cast<long>(static_cast<double>(state.range(0)) / period);
@@ -112,12 +113,14 @@ void BM_DeadlineLoopAlone(benchmark::State& state) {
     state.counters["overruns"] = static_cast<double>(overruns);
     state.counters["ticks"] = static_cast<double>(n);
     state.counters["sched_fifo"] = setup.fifo ? 1 : 0;
+    state.counters["cpus_awake"] = setup.cpus_awake ? 1 : 0;
   }
 }
-// Arguments: seconds, and the spun last stretch before each deadline in µs (0: sleep only).
+// Arguments: seconds, the spun last stretch before each deadline in µs (0: sleep only), and
+// whether the CPUs are held out of their idle states (1, the runtime's default) or not (0).
 BENCHMARK(BM_DeadlineLoopAlone)
-    ->ArgsProduct({{10, 60}, {0, 300}})
-    ->ArgNames({"seconds", "spin_us"})->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
+    ->ArgsProduct({{10, 60}, {0, 300}, {0, 1}})
+    ->ArgNames({"seconds", "spin_us", "awake"})->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
 
 // How long the machine itself stops a thread that never sleeps: in each 2 ms window the
 // thread (SCHED_FIFO when granted) reads CLOCK_MONOTONIC in a tight loop for 1 ms and records
@@ -128,6 +131,7 @@ BENCHMARK(BM_DeadlineLoopAlone)
 void BM_MachineStalls(benchmark::State& state) {
   for (auto _ : state) {
     brachio::runtime::RealtimeOptions options;
+    options.keep_cpus_awake = state.range(1) != 0;
     const brachio::runtime::RealtimeSetup setup = brachio::runtime::PrepareRealtime(options);
     const double period = 0.002;
     const long n = static_cast<long>(static_cast<double>(state.range(0)) / period);
@@ -157,8 +161,9 @@ void BM_MachineStalls(benchmark::State& state) {
     state.counters["windows_over_100us"] = static_cast<double>(over_100us);
     state.counters["windows_over_1ms"] = static_cast<double>(over_1ms);
     state.counters["sched_fifo"] = setup.fifo ? 1 : 0;
+    state.counters["cpus_awake"] = setup.cpus_awake ? 1 : 0;
   }
 }
-BENCHMARK(BM_MachineStalls)->Arg(10)->Arg(60)->ArgName("seconds")->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
+BENCHMARK(BM_MachineStalls)->ArgsProduct({{10, 60}, {0, 1}})->ArgNames({"seconds", "awake"})->Iterations(1)->UseRealTime()->Unit(benchmark::kSecond);
 
 }  // namespace

@@ -49,6 +49,7 @@ add_dependencies(swingup_cli_test brachio)
 # Runtime controller: supervisor, estimator, simulated robot and run loop; `brachio run` end to
 # end; Supervisor::Step under the malloc guard (its own process: the guard replaces malloc).
 brachio_test(runtime_test runtime_test.cc)
+brachio_test(realtime_test realtime_test.cc)
 brachio_test(runtime_cli_test runtime_cli_test.cc)
 add_dependencies(runtime_cli_test brachio)
 brachio_test(runtime_no_allocation_test runtime_no_allocation_test.cc malloc_guard.cc)

@@ -35,6 +35,7 @@ struct RunCommandOptions {
   bool realtime = false;
   double spin = 3e-4;
   int cpu = -1;
+  bool allow_cpu_idle = false;
   std::optional<double> kick_voltage;
   std::optional<double> kick_duration;
   double max_time = 120.0;
@@ -110,6 +111,7 @@ int Run(const RunCommandOptions& o) {
   run.seed = static_cast<std::uint64_t>(o.seed);
   run.scheduling.spin = o.spin;
   run.scheduling.cpu = o.cpu;
+  run.scheduling.keep_cpus_awake = !o.allow_cpu_idle;
   run.config_sha256 = config_sha256;
   run.interrupt = &g_interrupted;
   std::signal(SIGINT, OnInterrupt);
@@ -183,6 +185,8 @@ Runner AddRunCommand(CLI::App& app, const std::string& command_line) {
   cmd->add_flag("--realtime", o->realtime, "pace the loop on the wall clock at the control rate");
   cmd->add_option("--spin", o->spin, "real time: busy-wait this long before each deadline, s")->capture_default_str();
   cmd->add_option("--cpu", o->cpu, "real time: pin the control loop to this CPU (-1: no pinning)")->capture_default_str();
+  cmd->add_flag("--allow-cpu-idle", o->allow_cpu_idle,
+                "real time: let the CPUs enter idle states (by default they are held off while the loop runs)");
   cmd->add_flag("--json", o->json, "print a JSON summary");
   return [o] { return Run(*o); };
 }

@@ -94,6 +94,7 @@ struct Options {
   double cable_drag = 0.0;
   double spin = 3e-4;
   int cpu = -1;
+  bool allow_cpu_idle = false;
 };
 
 // What became of each reading (the fault log): sent, or why not.
@@ -143,7 +144,10 @@ int Serve(const Options& o) {
   runtime::RealtimeOptions rt_options;
   rt_options.spin = o.spin;
   rt_options.cpu = o.cpu;
-  const std::string scheduling = o.lockstep ? "lock-step" : "real time, " + runtime::PrepareRealtime(rt_options).note;
+  rt_options.keep_cpus_awake = !o.allow_cpu_idle;
+  runtime::RealtimeSetup realtime;  // held while the robot runs
+  if (!o.lockstep) realtime = runtime::PrepareRealtime(rt_options);
+  const std::string scheduling = o.lockstep ? "lock-step" : "real time, " + realtime.note;
   std::fprintf(stderr, "brachio-emulator: %s on %s (%s)\n", plant.name.c_str(), o.listen.c_str(), scheduling.c_str());
   std::mt19937_64 rng(static_cast<std::uint64_t>(o.seed) ^ 0x5eedULL);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
@@ -284,6 +288,8 @@ int main(int argc, char** argv) {
   app.add_option("--fault-log", o.fault_log, "write what became of each reading (sequence,robot_time,fate) here");
   app.add_option("--spin", o.spin, "real time: busy-wait this long before each tick, s")->capture_default_str();
   app.add_option("--cpu", o.cpu, "real time: pin to this CPU (-1: no pinning)")->capture_default_str();
+  app.add_flag("--allow-cpu-idle", o.allow_cpu_idle,
+               "real time: let the CPUs enter idle states (by default they are held off while the robot runs)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -3,11 +3,15 @@
 #include <fmt/format.h>
 #include <pthread.h>
 #include <sched.h>
+#include <fcntl.h>
 #include <sys/mman.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdint>
+#include <utility>
 
 namespace brachio::runtime {
 
@@ -17,8 +21,44 @@ double MonotonicNow() noexcept {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
+RealtimeSetup::RealtimeSetup(RealtimeSetup&& other) noexcept
+    : fifo(other.fifo),
+      memory_locked(other.memory_locked),
+      cpu(other.cpu),
+      cpus_awake(other.cpus_awake),
+      note(std::move(other.note)),
+      latency_fd_(std::exchange(other.latency_fd_, -1)) {}
+
+RealtimeSetup& RealtimeSetup::operator=(RealtimeSetup&& other) noexcept {
+  if (this != &other) {
+    if (latency_fd_ >= 0) ::close(latency_fd_);
+    fifo = other.fifo;
+    memory_locked = other.memory_locked;
+    cpu = other.cpu;
+    cpus_awake = other.cpus_awake;
+    note = std::move(other.note);
+    latency_fd_ = std::exchange(other.latency_fd_, -1);
+  }
+  return *this;
+}
+
+RealtimeSetup::~RealtimeSetup() {
+  if (latency_fd_ >= 0) ::close(latency_fd_);  // closing the file withdraws the request
+}
+
 RealtimeSetup PrepareRealtime(const RealtimeOptions& o) noexcept {
   RealtimeSetup s;
+  if (o.keep_cpus_awake) {
+    // The PM QoS interface: a 32-bit latency bound in µs, in force while the file is open.
+    const int fd = ::open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
+    const std::int32_t zero = 0;
+    if (fd >= 0 && ::write(fd, &zero, sizeof zero) == static_cast<ssize_t>(sizeof zero)) {
+      s.latency_fd_ = fd;
+      s.cpus_awake = true;
+    } else if (fd >= 0) {
+      ::close(fd);
+    }
+  }
   if (o.fifo) {
     sched_param param{};
     param.sched_priority = 80;
@@ -31,9 +71,10 @@ RealtimeSetup PrepareRealtime(const RealtimeOptions& o) noexcept {
     CPU_SET(o.cpu, &set);
     if (pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0) s.cpu = o.cpu;
   }
-  s.note = fmt::format("SCHED_FIFO {}, memory {}, {}, spin {:.0f} us before each deadline",
+  s.note = fmt::format("SCHED_FIFO {}, memory {}, {}, CPU idle states {}, spin {:.0f} us before each deadline",
                        !o.fifo ? "not asked" : s.fifo ? "granted" : "not permitted",
                        s.memory_locked ? "locked" : "not locked", s.cpu >= 0 ? fmt::format("pinned to CPU {}", s.cpu) : "not pinned",
+                       !o.keep_cpus_awake ? "allowed" : s.cpus_awake ? "held off" : "allowed (holding them off was not permitted)",
                        1e6 * o.spin);
   if (o.cpu >= 0 && s.cpu < 0) s.note += fmt::format(" (pinning to CPU {} refused)", o.cpu);
   return s;

@@ -102,8 +102,9 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
                                 {"config_hash", config_sha256}, {"config_hash_algorithm", "sha256"},
                                 {"realtime", options.realtime}});
   const double period = 1.0 / config.control_rate;
+  RealtimeSetup setup;  // held for the whole loop (the CPU idle-state request)
   if (options.realtime) {
-    const RealtimeSetup setup = PrepareRealtime(options.scheduling);
+    setup = PrepareRealtime(options.scheduling);
     result.realtime_scheduling = setup.fifo;
     result.scheduling_note = setup.note;
   } else {
