@@ -27,7 +27,7 @@ include(GNUInstallDirs)
 
 # --- Third-party libraries: Debian packages, imported targets only -------------------------
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvodes nvecserial sunmatrixdense sunlinsoldense
+find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvodes arkode nvecserial sunmatrixdense sunlinsoldense
              sunnonlinsolfixedpoint)
 find_package(NLopt REQUIRED)
 find_package(PkgConfig REQUIRED)
@@ -79,6 +79,9 @@ add_library(brachio_core
   src/control/voltage_source.cc
   src/sim/friction.cc
   src/sim/cvodes_adapter.cc
+  src/sim/arkode_adapter.cc
+  src/sim/dopri5.cc
+  src/sim/integrator.cc
   src/sim/simulator.cc
   src/sim/report.cc
   src/design/ladder.cc
@@ -121,7 +124,7 @@ target_compile_features(brachio_core PUBLIC cxx_std_17)
 # $<LINK_ONLY:...>, which is why the package config finds those packages too.
 target_link_libraries(brachio_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense
+  PRIVATE SUNDIALS::cvodes SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense
           SUNDIALS::sunlinsoldense SUNDIALS::sunnonlinsolfixedpoint
           NLopt::nlopt PkgConfig::IPOPT yaml-cpp fmt::fmt
           ZLIB::ZLIB OpenSSL::Crypto

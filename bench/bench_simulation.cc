@@ -74,18 +74,28 @@ void BM_SwingUp15s(benchmark::State& state) {
   options.output_rate = static_cast<double>(state.range(0));
   options.integrator.rtol = 1e-9;
   options.integrator.atol = 1e-9;
+  options.integrator.method = static_cast<brachio::sim::OdeMethod>(state.range(1));
+  state.SetLabel(brachio::sim::OdeMethodName(options.integrator.method));
   const State x0 = brachio::sim::ApplyElbowImpulse(model.parameters, State::Zero(), 1.0);
-  long steps = 0;
+  long steps = 0, rhs = 0, resets = 0;
   for (auto _ : state) {
     const auto result = brachio::sim::Simulate(model.parameters, source, x0, options);
     steps = result.stats.steps;
+    rhs = result.stats.rhs_evaluations;
+    resets = result.stats.resets;
+    state.counters["fail"] = static_cast<double>(result.stats.failures);
     benchmark::DoNotOptimize(result.final_state);
   }
   state.counters["sim_s_per_wall_s"] =
       benchmark::Counter(15.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["steps"] = static_cast<double>(steps);
+  state.counters["rhs"] = static_cast<double>(rhs);
+  state.counters["resets"] = static_cast<double>(resets);
 }
-BENCHMARK(BM_SwingUp15s)->Arg(0)->Arg(500)->ArgName("output_hz")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SwingUp15s)
+    ->ArgsProduct({{0, 500}, {0, 2, 3, 4, 5}})
+    ->ArgNames({"output_hz", "method"})
+    ->Unit(benchmark::kMillisecond);
 
 // The paper's ladder swing on table1 from the 0.6 m start until capture.
 void BM_LadderSwing(benchmark::State& state) {

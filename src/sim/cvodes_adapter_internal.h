@@ -1,6 +1,6 @@
 #pragma once
-/// @file The one place brachio talks to SUNDIALS CVODES (6.4). Nothing else includes SUNDIALS
-/// headers, so an upgrade (6 → 7) touches this file and its .cc alone. Internal to the library
+/// @file The one place brachio talks to SUNDIALS CVODES (6.4), behind the Integrator interface
+/// (integrator_internal.h); arkode_adapter.cc is the other implementation. Internal to the library
 /// (not installed); the simulator and the tests use it.
 ///
 /// The integrator advances one internal step at a time (CV_ONE_STEP) with a stop time, reports
@@ -10,33 +10,11 @@
 #include <memory>
 #include <string>
 
-#include "brachio/sim/integrator_options.h"
+#include "integrator_internal.h"
 
 namespace brachio::sim {
 
-/// The equations and guards being integrated. Implementations must not throw or allocate.
-class OdeSystem {
- public:
-  virtual ~OdeSystem() = default;
-  /// ydot = f(t, y). Return 0 on success, > 0 for a recoverable failure, < 0 to abort.
-  virtual int Rhs(double t, const double* y, double* ydot) noexcept = 0;
-  /// Guard values g(t, y), positive inside the current mode.
-  virtual void Guards(double t, const double* y, double* g) noexcept = 0;
-  /// The parameter vector the right-hand side reads, owned by the system (nullptr: none).
-  /// Forward sensitivities are taken with respect to entries of it: the integrator perturbs an
-  /// entry, evaluates Rhs and restores it, exactly as CVODES does with CVodeSetSensParams.
-  virtual double* parameters() noexcept { return nullptr; }
-  virtual int parameter_count() const noexcept { return 0; }
-};
-
-enum class StepOutcome {
-  kStep,      ///< took one internal step
-  kRoot,      ///< stopped at a guard crossing (RootsFound tells which)
-  kStopTime,  ///< reached the stop time exactly
-  kFailure,   ///< the integrator failed (LastError tells why)
-};
-
-class CvodesIntegrator {
+class CvodesIntegrator final : public Integrator {
  public:
   /// Creates the CVODES memory for n states and n_guards guards. Throws std::runtime_error if
   /// SUNDIALS cannot be set up (out of memory, bad options).
@@ -46,17 +24,14 @@ class CvodesIntegrator {
   CvodesIntegrator& operator=(const CvodesIntegrator&) = delete;
 
   /// (Re)starts the integration at (t, y): after a reset map or a mode change.
-  void Reset(double t, const double* y);
+  void Reset(double t, const double* y) override;
 
   /// Advances by one internal step, stopping at `t_stop` or at a guard crossing.
   /// Writes the time reached and the state there.
-  StepOutcome Step(double t_stop, double* t_out, double* y_out);
+  StepOutcome Step(double t_stop, double* t_out, double* y_out) override;
 
   /// Dense output at t within the last step. Returns false if t is outside it.
-  bool Interpolate(double t, double* y) const;
-
-  /// The largest number of sensitivities one integration carries.
-  static constexpr int kMaxSensitivities = 4;
+  bool Interpolate(double t, double* y) const override;
 
   /// Enables forward sensitivities dy/dp_k, k = 0..count−1, with respect to the entries
   /// `which[k]` of OdeSystem::parameters(), all in one CVODES solve (Ns = count). Each
@@ -65,24 +40,25 @@ class CvodesIntegrator {
   /// sqrt(rtol)·max(|p|, 1) (clamped to [1e-8, 1e-3] relative). Call once, after construction;
   /// `s0` holds the count start values dy/dp_k, n each. The steps are chosen by the state's
   /// error test alone (no error control on the sensitivities).
-  void EnableSensitivities(const int* which, int count, const double* s0);
+  bool SupportsSensitivities() const noexcept override { return true; }
+  void EnableSensitivities(const int* which, int count, const double* s0) override;
   /// Restarts the sensitivities at the time of the last Reset() with dy/dp_k = s[k·n ..].
-  void ResetSensitivities(const double* s);
+  void ResetSensitivities(const double* s) override;
   /// Number of sensitivities carried (0 when off).
-  int SensitivityCount() const noexcept;
+  int SensitivityCount() const noexcept override;
   /// dy/dp_k at the time the last Step() returned, for all k (count·n values). False if
   /// sensitivities are off or failed.
-  bool Sensitivities(double* s) const;
+  bool Sensitivities(double* s) const override;
 
   /// After kRoot: flags[i] != 0 for each guard that crossed.
-  void RootsFound(int* flags) const;
+  void RootsFound(int* flags) const override;
 
   /// Internal steps taken since construction (over all resets).
-  long Steps() const;
+  long Steps() const override;
   /// Error test and nonlinear-solver failures since construction.
-  long Failures() const;
+  long Failures() const override;
   /// The last failure's message from CVODES.
-  const std::string& LastError() const noexcept;
+  const std::string& LastError() const noexcept override;
 
  private:
   struct Impl;

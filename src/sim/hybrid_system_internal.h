@@ -15,7 +15,7 @@
 ///
 /// The right-hand side reads the voltage source's feedback-law parameters from a vector the
 /// system owns (parameters()); forward sensitivities perturb its entries
-/// (cvodes_adapter_internal.h).
+/// (integrator_internal.h).
 
 #include <Eigen/Core>
 #include <array>
@@ -24,7 +24,7 @@
 
 #include "brachio/sim/friction.h"
 #include "brachio/sim/simulator.h"
-#include "cvodes_adapter_internal.h"
+#include "integrator_internal.h"
 
 namespace brachio::sim::internal {
 

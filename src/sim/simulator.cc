@@ -96,7 +96,7 @@ void ValidateOptions(const SimulationOptions& o) {
                                                         FormatNumber(o.t_final), FormatNumber(o.output_rate)));
   }
   if (o.max_steps < 1) throw InputError(source, "max_steps", "must be >= 1");
-  if (o.sensitivity_parameters.size() > static_cast<std::size_t>(CvodesIntegrator::kMaxSensitivities)) {
+  if (o.sensitivity_parameters.size() > static_cast<std::size_t>(Integrator::kMaxSensitivities)) {
     throw InputError(source, "sensitivity_parameters", "at most 4 sensitivities");
   }
 }
@@ -153,11 +153,12 @@ class HybridRun {
     result_.closest_approach_time.assign(static_cast<std::size_t>(n_bars_), 0.0);
     for (int b = 0; b < n_bars_; ++b) result_.closest_approach[static_cast<std::size_t>(b)] = DistanceTo(b, y_);
     try {
-      integrator_ = std::make_unique<CvodesIntegrator>(kStateSize, static_cast<int>(flags_.size()), system_,
-                                                       options_.integrator);
+      IntegratorOptions method = options_.integrator;
+      if (n_sensitivities_ > 0 && method.method != OdeMethod::kBdf) method.method = OdeMethod::kAdams;  // CVODES's
+      integrator_ = MakeIntegrator(kStateSize, static_cast<int>(flags_.size()), system_, method);
       integrator_->Reset(0.0, y_);
       if (n_sensitivities_ > 0) {
-        const double zero[kStateSize * CvodesIntegrator::kMaxSensitivities] = {};  // x0 does not depend on p
+        const double zero[kStateSize * Integrator::kMaxSensitivities] = {};  // x0 does not depend on p
         integrator_->EnableSensitivities(options_.sensitivity_parameters.data(), n_sensitivities_, zero);
         result_.sensitivity_valid = true;
       }
@@ -280,7 +281,7 @@ class HybridRun {
   // across with the saltation update.
   void ChangeMode() {
     const FrictionMode before = system_.mode;
-    double s_before[kStateSize * CvodesIntegrator::kMaxSensitivities] = {};
+    double s_before[kStateSize * Integrator::kMaxSensitivities] = {};
     double f_before[kStateSize] = {};
     const bool track = result_.sensitivity_valid && integrator_->Sensitivities(s_before);
     if (n_sensitivities_ > 0 && !track) result_.sensitivity_valid = false;
@@ -315,7 +316,7 @@ class HybridRun {
       // Saltation across the mode change: state continuous, right-hand side jumps.
       double f_after[kStateSize];
       system_.Rhs(t_, y_, f_after);
-      double s_after[kStateSize * CvodesIntegrator::kMaxSensitivities];
+      double s_after[kStateSize * Integrator::kMaxSensitivities];
       std::copy(s_before, s_before + kStateSize * n_sensitivities_, s_after);
       for (int i = 0; i < 2; ++i) {
         if (!change_.undecided[i]) continue;
@@ -332,7 +333,7 @@ class HybridRun {
       }
       integrator_->ResetSensitivities(s_after);
     } else if (n_sensitivities_ > 0) {
-      const double zero[kStateSize * CvodesIntegrator::kMaxSensitivities] = {};
+      const double zero[kStateSize * Integrator::kMaxSensitivities] = {};
       integrator_->ResetSensitivities(zero);
     }
   }
@@ -389,7 +390,7 @@ class HybridRun {
       }
     }
     if (result_.sensitivity_valid) {
-      double s_end[kStateSize * CvodesIntegrator::kMaxSensitivities];
+      double s_end[kStateSize * Integrator::kMaxSensitivities];
       if (integrator_->Sensitivities(s_end)) {
         for (int k = 0; k < n_sensitivities_; ++k) result_.final_sensitivity.push_back(StateOf(s_end + k * kStateSize));
       } else {
@@ -418,7 +419,7 @@ class HybridRun {
   const int n_bars_;
   const int n_sensitivities_;
   std::vector<int> flags_;
-  std::unique_ptr<CvodesIntegrator> integrator_;
+  std::unique_ptr<Integrator> integrator_;
   SimulationResult result_;
   double y_[kStateSize];
   State step_state_ = State::Zero();  // the state the last step ended at (events record it)

@@ -4,14 +4,27 @@
 
 namespace brachio::sim {
 
-/// Linear multistep method. Adams–Moulton with fixed-point iteration suits the non-stiff
-/// brachiation dynamics; BDF with Newton and a dense linear solver is there for stiff variants.
-enum class OdeMethod { kAdams, kBdf };
+/// The integration method. Between events the brachiation dynamics are smooth and not stiff.
+///  - kAdams: CVODES Adams–Moulton (orders 1–12) with fixed-point iteration;
+///  - kBdf: CVODES BDF with Newton and a dense linear solver, for stiff variants;
+///  - kDopri5: the Dormand–Prince 5(4) pair with its order-4 dense output, on a fixed-size
+///    state (src/sim/dopri5.cc): it restarts at full order after an event, where a multistep
+///    method climbs back from order 1, and a step costs little beyond its six right-hand sides;
+///  - kArkodeVerner65, kArkodeFehlberg78, kArkodeDopri5: ARKODE's explicit Runge-Kutta pairs
+///    (ERKStep) of orders 6(5), 7(8) and 5(4), kept for comparison (bench/).
+/// The explicit methods carry no forward sensitivities: a run that asks for them
+/// (SimulationOptions::sensitivity_parameters) integrates with kAdams.
+enum class OdeMethod { kAdams, kBdf, kDopri5, kArkodeVerner65, kArkodeFehlberg78, kArkodeDopri5 };
+
+/// The method's name as the command line spells it ("adams", "bdf", "verner65", ...).
+const char* OdeMethodName(OdeMethod method) noexcept;
+/// The method for a name OdeMethodName gives; false if there is none.
+bool ParseOdeMethod(const char* name, OdeMethod* method) noexcept;
 
 struct IntegratorOptions {
   double rtol = 1e-9;       ///< relative tolerance
   double atol = 1e-9;       ///< absolute tolerance (all components)
-  OdeMethod method = OdeMethod::kAdams;
+  OdeMethod method = OdeMethod::kDopri5;
   double max_step = 0.0;    ///< largest step, s (0: no limit)
   int max_order = 0;        ///< largest method order (0: CVODES default, 12 Adams / 5 BDF)
 };

@@ -1,0 +1,64 @@
+#include <stdexcept>
+#include <string_view>
+
+#include "cvodes_adapter_internal.h"
+
+namespace brachio::sim {
+
+std::unique_ptr<Integrator> MakeErkIntegrator(int n, int n_guards, OdeSystem& system, const IntegratorOptions& options);
+std::unique_ptr<Integrator> MakeDopri5Integrator(int n, int n_guards, OdeSystem& system, const IntegratorOptions& options);
+
+void Integrator::EnableSensitivities(const int*, int, const double*) {
+  throw std::logic_error("this integrator has no forward sensitivities (CVODES has)");
+}
+void Integrator::ResetSensitivities(const double*) {
+  throw std::logic_error("this integrator has no forward sensitivities (CVODES has)");
+}
+bool Integrator::Sensitivities(double*) const { return false; }
+
+std::unique_ptr<Integrator> MakeIntegrator(int n, int n_guards, OdeSystem& system, const IntegratorOptions& options) {
+  switch (options.method) {
+    case OdeMethod::kAdams:
+    case OdeMethod::kBdf: return std::make_unique<CvodesIntegrator>(n, n_guards, system, options);
+    case OdeMethod::kDopri5: return MakeDopri5Integrator(n, n_guards, system, options);
+    case OdeMethod::kArkodeVerner65:
+    case OdeMethod::kArkodeFehlberg78:
+    case OdeMethod::kArkodeDopri5: return MakeErkIntegrator(n, n_guards, system, options);
+  }
+  throw std::logic_error("MakeIntegrator: unknown method");
+}
+
+}  // namespace brachio::sim
+
+namespace brachio::sim {
+
+namespace {
+constexpr struct {
+  OdeMethod method;
+  const char* name;
+} kMethodNames[] = {{OdeMethod::kAdams, "adams"},
+                    {OdeMethod::kBdf, "bdf"},
+                    {OdeMethod::kDopri5, "dopri5"},
+                    {OdeMethod::kArkodeVerner65, "arkode-verner65"},
+                    {OdeMethod::kArkodeFehlberg78, "arkode-fehlberg78"},
+                    {OdeMethod::kArkodeDopri5, "arkode-dopri5"}};
+}  // namespace
+
+const char* OdeMethodName(OdeMethod method) noexcept {
+  for (const auto& m : kMethodNames) {
+    if (m.method == method) return m.name;
+  }
+  return "unknown";
+}
+
+bool ParseOdeMethod(const char* name, OdeMethod* method) noexcept {
+  for (const auto& m : kMethodNames) {
+    if (std::string_view(m.name) == name) {
+      *method = m.method;
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace brachio::sim
