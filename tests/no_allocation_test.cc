@@ -20,6 +20,7 @@
 #include "brachio/sim/friction.h"
 #include "brachio/sim/simulator.h"
 #include "sim/hybrid_system_internal.h"
+#include "sim/integrator_internal.h"
 #include "malloc_guard.h"
 
 namespace {
@@ -274,6 +275,53 @@ TEST(NoAllocation, HybridSystemRhsAndGuardsInSlipAndStuckModes) {
   EXPECT_TRUE(std::isfinite(acc));
   EXPECT_EQ(system.rhs_evaluations, kCalls);
   EXPECT_EQ(system.guard_evaluations, kCalls);
+}
+
+// The default integrator's steps, restarts, root location and dense output on the simulator's
+// system: a 3 s closed-loop swing with its guards, restarted every 0.2 s as a mode change does.
+TEST(NoAllocation, Dopri5StepsRestartsRootsAndDenseOutput) {
+  const Parameters p = Table1();
+  const brachio::control::LawVoltage law(
+      brachio::control::TargetDynamicsLaw(p, brachio::control::TargetDynamics::SwingUp(3.36, 0.47, 1.1)));
+  brachio::sim::SimulationOptions options;
+  options.bars = {Vector2(0.6, 0.0), Vector2(-0.6, 0.0)};
+  const std::array<bool, 2> relevant = brachio::sim::FrictionRelevantJoints(p, law);
+  brachio::sim::internal::HybridSystem system(p, law, options, relevant);
+  system.mode.sign = Vector2(1, 1);
+  brachio::sim::IntegratorOptions o;
+  o.method = brachio::sim::OdeMethod::kDopri5;
+  const int n_guards = static_cast<int>(system.guards().size());
+  const std::unique_ptr<brachio::sim::Integrator> integrator =
+      brachio::sim::MakeIntegrator(brachio::sim::internal::kStateSize, n_guards, system, o);
+  double y[brachio::sim::internal::kStateSize] = {0.0, 0.0, 0.8, 0.4, 0.0, 0.0};
+  double dense[brachio::sim::internal::kStateSize];
+  int flags[64] = {};
+  double t = 0.0, acc = 0.0;
+  long steps = 0, roots = 0;
+  AllocationCounter counter;
+  integrator->Reset(0.0, y);
+  for (int segment = 1; segment <= 15; ++segment) {
+    const double t_stop = 0.2 * segment;
+    brachio::sim::StepOutcome outcome = brachio::sim::StepOutcome::kStep;
+    while (outcome != brachio::sim::StepOutcome::kStopTime && outcome != brachio::sim::StepOutcome::kFailure) {
+      const double t_before = t;
+      outcome = integrator->Step(t_stop, &t, y);
+      ++steps;
+      if (outcome == brachio::sim::StepOutcome::kRoot) {
+        integrator->RootsFound(flags);
+        ++roots;
+      }
+      if (integrator->Interpolate(0.5 * (t_before + t), dense)) acc += dense[0];
+    }
+    integrator->Reset(t, y);
+  }
+  const long n = counter.Stop();
+  g_sink = acc;
+  EXPECT_EQ(n, 0);
+  EXPECT_DOUBLE_EQ(t, 3.0);
+  EXPECT_GT(steps, 30);
+  EXPECT_GT(roots, 0);  // closest approaches
+  EXPECT_TRUE(std::isfinite(acc));
 }
 
 }  // namespace

@@ -292,7 +292,7 @@ class Dopri5 final : public Integrator {
     }
     // The root is the upper end, where every crossing guard is at or past zero. Those guards
     // are then non-positive in g_, so the rest of the step does not find them again.
-    for (int k = 0; k < n_guards_; ++k) flags_[k] = (g_lo[k] > 0.0 && g_hi[k] <= 0.0) ? 1 : 0;
+    for (int k = 0; k < n_guards_; ++k) flags_[k] = (g_lo[k] > 0.0 && g_hi[k] <= 0.0) ? -1 : 0;  // downward
     if (t_hi == t_end_) {
       y_ = y_end_;
     } else {

@@ -53,7 +53,7 @@ class Integrator {
   virtual StepOutcome Step(double t_stop, double* t_out, double* y_out) = 0;
   /// Dense output at t within the last step. Returns false if t is outside it.
   virtual bool Interpolate(double t, double* y) const = 0;
-  /// After kRoot: flags[i] != 0 for each guard that crossed.
+  /// After kRoot: flags[i] != 0 for each guard that crossed (−1: downward, as SUNDIALS says).
   virtual void RootsFound(int* flags) const = 0;
 
   /// Whether EnableSensitivities is available.
