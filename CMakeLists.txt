@@ -81,6 +81,7 @@ add_library(brachio_core
   src/sim/cvodes_adapter.cc
   src/sim/arkode_adapter.cc
   src/sim/dopri5.cc
+  src/sim/held_voltage_plant.cc
   src/sim/integrator.cc
   src/sim/simulator.cc
   src/sim/report.cc

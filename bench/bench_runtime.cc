@@ -10,7 +10,11 @@
 #include "brachio/config/controller_config.h"
 #include "brachio/design/ladder.h"
 #include "brachio/model/model_io.h"
+#include "brachio/control/target_dynamics.h"
+#include "brachio/control/voltage_source.h"
 #include "brachio/runtime/realtime.h"
+#include "brachio/sim/held_voltage_plant.h"
+#include "brachio/sim/simulator.h"
 #include "brachio/runtime/run.h"
 #include "brachio/runtime/simulated_robot.h"
 #include "brachio/runtime/supervisor.h"
@@ -60,6 +64,93 @@ void BM_SupervisorStep(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_SupervisorStep)->UseManualTime();
+
+// The runtime stack in simulation, a whole tick: Supervisor::Step and the simulated robot's
+// Exchange (the plant over 2 ms with the voltage held, sensors, grippers), as `brachio run
+// --robot sim` does in lock-step without a log. Ticks per second of one core.
+void BM_RuntimeTickSim(benchmark::State& state) {
+  const auto c = LadderConfig();
+  brachio::runtime::SupervisorOptions so;
+  so.rungs = 10000;
+  brachio::runtime::Supervisor supervisor;
+  brachio::runtime::SimulatedRobotOptions ro;
+  std::vector<double> bars;
+  for (int i = 0; i < 200; ++i) bars.push_back(0.6 * i);
+  auto robot = std::make_unique<brachio::runtime::SimulatedRobot>(c.model.parameters, bars,
+                                                                 brachio::runtime::StartPose::kCeiling, ro);
+  supervisor.Configure(c, so);
+  brachio::runtime::Command command;
+  brachio::runtime::SensorReading reading;
+  bool fresh = robot->Exchange(command, reading);
+  long tick = 0, restarts = 0;
+  for (auto _ : state) {
+    brachio::runtime::StepReport report;
+    command = supervisor.Step(0.002 * static_cast<double>(tick++), reading, fresh, report);
+    fresh = robot->Exchange(command, reading);
+    if (supervisor.outcome() != brachio::runtime::Outcome::kRunning) {
+      state.PauseTiming();
+      robot = std::make_unique<brachio::runtime::SimulatedRobot>(c.model.parameters, bars,
+                                                                brachio::runtime::StartPose::kCeiling, ro);
+      supervisor.Configure(c, so);
+      tick = 0;
+      ++restarts;
+      fresh = robot->Exchange(command, reading);
+      state.ResumeTiming();
+    }
+  }
+  state.counters["ticks_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["rungs"] = static_cast<double>(supervisor.rungs_completed());
+  state.counters["restarts"] = static_cast<double>(restarts);
+}
+BENCHMARK(BM_RuntimeTickSim);
+
+// The plant's part of a tick, 2 ms with a held voltage, on a 1 s swing of the ladder law's
+// voltages recorded beforehand: arg 0 through sim::Simulate per tick with CVODES Adams (a new
+// integrator each tick: how the simulated robot ran before HeldVoltagePlant); arg 1
+// HeldVoltagePlant with Adams (one integrator, re-initialised each tick); arg 2
+// HeldVoltagePlant with Dopri5 (the default).
+void BM_PlantTick(benchmark::State& state) {
+  const auto c = LadderConfig();
+  const auto& p = c.model.parameters;
+  const brachio::control::LawVoltage law(brachio::control::TargetDynamicsLaw(p, brachio::control::TargetDynamics::Ladder(3.3587702432)));
+  std::vector<double> volts;
+  {
+    brachio::model::State x = brachio::model::LadderStartState(p, 0.6);
+    brachio::sim::HeldVoltagePlant plant(p, {});
+    for (int k = 0; k < 500; ++k) {
+      volts.push_back(law.Voltage(0.0, x, brachio::model::VelocitySign(x)));
+      plant.Advance(x, volts.back(), 0.002);
+    }
+  }
+  const int mode = static_cast<int>(state.range(0));
+  brachio::sim::IntegratorOptions io;
+  io.rtol = io.atol = 1e-8;
+  io.method = mode == 2 ? brachio::sim::OdeMethod::kDopri5 : brachio::sim::OdeMethod::kAdams;
+  brachio::sim::HeldVoltagePlant plant(p, io);
+  brachio::model::State x = brachio::model::LadderStartState(p, 0.6);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    if (k == volts.size()) {
+      k = 0;
+      x = brachio::model::LadderStartState(p, 0.6);
+    }
+    if (mode == 0) {
+      const brachio::control::StepVoltage held(volts[k]);
+      brachio::sim::SimulationOptions so;
+      so.t_final = 0.002;
+      so.output_rate = 0.0;
+      so.integrator = io;
+      so.stop_at_joint_limit = false;
+      x = brachio::sim::Simulate(p, held, x, so).final_state;
+    } else {
+      plant.Advance(x, volts[k], 0.002);
+    }
+    ++k;
+    benchmark::DoNotOptimize(x);
+  }
+  state.SetLabel(mode == 0 ? "Simulate per tick, adams" : mode == 1 ? "HeldVoltagePlant, adams" : "HeldVoltagePlant, dopri5");
+}
+BENCHMARK(BM_PlantTick)->Arg(0)->Arg(1)->Arg(2)->ArgName("way");
 
 // The 500 Hz loop paced on CLOCK_MONOTONIC with absolute deadlines for `range(0)` seconds:
 // wake-up lateness p50/p99/max in µs (the control work itself is a step and a simulated tick).

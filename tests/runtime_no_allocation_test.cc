@@ -1,8 +1,10 @@
-// Supervisor::Step is allocation-free (its contract in supervisor.h: "Step() is noexcept,
-// bounded and allocation-free"). Whole simulated tasks are stepped with the malloc guard
-// (malloc_guard.h) armed around each Step call only; the simulated robot's Exchange (CVODES,
-// which allocates) and Configure (which may allocate) run unguarded. The first test proves that
-// the guard counts in this process, so a zero is meaningful.
+// A control tick in simulation is allocation-free: Supervisor::Step (its contract in
+// supervisor.h: "Step() is noexcept, bounded and allocation-free") and the simulated robot's
+// Exchange (the plant integrated over the tick by sim::HeldVoltagePlant, the sensors, the
+// grippers). Whole simulated tasks are stepped with the malloc guard (malloc_guard.h) armed
+// around each Step and each Exchange, counted apart; construction and Configure (which may
+// allocate) run unguarded. The first test proves that the guard counts in this process, so a
+// zero is meaningful.
 
 #include <gtest/gtest.h>
 
@@ -49,7 +51,8 @@ cfg::ControllerConfig Config(const brachio::model::RobotModel& m, double omega) 
 // Drives a task; the guard is armed around Step only. Returns the allocations counted and the
 // outcome; `interrupt_at` (tick) and `stale_from` (tick) exercise the safe-stop paths.
 struct Guarded {
-  long allocations = 0;
+  long allocations = 0;        // in Supervisor::Step
+  long robot_allocations = 0;  // in SimulatedRobot::Exchange
   long steps = 0;
   rt::Outcome outcome = rt::Outcome::kRunning;
   int rungs = 0;
@@ -84,7 +87,11 @@ Guarded GuardedRun(const cfg::ControllerConfig& c, rt::TaskStart start, long int
     ++g.steps;
     if (sup.outcome() != rt::Outcome::kRunning) break;
     rt::SensorReading next;
-    fresh = robot.Exchange(command, next);
+    {
+      AllocationCounter counter;
+      fresh = robot.Exchange(command, next);
+      g.robot_allocations += counter.Stop();
+    }
     if (stale_from >= 0 && tick + 1 >= stale_from) fresh = false;  // keep the old reading
     else reading = next;
   }
@@ -112,6 +119,7 @@ TEST(RuntimeNoAllocation, StepOverAWholeCeilingTask) {
   EXPECT_EQ(g.rungs, 3);
   EXPECT_GT(g.steps, 1500);  // the task really ran (> 3 s at 500 Hz)
   EXPECT_EQ(g.allocations, 0);
+  EXPECT_EQ(g.robot_allocations, 0);
 }
 
 // From hanging: kick and the swing-up law (several seconds of Steps), then three rungs.
@@ -122,6 +130,7 @@ TEST(RuntimeNoAllocation, StepOverAWholeSwingUpTask) {
   EXPECT_EQ(g.rungs, 3);
   EXPECT_GT(g.steps, 2000);
   EXPECT_EQ(g.allocations, 0);
+  EXPECT_EQ(g.robot_allocations, 0);
 }
 
 // The safe-stop paths: an operator interrupt mid-swing, and the watchdog on stale readings.

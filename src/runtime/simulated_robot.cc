@@ -17,10 +17,26 @@ SimulatedRobotOptions SimulatedRobotOptionsFor(const config::ControllerConfig& c
   return o;
 }
 
+namespace {
+
+// The drag acts as extra viscous friction at the pivot.
+model::Parameters WithCableDrag(model::Parameters p, double drag) {
+  p.d1 += drag;
+  return p;
+}
+
+sim::IntegratorOptions IntegratorFor(const SimulatedRobotOptions& o) {
+  sim::IntegratorOptions i;
+  i.rtol = i.atol = o.rtol;
+  return i;
+}
+
+}  // namespace
+
 SimulatedRobot::SimulatedRobot(const model::Parameters& plant, std::vector<double> bars, StartPose start,
                                const SimulatedRobotOptions& options)
-    : plant_(plant), bars_(std::move(bars)), o_(options), rng_(options.seed) {
-  plant_.d1 += o_.cable_drag;  // the drag acts as extra viscous friction at the pivot
+    : plant_(WithCableDrag(plant, options.cable_drag)), swing_(plant_, IntegratorFor(options)), bars_(std::move(bars)),
+      o_(options), rng_(options.seed) {
   gyro_bias_ = o_.gyro_bias;
   if (start == StartPose::kCeiling) {
     pivot_ = 0;
@@ -100,14 +116,8 @@ bool SimulatedRobot::Exchange(const Command& command, SensorReading& reading) no
   if (free_swing) {
     const double elbow_rate = x_[3];
     if (std::abs(elbow_rate) >= o_.elbow_speed_limit && v * elbow_rate > 0.0) v = 0.0;
-    const control::StepVoltage held(v);
-    sim::SimulationOptions so;
-    so.t_final = dt;
-    so.output_rate = 0.0;
-    so.integrator.rtol = so.integrator.atol = o_.rtol;
-    so.stop_at_joint_limit = false;
-    const sim::SimulationResult r = sim::Simulate(plant_, held, x_, so);
-    if (r.ok()) x_ = r.final_state;
+    model::State x = x_;
+    if (swing_.Advance(x, v, dt)) x_ = x;
     else fallen_ = true;  // the plant could not be integrated: report a fault
   }
   t_ += dt;

@@ -8,7 +8,8 @@
 /// which keeps every point of the arm where it is (derived: the new link 1 is the old link 2
 /// reversed). With both grippers on bars the arm cannot move and is held at the two-bar pose;
 /// with one, the plant swings under the voltage held for the tick, integrated by
-/// sim::Simulate (events, exact friction); with none, it has fallen (status fault).
+/// sim::HeldVoltagePlant (the simulator's hybrid ODE and exact friction, one integrator kept
+/// across ticks, allocation-free); with none, it has fallen (status fault).
 ///
 /// Actuator: the voltage saturates at the model's limit; at the elbow-speed limit the drive
 /// gives no more torque in the direction of motion. Sensors: gyro rate with a constant bias, a
@@ -23,6 +24,7 @@
 
 #include "brachio/model/dynamics.h"
 #include "brachio/runtime/robot_interface.h"
+#include "brachio/sim/held_voltage_plant.h"
 
 namespace brachio::runtime {
 
@@ -86,6 +88,7 @@ class SimulatedRobot final : public RobotInterface {
   SensorReading Sense() noexcept;
 
   model::Parameters plant_;
+  sim::HeldVoltagePlant swing_;  ///< the plant between commands (after plant_: it is built from it)
   std::vector<double> bars_;
   SimulatedRobotOptions o_;
   model::State x_ = model::State::Zero();

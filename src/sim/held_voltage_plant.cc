@@ -1,0 +1,88 @@
+#include "brachio/sim/held_voltage_plant.h"
+
+#include "brachio/control/voltage_source.h"
+#include "brachio/sim/friction.h"
+#include "hybrid_system_internal.h"
+
+namespace brachio::sim {
+namespace {
+
+// A step voltage whose level the plant sets before each interval.
+class HeldVoltage final : public control::VoltageSource {
+ public:
+  double Voltage(double, const State&, const Vector2&) const noexcept override { return volts; }
+  std::string Describe() const override { return "held voltage"; }
+  double volts = 0.0;
+};
+
+}  // namespace
+
+struct HeldVoltagePlant::Impl {
+  Impl(const model::Parameters& p, const IntegratorOptions& integrator_options)
+      : plant(p), relevant(FrictionRelevantJoints(plant, source)), system(plant, source, options, relevant),
+        integrator(MakeIntegrator(internal::kStateSize, static_cast<int>(system.guards().size()), system,
+                                  integrator_options)) {}
+
+  model::Parameters plant;
+  HeldVoltage source;
+  SimulationOptions options;  // no bars, no θ2 limit: only the joints' friction guards fire
+  std::array<bool, 2> relevant;
+  internal::HybridSystem system;
+  std::unique_ptr<Integrator> integrator;
+  int flags[16] = {};
+};
+
+HeldVoltagePlant::HeldVoltagePlant(const model::Parameters& plant, const IntegratorOptions& integrator)
+    : impl_(std::make_unique<Impl>(plant, integrator)) {}
+
+HeldVoltagePlant::~HeldVoltagePlant() = default;
+
+bool HeldVoltagePlant::Advance(model::State& x, double volts, double dt) noexcept {
+  Impl& s = *impl_;
+  s.source.volts = volts;
+  double y[internal::kStateSize] = {x[0], x[1], x[2], x[3], 0.0, 0.0};
+  // As Simulate starts: joints at rest are undecided, the others slip with sgn q̇.
+  std::array<bool, 2> undecided{{false, false}}, no_stick{{false, false}};
+  FrictionMode mode;
+  for (int i = 0; i < 2; ++i) {
+    const double rate = y[2 + i];
+    mode.sign[i] = s.relevant[i] ? (rate > 0.0 ? 1.0 : (rate < 0.0 ? -1.0 : 0.0)) : 0.0;
+    undecided[i] = s.relevant[i] && rate == 0.0;
+  }
+  double t = 0.0;
+  int resets_here = 0;
+  for (long guard = 0; guard < 100000; ++guard) {
+    if (undecided[0] || undecided[1]) {
+      mode = ResolveMode(s.plant, s.source, t, model::State(y[0], y[1], y[2], y[3]), s.relevant, mode, undecided,
+                         no_stick)
+                 .mode;
+      for (int i = 0; i < 2; ++i) {
+        if (mode.stuck[i]) y[2 + i] = 0.0;
+      }
+    }
+    s.system.mode = mode;
+    s.integrator->Reset(t, y);
+    undecided = {{false, false}};
+    no_stick = {{false, false}};
+    StepOutcome outcome = StepOutcome::kStep;
+    while (outcome == StepOutcome::kStep) outcome = s.integrator->Step(dt, &t, y);
+    x = model::State(y[0], y[1], y[2], y[3]);
+    if (outcome == StepOutcome::kStopTime) return true;
+    if (outcome != StepOutcome::kRoot) return false;
+    // Only the joints' guards are armed here (no bars, no limit): slots 2i and 2i + 1.
+    s.integrator->RootsFound(s.flags);
+    for (int i = 0; i < 2; ++i) {
+      if (!s.flags[2 * i] && !s.flags[2 * i + 1]) continue;
+      undecided[i] = true;
+      no_stick[i] = mode.stuck[i];  // a stuck joint fired: it left the cone
+      y[2 + i] = 0.0;               // a slipping joint fired: its velocity reached zero
+    }
+    if (++resets_here > 50) return false;  // chattering at one instant
+  }
+  return false;
+}
+
+long HeldVoltagePlant::steps() const noexcept { return impl_->integrator->Steps(); }
+long HeldVoltagePlant::rhs_evaluations() const noexcept { return impl_->system.rhs_evaluations; }
+
+}  // namespace brachio::sim
