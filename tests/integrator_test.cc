@@ -207,24 +207,38 @@ TEST(Methods, Dopri5AndAdamsAgreeOnAClosedLoopRolloutWithStickSlipEvents) {
   EXPECT_NEAR(a.friction_loss, b.friction_loss, 1e-8 * std::abs(b.friction_loss));
 }
 
-// Sensitivities are CVODES's: with the default (explicit) method a run that asks for them
-// still gets them, equal to an Adams run's.
-TEST(Methods, SensitivitiesWithTheDefaultMethodComeFromCvodes) {
+// Forward sensitivities with the default method (the state with its sensitivities appended,
+// the steps the state's error chooses) against CVODES's and against a centred difference of
+// two runs at ω ± 1e-5: d x(T)/dω of a ladder swing to the capture time, to 1e-5 relative.
+TEST(Methods, Dopri5SensitivitiesAgreeWithCvodesAndWithFiniteDifferences) {
   const auto model = brachio::model::LoadModel("table1");
-  const brachio::control::LawVoltage source(
-      brachio::control::TargetDynamicsLaw(model.parameters, brachio::control::TargetDynamics::Ladder(3.36)));
+  const auto x0 = brachio::model::LadderStartState(model.parameters, 0.6);
   brachio::sim::SimulationOptions o;
   o.t_final = 0.9;
   o.output_rate = 0.0;
-  o.sensitivity_parameters = {brachio::control::TargetDynamicsLaw::kOmega};
-  const auto x0 = brachio::model::LadderStartState(model.parameters, 0.6);
-  const auto a = brachio::sim::Simulate(model.parameters, source, x0, o);
-  o.integrator.method = OdeMethod::kAdams;
-  const auto b = brachio::sim::Simulate(model.parameters, source, x0, o);
+  o.integrator.rtol = o.integrator.atol = 1e-10;
+  const auto run = [&](double omega, OdeMethod method, bool sensitivity) {
+    const brachio::control::LawVoltage source(
+        brachio::control::TargetDynamicsLaw(model.parameters, brachio::control::TargetDynamics::Ladder(omega)));
+    brachio::sim::SimulationOptions oo = o;
+    oo.integrator.method = method;
+    if (sensitivity) oo.sensitivity_parameters = {brachio::control::TargetDynamicsLaw::kOmega};
+    return brachio::sim::Simulate(model.parameters, source, x0, oo);
+  };
+  const auto a = run(3.36, OdeMethod::kDopri5, true);
+  const auto b = run(3.36, OdeMethod::kAdams, true);
   ASSERT_TRUE(a.sensitivity_valid);
+  ASSERT_TRUE(b.sensitivity_valid);
   ASSERT_EQ(a.final_sensitivity.size(), 1u);
-  EXPECT_EQ(a.final_sensitivity[0], b.final_sensitivity[0]);
-  EXPECT_GT(a.final_sensitivity[0].norm(), 0.0);
+  const brachio::model::State difference =
+      (run(3.36 + 1e-5, OdeMethod::kDopri5, false).final_state - run(3.36 - 1e-5, OdeMethod::kDopri5, false).final_state) /
+      2e-5;
+  const double scale = difference.cwiseAbs().maxCoeff();
+  EXPECT_GT(scale, 0.1);
+  EXPECT_LT((a.final_sensitivity[0] - difference).cwiseAbs().maxCoeff(), 1e-5 * scale);
+  EXPECT_LT((a.final_sensitivity[0] - b.final_sensitivity[0]).cwiseAbs().maxCoeff(), 1e-5 * scale);
+  // The state itself is the run without sensitivities' to the tolerance: the same steps.
+  EXPECT_LT((a.final_state - run(3.36, OdeMethod::kDopri5, false).final_state).cwiseAbs().maxCoeff(), 1e-9);
 }
 
 }  // namespace

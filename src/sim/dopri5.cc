@@ -21,6 +21,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -47,13 +48,17 @@ constexpr double d1 = -12715105075.0 / 11282082432.0, d3 = 87487479700.0 / 32700
                  d4 = -10690763975.0 / 1880347072.0, d5 = 701980252875.0 / 199316789632.0,
                  d6 = -1453857185.0 / 822651844.0, d7 = 69997945.0 / 29380423.0;
 
+// The stepper on a state of N components of which the first kErrorSize are error-controlled
+// (the rest, sensitivities, follow the state's steps). Guards see the whole state.
+constexpr int kErrorSize = 6;
+
 template <int N>
-class Dopri5 final : public Integrator {
+class Dopri5Engine final : public Integrator {
  public:
   using Vec = std::array<double, N>;
   static constexpr int kMaxGuards = 64;
 
-  Dopri5(int n_guards, OdeSystem& system, const IntegratorOptions& options)
+  Dopri5Engine(int n_guards, OdeSystem& system, const IntegratorOptions& options)
       : system_(&system), n_guards_(n_guards), rtol_(options.rtol), atol_(options.atol),
         max_step_(options.max_step > 0.0 ? options.max_step : std::numeric_limits<double>::infinity()) {
     if (n_guards < 0 || n_guards > kMaxGuards) throw std::runtime_error("dopri5: at most 64 guards");
@@ -192,12 +197,12 @@ class Dopri5 final : public Integrator {
     }
     if (!Rhs(t_ + h, y_new_, k7_)) return false;
     double sum = 0.0;
-    for (int i = 0; i < N; ++i) {
+    for (int i = 0; i < kErrorSize; ++i) {
       const double e = h * (e1 * k1_[i] + e3 * k3_[i] + e4 * k4_[i] + e5 * k5_[i] + e6 * k6_[i] + e7 * k7_[i]);
       const double scale = atol_ + rtol_ * std::max(std::abs(y_[i]), std::abs(y_new_[i]));
       sum += (e / scale) * (e / scale);
     }
-    *err = std::sqrt(sum / N);
+    *err = std::sqrt(sum / kErrorSize);
     return std::isfinite(*err);
   }
 
@@ -216,24 +221,24 @@ class Dopri5 final : public Integrator {
   // Hairer's starting step: from the sizes of y, f and an estimate of the second derivative.
   double InitialStep(double t_stop) {
     double d0 = 0.0, d1s = 0.0;
-    for (int i = 0; i < N; ++i) {
+    for (int i = 0; i < kErrorSize; ++i) {
       const double sc = atol_ + rtol_ * std::abs(y_[i]);
       d0 += (y_[i] / sc) * (y_[i] / sc);
       d1s += (k1_[i] / sc) * (k1_[i] / sc);
     }
-    d0 = std::sqrt(d0 / N);
-    d1s = std::sqrt(d1s / N);
+    d0 = std::sqrt(d0 / kErrorSize);
+    d1s = std::sqrt(d1s / kErrorSize);
     double h0 = (d0 < 1e-5 || d1s < 1e-5) ? 1e-6 : 0.01 * d0 / d1s;
     h0 = std::min({h0, t_stop - t_, max_step_});
     Vec z, f;
     for (int i = 0; i < N; ++i) z[i] = y_[i] + h0 * k1_[i];
     if (!Rhs(t_ + h0, z, f)) return h0;
     double d2 = 0.0;
-    for (int i = 0; i < N; ++i) {
+    for (int i = 0; i < kErrorSize; ++i) {
       const double sc = atol_ + rtol_ * std::abs(y_[i]);
       d2 += ((f[i] - k1_[i]) / sc) * ((f[i] - k1_[i]) / sc);
     }
-    d2 = std::sqrt(d2 / N) / h0;
+    d2 = std::sqrt(d2 / kErrorSize) / h0;
     const double dmax = std::max(d1s, d2);
     const double h1 = dmax <= 1e-15 ? std::max(1e-6, 1e-3 * h0) : std::pow(0.01 / dmax, 0.2);
     return std::min({100.0 * h0, h1, max_step_});
@@ -335,11 +340,146 @@ class Dopri5 final : public Integrator {
   std::string last_error_;
 };
 
+// The simulator's state with forward sensitivities appended: s_k' = J s_k + ∂f/∂p_k for the
+// parameters `which[k]` of the system, each term by centred differences with its own step,
+// as the CVODES adapter forms them (cvodes_adapter.cc): the state along s by
+// step·(1 + |y|∞)/|s|∞, the parameter by step·max(|p|, scale), step = sqrt(rtol) clamped to
+// [1e-8, 1e-3]. Guards see the state part.
+class SensitivitySystem final : public OdeSystem {
+ public:
+  SensitivitySystem(OdeSystem& base, const int* which, int count, double rtol) : base_(base), count_(count) {
+    step_ = std::clamp(std::sqrt(rtol), 1e-8, 1e-3);
+    double* p = base.parameters();
+    for (int k = 0; k < count; ++k) {
+      which_[k] = which[k];
+      scale_[k] = p[which[k]] != 0.0 ? std::abs(p[which[k]]) : 1.0;
+    }
+  }
+  int Rhs(double t, const double* y, double* ydot) noexcept override {
+    constexpr int n = kErrorSize;
+    int flag = base_.Rhs(t, y, ydot);
+    if (flag) return flag;
+    double y_norm = 0.0;
+    for (int i = 0; i < n; ++i) y_norm = std::max(y_norm, std::abs(y[i]));
+    double a[n], b[n], z[n];
+    for (int k = 0; k < count_; ++k) {
+      const double* s = y + n * (k + 1);
+      double* out = ydot + n * (k + 1);
+      double s_norm = 0.0;
+      for (int i = 0; i < n; ++i) s_norm = std::max(s_norm, std::abs(s[i]));
+      for (int i = 0; i < n; ++i) out[i] = 0.0;
+      if (s_norm > 0.0) {
+        const double e = step_ * (1.0 + y_norm) / s_norm;
+        for (int i = 0; i < n; ++i) z[i] = y[i] + e * s[i];
+        flag = base_.Rhs(t, z, a);
+        for (int i = 0; i < n; ++i) z[i] = y[i] - e * s[i];
+        flag = flag ? flag : base_.Rhs(t, z, b);
+        if (flag) return flag;
+        for (int i = 0; i < n; ++i) out[i] = (a[i] - b[i]) / (2.0 * e);
+      }
+      double& p = base_.parameters()[which_[k]];
+      const double p0 = p;
+      const double e = step_ * std::max(std::abs(p0), scale_[k]);
+      p = p0 + e;
+      flag = base_.Rhs(t, y, a);
+      p = p0 - e;
+      flag = flag ? flag : base_.Rhs(t, y, b);
+      p = p0;
+      if (flag) return flag;
+      for (int i = 0; i < n; ++i) out[i] += (a[i] - b[i]) / (2.0 * e);
+    }
+    return 0;
+  }
+  void Guards(double t, const double* y, double* g) noexcept override { base_.Guards(t, y, g); }
+
+ private:
+  OdeSystem& base_;
+  int count_;
+  double step_ = 1e-5;
+  int which_[Integrator::kMaxSensitivities] = {};
+  double scale_[Integrator::kMaxSensitivities] = {};
+};
+
+// The Dopri5 integrator the simulator holds: the six-state engine, or, once sensitivities are
+// enabled, an engine on the state with its sensitivities appended (the same steps: only the
+// state's error is controlled).
+class Dopri5 final : public Integrator {
+ public:
+  Dopri5(int n_guards, OdeSystem& system, const IntegratorOptions& options)
+      : system_(system), options_(options), n_guards_(n_guards),
+        engine_(std::make_unique<Dopri5Engine<kErrorSize>>(n_guards, system, options)) {}
+
+  void Reset(double t, const double* y) override {
+    t_reset_ = t;
+    std::copy(y, y + kErrorSize, full_);
+    engine_->Reset(t, full_);
+  }
+  StepOutcome Step(double t_stop, double* t_out, double* y_out) override {
+    const StepOutcome outcome = engine_->Step(t_stop, t_out, full_);
+    std::copy(full_, full_ + kErrorSize, y_out);
+    return outcome;
+  }
+  bool Interpolate(double t, double* y) const override {
+    double full[kErrorSize * (1 + kMaxSensitivities)];
+    if (!engine_->Interpolate(t, full)) return false;
+    std::copy(full, full + kErrorSize, y);
+    return true;
+  }
+  void RootsFound(int* flags) const override { engine_->RootsFound(flags); }
+
+  bool SupportsSensitivities() const noexcept override { return true; }
+  void EnableSensitivities(const int* which, int count, const double* s0) override {
+    if (count_ > 0) throw std::logic_error("dopri5: EnableSensitivities called twice");
+    if (count < 1 || count > kMaxSensitivities) throw std::logic_error("dopri5: 1 to 4 sensitivities");
+    if (!system_.parameters()) throw std::logic_error("dopri5: the system has no parameters");
+    for (int k = 0; k < count; ++k) {
+      if (which[k] < 0 || which[k] >= system_.parameter_count()) throw std::logic_error("dopri5: no such parameter");
+    }
+    sensitivity_system_ = std::make_unique<SensitivitySystem>(system_, which, count, options_.rtol);
+    steps_before_ = engine_->Steps();
+    failures_before_ = engine_->Failures();
+    switch (count) {
+      case 1: engine_ = std::make_unique<Dopri5Engine<2 * kErrorSize>>(n_guards_, *sensitivity_system_, options_); break;
+      case 2: engine_ = std::make_unique<Dopri5Engine<3 * kErrorSize>>(n_guards_, *sensitivity_system_, options_); break;
+      case 3: engine_ = std::make_unique<Dopri5Engine<4 * kErrorSize>>(n_guards_, *sensitivity_system_, options_); break;
+      default: engine_ = std::make_unique<Dopri5Engine<5 * kErrorSize>>(n_guards_, *sensitivity_system_, options_); break;
+    }
+    count_ = count;
+    ResetSensitivities(s0);
+  }
+  void ResetSensitivities(const double* s) override {
+    if (count_ == 0) throw std::logic_error("dopri5: ResetSensitivities without EnableSensitivities");
+    std::copy(s, s + kErrorSize * count_, full_ + kErrorSize);
+    engine_->Reset(t_reset_, full_);
+  }
+  int SensitivityCount() const noexcept override { return count_; }
+  bool Sensitivities(double* s) const override {
+    if (count_ == 0) return false;
+    std::copy(full_ + kErrorSize, full_ + kErrorSize * (1 + count_), s);
+    return true;
+  }
+
+  long Steps() const override { return steps_before_ + engine_->Steps(); }
+  long Failures() const override { return failures_before_ + engine_->Failures(); }
+  const std::string& LastError() const noexcept override { return engine_->LastError(); }
+
+ private:
+  OdeSystem& system_;
+  IntegratorOptions options_;
+  int n_guards_;
+  std::unique_ptr<SensitivitySystem> sensitivity_system_;
+  std::unique_ptr<Integrator> engine_;
+  int count_ = 0;
+  double t_reset_ = 0.0;
+  double full_[kErrorSize * (1 + kMaxSensitivities)] = {};  // the state, then the sensitivities
+  long steps_before_ = 0, failures_before_ = 0;
+};
+
 }  // namespace
 
 std::unique_ptr<Integrator> MakeDopri5Integrator(int n, int n_guards, OdeSystem& system, const IntegratorOptions& options) {
   if (n != 6) throw std::runtime_error("dopri5: built for the simulator's 6-element state");
-  return std::make_unique<Dopri5<6>>(n_guards, system, options);
+  return std::make_unique<Dopri5>(n_guards, system, options);
 }
 
 }  // namespace brachio::sim

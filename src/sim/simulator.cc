@@ -153,9 +153,12 @@ class HybridRun {
     result_.closest_approach_time.assign(static_cast<std::size_t>(n_bars_), 0.0);
     for (int b = 0; b < n_bars_; ++b) result_.closest_approach[static_cast<std::size_t>(b)] = DistanceTo(b, y_);
     try {
-      IntegratorOptions method = options_.integrator;
-      if (n_sensitivities_ > 0 && method.method != OdeMethod::kBdf) method.method = OdeMethod::kAdams;  // CVODES's
-      integrator_ = MakeIntegrator(kStateSize, static_cast<int>(flags_.size()), system_, method);
+      integrator_ = MakeIntegrator(kStateSize, static_cast<int>(flags_.size()), system_, options_.integrator);
+      if (n_sensitivities_ > 0 && !integrator_->SupportsSensitivities()) {  // ARKODE's: CVODES Adams carries them
+        IntegratorOptions adams = options_.integrator;
+        adams.method = OdeMethod::kAdams;
+        integrator_ = MakeIntegrator(kStateSize, static_cast<int>(flags_.size()), system_, adams);
+      }
       integrator_->Reset(0.0, y_);
       if (n_sensitivities_ > 0) {
         const double zero[kStateSize * Integrator::kMaxSensitivities] = {};  // x0 does not depend on p
