@@ -75,7 +75,7 @@ void BM_SwingUpRollout(benchmark::State& state) {
 }
 BENCHMARK(BM_SwingUpRollout)->Unit(benchmark::kMillisecond);
 
-// The 100 × 100 capture map over K_e 0.01–1.5, R 0.9–1.3 on 2 threads.
+// The 100 × 100 capture map over K_e 0.01–1.5, R 0.9–1.3 on range(0) threads.
 void BM_CaptureMap100x100(benchmark::State& state) {
   const brachio::design::SwingUpProblem p = SwingUp();
   std::vector<double> ke, ratio;
@@ -84,10 +84,10 @@ void BM_CaptureMap100x100(benchmark::State& state) {
     ratio.push_back(0.9 + 0.4 * i / 99.0);
   }
   for (auto _ : state) {
-    const auto map = brachio::design::EvaluateCaptureMap(p, ke, ratio, 2, nullptr);
+    const auto map = brachio::design::EvaluateCaptureMap(p, ke, ratio, static_cast<int>(state.range(0)), nullptr);
     benchmark::DoNotOptimize(map.cells.size());
   }
 }
-BENCHMARK(BM_CaptureMap100x100)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_CaptureMap100x100)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 
 }  // namespace

@@ -305,6 +305,25 @@ TEST(MassMatrix, InverseIsTheInverse) {
   }
 }
 
+// The fused terms the right-hand side uses are the separate functions' values: M exactly (the
+// same expressions), M⁻¹ and the passive force to rounding.
+TEST(Dynamics, FusedTermsEqualTheSeparateFunctions) {
+  for (const std::string& name : Presets()) {
+    SCOPED_TRACE(name);
+    const Parameters p = Load(name);
+    StateSampler sampler(77);
+    for (int n = 0; n < 500; ++n) {
+      const State x = sampler.Next();
+      const brachio::model::DynamicsTerms t = brachio::model::Terms(p, x);
+      ASSERT_EQ(t.mass, brachio::model::MassMatrix(p, x[1]));
+      const Matrix2 inverse = brachio::model::InverseMassMatrix(p, x[1]);
+      ASSERT_LT((t.inverse_mass - inverse).cwiseAbs().maxCoeff(), 1e-14 * MaxAbs(inverse));
+      const Vector2 h = brachio::model::NonCoulombForce(p, x, 0.0);
+      ASSERT_LT((t.passive_force - h).cwiseAbs().maxCoeff(), 1e-13 * (1.0 + h.cwiseAbs().maxCoeff()));
+    }
+  }
+}
+
 TEST(Controllability, NumeratorIsConfigurationIndependentAndGivesTheGain) {
   for (const std::string& name : Presets()) {
     SCOPED_TRACE(name);

@@ -53,13 +53,12 @@ double TargetDynamics::Acceleration(double theta, double theta_dot) const noexce
 
 double VoltageForPolarAcceleration(const model::Parameters& p, const State& x,
                                    const Vector2& friction_sign, double theta_ddot) noexcept {
-  const model::Matrix2 n = model::InverseMassMatrix(p, x[1]);
+  const model::DynamicsTerms terms = model::Terms(p, x);
+  const model::Matrix2& n = terms.inverse_mass;
   // Drift of θ̈ with zero voltage: a M⁻¹ (h − C s), a = (1, 1/2).
-  Vector2 force = -model::CoriolisCentrifugal(p, x) - model::Gravity(p, x.head<2>()) -
-                  model::ViscousFriction(p, x.tail<2>()) - model::CoulombFriction(p, friction_sign);
-  const Vector2 accel = n * force;
+  const Vector2 accel = n * (terms.passive_force - model::CoulombFriction(p, friction_sign));
   const double drift = accel[0] + 0.5 * accel[1];
-  const double gain = p.K * model::PolarControlGain(p, x[1]);  // K (n12 + n22/2), eq. (6)
+  const double gain = p.K * (n(0, 1) + 0.5 * n(1, 1));  // K (n12 + n22/2), eq. (6)
   return (theta_ddot - drift) / gain;
 }
 

@@ -59,10 +59,28 @@ Vector2 NonCoulombForce(const Parameters& p, const State& x, double voltage) noe
   return h;
 }
 
+DynamicsTerms Terms(const Parameters& p, const State& x) noexcept {
+  const double s2 = std::sin(x[1]), c2 = std::cos(x[1]);
+  const double s1 = std::sin(x[0]), s12 = std::sin(x[0] + x[1]);
+  DynamicsTerms t;
+  const double m22 = p.m2 * p.lc2 * p.lc2 + p.I2;
+  const double m12 = p.m2 * (p.lc2 * p.lc2 + p.l1 * p.lc2 * c2) + p.I2;
+  const double m11 = p.m1 * p.lc1 * p.lc1 + p.I1 + p.m2 * (p.l1 * p.l1 + 2.0 * p.l1 * p.lc2 * c2 + p.lc2 * p.lc2) + p.I2;
+  t.mass << m11, m12, m12, m22;
+  const double det = m11 * m22 - m12 * m12;
+  t.inverse_mass << m22 / det, -m12 / det, -m12 / det, m11 / det;
+  const double h = -p.m2 * p.l1 * p.lc2 * s2;
+  const double gravity1 = p.m1 * p.g * p.lc1 * s1 + p.m2 * p.g * (p.l1 * s1 + p.lc2 * s12);
+  const double gravity2 = p.m2 * p.g * p.lc2 * s12;
+  t.passive_force[0] = -h * (2.0 * x[2] * x[3] + x[3] * x[3]) - gravity1 - p.d1 * x[2];
+  t.passive_force[1] = h * x[2] * x[2] - gravity2 - p.d2 * x[3];
+  return t;
+}
+
 Vector2 ForwardDynamics(const Parameters& p, const State& x, double voltage,
                         const Vector2& friction_sign) noexcept {
-  return InverseMassMatrix(p, x[1]) *
-         (NonCoulombForce(p, x, voltage) - CoulombFriction(p, friction_sign));
+  const DynamicsTerms t = Terms(p, x);
+  return t.inverse_mass * (t.passive_force + Vector2(0.0, p.K * voltage) - CoulombFriction(p, friction_sign));
 }
 
 double KineticEnergy(const Parameters& p, const State& x) noexcept {

@@ -6,11 +6,12 @@ namespace brachio::sim {
 
 ModeDynamics ConstrainedDynamics(const model::Parameters& plant, const State& x, double voltage,
                                  const FrictionMode& mode) noexcept {
-  const Vector2 h = model::NonCoulombForce(plant, x, voltage);
+  const model::DynamicsTerms terms = model::Terms(plant, x);
+  const Vector2 h = terms.passive_force + Vector2(0.0, plant.K * voltage);
   const Vector2 slip_friction = model::CoulombFriction(plant, mode.sign);
   ModeDynamics out;
   if (!mode.stuck[0] && !mode.stuck[1]) {
-    out.qddot = model::InverseMassMatrix(plant, x[1]) * (h - slip_friction);
+    out.qddot = terms.inverse_mass * (h - slip_friction);
     out.coulomb = slip_friction;
     return out;
   }
@@ -19,7 +20,7 @@ ModeDynamics ConstrainedDynamics(const model::Parameters& plant, const State& x,
     out.coulomb = h;
     return out;
   }
-  const model::Matrix2 m = model::MassMatrix(plant, x[1]);
+  const model::Matrix2& m = terms.mass;
   const int j = mode.stuck[0] ? 0 : 1;  // stuck joint
   const int i = 1 - j;                  // moving joint
   out.qddot[j] = 0.0;

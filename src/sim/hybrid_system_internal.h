@@ -20,6 +20,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "brachio/sim/friction.h"
@@ -53,15 +54,27 @@ class HybridSystem final : public OdeSystem {
         tolerance_squared_(options.capture_tolerance * options.capture_tolerance),
         parameters_(source.Parameters()) {}
 
-  /// v_r at (t, y) in the current mode with the system's parameter vector.
+  /// v_r at (t, y) in the current mode with the system's parameter vector. The last
+  /// right-hand side's voltage is remembered: the explicit integrator's last stage is at the
+  /// step's end, where the simulator asks again (peak voltage), and a feedback law costs about
+  /// half a right-hand side.
   double Voltage(double t, const double* y) const noexcept {
+    if (t == memo_t_ && y[0] == memo_y_[0] && y[1] == memo_y_[1] && y[2] == memo_y_[2] && y[3] == memo_y_[3] &&
+        mode.sign == memo_sign_ && parameters_.values == memo_parameters_) {
+      return memo_v_;
+    }
     return source_.VoltageWith(parameters_, t, Eigen::Map<const State>(y), mode.sign);
   }
 
   int Rhs(double t, const double* y, double* ydot) noexcept override {
     ++rhs_evaluations;
     const Eigen::Map<const State> x(y);
-    const double v = Voltage(t, y);
+    const double v = source_.VoltageWith(parameters_, t, x, mode.sign);
+    memo_t_ = t;
+    for (int i = 0; i < 4; ++i) memo_y_[i] = y[i];
+    memo_sign_ = mode.sign;
+    memo_parameters_ = parameters_.values;
+    memo_v_ = v;
     const ModeDynamics d = ConstrainedDynamics(plant_, x, v, mode);
     ydot[0] = y[2];
     ydot[1] = y[3];
@@ -129,6 +142,11 @@ class HybridSystem final : public OdeSystem {
   std::vector<GuardSlot> guards_;
   double tolerance_squared_;
   control::LawParameters parameters_;
+  double memo_t_ = std::numeric_limits<double>::quiet_NaN();  // the last right-hand side's (t, x, sign, p) and v
+  double memo_y_[4] = {};
+  Vector2 memo_sign_ = Vector2::Zero();
+  decltype(control::LawParameters::values) memo_parameters_{};
+  double memo_v_ = 0.0;
 };
 
 }  // namespace brachio::sim::internal

@@ -51,6 +51,17 @@ Vector2 VelocitySign(const State& x) noexcept;
 /// h = −B − k − D q̇ + (0, K v_r), N·m.
 Vector2 NonCoulombForce(const Parameters& p, const State& x, double voltage) noexcept;
 
+/// Everything eq. (7) needs at one state, from one sine and cosine of θ2 and the sines of θ1
+/// and θ1 + θ2: the mass matrix, its inverse, and the passive force −B − k − D q̇ (h without
+/// the voltage). The right-hand side and the laws use this instead of the separate functions
+/// above (equal to them up to rounding).
+struct DynamicsTerms {
+  Matrix2 mass;
+  Matrix2 inverse_mass;
+  Vector2 passive_force;
+};
+DynamicsTerms Terms(const Parameters& p, const State& x) noexcept;
+
 /// Forward dynamics q̈ = M⁻¹(h − C s) with both joints slipping in the directions s, rad/s².
 Vector2 ForwardDynamics(const Parameters& p, const State& x, double voltage,
                         const Vector2& friction_sign) noexcept;
