@@ -277,7 +277,7 @@ TEST(Simulate, AgreesWithIndependentRk4OnPassiveSwingWithoutCoulombFriction) {
   const brachio::control::ZeroVoltage zero;
   const State x0 = MakeState(0.9, -0.6, 0.5, 2.0);
   const double t_final = 2.0, rate = 100.0;
-  SimulationOptions o = TightOptions(t_final, 1e-12);  // CVODES error ≪ 1e-7 rad
+  SimulationOptions o = TightOptions(t_final, 1e-12);  // integrator error ≪ 1e-7 rad
   o.output_rate = rate;
   const SimulationResult r = Simulate(p, zero, x0, o);
   ASSERT_EQ(r.status, SimulationStatus::kCompleted) << r.message;
@@ -295,7 +295,7 @@ TEST(Simulate, AgreesWithIndependentRk4OnPassiveSwingWithoutCoulombFriction) {
     ASSERT_NEAR(r.trajectory[i].t, static_cast<double>(k) / rate, 1e-12);
     worst = std::max(worst, (r.trajectory[i].x.head<2>() - finer[i].head<2>()).cwiseAbs().maxCoeff());
   }
-  std::printf("[ measured ] RK4 h vs h/2: %.3e rad; CVODES vs RK4(h/2): %.3e rad\n", rk4_self, worst);
+  std::printf("[ measured ] RK4 h vs h/2: %.3e rad; simulator vs RK4(h/2): %.3e rad\n", rk4_self, worst);
   // RK4's error at h/2 is about (h vs h/2 difference)/15: the reference is good to far below 1e-7.
   EXPECT_LE(rk4_self, 1e-8);
   EXPECT_LE(worst, 1e-7);  // the acceptance criterion, rad

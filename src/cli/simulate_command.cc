@@ -48,7 +48,7 @@ struct SimulateOptions {
   double output_rate = 1000.0;
   double rtol = 1e-9;
   double atol = 1e-9;
-  std::string method = "adams";
+  std::string method = sim::OdeMethodName(sim::IntegratorOptions{}.method);
   std::string output;
   std::string plot;
   bool json = false;
@@ -227,10 +227,10 @@ int Run(const SimulateOptions& o) {
   options.theta2_limit = plant.limits.theta2;
   options.integrator.rtol = o.rtol;
   options.integrator.atol = o.atol;
-  if (o.method == "bdf") {
-    options.integrator.method = sim::OdeMethod::kBdf;
-  } else if (o.method != "adams") {
-    throw InputError("--method", "", fmt::format("'{}': expected adams or bdf", o.method));
+  if (!sim::ParseOdeMethod(o.method.c_str(), &options.integrator.method)) {
+    throw InputError("--method", "",
+                     fmt::format("'{}': expected dopri5, adams, bdf, arkode-dopri5, arkode-verner65 or arkode-fehlberg78",
+                                 o.method));
   }
   FieldFlags flags(sim::kSimulationOptionsSource);
   flags.Map("t_final", "--duration");
@@ -289,8 +289,8 @@ int Run(const SimulateOptions& o) {
                              result.peak_elbow_speed > plant.limits.elbow_speed ? ", EXCEEDED" : "");
     std::cout << fmt::format("  energy     actuator work {:.6f} J, friction loss {:.6f} J\n", result.actuator_work,
                              result.friction_loss);
-    std::cout << fmt::format("  integrator {} steps, {} RHS evaluations, {} resets, {:.3f} ms wall ({:.0f}x real time)\n",
-                             result.stats.steps, result.stats.rhs_evaluations, result.stats.resets,
+    std::cout << fmt::format("  integrator {}, {} steps, {} RHS evaluations, {} resets, {:.3f} ms wall ({:.0f}x real time)\n",
+                             sim::OdeMethodName(options.integrator.method), result.stats.steps, result.stats.rhs_evaluations, result.stats.resets,
                              1e3 * result.stats.wall_seconds,
                              result.stats.wall_seconds > 0 ? result.t_end / result.stats.wall_seconds : 0.0);
     if (result.ok()) {
@@ -335,7 +335,7 @@ Runner AddSimulateCommand(CLI::App& app) {
   cmd->add_option("--output-rate", o->output_rate, "trajectory samples per second, Hz")->capture_default_str();
   cmd->add_option("--rtol", o->rtol, "CVODES relative tolerance")->capture_default_str();
   cmd->add_option("--atol", o->atol, "CVODES absolute tolerance")->capture_default_str();
-  cmd->add_option("--method", o->method, "adams or bdf")->capture_default_str();
+  cmd->add_option("--method", o->method, "dopri5 (default), adams, bdf, arkode-dopri5, arkode-verner65, arkode-fehlberg78")->capture_default_str();
   cmd->add_option("-o,--output", o->output, "write the trajectory CSV here");
   cmd->add_option("--plot", o->plot, "write a figure (.svg or .png) here");
   cmd->add_flag("--json", o->json, "print a JSON summary on stdout");

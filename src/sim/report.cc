@@ -87,6 +87,7 @@ nlohmann::json SummaryJson(const model::RobotModel& plant, const SimulationResul
       {"friction_loss", r.friction_loss},
       {"energy_change", energy_change},
       {"samples", r.trajectory.size()},
+      {"method", OdeMethodName(options.integrator.method)},
       {"steps", r.stats.steps},
       {"rhs_evaluations", r.stats.rhs_evaluations},
       {"resets", r.stats.resets},
