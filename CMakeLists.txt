@@ -39,6 +39,10 @@ find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 find_package(ZLIB REQUIRED)
+# Model interchange (src/interop): urdfdom parses URDF (pkg-config: it has no namespaced CMake
+# target; TinyXML and console_bridge come with it), MuJoCo 2.2 is the independent engine.
+pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom tinyxml console_bridge)
+find_package(mujoco 2.2 REQUIRED)
 
 # --- Provenance: version and git revision baked into the library ---------------------------
 execute_process(COMMAND git rev-parse --short=12 HEAD
@@ -105,6 +109,10 @@ add_library(brachio_core
   src/io/read_file.cc
   src/io/plot.cc
   src/viz/robot_figure.cc
+  src/interop/urdf_import.cc
+  src/interop/export.cc
+  src/interop/mujoco_adapter.cc
+  src/interop/crosscheck.cc
   ${PROJECT_BINARY_DIR}/generated/presets.cc
   ${PROJECT_BINARY_DIR}/generated/version.cc
 )
@@ -125,6 +133,7 @@ target_link_libraries(brachio_core
           SUNDIALS::sunlinsoldense SUNDIALS::sunnonlinsolfixedpoint
           NLopt::nlopt PkgConfig::IPOPT yaml-cpp fmt::fmt
           ZLIB::ZLIB OpenSSL::Crypto
+          PkgConfig::URDFDOM mujoco::mujoco
           Threads::Threads)
 target_compile_options(brachio_core PRIVATE ${BRACHIO_WARNINGS})
 target_compile_definitions(brachio_core PRIVATE ${BRACHIO_DEFINITIONS})
@@ -132,7 +141,8 @@ target_compile_definitions(brachio_core PRIVATE ${BRACHIO_DEFINITIONS})
 # --- The command ------------------------------------------------------------------------------
 add_executable(brachio src/cli/main.cc src/cli/cli_util.cc src/cli/simulate_command.cc src/cli/model_command.cc
   src/cli/design_command.cc src/cli/config_command.cc src/cli/study_command.cc
-  src/cli/design_flags.cc src/cli/map_command.cc src/cli/run_command.cc src/cli/animate_command.cc)
+  src/cli/design_flags.cc src/cli/map_command.cc src/cli/run_command.cc src/cli/animate_command.cc
+  src/cli/crosscheck_command.cc)
 target_link_libraries(brachio PRIVATE brachio::core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_options(brachio PRIVATE ${BRACHIO_WARNINGS})
 target_compile_definitions(brachio PRIVATE ${BRACHIO_DEFINITIONS})

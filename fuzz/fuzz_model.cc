@@ -40,6 +40,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   fuzz::MustNotThrow([&] { again = model::ParseModel(yaml, source); }, "ParseModel(ModelToYaml(model))");
   fuzz::Require(again->name == m.name, "model name round trip", m.name + " -> " + again->name);
   fuzz::Require(again->description == m.description, "model description round trip");
+  fuzz::Require(again->provenance == m.provenance, "model provenance round trip", yaml);
   fuzz::Require(again->parameters == m.parameters, "model parameters round trip", yaml);
   fuzz::Require(again->limits == m.limits, "model limits round trip", yaml);
   fuzz::Require(model::ModelToYaml(*again) == yaml, "ModelToYaml is a fixed point", yaml);

@@ -10,7 +10,9 @@ namespace brachio::cli {
 
 using Runner = std::function<int()>;
 
-Runner AddModelCommand(CLI::App& app);
+/// `model show|import|export`; `command_line` is recorded in an imported model's provenance.
+Runner AddModelCommand(CLI::App& app, const std::string& command_line);
+Runner AddCrosscheckCommand(CLI::App& app);
 Runner AddSimulateCommand(CLI::App& app);
 /// `design FILE`, `design ladder`, `design swingup`; `command_line` is recorded in the
 /// provenance of the configs they write.

@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) command_line += std::string(" ") + argv[i];
   // Every subcommand, in the order --help lists them.
   const std::vector<std::pair<std::string, brachio::cli::Runner>> commands = {
-      {"model", brachio::cli::AddModelCommand(app)},
+      {"model", brachio::cli::AddModelCommand(app, command_line)},
       {"simulate", brachio::cli::AddSimulateCommand(app)},
       {"design", brachio::cli::AddDesignCommand(app, command_line)},
       {"config", brachio::cli::AddConfigCommand(app)},
@@ -75,6 +75,7 @@ int main(int argc, char** argv) {
       {"study", brachio::cli::AddStudyCommand(app, command_line)},
       {"run", brachio::cli::AddRunCommand(app, command_line)},
       {"animate", brachio::cli::AddAnimateCommand(app)},
+      {"crosscheck", brachio::cli::AddCrosscheckCommand(app)},
   };
   const auto known = [&](const std::string& name) {
     for (const auto& c : commands) {

@@ -1,10 +1,20 @@
 // `brachio model show MODEL [--json]`: parameters with units and the derived quantities.
+// `brachio model import ROBOT.urdf ...`: a URDF's planar two-link chain as a model file.
+// `brachio model export MODEL --mjcf out.xml | --urdf out.urdf`: the model for other tools.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
+#include <Eigen/Core>
 #include <cmath>
+#include <memory>
+#include <optional>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "brachio/interop/export.h"
+#include "brachio/interop/urdf_import.h"
+#include "brachio/io/atomic_file.h"
+#include "brachio/io/read_file.h"
 #include "brachio/model/dynamics.h"
 #include "brachio/model/model_io.h"
 #include "cli_util.h"
@@ -46,7 +56,10 @@ int Show(const ModelShowOptions& o) {
     nlohmann::json units = nlohmann::json::object();
     for (const auto& f : model::ParameterFields()) units[f.name] = std::string(UnitName(f.unit));
     for (const auto& f : model::LimitFields()) units[std::string("limits.") + f.name] = std::string(UnitName(f.unit));
+    nlohmann::json provenance = nlohmann::json::object();
+    for (const auto& [key, text] : m.provenance) provenance[key] = text;
     const nlohmann::json out = {{"model", m.name}, {"source", m.source}, {"description", m.description},
+                                {"provenance", provenance},
                                 {"parameters", params}, {"limits", limits}, {"units", units},
                                 {"derived", derived}};
     std::cout << out.dump(2) << "\n";
@@ -54,6 +67,10 @@ int Show(const ModelShowOptions& o) {
   }
   std::cout << fmt::format("model {} ({})\n", m.name, m.source);
   if (!m.description.empty()) std::cout << "  " << m.description << "\n";
+  if (!m.provenance.empty()) {
+    std::cout << "provenance:\n";
+    for (const auto& [key, text] : m.provenance) std::cout << fmt::format("  {}: {}\n", key, text);
+  }
   std::cout << "parameters:\n";
   for (const auto& f : model::ParameterFields()) {
     std::cout << fmt::format("  {:<4} {:>10.6g} {:<10} {}\n", f.name, m.parameters.*f.member, UnitName(f.unit), f.meaning);
@@ -75,9 +92,166 @@ int Show(const ModelShowOptions& o) {
   return 0;
 }
 
+struct ModelImportOptions {
+  std::string urdf;
+  std::string pivot_link;
+  std::string elbow_joint;
+  std::string tip_frame;
+  std::string tip;
+  std::string plane = "auto";
+  std::string damping;
+  std::string friction;
+  std::optional<double> torque_constant;
+  std::string base;
+  std::string name;
+  std::string notice;
+  std::string output;
+  bool json = false;
+  std::string command_line;
+};
+
+// A licence or notice file as YAML comment lines, so that it travels with the model file.
+std::string NoticeComments(const std::string& path) {
+  const std::string text = io::ReadRegularFile(path, "notice");
+  std::string out;
+  std::size_t begin = 0;
+  while (begin < text.size()) {
+    std::size_t end = text.find('\n', begin);
+    if (end == std::string::npos) end = text.size();
+    std::string line = text.substr(begin, end - begin);
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    for (const char c : line) {
+      if (static_cast<unsigned char>(c) < 0x20 && c != '\t') {
+        throw InputError(path, "", "a notice must be plain text lines (found a control byte)");
+      }
+    }
+    out += line.empty() ? "#\n" : "# " + line + "\n";
+    begin = end + 1;
+  }
+  return out;
+}
+
+nlohmann::json LinkJson(const interop::ReducedLink& l) {
+  return {{"links", l.links}, {"mass", l.mass}, {"length", l.length}, {"lc", l.lc}, {"com_offset", l.com_offset},
+          {"com_normal", l.com_normal}, {"inertia", l.inertia}};
+}
+
+int Import(const ModelImportOptions& o) {
+  interop::UrdfImportOptions opt;
+  opt.pivot_link = o.pivot_link;
+  opt.elbow_joint = o.elbow_joint;
+  if (!o.tip_frame.empty()) opt.tip_frame = o.tip_frame;
+  if (!o.tip.empty()) {
+    const std::vector<double> v = ParseNumberList(o.tip, ',', "--tip", "X,Y,Z in m (the gripper in the elbow's child link)");
+    if (v.size() != 3) throw InputError("--tip", "", fmt::format("'{}': expected X,Y,Z in m", o.tip));
+    opt.tip_point = Eigen::Vector3d(v[0], v[1], v[2]);
+  }
+  opt.plane = interop::ParsePlane(o.plane, "--plane");
+  const auto pair = [](const std::string& text, const char* flag, const char* what, std::optional<double>& a,
+                       std::optional<double>& b) {
+    if (text.empty()) return;
+    const std::vector<double> v = ParseNumberList(text, ',', flag, what);
+    if (v.size() != 2) throw InputError(flag, "", fmt::format("'{}': expected {}", text, what));
+    for (double x : v) {
+      if (!(x >= 0.0) || x > model::kMaxFriction) {
+        throw InputError(flag, "", fmt::format("'{}': expected {} (each >= 0 and <= {})", text, what,
+                                               FormatNumber(model::kMaxFriction)));
+      }
+    }
+    a = v[0];
+    b = v[1];
+  };
+  pair(o.damping, "--damping", "D1,D2 in N*m*s/rad (pivot, elbow)", opt.d1, opt.d2);
+  pair(o.friction, "--friction", "C1,C2 in N*m (pivot, elbow)", opt.c1, opt.c2);
+  if (o.torque_constant) {
+    if (!(*o.torque_constant > 0.0) || *o.torque_constant > model::kMaxTorqueConstant) {
+      throw InputError("--torque-constant", "", fmt::format("must be > 0 and <= {} N*m/V, got {}",
+                                                            FormatNumber(model::kMaxTorqueConstant),
+                                                            FormatNumber(*o.torque_constant)));
+    }
+    opt.K = o.torque_constant;
+  }
+  if (!o.base.empty()) opt.base = LoadModelFor("--base", o.base);
+  opt.name = o.name;
+  opt.command_line = o.command_line;
+  RequireOutputDirectory(o.output, "-o");
+  const std::string notice = o.notice.empty() ? std::string() : NoticeComments(o.notice);
+  const interop::UrdfImport r = interop::ImportUrdf(o.urdf, opt);
+  io::WriteFileAtomically(o.output, notice + model::ModelToYaml(r.model));
+  const model::Parameters& p = r.model.parameters;
+  if (o.json) {
+    nlohmann::json params = nlohmann::json::object();
+    for (const auto& f : model::ParameterFields()) params[f.name] = p.*f.member;
+    nlohmann::json limits = nlohmann::json::object();
+    for (const auto& f : model::LimitFields()) limits[f.name] = r.model.limits.*f.member;
+    nlohmann::json sources = nlohmann::json::object();
+    for (const auto& [field, where] : r.sources) sources[field] = where;
+    const nlohmann::json out = {
+        {"model", r.model.name}, {"output", o.output}, {"urdf", r.urdf_path}, {"urdf_sha256", r.urdf_sha256},
+        {"robot", r.robot_name}, {"pivot_joint", r.pivot_joint}, {"elbow_joint", o.elbow_joint}, {"tip", r.tip},
+        {"plane", r.plane}, {"normal", {r.normal.x(), r.normal.y(), r.normal.z()}},
+        {"theta1_offset", r.theta1_offset}, {"theta2_offset", r.theta2_offset}, {"theta2_sign", r.theta2_sign},
+        {"link1", LinkJson(r.link1)}, {"link2", LinkJson(r.link2)},
+        {"offset_gravity_torque", r.offset_gravity_torque}, {"offset_gravity_fraction", r.offset_gravity_fraction},
+        {"offset_coupling_fraction", r.offset_coupling_fraction},
+        {"parameters", params}, {"limits", limits}, {"sources", sources}, {"ignored_links", r.ignored}};
+    std::cout << out.dump(2) << "\n";
+    return 0;
+  }
+  std::cout << fmt::format("imported {} from {} (sha256 {}) into {}\n", r.robot_name, r.urdf_path, r.urdf_sha256, o.output);
+  std::cout << fmt::format("  plane {}; pivot joint {}, elbow joint {}, tip {}\n", r.plane, r.pivot_joint,
+                           o.elbow_joint, r.tip);
+  std::cout << fmt::format("  theta1 = q1 {:+.6f} rad, theta2 = {}q2 {:+.6f} rad\n", r.theta1_offset,
+                           r.theta2_sign < 0 ? "-" : "", r.theta2_offset);
+  for (const auto* l : {&r.link1, &r.link2}) {
+    std::cout << fmt::format("  link {}: {} kg, length {:.6f} m, lc {:.6f} m, inertia {:.6g} kg*m^2 ({})\n",
+                             l == &r.link1 ? 1 : 2, l->mass, l->length, l->lc, l->inertia, fmt::join(l->links, " + "));
+    std::cout << fmt::format("          centre of mass {:+.6f} m off the link axis (not modelled)\n", l->com_offset);
+  }
+  std::cout << fmt::format("  the offsets leave out up to {:.4f} N*m of gravity torque ({:.2f} % of the largest) and "
+                           "change the coupling m2*l1*lc2 by up to {:.2f} %\n",
+                           r.offset_gravity_torque, 100.0 * r.offset_gravity_fraction,
+                           100.0 * r.offset_coupling_fraction);
+  for (const auto& [field, where] : r.sources) std::cout << fmt::format("  {}: {}\n", field, where);
+  if (!r.ignored.empty()) std::cout << fmt::format("  not part of the robot: {}\n", fmt::join(r.ignored, ", "));
+  return 0;
+}
+
+struct ModelExportOptions {
+  std::string model;
+  std::string mjcf;
+  std::string urdf;
+  std::optional<double> spacing;
+  std::optional<double> timestep;
+};
+
+int Export(const ModelExportOptions& o) {
+  if (o.mjcf.empty() == o.urdf.empty()) {
+    throw InputError("--mjcf", "", "give exactly one of --mjcf FILE.xml or --urdf FILE.urdf");
+  }
+  const model::RobotModel m = LoadModelFor("MODEL", o.model);
+  interop::ExportOptions opt;
+  if (o.spacing) {
+    model::RequireReachable(m.parameters, *o.spacing, "--spacing", "");
+    opt.bar_spacing = *o.spacing;
+  }
+  if (o.timestep) {
+    if (!(*o.timestep > 0.0) || *o.timestep > 0.1) {
+      throw InputError("--timestep", "", fmt::format("must be > 0 and <= 0.1 s, got {}", FormatNumber(*o.timestep)));
+    }
+    opt.timestep = *o.timestep;
+  }
+  const std::string& path = o.mjcf.empty() ? o.urdf : o.mjcf;
+  const char* flag = o.mjcf.empty() ? "--urdf" : "--mjcf";
+  RequireOutputDirectory(path, flag);
+  io::WriteFileAtomically(path, o.mjcf.empty() ? interop::ToUrdf(m, opt) : interop::ToMjcf(m, opt));
+  std::cout << fmt::format("wrote {} ({} of model {})\n", path, o.mjcf.empty() ? "URDF" : "MJCF", m.name);
+  return 0;
+}
+
 }  // namespace
 
-Runner AddModelCommand(CLI::App& app) {
+Runner AddModelCommand(CLI::App& app, const std::string& command_line) {
   auto options = std::make_shared<ModelShowOptions>();
   CLI::App* model = app.add_subcommand("model", "Inspect robot models (presets or YAML files)");
   model->require_subcommand(1);
@@ -85,7 +259,37 @@ Runner AddModelCommand(CLI::App& app) {
   show->add_option("MODEL", options->model, "preset name (table1, ladder-tuned, swingup-tuned, point-mass) or YAML path")
       ->required();
   show->add_flag("--json", options->json, "print JSON");
-  return [options] { return Show(*options); };
+
+  auto imp = std::make_shared<ModelImportOptions>();
+  imp->command_line = command_line;
+  CLI::App* import = model->add_subcommand("import", "Reduce a URDF's planar two-link chain to a model file");
+  import->add_option("URDF", imp->urdf, "the robot's URDF file")->required();
+  import->add_option("--pivot-link", imp->pivot_link, "the link holding the bar (its parent joint is the pivot)")->required();
+  import->add_option("--elbow-joint", imp->elbow_joint, "the actuated elbow joint")->required();
+  import->add_option("--tip-frame", imp->tip_frame, "the link whose origin is the free gripper");
+  import->add_option("--tip", imp->tip, "X,Y,Z: the free gripper in the elbow's child link frame, m");
+  import->add_option("--plane", imp->plane, "auto|yz|xz|xy: the plane of motion in the URDF's root frame");
+  import->add_option("--damping", imp->damping, "D1,D2: viscous friction, N*m*s/rad (wins over the URDF's)");
+  import->add_option("--friction", imp->friction, "C1,C2: Coulomb friction, N*m (wins over the URDF's)");
+  import->add_option("--torque-constant", imp->torque_constant, "K, N*m/V (default 1: a torque-controlled motor)");
+  import->add_option("--base", imp->base, "a model giving what the URDF and the flags do not");
+  import->add_option("--name", imp->name, "the model's name (default: the URDF robot's)");
+  import->add_option("--notice", imp->notice, "a licence file copied as comments at the top of the model file");
+  import->add_option("-o,--output", imp->output, "the model file to write (YAML)")->required();
+  import->add_flag("--json", imp->json, "print the reduction as JSON");
+
+  auto exp = std::make_shared<ModelExportOptions>();
+  CLI::App* exporter = model->add_subcommand("export", "Write a model as a MuJoCo MJCF or a URDF file");
+  exporter->add_option("MODEL", exp->model, "preset name or YAML path")->required();
+  exporter->add_option("--mjcf", exp->mjcf, "the MJCF file to write");
+  exporter->add_option("--urdf", exp->urdf, "the URDF file to write");
+  exporter->add_option("--spacing", exp->spacing, "bars at +-D m from the pivot bar, as sites (default: the pivot bar only)");
+  exporter->add_option("--timestep", exp->timestep, "MJCF: the integrator step, s (default 1e-4, RK4)");
+  return [options, imp, exp, model, show, import, exporter] {
+    if (import->parsed()) return Import(*imp);
+    if (exporter->parsed()) return Export(*exp);
+    return Show(*options);
+  };
 }
 
 }  // namespace brachio::cli

@@ -87,7 +87,7 @@ Limits LimitsFromYaml(const YAML::Node& node, const std::string& source, const s
 RobotModel ParseModel(std::string_view yaml_text, const std::string& source) {
   const YAML::Node root = yaml::Parse(yaml_text, source);
   if (!root.IsMap()) throw InputError(source, "", "expected a YAML map with keys model, parameters, limits");
-  yaml::RejectUnknownKeys(root, {"model", "description", "parameters", "limits"}, source, "");
+  yaml::RejectUnknownKeys(root, {"model", "description", "provenance", "parameters", "limits"}, source, "");
   RobotModel model;
   const YAML::Node name = root["model"];
   if (!name || !name.IsScalar() || name.Scalar().empty()) {
@@ -100,6 +100,19 @@ RobotModel ParseModel(std::string_view yaml_text, const std::string& source) {
     if (!d.IsScalar()) throw InputError(source, "description", "expected a string");
     yaml::RequireUtf8(d.Scalar(), source, "description");
     model.description = d.Scalar();
+  }
+  if (const YAML::Node prov = root["provenance"]) {
+    if (!prov.IsMap()) throw InputError(source, "provenance", "expected a map of texts (key: text)");
+    std::set<std::string> seen;
+    for (const auto& item : prov) {
+      const std::string key = item.first.IsScalar() ? item.first.Scalar() : "";
+      if (key.empty()) throw InputError(source, "provenance", "expected text keys");
+      yaml::RequireUtf8(key, source, "provenance");
+      if (!seen.insert(key).second) throw InputError(source, "provenance." + key, "given twice");
+      if (!item.second.IsScalar()) throw InputError(source, "provenance." + key, "expected a text");
+      yaml::RequireUtf8(item.second.Scalar(), source, "provenance." + key);
+      model.provenance.emplace_back(key, item.second.Scalar());
+    }
   }
   model.parameters = ParametersFromYaml(root, source, "");
   model.limits = LimitsFromYaml(root, source, "");
@@ -133,6 +146,10 @@ RobotModel LoadModel(const std::string& name_or_path) {
 std::string ModelToYaml(const RobotModel& model) {
   std::string out = fmt::format("model: {}\n", QuotedYaml(model.name));
   if (!model.description.empty()) out += fmt::format("description: {}\n", QuotedYaml(model.description));
+  if (!model.provenance.empty()) {
+    out += "provenance:\n";
+    for (const auto& [key, text] : model.provenance) out += fmt::format("  {}: {}\n", QuotedYaml(key), QuotedYaml(text));
+  }
   return out + ParametersAndLimitsYaml(model, 0);
 }
 

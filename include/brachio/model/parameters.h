@@ -10,6 +10,8 @@
 /// the two links are equally long, so brachio requires l1 = l2 (Validate() enforces it).
 
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace brachio::model {
 
@@ -57,6 +59,10 @@ struct RobotModel {
   std::string description;
   Parameters parameters;
   Limits limits;
+  /// What made the model, as (key, text) pairs in file order: for a model imported from a URDF
+  /// the file, its SHA-256, the links and joints chosen, the angle offsets. Empty for a model
+  /// written by hand. Written and read back by the model file's optional `provenance:` map.
+  std::vector<std::pair<std::string, std::string>> provenance;
 };
 
 /// The plausible range of a brachiating robot's numbers: a larger value is a typo or a wrong

@@ -1,0 +1,42 @@
+#pragma once
+/// @file A brachio model for other tools: MuJoCo's MJCF and URDF.
+///
+/// Both put the robot in the y–z plane of their world frame (x is the hinge axis, z up, gravity
+/// −z), brachio's (x, y) being the world's (y, z): a positive rotation about +x is brachio's
+/// counter-clockwise, and the joint positions are θ1 and θ2 themselves. Link 1 hangs from the
+/// pivot bar at the origin along −z (its frame's −z is the pivot→elbow axis), link 2 from the
+/// elbow; each link's centre of mass is on its axis at lc, its inertia about x is I (about the
+/// other axes, which a planar motion never exercises, the same value), each at least 1e-14 kg·m² (MuJoCo
+/// refuses a moving body with less than its mjMINVAL = 1e-15). Bars are sites (MJCF) or fixed links (URDF) at (0, ±d, 0).
+///
+/// MJCF: hinge joints with `damping` (d_i) and `frictionloss` (c_i), the elbow with its range
+/// ±θ2 limit, a `motor` on the elbow with gear K and ctrlrange ±voltage limit (the control is
+/// v_r in V), a site `gripper` at the free end, RK4 at the given step.
+/// URDF: a root link `bar`, a continuous joint `pivot` to `link1`, a revolute `elbow` to `link2`
+/// with `<limit effort = K·v_max, velocity, lower/upper = ∓θ2 limit>` and `<dynamics damping
+/// friction>`, a fixed joint to a massless link `gripper`; `brachio model import` reads it back
+/// with `--pivot-link link1 --elbow-joint elbow --tip-frame gripper --torque-constant K`.
+
+#include <optional>
+#include <string>
+
+#include "brachio/model/parameters.h"
+
+namespace brachio::interop {
+
+struct ExportOptions {
+  std::optional<double> bar_spacing;  ///< bars at ±d beside the pivot bar, m
+  double timestep = 1e-4;             ///< MJCF: the integrator's fixed step, s
+  bool coulomb = true;                ///< false: Coulomb friction left out (frictionloss 0)
+  /// false: no elbow stop and no clamp on the control (the cross-check: brachio's simulator
+  /// stops at the stop and records, not clamps, the voltage).
+  bool limits = true;
+};
+
+/// The smallest inertia written about any axis, kg·m² (MuJoCo refuses a moving body without).
+inline constexpr double kMinExportInertia = 1e-14;
+
+std::string ToMjcf(const model::RobotModel& model, const ExportOptions& options);
+std::string ToUrdf(const model::RobotModel& model, const ExportOptions& options);
+
+}  // namespace brachio::interop

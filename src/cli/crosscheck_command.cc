@@ -1,0 +1,155 @@
+// `brachio crosscheck MODEL`: the same passive and open-loop runs in MuJoCo and in brachio.
+#include <fmt/format.h>
+
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+
+#include "brachio/control/voltage_source.h"
+#include "brachio/interop/crosscheck.h"
+#include "brachio/model/dynamics.h"
+#include "cli_util.h"
+#include "commands.h"
+
+namespace brachio::cli {
+namespace {
+
+struct CrosscheckCliOptions {
+  std::string model;
+  std::string voltage;
+  std::vector<std::string> initial;
+  double duration = 3.0;
+  double step = 1e-4;
+  bool without_coulomb = false;
+  bool no_timing = false;
+  std::optional<double> goal;
+  bool json = false;
+};
+
+nlohmann::json Finite(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+int Run(const CrosscheckCliOptions& o) {
+  const model::RobotModel m = LoadModelFor("MODEL", o.model);
+  interop::CrosscheckOptions opt;
+  opt.duration = o.duration;
+  opt.step = o.step;
+  opt.coulomb = !o.without_coulomb;
+  opt.timing = !o.no_timing;
+  if (!o.voltage.empty()) opt.voltage = control::ParseVoltageSpec(o.voltage, "--voltage");
+  for (const std::string& text : o.initial) {
+    const std::vector<double> v =
+        ParseNumberList(text, ',', "--initial", "theta1,theta2,theta1_dot,theta2_dot (rad, rad/s)");
+    if (v.size() != 4) {
+      throw InputError("--initial", "", fmt::format("'{}': expected theta1,theta2,theta1_dot,theta2_dot (rad, rad/s)", text));
+    }
+    model::State x;
+    x << v[0], v[1], v[2], v[3];
+    opt.initial.push_back(x);
+  }
+  if (o.goal && (!(*o.goal > 0.0) || !std::isfinite(*o.goal))) {
+    throw InputError("--goal", "", fmt::format("must be > 0 rad, got {}", FormatNumber(*o.goal)));
+  }
+  const interop::CrosscheckResult r = interop::Crosscheck(m, opt);
+  const bool met = !o.goal || r.max_angle_difference <= *o.goal;
+  if (o.json) {
+    nlohmann::json runs = nlohmann::json::array();
+    for (const auto& run : r.runs) {
+      runs.push_back({{"initial", {run.initial[0], run.initial[1], run.initial[2], run.initial[3]}},
+                      {"ok", run.ok},
+                      {"message", run.message},
+                      {"brachio_status", run.brachio_status},
+                      {"max_angle_difference", Finite(run.max_angle_difference)},
+                      {"max_theta1_difference", Finite(run.max_theta1_difference)},
+                      {"max_theta2_difference", Finite(run.max_theta2_difference)},
+                      {"time_of_max", Finite(run.time_of_max)},
+                      {"energy_residual_brachio", Finite(run.energy_residual_brachio)},
+                      {"energy_residual_mujoco", Finite(run.energy_residual_mujoco)},
+                      {"energy_exchanged", Finite(run.energy_scale)},
+                      {"max_abs_theta2", Finite(run.max_abs_theta2)}});
+    }
+    nlohmann::json out = {{"model", m.name},
+                          {"source", m.source},
+                          {"ok", r.ok},
+                          {"message", r.message},
+                          {"mujoco_version", r.mujoco_version},
+                          {"integrator", "RK4"},
+                          {"step", r.step},
+                          {"duration", o.duration},
+                          {"coulomb", r.coulomb},
+                          {"voltage", r.voltage},
+                          {"brachio_reference_rtol", 1e-12},
+                          {"max_angle_difference", Finite(r.max_angle_difference)},
+                          {"runs", runs}};
+    if (o.goal) {
+      out["goal"] = *o.goal;
+      out["goal_met"] = met;
+    }
+    if (r.timed) {
+      nlohmann::json ladder = nlohmann::json::array();
+      for (const auto& row : r.timing.ladder) {
+        ladder.push_back({{"step", row[0]}, {"error", row[1] < 0 ? nlohmann::json(nullptr) : nlohmann::json(row[1])},
+                          {"seconds", row[2]}});
+      }
+      out["timing"] = {{"brachio_rtol", r.timing.brachio_rtol},   {"brachio_error", r.timing.brachio_error},
+                       {"brachio_seconds", r.timing.brachio_seconds}, {"mujoco_step", r.timing.mujoco_step},
+                       {"mujoco_error", r.timing.mujoco_error},   {"mujoco_seconds", r.timing.mujoco_seconds},
+                       {"mujoco_ladder", ladder}};
+    }
+    std::cout << out.dump(2) << "\n";
+  } else {
+    std::cout << fmt::format("crosscheck {} against MuJoCo {} (RK4, step {} s), {} s, {}{}\n", m.name, r.mujoco_version,
+                             FormatNumber(r.step), FormatNumber(o.duration), r.voltage,
+                             r.coulomb ? "" : ", without Coulomb friction");
+    for (const auto& run : r.runs) {
+      if (!run.ok) {
+        std::cout << fmt::format("  from ({:.4g}, {:.4g}, {:.4g}, {:.4g}): failed: {}\n", run.initial[0], run.initial[1],
+                                 run.initial[2], run.initial[3], run.message);
+        continue;
+      }
+      std::cout << fmt::format(
+          "  from ({:.4g}, {:.4g}, {:.4g}, {:.4g}): max angle difference {:.3g} rad (theta1 {:.3g}, theta2 {:.3g}) at "
+          "t = {:.2f} s; energy balance residual brachio {:.2g} J, MuJoCo {:.2g} J of {:.3g} J exchanged\n",
+          run.initial[0], run.initial[1], run.initial[2], run.initial[3], run.max_angle_difference,
+          run.max_theta1_difference, run.max_theta2_difference, run.time_of_max, run.energy_residual_brachio,
+          run.energy_residual_mujoco, run.energy_scale);
+    }
+    std::cout << fmt::format("max_angle_difference {:.3g} rad{}\n", r.max_angle_difference,
+                             o.goal ? fmt::format(" (goal {:.3g} rad: {})", *o.goal, met ? "met" : "NOT met") : "");
+    if (r.timed) {
+      const auto& t = r.timing;
+      std::cout << fmt::format("timing (first run): brachio rtol {:.0e} {:.3g} ms (error {:.2g} rad); ", t.brachio_rtol,
+                               1e3 * t.brachio_seconds, t.brachio_error);
+      if (t.mujoco_step > 0.0) {
+        std::cout << fmt::format("MuJoCo step {} s {:.3g} ms (error {:.2g} rad)\n", FormatNumber(t.mujoco_step),
+                                 1e3 * t.mujoco_seconds, t.mujoco_error);
+      } else {
+        std::cout << "MuJoCo reached brachio's accuracy at no step down to 1e-5 s\n";
+      }
+    }
+    if (!r.ok) std::cout << "failed: " << r.message << "\n";
+  }
+  if (!r.ok) return 1;
+  return met ? 0 : 1;
+}
+
+}  // namespace
+
+Runner AddCrosscheckCommand(CLI::App& app) {
+  auto o = std::make_shared<CrosscheckCliOptions>();
+  CLI::App* cmd = app.add_subcommand("crosscheck", "Run the same passive and open-loop runs in MuJoCo and in brachio");
+  cmd->add_option("MODEL", o->model, "preset name or YAML path")->required();
+  cmd->add_option("--voltage", o->voltage, "open-loop input: zero | step:V | sin:V,HZ | FILE.csv (default zero)");
+  cmd->add_option("--initial", o->initial, "theta1,theta2,theta1_dot,theta2_dot (rad, rad/s); repeat for several")
+      ->allow_extra_args(false);
+  cmd->add_option("--duration", o->duration, "seconds per run (default 3)");
+  cmd->add_option("--step", o->step, "MuJoCo's RK4 step, s (default 1e-4; divides 0.01 s)");
+  cmd->add_flag("--without-coulomb", o->without_coulomb, "leave Coulomb friction out of both engines");
+  cmd->add_flag("--no-timing", o->no_timing, "skip timing the engines");
+  cmd->add_option("--goal", o->goal, "exit 1 when the largest angle difference exceeds this, rad");
+  cmd->add_flag("--json", o->json, "print JSON");
+  return [o] { return Run(*o); };
+}
+
+}  // namespace brachio::cli
