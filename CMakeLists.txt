@@ -54,7 +54,7 @@ if(NOT _git_rc EQUAL 0 OR BRACHIO_GIT_REVISION STREQUAL "")
 endif()
 
 # --- Model presets: the YAML files in problems/models are compiled into the library --------
-set(BRACHIO_PRESETS table1 ladder-tuned swingup-tuned point-mass)
+set(BRACHIO_PRESETS table1 ladder-tuned swingup-tuned point-mass acromonk)
 set(_preset_entries "")
 foreach(preset IN LISTS BRACHIO_PRESETS)
   set(_file ${PROJECT_SOURCE_DIR}/problems/models/${preset}.yaml)

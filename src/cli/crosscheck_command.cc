@@ -95,7 +95,7 @@ int Run(const CrosscheckCliOptions& o) {
       out["timing"] = {{"brachio_rtol", r.timing.brachio_rtol},   {"brachio_error", r.timing.brachio_error},
                        {"brachio_seconds", r.timing.brachio_seconds}, {"mujoco_step", r.timing.mujoco_step},
                        {"mujoco_error", r.timing.mujoco_error},   {"mujoco_seconds", r.timing.mujoco_seconds},
-                       {"mujoco_ladder", ladder}};
+                       {"mujoco_converges", r.timing.converges}, {"mujoco_ladder", ladder}};
     }
     std::cout << out.dump(2) << "\n";
   } else {
@@ -125,7 +125,10 @@ int Run(const CrosscheckCliOptions& o) {
         std::cout << fmt::format("MuJoCo step {} s {:.3g} ms (error {:.2g} rad)\n", FormatNumber(t.mujoco_step),
                                  1e3 * t.mujoco_seconds, t.mujoco_error);
       } else {
-        std::cout << "MuJoCo reached brachio's accuracy at no step down to 1e-5 s\n";
+        std::cout << fmt::format("MuJoCo reached brachio's accuracy at no step{}\n",
+                                 t.converges ? " down to 1e-5 s"
+                                             : fmt::format(" (at {} s still {:.2g} rad: the models differ, not the steps)",
+                                                           FormatNumber(t.ladder.back()[0]), t.ladder.back()[1]));
       }
     }
     if (!r.ok) std::cout << "failed: " << r.message << "\n";

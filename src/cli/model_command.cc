@@ -111,9 +111,10 @@ struct ModelImportOptions {
 };
 
 // A licence or notice file as YAML comment lines, so that it travels with the model file.
-std::string NoticeComments(const std::string& path) {
+std::string NoticeComments(const std::string& path, const std::string& urdf) {
   const std::string text = io::ReadRegularFile(path, "notice");
-  std::string out;
+  std::string out = fmt::format("# This model is derived from {}, published under the licence below ({}).\n#\n",
+                                urdf, path);
   std::size_t begin = 0;
   while (begin < text.size()) {
     std::size_t end = text.find('\n', begin);
@@ -123,6 +124,9 @@ std::string NoticeComments(const std::string& path) {
     for (const char c : line) {
       if (static_cast<unsigned char>(c) < 0x20 && c != '\t') {
         throw InputError(path, "", "a notice must be plain text lines (found a control byte)");
+      }
+      if (static_cast<unsigned char>(c) >= 0x80) {
+        throw InputError(path, "", "a notice must be ASCII text (found a byte >= 0x80)");
       }
     }
     out += line.empty() ? "#\n" : "# " + line + "\n";
@@ -175,7 +179,7 @@ int Import(const ModelImportOptions& o) {
   opt.name = o.name;
   opt.command_line = o.command_line;
   RequireOutputDirectory(o.output, "-o");
-  const std::string notice = o.notice.empty() ? std::string() : NoticeComments(o.notice);
+  const std::string notice = o.notice.empty() ? std::string() : NoticeComments(o.notice, o.urdf);
   const interop::UrdfImport r = interop::ImportUrdf(o.urdf, opt);
   io::WriteFileAtomically(o.output, notice + model::ModelToYaml(r.model));
   const model::Parameters& p = r.model.parameters;

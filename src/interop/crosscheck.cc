@@ -242,6 +242,14 @@ CrosscheckResult Crosscheck(const model::RobotModel& model, const CrosscheckOpti
           t.mujoco_seconds = seconds;
           break;
         }
+        // Two smaller steps that did not bring MuJoCo closer: what is left is the models'
+        // difference (Coulomb friction), not the step's, and smaller steps only cost time.
+        const std::size_t n = t.ladder.size();
+        if (n >= 3 && t.ladder[n - 1][1] >= 0.0 && t.ladder[n - 1][1] > 0.7 * t.ladder[n - 2][1] &&
+            t.ladder[n - 2][1] > 0.7 * t.ladder[n - 3][1]) {
+          t.converges = false;
+          break;
+        }
       }
       result.timed = true;
     }

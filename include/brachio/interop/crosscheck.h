@@ -60,6 +60,9 @@ struct EngineTiming {
   double mujoco_step = 0.0;      ///< the largest step as accurate as brachio, s (0: none was)
   double mujoco_error = 0.0;     ///< rad
   double mujoco_seconds = 0.0;
+  /// false: the ladder stopped because two smaller steps did not bring MuJoCo closer to the
+  /// reference (the engines' models differ: Coulomb friction), so no step matches brachio.
+  bool converges = true;
   /// Every step tried: (step s, error rad, seconds).
   std::vector<std::array<double, 3>> ladder;
 };
