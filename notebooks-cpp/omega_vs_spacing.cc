@@ -1,9 +1,9 @@
-//! ## Beyond the paper: ω against the bar spacing, for every model
+//! ## Beyond the paper: ω against the bar spacing, for every model of the paper's robot
 //!
 //! The paper designs one ladder, 0.6 m. A gait designer wants the whole curve: for each spacing d
 //! the ω whose symmetric orbit reaches the next bar. `brachio design ladder --spacing A:B:N`
 //! solves the family by continuation (each solve warm-started from its neighbour's ω), here for
-//! every preset over {{d_min}}–{{d_max}} in steps of {{d_step}}: {{converged}} of {{designs}}
+//! the paper's four models over {{d_min}}–{{d_max}} in steps of {{d_step}}: {{converged}} of {{designs}}
 //! designs converged, in {{seconds}} of computing.
 //!
 //! {{figure:family}}
@@ -27,6 +27,13 @@
 
 using namespace brachio;
 
+// The paper's robot in its four models. AcroMonk (the acromonk preset) reaches 0.63 m, short of
+// most of this range; its own ladder is problems/acromonk-ladder-0.34.yaml.
+static const std::vector<std::string>& PaperPresets() {
+  static const std::vector<std::string> names = {"table1", "ladder-tuned", "swingup-tuned", "point-mass"};
+  return names;
+}
+
 int main(int argc, char** argv) {
   return notebook::Main(argc, argv, [](const notebook::Options& options) {
     notebook::Notebook nb("omega_vs_spacing", options);
@@ -43,7 +50,7 @@ int main(int argc, char** argv) {
     std::vector<std::string> header = {"d"};
     int converged = 0, designs = 0;
     const auto start = std::chrono::steady_clock::now();
-    for (const std::string& name : model::PresetNames()) {
+    for (const std::string& name : PaperPresets()) {
       const model::RobotModel m = model::LoadModel(name);
       const design::LadderProblem p = design::LadderProblemFor(m, 0.0);
       const std::vector<design::LadderDesign> family = design::DesignLadderFamily(p, spacings, design::LadderOptions{});
@@ -75,7 +82,7 @@ int main(int argc, char** argv) {
     nb.Number("designs", designs, "", 0);
     for (std::string& h : header) h = h == "d" ? "d" : "ω, " + h + " (rad/s)";
     nb.Table("omega", header, rows);
-    const std::vector<std::string> names = model::PresetNames();
+    const std::vector<std::string> names = PaperPresets();
     const auto index_of = [&](const std::string& name) {
       return static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin());
     };
@@ -133,7 +140,7 @@ int main(int argc, char** argv) {
     const int n = static_cast<int>(spacings.size());
     nb.Words("point_mass_relation", below == n ? "below all of" : above == n ? "above all of" : "crosses");
     nb.Figure(
-        "family", "ω(d) of the symmetric ladder orbit for every preset (above) and the locomotion time π/ω (below).",
+        "family", "ω(d) of the symmetric ladder orbit for the paper's four models (above) and the locomotion time π/ω (below).",
         [&](const std::string& path) { design::PlotFamily(series, path, "Ladder frequency against bar spacing"); },
         "omega-vs-spacing.png");
     nb.Finish();

@@ -33,6 +33,11 @@ brachio_test(bad_input_test bad_input_test.cc)
 add_dependencies(bad_input_test brachio brachio-emulator)
 target_compile_definitions(bad_input_test PRIVATE BRACHIO_EMULATOR="$<TARGET_FILE:brachio-emulator>")
 brachio_test(ladder_design_test ladder_design_test.cc)
+# Model interchange: URDF import (AcroMonk), export -> import round trips, the MuJoCo cross-check;
+# `model import|export` and `crosscheck` end to end.
+brachio_test(interop_test interop_test.cc)
+brachio_test(interop_cli_test interop_cli_test.cc)
+add_dependencies(interop_cli_test brachio)
 brachio_test(config_test config_test.cc)
 brachio_test(problem_test problem_test.cc)
 brachio_test(design_cli_test design_cli_test.cc)

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <map>
 #include <string>
 #include <vector>
@@ -44,6 +45,12 @@ std::string SwingUpConfig() {
 std::string Problem() { return Source("problems/paper-ladder-0.6.yaml"); }
 std::string SwingUpProblem() { return Source("problems/paper-swingup-0.6.yaml"); }
 std::string Study() { return Source("studies/omega-vs-spacing.yaml"); }
+// The AcroMonk URDF with its CRLF line ends made LF, so that the cases' edits can name lines.
+std::string Urdf() {
+  std::string text = Source("tests/data/acromonk/acromonk.urdf");
+  text.erase(std::remove(text.begin(), text.end(), '\r'), text.end());
+  return text;
+}
 std::string RunLog() {
   // The header of a run log and one row, as brachio run writes them.
   return "t,phase,event,voltage,open_a,open_b,gyro_rate,elbow_counts,closed_a,closed_b,fresh,theta1_est,theta2_est,"
@@ -253,6 +260,77 @@ TEST_F(BadInput, EveryFileTypeRefusesBadContentNamingTheField) {
        {"animate", "log.csv", "-o", "a.gif"}, {"log.csv", "event", "jump"}},
       {"runlog_missing_column", {{"log.csv", Replace(RunLog(), "t,phase,", "t,")}}, {"animate", "log.csv", "-o", "a.gif"},
        {"log.csv"}},
+  };
+  for (const Case& c : cases) Check(c);
+}
+
+// --- URDF import, model export, the MuJoCo cross-check ------------------------------------------------
+
+// The import of the AcroMonk URDF with one thing wrong; each refused with the element named and
+// nothing written (the -o file is in the case's directory, so "nothing written" covers it).
+Args Import(const std::vector<std::string>& extra = {}) {
+  Args a = {"model", "import", "r.urdf", "--pivot-link", "hook_1", "--elbow-joint", "joint_1", "--tip-frame", "hook_2",
+            "-o", "m.yaml"};
+  a.insert(a.end(), extra.begin(), extra.end());
+  return a;
+}
+
+TEST_F(BadInput, UrdfImportRefusesWhatIsNotAPlanarTwoLinkChain) {
+  const std::string elbow_axis = "      xyz=\"0.0221 0.31401 -0.02\"\n      rpy=\"0 0 0\" />\n    <parent\n      link=\"hook_1\" />\n"
+                                 "    <child\n      link=\"link_2\" />\n    <axis\n      xyz=\"1 0 0\" />";
+  const std::vector<Case> cases = {
+      {"urdf_malformed_xml", {{"r.urdf", Replace(Urdf(), "</robot>", "</robt>")}}, Import(),
+       {"r.urdf", "line", "malformed XML"}},
+      {"urdf_not_a_robot", {{"r.urdf", "<?xml version=\"1.0\"?>\n<mujoco/>\n"}}, Import(), {"r.urdf", "<mujoco>", "<robot>"}},
+      {"urdf_empty", {{"r.urdf", ""}}, Import(), {"r.urdf", "malformed XML"}},
+      {"urdf_urdfdom_refuses", {{"r.urdf", Replace(Urdf(), "<child\n      link=\"link_2\" />", "<child\n      link=\"nolink\" />")}},
+       Import(), {"r.urdf", "robot", "not a valid URDF"}},
+      {"urdf_not_planar", {{"r.urdf", Replace(Urdf(), elbow_axis, Replace(elbow_axis, "xyz=\"1 0 0\"", "xyz=\"0 1 0\""))}},
+       Import(), {"r.urdf", "joint joint_1", "not parallel", "not planar"}},
+      {"urdf_axis_not_normal_to_plane", {{"r.urdf", Urdf()}}, Import({"--plane", "xy"}),
+       {"r.urdf", "joint virtul_joint_hook_1", "not normal to the xy plane"}},
+      {"urdf_one_joint_only", {{"r.urdf", Urdf()}},
+       {"model", "import", "r.urdf", "--pivot-link", "hook_1", "--elbow-joint", "joint_1", "--tip-frame", "hook_1", "-o",
+        "m.yaml"},
+       {"r.urdf", "1 moving joints", "expected two revolute joints"}},
+      {"urdf_three_joints", {{"r.urdf", Replace(Urdf(), "name=\"virtual_joint_hook_2\"\n    type=\"fixed\">",
+                                                "name=\"virtual_joint_hook_2\"\n    type=\"continuous\">")}},
+       Import(), {"r.urdf", "3 moving joints", "expected two revolute joints"}},
+      {"urdf_prismatic_elbow", {{"r.urdf", Replace(Urdf(), "name=\"joint_1\"\n    type=\"revolute\">",
+                                                   "name=\"joint_1\"\n    type=\"prismatic\">")}},
+       Import(), {"r.urdf", "joint joint_1", "prismatic", "expected a revolute joint"}},
+      {"urdf_unknown_pivot_link", {{"r.urdf", Urdf()}},
+       {"model", "import", "r.urdf", "--pivot-link", "hook_9", "--elbow-joint", "joint_1", "--tip-frame", "hook_2", "-o",
+        "m.yaml"},
+       {"--pivot-link", "hook_9", "no such link"}},
+      {"urdf_unknown_elbow", {{"r.urdf", Urdf()}},
+       {"model", "import", "r.urdf", "--pivot-link", "hook_1", "--elbow-joint", "elbow", "--tip-frame", "hook_2", "-o",
+        "m.yaml"},
+       {"--elbow-joint", "elbow", "no such joint"}},
+      {"urdf_negative_mass", {{"r.urdf", Replace(Urdf(), "value=\"1.0419\"", "value=\"-1.0419\"")}}, Import(),
+       {"r.urdf", "link hook_1", "mass"}},
+      {"urdf_no_tip", {{"r.urdf", Urdf()}},
+       {"model", "import", "r.urdf", "--pivot-link", "hook_1", "--elbow-joint", "joint_1", "-o", "m.yaml"},
+       {"--tip-frame", "missing"}},
+      {"urdf_both_tips", {{"r.urdf", Urdf()}}, Import({"--tip", "0,0.3,0"}), {"--tip", "not both"}},
+      {"urdf_bad_plane", {{"r.urdf", Urdf()}}, Import({"--plane", "zx"}), {"--plane", "zx", "expected auto"}},
+      {"urdf_bad_damping", {{"r.urdf", Urdf()}}, Import({"--damping", "0.1"}), {"--damping", "D1,D2"}},
+      {"urdf_fifo", {}, Import(), {"r.urdf", "not a regular file"}, 2, false, {"r.urdf"}},
+      {"urdf_missing", {}, Import(), {"r.urdf", "No such file"}},
+      {"urdf_output_dir_missing", {{"r.urdf", Urdf()}},
+       {"model", "import", "r.urdf", "--pivot-link", "hook_1", "--elbow-joint", "joint_1", "--tip-frame", "hook_2", "-o",
+        "no/m.yaml"},
+       {"-o", "does not exist"}},
+      {"export_neither", {}, {"model", "export", "table1"}, {"--mjcf", "exactly one"}},
+      {"export_both", {}, {"model", "export", "table1", "--mjcf", "a.xml", "--urdf", "a.urdf"}, {"--mjcf", "exactly one"}},
+      {"export_unknown_model", {}, {"model", "export", "nosuch", "--mjcf", "a.xml"}, {"MODEL", "nosuch"}},
+      {"export_unreachable_bars", {}, {"model", "export", "table1", "--mjcf", "a.xml", "--spacing", "1.5"}, {"--spacing"}},
+      {"crosscheck_step_not_dividing", {}, {"crosscheck", "point-mass", "--step", "3e-4"}, {"--step", "divide"}},
+      {"crosscheck_bad_initial", {}, {"crosscheck", "point-mass", "--initial", "1,2,3"}, {"--initial", "theta1"}},
+      {"crosscheck_nan_initial", {}, {"crosscheck", "point-mass", "--initial", "nan,0,0,0"}, {"--initial"}},
+      {"crosscheck_bad_duration", {}, {"crosscheck", "point-mass", "--duration", "-1"}, {"--duration"}},
+      {"crosscheck_bad_voltage", {}, {"crosscheck", "point-mass", "--voltage", "sin:1"}, {"--voltage"}},
+      {"crosscheck_unknown_model", {}, {"crosscheck", "nosuch"}, {"MODEL", "nosuch"}},
   };
   for (const Case& c : cases) Check(c);
 }

@@ -159,9 +159,9 @@ void ExpectParametersEqual(const Parameters& actual, const Parameters& expected)
 
 // --- presets -------------------------------------------------------------------------------
 
-TEST(Presets, NamesAreTheFourDocumentedPresets) {
+TEST(Presets, NamesAreTheFiveDocumentedPresets) {
   const std::vector<std::string> names = model::PresetNames();
-  EXPECT_EQ(names, (std::vector<std::string>{"table1", "ladder-tuned", "swingup-tuned", "point-mass"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"table1", "ladder-tuned", "swingup-tuned", "point-mass", "acromonk"}));
 }
 
 TEST(Presets, EveryPresetLoadsAndValidates) {

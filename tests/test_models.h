@@ -13,7 +13,7 @@ namespace brachio::testing {
 
 /// Every preset, named here so that a preset the library loses is a failure, not a skipped case.
 inline const std::vector<std::string>& Presets() {
-  static const std::vector<std::string> names = {"table1", "ladder-tuned", "swingup-tuned", "point-mass"};
+  static const std::vector<std::string> names = {"table1", "ladder-tuned", "swingup-tuned", "point-mass", "acromonk"};
   return names;
 }
 

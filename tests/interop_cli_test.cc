@@ -1,0 +1,89 @@
+// `brachio model import`, `model export` and `crosscheck` end to end.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "brachio/model/model_io.h"
+#include "cli_harness.h"
+
+namespace {
+
+using brachio::testing::ReadText;
+
+class InteropCli : public brachio::testing::CliTest {};
+
+std::string Urdf() { return std::string(BRACHIO_SOURCE_DIR) + "/tests/data/acromonk/acromonk.urdf"; }
+std::string License() { return std::string(BRACHIO_SOURCE_DIR) + "/tests/data/acromonk/LICENSE"; }
+
+TEST_F(InteropCli, ImportOfTheAcromonkUrdfIsThePreset) {
+  const auto r = Run({"model", "import", Urdf(), "--pivot-link", "hook_1", "--elbow-joint", "joint_1", "--tip-frame",
+                      "hook_2", "--notice", License(), "-o", "acromonk.yaml"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_NE(r.out.find("plane yz"), std::string::npos) << r;
+  const brachio::model::RobotModel imported = brachio::model::LoadModel((work_ / "acromonk.yaml").string());
+  const brachio::model::RobotModel preset = brachio::model::LoadModel("acromonk");
+  EXPECT_TRUE(imported.parameters == preset.parameters);
+  EXPECT_TRUE(imported.limits == preset.limits);
+  EXPECT_EQ(imported.name, "acromonk");
+  // The model file starts with the licence, and its provenance names the URDF and its hash.
+  const std::string text = ReadText(work_ / "acromonk.yaml");
+  EXPECT_EQ(text.rfind("# This model is derived from", 0), 0u);
+  EXPECT_NE(text.find("# BSD 3-Clause License"), std::string::npos);
+  EXPECT_NE(text.find("\"urdf_sha256\": \"ee6364dc13a02be1dbdfd30e1775093733b172eb961b635585a3aaa333139817\""),
+            std::string::npos);
+}
+
+TEST_F(InteropCli, ImportJsonReportsTheReduction) {
+  const auto r = Run({"model", "import", Urdf(), "--pivot-link", "hook_1", "--elbow-joint", "joint_1", "--tip-frame",
+                      "hook_2", "-o", "a.yaml", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["plane"], "yz");
+  EXPECT_EQ(j["link2"]["links"], (nlohmann::json{"link_2", "IMU", "hook_2"}));
+  EXPECT_NEAR(j["theta1_offset"].get<double>(), -std::atan2(0.02, 0.31401) - (1.5708 - M_PI / 2), 1e-15);
+  EXPECT_NEAR(j["parameters"]["m2"].get<double>(), 0.631065, 1e-12);
+  EXPECT_EQ(j["ignored_links"], (nlohmann::json{"Base", "stick_1", "stick_2", "world"}));
+  EXPECT_GT(j["offset_gravity_torque"].get<double>(), 0.0);
+}
+
+TEST_F(InteropCli, ExportThenImportGivesTheSameModel) {
+  auto r = Run({"model", "export", "table1", "--urdf", "t.urdf", "--spacing", "0.6"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  r = Run({"model", "export", "table1", "--mjcf", "t.xml"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_NE(ReadText(work_ / "t.xml").find("<mujoco model=\"table1\">"), std::string::npos);
+  r = Run({"model", "import", "t.urdf", "--pivot-link", "link1", "--elbow-joint", "elbow", "--tip-frame", "gripper",
+           "--torque-constant", "1.752", "--name", "table1", "-o", "t.yaml"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  const auto back = brachio::model::LoadModel((work_ / "t.yaml").string());
+  const auto table1 = brachio::model::LoadModel("table1");
+  for (const auto& f : brachio::model::ParameterFields()) {
+    EXPECT_NEAR(back.parameters.*f.member, table1.parameters.*f.member, 1e-14) << f.name;
+  }
+  for (const auto& f : brachio::model::LimitFields()) {
+    EXPECT_NEAR(back.limits.*f.member, table1.limits.*f.member, 1e-14) << f.name;
+  }
+}
+
+TEST_F(InteropCli, CrosscheckJsonHasTheDifferenceTheVersionAndTheStep) {
+  const auto r = Run({"crosscheck", "point-mass", "--duration", "1", "--goal", "1e-5", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["mujoco_version"], "2.2.2");
+  EXPECT_EQ(j["step"], 1e-4);
+  EXPECT_LE(j["max_angle_difference"].get<double>(), 1e-5);
+  EXPECT_TRUE(j["goal_met"].get<bool>());
+  EXPECT_EQ(j["runs"].size(), 3u);
+  EXPECT_GT(j["timing"]["mujoco_step"].get<double>(), 0.0);
+  EXPECT_GT(j["timing"]["brachio_seconds"].get<double>(), 0.0);
+}
+
+TEST_F(InteropCli, CrosscheckMissingTheGoalExitsOne) {
+  // With Coulomb friction the engines differ by about 1e-3 rad from this state: a goal of 1e-6
+  // is not met, which is a result (exit 1), not bad input.
+  const auto r = Run({"crosscheck", "table1", "--initial", "0.5,0,0,0", "--no-timing", "--goal", "1e-6"});
+  EXPECT_EQ(r.exit_code, 1) << r;
+  EXPECT_NE(r.out.find("NOT met"), std::string::npos) << r;
+}
+
+}  // namespace
