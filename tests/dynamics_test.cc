@@ -444,7 +444,7 @@ TEST(Kinematics, PolarRatesMatchFiniteDifferences) {
 }
 
 TEST(LadderStart, MatchesPublishedPoseForSixtyCentimetreSpacing) {
-  for (const std::string& name : Presets()) {
+  for (const std::string& name : brachio::testing::PaperPresets()) {
     SCOPED_TRACE(name);
     const Parameters p = Load(name);
     ASSERT_EQ(p.l1, 0.5);

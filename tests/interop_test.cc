@@ -6,13 +6,16 @@
 #include <cmath>
 
 #include "brachio/common/error.h"
+#include "brachio/control/target_dynamics.h"
 #include "brachio/control/voltage_source.h"
+#include "brachio/design/ladder.h"
 #include "brachio/interop/crosscheck.h"
 #include "brachio/interop/export.h"
 #include "brachio/interop/urdf_import.h"
 #include "brachio/io/hash.h"
 #include "brachio/io/read_file.h"
 #include "brachio/model/model_io.h"
+#include "brachio/sim/simulator.h"
 #include "test_models.h"
 
 namespace {
@@ -145,6 +148,46 @@ TEST(UrdfImport, TipAsAPointEqualsTheTipFrame) {
   o.tip_point = Eigen::Vector3d(-0.0221, 0.31401, -0.02);
   const interop::UrdfImport r = interop::ImportUrdf(AcromonkUrdf(), o);
   EXPECT_NEAR(r.model.parameters.l2, interop::ImportUrdf(AcromonkUrdf(), AcromonkOptions()).model.parameters.l2, 1e-15);
+}
+
+// --- AcroMonk's ladder --------------------------------------------------------------------------------------
+
+TEST(Acromonk, LadderStartHasBothHooksOnTheBars) {
+  const model::Parameters p = model::LoadModel("acromonk").parameters;
+  const model::State x = model::LadderStartState(p, 0.34);
+  const Eigen::Vector2d g = model::GripperPosition(p, x.head<2>());
+  EXPECT_NEAR(g.x(), -0.34, 1e-12);
+  EXPECT_NEAR(g.y(), 0.0, 1e-12);
+}
+
+TEST(Acromonk, SymmetricLadderDesignMatchesAnIndependentBisection) {
+  const model::RobotModel m = model::LoadModel("acromonk");
+  const design::LadderProblem problem = design::LadderProblemFor(m, 0.34);
+  const design::LadderDesign d = design::DesignLadder(problem, design::LadderOptions{});
+  ASSERT_TRUE(d.report.converged()) << d.report.message;
+  EXPECT_TRUE(d.within_limits);
+  // The symmetric condition θ2(π/(2ω)) = 0 by bisection on independent runs of the ladder law.
+  const auto theta2_at_midpoint = [&](double w) {
+    control::LawVoltage law(control::TargetDynamicsLaw(m.parameters, control::TargetDynamics::Ladder(w)));
+    sim::SimulationOptions o;
+    o.t_final = 0.5 * M_PI / w;
+    o.output_rate = 0.0;
+    o.integrator.rtol = o.integrator.atol = 1e-11;
+    o.stop_at_capture = false;
+    o.stop_at_joint_limit = false;
+    return sim::Simulate(m.parameters, law, model::LadderStartState(m.parameters, 0.34), o).final_state[1];
+  };
+  double lo = 0.8 * d.omega, hi = 1.2 * d.omega;
+  ASSERT_LT(theta2_at_midpoint(lo) * theta2_at_midpoint(hi), 0.0);
+  while (hi - lo > 1e-10) {
+    const double mid = 0.5 * (lo + hi);
+    (theta2_at_midpoint(mid) > 0.0) == (theta2_at_midpoint(lo) > 0.0) ? lo = mid : hi = mid;
+  }
+  EXPECT_NEAR(d.omega, 0.5 * (lo + hi), 1e-6);
+  // Lossless (the URDF has no friction): the neutral orbit arrives at the bar at rest.
+  EXPECT_LT(d.capture_error, 1e-6);
+  EXPECT_LT(d.arrival_speed, 1e-6);
+  EXPECT_NEAR(d.omega, 4.638993, 1e-6);  // measured; the README quotes it
 }
 
 // --- export -> import ----------------------------------------------------------------------------------

@@ -206,7 +206,7 @@ TEST(LadderDesign, ResidualDerivativeMatchesCentralDifference) {
 TEST(LadderDesign, OmegaOfSpacingIsSmoothForEveryPreset) {
   std::vector<double> spacings;
   for (int i = 0; i < 66; ++i) spacings.push_back(0.3 + 0.65 * i / 65.0);
-  for (const std::string& model : Presets()) {
+  for (const std::string& model : brachio::testing::PaperPresets()) {
     SCOPED_TRACE(model);
     const LadderProblem p = Problem(model, 0.6, LadderCondition::kSymmetric);
     const std::vector<LadderDesign> family = DesignLadderFamily(p, spacings, LadderOptions{});
@@ -267,7 +267,7 @@ double BisectSymmetricRoot(const LadderProblem& p, double lo, double hi) {
 }
 
 TEST(LadderDesign, SolveMatchesIndependentBisection) {
-  for (const std::string& model : Presets()) {
+  for (const std::string& model : brachio::testing::PaperPresets()) {
     for (const double d : {0.31, 0.6, 0.9}) {
       SCOPED_TRACE(model + " d = " + std::to_string(d));
       const LadderProblem p = Problem(model, d, LadderCondition::kSymmetric);

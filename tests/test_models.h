@@ -17,6 +17,13 @@ inline const std::vector<std::string>& Presets() {
   return names;
 }
 
+/// The paper's robot in its four models (l1 = l2 = 0.5 m), for the tests about its geometry and
+/// its ladders (0.3 to 0.95 m apart); AcroMonk (reach 0.63 m) has its own in interop_test.
+inline const std::vector<std::string>& PaperPresets() {
+  static const std::vector<std::string> names = {"table1", "ladder-tuned", "swingup-tuned", "point-mass"};
+  return names;
+}
+
 inline model::Parameters Load(const std::string& name) { return model::LoadModel(name).parameters; }
 
 /// Random states: angles over two full turns (the dynamics are 2π-periodic, and θ2 beyond ±π is

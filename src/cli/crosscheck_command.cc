@@ -25,6 +25,7 @@ struct CrosscheckCliOptions {
   bool without_coulomb = false;
   bool no_timing = false;
   std::optional<double> goal;
+  std::string com_offsets;
   bool json = false;
 };
 
@@ -47,6 +48,12 @@ int Run(const CrosscheckCliOptions& o) {
     model::State x;
     x << v[0], v[1], v[2], v[3];
     opt.initial.push_back(x);
+  }
+  if (!o.com_offsets.empty()) {
+    const std::vector<double> v = ParseNumberList(o.com_offsets, ',', "--com-offsets", "O1,O2 in m");
+    if (v.size() != 2) throw InputError("--com-offsets", "", fmt::format("'{}': expected O1,O2 in m", o.com_offsets));
+    opt.com_offset1 = v[0];
+    opt.com_offset2 = v[1];
   }
   if (o.goal && (!(*o.goal > 0.0) || !std::isfinite(*o.goal))) {
     throw InputError("--goal", "", fmt::format("must be > 0 rad, got {}", FormatNumber(*o.goal)));
@@ -78,6 +85,7 @@ int Run(const CrosscheckCliOptions& o) {
                           {"step", r.step},
                           {"duration", o.duration},
                           {"coulomb", r.coulomb},
+                          {"com_offsets", {opt.com_offset1, opt.com_offset2}},
                           {"voltage", r.voltage},
                           {"brachio_reference_rtol", 1e-12},
                           {"max_angle_difference", Finite(r.max_angle_difference)},
@@ -151,6 +159,8 @@ Runner AddCrosscheckCommand(CLI::App& app) {
   cmd->add_flag("--without-coulomb", o->without_coulomb, "leave Coulomb friction out of both engines");
   cmd->add_flag("--no-timing", o->no_timing, "skip timing the engines");
   cmd->add_option("--goal", o->goal, "exit 1 when the largest angle difference exceeds this, rad");
+  cmd->add_option("--com-offsets", o->com_offsets,
+                  "O1,O2: MuJoCo's centres of mass this far off the link axes, m (what an import reports)");
   cmd->add_flag("--json", o->json, "print JSON");
   return [o] { return Run(*o); };
 }

@@ -161,6 +161,11 @@ CrosscheckResult Crosscheck(const model::RobotModel& model, const CrosscheckOpti
       o.voltage ? o.voltage : std::make_shared<control::ZeroVoltage>();
   const std::vector<model::State> initial = o.initial.empty() ? DefaultCrosscheckStates(p) : o.initial;
   for (const model::State& x : initial) model::RequirePlausibleState(x, "--initial", "");
+  for (const double offset : {o.com_offset1, o.com_offset2}) {
+    if (!std::isfinite(offset) || std::abs(offset) > std::max(p.l1, p.l2)) {
+      throw InputError("--com-offsets", "", fmt::format("{} m: expected offsets within the link length", FormatNumber(offset)));
+    }
+  }
 
   CrosscheckResult result;
   result.mujoco_version = MujocoPlant::Version();
@@ -171,6 +176,8 @@ CrosscheckResult Crosscheck(const model::RobotModel& model, const CrosscheckOpti
   eo.timestep = o.step;
   eo.coulomb = o.coulomb;
   eo.limits = false;
+  eo.com_offset1 = o.com_offset1;
+  eo.com_offset2 = o.com_offset2;
   std::unique_ptr<MujocoPlant> plant;
   try {
     plant = std::make_unique<MujocoPlant>(ToMjcf(m, eo));

@@ -60,11 +60,11 @@ std::string ToMjcf(const model::RobotModel& m, const ExportOptions& o) {
     <site name="bar_pivot" pos="0 0 0" size="0.015"/>
 {bars}    <body name="link1" pos="0 0 0">
       <joint name="pivot" type="hinge" pos="0 0 0" axis="1 0 0" damping="{d1}" frictionloss="{c1}" limited="false"/>
-      <inertial pos="0 0 {mlc1}" mass="{m1}" diaginertia="{I1}"/>
+      <inertial pos="0 {o1} {mlc1}" mass="{m1}" diaginertia="{I1}"/>
       <geom type="capsule" fromto="0 0 0 0 0 {ml1}" size="0.01" contype="0" conaffinity="0" mass="0"/>
       <body name="link2" pos="0 0 {ml1}">
         <joint name="elbow" type="hinge" pos="0 0 0" axis="1 0 0" damping="{d2}" frictionloss="{c2}" {range}/>
-        <inertial pos="0 0 {mlc2}" mass="{m2}" diaginertia="{I2}"/>
+        <inertial pos="0 {o2} {mlc2}" mass="{m2}" diaginertia="{I2}"/>
         <geom type="capsule" fromto="0 0 0 0 0 {ml2}" size="0.01" contype="0" conaffinity="0" mass="0"/>
         <site name="gripper" pos="0 0 {ml2}" size="0.015"/>
       </body>
@@ -79,7 +79,7 @@ std::string ToMjcf(const model::RobotModel& m, const ExportOptions& o) {
       fmt::arg("version", Version()), fmt::arg("name", XmlEscaped(m.name)), fmt::arg("dt", N(o.timestep)),
       fmt::arg("gz", N(-p.g)), fmt::arg("bars", bars), fmt::arg("d1", N(p.d1)), fmt::arg("c1", N(c1)),
       fmt::arg("d2", N(p.d2)), fmt::arg("c2", N(c2)), fmt::arg("m1", N(p.m1)), fmt::arg("m2", N(p.m2)),
-      fmt::arg("mlc1", N(-p.lc1)), fmt::arg("mlc2", N(-p.lc2)), fmt::arg("ml1", N(-p.l1)), fmt::arg("ml2", N(-p.l2)),
+      fmt::arg("mlc1", N(-p.lc1)), fmt::arg("o1", N(o.com_offset1)), fmt::arg("o2", N(o.com_offset2)), fmt::arg("mlc2", N(-p.lc2)), fmt::arg("ml1", N(-p.l1)), fmt::arg("ml2", N(-p.l2)),
       fmt::arg("I1", inertia(p.I1)), fmt::arg("I2", inertia(p.I2)),
       fmt::arg("range", o.limits ? fmt::format("limited=\"true\" range=\"{} {}\"", N(-m.limits.theta2), N(m.limits.theta2))
                                  : std::string("limited=\"false\"")),

@@ -34,6 +34,9 @@ struct CrosscheckOptions {
   std::shared_ptr<const control::VoltageSource> voltage;  ///< null: zero
   bool coulomb = true;              ///< false: both engines without Coulomb friction
   bool timing = true;
+  /// MuJoCo's model only: the links' centres of mass this far off their axes (m, CCW side
+  /// positive), to measure what an import's projection onto the axes costs.
+  double com_offset1 = 0.0, com_offset2 = 0.0;
 };
 
 struct CrosscheckRun {

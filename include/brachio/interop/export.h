@@ -31,6 +31,10 @@ struct ExportOptions {
   /// false: no elbow stop and no clamp on the control (the cross-check: brachio's simulator
   /// stops at the stop and records, not clamps, the voltage).
   bool limits = true;
+  /// MJCF: each link's centre of mass this far off its axis, counter-clockwise side positive, m
+  /// (what an imported model's provenance reports and brachio's model leaves out; the
+  /// cross-check's --com-offsets measures what leaving it out costs).
+  double com_offset1 = 0.0, com_offset2 = 0.0;
 };
 
 /// The smallest inertia written about any axis, kg·m² (MuJoCo refuses a moving body without).
