@@ -73,7 +73,7 @@ int Run(const CrosscheckCliOptions& o) {
                       {"time_of_max", Finite(run.time_of_max)},
                       {"energy_residual_brachio", Finite(run.energy_residual_brachio)},
                       {"energy_residual_mujoco", Finite(run.energy_residual_mujoco)},
-                      {"energy_exchanged", Finite(run.energy_scale)},
+                      {"energy_change", Finite(run.energy_scale)},
                       {"max_abs_theta2", Finite(run.max_abs_theta2)}});
     }
     nlohmann::json out = {{"model", m.name},
@@ -118,10 +118,11 @@ int Run(const CrosscheckCliOptions& o) {
       }
       std::cout << fmt::format(
           "  from ({:.4g}, {:.4g}, {:.4g}, {:.4g}): max angle difference {:.3g} rad (theta1 {:.3g}, theta2 {:.3g}) at "
-          "t = {:.2f} s; energy balance residual brachio {:.2g} J, MuJoCo {:.2g} J of {:.3g} J exchanged\n",
+          "t = {:.2f} s; energy balance residual brachio {:.2g} J, MuJoCo {} (energy change up to {:.3g} J)\n",
           run.initial[0], run.initial[1], run.initial[2], run.initial[3], run.max_angle_difference,
           run.max_theta1_difference, run.max_theta2_difference, run.time_of_max, run.energy_residual_brachio,
-          run.energy_residual_mujoco, run.energy_scale);
+          std::isfinite(run.energy_residual_mujoco) ? fmt::format("{:.2g} J", run.energy_residual_mujoco) : "n/a",
+          run.energy_scale);
     }
     std::cout << fmt::format("max_angle_difference {:.3g} rad{}\n", r.max_angle_difference,
                              o.goal ? fmt::format(" (goal {:.3g} rad: {})", *o.goal, met ? "met" : "NOT met") : "");

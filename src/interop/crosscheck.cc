@@ -202,7 +202,8 @@ CrosscheckResult Crosscheck(const model::RobotModel& model, const CrosscheckOpti
       run.final_theta1_brachio = b.x.back()[0];
       run.final_theta1_mujoco = mj.x.back()[0];
       run.energy_residual_brachio = b.energy_residual;
-      run.energy_residual_mujoco = mj.energy_residual;
+      // With centre-of-mass offsets MuJoCo's energy is not brachio's formula's: no residual.
+      run.energy_residual_mujoco = o.com_offset1 == 0.0 && o.com_offset2 == 0.0 ? mj.energy_residual : NAN;
       const double e0 = model::MechanicalEnergy(p, x0);
       for (const auto& x : b.x) {
         run.energy_scale = std::max(run.energy_scale, std::abs(model::MechanicalEnergy(p, x) - e0));
@@ -232,9 +233,10 @@ CrosscheckResult Crosscheck(const model::RobotModel& model, const CrosscheckOpti
     }
     if (b.ok) {
       t.brachio_error = Difference(b, reference);
-      for (const double step : {1e-2, 5e-3, 2.5e-3, 2e-3, 1e-3, 5e-4, 2.5e-4, 2e-4, 1e-4, 5e-5, 2.5e-5, 2e-5, 1e-5}) {
-        const double k = o.sample_interval / step;
-        if (step > o.sample_interval || std::abs(k - std::round(k)) > 1e-9 * k) continue;
+      // Steps that divide the sample interval, each about 1.25 times smaller than the last.
+      for (const int n : {1, 2, 3, 4, 5, 6, 8, 10, 12, 16, 20, 25, 32, 40, 50, 64, 80, 100, 125, 160, 200, 250, 320,
+                          400, 500, 640, 800, 1000}) {
+        const double step = o.sample_interval / n;
         double seconds = 1e300;
         Samples mj;
         for (int i = 0; i < kRepetitions; ++i) {
@@ -251,9 +253,9 @@ CrosscheckResult Crosscheck(const model::RobotModel& model, const CrosscheckOpti
         }
         // Two smaller steps that did not bring MuJoCo closer: what is left is the models'
         // difference (Coulomb friction), not the step's, and smaller steps only cost time.
-        const std::size_t n = t.ladder.size();
-        if (n >= 3 && t.ladder[n - 1][1] >= 0.0 && t.ladder[n - 1][1] > 0.7 * t.ladder[n - 2][1] &&
-            t.ladder[n - 2][1] > 0.7 * t.ladder[n - 3][1]) {
+        const std::size_t rungs = t.ladder.size();
+        if (rungs >= 3 && t.ladder[rungs - 1][1] >= 0.0 && t.ladder[rungs - 1][1] > 0.7 * t.ladder[rungs - 2][1] &&
+            t.ladder[rungs - 2][1] > 0.7 * t.ladder[rungs - 3][1]) {
           t.converges = false;
           break;
         }

@@ -13,7 +13,8 @@
 /// The timing runs the same first run in each engine at a matched accuracy: brachio at its
 /// default tolerance (rtol 1e-9, the tolerance a user gets), and MuJoCo at the largest step, from
 /// a ladder of steps that divide the sample interval, whose angles are as close to the reference
-/// as brachio's are. Each engine's time is the best of several repetitions.
+/// as brachio's are (the steps 0.01 s / n, n = 1, 2, 3, 4, 5, 6, 8, 10, ... 1000). Each engine's time is
+/// the best of three repetitions.
 
 #include <array>
 #include <memory>
