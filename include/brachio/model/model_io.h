@@ -6,6 +6,8 @@
 ///
 ///     model: table1
 ///     description: Table 1 of the paper
+///     provenance:        # optional: texts saying where the model came from (an import's URDF, hash)
+///       urdf: robot.urdf
 ///     parameters:
 ///       m1: 3.499 kg
 ///       ...            # every field of Parameters, each with its unit
