@@ -86,4 +86,30 @@ TEST_F(InteropCli, CrosscheckMissingTheGoalExitsOne) {
   EXPECT_NE(r.out.find("NOT met"), std::string::npos) << r;
 }
 
+// The README's AcroMonk runs: its ladder and swing-up problems designed, and the configs run
+// through the runtime on the simulated robot (lock-step, seeded: the same numbers every time).
+TEST_F(InteropCli, AcromonkLadderAndSwingUpRunThroughTheRuntime) {
+  const std::string problems = std::string(BRACHIO_SOURCE_DIR) + "/problems/";
+  auto r = Run({"design", problems + "acromonk-ladder-0.34.yaml", "-o", "ladder.yaml", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_NEAR(j["omega"].get<double>(), 4.638993, 1e-6);
+  EXPECT_LT(j["peak_voltage"].get<double>(), 0.5);  // N*m: 0.426, against 16
+  r = Run({"run", "ladder.yaml", "--robot", "sim", "--start", "ceiling", "--rungs", "3", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["outcome"], "completed");
+  EXPECT_EQ(j["rungs_completed"], 3);
+  EXPECT_NEAR(j["duration"].get<double>(), 2.928, 0.002);  // 1465 ticks at 500 Hz
+
+  r = Run({"design", problems + "acromonk-swingup-0.34.yaml", "-o", "swingup.yaml"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  r = Run({"run", "swingup.yaml", "--robot", "sim", "--start", "hanging", "--rungs", "3", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["outcome"], "completed");
+  EXPECT_EQ(j["rungs_completed"], 3);
+  EXPECT_LT(j["peak_voltage"].get<double>(), 1.0);  // N*m: 0.888
+}
+
 }  // namespace

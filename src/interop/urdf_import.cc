@@ -97,10 +97,37 @@ std::string PrepareXml(std::string_view text, const std::string& source, std::ve
     if (const char* name = l->Attribute("name")) links.insert(name);
   }
   bool world_needed = false;
+  // The joints must make a tree. urdfdom finds most breaks itself, but a joint from a link to
+  // itself, a link with two parents or a loop it leaves as shared pointers owning each other.
+  std::map<std::string, std::string> parent_of;  // child link -> parent link
   for (TiXmlElement* j = robot->FirstChildElement("joint"); j != nullptr; j = j->NextSiblingElement("joint")) {
     const TiXmlElement* parent = j->FirstChildElement("parent");
+    const TiXmlElement* child = j->FirstChildElement("child");
     const char* link = parent != nullptr ? parent->Attribute("link") : nullptr;
+    const char* child_link = child != nullptr ? child->Attribute("link") : nullptr;
+    const char* name = j->Attribute("name");
+    const std::string joint = std::string("joint ") + (name != nullptr ? name : "(unnamed)");
     if (link != nullptr && std::string(link) == "world" && links.count("world") == 0) world_needed = true;
+    if (link == nullptr || child_link == nullptr) continue;  // urdfdom names what is missing
+    if (std::string(link) == child_link) {
+      throw InputError(source, joint,
+                       fmt::format("<parent> and <child> are both link {} (expected a joint between two links)", link));
+    }
+    if (!parent_of.emplace(child_link, link).second) {
+      throw InputError(source, joint,
+                       fmt::format("link {} is already the child of another joint (expected a tree: one parent per "
+                                   "link)", child_link));
+    }
+  }
+  for (const auto& [child, parent] : parent_of) {
+    std::string at = parent;
+    for (std::size_t steps = 0; parent_of.count(at) != 0; ++steps) {
+      at = parent_of.at(at);
+      if (at == child || steps > parent_of.size()) {
+        throw InputError(source, "link " + child,
+                         "its joints lead back to it (expected a tree of links, without loops)");
+      }
+    }
   }
   if (!world_needed) return owned;
   TiXmlElement world("link");
