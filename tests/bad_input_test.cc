@@ -291,6 +291,8 @@ TEST_F(BadInput, UrdfImportRefusesWhatIsNotAPlanarTwoLinkChain) {
       {"urdf_loop", {{"r.urdf", Replace(Urdf(), "<parent\n      link=\"Base\" />\n    <child\n      link=\"hook_1\" />",
                                         "<parent\n      link=\"hook_2\" />\n    <child\n      link=\"hook_1\" />")}},
        Import(), {"r.urdf", "lead back to it"}},
+      {"urdf_not_utf8", {{"r.urdf", Replace(Urdf(), "SolidWorks", "Solid\xffWorks")}}, Import(),
+       {"r.urdf", "document", "not UTF-8"}},
       {"urdf_not_planar", {{"r.urdf", Replace(Urdf(), elbow_axis, Replace(elbow_axis, "xyz=\"1 0 0\"", "xyz=\"0 1 0\""))}},
        Import(), {"r.urdf", "joint joint_1", "not parallel", "not planar"}},
       {"urdf_axis_not_normal_to_plane", {{"r.urdf", Urdf()}}, Import({"--plane", "xy"}),

@@ -18,6 +18,7 @@
 #include "brachio/common/version.h"
 #include "brachio/io/hash.h"
 #include "brachio/io/read_file.h"
+#include "common/yaml_io.h"
 
 namespace brachio::interop {
 namespace {
@@ -276,6 +277,9 @@ UrdfImport ImportUrdfText(std::string_view text, const std::string& source, cons
   if (!o.tip_frame && !o.tip_point) {
     throw InputError("--tip-frame", "", "missing (expected the link at the free gripper, or --tip X,Y,Z)");
   }
+  // Names from the URDF go into the model file's provenance, which is UTF-8 YAML.
+  yaml::RequireUtf8(text, source, "document");
+  yaml::RequireUtf8(o.name, "--name", "");
   UrdfImport out;
   out.urdf_path = source;
   out.urdf_sha256 = io::Sha256Hex(text);
