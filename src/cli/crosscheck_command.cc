@@ -10,6 +10,7 @@
 #include "brachio/control/voltage_source.h"
 #include "brachio/interop/crosscheck.h"
 #include "brachio/model/dynamics.h"
+#include "brachio/sim/integrator_options.h"
 #include "cli_util.h"
 #include "commands.h"
 
@@ -87,7 +88,7 @@ int Run(const CrosscheckCliOptions& o) {
                           {"coulomb", r.coulomb},
                           {"com_offsets", {opt.com_offset1, opt.com_offset2}},
                           {"voltage", r.voltage},
-                          {"brachio_reference_rtol", 1e-12},
+                          {"brachio_reference", "adams, rtol 1e-12"},
                           {"max_angle_difference", Finite(r.max_angle_difference)},
                           {"runs", runs}};
     if (o.goal) {
@@ -100,7 +101,8 @@ int Run(const CrosscheckCliOptions& o) {
         ladder.push_back({{"step", row[0]}, {"error", row[1] < 0 ? nlohmann::json(nullptr) : nlohmann::json(row[1])},
                           {"seconds", row[2]}});
       }
-      out["timing"] = {{"brachio_rtol", r.timing.brachio_rtol},   {"brachio_error", r.timing.brachio_error},
+      out["timing"] = {{"brachio_rtol", r.timing.brachio_rtol},
+                       {"brachio_method", sim::OdeMethodName(r.timing.brachio_method)},   {"brachio_error", r.timing.brachio_error},
                        {"brachio_seconds", r.timing.brachio_seconds}, {"mujoco_step", r.timing.mujoco_step},
                        {"mujoco_error", r.timing.mujoco_error},   {"mujoco_seconds", r.timing.mujoco_seconds},
                        {"mujoco_converges", r.timing.converges}, {"mujoco_ladder", ladder}};
@@ -128,8 +130,9 @@ int Run(const CrosscheckCliOptions& o) {
                              o.goal ? fmt::format(" (goal {:.3g} rad: {})", *o.goal, met ? "met" : "NOT met") : "");
     if (r.timed) {
       const auto& t = r.timing;
-      std::cout << fmt::format("timing (first run): brachio rtol {:.0e} {:.3g} ms (error {:.2g} rad); ", t.brachio_rtol,
-                               1e3 * t.brachio_seconds, t.brachio_error);
+      std::cout << fmt::format("timing (first run): brachio {} rtol {:.0e} {:.3g} ms (error {:.2g} rad); ",
+                               sim::OdeMethodName(t.brachio_method), t.brachio_rtol, 1e3 * t.brachio_seconds,
+                               t.brachio_error);
       if (t.mujoco_step > 0.0) {
         std::cout << fmt::format("MuJoCo step {} s {:.3g} ms (error {:.2g} rad)\n", FormatNumber(t.mujoco_step),
                                  1e3 * t.mujoco_seconds, t.mujoco_error);

@@ -19,6 +19,8 @@ using Clock = std::chrono::steady_clock;
 using internal::MujocoPlant;
 
 constexpr double kReferenceTolerance = 1e-12;
+// The reference: CVODES's Adams method, whose orders up to 12 suit a tolerance this tight.
+constexpr sim::OdeMethod kReferenceMethod = sim::OdeMethod::kAdams;
 
 struct Samples {
   std::vector<model::State> x;  // at k * interval, k = 0..count
@@ -30,9 +32,11 @@ struct Samples {
 
 // brachio's run, sampled at every multiple of the interval.
 Samples RunBrachio(const model::Parameters& p, const control::VoltageSource& source, const model::State& x0,
-                   const CrosscheckOptions& o, double rtol, std::size_t count, std::string* status) {
+                   const CrosscheckOptions& o, double rtol, sim::OdeMethod method, std::size_t count,
+                   std::string* status) {
   sim::SimulationOptions so;
   so.t_final = o.duration;
+  so.integrator.method = method;
   so.integrator.rtol = rtol;
   so.integrator.atol = rtol;
   so.output_rate = 1.0 / o.sample_interval;
@@ -191,7 +195,7 @@ CrosscheckResult Crosscheck(const model::RobotModel& model, const CrosscheckOpti
   for (const model::State& x0 : initial) {
     CrosscheckRun run;
     run.initial = x0;
-    const Samples b = RunBrachio(p, *source, x0, o, kReferenceTolerance, count, &run.brachio_status);
+    const Samples b = RunBrachio(p, *source, x0, o, kReferenceTolerance, kReferenceMethod, count, &run.brachio_status);
     const Samples mj = RunMujoco(*plant, p, *source, x0, o.step, o.sample_interval, count, true);
     run.ok = b.ok && mj.ok;
     run.message = !b.ok ? b.message : mj.message;
@@ -228,7 +232,7 @@ CrosscheckResult Crosscheck(const model::RobotModel& model, const CrosscheckOpti
     Samples b;
     t.brachio_seconds = 1e300;
     for (int i = 0; i < kRepetitions; ++i) {
-      b = RunBrachio(p, *source, x0, o, t.brachio_rtol, count, nullptr);
+      b = RunBrachio(p, *source, x0, o, t.brachio_rtol, t.brachio_method, count, nullptr);
       t.brachio_seconds = std::min(t.brachio_seconds, b.seconds);
     }
     if (b.ok) {

@@ -4,14 +4,14 @@
 /// The model is exported to MJCF (interop/export.h, without the elbow stop and the drive's
 /// clamp, which brachio's simulator does not apply either) and integrated by MuJoCo's RK4 at a
 /// fixed step; the voltage source is evaluated at every RK4 stage (MuJoCo's control callback),
-/// so a time-varying input costs MuJoCo no order. brachio's reference run uses CVODES at rtol =
-/// atol = 1e-12. Both are sampled at the same instants; the figure is the largest |Δθ1|, |Δθ2|.
+/// so a time-varying input costs MuJoCo no order. brachio's reference run uses CVODES Adams at
+/// rtol = atol = 1e-12. Both are sampled at the same instants; the figure is the largest |Δθ1|, |Δθ2|.
 /// Coulomb friction is where the engines differ by construction: MuJoCo's `frictionloss` is a
 /// soft constraint (a friction force that grows over a velocity scale set by its solver
 /// impedance), brachio's stick-slip is exact (a stuck joint does not move).
 ///
 /// The timing runs the same first run in each engine at a matched accuracy: brachio at its
-/// default tolerance (rtol 1e-9, the tolerance a user gets), and MuJoCo at the largest step, from
+/// default method and tolerance (what a user gets), and MuJoCo at the largest step, from
 /// a ladder of steps that divide the sample interval, whose angles are as close to the reference
 /// as brachio's are (the steps 0.01 s / n, n = 1, 2, 3, 4, 5, 6, 8, 10, ... 1000). Each engine's time is
 /// the best of three repetitions.
@@ -24,6 +24,7 @@
 #include "brachio/control/voltage_source.h"
 #include "brachio/model/dynamics.h"
 #include "brachio/model/parameters.h"
+#include "brachio/sim/integrator_options.h"
 
 namespace brachio::interop {
 
@@ -58,7 +59,8 @@ struct CrosscheckRun {
 };
 
 struct EngineTiming {
-  double brachio_rtol = 1e-9;
+  double brachio_rtol = sim::IntegratorOptions{}.rtol;      ///< brachio's default tolerance
+  sim::OdeMethod brachio_method = sim::IntegratorOptions{}.method;  ///< and default method
   double brachio_error = 0.0;    ///< largest angle difference from the reference, rad
   double brachio_seconds = 0.0;  ///< wall time of one run (best of the repetitions)
   double mujoco_step = 0.0;      ///< the largest step as accurate as brachio, s (0: none was)
