@@ -13,6 +13,13 @@ namespace brachio::testing {
 
 /// Every preset, named here so that a preset the library loses is a failure, not a skipped case.
 inline const std::vector<std::string>& Presets() {
+  static const std::vector<std::string> names = {"table1", "ladder-tuned", "swingup-tuned", "point-mass", "acromonk"};
+  return names;
+}
+
+/// The paper's robot in its four models (l1 = l2 = 0.5 m), for the tests about its geometry and
+/// its ladders (0.3 to 0.95 m apart); AcroMonk (reach 0.63 m) has its own in interop_test.
+inline const std::vector<std::string>& PaperPresets() {
   static const std::vector<std::string> names = {"table1", "ladder-tuned", "swingup-tuned", "point-mass"};
   return names;
 }
