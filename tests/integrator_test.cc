@@ -145,8 +145,8 @@ TEST_P(EveryMethod, RootsAreFoundInOrderOnTheSolution) {
 
 INSTANTIATE_TEST_SUITE_P(Methods, EveryMethod,
                          ::testing::Values(OdeMethod::kDopri5, OdeMethod::kAdams, OdeMethod::kArkodeDopri5),
-                         [](const ::testing::TestParamInfo<OdeMethod>& info) {
-                           std::string name = brachio::sim::OdeMethodName(info.param);
+                         [](const ::testing::TestParamInfo<OdeMethod>& method) {
+                           std::string name = brachio::sim::OdeMethodName(method.param);
                            for (char& c : name) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
                            return name;
                          });
