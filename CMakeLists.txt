@@ -107,6 +107,9 @@ add_library(brachio_core
   src/runtime/protocol.cc
   src/runtime/udp_link.cc
   src/study/study.cc
+  src/study/uncertainty.cc
+  src/study/verify.cc
+  src/study/robust.cc
   src/io/csv.cc
   src/io/atomic_file.cc
   src/io/hash.cc
@@ -145,7 +148,7 @@ target_compile_definitions(brachio_core PRIVATE ${BRACHIO_DEFINITIONS})
 # --- The command ------------------------------------------------------------------------------
 add_executable(brachio src/cli/main.cc src/cli/cli_util.cc src/cli/simulate_command.cc src/cli/model_command.cc
   src/cli/design_command.cc src/cli/config_command.cc src/cli/study_command.cc
-  src/cli/design_flags.cc src/cli/map_command.cc src/cli/run_command.cc src/cli/animate_command.cc
+  src/cli/design_flags.cc src/cli/map_command.cc src/cli/run_command.cc src/cli/verify_command.cc src/cli/animate_command.cc
   src/cli/crosscheck_command.cc)
 target_link_libraries(brachio PRIVATE brachio::core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_options(brachio PRIVATE ${BRACHIO_WARNINGS})

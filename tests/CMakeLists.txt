@@ -120,3 +120,8 @@ foreach(_mode IN ITEMS install build-tree)
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/package_test.cmake)
   set_tests_properties(${_name} PROPERTIES TIMEOUT 300)
 endforeach()
+
+# Robust design: uncertainty files, sampling, verification through the runtime, the robust
+# ladder design, and `brachio verify` end to end.
+brachio_test(robust_test robust_test.cc)
+add_dependencies(robust_test brachio)

@@ -22,5 +22,6 @@ Runner AddStudyCommand(CLI::App& app, const std::string& command_line);
 Runner AddMapCommand(CLI::App& app);
 Runner AddRunCommand(CLI::App& app, const std::string& command_line);
 Runner AddAnimateCommand(CLI::App& app);
+Runner AddVerifyCommand(CLI::App& app);
 
 }  // namespace brachio::cli

@@ -15,6 +15,7 @@
 #include "brachio/design/swingup_report.h"
 #include "brachio/io/csv.h"
 #include "brachio/io/plot.h"
+#include "brachio/study/robust.h"
 #include "cli_util.h"
 #include "commands.h"
 #include "design_flags.h"
@@ -34,7 +35,7 @@ void RefuseOtherKindFlags(const design::DesignProblem& p, const DesignFlags& f) 
       {f.seed.has_value(), "--seed"}, {f.limit_margin.has_value(), "--limit-margin"}};
   const std::vector<std::pair<bool, const char*>> ladder_only = {
       {f.condition.has_value(), "--condition"}, {f.all_roots, "--all-roots"}, {!f.table.empty(), "--table"},
-      {!f.plot.empty(), "--plot"}};
+      {!f.plot.empty(), "--plot"}, {!f.robust.empty(), "--robust"}};
   for (const auto& [given, flag] : ladder ? swingup_only : ladder_only) {
     if (given) {
       throw InputError(flag, "", fmt::format("only for a {} problem (this one is kind {})", ladder ? "swingup" : "ladder",
@@ -131,6 +132,76 @@ int PrintLadder(const design::DesignProblem& p, const design::ProblemModels& m, 
   return converged ? 0 : 1;
 }
 
+// `design ladder --robust U.yaml`: the elbow friction the law compensates, chosen for the
+// probability of completing the task over the sampled robots (study/robust.h).
+int RunRobustLadder(const design::DesignProblem& p, const design::ProblemModels& m, const DesignFlags& f) {
+  if (f.all_roots || p.spacings.form == design::Spacings::Form::kFamily) {
+    throw InputError("--robust", "", "a robust design is for one ladder: give --spacing D (no family, no --all-roots)");
+  }
+  if (f.robust_samples < 10 || f.robust_samples > 100000) {
+    throw InputError("--robust-samples", "", fmt::format("{}: expected 10 to 100,000", f.robust_samples));
+  }
+  if (f.threads < 1 || f.threads > 256) throw InputError("-j", "", fmt::format("{}: expected 1 to 256 threads", f.threads));
+  if (m.plant.parameters != m.controller.parameters) {
+    throw InputError("--controller-model", "", "a robust design chooses the controller's model itself: drop --controller-model");
+  }
+  const study::Uncertainty u = study::LoadUncertainty(f.robust);
+  study::RobustLadderOptions o;
+  o.samples = f.robust_samples;
+  o.threads = f.threads;
+  const study::RobustLadderResult r = study::DesignRobustLadder(p, m, u, o, f.command_line);
+  config::ControllerConfig cfg = r.config;
+  cfg.provenance.nominal_robot = p.plant;
+  cfg.provenance.uncertainty = f.robust;
+  cfg.provenance.uncertainty_sha256 = u.sha256;
+  cfg.provenance.verified = fmt::format(
+      "p = {:.4f}, 95 % interval [{:.4f}, {:.4f}]: {} of {} samples completed {} rungs from the ceiling (lock-step, "
+      "simulated robot); the nominal design: p = {:.4f} [{:.4f}, {:.4f}] on the same samples",
+      r.robust.success_probability, r.robust.interval.low, r.robust.interval.high, r.robust.successes, r.robust.samples,
+      o.rungs, r.nominal.success_probability, r.nominal.interval.low, r.nominal.interval.high);
+  nlohmann::json candidates = nlohmann::json::array();
+  for (const study::RobustCandidate& c : r.candidates) {
+    candidates.push_back({{"c2_scale", c.scale}, {"omega", c.designed ? nlohmann::json(c.omega) : nlohmann::json(nullptr)},
+                          {"successes", c.successes}, {"success_probability", c.probability}});
+  }
+  if (f.json) {
+    std::cout << nlohmann::json({{"spacing", cfg.rungs.front().spacing},
+                                 {"omega", cfg.rungs.front().omega},
+                                 {"c2_scale", r.scale},
+                                 {"compensated_c2", cfg.model.parameters.c2},
+                                 {"samples", r.robust.samples},
+                                 {"success_probability", r.robust.success_probability},
+                                 {"ci_low", r.robust.interval.low},
+                                 {"ci_high", r.robust.interval.high},
+                                 {"nominal_success_probability", r.nominal.success_probability},
+                                 {"nominal_ci_low", r.nominal.interval.low},
+                                 {"nominal_ci_high", r.nominal.interval.high},
+                                 {"uncertainty", f.robust},
+                                 {"uncertainty_sha256", u.sha256},
+                                 {"candidates", candidates},
+                                 {"wall_seconds", r.wall_seconds},
+                                 {"output", f.output.empty() ? nlohmann::json(nullptr) : nlohmann::json(f.output)}})
+                     .dump(2)
+              << "\n";
+  } else {
+    std::cout << fmt::format("brachio design ladder --robust: d = {} m on {}, over {} ({} samples per candidate, {} candidates)\n",
+                             cfg.rungs.front().spacing, m.plant.name, f.robust, o.samples, r.candidates.size());
+    std::cout << fmt::format("  nominal          omega {:.6f} rad/s, c2 compensated as modelled: p = {:.3f} [{:.3f}, {:.3f}]\n",
+                             r.candidates.front().omega, r.nominal.success_probability, r.nominal.interval.low,
+                             r.nominal.interval.high);
+    std::cout << fmt::format("  robust           omega {:.6f} rad/s, c2 compensated as {:.3f} x {} = {:.4f} N*m: p = {:.3f} [{:.3f}, {:.3f}]\n",
+                             cfg.rungs.front().omega, r.scale, m.plant.parameters.c2, cfg.model.parameters.c2,
+                             r.robust.success_probability, r.robust.interval.low, r.robust.interval.high);
+    for (const auto& [reason, count] : r.robust.failures) std::cout << fmt::format("  robust failed    {:>5}  {}\n", count, reason);
+    std::cout << fmt::format("  search           DIRECT-L over c2 x [{}, {}], {:.1f} s\n", o.scale_min, o.scale_max, r.wall_seconds);
+  }
+  if (!f.output.empty()) {
+    config::SaveConfig(f.output, cfg);
+    if (!f.json) std::cout << fmt::format("  wrote            {}\n", f.output);
+  }
+  return 0;
+}
+
 int RunLadder(const design::DesignProblem& p, const design::ProblemModels& m, const DesignFlags& f) {
   const bool family = p.spacings.form == design::Spacings::Form::kFamily;
   if (family && !f.output.empty()) {
@@ -143,6 +214,7 @@ int RunLadder(const design::DesignProblem& p, const design::ProblemModels& m, co
     io::TerminalFor(f.plot, "--plot");
     if (!io::GnuplotAvailable()) throw InputError("--plot", "", "gnuplot is not installed (Debian package gnuplot-nox)");
   }
+  if (!f.robust.empty()) return RunRobustLadder(p, m, f);
   design::LadderOptions options;
   options.all_roots = f.all_roots;
   const design::LadderSolution s = design::SolveLadder(p, m, options);

@@ -20,6 +20,9 @@ struct DesignFlags {
       limit_margin;
   std::optional<unsigned> seed;
   bool search = false;
+  std::string robust;                  // design ladder --robust U.yaml
+  int robust_samples = 200;
+  int threads = 2;
   bool all_roots = false;
   bool json = false;
   std::string output, table, plot;

@@ -74,6 +74,7 @@ int main(int argc, char** argv) {
       {"map", brachio::cli::AddMapCommand(app)},
       {"study", brachio::cli::AddStudyCommand(app, command_line)},
       {"run", brachio::cli::AddRunCommand(app, command_line)},
+      {"verify", brachio::cli::AddVerifyCommand(app)},
       {"animate", brachio::cli::AddAnimateCommand(app)},
       {"crosscheck", brachio::cli::AddCrosscheckCommand(app)},
   };

@@ -68,6 +68,10 @@ void VisitProvenance(Self& p, V& v) {
   v.Text("condition", p.condition, "", /*optional=*/true);
   v.Text("problem", p.problem, "the design problem file", /*optional=*/true);
   v.Text("problem_sha256", p.problem_sha256, "SHA-256 of its bytes", /*optional=*/true);
+  v.Text("nominal_robot", p.nominal_robot, "a robust design: the robot's own model", /*optional=*/true);
+  v.Text("uncertainty", p.uncertainty, "a robust design: the uncertainty file", /*optional=*/true);
+  v.Text("uncertainty_sha256", p.uncertainty_sha256, "SHA-256 of its bytes", /*optional=*/true);
+  v.Text("verified", p.verified, "a robust design: its verified success probability", /*optional=*/true);
 }
 
 template <class T, class Visit>
@@ -263,6 +267,10 @@ std::string Describe(const ControllerConfig& c) {
                      c.provenance.command);
   if (!c.provenance.problem.empty()) {
     out += fmt::format("\n  problem: {} (sha256 {})", c.provenance.problem, c.provenance.problem_sha256);
+  }
+  if (!c.provenance.uncertainty.empty()) {
+    out += fmt::format("\n  robust design for {} (sha256 {}) on the robot {}: {}", c.provenance.uncertainty,
+                       c.provenance.uncertainty_sha256, c.provenance.nominal_robot, c.provenance.verified);
   }
   if (!c.provenance.solver_status.empty()) {
     out += fmt::format("\n  design: {} condition, {}, residual {:.3g}", c.provenance.condition.empty() ? "-" : c.provenance.condition,

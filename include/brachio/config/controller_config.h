@@ -51,10 +51,18 @@ struct Provenance {
   std::string condition;      ///< the shooting condition ("symmetric", ...)
   std::string problem;        ///< the design problem file, when the design came from one
   std::string problem_sha256; ///< SHA-256 of that file's bytes (as `sha256sum` prints it)
+  /// A robust design (study/robust.h): the robot's own nominal model (the config's model is
+  /// the one the law compensates), the uncertainty file it was designed for and its SHA-256,
+  /// and its verified success probability, as text ("p = 0.99, 95 % interval [...], ...").
+  std::string nominal_robot;
+  std::string uncertainty;
+  std::string uncertainty_sha256;
+  std::string verified;
   bool operator==(const Provenance& o) const noexcept {
     return tool == o.tool && git_revision == o.git_revision && created == o.created && command == o.command &&
            solver_status == o.solver_status && residual == o.residual && condition == o.condition &&
-           problem == o.problem && problem_sha256 == o.problem_sha256;
+           problem == o.problem && problem_sha256 == o.problem_sha256 && nominal_robot == o.nominal_robot &&
+           uncertainty == o.uncertainty && uncertainty_sha256 == o.uncertainty_sha256 && verified == o.verified;
   }
 };
 

@@ -1,0 +1,99 @@
+#pragma once
+/// @file Uncertainty as data: distributions over the plant's parameters and the simulated
+/// robot's sensor, gripper, disturbance and link models, read from a YAML file, and the seeded
+/// sample for index i (the same whatever the number of workers).
+///
+///     uncertainty: paper
+///     description: "..."
+///     seed: 1
+///     plant:                                   # any model parameter: m1 m2 I1 I2 l1 l2 lc1 lc2 d1 d2 c1 c2 K
+///       m1: {distribution: uniform, relative: 5 %}
+///       c2: {distribution: uniform, relative: 30 %}
+///     robot:                                   # the simulated robot's models
+///       gyro_bias: {distribution: normal, absolute: 0.002 rad/s}
+///       release_delay: {distribution: uniform, from: 0.08 s, to: 0.12 s}
+///       cable_drag: {fixed: 0.2 N*m*s/rad}
+///       packet_loss: {distribution: uniform, from: 0, to: 0.02}
+///
+/// An entry is one of
+///   {distribution: uniform, relative: X %}   nominal × (1 + U(−X, X))
+///   {distribution: normal, relative: X %}    nominal × (1 + N(0, X))
+///   {distribution: lognormal, relative: X %} nominal × exp(N(0, X))
+///   {distribution: uniform|normal, absolute: Q}  nominal + U(−Q, Q) or + N(0, Q), in the
+///                                            parameter's unit
+///   {distribution: uniform, from: A, to: B}  U(A, B)
+///   {fixed: Q}                               Q
+/// The controller keeps its nominal model: only the plant and the robot's models are sampled.
+/// A quantity that must be positive (masses, lengths, inertias, K) is redrawn when a draw is
+/// not (up to 1000 times, then the file is refused as too wide); one that must be non-negative
+/// (friction, noise, drag, delays, loss) is clamped at zero; a draw that leaves lc above l is
+/// redrawn likewise.
+///
+/// Robot entries: gyro_bias, gyro_noise, gyro_drift (rad/s; the drift's is per √s),
+/// release_delay (s: the delay from the open command to the release; its nominal is the
+/// middle of the robot's 0.08–0.1 s and a draw is a fixed delay), close_time (s), cable_drag
+/// (N*m*s/rad), packet_loss (the probability that a reading is lost), kick_voltage (V) and
+/// kick_duration (s) (a swing-up config's kick). Correlated groups are not supported.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "brachio/config/controller_config.h"
+#include "brachio/model/parameters.h"
+#include "brachio/runtime/simulated_robot.h"
+
+namespace brachio::study {
+
+enum class Distribution { kUniform, kNormal, kLogNormal, kRange, kFixed };
+const char* DistributionName(Distribution d) noexcept;
+
+struct UncertainQuantity {
+  std::string group;  ///< "plant" or "robot"
+  std::string name;   ///< the parameter ("c2", "gyro_bias", ...)
+  Distribution distribution = Distribution::kUniform;
+  bool relative = true;  ///< a spread relative to the nominal value (a fraction), else absolute
+  double spread = 0.0;   ///< half-width (uniform), standard deviation (normal), σ of ln (lognormal)
+  double from = 0.0, to = 0.0;  ///< kRange
+  double value = 0.0;           ///< kFixed
+};
+
+struct Uncertainty {
+  std::string name;
+  std::string description;
+  std::uint64_t seed = 1;
+  std::vector<UncertainQuantity> quantities;  ///< in file order (the sampling order)
+  std::string source;  ///< the file it was read from ("" when built in code)
+  std::string sha256;  ///< of the file's bytes
+};
+
+/// Reads and checks an uncertainty file. Throws InputError(path, field) on anything wrong.
+Uncertainty LoadUncertainty(const std::string& path);
+/// Parses uncertainty text; errors name `source`.
+Uncertainty ParseUncertainty(const std::string& text, const std::string& source);
+
+/// What one sample runs against.
+struct Sample {
+  std::uint64_t index = 0;
+  std::uint64_t seed = 0;                  ///< the sample's own seed (its robot's noise too)
+  model::Parameters plant;
+  runtime::SimulatedRobotOptions robot;
+  double packet_loss = 0.0;
+  bool has_kick = false;
+  config::Kick kick;
+  std::vector<double> values;              ///< each quantity's drawn value, in file order (SI)
+};
+
+/// The sample for index i: plant and robot drawn from `u` around the nominal ones, seeded by
+/// (u.seed, i) alone. `kick` is the nominal kick (a swing-up config's), or null. Throws
+/// InputError(u.source, field) if a quantity cannot be drawn within its bounds.
+Sample DrawSample(const Uncertainty& u, std::uint64_t index, const model::Parameters& plant,
+                  const runtime::SimulatedRobotOptions& robot, const config::Kick* kick);
+
+/// The 95 % Wilson score interval of k successes in n trials.
+struct Interval {
+  double low = 0.0, high = 1.0;
+};
+Interval WilsonInterval(long successes, long trials) noexcept;
+
+}  // namespace brachio::study

@@ -1,0 +1,76 @@
+#pragma once
+/// @file Verification through the runtime stack: a controller config run on N sampled robots
+/// (study/uncertainty.h), each the whole task through the Supervisor and the SimulatedRobot at
+/// the control rate, lock-step: what would run on the robot, not the continuous law. The
+/// success probability with its 95 % Wilson interval, the failures by reason, the worst miss,
+/// the peak voltage and elbow speed. Sample i is the same whatever the number of threads, and
+/// the rows come back in index order.
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "brachio/config/controller_config.h"
+#include "brachio/model/parameters.h"
+#include "brachio/runtime/supervisor.h"
+#include "brachio/study/uncertainty.h"
+
+namespace brachio::study {
+
+struct VerifyOptions {
+  int samples = 100;
+  std::uint64_t first_sample = 0;  ///< sample indices first_sample .. first_sample + samples − 1
+  runtime::TaskStart start = runtime::TaskStart::kCeiling;
+  int rungs = 3;
+  int threads = 1;
+  double max_time = 60.0;  ///< s of task time per sample (a safe stop past it)
+};
+
+/// What one sample did.
+struct SampleOutcome {
+  std::uint64_t index = 0;
+  std::uint64_t seed = 0;
+  std::vector<double> values;  ///< the sampled quantities, in the uncertainty file's order (SI)
+  runtime::Outcome outcome = runtime::Outcome::kRunning;
+  std::string reason;
+  int rungs_completed = 0;
+  /// Smallest true distance of the free gripper to the bar it was swinging for, over the swing
+  /// the task ended in, m (NaN when the task completed).
+  double miss = 0.0;
+  double peak_voltage = 0.0;      ///< V, commanded
+  double peak_elbow_speed = 0.0;  ///< rad/s, true
+  double duration = 0.0;          ///< s of task time
+  long packets_lost = 0;
+  bool success() const noexcept { return outcome == runtime::Outcome::kCompleted; }
+};
+
+struct Percentiles {
+  double p50 = 0.0, p95 = 0.0, max = 0.0;
+};
+
+struct VerifyResult {
+  long samples = 0;
+  long successes = 0;
+  double success_probability = 0.0;
+  Interval interval;                  ///< 95 % Wilson
+  std::map<std::string, long> failures;  ///< reason → count
+  double worst_miss = 0.0;            ///< m, over the failed samples (NaN if none failed)
+  Percentiles peak_voltage, peak_elbow_speed;
+  double wall_seconds = 0.0;
+  std::vector<SampleOutcome> rows;    ///< in index order
+};
+
+/// Runs `options.samples` samples of `u` around `plant` (the robot's nominal model; the
+/// controller runs `config` unchanged). `progress(done, total)` is called from the calling
+/// thread as samples finish (may be empty). Throws InputError for a config the task cannot run
+/// or a distribution that cannot be drawn.
+VerifyResult Verify(const config::ControllerConfig& config, const model::Parameters& plant, const Uncertainty& u,
+                    const VerifyOptions& options, const std::function<void(long, long)>& progress = {});
+
+/// Runs one sample (what Verify runs for each index).
+SampleOutcome RunSample(const config::ControllerConfig& config, const runtime::SupervisorOptions& task,
+                        const Sample& sample);
+
+}  // namespace brachio::study

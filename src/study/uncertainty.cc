@@ -1,0 +1,323 @@
+#include "brachio/study/uncertainty.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "brachio/common/error.h"
+#include "brachio/io/hash.h"
+#include "common/yaml_io.h"
+
+namespace brachio::study {
+namespace {
+
+// A quantity the file may name: where it lives, its unit, and what it must stay above.
+enum class Sign { kPositive, kNonNegative };
+struct Known {
+  const char* group;
+  const char* name;
+  Unit unit;
+  Sign sign;
+  double limit;  // the plausible upper bound (a larger draw is refused)
+};
+
+constexpr Known kKnown[] = {
+    {"plant", "m1", Unit::kKilogram, Sign::kPositive, model::kMaxMass},
+    {"plant", "m2", Unit::kKilogram, Sign::kPositive, model::kMaxMass},
+    {"plant", "I1", Unit::kKilogramMeter2, Sign::kPositive, model::kMaxInertia},
+    {"plant", "I2", Unit::kKilogramMeter2, Sign::kPositive, model::kMaxInertia},
+    {"plant", "l1", Unit::kMeter, Sign::kPositive, model::kMaxLength},
+    {"plant", "l2", Unit::kMeter, Sign::kPositive, model::kMaxLength},
+    {"plant", "lc1", Unit::kMeter, Sign::kPositive, model::kMaxLength},
+    {"plant", "lc2", Unit::kMeter, Sign::kPositive, model::kMaxLength},
+    {"plant", "d1", Unit::kNewtonMeterSecond, Sign::kNonNegative, model::kMaxFriction},
+    {"plant", "d2", Unit::kNewtonMeterSecond, Sign::kNonNegative, model::kMaxFriction},
+    {"plant", "c1", Unit::kNewtonMeter, Sign::kNonNegative, model::kMaxFriction},
+    {"plant", "c2", Unit::kNewtonMeter, Sign::kNonNegative, model::kMaxFriction},
+    {"plant", "K", Unit::kNewtonMeterPerVolt, Sign::kPositive, model::kMaxTorqueConstant},
+    {"robot", "gyro_bias", Unit::kRadianPerSecond, Sign::kNonNegative, 10.0},
+    {"robot", "gyro_noise", Unit::kRadianPerSecond, Sign::kNonNegative, 10.0},
+    {"robot", "gyro_drift", Unit::kRadianPerSecond, Sign::kNonNegative, 10.0},
+    {"robot", "release_delay", Unit::kSecond, Sign::kNonNegative, 10.0},
+    {"robot", "close_time", Unit::kSecond, Sign::kNonNegative, 10.0},
+    {"robot", "cable_drag", Unit::kNewtonMeterSecond, Sign::kNonNegative, 10.0},
+    {"robot", "packet_loss", Unit::kDimensionless, Sign::kNonNegative, 1.0},
+    {"robot", "kick_voltage", Unit::kVolt, Sign::kNonNegative, model::kMaxVoltage},
+    {"robot", "kick_duration", Unit::kSecond, Sign::kPositive, 10.0},
+};
+
+const Known* Find(const std::string& group, const std::string& name) {
+  for (const Known& k : kKnown) {
+    if (group == k.group && name == k.name) return &k;
+  }
+  return nullptr;
+}
+
+std::vector<std::string> NamesIn(const char* group) {
+  std::vector<std::string> names;
+  for (const Known& k : kKnown) {
+    if (std::string(group) == k.group) names.emplace_back(k.name);
+  }
+  return names;
+}
+
+// "30 %" or a bare fraction "0.3".
+double ReadFraction(const YAML::Node& node, const std::string& source, const std::string& field) {
+  if (!node.IsScalar()) throw InputError(source, field, "expected a fraction such as 30 % or 0.3");
+  std::string text = node.Scalar();
+  double scale = 1.0;
+  while (!text.empty() && text.back() == ' ') text.pop_back();
+  if (!text.empty() && text.back() == '%') {
+    text.pop_back();
+    scale = 0.01;
+  }
+  const double v = ParseQuantity(text, Unit::kDimensionless, source, field) * scale;
+  if (!(v >= 0.0 && v <= 10.0)) throw InputError(source, field, fmt::format("{}: expected a spread from 0 to 1000 %", node.Scalar()));
+  return v;
+}
+
+double ReadValue(const YAML::Node& node, Unit unit, const std::string& source, const std::string& field) {
+  if (!node.IsScalar()) throw InputError(source, field, fmt::format("expected a quantity in {}", UnitName(unit)));
+  const double v = ParseQuantity(node.Scalar(), unit, source, field);
+  if (!std::isfinite(v)) throw InputError(source, field, "must be finite");
+  return v;
+}
+
+UncertainQuantity ReadEntry(const YAML::Node& node, const Known& k, const std::string& source) {
+  const std::string where = fmt::format("{}.{}", k.group, k.name);
+  if (!node.IsMap()) throw InputError(source, where, "expected a map such as {distribution: uniform, relative: 5 %}");
+  UncertainQuantity q;
+  q.group = k.group;
+  q.name = k.name;
+  if (node["fixed"]) {
+    yaml::RejectUnknownKeys(node, {"fixed"}, source, where + ".");
+    q.distribution = Distribution::kFixed;
+    q.value = ReadValue(node["fixed"], k.unit, source, where + ".fixed");
+    if (!(q.value >= 0.0 && q.value <= k.limit) || (k.sign == Sign::kPositive && !(q.value > 0.0))) {
+      throw InputError(source, where + ".fixed", fmt::format("expected a value {} 0 and at most {}",
+                                                             k.sign == Sign::kPositive ? ">" : ">=", FormatNumber(k.limit)));
+    }
+    return q;
+  }
+  yaml::RejectUnknownKeys(node, {"distribution", "relative", "absolute", "from", "to"}, source, where + ".");
+  const std::string d = yaml::ReadText(node, "distribution", source, where + ".", true);
+  if (d == "uniform") {
+    q.distribution = Distribution::kUniform;
+  } else if (d == "normal") {
+    q.distribution = Distribution::kNormal;
+  } else if (d == "lognormal") {
+    q.distribution = Distribution::kLogNormal;
+  } else {
+    throw InputError(source, where + ".distribution", fmt::format("'{}': expected uniform, normal or lognormal", d));
+  }
+  const int forms = (node["relative"] ? 1 : 0) + (node["absolute"] ? 1 : 0) + (node["from"] || node["to"] ? 1 : 0);
+  if (forms != 1) {
+    throw InputError(source, where, "give exactly one of relative: X %, absolute: Q, or from: A, to: B");
+  }
+  if (node["relative"]) {
+    q.relative = true;
+    q.spread = ReadFraction(node["relative"], source, where + ".relative");
+  } else if (node["absolute"]) {
+    if (q.distribution == Distribution::kLogNormal) {
+      throw InputError(source, where + ".absolute", "a lognormal spread is relative: use relative: X %");
+    }
+    q.relative = false;
+    q.spread = ReadValue(node["absolute"], k.unit, source, where + ".absolute");
+    if (!(q.spread >= 0.0 && q.spread <= k.limit)) {
+      throw InputError(source, where + ".absolute", fmt::format("expected a spread from 0 to {}", FormatNumber(k.limit)));
+    }
+  } else {
+    if (q.distribution != Distribution::kUniform) throw InputError(source, where, "from/to is a uniform range");
+    if (!node["from"] || !node["to"]) throw InputError(source, where, "a range needs both from and to");
+    q.distribution = Distribution::kRange;
+    q.from = ReadValue(node["from"], k.unit, source, where + ".from");
+    q.to = ReadValue(node["to"], k.unit, source, where + ".to");
+    if (!(q.from <= q.to) || q.from < 0.0 || q.to > k.limit) {
+      throw InputError(source, where, fmt::format("expected 0 <= from <= to <= {}", FormatNumber(k.limit)));
+    }
+  }
+  return q;
+}
+
+// SplitMix64: the sample's seed from the file's seed and the index, so that sample i is the
+// same whoever draws it and in whatever order.
+std::uint64_t Mix(std::uint64_t x) noexcept {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+double* PlantField(model::Parameters& p, const std::string& name) {
+  if (name == "m1") return &p.m1;
+  if (name == "m2") return &p.m2;
+  if (name == "I1") return &p.I1;
+  if (name == "I2") return &p.I2;
+  if (name == "l1") return &p.l1;
+  if (name == "l2") return &p.l2;
+  if (name == "lc1") return &p.lc1;
+  if (name == "lc2") return &p.lc2;
+  if (name == "d1") return &p.d1;
+  if (name == "d2") return &p.d2;
+  if (name == "c1") return &p.c1;
+  if (name == "c2") return &p.c2;
+  if (name == "K") return &p.K;
+  return nullptr;
+}
+
+}  // namespace
+
+const char* DistributionName(Distribution d) noexcept {
+  switch (d) {
+    case Distribution::kUniform: return "uniform";
+    case Distribution::kNormal: return "normal";
+    case Distribution::kLogNormal: return "lognormal";
+    case Distribution::kRange: return "uniform range";
+    case Distribution::kFixed: return "fixed";
+  }
+  return "unknown";
+}
+
+Uncertainty ParseUncertainty(const std::string& text, const std::string& source) {
+  yaml::RequireUtf8(text, source, "");
+  const YAML::Node root = yaml::Parse(text, source);
+  if (!root.IsMap()) throw InputError(source, "", "expected a YAML map with uncertainty, seed, plant and robot");
+  yaml::RejectUnknownKeys(root, {"uncertainty", "description", "seed", "plant", "robot"}, source, "");
+  Uncertainty u;
+  u.source = source;
+  u.name = yaml::ReadText(root, "uncertainty", source, "", true);
+  u.description = yaml::ReadText(root, "description", source, "", false);
+  if (root["seed"]) {
+    const double seed = ReadValue(root["seed"], Unit::kDimensionless, source, "seed");
+    if (!(seed >= 0.0 && seed <= 9007199254740992.0) || seed != std::floor(seed)) {
+      throw InputError(source, "seed", "expected an integer from 0 to 2^53");
+    }
+    u.seed = static_cast<std::uint64_t>(seed);
+  }
+  for (const char* group : {"plant", "robot"}) {
+    const YAML::Node g = root[group];
+    if (!g || g.IsNull()) continue;
+    if (!g.IsMap()) throw InputError(source, group, "expected a map of parameter: {distribution: ...}");
+    yaml::RejectUnknownKeys(g, NamesIn(group), source, std::string(group) + ".");
+    for (const auto& entry : g) {
+      const std::string name = entry.first.Scalar();
+      u.quantities.push_back(ReadEntry(entry.second, *Find(group, name), source));
+    }
+  }
+  if (u.quantities.empty()) throw InputError(source, "plant", "no uncertain quantity: name at least one under plant or robot");
+  u.sha256 = io::Sha256Hex(text);
+  return u;
+}
+
+Uncertainty LoadUncertainty(const std::string& path) {
+  return ParseUncertainty(yaml::ReadFileText(path, "uncertainty file"), path);
+}
+
+Sample DrawSample(const Uncertainty& u, std::uint64_t index, const model::Parameters& plant,
+                  const runtime::SimulatedRobotOptions& robot, const config::Kick* kick) {
+  Sample s;
+  s.index = index;
+  s.seed = Mix(Mix(u.seed) ^ index);
+  s.plant = plant;
+  s.robot = robot;
+  s.robot.seed = s.seed;
+  s.has_kick = kick != nullptr;
+  if (kick) s.kick = *kick;
+  std::mt19937_64 rng(s.seed);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (const UncertainQuantity& q : u.quantities) {
+    const Known& k = *Find(q.group, q.name);
+    double* target = nullptr;
+    double nominal = 0.0;
+    if (q.group == "plant") {
+      target = PlantField(s.plant, q.name);
+      nominal = *target;
+    } else if (q.name == "gyro_bias") {
+      nominal = robot.gyro_bias;
+    } else if (q.name == "gyro_noise") {
+      nominal = robot.gyro_noise;
+    } else if (q.name == "gyro_drift") {
+      nominal = robot.gyro_drift;
+    } else if (q.name == "release_delay") {
+      nominal = 0.5 * (robot.release_delay_min + robot.release_delay_max);
+    } else if (q.name == "close_time") {
+      nominal = robot.close_time;
+    } else if (q.name == "cable_drag") {
+      nominal = robot.cable_drag;
+    } else if (q.name == "packet_loss") {
+      nominal = 0.0;
+    } else if (q.name == "kick_voltage") {
+      nominal = kick ? kick->voltage : 0.0;
+    } else if (q.name == "kick_duration") {
+      nominal = kick ? kick->duration : 0.0;
+    }
+    double v = nominal;
+    for (int attempt = 0;; ++attempt) {
+      if (attempt >= 1000) {
+        throw InputError(u.source, q.group + "." + q.name,
+                         fmt::format("the distribution keeps drawing values that are not > 0 around {}: narrow it",
+                                     FormatNumber(nominal)));
+      }
+      // Every draw takes one uniform and one normal number, whatever the distribution, so
+      // that changing one entry's distribution leaves the other entries' draws alone.
+      const double a = unit(rng), z = normal(rng);
+      switch (q.distribution) {
+        case Distribution::kUniform: v = q.relative ? nominal * (1.0 + q.spread * a) : nominal + q.spread * a; break;
+        case Distribution::kNormal: v = q.relative ? nominal * (1.0 + q.spread * z) : nominal + q.spread * z; break;
+        case Distribution::kLogNormal: v = nominal * std::exp(q.spread * z); break;
+        case Distribution::kRange: v = q.from + 0.5 * (a + 1.0) * (q.to - q.from); break;
+        case Distribution::kFixed: v = q.value; break;
+      }
+      if (k.sign == Sign::kNonNegative) v = std::max(v, 0.0);
+      const bool positive_ok = k.sign != Sign::kPositive || v > 0.0;
+      bool geometry_ok = true;
+      if (target) {
+        const double saved = *target;
+        *target = v;
+        geometry_ok = s.plant.lc1 <= s.plant.l1 && s.plant.lc2 <= s.plant.l2;
+        *target = saved;
+      }
+      if (positive_ok && geometry_ok) break;
+    }
+    v = std::min(v, k.limit);
+    s.values.push_back(v);
+    if (target) {
+      *target = v;
+    } else if (q.name == "gyro_bias") {
+      s.robot.gyro_bias = v;
+    } else if (q.name == "gyro_noise") {
+      s.robot.gyro_noise = v;
+    } else if (q.name == "gyro_drift") {
+      s.robot.gyro_drift = v;
+    } else if (q.name == "release_delay") {
+      s.robot.release_delay_min = s.robot.release_delay_max = v;
+    } else if (q.name == "close_time") {
+      s.robot.close_time = v;
+    } else if (q.name == "cable_drag") {
+      s.robot.cable_drag = v;
+    } else if (q.name == "packet_loss") {
+      s.packet_loss = std::min(v, 1.0);
+    } else if (q.name == "kick_voltage") {
+      s.kick.voltage = v;
+    } else if (q.name == "kick_duration") {
+      s.kick.duration = v;
+    }
+  }
+  return s;
+}
+
+Interval WilsonInterval(long successes, long trials) noexcept {
+  if (trials <= 0) return {0.0, 1.0};
+  const double z = 1.959963984540054;
+  const double n = static_cast<double>(trials);
+  const double p = static_cast<double>(successes) / n;
+  const double denominator = 1.0 + z * z / n;
+  const double centre = (p + z * z / (2.0 * n)) / denominator;
+  const double half = z * std::sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n)) / denominator;
+  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+}
+
+}  // namespace brachio::study

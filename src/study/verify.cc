@@ -1,0 +1,188 @@
+#include "brachio/study/verify.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <thread>
+
+#include "brachio/common/error.h"
+#include "brachio/runtime/run.h"
+#include "brachio/runtime/simulated_robot.h"
+
+namespace brachio::study {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// The simulated robot as the verification sees it: readings lost with a probability (seeded,
+// counted), and the truth the task's figures need (the free gripper's distance to the bar it
+// swings for, the true elbow speed), tracked each tick.
+class ObservedRobot final : public runtime::RobotInterface {
+ public:
+  ObservedRobot(runtime::SimulatedRobot& robot, std::vector<double> bars, double loss, std::uint64_t seed)
+      : robot_(robot), bars_(std::move(bars)), loss_(loss), rng_(seed ^ 0x6c6f737370616b74ULL) {}
+
+  bool Exchange(const runtime::Command& command, runtime::SensorReading& reading) noexcept override {
+    runtime::SensorReading next;
+    const bool fresh = robot_.Exchange(command, next);
+    Observe();
+    if (loss_ > 0.0 && std::uniform_real_distribution<double>(0.0, 1.0)(rng_) < loss_) {
+      ++lost_;
+      return false;  // the reading never arrived: the caller keeps its last one
+    }
+    reading = next;
+    return fresh;
+  }
+  bool Truth(runtime::RobotTruth& truth) const noexcept override { return robot_.Truth(truth); }
+  long ReadingsLost() const noexcept override { return lost_; }
+
+  double miss() const noexcept { return swing_min_; }
+  double peak_elbow_speed() const noexcept { return peak_elbow_speed_; }
+
+ private:
+  void Observe() noexcept {
+    const int pivot_bar = robot_.pivot_bar();
+    if (pivot_bar != swing_bar_) {  // a new swing (or the first)
+      swing_bar_ = pivot_bar;
+      swing_min_ = kNaN;
+    }
+    const int free_arm = 1 - robot_.pivot_arm();
+    const bool swinging = !robot_.fallen() && robot_.held_bar(robot_.pivot_arm()) >= 0 && robot_.held_bar(free_arm) < 0;
+    if (!swinging) return;
+    peak_elbow_speed_ = std::max(peak_elbow_speed_, std::abs(robot_.state()[3]));
+    const auto target = static_cast<std::size_t>(pivot_bar + 1);
+    if (target >= bars_.size()) return;
+    const double d = (robot_.FreeGripperPosition() - model::Vector2(bars_[target], 0.0)).norm();
+    if (!(d >= swing_min_)) swing_min_ = d;  // also replaces NaN
+  }
+
+  runtime::SimulatedRobot& robot_;
+  std::vector<double> bars_;
+  double loss_;
+  std::mt19937_64 rng_;
+  long lost_ = 0;
+  int swing_bar_ = -1;
+  double swing_min_ = kNaN;
+  double peak_elbow_speed_ = 0.0;
+};
+
+Percentiles PercentilesOf(std::vector<double> v) {
+  Percentiles p;
+  if (v.empty()) return p;
+  std::sort(v.begin(), v.end());
+  const auto at = [&v](double q) {
+    const double position = q * static_cast<double>(v.size() - 1);
+    const auto lo = static_cast<std::size_t>(std::floor(position));
+    const std::size_t hi = std::min(lo + 1, v.size() - 1);
+    return v[lo] + (position - static_cast<double>(lo)) * (v[hi] - v[lo]);
+  };
+  p.p50 = at(0.5);
+  p.p95 = at(0.95);
+  p.max = v.back();
+  return p;
+}
+
+}  // namespace
+
+SampleOutcome RunSample(const config::ControllerConfig& config, const runtime::SupervisorOptions& task,
+                        const Sample& sample) {
+  runtime::SupervisorOptions t = task;
+  if (sample.has_kick) t.kick = sample.kick;
+  runtime::Supervisor supervisor;
+  supervisor.Configure(config, t);
+  const std::vector<double> bars = runtime::TaskBars(config, t.start, t.rungs);
+  runtime::SimulatedRobot robot(sample.plant, bars,
+                                t.start == runtime::TaskStart::kCeiling ? runtime::StartPose::kCeiling
+                                                                        : runtime::StartPose::kHanging,
+                                sample.robot);
+  ObservedRobot observed(robot, bars, sample.packet_loss, sample.seed);
+  runtime::RunOptions run;
+  run.max_time = t.start == runtime::TaskStart::kHanging ? 60.0 : 30.0;
+  run.seed = sample.seed;
+  const runtime::RunResult r = runtime::RunTask(supervisor, config, observed, run);
+  SampleOutcome out;
+  out.index = sample.index;
+  out.seed = sample.seed;
+  out.values = sample.values;
+  out.outcome = r.outcome;
+  out.reason = r.reason;
+  out.rungs_completed = r.rungs_completed;
+  out.miss = r.outcome == runtime::Outcome::kCompleted ? kNaN : observed.miss();
+  out.peak_voltage = r.peak_voltage;
+  out.peak_elbow_speed = observed.peak_elbow_speed();
+  out.duration = r.duration;
+  out.packets_lost = r.packets_lost;
+  return out;
+}
+
+VerifyResult Verify(const config::ControllerConfig& config, const model::Parameters& plant, const Uncertainty& u,
+                    const VerifyOptions& options, const std::function<void(long, long)>& progress) {
+  if (options.samples < 1 || options.samples > 10000000) {
+    throw InputError("verify options", "samples", "expected 1 to 10,000,000 samples");
+  }
+  if (options.threads < 1 || options.threads > 256) throw InputError("verify options", "threads", "expected 1 to 256 threads");
+  runtime::SupervisorOptions task;
+  task.start = options.start;
+  task.rungs = options.rungs;
+  {
+    runtime::Supervisor check;  // a config the task cannot run is refused before any sample runs
+    check.Configure(config, task);
+  }
+  model::RobotModel nominal_model = config.model;
+  nominal_model.parameters = plant;
+  const runtime::SimulatedRobotOptions nominal_robot = runtime::SimulatedRobotOptionsFor(config, nominal_model, 1);
+  const config::Kick* kick = config.swingup ? config::KickOf(*config.swingup) : nullptr;
+  // Draw every sample first (cheap, and a distribution that cannot be drawn is an input error
+  // before anything runs), then run them on the threads.
+  std::vector<Sample> samples;
+  samples.reserve(static_cast<std::size_t>(options.samples));
+  for (int i = 0; i < options.samples; ++i) {
+    samples.push_back(DrawSample(u, options.first_sample + static_cast<std::uint64_t>(i), plant, nominal_robot, kick));
+  }
+  VerifyResult result;
+  result.rows.resize(samples.size());
+  const auto wall_start = std::chrono::steady_clock::now();
+  std::atomic<std::size_t> next{0};
+  std::atomic<long> done{0};
+  const auto worker = [&] {
+    for (std::size_t i = next++; i < samples.size(); i = next++) {
+      result.rows[i] = RunSample(config, task, samples[i]);
+      ++done;
+    }
+  };
+  // The calling thread works too, and reports progress between its samples.
+  std::vector<std::thread> pool;
+  for (int k = 1; k < options.threads; ++k) pool.emplace_back(worker);
+  for (std::size_t i = next++; i < samples.size(); i = next++) {
+    result.rows[i] = RunSample(config, task, samples[i]);
+    ++done;
+    if (progress) progress(done.load(), options.samples);
+  }
+  for (std::thread& t : pool) t.join();
+  if (progress) progress(options.samples, options.samples);
+  result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+
+  result.samples = options.samples;
+  result.worst_miss = kNaN;
+  std::vector<double> voltages, speeds;
+  for (const SampleOutcome& row : result.rows) {
+    voltages.push_back(row.peak_voltage);
+    speeds.push_back(row.peak_elbow_speed);
+    if (row.success()) {
+      ++result.successes;
+      continue;
+    }
+    ++result.failures[row.reason];
+    if (std::isfinite(row.miss) && !(row.miss <= result.worst_miss)) result.worst_miss = row.miss;
+  }
+  result.success_probability = static_cast<double>(result.successes) / static_cast<double>(result.samples);
+  result.interval = WilsonInterval(result.successes, result.samples);
+  result.peak_voltage = PercentilesOf(voltages);
+  result.peak_elbow_speed = PercentilesOf(speeds);
+  return result;
+}
+
+}  // namespace brachio::study

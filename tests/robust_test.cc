@@ -1,0 +1,237 @@
+// Uncertainty files, seeded sampling, verification through the runtime stack and the robust
+// ladder design (study/uncertainty.h, verify.h, robust.h), and `brachio verify` end to end.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "brachio/common/error.h"
+#include "brachio/model/model_io.h"
+#include "brachio/study/robust.h"
+#include "brachio/study/uncertainty.h"
+#include "brachio/study/verify.h"
+#include "cli_harness.h"
+#include "test_designs.h"
+
+namespace {
+
+using brachio::InputError;
+using brachio::study::DrawSample;
+using brachio::study::ParseUncertainty;
+using brachio::study::Uncertainty;
+
+const std::string kPaperFile = std::string(BRACHIO_SOURCE_DIR) + "/problems/uncertainty-paper.yaml";
+
+brachio::model::Parameters Table1() { return brachio::model::LoadModel("table1").parameters; }
+
+TEST(Uncertainty, ShippedFileIsThePapersRetuning) {
+  const Uncertainty u = brachio::study::LoadUncertainty(kPaperFile);
+  ASSERT_EQ(u.quantities.size(), 3u);
+  EXPECT_EQ(u.quantities[0].name, "m1");
+  EXPECT_EQ(u.quantities[2].name, "c2");
+  EXPECT_DOUBLE_EQ(u.quantities[0].spread, 0.05);
+  EXPECT_DOUBLE_EQ(u.quantities[2].spread, 0.30);
+  EXPECT_EQ(u.sha256.size(), 64u);
+}
+
+// Sample i depends on (seed, i) alone: drawn in any order, the same; uniform ±5 % stays inside
+// ±5 %; the other parameters stay nominal; the robot's seed differs per sample.
+TEST(Uncertainty, SampleIDependsOnTheSeedAndIOnly) {
+  const Uncertainty u = brachio::study::LoadUncertainty(kPaperFile);
+  const auto p = Table1();
+  const brachio::runtime::SimulatedRobotOptions robot;
+  const auto a = DrawSample(u, 7, p, robot, nullptr);
+  for (int i = 0; i < 50; ++i) DrawSample(u, static_cast<std::uint64_t>(i), p, robot, nullptr);
+  const auto b = DrawSample(u, 7, p, robot, nullptr);
+  EXPECT_EQ(a.values, b.values);
+  EXPECT_EQ(a.seed, b.seed);
+  EXPECT_NE(DrawSample(u, 8, p, robot, nullptr).seed, a.seed);
+  for (int i = 0; i < 2000; ++i) {
+    const auto s = DrawSample(u, static_cast<std::uint64_t>(i), p, robot, nullptr);
+    ASSERT_LE(std::abs(s.plant.m1 / p.m1 - 1.0), 0.05 + 1e-15);
+    ASSERT_LE(std::abs(s.plant.c2 / p.c2 - 1.0), 0.30 + 1e-15);
+    ASSERT_EQ(s.plant.I1, p.I1);
+    ASSERT_EQ(s.plant.c1, p.c1);
+    ASSERT_EQ(s.robot.seed, s.seed);
+  }
+}
+
+// The distributions have the moments they claim (20,000 draws: 4 standard errors).
+TEST(Uncertainty, DistributionsHaveTheirMoments) {
+  const Uncertainty u = ParseUncertainty(
+      "uncertainty: t\nseed: 3\nplant:\n  m1: {distribution: normal, relative: 10 %}\n"
+      "  m2: {distribution: uniform, absolute: 0.2 kg}\n  K: {distribution: lognormal, relative: 20 %}\n"
+      "robot:\n  cable_drag: {distribution: uniform, from: 0.1 N*m*s/rad, to: 0.3 N*m*s/rad}\n"
+      "  close_time: {fixed: 0.04 s}\n",
+      "test.yaml");
+  const auto p = Table1();
+  const int n = 20000;
+  double m1 = 0, m1sq = 0, m2 = 0, logk = 0, drag = 0;
+  for (int i = 0; i < n; ++i) {
+    const auto s = DrawSample(u, static_cast<std::uint64_t>(i), p, {}, nullptr);
+    m1 += s.plant.m1;
+    m1sq += s.plant.m1 * s.plant.m1;
+    m2 += s.plant.m2;
+    logk += std::log(s.plant.K / p.K);
+    drag += s.robot.cable_drag;
+    ASSERT_EQ(s.robot.close_time, 0.04);
+    ASSERT_GE(s.robot.cable_drag, 0.1);
+    ASSERT_LE(s.robot.cable_drag, 0.3);
+  }
+  m1 /= n;
+  const double sd = std::sqrt(m1sq / n - m1 * m1);
+  EXPECT_NEAR(m1, p.m1, 4 * 0.1 * p.m1 / std::sqrt(n));
+  EXPECT_NEAR(sd, 0.1 * p.m1, 0.03 * 0.1 * p.m1);
+  EXPECT_NEAR(m2 / n, p.m2, 4 * 0.2 / std::sqrt(3.0 * n));
+  EXPECT_NEAR(logk / n, 0.0, 4 * 0.2 / std::sqrt(n));
+  EXPECT_NEAR(drag / n, 0.2, 4 * 0.1 / std::sqrt(3.0 * n));
+}
+
+TEST(Uncertainty, BadFilesNameTheField) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"uncertainty: t\nplant:\n  m9: {distribution: uniform, relative: 5 %}\n", "plant.m9"},
+      {"uncertainty: t\nplant:\n  m1: {distribution: gamma, relative: 5 %}\n", "plant.m1.distribution"},
+      {"uncertainty: t\nplant:\n  m1: {distribution: uniform}\n", "plant.m1"},
+      {"uncertainty: t\nplant:\n  m1: {distribution: uniform, relative: 5 %, absolute: 1 kg}\n", "plant.m1"},
+      {"uncertainty: t\nplant:\n  m1: {distribution: uniform, absolute: 1 m}\n", "plant.m1.absolute"},
+      {"uncertainty: t\nplant:\n  m1: {distribution: lognormal, absolute: 1 kg}\n", "plant.m1.absolute"},
+      {"uncertainty: t\nplant:\n  m1: {distribution: uniform, relative: -5 %}\n", "plant.m1.relative"},
+      {"uncertainty: t\nrobot:\n  packet_loss: {distribution: uniform, from: 0.5, to: 0.1}\n", "robot.packet_loss"},
+      {"uncertainty: t\n", "plant"},
+      {"uncertainty: t\nseed: -1\nplant:\n  m1: {fixed: 3 kg}\n", "seed"},
+      {"plant:\n  m1: {fixed: 3 kg}\n", "uncertainty"},
+  };
+  for (const auto& [text, field] : cases) {
+    try {
+      ParseUncertainty(text, "u.yaml");
+      ADD_FAILURE() << "accepted:\n" << text;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.field(), field) << e.what() << "\n" << text;
+    }
+  }
+  // A normal spread that keeps drawing non-positive masses is refused, not looped on.
+  const Uncertainty wide = ParseUncertainty("uncertainty: t\nplant:\n  m1: {distribution: normal, relative: 1000 %}\n", "u.yaml");
+  int refused = 0;
+  for (int i = 0; i < 200; ++i) {
+    try {
+      DrawSample(wide, static_cast<std::uint64_t>(i), Table1(), {}, nullptr);
+    } catch (const InputError&) {
+      ++refused;
+    }
+  }
+  EXPECT_EQ(refused, 0);  // redrawn until positive: a 1000 % normal is still positive half the time
+}
+
+// Wilson intervals at known points (hand-computed from the formula with z = 1.959964).
+TEST(Uncertainty, WilsonIntervalAtKnownPoints) {
+  const auto a = brachio::study::WilsonInterval(50, 100);
+  EXPECT_NEAR(a.low, 0.40383, 1e-5);
+  EXPECT_NEAR(a.high, 0.59617, 1e-5);
+  const auto b = brachio::study::WilsonInterval(0, 10);
+  EXPECT_EQ(b.low, 0.0);
+  EXPECT_NEAR(b.high, 0.27754, 1e-5);
+  const auto c = brachio::study::WilsonInterval(10, 10);
+  EXPECT_NEAR(c.low, 0.72246, 1e-5);
+  EXPECT_NEAR(c.high, 1.0, 1e-12);
+}
+
+// The nominal 0.6 m ladder config through the runtime: every sample completes on a robot that
+// is its model; none with the elbow friction 30 % above it; the rows are the same on 1 and 2
+// threads and come back in index order.
+TEST(Verify, NominalLadderConfigOnItsModelAndWithMoreFriction) {
+  const auto config = brachio::testing::PaperLadderConfig("table1", "robust_test");
+  const auto plant = config.model.parameters;
+  brachio::study::VerifyOptions o;
+  o.samples = 12;
+  const Uncertainty same = ParseUncertainty("uncertainty: t\nplant:\n  c2: {distribution: uniform, relative: 0 %}\n", "u");
+  const auto ok = brachio::study::Verify(config, plant, same, o);
+  EXPECT_EQ(ok.successes, 12);
+  EXPECT_EQ(ok.failures.size(), 0u);
+  EXPECT_TRUE(std::isnan(ok.worst_miss));
+  EXPECT_GT(ok.peak_elbow_speed.max, 5.0);
+  const Uncertainty more = ParseUncertainty("uncertainty: t\nplant:\n  c2: {fixed: 0.585 N*m}\n", "u");
+  const auto bad = brachio::study::Verify(config, plant, more, o);
+  EXPECT_EQ(bad.successes, 0);
+  ASSERT_EQ(bad.failures.size(), 1u);
+  EXPECT_EQ(bad.failures.begin()->second, 12);
+  EXPECT_GT(bad.worst_miss, 0.02);  // short of the bar by more than the capture tolerance
+  EXPECT_LT(bad.worst_miss, 0.10);
+  const Uncertainty paper = brachio::study::LoadUncertainty(kPaperFile);
+  o.samples = 20;
+  const auto one = brachio::study::Verify(config, plant, paper, o);
+  o.threads = 2;
+  const auto two = brachio::study::Verify(config, plant, paper, o);
+  ASSERT_EQ(one.rows.size(), two.rows.size());
+  for (std::size_t i = 0; i < one.rows.size(); ++i) {
+    EXPECT_EQ(one.rows[i].index, i);
+    EXPECT_EQ(one.rows[i].values, two.rows[i].values);
+    EXPECT_EQ(one.rows[i].outcome, two.rows[i].outcome);
+    EXPECT_EQ(one.rows[i].duration, two.rows[i].duration);
+  }
+  EXPECT_EQ(one.successes, two.successes);
+}
+
+// The robust design on a small budget: at least as likely to complete as the nominal one on the
+// same samples and more likely on samples it was not designed on, with the compensated elbow
+// friction above the model's.
+TEST(RobustLadder, BeatsTheNominalDesignOnSamplesItWasNotDesignedOn) {
+  brachio::design::DesignProblem p = brachio::testing::PaperProblem(brachio::design::ProblemKind::kLadder, "table1");
+  const auto models = brachio::design::LoadModels(p);
+  const Uncertainty u = brachio::study::LoadUncertainty(kPaperFile);
+  brachio::study::RobustLadderOptions o;
+  o.samples = 60;
+  o.evaluations = 12;
+  o.threads = 2;
+  const auto r = brachio::study::DesignRobustLadder(p, models, u, o, "robust_test");
+  EXPECT_GE(r.robust.successes, r.nominal.successes);
+  EXPECT_GT(r.scale, 1.05);
+  EXPECT_GT(r.config.model.parameters.c2, models.plant.parameters.c2);
+  brachio::study::VerifyOptions v;
+  v.samples = 100;
+  v.first_sample = 5000;
+  v.threads = 2;
+  const auto nominal_config = brachio::testing::PaperLadderConfig("table1", "robust_test");
+  const auto fresh_nominal = brachio::study::Verify(nominal_config, models.plant.parameters, u, v);
+  const auto fresh_robust = brachio::study::Verify(r.config, models.plant.parameters, u, v);
+  EXPECT_GT(fresh_robust.successes, fresh_nominal.successes + 10);
+  EXPECT_GE(fresh_robust.success_probability, 0.9);
+}
+
+class VerifyCli : public brachio::testing::CliTest {};
+
+TEST_F(VerifyCli, JsonAndSamplesCsv) {
+  ASSERT_EQ(Run({"design", "ladder", "--spacing", "0.6", "-o", "ladder.yaml"}).exit_code, 0);
+  const auto r = Run({"verify", "ladder.yaml", "--uncertainty", kPaperFile, "--samples", "24", "-j", "2", "--json", "-o",
+                      "samples.csv"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* key : {"samples", "successes", "success_probability", "ci_low", "ci_high", "failures", "wall_seconds"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_EQ(j["samples"], 24);
+  EXPECT_LE(j["ci_low"].get<double>(), j["success_probability"].get<double>());
+  EXPECT_GE(j["ci_high"].get<double>(), j["success_probability"].get<double>());
+  long failed = 0;
+  for (const auto& [reason, count] : j["failures"].items()) failed += count.get<long>();
+  EXPECT_EQ(failed + j["successes"].get<long>(), 24);
+  const auto csv = brachio::testing::ParseCsv(brachio::testing::ReadText(work_ / "samples.csv"), false);
+  ASSERT_EQ(csv.rows.size(), 24u);
+  EXPECT_EQ(csv.header.front(), "index");
+  for (std::size_t i = 0; i < csv.rows.size(); ++i) EXPECT_EQ(csv.rows[i][0], static_cast<double>(i));
+}
+
+TEST_F(VerifyCli, BadInputIsOneLineAndWritesNothing) {
+  ASSERT_EQ(Run({"design", "ladder", "--spacing", "0.6", "-o", "ladder.yaml"}).exit_code, 0);
+  brachio::testing::WriteText(work_ / "u.yaml", "uncertainty: t\nplant:\n  m9: {fixed: 1 kg}\n");
+  brachio::testing::ExpectBadInputResult(Run({"verify", "ladder.yaml", "--uncertainty", "u.yaml", "-o", "s.csv"}),
+                                         {"u.yaml", "plant.m9"});
+  brachio::testing::ExpectBadInputResult(
+      Run({"verify", "ladder.yaml", "--uncertainty", kPaperFile, "--samples", "0", "-o", "s.csv"}), {"--samples"});
+  brachio::testing::ExpectBadInputResult(Run({"verify", "ladder.yaml", "--uncertainty", "missing.yaml"}), {"missing.yaml"});
+  EXPECT_FALSE(std::filesystem::exists(work_ / "s.csv"));
+}
+
+}  // namespace
