@@ -131,6 +131,7 @@ TEST_F(BadInput, WhatIsNotARegularFileIsNamedAndNothingBlocks) {
 
 TEST_F(BadInput, NumbersThatAreNotNumbersOrNotPlausible) {
   const std::map<std::string, std::string> config = {{"c.yaml", Config()}};
+  const std::map<std::string, std::string> with_u = {{"c.yaml", Config()}, {"u.yaml", Source("problems/uncertainty-paper.yaml")}};
   const std::vector<Case> cases = {
       {"voltage_step_huge", {}, {"simulate", "--voltage", "step:1e300"}, {"--voltage", "implausible"}},
       {"voltage_sine_fast", {}, {"simulate", "--voltage", "sin:1,1e9"}, {"--voltage"}},
@@ -148,6 +149,16 @@ TEST_F(BadInput, NumbersThatAreNotNumbersOrNotPlausible) {
        {"c.yaml", "m2", "implausible"}},
       {"duration_nan", {}, {"simulate", "--voltage", "zero", "--duration", "nan"}, {"--duration"}},
       {"duration_inf", {}, {"simulate", "--voltage", "zero", "--duration", "inf"}, {"--duration"}},
+      {"verify_samples_zero", with_u, {"verify", "c.yaml", "--uncertainty", "u.yaml",
+       "--samples", "0", "-o", "s.csv"}, {"--samples"}},
+      {"verify_threads_zero", with_u, {"verify", "c.yaml", "--uncertainty", "u.yaml",
+       "-j", "0", "-o", "s.csv"}, {"-j"}},
+      {"verify_start_bad", with_u, {"verify", "c.yaml", "--uncertainty", "u.yaml",
+       "--start", "floor"}, {"--start", "floor"}},
+      {"robust_family", with_u, {"design", "ladder", "--spacing", "0.5:0.6:3", "--robust",
+       "u.yaml"}, {"--robust", "one ladder"}},
+      {"robust_samples_few", with_u, {"design", "ladder", "--spacing", "0.6", "--robust",
+       "u.yaml", "--robust-samples", "2", "-o", "r.yaml"}, {"--robust-samples"}},
       {"run_seed_negative", config, {"run", "c.yaml", "--seed", "-1"}, {"--seed"}},
       {"run_rungs_negative", config, {"run", "c.yaml", "--rungs", "-1"}, {"--rungs"}},
       {"run_rungs_huge", config, {"run", "c.yaml", "--rungs", "20000"}, {"--rungs"}},
@@ -251,6 +262,15 @@ TEST_F(BadInput, EveryFileTypeRefusesBadContentNamingTheField) {
        {"study", "s.yaml", "-o", "out"}, {"s.yaml", "parameters.spacing", "no ladder omega"}},
       {"study_too_big", {{"s.yaml", Replace(Source("studies/swingup-capture-map.yaml"), "count: 60", "count: 6000")}},
        {"study", "s.yaml", "-o", "out"}, {"s.yaml", "rollouts", "--max-rollouts"}},
+      {"uncertainty_unknown_parameter", {{"c.yaml", Config()}, {"u.yaml", "uncertainty: u\nplant:\n  m7: {fixed: 1 kg}\n"}},
+       {"verify", "c.yaml", "--uncertainty", "u.yaml", "-o", "s.csv"}, {"u.yaml", "plant.m7", "unknown key"}},
+      {"uncertainty_wrong_unit",
+       {{"c.yaml", Config()}, {"u.yaml", "uncertainty: u\nplant:\n  m1: {distribution: uniform, absolute: 1 m}\n"}},
+       {"verify", "c.yaml", "--uncertainty", "u.yaml", "-o", "s.csv"}, {"u.yaml", "plant.m1.absolute"}},
+      {"uncertainty_syntax", {{"c.yaml", Config()}, {"u.yaml", "plant: [\n"}}, {"verify", "c.yaml", "--uncertainty", "u.yaml"},
+       {"u.yaml", "YAML syntax error"}},
+      {"uncertainty_for_robust", {{"u.yaml", "uncertainty: u\nplant:\n  c2: {distribution: gamma, relative: 5 %}\n"}},
+       {"design", "ladder", "--spacing", "0.6", "--robust", "u.yaml", "-o", "r.yaml"}, {"u.yaml", "plant.c2.distribution"}},
       {"voltage_csv_bad_row", {{"v.csv", "t,voltage\n0,1\nx,2\n"}}, {"simulate", "--voltage", "v.csv"}, {"v.csv", "line 3"}},
       {"voltage_csv_decreasing", {{"v.csv", "t,voltage\n1,1\n0,2\n"}}, {"simulate", "--voltage", "v.csv"},
        {"v.csv", "increase"}},
