@@ -43,6 +43,8 @@ find_package(ZLIB REQUIRED)
 # target; TinyXML and console_bridge come with it), MuJoCo 2.2 is the independent engine.
 pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom tinyxml console_bridge)
 find_package(mujoco 2.2 REQUIRED)
+# Studies and verification across machines (study/distributed.h): Open MPI from Debian.
+find_package(MPI REQUIRED COMPONENTS CXX)
 
 # --- Provenance: version and git revision baked into the library ---------------------------
 execute_process(COMMAND git rev-parse --short=12 HEAD
@@ -110,6 +112,7 @@ add_library(brachio_core
   src/study/uncertainty.cc
   src/study/verify.cc
   src/study/robust.cc
+  src/study/distributed.cc
   src/io/csv.cc
   src/io/atomic_file.cc
   src/io/hash.cc
@@ -136,13 +139,14 @@ target_compile_features(brachio_core PUBLIC cxx_std_17)
 # $<LINK_ONLY:...>, which is why the package config finds those packages too.
 target_link_libraries(brachio_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE SUNDIALS::cvodes SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense
+  PRIVATE MPI::MPI_CXX SUNDIALS::cvodes SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense
           SUNDIALS::sunlinsoldense SUNDIALS::sunnonlinsolfixedpoint
           NLopt::nlopt PkgConfig::IPOPT yaml-cpp fmt::fmt
           ZLIB::ZLIB OpenSSL::Crypto
           PkgConfig::URDFDOM mujoco::mujoco
           Threads::Threads)
 target_compile_options(brachio_core PRIVATE ${BRACHIO_WARNINGS})
+set_source_files_properties(src/study/distributed.cc PROPERTIES COMPILE_DEFINITIONS BRACHIO_HAVE_MPI)
 target_compile_definitions(brachio_core PRIVATE ${BRACHIO_DEFINITIONS})
 
 # --- The command ------------------------------------------------------------------------------

@@ -223,6 +223,27 @@ TEST_F(VerifyCli, JsonAndSamplesCsv) {
   for (std::size_t i = 0; i < csv.rows.size(); ++i) EXPECT_EQ(csv.rows[i][0], static_cast<double>(i));
 }
 
+// Across two MPI ranks (each with one thread) the samples and their CSV are byte-identical to
+// one process's, and rank 0 alone prints (one JSON document).
+TEST_F(VerifyCli, TwoMpiRanksGiveTheSingleProcessResult) {
+  ASSERT_EQ(Run({"design", "ladder", "--spacing", "0.6", "-o", "ladder.yaml"}).exit_code, 0);
+  const auto one = Run({"verify", "ladder.yaml", "--uncertainty", kPaperFile, "--samples", "60", "-o", "one.csv", "--json"});
+  ASSERT_EQ(one.exit_code, 0) << one;
+  ::setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1);
+  ::setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
+  const auto two = brachio::testing::RunProgram("mpirun", work_, capture_,
+                                                {"--oversubscribe", "-np", "2", BRACHIO_CLI, "verify", "ladder.yaml",
+                                                 "--uncertainty", kPaperFile, "--samples", "60", "-o", "two.csv", "--json"});
+  ASSERT_EQ(two.exit_code, 0) << two;
+  const auto a = nlohmann::json::parse(one.out), b = nlohmann::json::parse(two.out);  // one document: rank 0's
+  EXPECT_EQ(b["ranks"], 2);
+  EXPECT_EQ(a["successes"], b["successes"]);
+  EXPECT_EQ(a["failures"], b["failures"]);
+  const std::string csv = brachio::testing::ReadText(work_ / "one.csv");
+  EXPECT_GT(csv.size(), 1000u);
+  EXPECT_EQ(csv, brachio::testing::ReadText(work_ / "two.csv"));
+}
+
 TEST_F(VerifyCli, BadInputIsOneLineAndWritesNothing) {
   ASSERT_EQ(Run({"design", "ladder", "--spacing", "0.6", "-o", "ladder.yaml"}).exit_code, 0);
   brachio::testing::WriteText(work_ / "u.yaml", "uncertainty: t\nplant:\n  m9: {fixed: 1 kg}\n");

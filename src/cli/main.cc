@@ -12,6 +12,7 @@
 #include "brachio/common/error.h"
 #include "brachio/common/version.h"
 #include "cli_util.h"
+#include "brachio/study/distributed.h"
 #include "commands.h"
 
 namespace {
@@ -59,7 +60,9 @@ std::string DescribeParseError(const CLI::App& app, const CLI::ParseError& e) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+
+int Main(int argc, char** argv) {
   CLI::App app{"brachio: target-dynamics gait design for two-link brachiating robots", "brachio"};
   app.set_version_flag("--version", fmt::format("brachio {} ({})", brachio::Version(), brachio::GitRevision()));
   app.require_subcommand(1);
@@ -129,4 +132,23 @@ int main(int argc, char** argv) {
     return 1;
   }
   return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Under `mpirun -np N` (N > 1) every rank runs this; only `verify` shares its work across
+  // the ranks (study/distributed.h). Rank 0 speaks and writes; the others are silent, and leave
+  // any other command to rank 0 alone.
+  const brachio::study::JobPlace place = brachio::study::StartMpi(&argc, &argv);
+  int code = 0;
+  if (place.rank > 0) {
+    if (!std::freopen("/dev/null", "w", stdout) || !std::freopen("/dev/null", "w", stderr)) return 1;
+    const bool shared = argc > 1 && std::string(argv[1]) == "verify";
+    code = shared ? Main(argc, argv) : 0;
+  } else {
+    code = Main(argc, argv);
+  }
+  brachio::study::EndMpi();
+  return code;
 }

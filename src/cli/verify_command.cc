@@ -11,6 +11,7 @@
 #include "brachio/common/error.h"
 #include "brachio/config/controller_config.h"
 #include "brachio/io/atomic_file.h"
+#include "brachio/study/distributed.h"
 #include "brachio/study/verify.h"
 #include "cli_util.h"
 #include "commands.h"
@@ -88,6 +89,7 @@ int RunVerify(const VerifyFlags& o) {
     std::fflush(stderr);
   };
   const study::VerifyResult r = study::Verify(cfg, plant.parameters, u, v, progress);
+  if (!r.gathered) return 0;  // an MPI rank other than 0: its samples went to rank 0
   if (!o.output.empty()) io::WriteFileAtomically(o.output, SamplesCsv(u, r));
   nlohmann::json failures = nlohmann::json::object();
   for (const auto& [reason, count] : r.failures) failures[reason] = count;
@@ -113,6 +115,7 @@ int RunVerify(const VerifyFlags& o) {
                                  {"peak_voltage", percentiles(r.peak_voltage)},
                                  {"peak_elbow_speed", percentiles(r.peak_elbow_speed)},
                                  {"threads", o.threads},
+                                 {"ranks", study::Place().size},
                                  {"wall_seconds", r.wall_seconds},
                                  {"output", o.output.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.output)}})
                      .dump(2)
@@ -129,8 +132,8 @@ int RunVerify(const VerifyFlags& o) {
   std::cout << fmt::format("  peaks       |v_r| p50 {:.2f} p95 {:.2f} max {:.2f} V; |theta2_dot| p50 {:.2f} p95 {:.2f} max {:.2f} rad/s\n",
                            r.peak_voltage.p50, r.peak_voltage.p95, r.peak_voltage.max, r.peak_elbow_speed.p50,
                            r.peak_elbow_speed.p95, r.peak_elbow_speed.max);
-  std::cout << fmt::format("  time        {:.2f} s on {} thread{} ({:.0f} samples/s)\n", r.wall_seconds, o.threads,
-                           o.threads == 1 ? "" : "s", r.wall_seconds > 0 ? static_cast<double>(r.samples) / r.wall_seconds : 0.0);
+  std::cout << fmt::format("  time        {:.2f} s on {} thread{} x {} rank{} ({:.0f} samples/s)\n", r.wall_seconds, o.threads,
+                           o.threads == 1 ? "" : "s", study::Place().size, study::Place().size == 1 ? "" : "s", r.wall_seconds > 0 ? static_cast<double>(r.samples) / r.wall_seconds : 0.0);
   if (!o.output.empty()) std::cout << fmt::format("  wrote       {}\n", o.output);
   return 0;
 }

@@ -7,10 +7,15 @@
 #include <limits>
 #include <random>
 #include <thread>
+#include <sstream>
+#include <cstdlib>
+
+#include <fmt/format.h>
 
 #include "brachio/common/error.h"
 #include "brachio/runtime/run.h"
 #include "brachio/runtime/simulated_robot.h"
+#include "brachio/study/distributed.h"
 
 namespace brachio::study {
 namespace {
@@ -68,6 +73,32 @@ class ObservedRobot final : public runtime::RobotInterface {
   double swing_min_ = kNaN;
   double peak_elbow_speed_ = 0.0;
 };
+
+// A sample's outcome as one line of text, numbers with round-trip precision, and back.
+std::string Serialize(const SampleOutcome& o) {
+  std::string out = fmt::format("{} {} {} {} {:.17g} {:.17g} {:.17g} {:.17g} {} {}", o.index, o.seed, static_cast<int>(o.outcome),
+                                o.rungs_completed, o.miss, o.peak_voltage, o.peak_elbow_speed, o.duration, o.packets_lost,
+                                o.values.size());
+  for (double v : o.values) out += fmt::format(" {:.17g}", v);
+  return out + " " + o.reason;
+}
+
+SampleOutcome Deserialize(const std::string& text) {
+  SampleOutcome o;
+  std::istringstream in(text);
+  int outcome = 0;
+  std::size_t n = 0;
+  std::string miss;
+  in >> o.index >> o.seed >> outcome >> o.rungs_completed >> miss >> o.peak_voltage >> o.peak_elbow_speed >> o.duration >>
+      o.packets_lost >> n;
+  o.miss = std::strtod(miss.c_str(), nullptr);  // "nan" for a completed task
+  o.outcome = static_cast<runtime::Outcome>(outcome);
+  o.values.resize(n);
+  for (double& v : o.values) in >> v;
+  in.get();
+  std::getline(in, o.reason);
+  return o;
+}
 
 Percentiles PercentilesOf(std::vector<double> v) {
   Percentiles p;
@@ -145,24 +176,18 @@ VerifyResult Verify(const config::ControllerConfig& config, const model::Paramet
   VerifyResult result;
   result.rows.resize(samples.size());
   const auto wall_start = std::chrono::steady_clock::now();
-  std::atomic<std::size_t> next{0};
-  std::atomic<long> done{0};
-  const auto worker = [&] {
-    for (std::size_t i = next++; i < samples.size(); i = next++) {
-      result.rows[i] = RunSample(config, task, samples[i]);
-      ++done;
-    }
-  };
-  // The calling thread works too, and reports progress between its samples.
-  std::vector<std::thread> pool;
-  for (int k = 1; k < options.threads; ++k) pool.emplace_back(worker);
-  for (std::size_t i = next++; i < samples.size(); i = next++) {
-    result.rows[i] = RunSample(config, task, samples[i]);
-    ++done;
-    if (progress) progress(done.load(), options.samples);
+  // On this process's threads, or across MPI ranks (study/distributed.h): each sample's outcome
+  // travels as text and comes back in index order.
+  const bool gathered = RunItems(
+      static_cast<long>(samples.size()), options.threads,
+      [&](long i) { return Serialize(RunSample(config, task, samples[static_cast<std::size_t>(i)])); },
+      [&](long i, const std::string& bytes) { result.rows[static_cast<std::size_t>(i)] = Deserialize(bytes); },
+      progress);
+  if (!gathered) {
+    result.gathered = false;
+    result.rows.clear();
+    return result;
   }
-  for (std::thread& t : pool) t.join();
-  if (progress) progress(options.samples, options.samples);
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
 
   result.samples = options.samples;

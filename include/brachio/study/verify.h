@@ -60,10 +60,13 @@ struct VerifyResult {
   Percentiles peak_voltage, peak_elbow_speed;
   double wall_seconds = 0.0;
   std::vector<SampleOutcome> rows;    ///< in index order
+  /// False on the MPI ranks other than 0, which computed samples but hold no results.
+  bool gathered = true;
 };
 
 /// Runs `options.samples` samples of `u` around `plant` (the robot's nominal model; the
-/// controller runs `config` unchanged). `progress(done, total)` is called from the calling
+/// controller runs `config` unchanged), on `options.threads` threads, and across MPI ranks when
+/// launched by mpirun (study/distributed.h; the result is on rank 0). `progress(done, total)` is called from the calling
 /// thread as samples finish (may be empty). Throws InputError for a config the task cannot run
 /// or a distribution that cannot be drawn.
 VerifyResult Verify(const config::ControllerConfig& config, const model::Parameters& plant, const Uncertainty& u,
