@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -242,6 +243,40 @@ TEST_F(VerifyCli, TwoMpiRanksGiveTheSingleProcessResult) {
   const std::string csv = brachio::testing::ReadText(work_ / "one.csv");
   EXPECT_GT(csv.size(), 1000u);
   EXPECT_EQ(csv, brachio::testing::ReadText(work_ / "two.csv"));
+}
+
+// Killed with SIGKILL part-way (a few times) and started again with the same command, the
+// verification skips what its results file holds and ends with the same CSV, byte for byte, as
+// an uninterrupted run; a results file of another verification is refused.
+TEST_F(VerifyCli, KilledAndResumedEndsIdenticalToAnUninterruptedRun) {
+  ASSERT_EQ(Run({"design", "ladder", "--spacing", "0.6", "-o", "ladder.yaml"}).exit_code, 0);
+  const brachio::testing::Args base = {BRACHIO_CLI, "verify", "ladder.yaml", "--uncertainty", kPaperFile, "--samples", "300"};
+  brachio::testing::Args whole = base;
+  for (const char* a : {"-o", "whole.csv", "--json"}) whole.push_back(a);
+  const auto uninterrupted = brachio::testing::RunProgram(whole[0], work_, capture_, {whole.begin() + 1, whole.end()});
+  ASSERT_EQ(uninterrupted.exit_code, 0) << uninterrupted;
+  brachio::testing::Args resumable = base;
+  for (const char* a : {"--results", "r.txt", "-o", "resumed.csv", "--json"}) resumable.push_back(a);
+  int kills = 0;
+  for (const char* after : {"0.08", "0.12", "0.16"}) {  // later each time: each run resumes the last
+    brachio::testing::Args killed = {"-s", "KILL", after};
+    killed.insert(killed.end(), resumable.begin(), resumable.end());
+    kills += brachio::testing::RunProgram("timeout", work_, capture_, killed).exit_code == 137;
+  }
+  EXPECT_GT(kills, 0) << "no run was killed part-way; the test proves nothing";
+  const std::string partial = brachio::testing::ReadText(work_ / "r.txt");
+  EXPECT_EQ(partial.rfind("# brachio verify results ", 0), 0u);
+  const long complete = static_cast<long>(std::count(partial.begin(), partial.end(), '\n')) - 1;
+  const auto finished = brachio::testing::RunProgram(resumable[0], work_, capture_, {resumable.begin() + 1, resumable.end()});
+  ASSERT_EQ(finished.exit_code, 0) << finished;
+  const auto j = nlohmann::json::parse(finished.out);
+  EXPECT_EQ(j["resumed"].get<long>(), std::max(0L, complete));  // a line cut short by the kill is run again
+  EXPECT_EQ(brachio::testing::ReadText(work_ / "resumed.csv"), brachio::testing::ReadText(work_ / "whole.csv"));
+  EXPECT_EQ(j["successes"], nlohmann::json::parse(uninterrupted.out)["successes"]);
+  // Another sample count is another verification: refused, naming the file.
+  brachio::testing::ExpectBadInputResult(
+      Run({"verify", "ladder.yaml", "--uncertainty", kPaperFile, "--samples", "301", "--results", "r.txt"}),
+      {"r.txt", "different verification"});
 }
 
 TEST_F(VerifyCli, BadInputIsOneLineAndWritesNothing) {

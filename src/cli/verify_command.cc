@@ -30,6 +30,7 @@ struct VerifyFlags {
   int threads = 1;
   bool json = false;
   std::string output;
+  std::string results;
 };
 
 std::string Cell(double v) { return std::isfinite(v) ? fmt::format("{}", v) : ""; }
@@ -68,6 +69,8 @@ int RunVerify(const VerifyFlags& o) {
   v.first_sample = static_cast<std::uint64_t>(o.first_sample);
   v.rungs = o.rungs;
   v.threads = o.threads;
+  RequireOutputDirectory(o.results, "--results");
+  v.results_path = o.results;
   // The robot's nominal model: --model, else the one a robust design recorded (its own model is
   // the compensated one the law uses), else the config's.
   std::string plant_from = "the config's model";
@@ -114,6 +117,7 @@ int RunVerify(const VerifyFlags& o) {
                                  {"worst_miss", std::isfinite(r.worst_miss) ? nlohmann::json(r.worst_miss) : nlohmann::json(nullptr)},
                                  {"peak_voltage", percentiles(r.peak_voltage)},
                                  {"peak_elbow_speed", percentiles(r.peak_elbow_speed)},
+                                 {"resumed", r.resumed},
                                  {"threads", o.threads},
                                  {"ranks", study::Place().size},
                                  {"wall_seconds", r.wall_seconds},
@@ -134,6 +138,7 @@ int RunVerify(const VerifyFlags& o) {
                            r.peak_elbow_speed.p95, r.peak_elbow_speed.max);
   std::cout << fmt::format("  time        {:.2f} s on {} thread{} x {} rank{} ({:.0f} samples/s)\n", r.wall_seconds, o.threads,
                            o.threads == 1 ? "" : "s", study::Place().size, study::Place().size == 1 ? "" : "s", r.wall_seconds > 0 ? static_cast<double>(r.samples) / r.wall_seconds : 0.0);
+  if (r.resumed > 0) std::cout << fmt::format("  resumed     {} samples from {}\n", r.resumed, o.results);
   if (!o.output.empty()) std::cout << fmt::format("  wrote       {}\n", o.output);
   return 0;
 }
@@ -153,6 +158,7 @@ Runner AddVerifyCommand(CLI::App& app) {
   cmd->add_option("-j,--threads", o->threads, "worker threads")->capture_default_str();
   cmd->add_flag("--json", o->json, "print JSON");
   cmd->add_option("-o,--output", o->output, "write one CSV row per sample here");
+  cmd->add_option("--results", o->results, "append each finished sample here; started again, skip what it holds");
   return [o] { return RunVerify(*o); };
 }
 

@@ -20,14 +20,34 @@ namespace {
 JobPlace g_place;
 bool g_mpi_started = false;
 
-// Runs items [begin, end) on `threads` threads into results[i − offset].
+// Indices of items finished on worker threads, for the calling thread to collect as they come.
+class Finished {
+ public:
+  void Push(long i) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    items_.push_back(i);
+  }
+  std::vector<long> Take() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<long> out;
+    out.swap(items_);
+    return out;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<long> items_;
+};
+
+// Runs items [begin, end) on `threads` threads into results[i − offset], each announced in
+// `finished` (when given) once its result is stored.
 void RunRange(long begin, long end, int threads, const std::function<std::string(long)>& run,
-              std::vector<std::string>& results, long offset, std::atomic<long>* done) {
+              std::vector<std::string>& results, long offset, Finished* finished) {
   std::atomic<long> next{begin};
   const auto worker = [&] {
     for (long i = next++; i < end; i = next++) {
       results[static_cast<std::size_t>(i - offset)] = run(i);
-      if (done) ++*done;
+      if (finished) finished->Push(i);
     }
   };
   std::vector<std::thread> pool;
@@ -90,19 +110,19 @@ bool RunAcrossRanks(long count, int threads, const std::function<std::string(lon
     next = *end;
     return *begin < *end;
   };
-  std::atomic<long> local_done{0};
+  Finished finished;
+  long collected = 0;
   const auto local = [&] {
     long begin = 0, end = 0;
     while (take(&begin, &end)) {
       for (long i = begin; i < end; ++i) {
         results[static_cast<std::size_t>(i)] = run(i);
-        ++local_done;
+        finished.Push(i);
       }
     }
   };
   std::vector<std::thread> pool;
   for (int k = 0; k < std::max(threads, 1); ++k) pool.emplace_back(local);
-  long remote_done = 0;
   int stopped = 0;
   auto last_progress = std::chrono::steady_clock::now();
   while (stopped < size - 1) {
@@ -116,9 +136,9 @@ bool RunAcrossRanks(long count, int threads, const std::function<std::string(lon
       MPI_Get_count(&status, MPI_BYTE, &bytes);
       std::string payload(static_cast<std::size_t>(bytes), '\0');
       MPI_Recv(payload.data(), bytes, MPI_BYTE, status.MPI_SOURCE, kTagRequest, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-      ForEachItem(payload, [&](long i, std::string r) {
-        results[static_cast<std::size_t>(i)] = std::move(r);
-        ++remote_done;
+      ForEachItem(payload, [&](long i, const std::string& r) {
+        collect(i, r);
+        ++collected;
       });
       long range[2] = {-1, -1};
       if (!take(&range[0], &range[1])) {
@@ -127,14 +147,18 @@ bool RunAcrossRanks(long count, int threads, const std::function<std::string(lon
       }
       MPI_Send(range, 2, MPI_LONG, status.MPI_SOURCE, kTagWork, MPI_COMM_WORLD);
     }
+    for (const long i : finished.Take()) {
+      collect(i, results[static_cast<std::size_t>(i)]);
+      ++collected;
+    }
     const auto now = std::chrono::steady_clock::now();
     if (progress && now - last_progress > std::chrono::milliseconds(100)) {
-      progress(local_done.load() + remote_done, count);
+      progress(collected, count);
       last_progress = now;
     }
   }
   for (std::thread& t : pool) t.join();
-  for (long i = 0; i < count; ++i) collect(i, results[static_cast<std::size_t>(i)]);
+  for (const long i : finished.Take()) collect(i, results[static_cast<std::size_t>(i)]);
   if (progress) progress(count, count);
   return true;
 }
@@ -183,14 +207,24 @@ bool RunItems(long count, int threads, const std::function<std::string(long)>& r
   if (g_place.size > 1) return RunAcrossRanks(count, threads, run, collect, progress);
 #endif
   std::vector<std::string> results(static_cast<std::size_t>(count));
-  std::atomic<long> done{0};
-  std::thread runner([&] { RunRange(0, count, threads, run, results, 0, &done); });
-  while (done.load() < count) {
-    if (progress) progress(done.load(), count);
+  Finished finished;
+  std::atomic<bool> all_done{false};
+  std::thread runner([&] {
+    RunRange(0, count, threads, run, results, 0, &finished);
+    all_done = true;
+  });
+  long collected = 0;
+  for (;;) {
+    const bool last = all_done.load();
+    for (const long i : finished.Take()) {
+      collect(i, results[static_cast<std::size_t>(i)]);
+      ++collected;
+    }
+    if (last) break;
+    if (progress) progress(collected, count);
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   runner.join();
-  for (long i = 0; i < count; ++i) collect(i, results[static_cast<std::size_t>(i)]);
   if (progress) progress(count, count);
   return true;
 }

@@ -8,6 +8,11 @@
 #include <random>
 #include <thread>
 #include <sstream>
+#include <fstream>
+#include <iterator>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <cstdlib>
 
 #include <fmt/format.h>
@@ -16,6 +21,7 @@
 #include "brachio/runtime/run.h"
 #include "brachio/runtime/simulated_robot.h"
 #include "brachio/study/distributed.h"
+#include "brachio/io/hash.h"
 
 namespace brachio::study {
 namespace {
@@ -100,6 +106,65 @@ SampleOutcome Deserialize(const std::string& text) {
   return o;
 }
 
+// The header of a results file: what is verified, hashed (the config as written, the
+// uncertainty file's bytes, the robot's model, the task and the sample range).
+std::string ResultsHeader(const config::ControllerConfig& config, const model::Parameters& plant, const Uncertainty& u,
+                          const VerifyOptions& o) {
+  const model::Parameters& p = plant;
+  const std::string key = fmt::format(
+      "{}\n{}\n{:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g}\n"
+      "{} {} {} {} {:.17g}",
+      config::ConfigToYaml(config), u.sha256, p.m1, p.m2, p.I1, p.I2, p.l1, p.l2, p.lc1, p.lc2, p.d1, p.d2, p.c1, p.c2, p.K,
+      p.g, o.samples, o.first_sample, o.start == runtime::TaskStart::kCeiling ? "ceiling" : "hanging", o.rungs, o.max_time);
+  return "# brachio verify results " + io::Sha256Hex(key);
+}
+
+// The complete lines of a results file (none when it does not exist); a last line without its
+// newline (cut short by a kill) is not one.
+std::vector<SampleOutcome> ReadResults(const std::string& path, const std::string& header, const VerifyOptions& o) {
+  std::vector<SampleOutcome> rows;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return rows;
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (text.empty()) return rows;
+  const std::size_t first = text.find('\n');
+  if (first == std::string::npos || text.compare(0, first, header) != 0) {
+    throw InputError(path, "",
+                     "holds the results of a different verification (the config, the uncertainty file, the robot's model, "
+                     "the task or the sample range differ): remove it or name another results file");
+  }
+  std::size_t at = first + 1;
+  for (std::size_t end = text.find('\n', at); end != std::string::npos; at = end + 1, end = text.find('\n', at)) {
+    SampleOutcome row = Deserialize(text.substr(at, end - at));
+    if (row.index < o.first_sample || row.index >= o.first_sample + static_cast<std::uint64_t>(o.samples)) {
+      throw InputError(path, fmt::format("line {}", rows.size() + 2), "a sample outside the range verified");
+    }
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+// Opens the results file for appending, cut back to its last complete line (or written with
+// its header when new).
+std::FILE* OpenResults(const std::string& path, const std::string& header) {
+  std::string text;
+  {
+    std::ifstream in(path, std::ios::binary);
+    if (in) text.assign((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  }
+  const std::size_t last = text.rfind('\n');
+  const std::string keep = text.empty() || last == std::string::npos ? header + "\n" : text.substr(0, last + 1);
+  if (keep != text) {
+    std::FILE* f = std::fopen(path.c_str(), "wb");
+    if (!f) throw InputError(path, "", fmt::format("cannot write the results file: {}", std::strerror(errno)));
+    std::fputs(keep.c_str(), f);
+    std::fclose(f);
+  }
+  std::FILE* f = std::fopen(path.c_str(), "ab");
+  if (!f) throw InputError(path, "", fmt::format("cannot append to the results file: {}", std::strerror(errno)));
+  return f;
+}
+
 Percentiles PercentilesOf(std::vector<double> v) {
   Percentiles p;
   if (v.empty()) return p;
@@ -176,13 +241,41 @@ VerifyResult Verify(const config::ControllerConfig& config, const model::Paramet
   VerifyResult result;
   result.rows.resize(samples.size());
   const auto wall_start = std::chrono::steady_clock::now();
+  // What a results file already holds, and the samples still to run.
+  std::vector<char> have(samples.size(), 0);
+  std::FILE* results_file = nullptr;
+  if (!options.results_path.empty()) {
+    const std::string header = ResultsHeader(config, plant, u, options);
+    for (SampleOutcome& row : ReadResults(options.results_path, header, options)) {
+      const auto i = static_cast<std::size_t>(row.index - options.first_sample);
+      if (!have[i]) ++result.resumed;
+      have[i] = 1;
+      result.rows[i] = std::move(row);
+    }
+    if (Place().rank == 0) results_file = OpenResults(options.results_path, header);
+  }
+  std::vector<std::size_t> missing;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    if (!have[i]) missing.push_back(i);
+  }
   // On this process's threads, or across MPI ranks (study/distributed.h): each sample's outcome
-  // travels as text and comes back in index order.
+  // travels as text, is appended to the results file as it comes, and lands in index order.
   const bool gathered = RunItems(
-      static_cast<long>(samples.size()), options.threads,
-      [&](long i) { return Serialize(RunSample(config, task, samples[static_cast<std::size_t>(i)])); },
-      [&](long i, const std::string& bytes) { result.rows[static_cast<std::size_t>(i)] = Deserialize(bytes); },
-      progress);
+      static_cast<long>(missing.size()), options.threads,
+      [&](long k) { return Serialize(RunSample(config, task, samples[missing[static_cast<std::size_t>(k)]])); },
+      [&](long k, const std::string& bytes) {
+        const std::size_t i = missing[static_cast<std::size_t>(k)];
+        result.rows[i] = Deserialize(bytes);
+        if (results_file) {
+          std::fputs((bytes + "\n").c_str(), results_file);
+          std::fflush(results_file);
+        }
+      },
+      progress ? std::function<void(long, long)>([&](long done, long) {
+        progress(result.resumed + done, options.samples);
+      })
+               : std::function<void(long, long)>());
+  if (results_file) std::fclose(results_file);
   if (!gathered) {
     result.gathered = false;
     result.rows.clear();

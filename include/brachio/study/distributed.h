@@ -33,7 +33,8 @@ bool MpiAvailable() noexcept;
 
 /// Runs items 0 .. count − 1: `run(i)` computes item i's result as bytes (called on worker
 /// threads, concurrently: it must be thread-safe); `collect(i, bytes)` receives each result on
-/// rank 0's calling thread; `progress(done, count)` is called there too. `threads` per rank.
+/// rank 0's calling thread as it finishes (in no particular order: a caller can write each to a
+/// results file as it comes); `progress(done, count)` is called there too. `threads` per rank.
 /// Returns true on rank 0, false on the others.
 bool RunItems(long count, int threads, const std::function<std::string(long)>& run,
               const std::function<void(long, const std::string&)>& collect,

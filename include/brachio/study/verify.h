@@ -26,6 +26,13 @@ struct VerifyOptions {
   int rungs = 3;
   int threads = 1;
   double max_time = 60.0;  ///< s of task time per sample (a safe stop past it)
+  /// An append-only results file ("" for none): each finished sample is appended as it
+  /// finishes, under a header naming what is verified (a hash of the config, the uncertainty
+  /// file, the robot's model and the sample range). Started again with the same inputs, the
+  /// verification skips what the file holds (a last line cut short by a kill is dropped), so a
+  /// killed run resumed ends with results identical to an uninterrupted one. A file of a
+  /// different verification is refused (InputError naming it).
+  std::string results_path;
 };
 
 /// What one sample did.
@@ -59,6 +66,7 @@ struct VerifyResult {
   double worst_miss = 0.0;            ///< m, over the failed samples (NaN if none failed)
   Percentiles peak_voltage, peak_elbow_speed;
   double wall_seconds = 0.0;
+  long resumed = 0;                   ///< samples taken from the results file, not run
   std::vector<SampleOutcome> rows;    ///< in index order
   /// False on the MPI ranks other than 0, which computed samples but hold no results.
   bool gathered = true;
