@@ -83,8 +83,9 @@ bool RunAcrossRanks(long count, int threads, const std::function<std::string(lon
                     const std::function<void(long, const std::string&)>& collect,
                     const std::function<void(long, long)>& progress) {
   const int size = g_place.size;
-  // Chunks small enough to balance the ranks, large enough that messages stay few.
-  const long chunk = std::max<long>(1, count / (static_cast<long>(size) * std::max(threads, 1) * 8));
+  // Chunks small enough that no rank idles long at the end (1/64 of a share), large enough
+  // that messages stay few.
+  const long chunk = std::max<long>(1, count / (static_cast<long>(size) * std::max(threads, 1) * 64));
   if (g_place.rank != 0) {
     std::string payload;
     for (;;) {
