@@ -17,6 +17,7 @@ set(BRACHIO_NOTEBOOKS
   fig10_11_locomotion
   omega_vs_spacing
   swingup_capture_map
+  robustness
 )
 set(_notebook_targets "")
 set(_notebook_sources "")

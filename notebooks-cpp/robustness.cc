@@ -1,0 +1,140 @@
+//! ## Beyond the paper: how likely each design is to work on a robot that differs from its model
+//!
+//! The paper's authors retuned the elbow's friction by hand until the robot worked. Here each
+//! design runs through the runtime stack (the `Supervisor` and the `SimulatedRobot` at 500 Hz,
+//! lock-step, with the sensor and gripper models) on robots sampled around Table 1: link masses
+//! within ±5 % and the elbow's Coulomb friction c2 within ±s, both uniform, for s from 0 to
+//! {{largest_error}}. Each point is {{samples}} samples the robust design was not made on; the bars are
+//! 95 % Wilson intervals. The designs: the nominal 0.6 m ladder (ω = {{nominal_omega}}), the
+//! robust one (`design ladder --robust problems/uncertainty-paper.yaml`: the law compensates c2
+//! as {{robust_scale:bare}} × its model, ω = {{robust_omega}}), both for 3 rungs from the ceiling, and
+//! the searched swing-up from hanging followed by 3 rungs.
+//!
+//! {{figure:probability}}
+//!
+//! {{table:probability}}
+//!
+//! With the paper's ±30 % the nominal ladder completes {{nominal_at_30}} of its samples and the robust
+//! one {{robust_at_30}}. Without any friction error the nominal design completes {{nominal_at_0}}: the
+//! masses alone cost it little. The swing-up completes {{swingup_at_30}} at ±30 %: its searched design
+//! rides the elbow's speed limit, and it is not yet designed for robustness. {{computing}}
+
+#include <chrono>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "brachio/design/problem.h"
+#include "brachio/model/model_io.h"
+#include "brachio/study/robust.h"
+#include "brachio/study/uncertainty.h"
+#include "brachio/study/verify.h"
+#include "notebook.h"
+
+using namespace brachio;
+
+namespace {
+
+study::Uncertainty MassesAndFriction(double c2_error) {
+  return study::ParseUncertainty(
+      fmt::format("uncertainty: sweep\nseed: 1\nplant:\n  m1: {{distribution: uniform, relative: 5 %}}\n"
+                  "  m2: {{distribution: uniform, relative: 5 %}}\n  c2: {{distribution: uniform, relative: {} %}}\n",
+                  100.0 * c2_error),
+      "robustness notebook");
+}
+
+design::DesignProblem PaperProblem(design::ProblemKind kind) {
+  design::DesignProblem p;
+  p.kind = kind;
+  p.plant = "table1";
+  p.spacings.values = {0.6};
+  p.capture_tolerance = 0.02;
+  if (kind == design::ProblemKind::kSwingUp) {
+    p.kick.voltage = 3.0;
+    p.kick.duration = 0.1;
+    p.side = design::CaptureSide::kFront;
+    p.search = true;
+  }
+  return p;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return notebook::Main(argc, argv, [](const notebook::Options& options) {
+    notebook::Notebook nb("robustness", options);
+    const auto start = std::chrono::steady_clock::now();
+    const int samples = static_cast<int>(nb.Number("samples", options.fast ? 60 : 400, "", 0));
+    const design::DesignProblem ladder = PaperProblem(design::ProblemKind::kLadder);
+    const design::ProblemModels models = design::LoadModels(ladder);
+    const design::LadderSolution nominal_solution = design::SolveLadder(ladder, models, design::LadderOptions{});
+    if (!nominal_solution.converged()) throw std::runtime_error("the nominal ladder design did not converge");
+    const config::ControllerConfig nominal = design::ToControllerConfig(ladder, models, nominal_solution, "robustness notebook");
+    nb.Number("nominal_omega", nominal.rungs.front().omega, "rad/s", 4);
+
+    study::RobustLadderOptions ro;
+    ro.samples = options.fast ? 60 : 200;
+    ro.evaluations = options.fast ? 12 : 30;
+    ro.threads = 2;
+    // problems/uncertainty-paper.yaml: the same distributions and seed, so the same samples.
+    const study::RobustLadderResult robust = study::DesignRobustLadder(ladder, models, MassesAndFriction(0.3), ro, "robustness notebook");
+    nb.Number("robust_scale", robust.scale, "", 3);
+    nb.Number("robust_omega", robust.config.rungs.front().omega, "rad/s", 4);
+
+    const design::DesignProblem swingup_problem = PaperProblem(design::ProblemKind::kSwingUp);
+    const design::ProblemModels swingup_models = design::LoadModels(swingup_problem);
+    const design::SwingUpSolution swingup_solution = design::SolveSwingUp(design::ForConfig(swingup_problem), swingup_models);
+    if (!swingup_solution.converged()) throw std::runtime_error("the swing-up search did not converge");
+    const config::ControllerConfig swingup =
+        design::ToControllerConfig(design::ForConfig(swingup_problem), swingup_models, swingup_solution, "robustness notebook");
+
+    const std::vector<double> errors = options.fast ? std::vector<double>{0.0, 0.3} : std::vector<double>{0.0, 0.1, 0.2, 0.3, 0.4};
+    nb.Number("largest_error", 100.0 * errors.back(), "%", 0);
+    io::Table table;
+    table.columns = {"c2_error", "nominal", "nominal_low", "nominal_high", "robust", "robust_low", "robust_high",
+                     "swingup", "swingup_low", "swingup_high"};
+    std::vector<std::vector<std::string>> rows;
+    for (const double e : errors) {
+      const study::Uncertainty u = MassesAndFriction(e);
+      study::VerifyOptions v;
+      v.samples = samples;
+      v.first_sample = 100000;
+      v.threads = 2;
+      const study::VerifyResult a = study::Verify(nominal, models.plant.parameters, u, v);
+      const study::VerifyResult b = study::Verify(robust.config, models.plant.parameters, u, v);
+      study::VerifyOptions h = v;
+      h.start = runtime::TaskStart::kHanging;
+      const study::VerifyResult c = study::Verify(swingup, swingup_models.plant.parameters, u, h);
+      table.rows.push_back({100.0 * e, a.success_probability, a.interval.low, a.interval.high, b.success_probability,
+                            b.interval.low, b.interval.high, c.success_probability, c.interval.low, c.interval.high});
+      const std::string tag = notebook::Fixed(100.0 * e, 0);
+      nb.Number("nominal_at_" + tag, a.success_probability, "", 3);
+      nb.Number("robust_at_" + tag, b.success_probability, "", 3);
+      nb.Number("swingup_at_" + tag, c.success_probability, "", 3);
+      const auto cell = [](const study::VerifyResult& r) {
+        return fmt::format("{:.3f} [{:.3f}, {:.3f}]", r.success_probability, r.interval.low, r.interval.high);
+      };
+      rows.push_back({"±" + tag + " %", cell(a), cell(b), cell(c)});
+    }
+    nb.Table("probability", {"c2 error", "nominal ladder", "robust ladder", "swing-up + ladder"}, rows);
+    const std::string data = nb.Data("probability", table);
+    std::string plot = "@TERMINAL@\nset output '@OUTPUT@'\n" + data;
+    plot += "set grid lc rgb '#dddddd'\nset xlabel 'elbow Coulomb friction error, uniform ±s (%)'\n"
+            "set ylabel 'probability of completing the task'\nset yrange [0:1.05]\nset xrange [-2:" +
+            notebook::Fixed(100.0 * errors.back() + 2.0, 0) +
+            "]\nset key bottom left opaque box\nset title 'Table 1 robots, masses ±5 %, lock-step runtime, " +
+            std::to_string(samples) + " samples per point'\n";
+    plot += "plot $probability using 1:2:3:4 with yerrorlines lw 2 lc rgb '#d62728' title 'nominal ladder', "
+            "$probability using 1:5:6:7 with yerrorlines lw 2 lc rgb '#1f77b4' title 'robust ladder', "
+            "$probability using 1:8:9:10 with yerrorlines lw 2 dt 2 lc rgb '#2ca02c' title 'swing-up, then the ladder'\n";
+    nb.GnuplotFigure("probability",
+                     "Success probability against the size of the elbow-friction error, with 95 % Wilson intervals.", plot,
+                     900, 560);
+    nb.Words("computing", fmt::format("The whole study (the robust design's search and {} verified tasks) took {:.1f} s.",
+                                      3 * samples * static_cast<int>(errors.size()),
+                                      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()));
+    nb.Finish();
+  });
+}
