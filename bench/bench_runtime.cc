@@ -30,37 +30,49 @@ brachio::config::ControllerConfig LadderConfig() {
   return c;
 }
 
-// Supervisor::Step during swings: the robot is advanced outside the timed region.
-void BM_SupervisorStep(benchmark::State& state) {
-  const auto c = LadderConfig();
-  brachio::runtime::SupervisorOptions so;
-  so.rungs = 10000;  // does not finish within the benchmark
-  brachio::runtime::Supervisor supervisor;
-  brachio::runtime::SimulatedRobotOptions ro;
+// A long ladder task in simulation (10,000 rungs over 200 bars), started over when it ends.
+struct LadderTask {
+  LadderTask() : config(LadderConfig()) {
+    options.rungs = 10000;  // does not finish within a benchmark
+    for (int i = 0; i < 200; ++i) bars.push_back(0.6 * i);
+    Restart();
+  }
+  void Restart() {
+    robot = std::make_unique<brachio::runtime::SimulatedRobot>(config.model.parameters, bars,
+                                                               brachio::runtime::StartPose::kCeiling,
+                                                               brachio::runtime::SimulatedRobotOptions{});
+    supervisor.Configure(config, options);
+    tick = 0;
+    fresh = robot->Exchange(command, reading);
+  }
+  brachio::runtime::Command Step() {
+    brachio::runtime::StepReport report;
+    return supervisor.Step(0.002 * static_cast<double>(tick++), reading, fresh, report);
+  }
+  bool Done() const { return supervisor.outcome() != brachio::runtime::Outcome::kRunning; }
+
+  brachio::config::ControllerConfig config;
+  brachio::runtime::SupervisorOptions options;
   std::vector<double> bars;
-  for (int i = 0; i < 200; ++i) bars.push_back(0.6 * i);
-  auto robot = std::make_unique<brachio::runtime::SimulatedRobot>(c.model.parameters, bars,
-                                                                 brachio::runtime::StartPose::kCeiling, ro);
-  supervisor.Configure(c, so);
+  brachio::runtime::Supervisor supervisor;
+  std::unique_ptr<brachio::runtime::SimulatedRobot> robot;
   brachio::runtime::Command command;
   brachio::runtime::SensorReading reading;
-  bool fresh = robot->Exchange(command, reading);
+  bool fresh = false;
   long tick = 0;
+};
+
+// Supervisor::Step during swings: the robot is advanced outside the timed region.
+void BM_SupervisorStep(benchmark::State& state) {
+  LadderTask task;
   for (auto _ : state) {
     // Manual timing: only the step is timed (PauseTiming itself costs about a microsecond).
-    brachio::runtime::StepReport report;
     const auto begin = std::chrono::steady_clock::now();
-    command = supervisor.Step(0.002 * static_cast<double>(tick++), reading, fresh, report);
-    benchmark::DoNotOptimize(command.voltage);
+    task.command = task.Step();
+    benchmark::DoNotOptimize(task.command.voltage);
     state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count());
-    fresh = robot->Exchange(command, reading);
-    if (supervisor.outcome() != brachio::runtime::Outcome::kRunning) {  // start over
-      robot = std::make_unique<brachio::runtime::SimulatedRobot>(c.model.parameters, bars,
-                                                                brachio::runtime::StartPose::kCeiling, ro);
-      supervisor.Configure(c, so);
-      tick = 0;
-      fresh = robot->Exchange(command, reading);
-    }
+    task.fresh = task.robot->Exchange(task.command, task.reading);
+    if (task.Done()) task.Restart();
   }
 }
 BENCHMARK(BM_SupervisorStep)->UseManualTime();
@@ -69,37 +81,20 @@ BENCHMARK(BM_SupervisorStep)->UseManualTime();
 // Exchange (the plant over 2 ms with the voltage held, sensors, grippers), as `brachio run
 // --robot sim` does in lock-step without a log. Ticks per second of one core.
 void BM_RuntimeTickSim(benchmark::State& state) {
-  const auto c = LadderConfig();
-  brachio::runtime::SupervisorOptions so;
-  so.rungs = 10000;
-  brachio::runtime::Supervisor supervisor;
-  brachio::runtime::SimulatedRobotOptions ro;
-  std::vector<double> bars;
-  for (int i = 0; i < 200; ++i) bars.push_back(0.6 * i);
-  auto robot = std::make_unique<brachio::runtime::SimulatedRobot>(c.model.parameters, bars,
-                                                                 brachio::runtime::StartPose::kCeiling, ro);
-  supervisor.Configure(c, so);
-  brachio::runtime::Command command;
-  brachio::runtime::SensorReading reading;
-  bool fresh = robot->Exchange(command, reading);
-  long tick = 0, restarts = 0;
+  LadderTask task;
+  long restarts = 0;
   for (auto _ : state) {
-    brachio::runtime::StepReport report;
-    command = supervisor.Step(0.002 * static_cast<double>(tick++), reading, fresh, report);
-    fresh = robot->Exchange(command, reading);
-    if (supervisor.outcome() != brachio::runtime::Outcome::kRunning) {
+    task.command = task.Step();
+    task.fresh = task.robot->Exchange(task.command, task.reading);
+    if (task.Done()) {
       state.PauseTiming();
-      robot = std::make_unique<brachio::runtime::SimulatedRobot>(c.model.parameters, bars,
-                                                                brachio::runtime::StartPose::kCeiling, ro);
-      supervisor.Configure(c, so);
-      tick = 0;
+      task.Restart();
       ++restarts;
-      fresh = robot->Exchange(command, reading);
       state.ResumeTiming();
     }
   }
   state.counters["ticks_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
-  state.counters["rungs"] = static_cast<double>(supervisor.rungs_completed());
+  state.counters["rungs"] = static_cast<double>(task.supervisor.rungs_completed());
   state.counters["restarts"] = static_cast<double>(restarts);
 }
 BENCHMARK(BM_RuntimeTickSim);

@@ -27,6 +27,9 @@ foreach(nb IN LISTS BRACHIO_NOTEBOOKS)
   target_compile_options(notebook_${nb} PRIVATE ${BRACHIO_WARNINGS})
   target_compile_definitions(notebook_${nb} PRIVATE ${BRACHIO_DEFINITIONS})
   list(APPEND _notebook_targets notebook_${nb})
+  if(nb STREQUAL "robustness")  # it reads the shipped design problems
+    target_compile_definitions(notebook_${nb} PRIVATE BRACHIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  endif()
   list(APPEND _notebook_sources ${CMAKE_CURRENT_SOURCE_DIR}/${nb}.cc)
 endforeach()
 

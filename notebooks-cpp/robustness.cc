@@ -8,7 +8,8 @@
 //! 95 % Wilson intervals. The designs: the nominal 0.6 m ladder (ω = {{nominal_omega}}), the
 //! robust one (`design ladder --robust problems/uncertainty-paper.yaml`: the law compensates c2
 //! as {{robust_scale:bare}} × its model, ω = {{robust_omega}}), both for 3 rungs from the ceiling, and
-//! the searched swing-up from hanging followed by 3 rungs.
+//! the searched swing-up (`problems/paper-swingup-0.6.yaml` on Table 1) from hanging followed by
+//! 3 rungs.
 //!
 //! {{figure:probability}}
 //!
@@ -45,18 +46,11 @@ study::Uncertainty MassesAndFriction(double c2_error) {
       "robustness notebook");
 }
 
-design::DesignProblem PaperProblem(design::ProblemKind kind) {
-  design::DesignProblem p;
-  p.kind = kind;
+// The shipped problems, on the Table 1 robot (the swing-up's file names the swing-up tuning).
+design::DesignProblem PaperProblem(const char* file) {
+  design::DesignProblem p = design::LoadProblem(std::string(BRACHIO_SOURCE_DIR "/problems/") + file);
   p.plant = "table1";
-  p.spacings.values = {0.6};
-  p.capture_tolerance = 0.02;
-  if (kind == design::ProblemKind::kSwingUp) {
-    p.kick.voltage = 3.0;
-    p.kick.duration = 0.1;
-    p.side = design::CaptureSide::kFront;
-    p.search = true;
-  }
+  p.controller.clear();
   return p;
 }
 
@@ -67,7 +61,7 @@ int main(int argc, char** argv) {
     notebook::Notebook nb("robustness", options);
     const auto start = std::chrono::steady_clock::now();
     const int samples = static_cast<int>(nb.Number("samples", options.fast ? 60 : 400, "", 0));
-    const design::DesignProblem ladder = PaperProblem(design::ProblemKind::kLadder);
+    const design::DesignProblem ladder = PaperProblem("paper-ladder-0.6.yaml");
     const design::ProblemModels models = design::LoadModels(ladder);
     const design::LadderSolution nominal_solution = design::SolveLadder(ladder, models, design::LadderOptions{});
     if (!nominal_solution.converged()) throw std::runtime_error("the nominal ladder design did not converge");
@@ -83,7 +77,7 @@ int main(int argc, char** argv) {
     nb.Number("robust_scale", robust.scale, "", 3);
     nb.Number("robust_omega", robust.config.rungs.front().omega, "rad/s", 4);
 
-    const design::DesignProblem swingup_problem = PaperProblem(design::ProblemKind::kSwingUp);
+    const design::DesignProblem swingup_problem = PaperProblem("paper-swingup-0.6.yaml");
     const design::ProblemModels swingup_models = design::LoadModels(swingup_problem);
     const design::SwingUpSolution swingup_solution = design::SolveSwingUp(design::ForConfig(swingup_problem), swingup_models);
     if (!swingup_solution.converged()) throw std::runtime_error("the swing-up search did not converge");

@@ -1,3 +1,7 @@
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
 #include "cli_util.h"
 
 #include <fmt/format.h>
@@ -89,6 +93,16 @@ InputError FieldFlags::Rename(const InputError& e) const {
     if (match) return InputError(flag, "", e.message());
   }
   return e;
+}
+
+void DrawProgress(long done, long total, const std::string& label, long every) {
+  static const bool tty = ::isatty(STDERR_FILENO) != 0;
+  if (!tty || (done != total && every > 1 && done % every != 0)) return;
+  const long width = 30, filled = total > 0 ? std::min(width, done * width / total) : width;
+  std::fprintf(stderr, "\r[%s%s] %ld/%ld %-32s", std::string(static_cast<std::size_t>(filled), '#').c_str(),
+               std::string(static_cast<std::size_t>(width - filled), '.').c_str(), done, total, label.c_str());
+  if (done == total) std::fprintf(stderr, "\n");
+  std::fflush(stderr);
 }
 
 }  // namespace brachio::cli

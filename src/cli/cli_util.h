@@ -30,6 +30,10 @@ void RequireOutputDirectory(const std::string& path, const std::string& flag);
 /// argument stays one readable line.
 std::string Printable(const std::string& text);
 
+/// A progress bar on stderr when it is a terminal (nothing in logs and CI): "[####....] 12/40 label".
+/// `every` skips redraws between multiples of it (the last is always drawn).
+void DrawProgress(long done, long total, const std::string& label = "", long every = 1);
+
 /// Which flag set which field of a structure the library checks, so that an error it raises
 /// about a field (InputError(origin, field)) names the flag the user typed instead. Errors about
 /// fields no flag set (they came from a file, or a default) pass through unchanged.

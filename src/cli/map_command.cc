@@ -65,14 +65,8 @@ int RunMap(const MapFlags& o) {
                                    static_cast<double>(rollouts) * design::EstimatedRolloutSeconds(base) / o.threads,
                                    o.threads, 1e3 * design::EstimatedRolloutSeconds(base), o.max_rollouts));
     }
-    const bool tty = ::isatty(STDERR_FILENO) != 0;
-    const design::MapProgress progress = [tty](std::size_t done, std::size_t total) {
-      if (!tty || (done % 50 != 0 && done != total)) return;
-      const std::size_t width = 30, filled = total ? done * width / total : width;
-      std::fprintf(stderr, "\r[%s%s] %zu/%zu", std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(), done,
-                   total);
-      if (done == total) std::fprintf(stderr, "\n");
-      std::fflush(stderr);
+    const design::MapProgress progress = [](std::size_t done, std::size_t total) {
+      DrawProgress(static_cast<long>(done), static_cast<long>(total), "", 50);
     };
     const design::CaptureMap map = design::EvaluateCaptureMap(base, ke, ratio, o.threads, progress);
     if (!f.plot.empty()) {

@@ -8,6 +8,7 @@
 #include "brachio/common/error.h"
 #include "brachio/design/swingup.h"
 #include "brachio/study/study.h"
+#include "cli_util.h"
 #include "commands.h"
 
 namespace brachio::cli {
@@ -29,17 +30,7 @@ int Run(const StudyOptions& o) {
                                  work.rollouts, work.seconds, o.max_rollouts));
   }
   const std::string dir = o.output.empty() ? "out/" + s.name : o.output;
-  // A progress bar on a terminal; nothing when stderr is not one (logs, CI).
-  const bool tty = ::isatty(STDERR_FILENO) != 0;
-  const study::Progress progress = [tty](int done, int total, const std::string& label) {
-    if (!tty) return;
-    const int width = 30;
-    const int filled = total > 0 ? done * width / total : width;
-    std::fprintf(stderr, "\r[%s%s] %d/%d %-32s", std::string(static_cast<std::size_t>(filled), '#').c_str(),
-                 std::string(static_cast<std::size_t>(width - filled), '.').c_str(), done, total, label.c_str());
-    if (done == total) std::fprintf(stderr, "\n");
-    std::fflush(stderr);
-  };
+  const study::Progress progress = [](int done, int total, const std::string& label) { DrawProgress(done, total, label); };
   const study::StudyResult r = study::RunStudy(s, dir, o.command_line, progress);
   std::cout << fmt::format("brachio study {}: {} points, {} converged, {:.2f} s\n", s.name, r.points, r.converged,
                            r.wall_seconds);

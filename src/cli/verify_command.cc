@@ -82,14 +82,8 @@ int RunVerify(const VerifyFlags& o) {
     plant = LoadModelFor(o.config + ": provenance.nominal_robot", cfg.provenance.nominal_robot);
     plant_from = "the config's provenance.nominal_robot";
   }
-  const bool tty = ::isatty(STDERR_FILENO) != 0 && !o.json;
-  const auto progress = [tty](long done, long total) {
-    if (!tty) return;
-    const long width = 30, filled = total ? done * width / total : width;
-    std::fprintf(stderr, "\r[%s%s] %ld/%ld", std::string(static_cast<std::size_t>(filled), '#').c_str(),
-                 std::string(static_cast<std::size_t>(width - filled), '.').c_str(), done, total);
-    if (done == total) std::fprintf(stderr, "\n");
-    std::fflush(stderr);
+  const auto progress = [&o](long done, long total) {
+    if (!o.json) DrawProgress(done, total);
   };
   const study::VerifyResult r = study::Verify(cfg, plant.parameters, u, v, progress);
   if (!r.gathered) return 0;  // an MPI rank other than 0: its samples went to rank 0
