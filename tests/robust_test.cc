@@ -201,6 +201,29 @@ TEST(RobustLadder, BeatsTheNominalDesignOnSamplesItWasNotDesignedOn) {
   EXPECT_GE(fresh_robust.success_probability, 0.9);
 }
 
+// The robust swing-up on a small budget (a coarse grid, two compensation scales, 40 samples):
+// never worse than the problem's own design on the samples it was chosen on (that design is a
+// candidate), candidates found in the screened grid, and a config that runs from hanging.
+TEST(RobustSwingUp, SmallBudgetIsNoWorseThanTheNominalDesign) {
+  brachio::design::DesignProblem p = brachio::testing::PaperProblem(brachio::design::ProblemKind::kSwingUp, "swingup-tuned");
+  const auto models = brachio::design::LoadModels(p);
+  const Uncertainty u = brachio::study::LoadUncertainty(kPaperFile);
+  brachio::study::RobustSwingUpOptions o;
+  o.samples = 40;
+  o.grid_ke = 12;
+  o.grid_ratio = 7;
+  o.scales = {1.0, 1.3};
+  o.finalists = 2;
+  o.threads = 2;
+  const auto r = brachio::study::DesignRobustSwingUp(p, models, u, o, "robust_test");
+  EXPECT_EQ(r.screened, 2 * 12 * 7);
+  EXPECT_GT(r.candidates.size(), 1u);
+  EXPECT_GE(r.robust.successes, r.nominal.successes);
+  ASSERT_TRUE(r.config.swingup.has_value());
+  EXPECT_NEAR(r.config.model.parameters.c2, r.scale * models.plant.parameters.c2, 1e-12);
+  EXPECT_EQ(r.robust.samples, 40);
+}
+
 class VerifyCli : public brachio::testing::CliTest {};
 
 TEST_F(VerifyCli, JsonAndSamplesCsv) {

@@ -35,7 +35,7 @@ void RefuseOtherKindFlags(const design::DesignProblem& p, const DesignFlags& f) 
       {f.seed.has_value(), "--seed"}, {f.limit_margin.has_value(), "--limit-margin"}};
   const std::vector<std::pair<bool, const char*>> ladder_only = {
       {f.condition.has_value(), "--condition"}, {f.all_roots, "--all-roots"}, {!f.table.empty(), "--table"},
-      {!f.plot.empty(), "--plot"}, {!f.robust.empty(), "--robust"}};
+      {!f.plot.empty(), "--plot"}};
   for (const auto& [given, flag] : ladder ? swingup_only : ladder_only) {
     if (given) {
       throw InputError(flag, "", fmt::format("only for a {} problem (this one is kind {})", ladder ? "swingup" : "ladder",
@@ -294,7 +294,72 @@ void PrintSwingUp(const design::DesignProblem& p, const design::ProblemModels& m
                            d.report.solve_seconds);
 }
 
+// `design swingup --robust U.yaml`: the gains chosen for the probability of completing the
+// whole task from hanging over the sampled robots (study/robust.h).
+int RunRobustSwingUp(const design::DesignProblem& p, const design::ProblemModels& m, const DesignFlags& f) {
+  if (f.robust_samples < 10 || f.robust_samples > 100000) {
+    throw InputError("--robust-samples", "", fmt::format("{}: expected 10 to 100,000", f.robust_samples));
+  }
+  if (f.threads < 1 || f.threads > 256) throw InputError("-j", "", fmt::format("{}: expected 1 to 256 threads", f.threads));
+  const study::Uncertainty u = study::LoadUncertainty(f.robust);
+  study::RobustSwingUpOptions o;
+  o.samples = f.robust_samples;
+  o.threads = f.threads;
+  const study::RobustSwingUpResult r = study::DesignRobustSwingUp(p, m, u, o, f.command_line);
+  config::ControllerConfig cfg = r.config;
+  cfg.provenance.nominal_robot = p.plant;
+  cfg.provenance.uncertainty = f.robust;
+  cfg.provenance.uncertainty_sha256 = u.sha256;
+  cfg.provenance.verified = fmt::format(
+      "p = {:.4f}, 95 % interval [{:.4f}, {:.4f}]: {} of {} samples completed the swing-up and {} rungs from hanging "
+      "(lock-step, simulated robot); the nominal design: p = {:.4f} [{:.4f}, {:.4f}] on the same samples",
+      r.robust.success_probability, r.robust.interval.low, r.robust.interval.high, r.robust.successes, r.robust.samples,
+      o.rungs, r.nominal.success_probability, r.nominal.interval.low, r.nominal.interval.high);
+  if (f.json) {
+    nlohmann::json candidates = nlohmann::json::array();
+    for (const study::RobustGains& c : r.candidates) {
+      candidates.push_back({{"ke", c.ke}, {"energy_ratio", c.energy_ratio}, {"c2_scale", c.scale}, {"successes", c.successes}});
+    }
+    std::cout << nlohmann::json({{"ke", r.ke},
+                                 {"energy_ratio", r.energy_ratio},
+                                 {"c2_scale", r.scale},
+                                 {"samples", r.robust.samples},
+                                 {"success_probability", r.robust.success_probability},
+                                 {"ci_low", r.robust.interval.low},
+                                 {"ci_high", r.robust.interval.high},
+                                 {"nominal_success_probability", r.nominal.success_probability},
+                                 {"nominal_ci_low", r.nominal.interval.low},
+                                 {"nominal_ci_high", r.nominal.interval.high},
+                                 {"uncertainty", f.robust},
+                                 {"uncertainty_sha256", u.sha256},
+                                 {"candidates", candidates},
+                                 {"wall_seconds", r.wall_seconds},
+                                 {"output", f.output.empty() ? nlohmann::json(nullptr) : nlohmann::json(f.output)}})
+                     .dump(2)
+              << "\n";
+  } else {
+    std::cout << fmt::format("brachio design swingup --robust: on {}, over {} ({} samples per candidate)\n", m.plant.name,
+                             f.robust, o.samples);
+    std::cout << fmt::format("  nominal          K_e {:.5g}, R {:.4g}: p = {:.3f} [{:.3f}, {:.3f}]\n", r.candidates.front().ke,
+                             r.candidates.front().energy_ratio, r.nominal.success_probability, r.nominal.interval.low,
+                             r.nominal.interval.high);
+    std::cout << fmt::format("  robust           K_e {:.5g}, R {:.4g}, c2 compensated as {:.2f} x {} N*m: p = {:.3f} [{:.3f}, {:.3f}]\n",
+                             r.ke, r.energy_ratio, r.scale, m.plant.parameters.c2, r.robust.success_probability,
+                             r.robust.interval.low, r.robust.interval.high);
+    for (const auto& [reason, count] : r.robust.failures) std::cout << fmt::format("  robust failed    {:>5}  {}\n", count, reason);
+    std::cout << fmt::format("  search           {} cells of the (K_e, R) box screened over {} compensation scales, {} "
+                             "capture-consistent verified, {:.1f} s\n",
+                             r.screened, o.scales.size(), r.candidates.size() - 1, r.wall_seconds);
+  }
+  if (!f.output.empty()) {
+    config::SaveConfig(f.output, cfg);
+    if (!f.json) std::cout << fmt::format("  wrote            {}\n", f.output);
+  }
+  return 0;
+}
+
 int RunSwingUp(design::DesignProblem p, const design::ProblemModels& m, const DesignFlags& f) {
+  if (!f.robust.empty()) return RunRobustSwingUp(p, m, f);
   if (!f.output.empty()) {
     // The config's design aims at the bar ahead with the kick the runtime applies; refused
     // before anything runs.

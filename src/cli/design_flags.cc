@@ -102,6 +102,9 @@ void AddCommonFlags(CLI::App* cmd, DesignFlags& f) {
   cmd->add_option("--rtol", f.rtol, "CVODES tolerance of the design (default 1e-9)");
   cmd->add_option("-o,--output", f.output, "write the controller config (YAML) here");
   cmd->add_flag("--json", f.json, "print JSON");
+  cmd->add_option("--robust", f.robust, "uncertainty file: design for the probability of completing the task over it");
+  cmd->add_option("--robust-samples", f.robust_samples, "robust design: sampled robots per candidate")->capture_default_str();
+  cmd->add_option("-j,--threads", f.threads, "robust design: worker threads")->capture_default_str();
 }
 
 void AddLadderFlags(CLI::App* cmd, DesignFlags& f) {
@@ -109,9 +112,6 @@ void AddLadderFlags(CLI::App* cmd, DesignFlags& f) {
   cmd->add_flag("--all-roots", f.all_roots, "scan the whole range and report every root");
   cmd->add_option("--table", f.table, "family: write the omega(d) table (CSV) here");
   cmd->add_option("--plot", f.plot, "family: write the omega(d) figure (.svg or .png) here");
-  cmd->add_option("--robust", f.robust, "uncertainty file: design for the probability of completing the task over it");
-  cmd->add_option("--robust-samples", f.robust_samples, "robust design: sampled robots per candidate")->capture_default_str();
-  cmd->add_option("-j,--threads", f.threads, "robust design: worker threads")->capture_default_str();
 }
 
 void AddSwingUpFlags(CLI::App* cmd, DesignFlags& f, bool gains) {

@@ -151,4 +151,131 @@ RobustLadderResult DesignRobustLadder(const design::DesignProblem& problem, cons
   return result;
 }
 
+namespace {
+
+struct GainsEvaluated {
+  RobustGains gains;
+  std::optional<config::ControllerConfig> config;
+  VerifyResult verified;
+};
+
+// The models a candidate is designed on: the elbow friction compensated as scale × the
+// model's, the orbit designed on that model as the plant too (as for the ladder).
+design::ProblemModels Compensated(const design::ProblemModels& models, double scale) {
+  design::ProblemModels m = models;
+  if (scale != 1.0) {
+    m.controller.parameters.c2 = models.controller.parameters.c2 * scale;
+    m.controller.name = fmt::format("{}-c2x{:.4g}", models.controller.name, scale);
+    m.controller.description = fmt::format("{}; elbow Coulomb friction compensated as {:.4g} x {} N*m (robust design)",
+                                           models.controller.description, scale, models.controller.parameters.c2);
+    m.plant = m.controller;
+  }
+  return m;
+}
+
+}  // namespace
+
+RobustSwingUpResult DesignRobustSwingUp(const design::DesignProblem& problem_given, const design::ProblemModels& models,
+                                        const Uncertainty& u, const RobustSwingUpOptions& options, const std::string& command) {
+  if (problem_given.kind != design::ProblemKind::kSwingUp) {
+    throw InputError(problem_given.Origin(), "kind", "a robust swing-up design needs a swing-up problem");
+  }
+  if (options.grid_ke < 2 || options.grid_ratio < 2 || options.grid_ke * options.grid_ratio > 20000) {
+    throw InputError("robust options", "grid", "expected 2 to 20,000 cells in the screening grid");
+  }
+  if (options.scales.empty()) throw InputError("robust options", "scales", "expected at least one compensation scale");
+  const auto start = std::chrono::steady_clock::now();
+  // The config's design: aimed at the bar ahead with the runtime's kick.
+  const design::DesignProblem problem = design::ForConfig(problem_given);
+  design::RequireConfigurable(problem);
+  VerifyOptions full;
+  full.samples = options.samples;
+  full.start = runtime::TaskStart::kHanging;
+  full.rungs = options.rungs;
+  full.threads = options.threads;
+  VerifyOptions screen = full;
+  screen.samples = std::max(10, options.samples / 2);  // the first half of the same samples
+
+  const auto evaluate = [&](const design::ProblemModels& m, double scale, double ke, double ratio,
+                            const VerifyOptions& v) {
+    GainsEvaluated e;
+    e.gains.ke = ke;
+    e.gains.energy_ratio = ratio;
+    e.gains.scale = scale;
+    design::DesignProblem p = problem;
+    p.search = false;
+    p.ke = ke;
+    p.energy_ratio = ratio;
+    const design::SwingUpSolution s = design::SolveSwingUp(p, m);
+    if (!s.converged()) return e;
+    e.config = design::ToControllerConfig(p, m, s, command);
+    e.gains.designed = true;
+    e.verified = Verify(*e.config, models.plant.parameters, u, v);
+    e.gains.successes = e.verified.successes;
+    e.gains.probability = e.verified.success_probability;
+    return e;
+  };
+
+  RobustSwingUpResult result;
+  // The problem's own design (its search, or its gains) on the samples.
+  const design::SwingUpSolution nominal = design::SolveSwingUp(problem, models);
+  if (!nominal.converged()) throw InputError(problem.Origin(), "swingup", "the nominal swing-up design did not converge");
+  const config::ControllerConfig nominal_config = design::ToControllerConfig(problem, models, nominal, command);
+  result.nominal = Verify(nominal_config, models.plant.parameters, u, full);
+  GainsEvaluated own;
+  own.gains = {nominal.design.ke, nominal.design.energy_ratio, 1.0, true, result.nominal.successes,
+               result.nominal.success_probability};
+  own.config = nominal_config;
+  own.verified = result.nominal;
+
+  // Stage 1: per compensation scale, screen the (K_e, R) grid with one nominal rollout per cell
+  // (capture-consistent designs fill only small islands of the box, where a global search
+  // rarely lands), and verify each capture-consistent cell on the first half of the samples.
+  const double lo[2] = {problem.box.ke_min, problem.box.ratio_min}, hi[2] = {problem.box.ke_max, problem.box.ratio_max};
+  std::vector<double> ke_grid, ratio_grid;
+  for (int i = 0; i < options.grid_ke; ++i) ke_grid.push_back(lo[0] + (hi[0] - lo[0]) * i / (options.grid_ke - 1));
+  for (int j = 0; j < options.grid_ratio; ++j) ratio_grid.push_back(lo[1] + (hi[1] - lo[1]) * j / (options.grid_ratio - 1));
+  std::vector<GainsEvaluated> screened;
+  for (const double scale : options.scales) {
+    const design::ProblemModels m = Compensated(models, scale);
+    double ladder_omega = 0.0;
+    const design::SwingUpProblem base = design::SwingUpProblemOf(problem, m, ladder_omega);
+    const design::CaptureMap map = design::EvaluateCaptureMap(base, ke_grid, ratio_grid, options.threads, nullptr);
+    result.screened += static_cast<long>(map.cells.size());
+    for (std::size_t i = 0; i < ke_grid.size(); ++i) {
+      for (std::size_t j = 0; j < ratio_grid.size(); ++j) {
+        if (!map.at(i, j).capture_consistent) continue;
+        GainsEvaluated e = evaluate(m, scale, ke_grid[i], ratio_grid[j], screen);
+        if (e.gains.designed) screened.push_back(std::move(e));
+      }
+    }
+  }
+  // Stage 2: the best few on all the samples, then the best of those (ties: the smaller
+  // compensation, then the problem's own design).
+  std::sort(screened.begin(), screened.end(),
+            [](const GainsEvaluated& a, const GainsEvaluated& b) { return a.gains.successes > b.gains.successes; });
+  result.candidates.push_back(own.gains);
+  const GainsEvaluated* chosen = &own;
+  std::vector<GainsEvaluated> finalists;
+  for (std::size_t k = 0; k < screened.size() && k < static_cast<std::size_t>(options.finalists); ++k) {
+    const RobustGains& g = screened[k].gains;
+    finalists.push_back(evaluate(Compensated(models, g.scale), g.scale, g.ke, g.energy_ratio, full));
+  }
+  for (const GainsEvaluated& e : screened) result.candidates.push_back(e.gains);
+  for (const GainsEvaluated& e : finalists) {
+    if (!e.gains.designed) continue;
+    if (e.gains.successes > chosen->gains.successes ||
+        (e.gains.successes == chosen->gains.successes && chosen != &own && e.gains.scale < chosen->gains.scale)) {
+      chosen = &e;
+    }
+  }
+  result.ke = chosen->gains.ke;
+  result.energy_ratio = chosen->gains.energy_ratio;
+  result.scale = chosen->gains.scale;
+  result.config = *chosen->config;
+  result.robust = chosen->verified;
+  result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
 }  // namespace brachio::study

@@ -57,4 +57,46 @@ struct RobustLadderResult {
 RobustLadderResult DesignRobustLadder(const design::DesignProblem& problem, const design::ProblemModels& models,
                                       const Uncertainty& u, const RobustLadderOptions& options, const std::string& command);
 
+/// Robust swing-up design: the gains (K_e, R) and the elbow friction the laws compensate
+/// (s·c2, as for the ladder; one model serves the swing-up and the rungs), chosen for the
+/// probability that the whole task from hanging (kick, swing-up, capture, then the rungs)
+/// completes over the sampled robots. Capture-consistent designs fill only small islands of the
+/// (K_e, R) box, where a global search rarely lands (DIRECT-L with 60 evaluations found none
+/// on the paper's swing-up), so for each s a grid is screened with one nominal rollout per cell
+/// (the capture map) and every capture-consistent cell is verified through the runtime on the
+/// first half of the samples; the best `finalists` are verified on all of them and the best of
+/// those is the design (ties: the smaller s). The drive limits hold with the problem's
+/// limit_margin in each candidate's nominal rollout.
+struct RobustSwingUpOptions {
+  int samples = 200;
+  int grid_ke = 40;      ///< screening grid over the box
+  int grid_ratio = 21;
+  std::vector<double> scales = {1.0, 1.15, 1.3, 1.45};  ///< compensation scales s tried
+  int finalists = 5;
+  int threads = 1;
+  int rungs = 3;
+};
+
+struct RobustGains {
+  double ke = 0.0, energy_ratio = 0.0;
+  double scale = 1.0;     ///< the compensated elbow friction over the model's
+  bool designed = false;  ///< capture-consistent within the limits in the nominal rollout
+  long successes = 0;
+  double probability = 0.0;
+};
+
+struct RobustSwingUpResult {
+  double ke = 0.0, energy_ratio = 0.0;
+  double scale = 1.0;
+  config::ControllerConfig config;
+  VerifyResult nominal;  ///< the problem's own design (searched or given) on the same samples
+  VerifyResult robust;
+  std::vector<RobustGains> candidates;  ///< the problem's own design first, then each screened cell (half the samples)
+  long screened = 0;                    ///< grid cells screened by one nominal rollout
+  double wall_seconds = 0.0;
+};
+
+RobustSwingUpResult DesignRobustSwingUp(const design::DesignProblem& problem, const design::ProblemModels& models,
+                                        const Uncertainty& u, const RobustSwingUpOptions& options, const std::string& command);
+
 }  // namespace brachio::study
