@@ -113,6 +113,7 @@ add_library(brachio_core
   src/study/verify.cc
   src/study/robust.cc
   src/study/distributed.cc
+  src/study/capture_map.cc
   src/io/csv.cc
   src/io/atomic_file.cc
   src/io/hash.cc

@@ -302,6 +302,26 @@ TEST_F(VerifyCli, KilledAndResumedEndsIdenticalToAnUninterruptedRun) {
       {"r.txt", "different verification"});
 }
 
+// The capture map across two MPI ranks: the same CSV, byte for byte, as one process's.
+TEST_F(VerifyCli, CaptureMapOnTwoMpiRanksIsTheSingleProcessMap) {
+  const brachio::testing::Args map = {"map", "swingup", "--spacing", "0.6", "--model", "swingup-tuned", "--ke", "0.01:1.5:12",
+                                      "--energy-ratio", "0.9:1.3:9"};
+  brachio::testing::Args one = map;
+  for (const char* a : {"-j", "2", "-o", "one.csv"}) one.push_back(a);
+  ASSERT_EQ(Run(one).exit_code, 0);
+  ::setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1);
+  ::setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
+  brachio::testing::Args two = {"--oversubscribe", "-np", "2", BRACHIO_CLI};
+  two.insert(two.end(), map.begin(), map.end());
+  for (const char* a : {"-j", "1", "-o", "two.csv", "--json"}) two.push_back(a);
+  const auto r = brachio::testing::RunProgram("mpirun", work_, capture_, two);
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["ranks"], 2);
+  const std::string csv = brachio::testing::ReadText(work_ / "one.csv");
+  EXPECT_GT(csv.size(), 1000u);
+  EXPECT_EQ(csv, brachio::testing::ReadText(work_ / "two.csv"));
+}
+
 TEST_F(VerifyCli, BadInputIsOneLineAndWritesNothing) {
   ASSERT_EQ(Run({"design", "ladder", "--spacing", "0.6", "-o", "ladder.yaml"}).exit_code, 0);
   brachio::testing::WriteText(work_ / "u.yaml", "uncertainty: t\nplant:\n  m9: {fixed: 1 kg}\n");

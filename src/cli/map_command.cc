@@ -10,6 +10,8 @@
 #include "brachio/design/swingup_report.h"
 #include "brachio/io/csv.h"
 #include "brachio/io/plot.h"
+#include "brachio/study/capture_map.h"
+#include "brachio/study/distributed.h"
 #include "cli_util.h"
 #include "commands.h"
 #include "design_flags.h"
@@ -68,7 +70,9 @@ int RunMap(const MapFlags& o) {
     const design::MapProgress progress = [](std::size_t done, std::size_t total) {
       DrawProgress(static_cast<long>(done), static_cast<long>(total), "", 50);
     };
-    const design::CaptureMap map = design::EvaluateCaptureMap(base, ke, ratio, o.threads, progress);
+    bool gathered = true;  // false on MPI ranks other than 0: their cells went to rank 0
+    const design::CaptureMap map = study::EvaluateCaptureMapDistributed(base, ke, ratio, o.threads, progress, &gathered);
+    if (!gathered) return 0;
     if (!f.plot.empty()) {
       design::PlotCaptureMap(map, f.plot,
                              fmt::format("swing-up capture map: {} at d = {} m, omega {:.4f} rad/s, kick {}", m.plant.name,
@@ -83,8 +87,8 @@ int RunMap(const MapFlags& o) {
       consistent += c.capture_consistent;
     }
     if (f.json) {
-      std::cout << nlohmann::json({{"rollouts", map.cells.size()}, {"wall_seconds", map.wall_seconds}, {"threads", o.threads},
-                                   {"captured", captured}, {"capture_consistent", consistent}, {"omega", base.omega},
+      std::cout << nlohmann::json({{"rollouts", map.cells.size()}, {"wall_seconds", map.wall_seconds}, {"threads", o.threads}, {"ranks", study::Place().size},
+                                   {"ranks", study::Place().size}, {"captured", captured}, {"capture_consistent", consistent}, {"omega", base.omega},
                                    {"spacing", base.spacing}, {"model", m.plant.name}, {"output", f.output}})
                        .dump(2)
                 << "\n";
