@@ -132,57 +132,76 @@ int PrintLadder(const design::DesignProblem& p, const design::ProblemModels& m, 
   return converged ? 0 : 1;
 }
 
+// The robust designs' own flags, checked, and the uncertainty file they name.
+study::Uncertainty RobustInputs(const DesignFlags& f) {
+  if (f.robust_samples < 10 || f.robust_samples > 100000) {
+    throw InputError("--robust-samples", "", fmt::format("{}: expected 10 to 100,000", f.robust_samples));
+  }
+  if (f.threads < 1 || f.threads > 256) throw InputError("-j", "", fmt::format("{}: expected 1 to 256 threads", f.threads));
+  return study::LoadUncertainty(f.robust);
+}
+
+// What a robust config records: the robot's own model, the uncertainty file and its hash, and
+// the verified probability beside the nominal design's on the same samples (`task`: what each
+// sample ran).
+void StampRobust(config::ControllerConfig& cfg, const design::DesignProblem& p, const DesignFlags& f,
+                 const study::Uncertainty& u, const study::VerifyResult& robust, const study::VerifyResult& nominal,
+                 const std::string& task) {
+  cfg.provenance.nominal_robot = p.plant;
+  cfg.provenance.uncertainty = f.robust;
+  cfg.provenance.uncertainty_sha256 = u.sha256;
+  cfg.provenance.verified = fmt::format(
+      "p = {:.4f}, 95 % interval [{:.4f}, {:.4f}]: {} of {} samples {} (lock-step, simulated robot); the nominal design: "
+      "p = {:.4f} [{:.4f}, {:.4f}] on the same samples",
+      robust.success_probability, robust.interval.low, robust.interval.high, robust.successes, robust.samples, task,
+      nominal.success_probability, nominal.interval.low, nominal.interval.high);
+}
+
+// The JSON both robust designs print, before their own fields.
+nlohmann::json RobustJson(const DesignFlags& f, const study::Uncertainty& u, const study::VerifyResult& robust,
+                          const study::VerifyResult& nominal, double wall_seconds) {
+  return {{"samples", robust.samples},
+          {"success_probability", robust.success_probability},
+          {"ci_low", robust.interval.low},
+          {"ci_high", robust.interval.high},
+          {"nominal_success_probability", nominal.success_probability},
+          {"nominal_ci_low", nominal.interval.low},
+          {"nominal_ci_high", nominal.interval.high},
+          {"uncertainty", f.robust},
+          {"uncertainty_sha256", u.sha256},
+          {"wall_seconds", wall_seconds},
+          {"output", f.output.empty() ? nlohmann::json(nullptr) : nlohmann::json(f.output)}};
+}
+
 // `design ladder --robust U.yaml`: the elbow friction the law compensates, chosen for the
 // probability of completing the task over the sampled robots (study/robust.h).
 int RunRobustLadder(const design::DesignProblem& p, const design::ProblemModels& m, const DesignFlags& f) {
   if (f.all_roots || p.spacings.form == design::Spacings::Form::kFamily) {
     throw InputError("--robust", "", "a robust design is for one ladder: give --spacing D (no family, no --all-roots)");
   }
-  if (f.robust_samples < 10 || f.robust_samples > 100000) {
-    throw InputError("--robust-samples", "", fmt::format("{}: expected 10 to 100,000", f.robust_samples));
-  }
-  if (f.threads < 1 || f.threads > 256) throw InputError("-j", "", fmt::format("{}: expected 1 to 256 threads", f.threads));
   if (m.plant.parameters != m.controller.parameters) {
     throw InputError("--controller-model", "", "a robust design chooses the controller's model itself: drop --controller-model");
   }
-  const study::Uncertainty u = study::LoadUncertainty(f.robust);
+  const study::Uncertainty u = RobustInputs(f);
   study::RobustLadderOptions o;
   o.samples = f.robust_samples;
   o.threads = f.threads;
   const study::RobustLadderResult r = study::DesignRobustLadder(p, m, u, o, f.command_line);
   config::ControllerConfig cfg = r.config;
-  cfg.provenance.nominal_robot = p.plant;
-  cfg.provenance.uncertainty = f.robust;
-  cfg.provenance.uncertainty_sha256 = u.sha256;
-  cfg.provenance.verified = fmt::format(
-      "p = {:.4f}, 95 % interval [{:.4f}, {:.4f}]: {} of {} samples completed {} rungs from the ceiling (lock-step, "
-      "simulated robot); the nominal design: p = {:.4f} [{:.4f}, {:.4f}] on the same samples",
-      r.robust.success_probability, r.robust.interval.low, r.robust.interval.high, r.robust.successes, r.robust.samples,
-      o.rungs, r.nominal.success_probability, r.nominal.interval.low, r.nominal.interval.high);
+  StampRobust(cfg, p, f, u, r.robust, r.nominal, fmt::format("completed {} rungs from the ceiling", o.rungs));
   nlohmann::json candidates = nlohmann::json::array();
   for (const study::RobustCandidate& c : r.candidates) {
     candidates.push_back({{"c2_scale", c.scale}, {"omega", c.designed ? nlohmann::json(c.omega) : nlohmann::json(nullptr)},
                           {"successes", c.successes}, {"success_probability", c.probability}});
   }
   if (f.json) {
-    std::cout << nlohmann::json({{"spacing", cfg.rungs.front().spacing},
-                                 {"omega", cfg.rungs.front().omega},
-                                 {"c2_scale", r.scale},
-                                 {"compensated_c2", cfg.model.parameters.c2},
-                                 {"samples", r.robust.samples},
-                                 {"success_probability", r.robust.success_probability},
-                                 {"ci_low", r.robust.interval.low},
-                                 {"ci_high", r.robust.interval.high},
-                                 {"nominal_success_probability", r.nominal.success_probability},
-                                 {"nominal_ci_low", r.nominal.interval.low},
-                                 {"nominal_ci_high", r.nominal.interval.high},
-                                 {"uncertainty", f.robust},
-                                 {"uncertainty_sha256", u.sha256},
-                                 {"candidates", candidates},
-                                 {"wall_seconds", r.wall_seconds},
-                                 {"output", f.output.empty() ? nlohmann::json(nullptr) : nlohmann::json(f.output)}})
-                     .dump(2)
-              << "\n";
+    nlohmann::json j = RobustJson(f, u, r.robust, r.nominal, r.wall_seconds);
+    j["spacing"] = cfg.rungs.front().spacing;
+    j["omega"] = cfg.rungs.front().omega;
+    j["c2_scale"] = r.scale;
+    j["compensated_c2"] = cfg.model.parameters.c2;
+    j["candidates"] = candidates;
+    std::cout << j.dump(2) << "\n";
   } else {
     std::cout << fmt::format("brachio design ladder --robust: d = {} m on {}, over {} ({} samples per candidate, {} candidates)\n",
                              cfg.rungs.front().spacing, m.plant.name, f.robust, o.samples, r.candidates.size());
@@ -297,46 +316,24 @@ void PrintSwingUp(const design::DesignProblem& p, const design::ProblemModels& m
 // `design swingup --robust U.yaml`: the gains chosen for the probability of completing the
 // whole task from hanging over the sampled robots (study/robust.h).
 int RunRobustSwingUp(const design::DesignProblem& p, const design::ProblemModels& m, const DesignFlags& f) {
-  if (f.robust_samples < 10 || f.robust_samples > 100000) {
-    throw InputError("--robust-samples", "", fmt::format("{}: expected 10 to 100,000", f.robust_samples));
-  }
-  if (f.threads < 1 || f.threads > 256) throw InputError("-j", "", fmt::format("{}: expected 1 to 256 threads", f.threads));
-  const study::Uncertainty u = study::LoadUncertainty(f.robust);
+  const study::Uncertainty u = RobustInputs(f);
   study::RobustSwingUpOptions o;
   o.samples = f.robust_samples;
   o.threads = f.threads;
   const study::RobustSwingUpResult r = study::DesignRobustSwingUp(p, m, u, o, f.command_line);
   config::ControllerConfig cfg = r.config;
-  cfg.provenance.nominal_robot = p.plant;
-  cfg.provenance.uncertainty = f.robust;
-  cfg.provenance.uncertainty_sha256 = u.sha256;
-  cfg.provenance.verified = fmt::format(
-      "p = {:.4f}, 95 % interval [{:.4f}, {:.4f}]: {} of {} samples completed the swing-up and {} rungs from hanging "
-      "(lock-step, simulated robot); the nominal design: p = {:.4f} [{:.4f}, {:.4f}] on the same samples",
-      r.robust.success_probability, r.robust.interval.low, r.robust.interval.high, r.robust.successes, r.robust.samples,
-      o.rungs, r.nominal.success_probability, r.nominal.interval.low, r.nominal.interval.high);
+  StampRobust(cfg, p, f, u, r.robust, r.nominal, fmt::format("completed the swing-up and {} rungs from hanging", o.rungs));
   if (f.json) {
     nlohmann::json candidates = nlohmann::json::array();
     for (const study::RobustGains& c : r.candidates) {
       candidates.push_back({{"ke", c.ke}, {"energy_ratio", c.energy_ratio}, {"c2_scale", c.scale}, {"successes", c.successes}});
     }
-    std::cout << nlohmann::json({{"ke", r.ke},
-                                 {"energy_ratio", r.energy_ratio},
-                                 {"c2_scale", r.scale},
-                                 {"samples", r.robust.samples},
-                                 {"success_probability", r.robust.success_probability},
-                                 {"ci_low", r.robust.interval.low},
-                                 {"ci_high", r.robust.interval.high},
-                                 {"nominal_success_probability", r.nominal.success_probability},
-                                 {"nominal_ci_low", r.nominal.interval.low},
-                                 {"nominal_ci_high", r.nominal.interval.high},
-                                 {"uncertainty", f.robust},
-                                 {"uncertainty_sha256", u.sha256},
-                                 {"candidates", candidates},
-                                 {"wall_seconds", r.wall_seconds},
-                                 {"output", f.output.empty() ? nlohmann::json(nullptr) : nlohmann::json(f.output)}})
-                     .dump(2)
-              << "\n";
+    nlohmann::json j = RobustJson(f, u, r.robust, r.nominal, r.wall_seconds);
+    j["ke"] = r.ke;
+    j["energy_ratio"] = r.energy_ratio;
+    j["c2_scale"] = r.scale;
+    j["candidates"] = candidates;
+    std::cout << j.dump(2) << "\n";
   } else {
     std::cout << fmt::format("brachio design swingup --robust: on {}, over {} ({} samples per candidate)\n", m.plant.name,
                              f.robust, o.samples);
