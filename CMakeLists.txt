@@ -114,6 +114,7 @@ add_library(brachio_core
   src/study/robust.cc
   src/study/distributed.cc
   src/study/capture_map.cc
+  src/study/results_file.cc
   src/io/csv.cc
   src/io/atomic_file.cc
   src/io/hash.cc

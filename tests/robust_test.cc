@@ -299,7 +299,7 @@ TEST_F(VerifyCli, KilledAndResumedEndsIdenticalToAnUninterruptedRun) {
   // Another sample count is another verification: refused, naming the file.
   brachio::testing::ExpectBadInputResult(
       Run({"verify", "ladder.yaml", "--uncertainty", kPaperFile, "--samples", "301", "--results", "r.txt"}),
-      {"r.txt", "different verification"});
+      {"r.txt", "results of other work"});
 }
 
 // The capture map across two MPI ranks: the same CSV, byte for byte, as one process's.
@@ -320,6 +320,31 @@ TEST_F(VerifyCli, CaptureMapOnTwoMpiRanksIsTheSingleProcessMap) {
   const std::string csv = brachio::testing::ReadText(work_ / "one.csv");
   EXPECT_GT(csv.size(), 1000u);
   EXPECT_EQ(csv, brachio::testing::ReadText(work_ / "two.csv"));
+}
+
+// A capture map killed with SIGKILL part-way and started again with --results ends with the
+// same CSV, byte for byte, as an uninterrupted run.
+TEST_F(VerifyCli, CaptureMapKilledAndResumedEndsIdentical) {
+  const brachio::testing::Args map = {BRACHIO_CLI, "map", "swingup", "--spacing", "0.6", "--model", "swingup-tuned",
+                                      "--ke", "0.01:1.5:60", "--energy-ratio", "0.9:1.3:40", "-j", "1"};
+  brachio::testing::Args whole(map.begin() + 1, map.end());
+  for (const char* a : {"-o", "whole.csv"}) whole.push_back(a);
+  ASSERT_EQ(Run(whole).exit_code, 0);
+  brachio::testing::Args resumable = map;
+  for (const char* a : {"--results", "r.txt", "-o", "resumed.csv", "--json"}) resumable.push_back(a);
+  int kills = 0;
+  for (const char* after : {"0.1", "0.2", "0.3"}) {
+    brachio::testing::Args killed = {"-s", "KILL", after};
+    killed.insert(killed.end(), resumable.begin(), resumable.end());
+    kills += brachio::testing::RunProgram("timeout", work_, capture_, killed).exit_code == 137;
+  }
+  EXPECT_GT(kills, 0) << "no run was killed part-way; the test proves nothing";
+  const std::string partial = brachio::testing::ReadText(work_ / "r.txt");
+  const long complete = static_cast<long>(std::count(partial.begin(), partial.end(), '\n')) - 1;
+  const auto finished = brachio::testing::RunProgram(resumable[0], work_, capture_, {resumable.begin() + 1, resumable.end()});
+  ASSERT_EQ(finished.exit_code, 0) << finished;
+  EXPECT_EQ(nlohmann::json::parse(finished.out)["resumed"].get<long>(), std::max(0L, complete));
+  EXPECT_EQ(brachio::testing::ReadText(work_ / "resumed.csv"), brachio::testing::ReadText(work_ / "whole.csv"));
 }
 
 TEST_F(VerifyCli, BadInputIsOneLineAndWritesNothing) {

@@ -25,6 +25,7 @@ struct MapFlags {
   std::string ratio_grid;
   int threads = 2;
   long max_rollouts = design::kDefaultMaxRollouts;
+  std::string results;
 };
 
 // An A:B:N grid of a positive gain.
@@ -71,7 +72,10 @@ int RunMap(const MapFlags& o) {
       DrawProgress(static_cast<long>(done), static_cast<long>(total), "", 50);
     };
     bool gathered = true;  // false on MPI ranks other than 0: their cells went to rank 0
-    const design::CaptureMap map = study::EvaluateCaptureMapDistributed(base, ke, ratio, o.threads, progress, &gathered);
+    long resumed = 0;
+    RequireOutputDirectory(o.results, "--results");
+    const design::CaptureMap map =
+        study::EvaluateCaptureMapDistributed(base, ke, ratio, o.threads, progress, &gathered, o.results, &resumed);
     if (!gathered) return 0;
     if (!f.plot.empty()) {
       design::PlotCaptureMap(map, f.plot,
@@ -87,8 +91,8 @@ int RunMap(const MapFlags& o) {
       consistent += c.capture_consistent;
     }
     if (f.json) {
-      std::cout << nlohmann::json({{"rollouts", map.cells.size()}, {"wall_seconds", map.wall_seconds}, {"threads", o.threads}, {"ranks", study::Place().size},
-                                   {"ranks", study::Place().size}, {"captured", captured}, {"capture_consistent", consistent}, {"omega", base.omega},
+      std::cout << nlohmann::json({{"rollouts", map.cells.size()}, {"wall_seconds", map.wall_seconds}, {"threads", o.threads}, {"ranks", study::Place().size}, {"resumed", resumed},
+                                   {"ranks", study::Place().size}, {"resumed", resumed}, {"captured", captured}, {"capture_consistent", consistent}, {"omega", base.omega},
                                    {"spacing", base.spacing}, {"model", m.plant.name}, {"output", f.output}})
                        .dump(2)
                 << "\n";
@@ -121,6 +125,7 @@ Runner AddMapCommand(CLI::App& app) {
   cmd->add_option("--energy-ratio", o->ratio_grid, "grid A:B:N of R")->required();
   cmd->add_option("-j,--threads", o->threads, "worker threads")->capture_default_str();
   cmd->add_option("--max-rollouts", o->max_rollouts, "refuse grids of more rollouts than this")->capture_default_str();
+  cmd->add_option("--results", o->results, "append each finished cell here; started again, skip what it holds");
   cmd->add_option("-o,--output", f.output, "write the map CSV here")->required();
   cmd->add_option("--plot", f.plot, "write heat maps (.svg or .png) here");
   return [o] { return RunMap(*o); };

@@ -3,11 +3,13 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <memory>
 #include <cstdlib>
 #include <sstream>
 #include <string>
 
 #include "brachio/study/distributed.h"
+#include "brachio/study/results_file.h"
 
 namespace brachio::study {
 namespace {
@@ -52,30 +54,73 @@ design::SwingUpEvaluation Deserialize(const std::string& text) {
   return e;
 }
 
+std::string Parameters(const model::Parameters& p) {
+  return fmt::format("{:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g}",
+                     p.m1, p.m2, p.I1, p.I2, p.l1, p.l2, p.lc1, p.lc2, p.d1, p.d2, p.c1, p.c2, p.K, p.g);
+}
+
+// What a map's results file hashes: every field of the problem a cell's evaluation reads, and the grids.
+std::string Key(const design::SwingUpProblem& b, const std::vector<double>& ke, const std::vector<double>& ratio) {
+  std::string key = fmt::format("{}\n{}\n{:.17g} {:.17g} {:.17g}\n{:.17g} {:.17g} {} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {} "
+                                "{:.17g} {:.17g} {:.17g}\n",
+                                Parameters(b.plant), Parameters(b.controller), b.limits.voltage, b.limits.elbow_speed,
+                                b.limits.theta2, b.spacing, b.omega, static_cast<int>(b.pumping), b.kick.speed, b.kick.voltage,
+                                b.kick.duration, b.tolerance, b.horizon, static_cast<int>(b.side), b.rtol, b.output_rate,
+                                b.limit_margin);
+  for (double v : ke) key += fmt::format("{:.17g} ", v);
+  key += "\n";
+  for (double v : ratio) key += fmt::format("{:.17g} ", v);
+  return key;
+}
+
 }  // namespace
 
 design::CaptureMap EvaluateCaptureMapDistributed(const design::SwingUpProblem& base, const std::vector<double>& ke,
                                                  const std::vector<double>& energy_ratio, int threads,
-                                                 const design::MapProgress& progress, bool* gathered) {
+                                                 const design::MapProgress& progress, bool* gathered,
+                                                 const std::string& results_path, long* resumed) {
   const auto start = std::chrono::steady_clock::now();
   design::CaptureMap map;
   map.ke = ke;
   map.energy_ratio = energy_ratio;
   const long total = static_cast<long>(ke.size() * energy_ratio.size());
   std::vector<design::SwingUpEvaluation> cells(static_cast<std::size_t>(total));
+  std::vector<char> have(static_cast<std::size_t>(total), 0);
+  std::unique_ptr<ResultsFile> results;
+  long from_file = 0;
+  if (!results_path.empty()) {
+    const std::string header = ResultsHeader("capture map", Key(base, ke, energy_ratio));
+    for (const auto& [k, text] : ResultsFile::Read(results_path, header, total, "the model, the problem or the grids")) {
+      cells[static_cast<std::size_t>(k)] = Deserialize(text);
+      have[static_cast<std::size_t>(k)] = 1;
+      ++from_file;
+    }
+    if (Place().rank == 0) results = std::make_unique<ResultsFile>(results_path, header);
+  }
+  if (resumed) *resumed = from_file;
+  std::vector<long> missing;
+  for (long k = 0; k < total; ++k) {
+    if (!have[static_cast<std::size_t>(k)]) missing.push_back(k);
+  }
   const bool here = RunItems(
-      total, threads,
-      [&](long k) {
+      static_cast<long>(missing.size()), threads,
+      [&](long m) {
+        const auto k = static_cast<std::size_t>(missing[static_cast<std::size_t>(m)]);
         design::SwingUpProblem p = base;
-        p.ke = ke[static_cast<std::size_t>(k) / energy_ratio.size()];
-        p.energy_ratio = energy_ratio[static_cast<std::size_t>(k) % energy_ratio.size()];
+        p.ke = ke[k / energy_ratio.size()];
+        p.energy_ratio = energy_ratio[k % energy_ratio.size()];
         return Serialize(design::EvaluateSwingUp(p));
       },
-      [&](long k, const std::string& bytes) { cells[static_cast<std::size_t>(k)] = Deserialize(bytes); },
-      progress ? std::function<void(long, long)>([&](long done, long n) {
-        progress(static_cast<std::size_t>(done), static_cast<std::size_t>(n));
+      [&](long m, const std::string& bytes) {
+        const long k = missing[static_cast<std::size_t>(m)];
+        cells[static_cast<std::size_t>(k)] = Deserialize(bytes);
+        if (results) results->Append(k, bytes);
+      },
+      progress ? std::function<void(long, long)>([&](long done, long) {
+        progress(static_cast<std::size_t>(from_file + done), static_cast<std::size_t>(total));
       })
                : std::function<void(long, long)>());
+  results.reset();
   if (gathered) *gathered = here;
   if (here) map.cells = std::move(cells);
   map.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

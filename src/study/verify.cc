@@ -7,6 +7,7 @@
 #include <limits>
 #include <random>
 #include <thread>
+#include <memory>
 #include <sstream>
 #include <fstream>
 #include <iterator>
@@ -21,6 +22,7 @@
 #include "brachio/runtime/run.h"
 #include "brachio/runtime/simulated_robot.h"
 #include "brachio/study/distributed.h"
+#include "brachio/study/results_file.h"
 #include "brachio/io/hash.h"
 
 namespace brachio::study {
@@ -106,63 +108,15 @@ SampleOutcome Deserialize(const std::string& text) {
   return o;
 }
 
-// The header of a results file: what is verified, hashed (the config as written, the
-// uncertainty file's bytes, the robot's model, the task and the sample range).
-std::string ResultsHeader(const config::ControllerConfig& config, const model::Parameters& plant, const Uncertainty& u,
-                          const VerifyOptions& o) {
-  const model::Parameters& p = plant;
-  const std::string key = fmt::format(
+// What a results file's header hashes: the config as written, the uncertainty file's bytes,
+// the robot's model, the task and the sample range.
+std::string ResultsKey(const config::ControllerConfig& config, const model::Parameters& p, const Uncertainty& u,
+                       const VerifyOptions& o) {
+  return fmt::format(
       "{}\n{}\n{:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g}\n"
       "{} {} {} {} {:.17g}",
       config::ConfigToYaml(config), u.sha256, p.m1, p.m2, p.I1, p.I2, p.l1, p.l2, p.lc1, p.lc2, p.d1, p.d2, p.c1, p.c2, p.K,
       p.g, o.samples, o.first_sample, o.start == runtime::TaskStart::kCeiling ? "ceiling" : "hanging", o.rungs, o.max_time);
-  return "# brachio verify results " + io::Sha256Hex(key);
-}
-
-// The complete lines of a results file (none when it does not exist); a last line without its
-// newline (cut short by a kill) is not one.
-std::vector<SampleOutcome> ReadResults(const std::string& path, const std::string& header, const VerifyOptions& o) {
-  std::vector<SampleOutcome> rows;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return rows;
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (text.empty()) return rows;
-  const std::size_t first = text.find('\n');
-  if (first == std::string::npos || text.compare(0, first, header) != 0) {
-    throw InputError(path, "",
-                     "holds the results of a different verification (the config, the uncertainty file, the robot's model, "
-                     "the task or the sample range differ): remove it or name another results file");
-  }
-  std::size_t at = first + 1;
-  for (std::size_t end = text.find('\n', at); end != std::string::npos; at = end + 1, end = text.find('\n', at)) {
-    SampleOutcome row = Deserialize(text.substr(at, end - at));
-    if (row.index < o.first_sample || row.index >= o.first_sample + static_cast<std::uint64_t>(o.samples)) {
-      throw InputError(path, fmt::format("line {}", rows.size() + 2), "a sample outside the range verified");
-    }
-    rows.push_back(std::move(row));
-  }
-  return rows;
-}
-
-// Opens the results file for appending, cut back to its last complete line (or written with
-// its header when new).
-std::FILE* OpenResults(const std::string& path, const std::string& header) {
-  std::string text;
-  {
-    std::ifstream in(path, std::ios::binary);
-    if (in) text.assign((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  }
-  const std::size_t last = text.rfind('\n');
-  const std::string keep = text.empty() || last == std::string::npos ? header + "\n" : text.substr(0, last + 1);
-  if (keep != text) {
-    std::FILE* f = std::fopen(path.c_str(), "wb");
-    if (!f) throw InputError(path, "", fmt::format("cannot write the results file: {}", std::strerror(errno)));
-    std::fputs(keep.c_str(), f);
-    std::fclose(f);
-  }
-  std::FILE* f = std::fopen(path.c_str(), "ab");
-  if (!f) throw InputError(path, "", fmt::format("cannot append to the results file: {}", std::strerror(errno)));
-  return f;
 }
 
 Percentiles PercentilesOf(std::vector<double> v) {
@@ -243,16 +197,17 @@ VerifyResult Verify(const config::ControllerConfig& config, const model::Paramet
   const auto wall_start = std::chrono::steady_clock::now();
   // What a results file already holds, and the samples still to run.
   std::vector<char> have(samples.size(), 0);
-  std::FILE* results_file = nullptr;
+  std::unique_ptr<ResultsFile> results_file;
   if (!options.results_path.empty()) {
-    const std::string header = ResultsHeader(config, plant, u, options);
-    for (SampleOutcome& row : ReadResults(options.results_path, header, options)) {
-      const auto i = static_cast<std::size_t>(row.index - options.first_sample);
-      if (!have[i]) ++result.resumed;
-      have[i] = 1;
-      result.rows[i] = std::move(row);
+    const std::string header = ResultsHeader("verify", ResultsKey(config, plant, u, options));
+    for (const auto& [position, text] :
+         ResultsFile::Read(options.results_path, header, options.samples,
+                           "the config, the uncertainty file, the robot's model, the task or the sample range")) {
+      result.rows[static_cast<std::size_t>(position)] = Deserialize(text);
+      have[static_cast<std::size_t>(position)] = 1;
+      ++result.resumed;
     }
-    if (Place().rank == 0) results_file = OpenResults(options.results_path, header);
+    if (Place().rank == 0) results_file = std::make_unique<ResultsFile>(options.results_path, header);
   }
   std::vector<std::size_t> missing;
   for (std::size_t i = 0; i < samples.size(); ++i) {
@@ -266,16 +221,13 @@ VerifyResult Verify(const config::ControllerConfig& config, const model::Paramet
       [&](long k, const std::string& bytes) {
         const std::size_t i = missing[static_cast<std::size_t>(k)];
         result.rows[i] = Deserialize(bytes);
-        if (results_file) {
-          std::fputs((bytes + "\n").c_str(), results_file);
-          std::fflush(results_file);
-        }
+        if (results_file) results_file->Append(static_cast<long>(i), bytes);
       },
       progress ? std::function<void(long, long)>([&](long done, long) {
         progress(result.resumed + done, options.samples);
       })
                : std::function<void(long, long)>());
-  if (results_file) std::fclose(results_file);
+  results_file.reset();
   if (!gathered) {
     result.gathered = false;
     result.rows.clear();

@@ -4,6 +4,7 @@
 /// with round-trip precision, so the map is the same, cell for cell and bit for bit, whatever
 /// the number of ranks and threads. `brachio map swingup` uses it.
 
+#include <string>
 #include <vector>
 
 #include "brachio/design/swingup.h"
@@ -12,8 +13,12 @@ namespace brachio::study {
 
 /// The map of `base` over ke × energy_ratio (row-major, ke outer). On MPI ranks other than 0
 /// the cells are not gathered: `gathered` (when given) is then false and the map's cells empty.
+/// `results_path` (when not empty): an append-only results file (study/results_file.h) whose
+/// header hashes the problem and the grids; the cells it holds are not run again, and
+/// `resumed` (when given) receives how many.
 design::CaptureMap EvaluateCaptureMapDistributed(const design::SwingUpProblem& base, const std::vector<double>& ke,
                                                  const std::vector<double>& energy_ratio, int threads,
-                                                 const design::MapProgress& progress, bool* gathered = nullptr);
+                                                 const design::MapProgress& progress, bool* gathered = nullptr,
+                                                 const std::string& results_path = "", long* resumed = nullptr);
 
 }  // namespace brachio::study

@@ -1,0 +1,40 @@
+#pragma once
+/// @file Append-only results files, for work that can be killed and resumed: a header line
+/// naming what the results are of (a hash of every input), then one line per finished item,
+/// "<position> <text>", appended and flushed as each item finishes. Started again with the same
+/// inputs, the work reads the file, skips the items it holds (a last line cut short by a kill
+/// is not one, and is run again) and appends the rest; the results, gathered by position, are
+/// then the same as an uninterrupted run's. A file of other inputs is refused.
+
+#include <cstdio>
+#include <map>
+#include <string>
+
+namespace brachio::study {
+
+class ResultsFile {
+ public:
+  /// The items of `path`'s complete lines, by position (none if the file does not exist).
+  /// Throws InputError(path) if its header is not `header` (`inputs` says what the hash covers,
+  /// for the message) or a position is outside [0, count).
+  static std::map<long, std::string> Read(const std::string& path, const std::string& header, long count,
+                                          const std::string& inputs);
+
+  /// Opens `path` for appending, cut back to its last complete line, or new with `header`.
+  /// Throws InputError(path) with the OS reason when it cannot be written.
+  ResultsFile(const std::string& path, const std::string& header);
+  ~ResultsFile();
+  ResultsFile(const ResultsFile&) = delete;
+  ResultsFile& operator=(const ResultsFile&) = delete;
+
+  /// Appends one finished item and flushes it.
+  void Append(long position, const std::string& text);
+
+ private:
+  std::FILE* file_ = nullptr;
+};
+
+/// "# brachio <what> results <sha256 of key>".
+std::string ResultsHeader(const std::string& what, const std::string& key);
+
+}  // namespace brachio::study

@@ -1,0 +1,77 @@
+#include "brachio/study/results_file.h"
+
+#include <fmt/format.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+
+#include "brachio/common/error.h"
+#include "brachio/io/hash.h"
+
+namespace brachio::study {
+namespace {
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return "";
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+}  // namespace
+
+std::string ResultsHeader(const std::string& what, const std::string& key) {
+  return fmt::format("# brachio {} results {}", what, io::Sha256Hex(key));
+}
+
+std::map<long, std::string> ResultsFile::Read(const std::string& path, const std::string& header, long count,
+                                              const std::string& inputs) {
+  std::map<long, std::string> items;
+  const std::string text = ReadAll(path);
+  if (text.empty()) return items;
+  const std::size_t first = text.find('\n');
+  if (first == std::string::npos || text.compare(0, first, header) != 0) {
+    throw InputError(path, "",
+                     fmt::format("holds the results of other work ({} differ): remove it or name another results file", inputs));
+  }
+  long line = 1;
+  std::size_t at = first + 1;
+  for (std::size_t end = text.find('\n', at); end != std::string::npos; at = end + 1, end = text.find('\n', at)) {
+    ++line;
+    const std::string entry = text.substr(at, end - at);
+    char* rest = nullptr;
+    const long position = std::strtol(entry.c_str(), &rest, 10);
+    if (rest == entry.c_str() || *rest != ' ' || position < 0 || position >= count) {
+      throw InputError(path, fmt::format("line {}", line), fmt::format("expected '<position> <result>' with a position below {}", count));
+    }
+    items[position] = std::string(rest + 1);
+  }
+  return items;
+}
+
+ResultsFile::ResultsFile(const std::string& path, const std::string& header) {
+  const std::string text = ReadAll(path);
+  const std::size_t last = text.rfind('\n');
+  const std::string keep = text.empty() || last == std::string::npos ? header + "\n" : text.substr(0, last + 1);
+  if (keep != text) {
+    std::FILE* f = std::fopen(path.c_str(), "wb");
+    if (!f) throw InputError(path, "", fmt::format("cannot write the results file: {}", std::strerror(errno)));
+    std::fputs(keep.c_str(), f);
+    std::fclose(f);
+  }
+  file_ = std::fopen(path.c_str(), "ab");
+  if (!file_) throw InputError(path, "", fmt::format("cannot append to the results file: {}", std::strerror(errno)));
+}
+
+ResultsFile::~ResultsFile() {
+  if (file_) std::fclose(file_);
+}
+
+void ResultsFile::Append(long position, const std::string& text) {
+  std::fputs(fmt::format("{} {}\n", position, text).c_str(), file_);
+  std::fflush(file_);
+}
+
+}  // namespace brachio::study
