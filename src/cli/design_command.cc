@@ -132,8 +132,12 @@ int PrintLadder(const design::DesignProblem& p, const design::ProblemModels& m, 
   return converged ? 0 : 1;
 }
 
-// The robust designs' own flags, checked, and the uncertainty file they name.
-study::Uncertainty RobustInputs(const DesignFlags& f) {
+// The robust designs' own flags, checked, and the uncertainty file they name. A robust design
+// chooses the controller's model itself.
+study::Uncertainty RobustInputs(const design::ProblemModels& m, const DesignFlags& f) {
+  if (m.plant.parameters != m.controller.parameters) {
+    throw InputError("--controller-model", "", "a robust design chooses the controller's model itself: drop --controller-model");
+  }
   if (f.robust_samples < 10 || f.robust_samples > 100000) {
     throw InputError("--robust-samples", "", fmt::format("{}: expected 10 to 100,000", f.robust_samples));
   }
@@ -179,10 +183,7 @@ int RunRobustLadder(const design::DesignProblem& p, const design::ProblemModels&
   if (f.all_roots || p.spacings.form == design::Spacings::Form::kFamily) {
     throw InputError("--robust", "", "a robust design is for one ladder: give --spacing D (no family, no --all-roots)");
   }
-  if (m.plant.parameters != m.controller.parameters) {
-    throw InputError("--controller-model", "", "a robust design chooses the controller's model itself: drop --controller-model");
-  }
-  const study::Uncertainty u = RobustInputs(f);
+  const study::Uncertainty u = RobustInputs(m, f);
   study::RobustLadderOptions o;
   o.samples = f.robust_samples;
   o.threads = f.threads;
@@ -316,7 +317,7 @@ void PrintSwingUp(const design::DesignProblem& p, const design::ProblemModels& m
 // `design swingup --robust U.yaml`: the gains chosen for the probability of completing the
 // whole task from hanging over the sampled robots (study/robust.h).
 int RunRobustSwingUp(const design::DesignProblem& p, const design::ProblemModels& m, const DesignFlags& f) {
-  const study::Uncertainty u = RobustInputs(f);
+  const study::Uncertainty u = RobustInputs(m, f);
   study::RobustSwingUpOptions o;
   o.samples = f.robust_samples;
   o.threads = f.threads;

@@ -72,7 +72,6 @@ class Dopri5Engine final : public Integrator {
     fsal_valid_ = false;
     if (n_guards_ > 0) {
       system_->Guards(t, y_.data(), g_.data());
-      ++guard_evaluations_;
     }
   }
 
@@ -121,7 +120,6 @@ class Dopri5Engine final : public Integrator {
         rejected_last_ = false;
         h_previous_ = h;
         t_start_ = t_;
-        y_start_ = y_;
         t_end_ = to_stop ? t_stop : t_ + h;
         y_end_ = y_new_;
         t_stop_of_step_ = to_stop ? t_stop : std::numeric_limits<double>::quiet_NaN();
@@ -131,8 +129,7 @@ class Dopri5Engine final : public Integrator {
         if (!to_stop || h_next < h_) h_ = h_next;  // a step cut short by the stop time keeps its size
         if (n_guards_ > 0) {
           system_->Guards(t_end_, y_end_.data(), g_end_.data());
-          ++guard_evaluations_;
-          if (FindRoot(t_end_)) return Report(StepOutcome::kRoot, t_out, y_out);
+              if (FindRoot(t_end_)) return Report(StepOutcome::kRoot, t_out, y_out);
         }
         t_ = t_end_;
         y_ = y_end_;
@@ -254,7 +251,6 @@ class Dopri5Engine final : public Integrator {
       Vec y_hi;
       Interpolate(t_hi, y_hi.data());
       system_->Guards(t_hi, y_hi.data(), g_hi.data());
-      ++guard_evaluations_;
     }
     const auto crosses = [this](const std::array<double, kMaxGuards>& lo, const std::array<double, kMaxGuards>& hi) {
       for (int k = 0; k < n_guards_; ++k) {
@@ -283,7 +279,6 @@ class Dopri5Engine final : public Integrator {
       t_mid = std::clamp(t_mid, t_lo + 0.5 * tol, t_hi - 0.5 * tol);
       Interpolate(t_mid, y_mid.data());
       system_->Guards(t_mid, y_mid.data(), g_mid.data());
-      ++guard_evaluations_;
       const int side = crosses(g_lo, g_mid) ? 1 : 2;  // 1: the root is below t_mid
       if (side == 1) {
         t_hi = t_mid;
@@ -326,7 +321,7 @@ class Dopri5Engine final : public Integrator {
   std::array<double, kMaxGuards> g_{};  // guards at (t_, y_)
   double t_start_ = 0.0, t_end_ = 0.0;  // the last accepted step
   double t_stop_of_step_ = std::numeric_limits<double>::quiet_NaN();
-  Vec y_start_{}, y_end_{}, y_new_{};
+  Vec y_end_{}, y_new_{};
   std::array<double, kMaxGuards> g_end_{};
   Vec k1_{}, k2_{}, k3_{}, k4_{}, k5_{}, k6_{}, k7_{};
   Vec r1_{}, r2_{}, r3_{}, r4_{}, r5_{};  // dense output
@@ -336,7 +331,7 @@ class Dopri5Engine final : public Integrator {
   bool rejected_last_ = false;
   bool have_step_ = false;
   bool fsal_valid_ = false;
-  long steps_ = 0, failures_ = 0, guard_evaluations_ = 0;
+  long steps_ = 0, failures_ = 0;
   std::string last_error_;
 };
 

@@ -35,6 +35,16 @@ std::array<bool, 2> FrictionRelevantJoints(const model::Parameters& plant,
   return {{plant.c1 > 0.0 || source.ReadsFrictionSign(0), plant.c2 > 0.0 || source.ReadsFrictionSign(1)}};
 }
 
+FrictionMode StartingMode(const State& x, const std::array<bool, 2>& relevant, std::array<bool, 2>& undecided) noexcept {
+  FrictionMode mode;
+  for (int i = 0; i < 2; ++i) {
+    const double rate = x[2 + i];
+    mode.sign[i] = relevant[i] ? (rate > 0.0 ? 1.0 : (rate < 0.0 ? -1.0 : 0.0)) : 0.0;
+    undecided[i] = relevant[i] && rate == 0.0;
+  }
+  return mode;
+}
+
 namespace {
 
 // Tests one candidate mode; undecided joints' choices are in `mode`.

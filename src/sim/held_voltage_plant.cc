@@ -29,7 +29,7 @@ struct HeldVoltagePlant::Impl {
   std::array<bool, 2> relevant;
   internal::HybridSystem system;
   std::unique_ptr<Integrator> integrator;
-  int flags[16] = {};
+  std::vector<int> flags = std::vector<int>(system.guards().size(), 0);
 };
 
 HeldVoltagePlant::HeldVoltagePlant(const model::Parameters& plant, const IntegratorOptions& integrator)
@@ -43,12 +43,7 @@ bool HeldVoltagePlant::Advance(model::State& x, double volts, double dt) noexcep
   double y[internal::kStateSize] = {x[0], x[1], x[2], x[3], 0.0, 0.0};
   // As Simulate starts: joints at rest are undecided, the others slip with sgn q̇.
   std::array<bool, 2> undecided{{false, false}}, no_stick{{false, false}};
-  FrictionMode mode;
-  for (int i = 0; i < 2; ++i) {
-    const double rate = y[2 + i];
-    mode.sign[i] = s.relevant[i] ? (rate > 0.0 ? 1.0 : (rate < 0.0 ? -1.0 : 0.0)) : 0.0;
-    undecided[i] = s.relevant[i] && rate == 0.0;
-  }
+  FrictionMode mode = StartingMode(x, s.relevant, undecided);
   double t = 0.0;
   int resets_here = 0;
   for (long guard = 0; guard < 100000; ++guard) {
@@ -69,10 +64,12 @@ bool HeldVoltagePlant::Advance(model::State& x, double volts, double dt) noexcep
     x = model::State(y[0], y[1], y[2], y[3]);
     if (outcome == StepOutcome::kStopTime) return true;
     if (outcome != StepOutcome::kRoot) return false;
-    // Only the joints' guards are armed here (no bars, no limit): slots 2i and 2i + 1.
-    s.integrator->RootsFound(s.flags);
-    for (int i = 0; i < 2; ++i) {
-      if (!s.flags[2 * i] && !s.flags[2 * i + 1]) continue;
+    // Only the joints' guards can fire here (no bars, no θ2 limit).
+    s.integrator->RootsFound(s.flags.data());
+    const std::vector<internal::GuardSlot>& guards = s.system.guards();
+    for (std::size_t k = 0; k < guards.size(); ++k) {
+      if (!s.flags[k] || guards[k].kind != internal::GuardKind::kJoint) continue;
+      const int i = guards[k].index;
       undecided[i] = true;
       no_stick[i] = mode.stuck[i];  // a stuck joint fired: it left the cone
       y[2 + i] = 0.0;               // a slipping joint fired: its velocity reached zero

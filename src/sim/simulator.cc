@@ -137,14 +137,8 @@ class HybridRun {
  private:
   // Initial mode, closest approaches, the integrator and its sensitivities. False: setup failed.
   bool Start() {
-    // Joints at rest are undecided; the others slip with sgn q̇.
-    FrictionMode initial;
     std::array<bool, 2> undecided{{false, false}};
-    for (int i = 0; i < 2; ++i) {
-      const double rate = y_[2 + i];
-      initial.sign[i] = relevant_[i] ? (rate > 0.0 ? 1.0 : (rate < 0.0 ? -1.0 : 0.0)) : 0.0;
-      undecided[i] = relevant_[i] && rate == 0.0;
-    }
+    const FrictionMode initial = StartingMode(StateOf(y_), relevant_, undecided);
     const ModeResolution r = ResolveMode(plant_, source_, 0.0, StateOf(y_), relevant_, initial, undecided, {{false, false}});
     system_.mode = r.mode;
     if (!r.consistent) ++result_.stats.inconsistent_modes;

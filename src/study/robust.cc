@@ -14,6 +14,21 @@
 namespace brachio::study {
 namespace {
 
+// The models a candidate is designed on: the elbow friction compensated as scale × the
+// controller model's, and the orbit designed on that model as the plant too, so the law assumes
+// the friction it compensates.
+design::ProblemModels Compensated(const design::ProblemModels& models, double scale) {
+  design::ProblemModels m = models;
+  if (scale != 1.0) {
+    m.controller.parameters.c2 = models.controller.parameters.c2 * scale;
+    m.controller.name = fmt::format("{}-c2x{:.4g}", models.controller.name, scale);
+    m.controller.description = fmt::format("{}; elbow Coulomb friction compensated as {:.4g} x {} N*m (robust design)",
+                                           models.controller.description, scale, models.controller.parameters.c2);
+  }
+  m.plant = m.controller;
+  return m;
+}
+
 struct Evaluated {
   RobustCandidate candidate;
   std::optional<config::ControllerConfig> config;
@@ -35,17 +50,7 @@ class Search {
   Evaluated Evaluate(double scale) {
     Evaluated e;
     e.candidate.scale = scale;
-    design::ProblemModels m = models_;
-    m.controller.parameters.c2 = models_.controller.parameters.c2 * scale;
-    // The orbit is designed on the compensated model as the plant too: the law then assumes the
-    // friction it compensates, and ω makes that model's swing symmetric.
-    m.plant = m.controller;
-    if (scale != 1.0) {
-      m.controller.name = fmt::format("{}-c2x{:.4g}", models_.controller.name, scale);
-      m.controller.description = fmt::format("{}; elbow Coulomb friction compensated as {:.4g} x {} N*m (robust design)",
-                                             models_.controller.description, scale, models_.controller.parameters.c2);
-      m.plant = m.controller;
-    }
+    const design::ProblemModels m = Compensated(models_, scale);
     const design::LadderSolution s = design::SolveLadder(problem_, m, design::LadderOptions{});
     if (!s.converged()) {
       e.candidate.designed = false;
@@ -158,20 +163,6 @@ struct GainsEvaluated {
   std::optional<config::ControllerConfig> config;
   VerifyResult verified;
 };
-
-// The models a candidate is designed on: the elbow friction compensated as scale × the
-// model's, the orbit designed on that model as the plant too (as for the ladder).
-design::ProblemModels Compensated(const design::ProblemModels& models, double scale) {
-  design::ProblemModels m = models;
-  if (scale != 1.0) {
-    m.controller.parameters.c2 = models.controller.parameters.c2 * scale;
-    m.controller.name = fmt::format("{}-c2x{:.4g}", models.controller.name, scale);
-    m.controller.description = fmt::format("{}; elbow Coulomb friction compensated as {:.4g} x {} N*m (robust design)",
-                                           models.controller.description, scale, models.controller.parameters.c2);
-    m.plant = m.controller;
-  }
-  return m;
-}
 
 }  // namespace
 

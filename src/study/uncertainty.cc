@@ -150,20 +150,27 @@ std::uint64_t Mix(std::uint64_t x) noexcept {
   return x ^ (x >> 31);
 }
 
-double* PlantField(model::Parameters& p, const std::string& name) {
-  if (name == "m1") return &p.m1;
-  if (name == "m2") return &p.m2;
-  if (name == "I1") return &p.I1;
-  if (name == "I2") return &p.I2;
-  if (name == "l1") return &p.l1;
-  if (name == "l2") return &p.l2;
-  if (name == "lc1") return &p.lc1;
-  if (name == "lc2") return &p.lc2;
-  if (name == "d1") return &p.d1;
-  if (name == "d2") return &p.d2;
-  if (name == "c1") return &p.c1;
-  if (name == "c2") return &p.c2;
-  if (name == "K") return &p.K;
+// Where a quantity's value lives in a sample (release_delay: the delay's lower end, which the
+// draw sets the upper end to as well).
+double* Field(Sample& s, const UncertainQuantity& q) {
+  model::Parameters& p = s.plant;
+  runtime::SimulatedRobotOptions& r = s.robot;
+  const std::string& n = q.name;
+  if (q.group == "plant") {
+    for (auto [name, field] : {std::pair{"m1", &p.m1}, {"m2", &p.m2}, {"I1", &p.I1}, {"I2", &p.I2}, {"l1", &p.l1},
+                               {"l2", &p.l2}, {"lc1", &p.lc1}, {"lc2", &p.lc2}, {"d1", &p.d1}, {"d2", &p.d2},
+                               {"c1", &p.c1}, {"c2", &p.c2}, {"K", &p.K}}) {
+      if (n == name) return field;
+    }
+    return nullptr;
+  }
+  for (auto [name, field] : {std::pair{"gyro_bias", &r.gyro_bias}, {"gyro_noise", &r.gyro_noise},
+                             {"gyro_drift", &r.gyro_drift}, {"release_delay", &r.release_delay_min},
+                             {"close_time", &r.close_time}, {"cable_drag", &r.cable_drag},
+                             {"packet_loss", &s.packet_loss}, {"kick_voltage", &s.kick.voltage},
+                             {"kick_duration", &s.kick.duration}}) {
+    if (n == name) return field;
+  }
   return nullptr;
 }
 
@@ -224,36 +231,16 @@ Sample DrawSample(const Uncertainty& u, std::uint64_t index, const model::Parame
   s.robot = robot;
   s.robot.seed = s.seed;
   s.has_kick = kick != nullptr;
-  if (kick) s.kick = *kick;
+  s.kick = kick ? *kick : config::Kick{0.0, 0.0};  // without a kick, its quantities' nominal is 0
   std::mt19937_64 rng(s.seed);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   std::normal_distribution<double> normal(0.0, 1.0);
   for (const UncertainQuantity& q : u.quantities) {
     const Known& k = *Find(q.group, q.name);
-    double* target = nullptr;
-    double nominal = 0.0;
-    if (q.group == "plant") {
-      target = PlantField(s.plant, q.name);
-      nominal = *target;
-    } else if (q.name == "gyro_bias") {
-      nominal = robot.gyro_bias;
-    } else if (q.name == "gyro_noise") {
-      nominal = robot.gyro_noise;
-    } else if (q.name == "gyro_drift") {
-      nominal = robot.gyro_drift;
-    } else if (q.name == "release_delay") {
-      nominal = 0.5 * (robot.release_delay_min + robot.release_delay_max);
-    } else if (q.name == "close_time") {
-      nominal = robot.close_time;
-    } else if (q.name == "cable_drag") {
-      nominal = robot.cable_drag;
-    } else if (q.name == "packet_loss") {
-      nominal = 0.0;
-    } else if (q.name == "kick_voltage") {
-      nominal = kick ? kick->voltage : 0.0;
-    } else if (q.name == "kick_duration") {
-      nominal = kick ? kick->duration : 0.0;
-    }
+    double* target = Field(s, q);
+    const bool delay = q.name == "release_delay";
+    const double nominal = delay ? 0.5 * (s.robot.release_delay_min + s.robot.release_delay_max) : *target;
+    const double saved = *target;
     double v = nominal;
     for (int attempt = 0;; ++attempt) {
       if (attempt >= 1000) {
@@ -273,38 +260,15 @@ Sample DrawSample(const Uncertainty& u, std::uint64_t index, const model::Parame
       }
       if (k.sign == Sign::kNonNegative) v = std::max(v, 0.0);
       const bool positive_ok = k.sign != Sign::kPositive || v > 0.0;
-      bool geometry_ok = true;
-      if (target) {
-        const double saved = *target;
-        *target = v;
-        geometry_ok = s.plant.lc1 <= s.plant.l1 && s.plant.lc2 <= s.plant.l2;
-        *target = saved;
-      }
+      *target = v;
+      const bool geometry_ok = s.plant.lc1 <= s.plant.l1 && s.plant.lc2 <= s.plant.l2;
+      *target = saved;
       if (positive_ok && geometry_ok) break;
     }
     v = std::min(v, k.limit);
     s.values.push_back(v);
-    if (target) {
-      *target = v;
-    } else if (q.name == "gyro_bias") {
-      s.robot.gyro_bias = v;
-    } else if (q.name == "gyro_noise") {
-      s.robot.gyro_noise = v;
-    } else if (q.name == "gyro_drift") {
-      s.robot.gyro_drift = v;
-    } else if (q.name == "release_delay") {
-      s.robot.release_delay_min = s.robot.release_delay_max = v;
-    } else if (q.name == "close_time") {
-      s.robot.close_time = v;
-    } else if (q.name == "cable_drag") {
-      s.robot.cable_drag = v;
-    } else if (q.name == "packet_loss") {
-      s.packet_loss = std::min(v, 1.0);
-    } else if (q.name == "kick_voltage") {
-      s.kick.voltage = v;
-    } else if (q.name == "kick_duration") {
-      s.kick.duration = v;
-    }
+    *target = v;
+    if (delay) s.robot.release_delay_max = v;  // a draw is a fixed delay
   }
   return s;
 }

@@ -49,6 +49,10 @@ ModeDynamics ConstrainedDynamics(const model::Parameters& plant, const State& x,
 std::array<bool, 2> FrictionRelevantJoints(const model::Parameters& plant,
                                            const control::VoltageSource& source) noexcept;
 
+/// The mode a run starts in at state x: the relevant joints that move slip with sgn q̇; those
+/// at rest are `undecided` (for ResolveMode to decide). Joints that are not relevant have sign 0.
+FrictionMode StartingMode(const State& x, const std::array<bool, 2>& relevant, std::array<bool, 2>& undecided) noexcept;
+
 /// Result of a mode resolution.
 struct ModeResolution {
   FrictionMode mode;
