@@ -1,9 +1,8 @@
 // The integration methods compared on the same rollout at the same tolerances: wall time
 // (median of repeated runs), steps, right-hand sides, and the error against a reference run
 // at rtol = atol = 1e-13 (the final state's largest component, and the largest event-time
-// difference over the events both runs have). The rollout is the 15 s swing-up of
-// BM_SwingUp15s (swingup-tuned, K_e 0.47, R 1.1, kick θ̇ = 1 rad/s, both neighbouring bars
-// watched, no early stop), whose stick-slip friction makes ~33 restarts.
+// difference over the events both runs have). The rollout is BM_SwingUp15s's, from
+// swingup_rollout.h.
 //
 //   build/bench/brachio_bench_methods [REPEATS]     (default 21)
 #include <fmt/format.h>
@@ -13,27 +12,16 @@
 #include <cstdlib>
 #include <vector>
 
-#include "brachio/control/target_dynamics.h"
-#include "brachio/control/voltage_source.h"
-#include "brachio/model/model_io.h"
-#include "brachio/sim/simulator.h"
+#include "swingup_rollout.h"
 
 int main(int argc, char** argv) {
   using namespace brachio;
   const int repeats = argc > 1 ? std::max(1, std::atoi(argv[1])) : 21;
-  const auto model = model::LoadModel("swingup-tuned");
-  const control::LawVoltage source(
-      control::TargetDynamicsLaw(model.parameters, control::TargetDynamics::SwingUp(3.36, 0.47, 1.1)));
-  sim::SimulationOptions o;
-  o.t_final = 15.0;
-  o.bars = {{0.6, 0.0}, {-0.6, 0.0}};
-  o.stop_at_capture = false;
-  o.stop_at_joint_limit = false;
-  o.output_rate = 0.0;
-  const model::State x0 = sim::ApplyElbowImpulse(model.parameters, model::State::Zero(), 1.0);
+  bench::SwingUpRollout rollout;
+  sim::SimulationOptions& o = rollout.options;
   o.integrator.method = sim::OdeMethod::kAdams;
   o.integrator.rtol = o.integrator.atol = 1e-13;
-  const sim::SimulationResult reference = sim::Simulate(model.parameters, source, x0, o);
+  const sim::SimulationResult reference = rollout.Run();
   fmt::print("15 s swing-up rollout; reference: adams at 1e-13, {} steps, {} events\n", reference.stats.steps,
              reference.events.size());
   fmt::print("{:<18} {:>6} {:>9} {:>6} {:>7} {:>7} {:>11} {:>11}\n", "method", "tol", "median", "steps", "rhs",
@@ -47,7 +35,7 @@ int main(int argc, char** argv) {
       sim::SimulationResult r;
       for (int i = 0; i < repeats; ++i) {
         const auto start = std::chrono::steady_clock::now();
-        r = sim::Simulate(model.parameters, source, x0, o);
+        r = rollout.Run();
         ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
       }
       std::nth_element(ms.begin(), ms.begin() + ms.size() / 2, ms.end());

@@ -9,6 +9,7 @@
 #include "brachio/model/model_io.h"
 #include "brachio/sim/simulator.h"
 #include "sim/hybrid_system_internal.h"
+#include "swingup_rollout.h"
 
 namespace {
 
@@ -60,37 +61,25 @@ void BM_RightHandSide(benchmark::State& state) {
 }
 BENCHMARK(BM_RightHandSide);
 
-// A 15 s closed-loop swing-up (swingup-tuned, K_e = 0.47, R = 1.1, kick θ̇ = 1 rad/s) with
-// both neighbouring bars watched for capture and closest approach, not stopping at capture,
-// so the whole 15 s is integrated. Reports simulated seconds per wall second.
+// The 15 s closed-loop swing-up of swingup_rollout.h at an output rate (range 0) and with a
+// method (range 1). Reports simulated seconds per wall second.
 void BM_SwingUp15s(benchmark::State& state) {
-  const auto model = brachio::model::LoadModel("swingup-tuned");
-  const LawVoltage source(TargetDynamicsLaw(model.parameters, TargetDynamics::SwingUp(kOmega, 0.47, 1.1)));
-  brachio::sim::SimulationOptions options;
-  options.t_final = 15.0;
-  options.bars = {{0.6, 0.0}, {-0.6, 0.0}};
-  options.stop_at_capture = false;
-  options.stop_at_joint_limit = false;
-  options.output_rate = static_cast<double>(state.range(0));
-  options.integrator.rtol = 1e-9;
-  options.integrator.atol = 1e-9;
-  options.integrator.method = static_cast<brachio::sim::OdeMethod>(state.range(1));
-  state.SetLabel(brachio::sim::OdeMethodName(options.integrator.method));
-  const State x0 = brachio::sim::ApplyElbowImpulse(model.parameters, State::Zero(), 1.0);
-  long steps = 0, rhs = 0, resets = 0;
+  brachio::bench::SwingUpRollout rollout;
+  rollout.options.output_rate = static_cast<double>(state.range(0));
+  rollout.options.integrator.method = static_cast<brachio::sim::OdeMethod>(state.range(1));
+  state.SetLabel(brachio::sim::OdeMethodName(rollout.options.integrator.method));
+  brachio::sim::SimulationStatistics stats;
   for (auto _ : state) {
-    const auto result = brachio::sim::Simulate(model.parameters, source, x0, options);
-    steps = result.stats.steps;
-    rhs = result.stats.rhs_evaluations;
-    resets = result.stats.resets;
-    state.counters["fail"] = static_cast<double>(result.stats.failures);
+    const auto result = rollout.Run();
+    stats = result.stats;
     benchmark::DoNotOptimize(result.final_state);
   }
   state.counters["sim_s_per_wall_s"] =
       benchmark::Counter(15.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
-  state.counters["steps"] = static_cast<double>(steps);
-  state.counters["rhs"] = static_cast<double>(rhs);
-  state.counters["resets"] = static_cast<double>(resets);
+  state.counters["steps"] = static_cast<double>(stats.steps);
+  state.counters["rhs"] = static_cast<double>(stats.rhs_evaluations);
+  state.counters["resets"] = static_cast<double>(stats.resets);
+  state.counters["fail"] = static_cast<double>(stats.failures);
 }
 BENCHMARK(BM_SwingUp15s)
     ->ArgsProduct({{0, 500}, {0, 2, 3, 4, 5}})
