@@ -30,7 +30,7 @@ class Adapter final : public Ipopt::TNLP {
     n = n_;
     m = m_;
     nnz_jac_g = n_ * m_;
-    nnz_h_lag = 0;
+    nnz_h_lag = nlp_.HasHessian() ? n_ * (n_ + 1) / 2 : 0;
     style = C_STYLE;
     return true;
   }
@@ -78,6 +78,26 @@ class Adapter final : public Ipopt::TNLP {
     for (Ipopt::Index k = 0; k < nele; ++k) values[k] = jac_[static_cast<std::size_t>(k)];
     return true;
   }
+  bool eval_h(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number obj_factor, Ipopt::Index,
+              const Ipopt::Number*, bool, Ipopt::Index nele, Ipopt::Index* row, Ipopt::Index* col,
+              Ipopt::Number* values) override {
+    if (values == nullptr) {
+      Ipopt::Index k = 0;
+      for (Ipopt::Index i = 0; i < n; ++i)
+        for (Ipopt::Index j = 0; j <= i; ++j, ++k) {
+          row[k] = i;
+          col[k] = j;
+        }
+      return true;
+    }
+    hessian_.resize(static_cast<std::size_t>(nele));
+    if (!nlp_.Hessian(x, hessian_.data())) return false;
+    for (Ipopt::Index k = 0; k < nele; ++k) {
+      values[k] = obj_factor * hessian_[static_cast<std::size_t>(k)];
+      if (!std::isfinite(values[k])) return false;
+    }
+    return true;
+  }
   void finalize_solution(Ipopt::SolverReturn status, Ipopt::Index n, const Ipopt::Number* x, const Ipopt::Number*,
                          const Ipopt::Number*, Ipopt::Index m, const Ipopt::Number* g, const Ipopt::Number*,
                          Ipopt::Number, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
@@ -114,7 +134,7 @@ class Adapter final : public Ipopt::TNLP {
   const std::vector<double>& upper_;
   int n_, m_;
   double f_ = 0.0;
-  std::vector<double> grad_, g_, jac_, cached_;
+  std::vector<double> grad_, g_, jac_, cached_, hessian_;
   bool valid_ = false, ok_ = false;
 };
 
@@ -129,7 +149,7 @@ SolverReport SolveWithIpopt(SmallNlp& nlp, std::vector<double>& x, const std::ve
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetIntegerValue("print_level", 0);
   app->Options()->SetStringValue("sb", "yes");
-  app->Options()->SetStringValue("hessian_approximation", "limited-memory");
+  app->Options()->SetStringValue("hessian_approximation", nlp.HasHessian() ? "exact" : "limited-memory");
   app->Options()->SetNumericValue("tol", options.tolerance);
   app->Options()->SetNumericValue("constr_viol_tol", options.constraint_tolerance);
   app->Options()->SetIntegerValue("max_iter", options.max_iterations);

@@ -37,6 +37,16 @@ class SmallNlp {
   virtual int constraints() const = 0;
   /// f, ∇f (n), g (m) and the dense Jacobian of g (m × n, row-major) at x.
   virtual bool Evaluate(const double* x, double& f, double* grad_f, double* g, double* jac_g) = 0;
+  /// A problem that can approximate the Hessian of its objective (a least-squares problem's
+  /// Gauss–Newton JᵀJ, say) returns true from HasHessian and fills the dense lower triangle,
+  /// row by row, at x in Hessian(); Ipopt then uses it (constraint curvature ignored) instead of
+  /// its limited-memory approximation.
+  virtual bool HasHessian() const { return false; }
+  virtual bool Hessian(const double* x, double* lower_triangle) {
+    (void)x;
+    (void)lower_triangle;
+    return false;
+  }
 };
 
 struct IpoptOptions {
@@ -46,7 +56,7 @@ struct IpoptOptions {
   bool acceptable_is_converged = false;  ///< "acceptable" counts as converged only if asked
 };
 
-/// Solves the NLP with Ipopt (MUMPS, limited-memory Hessian) from x (updated in place).
+/// Solves the NLP with Ipopt (MUMPS; the problem's own Hessian when it has one, else limited-memory) from x.
 /// Serialised by a process-wide mutex: MUMPS is not thread-safe.
 SolverReport SolveWithIpopt(SmallNlp& nlp, std::vector<double>& x, const std::vector<double>& lower,
                             const std::vector<double>& upper, const IpoptOptions& options);
