@@ -125,6 +125,9 @@ add_library(brachio_core
   src/interop/export.cc
   src/interop/mujoco_adapter.cc
   src/interop/crosscheck.cc
+  src/ident/smoothing.cc
+  src/ident/identify.cc
+  src/ident/output_error.cc
   ${PROJECT_BINARY_DIR}/generated/presets.cc
   ${PROJECT_BINARY_DIR}/generated/version.cc
 )
@@ -152,7 +155,7 @@ set_source_files_properties(src/study/distributed.cc PROPERTIES COMPILE_DEFINITI
 target_compile_definitions(brachio_core PRIVATE ${BRACHIO_DEFINITIONS})
 
 # --- The command ------------------------------------------------------------------------------
-add_executable(brachio src/cli/main.cc src/cli/cli_util.cc src/cli/simulate_command.cc src/cli/model_command.cc
+add_executable(brachio src/cli/main.cc src/cli/cli_util.cc src/cli/identify_command.cc src/cli/simulate_command.cc src/cli/model_command.cc
   src/cli/design_command.cc src/cli/config_command.cc src/cli/study_command.cc
   src/cli/design_flags.cc src/cli/map_command.cc src/cli/run_command.cc src/cli/verify_command.cc src/cli/animate_command.cc
   src/cli/crosscheck_command.cc)

@@ -125,3 +125,4 @@ endforeach()
 # ladder design, and `brachio verify` end to end.
 brachio_test(robust_test robust_test.cc)
 add_dependencies(robust_test brachio)
+brachio_test(identify_test identify_test.cc)

@@ -23,5 +23,7 @@ Runner AddMapCommand(CLI::App& app);
 Runner AddRunCommand(CLI::App& app, const std::string& command_line);
 Runner AddAnimateCommand(CLI::App& app);
 Runner AddVerifyCommand(CLI::App& app);
+/// `identify LOG ... --model BASE`; `command_line` is recorded in the identified model's provenance.
+Runner AddIdentifyCommand(CLI::App& app, const std::string& command_line);
 
 }  // namespace brachio::cli

@@ -78,6 +78,7 @@ int Main(int argc, char** argv) {
       {"study", brachio::cli::AddStudyCommand(app, command_line)},
       {"run", brachio::cli::AddRunCommand(app, command_line)},
       {"verify", brachio::cli::AddVerifyCommand(app)},
+      {"identify", brachio::cli::AddIdentifyCommand(app, command_line)},
       {"animate", brachio::cli::AddAnimateCommand(app)},
       {"crosscheck", brachio::cli::AddCrosscheckCommand(app)},
   };

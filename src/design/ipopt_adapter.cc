@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <mutex>
 
 #include "brachio/design/optimizers.h"
@@ -147,7 +148,7 @@ SolverReport SolveWithIpopt(SmallNlp& nlp, std::vector<double>& x, const std::ve
   std::lock_guard<std::mutex> lock(IpoptMutex());
   Ipopt::SmartPtr<Adapter> adapter = new Adapter(nlp, x, lower, upper);
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-  app->Options()->SetIntegerValue("print_level", 0);
+  app->Options()->SetIntegerValue("print_level", std::getenv("BRACHIO_IPOPT_PRINT") ? 5 : 0);
   app->Options()->SetStringValue("sb", "yes");
   app->Options()->SetStringValue("hessian_approximation", nlp.HasHessian() ? "exact" : "limited-memory");
   app->Options()->SetNumericValue("tol", options.tolerance);

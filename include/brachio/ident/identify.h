@@ -1,0 +1,147 @@
+#pragma once
+/// @file Identification: the robot's parameters fitted to what it did (`brachio identify`).
+///
+/// The model is eq. (7) with a known input on each joint: M(q) q̈ + B + k + D q̇ + C sgn q̇ =
+/// (τ1, K u), τ1 a measured joint-1 torque (0 for the passive pivot of a brachiator) and u the
+/// elbow input (V, or N·m with K = 1 for a torque-controlled drive). It is linear in the base
+/// parameters (l1 is measured and fixed)
+///
+///     β = (m1 lc1² + I1 + m2 l1²,  m2 lc2² + I2,  m2 l1 lc2,  g(m1 lc1 + m2 l1),  g m2 lc2,
+///          d1, d2, c1, c2, K)
+///
+/// and m1, lc1, I1 (and m2, lc2, I2) appear only through them: from motion alone, m1 and lc1
+/// are known only as m1·lc1 and m1·lc1² + I1, and with K fitted and no joint-1 torque the whole
+/// model is known only up to scale. Fitting works on the physical parameters named by `fit`,
+/// the others held at the base model's values, and reports every direction in that space the
+/// data does not determine (a singular value of the scaled information matrix below 1e-6 of the
+/// largest, or a standard deviation larger than the value) instead of returning a number for it.
+///
+/// Two stages:
+///  1. Inverse dynamics. Each log segment is smoothed by a local cubic least-squares fit in a
+///     symmetric window (tricube weights, half-width `smoothing` s; zero-phase, any sampling),
+///     which gives q, q̇, q̈ at every sample (from the logged rates, differentiated once, where
+///     the log records them; else from the angles); the input is smoothed by the same kernel so
+///     both sides of the equation see the same filter. The elbow's equation is written in the
+///     input's unit, u = (M q̈ + B + k + D q̇ + C sgn q̇)₂ / K, so that no parameter set fits it
+///     trivially by vanishing. Joint i's equation is skipped at samples
+///     where |q̇_i| < `stick_speed` (inside the friction cone its Coulomb torque is unknown).
+///     Gauss–Newton on the weighted equation residuals (each joint weighted by its own residual
+///     RMS), steps limited to the determined subspace, so undetermined directions stay at the
+///     base model's values.
+///  2. Output error (optional). The hybrid simulator (stick–slip friction as everywhere else)
+///     driven by the logged input reproduces each window of the log from its own initial state;
+///     Ipopt fits the parameters and the windows' initial states to the logged angles, with the
+///     windows of one segment joined by continuity constraints (multiple shooting) and physical
+///     bounds (positive masses and inertias, lc ≤ l, friction ≥ 0). Derivatives with respect to
+///     parameters and initial states are centred differences of whole window simulations.
+///
+/// Standard deviations are the Gauss–Newton covariance σ² (JᵀJ)⁻¹ of the stage that produced
+/// the estimate, with σ² the residual variance; neighbouring samples of a smoothed log are
+/// correlated, so each residual is counted once per smoothing window (an effective sample
+/// count), which keeps the σ credible (tests/identify_test.cc checks coverage over seeds).
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "brachio/ident/motion_log.h"
+#include "brachio/model/parameters.h"
+
+namespace brachio::ident {
+
+/// The parameters `--fit` may name, in the order reports list them.
+const std::vector<std::string>& FittableParameters();
+/// The base-parameter names, in the order of β above.
+const std::vector<std::string>& BaseParameterNames();
+using BaseVector = Eigen::Matrix<double, 10, 1>;
+/// β(p), in the order of BaseParameterNames().
+BaseVector BaseParameters(const model::Parameters& p) noexcept;
+
+struct IdentifyOptions {
+  std::vector<std::string> fit;  ///< names from FittableParameters()
+  InputUnit input = InputUnit::kVolt;  ///< kNewtonMetre: K is 1 N·m per unit and cannot be fitted
+  double smoothing = 0.05;       ///< half-width of the smoothing window, s
+  double stick_speed = 0.05;     ///< joint equations skipped below this |q̇_i|, rad/s
+  bool refine = true;            ///< run stage 2 (output error)
+  double window = 0.5;           ///< stage 2: multiple-shooting window length, s
+  int max_windows = 40;          ///< stage 2: at most this many windows (evenly chosen)
+  int max_iterations = 60;       ///< stage 2: Ipopt iterations
+};
+
+/// How well a model reproduces one log.
+struct FitErrors {
+  std::string log;               ///< path (with its window, if any)
+  std::size_t samples = 0;
+  double theta1_rms = 0.0;       ///< simulated (window by window from logged states) vs logged, rad
+  double theta2_rms = 0.0;       ///< rad
+  double torque_rms = 0.0;       ///< inverse-dynamics elbow residual, in the input's unit × K (N·m)
+  double torque_rms_measured = 0.0;  ///< RMS of K·u itself, the scale of torque_rms, N·m
+  double joint1_rms = 0.0;       ///< joint-1 equation residual, N·m
+};
+
+/// One row of the parameter table.
+struct FittedParameter {
+  std::string name;
+  double base = 0.0;       ///< the base model's value, SI
+  double value = 0.0;      ///< identified, SI (the base value when not determined)
+  double sigma = 0.0;      ///< standard deviation, SI (NaN when not determined)
+  bool determined = true;  ///< false: the data could not determine it (see `undetermined`)
+};
+
+enum class IdentifyStatus {
+  kConverged,
+  kNotConverged,       ///< stage 2 stopped without converging (the stage-1 result is kept)
+  kNoInformation,      ///< nothing fitted could be determined from the data
+  kNumericalFailure,
+};
+const char* IdentifyStatusName(IdentifyStatus status) noexcept;
+
+struct IdentifyResult {
+  IdentifyStatus status = IdentifyStatus::kConverged;
+  std::string message;
+  model::Parameters parameters;             ///< identified (the base model's values where not fitted)
+  std::vector<FittedParameter> table;       ///< one per fitted parameter
+  Eigen::MatrixXd correlation;              ///< between the fitted parameters (NaN rows: undetermined)
+  /// The base parameters β with standard deviations, for the ones the fit changes.
+  std::vector<FittedParameter> base_table;
+  /// The combinations the data did not determine, one sentence each
+  /// ("m1 and lc1 move together (0.71 m1 − 0.70 lc1): only their combinations are determined").
+  std::vector<std::string> undetermined;
+  std::vector<FitErrors> fit_errors;        ///< per log, of the returned parameters
+  std::size_t equations = 0;                ///< stage-1 equations used
+  double effective_samples = 0.0;           ///< stage-1 equations / samples per smoothing window
+  int stage2_iterations = 0;
+  bool refined = false;                     ///< stage 2 ran and its result was taken
+  std::vector<std::string> notes;           ///< what the fit assumed or skipped
+};
+
+/// Fits `base`'s parameters named by options.fit to the logs. Throws InputError for a bad fit
+/// name or an impossible request (K with --input torque); numerical trouble is a status.
+IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Parameters& base,
+                        const IdentifyOptions& options);
+
+/// Fit errors of `p` on logs not used in the fit (the same figures as IdentifyResult::fit_errors).
+std::vector<FitErrors> Evaluate(const std::vector<MotionLog>& logs, const model::Parameters& p,
+                                const IdentifyOptions& options);
+
+/// The log beside the model: at each sample the logged angles and the model's, simulated window
+/// by window (IdentifyOptions::window) from the smoothed log's state at each window's start.
+struct ComparisonSample {
+  double t = 0.0, theta1_log = 0.0, theta2_log = 0.0, theta1_model = 0.0, theta2_model = 0.0, input = 0.0;
+};
+std::vector<ComparisonSample> Compare(const MotionLog& log, const model::Parameters& p, const IdentifyOptions& options);
+
+/// True when the log's rate columns are recorded (finite) at 90 % or more of [begin, end): then
+/// stage 1 takes q̇ from them and q̈ as their first derivative instead of the angles' second.
+bool HasRates(const MotionLog& log, std::size_t begin, std::size_t end);
+
+/// A smoothed segment: q, q̇, q̈ and the input at each sample (local cubic fit, see above).
+struct SmoothedSegment {
+  std::vector<double> t;
+  std::vector<Eigen::Vector2d> q, qd, qdd;
+  std::vector<double> input, joint1_torque;
+};
+SmoothedSegment Smooth(const MotionLog& log, std::size_t begin, std::size_t end, double half_width);
+
+}  // namespace brachio::ident

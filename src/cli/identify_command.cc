@@ -1,0 +1,307 @@
+// `brachio identify LOG [LOG ...] --model BASE`: the robot's parameters fitted to its own logs
+// (include/brachio/ident/identify.h), written as a model file with the fit's provenance.
+#include <fmt/format.h>
+
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "brachio/common/error.h"
+#include "brachio/common/version.h"
+#include "brachio/ident/identify.h"
+#include "brachio/ident/motion_log.h"
+#include "brachio/io/atomic_file.h"
+#include "brachio/io/csv.h"
+#include "brachio/io/plot.h"
+#include "brachio/model/model_io.h"
+#include "cli_util.h"
+#include "commands.h"
+
+namespace brachio::cli {
+namespace {
+
+struct IdentifyFlags {
+  std::vector<std::string> logs;
+  std::string model;
+  std::string fit = "m2,lc2,I1,I2,d1,d2,c1,c2,K";
+  bool fit_given = false;
+  std::string input = "voltage";
+  std::string columns;
+  double from = -1e300, to = 1e300;
+  std::vector<std::string> validate;
+  std::string output;
+  std::string report;
+  bool json = false;
+  double smoothing = 0.05;
+  double window = 0.5;
+  bool no_refine = false;
+};
+
+// "FILE" or "FILE@T0:T1,T2:T3": the log and its windows (s).
+struct LogSpec {
+  std::string path;
+  std::vector<std::pair<double, double>> windows;
+};
+
+LogSpec ParseLogSpec(const std::string& text, const std::string& flag) {
+  LogSpec spec;
+  const std::size_t at = text.rfind('@');
+  if (at == std::string::npos || std::filesystem::exists(text)) {
+    spec.path = text;
+    return spec;
+  }
+  spec.path = text.substr(0, at);
+  const std::string list = text.substr(at + 1);
+  std::size_t pos = 0;
+  while (pos <= list.size()) {
+    const std::size_t comma = std::min(list.find(',', pos), list.size());
+    const std::string item = list.substr(pos, comma - pos);
+    const std::size_t colon = item.find(':');
+    if (colon == std::string::npos)
+      throw InputError(flag, text, fmt::format("window '{}': expected T0:T1 in seconds", item));
+    const std::vector<double> a = ParseNumberList(item.substr(0, colon), ',', flag, "a time in s");
+    const std::vector<double> b = ParseNumberList(item.substr(colon + 1), ',', flag, "a time in s");
+    if (a.size() != 1 || b.size() != 1) throw InputError(flag, text, fmt::format("window '{}': expected T0:T1 in seconds", item));
+    if (!(b[0] > a[0])) throw InputError(flag, text, fmt::format("window '{}': expected T0 < T1", item));
+    spec.windows.emplace_back(a[0], b[0]);
+    pos = comma + 1;
+  }
+  return spec;
+}
+
+// The logs named on the command line, windowed.
+std::vector<ident::MotionLog> ReadLogs(const std::vector<std::string>& specs, const ident::ColumnMap* map,
+                                       double from, double to, const std::string& flag) {
+  std::vector<ident::MotionLog> logs;
+  for (const std::string& text : specs) {
+    const LogSpec spec = ParseLogSpec(text, flag);
+    const ident::MotionLog log = ident::ReadMotionLog(spec.path, map);
+    if (spec.windows.empty()) {
+      logs.push_back(from > -1e299 || to < 1e299 ? ident::Window(log, from, to) : log);
+      continue;
+    }
+    for (const auto& [a, b] : spec.windows) {
+      ident::MotionLog w = ident::Window(log, a, b);
+      w.path = fmt::format("{}@{}:{}", spec.path, FormatNumber(a), FormatNumber(b));
+      logs.push_back(std::move(w));
+    }
+  }
+  return logs;
+}
+
+std::string Number(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : "-"; }
+
+nlohmann::json ErrorsJson(const std::vector<ident::FitErrors>& errors) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const ident::FitErrors& e : errors) {
+    nlohmann::json j;
+    j["log"] = e.log;
+    j["samples"] = e.samples;
+    const auto put = [&](const char* k, double v) { j[k] = std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+    put("theta1_rms", e.theta1_rms);
+    put("theta2_rms", e.theta2_rms);
+    put("elbow_torque_rms", e.torque_rms);
+    put("elbow_torque_rms_measured", e.torque_rms_measured);
+    put("joint1_torque_rms", e.joint1_rms);
+    a.push_back(j);
+  }
+  return a;
+}
+
+void PrintErrors(const char* title, const std::vector<ident::FitErrors>& errors) {
+  std::cout << title << "\n";
+  for (const ident::FitErrors& e : errors)
+    std::cout << fmt::format("  {}: {} samples, angle RMS θ1 {} rad, θ2 {} rad; elbow torque residual RMS {} N*m "
+                             "(of {} N*m), joint-1 residual {} N*m\n",
+                             Printable(e.log), e.samples, Number(e.theta1_rms), Number(e.theta2_rms),
+                             Number(e.torque_rms), Number(e.torque_rms_measured), Number(e.joint1_rms));
+}
+
+// The report folder: the parameter table, the correlation matrix, and per log the measured and
+// simulated angles (window by window) as CSV and a figure.
+void WriteReport(const std::string& dir, const ident::IdentifyResult& r, const std::vector<ident::MotionLog>& logs,
+                 const std::vector<ident::MotionLog>& validation, const ident::IdentifyOptions& options) {
+  std::filesystem::create_directories(dir);
+  std::string params = "parameter,base,identified,sigma,determined\n";
+  for (const ident::FittedParameter& p : r.table)
+    params += fmt::format("{},{},{},{},{}\n", p.name, p.base, p.value, std::isfinite(p.sigma) ? fmt::format("{}", p.sigma) : "",
+                          p.determined ? 1 : 0);
+  io::WriteFileAtomically(dir + "/parameters.csv", params);
+  std::string corr = "parameter";
+  for (const ident::FittedParameter& p : r.table) corr += "," + p.name;
+  corr += "\n";
+  for (Eigen::Index a = 0; a < r.correlation.rows(); ++a) {
+    corr += r.table[static_cast<std::size_t>(a)].name;
+    for (Eigen::Index b = 0; b < r.correlation.cols(); ++b)
+      corr += "," + (std::isfinite(r.correlation(a, b)) ? fmt::format("{:.4f}", r.correlation(a, b)) : std::string());
+    corr += "\n";
+  }
+  io::WriteFileAtomically(dir + "/correlation.csv", corr);
+  int index = 0;
+  const auto comparison = [&](const ident::MotionLog& log, const char* kind) {
+    const std::vector<ident::ComparisonSample> rows = ident::Compare(log, r.parameters, options);
+    io::Table t;
+    t.columns = {"t", "theta1_log", "theta2_log", "theta1_model", "theta2_model", "input"};
+    for (const ident::ComparisonSample& s : rows) t.rows.push_back({s.t, s.theta1_log, s.theta2_log, s.theta1_model, s.theta2_model, s.input});
+    const std::string stem = fmt::format("{}/{}-{}", dir, kind, ++index);
+    io::WriteCsv(stem + ".csv", t);
+    if (!io::GnuplotAvailable()) return;
+    const std::string script = fmt::format(
+        "{}\nset output '@OUTPUT@'\nset datafile separator ','\nset key outside top center horizontal\n"
+        "set multiplot layout 2,1 title \"{}\"\nset ylabel 'theta1 (rad)'\n"
+        "plot '{}.csv' using 1:2 with lines lw 2 lc rgb '#444444' title 'log', '' using 1:4 with lines lw 1.5 lc rgb '#d62728' title 'identified model'\n"
+        "set ylabel 'theta2 (rad)'\nset xlabel 't (s)'\n"
+        "plot '{}.csv' using 1:3 with lines lw 2 lc rgb '#444444' title 'log', '' using 1:5 with lines lw 1.5 lc rgb '#1f77b4' title 'identified model'\n"
+        "unset multiplot\n",
+        io::TerminalFor(stem + ".svg", "--report", 1000, 700), Printable(log.path), stem, stem);
+    io::RunGnuplot(script, stem + ".svg");
+  };
+  for (const ident::MotionLog& log : logs) comparison(log, "fit");
+  index = 0;
+  for (const ident::MotionLog& log : validation) comparison(log, "validate");
+}
+
+int RunIdentify(const IdentifyFlags& o, const std::string& command_line) {
+  if (o.logs.empty()) throw InputError("LOG", "", "no log given");
+  if (o.model.empty()) throw InputError("--model", "", "required: the base model (preset or YAML)");
+  ident::IdentifyOptions options;
+  if (o.input == "voltage") {
+    options.input = ident::InputUnit::kVolt;
+  } else if (o.input == "torque") {
+    options.input = ident::InputUnit::kNewtonMetre;
+  } else {
+    throw InputError("--input", "", fmt::format("'{}': expected voltage or torque", Printable(o.input)));
+  }
+  std::string fit = o.fit;
+  if (!o.fit_given && options.input == ident::InputUnit::kNewtonMetre) fit = "m2,lc2,I1,I2,d1,d2,c1,c2";
+  for (std::size_t pos = 0; pos <= fit.size();) {
+    const std::size_t comma = std::min(fit.find(',', pos), fit.size());
+    options.fit.push_back(fit.substr(pos, comma - pos));
+    pos = comma + 1;
+  }
+  if (!(o.smoothing >= 0.005 && o.smoothing <= 1.0))
+    throw InputError("--smoothing", "", fmt::format("{} s: expected 0.005 to 1 s", FormatNumber(o.smoothing)));
+  if (!(o.window >= 0.05 && o.window <= 10.0))
+    throw InputError("--window", "", fmt::format("{} s: expected 0.05 to 10 s", FormatNumber(o.window)));
+  if (o.from > -1e299 && o.to < 1e299 && !(o.to > o.from))
+    throw InputError("--to", "", fmt::format("{} s: expected later than --from {} s", FormatNumber(o.to), FormatNumber(o.from)));
+  options.smoothing = o.smoothing;
+  options.window = o.window;
+  options.refine = !o.no_refine;
+  RequireOutputDirectory(o.output, "--output");
+  const model::RobotModel base = LoadModelFor("--model", o.model);
+  std::unique_ptr<ident::ColumnMap> map;
+  if (!o.columns.empty()) map = std::make_unique<ident::ColumnMap>(ident::ReadColumnMap(o.columns));
+  const std::vector<ident::MotionLog> logs = ReadLogs(o.logs, map.get(), o.from, o.to, "LOG");
+  const std::vector<ident::MotionLog> validation = ReadLogs(o.validate, map.get(), o.from, o.to, "--validate");
+  for (const ident::MotionLog& log : logs)
+    if ((log.input_unit == ident::InputUnit::kNewtonMetre) != (options.input == ident::InputUnit::kNewtonMetre))
+      throw InputError(log.path, "input", fmt::format("the log's elbow input is in {}, but --input is {}",
+                                                      ident::InputUnitName(log.input_unit), o.input));
+
+  const ident::IdentifyResult r = ident::Identify(logs, base.parameters, options);
+  const std::vector<ident::FitErrors> validation_errors =
+      validation.empty() ? std::vector<ident::FitErrors>{} : ident::Evaluate(validation, r.parameters, options);
+
+  model::RobotModel out = base;
+  out.parameters = r.parameters;
+  out.name = o.output.empty() ? base.name + "-identified" : std::filesystem::path(o.output).stem().string();
+  out.description = fmt::format("{} identified from {} log window(s) (brachio identify)", base.name, logs.size());
+  out.provenance.clear();
+  out.provenance.emplace_back("base_model", base.source.empty() ? base.name : base.source);
+  for (std::size_t i = 0; i < logs.size(); ++i) {
+    out.provenance.emplace_back(fmt::format("log {}", i + 1), logs[i].path);
+    out.provenance.emplace_back(fmt::format("log {} sha256", i + 1), logs[i].sha256);
+  }
+  if (map) out.provenance.emplace_back("columns", o.columns);
+  out.provenance.emplace_back("fitted", fmt::format("{}", fmt::join(options.fit, ",")));
+  for (const ident::FittedParameter& p : r.table)
+    out.provenance.emplace_back(
+        "fit " + p.name, p.determined ? fmt::format("{:.6g} +/- {:.2g} (base {:.6g})", p.value, p.sigma, p.base)
+                                      : fmt::format("not determined by the logs; kept along the undetermined direction (base {:.6g})", p.base));
+  for (std::size_t i = 0; i < r.undetermined.size(); ++i) out.provenance.emplace_back(fmt::format("undetermined {}", i + 1), r.undetermined[i]);
+  out.provenance.emplace_back("status", ident::IdentifyStatusName(r.status));
+  out.provenance.emplace_back("tool", fmt::format("brachio {}", Version()));
+  out.provenance.emplace_back("command", command_line);
+
+  const bool failed = r.status == ident::IdentifyStatus::kNoInformation || r.status == ident::IdentifyStatus::kNumericalFailure;
+  if (!failed) {
+    model::Validate(out.parameters, o.output.empty() ? std::string("identified model") : o.output);
+    if (!o.output.empty()) io::WriteFileAtomically(o.output, model::ModelToYaml(out));
+    if (!o.report.empty()) WriteReport(o.report, r, logs, validation, options);
+  }
+
+  if (o.json) {
+    nlohmann::json j;
+    j["status"] = ident::IdentifyStatusName(r.status);
+    j["message"] = r.message;
+    j["base_model"] = base.name;
+    j["fitted"] = options.fit;
+    nlohmann::json params = nlohmann::json::array();
+    for (const ident::FittedParameter& p : r.table)
+      params.push_back({{"name", p.name}, {"base", p.base}, {"value", p.value},
+                        {"sigma", std::isfinite(p.sigma) ? nlohmann::json(p.sigma) : nlohmann::json()},
+                        {"determined", p.determined}});
+    j["parameters"] = params;
+    nlohmann::json base_params = nlohmann::json::array();
+    for (const ident::FittedParameter& p : r.base_table)
+      base_params.push_back({{"name", p.name}, {"base", p.base}, {"value", p.value}, {"sigma", p.sigma}});
+    j["base_parameters"] = base_params;
+    j["undetermined"] = r.undetermined;
+    j["fit_errors"] = ErrorsJson(r.fit_errors);
+    j["validation_errors"] = ErrorsJson(validation_errors);
+    j["equations"] = r.equations;
+    j["effective_samples"] = r.effective_samples;
+    j["refined"] = r.refined;
+    j["stage2_iterations"] = r.stage2_iterations;
+    j["notes"] = r.notes;
+    if (!o.output.empty() && !failed) j["model"] = o.output;
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::cout << fmt::format("identify: {} from {} log window(s), base {}: {}\n", fmt::join(options.fit, ","), logs.size(),
+                             base.name, ident::IdentifyStatusName(r.status));
+    for (const ident::MotionLog& log : logs)
+      for (const std::string& note : log.notes) std::cout << "  log " << Printable(log.path) << ": " << note << "\n";
+    std::cout << fmt::format("  {:<6} {:>12} {:>12} {:>10}\n", "param", "base", "identified", "sigma");
+    for (const ident::FittedParameter& p : r.table)
+      std::cout << fmt::format("  {:<6} {:>12.6g} {:>12.6g} {:>10}\n", p.name, p.base, p.value,
+                               p.determined ? fmt::format("{:.2g}", p.sigma) : "undetermined");
+    for (const std::string& u : r.undetermined) std::cout << "  undetermined: " << u << "\n";
+    for (const std::string& n : r.notes) std::cout << "  note: " << n << "\n";
+    PrintErrors("fit errors (the identified model, window by window from the log's states):", r.fit_errors);
+    if (!validation_errors.empty()) PrintErrors("validation (logs not used in the fit):", validation_errors);
+    if (!r.message.empty()) std::cout << "  " << r.message << "\n";
+    if (!o.output.empty() && !failed) std::cout << "wrote " << o.output << "\n";
+  }
+  if (failed) {
+    std::cerr << "error: identify: " << r.message << "\n";
+    return 1;
+  }
+  return r.status == ident::IdentifyStatus::kConverged ? 0 : 1;
+}
+
+}  // namespace
+
+Runner AddIdentifyCommand(CLI::App& app, const std::string& command_line) {
+  auto o = std::make_shared<IdentifyFlags>();
+  CLI::App* cmd = app.add_subcommand("identify", "fit the robot's model to its logs (run logs, trajectories, CSV)");
+  cmd->add_option("LOG", o->logs, "logs to fit: FILE or FILE@T0:T1[,T0:T1...] (windows in s)")->required();
+  cmd->add_option("--model", o->model, "base model: preset or YAML (the parameters not fitted keep its values)")->required();
+  cmd->add_option("--fit", o->fit, "parameters to fit, comma-separated, or all (default m2,lc2,I1,I2,d1,d2,c1,c2,K; without K for --input torque)")
+      ->each([o](const std::string&) { o->fit_given = true; });
+  cmd->add_option("--input", o->input, "the elbow input: voltage (fits K) or torque (K = 1)")->capture_default_str();
+  cmd->add_option("--columns", o->columns, "column map (YAML) for a foreign CSV log");
+  cmd->add_option("--from", o->from, "use only samples at or after T0, s");
+  cmd->add_option("--to", o->to, "use only samples at or before T1, s");
+  cmd->add_option("--validate", o->validate, "logs not fitted, to report the same errors on");
+  cmd->add_option("-o,--output", o->output, "write the identified model (YAML) here");
+  cmd->add_option("--report", o->report, "write the fit's tables, comparisons and figures into this folder");
+  cmd->add_option("--smoothing", o->smoothing, "half-width of the zero-phase smoothing window, s")->capture_default_str();
+  cmd->add_option("--window", o->window, "output-error window length, s")->capture_default_str();
+  cmd->add_flag("--no-refine", o->no_refine, "stop after stage 1 (inverse dynamics), no output-error refinement");
+  cmd->add_flag("--json", o->json, "print a JSON summary");
+  return [o, command_line] { return RunIdentify(*o, command_line); };
+}
+
+}  // namespace brachio::cli

@@ -1,0 +1,57 @@
+#pragma once
+// Pieces of the identification shared by its two stages (not installed).
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "brachio/ident/identify.h"
+
+namespace brachio::ident::internal {
+
+/// The parameter called `name` (one of FittableParameters()). Throws InputError("--fit", name).
+double& Member(model::Parameters& p, const std::string& name);
+double Get(const model::Parameters& p, const std::string& name);
+/// The size a parameter is measured against (its base value, or a physical floor), SI.
+double Scale(const model::Parameters& base, const std::string& name);
+/// Clamps a parameter to its physical bounds (masses and K > 0, the rest ≥ 0, lc ≤ l); a note
+/// when it moved.
+void Clamp(model::Parameters& p, const std::string& name, std::vector<std::string>* notes);
+/// The `--fit` list resolved (`all` expanded), in FittableParameters() order. Throws InputError.
+std::vector<std::string> ResolveFit(const std::vector<std::string>& requested, InputUnit input);
+
+/// Stage 1's equations: row · β(p) = rhs, one per joint and usable sample.
+struct Equations {
+  std::vector<BaseVector> rows;
+  std::vector<double> rhs;
+  std::vector<int> joint;               ///< 0: joint 1's equation, 1: the elbow's
+  std::vector<std::size_t> segment_end; ///< one past each segment's last equation
+};
+/// Equation i's residual at β, divided by K (the input's unit).
+double EquationResidual(const Equations& eq, std::size_t i, const BaseVector& beta);
+Equations BuildEquations(const std::vector<MotionLog>& logs, const model::Parameters& base,
+                         const std::vector<std::string>& fit, const IdentifyOptions& options);
+
+struct Stage1Result {
+  model::Parameters parameters;
+  Eigen::VectorXd scale;
+  Eigen::MatrixXd covariance;  ///< of the fitted parameters, SI
+  std::vector<Eigen::VectorXd> null_directions;  ///< in scaled coordinates, unit length
+  std::vector<bool> null_is_structural;
+  Eigen::Matrix<double, 10, Eigen::Dynamic> base_jacobian;  ///< ∂β/∂p (SI)
+  Eigen::Vector2d noise_sigma = Eigen::Vector2d::Zero();    ///< residual RMS per joint equation
+  Eigen::Vector2d rms = Eigen::Vector2d::Zero();
+  double correlation_time = 1.0;
+  double residual_scale = 1.0;   ///< sqrt of the weighted residual variance (≈ 1)
+  std::size_t equations = 0;
+  double effective = 0.0;
+  std::vector<std::string> notes;
+};
+Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const std::vector<std::string>& fit);
+
+/// Integrated autocorrelation time of the residuals, per segment and joint, averaged.
+double CorrelationTime(const Eigen::VectorXd& r, const std::vector<int>& joint, const std::vector<std::size_t>& segment_end);
+
+std::string DescribeDirection(const Eigen::VectorXd& direction, const std::vector<std::string>& fit, bool structural);
+
+}  // namespace brachio::ident::internal

@@ -1,0 +1,412 @@
+// Identification, stage 1 (inverse dynamics by Gauss–Newton on the base-parameter regressor)
+// and the shared pieces; stage 2 (output error) is in output_error.cc. See identify.h.
+
+#include "brachio/ident/identify.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <cstdio>
+#include <cstdlib>
+
+#include <fmt/format.h>
+
+#include "brachio/common/error.h"
+#include "ident_internal.h"
+
+namespace brachio::ident {
+
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+}  // namespace
+
+const std::vector<std::string>& FittableParameters() {
+  static const std::vector<std::string> names = {"m1", "m2", "I1", "I2", "lc1", "lc2", "d1", "d2", "c1", "c2", "K"};
+  return names;
+}
+
+const std::vector<std::string>& BaseParameterNames() {
+  static const std::vector<std::string> names = {
+      "m1*lc1^2+I1+m2*l1^2", "m2*lc2^2+I2", "m2*l1*lc2", "g*(m1*lc1+m2*l1)", "g*m2*lc2", "d1", "d2", "c1", "c2", "K"};
+  return names;
+}
+
+BaseVector BaseParameters(const model::Parameters& p) noexcept {
+  BaseVector b;
+  b << p.m1 * p.lc1 * p.lc1 + p.I1 + p.m2 * p.l1 * p.l1, p.m2 * p.lc2 * p.lc2 + p.I2, p.m2 * p.l1 * p.lc2,
+      p.g * (p.m1 * p.lc1 + p.m2 * p.l1), p.g * p.m2 * p.lc2, p.d1, p.d2, p.c1, p.c2, p.K;
+  return b;
+}
+
+const char* InputUnitName(InputUnit unit) noexcept { return unit == InputUnit::kVolt ? "V" : "N*m"; }
+
+const char* IdentifyStatusName(IdentifyStatus status) noexcept {
+  switch (status) {
+    case IdentifyStatus::kConverged: return "converged";
+    case IdentifyStatus::kNotConverged: return "not converged";
+    case IdentifyStatus::kNoInformation: return "no information";
+    case IdentifyStatus::kNumericalFailure: return "numerical failure";
+  }
+  return "?";
+}
+
+namespace internal {
+
+double EquationResidual(const Equations& eq, std::size_t i, const BaseVector& beta) {
+  // Both equations are divided by K, so that they are in the input's unit and scaling every
+  // parameter together (the one direction a log without a joint-1 torque cannot see when K is
+  // fitted) leaves them unchanged instead of shrinking them towards a trivial fit.
+  if (eq.joint[i] == 0) return (eq.rows[i].dot(beta) - eq.rhs[i]) / beta[9];
+  // The elbow: (dynamics − K u)/K = dynamics/K − u.
+  return eq.rows[i].head<9>().dot(beta.head<9>()) / beta[9] + eq.rows[i][9];
+}
+
+double& Member(model::Parameters& p, const std::string& name) {
+  static const std::vector<std::pair<std::string, double model::Parameters::*>> members = {
+      {"m1", &model::Parameters::m1}, {"m2", &model::Parameters::m2}, {"I1", &model::Parameters::I1},
+      {"I2", &model::Parameters::I2}, {"lc1", &model::Parameters::lc1}, {"lc2", &model::Parameters::lc2},
+      {"d1", &model::Parameters::d1}, {"d2", &model::Parameters::d2}, {"c1", &model::Parameters::c1},
+      {"c2", &model::Parameters::c2}, {"K", &model::Parameters::K}};
+  for (const auto& [n, m] : members)
+    if (n == name) return p.*m;
+  throw InputError("--fit", name, "unknown parameter");
+}
+
+double Get(const model::Parameters& p, const std::string& name) {
+  return Member(const_cast<model::Parameters&>(p), name);
+}
+
+// The size a parameter is measured against: its base value, or a floor of the physical scale of
+// a brachiator when the base value is zero or tiny.
+double Scale(const model::Parameters& base, const std::string& name) {
+  const double v = std::abs(Get(base, name));
+  double floor = 1e-3;
+  if (name == "m1" || name == "m2") floor = 0.05;
+  if (name == "I1" || name == "I2") floor = 1e-4;
+  if (name == "lc1" || name == "lc2") floor = 0.01;
+  if (name == "d1" || name == "d2") floor = 0.005;
+  if (name == "c1" || name == "c2") floor = 0.01;
+  if (name == "K") floor = 0.01;
+  return std::max(v, floor);
+}
+
+void Clamp(model::Parameters& p, const std::string& name, std::vector<std::string>* notes) {
+  double& v = Member(p, name);
+  double lo = 0.0, hi = std::numeric_limits<double>::infinity();
+  if (name == "m1" || name == "m2" || name == "K") lo = 1e-6;
+  if (name == "lc1") hi = p.l1;
+  if (name == "lc2") hi = p.l2;
+  const double clamped = std::clamp(v, lo, hi);
+  if (clamped != v && notes != nullptr)
+    notes->push_back(fmt::format("{} reached its physical bound {} (from {})", name, FormatNumber(clamped), FormatNumber(v)));
+  v = clamped;
+}
+
+std::vector<std::string> ResolveFit(const std::vector<std::string>& requested, InputUnit input) {
+  std::vector<std::string> fit;
+  for (const std::string& name : requested) {
+    if (name == "all") {
+      for (const std::string& n : FittableParameters())
+        if (!(n == "K" && input == InputUnit::kNewtonMetre)) fit.push_back(n);
+      continue;
+    }
+    if (std::find(FittableParameters().begin(), FittableParameters().end(), name) == FittableParameters().end())
+      throw InputError("--fit", name,
+                       fmt::format("no such parameter; expected some of {} or all", fmt::join(FittableParameters(), ",")));
+    if (name == "K" && input == InputUnit::kNewtonMetre)
+      throw InputError("--fit", "K", "the input is a torque (--input torque): K is 1 N*m per N*m and cannot be fitted");
+    fit.push_back(name);
+  }
+  std::vector<std::string> ordered;
+  for (const std::string& n : FittableParameters())
+    if (std::find(fit.begin(), fit.end(), n) != fit.end()) ordered.push_back(n);
+  if (ordered.empty()) throw InputError("--fit", "", "names no parameter");
+  return ordered;
+}
+
+Equations BuildEquations(const std::vector<MotionLog>& logs, const model::Parameters& base,
+                         const std::vector<std::string>& fit, const IdentifyOptions& options) {
+  Equations eq;
+  const auto fitted = [&](const char* n) { return std::find(fit.begin(), fit.end(), n) != fit.end(); };
+  // A joint's equation at a sample inside its friction cone is skipped only where Coulomb
+  // friction matters: fitted or present in the base model.
+  const bool coulomb1 = fitted("c1") || base.c1 != 0.0;
+  const bool coulomb2 = fitted("c2") || base.c2 != 0.0;
+  for (std::size_t li = 0; li < logs.size(); ++li) {
+    const MotionLog& log = logs[li];
+    for (const auto& [begin, end] : log.segments) {
+      const SmoothedSegment s = Smooth(log, begin, end, options.smoothing);
+      for (std::size_t k = 0; k < s.t.size(); ++k) {
+        const double q1 = s.q[k][0], q2 = s.q[k][1];
+        const double v1 = s.qd[k][0], v2 = s.qd[k][1];
+        const double a1 = s.qdd[k][0], a2 = s.qdd[k][1];
+        const double c2 = std::cos(q2), s2 = std::sin(q2);
+        const double s1 = std::sin(q1), s12 = std::sin(q1 + q2);
+        const double sgn1 = v1 > 0 ? 1.0 : (v1 < 0 ? -1.0 : 0.0);
+        const double sgn2 = v2 > 0 ? 1.0 : (v2 < 0 ? -1.0 : 0.0);
+        if (!(coulomb1 && std::abs(v1) < options.stick_speed)) {
+          BaseVector row;
+          row << a1, a1 + a2, 2.0 * c2 * a1 + c2 * a2 - s2 * (2.0 * v1 * v2 + v2 * v2), s1, s12, v1, 0.0, sgn1, 0.0, 0.0;
+          eq.rows.push_back(row);
+          eq.rhs.push_back(s.joint1_torque[k]);
+          eq.joint.push_back(0);
+        }
+        if (!(coulomb2 && std::abs(v2) < options.stick_speed)) {
+          BaseVector row;
+          row << 0.0, a1 + a2, c2 * a1 + s2 * v1 * v1, 0.0, s12, 0.0, v2, 0.0, sgn2, -s.input[k];
+          eq.rows.push_back(row);
+          eq.rhs.push_back(0.0);
+          eq.joint.push_back(1);
+        }
+      }
+      // Equations of one segment, in time order, for the residual autocorrelation.
+      eq.segment_end.push_back(eq.rows.size());
+    }
+  }
+  return eq;
+}
+
+}  // namespace internal
+
+namespace {
+
+using internal::Equations;
+
+// Gauss–Newton on the stage-1 equations in scaled coordinates z = p/scale.
+struct Stage1 {
+  const Equations& eq;
+  const model::Parameters& base;
+  const std::vector<std::string>& fit;
+  Eigen::VectorXd scale;
+  Eigen::Vector2d weight = Eigen::Vector2d::Ones();  // per joint equation: 1 / residual RMS
+
+  model::Parameters At(const Eigen::VectorXd& z) const {
+    model::Parameters p = base;
+    for (std::size_t j = 0; j < fit.size(); ++j) internal::Member(p, fit[j]) = z[static_cast<Eigen::Index>(j)] * scale[static_cast<Eigen::Index>(j)];
+    return p;
+  }
+  // Unweighted residuals.
+  Eigen::VectorXd Residuals(const model::Parameters& p) const {
+    const BaseVector beta = BaseParameters(p);
+    Eigen::VectorXd r(static_cast<Eigen::Index>(eq.rows.size()));
+    for (std::size_t i = 0; i < eq.rows.size(); ++i) r[static_cast<Eigen::Index>(i)] = EquationResidual(eq, i, beta);
+    return r;
+  }
+  // ∂r/∂z by centred differences of the residuals in β (β is at most quadratic in each parameter).
+  Eigen::Matrix<double, 10, Eigen::Dynamic> BaseJacobian(const Eigen::VectorXd& z) const {
+    Eigen::Matrix<double, 10, Eigen::Dynamic> d(10, static_cast<Eigen::Index>(fit.size()));
+    for (Eigen::Index j = 0; j < z.size(); ++j) {
+      Eigen::VectorXd zp = z, zm = z;
+      const double h = 1e-4 * std::max(1.0, std::abs(z[j]));
+      zp[j] += h;
+      zm[j] -= h;
+      d.col(j) = (BaseParameters(At(zp)) - BaseParameters(At(zm))) / (2.0 * h);
+    }
+    return d;
+  }
+  Eigen::MatrixXd WeightedJacobian(const Eigen::VectorXd& z) const {
+    Eigen::MatrixXd j(static_cast<Eigen::Index>(eq.rows.size()), z.size());
+    for (Eigen::Index k = 0; k < z.size(); ++k) {
+      Eigen::VectorXd zp = z, zm = z;
+      const double h = 1e-5 * std::max(1.0, std::abs(z[k]));
+      zp[k] += h;
+      zm[k] -= h;
+      j.col(k) = Weighted(Residuals(At(zp)) - Residuals(At(zm))) / (2.0 * h);
+    }
+    return j;
+  }
+  Eigen::VectorXd Weighted(const Eigen::VectorXd& r) const {
+    Eigen::VectorXd w = r;
+    for (std::size_t i = 0; i < eq.rows.size(); ++i) w[static_cast<Eigen::Index>(i)] *= weight[eq.joint[i]];
+    return w;
+  }
+};
+
+}  // namespace
+
+namespace internal {
+
+// The integrated autocorrelation time of a residual sequence (Geyer's initial positive sequence):
+// how many neighbouring residuals are worth one independent one.
+double CorrelationTime(const Eigen::VectorXd& r, const std::vector<int>& joint, const std::vector<std::size_t>& segment_end) {
+  double total = 0.0, weight = 0.0;
+  std::size_t begin = 0;
+  for (std::size_t end : segment_end) {
+    for (int j = 0; j < 2; ++j) {
+      std::vector<double> x;
+      for (std::size_t i = begin; i < end; ++i)
+        if (joint[i] == j) x.push_back(r[static_cast<Eigen::Index>(i)]);
+      const std::size_t n = x.size();
+      if (n < 20) continue;
+      const double mean = std::accumulate(x.begin(), x.end(), 0.0) / static_cast<double>(n);
+      double c0 = 0.0;
+      for (double v : x) c0 += (v - mean) * (v - mean);
+      if (c0 <= 0.0) continue;
+      double tau = 1.0;
+      for (std::size_t lag = 1; lag < n / 2; ++lag) {
+        double c = 0.0;
+        for (std::size_t i = 0; i + lag < n; ++i) c += (x[i] - mean) * (x[i + lag] - mean);
+        const double rho = c / c0;
+        if (rho <= 0.0) break;
+        tau += 2.0 * rho;
+      }
+      total += tau * static_cast<double>(n);
+      weight += static_cast<double>(n);
+    }
+    begin = end;
+  }
+  return weight > 0.0 ? std::max(1.0, total / weight) : 1.0;
+}
+
+Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const std::vector<std::string>& fit) {
+  Stage1 s{eq, base, fit, Eigen::VectorXd(static_cast<Eigen::Index>(fit.size()))};
+  for (std::size_t j = 0; j < fit.size(); ++j) s.scale[static_cast<Eigen::Index>(j)] = Scale(base, fit[j]);
+  const Eigen::Index n = s.scale.size();
+  Stage1Result out;
+  Eigen::VectorXd z0(n);
+  for (Eigen::Index j = 0; j < n; ++j) z0[j] = Get(base, fit[static_cast<std::size_t>(j)]) / s.scale[j];
+
+  // Directions are kept when their singular value is above `cutoff` (relative to the largest
+  // for the structural pass, an absolute noise-based one for the final pass).
+  const auto solve = [&](double relative_cutoff, double absolute_cutoff, Eigen::VectorXd& z,
+                         std::vector<std::string>* notes) {
+    // Levenberg–Marquardt on the kept directions; a step is taken only when it lowers the
+    // residual, and the parameters are clamped to their physical bounds after each step.
+    z = z0;
+    const auto clamped = [&](const Eigen::VectorXd& zz) {
+      model::Parameters p = s.At(zz);
+      for (const std::string& name : fit) Clamp(p, name, nullptr);
+      Eigen::VectorXd out(n);
+      for (Eigen::Index k = 0; k < n; ++k) out[k] = Get(p, fit[static_cast<std::size_t>(k)]) / s.scale[k];
+      return out;
+    };
+    double lambda = 1e-3;
+    Eigen::VectorXd r = s.Weighted(s.Residuals(s.At(z)));
+    for (int iteration = 0; iteration < 100; ++iteration) {
+      const Eigen::MatrixXd j = s.WeightedJacobian(z);
+      const Eigen::JacobiSVD<Eigen::MatrixXd> svd(j, Eigen::ComputeThinU | Eigen::ComputeThinV);
+      const Eigen::VectorXd sv = svd.singularValues();
+      const Eigen::VectorXd ur = svd.matrixU().transpose() * r;
+      bool taken = false;
+      double step_norm = 0.0;
+      const double previous = r.norm();
+      for (int attempt = 0; attempt < 30 && !taken; ++attempt) {
+        Eigen::VectorXd step = Eigen::VectorXd::Zero(n);
+        for (Eigen::Index k = 0; k < sv.size(); ++k)
+          if (sv[k] > relative_cutoff * sv[0] && sv[k] > absolute_cutoff)
+            step -= svd.matrixV().col(k) * (sv[k] * ur[k] / (sv[k] * sv[k] + lambda * sv[0] * sv[0]));
+        const Eigen::VectorXd trial = clamped(z + step);
+        const Eigen::VectorXd r_trial = s.Weighted(s.Residuals(s.At(trial)));
+        if (r_trial.allFinite() && r_trial.squaredNorm() <= r.squaredNorm()) {
+          step_norm = (trial - z).norm();
+          z = trial;
+          r = r_trial;
+          lambda = std::max(lambda / 10.0, 1e-12);
+          taken = true;
+        } else {
+          lambda *= 10.0;
+        }
+      }
+      if (std::getenv("BRACHIO_IDENT_DEBUG"))
+        std::fprintf(stderr, "it %d |r| %g |step| %g lambda %g cut %g\n", iteration, r.norm(), step_norm, lambda,
+                     absolute_cutoff);
+      if (!taken || step_norm < 1e-10 * (1.0 + z.norm()) || (previous - r.norm()) < 1e-9 * previous) break;
+    }
+    model::Parameters p = s.At(z);
+    for (const std::string& name : fit) Clamp(p, name, notes);
+  };
+
+  // Pass 1: equal weights, structural directions only; then each joint's equations weighted by
+  // their residual RMS and solved again.
+  Eigen::VectorXd z;
+  solve(1e-9, 0.0, z, nullptr);
+  for (int pass = 0; pass < 2; ++pass) {
+    const Eigen::VectorXd r = s.Residuals(s.At(z));
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero(), count = Eigen::Vector2d::Zero();
+    for (std::size_t i = 0; i < eq.rows.size(); ++i) {
+      sum[eq.joint[i]] += r[static_cast<Eigen::Index>(i)] * r[static_cast<Eigen::Index>(i)];
+      count[eq.joint[i]] += 1.0;
+    }
+    for (int j = 0; j < 2; ++j) {
+      const double rms = count[j] > 0 ? std::sqrt(sum[j] / count[j]) : 1.0;
+      s.weight[j] = rms > 1e-12 ? 1.0 / rms : 1e12;
+    }
+    solve(1e-9, 0.0, z, nullptr);
+  }
+
+  // The noise level and the correlation time of the weighted residuals, then the final pass:
+  // a direction whose standard deviation in scaled units exceeds 1 (larger than the parameter
+  // itself) is not determined by the data and stays at the base model.
+  Eigen::VectorXd r = s.Weighted(s.Residuals(s.At(z)));
+  const double dof = std::max(1.0, static_cast<double>(r.size()) - static_cast<double>(n));
+  const double tau = CorrelationTime(r, eq.joint, eq.segment_end);
+  double sigma2 = r.squaredNorm() / dof * tau;
+  solve(1e-9, std::sqrt(sigma2), z, &out.notes);
+  r = s.Weighted(s.Residuals(s.At(z)));
+  sigma2 = r.squaredNorm() / dof * tau;
+
+  const Eigen::MatrixXd j = s.WeightedJacobian(z);
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(j, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const Eigen::VectorXd sv = svd.singularValues();
+  Eigen::MatrixXd cov_z = Eigen::MatrixXd::Zero(n, n);
+  out.null_directions.clear();
+  for (Eigen::Index k = 0; k < sv.size(); ++k) {
+    const Eigen::VectorXd v = svd.matrixV().col(k);
+    if (sv[k] > 1e-9 * sv[0] && sv[k] > std::sqrt(sigma2)) {
+      cov_z += sigma2 / (sv[k] * sv[k]) * v * v.transpose();
+    } else {
+      out.null_directions.push_back(v);
+      out.null_is_structural.push_back(sv[k] <= 1e-9 * sv[0]);
+    }
+  }
+  out.parameters = s.At(z);
+  out.scale = s.scale;
+  out.covariance = s.scale.asDiagonal() * cov_z * s.scale.asDiagonal();
+  out.noise_sigma = Eigen::Vector2d(1.0 / s.weight[0], 1.0 / s.weight[1]);
+  out.correlation_time = tau;
+  out.residual_scale = std::sqrt(sigma2 / tau);
+  out.equations = eq.rows.size();
+  out.effective = static_cast<double>(eq.rows.size()) / tau;
+  out.base_jacobian = s.BaseJacobian(z) * s.scale.cwiseInverse().asDiagonal();
+  // Per-joint RMS of the unweighted residuals at the result.
+  const Eigen::VectorXd ru = s.Residuals(out.parameters);
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero(), count = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < eq.rows.size(); ++i) {
+    sum[eq.joint[i]] += ru[static_cast<Eigen::Index>(i)] * ru[static_cast<Eigen::Index>(i)];
+    count[eq.joint[i]] += 1.0;
+  }
+  for (int jj = 0; jj < 2; ++jj) out.rms[jj] = count[jj] > 0 ? std::sqrt(sum[jj] / count[jj]) : kNaN;
+  return out;
+}
+
+// One sentence for a direction the data did not determine, its largest component positive.
+std::string DescribeDirection(const Eigen::VectorXd& direction, const std::vector<std::string>& fit, bool structural) {
+  Eigen::Index largest = 0;
+  direction.cwiseAbs().maxCoeff(&largest);
+  const Eigen::VectorXd v = direction[largest] < 0 ? Eigen::VectorXd(-direction) : direction;
+  std::string terms;
+  int count = 0;
+  for (Eigen::Index j = 0; j < v.size(); ++j) {
+    if (std::abs(v[j]) < 0.1) continue;
+    const std::string& name = fit[static_cast<std::size_t>(j)];
+    terms += terms.empty() ? fmt::format("{}{:.2f} {}", v[j] < 0 ? "-" : "", std::abs(v[j]), name)
+                           : fmt::format(" {} {:.2f} {}", v[j] < 0 ? "-" : "+", std::abs(v[j]), name);
+    ++count;
+  }
+  if (count == 1) {
+    const std::string& name = fit[static_cast<std::size_t>(largest)];
+    return structural ? fmt::format("{}: does not enter the equations of these logs; kept at the base model's value", name)
+                      : fmt::format("{}: not determined by these logs (its standard deviation would exceed its size); "
+                                    "kept at the base model's value", name);
+  }
+  return fmt::format("{} (relative changes): {}; kept at the base model's values along it", terms,
+                     structural ? "a combination the model's equations cannot separate"
+                                : "a combination these logs do not determine (its standard deviation would exceed "
+                                  "the parameters' size)");
+}
+
+}  // namespace internal
+
+}  // namespace brachio::ident

@@ -1,0 +1,582 @@
+// Identification, stage 2 (output error by multiple shooting with Ipopt), the fit errors, and
+// Identify() itself. See identify.h.
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <cstdio>
+#include <cstdlib>
+
+#include <fmt/format.h>
+
+#include "brachio/common/error.h"
+#include "brachio/control/voltage_source.h"
+#include "brachio/design/optimizers.h"
+#include "brachio/ident/identify.h"
+#include "brachio/sim/simulator.h"
+#include "ident_internal.h"
+
+namespace brachio::ident {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using internal::Get;
+using internal::Member;
+
+// One multiple-shooting window: a stretch of one log segment, simulated from its own initial
+// state with the logged input, compared with the logged angles at the log's own sample times.
+struct ShootingWindow {
+  const MotionLog* log = nullptr;
+  std::size_t first = 0, last = 0;  // log samples [first, last] compared (first: the start)
+  double t0 = 0.0, t1 = 0.0;        // s
+  model::State x0 = model::State::Zero();  // from the smoothed log
+  bool joined_to_next = false;      // the next window starts where this one ends (same segment)
+};
+
+// Windows of about `length` s tiling each segment's smoothed interior; at most `max_windows`
+// (longer windows when there would be more).
+std::vector<ShootingWindow> MakeWindows(const std::vector<MotionLog>& logs, double half_width, double length, int max_windows) {
+  double total = 0.0;
+  for (const MotionLog& log : logs)
+    for (const auto& [b, e] : log.segments) total += std::max(0.0, log.t[e - 1] - log.t[b] - 2.0 * half_width);
+  if (total <= 0.0) return {};
+  length = std::max(length, total / std::max(1, max_windows));
+  std::vector<ShootingWindow> windows;
+  for (const MotionLog& log : logs) {
+    for (const auto& [b, e] : log.segments) {
+      const SmoothedSegment s = Smooth(log, b, e, half_width);
+      if (s.t.size() < 10) continue;
+      const double start = s.t.front(), end = s.t.back();
+      const int count = std::max(1, static_cast<int>(std::round((end - start) / length)));
+      const double step = (end - start) / count;
+      std::size_t k = 0;  // index into the smoothed samples
+      for (int w = 0; w < count; ++w) {
+        const double ta = start + w * step;
+        const double tb = w + 1 == count ? end : start + (w + 1) * step;
+        while (k + 1 < s.t.size() && s.t[k] < ta - 1e-12) ++k;
+        ShootingWindow win;
+        win.log = &log;
+        win.t0 = s.t[k];
+        win.x0 << s.q[k][0], s.q[k][1], s.qd[k][0], s.qd[k][1];
+        win.first = static_cast<std::size_t>(std::lower_bound(log.t.begin(), log.t.end(), win.t0) - log.t.begin());
+        std::size_t last = static_cast<std::size_t>(std::upper_bound(log.t.begin(), log.t.end(), tb + 1e-12) - log.t.begin());
+        win.last = last == 0 ? 0 : last - 1;
+        win.t1 = log.t[win.last];
+        // Windows are fitted each from its own initial state, not joined by continuity: over a
+        // whole swing the double pendulum's sensitivity to its state makes a joined fit (single
+        // shooting in effect) ill-conditioned, and a model error accumulates instead of showing.
+        win.joined_to_next = false;
+        if (win.last > win.first + 3) windows.push_back(win);
+        else if (!windows.empty()) windows.back().joined_to_next = false;
+      }
+    }
+  }
+  return windows;
+}
+
+// The window's simulation at its log samples: angles (2 per sample) and the end state.
+struct WindowOutput {
+  bool ok = false;
+  std::vector<double> angles;  // θ1, θ2 at log samples first..last
+  model::State end = model::State::Zero();
+};
+
+WindowOutput SimulateWindow(const ShootingWindow& w, const model::Parameters& plant, const model::State& x0) {
+  WindowOutput out;
+  const MotionLog& log = *w.log;
+  std::vector<double> times, inputs;
+  // The input is held linearly between the log's samples (NaN inputs bridged by the neighbours).
+  const std::size_t from = w.first > 0 ? w.first - 1 : 0;
+  const std::size_t to = std::min(log.size() - 1, w.last + 1);
+  for (std::size_t i = from; i <= to; ++i) {
+    if (!std::isfinite(log.input[i])) continue;
+    times.push_back(log.t[i] - w.t0);
+    inputs.push_back(log.input[i]);
+  }
+  if (times.size() < 2) return out;
+  std::shared_ptr<control::TableVoltage> source;
+  try {
+    source = std::make_shared<control::TableVoltage>(times, inputs, log.path);
+  } catch (const InputError&) {
+    return out;
+  }
+  sim::SimulationOptions options;
+  options.t_final = w.t1 - w.t0;
+  options.integrator.rtol = 1e-9;
+  options.integrator.atol = 1e-10;
+  options.stop_at_capture = false;
+  options.stop_at_joint_limit = false;
+  options.theta2_limit = 0.0;
+  out.angles.reserve(2 * (w.last - w.first + 1));
+  out.angles.push_back(x0[0]);
+  out.angles.push_back(x0[1]);
+  // One simulation over the window with dense samples (0.25 ms), interpolated at the log's own
+  // times by cubic Hermite interpolation of each angle with its rate.
+  options.output_rate = 4000.0;
+  const sim::SimulationResult r = sim::Simulate(plant, *source, x0, options);
+  if (!r.ok() || r.trajectory.size() < 2) return out;
+  std::size_t k = 0;
+  for (std::size_t i = w.first + 1; i <= w.last; ++i) {
+    const double t = log.t[i] - w.t0;
+    while (k + 2 < r.trajectory.size() && r.trajectory[k + 1].t < t) ++k;
+    const sim::Sample& a = r.trajectory[k];
+    const sim::Sample& b = r.trajectory[k + 1];
+    const double h = b.t - a.t;
+    const double s = h > 0 ? std::clamp((t - a.t) / h, 0.0, 1.0) : 0.0;
+    const double h00 = 2 * s * s * s - 3 * s * s + 1, h10 = s * s * s - 2 * s * s + s;
+    const double h01 = -2 * s * s * s + 3 * s * s, h11 = s * s * s - s * s;
+    for (int j = 0; j < 2; ++j)
+      out.angles.push_back(h00 * a.x[j] + h10 * h * a.x[j + 2] + h01 * b.x[j] + h11 * h * b.x[j + 2]);
+  }
+  out.end = r.final_state;
+  out.ok = true;
+  for (double v : out.angles) out.ok = out.ok && std::isfinite(v);
+  return out;
+}
+
+// Measurement noise of the angles: the RMS of the log about its smoothed curve, per joint.
+Eigen::Vector2d AngleNoise(const std::vector<MotionLog>& logs, double half_width) {
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  double count = 0.0;
+  for (const MotionLog& log : logs)
+    for (const auto& [b, e] : log.segments) {
+      const SmoothedSegment s = Smooth(log, b, e, half_width);
+      std::size_t i = b;
+      for (std::size_t k = 0; k < s.t.size(); ++k) {
+        while (i < e && log.t[i] < s.t[k]) ++i;
+        if (i >= e) break;
+        sum[0] += std::pow(log.theta1[i] - s.q[k][0], 2);
+        sum[1] += std::pow(log.theta2[i] - s.q[k][1], 2);
+        count += 1.0;
+      }
+    }
+  Eigen::Vector2d sigma = count > 0 ? Eigen::Vector2d((sum / count).cwiseSqrt()) : Eigen::Vector2d(1e-3, 1e-3);
+  return sigma.cwiseMax(Eigen::Vector2d(1e-5, 1e-5));
+}
+
+model::Parameters WithTorqueInput(model::Parameters p, InputUnit input) {
+  if (input == InputUnit::kNewtonMetre) p.K = 1.0;
+  return p;
+}
+
+// Stage 2 as an NLP for Ipopt. Variables: the fitted parameters in scaled units, then each
+// window's initial state (scaled by 1 rad, 1 rad/s... as is). Objective: half the sum of squared
+// angle errors over σ_θ², plus a stiff penalty holding the directions stage 1 found undetermined.
+// Constraints: each joined window's end state equals the next window's initial state.
+class OutputErrorNlp final : public design::SmallNlp {
+ public:
+  OutputErrorNlp(const std::vector<ShootingWindow>& windows, const model::Parameters& base, const std::vector<std::string>& fit,
+                 const Eigen::VectorXd& scale, const Eigen::Vector2d& noise, const std::vector<Eigen::VectorXd>& null,
+                 const Eigen::VectorXd& z_stage1)
+      : windows_(windows), base_(base), fit_(fit), scale_(scale), noise_(noise), null_(null), z1_(z_stage1) {
+    np_ = static_cast<int>(fit.size());
+    for (const ShootingWindow& w : windows) {
+      residuals_ += static_cast<int>(2 * (w.last - w.first + 1));
+      if (w.joined_to_next) ++joins_;
+    }
+  }
+  int variables() const override { return np_ + 4 * static_cast<int>(windows_.size()); }
+  int constraints() const override { return 4 * joins_; }
+  bool HasHessian() const override { return true; }
+
+  model::Parameters At(const double* x) const {
+    model::Parameters p = base_;
+    for (int j = 0; j < np_; ++j) Member(p, fit_[static_cast<std::size_t>(j)]) = x[j] * scale_[j];
+    return p;
+  }
+
+  bool Evaluate(const double* x, double& f, double* grad_f, double* g, double* jac_g) override {
+    const int n = variables();
+    if (!Linearise(x)) return false;
+    f = 0.5 * r_.squaredNorm() + 0.5 * penalty_.squaredNorm();
+    const Eigen::VectorXd grad = j_.transpose() * r_ + jp_.transpose() * penalty_;
+    for (int i = 0; i < n; ++i) grad_f[i] = grad[i];
+    for (int c = 0; c < 4 * joins_; ++c) {
+      g[c] = gval_[c];
+      for (int i = 0; i < n; ++i) jac_g[c * n + i] = jg_(c, i);
+    }
+    return true;
+  }
+  bool Hessian(const double* x, double* lower) override {
+    if (!Linearise(x)) return false;
+    const Eigen::MatrixXd h = j_.transpose() * j_ + jp_.transpose() * jp_;
+    int k = 0;
+    for (int i = 0; i < variables(); ++i)
+      for (int j = 0; j <= i; ++j) lower[k++] = h(i, j);
+    return true;
+  }
+  const Eigen::MatrixXd& Jacobian() const { return j_; }
+  const Eigen::VectorXd& Residuals() const { return r_; }
+  const Eigen::VectorXd& Penalty() const { return penalty_; }
+  const Eigen::MatrixXd& PenaltyJacobian() const { return jp_; }
+  int simulations() const { return simulations_; }
+
+  // Residuals, constraint values and their derivatives at x (centred differences of each
+  // window's simulation in the parameters and its own initial state), cached per x.
+  bool Linearise(const double* x) {
+    const int n = variables();
+    Eigen::Map<const Eigen::VectorXd> xv(x, n);
+    if (valid_ && xv == cached_) return ok_;
+    cached_ = xv;
+    valid_ = true;
+    ok_ = false;
+    r_.setZero(residuals_);
+    j_.setZero(residuals_, n);
+    gval_.setZero(4 * joins_);
+    jg_.setZero(4 * joins_, n);
+    int row = 0, con = 0;
+    for (std::size_t w = 0; w < windows_.size(); ++w) {
+      const ShootingWindow& win = windows_[w];
+      const int xi = np_ + 4 * static_cast<int>(w);
+      const auto run = [&](const double* xx) {
+        ++simulations_;
+        model::State x0;
+        for (int i = 0; i < 4; ++i) x0[i] = xx[xi + i];
+        return SimulateWindow(win, At(xx), x0);
+      };
+      const WindowOutput nominal = run(x);
+      if (!nominal.ok) return false;
+      const int m = static_cast<int>(nominal.angles.size());
+      const MotionLog& log = *win.log;
+      for (int k = 0; k < m; ++k) {
+        const std::size_t sample = win.first + static_cast<std::size_t>(k / 2);
+        const double measured = k % 2 == 0 ? log.theta1[sample] : log.theta2[sample];
+        r_[row + k] = std::isfinite(measured) ? (nominal.angles[static_cast<std::size_t>(k)] - measured) / noise_[k % 2] : 0.0;
+      }
+      std::vector<double> xp(x, x + n), xm(x, x + n);
+      const auto column = [&](int var) {
+        const double h = 1e-5 * std::max(1.0, std::abs(x[var]));
+        xp[static_cast<std::size_t>(var)] = x[var] + h;
+        xm[static_cast<std::size_t>(var)] = x[var] - h;
+        const WindowOutput up = run(xp.data()), down = run(xm.data());
+        xp[static_cast<std::size_t>(var)] = xm[static_cast<std::size_t>(var)] = x[var];
+        if (!up.ok || !down.ok || up.angles.size() != nominal.angles.size() || down.angles.size() != nominal.angles.size())
+          return false;
+        for (int k = 0; k < m; ++k) {
+          const std::size_t sample = win.first + static_cast<std::size_t>(k / 2);
+          const double measured = k % 2 == 0 ? log.theta1[sample] : log.theta2[sample];
+          if (std::isfinite(measured))
+            j_(row + k, var) = (up.angles[static_cast<std::size_t>(k)] - down.angles[static_cast<std::size_t>(k)]) / (2 * h) / noise_[k % 2];
+        }
+        if (win.joined_to_next)
+          for (int i = 0; i < 4; ++i) jg_(con + i, var) = (up.end[i] - down.end[i]) / (2 * h);
+        return true;
+      };
+      for (int var = 0; var < np_; ++var)
+        if (!column(var)) return false;
+      for (int i = 0; i < 4; ++i)
+        if (!column(xi + i)) return false;
+      if (win.joined_to_next) {
+        for (int i = 0; i < 4; ++i) {
+          gval_[con + i] = nominal.end[i] - x[xi + 4 + i];
+          jg_(con + i, xi + 4 + i) = -1.0;
+        }
+        con += 4;
+      }
+      row += m;
+    }
+    // The undetermined directions stay where stage 1 left them (a stiff quadratic penalty).
+    const double stiffness = 1e4 * std::sqrt(static_cast<double>(std::max(1, residuals_)));
+    penalty_.setZero(static_cast<int>(null_.size()));
+    jp_.setZero(static_cast<int>(null_.size()), n);
+    for (std::size_t k = 0; k < null_.size(); ++k) {
+      Eigen::VectorXd dz(np_);
+      for (int j = 0; j < np_; ++j) dz[j] = x[j] - z1_[j];
+      penalty_[static_cast<int>(k)] = stiffness * null_[k].dot(dz);
+      jp_.row(static_cast<int>(k)).head(np_) = stiffness * null_[k].transpose();
+    }
+    ok_ = r_.allFinite() && j_.allFinite() && gval_.allFinite() && jg_.allFinite();
+    return ok_;
+  }
+
+ private:
+  const std::vector<ShootingWindow>& windows_;
+  model::Parameters base_;
+  const std::vector<std::string>& fit_;
+  Eigen::VectorXd scale_;
+  Eigen::Vector2d noise_;
+  std::vector<Eigen::VectorXd> null_;
+  Eigen::VectorXd z1_;
+  int np_ = 0, residuals_ = 0, joins_ = 0, simulations_ = 0;
+  Eigen::VectorXd cached_, r_, gval_, penalty_;
+  Eigen::MatrixXd j_, jg_, jp_;
+  bool valid_ = false, ok_ = false;
+};
+
+
+// Levenberg–Marquardt on the stage-2 least squares with the bounds as a projection: a step is
+// taken only when it lowers the objective. Returns the iterations used, or −1 when the model
+// could not be evaluated at the start.
+struct LmReport {
+  int iterations = 0;
+  bool converged = false;
+  double f_start = 0.0, f_end = 0.0;
+};
+LmReport SolveLeastSquares(OutputErrorNlp& nlp, std::vector<double>& x, const std::vector<double>& lower,
+                           const std::vector<double>& upper, int max_iterations) {
+  LmReport report;
+  const int n = nlp.variables();
+  const auto objective = [&](const std::vector<double>& at, double& f) {
+    if (!nlp.Linearise(at.data())) return false;
+    f = 0.5 * nlp.Residuals().squaredNorm() + 0.5 * nlp.Penalty().squaredNorm();
+    return std::isfinite(f);
+  };
+  double f = 0.0;
+  if (!objective(x, f)) {
+    report.iterations = -1;
+    return report;
+  }
+  report.f_start = f;
+  double lambda = 1e-3;
+  for (int it = 0; it < max_iterations; ++it) {
+    report.iterations = it + 1;
+    if (!nlp.Linearise(x.data())) break;
+    const Eigen::MatrixXd h = nlp.Jacobian().transpose() * nlp.Jacobian() + nlp.PenaltyJacobian().transpose() * nlp.PenaltyJacobian();
+    const Eigen::VectorXd g = nlp.Jacobian().transpose() * nlp.Residuals() + nlp.PenaltyJacobian().transpose() * nlp.Penalty();
+    bool taken = false;
+    double decrease = 0.0;
+    for (int attempt = 0; attempt < 20 && !taken; ++attempt) {
+      Eigen::MatrixXd damped = h;
+      damped.diagonal() += lambda * h.diagonal().cwiseMax(1e-12 * h.diagonal().maxCoeff());
+      const Eigen::VectorXd step = -damped.ldlt().solve(g);
+      std::vector<double> trial(x);
+      for (int i = 0; i < n; ++i)
+        trial[static_cast<std::size_t>(i)] =
+            std::clamp(x[static_cast<std::size_t>(i)] + step[i], lower[static_cast<std::size_t>(i)], upper[static_cast<std::size_t>(i)]);
+      double f_trial = 0.0;
+      if (step.allFinite() && objective(trial, f_trial) && f_trial < f) {
+        decrease = f - f_trial;
+        x = trial;
+        f = f_trial;
+        lambda = std::max(lambda / 5.0, 1e-9);
+        taken = true;
+      } else {
+        lambda *= 8.0;
+      }
+    }
+    if (!taken) {
+      report.converged = true;  // no step lowers the objective: a (local) minimum to rounding
+      break;
+    }
+    if (decrease < 1e-9 * f) {
+      report.converged = true;
+      break;
+    }
+  }
+  report.f_end = f;
+  return report;
+}
+
+}  // namespace
+
+std::vector<FitErrors> Evaluate(const std::vector<MotionLog>& logs, const model::Parameters& p_in,
+                                const IdentifyOptions& options) {
+  const model::Parameters p = WithTorqueInput(p_in, options.input);
+  std::vector<FitErrors> out;
+  for (const MotionLog& log : logs) {
+    FitErrors e;
+    e.log = log.path;
+    std::vector<MotionLog> one = {log};
+    // Angles: window by window, each from the smoothed log's state at its start.
+    const std::vector<ShootingWindow> windows = MakeWindows(one, options.smoothing, options.window, 1000000);
+    double s1 = 0.0, s2 = 0.0;
+    std::size_t count = 0;
+    for (const ShootingWindow& w : windows) {
+      const WindowOutput o = SimulateWindow(w, p, w.x0);
+      if (!o.ok) {
+        s1 = s2 = kNaN;
+        break;
+      }
+      for (std::size_t k = 0; k + 1 < o.angles.size(); k += 2) {
+        const std::size_t i = w.first + k / 2;
+        if (!std::isfinite(log.theta1[i]) || !std::isfinite(log.theta2[i])) continue;
+        s1 += std::pow(o.angles[k] - log.theta1[i], 2);
+        s2 += std::pow(o.angles[k + 1] - log.theta2[i], 2);
+        ++count;
+      }
+    }
+    e.samples = count;
+    e.theta1_rms = count > 0 ? std::sqrt(s1 / static_cast<double>(count)) : kNaN;
+    e.theta2_rms = count > 0 ? std::sqrt(s2 / static_cast<double>(count)) : kNaN;
+    // Torques: the inverse-dynamics residuals of the smoothed log.
+    const internal::Equations eq = internal::BuildEquations(one, p, {}, options);
+    const BaseVector beta = BaseParameters(p);
+    double r1 = 0.0, r2 = 0.0, u2 = 0.0, n1 = 0.0, n2 = 0.0;
+    for (std::size_t i = 0; i < eq.rows.size(); ++i) {
+      const double r = internal::EquationResidual(eq, i, beta) * beta[9];
+      if (eq.joint[i] == 0) {
+        r1 += r * r;
+        n1 += 1.0;
+      } else {
+        r2 += r * r;
+        u2 += std::pow(eq.rows[i][9] * beta[9], 2);
+        n2 += 1.0;
+      }
+    }
+    e.joint1_rms = n1 > 0 ? std::sqrt(r1 / n1) : kNaN;
+    e.torque_rms = n2 > 0 ? std::sqrt(r2 / n2) : kNaN;
+    e.torque_rms_measured = n2 > 0 ? std::sqrt(u2 / n2) : kNaN;
+    out.push_back(e);
+  }
+  return out;
+}
+
+std::vector<ComparisonSample> Compare(const MotionLog& log, const model::Parameters& p_in, const IdentifyOptions& options) {
+  const model::Parameters p = WithTorqueInput(p_in, options.input);
+  std::vector<MotionLog> one = {log};
+  std::vector<ComparisonSample> out;
+  for (const ShootingWindow& w : MakeWindows(one, options.smoothing, options.window, 1000000)) {
+    const WindowOutput o = SimulateWindow(w, p, w.x0);
+    if (!o.ok) continue;
+    for (std::size_t k = 0; k + 1 < o.angles.size(); k += 2) {
+      const std::size_t i = w.first + k / 2;
+      out.push_back({log.t[i], log.theta1[i], log.theta2[i], o.angles[k], o.angles[k + 1], log.input[i]});
+    }
+  }
+  return out;
+}
+
+IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Parameters& base_in,
+                        const IdentifyOptions& options) {
+  const std::vector<std::string> fit = internal::ResolveFit(options.fit, options.input);
+  IdentifyResult result;
+  model::Parameters base = WithTorqueInput(base_in, options.input);
+  if (options.input == InputUnit::kNewtonMetre && base_in.K != 1.0)
+    result.notes.push_back(fmt::format("the input is a torque: K = 1 N*m per N*m (the base model has {})", FormatNumber(base_in.K)));
+
+  const internal::Equations eq = internal::BuildEquations(logs, base, fit, options);
+  if (eq.rows.size() < 20) {
+    result.status = IdentifyStatus::kNoInformation;
+    result.message = fmt::format("only {} usable equations after smoothing (at least 20 are needed): the logs are too short "
+                                 "for a {} s smoothing window, or the joints hardly move",
+                                 eq.rows.size(), FormatNumber(options.smoothing));
+    result.parameters = base;
+    return result;
+  }
+  internal::Stage1Result s1 = internal::RunStage1(eq, base, fit);
+  result.notes.insert(result.notes.end(), s1.notes.begin(), s1.notes.end());
+  result.equations = s1.equations;
+  result.effective_samples = s1.effective;
+  result.parameters = s1.parameters;
+  Eigen::MatrixXd covariance = s1.covariance;
+  const Eigen::Index n = static_cast<Eigen::Index>(fit.size());
+  if (static_cast<Eigen::Index>(s1.null_directions.size()) == n) {
+    result.status = IdentifyStatus::kNoInformation;
+    result.message = "the logs determine none of the fitted parameters";
+  }
+
+  bool joint1_inputs = false;
+  for (const MotionLog& log : logs) joint1_inputs = joint1_inputs || !log.joint1_torque.empty();
+  if (options.refine && joint1_inputs)
+    result.notes.push_back("stage 2 (output error) skipped: the simulator has no joint-1 torque input; the result is stage 1's");
+  if (options.refine && !joint1_inputs && result.status == IdentifyStatus::kConverged) {
+    const std::vector<ShootingWindow> windows = MakeWindows(logs, options.smoothing, options.window, options.max_windows);
+    const Eigen::Vector2d noise = AngleNoise(logs, options.smoothing);
+    Eigen::VectorXd z1(n);
+    for (Eigen::Index j = 0; j < n; ++j) z1[j] = Get(s1.parameters, fit[static_cast<std::size_t>(j)]) / s1.scale[j];
+    OutputErrorNlp nlp(windows, base, fit, s1.scale, noise, s1.null_directions, z1);
+    std::vector<double> x(static_cast<std::size_t>(nlp.variables())), lower(x.size()), upper(x.size());
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const std::string& name = fit[static_cast<std::size_t>(j)];
+      x[static_cast<std::size_t>(j)] = z1[j];
+      lower[static_cast<std::size_t>(j)] = (name == "m1" || name == "m2" || name == "K") ? 1e-6 / s1.scale[j] : 0.0;
+      upper[static_cast<std::size_t>(j)] = name == "lc1"   ? base.l1 / s1.scale[j]
+                                           : name == "lc2" ? base.l2 / s1.scale[j]
+                                                           : 1e19;
+    }
+    for (std::size_t w = 0; w < windows.size(); ++w)
+      for (int i = 0; i < 4; ++i) {
+        const std::size_t k = static_cast<std::size_t>(n) + 4 * w + static_cast<std::size_t>(i);
+        x[k] = windows[w].x0[i];
+        lower[k] = -1e19;
+        upper[k] = 1e19;
+      }
+    const LmReport report = SolveLeastSquares(nlp, x, lower, upper, options.max_iterations);
+    result.stage2_iterations = report.iterations;
+    const double f_start = report.f_start, f_end = report.f_end;
+    if (std::getenv("BRACHIO_IDENT_DEBUG"))
+      std::fprintf(stderr, "stage2: %zu windows, f %g -> %g, %d iterations\n", windows.size(), f_start, f_end,
+                   report.iterations);
+    if (report.converged && std::isfinite(f_end) && !(f_end > f_start)) {
+      result.refined = true;
+      result.parameters = nlp.At(x.data());
+      // The covariance of the output-error fit: σ² (JᵀJ)⁻¹ on the parameters, the windows' initial
+      // states as nuisance parameters (the continuity constraints only add information, so this
+      // errs on the large side), inflated by the residuals' correlation time.
+      const Eigen::MatrixXd& j = nlp.Jacobian();
+      const Eigen::VectorXd& r = nlp.Residuals();
+      const double dof = std::max(1.0, static_cast<double>(r.size() - j.cols()));
+      std::vector<int> joint(static_cast<std::size_t>(r.size()));
+      for (std::size_t i = 0; i < joint.size(); ++i) joint[i] = static_cast<int>(i % 2);
+      std::vector<std::size_t> ends;
+      std::size_t row = 0;
+      for (const ShootingWindow& w : windows) ends.push_back(row += 2 * (w.last - w.first + 1));
+      const double tau = internal::CorrelationTime(r, joint, ends);
+      const double sigma2 = r.squaredNorm() / dof * tau;
+      Eigen::MatrixXd info = j.transpose() * j;
+      // Remove the undetermined directions before inverting.
+      Eigen::MatrixXd project = Eigen::MatrixXd::Identity(j.cols(), j.cols());
+      for (const Eigen::VectorXd& v : s1.null_directions) {
+        Eigen::VectorXd full = Eigen::VectorXd::Zero(j.cols());
+        full.head(n) = v;
+        project -= full * full.transpose();
+      }
+      const Eigen::MatrixXd reduced = project * info * project;
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(reduced);
+      Eigen::MatrixXd inverse = Eigen::MatrixXd::Zero(j.cols(), j.cols());
+      const double largest = eig.eigenvalues().cwiseAbs().maxCoeff();
+      for (Eigen::Index k = 0; k < eig.eigenvalues().size(); ++k)
+        if (eig.eigenvalues()[k] > 1e-12 * largest)
+          inverse += eig.eigenvectors().col(k) * eig.eigenvectors().col(k).transpose() / eig.eigenvalues()[k];
+      covariance = s1.scale.asDiagonal() * (sigma2 * inverse.topLeftCorner(n, n)) * s1.scale.asDiagonal();
+      result.notes.push_back(fmt::format("stage 2: {} windows, {} iterations, {} window simulations; angle noise "
+                                         "{:.3g} / {:.3g} rad, residual correlation time {:.3g} samples",
+                                         windows.size(), report.iterations, nlp.simulations(), noise[0], noise[1], tau));
+    } else {
+      result.status = IdentifyStatus::kNotConverged;
+      result.message = fmt::format("stage 2 (output error) did not converge in {} iterations; the stage-1 estimate is "
+                                   "returned", report.iterations);
+    }
+  }
+
+  // The table, the undetermined directions and the base parameters.
+  std::vector<bool> determined(fit.size(), true);
+  for (std::size_t k = 0; k < s1.null_directions.size(); ++k) {
+    for (Eigen::Index j = 0; j < n; ++j)
+      if (std::abs(s1.null_directions[k][j]) >= 0.1) determined[static_cast<std::size_t>(j)] = false;
+    result.undetermined.push_back(internal::DescribeDirection(s1.null_directions[k], fit, s1.null_is_structural[k]));
+  }
+  result.correlation = Eigen::MatrixXd::Constant(n, n, kNaN);
+  for (Eigen::Index a = 0; a < n; ++a) {
+    const std::string& name = fit[static_cast<std::size_t>(a)];
+    FittedParameter row;
+    row.name = name;
+    row.base = Get(base, name);
+    row.value = Get(result.parameters, name);
+    row.determined = determined[static_cast<std::size_t>(a)];
+    row.sigma = row.determined ? std::sqrt(std::max(0.0, covariance(a, a))) : kNaN;
+    result.table.push_back(row);
+    for (Eigen::Index b = 0; b < n; ++b)
+      if (determined[static_cast<std::size_t>(a)] && determined[static_cast<std::size_t>(b)])
+        result.correlation(a, b) = covariance(a, b) / std::sqrt(covariance(a, a) * covariance(b, b));
+  }
+  const BaseVector beta0 = BaseParameters(base), beta = BaseParameters(result.parameters);
+  const Eigen::MatrixXd base_cov = s1.base_jacobian * covariance * s1.base_jacobian.transpose();
+  for (int k = 0; k < 10; ++k) {
+    if (s1.base_jacobian.row(k).norm() == 0.0) continue;
+    FittedParameter row;
+    row.name = BaseParameterNames()[static_cast<std::size_t>(k)];
+    row.base = beta0[k];
+    row.value = beta[k];
+    row.sigma = std::sqrt(std::max(0.0, base_cov(k, k)));
+    result.base_table.push_back(row);
+  }
+  result.fit_errors = Evaluate(logs, result.parameters, options);
+  if (options.input == InputUnit::kNewtonMetre) result.parameters.K = 1.0;
+  return result;
+}
+
+}  // namespace brachio::ident

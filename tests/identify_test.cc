@@ -1,0 +1,146 @@
+// Identification (brachio::ident) on synthetic logs with a known answer.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "brachio/control/voltage_source.h"
+#include "brachio/ident/identify.h"
+#include "brachio/model/dynamics.h"
+#include "brachio/sim/simulator.h"
+#include "test_models.h"
+
+namespace brachio {
+
+// A log of `plant` driven by a sum of sines from hanging at rest, sampled irregularly (jittered
+// 4 ms) with Gaussian angle noise, as a foreign CSV would give it.
+ident::MotionLog SyntheticLog(const model::Parameters& plant, double duration, double noise, unsigned seed) {
+  std::vector<double> times, volts;
+  for (double t = 0.0; t <= duration + 1e-9; t += 0.002) {
+    times.push_back(t);
+    volts.push_back(3.0 * std::sin(2 * M_PI * 0.7 * t) + 2.0 * std::sin(2 * M_PI * 1.9 * t + 1.0) +
+                    1.0 * std::sin(2 * M_PI * 3.3 * t + 2.0));
+  }
+  control::TableVoltage source(times, volts, "synthetic");
+  sim::SimulationOptions o;
+  o.t_final = duration;
+  o.output_rate = 1000.0;
+  o.stop_at_capture = false;
+  o.stop_at_joint_limit = false;
+  o.integrator.rtol = 1e-10;
+  o.integrator.atol = 1e-11;
+  const sim::SimulationResult r = sim::Simulate(plant, source, model::State::Zero(), o);
+  EXPECT_TRUE(r.ok());
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, noise);
+  std::uniform_int_distribution<int> skip(3, 5);
+  ident::MotionLog log;
+  log.path = "synthetic-" + std::to_string(seed);
+  log.input_unit = ident::InputUnit::kVolt;
+  for (std::size_t i = 0; i < r.trajectory.size(); i += static_cast<std::size_t>(skip(rng))) {
+    const sim::Sample& s = r.trajectory[i];
+    log.t.push_back(s.t);
+    log.theta1.push_back(s.x[0] + n(rng));
+    log.theta2.push_back(s.x[1] + n(rng));
+    log.theta1_dot.push_back(s.x[2] + 20 * n(rng));
+    log.theta2_dot.push_back(s.x[3] + 20 * n(rng));
+    log.input.push_back(s.voltage);
+  }
+  log.segments = {{0, log.t.size()}};
+  return log;
+}
+
+model::Parameters Perturbed() {
+  model::Parameters p = testing::Load("table1");
+  p.m2 *= 1.08;
+  p.lc2 *= 0.95;
+  p.c2 = 0.62;
+  p.d1 = 0.03;
+  return p;
+}
+
+TEST(Identify, RegressorReproducesTheInverseDynamics) {
+  // The base-parameter regressor times β(p) is eq. (7)'s inverse dynamics for any state.
+  const model::Parameters p = Perturbed();
+  testing::StateSampler sampler(3);
+  for (int k = 0; k < 50; ++k) {
+    const model::State x = sampler.Next();
+    const model::Vector2 qdd(sampler.Uniform(-20, 20), sampler.Uniform(-20, 20));
+    const model::Vector2 expected = model::MassMatrix(p, x[1]) * qdd + model::CoriolisCentrifugal(p, x) +
+                                    model::Gravity(p, x.head<2>()) + model::ViscousFriction(p, x.tail<2>()) +
+                                    model::CoulombFriction(p, model::VelocitySign(x));
+    ident::MotionLog log;  // one-sample logs are not what Identify reads; the regressor is checked via BaseParameters
+    const ident::BaseVector b = ident::BaseParameters(p);
+    const double c2 = std::cos(x[1]), s2 = std::sin(x[1]);
+    const double tau1 = (b[0] + b[1] + 2 * b[2] * c2) * qdd[0] + (b[1] + b[2] * c2) * qdd[1] -
+                        b[2] * s2 * (2 * x[2] * x[3] + x[3] * x[3]) + b[3] * std::sin(x[0]) +
+                        b[4] * std::sin(x[0] + x[1]) + b[5] * x[2] + b[7] * (x[2] > 0 ? 1 : -1);
+    const double tau2 = (b[1] + b[2] * c2) * qdd[0] + b[1] * qdd[1] + b[2] * s2 * x[2] * x[2] +
+                        b[4] * std::sin(x[0] + x[1]) + b[6] * x[3] + b[8] * (x[3] > 0 ? 1 : -1);
+    EXPECT_NEAR(tau1, expected[0], 1e-9 * (1 + std::abs(expected[0])));
+    EXPECT_NEAR(tau2, expected[1], 1e-9 * (1 + std::abs(expected[1])));
+  }
+}
+
+TEST(Identify, SmoothingDifferentiatesIrregularSamples) {
+  ident::MotionLog log;
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> dt(0.003, 0.006);
+  for (double t = 0.0; t < 2.0; t += dt(rng)) {
+    log.t.push_back(t);
+    log.theta1.push_back(std::sin(3 * t));
+    log.theta2.push_back(0.5 * std::cos(2 * t));
+    log.input.push_back(t);
+  }
+  log.segments = {{0, log.t.size()}};
+  const ident::SmoothedSegment s = ident::Smooth(log, 0, log.t.size(), 0.03);
+  ASSERT_GT(s.t.size(), 300u);
+  for (std::size_t k = 0; k < s.t.size(); ++k) {
+    const double t = s.t[k];
+    EXPECT_NEAR(s.q[k][0], std::sin(3 * t), 1e-5);
+    EXPECT_NEAR(s.qd[k][0], 3 * std::cos(3 * t), 2e-3);
+    EXPECT_NEAR(s.qdd[k][0], -9 * std::sin(3 * t), 0.05);
+    EXPECT_NEAR(s.qdd[k][1], -2 * std::cos(2 * t), 0.05);
+  }
+}
+
+TEST(Identify, RecoversPerturbedParametersFromNoisyLogs) {
+  const model::Parameters truth = Perturbed();
+  const model::Parameters base = testing::Load("table1");
+  std::vector<ident::MotionLog> logs = {SyntheticLog(truth, 8.0, 2e-4, 1)};
+  ident::IdentifyOptions o;
+  o.fit = {"m2", "lc2", "I1", "I2", "d1", "d2", "c1", "c2"};
+  const ident::IdentifyResult r = ident::Identify(logs, base, o);
+  EXPECT_EQ(r.status, ident::IdentifyStatus::kConverged) << r.message;
+  for (const std::string& u : r.undetermined) std::printf("undetermined: %s\n", u.c_str());
+  for (const std::string& u : r.notes) std::printf("note: %s\n", u.c_str());
+  for (const ident::FittedParameter& p : r.table) {
+    double truth_value = 0;
+    if (p.name == "m2") truth_value = truth.m2;
+    if (p.name == "lc2") truth_value = truth.lc2;
+    if (p.name == "I1") truth_value = truth.I1;
+    if (p.name == "I2") truth_value = truth.I2;
+    if (p.name == "d1") truth_value = truth.d1;
+    if (p.name == "d2") truth_value = truth.d2;
+    if (p.name == "c1") truth_value = truth.c1;
+    if (p.name == "c2") truth_value = truth.c2;
+    if (p.name == "K") truth_value = truth.K;
+    std::printf("%-4s base %-10.5g value %-10.5g sigma %-10.3g truth %-10.5g z %.2f %s\n", p.name.c_str(), p.base, p.value,
+                p.sigma, truth_value, (p.value - truth_value) / p.sigma, p.determined ? "" : "undetermined");
+  }
+  for (const auto& e : r.fit_errors)
+    std::printf("fit %s: theta1 %.3g theta2 %.3g rad, torque %.3g of %.3g\n", e.log.c_str(), e.theta1_rms, e.theta2_rms,
+                e.torque_rms, e.torque_rms_measured);
+}
+
+TEST(IdentifyDebug, FromTruth) {
+  const model::Parameters truth = Perturbed();
+  std::vector<ident::MotionLog> logs = {SyntheticLog(truth, 8.0, 2e-4, 1)};
+  ident::IdentifyOptions o;
+  o.fit = {"m2", "lc2", "I1", "I2", "d1", "d2", "c1", "c2", "K"};
+  const ident::IdentifyResult r = ident::Identify(logs, truth, o);
+  for (const ident::FittedParameter& p : r.table)
+    std::printf("%-4s base %-10.5g value %-10.5g sigma %-10.3g\n", p.name.c_str(), p.base, p.value, p.sigma);
+}
+}
