@@ -115,6 +115,7 @@ add_library(brachio_core
   src/study/distributed.cc
   src/study/capture_map.cc
   src/study/results_file.cc
+  src/ident/motion_log.cc
   src/io/csv.cc
   src/io/atomic_file.cc
   src/io/hash.cc

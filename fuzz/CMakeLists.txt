@@ -39,7 +39,7 @@ endif()
 target_compile_options(brachio_core PRIVATE -fsanitize=fuzzer-no-link,${BRACHIO_FUZZ_SANITIZERS} ${BRACHIO_FUZZ_FLAGS})
 target_link_options(brachio_core INTERFACE $<BUILD_INTERFACE:-fsanitize=${BRACHIO_FUZZ_SANITIZERS}>)
 
-set(BRACHIO_FUZZ_TARGETS model config problem study voltage_csv scene protocol urdf uncertainty)
+set(BRACHIO_FUZZ_TARGETS model config problem study voltage_csv scene protocol urdf uncertainty motion_log)
 add_custom_target(brachio_fuzzers)
 foreach(name IN LISTS BRACHIO_FUZZ_TARGETS)
   add_executable(fuzz_${name} fuzz_${name}.cc)

@@ -125,3 +125,6 @@ endforeach()
 # ladder design, and `brachio verify` end to end.
 brachio_test(robust_test robust_test.cc)
 add_dependencies(robust_test brachio)
+
+# Motion logs for identification: run logs, trajectories, column maps, windows, bad input.
+brachio_test(motion_log_test motion_log_test.cc)

@@ -21,7 +21,9 @@
 ///
 /// brachio's angle convention (docs/conventions.md) is θ = sign·(column·unit) + offset.
 
+#include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace brachio::ident {

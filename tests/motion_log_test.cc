@@ -1,0 +1,287 @@
+// Motion logs for identification (ident/motion_log.h): brachio run logs (segments of one closed
+// gripper), simulate trajectories, foreign CSV through a column map (units, signs, offsets, nan
+// rows, irregular sampling, gaps), windows, and every refusal naming its field. The AcroMonk
+// recordings are read through problems/acromonk-columns.yaml when ../shared/data holds them.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "brachio/common/error.h"
+#include "brachio/ident/motion_log.h"
+#include "brachio/runtime/run_log.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using brachio::InputError;
+using namespace brachio::ident;
+
+class TempDir {
+ public:
+  TempDir() {
+    std::string pattern = (fs::temp_directory_path() / "brachio-motion-log-XXXXXX").string();
+    path_ = ::mkdtemp(pattern.data());
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  std::string Write(const std::string& name, const std::string& text) const {
+    const std::string p = (path_ / name).string();
+    std::ofstream(p, std::ios::binary) << text;
+    return p;
+  }
+
+ private:
+  fs::path path_;
+};
+
+InputError ExpectInputError(const std::function<void()>& f, const std::string& field, const std::string& fragment) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), field) << e.text();
+    EXPECT_NE(e.text().find(fragment), std::string::npos) << e.text();
+    return e;
+  }
+  ADD_FAILURE() << "no InputError (expected field " << field << ")";
+  return InputError("", "", "");
+}
+
+// A swing: θ1 = 0.3 sin(3t), θ2 = 0.5 cos(3t), sampled at the given times.
+std::string ForeignCsv(const std::vector<double>& times, const std::string& extra_row = "") {
+  std::string out = "time_ms,shoulder_deg,elbow,shoulder_rate,tau\n";
+  for (double t : times) {
+    out += fmt::format("{},{},{},{},{}\n", 1000 * t, 0.3 * std::sin(3 * t) * 180 / M_PI, 0.5 * std::cos(3 * t),
+                       0.9 * std::cos(3 * t), 0.1 * std::sin(5 * t));
+  }
+  return out + extra_row;
+}
+
+const char* kMap =
+    "columns:\n"
+    "  time: {column: time_ms, unit: ms}\n"
+    "  theta1: {column: shoulder_deg, unit: deg, sign: -1, offset: 0.1 rad}\n"
+    "  theta2: {column: elbow, unit: rad}\n"
+    "  theta1_dot: {column: shoulder_rate, unit: rad/s, sign: -1}\n"
+    "  input: {column: tau, unit: N*m}\n"
+    "nan: skip\n";
+
+std::vector<double> Regular(int n, double dt, double t0 = 0.0) {
+  std::vector<double> t;
+  for (int i = 0; i < n; ++i) t.push_back(t0 + i * dt);
+  return t;
+}
+
+TEST(ColumnMap, ReadsUnitsSignsAndOffsets) {
+  TempDir dir;
+  const ColumnMap map = ReadColumnMap(dir.Write("map.yaml", kMap));
+  EXPECT_EQ(map.time.column, "time_ms");
+  EXPECT_DOUBLE_EQ(map.time.scale, 1e-3);
+  EXPECT_DOUBLE_EQ(map.theta1.scale, M_PI / 180);
+  EXPECT_EQ(map.theta1.sign, -1.0);
+  EXPECT_DOUBLE_EQ(map.theta1.offset, 0.1);
+  EXPECT_FALSE(map.theta2_dot.present());
+  EXPECT_EQ(map.input_unit, InputUnit::kNewtonMetre);
+  EXPECT_STREQ(InputUnitName(map.input_unit), "N*m");
+}
+
+TEST(ColumnMap, RefusesEachBadField) {
+  TempDir dir;
+  const auto refuses = [&](const std::string& text, const std::string& field, const std::string& fragment) {
+    const std::string p = dir.Write("bad.yaml", text);
+    const InputError e = ExpectInputError([&] { ReadColumnMap(p); }, field, fragment);
+    EXPECT_EQ(e.source(), p);
+  };
+  const std::string map = kMap;
+  refuses(std::string(kMap).replace(map.find("unit: deg"), 9, "unit: grad"), "columns.theta1.unit", "'grad'");
+  refuses(std::string(kMap).replace(map.find("unit: N*m"), 9, "unit: A"), "columns.input.unit", "V or N*m");
+  refuses(std::string(kMap).replace(map.find("unit: ms"), 8, "unit: rad"), "columns.time.unit", "s or ms");
+  refuses(std::string(kMap).replace(map.find("sign: -1"), 8, "sign: 2"), "columns.theta1.sign", "1 or -1");
+  refuses(std::string(kMap).replace(map.find("0.1 rad"), 7, "0.1 m"), "columns.theta1.offset", "unit 'm'");
+  refuses(std::string(kMap).replace(map.find("nan: skip"), 9, "nan: keep"), "nan", "expected skip");
+  refuses(std::string(kMap).replace(map.find("  theta2:"), 9, "  theta3:"), "columns.theta3", "");
+  refuses("columns:\n  time: {column: t, unit: s}\n  theta1: {column: a, unit: rad}\n  input: {column: u, unit: V}\n",
+          "columns.theta2", "missing");
+}
+
+TEST(MotionLog, ColumnMapConvertsAndNotesNanRows) {
+  TempDir dir;
+  const std::string map_path = dir.Write("map.yaml", kMap);
+  const ColumnMap map = ReadColumnMap(map_path);
+  // Irregular sampling (3 to 5 ms), two rows with nan in a required column, one with nan in
+  // an optional rate, one going back in time.
+  std::vector<double> times;
+  for (int i = 0; i < 100; ++i) times.push_back(0.004 * i + (i % 3 == 0 ? 0.001 : 0.0));
+  std::string csv = ForeignCsv(times);
+  csv += "500,nan,0.1,0.2,0.3\n";   // nan theta1: dropped
+  csv += "501,1,0.1,0.2,\n";        // empty input: dropped
+  csv += "502,1,0.1,nan,0.3\n";     // nan optional rate: kept
+  csv += "100,1,0.1,0.2,0.3\n";     // not after 502 ms: dropped
+  const MotionLog log = ReadMotionLog(dir.Write("log.csv", csv), &map);
+  EXPECT_EQ(log.format, "column map " + map_path);
+  ASSERT_EQ(log.size(), 101u);
+  EXPECT_EQ(log.input_unit, InputUnit::kNewtonMetre);
+  EXPECT_EQ(log.sha256.size(), 64u);
+  // θ = sign·(column·unit) + offset, times in seconds.
+  EXPECT_NEAR(log.t[10], 0.040, 1e-12);
+  EXPECT_NEAR(log.theta1[10], -0.3 * std::sin(3 * log.t[10]) + 0.1, 1e-9);
+  EXPECT_NEAR(log.theta2[10], 0.5 * std::cos(3 * log.t[10]), 1e-9);
+  EXPECT_NEAR(log.theta1_dot[10], -0.9 * std::cos(3 * log.t[10]), 1e-9);
+  EXPECT_TRUE(std::isnan(log.theta2_dot[10]));
+  EXPECT_TRUE(std::isnan(log.theta1_dot.back()));
+  EXPECT_TRUE(log.joint1_torque.empty());
+  ASSERT_EQ(log.segments.size(), 1u);
+  EXPECT_EQ(log.segments[0], std::make_pair(std::size_t{0}, std::size_t{101}));
+  const auto has = [&](const std::string& s) {
+    for (const auto& n : log.notes) {
+      if (n == s) return true;
+    }
+    return false;
+  };
+  EXPECT_TRUE(has("1 row with nan in theta1 dropped")) << fmt::format("{}", fmt::join(log.notes, "; "));
+  EXPECT_TRUE(has("1 row with nan in the input dropped"));
+  EXPECT_TRUE(has("1 row with a time not after the previous row's dropped"));
+}
+
+TEST(MotionLog, GapsSplitSegments) {
+  TempDir dir;
+  const ColumnMap map = ReadColumnMap(dir.Write("map.yaml", kMap));
+  std::vector<double> t = Regular(50, 0.005);
+  for (double x : Regular(30, 0.005, 1.0)) t.push_back(x);  // a 0.755 s gap
+  for (double x : Regular(10, 0.005, 2.0)) t.push_back(x);  // a second gap, then too short a run
+  const MotionLog log = ReadMotionLog(dir.Write("log.csv", ForeignCsv(t)), &map);
+  ASSERT_EQ(log.segments.size(), 2u);
+  EXPECT_EQ(log.segments[0], std::make_pair(std::size_t{0}, std::size_t{50}));
+  EXPECT_EQ(log.segments[1], std::make_pair(std::size_t{50}, std::size_t{80}));
+  EXPECT_EQ(log.size(), 90u);
+  EXPECT_EQ(log.notes.size(), 2u);
+  EXPECT_NE(log.notes[0].find("split at 2 gaps"), std::string::npos) << log.notes[0];
+  EXPECT_NE(log.notes[1].find("1 segment shorter than 20"), std::string::npos) << log.notes[1];
+
+  const MotionLog w = Window(log, 1.02, 3.0);
+  EXPECT_NEAR(w.t.front(), 1.02, 1e-12);
+  EXPECT_EQ(w.size(), 36u);
+  ASSERT_EQ(w.segments.size(), 1u);  // the 10-sample run stays dropped
+  EXPECT_EQ(w.segments[0], std::make_pair(std::size_t{0}, std::size_t{26}));
+}
+
+TEST(MotionLog, RefusesBadLogs) {
+  TempDir dir;
+  const std::string map_path = dir.Write("map.yaml", kMap);
+  const ColumnMap map = ReadColumnMap(map_path);
+  {
+    std::string csv = ForeignCsv(Regular(30, 0.01));
+    csv.replace(0, csv.find(','), "when");
+    const std::string p = dir.Write("renamed.csv", csv);
+    const InputError e = ExpectInputError([&] { ReadMotionLog(p, &map); }, "columns.time.column",
+                                          "no column \"time_ms\" in " + p);
+    EXPECT_EQ(e.source(), map_path);
+  }
+  ExpectInputError([&] { ReadMotionLog(dir.Write("few.csv", ForeignCsv(Regular(19, 0.01))), &map); }, "rows",
+                   "19 usable samples");
+  std::string still = "time_ms,shoulder_deg,elbow,shoulder_rate,tau\n";
+  for (int i = 0; i < 40; ++i) still += fmt::format("{},0.01,0.0002,0,0.1\n", 10 * i);
+  ExpectInputError([&] { ReadMotionLog(dir.Write("still.csv", still), &map); }, "theta1", "no motion");
+  // Times going backwards are dropped, not an error, until too few remain.
+  std::vector<double> back = Regular(30, 0.01);
+  for (int i = 0; i < 15; ++i) back.push_back(0.001 * i);
+  EXPECT_EQ(ReadMotionLog(dir.Write("back.csv", ForeignCsv(back)), &map).size(), 30u);
+  ExpectInputError([&] { ReadMotionLog(dir.Write("bad.csv", ForeignCsv(Regular(30, 0.01), "1,x,2,3,4\n")), &map); },
+                   "line 32, column shoulder_deg", "'x' is not a number");
+  ExpectInputError([&] { ReadMotionLog(dir.Write("other.csv", "a,b\n1,2\n"), nullptr); }, "header",
+                   "not a brachio run log or trajectory");
+  const MotionLog log = ReadMotionLog(dir.Write("ok.csv", ForeignCsv(Regular(100, 0.01))), &map);
+  ExpectInputError([&] { Window(log, 2.0, 3.0); }, "--from", "after the log's end");
+  ExpectInputError([&] { Window(log, -2.0, -1.0); }, "--to", "before the log's start");
+  ExpectInputError([&] { Window(log, 0.5, 0.6); }, "--to", "keeps 11 samples");
+  ExpectInputError([&] { Window(log, 0.6, 0.5); }, "--to", "not after --from");
+}
+
+TEST(MotionLog, TrajectoryIsOneVoltSegment) {
+  TempDir dir;
+  std::string csv = "t,theta1,theta2,theta1_dot,theta2_dot,voltage,r,theta,theta_dot,gripper_x,gripper_y,energy\n";
+  for (int i = 0; i < 50; ++i) {
+    const double t = 0.01 * i;
+    csv += fmt::format("{},{},{},{},{},{},0,0,0,0,0,0\n", t, 0.2 * t, -0.1 * t, 0.2, -0.1, 1.5);
+  }
+  const MotionLog log = ReadMotionLog(dir.Write("trajectory.csv", csv), nullptr);
+  EXPECT_EQ(log.format, "brachio trajectory");
+  EXPECT_EQ(log.input_unit, InputUnit::kVolt);
+  ASSERT_EQ(log.size(), 50u);
+  EXPECT_DOUBLE_EQ(log.theta1_dot[3], 0.2);
+  EXPECT_DOUBLE_EQ(log.input[7], 1.5);
+  ASSERT_EQ(log.segments.size(), 1u);
+  EXPECT_EQ(log.segments[0].second, 50u);
+  EXPECT_TRUE(log.notes.empty());
+}
+
+// A run log: both grippers closed (calibrate), then arm A holding (30 ticks), both closed, then
+// arm B holding (25 ticks, pivot_arm 1), both again, then arm A for 10 ticks (too short).
+TEST(MotionLog, RunLogSegmentsAreOneGripperRuns) {
+  TempDir dir;
+  std::string csv = brachio::runtime::LogHeader() + "\n";
+  int tick = 0;
+  const auto rows = [&](int n, const char* phase, int closed_a, int closed_b, int pivot) {
+    for (int i = 0; i < n; ++i, ++tick) {
+      const double t = 0.005 * tick;
+      // The estimates move; the truth columns are empty as from a real robot.
+      csv += fmt::format("{},{},,{},0,0,0.01,0,{},{},1,{},{},{},{},0.5,{},0.6,1.2,,,,,,\n", t, phase, 0.5 * std::sin(t),
+                         closed_a, closed_b, 0.3 * std::sin(2 * t), -0.2 * t, 0.6 * std::cos(2 * t), -0.2, pivot);
+    }
+  };
+  rows(10, "calibrate", 1, 1, 0);
+  rows(30, "swing", 1, 0, 0);
+  rows(5, "settle", 1, 1, 0);
+  rows(25, "swing", 0, 1, 1);
+  rows(5, "settle", 1, 1, 1);
+  rows(10, "swing", 1, 0, 0);
+  const MotionLog log = ReadMotionLog(dir.Write("run.csv", csv), nullptr);
+  EXPECT_EQ(log.format, "brachio run log");
+  EXPECT_EQ(log.input_unit, InputUnit::kVolt);
+  EXPECT_EQ(log.size(), 85u);
+  ASSERT_EQ(log.segments.size(), 2u);
+  EXPECT_EQ(log.segments[0], std::make_pair(std::size_t{10}, std::size_t{40}));
+  EXPECT_EQ(log.segments[1], std::make_pair(std::size_t{45}, std::size_t{70}));
+  EXPECT_NEAR(log.theta1[20], 0.3 * std::sin(2 * 0.1), 1e-12);
+  EXPECT_NEAR(log.theta2_dot[20], -0.2, 1e-12);
+  EXPECT_NEAR(log.input[20], 0.5 * std::sin(0.1), 1e-12);
+  ASSERT_EQ(log.notes.size(), 1u);
+  EXPECT_EQ(log.notes[0], "1 segment shorter than 20 samples dropped");
+
+  // Only both-closed ticks: no segment.
+  std::string closed = brachio::runtime::LogHeader() + "\n";
+  csv.swap(closed);
+  tick = 0;
+  rows(40, "settle", 1, 1, 0);
+  ExpectInputError([&] { ReadMotionLog(dir.Write("closed.csv", csv), nullptr); }, "segments", "one gripper closed");
+}
+
+// The AcroMonk recordings through the column map this repository ships: the free swing the map
+// documents is where the data says it is.
+TEST(MotionLog, AcroMonkThroughItsColumnMap) {
+  const std::string data = std::string(BRACHIO_SOURCE_DIR) + "/../shared/data/acromonk/";
+  if (!fs::exists(data + "ZB_pd_1x.csv")) GTEST_SKIP() << "no " << data;
+  const ColumnMap map = ReadColumnMap(std::string(BRACHIO_SOURCE_DIR) + "/problems/acromonk-columns.yaml");
+  const MotionLog zb = ReadMotionLog(data + "ZB_pd_1x.csv", &map);
+  EXPECT_EQ(zb.size(), 693u);
+  EXPECT_EQ(zb.input_unit, InputUnit::kNewtonMetre);
+  ASSERT_EQ(zb.segments.size(), 1u);  // the sample rate changes (8 ms to 4.5 ms), no gap
+  const MotionLog swing = Window(zb, 0.1026, 3.6894);
+  EXPECT_EQ(swing.size(), 677u);
+  // Hanging at rest the shoulder reads 0.0464 rad: θ1 = 0.0464 − 0.063606 rad.
+  EXPECT_NEAR(zb.theta1[0], 0.0464413 - 0.063606, 1e-6);
+
+  const MotionLog bf = ReadMotionLog(data + "BF_pd_5x.csv", &map);
+  EXPECT_EQ(bf.size(), 3578u);
+  EXPECT_TRUE(bf.notes.empty());
+  EXPECT_GT(Window(bf, 0.2455, 2.0687).size(), 500u);
+}
+
+}  // namespace
