@@ -364,3 +364,26 @@ TEST_F(BadInput, UrdfImportRefusesWhatIsNotAPlanarTwoLinkChain) {
 }
 
 }  // namespace
+
+// --- the target-dynamics laws' conditions: refused where a law is designed, not at loading -------
+
+namespace {
+std::string UnequalModel() { return Replace(Model(), "  l2: 0.50 m", "  l2: 0.60 m"); }
+}  // namespace
+
+TEST_F(BadInput, UnequalLinksLoadButNoLawIsDesignedForThem) {
+  const std::vector<Case> cases = {
+      {"design_ladder_unequal", {{"unequal.yaml", UnequalModel()}},
+       {"design", "ladder", "--model", "unequal.yaml", "--spacing", "0.6", "-o", "c.yaml"},
+       {"unequal.yaml", "parameters.l2", "differs from l1"}},
+  };
+  for (const Case& c : cases) Check(c);
+  // `model show` reads the model and says the laws cannot use it.
+  WriteText(work_ / "unequal.yaml", UnequalModel());
+  const brachio::testing::CliResult r = Run({"model", "show", "unequal.yaml"});
+  EXPECT_EQ(r.exit_code, 0) << r;
+  EXPECT_NE(r.out.find("l2" + std::string(10, ' ') + "0.6"), std::string::npos) << r;
+  EXPECT_NE(r.out.find("the target-dynamics laws (ladder, swing-up) cannot use this model: l2: l2 = 0.6 m differs"),
+            std::string::npos)
+      << r;
+}

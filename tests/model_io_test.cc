@@ -420,8 +420,18 @@ TEST(BadModel, CentreOfMassBeyondTheLink) {
   ExpectBadLine("  lc2:", "  lc2: 0.6 m", "parameters.lc2", {"0.6", "l2"});
 }
 
-TEST(BadModel, UnequalLinkLengths) {
-  ExpectBadLine("  l2:", "  l2: 0.6 m", "parameters.l2", {"0.6", "l1", "0.5"});
+// Unequal links are a physical robot (identification fits them); the target-dynamics laws refuse
+// them where a law is designed or configured, naming the same field.
+TEST(BadModel, UnequalLinkLengthsLoadButNoLawUsesThem) {
+  RobotModel m = LoadModel("table1");
+  m.parameters.l2 = 0.6;
+  const RobotModel loaded = ParseModel(ModelToYaml(m), "unequal.yaml");
+  EXPECT_EQ(loaded.parameters.l2, 0.6);
+  const InputError e = ExpectInputError([&] { model::ValidateForTargetDynamics(loaded.parameters, "unequal.yaml"); },
+                                        {"unequal.yaml", "0.6", "l1", "0.5"});
+  EXPECT_EQ(e.field(), "parameters.l2");
+  EXPECT_NE(model::TargetDynamicsProblem(loaded.parameters).find("l2: l2 = 0.6 m differs"), std::string::npos);
+  EXPECT_EQ(model::TargetDynamicsProblem(LoadModel("table1").parameters), "");
 }
 
 // A name or description that is not UTF-8 text is refused: ModelToYaml could not write it back
@@ -504,7 +514,8 @@ Parameters UncontrollableParameters() {
 TEST(BadModel, ControllabilityConditionValidate) {
   const Parameters p = UncontrollableParameters();
   ASSERT_EQ(p.ControllabilityNumerator(), 0.0);
-  const InputError e = ExpectInputError([&] { model::Validate(p, "uncontrollable"); },
+  EXPECT_NO_THROW(model::Validate(p, "uncontrollable"));  // physical; no law can drive it
+  const InputError e = ExpectInputError([&] { model::ValidateForTargetDynamics(p, "uncontrollable", ""); },
                                         {"uncontrollable", "controllability"});
   EXPECT_EQ(e.field(), "controllability");
 }
@@ -514,8 +525,9 @@ TEST(BadModel, ControllabilityConditionInAFile) {
   m.name = "uncontrollable";
   m.parameters = UncontrollableParameters();
   const std::string yaml = ModelToYaml(m);
-  const InputError e =
-      ExpectInputError([&] { ParseModel(yaml, "uncontrollable.yaml"); }, {"uncontrollable.yaml", "controllability"});
+  const RobotModel loaded = ParseModel(yaml, "uncontrollable.yaml");
+  const InputError e = ExpectInputError([&] { model::ValidateForTargetDynamics(loaded.parameters, loaded.source); },
+                                        {"uncontrollable.yaml", "controllability"});
   EXPECT_EQ(e.field(), "parameters.controllability");
 }
 
@@ -523,9 +535,9 @@ TEST(BadModel, ControllabilityAlmostZeroIsRejectedToo) {
   Parameters p = UncontrollableParameters();
   p.I2 = std::nextafter(p.I2, 1.0);
   EXPECT_NE(p.ControllabilityNumerator(), 0.0);
-  ExpectInputError([&] { model::Validate(p, "nearly"); }, {"nearly", "controllability"});
+  ExpectInputError([&] { model::ValidateForTargetDynamics(p, "nearly"); }, {"nearly", "controllability"});
   p.I2 = 0.2;  // clearly controllable
-  EXPECT_NO_THROW(model::Validate(p, "fine"));
+  EXPECT_NO_THROW(model::ValidateForTargetDynamics(p, "fine"));
 }
 
 TEST(BadModel, ValidateNamesTheFieldWithoutPrefix) {

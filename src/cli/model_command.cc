@@ -61,7 +61,10 @@ int Show(const ModelShowOptions& o) {
     const nlohmann::json out = {{"model", m.name}, {"source", m.source}, {"description", m.description},
                                 {"provenance", provenance},
                                 {"parameters", params}, {"limits", limits}, {"units", units},
-                                {"derived", derived}};
+                                {"derived", derived},
+                                {"target_dynamics_laws", model::TargetDynamicsProblem(m.parameters).empty()
+                                                             ? "usable"
+                                                             : model::TargetDynamicsProblem(m.parameters)}};
     std::cout << out.dump(2) << "\n";
     return 0;
   }
@@ -89,6 +92,9 @@ int Show(const ModelShowOptions& o) {
                            derived["controllability_m11_half_minus_m12"].get<double>());
   std::cout << fmt::format("  n12 + n22/2 hanging   {:.6g} 1/(kg*m^2)\n", derived["controllability_gain_hanging"].get<double>());
   std::cout << fmt::format("  straight-arm pendulum {:.6g} rad/s\n", derived["pendulum_frequency_straight"].get<double>());
+  if (const std::string problem = model::TargetDynamicsProblem(m.parameters); !problem.empty()) {
+    std::cout << fmt::format("the target-dynamics laws (ladder, swing-up) cannot use this model: {}\n", problem);
+  }
   return 0;
 }
 

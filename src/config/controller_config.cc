@@ -100,6 +100,7 @@ std::string Write(const T& object, Visit visit, int indent) {
 
 void Validate(const ControllerConfig& c, const std::string& source) {
   model::Validate(c.model.parameters, source);
+  model::ValidateForTargetDynamics(c.model.parameters, source, "model.parameters.");
   model::Validate(c.model.limits, source);
   if (c.rungs.empty()) throw InputError(source, "rungs", "empty (expected at least one rung: spacing and omega)");
   if (c.rungs.size() > kMaxRungs) {

@@ -100,6 +100,7 @@ std::unique_ptr<control::Law> MakeLaw(const LawConfig& law, const model::Paramet
 
 void Validate(const LawConfig& law, const model::RobotModel& controller, const std::string& source,
               const std::string& where) {
+  model::ValidateForTargetDynamics(controller.parameters, controller.source);
   std::visit(
       [&](const auto& l) {
         yaml::FieldChecker check(source, where);

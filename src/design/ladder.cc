@@ -391,6 +391,7 @@ ShootingEvaluation EvaluateLadderResidual(const LadderProblem& problem, double o
 }
 
 LadderProblem LadderProblemFor(const model::RobotModel& robot, double spacing, LadderCondition condition) {
+  model::ValidateForTargetDynamics(robot.parameters, robot.source);
   LadderProblem p;
   p.plant = p.controller = robot.parameters;
   p.limits = robot.limits;

@@ -354,6 +354,9 @@ ProblemModels LoadModels(const DesignProblem& p) {
   ProblemModels m;
   m.plant = LoadProblemModel(p, p.plant, "models.plant");
   m.controller = p.controller.empty() ? m.plant : LoadProblemModel(p, p.controller, "models.controller");
+  // The laws' own conditions (l1 = l2, eq. 6), checked where a law is designed, not at loading.
+  model::ValidateForTargetDynamics(m.plant.parameters, m.plant.source);
+  model::ValidateForTargetDynamics(m.controller.parameters, m.controller.source);
   const std::string field = std::string(ProblemKindName(p.kind)) + ".spacing";
   for (const double d : p.spacings.values) model::RequireReachable(m.plant.parameters, d, p.Origin(), field);
   return m;

@@ -93,6 +93,7 @@ sim::SimulationResult SimulateSwingUp(const SwingUpProblem& p, double output_rat
 }
 
 SwingUpProblem SwingUpProblemFor(const model::RobotModel& robot, double spacing, double omega) {
+  model::ValidateForTargetDynamics(robot.parameters, robot.source);
   SwingUpProblem p;
   p.plant = p.controller = robot.parameters;
   p.limits = robot.limits;

@@ -7,7 +7,9 @@
 /// y up. The elbow (joint 2) is driven by a motor whose torque is τ = K·v_r.
 ///
 /// The polar output θ = θ1 + θ2/2 of eq. (4) is the polar angle of the free gripper only when
-/// the two links are equally long, so brachio requires l1 = l2 (Validate() enforces it).
+/// the two links are equally long, so the target-dynamics laws require l1 = l2
+/// (ValidateForTargetDynamics() enforces it where a law is designed or configured; a model
+/// with unequal links still loads, for identification and simulation).
 
 #include <string>
 #include <utility>
@@ -76,11 +78,21 @@ inline constexpr double kMaxGravity = 100.0;          ///< m/s²
 inline constexpr double kMaxVoltage = 1000.0;         ///< V
 inline constexpr double kMaxSpeed = 1000.0;           ///< rad/s
 
-/// Checks that `p` describes a physical robot this controller can drive: positive masses,
-/// lengths and K, non-negative inertias and friction, each within its plausible range (above),
-/// lc ≤ l, l1 = l2, g > 0, and the controllability condition of eq. (6). Throws InputError
+/// Checks that `p` describes a physical robot: positive masses, lengths and K, non-negative
+/// inertias and friction, each within its plausible range (above), lc ≤ l, g > 0, and a mass
+/// matrix positive definite for every θ2 (links of unequal length included). Throws InputError
 /// naming `source` and the field.
 void Validate(const Parameters& p, const std::string& source);
+
+/// Checks what the target-dynamics laws (eq. 4-6) need beyond a physical robot: l1 = l2 and the
+/// controllability condition of eq. (6), m11/2 − m12 ≠ 0. Called where a law is designed or
+/// configured (design, config load, simulate with a law, run, map, verify, study), not when a
+/// model is loaded. Throws InputError(source, where + "l2" | where + "controllability").
+void ValidateForTargetDynamics(const Parameters& p, const std::string& source,
+                               const std::string& where = "parameters.");
+
+/// What keeps the target-dynamics laws from using `p` ("l2: l2 = ... differs ..."), or "".
+std::string TargetDynamicsProblem(const Parameters& p);
 
 /// Checks that every limit is positive and plausible, and the θ2 limit ≤ π. Throws InputError.
 void Validate(const Limits& limits, const std::string& source);
