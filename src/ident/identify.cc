@@ -40,7 +40,6 @@ BaseVector BaseParameters(const model::Parameters& p) noexcept {
   return b;
 }
 
-const char* InputUnitName(InputUnit unit) noexcept { return unit == InputUnit::kVolt ? "V" : "N*m"; }
 
 const char* IdentifyStatusName(IdentifyStatus status) noexcept {
   switch (status) {
@@ -278,9 +277,9 @@ Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const
     const auto clamped = [&](const Eigen::VectorXd& zz) {
       model::Parameters p = s.At(zz);
       for (const std::string& name : fit) Clamp(p, name, nullptr);
-      Eigen::VectorXd out(n);
-      for (Eigen::Index k = 0; k < n; ++k) out[k] = Get(p, fit[static_cast<std::size_t>(k)]) / s.scale[k];
-      return out;
+      Eigen::VectorXd projected(n);
+      for (Eigen::Index k = 0; k < n; ++k) projected[k] = Get(p, fit[static_cast<std::size_t>(k)]) / s.scale[k];
+      return projected;
     };
     double lambda = 1e-3;
     Eigen::VectorXd r = s.Weighted(s.Residuals(s.At(z)));
