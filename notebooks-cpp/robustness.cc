@@ -9,7 +9,8 @@
 //! robust one (`design ladder --robust problems/uncertainty-paper.yaml`: the law compensates c2
 //! as {{robust_scale:bare}} × its model, ω = {{robust_omega}}), both for 3 rungs from the ceiling, and
 //! the searched swing-up (`problems/paper-swingup-0.6.yaml` on Table 1) from hanging followed by
-//! 3 rungs.
+//! 3 rungs. The sweep is a `verify` study (`brachio study`, `include/brachio/study/study.h`):
+//! `studies/robustness.yaml` runs the same for the robust swing-up too and the masses ±0–10 %.
 //!
 //! {{figure:probability}}
 //!
@@ -22,14 +23,19 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <fmt/format.h>
 
+#include "brachio/config/controller_config.h"
 #include "brachio/design/problem.h"
+#include "brachio/io/csv.h"
 #include "brachio/model/model_io.h"
 #include "brachio/study/robust.h"
+#include "brachio/study/study.h"
 #include "brachio/study/uncertainty.h"
 #include "brachio/study/verify.h"
 #include "notebook.h"
@@ -86,30 +92,53 @@ int main(int argc, char** argv) {
 
     const std::vector<double> errors = options.fast ? std::vector<double>{0.0, 0.3} : std::vector<double>{0.0, 0.1, 0.2, 0.3, 0.4};
     nb.Number("largest_error", 100.0 * errors.back(), "%", 0);
+    // The sweep is a `verify` study (study/study.h, as studies/robustness.yaml): the configs
+    // written where it names them, its table read back.
+    const std::string folder = nb.Path("study");
+    std::filesystem::remove_all(folder);  // a fresh run: no results of an earlier build resumed
+    std::filesystem::create_directories(folder);
+    config::SaveConfig(folder + "/nominal-ladder.yaml", nominal);
+    config::SaveConfig(folder + "/robust-ladder.yaml", robust.config);
+    config::SaveConfig(folder + "/swingup.yaml", swingup);
+    std::string c2_errors;
+    for (const double e : errors) c2_errors += fmt::format("{}{} %", c2_errors.empty() ? "" : ", ", 100.0 * e);
+    const study::Study sweep = study::ParseStudy(
+        fmt::format("study: robustness\ncommand: verify\nparameters:\n  configs:\n"
+                    "    - {{name: nominal, file: '{0}/nominal-ladder.yaml', start: ceiling}}\n"
+                    "    - {{name: robust, file: '{0}/robust-ladder.yaml', start: ceiling}}\n"
+                    "    - {{name: swingup, file: '{0}/swingup.yaml', start: hanging}}\n"
+                    "  c2_error: [{1}]\n  mass_error: [5 %]\n  samples: {2}\n  first_sample: 100000\n  threads: 2\n"
+                    "outputs: {{table: robustness.csv}}\n",
+                    folder, c2_errors, samples),
+        "robustness notebook");
+    study::RunStudy(sweep, folder + "/out", "notebook_robustness", {});
+    const std::string csv_path = folder + "/out/robustness.csv";
+    const io::TextTable csv = io::ReadCsvText(csv_path);
+    // One point of the study's table: p and its interval for a config at a c2 error.
+    struct Point {
+      double p = 0.0, low = 0.0, high = 0.0;
+    };
+    const auto point = [&](const std::string& config, double error) {
+      for (std::size_t i = 0; i < csv.rows.size(); ++i) {
+        if (csv.rows[i][0] == config && io::ParseCsvNumber(csv, i, 1, csv_path) == 100.0 * error) {
+          return Point{io::ParseCsvNumber(csv, i, 5, csv_path), io::ParseCsvNumber(csv, i, 6, csv_path),
+                       io::ParseCsvNumber(csv, i, 7, csv_path)};
+        }
+      }
+      throw std::runtime_error("the study's table has no row for " + config);
+    };
     io::Table table;
     table.columns = {"c2_error", "nominal", "nominal_low", "nominal_high", "robust", "robust_low", "robust_high",
                      "swingup", "swingup_low", "swingup_high"};
     std::vector<std::vector<std::string>> rows;
     for (const double e : errors) {
-      const study::Uncertainty u = MassesAndFriction(e);
-      study::VerifyOptions v;
-      v.samples = samples;
-      v.first_sample = 100000;
-      v.threads = 2;
-      const study::VerifyResult a = study::Verify(nominal, models.plant.parameters, u, v);
-      const study::VerifyResult b = study::Verify(robust.config, models.plant.parameters, u, v);
-      study::VerifyOptions h = v;
-      h.start = runtime::TaskStart::kHanging;
-      const study::VerifyResult c = study::Verify(swingup, swingup_models.plant.parameters, u, h);
-      table.rows.push_back({100.0 * e, a.success_probability, a.interval.low, a.interval.high, b.success_probability,
-                            b.interval.low, b.interval.high, c.success_probability, c.interval.low, c.interval.high});
+      const Point a = point("nominal", e), b = point("robust", e), c = point("swingup", e);
+      table.rows.push_back({100.0 * e, a.p, a.low, a.high, b.p, b.low, b.high, c.p, c.low, c.high});
       const std::string tag = notebook::Fixed(100.0 * e, 0);
-      nb.Number("nominal_at_" + tag, a.success_probability, "", 3);
-      nb.Number("robust_at_" + tag, b.success_probability, "", 3);
-      nb.Number("swingup_at_" + tag, c.success_probability, "", 3);
-      const auto cell = [](const study::VerifyResult& r) {
-        return fmt::format("{:.3f} [{:.3f}, {:.3f}]", r.success_probability, r.interval.low, r.interval.high);
-      };
+      nb.Number("nominal_at_" + tag, a.p, "", 3);
+      nb.Number("robust_at_" + tag, b.p, "", 3);
+      nb.Number("swingup_at_" + tag, c.p, "", 3);
+      const auto cell = [](const Point& r) { return fmt::format("{:.3f} [{:.3f}, {:.3f}]", r.p, r.low, r.high); };
       rows.push_back({"±" + tag + " %", cell(a), cell(b), cell(c)});
     }
     nb.Table("probability", {"c2 error", "nominal ladder", "robust ladder", "swing-up + ladder"}, rows);

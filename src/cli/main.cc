@@ -137,14 +137,15 @@ int Main(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Under `mpirun -np N` (N > 1) every rank runs this; only `verify` and `map` share their work across
+  // Under `mpirun -np N` (N > 1) every rank runs this; only `verify`, `map` and `study` share their work across
   // the ranks (study/distributed.h). Rank 0 speaks and writes; the others are silent, and leave
   // any other command to rank 0 alone.
   const brachio::study::JobPlace place = brachio::study::StartMpi(&argc, &argv);
   int code = 0;
   if (place.rank > 0) {
     if (!std::freopen("/dev/null", "w", stdout) || !std::freopen("/dev/null", "w", stderr)) return 1;
-    const bool shared = argc > 1 && (std::string(argv[1]) == "verify" || std::string(argv[1]) == "map");
+    const bool shared =
+        argc > 1 && (std::string(argv[1]) == "verify" || std::string(argv[1]) == "map" || std::string(argv[1]) == "study");
     code = shared ? Main(argc, argv) : 0;
   } else {
     code = Main(argc, argv);

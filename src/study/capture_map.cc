@@ -14,7 +14,7 @@
 namespace brachio::study {
 namespace {
 
-std::string Serialize(const design::SwingUpEvaluation& e) {
+std::string SerializeCell(const design::SwingUpEvaluation& e) {
   return fmt::format("{} {} {} {:.17g} {} {} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {} {} {} {:.17g} {} {}", e.ok ? 1 : 0,
                      e.captured ? 1 : 0, e.capture_consistent ? 1 : 0, e.capture_time, e.side, e.swings, e.min_miss,
                      e.min_miss_time, e.capture_speed, e.peak_voltage, e.peak_elbow_speed, e.voltage_exceeded ? 1 : 0,
@@ -28,7 +28,7 @@ double Number(std::istringstream& in) {
   return std::strtod(word.c_str(), nullptr);
 }
 
-design::SwingUpEvaluation Deserialize(const std::string& text) {
+design::SwingUpEvaluation DeserializeCell(const std::string& text) {
   design::SwingUpEvaluation e;
   std::istringstream in(text);
   int ok = 0, captured = 0, consistent = 0, voltage = 0, speed = 0, limit = 0;
@@ -75,6 +75,9 @@ std::string Key(const design::SwingUpProblem& b, const std::vector<double>& ke, 
 
 }  // namespace
 
+std::string CellText(const design::SwingUpEvaluation& e) { return SerializeCell(e); }
+design::SwingUpEvaluation CellFromText(const std::string& text) { return DeserializeCell(text); }
+
 design::CaptureMap EvaluateCaptureMapDistributed(const design::SwingUpProblem& base, const std::vector<double>& ke,
                                                  const std::vector<double>& energy_ratio, int threads,
                                                  const design::MapProgress& progress, bool* gathered,
@@ -91,7 +94,7 @@ design::CaptureMap EvaluateCaptureMapDistributed(const design::SwingUpProblem& b
   if (!results_path.empty()) {
     const std::string header = ResultsHeader("capture map", Key(base, ke, energy_ratio));
     for (const auto& [k, text] : ResultsFile::Read(results_path, header, total, "the model, the problem or the grids")) {
-      cells[static_cast<std::size_t>(k)] = Deserialize(text);
+      cells[static_cast<std::size_t>(k)] = DeserializeCell(text);
       have[static_cast<std::size_t>(k)] = 1;
       ++from_file;
     }
@@ -109,11 +112,11 @@ design::CaptureMap EvaluateCaptureMapDistributed(const design::SwingUpProblem& b
         design::SwingUpProblem p = base;
         p.ke = ke[k / energy_ratio.size()];
         p.energy_ratio = energy_ratio[k % energy_ratio.size()];
-        return Serialize(design::EvaluateSwingUp(p));
+        return SerializeCell(design::EvaluateSwingUp(p));
       },
       [&](long m, const std::string& bytes) {
         const long k = missing[static_cast<std::size_t>(m)];
-        cells[static_cast<std::size_t>(k)] = Deserialize(bytes);
+        cells[static_cast<std::size_t>(k)] = DeserializeCell(bytes);
         if (results) results->Append(k, bytes);
       },
       progress ? std::function<void(long, long)>([&](long done, long) {

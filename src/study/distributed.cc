@@ -202,6 +202,19 @@ void EndMpi() {
 
 JobPlace Place() noexcept { return g_place; }
 
+std::string FromRank0(const std::string& text) {
+#ifdef BRACHIO_HAVE_MPI
+  if (g_place.size > 1) {
+    long long size = static_cast<long long>(text.size());
+    MPI_Bcast(&size, 1, MPI_LONG_LONG, 0, MPI_COMM_WORLD);
+    std::string out = g_place.rank == 0 ? text : std::string(static_cast<std::size_t>(size), '\0');
+    if (size > 0) MPI_Bcast(out.data(), static_cast<int>(size), MPI_BYTE, 0, MPI_COMM_WORLD);
+    return out;
+  }
+#endif
+  return text;
+}
+
 bool RunItems(long count, int threads, const std::function<std::string(long)>& run,
               const std::function<void(long, const std::string&)>& collect, const std::function<void(long, long)>& progress) {
 #ifdef BRACHIO_HAVE_MPI

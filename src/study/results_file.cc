@@ -10,6 +10,7 @@
 
 #include "brachio/common/error.h"
 #include "brachio/io/hash.h"
+#include "brachio/study/distributed.h"
 
 namespace brachio::study {
 namespace {
@@ -27,14 +28,17 @@ std::string ResultsHeader(const std::string& what, const std::string& key) {
 }
 
 std::map<long, std::string> ResultsFile::Read(const std::string& path, const std::string& header, long count,
-                                              const std::string& inputs) {
+                                              const std::string& inputs, const std::string& other,
+                                              const std::string& remedy) {
   std::map<long, std::string> items;
-  const std::string text = ReadAll(path);
+  // Rank 0 reads (and alone appends later); every rank parses its bytes, so all agree on what
+  // is done, and refuse the same file the same way.
+  const std::string text = FromRank0(Place().rank == 0 ? ReadAll(path) : std::string());
   if (text.empty()) return items;
   const std::size_t first = text.find('\n');
   if (first == std::string::npos || text.compare(0, first, header) != 0) {
     throw InputError(path, "",
-                     fmt::format("holds the results of other work ({} differ): remove it or name another results file", inputs));
+                     fmt::format("holds the results of {} ({} differ): {}", other, inputs, remedy));
   }
   long line = 1;
   std::size_t at = first + 1;

@@ -21,4 +21,9 @@ design::CaptureMap EvaluateCaptureMapDistributed(const design::SwingUpProblem& b
                                                  const design::MapProgress& progress, bool* gathered = nullptr,
                                                  const std::string& results_path = "", long* resumed = nullptr);
 
+/// One cell's evaluation as one line of text with round-trip precision, and back (what travels
+/// between ranks and into results files).
+std::string CellText(const design::SwingUpEvaluation& evaluation);
+design::SwingUpEvaluation CellFromText(const std::string& text);
+
 }  // namespace brachio::study

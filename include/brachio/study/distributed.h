@@ -31,6 +31,11 @@ JobPlace Place() noexcept;
 /// Whether this build can run across MPI ranks.
 bool MpiAvailable() noexcept;
 
+/// Rank 0's `text` on every rank of an MPI job (a broadcast every rank must call at the same
+/// point); `text` itself without MPI. What only rank 0 may read (a results file, which other
+/// machines need not see) reaches the others this way, so that all ranks agree on it.
+std::string FromRank0(const std::string& text);
+
 /// Runs items 0 .. count − 1: `run(i)` computes item i's result as bytes (called on worker
 /// threads, concurrently: it must be thread-safe); `collect(i, bytes)` receives each result on
 /// rank 0's calling thread as it finishes (in no particular order: a caller can write each to a

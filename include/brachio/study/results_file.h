@@ -16,9 +16,13 @@ class ResultsFile {
  public:
   /// The items of `path`'s complete lines, by position (none if the file does not exist).
   /// Throws InputError(path) if its header is not `header` (`inputs` says what the hash covers,
-  /// for the message) or a position is outside [0, count).
+  /// for the message) or a position is outside [0, count). Under MPI every rank must call it
+  /// at the same point: rank 0 reads the file and the others receive its bytes.
+  /// `other` and `remedy` word the refusal ("holds the results of <other> (<inputs> differ):
+  /// <remedy>").
   static std::map<long, std::string> Read(const std::string& path, const std::string& header, long count,
-                                          const std::string& inputs);
+                                          const std::string& inputs, const std::string& other = "other work",
+                                          const std::string& remedy = "remove it or name another results file");
 
   /// Opens `path` for appending, cut back to its last complete line, or new with `header`.
   /// Throws InputError(path) with the OS reason when it cannot be written.

@@ -26,9 +26,45 @@
 ///       threads: 2
 ///     outputs: {table: map.csv, plot: map.png}
 ///
+/// or the success probability of controller configs against the size of the robot's error
+/// (each config through `study::Verify`'s runtime stack, on robots whose m1 and m2 are uniform
+/// within ±mass_error and whose c2 is uniform within ±c2_error of the config's robot model:
+/// the provenance's nominal_robot, else the config's model):
+///
+///     study: robustness
+///     command: verify
+///     parameters:
+///       configs:                          # paths relative to the current folder
+///         - {name: nominal-ladder, file: out/robustness-configs/nominal-ladder.yaml, start: ceiling}
+///         - {name: robust-swingup, file: out/robustness-configs/robust-swingup.yaml, start: hanging}
+///       c2_error: [0 %, 10 %, 20 %, 30 %, 40 %]
+///       mass_error: [0 %, 5 %, 10 %]
+///       samples: 200                      # per (config, c2_error, mass_error)
+///       first_sample: 100000              # optional (default 100000): sample indices from here
+///       rungs: 3                          # optional (default 3)
+///       seed: 1                           # optional (default 1): the uncertainty's seed
+///       threads: 2                        # optional (default 2), per process
+///     outputs: {table: robustness.csv, plot: robustness.svg}
+///
+/// whose table has one row per (config, c2_error, mass_error): config, c2_error and mass_error
+/// (%), samples, successes, p, ci_low, ci_high (95 % Wilson). Sample i of a cell is the sample
+/// i of `brachio verify --first-sample F` with an uncertainty file of the same seed listing m1,
+/// m2 and c2 in that order (problems/uncertainty-paper.yaml at 30 % and 5 %).
+///
 /// The output folder receives the table, the plot and `manifest.json` (what produced them: the
 /// study file's text, tool version, git revision, date, command line, per-series statistics).
+///
+/// **Distributed and resumable.** A study's work items (a design-ladder study's: one model's
+/// family each, since each spacing starts from the last one's ω; a capture map's: one cell; a
+/// verify study's: one sample of one config at one error size) run on the process's threads and,
+/// under `mpirun -np N`, across the ranks (study/distributed.h); rank 0 writes the outputs and
+/// shows progress. Each finished item is appended to `results.txt` in the output folder
+/// (study/results_file.h) under a header hashing the study file's text and what it names (the
+/// models' parameters, the configs' text). The same command started again (after a kill, or
+/// after it finished) skips what that file holds, and writes the same table and plot, byte for
+/// byte; a results file of another study is refused (InputError naming it).
 
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -55,9 +91,27 @@ struct MapSweep {
   int threads = 2;
 };
 
+/// One controller config of a verify study.
+struct VerifyStudyConfig {
+  std::string name;      ///< its name in the table
+  std::string file;      ///< the config's path
+  bool hanging = false;  ///< the task starts hanging (a swing-up config), else from the ceiling
+};
+
+struct VerifySweep {
+  std::vector<VerifyStudyConfig> configs;
+  std::vector<double> c2_errors;    ///< half-widths of c2's uniform error, fractions (0.3: ±30 %)
+  std::vector<double> mass_errors;  ///< half-widths of m1's and m2's, fractions
+  int samples = 100;                ///< per (config, c2 error, mass error)
+  std::uint64_t first_sample = 100000;
+  int rungs = 3;
+  std::uint64_t seed = 1;
+  int threads = 2;
+};
+
 /// What each point of a study runs (the file's `command`).
-enum class StudyKind { kDesignLadder, kMapSwingUp };
-/// "design-ladder", "map-swingup".
+enum class StudyKind { kDesignLadder, kMapSwingUp, kVerify };
+/// "design-ladder", "map-swingup", "verify".
 const char* StudyKindName(StudyKind kind) noexcept;
 
 struct Study {
@@ -66,6 +120,7 @@ struct Study {
   StudyKind command = StudyKind::kDesignLadder;
   LadderSweep sweep;    ///< for design-ladder
   MapSweep map;         ///< for map-swingup
+  VerifySweep verify;   ///< for verify
   std::string table;    ///< output file name (inside the output folder)
   std::string plot;     ///< output file name, may be empty
   std::string source;   ///< the study file's path
@@ -86,7 +141,10 @@ struct StudyResult {
   int points = 0;
   int converged = 0;
   double wall_seconds = 0.0;
+  long resumed = 0;                  ///< work items taken from the results file, not run
   std::vector<std::string> written;  ///< paths of the files written
+  /// False on the MPI ranks other than 0, which ran items but wrote nothing.
+  bool gathered = true;
 };
 
 /// The work a study asks for: its rollouts (simulations) and about how long they take, s.
@@ -96,10 +154,17 @@ struct StudyWork {
 };
 StudyWork EstimateWork(const Study& study);
 
-/// Runs the study and writes its outputs into `output_dir` (created if missing). Throws
-/// InputError for an unwritable folder. `command_line` goes into the manifest. A study that
-/// fails removes what it wrote, and the folder if it created it.
+/// The results file a study keeps in its output folder.
+constexpr const char* kResultsName = "results.txt";
+
+/// Runs the study and writes its outputs into `output_dir` (created if missing), resuming from
+/// the results file there. Throws InputError for an unwritable folder or a results file of
+/// another study. `command_line` goes into the manifest. `threads` (> 0) overrides the file's
+/// threads per process (1 for design-ladder); the results do not depend on it. A study that
+/// fails (an error it reports) removes what it wrote, the results file too when this run
+/// created it, and the folder if it created it; a killed one leaves its results file to resume
+/// from. Under MPI every rank calls it; only rank 0 writes.
 StudyResult RunStudy(const Study& study, const std::string& output_dir, const std::string& command_line,
-                     const Progress& progress);
+                     const Progress& progress, int threads = 0);
 
 }  // namespace brachio::study
