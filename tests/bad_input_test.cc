@@ -45,6 +45,11 @@ std::string SwingUpConfig() {
 std::string Problem() { return Source("problems/paper-ladder-0.6.yaml"); }
 std::string SwingUpProblem() { return Source("problems/paper-swingup-0.6.yaml"); }
 std::string Study() { return Source("studies/omega-vs-spacing.yaml"); }
+// A verify study of the valid config (c.yaml).
+std::string VerifyStudy() {
+  return "study: v\ncommand: verify\nparameters:\n  configs:\n    - {name: a, file: c.yaml, start: ceiling}\n"
+         "  c2_error: [0 %, 30 %]\n  mass_error: [5 %]\n  samples: 10\noutputs: {table: v.csv}\n";
+}
 // The AcroMonk URDF with its CRLF line ends made LF, so that the cases' edits can name lines.
 std::string Urdf() {
   std::string text = Source("tests/data/acromonk/acromonk.urdf");
@@ -262,6 +267,25 @@ TEST_F(BadInput, EveryFileTypeRefusesBadContentNamingTheField) {
        {"study", "s.yaml", "-o", "out"}, {"s.yaml", "parameters.spacing", "no ladder omega"}},
       {"study_too_big", {{"s.yaml", Replace(Source("studies/swingup-capture-map.yaml"), "count: 60", "count: 6000")}},
        {"study", "s.yaml", "-o", "out"}, {"s.yaml", "rollouts", "--max-rollouts"}},
+      {"verify_study_missing_config", {{"s.yaml", VerifyStudy()}}, {"study", "s.yaml", "-o", "out"},
+       {"s.yaml", "parameters.configs[0].file", "c.yaml"}},
+      {"verify_study_bad_start", {{"c.yaml", Config()}, {"s.yaml", Replace(VerifyStudy(), "start: ceiling", "start: sideways")}},
+       {"study", "s.yaml", "-o", "out"}, {"s.yaml", "parameters.configs[0].start", "ceiling or hanging"}},
+      {"verify_study_config_named_twice",
+       {{"c.yaml", Config()},
+        {"s.yaml", Replace(VerifyStudy(), "start: ceiling}\n", "start: ceiling}\n    - {name: a, file: c.yaml}\n")}},
+       {"study", "s.yaml", "-o", "out"}, {"s.yaml", "parameters.configs[1].name", "twice"}},
+      {"verify_study_error_too_large", {{"c.yaml", Config()}, {"s.yaml", Replace(VerifyStudy(), "30 %", "120 %")}},
+       {"study", "s.yaml", "-o", "out"}, {"s.yaml", "parameters.c2_error[1]", "0 to 90 %"}},
+      {"verify_study_error_twice", {{"c.yaml", Config()}, {"s.yaml", Replace(VerifyStudy(), "30 %", "0 %")}},
+       {"study", "s.yaml", "-o", "out"}, {"s.yaml", "parameters.c2_error[1]", "twice"}},
+      {"verify_study_mass_error_not_a_list", {{"c.yaml", Config()}, {"s.yaml", Replace(VerifyStudy(), "[5 %]", "5 %")}},
+       {"study", "s.yaml", "-o", "out"}, {"s.yaml", "parameters.mass_error", "list"}},
+      {"verify_study_no_samples", {{"c.yaml", Config()}, {"s.yaml", Replace(VerifyStudy(), "samples: 10", "samples: 0")}},
+       {"study", "s.yaml", "-o", "out"}, {"s.yaml", "parameters.samples", "integer"}},
+      {"verify_study_unknown_key", {{"c.yaml", Config()}, {"s.yaml", Replace(VerifyStudy(), "samples: 10", "samples: 10\n  spread: 1")}},
+       {"study", "s.yaml", "-o", "out"}, {"s.yaml", "spread", "unknown key"}},
+      {"study_negative_threads", {{"s.yaml", Study()}}, {"study", "s.yaml", "-o", "out", "-j", "-1"}, {"-j", "threads"}},
       {"uncertainty_unknown_parameter", {{"c.yaml", Config()}, {"u.yaml", "uncertainty: u\nplant:\n  m7: {fixed: 1 kg}\n"}},
        {"verify", "c.yaml", "--uncertainty", "u.yaml", "-o", "s.csv"}, {"u.yaml", "plant.m7", "unknown key"}},
       {"uncertainty_wrong_unit",

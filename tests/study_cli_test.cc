@@ -123,7 +123,9 @@ TEST_F(StudyCli, LadderStudyOnTwoMpiRanksIsTheSingleProcessTable) {
   ASSERT_EQ(b.cells.size(), 27u);
   for (std::size_t i = 0; i < a.cells.size(); ++i) {
     for (std::size_t j = 0; j < a.header.size(); ++j) {
-      if (a.header[j] != "solve_seconds") EXPECT_EQ(a.cells[i][j], b.cells[i][j]) << i << " " << a.header[j];
+      if (a.header[j] != "solve_seconds") {
+        EXPECT_EQ(a.cells[i][j], b.cells[i][j]) << i << " " << a.header[j];
+      }
     }
   }
 }
