@@ -3,10 +3,11 @@
 # +-0..40 % and the link masses m1, m2 within +-0..10 %, each task through the runtime stack
 # (Supervisor + SimulatedRobot, lock-step), 3 rungs (after the swing-up from hanging for the
 # swing-up configs). 200 samples per point (indices from 100000: none a robust design was made
-# on), 4 configs x 5 x 3 error sizes: 12,000 tasks.
+# on), 4 configs x 5 x 3 error sizes: 12,000 tasks, 54 s on 2 threads (one process, measured
+# on a 2-core machine that was building at the same time).
 #
-# The configs are made first by the documented design commands (about a minute in all, the
-# robust swing-up's search most of it):
+# The configs are made first by the documented design commands (the robust swing-up's search is
+# most of it: 47 s on an idle 2-core machine, 315 s measured on a busy one):
 #   mkdir -p out/robustness-configs
 #   brachio design ladder --spacing 0.6 -o out/robustness-configs/nominal-ladder.yaml
 #   brachio design ladder --spacing 0.6 --robust problems/uncertainty-paper.yaml -o out/robustness-configs/robust-ladder.yaml

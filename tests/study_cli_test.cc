@@ -130,6 +130,23 @@ TEST_F(StudyCli, LadderStudyOnTwoMpiRanksIsTheSingleProcessTable) {
   }
 }
 
+// A capture-map study on two ranks: the same map, byte for byte, as one process on two threads.
+TEST_F(StudyCli, MapStudyOnTwoMpiRanksIsTheSingleProcessMap) {
+  WriteText(work_ / "m.yaml",
+            "study: m\ncommand: map-swingup\nparameters:\n  spacing: 0.6 m\n  model: swingup-tuned\n"
+            "  ke: {from: 0.01, to: 1.5, count: 10}\n  energy_ratio: {from: 0.9, to: 1.3, count: 8}\n  threads: 2\n"
+            "outputs: {table: m.csv}\n");
+  ASSERT_EQ(Run({"study", "m.yaml", "-o", "one"}).exit_code, 0);
+  const auto two = brachio::testing::RunProgram(
+      "mpirun", work_, capture_,
+      {"--allow-run-as-root", "--oversubscribe", "-np", "2", BRACHIO_CLI, "study", "m.yaml", "-o", "two", "-j", "1"});
+  ASSERT_EQ(two.exit_code, 0) << two;
+  const std::string csv = ReadText(work_ / "one/m.csv");
+  EXPECT_GT(csv.size(), 1000u);
+  EXPECT_EQ(csv, ReadText(work_ / "two/m.csv"));
+  EXPECT_EQ(Lines(work_ / "two/results.txt"), 1 + 80);
+}
+
 // Killed with SIGKILL part-way (a few times, later each time) and started again with the same
 // command, the study skips what its results file holds and ends with the table and the figure
 // byte-identical to an uninterrupted run's; a changed study file is refused (exit 2, the

@@ -524,9 +524,7 @@ nlohmann::json RunVerifyStudy(const Study& s, const std::filesystem::path& dir, 
     const config::Kick* kick = p.config.swingup ? config::KickOf(*p.config.swingup) : nullptr;
     return DrawSample(u, v.first_sample + static_cast<std::uint64_t>(k % v.samples), p.plant, p.robot, kick);
   };
-  for (std::size_t c = 0; c < configs.size(); ++c) {
-    for (std::size_t u = 0; u < cells.size(); ++u) (void)draw(static_cast<long>(c) * per_config + static_cast<long>(u) * v.samples);
-  }
+  for (long k = 0; k < count; ++k) (void)draw(k);
   // An item's text: its outcome's code and reason.
   const auto run = [&](long k) {
     const Prepared& p = configs[static_cast<std::size_t>(k / per_config)];
