@@ -98,7 +98,11 @@ int main(int argc, char** argv) {
     std::filesystem::remove_all(folder);  // a fresh run: no results of an earlier build resumed
     std::filesystem::create_directories(folder);
     config::SaveConfig(folder + "/nominal-ladder.yaml", nominal);
-    config::SaveConfig(folder + "/robust-ladder.yaml", robust.config);
+    // The robust config's own model is the compensated one the law uses; the robot is Table 1
+    // (what `brachio design ladder --robust` records, and `verify` and the study then run).
+    config::ControllerConfig robust_config = robust.config;
+    robust_config.provenance.nominal_robot = ladder.plant;
+    config::SaveConfig(folder + "/robust-ladder.yaml", robust_config);
     config::SaveConfig(folder + "/swingup.yaml", swingup);
     std::string c2_errors;
     for (const double e : errors) c2_errors += fmt::format("{}{} %", c2_errors.empty() ? "" : ", ", 100.0 * e);

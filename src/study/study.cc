@@ -632,23 +632,27 @@ StudyWork EstimateWork(const Study& s) {
 
 StudyResult RunStudy(const Study& s, const std::string& output_dir, const std::string& command_line,
                      const Progress& progress, int threads) {
-  if (!s.plot.empty() && !io::GnuplotAvailable()) {
-    throw InputError(s.source, "outputs.plot", "gnuplot is not installed (Debian package gnuplot-nox)");
-  }
   const bool writer = Place().rank == 0;  // under MPI the other ranks only run items
   std::error_code ec;
   const bool existed = std::filesystem::exists(output_dir, ec);
   const std::filesystem::path dir(output_dir);
   const std::string results_path = (dir / kResultsName).string();
   const bool had_results = std::filesystem::exists(results_path, ec);
-  std::string failed;
-  if (writer) {
+  // What only rank 0 needs (gnuplot, a writable folder); every rank stops when it fails there
+  // (none may be left waiting for it in a collective).
+  std::string failed_path, failed_field, failed;
+  if (writer && !s.plot.empty() && !io::GnuplotAvailable()) {
+    failed_path = s.source, failed_field = "outputs.plot", failed = "gnuplot is not installed (Debian package gnuplot-nox)";
+  } else if (writer) {
     std::filesystem::create_directories(output_dir, ec);
-    if (ec || !std::filesystem::is_directory(output_dir)) failed = "cannot create the output folder: " + ec.message();
+    if (ec || !std::filesystem::is_directory(output_dir)) failed_path = output_dir, failed = "cannot create the output folder: " + ec.message();
   }
-  // Every rank stops when rank 0 cannot write (none may wait for it in a collective).
   failed = FromRank0(failed);
-  if (!failed.empty()) throw InputError(output_dir, "", failed);
+  if (!failed.empty()) {
+    failed_path = FromRank0(failed_path);
+    failed_field = FromRank0(failed_field);
+    throw InputError(failed_path, failed_field, failed);
+  }
   const auto start = std::chrono::steady_clock::now();
   StudyResult result;
   const int file_threads = s.command == StudyKind::kMapSwingUp ? s.map.threads
