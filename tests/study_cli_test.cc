@@ -147,6 +147,22 @@ TEST_F(StudyCli, MapStudyOnTwoMpiRanksIsTheSingleProcessMap) {
   EXPECT_EQ(Lines(work_ / "two/results.txt"), 1 + 80);
 }
 
+// Two runs into one folder at once (a rank left over from a killed mpirun, a second terminal):
+// the second is refused while the first appends, and the first ends as an uninterrupted run.
+TEST_F(StudyCli, ASecondRunIntoTheSameFolderIsRefusedWhileTheFirstRuns) {
+  WriteText(work_ / "s.yaml", VerifyStudy(300));
+  const std::string cli = brachio::testing::Quote(BRACHIO_CLI);
+  const auto r = brachio::testing::RunProgram(
+      "sh", work_, capture_,
+      {"-c", cli + " study s.yaml -o out -j 1 >first.txt 2>&1 & "
+                 "while [ \"$(wc -l < out/results.txt 2>/dev/null || echo 0)\" -lt 2 ]; do sleep 0.02; done; " + cli +
+                 " study s.yaml -o out -j 1; echo \"second $?\"; wait $!; echo \"first $?\""});
+  EXPECT_NE(r.out.find("second 2"), std::string::npos) << r;
+  EXPECT_NE(r.out.find("first 0"), std::string::npos) << r;
+  EXPECT_NE(r.err.find("another run is appending"), std::string::npos) << r;
+  EXPECT_EQ(Lines(work_ / "out/results.txt"), 1 + 4 * 300) << "the refused run appended or removed something";
+}
+
 // Killed with SIGKILL part-way (a few times, later each time) and started again with the same
 // command, the study skips what its results file holds and ends with the table and the figure
 // byte-identical to an uninterrupted run's; a changed study file is refused (exit 2, the

@@ -8,6 +8,8 @@
 #include <fstream>
 #include <iterator>
 
+#include <sys/file.h>
+
 #include "brachio/common/error.h"
 #include "brachio/io/hash.h"
 #include "brachio/study/distributed.h"
@@ -67,6 +69,13 @@ ResultsFile::ResultsFile(const std::string& path, const std::string& header) {
   }
   file_ = std::fopen(path.c_str(), "ab");
   if (!file_) throw InputError(path, "", fmt::format("cannot append to the results file: {}", std::strerror(errno)));
+  // One writer at a time: a run still going (an MPI rank left over when mpirun was killed, a
+  // second terminal) holds the lock until it ends, however it ends.
+  if (::flock(::fileno(file_), LOCK_EX | LOCK_NB) != 0) {
+    std::fclose(file_);
+    file_ = nullptr;
+    throw InputError(path, "", "another run is appending to this results file; wait for it to end or stop it");
+  }
 }
 
 ResultsFile::~ResultsFile() {

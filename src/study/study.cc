@@ -311,7 +311,15 @@ struct Items {
       ++result.resumed;
     }
     std::unique_ptr<ResultsFile> file;
-    if (Place().rank == 0) file = std::make_unique<ResultsFile>(results_path, header);
+    std::string refused;  // rank 0's reason, shared: no rank may be left waiting for it
+    if (Place().rank == 0) {
+      try {
+        file = std::make_unique<ResultsFile>(results_path, header);
+      } catch (const InputError& e) {
+        refused = e.message();
+      }
+    }
+    if (!(refused = FromRank0(refused)).empty()) throw InputError(results_path, "", refused);
     std::vector<long> missing;
     for (long i = 0; i < count; ++i) {
       if (!have[static_cast<std::size_t>(i)]) missing.push_back(i);

@@ -25,7 +25,8 @@ class ResultsFile {
                                           const std::string& remedy = "remove it or name another results file");
 
   /// Opens `path` for appending, cut back to its last complete line, or new with `header`.
-  /// Throws InputError(path) with the OS reason when it cannot be written.
+  /// Throws InputError(path) with the OS reason when it cannot be written, or when another
+  /// process holds it open for appending (an exclusive lock, released however that one ends).
   ResultsFile(const std::string& path, const std::string& header);
   ~ResultsFile();
   ResultsFile(const ResultsFile&) = delete;
