@@ -587,9 +587,11 @@ nlohmann::json RunVerifyStudy(const Study& s, const std::filesystem::path& dir, 
   if (!s.plot.empty()) {
     // p against the c2 error: a colour per config, a dash per mass error.
     const std::string plot_path = (dir / s.plot).string();
-    std::string script = io::TerminalFor(plot_path, "outputs.plot", 900, 600) + "\nset output '@OUTPUT@'\n";
+    std::string script = io::TerminalFor(plot_path, "outputs.plot", 1150, 600) + "\nset output '@OUTPUT@'\n";
     script += "set grid lc rgb '#dddddd'\nset xlabel 'elbow Coulomb friction error c2, uniform ±s (%)'\n"
-              "set ylabel 'probability of completing the task'\nset yrange [0:1.05]\nset key bottom left opaque box\n";
+              "set ylabel 'probability of completing the task'\nset yrange [0:1.05]\nset key outside right top box\n";
+    script += fmt::format("set xrange [-2:{}]\n",
+                          100.0 * *std::max_element(v.c2_errors.begin(), v.c2_errors.end()) + 2.0);
     script += fmt::format("set title '{}: {} samples per point, 95 % Wilson intervals'\n", s.name, v.samples);
     const char* colours[] = {"#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#7f7f7f"};
     std::string plot = "plot ";
