@@ -50,6 +50,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (s.command == study::StudyKind::kDesignLadder) {
     RequireGrid(s.sweep.spacing_from, s.sweep.spacing_to, s.sweep.count, "parameters.spacing");
     fuzz::Require(!s.sweep.models.empty(), "an accepted ladder study has a model");
+  } else if (s.command == study::StudyKind::kVerify) {
+    const study::VerifySweep& v = s.verify;
+    fuzz::Require(!v.configs.empty() && !v.c2_errors.empty() && !v.mass_errors.empty(),
+                  "an accepted verify study has a config and error sizes");
+    for (const double e : v.c2_errors) fuzz::Require(e >= 0.0 && e <= 0.9, "an accepted c2 error is 0 to 90 %");
+    for (const double e : v.mass_errors) fuzz::Require(e >= 0.0 && e <= 0.9, "an accepted mass error is 0 to 90 %");
+    fuzz::Require(v.samples >= 1 && v.threads >= 1 && v.threads <= 256, "an accepted verify study has samples and threads");
   } else {
     const study::MapSweep& m = s.map;
     fuzz::RequireFinite(m.spacing, "parameters.spacing");
