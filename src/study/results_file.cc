@@ -8,8 +8,11 @@
 #include <fstream>
 #include <iterator>
 
+#include <sys/file.h>
+
 #include "brachio/common/error.h"
 #include "brachio/io/hash.h"
+#include "brachio/study/distributed.h"
 
 namespace brachio::study {
 namespace {
@@ -27,14 +30,17 @@ std::string ResultsHeader(const std::string& what, const std::string& key) {
 }
 
 std::map<long, std::string> ResultsFile::Read(const std::string& path, const std::string& header, long count,
-                                              const std::string& inputs) {
+                                              const std::string& inputs, const std::string& other,
+                                              const std::string& remedy) {
   std::map<long, std::string> items;
-  const std::string text = ReadAll(path);
+  // Rank 0 reads (and alone appends later); every rank parses its bytes, so all agree on what
+  // is done, and refuse the same file the same way.
+  const std::string text = FromRank0(Place().rank == 0 ? ReadAll(path) : std::string());
   if (text.empty()) return items;
   const std::size_t first = text.find('\n');
   if (first == std::string::npos || text.compare(0, first, header) != 0) {
     throw InputError(path, "",
-                     fmt::format("holds the results of other work ({} differ): remove it or name another results file", inputs));
+                     fmt::format("holds the results of {} ({} differ): {}", other, inputs, remedy));
   }
   long line = 1;
   std::size_t at = first + 1;
@@ -63,6 +69,13 @@ ResultsFile::ResultsFile(const std::string& path, const std::string& header) {
   }
   file_ = std::fopen(path.c_str(), "ab");
   if (!file_) throw InputError(path, "", fmt::format("cannot append to the results file: {}", std::strerror(errno)));
+  // One writer at a time: a run still going (an MPI rank left over when mpirun was killed, a
+  // second terminal) holds the lock until it ends, however it ends.
+  if (::flock(::fileno(file_), LOCK_EX | LOCK_NB) != 0) {
+    std::fclose(file_);
+    file_ = nullptr;
+    throw InputError(path, "", "another run is appending to this results file; wait for it to end or stop it");
+  }
 }
 
 ResultsFile::~ResultsFile() {
