@@ -18,7 +18,7 @@ swingup:
     seed: 1
   horizon: 15 s
   side: front
-  limit_margin: 1
+  limit_margin: 0.9
 capture:
   tolerance: 0.02 m
 integrator:

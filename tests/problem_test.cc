@@ -66,7 +66,12 @@ TEST(ProblemFiles, PaperSwingUpSearchesWithTheRuntimesKickTowardTheBarAhead) {
   EXPECT_EQ(p.box.ratio_min, 0.9);
   EXPECT_EQ(p.box.ratio_max, 1.3);
   EXPECT_FALSE(p.omega.has_value());  // the ladder design's
+  EXPECT_EQ(p.limit_margin, 0.9);
   EXPECT_NO_THROW(design::RequireConfigurable(p));
+  // Without the field, a problem keeps its peaks within 0.9 of the limits too (the flags' default).
+  std::string text = ReadText(Problems("paper-swingup-0.6.yaml"));
+  text.erase(text.find("  limit_margin: 0.9\n"), std::string("  limit_margin: 0.9\n").size());
+  EXPECT_EQ(design::ParseProblem(text, "p.yaml").limit_margin, 0.9);
 }
 
 // Written and read back, a problem is the same problem (every field, exact doubles).
@@ -235,7 +240,7 @@ TEST(ProblemFiles, RejectsBadSwingUpInput) {
                   "swingup.kick.voltage", "unknown key"});
   ExpectRejected({"horizon out of range", Replace(v, "horizon: 15 s", "horizon: 1000 s"), "swingup.horizon", "out of range"});
   ExpectRejected({"unknown side", Replace(v, "side: front", "side: left"), "swingup.side", "left"});
-  ExpectRejected({"margin above 1", Replace(v, "limit_margin: 1", "limit_margin: 1.2"), "swingup.limit_margin",
+  ExpectRejected({"margin above 1", Replace(v, "limit_margin: 0.9", "limit_margin: 1.2"), "swingup.limit_margin",
                   "out of range"});
   ExpectRejected({"omega 0", Replace(v, "  horizon: 15 s\n", "  horizon: 15 s\n  omega: 0 rad/s\n"), "swingup.omega",
                   "out of range"});

@@ -126,6 +126,150 @@ TEST(Uncertainty, BadFilesNameTheField) {
   EXPECT_EQ(refused, 0);  // redrawn until positive: a 1000 % normal is still positive half the time
 }
 
+// --- correlated groups ---------------------------------------------------------------------------
+
+// The file of the golden samples below, independent quantities of every form.
+constexpr const char* kGoldenText =
+    "uncertainty: golden\nseed: 7\nplant:\n"
+    "  m1: {distribution: normal, relative: 5 %}\n"
+    "  m2: {distribution: lognormal, relative: 10 %}\n"
+    "  c2: {distribution: uniform, relative: 30 %}\n"
+    "  l1: {distribution: uniform, absolute: 0.01 m}\n"
+    "robot:\n"
+    "  gyro_bias: {distribution: normal, absolute: 0.002 rad/s}\n"
+    "  release_delay: {distribution: uniform, from: 0.08 s, to: 0.12 s}\n";
+
+// Samples 0, 1, 17 and 999 of kGoldenText on Table 1, as drawn by the code before correlated
+// groups existed (printed with %.17g): a file without groups draws exactly the same values.
+TEST(Uncertainty, FileWithoutGroupsDrawsTheSamplesItDrewBefore) {
+  const Uncertainty u = ParseUncertainty(kGoldenText, "golden.yaml");
+  EXPECT_TRUE(u.groups.empty());
+  const std::vector<std::pair<std::uint64_t, std::vector<double>>> golden = {
+      {0, {3.546243457379648, 1.1492268894689863, 0.41274699230423967, 0.50416558712543502, 0.0039836238234844017, 0.090402506736157448}},
+      {1, {3.1496348660172551, 1.2867984720994492, 0.36032700206391571, 0.50457995817519641, 0.0056753876128092101, 0.098925370326610987}},
+      {17, {3.5737599940580038, 1.4988616152177709, 0.47831867258365585, 0.49871659716160749, 0.0043235789662054921, 0.085025113402840469}},
+      {999, {3.1386518035442927, 1.2433491146842637, 0.48369465978560849, 0.49719424875227547, 0.0042659998611989181, 0.086821803463137157}},
+  };
+  for (const auto& [index, values] : golden) {
+    EXPECT_EQ(DrawSample(u, index, Table1(), {}, nullptr).values, values) << "sample " << index;
+  }
+  // A group leaves the ungrouped quantities' draws alone.
+  const Uncertainty grouped = ParseUncertainty(
+      std::string(kGoldenText) + "groups:\n  - {name: masses, members: [m1, c2], correlation: 0.8}\n", "golden.yaml");
+  ASSERT_EQ(grouped.groups.size(), 1u);
+  for (const auto& [index, values] : golden) {
+    const auto s = DrawSample(grouped, index, Table1(), {}, nullptr);
+    for (std::size_t k : {1u, 3u, 4u, 5u}) EXPECT_EQ(s.values[k], values[k]) << "sample " << index << ", quantity " << k;
+    EXPECT_NE(s.values[0], values[0]);
+  }
+}
+
+// Groups through the Gaussian copula, 4000 samples: the normals' sample correlation within 0.03
+// of ρ (its standard error is (1 − ρ²)/√n = 0.006 for ρ = 0.8, 0.016 for 0), the lognormals'
+// logs likewise, two uniforms at (6/π)·asin(ρ/2); marginals unchanged: the normal's mean and
+// standard deviation, the uniform's range and mean (4 standard errors). The sample for index i
+// is the same drawn alone or after others.
+TEST(Uncertainty, CorrelatedGroupsHaveTheirCorrelationAndMarginals) {
+  const Uncertainty u = ParseUncertainty(
+      "uncertainty: t\nseed: 5\nplant:\n"
+      "  m1: {distribution: normal, relative: 10 %}\n"
+      "  m2: {distribution: normal, absolute: 0.2 kg}\n"
+      "  I1: {distribution: lognormal, relative: 20 %}\n"
+      "  I2: {distribution: lognormal, relative: 10 %}\n"
+      "  c1: {distribution: uniform, relative: 30 %}\n"
+      "  c2: {distribution: uniform, from: 0.3 N*m, to: 0.6 N*m}\n"
+      "  K: {distribution: normal, relative: 5 %}\n"
+      "groups:\n"
+      "  - name: masses\n    members: [m1, m2]\n    correlation: 0.8\n"
+      "  - name: inertias\n    members: [I1, I2, K]\n    correlation: [[1, -0.5, 0], [-0.5, 1, 0.3], [0, 0.3, 1]]\n"
+      "  - name: friction\n    members: [c1, c2]\n    correlation: 0.8\n",
+      "t.yaml");
+  ASSERT_EQ(u.groups.size(), 3u);
+  const auto p = Table1();
+  const int n = 4000;
+  std::vector<std::vector<double>> x(7, std::vector<double>(n));
+  for (int i = 0; i < n; ++i) {
+    const auto s = DrawSample(u, static_cast<std::uint64_t>(i), p, {}, nullptr);
+    ASSERT_EQ(s.values.size(), 7u);
+    for (int k = 0; k < 7; ++k) x[k][i] = s.values[k];
+  }
+  for (int i : {2, 3}) {
+    for (double& v : x[i]) v = std::log(v);
+  }
+  const auto mean = [&](const std::vector<double>& v) {
+    double s = 0;
+    for (double a : v) s += a;
+    return s / static_cast<double>(v.size());
+  };
+  const auto sd = [&](const std::vector<double>& v) {
+    const double m = mean(v);
+    double s = 0;
+    for (double a : v) s += (a - m) * (a - m);
+    return std::sqrt(s / static_cast<double>(v.size()));
+  };
+  const auto corr = [&](int a, int b) {
+    const double ma = mean(x[a]), mb = mean(x[b]);
+    double s = 0;
+    for (int i = 0; i < n; ++i) s += (x[a][i] - ma) * (x[b][i] - mb);
+    return s / static_cast<double>(n) / (sd(x[a]) * sd(x[b]));
+  };
+  EXPECT_NEAR(corr(0, 1), 0.8, 0.03);
+  EXPECT_NEAR(corr(2, 3), -0.5, 0.03);
+  EXPECT_NEAR(corr(3, 6), 0.3, 0.03);
+  EXPECT_NEAR(corr(2, 6), 0.0, 0.05);
+  EXPECT_NEAR(corr(4, 5), 6.0 / M_PI * std::asin(0.4), 0.03);
+  EXPECT_NEAR(corr(0, 4), 0.0, 0.05);  // different groups stay independent
+  const double root_n = std::sqrt(static_cast<double>(n));
+  EXPECT_NEAR(mean(x[0]), p.m1, 4 * 0.1 * p.m1 / root_n);
+  EXPECT_NEAR(sd(x[0]), 0.1 * p.m1, 0.05 * 0.1 * p.m1);
+  EXPECT_NEAR(mean(x[1]), p.m2, 4 * 0.2 / root_n);
+  EXPECT_NEAR(sd(x[1]), 0.2, 0.05 * 0.2);
+  EXPECT_NEAR(mean(x[2]) - std::log(p.I1), 0.0, 4 * 0.2 / root_n);
+  EXPECT_NEAR(sd(x[2]), 0.2, 0.05 * 0.2);
+  EXPECT_NEAR(mean(x[4]), p.c1, 4 * 0.3 * p.c1 / std::sqrt(3.0 * n) + 1e-12);
+  EXPECT_NEAR(mean(x[5]), 0.45, 4 * 0.15 / std::sqrt(3.0 * n));
+  EXPECT_GE(*std::min_element(x[5].begin(), x[5].end()), 0.3);
+  EXPECT_LE(*std::max_element(x[5].begin(), x[5].end()), 0.6);
+  EXPECT_NEAR(sd(x[5]), 0.15 / std::sqrt(3.0), 0.05 * 0.15 / std::sqrt(3.0));
+  // Sample i is a function of (seed, i) only.
+  EXPECT_EQ(DrawSample(u, 1234, p, {}, nullptr).values, DrawSample(u, 1234, p, {}, nullptr).values);
+  EXPECT_EQ(DrawSample(u, 17, p, {}, nullptr).values[0], x[0][17]);
+}
+
+TEST(Uncertainty, BadGroupsNameTheField) {
+  const std::string head =
+      "uncertainty: t\nplant:\n  m1: {distribution: normal, relative: 5 %}\n  m2: {distribution: normal, relative: 5 %}\n"
+      "  c2: {distribution: uniform, relative: 30 %}\n  K: {fixed: 0.1 N*m/V}\ngroups:\n";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"  - {name: g, members: [m1, m9], correlation: 0.5}\n", "groups[0].members[1]"},
+      {"  - {name: g, members: [m1, K], correlation: 0.5}\n", "groups[0].members[1]"},
+      {"  - {name: g, members: [m1], correlation: 0.5}\n", "groups[0].members"},
+      {"  - {name: g, members: [m1, m2], correlation: 0.5}\n  - {name: h, members: [c2, m1], correlation: 0.5}\n",
+       "groups[1].members[1]"},
+      {"  - {name: g, members: [m1, m1], correlation: 0.5}\n", "groups[0].members[1]"},
+      {"  - {name: g, members: [m1, m2], correlation: 1}\n", "groups[0].correlation"},
+      {"  - {name: g, members: [m1, m2], correlation: -1.5}\n", "groups[0].correlation"},
+      {"  - {name: g, members: [m1, m2, c2], correlation: -0.6}\n", "groups[0].correlation"},
+      {"  - {name: g, members: [m1, m2, c2], correlation: [[1, 0.9, 0.9], [0.9, 1, -0.9], [0.9, -0.9, 1]]}\n",
+       "groups[0].correlation"},
+      {"  - {name: g, members: [m1, m2], correlation: [[1, 0.5], [0.4, 1]]}\n", "groups[0].correlation"},
+      {"  - {name: g, members: [m1, m2], correlation: [[1, 0.5]]}\n", "groups[0].correlation"},
+      {"  - {name: g, members: [m1, m2]}\n", "groups[0].correlation"},
+      {"  - {members: [m1, m2], correlation: 0.5}\n", "groups[0].name"},
+      {"  - {name: g, members: [m1, m2], correlation: 0.5, copula: t}\n", "groups[0].copula"},
+      {"  name: g\n", "groups"},
+  };
+  for (const auto& [tail, field] : cases) {
+    try {
+      ParseUncertainty(head + tail, "u.yaml");
+      ADD_FAILURE() << "accepted:\n" << tail;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.field(), field) << e.what() << "\n" << tail;
+      EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+    }
+  }
+}
+
 // Wilson intervals at known points (hand-computed from the formula with z = 1.959964).
 TEST(Uncertainty, WilsonIntervalAtKnownPoints) {
   const auto a = brachio::study::WilsonInterval(50, 100);

@@ -1309,6 +1309,52 @@ class CircleNlp : public design::SmallNlp {
   bool fail_right_;
 };
 
+// min (x0 − 2)² + (x1 − 2)² s.t. x0 + x1 − c ≤ 0: for c = 2 the constraint binds at (1, 1) with
+// multiplier 2 (∇f = −λ∇g: 2·(1 − 2) = −λ); for c = 5 the unconstrained minimum (2, 2) is feasible
+// and the multiplier 0.
+class HalfPlaneNlp : public design::SmallNlp {
+ public:
+  explicit HalfPlaneNlp(double c) : c_(c) {}
+  int variables() const override { return 2; }
+  int constraints() const override { return 1; }
+  int inequality_constraints() const override { return 1; }
+  bool Evaluate(const double* x, double& f, double* grad, double* g, double* jac) override {
+    f = (x[0] - 2.0) * (x[0] - 2.0) + (x[1] - 2.0) * (x[1] - 2.0);
+    grad[0] = 2.0 * (x[0] - 2.0);
+    grad[1] = 2.0 * (x[1] - 2.0);
+    g[0] = x[0] + x[1] - c_;
+    jac[0] = jac[1] = 1.0;
+    return true;
+  }
+
+ private:
+  double c_;
+};
+
+TEST(SolveWithIpopt, InequalityConstraintActiveAndInactive) {
+  for (const double c : {2.0, 5.0}) {
+    SCOPED_TRACE(c);
+    HalfPlaneNlp nlp(c);
+    std::vector<double> x = {0.0, 0.0};
+    design::IpoptConstraints final_constraints;
+    const design::SolverReport r = design::SolveWithIpopt(nlp, x, {-10, -10}, {10, 10}, design::IpoptOptions{}, &final_constraints);
+    ASSERT_TRUE(r.converged()) << r.message;
+    ASSERT_EQ(final_constraints.values.size(), 1u);
+    ASSERT_EQ(final_constraints.multipliers.size(), 1u);
+    const double expected = c == 2.0 ? 1.0 : 2.0;
+    EXPECT_NEAR(x[0], expected, 1e-6);
+    EXPECT_NEAR(x[1], expected, 1e-6);
+    EXPECT_LE(r.residual, 1e-9);  // max(g, 0)
+    if (c == 2.0) {
+      EXPECT_GT(final_constraints.values[0], -design::kActiveConstraint);
+      EXPECT_NEAR(final_constraints.multipliers[0], 2.0, 1e-5);
+    } else {
+      EXPECT_NEAR(final_constraints.values[0], -1.0, 1e-6);
+      EXPECT_NEAR(final_constraints.multipliers[0], 0.0, 1e-6);
+    }
+  }
+}
+
 TEST(SolveWithIpopt, NonlinearEqualityConstraint) {
   CircleNlp nlp(false);
   std::vector<double> x = {1.0, 0.8};

@@ -261,6 +261,24 @@ void PrintEvaluation(const design::SwingUpEvaluation& e, const model::Limits& li
                            limits.elbow_speed, e.elbow_speed_exceeded ? ", EXCEEDED" : "");
 }
 
+// The peaks against margin · limit: what a capture-consistent design must keep.
+nlohmann::json LimitsJson(const design::SwingUpEvaluation& e, const design::SwingUpProblem& sp) {
+  const auto one = [&](double peak, double limit) {
+    return nlohmann::json{{"peak", peak}, {"limit", limit}, {"allowed", sp.limit_margin * limit},
+                          {"fraction_of_limit", peak / limit}, {"headroom", sp.limit_margin * limit - peak}};
+  };
+  return {{"margin", sp.limit_margin}, {"voltage", one(e.peak_voltage, sp.limits.voltage)},
+          {"elbow_speed", one(e.peak_elbow_speed, sp.limits.elbow_speed)}};
+}
+
+void PrintLimitMargins(const design::SwingUpEvaluation& e, const design::SwingUpProblem& sp) {
+  std::cout << fmt::format("  limit margin     {:g}: |v_r| {:.3f} of {:.3f} V allowed ({:.1f} % of the limit), |theta2_dot| "
+                           "{:.3f} of {:.3f} rad/s allowed ({:.1f} %)\n",
+                           sp.limit_margin, e.peak_voltage, sp.limit_margin * sp.limits.voltage,
+                           100.0 * e.peak_voltage / sp.limits.voltage, e.peak_elbow_speed,
+                           sp.limit_margin * sp.limits.elbow_speed, 100.0 * e.peak_elbow_speed / sp.limits.elbow_speed);
+}
+
 void PrintSwingUp(const design::DesignProblem& p, const design::ProblemModels& m, const design::SwingUpSolution& s,
                   const DesignFlags& f) {
   const design::SwingUpDesign& d = s.design;
@@ -278,6 +296,7 @@ void PrintSwingUp(const design::DesignProblem& p, const design::ProblemModels& m
     j["message"] = d.report.message;
     j["solve_seconds"] = d.report.solve_seconds;
     j["rollouts"] = d.rollouts;
+    j["limits"] = LimitsJson(d.evaluation, sp);
     if (p.search) {
       j["objective"] = objective;
       j["refined"] = d.refined;
@@ -287,6 +306,13 @@ void PrintSwingUp(const design::DesignProblem& p, const design::ProblemModels& m
       j["global"] = {{"status", design::SolverStatusName(d.global.status)}, {"evaluations", d.global.iterations}, {"message", d.global.message}};
       j["local"] = {{"status", design::SolverStatusName(d.local.status)}, {"evaluations", d.local.iterations}, {"message", d.local.message}};
       j["refinement"] = {{"status", design::SolverStatusName(d.refinement.status)}, {"iterations", d.refinement.iterations}, {"message", d.refinement.message}};
+      if (d.refined) {
+        const auto constraint = [](const design::LimitConstraint& c) {
+          return nlohmann::json{{"g", c.value}, {"multiplier", c.multiplier}, {"active", c.active}};
+        };
+        j["refinement"]["limit_constraints"] = {{"voltage", constraint(d.voltage_constraint)},
+                                                {"elbow_speed", constraint(d.elbow_speed_constraint)}};
+      }
     }
     std::cout << j.dump(2) << "\n";
     return;
@@ -298,6 +324,7 @@ void PrintSwingUp(const design::DesignProblem& p, const design::ProblemModels& m
   std::cout << fmt::format("  gains            K_e = {:.6g} s/rad^2, R = {:.6g} (E* = {:.4f} rad^2/s^2)\n", d.ke, d.energy_ratio,
                            d.energy_ratio * control::NominalPseudoEnergy(sp.omega));
   PrintEvaluation(d.evaluation, m.plant.limits);
+  PrintLimitMargins(d.evaluation, sp);
   if (p.search) {
     std::cout << fmt::format("  search           global {} evaluations, local {}, {} rollouts in all\n", d.global.iterations,
                              d.local.iterations, d.rollouts);
@@ -305,6 +332,11 @@ void PrintSwingUp(const design::DesignProblem& p, const design::ProblemModels& m
     if (d.refined) {
       std::cout << fmt::format("  exact capture    t_c = {:.6f} s, gripper {:.2e} m from the bar\n", d.exact_capture_time,
                                d.exact_capture_error);
+      const auto state = [](const design::LimitConstraint& c) {
+        return fmt::format("{} (g = {:.3g}, multiplier {:.3g})", c.active ? "active" : "inactive", c.value, c.multiplier);
+      };
+      std::cout << fmt::format("  limit constraints voltage {}, elbow speed {}\n", state(d.voltage_constraint),
+                               state(d.elbow_speed_constraint));
     }
     if (p.box.objective == design::SwingUpObjective::kMargin) {
       std::cout << fmt::format("  margin           {:.3f} of the (K_e, R) box to the nearest failing design probed\n", d.margin);
@@ -324,6 +356,8 @@ int RunRobustSwingUp(const design::DesignProblem& p, const design::ProblemModels
   const study::RobustSwingUpResult r = study::DesignRobustSwingUp(p, m, u, o, f.command_line);
   config::ControllerConfig cfg = r.config;
   StampRobust(cfg, p, f, u, r.robust, r.nominal, fmt::format("completed the swing-up and {} rungs from hanging", o.rungs));
+  cfg.provenance.limits = fmt::format("margin {:g} of the voltage and elbow-speed limits in each candidate's nominal rollout",
+                                      p.limit_margin);
   if (f.json) {
     nlohmann::json candidates = nlohmann::json::array();
     for (const study::RobustGains& c : r.candidates) {
@@ -333,6 +367,7 @@ int RunRobustSwingUp(const design::DesignProblem& p, const design::ProblemModels
     j["ke"] = r.ke;
     j["energy_ratio"] = r.energy_ratio;
     j["c2_scale"] = r.scale;
+    j["limit_margin"] = p.limit_margin;
     j["candidates"] = candidates;
     std::cout << j.dump(2) << "\n";
   } else {

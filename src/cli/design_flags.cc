@@ -121,7 +121,7 @@ void AddSwingUpFlags(CLI::App* cmd, DesignFlags& f, bool gains) {
   cmd->add_option("--kick-duration", f.kick_duration, "length of the pulse, s");
   cmd->add_option("--horizon", f.horizon, "longest swing-up simulated, s (default 15)");
   cmd->add_option("--side", f.side, "either | front | rear bar counts for capture (default either)");
-  cmd->add_option("--limit-margin", f.limit_margin, "fraction of the voltage and elbow-speed limits a design may use (default 1)");
+  cmd->add_option("--limit-margin", f.limit_margin, "fraction of the voltage and elbow-speed limits a design may use, in (0, 1] (default 0.9)");
   if (!gains) return;
   cmd->add_option("--ke", f.ke, "energy-pumping gain K_e, s/rad^2");
   cmd->add_option("--energy-ratio", f.energy_ratio, "R, E* = R * E*_nom (default 1.1)");

@@ -72,6 +72,7 @@ void VisitProvenance(Self& p, V& v) {
   v.Text("uncertainty", p.uncertainty, "a robust design: the uncertainty file", /*optional=*/true);
   v.Text("uncertainty_sha256", p.uncertainty_sha256, "SHA-256 of its bytes", /*optional=*/true);
   v.Text("verified", p.verified, "a robust design: its verified success probability", /*optional=*/true);
+  v.Text("limits", p.limits, "a swing-up design: its limit margin and peaks", /*optional=*/true);
 }
 
 template <class T, class Visit>
@@ -272,6 +273,7 @@ std::string Describe(const ControllerConfig& c) {
     out += fmt::format("\n  robust design for {} (sha256 {}) on the robot {}: {}", c.provenance.uncertainty,
                        c.provenance.uncertainty_sha256, c.provenance.nominal_robot, c.provenance.verified);
   }
+  if (!c.provenance.limits.empty()) out += fmt::format("\n  limits: {}", c.provenance.limits);
   if (!c.provenance.solver_status.empty()) {
     out += fmt::format("\n  design: {} condition, {}, residual {:.3g}", c.provenance.condition.empty() ? "-" : c.provenance.condition,
                        c.provenance.solver_status, c.provenance.residual);

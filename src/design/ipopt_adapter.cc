@@ -22,6 +22,7 @@ class Adapter final : public Ipopt::TNLP {
  public:
   Adapter(SmallNlp& nlp, std::vector<double>& x, const std::vector<double>& lower, const std::vector<double>& upper)
       : nlp_(nlp), x_(x), lower_(lower), upper_(upper), n_(nlp.variables()), m_(nlp.constraints()),
+        inequalities_(nlp.inequality_constraints()),
         grad_(static_cast<std::size_t>(n_)), g_(static_cast<std::size_t>(m_)),
         jac_(static_cast<std::size_t>(n_ * m_)), cached_(static_cast<std::size_t>(n_)) {}
 
@@ -40,7 +41,10 @@ class Adapter final : public Ipopt::TNLP {
       x_l[i] = lower_[static_cast<std::size_t>(i)];
       x_u[i] = upper_[static_cast<std::size_t>(i)];
     }
-    for (Ipopt::Index j = 0; j < m; ++j) g_l[j] = g_u[j] = 0.0;
+    for (Ipopt::Index j = 0; j < m; ++j) {
+      g_u[j] = 0.0;
+      g_l[j] = j < m - inequalities_ ? 0.0 : -1e19;  // Ipopt's nlp_lower_bound_inf: no lower bound
+    }
     return true;
   }
   bool get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Number* x, bool, Ipopt::Number*, Ipopt::Number*,
@@ -79,17 +83,22 @@ class Adapter final : public Ipopt::TNLP {
     return true;
   }
   void finalize_solution(Ipopt::SolverReturn status, Ipopt::Index n, const Ipopt::Number* x, const Ipopt::Number*,
-                         const Ipopt::Number*, Ipopt::Index m, const Ipopt::Number* g, const Ipopt::Number*,
+                         const Ipopt::Number*, Ipopt::Index m, const Ipopt::Number* g, const Ipopt::Number* lambda,
                          Ipopt::Number, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
     status_ = status;
     for (Ipopt::Index i = 0; i < n; ++i) x_[static_cast<std::size_t>(i)] = x[i];
     violation_ = 0.0;
-    for (Ipopt::Index j = 0; j < m; ++j) violation_ = std::max(violation_, std::abs(g[j]));
+    final_.values.assign(g, g + m);
+    final_.multipliers.assign(lambda, lambda + m);
+    for (Ipopt::Index j = 0; j < m; ++j) {
+      violation_ = std::max(violation_, j < m - inequalities_ ? std::abs(g[j]) : std::max(g[j], 0.0));
+    }
   }
 
   Ipopt::SolverReturn status_ = Ipopt::INTERNAL_ERROR;
   double violation_ = 0.0;
   int evaluations_ = 0;
+  IpoptConstraints final_;
 
  private:
   // One model evaluation per distinct x serves f, ∇f, g and the Jacobian.
@@ -112,7 +121,7 @@ class Adapter final : public Ipopt::TNLP {
   std::vector<double>& x_;
   const std::vector<double>& lower_;
   const std::vector<double>& upper_;
-  int n_, m_;
+  int n_, m_, inequalities_;
   double f_ = 0.0;
   std::vector<double> grad_, g_, jac_, cached_;
   bool valid_ = false, ok_ = false;
@@ -121,7 +130,8 @@ class Adapter final : public Ipopt::TNLP {
 }  // namespace
 
 SolverReport SolveWithIpopt(SmallNlp& nlp, std::vector<double>& x, const std::vector<double>& lower,
-                            const std::vector<double>& upper, const IpoptOptions& options) {
+                            const std::vector<double>& upper, const IpoptOptions& options,
+                            IpoptConstraints* constraints) {
   const auto start = std::chrono::steady_clock::now();
   SolverReport report;
   std::lock_guard<std::mutex> lock(IpoptMutex());
@@ -141,6 +151,7 @@ SolverReport SolveWithIpopt(SmallNlp& nlp, std::vector<double>& x, const std::ve
   const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(adapter)));
   report.simulations = adapter->evaluations_;
   report.residual = adapter->violation_;
+  if (constraints) *constraints = adapter->final_;
   switch (status) {
     case Ipopt::Solve_Succeeded:
       report.status = SolverStatus::kConverged;

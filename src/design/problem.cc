@@ -524,6 +524,9 @@ config::ControllerConfig ToControllerConfig(const DesignProblem& p, const Proble
   c.rungs.push_back({s.problem.spacing, s.ladder_omega});
   c.provenance.solver_status = SolverStatusName(s.design.report.status);
   c.provenance.residual = s.design.report.residual;
+  c.provenance.limits = fmt::format("margin {:g}: peak |v_r| {:.4g} V of {:g} V, peak |theta2_dot| {:.4g} rad/s of {:g} rad/s",
+                                    s.problem.limit_margin, s.design.evaluation.peak_voltage, s.problem.limits.voltage,
+                                    s.design.evaluation.peak_elbow_speed, s.problem.limits.elbow_speed);
   c.provenance.condition =
       p.search ? std::string("swingup-search-") + (p.box.objective == SwingUpObjective::kTime ? "time" : "margin")
                : "swingup-evaluation";

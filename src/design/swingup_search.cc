@@ -76,15 +76,50 @@ bool EvaluateCaptureConstraint(const SwingUpProblem& p, double ke, double ratio,
          std::isfinite(out.d_ratio.squaredNorm());
 }
 
+bool EvaluateRolloutPeaks(const SwingUpProblem& p, double ke, double ratio, double t_c, RolloutPeaks& out) {
+  if (!(t_c > 0.0) || !(ke > 0.0) || !(ratio > 0.0)) return false;
+  model::State x0;
+  const std::shared_ptr<const control::VoltageSource> source = SwingUpSource(p, ke, ratio, x0);
+  sim::SimulationOptions o;
+  o.t_final = t_c;
+  o.output_rate = kPeakSampleRate;
+  o.integrator.rtol = o.integrator.atol = p.rtol;
+  o.stop_at_joint_limit = false;
+  const sim::SimulationResult r = sim::Simulate(p.plant, *source, x0, o);
+  if (!r.ok() || r.t_end < t_c * (1.0 - 1e-12) || r.trajectory.size() < 3) return false;
+  const std::vector<sim::Sample>& s = r.trajectory;
+  // The largest sample, or the vertex of the parabola through a local maximum and its two
+  // neighbours on the uniform grid (the last sample, at t_c exactly, is off the grid).
+  const auto peak = [&](auto value) {
+    double best = std::max(value(s.front()), value(s.back()));
+    for (std::size_t k = 1; k + 1 < s.size(); ++k) {
+      const double a = value(s[k - 1]), b = value(s[k]), c = value(s[k + 1]);
+      best = std::max(best, b);
+      const double curvature = 2.0 * b - a - c;
+      if (k + 2 < s.size() && b >= a && b >= c && curvature > 0.0) {
+        best = std::max(best, b + (c - a) * (c - a) / (8.0 * curvature));
+      }
+    }
+    return best;
+  };
+  out.voltage = peak([](const sim::Sample& x) { return std::abs(x.voltage); });
+  out.elbow_speed = peak([](const sim::Sample& x) { return std::abs(x.x[3]); });
+  return std::isfinite(out.voltage) && std::isfinite(out.elbow_speed);
+}
+
 namespace {
 
-// (K_e, R, t_c) with gripper(t_c) = bar; minimise t_c, or |ṗ(t_c)|² for a soft catch.
+// (K_e, R, t_c) with gripper(t_c) = bar; minimise t_c, or |ṗ(t_c)|² for a soft catch; subject
+// to the drive limits with the problem's margin, g = peak / (margin · limit) − 1 ≤ 0 for the
+// voltage and the elbow speed over [0, t_c] (EvaluateRolloutPeaks), their gradients by central
+// differences in K_e and R and t_c (7 rollouts without sensitivities per evaluation).
 class CaptureNlp final : public SmallNlp {
  public:
   CaptureNlp(const SwingUpProblem& p, int side, bool minimise_speed)
       : p_(p), side_(side), minimise_speed_(minimise_speed) {}
   int variables() const override { return 3; }
-  int constraints() const override { return 2; }
+  int constraints() const override { return 4; }
+  int inequality_constraints() const override { return 2; }
   bool Evaluate(const double* x, double& f, double* grad_f, double* g, double* jac) override {
     CaptureConstraint c;
     ++evaluations;
@@ -105,11 +140,34 @@ class CaptureNlp final : public SmallNlp {
       jac[3 * k + 1] = c.d_ratio[k];
       jac[3 * k + 2] = c.velocity[k];
     }
+    double limit[2];
+    if (!LimitConstraints(x, limit)) return false;
+    g[2] = limit[0];
+    g[3] = limit[1];
+    for (int i = 0; i < 3; ++i) {
+      double xp[3] = {x[0], x[1], x[2]}, xm[3] = {x[0], x[1], x[2]};
+      xp[i] += kDifferenceStep[i];
+      xm[i] -= kDifferenceStep[i];
+      double gp[2], gm[2];
+      if (!LimitConstraints(xp, gp) || !LimitConstraints(xm, gm)) return false;
+      for (int k = 0; k < 2; ++k) jac[3 * (2 + k) + i] = (gp[k] - gm[k]) / (2.0 * kDifferenceStep[i]);
+    }
+    return true;
+  }
+  // g of the two limits at x: peak / (margin · limit) − 1.
+  bool LimitConstraints(const double* x, double* g) {
+    RolloutPeaks peaks;
+    ++rollouts;
+    if (!EvaluateRolloutPeaks(p_, x[0], x[1], x[2], peaks)) return false;
+    g[0] = peaks.voltage / (p_.limit_margin * p_.limits.voltage) - 1.0;
+    g[1] = peaks.elbow_speed / (p_.limit_margin * p_.limits.elbow_speed) - 1.0;
     return true;
   }
   int evaluations = 0;
+  int rollouts = 0;  ///< of the limit constraints
 
  private:
+  static constexpr double kDifferenceStep[3] = {1e-5, 1e-5, 1e-5};  // K_e s/rad², R, t_c s
   const SwingUpProblem& p_;
   int side_;
   bool minimise_speed_;
@@ -240,10 +298,11 @@ SwingUpDesign SearchSwingUp(const SwingUpProblem& base, const SwingUpSearchOptio
     double t_guess = d.evaluation.capture_time + base.tolerance / std::max(d.evaluation.capture_speed, 1e-3);
     t_guess = std::min(t_guess, base.horizon);
     const bool soft = options.objective == SwingUpObjective::kMargin;
-    // Stay near the searched design: the NLP knows the capture constraint but not the voltage
-    // and elbow-speed limits, nor which swing first touches the tolerance, which the search's
-    // rollouts respected. Boxes of ±5 %, ±1.5 % and ±0.5 % of the ranges are tried in turn; the
-    // first whose exact-capture design is still capture-consistent on the same side is kept.
+    // Stay near the searched design: the NLP carries the capture constraint and the drive limits
+    // with the problem's margin, but not which swing first touches the tolerance, which the
+    // search's rollouts respected. Boxes of ±5 %, ±1.5 % and ±0.5 % of the ranges are tried in
+    // turn; the first whose exact-capture design is still capture-consistent on the same side
+    // is kept.
     for (const double fraction : {0.05, 0.015, 0.005}) {
       CaptureNlp nlp(base, d.evaluation.side, soft);
       std::vector<double> x = {d.ke, d.energy_ratio, t_guess};
@@ -253,8 +312,9 @@ SwingUpDesign SearchSwingUp(const SwingUpProblem& base, const SwingUpSearchOptio
                                       std::max(options.ratio_min, d.energy_ratio - r_span), std::max(0.05, 0.5 * t_guess)};
       const std::vector<double> hi = {std::min(options.ke_max, d.ke + ke_span),
                                       std::min(options.ratio_max, d.energy_ratio + r_span), std::min(base.horizon, 1.5 * t_guess)};
-      d.refinement = SolveWithIpopt(nlp, x, lo, hi, IpoptOptions{});
-      searcher.rollouts += 2 * nlp.evaluations;
+      IpoptConstraints final_constraints;
+      d.refinement = SolveWithIpopt(nlp, x, lo, hi, IpoptOptions{}, &final_constraints);
+      searcher.rollouts += 2 * nlp.evaluations + nlp.rollouts;
       if (!d.refinement.converged()) continue;
       CaptureConstraint c;
       if (!EvaluateCaptureConstraint(base, x[0], x[1], x[2], d.evaluation.side, c)) continue;
@@ -266,6 +326,14 @@ SwingUpDesign SearchSwingUp(const SwingUpProblem& base, const SwingUpSearchOptio
         d.refined = true;
         d.exact_capture_time = x[2];
         d.exact_capture_error = c.offset.norm();
+        if (final_constraints.values.size() == 4 && final_constraints.multipliers.size() == 4) {
+          for (int k = 0; k < 2; ++k) {
+            LimitConstraint& l = k == 0 ? d.voltage_constraint : d.elbow_speed_constraint;
+            l.value = final_constraints.values[2 + static_cast<std::size_t>(k)];
+            l.multiplier = final_constraints.multipliers[2 + static_cast<std::size_t>(k)];
+            l.active = l.value > -kActiveConstraint;
+          }
+        }
         d.refinement.message += fmt::format(" (box ±{:g} % of the ranges)", 100.0 * fraction);
         break;
       }

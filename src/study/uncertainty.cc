@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "brachio/common/error.h"
@@ -141,6 +142,107 @@ UncertainQuantity ReadEntry(const YAML::Node& node, const Known& k, const std::s
   return q;
 }
 
+// L with L Lᵀ = c (lower-triangular); false when c is not positive definite.
+bool Cholesky(const std::vector<std::vector<double>>& c, std::vector<std::vector<double>>& l) {
+  const std::size_t n = c.size();
+  l.assign(n, std::vector<double>(n, 0.0));
+  for (std::size_t j = 0; j < n; ++j) {
+    double d = c[j][j];
+    for (std::size_t k = 0; k < j; ++k) d -= l[j][k] * l[j][k];
+    if (!(d > 1e-12)) return false;
+    l[j][j] = std::sqrt(d);
+    for (std::size_t i = j + 1; i < n; ++i) {
+      double s = c[i][j];
+      for (std::size_t k = 0; k < j; ++k) s -= l[i][k] * l[j][k];
+      l[i][j] = s / l[j][j];
+    }
+  }
+  return true;
+}
+
+// One correlation, a number in (−1, 1).
+double ReadCorrelation(const YAML::Node& node, const std::string& source, const std::string& field) {
+  const double r = node.IsScalar() ? ParseQuantity(node.Scalar(), Unit::kDimensionless, source, field)
+                                   : std::numeric_limits<double>::quiet_NaN();
+  if (!(r > -1.0 && r < 1.0)) {
+    throw InputError(source, field, fmt::format("{}: expected a correlation in (-1, 1)", node.IsScalar() ? node.Scalar() : "not a number"));
+  }
+  return r;
+}
+
+CorrelatedGroup ReadGroup(const YAML::Node& node, std::size_t k, const Uncertainty& u, std::vector<bool>& grouped,
+                          const std::string& source) {
+  const std::string where = fmt::format("groups[{}]", k);
+  if (!node.IsMap()) throw InputError(source, where, "expected a map {name: ..., members: [a, b], correlation: r}");
+  yaml::RejectUnknownKeys(node, {"name", "members", "correlation"}, source, where + ".");
+  CorrelatedGroup g;
+  g.name = yaml::ReadText(node, "name", source, where + ".", true);
+  const YAML::Node members = node["members"];
+  if (!members || !members.IsSequence() || members.size() < 2) {
+    throw InputError(source, where + ".members", "expected a list of two or more quantities of this file, such as [m1, m2]");
+  }
+  for (std::size_t j = 0; j < members.size(); ++j) {
+    const std::string field = fmt::format("{}.members[{}]", where, j);
+    const std::string name = members[j].IsScalar() ? members[j].Scalar() : "";
+    std::size_t index = u.quantities.size();
+    for (std::size_t q = 0; q < u.quantities.size(); ++q) {
+      if (u.quantities[q].name == name) index = q;
+    }
+    if (index == u.quantities.size()) {
+      throw InputError(source, field, fmt::format("'{}': expected a quantity this file gives under plant or robot", name));
+    }
+    if (u.quantities[index].distribution == Distribution::kFixed) {
+      throw InputError(source, field, fmt::format("'{}' is fixed: only a drawn quantity can be correlated", name));
+    }
+    if (grouped[index]) throw InputError(source, field, fmt::format("'{}' is already in a group: a quantity joins one group only", name));
+    grouped[index] = true;
+    g.members.push_back(index);
+  }
+  const std::size_t n = g.members.size();
+  const std::string field = where + ".correlation";
+  const YAML::Node c = node["correlation"];
+  if (!c) throw InputError(source, field, "missing: give one correlation r in (-1, 1) or the members' matrix");
+  g.correlation.assign(n, std::vector<double>(n, 1.0));
+  if (c.IsSequence()) {
+    if (c.size() != n) throw InputError(source, field, fmt::format("expected a {} x {} matrix (one row per member)", n, n));
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!c[i].IsSequence() || c[i].size() != n) {
+        throw InputError(source, field, fmt::format("row {}: expected {} numbers (one per member)", i + 1, n));
+      }
+      for (std::size_t j = 0; j < n; ++j) {
+        const std::string entry = fmt::format("{}[{}][{}]", field, i, j);
+        if (i == j) {
+          const double d = c[i][j].IsScalar() ? ParseQuantity(c[i][j].Scalar(), Unit::kDimensionless, source, entry) : 0.0;
+          if (d != 1.0) throw InputError(source, entry, "expected 1 on the diagonal");
+        } else {
+          g.correlation[i][j] = ReadCorrelation(c[i][j], source, entry);
+        }
+      }
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = 0; j < i; ++j) {
+        if (g.correlation[i][j] != g.correlation[j][i]) {
+          throw InputError(source, field, fmt::format("not symmetric: [{}][{}] is {} but [{}][{}] is {}", i, j,
+                                                      FormatNumber(g.correlation[i][j]), j, i, FormatNumber(g.correlation[j][i])));
+        }
+      }
+    }
+  } else {
+    const double r = ReadCorrelation(c, source, field);
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = 0; j < n; ++j) g.correlation[i][j] = i == j ? 1.0 : r;
+    }
+    if (!(r > -1.0 / static_cast<double>(n - 1))) {
+      throw InputError(source, field, fmt::format("{}: not positive definite: {} members need a common correlation above -1/{} = {}",
+                                                  c.Scalar(), n, n - 1, FormatNumber(-1.0 / static_cast<double>(n - 1))));
+    }
+  }
+  if (!Cholesky(g.correlation, g.cholesky)) {
+    throw InputError(source, field, "the correlation matrix is not positive definite: expected a valid correlation matrix");
+  }
+  return g;
+}
+
 // SplitMix64: the sample's seed from the file's seed and the index, so that sample i is the
 // same whoever draws it and in whatever order.
 std::uint64_t Mix(std::uint64_t x) noexcept {
@@ -191,7 +293,7 @@ Uncertainty ParseUncertainty(const std::string& text, const std::string& source)
   yaml::RequireUtf8(text, source, "");
   const YAML::Node root = yaml::Parse(text, source);
   if (!root.IsMap()) throw InputError(source, "", "expected a YAML map with uncertainty, seed, plant and robot");
-  yaml::RejectUnknownKeys(root, {"uncertainty", "description", "seed", "plant", "robot"}, source, "");
+  yaml::RejectUnknownKeys(root, {"uncertainty", "description", "seed", "plant", "robot", "groups"}, source, "");
   Uncertainty u;
   u.source = source;
   u.name = yaml::ReadText(root, "uncertainty", source, "", true);
@@ -214,6 +316,11 @@ Uncertainty ParseUncertainty(const std::string& text, const std::string& source)
     }
   }
   if (u.quantities.empty()) throw InputError(source, "plant", "no uncertain quantity: name at least one under plant or robot");
+  if (const YAML::Node groups = root["groups"]; groups && !groups.IsNull()) {
+    if (!groups.IsSequence()) throw InputError(source, "groups", "expected a list of {name, members, correlation}");
+    std::vector<bool> grouped(u.quantities.size(), false);
+    for (std::size_t k = 0; k < groups.size(); ++k) u.groups.push_back(ReadGroup(groups[k], k, u, grouped, source));
+  }
   u.sha256 = io::Sha256Hex(text);
   return u;
 }
@@ -235,7 +342,26 @@ Sample DrawSample(const Uncertainty& u, std::uint64_t index, const model::Parame
   std::mt19937_64 rng(s.seed);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   std::normal_distribution<double> normal(0.0, 1.0);
-  for (const UncertainQuantity& q : u.quantities) {
+  // The groups' correlated normals, L·ξ, from a stream of their own; `group_of` names each
+  // quantity's group (or none).
+  constexpr std::size_t kNone = static_cast<std::size_t>(-1);
+  std::vector<std::size_t> group_of(u.quantities.size(), kNone);
+  std::vector<double> latent(u.quantities.size(), 0.0);
+  std::mt19937_64 group_rng(Mix(s.seed ^ 0x636f70756c61ULL));
+  std::normal_distribution<double> group_normal(0.0, 1.0);
+  for (std::size_t g = 0; g < u.groups.size(); ++g) {
+    const CorrelatedGroup& group = u.groups[g];
+    std::vector<double> xi(group.members.size());
+    for (double& x : xi) x = group_normal(group_rng);
+    for (std::size_t i = 0; i < group.members.size(); ++i) {
+      double w = 0.0;
+      for (std::size_t j = 0; j <= i; ++j) w += group.cholesky[i][j] * xi[j];
+      latent[group.members[i]] = w;
+      group_of[group.members[i]] = g;
+    }
+  }
+  for (std::size_t qi = 0; qi < u.quantities.size(); ++qi) {
+    const UncertainQuantity& q = u.quantities[qi];
     const Known& k = *Find(q.group, q.name);
     double* target = Field(s, q);
     const bool delay = q.name == "release_delay";
@@ -250,7 +376,12 @@ Sample DrawSample(const Uncertainty& u, std::uint64_t index, const model::Parame
       }
       // Every draw takes one uniform and one normal number, whatever the distribution, so
       // that changing one entry's distribution leaves the other entries' draws alone.
-      const double a = unit(rng), z = normal(rng);
+      double a = unit(rng), z = normal(rng);
+      if (group_of[qi] != kNone) {
+        // A member: its group's normal (a redraw: an independent one), a uniform through Φ.
+        z = attempt == 0 ? latent[qi] : group_normal(group_rng);
+        a = std::erf(z / std::sqrt(2.0));
+      }
       switch (q.distribution) {
         case Distribution::kUniform: v = q.relative ? nominal * (1.0 + q.spread * a) : nominal + q.spread * a; break;
         case Distribution::kNormal: v = q.relative ? nominal * (1.0 + q.spread * z) : nominal + q.spread * z; break;

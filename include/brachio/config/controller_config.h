@@ -58,11 +58,15 @@ struct Provenance {
   std::string uncertainty;
   std::string uncertainty_sha256;
   std::string verified;
+  /// A swing-up design: the limit margin it was designed with and its peaks against the limits,
+  /// as text ("margin 0.9: peak |v_r| 3.1 V of 4 V, peak |theta2_dot| 11.3 rad/s of 12.6 rad/s").
+  std::string limits;
   bool operator==(const Provenance& o) const noexcept {
     return tool == o.tool && git_revision == o.git_revision && created == o.created && command == o.command &&
            solver_status == o.solver_status && residual == o.residual && condition == o.condition &&
            problem == o.problem && problem_sha256 == o.problem_sha256 && nominal_robot == o.nominal_robot &&
-           uncertainty == o.uncertainty && uncertainty_sha256 == o.uncertainty_sha256 && verified == o.verified;
+           uncertainty == o.uncertainty && uncertainty_sha256 == o.uncertainty_sha256 && verified == o.verified &&
+           limits == o.limits;
   }
 };
 

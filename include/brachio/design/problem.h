@@ -23,7 +23,7 @@
 ///         seed: 1
 ///       horizon: 15 s
 ///       side: front                     # either | front | rear
-///       limit_margin: 1                 # peaks must stay within this fraction of the limits
+///       limit_margin: 0.9               # peaks must stay within this fraction of the limits
 ///     capture:
 ///       tolerance: 0.02 m
 ///     integrator:
@@ -92,7 +92,7 @@ struct DesignProblem {
   SearchSpec box;
   double horizon = 15.0;         ///< s
   CaptureSide side = CaptureSide::kEither;
-  double limit_margin = 1.0;     ///< fraction of the voltage and elbow-speed limits a design may use
+  double limit_margin = 0.9;     ///< fraction of the voltage and elbow-speed limits a design may use
 
   double capture_tolerance = 0.02;  ///< m
   double rtol = 1e-9;               ///< CVODES tolerances (relative and absolute) of the design

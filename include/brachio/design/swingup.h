@@ -56,7 +56,8 @@ struct SwingUpProblem {
   double rtol = 1e-9;        ///< CVODES tolerances
   double output_rate = 100.0;  ///< samples per second used to count swings
   /// A capture-consistent design keeps its peak voltage and elbow speed within this fraction
-  /// of the model's limits (1: the limits themselves).
+  /// of the model's limits (1: the limits themselves). Design problems (DesignProblem, hence
+  /// `brachio design` and `map swingup`) default to 0.9; this low-level struct keeps 1.
   double limit_margin = 1.0;
 };
 
@@ -147,6 +148,16 @@ struct SwingUpSearchOptions {
   int threads = 2;               ///< for the margin probes
 };
 
+/// One drive-limit constraint of the Ipopt refinement at its solution: g = peak over [0, t_c] /
+/// (margin · limit) − 1 ≤ 0.
+struct LimitConstraint {
+  double value = 0.0;       ///< g (−0.05: the peak is 5 % below margin · limit)
+  double multiplier = 0.0;  ///< Ipopt's λ (> 0 when the limit holds the design back)
+  bool active = false;      ///< g > −kActiveConstraint: the refined design rides margin · limit
+};
+/// |g| below this counts as an active limit constraint (Ipopt's tolerances are ~1e-8).
+inline constexpr double kActiveConstraint = 1e-6;
+
 struct SwingUpDesign {
   SolverReport report;           ///< overall status (kConverged: a capture-consistent design)
   double ke = 0.0;
@@ -159,6 +170,8 @@ struct SwingUpDesign {
   bool refined = false;          ///< the returned design is the Ipopt one
   double exact_capture_time = 0.0;   ///< t_c of the refinement, s
   double exact_capture_error = 0.0;  ///< |gripper(t_c) − bar| after refinement, m
+  LimitConstraint voltage_constraint;      ///< of the refinement (when refined)
+  LimitConstraint elbow_speed_constraint;  ///< of the refinement (when refined)
   int rollouts = 0;
 };
 
@@ -170,8 +183,26 @@ double SwingUpTimeObjective(const SwingUpProblem& problem, const SwingUpEvaluati
 /// One design evaluated as a design result (no search): kConverged when it is capture-consistent.
 SwingUpDesign EvaluateSwingUpDesign(const SwingUpProblem& problem);
 
-/// Global NLopt pass, local polish, Ipopt refinement. See SwingUpSearchOptions.
+/// Global NLopt pass, local polish, Ipopt refinement. See SwingUpSearchOptions. The feasible
+/// set is the capture-consistent designs: peak |v_r| ≤ margin · V_max and peak |θ̇2| ≤ margin ·
+/// θ̇2_max over the rollout up to capture (SwingUpProblem::limit_margin). DIRECT-L and Sbplx
+/// take bounds only, so the NLopt passes carry the limits through the objective (a design that
+/// exceeds them scores above every capture-consistent one); the Ipopt refinement carries them
+/// as inequality constraints (LimitConstraint, EvaluateRolloutPeaks), and its result is checked
+/// by one more rollout.
 SwingUpDesign SearchSwingUp(const SwingUpProblem& base, const SwingUpSearchOptions& options);
+
+/// The peaks of |v_r| and |θ̇2| over [0, t_c] of the swing-up with gains (K_e, R), for the
+/// Ipopt refinement's limit constraints. A smooth measure of the peak: the trajectory sampled at
+/// kPeakSampleRate, each local maximum refined by the vertex of the parabola through it and its
+/// neighbours (error ~(ω/rate)⁴ of the peak; the value varies smoothly as the peak slides along
+/// the grid, so central differences of it are gradients). False if the simulation fails.
+struct RolloutPeaks {
+  double voltage = 0.0;      ///< V
+  double elbow_speed = 0.0;  ///< rad/s
+};
+inline constexpr double kPeakSampleRate = 1000.0;  ///< Hz
+bool EvaluateRolloutPeaks(const SwingUpProblem& problem, double ke, double ratio, double t_c, RolloutPeaks& out);
 
 /// The capture constraint and its derivatives at (K_e, R, t_c): gripper(t_c) − bar, with
 /// ∂/∂K_e and ∂/∂R from CVODES forward sensitivities and ∂/∂t_c the gripper velocity. For

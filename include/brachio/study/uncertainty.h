@@ -33,7 +33,28 @@
 /// release_delay (s: the delay from the open command to the release; its nominal is the
 /// middle of the robot's 0.08–0.1 s and a draw is a fixed delay), close_time (s), cable_drag
 /// (N*m*s/rad), packet_loss (the probability that a reading is lost), kick_voltage (V) and
-/// kick_duration (s) (a swing-up config's kick). Correlated groups are not supported.
+/// kick_duration (s) (a swing-up config's kick).
+///
+/// Quantities are independent unless the optional `groups` correlates some of them:
+///
+///     groups:
+///       - name: masses
+///         members: [m1, m2]                    # quantities of this file, by name
+///         correlation: 0.8                     # one ρ for every pair, or the matrix:
+///                                              # [[1, 0.8], [0.8, 1]] (members' order)
+///
+/// A group is a Gaussian copula: its members' standard normals are drawn together as L·ξ (ξ
+/// independent, L the Cholesky factor of the correlation matrix) and each is mapped through its
+/// member's marginal: a normal's z directly, a lognormal's z in log space, a uniform's (relative,
+/// absolute or from/to) through Φ (u = 2Φ(z) − 1 on [−1, 1]). The marginals are unchanged; ρ is
+/// the Pearson correlation of normal members (of the logs of lognormal ones), while two uniform
+/// members correlate at (6/π)·asin(ρ/2) (0.786 for ρ = 0.8; their rank correlation likewise).
+/// A member is in at most one group, a group has two or more members and none is fixed;
+/// correlations lie in (−1, 1) and the matrix must be positive definite (ρ > −1/(n−1) for one ρ
+/// over n members). The groups' normals come from a stream of their own, seeded by (seed, i),
+/// and every quantity still takes its draws from the sample's stream as without groups, so the
+/// ungrouped quantities draw the same values with or without the groups. A member's redraw (a
+/// draw outside its bounds, above) is independent of the other members.
 
 #include <cstdint>
 #include <string>
@@ -58,11 +79,20 @@ struct UncertainQuantity {
   double value = 0.0;           ///< kFixed
 };
 
+/// Quantities drawn together through a Gaussian copula (see the file's `groups`).
+struct CorrelatedGroup {
+  std::string name;
+  std::vector<std::size_t> members;              ///< indices into Uncertainty::quantities, in the file's order
+  std::vector<std::vector<double>> correlation;  ///< members × members, unit diagonal
+  std::vector<std::vector<double>> cholesky;     ///< lower-triangular L with L Lᵀ = correlation
+};
+
 struct Uncertainty {
   std::string name;
   std::string description;
   std::uint64_t seed = 1;
   std::vector<UncertainQuantity> quantities;  ///< in file order (the sampling order)
+  std::vector<CorrelatedGroup> groups;        ///< empty: every quantity independent
   std::string source;  ///< the file it was read from ("" when built in code)
   std::string sha256;  ///< of the file's bytes
 };
