@@ -1079,6 +1079,83 @@ TEST(SwingUpSearch, TimeSearchIsCaptureConsistentAndBeatsAGrid) {
               d.energy_ratio, d.evaluation.capture_time, best, d.refined ? 1 : 0, d.refinement.message.c_str());
 }
 
+// With the design problems' default margin 0.9 the time search's feasible set keeps the peaks
+// within 0.9 of the limits. Measured: Ipopt's exact capture rides the elbow-speed constraint
+// (active, g ~1e-8, multiplier 0.44, peak 11.307 of 11.310 rad/s allowed) while the voltage's is
+// inactive (2.9 V of 9 V). The returned design's rollout keeps both peaks within margin · limit
+// exactly (it is the capture-consistent check), the RK4 reference to 1e-5 relative (its 50 µs
+// grid and rtol differ), and EvaluateRolloutPeaks at the refined (K_e, R, t_c) gives the
+// constraint value Ipopt ended on to 1e-9.
+TEST(SwingUpSearch, TimeSearchKeepsItsPeaksWithinTheLimitMargin) {
+  SwingUpProblem base = Problem(0.47, 1.1);
+  base.limit_margin = 0.9;
+  const double v_allowed = 0.9 * base.limits.voltage, w_allowed = 0.9 * base.limits.elbow_speed;
+  const design::SwingUpDesign d = design::SearchSwingUp(base, design::SwingUpSearchOptions{});
+  ASSERT_TRUE(d.report.converged()) << d.report.message;
+  ASSERT_TRUE(d.evaluation.capture_consistent);
+  EXPECT_LE(d.evaluation.peak_voltage, v_allowed);
+  EXPECT_LE(d.evaluation.peak_elbow_speed, w_allowed);
+  SwingUpProblem p = base;
+  p.ke = d.ke;
+  p.energy_ratio = d.energy_ratio;
+  const ReferencePair r = ReferenceFor(p);
+  ASSERT_TRUE(r.run.captured);
+  EXPECT_LE(r.run.peak_voltage, v_allowed * (1.0 + 1e-5));
+  EXPECT_LE(r.run.peak_elbow_speed, w_allowed * (1.0 + 1e-5));
+
+  ASSERT_TRUE(d.refined) << d.refinement.message;
+  design::RolloutPeaks peaks;
+  ASSERT_TRUE(design::EvaluateRolloutPeaks(base, d.ke, d.energy_ratio, d.exact_capture_time, peaks));
+  EXPECT_NEAR(peaks.voltage / v_allowed - 1.0, d.voltage_constraint.value, 1e-9);
+  EXPECT_NEAR(peaks.elbow_speed / w_allowed - 1.0, d.elbow_speed_constraint.value, 1e-9);
+  EXPECT_FALSE(d.voltage_constraint.active);
+  EXPECT_LT(d.voltage_constraint.value, -0.5);
+  EXPECT_NEAR(d.voltage_constraint.multiplier, 0.0, 1e-6);
+  EXPECT_TRUE(d.elbow_speed_constraint.active);
+  EXPECT_LE(d.elbow_speed_constraint.value, 1e-7);  // Ipopt's feasibility, relative to margin · limit
+  EXPECT_GT(d.elbow_speed_constraint.multiplier, 0.01);
+  std::printf("[measured] time search, margin 0.9: K_e %.6g R %.6g capture %.4f s, peaks %.4f V of %.4g allowed, %.5f rad/s "
+              "of %.5f allowed (reference %.5f); constraints g_v %.3g (lambda %.3g), g_w %.3g (lambda %.3g)\n",
+              d.ke, d.energy_ratio, d.evaluation.capture_time, d.evaluation.peak_voltage, v_allowed,
+              d.evaluation.peak_elbow_speed, w_allowed, r.run.peak_elbow_speed, d.voltage_constraint.value,
+              d.voltage_constraint.multiplier, d.elbow_speed_constraint.value, d.elbow_speed_constraint.multiplier);
+}
+
+// The smooth peak measure against the simulator's own peak (the largest |value| over steps and
+// samples, always at or below the true peak): the refined peak is at least it, and above it by
+// less than 1e-4 relative (the samples and steps are dense near a peak); central differences of
+// it in K_e with steps 1e-5 and 2e-5 agree to 1 % (a smooth function, no grid jitter).
+TEST(SwingUpSearch, RolloutPeaksAreSmoothAndMatchTheSimulator) {
+  const SwingUpProblem p = Problem(0.13, 1.28);
+  design::RolloutPeaks peaks;
+  const double t_c = 3.0;
+  ASSERT_TRUE(design::EvaluateRolloutPeaks(p, p.ke, p.energy_ratio, t_c, peaks));
+  State x0;
+  const auto source = design::SwingUpSource(p, p.ke, p.energy_ratio, x0);
+  brachio::sim::SimulationOptions o;
+  o.t_final = t_c;
+  o.output_rate = 100.0;
+  o.integrator.rtol = o.integrator.atol = p.rtol;
+  o.stop_at_joint_limit = false;
+  const auto run = brachio::sim::Simulate(p.plant, *source, x0, o);
+  ASSERT_TRUE(run.ok());
+  EXPECT_GE(peaks.elbow_speed, run.peak_elbow_speed * (1.0 - 1e-9));
+  EXPECT_LT(peaks.elbow_speed, run.peak_elbow_speed * (1.0 + 1e-4));
+  EXPECT_GE(peaks.voltage, run.peak_voltage * (1.0 - 1e-9));
+  EXPECT_LT(peaks.voltage, run.peak_voltage * (1.0 + 1e-4));
+  const auto slope = [&](double h) {
+    design::RolloutPeaks a, b;
+    EXPECT_TRUE(design::EvaluateRolloutPeaks(p, p.ke + h, p.energy_ratio, t_c, a));
+    EXPECT_TRUE(design::EvaluateRolloutPeaks(p, p.ke - h, p.energy_ratio, t_c, b));
+    return (a.elbow_speed - b.elbow_speed) / (2.0 * h);
+  };
+  const double s1 = slope(1e-5), s2 = slope(2e-5);
+  EXPECT_NEAR(s1, s2, 0.01 * std::abs(s2) + 1e-6);
+  std::printf("[measured] rollout peaks: %.9f rad/s (simulator %.9f), %.6f V (simulator %.6f); d peak / d K_e %.6g (h 1e-5) "
+              "%.6g (h 2e-5)\n",
+              peaks.elbow_speed, run.peak_elbow_speed, peaks.voltage, run.peak_voltage, s1, s2);
+}
+
 TEST(SwingUpSearch, BadBoundsAreInputErrors) {
   const SwingUpProblem base = Problem();
   design::SwingUpSearchOptions so;
