@@ -142,7 +142,7 @@ TEST_F(BadInput, NumbersThatAreNotNumbersOrNotPlausible) {
       {"omega_huge_flag", {}, {"simulate", "--controller", "ladder", "--omega", "1e300"}, {"--omega", "out of range"}},
       {"ke_huge_flag", {}, {"design", "swingup", "--ke", "1e308"}, {"--ke", "out of range"}},
       {"limit_margin_zero", {}, {"design", "swingup", "--search", "--limit-margin", "0"}, {"--limit-margin", "out of range"}},
-      {"limit_margin_above_one", {}, {"design", "swingup", "--limit-margin", "1.5", "-o", "c.yaml"},
+      {"limit_margin_above_one", {}, {"design", "swingup", "--search", "--limit-margin", "1.5", "-o", "c.yaml"},
        {"--limit-margin", "out of range"}},
       {"limit_margin_negative_map", {}, {"map", "swingup", "--ke", "0.1:1:3", "--energy-ratio", "1:1.2:3", "--limit-margin", "-0.5", "-o", "m.csv"},
        {"--limit-margin", "out of range"}},
