@@ -178,9 +178,14 @@ TEST_F(SwingUpCli, DesignOneEvaluationJson) {
               j["captured"].get<bool>() ? 1 : 0, j["min_miss"].get<double>(), ind.min_miss);
 }
 
-// A capturing design: exit 0, capture time, side and speed match the independent run.
+// A capturing design: exit 0, capture time, side and speed match the independent run. These gains
+// (the time search's with the whole drive) peak at 12.565 of 12.566 rad/s, so they are
+// capture-consistent only with --limit-margin 1 (the default 0.9 refuses them: exit 1).
 TEST_F(SwingUpCli, DesignCapturingEvaluationMatchesAnIndependentRun) {
-  const RunResult r = Run(With(kDesign, {"--ke", "0.2374", "--energy-ratio", "1.0569", "--json"}));
+  const RunResult refused = Run(With(kDesign, {"--ke", "0.2374", "--energy-ratio", "1.0569", "--json"}));
+  EXPECT_EQ(refused.exit_code, 1) << refused;
+  EXPECT_FALSE(Json(refused)["capture_consistent"].get<bool>());
+  const RunResult r = Run(With(kDesign, {"--ke", "0.2374", "--energy-ratio", "1.0569", "--limit-margin", "1", "--json"}));
   ASSERT_EQ(r.exit_code, 0) << r;
   const nlohmann::json j = Json(r);
   const Rollout ind = Independent(j["omega"].get<double>(), 0.2374, 1.0569);
