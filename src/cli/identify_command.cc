@@ -250,6 +250,7 @@ int RunIdentify(const IdentifyFlags& o, const std::string& command_line) {
     j["base_parameters"] = base_params;
     j["undetermined"] = r.undetermined;
     j["fit_errors"] = ErrorsJson(r.fit_errors);
+    j["base_errors"] = ErrorsJson(r.base_errors);
     j["validation_errors"] = ErrorsJson(validation_errors);
     j["equations"] = r.equations;
     j["effective_samples"] = r.effective_samples;
@@ -270,6 +271,7 @@ int RunIdentify(const IdentifyFlags& o, const std::string& command_line) {
     for (const std::string& u : r.undetermined) std::cout << "  undetermined: " << u << "\n";
     for (const std::string& n : r.notes) std::cout << "  note: " << n << "\n";
     PrintErrors("fit errors (the identified model, window by window from the log's states):", r.fit_errors);
+    PrintErrors("the base model on the same logs:", r.base_errors);
     if (!validation_errors.empty()) PrintErrors("validation (logs not used in the fit):", validation_errors);
     if (!r.message.empty()) std::cout << "  " << r.message << "\n";
     if (!o.output.empty() && !failed) std::cout << "wrote " << o.output << "\n";

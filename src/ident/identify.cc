@@ -8,8 +8,6 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
-#include <cstdio>
-#include <cstdlib>
 
 #include <fmt/format.h>
 
@@ -308,9 +306,6 @@ Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const
           lambda *= 10.0;
         }
       }
-      if (std::getenv("BRACHIO_IDENT_DEBUG"))
-        std::fprintf(stderr, "it %d |r| %g |step| %g lambda %g cut %g\n", iteration, r.norm(), step_norm, lambda,
-                     absolute_cutoff);
       if (!taken || step_norm < 1e-10 * (1.0 + z.norm()) || (previous - r.norm()) < 1e-9 * previous) break;
     }
     model::Parameters p = s.At(z);

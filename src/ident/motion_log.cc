@@ -166,6 +166,7 @@ MotionLog ReadMotionLog(const std::string& path, const ColumnMap* map) {
     using runtime::LogColumnName;
     log.format = "brachio run log";
     log.input_unit = InputUnit::kVolt;
+    log.input_held = true;
     const auto col = [&](LogColumn c) { return table.Column(LogColumnName(c)); };
     for (std::size_t r = 0; r < rows.size(); ++r) {
       const double a = Cell(table, r, col(LogColumn::kClosedA), path), b = Cell(table, r, col(LogColumn::kClosedB), path);

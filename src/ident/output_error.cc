@@ -1,4 +1,4 @@
-// Identification, stage 2 (output error by multiple shooting with Ipopt), the fit errors, and
+// Identification, stage 2 (output error over windows of the logs, Levenberg–Marquardt), the fit errors, and
 // Identify() itself. See identify.h.
 
 #include <Eigen/Dense>
@@ -6,14 +6,11 @@
 #include <cmath>
 #include <limits>
 #include <memory>
-#include <cstdio>
-#include <cstdlib>
 
 #include <fmt/format.h>
 
 #include "brachio/common/error.h"
 #include "brachio/control/voltage_source.h"
-#include "brachio/design/optimizers.h"
 #include "brachio/ident/identify.h"
 #include "brachio/sim/simulator.h"
 #include "ident_internal.h"
@@ -33,7 +30,6 @@ struct ShootingWindow {
   std::size_t first = 0, last = 0;  // log samples [first, last] compared (first: the start)
   double t0 = 0.0, t1 = 0.0;        // s
   model::State x0 = model::State::Zero();  // from the smoothed log
-  bool joined_to_next = false;      // the next window starts where this one ends (same segment)
 };
 
 // Windows of about `length` s tiling each segment's smoothed interior; at most `max_windows`
@@ -65,12 +61,7 @@ std::vector<ShootingWindow> MakeWindows(const std::vector<MotionLog>& logs, doub
         std::size_t last = static_cast<std::size_t>(std::upper_bound(log.t.begin(), log.t.end(), tb + 1e-12) - log.t.begin());
         win.last = last == 0 ? 0 : last - 1;
         win.t1 = log.t[win.last];
-        // Windows are fitted each from its own initial state, not joined by continuity: over a
-        // whole swing the double pendulum's sensitivity to its state makes a joined fit (single
-        // shooting in effect) ill-conditioned, and a model error accumulates instead of showing.
-        win.joined_to_next = false;
         if (win.last > win.first + 3) windows.push_back(win);
-        else if (!windows.empty()) windows.back().joined_to_next = false;
       }
     }
   }
@@ -88,11 +79,17 @@ WindowOutput SimulateWindow(const ShootingWindow& w, const model::Parameters& pl
   WindowOutput out;
   const MotionLog& log = *w.log;
   std::vector<double> times, inputs;
-  // The input is held linearly between the log's samples (NaN inputs bridged by the neighbours).
+  // The input between the log's samples: held (a command) or linear (a measurement); NaN inputs
+  // are bridged by their neighbours.
   const std::size_t from = w.first > 0 ? w.first - 1 : 0;
   const std::size_t to = std::min(log.size() - 1, w.last + 1);
   for (std::size_t i = from; i <= to; ++i) {
     if (!std::isfinite(log.input[i])) continue;
+    if (log.input_held && !times.empty()) {
+      // Held: the previous value up to just before this sample.
+      times.push_back(log.t[i] - w.t0 - 1e-9);
+      inputs.push_back(inputs.back());
+    }
     times.push_back(log.t[i] - w.t0);
     inputs.push_back(log.input[i]);
   }
@@ -162,25 +159,23 @@ model::Parameters WithTorqueInput(model::Parameters p, InputUnit input) {
   return p;
 }
 
-// Stage 2 as an NLP for Ipopt. Variables: the fitted parameters in scaled units, then each
-// window's initial state (scaled by 1 rad, 1 rad/s... as is). Objective: half the sum of squared
-// angle errors over σ_θ², plus a stiff penalty holding the directions stage 1 found undetermined.
-// Constraints: each joined window's end state equals the next window's initial state.
-class OutputErrorNlp final : public design::SmallNlp {
+// Stage 2's least squares. Variables: the fitted parameters in scaled units, then each window's
+// initial state. Residuals: the angle errors over σ_θ at every logged sample of every window,
+// plus a stiff penalty holding the directions stage 1 found undetermined. The windows are fitted
+// each from its own initial state and not joined by continuity constraints: over a whole swing
+// the double pendulum's sensitivity to its state makes a joined fit (single shooting in effect)
+// ill-conditioned, and a joined fit from the stage-1 start was measured to end further from the
+// truth than it began (tests/identify_test.cc's synthetic logs).
+class OutputErrorProblem {
  public:
-  OutputErrorNlp(const std::vector<ShootingWindow>& windows, const model::Parameters& base, const std::vector<std::string>& fit,
-                 const Eigen::VectorXd& scale, const Eigen::Vector2d& noise, const std::vector<Eigen::VectorXd>& null,
-                 const Eigen::VectorXd& z_stage1)
+  OutputErrorProblem(const std::vector<ShootingWindow>& windows, const model::Parameters& base,
+                     const std::vector<std::string>& fit, const Eigen::VectorXd& scale, const Eigen::Vector2d& noise,
+                     const std::vector<Eigen::VectorXd>& null, const Eigen::VectorXd& z_stage1)
       : windows_(windows), base_(base), fit_(fit), scale_(scale), noise_(noise), null_(null), z1_(z_stage1) {
     np_ = static_cast<int>(fit.size());
-    for (const ShootingWindow& w : windows) {
-      residuals_ += static_cast<int>(2 * (w.last - w.first + 1));
-      if (w.joined_to_next) ++joins_;
-    }
+    for (const ShootingWindow& w : windows) residuals_ += static_cast<int>(2 * (w.last - w.first + 1));
   }
-  int variables() const override { return np_ + 4 * static_cast<int>(windows_.size()); }
-  int constraints() const override { return 4 * joins_; }
-  bool HasHessian() const override { return true; }
+  int variables() const { return np_ + 4 * static_cast<int>(windows_.size()); }
 
   model::Parameters At(const double* x) const {
     model::Parameters p = base_;
@@ -188,34 +183,14 @@ class OutputErrorNlp final : public design::SmallNlp {
     return p;
   }
 
-  bool Evaluate(const double* x, double& f, double* grad_f, double* g, double* jac_g) override {
-    const int n = variables();
-    if (!Linearise(x)) return false;
-    f = 0.5 * r_.squaredNorm() + 0.5 * penalty_.squaredNorm();
-    const Eigen::VectorXd grad = j_.transpose() * r_ + jp_.transpose() * penalty_;
-    for (int i = 0; i < n; ++i) grad_f[i] = grad[i];
-    for (int c = 0; c < 4 * joins_; ++c) {
-      g[c] = gval_[c];
-      for (int i = 0; i < n; ++i) jac_g[c * n + i] = jg_(c, i);
-    }
-    return true;
-  }
-  bool Hessian(const double* x, double* lower) override {
-    if (!Linearise(x)) return false;
-    const Eigen::MatrixXd h = j_.transpose() * j_ + jp_.transpose() * jp_;
-    int k = 0;
-    for (int i = 0; i < variables(); ++i)
-      for (int j = 0; j <= i; ++j) lower[k++] = h(i, j);
-    return true;
-  }
   const Eigen::MatrixXd& Jacobian() const { return j_; }
   const Eigen::VectorXd& Residuals() const { return r_; }
   const Eigen::VectorXd& Penalty() const { return penalty_; }
   const Eigen::MatrixXd& PenaltyJacobian() const { return jp_; }
   int simulations() const { return simulations_; }
 
-  // Residuals, constraint values and their derivatives at x (centred differences of each
-  // window's simulation in the parameters and its own initial state), cached per x.
+  // Residuals and their derivatives at x (centred differences of each window's simulation in the
+  // parameters and its own initial state), cached per x.
   bool Linearise(const double* x) {
     const int n = variables();
     Eigen::Map<const Eigen::VectorXd> xv(x, n);
@@ -225,9 +200,7 @@ class OutputErrorNlp final : public design::SmallNlp {
     ok_ = false;
     r_.setZero(residuals_);
     j_.setZero(residuals_, n);
-    gval_.setZero(4 * joins_);
-    jg_.setZero(4 * joins_, n);
-    int row = 0, con = 0;
+    int row = 0;
     for (std::size_t w = 0; w < windows_.size(); ++w) {
       const ShootingWindow& win = windows_[w];
       const int xi = np_ + 4 * static_cast<int>(w);
@@ -261,21 +234,12 @@ class OutputErrorNlp final : public design::SmallNlp {
           if (std::isfinite(measured))
             j_(row + k, var) = (up.angles[static_cast<std::size_t>(k)] - down.angles[static_cast<std::size_t>(k)]) / (2 * h) / noise_[k % 2];
         }
-        if (win.joined_to_next)
-          for (int i = 0; i < 4; ++i) jg_(con + i, var) = (up.end[i] - down.end[i]) / (2 * h);
         return true;
       };
       for (int var = 0; var < np_; ++var)
         if (!column(var)) return false;
       for (int i = 0; i < 4; ++i)
         if (!column(xi + i)) return false;
-      if (win.joined_to_next) {
-        for (int i = 0; i < 4; ++i) {
-          gval_[con + i] = nominal.end[i] - x[xi + 4 + i];
-          jg_(con + i, xi + 4 + i) = -1.0;
-        }
-        con += 4;
-      }
       row += m;
     }
     // The undetermined directions stay where stage 1 left them (a stiff quadratic penalty).
@@ -288,7 +252,7 @@ class OutputErrorNlp final : public design::SmallNlp {
       penalty_[static_cast<int>(k)] = stiffness * null_[k].dot(dz);
       jp_.row(static_cast<int>(k)).head(np_) = stiffness * null_[k].transpose();
     }
-    ok_ = r_.allFinite() && j_.allFinite() && gval_.allFinite() && jg_.allFinite();
+    ok_ = r_.allFinite() && j_.allFinite();
     return ok_;
   }
 
@@ -300,28 +264,28 @@ class OutputErrorNlp final : public design::SmallNlp {
   Eigen::Vector2d noise_;
   std::vector<Eigen::VectorXd> null_;
   Eigen::VectorXd z1_;
-  int np_ = 0, residuals_ = 0, joins_ = 0, simulations_ = 0;
-  Eigen::VectorXd cached_, r_, gval_, penalty_;
-  Eigen::MatrixXd j_, jg_, jp_;
+  int np_ = 0, residuals_ = 0, simulations_ = 0;
+  Eigen::VectorXd cached_, r_, penalty_;
+  Eigen::MatrixXd j_, jp_;
   bool valid_ = false, ok_ = false;
 };
 
 
 // Levenberg–Marquardt on the stage-2 least squares with the bounds as a projection: a step is
-// taken only when it lowers the objective. Returns the iterations used, or −1 when the model
-// could not be evaluated at the start.
+// taken only when it lowers the objective (iterations −1: the model could not be evaluated at
+// the start).
 struct LmReport {
   int iterations = 0;
   bool converged = false;
   double f_start = 0.0, f_end = 0.0;
 };
-LmReport SolveLeastSquares(OutputErrorNlp& nlp, std::vector<double>& x, const std::vector<double>& lower,
+LmReport SolveLeastSquares(OutputErrorProblem& problem, std::vector<double>& x, const std::vector<double>& lower,
                            const std::vector<double>& upper, int max_iterations) {
   LmReport report;
-  const int n = nlp.variables();
+  const int n = problem.variables();
   const auto objective = [&](const std::vector<double>& at, double& f) {
-    if (!nlp.Linearise(at.data())) return false;
-    f = 0.5 * nlp.Residuals().squaredNorm() + 0.5 * nlp.Penalty().squaredNorm();
+    if (!problem.Linearise(at.data())) return false;
+    f = 0.5 * problem.Residuals().squaredNorm() + 0.5 * problem.Penalty().squaredNorm();
     return std::isfinite(f);
   };
   double f = 0.0;
@@ -331,11 +295,12 @@ LmReport SolveLeastSquares(OutputErrorNlp& nlp, std::vector<double>& x, const st
   }
   report.f_start = f;
   double lambda = 1e-3;
+  std::vector<double> history;
   for (int it = 0; it < max_iterations; ++it) {
     report.iterations = it + 1;
-    if (!nlp.Linearise(x.data())) break;
-    const Eigen::MatrixXd h = nlp.Jacobian().transpose() * nlp.Jacobian() + nlp.PenaltyJacobian().transpose() * nlp.PenaltyJacobian();
-    const Eigen::VectorXd g = nlp.Jacobian().transpose() * nlp.Residuals() + nlp.PenaltyJacobian().transpose() * nlp.Penalty();
+    if (!problem.Linearise(x.data())) break;
+    const Eigen::MatrixXd h = problem.Jacobian().transpose() * problem.Jacobian() + problem.PenaltyJacobian().transpose() * problem.PenaltyJacobian();
+    const Eigen::VectorXd g = problem.Jacobian().transpose() * problem.Residuals() + problem.PenaltyJacobian().transpose() * problem.Penalty();
     bool taken = false;
     double decrease = 0.0;
     for (int attempt = 0; attempt < 20 && !taken; ++attempt) {
@@ -361,7 +326,12 @@ LmReport SolveLeastSquares(OutputErrorNlp& nlp, std::vector<double>& x, const st
       report.converged = true;  // no step lowers the objective: a (local) minimum to rounding
       break;
     }
-    if (decrease < 1e-9 * f) {
+    // Converged: the last step, or the last five together, lowered the objective by less than
+    // 1e-6, or 1e-3, of it (with a model error the objective flattens into a long shallow valley
+    // that further iterations cross by fractions of a per mille).
+    history.push_back(f);
+    const bool stalled = history.size() > 5 && history[history.size() - 6] - f < 1e-3 * f;
+    if (decrease < 1e-6 * f || stalled) {
       report.converged = true;
       break;
     }
@@ -477,8 +447,8 @@ IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Paramet
     const Eigen::Vector2d noise = AngleNoise(logs, options.smoothing);
     Eigen::VectorXd z1(n);
     for (Eigen::Index j = 0; j < n; ++j) z1[j] = Get(s1.parameters, fit[static_cast<std::size_t>(j)]) / s1.scale[j];
-    OutputErrorNlp nlp(windows, base, fit, s1.scale, noise, s1.null_directions, z1);
-    std::vector<double> x(static_cast<std::size_t>(nlp.variables())), lower(x.size()), upper(x.size());
+    OutputErrorProblem problem(windows, base, fit, s1.scale, noise, s1.null_directions, z1);
+    std::vector<double> x(static_cast<std::size_t>(problem.variables())), lower(x.size()), upper(x.size());
     for (Eigen::Index j = 0; j < n; ++j) {
       const std::string& name = fit[static_cast<std::size_t>(j)];
       x[static_cast<std::size_t>(j)] = z1[j];
@@ -494,20 +464,17 @@ IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Paramet
         lower[k] = -1e19;
         upper[k] = 1e19;
       }
-    const LmReport report = SolveLeastSquares(nlp, x, lower, upper, options.max_iterations);
+    const LmReport report = SolveLeastSquares(problem, x, lower, upper, options.max_iterations);
     result.stage2_iterations = report.iterations;
     const double f_start = report.f_start, f_end = report.f_end;
-    if (std::getenv("BRACHIO_IDENT_DEBUG"))
-      std::fprintf(stderr, "stage2: %zu windows, f %g -> %g, %d iterations\n", windows.size(), f_start, f_end,
-                   report.iterations);
     if (report.converged && std::isfinite(f_end) && !(f_end > f_start)) {
       result.refined = true;
-      result.parameters = nlp.At(x.data());
+      result.parameters = problem.At(x.data());
       // The covariance of the output-error fit: σ² (JᵀJ)⁻¹ on the parameters, the windows' initial
       // states as nuisance parameters (the continuity constraints only add information, so this
       // errs on the large side), inflated by the residuals' correlation time.
-      const Eigen::MatrixXd& j = nlp.Jacobian();
-      const Eigen::VectorXd& r = nlp.Residuals();
+      const Eigen::MatrixXd& j = problem.Jacobian();
+      const Eigen::VectorXd& r = problem.Residuals();
       const double dof = std::max(1.0, static_cast<double>(r.size() - j.cols()));
       std::vector<int> joint(static_cast<std::size_t>(r.size()));
       for (std::size_t i = 0; i < joint.size(); ++i) joint[i] = static_cast<int>(i % 2);
@@ -534,7 +501,7 @@ IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Paramet
       covariance = s1.scale.asDiagonal() * (sigma2 * inverse.topLeftCorner(n, n)) * s1.scale.asDiagonal();
       result.notes.push_back(fmt::format("stage 2: {} windows, {} iterations, {} window simulations; angle noise "
                                          "{:.3g} / {:.3g} rad, residual correlation time {:.3g} samples",
-                                         windows.size(), report.iterations, nlp.simulations(), noise[0], noise[1], tau));
+                                         windows.size(), report.iterations, problem.simulations(), noise[0], noise[1], tau));
     } else {
       result.status = IdentifyStatus::kNotConverged;
       result.message = fmt::format("stage 2 (output error) did not converge in {} iterations; the stage-1 estimate is "
@@ -543,12 +510,17 @@ IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Paramet
   }
 
   // The table, the undetermined directions and the base parameters.
+  // A parameter is undetermined when more than 5 % of it (of its unit vector, in scaled units)
+  // lies in the undetermined directions: holding those directions at the base model's values
+  // would bias it by an amount its standard deviation does not show. The others get the
+  // standard deviation the determined directions give them.
   std::vector<bool> determined(fit.size(), true);
+  Eigen::VectorXd in_null = Eigen::VectorXd::Zero(n);
   for (std::size_t k = 0; k < s1.null_directions.size(); ++k) {
-    for (Eigen::Index j = 0; j < n; ++j)
-      if (std::abs(s1.null_directions[k][j]) >= 0.1) determined[static_cast<std::size_t>(j)] = false;
+    in_null += s1.null_directions[k].cwiseAbs2();
     result.undetermined.push_back(internal::DescribeDirection(s1.null_directions[k], fit, s1.null_is_structural[k]));
   }
+  for (Eigen::Index j = 0; j < n; ++j) determined[static_cast<std::size_t>(j)] = in_null[j] <= 0.05;
   result.correlation = Eigen::MatrixXd::Constant(n, n, kNaN);
   for (Eigen::Index a = 0; a < n; ++a) {
     const std::string& name = fit[static_cast<std::size_t>(a)];
@@ -575,6 +547,7 @@ IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Paramet
     result.base_table.push_back(row);
   }
   result.fit_errors = Evaluate(logs, result.parameters, options);
+  result.base_errors = Evaluate(logs, base, options);
   if (options.input == InputUnit::kNewtonMetre) result.parameters.K = 1.0;
   return result;
 }

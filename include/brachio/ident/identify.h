@@ -29,11 +29,14 @@
 ///     RMS), steps limited to the determined subspace, so undetermined directions stay at the
 ///     base model's values.
 ///  2. Output error (optional). The hybrid simulator (stick–slip friction as everywhere else)
-///     driven by the logged input reproduces each window of the log from its own initial state;
-///     Ipopt fits the parameters and the windows' initial states to the logged angles, with the
-///     windows of one segment joined by continuity constraints (multiple shooting) and physical
-///     bounds (positive masses and inertias, lc ≤ l, friction ≥ 0). Derivatives with respect to
-///     parameters and initial states are centred differences of whole window simulations.
+///     driven by the logged input reproduces each window (`window` s) of the log from its own
+///     initial state; Levenberg–Marquardt fits the parameters and every window's initial state
+///     to the logged angles within physical bounds (positive masses and K, inertias and friction
+///     ≥ 0, lc ≤ l). The windows are not joined by continuity constraints: over a whole swing
+///     the double pendulum's sensitivity to its state makes a joined fit ill-conditioned.
+///     Derivatives with respect to the parameters and initial states are centred differences of
+///     whole window simulations (rtol 1e-9). The directions stage 1 left undetermined are held
+///     by a stiff penalty.
 ///
 /// Standard deviations are the Gauss–Newton covariance σ² (JᵀJ)⁻¹ of the stage that produced
 /// the estimate, with σ² the residual variance; neighbouring samples of a smoothed log are
@@ -64,9 +67,9 @@ struct IdentifyOptions {
   double smoothing = 0.05;       ///< half-width of the smoothing window, s
   double stick_speed = 0.05;     ///< joint equations skipped below this |q̇_i|, rad/s
   bool refine = true;            ///< run stage 2 (output error)
-  double window = 0.5;           ///< stage 2: multiple-shooting window length, s
+  double window = 0.5;           ///< stage 2: window length, s
   int max_windows = 40;          ///< stage 2: at most this many windows (evenly chosen)
-  int max_iterations = 60;       ///< stage 2: Ipopt iterations
+  int max_iterations = 200;      ///< stage 2: Levenberg–Marquardt iterations
 };
 
 /// How well a model reproduces one log.
@@ -86,7 +89,9 @@ struct FittedParameter {
   double base = 0.0;       ///< the base model's value, SI
   double value = 0.0;      ///< identified, SI (the base value when not determined)
   double sigma = 0.0;      ///< standard deviation, SI (NaN when not determined)
-  bool determined = true;  ///< false: the data could not determine it (see `undetermined`)
+  /// false: more than 5 % of it (in scaled units) lies in directions the data could not
+  /// determine (`undetermined`), which are held at the base model's values.
+  bool determined = true;
 };
 
 enum class IdentifyStatus {
@@ -109,6 +114,7 @@ struct IdentifyResult {
   /// ("m1 and lc1 move together (0.71 m1 − 0.70 lc1): only their combinations are determined").
   std::vector<std::string> undetermined;
   std::vector<FitErrors> fit_errors;        ///< per log, of the returned parameters
+  std::vector<FitErrors> base_errors;       ///< per log, of the base model (for comparison)
   std::size_t equations = 0;                ///< stage-1 equations used
   double effective_samples = 0.0;           ///< stage-1 equations / samples per smoothing window
   int stage2_iterations = 0;

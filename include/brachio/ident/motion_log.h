@@ -63,6 +63,9 @@ struct MotionLog {
   std::vector<double> theta2_dot;   ///< rad/s
   std::vector<double> input;        ///< elbow input, in input_unit (V or N·m)
   InputUnit input_unit = InputUnit::kVolt;
+  /// true: the input is held from each sample to the next (a controller's command, applied for
+  /// one tick: run logs); false: it is interpolated linearly between samples (a measurement).
+  bool input_held = false;
   std::vector<double> joint1_torque;  ///< N·m; empty when the log has none (a passive joint 1)
   /// Free-motion segments the file itself marks [start, end) as sample indices: for a run log,
   /// the runs of ticks with exactly one gripper closed and the same pivot arm (the two-link model
