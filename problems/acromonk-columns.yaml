@@ -1,6 +1,8 @@
 # Column map for the AcroMonk recordings (../shared/data/acromonk/*.csv, BSD 3-Clause, LICENSE
 # beside the data) while hook_1 holds the bar: all of ZB_pd_1x.csv, and swings 1, 3 and 5 of
-# BF_pd_5x.csv. While hook_2 holds (BF swings 2 and 4) use acromonk-columns-hook2.yaml.
+# BF_pd_5x.csv. While hook_2 holds (BF swings 2 and 4) the pivot link is AcroMonk's other link
+# (0.63 kg, not the 1.04 kg link with the motor): a different two-link model, which
+# scripts/identify-acromonk leaves out; in brachio's angles it would read theta2 = -elbow_meas_pos.
 #
 # brachio: theta = sign * (column * unit) + offset (docs/conventions.md: theta1 of link 1 from
 # the downward vertical, theta2 of link 2 relative to link 1, both counter-clockwise positive).
@@ -37,7 +39,7 @@
 #     end: at t = 3.6957 s the shoulder rate jumps from -1.87 to -3.68 rad/s and back (the hook
 #     strikes the bar); the last sample before it is 3.6894 s.
 #   BF_pd_5x.csv@0.2455:2.0687,4.7258:6.5459,9.3779:11.1117   (this map: hook_1 holds)
-#   BF_pd_5x.csv@2.4296:4.3086,7.1247:8.8137                  (acromonk-columns-hook2.yaml)
+#   BF_pd_5x.csv@2.4296:4.3086,7.1247:8.8137                  (hook_2 holds: not used, see above)
 #     state_machine_flag: 0 = release (both hooks on bars, feed-forward +-2.5 N*m), 1 = swing
 #     (1.944 s of trajectory tracking each time), 2 = catch (both hooks on bars, +-0.8 N*m).
 #     Flags 0 and 2 are excluded: the passive joint's equation of motion with the URDF model

@@ -70,7 +70,6 @@ TEST(Identify, RegressorReproducesTheInverseDynamics) {
     const model::Vector2 expected = model::MassMatrix(p, x[1]) * qdd + model::CoriolisCentrifugal(p, x) +
                                     model::Gravity(p, x.head<2>()) + model::ViscousFriction(p, x.tail<2>()) +
                                     model::CoulombFriction(p, model::VelocitySign(x));
-    ident::MotionLog log;  // one-sample logs are not what Identify reads; the regressor is checked via BaseParameters
     const ident::BaseVector b = ident::BaseParameters(p);
     const double c2 = std::cos(x[1]), s2 = std::sin(x[1]);
     const double tau1 = (b[0] + b[1] + 2 * b[2] * c2) * qdd[0] + (b[1] + b[2] * c2) * qdd[1] -
@@ -106,6 +105,8 @@ TEST(Identify, SmoothingDifferentiatesIrregularSamples) {
 }
 
 TEST(Identify, RecoversPerturbedParametersFromNoisyLogs) {
+  // A sum-of-sines voltage from hanging at rest, 8 s, angles with 0.2 mrad noise and rates with
+  // 4 mrad/s, sampled every 3-5 ms: each parameter within 3 σ of the truth (measured: within 1.4).
   const model::Parameters truth = Perturbed();
   const model::Parameters base = testing::Load("table1");
   std::vector<ident::MotionLog> logs = {SyntheticLog(truth, 8.0, 2e-4, 1)};
@@ -113,8 +114,8 @@ TEST(Identify, RecoversPerturbedParametersFromNoisyLogs) {
   o.fit = {"m2", "lc2", "I1", "I2", "d1", "d2", "c1", "c2"};
   const ident::IdentifyResult r = ident::Identify(logs, base, o);
   EXPECT_EQ(r.status, ident::IdentifyStatus::kConverged) << r.message;
-  for (const std::string& u : r.undetermined) std::printf("undetermined: %s\n", u.c_str());
-  for (const std::string& u : r.notes) std::printf("note: %s\n", u.c_str());
+  EXPECT_TRUE(r.refined);
+  EXPECT_TRUE(r.undetermined.empty()) << r.undetermined.front();
   for (const ident::FittedParameter& p : r.table) {
     double truth_value = 0;
     if (p.name == "m2") truth_value = truth.m2;
@@ -126,21 +127,31 @@ TEST(Identify, RecoversPerturbedParametersFromNoisyLogs) {
     if (p.name == "c1") truth_value = truth.c1;
     if (p.name == "c2") truth_value = truth.c2;
     if (p.name == "K") truth_value = truth.K;
-    std::printf("%-4s base %-10.5g value %-10.5g sigma %-10.3g truth %-10.5g z %.2f %s\n", p.name.c_str(), p.base, p.value,
-                p.sigma, truth_value, (p.value - truth_value) / p.sigma, p.determined ? "" : "undetermined");
+    ASSERT_TRUE(p.determined) << p.name;
+    EXPECT_LE(std::abs(p.value - truth_value), 3.0 * p.sigma) << p.name << " = " << p.value << " ± " << p.sigma << ", truth " << truth_value;
   }
-  for (const auto& e : r.fit_errors)
-    std::printf("fit %s: theta1 %.3g theta2 %.3g rad, torque %.3g of %.3g\n", e.log.c_str(), e.theta1_rms, e.theta2_rms,
-                e.torque_rms, e.torque_rms_measured);
+  // The identified model reproduces the log to about its noise, the base model does not.
+  ASSERT_EQ(r.fit_errors.size(), 1u);
+  EXPECT_LT(r.fit_errors[0].theta2_rms, 0.25 * r.base_errors[0].theta2_rms);
 }
 
-TEST(IdentifyDebug, FromTruth) {
+TEST(Identify, TheScaleIsUndeterminedWithKFittedAndNoJoint1Torque) {
+  // Every mass, inertia, friction and K scaled together leaves the motion unchanged when joint 1
+  // is passive: the fit must report that direction, not a number along it.
   const model::Parameters truth = Perturbed();
-  std::vector<ident::MotionLog> logs = {SyntheticLog(truth, 8.0, 2e-4, 1)};
+  std::vector<ident::MotionLog> logs = {SyntheticLog(truth, 6.0, 2e-4, 2)};
   ident::IdentifyOptions o;
   o.fit = {"m2", "lc2", "I1", "I2", "d1", "d2", "c1", "c2", "K"};
-  const ident::IdentifyResult r = ident::Identify(logs, truth, o);
-  for (const ident::FittedParameter& p : r.table)
-    std::printf("%-4s base %-10.5g value %-10.5g sigma %-10.3g\n", p.name.c_str(), p.base, p.value, p.sigma);
+  o.refine = false;
+  const ident::IdentifyResult r = ident::Identify(logs, testing::Load("table1"), o);
+  ASSERT_FALSE(r.undetermined.empty());
+  bool structural = false;
+  for (const std::string& u : r.undetermined) structural = structural || u.find("cannot separate") != std::string::npos;
+  EXPECT_TRUE(structural) << r.undetermined.front();
+  // With K known (a voltage log and a motor constant measured on the bench) the same log
+  // determines every parameter.
+  o.fit.pop_back();
+  EXPECT_TRUE(ident::Identify(logs, testing::Load("table1"), o).undetermined.empty());
 }
-}
+
+}  // namespace brachio

@@ -176,6 +176,13 @@ class OutputErrorProblem {
     for (const ShootingWindow& w : windows) residuals_ += static_cast<int>(2 * (w.last - w.first + 1));
   }
   int variables() const { return np_ + 4 * static_cast<int>(windows_.size()); }
+  /// The centred differences' relative step (in scaled units). The fit takes 1e-5; the
+  /// covariance takes 1e-3, a secant across the friction events (stick–slip switches make the
+  /// simulated angles kinked in the parameters, and a tiny step can see a kink's slope only).
+  void SetStep(double step) {
+    step_ = step;
+    valid_ = false;
+  }
 
   model::Parameters At(const double* x) const {
     model::Parameters p = base_;
@@ -221,7 +228,7 @@ class OutputErrorProblem {
       }
       std::vector<double> xp(x, x + n), xm(x, x + n);
       const auto column = [&](int var) {
-        const double h = 1e-5 * std::max(1.0, std::abs(x[var]));
+        const double h = step_ * std::max(1.0, std::abs(x[var]));
         xp[static_cast<std::size_t>(var)] = x[var] + h;
         xm[static_cast<std::size_t>(var)] = x[var] - h;
         const WindowOutput up = run(xp.data()), down = run(xm.data());
@@ -265,6 +272,7 @@ class OutputErrorProblem {
   std::vector<Eigen::VectorXd> null_;
   Eigen::VectorXd z1_;
   int np_ = 0, residuals_ = 0, simulations_ = 0;
+  double step_ = 1e-5;
   Eigen::VectorXd cached_, r_, penalty_;
   Eigen::MatrixXd j_, jp_;
   bool valid_ = false, ok_ = false;
@@ -473,6 +481,8 @@ IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Paramet
       // The covariance of the output-error fit: σ² (JᵀJ)⁻¹ on the parameters, the windows' initial
       // states as nuisance parameters (the continuity constraints only add information, so this
       // errs on the large side), inflated by the residuals' correlation time.
+      problem.SetStep(1e-3);
+      problem.Linearise(x.data());
       const Eigen::MatrixXd& j = problem.Jacobian();
       const Eigen::VectorXd& r = problem.Residuals();
       const double dof = std::max(1.0, static_cast<double>(r.size() - j.cols()));
@@ -510,7 +520,7 @@ IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Paramet
   }
 
   // The table, the undetermined directions and the base parameters.
-  // A parameter is undetermined when more than 5 % of it (of its unit vector, in scaled units)
+  // A parameter is undetermined when more than 1 % of it (of its unit vector, in scaled units)
   // lies in the undetermined directions: holding those directions at the base model's values
   // would bias it by an amount its standard deviation does not show. The others get the
   // standard deviation the determined directions give them.
@@ -520,7 +530,7 @@ IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Paramet
     in_null += s1.null_directions[k].cwiseAbs2();
     result.undetermined.push_back(internal::DescribeDirection(s1.null_directions[k], fit, s1.null_is_structural[k]));
   }
-  for (Eigen::Index j = 0; j < n; ++j) determined[static_cast<std::size_t>(j)] = in_null[j] <= 0.05;
+  for (Eigen::Index j = 0; j < n; ++j) determined[static_cast<std::size_t>(j)] = in_null[j] <= 0.01;
   result.correlation = Eigen::MatrixXd::Constant(n, n, kNaN);
   for (Eigen::Index a = 0; a < n; ++a) {
     const std::string& name = fit[static_cast<std::size_t>(a)];

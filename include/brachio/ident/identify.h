@@ -89,7 +89,7 @@ struct FittedParameter {
   double base = 0.0;       ///< the base model's value, SI
   double value = 0.0;      ///< identified, SI (the base value when not determined)
   double sigma = 0.0;      ///< standard deviation, SI (NaN when not determined)
-  /// false: more than 5 % of it (in scaled units) lies in directions the data could not
+  /// false: more than 1 % of it (in scaled units) lies in directions the data could not
   /// determine (`undetermined`), which are held at the base model's values.
   bool determined = true;
 };

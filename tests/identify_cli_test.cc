@@ -1,0 +1,143 @@
+// brachio identify end to end: logs made by `brachio run` (sensor noise, encoder quantisation,
+// drive limits) from a perturbed plant, the fit's coverage over seeds, the redesign on the
+// identified model, the report, and the shipped AcroMonk model.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+
+#include "cli_harness.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using brachio::testing::ReadText;
+using brachio::testing::WriteText;
+
+// Table 1 with m2 +8 %, lc2 −5 %, c2 = 0.62 N·m, d1 = 0.03 N·m·s/rad: the robot the user has,
+// not the one in the book.
+struct Truth {
+  double m2 = 1.232 * 1.08, lc2 = 0.333 * 0.95, I1 = 0.09, I2 = 0.033, d1 = 0.03, d2 = 0.14, c1 = 0.02, c2 = 0.62;
+  double Of(const std::string& n) const {
+    if (n == "m2") return m2;
+    if (n == "lc2") return lc2;
+    if (n == "I1") return I1;
+    if (n == "I2") return I2;
+    if (n == "d1") return d1;
+    if (n == "d2") return d2;
+    if (n == "c1") return c1;
+    return c2;
+  }
+};
+
+std::string Replace(std::string text, const std::string& field, const std::string& value) {
+  const std::regex line("\n  " + field + ": [^ ]+");
+  return std::regex_replace(text, line, "\n  " + field + ": " + value, std::regex_constants::format_first_only);
+}
+
+class IdentifyCli : public brachio::testing::CliTest {
+ protected:
+  void SetUp() override {
+    CliTest::SetUp();
+    std::string model = ReadText(std::string(BRACHIO_SOURCE_DIR) + "/problems/models/table1.yaml");
+    model = std::regex_replace(model, std::regex("model: [^\n]+"), "model: perturbed", std::regex_constants::format_first_only);
+    model = Replace(model, "m2", "1.33056");
+    model = Replace(model, "lc2", "0.31635");
+    model = Replace(model, "c2", "0.62");
+    model = Replace(model, "d1", "0.03");
+    WriteText(work_ / "perturbed.yaml", model);
+    ASSERT_EQ(Run({"design", "ladder", "--model", "table1", "--spacing", "0.6", "-o", "ladder.yaml"}).exit_code, 0);
+  }
+  // The JSON a command printed; exit 1 (a task that did not complete) is an outcome, not an error.
+  nlohmann::json Json(const brachio::testing::CliResult& r) {
+    EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r;
+    return nlohmann::json::parse(r.out, nullptr, false);
+  }
+};
+
+TEST_F(IdentifyCli, RecoversAPerturbedPlantFromRunLogsAndTheRedesignCompletes) {
+  const Truth truth;
+  int within2 = 0, within3 = 0, estimates = 0;
+  std::vector<std::string> logs;
+  for (int seed = 1; seed <= 6; ++seed) {
+    const std::string log = "run" + std::to_string(seed) + ".csv";
+    // The Table 1 design on the perturbed robot: it misses the first bar (the run ends there).
+    const nlohmann::json run = Json(Run({"run", "ladder.yaml", "--robot", "sim", "--model", "perturbed.yaml", "--rungs", "10",
+                                         "--seed", std::to_string(seed), "--log", log, "--json"}));
+    EXPECT_LT(run["rungs_completed"].get<int>(), 10) << run.dump();
+    logs.push_back(log);
+    const nlohmann::json fit = Json(Run({"identify", log, "--model", "table1", "--fit", "m2,lc2,I1,I2,d1,d2,c1,c2", "--json"}));
+    ASSERT_EQ(fit["status"], "converged") << fit.dump(2);
+    for (const auto& p : fit["parameters"]) {
+      if (!p["determined"].get<bool>()) continue;
+      const std::string name = p["name"];
+      const double z = (p["value"].get<double>() - truth.Of(name)) / p["sigma"].get<double>();
+      ++estimates;
+      within2 += std::abs(z) <= 2.0;
+      within3 += std::abs(z) <= 3.0;
+      // The elbow's parameters, which the ladder design depends on most, within 3 σ every time.
+      if (name == "m2" || name == "lc2" || name == "I2" || name == "d2" || name == "c2")
+        EXPECT_LE(std::abs(z), 3.0) << "seed " << seed << " " << name << " = " << p["value"] << " ± " << p["sigma"];
+    }
+  }
+  // Coverage: measured 83 % within 2 σ and 97 % within 3 σ over these seeds (a Gaussian gives 95
+  // and 99.7 %): the σ are credible to within a factor of about 1.4 (the estimator's gyro drift
+  // biases I1 and d1 a little).
+  ASSERT_GE(estimates, 36);
+  EXPECT_GE(within2, 0.75 * estimates) << within2 << " of " << estimates;
+  EXPECT_GE(within3, 0.90 * estimates) << within3 << " of " << estimates;
+
+  // Identified from all six logs, redesigned, and run on the perturbed robot: it completes.
+  brachio::testing::Args args = {"identify"};
+  args.insert(args.end(), logs.begin(), logs.end());
+  for (const char* a : {"--model", "table1", "--fit", "m2,lc2,I1,I2,d1,d2,c1,c2", "-o", "identified.yaml", "--report", "report"})
+    args.push_back(a);
+  const brachio::testing::CliResult identified = Run(args);
+  ASSERT_EQ(identified.exit_code, 0) << identified;
+  for (const char* f : {"identified.yaml", "report/parameters.csv", "report/correlation.csv", "report/fit-1.csv"})
+    EXPECT_TRUE(fs::exists(work_ / f)) << f;
+  const std::string model = ReadText(work_ / "identified.yaml");
+  EXPECT_NE(model.find("log 1 sha256"), std::string::npos);
+  ASSERT_EQ(Run({"design", "ladder", "--model", "identified.yaml", "--spacing", "0.6", "-o", "redesigned.yaml"}).exit_code, 0);
+  for (int seed = 21; seed <= 23; ++seed) {
+    const nlohmann::json before = Json(Run({"run", "ladder.yaml", "--robot", "sim", "--model", "perturbed.yaml", "--rungs", "3",
+                                            "--seed", std::to_string(seed), "--json"}));
+    const nlohmann::json after = Json(Run({"run", "redesigned.yaml", "--robot", "sim", "--model", "perturbed.yaml", "--rungs",
+                                           "3", "--seed", std::to_string(seed), "--json"}));
+    EXPECT_NE(before["outcome"], "completed") << before.dump();
+    EXPECT_EQ(after["outcome"], "completed") << after.dump();
+  }
+}
+
+TEST_F(IdentifyCli, ReportsWhatTheLogsCannotDetermine) {
+  ASSERT_EQ(Run({"run", "ladder.yaml", "--robot", "sim", "--model", "perturbed.yaml", "--log", "run.csv"}).exit_code, 1);
+  // m1 and lc1 enter only as m1·lc1 and m1·lc1² + I1, and with K fitted and no joint-1 torque
+  // the whole model only up to scale: `all` must say so, not return numbers for them.
+  const nlohmann::json fit = Json(Run({"identify", "run.csv", "--model", "table1", "--fit", "all", "--no-refine", "--json"}));
+  ASSERT_GE(fit["undetermined"].size(), 2u) << fit.dump(2);
+  std::string all;
+  for (const auto& u : fit["undetermined"]) all += u.get<std::string>() + "\n";
+  EXPECT_NE(all.find("cannot separate"), std::string::npos) << all;
+  for (const auto& p : fit["parameters"])
+    if (p["name"] == "m1" || p["name"] == "lc1" || p["name"] == "K") EXPECT_FALSE(p["determined"].get<bool>()) << p.dump();
+}
+
+TEST_F(IdentifyCli, TheShippedAcroMonkModelIsReproducedByItsCommand) {
+  const fs::path data = fs::path(BRACHIO_SOURCE_DIR) / "../shared/data/acromonk/ZB_pd_1x.csv";
+  if (!fs::exists(data)) GTEST_SKIP() << "the AcroMonk recordings are not at ../shared/data";
+  const brachio::testing::CliResult r = brachio::testing::RunProgram(
+      "/usr/bin/env", BRACHIO_SOURCE_DIR, capture_,
+      {std::string("BRACHIO=") + BRACHIO_CLI, std::string(BRACHIO_SOURCE_DIR) + "/scripts/identify-acromonk", work_.string(),
+       (work_ / "report").string()});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  const auto parameters = [](const std::string& text) { return text.substr(text.find("\nparameters:")); };
+  EXPECT_EQ(parameters(ReadText(work_ / "acromonk-identified.yaml")),
+            parameters(ReadText(fs::path(BRACHIO_SOURCE_DIR) / "problems/models/acromonk-identified.yaml")));
+  EXPECT_TRUE(fs::exists(work_ / "report/fit-1.csv"));
+}
+
+}  // namespace
