@@ -8,6 +8,8 @@
 // exactly what the case started with.
 
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -427,4 +429,62 @@ TEST_F(BadInput, UnequalLinksLoadButNoLawIsDesignedForThem) {
   EXPECT_NE(r.out.find("the target-dynamics laws (ladder, swing-up) cannot use this model: l2: l2 = 0.6 m differs"),
             std::string::npos)
       << r;
+}
+
+// --- identification: logs, column maps, --fit, windows ---------------------------------------------
+
+namespace {
+// A trajectory as `brachio simulate -o` writes it: `rows` samples 2 ms apart of a swing (or of
+// a robot at rest when `still`).
+std::string Trajectory(int rows, bool still = false) {
+  std::string text = "t,theta1,theta2,theta1_dot,theta2_dot,voltage\n";
+  for (int i = 0; i < rows; ++i) {
+    const double t = 0.002 * i, a = still ? 0.0 : 1.0;
+    const double values[] = {t, a * 0.3 * std::sin(3 * t), a * 0.5 * std::sin(5 * t), a * 0.9 * std::cos(3 * t),
+                             a * 2.5 * std::cos(5 * t), std::sin(7 * t)};
+    for (int k = 0; k < 6; ++k) text += std::to_string(values[k]) + (k == 5 ? "\n" : ",");
+  }
+  return text;
+}
+std::string ColumnMap(const std::string& theta1_column) {
+  return "columns:\n  time: {column: t, unit: s}\n  theta1: {column: " + theta1_column +
+         ", unit: rad}\n  theta2: {column: theta2, unit: rad}\n  input: {column: voltage, unit: V}\nnan: skip\n";
+}
+}  // namespace
+
+TEST_F(BadInput, IdentifyRefusesBadLogsMapsAndRequests) {
+  const std::map<std::string, std::string> log = {{"log.csv", Trajectory(1000)}};
+  const auto with = [&](std::map<std::string, std::string> extra) {
+    extra.insert(log.begin(), log.end());
+    return extra;
+  };
+  const std::vector<Case> cases = {
+      {"identify_few_samples", {{"log.csv", Trajectory(12)}}, {"identify", "log.csv", "--model", "table1"},
+       {"log.csv", "rows", "expected at least 20"}},
+      {"identify_no_motion", {{"log.csv", Trajectory(500, true)}}, {"identify", "log.csv", "--model", "table1"},
+       {"log.csv", "theta1", "no motion"}},
+      {"identify_map_missing_column", with({{"map.yaml", ColumnMap("nope")}}),
+       {"identify", "log.csv", "--columns", "map.yaml", "--model", "table1"}, {"map.yaml", "columns.theta1.column", "no column \"nope\""}},
+      {"identify_fit_unknown", log, {"identify", "log.csv", "--model", "table1", "--fit", "m2,m3"}, {"--fit", "m3", "no such parameter"}},
+      {"identify_fit_k_torque", log, {"identify", "log.csv", "--model", "table1", "--fit", "K", "--input", "torque"},
+       {"--fit", "K", "cannot be fitted"}},
+      {"identify_input_unknown", log, {"identify", "log.csv", "--model", "table1", "--input", "current"}, {"--input", "current"}},
+      {"identify_input_mismatch", log, {"identify", "log.csv", "--model", "table1", "--input", "torque", "--fit", "m2"},
+       {"log.csv", "input", "in V"}},
+      {"identify_window_outside", log, {"identify", "log.csv@5:6", "--model", "table1"}, {"log.csv", "--from", "after the log's end"}},
+      {"identify_window_malformed", log, {"identify", "log.csv@1-2", "--model", "table1"}, {"LOG", "expected T0:T1"}},
+      {"identify_to_before_from", log, {"identify", "log.csv", "--model", "table1", "--from", "1", "--to", "0.5"},
+       {"--to", "expected later than --from"}},
+      {"identify_smoothing", log, {"identify", "log.csv", "--model", "table1", "--smoothing", "0"}, {"--smoothing", "expected 0.005 to 1 s"}},
+      {"identify_validate_missing", log, {"identify", "log.csv", "--model", "table1", "--validate", "other.csv"}, {"other.csv"}},
+      {"identify_model_unknown", log, {"identify", "log.csv", "--model", "tabel1"}, {"tabel1"}},
+      {"identify_output_dir", log, {"identify", "log.csv", "--model", "table1", "-o", "no/such/dir/m.yaml"}, {"--output"}},
+  };
+  for (const Case& c : cases) Check(c);
+  // A log with motion but too short for one smoothing window holds no information: exit 1 with
+  // the reason, and nothing written.
+  const Case short_log = {"identify_no_information", {{"log.csv", Trajectory(30)}},
+                          {"identify", "log.csv", "--model", "table1", "--smoothing", "0.05", "-o", "m.yaml"},
+                          {"usable equations"}, 1};
+  Check(short_log);
 }

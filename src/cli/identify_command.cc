@@ -180,6 +180,7 @@ int RunIdentify(const IdentifyFlags& o, const std::string& command_line) {
     options.fit.push_back(fit.substr(pos, comma - pos));
     pos = comma + 1;
   }
+  options.fit = ident::ResolveFit(options.fit, options.input);
   if (!(o.smoothing >= 0.005 && o.smoothing <= 1.0))
     throw InputError("--smoothing", "", fmt::format("{} s: expected 0.005 to 1 s", FormatNumber(o.smoothing)));
   if (!(o.window >= 0.05 && o.window <= 10.0))

@@ -17,8 +17,6 @@ double Scale(const model::Parameters& base, const std::string& name);
 /// Clamps a parameter to its physical bounds (masses and K > 0, the rest ≥ 0, lc ≤ l); a note
 /// when it moved.
 void Clamp(model::Parameters& p, const std::string& name, std::vector<std::string>* notes);
-/// The `--fit` list resolved (`all` expanded), in FittableParameters() order. Throws InputError.
-std::vector<std::string> ResolveFit(const std::vector<std::string>& requested, InputUnit input);
 
 /// Stage 1's equations: row · β(p) = rhs, one per joint and usable sample.
 struct Equations {

@@ -49,6 +49,28 @@ const char* IdentifyStatusName(IdentifyStatus status) noexcept {
   return "?";
 }
 
+std::vector<std::string> ResolveFit(const std::vector<std::string>& requested, InputUnit input) {
+  std::vector<std::string> fit;
+  for (const std::string& name : requested) {
+    if (name == "all") {
+      for (const std::string& n : FittableParameters())
+        if (!(n == "K" && input == InputUnit::kNewtonMetre)) fit.push_back(n);
+      continue;
+    }
+    if (std::find(FittableParameters().begin(), FittableParameters().end(), name) == FittableParameters().end())
+      throw InputError("--fit", name,
+                       fmt::format("no such parameter; expected some of {} or all", fmt::join(FittableParameters(), ",")));
+    if (name == "K" && input == InputUnit::kNewtonMetre)
+      throw InputError("--fit", "K", "the input is a torque (--input torque): K is 1 N*m per N*m and cannot be fitted");
+    fit.push_back(name);
+  }
+  std::vector<std::string> ordered;
+  for (const std::string& n : FittableParameters())
+    if (std::find(fit.begin(), fit.end(), n) != fit.end()) ordered.push_back(n);
+  if (ordered.empty()) throw InputError("--fit", "", "names no parameter");
+  return ordered;
+}
+
 namespace internal {
 
 double EquationResidual(const Equations& eq, std::size_t i, const BaseVector& beta) {
@@ -99,28 +121,6 @@ void Clamp(model::Parameters& p, const std::string& name, std::vector<std::strin
   if (clamped != v && notes != nullptr)
     notes->push_back(fmt::format("{} reached its physical bound {} (from {})", name, FormatNumber(clamped), FormatNumber(v)));
   v = clamped;
-}
-
-std::vector<std::string> ResolveFit(const std::vector<std::string>& requested, InputUnit input) {
-  std::vector<std::string> fit;
-  for (const std::string& name : requested) {
-    if (name == "all") {
-      for (const std::string& n : FittableParameters())
-        if (!(n == "K" && input == InputUnit::kNewtonMetre)) fit.push_back(n);
-      continue;
-    }
-    if (std::find(FittableParameters().begin(), FittableParameters().end(), name) == FittableParameters().end())
-      throw InputError("--fit", name,
-                       fmt::format("no such parameter; expected some of {} or all", fmt::join(FittableParameters(), ",")));
-    if (name == "K" && input == InputUnit::kNewtonMetre)
-      throw InputError("--fit", "K", "the input is a torque (--input torque): K is 1 N*m per N*m and cannot be fitted");
-    fit.push_back(name);
-  }
-  std::vector<std::string> ordered;
-  for (const std::string& n : FittableParameters())
-    if (std::find(fit.begin(), fit.end(), n) != fit.end()) ordered.push_back(n);
-  if (ordered.empty()) throw InputError("--fit", "", "names no parameter");
-  return ordered;
 }
 
 Equations BuildEquations(const std::vector<MotionLog>& logs, const model::Parameters& base,

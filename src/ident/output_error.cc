@@ -419,7 +419,7 @@ std::vector<ComparisonSample> Compare(const MotionLog& log, const model::Paramet
 
 IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Parameters& base_in,
                         const IdentifyOptions& options) {
-  const std::vector<std::string> fit = internal::ResolveFit(options.fit, options.input);
+  const std::vector<std::string> fit = ResolveFit(options.fit, options.input);
   IdentifyResult result;
   model::Parameters base = WithTorqueInput(base_in, options.input);
   if (options.input == InputUnit::kNewtonMetre && base_in.K != 1.0)

@@ -61,6 +61,10 @@ using BaseVector = Eigen::Matrix<double, 10, 1>;
 /// β(p), in the order of BaseParameterNames().
 BaseVector BaseParameters(const model::Parameters& p) noexcept;
 
+/// A `--fit` list resolved (`all` expanded), in FittableParameters() order. Throws
+/// InputError("--fit", name) for a name that is not fittable, or K with a torque input.
+std::vector<std::string> ResolveFit(const std::vector<std::string>& requested, InputUnit input);
+
 struct IdentifyOptions {
   std::vector<std::string> fit;  ///< names from FittableParameters()
   InputUnit input = InputUnit::kVolt;  ///< kNewtonMetre: K is 1 N·m per unit and cannot be fitted
