@@ -42,7 +42,7 @@ provenance:
   "log 4": "../shared/data/acromonk/BF_pd_5x.csv@9.3779:11.1117"
   "log 4 sha256": "fd12b5c23be7d226d0ae32cffc08a9c47bf647437002dfc7603c38775081a059"
   "columns": "problems/acromonk-columns.yaml"
-  "fitted": "m2,lc2,I1,I2,d1,d2,c1,c2"
+  "fitted": "m2,I1,I2,lc2,d1,d2,c1,c2"
   "fit m2": "0.352075 +/- 0.056 (base 0.631065)"
   "fit I1": "not determined by the logs; kept along the undetermined direction (base 0.0017085)"
   "fit I2": "not determined by the logs; kept along the undetermined direction (base 0.00412075)"
@@ -58,7 +58,7 @@ provenance:
   "undetermined 5": "-0.68 d1 + 0.73 c1 (relative changes): a combination these logs do not determine (its standard deviation would exceed the parameters' size); kept at the base model's values along it"
   "status": "converged"
   "tool": "brachio 0.1.0"
-  "command": "brachio identify ../shared/data/acromonk/ZB_pd_1x.csv@0.1026:3.6894 ../shared/data/acromonk/BF_pd_5x.csv@0.2455:2.0687,4.7258:6.5459,9.3779:11.1117 --columns problems/acromonk-columns.yaml --model acromonk --input torque --fit m2,lc2,I1,I2,d1,d2,c1,c2 --window 0.15 -o /tmp/tmp.y8UudkEgBW/acromonk-identified.yaml"
+  "command": "brachio identify ../shared/data/acromonk/ZB_pd_1x.csv@0.1026:3.6894 ../shared/data/acromonk/BF_pd_5x.csv@0.2455:2.0687,4.7258:6.5459,9.3779:11.1117 --columns problems/acromonk-columns.yaml --model acromonk --input torque --fit m2,lc2,I1,I2,d1,d2,c1,c2 --window 0.15 -o /tmp/tmp.ve2czw9QdP/acromonk-identified.yaml"
 parameters:
   m1: 1.0419 kg  # mass of link 1 (pivot side, with the elbow motors)
   m2: 0.35207495539982925 kg  # mass of link 2
