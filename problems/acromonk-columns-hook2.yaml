@@ -1,6 +1,6 @@
 # Column map for the AcroMonk recording BF_pd_5x.csv (../shared/data/acromonk/, BSD 3-Clause,
 # LICENSE beside the data) while hook_2 holds the bar: swings 2 and 4,
-#   BF_pd_5x.csv@2.4296:4.3086,7.1247:8.8137
+#   BF_pd_5x.csv@2.4295:4.3086,7.1246:8.8138
 # The evidence for every sign, offset and window is in acromonk-columns.yaml. Here the lab's
 # shoulder is the angle of the holding link (now the one with hook_2) in the same sense and with
 # the same 0.063606 rad hook offset (the URDF's hook_2 sits 0.02 m off the link axis as hook_1

@@ -31,13 +31,13 @@
 #   the URDF model correlates positively (0.69) with this sign and negatively with the other.
 #
 # Free-swing windows (one hook holding, the other free), chosen from the data:
-#   ZB_pd_1x.csv@0.1026:3.6894
+#   ZB_pd_1x.csv@0.1025:3.6895
 #     start: the IMU reading (raw_imu_pos) is frozen at 0.0465 rad for the first 11 rows while
 #     the elbow moves and the torque is already non-zero, so the shoulder there is not measured;
 #     end: at t = 3.6957 s the shoulder rate jumps from -1.87 to -3.68 rad/s and back (the hook
-#     strikes the bar); the last sample before it is 3.6894 s.
-#   BF_pd_5x.csv@0.2455:2.0687,4.7258:6.5459,9.3779:11.1117   (this map: hook_1 holds)
-#   BF_pd_5x.csv@2.4296:4.3086,7.1247:8.8137                  (acromonk-columns-hook2.yaml)
+#     strikes the bar); the last sample before it is 3.68945 s (the window ends are rounded outwards to 0.1 ms).
+#   BF_pd_5x.csv@0.2455:2.0688,4.7257:6.5460,9.3778:11.1118   (this map: hook_1 holds)
+#   BF_pd_5x.csv@2.4295:4.3086,7.1246:8.8138                  (acromonk-columns-hook2.yaml)
 #     state_machine_flag: 0 = release (both hooks on bars, feed-forward +-2.5 N*m), 1 = swing
 #     (1.944 s of trajectory tracking each time), 2 = catch (both hooks on bars, +-0.8 N*m).
 #     Flags 0 and 2 are excluded: the passive joint's equation of motion with the URDF model

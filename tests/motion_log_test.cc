@@ -137,8 +137,9 @@ TEST(MotionLog, ColumnMapConvertsAndNotesNanRows) {
   EXPECT_TRUE(std::isnan(log.theta2_dot[10]));
   EXPECT_TRUE(std::isnan(log.theta1_dot.back()));
   EXPECT_TRUE(log.joint1_torque.empty());
+  // The rows after 397 ms come 103 ms later (a gap): the one kept there is too short a segment.
   ASSERT_EQ(log.segments.size(), 1u);
-  EXPECT_EQ(log.segments[0], std::make_pair(std::size_t{0}, std::size_t{101}));
+  EXPECT_EQ(log.segments[0], std::make_pair(std::size_t{0}, std::size_t{100}));
   const auto has = [&](const std::string& s) {
     for (const auto& n : log.notes) {
       if (n == s) return true;
@@ -148,6 +149,7 @@ TEST(MotionLog, ColumnMapConvertsAndNotesNanRows) {
   EXPECT_TRUE(has("1 row with nan in theta1 dropped")) << fmt::format("{}", fmt::join(log.notes, "; "));
   EXPECT_TRUE(has("1 row with nan in the input dropped"));
   EXPECT_TRUE(has("1 row with a time not after the previous row's dropped"));
+  EXPECT_TRUE(has("1 segment shorter than 20 samples dropped"));
 }
 
 TEST(MotionLog, GapsSplitSegments) {
@@ -273,7 +275,7 @@ TEST(MotionLog, AcroMonkThroughItsColumnMap) {
   EXPECT_EQ(zb.size(), 693u);
   EXPECT_EQ(zb.input_unit, InputUnit::kNewtonMetre);
   ASSERT_EQ(zb.segments.size(), 1u);  // the sample rate changes (8 ms to 4.5 ms), no gap
-  const MotionLog swing = Window(zb, 0.1026, 3.6894);
+  const MotionLog swing = Window(zb, 0.1025, 3.6895);
   EXPECT_EQ(swing.size(), 677u);
   // Hanging at rest the shoulder reads 0.0464 rad: θ1 = 0.0464 − 0.063606 rad.
   EXPECT_NEAR(zb.theta1[0], 0.0464413 - 0.063606, 1e-6);
@@ -281,7 +283,7 @@ TEST(MotionLog, AcroMonkThroughItsColumnMap) {
   const MotionLog bf = ReadMotionLog(data + "BF_pd_5x.csv", &map);
   EXPECT_EQ(bf.size(), 3578u);
   EXPECT_TRUE(bf.notes.empty());
-  EXPECT_GT(Window(bf, 0.2455, 2.0687).size(), 500u);
+  EXPECT_EQ(Window(bf, 0.2455, 2.0688).size(), 548u);
 }
 
 }  // namespace
