@@ -58,7 +58,7 @@ provenance:
   "undetermined 5": "-0.68 d1 + 0.73 c1 (relative changes): a combination these logs do not determine (its standard deviation would exceed the parameters' size); kept at the base model's values along it"
   "status": "converged"
   "tool": "brachio 0.1.0"
-  "command": "brachio identify ../shared/data/acromonk/ZB_pd_1x.csv@0.1025:3.6895 ../shared/data/acromonk/BF_pd_5x.csv@0.2455:2.0688,4.7257:6.5460,9.3778:11.1118 --columns problems/acromonk-columns.yaml --model acromonk --input torque --fit m2,lc2,I1,I2,d1,d2,c1,c2 --window 0.15 -o /tmp/tmp.s6um9u5uIJ/acromonk-identified.yaml"
+  "command": "brachio identify ../shared/data/acromonk/ZB_pd_1x.csv@0.1025:3.6895 ../shared/data/acromonk/BF_pd_5x.csv@0.2455:2.0688,4.7257:6.5460,9.3778:11.1118 --columns problems/acromonk-columns.yaml --model acromonk --input torque --fit m2,lc2,I1,I2,d1,d2,c1,c2 --window 0.15 -o problems/models/acromonk-identified.yaml"
 parameters:
   m1: 1.0419 kg  # mass of link 1 (pivot side, with the elbow motors)
   m2: 0.351790808499598 kg  # mass of link 2
