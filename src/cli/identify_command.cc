@@ -156,6 +156,20 @@ void WriteReport(const std::string& dir, const ident::IdentifyResult& r, const s
         "unset multiplot\n",
         io::TerminalFor(stem + ".svg", "--report", 1000, 700), Printable(log.path), stem, stem);
     io::RunGnuplot(script, stem + ".svg");
+    // The torques: what the log applied and what the model needs for the logged motion.
+    io::Table torques;
+    torques.columns = {"t", "elbow_torque_log", "elbow_torque_model", "joint1_residual"};
+    for (const ident::TorqueSample& s : ident::TorqueComparison(log, r.parameters, options))
+      torques.rows.push_back({s.t, s.elbow_log, s.elbow_model, s.joint1_residual});
+    io::WriteCsv(stem + "-torque.csv", torques);
+    const std::string torque_script = fmt::format(
+        "{}\nset output '@OUTPUT@'\nset datafile separator ','\nset key outside top center horizontal\n"
+        "set title \"{}: inverse dynamics\"\nset ylabel 'torque (N*m)'\nset xlabel 't (s)'\n"
+        "plot '{}-torque.csv' using 1:2 with lines lw 2 lc rgb '#444444' title 'elbow, log', "
+        "'' using 1:3 with lines lw 1.5 lc rgb '#d62728' title 'elbow, identified model', "
+        "'' using 1:4 with lines lw 1 lc rgb '#2ca02c' title 'joint 1 residual'\n",
+        io::TerminalFor(stem + "-torque.svg", "--report", 1000, 450), Printable(log.path), stem);
+    io::RunGnuplot(torque_script, stem + "-torque.svg");
   };
   for (const ident::MotionLog& log : logs) comparison(log, "fit");
   index = 0;
@@ -233,7 +247,7 @@ int RunIdentify(const IdentifyFlags& o, const std::string& command_line) {
     if (!o.report.empty()) WriteReport(o.report, r, logs, validation, options);
   }
 
-  if (o.json) {
+  {
     nlohmann::json j;
     j["status"] = ident::IdentifyStatusName(r.status);
     j["message"] = r.message;
@@ -259,8 +273,10 @@ int RunIdentify(const IdentifyFlags& o, const std::string& command_line) {
     j["stage2_iterations"] = r.stage2_iterations;
     j["notes"] = r.notes;
     if (!o.output.empty() && !failed) j["model"] = o.output;
-    std::cout << j.dump(2) << "\n";
-  } else {
+    if (!o.report.empty() && !failed) io::WriteFileAtomically(o.report + "/summary.json", j.dump(2) + "\n");
+    if (o.json) std::cout << j.dump(2) << "\n";
+  }
+  if (!o.json) {
     std::cout << fmt::format("identify: {} from {} log window(s), base {}: {}\n", fmt::join(options.fit, ","), logs.size(),
                              base.name, ident::IdentifyStatusName(r.status));
     for (const ident::MotionLog& log : logs)

@@ -23,6 +23,7 @@ struct Equations {
   std::vector<BaseVector> rows;
   std::vector<double> rhs;
   std::vector<int> joint;               ///< 0: joint 1's equation, 1: the elbow's
+  std::vector<double> t;                ///< the sample's time, s
   std::vector<std::size_t> segment_end; ///< one past each segment's last equation
 };
 /// Equation i's residual at β, divided by K (the input's unit).

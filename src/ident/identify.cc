@@ -149,6 +149,7 @@ Equations BuildEquations(const std::vector<MotionLog>& logs, const model::Parame
           eq.rows.push_back(row);
           eq.rhs.push_back(s.joint1_torque[k]);
           eq.joint.push_back(0);
+          eq.t.push_back(s.t[k]);
         }
         if (!(coulomb2 && std::abs(v2) < options.stick_speed)) {
           BaseVector row;
@@ -156,6 +157,7 @@ Equations BuildEquations(const std::vector<MotionLog>& logs, const model::Parame
           eq.rows.push_back(row);
           eq.rhs.push_back(0.0);
           eq.joint.push_back(1);
+          eq.t.push_back(s.t[k]);
         }
       }
       // Equations of one segment, in time order, for the residual autocorrelation.

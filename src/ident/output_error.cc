@@ -417,6 +417,30 @@ std::vector<ComparisonSample> Compare(const MotionLog& log, const model::Paramet
   return out;
 }
 
+std::vector<TorqueSample> TorqueComparison(const MotionLog& log, const model::Parameters& p_in,
+                                           const IdentifyOptions& options) {
+  const model::Parameters p = WithTorqueInput(p_in, options.input);
+  const internal::Equations eq = internal::BuildEquations({log}, p, {}, options);
+  const BaseVector beta = BaseParameters(p);
+  std::vector<TorqueSample> out;
+  for (std::size_t i = 0; i < eq.rows.size(); ++i) {
+    if (eq.joint[i] == 0) {
+      if (!out.empty() && out.back().t == eq.t[i]) continue;
+      out.push_back({eq.t[i], std::nan(""), std::nan(""), internal::EquationResidual(eq, i, beta) * beta[9]});
+      continue;
+    }
+    const double applied = -eq.rows[i][9] * beta[9];
+    const double needed = eq.rows[i].head<9>().dot(beta.head<9>());
+    if (!out.empty() && out.back().t == eq.t[i]) {
+      out.back().elbow_log = applied;
+      out.back().elbow_model = needed;
+    } else {
+      out.push_back({eq.t[i], applied, needed, std::nan("")});
+    }
+  }
+  return out;
+}
+
 IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Parameters& base_in,
                         const IdentifyOptions& options) {
   const std::vector<std::string> fit = ResolveFit(options.fit, options.input);

@@ -142,6 +142,15 @@ struct ComparisonSample {
 };
 std::vector<ComparisonSample> Compare(const MotionLog& log, const model::Parameters& p, const IdentifyOptions& options);
 
+/// The inverse dynamics beside the log: at each smoothed sample where the elbow's equation is
+/// used (stage 1), the elbow torque the log applied (K·u) and the one the model needs for the
+/// smoothed motion, and joint 1's residual (what the model needs minus the measured joint-1
+/// torque, 0 for a passive pivot), N·m.
+struct TorqueSample {
+  double t = 0.0, elbow_log = 0.0, elbow_model = 0.0, joint1_residual = 0.0;
+};
+std::vector<TorqueSample> TorqueComparison(const MotionLog& log, const model::Parameters& p, const IdentifyOptions& options);
+
 /// True when the log's rate columns are recorded (finite) at 90 % or more of [begin, end): then
 /// stage 1 takes q̇ from them and q̈ as their first derivative instead of the angles' second.
 bool HasRates(const MotionLog& log, std::size_t begin, std::size_t end);
