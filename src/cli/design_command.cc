@@ -304,7 +304,9 @@ void PrintSwingUp(const design::DesignProblem& p, const design::ProblemModels& m
       j["exact_capture_error"] = d.refined ? nlohmann::json(d.exact_capture_error) : nlohmann::json(nullptr);
       j["margin"] = d.margin;
       j["global"] = {{"status", design::SolverStatusName(d.global.status)}, {"evaluations", d.global.iterations}, {"message", d.global.message}};
-      j["local"] = {{"status", design::SolverStatusName(d.local.status)}, {"evaluations", d.local.iterations}, {"message", d.local.message}};
+      j["screen"] = {{"status", design::SolverStatusName(d.screen.status)}, {"cells", d.screen.iterations}, {"message", d.screen.message}};
+      j["local"] = {{"status", design::SolverStatusName(d.local.status)}, {"evaluations", d.local.iterations}, {"message", d.local.message},
+                    {"starts", d.starts}, {"start", d.start}};
       j["refinement"] = {{"status", design::SolverStatusName(d.refinement.status)}, {"iterations", d.refinement.iterations}, {"message", d.refinement.message}};
       if (d.refined) {
         const auto constraint = [](const design::LimitConstraint& c) {
@@ -326,8 +328,10 @@ void PrintSwingUp(const design::DesignProblem& p, const design::ProblemModels& m
   PrintEvaluation(d.evaluation, m.plant.limits);
   PrintLimitMargins(d.evaluation, sp);
   if (p.search) {
-    std::cout << fmt::format("  search           global {} evaluations, local {}, {} rollouts in all\n", d.global.iterations,
-                             d.local.iterations, d.rollouts);
+    std::cout << fmt::format("  search           global {} evaluations, screen {} cells, {} local searches, {} rollouts in all\n",
+                             d.global.iterations, d.screen.iterations, d.starts, d.rollouts);
+    if (d.screen.iterations > 0) std::cout << fmt::format("  screen           {}\n", d.screen.message);
+    std::cout << fmt::format("  kept             the local search from {} ({} evaluations)\n", d.start, d.local.iterations);
     std::cout << fmt::format("  refinement       {}\n", d.refinement.message);
     if (d.refined) {
       std::cout << fmt::format("  exact capture    t_c = {:.6f} s, gripper {:.2e} m from the bar\n", d.exact_capture_time,

@@ -265,90 +265,208 @@ SwingUpDesign EvaluateSwingUpDesign(const SwingUpProblem& p) {
   return d;
 }
 
+namespace {
+
+// The Ipopt refinement of a capture-consistent design of the search, in place (d.ke,
+// d.energy_ratio and d.evaluation are the searched design; d.refinement and, when Ipopt's design
+// is kept, the exact capture and the limit constraints are filled in).
+void Refine(const SwingUpProblem& base, const SwingUpSearchOptions& options, Searcher& searcher, SwingUpDesign& d) {
+  d.refinement.status = SolverStatus::kNumericalFailure;
+  d.refinement.message = "not run";
+  if (!d.evaluation.capture_consistent || !options.refine) return;
+  // Start at the closest approach that follows the capture (the gripper entered the tolerance
+  // circle there and is about to pass the bar).
+  double t_guess = d.evaluation.capture_time + base.tolerance / std::max(d.evaluation.capture_speed, 1e-3);
+  t_guess = std::min(t_guess, base.horizon);
+  const bool soft = options.objective == SwingUpObjective::kMargin;
+  // Stay near the searched design: the NLP carries the capture constraint and the drive limits
+  // with the problem's margin, but not which swing first touches the tolerance, which the
+  // search's rollouts respected. Boxes of ±5 %, ±1.5 % and ±0.5 % of the ranges are tried in
+  // turn; the first whose exact-capture design is still capture-consistent on the same side
+  // is kept.
+  for (const double fraction : {0.05, 0.015, 0.005}) {
+    CaptureNlp nlp(base, d.evaluation.side, soft);
+    std::vector<double> x = {d.ke, d.energy_ratio, t_guess};
+    const double ke_span = fraction * (options.ke_max - options.ke_min);
+    const double r_span = fraction * (options.ratio_max - options.ratio_min);
+    const std::vector<double> lo = {std::max(options.ke_min, d.ke - ke_span),
+                                    std::max(options.ratio_min, d.energy_ratio - r_span), std::max(0.05, 0.5 * t_guess)};
+    const std::vector<double> hi = {std::min(options.ke_max, d.ke + ke_span),
+                                    std::min(options.ratio_max, d.energy_ratio + r_span), std::min(base.horizon, 1.5 * t_guess)};
+    IpoptConstraints final_constraints;
+    d.refinement = SolveWithIpopt(nlp, x, lo, hi, IpoptOptions{}, &final_constraints);
+    searcher.rollouts += 2 * nlp.evaluations + nlp.rollouts;
+    if (!d.refinement.converged()) continue;
+    CaptureConstraint c;
+    if (!EvaluateCaptureConstraint(base, x[0], x[1], x[2], d.evaluation.side, c)) continue;
+    const SwingUpEvaluation refined = searcher.Evaluate(x[0], x[1]);
+    if (refined.capture_consistent && refined.side == d.evaluation.side) {
+      d.ke = x[0];
+      d.energy_ratio = x[1];
+      d.evaluation = refined;
+      d.refined = true;
+      d.exact_capture_time = x[2];
+      d.exact_capture_error = c.offset.norm();
+      if (final_constraints.values.size() == 4 && final_constraints.multipliers.size() == 4) {
+        for (int k = 0; k < 2; ++k) {
+          LimitConstraint& l = k == 0 ? d.voltage_constraint : d.elbow_speed_constraint;
+          l.value = final_constraints.values[2 + static_cast<std::size_t>(k)];
+          l.multiplier = final_constraints.multipliers[2 + static_cast<std::size_t>(k)];
+          l.active = l.value > -kActiveConstraint;
+        }
+      }
+      d.refinement.message += fmt::format(" (box ±{:g} % of the ranges)", 100.0 * fraction);
+      break;
+    }
+    d.refinement.message += fmt::format(
+        "; but the rollout with the refined gains (K_e {:.6g}, R {:.6g}) {}", x[0], x[1],
+        !refined.captured ? fmt::format("does not capture (closest {:.3g} m)", refined.min_miss)
+        : refined.side != d.evaluation.side ? "first captures the other bar"
+                                             : "exceeds a limit");
+  }
+  if (!d.refined) d.refinement.message += "; the search's design is kept";
+}
+
+// Polished designs this close to the best polished one in capture time (relative) are refined too.
+constexpr double kRefineWindow = 0.01;
+
+// Whether candidate a is a better result of the search than b: capture-consistent first, then
+// the objective (the time objective's score of the returned rollout; the margin).
+bool Better(const SwingUpProblem& base, const SwingUpSearchOptions& options, const SwingUpDesign& a,
+            const SwingUpDesign& b) {
+  if (a.evaluation.capture_consistent != b.evaluation.capture_consistent) return a.evaluation.capture_consistent;
+  if (options.objective == SwingUpObjective::kMargin && a.evaluation.capture_consistent) return a.margin > b.margin;
+  return SwingUpTimeObjective(base, a.evaluation) < SwingUpTimeObjective(base, b.evaluation);
+}
+
+// The screen's starts: the fastest capture-consistent cells, none next to (8 neighbours) one
+// already taken, so that each start lies in its own part of the feasible set.
+std::vector<std::pair<std::size_t, std::size_t>> ScreenStarts(const CaptureMap& map, int count) {
+  std::vector<std::pair<std::size_t, std::size_t>> cells;
+  for (std::size_t i = 0; i < map.ke.size(); ++i) {
+    for (std::size_t j = 0; j < map.energy_ratio.size(); ++j) {
+      if (map.at(i, j).capture_consistent) cells.emplace_back(i, j);
+    }
+  }
+  std::stable_sort(cells.begin(), cells.end(), [&](const auto& a, const auto& b) {
+    return map.at(a.first, a.second).capture_time < map.at(b.first, b.second).capture_time;
+  });
+  std::vector<std::pair<std::size_t, std::size_t>> starts;
+  for (const auto& c : cells) {
+    if (static_cast<int>(starts.size()) >= count) break;
+    const bool adjacent = std::any_of(starts.begin(), starts.end(), [&](const auto& s) {
+      const auto far = [](std::size_t x, std::size_t y) { return (x > y ? x - y : y - x) > 1; };
+      return !far(c.first, s.first) && !far(c.second, s.second);
+    });
+    if (!adjacent) starts.push_back(c);
+  }
+  return starts;
+}
+
+}  // namespace
+
 SwingUpDesign SearchSwingUp(const SwingUpProblem& base, const SwingUpSearchOptions& options) {
   ValidateSwingUp(base);
   if (!(options.ke_min > 0.0 && options.ke_max > options.ke_min && options.ratio_min > 0.0 &&
         options.ratio_max > options.ratio_min)) {
     throw InputError(kSwingUpProblemSource, "search bounds", "bounds must satisfy 0 < min < max");
   }
+  const bool margin = options.objective == SwingUpObjective::kMargin;
+  const int screen_ke = options.screen_ke >= 0 ? options.screen_ke : (margin ? 0 : kScreenKe);
+  const int screen_ratio = options.screen_ratio >= 0 ? options.screen_ratio : (margin ? 0 : kScreenRatio);
+  const bool screening = screen_ke > 0 || screen_ratio > 0;
+  if (screening && (screen_ke < 2 || screen_ratio < 2 || screen_ke * screen_ratio > 20000 || options.screen_starts < 1)) {
+    throw InputError(kSwingUpProblemSource, "screen", "expected 2 to 20,000 cells on each axis's grid and at least one start");
+  }
   const auto start = std::chrono::steady_clock::now();
-  SwingUpDesign d;
   Searcher searcher{base, options};
   const BoxObjective f = [&searcher](const std::vector<double>& z) { return ObjectiveTrampoline(&searcher, z); };
-  std::vector<double> z = {0.5, 0.5};
-  const std::vector<double> lower = {0.0, 0.0}, upper = {1.0, 1.0};
-  double value = 0.0;
-  const bool margin = options.objective == SwingUpObjective::kMargin;
+  const std::vector<double> unit_lower = {0.0, 0.0}, unit_upper = {1.0, 1.0};
   const int global_budget = options.global_evaluations > 0 ? options.global_evaluations : (margin ? 120 : 400);
   const int local_budget = options.local_evaluations > 0 ? options.local_evaluations : (margin ? 30 : 80);
-  d.global = MinimizeBox(f, z, lower, upper, BoxAlgorithm::kGlobalDirect, global_budget, options.seed, &value);
-  d.local = MinimizeBox(f, z, lower, upper, BoxAlgorithm::kLocalSubplex, local_budget, options.seed, &value);
-  d.ke = searcher.KeOf(z[0]);
-  d.energy_ratio = searcher.RatioOf(z[1]);
-  d.evaluation = searcher.Evaluate(d.ke, d.energy_ratio);
-  if (options.objective == SwingUpObjective::kMargin && d.evaluation.capture_consistent) {
-    d.margin = searcher.Margin(z[0], z[1]);
+
+  // The global pass, polished over the whole box.
+  std::vector<double> z_global = {0.5, 0.5};
+  double value = 0.0;
+  SolverReport global =
+      MinimizeBox(f, z_global, unit_lower, unit_upper, BoxAlgorithm::kGlobalDirect, global_budget, options.seed, &value);
+
+  // The screen: a capture map of the box (capture-consistent designs fill small islands of it,
+  // which DIRECT-L's evaluations can miss), its fastest cells the further starts.
+  SolverReport screen;
+  screen.status = SolverStatus::kNumericalFailure;
+  screen.message = "not run";
+  std::vector<std::vector<double>> starts = {z_global};
+  std::vector<std::string> start_names = {"the global pass"};
+  double cell_u = 0.0, cell_v = 0.0;  // a cell's size in the unit box
+  if (screening) {
+    const auto screen_start = std::chrono::steady_clock::now();
+    std::vector<double> ke_grid, ratio_grid;
+    for (int i = 0; i < screen_ke; ++i) ke_grid.push_back(searcher.KeOf(static_cast<double>(i) / (screen_ke - 1)));
+    for (int j = 0; j < screen_ratio; ++j) ratio_grid.push_back(searcher.RatioOf(static_cast<double>(j) / (screen_ratio - 1)));
+    const CaptureMap map = EvaluateCaptureMap(base, ke_grid, ratio_grid, options.threads, nullptr);
+    searcher.rollouts += static_cast<int>(map.cells.size());
+    cell_u = 1.0 / (screen_ke - 1);
+    cell_v = 1.0 / (screen_ratio - 1);
+    long consistent = 0;
+    for (const SwingUpEvaluation& e : map.cells) consistent += e.capture_consistent ? 1 : 0;
+    const auto cells = ScreenStarts(map, options.screen_starts);
+    for (const auto& [i, j] : cells) {
+      starts.push_back({static_cast<double>(i) * cell_u, static_cast<double>(j) * cell_v});
+      start_names.push_back(fmt::format("screen cell K_e {:.4g}, R {:.4g} ({:.4g} s)", ke_grid[i], ratio_grid[j],
+                                        map.at(i, j).capture_time));
+    }
+    screen.status = consistent > 0 ? SolverStatus::kConverged : SolverStatus::kNoSolution;
+    screen.iterations = screen.simulations = static_cast<int>(map.cells.size());
+    screen.message = consistent > 0 ? fmt::format("{} x {} grid: {} capture-consistent cells, the fastest {:.4g} s; {} start{} from it",
+                                                  screen_ke, screen_ratio, consistent,
+                                                  map.at(cells.front().first, cells.front().second).capture_time,
+                                                  cells.size(), cells.size() == 1 ? "" : "s")
+                                    : fmt::format("{} x {} grid: no capture-consistent cell", screen_ke, screen_ratio);
+    screen.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - screen_start).count();
   }
 
-  d.refinement.status = SolverStatus::kNumericalFailure;
-  d.refinement.message = "not run";
-  if (d.evaluation.capture_consistent && options.refine) {
-    // Start at the closest approach that follows the capture (the gripper entered the tolerance
-    // circle there and is about to pass the bar).
-    double t_guess = d.evaluation.capture_time + base.tolerance / std::max(d.evaluation.capture_speed, 1e-3);
-    t_guess = std::min(t_guess, base.horizon);
-    const bool soft = options.objective == SwingUpObjective::kMargin;
-    // Stay near the searched design: the NLP carries the capture constraint and the drive limits
-    // with the problem's margin, but not which swing first touches the tolerance, which the
-    // search's rollouts respected. Boxes of ±5 %, ±1.5 % and ±0.5 % of the ranges are tried in
-    // turn; the first whose exact-capture design is still capture-consistent on the same side
-    // is kept.
-    for (const double fraction : {0.05, 0.015, 0.005}) {
-      CaptureNlp nlp(base, d.evaluation.side, soft);
-      std::vector<double> x = {d.ke, d.energy_ratio, t_guess};
-      const double ke_span = fraction * (options.ke_max - options.ke_min);
-      const double r_span = fraction * (options.ratio_max - options.ratio_min);
-      const std::vector<double> lo = {std::max(options.ke_min, d.ke - ke_span),
-                                      std::max(options.ratio_min, d.energy_ratio - r_span), std::max(0.05, 0.5 * t_guess)};
-      const std::vector<double> hi = {std::min(options.ke_max, d.ke + ke_span),
-                                      std::min(options.ratio_max, d.energy_ratio + r_span), std::min(base.horizon, 1.5 * t_guess)};
-      IpoptConstraints final_constraints;
-      d.refinement = SolveWithIpopt(nlp, x, lo, hi, IpoptOptions{}, &final_constraints);
-      searcher.rollouts += 2 * nlp.evaluations + nlp.rollouts;
-      if (!d.refinement.converged()) continue;
-      CaptureConstraint c;
-      if (!EvaluateCaptureConstraint(base, x[0], x[1], x[2], d.evaluation.side, c)) continue;
-      const SwingUpEvaluation refined = searcher.Evaluate(x[0], x[1]);
-      if (refined.capture_consistent && refined.side == d.evaluation.side) {
-        d.ke = x[0];
-        d.energy_ratio = x[1];
-        d.evaluation = refined;
-        d.refined = true;
-        d.exact_capture_time = x[2];
-        d.exact_capture_error = c.offset.norm();
-        if (final_constraints.values.size() == 4 && final_constraints.multipliers.size() == 4) {
-          for (int k = 0; k < 2; ++k) {
-            LimitConstraint& l = k == 0 ? d.voltage_constraint : d.elbow_speed_constraint;
-            l.value = final_constraints.values[2 + static_cast<std::size_t>(k)];
-            l.multiplier = final_constraints.multipliers[2 + static_cast<std::size_t>(k)];
-            l.active = l.value > -kActiveConstraint;
-          }
-        }
-        d.refinement.message += fmt::format(" (box ±{:g} % of the ranges)", 100.0 * fraction);
-        break;
-      }
-      d.refinement.message += fmt::format(
-          "; but the rollout with the refined gains (K_e {:.6g}, R {:.6g}) {}", x[0], x[1],
-          !refined.captured ? fmt::format("does not capture (closest {:.3g} m)", refined.min_miss)
-          : refined.side != d.evaluation.side ? "first captures the other bar"
-                                               : "exceeds a limit");
+  // From each start the local polish (over the whole box from the global pass's point, over
+  // the cells around it from a screen cell).
+  std::vector<SwingUpDesign> polished;
+  for (std::size_t k = 0; k < starts.size(); ++k) {
+    SwingUpDesign c;
+    std::vector<double> z = starts[k];
+    std::vector<double> lower = unit_lower, upper = unit_upper;
+    if (k > 0) {
+      lower = {std::max(0.0, z[0] - cell_u), std::max(0.0, z[1] - cell_v)};
+      upper = {std::min(1.0, z[0] + cell_u), std::min(1.0, z[1] + cell_v)};
     }
-    if (!d.refined) d.refinement.message += "; the search's design is kept";
+    c.local = MinimizeBox(f, z, lower, upper, BoxAlgorithm::kLocalSubplex, local_budget, options.seed, &value);
+    c.ke = searcher.KeOf(z[0]);
+    c.energy_ratio = searcher.RatioOf(z[1]);
+    c.evaluation = searcher.Evaluate(c.ke, c.energy_ratio);
+    if (margin && c.evaluation.capture_consistent) c.margin = searcher.Margin(z[0], z[1]);
+    c.start = start_names[k];
+    polished.push_back(std::move(c));
   }
+  // Then the Ipopt refinement (each costs ~100 times a polish's rollout) of the best polished
+  // design and of any other capture-consistent within kRefineWindow of its capture time, which
+  // the refinement's few per cent might reorder; the best result wins (ties: the earlier start).
+  std::stable_sort(polished.begin(), polished.end(),
+                   [&](const SwingUpDesign& a, const SwingUpDesign& b) { return Better(base, options, a, b); });
+  SwingUpDesign d;
+  for (std::size_t k = 0; k < polished.size(); ++k) {
+    SwingUpDesign& c = polished[k];
+    const bool near = k == 0 || (!margin && c.evaluation.capture_consistent &&
+                                 c.evaluation.capture_time <= polished[0].evaluation.capture_time * (1.0 + kRefineWindow));
+    if (!near) break;
+    Refine(base, options, searcher, c);
+    if (k == 0 || Better(base, options, c, d)) d = c;
+  }
+  d.global = global;
+  d.screen = screen;
+  d.starts = static_cast<int>(starts.size());
+
   d.rollouts = searcher.rollouts;
   d.report.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   d.report.simulations = searcher.rollouts;
-  d.report.iterations = d.global.iterations + d.local.iterations + d.refinement.iterations;
+  d.report.iterations = d.global.iterations + d.screen.iterations + d.local.iterations + d.refinement.iterations;
   if (d.evaluation.capture_consistent) {
     d.report.status = SolverStatus::kConverged;
     d.report.residual = d.refined ? d.exact_capture_error : d.evaluation.min_miss;

@@ -145,8 +145,17 @@ struct SwingUpSearchOptions {
   int local_evaluations = 0;     ///< NLopt Sbplx budget (0: 80 for time, 30 for margin)
   unsigned seed = 1;
   bool refine = true;            ///< run the Ipopt refinement
-  int threads = 2;               ///< for the margin probes
+  int threads = 2;               ///< for the margin probes and the screen
+  /// The screen: a screen_ke × screen_ratio capture map of the box (EvaluateCaptureMap, linspace
+  /// grids including the bounds) whose fastest capture-consistent cells, none next to another
+  /// taken, start further local searches beside the global pass's (−1: kScreenKe × kScreenRatio
+  /// for the time objective, none for margin; 0 × 0: none).
+  int screen_ke = -1, screen_ratio = -1;
+  int screen_starts = 3;         ///< how many screen cells start a local search
 };
+/// The time objective's default screen: 40 × 11 cells (K_e steps of 0.038 s/rad² and R steps of
+/// 0.04 over the default box), 440 rollouts, about 0.3 s on 2 threads.
+inline constexpr int kScreenKe = 40, kScreenRatio = 11;
 
 /// One drive-limit constraint of the Ipopt refinement at its solution: g = peak over [0, t_c] /
 /// (margin · limit) − 1 ≤ 0.
@@ -165,7 +174,10 @@ struct SwingUpDesign {
   SwingUpEvaluation evaluation;  ///< of the returned design
   double margin = 0.0;           ///< normalised distance to the nearest non-capturing design probed
   SolverReport global;           ///< the NLopt global pass
-  SolverReport local;            ///< the NLopt local polish
+  SolverReport screen;           ///< the capture-map screen (status kNumericalFailure if not run)
+  int starts = 1;                ///< local searches run (the global pass's and the screen's)
+  std::string start;             ///< where the returned design's local search started
+  SolverReport local;            ///< the NLopt local polish of the returned design
   SolverReport refinement;       ///< the Ipopt refinement (status kNumericalFailure if not run)
   bool refined = false;          ///< the returned design is the Ipopt one
   double exact_capture_time = 0.0;   ///< t_c of the refinement, s
@@ -183,7 +195,10 @@ double SwingUpTimeObjective(const SwingUpProblem& problem, const SwingUpEvaluati
 /// One design evaluated as a design result (no search): kConverged when it is capture-consistent.
 SwingUpDesign EvaluateSwingUpDesign(const SwingUpProblem& problem);
 
-/// Global NLopt pass, local polish, Ipopt refinement. See SwingUpSearchOptions. The feasible
+/// Global NLopt pass and a capture-map screen of the box, then from the global pass's point and
+/// from each of the screen's best cells a local polish (over the box from the global point, over
+/// the neighbouring cells from a screen cell) and the Ipopt refinement; the best result wins
+/// (capture-consistent first, then the objective). See SwingUpSearchOptions. The feasible
 /// set is the capture-consistent designs: peak |v_r| ≤ margin · V_max and peak |θ̇2| ≤ margin ·
 /// θ̇2_max over the rollout up to capture (SwingUpProblem::limit_margin). DIRECT-L and Sbplx
 /// take bounds only, so the NLopt passes carry the limits through the objective (a design that
