@@ -32,6 +32,7 @@
 #include "brachio/config/controller_config.h"
 #include "brachio/control/target_dynamics.h"
 #include "brachio/control/voltage_source.h"
+#include "brachio/design/swingup.h"
 #include "brachio/model/dynamics.h"
 #include "brachio/model/model_io.h"
 #include "brachio/sim/simulator.h"
@@ -228,10 +229,12 @@ TEST_F(SwingUpCli, SearchWritesACheckedConfig) {
   EXPECT_EQ(j["objective"], "time");
   EXPECT_TRUE(j["captured"].get<bool>());
   EXPECT_TRUE(j["capture_consistent"].get<bool>());
-  for (const char* key : {"refined", "exact_capture_time", "exact_capture_error", "global", "local", "refinement",
+  for (const char* key : {"refined", "exact_capture_time", "exact_capture_error", "global", "screen", "local", "refinement",
                           "rollouts"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
+  EXPECT_EQ(j["screen"]["cells"], brachio::design::kScreenKe * brachio::design::kScreenRatio);
+  EXPECT_EQ(j["local"]["starts"], 4);  // the global pass's point and the screen's 3 cells
   const double ke = j["ke"].get<double>(), ratio = j["energy_ratio"].get<double>();
   EXPECT_GE(ke, 0.01);  // the default search box
   EXPECT_LE(ke, 1.5);

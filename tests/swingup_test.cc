@@ -1034,7 +1034,8 @@ TEST(SwingUpSearch, MarginSearchRefinementPutsTheGripperOnTheBar) {
 
 // The time objective: the result must be capture-consistent (checked by the RK4 reference
 // against the model limits) and at least as fast as the best capture-consistent design of a
-// 12 x 9 grid over the same box, to 0.02 s (the grid is coarse; DIRECT-L sees 400 points).
+// 12 x 9 grid over the same box, to 0.02 s (the grid is coarse; DIRECT-L sees 400 points and
+// the screen 440 more).
 TEST(SwingUpSearch, TimeSearchIsCaptureConsistentAndBeatsAGrid) {
   const SwingUpProblem base = Problem(0.47, 1.1);
   design::SwingUpSearchOptions so;
@@ -1119,6 +1120,54 @@ TEST(SwingUpSearch, TimeSearchKeepsItsPeaksWithinTheLimitMargin) {
               d.ke, d.energy_ratio, d.evaluation.capture_time, d.evaluation.peak_voltage, v_allowed,
               d.evaluation.peak_elbow_speed, w_allowed, r.run.peak_elbow_speed, d.voltage_constraint.value,
               d.voltage_constraint.multiplier, d.elbow_speed_constraint.value, d.elbow_speed_constraint.multiplier);
+}
+
+// The paper's swing-up problem (problems/paper-swingup-0.6.yaml: a 3 V x 0.1 s kick, the front
+// bar, limit margin 0.9). Its capture-consistent designs fill small islands of the box; the
+// fastest (3 swings, K_e about 0.11 to 0.17, R 1.11 to 1.26 on a 75 x 41 map) is a few per cent
+// of the K_e range wide, and DIRECT-L's 400 evaluations miss it (alone they gave 5 swings,
+// 4.234 s; the 75 x 41 map's best cell is 2.389 s). With the screen the search is no slower
+// than the best capture-consistent cell of a capture map of the same box on another grid
+// (30 x 21, not the screen's 40 x 11), to 0.02 s: Ipopt minimises the exact capture time while
+// a cell's capture is the entry into the 2 cm tolerance, up to tolerance / speed (~0.018 s)
+// earlier for a design that only grazes it. Measured: 2.383 s after 3 swings against the
+// 30 x 21 map's best
+// cell, 2.431 s (3 swings); the elbow-speed constraint active.
+TEST(SwingUpSearch, TimeSearchIsNoSlowerThanTheBestCellOfACaptureMap) {
+  SwingUpProblem base = Problem(0.47, 1.1);
+  base.kick.voltage = 3.0;
+  base.kick.duration = 0.1;
+  base.side = design::CaptureSide::kFront;
+  base.limit_margin = 0.9;
+  const design::SwingUpSearchOptions so;
+  const design::SwingUpDesign d = design::SearchSwingUp(base, so);
+  ASSERT_TRUE(d.report.converged()) << d.report.message;
+  ASSERT_TRUE(d.evaluation.capture_consistent);
+  EXPECT_TRUE(d.screen.converged()) << d.screen.message;
+  EXPECT_EQ(d.screen.iterations, design::kScreenKe * design::kScreenRatio);
+  EXPECT_EQ(d.starts, 1 + so.screen_starts);
+  EXPECT_LE(d.evaluation.peak_voltage, 0.9 * base.limits.voltage);
+  EXPECT_LE(d.evaluation.peak_elbow_speed, 0.9 * base.limits.elbow_speed);
+
+  std::vector<double> ke, ratio;
+  for (int i = 0; i < 30; ++i) ke.push_back(so.ke_min + (so.ke_max - so.ke_min) * i / 29.0);
+  for (int j = 0; j < 21; ++j) ratio.push_back(so.ratio_min + (so.ratio_max - so.ratio_min) * j / 20.0);
+  const design::CaptureMap map = design::EvaluateCaptureMap(base, ke, ratio, 2, nullptr);
+  const design::SwingUpEvaluation* best = nullptr;
+  for (const auto& c : map.cells) {
+    if (c.capture_consistent && (!best || c.capture_time < best->capture_time)) best = &c;
+  }
+  ASSERT_NE(best, nullptr) << "no capture-consistent design on the map";
+  EXPECT_LE(d.evaluation.capture_time, best->capture_time + 0.02);
+  EXPECT_LE(d.evaluation.swings, best->swings);
+  EXPECT_EQ(d.evaluation.side, 1);
+  ASSERT_TRUE(d.refined) << d.refinement.message;
+  EXPECT_LE(d.exact_capture_error, 1e-6);
+  std::printf("[measured] paper swing-up search: K_e %.6g R %.6g capture %.4f s after %d swings (map best %.4f s, %d swings), "
+              "from %s; %d rollouts in %.2f s; g_v %.3g, g_w %.3g (active %d)\n",
+              d.ke, d.energy_ratio, d.evaluation.capture_time, d.evaluation.swings, best->capture_time, best->swings,
+              d.start.c_str(), d.rollouts, d.report.solve_seconds, d.voltage_constraint.value,
+              d.elbow_speed_constraint.value, d.elbow_speed_constraint.active ? 1 : 0);
 }
 
 // The smooth peak measure against the simulator's own peak (the largest |value| over steps and

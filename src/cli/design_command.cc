@@ -328,8 +328,8 @@ void PrintSwingUp(const design::DesignProblem& p, const design::ProblemModels& m
   PrintEvaluation(d.evaluation, m.plant.limits);
   PrintLimitMargins(d.evaluation, sp);
   if (p.search) {
-    std::cout << fmt::format("  search           global {} evaluations, screen {} cells, {} local searches, {} rollouts in all\n",
-                             d.global.iterations, d.screen.iterations, d.starts, d.rollouts);
+    std::cout << fmt::format("  search           global {} evaluations, screen {} cells, {} local search{}, {} rollouts in all\n",
+                             d.global.iterations, d.screen.iterations, d.starts, d.starts == 1 ? "" : "es", d.rollouts);
     if (d.screen.iterations > 0) std::cout << fmt::format("  screen           {}\n", d.screen.message);
     std::cout << fmt::format("  kept             the local search from {} ({} evaluations)\n", d.start, d.local.iterations);
     std::cout << fmt::format("  refinement       {}\n", d.refinement.message);
