@@ -450,12 +450,20 @@ SwingUpDesign SearchSwingUp(const SwingUpProblem& base, const SwingUpSearchOptio
   // the refinement's few per cent might reorder; the best result wins (ties: the earlier start).
   std::stable_sort(polished.begin(), polished.end(),
                    [&](const SwingUpDesign& a, const SwingUpDesign& b) { return Better(base, options, a, b); });
+  // Two polishes that ended on the same design (to 0.1 % of the ranges) are refined once.
   SwingUpDesign d;
+  std::vector<std::pair<double, double>> refined_from;
   for (std::size_t k = 0; k < polished.size(); ++k) {
     SwingUpDesign& c = polished[k];
     const bool near = k == 0 || (!margin && c.evaluation.capture_consistent &&
                                  c.evaluation.capture_time <= polished[0].evaluation.capture_time * (1.0 + kRefineWindow));
     if (!near) break;
+    const bool same = std::any_of(refined_from.begin(), refined_from.end(), [&](const auto& r) {
+      return std::abs(r.first - c.ke) <= 1e-3 * (options.ke_max - options.ke_min) &&
+             std::abs(r.second - c.energy_ratio) <= 1e-3 * (options.ratio_max - options.ratio_min);
+    });
+    if (same) continue;
+    refined_from.emplace_back(c.ke, c.energy_ratio);
     Refine(base, options, searcher, c);
     if (k == 0 || Better(base, options, c, d)) d = c;
   }
