@@ -33,8 +33,8 @@
 //! scaled Ē, or both); the model cannot tell which.
 //!
 //! What the paper's fast swing-ups show, capture in a few swings, the model does reach, at a
-//! smaller gain. A search over (K_e, R) (NLopt DIRECT-L, then Sbplx; `brachio design swingup
-//! --search`) with the same kick finds K_e = {{search_ke}}, R = {{search_ratio}}: capture at
+//! smaller gain. A search over (K_e, R) (NLopt DIRECT-L and a capture-map screen, then Sbplx and
+//! Ipopt; `brachio design swingup --search`) with the same kick finds K_e = {{search_ke}}, R = {{search_ratio}}: capture at
 //! {{search_time}} after {{search_swings}} swings, at {{search_gain_ratio}} times {{less_or_more}} gain than
 //! the paper's 0.9, with a peak elbow speed of {{search_elbow}} against the drive's
 //! {{elbow_limit}}: {{search_elbow_note}}.

@@ -90,7 +90,8 @@ int main(int argc, char** argv) {
     }
     nb.Number("largest_swing_jump", swing_jump, "", 0);
     nb.Words("smoothness", swing_jump > 1 ? "the landscape jumps, which is why the swing-up search starts with a global "
-                                            "method (DIRECT-L) on a graded objective rather than a gradient method"
+                                            "method (DIRECT-L and a capture-map screen) on a graded objective rather "
+                                            "than a gradient method"
                                           : "the landscape is smooth at this resolution");
     nb.Number("largest_time_jump", time_jump, "s", 1);
     nb.Number("consistent", consistent, "", 0);
