@@ -84,9 +84,9 @@ TEST_F(IdentifyCli, RecoversAPerturbedPlantFromRunLogsAndTheRedesignCompletes) {
         EXPECT_LE(std::abs(z), 3.0) << "seed " << seed << " " << name << " = " << p["value"] << " ± " << p["sigma"];
     }
   }
-  // Coverage: measured 83 % within 2 σ and 97 % within 3 σ over these seeds (a Gaussian gives 95
-  // and 99.7 %): the σ are credible to within a factor of about 1.4 (the estimator's gyro drift
-  // biases I1 and d1 a little).
+  // Coverage over these six seeds: 37 of 44 determined estimates within 2 σ, 44 within 3 σ
+  // (a Gaussian gives 95 and 99.7 %; over ten seeds 75 and 96 %: the pivot's I1, d1 and c1 are
+  // biased by the estimator's gyro drift).
   ASSERT_GE(estimates, 36);
   EXPECT_GE(within2, 0.75 * estimates) << within2 << " of " << estimates;
   EXPECT_GE(within3, 0.90 * estimates) << within3 << " of " << estimates;
