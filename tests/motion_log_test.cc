@@ -256,6 +256,9 @@ TEST(MotionLog, RunLogSegmentsAreOneGripperRuns) {
   EXPECT_NEAR(log.input[20], 0.5 * std::sin(0.1), 1e-12);
   ASSERT_EQ(log.notes.size(), 1u);
   EXPECT_EQ(log.notes[0], "1 segment shorter than 20 samples dropped");
+  // A run log's voltage is a command held over its tick, in the whole log and in a window of it.
+  EXPECT_TRUE(log.input_held);
+  EXPECT_TRUE(Window(log, log.t[10], log.t[60]).input_held);
 
   // Only both-closed ticks: no segment.
   std::string closed = brachio::runtime::LogHeader() + "\n";

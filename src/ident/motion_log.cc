@@ -308,6 +308,7 @@ MotionLog Window(const MotionLog& log, double from, double to) {
   out.sha256 = log.sha256;
   out.format = log.format;
   out.input_unit = log.input_unit;
+  out.input_held = log.input_held;
   out.notes = log.notes;
   const auto slice = [&](const std::vector<double>& v) {
     return v.empty() ? v : std::vector<double>(v.begin() + static_cast<std::ptrdiff_t>(first),
