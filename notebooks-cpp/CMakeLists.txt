@@ -18,6 +18,7 @@ set(BRACHIO_NOTEBOOKS
   omega_vs_spacing
   swingup_capture_map
   robustness
+  identification
 )
 set(_notebook_targets "")
 set(_notebook_sources "")
@@ -27,7 +28,7 @@ foreach(nb IN LISTS BRACHIO_NOTEBOOKS)
   target_compile_options(notebook_${nb} PRIVATE ${BRACHIO_WARNINGS})
   target_compile_definitions(notebook_${nb} PRIVATE ${BRACHIO_DEFINITIONS})
   list(APPEND _notebook_targets notebook_${nb})
-  if(nb STREQUAL "robustness")  # it reads the shipped design problems
+  if(nb STREQUAL "robustness" OR nb STREQUAL "identification")  # they read problems/ (and ../shared/data/)
     target_compile_definitions(notebook_${nb} PRIVATE BRACHIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endif()
   list(APPEND _notebook_sources ${CMAKE_CURRENT_SOURCE_DIR}/${nb}.cc)
