@@ -153,7 +153,7 @@ std::string AcroMonk(notebook::Notebook& nb, const std::string& data) {
   std::vector<std::vector<std::string>> rows;
   for (const ident::FittedParameter& p : r.table)
     rows.push_back({p.name + " (" + Unit(p.name) + ")", G4(p.base), G4(p.value), p.determined ? G4(p.sigma) : "–",
-                    p.determined ? "yes" : "no: kept at the URDF's value along the undetermined directions"});
+                    p.determined ? "yes" : "no"});
   nb.Table("acromonk_parameters", {"parameter", "URDF", "identified", "σ", "determined"}, rows);
   std::vector<std::vector<std::string>> undetermined;
   for (const std::string& u : r.undetermined) undetermined.push_back({u});
@@ -230,8 +230,19 @@ std::string AcroMonk(notebook::Notebook& nb, const std::string& data) {
   nb.Words("zb_to_bf_torque", better(cases[1].urdf.torque, cases[1].identified.torque));
   nb.Words("bf_to_zb_torque", better(cases[2].urdf.torque, cases[2].identified.torque));
   const double joint1_share = nb.Number("joint1_share", cases[0].identified.joint1 / cases[0].urdf.joint1, "", 2);
-  nb.Words("joint1_verdict", joint1_share > 0.8 ? "The identification hardly reduces it"
-                                                : "The identification reduces it, but it stays large");
+  nb.Words("joint1_verdict", joint1_share > 1.1   ? "the identified model makes it larger, not smaller"
+                            : joint1_share > 0.9 ? "the identification hardly changes it"
+                                                 : "the identification reduces it, but it stays large");
+  nb.Words("all_torque", better(cases[0].urdf.torque, cases[0].identified.torque));
+  nb.Words("all_theta1", better(cases[0].urdf.theta1, cases[0].identified.theta1));
+  nb.Words("all_theta2", better(cases[0].urdf.theta2, cases[0].identified.theta2));
+  nb.Words("all_torque_note", cases[0].identified.torque > 1.1 * cases[0].urdf.torque
+                                  ? ": the output-error stage fits the angles, not the torque equation"
+                                  : "");
+  nb.Number("zb_moment", on_zb.parameters.m2 * on_zb.parameters.lc2, "kg·m", 4);
+  nb.Number("bf_moment", on_bf.parameters.m2 * on_bf.parameters.lc2, "kg·m", 4);
+  nb.Number("I2_urdf", urdf.I2, "kg·m²", 5);
+  nb.Number("I2_id", r.parameters.I2, "kg·m²", 5);
 
   // Fig. 4 for AcroMonk: a BF swing the ZB fit never saw, log against both models.
   const ident::MotionLog& shown = bf[1];
@@ -245,8 +256,8 @@ std::string AcroMonk(notebook::Notebook& nb, const std::string& data) {
     table.rows.push_back({a[k].t, kDeg * a[k].theta1_log, kDeg * a[k].theta2_log, kDeg * a[k].theta1_model,
                           kDeg * a[k].theta2_model, kDeg * b[k].theta1_model, kDeg * b[k].theta2_model, a[k].input});
   std::string plot = "@TERMINAL@\nset output '@OUTPUT@'\n" + nb.Data("response", table);
-  std::string title = shown.path;  // gnuplot's enhanced text reads _ as a subscript
-  for (std::size_t at = title.find('_'); at != std::string::npos; at = title.find('_', at + 2)) title.insert(at, "\\");
+  std::string title;  // gnuplot's enhanced text reads _ as a subscript and @ as an overprint
+  for (const char c : shown.path) title += (c == '_' || c == '@' ? "\\" : "") + std::string(1, c);
   plot += "set multiplot layout 3,1 title 'AcroMonk, " + title +
           " (not in the fit): simulated from the log state every 0.15 s' margins 0.09,0.98,0.07,0.88 spacing 0.05,0.06\n"
           "set grid lc rgb '#dddddd'\nset key at screen 0.5, screen 0.925 center horizontal maxrows 1\n"
@@ -268,24 +279,34 @@ std::string AcroMonk(notebook::Notebook& nb, const std::string& data) {
 
   return "The recordings were found: the fit on all four windows ends {{acromonk_status}}.\n\n"
          "{{table:acromonk_parameters}}\n\n"
-         "Of the {{n_fitted}} fitted parameters {{n_undetermined}} are not determined by these swings; what the "
-         "logs leave open:\n\n{{table:acromonk_undetermined}}\n\n"
+         "Of the {{n_fitted}} fitted parameters {{n_undetermined}} are not determined by these swings (more than "
+         "1 % of each lies in directions the data does not fix; the fit holds those directions at the URDF's "
+         "values). What the logs leave open:\n\n{{table:acromonk_undetermined}}\n\n"
+         "A parameter marked not determined can still move: the fit holds only the undetermined directions, and "
+         "I2 also takes part in determined ones, so it goes from {{I2_urdf}} to {{I2_id}}; its value in the table "
+         "follows from the others and is not a measurement of I2. "
          "What the swings do determine is link 2's gravity: m2 = {{m2_id}} ± {{m2_sigma}} against the URDF's "
          "{{m2_urdf}}, lc2 = {{lc2_id}} ± {{lc2_sigma}} against {{lc2_urdf}}. The two move together (a lighter "
          "link with its mass farther out), and their product m2·lc2, the elbow's gravity moment divided by g, is "
-         "{{moment_id}} against the URDF's {{moment_urdf}}: {{moment_ratio}} times it, {{moment_verdict}}. Fitted "
-         "on one recording and run on the other (θ RMS in degrees, residuals in N·m):\n\n"
+         "{{moment_id}} against the URDF's {{moment_urdf}}: {{moment_ratio}} times it, {{moment_verdict}}. The "
+         "product is what the recordings pin down; the split between m2 and lc2 much less: fitted on ZB alone "
+         "they are {{zb_m2}} and {{zb_lc2}} (product {{zb_moment}}), on BF alone {{bf_m2}} and {{bf_lc2}} "
+         "(product {{bf_moment}}). Fitted on one recording and run on the other (θ RMS in degrees, residuals in "
+         "N·m; the first two rows are the fit on all four windows, judged on its own data):\n\n"
          "{{table:acromonk_cross_validation}}\n\n"
-         "Fitted on ZB (m2 {{zb_m2}}, lc2 {{zb_lc2}}), the model is {{zb_to_bf_theta2}} the URDF on the BF "
+         "On all four windows the identified model is {{all_theta2}} the URDF in θ2 ({{theta2_id_all}} against "
+         "{{theta2_urdf_all}}) and {{all_theta1}} it in θ1 ({{theta1_id_all}} against {{theta1_urdf_all}}); its "
+         "elbow torque residual is {{all_torque}} the URDF's ({{torque_id_all}} against {{torque_urdf_all}})"
+         "{{all_torque_note}}. Fitted on ZB, the model is {{zb_to_bf_theta2}} the URDF on the BF "
          "swings in θ2 ({{theta2_id_zb_to_bf}} against {{theta2_urdf_zb_to_bf}}) and {{zb_to_bf_torque}} it in "
          "the elbow torque residual ({{torque_id_zb_to_bf}} against {{torque_urdf_zb_to_bf}}, of a torque of "
-         "{{measured_zb_to_bf}} RMS). Fitted on BF (m2 {{bf_m2}}, lc2 {{bf_lc2}}), it is {{bf_to_zb_theta2}} "
+         "{{measured_zb_to_bf}} RMS). Fitted on BF, it is {{bf_to_zb_theta2}} "
          "the URDF on ZB in θ2 ({{theta2_id_bf_to_zb}} against {{theta2_urdf_bf_to_zb}}) and {{bf_to_zb_torque}} "
          "it in the torque residual ({{torque_id_bf_to_zb}} against {{torque_urdf_bf_to_zb}}). The joint-1 "
          "equation, which a passive shoulder should satisfy with zero torque, leaves {{joint1_id_all}} RMS with "
          "the identified model against {{joint1_urdf_all}} with the URDF: {{joint1_verdict}} "
          "(a ratio of {{joint1_share}}). The shoulder angle comes from an IMU, which drifts (the column map "
-         "puts it at about ±0.05 rad) and whose rate carries the estimator's lag, so joint 1's equation and θ1's "
+         "puts it at about ±0.05 rad), so joint 1's equation and θ1's "
          "error say as much about that estimate as about the model; the elbow's encoder and torque are the "
          "motor's own. The figure, in the manner of the paper's Fig. 4, is the swing {{figure_window}}, which "
          "the ZB fit never saw:\n\n{{figure:response}}";
