@@ -91,7 +91,7 @@ struct FitErrors {
 struct FittedParameter {
   std::string name;
   double base = 0.0;       ///< the base model's value, SI
-  double value = 0.0;      ///< identified, SI (the base value when not determined)
+  double value = 0.0;      ///< identified, SI; an undetermined one moves only along the determined directions
   double sigma = 0.0;      ///< standard deviation, SI (NaN when not determined)
   /// false: more than 1 % of it (in scaled units) lies in directions the data could not
   /// determine (`undetermined`), which are held at the base model's values.
@@ -136,7 +136,8 @@ std::vector<FitErrors> Evaluate(const std::vector<MotionLog>& logs, const model:
                                 const IdentifyOptions& options);
 
 /// The log beside the model: at each sample the logged angles and the model's, simulated window
-/// by window (IdentifyOptions::window) from the smoothed log's state at each window's start.
+/// by window (IdentifyOptions::window) from the smoothed log's state at each window's start. The
+/// first and last `smoothing` s of each segment are left out (no symmetric smoothing window there).
 struct ComparisonSample {
   double t = 0.0, theta1_log = 0.0, theta2_log = 0.0, theta1_model = 0.0, theta2_model = 0.0, input = 0.0;
 };
