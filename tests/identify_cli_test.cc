@@ -80,8 +80,9 @@ TEST_F(IdentifyCli, RecoversAPerturbedPlantFromRunLogsAndTheRedesignCompletes) {
       within2 += std::abs(z) <= 2.0;
       within3 += std::abs(z) <= 3.0;
       // The elbow's parameters, which the ladder design depends on most, within 3 σ every time.
-      if (name == "m2" || name == "lc2" || name == "I2" || name == "d2" || name == "c2")
+      if (name == "m2" || name == "lc2" || name == "I2" || name == "d2" || name == "c2") {
         EXPECT_LE(std::abs(z), 3.0) << "seed " << seed << " " << name << " = " << p["value"] << " ± " << p["sigma"];
+      }
     }
   }
   // Coverage over these six seeds: 37 of 44 determined estimates within 2 σ, 44 within 3 σ
@@ -122,8 +123,11 @@ TEST_F(IdentifyCli, ReportsWhatTheLogsCannotDetermine) {
   std::string all;
   for (const auto& u : fit["undetermined"]) all += u.get<std::string>() + "\n";
   EXPECT_NE(all.find("cannot separate"), std::string::npos) << all;
-  for (const auto& p : fit["parameters"])
-    if (p["name"] == "m1" || p["name"] == "lc1" || p["name"] == "K") EXPECT_FALSE(p["determined"].get<bool>()) << p.dump();
+  for (const auto& p : fit["parameters"]) {
+    if (p["name"] == "m1" || p["name"] == "lc1" || p["name"] == "K") {
+      EXPECT_FALSE(p["determined"].get<bool>()) << p.dump();
+    }
+  }
 }
 
 TEST_F(IdentifyCli, TheShippedAcroMonkModelIsReproducedByItsCommand) {
