@@ -285,6 +285,9 @@ int RunIdentify(const IdentifyFlags& o, const std::string& command_line) {
     for (const ident::FittedParameter& p : r.table)
       std::cout << fmt::format("  {:<6} {:>12.6g} {:>12.6g} {:>10}\n", p.name, p.base, p.value,
                                p.determined ? fmt::format("{:.2g}", p.sigma) : "undetermined");
+    std::cout << "  base parameters (the combinations eq. 7 is linear in) the fit changes:\n";
+    for (const ident::FittedParameter& p : r.base_table)
+      std::cout << fmt::format("    {:<20} {:>12.6g} -> {:>12.6g} +/- {:.2g}\n", p.name, p.base, p.value, p.sigma);
     for (const std::string& u : r.undetermined) std::cout << "  undetermined: " << u << "\n";
     for (const std::string& n : r.notes) std::cout << "  note: " << n << "\n";
     PrintErrors("fit errors (the identified model, window by window from the log's states):", r.fit_errors);
