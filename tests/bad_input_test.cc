@@ -471,13 +471,16 @@ TEST_F(BadInput, IdentifyRefusesBadLogsMapsAndRequests) {
       {"identify_input_unknown", log, {"identify", "log.csv", "--model", "table1", "--input", "current"}, {"--input", "current"}},
       {"identify_input_mismatch", log, {"identify", "log.csv", "--model", "table1", "--input", "torque", "--fit", "m2"},
        {"log.csv", "input", "in V"}},
-      {"identify_window_outside", log, {"identify", "log.csv@5:6", "--model", "table1"}, {"log.csv", "--from", "after the log's end"}},
+      {"identify_window_outside", log, {"identify", "log.csv@5:6", "--model", "table1"}, {"log.csv", "window 5:6", "after the log's end"}},
       {"identify_window_malformed", log, {"identify", "log.csv@1-2", "--model", "table1"}, {"LOG", "expected T0:T1"}},
       {"identify_to_before_from", log, {"identify", "log.csv", "--model", "table1", "--from", "1", "--to", "0.5"},
        {"--to", "expected later than --from"}},
       {"identify_smoothing", log, {"identify", "log.csv", "--model", "table1", "--smoothing", "0"}, {"--smoothing", "expected 0.005 to 1 s"}},
       {"identify_validate_missing", log, {"identify", "log.csv", "--model", "table1", "--validate", "other.csv"}, {"other.csv"}},
       {"identify_model_unknown", log, {"identify", "log.csv", "--model", "tabel1"}, {"tabel1"}},
+      {"identify_from_nan", log, {"identify", "log.csv", "--model", "table1", "--from", "nan"}, {"--from", "finite"}},
+      {"identify_report_is_file", with({{"afile", "x"}}), {"identify", "log.csv", "--model", "table1", "--report", "afile", "-o", "m.yaml"},
+       {"--report", "not a folder"}},
       {"identify_output_dir", log, {"identify", "log.csv", "--model", "table1", "-o", "no/such/dir/m.yaml"}, {"--output"}},
   };
   for (const Case& c : cases) Check(c);

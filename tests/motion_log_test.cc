@@ -203,7 +203,7 @@ TEST(MotionLog, RefusesBadLogs) {
   ExpectInputError([&] { Window(log, 2.0, 3.0); }, "--from", "after the log's end");
   ExpectInputError([&] { Window(log, -2.0, -1.0); }, "--to", "before the log's start");
   ExpectInputError([&] { Window(log, 0.5, 0.6); }, "--to", "keeps 11 samples");
-  ExpectInputError([&] { Window(log, 0.6, 0.5); }, "--to", "not after --from");
+  ExpectInputError([&] { Window(log, 0.6, 0.5); }, "--to", "not after the window's start");
 }
 
 TEST(MotionLog, TrajectoryIsOneVoltSegment) {

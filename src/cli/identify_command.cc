@@ -47,7 +47,8 @@ struct LogSpec {
 LogSpec ParseLogSpec(const std::string& text, const std::string& flag) {
   LogSpec spec;
   const std::size_t at = text.rfind('@');
-  if (at == std::string::npos || std::filesystem::exists(text)) {
+  std::error_code ignored;
+  if (at == std::string::npos || std::filesystem::exists(text, ignored)) {
     spec.path = text;
     return spec;
   }
@@ -82,7 +83,8 @@ std::vector<ident::MotionLog> ReadLogs(const std::vector<std::string>& specs, co
       continue;
     }
     for (const auto& [a, b] : spec.windows) {
-      ident::MotionLog w = ident::Window(log, a, b);
+      const std::string field = fmt::format("window {}:{}", FormatNumber(a), FormatNumber(b));
+      ident::MotionLog w = ident::Window(log, a, b, field, field);
       w.path = fmt::format("{}@{}:{}", spec.path, FormatNumber(a), FormatNumber(b));
       logs.push_back(std::move(w));
     }
@@ -146,7 +148,7 @@ void WriteReport(const std::string& dir, const ident::IdentifyResult& r, const s
     for (const ident::ComparisonSample& s : rows) t.rows.push_back({s.t, s.theta1_log, s.theta2_log, s.theta1_model, s.theta2_model, s.input});
     const std::string stem = fmt::format("{}/{}-{}", dir, kind, ++index);
     io::WriteCsv(stem + ".csv", t);
-    if (!io::GnuplotAvailable()) return;
+    if (!io::GnuplotAvailable() || t.rows.size() < 2) return;
     const std::string script = fmt::format(
         "{}\nset output '@OUTPUT@'\nset datafile separator ','\nset key outside top center horizontal\n"
         "set multiplot layout 2,1 title \"{}\"\nset ylabel 'theta1 (rad)'\n"
@@ -162,6 +164,7 @@ void WriteReport(const std::string& dir, const ident::IdentifyResult& r, const s
     for (const ident::TorqueSample& s : ident::TorqueComparison(log, r.parameters, options))
       torques.rows.push_back({s.t, s.elbow_log, s.elbow_model, s.joint1_residual});
     io::WriteCsv(stem + "-torque.csv", torques);
+    if (torques.rows.size() < 2) return;
     const std::string torque_script = fmt::format(
         "{}\nset output '@OUTPUT@'\nset datafile separator ','\nset key outside top center horizontal\n"
         "set title \"{}: inverse dynamics\"\nset ylabel 'torque (N*m)'\nset xlabel 't (s)'\n"
@@ -199,12 +202,20 @@ int RunIdentify(const IdentifyFlags& o, const std::string& command_line) {
     throw InputError("--smoothing", "", fmt::format("{} s: expected 0.005 to 1 s", FormatNumber(o.smoothing)));
   if (!(o.window >= 0.05 && o.window <= 10.0))
     throw InputError("--window", "", fmt::format("{} s: expected 0.05 to 10 s", FormatNumber(o.window)));
+  if (!std::isfinite(o.from) && o.from != -1e300) throw InputError("--from", "", "expected a finite time in s");
+  if (!std::isfinite(o.to) && o.to != 1e300) throw InputError("--to", "", "expected a finite time in s");
   if (o.from > -1e299 && o.to < 1e299 && !(o.to > o.from))
     throw InputError("--to", "", fmt::format("{} s: expected later than --from {} s", FormatNumber(o.to), FormatNumber(o.from)));
   options.smoothing = o.smoothing;
   options.window = o.window;
   options.refine = !o.no_refine;
   RequireOutputDirectory(o.output, "--output");
+  if (!o.report.empty()) {
+    std::error_code ec;
+    if (std::filesystem::exists(o.report, ec) && !std::filesystem::is_directory(o.report, ec))
+      throw InputError("--report", o.report, "exists and is not a folder (expected a folder to write the report into)");
+    RequireOutputDirectory(o.report, "--report");
+  }
   const model::RobotModel base = LoadModelFor("--model", o.model);
   std::unique_ptr<ident::ColumnMap> map;
   if (!o.columns.empty()) map = std::make_unique<ident::ColumnMap>(ident::ReadColumnMap(o.columns));
@@ -243,8 +254,8 @@ int RunIdentify(const IdentifyFlags& o, const std::string& command_line) {
   const bool failed = r.status == ident::IdentifyStatus::kNoInformation || r.status == ident::IdentifyStatus::kNumericalFailure;
   if (!failed) {
     model::Validate(out.parameters, o.output.empty() ? std::string("identified model") : o.output);
-    if (!o.output.empty()) io::WriteFileAtomically(o.output, model::ModelToYaml(out));
     if (!o.report.empty()) WriteReport(o.report, r, logs, validation, options);
+    if (!o.output.empty()) io::WriteFileAtomically(o.output, model::ModelToYaml(out));
   }
 
   {

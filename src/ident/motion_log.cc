@@ -285,22 +285,22 @@ MotionLog ReadMotionLog(const std::string& path, const ColumnMap* map) {
   return log;
 }
 
-MotionLog Window(const MotionLog& log, double from, double to) {
+MotionLog Window(const MotionLog& log, double from, double to, const std::string& from_field, const std::string& to_field) {
   if (!(from < to)) {
-    throw InputError(log.path, "--to", fmt::format("{} s is not after --from {} s", FormatNumber(to), FormatNumber(from)));
+    throw InputError(log.path, to_field, fmt::format("{} s is not after the window's start {} s", FormatNumber(to), FormatNumber(from)));
   }
   if (log.t.empty() || from > log.t.back()) {
-    throw InputError(log.path, "--from", fmt::format("{} s is after the log's end ({} s)", FormatNumber(from),
+    throw InputError(log.path, from_field, fmt::format("{} s is after the log's end ({} s)", FormatNumber(from),
                                                      FormatNumber(log.t.empty() ? 0.0 : log.t.back())));
   }
   if (to < log.t.front()) {
-    throw InputError(log.path, "--to", fmt::format("{} s is before the log's start ({} s)", FormatNumber(to),
+    throw InputError(log.path, to_field, fmt::format("{} s is before the log's start ({} s)", FormatNumber(to),
                                                    FormatNumber(log.t.front())));
   }
   const std::size_t first = static_cast<std::size_t>(std::lower_bound(log.t.begin(), log.t.end(), from) - log.t.begin());
   const std::size_t last = static_cast<std::size_t>(std::upper_bound(log.t.begin(), log.t.end(), to) - log.t.begin());
   if (last - first < kMinSamples) {
-    throw InputError(log.path, "--to", fmt::format("the window {} to {} s keeps {} samples (expected at least {})",
+    throw InputError(log.path, to_field, fmt::format("the window {} to {} s keeps {} samples (expected at least {})",
                                                    FormatNumber(from), FormatNumber(to), last - first, kMinSamples));
   }
   MotionLog out;
@@ -337,7 +337,7 @@ MotionLog Window(const MotionLog& log, double from, double to) {
                                     short_segments == 1 ? "" : "s", kMinSamples));
   }
   if (out.segments.empty()) {
-    throw InputError(log.path, "--from", fmt::format("the window {} to {} s holds no free-motion segment of {} samples",
+    throw InputError(log.path, from_field, fmt::format("the window {} to {} s holds no free-motion segment of {} samples",
                                                      FormatNumber(from), FormatNumber(to), kMinSamples));
   }
   return out;

@@ -302,6 +302,7 @@ LmReport SolveLeastSquares(OutputErrorProblem& problem, std::vector<double>& x, 
     return report;
   }
   report.f_start = f;
+  if (problem.Residuals().size() == 0) return report;  // nothing to fit: not converged
   double lambda = 1e-3;
   std::vector<double> history;
   for (int it = 0; it < max_iterations; ++it) {
@@ -474,8 +475,12 @@ IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Paramet
   for (const MotionLog& log : logs) joint1_inputs = joint1_inputs || !log.joint1_torque.empty();
   if (options.refine && joint1_inputs)
     result.notes.push_back("stage 2 (output error) skipped: the simulator has no joint-1 torque input; the result is stage 1's");
-  if (options.refine && !joint1_inputs && result.status == IdentifyStatus::kConverged) {
-    const std::vector<ShootingWindow> windows = MakeWindows(logs, options.smoothing, options.window, options.max_windows);
+  const std::vector<ShootingWindow> windows =
+      options.refine && !joint1_inputs ? MakeWindows(logs, options.smoothing, options.window, options.max_windows)
+                                       : std::vector<ShootingWindow>{};
+  if (options.refine && !joint1_inputs && windows.empty())
+    result.notes.push_back("stage 2 (output error) skipped: no segment is long enough for a window; the result is stage 1's");
+  if (!windows.empty() && result.status == IdentifyStatus::kConverged) {
     const Eigen::Vector2d noise = AngleNoise(logs, options.smoothing);
     Eigen::VectorXd z1(n);
     for (Eigen::Index j = 0; j < n; ++j) z1[j] = Get(s1.parameters, fit[static_cast<std::size_t>(j)]) / s1.scale[j];
@@ -502,9 +507,8 @@ IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Paramet
     if (report.converged && std::isfinite(f_end) && !(f_end > f_start)) {
       result.refined = true;
       result.parameters = problem.At(x.data());
-      // The covariance of the output-error fit: σ² (JᵀJ)⁻¹ on the parameters, the windows' initial
-      // states as nuisance parameters (the continuity constraints only add information, so this
-      // errs on the large side), inflated by the residuals' correlation time.
+      // The covariance of the output-error fit: σ² (JᵀJ)⁻¹ on the parameters, with the windows'
+      // initial states as nuisance parameters, inflated by the residuals' correlation time.
       problem.SetStep(1e-3);
       problem.Linearise(x.data());
       const Eigen::MatrixXd& j = problem.Jacobian();
@@ -577,7 +581,13 @@ IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Paramet
     row.name = BaseParameterNames()[static_cast<std::size_t>(k)];
     row.base = beta0[k];
     row.value = beta[k];
-    row.sigma = std::sqrt(std::max(0.0, base_cov(k, k)));
+    // Undetermined, as a parameter is, when more than 1 % of its gradient (in scaled units) lies
+    // in the undetermined directions.
+    const Eigen::RowVectorXd gradient = s1.base_jacobian.row(k) * s1.scale.asDiagonal();
+    double in_null_share = 0.0;
+    for (const Eigen::VectorXd& v : s1.null_directions) in_null_share += std::pow(gradient.dot(v), 2);
+    row.determined = in_null_share <= 0.01 * gradient.squaredNorm();
+    row.sigma = row.determined ? std::sqrt(std::max(0.0, base_cov(k, k))) : kNaN;
     result.base_table.push_back(row);
   }
   result.fit_errors = Evaluate(logs, result.parameters, options);

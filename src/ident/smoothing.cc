@@ -53,7 +53,14 @@ SmoothedSegment Smooth(const MotionLog& log, std::size_t begin, std::size_t end,
   SmoothedSegment out;
   const bool has_joint1 = !log.joint1_torque.empty();
   const bool rates = HasRates(log, begin, end);
-  std::vector<const std::vector<double>*> signals = {&log.theta1, &log.theta2, &log.input};
+  // A held input (a command applied from its sample to the next) is centred on the samples:
+  // over [t_j − Δ/2, t_j + Δ/2] it is half the previous command and half this one.
+  std::vector<double> centred;
+  if (log.input_held) {
+    centred = log.input;
+    for (std::size_t i = begin + 1; i < end; ++i) centred[i] = 0.5 * (log.input[i - 1] + log.input[i]);
+  }
+  std::vector<const std::vector<double>*> signals = {&log.theta1, &log.theta2, log.input_held ? &centred : &log.input};
   if (has_joint1) signals.push_back(&log.joint1_torque);
   if (rates) {
     signals.push_back(&log.theta1_dot);

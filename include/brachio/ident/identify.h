@@ -13,8 +13,9 @@
 /// are known only as m1·lc1 and m1·lc1² + I1, and with K fitted and no joint-1 torque the whole
 /// model is known only up to scale. Fitting works on the physical parameters named by `fit`,
 /// the others held at the base model's values, and reports every direction in that space the
-/// data does not determine (a singular value of the scaled information matrix below 1e-6 of the
-/// largest, or a standard deviation larger than the value) instead of returning a number for it.
+/// data does not determine (a singular value of the scaled Jacobian below 1e-9 of the largest,
+/// or a standard deviation larger than the parameter's size: its base value, or a physical floor
+/// where that is zero) instead of returning a number for it.
 ///
 /// Two stages:
 ///  1. Inverse dynamics. Each log segment is smoothed by a local cubic least-squares fit in a
@@ -39,9 +40,9 @@
 ///     by a stiff penalty.
 ///
 /// Standard deviations are the Gauss–Newton covariance σ² (JᵀJ)⁻¹ of the stage that produced
-/// the estimate, with σ² the residual variance; neighbouring samples of a smoothed log are
-/// correlated, so each residual is counted once per smoothing window (an effective sample
-/// count), which keeps the σ credible (tests/identify_test.cc checks coverage over seeds).
+/// the estimate, with σ² the residual variance; neighbouring residuals of a smoothed log are
+/// correlated, so σ² is multiplied by their integrated autocorrelation time (an effective
+/// sample count; tests/identify_cli_test.cc checks the coverage over seeds).
 
 #include <string>
 #include <vector>
@@ -72,7 +73,7 @@ struct IdentifyOptions {
   double stick_speed = 0.05;     ///< joint equations skipped below this |q̇_i|, rad/s
   bool refine = true;            ///< run stage 2 (output error)
   double window = 0.5;           ///< stage 2: window length, s
-  int max_windows = 40;          ///< stage 2: at most this many windows (evenly chosen)
+  int max_windows = 40;          ///< stage 2: windows are lengthened to about this many (at least one per segment)
   int max_iterations = 200;      ///< stage 2: Levenberg–Marquardt iterations
 };
 
@@ -120,7 +121,7 @@ struct IdentifyResult {
   std::vector<FitErrors> fit_errors;        ///< per log, of the returned parameters
   std::vector<FitErrors> base_errors;       ///< per log, of the base model (for comparison)
   std::size_t equations = 0;                ///< stage-1 equations used
-  double effective_samples = 0.0;           ///< stage-1 equations / samples per smoothing window
+  double effective_samples = 0.0;           ///< stage-1 equations / the residuals' autocorrelation time
   int stage2_iterations = 0;
   bool refined = false;                     ///< stage 2 ran and its result was taken
   std::vector<std::string> notes;           ///< what the fit assumed or skipped

@@ -4,8 +4,9 @@
 ///
 /// Real logs are irregularly sampled, have gaps, and carry `nan` where a value was not recorded.
 /// A MotionLog keeps the samples as they are (times strictly increasing; rows whose time is
-/// missing, non-finite or not increasing are dropped and counted in `notes`); a missing angle or
-/// input is NaN in its sample and the identification skips or bridges it as documented there.
+/// missing, non-finite or not increasing are dropped and counted in `notes`, and so are rows
+/// with NaN in θ1, θ2 or the input); the optional rate columns may hold NaN, and the
+/// identification then differentiates the angles instead.
 ///
 /// A column map (YAML, e.g. problems/acromonk-columns.yaml) says which column is what:
 ///
@@ -84,6 +85,8 @@ MotionLog ReadMotionLog(const std::string& path, const ColumnMap* map);
 
 /// Keeps the samples with from ≤ t ≤ to (segments clipped). Throws InputError(path, "--from"/"--to")
 /// when the window lies outside the log or keeps fewer than 20 samples.
-MotionLog Window(const MotionLog& log, double from, double to);
+/// `from_field` and `to_field` name the window's ends in errors ("--from", "window 1.2:1.5").
+MotionLog Window(const MotionLog& log, double from, double to, const std::string& from_field = "--from",
+                 const std::string& to_field = "--to");
 
 }  // namespace brachio::ident
