@@ -425,7 +425,11 @@ TEST_F(VerifyCli, KilledAndResumedEndsIdenticalToAnUninterruptedRun) {
   brachio::testing::Args resumable = base;
   for (const char* a : {"--results", "r.txt", "-o", "resumed.csv", "--json"}) resumable.push_back(a);
   int kills = 0;
-  for (const char* after : {"0.08", "0.12", "0.16"}) {  // later each time: each run resumes the last
+  // Later each time (each run resumes the last), as fractions of the uninterrupted run's wall
+  // time, so that a slow or busy machine still kills each run part-way.
+  // (Their sum stays below 1: the killed runs together must not finish the work.)
+  for (const auto& [at_least, fraction] : {std::pair{0.08, 0.15}, {0.12, 0.2}, {0.16, 0.25}}) {
+    const std::string after = std::to_string(std::max(at_least, fraction * uninterrupted.seconds));
     brachio::testing::Args killed = {"-s", "KILL", after};
     killed.insert(killed.end(), resumable.begin(), resumable.end());
     kills += brachio::testing::RunProgram("timeout", work_, capture_, killed).exit_code == 137;

@@ -169,10 +169,15 @@ TEST_F(StudyCli, ASecondRunIntoTheSameFolderIsRefusedWhileTheFirstRuns) {
 // results file untouched).
 TEST_F(StudyCli, KilledAndResumedEndsIdenticalAndAnotherStudyIsRefused) {
   WriteText(work_ / "s.yaml", VerifyStudy(150));
-  ASSERT_EQ(Run({"study", "s.yaml", "-o", "whole", "-j", "1"}).exit_code, 0);
+  const brachio::testing::CliResult whole = Run({"study", "s.yaml", "-o", "whole", "-j", "1"});
+  ASSERT_EQ(whole.exit_code, 0) << whole;
   const Args resumable = {BRACHIO_CLI, "study", "s.yaml", "-o", "resumed", "-j", "1"};
   int kills = 0;
-  for (const char* after : {"0.15", "0.25", "0.35"}) {
+  // Later each time, as fractions of the uninterrupted run's wall time, so that a slow or busy
+  // machine still kills each run part-way.
+  // (Their sum stays below 1: the killed runs together must not finish the work.)
+  for (const auto& [at_least, fraction] : {std::pair{0.15, 0.15}, {0.25, 0.2}, {0.35, 0.25}}) {
+    const std::string after = std::to_string(std::max(at_least, fraction * whole.seconds));
     Args killed = {"-s", "KILL", after};
     killed.insert(killed.end(), resumable.begin(), resumable.end());
     kills += brachio::testing::RunProgram("timeout", work_, capture_, killed).exit_code == 137;

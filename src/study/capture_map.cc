@@ -98,7 +98,7 @@ design::CaptureMap EvaluateCaptureMapDistributed(const design::SwingUpProblem& b
       have[static_cast<std::size_t>(k)] = 1;
       ++from_file;
     }
-    if (Place().rank == 0) results = std::make_unique<ResultsFile>(results_path, header);
+    results = ResultsFile::OpenOnRank0(results_path, header);
   }
   if (resumed) *resumed = from_file;
   std::vector<long> missing;

@@ -29,13 +29,36 @@ std::string ResultsHeader(const std::string& what, const std::string& key) {
   return fmt::format("# brachio {} results {}", what, io::Sha256Hex(key));
 }
 
+std::unique_ptr<ResultsFile> ResultsFile::OpenOnRank0(const std::string& path, const std::string& header) {
+  std::unique_ptr<ResultsFile> file;
+  std::string refused;  // rank 0's reason, shared: no rank may be left waiting for it
+  if (Place().rank == 0) {
+    try {
+      file = std::make_unique<ResultsFile>(path, header);
+    } catch (const InputError& e) {
+      refused = e.message();
+    }
+  }
+  if (!(refused = FromRank0(refused)).empty()) throw InputError(path, "", refused);
+  return file;
+}
+
 std::map<long, std::string> ResultsFile::Read(const std::string& path, const std::string& header, long count,
                                               const std::string& inputs, const std::string& other,
                                               const std::string& remedy) {
   std::map<long, std::string> items;
   // Rank 0 reads (and alone appends later); every rank parses its bytes, so all agree on what
   // is done, and refuse the same file the same way.
-  const std::string text = FromRank0(Place().rank == 0 ? ReadAll(path) : std::string());
+  std::string text, refused;
+  if (Place().rank == 0) {
+    try {
+      text = ReadAll(path);
+    } catch (const InputError& e) {
+      refused = e.message();
+    }
+  }
+  if (!(refused = FromRank0(refused)).empty()) throw InputError(path, "", refused);
+  text = FromRank0(text);
   if (text.empty()) return items;
   const std::size_t first = text.find('\n');
   if (first == std::string::npos || text.compare(0, first, header) != 0) {

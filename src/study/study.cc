@@ -310,16 +310,7 @@ struct Items {
       have[static_cast<std::size_t>(i)] = 1;
       ++result.resumed;
     }
-    std::unique_ptr<ResultsFile> file;
-    std::string refused;  // rank 0's reason, shared: no rank may be left waiting for it
-    if (Place().rank == 0) {
-      try {
-        file = std::make_unique<ResultsFile>(results_path, header);
-      } catch (const InputError& e) {
-        refused = e.message();
-      }
-    }
-    if (!(refused = FromRank0(refused)).empty()) throw InputError(results_path, "", refused);
+    std::unique_ptr<ResultsFile> file = ResultsFile::OpenOnRank0(results_path, header);
     std::vector<long> missing;
     for (long i = 0; i < count; ++i) {
       if (!have[static_cast<std::size_t>(i)]) missing.push_back(i);

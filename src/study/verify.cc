@@ -207,7 +207,7 @@ VerifyResult Verify(const config::ControllerConfig& config, const model::Paramet
       have[static_cast<std::size_t>(position)] = 1;
       ++result.resumed;
     }
-    if (Place().rank == 0) results_file = std::make_unique<ResultsFile>(options.results_path, header);
+    results_file = ResultsFile::OpenOnRank0(options.results_path, header);
   }
   std::vector<std::size_t> missing;
   for (std::size_t i = 0; i < samples.size(); ++i) {

@@ -8,6 +8,7 @@
 
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <string>
 
 namespace brachio::study {
@@ -31,6 +32,11 @@ class ResultsFile {
   ~ResultsFile();
   ResultsFile(const ResultsFile&) = delete;
   ResultsFile& operator=(const ResultsFile&) = delete;
+
+  /// Opens the file on rank 0 (the only writer), null on the other ranks. Every rank must call
+  /// it at the same point: when rank 0 cannot open the file, every rank throws the same
+  /// InputError(path), so that no rank is left waiting for a rank that stopped.
+  static std::unique_ptr<ResultsFile> OpenOnRank0(const std::string& path, const std::string& header);
 
   /// Appends one finished item and flushes it.
   void Append(long position, const std::string& text);
