@@ -129,6 +129,7 @@ add_library(brachio_core
   src/ident/smoothing.cc
   src/ident/identify.cc
   src/ident/output_error.cc
+  src/ident/synthetic_log.cc
   ${PROJECT_BINARY_DIR}/generated/presets.cc
   ${PROJECT_BINARY_DIR}/generated/version.cc
 )

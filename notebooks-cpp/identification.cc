@@ -312,43 +312,6 @@ std::string AcroMonk(notebook::Notebook& nb, const std::string& data) {
          "the ZB fit never saw:\n\n{{figure:response}}";
 }
 
-// The synthetic log of tests/identify_test.cc: the plant driven by a sum of sines, sampled
-// irregularly with noise.
-ident::MotionLog SyntheticLog(const model::Parameters& plant, double duration, double noise, unsigned seed) {
-  std::vector<double> times, volts;
-  for (double t = 0.0; t <= duration + 1e-9; t += 0.002) {
-    times.push_back(t);
-    volts.push_back(3.0 * std::sin(2 * M_PI * 0.7 * t) + 2.0 * std::sin(2 * M_PI * 1.9 * t + 1.0) +
-                    1.0 * std::sin(2 * M_PI * 3.3 * t + 2.0));
-  }
-  control::TableVoltage source(times, volts, "synthetic");
-  sim::SimulationOptions o;
-  o.t_final = duration;
-  o.output_rate = 1000.0;
-  o.stop_at_capture = false;
-  o.stop_at_joint_limit = false;
-  o.integrator.rtol = 1e-10;
-  o.integrator.atol = 1e-11;
-  const sim::SimulationResult r = sim::Simulate(plant, source, model::State::Zero(), o);
-  if (!r.ok()) throw std::runtime_error("the synthetic run failed: " + r.message);
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> n(0.0, noise);
-  std::uniform_int_distribution<int> skip(3, 5);
-  ident::MotionLog log;
-  log.path = "synthetic";
-  log.input_unit = ident::InputUnit::kVolt;
-  for (std::size_t i = 0; i < r.trajectory.size(); i += static_cast<std::size_t>(skip(rng))) {
-    const sim::Sample& s = r.trajectory[i];
-    log.t.push_back(s.t);
-    log.theta1.push_back(s.x[0] + n(rng));
-    log.theta2.push_back(s.x[1] + n(rng));
-    log.theta1_dot.push_back(s.x[2] + 20 * n(rng));
-    log.theta2_dot.push_back(s.x[3] + 20 * n(rng));
-    log.input.push_back(s.voltage);
-  }
-  log.segments = {{0, log.t.size()}};
-  return log;
-}
 
 void Synthetic(notebook::Notebook& nb) {
   const model::Parameters table1 = model::LoadModel("table1").parameters;
@@ -362,7 +325,7 @@ void Synthetic(notebook::Notebook& nb) {
   const double duration = nb.Number("synthetic_duration", nb.fast() ? 4.0 : 8.0, "s", 0);
   const double noise = 2e-4;
   nb.Number("angle_noise", 1000.0 * noise, "mrad", 1);
-  const std::vector<ident::MotionLog> logs = {SyntheticLog(truth, duration, noise, 1)};
+  const std::vector<ident::MotionLog> logs = {ident::SyntheticSwingLog(truth, duration, noise, 1)};
   ident::IdentifyOptions o;
   o.fit = kFit;
   const ident::IdentifyResult r = ident::Identify(logs, table1, o);

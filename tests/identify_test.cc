@@ -13,44 +13,7 @@
 
 namespace brachio {
 
-// A log of `plant` driven by a sum of sines from hanging at rest, sampled irregularly (jittered
-// 4 ms) with Gaussian angle noise, as a foreign CSV would give it.
-ident::MotionLog SyntheticLog(const model::Parameters& plant, double duration, double noise, unsigned seed) {
-  std::vector<double> times, volts;
-  for (double t = 0.0; t <= duration + 1e-9; t += 0.002) {
-    times.push_back(t);
-    volts.push_back(3.0 * std::sin(2 * M_PI * 0.7 * t) + 2.0 * std::sin(2 * M_PI * 1.9 * t + 1.0) +
-                    1.0 * std::sin(2 * M_PI * 3.3 * t + 2.0));
-  }
-  control::TableVoltage source(times, volts, "synthetic");
-  sim::SimulationOptions o;
-  o.t_final = duration;
-  o.output_rate = 1000.0;
-  o.stop_at_capture = false;
-  o.stop_at_joint_limit = false;
-  o.integrator.rtol = 1e-10;
-  o.integrator.atol = 1e-11;
-  const sim::SimulationResult r = sim::Simulate(plant, source, model::State::Zero(), o);
-  EXPECT_TRUE(r.ok());
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> n(0.0, noise);
-  std::uniform_int_distribution<int> skip(3, 5);
-  ident::MotionLog log;
-  log.path = "synthetic-" + std::to_string(seed);
-  log.input_unit = ident::InputUnit::kVolt;
-  for (std::size_t i = 0; i < r.trajectory.size(); i += static_cast<std::size_t>(skip(rng))) {
-    const sim::Sample& s = r.trajectory[i];
-    log.t.push_back(s.t);
-    log.theta1.push_back(s.x[0] + n(rng));
-    log.theta2.push_back(s.x[1] + n(rng));
-    log.theta1_dot.push_back(s.x[2] + 20 * n(rng));
-    log.theta2_dot.push_back(s.x[3] + 20 * n(rng));
-    log.input.push_back(s.voltage);
-  }
-  log.segments = {{0, log.t.size()}};
-  return log;
-}
-
+// Table 1 with m2 +8 %, lc2 −5 %, c2 0.62 N·m, d1 0.03 N·m·s/rad.
 model::Parameters Perturbed() {
   model::Parameters p = testing::Load("table1");
   p.m2 *= 1.08;
@@ -109,7 +72,8 @@ TEST(Identify, RecoversPerturbedParametersFromNoisyLogs) {
   // 4 mrad/s, sampled every 3-5 ms: each parameter within 3 σ of the truth (measured: within 1.4).
   const model::Parameters truth = Perturbed();
   const model::Parameters base = testing::Load("table1");
-  std::vector<ident::MotionLog> logs = {SyntheticLog(truth, 8.0, 2e-4, 1)};
+  std::vector<ident::MotionLog> logs = {ident::SyntheticSwingLog(truth, 8.0, 2e-4, 1)};
+  ASSERT_GT(logs[0].size(), 1500u);
   ident::IdentifyOptions o;
   o.fit = {"m2", "lc2", "I1", "I2", "d1", "d2", "c1", "c2"};
   const ident::IdentifyResult r = ident::Identify(logs, base, o);
@@ -132,6 +96,7 @@ TEST(Identify, RecoversPerturbedParametersFromNoisyLogs) {
   }
   // The identified model reproduces the log to about its noise, the base model does not.
   ASSERT_EQ(r.fit_errors.size(), 1u);
+  ASSERT_EQ(r.base_errors.size(), 1u);
   EXPECT_LT(r.fit_errors[0].theta2_rms, 0.25 * r.base_errors[0].theta2_rms);
 }
 
@@ -139,7 +104,7 @@ TEST(Identify, TheScaleIsUndeterminedWithKFittedAndNoJoint1Torque) {
   // Every mass, inertia, friction and K scaled together leaves the motion unchanged when joint 1
   // is passive: the fit must report that direction, not a number along it.
   const model::Parameters truth = Perturbed();
-  std::vector<ident::MotionLog> logs = {SyntheticLog(truth, 6.0, 2e-4, 2)};
+  std::vector<ident::MotionLog> logs = {ident::SyntheticSwingLog(truth, 6.0, 2e-4, 2)};
   ident::IdentifyOptions o;
   o.fit = {"m2", "lc2", "I1", "I2", "d1", "d2", "c1", "c2", "K"};
   o.refine = false;

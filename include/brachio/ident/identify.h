@@ -153,6 +153,11 @@ struct TorqueSample {
 };
 std::vector<TorqueSample> TorqueComparison(const MotionLog& log, const model::Parameters& p, const IdentifyOptions& options);
 
+/// A log with a known answer: `plant` driven from hanging at rest by 3, 2 and 1 V sines at 0.7,
+/// 1.9 and 3.3 Hz for `duration` s, sampled every 3–5 ms (seeded), with Gaussian noise of
+/// `noise` rad on the angles and 20·noise rad/s on the rates. Empty if the simulation fails.
+MotionLog SyntheticSwingLog(const model::Parameters& plant, double duration, double noise, unsigned seed);
+
 /// True when the log's rate columns are recorded (finite) at 90 % or more of [begin, end): then
 /// stage 1 takes q̇ from them and q̈ as their first derivative instead of the angles' second.
 bool HasRates(const MotionLog& log, std::size_t begin, std::size_t end);
