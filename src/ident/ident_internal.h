@@ -3,6 +3,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "brachio/ident/identify.h"
@@ -14,6 +15,8 @@ double& Member(model::Parameters& p, const std::string& name);
 double Get(const model::Parameters& p, const std::string& name);
 /// The size a parameter is measured against (its base value, or a physical floor), SI.
 double Scale(const model::Parameters& base, const std::string& name);
+/// A parameter's physical bounds [lo, hi]: masses and K at least 1e-6, the rest ≥ 0, lc ≤ l.
+std::pair<double, double> Bounds(const model::Parameters& p, const std::string& name);
 /// Clamps a parameter to its physical bounds (masses and K > 0, the rest ≥ 0, lc ≤ l); a note
 /// when it moved.
 void Clamp(model::Parameters& p, const std::string& name, std::vector<std::string>* notes);
@@ -38,10 +41,6 @@ struct Stage1Result {
   std::vector<Eigen::VectorXd> null_directions;  ///< in scaled coordinates, unit length
   std::vector<bool> null_is_structural;
   Eigen::Matrix<double, 10, Eigen::Dynamic> base_jacobian;  ///< ∂β/∂p (SI)
-  Eigen::Vector2d noise_sigma = Eigen::Vector2d::Zero();    ///< residual RMS per joint equation
-  Eigen::Vector2d rms = Eigen::Vector2d::Zero();
-  double correlation_time = 1.0;
-  double residual_scale = 1.0;   ///< sqrt of the weighted residual variance (≈ 1)
   std::size_t equations = 0;
   double effective = 0.0;
   std::vector<std::string> notes;

@@ -1,4 +1,4 @@
-// Identification, stage 1 (inverse dynamics by Gauss–Newton on the base-parameter regressor)
+// Identification, stage 1 (inverse dynamics by Levenberg–Marquardt on the base-parameter regressor)
 // and the shared pieces; stage 2 (output error) is in output_error.cc. See identify.h.
 
 #include "brachio/ident/identify.h"
@@ -12,13 +12,10 @@
 #include <fmt/format.h>
 
 #include "brachio/common/error.h"
+#include "brachio/model/model_io.h"
 #include "ident_internal.h"
 
 namespace brachio::ident {
-
-namespace {
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-}  // namespace
 
 const std::vector<std::string>& FittableParameters() {
   static const std::vector<std::string> names = {"m1", "m2", "I1", "I2", "lc1", "lc2", "d1", "d2", "c1", "c2", "K"};
@@ -83,13 +80,10 @@ double EquationResidual(const Equations& eq, std::size_t i, const BaseVector& be
 }
 
 double& Member(model::Parameters& p, const std::string& name) {
-  static const std::vector<std::pair<std::string, double model::Parameters::*>> members = {
-      {"m1", &model::Parameters::m1}, {"m2", &model::Parameters::m2}, {"I1", &model::Parameters::I1},
-      {"I2", &model::Parameters::I2}, {"lc1", &model::Parameters::lc1}, {"lc2", &model::Parameters::lc2},
-      {"d1", &model::Parameters::d1}, {"d2", &model::Parameters::d2}, {"c1", &model::Parameters::c1},
-      {"c2", &model::Parameters::c2}, {"K", &model::Parameters::K}};
-  for (const auto& [n, m] : members)
-    if (n == name) return p.*m;
+  const auto& fittable = FittableParameters();
+  if (std::find(fittable.begin(), fittable.end(), name) != fittable.end())
+    for (const model::ParameterField& f : model::ParameterFields())
+      if (name == f.name) return p.*f.member;
   throw InputError("--fit", name, "unknown parameter");
 }
 
@@ -111,12 +105,17 @@ double Scale(const model::Parameters& base, const std::string& name) {
   return std::max(v, floor);
 }
 
-void Clamp(model::Parameters& p, const std::string& name, std::vector<std::string>* notes) {
-  double& v = Member(p, name);
+std::pair<double, double> Bounds(const model::Parameters& p, const std::string& name) {
   double lo = 0.0, hi = std::numeric_limits<double>::infinity();
   if (name == "m1" || name == "m2" || name == "K") lo = 1e-6;
   if (name == "lc1") hi = p.l1;
   if (name == "lc2") hi = p.l2;
+  return {lo, hi};
+}
+
+void Clamp(model::Parameters& p, const std::string& name, std::vector<std::string>* notes) {
+  double& v = Member(p, name);
+  const auto [lo, hi] = Bounds(p, name);
   const double clamped = std::clamp(v, lo, hi);
   if (clamped != v && notes != nullptr)
     notes->push_back(fmt::format("{} reached its physical bound {} (from {})", name, FormatNumber(clamped), FormatNumber(v)));
@@ -173,7 +172,7 @@ namespace {
 
 using internal::Equations;
 
-// Gauss–Newton on the stage-1 equations in scaled coordinates z = p/scale.
+// The stage-1 equations' residuals and derivatives in scaled coordinates z = p/scale.
 struct Stage1 {
   const Equations& eq;
   const model::Parameters& base;
@@ -193,7 +192,7 @@ struct Stage1 {
     for (std::size_t i = 0; i < eq.rows.size(); ++i) r[static_cast<Eigen::Index>(i)] = EquationResidual(eq, i, beta);
     return r;
   }
-  // ∂r/∂z by centred differences of the residuals in β (β is at most quadratic in each parameter).
+  // ∂β/∂z by centred differences (β is at most quadratic in each parameter: exact up to rounding).
   Eigen::Matrix<double, 10, Eigen::Dynamic> BaseJacobian(const Eigen::VectorXd& z) const {
     Eigen::Matrix<double, 10, Eigen::Dynamic> d(10, static_cast<Eigen::Index>(fit.size()));
     for (Eigen::Index j = 0; j < z.size(); ++j) {
@@ -205,6 +204,7 @@ struct Stage1 {
     }
     return d;
   }
+  // ∂r/∂z of the weighted residuals, by centred differences.
   Eigen::MatrixXd WeightedJacobian(const Eigen::VectorXd& z) const {
     Eigen::MatrixXd j(static_cast<Eigen::Index>(eq.rows.size()), z.size());
     for (Eigen::Index k = 0; k < z.size(); ++k) {
@@ -360,20 +360,9 @@ Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const
   out.parameters = s.At(z);
   out.scale = s.scale;
   out.covariance = s.scale.asDiagonal() * cov_z * s.scale.asDiagonal();
-  out.noise_sigma = Eigen::Vector2d(1.0 / s.weight[0], 1.0 / s.weight[1]);
-  out.correlation_time = tau;
-  out.residual_scale = std::sqrt(sigma2 / tau);
   out.equations = eq.rows.size();
   out.effective = static_cast<double>(eq.rows.size()) / tau;
   out.base_jacobian = s.BaseJacobian(z) * s.scale.cwiseInverse().asDiagonal();
-  // Per-joint RMS of the unweighted residuals at the result.
-  const Eigen::VectorXd ru = s.Residuals(out.parameters);
-  Eigen::Vector2d sum = Eigen::Vector2d::Zero(), count = Eigen::Vector2d::Zero();
-  for (std::size_t i = 0; i < eq.rows.size(); ++i) {
-    sum[eq.joint[i]] += ru[static_cast<Eigen::Index>(i)] * ru[static_cast<Eigen::Index>(i)];
-    count[eq.joint[i]] += 1.0;
-  }
-  for (int jj = 0; jj < 2; ++jj) out.rms[jj] = count[jj] > 0 ? std::sqrt(sum[jj] / count[jj]) : kNaN;
   return out;
 }
 

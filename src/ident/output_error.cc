@@ -68,11 +68,10 @@ std::vector<ShootingWindow> MakeWindows(const std::vector<MotionLog>& logs, doub
   return windows;
 }
 
-// The window's simulation at its log samples: angles (2 per sample) and the end state.
+// The window's simulation at its log samples: angles (2 per sample).
 struct WindowOutput {
   bool ok = false;
   std::vector<double> angles;  // θ1, θ2 at log samples first..last
-  model::State end = model::State::Zero();
 };
 
 WindowOutput SimulateWindow(const ShootingWindow& w, const model::Parameters& plant, const model::State& x0) {
@@ -128,7 +127,6 @@ WindowOutput SimulateWindow(const ShootingWindow& w, const model::Parameters& pl
     for (int j = 0; j < 2; ++j)
       out.angles.push_back(h00 * a.x[j] + h10 * h * a.x[j + 2] + h01 * b.x[j] + h11 * h * b.x[j + 2]);
   }
-  out.end = r.final_state;
   out.ok = true;
   for (double v : out.angles) out.ok = out.ok && std::isfinite(v);
   return out;
@@ -196,17 +194,19 @@ class OutputErrorProblem {
   const Eigen::MatrixXd& PenaltyJacobian() const { return jp_; }
   int simulations() const { return simulations_; }
 
-  // Residuals and their derivatives at x (centred differences of each window's simulation in the
-  // parameters and its own initial state), cached per x.
-  bool Linearise(const double* x) {
+  // The residuals (and the penalty) at x; with `jacobian`, their derivatives too (centred
+  // differences of each window's simulation in the parameters and its own initial state). Cached
+  // per x: a trial step evaluates the residuals alone, its Jacobian is formed only if it is taken.
+  bool Linearise(const double* x, bool jacobian = true) {
     const int n = variables();
     Eigen::Map<const Eigen::VectorXd> xv(x, n);
-    if (valid_ && xv == cached_) return ok_;
+    if (valid_ && xv == cached_ && (has_jacobian_ || !jacobian)) return ok_;
     cached_ = xv;
     valid_ = true;
+    has_jacobian_ = jacobian;
     ok_ = false;
     r_.setZero(residuals_);
-    j_.setZero(residuals_, n);
+    j_.setZero(jacobian ? residuals_ : 0, jacobian ? n : 0);
     int row = 0;
     for (std::size_t w = 0; w < windows_.size(); ++w) {
       const ShootingWindow& win = windows_[w];
@@ -243,10 +243,12 @@ class OutputErrorProblem {
         }
         return true;
       };
-      for (int var = 0; var < np_; ++var)
-        if (!column(var)) return false;
-      for (int i = 0; i < 4; ++i)
-        if (!column(xi + i)) return false;
+      if (jacobian) {
+        for (int var = 0; var < np_; ++var)
+          if (!column(var)) return false;
+        for (int i = 0; i < 4; ++i)
+          if (!column(xi + i)) return false;
+      }
       row += m;
     }
     // The undetermined directions stay where stage 1 left them (a stiff quadratic penalty).
@@ -275,7 +277,7 @@ class OutputErrorProblem {
   double step_ = 1e-5;
   Eigen::VectorXd cached_, r_, penalty_;
   Eigen::MatrixXd j_, jp_;
-  bool valid_ = false, ok_ = false;
+  bool valid_ = false, has_jacobian_ = false, ok_ = false;
 };
 
 
@@ -292,7 +294,7 @@ LmReport SolveLeastSquares(OutputErrorProblem& problem, std::vector<double>& x, 
   LmReport report;
   const int n = problem.variables();
   const auto objective = [&](const std::vector<double>& at, double& f) {
-    if (!problem.Linearise(at.data())) return false;
+    if (!problem.Linearise(at.data(), /*jacobian=*/false)) return false;
     f = 0.5 * problem.Residuals().squaredNorm() + 0.5 * problem.Penalty().squaredNorm();
     return std::isfinite(f);
   };
@@ -351,71 +353,37 @@ LmReport SolveLeastSquares(OutputErrorProblem& problem, std::vector<double>& x, 
 
 }  // namespace
 
-std::vector<FitErrors> Evaluate(const std::vector<MotionLog>& logs, const model::Parameters& p_in,
-                                const IdentifyOptions& options) {
-  const model::Parameters p = WithTorqueInput(p_in, options.input);
-  std::vector<FitErrors> out;
-  for (const MotionLog& log : logs) {
-    FitErrors e;
-    e.log = log.path;
-    std::vector<MotionLog> one = {log};
-    // Angles: window by window, each from the smoothed log's state at its start.
-    const std::vector<ShootingWindow> windows = MakeWindows(one, options.smoothing, options.window, 1000000);
-    double s1 = 0.0, s2 = 0.0;
-    std::size_t count = 0;
-    for (const ShootingWindow& w : windows) {
-      const WindowOutput o = SimulateWindow(w, p, w.x0);
-      if (!o.ok) {
-        s1 = s2 = kNaN;
-        break;
-      }
-      for (std::size_t k = 0; k + 1 < o.angles.size(); k += 2) {
-        const std::size_t i = w.first + k / 2;
-        if (!std::isfinite(log.theta1[i]) || !std::isfinite(log.theta2[i])) continue;
-        s1 += std::pow(o.angles[k] - log.theta1[i], 2);
-        s2 += std::pow(o.angles[k + 1] - log.theta2[i], 2);
-        ++count;
-      }
-    }
-    e.samples = count;
-    e.theta1_rms = count > 0 ? std::sqrt(s1 / static_cast<double>(count)) : kNaN;
-    e.theta2_rms = count > 0 ? std::sqrt(s2 / static_cast<double>(count)) : kNaN;
-    // Torques: the inverse-dynamics residuals of the smoothed log.
-    const internal::Equations eq = internal::BuildEquations(one, p, {}, options);
-    const BaseVector beta = BaseParameters(p);
-    double r1 = 0.0, r2 = 0.0, u2 = 0.0, n1 = 0.0, n2 = 0.0;
-    for (std::size_t i = 0; i < eq.rows.size(); ++i) {
-      const double r = internal::EquationResidual(eq, i, beta) * beta[9];
-      if (eq.joint[i] == 0) {
-        r1 += r * r;
-        n1 += 1.0;
-      } else {
-        r2 += r * r;
-        u2 += std::pow(eq.rows[i][9] * beta[9], 2);
-        n2 += 1.0;
-      }
-    }
-    e.joint1_rms = n1 > 0 ? std::sqrt(r1 / n1) : kNaN;
-    e.torque_rms = n2 > 0 ? std::sqrt(r2 / n2) : kNaN;
-    e.torque_rms_measured = n2 > 0 ? std::sqrt(u2 / n2) : kNaN;
-    out.push_back(e);
-  }
-  return out;
-}
+namespace {
 
-std::vector<ComparisonSample> Compare(const MotionLog& log, const model::Parameters& p_in, const IdentifyOptions& options) {
-  const model::Parameters p = WithTorqueInput(p_in, options.input);
-  std::vector<MotionLog> one = {log};
+// The log beside `p` (already with K = 1 for a torque input), window by window; `all_ok` is
+// false when a window's simulation failed (its samples are then missing).
+std::vector<ComparisonSample> Comparison(const MotionLog& log, const model::Parameters& p, const IdentifyOptions& options,
+                                         bool& all_ok) {
   std::vector<ComparisonSample> out;
+  all_ok = true;
+  const std::vector<MotionLog> one = {log};  // the windows point into it: it must outlive them
   for (const ShootingWindow& w : MakeWindows(one, options.smoothing, options.window, 1000000)) {
     const WindowOutput o = SimulateWindow(w, p, w.x0);
-    if (!o.ok) continue;
+    if (!o.ok) {
+      all_ok = false;
+      continue;
+    }
     for (std::size_t k = 0; k + 1 < o.angles.size(); k += 2) {
       const std::size_t i = w.first + k / 2;
       out.push_back({log.t[i], log.theta1[i], log.theta2[i], o.angles[k], o.angles[k + 1], log.input[i]});
     }
   }
   return out;
+}
+
+// RMS of the finite values, NaN when there are none.
+double Rms(double sum_of_squares, double count) { return count > 0 ? std::sqrt(sum_of_squares / count) : kNaN; }
+
+}  // namespace
+
+std::vector<ComparisonSample> Compare(const MotionLog& log, const model::Parameters& p, const IdentifyOptions& options) {
+  bool all_ok = true;
+  return Comparison(log, WithTorqueInput(p, options.input), options, all_ok);
 }
 
 std::vector<TorqueSample> TorqueComparison(const MotionLog& log, const model::Parameters& p_in,
@@ -438,6 +406,47 @@ std::vector<TorqueSample> TorqueComparison(const MotionLog& log, const model::Pa
     } else {
       out.push_back({eq.t[i], applied, needed, std::nan("")});
     }
+  }
+  return out;
+}
+
+std::vector<FitErrors> Evaluate(const std::vector<MotionLog>& logs, const model::Parameters& p_in,
+                                const IdentifyOptions& options) {
+  const model::Parameters p = WithTorqueInput(p_in, options.input);
+  std::vector<FitErrors> out;
+  for (const MotionLog& log : logs) {
+    FitErrors e;
+    e.log = log.path;
+    // Angles: window by window, each from the smoothed log's state at its start; NaN if a
+    // window's simulation failed.
+    bool all_ok = true;
+    double s1 = 0.0, s2 = 0.0, count = 0.0;
+    for (const ComparisonSample& c : Comparison(log, p, options, all_ok)) {
+      if (!std::isfinite(c.theta1_log) || !std::isfinite(c.theta2_log)) continue;
+      s1 += std::pow(c.theta1_model - c.theta1_log, 2);
+      s2 += std::pow(c.theta2_model - c.theta2_log, 2);
+      count += 1.0;
+    }
+    e.samples = static_cast<std::size_t>(count);
+    e.theta1_rms = all_ok ? Rms(s1, count) : kNaN;
+    e.theta2_rms = all_ok ? Rms(s2, count) : kNaN;
+    // Torques: the inverse-dynamics residuals of the smoothed log.
+    double r1 = 0.0, r2 = 0.0, u2 = 0.0, n1 = 0.0, n2 = 0.0;
+    for (const TorqueSample& t : TorqueComparison(log, p, options)) {
+      if (std::isfinite(t.joint1_residual)) {
+        r1 += t.joint1_residual * t.joint1_residual;
+        n1 += 1.0;
+      }
+      if (std::isfinite(t.elbow_log)) {
+        r2 += std::pow(t.elbow_model - t.elbow_log, 2);
+        u2 += t.elbow_log * t.elbow_log;
+        n2 += 1.0;
+      }
+    }
+    e.joint1_rms = Rms(r1, n1);
+    e.torque_rms = Rms(r2, n2);
+    e.torque_rms_measured = Rms(u2, n2);
+    out.push_back(e);
   }
   return out;
 }
@@ -489,10 +498,9 @@ IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Paramet
     for (Eigen::Index j = 0; j < n; ++j) {
       const std::string& name = fit[static_cast<std::size_t>(j)];
       x[static_cast<std::size_t>(j)] = z1[j];
-      lower[static_cast<std::size_t>(j)] = (name == "m1" || name == "m2" || name == "K") ? 1e-6 / s1.scale[j] : 0.0;
-      upper[static_cast<std::size_t>(j)] = name == "lc1"   ? base.l1 / s1.scale[j]
-                                           : name == "lc2" ? base.l2 / s1.scale[j]
-                                                           : 1e19;
+      const auto [lo, hi] = internal::Bounds(base, name);
+      lower[static_cast<std::size_t>(j)] = lo / s1.scale[j];
+      upper[static_cast<std::size_t>(j)] = std::isfinite(hi) ? hi / s1.scale[j] : 1e19;
     }
     for (std::size_t w = 0; w < windows.size(); ++w)
       for (int i = 0; i < 4; ++i) {
