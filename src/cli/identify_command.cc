@@ -38,6 +38,17 @@ struct IdentifyFlags {
   bool no_refine = false;
 };
 
+// `text` cut at every comma ("a,,b" gives "a", "", "b").
+std::vector<std::string> SplitAtCommas(const std::string& text) {
+  std::vector<std::string> parts;
+  for (std::size_t pos = 0; pos <= text.size();) {
+    const std::size_t comma = std::min(text.find(',', pos), text.size());
+    parts.push_back(text.substr(pos, comma - pos));
+    pos = comma + 1;
+  }
+  return parts;
+}
+
 // "FILE" or "FILE@T0:T1,T2:T3": the log and its windows (s).
 struct LogSpec {
   std::string path;
@@ -53,11 +64,7 @@ LogSpec ParseLogSpec(const std::string& text, const std::string& flag) {
     return spec;
   }
   spec.path = text.substr(0, at);
-  const std::string list = text.substr(at + 1);
-  std::size_t pos = 0;
-  while (pos <= list.size()) {
-    const std::size_t comma = std::min(list.find(',', pos), list.size());
-    const std::string item = list.substr(pos, comma - pos);
+  for (const std::string& item : SplitAtCommas(text.substr(at + 1))) {
     const std::size_t colon = item.find(':');
     if (colon == std::string::npos)
       throw InputError(flag, text, fmt::format("window '{}': expected T0:T1 in seconds", item));
@@ -66,7 +73,6 @@ LogSpec ParseLogSpec(const std::string& text, const std::string& flag) {
     if (a.size() != 1 || b.size() != 1) throw InputError(flag, text, fmt::format("window '{}': expected T0:T1 in seconds", item));
     if (!(b[0] > a[0])) throw InputError(flag, text, fmt::format("window '{}': expected T0 < T1", item));
     spec.windows.emplace_back(a[0], b[0]);
-    pos = comma + 1;
   }
   return spec;
 }
@@ -192,12 +198,7 @@ int RunIdentify(const IdentifyFlags& o, const std::string& command_line) {
   }
   std::string fit = o.fit;
   if (!o.fit_given && options.input == ident::InputUnit::kNewtonMetre) fit = "m2,lc2,I1,I2,d1,d2,c1,c2";
-  for (std::size_t pos = 0; pos <= fit.size();) {
-    const std::size_t comma = std::min(fit.find(',', pos), fit.size());
-    options.fit.push_back(fit.substr(pos, comma - pos));
-    pos = comma + 1;
-  }
-  options.fit = ident::ResolveFit(options.fit, options.input);
+  options.fit = ident::ResolveFit(SplitAtCommas(fit), options.input);
   if (!(o.smoothing >= 0.005 && o.smoothing <= 1.0))
     throw InputError("--smoothing", "", fmt::format("{} s: expected 0.005 to 1 s", FormatNumber(o.smoothing)));
   if (!(o.window >= 0.05 && o.window <= 10.0))
