@@ -86,6 +86,13 @@ std::string_view UnitName(Unit unit) noexcept {
   return "";
 }
 
+double ParseFraction(std::string_view text, const std::string& source, const std::string& field) {
+  while (!text.empty() && text.back() == ' ') text.remove_suffix(1);
+  const bool percent = !text.empty() && text.back() == '%';
+  if (percent) text.remove_suffix(1);
+  return ParseQuantity(text, Unit::kDimensionless, source, field) * (percent ? 0.01 : 1.0);
+}
+
 double ParseQuantity(std::string_view text, Unit unit, const std::string& source,
                      const std::string& field) {
   const std::string expected =

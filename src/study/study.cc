@@ -158,14 +158,7 @@ std::vector<double> ReadErrors(const YAML::Node& params, const char* key, const 
   for (std::size_t i = 0; i < list.size(); ++i) {
     const std::string where = fmt::format("{}[{}]", field, i);
     if (!list[i].IsScalar()) throw InputError(path, where, "expected an error size such as 10 %");
-    std::string text = list[i].Scalar();
-    double scale = 1.0;
-    while (!text.empty() && text.back() == ' ') text.pop_back();
-    if (!text.empty() && text.back() == '%') {
-      text.pop_back();
-      scale = 0.01;
-    }
-    const double v = ParseQuantity(text, Unit::kDimensionless, path, where) * scale;
+    const double v = ParseFraction(list[i].Scalar(), path, where);
     if (!(v >= 0.0 && v <= 0.9)) {
       throw InputError(path, where, fmt::format("'{}': expected an error size from 0 to 90 %", list[i].Scalar()));
     }

@@ -67,14 +67,7 @@ std::vector<std::string> NamesIn(const char* group) {
 // "30 %" or a bare fraction "0.3".
 double ReadFraction(const YAML::Node& node, const std::string& source, const std::string& field) {
   if (!node.IsScalar()) throw InputError(source, field, "expected a fraction such as 30 % or 0.3");
-  std::string text = node.Scalar();
-  double scale = 1.0;
-  while (!text.empty() && text.back() == ' ') text.pop_back();
-  if (!text.empty() && text.back() == '%') {
-    text.pop_back();
-    scale = 0.01;
-  }
-  const double v = ParseQuantity(text, Unit::kDimensionless, source, field) * scale;
+  const double v = ParseFraction(node.Scalar(), source, field);
   if (!(v >= 0.0 && v <= 10.0)) throw InputError(source, field, fmt::format("{}: expected a spread from 0 to 1000 %", node.Scalar()));
   return v;
 }

@@ -36,6 +36,10 @@ std::string_view UnitName(Unit unit) noexcept;
 double ParseQuantity(std::string_view text, Unit unit, const std::string& source,
                      const std::string& field);
 
+/// Parses a fraction written as a percentage ("30 %") or bare ("0.3") and returns it (0.3).
+/// Throws InputError(source, field) when the text is neither; the range is the caller's.
+double ParseFraction(std::string_view text, const std::string& source, const std::string& field);
+
 /// Writes a value in SI units with its canonical unit, with round-trip precision ("3.499 kg").
 std::string FormatQuantity(double value, Unit unit);
 
