@@ -38,6 +38,7 @@ brachio_test(ladder_design_test ladder_design_test.cc)
 # `model import|export` and `crosscheck` end to end.
 brachio_test(interop_test interop_test.cc)
 brachio_test(interop_cli_test interop_cli_test.cc)
+brachio_test(urdf_import_stages_test urdf_import_stages_test.cc)
 add_dependencies(interop_cli_test brachio)
 brachio_test(config_test config_test.cc)
 brachio_test(problem_test problem_test.cc)
