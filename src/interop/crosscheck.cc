@@ -129,17 +129,9 @@ double Difference(const Samples& a, const Samples& b, double* theta1 = nullptr, 
   return worst;
 }
 
-}  // namespace
-
-std::vector<model::State> DefaultCrosscheckStates(const model::Parameters& p) {
-  model::State swing, ladder, moving;
-  swing << 0.5, 0.0, 0.0, 0.0;
-  ladder = model::LadderStartState(p, 0.6 * (p.l1 + p.l2));
-  moving << 1.0, -0.5, 2.0, -3.0;
-  return {swing, ladder, moving};
-}
-
-CrosscheckResult Crosscheck(const model::RobotModel& model, const CrosscheckOptions& o) {
+// The number of samples after the initial one; throws InputError for a duration or step that
+// the sample interval does not fit.
+std::size_t SampleCount(const CrosscheckOptions& o) {
   if (!(o.duration > 0.0) || o.duration > 60.0) {
     throw InputError("--duration", "", fmt::format("must be > 0 and <= 60 s, got {}", FormatNumber(o.duration)));
   }
@@ -157,34 +149,149 @@ CrosscheckResult Crosscheck(const model::RobotModel& model, const CrosscheckOpti
     throw InputError("--duration", "", fmt::format("must be a multiple of the {} s sample interval, got {}",
                                                    FormatNumber(o.sample_interval), FormatNumber(o.duration)));
   }
-  const std::size_t count = static_cast<std::size_t>(std::llround(samples));
-  model::RobotModel m = model;
-  if (!o.coulomb) m.parameters.c1 = m.parameters.c2 = 0.0;
-  const model::Parameters& p = m.parameters;
-  const std::shared_ptr<const control::VoltageSource> source =
-      o.voltage ? o.voltage : std::make_shared<control::ZeroVoltage>();
-  const std::vector<model::State> initial = o.initial.empty() ? DefaultCrosscheckStates(p) : o.initial;
-  for (const model::State& x : initial) model::RequirePlausibleState(x, "--initial", "");
+  return static_cast<std::size_t>(std::llround(samples));
+}
+
+// What both engines run: the model (without Coulomb friction unless asked), the input, the
+// initial states and the number of samples.
+struct Setup {
+  model::RobotModel model;
+  std::shared_ptr<const control::VoltageSource> source;
+  std::vector<model::State> initial;
+  std::size_t count = 0;
+};
+
+// The setup from the options; throws InputError for bad options.
+Setup PrepareSetup(const model::RobotModel& model, const CrosscheckOptions& o) {
+  Setup s;
+  s.count = SampleCount(o);
+  s.model = model;
+  if (!o.coulomb) s.model.parameters.c1 = s.model.parameters.c2 = 0.0;
+  const model::Parameters& p = s.model.parameters;
+  s.source = o.voltage ? o.voltage : std::make_shared<control::ZeroVoltage>();
+  s.initial = o.initial.empty() ? DefaultCrosscheckStates(p) : o.initial;
+  for (const model::State& x : s.initial) model::RequirePlausibleState(x, "--initial", "");
   for (const double offset : {o.com_offset1, o.com_offset2}) {
     if (!std::isfinite(offset) || std::abs(offset) > std::max(p.l1, p.l2)) {
       throw InputError("--com-offsets", "", fmt::format("{} m: expected offsets within the link length", FormatNumber(offset)));
     }
   }
+  return s;
+}
 
-  CrosscheckResult result;
-  result.mujoco_version = MujocoPlant::Version();
-  result.step = o.step;
-  result.coulomb = o.coulomb;
-  result.voltage = source->Describe();
+// MuJoCo's plant of the model exported to MJCF at the step, without limits, with the options'
+// centre-of-mass offsets. Throws what MuJoCo's loader throws.
+std::unique_ptr<MujocoPlant> LoadMujoco(const model::RobotModel& m, const CrosscheckOptions& o) {
   ExportOptions eo;
   eo.timestep = o.step;
   eo.coulomb = o.coulomb;
   eo.limits = false;
   eo.com_offset1 = o.com_offset1;
   eo.com_offset2 = o.com_offset2;
+  return std::make_unique<MujocoPlant>(ToMjcf(m, eo));
+}
+
+// One run from `x0` in both engines, compared sample by sample; `reference` is brachio's run.
+CrosscheckRun CompareRun(MujocoPlant& plant, const Setup& s, const model::State& x0, const CrosscheckOptions& o,
+                         Samples& reference) {
+  const model::Parameters& p = s.model.parameters;
+  CrosscheckRun run;
+  run.initial = x0;
+  reference = RunBrachio(p, *s.source, x0, o, kReferenceTolerance, kReferenceMethod, s.count, &run.brachio_status);
+  const Samples& b = reference;
+  const Samples mj = RunMujoco(plant, p, *s.source, x0, o.step, o.sample_interval, s.count, true);
+  run.ok = b.ok && mj.ok;
+  run.message = !b.ok ? b.message : mj.message;
+  if (!run.ok) return run;
+  std::size_t at = 0;
+  run.max_angle_difference = Difference(b, mj, &run.max_theta1_difference, &run.max_theta2_difference, &at);
+  run.time_of_max = static_cast<double>(at) * o.sample_interval;
+  run.final_theta1_brachio = b.x.back()[0];
+  run.final_theta1_mujoco = mj.x.back()[0];
+  run.energy_residual_brachio = b.energy_residual;
+  // With centre-of-mass offsets MuJoCo's energy is not brachio's formula's: no residual.
+  run.energy_residual_mujoco = o.com_offset1 == 0.0 && o.com_offset2 == 0.0 ? mj.energy_residual : NAN;
+  const double e0 = model::MechanicalEnergy(p, x0);
+  for (const auto& x : b.x) {
+    run.energy_scale = std::max(run.energy_scale, std::abs(model::MechanicalEnergy(p, x) - e0));
+    run.max_abs_theta2 = std::max(run.max_abs_theta2, std::abs(x[1]));
+  }
+  return run;
+}
+
+constexpr int kRepetitions = 3;  // each engine's time is the best of these
+
+// Walks MuJoCo down the ladder of steps until one is as close to `reference` as brachio's
+// default run (`t.brachio_error`), or until smaller steps stop helping; fills t's MuJoCo fields.
+void FindMatchingMujocoStep(MujocoPlant& plant, const Setup& s, const model::State& x0, const CrosscheckOptions& o,
+                            const Samples& reference, EngineTiming& t) {
+  const model::Parameters& p = s.model.parameters;
+  // Steps that divide the sample interval, each about 1.25 times smaller than the last.
+  for (const int n : {1, 2, 3, 4, 5, 6, 8, 10, 12, 16, 20, 25, 32, 40, 50, 64, 80, 100, 125, 160, 200, 250, 320,
+                      400, 500, 640, 800, 1000}) {
+    const double step = o.sample_interval / n;
+    double seconds = 1e300;
+    Samples mj;
+    for (int i = 0; i < kRepetitions; ++i) {
+      mj = RunMujoco(plant, p, *s.source, x0, step, o.sample_interval, s.count, false);
+      seconds = std::min(seconds, mj.seconds);
+    }
+    const double error = mj.ok ? Difference(mj, reference) : INFINITY;
+    t.ladder.push_back({step, std::isfinite(error) ? error : -1.0, seconds});
+    if (error <= t.brachio_error) {
+      t.mujoco_step = step;
+      t.mujoco_error = error;
+      t.mujoco_seconds = seconds;
+      return;
+    }
+    // Two smaller steps that did not bring MuJoCo closer: what is left is the models'
+    // difference (Coulomb friction), not the step's, and smaller steps only cost time.
+    const std::size_t rungs = t.ladder.size();
+    if (rungs >= 3 && t.ladder[rungs - 1][1] >= 0.0 && t.ladder[rungs - 1][1] > 0.7 * t.ladder[rungs - 2][1] &&
+        t.ladder[rungs - 2][1] > 0.7 * t.ladder[rungs - 3][1]) {
+      t.converges = false;
+      return;
+    }
+  }
+}
+
+// Times the first run at matched accuracy: brachio at its default tolerance, MuJoCo at the
+// largest step as close to the reference. Returns false when brachio's timed run failed.
+bool TimeEngines(MujocoPlant& plant, const Setup& s, const CrosscheckOptions& o, const Samples& reference,
+                 EngineTiming& t) {
+  const model::State& x0 = s.initial.front();
+  Samples b;
+  t.brachio_seconds = 1e300;
+  for (int i = 0; i < kRepetitions; ++i) {
+    b = RunBrachio(s.model.parameters, *s.source, x0, o, t.brachio_rtol, t.brachio_method, s.count, nullptr);
+    t.brachio_seconds = std::min(t.brachio_seconds, b.seconds);
+  }
+  if (!b.ok) return false;
+  t.brachio_error = Difference(b, reference);
+  FindMatchingMujocoStep(plant, s, x0, o, reference, t);
+  return true;
+}
+
+}  // namespace
+
+std::vector<model::State> DefaultCrosscheckStates(const model::Parameters& p) {
+  model::State swing, ladder, moving;
+  swing << 0.5, 0.0, 0.0, 0.0;
+  ladder = model::LadderStartState(p, 0.6 * (p.l1 + p.l2));
+  moving << 1.0, -0.5, 2.0, -3.0;
+  return {swing, ladder, moving};
+}
+
+CrosscheckResult Crosscheck(const model::RobotModel& model, const CrosscheckOptions& o) {
+  const Setup s = PrepareSetup(model, o);
+  CrosscheckResult result;
+  result.mujoco_version = MujocoPlant::Version();
+  result.step = o.step;
+  result.coulomb = o.coulomb;
+  result.voltage = s.source->Describe();
   std::unique_ptr<MujocoPlant> plant;
   try {
-    plant = std::make_unique<MujocoPlant>(ToMjcf(m, eo));
+    plant = LoadMujoco(s.model, o);
   } catch (const std::exception& e) {
     result.ok = false;
     result.message = e.what();
@@ -192,80 +299,21 @@ CrosscheckResult Crosscheck(const model::RobotModel& model, const CrosscheckOpti
   }
 
   std::vector<Samples> references;
-  for (const model::State& x0 : initial) {
-    CrosscheckRun run;
-    run.initial = x0;
-    const Samples b = RunBrachio(p, *source, x0, o, kReferenceTolerance, kReferenceMethod, count, &run.brachio_status);
-    const Samples mj = RunMujoco(*plant, p, *source, x0, o.step, o.sample_interval, count, true);
-    run.ok = b.ok && mj.ok;
-    run.message = !b.ok ? b.message : mj.message;
+  for (const model::State& x0 : s.initial) {
+    Samples reference;
+    const CrosscheckRun run = CompareRun(*plant, s, x0, o, reference);
     if (run.ok) {
-      std::size_t at = 0;
-      run.max_angle_difference = Difference(b, mj, &run.max_theta1_difference, &run.max_theta2_difference, &at);
-      run.time_of_max = static_cast<double>(at) * o.sample_interval;
-      run.final_theta1_brachio = b.x.back()[0];
-      run.final_theta1_mujoco = mj.x.back()[0];
-      run.energy_residual_brachio = b.energy_residual;
-      // With centre-of-mass offsets MuJoCo's energy is not brachio's formula's: no residual.
-      run.energy_residual_mujoco = o.com_offset1 == 0.0 && o.com_offset2 == 0.0 ? mj.energy_residual : NAN;
-      const double e0 = model::MechanicalEnergy(p, x0);
-      for (const auto& x : b.x) {
-        run.energy_scale = std::max(run.energy_scale, std::abs(model::MechanicalEnergy(p, x) - e0));
-        run.max_abs_theta2 = std::max(run.max_abs_theta2, std::abs(x[1]));
-      }
       result.max_angle_difference = std::max(result.max_angle_difference, run.max_angle_difference);
     } else {
       result.ok = false;
       if (result.message.empty()) result.message = run.message;
     }
-    references.push_back(b);
+    references.push_back(reference);
     result.runs.push_back(run);
   }
 
   if (o.timing && result.ok) {
-    // The first run at matched accuracy: brachio at its default tolerance, MuJoCo at the
-    // largest step as close to the reference.
-    EngineTiming& t = result.timing;
-    const Samples& reference = references.front();
-    const model::State& x0 = initial.front();
-    constexpr int kRepetitions = 3;
-    Samples b;
-    t.brachio_seconds = 1e300;
-    for (int i = 0; i < kRepetitions; ++i) {
-      b = RunBrachio(p, *source, x0, o, t.brachio_rtol, t.brachio_method, count, nullptr);
-      t.brachio_seconds = std::min(t.brachio_seconds, b.seconds);
-    }
-    if (b.ok) {
-      t.brachio_error = Difference(b, reference);
-      // Steps that divide the sample interval, each about 1.25 times smaller than the last.
-      for (const int n : {1, 2, 3, 4, 5, 6, 8, 10, 12, 16, 20, 25, 32, 40, 50, 64, 80, 100, 125, 160, 200, 250, 320,
-                          400, 500, 640, 800, 1000}) {
-        const double step = o.sample_interval / n;
-        double seconds = 1e300;
-        Samples mj;
-        for (int i = 0; i < kRepetitions; ++i) {
-          mj = RunMujoco(*plant, p, *source, x0, step, o.sample_interval, count, false);
-          seconds = std::min(seconds, mj.seconds);
-        }
-        const double error = mj.ok ? Difference(mj, reference) : INFINITY;
-        t.ladder.push_back({step, std::isfinite(error) ? error : -1.0, seconds});
-        if (error <= t.brachio_error) {
-          t.mujoco_step = step;
-          t.mujoco_error = error;
-          t.mujoco_seconds = seconds;
-          break;
-        }
-        // Two smaller steps that did not bring MuJoCo closer: what is left is the models'
-        // difference (Coulomb friction), not the step's, and smaller steps only cost time.
-        const std::size_t rungs = t.ladder.size();
-        if (rungs >= 3 && t.ladder[rungs - 1][1] >= 0.0 && t.ladder[rungs - 1][1] > 0.7 * t.ladder[rungs - 2][1] &&
-            t.ladder[rungs - 2][1] > 0.7 * t.ladder[rungs - 3][1]) {
-          t.converges = false;
-          break;
-        }
-      }
-      result.timed = true;
-    }
+    result.timed = TimeEngines(*plant, s, o, references.front(), result.timing);
     plant->set_timestep(o.step);
   }
   return result;
