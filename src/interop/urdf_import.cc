@@ -338,6 +338,7 @@ struct ChainBodies {
   Body body1, body2;
 };
 
+// The links with their frames at q = 0 and their <inertial>, as MergeFixedLinks takes them.
 std::vector<LinkInertial> Inertials(const std::vector<urdf::LinkConstSharedPtr>& links,
                                     const std::map<std::string, Frame>& frames) {
   std::vector<LinkInertial> out;
