@@ -9,7 +9,8 @@
 // The controller configs are designed once per process by the library (design::DesignLadder,
 // design::SearchSwingUp), exactly as `brachio design ladder|swingup -o` would; the expected
 // values in the assertions come from the paper, from geometry, or from the task definition,
-// never from the code under test.
+// never from the code under test. The run log's rows are checked cell by cell against rows
+// written out by hand from the column list (README "The runtime controller").
 
 #include <gtest/gtest.h>
 
@@ -20,6 +21,7 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -34,6 +36,7 @@
 #include "brachio/runtime/estimator.h"
 #include "brachio/runtime/robot_interface.h"
 #include "brachio/runtime/run.h"
+#include "brachio/runtime/run_log.h"
 #include "brachio/runtime/simulated_robot.h"
 #include "brachio/runtime/supervisor.h"
 
@@ -1044,6 +1047,76 @@ TEST(RuntimeDeadband, DeadbandReducesFrictionChatter) {
       EXPECT_LT(with.variation, without.variation);
     }
   }
+}
+
+// --- the run log's rows ------------------------------------------------------------------------
+
+// A tick with values chosen to be exact in binary, so that their shortest decimal text is known.
+struct KnownTick {
+  rt::StepReport report;
+  rt::Command command;
+  rt::SensorReading reading;
+  rt::RobotTruth truth;
+  KnownTick() {
+    report.phase = rt::Phase::kSwing;
+    report.event = rt::TaskEvent::kLadderLawOn;
+    report.estimate << 0.5, -0.25, std::numeric_limits<double>::quiet_NaN(), 2.0;
+    report.gripper_distance = 0.0625;
+    report.pivot_arm = 1;
+    report.pivot_x = 0.6;
+    report.target_x = 1.2;
+    command.voltage = -1.5;
+    command.gripper_open[0] = true;
+    reading.gyro_rate = 0.125;
+    reading.elbow_counts = -42;
+    reading.gripper_closed[1] = true;
+    truth.q[0] = 1.0;
+    truth.q[1] = -2.0;
+    truth.q[2] = 0.75;
+    truth.q[3] = 4.0;
+    truth.pivot_arm = 0;
+    truth.pivot_x = 0.6;
+  }
+};
+
+// The header is the README's column list, in its order.
+TEST(RuntimeLog, HeaderIsTheDocumentedColumnList) {
+  EXPECT_EQ(rt::LogHeader(),
+            "t,phase,event,voltage,open_a,open_b,gyro_rate,elbow_counts,closed_a,closed_b,fresh,"
+            "theta1_est,theta2_est,theta1_dot_est,theta2_dot_est,gripper_distance,pivot_arm,pivot_x,target_x,"
+            "theta1_true,theta2_true,theta1_dot_true,theta2_dot_true,pivot_arm_true,pivot_x_true");
+  EXPECT_STREQ(rt::LogColumnName(rt::LogColumn::kFresh), "fresh");
+  EXPECT_STREQ(rt::LogColumnName(rt::LogColumn::kPivotXTrue), "pivot_x_true");
+}
+
+// A simulated robot's tick: every cell in the header's order; flags 0/1, the NaN estimate an
+// empty cell, numbers in their shortest text.
+TEST(RuntimeLog, RowOfASimulatedTickHasEveryCellInTheHeadersOrder) {
+  const KnownTick k;
+  std::string row;
+  rt::AppendLogRow({0.25, k.report, k.command, k.reading, false, &k.truth}, row);
+  EXPECT_EQ(row, "0.25,swing,ladder_law_on,-1.5,1,0,0.125,-42,0,1,0,0.5,-0.25,,2,0.0625,1,0.6,1.2,1,-2,0.75,4,0,0.6\n");
+}
+
+// A real robot's tick: the six truth cells are empty; the row is appended to what is there.
+TEST(RuntimeLog, RowOfARealRobotsTickHasEmptyTruthCells) {
+  const KnownTick k;
+  std::string row = "earlier row\n";
+  rt::AppendLogRow({0.002, k.report, k.command, k.reading, true, nullptr}, row);
+  EXPECT_EQ(row, "earlier row\n0.002,swing,ladder_law_on,-1.5,1,0,0.125,-42,0,1,1,0.5,-0.25,,2,0.0625,1,0.6,1.2,,,,,,\n");
+}
+
+// A row appended to a buffer with room stays in that buffer (no reallocation), as the loop needs.
+TEST(RuntimeLog, RowIsAppendedInPlaceWhenTheBufferHasRoom) {
+  const KnownTick k;
+  std::string row;
+  row.reserve(4096);
+  const char* const data = row.data();
+  const std::size_t capacity = row.capacity();
+  for (int i = 0; i < 5; ++i) rt::AppendLogRow({0.25, k.report, k.command, k.reading, false, &k.truth}, row);
+  EXPECT_EQ(row.data(), data);
+  EXPECT_EQ(row.capacity(), capacity);
+  EXPECT_EQ(std::count(row.begin(), row.end(), '\n'), 5);
 }
 
 }  // namespace

@@ -46,8 +46,11 @@ class RunLog {
       std::filesystem::remove(path_ + ".json", ignored);
       throw InputError(path_, "", fmt::format("cannot write the run log ({})", std::strerror(error)));
     }
+    // Room for a batch and the row that completes it, so that buffering rows never allocates
+    // (the header is appended into it, not assigned over it).
     pending_.reserve(kBatch + 4096);
-    pending_ = LogHeader() + "\n";
+    pending_ += LogHeader();
+    pending_ += '\n';
     Flush();
   }
   ~RunLog() {
@@ -90,42 +93,97 @@ class RunLog {
   std::string pending_;
 };
 
-}  // namespace
-
-RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config, RobotInterface& robot,
-                  const RunOptions& options) {
-  RunResult result;
+// The manifest's fields known before the first tick: the tool, its revision, the command, the
+// seed, the config's hash and the mode.
+nlohmann::json StartManifest(const config::ControllerConfig& config, const RunOptions& options) {
   const std::string config_sha256 =
       options.config_sha256.empty() ? io::Sha256Hex(config::ConfigToYaml(config)) : options.config_sha256;
-  RunLog log(options.log_path, {{"tool", fmt::format("brachio {}", Version())}, {"git_revision", GitRevision()},
-                                {"command", options.command_line}, {"seed", options.seed},
-                                {"config_hash", config_sha256}, {"config_hash_algorithm", "sha256"},
-                                {"realtime", options.realtime}});
-  const double period = 1.0 / config.control_rate;
-  RealtimeSetup setup;  // held for the whole loop (the CPU idle-state request)
+  return {{"tool", fmt::format("brachio {}", Version())}, {"git_revision", GitRevision()},
+          {"command", options.command_line}, {"seed", options.seed},
+          {"config_hash", config_sha256}, {"config_hash_algorithm", "sha256"},
+          {"realtime", options.realtime}};
+}
+
+// The loop's scheduling (real time: SCHED_FIFO and the rest, said in the result's note; the
+// returned setup is held for the whole loop) and its jitter buffer, reserved for every tick the
+// run can have so that recording never allocates inside the loop.
+RealtimeSetup PrepareLoop(const config::ControllerConfig& config, const RunOptions& options, RunResult& result,
+                          std::vector<double>& jitter) {
+  RealtimeSetup setup;
   if (options.realtime) {
     setup = PrepareRealtime(options.scheduling);
     result.realtime_scheduling = setup.fifo;
     result.scheduling_note = setup.note;
+    jitter.reserve(static_cast<std::size_t>(std::min(options.max_time * config.control_rate, 1e7)) + 16);
   } else {
     result.scheduling_note = "as fast as possible (no real-time pacing)";
   }
-  std::vector<double> jitter;
-  if (options.realtime) {
-    jitter.reserve(static_cast<std::size_t>(std::min(options.max_time * config.control_rate, 1e7)) + 16);
+  return setup;
+}
+
+// The swing records, from the tick's events. `swings` is reserved beforehand: a swing beyond its
+// capacity is not recorded, so that recording never allocates inside the loop.
+class SwingRecorder {
+ public:
+  explicit SwingRecorder(std::vector<SwingRecord>& swings) : swings_(swings) {}
+
+  // The tick at t (s) reported `event`; `running`: the task goes on after it.
+  void Record(TaskEvent event, double t, bool running) noexcept {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    switch (event) {
+      case TaskEvent::kOpenRearGripper:
+      case TaskEvent::kKick:
+        open_time_ = t;
+        break;
+      case TaskEvent::kSwapArms:
+        if (running) open_time_ = t;  // the next rung's release starts
+        break;
+      case TaskEvent::kLadderLawOn:
+      case TaskEvent::kSwingUpLawOn:
+        if (swings_.size() < swings_.capacity()) {
+          swings_.push_back({event == TaskEvent::kSwingUpLawOn, open_time_, t, nan, nan});
+        }
+        break;
+      case TaskEvent::kCaptureCloseGripper:
+        if (!swings_.empty()) swings_.back().close = t;
+        break;
+      case TaskEvent::kGrasped:
+        if (!swings_.empty()) swings_.back().grasped = t;
+        break;
+      case TaskEvent::kNone:
+        break;
+    }
   }
 
+ private:
+  std::vector<SwingRecord>& swings_;
+  double open_time_ = 0.0;  // s, the current swing's open command or kick start
+};
+
+// The tick's row into the log's buffer, with the robot's truth when it has one; the buffered
+// rows are written every 25 ticks and at every event.
+void LogTick(RunLog& log, const RobotInterface& robot, long tick, const TickRecord& record) {
+  RobotTruth truth;
+  TickRecord with_truth = record;
+  with_truth.truth = robot.Truth(truth) ? &truth : nullptr;
+  AppendLogRow(with_truth, log.buffer());
+  log.RowDone(tick % 25 == 0 || record.report.event != TaskEvent::kNone);
+}
+
+// The control loop: a tick every period (on the wall clock in real time) until the supervisor
+// ends the task, then the final (zero, disabled) command delivered. Fills the result's tick
+// counts, overruns, swings, duration and wall time, and `jitter` (us, real time only).
+void RunLoop(Supervisor& supervisor, RobotInterface& robot, const RunOptions& options, double period, RunLog& log,
+             std::vector<double>& jitter, RunResult& result) {
+  // Every swing the task can have (the swing-up, the rungs), so that recording them never
+  // allocates inside the loop.
+  result.swings.reserve(static_cast<std::size_t>(supervisor.options().rungs) + 2);
+  SwingRecorder swings(result.swings);
   const auto wall_start = std::chrono::steady_clock::now();
   Command command;  // the first exchange sends a zero, enabled-off command
   SensorReading reading;
   bool fresh = robot.Exchange(command, reading);
   const double start = MonotonicNow();
-  RobotTruth truth;
-  // Every swing the task can have (the swing-up, the rungs), so that recording them never
-  // allocates inside the loop.
-  result.swings.reserve(static_cast<std::size_t>(supervisor.options().rungs) + 2);
-  double open_time = 0.0;
-  const double nan = std::numeric_limits<double>::quiet_NaN();
   for (long tick = 0;; ++tick) {
     const double t = static_cast<double>(tick) * period;
     const double deadline = start + t;
@@ -136,58 +194,8 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
     command = supervisor.Step(t, reading, fresh, report);
     result.ticks = tick + 1;
     if (!fresh) ++result.ticks_without_reading;
-    switch (report.event) {
-      case TaskEvent::kOpenRearGripper:
-      case TaskEvent::kKick:
-        open_time = t;
-        break;
-      case TaskEvent::kSwapArms:
-        if (supervisor.outcome() == Outcome::kRunning) open_time = t;  // the next rung's release starts
-        break;
-      case TaskEvent::kLadderLawOn:
-      case TaskEvent::kSwingUpLawOn:
-        if (result.swings.size() < result.swings.capacity()) {
-          result.swings.push_back({report.event == TaskEvent::kSwingUpLawOn, open_time, t, nan, nan});
-        }
-        break;
-      case TaskEvent::kCaptureCloseGripper:
-        if (!result.swings.empty()) result.swings.back().close = t;
-        break;
-      case TaskEvent::kGrasped:
-        if (!result.swings.empty()) result.swings.back().grasped = t;
-        break;
-      case TaskEvent::kNone:
-        break;
-    }
-    if (log.open()) {
-      const bool have_truth = robot.Truth(truth);
-      std::string& row = log.buffer();
-      // A value that is not finite (a NaN reading from the robot) is an empty cell.
-      const auto cell = [&row](double v) {
-        row += ',';
-        if (std::isfinite(v)) fmt::format_to(std::back_inserter(row), "{}", v);
-      };
-      fmt::format_to(std::back_inserter(row), "{},{},{}", t, PhaseName(report.phase), TaskEventName(report.event));
-      cell(command.voltage);
-      fmt::format_to(std::back_inserter(row), ",{},{}", command.gripper_open[0] ? 1 : 0, command.gripper_open[1] ? 1 : 0);
-      cell(reading.gyro_rate);
-      fmt::format_to(std::back_inserter(row), ",{},{},{},{}", reading.elbow_counts, reading.gripper_closed[0] ? 1 : 0,
-                     reading.gripper_closed[1] ? 1 : 0, fresh ? 1 : 0);
-      for (int i = 0; i < 4; ++i) cell(report.estimate[i]);
-      cell(report.gripper_distance);
-      fmt::format_to(std::back_inserter(row), ",{}", report.pivot_arm);
-      cell(report.pivot_x);
-      cell(report.target_x);
-      if (have_truth) {
-        for (int i = 0; i < 4; ++i) cell(truth.q[i]);
-        fmt::format_to(std::back_inserter(row), ",{}", truth.pivot_arm);
-        cell(truth.pivot_x);
-        row += '\n';
-      } else {
-        row += ",,,,,,\n";
-      }
-      log.RowDone(tick % 25 == 0 || report.event != TaskEvent::kNone);
-    }
+    swings.Record(report.event, t, supervisor.outcome() == Outcome::kRunning);
+    if (log.open()) LogTick(log, robot, tick, {t, report, command, reading, fresh, nullptr});
     if (supervisor.outcome() != Outcome::kRunning) {
       robot.Exchange(command, reading);  // deliver the final (zero, disabled) command
       result.duration = t;
@@ -198,6 +206,12 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
     if (options.realtime && MonotonicNow() > deadline + period) ++result.overruns;
   }
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+}
+
+// The result's totals from the supervisor, the robot and the tick jitter, and the log's final
+// manifest.
+void FinishRun(const Supervisor& supervisor, const RobotInterface& robot, std::vector<double> jitter, RunLog& log,
+               RunResult& result) {
   result.outcome = supervisor.outcome();
   result.reason = supervisor.reason();
   result.rungs_completed = supervisor.rungs_completed();
@@ -214,6 +228,39 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
               {"jitter_p50_us", result.jitter_p50_us}, {"jitter_p99_us", result.jitter_p99_us},
               {"jitter_max_us", result.jitter_max_us}, {"peak_voltage", result.peak_voltage},
               {"duration", result.duration}, {"scheduling", result.scheduling_note}});
+}
+
+}  // namespace
+
+void AppendLogRow(const TickRecord& tick, std::string& row) {
+  for (std::size_t i = 0; i < kLogTable.size(); ++i) {
+    if (i > 0) row += ',';
+    const LogCell cell = kLogTable[i].cell(tick);
+    switch (cell.kind) {
+      case LogCell::Kind::kNumber:
+        if (std::isfinite(cell.number)) fmt::format_to(std::back_inserter(row), "{}", cell.number);
+        break;
+      case LogCell::Kind::kInteger:
+        fmt::format_to(std::back_inserter(row), "{}", cell.integer);
+        break;
+      case LogCell::Kind::kText:
+        row += cell.text;
+        break;
+      case LogCell::Kind::kEmpty:
+        break;
+    }
+  }
+  row += '\n';
+}
+
+RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config, RobotInterface& robot,
+                  const RunOptions& options) {
+  RunResult result;
+  RunLog log(options.log_path, StartManifest(config, options));
+  std::vector<double> jitter;
+  const RealtimeSetup setup = PrepareLoop(config, options, result, jitter);  // held for the whole loop
+  RunLoop(supervisor, robot, options, 1.0 / config.control_rate, log, jitter, result);
+  FinishRun(supervisor, robot, std::move(jitter), log, result);
   return result;
 }
 
