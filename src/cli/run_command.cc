@@ -44,6 +44,55 @@ struct RunCommandOptions {
   std::string command_line;
 };
 
+// The --json summary on stdout: the outcome, the loop's timing, the link's counts (null in
+// process; `link_timeout` in s) and what ran.
+void PrintJsonSummary(const RunCommandOptions& o, const runtime::RunResult& r, const runtime::UdpRobot* link,
+                      double link_timeout) {
+  std::cout << nlohmann::json({{"rungs_completed", r.rungs_completed}, {"outcome", runtime::OutcomeName(r.outcome)},
+                               {"reason", r.reason}, {"ticks", r.ticks}, {"overruns", r.overruns},
+                               {"jitter_p50_us", r.jitter_p50_us}, {"jitter_p99_us", r.jitter_p99_us},
+                               {"jitter_max_us", r.jitter_max_us}, {"packets_lost", r.packets_lost},
+                               {"ticks_without_reading", r.ticks_without_reading},
+                               {"link_timeout", link ? nlohmann::json(link_timeout) : nlohmann::json(nullptr)},
+                               {"link", link ? nlohmann::json({{"sent", link->statistics().sent},
+                                                               {"received", link->statistics().received},
+                                                               {"lost", link->statistics().lost},
+                                                               {"superseded", link->statistics().superseded},
+                                                               {"stale_ticks", link->statistics().stale_ticks},
+                                                               {"rejected", link->statistics().rejected},
+                                                               {"out_of_order", link->statistics().out_of_order},
+                                                               {"first_sequence", link->statistics().first_sequence},
+                                                               {"last_sequence", link->statistics().last_sequence}})
+                                             : nlohmann::json(nullptr)},
+                               {"packets_rejected", r.packets_rejected}, {"peak_voltage", r.peak_voltage},
+                               {"duration", r.duration}, {"wall_seconds", r.wall_seconds}, {"seed", o.seed},
+                               {"robot", o.robot}, {"start", o.start}, {"scheduling", r.scheduling_note},
+                               {"fallen", r.fallen}})
+                   .dump(2)
+            << "\n";
+}
+
+// The text summary on stdout: what ran on which robot, the outcome, the rungs, the loop's timing,
+// the link's counts (over UDP; `link_timeout` in s) and the log written.
+void PrintTextSummary(const RunCommandOptions& o, const runtime::RunResult& r, const runtime::UdpRobot* link,
+                      double link_timeout, const std::string& plant_name, int rungs) {
+  std::cout << fmt::format("brachio run: {} on {} from {} ({} rungs asked)\n", o.config,
+                           link ? "the robot at " + o.robot : "the simulated " + plant_name, o.start, rungs);
+  std::cout << fmt::format("  outcome    {}: {} after {:.3f} s ({} ticks)\n", runtime::OutcomeName(r.outcome), r.reason,
+                           r.duration, r.ticks);
+  std::cout << fmt::format("  rungs      {} completed; peak |v_r| {:.3f} V\n", r.rungs_completed, r.peak_voltage);
+  std::cout << fmt::format("  loop       {}; {} overruns; jitter p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us\n",
+                           r.scheduling_note, r.overruns, r.jitter_p50_us, r.jitter_p99_us, r.jitter_max_us);
+  if (link) {
+    const runtime::UdpLinkStatistics& s = link->statistics();
+    std::cout << fmt::format("  link       {} sent, {} received, {} lost, {} rejected, {} out of order, {} superseded; "
+                             "{} ticks without a reading (reply timeout {} ms)\n",
+                             s.sent, s.received, s.lost, s.rejected, s.out_of_order, s.superseded, r.ticks_without_reading,
+                             1e3 * link_timeout);
+  }
+  if (!o.log.empty()) std::cout << fmt::format("  wrote      {} and {}.json\n", o.log, o.log);
+}
+
 int Run(const RunCommandOptions& o) {
   std::string config_sha256;
   const config::ControllerConfig cfg = config::LoadConfig(o.config, &config_sha256);
@@ -121,44 +170,9 @@ int Run(const RunCommandOptions& o) {
   std::signal(SIGINT, SIG_DFL);
 
   if (o.json) {
-    std::cout << nlohmann::json({{"rungs_completed", r.rungs_completed}, {"outcome", runtime::OutcomeName(r.outcome)},
-                                 {"reason", r.reason}, {"ticks", r.ticks}, {"overruns", r.overruns},
-                                 {"jitter_p50_us", r.jitter_p50_us}, {"jitter_p99_us", r.jitter_p99_us},
-                                 {"jitter_max_us", r.jitter_max_us}, {"packets_lost", r.packets_lost},
-                                 {"ticks_without_reading", r.ticks_without_reading},
-                                 {"link_timeout", link ? nlohmann::json(link_timeout) : nlohmann::json(nullptr)},
-                                 {"link", link ? nlohmann::json({{"sent", link->statistics().sent},
-                                                                 {"received", link->statistics().received},
-                                                                 {"lost", link->statistics().lost},
-                                                                 {"superseded", link->statistics().superseded},
-                                                                 {"stale_ticks", link->statistics().stale_ticks},
-                                                                 {"rejected", link->statistics().rejected},
-                                                                 {"out_of_order", link->statistics().out_of_order},
-                                                                 {"first_sequence", link->statistics().first_sequence},
-                                                                 {"last_sequence", link->statistics().last_sequence}})
-                                               : nlohmann::json(nullptr)},
-                                 {"packets_rejected", r.packets_rejected}, {"peak_voltage", r.peak_voltage},
-                                 {"duration", r.duration}, {"wall_seconds", r.wall_seconds}, {"seed", o.seed},
-                                 {"robot", o.robot}, {"start", o.start}, {"scheduling", r.scheduling_note},
-                                 {"fallen", r.fallen}})
-                     .dump(2)
-              << "\n";
+    PrintJsonSummary(o, r, link.get(), link_timeout);
   } else {
-    std::cout << fmt::format("brachio run: {} on {} from {} ({} rungs asked)\n", o.config,
-                             udp ? "the robot at " + o.robot : "the simulated " + plant.name, o.start, so.rungs);
-    std::cout << fmt::format("  outcome    {}: {} after {:.3f} s ({} ticks)\n", runtime::OutcomeName(r.outcome), r.reason,
-                             r.duration, r.ticks);
-    std::cout << fmt::format("  rungs      {} completed; peak |v_r| {:.3f} V\n", r.rungs_completed, r.peak_voltage);
-    std::cout << fmt::format("  loop       {}; {} overruns; jitter p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us\n",
-                             r.scheduling_note, r.overruns, r.jitter_p50_us, r.jitter_p99_us, r.jitter_max_us);
-    if (link) {
-      const runtime::UdpLinkStatistics& s = link->statistics();
-      std::cout << fmt::format("  link       {} sent, {} received, {} lost, {} rejected, {} out of order, {} superseded; "
-                               "{} ticks without a reading (reply timeout {} ms)\n",
-                               s.sent, s.received, s.lost, s.rejected, s.out_of_order, s.superseded, r.ticks_without_reading,
-                               1e3 * link_timeout);
-    }
-    if (!o.log.empty()) std::cout << fmt::format("  wrote      {} and {}.json\n", o.log, o.log);
+    PrintTextSummary(o, r, link.get(), link_timeout, plant.name, so.rungs);
   }
   return r.outcome == runtime::Outcome::kCompleted ? 0 : 1;
 }

@@ -175,56 +175,82 @@ model::State MakeStart(const SimulateOptions& o, const model::Parameters& plant,
   return x;
 }
 
-int Run(const SimulateOptions& o) {
-  // Everything is read and checked before the run; outputs are written only after it.
+// The inputs a run reads: the config (when given), the plant and the model the law cancels.
+struct SimulateInputs {
   std::optional<config::ControllerConfig> cfg;
+  model::RobotModel plant;
+  model::RobotModel controller_model;
+};
+
+// What a run simulates, built from the options and inputs: the elbow's input, the start state
+// and how it was chosen, the simulation's options (the bars among them).
+struct Simulation {
+  std::shared_ptr<const control::VoltageSource> source;
+  model::State x0 = model::State::Zero();
+  std::string start_description;
+  sim::SimulationOptions options;
+};
+
+// Loads the config, the plant (default: the config's model, else table1) and the controller's
+// model (default: the config's, else the plant). Throws InputError for a bad file or a flag
+// that contradicts the config.
+SimulateInputs ReadInputs(const SimulateOptions& o) {
+  SimulateInputs in;
   if (!o.config.empty()) {
-    cfg = config::LoadConfig(o.config);
-    if (o.rung < 1 || o.rung > static_cast<int>(cfg->rungs.size())) {
-      throw InputError("--rung", "", fmt::format("{}: expected 1 to {} (the config's rungs)", o.rung, cfg->rungs.size()));
+    in.cfg = config::LoadConfig(o.config);
+    if (o.rung < 1 || o.rung > static_cast<int>(in.cfg->rungs.size())) {
+      throw InputError("--rung", "", fmt::format("{}: expected 1 to {} (the config's rungs)", o.rung, in.cfg->rungs.size()));
     }
     if (!o.controller_model.empty()) {
       throw InputError("--controller-model", "", "the config holds the controller's model; drop --controller-model");
     }
   }
-  // The plant defaults to the config's model when simulating a config, else to table1.
-  const model::RobotModel plant =
-      !o.model.empty() ? LoadModelFor("--model", o.model) : (cfg ? cfg->model : LoadModelFor("--model", "table1"));
-  const model::RobotModel controller_model =
-      cfg ? cfg->model : (o.controller_model.empty() ? plant : LoadModelFor("--controller-model", o.controller_model));
-  const auto source = MakeSource(o, controller_model, cfg);
+  in.plant = !o.model.empty() ? LoadModelFor("--model", o.model)
+                              : (in.cfg ? in.cfg->model : LoadModelFor("--model", "table1"));
+  in.controller_model = in.cfg ? in.cfg->model
+                               : (o.controller_model.empty() ? in.plant
+                                                             : LoadModelFor("--controller-model", o.controller_model));
+  return in;
+}
 
-  sim::SimulationOptions options;
+// The elbow's input, the bars and the start state: a config without --start/--initial starts
+// where its law does (a swing-up hanging, toward the bar ahead; a ladder on its rung's bars).
+// Throws InputError for a bad source, bar or start, or a start at or beyond the theta2 limit.
+Simulation BuildSimulation(const SimulateOptions& o, const SimulateInputs& in) {
+  Simulation s;
+  s.source = MakeSource(o, in.controller_model, in.cfg);
   for (const std::string& bar : o.bars) {
     const auto v = ParseNumbers(bar, 2, "--bar", "X,Y (m, relative to the pivot)");
-    options.bars.emplace_back(v[0], v[1]);
+    s.options.bars.emplace_back(v[0], v[1]);
   }
-  std::string start_description;
   SimulateOptions resolved = o;
-  if (cfg && o.start.empty() && o.initial.empty()) {
-    const double spacing = cfg->rungs[static_cast<std::size_t>(o.rung - 1)].spacing;
-    if (cfg->swingup) {
+  if (in.cfg && o.start.empty() && o.initial.empty()) {
+    const double spacing = in.cfg->rungs[static_cast<std::size_t>(o.rung - 1)].spacing;
+    if (in.cfg->swingup) {
       resolved.start = "hanging";  // a swing-up starts hanging and swings toward the bar ahead
-      if (options.bars.empty()) options.bars.emplace_back(spacing, 0.0);
+      if (s.options.bars.empty()) s.options.bars.emplace_back(spacing, 0.0);
     } else {
       resolved.start = fmt::format("ladder:{}", spacing);
     }
   }
-  const model::State x0 = MakeStart(resolved, plant.parameters, options.bars, start_description);
-  if (std::abs(x0[1]) >= plant.limits.theta2) {
+  s.x0 = MakeStart(resolved, in.plant.parameters, s.options.bars, s.start_description);
+  if (std::abs(s.x0[1]) >= in.plant.limits.theta2) {
     throw InputError(o.initial.empty() ? "--start" : "--initial", "",
-                     fmt::format("theta2 = {} rad starts at or beyond the model's limit of {} rad", FormatNumber(x0[1]),
-                                 FormatNumber(plant.limits.theta2)));
+                     fmt::format("theta2 = {} rad starts at or beyond the model's limit of {} rad", FormatNumber(s.x0[1]),
+                                 FormatNumber(in.plant.limits.theta2)));
   }
-  const double tolerance = o.tolerance ? *o.tolerance : (cfg ? cfg->capture_tolerance : 0.02);
-  RequireOutputDirectory(o.output, "--output");
-  RequireOutputDirectory(o.plot, "--plot");
+  return s;
+}
+
+// The simulation's run options from the flags (capture tolerance default: the config's, else
+// 0.02 m), checked as SimulationOptions' own fields, errors naming the flags. Throws InputError.
+void SetRunOptions(const SimulateOptions& o, const SimulateInputs& in, sim::SimulationOptions& options) {
   options.t_final = o.duration;
-  options.capture_tolerance = tolerance;
+  options.capture_tolerance = o.tolerance ? *o.tolerance : (in.cfg ? in.cfg->capture_tolerance : 0.02);
   options.stop_at_capture = !o.keep_going;
   options.stop_at_joint_limit = !o.ignore_joint_limit;
   options.output_rate = o.output_rate;
-  options.theta2_limit = plant.limits.theta2;
+  options.theta2_limit = in.plant.limits.theta2;
   options.integrator.rtol = o.rtol;
   options.integrator.atol = o.atol;
   if (!sim::ParseOdeMethod(o.method.c_str(), &options.integrator.method)) {
@@ -239,64 +265,92 @@ int Run(const SimulateOptions& o) {
   flags.Map("rtol", "--rtol");
   flags.Map("atol", "--atol");
   flags.Translate([&] { sim::ValidateOptions(options); });
+}
+
+// Writes the figure (first: it is the output that can still fail, gnuplot, and then no CSV is
+// left) and the trajectory CSV, those asked for. Only for a run that succeeded.
+void WriteOutputs(const SimulateOptions& o, const SimulateInputs& in, const Simulation& s,
+                  const sim::SimulationResult& result) {
+  if (!o.plot.empty()) {
+    sim::PlotTrajectory(in.plant.parameters, result, o.plot,
+                        fmt::format("{} on {}: {}", s.source->Describe(), in.plant.name, s.start_description));
+  }
+  if (!o.output.empty()) io::WriteCsv(o.output, sim::TrajectoryTable(in.plant.parameters, result));
+}
+
+// The --json summary on stdout: the simulation's summary, the models, input, start and the
+// files written.
+void PrintJsonSummary(const SimulateOptions& o, const SimulateInputs& in, const Simulation& s,
+                      const sim::SimulationResult& result) {
+  nlohmann::json j = sim::SummaryJson(in.plant, result, s.options);
+  j["model"] = in.plant.name;
+  j["controller_model"] = in.controller_model.name;
+  j["input"] = s.source->Describe();
+  j["start"] = s.start_description;
+  if (!o.output.empty() && result.ok()) j["output"] = o.output;
+  if (!o.plot.empty() && result.ok()) j["plot"] = o.plot;
+  std::cout << j.dump(2) << "\n";
+}
+
+// The text summary on stdout: result, capture, closest approaches, final state, peaks against
+// the limits, energy, the integrator's work and the files written.
+void PrintTextSummary(const SimulateOptions& o, const SimulateInputs& in, const Simulation& s,
+                      const sim::SimulationResult& result) {
+  const model::RobotModel& plant = in.plant;
+  const sim::SimulationOptions& options = s.options;
+  std::cout << fmt::format("brachio simulate: {} on {} (controller model {})\n", s.source->Describe(), plant.name,
+                           in.controller_model.name);
+  std::cout << fmt::format("  start      {}\n", s.start_description);
+  std::cout << fmt::format("  result     {} at t = {:.6f} s: {}\n", sim::SimulationStatusName(result.status),
+                           result.t_end, result.message);
+  if (const sim::Event* c = result.FirstCapture()) {
+    std::cout << fmt::format("  capture    bar {} at ({:.3f}, {:.3f}) m, t = {:.6f} s, gripper speed {:.4f} m/s\n", c->index,
+                             options.bars[static_cast<std::size_t>(c->index)][0],
+                             options.bars[static_cast<std::size_t>(c->index)][1], c->t, c->gripper_velocity.norm());
+  }
+  for (std::size_t b = 0; b < options.bars.size(); ++b) {
+    std::cout << fmt::format("  bar {}      closest approach {:.6f} m at t = {:.6f} s (tolerance {} m)\n", b,
+                             result.closest_approach[b], result.closest_approach_time[b], options.capture_tolerance);
+  }
+  const model::State& x = result.final_state;
+  std::cout << fmt::format("  final      theta1 {:+.6f} rad, theta2 {:+.6f} rad, rates {:+.5f}, {:+.5f} rad/s\n", x[0],
+                           x[1], x[2], x[3]);
+  std::cout << fmt::format("  peaks      |v_r| {:.3f} V (limit {} V{}), |theta2_dot| {:.3f} rad/s (limit {:.3f}{})\n",
+                           result.peak_voltage, plant.limits.voltage,
+                           result.peak_voltage > plant.limits.voltage ? ", EXCEEDED" : "", result.peak_elbow_speed,
+                           plant.limits.elbow_speed,
+                           result.peak_elbow_speed > plant.limits.elbow_speed ? ", EXCEEDED" : "");
+  std::cout << fmt::format("  energy     actuator work {:.6f} J, friction loss {:.6f} J\n", result.actuator_work,
+                           result.friction_loss);
+  std::cout << fmt::format("  integrator {}, {} steps, {} RHS evaluations, {} resets, {:.3f} ms wall ({:.0f}x real time)\n",
+                           sim::OdeMethodName(options.integrator.method), result.stats.steps, result.stats.rhs_evaluations, result.stats.resets,
+                           1e3 * result.stats.wall_seconds,
+                           result.stats.wall_seconds > 0 ? result.t_end / result.stats.wall_seconds : 0.0);
+  if (result.ok()) {
+    if (!o.output.empty()) std::cout << fmt::format("  wrote      {} ({} samples)\n", o.output, result.trajectory.size());
+    if (!o.plot.empty()) std::cout << fmt::format("  wrote      {}\n", o.plot);
+  }
+}
+
+int Run(const SimulateOptions& o) {
+  // Everything is read and checked before the run; outputs are written only after it.
+  const SimulateInputs in = ReadInputs(o);
+  Simulation s = BuildSimulation(o, in);
+  RequireOutputDirectory(o.output, "--output");
+  RequireOutputDirectory(o.plot, "--plot");
+  SetRunOptions(o, in, s.options);
   if (!o.plot.empty()) {
     io::TerminalFor(o.plot, "--plot");
     if (!io::GnuplotAvailable()) throw InputError("--plot", "", "gnuplot is not installed (Debian package gnuplot-nox)");
   }
 
-  const sim::SimulationResult result = sim::Simulate(plant.parameters, *source, x0, options);
+  const sim::SimulationResult result = sim::Simulate(in.plant.parameters, *s.source, s.x0, s.options);
 
-  if (result.ok()) {
-    // The figure first: it is the output that can still fail (gnuplot), and then no CSV is left.
-    if (!o.plot.empty()) {
-      sim::PlotTrajectory(plant.parameters, result, o.plot,
-                          fmt::format("{} on {}: {}", source->Describe(), plant.name, start_description));
-    }
-    if (!o.output.empty()) io::WriteCsv(o.output, sim::TrajectoryTable(plant.parameters, result));
-  }
-
+  if (result.ok()) WriteOutputs(o, in, s, result);
   if (o.json) {
-    nlohmann::json j = sim::SummaryJson(plant, result, options);
-    j["model"] = plant.name;
-    j["controller_model"] = controller_model.name;
-    j["input"] = source->Describe();
-    j["start"] = start_description;
-    if (!o.output.empty() && result.ok()) j["output"] = o.output;
-    if (!o.plot.empty() && result.ok()) j["plot"] = o.plot;
-    std::cout << j.dump(2) << "\n";
+    PrintJsonSummary(o, in, s, result);
   } else {
-    std::cout << fmt::format("brachio simulate: {} on {} (controller model {})\n", source->Describe(), plant.name,
-                             controller_model.name);
-    std::cout << fmt::format("  start      {}\n", start_description);
-    std::cout << fmt::format("  result     {} at t = {:.6f} s: {}\n", sim::SimulationStatusName(result.status),
-                             result.t_end, result.message);
-    if (const sim::Event* c = result.FirstCapture()) {
-      std::cout << fmt::format("  capture    bar {} at ({:.3f}, {:.3f}) m, t = {:.6f} s, gripper speed {:.4f} m/s\n", c->index,
-                               options.bars[static_cast<std::size_t>(c->index)][0],
-                               options.bars[static_cast<std::size_t>(c->index)][1], c->t, c->gripper_velocity.norm());
-    }
-    for (std::size_t b = 0; b < options.bars.size(); ++b) {
-      std::cout << fmt::format("  bar {}      closest approach {:.6f} m at t = {:.6f} s (tolerance {} m)\n", b,
-                               result.closest_approach[b], result.closest_approach_time[b], options.capture_tolerance);
-    }
-    const model::State& x = result.final_state;
-    std::cout << fmt::format("  final      theta1 {:+.6f} rad, theta2 {:+.6f} rad, rates {:+.5f}, {:+.5f} rad/s\n", x[0],
-                             x[1], x[2], x[3]);
-    std::cout << fmt::format("  peaks      |v_r| {:.3f} V (limit {} V{}), |theta2_dot| {:.3f} rad/s (limit {:.3f}{})\n",
-                             result.peak_voltage, plant.limits.voltage,
-                             result.peak_voltage > plant.limits.voltage ? ", EXCEEDED" : "", result.peak_elbow_speed,
-                             plant.limits.elbow_speed,
-                             result.peak_elbow_speed > plant.limits.elbow_speed ? ", EXCEEDED" : "");
-    std::cout << fmt::format("  energy     actuator work {:.6f} J, friction loss {:.6f} J\n", result.actuator_work,
-                             result.friction_loss);
-    std::cout << fmt::format("  integrator {}, {} steps, {} RHS evaluations, {} resets, {:.3f} ms wall ({:.0f}x real time)\n",
-                             sim::OdeMethodName(options.integrator.method), result.stats.steps, result.stats.rhs_evaluations, result.stats.resets,
-                             1e3 * result.stats.wall_seconds,
-                             result.stats.wall_seconds > 0 ? result.t_end / result.stats.wall_seconds : 0.0);
-    if (result.ok()) {
-      if (!o.output.empty()) std::cout << fmt::format("  wrote      {} ({} samples)\n", o.output, result.trajectory.size());
-      if (!o.plot.empty()) std::cout << fmt::format("  wrote      {}\n", o.plot);
-    }
+    PrintTextSummary(o, in, s, result);
   }
   if (!result.ok()) {
     std::cerr << fmt::format("brachio simulate: run failed: {}\n", result.message);
@@ -333,8 +387,10 @@ Runner AddSimulateCommand(CLI::App& app) {
   cmd->add_flag("--no-stop-at-joint-limit", o->ignore_joint_limit,
                 "record reaching the model's theta2 limit as an event but keep simulating");
   cmd->add_option("--output-rate", o->output_rate, "trajectory samples per second, Hz")->capture_default_str();
-  cmd->add_option("--rtol", o->rtol, "CVODES relative tolerance")->capture_default_str();
-  cmd->add_option("--atol", o->atol, "CVODES absolute tolerance")->capture_default_str();
+  cmd->add_option("--rtol", o->rtol, "relative tolerance of the integrator (--method, default dopri5)")
+      ->capture_default_str();
+  cmd->add_option("--atol", o->atol, "absolute tolerance of the integrator (--method, default dopri5)")
+      ->capture_default_str();
   cmd->add_option("--method", o->method, "dopri5 (default), adams, bdf, arkode-dopri5, arkode-verner65, arkode-fehlberg78")->capture_default_str();
   cmd->add_option("-o,--output", o->output, "write the trajectory CSV here");
   cmd->add_option("--plot", o->plot, "write a figure (.svg or .png) here");
