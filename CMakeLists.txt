@@ -47,13 +47,24 @@ find_package(mujoco 2.2 REQUIRED)
 find_package(MPI REQUIRED COMPONENTS CXX)
 
 # --- Provenance: version and git revision baked into the library ---------------------------
-execute_process(COMMAND git rev-parse --short=12 HEAD
-                WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                OUTPUT_VARIABLE BRACHIO_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE
-                ERROR_QUIET RESULT_VARIABLE _git_rc)
-if(NOT _git_rc EQUAL 0 OR BRACHIO_GIT_REVISION STREQUAL "")
-  set(BRACHIO_GIT_REVISION "unknown")
-endif()
+# generated/version.cc is written at build time, on every build, by cmake/git_revision.cmake, so
+# that the revision is the source tree's HEAD as built (a commit after configuring counts), and
+# "unknown" outside a git checkout. The file is rewritten only when its text changes: an
+# unchanged revision recompiles and relinks nothing. The symbolic output makes the command run
+# on every build; its byproduct (the revision as text) lets Ninja see that nothing else changed.
+add_custom_command(
+  OUTPUT ${PROJECT_BINARY_DIR}/generated/version.cc ${PROJECT_BINARY_DIR}/generated/git_revision_check
+  BYPRODUCTS ${PROJECT_BINARY_DIR}/generated/git_revision.txt
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DINPUT=${PROJECT_SOURCE_DIR}/cmake/version.cc.in
+          -DOUTPUT=${PROJECT_BINARY_DIR}/generated/version.cc
+          -DREVISION_FILE=${PROJECT_BINARY_DIR}/generated/git_revision.txt
+          -DPROJECT_VERSION=${PROJECT_VERSION}
+          -P ${PROJECT_SOURCE_DIR}/cmake/git_revision.cmake
+  DEPENDS ${PROJECT_SOURCE_DIR}/cmake/version.cc.in ${PROJECT_SOURCE_DIR}/cmake/git_revision.cmake
+  COMMENT "Reading the git revision"
+  VERBATIM)
+set_source_files_properties(${PROJECT_BINARY_DIR}/generated/git_revision_check PROPERTIES SYMBOLIC TRUE)
 
 # --- Model presets: the YAML files in problems/models are compiled into the library --------
 set(BRACHIO_PRESETS table1 ladder-tuned swingup-tuned point-mass acromonk)
@@ -66,7 +77,6 @@ foreach(preset IN LISTS BRACHIO_PRESETS)
          "    {\"${preset}\", \"problems/models/${preset}.yaml\", R\"brachio_yaml(${_text})brachio_yaml\"},\n")
 endforeach()
 configure_file(cmake/presets.cc.in ${PROJECT_BINARY_DIR}/generated/presets.cc @ONLY)
-configure_file(cmake/version.cc.in ${PROJECT_BINARY_DIR}/generated/version.cc @ONLY)
 
 set(BRACHIO_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 # Our own code uses only the MPL2-licensed parts of Eigen. A check on our targets (PRIVATE), not

@@ -129,6 +129,23 @@ TEST_F(Cli, HelpAndVersionExitZero) {
   EXPECT_TRUE(WorkFiles().empty());
 }
 
+// The revision `--version` names (and configs and run manifests record) is the source tree's
+// HEAD as built: it is read on every build, not when CMake configured. Skipped when the source is
+// not a git checkout (the revision is then "unknown").
+TEST_F(Cli, VersionNamesTheRevisionOfTheSourceAsBuilt) {
+  const RunResult git =
+      brachio::testing::RunProgram("git", BRACHIO_SOURCE_DIR, capture_, {"rev-parse", "--short=12", "HEAD"});
+  if (git.exit_code != 0 || git.out.empty()) GTEST_SKIP() << "the source is not a git checkout\n" << git;
+  const std::string revision = git.out.substr(0, git.out.find('\n'));
+  ASSERT_EQ(revision.size(), 12u) << git;
+  const RunResult v = Run({"--version"});
+  EXPECT_EQ(v.exit_code, 0) << v;
+  const std::string suffix = " (" + revision + ")\n";
+  ASSERT_GE(v.out.size(), suffix.size()) << v;
+  EXPECT_EQ(v.out.substr(v.out.size() - suffix.size()), suffix)
+      << v << "\nexpected the revision " << revision << " (rebuild after a commit)";
+}
+
 TEST_F(Cli, NoSubcommandIsBadInput) {
   const RunResult r = Run({});
   EXPECT_EQ(r.exit_code, 2) << r;
