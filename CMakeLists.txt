@@ -51,7 +51,8 @@ find_package(MPI REQUIRED COMPONENTS CXX)
 # that the revision is the source tree's HEAD as built (a commit after configuring counts), and
 # "unknown" outside a git checkout. The file is rewritten only when its text changes: an
 # unchanged revision recompiles and relinks nothing. The symbolic output makes the command run
-# on every build; its byproduct (the revision as text) lets Ninja see that nothing else changed.
+# on every build; its byproduct (the revision as text) lets Ninja see that nothing else changed
+# (a Makefile build gets the right revision too, but recompiles version.cc every time).
 add_custom_command(
   OUTPUT ${PROJECT_BINARY_DIR}/generated/version.cc ${PROJECT_BINARY_DIR}/generated/git_revision_check
   BYPRODUCTS ${PROJECT_BINARY_DIR}/generated/git_revision.txt
