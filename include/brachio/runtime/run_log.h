@@ -7,7 +7,8 @@
 /// rad/s, m; gripper and freshness flags 0/1; the arm indices 0 = A, 1 = B; x of a bar in the
 /// task's frame (its first bar at x = 0). A number is written as fmt's "{}" (the shortest text
 /// that reads back to the same double); a value that is not finite (a NaN reading) is an empty
-/// cell, never "nan". README.md, "The runtime controller", describes the log for its readers.
+/// cell, never "nan". README.md, "The runtime controller" (its paragraph "The per-tick log"),
+/// describes the log for its readers.
 ///
 /// kLogTable is the one list of the columns: each entry is a column's name and the value of a
 /// tick (TickRecord) its cell holds. The header (LogHeader), every row (AppendLogRow) and the
