@@ -1,13 +1,15 @@
 // The integrators behind the simulator (src/sim/integrator_internal.h), checked on problems with
 // known solutions: the harmonic oscillator's global error against its tolerance, the dense
 // output between steps, roots located on it (two inside one step, in order), the stop time, a
-// right-hand side that fails; and the methods against each other on a closed-loop rollout
-// with stick-slip events.
+// right-hand side that fails, a non-finite state and tolerances below round-off (failed steps,
+// never exceptions); and the methods against each other on a closed-loop rollout with
+// stick-slip events.
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <memory>
+#include <string>
 
 #include "brachio/control/target_dynamics.h"
 #include "brachio/control/voltage_source.h"
@@ -143,6 +145,28 @@ TEST_P(EveryMethod, RootsAreFoundInOrderOnTheSolution) {
   EXPECT_EQ(t, 3.0);
 }
 
+// Numerical trouble is a value, never an exception: from a start state with a NaN in it every
+// method restarts (Reset has nothing to refuse) and its step then fails with a message, within
+// a bounded number of calls.
+TEST_P(EveryMethod, NonFiniteStartIsAFailedStepNotAnException) {
+  Oscillator system;
+  IntegratorOptions o;
+  o.method = GetParam();
+  const std::unique_ptr<Integrator> integrator = MakeIntegrator(6, 3, system, o);
+  const double start[6] = {0.0, std::nan(""), 0.0, 1.0, 0.0, 0.0};
+  bool reset = false;
+  EXPECT_NO_THROW(reset = integrator->Reset(0.0, start));
+  EXPECT_TRUE(reset);
+  double t = 0.0, y[6];
+  StepOutcome outcome = StepOutcome::kStep;
+  int calls = 0;
+  for (; calls < 1000 && outcome == StepOutcome::kStep; ++calls) {
+    EXPECT_NO_THROW(outcome = integrator->Step(5.0, &t, y));
+  }
+  EXPECT_EQ(outcome, StepOutcome::kFailure);
+  EXPECT_FALSE(integrator->LastError().empty());
+}
+
 INSTANTIATE_TEST_SUITE_P(Methods, EveryMethod,
                          ::testing::Values(OdeMethod::kDopri5, OdeMethod::kAdams, OdeMethod::kArkodeDopri5),
                          [](const ::testing::TestParamInfo<OdeMethod>& method) {
@@ -172,6 +196,30 @@ TEST(Dopri5, FailingRightHandSideIsAFailureNotAHang) {
   EXPECT_LT(steps, 1000);
   EXPECT_FALSE(integrator->LastError().empty());
   EXPECT_LE(t, 1.0 + 1e-6);
+}
+
+// Tolerances below round-off: CVODES's first step refuses them (too much accuracy requested,
+// u·‖y‖ > 1 in its weighted norm with weights 1/(rtol·|y| + atol) = 1e30 here), which is a
+// failed step with CVODES's message, not an exception.
+TEST(Cvodes, ToleranceBelowRoundOffIsAFailedStepWithAMessage) {
+  for (const OdeMethod method : {OdeMethod::kAdams, OdeMethod::kBdf}) {
+    SCOPED_TRACE(brachio::sim::OdeMethodName(method));
+    Oscillator system;
+    IntegratorOptions o;
+    o.method = method;
+    o.rtol = o.atol = 1e-30;
+    const std::unique_ptr<Integrator> integrator = MakeIntegrator(6, 3, system, o);
+    EXPECT_TRUE(integrator->Reset(0.0, kStart));
+    double t = -1.0, y[6];
+    StepOutcome outcome = StepOutcome::kStep;
+    EXPECT_NO_THROW(outcome = integrator->Step(5.0, &t, y));
+    EXPECT_EQ(outcome, StepOutcome::kFailure);
+    EXPECT_NE(integrator->LastError().find("accuracy"), std::string::npos) << integrator->LastError();
+    EXPECT_EQ(t, 0.0);
+    // A restart after the failure is accepted, and the same tolerances fail the same way.
+    EXPECT_TRUE(integrator->Reset(0.0, kStart));
+    EXPECT_EQ(integrator->Step(5.0, &t, y), StepOutcome::kFailure);
+  }
 }
 
 // The default method against CVODES Adams on a 15 s closed-loop swing-up with 62 events

@@ -1,6 +1,7 @@
 // Tests of the hybrid simulator brachio::sim::Simulate: conservation and balance of energy,
 // the closed-loop ladder orbit, agreement with an independent integrator, sampling, events
-// (friction, capture, closest approach, joint limit) and option validation.
+// (friction, capture, closest approach, joint limit), option validation, and numerical failures
+// as a status (Simulate's and the held-voltage plant's).
 
 #include <gtest/gtest.h>
 
@@ -20,6 +21,7 @@
 #include "brachio/model/dynamics.h"
 #include "brachio/model/model_io.h"
 #include "brachio/sim/friction.h"
+#include "brachio/sim/held_voltage_plant.h"
 #include "brachio/sim/simulator.h"
 
 namespace {
@@ -599,6 +601,68 @@ TEST(Simulate, BadOptionsThrowInputError) {
   o = SimulationOptions();
   o.t_final = 0.1;
   EXPECT_NO_THROW(Simulate(p, zero, x0, o));
+}
+
+// Numerical trouble is a status, not an exception (Simulate's contract; the design layer runs it
+// inside optimiser callbacks and worker threads): CVODES cannot meet tolerances below
+// round-off, and its refusal at the first step ends the run as an integrator failure at t = 0.
+TEST(Simulate, ToleranceTheIntegratorCannotMeetIsAnIntegratorFailureStatus) {
+  const Parameters p = Load("table1");
+  const LawVoltage law(TargetDynamicsLaw(p, TargetDynamics::SwingUp(3.36, 0.47, 1.1)));
+  for (const bool sensitivities : {false, true}) {
+    SCOPED_TRACE(sensitivities ? "with sensitivities" : "without sensitivities");
+    SimulationOptions o = TightOptions(1.0, 1e-30);
+    o.integrator.method = brachio::sim::OdeMethod::kAdams;
+    if (sensitivities) o.sensitivity_parameters = {TargetDynamicsLaw::kKe};
+    SimulationResult r;
+    EXPECT_NO_THROW(r = Simulate(p, law, MakeState(0.3, 0.1, 0.2, 0.0), o));
+    EXPECT_EQ(r.status, SimulationStatus::kIntegratorFailure) << r.message;
+    EXPECT_FALSE(r.ok());
+    EXPECT_EQ(r.message.rfind("integrator failed at t = 0 s: ", 0), 0u) << r.message;
+    EXPECT_EQ(r.t_end, 0.0);
+  }
+}
+
+// A start state with a NaN in it: every method ends the run with an integrator failure.
+TEST(Simulate, NonFiniteStartStateIsAnIntegratorFailureStatus) {
+  const Parameters p = Load("table1");
+  const brachio::control::ZeroVoltage zero;
+  for (const auto method : {brachio::sim::OdeMethod::kDopri5, brachio::sim::OdeMethod::kAdams,
+                            brachio::sim::OdeMethod::kArkodeDopri5}) {
+    SCOPED_TRACE(brachio::sim::OdeMethodName(method));
+    SimulationOptions o = TightOptions(1.0, 1e-9);
+    o.integrator.method = method;
+    SimulationResult r;
+    EXPECT_NO_THROW(r = Simulate(p, zero, MakeState(0.3, std::nan(""), 0.0, 0.0), o));
+    EXPECT_EQ(r.status, SimulationStatus::kIntegratorFailure) << r.message;
+  }
+}
+
+// The held-voltage plant's Advance is noexcept: an integrator failure there is `false`, with x
+// the last state reached, for tolerances CVODES refuses and for a non-finite state.
+TEST(HeldVoltagePlant, IntegratorFailureIsFalseNotAnException) {
+  const Parameters p = Load("table1");
+  brachio::sim::IntegratorOptions too_tight;
+  too_tight.method = brachio::sim::OdeMethod::kAdams;
+  too_tight.rtol = too_tight.atol = 1e-30;
+  brachio::sim::HeldVoltagePlant refusing(p, too_tight);
+  State x = MakeState(0.3, 0.1, 0.0, 0.0);
+  EXPECT_FALSE(refusing.Advance(x, 1.0, 1e-3));
+  EXPECT_EQ(x, MakeState(0.3, 0.1, 0.0, 0.0));  // no step was taken
+  EXPECT_FALSE(refusing.Advance(x, 1.0, 1e-3));  // and the next interval restarts and fails alike
+
+  for (const auto method : {brachio::sim::OdeMethod::kDopri5, brachio::sim::OdeMethod::kAdams}) {
+    SCOPED_TRACE(brachio::sim::OdeMethodName(method));
+    brachio::sim::IntegratorOptions o;
+    o.method = method;
+    brachio::sim::HeldVoltagePlant plant(p, o);
+    State good = MakeState(0.3, 0.1, 0.0, 0.0);
+    EXPECT_TRUE(plant.Advance(good, 1.0, 1e-3));
+    State bad = MakeState(0.3, std::nan(""), 0.5, 0.0);
+    EXPECT_FALSE(plant.Advance(bad, 1.0, 1e-3));
+    // The plant goes on from a good state after the failure.
+    EXPECT_TRUE(plant.Advance(good, 1.0, 1e-3));
+  }
 }
 
 // --- Coulomb friction as a hybrid mode -------------------------------------------------------

@@ -99,7 +99,8 @@ void AddCommonFlags(CLI::App* cmd, DesignFlags& f) {
   cmd->add_option("--model", f.model, "plant model: preset name or YAML path (default table1)");
   cmd->add_option("--controller-model", f.controller_model, "model the law cancels (default: the plant's)");
   cmd->add_option("--tolerance", f.tolerance, "capture tolerance, m (default 0.02)");
-  cmd->add_option("--rtol", f.rtol, "CVODES tolerance of the design (default 1e-9)");
+  cmd->add_option("--rtol", f.rtol,
+                  "tolerance of the integrator, dopri5 by default (relative and absolute; default 1e-9)");
   cmd->add_option("-o,--output", f.output, "write the controller config (YAML) here");
   cmd->add_flag("--json", f.json, "print JSON");
   cmd->add_option("--robust", f.robust, "uncertainty file: design for the probability of completing the task over it");

@@ -159,7 +159,7 @@ CaptureMap EvaluateCaptureMap(const SwingUpProblem& base, const std::vector<doub
       SwingUpProblem p = base;
       p.ke = ke[k / energy_ratio.size()];
       p.energy_ratio = energy_ratio[k % energy_ratio.size()];
-      map.cells[k] = EvaluateSwingUp(p);  // each simulation owns its SUNDIALS context
+      map.cells[k] = EvaluateSwingUp(p);  // each simulation owns its integrator
       const std::size_t finished = ++done;
       if (progress) {
         std::lock_guard<std::mutex> lock(progress_mutex);

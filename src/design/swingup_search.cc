@@ -5,7 +5,10 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "brachio/common/error.h"
 #include "brachio/control/voltage_source.h"
@@ -46,7 +49,7 @@ bool EvaluateCaptureConstraint(const SwingUpProblem& p, double ke, double ratio,
                                CaptureConstraint& out) {
   if (!(t_c > 0.0) || !(ke > 0.0) || !(ratio > 0.0)) return false;
   const model::Vector2 bar(side >= 0 ? p.spacing : -p.spacing, 0.0);
-  // Both sensitivities, ∂x/∂K_e and ∂x/∂Ē*, in one CVODES solve (Ns = 2).
+  // Both sensitivities, ∂x/∂K_e and ∂x/∂Ē*, integrated with the state in one dopri5 solve.
   model::State x0;
   const std::shared_ptr<const control::VoltageSource> source = SwingUpSource(p, ke, ratio, x0);
   sim::SimulationOptions o;
@@ -365,97 +368,135 @@ std::vector<std::pair<std::size_t, std::size_t>> ScreenStarts(const CaptureMap& 
 
 }  // namespace
 
-SwingUpDesign SearchSwingUp(const SwingUpProblem& base, const SwingUpSearchOptions& options) {
-  ValidateSwingUp(base);
+namespace {
+
+// The search's settings with the objective's defaults filled in: the screen's grid (0 × 0: no
+// screen) and the evaluation budgets of the global pass and of each polish.
+struct SearchPlan {
+  bool margin = false;  // the margin objective (else time)
+  int screen_ke = 0, screen_ratio = 0;
+  bool screening = false;
+  int global_budget = 0, local_budget = 0;
+};
+
+// Checks the search's bounds and screen and fills in the defaults. Throws InputError.
+SearchPlan PlanSearch(const SwingUpSearchOptions& options) {
   if (!(options.ke_min > 0.0 && options.ke_max > options.ke_min && options.ratio_min > 0.0 &&
         options.ratio_max > options.ratio_min)) {
     throw InputError(kSwingUpProblemSource, "search bounds", "bounds must satisfy 0 < min < max");
   }
-  const bool margin = options.objective == SwingUpObjective::kMargin;
-  const int screen_ke = options.screen_ke >= 0 ? options.screen_ke : (margin ? 0 : kScreenKe);
-  const int screen_ratio = options.screen_ratio >= 0 ? options.screen_ratio : (margin ? 0 : kScreenRatio);
-  const bool screening = screen_ke > 0 || screen_ratio > 0;
-  if (screening && (screen_ke < 2 || screen_ratio < 2 || screen_ke * screen_ratio > 20000 || options.screen_starts < 1)) {
+  SearchPlan plan;
+  plan.margin = options.objective == SwingUpObjective::kMargin;
+  plan.screen_ke = options.screen_ke >= 0 ? options.screen_ke : (plan.margin ? 0 : kScreenKe);
+  plan.screen_ratio = options.screen_ratio >= 0 ? options.screen_ratio : (plan.margin ? 0 : kScreenRatio);
+  plan.screening = plan.screen_ke > 0 || plan.screen_ratio > 0;
+  if (plan.screening && (plan.screen_ke < 2 || plan.screen_ratio < 2 || plan.screen_ke * plan.screen_ratio > 20000 ||
+                         options.screen_starts < 1)) {
     throw InputError(kSwingUpProblemSource, "screen", "expected 2 to 20,000 cells on each axis's grid and at least one start");
   }
-  const auto start = std::chrono::steady_clock::now();
-  Searcher searcher{base, options};
-  const BoxObjective f = [&searcher](const std::vector<double>& z) { return ObjectiveTrampoline(&searcher, z); };
-  const std::vector<double> unit_lower = {0.0, 0.0}, unit_upper = {1.0, 1.0};
-  const int global_budget = options.global_evaluations > 0 ? options.global_evaluations : (margin ? 120 : 400);
-  const int local_budget = options.local_evaluations > 0 ? options.local_evaluations : (margin ? 30 : 80);
+  plan.global_budget = options.global_evaluations > 0 ? options.global_evaluations : (plan.margin ? 120 : 400);
+  plan.local_budget = options.local_evaluations > 0 ? options.local_evaluations : (plan.margin ? 30 : 80);
+  return plan;
+}
 
-  // The global pass, polished over the whole box.
+// Where the polishes start, in the unit box, with the names the report gives them: the global
+// pass's point first, then the screen's cells.
+struct SearchStarts {
+  std::vector<std::vector<double>> points;
+  std::vector<std::string> names;
+  double cell_u = 0.0, cell_v = 0.0;  // a screen cell's size in the unit box (0: no screen)
+};
+
+const std::vector<double> kUnitLower = {0.0, 0.0}, kUnitUpper = {1.0, 1.0};
+
+// The global pass (DIRECT-L over the whole unit box from its centre): the first start.
+SolverReport GlobalPass(const BoxObjective& f, const SearchPlan& plan, const SwingUpSearchOptions& options,
+                        SearchStarts& starts) {
   std::vector<double> z_global = {0.5, 0.5};
   double value = 0.0;
   SolverReport global =
-      MinimizeBox(f, z_global, unit_lower, unit_upper, BoxAlgorithm::kGlobalDirect, global_budget, options.seed, &value);
+      MinimizeBox(f, z_global, kUnitLower, kUnitUpper, BoxAlgorithm::kGlobalDirect, plan.global_budget, options.seed, &value);
+  starts.points.push_back(z_global);
+  starts.names.push_back("the global pass");
+  return global;
+}
 
-  // The screen: a capture map of the box (capture-consistent designs fill small islands of it,
-  // which DIRECT-L's evaluations can miss), its fastest cells the further starts.
+// The screen: a capture map of the box (capture-consistent designs fill small islands of it,
+// which DIRECT-L's evaluations can miss), its fastest cells the further starts. "not run"
+// without a screen.
+SolverReport Screen(const SwingUpProblem& base, const SwingUpSearchOptions& options, const SearchPlan& plan,
+                    Searcher& searcher, SearchStarts& starts) {
   SolverReport screen;
   screen.status = SolverStatus::kNumericalFailure;
   screen.message = "not run";
-  std::vector<std::vector<double>> starts = {z_global};
-  std::vector<std::string> start_names = {"the global pass"};
-  double cell_u = 0.0, cell_v = 0.0;  // a cell's size in the unit box
-  if (screening) {
-    const auto screen_start = std::chrono::steady_clock::now();
-    std::vector<double> ke_grid, ratio_grid;
-    for (int i = 0; i < screen_ke; ++i) ke_grid.push_back(searcher.KeOf(static_cast<double>(i) / (screen_ke - 1)));
-    for (int j = 0; j < screen_ratio; ++j) ratio_grid.push_back(searcher.RatioOf(static_cast<double>(j) / (screen_ratio - 1)));
-    const CaptureMap map = EvaluateCaptureMap(base, ke_grid, ratio_grid, options.threads, nullptr);
-    searcher.rollouts += static_cast<int>(map.cells.size());
-    cell_u = 1.0 / (screen_ke - 1);
-    cell_v = 1.0 / (screen_ratio - 1);
-    long consistent = 0;
-    for (const SwingUpEvaluation& e : map.cells) consistent += e.capture_consistent ? 1 : 0;
-    const auto cells = ScreenStarts(map, options.screen_starts);
-    for (const auto& [i, j] : cells) {
-      starts.push_back({static_cast<double>(i) * cell_u, static_cast<double>(j) * cell_v});
-      start_names.push_back(fmt::format("screen cell K_e {:.4g}, R {:.4g} ({:.4g} s)", ke_grid[i], ratio_grid[j],
-                                        map.at(i, j).capture_time));
-    }
-    screen.status = consistent > 0 ? SolverStatus::kConverged : SolverStatus::kNoSolution;
-    screen.iterations = screen.simulations = static_cast<int>(map.cells.size());
-    screen.message = consistent > 0 ? fmt::format("{} x {} grid: {} capture-consistent cells, the fastest {:.4g} s; {} start{} from it",
-                                                  screen_ke, screen_ratio, consistent,
-                                                  map.at(cells.front().first, cells.front().second).capture_time,
-                                                  cells.size(), cells.size() == 1 ? "" : "s")
-                                    : fmt::format("{} x {} grid: no capture-consistent cell", screen_ke, screen_ratio);
-    screen.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - screen_start).count();
+  if (!plan.screening) return screen;
+  const auto screen_start = std::chrono::steady_clock::now();
+  std::vector<double> ke_grid, ratio_grid;
+  for (int i = 0; i < plan.screen_ke; ++i) ke_grid.push_back(searcher.KeOf(static_cast<double>(i) / (plan.screen_ke - 1)));
+  for (int j = 0; j < plan.screen_ratio; ++j) {
+    ratio_grid.push_back(searcher.RatioOf(static_cast<double>(j) / (plan.screen_ratio - 1)));
   }
+  const CaptureMap map = EvaluateCaptureMap(base, ke_grid, ratio_grid, options.threads, nullptr);
+  searcher.rollouts += static_cast<int>(map.cells.size());
+  starts.cell_u = 1.0 / (plan.screen_ke - 1);
+  starts.cell_v = 1.0 / (plan.screen_ratio - 1);
+  long consistent = 0;
+  for (const SwingUpEvaluation& e : map.cells) consistent += e.capture_consistent ? 1 : 0;
+  const auto cells = ScreenStarts(map, options.screen_starts);
+  for (const auto& [i, j] : cells) {
+    starts.points.push_back({static_cast<double>(i) * starts.cell_u, static_cast<double>(j) * starts.cell_v});
+    starts.names.push_back(fmt::format("screen cell K_e {:.4g}, R {:.4g} ({:.4g} s)", ke_grid[i], ratio_grid[j],
+                                       map.at(i, j).capture_time));
+  }
+  screen.status = consistent > 0 ? SolverStatus::kConverged : SolverStatus::kNoSolution;
+  screen.iterations = screen.simulations = static_cast<int>(map.cells.size());
+  screen.message = consistent > 0 ? fmt::format("{} x {} grid: {} capture-consistent cells, the fastest {:.4g} s; {} start{} from it",
+                                                plan.screen_ke, plan.screen_ratio, consistent,
+                                                map.at(cells.front().first, cells.front().second).capture_time,
+                                                cells.size(), cells.size() == 1 ? "" : "s")
+                                  : fmt::format("{} x {} grid: no capture-consistent cell", plan.screen_ke, plan.screen_ratio);
+  screen.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - screen_start).count();
+  return screen;
+}
 
-  // From each start the local polish (over the whole box from the global pass's point, over
-  // the cells around it from a screen cell).
+// From each start the local polish (Subplex over the whole box from the global pass's point,
+// over the cells around it from a screen cell), in the order of the starts.
+std::vector<SwingUpDesign> Polish(const BoxObjective& f, const SearchPlan& plan, const SwingUpSearchOptions& options,
+                                  Searcher& searcher, const SearchStarts& starts) {
   std::vector<SwingUpDesign> polished;
-  for (std::size_t k = 0; k < starts.size(); ++k) {
+  double value = 0.0;
+  for (std::size_t k = 0; k < starts.points.size(); ++k) {
     SwingUpDesign c;
-    std::vector<double> z = starts[k];
-    std::vector<double> lower = unit_lower, upper = unit_upper;
+    std::vector<double> z = starts.points[k];
+    std::vector<double> lower = kUnitLower, upper = kUnitUpper;
     if (k > 0) {
-      lower = {std::max(0.0, z[0] - cell_u), std::max(0.0, z[1] - cell_v)};
-      upper = {std::min(1.0, z[0] + cell_u), std::min(1.0, z[1] + cell_v)};
+      lower = {std::max(0.0, z[0] - starts.cell_u), std::max(0.0, z[1] - starts.cell_v)};
+      upper = {std::min(1.0, z[0] + starts.cell_u), std::min(1.0, z[1] + starts.cell_v)};
     }
-    c.local = MinimizeBox(f, z, lower, upper, BoxAlgorithm::kLocalSubplex, local_budget, options.seed, &value);
+    c.local = MinimizeBox(f, z, lower, upper, BoxAlgorithm::kLocalSubplex, plan.local_budget, options.seed, &value);
     c.ke = searcher.KeOf(z[0]);
     c.energy_ratio = searcher.RatioOf(z[1]);
     c.evaluation = searcher.Evaluate(c.ke, c.energy_ratio);
-    if (margin && c.evaluation.capture_consistent) c.margin = searcher.Margin(z[0], z[1]);
-    c.start = start_names[k];
+    if (plan.margin && c.evaluation.capture_consistent) c.margin = searcher.Margin(z[0], z[1]);
+    c.start = starts.names[k];
     polished.push_back(std::move(c));
   }
-  // Then the Ipopt refinement (each costs ~100 times a polish's rollout) of the best polished
-  // design and of any other capture-consistent within kRefineWindow of its capture time, which
-  // the refinement's few per cent might reorder; the best result wins (ties: the earlier start).
+  return polished;
+}
+
+// The Ipopt refinement (each costs ~100 times a polish's rollout) of the best polished design
+// and of any other capture-consistent within kRefineWindow of its capture time, which the
+// refinement's few per cent might reorder; the best result wins (ties: the earlier start).
+// Two polishes that ended on the same design (to 0.1 % of the ranges) are refined once.
+SwingUpDesign RefineAndChoose(const SwingUpProblem& base, const SwingUpSearchOptions& options, const SearchPlan& plan,
+                              Searcher& searcher, std::vector<SwingUpDesign>& polished) {
   std::stable_sort(polished.begin(), polished.end(),
                    [&](const SwingUpDesign& a, const SwingUpDesign& b) { return Better(base, options, a, b); });
-  // Two polishes that ended on the same design (to 0.1 % of the ranges) are refined once.
   SwingUpDesign d;
   std::vector<std::pair<double, double>> refined_from;
   for (std::size_t k = 0; k < polished.size(); ++k) {
     SwingUpDesign& c = polished[k];
-    const bool near = k == 0 || (!margin && c.evaluation.capture_consistent &&
+    const bool near = k == 0 || (!plan.margin && c.evaluation.capture_consistent &&
                                  c.evaluation.capture_time <= polished[0].evaluation.capture_time * (1.0 + kRefineWindow));
     if (!near) break;
     const bool same = std::any_of(refined_from.begin(), refined_from.end(), [&](const auto& r) {
@@ -467,10 +508,13 @@ SwingUpDesign SearchSwingUp(const SwingUpProblem& base, const SwingUpSearchOptio
     Refine(base, options, searcher, c);
     if (k == 0 || Better(base, options, c, d)) d = c;
   }
-  d.global = global;
-  d.screen = screen;
-  d.starts = static_cast<int>(starts.size());
+  return d;
+}
 
+// The chosen design's overall report: status, residual and message, the counters summed over
+// the search's stages, the wall time since `start`.
+void ReportSearch(const SwingUpSearchOptions& options, const Searcher& searcher,
+                  std::chrono::steady_clock::time_point start, SwingUpDesign& d) {
   d.rollouts = searcher.rollouts;
   d.report.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   d.report.simulations = searcher.rollouts;
@@ -487,6 +531,25 @@ SwingUpDesign SearchSwingUp(const SwingUpProblem& base, const SwingUpSearchOptio
                                    options.ke_min, options.ke_max, options.ratio_min, options.ratio_max,
                                    d.evaluation.min_miss);
   }
+}
+
+}  // namespace
+
+SwingUpDesign SearchSwingUp(const SwingUpProblem& base, const SwingUpSearchOptions& options) {
+  ValidateSwingUp(base);
+  const SearchPlan plan = PlanSearch(options);
+  const auto start = std::chrono::steady_clock::now();
+  Searcher searcher{base, options};
+  const BoxObjective f = [&searcher](const std::vector<double>& z) { return ObjectiveTrampoline(&searcher, z); };
+  SearchStarts starts;
+  const SolverReport global = GlobalPass(f, plan, options, starts);
+  const SolverReport screen = Screen(base, options, plan, searcher, starts);
+  std::vector<SwingUpDesign> polished = Polish(f, plan, options, searcher, starts);
+  SwingUpDesign d = RefineAndChoose(base, options, plan, searcher, polished);
+  d.global = global;
+  d.screen = screen;
+  d.starts = static_cast<int>(starts.points.size());
+  ReportSearch(options, searcher, start, d);
   return d;
 }
 

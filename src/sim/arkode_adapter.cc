@@ -5,14 +5,13 @@
 // climb back from order 1. No forward sensitivities: runs that ask for them use CVODES.
 
 #include <arkode/arkode_erkstep.h>
-#include <nvector/nvector_serial.h>
-#include <sundials/sundials_context.h>
 
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "integrator_internal.h"
+#include "sundials_internal.h"
 
 namespace brachio::sim {
 namespace {
@@ -27,64 +26,61 @@ ARKODE_ERKTableID TableFor(OdeMethod method) {
   throw std::logic_error("ErkIntegrator: not an explicit Runge-Kutta method");
 }
 
+constexpr const char* kPackage = "ARKODE";
+constexpr sundials::StepperCalls kCalls = {kPackage,
+                                           {&ERKStepSStolerances, "ERKStepSStolerances"},
+                                           {&ERKStepSetMaxNumSteps, "ERKStepSetMaxNumSteps"},
+                                           {&ERKStepSetMaxStep, "ERKStepSetMaxStep"},
+                                           {&ERKStepRootInit, "ERKStepRootInit"},
+                                           {&ERKStepSetRootDirection, "ERKStepSetRootDirection"},
+                                           {&ERKStepSetNoInactiveRootWarn, "ERKStepSetNoInactiveRootWarn"}};
+
 class ErkIntegrator final : public Integrator {
  public:
   ErkIntegrator(int n, int n_guards, OdeSystem& system, const IntegratorOptions& options)
-      : system_(&system), n_(n), n_guards_(n_guards), directions_(static_cast<std::size_t>(n_guards), -1) {
-    Check(SUNContext_Create(nullptr, &context_), "SUNContext_Create");
-    y_ = N_VNew_Serial(n, context_);
-    if (!y_) throw std::runtime_error("ARKODE setup failed in N_VNew_Serial");
-    N_VConst(0.0, y_);
-    Check(N_VEnableFusedOps_Serial(y_, SUNTRUE), "N_VEnableFusedOps_Serial");
-    dense_ = N_VClone(y_);
-    if (!dense_) throw std::runtime_error("ARKODE setup failed in N_VClone");
-    memory_ = ERKStepCreate(&ErkIntegrator::Rhs, 0.0, y_, context_);
+      : system_(&system), n_(n), context_(kPackage) {
+    y_.MakeState(n, context_, kPackage);
+    dense_.MakeCloneOf(y_, kPackage);
+    memory_ = ERKStepCreate(&ErkIntegrator::Rhs, 0.0, y_.get(), context_.get());
     if (!memory_) throw std::runtime_error("ARKODE setup failed in ERKStepCreate");
     Check(ERKStepSetErrHandlerFn(memory_, &ErkIntegrator::ErrorHandler, this), "ERKStepSetErrHandlerFn");
     Check(ERKStepSetUserData(memory_, this), "ERKStepSetUserData");
     Check(ERKStepSetTableNum(memory_, TableFor(options.method)), "ERKStepSetTableNum");
-    Check(ERKStepSStolerances(memory_, options.rtol, options.atol), "ERKStepSStolerances");
-    // One ERKStepEvolve call is one step here (ARK_ONE_STEP); the simulator keeps its budget.
-    Check(ERKStepSetMaxNumSteps(memory_, 100000), "ERKStepSetMaxNumSteps");
-    if (options.max_step > 0.0) Check(ERKStepSetMaxStep(memory_, options.max_step), "ERKStepSetMaxStep");
-    if (n_guards > 0) {
-      Check(ERKStepRootInit(memory_, n_guards, &ErkIntegrator::Guards), "ERKStepRootInit");
-      Check(ERKStepSetRootDirection(memory_, directions_.data()), "ERKStepSetRootDirection");
-      Check(ERKStepSetNoInactiveRootWarn(memory_), "ERKStepSetNoInactiveRootWarn");
-    }
+    sundials::SetTolerances(kCalls, memory_, options);
+    sundials::SetStepLimits(kCalls, memory_, options);
+    sundials::SetGuards(kCalls, memory_, n_guards, &ErkIntegrator::Guards, directions_);
   }
 
   ~ErkIntegrator() override {
     if (memory_) ERKStepFree(&memory_);
-    if (dense_) N_VDestroy(dense_);
-    if (y_) N_VDestroy(y_);
-    if (context_) SUNContext_Free(&context_);
   }
   ErkIntegrator(const ErkIntegrator&) = delete;
   ErkIntegrator& operator=(const ErkIntegrator&) = delete;
 
-  void Reset(double t, const double* y) override {
+  bool Reset(double t, const double* y) noexcept override {
     const long steps = CurrentSteps(), failures = CurrentFailures();
-    double* data = N_VGetArrayPointer(y_);
-    for (int i = 0; i < n_; ++i) data[i] = y[i];
+    y_.Assign(y, n_);
     // The step the last segment ended with is a good first step for the next one: the dynamics
     // on both sides of a friction event or a breakpoint are equally smooth. The error test still
     // decides, and the first segment estimates its own.
-    if (last_step_ > 0.0) Check(ERKStepSetInitStep(memory_, last_step_), "ERKStepSetInitStep");
-    Check(ERKStepReset(memory_, t, y_), "ERKStepReset");
+    if (last_step_ > 0.0) {
+      const int flag = ERKStepSetInitStep(memory_, last_step_);
+      if (flag < 0) return Refused("ERKStepSetInitStep", flag);
+    }
+    const int flag = ERKStepReset(memory_, t, y_.get());
+    if (flag < 0) return Refused("ERKStepReset", flag);
     // Whether a reset zeroes ARKODE's counters differs between versions: keep what it dropped.
     steps_before_reset_ += steps - CurrentSteps();
     failures_before_reset_ += failures - CurrentFailures();
-    if (n_guards_ > 0) Check(ERKStepSetRootDirection(memory_, directions_.data()), "ERKStepSetRootDirection");
+    return sundials::RestoreGuardDirections(kCalls, memory_, directions_, last_error_);
   }
 
   StepOutcome Step(double t_stop, double* t_out, double* y_out) override {
     ERKStepSetStopTime(memory_, t_stop);
     realtype t_reached = 0.0;
-    const int flag = ERKStepEvolve(memory_, t_stop, y_, &t_reached, ARK_ONE_STEP);
+    const int flag = ERKStepEvolve(memory_, t_stop, y_.get(), &t_reached, ARK_ONE_STEP);
     *t_out = t_reached;
-    const double* data = N_VGetArrayPointer(y_);
-    for (int i = 0; i < n_; ++i) y_out[i] = data[i];
+    y_.CopyTo(y_out, n_);
     realtype h = 0.0;
     if (ERKStepGetLastStep(memory_, &h) == ARK_SUCCESS && h > 0.0) last_step_ = h;
     switch (flag) {
@@ -98,9 +94,8 @@ class ErkIntegrator final : public Integrator {
   }
 
   bool Interpolate(double t, double* y) const override {
-    if (ERKStepGetDky(memory_, t, 0, dense_) != ARK_SUCCESS) return false;
-    const double* data = N_VGetArrayPointer(dense_);
-    for (int i = 0; i < n_; ++i) y[i] = data[i];
+    if (ERKStepGetDky(memory_, t, 0, dense_.get()) != ARK_SUCCESS) return false;
+    dense_.CopyTo(y, n_);
     return true;
   }
 
@@ -120,10 +115,12 @@ class ErkIntegrator final : public Integrator {
     return 0;
   }
   static void ErrorHandler(int code, const char* module, const char* function, char* message, void* user) {
-    if (code < 0) static_cast<ErkIntegrator*>(user)->last_error_ = std::string(module) + "/" + function + ": " + message;
+    sundials::KeepError(code, module, function, message, static_cast<ErkIntegrator*>(user)->last_error_);
   }
-  static void Check(int flag, const char* what) {
-    if (flag < 0) throw std::runtime_error(std::string("ARKODE setup failed in ") + what);
+  static void Check(int flag, const char* what) { sundials::Check(flag, kPackage, what); }
+  bool Refused(const char* call, int flag) noexcept {
+    sundials::NoteFailure(call, flag, last_error_);
+    return false;
   }
   long CurrentSteps() const {
     long steps = 0;
@@ -138,11 +135,10 @@ class ErkIntegrator final : public Integrator {
 
   OdeSystem* system_;
   int n_;
-  int n_guards_;
-  SUNContext context_ = nullptr;
+  sundials::Context context_;  // declared before the vectors: destroyed after them
+  sundials::Vector y_;
+  sundials::Vector dense_;
   void* memory_ = nullptr;
-  N_Vector y_ = nullptr;
-  N_Vector dense_ = nullptr;
   std::vector<int> directions_;
   double last_step_ = 0.0;
   long steps_before_reset_ = 0;

@@ -1,8 +1,6 @@
 #include "cvodes_adapter_internal.h"
 
 #include <cvodes/cvodes.h>
-#include <nvector/nvector_serial.h>
-#include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
@@ -13,16 +11,29 @@
 #include <string>
 #include <vector>
 
+#include "sundials_internal.h"
+
 namespace brachio::sim {
+namespace {
+
+constexpr const char* kPackage = "CVODES";
+constexpr sundials::StepperCalls kCalls = {kPackage,
+                                           {&CVodeSStolerances, "CVodeSStolerances"},
+                                           {&CVodeSetMaxNumSteps, "CVodeSetMaxNumSteps"},
+                                           {&CVodeSetMaxStep, "CVodeSetMaxStep"},
+                                           {&CVodeRootInit, "CVodeRootInit"},
+                                           {&CVodeSetRootDirection, "CVodeSetRootDirection"},
+                                           {&CVodeSetNoInactiveRootWarn, "CVodeSetNoInactiveRootWarn"}};
+
+}  // namespace
 
 struct CvodesIntegrator::Impl {
   OdeSystem* system = nullptr;
   int n = 0;
-  int n_guards = 0;
-  SUNContext context = nullptr;
+  sundials::Context context{kPackage};  // declared before the vectors: destroyed after them
+  sundials::Vector y;
+  sundials::Vector dense;  // dense-output buffer, created once
   void* memory = nullptr;
-  N_Vector y = nullptr;
-  N_Vector dense = nullptr;  // dense-output buffer, created once
   SUNNonlinearSolver nonlinear_solver = nullptr;
   SUNNonlinearSolver sensitivity_solver = nullptr;
   N_Vector* sensitivity = nullptr;  // sensitivity_count vectors: dy/dp_k
@@ -91,13 +102,12 @@ struct CvodesIntegrator::Impl {
   }
   static void ErrorHandler(int code, const char* module, const char* function, char* message,
                            void* user) {
-    auto* self = static_cast<Impl*>(user);
-    if (code < 0) {
-      self->last_error = std::string(module) + "/" + function + ": " + message;
-    }
+    sundials::KeepError(code, module, function, message, static_cast<Impl*>(user)->last_error);
   }
-  void Check(int flag, const char* what) const {
-    if (flag < 0) throw std::runtime_error(std::string("CVODES setup failed in ") + what);
+  void Check(int flag, const char* what) const { sundials::Check(flag, kPackage, what); }
+  bool Refused(const char* call, int flag) noexcept {
+    sundials::NoteFailure(call, flag, last_error);
+    return false;
   }
   long CurrentSteps() const {
     long steps = 0;
@@ -117,9 +127,6 @@ struct CvodesIntegrator::Impl {
     if (sensitivity) N_VDestroyVectorArray(sensitivity, sensitivity_count);
     if (linear_solver) SUNLinSolFree(linear_solver);
     if (matrix) SUNMatDestroy(matrix);
-    if (dense) N_VDestroy(dense);
-    if (y) N_VDestroy(y);
-    if (context) SUNContext_Free(&context);
   }
 };
 
@@ -129,67 +136,50 @@ CvodesIntegrator::CvodesIntegrator(int n, int n_guards, OdeSystem& system,
   Impl& s = *impl_;
   s.system = &system;
   s.n = n;
-  s.n_guards = n_guards;
-  s.Check(SUNContext_Create(nullptr, &s.context), "SUNContext_Create");
-  s.y = N_VNew_Serial(n, s.context);
-  if (!s.y) throw std::runtime_error("CVODES setup failed in N_VNew_Serial");
-  N_VConst(0.0, s.y);
-  // Fused vector operations let CVODES do its Nordsieck-array updates in one pass instead of
-  // O(q²) separate N_VLinearSum calls; on a 6-element state that overhead dominates a step.
-  s.Check(N_VEnableFusedOps_Serial(s.y, SUNTRUE), "N_VEnableFusedOps_Serial");
-  s.dense = N_VClone(s.y);
-  if (!s.dense) throw std::runtime_error("CVODES setup failed in N_VClone");
+  s.y.MakeState(n, s.context, kPackage);
+  s.dense.MakeCloneOf(s.y, kPackage);
   s.adams = options.method == OdeMethod::kAdams;
   s.rtol = options.rtol;
-  s.memory = CVodeCreate(s.adams ? CV_ADAMS : CV_BDF, s.context);
+  s.memory = CVodeCreate(s.adams ? CV_ADAMS : CV_BDF, s.context.get());
   if (!s.memory) throw std::runtime_error("CVODES setup failed in CVodeCreate");
   s.Check(CVodeSetErrHandlerFn(s.memory, &Impl::ErrorHandler, &s), "CVodeSetErrHandlerFn");
-  s.Check(CVodeInit(s.memory, &Impl::Rhs, 0.0, s.y), "CVodeInit");
+  s.Check(CVodeInit(s.memory, &Impl::Rhs, 0.0, s.y.get()), "CVodeInit");
   s.Check(CVodeSetUserData(s.memory, &s), "CVodeSetUserData");
-  s.Check(CVodeSStolerances(s.memory, options.rtol, options.atol), "CVodeSStolerances");
+  sundials::SetTolerances(kCalls, s.memory, options);
   if (options.method == OdeMethod::kAdams) {
-    s.nonlinear_solver = SUNNonlinSol_FixedPoint(s.y, 0, s.context);
+    s.nonlinear_solver = SUNNonlinSol_FixedPoint(s.y.get(), 0, s.context.get());
     if (!s.nonlinear_solver) throw std::runtime_error("CVODES setup failed in SUNNonlinSol_FixedPoint");
     s.Check(CVodeSetNonlinearSolver(s.memory, s.nonlinear_solver), "CVodeSetNonlinearSolver");
   } else {
-    s.matrix = SUNDenseMatrix(n, n, s.context);
-    s.linear_solver = SUNLinSol_Dense(s.y, s.matrix, s.context);
+    s.matrix = SUNDenseMatrix(n, n, s.context.get());
+    s.linear_solver = SUNLinSol_Dense(s.y.get(), s.matrix, s.context.get());
     if (!s.matrix || !s.linear_solver) throw std::runtime_error("CVODES setup failed in SUNLinSol_Dense");
     s.Check(CVodeSetLinearSolver(s.memory, s.linear_solver, s.matrix), "CVodeSetLinearSolver");
   }
-  // One CVode call is one step here (CV_ONE_STEP), so this cap never binds; the simulator
-  // keeps its own step budget (SimulationOptions::max_steps).
-  s.Check(CVodeSetMaxNumSteps(s.memory, 100000), "CVodeSetMaxNumSteps");
   if (options.max_order > 0) s.Check(CVodeSetMaxOrd(s.memory, options.max_order), "CVodeSetMaxOrd");
-  if (options.max_step > 0.0) s.Check(CVodeSetMaxStep(s.memory, options.max_step), "CVodeSetMaxStep");
-  if (n_guards > 0) {
-    s.Check(CVodeRootInit(s.memory, n_guards, &Impl::Guards), "CVodeRootInit");
-    s.directions.assign(static_cast<std::size_t>(n_guards), -1);  // positive → negative only
-    s.Check(CVodeSetRootDirection(s.memory, s.directions.data()), "CVodeSetRootDirection");
-    s.Check(CVodeSetNoInactiveRootWarn(s.memory), "CVodeSetNoInactiveRootWarn");
-  }
+  sundials::SetStepLimits(kCalls, s.memory, options);
+  sundials::SetGuards(kCalls, s.memory, n_guards, &Impl::Guards, s.directions);
 }
 
 CvodesIntegrator::~CvodesIntegrator() = default;
 
-void CvodesIntegrator::Reset(double t, const double* y) {
+bool CvodesIntegrator::Reset(double t, const double* y) noexcept {
   Impl& s = *impl_;
   s.steps_before_reset += s.CurrentSteps();
   s.failures_before_reset += s.CurrentFailures();
-  double* data = N_VGetArrayPointer(s.y);
-  for (int i = 0; i < s.n; ++i) data[i] = y[i];
-  s.Check(CVodeReInit(s.memory, t, s.y), "CVodeReInit");
-  if (s.n_guards > 0) s.Check(CVodeSetRootDirection(s.memory, s.directions.data()), "CVodeSetRootDirection");
+  s.y.Assign(y, s.n);
+  const int flag = CVodeReInit(s.memory, t, s.y.get());
+  if (flag < 0) return s.Refused("CVodeReInit", flag);
+  return sundials::RestoreGuardDirections(kCalls, s.memory, s.directions, s.last_error);
 }
 
 StepOutcome CvodesIntegrator::Step(double t_stop, double* t_out, double* y_out) {
   Impl& s = *impl_;
   CVodeSetStopTime(s.memory, t_stop);
   realtype t_reached = 0.0;
-  const int flag = CVode(s.memory, t_stop, s.y, &t_reached, CV_ONE_STEP);
+  const int flag = CVode(s.memory, t_stop, s.y.get(), &t_reached, CV_ONE_STEP);
   *t_out = t_reached;
-  const double* data = N_VGetArrayPointer(s.y);
-  for (int i = 0; i < s.n; ++i) y_out[i] = data[i];
+  s.y.CopyTo(y_out, s.n);
   switch (flag) {
     case CV_SUCCESS: return StepOutcome::kStep;
     case CV_ROOT_RETURN: return StepOutcome::kRoot;
@@ -202,9 +192,8 @@ StepOutcome CvodesIntegrator::Step(double t_stop, double* t_out, double* y_out) 
 
 bool CvodesIntegrator::Interpolate(double t, double* y) const {
   Impl& s = *impl_;
-  if (CVodeGetDky(s.memory, t, 0, s.dense) != CV_SUCCESS) return false;
-  const double* data = N_VGetArrayPointer(s.dense);
-  for (int i = 0; i < s.n; ++i) y[i] = data[i];
+  if (CVodeGetDky(s.memory, t, 0, s.dense.get()) != CV_SUCCESS) return false;
+  s.dense.CopyTo(y, s.n);
   return true;
 }
 
@@ -219,7 +208,7 @@ void CvodesIntegrator::EnableSensitivities(const int* which, int count, const do
     s.which[k] = which[k];
     s.scale[k] = p[which[k]] != 0.0 ? std::abs(p[which[k]]) : 1.0;
   }
-  s.sensitivity = N_VCloneVectorArray(count, s.y);
+  s.sensitivity = N_VCloneVectorArray(count, s.y.get());
   if (!s.sensitivity) throw std::runtime_error("CVODES setup failed in N_VCloneVectorArray");
   s.sensitivity_count = count;
   for (int k = 0; k < count; ++k) {
@@ -235,20 +224,21 @@ void CvodesIntegrator::EnableSensitivities(const int* which, int count, const do
   s.Check(CVodeSetSensErrCon(s.memory, SUNFALSE), "CVodeSetSensErrCon");
   if (s.adams) {
     // Without this CVODES would attach a Newton solver, which needs a linear solver.
-    s.sensitivity_solver = SUNNonlinSol_FixedPointSens(count, s.y, 0, s.context);
+    s.sensitivity_solver = SUNNonlinSol_FixedPointSens(count, s.y.get(), 0, s.context.get());
     if (!s.sensitivity_solver) throw std::runtime_error("CVODES setup failed in SUNNonlinSol_FixedPointSens");
     s.Check(CVodeSetNonlinearSolverSensStg(s.memory, s.sensitivity_solver), "CVodeSetNonlinearSolverSensStg");
   }
 }
 
-void CvodesIntegrator::ResetSensitivities(const double* values) {
+bool CvodesIntegrator::ResetSensitivities(const double* values) {
   Impl& s = *impl_;
   if (!s.sensitivity) throw std::logic_error("CvodesIntegrator::ResetSensitivities without EnableSensitivities");
   for (int k = 0; k < s.sensitivity_count; ++k) {
     double* data = N_VGetArrayPointer(s.sensitivity[k]);
     for (int i = 0; i < s.n; ++i) data[i] = values[k * s.n + i];
   }
-  s.Check(CVodeSensReInit(s.memory, CV_STAGGERED, s.sensitivity), "CVodeSensReInit");
+  const int flag = CVodeSensReInit(s.memory, CV_STAGGERED, s.sensitivity);
+  return flag >= 0 || s.Refused("CVodeSensReInit", flag);
 }
 
 int CvodesIntegrator::SensitivityCount() const noexcept { return impl_->sensitivity_count; }

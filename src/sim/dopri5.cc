@@ -3,9 +3,10 @@
 //
 // Why not a SUNDIALS stepper for this one: on a six-element state every SUNDIALS step goes
 // through generic N_Vector operations, stop-time and root-check machinery, and that per-step
-// overhead is 2–4 times the right-hand side itself (bench/README.md has the profile and the
-// figures). Here the state is a fixed-size array, the stages are plain loops, and the guards are
-// checked once per step: the cost of a step is its six right-hand sides.
+// overhead is 2–4 times the right-hand side itself (README.md, "The simulator", has the profile
+// and the methods' figures, which bench/bench_methods.cc measures). Here the state is a
+// fixed-size array, the stages are plain loops, and the guards are checked once per step: the
+// cost of a step is its six right-hand sides.
 //
 // The method (Dormand & Prince 1980; Hairer, Nørsett & Wanner, Solving ODEs I, sec. II.5–6):
 // seven stages, the last at the new point (first same as last), fifth-order propagation,
@@ -64,7 +65,7 @@ class Dopri5Engine final : public Integrator {
     if (n_guards < 0 || n_guards > kMaxGuards) throw std::runtime_error("dopri5: at most 64 guards");
   }
 
-  void Reset(double t, const double* y) override {
+  bool Reset(double t, const double* y) noexcept override {
     t_ = t_end_ = t;
     std::copy(y, y + N, y_.begin());
     y_end_ = y_;
@@ -73,6 +74,7 @@ class Dopri5Engine final : public Integrator {
     if (n_guards_ > 0) {
       system_->Guards(t, y_.data(), g_.data());
     }
+    return true;
   }
 
   StepOutcome Step(double t_stop, double* t_out, double* y_out) override {
@@ -129,7 +131,7 @@ class Dopri5Engine final : public Integrator {
         if (!to_stop || h_next < h_) h_ = h_next;  // a step cut short by the stop time keeps its size
         if (n_guards_ > 0) {
           system_->Guards(t_end_, y_end_.data(), g_end_.data());
-              if (FindRoot(t_end_)) return Report(StepOutcome::kRoot, t_out, y_out);
+          if (FindRoot(t_end_)) return Report(StepOutcome::kRoot, t_out, y_out);
         }
         t_ = t_end_;
         y_ = y_end_;
@@ -404,10 +406,10 @@ class Dopri5 final : public Integrator {
       : system_(system), options_(options), n_guards_(n_guards),
         engine_(std::make_unique<Dopri5Engine<kErrorSize>>(n_guards, system, options)) {}
 
-  void Reset(double t, const double* y) override {
+  bool Reset(double t, const double* y) noexcept override {
     t_reset_ = t;
     std::copy(y, y + kErrorSize, full_);
-    engine_->Reset(t, full_);
+    return engine_->Reset(t, full_);
   }
   StepOutcome Step(double t_stop, double* t_out, double* y_out) override {
     const StepOutcome outcome = engine_->Step(t_stop, t_out, full_);
@@ -442,10 +444,10 @@ class Dopri5 final : public Integrator {
     count_ = count;
     ResetSensitivities(s0);
   }
-  void ResetSensitivities(const double* s) override {
+  bool ResetSensitivities(const double* s) override {
     if (count_ == 0) throw std::logic_error("dopri5: ResetSensitivities without EnableSensitivities");
     std::copy(s, s + kErrorSize * count_, full_ + kErrorSize);
-    engine_->Reset(t_reset_, full_);
+    return engine_->Reset(t_reset_, full_);
   }
   int SensitivityCount() const noexcept override { return count_; }
   bool Sensitivities(double* s) const override {

@@ -56,7 +56,7 @@ bool HeldVoltagePlant::Advance(model::State& x, double volts, double dt) noexcep
       }
     }
     s.system.mode = mode;
-    s.integrator->Reset(t, y);
+    if (!s.integrator->Reset(t, y)) return false;
     undecided = {{false, false}};
     no_stick = {{false, false}};
     StepOutcome outcome = StepOutcome::kStep;

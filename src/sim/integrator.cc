@@ -9,10 +9,10 @@ std::unique_ptr<Integrator> MakeErkIntegrator(int n, int n_guards, OdeSystem& sy
 std::unique_ptr<Integrator> MakeDopri5Integrator(int n, int n_guards, OdeSystem& system, const IntegratorOptions& options);
 
 void Integrator::EnableSensitivities(const int*, int, const double*) {
-  throw std::logic_error("this integrator has no forward sensitivities (CVODES has)");
+  throw std::logic_error("this integrator has no forward sensitivities (dopri5 and CVODES have)");
 }
-void Integrator::ResetSensitivities(const double*) {
-  throw std::logic_error("this integrator has no forward sensitivities (CVODES has)");
+bool Integrator::ResetSensitivities(const double*) {
+  throw std::logic_error("this integrator has no forward sensitivities (dopri5 and CVODES have)");
 }
 bool Integrator::Sensitivities(double*) const { return false; }
 

@@ -1,8 +1,9 @@
 #pragma once
 /// @file The integrator interface the simulator steps through, and the factory that picks an
-/// implementation by IntegratorOptions::method: CVODES (Adams, BDF; cvodes_adapter.cc) or
-/// ARKODE's explicit Runge-Kutta stepper (ERKStep; arkode_adapter.cc). Nothing else includes
-/// SUNDIALS headers. Internal to the library (not installed).
+/// implementation by IntegratorOptions::method: the Dormand–Prince 5(4) pair (dopri5.cc, the
+/// default), CVODES (Adams, BDF; cvodes_adapter.cc) or ARKODE's explicit Runge-Kutta stepper
+/// (ERKStep; arkode_adapter.cc). Nothing but the two SUNDIALS adapters and sundials_internal.h
+/// includes SUNDIALS headers. Internal to the library (not installed).
 ///
 /// Each integrator advances one internal step at a time with a stop time, reports sign changes
 /// of guard functions (each guard is positive inside the current hybrid mode; an event is a
@@ -37,8 +38,10 @@ enum class StepOutcome {
   kFailure,   ///< the integrator failed (LastError tells why)
 };
 
-/// One integrator: a start state, steps, roots, dense output and (CVODES only) forward
-/// sensitivities. Reset, Step, Interpolate and RootsFound allocate nothing.
+/// One integrator: a start state, steps, roots, dense output and (dopri5 and CVODES; not ARKODE)
+/// forward sensitivities. Reset, Step, Interpolate and RootsFound allocate nothing. Numerical
+/// trouble is never an exception: Reset and ResetSensitivities return false, Step kFailure, and
+/// LastError says why.
 class Integrator {
  public:
   virtual ~Integrator() = default;
@@ -46,8 +49,9 @@ class Integrator {
   /// The largest number of sensitivities one integration carries.
   static constexpr int kMaxSensitivities = 4;
 
-  /// (Re)starts the integration at (t, y): after a reset map or a mode change.
-  virtual void Reset(double t, const double* y) = 0;
+  /// (Re)starts the integration at (t, y): after a reset map or a mode change. False if the
+  /// integrator refused (LastError says why).
+  virtual bool Reset(double t, const double* y) noexcept = 0;
   /// Advances by one internal step, stopping at `t_stop` or at a guard crossing.
   /// Writes the time reached and the state there.
   virtual StepOutcome Step(double t_stop, double* t_out, double* y_out) = 0;
@@ -58,9 +62,12 @@ class Integrator {
 
   /// Whether EnableSensitivities is available.
   virtual bool SupportsSensitivities() const noexcept { return false; }
-  /// See CvodesIntegrator::EnableSensitivities. Throws std::logic_error where not supported.
+  /// See CvodesIntegrator::EnableSensitivities. Throws std::logic_error where not supported,
+  /// std::runtime_error if the integrator cannot set them up.
   virtual void EnableSensitivities(const int* which, int count, const double* s0);
-  virtual void ResetSensitivities(const double* s);
+  /// Restarts the sensitivities at the last Reset's time with dy/dp_k = s[k·n ..]. False if the
+  /// integrator refused (LastError says why); throws std::logic_error without EnableSensitivities.
+  virtual bool ResetSensitivities(const double* s);
   virtual int SensitivityCount() const noexcept { return 0; }
   virtual bool Sensitivities(double* s) const;
 

@@ -146,14 +146,28 @@ class HybridRun {
     result_.closest_approach.resize(static_cast<std::size_t>(n_bars_));
     result_.closest_approach_time.assign(static_cast<std::size_t>(n_bars_), 0.0);
     for (int b = 0; b < n_bars_; ++b) result_.closest_approach[static_cast<std::size_t>(b)] = DistanceTo(b, y_);
+    if (!StartIntegrator()) return false;
+    sample_period_ = options_.output_rate > 0.0 ? 1.0 / options_.output_rate : 0.0;
+    result_.trajectory.reserve(static_cast<std::size_t>(options_.t_final * options_.output_rate) + 2);
+    PushSample(0.0, y_);
+    return true;
+  }
+
+  // The integrator for the options' method (CVODES Adams where the method carries no
+  // sensitivities but they are asked for: ARKODE's), started at (0, x0) with zero sensitivities.
+  // False, with the status and message set, if it cannot be set up or refuses the start.
+  bool StartIntegrator() {
     try {
       integrator_ = MakeIntegrator(kStateSize, static_cast<int>(flags_.size()), system_, options_.integrator);
-      if (n_sensitivities_ > 0 && !integrator_->SupportsSensitivities()) {  // ARKODE's: CVODES Adams carries them
+      if (n_sensitivities_ > 0 && !integrator_->SupportsSensitivities()) {
         IntegratorOptions adams = options_.integrator;
         adams.method = OdeMethod::kAdams;
         integrator_ = MakeIntegrator(kStateSize, static_cast<int>(flags_.size()), system_, adams);
       }
-      integrator_->Reset(0.0, y_);
+      if (!integrator_->Reset(0.0, y_)) {
+        Fail(SimulationStatus::kIntegratorFailure, "integrator could not start: " + integrator_->LastError());
+        return false;
+      }
       if (n_sensitivities_ > 0) {
         const double zero[kStateSize * Integrator::kMaxSensitivities] = {};  // x0 does not depend on p
         integrator_->EnableSensitivities(options_.sensitivity_parameters.data(), n_sensitivities_, zero);
@@ -164,9 +178,6 @@ class HybridRun {
       result_.message = e.what();
       return false;
     }
-    sample_period_ = options_.output_rate > 0.0 ? 1.0 / options_.output_rate : 0.0;
-    result_.trajectory.reserve(static_cast<std::size_t>(options_.t_final * options_.output_rate) + 2);
-    PushSample(0.0, y_);
     return true;
   }
 
@@ -307,7 +318,11 @@ class HybridRun {
       Fail(SimulationStatus::kEventLimit, fmt::format("friction modes chatter at t = {} s (over 50 mode changes at one instant)", t_));
       return;
     }
-    integrator_->Reset(t_, y_);
+    if (!integrator_->Reset(t_, y_)) {
+      Fail(SimulationStatus::kIntegratorFailure,
+           fmt::format("integrator could not restart at t = {} s: {}", t_, integrator_->LastError()));
+      return;
+    }
     ++result_.stats.resets;
     if (track) {
       // Saltation across the mode change: state continuous, right-hand side jumps.
@@ -328,11 +343,19 @@ class HybridRun {
           for (int j = 0; j < kStateSize; ++j) sk[j] += (f_before[j] - f_after[j]) * event_time_sensitivity;
         }
       }
-      integrator_->ResetSensitivities(s_after);
+      RestartSensitivities(s_after);
     } else if (n_sensitivities_ > 0) {
       const double zero[kStateSize * Integrator::kMaxSensitivities] = {};
-      integrator_->ResetSensitivities(zero);
+      RestartSensitivities(zero);
     }
+  }
+
+  // The sensitivities carried on from a mode change; a refusal ends the run as an integrator failure.
+  void RestartSensitivities(const double* s) {
+    if (integrator_->ResetSensitivities(s)) return;
+    result_.sensitivity_valid = false;
+    Fail(SimulationStatus::kIntegratorFailure,
+         fmt::format("integrator could not restart the sensitivities at t = {} s: {}", t_, integrator_->LastError()));
   }
 
   // Trajectory samples inside the last step, from the dense output.

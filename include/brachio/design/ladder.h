@@ -14,9 +14,9 @@
 ///    exactly, for models where joint-1 friction breaks the symmetry (sec. 3.2.3).
 ///
 /// Each is solved by bracketing (a scan of a geometric grid in ω at loose tolerance, outward
-/// from the expected root), then Newton's method on the
-/// forward sensitivity dx/dω from CVODES, safeguarded to stay in the bracket, with Brent's
-/// method as the fallback. Residuals at a time that depends on ω carry the event-time term:
+/// from the expected root), then Newton's method on the forward sensitivity dx/dω (from
+/// dopri5, the default integrator), safeguarded to stay in the bracket, with Brent's method as
+/// the fallback. Residuals at a time that depends on ω carry the event-time term:
 /// d/dω x(T(ω); ω) = S(T) + ẋ(T) dT/dω. Every converged root is checked for being physical: the
 /// elbow passes straight exactly once over the swing, θ2 never wraps (|θ2| < π), and the swing
 /// ends with the elbow mirrored (θ2 > 0), and the gripper arrives slowly (below a fraction of
@@ -63,8 +63,9 @@ LadderProblem LadderProblemFor(const model::RobotModel& robot, double spacing,
                                LadderCondition condition = LadderCondition::kSymmetric);
 
 struct LadderOptions {
-  /// CVODES tolerances of the refinement and the checks. 1e-9 puts the residual's error near
-  /// 1e-9 rad and ω's near 1e-9 rad/s, far inside the 1e-6 a design needs.
+  /// Integrator tolerances (dopri5, the default), relative and absolute, of the refinement and
+  /// the checks. 1e-9 puts the residual's error near 1e-9 rad and ω's near 1e-9 rad/s, far
+  /// inside the 1e-6 a design needs.
   double rtol = 1e-9;
   double atol = 1e-9;
   double scan_rtol = 1e-5;       ///< tolerances of the bracketing scan and the physical pre-check
@@ -142,7 +143,7 @@ using FamilyProgress = std::function<void(std::size_t index, const LadderDesign&
 std::vector<LadderDesign> DesignLadderFamily(const LadderProblem& problem, const std::vector<double>& spacings,
                                              const LadderOptions& options, const FamilyProgress& progress = nullptr);
 
-/// The shooting residual and its derivative dF/dω at ω (sensitivities from CVODES), for tests
+/// The shooting residual and its derivative dF/dω at ω (sensitivities from dopri5), for tests
 /// and diagnostics. For kCapture the residual is the gripper's distance to the bar at π/ω.
 struct ShootingEvaluation {
   bool ok = false;

@@ -95,7 +95,7 @@ struct DesignProblem {
   double limit_margin = 0.9;     ///< fraction of the voltage and elbow-speed limits a design may use
 
   double capture_tolerance = 0.02;  ///< m
-  double rtol = 1e-9;               ///< CVODES tolerances (relative and absolute) of the design
+  double rtol = 1e-9;               ///< tolerances (relative and absolute) of the design's integrator, dopri5
 
   /// The name errors give the problem: its file, or "design problem" for one built from flags.
   std::string Origin() const { return source.empty() ? kFlagsOrigin : source; }

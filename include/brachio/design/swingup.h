@@ -53,7 +53,7 @@ struct SwingUpProblem {
   double tolerance = 0.02;   ///< capture tolerance, m
   double horizon = 15.0;     ///< s
   CaptureSide side = CaptureSide::kEither;
-  double rtol = 1e-9;        ///< CVODES tolerances
+  double rtol = 1e-9;        ///< integrator tolerances, relative and absolute (dopri5, the default)
   double output_rate = 100.0;  ///< samples per second used to count swings
   /// A capture-consistent design keeps its peak voltage and elbow speed within this fraction
   /// of the model's limits (1: the limits themselves). Design problems (DesignProblem, hence
@@ -111,8 +111,8 @@ double EstimatedRolloutSeconds(const SwingUpProblem& problem) noexcept;
 /// The most rollouts a map or study runs unless its caller raises the bound.
 inline constexpr long kDefaultMaxRollouts = 20000;
 
-/// A grid of designs over K_e × R, evaluated in parallel (one simulation, hence one SUNDIALS
-/// context, per task; `threads` workers). Results in row-major order: ke index outer.
+/// A grid of designs over K_e × R, evaluated in parallel (one simulation, with its own
+/// integrator, per task; `threads` workers). Results in row-major order: ke index outer.
 struct CaptureMap {
   std::vector<double> ke;
   std::vector<double> energy_ratio;
@@ -220,7 +220,7 @@ inline constexpr double kPeakSampleRate = 1000.0;  ///< Hz
 bool EvaluateRolloutPeaks(const SwingUpProblem& problem, double ke, double ratio, double t_c, RolloutPeaks& out);
 
 /// The capture constraint and its derivatives at (K_e, R, t_c): gripper(t_c) − bar, with
-/// ∂/∂K_e and ∂/∂R from CVODES forward sensitivities and ∂/∂t_c the gripper velocity. For
+/// ∂/∂K_e and ∂/∂R from forward sensitivities (dopri5's, the default integrator) and ∂/∂t_c the gripper velocity. For
 /// tests and the Ipopt refinement. Returns false if the simulation fails.
 struct CaptureConstraint {
   model::Vector2 offset = model::Vector2::Zero();   ///< gripper − bar, m

@@ -21,8 +21,9 @@ class HeldVoltagePlant {
   HeldVoltagePlant(const HeldVoltagePlant&) = delete;
   HeldVoltagePlant& operator=(const HeldVoltagePlant&) = delete;
 
-  /// Advances x by dt > 0 s with `volts` held. False if the integration failed or the friction
-  /// modes chattered (x is then the last state reached).
+  /// Advances x by dt > 0 s with `volts` held. False if the integration failed (the integrator
+  /// refused to restart, or a step failed: a non-finite state, tolerances it cannot meet) or the
+  /// friction modes chattered; x is then the last state reached. Never throws.
   bool Advance(model::State& x, double volts, double dt) noexcept;
 
   /// Integrator steps and right-hand sides over all intervals so far.

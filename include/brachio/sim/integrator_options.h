@@ -1,6 +1,7 @@
 #pragma once
 /// @file The integrator's settings, as a simulation takes them (SimulationOptions::integrator).
-/// The integrator itself, CVODES behind one adapter, is internal to the library.
+/// The integrators themselves (dopri5, and SUNDIALS CVODES and ARKODE behind one adapter each)
+/// are internal to the library.
 
 namespace brachio::sim {
 
@@ -12,8 +13,10 @@ namespace brachio::sim {
 ///    method climbs back from order 1, and a step costs little beyond its six right-hand sides;
 ///  - kArkodeVerner65, kArkodeFehlberg78, kArkodeDopri5: ARKODE's explicit Runge-Kutta pairs
 ///    (ERKStep) of orders 6(5), 7(8) and 5(4), kept for comparison (bench/).
-/// The explicit methods carry no forward sensitivities: a run that asks for them
-/// (SimulationOptions::sensitivity_parameters) integrates with kAdams.
+/// Forward sensitivities (SimulationOptions::sensitivity_parameters) come from kDopri5, which
+/// integrates them with the state (their right-hand sides by centred differences, the steps
+/// chosen by the state's error alone), or from CVODES (kAdams, kBdf). ARKODE's pairs carry none:
+/// a run that asks for them with one of those integrates with kAdams.
 enum class OdeMethod { kAdams, kBdf, kDopri5, kArkodeVerner65, kArkodeFehlberg78, kArkodeDopri5 };
 
 /// The method's name as the command line spells it ("adams", "bdf", "verner65", ...).
@@ -26,7 +29,7 @@ struct IntegratorOptions {
   double atol = 1e-9;       ///< absolute tolerance (all components)
   OdeMethod method = OdeMethod::kDopri5;
   double max_step = 0.0;    ///< largest step, s (0: no limit)
-  int max_order = 0;        ///< largest method order (0: CVODES default, 12 Adams / 5 BDF)
+  int max_order = 0;        ///< largest order of kAdams, kBdf (0: CVODES default, 12 Adams / 5 BDF); others ignore it
 };
 
 }  // namespace brachio::sim

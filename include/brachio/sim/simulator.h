@@ -1,9 +1,11 @@
 #pragma once
 /// @file The event-accurate hybrid simulator.
 ///
-/// Integrates eq. (7) for a plant model driven by a VoltageSource, with CVODES (behind one
-/// adapter inside the library, src/sim/cvodes_adapter.cc). The right-hand side is smooth between
-/// events; everything discontinuous is an event located by root finding:
+/// Integrates eq. (7) for a plant model driven by a VoltageSource, with the integrator
+/// IntegratorOptions::method names (sim/integrator_options.h): by default dopri5, the
+/// Dormand–Prince 5(4) pair (src/sim/dopri5.cc); CVODES or ARKODE behind their adapters inside
+/// the library otherwise. The right-hand side is smooth between events; everything
+/// discontinuous is an event located by root finding:
 ///  - friction: a slipping joint's velocity reaches zero, or a stuck joint's static-friction
 ///    reaction reaches the friction cone c_i (sim/friction.h decides stick or slip);
 ///  - capture: the free gripper comes within the capture tolerance of a bar (terminal by
@@ -41,8 +43,10 @@ struct SimulationOptions {
   long max_steps = 2000000;         ///< integrator steps before the run fails (a stalled step size)
   /// Forward sensitivities of the final state with respect to parameters of the source's
   /// feedback law: indices into VoltageSource::Parameters() (e.g. TargetDynamicsLaw::kOmega),
-  /// all taken in one CVODES solve. Empty: none. Each sensitivity right-hand side is formed by
-  /// centred differences, perturbing the parameter by about sqrt(rtol)·max(|p|, 1).
+  /// all integrated with the state in one solve, by dopri5 (the default) or CVODES; a run with
+  /// an ARKODE method integrates with CVODES Adams instead. Empty: none. Each sensitivity
+  /// right-hand side is formed by centred differences, perturbing the parameter by
+  /// h·|p| (h when p = 0), h = sqrt(rtol) clamped to [1e-8, 1e-3].
   std::vector<int> sensitivity_parameters;
 };
 
@@ -75,16 +79,16 @@ enum class SimulationStatus {
   kCompleted,         ///< reached the end time
   kCaptured,          ///< stopped at a capture
   kJointLimit,        ///< stopped at the θ2 limit
-  kIntegratorFailure, ///< CVODES failed (message says why)
+  kIntegratorFailure, ///< the integrator failed, or could not be set up or restarted (message says why)
   kEventLimit,        ///< too many events (chattering)
 };
 const char* SimulationStatusName(SimulationStatus status) noexcept;
 
 struct SimulationStatistics {
-  long steps = 0;            ///< CVODES internal steps
+  long steps = 0;            ///< the integrator's accepted internal steps
   long rhs_evaluations = 0;  ///< right-hand-side evaluations
   long guard_evaluations = 0;
-  long failures = 0;         ///< error-test and nonlinear-solver failures
+  long failures = 0;         ///< rejected steps: error-test (and CVODES's nonlinear-solver) failures
   long resets = 0;           ///< re-initialisations (mode changes, breakpoints)
   long inconsistent_modes = 0;  ///< friction mode resolutions with no consistent choice
   double wall_seconds = 0.0;
