@@ -1,6 +1,6 @@
 // Tests of the ladder design layer (brachio::design::DesignLadder and friends): the paper's
 // published ω for 0.6 m, the neutral orbit of the lossless model (checked by simulating the
-// swing independently), the CVODES sensitivities against central differences, smoothness of
+// swing independently), the forward sensitivities against central differences, smoothness of
 // ω(d) over the project's spacing range for every preset, root selection, input errors and
 // the no-solution status, and the capture condition with a mismatched controller model.
 //
@@ -143,17 +143,17 @@ TEST(LadderDesign, PointMassSymmetricEndsAtRestAtMirrorPose) {
 
 // --- sensitivities ---------------------------------------------------------------------------
 
-// dF/dω from the CVODES forward sensitivity (plus the event-time term T = c/ω) against a central
-// difference (F(ω+h) − F(ω−h))/(2h), h = 1e-5, of residuals integrated at rtol = atol = 1e-11.
+// dF/dω from the forward sensitivity (dopri5's, the default integrator; plus the event-time
+// term T = c/ω) against a central difference (F(ω+h) − F(ω−h))/(2h), h = 1e-5, of residuals
+// integrated at rtol = atol = 1e-11.
 // FD error: truncation ~h²·F''' ~ 1e-10, noise ~1e-11/h = 1e-6 absolute; hence the 1e-6 absolute
 // part of every bound. (Checked separately: h = 1e-4, 1e-5, 1e-6 agree to ~1e-8 relative.)
 //  - At the design's tolerance (1e-9) the sensitivity must agree to 1e-5 relative: Newton's
 //    quadratic convergence in DesignLadder relies on it.
-//  - At 1e-11 the difference-quotient sensitivity right-hand side loses accuracy: CVODES scales
-//    its state increment by the error weights 1/(rtol·|y| + atol), so the increment shrinks with
-//    the tolerance and the quotient's round-off grows like uround/rtol (~2e-5 per evaluation at
-//    1e-11). Measured up to 1.9e-4 relative, so the bound there is 1e-3 (1e-4 fails on the
-//    point-mass model; see the report).
+//  - At 1e-11 the difference-quotient sensitivity right-hand side loses accuracy: its step is
+//    sqrt(rtol) relative (clamped to [1e-8, 1e-3]), so it shrinks with the tolerance and the
+//    quotient's round-off grows. Measured up to 1.9e-4 relative, so the bound there is 1e-3
+//    (1e-4 fails on the point-mass model; see the report).
 TEST(LadderDesign, ResidualDerivativeMatchesCentralDifference) {
   const double fd_tol = 1e-11, h = 1e-5;
   double worst_design = 0.0, worst_tight = 0.0;

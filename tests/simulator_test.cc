@@ -244,7 +244,8 @@ TEST(Simulate, LadderLawTracksHarmonicOutputOverOneSwingForEveryPreset) {
   }
 }
 
-// Classical fixed-step RK4 on (θ1, θ2, θ̇1, θ̇2), written here independently of CVODES.
+// Classical fixed-step RK4 on (θ1, θ2, θ̇1, θ̇2), written here independently of the library's
+// integrators.
 std::vector<State> Rk4(const Parameters& p, const State& x0, double h, long steps_per_sample,
                        long samples) {
   auto f = [&](const State& x) {
@@ -423,7 +424,8 @@ TEST(Simulate, CaptureCatchesDipShorterThanOneOutputSample) {
 }
 
 TEST(Simulate, CaptureCatchesDipShorterThanOneInternalStepAtLooseTolerance) {
-  // At rtol = atol = 1e-3 CVODES takes ~30 ms steps; a bar 0.9·tol or 0.99·tol from the path
+  // At rtol = atol = 1e-3 dopri5, the default, takes ~0.1 s steps (15 over the first 1.9 s);
+  // a bar 0.9·tol or 0.99·tol from the path
   // gives a dip of 2·sqrt(1 − f²)·tol/|v| ≈ 3–9 ms, inside one step, so both guard values at
   // the step's ends are outside the tolerance. Whenever the run's closest approach is inside
   // the tolerance, a capture must have been reported, on the tolerance circle.

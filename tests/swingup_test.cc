@@ -1,8 +1,8 @@
 // Tests of the swing-up design layer (brachio::design, swingup.h and optimizers.h): capture
 // detection by event, capture maps against serial evaluations, the capture constraint's
-// CVODES sensitivities against finite differences, the Ipopt exact-capture refinement checked
-// by an independent integration, the search objective, and the NLopt/Ipopt adapters on toy
-// problems with closed-form answers.
+// forward sensitivities (dopri5's, the default integrator) against finite differences, the
+// Ipopt exact-capture refinement checked by an independent integration, the search objective,
+// and the NLopt/Ipopt adapters on toy problems with closed-form answers.
 //
 // Expected values come from analytic facts, finite differences, or the RK4 reference below: a
 // fixed-step integration of the closed loop written here, independent of brachio::sim::Simulate
@@ -80,8 +80,8 @@ double NearestBarDistance(const SwingUpProblem& p, const State& x) {
 
 // --- the reference: the closed loop by fixed-step RK4 ----------------------------------------
 //
-// An integration of an evaluation's closed loop that shares nothing with sim::Simulate (no
-// CVODES, no hybrid system, no friction-mode or event code): the kick (an elbow impulse computed
+// An integration of an evaluation's closed loop that shares nothing with sim::Simulate (none of
+// the library's integrators, no hybrid system, no friction-mode or event code): the kick (an elbow impulse computed
 // here from M⁻¹, or the voltage pulse), the plant of eq. (7) through model::ForwardDynamics with
 // its Coulomb friction, and the law of eq. (9) from the control layer (a pure function of the
 // state and the friction sign), stepped by classical fourth-order Runge-Kutta at a fixed step.
@@ -167,6 +167,30 @@ class ReferenceLoop {
     }
     return hi;
   }
+  // The earliest event in a step of length h from x, whose end is `next` if there is none: a
+  // velocity zero, a capture or the θ2 limit, each located by bisection on the step length.
+  enum class EventKind { kNone, kZero, kCapture, kLimit };
+  struct StepEvent {
+    EventKind kind = EventKind::kNone;
+    double tau = 0.0;  // s into the step (h when there is none)
+    int which = -1;    // the joint (kZero) or the bar (kCapture)
+  };
+  StepEvent EarliestEvent(bool pulse, const State& x, const State& next, const Vector2& sign, double h,
+                          const std::vector<Vector2>& bars, const ReferenceSettings& settings) const;
+  // > 0 while the gripper is outside the capture tolerance of `bar`.
+  double Gap(const Vector2& bar, const State& y) const {
+    return (brachio::model::GripperPosition(p_.plant, y.head<2>()) - bar).squaredNorm() - p_.tolerance * p_.tolerance;
+  }
+  // The state just after the kick: an elbow impulse J changes q̇ by J M⁻¹ (0, 1), and θ̇ = S needs
+  // J = S / (n12 + n22/2); a voltage pulse starts at rest.
+  State StartState() const {
+    State x = State::Zero();
+    if (!p_.kick.IsPulse()) {
+      const Vector2 column = brachio::model::MassMatrix(p_.plant, 0.0).inverse().col(1);
+      x.tail<2>() = p_.kick.speed / (column[0] + 0.5 * column[1]) * column;
+    }
+    return x;
+  }
   // Friction signs at a zero of the velocities of the joints in `zero` (set exactly to 0 in x):
   // a slip direction is consistent when the joint accelerates that way under it; sticking is
   // possible when, with the joint held (no friction compensation for it in the law), the torque
@@ -222,6 +246,33 @@ Vector2 ReferenceLoop::Decide(bool pulse, const State& x, const Vector2& sign, c
   return chosen;
 }
 
+ReferenceLoop::StepEvent ReferenceLoop::EarliestEvent(bool pulse, const State& x, const State& next,
+                                                      const Vector2& sign, double h, const std::vector<Vector2>& bars,
+                                                      const ReferenceSettings& settings) const {
+  StepEvent found;
+  found.tau = h;
+  const auto consider = [&](EventKind k, int index, const auto& event) {
+    if (event(x) > 0.0 && event(next) <= 0.0) {
+      const double at = Bisect(pulse, x, sign, h, event);
+      if (found.kind == EventKind::kNone || at < found.tau) {
+        found.kind = k;
+        found.tau = at;
+        found.which = index;
+      }
+    }
+  };
+  for (int i = 0; i < 2; ++i) {
+    if (sign[i] != 0.0) consider(EventKind::kZero, i, [&, i](const State& y) { return sign[i] * y[2 + i]; });
+  }
+  for (std::size_t b = 0; b < bars.size(); ++b) {
+    consider(EventKind::kCapture, static_cast<int>(b), [&, b](const State& y) { return Gap(bars[b], y); });
+  }
+  if (settings.stop_at_joint_limit && p_.limits.theta2 > 0.0) {
+    consider(EventKind::kLimit, 0, [&](const State& y) { return p_.limits.theta2 - std::abs(y[1]); });
+  }
+  return found;
+}
+
 ReferenceRun ReferenceLoop::Run(const ReferenceSettings& settings) const {
   ReferenceRun out;
   const brachio::model::Parameters& plant = p_.plant;
@@ -229,21 +280,13 @@ ReferenceRun ReferenceLoop::Run(const ReferenceSettings& settings) const {
   for (const int side : settings.sides) bars.emplace_back(side * p_.spacing, 0.0);
   const double pulse_end = p_.kick.IsPulse() ? p_.kick.duration : 0.0;
 
-  State x = State::Zero();
-  if (!p_.kick.IsPulse()) {
-    // An elbow impulse J changes q̇ by J M⁻¹ (0, 1); θ̇ = S needs J = S / (n12 + n22/2).
-    const Vector2 column = brachio::model::MassMatrix(plant, 0.0).inverse().col(1);
-    x.tail<2>() = p_.kick.speed / (column[0] + 0.5 * column[1]) * column;
-  }
+  State x = StartState();
   const auto sgn = [](double v) { return v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0); };
   Vector2 sign(sgn(x[2]), sgn(x[3]));
   double t = 0.0;
   bool pulse = pulse_end > 0.0;
   if (x[2] == 0.0 || x[3] == 0.0) sign = Decide(pulse, x, sign, {{x[2] == 0.0, x[3] == 0.0}}, t, out);
 
-  const auto gap = [&](std::size_t b, const State& y) {  // > 0 outside the tolerance
-    return (brachio::model::GripperPosition(plant, y.head<2>()) - bars[b]).squaredNorm() - p_.tolerance * p_.tolerance;
-  };
   const auto approach = [&](std::size_t b, const State& y) {  // > 0 while closing in
     const Vector2 offset = brachio::model::GripperPosition(plant, y.head<2>()) - bars[b];
     return -offset.dot(brachio::model::GripperVelocity(plant, y));
@@ -277,31 +320,11 @@ ReferenceRun ReferenceLoop::Run(const ReferenceSettings& settings) const {
     if (pulse) t_stop = std::min(t_stop, pulse_end);
     const double h = t_stop - t;
     State next = Rk4(pulse, x, sign, h);
-    // The earliest event in the step: a velocity zero, a capture or the θ2 limit.
-    enum Kind { kNone, kZero, kCapture, kLimit };
-    Kind kind = kNone;
-    double tau = h;
-    int which = -1;
-    const auto consider = [&](Kind k, int index, const auto& event) {
-      if (event(x) > 0.0 && event(next) <= 0.0) {
-        const double at = Bisect(pulse, x, sign, h, event);
-        if (kind == kNone || at < tau) {
-          kind = k;
-          tau = at;
-          which = index;
-        }
-      }
-    };
-    for (int i = 0; i < 2; ++i) {
-      if (sign[i] != 0.0) consider(kZero, i, [&, i](const State& y) { return sign[i] * y[2 + i]; });
-    }
-    for (std::size_t b = 0; b < bars.size(); ++b) {
-      consider(kCapture, static_cast<int>(b), [&, b](const State& y) { return gap(b, y); });
-    }
-    if (settings.stop_at_joint_limit && p_.limits.theta2 > 0.0) {
-      consider(kLimit, 0, [&](const State& y) { return p_.limits.theta2 - std::abs(y[1]); });
-    }
-    if (kind != kNone) next = Rk4(pulse, x, sign, tau);
+    const StepEvent event = EarliestEvent(pulse, x, next, sign, h, bars, settings);
+    const EventKind kind = event.kind;
+    const double tau = event.tau;
+    const int which = event.which;
+    if (kind != EventKind::kNone) next = Rk4(pulse, x, sign, tau);
     // A closest approach inside the (possibly cut) step.
     for (std::size_t b = 0; b < bars.size(); ++b) {
       const auto closing = [&, b](const State& y) { return approach(b, y); };
@@ -310,7 +333,7 @@ ReferenceRun ReferenceLoop::Run(const ReferenceSettings& settings) const {
         note(t + at, Rk4(pulse, x, sign, at), sign, pulse);
       }
     }
-    t = kind == kNone ? t_stop : t + tau;
+    t = kind == EventKind::kNone ? t_stop : t + tau;
     x = next;
     note(t, x, sign, pulse);
     if (t >= sample_time()) {
@@ -321,7 +344,7 @@ ReferenceRun ReferenceLoop::Run(const ReferenceSettings& settings) const {
     if (previous_rate != 0.0 && rate != 0.0 && (rate > 0.0) != (previous_rate > 0.0)) ++turning;
     if (rate != 0.0) previous_rate = rate;
 
-    if (kind == kCapture) {
+    if (kind == EventKind::kCapture) {
       if (!out.captured) {
         out.captured = true;
         out.side = settings.sides[static_cast<std::size_t>(which)];
@@ -330,7 +353,7 @@ ReferenceRun ReferenceLoop::Run(const ReferenceSettings& settings) const {
         out.swings = turning + 1;
       }
       if (settings.stop_at_capture) break;
-    } else if (kind == kLimit) {
+    } else if (kind == EventKind::kLimit) {
       out.joint_limit = true;
       break;
     }
@@ -338,7 +361,7 @@ ReferenceRun ReferenceLoop::Run(const ReferenceSettings& settings) const {
       pulse = false;
       note(t, x, sign, pulse);
     }
-    if (kind == kZero) {
+    if (kind == EventKind::kZero) {
       std::array<bool, 2> zero{{false, false}};
       zero[static_cast<std::size_t>(which)] = true;
       x[2 + which] = 0.0;
@@ -425,7 +448,7 @@ void ExpectFaithful(const ReferencePair& r) {
 // the reference's being ~1e-14 (ExpectFaithful). Measured on the runs of the tests below
 // (captures at 2.5 to 9.2 s, 6 to 26 friction reversals):
 struct ReferenceTolerance {
-  double rtol;      // the evaluation's CVODES tolerances
+  double rtol;      // the evaluation's integrator tolerances
   double time;      // capture and closest-approach times, s
   double distance;  // closest approach, m
 };
@@ -817,7 +840,7 @@ TEST(SwingUpCaptureConstraint, PulseKickDerivativesMatchCentralDifferences) {
 }
 
 // The constraint at the problem's default rtol (1e-9, what the Ipopt refinement uses): the
-// offset and velocity against the RK4 reference, and the CVODES sensitivities, d velocity and
+// offset and velocity against the RK4 reference, and the forward sensitivities, d velocity and
 // the acceleration against the reference differences. Tolerance 1e-5 relative: 3x the
 // reference's own uncertainty (the sensitivities measured ~1e-7 to 1e-6 here).
 TEST(SwingUpCaptureConstraint, DerivativesMatchCentralDifferences) {
@@ -863,9 +886,9 @@ TEST(SwingUpCaptureConstraint, DerivativesMatchCentralDifferences) {
 
 // The brief's setting: rtol 1e-11 in the problem. Tightening the tolerance must not make the
 // sensitivities less accurate than at the default 1e-9: error(1e-11) <= max(2 error(1e-9), 1e-5)
-// against the same reference differences. (CVODES forms the sensitivity right-hand side by
-// internal difference quotients whose state increment scales with the error weights
-// 1/(rtol|y| + atol), so their roundoff grows like 1/rtol; see the report.) Central differences
+// against the same reference differences. (The sensitivity right-hand side is a centred
+// difference whose step is sqrt(rtol) relative, clamped to [1e-8, 1e-3]: a tighter tolerance
+// means a smaller step and more round-off in it; see the report.) Central differences
 // with h = 1e-6 relative at rtol 1e-11 are printed too, and checked loosely (1e-3) against the
 // reference as a sanity check of the reference itself.
 TEST(SwingUpCaptureConstraint, TighterToleranceDoesNotDegradeSensitivities) {
@@ -898,10 +921,10 @@ TEST(SwingUpCaptureConstraint, TighterToleranceDoesNotDegradeSensitivities) {
   }
 }
 
-// The root cause of the failure above, measured directly: the CVODES adapter documents that
-// CVODES perturbs the parameter "by about sqrt(rtol)·|scale|" to form the sensitivity
-// right-hand side. A voltage source that records the K_e it reads shows the perturbations
-// actually used. At least half of them should be within a factor 100 of sqrt(rtol)·K_e.
+// The root cause of the failure above, measured directly: the integrators perturb the parameter
+// by about sqrt(rtol)·|p| to form the sensitivity right-hand side
+// (sim::SimulationOptions::sensitivity_parameters). A voltage source that records the K_e it
+// reads shows the perturbations actually used. At least half of them should be within a factor 100 of sqrt(rtol)·K_e.
 class ParameterSpy final : public brachio::control::VoltageSource {
  public:
   ParameterSpy(const LawVoltage& law, double nominal, double documented)
