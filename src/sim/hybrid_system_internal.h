@@ -1,11 +1,12 @@
 #pragma once
-/// @file The smooth ODE of one hybrid mode and its guards, as the simulator hands them to
-/// CVODES. Internal to sim/ (not installed), in a header so that tests and benchmarks can call
-/// the right-hand side directly (allocation checks).
+/// @file The smooth ODE of one hybrid mode and its guards, as the simulator hands them to its
+/// integrator (integrator_internal.h). Internal to sim/ (not installed), in a header so that
+/// tests and benchmarks can call the right-hand side directly (allocation checks).
 ///
 /// State layout (kStateSize = 6): θ1, θ2, θ̇1, θ̇2, actuator work ∫ K v θ̇2 dt, friction loss.
 /// The guards are data: one GuardSlot per guard function, each positive inside the mode and an
-/// event when it turns negative (CVODES root direction −1). The slots, in order:
+/// event when it turns negative (root direction −1 in SUNDIALS's terms; dopri5 finds the same
+/// crossings). The slots, in order:
 ///   per joint i, two slots (kJoint): slipping → s_i q̇_i (velocity reaches zero);
 ///                                     stuck → c_i − F_i and c_i + F_i (reaction reaches the cone)
 ///   two slots (kTheta2Limit):         limit − θ2, limit + θ2
