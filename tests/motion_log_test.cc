@@ -83,13 +83,13 @@ TEST(ColumnMap, ReadsUnitsSignsAndOffsets) {
   TempDir dir;
   const ColumnMap map = ReadColumnMap(dir.Write("map.yaml", kMap));
   EXPECT_EQ(map.time.column, "time_ms");
-  EXPECT_DOUBLE_EQ(map.time.scale, 1e-3);
-  EXPECT_DOUBLE_EQ(map.theta1.scale, M_PI / 180);
+  EXPECT_DOUBLE_EQ(map.time.scale(), 1e-3);
+  EXPECT_DOUBLE_EQ(map.theta1.scale(), M_PI / 180);
   EXPECT_EQ(map.theta1.sign, -1.0);
   EXPECT_DOUBLE_EQ(map.theta1.offset, 0.1);
   EXPECT_FALSE(map.theta2_dot.present());
-  EXPECT_EQ(map.input_unit, InputUnit::kNewtonMetre);
-  EXPECT_STREQ(InputUnitName(map.input_unit), "N*m");
+  EXPECT_EQ(map.input_unit(), InputUnit::kNewtonMetre);
+  EXPECT_STREQ(InputUnitName(map.input_unit()), "N*m");
 }
 
 TEST(ColumnMap, RefusesEachBadField) {
@@ -109,6 +109,52 @@ TEST(ColumnMap, RefusesEachBadField) {
   refuses(std::string(kMap).replace(map.find("  theta2:"), 9, "  theta3:"), "columns.theta3", "");
   refuses("columns:\n  time: {column: t, unit: s}\n  theta1: {column: a, unit: rad}\n  input: {column: u, unit: V}\n",
           "columns.theta2", "missing");
+}
+
+// The column map's description: the other spellings of N*m, the units each quantity takes, an
+// offset only on the angles and their rates, and the expectation a missing column states.
+TEST(ColumnMap, DescribesEachColumnsUnitsAndOffset) {
+  TempDir dir;
+  const std::string base = "columns:\n  time: {column: t, unit: s}\n  theta1: {column: a, unit: rad}\n"
+                           "  theta2: {column: b, unit: deg}\n";
+  for (const char* spelling : {"N*m", "N m", "Nm", "N\xC2\xB7m"}) {
+    const ColumnMap map = ReadColumnMap(dir.Write("torque.yaml", base + "  input: {column: u, unit: " + spelling + "}\n"));
+    EXPECT_EQ(map.input.unit, ColumnUnit::kNewtonMetre) << spelling;
+    EXPECT_EQ(map.input_unit(), InputUnit::kNewtonMetre) << spelling;
+  }
+  const ColumnMap volts = ReadColumnMap(dir.Write("volts.yaml", base +
+                                                  "  input: {column: u, unit: V}\n"
+                                                  "  theta2_dot: {column: r, unit: deg/s, offset: 0.5 rad/s}\n"
+                                                  "  joint1_torque: {column: j, unit: N m, sign: -1}\n"));
+  EXPECT_EQ(volts.input_unit(), InputUnit::kVolt);
+  EXPECT_EQ(volts.theta2.unit, ColumnUnit::kDegree);
+  EXPECT_EQ(volts.theta2_dot.unit, ColumnUnit::kDegreePerSecond);
+  EXPECT_DOUBLE_EQ(volts.theta2_dot.scale(), M_PI / 180);
+  EXPECT_DOUBLE_EQ(volts.theta2_dot.offset, 0.5);
+  EXPECT_EQ(volts.joint1_torque.column, "j");
+  EXPECT_EQ(volts.joint1_torque.sign, -1.0);
+  EXPECT_DOUBLE_EQ(volts.joint1_torque.scale(), 1.0);
+  EXPECT_FALSE(volts.theta1_dot.present());
+  EXPECT_DOUBLE_EQ(ColumnUnitScale(ColumnUnit::kMillisecond), 1e-3);
+  EXPECT_DOUBLE_EQ(ColumnUnitScale(ColumnUnit::kDegree), M_PI / 180);
+
+  const auto refuses = [&](const std::string& text, const std::string& field, const std::string& fragment) {
+    const std::string p = dir.Write("bad.yaml", text);
+    ExpectInputError([&] { ReadColumnMap(p); }, field, fragment);
+  };
+  // Time, the input and joint 1's torque take no offset; a torque is never in volts.
+  refuses("columns:\n  time: {column: t, unit: s, offset: 1 s}\n", "columns.time.offset", "unknown key");
+  refuses(base + "  input: {column: u, unit: V, offset: 0 V}\n", "columns.input.offset", "unknown key");
+  refuses(base + "  input: {column: u, unit: V}\n  joint1_torque: {column: j, unit: V}\n", "columns.joint1_torque.unit",
+          "'V'");
+  refuses(base + "  input: {column: u, unit: V}\n  theta1_dot: {column: r, unit: rad}\n", "columns.theta1_dot.unit",
+          "rad/s or deg/s");
+  // A missing required column states its units once each; a column without its header name.
+  refuses(base, "columns.input", "missing (expected {column: <header name>, unit: V or N*m})");
+  refuses(base + "  input: {unit: V}\n", "columns.input.column", "missing");
+  refuses(base + "  input: {column: \"\", unit: V}\n", "columns.input.column", "empty");
+  refuses(base + "  input: [u, V]\n", "columns.input", "expected a map");
+  refuses(base + "  input: {column: u, unit: V, sign: 0.5}\n", "columns.input.sign", "1 or -1");
 }
 
 TEST(MotionLog, ColumnMapConvertsAndNotesNanRows) {

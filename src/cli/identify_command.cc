@@ -126,11 +126,8 @@ void PrintErrors(const char* title, const std::vector<ident::FitErrors>& errors)
                              Number(e.torque_rms), Number(e.torque_rms_measured), Number(e.joint1_rms));
 }
 
-// The report folder: the parameter table, the correlation matrix, and per log the measured and
-// simulated angles (window by window) as CSV and a figure.
-void WriteReport(const std::string& dir, const ident::IdentifyResult& r, const std::vector<ident::MotionLog>& logs,
-                 const std::vector<ident::MotionLog>& validation, const ident::IdentifyOptions& options) {
-  std::filesystem::create_directories(dir);
+// The report's parameter table and correlation matrix (parameters.csv, correlation.csv).
+void WriteParameterTables(const std::string& dir, const ident::IdentifyResult& r) {
   std::string params = "parameter,base,identified,sigma,determined\n";
   for (const ident::FittedParameter& p : r.table)
     params += fmt::format("{},{},{},{},{}\n", p.name, p.base, p.value, std::isfinite(p.sigma) ? fmt::format("{}", p.sigma) : "",
@@ -146,46 +143,58 @@ void WriteReport(const std::string& dir, const ident::IdentifyResult& r, const s
     corr += "\n";
   }
   io::WriteFileAtomically(dir + "/correlation.csv", corr);
-  int index = 0;
-  const auto comparison = [&](const ident::MotionLog& log, const char* kind) {
-    const std::vector<ident::ComparisonSample> rows = ident::Compare(log, r.parameters, options);
-    io::Table t;
-    t.columns = {"t", "theta1_log", "theta2_log", "theta1_model", "theta2_model", "input"};
-    for (const ident::ComparisonSample& s : rows) t.rows.push_back({s.t, s.theta1_log, s.theta2_log, s.theta1_model, s.theta2_model, s.input});
-    const std::string stem = fmt::format("{}/{}-{}", dir, kind, ++index);
-    io::WriteCsv(stem + ".csv", t);
-    if (!io::GnuplotAvailable() || t.rows.size() < 2) return;
-    const std::string script = fmt::format(
-        "{}\nset output '@OUTPUT@'\nset datafile separator ','\nset key outside top center horizontal\n"
-        "set multiplot layout 2,1 title \"{}\"\nset ylabel 'theta1 (rad)'\n"
-        "plot '{}.csv' using 1:2 with lines lw 2 lc rgb '#444444' title 'log', '' using 1:4 with lines lw 1.5 lc rgb '#d62728' title 'identified model'\n"
-        "set ylabel 'theta2 (rad)'\nset xlabel 't (s)'\n"
-        "plot '{}.csv' using 1:3 with lines lw 2 lc rgb '#444444' title 'log', '' using 1:5 with lines lw 1.5 lc rgb '#1f77b4' title 'identified model'\n"
-        "unset multiplot\n",
-        io::TerminalFor(stem + ".svg", "--report", 1000, 700), Printable(log.path), stem, stem);
-    io::RunGnuplot(script, stem + ".svg");
-    // The torques: what the log applied and what the model needs for the logged motion.
-    io::Table torques;
-    torques.columns = {"t", "elbow_torque_log", "elbow_torque_model", "joint1_residual"};
-    for (const ident::TorqueSample& s : ident::TorqueComparison(log, r.parameters, options))
-      torques.rows.push_back({s.t, s.elbow_log, s.elbow_model, s.joint1_residual});
-    io::WriteCsv(stem + "-torque.csv", torques);
-    if (torques.rows.size() < 2) return;
-    const std::string torque_script = fmt::format(
-        "{}\nset output '@OUTPUT@'\nset datafile separator ','\nset key outside top center horizontal\n"
-        "set title \"{}: inverse dynamics\"\nset ylabel 'torque (N*m)'\nset xlabel 't (s)'\n"
-        "plot '{}-torque.csv' using 1:2 with lines lw 2 lc rgb '#444444' title 'elbow, log', "
-        "'' using 1:3 with lines lw 1.5 lc rgb '#d62728' title 'elbow, identified model', "
-        "'' using 1:4 with lines lw 1 lc rgb '#2ca02c' title 'joint 1 residual'\n",
-        io::TerminalFor(stem + "-torque.svg", "--report", 1000, 450), Printable(log.path), stem);
-    io::RunGnuplot(torque_script, stem + "-torque.svg");
-  };
-  for (const ident::MotionLog& log : logs) comparison(log, "fit");
-  index = 0;
-  for (const ident::MotionLog& log : validation) comparison(log, "validate");
 }
 
-int RunIdentify(const IdentifyFlags& o, const std::string& command_line) {
+// One log beside the identified model, as `stem`.csv (the angles, window by window) and
+// `stem`-torque.csv (the inverse-dynamics torques), each with its figure when gnuplot is there.
+void WriteComparison(const std::string& stem, const ident::MotionLog& log, const ident::IdentifyResult& r,
+                     const ident::IdentifyOptions& options) {
+  const std::vector<ident::ComparisonSample> rows = ident::Compare(log, r.parameters, options);
+  io::Table t;
+  t.columns = {"t", "theta1_log", "theta2_log", "theta1_model", "theta2_model", "input"};
+  for (const ident::ComparisonSample& s : rows) t.rows.push_back({s.t, s.theta1_log, s.theta2_log, s.theta1_model, s.theta2_model, s.input});
+  io::WriteCsv(stem + ".csv", t);
+  if (!io::GnuplotAvailable() || t.rows.size() < 2) return;
+  const std::string script = fmt::format(
+      "{}\nset output '@OUTPUT@'\nset datafile separator ','\nset key outside top center horizontal\n"
+      "set multiplot layout 2,1 title \"{}\"\nset ylabel 'theta1 (rad)'\n"
+      "plot '{}.csv' using 1:2 with lines lw 2 lc rgb '#444444' title 'log', '' using 1:4 with lines lw 1.5 lc rgb '#d62728' title 'identified model'\n"
+      "set ylabel 'theta2 (rad)'\nset xlabel 't (s)'\n"
+      "plot '{}.csv' using 1:3 with lines lw 2 lc rgb '#444444' title 'log', '' using 1:5 with lines lw 1.5 lc rgb '#1f77b4' title 'identified model'\n"
+      "unset multiplot\n",
+      io::TerminalFor(stem + ".svg", "--report", 1000, 700), Printable(log.path), stem, stem);
+  io::RunGnuplot(script, stem + ".svg");
+  // The torques: what the log applied and what the model needs for the logged motion.
+  io::Table torques;
+  torques.columns = {"t", "elbow_torque_log", "elbow_torque_model", "joint1_residual"};
+  for (const ident::TorqueSample& s : ident::TorqueComparison(log, r.parameters, options))
+    torques.rows.push_back({s.t, s.elbow_log, s.elbow_model, s.joint1_residual});
+  io::WriteCsv(stem + "-torque.csv", torques);
+  if (torques.rows.size() < 2) return;
+  const std::string torque_script = fmt::format(
+      "{}\nset output '@OUTPUT@'\nset datafile separator ','\nset key outside top center horizontal\n"
+      "set title \"{}: inverse dynamics\"\nset ylabel 'torque (N*m)'\nset xlabel 't (s)'\n"
+      "plot '{}-torque.csv' using 1:2 with lines lw 2 lc rgb '#444444' title 'elbow, log', "
+      "'' using 1:3 with lines lw 1.5 lc rgb '#d62728' title 'elbow, identified model', "
+      "'' using 1:4 with lines lw 1 lc rgb '#2ca02c' title 'joint 1 residual'\n",
+      io::TerminalFor(stem + "-torque.svg", "--report", 1000, 450), Printable(log.path), stem);
+  io::RunGnuplot(torque_script, stem + "-torque.svg");
+}
+
+// The report folder: the parameter table, the correlation matrix, and per log the measured and
+// simulated angles (window by window) as CSV and a figure.
+void WriteReport(const std::string& dir, const ident::IdentifyResult& r, const std::vector<ident::MotionLog>& logs,
+                 const std::vector<ident::MotionLog>& validation, const ident::IdentifyOptions& options) {
+  std::filesystem::create_directories(dir);
+  WriteParameterTables(dir, r);
+  for (std::size_t i = 0; i < logs.size(); ++i) WriteComparison(fmt::format("{}/fit-{}", dir, i + 1), logs[i], r, options);
+  for (std::size_t i = 0; i < validation.size(); ++i)
+    WriteComparison(fmt::format("{}/validate-{}", dir, i + 1), validation[i], r, options);
+}
+
+// The identification's options from the flags, checked in the order the flags' errors are
+// reported; throws InputError naming the flag.
+ident::IdentifyOptions OptionsFromFlags(const IdentifyFlags& o) {
   if (o.logs.empty()) throw InputError("LOG", "", "no log given");
   if (o.model.empty()) throw InputError("--model", "", "required: the base model (preset or YAML)");
   ident::IdentifyOptions options;
@@ -210,6 +219,11 @@ int RunIdentify(const IdentifyFlags& o, const std::string& command_line) {
   options.smoothing = o.smoothing;
   options.window = o.window;
   options.refine = !o.no_refine;
+  return options;
+}
+
+// Throws InputError when --output's folder or --report cannot be written.
+void RequireOutputs(const IdentifyFlags& o) {
   RequireOutputDirectory(o.output, "--output");
   if (!o.report.empty()) {
     std::error_code ec;
@@ -217,31 +231,45 @@ int RunIdentify(const IdentifyFlags& o, const std::string& command_line) {
       throw InputError("--report", o.report, "exists and is not a folder (expected a folder to write the report into)");
     RequireOutputDirectory(o.report, "--report");
   }
-  const model::RobotModel base = LoadModelFor("--model", o.model);
+}
+
+// What the fit reads: the base model, the column map if any, and the logs to fit and to validate on.
+struct IdentifyInputs {
+  model::RobotModel base;
   std::unique_ptr<ident::ColumnMap> map;
-  if (!o.columns.empty()) map = std::make_unique<ident::ColumnMap>(ident::ReadColumnMap(o.columns));
-  const std::vector<ident::MotionLog> logs = ReadLogs(o.logs, map.get(), o.from, o.to, "LOG");
-  const std::vector<ident::MotionLog> validation = ReadLogs(o.validate, map.get(), o.from, o.to, "--validate");
-  for (const ident::MotionLog& log : logs)
+  std::vector<ident::MotionLog> logs, validation;
+};
+
+// Reads the inputs; throws InputError for a fitted log whose input unit is not --input's.
+IdentifyInputs ReadInputs(const IdentifyFlags& o, const ident::IdentifyOptions& options) {
+  IdentifyInputs in;
+  in.base = LoadModelFor("--model", o.model);
+  if (!o.columns.empty()) in.map = std::make_unique<ident::ColumnMap>(ident::ReadColumnMap(o.columns));
+  in.logs = ReadLogs(o.logs, in.map.get(), o.from, o.to, "LOG");
+  in.validation = ReadLogs(o.validate, in.map.get(), o.from, o.to, "--validate");
+  for (const ident::MotionLog& log : in.logs)
     if ((log.input_unit == ident::InputUnit::kNewtonMetre) != (options.input == ident::InputUnit::kNewtonMetre))
       throw InputError(log.path, "input", fmt::format("the log's elbow input is in {}, but --input is {}",
                                                       ident::InputUnitName(log.input_unit), o.input));
+  return in;
+}
 
-  const ident::IdentifyResult r = ident::Identify(logs, base.parameters, options);
-  const std::vector<ident::FitErrors> validation_errors =
-      validation.empty() ? std::vector<ident::FitErrors>{} : ident::Evaluate(validation, r.parameters, options);
-
+// The identified model: the base model with the fitted parameters, named after --output, with
+// the fit's provenance (logs and their hashes, the fitted values, the status, the command).
+model::RobotModel IdentifiedModel(const IdentifyFlags& o, const IdentifyInputs& in, const ident::IdentifyOptions& options,
+                                  const ident::IdentifyResult& r, const std::string& command_line) {
+  const model::RobotModel& base = in.base;
   model::RobotModel out = base;
   out.parameters = r.parameters;
   out.name = o.output.empty() ? base.name + "-identified" : std::filesystem::path(o.output).stem().string();
-  out.description = fmt::format("{} identified from {} log window(s) (brachio identify)", base.name, logs.size());
+  out.description = fmt::format("{} identified from {} log window(s) (brachio identify)", base.name, in.logs.size());
   out.provenance.clear();
   out.provenance.emplace_back("base_model", base.source.empty() ? base.name : base.source);
-  for (std::size_t i = 0; i < logs.size(); ++i) {
-    out.provenance.emplace_back(fmt::format("log {}", i + 1), logs[i].path);
-    out.provenance.emplace_back(fmt::format("log {} sha256", i + 1), logs[i].sha256);
+  for (std::size_t i = 0; i < in.logs.size(); ++i) {
+    out.provenance.emplace_back(fmt::format("log {}", i + 1), in.logs[i].path);
+    out.provenance.emplace_back(fmt::format("log {} sha256", i + 1), in.logs[i].sha256);
   }
-  if (map) out.provenance.emplace_back("columns", o.columns);
+  if (in.map) out.provenance.emplace_back("columns", o.columns);
   out.provenance.emplace_back("fitted", fmt::format("{}", fmt::join(options.fit, ",")));
   for (const ident::FittedParameter& p : r.table)
     out.provenance.emplace_back(
@@ -251,63 +279,85 @@ int RunIdentify(const IdentifyFlags& o, const std::string& command_line) {
   out.provenance.emplace_back("status", ident::IdentifyStatusName(r.status));
   out.provenance.emplace_back("tool", fmt::format("brachio {}", Version()));
   out.provenance.emplace_back("command", command_line);
+  return out;
+}
 
+// The fit as JSON (--json, and the report's summary.json); "model" when one was written.
+nlohmann::json SummaryJson(const IdentifyFlags& o, const IdentifyInputs& in, const ident::IdentifyOptions& options,
+                           const ident::IdentifyResult& r, const std::vector<ident::FitErrors>& validation_errors,
+                           bool failed) {
+  nlohmann::json j;
+  j["status"] = ident::IdentifyStatusName(r.status);
+  j["message"] = r.message;
+  j["base_model"] = in.base.name;
+  j["fitted"] = options.fit;
+  nlohmann::json params = nlohmann::json::array();
+  for (const ident::FittedParameter& p : r.table)
+    params.push_back({{"name", p.name}, {"base", p.base}, {"value", p.value},
+                      {"sigma", std::isfinite(p.sigma) ? nlohmann::json(p.sigma) : nlohmann::json()},
+                      {"determined", p.determined}});
+  j["parameters"] = params;
+  nlohmann::json base_params = nlohmann::json::array();
+  for (const ident::FittedParameter& p : r.base_table)
+    base_params.push_back({{"name", p.name}, {"base", p.base}, {"value", p.value}, {"sigma", p.sigma}});
+  j["base_parameters"] = base_params;
+  j["undetermined"] = r.undetermined;
+  j["fit_errors"] = ErrorsJson(r.fit_errors);
+  j["base_errors"] = ErrorsJson(r.base_errors);
+  j["validation_errors"] = ErrorsJson(validation_errors);
+  j["equations"] = r.equations;
+  j["effective_samples"] = r.effective_samples;
+  j["refined"] = r.refined;
+  j["stage2_iterations"] = r.stage2_iterations;
+  j["notes"] = r.notes;
+  if (!o.output.empty() && !failed) j["model"] = o.output;
+  return j;
+}
+
+// The fit as text on standard output: the logs' notes, the parameter tables, the undetermined
+// directions, the notes and the fit errors.
+void PrintSummary(const IdentifyFlags& o, const IdentifyInputs& in, const ident::IdentifyOptions& options,
+                  const ident::IdentifyResult& r, const std::vector<ident::FitErrors>& validation_errors, bool failed) {
+  std::cout << fmt::format("identify: {} from {} log window(s), base {}: {}\n", fmt::join(options.fit, ","), in.logs.size(),
+                           in.base.name, ident::IdentifyStatusName(r.status));
+  for (const ident::MotionLog& log : in.logs)
+    for (const std::string& note : log.notes) std::cout << "  log " << Printable(log.path) << ": " << note << "\n";
+  std::cout << fmt::format("  {:<6} {:>12} {:>12} {:>10}\n", "param", "base", "identified", "sigma");
+  for (const ident::FittedParameter& p : r.table)
+    std::cout << fmt::format("  {:<6} {:>12.6g} {:>12.6g} {:>10}\n", p.name, p.base, p.value,
+                             p.determined ? fmt::format("{:.2g}", p.sigma) : "undetermined");
+  std::cout << "  base parameters (the combinations eq. 7 is linear in) the fit changes:\n";
+  for (const ident::FittedParameter& p : r.base_table)
+    std::cout << fmt::format("    {:<20} {:>12.6g} -> {:>12.6g} +/- {:.2g}\n", p.name, p.base, p.value, p.sigma);
+  for (const std::string& u : r.undetermined) std::cout << "  undetermined: " << u << "\n";
+  for (const std::string& n : r.notes) std::cout << "  note: " << n << "\n";
+  PrintErrors("fit errors (the identified model, window by window from the log's states):", r.fit_errors);
+  PrintErrors("the base model on the same logs:", r.base_errors);
+  if (!validation_errors.empty()) PrintErrors("validation (logs not used in the fit):", validation_errors);
+  if (!r.message.empty()) std::cout << "  " << r.message << "\n";
+  if (!o.output.empty() && !failed) std::cout << "wrote " << o.output << "\n";
+}
+
+int RunIdentify(const IdentifyFlags& o, const std::string& command_line) {
+  const ident::IdentifyOptions options = OptionsFromFlags(o);
+  RequireOutputs(o);
+  const IdentifyInputs in = ReadInputs(o, options);
+
+  const ident::IdentifyResult r = ident::Identify(in.logs, in.base.parameters, options);
+  const std::vector<ident::FitErrors> validation_errors =
+      in.validation.empty() ? std::vector<ident::FitErrors>{} : ident::Evaluate(in.validation, r.parameters, options);
+
+  const model::RobotModel out = IdentifiedModel(o, in, options, r, command_line);
   const bool failed = r.status == ident::IdentifyStatus::kNoInformation || r.status == ident::IdentifyStatus::kNumericalFailure;
   if (!failed) {
     model::Validate(out.parameters, o.output.empty() ? std::string("identified model") : o.output);
-    if (!o.report.empty()) WriteReport(o.report, r, logs, validation, options);
+    if (!o.report.empty()) WriteReport(o.report, r, in.logs, in.validation, options);
     if (!o.output.empty()) io::WriteFileAtomically(o.output, model::ModelToYaml(out));
   }
-
-  {
-    nlohmann::json j;
-    j["status"] = ident::IdentifyStatusName(r.status);
-    j["message"] = r.message;
-    j["base_model"] = base.name;
-    j["fitted"] = options.fit;
-    nlohmann::json params = nlohmann::json::array();
-    for (const ident::FittedParameter& p : r.table)
-      params.push_back({{"name", p.name}, {"base", p.base}, {"value", p.value},
-                        {"sigma", std::isfinite(p.sigma) ? nlohmann::json(p.sigma) : nlohmann::json()},
-                        {"determined", p.determined}});
-    j["parameters"] = params;
-    nlohmann::json base_params = nlohmann::json::array();
-    for (const ident::FittedParameter& p : r.base_table)
-      base_params.push_back({{"name", p.name}, {"base", p.base}, {"value", p.value}, {"sigma", p.sigma}});
-    j["base_parameters"] = base_params;
-    j["undetermined"] = r.undetermined;
-    j["fit_errors"] = ErrorsJson(r.fit_errors);
-    j["base_errors"] = ErrorsJson(r.base_errors);
-    j["validation_errors"] = ErrorsJson(validation_errors);
-    j["equations"] = r.equations;
-    j["effective_samples"] = r.effective_samples;
-    j["refined"] = r.refined;
-    j["stage2_iterations"] = r.stage2_iterations;
-    j["notes"] = r.notes;
-    if (!o.output.empty() && !failed) j["model"] = o.output;
-    if (!o.report.empty() && !failed) io::WriteFileAtomically(o.report + "/summary.json", j.dump(2) + "\n");
-    if (o.json) std::cout << j.dump(2) << "\n";
-  }
-  if (!o.json) {
-    std::cout << fmt::format("identify: {} from {} log window(s), base {}: {}\n", fmt::join(options.fit, ","), logs.size(),
-                             base.name, ident::IdentifyStatusName(r.status));
-    for (const ident::MotionLog& log : logs)
-      for (const std::string& note : log.notes) std::cout << "  log " << Printable(log.path) << ": " << note << "\n";
-    std::cout << fmt::format("  {:<6} {:>12} {:>12} {:>10}\n", "param", "base", "identified", "sigma");
-    for (const ident::FittedParameter& p : r.table)
-      std::cout << fmt::format("  {:<6} {:>12.6g} {:>12.6g} {:>10}\n", p.name, p.base, p.value,
-                               p.determined ? fmt::format("{:.2g}", p.sigma) : "undetermined");
-    std::cout << "  base parameters (the combinations eq. 7 is linear in) the fit changes:\n";
-    for (const ident::FittedParameter& p : r.base_table)
-      std::cout << fmt::format("    {:<20} {:>12.6g} -> {:>12.6g} +/- {:.2g}\n", p.name, p.base, p.value, p.sigma);
-    for (const std::string& u : r.undetermined) std::cout << "  undetermined: " << u << "\n";
-    for (const std::string& n : r.notes) std::cout << "  note: " << n << "\n";
-    PrintErrors("fit errors (the identified model, window by window from the log's states):", r.fit_errors);
-    PrintErrors("the base model on the same logs:", r.base_errors);
-    if (!validation_errors.empty()) PrintErrors("validation (logs not used in the fit):", validation_errors);
-    if (!r.message.empty()) std::cout << "  " << r.message << "\n";
-    if (!o.output.empty() && !failed) std::cout << "wrote " << o.output << "\n";
-  }
+  const nlohmann::json summary = SummaryJson(o, in, options, r, validation_errors, failed);
+  if (!o.report.empty() && !failed) io::WriteFileAtomically(o.report + "/summary.json", summary.dump(2) + "\n");
+  if (o.json) std::cout << summary.dump(2) << "\n";
+  if (!o.json) PrintSummary(o, in, options, r, validation_errors, failed);
   if (failed) {
     std::cerr << "error: identify: " << r.message << "\n";
     return 1;

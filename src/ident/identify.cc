@@ -259,95 +259,83 @@ double CorrelationTime(const Eigen::VectorXd& r, const std::vector<int>& joint, 
   return weight > 0.0 ? std::max(1.0, total / weight) : 1.0;
 }
 
-Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const std::vector<std::string>& fit) {
-  Stage1 s{eq, base, fit, Eigen::VectorXd(static_cast<Eigen::Index>(fit.size()))};
-  for (std::size_t j = 0; j < fit.size(); ++j) s.scale[static_cast<Eigen::Index>(j)] = Scale(base, fit[j]);
+}  // namespace internal
+
+namespace {
+
+// Levenberg–Marquardt on the stage-1 equations from z0, on the directions whose singular value
+// is above `relative_cutoff` times the largest and above `absolute_cutoff`; a step is taken only
+// when it lowers the residual, and the parameters are clamped to their physical bounds after
+// each step. Leaves the solution in `z`; `notes` (may be null) gets the bounds reached.
+void SolveStage1(const Stage1& s, const Eigen::VectorXd& z0, double relative_cutoff, double absolute_cutoff,
+                 Eigen::VectorXd& z, std::vector<std::string>* notes) {
+  const std::vector<std::string>& fit = s.fit;
   const Eigen::Index n = s.scale.size();
-  Stage1Result out;
-  Eigen::VectorXd z0(n);
-  for (Eigen::Index j = 0; j < n; ++j) z0[j] = Get(base, fit[static_cast<std::size_t>(j)]) / s.scale[j];
-
-  // Directions are kept when their singular value is above `cutoff` (relative to the largest
-  // for the structural pass, an absolute noise-based one for the final pass).
-  const auto solve = [&](double relative_cutoff, double absolute_cutoff, Eigen::VectorXd& z,
-                         std::vector<std::string>* notes) {
-    // Levenberg–Marquardt on the kept directions; a step is taken only when it lowers the
-    // residual, and the parameters are clamped to their physical bounds after each step.
-    z = z0;
-    const auto clamped = [&](const Eigen::VectorXd& zz) {
-      model::Parameters p = s.At(zz);
-      for (const std::string& name : fit) Clamp(p, name, nullptr);
-      Eigen::VectorXd projected(n);
-      for (Eigen::Index k = 0; k < n; ++k) projected[k] = Get(p, fit[static_cast<std::size_t>(k)]) / s.scale[k];
-      return projected;
-    };
-    double lambda = 1e-3;
-    Eigen::VectorXd r = s.Weighted(s.Residuals(s.At(z)));
-    for (int iteration = 0; iteration < 100; ++iteration) {
-      const Eigen::MatrixXd j = s.WeightedJacobian(z);
-      const Eigen::JacobiSVD<Eigen::MatrixXd> svd(j, Eigen::ComputeThinU | Eigen::ComputeThinV);
-      const Eigen::VectorXd sv = svd.singularValues();
-      const Eigen::VectorXd ur = svd.matrixU().transpose() * r;
-      bool taken = false;
-      double step_norm = 0.0;
-      const double previous = r.norm();
-      for (int attempt = 0; attempt < 30 && !taken; ++attempt) {
-        Eigen::VectorXd step = Eigen::VectorXd::Zero(n);
-        for (Eigen::Index k = 0; k < sv.size(); ++k)
-          if (sv[k] > relative_cutoff * sv[0] && sv[k] > absolute_cutoff)
-            step -= svd.matrixV().col(k) * (sv[k] * ur[k] / (sv[k] * sv[k] + lambda * sv[0] * sv[0]));
-        const Eigen::VectorXd trial = clamped(z + step);
-        const Eigen::VectorXd r_trial = s.Weighted(s.Residuals(s.At(trial)));
-        if (r_trial.allFinite() && r_trial.squaredNorm() <= r.squaredNorm()) {
-          step_norm = (trial - z).norm();
-          z = trial;
-          r = r_trial;
-          lambda = std::max(lambda / 10.0, 1e-12);
-          taken = true;
-        } else {
-          lambda *= 10.0;
-        }
-      }
-      if (!taken || step_norm < 1e-10 * (1.0 + z.norm()) || (previous - r.norm()) < 1e-9 * previous) break;
-    }
-    model::Parameters p = s.At(z);
-    for (const std::string& name : fit) Clamp(p, name, notes);
+  z = z0;
+  const auto clamped = [&](const Eigen::VectorXd& zz) {
+    model::Parameters p = s.At(zz);
+    for (const std::string& name : fit) internal::Clamp(p, name, nullptr);
+    Eigen::VectorXd projected(n);
+    for (Eigen::Index k = 0; k < n; ++k) projected[k] = internal::Get(p, fit[static_cast<std::size_t>(k)]) / s.scale[k];
+    return projected;
   };
-
-  // Pass 1: equal weights, structural directions only; then each joint's equations weighted by
-  // their residual RMS and solved again.
-  Eigen::VectorXd z;
-  solve(1e-9, 0.0, z, nullptr);
-  for (int pass = 0; pass < 2; ++pass) {
-    const Eigen::VectorXd r = s.Residuals(s.At(z));
-    Eigen::Vector2d sum = Eigen::Vector2d::Zero(), count = Eigen::Vector2d::Zero();
-    for (std::size_t i = 0; i < eq.rows.size(); ++i) {
-      sum[eq.joint[i]] += r[static_cast<Eigen::Index>(i)] * r[static_cast<Eigen::Index>(i)];
-      count[eq.joint[i]] += 1.0;
-    }
-    for (int j = 0; j < 2; ++j) {
-      const double rms = count[j] > 0 ? std::sqrt(sum[j] / count[j]) : 1.0;
-      s.weight[j] = rms > 1e-12 ? 1.0 / rms : 1e12;
-    }
-    solve(1e-9, 0.0, z, nullptr);
-  }
-
-  // The noise level and the correlation time of the weighted residuals, then the final pass:
-  // a direction whose standard deviation in scaled units exceeds 1 (larger than the parameter
-  // itself) is not determined by the data and stays at the base model.
+  double lambda = 1e-3;
   Eigen::VectorXd r = s.Weighted(s.Residuals(s.At(z)));
-  const double dof = std::max(1.0, static_cast<double>(r.size()) - static_cast<double>(n));
-  const double tau = CorrelationTime(r, eq.joint, eq.segment_end);
-  double sigma2 = r.squaredNorm() / dof * tau;
-  solve(1e-9, std::sqrt(sigma2), z, &out.notes);
-  r = s.Weighted(s.Residuals(s.At(z)));
-  sigma2 = r.squaredNorm() / dof * tau;
+  for (int iteration = 0; iteration < 100; ++iteration) {
+    const Eigen::MatrixXd j = s.WeightedJacobian(z);
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(j, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    const Eigen::VectorXd sv = svd.singularValues();
+    const Eigen::VectorXd ur = svd.matrixU().transpose() * r;
+    bool taken = false;
+    double step_norm = 0.0;
+    const double previous = r.norm();
+    for (int attempt = 0; attempt < 30 && !taken; ++attempt) {
+      Eigen::VectorXd step = Eigen::VectorXd::Zero(n);
+      for (Eigen::Index k = 0; k < sv.size(); ++k)
+        if (sv[k] > relative_cutoff * sv[0] && sv[k] > absolute_cutoff)
+          step -= svd.matrixV().col(k) * (sv[k] * ur[k] / (sv[k] * sv[k] + lambda * sv[0] * sv[0]));
+      const Eigen::VectorXd trial = clamped(z + step);
+      const Eigen::VectorXd r_trial = s.Weighted(s.Residuals(s.At(trial)));
+      if (r_trial.allFinite() && r_trial.squaredNorm() <= r.squaredNorm()) {
+        step_norm = (trial - z).norm();
+        z = trial;
+        r = r_trial;
+        lambda = std::max(lambda / 10.0, 1e-12);
+        taken = true;
+      } else {
+        lambda *= 10.0;
+      }
+    }
+    if (!taken || step_norm < 1e-10 * (1.0 + z.norm()) || (previous - r.norm()) < 1e-9 * previous) break;
+  }
+  model::Parameters p = s.At(z);
+  for (const std::string& name : fit) internal::Clamp(p, name, notes);
+}
 
+// Each joint's equations weighted by 1 / their residual RMS at z.
+void WeightByResidualRms(Stage1& s, const Eigen::VectorXd& z) {
+  const Eigen::VectorXd r = s.Residuals(s.At(z));
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero(), count = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < s.eq.rows.size(); ++i) {
+    sum[s.eq.joint[i]] += r[static_cast<Eigen::Index>(i)] * r[static_cast<Eigen::Index>(i)];
+    count[s.eq.joint[i]] += 1.0;
+  }
+  for (int j = 0; j < 2; ++j) {
+    const double rms = count[j] > 0 ? std::sqrt(sum[j] / count[j]) : 1.0;
+    s.weight[j] = rms > 1e-12 ? 1.0 / rms : 1e12;
+  }
+}
+
+// The result at the solution z: the covariance σ² V Σ⁻² Vᵀ over the directions the data
+// determine (singular value above the noise), the others as undetermined directions, and the
+// base parameters' Jacobian.
+internal::Stage1Result Stage1At(const Stage1& s, const Eigen::VectorXd& z, double sigma2, double tau) {
+  const Eigen::Index n = s.scale.size();
+  internal::Stage1Result out;
   const Eigen::MatrixXd j = s.WeightedJacobian(z);
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(j, Eigen::ComputeThinU | Eigen::ComputeThinV);
   const Eigen::VectorXd sv = svd.singularValues();
   Eigen::MatrixXd cov_z = Eigen::MatrixXd::Zero(n, n);
-  out.null_directions.clear();
   for (Eigen::Index k = 0; k < sv.size(); ++k) {
     const Eigen::VectorXd v = svd.matrixV().col(k);
     if (sv[k] > 1e-9 * sv[0] && sv[k] > std::sqrt(sigma2)) {
@@ -360,9 +348,45 @@ Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const
   out.parameters = s.At(z);
   out.scale = s.scale;
   out.covariance = s.scale.asDiagonal() * cov_z * s.scale.asDiagonal();
-  out.equations = eq.rows.size();
-  out.effective = static_cast<double>(eq.rows.size()) / tau;
+  out.equations = s.eq.rows.size();
+  out.effective = static_cast<double>(s.eq.rows.size()) / tau;
   out.base_jacobian = s.BaseJacobian(z) * s.scale.cwiseInverse().asDiagonal();
+  return out;
+}
+
+}  // namespace
+
+namespace internal {
+
+Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const std::vector<std::string>& fit) {
+  Stage1 s{eq, base, fit, Eigen::VectorXd(static_cast<Eigen::Index>(fit.size()))};
+  for (std::size_t j = 0; j < fit.size(); ++j) s.scale[static_cast<Eigen::Index>(j)] = Scale(base, fit[j]);
+  const Eigen::Index n = s.scale.size();
+  Eigen::VectorXd z0(n);
+  for (Eigen::Index j = 0; j < n; ++j) z0[j] = Get(base, fit[static_cast<std::size_t>(j)]) / s.scale[j];
+
+  // Pass 1: equal weights, structural directions only; then each joint's equations weighted by
+  // their residual RMS and solved again.
+  Eigen::VectorXd z;
+  SolveStage1(s, z0, 1e-9, 0.0, z, nullptr);
+  for (int pass = 0; pass < 2; ++pass) {
+    WeightByResidualRms(s, z);
+    SolveStage1(s, z0, 1e-9, 0.0, z, nullptr);
+  }
+
+  // The noise level and the correlation time of the weighted residuals, then the final pass:
+  // a direction whose standard deviation in scaled units exceeds 1 (larger than the parameter
+  // itself) is not determined by the data and stays at the base model.
+  Eigen::VectorXd r = s.Weighted(s.Residuals(s.At(z)));
+  const double dof = std::max(1.0, static_cast<double>(r.size()) - static_cast<double>(n));
+  const double tau = CorrelationTime(r, eq.joint, eq.segment_end);
+  double sigma2 = r.squaredNorm() / dof * tau;
+  std::vector<std::string> notes;
+  SolveStage1(s, z0, 1e-9, std::sqrt(sigma2), z, &notes);
+  r = s.Weighted(s.Residuals(s.At(z)));
+  sigma2 = r.squaredNorm() / dof * tau;
+  Stage1Result out = Stage1At(s, z, sigma2, tau);
+  out.notes = std::move(notes);
   return out;
 }
 

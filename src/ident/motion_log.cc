@@ -19,57 +19,50 @@ constexpr std::size_t kMinSamples = 20;
 constexpr double kGapFactor = 5.0;     // a step longer than this many median steps is a gap
 constexpr double kMinMotion = 1e-3;    // rad: θ1 and θ2 both moving less than this is no motion
 
-// The units a quantity of a column map may be written in, with their factor to SI.
-struct UnitChoice {
-  const char* name;
-  double scale;
+// The unit names a column's `unit` field takes, each once ("V or N*m"; the other spellings of
+// N*m are left out): the expectation a missing column's message states.
+class UnitNames {
+ public:
+  void Text(const char*, const std::string&, const char*, bool = false) {}
+  void Quantity(const char*, double, Unit, const Bounds&, const char*, bool = false) {}
+  template <class E>
+  void Choice(const char* name, const E&, std::initializer_list<ChoiceName<E>> names, const char*, bool = false) {
+    if (std::string(name) != "unit") return;
+    std::vector<E> seen;
+    for (const auto& n : names) {
+      if (std::find(seen.begin(), seen.end(), n.value) != seen.end()) continue;
+      seen.push_back(n.value);
+      list_ += (list_.empty() ? "" : " or ") + std::string(n.name);
+    }
+  }
+  const std::string& list() const noexcept { return list_; }
+
+ private:
+  std::string list_;
 };
-const std::vector<UnitChoice> kTimeUnits = {{"s", 1.0}, {"ms", 1e-3}};
-const std::vector<UnitChoice> kAngleUnits = {{"rad", 1.0}, {"deg", M_PI / 180.0}};
-const std::vector<UnitChoice> kRateUnits = {{"rad/s", 1.0}, {"deg/s", M_PI / 180.0}};
-const std::vector<UnitChoice> kInputUnits = {{"V", 1.0}, {"N*m", 1.0}};
-const std::vector<UnitChoice> kTorqueUnits = {{"N*m", 1.0}};
 
-std::string UnitList(const std::vector<UnitChoice>& units) {
-  std::string out;
-  for (const auto& u : units) out += (out.empty() ? "" : " or ") + std::string(u.name);
-  return out;
-}
-
-// Reads one column of a map. `offset_unit` null: the quantity takes no offset.
-ColumnSpec ReadSpec(const YAML::Node& columns, const char* name, bool required, const std::vector<UnitChoice>& units,
-                    const Unit* offset_unit, const std::string& source, std::string* unit_name = nullptr) {
+// Reads one column of a map, `columns.<name>`, through ColumnSpec's description; the empty
+// column and the sign's two values are checked here, beside it.
+void ReadColumnSpec(const YAML::Node& columns, const char* name, bool required, ColumnSpec& spec,
+                    const std::string& source) {
   const std::string where = std::string("columns.") + name;
   const YAML::Node node = columns[name];
-  ColumnSpec spec;
   if (!node) {
     if (required) {
-      throw InputError(source, where, fmt::format("missing (expected {{column: <header name>, unit: {}}})", UnitList(units)));
+      UnitNames units;
+      ColumnSpec::VisitFields(spec, units);
+      throw InputError(source, where, fmt::format("missing (expected {{column: <header name>, unit: {}}})", units.list()));
     }
-    return spec;
+    return;
   }
   if (!node.IsMap()) throw InputError(source, where, "expected a map {column: <header name>, unit: ...}");
-  std::vector<std::string> allowed = {"column", "unit", "sign"};
-  if (offset_unit) allowed.emplace_back("offset");
-  yaml::RejectUnknownKeys(node, allowed, source, where + ".");
-  spec.column = yaml::ReadText(node, "column", source, where + ".", true);
+  yaml::FieldReader reader(node, source, where + ".");
+  ColumnSpec::VisitFields(spec, reader);
+  reader.Finish();
   if (spec.column.empty()) throw InputError(source, where + ".column", "empty (expected a column name of the CSV header)");
-  const std::string unit = yaml::ReadText(node, "unit", source, where + ".", true);
-  std::string spelled = unit;
-  if (spelled == "N m" || spelled == "N\xC2\xB7m" || spelled == "Nm") spelled = "N*m";
-  const auto u = std::find_if(units.begin(), units.end(), [&](const UnitChoice& c) { return spelled == c.name; });
-  if (u == units.end()) {
-    throw InputError(source, where + ".unit", fmt::format("'{}' is not a unit of this quantity (expected {})", unit, UnitList(units)));
-  }
-  spec.scale = u->scale;
-  if (unit_name) *unit_name = u->name;
-  if (const YAML::Node s = node["sign"]) {
-    const double sign = s.IsScalar() ? ParseQuantity(s.Scalar(), Unit::kDimensionless, source, where + ".sign") : 0.0;
-    if (sign != 1.0 && sign != -1.0) throw InputError(source, where + ".sign", "expected 1 or -1");
-    spec.sign = sign;
-  }
-  if (offset_unit && node["offset"]) spec.offset = yaml::ReadQuantity(node, "offset", *offset_unit, source, where + ".");
-  return spec;
+  if (spec.sign != 1.0 && spec.sign != -1.0) throw InputError(source, where + ".sign", "expected 1 or -1");
+  yaml::FieldChecker check(source, where + ".");
+  ColumnSpec::VisitFields(spec, check);
 }
 
 // A cell as a number; an empty cell, "nan" or an infinity is NaN (not recorded). Throws
@@ -95,118 +88,108 @@ struct Row {
   int key;  // rows with the same non-negative key may share a segment; −1: never in a segment
 };
 
-}  // namespace
+// The file's rows in SI units, and what its format says about them.
+struct RawLog {
+  std::vector<Row> rows;
+  std::string format;
+  InputUnit input_unit = InputUnit::kVolt;
+  bool input_held = false;
+  bool has_joint1_torque = false;
+};
 
-const char* InputUnitName(InputUnit unit) noexcept { return unit == InputUnit::kVolt ? "V" : "N*m"; }
-
-ColumnMap ReadColumnMap(const std::string& path) {
-  const std::string text = yaml::ReadFileText(path, "column map");
-  const YAML::Node root = yaml::Parse(text, path);
-  if (!root.IsMap()) throw InputError(path, "", "expected a YAML map with keys columns and nan");
-  yaml::RejectUnknownKeys(root, {"columns", "nan"}, path, "");
-  if (const YAML::Node nan = root["nan"]) {
-    if (!nan.IsScalar() || nan.Scalar() != "skip") {
-      throw InputError(path, "nan", fmt::format("'{}': expected skip (rows with nan in a required column are dropped)",
-                                                nan.IsScalar() ? nan.Scalar() : std::string("a non-scalar")));
-    }
+bool IsRunLog(const io::TextTable& table) {
+  for (const char* name : runtime::kLogColumns) {
+    if (table.Column(name) < 0) return false;
   }
-  const YAML::Node columns = yaml::RequireMap(root, "columns", path, "");
-  yaml::RejectUnknownKeys(columns, {"time", "theta1", "theta2", "theta1_dot", "theta2_dot", "input", "joint1_torque"},
-                          path, "columns.");
-  ColumnMap map;
-  map.source = path;
-  const Unit rad = Unit::kRadian, rate = Unit::kRadianPerSecond;
-  map.time = ReadSpec(columns, "time", true, kTimeUnits, nullptr, path);
-  map.theta1 = ReadSpec(columns, "theta1", true, kAngleUnits, &rad, path);
-  map.theta2 = ReadSpec(columns, "theta2", true, kAngleUnits, &rad, path);
-  map.theta1_dot = ReadSpec(columns, "theta1_dot", false, kRateUnits, &rate, path);
-  map.theta2_dot = ReadSpec(columns, "theta2_dot", false, kRateUnits, &rate, path);
-  std::string input_unit;
-  map.input = ReadSpec(columns, "input", true, kInputUnits, nullptr, path, &input_unit);
-  map.input_unit = input_unit == "V" ? InputUnit::kVolt : InputUnit::kNewtonMetre;
-  map.joint1_torque = ReadSpec(columns, "joint1_torque", false, kTorqueUnits, nullptr, path);
-  return map;
+  return true;
 }
 
-MotionLog ReadMotionLog(const std::string& path, const ColumnMap* map) {
-  MotionLog log;
-  log.path = path;
-  log.sha256 = io::Sha256Hex(io::ReadRegularFile(path, "motion log"));
-  const io::TextTable table = io::ReadCsvText(path);
-
-  std::vector<Row> rows(table.rows.size());
-  bool has_joint1_torque = false;
-  const auto is_run_log = [&] {
-    for (const char* name : runtime::kLogColumns) {
-      if (table.Column(name) < 0) return false;
-    }
-    return true;
+// The rows of a CSV read through a column map: every mapped column must exist (the map's error).
+RawLog RowsThroughMap(const io::TextTable& table, const ColumnMap& map, const std::string& path) {
+  RawLog raw;
+  raw.format = "column map " + map.source;
+  raw.input_unit = map.input_unit();
+  const auto column = [&](const ColumnSpec& s, const char* field) {
+    return s.present() ? RequireColumn(table, s.column, map.source, std::string("columns.") + field + ".column", path)
+                       : -1;
   };
-  if (map) {
-    log.format = "column map " + map->source;
-    log.input_unit = map->input_unit;
-    const auto column = [&](const ColumnSpec& s, const char* field) {
-      return s.present() ? RequireColumn(table, s.column, map->source, std::string("columns.") + field + ".column", path)
-                         : -1;
-    };
-    const int ct = column(map->time, "time"), c1 = column(map->theta1, "theta1"), c2 = column(map->theta2, "theta2"),
-              cd1 = column(map->theta1_dot, "theta1_dot"), cd2 = column(map->theta2_dot, "theta2_dot"),
-              cu = column(map->input, "input"), cj = column(map->joint1_torque, "joint1_torque");
-    has_joint1_torque = cj >= 0;
-    const auto value = [&](std::size_t r, int c, const ColumnSpec& s) {
-      return c < 0 ? NAN : s.sign * s.scale * Cell(table, r, c, path) + s.offset;
-    };
-    for (std::size_t r = 0; r < rows.size(); ++r) {
-      rows[r] = {value(r, ct, map->time),        value(r, c1, map->theta1), value(r, c2, map->theta2),
-                 value(r, cd1, map->theta1_dot), value(r, cd2, map->theta2_dot), value(r, cu, map->input),
-                 value(r, cj, map->joint1_torque), 0};
-    }
-  } else if (is_run_log()) {
-    using runtime::LogColumn;
-    using runtime::LogColumnName;
-    log.format = "brachio run log";
-    log.input_unit = InputUnit::kVolt;
-    log.input_held = true;
-    const auto col = [&](LogColumn c) { return table.Column(LogColumnName(c)); };
-    for (std::size_t r = 0; r < rows.size(); ++r) {
-      const double a = Cell(table, r, col(LogColumn::kClosedA), path), b = Cell(table, r, col(LogColumn::kClosedB), path);
-      const double pivot = Cell(table, r, col(LogColumn::kPivotArm), path);
-      // One gripper closed (the two-link model holds): the segment key is the pivot arm.
-      const bool one_closed = (a == 1.0) != (b == 1.0) && (a == 0.0 || a == 1.0) && (b == 0.0 || b == 1.0);
-      const int key = one_closed && (pivot == 0.0 || pivot == 1.0) ? static_cast<int>(pivot) : -1;
-      rows[r] = {Cell(table, r, col(LogColumn::kTime), path),
-                 Cell(table, r, col(LogColumn::kTheta1Estimate), path),
-                 Cell(table, r, col(LogColumn::kTheta2Estimate), path),
-                 Cell(table, r, col(LogColumn::kTheta1RateEstimate), path),
-                 Cell(table, r, col(LogColumn::kTheta2RateEstimate), path),
-                 Cell(table, r, col(LogColumn::kVoltage), path),
-                 NAN,
-                 key};
-    }
-  } else {
-    const char* names[] = {"t", "theta1", "theta2", "theta1_dot", "theta2_dot", "voltage"};
-    for (const char* n : names) {
-      if (table.Column(n) < 0) {
-        throw InputError(path, "header",
-                         fmt::format("not a brachio run log or trajectory (no column \"{}\"; expected the columns "
-                                     "`brachio run` or `brachio simulate` write, or a column map)",
-                                     n));
-      }
-    }
-    log.format = "brachio trajectory";
-    log.input_unit = InputUnit::kVolt;
-    for (std::size_t r = 0; r < rows.size(); ++r) {
-      rows[r] = {Cell(table, r, table.Column("t"), path),          Cell(table, r, table.Column("theta1"), path),
-                 Cell(table, r, table.Column("theta2"), path),     Cell(table, r, table.Column("theta1_dot"), path),
-                 Cell(table, r, table.Column("theta2_dot"), path), Cell(table, r, table.Column("voltage"), path),
-                 NAN,                                              0};
+  const int ct = column(map.time, "time"), c1 = column(map.theta1, "theta1"), c2 = column(map.theta2, "theta2"),
+            cd1 = column(map.theta1_dot, "theta1_dot"), cd2 = column(map.theta2_dot, "theta2_dot"),
+            cu = column(map.input, "input"), cj = column(map.joint1_torque, "joint1_torque");
+  raw.has_joint1_torque = cj >= 0;
+  const auto value = [&](std::size_t r, int c, const ColumnSpec& s) {
+    return c < 0 ? NAN : s.sign * s.scale() * Cell(table, r, c, path) + s.offset;
+  };
+  raw.rows.resize(table.rows.size());
+  for (std::size_t r = 0; r < raw.rows.size(); ++r) {
+    raw.rows[r] = {value(r, ct, map.time),        value(r, c1, map.theta1), value(r, c2, map.theta2),
+                   value(r, cd1, map.theta1_dot), value(r, cd2, map.theta2_dot), value(r, cu, map.input),
+                   value(r, cj, map.joint1_torque), 0};
+  }
+  return raw;
+}
+
+// The rows of a `brachio run` log: the estimates and the voltage command, each row keyed by its
+// pivot arm while exactly one gripper is closed (the two-link model holds only then).
+RawLog RowsOfRunLog(const io::TextTable& table, const std::string& path) {
+  using runtime::LogColumn;
+  using runtime::LogColumnName;
+  RawLog raw;
+  raw.format = "brachio run log";
+  raw.input_unit = InputUnit::kVolt;
+  raw.input_held = true;
+  const auto col = [&](LogColumn c) { return table.Column(LogColumnName(c)); };
+  raw.rows.resize(table.rows.size());
+  for (std::size_t r = 0; r < raw.rows.size(); ++r) {
+    const double a = Cell(table, r, col(LogColumn::kClosedA), path), b = Cell(table, r, col(LogColumn::kClosedB), path);
+    const double pivot = Cell(table, r, col(LogColumn::kPivotArm), path);
+    // One gripper closed (the two-link model holds): the segment key is the pivot arm.
+    const bool one_closed = (a == 1.0) != (b == 1.0) && (a == 0.0 || a == 1.0) && (b == 0.0 || b == 1.0);
+    const int key = one_closed && (pivot == 0.0 || pivot == 1.0) ? static_cast<int>(pivot) : -1;
+    raw.rows[r] = {Cell(table, r, col(LogColumn::kTime), path),
+                   Cell(table, r, col(LogColumn::kTheta1Estimate), path),
+                   Cell(table, r, col(LogColumn::kTheta2Estimate), path),
+                   Cell(table, r, col(LogColumn::kTheta1RateEstimate), path),
+                   Cell(table, r, col(LogColumn::kTheta2RateEstimate), path),
+                   Cell(table, r, col(LogColumn::kVoltage), path),
+                   NAN,
+                   key};
+  }
+  return raw;
+}
+
+// The rows of a `brachio simulate` trajectory; throws InputError(path, "header") for a CSV that
+// is neither a trajectory nor a run log.
+RawLog RowsOfTrajectory(const io::TextTable& table, const std::string& path) {
+  const char* names[] = {"t", "theta1", "theta2", "theta1_dot", "theta2_dot", "voltage"};
+  for (const char* n : names) {
+    if (table.Column(n) < 0) {
+      throw InputError(path, "header",
+                       fmt::format("not a brachio run log or trajectory (no column \"{}\"; expected the columns "
+                                   "`brachio run` or `brachio simulate` write, or a column map)",
+                                   n));
     }
   }
+  RawLog raw;
+  raw.format = "brachio trajectory";
+  raw.input_unit = InputUnit::kVolt;
+  raw.rows.resize(table.rows.size());
+  for (std::size_t r = 0; r < raw.rows.size(); ++r) {
+    raw.rows[r] = {Cell(table, r, table.Column("t"), path),          Cell(table, r, table.Column("theta1"), path),
+                   Cell(table, r, table.Column("theta2"), path),     Cell(table, r, table.Column("theta1_dot"), path),
+                   Cell(table, r, table.Column("theta2_dot"), path), Cell(table, r, table.Column("voltage"), path),
+                   NAN,                                              0};
+  }
+  return raw;
+}
 
-  // Drop rows without a time, with nan in a required column, or not later than the last kept.
+// Appends the usable rows to `log` (its samples) and returns their segment keys: a row without a
+// finite time, with NaN in θ1, θ2 or the input, or not later than the last kept is dropped, each
+// reason counted in a note.
+std::vector<int> KeepUsableRows(const RawLog& raw, MotionLog& log) {
   std::size_t no_time = 0, no_theta1 = 0, no_theta2 = 0, no_input = 0, not_increasing = 0;
   std::vector<int> keys;
-  for (const Row& row : rows) {
+  for (const Row& row : raw.rows) {
     if (!std::isfinite(row.t)) {
       ++no_time;
       continue;
@@ -225,7 +208,7 @@ MotionLog ReadMotionLog(const std::string& path, const ColumnMap* map) {
     log.theta1_dot.push_back(row.theta1_dot);
     log.theta2_dot.push_back(row.theta2_dot);
     log.input.push_back(row.input);
-    if (has_joint1_torque) log.joint1_torque.push_back(row.joint1_torque);
+    if (raw.has_joint1_torque) log.joint1_torque.push_back(row.joint1_torque);
     keys.push_back(row.key);
   }
   const auto note = [&](std::size_t count, const std::string& what) {
@@ -236,6 +219,12 @@ MotionLog ReadMotionLog(const std::string& path, const ColumnMap* map) {
   note(no_theta2, "with nan in theta2");
   note(no_input, "with nan in the input");
   note(not_increasing, "with a time not after the previous row's");
+  return keys;
+}
+
+// Throws InputError(path, "rows") for fewer than kMinSamples samples, and (path, "theta1") when
+// θ1 and θ2 both range over less than kMinMotion.
+void RequireSamplesAndMotion(const MotionLog& log, const std::string& path) {
   if (log.size() < kMinSamples) {
     throw InputError(path, "rows", fmt::format("{} usable sample{} (expected at least {} with a time, theta1, theta2 "
                                                "and the input)",
@@ -247,8 +236,12 @@ MotionLog ReadMotionLog(const std::string& path, const ColumnMap* map) {
     throw InputError(path, "theta1", fmt::format("no motion: theta1 and theta2 each range over less than {} rad",
                                                  FormatNumber(kMinMotion)));
   }
+}
 
-  // Gaps: a step longer than kGapFactor median steps ends a segment.
+// The log's segments: runs of samples with the same non-negative key, split where a step is
+// longer than kGapFactor median steps; runs shorter than kMinSamples are dropped (counted).
+// Throws InputError(path, "segments") when none is left.
+void Segment(MotionLog& log, const std::vector<int>& keys, const std::string& path) {
   std::vector<double> steps(log.size() - 1);
   for (std::size_t i = 1; i < log.size(); ++i) steps[i - 1] = log.t[i] - log.t[i - 1];
   std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
@@ -282,10 +275,12 @@ MotionLog ReadMotionLog(const std::string& path, const ColumnMap* map) {
                                  log.format == "brachio run log" ? "exactly one gripper closed, the same pivot arm"
                                                                  : "without a gap"));
   }
-  return log;
 }
 
-MotionLog Window(const MotionLog& log, double from, double to, const std::string& from_field, const std::string& to_field) {
+// Throws InputError naming `from_field` or `to_field` when [from, to] is empty, lies outside
+// the log, or keeps fewer than kMinSamples samples; otherwise the kept samples [first, last).
+std::pair<std::size_t, std::size_t> WindowSamples(const MotionLog& log, double from, double to,
+                                                  const std::string& from_field, const std::string& to_field) {
   if (!(from < to)) {
     throw InputError(log.path, to_field, fmt::format("{} s is not after the window's start {} s", FormatNumber(to), FormatNumber(from)));
   }
@@ -303,6 +298,66 @@ MotionLog Window(const MotionLog& log, double from, double to, const std::string
     throw InputError(log.path, to_field, fmt::format("the window {} to {} s keeps {} samples (expected at least {})",
                                                    FormatNumber(from), FormatNumber(to), last - first, kMinSamples));
   }
+  return {first, last};
+}
+
+}  // namespace
+
+const char* InputUnitName(InputUnit unit) noexcept { return unit == InputUnit::kVolt ? "V" : "N*m"; }
+
+double ColumnUnitScale(ColumnUnit unit) noexcept {
+  switch (unit) {
+    case ColumnUnit::kMillisecond: return 1e-3;
+    case ColumnUnit::kDegree:
+    case ColumnUnit::kDegreePerSecond: return M_PI / 180.0;
+    case ColumnUnit::kSecond:
+    case ColumnUnit::kRadian:
+    case ColumnUnit::kRadianPerSecond:
+    case ColumnUnit::kVolt:
+    case ColumnUnit::kNewtonMetre: return 1.0;
+  }
+  return 1.0;
+}
+
+ColumnMap ReadColumnMap(const std::string& path) {
+  const std::string text = yaml::ReadFileText(path, "column map");
+  const YAML::Node root = yaml::Parse(text, path);
+  if (!root.IsMap()) throw InputError(path, "", "expected a YAML map with keys columns and nan");
+  ColumnMap map;
+  map.source = path;
+  yaml::FieldReader reader(root, path, "");
+  reader.Allow("columns");
+  ColumnMap::VisitFields(map, reader);
+  reader.Finish();
+  const YAML::Node columns = yaml::RequireMap(root, "columns", path, "");
+  std::vector<std::string> names;
+  ColumnMap::VisitColumns(map, [&](const char* name, const ColumnSpec&, bool) { names.emplace_back(name); });
+  yaml::RejectUnknownKeys(columns, names, path, "columns.");
+  ColumnMap::VisitColumns(map, [&](const char* name, ColumnSpec& spec, bool required) {
+    ReadColumnSpec(columns, name, required, spec, path);
+  });
+  return map;
+}
+
+MotionLog ReadMotionLog(const std::string& path, const ColumnMap* map) {
+  MotionLog log;
+  log.path = path;
+  log.sha256 = io::Sha256Hex(io::ReadRegularFile(path, "motion log"));
+  const io::TextTable table = io::ReadCsvText(path);
+  const RawLog raw = map ? RowsThroughMap(table, *map, path)
+                         : IsRunLog(table) ? RowsOfRunLog(table, path) : RowsOfTrajectory(table, path);
+  log.format = raw.format;
+  log.input_unit = raw.input_unit;
+  log.input_held = raw.input_held;
+  const std::vector<int> keys = KeepUsableRows(raw, log);
+  RequireSamplesAndMotion(log, path);
+  Segment(log, keys, path);
+  return log;
+}
+
+MotionLog Window(const MotionLog& log, double from, double to, const std::string& from_field, const std::string& to_field) {
+  const std::pair<std::size_t, std::size_t> kept = WindowSamples(log, from, to, from_field, to_field);
+  const std::size_t first = kept.first, last = kept.second;
   MotionLog out;
   out.path = log.path;
   out.sha256 = log.sha256;

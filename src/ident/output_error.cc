@@ -451,128 +451,148 @@ std::vector<FitErrors> Evaluate(const std::vector<MotionLog>& logs, const model:
   return out;
 }
 
-IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Parameters& base_in,
-                        const IdentifyOptions& options) {
-  const std::vector<std::string> fit = ResolveFit(options.fit, options.input);
-  IdentifyResult result;
-  model::Parameters base = WithTorqueInput(base_in, options.input);
-  if (options.input == InputUnit::kNewtonMetre && base_in.K != 1.0)
-    result.notes.push_back(fmt::format("the input is a torque: K = 1 N*m per N*m (the base model has {})", FormatNumber(base_in.K)));
+namespace {
 
-  const internal::Equations eq = internal::BuildEquations(logs, base, fit, options);
-  if (eq.rows.size() < 20) {
-    result.status = IdentifyStatus::kNoInformation;
-    result.message = fmt::format("only {} usable equations after smoothing (at least 20 are needed): the logs are too short "
-                                 "for a {} s smoothing window, or the joints hardly move",
-                                 eq.rows.size(), FormatNumber(options.smoothing));
-    result.parameters = base;
-    return result;
-  }
-  internal::Stage1Result s1 = internal::RunStage1(eq, base, fit);
-  result.notes.insert(result.notes.end(), s1.notes.begin(), s1.notes.end());
-  result.equations = s1.equations;
-  result.effective_samples = s1.effective;
-  result.parameters = s1.parameters;
-  Eigen::MatrixXd covariance = s1.covariance;
-  const Eigen::Index n = static_cast<Eigen::Index>(fit.size());
-  if (static_cast<Eigen::Index>(s1.null_directions.size()) == n) {
-    result.status = IdentifyStatus::kNoInformation;
-    result.message = "the logs determine none of the fitted parameters";
-  }
+// The identification's state between its steps: what is fitted, from which base model, stage 1's
+// result, and the covariance of the current estimate (SI).
+struct FitState {
+  std::vector<std::string> fit;
+  model::Parameters base;  // with K = 1 for a torque input
+  internal::Stage1Result s1;
+  Eigen::MatrixXd covariance;
+};
 
+// Stage 2's windows, none when it is not asked for or cannot run (each reason a note).
+std::vector<ShootingWindow> Stage2Windows(const std::vector<MotionLog>& logs, const IdentifyOptions& options,
+                                          std::vector<std::string>& notes) {
   bool joint1_inputs = false;
   for (const MotionLog& log : logs) joint1_inputs = joint1_inputs || !log.joint1_torque.empty();
   if (options.refine && joint1_inputs)
-    result.notes.push_back("stage 2 (output error) skipped: the simulator has no joint-1 torque input; the result is stage 1's");
+    notes.push_back("stage 2 (output error) skipped: the simulator has no joint-1 torque input; the result is stage 1's");
   const std::vector<ShootingWindow> windows =
       options.refine && !joint1_inputs ? MakeWindows(logs, options.smoothing, options.window, options.max_windows)
                                        : std::vector<ShootingWindow>{};
   if (options.refine && !joint1_inputs && windows.empty())
-    result.notes.push_back("stage 2 (output error) skipped: no segment is long enough for a window; the result is stage 1's");
-  if (!windows.empty() && result.status == IdentifyStatus::kConverged) {
-    const Eigen::Vector2d noise = AngleNoise(logs, options.smoothing);
-    Eigen::VectorXd z1(n);
-    for (Eigen::Index j = 0; j < n; ++j) z1[j] = Get(s1.parameters, fit[static_cast<std::size_t>(j)]) / s1.scale[j];
-    OutputErrorProblem problem(windows, base, fit, s1.scale, noise, s1.null_directions, z1);
-    std::vector<double> x(static_cast<std::size_t>(problem.variables())), lower(x.size()), upper(x.size());
-    for (Eigen::Index j = 0; j < n; ++j) {
-      const std::string& name = fit[static_cast<std::size_t>(j)];
-      x[static_cast<std::size_t>(j)] = z1[j];
-      const auto [lo, hi] = internal::Bounds(base, name);
-      lower[static_cast<std::size_t>(j)] = lo / s1.scale[j];
-      upper[static_cast<std::size_t>(j)] = std::isfinite(hi) ? hi / s1.scale[j] : 1e19;
-    }
-    for (std::size_t w = 0; w < windows.size(); ++w)
-      for (int i = 0; i < 4; ++i) {
-        const std::size_t k = static_cast<std::size_t>(n) + 4 * w + static_cast<std::size_t>(i);
-        x[k] = windows[w].x0[i];
-        lower[k] = -1e19;
-        upper[k] = 1e19;
-      }
-    const LmReport report = SolveLeastSquares(problem, x, lower, upper, options.max_iterations);
-    result.stage2_iterations = report.iterations;
-    const double f_start = report.f_start, f_end = report.f_end;
-    if (report.converged && std::isfinite(f_end) && !(f_end > f_start)) {
-      result.refined = true;
-      result.parameters = problem.At(x.data());
-      // The covariance of the output-error fit: σ² (JᵀJ)⁻¹ on the parameters, with the windows'
-      // initial states as nuisance parameters, inflated by the residuals' correlation time.
-      problem.SetStep(1e-3);
-      problem.Linearise(x.data());
-      const Eigen::MatrixXd& j = problem.Jacobian();
-      const Eigen::VectorXd& r = problem.Residuals();
-      const double dof = std::max(1.0, static_cast<double>(r.size() - j.cols()));
-      std::vector<int> joint(static_cast<std::size_t>(r.size()));
-      for (std::size_t i = 0; i < joint.size(); ++i) joint[i] = static_cast<int>(i % 2);
-      std::vector<std::size_t> ends;
-      std::size_t row = 0;
-      for (const ShootingWindow& w : windows) ends.push_back(row += 2 * (w.last - w.first + 1));
-      const double tau = internal::CorrelationTime(r, joint, ends);
-      const double sigma2 = r.squaredNorm() / dof * tau;
-      Eigen::MatrixXd info = j.transpose() * j;
-      // Remove the undetermined directions before inverting.
-      Eigen::MatrixXd project = Eigen::MatrixXd::Identity(j.cols(), j.cols());
-      for (const Eigen::VectorXd& v : s1.null_directions) {
-        Eigen::VectorXd full = Eigen::VectorXd::Zero(j.cols());
-        full.head(n) = v;
-        project -= full * full.transpose();
-      }
-      const Eigen::MatrixXd reduced = project * info * project;
-      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(reduced);
-      Eigen::MatrixXd inverse = Eigen::MatrixXd::Zero(j.cols(), j.cols());
-      const double largest = eig.eigenvalues().cwiseAbs().maxCoeff();
-      for (Eigen::Index k = 0; k < eig.eigenvalues().size(); ++k)
-        if (eig.eigenvalues()[k] > 1e-12 * largest)
-          inverse += eig.eigenvectors().col(k) * eig.eigenvectors().col(k).transpose() / eig.eigenvalues()[k];
-      covariance = s1.scale.asDiagonal() * (sigma2 * inverse.topLeftCorner(n, n)) * s1.scale.asDiagonal();
-      result.notes.push_back(fmt::format("stage 2: {} windows, {} iterations, {} window simulations; angle noise "
-                                         "{:.3g} / {:.3g} rad, residual correlation time {:.3g} samples",
-                                         windows.size(), report.iterations, problem.simulations(), noise[0], noise[1], tau));
-    } else {
-      result.status = IdentifyStatus::kNotConverged;
-      result.message = fmt::format("stage 2 (output error) did not converge in {} iterations; the stage-1 estimate is "
-                                   "returned", report.iterations);
-    }
-  }
+    notes.push_back("stage 2 (output error) skipped: no segment is long enough for a window; the result is stage 1's");
+  return windows;
+}
 
-  // The table, the undetermined directions and the base parameters.
-  // A parameter is undetermined when more than 1 % of it (of its unit vector, in scaled units)
-  // lies in the undetermined directions: holding those directions at the base model's values
-  // would bias it by an amount its standard deviation does not show. The others get the
-  // standard deviation the determined directions give them.
-  std::vector<bool> determined(fit.size(), true);
+// Stage 2's start and box: the parameters at stage 1's estimate (scaled), each window's initial
+// state from the smoothed log, unbounded.
+struct Stage2Start {
+  std::vector<double> x, lower, upper;
+};
+Stage2Start StartAtStage1(const OutputErrorProblem& problem, const std::vector<ShootingWindow>& windows,
+                          const FitState& f, const Eigen::VectorXd& z1) {
+  const Eigen::Index n = static_cast<Eigen::Index>(f.fit.size());
+  Stage2Start start;
+  start.x.resize(static_cast<std::size_t>(problem.variables()));
+  start.lower.resize(start.x.size());
+  start.upper.resize(start.x.size());
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const std::string& name = f.fit[static_cast<std::size_t>(j)];
+    start.x[static_cast<std::size_t>(j)] = z1[j];
+    const auto [lo, hi] = internal::Bounds(f.base, name);
+    start.lower[static_cast<std::size_t>(j)] = lo / f.s1.scale[j];
+    start.upper[static_cast<std::size_t>(j)] = std::isfinite(hi) ? hi / f.s1.scale[j] : 1e19;
+  }
+  for (std::size_t w = 0; w < windows.size(); ++w)
+    for (int i = 0; i < 4; ++i) {
+      const std::size_t k = static_cast<std::size_t>(n) + 4 * w + static_cast<std::size_t>(i);
+      start.x[k] = windows[w].x0[i];
+      start.lower[k] = -1e19;
+      start.upper[k] = 1e19;
+    }
+  return start;
+}
+
+// The covariance of the output-error fit at x: σ² (JᵀJ)⁻¹ on the parameters (SI), with the
+// windows' initial states as nuisance parameters, inflated by the residuals' correlation time
+// (returned in `tau`). Linearises `problem` with the covariance's step.
+Eigen::MatrixXd OutputErrorCovariance(OutputErrorProblem& problem, const std::vector<double>& x,
+                                      const std::vector<ShootingWindow>& windows, const internal::Stage1Result& s1,
+                                      Eigen::Index n, double& tau) {
+  problem.SetStep(1e-3);
+  problem.Linearise(x.data());
+  const Eigen::MatrixXd& j = problem.Jacobian();
+  const Eigen::VectorXd& r = problem.Residuals();
+  const double dof = std::max(1.0, static_cast<double>(r.size() - j.cols()));
+  std::vector<int> joint(static_cast<std::size_t>(r.size()));
+  for (std::size_t i = 0; i < joint.size(); ++i) joint[i] = static_cast<int>(i % 2);
+  std::vector<std::size_t> ends;
+  std::size_t row = 0;
+  for (const ShootingWindow& w : windows) ends.push_back(row += 2 * (w.last - w.first + 1));
+  tau = internal::CorrelationTime(r, joint, ends);
+  const double sigma2 = r.squaredNorm() / dof * tau;
+  Eigen::MatrixXd info = j.transpose() * j;
+  // Remove the undetermined directions before inverting.
+  Eigen::MatrixXd project = Eigen::MatrixXd::Identity(j.cols(), j.cols());
+  for (const Eigen::VectorXd& v : s1.null_directions) {
+    Eigen::VectorXd full = Eigen::VectorXd::Zero(j.cols());
+    full.head(n) = v;
+    project -= full * full.transpose();
+  }
+  const Eigen::MatrixXd reduced = project * info * project;
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(reduced);
+  Eigen::MatrixXd inverse = Eigen::MatrixXd::Zero(j.cols(), j.cols());
+  const double largest = eig.eigenvalues().cwiseAbs().maxCoeff();
+  for (Eigen::Index k = 0; k < eig.eigenvalues().size(); ++k)
+    if (eig.eigenvalues()[k] > 1e-12 * largest)
+      inverse += eig.eigenvectors().col(k) * eig.eigenvectors().col(k).transpose() / eig.eigenvalues()[k];
+  return s1.scale.asDiagonal() * (sigma2 * inverse.topLeftCorner(n, n)) * s1.scale.asDiagonal();
+}
+
+// Stage 2: output error over the windows from stage 1's estimate. Converged: the result's
+// parameters, `f.covariance` and a note; otherwise the status says so and stage 1's estimate stays.
+void RefineByOutputError(const std::vector<MotionLog>& logs, const std::vector<ShootingWindow>& windows,
+                         const IdentifyOptions& options, FitState& f, IdentifyResult& result) {
+  const Eigen::Index n = static_cast<Eigen::Index>(f.fit.size());
+  const Eigen::Vector2d noise = AngleNoise(logs, options.smoothing);
+  Eigen::VectorXd z1(n);
+  for (Eigen::Index j = 0; j < n; ++j) z1[j] = Get(f.s1.parameters, f.fit[static_cast<std::size_t>(j)]) / f.s1.scale[j];
+  OutputErrorProblem problem(windows, f.base, f.fit, f.s1.scale, noise, f.s1.null_directions, z1);
+  Stage2Start start = StartAtStage1(problem, windows, f, z1);
+  std::vector<double>& x = start.x;
+  const LmReport report = SolveLeastSquares(problem, x, start.lower, start.upper, options.max_iterations);
+  result.stage2_iterations = report.iterations;
+  const double f_start = report.f_start, f_end = report.f_end;
+  if (report.converged && std::isfinite(f_end) && !(f_end > f_start)) {
+    result.refined = true;
+    result.parameters = problem.At(x.data());
+    double tau = 1.0;
+    f.covariance = OutputErrorCovariance(problem, x, windows, f.s1, n, tau);
+    result.notes.push_back(fmt::format("stage 2: {} windows, {} iterations, {} window simulations; angle noise "
+                                       "{:.3g} / {:.3g} rad, residual correlation time {:.3g} samples",
+                                       windows.size(), report.iterations, problem.simulations(), noise[0], noise[1], tau));
+  } else {
+    result.status = IdentifyStatus::kNotConverged;
+    result.message = fmt::format("stage 2 (output error) did not converge in {} iterations; the stage-1 estimate is "
+                                 "returned", report.iterations);
+  }
+}
+
+// The fitted parameters' table, the undetermined directions and the correlation matrix.
+// A parameter is undetermined when more than 1 % of it (of its unit vector, in scaled units)
+// lies in the undetermined directions: holding those directions at the base model's values
+// would bias it by an amount its standard deviation does not show. The others get the
+// standard deviation the determined directions give them.
+void ParameterTable(const FitState& f, IdentifyResult& result) {
+  const Eigen::Index n = static_cast<Eigen::Index>(f.fit.size());
+  const internal::Stage1Result& s1 = f.s1;
+  const Eigen::MatrixXd& covariance = f.covariance;
+  std::vector<bool> determined(f.fit.size(), true);
   Eigen::VectorXd in_null = Eigen::VectorXd::Zero(n);
   for (std::size_t k = 0; k < s1.null_directions.size(); ++k) {
     in_null += s1.null_directions[k].cwiseAbs2();
-    result.undetermined.push_back(internal::DescribeDirection(s1.null_directions[k], fit, s1.null_is_structural[k]));
+    result.undetermined.push_back(internal::DescribeDirection(s1.null_directions[k], f.fit, s1.null_is_structural[k]));
   }
   for (Eigen::Index j = 0; j < n; ++j) determined[static_cast<std::size_t>(j)] = in_null[j] <= 0.01;
   result.correlation = Eigen::MatrixXd::Constant(n, n, kNaN);
   for (Eigen::Index a = 0; a < n; ++a) {
-    const std::string& name = fit[static_cast<std::size_t>(a)];
+    const std::string& name = f.fit[static_cast<std::size_t>(a)];
     FittedParameter row;
     row.name = name;
-    row.base = Get(base, name);
+    row.base = Get(f.base, name);
     row.value = Get(result.parameters, name);
     row.determined = determined[static_cast<std::size_t>(a)];
     row.sigma = row.determined ? std::sqrt(std::max(0.0, covariance(a, a))) : kNaN;
@@ -581,8 +601,13 @@ IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Paramet
       if (determined[static_cast<std::size_t>(a)] && determined[static_cast<std::size_t>(b)])
         result.correlation(a, b) = covariance(a, b) / std::sqrt(covariance(a, a) * covariance(b, b));
   }
-  const BaseVector beta0 = BaseParameters(base), beta = BaseParameters(result.parameters);
-  const Eigen::MatrixXd base_cov = s1.base_jacobian * covariance * s1.base_jacobian.transpose();
+}
+
+// The base parameters the fit changes, with their standard deviations.
+void BaseParameterTable(const FitState& f, IdentifyResult& result) {
+  const internal::Stage1Result& s1 = f.s1;
+  const BaseVector beta0 = BaseParameters(f.base), beta = BaseParameters(result.parameters);
+  const Eigen::MatrixXd base_cov = s1.base_jacobian * f.covariance * s1.base_jacobian.transpose();
   for (int k = 0; k < 10; ++k) {
     if (s1.base_jacobian.row(k).norm() == 0.0) continue;
     FittedParameter row;
@@ -598,8 +623,49 @@ IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Paramet
     row.sigma = row.determined ? std::sqrt(std::max(0.0, base_cov(k, k))) : kNaN;
     result.base_table.push_back(row);
   }
+}
+
+}  // namespace
+
+IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Parameters& base_in,
+                        const IdentifyOptions& options) {
+  FitState f;
+  f.fit = ResolveFit(options.fit, options.input);
+  IdentifyResult result;
+  f.base = WithTorqueInput(base_in, options.input);
+  if (options.input == InputUnit::kNewtonMetre && base_in.K != 1.0)
+    result.notes.push_back(fmt::format("the input is a torque: K = 1 N*m per N*m (the base model has {})", FormatNumber(base_in.K)));
+
+  // Stage 1: inverse dynamics.
+  const internal::Equations eq = internal::BuildEquations(logs, f.base, f.fit, options);
+  if (eq.rows.size() < 20) {
+    result.status = IdentifyStatus::kNoInformation;
+    result.message = fmt::format("only {} usable equations after smoothing (at least 20 are needed): the logs are too short "
+                                 "for a {} s smoothing window, or the joints hardly move",
+                                 eq.rows.size(), FormatNumber(options.smoothing));
+    result.parameters = f.base;
+    return result;
+  }
+  f.s1 = internal::RunStage1(eq, f.base, f.fit);
+  result.notes.insert(result.notes.end(), f.s1.notes.begin(), f.s1.notes.end());
+  result.equations = f.s1.equations;
+  result.effective_samples = f.s1.effective;
+  result.parameters = f.s1.parameters;
+  f.covariance = f.s1.covariance;
+  if (f.s1.null_directions.size() == f.fit.size()) {
+    result.status = IdentifyStatus::kNoInformation;
+    result.message = "the logs determine none of the fitted parameters";
+  }
+
+  // Stage 2: output error, from stage 1's estimate.
+  const std::vector<ShootingWindow> windows = Stage2Windows(logs, options, result.notes);
+  if (!windows.empty() && result.status == IdentifyStatus::kConverged) RefineByOutputError(logs, windows, options, f, result);
+
+  // The report: the tables and the fit errors of the identified and the base model.
+  ParameterTable(f, result);
+  BaseParameterTable(f, result);
   result.fit_errors = Evaluate(logs, result.parameters, options);
-  result.base_errors = Evaluate(logs, base, options);
+  result.base_errors = Evaluate(logs, f.base, options);
   if (options.input == InputUnit::kNewtonMetre) result.parameters.K = 1.0;
   return result;
 }

@@ -27,6 +27,9 @@
 #include <utility>
 #include <vector>
 
+#include "brachio/common/fields.h"
+#include "brachio/common/quantity.h"
+
 namespace brachio::ident {
 
 /// The unit of the elbow input in a log.
@@ -34,19 +37,101 @@ enum class InputUnit { kVolt, kNewtonMetre };
 /// "V", "N*m".
 const char* InputUnitName(InputUnit unit) noexcept;
 
+/// What a column of a column map holds: the units it may be written in, and whether it takes an
+/// offset (the angles and their rates do).
+enum class ColumnQuantity { kTime, kAngle, kRate, kInput, kTorque };
+
+/// A unit a column of a column map may be written in.
+enum class ColumnUnit { kSecond, kMillisecond, kRadian, kDegree, kRadianPerSecond, kDegreePerSecond, kVolt, kNewtonMetre };
+
+/// The factor from `unit` to SI (deg → rad: π/180).
+double ColumnUnitScale(ColumnUnit unit) noexcept;
+
 /// One column of a column map: value_SI = sign · scale(unit) · raw + offset.
 struct ColumnSpec {
+  explicit ColumnSpec(ColumnQuantity what = ColumnQuantity::kTime) : quantity(what) {}
+
+  ColumnQuantity quantity;  ///< what it holds (set by ColumnMap, not read)
   std::string column;   ///< header name in the CSV; empty: the quantity is absent
-  double scale = 1.0;   ///< unit conversion to SI (deg → rad: π/180)
+  ColumnUnit unit = ColumnUnit::kSecond;
   double sign = 1.0;    ///< +1 or −1
   double offset = 0.0;  ///< SI, added after scaling and the sign
   bool present() const noexcept { return !column.empty(); }
+  /// The unit conversion to SI.
+  double scale() const noexcept { return ColumnUnitScale(unit); }
+
+  /// The fields of one column, `columns.<name>` in the file. The sign's two values are checked
+  /// beside this description (Bounds holds an interval, not a set).
+  template <class Self, class V>
+  static void VisitFields(Self& self, V& v) {
+    v.Text("column", self.column, "header name in the CSV");
+    const char* unit = "the column's unit";
+    switch (self.quantity) {
+      case ColumnQuantity::kTime:
+        v.Choice("unit", self.unit, {{"s", ColumnUnit::kSecond}, {"ms", ColumnUnit::kMillisecond}}, unit);
+        break;
+      case ColumnQuantity::kAngle:
+        v.Choice("unit", self.unit, {{"rad", ColumnUnit::kRadian}, {"deg", ColumnUnit::kDegree}}, unit);
+        break;
+      case ColumnQuantity::kRate:
+        v.Choice("unit", self.unit, {{"rad/s", ColumnUnit::kRadianPerSecond}, {"deg/s", ColumnUnit::kDegreePerSecond}},
+                 unit);
+        break;
+      case ColumnQuantity::kInput:
+        v.Choice("unit", self.unit,
+                 {{"V", ColumnUnit::kVolt}, {"N*m", ColumnUnit::kNewtonMetre}, {"N m", ColumnUnit::kNewtonMetre},
+                  {"N\xC2\xB7m", ColumnUnit::kNewtonMetre}, {"Nm", ColumnUnit::kNewtonMetre}},
+                 unit);
+        break;
+      case ColumnQuantity::kTorque:
+        v.Choice("unit", self.unit,
+                 {{"N*m", ColumnUnit::kNewtonMetre}, {"N m", ColumnUnit::kNewtonMetre},
+                  {"N\xC2\xB7m", ColumnUnit::kNewtonMetre}, {"Nm", ColumnUnit::kNewtonMetre}},
+                 unit);
+        break;
+    }
+    v.Quantity("sign", self.sign, Unit::kDimensionless, Bounds::Any(), "1 or -1, applied after the unit", true);
+    if (self.quantity == ColumnQuantity::kAngle) {
+      v.Quantity("offset", self.offset, Unit::kRadian, Bounds::Any(), "added after the unit and the sign", true);
+    } else if (self.quantity == ColumnQuantity::kRate) {
+      v.Quantity("offset", self.offset, Unit::kRadianPerSecond, Bounds::Any(), "added after the unit and the sign", true);
+    }
+  }
 };
+
+/// What a row with NaN in a required column does.
+enum class NanRows { kSkip };
 
 struct ColumnMap {
   std::string source;  ///< the map's path, for messages and provenance
-  ColumnSpec time, theta1, theta2, theta1_dot, theta2_dot, input, joint1_torque;
-  InputUnit input_unit = InputUnit::kVolt;
+  ColumnSpec time{ColumnQuantity::kTime}, theta1{ColumnQuantity::kAngle}, theta2{ColumnQuantity::kAngle},
+      theta1_dot{ColumnQuantity::kRate}, theta2_dot{ColumnQuantity::kRate}, input{ColumnQuantity::kInput},
+      joint1_torque{ColumnQuantity::kTorque};
+  NanRows nan = NanRows::kSkip;
+
+  /// The elbow input's unit, from the input column's.
+  InputUnit input_unit() const noexcept {
+    return input.unit == ColumnUnit::kVolt ? InputUnit::kVolt : InputUnit::kNewtonMetre;
+  }
+
+  /// The top-level fields beside `columns`.
+  template <class Self, class V>
+  static void VisitFields(Self& self, V& v) {
+    v.Choice("nan", self.nan, {{"skip", NanRows::kSkip}}, "a row with nan in a required column is dropped (counted)",
+             true);
+  }
+  /// The columns under `columns`, each as f(name, spec, required). Each is an optional map of
+  /// ColumnSpec's fields, read beside the field mechanism (its Group has no optional form).
+  template <class Self, class F>
+  static void VisitColumns(Self& self, F&& f) {
+    f("time", self.time, true);
+    f("theta1", self.theta1, true);
+    f("theta2", self.theta2, true);
+    f("theta1_dot", self.theta1_dot, false);
+    f("theta2_dot", self.theta2_dot, false);
+    f("input", self.input, true);
+    f("joint1_torque", self.joint1_torque, false);
+  }
 };
 
 /// Reads a column map. Throws InputError(path, field) naming the field.
