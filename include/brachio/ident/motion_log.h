@@ -53,7 +53,7 @@ struct ColumnSpec {
 
   ColumnQuantity quantity;  ///< what it holds (set by ColumnMap, not read)
   std::string column;   ///< header name in the CSV; empty: the quantity is absent
-  ColumnUnit unit = ColumnUnit::kSecond;
+  ColumnUnit unit = ColumnUnit::kSecond;  ///< as the file names it; scale() converts to SI
   double sign = 1.0;    ///< +1 or −1
   double offset = 0.0;  ///< SI, added after scaling and the sign
   bool present() const noexcept { return !column.empty(); }
@@ -120,8 +120,8 @@ struct ColumnMap {
     v.Choice("nan", self.nan, {{"skip", NanRows::kSkip}}, "a row with nan in a required column is dropped (counted)",
              true);
   }
-  /// The columns under `columns`, each as f(name, spec, required). Each is an optional map of
-  /// ColumnSpec's fields, read beside the field mechanism (its Group has no optional form).
+  /// The columns under `columns`, each as f(name, spec, required): a map of ColumnSpec's fields,
+  /// read beside the field mechanism (its Group has no optional form).
   template <class Self, class F>
   static void VisitColumns(Self& self, F&& f) {
     f("time", self.time, true);
