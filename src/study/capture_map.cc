@@ -88,42 +88,27 @@ design::CaptureMap EvaluateCaptureMapDistributed(const design::SwingUpProblem& b
   map.energy_ratio = energy_ratio;
   const long total = static_cast<long>(ke.size() * energy_ratio.size());
   std::vector<design::SwingUpEvaluation> cells(static_cast<std::size_t>(total));
-  std::vector<char> have(static_cast<std::size_t>(total), 0);
-  std::unique_ptr<ResultsFile> results;
-  long from_file = 0;
+  ResultsSpec file;
   if (!results_path.empty()) {
-    const std::string header = ResultsHeader("capture map", Key(base, ke, energy_ratio));
-    for (const auto& [k, text] : ResultsFile::Read(results_path, header, total, "the model, the problem or the grids")) {
-      cells[static_cast<std::size_t>(k)] = DeserializeCell(text);
-      have[static_cast<std::size_t>(k)] = 1;
-      ++from_file;
-    }
-    results = ResultsFile::OpenOnRank0(results_path, header);
+    file.path = results_path;
+    file.header = ResultsHeader("capture map", Key(base, ke, energy_ratio));
+    file.inputs = "the model, the problem or the grids";
   }
-  if (resumed) *resumed = from_file;
-  std::vector<long> missing;
-  for (long k = 0; k < total; ++k) {
-    if (!have[static_cast<std::size_t>(k)]) missing.push_back(k);
-  }
-  const bool here = RunItems(
-      static_cast<long>(missing.size()), threads,
-      [&](long m) {
-        const auto k = static_cast<std::size_t>(missing[static_cast<std::size_t>(m)]);
+  const bool here = RunResumable(
+      total, threads, file,
+      [&](long i) {
+        const auto k = static_cast<std::size_t>(i);
         design::SwingUpProblem p = base;
         p.ke = ke[k / energy_ratio.size()];
         p.energy_ratio = energy_ratio[k % energy_ratio.size()];
         return SerializeCell(design::EvaluateSwingUp(p));
       },
-      [&](long m, const std::string& bytes) {
-        const long k = missing[static_cast<std::size_t>(m)];
-        cells[static_cast<std::size_t>(k)] = DeserializeCell(bytes);
-        if (results) results->Append(k, bytes);
-      },
-      progress ? std::function<void(long, long)>([&](long done, long) {
-        progress(static_cast<std::size_t>(from_file + done), static_cast<std::size_t>(total));
+      [&](long i, const std::string& bytes) { cells[static_cast<std::size_t>(i)] = DeserializeCell(bytes); },
+      progress ? std::function<void(long, long)>([&](long done, long count) {
+        progress(static_cast<std::size_t>(done), static_cast<std::size_t>(count));
       })
-               : std::function<void(long, long)>());
-  results.reset();
+               : std::function<void(long, long)>(),
+      resumed);
   if (gathered) *gathered = here;
   if (here) map.cells = std::move(cells);
   map.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

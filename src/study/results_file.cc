@@ -7,6 +7,7 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <vector>
 
 #include <sys/file.h>
 
@@ -108,6 +109,36 @@ ResultsFile::~ResultsFile() {
 void ResultsFile::Append(long position, const std::string& text) {
   std::fputs(fmt::format("{} {}\n", position, text).c_str(), file_);
   std::fflush(file_);
+}
+
+bool RunResumable(long count, int threads, const ResultsSpec& file, const std::function<std::string(long)>& run,
+                  const std::function<void(long, const std::string&)>& use,
+                  const std::function<void(long, long)>& progress, long* resumed) {
+  std::vector<char> have(static_cast<std::size_t>(count), 0);
+  long from_file = 0;
+  std::unique_ptr<ResultsFile> results;
+  if (!file.path.empty()) {
+    for (const auto& [i, text] : ResultsFile::Read(file.path, file.header, count, file.inputs, file.other, file.remedy)) {
+      use(i, text);
+      have[static_cast<std::size_t>(i)] = 1;
+      ++from_file;
+    }
+    results = ResultsFile::OpenOnRank0(file.path, file.header);
+  }
+  if (resumed) *resumed = from_file;
+  std::vector<long> missing;
+  for (long i = 0; i < count; ++i) {
+    if (!have[static_cast<std::size_t>(i)]) missing.push_back(i);
+  }
+  return RunItems(
+      static_cast<long>(missing.size()), threads, [&](long k) { return run(missing[static_cast<std::size_t>(k)]); },
+      [&](long k, const std::string& text) {
+        const long i = missing[static_cast<std::size_t>(k)];
+        use(i, text);
+        if (results) results->Append(i, text);
+      },
+      progress ? std::function<void(long, long)>([&](long done, long) { progress(from_file + done, count); })
+               : std::function<void(long, long)>());
 }
 
 }  // namespace brachio::study

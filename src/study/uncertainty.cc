@@ -6,51 +6,72 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <type_traits>
 
 #include "brachio/common/error.h"
 #include "brachio/io/hash.h"
+#include "brachio/model/model_io.h"
 #include "common/yaml_io.h"
 
 namespace brachio::study {
 namespace {
 
-// A quantity the file may name: where it lives, its unit, and what it must stay above.
+// A quantity the file may name: where it lives, its unit, what it must stay above, and where
+// a sample holds it. The plant's are the model's parameters (model::ParameterFields).
 enum class Sign { kPositive, kNonNegative };
 struct Known {
-  const char* group;
-  const char* name;
+  std::string group;
+  std::string name;
   Unit unit;
   Sign sign;
-  double limit;  // the plausible upper bound (a larger draw is refused)
+  double limit;                           // the plausible upper bound (a larger draw is refused)
+  double model::Parameters::*plant;       // a plant quantity's parameter, else null
+  double* (*robot)(Sample&);              // a robot quantity's place in the sample, else null
 };
 
-constexpr Known kKnown[] = {
-    {"plant", "m1", Unit::kKilogram, Sign::kPositive, model::kMaxMass},
-    {"plant", "m2", Unit::kKilogram, Sign::kPositive, model::kMaxMass},
-    {"plant", "I1", Unit::kKilogramMeter2, Sign::kPositive, model::kMaxInertia},
-    {"plant", "I2", Unit::kKilogramMeter2, Sign::kPositive, model::kMaxInertia},
-    {"plant", "l1", Unit::kMeter, Sign::kPositive, model::kMaxLength},
-    {"plant", "l2", Unit::kMeter, Sign::kPositive, model::kMaxLength},
-    {"plant", "lc1", Unit::kMeter, Sign::kPositive, model::kMaxLength},
-    {"plant", "lc2", Unit::kMeter, Sign::kPositive, model::kMaxLength},
-    {"plant", "d1", Unit::kNewtonMeterSecond, Sign::kNonNegative, model::kMaxFriction},
-    {"plant", "d2", Unit::kNewtonMeterSecond, Sign::kNonNegative, model::kMaxFriction},
-    {"plant", "c1", Unit::kNewtonMeter, Sign::kNonNegative, model::kMaxFriction},
-    {"plant", "c2", Unit::kNewtonMeter, Sign::kNonNegative, model::kMaxFriction},
-    {"plant", "K", Unit::kNewtonMeterPerVolt, Sign::kPositive, model::kMaxTorqueConstant},
-    {"robot", "gyro_bias", Unit::kRadianPerSecond, Sign::kNonNegative, 10.0},
-    {"robot", "gyro_noise", Unit::kRadianPerSecond, Sign::kNonNegative, 10.0},
-    {"robot", "gyro_drift", Unit::kRadianPerSecond, Sign::kNonNegative, 10.0},
-    {"robot", "release_delay", Unit::kSecond, Sign::kNonNegative, 10.0},
-    {"robot", "close_time", Unit::kSecond, Sign::kNonNegative, 10.0},
-    {"robot", "cable_drag", Unit::kNewtonMeterSecond, Sign::kNonNegative, 10.0},
-    {"robot", "packet_loss", Unit::kDimensionless, Sign::kNonNegative, 1.0},
-    {"robot", "kick_voltage", Unit::kVolt, Sign::kNonNegative, model::kMaxVoltage},
-    {"robot", "kick_duration", Unit::kSecond, Sign::kPositive, 10.0},
-};
+// What a plant parameter of this unit must stay within; false for one that is not uncertain
+// (g, the planet's rather than the robot's).
+bool PlantBound(Unit unit, Sign& sign, double& limit) {
+  switch (unit) {
+    case Unit::kKilogram: sign = Sign::kPositive, limit = model::kMaxMass; return true;
+    case Unit::kKilogramMeter2: sign = Sign::kPositive, limit = model::kMaxInertia; return true;
+    case Unit::kMeter: sign = Sign::kPositive, limit = model::kMaxLength; return true;
+    case Unit::kNewtonMeterSecond: sign = Sign::kNonNegative, limit = model::kMaxFriction; return true;
+    case Unit::kNewtonMeter: sign = Sign::kNonNegative, limit = model::kMaxFriction; return true;
+    case Unit::kNewtonMeterPerVolt: sign = Sign::kPositive, limit = model::kMaxTorqueConstant; return true;
+    default: return false;
+  }
+}
+
+// Every quantity a file may name, plant first (in the model's order), then the robot's.
+const std::vector<Known>& KnownQuantities() {
+  static const std::vector<Known> known = [] {
+    std::vector<Known> k;
+    for (const model::ParameterField& f : model::ParameterFields()) {
+      Sign sign = Sign::kPositive;
+      double limit = 0.0;
+      if (PlantBound(f.unit, sign, limit)) k.push_back({"plant", f.name, f.unit, sign, limit, f.member, nullptr});
+    }
+    const auto robot = [&k](const char* name, Unit unit, Sign sign, double limit, double* (*at)(Sample&)) {
+      k.push_back({"robot", name, unit, sign, limit, nullptr, at});
+    };
+    // (release_delay: the delay's lower end, which the draw sets the upper end to as well)
+    robot("gyro_bias", Unit::kRadianPerSecond, Sign::kNonNegative, 10.0, [](Sample& s) { return &s.robot.gyro_bias; });
+    robot("gyro_noise", Unit::kRadianPerSecond, Sign::kNonNegative, 10.0, [](Sample& s) { return &s.robot.gyro_noise; });
+    robot("gyro_drift", Unit::kRadianPerSecond, Sign::kNonNegative, 10.0, [](Sample& s) { return &s.robot.gyro_drift; });
+    robot("release_delay", Unit::kSecond, Sign::kNonNegative, 10.0, [](Sample& s) { return &s.robot.release_delay_min; });
+    robot("close_time", Unit::kSecond, Sign::kNonNegative, 10.0, [](Sample& s) { return &s.robot.close_time; });
+    robot("cable_drag", Unit::kNewtonMeterSecond, Sign::kNonNegative, 10.0, [](Sample& s) { return &s.robot.cable_drag; });
+    robot("packet_loss", Unit::kDimensionless, Sign::kNonNegative, 1.0, [](Sample& s) { return &s.packet_loss; });
+    robot("kick_voltage", Unit::kVolt, Sign::kNonNegative, model::kMaxVoltage, [](Sample& s) { return &s.kick.voltage; });
+    robot("kick_duration", Unit::kSecond, Sign::kPositive, 10.0, [](Sample& s) { return &s.kick.duration; });
+    return k;
+  }();
+  return known;
+}
 
 const Known* Find(const std::string& group, const std::string& name) {
-  for (const Known& k : kKnown) {
+  for (const Known& k : KnownQuantities()) {
     if (group == k.group && name == k.name) return &k;
   }
   return nullptr;
@@ -58,23 +79,96 @@ const Known* Find(const std::string& group, const std::string& name) {
 
 std::vector<std::string> NamesIn(const char* group) {
   std::vector<std::string> names;
-  for (const Known& k : kKnown) {
-    if (std::string(group) == k.group) names.emplace_back(k.name);
+  for (const Known& k : KnownQuantities()) {
+    if (k.group == group) names.push_back(k.name);
   }
   return names;
 }
 
-// "30 %" or a bare fraction "0.3".
-double ReadFraction(const YAML::Node& node, const std::string& source, const std::string& field) {
-  if (!node.IsScalar()) throw InputError(source, field, "expected a fraction such as 30 % or 0.3");
-  const double v = ParseFraction(node.Scalar(), source, field);
-  if (!(v >= 0.0 && v <= 10.0)) throw InputError(source, field, fmt::format("{}: expected a spread from 0 to 1000 %", node.Scalar()));
+/// A list field, read by a loop of its own (the field visitors have no lists or maps of
+/// entries): the reader counts its key as known; the other visitors pass over it.
+template <class V>
+void ListField(V& v, const char* name) {
+  if constexpr (std::is_same_v<std::remove_const_t<V>, yaml::FieldReader>) v.Allow(name);
+}
+
+/// Reads `fields` from the map `node` (FieldReader: unknown keys, units, missing fields).
+template <class T>
+void ReadFields(const YAML::Node& node, T& fields, const std::string& source, const std::string& where) {
+  yaml::FieldReader reader(node, source, where);
+  T::VisitFields(fields, reader);
+  reader.Finish();
+}
+
+// The file's own fields (`plant` and `robot` are maps of entries, `groups` a list).
+struct FileFields {
+  std::string name, description;
+  double seed = 1.0;
+
+  template <class Self, class V>
+  static void VisitFields(Self& f, V& v) {
+    v.Text("uncertainty", f.name, "its name");
+    v.Text("description", f.description, "", /*optional=*/true);
+    v.Quantity("seed", f.seed, Unit::kDimensionless, Bounds::Between(0.0, 9007199254740992.0),
+               "an integer: sample i is seeded by (seed, i)", /*optional=*/true);
+    ListField(v, "plant");
+    ListField(v, "robot");
+    ListField(v, "groups");
+  }
+};
+
+// An entry {fixed: Q}: the value, not drawn.
+struct FixedFields {
+  Unit unit;
+  double fixed = 0.0;
+
+  template <class Self, class V>
+  static void VisitFields(Self& f, V& v) {
+    v.Quantity("fixed", f.fixed, f.unit, Bounds::Any(), "the value, in the quantity's unit");
+  }
+};
+
+inline constexpr ChoiceName<Distribution> kDrawnNames[] = {
+    {"uniform", Distribution::kUniform}, {"normal", Distribution::kNormal}, {"lognormal", Distribution::kLogNormal}};
+
+// An entry drawn from a distribution: one of relative, absolute, or from and to (ReadEntry).
+struct DrawnFields {
+  Unit unit;
+  Distribution distribution = Distribution::kUniform;
+  std::string relative;  // a fraction: "30 %" or 0.3
+  double absolute = 0.0, from = 0.0, to = 0.0;
+
+  template <class Self, class V>
+  static void VisitFields(Self& f, V& v) {
+    v.Choice("distribution", f.distribution, {kDrawnNames[0], kDrawnNames[1], kDrawnNames[2]}, "the distribution");
+    v.Text("relative", f.relative, "the spread as a fraction of the nominal value: 30 % or 0.3", /*optional=*/true);
+    v.Quantity("absolute", f.absolute, f.unit, Bounds::Any(), "the spread in the quantity's unit", /*optional=*/true);
+    v.Quantity("from", f.from, f.unit, Bounds::Any(), "a uniform range's lower end", /*optional=*/true);
+    v.Quantity("to", f.to, f.unit, Bounds::Any(), "a uniform range's upper end", /*optional=*/true);
+  }
+};
+
+// A correlated group (`members` and `correlation` are lists, or a number for the correlation).
+struct GroupFields {
+  std::string name;
+
+  template <class Self, class V>
+  static void VisitFields(Self& f, V& v) {
+    v.Text("name", f.name, "its name");
+    ListField(v, "members");
+    ListField(v, "correlation");
+  }
+};
+
+// "30 %" or a bare fraction "0.3", a spread from 0 to 1000 %.
+double ReadFraction(const std::string& text, const std::string& source, const std::string& field) {
+  const double v = ParseFraction(text, source, field);
+  if (!(v >= 0.0 && v <= 10.0)) throw InputError(source, field, fmt::format("{}: expected a spread from 0 to 1000 %", text));
   return v;
 }
 
-double ReadValue(const YAML::Node& node, Unit unit, const std::string& source, const std::string& field) {
-  if (!node.IsScalar()) throw InputError(source, field, fmt::format("expected a quantity in {}", UnitName(unit)));
-  const double v = ParseQuantity(node.Scalar(), unit, source, field);
+// A value the field reader read, refused unless finite.
+double Finite(double v, const std::string& source, const std::string& field) {
   if (!std::isfinite(v)) throw InputError(source, field, "must be finite");
   return v;
 }
@@ -86,39 +180,34 @@ UncertainQuantity ReadEntry(const YAML::Node& node, const Known& k, const std::s
   q.group = k.group;
   q.name = k.name;
   if (node["fixed"]) {
-    yaml::RejectUnknownKeys(node, {"fixed"}, source, where + ".");
+    FixedFields f;
+    f.unit = k.unit;
+    ReadFields(node, f, source, where + ".");
     q.distribution = Distribution::kFixed;
-    q.value = ReadValue(node["fixed"], k.unit, source, where + ".fixed");
+    q.value = Finite(f.fixed, source, where + ".fixed");
     if (!(q.value >= 0.0 && q.value <= k.limit) || (k.sign == Sign::kPositive && !(q.value > 0.0))) {
       throw InputError(source, where + ".fixed", fmt::format("expected a value {} 0 and at most {}",
                                                              k.sign == Sign::kPositive ? ">" : ">=", FormatNumber(k.limit)));
     }
     return q;
   }
-  yaml::RejectUnknownKeys(node, {"distribution", "relative", "absolute", "from", "to"}, source, where + ".");
-  const std::string d = yaml::ReadText(node, "distribution", source, where + ".", true);
-  if (d == "uniform") {
-    q.distribution = Distribution::kUniform;
-  } else if (d == "normal") {
-    q.distribution = Distribution::kNormal;
-  } else if (d == "lognormal") {
-    q.distribution = Distribution::kLogNormal;
-  } else {
-    throw InputError(source, where + ".distribution", fmt::format("'{}': expected uniform, normal or lognormal", d));
-  }
+  DrawnFields f;
+  f.unit = k.unit;
+  ReadFields(node, f, source, where + ".");
+  q.distribution = f.distribution;
   const int forms = (node["relative"] ? 1 : 0) + (node["absolute"] ? 1 : 0) + (node["from"] || node["to"] ? 1 : 0);
   if (forms != 1) {
     throw InputError(source, where, "give exactly one of relative: X %, absolute: Q, or from: A, to: B");
   }
   if (node["relative"]) {
     q.relative = true;
-    q.spread = ReadFraction(node["relative"], source, where + ".relative");
+    q.spread = ReadFraction(f.relative, source, where + ".relative");
   } else if (node["absolute"]) {
     if (q.distribution == Distribution::kLogNormal) {
       throw InputError(source, where + ".absolute", "a lognormal spread is relative: use relative: X %");
     }
     q.relative = false;
-    q.spread = ReadValue(node["absolute"], k.unit, source, where + ".absolute");
+    q.spread = Finite(f.absolute, source, where + ".absolute");
     if (!(q.spread >= 0.0 && q.spread <= k.limit)) {
       throw InputError(source, where + ".absolute", fmt::format("expected a spread from 0 to {}", FormatNumber(k.limit)));
     }
@@ -126,8 +215,8 @@ UncertainQuantity ReadEntry(const YAML::Node& node, const Known& k, const std::s
     if (q.distribution != Distribution::kUniform) throw InputError(source, where, "from/to is a uniform range");
     if (!node["from"] || !node["to"]) throw InputError(source, where, "a range needs both from and to");
     q.distribution = Distribution::kRange;
-    q.from = ReadValue(node["from"], k.unit, source, where + ".from");
-    q.to = ReadValue(node["to"], k.unit, source, where + ".to");
+    q.from = Finite(f.from, source, where + ".from");
+    q.to = Finite(f.to, source, where + ".to");
     if (!(q.from <= q.to) || q.from < 0.0 || q.to > k.limit) {
       throw InputError(source, where, fmt::format("expected 0 <= from <= to <= {}", FormatNumber(k.limit)));
     }
@@ -167,9 +256,10 @@ CorrelatedGroup ReadGroup(const YAML::Node& node, std::size_t k, const Uncertain
                           const std::string& source) {
   const std::string where = fmt::format("groups[{}]", k);
   if (!node.IsMap()) throw InputError(source, where, "expected a map {name: ..., members: [a, b], correlation: r}");
-  yaml::RejectUnknownKeys(node, {"name", "members", "correlation"}, source, where + ".");
+  GroupFields f;
+  ReadFields(node, f, source, where + ".");
   CorrelatedGroup g;
-  g.name = yaml::ReadText(node, "name", source, where + ".", true);
+  g.name = f.name;
   const YAML::Node members = node["members"];
   if (!members || !members.IsSequence() || members.size() < 2) {
     throw InputError(source, where + ".members", "expected a list of two or more quantities of this file, such as [m1, m2]");
@@ -245,29 +335,8 @@ std::uint64_t Mix(std::uint64_t x) noexcept {
   return x ^ (x >> 31);
 }
 
-// Where a quantity's value lives in a sample (release_delay: the delay's lower end, which the
-// draw sets the upper end to as well).
-double* Field(Sample& s, const UncertainQuantity& q) {
-  model::Parameters& p = s.plant;
-  runtime::SimulatedRobotOptions& r = s.robot;
-  const std::string& n = q.name;
-  if (q.group == "plant") {
-    for (auto [name, field] : {std::pair{"m1", &p.m1}, {"m2", &p.m2}, {"I1", &p.I1}, {"I2", &p.I2}, {"l1", &p.l1},
-                               {"l2", &p.l2}, {"lc1", &p.lc1}, {"lc2", &p.lc2}, {"d1", &p.d1}, {"d2", &p.d2},
-                               {"c1", &p.c1}, {"c2", &p.c2}, {"K", &p.K}}) {
-      if (n == name) return field;
-    }
-    return nullptr;
-  }
-  for (auto [name, field] : {std::pair{"gyro_bias", &r.gyro_bias}, {"gyro_noise", &r.gyro_noise},
-                             {"gyro_drift", &r.gyro_drift}, {"release_delay", &r.release_delay_min},
-                             {"close_time", &r.close_time}, {"cable_drag", &r.cable_drag},
-                             {"packet_loss", &s.packet_loss}, {"kick_voltage", &s.kick.voltage},
-                             {"kick_duration", &s.kick.duration}}) {
-    if (n == name) return field;
-  }
-  return nullptr;
-}
+// Where a quantity's value lives in a sample.
+double* Field(Sample& s, const Known& k) { return k.plant ? &(s.plant.*k.plant) : k.robot(s); }
 
 }  // namespace
 
@@ -286,13 +355,14 @@ Uncertainty ParseUncertainty(const std::string& text, const std::string& source)
   yaml::RequireUtf8(text, source, "");
   const YAML::Node root = yaml::Parse(text, source);
   if (!root.IsMap()) throw InputError(source, "", "expected a YAML map with uncertainty, seed, plant and robot");
-  yaml::RejectUnknownKeys(root, {"uncertainty", "description", "seed", "plant", "robot", "groups"}, source, "");
+  FileFields f;
+  ReadFields(root, f, source, "");
   Uncertainty u;
   u.source = source;
-  u.name = yaml::ReadText(root, "uncertainty", source, "", true);
-  u.description = yaml::ReadText(root, "description", source, "", false);
+  u.name = f.name;
+  u.description = f.description;
   if (root["seed"]) {
-    const double seed = ReadValue(root["seed"], Unit::kDimensionless, source, "seed");
+    const double seed = f.seed;
     if (!(seed >= 0.0 && seed <= 9007199254740992.0) || seed != std::floor(seed)) {
       throw InputError(source, "seed", "expected an integer from 0 to 2^53");
     }
@@ -356,7 +426,7 @@ Sample DrawSample(const Uncertainty& u, std::uint64_t index, const model::Parame
   for (std::size_t qi = 0; qi < u.quantities.size(); ++qi) {
     const UncertainQuantity& q = u.quantities[qi];
     const Known& k = *Find(q.group, q.name);
-    double* target = Field(s, q);
+    double* target = Field(s, k);
     const bool delay = q.name == "release_delay";
     const double nominal = delay ? 0.5 * (s.robot.release_delay_min + s.robot.release_delay_max) : *target;
     const double saved = *target;

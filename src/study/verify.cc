@@ -195,39 +195,19 @@ VerifyResult Verify(const config::ControllerConfig& config, const model::Paramet
   VerifyResult result;
   result.rows.resize(samples.size());
   const auto wall_start = std::chrono::steady_clock::now();
-  // What a results file already holds, and the samples still to run.
-  std::vector<char> have(samples.size(), 0);
-  std::unique_ptr<ResultsFile> results_file;
+  // On this process's threads, or across MPI ranks (study/distributed.h), resumed from the
+  // results file: each sample's outcome travels as text and lands in index order.
+  ResultsSpec file;
   if (!options.results_path.empty()) {
-    const std::string header = ResultsHeader("verify", ResultsKey(config, plant, u, options));
-    for (const auto& [position, text] :
-         ResultsFile::Read(options.results_path, header, options.samples,
-                           "the config, the uncertainty file, the robot's model, the task or the sample range")) {
-      result.rows[static_cast<std::size_t>(position)] = Deserialize(text);
-      have[static_cast<std::size_t>(position)] = 1;
-      ++result.resumed;
-    }
-    results_file = ResultsFile::OpenOnRank0(options.results_path, header);
+    file.path = options.results_path;
+    file.header = ResultsHeader("verify", ResultsKey(config, plant, u, options));
+    file.inputs = "the config, the uncertainty file, the robot's model, the task or the sample range";
   }
-  std::vector<std::size_t> missing;
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    if (!have[i]) missing.push_back(i);
-  }
-  // On this process's threads, or across MPI ranks (study/distributed.h): each sample's outcome
-  // travels as text, is appended to the results file as it comes, and lands in index order.
-  const bool gathered = RunItems(
-      static_cast<long>(missing.size()), options.threads,
-      [&](long k) { return Serialize(RunSample(config, task, samples[missing[static_cast<std::size_t>(k)]])); },
-      [&](long k, const std::string& bytes) {
-        const std::size_t i = missing[static_cast<std::size_t>(k)];
-        result.rows[i] = Deserialize(bytes);
-        if (results_file) results_file->Append(static_cast<long>(i), bytes);
-      },
-      progress ? std::function<void(long, long)>([&](long done, long) {
-        progress(result.resumed + done, options.samples);
-      })
-               : std::function<void(long, long)>());
-  results_file.reset();
+  const bool gathered = RunResumable(
+      options.samples, options.threads,
+      file, [&](long i) { return Serialize(RunSample(config, task, samples[static_cast<std::size_t>(i)])); },
+      [&](long i, const std::string& bytes) { result.rows[static_cast<std::size_t>(i)] = Deserialize(bytes); }, progress,
+      &result.resumed);
   if (!gathered) {
     result.gathered = false;
     result.rows.clear();

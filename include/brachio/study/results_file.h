@@ -7,6 +7,7 @@
 /// then the same as an uninterrupted run's. A file of other inputs is refused.
 
 #include <cstdio>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -47,5 +48,24 @@ class ResultsFile {
 
 /// "# brachio <what> results <sha256 of key>".
 std::string ResultsHeader(const std::string& what, const std::string& key);
+
+/// The results file of resumable work, and how its refusal words what differs (ResultsFile::Read).
+struct ResultsSpec {
+  std::string path;    ///< "" for none: every item runs and nothing is kept
+  std::string header;  ///< ResultsHeader of the work's inputs
+  std::string inputs;  ///< what the header's hash covers
+  std::string other = "other work";
+  std::string remedy = "remove it or name another results file";
+};
+
+/// Items 0 .. count − 1 on the threads and ranks (RunItems), resumed from and appended to the
+/// results file `file`: `use(i, text)` takes on rank 0 first each item the file holds, then each
+/// item run as it finishes (appended to the file as it comes); `progress(done, count)` counts
+/// the items taken from the file as done. `resumed` (when given) receives how many the file
+/// held. Returns true on rank 0, false on the others. Throws InputError(file.path) as
+/// ResultsFile::Read and OpenOnRank0 do. Under MPI every rank must call it at the same point.
+bool RunResumable(long count, int threads, const ResultsSpec& file, const std::function<std::string(long)>& run,
+                  const std::function<void(long, const std::string&)>& use,
+                  const std::function<void(long, long)>& progress = {}, long* resumed = nullptr);
 
 }  // namespace brachio::study

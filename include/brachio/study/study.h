@@ -69,6 +69,8 @@
 #include <string>
 #include <vector>
 
+#include "brachio/common/fields.h"
+
 namespace brachio::study {
 
 struct LadderSweep {
@@ -111,6 +113,8 @@ struct VerifySweep {
 
 /// What each point of a study runs (the file's `command`).
 enum class StudyKind { kDesignLadder, kMapSwingUp, kVerify };
+inline constexpr ChoiceName<StudyKind> kStudyKindNames[] = {
+    {"design-ladder", StudyKind::kDesignLadder}, {"map-swingup", StudyKind::kMapSwingUp}, {"verify", StudyKind::kVerify}};
 /// "design-ladder", "map-swingup", "verify".
 const char* StudyKindName(StudyKind kind) noexcept;
 
@@ -125,6 +129,18 @@ struct Study {
   std::string plot;     ///< output file name, may be empty
   std::string source;   ///< the study file's path
   std::string text;     ///< the study file's text (recorded in the manifest)
+
+  /// The fields every study file has; its `parameters` are its command's (study.cc).
+  template <class Self, class V>
+  static void VisitFields(Self& s, V& v) {
+    v.Text("study", s.name, "a plain name: it names the output folder");
+    v.Text("description", s.description, "", /*optional=*/true);
+    v.Choice("command", s.command, {kStudyKindNames[0], kStudyKindNames[1], kStudyKindNames[2]}, "what each point runs");
+    v.Group("outputs", "written into the output folder", [&] {
+      v.Text("table", s.table, "the table's file name (CSV)");
+      v.Text("plot", s.plot, "the figure's file name, its terminal by extension", /*optional=*/true);
+    });
+  }
 };
 
 /// Reads and validates a study file; every model is loaded to check it exists. Throws InputError.
