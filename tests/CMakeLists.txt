@@ -46,6 +46,7 @@ add_dependencies(design_cli_test brachio)
 # `brachio study` on MPI ranks and threads, killed and resumed, a changed study refused.
 brachio_test(study_cli_test study_cli_test.cc)
 add_dependencies(study_cli_test brachio)
+brachio_test(study_runner_test study_runner_test.cc)
 
 # The malloc guard replaces the global allocator, so it gets a process of its own.
 brachio_test(no_allocation_test no_allocation_test.cc malloc_guard.cc)

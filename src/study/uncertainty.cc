@@ -117,14 +117,23 @@ struct FileFields {
   }
 };
 
-// An entry {fixed: Q}: the value, not drawn.
+/// Checks `fields` against their bounds (FieldChecker).
+template <class T>
+void CheckFields(const T& fields, const std::string& source, const std::string& where) {
+  yaml::FieldChecker check(source, where);
+  T::VisitFields(fields, check);
+}
+
+// An entry {fixed: Q}: the value, not drawn, within its quantity's bounds.
 struct FixedFields {
-  Unit unit;
+  const Known* known = nullptr;
   double fixed = 0.0;
 
   template <class Self, class V>
   static void VisitFields(Self& f, V& v) {
-    v.Quantity("fixed", f.fixed, f.unit, Bounds::Any(), "the value, in the quantity's unit");
+    v.Quantity("fixed", f.fixed, f.known->unit,
+               Bounds::Between(0.0, f.known->limit, /*lower_open=*/f.known->sign == Sign::kPositive),
+               "the value, in the quantity's unit");
   }
 };
 
@@ -133,18 +142,20 @@ inline constexpr ChoiceName<Distribution> kDrawnNames[] = {
 
 // An entry drawn from a distribution: one of relative, absolute, or from and to (ReadEntry).
 struct DrawnFields {
-  Unit unit;
+  const Known* known = nullptr;
   Distribution distribution = Distribution::kUniform;
   std::string relative;  // a fraction: "30 %" or 0.3
   double absolute = 0.0, from = 0.0, to = 0.0;
 
   template <class Self, class V>
   static void VisitFields(Self& f, V& v) {
+    const Unit unit = f.known->unit;
+    const Bounds range = Bounds::Between(0.0, f.known->limit);
     v.Choice("distribution", f.distribution, {kDrawnNames[0], kDrawnNames[1], kDrawnNames[2]}, "the distribution");
     v.Text("relative", f.relative, "the spread as a fraction of the nominal value: 30 % or 0.3", /*optional=*/true);
-    v.Quantity("absolute", f.absolute, f.unit, Bounds::Any(), "the spread in the quantity's unit", /*optional=*/true);
-    v.Quantity("from", f.from, f.unit, Bounds::Any(), "a uniform range's lower end", /*optional=*/true);
-    v.Quantity("to", f.to, f.unit, Bounds::Any(), "a uniform range's upper end", /*optional=*/true);
+    v.Quantity("absolute", f.absolute, unit, range, "the spread in the quantity's unit", /*optional=*/true);
+    v.Quantity("from", f.from, unit, range, "a uniform range's lower end", /*optional=*/true);
+    v.Quantity("to", f.to, unit, range, "a uniform range's upper end", /*optional=*/true);
   }
 };
 
@@ -167,12 +178,8 @@ double ReadFraction(const std::string& text, const std::string& source, const st
   return v;
 }
 
-// A value the field reader read, refused unless finite.
-double Finite(double v, const std::string& source, const std::string& field) {
-  if (!std::isfinite(v)) throw InputError(source, field, "must be finite");
-  return v;
-}
-
+// One entry of plant or robot: read, its form checked (one of relative, absolute, from/to),
+// then its values against the quantity's bounds.
 UncertainQuantity ReadEntry(const YAML::Node& node, const Known& k, const std::string& source) {
   const std::string where = fmt::format("{}.{}", k.group, k.name);
   if (!node.IsMap()) throw InputError(source, where, "expected a map such as {distribution: uniform, relative: 5 %}");
@@ -181,45 +188,38 @@ UncertainQuantity ReadEntry(const YAML::Node& node, const Known& k, const std::s
   q.name = k.name;
   if (node["fixed"]) {
     FixedFields f;
-    f.unit = k.unit;
+    f.known = &k;
     ReadFields(node, f, source, where + ".");
+    CheckFields(f, source, where + ".");
     q.distribution = Distribution::kFixed;
-    q.value = Finite(f.fixed, source, where + ".fixed");
-    if (!(q.value >= 0.0 && q.value <= k.limit) || (k.sign == Sign::kPositive && !(q.value > 0.0))) {
-      throw InputError(source, where + ".fixed", fmt::format("expected a value {} 0 and at most {}",
-                                                             k.sign == Sign::kPositive ? ">" : ">=", FormatNumber(k.limit)));
-    }
+    q.value = f.fixed;
     return q;
   }
   DrawnFields f;
-  f.unit = k.unit;
+  f.known = &k;
   ReadFields(node, f, source, where + ".");
   q.distribution = f.distribution;
   const int forms = (node["relative"] ? 1 : 0) + (node["absolute"] ? 1 : 0) + (node["from"] || node["to"] ? 1 : 0);
   if (forms != 1) {
     throw InputError(source, where, "give exactly one of relative: X %, absolute: Q, or from: A, to: B");
   }
+  if (node["absolute"] && q.distribution == Distribution::kLogNormal) {
+    throw InputError(source, where + ".absolute", "a lognormal spread is relative: use relative: X %");
+  }
+  CheckFields(f, source, where + ".");
   if (node["relative"]) {
     q.relative = true;
     q.spread = ReadFraction(f.relative, source, where + ".relative");
   } else if (node["absolute"]) {
-    if (q.distribution == Distribution::kLogNormal) {
-      throw InputError(source, where + ".absolute", "a lognormal spread is relative: use relative: X %");
-    }
     q.relative = false;
-    q.spread = Finite(f.absolute, source, where + ".absolute");
-    if (!(q.spread >= 0.0 && q.spread <= k.limit)) {
-      throw InputError(source, where + ".absolute", fmt::format("expected a spread from 0 to {}", FormatNumber(k.limit)));
-    }
+    q.spread = f.absolute;
   } else {
     if (q.distribution != Distribution::kUniform) throw InputError(source, where, "from/to is a uniform range");
     if (!node["from"] || !node["to"]) throw InputError(source, where, "a range needs both from and to");
     q.distribution = Distribution::kRange;
-    q.from = Finite(f.from, source, where + ".from");
-    q.to = Finite(f.to, source, where + ".to");
-    if (!(q.from <= q.to) || q.from < 0.0 || q.to > k.limit) {
-      throw InputError(source, where, fmt::format("expected 0 <= from <= to <= {}", FormatNumber(k.limit)));
-    }
+    q.from = f.from;
+    q.to = f.to;
+    if (!(q.from <= q.to)) throw InputError(source, where, fmt::format("expected 0 <= from <= to <= {}", FormatNumber(k.limit)));
   }
   return q;
 }
