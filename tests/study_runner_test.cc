@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "brachio/common/error.h"
 #include "brachio/common/quantity.h"
 #include "brachio/model/model_io.h"
@@ -38,7 +40,8 @@ std::string ItemText(long i) { return fmt::format("item {}", i * i); }
 class Resumable : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / fmt::format("study_runner_test_{}", ::testing::UnitTest::GetInstance()->random_seed());
+    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() / fmt::format("study_runner_test_{}_{}", test->name(), ::getpid());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     spec_.path = (dir_ / "results.txt").string();
@@ -74,6 +77,9 @@ TEST_F(Resumable, WithoutAFileEveryItemRunsOnce) {
   EXPECT_FALSE(fs::exists(spec_.path));
 }
 
+// The file of the test below once every item is in: the file's two, then the three run.
+const std::string kCompleted = "\n0 from the file 0\n2 from the file 2\n1 item 1\n3 item 9\n4 item 16\n";
+
 // A file left by a killed run (items 0 and 2, and a line cut short): those two are taken from
 // it, the rest run and are appended, the cut line is dropped, and progress counts the two.
 TEST_F(Resumable, AKilledRunsFileIsResumedAndCompleted) {
@@ -100,7 +106,7 @@ TEST_F(Resumable, AKilledRunsFileIsResumedAndCompleted) {
   ASSERT_FALSE(progress.empty());
   for (const long done : progress) EXPECT_GE(done, 2);
   EXPECT_EQ(progress.back(), 5);
-  EXPECT_EQ(ReadAll(spec_.path), spec_.header + "\n0 from the file 0\n2 from the file 2\n1 item 1\n3 item 9\n4 item 16\n");
+  EXPECT_EQ(ReadAll(spec_.path), spec_.header + kCompleted);
   // Started again: everything from the file, nothing run, the file unchanged.
   ran.clear();
   ASSERT_TRUE(RunResumable(
@@ -112,7 +118,7 @@ TEST_F(Resumable, AKilledRunsFileIsResumedAndCompleted) {
       [&](long i, const std::string& text) { used[i] = text; }, {}, &resumed));
   EXPECT_TRUE(ran.empty());
   EXPECT_EQ(resumed, 5);
-  EXPECT_EQ(ReadAll(spec_.path), spec_.header + "\n0 from the file 0\n2 from the file 2\n1 item 1\n3 item 9\n4 item 16\n");
+  EXPECT_EQ(ReadAll(spec_.path), spec_.header + kCompleted);
 }
 
 // A file of other work is refused in the spec's words, and left as it was.
@@ -132,7 +138,8 @@ TEST_F(Resumable, AnotherWorksFileIsRefused) {
   } catch (const InputError& e) {
     const std::string what = e.what();
     EXPECT_NE(what.find(spec_.path), std::string::npos) << what;
-    EXPECT_NE(what.find("holds the results of other test work (the inputs differ): remove it"), std::string::npos) << what;
+    EXPECT_NE(what.find("holds the results of other test work (the inputs differ): remove it"), std::string::npos)
+        << what;
   }
   EXPECT_FALSE(ran);
   EXPECT_EQ(ReadAll(spec_.path), other);

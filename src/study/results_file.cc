@@ -118,7 +118,8 @@ bool RunResumable(long count, int threads, const ResultsSpec& file, const std::f
   long from_file = 0;
   std::unique_ptr<ResultsFile> results;
   if (!file.path.empty()) {
-    for (const auto& [i, text] : ResultsFile::Read(file.path, file.header, count, file.inputs, file.other, file.remedy)) {
+    const auto held = ResultsFile::Read(file.path, file.header, count, file.inputs, file.other, file.remedy);
+    for (const auto& [i, text] : held) {
       use(i, text);
       have[static_cast<std::size_t>(i)] = 1;
       ++from_file;

@@ -165,7 +165,8 @@ struct VerifyFields {
     v.Quantity("first_sample", f.first_sample, Unit::kDimensionless, kSampleIndex.bounds(), "sample indices from here",
                /*optional=*/true);
     v.Quantity("rungs", f.rungs, Unit::kDimensionless, kRungs.bounds(), "rungs of the task", /*optional=*/true);
-    v.Quantity("seed", f.seed, Unit::kDimensionless, kSampleIndex.bounds(), "the uncertainty's seed", /*optional=*/true);
+    v.Quantity("seed", f.seed, Unit::kDimensionless, kSampleIndex.bounds(), "the uncertainty's seed",
+               /*optional=*/true);
     v.Quantity("threads", f.threads, Unit::kDimensionless, kThreads.bounds(), "worker threads per process",
                /*optional=*/true);
   }
@@ -305,7 +306,8 @@ void ReadVerifySweep(const YAML::Node& params, const VerifyFields& f, const std:
   v.c2_errors = ReadErrors(params, "c2_error", path);
   v.mass_errors = ReadErrors(params, "mass_error", path);
   v.samples = static_cast<int>(WholeNumber(f.samples, kSamples, path, "parameters.samples"));
-  v.first_sample = static_cast<std::uint64_t>(WholeNumber(f.first_sample, kSampleIndex, path, "parameters.first_sample"));
+  v.first_sample =
+      static_cast<std::uint64_t>(WholeNumber(f.first_sample, kSampleIndex, path, "parameters.first_sample"));
   v.rungs = static_cast<int>(WholeNumber(f.rungs, kRungs, path, "parameters.rungs"));
   v.seed = static_cast<std::uint64_t>(WholeNumber(f.seed, kSampleIndex, path, "parameters.seed"));
   v.threads = static_cast<int>(WholeNumber(f.threads, kThreads, path, "parameters.threads"));
@@ -478,7 +480,8 @@ class LadderRun final : public StudyRun {
     const model::RobotModel m = model::LoadModel(study_.sweep.models[static_cast<std::size_t>(k)]);
     const design::LadderProblem problem =
         design::LadderProblemFor(m, 0.0, design::ParseLadderCondition(study_.sweep.condition, "condition"));
-    const std::vector<design::LadderDesign> designs = design::DesignLadderFamily(problem, spacings_, design::LadderOptions{});
+    const std::vector<design::LadderDesign> designs =
+        design::DesignLadderFamily(problem, spacings_, design::LadderOptions{});
     int converged = 0;
     double seconds = 0.0;
     std::string rows;
@@ -554,10 +557,13 @@ class MapRun final : public StudyRun {
   StudyWork Work() const override {
     design::SwingUpProblem p;  // the horizon the map runs with (the default)
     const long rollouts = static_cast<long>(study_.map.ke_count) * study_.map.ratio_count;
-    return {rollouts, static_cast<double>(rollouts) * design::EstimatedRolloutSeconds(p) / std::max(1, study_.map.threads)};
+    return {rollouts,
+            static_cast<double>(rollouts) * design::EstimatedRolloutSeconds(p) / std::max(1, study_.map.threads)};
   }
 
-  std::string NamedInputs() const override { return ParametersText(model::LoadModel(study_.map.model).parameters) + "\n"; }
+  std::string NamedInputs() const override {
+    return ParametersText(model::LoadModel(study_.map.model).parameters) + "\n";
+  }
 
   long Prepare() override {
     const MapSweep& m = study_.map;
@@ -601,8 +607,9 @@ class MapRun final : public StudyRun {
   }
 
   void WritePlot(const std::string& path) const override {
-    design::PlotCaptureMap(map_, path, fmt::format("{}: {} at d = {} m, omega {:.4f} rad/s, kick {} rad/s", study_.name,
-                                                   robot_.name, study_.map.spacing, problem_.omega, study_.map.kick_speed));
+    const std::string title = fmt::format("{}: {} at d = {} m, omega {:.4f} rad/s, kick {} rad/s", study_.name,
+                                          robot_.name, study_.map.spacing, problem_.omega, study_.map.kick_speed);
+    design::PlotCaptureMap(map_, path, title);
   }
 
   std::string Table() const override { return io::ToCsv(design::CaptureMapTable(map_)); }
@@ -640,7 +647,9 @@ class VerifyRun final : public StudyRun {
 
   std::string NamedInputs() const override {
     std::string key;
-    for (const VerifyStudyConfig& c : study_.verify.configs) key += config::ConfigToYaml(config::LoadConfig(c.file)) + "\n";
+    for (const VerifyStudyConfig& c : study_.verify.configs) {
+      key += config::ConfigToYaml(config::LoadConfig(c.file)) + "\n";
+    }
     return key;
   }
 
@@ -723,7 +732,9 @@ VerifyRun::Prepared VerifyRun::PrepareConfig(std::size_t c) const {
   // The robot's nominal model: the one a robust design recorded (its own is the compensated
   // one the law uses), else the config's (as `brachio verify` chooses).
   model::RobotModel plant = p.config.model;
-  if (!p.config.provenance.nominal_robot.empty()) plant = LoadStudyModel(p.config.provenance.nominal_robot, study_.source, field);
+  if (!p.config.provenance.nominal_robot.empty()) {
+    plant = LoadStudyModel(p.config.provenance.nominal_robot, study_.source, field);
+  }
   p.plant = plant.parameters;
   p.plant_name = plant.name;
   p.task.start = v.configs[c].hanging ? runtime::TaskStart::kHanging : runtime::TaskStart::kCeiling;
@@ -747,7 +758,8 @@ nlohmann::json VerifyRun::Gather(StudyResult& result, int) {
     for (std::size_t u = 0; u < cells_.size(); ++u) {
       long successes = 0;
       for (long i = 0; i < v.samples; ++i) {
-        const auto k = static_cast<std::size_t>(static_cast<long>(c) * per_config_ + static_cast<long>(u) * v.samples + i);
+        const auto k =
+            static_cast<std::size_t>(static_cast<long>(c) * per_config_ + static_cast<long>(u) * v.samples + i);
         if (success_[k]) {
           ++successes;
         } else {
@@ -773,8 +785,8 @@ nlohmann::json VerifyRun::Gather(StudyResult& result, int) {
 std::string VerifyRun::Table() const {
   std::string csv = "config,c2_error,mass_error,samples,successes,p,ci_low,ci_high\n";
   for (const Row& r : rows_) {
-    csv += fmt::format("{},{},{},{},{},{},{},{}\n", r.config, r.c2, r.mass, study_.verify.samples, r.successes, r.p, r.low,
-                       r.high);
+    csv += fmt::format("{},{},{},{},{},{},{},{}\n", r.config, r.c2, r.mass, study_.verify.samples, r.successes, r.p,
+                       r.low, r.high);
   }
   return csv;
 }
@@ -785,7 +797,8 @@ void VerifyRun::WritePlot(const std::string& path) const {
   std::string script = io::TerminalFor(path, "outputs.plot", 1150, 600) + "\nset output '@OUTPUT@'\n";
   script += "set grid lc rgb '#dddddd'\nset xlabel 'elbow Coulomb friction error c2, uniform ±s (%)'\n"
             "set ylabel 'probability of completing the task'\nset yrange [0:1.05]\nset key outside right top box\n";
-  script += fmt::format("set xrange [-2:{}]\n", 100.0 * *std::max_element(v.c2_errors.begin(), v.c2_errors.end()) + 2.0);
+  script += fmt::format("set xrange [-2:{}]\n",
+                        100.0 * *std::max_element(v.c2_errors.begin(), v.c2_errors.end()) + 2.0);
   script += fmt::format("set title '{}: {} samples per point, 95 % Wilson intervals'\n", study_.name, v.samples);
   const char* colours[] = {"#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#7f7f7f"};
   std::string plot = "plot ";
@@ -800,7 +813,8 @@ void VerifyRun::WritePlot(const std::string& path) const {
       }
       script += "EOD\n";
       plot += fmt::format("{}$d{} using 1:2:3:4 with yerrorlines lw 2 dt {} lc rgb '{}' title '{}, masses ±{} %'",
-                          block ? ", " : "", block, 1 + m % 5, colours[c % 8], v.configs[c].name, 100.0 * v.mass_errors[m]);
+                          block ? ", " : "", block, 1 + m % 5, colours[c % 8], v.configs[c].name,
+                          100.0 * v.mass_errors[m]);
     }
   }
   io::RunGnuplot(script + plot + "\n", path);
@@ -830,7 +844,8 @@ nlohmann::json RunKind(StudyRun& kind, const Study& s, const std::filesystem::pa
   file.other = "another study";
   file.remedy = "remove it or choose another output folder";
   const bool here = RunResumable(
-      count, threads, file, [&](long i) { return kind.Run(i); }, [&](long i, const std::string& text) { kind.Use(i, text); },
+      count, threads, file, [&](long i) { return kind.Run(i); },
+      [&](long i, const std::string& text) { kind.Use(i, text); },
       [&](long done, long total) {
         if (progress) kind.ShowProgress(progress, done, total);
       },

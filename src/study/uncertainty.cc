@@ -56,14 +56,20 @@ const std::vector<Known>& KnownQuantities() {
       k.push_back({"robot", name, unit, sign, limit, nullptr, at});
     };
     // (release_delay: the delay's lower end, which the draw sets the upper end to as well)
-    robot("gyro_bias", Unit::kRadianPerSecond, Sign::kNonNegative, 10.0, [](Sample& s) { return &s.robot.gyro_bias; });
-    robot("gyro_noise", Unit::kRadianPerSecond, Sign::kNonNegative, 10.0, [](Sample& s) { return &s.robot.gyro_noise; });
-    robot("gyro_drift", Unit::kRadianPerSecond, Sign::kNonNegative, 10.0, [](Sample& s) { return &s.robot.gyro_drift; });
-    robot("release_delay", Unit::kSecond, Sign::kNonNegative, 10.0, [](Sample& s) { return &s.robot.release_delay_min; });
+    robot("gyro_bias", Unit::kRadianPerSecond, Sign::kNonNegative, 10.0,
+          [](Sample& s) { return &s.robot.gyro_bias; });
+    robot("gyro_noise", Unit::kRadianPerSecond, Sign::kNonNegative, 10.0,
+          [](Sample& s) { return &s.robot.gyro_noise; });
+    robot("gyro_drift", Unit::kRadianPerSecond, Sign::kNonNegative, 10.0,
+          [](Sample& s) { return &s.robot.gyro_drift; });
+    robot("release_delay", Unit::kSecond, Sign::kNonNegative, 10.0,
+          [](Sample& s) { return &s.robot.release_delay_min; });
     robot("close_time", Unit::kSecond, Sign::kNonNegative, 10.0, [](Sample& s) { return &s.robot.close_time; });
-    robot("cable_drag", Unit::kNewtonMeterSecond, Sign::kNonNegative, 10.0, [](Sample& s) { return &s.robot.cable_drag; });
+    robot("cable_drag", Unit::kNewtonMeterSecond, Sign::kNonNegative, 10.0,
+          [](Sample& s) { return &s.robot.cable_drag; });
     robot("packet_loss", Unit::kDimensionless, Sign::kNonNegative, 1.0, [](Sample& s) { return &s.packet_loss; });
-    robot("kick_voltage", Unit::kVolt, Sign::kNonNegative, model::kMaxVoltage, [](Sample& s) { return &s.kick.voltage; });
+    robot("kick_voltage", Unit::kVolt, Sign::kNonNegative, model::kMaxVoltage,
+          [](Sample& s) { return &s.kick.voltage; });
     robot("kick_duration", Unit::kSecond, Sign::kPositive, 10.0, [](Sample& s) { return &s.kick.duration; });
     return k;
   }();
@@ -219,7 +225,9 @@ UncertainQuantity ReadEntry(const YAML::Node& node, const Known& k, const std::s
     q.distribution = Distribution::kRange;
     q.from = f.from;
     q.to = f.to;
-    if (!(q.from <= q.to)) throw InputError(source, where, fmt::format("expected 0 <= from <= to <= {}", FormatNumber(k.limit)));
+    if (!(q.from <= q.to)) {
+      throw InputError(source, where, fmt::format("expected 0 <= from <= to <= {}", FormatNumber(k.limit)));
+    }
   }
   return q;
 }

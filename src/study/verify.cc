@@ -204,10 +204,10 @@ VerifyResult Verify(const config::ControllerConfig& config, const model::Paramet
     file.inputs = "the config, the uncertainty file, the robot's model, the task or the sample range";
   }
   const bool gathered = RunResumable(
-      options.samples, options.threads,
-      file, [&](long i) { return Serialize(RunSample(config, task, samples[static_cast<std::size_t>(i)])); },
-      [&](long i, const std::string& bytes) { result.rows[static_cast<std::size_t>(i)] = Deserialize(bytes); }, progress,
-      &result.resumed);
+      options.samples, options.threads, file,
+      [&](long i) { return Serialize(RunSample(config, task, samples[static_cast<std::size_t>(i)])); },
+      [&](long i, const std::string& bytes) { result.rows[static_cast<std::size_t>(i)] = Deserialize(bytes); },
+      progress, &result.resumed);
   if (!gathered) {
     result.gathered = false;
     result.rows.clear();
