@@ -133,26 +133,43 @@ std::string FormatQuantity(double value, Unit unit) {
 
 namespace brachio {
 
+namespace {
+
+// A bound as Describe writes it: pi by name (a θ limit), any other number as FormatNumber does.
+std::string BoundNumber(double x) { return x == M_PI ? std::string("pi") : FormatNumber(x); }
+
+}  // namespace
+
 std::string Bounds::Describe(Unit unit) const {
   const std::string u = unit == Unit::kDimensionless ? "" : " " + std::string(UnitName(unit));
   const bool has_lower = std::isfinite(lower), has_upper = std::isfinite(upper);
   std::string out;
   if (has_lower && has_upper) {
     if (!lower_open && !upper_open) {
-      out = fmt::format("{} to {}{}", FormatNumber(lower), FormatNumber(upper), u);
+      out = fmt::format("{} to {}{}", BoundNumber(lower), BoundNumber(upper), u);
     } else {
-      out = fmt::format("{} {} x {} {}{}", FormatNumber(lower), lower_open ? "<" : "<=", upper_open ? "<" : "<=",
-                        FormatNumber(upper), u);
+      out = fmt::format("{} {} x {} {}{}", BoundNumber(lower), lower_open ? "<" : "<=", upper_open ? "<" : "<=",
+                        BoundNumber(upper), u);
     }
   } else if (has_lower) {
-    out = fmt::format("{} {}{}", lower_open ? ">" : ">=", FormatNumber(lower), u);
+    out = fmt::format("{} {}{}", lower_open ? ">" : ">=", BoundNumber(lower), u);
   } else if (has_upper) {
-    out = fmt::format("{} {}{}", upper_open ? "<" : "<=", FormatNumber(upper), u);
+    out = fmt::format("{} {}{}", upper_open ? "<" : "<=", BoundNumber(upper), u);
   } else {
     out = "a finite number" + (u.empty() ? std::string() : " of" + u);
   }
   if (non_zero) out += ", not 0";
   return out;
+}
+
+}  // namespace brachio
+
+namespace brachio {
+
+std::string Bounds::DescribeWithPlausible(Unit unit) const {
+  if (!std::isfinite(plausible)) return Describe(unit);
+  const std::string u = unit == Unit::kDimensionless ? "" : " " + std::string(UnitName(unit));
+  return fmt::format("{}, at most {}{}", Describe(unit), FormatNumber(plausible), u);
 }
 
 }  // namespace brachio

@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
@@ -130,7 +131,7 @@ FieldReader::FieldReader(const YAML::Node& map, std::string source, std::string 
   levels_.push_back({map, std::move(where), {}, {}, {}});
 }
 
-void FieldReader::Quantity(const char* name, double& value, Unit unit, const Bounds&, const char*, bool optional) {
+void FieldReader::Quantity(const char* name, double& value, Unit unit, const Bounds&, Doc, bool optional) {
   Known(name);
   const YAML::Node node = Current()[name];
   if (!node) {
@@ -140,13 +141,41 @@ void FieldReader::Quantity(const char* name, double& value, Unit unit, const Bou
   value = ReadQuantity(Current(), name, unit, source_, Where());
 }
 
-void FieldReader::Text(const char* name, std::string& value, const char*, bool optional) {
+void FieldReader::Text(const char* name, std::string& value, Doc, bool optional) {
   Known(name);
   if (!Current()[name]) {
     if (!optional) Missing(name, "a string");
     return;
   }
   value = ReadText(Current(), name, source_, Where(), true);
+}
+
+void FieldReader::TextMap(const char* name, TextPairs& value, Doc) {
+  Known(name);
+  const YAML::Node node = Current()[name];
+  if (!node) return;
+  const std::string field = Where() + name;
+  if (!node.IsMap()) throw InputError(source_, field, "expected a map of texts (key: text)");
+  value.clear();
+  for (const auto& item : node) {
+    const std::string key = item.first.IsScalar() ? item.first.Scalar() : "";
+    if (key.empty()) throw InputError(source_, field, "expected text keys");
+    RequireUtf8(key, source_, field);
+    for (const auto& [seen, text] : value) {
+      if (seen == key) throw InputError(source_, field + "." + key, "given twice");
+    }
+    if (!item.second.IsScalar()) throw InputError(source_, field + "." + key, "expected a text");
+    RequireUtf8(item.second.Scalar(), source_, field + "." + key);
+    value.emplace_back(key, item.second.Scalar());
+  }
+}
+
+void FieldReader::CheckListNode(const YAML::Node& node, const std::string& field, const char* name,
+                                const std::string& of, std::size_t most) const {
+  if (!node.IsSequence()) throw InputError(source_, field, "expected a list of " + of);
+  if (node.size() > most) {
+    throw InputError(source_, field, fmt::format("{} {}: expected at most {}", node.size(), name, most));
+  }
 }
 
 void FieldReader::Missing(const char* name, const std::string& expected) {
@@ -170,43 +199,125 @@ void FieldReader::Finish() {
   while (!levels_.empty()) EndLevel();
 }
 
-// --- FieldChecker, FieldWriter -------------------------------------------------------------------
+namespace {
 
-void FieldChecker::Quantity(const char* name, double value, Unit unit, const Bounds& bounds, const char*, bool) const {
-  if (bounds.Contains(value)) return;
-  throw InputError(source_, where_.back() + name,
-                   fmt::format("{} is out of range (expected {})", FormatNumber(value), bounds.Describe(unit)));
+// A YAML scalar, double-quoted and escaped.
+std::string Quoted(const std::string& text) {
+  YAML::Emitter e;
+  e << YAML::DoubleQuoted << text;
+  return e.c_str();
 }
 
-void FieldWriter::Quantity(const char* name, double value, Unit unit, const Bounds&, const char* meaning, bool) {
+}  // namespace
+
+// --- FieldChecker, FieldWriter -------------------------------------------------------------------
+
+void FieldChecker::Quantity(const char* name, double value, Unit unit, const Bounds& bounds, Doc, bool) const {
+  if (!std::isfinite(value)) {
+    throw InputError(source_, where_.back() + name,
+                     fmt::format("{} is not a finite number (expected {})", FormatNumber(value), bounds.Describe(unit)));
+  }
+  if (!bounds.Contains(value)) {
+    throw InputError(source_, where_.back() + name,
+                     fmt::format("{} is out of range (expected {})", FormatNumber(value), bounds.Describe(unit)));
+  }
+  if (!bounds.Plausible(value)) {
+    const std::string u = unit == Unit::kDimensionless ? "" : " " + std::string(UnitName(unit));
+    throw InputError(source_, where_.back() + name,
+                     fmt::format("{}{} is implausible (expected at most {}{})", FormatNumber(value), u,
+                                 FormatNumber(bounds.plausible), u));
+  }
+}
+
+void FieldChecker::CheckCount(const char* name, std::size_t count, std::size_t least, std::size_t most,
+                              const std::string& of) const {
+  const std::string field = where_.back() + name;
+  if (count == 0 && least > 0) {
+    throw InputError(source_, field, fmt::format("empty (expected at least {} {})", least == 1 ? "one" : std::to_string(least), of));
+  }
+  if (count < least) throw InputError(source_, field, fmt::format("{} {}: expected at least {}", count, name, least));
+  if (count > most) throw InputError(source_, field, fmt::format("{} {}: expected at most {}", count, name, most));
+}
+
+void FieldWriter::Quantity(const char* name, double value, Unit unit, const Bounds&, Doc meaning, bool) {
   Line(name, FormatQuantity(value, unit), meaning);
 }
 
-void FieldWriter::Text(const char* name, const std::string& value, const char* meaning, bool optional) {
+void FieldWriter::Text(const char* name, const std::string& value, Doc meaning, bool optional) {
   if (optional && value.empty()) return;
-  std::string quoted;
-  {
-    YAML::Emitter e;
-    e << YAML::DoubleQuoted << value;
-    quoted = e.c_str();
-  }
-  Line(name, quoted, meaning);
+  Line(name, Quoted(value), meaning);
 }
 
-void FieldWriter::Line(const char* name, const std::string& value, const char* meaning) {
+void FieldWriter::TextMap(const char* name, const TextPairs& value, Doc meaning) {
+  if (value.empty()) return;
+  Line(name, "", meaning);
+  for (const auto& [key, text] : value) out_ += pad_ + "  " + Quoted(key) + ": " + Quoted(text) + "\n";
+}
+
+std::string FieldWriter::ListItem(std::string lines) const {
+  // The element was written at pad_ + 4 spaces; its first key moves left under "- ".
+  lines[pad_.size() + 2] = '-';
+  return lines;
+}
+
+void FieldWriter::Line(const char* name, const std::string& value, Doc meaning) {
   out_ += pad_ + name + ":";
   if (!value.empty()) out_ += " " + value;
-  if (meaning && *meaning) out_ += std::string(value.empty() ? "  # " : "  # ") + meaning;
+  if (meaning.in_files && *meaning.text) out_ += std::string("  # ") + meaning.text;
   out_ += "\n";
 }
 
-void FieldSummary::Quantity(const char* name, double value, Unit unit, const Bounds&, const char*, bool) {
+void FieldSummary::Quantity(const char* name, double value, Unit unit, const Bounds&, Doc, bool) {
   Item(name, unit == Unit::kDimensionless ? FormatNumber(value)
                                           : FormatNumber(value) + " " + std::string(UnitName(unit)));
 }
 
 void FieldSummary::Item(const char* name, const std::string& value) {
   out_ += (out_.empty() ? "" : ", ") + (prefix_.empty() ? std::string() : prefix_.back()) + name + " " + value;
+}
+
+void FieldJson::TextMap(const char* name, const TextPairs& value, Doc) {
+  nlohmann::json map = nlohmann::json::object();
+  for (const auto& [key, text] : value) map[key] = text;
+  Top()[name] = std::move(map);
+}
+
+// --- FieldDoc ----------------------------------------------------------------------------------
+
+std::string FieldDoc::Code(const std::string& text) { return "`" + text + "`"; }
+
+std::string FieldDoc::ListRange(std::size_t least, std::size_t most) {
+  return fmt::format("a list of {} to {} maps", least, most);
+}
+
+void FieldDoc::Row(const char* name, const std::string& unit, const std::string& range, const std::string& fallback,
+                   Doc meaning) {
+  // A '|' inside a cell would end it.
+  auto cell = [](std::string text) {
+    std::string out;
+    for (const char c : text) out += c == '|' ? std::string("\\|") : std::string(1, c);
+    return out;
+  };
+  rows_ += fmt::format("| `{}{}` | {} | {} | {} | {} |\n", prefix_.back(), name, cell(unit), cell(range), cell(fallback),
+                       cell(meaning.text));
+}
+
+void FieldDoc::Quantity(const char* name, double value, Unit unit, const Bounds& bounds, Doc meaning,
+                        bool optional) {
+  const std::string u = unit == Unit::kDimensionless ? std::string("") : Code(std::string(UnitName(unit)));
+  Row(name, u, bounds.DescribeWithPlausible(unit), optional ? Code(FormatQuantity(value, unit)) : "required", meaning);
+}
+
+void FieldDoc::Text(const char* name, const std::string& value, Doc meaning, bool optional) {
+  Row(name, "", "text", optional ? (value.empty() ? std::string("none") : Code(value)) : "required", meaning);
+}
+
+void FieldDoc::TextMap(const char* name, const TextPairs&, Doc meaning) {
+  Row(name, "", "a map of texts", "none", meaning);
+}
+
+std::string ReferenceTable(const std::string& rows) {
+  return "| field | unit | range | default | meaning |\n|---|---|---|---|---|\n" + rows;
 }
 
 }  // namespace brachio::yaml

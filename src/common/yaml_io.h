@@ -8,6 +8,7 @@
 
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "brachio/common/error.h"
@@ -46,6 +47,45 @@ YAML::Node RequireMap(const YAML::Node& parent, const char* key, const std::stri
 /// Reads a file as text: only a regular file (a directory, FIFO or device is refused, naming it).
 std::string ReadFileText(const std::string& path, const std::string& what);
 
+/// A list field's elements are structs that describe themselves (T::VisitFields); every visitor
+/// below handles v.List(name, items, least, most, doc) through it.
+using TextPairs = std::vector<std::pair<std::string, std::string>>;
+
+/// The names of the fields at the top level of a description, for messages ("{spacing, omega}").
+class FieldNames {
+ public:
+  void Quantity(const char* name, double, Unit, const Bounds&, Doc, bool = false) { Add(name); }
+  template <class E>
+  void Choice(const char* name, const E&, ChoiceNamesOf<E>, Doc, bool = false) {
+    Add(name);
+  }
+  void Text(const char* name, const std::string&, Doc, bool = false) { Add(name); }
+  void TextMap(const char* name, const TextPairs&, Doc) { Add(name); }
+  template <class F>
+  void Group(const char* name, Doc, F&&, bool = false) {
+    Add(name);
+  }
+  template <class T>
+  void List(const char* name, const std::vector<T>&, std::size_t, std::size_t, Doc) {
+    Add(name);
+  }
+  /// "{a, b, c}".
+  std::string Braced() const { return "{" + out_ + "}"; }
+
+ private:
+  void Add(const char* name) { out_ += (out_.empty() ? "" : ", ") + std::string(name); }
+  std::string out_;
+};
+
+/// "{a, b}": the top-level field names of T's description.
+template <class T>
+std::string BracedFieldNames() {
+  const T element{};
+  FieldNames names;
+  T::VisitFields(element, names);
+  return names.Braced();
+}
+
 /// Reads the fields a type describes (common/fields.h) from a YAML map. Unknown and repeated
 /// keys are rejected at each level before a missing field is reported (a typo is named as
 /// such); every value is read with its unit. Bounds are not checked here (FieldChecker).
@@ -53,34 +93,61 @@ class FieldReader {
  public:
   FieldReader(const YAML::Node& map, std::string source, std::string where);
 
-  void Quantity(const char* name, double& value, Unit unit, const Bounds&, const char*, bool optional = false);
+  void Quantity(const char* name, double& value, Unit unit, const Bounds&, Doc, bool optional = false);
   template <class E>
-  void Choice(const char* name, E& value, std::initializer_list<ChoiceName<E>> names, const char*, bool optional = false) {
+  void Choice(const char* name, E& value, ChoiceNamesOf<E> names, Doc, bool optional = false) {
     Known(name);
     const YAML::Node node = Current()[name];
     if (!node) {
-      if (!optional) Missing(name, "one of " + List(names));
+      if (!optional) Missing(name, "one of " + names.List());
       return;
     }
-    if (!node.IsScalar()) throw InputError(source_, Where() + name, "expected one of " + List(names));
+    if (!node.IsScalar()) throw InputError(source_, Where() + name, "expected one of " + names.List());
     for (const auto& n : names) {
       if (node.Scalar() == n.name) {
         value = n.value;
         return;
       }
     }
-    throw InputError(source_, Where() + name, "'" + node.Scalar() + "': expected " + List(names));
+    throw InputError(source_, Where() + name, "'" + node.Scalar() + "': expected " + names.List());
   }
-  void Text(const char* name, std::string& value, const char*, bool optional = false);
+  void Text(const char* name, std::string& value, Doc, bool optional = false);
+  /// An optional map of free texts (key: text), in file order; keys unique, all UTF-8.
+  void TextMap(const char* name, TextPairs& value, Doc);
+  /// A map of fields; an optional group that is absent keeps its fields' values.
   template <class F>
-  void Group(const char* name, const char*, F&& fields) {
+  void Group(const char* name, Doc, F&& fields, bool optional = false) {
     Known(name);
     const YAML::Node node = Current()[name];
-    if (!node) return Missing(name, "a map");
+    if (!node) {
+      if (!optional) Missing(name, "a map");
+      return;
+    }
     if (!node.IsMap()) throw InputError(source_, Where() + name, "expected a map");
     levels_.push_back({node, Where() + name + ".", {}, {}, {}});
     fields();
     EndLevel();
+  }
+  /// A list of at most `most` maps, each read into a default-constructed T (the least count is
+  /// FieldChecker's).
+  template <class T>
+  void List(const char* name, std::vector<T>& items, std::size_t, std::size_t most, Doc) {
+    Known(name);
+    const YAML::Node node = Current()[name];
+    const std::string of = BracedFieldNames<T>();
+    if (!node) return Missing(name, "a list of " + of);
+    const std::string field = Where() + name;
+    CheckListNode(node, field, name, of, most);
+    items.clear();
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      const std::string at = field + "[" + std::to_string(i) + "]";
+      if (!node[i].IsMap()) throw InputError(source_, at, "expected a map " + of);
+      T item{};
+      levels_.push_back({node[i], at + ".", {}, {}, {}});
+      T::VisitFields(item, *this);
+      EndLevel();
+      items.push_back(std::move(item));
+    }
   }
   /// Marks a key of the current level as known (read by other means).
   void Allow(const char* name) { Known(name); }
@@ -98,64 +165,83 @@ class FieldReader {
   const std::string& Where() const { return levels_.back().where; }
   void Known(const char* name) { levels_.back().known.emplace_back(name); }
   void Missing(const char* name, const std::string& expected);
+  void CheckListNode(const YAML::Node& node, const std::string& field, const char* name, const std::string& of,
+                     std::size_t most) const;
   void EndLevel();
-  template <class E>
-  static std::string List(std::initializer_list<ChoiceName<E>> names) {
-    std::string out;
-    for (const auto& n : names) out += (out.empty() ? "" : " or ") + std::string(n.name);
-    return out;
-  }
 
   std::string source_;
   std::vector<Level> levels_;
 };
 
 /// Checks every quantity against its bounds: InputError(source, where+name, "X is out of
-/// range (expected ...)").
+/// range (expected ...)"), or "X kg is implausible (expected at most ...)" above the plausible
+/// value; and every list's length.
 class FieldChecker {
  public:
   FieldChecker(std::string source, std::string where) : source_(std::move(source)), where_{std::move(where)} {}
-  void Quantity(const char* name, double value, Unit unit, const Bounds& bounds, const char*, bool = false) const;
+  void Quantity(const char* name, double value, Unit unit, const Bounds& bounds, Doc, bool = false) const;
   template <class E>
-  void Choice(const char*, const E&, std::initializer_list<ChoiceName<E>>, const char*, bool = false) const {}
-  void Text(const char*, const std::string&, const char*, bool = false) const {}
+  void Choice(const char*, const E&, ChoiceNamesOf<E>, Doc, bool = false) const {}
+  void Text(const char*, const std::string&, Doc, bool = false) const {}
+  void TextMap(const char*, const TextPairs&, Doc) const {}
   template <class F>
-  void Group(const char* name, const char*, F&& fields) {
+  void Group(const char* name, Doc, F&& fields, bool = false) {
     where_.push_back(where_.back() + name + ".");
     fields();
     where_.pop_back();
   }
+  template <class T>
+  void List(const char* name, const std::vector<T>& items, std::size_t least, std::size_t most, Doc) {
+    CheckCount(name, items.size(), least, most, BracedFieldNames<T>());
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      where_.push_back(where_.back() + name + "[" + std::to_string(i) + "].");
+      T::VisitFields(items[i], *this);
+      where_.pop_back();
+    }
+  }
 
  private:
+  void CheckCount(const char* name, std::size_t count, std::size_t least, std::size_t most, const std::string& of) const;
   std::string source_;
   std::vector<std::string> where_;
 };
 
 /// Writes the fields as YAML lines at an indentation, each number with its unit and each field
-/// with its meaning as a comment.
+/// with its doc line as a comment.
 class FieldWriter {
  public:
   explicit FieldWriter(int indent) : pad_(static_cast<std::size_t>(indent), ' ') {}
-  void Quantity(const char* name, double value, Unit unit, const Bounds&, const char* meaning, bool = false);
+  void Quantity(const char* name, double value, Unit unit, const Bounds&, Doc meaning, bool = false);
   template <class E>
-  void Choice(const char* name, const E& value, std::initializer_list<ChoiceName<E>> names, const char* meaning,
-              bool = false) {
-    for (const auto& n : names) {
-      if (n.value == value) return Line(name, n.name, meaning);
-    }
+  void Choice(const char* name, const E& value, ChoiceNamesOf<E> names, Doc meaning, bool = false) {
+    if (const char* spelled = names.NameOf(value)) Line(name, spelled, meaning);
   }
-  void Text(const char* name, const std::string& value, const char* meaning, bool optional = false);
+  void Text(const char* name, const std::string& value, Doc meaning, bool optional = false);
+  /// Written only when not empty, keys and texts quoted.
+  void TextMap(const char* name, const TextPairs& value, Doc meaning);
   template <class F>
-  void Group(const char* name, const char* meaning, F&& fields) {
+  void Group(const char* name, Doc meaning, F&& fields, bool = false) {
     Line(name, "", meaning);
     pad_ += "  ";
     fields();
     pad_.resize(pad_.size() - 2);
   }
+  /// "name:  # meaning", then each element as "  - first: ...", "    second: ...".
+  template <class T>
+  void List(const char* name, const std::vector<T>& items, std::size_t, std::size_t, Doc meaning) {
+    Line(name, "", meaning);
+    for (const T& item : items) {
+      FieldWriter element(static_cast<int>(pad_.size() + 4));
+      T::VisitFields(item, element);
+      out_ += ListItem(element.text());
+    }
+  }
   const std::string& text() const noexcept { return out_; }
 
  private:
-  void Line(const char* name, const std::string& value, const char* meaning);
+  void Line(const char* name, const std::string& value, Doc meaning);
+  // An element's lines with the first one's "  " before its key turned into "- ".
+  std::string ListItem(std::string lines) const;
   std::string pad_;
   std::string out_;
 };
@@ -163,56 +249,178 @@ class FieldWriter {
 /// One line naming every field with its value: "omega 3.36 rad/s, ke 0.47 s/rad^2, kick.voltage 3 V".
 class FieldSummary {
  public:
-  void Quantity(const char* name, double value, Unit unit, const Bounds&, const char*, bool = false);
+  void Quantity(const char* name, double value, Unit unit, const Bounds&, Doc, bool = false);
   template <class E>
-  void Choice(const char* name, const E& value, std::initializer_list<ChoiceName<E>> names, const char*, bool = false) {
-    for (const auto& n : names) {
-      if (n.value == value) Item(name, n.name);
-    }
+  void Choice(const char* name, const E& value, ChoiceNamesOf<E> names, Doc, bool = false) {
+    if (const char* spelled = names.NameOf(value)) Item(name, spelled);
   }
-  void Text(const char* name, const std::string& value, const char*, bool = false) { Item(name, value); }
+  void Text(const char* name, const std::string& value, Doc, bool = false) { Item(name, value); }
+  void TextMap(const char*, const TextPairs&, Doc) {}
   template <class F>
-  void Group(const char* name, const char*, F&& fields) {
-    prefix_.push_back(prefix_.empty() ? std::string(name) + "." : prefix_.back() + name + ".");
+  void Group(const char* name, Doc, F&& fields, bool = false) {
+    prefix_.push_back(Prefix() + name + ".");
     fields();
     prefix_.pop_back();
+  }
+  template <class T>
+  void List(const char* name, const std::vector<T>& items, std::size_t, std::size_t, Doc) {
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      prefix_.push_back(Prefix() + name + "[" + std::to_string(i) + "].");
+      T::VisitFields(items[i], *this);
+      prefix_.pop_back();
+    }
   }
   const std::string& text() const noexcept { return out_; }
 
  private:
+  std::string Prefix() const { return prefix_.empty() ? std::string() : prefix_.back(); }
   void Item(const char* name, const std::string& value);
   std::vector<std::string> prefix_;
   std::string out_;
 };
 
-/// The fields as a JSON object, numbers in SI units, choices by name, groups nested.
+/// The fields as a JSON object, numbers in SI units, choices by name, groups nested, lists as
+/// arrays of objects.
 class FieldJson {
  public:
-  void Quantity(const char* name, double value, Unit, const Bounds&, const char*, bool = false) { Top()[name] = value; }
+  void Quantity(const char* name, double value, Unit, const Bounds&, Doc, bool = false) { Top()[name] = value; }
   template <class E>
-  void Choice(const char* name, const E& value, std::initializer_list<ChoiceName<E>> names, const char*, bool = false) {
-    for (const auto& n : names) {
-      if (n.value == value) Top()[name] = n.name;
-    }
+  void Choice(const char* name, const E& value, ChoiceNamesOf<E> names, Doc, bool = false) {
+    if (const char* spelled = names.NameOf(value)) Top()[name] = spelled;
   }
-  void Text(const char* name, const std::string& value, const char*, bool = false) { Top()[name] = value; }
+  void Text(const char* name, const std::string& value, Doc, bool = false) { Top()[name] = value; }
+  void TextMap(const char* name, const TextPairs& value, Doc);
   template <class F>
-  void Group(const char* name, const char*, F&& fields) {
-    path_.push_back(name);
-    Top() = nlohmann::json::object();
+  void Group(const char* name, Doc, F&& fields, bool = false) {
+    nlohmann::json& group = Top()[name] = nlohmann::json::object();
+    stack_.push_back(&group);
     fields();
-    path_.pop_back();
+    stack_.pop_back();
+  }
+  template <class T>
+  void List(const char* name, const std::vector<T>& items, std::size_t, std::size_t, Doc) {
+    nlohmann::json list = nlohmann::json::array();
+    for (const T& item : items) {
+      FieldJson element;
+      T::VisitFields(item, element);
+      list.push_back(element.json());
+    }
+    Top()[name] = std::move(list);
   }
   const nlohmann::json& json() const noexcept { return root_; }
 
  private:
-  nlohmann::json& Top() {
-    nlohmann::json* j = &root_;
-    for (const auto& p : path_) j = &(*j)[p];
-    return *j;
-  }
+  nlohmann::json& Top() { return stack_.empty() ? root_ : *stack_.back(); }
   nlohmann::json root_ = nlohmann::json::object();
-  std::vector<std::string> path_;
+  std::vector<nlohmann::json*> stack_;
 };
+
+/// The format reference: one Markdown table row per field (its path in the file, unit, range,
+/// default or "required", doc line), described from a default-constructed object so that an
+/// optional field's default is the value a file that omits it gets.
+class FieldDoc {
+ public:
+  explicit FieldDoc(std::string where = "") : prefix_{std::move(where)} {}
+  void Quantity(const char* name, double value, Unit unit, const Bounds& bounds, Doc meaning,
+                bool optional = false);
+  template <class E>
+  void Choice(const char* name, const E& value, ChoiceNamesOf<E> names, Doc meaning, bool optional = false) {
+    const char* spelled = names.NameOf(value);
+    Row(name, "", "`" + names.List("` or `") + "`", optional ? Code(spelled ? spelled : "") : "required", meaning);
+  }
+  void Text(const char* name, const std::string& value, Doc meaning, bool optional = false);
+  void TextMap(const char* name, const TextPairs&, Doc meaning);
+  template <class F>
+  void Group(const char* name, Doc meaning, F&& fields, bool optional = false) {
+    Row(name, "", "a map", optional ? "optional" : "required", meaning);
+    prefix_.push_back(prefix_.back() + name + ".");
+    fields();
+    prefix_.pop_back();
+  }
+  template <class T>
+  void List(const char* name, const std::vector<T>&, std::size_t least, std::size_t most, Doc meaning) {
+    Row(name, "", ListRange(least, most), "required", meaning);
+    prefix_.push_back(prefix_.back() + name + "[].");
+    const T element{};
+    T::VisitFields(element, *this);
+    prefix_.pop_back();
+  }
+  /// The rows so far (ReferenceTable adds the header).
+  const std::string& Rows() const noexcept { return rows_; }
+
+ private:
+  static std::string Code(const std::string& text);
+  static std::string ListRange(std::size_t least, std::size_t most);
+  void Row(const char* name, const std::string& unit, const std::string& range, const std::string& fallback,
+           Doc meaning);
+  std::vector<std::string> prefix_;
+  std::string rows_;
+};
+
+// --- One call for each use of a description -----------------------------------------------------
+// `describe(object, visitor)` is T::VisitFields by default, or any generic callable that visits
+// part of an object (a section of a larger file).
+
+/// Reads `object`'s fields from `map` (FieldReader, then Finish).
+template <class T, class Describe>
+void ReadFields(const YAML::Node& map, T& object, Describe&& describe, const std::string& source,
+                const std::string& where) {
+  FieldReader reader(map, source, where);
+  describe(object, reader);
+  reader.Finish();
+}
+template <class T>
+void ReadFields(const YAML::Node& map, T& object, const std::string& source, const std::string& where) {
+  ReadFields(map, object, [](auto& o, auto& v) { T::VisitFields(o, v); }, source, where);
+}
+
+/// Checks `object`'s fields against their bounds (FieldChecker).
+template <class T, class Describe>
+void CheckFields(const T& object, Describe&& describe, const std::string& source, const std::string& where) {
+  FieldChecker checker(source, where);
+  describe(object, checker);
+}
+template <class T>
+void CheckFields(const T& object, const std::string& source, const std::string& where) {
+  CheckFields(object, [](auto& o, auto& v) { T::VisitFields(o, v); }, source, where);
+}
+
+/// `object`'s fields as YAML lines at `indent` (FieldWriter).
+template <class T, class Describe>
+std::string WriteFields(const T& object, Describe&& describe, int indent) {
+  FieldWriter writer(indent);
+  describe(object, writer);
+  return writer.text();
+}
+template <class T>
+std::string WriteFields(const T& object, int indent) {
+  return WriteFields(object, [](auto& o, auto& v) { T::VisitFields(o, v); }, indent);
+}
+
+/// `object`'s fields as a JSON object (FieldJson).
+template <class T>
+nlohmann::json FieldsToJson(const T& object) {
+  FieldJson json;
+  T::VisitFields(object, json);
+  return json.json();
+}
+
+/// A Markdown table of reference rows (FieldsReference) under the header field | unit | range |
+/// default | meaning.
+std::string ReferenceTable(const std::string& rows);
+
+/// The reference rows of T's fields as a default T has them (FieldDoc), paths prefixed by `where`.
+template <class T, class Describe>
+std::string FieldsReference(Describe&& describe, const std::string& where = "") {
+  const T object{};
+  FieldDoc doc(where);
+  describe(object, doc);
+  return doc.Rows();
+}
+/// The reference rows of T::VisitFields.
+template <class T>
+std::string SelfReference(const std::string& where = "") {
+  return FieldsReference<T>([](auto& o, auto& v) { T::VisitFields(o, v); }, where);
+}
 
 }  // namespace brachio::yaml

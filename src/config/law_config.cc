@@ -94,6 +94,15 @@ bool IsLawKind(const std::string& kind) {
   return found;
 }
 
+std::string LawsFormatReference() {
+  std::string out;
+  ForEachKind([&](const auto& law) {
+    using Law = std::decay_t<decltype(law)>;
+    out += yaml::SelfReference<Law>(std::string("law.") + Law::kKind + ".");
+  });
+  return out;
+}
+
 std::unique_ptr<control::Law> MakeLaw(const LawConfig& law, const model::Parameters& controller) {
   return std::visit([&](const auto& l) { return l.Make(controller); }, law);
 }

@@ -98,20 +98,26 @@ void VisitIntegrator(Self& p, V& v) {
              "CVODES relative and absolute tolerance", true);
 }
 
-template <class Visit>
-void ReadSection(const YAML::Node& root, const char* key, DesignProblem& p, Visit visit, bool required) {
+// A section `key` of the file read by `describe` (one of the Visit* functions above).
+template <class Describe>
+void ReadSection(const YAML::Node& root, const char* key, DesignProblem& p, Describe describe, bool required) {
   const YAML::Node node = root[key];
   if (!node) {
     if (required) throw InputError(p.source, key, "missing (expected a map)");
     return;
   }
   if (!node.IsMap()) throw InputError(p.source, key, "expected a map");
-  yaml::FieldReader reader(node, p.source, std::string(key) + ".");
-  visit(p, reader);
-  reader.Finish();
+  yaml::ReadFields(node, p, describe, p.source, std::string(key) + ".");
 }
 
-#define BRACHIO_VISITOR(F) [](auto& object, auto& visitor) { F(object, visitor); }
+// The Visit* functions as values (a function template cannot be passed as one).
+constexpr auto kModels = [](auto& p, auto& v) { VisitModels(p, v); };
+constexpr auto kLadder = [](auto& p, auto& v) { VisitLadder(p, v); };
+constexpr auto kSwingUp = [](auto& p, auto& v) { VisitSwingUp(p, v); };
+constexpr auto kGains = [](auto& p, auto& v) { VisitGains(p, v); };
+constexpr auto kSearch = [](auto& p, auto& v) { VisitSearch(p, v); };
+constexpr auto kCapture = [](auto& p, auto& v) { VisitCapture(p, v); };
+constexpr auto kIntegrator = [](auto& p, auto& v) { VisitIntegrator(p, v); };
 
 // One spacing with its unit, a list of them, or {from, to, count}.
 Spacings ReadSpacings(const YAML::Node& node, const std::string& source, const std::string& field) {
@@ -166,11 +172,9 @@ void ReadKick(const YAML::Node& node, DesignProblem& p) {
   }
 }
 
-template <class Visit>
-std::string WriteSection(const char* key, const DesignProblem& p, Visit visit, const std::string& extra = "") {
-  yaml::FieldWriter writer(2);
-  visit(p, writer);
-  return std::string(key) + ":\n" + extra + writer.text();
+template <class Describe>
+std::string WriteSection(const char* key, const DesignProblem& p, Describe describe, const std::string& extra = "") {
+  return std::string(key) + ":\n" + extra + yaml::WriteFields(p, describe, 2);
 }
 
 std::string SpacingYaml(const Spacings& s) {
@@ -222,7 +226,7 @@ DesignProblem ParseProblem(const std::string& text, const std::string& source) {
     const YAML::Node node = root["kind"];
     if (!node) throw InputError(source, "kind", "missing (expected ladder or swingup)");
   }
-  ReadSection(root, "models", p, BRACHIO_VISITOR(VisitModels), true);
+  ReadSection(root, "models", p, kModels, true);
   const char* section = ProblemKindName(p.kind);
   const char* other = p.kind == ProblemKind::kLadder ? "swingup" : "ladder";
   if (root[other]) throw InputError(source, other, fmt::format("only for kind: {} (this problem is kind {})", other, section));
@@ -261,8 +265,8 @@ DesignProblem ParseProblem(const std::string& text, const std::string& source) {
     VisitSwingUp(p, rest);
     rest.Finish();
   }
-  ReadSection(root, "capture", p, BRACHIO_VISITOR(VisitCapture), false);
-  ReadSection(root, "integrator", p, BRACHIO_VISITOR(VisitIntegrator), false);
+  ReadSection(root, "capture", p, kCapture, false);
+  ReadSection(root, "integrator", p, kIntegrator, false);
   Validate(p);
   return p;
 }
@@ -275,9 +279,9 @@ std::string ProblemToYaml(const DesignProblem& p) {
   std::string out = fmt::format("problem: {}\n", model::QuotedYaml(p.name));
   if (!p.description.empty()) out += fmt::format("description: {}\n", model::QuotedYaml(p.description));
   out += fmt::format("kind: {}\n", ProblemKindName(p.kind));
-  out += WriteSection("models", p, BRACHIO_VISITOR(VisitModels));
+  out += WriteSection("models", p, kModels);
   if (p.kind == ProblemKind::kLadder) {
-    out += WriteSection("ladder", p, BRACHIO_VISITOR(VisitLadder), "  spacing: " + SpacingYaml(p.spacings) + "\n");
+    out += WriteSection("ladder", p, kLadder, "  spacing: " + SpacingYaml(p.spacings) + "\n");
   } else {
     std::string head = "  spacing: " + FormatQuantity(p.spacings.values.front(), Unit::kMeter) + "\n";
     if (p.omega) head += "  omega: " + FormatQuantity(*p.omega, Unit::kRadianPerSecond) + "\n";
@@ -291,21 +295,18 @@ std::string ProblemToYaml(const DesignProblem& p) {
       VisitGains(p, inner);
     }
     head += std::string(p.search ? "  search:\n" : "  gains:\n") + inner.text();
-    out += WriteSection("swingup", p, BRACHIO_VISITOR(VisitSwingUp), head);
+    out += WriteSection("swingup", p, kSwingUp, head);
   }
-  out += WriteSection("capture", p, BRACHIO_VISITOR(VisitCapture));
-  out += WriteSection("integrator", p, BRACHIO_VISITOR(VisitIntegrator));
+  out += WriteSection("capture", p, kCapture);
+  out += WriteSection("integrator", p, kIntegrator);
   return out;
 }
 
 void Validate(const DesignProblem& p) {
   const std::string source = p.Origin();
-  const auto check = [&](auto visit, const std::string& where) {
-    yaml::FieldChecker checker(source, where);
-    visit(p, checker);
-  };
-  check(BRACHIO_VISITOR(VisitCapture), "capture.");
-  check(BRACHIO_VISITOR(VisitIntegrator), "integrator.");
+  const auto check = [&](auto describe, const std::string& where) { yaml::CheckFields(p, describe, source, where); };
+  check(kCapture, "capture.");
+  check(kIntegrator, "integrator.");
   if (p.plant.empty()) throw InputError(source, "models.plant", "missing (expected a preset or a model file)");
   const std::string section = ProblemKindName(p.kind);
   const std::string spacing = section + ".spacing";
@@ -319,18 +320,18 @@ void Validate(const DesignProblem& p) {
     }
   }
   if (p.kind == ProblemKind::kLadder) {
-    check(BRACHIO_VISITOR(VisitLadder), "ladder.");
+    check(kLadder, "ladder.");
     return;
   }
   if (p.spacings.values.size() != 1) throw InputError(source, spacing, "a swing-up aims at one bar: give one spacing");
-  check(BRACHIO_VISITOR(VisitSwingUp), "swingup.");
+  check(kSwingUp, "swingup.");
   if (p.search) {
-    check(BRACHIO_VISITOR(VisitSearch), "swingup.search.");
+    check(kSearch, "swingup.search.");
     if (!(p.box.ke_max > p.box.ke_min)) throw InputError(source, "swingup.search.ke", "expected from < to");
     if (!(p.box.ratio_max > p.box.ratio_min)) throw InputError(source, "swingup.search.energy_ratio", "expected from < to");
     if (p.box.seed != std::floor(p.box.seed)) throw InputError(source, "swingup.search.seed", "expected an integer");
   } else {
-    check(BRACHIO_VISITOR(VisitGains), "swingup.gains.");
+    check(kGains, "swingup.gains.");
   }
   if (p.omega && !Bounds::PositiveUpTo(config::kMaxOmega).Contains(*p.omega)) {
     throw InputError(source, "swingup.omega",

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "brachio/common/error.h"
+#include "common/yaml_io.h"
 
 namespace brachio::model {
 
@@ -22,75 +23,15 @@ bool Limits::operator==(const Limits& o) const noexcept {
   return voltage == o.voltage && elbow_speed == o.elbow_speed && theta2 == o.theta2;
 }
 
-namespace {
-
-void RequireFinite(double value, const char* field, const std::string& source) {
-  if (!std::isfinite(value)) throw InputError(source, field, "must be a finite number");
-}
-
-void RequirePositive(double value, const char* field, const char* unit, const std::string& source) {
-  RequireFinite(value, field, source);
-  if (!(value > 0.0)) {
-    throw InputError(source, field,
-                     fmt::format("must be > 0 {}, got {}", unit, FormatNumber(value)));
-  }
-}
-
-void RequireNonNegative(double value, const char* field, const char* unit,
-                        const std::string& source) {
-  RequireFinite(value, field, source);
-  if (value < 0.0) {
-    throw InputError(source, field,
-                     fmt::format("must be >= 0 {}, got {}", unit, FormatNumber(value)));
-  }
-}
-
-// The plausible range of a robot of this kind (a two-link arm a person can carry, not a crane):
-// larger values are a typo or a wrong unit, and would only make the numbers meaningless.
-void RequireAtMost(double value, double most, const char* field, const char* unit, const std::string& source) {
-  if (value > most) {
-    throw InputError(source, field,
-                     fmt::format("{} {} is implausible (expected at most {} {})", FormatNumber(value), unit,
-                                 FormatNumber(most), unit));
-  }
-}
-
-}  // namespace
-
-void Validate(const Parameters& p, const std::string& source) {
-  RequirePositive(p.m1, "m1", "kg", source);
-  RequirePositive(p.m2, "m2", "kg", source);
-  RequireNonNegative(p.I1, "I1", "kg*m^2", source);
-  RequireNonNegative(p.I2, "I2", "kg*m^2", source);
-  RequirePositive(p.l1, "l1", "m", source);
-  RequirePositive(p.l2, "l2", "m", source);
-  RequireNonNegative(p.lc1, "lc1", "m", source);
-  RequireNonNegative(p.lc2, "lc2", "m", source);
-  RequireNonNegative(p.d1, "d1", "N*m*s/rad", source);
-  RequireNonNegative(p.d2, "d2", "N*m*s/rad", source);
-  RequireNonNegative(p.c1, "c1", "N*m", source);
-  RequireNonNegative(p.c2, "c2", "N*m", source);
-  RequirePositive(p.K, "K", "N*m/V", source);
-  RequirePositive(p.g, "g", "m/s^2", source);
-  RequireAtMost(p.m1, kMaxMass, "m1", "kg", source);
-  RequireAtMost(p.m2, kMaxMass, "m2", "kg", source);
-  RequireAtMost(p.I1, kMaxInertia, "I1", "kg*m^2", source);
-  RequireAtMost(p.I2, kMaxInertia, "I2", "kg*m^2", source);
-  RequireAtMost(p.l1, kMaxLength, "l1", "m", source);
-  RequireAtMost(p.l2, kMaxLength, "l2", "m", source);
-  RequireAtMost(p.d1, kMaxFriction, "d1", "N*m*s/rad", source);
-  RequireAtMost(p.d2, kMaxFriction, "d2", "N*m*s/rad", source);
-  RequireAtMost(p.c1, kMaxFriction, "c1", "N*m", source);
-  RequireAtMost(p.c2, kMaxFriction, "c2", "N*m", source);
-  RequireAtMost(p.K, kMaxTorqueConstant, "K", "N*m/V", source);
-  RequireAtMost(p.g, kMaxGravity, "g", "m/s^2", source);
+void Validate(const Parameters& p, const std::string& source, const std::string& where) {
+  yaml::CheckFields(p, source, where);
   if (p.lc1 > p.l1) {
-    throw InputError(source, "lc1",
+    throw InputError(source, where + "lc1",
                      fmt::format("lc1 = {} m exceeds l1 = {} m (the centre of mass lies on the link)",
                                  FormatNumber(p.lc1), FormatNumber(p.l1)));
   }
   if (p.lc2 > p.l2) {
-    throw InputError(source, "lc2",
+    throw InputError(source, where + "lc2",
                      fmt::format("lc2 = {} m exceeds l2 = {} m (the centre of mass lies on the link)",
                                  FormatNumber(p.lc2), FormatNumber(p.l2)));
   }
@@ -98,12 +39,12 @@ void Validate(const Parameters& p, const std::string& source) {
   // k = m2 l1 lc2, det M = A m22 + m2 l1² I2 + k² sin²θ2 (l2 does not enter), least at θ2 = 0.
   const double m22 = p.m2 * p.lc2 * p.lc2 + p.I2;
   if (!(m22 > 0.0)) {
-    throw InputError(source, "I2",
+    throw InputError(source, where + "I2",
                      "m2*lc2^2 + I2 must be > 0 (link 2 needs inertia about the elbow)");
   }
   const double det_least = (p.m1 * p.lc1 * p.lc1 + p.I1) * m22 + p.m2 * p.l1 * p.l1 * p.I2;
   if (!(det_least > 0.0)) {
-    throw InputError(source, "I1",
+    throw InputError(source, where + "I1",
                      "the mass matrix is singular at theta2 = 0 ((m1*lc1^2 + I1)(m2*lc2^2 + I2) + m2*l1^2*I2 = 0): "
                      "expected I1, I2 or lc1 > 0");
   }
@@ -137,16 +78,8 @@ std::string TargetDynamicsProblem(const Parameters& p) {
   return "";
 }
 
-void Validate(const Limits& limits, const std::string& source) {
-  RequirePositive(limits.voltage, "limits.voltage", "V", source);
-  RequirePositive(limits.elbow_speed, "limits.elbow_speed", "rad/s", source);
-  RequirePositive(limits.theta2, "limits.theta2", "rad", source);
-  RequireAtMost(limits.voltage, kMaxVoltage, "limits.voltage", "V", source);
-  RequireAtMost(limits.elbow_speed, kMaxSpeed, "limits.elbow_speed", "rad/s", source);
-  if (limits.theta2 > M_PI) {
-    throw InputError(source, "limits.theta2",
-                     fmt::format("must be <= pi rad (180 deg), got {} rad", FormatNumber(limits.theta2)));
-  }
+void Validate(const Limits& limits, const std::string& source, const std::string& where) {
+  yaml::CheckFields(limits, source, where);
 }
 
 }  // namespace brachio::model

@@ -10,43 +10,63 @@
 ///       v.Group("kick", "the pulse before the law starts", [&] {
 ///         v.Quantity("voltage", self.kick.voltage, Unit::kVolt, Bounds::NonZero(), "pulse voltage");
 ///       });
+///       v.List("rungs", self.rungs, 64, "one entry per bar", [&](auto& rung) { Rung::VisitFields(rung, v); });
+///       v.TextMap("provenance", self.provenance, "texts saying where it came from");
 ///     }
 ///
-/// (Self is T or const T). The same call list reads the fields from YAML (each number with its
-/// unit, unknown and repeated keys rejected, the field named in every error), writes them as
-/// YAML with their units and meanings, checks their bounds and writes them as JSON, so a field
-/// is described exactly once. The visitors live in the library (src/common/field_yaml.h); this
+/// (Self is T or const T). Every field has a name, a unit (Quantity), the interval its value
+/// must lie in (Bounds, with an optional plausible largest value), a default (the value of a
+/// default-constructed object, for a field marked optional) and a doc line. The same call list
+/// reads the fields from YAML (each number with its unit, unknown and repeated keys rejected,
+/// the field named in every error), writes them as YAML with their units and doc lines, checks
+/// their bounds, writes them as JSON and as the format reference (docs/formats.md), so a field
+/// is described exactly once. The visitors live in the library (src/common/yaml_io.h); this
 /// header has no dependency on a YAML library.
 
 #include <cmath>
 #include <initializer_list>
 #include <limits>
 #include <string>
+#include <type_traits>
 
 #include "brachio/common/error.h"
 #include "brachio/common/quantity.h"
 
 namespace brachio {
 
-/// The interval a field's value must lie in (always finite), and how an error says it.
+/// The interval a field's value must lie in (always finite), and how an error says it. A value
+/// inside it but above `plausible` is refused as implausible (a typo or a wrong unit: a robot a
+/// person can carry, not a crane).
 struct Bounds {
   double lower = -std::numeric_limits<double>::infinity();
   double upper = std::numeric_limits<double>::infinity();
   bool lower_open = false;
   bool upper_open = false;
   bool non_zero = false;  ///< 0 is excluded (a signed quantity whose sign matters)
+  double plausible = std::numeric_limits<double>::infinity();  ///< the largest plausible value
 
-  static Bounds Any() { return {}; }
-  static Bounds Positive() { return {0.0, std::numeric_limits<double>::infinity(), true, false, false}; }
+  static constexpr Bounds Any() { return {}; }
+  static constexpr Bounds Positive() { return {0.0, std::numeric_limits<double>::infinity(), true, false, false}; }
   /// 0 < x ≤ most.
-  static Bounds PositiveUpTo(double most) { return {0.0, most, true, false, false}; }
-  static Bounds NonNegative() { return {0.0, std::numeric_limits<double>::infinity(), false, false, false}; }
-  static Bounds NonZero() { Bounds b; b.non_zero = true; return b; }
+  static constexpr Bounds PositiveUpTo(double most) { return {0.0, most, true, false, false}; }
+  static constexpr Bounds NonNegative() { return {0.0, std::numeric_limits<double>::infinity(), false, false, false}; }
+  static constexpr Bounds NonZero() {
+    Bounds b;
+    b.non_zero = true;
+    return b;
+  }
   /// lower ≤ x ≤ upper (open ends as asked).
-  static Bounds Between(double lower, double upper, bool lower_open = false, bool upper_open = false) {
+  static constexpr Bounds Between(double lower, double upper, bool lower_open = false, bool upper_open = false) {
     return {lower, upper, lower_open, upper_open, false};
   }
+  /// The same interval, with values above `most` refused as implausible.
+  constexpr Bounds PlausibleUpTo(double most) const {
+    Bounds b = *this;
+    b.plausible = most;
+    return b;
+  }
 
+  /// Within the interval (finite, and not 0 when non_zero); says nothing of plausibility.
   bool Contains(double x) const noexcept {
     if (!std::isfinite(x)) return false;
     if (non_zero && x == 0.0) return false;
@@ -54,9 +74,28 @@ struct Bounds {
     if (upper_open ? !(x < upper) : !(x <= upper)) return false;
     return true;
   }
+  bool Plausible(double x) const noexcept { return !(x > plausible); }
   /// "> 0 rad/s", "0 < x <= 2 s", "50 to 20000 Hz", "a non-zero number of V".
   std::string Describe(Unit unit) const;
+  /// Describe(), with the plausible largest value when there is one ("> 0 kg, at most 1000 kg").
+  std::string DescribeWithPlausible(Unit unit) const;
 };
+
+/// A field's doc line. It is a row of the format reference, and a comment beside the field in
+/// the files brachio writes, unless made with ReferenceOnly (fields whose written lines are kept
+/// bare: a config's rungs, timing and capture, a provenance's texts).
+struct Doc {
+  constexpr Doc(const char* line) : text(line ? line : "") {}  // NOLINT: implicit by design
+  const char* text;
+  bool in_files = true;
+};
+
+/// A doc line for the reference only, not written into files as a comment.
+constexpr Doc ReferenceOnly(const char* line) {
+  Doc doc(line);
+  doc.in_files = false;
+  return doc;
+}
 
 /// One spelling of an enum's value in files.
 template <class E>
@@ -64,6 +103,41 @@ struct ChoiceName {
   const char* name;
   E value;
 };
+
+/// The spellings a choice field accepts, viewed from a braced list or a table (an array of
+/// ChoiceName): what every visitor's Choice() takes. It does not own them; a braced list
+/// lives until the end of the call that names it.
+template <class E>
+class ChoiceNames {
+ public:
+  ChoiceNames(std::initializer_list<ChoiceName<E>> names) : first_(names.begin()), count_(names.size()) {}
+  template <std::size_t N>
+  ChoiceNames(const ChoiceName<E> (&names)[N]) : first_(names), count_(N) {}  // NOLINT: implicit by design
+  const ChoiceName<E>* begin() const noexcept { return first_; }
+  const ChoiceName<E>* end() const noexcept { return first_ + count_; }
+  /// The name of `value`, or nullptr.
+  const char* NameOf(const E& value) const noexcept {
+    for (const auto& n : *this) {
+      if (n.value == value) return n.name;
+    }
+    return nullptr;
+  }
+  /// "a or b or c".
+  std::string List(const char* separator = " or ") const {
+    std::string out;
+    for (const auto& n : *this) out += (out.empty() ? "" : separator) + std::string(n.name);
+    return out;
+  }
+
+ private:
+  const ChoiceName<E>* first_;
+  std::size_t count_;
+};
+
+/// The parameter type of a visitor's Choice(): E comes from the value alone, and the names
+/// (a braced list or a table) convert to ChoiceNames<E>.
+template <class E>
+using ChoiceNamesOf = typename std::enable_if<true, ChoiceNames<E>>::type;
 
 /// The value spelled `text`; throws InputError(source, field, "'text': expected a or b") otherwise.
 template <class E, std::size_t N>

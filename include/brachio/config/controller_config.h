@@ -38,6 +38,12 @@ struct Rung {
   double spacing = 0.0;  ///< m
   double omega = 0.0;    ///< rad/s
   LadderLawConfig Law() const noexcept { return LadderLawConfig{omega}; }
+  template <class Self, class V>
+  static void VisitFields(Self& self, V& v) {
+    v.Quantity("spacing", self.spacing, Unit::kMeter, Bounds::Positive(), ReferenceOnly("distance to the next bar"));
+    v.Quantity("omega", self.omega, Unit::kRadianPerSecond, Bounds::PositiveUpTo(kMaxOmega),
+               ReferenceOnly("the ladder omega designed for it"));
+  }
   bool operator==(const Rung& o) const noexcept { return spacing == o.spacing && omega == o.omega; }
 };
 
@@ -61,6 +67,23 @@ struct Provenance {
   /// A swing-up design: the limit margin it was designed with and its peaks against the limits,
   /// as text ("margin 0.9: peak |v_r| 3.1 V of 4 V, peak |theta2_dot| 11.3 rad/s of 12.6 rad/s").
   std::string limits;
+  template <class Self, class V>
+  static void VisitFields(Self& p, V& v) {
+    v.Text("tool", p.tool, ReferenceOnly("the tool and version that wrote the file"));
+    v.Text("git_revision", p.git_revision, ReferenceOnly("the tool's source revision"));
+    v.Text("created", p.created, ReferenceOnly("when, UTC"));
+    v.Text("command", p.command, ReferenceOnly("the command line that wrote the file"));
+    v.Text("solver_status", p.solver_status, ReferenceOnly("the design's solver status"));
+    v.Quantity("residual", p.residual, Unit::kDimensionless, Bounds::Any(), ReferenceOnly("the design's final residual"));
+    v.Text("condition", p.condition, ReferenceOnly("the shooting condition"), /*optional=*/true);
+    v.Text("problem", p.problem, "the design problem file", /*optional=*/true);
+    v.Text("problem_sha256", p.problem_sha256, "SHA-256 of its bytes", /*optional=*/true);
+    v.Text("nominal_robot", p.nominal_robot, "a robust design: the robot's own model", /*optional=*/true);
+    v.Text("uncertainty", p.uncertainty, "a robust design: the uncertainty file", /*optional=*/true);
+    v.Text("uncertainty_sha256", p.uncertainty_sha256, "SHA-256 of its bytes", /*optional=*/true);
+    v.Text("verified", p.verified, "a robust design: its verified success probability", /*optional=*/true);
+    v.Text("limits", p.limits, "a swing-up design: its limit margin and peaks", /*optional=*/true);
+  }
   bool operator==(const Provenance& o) const noexcept {
     return tool == o.tool && git_revision == o.git_revision && created == o.created && command == o.command &&
            solver_status == o.solver_status && residual == o.residual && condition == o.condition &&
@@ -100,6 +123,9 @@ ControllerConfig ParseConfig(const std::string& yaml_text, const std::string& so
 ControllerConfig LoadConfig(const std::string& path, std::string* sha256 = nullptr);
 /// The YAML text of a config (every number with its unit, full precision).
 std::string ConfigToYaml(const ControllerConfig& config);
+
+/// The controller config format as a Markdown table, from its one description (docs/formats.md).
+std::string ConfigFormatReference();
 /// Validates, then writes atomically.
 void SaveConfig(const std::string& path, const ControllerConfig& config);
 

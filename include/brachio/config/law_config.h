@@ -123,6 +123,9 @@ bool IsLawKind(const std::string& kind);
 LawConfig LawFromFields(const std::string& kind, const std::vector<std::pair<std::string, std::string>>& fields,
                         const model::RobotModel& controller, const std::string& source);
 
+/// Every law's fields as Markdown table rows (paths "law.<kind>.<field>"), from their descriptions.
+std::string LawsFormatReference();
+
 /// Builds the control law for the controller's model. Allocates (configure time only).
 std::unique_ptr<control::Law> MakeLaw(const LawConfig& law, const model::Parameters& controller);
 

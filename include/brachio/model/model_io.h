@@ -28,22 +28,12 @@
 
 namespace brachio::model {
 
-/// One parameter's name, unit and meaning, in the order files list them.
-struct ParameterField {
-  const char* name;
-  double Parameters::*member;
-  Unit unit;
-  const char* meaning;
-};
-const std::vector<ParameterField>& ParameterFields();
+/// The parameters' and limits' fields in file order (kParameterFields, kLimitFields).
+inline const std::array<ParameterField, 14>& ParameterFields() noexcept { return kParameterFields; }
+inline const std::array<LimitField, 3>& LimitFields() noexcept { return kLimitFields; }
 
-struct LimitField {
-  const char* name;
-  double Limits::*member;
-  Unit unit;
-  const char* meaning;
-};
-const std::vector<LimitField>& LimitFields();
+/// The model file format as a Markdown table, from its one description (docs/formats.md).
+std::string ModelFormatReference();
 
 /// Names of the built-in presets.
 std::vector<std::string> PresetNames();

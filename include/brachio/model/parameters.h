@@ -11,9 +11,13 @@
 /// (ValidateForTargetDynamics() enforces it where a law is designed or configured; a model
 /// with unequal links still loads, for identification and simulation).
 
+#include <array>
+#include <cmath>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "brachio/common/fields.h"
 
 namespace brachio::model {
 
@@ -40,6 +44,10 @@ struct Parameters {
   /// whole configuration space exactly when this is non-zero (det M > 0 always).
   double ControllabilityNumerator() const noexcept;
 
+  /// The fields as files spell them, each with its unit, bounds and meaning (kParameterFields).
+  template <class Self, class V>
+  static void VisitFields(Self& self, V& v);
+
   bool operator==(const Parameters& other) const noexcept;
   bool operator!=(const Parameters& other) const noexcept { return !(*this == other); }
 };
@@ -49,6 +57,10 @@ struct Limits {
   double voltage = 0.0;      ///< largest |v_r| the motor driver accepts, V
   double elbow_speed = 0.0;  ///< largest |θ̇2| the elbow drive reaches, rad/s
   double theta2 = 0.0;       ///< largest |θ2| before the links hit the mechanical stop, rad
+
+  /// The fields as files spell them (kLimitFields).
+  template <class Self, class V>
+  static void VisitFields(Self& self, V& v);
 
   bool operator==(const Limits& other) const noexcept;
   bool operator!=(const Limits& other) const noexcept { return !(*this == other); }
@@ -78,11 +90,73 @@ inline constexpr double kMaxGravity = 100.0;          ///< m/s²
 inline constexpr double kMaxVoltage = 1000.0;         ///< V
 inline constexpr double kMaxSpeed = 1000.0;           ///< rad/s
 
+/// One field of Parameters or Limits: its name in files, the member, its unit, its bounds
+/// (with the plausible largest value above) and its meaning. The one description of these
+/// fields: files, checks, `model show --json`, regressors and the format reference read it.
+template <class T>
+struct QuantityField {
+  const char* name;
+  double T::*member;
+  Unit unit;
+  Bounds bounds;
+  const char* meaning;
+};
+using ParameterField = QuantityField<Parameters>;
+using LimitField = QuantityField<Limits>;
+
+/// The parameters in the order files list them.
+inline constexpr std::array<ParameterField, 14> kParameterFields = {{
+    {"m1", &Parameters::m1, Unit::kKilogram, Bounds::Positive().PlausibleUpTo(kMaxMass),
+     "mass of link 1 (pivot side, with the elbow motors)"},
+    {"m2", &Parameters::m2, Unit::kKilogram, Bounds::Positive().PlausibleUpTo(kMaxMass), "mass of link 2"},
+    {"I1", &Parameters::I1, Unit::kKilogramMeter2, Bounds::NonNegative().PlausibleUpTo(kMaxInertia),
+     "inertia of link 1 about its centre of mass"},
+    {"I2", &Parameters::I2, Unit::kKilogramMeter2, Bounds::NonNegative().PlausibleUpTo(kMaxInertia),
+     "inertia of link 2 about its centre of mass"},
+    {"l1", &Parameters::l1, Unit::kMeter, Bounds::Positive().PlausibleUpTo(kMaxLength), "length of link 1 (pivot to elbow)"},
+    {"l2", &Parameters::l2, Unit::kMeter, Bounds::Positive().PlausibleUpTo(kMaxLength),
+     "length of link 2 (elbow to free gripper)"},
+    {"lc1", &Parameters::lc1, Unit::kMeter, Bounds::NonNegative(), "pivot to centre of mass of link 1"},
+    {"lc2", &Parameters::lc2, Unit::kMeter, Bounds::NonNegative(), "elbow to centre of mass of link 2"},
+    {"d1", &Parameters::d1, Unit::kNewtonMeterSecond, Bounds::NonNegative().PlausibleUpTo(kMaxFriction),
+     "viscous friction at the pivot"},
+    {"d2", &Parameters::d2, Unit::kNewtonMeterSecond, Bounds::NonNegative().PlausibleUpTo(kMaxFriction),
+     "viscous friction at the elbow"},
+    {"c1", &Parameters::c1, Unit::kNewtonMeter, Bounds::NonNegative().PlausibleUpTo(kMaxFriction),
+     "Coulomb friction at the pivot"},
+    {"c2", &Parameters::c2, Unit::kNewtonMeter, Bounds::NonNegative().PlausibleUpTo(kMaxFriction),
+     "Coulomb friction at the elbow"},
+    {"K", &Parameters::K, Unit::kNewtonMeterPerVolt, Bounds::Positive().PlausibleUpTo(kMaxTorqueConstant),
+     "elbow torque constant (tau = K v_r)"},
+    {"g", &Parameters::g, Unit::kMeterPerSecond2, Bounds::Positive().PlausibleUpTo(kMaxGravity),
+     "gravitational acceleration"},
+}};
+
+/// The limits in the order files list them.
+inline constexpr std::array<LimitField, 3> kLimitFields = {{
+    {"voltage", &Limits::voltage, Unit::kVolt, Bounds::Positive().PlausibleUpTo(kMaxVoltage),
+     "largest |v_r| the motor driver accepts"},
+    {"elbow_speed", &Limits::elbow_speed, Unit::kRadianPerSecond, Bounds::Positive().PlausibleUpTo(kMaxSpeed),
+     "largest |theta2_dot| of the elbow drive"},
+    {"theta2", &Limits::theta2, Unit::kRadian, Bounds::Between(0.0, M_PI, true, false),
+     "largest |theta2| before the mechanical stop"},
+}};
+
+template <class Self, class V>
+void Parameters::VisitFields(Self& self, V& v) {
+  for (const ParameterField& f : kParameterFields) v.Quantity(f.name, self.*f.member, f.unit, f.bounds, f.meaning);
+}
+
+template <class Self, class V>
+void Limits::VisitFields(Self& self, V& v) {
+  for (const LimitField& f : kLimitFields) v.Quantity(f.name, self.*f.member, f.unit, f.bounds, f.meaning);
+}
+
 /// Checks that `p` describes a physical robot: positive masses, lengths and K, non-negative
 /// inertias and friction, each within its plausible range (above), lc ≤ l, g > 0, and a mass
 /// matrix positive definite for every θ2 (links of unequal length included). Throws InputError
-/// naming `source` and the field.
-void Validate(const Parameters& p, const std::string& source);
+/// naming `source` and where + the field.
+void Validate(const Parameters& p, const std::string& source, const std::string& where = "");
 
 /// Checks what the target-dynamics laws (eq. 4-6) need beyond a physical robot: l1 = l2 and the
 /// controllability condition of eq. (6), m11/2 − m12 ≠ 0. Called where a law is designed or
@@ -94,7 +168,17 @@ void ValidateForTargetDynamics(const Parameters& p, const std::string& source,
 /// What keeps the target-dynamics laws from using `p` ("l2: l2 = ... differs ..."), or "".
 std::string TargetDynamicsProblem(const Parameters& p);
 
-/// Checks that every limit is positive and plausible, and the θ2 limit ≤ π. Throws InputError.
-void Validate(const Limits& limits, const std::string& source);
+/// Checks that every limit is positive and plausible, and the θ2 limit ≤ π. Throws InputError
+/// naming where + the field ("limits.voltage").
+void Validate(const Limits& limits, const std::string& source, const std::string& where = "limits.");
+
+/// The `parameters:` and `limits:` maps a model file and a controller config's model section
+/// share, described once.
+template <class Self, class V>
+void VisitParametersAndLimits(Self& model, V& v) {
+  v.Group("parameters", ReferenceOnly("the two-link parameters of eq. (7), SI units"),
+          [&] { Parameters::VisitFields(model.parameters, v); });
+  v.Group("limits", ReferenceOnly("the drive's and the joints' limits"), [&] { Limits::VisitFields(model.limits, v); });
+}
 
 }  // namespace brachio::model
