@@ -41,6 +41,8 @@ brachio_test(interop_cli_test interop_cli_test.cc)
 add_dependencies(interop_cli_test brachio)
 brachio_test(config_test config_test.cc)
 brachio_test(problem_test problem_test.cc)
+# Enum names: every enum's table against the spellings files, logs and messages use.
+brachio_test(enum_names_test enum_names_test.cc)
 brachio_test(design_cli_test design_cli_test.cc)
 add_dependencies(design_cli_test brachio)
 # `brachio study` on MPI ranks and threads, killed and resumed, a changed study refused.

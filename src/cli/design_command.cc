@@ -283,7 +283,7 @@ void PrintSwingUp(const design::DesignProblem& p, const design::ProblemModels& m
                   const DesignFlags& f) {
   const design::SwingUpDesign& d = s.design;
   const design::SwingUpProblem& sp = s.problem;
-  const std::string objective = p.box.objective == design::SwingUpObjective::kTime ? "time" : "margin";
+  const std::string objective = NameOf(p.box.objective);
   if (f.json) {
     nlohmann::json j = design::SwingUpEvaluationJson(d.evaluation);
     j["ke"] = d.ke;

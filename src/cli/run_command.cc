@@ -12,6 +12,7 @@
 #include "brachio/config/controller_config.h"
 #include "brachio/runtime/run.h"
 #include "brachio/runtime/simulated_robot.h"
+#include "brachio/runtime/start_pose.h"
 #include "brachio/runtime/supervisor.h"
 #include "brachio/runtime/udp_link.h"
 #include "cli_util.h"
@@ -48,13 +49,7 @@ int Run(const RunCommandOptions& o) {
   std::string config_sha256;
   const config::ControllerConfig cfg = config::LoadConfig(o.config, &config_sha256);
   runtime::SupervisorOptions so;
-  if (o.start == "ceiling") {
-    so.start = runtime::TaskStart::kCeiling;
-  } else if (o.start == "hanging") {
-    so.start = runtime::TaskStart::kHanging;
-  } else {
-    throw InputError("--start", "", fmt::format("'{}': expected ceiling or hanging", o.start));
-  }
+  so.start = runtime::ParseStartPose(o.start, "--start");
   so.rungs = o.rungs ? *o.rungs : static_cast<int>(std::max<std::size_t>(cfg.rungs.size(), 3));
   // The kick the swing-up was designed with, unless overridden (checked as the config's own).
   FieldFlags flags(runtime::kTaskSource);

@@ -11,6 +11,7 @@
 #include "brachio/common/error.h"
 #include "brachio/config/controller_config.h"
 #include "brachio/io/atomic_file.h"
+#include "brachio/runtime/start_pose.h"
 #include "brachio/study/distributed.h"
 #include "brachio/study/verify.h"
 #include "cli_util.h"
@@ -53,13 +54,7 @@ int RunVerify(const VerifyFlags& o) {
   const config::ControllerConfig cfg = config::LoadConfig(o.config);
   const study::Uncertainty u = study::LoadUncertainty(o.uncertainty);
   study::VerifyOptions v;
-  if (o.start == "ceiling") {
-    v.start = runtime::TaskStart::kCeiling;
-  } else if (o.start == "hanging") {
-    v.start = runtime::TaskStart::kHanging;
-  } else {
-    throw InputError("--start", "", fmt::format("'{}': expected ceiling or hanging", o.start));
-  }
+  v.start = runtime::ParseStartPose(o.start, "--start");
   if (o.samples < 1 || o.samples > 10000000) throw InputError("--samples", "", fmt::format("{}: expected 1 to 10,000,000", o.samples));
   if (o.rungs < 1 || o.rungs > 1000) throw InputError("--rungs", "", fmt::format("{}: expected 1 to 1000", o.rungs));
   if (o.threads < 1 || o.threads > 256) throw InputError("-j", "", fmt::format("{}: expected 1 to 256 threads", o.threads));

@@ -55,7 +55,7 @@ class FieldReader {
 
   void Quantity(const char* name, double& value, Unit unit, const Bounds&, const char*, bool optional = false);
   template <class E>
-  void Choice(const char* name, E& value, std::initializer_list<ChoiceName<E>> names, const char*, bool optional = false) {
+  void Choice(const char* name, E& value, typename NameList<E>::Self names, const char*, bool optional = false) {
     Known(name);
     const YAML::Node node = Current()[name];
     if (!node) {
@@ -100,7 +100,7 @@ class FieldReader {
   void Missing(const char* name, const std::string& expected);
   void EndLevel();
   template <class E>
-  static std::string List(std::initializer_list<ChoiceName<E>> names) {
+  static std::string List(NameList<E> names) {
     std::string out;
     for (const auto& n : names) out += (out.empty() ? "" : " or ") + std::string(n.name);
     return out;
@@ -117,7 +117,7 @@ class FieldChecker {
   FieldChecker(std::string source, std::string where) : source_(std::move(source)), where_{std::move(where)} {}
   void Quantity(const char* name, double value, Unit unit, const Bounds& bounds, const char*, bool = false) const;
   template <class E>
-  void Choice(const char*, const E&, std::initializer_list<ChoiceName<E>>, const char*, bool = false) const {}
+  void Choice(const char*, const E&, typename NameList<E>::Self, const char*, bool = false) const {}
   void Text(const char*, const std::string&, const char*, bool = false) const {}
   template <class F>
   void Group(const char* name, const char*, F&& fields) {
@@ -138,7 +138,7 @@ class FieldWriter {
   explicit FieldWriter(int indent) : pad_(static_cast<std::size_t>(indent), ' ') {}
   void Quantity(const char* name, double value, Unit unit, const Bounds&, const char* meaning, bool = false);
   template <class E>
-  void Choice(const char* name, const E& value, std::initializer_list<ChoiceName<E>> names, const char* meaning,
+  void Choice(const char* name, const E& value, typename NameList<E>::Self names, const char* meaning,
               bool = false) {
     for (const auto& n : names) {
       if (n.value == value) return Line(name, n.name, meaning);
@@ -165,7 +165,7 @@ class FieldSummary {
  public:
   void Quantity(const char* name, double value, Unit unit, const Bounds&, const char*, bool = false);
   template <class E>
-  void Choice(const char* name, const E& value, std::initializer_list<ChoiceName<E>> names, const char*, bool = false) {
+  void Choice(const char* name, const E& value, typename NameList<E>::Self names, const char*, bool = false) {
     for (const auto& n : names) {
       if (n.value == value) Item(name, n.name);
     }
@@ -190,7 +190,7 @@ class FieldJson {
  public:
   void Quantity(const char* name, double value, Unit, const Bounds&, const char*, bool = false) { Top()[name] = value; }
   template <class E>
-  void Choice(const char* name, const E& value, std::initializer_list<ChoiceName<E>> names, const char*, bool = false) {
+  void Choice(const char* name, const E& value, typename NameList<E>::Self names, const char*, bool = false) {
     for (const auto& n : names) {
       if (n.value == value) Top()[name] = n.name;
     }

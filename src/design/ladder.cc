@@ -13,32 +13,6 @@
 
 namespace brachio::design {
 
-const char* SolverStatusName(SolverStatus status) noexcept {
-  switch (status) {
-    case SolverStatus::kConverged: return "converged";
-    case SolverStatus::kNoSolution: return "no_solution";
-    case SolverStatus::kMaxIterations: return "max_iterations";
-    case SolverStatus::kNumericalFailure: return "numerical_failure";
-  }
-  return "unknown";
-}
-
-const char* LadderConditionName(LadderCondition condition) noexcept {
-  switch (condition) {
-    case LadderCondition::kSymmetric: return "symmetric";
-    case LadderCondition::kReach: return "reach";
-    case LadderCondition::kCapture: return "capture";
-  }
-  return "unknown";
-}
-
-LadderCondition ParseLadderCondition(const std::string& text, const std::string& flag) {
-  if (text == "symmetric") return LadderCondition::kSymmetric;
-  if (text == "reach") return LadderCondition::kReach;
-  if (text == "capture") return LadderCondition::kCapture;
-  throw InputError(flag, "", fmt::format("'{}': expected symmetric, reach or capture", text));
-}
-
 namespace {
 
 using model::State;

@@ -12,10 +12,6 @@
 
 namespace brachio::design {
 
-const char* ProblemKindName(ProblemKind kind) noexcept {
-  return kind == ProblemKind::kLadder ? "ladder" : "swingup";
-}
-
 Spacings Spacings::Family(double from, double to, int count) {
   Spacings s;
   s.form = Form::kFamily;
@@ -28,15 +24,6 @@ Spacings Spacings::Family(double from, double to, int count) {
 }
 
 namespace {
-
-constexpr ChoiceName<ProblemKind> kKindNames[] = {{"ladder", ProblemKind::kLadder}, {"swingup", ProblemKind::kSwingUp}};
-constexpr ChoiceName<LadderCondition> kConditionNames[] = {{"symmetric", LadderCondition::kSymmetric},
-                                                           {"reach", LadderCondition::kReach},
-                                                           {"capture", LadderCondition::kCapture}};
-constexpr ChoiceName<SwingUpObjective> kObjectiveNames[] = {{"time", SwingUpObjective::kTime},
-                                                            {"margin", SwingUpObjective::kMargin}};
-constexpr ChoiceName<CaptureSide> kSideNames[] = {
-    {"either", CaptureSide::kEither}, {"front", CaptureSide::kFront}, {"rear", CaptureSide::kRear}};
 
 // The most spacings a family or an irregular ladder may list.
 constexpr int kMaxSpacings = 10000;
@@ -52,7 +39,7 @@ void VisitModels(Self& p, V& v) {
 
 template <class Self, class V>
 void VisitLadder(Self& p, V& v) {
-  v.Choice("condition", p.condition, {kConditionNames[0], kConditionNames[1], kConditionNames[2]},
+  v.Choice("condition", p.condition, kLadderConditionNames,
            "symmetric | reach | capture", /*optional=*/true);
 }
 
@@ -60,7 +47,7 @@ template <class Self, class V>
 void VisitSwingUp(Self& p, V& v) {
   v.Quantity("horizon", p.horizon, Unit::kSecond, Bounds::Between(0.0, 600.0, true, false), "longest swing-up simulated",
              true);
-  v.Choice("side", p.side, {kSideNames[0], kSideNames[1], kSideNames[2]}, "which bar counts for capture", true);
+  v.Choice("side", p.side, kCaptureSideNames, "which bar counts for capture", true);
   v.Quantity("limit_margin", p.limit_margin, Unit::kDimensionless, Bounds::Between(0.0, 1.0, true, false),
              "peaks must stay within this fraction of the voltage and elbow-speed limits", true);
 }
@@ -82,7 +69,7 @@ void VisitSearch(Self& p, V& v) {
     v.Quantity("from", p.box.ratio_min, Unit::kDimensionless, Bounds::PositiveUpTo(config::kMaxEnergyRatio), "", true);
     v.Quantity("to", p.box.ratio_max, Unit::kDimensionless, Bounds::PositiveUpTo(config::kMaxEnergyRatio), "", true);
   });
-  v.Choice("objective", p.box.objective, {kObjectiveNames[0], kObjectiveNames[1]}, "time | margin", true);
+  v.Choice("objective", p.box.objective, kSwingUpObjectiveNames, "time | margin", true);
   v.Quantity("seed", p.box.seed, Unit::kDimensionless, Bounds::Between(0.0, 4294967295.0), "seed of the search", true);
 }
 
@@ -218,13 +205,13 @@ DesignProblem ParseProblem(const std::string& text, const std::string& source) {
   p.description = yaml::ReadText(root, "description", source, "", false);
   {
     yaml::FieldReader reader(root, source, "");
-    reader.Choice("kind", p.kind, {kKindNames[0], kKindNames[1]}, "");
+    reader.Choice("kind", p.kind, kProblemKindNames, "");
     const YAML::Node node = root["kind"];
     if (!node) throw InputError(source, "kind", "missing (expected ladder or swingup)");
   }
   ReadSection(root, "models", p, BRACHIO_VISITOR(VisitModels), true);
   const char* section = ProblemKindName(p.kind);
-  const char* other = p.kind == ProblemKind::kLadder ? "swingup" : "ladder";
+  const char* other = ProblemKindName(p.kind == ProblemKind::kLadder ? ProblemKind::kSwingUp : ProblemKind::kLadder);
   if (root[other]) throw InputError(source, other, fmt::format("only for kind: {} (this problem is kind {})", other, section));
   const YAML::Node body = root[section];
   if (!body) throw InputError(source, section, "missing (expected a map with the spacing)");
@@ -531,7 +518,7 @@ config::ControllerConfig ToControllerConfig(const DesignProblem& p, const Proble
                                     s.problem.limit_margin, s.design.evaluation.peak_voltage, s.problem.limits.voltage,
                                     s.design.evaluation.peak_elbow_speed, s.problem.limits.elbow_speed);
   c.provenance.condition =
-      p.search ? std::string("swingup-search-") + (p.box.objective == SwingUpObjective::kTime ? "time" : "margin")
+      p.search ? std::string("swingup-search-") + NameOf(p.box.objective)
                : "swingup-evaluation";
   config::Validate(c, p.Origin());
   return c;

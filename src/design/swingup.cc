@@ -16,22 +16,6 @@
 
 namespace brachio::design {
 
-const char* CaptureSideName(CaptureSide side) noexcept {
-  switch (side) {
-    case CaptureSide::kEither: return "either";
-    case CaptureSide::kFront: return "front";
-    case CaptureSide::kRear: return "rear";
-  }
-  return "either";
-}
-
-CaptureSide ParseCaptureSide(const std::string& text, const std::string& flag) {
-  if (text == "either") return CaptureSide::kEither;
-  if (text == "front") return CaptureSide::kFront;
-  if (text == "rear") return CaptureSide::kRear;
-  throw InputError(flag, "", fmt::format("'{}': expected either, front or rear", text));
-}
-
 void ValidateSwingUp(const SwingUpProblem& p) {
   const char* source = kSwingUpProblemSource;
   model::RequireReachable(p.plant, p.spacing, source, "spacing");

@@ -15,12 +15,6 @@
 
 namespace brachio::design {
 
-SwingUpObjective ParseSwingUpObjective(const std::string& text, const std::string& flag) {
-  if (text == "time") return SwingUpObjective::kTime;
-  if (text == "margin") return SwingUpObjective::kMargin;
-  throw InputError(flag, "", fmt::format("'{}': expected time or margin", text));
-}
-
 double SwingUpTimeObjective(const SwingUpProblem& p, const SwingUpEvaluation& e) noexcept {
   if (e.capture_consistent) return e.capture_time;
   double penalty = p.horizon + 1.0 + 10.0 * std::min(e.min_miss, 10.0) / p.spacing;

@@ -37,6 +37,7 @@
 #include "brachio/runtime/protocol.h"
 #include "brachio/runtime/realtime.h"
 #include "brachio/runtime/simulated_robot.h"
+#include "brachio/runtime/start_pose.h"
 #include "brachio/runtime/supervisor.h"
 #include "brachio/runtime/udp_link.h"
 
@@ -108,15 +109,10 @@ int Serve(const Options& o) {
   address.sin_port = htons(listen.port);
   const config::ControllerConfig cfg = config::LoadConfig(o.config);
   const Faults faults = ParseFaults(o.faults);
-  runtime::TaskStart start;
-  if (o.start == "ceiling") start = runtime::TaskStart::kCeiling;
-  else if (o.start == "hanging") start = runtime::TaskStart::kHanging;
-  else throw InputError("--start", "", fmt::format("'{}': expected ceiling or hanging", o.start));
+  const runtime::StartPose start = runtime::ParseStartPose(o.start, "--start");
   if (o.rungs < 0 || o.rungs > 10000) throw InputError("--rungs", "", "expected 0 to 10000");
   const model::RobotModel plant = o.model.empty() ? cfg.model : model::LoadModel(o.model);
-  runtime::SimulatedRobot robot(plant.parameters, runtime::TaskBars(cfg, start, o.rungs),
-                                start == runtime::TaskStart::kCeiling ? runtime::StartPose::kCeiling
-                                                                      : runtime::StartPose::kHanging,
+  runtime::SimulatedRobot robot(plant.parameters, runtime::TaskBars(cfg, start, o.rungs), start,
                                 [&] {
                                   if (!(o.cable_drag >= 0.0 && o.cable_drag <= 10.0)) {
                                     throw InputError("--cable-drag", "", "must be in [0, 10] N*m*s/rad");

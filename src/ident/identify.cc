@@ -35,17 +35,6 @@ BaseVector BaseParameters(const model::Parameters& p) noexcept {
   return b;
 }
 
-
-const char* IdentifyStatusName(IdentifyStatus status) noexcept {
-  switch (status) {
-    case IdentifyStatus::kConverged: return "converged";
-    case IdentifyStatus::kNotConverged: return "not converged";
-    case IdentifyStatus::kNoInformation: return "no information";
-    case IdentifyStatus::kNumericalFailure: return "numerical failure";
-  }
-  return "?";
-}
-
 std::vector<std::string> ResolveFit(const std::vector<std::string>& requested, InputUnit input) {
   std::vector<std::string> fit;
   for (const std::string& name : requested) {

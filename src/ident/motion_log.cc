@@ -97,8 +97,6 @@ struct Row {
 
 }  // namespace
 
-const char* InputUnitName(InputUnit unit) noexcept { return unit == InputUnit::kVolt ? "V" : "N*m"; }
-
 ColumnMap ReadColumnMap(const std::string& path) {
   const std::string text = yaml::ReadFileText(path, "column map");
   const YAML::Node root = yaml::Parse(text, path);

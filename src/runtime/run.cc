@@ -221,8 +221,7 @@ RunResult RunSimulatedTask(const config::ControllerConfig& config, const Supervi
                            const model::RobotModel& plant, const SimulatedRobotOptions& robot, const RunOptions& options) {
   Supervisor supervisor;
   supervisor.Configure(config, task);
-  SimulatedRobot simulated(plant.parameters, TaskBars(config, task.start, task.rungs),
-                           task.start == TaskStart::kCeiling ? StartPose::kCeiling : StartPose::kHanging, robot);
+  SimulatedRobot simulated(plant.parameters, TaskBars(config, task.start, task.rungs), task.start, robot);
   RunResult result = RunTask(supervisor, config, simulated, options);
   result.fallen = simulated.fallen();
   return result;

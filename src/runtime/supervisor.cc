@@ -9,41 +9,6 @@
 
 namespace brachio::runtime {
 
-const char* PhaseName(Phase phase) noexcept {
-  switch (phase) {
-    case Phase::kCalibrate: return "calibrate";
-    case Phase::kRelease: return "release";
-    case Phase::kSwing: return "swing";
-    case Phase::kKick: return "kick";
-    case Phase::kSwingUp: return "swingup";
-    case Phase::kClosing: return "closing";
-    case Phase::kSettle: return "settle";
-    case Phase::kDone: return "done";
-    case Phase::kSafeStop: return "safe_stop";
-  }
-  return "unknown";
-}
-
-bool PhaseFromName(const std::string& name, Phase& phase) noexcept {
-  for (int i = 0; i <= static_cast<int>(Phase::kSafeStop); ++i) {
-    if (name == PhaseName(static_cast<Phase>(i))) {
-      phase = static_cast<Phase>(i);
-      return true;
-    }
-  }
-  return false;
-}
-
-const char* OutcomeName(Outcome outcome) noexcept {
-  switch (outcome) {
-    case Outcome::kRunning: return "running";
-    case Outcome::kCompleted: return "completed";
-    case Outcome::kMissedBar: return "missed_bar";
-    case Outcome::kSafeStop: return "safe_stop";
-  }
-  return "unknown";
-}
-
 std::vector<double> TaskBars(const config::ControllerConfig& config, TaskStart start, int rungs) {
   const auto spacing = [&](int rung) {
     return config.rungs[std::min<std::size_t>(static_cast<std::size_t>(std::max(rung, 0)), config.rungs.size() - 1)].spacing;
@@ -56,30 +21,6 @@ std::vector<double> TaskBars(const config::ControllerConfig& config, TaskStart s
     for (int k = 0; k <= rungs; ++k) bars.push_back(bars.back() + spacing(k));  // swing-up, then rungs
   }
   return bars;
-}
-
-const char* TaskEventName(TaskEvent event) noexcept {
-  switch (event) {
-    case TaskEvent::kNone: return "";
-    case TaskEvent::kOpenRearGripper: return "open_rear_gripper";
-    case TaskEvent::kKick: return "kick";
-    case TaskEvent::kLadderLawOn: return "ladder_law_on";
-    case TaskEvent::kSwingUpLawOn: return "swingup_law_on";
-    case TaskEvent::kCaptureCloseGripper: return "capture_close_gripper";
-    case TaskEvent::kGrasped: return "grasped";
-    case TaskEvent::kSwapArms: return "swap_arms";
-  }
-  return "";
-}
-
-bool TaskEventFromName(const std::string& name, TaskEvent& event) noexcept {
-  for (int i = 0; i <= static_cast<int>(TaskEvent::kSwapArms); ++i) {
-    if (name == TaskEventName(static_cast<TaskEvent>(i))) {
-      event = static_cast<TaskEvent>(i);
-      return true;
-    }
-  }
-  return false;
 }
 
 void Supervisor::Configure(const config::ControllerConfig& config, const SupervisorOptions& options) {

@@ -29,36 +29,3 @@ std::unique_ptr<Integrator> MakeIntegrator(int n, int n_guards, OdeSystem& syste
 }
 
 }  // namespace brachio::sim
-
-namespace brachio::sim {
-
-namespace {
-constexpr struct {
-  OdeMethod method;
-  const char* name;
-} kMethodNames[] = {{OdeMethod::kAdams, "adams"},
-                    {OdeMethod::kBdf, "bdf"},
-                    {OdeMethod::kDopri5, "dopri5"},
-                    {OdeMethod::kArkodeVerner65, "arkode-verner65"},
-                    {OdeMethod::kArkodeFehlberg78, "arkode-fehlberg78"},
-                    {OdeMethod::kArkodeDopri5, "arkode-dopri5"}};
-}  // namespace
-
-const char* OdeMethodName(OdeMethod method) noexcept {
-  for (const auto& m : kMethodNames) {
-    if (m.method == method) return m.name;
-  }
-  return "unknown";
-}
-
-bool ParseOdeMethod(const char* name, OdeMethod* method) noexcept {
-  for (const auto& m : kMethodNames) {
-    if (std::string_view(m.name) == name) {
-      *method = m.method;
-      return true;
-    }
-  }
-  return false;
-}
-
-}  // namespace brachio::sim

@@ -14,28 +14,6 @@
 
 namespace brachio::sim {
 
-const char* EventKindName(EventKind kind) noexcept {
-  switch (kind) {
-    case EventKind::kCapture: return "capture";
-    case EventKind::kClosestApproach: return "closest_approach";
-    case EventKind::kStick: return "stick";
-    case EventKind::kSlip: return "slip";
-    case EventKind::kJointLimit: return "joint_limit";
-  }
-  return "unknown";
-}
-
-const char* SimulationStatusName(SimulationStatus status) noexcept {
-  switch (status) {
-    case SimulationStatus::kCompleted: return "completed";
-    case SimulationStatus::kCaptured: return "captured";
-    case SimulationStatus::kJointLimit: return "joint_limit";
-    case SimulationStatus::kIntegratorFailure: return "integrator_failure";
-    case SimulationStatus::kEventLimit: return "event_limit";
-  }
-  return "unknown";
-}
-
 const Event* SimulationResult::FirstCapture() const noexcept {
   for (const Event& e : events) {
     if (e.kind == EventKind::kCapture) return &e;

@@ -271,17 +271,6 @@ double* Field(Sample& s, const UncertainQuantity& q) {
 
 }  // namespace
 
-const char* DistributionName(Distribution d) noexcept {
-  switch (d) {
-    case Distribution::kUniform: return "uniform";
-    case Distribution::kNormal: return "normal";
-    case Distribution::kLogNormal: return "lognormal";
-    case Distribution::kRange: return "uniform range";
-    case Distribution::kFixed: return "fixed";
-  }
-  return "unknown";
-}
-
 Uncertainty ParseUncertainty(const std::string& text, const std::string& source) {
   yaml::RequireUtf8(text, source, "");
   const YAML::Node root = yaml::Parse(text, source);

@@ -116,7 +116,7 @@ std::string ResultsKey(const config::ControllerConfig& config, const model::Para
       "{}\n{}\n{:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g}\n"
       "{} {} {} {} {:.17g}",
       config::ConfigToYaml(config), u.sha256, p.m1, p.m2, p.I1, p.I2, p.l1, p.l2, p.lc1, p.lc2, p.d1, p.d2, p.c1, p.c2, p.K,
-      p.g, o.samples, o.first_sample, o.start == runtime::TaskStart::kCeiling ? "ceiling" : "hanging", o.rungs, o.max_time);
+      p.g, o.samples, o.first_sample, NameOf(o.start), o.rungs, o.max_time);
 }
 
 Percentiles PercentilesOf(std::vector<double> v) {
@@ -144,10 +144,7 @@ SampleOutcome RunSample(const config::ControllerConfig& config, const runtime::S
   runtime::Supervisor supervisor;
   supervisor.Configure(config, t);
   const std::vector<double> bars = runtime::TaskBars(config, t.start, t.rungs);
-  runtime::SimulatedRobot robot(sample.plant, bars,
-                                t.start == runtime::TaskStart::kCeiling ? runtime::StartPose::kCeiling
-                                                                        : runtime::StartPose::kHanging,
-                                sample.robot);
+  runtime::SimulatedRobot robot(sample.plant, bars, t.start, sample.robot);
   ObservedRobot observed(robot, bars, sample.packet_loss, sample.seed);
   runtime::RunOptions run;
   run.max_time = t.start == runtime::TaskStart::kHanging ? 60.0 : 30.0;

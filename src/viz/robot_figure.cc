@@ -72,15 +72,14 @@ RobotScene LoadRunLog(const io::TextTable& table, const model::Parameters& p, co
     RobotPose pose;
     pose.t = number(t);
     pose.phase = table.rows[r][phase];
-    runtime::Phase known_phase;
-    if (!runtime::PhaseFromName(pose.phase, known_phase)) {
+    runtime::Phase known_phase{};
+    if (!ParseName(pose.phase, known_phase)) {
       throw InputError(path, fmt::format("line {}, column phase", table.line_numbers[r]),
-                       fmt::format("'{}' is not a phase of a brachio run (calibrate, release, swing, kick, swingup, "
-                                   "closing, settle, done or safe_stop)",
-                                   pose.phase));
+                       fmt::format("'{}' is not a phase of a brachio run ({})", pose.phase,
+                                   ChoiceList<runtime::Phase>(", ")));
     }
-    runtime::TaskEvent known_event;
-    if (!runtime::TaskEventFromName(table.rows[r][event], known_event)) {
+    runtime::TaskEvent known_event{};
+    if (!ParseName(table.rows[r][event], known_event)) {
       throw InputError(path, fmt::format("line {}, column event", table.line_numbers[r]),
                        fmt::format("'{}' is not an event of a brachio run", table.rows[r][event]));
     }

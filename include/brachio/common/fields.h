@@ -23,6 +23,7 @@
 #include <limits>
 #include <string>
 
+#include "brachio/common/enum_names.h"
 #include "brachio/common/error.h"
 #include "brachio/common/quantity.h"
 
@@ -57,24 +58,5 @@ struct Bounds {
   /// "> 0 rad/s", "0 < x <= 2 s", "50 to 20000 Hz", "a non-zero number of V".
   std::string Describe(Unit unit) const;
 };
-
-/// One spelling of an enum's value in files.
-template <class E>
-struct ChoiceName {
-  const char* name;
-  E value;
-};
-
-/// The value spelled `text`; throws InputError(source, field, "'text': expected a or b") otherwise.
-template <class E, std::size_t N>
-E ParseChoice(const std::string& text, const ChoiceName<E> (&names)[N], const std::string& source,
-              const std::string& field = "") {
-  std::string expected;
-  for (const auto& n : names) {
-    if (text == n.name) return n.value;
-    expected += (expected.empty() ? "" : " or ") + std::string(n.name);
-  }
-  throw InputError(source, field, "'" + text + "': expected " + expected);
-}
 
 }  // namespace brachio

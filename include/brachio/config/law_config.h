@@ -46,9 +46,6 @@ inline constexpr double kMaxOmega = 1000.0;
 inline constexpr double kMaxKe = 1000.0;
 inline constexpr double kMaxEnergyRatio = 100.0;
 
-inline constexpr ChoiceName<control::EnergyPumping> kPumpingNames[] = {
-    {"velocity", control::EnergyPumping::kVelocity}, {"printed-eq10", control::EnergyPumping::kPrintedEq10}};
-
 /// The ladder law (eq. 8 with the target θ̈ = −ω²θ of eq. 2).
 struct LadderLawConfig {
   static constexpr const char* kKind = "ladder";
@@ -87,7 +84,7 @@ struct SwingUpLawConfig {
     v.Quantity("ke", self.ke, Unit::kSecondPerRadian2, Bounds::PositiveUpTo(kMaxKe), "energy-pumping gain K_e");
     v.Quantity("energy_ratio", self.energy_ratio, Unit::kDimensionless, Bounds::PositiveUpTo(kMaxEnergyRatio),
                "R: E* = R (1/2) omega^2 (pi/2)^2");
-    v.Choice("pumping", self.pumping, {kPumpingNames[0], kPumpingNames[1]},
+    v.Choice("pumping", self.pumping, control::kEnergyPumpingNames,
              "velocity (eq. 9) or printed-eq10 (comparison only)");
     v.Group("kick", "the pulse before the law starts, as designed", [&] {
       v.Quantity("voltage", self.kick.voltage, Unit::kVolt, Bounds::NonZero(), "its sign picks the direction");

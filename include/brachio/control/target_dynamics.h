@@ -24,6 +24,7 @@
 
 #include <string>
 
+#include "brachio/common/enum_names.h"
 #include "brachio/control/law.h"
 #include "brachio/model/dynamics.h"
 #include "brachio/model/parameters.h"
@@ -38,6 +39,9 @@ enum class EnergyPumping {
   kVelocity,     ///< −K_e (Ē − Ē*) θ̇: eq. (9), pumps Ē toward Ē* (the default, correct form)
   kPrintedEq10,  ///< −K_e (Ē − Ē*) θ: eq. (10) as printed; for comparison only
 };
+inline constexpr ChoiceName<EnergyPumping> kEnergyPumpingNames[] = {{"velocity", EnergyPumping::kVelocity},
+                                                                    {"printed-eq10", EnergyPumping::kPrintedEq10}};
+constexpr NameList<EnergyPumping> Names(EnergyPumping) noexcept { return kEnergyPumpingNames; }
 
 /// Pseudo-energy Ē = ½θ̇² + ½ω²θ², rad²/s².
 inline double PseudoEnergy(double omega, double theta, double theta_dot) noexcept {

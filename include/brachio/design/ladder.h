@@ -40,9 +40,15 @@ namespace brachio::design {
 inline constexpr const char* kLadderProblemSource = "ladder problem";
 
 enum class LadderCondition { kSymmetric, kReach, kCapture };
-const char* LadderConditionName(LadderCondition condition) noexcept;
+inline constexpr ChoiceName<LadderCondition> kLadderConditionNames[] = {{"symmetric", LadderCondition::kSymmetric},
+                                                                        {"reach", LadderCondition::kReach},
+                                                                        {"capture", LadderCondition::kCapture}};
+constexpr NameList<LadderCondition> Names(LadderCondition) noexcept { return kLadderConditionNames; }
+inline const char* LadderConditionName(LadderCondition condition) noexcept { return NameOf(condition); }
 /// Parses "symmetric", "reach" or "capture"; throws InputError naming `flag` otherwise.
-LadderCondition ParseLadderCondition(const std::string& text, const std::string& flag);
+inline LadderCondition ParseLadderCondition(const std::string& text, const std::string& flag) {
+  return ParseChoice<LadderCondition>(text, flag, "", ", ");
+}
 
 struct LadderProblem {
   model::Parameters plant;       ///< the robot simulated

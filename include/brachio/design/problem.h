@@ -48,7 +48,11 @@
 namespace brachio::design {
 
 enum class ProblemKind { kLadder, kSwingUp };
-const char* ProblemKindName(ProblemKind kind) noexcept;
+inline constexpr ChoiceName<ProblemKind> kProblemKindNames[] = {{"ladder", ProblemKind::kLadder},
+                                                                {"swingup", ProblemKind::kSwingUp}};
+constexpr NameList<ProblemKind> Names(ProblemKind) noexcept { return kProblemKindNames; }
+/// The file's `kind` and the section it names: "ladder" or "swingup".
+inline const char* ProblemKindName(ProblemKind kind) noexcept { return NameOf(kind, "swingup"); }
 
 /// The bar spacings of a ladder problem.
 struct Spacings {

@@ -6,6 +6,8 @@
 
 #include <string>
 
+#include "brachio/common/enum_names.h"
+
 namespace brachio::design {
 
 enum class SolverStatus {
@@ -14,7 +16,13 @@ enum class SolverStatus {
   kMaxIterations,     ///< the iteration budget ran out before convergence
   kNumericalFailure,  ///< a simulation or linear solve failed
 };
-const char* SolverStatusName(SolverStatus status) noexcept;
+inline constexpr ChoiceName<SolverStatus> kSolverStatusNames[] = {
+    {"converged", SolverStatus::kConverged},
+    {"no_solution", SolverStatus::kNoSolution},
+    {"max_iterations", SolverStatus::kMaxIterations},
+    {"numerical_failure", SolverStatus::kNumericalFailure}};
+constexpr NameList<SolverStatus> Names(SolverStatus) noexcept { return kSolverStatusNames; }
+inline const char* SolverStatusName(SolverStatus status) noexcept { return NameOf(status); }
 
 struct SolverReport {
   SolverStatus status = SolverStatus::kNumericalFailure;

@@ -29,8 +29,14 @@ inline constexpr const char* kSwingUpProblemSource = "swing-up problem";
 
 /// Which bars count for capture.
 enum class CaptureSide { kEither, kFront, kRear };
-const char* CaptureSideName(CaptureSide side) noexcept;
-CaptureSide ParseCaptureSide(const std::string& text, const std::string& flag);
+inline constexpr ChoiceName<CaptureSide> kCaptureSideNames[] = {
+    {"either", CaptureSide::kEither}, {"front", CaptureSide::kFront}, {"rear", CaptureSide::kRear}};
+constexpr NameList<CaptureSide> Names(CaptureSide) noexcept { return kCaptureSideNames; }
+inline const char* CaptureSideName(CaptureSide side) noexcept { return NameOf(side, "either"); }
+/// Parses "either", "front" or "rear"; throws InputError naming `flag` otherwise.
+inline CaptureSide ParseCaptureSide(const std::string& text, const std::string& flag) {
+  return ParseChoice<CaptureSide>(text, flag, "", ", ");
+}
 
 /// The initial kick from hanging at rest.
 struct Kick {
@@ -133,7 +139,13 @@ enum class SwingUpObjective {
   kMargin,  ///< the largest distance in (K_e, R) to a non-capturing design (Ipopt then
             ///< minimises the gripper speed at exact capture, in a small box around it)
 };
-SwingUpObjective ParseSwingUpObjective(const std::string& text, const std::string& flag);
+inline constexpr ChoiceName<SwingUpObjective> kSwingUpObjectiveNames[] = {{"time", SwingUpObjective::kTime},
+                                                                          {"margin", SwingUpObjective::kMargin}};
+constexpr NameList<SwingUpObjective> Names(SwingUpObjective) noexcept { return kSwingUpObjectiveNames; }
+/// Parses "time" or "margin"; throws InputError naming `flag` otherwise.
+inline SwingUpObjective ParseSwingUpObjective(const std::string& text, const std::string& flag) {
+  return ParseChoice<SwingUpObjective>(text, flag);
+}
 
 struct SwingUpSearchOptions {
   double ke_min = 0.01, ke_max = 1.5;  ///< bounds on K_e

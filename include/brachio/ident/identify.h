@@ -105,7 +105,13 @@ enum class IdentifyStatus {
   kNoInformation,      ///< nothing fitted could be determined from the data
   kNumericalFailure,
 };
-const char* IdentifyStatusName(IdentifyStatus status) noexcept;
+inline constexpr ChoiceName<IdentifyStatus> kIdentifyStatusNames[] = {
+    {"converged", IdentifyStatus::kConverged},
+    {"not converged", IdentifyStatus::kNotConverged},
+    {"no information", IdentifyStatus::kNoInformation},
+    {"numerical failure", IdentifyStatus::kNumericalFailure}};
+constexpr NameList<IdentifyStatus> Names(IdentifyStatus) noexcept { return kIdentifyStatusNames; }
+inline const char* IdentifyStatusName(IdentifyStatus status) noexcept { return NameOf(status, "?"); }
 
 struct IdentifyResult {
   IdentifyStatus status = IdentifyStatus::kConverged;

@@ -27,12 +27,16 @@
 #include <utility>
 #include <vector>
 
+#include "brachio/common/enum_names.h"
+
 namespace brachio::ident {
 
 /// The unit of the elbow input in a log.
 enum class InputUnit { kVolt, kNewtonMetre };
+inline constexpr ChoiceName<InputUnit> kInputUnitNames[] = {{"V", InputUnit::kVolt}, {"N*m", InputUnit::kNewtonMetre}};
+constexpr NameList<InputUnit> Names(InputUnit) noexcept { return kInputUnitNames; }
 /// "V", "N*m".
-const char* InputUnitName(InputUnit unit) noexcept;
+inline const char* InputUnitName(InputUnit unit) noexcept { return NameOf(unit, "N*m"); }
 
 /// One column of a column map: value_SI = sign · scale(unit) · raw + offset.
 struct ColumnSpec {

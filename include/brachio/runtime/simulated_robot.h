@@ -24,6 +24,7 @@
 
 #include "brachio/model/dynamics.h"
 #include "brachio/runtime/robot_interface.h"
+#include "brachio/runtime/start_pose.h"
 #include "brachio/sim/held_voltage_plant.h"
 
 namespace brachio::runtime {
@@ -45,11 +46,6 @@ struct SimulatedRobotOptions {
   /// A disturbance the controller's model does not know: drag on the pivot joint, as from the
   /// paper's cable hanging from above (sec. 4.3), torque −cable_drag·θ̇1, N·m·s/rad.
   double cable_drag = 0.0;
-};
-
-enum class StartPose {
-  kCeiling,  ///< both hands on bars 0 and 1: arm A on bar 1 (pivot), arm B on bar 0 (rear)
-  kHanging,  ///< arm A on bar 0, at rest straight down, arm B free
 };
 
 }  // namespace brachio::runtime

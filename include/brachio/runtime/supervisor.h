@@ -32,10 +32,9 @@
 #include "brachio/control/law.h"
 #include "brachio/runtime/estimator.h"
 #include "brachio/runtime/robot_interface.h"
+#include "brachio/runtime/start_pose.h"
 
 namespace brachio::runtime {
-
-enum class TaskStart { kCeiling, kHanging };
 
 /// Where errors about a task's options say they came from (the CLI names its flags instead).
 inline constexpr const char* kTaskSource = "task";
@@ -60,12 +59,21 @@ struct SupervisorOptions {
 enum class Phase : int {
   kCalibrate, kRelease, kSwing, kKick, kSwingUp, kClosing, kSettle, kDone, kSafeStop,
 };
-const char* PhaseName(Phase phase) noexcept;
-/// The phase called `name` in a log; false when there is none.
-bool PhaseFromName(const std::string& name, Phase& phase) noexcept;
+inline constexpr ChoiceName<Phase> kPhaseNames[] = {
+    {"calibrate", Phase::kCalibrate}, {"release", Phase::kRelease}, {"swing", Phase::kSwing},
+    {"kick", Phase::kKick},           {"swingup", Phase::kSwingUp}, {"closing", Phase::kClosing},
+    {"settle", Phase::kSettle},       {"done", Phase::kDone},       {"safe_stop", Phase::kSafeStop}};
+constexpr NameList<Phase> Names(Phase) noexcept { return kPhaseNames; }
+/// The phase's name in logs ("calibrate", ..., "safe_stop").
+inline const char* PhaseName(Phase phase) noexcept { return NameOf(phase); }
 
 enum class Outcome { kRunning, kCompleted, kMissedBar, kSafeStop };
-const char* OutcomeName(Outcome outcome) noexcept;
+inline constexpr ChoiceName<Outcome> kOutcomeNames[] = {{"running", Outcome::kRunning},
+                                                        {"completed", Outcome::kCompleted},
+                                                        {"missed_bar", Outcome::kMissedBar},
+                                                        {"safe_stop", Outcome::kSafeStop}};
+constexpr NameList<Outcome> Names(Outcome) noexcept { return kOutcomeNames; }
+inline const char* OutcomeName(Outcome outcome) noexcept { return NameOf(outcome); }
 
 /// What happened in a tick, for the log and the per-swing records.
 enum class TaskEvent : int {
@@ -78,10 +86,18 @@ enum class TaskEvent : int {
   kGrasped,              ///< the free gripper's switch reports it closed on the bar
   kSwapArms,             ///< settled on two bars: the arm that caught is the new pivot
 };
+/// The events' names in logs ("" is kNone).
+inline constexpr ChoiceName<TaskEvent> kTaskEventNames[] = {{"", TaskEvent::kNone},
+                                                            {"open_rear_gripper", TaskEvent::kOpenRearGripper},
+                                                            {"kick", TaskEvent::kKick},
+                                                            {"ladder_law_on", TaskEvent::kLadderLawOn},
+                                                            {"swingup_law_on", TaskEvent::kSwingUpLawOn},
+                                                            {"capture_close_gripper", TaskEvent::kCaptureCloseGripper},
+                                                            {"grasped", TaskEvent::kGrasped},
+                                                            {"swap_arms", TaskEvent::kSwapArms}};
+constexpr NameList<TaskEvent> Names(TaskEvent) noexcept { return kTaskEventNames; }
 /// The event's name in logs ("open_rear_gripper", ...; "" for kNone).
-const char* TaskEventName(TaskEvent event) noexcept;
-/// The event called `name` in a log ("" is kNone); false when there is none.
-bool TaskEventFromName(const std::string& name, TaskEvent& event) noexcept;
+inline const char* TaskEventName(TaskEvent event) noexcept { return NameOf(event, ""); }
 
 /// Bar positions (x, m) for a task: the bars held at the start (two from the ceiling, one
 /// hanging), then one per swing, each the config rung's spacing ahead (the last rung repeats).

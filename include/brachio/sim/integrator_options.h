@@ -2,6 +2,8 @@
 /// @file The integrator's settings, as a simulation takes them (SimulationOptions::integrator).
 /// The integrator itself, CVODES behind one adapter, is internal to the library.
 
+#include "brachio/common/enum_names.h"
+
 namespace brachio::sim {
 
 /// The integration method. Between events the brachiation dynamics are smooth and not stiff.
@@ -15,11 +17,18 @@ namespace brachio::sim {
 /// The explicit methods carry no forward sensitivities: a run that asks for them
 /// (SimulationOptions::sensitivity_parameters) integrates with kAdams.
 enum class OdeMethod { kAdams, kBdf, kDopri5, kArkodeVerner65, kArkodeFehlberg78, kArkodeDopri5 };
+inline constexpr ChoiceName<OdeMethod> kOdeMethodNames[] = {{"adams", OdeMethod::kAdams},
+                                                            {"bdf", OdeMethod::kBdf},
+                                                            {"dopri5", OdeMethod::kDopri5},
+                                                            {"arkode-verner65", OdeMethod::kArkodeVerner65},
+                                                            {"arkode-fehlberg78", OdeMethod::kArkodeFehlberg78},
+                                                            {"arkode-dopri5", OdeMethod::kArkodeDopri5}};
+constexpr NameList<OdeMethod> Names(OdeMethod) noexcept { return kOdeMethodNames; }
 
-/// The method's name as the command line spells it ("adams", "bdf", "verner65", ...).
-const char* OdeMethodName(OdeMethod method) noexcept;
+/// The method's name as the command line spells it ("adams", "bdf", "arkode-verner65", ...).
+inline const char* OdeMethodName(OdeMethod method) noexcept { return NameOf(method); }
 /// The method for a name OdeMethodName gives; false if there is none.
-bool ParseOdeMethod(const char* name, OdeMethod* method) noexcept;
+inline bool ParseOdeMethod(const char* name, OdeMethod* method) noexcept { return ParseName(name, *method); }
 
 struct IntegratorOptions {
   double rtol = 1e-9;       ///< relative tolerance

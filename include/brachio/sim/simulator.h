@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "brachio/common/enum_names.h"
 #include "brachio/control/voltage_source.h"
 #include "brachio/model/dynamics.h"
 #include "brachio/sim/integrator_options.h"
@@ -53,7 +54,13 @@ enum class EventKind {
   kSlip,             ///< a joint started slipping or reversed
   kJointLimit,       ///< |θ2| reached its limit
 };
-const char* EventKindName(EventKind kind) noexcept;
+inline constexpr ChoiceName<EventKind> kEventKindNames[] = {{"capture", EventKind::kCapture},
+                                                            {"closest_approach", EventKind::kClosestApproach},
+                                                            {"stick", EventKind::kStick},
+                                                            {"slip", EventKind::kSlip},
+                                                            {"joint_limit", EventKind::kJointLimit}};
+constexpr NameList<EventKind> Names(EventKind) noexcept { return kEventKindNames; }
+inline const char* EventKindName(EventKind kind) noexcept { return NameOf(kind); }
 
 struct Event {
   EventKind kind = EventKind::kCapture;
@@ -78,7 +85,14 @@ enum class SimulationStatus {
   kIntegratorFailure, ///< CVODES failed (message says why)
   kEventLimit,        ///< too many events (chattering)
 };
-const char* SimulationStatusName(SimulationStatus status) noexcept;
+inline constexpr ChoiceName<SimulationStatus> kSimulationStatusNames[] = {
+    {"completed", SimulationStatus::kCompleted},
+    {"captured", SimulationStatus::kCaptured},
+    {"joint_limit", SimulationStatus::kJointLimit},
+    {"integrator_failure", SimulationStatus::kIntegratorFailure},
+    {"event_limit", SimulationStatus::kEventLimit}};
+constexpr NameList<SimulationStatus> Names(SimulationStatus) noexcept { return kSimulationStatusNames; }
+inline const char* SimulationStatusName(SimulationStatus status) noexcept { return NameOf(status); }
 
 struct SimulationStatistics {
   long steps = 0;            ///< CVODES internal steps

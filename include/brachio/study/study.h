@@ -69,6 +69,8 @@
 #include <string>
 #include <vector>
 
+#include "brachio/common/enum_names.h"
+
 namespace brachio::study {
 
 struct LadderSweep {
@@ -111,6 +113,10 @@ struct VerifySweep {
 
 /// What each point of a study runs (the file's `command`).
 enum class StudyKind { kDesignLadder, kMapSwingUp, kVerify };
+inline constexpr ChoiceName<StudyKind> kStudyKindNames[] = {{"design-ladder", StudyKind::kDesignLadder},
+                                                            {"map-swingup", StudyKind::kMapSwingUp},
+                                                            {"verify", StudyKind::kVerify}};
+constexpr NameList<StudyKind> Names(StudyKind) noexcept { return kStudyKindNames; }
 /// "design-ladder", "map-swingup", "verify".
 const char* StudyKindName(StudyKind kind) noexcept;
 

@@ -60,6 +60,7 @@
 #include <string>
 #include <vector>
 
+#include "brachio/common/enum_names.h"
 #include "brachio/config/controller_config.h"
 #include "brachio/model/parameters.h"
 #include "brachio/runtime/simulated_robot.h"
@@ -67,7 +68,13 @@
 namespace brachio::study {
 
 enum class Distribution { kUniform, kNormal, kLogNormal, kRange, kFixed };
-const char* DistributionName(Distribution d) noexcept;
+inline constexpr ChoiceName<Distribution> kDistributionNames[] = {{"uniform", Distribution::kUniform},
+                                                                  {"normal", Distribution::kNormal},
+                                                                  {"lognormal", Distribution::kLogNormal},
+                                                                  {"uniform range", Distribution::kRange},
+                                                                  {"fixed", Distribution::kFixed}};
+constexpr NameList<Distribution> Names(Distribution) noexcept { return kDistributionNames; }
+inline const char* DistributionName(Distribution d) noexcept { return NameOf(d); }
 
 struct UncertainQuantity {
   std::string group;  ///< "plant" or "robot"
