@@ -47,6 +47,23 @@ YAML::Node RequireMap(const YAML::Node& parent, const char* key, const std::stri
 /// Reads a file as text: only a regular file (a directory, FIFO or device is refused, naming it).
 std::string ReadFileText(const std::string& path, const std::string& what);
 
+/// The name of `value` in `names`, or nullptr.
+template <class E>
+const char* NameIn(NameList<E> names, const E& value) noexcept {
+  for (const auto& n : names) {
+    if (n.value == value) return n.name;
+  }
+  return nullptr;
+}
+
+/// The names joined by `separator` ("a or b or c").
+template <class E>
+std::string JoinNames(NameList<E> names, const char* separator = " or ") {
+  std::string out;
+  for (const auto& n : names) out += (out.empty() ? "" : separator) + std::string(n.name);
+  return out;
+}
+
 /// A list field's elements are structs that describe themselves (T::VisitFields); every visitor
 /// below handles v.List(name, items, least, most, doc) through it.
 using TextPairs = std::vector<std::pair<std::string, std::string>>;
@@ -56,7 +73,7 @@ class FieldNames {
  public:
   void Quantity(const char* name, double, Unit, const Bounds&, Doc, bool = false) { Add(name); }
   template <class E>
-  void Choice(const char* name, const E&, ChoiceNamesOf<E>, Doc, bool = false) {
+  void Choice(const char* name, const E&, typename NameList<E>::Self, Doc, bool = false) {
     Add(name);
   }
   void Text(const char* name, const std::string&, Doc, bool = false) { Add(name); }
@@ -95,21 +112,21 @@ class FieldReader {
 
   void Quantity(const char* name, double& value, Unit unit, const Bounds&, Doc, bool optional = false);
   template <class E>
-  void Choice(const char* name, E& value, ChoiceNamesOf<E> names, Doc, bool optional = false) {
+  void Choice(const char* name, E& value, typename NameList<E>::Self names, Doc, bool optional = false) {
     Known(name);
     const YAML::Node node = Current()[name];
     if (!node) {
-      if (!optional) Missing(name, "one of " + names.List());
+      if (!optional) Missing(name, "one of " + JoinNames(names));
       return;
     }
-    if (!node.IsScalar()) throw InputError(source_, Where() + name, "expected one of " + names.List());
+    if (!node.IsScalar()) throw InputError(source_, Where() + name, "expected one of " + JoinNames(names));
     for (const auto& n : names) {
       if (node.Scalar() == n.name) {
         value = n.value;
         return;
       }
     }
-    throw InputError(source_, Where() + name, "'" + node.Scalar() + "': expected " + names.List());
+    throw InputError(source_, Where() + name, "'" + node.Scalar() + "': expected " + JoinNames(names));
   }
   void Text(const char* name, std::string& value, Doc, bool optional = false);
   /// An optional map of free texts (key: text), in file order; keys unique, all UTF-8.
@@ -181,7 +198,7 @@ class FieldChecker {
   FieldChecker(std::string source, std::string where) : source_(std::move(source)), where_{std::move(where)} {}
   void Quantity(const char* name, double value, Unit unit, const Bounds& bounds, Doc, bool = false) const;
   template <class E>
-  void Choice(const char*, const E&, ChoiceNamesOf<E>, Doc, bool = false) const {}
+  void Choice(const char*, const E&, typename NameList<E>::Self, Doc, bool = false) const {}
   void Text(const char*, const std::string&, Doc, bool = false) const {}
   void TextMap(const char*, const TextPairs&, Doc) const {}
   template <class F>
@@ -213,8 +230,8 @@ class FieldWriter {
   explicit FieldWriter(int indent) : pad_(static_cast<std::size_t>(indent), ' ') {}
   void Quantity(const char* name, double value, Unit unit, const Bounds&, Doc meaning, bool = false);
   template <class E>
-  void Choice(const char* name, const E& value, ChoiceNamesOf<E> names, Doc meaning, bool = false) {
-    if (const char* spelled = names.NameOf(value)) Line(name, spelled, meaning);
+  void Choice(const char* name, const E& value, typename NameList<E>::Self names, Doc meaning, bool = false) {
+    if (const char* spelled = NameIn(names, value)) Line(name, spelled, meaning);
   }
   void Text(const char* name, const std::string& value, Doc meaning, bool optional = false);
   /// Written only when not empty, keys and texts quoted.
@@ -251,8 +268,8 @@ class FieldSummary {
  public:
   void Quantity(const char* name, double value, Unit unit, const Bounds&, Doc, bool = false);
   template <class E>
-  void Choice(const char* name, const E& value, ChoiceNamesOf<E> names, Doc, bool = false) {
-    if (const char* spelled = names.NameOf(value)) Item(name, spelled);
+  void Choice(const char* name, const E& value, typename NameList<E>::Self names, Doc, bool = false) {
+    if (const char* spelled = NameIn(names, value)) Item(name, spelled);
   }
   void Text(const char* name, const std::string& value, Doc, bool = false) { Item(name, value); }
   void TextMap(const char*, const TextPairs&, Doc) {}
@@ -285,8 +302,8 @@ class FieldJson {
  public:
   void Quantity(const char* name, double value, Unit, const Bounds&, Doc, bool = false) { Top()[name] = value; }
   template <class E>
-  void Choice(const char* name, const E& value, ChoiceNamesOf<E> names, Doc, bool = false) {
-    if (const char* spelled = names.NameOf(value)) Top()[name] = spelled;
+  void Choice(const char* name, const E& value, typename NameList<E>::Self names, Doc, bool = false) {
+    if (const char* spelled = NameIn(names, value)) Top()[name] = spelled;
   }
   void Text(const char* name, const std::string& value, Doc, bool = false) { Top()[name] = value; }
   void TextMap(const char* name, const TextPairs& value, Doc);
@@ -324,9 +341,9 @@ class FieldDoc {
   void Quantity(const char* name, double value, Unit unit, const Bounds& bounds, Doc meaning,
                 bool optional = false);
   template <class E>
-  void Choice(const char* name, const E& value, ChoiceNamesOf<E> names, Doc meaning, bool optional = false) {
-    const char* spelled = names.NameOf(value);
-    Row(name, "", "`" + names.List("` or `") + "`", optional ? Code(spelled ? spelled : "") : "required", meaning);
+  void Choice(const char* name, const E& value, typename NameList<E>::Self names, Doc meaning, bool optional = false) {
+    const char* spelled = NameIn(names, value);
+    Row(name, "", "`" + JoinNames(names, "` or `") + "`", optional ? Code(spelled ? spelled : "") : "required", meaning);
   }
   void Text(const char* name, const std::string& value, Doc meaning, bool optional = false);
   void TextMap(const char* name, const TextPairs&, Doc meaning);

@@ -26,7 +26,7 @@ class UnitNames {
   void Text(const char*, const std::string&, const char*, bool = false) {}
   void Quantity(const char*, double, Unit, const Bounds&, const char*, bool = false) {}
   template <class E>
-  void Choice(const char* name, const E&, std::initializer_list<ChoiceName<E>> names, const char*, bool = false) {
+  void Choice(const char* name, const E&, typename NameList<E>::Self names, const char*, bool = false) {
     if (std::string(name) != "unit") return;
     std::vector<E> seen;
     for (const auto& n : names) {
@@ -303,7 +303,6 @@ std::pair<std::size_t, std::size_t> WindowSamples(const MotionLog& log, double f
 
 }  // namespace
 
-const char* InputUnitName(InputUnit unit) noexcept { return unit == InputUnit::kVolt ? "V" : "N*m"; }
 
 double ColumnUnitScale(ColumnUnit unit) noexcept {
   switch (unit) {

@@ -41,13 +41,6 @@ namespace {
 constexpr const char* kManifestName = "manifest.json";
 }  // namespace
 
-const char* StudyKindName(StudyKind kind) noexcept {
-  for (const auto& n : kStudyKindNames) {
-    if (n.value == kind) return n.name;
-  }
-  return "";
-}
-
 // --- the study file's fields ----------------------------------------------------------------------
 
 namespace {

@@ -6,11 +6,11 @@
 ///     template <class Self, class Visitor>
 ///     static void VisitFields(Self& self, Visitor& v) {
 ///       v.Quantity("omega", self.omega, Unit::kRadianPerSecond, Bounds::Positive(), "target frequency");
-///       v.Choice("pumping", self.pumping, kPumpingNames, "which factor multiplies the K_e term");
+///       v.Choice("pumping", self.pumping, control::kEnergyPumpingNames, "which factor multiplies the K_e term");
 ///       v.Group("kick", "the pulse before the law starts", [&] {
 ///         v.Quantity("voltage", self.kick.voltage, Unit::kVolt, Bounds::NonZero(), "pulse voltage");
 ///       });
-///       v.List("rungs", self.rungs, 64, "one entry per bar", [&](auto& rung) { Rung::VisitFields(rung, v); });
+///       v.List("rungs", self.rungs, 1, 64, "one entry per bar");  // elements: Rung::VisitFields
 ///       v.TextMap("provenance", self.provenance, "texts saying where it came from");
 ///     }
 ///
@@ -27,8 +27,8 @@
 #include <initializer_list>
 #include <limits>
 #include <string>
-#include <type_traits>
 
+#include "brachio/common/enum_names.h"
 #include "brachio/common/error.h"
 #include "brachio/common/quantity.h"
 
@@ -95,60 +95,6 @@ constexpr Doc ReferenceOnly(const char* line) {
   Doc doc(line);
   doc.in_files = false;
   return doc;
-}
-
-/// One spelling of an enum's value in files.
-template <class E>
-struct ChoiceName {
-  const char* name;
-  E value;
-};
-
-/// The spellings a choice field accepts, viewed from a braced list or a table (an array of
-/// ChoiceName): what every visitor's Choice() takes. It does not own them; a braced list
-/// lives until the end of the call that names it.
-template <class E>
-class ChoiceNames {
- public:
-  ChoiceNames(std::initializer_list<ChoiceName<E>> names) : first_(names.begin()), count_(names.size()) {}
-  template <std::size_t N>
-  ChoiceNames(const ChoiceName<E> (&names)[N]) : first_(names), count_(N) {}  // NOLINT: implicit by design
-  const ChoiceName<E>* begin() const noexcept { return first_; }
-  const ChoiceName<E>* end() const noexcept { return first_ + count_; }
-  /// The name of `value`, or nullptr.
-  const char* NameOf(const E& value) const noexcept {
-    for (const auto& n : *this) {
-      if (n.value == value) return n.name;
-    }
-    return nullptr;
-  }
-  /// "a or b or c".
-  std::string List(const char* separator = " or ") const {
-    std::string out;
-    for (const auto& n : *this) out += (out.empty() ? "" : separator) + std::string(n.name);
-    return out;
-  }
-
- private:
-  const ChoiceName<E>* first_;
-  std::size_t count_;
-};
-
-/// The parameter type of a visitor's Choice(): E comes from the value alone, and the names
-/// (a braced list or a table) convert to ChoiceNames<E>.
-template <class E>
-using ChoiceNamesOf = typename std::enable_if<true, ChoiceNames<E>>::type;
-
-/// The value spelled `text`; throws InputError(source, field, "'text': expected a or b") otherwise.
-template <class E, std::size_t N>
-E ParseChoice(const std::string& text, const ChoiceName<E> (&names)[N], const std::string& source,
-              const std::string& field = "") {
-  std::string expected;
-  for (const auto& n : names) {
-    if (text == n.name) return n.value;
-    expected += (expected.empty() ? "" : " or ") + std::string(n.name);
-  }
-  throw InputError(source, field, "'" + text + "': expected " + expected);
 }
 
 }  // namespace brachio

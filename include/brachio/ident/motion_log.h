@@ -34,8 +34,10 @@ namespace brachio::ident {
 
 /// The unit of the elbow input in a log.
 enum class InputUnit { kVolt, kNewtonMetre };
+inline constexpr ChoiceName<InputUnit> kInputUnitNames[] = {{"V", InputUnit::kVolt}, {"N*m", InputUnit::kNewtonMetre}};
+constexpr NameList<InputUnit> Names(InputUnit) noexcept { return kInputUnitNames; }
 /// "V", "N*m".
-const char* InputUnitName(InputUnit unit) noexcept;
+inline const char* InputUnitName(InputUnit unit) noexcept { return NameOf(unit, "N*m"); }
 
 /// What a column of a column map holds: the units it may be written in, and whether it takes an
 /// offset (the angles and their rates do).

@@ -113,10 +113,12 @@ struct VerifySweep {
 
 /// What each point of a study runs (the file's `command`).
 enum class StudyKind { kDesignLadder, kMapSwingUp, kVerify };
-inline constexpr ChoiceName<StudyKind> kStudyKindNames[] = {
-    {"design-ladder", StudyKind::kDesignLadder}, {"map-swingup", StudyKind::kMapSwingUp}, {"verify", StudyKind::kVerify}};
+inline constexpr ChoiceName<StudyKind> kStudyKindNames[] = {{"design-ladder", StudyKind::kDesignLadder},
+                                                            {"map-swingup", StudyKind::kMapSwingUp},
+                                                            {"verify", StudyKind::kVerify}};
+constexpr NameList<StudyKind> Names(StudyKind) noexcept { return kStudyKindNames; }
 /// "design-ladder", "map-swingup", "verify".
-const char* StudyKindName(StudyKind kind) noexcept;
+inline const char* StudyKindName(StudyKind kind) noexcept { return NameOf(kind, ""); }
 
 struct Study {
   std::string name;
@@ -135,7 +137,7 @@ struct Study {
   static void VisitFields(Self& s, V& v) {
     v.Text("study", s.name, "a plain name: it names the output folder");
     v.Text("description", s.description, "", /*optional=*/true);
-    v.Choice("command", s.command, {kStudyKindNames[0], kStudyKindNames[1], kStudyKindNames[2]}, "what each point runs");
+    v.Choice("command", s.command, kStudyKindNames, "what each point runs");
     v.Group("outputs", "written into the output folder", [&] {
       v.Text("table", s.table, "the table's file name (CSV)");
       v.Text("plot", s.plot, "the figure's file name, its terminal by extension", /*optional=*/true);
