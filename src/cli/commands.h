@@ -25,5 +25,7 @@ Runner AddAnimateCommand(CLI::App& app);
 Runner AddVerifyCommand(CLI::App& app);
 /// `identify LOG ... --model BASE`; `command_line` is recorded in the identified model's provenance.
 Runner AddIdentifyCommand(CLI::App& app, const std::string& command_line);
+/// `formats`: the file formats' reference.
+Runner AddFormatsCommand(CLI::App& app);
 
 }  // namespace brachio::cli

@@ -81,6 +81,7 @@ int Main(int argc, char** argv) {
       {"identify", brachio::cli::AddIdentifyCommand(app, command_line)},
       {"animate", brachio::cli::AddAnimateCommand(app)},
       {"crosscheck", brachio::cli::AddCrosscheckCommand(app)},
+      {"formats", brachio::cli::AddFormatsCommand(app)},
   };
   const auto known = [&](const std::string& name) {
     for (const auto& c : commands) {

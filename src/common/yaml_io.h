@@ -61,6 +61,7 @@ class FieldNames {
   }
   void Text(const char* name, const std::string&, Doc, bool = false) { Add(name); }
   void TextMap(const char* name, const TextPairs&, Doc) { Add(name); }
+  void Custom(const char* name, const char*, Doc, bool = false) { Add(name); }
   template <class F>
   void Group(const char* name, Doc, F&&, bool = false) {
     Add(name);
@@ -149,6 +150,9 @@ class FieldReader {
       items.push_back(std::move(item));
     }
   }
+  /// A field with several forms, or a list of plain values, read by its owner's code beside the
+  /// description (`form` says what it may be): the key is known here.
+  void Custom(const char* name, const char*, Doc, bool = false) { Known(name); }
   /// Marks a key of the current level as known (read by other means).
   void Allow(const char* name) { Known(name); }
   /// Checks the top level's keys and reports the first missing field, if any.
@@ -184,6 +188,7 @@ class FieldChecker {
   void Choice(const char*, const E&, ChoiceNamesOf<E>, Doc, bool = false) const {}
   void Text(const char*, const std::string&, Doc, bool = false) const {}
   void TextMap(const char*, const TextPairs&, Doc) const {}
+  void Custom(const char*, const char*, Doc, bool = false) const {}
   template <class F>
   void Group(const char* name, Doc, F&& fields, bool = false) {
     where_.push_back(where_.back() + name + ".");
@@ -219,6 +224,8 @@ class FieldWriter {
   void Text(const char* name, const std::string& value, Doc meaning, bool optional = false);
   /// Written only when not empty, keys and texts quoted.
   void TextMap(const char* name, const TextPairs& value, Doc meaning);
+  /// Written by its owner's code.
+  void Custom(const char*, const char*, Doc, bool = false) {}
   template <class F>
   void Group(const char* name, Doc meaning, F&& fields, bool = false) {
     Line(name, "", meaning);
@@ -256,6 +263,7 @@ class FieldSummary {
   }
   void Text(const char* name, const std::string& value, Doc, bool = false) { Item(name, value); }
   void TextMap(const char*, const TextPairs&, Doc) {}
+  void Custom(const char*, const char*, Doc, bool = false) {}
   template <class F>
   void Group(const char* name, Doc, F&& fields, bool = false) {
     prefix_.push_back(Prefix() + name + ".");
@@ -290,6 +298,7 @@ class FieldJson {
   }
   void Text(const char* name, const std::string& value, Doc, bool = false) { Top()[name] = value; }
   void TextMap(const char* name, const TextPairs& value, Doc);
+  void Custom(const char*, const char*, Doc, bool = false) {}
   template <class F>
   void Group(const char* name, Doc, F&& fields, bool = false) {
     nlohmann::json& group = Top()[name] = nlohmann::json::object();
@@ -330,6 +339,9 @@ class FieldDoc {
   }
   void Text(const char* name, const std::string& value, Doc meaning, bool optional = false);
   void TextMap(const char* name, const TextPairs&, Doc meaning);
+  void Custom(const char* name, const char* form, Doc meaning, bool optional = false) {
+    Row(name, "", form, optional ? "optional" : "required", meaning);
+  }
   template <class F>
   void Group(const char* name, Doc meaning, F&& fields, bool optional = false) {
     Row(name, "", "a map", optional ? "optional" : "required", meaning);

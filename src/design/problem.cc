@@ -95,7 +95,7 @@ void VisitCapture(Self& p, V& v) {
 template <class Self, class V>
 void VisitIntegrator(Self& p, V& v) {
   v.Quantity("rtol", p.rtol, Unit::kDimensionless, Bounds::Between(0.0, 1e-3, true, true),
-             "CVODES relative and absolute tolerance", true);
+             "the integrator's relative and absolute tolerance", true);
 }
 
 // A section `key` of the file read by `describe` (one of the Visit* functions above).
@@ -536,6 +536,32 @@ config::ControllerConfig ToControllerConfig(const DesignProblem& p, const Proble
                : "swingup-evaluation";
   config::Validate(c, p.Origin());
   return c;
+}
+
+std::string ProblemFormatReference() {
+  // The sections' own descriptions (Visit*), with the fields of several forms (the spacing, the
+  // kick, gains or search) named beside them, as ParseProblem reads them.
+  const DesignProblem p;
+  yaml::FieldDoc doc;
+  doc.Text("problem", p.name, "the problem's name");
+  doc.Text("description", p.description, "what it is", /*optional=*/true);
+  doc.Choice("kind", p.kind, kKindNames, "what is designed: omega for a ladder, or K_e and R for a swing-up");
+  doc.Group("models", "", [&] { VisitModels(p, doc); });
+  doc.Group("ladder", "kind ladder", [&] {
+    doc.Custom("spacing", "a spacing (0.6 m), a list of them, or {from, to, count}", "the bar spacings, one design each");
+    VisitLadder(p, doc);
+  }, /*optional=*/true);
+  doc.Group("swingup", "kind swingup", [&] {
+    doc.Custom("spacing", "a spacing (0.6 m)", "the bar the swing-up aims at");
+    doc.Custom("omega", "a quantity in rad/s", "the target's omega (default: the ladder omega of the spacing)", true);
+    doc.Custom("kick", "{voltage: V, duration: T s} or {speed: S rad/s}", "the pulse before the law starts", true);
+    doc.Group("gains", "K_e and R given (or search)", [&] { VisitGains(p, doc); }, /*optional=*/true);
+    doc.Group("search", "K_e and R searched in a box (or gains)", [&] { VisitSearch(p, doc); }, /*optional=*/true);
+    VisitSwingUp(p, doc);
+  }, /*optional=*/true);
+  doc.Group("capture", "", [&] { VisitCapture(p, doc); }, /*optional=*/true);
+  doc.Group("integrator", "", [&] { VisitIntegrator(p, doc); }, /*optional=*/true);
+  return yaml::ReferenceTable(doc.Rows());
 }
 
 }  // namespace brachio::design

@@ -339,6 +339,20 @@ ColumnMap ReadColumnMap(const std::string& path) {
   return map;
 }
 
+std::string ColumnMapFormatReference() {
+  const ColumnMap map;
+  yaml::FieldDoc doc;
+  ColumnMap::VisitFields(map, doc);
+  std::string rows = doc.Rows();
+  ColumnMap::VisitColumns(map, [&](const char* name, const ColumnSpec& spec, bool required) {
+    yaml::FieldDoc group;
+    group.Group((std::string("columns.") + name).c_str(), "", [&] { ColumnSpec::VisitFields(spec, group); },
+                /*optional=*/!required);
+    rows += group.Rows();
+  });
+  return yaml::ReferenceTable(rows);
+}
+
 MotionLog ReadMotionLog(const std::string& path, const ColumnMap* map) {
   MotionLog log;
   log.path = path;

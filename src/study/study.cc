@@ -79,13 +79,6 @@ long WholeNumber(double value, IntegerRange range, const std::string& source, co
   return static_cast<long>(value);
 }
 
-/// A list field, read by a loop of its own (the field visitors have no lists): the reader
-/// counts its key as known; the other visitors pass over it.
-template <class V>
-void ListField(V& v, const char* name) {
-  if constexpr (std::is_same_v<std::remove_const_t<V>, yaml::FieldReader>) v.Allow(name);
-}
-
 // A sweep axis: `count` points from `from` to `to`, in `unit`.
 struct GridFields {
   Unit unit = Unit::kDimensionless;
@@ -107,7 +100,7 @@ struct LadderFields {
   template <class Self, class V>
   static void VisitFields(Self& f, V& v) {
     v.Group("spacing", "the bar spacings", [&] { GridFields::VisitFields(f.spacing, v); });
-    ListField(v, "models");
+    v.Custom("models", "a list of model presets or YAML paths", "the robots swept");
     v.Text("condition", f.condition, "the ladder condition (design::ParseLadderCondition)", /*optional=*/true);
   }
 };
@@ -144,7 +137,7 @@ struct ConfigEntryFields {
   static void VisitFields(Self& f, V& v) {
     v.Text("name", f.name, "its name in the table");
     v.Text("file", f.file, "the controller config's path");
-    ListField(v, "start");
+    v.Custom("start", "`ceiling` or `hanging`", "the task's start pose", /*optional=*/true);
   }
 };
 
@@ -158,9 +151,9 @@ struct VerifyFields {
 
   template <class Self, class V>
   static void VisitFields(Self& f, V& v) {
-    ListField(v, "configs");
-    ListField(v, "c2_error");
-    ListField(v, "mass_error");
+    v.Custom("configs", "a list of {name, file, start}", "the controller configs verified");
+    v.Custom("c2_error", "a list of 1 to 100 fractions from 0 to 90 %", "the joint-2 Coulomb friction errors");
+    v.Custom("mass_error", "a list of 1 to 100 fractions from 0 to 90 %", "the mass errors");
     v.Quantity("samples", f.samples, Unit::kDimensionless, kSamples.bounds(), "per (config, c2 error, mass error)");
     v.Quantity("first_sample", f.first_sample, Unit::kDimensionless, kSampleIndex.bounds(), "sample indices from here",
                /*optional=*/true);
@@ -171,21 +164,6 @@ struct VerifyFields {
                /*optional=*/true);
   }
 };
-
-/// Reads `fields` from the map `node` (FieldReader: unknown keys, units, missing fields).
-template <class T>
-void ReadFields(const YAML::Node& node, T& fields, const std::string& source, const std::string& where) {
-  yaml::FieldReader reader(node, source, where);
-  T::VisitFields(fields, reader);
-  reader.Finish();
-}
-
-/// Checks `fields` against their bounds (FieldChecker).
-template <class T>
-void CheckFields(const T& fields, const std::string& source, const std::string& where) {
-  yaml::FieldChecker check(source, where);
-  T::VisitFields(fields, check);
-}
 
 struct GridSpec {
   double from = 0.0, to = 0.0;
@@ -212,7 +190,7 @@ model::RobotModel LoadStudyModel(const std::string& name, const std::string& pat
 
 void ReadLadderSweep(const YAML::Node& params, const LadderFields& f, const std::string& path, LadderSweep& sweep) {
   const GridSpec grid = ToGrid(f.spacing, path, "parameters.spacing");
-  CheckFields(f, path, "parameters.");
+  yaml::CheckFields(f, path, "parameters.");
   sweep.spacing_from = grid.from;
   sweep.spacing_to = grid.to;
   sweep.count = grid.count;
@@ -235,7 +213,7 @@ void ReadMapSweep(const MapFields& f, const std::string& path, MapSweep& map) {
   const GridSpec ke = ToGrid(f.ke, path, "parameters.ke");
   const GridSpec ratio = ToGrid(f.energy_ratio, path, "parameters.energy_ratio");
   map.threads = static_cast<int>(WholeNumber(f.threads, kThreads, path, "parameters.threads"));
-  CheckFields(f, path, "parameters.");
+  yaml::CheckFields(f, path, "parameters.");
   map.spacing = f.spacing;
   map.model = f.model;
   const model::RobotModel m = LoadStudyModel(map.model, path, "parameters.model");
@@ -278,7 +256,7 @@ std::vector<VerifyStudyConfig> ReadVerifyConfigs(const YAML::Node& params, const
     const std::string where = fmt::format("parameters.configs[{}]", i);
     if (!configs[i].IsMap()) throw InputError(path, where, "expected {name, file, start}");
     ConfigEntryFields f;
-    ReadFields(configs[i], f, path, where + ".");
+    yaml::ReadFields(configs[i], f, path, where + ".");
     VerifyStudyConfig c;
     c.name = f.name;
     if (c.name.find_first_of(",\"\n") != std::string::npos) throw InputError(path, where + ".name", "expected a name without commas or quotes");
@@ -311,7 +289,7 @@ void ReadVerifySweep(const YAML::Node& params, const VerifyFields& f, const std:
   v.rungs = static_cast<int>(WholeNumber(f.rungs, kRungs, path, "parameters.rungs"));
   v.seed = static_cast<std::uint64_t>(WholeNumber(f.seed, kSampleIndex, path, "parameters.seed"));
   v.threads = static_cast<int>(WholeNumber(f.threads, kThreads, path, "parameters.threads"));
-  CheckFields(f, path, "parameters.");
+  yaml::CheckFields(f, path, "parameters.");
 }
 
 // The parameters' fields of every kind (those of the study's command are read).
@@ -941,6 +919,21 @@ StudyResult RunStudy(const Study& s, const std::string& output_dir, const std::s
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   WriteManifest(s, dir, command_line, item_threads, series, result);
   return result;
+}
+
+std::string StudyFormatReference() {
+  // The header, each command's parameters, then a verify study's config entries.
+  const Study s;
+  const KindFields params;
+  yaml::FieldDoc doc;
+  Study::VisitFields(s, doc);
+  doc.Group("parameters", "command design-ladder", [&] { LadderFields::VisitFields(params.ladder, doc); });
+  doc.Group("parameters", "command map-swingup", [&] { MapFields::VisitFields(params.map, doc); });
+  doc.Group("parameters", "command verify", [&] { VerifyFields::VisitFields(params.verify, doc); });
+  yaml::FieldDoc entries("parameters.configs[].");
+  const ConfigEntryFields entry;
+  ConfigEntryFields::VisitFields(entry, entries);
+  return yaml::ReferenceTable(doc.Rows() + entries.Rows());
 }
 
 }  // namespace brachio::study

@@ -91,21 +91,6 @@ std::vector<std::string> NamesIn(const char* group) {
   return names;
 }
 
-/// A list field, read by a loop of its own (the field visitors have no lists or maps of
-/// entries): the reader counts its key as known; the other visitors pass over it.
-template <class V>
-void ListField(V& v, const char* name) {
-  if constexpr (std::is_same_v<std::remove_const_t<V>, yaml::FieldReader>) v.Allow(name);
-}
-
-/// Reads `fields` from the map `node` (FieldReader: unknown keys, units, missing fields).
-template <class T>
-void ReadFields(const YAML::Node& node, T& fields, const std::string& source, const std::string& where) {
-  yaml::FieldReader reader(node, source, where);
-  T::VisitFields(fields, reader);
-  reader.Finish();
-}
-
 // The file's own fields (`plant` and `robot` are maps of entries, `groups` a list).
 struct FileFields {
   std::string name, description;
@@ -117,18 +102,11 @@ struct FileFields {
     v.Text("description", f.description, "", /*optional=*/true);
     v.Quantity("seed", f.seed, Unit::kDimensionless, Bounds::Between(0.0, 9007199254740992.0),
                "an integer: sample i is seeded by (seed, i)", /*optional=*/true);
-    ListField(v, "plant");
-    ListField(v, "robot");
-    ListField(v, "groups");
+    v.Custom("plant", "a map: parameter name to an entry {distribution, relative | absolute | from, to} or {fixed}", "the model parameters drawn", /*optional=*/true);
+    v.Custom("robot", "a map: quantity name to an entry, as for plant", "the robot's sensor, gripper, link and kick quantities drawn", /*optional=*/true);
+    v.Custom("groups", "a list of {name, members, correlation}", "correlated quantities", /*optional=*/true);
   }
 };
-
-/// Checks `fields` against their bounds (FieldChecker).
-template <class T>
-void CheckFields(const T& fields, const std::string& source, const std::string& where) {
-  yaml::FieldChecker check(source, where);
-  T::VisitFields(fields, check);
-}
 
 // An entry {fixed: Q}: the value, not drawn, within its quantity's bounds.
 struct FixedFields {
@@ -172,8 +150,8 @@ struct GroupFields {
   template <class Self, class V>
   static void VisitFields(Self& f, V& v) {
     v.Text("name", f.name, "its name");
-    ListField(v, "members");
-    ListField(v, "correlation");
+    v.Custom("members", "a list of two or more quantities of this file", "the quantities correlated");
+    v.Custom("correlation", "a number in (-1, 1), or the members' correlation matrix (a list of rows)", "their correlation");
   }
 };
 
@@ -195,15 +173,15 @@ UncertainQuantity ReadEntry(const YAML::Node& node, const Known& k, const std::s
   if (node["fixed"]) {
     FixedFields f;
     f.known = &k;
-    ReadFields(node, f, source, where + ".");
-    CheckFields(f, source, where + ".");
+    yaml::ReadFields(node, f, source, where + ".");
+    yaml::CheckFields(f, source, where + ".");
     q.distribution = Distribution::kFixed;
     q.value = f.fixed;
     return q;
   }
   DrawnFields f;
   f.known = &k;
-  ReadFields(node, f, source, where + ".");
+  yaml::ReadFields(node, f, source, where + ".");
   q.distribution = f.distribution;
   const int forms = (node["relative"] ? 1 : 0) + (node["absolute"] ? 1 : 0) + (node["from"] || node["to"] ? 1 : 0);
   if (forms != 1) {
@@ -212,7 +190,7 @@ UncertainQuantity ReadEntry(const YAML::Node& node, const Known& k, const std::s
   if (node["absolute"] && q.distribution == Distribution::kLogNormal) {
     throw InputError(source, where + ".absolute", "a lognormal spread is relative: use relative: X %");
   }
-  CheckFields(f, source, where + ".");
+  yaml::CheckFields(f, source, where + ".");
   if (node["relative"]) {
     q.relative = true;
     q.spread = ReadFraction(f.relative, source, where + ".relative");
@@ -265,7 +243,7 @@ CorrelatedGroup ReadGroup(const YAML::Node& node, std::size_t k, const Uncertain
   const std::string where = fmt::format("groups[{}]", k);
   if (!node.IsMap()) throw InputError(source, where, "expected a map {name: ..., members: [a, b], correlation: r}");
   GroupFields f;
-  ReadFields(node, f, source, where + ".");
+  yaml::ReadFields(node, f, source, where + ".");
   CorrelatedGroup g;
   g.name = f.name;
   const YAML::Node members = node["members"];
@@ -364,7 +342,7 @@ Uncertainty ParseUncertainty(const std::string& text, const std::string& source)
   const YAML::Node root = yaml::Parse(text, source);
   if (!root.IsMap()) throw InputError(source, "", "expected a YAML map with uncertainty, seed, plant and robot");
   FileFields f;
-  ReadFields(root, f, source, "");
+  yaml::ReadFields(root, f, source, "");
   Uncertainty u;
   u.source = source;
   u.name = f.name;
@@ -394,6 +372,35 @@ Uncertainty ParseUncertainty(const std::string& text, const std::string& source)
   }
   u.sha256 = io::Sha256Hex(text);
   return u;
+}
+
+std::string UncertaintyFormatReference() {
+  // The file's fields; one row per quantity it may name (unit and range from KnownQuantities,
+  // so from the model's own description for the plant); an entry's fields in a dimensionless
+  // stand-in quantity (each number is written in the quantity's unit).
+  yaml::FieldDoc doc;
+  const FileFields file;
+  FileFields::VisitFields(file, doc);
+  for (const Known& k : KnownQuantities()) {
+    const Bounds range = Bounds::Between(0.0, k.limit, /*lower_open=*/k.sign == Sign::kPositive);
+    const std::string unit = k.unit == Unit::kDimensionless ? std::string("plain numbers")
+                                                            : fmt::format("its numbers in {}", UnitName(k.unit));
+    const std::string form = fmt::format("an entry; {} ({})", unit, range.Describe(k.unit));
+    doc.Custom((k.group + "." + k.name).c_str(), form.c_str(), "drawn, or fixed, per sample", /*optional=*/true);
+  }
+  const Known entry{"plant", "<entry>", Unit::kDimensionless, Sign::kNonNegative, std::numeric_limits<double>::infinity(),
+                    nullptr, nullptr};
+  DrawnFields drawn;
+  drawn.known = &entry;
+  yaml::FieldDoc entries("<group>.<entry>.");
+  DrawnFields::VisitFields(drawn, entries);
+  FixedFields fixed;
+  fixed.known = &entry;
+  FixedFields::VisitFields(fixed, entries);
+  yaml::FieldDoc groups("groups[].");
+  const GroupFields group;
+  GroupFields::VisitFields(group, groups);
+  return yaml::ReferenceTable(doc.Rows() + entries.Rows() + groups.Rows());
 }
 
 Uncertainty LoadUncertainty(const std::string& path) {

@@ -109,6 +109,9 @@ DesignProblem ParseProblem(const std::string& yaml_text, const std::string& sour
 /// The problem as a file of the form above (parses back to the same problem).
 std::string ProblemToYaml(const DesignProblem& problem);
 
+/// The design problem format as a Markdown table, from its sections' descriptions (docs/formats.md).
+std::string ProblemFormatReference();
+
 /// Checks every field's range and the combinations (a swing-up takes one spacing; the symmetric
 /// condition a regular ladder); throws InputError(problem.Origin(), field). The field names are
 /// the file's ("ladder.spacing", "swingup.gains.ke").

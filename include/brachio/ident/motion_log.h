@@ -134,6 +134,9 @@ struct ColumnMap {
   }
 };
 
+/// The column map format as a Markdown table, from its descriptions (docs/formats.md).
+std::string ColumnMapFormatReference();
+
 /// Reads a column map. Throws InputError(path, field) naming the field.
 ColumnMap ReadColumnMap(const std::string& path);
 

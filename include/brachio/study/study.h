@@ -143,6 +143,9 @@ struct Study {
   }
 };
 
+/// The study file format as a Markdown table, from its descriptions (docs/formats.md).
+std::string StudyFormatReference();
+
 /// Reads and validates a study file; every model is loaded to check it exists. Throws InputError.
 Study LoadStudy(const std::string& path);
 

@@ -97,6 +97,9 @@ struct Uncertainty {
   std::string sha256;  ///< of the file's bytes
 };
 
+/// The uncertainty file format as a Markdown table, from its descriptions (docs/formats.md).
+std::string UncertaintyFormatReference();
+
 /// Reads and checks an uncertainty file. Throws InputError(path, field) on anything wrong.
 Uncertainty LoadUncertainty(const std::string& path);
 /// Parses uncertainty text; errors name `source`.
