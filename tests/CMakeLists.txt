@@ -41,6 +41,10 @@ brachio_test(interop_cli_test interop_cli_test.cc)
 brachio_test(urdf_import_stages_test urdf_import_stages_test.cc)
 add_dependencies(interop_cli_test brachio)
 brachio_test(config_test config_test.cc)
+# One field description per format: a new format's reader, writer, checks, JSON and reference
+# from it; `brachio formats` is docs/formats.md.
+brachio_test(formats_test formats_test.cc)
+add_dependencies(formats_test brachio)
 brachio_test(problem_test problem_test.cc)
 # Enum names: every enum's table against the spellings files, logs and messages use.
 brachio_test(enum_names_test enum_names_test.cc)

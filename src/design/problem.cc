@@ -532,7 +532,7 @@ std::string ProblemFormatReference() {
   yaml::FieldDoc doc;
   doc.Text("problem", p.name, "the problem's name");
   doc.Text("description", p.description, "what it is", /*optional=*/true);
-  doc.Choice("kind", p.kind, kKindNames, "what is designed: omega for a ladder, or K_e and R for a swing-up");
+  doc.Choice("kind", p.kind, kProblemKindNames, "what is designed: omega for a ladder, or K_e and R for a swing-up");
   doc.Group("models", "", [&] { VisitModels(p, doc); });
   doc.Group("ladder", "kind ladder", [&] {
     doc.Custom("spacing", "a spacing (0.6 m), a list of them, or {from, to, count}", "the bar spacings, one design each");

@@ -101,6 +101,9 @@ struct Options {
 // What became of each reading (the fault log): sent, or why not.
 enum class Fate : char { kSent = 's', kDropped = 'd', kCorrupted = 'c', kHeld = 'h', kStalled = 'x' };
 
+// One function over 120 lines on purpose: the emulator is to be rebuilt on the robot-side
+// library (socket setup, the session, the 500 Hz exchange and the fault log each become its
+// parts), so it is not split twice.
 int Serve(const Options& o) {
   const runtime::UdpAddress listen = runtime::ParseUdpAddress(o.listen, "--listen");
   sockaddr_in address{};

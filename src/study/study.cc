@@ -60,6 +60,8 @@ constexpr IntegerRange kThreads{1, 256};
 constexpr IntegerRange kSamples{1, 1000000};
 constexpr IntegerRange kSampleIndex{0, 1e12};
 constexpr IntegerRange kRungs{1, 1000};
+// The most configs a verify study may compare.
+constexpr std::size_t kMaxConfigs = 1000;
 
 /// `value` as an integer in `range`; throws InputError(source, field, "X: expected an integer
 /// from A to B") otherwise.
@@ -122,20 +124,22 @@ struct MapFields {
   }
 };
 
-// One config of a verify study (its `start`, ceiling or hanging, is read by ReadVerifyConfigs).
+// One config of a verify study.
 struct ConfigEntryFields {
   std::string name, file;
+  runtime::StartPose start = runtime::StartPose::kCeiling;
 
   template <class Self, class V>
   static void VisitFields(Self& f, V& v) {
     v.Text("name", f.name, "its name in the table");
     v.Text("file", f.file, "the controller config's path");
-    v.Custom("start", "`ceiling` or `hanging`", "the task's start pose", /*optional=*/true);
+    v.Choice("start", f.start, runtime::kStartPoseNames, "the task's start pose", /*optional=*/true);
   }
 };
 
-// A verify study's parameters (`configs`, `c2_error` and `mass_error` are lists).
+// A verify study's parameters (`c2_error` and `mass_error` are lists of fractions).
 struct VerifyFields {
+  std::vector<ConfigEntryFields> configs;
   double samples = 0.0;
   double first_sample = static_cast<double>(VerifySweep{}.first_sample);
   double rungs = VerifySweep{}.rungs;
@@ -144,7 +148,7 @@ struct VerifyFields {
 
   template <class Self, class V>
   static void VisitFields(Self& f, V& v) {
-    v.Custom("configs", "a list of {name, file, start}", "the controller configs verified");
+    v.List("configs", f.configs, 1, kMaxConfigs, "the controller configs verified");
     v.Custom("c2_error", "a list of 1 to 100 fractions from 0 to 90 %", "the joint-2 Coulomb friction errors");
     v.Custom("mass_error", "a list of 1 to 100 fractions from 0 to 90 %", "the mass errors");
     v.Quantity("samples", f.samples, Unit::kDimensionless, kSamples.bounds(), "per (config, c2 error, mass error)");
@@ -238,18 +242,12 @@ std::vector<double> ReadErrors(const YAML::Node& params, const char* key, const 
   return out;
 }
 
-// The list of {name, file, start}: names unique and plain, each file a controller config.
-std::vector<VerifyStudyConfig> ReadVerifyConfigs(const YAML::Node& params, const std::string& path) {
-  const YAML::Node configs = params["configs"];
-  if (!configs || !configs.IsSequence() || configs.size() == 0) {
-    throw InputError(path, "parameters.configs", "missing (expected a list of {name, file, start})");
-  }
+// The configs read by VerifyFields, checked: names unique and plain, each file a controller config.
+std::vector<VerifyStudyConfig> CheckVerifyConfigs(const std::vector<ConfigEntryFields>& configs, const std::string& path) {
   std::vector<VerifyStudyConfig> out;
   for (std::size_t i = 0; i < configs.size(); ++i) {
     const std::string where = fmt::format("parameters.configs[{}]", i);
-    if (!configs[i].IsMap()) throw InputError(path, where, "expected {name, file, start}");
-    ConfigEntryFields f;
-    yaml::ReadFields(configs[i], f, path, where + ".");
+    const ConfigEntryFields& f = configs[i];
     VerifyStudyConfig c;
     c.name = f.name;
     if (c.name.find_first_of(",\"\n") != std::string::npos) throw InputError(path, where + ".name", "expected a name without commas or quotes");
@@ -257,11 +255,7 @@ std::vector<VerifyStudyConfig> ReadVerifyConfigs(const YAML::Node& params, const
       if (other.name == c.name) throw InputError(path, where + ".name", fmt::format("'{}' is named twice", c.name));
     }
     c.file = f.file;
-    const std::string start = configs[i]["start"] ? yaml::ReadText(configs[i], "start", path, where + ".", true) : "ceiling";
-    if (start != "ceiling" && start != "hanging") {
-      throw InputError(path, where + ".start", fmt::format("'{}': expected ceiling or hanging", start));
-    }
-    c.hanging = start == "hanging";
+    c.start = f.start;
     try {
       (void)config::LoadConfig(c.file);  // it exists and is a config
     } catch (const InputError& e) {
@@ -273,7 +267,6 @@ std::vector<VerifyStudyConfig> ReadVerifyConfigs(const YAML::Node& params, const
 }
 
 void ReadVerifySweep(const YAML::Node& params, const VerifyFields& f, const std::string& path, VerifySweep& v) {
-  v.configs = ReadVerifyConfigs(params, path);
   v.c2_errors = ReadErrors(params, "c2_error", path);
   v.mass_errors = ReadErrors(params, "mass_error", path);
   v.samples = static_cast<int>(WholeNumber(f.samples, kSamples, path, "parameters.samples"));
@@ -283,6 +276,7 @@ void ReadVerifySweep(const YAML::Node& params, const VerifyFields& f, const std:
   v.seed = static_cast<std::uint64_t>(WholeNumber(f.seed, kSampleIndex, path, "parameters.seed"));
   v.threads = static_cast<int>(WholeNumber(f.threads, kThreads, path, "parameters.threads"));
   yaml::CheckFields(f, path, "parameters.");
+  v.configs = CheckVerifyConfigs(f.configs, path);
 }
 
 // The parameters' fields of every kind (those of the study's command are read).
@@ -708,7 +702,7 @@ VerifyRun::Prepared VerifyRun::PrepareConfig(std::size_t c) const {
   }
   p.plant = plant.parameters;
   p.plant_name = plant.name;
-  p.task.start = v.configs[c].hanging ? runtime::TaskStart::kHanging : runtime::TaskStart::kCeiling;
+  p.task.start = v.configs[c].start;
   p.task.rungs = v.rungs;
   try {
     runtime::Supervisor check;  // a config the task cannot run is refused before any sample runs
@@ -746,7 +740,7 @@ nlohmann::json VerifyRun::Gather(StudyResult& result, int) {
       result.converged += v.samples;  // every task ran; success is the result, not a failure
     }
     per_config_json.push_back({{"config", v.configs[c].name}, {"file", v.configs[c].file},
-                               {"start", v.configs[c].hanging ? "hanging" : "ceiling"},
+                               {"start", NameOf(v.configs[c].start)},
                                {"robot_model", configs_[c].plant_name}, {"samples", per_config_},
                                {"successes", config_successes}, {"failures", failures}});
   }
@@ -915,7 +909,7 @@ StudyResult RunStudy(const Study& s, const std::string& output_dir, const std::s
 }
 
 std::string StudyFormatReference() {
-  // The header, each command's parameters, then a verify study's config entries.
+  // The header, then each command's parameters.
   const Study s;
   const KindFields params;
   yaml::FieldDoc doc;
@@ -923,10 +917,7 @@ std::string StudyFormatReference() {
   doc.Group("parameters", "command design-ladder", [&] { LadderFields::VisitFields(params.ladder, doc); });
   doc.Group("parameters", "command map-swingup", [&] { MapFields::VisitFields(params.map, doc); });
   doc.Group("parameters", "command verify", [&] { VerifyFields::VisitFields(params.verify, doc); });
-  yaml::FieldDoc entries("parameters.configs[].");
-  const ConfigEntryFields entry;
-  ConfigEntryFields::VisitFields(entry, entries);
-  return yaml::ReferenceTable(doc.Rows() + entries.Rows());
+  return yaml::ReferenceTable(doc.Rows());
 }
 
 }  // namespace brachio::study

@@ -135,7 +135,7 @@ struct DrawnFields {
   static void VisitFields(Self& f, V& v) {
     const Unit unit = f.known->unit;
     const Bounds range = Bounds::Between(0.0, f.known->limit);
-    v.Choice("distribution", f.distribution, {kDrawnNames[0], kDrawnNames[1], kDrawnNames[2]}, "the distribution");
+    v.Choice("distribution", f.distribution, kDrawnNames, "the distribution");
     v.Text("relative", f.relative, "the spread as a fraction of the nominal value: 30 % or 0.3", /*optional=*/true);
     v.Quantity("absolute", f.absolute, unit, range, "the spread in the quantity's unit", /*optional=*/true);
     v.Quantity("from", f.from, unit, range, "a uniform range's lower end", /*optional=*/true);

@@ -13,7 +13,6 @@
 /// The field visitors (common/fields.h) take the same list for a Choice field.
 
 #include <cstddef>
-#include <initializer_list>
 #include <string>
 #include <string_view>
 
@@ -29,7 +28,8 @@ struct ChoiceName {
 };
 
 /// A view of an enum's names, in the order messages list them: a table (an array of
-/// ChoiceName) or a braced list for the length of one call.
+/// ChoiceName with static storage). There is no braced-list form: a view of a braced list
+/// would outlive the list.
 template <class E>
 class NameList {
  public:
@@ -38,8 +38,6 @@ class NameList {
 
   template <std::size_t N>
   constexpr NameList(const ChoiceName<E> (&names)[N]) noexcept : begin_(names), end_(names + N) {}  // NOLINT: implicit
-  constexpr NameList(std::initializer_list<ChoiceName<E>> names) noexcept  // NOLINT: implicit
-      : begin_(names.begin()), end_(names.end()) {}
 
   constexpr const ChoiceName<E>* begin() const noexcept { return begin_; }
   constexpr const ChoiceName<E>* end() const noexcept { return end_; }

@@ -4,7 +4,7 @@
 ///
 /// A law maps the controller's view of the robot, the state estimate x and the friction sign
 /// vector s (sgn q̇ as the controller sees it), to an elbow voltage v_r. It is pure: the voltage
-/// is a function of (parameters, x, s) alone, so the same object serves a CVODES right-hand side
+/// is a function of (parameters, x, s) alone, so the same object serves the integrators' right-hand side
 /// and the 500 Hz control tick. Its tunable parameters form an explicit vector (LawParameters)
 /// that a caller may pass in place of the law's own, which is how the simulator takes forward
 /// sensitivities with respect to them without mutating the law.

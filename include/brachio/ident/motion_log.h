@@ -49,6 +49,21 @@ enum class ColumnUnit { kSecond, kMillisecond, kRadian, kDegree, kRadianPerSecon
 /// The factor from `unit` to SI (deg → rad: π/180).
 double ColumnUnitScale(ColumnUnit unit) noexcept;
 
+/// The spellings each kind of column takes for its unit (N*m also as "N m", "N·m" and "Nm").
+inline constexpr ChoiceName<ColumnUnit> kTimeUnitNames[] = {{"s", ColumnUnit::kSecond}, {"ms", ColumnUnit::kMillisecond}};
+inline constexpr ChoiceName<ColumnUnit> kAngleUnitNames[] = {{"rad", ColumnUnit::kRadian}, {"deg", ColumnUnit::kDegree}};
+inline constexpr ChoiceName<ColumnUnit> kRateUnitNames[] = {{"rad/s", ColumnUnit::kRadianPerSecond},
+                                                            {"deg/s", ColumnUnit::kDegreePerSecond}};
+inline constexpr ChoiceName<ColumnUnit> kInputColumnUnitNames[] = {{"V", ColumnUnit::kVolt},
+                                                                   {"N*m", ColumnUnit::kNewtonMetre},
+                                                                   {"N m", ColumnUnit::kNewtonMetre},
+                                                                   {"N\xC2\xB7m", ColumnUnit::kNewtonMetre},
+                                                                   {"Nm", ColumnUnit::kNewtonMetre}};
+inline constexpr ChoiceName<ColumnUnit> kTorqueUnitNames[] = {{"N*m", ColumnUnit::kNewtonMetre},
+                                                              {"N m", ColumnUnit::kNewtonMetre},
+                                                              {"N\xC2\xB7m", ColumnUnit::kNewtonMetre},
+                                                              {"Nm", ColumnUnit::kNewtonMetre}};
+
 /// One column of a column map: value_SI = sign · scale(unit) · raw + offset.
 struct ColumnSpec {
   explicit ColumnSpec(ColumnQuantity what = ColumnQuantity::kTime) : quantity(what) {}
@@ -69,28 +84,11 @@ struct ColumnSpec {
     v.Text("column", self.column, "header name in the CSV");
     const char* unit = "the column's unit";
     switch (self.quantity) {
-      case ColumnQuantity::kTime:
-        v.Choice("unit", self.unit, {{"s", ColumnUnit::kSecond}, {"ms", ColumnUnit::kMillisecond}}, unit);
-        break;
-      case ColumnQuantity::kAngle:
-        v.Choice("unit", self.unit, {{"rad", ColumnUnit::kRadian}, {"deg", ColumnUnit::kDegree}}, unit);
-        break;
-      case ColumnQuantity::kRate:
-        v.Choice("unit", self.unit, {{"rad/s", ColumnUnit::kRadianPerSecond}, {"deg/s", ColumnUnit::kDegreePerSecond}},
-                 unit);
-        break;
-      case ColumnQuantity::kInput:
-        v.Choice("unit", self.unit,
-                 {{"V", ColumnUnit::kVolt}, {"N*m", ColumnUnit::kNewtonMetre}, {"N m", ColumnUnit::kNewtonMetre},
-                  {"N\xC2\xB7m", ColumnUnit::kNewtonMetre}, {"Nm", ColumnUnit::kNewtonMetre}},
-                 unit);
-        break;
-      case ColumnQuantity::kTorque:
-        v.Choice("unit", self.unit,
-                 {{"N*m", ColumnUnit::kNewtonMetre}, {"N m", ColumnUnit::kNewtonMetre},
-                  {"N\xC2\xB7m", ColumnUnit::kNewtonMetre}, {"Nm", ColumnUnit::kNewtonMetre}},
-                 unit);
-        break;
+      case ColumnQuantity::kTime: v.Choice("unit", self.unit, kTimeUnitNames, unit); break;
+      case ColumnQuantity::kAngle: v.Choice("unit", self.unit, kAngleUnitNames, unit); break;
+      case ColumnQuantity::kRate: v.Choice("unit", self.unit, kRateUnitNames, unit); break;
+      case ColumnQuantity::kInput: v.Choice("unit", self.unit, kInputColumnUnitNames, unit); break;
+      case ColumnQuantity::kTorque: v.Choice("unit", self.unit, kTorqueUnitNames, unit); break;
     }
     v.Quantity("sign", self.sign, Unit::kDimensionless, Bounds::Any(), "1 or -1, applied after the unit", true);
     if (self.quantity == ColumnQuantity::kAngle) {
@@ -103,6 +101,8 @@ struct ColumnSpec {
 
 /// What a row with NaN in a required column does.
 enum class NanRows { kSkip };
+inline constexpr ChoiceName<NanRows> kNanRowsNames[] = {{"skip", NanRows::kSkip}};
+constexpr NameList<NanRows> Names(NanRows) noexcept { return kNanRowsNames; }
 
 struct ColumnMap {
   std::string source;  ///< the map's path, for messages and provenance
@@ -119,7 +119,7 @@ struct ColumnMap {
   /// The top-level fields beside `columns`.
   template <class Self, class V>
   static void VisitFields(Self& self, V& v) {
-    v.Choice("nan", self.nan, {{"skip", NanRows::kSkip}}, "a row with nan in a required column is dropped (counted)",
+    v.Choice("nan", self.nan, kNanRowsNames, "a row with nan in a required column is dropped (counted)",
              true);
   }
   /// The columns under `columns`, each as f(name, spec, required): a map of ColumnSpec's fields,

@@ -70,6 +70,7 @@
 #include <vector>
 
 #include "brachio/common/fields.h"
+#include "brachio/runtime/start_pose.h"
 
 namespace brachio::study {
 
@@ -97,7 +98,7 @@ struct MapSweep {
 struct VerifyStudyConfig {
   std::string name;      ///< its name in the table
   std::string file;      ///< the config's path
-  bool hanging = false;  ///< the task starts hanging (a swing-up config), else from the ceiling
+  runtime::StartPose start = runtime::StartPose::kCeiling;  ///< hanging for a swing-up config
 };
 
 struct VerifySweep {
