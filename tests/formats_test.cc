@@ -2,6 +2,7 @@
 // drives its reader, writer, checks, JSON and reference; `brachio formats` is docs/formats.md.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -113,6 +114,26 @@ TEST(FieldDescription, ModelReferenceRowsComeFromTheParameterTable) {
   // Hand-checked: m1 is > 0 and plausible up to 1000 kg, theta2 up to pi.
   EXPECT_NE(table.find("| `parameters.m1` | `kg` | > 0 kg, at most 1000 kg | required |"), std::string::npos) << table;
   EXPECT_NE(table.find("| `limits.theta2` | `rad` | 0 < x <= pi rad | required |"), std::string::npos) << table;
+}
+
+// `config check --json` carries the whole config from the file's description: every field, in SI.
+TEST(FormatsCommand, ConfigCheckJsonHasEveryFieldOfTheFile) {
+  const fs::path work = fs::temp_directory_path() / ("brachio-config-json-" + std::to_string(::getpid()));
+  fs::create_directories(work);
+  const brachio::testing::CliResult r =
+      brachio::testing::RunBrachio(work, work, {"config", "check", brachio::testing::Data("config_valid.yaml"), "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  const nlohmann::json& c = j["config"];
+  // The fixture's values as written there (0.6 m, 3.36 rad/s, 500 Hz, 3.499 kg, 170 deg).
+  EXPECT_EQ(c["rungs"][0]["spacing"].get<double>(), 0.6);
+  EXPECT_EQ(c["rungs"][0]["omega"].get<double>(), 3.36);
+  EXPECT_EQ(c["timing"]["control_rate"].get<double>(), 500.0);
+  EXPECT_EQ(c["model"]["parameters"]["m1"].get<double>(), 3.499);
+  EXPECT_NEAR(c["model"]["limits"]["theta2"].get<double>(), 170.0 * M_PI / 180.0, 1e-12);
+  EXPECT_EQ(c["law"]["kind"], "ladder");
+  EXPECT_EQ(c["schema_version"].get<int>(), 1);
+  fs::remove_all(work);
 }
 
 // docs/formats.md is `brachio formats`' output, byte for byte: regenerate it with

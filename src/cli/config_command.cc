@@ -26,6 +26,7 @@ int Check(const ConfigCheckOptions& o) {
                         {"git_revision", c.provenance.git_revision}, {"created", c.provenance.created}};
     if (c.swingup) j[c.LawKind()] = config::LawFieldsJson(*c.swingup);
     if (!c.provenance.problem.empty()) j["problem"] = {{"file", c.provenance.problem}, {"sha256", c.provenance.problem_sha256}};
+    j["config"] = config::ConfigToJson(c);  // every field, as the file's description has it
     std::cout << j.dump(2) << "\n";
   } else {
     std::cout << fmt::format("{}: valid controller config (schema {} v{})\n", o.file, config::kSchemaName,

@@ -155,6 +155,17 @@ std::string ConfigToYaml(const ControllerConfig& c) {
   return out + yaml::WriteFields(c, kConfigBody, 0);
 }
 
+nlohmann::json ConfigToJson(const ControllerConfig& c) {
+  yaml::FieldJson json;
+  VisitConfigBody(c, json);
+  nlohmann::json out = json.json();
+  out["schema"] = kSchemaName;
+  out["schema_version"] = c.schema_version;
+  out["law"] = {{"kind", c.LawKind()}};
+  if (c.swingup) out["law"][LawKindName(*c.swingup)] = LawFieldsJson(*c.swingup);
+  return out;
+}
+
 std::string ConfigFormatReference() {
   std::string rows = fmt::format("| `schema` |  | `{}` | required | what the file is |\n", kSchemaName);
   rows += fmt::format("| `schema_version` |  | 1 to {} | required | the format's version |\n", kSchemaVersion);

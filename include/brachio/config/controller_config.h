@@ -17,6 +17,7 @@
 /// Loading rejects unknown keys, missing fields, wrong units, values out of range and a newer
 /// schema version, naming the field. Saving is atomic; save → load gives an identical config.
 
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -123,6 +124,10 @@ ControllerConfig ParseConfig(const std::string& yaml_text, const std::string& so
 ControllerConfig LoadConfig(const std::string& path, std::string* sha256 = nullptr);
 /// The YAML text of a config (every number with its unit, full precision).
 std::string ConfigToYaml(const ControllerConfig& config);
+
+/// The whole config as JSON, the file's structure with numbers in SI units (from the same
+/// description as the file).
+nlohmann::json ConfigToJson(const ControllerConfig& config);
 
 /// The controller config format as a Markdown table, from its one description (docs/formats.md).
 std::string ConfigFormatReference();
