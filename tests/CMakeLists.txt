@@ -45,6 +45,9 @@ brachio_test(config_test config_test.cc)
 # from it; `brachio formats` is docs/formats.md.
 brachio_test(formats_test formats_test.cc)
 add_dependencies(formats_test brachio)
+# Outputs never destroy: files replaced whole, links written through, devices and FIFOs written directly.
+brachio_test(output_policy_test output_policy_test.cc)
+add_dependencies(output_policy_test brachio)
 brachio_test(problem_test problem_test.cc)
 # Enum names: every enum's table against the spellings files, logs and messages use.
 brachio_test(enum_names_test enum_names_test.cc)

@@ -12,32 +12,114 @@
 #include "brachio/common/error.h"
 
 namespace brachio::io {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The most links followed before a path is called a loop (as the kernel's ELOOP).
+constexpr int kMaxLinks = 40;
+
+std::string Reason(int error) { return std::strerror(error); }
+
+// Copies the file `from` into the open device or FIFO `path`.
+void CopyInto(const std::string& from, const std::string& path) {
+  std::ifstream in(from, std::ios::binary);
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw InputError(path, "", "cannot write: " + Reason(errno));
+  out << in.rdbuf();
+  out.flush();
+  if (!out) throw InputError(path, "", "write failed");
+}
+
+}  // namespace
+
+OutputTarget ResolveOutput(const std::string& path) {
+  if (path.empty()) throw InputError(path, "", "empty output path");
+  fs::path at(path);
+  for (int links = 0;; ++links) {
+    std::error_code ec;
+    const fs::file_status status = fs::symlink_status(at, ec);
+    if (fs::is_symlink(status)) {
+      if (links == kMaxLinks) throw InputError(path, "", "too many symbolic links (a loop?)");
+      const fs::path next = fs::read_symlink(at, ec);
+      if (ec) throw InputError(path, "", "cannot read the symbolic link: " + ec.message());
+      at = next.is_absolute() ? next : at.parent_path() / next;
+      continue;
+    }
+    if (fs::is_character_file(status) || fs::is_fifo(status)) return {OutputTarget::Kind::kStream, at.string()};
+    if (fs::is_directory(status)) throw InputError(path, "", "is a directory (expected a file to write)");
+    if (fs::exists(status) && !fs::is_regular_file(status)) {
+      throw InputError(path, "", "is not a regular file, a character device or a FIFO (cannot write it)");
+    }
+    if (at.has_parent_path() && !fs::is_directory(at.parent_path())) {
+      throw InputError(path, "", "the output directory does not exist");
+    }
+    return {OutputTarget::Kind::kReplace, at.string()};
+  }
+}
 
 std::string TemporaryPathFor(const std::string& path) {
   std::random_device device;
-  return path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(device() % 1000000);
+  const std::string suffix = ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(device() % 1000000);
+  std::error_code ec;
+  const OutputTarget target = [&] {
+    try {
+      return ResolveOutput(path);
+    } catch (const InputError&) {
+      return OutputTarget{OutputTarget::Kind::kReplace, path};  // refused when the output is written
+    }
+  }();
+  if (target.kind == OutputTarget::Kind::kStream) {
+    const fs::path folder = fs::temp_directory_path(ec);
+    return ((ec ? fs::path("/tmp") : folder) / ("brachio-" + fs::path(path).filename().string() + suffix)).string();
+  }
+  return target.path + suffix;
+}
+
+void CommitOutput(const std::string& temporary, const std::string& path) {
+  const OutputTarget target = ResolveOutput(path);
+  try {
+    if (target.kind == OutputTarget::Kind::kStream) {
+      CopyInto(temporary, target.path);
+      std::error_code ignored;
+      fs::remove(temporary, ignored);
+      return;
+    }
+    if (std::rename(temporary.c_str(), target.path.c_str()) != 0) {
+      throw InputError(path, "", "cannot rename into place: " + Reason(errno));
+    }
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove(temporary, ignored);
+    throw;
+  }
 }
 
 void WriteFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
-  const std::filesystem::path target(path);
-  if (target.has_parent_path() && !std::filesystem::is_directory(target.parent_path())) {
-    throw InputError(path, "", "the output directory does not exist");
+  const OutputTarget target = ResolveOutput(path);
+  if (target.kind == OutputTarget::Kind::kStream) {
+    std::ofstream out(target.path, std::ios::binary);
+    if (!out) throw InputError(path, "", "cannot write: " + Reason(errno));
+    write(out);
+    out.flush();
+    if (!out) throw InputError(path, "", "write failed");
+    return;
   }
   const std::string temporary = TemporaryPathFor(path);
   try {
     {
       std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-      if (!out) throw InputError(path, "", std::string("cannot write: ") + std::strerror(errno));
+      if (!out) throw InputError(path, "", "cannot write: " + Reason(errno));
       write(out);
       out.flush();
       if (!out) throw InputError(path, "", "write failed (disk full?)");
     }
-    if (std::rename(temporary.c_str(), path.c_str()) != 0) {
-      throw InputError(path, "", std::string("cannot rename into place: ") + std::strerror(errno));
+    if (std::rename(temporary.c_str(), target.path.c_str()) != 0) {
+      throw InputError(path, "", "cannot rename into place: " + Reason(errno));
     }
   } catch (...) {
     std::error_code ignored;
-    std::filesystem::remove(temporary, ignored);
+    fs::remove(temporary, ignored);
     throw;
   }
 }

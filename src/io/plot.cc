@@ -50,6 +50,7 @@ void RunGnuplot(const std::string& script, const std::string& output_path) {
   if (!GnuplotAvailable()) {
     throw InputError(output_path, "", "gnuplot is not installed (Debian package gnuplot-nox)");
   }
+  (void)ResolveOutput(output_path);  // a directory or a socket is refused before gnuplot runs
   const std::string temporary_output = TemporaryPathFor(output_path) + std::filesystem::path(output_path).extension().string();
   std::string text = script;
   for (std::size_t pos = text.find("@OUTPUT@"); pos != std::string::npos; pos = text.find("@OUTPUT@", pos)) {
@@ -90,7 +91,7 @@ void RunGnuplot(const std::string& script, const std::string& output_path) {
     const auto last = log.rfind('\n');
     throw InputError(output_path, "", "gnuplot failed: " + (last == std::string::npos ? log : log.substr(last + 1)));
   }
-  std::filesystem::rename(temporary_output, output_path);
+  CommitOutput(temporary_output, output_path);
 }
 
 }  // namespace brachio::io
