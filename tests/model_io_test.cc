@@ -795,5 +795,21 @@ TEST(BadModel, ImplausibleNumbersAreRefusedWithTheirBound) {
   EXPECT_THROW(model::Validate(limits, "limits.yaml"), brachio::InputError);
 }
 
+// A YAML file larger than 64 MiB is refused before it is read, naming the file (a sparse file:
+// nothing is written to disk, and reading it would take the whole 65 MiB into memory).
+TEST(ModelFile, ALargerThanSixtyFourMebibyteFileIsRefusedBeforeItIsRead) {
+  const fs::path path = fs::temp_directory_path() / ("brachio-huge-" + std::to_string(::getpid()) + ".yaml");
+  { std::ofstream(path.string()) << "model: huge\n"; }
+  fs::resize_file(path, (std::uintmax_t{64} << 20) + 1);
+  try {
+    (void)model::LoadModel(path.string());
+    ADD_FAILURE() << "a 64 MiB + 1 byte file was read";
+  } catch (const brachio::InputError& e) {
+    EXPECT_EQ(e.source(), path.string());
+    EXPECT_NE(e.message().find("67108865 bytes: larger than a model file may be (64 MiB)"), std::string::npos) << e.what();
+  }
+  fs::remove(path);
+}
+
 }  // namespace
 }  // namespace brachio

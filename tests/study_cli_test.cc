@@ -174,9 +174,10 @@ TEST_F(StudyCli, KilledAndResumedEndsIdenticalAndAnotherStudyIsRefused) {
   const Args resumable = {BRACHIO_CLI, "study", "s.yaml", "-o", "resumed", "-j", "1"};
   int kills = 0;
   // Later each time, as fractions of the uninterrupted run's wall time, so that a slow or busy
-  // machine still kills each run part-way.
-  // (Their sum stays below 1: the killed runs together must not finish the work.)
-  for (const auto& [at_least, fraction] : {std::pair{0.15, 0.15}, {0.25, 0.2}, {0.35, 0.25}}) {
+  // machine still kills each run part-way. (Their sum stays below 1: the killed runs together
+  // must not finish the work. The floor is only the process's start, about 0.02 s: a floor
+  // near the whole run's 0.6 s on a quiet machine let the killed runs finish it.)
+  for (const auto& [at_least, fraction] : {std::pair{0.05, 0.15}, {0.05, 0.2}, {0.05, 0.25}}) {
     const std::string after = std::to_string(std::max(at_least, fraction * whole.seconds));
     Args killed = {"-s", "KILL", after};
     killed.insert(killed.end(), resumable.begin(), resumable.end());

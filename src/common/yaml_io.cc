@@ -16,12 +16,20 @@
 namespace brachio::yaml {
 
 YAML::Node Parse(std::string_view text, const std::string& source) {
+  std::vector<YAML::Node> documents;
   try {
-    return YAML::Load(std::string(text));
+    documents = YAML::LoadAll(std::string(text));
   } catch (const YAML::Exception& e) {
     throw InputError(source, fmt::format("line {}, column {}", e.mark.line + 1, e.mark.column + 1),
                      fmt::format("YAML syntax error: {}", e.msg));
   }
+  // A brachio file is one document: a second one (after '---' or '...') would be ignored.
+  if (documents.size() > 1) {
+    const int line = documents[1].Mark().line;
+    throw InputError(source, line >= 0 ? fmt::format("line {}", line + 1) : std::string("end of file"),
+                     "a second YAML document (a brachio file holds one; nothing may follow '...' or a second '---')");
+  }
+  return documents.empty() ? YAML::Node() : documents.front();
 }
 
 // yaml-cpp would silently keep the first of two equal keys; YAML requires them unique.
@@ -123,7 +131,9 @@ YAML::Node RequireMap(const YAML::Node& parent, const char* key, const std::stri
   return node;
 }
 
-std::string ReadFileText(const std::string& path, const std::string& what) { return io::ReadRegularFile(path, what); }
+std::string ReadFileText(const std::string& path, const std::string& what) {
+  return io::ReadRegularFile(path, what, kMaxFileBytes);
+}
 
 // --- FieldReader -------------------------------------------------------------------------------
 

@@ -6,6 +6,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
+
 #include <string>
 #include <string_view>
 #include <utility>
@@ -44,7 +46,11 @@ std::string ReadText(const YAML::Node& map, const char* key, const std::string& 
 /// The map under `key`; throws naming where+key if it is missing or not a map.
 YAML::Node RequireMap(const YAML::Node& parent, const char* key, const std::string& source, const std::string& where);
 
-/// Reads a file as text: only a regular file (a directory, FIFO or device is refused, naming it).
+/// The largest YAML file brachio reads (64 MiB): a larger one is refused before it is read.
+inline constexpr std::uint64_t kMaxFileBytes = std::uint64_t{64} << 20;
+
+/// Reads a file as text: only a regular file of at most kMaxFileBytes (a directory, FIFO or
+/// device, or a larger file, is refused, naming it).
 std::string ReadFileText(const std::string& path, const std::string& what);
 
 /// The name of `value` in `names`, or nullptr.

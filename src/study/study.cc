@@ -303,7 +303,7 @@ void CheckOutputNames(const Study& s, const std::string& path) {
 }  // namespace
 
 Study LoadStudy(const std::string& path) {
-  return ParseStudy(io::ReadRegularFile(path, "study"), path);
+  return ParseStudy(yaml::ReadFileText(path, "study"), path);
 }
 
 Study ParseStudy(const std::string& text, const std::string& path) {
