@@ -15,21 +15,58 @@
 
 namespace brachio::yaml {
 
+namespace {
+
+// The line (from 1) where a second YAML document starts, or 0. A document marker ("---" or
+// "...", alone or before a space) is only ever at the start of a line, even inside a block or
+// quoted scalar, so the lines tell: the first document begins at its first "---" or content,
+// and a later "---", or anything but comments after a "...", is a second one. (yaml-cpp's
+// LoadAll can loop on some malformed input; the text is scanned instead.)
+int SecondDocumentLine(std::string_view text) {
+  const auto marker = [](std::string_view line, const char* mark) {
+    return line.substr(0, 3) == mark && (line.size() == 3 || line[3] == ' ' || line[3] == '\t');
+  };
+  bool started = false, ended = false;
+  int number = 0;
+  for (std::size_t begin = 0; begin <= text.size();) {
+    std::size_t end = text.find('\n', begin);
+    if (end == std::string_view::npos) end = text.size();
+    std::string_view line = text.substr(begin, end - begin);
+    begin = end + 1;
+    ++number;
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    if (marker(line, "---")) {
+      if (started || ended) return number;
+      started = true;
+      continue;
+    }
+    if (marker(line, "...")) {
+      ended = true;
+      continue;
+    }
+    const std::size_t first = line.find_first_not_of(" \t");
+    if (first == std::string_view::npos || line[first] == '#') continue;  // blank or a comment
+    if (!started && line[0] == '%') continue;                            // a directive
+    if (ended) return number;
+    started = true;
+  }
+  return 0;
+}
+
+}  // namespace
+
 YAML::Node Parse(std::string_view text, const std::string& source) {
-  std::vector<YAML::Node> documents;
+  // A brachio file is one document: a second one (after '---' or '...') would be ignored.
+  if (const int line = SecondDocumentLine(text)) {
+    throw InputError(source, fmt::format("line {}", line),
+                     "a second YAML document (a brachio file holds one; nothing may follow '...' or a second '---')");
+  }
   try {
-    documents = YAML::LoadAll(std::string(text));
+    return YAML::Load(std::string(text));
   } catch (const YAML::Exception& e) {
     throw InputError(source, fmt::format("line {}, column {}", e.mark.line + 1, e.mark.column + 1),
                      fmt::format("YAML syntax error: {}", e.msg));
   }
-  // A brachio file is one document: a second one (after '---' or '...') would be ignored.
-  if (documents.size() > 1) {
-    const int line = documents[1].Mark().line;
-    throw InputError(source, line >= 0 ? fmt::format("line {}", line + 1) : std::string("end of file"),
-                     "a second YAML document (a brachio file holds one; nothing may follow '...' or a second '---')");
-  }
-  return documents.empty() ? YAML::Node() : documents.front();
 }
 
 // yaml-cpp would silently keep the first of two equal keys; YAML requires them unique.
