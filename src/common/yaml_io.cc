@@ -246,16 +246,11 @@ void FieldReader::Finish() {
   while (!levels_.empty()) EndLevel();
 }
 
-namespace {
-
-// A YAML scalar, double-quoted and escaped.
 std::string Quoted(const std::string& text) {
   YAML::Emitter e;
   e << YAML::DoubleQuoted << text;
   return e.c_str();
 }
-
-}  // namespace
 
 // --- FieldChecker, FieldWriter -------------------------------------------------------------------
 

@@ -49,6 +49,9 @@ YAML::Node RequireMap(const YAML::Node& parent, const char* key, const std::stri
 /// The largest YAML file brachio reads (64 MiB): a larger one is refused before it is read.
 inline constexpr std::uint64_t kMaxFileBytes = std::uint64_t{64} << 20;
 
+/// A YAML scalar, double-quoted and escaped (as brachio writes every text).
+std::string Quoted(const std::string& text);
+
 /// Reads a file as text: only a regular file of at most kMaxFileBytes (a directory, FIFO or
 /// device, or a larger file, is refused, naming it).
 std::string ReadFileText(const std::string& path, const std::string& what);
@@ -62,12 +65,12 @@ const char* NameIn(NameList<E> names, const E& value) noexcept {
   return nullptr;
 }
 
-/// The names joined by `separator` ("a or b or c").
+/// The names as code for the reference ("`a` or `b` or `c`").
 template <class E>
-std::string JoinNames(NameList<E> names, const char* separator = " or ") {
+std::string CodeNames(NameList<E> names) {
   std::string out;
-  for (const auto& n : names) out += (out.empty() ? "" : separator) + std::string(n.name);
-  return out;
+  for (const auto& n : names) out += (out.empty() ? "`" : "` or `") + std::string(n.name);
+  return out + "`";
 }
 
 /// A list field's elements are structs that describe themselves (T::VisitFields); every visitor
@@ -123,17 +126,17 @@ class FieldReader {
     Known(name);
     const YAML::Node node = Current()[name];
     if (!node) {
-      if (!optional) Missing(name, "one of " + JoinNames(names));
+      if (!optional) Missing(name, "one of " + ChoiceList(names));
       return;
     }
-    if (!node.IsScalar()) throw InputError(source_, Where() + name, "expected one of " + JoinNames(names));
+    if (!node.IsScalar()) throw InputError(source_, Where() + name, "expected one of " + ChoiceList(names));
     for (const auto& n : names) {
       if (node.Scalar() == n.name) {
         value = n.value;
         return;
       }
     }
-    throw InputError(source_, Where() + name, "'" + node.Scalar() + "': expected " + JoinNames(names));
+    throw InputError(source_, Where() + name, "'" + node.Scalar() + "': expected " + ChoiceList(names));
   }
   void Text(const char* name, std::string& value, Doc, bool optional = false);
   /// An optional map of free texts (key: text), in file order; keys unique, all UTF-8.
@@ -358,7 +361,7 @@ class FieldDoc {
   template <class E>
   void Choice(const char* name, const E& value, typename NameList<E>::Self names, Doc meaning, bool optional = false) {
     const char* spelled = NameIn(names, value);
-    Row(name, "", "`" + JoinNames(names, "` or `") + "`", optional ? Code(spelled ? spelled : "") : "required", meaning);
+    Row(name, "", CodeNames(names), optional ? Code(spelled ? spelled : "") : "required", meaning);
   }
   void Text(const char* name, const std::string& value, Doc meaning, bool optional = false);
   void TextMap(const char* name, const TextPairs&, Doc meaning);

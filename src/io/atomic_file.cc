@@ -21,14 +21,44 @@ constexpr int kMaxLinks = 40;
 
 std::string Reason(int error) { return std::strerror(error); }
 
-// Copies the file `from` into the open device or FIFO `path`.
-void CopyInto(const std::string& from, const std::string& path) {
-  std::ifstream in(from, std::ios::binary);
-  std::ofstream out(path, std::ios::binary);
+// Writes `write`'s output into `file` (a temporary, a device or a FIFO); errors name `path`,
+// the user's output.
+void WriteInto(const std::string& file, const std::string& path, const std::function<void(std::ostream&)>& write) {
+  std::ofstream out(file, std::ios::binary | std::ios::trunc);
   if (!out) throw InputError(path, "", "cannot write: " + Reason(errno));
-  out << in.rdbuf();
+  write(out);
   out.flush();
-  if (!out) throw InputError(path, "", "write failed");
+  if (!out) throw InputError(path, "", "write failed (disk full?)");
+}
+
+// A temporary path for `target`: beside the file it replaces, or in the temporary folder for a
+// device or FIFO. `path` is the user's name for the output.
+std::string TemporaryFor(const OutputTarget& target, const std::string& path) {
+  std::random_device device;
+  const std::string suffix = ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(device() % 1000000);
+  if (target.kind == OutputTarget::Kind::kReplace) return target.path + suffix;
+  std::error_code ec;
+  const fs::path folder = fs::temp_directory_path(ec);
+  return ((ec ? fs::path("/tmp") : folder) / ("brachio-" + fs::path(path).filename().string() + suffix)).string();
+}
+
+// Moves the finished `temporary` to `target`: renamed over the file, or copied into the device
+// or FIFO. The temporary is gone afterwards, whatever happened.
+void Commit(const std::string& temporary, const OutputTarget& target, const std::string& path) {
+  try {
+    if (target.kind == OutputTarget::Kind::kStream) {
+      std::ifstream in(temporary, std::ios::binary);
+      WriteInto(target.path, path, [&](std::ostream& out) { out << in.rdbuf(); });
+    } else if (std::rename(temporary.c_str(), target.path.c_str()) != 0) {
+      throw InputError(path, "", "cannot rename into place: " + Reason(errno));
+    }
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove(temporary, ignored);
+    throw;
+  }
+  std::error_code ignored;
+  fs::remove(temporary, ignored);  // a copied temporary (a renamed one is already gone)
 }
 
 }  // namespace
@@ -59,69 +89,39 @@ OutputTarget ResolveOutput(const std::string& path) {
 }
 
 std::string TemporaryPathFor(const std::string& path) {
-  std::random_device device;
-  const std::string suffix = ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(device() % 1000000);
-  std::error_code ec;
-  const OutputTarget target = [&] {
-    try {
-      return ResolveOutput(path);
-    } catch (const InputError&) {
-      return OutputTarget{OutputTarget::Kind::kReplace, path};  // refused when the output is written
-    }
-  }();
-  if (target.kind == OutputTarget::Kind::kStream) {
-    const fs::path folder = fs::temp_directory_path(ec);
-    return ((ec ? fs::path("/tmp") : folder) / ("brachio-" + fs::path(path).filename().string() + suffix)).string();
+  OutputTarget target{OutputTarget::Kind::kReplace, path};
+  try {
+    target = ResolveOutput(path);
+  } catch (const InputError&) {
+    // Refused when the output itself is written (CommitOutput), with the same reason.
   }
-  return target.path + suffix;
+  return TemporaryFor(target, path);
 }
 
 void CommitOutput(const std::string& temporary, const std::string& path) {
-  const OutputTarget target = ResolveOutput(path);
+  OutputTarget target;
   try {
-    if (target.kind == OutputTarget::Kind::kStream) {
-      CopyInto(temporary, target.path);
-      std::error_code ignored;
-      fs::remove(temporary, ignored);
-      return;
-    }
-    if (std::rename(temporary.c_str(), target.path.c_str()) != 0) {
-      throw InputError(path, "", "cannot rename into place: " + Reason(errno));
-    }
+    target = ResolveOutput(path);
   } catch (...) {
     std::error_code ignored;
     fs::remove(temporary, ignored);
     throw;
   }
+  Commit(temporary, target, path);
 }
 
 void WriteFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
   const OutputTarget target = ResolveOutput(path);
-  if (target.kind == OutputTarget::Kind::kStream) {
-    std::ofstream out(target.path, std::ios::binary);
-    if (!out) throw InputError(path, "", "cannot write: " + Reason(errno));
-    write(out);
-    out.flush();
-    if (!out) throw InputError(path, "", "write failed");
-    return;
-  }
-  const std::string temporary = TemporaryPathFor(path);
+  if (target.kind == OutputTarget::Kind::kStream) return WriteInto(target.path, path, write);
+  const std::string temporary = TemporaryFor(target, path);
   try {
-    {
-      std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-      if (!out) throw InputError(path, "", "cannot write: " + Reason(errno));
-      write(out);
-      out.flush();
-      if (!out) throw InputError(path, "", "write failed (disk full?)");
-    }
-    if (std::rename(temporary.c_str(), target.path.c_str()) != 0) {
-      throw InputError(path, "", "cannot rename into place: " + Reason(errno));
-    }
+    WriteInto(temporary, path, write);
   } catch (...) {
     std::error_code ignored;
     fs::remove(temporary, ignored);
     throw;
   }
+  Commit(temporary, target, path);
 }
 
 void WriteFileAtomically(const std::string& path, const std::string& content) {

@@ -71,11 +71,7 @@ std::string ModelToYaml(const RobotModel& model) {
   return yaml::WriteFields(model, [](auto& m, auto& v) { VisitModelFile(m, v); }, 0);
 }
 
-std::string QuotedYaml(const std::string& text) {
-  YAML::Emitter e;
-  e << YAML::DoubleQuoted << text;
-  return e.c_str();
-}
+std::string QuotedYaml(const std::string& text) { return yaml::Quoted(text); }
 
 std::string ParametersAndLimitsYaml(const RobotModel& model, int indent) {
   return yaml::WriteFields(model, [](auto& m, auto& v) { VisitParametersAndLimits(m, v); }, indent);
