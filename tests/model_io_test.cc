@@ -613,20 +613,23 @@ TEST(ParseQuantity, RejectsWrongUnits) {
     Unit unit;
   };
   for (const Case& c : std::vector<Case>{{"3.499 m", Unit::kKilogram},
-                                         {"3.499 g", Unit::kKilogram},
                                          {"3.499 KG", Unit::kKilogram},
                                          {"0.09 kg*m", Unit::kKilogramMeter2},
                                          {"0.09 kg^2*m", Unit::kKilogramMeter2},
                                          {"170 deg/s", Unit::kRadian},
                                          {"170 degrees", Unit::kRadian},
                                          {"720 deg", Unit::kRadianPerSecond},
-                                         {"720 rpm", Unit::kRadianPerSecond},
-                                         {"10 mV", Unit::kVolt},
-                                         {"0.5 cm", Unit::kMeter},
                                          {"9.81 m/s", Unit::kMeterPerSecond2},
                                          {"1.752 N*m", Unit::kNewtonMeterPerVolt},
                                          {"1.1 kg", Unit::kDimensionless},
-                                         {"3.499 kg kg", Unit::kKilogram}}) {
+                                         {"3.499 kg kg", Unit::kKilogram},
+                                         {"3 s", Unit::kMeter},
+                                         {"600 g", Unit::kMeter},
+                                         {"90 deg", Unit::kSecond},
+                                         {"500 ms", Unit::kHertz},
+                                         {"2 Mm", Unit::kMeter},
+                                         {"1 cs", Unit::kSecond},
+                                         {"1 M", Unit::kMeter}}) {
     SCOPED_TRACE(c.text);
     const InputError e = ExpectInputError([&] { Q(c.text, c.unit); }, {"test", "field", "unit"});
     EXPECT_EQ(e.source(), "test");
@@ -642,6 +645,92 @@ TEST(ParseQuantity, RejectsMissingUnitAndNonNumbers) {
   ExpectInputError([] { Q("nan kg", Unit::kKilogram); }, {"finite"});
   ExpectInputError([] { Q("inf m", Unit::kMeter); }, {"finite"});
   ExpectInputError([] { Q("1e999 m", Unit::kMeter); }, {"m"});
+}
+
+// A decimal prefix moves the decimal exponent of the number as written: the value is the double
+// nearest the exact product, the same double as the SI spelling of the same number reads as.
+TEST(ParseQuantity, PrefixesAreCorrectlyRounded) {
+  struct Case {
+    const char* prefixed;
+    const char* si;
+    Unit unit;
+  };
+  for (const Case& c : std::vector<Case>{{"60 cm", "0.6 m", Unit::kMeter},
+                                         {"35 cm", "0.35 m", Unit::kMeter},
+                                         {"0.3 km", "300 m", Unit::kMeter},
+                                         {"350 mm", "0.35 m", Unit::kMeter},
+                                         {"7 um", "7e-6 m", Unit::kMeter},
+                                         {"7 µm", "7e-6 m", Unit::kMeter},
+                                         {"7 μm", "7e-6 m", Unit::kMeter},
+                                         {"600 g", "0.6 kg", Unit::kKilogram},
+                                         {"3499 g", "3.499 kg", Unit::kKilogram},
+                                         {"12 mg", "1.2e-5 kg", Unit::kKilogram},
+                                         {"500 ms", "0.5 s", Unit::kSecond},
+                                         {"300 us", "3e-4 s", Unit::kSecond},
+                                         {"300 µs", "3e-4 s", Unit::kSecond},
+                                         {"2.5 kHz", "2500 Hz", Unit::kHertz},
+                                         {"300 mV", "0.3 V", Unit::kVolt},
+                                         {"450 mN*m", "0.45 N*m", Unit::kNewtonMeter},
+                                         {"450 mN m", "0.45 N*m", Unit::kNewtonMeter},
+                                         {"450 Nm", "450 N*m", Unit::kNewtonMeter},
+                                         {"20 mN*m*s/rad", "0.02 N*m*s/rad", Unit::kNewtonMeterSecond},
+                                         {"1752 mN*m/V", "1.752 N*m/V", Unit::kNewtonMeterPerVolt},
+                                         {"900 g*cm^2", "9e-5 kg*m^2", Unit::kKilogramMeter2},
+                                         {"900 kg*cm^2", "0.09 kg*m^2", Unit::kKilogramMeter2},
+                                         {"981 cm/s^2", "9.81 m/s^2", Unit::kMeterPerSecond2},
+                                         {"15 mrad", "0.015 rad", Unit::kRadian},
+                                         {"15 mrad/s", "0.015 rad/s", Unit::kRadianPerSecond},
+                                         {"6e1 cm", "0.6 m", Unit::kMeter},
+                                         {"6E+1cm", "0.6 m", Unit::kMeter},
+                                         {"0.006e2 m", "0.6 m", Unit::kMeter},
+                                         {"-60 cm", "-0.6 m", Unit::kMeter},
+                                         {"1e-290 km", "1e-287 m", Unit::kMeter}}) {
+    SCOPED_TRACE(c.prefixed);
+    EXPECT_EQ(Q(c.prefixed, c.unit), Q(c.si, c.unit));
+  }
+  EXPECT_EQ(Q("60 cm", Unit::kMeter), 0.6);
+  EXPECT_EQ(Q("35cm", Unit::kMeter), 0.35);  // where multiplying by 0.01 would not be:
+  EXPECT_NE(35 * 0.01, 0.35);                // 0.35000000000000003
+  ExpectInputError([] { Q("1e308 km", Unit::kMeter); }, {"out of range", "km"});
+}
+
+TEST(ParseQuantity, FactorsOfDegreesMinutesAndRpm) {
+  EXPECT_EQ(Q("90 deg", Unit::kRadian), 90 * (M_PI / 180.0));
+  EXPECT_EQ(Q("90°", Unit::kRadian), Q("90 deg", Unit::kRadian));
+  EXPECT_EQ(Q("90 °", Unit::kRadian), Q("90 deg", Unit::kRadian));
+  EXPECT_DOUBLE_EQ(Q("60 rpm", Unit::kRadianPerSecond), 2 * M_PI);
+  EXPECT_EQ(Q("2 min", Unit::kSecond), 120.0);
+}
+
+// Flags take a bare number in their unit; files never do (a bare number there is refused).
+TEST(ParseQuantity, BareNumbersOnlyWhereAllowed) {
+  const auto flag = [](const char* text, Unit unit) {
+    return ParseQuantity(text, unit, "--spacing", "", BareNumber::kAllowed);
+  };
+  for (const char* text : {"0.6", "0.6m", "0.6 m", "60 cm", "60cm", " 600 mm ", "0.0006 km", "6e-1"}) {
+    SCOPED_TRACE(text);
+    EXPECT_EQ(flag(text, Unit::kMeter), 0.6);
+  }
+  EXPECT_EQ(flag("90", Unit::kRadian), 90.0);  // the flag's unit is rad: a bare 90 is 90 rad
+  EXPECT_EQ(flag("90 deg", Unit::kRadian), 90 * (M_PI / 180.0));
+  EXPECT_EQ(flag("1.1", Unit::kDimensionless), 1.1);
+  const InputError e = ExpectInputError([&] { flag("3 s", Unit::kMeter); }, {"unit 's' is wrong", "a length", "cm"});
+  EXPECT_EQ(e.source(), "--spacing");
+  ExpectInputError([&] { flag("abc", Unit::kMeter); }, {"'abc' is not a quantity", "a length in m"});
+  ExpectInputError([&] { flag("", Unit::kMeter); }, {"not a quantity"});
+  ExpectInputError([&] { flag("nan", Unit::kMeter); }, {"finite"});
+  ExpectInputError([] { Q("0.6", Unit::kMeter); }, {"has no unit", "a length in m"});
+}
+
+TEST(UnitScale, OneTableOfSpellings) {
+  EXPECT_EQ(UnitScale("ms", Unit::kSecond), 1e-3);
+  EXPECT_EQ(UnitScale("deg", Unit::kRadian), M_PI / 180.0);
+  EXPECT_EQ(UnitScale("deg/s", Unit::kRadianPerSecond), M_PI / 180.0);
+  EXPECT_EQ(UnitScale("N m", Unit::kNewtonMeter), 1.0);
+  EXPECT_EQ(UnitScale("N·m", Unit::kNewtonMeter), 1.0);
+  EXPECT_EQ(UnitScale("mV", Unit::kVolt), 1e-3);
+  EXPECT_EQ(UnitScale("s", Unit::kMeter), 0.0);
+  EXPECT_EQ(UnitExpectation(Unit::kMeter), "a length in m (or km, cm, mm, um)");
 }
 
 TEST(FormatQuantity, CanonicalAndRoundTrips) {

@@ -7,6 +7,7 @@
 #include <charconv>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "brachio/common/error.h"
 
@@ -15,7 +16,65 @@ namespace {
 
 constexpr double kDegree = M_PI / 180.0;
 
-// Normalises a unit spelling: drops spaces, maps '·' and ' ' products to '*', '²' to '^2'.
+// One spelling of a unit: value in SI = number · 10^exponent · factor. A decimal prefix is an
+// exponent (applied to the number's text, so correctly rounded); other conversions a factor.
+struct Spelling {
+  std::string_view text;
+  int exponent = 0;
+  double factor = 1.0;
+};
+
+// Every unit's dimension (for messages) and spellings, the canonical one first.
+struct Dimension {
+  const char* name;
+  std::vector<Spelling> spellings;
+};
+
+const Dimension& DimensionOf(Unit unit) {
+  static const Dimension kKilogram{"a mass", {{"kg"}, {"g", -3}, {"mg", -6}}};
+  static const Dimension kKilogramMeter2{
+      "a moment of inertia", {{"kg*m^2"}, {"g*m^2", -3}, {"kg*cm^2", -4}, {"g*cm^2", -7}, {"kg*mm^2", -6}, {"g*mm^2", -9}}};
+  static const Dimension kMeter{"a length", {{"m"}, {"km", 3}, {"cm", -2}, {"mm", -3}, {"um", -6}}};
+  static const Dimension kNewtonMeterSecond{
+      "a viscous friction", {{"N*m*s/rad"}, {"N*m*s"}, {"mN*m*s/rad", -3}, {"mN*m*s", -3}}};
+  static const Dimension kNewtonMeter{"a torque", {{"N*m"}, {"Nm"}, {"mN*m", -3}, {"mNm", -3}}};
+  static const Dimension kNewtonMeterPerVolt{"a torque constant", {{"N*m/V"}, {"Nm/V"}, {"mN*m/V", -3}, {"mNm/V", -3}}};
+  static const Dimension kMeterPerSecond2{"an acceleration", {{"m/s^2"}, {"cm/s^2", -2}, {"mm/s^2", -3}}};
+  static const Dimension kVolt{"a voltage", {{"V"}, {"mV", -3}}};
+  static const Dimension kRadian{"an angle", {{"rad"}, {"mrad", -3}, {"deg", 0, kDegree}}};
+  static const Dimension kRadianPerSecond{
+      "an angular speed", {{"rad/s"}, {"mrad/s", -3}, {"deg/s", 0, kDegree}, {"rpm", 0, M_PI / 30.0}}};
+  static const Dimension kSecond{"a time", {{"s"}, {"ms", -3}, {"us", -6}, {"min", 0, 60.0}}};
+  static const Dimension kHertz{"a frequency", {{"Hz"}, {"kHz", 3}}};
+  static const Dimension kSecondPerRadian2{"a gain", {{"s/rad^2"}}};
+  static const Dimension kDimensionless{"a number", {{""}}};
+  switch (unit) {
+    case Unit::kKilogram: return kKilogram;
+    case Unit::kKilogramMeter2: return kKilogramMeter2;
+    case Unit::kMeter: return kMeter;
+    case Unit::kNewtonMeterSecond: return kNewtonMeterSecond;
+    case Unit::kNewtonMeter: return kNewtonMeter;
+    case Unit::kNewtonMeterPerVolt: return kNewtonMeterPerVolt;
+    case Unit::kMeterPerSecond2: return kMeterPerSecond2;
+    case Unit::kVolt: return kVolt;
+    case Unit::kRadian: return kRadian;
+    case Unit::kRadianPerSecond: return kRadianPerSecond;
+    case Unit::kSecond: return kSecond;
+    case Unit::kHertz: return kHertz;
+    case Unit::kSecondPerRadian2: return kSecondPerRadian2;
+    case Unit::kDimensionless: break;
+  }
+  return kDimensionless;
+}
+
+// The two bytes of a UTF-8 character (U+0080..U+07FF) at text[i], or 0.
+unsigned Utf8Pair(std::string_view unit, std::size_t i) {
+  if (i + 1 >= unit.size()) return 0;
+  return static_cast<unsigned>(static_cast<unsigned char>(unit[i])) << 8 | static_cast<unsigned char>(unit[i + 1]);
+}
+
+// Normalises a unit spelling: drops spaces, maps '·' and ' ' products to '*', '²' to '^2',
+// 'µ' (micro or mu) to 'u' and '°' to "deg".
 std::string Normalise(std::string_view unit) {
   std::string out;
   for (std::size_t i = 0; i < unit.size(); ++i) {
@@ -26,13 +85,17 @@ std::string Normalise(std::string_view unit) {
         out += '*';
       continue;
     }
-    if (c == 0xC2 && i + 1 < unit.size() && static_cast<unsigned char>(unit[i + 1]) == 0xB7) {
-      out += '*';  // U+00B7 middle dot
-      ++i;
-      continue;
+    const char* replacement = nullptr;
+    switch (Utf8Pair(unit, i)) {
+      case 0xC2B7: replacement = "*"; break;    // U+00B7 middle dot
+      case 0xC2B2: replacement = "^2"; break;   // U+00B2 superscript two
+      case 0xC2B5:                              // U+00B5 micro sign
+      case 0xCEBC: replacement = "u"; break;    // U+03BC Greek small mu
+      case 0xC2B0: replacement = "deg"; break;  // U+00B0 degree sign
+      default: break;
     }
-    if (c == 0xC2 && i + 1 < unit.size() && static_cast<unsigned char>(unit[i + 1]) == 0xB2) {
-      out += "^2";  // U+00B2 superscript two
+    if (replacement) {
+      out += replacement;
       ++i;
       continue;
     }
@@ -41,27 +104,28 @@ std::string Normalise(std::string_view unit) {
   return out;
 }
 
-// Returns the factor to SI for a spelling accepted for `unit`, or 0 when not accepted.
-double Factor(Unit unit, const std::string& spelled) {
-  switch (unit) {
-    case Unit::kKilogram: return spelled == "kg" ? 1.0 : 0.0;
-    case Unit::kKilogramMeter2: return spelled == "kg*m^2" ? 1.0 : 0.0;
-    case Unit::kMeter: return spelled == "m" ? 1.0 : 0.0;
-    case Unit::kNewtonMeterSecond:
-      return (spelled == "N*m*s/rad" || spelled == "N*m*s") ? 1.0 : 0.0;
-    case Unit::kNewtonMeter: return spelled == "N*m" ? 1.0 : 0.0;
-    case Unit::kNewtonMeterPerVolt: return spelled == "N*m/V" ? 1.0 : 0.0;
-    case Unit::kMeterPerSecond2: return spelled == "m/s^2" ? 1.0 : 0.0;
-    case Unit::kVolt: return spelled == "V" ? 1.0 : 0.0;
-    case Unit::kRadian: return spelled == "rad" ? 1.0 : spelled == "deg" ? kDegree : 0.0;
-    case Unit::kRadianPerSecond:
-      return spelled == "rad/s" ? 1.0 : spelled == "deg/s" ? kDegree : 0.0;
-    case Unit::kSecond: return spelled == "s" ? 1.0 : 0.0;
-    case Unit::kHertz: return spelled == "Hz" ? 1.0 : 0.0;
-    case Unit::kSecondPerRadian2: return spelled == "s/rad^2" ? 1.0 : 0.0;
-    case Unit::kDimensionless: return spelled.empty() ? 1.0 : 0.0;
+const Spelling* FindSpelling(const std::string& spelled, Unit unit) {
+  for (const Spelling& s : DimensionOf(unit).spellings) {
+    if (s.text == spelled) return &s;
   }
-  return 0.0;
+  return nullptr;
+}
+
+// The number `digits` (as from_chars read it) times 10^shift, rounded once: the shift is added
+// to the exponent written in the text. False when the result is out of range.
+bool ShiftedNumber(std::string_view digits, int shift, double& value) {
+  if (shift == 0) return true;
+  const std::size_t e = digits.find_first_of("eE");
+  long exponent = 0;
+  if (e != std::string_view::npos) {
+    const char* first = digits.data() + e + 1;
+    if (first < digits.data() + digits.size() && *first == '+') ++first;
+    const auto [ptr, ec] = std::from_chars(first, digits.data() + digits.size(), exponent);
+    if (ec != std::errc() || ptr != digits.data() + digits.size()) return false;
+  }
+  const std::string text = fmt::format("{}e{}", digits.substr(0, e), exponent + shift);
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  return ec == std::errc() && ptr == text.data() + text.size();
 }
 
 }  // namespace
@@ -86,6 +150,21 @@ std::string_view UnitName(Unit unit) noexcept {
   return "";
 }
 
+double UnitScale(std::string_view spelling, Unit unit) {
+  const Spelling* s = FindSpelling(Normalise(spelling), unit);
+  return s ? std::pow(10.0, s->exponent) * s->factor : 0.0;
+}
+
+std::string UnitExpectation(Unit unit) {
+  const Dimension& d = DimensionOf(unit);
+  if (unit == Unit::kDimensionless) return d.name;
+  std::string others;
+  for (std::size_t i = 1; i < d.spellings.size(); ++i) {
+    others += fmt::format("{}{}", i > 1 ? ", " : "", d.spellings[i].text);
+  }
+  return fmt::format("{} in {}{}", d.name, UnitName(unit), others.empty() ? "" : " (or " + others + ")");
+}
+
 double ParseFraction(std::string_view text, const std::string& source, const std::string& field) {
   while (!text.empty() && text.back() == ' ') text.remove_suffix(1);
   const bool percent = !text.empty() && text.back() == '%';
@@ -93,11 +172,8 @@ double ParseFraction(std::string_view text, const std::string& source, const std
   return ParseQuantity(text, Unit::kDimensionless, source, field) * (percent ? 0.01 : 1.0);
 }
 
-double ParseQuantity(std::string_view text, Unit unit, const std::string& source,
-                     const std::string& field) {
-  const std::string expected =
-      unit == Unit::kDimensionless ? std::string("a number")
-                                   : fmt::format("a number with unit '{}'", UnitName(unit));
+double ParseQuantity(std::string_view text, Unit unit, const std::string& source, const std::string& field,
+                     BareNumber bare) {
   std::size_t begin = 0;
   while (begin < text.size() && (text[begin] == ' ' || text[begin] == '\t')) ++begin;
   double value = 0.0;
@@ -105,23 +181,23 @@ double ParseQuantity(std::string_view text, Unit unit, const std::string& source
   const char* last = text.data() + text.size();
   const auto [ptr, ec] = std::from_chars(first, last, value);
   if (ec != std::errc() || ptr == first) {
-    throw InputError(source, field,
-                     fmt::format("'{}' is not a quantity (expected {})", text, expected));
+    throw InputError(source, field, fmt::format("'{}' is not a quantity (expected {})", text, UnitExpectation(unit)));
   }
+  if (!std::isfinite(value)) throw InputError(source, field, fmt::format("'{}' is not finite", text));
   const std::string spelled = Normalise(std::string_view(ptr, static_cast<std::size_t>(last - ptr)));
-  const double factor = Factor(unit, spelled);
-  if (factor == 0.0) {
+  const bool bare_taken = spelled.empty() && bare == BareNumber::kAllowed;
+  const Spelling* spelling = bare_taken ? &DimensionOf(unit).spellings.front() : FindSpelling(spelled, unit);
+  if (!spelling) {
     if (spelled.empty()) {
-      throw InputError(source, field,
-                       fmt::format("'{}' has no unit (expected {})", text, expected));
+      throw InputError(source, field, fmt::format("'{}' has no unit (expected {})", text, UnitExpectation(unit)));
     }
-    throw InputError(source, field,
-                     fmt::format("unit '{}' is wrong (expected {})", spelled, expected));
+    throw InputError(source, field, fmt::format("unit '{}' is wrong (expected {})", spelled, UnitExpectation(unit)));
   }
-  if (!std::isfinite(value)) {
-    throw InputError(source, field, fmt::format("'{}' is not finite", text));
+  const std::string_view digits(first, static_cast<std::size_t>(ptr - first));
+  if (!ShiftedNumber(digits, spelling->exponent, value) || !std::isfinite(value * spelling->factor)) {
+    throw InputError(source, field, fmt::format("'{}' is out of range (expected {})", text, UnitExpectation(unit)));
   }
-  return value * factor;
+  return value * spelling->factor;
 }
 
 std::string FormatQuantity(double value, Unit unit) {
