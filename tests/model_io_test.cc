@@ -716,10 +716,10 @@ TEST(ParseQuantity, BareNumbersOnlyWhereAllowed) {
   EXPECT_EQ(flag("1.1", Unit::kDimensionless), 1.1);
   const InputError e = ExpectInputError([&] { flag("3 s", Unit::kMeter); }, {"unit 's' is wrong", "a length", "cm"});
   EXPECT_EQ(e.source(), "--spacing");
-  ExpectInputError([&] { flag("abc", Unit::kMeter); }, {"'abc' is not a quantity", "a length in m"});
+  ExpectInputError([&] { flag("abc", Unit::kMeter); }, {"'abc' is not a quantity", "a length: m"});
   ExpectInputError([&] { flag("", Unit::kMeter); }, {"not a quantity"});
   ExpectInputError([&] { flag("nan", Unit::kMeter); }, {"finite"});
-  ExpectInputError([] { Q("0.6", Unit::kMeter); }, {"has no unit", "a length in m"});
+  ExpectInputError([] { Q("0.6", Unit::kMeter); }, {"has no unit", "a length: m"});
 }
 
 TEST(UnitScale, OneTableOfSpellings) {
@@ -730,7 +730,7 @@ TEST(UnitScale, OneTableOfSpellings) {
   EXPECT_EQ(UnitScale("N·m", Unit::kNewtonMeter), 1.0);
   EXPECT_EQ(UnitScale("mV", Unit::kVolt), 1e-3);
   EXPECT_EQ(UnitScale("s", Unit::kMeter), 0.0);
-  EXPECT_EQ(UnitExpectation(Unit::kMeter), "a length in m (or km, cm, mm, um)");
+  EXPECT_EQ(UnitExpectation(Unit::kMeter), "a length: m, km, cm, mm or um");
 }
 
 TEST(FormatQuantity, CanonicalAndRoundTrips) {

@@ -32,7 +32,8 @@ int Animate(const AnimateOptions& o) {
   const model::RobotModel m = LoadModelFor("--model", o.model);
   std::vector<viz::Vector2> bars;
   for (const std::string& text : o.bars) {
-    const std::vector<double> v = ParseNumberList(text, ',', "--bar", "X,Y (m, world: the pivot bar of a simulation at 0,0)");
+    const std::vector<double> v =
+        ParseQuantityList(text, ',', "--bar", {Unit::kMeter}, "X,Y (m, world: the pivot bar of a simulation at 0,0)");
     if (v.size() != 2) throw InputError("--bar", "", fmt::format("'{}': expected X,Y (two numbers, m)", text));
     bars.emplace_back(v[0], v[1]);
   }
@@ -81,9 +82,9 @@ Runner AddAnimateCommand(CLI::App& app) {
       "animate", "Draw the robot, bars and grippers over time from a simulate trajectory or a run log");
   cmd->add_option("LOG", o->log, "trajectory CSV of brachio simulate, or log CSV of brachio run")->required();
   cmd->add_option("-o,--output", o->output, ".gif: an animation; .svg or .png: stroboscopic stick figures")->required();
-  cmd->add_option("--fps", o->fps, "frames per second of the GIF (1-50)")->capture_default_str();
+  AddQuantityOption(cmd, "--fps", o->fps, Unit::kHertz, "frames per second of the GIF (1-50)");
   cmd->add_option("--speed", o->speed, "playback speed (2: twice as fast as the run)")->capture_default_str();
-  cmd->add_option("--interval", o->interval, "s between stick figures (.svg/.png)")->capture_default_str();
+  AddQuantityOption(cmd, "--interval", o->interval, Unit::kSecond, "time between stick figures (.svg/.png), s");
   cmd->add_option("--model", o->model, "the model the log was made with (its link lengths are drawn)")->capture_default_str();
   cmd->add_option("--bar", o->bars, "an extra bar X,Y in m (repeatable; a run log names its own bars)");
   cmd->add_option("--title", o->title, "title (default: the log's file name)");

@@ -6,7 +6,7 @@
 
 #include <fmt/format.h>
 
-#include <charconv>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 
@@ -26,28 +26,75 @@ model::RobotModel LoadModelFor(const std::string& flag, const std::string& name_
   }
 }
 
-std::vector<double> ParseNumberList(const std::string& text, char separator, const std::string& flag,
-                                    const std::string& expected) {
+namespace {
+
+// The flag's long name ("-o,--output" → "--output"), as errors name it.
+std::string LongName(const std::string& names) {
+  const auto comma = names.rfind(',');
+  return comma == std::string::npos ? names : names.substr(comma + 1);
+}
+
+// Upper-case dimension for the help ("a length" → "LENGTH").
+std::string DimensionWord(Unit unit) {
+  std::string word = UnitExpectation(unit);
+  word = word.substr(word.find(' ') + 1);
+  word = word.substr(0, word.find(':'));
+  for (char& c : word) c = c == ' ' ? '_' : static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  return word;
+}
+
+}  // namespace
+
+std::string QuantityTypeName(Unit unit) {
+  if (unit == Unit::kDimensionless) return "FLOAT";
+  return fmt::format("{} [{}]", DimensionWord(unit), UnitName(unit));
+}
+
+CLI::Option* AddQuantityOption(CLI::App* cmd, const std::string& name, double& target, Unit unit,
+                               const std::string& description) {
+  const std::string flag = LongName(name);
+  CLI::Option* o = cmd->add_option_function<std::string>(
+      name, [&target, unit, flag](const std::string& text) { target = ParseQuantity(text, unit, flag, "", BareNumber::kAllowed); },
+      description);
+  return o->type_name(QuantityTypeName(unit))->default_str(FormatNumber(target));
+}
+
+CLI::Option* AddQuantityOption(CLI::App* cmd, const std::string& name, std::optional<double>& target, Unit unit,
+                               const std::string& description) {
+  const std::string flag = LongName(name);
+  CLI::Option* o = cmd->add_option_function<std::string>(
+      name, [&target, unit, flag](const std::string& text) { target = ParseQuantity(text, unit, flag, "", BareNumber::kAllowed); },
+      description);
+  return o->type_name(QuantityTypeName(unit));
+}
+
+std::vector<double> ParseQuantityList(const std::string& text, char separator, const std::string& flag,
+                                      const std::vector<Unit>& units, const std::string& expected) {
   std::vector<double> values;
   std::size_t begin = 0;
   while (begin <= text.size()) {
     const std::size_t end = std::min(text.find(separator, begin), text.size());
-    double v = 0.0;
-    const char* first = text.data() + begin;
-    const char* last = text.data() + end;
-    const auto [ptr, ec] = std::from_chars(first, last, v);
-    if (ec != std::errc() || ptr != last || first == last || !std::isfinite(v)) {
+    const Unit unit = units.empty() ? Unit::kDimensionless : units[std::min(values.size(), units.size() - 1)];
+    try {
+      values.push_back(ParseQuantity(std::string_view(text).substr(begin, end - begin), unit, flag, "", BareNumber::kAllowed));
+    } catch (const InputError& e) {
+      // A unit of the wrong dimension is said as such; any other fault as the list's form.
+      if (e.message().rfind("unit '", 0) == 0) throw;
       throw InputError(flag, "", fmt::format("'{}': expected {}", text, expected));
     }
-    values.push_back(v);
     begin = end + 1;
   }
   return values;
 }
 
-std::vector<double> ParseGrid(const std::string& text, const std::string& flag, int max_count) {
+std::vector<double> ParseNumberList(const std::string& text, char separator, const std::string& flag,
+                                    const std::string& expected) {
+  return ParseQuantityList(text, separator, flag, {Unit::kDimensionless}, expected);
+}
+
+std::vector<double> ParseGrid(const std::string& text, const std::string& flag, int max_count, Unit unit) {
   const std::string expected = fmt::format("A:B:N with A < B and an integer 2 <= N <= {}", max_count);
-  const std::vector<double> parts = ParseNumberList(text, ':', flag, expected);
+  const std::vector<double> parts = ParseQuantityList(text, ':', flag, {unit, unit, Unit::kDimensionless}, expected);
   if (parts.size() != 3 || !(parts[1] > parts[0]) || parts[2] < 2 || parts[2] > max_count ||
       parts[2] != std::floor(parts[2])) {
     throw InputError(flag, "", fmt::format("'{}': expected {}", text, expected));

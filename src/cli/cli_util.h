@@ -1,11 +1,14 @@
 #pragma once
 // Small helpers shared by the subcommands: argument checks that name the flag.
 
+#include <CLI/CLI.hpp>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "brachio/common/error.h"
+#include "brachio/common/quantity.h"
 #include "brachio/model/parameters.h"
 
 namespace brachio::cli {
@@ -14,13 +17,35 @@ namespace brachio::cli {
 /// ("error: --model: nosuch: unknown preset ..."), a bad file against the file.
 model::RobotModel LoadModelFor(const std::string& flag, const std::string& name_or_path);
 
+/// Adds a flag that takes a quantity of `unit`: a bare number in that unit or a number with a
+/// unit of its dimension ("0.6", "0.6m", "60 cm"); anything else, a unit of another dimension
+/// included, is refused naming the flag (common/quantity.h). The help shows the unit, and a
+/// plain double's value as the default.
+CLI::Option* AddQuantityOption(CLI::App* cmd, const std::string& name, double& target, Unit unit,
+                               const std::string& description);
+CLI::Option* AddQuantityOption(CLI::App* cmd, const std::string& name, std::optional<double>& target, Unit unit,
+                               const std::string& description);
+
+/// The help's name for a flag's value: "LENGTH [m]".
+std::string QuantityTypeName(Unit unit);
+
+/// Splits `text` at `separator` into quantities, element i in units[min(i, size - 1)] (a bare
+/// number in that unit, or with a unit of its dimension); a unit of another dimension throws
+/// InputError(flag) saying so, anything else InputError(flag, "'<text>': expected <expected>").
+std::vector<double> ParseQuantityList(const std::string& text, char separator, const std::string& flag,
+                                      const std::vector<Unit>& units, const std::string& expected);
+
+/// The units of a state theta1,theta2,theta1_dot,theta2_dot for ParseQuantityList.
+inline const std::vector<Unit> kStateUnits = {Unit::kRadian, Unit::kRadian, Unit::kRadianPerSecond};
+
 /// Splits `text` at `separator` into finite numbers; anything else throws
 /// InputError(flag, "'<text>': expected <expected>").
 std::vector<double> ParseNumberList(const std::string& text, char separator, const std::string& flag,
                                     const std::string& expected);
 
-/// A:B:N → N evenly spaced values from A to B (A < B, integer 2 <= N <= max_count).
-std::vector<double> ParseGrid(const std::string& text, const std::string& flag, int max_count);
+/// A:B:N → N evenly spaced values from A to B (A < B in `unit`, integer 2 <= N <= max_count).
+std::vector<double> ParseGrid(const std::string& text, const std::string& flag, int max_count,
+                              Unit unit = Unit::kDimensionless);
 
 /// Throws InputError(flag) unless the directory an output path goes into exists (checked
 /// before any work, so that a run never ends in an unwritable output).

@@ -43,7 +43,7 @@ interop::CrosscheckOptions EngineOptions(const CrosscheckCliOptions& o) {
   if (!o.voltage.empty()) opt.voltage = control::ParseVoltageSpec(o.voltage, "--voltage");
   for (const std::string& text : o.initial) {
     const std::vector<double> v =
-        ParseNumberList(text, ',', "--initial", "theta1,theta2,theta1_dot,theta2_dot (rad, rad/s)");
+        ParseQuantityList(text, ',', "--initial", kStateUnits, "theta1,theta2,theta1_dot,theta2_dot (rad, rad/s)");
     if (v.size() != 4) {
       throw InputError("--initial", "", fmt::format("'{}': expected theta1,theta2,theta1_dot,theta2_dot (rad, rad/s)", text));
     }
@@ -52,7 +52,7 @@ interop::CrosscheckOptions EngineOptions(const CrosscheckCliOptions& o) {
     opt.initial.push_back(x);
   }
   if (!o.com_offsets.empty()) {
-    const std::vector<double> v = ParseNumberList(o.com_offsets, ',', "--com-offsets", "O1,O2 in m");
+    const std::vector<double> v = ParseQuantityList(o.com_offsets, ',', "--com-offsets", {Unit::kMeter}, "O1,O2 in m");
     if (v.size() != 2) throw InputError("--com-offsets", "", fmt::format("'{}': expected O1,O2 in m", o.com_offsets));
     opt.com_offset1 = v[0];
     opt.com_offset2 = v[1];
@@ -177,11 +177,11 @@ Runner AddCrosscheckCommand(CLI::App& app) {
   cmd->add_option("--voltage", o->voltage, "open-loop input: zero | step:V | sin:V,HZ | FILE.csv (default zero)");
   cmd->add_option("--initial", o->initial, "theta1,theta2,theta1_dot,theta2_dot (rad, rad/s); repeat for several")
       ->allow_extra_args(false);
-  cmd->add_option("--duration", o->duration, "seconds per run (default 3)");
-  cmd->add_option("--step", o->step, "MuJoCo's RK4 step, s (default 1e-4; divides 0.01 s)");
+  AddQuantityOption(cmd, "--duration", o->duration, Unit::kSecond, "time per run, s");
+  AddQuantityOption(cmd, "--step", o->step, Unit::kSecond, "MuJoCo's RK4 step, s (divides 0.01 s)");
   cmd->add_flag("--without-coulomb", o->without_coulomb, "leave Coulomb friction out of both engines");
   cmd->add_flag("--no-timing", o->no_timing, "skip timing the engines");
-  cmd->add_option("--goal", o->goal, "exit 1 when the largest angle difference exceeds this, rad");
+  AddQuantityOption(cmd, "--goal", o->goal, Unit::kRadian, "exit 1 when the largest angle difference exceeds this, rad");
   cmd->add_option("--com-offsets", o->com_offsets,
                   "O1,O2: MuJoCo's centres of mass this far off the link axes, m (what an import reports)");
   cmd->add_flag("--json", o->json, "print JSON");

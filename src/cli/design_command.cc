@@ -444,18 +444,21 @@ Runner AddDesignCommand(CLI::App& app, const std::string& command_line) {
   CLI::App* design = app.add_subcommand("design", "Design controllers: a problem file, or ladder / swingup from flags");
   design->require_subcommand(0, 1);
   design->add_option("PROBLEM", file->problem, "design problem (problems/*.yaml); flags override its fields");
-  design->add_option("--spacing", file->spacing, "override the problem's spacing(s), m");
+  design->add_option("--spacing", file->spacing, "override the problem's spacing(s), m")->type_name(QuantityTypeName(Unit::kMeter));
   AddCommonFlags(design, *file);
   AddLadderFlags(design, *file);
   AddSwingUpFlags(design, *file);
 
   CLI::App* ladder = design->add_subcommand("ladder", "Find the ladder frequency omega for a bar spacing");
-  ladder->add_option("--spacing", ladder_flags->spacing, "D, D1,D2,... (irregular ladder) or A:B:N (family), m")->required();
+  ladder->add_option("--spacing", ladder_flags->spacing, "D, D1,D2,... (irregular ladder) or A:B:N (family), m")
+      ->type_name(QuantityTypeName(Unit::kMeter))
+      ->required();
   AddCommonFlags(ladder, *ladder_flags);
   AddLadderFlags(ladder, *ladder_flags);
 
   CLI::App* swingup = design->add_subcommand("swingup", "Evaluate or search swing-up gains (K_e, E*) for capture");
-  swingup->add_option("--spacing", swingup_flags->spacing, "distance to the target bar, m (default 0.6)");
+  swingup->add_option("--spacing", swingup_flags->spacing, "distance to the target bar, m (default 0.6)")
+      ->type_name(QuantityTypeName(Unit::kMeter));
   AddCommonFlags(swingup, *swingup_flags);
   AddSwingUpFlags(swingup, *swingup_flags);
 

@@ -11,21 +11,22 @@ namespace {
 // --spacing D | D1,D2,... | A:B:N.
 design::Spacings ParseSpacings(const std::string& text) {
   if (text.find(':') != std::string::npos) {
-    const std::vector<double> grid = ParseGrid(text, "--spacing", 10000);
+    const std::vector<double> grid = ParseGrid(text, "--spacing", 10000, Unit::kMeter);
     design::Spacings s = design::Spacings::Family(grid.front(), grid.back(), static_cast<int>(grid.size()));
     s.values = grid;
     return s;
   }
   design::Spacings s;
-  s.values = ParseNumberList(text, ',', "--spacing", "D, D1,D2,... (an irregular ladder) or A:B:N (N spacings from A to B), in m");
+  s.values = ParseQuantityList(text, ',', "--spacing", {Unit::kMeter},
+                               "D, D1,D2,... (an irregular ladder) or A:B:N (N spacings from A to B), in m");
   s.form = s.values.size() == 1 ? design::Spacings::Form::kOne : design::Spacings::Form::kList;
   return s;
 }
 
 }  // namespace
 
-std::vector<double> ParseBounds(const std::string& text, const std::string& flag) {
-  const std::vector<double> parts = ParseNumberList(text, ':', flag, "A:B with 0 < A < B");
+std::vector<double> ParseBounds(const std::string& text, const std::string& flag, Unit unit) {
+  const std::vector<double> parts = ParseQuantityList(text, ':', flag, {unit}, "A:B with 0 < A < B");
   if (parts.size() != 2 || !(parts[0] > 0.0) || !(parts[1] > parts[0])) {
     throw InputError(flag, "", fmt::format("'{}': expected A:B with 0 < A < B", text));
   }
@@ -42,7 +43,7 @@ design::DesignProblem ApplyFlags(design::DesignProblem p, const DesignFlags& f, 
     if (p.kind == design::ProblemKind::kLadder) {
       set(p.spacings, ParseSpacings(*f.spacing), section + ".spacing", "--spacing");
     } else {
-      const std::vector<double> d = ParseNumberList(*f.spacing, ',', "--spacing", "the distance to the target bar, m");
+      const std::vector<double> d = ParseQuantityList(*f.spacing, ',', "--spacing", {Unit::kMeter}, "the distance to the target bar, m");
       if (d.size() != 1) throw InputError("--spacing", "", "a swing-up aims at one bar: give one spacing in m");
       p.spacings = design::Spacings{};
       set(p.spacings.values, d, section + ".spacing", "--spacing");
@@ -79,12 +80,12 @@ design::DesignProblem ApplyFlags(design::DesignProblem p, const DesignFlags& f, 
     set(p.box.objective, design::ParseSwingUpObjective(*f.objective, "--objective"), "swingup.search.objective", "--objective");
   }
   if (f.ke_range) {
-    const auto b = ParseBounds(*f.ke_range, "--ke-range");
+    const auto b = ParseBounds(*f.ke_range, "--ke-range", Unit::kSecondPerRadian2);
     p.box.ke_min = b[0], p.box.ke_max = b[1];
     flags.Map("swingup.search.ke", "--ke-range");
   }
   if (f.ratio_range) {
-    const auto b = ParseBounds(*f.ratio_range, "--ratio-range");
+    const auto b = ParseBounds(*f.ratio_range, "--ratio-range", Unit::kDimensionless);
     p.box.ratio_min = b[0], p.box.ratio_max = b[1];
     flags.Map("swingup.search.energy_ratio", "--ratio-range");
   }
@@ -98,7 +99,7 @@ design::DesignProblem ApplyFlags(design::DesignProblem p, const DesignFlags& f, 
 void AddCommonFlags(CLI::App* cmd, DesignFlags& f) {
   cmd->add_option("--model", f.model, "plant model: preset name or YAML path (default table1)");
   cmd->add_option("--controller-model", f.controller_model, "model the law cancels (default: the plant's)");
-  cmd->add_option("--tolerance", f.tolerance, "capture tolerance, m (default 0.02)");
+  AddQuantityOption(cmd, "--tolerance", f.tolerance, Unit::kMeter, "capture tolerance, m (default 0.02)");
   cmd->add_option("--rtol", f.rtol,
                   "tolerance of the integrator, dopri5 by default (relative and absolute; default 1e-9)");
   cmd->add_option("-o,--output", f.output, "write the controller config (YAML) here");
@@ -116,15 +117,15 @@ void AddLadderFlags(CLI::App* cmd, DesignFlags& f) {
 }
 
 void AddSwingUpFlags(CLI::App* cmd, DesignFlags& f, bool gains) {
-  cmd->add_option("--omega", f.omega, "target frequency, rad/s (default: the ladder design for this spacing)");
-  cmd->add_option("--kick-speed", f.kick_speed, "ideal elbow impulse leaving theta_dot = S rad/s (default 0.5)");
-  cmd->add_option("--kick-voltage", f.kick_voltage, "voltage pulse V before the law starts");
-  cmd->add_option("--kick-duration", f.kick_duration, "length of the pulse, s");
-  cmd->add_option("--horizon", f.horizon, "longest swing-up simulated, s (default 15)");
+  AddQuantityOption(cmd, "--omega", f.omega, Unit::kRadianPerSecond, "target frequency, rad/s (default: the ladder design for this spacing)");
+  AddQuantityOption(cmd, "--kick-speed", f.kick_speed, Unit::kRadianPerSecond, "ideal elbow impulse leaving theta_dot = S rad/s (default 0.5)");
+  AddQuantityOption(cmd, "--kick-voltage", f.kick_voltage, Unit::kVolt, "voltage pulse V before the law starts");
+  AddQuantityOption(cmd, "--kick-duration", f.kick_duration, Unit::kSecond, "length of the pulse, s");
+  AddQuantityOption(cmd, "--horizon", f.horizon, Unit::kSecond, "longest swing-up simulated, s (default 15)");
   cmd->add_option("--side", f.side, "either | front | rear bar counts for capture (default either)");
   cmd->add_option("--limit-margin", f.limit_margin, "fraction of the voltage and elbow-speed limits a design may use, in (0, 1] (default 0.9)");
   if (!gains) return;
-  cmd->add_option("--ke", f.ke, "energy-pumping gain K_e, s/rad^2");
+  AddQuantityOption(cmd, "--ke", f.ke, Unit::kSecondPerRadian2, "energy-pumping gain K_e, s/rad^2");
   cmd->add_option("--energy-ratio", f.energy_ratio, "R, E* = R * E*_nom (default 1.1)");
   cmd->add_flag("--search", f.search, "search (K_e, R): NLopt global + local, then Ipopt exact capture");
   cmd->add_option("--objective", f.objective, "time | margin (default time)");

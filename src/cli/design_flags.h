@@ -29,8 +29,9 @@ struct DesignFlags {
   std::string command_line;
 };
 
-/// A:B bounds with 0 < A < B; throws InputError(flag) otherwise.
-std::vector<double> ParseBounds(const std::string& text, const std::string& flag);
+/// A:B bounds with 0 < A < B, each in `unit` (a bare number or with a unit of its dimension);
+/// throws InputError(flag) otherwise.
+std::vector<double> ParseBounds(const std::string& text, const std::string& flag, Unit unit);
 
 /// The flags applied to a problem: each flag overrides the field of the same meaning, and
 /// `flags` records which flag set which field (errors about that field then name the flag).

@@ -68,8 +68,8 @@ LogSpec ParseLogSpec(const std::string& text, const std::string& flag) {
     const std::size_t colon = item.find(':');
     if (colon == std::string::npos)
       throw InputError(flag, text, fmt::format("window '{}': expected T0:T1 in seconds", item));
-    const std::vector<double> a = ParseNumberList(item.substr(0, colon), ',', flag, "a time in s");
-    const std::vector<double> b = ParseNumberList(item.substr(colon + 1), ',', flag, "a time in s");
+    const std::vector<double> a = ParseQuantityList(item.substr(0, colon), ',', flag, {Unit::kSecond}, "a time in s");
+    const std::vector<double> b = ParseQuantityList(item.substr(colon + 1), ',', flag, {Unit::kSecond}, "a time in s");
     if (a.size() != 1 || b.size() != 1) throw InputError(flag, text, fmt::format("window '{}': expected T0:T1 in seconds", item));
     if (!(b[0] > a[0])) throw InputError(flag, text, fmt::format("window '{}': expected T0 < T1", item));
     spec.windows.emplace_back(a[0], b[0]);
@@ -376,13 +376,13 @@ Runner AddIdentifyCommand(CLI::App& app, const std::string& command_line) {
       ->each([o](const std::string&) { o->fit_given = true; });
   cmd->add_option("--input", o->input, "the elbow input: voltage (fits K) or torque (K = 1)")->capture_default_str();
   cmd->add_option("--columns", o->columns, "column map (YAML) for a foreign CSV log");
-  cmd->add_option("--from", o->from, "use only samples at or after T0, s");
-  cmd->add_option("--to", o->to, "use only samples at or before T1, s");
+  AddQuantityOption(cmd, "--from", o->from, Unit::kSecond, "use only samples at or after T0, s")->default_str("");
+  AddQuantityOption(cmd, "--to", o->to, Unit::kSecond, "use only samples at or before T1, s")->default_str("");
   cmd->add_option("--validate", o->validate, "logs not fitted, to report the same errors on");
   cmd->add_option("-o,--output", o->output, "write the identified model (YAML) here");
   cmd->add_option("--report", o->report, "write the fit's tables, comparisons and figures into this folder");
-  cmd->add_option("--smoothing", o->smoothing, "half-width of the zero-phase smoothing window, s")->capture_default_str();
-  cmd->add_option("--window", o->window, "output-error window length, s")->capture_default_str();
+  AddQuantityOption(cmd, "--smoothing", o->smoothing, Unit::kSecond, "half-width of the zero-phase smoothing window, s");
+  AddQuantityOption(cmd, "--window", o->window, Unit::kSecond, "output-error window length, s");
   cmd->add_flag("--no-refine", o->no_refine, "stop after stage 1 (inverse dynamics), no output-error refinement");
   cmd->add_flag("--json", o->json, "print a JSON summary");
   return [o, command_line] { return RunIdentify(*o, command_line); };

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "brachio/common/error.h"
+#include "brachio/common/suggest.h"
 #include "brachio/common/version.h"
 #include "cli_util.h"
 #include "brachio/study/distributed.h"
@@ -25,6 +26,36 @@ const CLI::Option* FindOption(const CLI::App& app, const std::string& name) {
   return app.get_option_no_throw(name);
 }
 
+// The subcommand the command line chose (the deepest), or the app itself.
+const CLI::App& ChosenCommand(const CLI::App& app) {
+  for (const CLI::App* sub : app.get_subcommands()) return ChosenCommand(*sub);
+  return app;
+}
+
+// Every spelling of the options of `command` ("--tolerance", "-o", "--output").
+std::vector<std::string> OptionNames(const CLI::App& command) {
+  std::vector<std::string> names;
+  for (const CLI::Option* o : command.get_options()) {
+    for (const std::string& l : o->get_lnames()) names.push_back("--" + l);
+    for (const std::string& s : o->get_snames()) names.push_back("-" + s);
+  }
+  return names;
+}
+
+// What CLI11 could not place: the first unknown option (before any value it was given), with the
+// chosen command's option nearest to it; else the first argument nothing takes.
+std::string DescribeExtras(const CLI::App& app) {
+  const CLI::App& command = ChosenCommand(app);
+  const std::vector<std::string> extras = app.remaining(true);
+  for (const std::string& arg : extras) {
+    if (arg.size() < 2 || arg[0] != '-' || (arg[1] >= '0' && arg[1] <= '9') || arg[1] == '.') continue;
+    const std::string option = arg.substr(0, arg.find('='));
+    return option + ": unknown option" + brachio::DidYouMean(option, OptionNames(command)) + " (see --help)";
+  }
+  const std::string first = extras.empty() ? std::string("?") : extras.front();
+  return "'" + first + "': unexpected argument (see --help)";
+}
+
 // CLI11's messages, in the project's `error: <flag>: <what>` form where they name a flag.
 std::string DescribeParseError(const CLI::App& app, const CLI::ParseError& e) {
   const int code = e.get_exit_code();
@@ -37,11 +68,7 @@ std::string DescribeParseError(const CLI::App& app, const CLI::ParseError& e) {
       return flag + ": missing (required: " + o->get_description() + ")";
     }
   }
-  if (code == static_cast<int>(CLI::ExitCodes::ExtrasError)) {
-    const auto colon = message.find(": ");
-    const std::string args = colon == std::string::npos ? message : message.substr(colon + 2);
-    return args + ": unknown option or argument (see --help)";
-  }
+  if (code == static_cast<int>(CLI::ExitCodes::ExtrasError)) return DescribeExtras(app);
   if (code == static_cast<int>(CLI::ExitCodes::ConversionError)) {
     // "Could not convert: --omega = abc"
     const auto colon = message.find(": ");
@@ -92,8 +119,11 @@ int Main(int argc, char** argv) {
   if (argc > 1 && argv[1][0] != '-' && !known(argv[1])) {
     std::string names;
     for (const auto& c : commands) names += (names.empty() ? "" : ", ") + c.first;
-    std::fprintf(stderr, "error: %s: unknown command (expected one of %s; see --help)\n",
-                 brachio::cli::Printable(argv[1]).c_str(), names.c_str());
+    std::vector<std::string> command_names;
+    for (const auto& c : commands) command_names.push_back(c.first);
+    std::fprintf(stderr, "error: %s: unknown command%s (expected one of %s; see --help)\n",
+                 brachio::cli::Printable(argv[1]).c_str(), brachio::DidYouMean(argv[1], command_names).c_str(),
+                 names.c_str());
     return 2;
   }
   try {
@@ -107,6 +137,10 @@ int Main(int argc, char** argv) {
   } catch (const CLI::CallForVersion&) {
     std::cout << app.version() << "\n";
     return 0;
+  } catch (const brachio::InputError& e) {
+    // A flag's value refused by its parser (a quantity in the wrong unit).
+    std::fprintf(stderr, "error: %s\n", brachio::cli::Printable(e.text()).c_str());
+    return 2;
   } catch (const CLI::ParseError& e) {
     // Subcommand help arrives as CallForHelp from the subcommand too.
     if (e.get_exit_code() == 0) {

@@ -29,16 +29,16 @@ struct MapFlags {
 };
 
 // An A:B:N grid of a positive gain.
-std::vector<double> ParsePositiveGrid(const std::string& text, const std::string& flag) {
-  const std::vector<double> grid = ParseGrid(text, flag, 1000);
+std::vector<double> ParsePositiveGrid(const std::string& text, const std::string& flag, Unit unit) {
+  const std::vector<double> grid = ParseGrid(text, flag, 1000, unit);
   if (!(grid.front() > 0.0)) throw InputError(flag, "", fmt::format("'{}': the grid must start above 0", text));
   return grid;
 }
 
 int RunMap(const MapFlags& o) {
   const DesignFlags& f = o.problem;
-  const auto ke = ParsePositiveGrid(o.ke_grid, "--ke");
-  const auto ratio = ParsePositiveGrid(o.ratio_grid, "--energy-ratio");
+  const auto ke = ParsePositiveGrid(o.ke_grid, "--ke", Unit::kSecondPerRadian2);
+  const auto ratio = ParsePositiveGrid(o.ratio_grid, "--energy-ratio", Unit::kDimensionless);
   if (o.threads < 1 || o.threads > 256) throw InputError("-j", "", fmt::format("{}: expected 1 to 256 threads", o.threads));
   if (o.max_rollouts < 1) throw InputError("--max-rollouts", "", fmt::format("{}: expected at least 1", o.max_rollouts));
   RequireOutputDirectory(f.output, "--output");
@@ -115,13 +115,13 @@ Runner AddMapCommand(CLI::App& app) {
   map->require_subcommand(1);
   CLI::App* cmd = map->add_subcommand("swingup", "Evaluate a grid of swing-up gains in parallel");
   DesignFlags& f = o->problem;
-  cmd->add_option("--spacing", f.spacing, "distance to the target bar, m (default 0.6)");
+  cmd->add_option("--spacing", f.spacing, "distance to the target bar, m (default 0.6)")->type_name(QuantityTypeName(Unit::kMeter));
   cmd->add_option("--model", f.model, "plant model: preset name or YAML path (default table1)");
   cmd->add_option("--controller-model", f.controller_model, "model the law cancels (default: the plant's)");
-  cmd->add_option("--tolerance", f.tolerance, "capture tolerance, m (default 0.02)");
+  AddQuantityOption(cmd, "--tolerance", f.tolerance, Unit::kMeter, "capture tolerance, m (default 0.02)");
   cmd->add_flag("--json", f.json, "print JSON");
   AddSwingUpFlags(cmd, f, /*gains=*/false);
-  cmd->add_option("--ke", o->ke_grid, "grid A:B:N of K_e")->required();
+  cmd->add_option("--ke", o->ke_grid, "grid A:B:N of K_e, s/rad^2")->required();
   cmd->add_option("--energy-ratio", o->ratio_grid, "grid A:B:N of R")->required();
   cmd->add_option("-j,--threads", o->threads, "worker threads")->capture_default_str();
   cmd->add_option("--max-rollouts", o->max_rollouts, "refuse grids of more rollouts than this")->capture_default_str();

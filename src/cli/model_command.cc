@@ -152,15 +152,15 @@ int Import(const ModelImportOptions& o) {
   opt.elbow_joint = o.elbow_joint;
   if (!o.tip_frame.empty()) opt.tip_frame = o.tip_frame;
   if (!o.tip.empty()) {
-    const std::vector<double> v = ParseNumberList(o.tip, ',', "--tip", "X,Y,Z in m (the gripper in the elbow's child link)");
+    const std::vector<double> v = ParseQuantityList(o.tip, ',', "--tip", {Unit::kMeter}, "X,Y,Z in m (the gripper in the elbow's child link)");
     if (v.size() != 3) throw InputError("--tip", "", fmt::format("'{}': expected X,Y,Z in m", o.tip));
     opt.tip_point = Eigen::Vector3d(v[0], v[1], v[2]);
   }
   opt.plane = interop::ParsePlane(o.plane, "--plane");
-  const auto pair = [](const std::string& text, const char* flag, const char* what, std::optional<double>& a,
+  const auto pair = [](const std::string& text, const char* flag, Unit unit, const char* what, std::optional<double>& a,
                        std::optional<double>& b) {
     if (text.empty()) return;
-    const std::vector<double> v = ParseNumberList(text, ',', flag, what);
+    const std::vector<double> v = ParseQuantityList(text, ',', flag, {unit}, what);
     if (v.size() != 2) throw InputError(flag, "", fmt::format("'{}': expected {}", text, what));
     for (double x : v) {
       if (!(x >= 0.0) || x > model::kMaxFriction) {
@@ -171,8 +171,8 @@ int Import(const ModelImportOptions& o) {
     a = v[0];
     b = v[1];
   };
-  pair(o.damping, "--damping", "D1,D2 in N*m*s/rad (pivot, elbow)", opt.d1, opt.d2);
-  pair(o.friction, "--friction", "C1,C2 in N*m (pivot, elbow)", opt.c1, opt.c2);
+  pair(o.damping, "--damping", Unit::kNewtonMeterSecond, "D1,D2 in N*m*s/rad (pivot, elbow)", opt.d1, opt.d2);
+  pair(o.friction, "--friction", Unit::kNewtonMeter, "C1,C2 in N*m (pivot, elbow)", opt.c1, opt.c2);
   if (o.torque_constant) {
     if (!(*o.torque_constant > 0.0) || *o.torque_constant > model::kMaxTorqueConstant) {
       throw InputError("--torque-constant", "", fmt::format("must be > 0 and <= {} N*m/V, got {}",
@@ -277,11 +277,11 @@ Runner AddModelCommand(CLI::App& app, const std::string& command_line) {
   import->add_option("--pivot-link", imp->pivot_link, "the link holding the bar (its parent joint is the pivot)")->required();
   import->add_option("--elbow-joint", imp->elbow_joint, "the actuated elbow joint")->required();
   import->add_option("--tip-frame", imp->tip_frame, "the link whose origin is the free gripper");
-  import->add_option("--tip", imp->tip, "X,Y,Z: the free gripper in the elbow's child link frame, m");
+  import->add_option("--tip", imp->tip, "X,Y,Z: the free gripper in the elbow's child link frame, m")->type_name(QuantityTypeName(Unit::kMeter));
   import->add_option("--plane", imp->plane, "auto|yz|xz|xy: the plane of motion in the URDF's root frame");
   import->add_option("--damping", imp->damping, "D1,D2: viscous friction, N*m*s/rad (wins over the URDF's)");
   import->add_option("--friction", imp->friction, "C1,C2: Coulomb friction, N*m (wins over the URDF's)");
-  import->add_option("--torque-constant", imp->torque_constant, "K, N*m/V (default 1: a torque-controlled motor)");
+  AddQuantityOption(import, "--torque-constant", imp->torque_constant, Unit::kNewtonMeterPerVolt, "K, N*m/V (default 1: a torque-controlled motor)");
   import->add_option("--base", imp->base, "a model giving what the URDF and the flags do not");
   import->add_option("--name", imp->name, "the model's name (default: the URDF robot's)");
   import->add_option("--notice", imp->notice, "a licence file copied as comments at the top of the model file");
@@ -293,8 +293,8 @@ Runner AddModelCommand(CLI::App& app, const std::string& command_line) {
   exporter->add_option("MODEL", exp->model, "preset name or YAML path")->required();
   exporter->add_option("--mjcf", exp->mjcf, "the MJCF file to write");
   exporter->add_option("--urdf", exp->urdf, "the URDF file to write");
-  exporter->add_option("--spacing", exp->spacing, "bars at +-D m from the pivot bar, as sites (default: the pivot bar only)");
-  exporter->add_option("--timestep", exp->timestep, "MJCF: the integrator step, s (default 1e-4, RK4)");
+  AddQuantityOption(exporter, "--spacing", exp->spacing, Unit::kMeter, "bars at +-D m from the pivot bar, as sites (default: the pivot bar only)");
+  AddQuantityOption(exporter, "--timestep", exp->timestep, Unit::kSecond, "MJCF: the integrator step, s (default 1e-4, RK4)");
   return [options, imp, exp, model, show, import, exporter] {
     if (import->parsed()) return Import(*imp);
     if (exporter->parsed()) return Export(*exp);

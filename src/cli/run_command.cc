@@ -180,19 +180,19 @@ Runner AddRunCommand(CLI::App& app, const std::string& command_line) {
   CLI::App* cmd = app.add_subcommand("run", "Execute a controller config with the runtime controller (500 Hz)");
   cmd->add_option("CONFIG", o->config, "controller config (from brachio design)")->required();
   cmd->add_option("--robot", o->robot, "sim (the simulated robot) or udp://HOST:PORT (the hardware link)")->capture_default_str();
-  cmd->add_option("--link-timeout", o->link_timeout,
+  AddQuantityOption(cmd, "--link-timeout", o->link_timeout, Unit::kSecond,
                   "udp: wait at most this long for a reply, s (default: half the control period in real time, 0.02 in lock-step)");
   cmd->add_option("--model", o->model, "plant model of the simulated robot (default: the config's model)");
   cmd->add_option("--start", o->start, "ceiling (both hands on) or hanging (one hand on)")->capture_default_str();
   cmd->add_option("--rungs", o->rungs, "ladder swings to complete (default: the config's rungs, at least 3)");
   cmd->add_option("--log", o->log, "write the per-tick log (CSV) here, and a manifest beside it");
   cmd->add_option("--seed", o->seed, "seed of the simulated sensors and grippers")->capture_default_str();
-  cmd->add_option("--kick-voltage", o->kick_voltage, "from hanging: kick pulse voltage, V (default: the config's)");
-  cmd->add_option("--kick-duration", o->kick_duration, "from hanging: kick pulse length, s (default: the config's)");
-  cmd->add_option("--max-time", o->max_time, "hard end of the task, s")->capture_default_str();
-  cmd->add_option("--cable-drag", o->cable_drag, "sim: drag on the pivot the controller does not model, N*m*s/rad")->capture_default_str();
+  AddQuantityOption(cmd, "--kick-voltage", o->kick_voltage, Unit::kVolt, "from hanging: kick pulse voltage, V (default: the config's)");
+  AddQuantityOption(cmd, "--kick-duration", o->kick_duration, Unit::kSecond, "from hanging: kick pulse length, s (default: the config's)");
+  AddQuantityOption(cmd, "--max-time", o->max_time, Unit::kSecond, "hard end of the task, s");
+  AddQuantityOption(cmd, "--cable-drag", o->cable_drag, Unit::kNewtonMeterSecond, "sim: drag on the pivot the controller does not model, N*m*s/rad");
   cmd->add_flag("--realtime", o->realtime, "pace the loop on the wall clock at the control rate");
-  cmd->add_option("--spin", o->spin, "real time: busy-wait this long before each deadline, s")->capture_default_str();
+  AddQuantityOption(cmd, "--spin", o->spin, Unit::kSecond, "real time: busy-wait this long before each deadline, s");
   cmd->add_option("--cpu", o->cpu, "real time: pin the control loop to this CPU (-1: no pinning)")->capture_default_str();
   cmd->add_flag("--allow-cpu-idle", o->allow_cpu_idle,
                 "real time: let the CPUs enter idle states (by default they are held off while the loop runs)");

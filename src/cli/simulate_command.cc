@@ -55,8 +55,8 @@ struct SimulateOptions {
 };
 
 std::vector<double> ParseNumbers(const std::string& text, std::size_t count, const std::string& flag,
-                                 const std::string& expected) {
-  const std::vector<double> values = ParseNumberList(text, ',', flag, expected);
+                                 const std::vector<Unit>& units, const std::string& expected) {
+  const std::vector<double> values = ParseQuantityList(text, ',', flag, units, expected);
   if (values.size() != count) throw InputError(flag, "", fmt::format("'{}': expected {}", text, expected));
   return values;
 }
@@ -151,14 +151,14 @@ model::State MakeStart(const SimulateOptions& o, const model::Parameters& plant,
   }
   model::State x = model::State::Zero();
   if (!o.initial.empty()) {
-    const auto v = ParseNumbers(o.initial, 4, "--initial", "theta1,theta2,theta1_dot,theta2_dot (rad, rad/s)");
+    const auto v = ParseNumbers(o.initial, 4, "--initial", kStateUnits, "theta1,theta2,theta1_dot,theta2_dot (rad, rad/s)");
     x << v[0], v[1], v[2], v[3];
     model::RequirePlausibleState(x, "--initial", "");
     description = "initial state given";
   } else if (o.start.empty() || o.start == "hanging") {
     description = "hanging at rest";
   } else if (o.start.rfind("ladder:", 0) == 0) {
-    const double d = ParseNumbers(o.start.substr(7), 1, "--start", "ladder:D with D in m")[0];
+    const double d = ParseNumbers(o.start.substr(7), 1, "--start", {Unit::kMeter}, "ladder:D with D in m")[0];
     model::RequireReachable(plant, d, "--start", "");
     x = model::LadderStartState(plant, d);
     if (bars.empty()) bars.emplace_back(d, 0.0);  // the next rung, at the pivot's height
@@ -220,7 +220,7 @@ Simulation BuildSimulation(const SimulateOptions& o, const SimulateInputs& in) {
   Simulation s;
   s.source = MakeSource(o, in.controller_model, in.cfg);
   for (const std::string& bar : o.bars) {
-    const auto v = ParseNumbers(bar, 2, "--bar", "X,Y (m, relative to the pivot)");
+    const auto v = ParseNumbers(bar, 2, "--bar", {Unit::kMeter}, "X,Y (m, relative to the pivot)");
     s.options.bars.emplace_back(v[0], v[1]);
   }
   SimulateOptions resolved = o;
@@ -369,24 +369,24 @@ Runner AddSimulateCommand(CLI::App& app) {
   cmd->add_option("--model", o->model, "plant model: preset name or YAML path (default: the config's model, else table1)");
   cmd->add_option("--controller-model", o->controller_model, "model the law cancels (default: the plant's)");
   cmd->add_option("--controller", o->controller, "a law kind: ladder (eq. 8) or swingup (eq. 9)");
-  cmd->add_option("--omega", o->omega, "target frequency omega, rad/s");
-  cmd->add_option("--ke", o->ke, "swing-up energy gain K_e");
+  AddQuantityOption(cmd, "--omega", o->omega, Unit::kRadianPerSecond, "target frequency omega, rad/s");
+  AddQuantityOption(cmd, "--ke", o->ke, Unit::kSecondPerRadian2, "swing-up energy gain K_e, s/rad^2");
   cmd->add_option("--energy-ratio", o->energy_ratio, "swing-up E* = R * (1/2) omega^2 (pi/2)^2 (default 1.1)");
   cmd->add_option("--pumping", o->pumping, "velocity (eq. 9, default) or printed-eq10 (comparison only)");
   cmd->add_option("--law-field", o->law_fields, "FIELD=VALUE: any field of the --controller law, with its unit (repeatable)");
   cmd->add_option("--voltage", o->voltage, "open-loop input: zero | step:V | sin:V,HZ | FILE.csv");
   cmd->add_option("--start", o->start, "ladder:D (both hands on bars D m apart) or hanging");
   cmd->add_option("--initial", o->initial, "theta1,theta2,theta1_dot,theta2_dot (rad, rad/s)");
-  cmd->add_option("--kick-speed", o->kick_speed, "ideal elbow impulse leaving theta_dot = S rad/s");
-  cmd->add_option("--kick-voltage", o->kick_voltage, "voltage pulse V before the controller starts");
-  cmd->add_option("--kick-duration", o->kick_duration, "length of the voltage pulse, s");
-  cmd->add_option("--duration", o->duration, "end time, s")->capture_default_str();
+  AddQuantityOption(cmd, "--kick-speed", o->kick_speed, Unit::kRadianPerSecond, "ideal elbow impulse leaving theta_dot = S rad/s");
+  AddQuantityOption(cmd, "--kick-voltage", o->kick_voltage, Unit::kVolt, "voltage pulse V before the controller starts");
+  AddQuantityOption(cmd, "--kick-duration", o->kick_duration, Unit::kSecond, "length of the voltage pulse, s");
+  AddQuantityOption(cmd, "--duration", o->duration, Unit::kSecond, "end time, s");
   cmd->add_option("--bar", o->bars, "target bar X,Y in m relative to the pivot (repeatable)");
-  cmd->add_option("--tolerance", o->tolerance, "capture tolerance, m (default: the config's, else 0.02)");
+  AddQuantityOption(cmd, "--tolerance", o->tolerance, Unit::kMeter, "capture tolerance, m (default: the config's, else 0.02)");
   cmd->add_flag("--no-stop-at-capture", o->keep_going, "keep simulating after a capture");
   cmd->add_flag("--no-stop-at-joint-limit", o->ignore_joint_limit,
                 "record reaching the model's theta2 limit as an event but keep simulating");
-  cmd->add_option("--output-rate", o->output_rate, "trajectory samples per second, Hz")->capture_default_str();
+  AddQuantityOption(cmd, "--output-rate", o->output_rate, Unit::kHertz, "trajectory samples per second, Hz");
   cmd->add_option("--rtol", o->rtol, "relative tolerance of the integrator (--method, default dopri5)")
       ->capture_default_str();
   cmd->add_option("--atol", o->atol, "absolute tolerance of the integrator (--method, default dopri5)")

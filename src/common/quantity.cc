@@ -158,11 +158,11 @@ double UnitScale(std::string_view spelling, Unit unit) {
 std::string UnitExpectation(Unit unit) {
   const Dimension& d = DimensionOf(unit);
   if (unit == Unit::kDimensionless) return d.name;
-  std::string others;
+  std::string out = fmt::format("{}: {}", d.name, d.spellings.front().text);
   for (std::size_t i = 1; i < d.spellings.size(); ++i) {
-    others += fmt::format("{}{}", i > 1 ? ", " : "", d.spellings[i].text);
+    out += fmt::format("{}{}", i + 1 == d.spellings.size() ? " or " : ", ", d.spellings[i].text);
   }
-  return fmt::format("{} in {}{}", d.name, UnitName(unit), others.empty() ? "" : " (or " + others + ")");
+  return out;
 }
 
 double ParseFraction(std::string_view text, const std::string& source, const std::string& field) {

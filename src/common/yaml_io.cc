@@ -1,5 +1,7 @@
 #include "common/yaml_io.h"
 
+#include "brachio/common/suggest.h"
+
 #include "brachio/io/read_file.h"
 
 #include <fmt/format.h>
@@ -91,7 +93,8 @@ void RejectUnknownKeys(const YAML::Node& node, const std::vector<std::string>& a
       const std::string line = kv.first.Mark().is_null() || kv.first.Mark().line < 0
                                    ? std::string()
                                    : fmt::format("line {}; ", kv.first.Mark().line + 1);
-      throw InputError(source, where + key, fmt::format("unknown key ({}expected one of: {})", line, list));
+      throw InputError(source, where + key,
+                       fmt::format("unknown key{} ({}expected one of: {})", DidYouMean(key, allowed_list), line, list));
     }
   }
 }

@@ -136,7 +136,8 @@ class FieldReader {
         return;
       }
     }
-    throw InputError(source_, Where() + name, "'" + node.Scalar() + "': expected " + ChoiceList(names));
+    throw InputError(source_, Where() + name,
+                     "'" + node.Scalar() + "': expected " + ChoiceList(names) + DidYouMean(node.Scalar(), NamesOf(names)));
   }
   void Text(const char* name, std::string& value, Doc, bool optional = false);
   /// An optional map of free texts (key: text), in file order; keys unique, all UTF-8.

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "brachio/common/error.h"
+#include "brachio/common/suggest.h"
 #include "common/yaml_io.h"
 
 namespace brachio::model {
@@ -62,7 +63,8 @@ RobotModel LoadModel(const std::string& name_or_path) {
     std::string list;
     for (const auto& n : PresetNames()) list += (list.empty() ? "" : ", ") + n;
     throw InputError(name_or_path, "model",
-                     fmt::format("unknown preset (expected one of {}, or a path to a .yaml file)", list));
+                     fmt::format("unknown preset{} (expected one of {}, or a path to a .yaml file)",
+                                 DidYouMean(name_or_path, PresetNames()), list));
   }
   return ParseModel(yaml::ReadFileText(name_or_path, "model"), name_or_path);
 }

@@ -15,8 +15,10 @@
 #include <cstddef>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "brachio/common/error.h"
+#include "brachio/common/suggest.h"
 
 namespace brachio {
 
@@ -89,13 +91,24 @@ std::string ChoiceList(const char* separator = " or ") {
   return ChoiceList<E>(Names(E{}), separator);
 }
 
+/// The names of a table, for NearestName and DidYouMean (common/suggest.h).
+template <class E>
+std::vector<std::string> NamesOf(NameList<E> names) {
+  std::vector<std::string> out;
+  for (const ChoiceName<E>& n : names) out.emplace_back(n.name);
+  return out;
+}
+
 /// The value of E named `text`; throws InputError(source, field, "'text': expected " +
-/// ChoiceList<E>(separator)) otherwise.
+/// ChoiceList<E>(separator)), with the nearest name when one is near ("did you mean"), otherwise.
 template <class E>
 E ParseChoice(const std::string& text, const std::string& source, const std::string& field = "",
               const char* separator = " or ") {
   E value{};
-  if (!ParseName(text, value)) throw InputError(source, field, "'" + text + "': expected " + ChoiceList<E>(separator));
+  if (!ParseName(text, value)) {
+    throw InputError(source, field,
+                     "'" + text + "': expected " + ChoiceList<E>(separator) + DidYouMean(text, NamesOf<E>(Names(E{}))));
+  }
   return value;
 }
 

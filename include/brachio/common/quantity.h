@@ -50,7 +50,7 @@ double ParseQuantity(std::string_view text, Unit unit, const std::string& source
 /// or 0 when `spelling` is not a unit of that dimension. Spelled as ParseQuantity takes it.
 double UnitScale(std::string_view spelling, Unit unit);
 
-/// What a field of `unit` takes, for messages: "a length in m (or km, cm, mm, um)".
+/// What a field of `unit` takes, for messages: "a length: m, km, cm, mm or um".
 std::string UnitExpectation(Unit unit);
 
 /// Parses a fraction written as a percentage ("30 %") or bare ("0.3") and returns it (0.3).
