@@ -75,7 +75,10 @@ std::string DescribeParseError(const CLI::App& app, const CLI::ParseError& e) {
     const auto equals = message.find(" = ");
     if (colon != std::string::npos && equals != std::string::npos && equals > colon) {
       const std::string flag = message.substr(colon + 2, equals - colon - 2);
-      return flag + ": '" + message.substr(equals + 3) + "' is not a valid value (expected a number)";
+      const CLI::Option* o = FindOption(app, flag);
+      const bool integer = o && o->get_type_name().find("INT") != std::string::npos;
+      return flag + ": '" + message.substr(equals + 3) + "' is not a valid value (expected " +
+             (integer ? "an integer" : "a number") + ")";
     }
   }
   if (code == static_cast<int>(CLI::ExitCodes::ArgumentMismatch)) {

@@ -243,9 +243,11 @@ std::string Bounds::Describe(Unit unit) const {
 namespace brachio {
 
 std::string Bounds::DescribeWithPlausible(Unit unit) const {
-  if (!std::isfinite(plausible)) return Describe(unit);
   const std::string u = unit == Unit::kDimensionless ? "" : " " + std::string(UnitName(unit));
-  return fmt::format("{}, at most {}{}", Describe(unit), FormatNumber(plausible), u);
+  std::string out = Describe(unit);
+  if (plausible_least > 0.0) out += fmt::format(", at least {}{}{}", FormatNumber(plausible_least), u, Contains(0.0) ? " or 0" : "");
+  if (std::isfinite(plausible)) out += fmt::format(", at most {}{}", FormatNumber(plausible), u);
+  return out;
 }
 
 }  // namespace brachio

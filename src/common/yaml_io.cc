@@ -268,9 +268,12 @@ void FieldChecker::Quantity(const char* name, double value, Unit unit, const Bou
   }
   if (!bounds.Plausible(value)) {
     const std::string u = unit == Unit::kDimensionless ? "" : " " + std::string(UnitName(unit));
+    const bool small = value != 0.0 && std::fabs(value) < bounds.plausible_least;
     throw InputError(source_, where_.back() + name,
-                     fmt::format("{}{} is implausible (expected at most {}{})", FormatNumber(value), u,
-                                 FormatNumber(bounds.plausible), u));
+                     small ? fmt::format("{}{} is implausible (expected at least {}{}{})", FormatNumber(value), u,
+                                         FormatNumber(bounds.plausible_least), u, bounds.Contains(0.0) ? ", or 0" : "")
+                           : fmt::format("{}{} is implausible (expected at most {}{})", FormatNumber(value), u,
+                                         FormatNumber(bounds.plausible), u));
   }
 }
 

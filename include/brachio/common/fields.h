@@ -36,7 +36,8 @@ namespace brachio {
 
 /// The interval a field's value must lie in (always finite), and how an error says it. A value
 /// inside it but above `plausible` is refused as implausible (a typo or a wrong unit: a robot a
-/// person can carry, not a crane).
+/// person can carry, not a crane), and so is a value other than 0 nearer to 0 than
+/// `plausible_least` (a link of 1e-300 m is no robot either).
 struct Bounds {
   double lower = -std::numeric_limits<double>::infinity();
   double upper = std::numeric_limits<double>::infinity();
@@ -44,6 +45,7 @@ struct Bounds {
   bool upper_open = false;
   bool non_zero = false;  ///< 0 is excluded (a signed quantity whose sign matters)
   double plausible = std::numeric_limits<double>::infinity();  ///< the largest plausible value
+  double plausible_least = 0.0;  ///< the smallest plausible magnitude other than 0
 
   static constexpr Bounds Any() { return {}; }
   static constexpr Bounds Positive() { return {0.0, std::numeric_limits<double>::infinity(), true, false, false}; }
@@ -66,6 +68,14 @@ struct Bounds {
     return b;
   }
 
+  /// The same interval, with values other than 0 of a magnitude below `least` refused as
+  /// implausible.
+  constexpr Bounds PlausibleFrom(double least) const {
+    Bounds b = *this;
+    b.plausible_least = least;
+    return b;
+  }
+
   /// Within the interval (finite, and not 0 when non_zero); says nothing of plausibility.
   bool Contains(double x) const noexcept {
     if (!std::isfinite(x)) return false;
@@ -74,10 +84,13 @@ struct Bounds {
     if (upper_open ? !(x < upper) : !(x <= upper)) return false;
     return true;
   }
-  bool Plausible(double x) const noexcept { return !(x > plausible); }
+  bool Plausible(double x) const noexcept {
+    return !(x > plausible) && !(x != 0.0 && std::fabs(x) < plausible_least);
+  }
   /// "> 0 rad/s", "0 < x <= 2 s", "50 to 20000 Hz", "a non-zero number of V".
   std::string Describe(Unit unit) const;
-  /// Describe(), with the plausible largest value when there is one ("> 0 kg, at most 1000 kg").
+  /// Describe(), with the plausible smallest and largest values when there are ("> 0 kg, at
+  /// least 1e-06 kg, at most 1000 kg").
   std::string DescribeWithPlausible(Unit unit) const;
 };
 

@@ -83,6 +83,13 @@ struct RobotModel {
 /// unit, and is refused rather than simulated into meaningless (or non-finite) results.
 inline constexpr double kMaxMass = 1000.0;            ///< kg
 inline constexpr double kMaxInertia = 1000.0;         ///< kg·m²
+/// The smallest plausible link mass, length, centre-of-mass distance and inertia other than 0
+/// (a milligram, a tenth of a millimetre, a nanometre, 1e-12 kg·m²): smaller is a typo or a
+/// wrong unit. The identification clamps masses at the same least value.
+inline constexpr double kLeastMass = 1e-6;            ///< kg
+inline constexpr double kLeastLength = 1e-4;          ///< m
+inline constexpr double kLeastOffset = 1e-9;          ///< m
+inline constexpr double kLeastInertia = 1e-12;        ///< kg·m²
 inline constexpr double kMaxLength = 100.0;           ///< m
 inline constexpr double kMaxFriction = 1000.0;        ///< N·m·s/rad (viscous), N·m (Coulomb)
 inline constexpr double kMaxTorqueConstant = 1000.0;  ///< N·m/V
@@ -106,18 +113,24 @@ using LimitField = QuantityField<Limits>;
 
 /// The parameters in the order files list them.
 inline constexpr std::array<ParameterField, 14> kParameterFields = {{
-    {"m1", &Parameters::m1, Unit::kKilogram, Bounds::Positive().PlausibleUpTo(kMaxMass),
+    {"m1", &Parameters::m1, Unit::kKilogram, Bounds::Positive().PlausibleFrom(kLeastMass).PlausibleUpTo(kMaxMass),
      "mass of link 1 (pivot side, with the elbow motors)"},
-    {"m2", &Parameters::m2, Unit::kKilogram, Bounds::Positive().PlausibleUpTo(kMaxMass), "mass of link 2"},
-    {"I1", &Parameters::I1, Unit::kKilogramMeter2, Bounds::NonNegative().PlausibleUpTo(kMaxInertia),
+    {"m2", &Parameters::m2, Unit::kKilogram, Bounds::Positive().PlausibleFrom(kLeastMass).PlausibleUpTo(kMaxMass),
+     "mass of link 2"},
+    {"I1", &Parameters::I1, Unit::kKilogramMeter2,
+     Bounds::NonNegative().PlausibleFrom(kLeastInertia).PlausibleUpTo(kMaxInertia),
      "inertia of link 1 about its centre of mass"},
-    {"I2", &Parameters::I2, Unit::kKilogramMeter2, Bounds::NonNegative().PlausibleUpTo(kMaxInertia),
+    {"I2", &Parameters::I2, Unit::kKilogramMeter2,
+     Bounds::NonNegative().PlausibleFrom(kLeastInertia).PlausibleUpTo(kMaxInertia),
      "inertia of link 2 about its centre of mass"},
-    {"l1", &Parameters::l1, Unit::kMeter, Bounds::Positive().PlausibleUpTo(kMaxLength), "length of link 1 (pivot to elbow)"},
-    {"l2", &Parameters::l2, Unit::kMeter, Bounds::Positive().PlausibleUpTo(kMaxLength),
+    {"l1", &Parameters::l1, Unit::kMeter, Bounds::Positive().PlausibleFrom(kLeastLength).PlausibleUpTo(kMaxLength),
+     "length of link 1 (pivot to elbow)"},
+    {"l2", &Parameters::l2, Unit::kMeter, Bounds::Positive().PlausibleFrom(kLeastLength).PlausibleUpTo(kMaxLength),
      "length of link 2 (elbow to free gripper)"},
-    {"lc1", &Parameters::lc1, Unit::kMeter, Bounds::NonNegative(), "pivot to centre of mass of link 1"},
-    {"lc2", &Parameters::lc2, Unit::kMeter, Bounds::NonNegative(), "elbow to centre of mass of link 2"},
+    {"lc1", &Parameters::lc1, Unit::kMeter, Bounds::NonNegative().PlausibleFrom(kLeastOffset),
+     "pivot to centre of mass of link 1"},
+    {"lc2", &Parameters::lc2, Unit::kMeter, Bounds::NonNegative().PlausibleFrom(kLeastOffset),
+     "elbow to centre of mass of link 2"},
     {"d1", &Parameters::d1, Unit::kNewtonMeterSecond, Bounds::NonNegative().PlausibleUpTo(kMaxFriction),
      "viscous friction at the pivot"},
     {"d2", &Parameters::d2, Unit::kNewtonMeterSecond, Bounds::NonNegative().PlausibleUpTo(kMaxFriction),
