@@ -177,7 +177,9 @@ target_link_libraries(brachio PRIVATE brachio::core CLI11::CLI11 nlohmann_json::
 target_compile_options(brachio PRIVATE ${BRACHIO_WARNINGS})
 target_compile_definitions(brachio PRIVATE ${BRACHIO_DEFINITIONS})
 
-add_executable(brachio-emulator src/emulator/main.cc)
+# The emulator shares the command's flag helpers (quantities with units, parse errors).
+add_executable(brachio-emulator src/emulator/main.cc src/cli/cli_util.cc)
+target_include_directories(brachio-emulator PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(brachio-emulator PRIVATE brachio::core CLI11::CLI11 fmt::fmt)
 target_compile_options(brachio-emulator PRIVATE ${BRACHIO_WARNINGS})
 target_compile_definitions(brachio-emulator PRIVATE ${BRACHIO_DEFINITIONS})

@@ -500,3 +500,44 @@ TEST_F(BadInput, IdentifyRefusesBadLogsMapsAndRequests) {
                           {"usable equations"}, 1};
   Check(short_log);
 }
+
+// --- units where people type them, and errors that help (did you mean) -------------------------
+
+TEST_F(BadInput, UnitsOfTheWrongDimensionAndTyposAreNamed) {
+  const std::map<std::string, std::string> with_u = {{"c.yaml", Config()}, {"u.yaml", Source("problems/uncertainty-paper.yaml")}};
+  const std::vector<Case> cases = {
+      {"spacing_wrong_dimension", {}, {"design", "ladder", "--spacing", "3s"}, {"--spacing", "unit 's' is wrong", "a length"}},
+      {"spacing_grid_wrong_dimension", {}, {"design", "ladder", "--spacing", "0.5 m:0.7 s:3"}, {"--spacing", "unit 's'"}},
+      {"tolerance_wrong_dimension", {}, {"simulate", "--voltage", "zero", "--tolerance", "2 kg"}, {"--tolerance", "unit 'kg'"}},
+      {"duration_junk", {}, {"simulate", "--voltage", "zero", "--duration", "long"}, {"--duration", "'long' is not a quantity"}},
+      {"omega_wrong_dimension", {}, {"simulate", "--controller", "ladder", "--omega", "3 Hz"}, {"--omega", "an angular speed"}},
+      {"bar_wrong_dimension", {}, {"simulate", "--voltage", "zero", "--bar", "0.6,0 deg"}, {"--bar", "unit 'deg'"}},
+      {"samples_junk", with_u, {"verify", "c.yaml", "--uncertainty", "u.yaml", "--samples", "ten"}, {"--samples", "an integer"}},
+      {"model_unit_wrong_dimension", {{"m.yaml", Replace(Model(), "m1: 3.499 kg", "m1: 3.499 m")}}, {"model", "show", "m.yaml"},
+       {"m.yaml", "parameters.m1", "unit 'm' is wrong", "a mass"}},
+      {"length_tiny", {{"m.yaml", Replace(Model(), "l1: 0.50 m", "l1: 1e-300 m")}}, {"model", "show", "m.yaml"},
+       {"m.yaml", "parameters.l1", "implausible", "at least"}},
+      {"mass_tiny", {{"m.yaml", Replace(Model(), "m2: 1.232 kg", "m2: 1e-300 kg")}}, {"model", "show", "m.yaml"},
+       {"m.yaml", "parameters.m2", "implausible"}},
+      {"inertia_tiny", {{"m.yaml", Replace(Model(), "I1: 0.090 kg*m^2", "I1: 1e-300 kg*m^2")}}, {"model", "show", "m.yaml"},
+       {"m.yaml", "parameters.I1", "implausible", "or 0"}},
+      {"offset_tiny", {{"m.yaml", Replace(Model(), "lc2: 0.333 m", "lc2: 1e-300 m")}}, {"model", "show", "m.yaml"},
+       {"m.yaml", "parameters.lc2", "implausible"}},
+      // The option first, before any value given to it.
+      {"unknown_option_first", {}, {"simulate", "--bogus", "1"}, {"error: --bogus: unknown option (see --help)"}},
+      {"option_did_you_mean", {}, {"design", "ladder", "--spacing", "0.6", "--tolerence", "0.02"},
+       {"error: --tolerence: unknown option", "did you mean --tolerance?"}},
+      {"option_did_you_mean_with_value", {}, {"simulate", "--duratoin=2"}, {"--duratoin", "did you mean --duration?"}},
+      {"option_far_from_any", {}, {"simulate", "--zzzzzzzz"}, {"--zzzzzzzz: unknown option (see --help)"}},
+      {"command_did_you_mean", {}, {"simulat"}, {"simulat: unknown command", "did you mean simulate?"}},
+      {"preset_did_you_mean", {}, {"design", "ladder", "--spacing", "0.6", "--model", "tabel1"},
+       {"--model", "tabel1", "did you mean table1?"}},
+      {"choice_did_you_mean", {}, {"design", "ladder", "--spacing", "0.6", "--condition", "symetric"},
+       {"--condition", "did you mean symmetric?"}},
+      {"file_key_did_you_mean", {{"m.yaml", Replace(Model(), "limits:", "limts:")}}, {"model", "show", "m.yaml"},
+       {"m.yaml", "limts", "unknown key", "did you mean limits?"}},
+      {"file_choice_did_you_mean", {{"p.yaml", Replace(Problem(), "condition: symmetric", "condition: symetric")}},
+       {"design", "p.yaml"}, {"p.yaml", "ladder.condition", "did you mean symmetric?"}},
+  };
+  for (const Case& c : cases) Check(c);
+}

@@ -123,6 +123,21 @@ TEST_F(DesignCli, SingleSpacingJson) {
   EXPECT_TRUE(WorkFiles().empty());
 }
 
+// A spacing with its unit designs exactly what the bare number in m does (the prefix is applied
+// to the decimal text, so 60 cm is the double 0.6); a unit of another dimension is refused.
+TEST_F(DesignCli, SpacingTakesUnits) {
+  const nlohmann::json bare = ExpectSuccess({"design", "ladder", "--spacing", "0.6", "--json"});
+  for (const char* spacing : {"60cm", "60 cm", "0.6m", "0.6 m", "600 mm"}) {
+    SCOPED_TRACE(spacing);
+    const nlohmann::json j = ExpectSuccess({"design", "ladder", "--spacing", spacing, "--json"});
+    EXPECT_EQ(j.value("spacing", 0.0), 0.6);
+    EXPECT_EQ(j.value("omega", 0.0), bare.value("omega", 1.0));
+  }
+  ExpectBadInput({"design", "ladder", "--spacing", "3s"}, {"--spacing", "unit 's' is wrong", "a length"});
+  ExpectBadInput({"design", "ladder", "--spacing", "0.6,3 s"}, {"--spacing", "unit 's' is wrong"});
+  ExpectBadInput({"design", "ladder", "--spacing", "50 cm:70 kg:3"}, {"--spacing", "unit 'kg' is wrong"});
+}
+
 // Design → config → check → simulate: the artefact drives a run that captures the next bar.
 TEST_F(DesignCli, ConfigCheckAndSimulate) {
   const nlohmann::json design = ExpectSuccess({"design", "ladder", "--spacing", "0.6", "-o", "c.yaml", "--json"});

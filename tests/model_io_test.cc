@@ -241,6 +241,35 @@ TEST(Presets, PointMassIsTheSimplifiedModel) {
   EXPECT_EQ(p.g, 9.81);
 }
 
+// A model written in other units of the same dimensions reads as the same doubles (the prefix is
+// applied to the decimal text); what brachio writes back stays in the canonical SI units.
+TEST(ModelUnits, PrefixedUnitsReadAsTheirSiValue) {
+  std::string text = Table1Text();
+  for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{{"m1: 3.499 kg", "m1: 3499 g"},
+                                                                                {"I1: 0.090 kg*m^2", "I1: 900 kg*cm^2"},
+                                                                                {"l1: 0.50 m", "l1: 50 cm"},
+                                                                                {"lc1: 0.414 m", "lc1: 414 mm"},
+                                                                                {"lc2: 0.333 m", "lc2: 33.3cm"},
+                                                                                {"c2: 0.45 N*m", "c2: 450 mN*m"},
+                                                                                {"voltage: 10 V", "voltage: 10000 mV"},
+                                                                                {"elbow_speed: 720 deg/s", "elbow_speed: 120 rpm"}}) {
+    const auto at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  }
+  const RobotModel si = ParseModel(Table1Text(), "table1.yaml");
+  const RobotModel prefixed = ParseModel(text, "prefixed.yaml");
+  for (const auto& f : model::ParameterFields()) {
+    EXPECT_EQ(prefixed.parameters.*f.member, si.parameters.*f.member) << f.name;
+  }
+  EXPECT_EQ(prefixed.parameters.lc2, 0.333);
+  EXPECT_EQ(prefixed.limits.voltage, 10.0);
+  EXPECT_DOUBLE_EQ(prefixed.limits.elbow_speed, si.limits.elbow_speed);  // 120 rpm = 720 deg/s = 4π rad/s
+  const std::string written = ModelToYaml(prefixed);
+  EXPECT_NE(written.find("l1: 0.5 m"), std::string::npos) << written;
+  EXPECT_EQ(written.find(" cm"), std::string::npos) << written;
+}
+
 // --- round trip ----------------------------------------------------------------------------
 
 void ExpectRoundTrip(const RobotModel& m) {

@@ -11,6 +11,7 @@
 #include <filesystem>
 
 #include "brachio/common/error.h"
+#include "brachio/common/suggest.h"
 #include "brachio/model/model_io.h"
 
 namespace brachio::cli {
@@ -104,6 +105,87 @@ std::vector<double> ParseGrid(const std::string& text, const std::string& flag, 
   for (int i = 0; i < n; ++i) grid.push_back(parts[0] + (parts[1] - parts[0]) * i / (n - 1));
   return grid;
 }
+
+namespace {
+
+// The option called `name` on the command line's subcommands (deepest first), or nullptr.
+const CLI::Option* FindOption(const CLI::App& app, const std::string& name) {
+  for (const CLI::App* sub : app.get_subcommands()) {
+    if (const CLI::Option* o = FindOption(*sub, name)) return o;
+  }
+  return app.get_option_no_throw(name);
+}
+
+// The subcommand the command line chose (the deepest), or the app itself.
+const CLI::App& ChosenCommand(const CLI::App& app) {
+  for (const CLI::App* sub : app.get_subcommands()) return ChosenCommand(*sub);
+  return app;
+}
+
+// Every spelling of the options of `command` ("--tolerance", "-o", "--output").
+std::vector<std::string> OptionNames(const CLI::App& command) {
+  std::vector<std::string> names;
+  for (const CLI::Option* o : command.get_options()) {
+    for (const std::string& l : o->get_lnames()) names.push_back("--" + l);
+    for (const std::string& s : o->get_snames()) names.push_back("-" + s);
+  }
+  return names;
+}
+
+// What CLI11 could not place: the first unknown option (before any value it was given), with the
+// chosen command's option nearest to it; else the first argument nothing takes.
+std::string DescribeExtras(const CLI::App& app) {
+  const CLI::App& command = ChosenCommand(app);
+  const std::vector<std::string> extras = app.remaining(true);
+  for (const std::string& arg : extras) {
+    if (arg.size() < 2 || arg[0] != '-' || (arg[1] >= '0' && arg[1] <= '9') || arg[1] == '.') continue;
+    const std::string option = arg.substr(0, arg.find('='));
+    return option + ": unknown option" + DidYouMean(option, OptionNames(command)) + " (see --help)";
+  }
+  const std::string first = extras.empty() ? std::string("?") : extras.front();
+  return "'" + first + "': unexpected argument (see --help)";
+}
+
+}  // namespace
+
+std::string DescribeParseError(const CLI::App& app, const CLI::ParseError& e) {
+  const int code = e.get_exit_code();
+  const std::string message = e.what();
+  if (code == static_cast<int>(CLI::ExitCodes::RequiredError)) {
+    // "--spacing is required": say what is expected.
+    const auto space = message.find(' ');
+    const std::string flag = message.substr(0, space);
+    if (const CLI::Option* o = FindOption(app, flag)) {
+      return flag + ": missing (required: " + o->get_description() + ")";
+    }
+  }
+  if (code == static_cast<int>(CLI::ExitCodes::ExtrasError)) return DescribeExtras(app);
+  if (code == static_cast<int>(CLI::ExitCodes::ConversionError)) {
+    // "Could not convert: --omega = abc"
+    const auto colon = message.find(": ");
+    const auto equals = message.find(" = ");
+    if (colon != std::string::npos && equals != std::string::npos && equals > colon) {
+      const std::string flag = message.substr(colon + 2, equals - colon - 2);
+      const CLI::Option* o = FindOption(app, flag);
+      const bool integer = o && o->get_type_name().find("INT") != std::string::npos;
+      return flag + ": '" + message.substr(equals + 3) + "' is not a valid value (expected " +
+             (integer ? "an integer" : "a number") + ")";
+    }
+  }
+  if (code == static_cast<int>(CLI::ExitCodes::ArgumentMismatch)) {
+    const auto colon = message.find(": ");
+    // "--config: 1 required TEXT missing": the flag came last, without its value.
+    if (colon != std::string::npos && message.find(" required ") != std::string::npos &&
+        message.size() >= 8 && message.compare(message.size() - 8, 8, " missing") == 0) {
+      const CLI::Option* o = FindOption(app, message.substr(0, colon));
+      return message.substr(0, colon) + ": its value is missing" +
+             (o ? " (expected " + o->get_description() + ")" : std::string());
+    }
+    if (colon != std::string::npos) return message.substr(0, colon) + ": given more than once or with the wrong number of values";
+  }
+  return message;
+}
+
 
 void RequireOutputDirectory(const std::string& path, const std::string& flag) {
   if (path.empty()) return;

@@ -47,6 +47,10 @@ std::vector<double> ParseNumberList(const std::string& text, char separator, con
 std::vector<double> ParseGrid(const std::string& text, const std::string& flag, int max_count,
                               Unit unit = Unit::kDimensionless);
 
+/// CLI11's parse error as the project's one-line message without "error: " (the option before
+/// its value, "did you mean" for an unknown option, what a required option expects).
+std::string DescribeParseError(const CLI::App& app, const CLI::ParseError& e);
+
 /// Throws InputError(flag) unless the directory an output path goes into exists (checked
 /// before any work, so that a run never ends in an unwritable output).
 void RequireOutputDirectory(const std::string& path, const std::string& flag);

@@ -40,6 +40,7 @@
 #include "brachio/runtime/start_pose.h"
 #include "brachio/runtime/supervisor.h"
 #include "brachio/runtime/udp_link.h"
+#include "cli/cli_util.h"
 
 namespace {
 
@@ -282,10 +283,11 @@ int main(int argc, char** argv) {
   app.add_option("--seed", o.seed, "seed of sensors, grippers and faults")->capture_default_str();
   app.add_flag("--lockstep", o.lockstep, "advance one tick per command, as fast as the link allows");
   app.add_option("--faults", o.faults, "drop=P,dup=P,reorder=P,corrupt=P,stall=MS@T,freeze@T,nan@T (T: s of robot time after the first command)");
-  app.add_option("--idle-exit", o.idle_exit, "exit after this many seconds without commands")->capture_default_str();
-  app.add_option("--cable-drag", o.cable_drag, "drag on the pivot the controller does not model, N*m*s/rad")->capture_default_str();
+  brachio::cli::AddQuantityOption(&app, "--idle-exit", o.idle_exit, brachio::Unit::kSecond, "exit after this long without commands, s");
+  brachio::cli::AddQuantityOption(&app, "--cable-drag", o.cable_drag, brachio::Unit::kNewtonMeterSecond,
+                                  "drag on the pivot the controller does not model, N*m*s/rad");
   app.add_option("--fault-log", o.fault_log, "write what became of each reading (sequence,robot_time,fate) here");
-  app.add_option("--spin", o.spin, "real time: busy-wait this long before each tick, s")->capture_default_str();
+  brachio::cli::AddQuantityOption(&app, "--spin", o.spin, brachio::Unit::kSecond, "real time: busy-wait this long before each tick, s");
   app.add_option("--cpu", o.cpu, "real time: pin to this CPU (-1: no pinning)")->capture_default_str();
   app.add_flag("--allow-cpu-idle", o.allow_cpu_idle,
                "real time: let the CPUs enter idle states (by default they are held off while the robot runs)");
@@ -296,13 +298,16 @@ int main(int argc, char** argv) {
       std::printf("%s", app.help().c_str());
       return 0;
     }
-    std::fprintf(stderr, "error: %s\n", e.what());
+    std::fprintf(stderr, "error: %s\n", brachio::cli::Printable(brachio::cli::DescribeParseError(app, e)).c_str());
+    return 2;
+  } catch (const brachio::InputError& e) {
+    std::fprintf(stderr, "error: %s\n", brachio::cli::Printable(e.text()).c_str());
     return 2;
   }
   try {
     return Serve(o);
   } catch (const brachio::InputError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
+    std::fprintf(stderr, "error: %s\n", brachio::cli::Printable(e.text()).c_str());
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: internal: %s\n", e.what());
