@@ -536,6 +536,11 @@ TEST_F(BadInput, UnitsOfTheWrongDimensionAndTyposAreNamed) {
        {"--condition", "did you mean symmetric?"}},
       {"file_key_did_you_mean", {{"m.yaml", Replace(Model(), "limits:", "limts:")}}, {"model", "show", "m.yaml"},
        {"m.yaml", "limts", "unknown key", "did you mean limits?"}},
+      {"study_huge_map_names_its_fields",
+       {{"s.yaml", Replace(Replace(Source("studies/swingup-capture-map.yaml"), "count: 60", "count: 10000"), "count: 41", "count: 10000")}},
+       {"study", "s.yaml", "-o", "out"}, {"s.yaml", "parameters.ke.count * parameters.energy_ratio.count", "100000000 rollouts"}},
+      {"emulator_config_missing", {}, {"--config"}, {"--config: its value is missing"}, 2, true},
+      {"emulator_spin_wrong_dimension", {{"c.yaml", Config()}}, {"--config", "c.yaml", "--spin", "3 V"}, {"--spin", "unit 'V'"}, 2, true},
       {"file_choice_did_you_mean", {{"p.yaml", Replace(Problem(), "condition: symmetric", "condition: symetric")}},
        {"design", "p.yaml"}, {"p.yaml", "ladder.condition", "did you mean symmetric?"}},
   };

@@ -42,7 +42,8 @@ std::string Reference() {
       "Written by `brachio formats` from each format's one field description, the one its parser, writer and\n"
       "checks use: regenerate this page with `build/brachio formats > docs/formats.md` (a test compares them).\n"
       "Every number is written with its unit (`0.6 m`, `170 deg` for an angle, `30 %` for a fraction where said);\n"
-      "unknown and repeated keys are refused. A field's path is dotted (`timing.watchdog`); `[]` marks a list's\n"
+      "the unit column gives the SI unit brachio writes, and any unit of the same dimension is read (`60 cm`,\n"
+      "`600 g`, `500 ms`; docs/conventions.md, \"Units\"). Unknown and repeated keys are refused. A field's path is dotted (`timing.watchdog`); `[]` marks a list's\n"
       "elements. `required` fields have no default; the default of an optional field is what a file that omits\n"
       "it gets.\n";
   for (const Format& f : kFormats) out += std::string("\n## ") + f.title + "\n\n" + f.about + "\n\n" + f.table();

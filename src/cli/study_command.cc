@@ -29,7 +29,7 @@ int Run(const StudyOptions& o) {
   if (o.threads < 0 || o.threads > 256) throw InputError("-j", "", fmt::format("{}: expected 1 to 256 threads", o.threads));
   const study::StudyWork work = study::EstimateWork(s);
   if (work.rollouts > o.max_rollouts) {
-    throw InputError(o.file, "parameters",
+    throw InputError(o.file, work.fields.empty() ? "parameters" : work.fields,
                      fmt::format("{} rollouts, about {:.0f} s, is more than the bound of {}; raise it with --max-rollouts",
                                  work.rollouts, work.seconds, o.max_rollouts));
   }

@@ -305,10 +305,14 @@ std::pair<std::size_t, std::size_t> WindowSamples(const MotionLog& log, double f
 
 
 double ColumnUnitScale(ColumnUnit unit) noexcept {
+  // The factors of the one table of unit spellings (common/quantity.h), looked up once.
+  static const double millisecond = UnitScale("ms", Unit::kSecond);
+  static const double degree = UnitScale("deg", Unit::kRadian);
+  static const double degree_per_second = UnitScale("deg/s", Unit::kRadianPerSecond);
   switch (unit) {
-    case ColumnUnit::kMillisecond: return 1e-3;
-    case ColumnUnit::kDegree:
-    case ColumnUnit::kDegreePerSecond: return M_PI / 180.0;
+    case ColumnUnit::kMillisecond: return millisecond;
+    case ColumnUnit::kDegree: return degree;
+    case ColumnUnit::kDegreePerSecond: return degree_per_second;
     case ColumnUnit::kSecond:
     case ColumnUnit::kRadian:
     case ColumnUnit::kRadianPerSecond:

@@ -414,7 +414,8 @@ class LadderRun final : public StudyRun {
   StudyWork Work() const override {
     // A ladder design is about 7 simulations of one swing, about 2 ms in all.
     const LadderSweep& s = study_.sweep;
-    return {7L * s.count * static_cast<long>(s.models.size()), 2e-3 * s.count * static_cast<double>(s.models.size())};
+    return {7L * s.count * static_cast<long>(s.models.size()), 2e-3 * s.count * static_cast<double>(s.models.size()),
+            "parameters.spacing.count * parameters.models"};
   }
 
   std::string NamedInputs() const override {
@@ -522,8 +523,8 @@ class MapRun final : public StudyRun {
   StudyWork Work() const override {
     design::SwingUpProblem p;  // the horizon the map runs with (the default)
     const long rollouts = static_cast<long>(study_.map.ke_count) * study_.map.ratio_count;
-    return {rollouts,
-            static_cast<double>(rollouts) * design::EstimatedRolloutSeconds(p) / std::max(1, study_.map.threads)};
+    return {rollouts, static_cast<double>(rollouts) * design::EstimatedRolloutSeconds(p) / std::max(1, study_.map.threads),
+            "parameters.ke.count * parameters.energy_ratio.count"};
   }
 
   std::string NamedInputs() const override {
@@ -607,7 +608,8 @@ class VerifyRun final : public StudyRun {
     const VerifySweep& v = study_.verify;
     const long rollouts = static_cast<long>(v.configs.size() * v.c2_errors.size() * v.mass_errors.size()) * v.samples;
     // About 1 ms a task on one thread (a ladder task; a swing-up from hanging takes longer).
-    return {rollouts, 1e-3 * static_cast<double>(rollouts) / std::max(1, v.threads)};
+    return {rollouts, 1e-3 * static_cast<double>(rollouts) / std::max(1, v.threads),
+            "parameters.configs * parameters.c2_error * parameters.mass_error * parameters.samples"};
   }
 
   std::string NamedInputs() const override {

@@ -84,12 +84,13 @@ struct RobotModel {
 inline constexpr double kMaxMass = 1000.0;            ///< kg
 inline constexpr double kMaxInertia = 1000.0;         ///< kg·m²
 /// The smallest plausible link mass, length, centre-of-mass distance and inertia other than 0
-/// (a milligram, a tenth of a millimetre, a nanometre, 1e-12 kg·m²): smaller is a typo or a
-/// wrong unit. The identification clamps masses at the same least value.
+/// (a milligram, a tenth of a millimetre, a nanometre, 1e-20 kg·m²: far below a milligram a
+/// tenth of a millimetre from its axis): smaller is a typo or a wrong unit, not a robot. The
+/// identification clamps masses at the same least value.
 inline constexpr double kLeastMass = 1e-6;            ///< kg
 inline constexpr double kLeastLength = 1e-4;          ///< m
 inline constexpr double kLeastOffset = 1e-9;          ///< m
-inline constexpr double kLeastInertia = 1e-12;        ///< kg·m²
+inline constexpr double kLeastInertia = 1e-20;        ///< kg·m²
 inline constexpr double kMaxLength = 100.0;           ///< m
 inline constexpr double kMaxFriction = 1000.0;        ///< N·m·s/rad (viscous), N·m (Coulomb)
 inline constexpr double kMaxTorqueConstant = 1000.0;  ///< N·m/V

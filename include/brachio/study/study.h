@@ -173,6 +173,7 @@ struct StudyResult {
 struct StudyWork {
   long rollouts = 0;
   double seconds = 0.0;
+  std::string fields;  ///< the fields whose product the rollouts are ("parameters.ke.count * ...")
 };
 StudyWork EstimateWork(const Study& study);
 
