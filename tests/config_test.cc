@@ -278,7 +278,23 @@ TEST(ControllerConfig, RejectsWrongUnits) {
   ExpectRejected({"spacing in rad", Replace(v, "spacing: 0.6 m", "spacing: 0.6 rad"), "rungs[0].spacing", "rad"});
   ExpectRejected({"control rate in s", Replace(v, "control_rate: 500 Hz", "control_rate: 500 s"),
                   "timing.control_rate", ""});
-  ExpectRejected({"m1 in g", Replace(v, "m1: 3.499 kg", "m1: 3499 g"), "model.parameters.m1", ""});
+  ExpectRejected({"m1 in m", Replace(v, "m1: 3.499 kg", "m1: 3.499 m"), "model.parameters.m1", "a mass"});
+}
+
+// Units of the field's dimension other than the canonical one are converted, to the same double.
+TEST(ControllerConfig, ReadsPrefixedUnitsAsTheirSiValue) {
+  const std::string v = ValidText();
+  const auto si = brachio::config::ParseConfig(v, "si.yaml");
+  const auto prefixed = brachio::config::ParseConfig(
+      Replace(Replace(Replace(v, "m1: 3.499 kg", "m1: 3499 g"), "spacing: 0.6 m", "spacing: 60 cm"),
+              "tolerance: 0.02 m", "tolerance: 20 mm"),
+      "prefixed.yaml");
+  EXPECT_EQ(prefixed.model.parameters.m1, 3.499);
+  EXPECT_EQ(prefixed.model.parameters.m1, si.model.parameters.m1);
+  ASSERT_EQ(prefixed.rungs.size(), si.rungs.size());
+  EXPECT_EQ(prefixed.rungs[0].spacing, 0.6);
+  EXPECT_EQ(prefixed.capture_tolerance, si.capture_tolerance);
+  EXPECT_EQ(prefixed.capture_tolerance, 0.02);
 }
 
 TEST(ControllerConfig, RejectsOutOfRange) {

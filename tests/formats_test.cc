@@ -95,7 +95,7 @@ TEST(FieldDescription, OneDescriptionReadsWritesChecksAndDocumentsANewFormat) {
 
   // Errors name the field, from the same description.
   ExpectRejected("name: lab\nbars:\n  - {x: 0 m, y: 0 m}\n  - {x: 11 m, y: 0 m}\n", "bars[1].x", "out of range");
-  ExpectRejected("name: lab\nbars:\n  - {x: 0 m, y: 0 cm}\n", "bars[0].y", "unit");
+  ExpectRejected("name: lab\nbars:\n  - {x: 0 m, y: 0 s}\n", "bars[0].y", "unit 's' is wrong");
   ExpectRejected("name: lab\nbars:\n  - {x: 0 m}\n", "bars[0].y", "missing");
   ExpectRejected("name: lab\nbars:\n  - {x: 0 m, y: 0 m, z: 1 m}\n", "bars[0].z", "unknown key");
   ExpectRejected("name: lab\nbars: []\n", "bars", "empty");
@@ -111,8 +111,12 @@ TEST(FieldDescription, ModelReferenceRowsComeFromTheParameterTable) {
     const std::string row = std::string("| `parameters.") + f.name + "` | `" + std::string(brachio::UnitName(f.unit)) + "` |";
     EXPECT_NE(table.find(row), std::string::npos) << row << "\n" << table;
   }
-  // Hand-checked: m1 is > 0 and plausible up to 1000 kg, theta2 up to pi.
-  EXPECT_NE(table.find("| `parameters.m1` | `kg` | > 0 kg, at most 1000 kg | required |"), std::string::npos) << table;
+  // Hand-checked: m1 is > 0 and plausible from 1 mg up to 1000 kg, I1 may also be 0, theta2 up to pi.
+  EXPECT_NE(table.find("| `parameters.m1` | `kg` | > 0 kg, at least 1e-06 kg, at most 1000 kg | required |"), std::string::npos)
+      << table;
+  EXPECT_NE(table.find("| `parameters.I1` | `kg*m^2` | >= 0 kg*m^2, at least 1e-20 kg*m^2 or 0, at most 1000 kg*m^2 |"),
+            std::string::npos)
+      << table;
   EXPECT_NE(table.find("| `limits.theta2` | `rad` | 0 < x <= pi rad | required |"), std::string::npos) << table;
 }
 
