@@ -529,6 +529,7 @@ TEST_F(BadInput, UnitsOfTheWrongDimensionAndTyposAreNamed) {
        {"error: --tolerence: unknown option", "did you mean --tolerance?"}},
       {"option_did_you_mean_with_value", {}, {"simulate", "--duratoin=2"}, {"--duratoin", "did you mean --duration?"}},
       {"option_far_from_any", {}, {"simulate", "--zzzzzzzz"}, {"--zzzzzzzz: unknown option (see --help)"}},
+      {"required_option_misspelt", {}, {"design", "ladder", "--spacng", "0.6"}, {"--spacng: unknown option", "did you mean --spacing?"}},
       {"command_did_you_mean", {}, {"simulat"}, {"simulat: unknown command", "did you mean simulate?"}},
       {"preset_did_you_mean", {}, {"design", "ladder", "--spacing", "0.6", "--model", "tabel1"},
        {"--model", "tabel1", "did you mean table1?"}},

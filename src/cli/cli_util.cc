@@ -132,13 +132,26 @@ std::vector<std::string> OptionNames(const CLI::App& command) {
   return names;
 }
 
+// Whether `arg` is written as an option ("--x", "-x"; not a negative number).
+bool LooksLikeOption(const std::string& arg) {
+  return arg.size() >= 2 && arg[0] == '-' && !(arg[1] >= '0' && arg[1] <= '9') && arg[1] != '.';
+}
+
+// Whether the command line holds an option no command knows.
+bool HasUnknownOption(const CLI::App& app) {
+  for (const std::string& arg : app.remaining(true)) {
+    if (LooksLikeOption(arg)) return true;
+  }
+  return false;
+}
+
 // What CLI11 could not place: the first unknown option (before any value it was given), with the
 // chosen command's option nearest to it; else the first argument nothing takes.
 std::string DescribeExtras(const CLI::App& app) {
   const CLI::App& command = ChosenCommand(app);
   const std::vector<std::string> extras = app.remaining(true);
   for (const std::string& arg : extras) {
-    if (arg.size() < 2 || arg[0] != '-' || (arg[1] >= '0' && arg[1] <= '9') || arg[1] == '.') continue;
+    if (!LooksLikeOption(arg)) continue;
     const std::string option = arg.substr(0, arg.find('='));
     return option + ": unknown option" + DidYouMean(option, OptionNames(command)) + " (see --help)";
   }
@@ -151,6 +164,8 @@ std::string DescribeExtras(const CLI::App& app) {
 std::string DescribeParseError(const CLI::App& app, const CLI::ParseError& e) {
   const int code = e.get_exit_code();
   const std::string message = e.what();
+  // A misspelt required option ("--spacng 0.6") is reported as what it is, not as the option missing.
+  if (code == static_cast<int>(CLI::ExitCodes::RequiredError) && HasUnknownOption(app)) return DescribeExtras(app);
   if (code == static_cast<int>(CLI::ExitCodes::RequiredError)) {
     // "--spacing is required": say what is expected.
     const auto space = message.find(' ');
