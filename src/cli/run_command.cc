@@ -169,6 +169,10 @@ int Run(const RunCommandOptions& o) {
   } else {
     PrintTextSummary(o, r, link.get(), link_timeout, plant.name, so.rungs);
   }
+  if (!r.log_lost.empty()) {  // an output not written whole: as an unwritable output, exit 2
+    std::fprintf(stderr, "error: %s\n", Printable(r.log_lost).c_str());
+    return 2;
+  }
   return r.outcome == runtime::Outcome::kCompleted ? 0 : 1;
 }
 

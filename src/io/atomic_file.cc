@@ -1,13 +1,24 @@
 #include "brachio/io/atomic_file.h"
 
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
+#include <map>
+#include <mutex>
 #include <random>
+#include <sstream>
 
 #include "brachio/common/error.h"
 
@@ -21,9 +32,134 @@ constexpr int kMaxLinks = 40;
 
 std::string Reason(int error) { return std::strerror(error); }
 
+// The standard output's descriptor for an output named `-` (SendSummaryToStderr moves it).
+int g_data_stdout = STDOUT_FILENO;
+
+// Writes all of `data` to `fd`; 0, or the errno of the write that failed.
+int WriteAll(int fd, const char* data, std::size_t size) noexcept {
+  std::size_t done = 0;
+  while (done < size) {
+    const ssize_t n = ::write(fd, data + done, size - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return n < 0 ? errno : ENOSPC;
+    done += static_cast<std::size_t>(n);
+  }
+  return 0;
+}
+
+// Writes `write`'s output to the standard output (`-`); errors name `path`.
+void WriteToStdout(const std::string& path, const std::function<void(std::ostream&)>& write) {
+  std::ostringstream out;
+  write(out);
+  const std::string text = std::move(out).str();
+  if (const int error = WriteAll(g_data_stdout, text.data(), text.size())) {
+    throw InputError(path, "", "cannot write the standard output: " + Reason(error));
+  }
+}
+
+// --- locks ---------------------------------------------------------------------------------------
+
+// The locks this process holds, by lock file path: re-entrant, released when the last holder
+// lets go.
+struct HeldLock {
+  int fd = -1;
+  int count = 0;
+  dev_t device = 0;
+  ino_t inode = 0;
+};
+std::mutex g_locks_mutex;
+std::map<std::string, HeldLock>& HeldLocks() {
+  static std::map<std::string, HeldLock> locks;
+  return locks;
+}
+
+// What the lock file at `lock` says of its holder ("pid 1234"), or "".
+std::string HolderOf(const std::string& lock) {
+  std::ifstream in(lock);
+  long pid = 0;
+  return in >> pid && pid > 0 ? fmt::format(" (pid {})", pid) : "";
+}
+
+// Takes the lock file `lock` for the output `path`; returns the key it is held under.
+std::string AcquireLock(const std::string& lock, const std::string& path) {
+  const std::lock_guard<std::mutex> guard(g_locks_mutex);
+  for (;;) {
+    const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0) {
+      throw InputError(path, "", fmt::format("cannot make the lock file {} beside it: {}", fs::path(lock).filename().string(), Reason(errno)));
+    }
+    struct stat opened {};
+    ::fstat(fd, &opened);
+    for (auto& [key, held] : HeldLocks()) {
+      if (held.device == opened.st_dev && held.inode == opened.st_ino) {  // this process holds it already
+        ::close(fd);
+        ++held.count;
+        return key;
+      }
+    }
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+      const int error = errno;
+      ::close(fd);
+      if (error == EWOULDBLOCK) {
+        throw InputError(path, "", fmt::format("another brachio process{} is writing it; wait for it to end or write elsewhere",
+                                               HolderOf(lock)));
+      }
+      throw InputError(path, "", "cannot lock it: " + Reason(error));
+    }
+    // The holder before us may have removed the file between our open and our lock: then the
+    // lock is on a file nobody else sees, and we start again.
+    struct stat named {};
+    if (::stat(lock.c_str(), &named) != 0 || named.st_dev != opened.st_dev || named.st_ino != opened.st_ino) {
+      ::close(fd);
+      continue;
+    }
+    const std::string pid = std::to_string(::getpid()) + "\n";
+    if (::ftruncate(fd, 0) == 0) (void)WriteAll(fd, pid.data(), pid.size());
+    HeldLocks()[lock] = {fd, 1, opened.st_dev, opened.st_ino};
+    return lock;
+  }
+}
+
+void ReleaseLock(const std::string& key) noexcept {
+  const std::lock_guard<std::mutex> guard(g_locks_mutex);
+  const auto it = HeldLocks().find(key);
+  if (it == HeldLocks().end() || --it->second.count > 0) return;
+  ::unlink(key.c_str());  // while still held: a newcomer that opened it sees it gone and starts again
+  ::close(it->second.fd);
+  HeldLocks().erase(it);
+}
+
+// --- leftover temporaries ------------------------------------------------------------------------
+
+// The pid of a temporary named `<prefix><pid>-<n>...`, or 0 when `name` is not one.
+long TemporaryOwner(const std::string& name, const std::string& prefix) {
+  if (name.compare(0, prefix.size(), prefix) != 0) return 0;
+  std::size_t at = prefix.size(), digits = 0;
+  long pid = 0;
+  for (; at < name.size() && std::isdigit(static_cast<unsigned char>(name[at])) && digits < 10; ++at, ++digits) {
+    pid = pid * 10 + (name[at] - '0');
+  }
+  if (digits == 0 || at + 1 >= name.size() || name[at] != '-' || !std::isdigit(static_cast<unsigned char>(name[at + 1]))) return 0;
+  return pid;
+}
+
+// Removes the temporaries `<prefix><pid>-<n>...` in `folder` whose process has ended.
+void RemoveLeftovers(const fs::path& folder, const std::string& prefix) noexcept {
+  std::error_code ec;
+  for (fs::directory_iterator it(folder.empty() ? fs::path(".") : folder, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    const long pid = TemporaryOwner(name, prefix);
+    if (pid <= 0 || pid == ::getpid()) continue;
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive (or not ours to ask)
+    std::error_code ignored;
+    if (it->is_regular_file(ignored)) fs::remove(it->path(), ignored);
+  }
+}
+
 // Writes `write`'s output into `file` (a temporary, a device or a FIFO); errors name `path`,
 // the user's output.
 void WriteInto(const std::string& file, const std::string& path, const std::function<void(std::ostream&)>& write) {
+  if (file == "-") return WriteToStdout(path, write);
   std::ofstream out(file, std::ios::binary | std::ios::trunc);
   if (!out) throw InputError(path, "", "cannot write: " + Reason(errno));
   write(out);
@@ -36,21 +172,30 @@ void WriteInto(const std::string& file, const std::string& path, const std::func
 std::string TemporaryFor(const OutputTarget& target, const std::string& path) {
   std::random_device device;
   const std::string suffix = ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(device() % 1000000);
-  if (target.kind == OutputTarget::Kind::kReplace) return target.path + suffix;
+  if (target.kind == OutputTarget::Kind::kReplace) {
+    const fs::path file(target.path);
+    RemoveLeftovers(file.parent_path(), file.filename().string() + ".tmp-");
+    return target.path + suffix;
+  }
   std::error_code ec;
   const fs::path folder = fs::temp_directory_path(ec);
-  return ((ec ? fs::path("/tmp") : folder) / ("brachio-" + fs::path(path).filename().string() + suffix)).string();
+  const std::string name = "brachio-" + (target.kind == OutputTarget::Kind::kStdout ? std::string("stdout") : fs::path(path).filename().string());
+  RemoveLeftovers(ec ? fs::path("/tmp") : folder, name + ".tmp-");
+  return ((ec ? fs::path("/tmp") : folder) / (name + suffix)).string();
 }
 
 // Moves the finished `temporary` to `target`: renamed over the file, or copied into the device
 // or FIFO. The temporary is gone afterwards, whatever happened.
 void Commit(const std::string& temporary, const OutputTarget& target, const std::string& path) {
   try {
-    if (target.kind == OutputTarget::Kind::kStream) {
+    if (target.kind != OutputTarget::Kind::kReplace) {
       std::ifstream in(temporary, std::ios::binary);
       WriteInto(target.path, path, [&](std::ostream& out) { out << in.rdbuf(); });
-    } else if (std::rename(temporary.c_str(), target.path.c_str()) != 0) {
-      throw InputError(path, "", "cannot rename into place: " + Reason(errno));
+    } else {
+      const OutputLock lock(path);
+      if (std::rename(temporary.c_str(), target.path.c_str()) != 0) {
+        throw InputError(path, "", "cannot rename into place: " + Reason(errno));
+      }
     }
   } catch (...) {
     std::error_code ignored;
@@ -65,6 +210,7 @@ void Commit(const std::string& temporary, const OutputTarget& target, const std:
 
 OutputTarget ResolveOutput(const std::string& path) {
   if (path.empty()) throw InputError(path, "", "empty output path");
+  if (path == "-") return {OutputTarget::Kind::kStdout, path};
   fs::path at(path);
   for (int links = 0;; ++links) {
     std::error_code ec;
@@ -112,7 +258,8 @@ void CommitOutput(const std::string& temporary, const std::string& path) {
 
 void WriteFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
   const OutputTarget target = ResolveOutput(path);
-  if (target.kind == OutputTarget::Kind::kStream) return WriteInto(target.path, path, write);
+  if (target.kind != OutputTarget::Kind::kReplace) return WriteInto(target.path, path, write);
+  const OutputLock lock(path);  // held from the temporary's first byte to the rename
   const std::string temporary = TemporaryFor(target, path);
   try {
     WriteInto(temporary, path, write);
@@ -122,6 +269,102 @@ void WriteFileAtomically(const std::string& path, const std::function<void(std::
     throw;
   }
   Commit(temporary, target, path);
+}
+
+OutputLock::OutputLock(const std::string& path) {
+  const OutputTarget target = ResolveOutput(path);
+  if (target.kind == OutputTarget::Kind::kReplace) lock_path_ = AcquireLock(target.path + ".lock", path);
+}
+
+OutputLock::~OutputLock() {
+  if (!lock_path_.empty()) ReleaseLock(lock_path_);
+}
+
+OutputLock::OutputLock(OutputLock&& other) noexcept : lock_path_(std::move(other.lock_path_)) { other.lock_path_.clear(); }
+
+OutputLock& OutputLock::operator=(OutputLock&& other) noexcept {
+  if (this != &other) {
+    if (!lock_path_.empty()) ReleaseLock(lock_path_);
+    lock_path_ = std::move(other.lock_path_);
+    other.lock_path_.clear();
+  }
+  return *this;
+}
+
+void RecordStream::Open(const std::string& path, Start start) {
+  path_ = path;
+  const OutputTarget target = ResolveOutput(path);
+  kind_ = target.kind;
+  if (kind_ == OutputTarget::Kind::kStdout) {
+    fd_ = g_data_stdout;
+    return;
+  }
+  int flags = O_WRONLY | O_CREAT | O_CLOEXEC;
+  if (kind_ == OutputTarget::Kind::kReplace) {
+    lock_ = OutputLock(path);  // before the file is touched: another writer's rows stay theirs
+    flags |= start == Start::kNew ? O_TRUNC : O_APPEND;
+  }
+  fd_ = ::open(target.path.c_str(), flags, 0644);
+  if (fd_ < 0) throw InputError(path, "", "cannot write: " + Reason(errno));
+  own_fd_ = true;
+  if (kind_ == OutputTarget::Kind::kReplace) offset_ = ::lseek(fd_, 0, SEEK_END);
+}
+
+RecordStream::~RecordStream() { Close(); }
+
+void RecordStream::Close() noexcept {
+  if (own_fd_ && fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  own_fd_ = false;
+  lock_ = OutputLock();
+}
+
+bool RecordStream::Write(std::string_view rows) noexcept {
+  if (fd_ < 0 || error_ != 0) return false;
+  if (const int error = WriteAll(fd_, rows.data(), rows.size())) {
+    error_ = error;
+    // Whole rows only: what part of this write landed is taken back.
+    if (kind_ == OutputTarget::Kind::kReplace) (void)::ftruncate(fd_, static_cast<off_t>(offset_));
+    return false;
+  }
+  offset_ += static_cast<long long>(rows.size());
+  rows_ += static_cast<long>(std::count(rows.begin(), rows.end(), '\n'));
+  return true;
+}
+
+bool RecordStream::Sync() noexcept {
+  if (fd_ < 0 || error_ != 0 || kind_ != OutputTarget::Kind::kReplace) return error_ == 0;
+  if (::fsync(fd_) != 0 && errno != EINVAL) error_ = errno;
+  return error_ == 0;
+}
+
+std::string RecordStream::FailureReason() const {
+  std::string reason;
+  switch (error_) {
+    case 0: break;
+    case ENOSPC: reason = "disk full"; break;
+    case EFBIG: reason = "the file size limit was reached"; break;
+    case EDQUOT: reason = "disk quota exceeded"; break;
+    default:
+      reason = Reason(error_);
+      if (!reason.empty()) reason[0] = static_cast<char>(std::tolower(static_cast<unsigned char>(reason[0])));
+  }
+  return reason;
+}
+
+OutputLost RecordStream::Lost(const std::string& what, const std::string& detail) const {
+  return OutputLost(path_, "", fmt::format("{} after {} {}{}", FailureReason(), rows_, what, detail.empty() ? "" : "; " + detail));
+}
+
+void SendSummaryToStderr() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    std::fflush(stdout);
+    std::cout.flush();
+    const int data = ::fcntl(STDOUT_FILENO, F_DUPFD_CLOEXEC, 3);
+    if (data < 0 || ::dup2(STDERR_FILENO, STDOUT_FILENO) < 0) return;
+    g_data_stdout = data;
+  });
 }
 
 void WriteFileAtomically(const std::string& path, const std::string& content) {

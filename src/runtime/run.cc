@@ -26,25 +26,30 @@
 namespace brachio::runtime {
 namespace {
 
-// The per-tick CSV and its manifest, trustworthy after a crash: the manifest of this run is
-// written before the first tick (marked incomplete) and replaced atomically at the end, so no
-// stale manifest of another run is ever left beside the log; rows are buffered and written with
-// whole rows only (one write() per batch), so a killed run leaves a CSV that ends on a complete
-// row.
+// The per-tick CSV and its manifest, trustworthy after a crash: the log is a streamed record
+// output (io/atomic_file.h: a regular file written in place under its lock, so that a second
+// run into it is refused before anything is touched; a device or FIFO written directly). The
+// manifest of this run is written beside a regular-file log before the first tick (marked
+// incomplete) and replaced atomically at the end, so no stale manifest of another run is ever
+// left beside the log; rows are buffered and written in whole rows only (one write() per
+// batch), so a killed run leaves a CSV that ends on a complete row, and a full disk one that
+// ends on the last batch written (said in the result's log_lost and the manifest).
 class RunLog {
  public:
   RunLog(const std::string& path, nlohmann::json manifest) : path_(path), manifest_(std::move(manifest)) {
     if (path_.empty()) return;
+    lock_ = io::OutputLock(path_);  // first: a log another run is writing is refused untouched
+    if (io::ResolveOutput(path_).kind == io::OutputTarget::Kind::kReplace) manifest_path_ = path_ + ".json";
     manifest_["complete"] = false;
     manifest_["outcome"] = "running";
     // The manifest first: a crash from here on leaves one that describes this run.
-    io::WriteFileAtomically(path_ + ".json", manifest_.dump(2) + "\n");
-    fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd_ < 0) {
-      const int error = errno;
+    if (!manifest_path_.empty()) io::WriteFileAtomically(manifest_path_, manifest_.dump(2) + "\n");
+    try {
+      stream_.Open(path_, io::RecordStream::Start::kNew);
+    } catch (...) {
       std::error_code ignored;
-      std::filesystem::remove(path_ + ".json", ignored);
-      throw InputError(path_, "", fmt::format("cannot write the run log ({})", std::strerror(error)));
+      if (!manifest_path_.empty()) std::filesystem::remove(manifest_path_, ignored);
+      throw;
     }
     // Room for a batch and the row that completes it, so that buffering rows never allocates
     // (the header is appended into it, not assigned over it).
@@ -53,44 +58,62 @@ class RunLog {
     pending_ += '\n';
     Flush();
   }
-  ~RunLog() {
-    if (fd_ >= 0) ::close(fd_);
-  }
   RunLog(const RunLog&) = delete;
   RunLog& operator=(const RunLog&) = delete;
 
-  bool open() const noexcept { return fd_ >= 0; }
+  bool open() const noexcept { return stream_.open(); }
   std::string& buffer() noexcept { return pending_; }
-  // Writes the complete rows buffered so far, when there are enough of them or `now`.
-  void RowDone(bool now) noexcept {
+  // The row of task time t (s) is in the buffer; the complete rows buffered so far are written
+  // when there are enough of them or `now`.
+  void RowDone(double t, bool now) noexcept {
+    pending_t_ = t;
+    ++pending_rows_;
     if (now || pending_.size() >= kBatch) Flush();
   }
   void Flush() noexcept {
-    std::size_t done = 0;
-    while (done < pending_.size()) {
-      const ssize_t n = ::write(fd_, pending_.data() + done, pending_.size() - done);
-      if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) break;  // disk full or a broken file: the rows are dropped, the run goes on
-      done += static_cast<std::size_t>(n);
+    if (!pending_.empty() && stream_.Write(pending_)) {
+      rows_ += pending_rows_;
+      last_t_ = pending_t_;
     }
-    pending_.clear();
+    pending_rows_ = 0;
+    pending_.clear();  // after a failed write the rows are dropped: the run goes on, the log ends whole
   }
-  // The final manifest, atomically over the incomplete one.
-  void Finish(const nlohmann::json& results) {
-    if (fd_ < 0) return;
+  // The final manifest, atomically over the incomplete one. Returns what the log lost ("" when
+  // it is whole): "<path>: disk full after N rows; the log ends at t = T s".
+  std::string Finish(nlohmann::json results) {
+    if (!stream_.open()) return "";
     Flush();
-    ::fsync(fd_);
+    stream_.Sync();
+    std::string lost;
+    if (stream_.failed()) {
+      lost = stream_.Lost("rows", rows_ > 0 ? fmt::format("the log ends at t = {} s", FormatNumber(last_t_)) : "the log holds no row")
+                 .text();
+      results["log_lost"] = lost;
+    }
+    stream_.Close();
+    if (manifest_path_.empty()) return lost;
     for (const auto& [key, value] : results.items()) manifest_[key] = value;
     manifest_["complete"] = true;
-    io::WriteFileAtomically(path_ + ".json", manifest_.dump(2) + "\n");
+    try {
+      io::WriteFileAtomically(manifest_path_, manifest_.dump(2) + "\n");
+    } catch (const InputError& e) {
+      lost += (lost.empty() ? "" : "; ") + std::string("the manifest was not completed: ") + e.text();
+    }
+    return lost;
   }
 
  private:
   static constexpr std::size_t kBatch = 32 * 1024;
   std::string path_;
+  std::string manifest_path_;  // "" for a device or FIFO log: no file to put beside it
   nlohmann::json manifest_;
-  int fd_ = -1;
+  io::OutputLock lock_;
+  io::RecordStream stream_;
   std::string pending_;
+  long pending_rows_ = 0;
+  double pending_t_ = 0.0;
+  long rows_ = 0;       // data rows written whole (the header not counted)
+  double last_t_ = 0.0; // s, the last row written whole
 };
 
 // The manifest's fields known before the first tick: the tool, its revision, the command, the
@@ -167,7 +190,7 @@ void LogTick(RunLog& log, const RobotInterface& robot, long tick, const TickReco
   TickRecord with_truth = record;
   with_truth.truth = robot.Truth(truth) ? &truth : nullptr;
   AppendLogRow(with_truth, log.buffer());
-  log.RowDone(tick % 25 == 0 || record.report.event != TaskEvent::kNone);
+  log.RowDone(record.t, tick % 25 == 0 || record.report.event != TaskEvent::kNone);
 }
 
 // The control loop: a tick every period (on the wall clock in real time) until the supervisor
@@ -221,7 +244,7 @@ void FinishRun(const Supervisor& supervisor, const RobotInterface& robot, std::v
   result.jitter_p50_us = j.p50_us;
   result.jitter_p99_us = j.p99_us;
   result.jitter_max_us = j.max_us;
-  log.Finish({{"outcome", OutcomeName(result.outcome)}, {"reason", result.reason},
+  result.log_lost = log.Finish({{"outcome", OutcomeName(result.outcome)}, {"reason", result.reason},
               {"rungs_completed", result.rungs_completed}, {"ticks", result.ticks},
               {"overruns", result.overruns}, {"packets_lost", result.packets_lost},
               {"ticks_without_reading", result.ticks_without_reading},

@@ -9,7 +9,7 @@
 #include <iterator>
 #include <vector>
 
-#include <sys/file.h>
+#include <unistd.h>
 
 #include "brachio/common/error.h"
 #include "brachio/io/hash.h"
@@ -18,7 +18,9 @@
 namespace brachio::study {
 namespace {
 
+// What a results file holds; "" for none, and for a device or FIFO (nothing to resume from).
 std::string ReadAll(const std::string& path) {
+  if (io::ResolveOutput(path).kind != io::OutputTarget::Kind::kReplace) return "";
   std::ifstream in(path, std::ios::binary);
   if (!in) return "";
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -81,34 +83,32 @@ std::map<long, std::string> ResultsFile::Read(const std::string& path, const std
   return items;
 }
 
-ResultsFile::ResultsFile(const std::string& path, const std::string& header) {
+ResultsFile::ResultsFile(const std::string& path, const std::string& header)
+    : path_(path), lock_(path) {  // the lock first: another run's file is never touched
   const std::string text = ReadAll(path);
   const std::size_t last = text.rfind('\n');
-  const std::string keep = text.empty() || last == std::string::npos ? header + "\n" : text.substr(0, last + 1);
-  if (keep != text) {
-    std::FILE* f = std::fopen(path.c_str(), "wb");
-    if (!f) throw InputError(path, "", fmt::format("cannot write the results file: {}", std::strerror(errno)));
-    std::fputs(keep.c_str(), f);
-    std::fclose(f);
+  const bool whole_header = !text.empty() && last != std::string::npos;
+  // A last line cut short by a kill is dropped (and its item run again); a file without even a
+  // whole header line starts anew.
+  const std::size_t keep = whole_header ? last + 1 : 0;
+  if (keep != text.size() && ::truncate(path.c_str(), static_cast<off_t>(keep)) != 0) {
+    throw InputError(path, "", fmt::format("cannot write the results file: {}", std::strerror(errno)));
   }
-  file_ = std::fopen(path.c_str(), "ab");
-  if (!file_) throw InputError(path, "", fmt::format("cannot append to the results file: {}", std::strerror(errno)));
-  // One writer at a time: a run still going (an MPI rank left over when mpirun was killed, a
-  // second terminal) holds the lock until it ends, however it ends.
-  if (::flock(::fileno(file_), LOCK_EX | LOCK_NB) != 0) {
-    std::fclose(file_);
-    file_ = nullptr;
-    throw InputError(path, "", "another run is appending to this results file; wait for it to end or stop it");
+  stream_.Open(path, io::RecordStream::Start::kAppend);
+  if (!whole_header && !stream_.Write(header + "\n")) {
+    throw InputError(path, "", fmt::format("cannot write the results file: {}", std::strerror(ENOSPC)));
   }
 }
 
-ResultsFile::~ResultsFile() {
-  if (file_) std::fclose(file_);
-}
+ResultsFile::~ResultsFile() = default;
 
 void ResultsFile::Append(long position, const std::string& text) {
-  std::fputs(fmt::format("{} {}\n", position, text).c_str(), file_);
-  std::fflush(file_);
+  if (stream_.Write(fmt::format("{} {}\n", position, text))) ++appended_;
+}
+
+io::OutputLost ResultsFile::Lost(long stored, long count) const {
+  return io::OutputLost(path_, "", fmt::format("{}: {} of {} results are stored in it; run again with room to resume from them",
+                                               stream_.FailureReason(), stored, count));
 }
 
 bool RunResumable(long count, int threads, const ResultsSpec& file, const std::function<std::string(long)>& run,
@@ -131,7 +131,7 @@ bool RunResumable(long count, int threads, const ResultsSpec& file, const std::f
   for (long i = 0; i < count; ++i) {
     if (!have[static_cast<std::size_t>(i)]) missing.push_back(i);
   }
-  return RunItems(
+  const bool here = RunItems(
       static_cast<long>(missing.size()), threads, [&](long k) { return run(missing[static_cast<std::size_t>(k)]); },
       [&](long k, const std::string& text) {
         const long i = missing[static_cast<std::size_t>(k)];
@@ -140,6 +140,8 @@ bool RunResumable(long count, int threads, const ResultsSpec& file, const std::f
       },
       progress ? std::function<void(long, long)>([&](long done, long) { progress(from_file + done, count); })
                : std::function<void(long, long)>());
+  if (results && results->failed()) throw results->Lost(from_file + results->appended(), count);
+  return here;
 }
 
 }  // namespace brachio::study

@@ -828,16 +828,30 @@ nlohmann::json RunKind(StudyRun& kind, const Study& s, const std::filesystem::pa
   return series;
 }
 
-// What only rank 0 needs before a study runs (gnuplot, a writable folder); every rank throws the
-// same InputError when it fails there (none may be left waiting for it in a collective).
-void RequireOutputFolder(const Study& s, const std::string& output_dir) {
+// What only rank 0 needs before a study runs (gnuplot, a writable folder, the lock on its
+// results file); every rank throws the same InputError when it fails there (none may be left
+// waiting for it in a collective). `created`: rank 0 made the folder. The lock is held (on rank
+// 0) for the whole study: a second study into the folder is refused before it touches anything.
+io::OutputLock RequireOutputFolder(const Study& s, const std::string& output_dir, bool& created) {
   std::error_code ec;
   std::string failed_path, failed_field, failed;
+  io::OutputLock lock;
+  created = false;
   if (Place().rank == 0 && !s.plot.empty() && !io::GnuplotAvailable()) {
     failed_path = s.source, failed_field = "outputs.plot", failed = "gnuplot is not installed (Debian package gnuplot-nox)";
   } else if (Place().rank == 0) {
-    std::filesystem::create_directories(output_dir, ec);
-    if (ec || !std::filesystem::is_directory(output_dir)) failed_path = output_dir, failed = "cannot create the output folder: " + ec.message();
+    created = std::filesystem::create_directories(output_dir, ec);
+    if (ec || !std::filesystem::is_directory(output_dir)) {
+      failed_path = output_dir, failed = "cannot create the output folder: " + ec.message();
+    } else {
+      const std::string results_path = (std::filesystem::path(output_dir) / kResultsName).string();
+      try {
+        lock = io::OutputLock(results_path);
+      } catch (const InputError& e) {
+        failed_path = e.source(), failed = e.message();
+        if (created) std::filesystem::remove(output_dir, ec);  // only while empty: never another study's
+      }
+    }
   }
   failed = FromRank0(failed);
   if (!failed.empty()) {
@@ -845,6 +859,7 @@ void RequireOutputFolder(const Study& s, const std::string& output_dir) {
     failed_field = FromRank0(failed_field);
     throw InputError(failed_path, failed_field, failed);
   }
+  return lock;
 }
 
 // Writes the manifest (what produced the outputs) into `dir`.
@@ -877,11 +892,11 @@ StudyResult RunStudy(const Study& s, const std::string& output_dir, const std::s
                      const Progress& progress, int threads) {
   const bool writer = Place().rank == 0;  // under MPI the other ranks only run items
   std::error_code ec;
-  const bool existed = std::filesystem::exists(output_dir, ec);
   const std::filesystem::path dir(output_dir);
   const std::string results_path = (dir / kResultsName).string();
-  const bool had_results = std::filesystem::exists(results_path, ec);
-  RequireOutputFolder(s, output_dir);
+  bool created = false;
+  io::OutputLock lock = RequireOutputFolder(s, output_dir, created);
+  const bool had_results = std::filesystem::exists(results_path, ec);  // under the lock: no other study's
   const auto start = std::chrono::steady_clock::now();
   const std::unique_ptr<StudyRun> kind = MakeStudyRun(s);
   const int item_threads = threads > 0 ? threads : kind->FileThreads();
@@ -891,11 +906,22 @@ StudyResult RunStudy(const Study& s, const std::string& output_dir, const std::s
     series = RunKind(*kind, s, dir, item_threads, progress, result);
   } catch (...) {
     // A study that fails leaves nothing behind: not its outputs, nor a results file it started,
-    // nor a folder it created. (A killed one runs none of this: its results file stays.)
+    // nor a folder it created. (A killed one runs none of this: its results file stays; so does
+    // one the disk filled, which holds whole lines to resume from.)
+    const bool resumable = [] {
+      try {
+        throw;
+      } catch (const io::OutputLost&) {
+        return true;
+      } catch (...) {
+        return false;
+      }
+    }();
     if (writer) {
       for (const auto& w : result.written) std::filesystem::remove(w, ec);
-      if (!had_results) std::filesystem::remove(results_path, ec);
-      if (!existed) std::filesystem::remove(output_dir, ec);
+      if (!had_results && !resumable) std::filesystem::remove(results_path, ec);
+      lock = io::OutputLock();  // its lock file gone, the folder may be empty
+      if (created) std::filesystem::remove(output_dir, ec);  // only while empty
     }
     throw;
   }

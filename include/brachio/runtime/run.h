@@ -65,10 +65,14 @@ struct RunResult {
   std::string scheduling_note;
   std::vector<SwingRecord> swings;  ///< in order, the unfinished last one included
   bool fallen = false;        ///< the simulated robot lost both grips (RunSimulatedTask only)
+  /// What the log lost when a write failed ("run.csv: disk full after 1234 rows; the log ends at
+  /// t = 2.468 s"); "" when the log is whole (or there is none).
+  std::string log_lost;
 };
 
 /// Runs the configured supervisor against the robot until done, safe stop or max_time.
-/// Throws InputError only for an unwritable log path (checked before anything moves).
+/// Throws InputError only for an unwritable log path, or one another process is writing
+/// (checked before anything moves).
 RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config, RobotInterface& robot,
                   const RunOptions& options);
 

@@ -5,12 +5,18 @@
 /// inputs, the work reads the file, skips the items it holds (a last line cut short by a kill
 /// is not one, and is run again) and appends the rest; the results, gathered by position, are
 /// then the same as an uninterrupted run's. A file of other inputs is refused.
+///
+/// The file is a streamed record output (io/atomic_file.h): a regular file (or a symlink's
+/// target) written in place under its lock, so that a second run into it is refused before it
+/// touches it; a device or FIFO written directly (nothing to resume from). When the disk fills,
+/// the file ends on its last whole line and the work says how many results it holds.
 
-#include <cstdio>
 #include <functional>
 #include <map>
 #include <memory>
 #include <string>
+
+#include "brachio/io/atomic_file.h"
 
 namespace brachio::study {
 
@@ -28,7 +34,7 @@ class ResultsFile {
 
   /// Opens `path` for appending, cut back to its last complete line, or new with `header`.
   /// Throws InputError(path) with the OS reason when it cannot be written, or when another
-  /// process holds it open for appending (an exclusive lock, released however that one ends).
+  /// process is writing it (io::OutputLock, released however that one ends), before touching it.
   ResultsFile(const std::string& path, const std::string& header);
   ~ResultsFile();
   ResultsFile(const ResultsFile&) = delete;
@@ -39,11 +45,21 @@ class ResultsFile {
   /// InputError(path), so that no rank is left waiting for a rank that stopped.
   static std::unique_ptr<ResultsFile> OpenOnRank0(const std::string& path, const std::string& header);
 
-  /// Appends one finished item and flushes it.
+  /// Appends one finished item, written whole at once. After a failed write (a full disk)
+  /// nothing more is appended and failed() says so.
   void Append(long position, const std::string& text);
+  bool failed() const noexcept { return stream_.failed(); }
+  /// Items appended whole by this object.
+  long appended() const noexcept { return appended_; }
+  /// The error for a failed file: "<path>: disk full after <stored> of <count> results were
+  /// stored; ...".
+  io::OutputLost Lost(long stored, long count) const;
 
  private:
-  std::FILE* file_ = nullptr;
+  std::string path_;
+  io::OutputLock lock_;
+  io::RecordStream stream_;
+  long appended_ = 0;
 };
 
 /// "# brachio <what> results <sha256 of key>".
@@ -63,7 +79,9 @@ struct ResultsSpec {
 /// item run as it finishes (appended to the file as it comes); `progress(done, count)` counts
 /// the items taken from the file as done. `resumed` (when given) receives how many the file
 /// held. Returns true on rank 0, false on the others. Throws InputError(file.path) as
-/// ResultsFile::Read and OpenOnRank0 do. Under MPI every rank must call it at the same point.
+/// ResultsFile::Read and OpenOnRank0 do, and on rank 0 io::OutputLost(file.path) after the
+/// items ran when the file could not take them all (a full disk: it holds whole lines, and a run
+/// with room resumes from it). Under MPI every rank must call it at the same point.
 bool RunResumable(long count, int threads, const ResultsSpec& file, const std::function<std::string(long)>& run,
                   const std::function<void(long, const std::string&)>& use,
                   const std::function<void(long, long)>& progress = {}, long* resumed = nullptr);
