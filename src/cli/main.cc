@@ -11,6 +11,7 @@
 
 #include "brachio/common/error.h"
 #include "brachio/common/version.h"
+#include "brachio/io/atomic_file.h"
 #include "cli_util.h"
 #include "brachio/study/distributed.h"
 #include "commands.h"
@@ -56,6 +57,27 @@ std::string DescribeParseError(const CLI::App& app, const CLI::ParseError& e) {
     if (colon != std::string::npos) return message.substr(0, colon) + ": given more than once or with the wrong number of values";
   }
   return message;
+}
+
+// The options that name a file a command writes: given as `-`, it goes to the standard output.
+constexpr const char* kFileOutputs[] = {"output", "plot", "table", "log", "results"};
+
+// The file outputs of the command line given as `-`, by flag ("--output"), deepest command first.
+std::vector<std::string> OutputsToStdout(const CLI::App& app) {
+  std::vector<std::string> flags;
+  for (const CLI::App* sub : app.get_subcommands()) {
+    for (const std::string& f : OutputsToStdout(*sub)) flags.push_back(f);
+  }
+  for (const CLI::Option* o : app.get_options()) {
+    if (o->count() == 0) continue;
+    for (const char* name : kFileOutputs) {
+      if (!o->check_lname(name)) continue;
+      for (const std::string& value : o->results()) {
+        if (value == "-") flags.push_back(std::string("--") + name);
+      }
+    }
+  }
+  return flags;
 }
 
 }  // namespace
@@ -120,6 +142,14 @@ int Main(int argc, char** argv) {
     std::fprintf(stderr, "error: %s\n", brachio::cli::Printable(DescribeParseError(app, e)).c_str());
     return 2;
   }
+  // `-o -`: the output's data alone on stdout, the command's own messages on stderr.
+  const std::vector<std::string> to_stdout = OutputsToStdout(app);
+  if (to_stdout.size() > 1) {
+    std::fprintf(stderr, "error: %s: '-' (the standard output) is already taken by %s; name a file\n", to_stdout[1].c_str(),
+                 to_stdout[0].c_str());
+    return 2;
+  }
+  if (!to_stdout.empty()) brachio::io::SendSummaryToStderr();
   try {
     for (const CLI::App* sub : app.get_subcommands()) {
       for (const auto& c : commands) {

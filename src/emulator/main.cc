@@ -21,6 +21,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cerrno>
 #include <chrono>
@@ -29,9 +30,11 @@
 #include <limits>
 #include <optional>
 #include <random>
+#include <string_view>
 #include <thread>
 
 #include "brachio/common/error.h"
+#include "brachio/io/atomic_file.h"
 #include "brachio/config/controller_config.h"
 #include "brachio/model/model_io.h"
 #include "brachio/runtime/protocol.h"
@@ -130,15 +133,17 @@ int Serve(const Options& o) {
   if (o.seed < 0) throw InputError("--seed", "", fmt::format("{}: expected an integer >= 0", o.seed));
   const double period = 1.0 / cfg.control_rate;
   if (!(o.spin >= 0.0 && o.spin < period)) throw InputError("--spin", "", "expected 0 <= spin < the control period");
-  std::FILE* fault_log = nullptr;
-  if (!o.fault_log.empty()) {
-    fault_log = std::fopen(o.fault_log.c_str(), "w");
-    if (!fault_log) throw InputError(o.fault_log, "", fmt::format("cannot write the fault log ({})", std::strerror(errno)));
-    std::fprintf(fault_log, "sequence,robot_time,fate\n");
-  }
   const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
   if (fd < 0 || ::bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
     throw InputError("--listen", "", fmt::format("'{}': cannot bind: {}", o.listen, std::strerror(errno)));
+  }
+  // A streamed record output (io/atomic_file.h): locked, in place, whole rows; a full disk ends
+  // it on its last whole row, said at the end.
+  io::RecordStream fault_log;
+  double fault_log_end = 0.0;  // robot time of its last row written whole
+  if (!o.fault_log.empty()) {
+    fault_log.Open(o.fault_log, io::RecordStream::Start::kNew);
+    fault_log.Write("sequence,robot_time,fate\n");
   }
   runtime::RealtimeOptions rt_options;
   rt_options.spin = o.spin;
@@ -166,7 +171,10 @@ int Serve(const Options& o) {
   std::uint8_t buffer[512];
   const auto note = [&](std::uint32_t sequence, double robot_time, Fate fate) {
     ++counts[fate == Fate::kSent ? 0 : fate == Fate::kDropped ? 1 : fate == Fate::kCorrupted ? 2 : fate == Fate::kHeld ? 3 : 4];
-    if (fault_log) std::fprintf(fault_log, "%u,%.6f,%c\n", sequence, robot_time, static_cast<char>(fate));
+    if (!fault_log.open()) return;
+    char row[64];
+    const int n = std::snprintf(row, sizeof row, "%u,%.6f,%c\n", sequence, robot_time, static_cast<char>(fate));
+    if (fault_log.Write(std::string_view(row, static_cast<std::size_t>(n)))) fault_log_end = robot_time;
   };
   for (;;) {
     // Receive: lock-step blocks for a command; real time drains what has arrived.
@@ -260,12 +268,19 @@ int Serve(const Options& o) {
     }
     if (uniform(rng) < faults.dup) send(packet);
   }
-  if (fault_log) std::fclose(fault_log);
+  fault_log.Close();
   std::fprintf(stderr, "brachio-emulator: readings %ld sent, %ld dropped, %ld corrupted, %ld held back (reordered), "
                        "%ld not sent in a stall; %ld stale commands ignored\n",
                counts[0], counts[1], counts[2], counts[3], counts[4], commands_stale);
   ::close(fd);
   std::fprintf(stderr, "brachio-emulator: done at robot time %.3f s%s\n", robot.time(), robot.fallen() ? " (fallen)" : "");
+  if (fault_log.failed()) {  // an output not written whole: as an unwritable output, exit 2
+    const long rows = std::max(fault_log.rows() - 1, 0L);  // the header is no row
+    const std::string lost = fault_log.Lost(rows, "rows", rows > 0 ? fmt::format("the fault log ends at robot time {} s", FormatNumber(fault_log_end))
+                                                             : "the fault log holds no row").text();
+    std::fprintf(stderr, "error: %s\n", lost.c_str());
+    return 2;
+  }
   return 0;
 }
 

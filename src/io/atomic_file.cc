@@ -352,8 +352,8 @@ std::string RecordStream::FailureReason() const {
   return reason;
 }
 
-OutputLost RecordStream::Lost(const std::string& what, const std::string& detail) const {
-  return OutputLost(path_, "", fmt::format("{} after {} {}{}", FailureReason(), rows_, what, detail.empty() ? "" : "; " + detail));
+OutputLost RecordStream::Lost(long count, const std::string& what, const std::string& detail) const {
+  return OutputLost(path_, "", fmt::format("{} after {} {}{}", FailureReason(), count, what, detail.empty() ? "" : "; " + detail));
 }
 
 void SendSummaryToStderr() {

@@ -837,6 +837,9 @@ io::OutputLock RequireOutputFolder(const Study& s, const std::string& output_dir
   std::string failed_path, failed_field, failed;
   io::OutputLock lock;
   created = false;
+  if (output_dir == "-") {
+    throw InputError("--output", "", "'-': a study writes a folder (its table, figure, results and manifest); name a folder");
+  }
   if (Place().rank == 0 && !s.plot.empty() && !io::GnuplotAvailable()) {
     failed_path = s.source, failed_field = "outputs.plot", failed = "gnuplot is not installed (Debian package gnuplot-nox)";
   } else if (Place().rank == 0) {

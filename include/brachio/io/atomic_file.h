@@ -107,8 +107,9 @@ class RecordStream {
   bool Sync() noexcept;
   /// Why the write failed, in words ("disk full"); "" while none did.
   std::string FailureReason() const;
-  /// The error for a failed stream: "<path>: <disk full> after <rows> <what>[; <detail>]".
-  OutputLost Lost(const std::string& what, const std::string& detail = "") const;
+  /// The error for a failed stream: "<path>: <disk full> after <count> <what>[; <detail>]"
+  /// (`count`: what the caller counts as written, a log's rows without its header).
+  OutputLost Lost(long count, const std::string& what, const std::string& detail = "") const;
   /// Closes the file and releases the lock (the destructor does too).
   void Close() noexcept;
 
