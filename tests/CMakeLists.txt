@@ -48,6 +48,11 @@ add_dependencies(formats_test brachio)
 # Outputs never destroy: files replaced whole, links written through, devices and FIFOs written directly.
 brachio_test(output_policy_test output_policy_test.cc)
 add_dependencies(output_policy_test brachio)
+# Records that never mix or tear: two writers into one log or study folder, links, FIFOs, `-o -`
+# and a full disk, end to end.
+brachio_test(records_test records_test.cc)
+add_dependencies(records_test brachio brachio-emulator)
+target_compile_definitions(records_test PRIVATE BRACHIO_EMULATOR="$<TARGET_FILE:brachio-emulator>")
 brachio_test(problem_test problem_test.cc)
 # Enum names: every enum's table against the spellings files, logs and messages use.
 brachio_test(enum_names_test enum_names_test.cc)
