@@ -179,16 +179,15 @@ TEST_F(OutputPolicy, SimulateIntoADeviceAndThroughALinkKeepsThem) {
 }
 
 // One writer at a time: while another process holds a regular file's lock, a whole-file write to
-// it and a streamed one are refused naming the user's path, and the file is left untouched; the
-// lock file of a holder that ended without releasing it (as a killed one) stops no one and is
-// gone after the next writer; the same process may take a lock twice.
+// it and a streamed one are refused naming the user's path, and the file is left untouched; a
+// holder that ended without releasing it (as a killed one) leaves nothing behind and stops no
+// one; the same process may take a lock twice, by two names.
 TEST_F(OutputPolicy, AFileAnotherProcessWritesIsRefusedUntouched) {
   const fs::path out = dir_ / "out.csv";
   brachio::testing::WriteText(out, "theirs\n");
   {
-    Holder other([&] { static OutputLock lock(out.string()); });
+    Holder other([&] { static OutputLock theirs(out.string()); });
     ASSERT_TRUE(other.held());
-    EXPECT_TRUE(fs::exists(dir_ / "out.csv.lock"));
     try {
       WriteFileAtomically(out.string(), "mine\n");
       ADD_FAILURE() << "written while another process held it";
@@ -211,16 +210,17 @@ TEST_F(OutputPolicy, AFileAnotherProcessWritesIsRefusedUntouched) {
 
 // A link's target is locked where it is (in the target's folder); a FIFO is not locked at all.
 TEST_F(OutputPolicy, ALinkIsLockedAtItsTargetAndAFifoNotAtAll) {
+  brachio::testing::WriteText(dir_ / "elsewhere/target.csv", "theirs\n");
   fs::create_symlink("elsewhere/target.csv", dir_ / "link.csv");
   {
     // (Locks are taken in the child: a forked child shares its parent's.)
     Holder other([&] { static OutputLock theirs((dir_ / "link.csv").string()); });
     ASSERT_TRUE(other.held());
-    EXPECT_TRUE(fs::exists(dir_ / "elsewhere/target.csv.lock"));
     EXPECT_THROW(OutputLock((dir_ / "elsewhere/target.csv").string()), InputError);
+    EXPECT_THROW(RecordStream((dir_ / "link.csv").string(), RecordStream::Start::kNew), InputError);
   }
-  { const OutputLock mine((dir_ / "elsewhere/target.csv").string()); }  // the ended holder's stale lock file goes
-  EXPECT_FALSE(fs::exists(dir_ / "elsewhere/target.csv.lock"));
+  { const OutputLock mine((dir_ / "elsewhere/target.csv").string()); }  // free again once the holder ended
+  EXPECT_EQ(brachio::testing::ReadText(dir_ / "elsewhere/target.csv"), "theirs\n");
   ASSERT_EQ(::mkfifo((dir_ / "pipe").c_str(), 0600), 0);
   Holder other([&] { static OutputLock theirs((dir_ / "pipe").string()); });
   EXPECT_TRUE(other.held());
@@ -299,7 +299,7 @@ TEST_F(OutputPolicy, LeftoverTemporariesOfAnEndedRunAreRemoved) {
 TEST_F(OutputPolicy, AResultsFileInUseIsNotCutBack) {
   const fs::path results = dir_ / "results.txt";
   brachio::testing::WriteText(results, "# header\n0 a\n1 b");
-  Holder other([&] { static OutputLock lock(results.string()); });
+  Holder other([&] { static OutputLock theirs(results.string()); });
   ASSERT_TRUE(other.held());
   EXPECT_THROW(brachio::study::ResultsFile(results.string(), "# header"), InputError);
   EXPECT_EQ(brachio::testing::ReadText(results), "# header\n0 a\n1 b");

@@ -159,7 +159,7 @@ TEST_F(StudyCli, ASecondRunIntoTheSameFolderIsRefusedWhileTheFirstRuns) {
                  " study s.yaml -o out -j 1; echo \"second $?\"; wait $!; echo \"first $?\""});
   EXPECT_NE(r.out.find("second 2"), std::string::npos) << r;
   EXPECT_NE(r.out.find("first 0"), std::string::npos) << r;
-  EXPECT_NE(r.err.find("another run is appending"), std::string::npos) << r;
+  EXPECT_NE(r.err.find("another brachio process"), std::string::npos) << r;
   EXPECT_EQ(Lines(work_ / "out/results.txt"), 1 + 4 * 300) << "the refused run appended or removed something";
 }
 

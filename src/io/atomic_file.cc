@@ -59,8 +59,8 @@ void WriteToStdout(const std::string& path, const std::function<void(std::ostrea
 
 // --- locks ---------------------------------------------------------------------------------------
 
-// The locks this process holds, by lock file path: re-entrant, released when the last holder
-// lets go.
+// The locks this process holds, by the locked file's device and inode: re-entrant (whatever
+// name reached the file), released when the last holder lets go.
 struct HeldLock {
   int fd = -1;
   int count = 0;
@@ -68,63 +68,53 @@ struct HeldLock {
   ino_t inode = 0;
 };
 std::mutex g_locks_mutex;
-std::map<std::string, HeldLock>& HeldLocks() {
-  static std::map<std::string, HeldLock> locks;
+std::map<long, HeldLock>& HeldLocks() {
+  static std::map<long, HeldLock> locks;
   return locks;
 }
 
-// What the lock file at `lock` says of its holder ("pid 1234"), or "".
-std::string HolderOf(const std::string& lock) {
-  std::ifstream in(lock);
-  long pid = 0;
-  return in >> pid && pid > 0 ? fmt::format(" (pid {})", pid) : "";
-}
-
-// Takes the lock file `lock` for the output `path`; returns the key it is held under.
-std::string AcquireLock(const std::string& lock, const std::string& path) {
+// Locks the regular file `file` (made empty first when `create` and it does not exist; `made`
+// says so) for the output `path`; returns the key it is held under, 0 for none (a file that
+// does not exist, not created).
+long AcquireLock(const std::string& file, const std::string& path, bool create, bool& made) {
   const std::lock_guard<std::mutex> guard(g_locks_mutex);
-  for (;;) {
-    const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (fd < 0) {
-      throw InputError(path, "", fmt::format("cannot make the lock file {} beside it: {}", fs::path(lock).filename().string(), Reason(errno)));
-    }
-    struct stat opened {};
-    ::fstat(fd, &opened);
-    for (auto& [key, held] : HeldLocks()) {
-      if (held.device == opened.st_dev && held.inode == opened.st_ino) {  // this process holds it already
-        ::close(fd);
-        ++held.count;
-        return key;
-      }
-    }
-    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
-      const int error = errno;
-      ::close(fd);
-      if (error == EWOULDBLOCK) {
-        throw InputError(path, "", fmt::format("another brachio process{} is writing it; wait for it to end or write elsewhere",
-                                               HolderOf(lock)));
-      }
-      throw InputError(path, "", "cannot lock it: " + Reason(error));
-    }
-    // The holder before us may have removed the file between our open and our lock: then the
-    // lock is on a file nobody else sees, and we start again.
-    struct stat named {};
-    if (::stat(lock.c_str(), &named) != 0 || named.st_dev != opened.st_dev || named.st_ino != opened.st_ino) {
-      ::close(fd);
-      continue;
-    }
-    const std::string pid = std::to_string(::getpid()) + "\n";
-    if (::ftruncate(fd, 0) == 0) (void)WriteAll(fd, pid.data(), pid.size());
-    HeldLocks()[lock] = {fd, 1, opened.st_dev, opened.st_ino};
-    return lock;
+  made = false;
+  int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0 && errno == ENOENT && create) {
+    fd = ::open(file.c_str(), O_RDONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    made = fd >= 0;
+    if (fd < 0 && errno == EEXIST) fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);  // another made it just now
   }
+  if (fd < 0) {
+    if (errno == ENOENT && !create) return 0;  // nothing there yet: the rename makes it whole
+    throw InputError(path, "", "cannot write: " + Reason(errno));
+  }
+  struct stat opened {};
+  ::fstat(fd, &opened);
+  static long next_key = 0;
+  for (auto& [key, held] : HeldLocks()) {
+    if (held.device == opened.st_dev && held.inode == opened.st_ino) {  // this process holds it already
+      ::close(fd);
+      ++held.count;
+      return key;
+    }
+  }
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int error = errno;
+    ::close(fd);
+    if (error == EWOULDBLOCK) {
+      throw InputError(path, "", "another brachio process is writing it; wait for it to end or write elsewhere");
+    }
+    throw InputError(path, "", "cannot lock it: " + Reason(error));
+  }
+  HeldLocks()[++next_key] = {fd, 1, opened.st_dev, opened.st_ino};
+  return next_key;
 }
 
-void ReleaseLock(const std::string& key) noexcept {
+void ReleaseLock(long key) noexcept {
   const std::lock_guard<std::mutex> guard(g_locks_mutex);
   const auto it = HeldLocks().find(key);
   if (it == HeldLocks().end() || --it->second.count > 0) return;
-  ::unlink(key.c_str());  // while still held: a newcomer that opened it sees it gone and starts again
   ::close(it->second.fd);
   HeldLocks().erase(it);
 }
@@ -271,22 +261,23 @@ void WriteFileAtomically(const std::string& path, const std::function<void(std::
   Commit(temporary, target, path);
 }
 
-OutputLock::OutputLock(const std::string& path) {
+OutputLock::OutputLock(const std::string& path, bool create) {
   const OutputTarget target = ResolveOutput(path);
-  if (target.kind == OutputTarget::Kind::kReplace) lock_path_ = AcquireLock(target.path + ".lock", path);
+  if (target.kind == OutputTarget::Kind::kReplace) key_ = AcquireLock(target.path, path, create, created_);
 }
 
 OutputLock::~OutputLock() {
-  if (!lock_path_.empty()) ReleaseLock(lock_path_);
+  if (key_ != 0) ReleaseLock(key_);
 }
 
-OutputLock::OutputLock(OutputLock&& other) noexcept : lock_path_(std::move(other.lock_path_)) { other.lock_path_.clear(); }
+OutputLock::OutputLock(OutputLock&& other) noexcept : key_(other.key_), created_(other.created_) { other.key_ = 0; }
 
 OutputLock& OutputLock::operator=(OutputLock&& other) noexcept {
   if (this != &other) {
-    if (!lock_path_.empty()) ReleaseLock(lock_path_);
-    lock_path_ = std::move(other.lock_path_);
-    other.lock_path_.clear();
+    if (key_ != 0) ReleaseLock(key_);
+    key_ = other.key_;
+    created_ = other.created_;
+    other.key_ = 0;
   }
   return *this;
 }
@@ -301,12 +292,15 @@ void RecordStream::Open(const std::string& path, Start start) {
   }
   int flags = O_WRONLY | O_CREAT | O_CLOEXEC;
   if (kind_ == OutputTarget::Kind::kReplace) {
-    lock_ = OutputLock(path);  // before the file is touched: another writer's rows stay theirs
-    flags |= start == Start::kNew ? O_TRUNC : O_APPEND;
+    lock_ = OutputLock(path, /*create=*/true);  // before the file is touched: another writer's rows stay theirs
+    if (start == Start::kAppend) flags |= O_APPEND;
   }
   fd_ = ::open(target.path.c_str(), flags, 0644);
   if (fd_ < 0) throw InputError(path, "", "cannot write: " + Reason(errno));
   own_fd_ = true;
+  if (kind_ == OutputTarget::Kind::kReplace && start == Start::kNew && ::ftruncate(fd_, 0) != 0) {
+    throw InputError(path, "", "cannot write: " + Reason(errno));
+  }
   if (kind_ == OutputTarget::Kind::kReplace) offset_ = ::lseek(fd_, 0, SEEK_END);
 }
 

@@ -38,17 +38,21 @@ class RunLog {
  public:
   RunLog(const std::string& path, nlohmann::json manifest) : path_(path), manifest_(std::move(manifest)) {
     if (path_.empty()) return;
-    lock_ = io::OutputLock(path_);  // first: a log another run is writing is refused untouched
-    if (io::ResolveOutput(path_).kind == io::OutputTarget::Kind::kReplace) manifest_path_ = path_ + ".json";
+    lock_ = io::OutputLock(path_, /*create=*/true);  // first: a log another run is writing is refused untouched
+    const io::OutputTarget target = io::ResolveOutput(path_);
+    if (target.kind == io::OutputTarget::Kind::kReplace) manifest_path_ = path_ + ".json";
     manifest_["complete"] = false;
     manifest_["outcome"] = "running";
     // The manifest first: a crash from here on leaves one that describes this run.
-    if (!manifest_path_.empty()) io::WriteFileAtomically(manifest_path_, manifest_.dump(2) + "\n");
+    bool manifest_written = false;
     try {
+      if (!manifest_path_.empty()) io::WriteFileAtomically(manifest_path_, manifest_.dump(2) + "\n");
+      manifest_written = true;
       stream_.Open(path_, io::RecordStream::Start::kNew);
     } catch (...) {
       std::error_code ignored;
-      if (!manifest_path_.empty()) std::filesystem::remove(manifest_path_, ignored);
+      if (manifest_written && !manifest_path_.empty()) std::filesystem::remove(manifest_path_, ignored);
+      if (lock_.created()) std::filesystem::remove(target.path, ignored);  // the empty log the lock made
       throw;
     }
     // Room for a batch and the row that completes it, so that buffering rows never allocates

@@ -84,7 +84,7 @@ std::map<long, std::string> ResultsFile::Read(const std::string& path, const std
 }
 
 ResultsFile::ResultsFile(const std::string& path, const std::string& header)
-    : path_(path), lock_(path) {  // the lock first: another run's file is never touched
+    : path_(path), lock_(path, /*create=*/true) {  // the lock first: another run's file is never touched
   const std::string text = ReadAll(path);
   const std::size_t last = text.rfind('\n');
   const bool whole_header = !text.empty() && last != std::string::npos;

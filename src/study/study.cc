@@ -831,7 +831,8 @@ nlohmann::json RunKind(StudyRun& kind, const Study& s, const std::filesystem::pa
 // What only rank 0 needs before a study runs (gnuplot, a writable folder, the lock on its
 // results file); every rank throws the same InputError when it fails there (none may be left
 // waiting for it in a collective). `created`: rank 0 made the folder. The lock is held (on rank
-// 0) for the whole study: a second study into the folder is refused before it touches anything.
+// 0) for the whole study (the results file is made, empty, to hold it): a second study into the
+// folder is refused before it touches anything.
 io::OutputLock RequireOutputFolder(const Study& s, const std::string& output_dir, bool& created) {
   std::error_code ec;
   std::string failed_path, failed_field, failed;
@@ -849,7 +850,7 @@ io::OutputLock RequireOutputFolder(const Study& s, const std::string& output_dir
     } else {
       const std::string results_path = (std::filesystem::path(output_dir) / kResultsName).string();
       try {
-        lock = io::OutputLock(results_path);
+        lock = io::OutputLock(results_path, /*create=*/true);
       } catch (const InputError& e) {
         failed_path = e.source(), failed = e.message();
         if (created) std::filesystem::remove(output_dir, ec);  // only while empty: never another study's
@@ -899,7 +900,7 @@ StudyResult RunStudy(const Study& s, const std::string& output_dir, const std::s
   const std::string results_path = (dir / kResultsName).string();
   bool created = false;
   io::OutputLock lock = RequireOutputFolder(s, output_dir, created);
-  const bool had_results = std::filesystem::exists(results_path, ec);  // under the lock: no other study's
+  const bool had_results = !lock.created();  // made by the lock (on rank 0) when new: no other study's
   const auto start = std::chrono::steady_clock::now();
   const std::unique_ptr<StudyRun> kind = MakeStudyRun(s);
   const int item_threads = threads > 0 ? threads : kind->FileThreads();
@@ -923,7 +924,7 @@ StudyResult RunStudy(const Study& s, const std::string& output_dir, const std::s
     if (writer) {
       for (const auto& w : result.written) std::filesystem::remove(w, ec);
       if (!had_results && !resumable) std::filesystem::remove(results_path, ec);
-      lock = io::OutputLock();  // its lock file gone, the folder may be empty
+      lock = io::OutputLock();
       if (created) std::filesystem::remove(output_dir, ec);  // only while empty
     }
     throw;

@@ -14,9 +14,11 @@
 /// so far), in whole rows only, never replaced whole.
 ///
 /// One writer at a time: while this process writes a regular-file output (whole or streamed) it
-/// holds an advisory lock (flock) on `<file>.lock` beside the file the output resolves to, and
-/// removes that lock file when done; an output whose lock another process holds is refused
-/// (OutputLock). Devices, FIFOs and the standard output are not locked.
+/// holds an advisory lock (flock) on the file the output resolves to; an output another
+/// process holds is refused before it is touched (OutputLock). The lock goes with the process,
+/// however it ends: nothing is left behind. A whole-file output that does not exist yet has
+/// nothing to lock (two such writers each write a whole file; the last rename wins). Devices,
+/// FIFOs and the standard output are not locked.
 ///
 /// Temporaries are `<file>.tmp-<pid>-<n>` (with a suffix of their own after that, when a
 /// command needs several); making one removes the leftovers of that pattern, for the same file,
@@ -56,21 +58,25 @@ class OutputLost : public InputError {
 OutputTarget ResolveOutput(const std::string& path);
 
 /// The exclusive, advisory lock of a regular-file output while this process writes it (see the
-/// file comment); nothing for a device, FIFO or `-`. Re-entrant within a process (a lock taken
-/// twice is held until both are released). Throws InputError(path, ...) naming the user's path
-/// when another process holds it, or when no lock file can be made beside the file.
+/// file comment); nothing for a device, FIFO or `-`, nor for a file that does not exist unless
+/// `create` (then it is made, empty, to be locked; created() says so). Re-entrant within a
+/// process (a file locked twice, by any name, is held until both are released). Throws
+/// InputError(path, ...) naming the user's path when another process holds it.
 class OutputLock {
  public:
   OutputLock() = default;
-  explicit OutputLock(const std::string& path);
+  explicit OutputLock(const std::string& path, bool create = false);
   ~OutputLock();
   OutputLock(OutputLock&& other) noexcept;
   OutputLock& operator=(OutputLock&& other) noexcept;
   OutputLock(const OutputLock&) = delete;
   OutputLock& operator=(const OutputLock&) = delete;
+  /// This lock made the file (it did not exist).
+  bool created() const noexcept { return created_; }
 
  private:
-  std::string lock_path_;  ///< "" when nothing is held
+  long key_ = 0;  ///< 0 when nothing is held
+  bool created_ = false;
 };
 
 /// A streamed record output: rows written as they come, whole rows only. Opened by the policy
