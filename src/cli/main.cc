@@ -60,7 +60,7 @@ std::string DescribeParseError(const CLI::App& app, const CLI::ParseError& e) {
 }
 
 // The options that name a file a command writes: given as `-`, it goes to the standard output.
-constexpr const char* kFileOutputs[] = {"output", "plot", "table", "log", "results"};
+constexpr const char* kFileOutputs[] = {"output", "plot", "table", "log", "results", "mjcf", "urdf"};
 
 // The file outputs of the command line given as `-`, by flag ("--output"), deepest command first.
 std::vector<std::string> OutputsToStdout(const CLI::App& app) {
