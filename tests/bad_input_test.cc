@@ -239,6 +239,9 @@ TEST_F(BadInput, MessagesNameTheUsersPathAndTheReason) {
       {"output_under_a_file", {{"f", "x"}}, {"simulate", "--voltage", "zero", "-o", "f/run.csv"}, {"--output", "not a directory"}},
       {"output_dir_missing", {}, {"simulate", "--voltage", "zero", "-o", "no/run.csv"}, {"--output", "does not exist"}},
       {"missing_file", {}, {"config", "check", "none.yaml"}, {"none.yaml", "No such file"}},
+      // Records: `-` (the standard output) names at most one output, and never a figure.
+      {"dash_twice", {}, {"simulate", "--voltage", "zero", "-o", "-", "--plot", "-"}, {"--plot", "already taken by --output"}},
+      {"dash_figure", {}, {"simulate", "--voltage", "zero", "--plot", "-"}, {"--plot", "'-'", ".svg or .png"}},
   };
   for (const Case& c : cases) Check(c);
 }

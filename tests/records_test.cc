@@ -166,6 +166,12 @@ TEST_F(Records, DashWritesTheDataAloneToStdout) {
                                          {"--plot", "'-'", ".svg or .png"});
   brachio::testing::ExpectBadInputResult(Run({"simulate", "--config", "l.yaml", "-o", "-", "--plot", "-"}),
                                          {"--plot", "already taken by --output"});
+  WriteText(work_ / "s.yaml", "study: l\ncommand: design-ladder\nparameters:\n  spacing: {from: 0.5 m, to: 0.6 m, count: 2}\n"
+                              "  models: [table1]\noutputs: {table: l.csv}\n");
+  const CliResult study = Run({"study", "s.yaml", "-o", "-"});
+  EXPECT_EQ(study.exit_code, 2) << study;
+  EXPECT_NE(LastLine(study.err).find("error: --output: '-': a study writes a folder"), std::string::npos) << study;
+  EXPECT_TRUE(study.out.empty()) << study;
   EXPECT_FALSE(fs::exists(work_ / "-"));
 }
 
