@@ -198,6 +198,27 @@ TEST_F(Records, ARunLogOnAFullDiskEndsOnAWholeRowAndSaysSo) {
   EXPECT_EQ("error: " + manifest.at("log_lost").get<std::string>(), said);
 }
 
+// A real full disk: a 64 KiB tmpfs (mounted when the process may, as root in a container;
+// skipped otherwise). The log ends on a whole row and the message says how many and where.
+TEST_F(Records, ARunLogOnASmallFilesystemEndsOnAWholeRow) {
+  const fs::path small = work_ / "small";
+  fs::create_directories(small);
+  if (std::system(("mount -t tmpfs -o size=64k tmpfs " + brachio::testing::Quote(small.string()) + " 2>/dev/null").c_str()) != 0) {
+    GTEST_SKIP() << "mounting a tmpfs is not permitted here";
+  }
+  struct Unmount {
+    fs::path at;
+    ~Unmount() { (void)!std::system(("umount " + brachio::testing::Quote(at.string())).c_str()); }
+  } unmount{small};
+  const CliResult r = Run({"run", "l.yaml", "--log", "small/run.csv"});
+  EXPECT_EQ(r.exit_code, 2) << r;
+  const std::size_t rows = ExpectWholeLog(ReadText(small / "run.csv"));
+  ASSERT_GT(rows, 10u);
+  const std::string said = fmt::format("error: small/run.csv: disk full after {} rows; the log ends at t = {} s", rows,
+                                       brachio::FormatNumber(static_cast<double>(rows - 1) * kPeriod));
+  EXPECT_EQ(LastLine(r.err).substr(0, said.size()), said) << r;
+}
+
 // `verify --results` under a file size limit: exit 2 naming how many results the file holds,
 // which are whole lines; run again with room, it resumes from them and completes.
 TEST_F(Records, VerifyResultsOnAFullDiskKeepWholeLinesAndResume) {
