@@ -276,8 +276,9 @@ int Serve(const Options& o) {
   std::fprintf(stderr, "brachio-emulator: done at robot time %.3f s%s\n", robot.time(), robot.fallen() ? " (fallen)" : "");
   if (fault_log.failed()) {  // an output not written whole: as an unwritable output, exit 2
     const long rows = std::max(fault_log.rows() - 1, 0L);  // the header is no row
-    const std::string lost = fault_log.Lost(rows, "rows", rows > 0 ? fmt::format("the fault log ends at robot time {} s", FormatNumber(fault_log_end))
-                                                             : "the fault log holds no row").text();
+    const std::string where = rows > 0 ? fmt::format("the fault log ends at robot time {} s", FormatNumber(fault_log_end))
+                                       : "the fault log holds no row";
+    const std::string lost = fault_log.Lost(rows, "rows", where).text();
     std::fprintf(stderr, "error: %s\n", lost.c_str());
     return 2;
   }

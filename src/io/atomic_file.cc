@@ -80,6 +80,7 @@ long AcquireLock(const std::string& file, const std::string& path, bool create, 
   const std::lock_guard<std::mutex> guard(g_locks_mutex);
   made = false;
   int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0 && errno == EACCES) fd = ::open(file.c_str(), O_WRONLY | O_CLOEXEC);  // a write-only file: flock takes any
   if (fd < 0 && errno == ENOENT && create) {
     fd = ::open(file.c_str(), O_RDONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
     made = fd >= 0;
@@ -129,7 +130,8 @@ long TemporaryOwner(const std::string& name, const std::string& prefix) {
   for (; at < name.size() && std::isdigit(static_cast<unsigned char>(name[at])) && digits < 10; ++at, ++digits) {
     pid = pid * 10 + (name[at] - '0');
   }
-  if (digits == 0 || at + 1 >= name.size() || name[at] != '-' || !std::isdigit(static_cast<unsigned char>(name[at + 1]))) return 0;
+  const bool then_n = at + 1 < name.size() && name[at] == '-' && std::isdigit(static_cast<unsigned char>(name[at + 1]));
+  if (digits == 0 || !then_n) return 0;
   return pid;
 }
 
@@ -169,7 +171,8 @@ std::string TemporaryFor(const OutputTarget& target, const std::string& path) {
   }
   std::error_code ec;
   const fs::path folder = fs::temp_directory_path(ec);
-  const std::string name = "brachio-" + (target.kind == OutputTarget::Kind::kStdout ? std::string("stdout") : fs::path(path).filename().string());
+  const std::string name =
+      "brachio-" + (target.kind == OutputTarget::Kind::kStdout ? std::string("stdout") : fs::path(path).filename().string());
   RemoveLeftovers(ec ? fs::path("/tmp") : folder, name + ".tmp-");
   return ((ec ? fs::path("/tmp") : folder) / (name + suffix)).string();
 }
@@ -347,7 +350,8 @@ std::string RecordStream::FailureReason() const {
 }
 
 OutputLost RecordStream::Lost(long count, const std::string& what, const std::string& detail) const {
-  return OutputLost(path_, "", fmt::format("{} after {} {}{}", FailureReason(), count, what, detail.empty() ? "" : "; " + detail));
+  const std::string more = detail.empty() ? "" : "; " + detail;
+  return OutputLost(path_, "", fmt::format("{} after {} {}{}", FailureReason(), count, what, more));
 }
 
 void SendSummaryToStderr() {

@@ -90,8 +90,9 @@ class RunLog {
     stream_.Sync();
     std::string lost;
     if (stream_.failed()) {
-      lost = stream_.Lost(rows_, "rows", rows_ > 0 ? fmt::format("the log ends at t = {} s", FormatNumber(last_t_)) : "the log holds no row")
-                 .text();
+      const std::string where =
+          rows_ > 0 ? fmt::format("the log ends at t = {} s", FormatNumber(last_t_)) : "the log holds no row";
+      lost = stream_.Lost(rows_, "rows", where).text();
       results["log_lost"] = lost;
     }
     stream_.Close();
