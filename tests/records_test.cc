@@ -9,6 +9,7 @@
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -110,6 +111,27 @@ TEST_F(Records, TwoStudiesIntoOneFolderOneRunsTheOtherIsRefused) {
   EXPECT_TRUE(fs::exists(work_ / "out/robustness.csv"));
   EXPECT_TRUE(fs::exists(work_ / "out/manifest.json"));
   EXPECT_FALSE(fs::exists(work_ / "out/results.txt.lock"));
+}
+
+// A study killed during its final write leaves temporaries beside its table; the run that
+// resumes it removes them (their process has ended) and nothing else.
+TEST_F(Records, TheResumedStudyRemovesTheKilledRunsTemporaries) {
+  WriteText(work_ / "s.yaml", "study: l\ncommand: design-ladder\nparameters:\n  spacing: {from: 0.5 m, to: 0.6 m, count: 2}\n"
+                              "  models: [table1]\noutputs: {table: l.csv}\n");
+  ASSERT_EQ(Run({"study", "s.yaml", "-o", "out"}).exit_code, 0);
+  const pid_t ended = [] {
+    const pid_t pid = ::fork();
+    if (pid == 0) ::_exit(0);
+    ::waitpid(pid, nullptr, 0);
+    return pid;
+  }();
+  const std::string leftover = "l.csv.tmp-" + std::to_string(ended) + "-4711";
+  WriteText(work_ / "out" / leftover, "half a table");
+  WriteText(work_ / "out/notes.txt", "mine\n");
+  const CliResult again = Run({"study", "s.yaml", "-o", "out"});
+  ASSERT_EQ(again.exit_code, 0) << again;
+  EXPECT_FALSE(fs::exists(work_ / "out" / leftover));
+  EXPECT_EQ(ReadText(work_ / "out/notes.txt"), "mine\n");
 }
 
 // A streamed log through a symlink into another folder: written at the target, the link kept,
