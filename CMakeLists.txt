@@ -172,7 +172,7 @@ target_compile_definitions(brachio_core PRIVATE ${BRACHIO_DEFINITIONS})
 add_executable(brachio src/cli/main.cc src/cli/cli_util.cc src/cli/identify_command.cc src/cli/simulate_command.cc src/cli/model_command.cc
   src/cli/design_command.cc src/cli/config_command.cc src/cli/study_command.cc
   src/cli/design_flags.cc src/cli/map_command.cc src/cli/run_command.cc src/cli/verify_command.cc src/cli/animate_command.cc
-  src/cli/crosscheck_command.cc src/cli/formats_command.cc)
+  src/cli/crosscheck_command.cc src/cli/formats_command.cc src/cli/bounded_work.cc)
 target_link_libraries(brachio PRIVATE brachio::core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_options(brachio PRIVATE ${BRACHIO_WARNINGS})
 target_compile_definitions(brachio PRIVATE ${BRACHIO_DEFINITIONS})

@@ -306,17 +306,24 @@ TEST(Verify, NominalLadderConfigOnItsModelAndWithMoreFriction) {
   EXPECT_LT(bad.worst_miss, 0.10);
   const Uncertainty paper = brachio::study::LoadUncertainty(kPaperFile);
   o.samples = 20;
+  std::vector<brachio::study::SampleOutcome> one_rows, two_rows;
+  o.on_sample = [&](const brachio::study::SampleOutcome& s) { one_rows.push_back(s); };
   const auto one = brachio::study::Verify(config, plant, paper, o);
   o.threads = 2;
+  o.on_sample = [&](const brachio::study::SampleOutcome& s) { two_rows.push_back(s); };
   const auto two = brachio::study::Verify(config, plant, paper, o);
-  ASSERT_EQ(one.rows.size(), two.rows.size());
-  for (std::size_t i = 0; i < one.rows.size(); ++i) {
-    EXPECT_EQ(one.rows[i].index, i);
-    EXPECT_EQ(one.rows[i].values, two.rows[i].values);
-    EXPECT_EQ(one.rows[i].outcome, two.rows[i].outcome);
-    EXPECT_EQ(one.rows[i].duration, two.rows[i].duration);
+  ASSERT_EQ(one_rows.size(), 20u);
+  ASSERT_EQ(one_rows.size(), two_rows.size());
+  for (std::size_t i = 0; i < one_rows.size(); ++i) {
+    EXPECT_EQ(one_rows[i].index, i);
+    EXPECT_EQ(two_rows[i].index, i);
+    EXPECT_EQ(one_rows[i].values, two_rows[i].values);
+    EXPECT_EQ(one_rows[i].outcome, two_rows[i].outcome);
+    EXPECT_EQ(one_rows[i].duration, two_rows[i].duration);
   }
   EXPECT_EQ(one.successes, two.successes);
+  EXPECT_EQ(one.peak_voltage.p95, two.peak_voltage.p95);
+  EXPECT_EQ(one.percentile_samples, 20);
 }
 
 // The robust design on a small budget: at least as likely to complete as the nominal one on the

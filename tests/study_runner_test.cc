@@ -61,19 +61,22 @@ TEST_F(Resumable, WithoutAFileEveryItemRunsOnce) {
   ResultsSpec none;
   std::map<long, std::string> used;
   std::vector<long> ran;
-  long last_done = -1, resumed = -1;
-  ASSERT_TRUE(RunResumable(
+  long last_done = -1;
+  const auto end = RunResumable(
       6, 1, none,
       [&](long i) {
         ran.push_back(i);
         return ItemText(i);
       },
-      [&](long i, const std::string& text) { used[i] = text; }, [&](long done, long) { last_done = done; }, &resumed));
+      [&](long i, const std::string& text) { used[i] = text; }, [&](long done, long) { last_done = done; });
+  ASSERT_TRUE(end.here);
   EXPECT_EQ(ran, (std::vector<long>{0, 1, 2, 3, 4, 5}));
   ASSERT_EQ(used.size(), 6u);
   for (long i = 0; i < 6; ++i) EXPECT_EQ(used[i], ItemText(i));
   EXPECT_EQ(last_done, 6);
-  EXPECT_EQ(resumed, 0);
+  EXPECT_EQ(end.resumed, 0);
+  EXPECT_EQ(end.run, 6);
+  EXPECT_FALSE(end.stopped());
   EXPECT_FALSE(fs::exists(spec_.path));
 }
 
@@ -87,16 +90,15 @@ TEST_F(Resumable, AKilledRunsFileIsResumedAndCompleted) {
   std::map<long, std::string> used;
   std::vector<long> ran;
   std::vector<long> progress;
-  long resumed = -1;
-  ASSERT_TRUE(RunResumable(
+  auto end = RunResumable(
       5, 1, spec_,
       [&](long i) {
         ran.push_back(i);
         return ItemText(i);
       },
-      [&](long i, const std::string& text) { used[i] = text; }, [&](long done, long) { progress.push_back(done); },
-      &resumed));
-  EXPECT_EQ(resumed, 2);
+      [&](long i, const std::string& text) { used[i] = text; }, [&](long done, long) { progress.push_back(done); });
+  ASSERT_TRUE(end.here);
+  EXPECT_EQ(end.resumed, 2);
   EXPECT_EQ(ran, (std::vector<long>{1, 3, 4}));
   EXPECT_EQ(used[0], "from the file 0");
   EXPECT_EQ(used[2], "from the file 2");
@@ -109,15 +111,15 @@ TEST_F(Resumable, AKilledRunsFileIsResumedAndCompleted) {
   EXPECT_EQ(ReadAll(spec_.path), spec_.header + kCompleted);
   // Started again: everything from the file, nothing run, the file unchanged.
   ran.clear();
-  ASSERT_TRUE(RunResumable(
+  end = RunResumable(
       5, 2, spec_,
       [&](long i) {
         ran.push_back(i);
         return ItemText(i);
       },
-      [&](long i, const std::string& text) { used[i] = text; }, {}, &resumed));
+      [&](long i, const std::string& text) { used[i] = text; });
   EXPECT_TRUE(ran.empty());
-  EXPECT_EQ(resumed, 5);
+  EXPECT_EQ(end.resumed, 5);
   EXPECT_EQ(ReadAll(spec_.path), spec_.header + kCompleted);
 }
 

@@ -6,12 +6,14 @@
 #include <iostream>
 
 #include "brachio/common/error.h"
+#include "brachio/common/stop_signals.h"
 #include "brachio/design/problem.h"
 #include "brachio/design/swingup_report.h"
 #include "brachio/io/csv.h"
 #include "brachio/io/plot.h"
 #include "brachio/study/capture_map.h"
 #include "brachio/study/distributed.h"
+#include "bounded_work.h"
 #include "cli_util.h"
 #include "commands.h"
 #include "design_flags.h"
@@ -71,12 +73,20 @@ int RunMap(const MapFlags& o) {
     const design::MapProgress progress = [](std::size_t done, std::size_t total) {
       DrawProgress(static_cast<long>(done), static_cast<long>(total), "", 50);
     };
-    bool gathered = true;  // false on MPI ranks other than 0: their cells went to rank 0
-    long resumed = 0;
     RequireOutputDirectory(o.results, "--results");
+    StopOnSignals stop;  // SIGINT, SIGTERM, SIGHUP: the cells in flight finish, then the map stops
+    study::WorkHooks hooks;
+    hooks.stop = &stop.flag();
+    hooks.estimate = [](const study::WorkEstimate& e) { PrintEstimate("map swingup", {"rollout", "rollouts"}, e); };
+    study::WorkEnd work;
     const design::CaptureMap map =
-        study::EvaluateCaptureMapDistributed(base, ke, ratio, o.threads, progress, &gathered, o.results, &resumed);
-    if (!gathered) return 0;
+        study::EvaluateCaptureMapDistributed(base, ke, ratio, o.threads, progress, o.results, hooks, &work);
+    if (!work.here) return 0;  // an MPI rank other than 0: its cells went to rank 0
+    if (work.stopped()) {
+      PrintStopped({"rollout", "rollouts"}, work, rollouts, o.results);
+      return 1;
+    }
+    const long resumed = work.resumed;
     if (!f.plot.empty()) {
       design::PlotCaptureMap(map, f.plot,
                              fmt::format("swing-up capture map: {} at d = {} m, omega {:.4f} rad/s, kick {}", m.plant.name,

@@ -7,9 +7,11 @@
 #include <iostream>
 
 #include "brachio/common/error.h"
+#include "brachio/common/stop_signals.h"
 #include "brachio/design/swingup.h"
 #include "brachio/study/distributed.h"
 #include "brachio/study/study.h"
+#include "bounded_work.h"
 #include "cli_util.h"
 #include "commands.h"
 
@@ -35,11 +37,23 @@ int Run(const StudyOptions& o) {
   }
   const std::string dir = o.output.empty() ? "out/" + s.name : o.output;
   const study::Progress progress = [](int done, int total, const std::string& label) { DrawProgress(done, total, label); };
-  const study::StudyResult r = study::RunStudy(s, dir, o.command_line, progress, o.threads);
-  if (!r.gathered) return 0;  // an MPI rank other than 0: its items went to rank 0
+  StopOnSignals stop;  // SIGINT, SIGTERM, SIGHUP: the items in flight finish, then the study stops
+  study::WorkHooks hooks;
+  hooks.stop = &stop.flag();
+  hooks.estimate = [&s](const study::WorkEstimate& e) {
+    PrintEstimate("study " + s.name, {"work item", "work items"}, e);
+  };
+  const study::StudyResult r = study::RunStudy(s, dir, o.command_line, progress, o.threads, hooks);
+  if (!r.work.here) return 0;  // an MPI rank other than 0: its items went to rank 0
+  if (r.work.stopped()) {
+    PrintStopped({"work item", "work items"}, r.work, r.items, dir + "/" + study::kResultsName);
+    return 1;
+  }
   std::cout << fmt::format("brachio study {}: {} points, {} converged, {:.2f} s on {} rank{}", s.name, r.points, r.converged,
                            r.wall_seconds, study::Place().size, study::Place().size == 1 ? "" : "s");
-  if (r.resumed > 0) std::cout << fmt::format(", {} work items resumed from {}/{}", r.resumed, dir, study::kResultsName);
+  if (r.work.resumed > 0) {
+    std::cout << fmt::format(", {} work items resumed from {}/{}", r.work.resumed, dir, study::kResultsName);
+  }
   std::cout << "\n";
   for (const auto& w : r.written) std::cout << fmt::format("  wrote {}\n", w);
   return r.converged == r.points ? 0 : 1;

@@ -9,11 +9,13 @@
 #include <nlohmann/json.hpp>
 
 #include "brachio/common/error.h"
+#include "brachio/common/stop_signals.h"
 #include "brachio/config/controller_config.h"
 #include "brachio/io/atomic_file.h"
 #include "brachio/runtime/start_pose.h"
 #include "brachio/study/distributed.h"
 #include "brachio/study/verify.h"
+#include "bounded_work.h"
 #include "cli_util.h"
 #include "commands.h"
 
@@ -36,18 +38,39 @@ struct VerifyFlags {
 
 std::string Cell(double v) { return std::isfinite(v) ? fmt::format("{}", v) : ""; }
 
-// One row per sample, in index order: what was drawn, what happened.
-std::string SamplesCsv(const study::Uncertainty& u, const study::VerifyResult& r) {
+// The samples CSV, one row per sample in index order: what was drawn, what happened.
+std::string SamplesCsvHeader(const study::Uncertainty& u) {
   std::string text = "index,seed";
   for (const study::UncertainQuantity& q : u.quantities) text += fmt::format(",{}.{}", q.group, q.name);
-  text += ",outcome,reason,rungs_completed,miss,peak_voltage,peak_elbow_speed,duration,packets_lost\n";
-  for (const study::SampleOutcome& s : r.rows) {
-    text += fmt::format("{},{}", s.index, s.seed);
-    for (double v : s.values) text += "," + Cell(v);
-    text += fmt::format(",{},\"{}\",{},{},{},{},{},{}\n", runtime::OutcomeName(s.outcome), s.reason, s.rungs_completed,
-                        Cell(s.miss), Cell(s.peak_voltage), Cell(s.peak_elbow_speed), Cell(s.duration), s.packets_lost);
-  }
-  return text;
+  return text + ",outcome,reason,rungs_completed,miss,peak_voltage,peak_elbow_speed,duration,packets_lost\n";
+}
+
+std::string SamplesCsvRow(const study::SampleOutcome& s) {
+  std::string text = fmt::format("{},{}", s.index, s.seed);
+  for (double v : s.values) text += "," + Cell(v);
+  return text + fmt::format(",{},\"{}\",{},{},{},{},{},{}\n", runtime::OutcomeName(s.outcome), s.reason, s.rungs_completed,
+                            Cell(s.miss), Cell(s.peak_voltage), Cell(s.peak_elbow_speed), Cell(s.duration), s.packets_lost);
+}
+
+// Runs the verification, streaming the samples CSV into --output (on rank 0) as the samples
+// come; stopped, the CSV is not written. Stops on SIGINT, SIGTERM and SIGHUP.
+study::VerifyResult RunStreamed(const VerifyFlags& o, const config::ControllerConfig& cfg, const model::Parameters& plant,
+                                const study::Uncertainty& u, study::VerifyOptions v) {
+  StopOnSignals stop;
+  v.hooks.stop = &stop.flag();
+  v.hooks.estimate = [](const study::WorkEstimate& e) { PrintEstimate("verify", {"sample", "samples"}, e); };
+  const auto progress = [&o](long done, long total) {
+    if (!o.json) DrawProgress(done, total);
+  };
+  study::VerifyResult r;
+  if (o.output.empty() || study::Place().rank != 0) return study::Verify(cfg, plant, u, v, progress);
+  StreamOutput(o.output, [&](std::ostream& out) {
+    out << SamplesCsvHeader(u);
+    v.on_sample = [&out](const study::SampleOutcome& s) { out << SamplesCsvRow(s); };
+    r = study::Verify(cfg, plant, u, v, progress);
+    return !r.work.stopped();
+  });
+  return r;
 }
 
 int RunVerify(const VerifyFlags& o) {
@@ -77,17 +100,20 @@ int RunVerify(const VerifyFlags& o) {
     plant = LoadModelFor(o.config + ": provenance.nominal_robot", cfg.provenance.nominal_robot);
     plant_from = "the config's provenance.nominal_robot";
   }
-  const auto progress = [&o](long done, long total) {
-    if (!o.json) DrawProgress(done, total);
-  };
-  const study::VerifyResult r = study::Verify(cfg, plant.parameters, u, v, progress);
-  if (!r.gathered) return 0;  // an MPI rank other than 0: its samples went to rank 0
-  if (!o.output.empty()) io::WriteFileAtomically(o.output, SamplesCsv(u, r));
+  const study::VerifyResult r = RunStreamed(o, cfg, plant.parameters, u, v);
+  if (!r.work.here) return 0;  // an MPI rank other than 0: its samples went to rank 0
+  if (r.work.stopped()) {
+    PrintStopped({"sample", "samples"}, r.work, o.samples, o.results);
+    return 1;
+  }
+  const std::string percentiles_from =
+      r.percentile_samples == r.samples ? "every sample" : fmt::format("a subsample of {} chosen by index", r.percentile_samples);
   nlohmann::json failures = nlohmann::json::object();
   for (const auto& [reason, count] : r.failures) failures[reason] = count;
   const auto percentiles = [](const study::Percentiles& p) {
     return nlohmann::json({{"p50", p.p50}, {"p95", p.p95}, {"max", p.max}});
   };
+  const nlohmann::json percentiles_of = {{"samples", r.percentile_samples}, {"from", percentiles_from}};
   if (o.json) {
     std::cout << nlohmann::json({{"config", o.config},
                                  {"uncertainty", o.uncertainty},
@@ -106,7 +132,8 @@ int RunVerify(const VerifyFlags& o) {
                                  {"worst_miss", std::isfinite(r.worst_miss) ? nlohmann::json(r.worst_miss) : nlohmann::json(nullptr)},
                                  {"peak_voltage", percentiles(r.peak_voltage)},
                                  {"peak_elbow_speed", percentiles(r.peak_elbow_speed)},
-                                 {"resumed", r.resumed},
+                                 {"percentiles_of", percentiles_of},
+                                 {"resumed", r.work.resumed},
                                  {"threads", o.threads},
                                  {"ranks", study::Place().size},
                                  {"wall_seconds", r.wall_seconds},
@@ -125,9 +152,10 @@ int RunVerify(const VerifyFlags& o) {
   std::cout << fmt::format("  peaks       |v_r| p50 {:.2f} p95 {:.2f} max {:.2f} V; |theta2_dot| p50 {:.2f} p95 {:.2f} max {:.2f} rad/s\n",
                            r.peak_voltage.p50, r.peak_voltage.p95, r.peak_voltage.max, r.peak_elbow_speed.p50,
                            r.peak_elbow_speed.p95, r.peak_elbow_speed.max);
+  if (r.percentile_samples < r.samples) std::cout << fmt::format("              (p50 and p95 of {}; max of every sample)\n", percentiles_from);
   std::cout << fmt::format("  time        {:.2f} s on {} thread{} x {} rank{} ({:.0f} samples/s)\n", r.wall_seconds, o.threads,
                            o.threads == 1 ? "" : "s", study::Place().size, study::Place().size == 1 ? "" : "s", r.wall_seconds > 0 ? static_cast<double>(r.samples) / r.wall_seconds : 0.0);
-  if (r.resumed > 0) std::cout << fmt::format("  resumed     {} samples from {}\n", r.resumed, o.results);
+  if (r.work.resumed > 0) std::cout << fmt::format("  resumed     {} samples from {}\n", r.work.resumed, o.results);
   if (!o.output.empty()) std::cout << fmt::format("  wrote       {}\n", o.output);
   return 0;
 }

@@ -80,8 +80,8 @@ design::SwingUpEvaluation CellFromText(const std::string& text) { return Deseria
 
 design::CaptureMap EvaluateCaptureMapDistributed(const design::SwingUpProblem& base, const std::vector<double>& ke,
                                                  const std::vector<double>& energy_ratio, int threads,
-                                                 const design::MapProgress& progress, bool* gathered,
-                                                 const std::string& results_path, long* resumed) {
+                                                 const design::MapProgress& progress, const std::string& results_path,
+                                                 const WorkHooks& hooks, WorkEnd* end) {
   const auto start = std::chrono::steady_clock::now();
   design::CaptureMap map;
   map.ke = ke;
@@ -94,7 +94,7 @@ design::CaptureMap EvaluateCaptureMapDistributed(const design::SwingUpProblem& b
     file.header = ResultsHeader("capture map", Key(base, ke, energy_ratio));
     file.inputs = "the model, the problem or the grids";
   }
-  const bool here = RunResumable(
+  const WorkEnd work = RunResumable(
       total, threads, file,
       [&](long i) {
         const auto k = static_cast<std::size_t>(i);
@@ -108,9 +108,9 @@ design::CaptureMap EvaluateCaptureMapDistributed(const design::SwingUpProblem& b
         progress(static_cast<std::size_t>(done), static_cast<std::size_t>(count));
       })
                : std::function<void(long, long)>(),
-      resumed);
-  if (gathered) *gathered = here;
-  if (here) map.cells = std::move(cells);
+      hooks);
+  if (end) *end = work;
+  if (work.here && !work.stopped()) map.cells = std::move(cells);
   map.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return map;
 }

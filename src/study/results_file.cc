@@ -5,11 +5,14 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <vector>
 
 #include <sys/file.h>
+#include <unistd.h>
 
 #include "brachio/common/error.h"
 #include "brachio/io/hash.h"
@@ -18,11 +21,72 @@
 namespace brachio::study {
 namespace {
 
-std::string ReadAll(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return "";
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+// The size of the file at `path`, 0 when there is none.
+std::uintmax_t SizeOf(const std::string& path) {
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  return ec ? 0 : size;
 }
+
+// The length of `path` (of `size` bytes) up to and with its last newline, 0 when it has none:
+// read backwards from its end a block at a time.
+std::uintmax_t CompleteLength(const std::string& path, std::uintmax_t size) {
+  std::ifstream in(path, std::ios::binary);
+  std::string block(4096, '\0');
+  for (std::uintmax_t end = size; end > 0 && in;) {
+    const std::uintmax_t begin = end > block.size() ? end - block.size() : 0;
+    in.seekg(static_cast<std::streamoff>(begin));
+    in.read(block.data(), static_cast<std::streamsize>(end - begin));
+    const std::size_t last = block.rfind('\n', static_cast<std::size_t>(end - begin - 1));
+    if (last != std::string::npos) return begin + last + 1;
+    end = begin;
+  }
+  return 0;
+}
+
+// The items of `path`'s complete lines, one line at a time (ResultsFile::ForEach on rank 0).
+long ForEachLine(const std::string& path, const std::string& header, long count, const std::string& inputs,
+                 const std::string& other, const std::string& remedy, const std::function<void(long, std::string)>& each) {
+  std::ifstream in(path, std::ios::binary);
+  std::string entry;
+  if (!in || !std::getline(in, entry)) return 0;
+  if (in.eof() || entry != header) {
+    throw InputError(path, "", fmt::format("holds the results of {} ({} differ): {}", other, inputs, remedy));
+  }
+  long line = 1, items = 0;
+  while (std::getline(in, entry) && !in.eof()) {  // a last line without its newline was cut short: not an item
+    ++line;
+    char* rest = nullptr;
+    const long position = std::strtol(entry.c_str(), &rest, 10);
+    if (rest == entry.c_str() || *rest != ' ' || position < 0 || position >= count) {
+      throw InputError(path, fmt::format("line {}", line), fmt::format("expected '<position> <result>' with a position below {}", count));
+    }
+    each(position, std::string(rest + 1));
+    ++items;
+  }
+  return items;
+}
+
+// Items handed on in index order: each waits until those before it are in.
+class InOrder {
+ public:
+  explicit InOrder(const std::function<void(long, const std::string&)>& use) : use_(use) {}
+  void Add(long i, std::string text) {
+    if (i != next_) {
+      waiting_.emplace(i, std::move(text));
+      return;
+    }
+    use_(next_++, text);
+    for (auto it = waiting_.begin(); it != waiting_.end() && it->first == next_; it = waiting_.erase(it)) {
+      use_(next_++, it->second);
+    }
+  }
+
+ private:
+  const std::function<void(long, const std::string&)>& use_;
+  std::map<long, std::string> waiting_;
+  long next_ = 0;
+};
 
 }  // namespace
 
@@ -44,52 +108,36 @@ std::unique_ptr<ResultsFile> ResultsFile::OpenOnRank0(const std::string& path, c
   return file;
 }
 
-std::map<long, std::string> ResultsFile::Read(const std::string& path, const std::string& header, long count,
-                                              const std::string& inputs, const std::string& other,
-                                              const std::string& remedy) {
-  std::map<long, std::string> items;
-  // Rank 0 reads (and alone appends later); every rank parses its bytes, so all agree on what
-  // is done, and refuse the same file the same way.
-  std::string text, refused;
+long ResultsFile::ForEach(const std::string& path, const std::string& header, long count, const std::string& inputs,
+                          const std::string& other, const std::string& remedy,
+                          const std::function<void(long, std::string)>& each) {
+  // Rank 0 reads (and alone appends later) and hands out the work: the other ranks need only
+  // its verdict, so that all refuse the same file the same way.
+  long items = 0;
+  std::string field, refused;
   if (Place().rank == 0) {
     try {
-      text = ReadAll(path);
+      items = ForEachLine(path, header, count, inputs, other, remedy, each);
     } catch (const InputError& e) {
+      field = e.field();
       refused = e.message();
     }
   }
-  if (!(refused = FromRank0(refused)).empty()) throw InputError(path, "", refused);
-  text = FromRank0(text);
-  if (text.empty()) return items;
-  const std::size_t first = text.find('\n');
-  if (first == std::string::npos || text.compare(0, first, header) != 0) {
-    throw InputError(path, "",
-                     fmt::format("holds the results of {} ({} differ): {}", other, inputs, remedy));
-  }
-  long line = 1;
-  std::size_t at = first + 1;
-  for (std::size_t end = text.find('\n', at); end != std::string::npos; at = end + 1, end = text.find('\n', at)) {
-    ++line;
-    const std::string entry = text.substr(at, end - at);
-    char* rest = nullptr;
-    const long position = std::strtol(entry.c_str(), &rest, 10);
-    if (rest == entry.c_str() || *rest != ' ' || position < 0 || position >= count) {
-      throw InputError(path, fmt::format("line {}", line), fmt::format("expected '<position> <result>' with a position below {}", count));
-    }
-    items[position] = std::string(rest + 1);
-  }
+  if (!(refused = FromRank0(refused)).empty()) throw InputError(path, FromRank0(field), refused);
   return items;
 }
 
 ResultsFile::ResultsFile(const std::string& path, const std::string& header) {
-  const std::string text = ReadAll(path);
-  const std::size_t last = text.rfind('\n');
-  const std::string keep = text.empty() || last == std::string::npos ? header + "\n" : text.substr(0, last + 1);
-  if (keep != text) {
+  // Cut back to the last complete line, found from the file's end (the file can be large).
+  const std::uintmax_t size = SizeOf(path);
+  const std::uintmax_t keep = size == 0 ? 0 : CompleteLength(path, size);
+  if (keep == 0) {
     std::FILE* f = std::fopen(path.c_str(), "wb");
     if (!f) throw InputError(path, "", fmt::format("cannot write the results file: {}", std::strerror(errno)));
-    std::fputs(keep.c_str(), f);
+    std::fputs((header + "\n").c_str(), f);
     std::fclose(f);
+  } else if (keep < size && ::truncate(path.c_str(), static_cast<off_t>(keep)) != 0) {
+    throw InputError(path, "", fmt::format("cannot write the results file: {}", std::strerror(errno)));
   }
   file_ = std::fopen(path.c_str(), "ab");
   if (!file_) throw InputError(path, "", fmt::format("cannot append to the results file: {}", std::strerror(errno)));
@@ -111,35 +159,29 @@ void ResultsFile::Append(long position, const std::string& text) {
   std::fflush(file_);
 }
 
-bool RunResumable(long count, int threads, const ResultsSpec& file, const std::function<std::string(long)>& run,
-                  const std::function<void(long, const std::string&)>& use,
-                  const std::function<void(long, long)>& progress, long* resumed) {
-  std::vector<char> have(static_cast<std::size_t>(count), 0);
-  long from_file = 0;
+WorkEnd RunResumable(long count, int threads, const ResultsSpec& file, const std::function<std::string(long)>& run,
+                     const std::function<void(long, const std::string&)>& use,
+                     const std::function<void(long, long)>& progress, const WorkHooks& hooks) {
+  std::vector<bool> done;  // one bit an item: the items the file holds
+  InOrder in_order(use);
   std::unique_ptr<ResultsFile> results;
   if (!file.path.empty()) {
-    const auto held = ResultsFile::Read(file.path, file.header, count, file.inputs, file.other, file.remedy);
-    for (const auto& [i, text] : held) {
-      use(i, text);
-      have[static_cast<std::size_t>(i)] = 1;
-      ++from_file;
-    }
+    done.assign(static_cast<std::size_t>(count), false);
+    ResultsFile::ForEach(file.path, file.header, count, file.inputs, file.other, file.remedy,
+                         [&](long i, std::string text) {
+                           if (done[static_cast<std::size_t>(i)]) return;  // a repeated item: the first counts
+                           done[static_cast<std::size_t>(i)] = true;
+                           in_order.Add(i, std::move(text));
+                         });
     results = ResultsFile::OpenOnRank0(file.path, file.header);
   }
-  if (resumed) *resumed = from_file;
-  std::vector<long> missing;
-  for (long i = 0; i < count; ++i) {
-    if (!have[static_cast<std::size_t>(i)]) missing.push_back(i);
-  }
   return RunItems(
-      static_cast<long>(missing.size()), threads, [&](long k) { return run(missing[static_cast<std::size_t>(k)]); },
-      [&](long k, const std::string& text) {
-        const long i = missing[static_cast<std::size_t>(k)];
-        use(i, text);
+      count, done, threads, run,
+      [&](long i, const std::string& text) {
         if (results) results->Append(i, text);
+        in_order.Add(i, text);
       },
-      progress ? std::function<void(long, long)>([&](long done, long) { progress(from_file + done, count); })
-               : std::function<void(long, long)>());
+      progress, hooks);
 }
 
 }  // namespace brachio::study

@@ -626,10 +626,13 @@ class VerifyRun final : public StudyRun {
     }
     per_config_ = static_cast<long>(cells_.size()) * v.samples;
     const long count = static_cast<long>(configs_.size()) * per_config_;
-    // Every sample is drawn before anything runs: one that cannot be drawn is an input error.
-    for (long k = 0; k < count; ++k) (void)Draw(k);
-    success_.assign(static_cast<std::size_t>(count), 0);
-    reasons_.assign(static_cast<std::size_t>(count), "");
+    // A distribution that cannot be drawn is an input error before anything runs: the first
+    // samples of each config and cell are drawn here (each is drawn again when a thread takes it).
+    for (long cell = 0; cell < count / v.samples; ++cell) {
+      for (long i = 0; i < std::min<long>(v.samples, 16); ++i) (void)Draw(cell * v.samples + i);
+    }
+    successes_.assign(configs_.size() * cells_.size(), 0);
+    failures_.assign(configs_.size(), nlohmann::json::object());
     return count;
   }
 
@@ -640,9 +643,15 @@ class VerifyRun final : public StudyRun {
     return fmt::format("{} {}", o.success() ? 1 : 0, o.reason);
   }
 
+  // Counted per (config, cell): no item is kept.
   void Use(long k, const std::string& text) override {
-    success_[static_cast<std::size_t>(k)] = text.compare(0, 1, "1") == 0;
-    reasons_[static_cast<std::size_t>(k)] = text.size() > 2 ? text.substr(2) : "";
+    if (text.compare(0, 1, "1") == 0) {
+      ++successes_[static_cast<std::size_t>(k / study_.verify.samples)];
+      return;
+    }
+    nlohmann::json& failures = failures_[static_cast<std::size_t>(k / per_config_)];
+    const std::string reason = text.size() > 2 ? text.substr(2) : "";
+    failures[reason] = failures.value(reason, 0L) + 1;
   }
 
   void ShowProgress(const Progress& progress, long done, long total) const override {
@@ -683,8 +692,8 @@ class VerifyRun final : public StudyRun {
   std::vector<Prepared> configs_;
   std::vector<Uncertainty> cells_;  // c2 outer, mass inner
   long per_config_ = 0;
-  std::vector<char> success_;
-  std::vector<std::string> reasons_;
+  std::vector<long> successes_;            // per (config, cell), config outer
+  std::vector<nlohmann::json> failures_;  // per config: reason → count
   std::vector<Row> rows_;
 };
 
@@ -718,19 +727,9 @@ nlohmann::json VerifyRun::Gather(StudyResult& result, int) {
   const VerifySweep& v = study_.verify;
   nlohmann::json per_config_json = nlohmann::json::array();
   for (std::size_t c = 0; c < configs_.size(); ++c) {
-    nlohmann::json failures = nlohmann::json::object();
     long config_successes = 0;
     for (std::size_t u = 0; u < cells_.size(); ++u) {
-      long successes = 0;
-      for (long i = 0; i < v.samples; ++i) {
-        const auto k =
-            static_cast<std::size_t>(static_cast<long>(c) * per_config_ + static_cast<long>(u) * v.samples + i);
-        if (success_[k]) {
-          ++successes;
-        } else {
-          failures[reasons_[k]] = failures.value(reasons_[k], 0L) + 1;
-        }
-      }
+      const long successes = successes_[c * cells_.size() + u];
       config_successes += successes;
       const double c2 = v.c2_errors[u / v.mass_errors.size()], mass = v.mass_errors[u % v.mass_errors.size()];
       const Interval ci = WilsonInterval(successes, v.samples);
@@ -742,7 +741,7 @@ nlohmann::json VerifyRun::Gather(StudyResult& result, int) {
     per_config_json.push_back({{"config", v.configs[c].name}, {"file", v.configs[c].file},
                                {"start", NameOf(v.configs[c].start)},
                                {"robot_model", configs_[c].plant_name}, {"samples", per_config_},
-                               {"successes", config_successes}, {"failures", failures}});
+                               {"successes", config_successes}, {"failures", failures_[c]}});
   }
   return per_config_json;
 }
@@ -800,7 +799,7 @@ std::unique_ptr<StudyRun> MakeStudyRun(const Study& s) {
 // then on rank 0 its figure (first: it can still fail, and then no table is left) and its table.
 // Returns the manifest's series (null on MPI ranks other than 0).
 nlohmann::json RunKind(StudyRun& kind, const Study& s, const std::filesystem::path& dir, int threads,
-                       const Progress& progress, StudyResult& result) {
+                       const Progress& progress, const WorkHooks& hooks, StudyResult& result) {
   const long count = kind.Prepare();
   ResultsSpec file;
   file.path = (dir / kResultsName).string();
@@ -808,14 +807,15 @@ nlohmann::json RunKind(StudyRun& kind, const Study& s, const std::filesystem::pa
   file.inputs = "the study file or what it names";
   file.other = "another study";
   file.remedy = "remove it or choose another output folder";
-  const bool here = RunResumable(
+  result.items = count;
+  result.work = RunResumable(
       count, threads, file, [&](long i) { return kind.Run(i); },
       [&](long i, const std::string& text) { kind.Use(i, text); },
       [&](long done, long total) {
         if (progress) kind.ShowProgress(progress, done, total);
       },
-      &result.resumed);
-  if (!here) return nullptr;
+      hooks);
+  if (!result.work.here || result.work.stopped()) return nullptr;  // stopped: the results file is all it leaves
   nlohmann::json series = kind.Gather(result, threads);
   if (!s.plot.empty()) {
     const std::string plot_path = (dir / s.plot).string();
@@ -859,7 +859,7 @@ void WriteManifest(const Study& s, const std::filesystem::path& dir, const std::
       {"command_kind", StudyKindName(s.command)}, {"tool", provenance.tool},
       {"git_revision", provenance.git_revision}, {"created", provenance.created},
       {"command", command_line},   {"outputs", outputs},
-      {"results", kResultsName},   {"resumed", result.resumed},
+      {"results", kResultsName},   {"resumed", result.work.resumed},
       {"ranks", Place().size},     {"threads", threads},
       {"points", result.points},   {"converged", result.converged},
       {"wall_seconds", result.wall_seconds}, {"series", series},
@@ -874,7 +874,7 @@ void WriteManifest(const Study& s, const std::filesystem::path& dir, const std::
 StudyWork EstimateWork(const Study& s) { return MakeStudyRun(s)->Work(); }
 
 StudyResult RunStudy(const Study& s, const std::string& output_dir, const std::string& command_line,
-                     const Progress& progress, int threads) {
+                     const Progress& progress, int threads, const WorkHooks& hooks) {
   const bool writer = Place().rank == 0;  // under MPI the other ranks only run items
   std::error_code ec;
   const bool existed = std::filesystem::exists(output_dir, ec);
@@ -888,7 +888,7 @@ StudyResult RunStudy(const Study& s, const std::string& output_dir, const std::s
   StudyResult result;
   nlohmann::json series;
   try {
-    series = RunKind(*kind, s, dir, item_threads, progress, result);
+    series = RunKind(*kind, s, dir, item_threads, progress, hooks, result);
   } catch (...) {
     // A study that fails leaves nothing behind: not its outputs, nor a results file it started,
     // nor a folder it created. (A killed one runs none of this: its results file stays.)
@@ -899,10 +899,7 @@ StudyResult RunStudy(const Study& s, const std::string& output_dir, const std::s
     }
     throw;
   }
-  if (!writer) {
-    result.gathered = false;
-    return result;
-  }
+  if (!writer || result.work.stopped()) return result;
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   WriteManifest(s, dir, command_line, item_threads, series, result);
   return result;

@@ -11,6 +11,8 @@
 #include <sstream>
 #include <fstream>
 #include <iterator>
+#include <map>
+#include <utility>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -119,7 +121,8 @@ std::string ResultsKey(const config::ControllerConfig& config, const model::Para
       p.g, o.samples, o.first_sample, NameOf(o.start), o.rungs, o.max_time);
 }
 
-Percentiles PercentilesOf(std::vector<double> v) {
+// The percentiles of `v` (sorted in place), interpolated between neighbours.
+Percentiles PercentilesOf(std::vector<double>& v) {
   Percentiles p;
   if (v.empty()) return p;
   std::sort(v.begin(), v.end());
@@ -134,6 +137,84 @@ Percentiles PercentilesOf(std::vector<double> v) {
   p.max = v.back();
   return p;
 }
+
+// A sample index scrambled (splitmix64's finaliser, a bijection): which samples the percentiles
+// keep.
+std::uint64_t Scramble(std::uint64_t x) noexcept {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+// A quantity's p50, p95 and max over the samples in bounded memory: the max exactly, the
+// percentiles from the values of at most kPercentileSamples samples, those whose scrambled
+// index is smallest (a uniform subsample, the same whatever order the samples come in; every
+// sample up to that many).
+class PercentileSketch {
+ public:
+  void Add(std::uint64_t index, double value) {
+    max_ = std::max(max_, value);
+    const std::pair<std::uint64_t, double> entry{Scramble(index), value};
+    if (kept_.size() < kPercentileSamples) {
+      kept_.push_back(entry);
+      std::push_heap(kept_.begin(), kept_.end(), ByKey);
+    } else if (entry.first < kept_.front().first) {
+      std::pop_heap(kept_.begin(), kept_.end(), ByKey);
+      kept_.back() = entry;
+      std::push_heap(kept_.begin(), kept_.end(), ByKey);
+    }
+  }
+  Percentiles Get() const {
+    std::vector<double> values;
+    values.reserve(kept_.size());
+    for (const auto& [key, value] : kept_) values.push_back(value);
+    Percentiles p = PercentilesOf(values);
+    if (!kept_.empty()) p.max = max_;
+    return p;
+  }
+  long kept() const noexcept { return static_cast<long>(kept_.size()); }
+
+ private:
+  static bool ByKey(const std::pair<std::uint64_t, double>& a, const std::pair<std::uint64_t, double>& b) {
+    return a.first < b.first;
+  }
+  std::vector<std::pair<std::uint64_t, double>> kept_;  // a max-heap by scrambled index
+  double max_ = -std::numeric_limits<double>::infinity();
+};
+
+// The statistics Verify reports, taken sample by sample.
+class Statistics {
+ public:
+  void Add(const SampleOutcome& row) {
+    ++samples_;
+    voltage_.Add(row.index, row.peak_voltage);
+    speed_.Add(row.index, row.peak_elbow_speed);
+    if (row.success()) {
+      ++successes_;
+      return;
+    }
+    ++failures_[row.reason];
+    if (std::isfinite(row.miss) && !(row.miss <= worst_miss_)) worst_miss_ = row.miss;
+  }
+  void Into(VerifyResult& r) const {
+    r.samples = samples_;
+    r.successes = successes_;
+    r.failures = failures_;
+    r.worst_miss = worst_miss_;
+    r.success_probability = samples_ > 0 ? static_cast<double>(successes_) / static_cast<double>(samples_) : 0.0;
+    r.interval = WilsonInterval(successes_, samples_);
+    r.peak_voltage = voltage_.Get();
+    r.peak_elbow_speed = speed_.Get();
+    r.percentile_samples = voltage_.kept();
+  }
+
+ private:
+  long samples_ = 0, successes_ = 0;
+  std::map<std::string, long> failures_;
+  double worst_miss_ = kNaN;
+  PercentileSketch voltage_, speed_;
+};
 
 }  // namespace
 
@@ -182,53 +263,33 @@ VerifyResult Verify(const config::ControllerConfig& config, const model::Paramet
   nominal_model.parameters = plant;
   const runtime::SimulatedRobotOptions nominal_robot = runtime::SimulatedRobotOptionsFor(config, nominal_model, 1);
   const config::Kick* kick = config.swingup ? config::KickOf(*config.swingup) : nullptr;
-  // Draw every sample first (cheap, and a distribution that cannot be drawn is an input error
-  // before anything runs), then run them on the threads.
-  std::vector<Sample> samples;
-  samples.reserve(static_cast<std::size_t>(options.samples));
-  for (int i = 0; i < options.samples; ++i) {
-    samples.push_back(DrawSample(u, options.first_sample + static_cast<std::uint64_t>(i), plant, nominal_robot, kick));
-  }
-  VerifyResult result;
-  result.rows.resize(samples.size());
+  const auto draw = [&](long i) {
+    return DrawSample(u, options.first_sample + static_cast<std::uint64_t>(i), plant, nominal_robot, kick);
+  };
+  // A distribution that cannot be drawn is an input error before anything runs: the first
+  // samples are drawn here (each sample is drawn again, from its own seed, when a thread takes it).
+  for (long i = 0; i < std::min<long>(options.samples, 256); ++i) (void)draw(i);
   const auto wall_start = std::chrono::steady_clock::now();
   // On this process's threads, or across MPI ranks (study/distributed.h), resumed from the
-  // results file: each sample's outcome travels as text and lands in index order.
+  // results file: each sample's outcome travels as text and is taken in index order.
   ResultsSpec file;
   if (!options.results_path.empty()) {
     file.path = options.results_path;
     file.header = ResultsHeader("verify", ResultsKey(config, plant, u, options));
     file.inputs = "the config, the uncertainty file, the robot's model, the task or the sample range";
   }
-  const bool gathered = RunResumable(
-      options.samples, options.threads, file,
-      [&](long i) { return Serialize(RunSample(config, task, samples[static_cast<std::size_t>(i)])); },
-      [&](long i, const std::string& bytes) { result.rows[static_cast<std::size_t>(i)] = Deserialize(bytes); },
-      progress, &result.resumed);
-  if (!gathered) {
-    result.gathered = false;
-    result.rows.clear();
-    return result;
-  }
+  Statistics statistics;
+  VerifyResult result;
+  result.work = RunResumable(
+      options.samples, options.threads, file, [&](long i) { return Serialize(RunSample(config, task, draw(i))); },
+      [&](long, const std::string& bytes) {
+        const SampleOutcome row = Deserialize(bytes);
+        statistics.Add(row);
+        if (options.on_sample) options.on_sample(row);
+      },
+      progress, options.hooks);
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-
-  result.samples = options.samples;
-  result.worst_miss = kNaN;
-  std::vector<double> voltages, speeds;
-  for (const SampleOutcome& row : result.rows) {
-    voltages.push_back(row.peak_voltage);
-    speeds.push_back(row.peak_elbow_speed);
-    if (row.success()) {
-      ++result.successes;
-      continue;
-    }
-    ++result.failures[row.reason];
-    if (std::isfinite(row.miss) && !(row.miss <= result.worst_miss)) result.worst_miss = row.miss;
-  }
-  result.success_probability = static_cast<double>(result.successes) / static_cast<double>(result.samples);
-  result.interval = WilsonInterval(result.successes, result.samples);
-  result.peak_voltage = PercentilesOf(voltages);
-  result.peak_elbow_speed = PercentilesOf(speeds);
+  statistics.Into(result);
   return result;
 }
 

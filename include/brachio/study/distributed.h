@@ -8,11 +8,13 @@
 /// run on the threads. Each item's result depends on its index alone, so the gathered results
 /// are the same whatever the number of ranks and threads.
 ///
-/// Only rank 0 gets the results (and writes outputs, shows progress); RunItems returns false on
-/// the other ranks, which should then end quietly.
+/// Only rank 0 gets the results (and writes outputs, shows progress); on the other ranks RunItems
+/// returns `here` false, and they should then end quietly.
 
+#include <atomic>
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace brachio::study {
 
@@ -36,13 +38,51 @@ bool MpiAvailable() noexcept;
 /// machines need not see) reaches the others this way, so that all ranks agree on it.
 std::string FromRank0(const std::string& text);
 
-/// Runs items 0 .. count − 1: `run(i)` computes item i's result as bytes (called on worker
+/// The time left, measured on the first items of a run.
+struct WorkEstimate {
+  long total = 0;      ///< items in all
+  long resumed = 0;    ///< items that were done before this run (taken from a results file)
+  long measured = 0;   ///< items of this run finished when the estimate was made
+  double seconds = 0;  ///< wall time they took, s
+  long left = 0;       ///< items of this run still to finish
+  int threads = 1;     ///< threads per rank
+  int ranks = 1;
+  /// Wall time per item with every thread and rank at work, s.
+  double SecondsPerItem() const noexcept { return measured > 0 ? seconds / static_cast<double>(measured) : 0.0; }
+  double SecondsLeft() const noexcept { return SecondsPerItem() * static_cast<double>(left); }
+};
+
+/// What a long run of items is told and tells while it works.
+struct WorkHooks {
+  /// When it holds a non-zero value (a stop signal's number, common/stop_signals.h), no more
+  /// items are handed out; those in flight finish and are collected, then the run returns.
+  const std::atomic<int>* stop = nullptr;
+  /// Called once on rank 0's calling thread, when the first items have finished (64, or a
+  /// tenth of the work when that is less) and items are still left.
+  std::function<void(const WorkEstimate&)> estimate;
+};
+
+/// How a run of items ended on this process.
+struct WorkEnd {
+  bool here = true;    ///< rank 0, which holds the results (false on the other ranks)
+  long resumed = 0;    ///< items done before this run (taken from a results file)
+  long run = 0;        ///< items this run finished and collected (rank 0)
+  int stopped_by = 0;  ///< the stop flag's value when the run stopped before its end, else 0
+  bool stopped() const noexcept { return stopped_by != 0; }
+  long done() const noexcept { return resumed + run; }
+};
+
+/// Runs the items 0 .. count − 1 that `done` does not mark (`done` empty: all of them), handed
+/// out in increasing index order: `run(i)` computes item i's result as bytes (called on worker
 /// threads, concurrently: it must be thread-safe); `collect(i, bytes)` receives each result on
-/// rank 0's calling thread as it finishes (in no particular order: a caller can write each to a
-/// results file as it comes); `progress(done, count)` is called there too. `threads` per rank.
-/// Returns true on rank 0, false on the others.
-bool RunItems(long count, int threads, const std::function<std::string(long)>& run,
-              const std::function<void(long, const std::string&)>& collect,
-              const std::function<void(long, long)>& progress = {});
+/// rank 0's calling thread as it finishes (in about index order, not exactly: a caller can
+/// write each to a results file as it comes); `progress(done, count)` is called there too
+/// (`done` counts the items `done` marks). `threads` per rank. Memory stays bounded: an item's
+/// bytes are held only from its end until collected, and each rank holds at most a chunk of
+/// 64 items. An exception thrown by `run` stops the handing out; once the items in flight
+/// are in, it is rethrown on the rank it was thrown on.
+WorkEnd RunItems(long count, const std::vector<bool>& done, int threads, const std::function<std::string(long)>& run,
+                 const std::function<void(long, const std::string&)>& collect,
+                 const std::function<void(long, long)>& progress = {}, const WorkHooks& hooks = {});
 
 }  // namespace brachio::study

@@ -8,23 +8,25 @@
 
 #include <cstdio>
 #include <functional>
-#include <map>
 #include <memory>
 #include <string>
+
+#include "brachio/study/distributed.h"
 
 namespace brachio::study {
 
 class ResultsFile {
  public:
-  /// The items of `path`'s complete lines, by position (none if the file does not exist).
-  /// Throws InputError(path) if its header is not `header` (`inputs` says what the hash covers,
-  /// for the message) or a position is outside [0, count). Under MPI every rank must call it
-  /// at the same point: rank 0 reads the file and the others receive its bytes.
+  /// Calls `each(position, text)` for the items of `path`'s complete lines, in the file's order,
+  /// reading it line by line (none if the file does not exist); returns how many. Throws
+  /// InputError(path) if its header is not `header` (`inputs` says what the hash covers, for
+  /// the message) or a position is outside [0, count). Under MPI every rank must call it at the
+  /// same point: rank 0 reads the file and alone calls `each`; every rank throws its refusal.
   /// `other` and `remedy` word the refusal ("holds the results of <other> (<inputs> differ):
   /// <remedy>").
-  static std::map<long, std::string> Read(const std::string& path, const std::string& header, long count,
-                                          const std::string& inputs, const std::string& other = "other work",
-                                          const std::string& remedy = "remove it or name another results file");
+  static long ForEach(const std::string& path, const std::string& header, long count, const std::string& inputs,
+                      const std::string& other, const std::string& remedy,
+                      const std::function<void(long, std::string)>& each);
 
   /// Opens `path` for appending, cut back to its last complete line, or new with `header`.
   /// Throws InputError(path) with the OS reason when it cannot be written, or when another
@@ -59,13 +61,17 @@ struct ResultsSpec {
 };
 
 /// Items 0 .. count − 1 on the threads and ranks (RunItems), resumed from and appended to the
-/// results file `file`: `use(i, text)` takes on rank 0 first each item the file holds, then each
-/// item run as it finishes (appended to the file as it comes); `progress(done, count)` counts
-/// the items taken from the file as done. `resumed` (when given) receives how many the file
-/// held. Returns true on rank 0, false on the others. Throws InputError(file.path) as
-/// ResultsFile::Read and OpenOnRank0 do. Under MPI every rank must call it at the same point.
-bool RunResumable(long count, int threads, const ResultsSpec& file, const std::function<std::string(long)>& run,
-                  const std::function<void(long, const std::string&)>& use,
-                  const std::function<void(long, long)>& progress = {}, long* resumed = nullptr);
+/// results file `file`: on rank 0 `use(i, text)` takes every item in index order, each from the
+/// file or as it is run (each run item is appended to the file as it finishes, before it is
+/// used); `progress(done, count)` counts the items taken from the file as done. Memory stays
+/// bounded whatever `count`: the file is read line by line and items wait to be used only
+/// while an item before them is still running (or missing from the file). `hooks` as RunItems:
+/// stopped, the items in flight are appended and the run returns with `stopped_by` set (the
+/// items after the first missing one are then in the file, not used). Returns `here` true on
+/// rank 0. Throws InputError(file.path) as ResultsFile::ForEach and OpenOnRank0 do. Under MPI
+/// every rank must call it at the same point.
+WorkEnd RunResumable(long count, int threads, const ResultsSpec& file, const std::function<std::string(long)>& run,
+                     const std::function<void(long, const std::string&)>& use,
+                     const std::function<void(long, long)>& progress = {}, const WorkHooks& hooks = {});
 
 }  // namespace brachio::study

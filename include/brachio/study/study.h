@@ -71,6 +71,7 @@
 
 #include "brachio/common/fields.h"
 #include "brachio/runtime/start_pose.h"
+#include "brachio/study/distributed.h"
 
 namespace brachio::study {
 
@@ -163,10 +164,12 @@ struct StudyResult {
   int points = 0;
   int converged = 0;
   double wall_seconds = 0.0;
-  long resumed = 0;                  ///< work items taken from the results file, not run
+  long items = 0;                    ///< work items in all
   std::vector<std::string> written;  ///< paths of the files written
-  /// False on the MPI ranks other than 0, which ran items but wrote nothing.
-  bool gathered = true;
+  /// How the work ended: `here` false on the MPI ranks other than 0, which ran items but wrote
+  /// nothing; `resumed` work items taken from the results file, not run; `stopped_by` a stop
+  /// signal, after which only the results file was written (nothing else: run again to resume).
+  WorkEnd work;
 };
 
 /// The work a study asks for: its rollouts (simulations) and about how long they take, s.
@@ -185,8 +188,9 @@ constexpr const char* kResultsName = "results.txt";
 /// threads per process (1 for design-ladder); the results do not depend on it. A study that
 /// fails (an error it reports) removes what it wrote, the results file too when this run
 /// created it, and the folder if it created it; a killed one leaves its results file to resume
-/// from. Under MPI every rank calls it; only rank 0 writes.
+/// from, as does one stopped by `hooks.stop` (study/distributed.h). Under MPI every rank calls
+/// it; only rank 0 writes.
 StudyResult RunStudy(const Study& study, const std::string& output_dir, const std::string& command_line,
-                     const Progress& progress, int threads = 0);
+                     const Progress& progress, int threads = 0, const WorkHooks& hooks = {});
 
 }  // namespace brachio::study

@@ -3,8 +3,10 @@
 /// (study/uncertainty.h), each the whole task through the Supervisor and the SimulatedRobot at
 /// the control rate, lock-step: what would run on the robot, not the continuous law. The
 /// success probability with its 95 % Wilson interval, the failures by reason, the worst miss,
-/// the peak voltage and elbow speed. Sample i is the same whatever the number of threads, and
-/// the rows come back in index order.
+/// the peak voltage and elbow speed. Sample i is drawn from its own seed when a thread takes
+/// it, the same whatever the number of threads and ranks; the outcomes come back in index order
+/// as they finish (VerifyOptions::on_sample) and are not kept: memory stays bounded whatever
+/// the number of samples.
 
 #include <cstdint>
 #include <functional>
@@ -15,9 +17,12 @@
 #include "brachio/config/controller_config.h"
 #include "brachio/model/parameters.h"
 #include "brachio/runtime/supervisor.h"
+#include "brachio/study/distributed.h"
 #include "brachio/study/uncertainty.h"
 
 namespace brachio::study {
+
+struct SampleOutcome;
 
 struct VerifyOptions {
   int samples = 100;
@@ -33,6 +38,11 @@ struct VerifyOptions {
   /// killed run resumed ends with results identical to an uninterrupted one. A file of a
   /// different verification is refused (InputError naming it).
   std::string results_path;
+  /// Each sample's outcome, in index order, on the calling thread (rank 0) as it comes (those
+  /// from the results file first): what a caller writes per sample. May be empty.
+  std::function<void(const SampleOutcome&)> on_sample;
+  /// A stop flag and the estimate of the time left (study/distributed.h).
+  WorkHooks hooks;
 };
 
 /// What one sample did.
@@ -57,20 +67,28 @@ struct Percentiles {
   double p50 = 0.0, p95 = 0.0, max = 0.0;
 };
 
+/// What Verify reports, from streaming estimates over the samples as they come in index order
+/// (no sample is kept): counts, the worst miss and the maxima exactly; the p50 and p95 from the
+/// values of at most kPercentileSamples samples, those whose scrambled index is smallest (a
+/// uniform subsample chosen by index alone; exact up to that many samples).
 struct VerifyResult {
-  long samples = 0;
+  long samples = 0;                   ///< the samples taken (all of them unless stopped)
   long successes = 0;
   double success_probability = 0.0;
   Interval interval;                  ///< 95 % Wilson
   std::map<std::string, long> failures;  ///< reason → count
   double worst_miss = 0.0;            ///< m, over the failed samples (NaN if none failed)
   Percentiles peak_voltage, peak_elbow_speed;
+  long percentile_samples = 0;        ///< the samples the p50 and p95 are from
   double wall_seconds = 0.0;
-  long resumed = 0;                   ///< samples taken from the results file, not run
-  std::vector<SampleOutcome> rows;    ///< in index order
-  /// False on the MPI ranks other than 0, which computed samples but hold no results.
-  bool gathered = true;
+  /// How the work ended: `here` false on the MPI ranks other than 0 (which computed samples but
+  /// hold no results), `resumed` samples taken from the results file, `stopped_by` a stop signal
+  /// (the figures then cover only the samples before the first one missing).
+  WorkEnd work;
 };
+
+/// The most samples the percentiles of a VerifyResult are taken from.
+inline constexpr std::size_t kPercentileSamples = 65536;
 
 /// Runs `options.samples` samples of `u` around `plant` (the robot's nominal model; the
 /// controller runs `config` unchanged), on `options.threads` threads, and across MPI ranks when
