@@ -58,6 +58,10 @@ add_dependencies(design_cli_test brachio)
 brachio_test(study_cli_test study_cli_test.cc)
 add_dependencies(study_cli_test brachio)
 brachio_test(study_runner_test study_runner_test.cc)
+# Bounded work and safe stops: items in bounded memory and index order, stop flags, verify, map
+# and study stopped by signals and resumed, `verify --samples 10000000` under 100 MB.
+brachio_test(bounded_work_test bounded_work_test.cc)
+add_dependencies(bounded_work_test brachio)
 
 # The malloc guard replaces the global allocator, so it gets a process of its own.
 brachio_test(no_allocation_test no_allocation_test.cc malloc_guard.cc)

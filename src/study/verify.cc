@@ -147,42 +147,6 @@ std::uint64_t Scramble(std::uint64_t x) noexcept {
   return x ^ (x >> 31);
 }
 
-// A quantity's p50, p95 and max over the samples in bounded memory: the max exactly, the
-// percentiles from the values of at most kPercentileSamples samples, those whose scrambled
-// index is smallest (a uniform subsample, the same whatever order the samples come in; every
-// sample up to that many).
-class PercentileSketch {
- public:
-  void Add(std::uint64_t index, double value) {
-    max_ = std::max(max_, value);
-    const std::pair<std::uint64_t, double> entry{Scramble(index), value};
-    if (kept_.size() < kPercentileSamples) {
-      kept_.push_back(entry);
-      std::push_heap(kept_.begin(), kept_.end(), ByKey);
-    } else if (entry.first < kept_.front().first) {
-      std::pop_heap(kept_.begin(), kept_.end(), ByKey);
-      kept_.back() = entry;
-      std::push_heap(kept_.begin(), kept_.end(), ByKey);
-    }
-  }
-  Percentiles Get() const {
-    std::vector<double> values;
-    values.reserve(kept_.size());
-    for (const auto& [key, value] : kept_) values.push_back(value);
-    Percentiles p = PercentilesOf(values);
-    if (!kept_.empty()) p.max = max_;
-    return p;
-  }
-  long kept() const noexcept { return static_cast<long>(kept_.size()); }
-
- private:
-  static bool ByKey(const std::pair<std::uint64_t, double>& a, const std::pair<std::uint64_t, double>& b) {
-    return a.first < b.first;
-  }
-  std::vector<std::pair<std::uint64_t, double>> kept_;  // a max-heap by scrambled index
-  double max_ = -std::numeric_limits<double>::infinity();
-};
-
 // The statistics Verify reports, taken sample by sample.
 class Statistics {
  public:
@@ -217,6 +181,32 @@ class Statistics {
 };
 
 }  // namespace
+
+void PercentileSketch::Add(std::uint64_t index, double value) {
+  max_ = std::max(max_, value);
+  const std::pair<std::uint64_t, double> entry{Scramble(index), value};
+  if (kept_.size() < kPercentileSamples) {
+    kept_.push_back(entry);
+    std::push_heap(kept_.begin(), kept_.end(), ByKey);
+  } else if (entry.first < kept_.front().first) {
+    std::pop_heap(kept_.begin(), kept_.end(), ByKey);
+    kept_.back() = entry;
+    std::push_heap(kept_.begin(), kept_.end(), ByKey);
+  }
+}
+
+Percentiles PercentileSketch::Get() const {
+  std::vector<double> values;
+  values.reserve(kept_.size());
+  for (const auto& [key, value] : kept_) values.push_back(value);
+  Percentiles p = PercentilesOf(values);
+  if (!kept_.empty()) p.max = max_;
+  return p;
+}
+
+bool PercentileSketch::ByKey(const std::pair<std::uint64_t, double>& a, const std::pair<std::uint64_t, double>& b) noexcept {
+  return a.first < b.first;
+}
 
 SampleOutcome RunSample(const config::ControllerConfig& config, const runtime::SupervisorOptions& task,
                         const Sample& sample) {

@@ -10,8 +10,10 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "brachio/config/controller_config.h"
@@ -89,6 +91,23 @@ struct VerifyResult {
 
 /// The most samples the percentiles of a VerifyResult are taken from.
 inline constexpr std::size_t kPercentileSamples = 65536;
+
+/// A quantity's p50, p95 and max over samples in bounded memory: the max exactly, the p50 and
+/// p95 from the values of at most kPercentileSamples samples, those whose scrambled index
+/// (splitmix64's finaliser, a bijection) is smallest: a uniform subsample chosen by index
+/// alone, the same whatever order the samples come in; every sample up to that many.
+class PercentileSketch {
+ public:
+  void Add(std::uint64_t index, double value);
+  Percentiles Get() const;
+  /// The samples the percentiles are from.
+  long kept() const noexcept { return static_cast<long>(kept_.size()); }
+
+ private:
+  static bool ByKey(const std::pair<std::uint64_t, double>& a, const std::pair<std::uint64_t, double>& b) noexcept;
+  std::vector<std::pair<std::uint64_t, double>> kept_;  // a max-heap by scrambled index
+  double max_ = -std::numeric_limits<double>::infinity();
+};
 
 /// Runs `options.samples` samples of `u` around `plant` (the robot's nominal model; the
 /// controller runs `config` unchanged), on `options.threads` threads, and across MPI ranks when
