@@ -44,7 +44,7 @@ std::string EstimateLine(const std::string& command, ItemNoun noun, const study:
 }
 
 void PrintEstimate(const std::string& command, ItemNoun noun, const study::WorkEstimate& e) {
-  PrintLine(EstimateLine(command, noun, e));
+  if (e.SecondsLeft() >= kEstimateAbove) PrintLine(EstimateLine(command, noun, e));
 }
 
 std::string StoppedLine(ItemNoun noun, const study::WorkEnd& end, long total, const std::string& results) {

@@ -22,7 +22,10 @@ std::string HumanDuration(double seconds);
 /// The estimate line: "verify: 10000000 samples; about 2.1 h to go on 2 threads at 0.77 ms per
 /// sample (from the first 64)" (the resumed items and the ranks said when there are any).
 std::string EstimateLine(const std::string& command, ItemNoun noun, const study::WorkEstimate& e);
-/// EstimateLine on stderr (never stdout, which may carry --json), on a line of its own.
+/// The least time left, s, that PrintEstimate states: a shorter run says nothing.
+inline constexpr double kEstimateAbove = 5.0;
+/// EstimateLine on stderr (never stdout, which may carry --json), on a line of its own, when at
+/// least kEstimateAbove seconds are left.
 void PrintEstimate(const std::string& command, ItemNoun noun, const study::WorkEstimate& e);
 
 /// The line a stopped run ends with: "stopped by SIGTERM: 1234 of 10000 samples stored in r.txt;
