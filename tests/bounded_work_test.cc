@@ -234,8 +234,8 @@ TEST(PercentileSketch, ExactUpToItsSizeAndOrderFreeAbove) {
 // A child process of the command line, started without waiting for it.
 class Child {
  public:
-  Child(const fs::path& dir, const fs::path& capture, const Args& args) {
-    std::vector<std::string> words = {BRACHIO_CLI};
+  Child(const fs::path& dir, const fs::path& capture, const Args& args, const std::string& program = BRACHIO_CLI) {
+    std::vector<std::string> words = {program};
     words.insert(words.end(), args.begin(), args.end());
     std::vector<char*> argv;
     for (std::string& w : words) argv.push_back(w.data());
@@ -246,7 +246,7 @@ class Child {
     posix_spawn_file_actions_addopen(&actions, 2, (capture / "stderr").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     const fs::path here = fs::current_path();
     fs::current_path(dir);  // the child starts in `dir`
-    const int failed = posix_spawn(&pid_, BRACHIO_CLI, &actions, nullptr, argv.data(), environ);
+    const int failed = posix_spawnp(&pid_, program.c_str(), &actions, nullptr, argv.data(), environ);
     fs::current_path(here);
     posix_spawn_file_actions_destroy(&actions);
     if (failed != 0) pid_ = -1;
@@ -419,6 +419,40 @@ TEST_F(BoundedCli, StudyStoppedBySigintResumesToTheUninterruptedTable) {
   ASSERT_EQ(finished.exit_code, 0) << finished;
   EXPECT_EQ(ReadText(work_ / "out/robustness.csv"), ReadText(work_ / "whole/robustness.csv"));
   EXPECT_EQ(nlohmann::json::parse(ReadText(work_ / "out/manifest.json"))["resumed"], Lines(partial) - 1);
+}
+
+// Under `mpirun -np 2`, SIGTERM to mpirun stops every rank: rank 0 hands out no more chunks,
+// the job exits 1 with whole records, and one process resumes it to the uninterrupted result.
+TEST_F(BoundedCli, TwoMpiRanksStopOnSigtermAndResume) {
+  ::setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1);
+  ::setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
+  const Args verify = {"verify", "ladder.yaml", "--uncertainty", kPaperFile, "--samples", "3000", "-j", "1", "--json"};
+  Args resumable = verify;
+  for (const char* a : {"--results", "r.txt"}) resumable.push_back(a);
+  Args mpi = {"--oversubscribe", "-np", "2", BRACHIO_CLI};
+  mpi.insert(mpi.end(), resumable.begin(), resumable.end());
+  Child child(work_, capture_, mpi, "mpirun");
+  ASSERT_GT(child.pid(), 0);
+  ASSERT_TRUE(WaitForLines(work_ / "r.txt", 1 + 100, 60.0)) << ReadText(capture_ / "stderr");
+  ASSERT_EQ(::kill(child.pid(), SIGTERM), 0);
+  const int status = child.Wait();
+  const std::string partial = ReadText(work_ / "r.txt");
+  if (Lines(partial) - 1 == 3000) GTEST_SKIP() << "the job finished before the signal";
+  EXPECT_EQ(status, 1) << ReadText(capture_ / "stderr");
+  ExpectWholeRecords(partial, 3000);
+  EXPECT_NE(ReadText(capture_ / "stderr").find(fmt::format("stopped by SIGTERM: {} of 3000 samples stored in r.txt",
+                                                           Lines(partial) - 1)),
+            std::string::npos)
+      << ReadText(capture_ / "stderr");
+  const auto finished = Run(resumable);
+  ASSERT_EQ(finished.exit_code, 0) << finished;
+  const auto uninterrupted = Run(verify);
+  ASSERT_EQ(uninterrupted.exit_code, 0) << uninterrupted;
+  const auto a = nlohmann::json::parse(uninterrupted.out), b = nlohmann::json::parse(finished.out);
+  EXPECT_EQ(b["resumed"], Lines(partial) - 1);
+  for (const char* key : {"successes", "failures", "worst_miss", "peak_voltage", "peak_elbow_speed"}) {
+    EXPECT_EQ(a[key], b[key]) << key;
+  }
 }
 
 }  // namespace

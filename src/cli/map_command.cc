@@ -71,7 +71,7 @@ int RunMap(const MapFlags& o) {
                                    o.threads, 1e3 * design::EstimatedRolloutSeconds(base), o.max_rollouts));
     }
     const design::MapProgress progress = [](std::size_t done, std::size_t total) {
-      DrawProgress(static_cast<long>(done), static_cast<long>(total), "", 50);
+      DrawProgress(static_cast<long>(done), static_cast<long>(total));  // at most every 50 ms (study::RunItems)
     };
     RequireOutputDirectory(o.results, "--results");
     StopOnSignals stop;  // SIGINT, SIGTERM, SIGHUP: the cells in flight finish, then the map stops

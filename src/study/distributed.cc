@@ -312,6 +312,7 @@ WorkEnd RunAcrossRanks(long count, const std::vector<bool>& done, int threads, c
       tally.Collected();
     }
     tally.Show();
+    if (!flag && !local) std::this_thread::sleep_for(std::chrono::microseconds(200));  // only the other ranks work
   }
   workers.Join();
   tally.Show(true);

@@ -557,7 +557,7 @@ class MapRun final : public StudyRun {
   void Use(long k, const std::string& text) override { map_.cells[static_cast<std::size_t>(k)] = CellFromText(text); }
 
   void ShowProgress(const Progress& progress, long done, long total) const override {
-    if (done % 20 == 0 || done == total) progress(static_cast<int>(done), static_cast<int>(total), study_.map.model);
+    progress(static_cast<int>(done), static_cast<int>(total), study_.map.model);  // at most every 50 ms (RunItems)
   }
 
   nlohmann::json Gather(StudyResult& result, int threads) override {
