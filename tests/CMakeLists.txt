@@ -56,12 +56,17 @@ target_compile_definitions(records_test PRIVATE BRACHIO_EMULATOR="$<TARGET_FILE:
 brachio_test(problem_test problem_test.cc)
 # Enum names: every enum's table against the spellings files, logs and messages use.
 brachio_test(enum_names_test enum_names_test.cc)
+brachio_test(stop_signals_test stop_signals_test.cc)
 brachio_test(design_cli_test design_cli_test.cc)
 add_dependencies(design_cli_test brachio)
 # `brachio study` on MPI ranks and threads, killed and resumed, a changed study refused.
 brachio_test(study_cli_test study_cli_test.cc)
 add_dependencies(study_cli_test brachio)
 brachio_test(study_runner_test study_runner_test.cc)
+# Bounded work and safe stops: items in bounded memory and index order, stop flags, verify, map
+# and study stopped by signals and resumed, `verify --samples 10000000` under 100 MB.
+brachio_test(bounded_work_test bounded_work_test.cc)
+add_dependencies(bounded_work_test brachio)
 
 # The malloc guard replaces the global allocator, so it gets a process of its own.
 brachio_test(no_allocation_test no_allocation_test.cc malloc_guard.cc)
