@@ -66,7 +66,7 @@ class ResultsFile {
 /// "# brachio <what> results <sha256 of key>".
 std::string ResultsHeader(const std::string& what, const std::string& key);
 
-/// The results file of resumable work, and how its refusal words what differs (ResultsFile::Read).
+/// The results file of resumable work, and how its refusal words what differs (ResultsFile::ForEach).
 struct ResultsSpec {
   std::string path;    ///< "" for none: every item runs and nothing is kept
   std::string header;  ///< ResultsHeader of the work's inputs
