@@ -88,6 +88,7 @@ set(BRACHIO_DEFINITIONS EIGEN_MPL2_ONLY)
 add_library(brachio_core
   src/common/error.cc
   src/common/quantity.cc
+  src/common/stop_signals.cc
   src/common/yaml_io.cc
   src/model/parameters.cc
   src/model/dynamics.cc

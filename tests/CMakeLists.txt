@@ -51,6 +51,7 @@ add_dependencies(output_policy_test brachio)
 brachio_test(problem_test problem_test.cc)
 # Enum names: every enum's table against the spellings files, logs and messages use.
 brachio_test(enum_names_test enum_names_test.cc)
+brachio_test(stop_signals_test stop_signals_test.cc)
 brachio_test(design_cli_test design_cli_test.cc)
 add_dependencies(design_cli_test brachio)
 # `brachio study` on MPI ranks and threads, killed and resumed, a changed study refused.
