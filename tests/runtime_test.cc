@@ -840,16 +840,16 @@ TEST(RuntimeSafety, RunTaskInterruptFlagStopsSafely) {
   sup.Configure(c, so);
   rt::SimulatedRobot sim(c.model.parameters, Bars(kRungs, rt::TaskStart::kCeiling), rt::StartPose::kCeiling,
                          RobotOptions(c, 4));
-  std::atomic<bool> flag{false};
+  std::atomic<int> flag{0};
   struct Setter : rt::RobotInterface {
     rt::RobotInterface& inner;
-    std::atomic<bool>& flag;
+    std::atomic<int>& flag;
     long n = 0;
     std::vector<rt::Command> commands;
-    Setter(rt::RobotInterface& i, std::atomic<bool>& f) : inner(i), flag(f) { commands.reserve(4096); }
+    Setter(rt::RobotInterface& i, std::atomic<int>& f) : inner(i), flag(f) { commands.reserve(4096); }
     bool Exchange(const rt::Command& c, rt::SensorReading& r) noexcept override {
       commands.push_back(c);
-      if (++n == 400) flag.store(true);
+      if (++n == 400) flag.store(-1);  // not a signal's number: an operator's stop
       return inner.Exchange(c, r);
     }
   } setter(sim, flag);

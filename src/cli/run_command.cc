@@ -2,13 +2,13 @@
 #include <fmt/format.h>
 
 #include <atomic>
-#include <csignal>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <memory>
 #include <optional>
 
 #include "brachio/common/error.h"
+#include "brachio/common/stop_signals.h"
 #include "brachio/config/controller_config.h"
 #include "brachio/runtime/run.h"
 #include "brachio/runtime/simulated_robot.h"
@@ -20,9 +20,6 @@
 
 namespace brachio::cli {
 namespace {
-
-std::atomic<bool> g_interrupted{false};
-extern "C" void OnInterrupt(int) { g_interrupted.store(true); }
 
 struct RunCommandOptions {
   std::string config;
@@ -157,12 +154,15 @@ int Run(const RunCommandOptions& o) {
   run.scheduling.cpu = o.cpu;
   run.scheduling.keep_cpus_awake = !o.allow_cpu_idle;
   run.config_sha256 = config_sha256;
-  run.interrupt = &g_interrupted;
-  std::signal(SIGINT, OnInterrupt);
-  runtime::RunResult r = link ? runtime::RunTask(supervisor, cfg, *link, run)
-                               : runtime::RunSimulatedTask(cfg, so, plant, ro, run);
+  runtime::RunResult r;
+  {
+    // Ctrl-C, SIGTERM (a service manager) and SIGHUP (a closed session) stop the task safely: the
+    // disable command goes out and the manifest is completed with the signal as the reason.
+    const StopOnSignals stop;
+    run.interrupt = &stop.flag();
+    r = link ? runtime::RunTask(supervisor, cfg, *link, run) : runtime::RunSimulatedTask(cfg, so, plant, ro, run);
+  }
   if (link) r.packets_rejected = link->statistics().rejected + link->statistics().out_of_order;
-  std::signal(SIGINT, SIG_DFL);
 
   if (o.json) {
     PrintJsonSummary(o, r, link.get(), link_timeout);

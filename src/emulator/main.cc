@@ -32,6 +32,7 @@
 #include <thread>
 
 #include "brachio/common/error.h"
+#include "brachio/common/stop_signals.h"
 #include "brachio/config/controller_config.h"
 #include "brachio/model/model_io.h"
 #include "brachio/runtime/protocol.h"
@@ -98,6 +99,22 @@ struct Options {
   bool allow_cpu_idle = false;
 };
 
+// The robot's safe state on a stop signal: the drive zeroed and disabled for a tick, the grippers
+// holding, and that reading sent to the controller (if one is connected) flagged kStatusStopping,
+// so that it stops safely at once rather than at its watchdog.
+void SafeStateOnSignal(runtime::SimulatedRobot& robot, int signal, const sockaddr_in* peer, int fd) {
+  runtime::SensorReading reading;
+  robot.Exchange(runtime::Command{}, reading);  // zero volts, grippers holding, drive disabled
+  reading.status |= runtime::protocol::kStatusStopping;
+  if (peer) {
+    runtime::protocol::SensorPacket packet;
+    runtime::protocol::Encode(reading, packet);
+    ::sendto(fd, packet.data(), packet.size(), 0, reinterpret_cast<const sockaddr*>(peer), sizeof *peer);
+  }
+  std::fprintf(stderr, "brachio-emulator: stopped by %s: drive disabled, grippers holding%s\n", StopSignalName(signal),
+               peer ? ", the controller told (status bit 1)" : "");
+}
+
 // What became of each reading (the fault log): sent, or why not.
 enum class Fate : char { kSent = 's', kDropped = 'd', kCorrupted = 'c', kHeld = 'h', kStalled = 'x' };
 
@@ -147,6 +164,9 @@ int Serve(const Options& o) {
   runtime::RealtimeSetup realtime;  // held while the robot runs
   if (!o.lockstep) realtime = runtime::PrepareRealtime(rt_options);
   const std::string scheduling = o.lockstep ? "lock-step" : "real time, " + realtime.note;
+  // SIGINT, SIGTERM, SIGHUP: the robot goes to its safe state (SafeStateOnSignal) and the logs
+  // are completed, as when the controller goes quiet.
+  const StopOnSignals stop;
   std::fprintf(stderr, "brachio-emulator: %s on %s (%s)\n", plant.name.c_str(), o.listen.c_str(), scheduling.c_str());
   std::mt19937_64 rng(static_cast<std::uint64_t>(o.seed) ^ 0x5eedULL);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
@@ -168,7 +188,7 @@ int Serve(const Options& o) {
     ++counts[fate == Fate::kSent ? 0 : fate == Fate::kDropped ? 1 : fate == Fate::kCorrupted ? 2 : fate == Fate::kHeld ? 3 : 4];
     if (fault_log) std::fprintf(fault_log, "%u,%.6f,%c\n", sequence, robot_time, static_cast<char>(fate));
   };
-  for (;;) {
+  while (!stop.stopped()) {
     // Receive: lock-step blocks for a command; real time drains what has arrived.
     bool got = false;
     const int wait_ms = o.lockstep ? static_cast<int>(o.idle_exit * 1000.0) : 0;
@@ -260,13 +280,17 @@ int Serve(const Options& o) {
     }
     if (uniform(rng) < faults.dup) send(packet);
   }
+  if (stop.stopped()) SafeStateOnSignal(robot, stop.signal(), have_peer ? &peer : nullptr, fd);
   if (fault_log) std::fclose(fault_log);
   std::fprintf(stderr, "brachio-emulator: readings %ld sent, %ld dropped, %ld corrupted, %ld held back (reordered), "
                        "%ld not sent in a stall; %ld stale commands ignored\n",
                counts[0], counts[1], counts[2], counts[3], counts[4], commands_stale);
   ::close(fd);
+  std::fprintf(stderr, "brachio-emulator: last command applied #%u: drive %s\n", latest.sequence,
+               latest.enable ? "enabled" : "disabled");
   std::fprintf(stderr, "brachio-emulator: done at robot time %.3f s%s\n", robot.time(), robot.fallen() ? " (fallen)" : "");
-  return 0;
+  // The exit status of a task (README, "Exit codes"): 1 when it was stopped or the robot fell.
+  return stop.stopped() || robot.fallen() ? 1 : 0;
 }
 
 }  // namespace
@@ -306,6 +330,6 @@ int main(int argc, char** argv) {
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: internal: %s\n", e.what());
-    return 1;
+    return 3;
   }
 }

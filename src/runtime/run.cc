@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "brachio/common/error.h"
+#include "brachio/common/stop_signals.h"
 #include "brachio/common/version.h"
 #include "brachio/io/atomic_file.h"
 #include "brachio/io/hash.h"
@@ -188,7 +189,9 @@ void RunLoop(Supervisor& supervisor, RobotInterface& robot, const RunOptions& op
     const double t = static_cast<double>(tick) * period;
     const double deadline = start + t;
     if (options.realtime) jitter.push_back(1e6 * SleepUntil(deadline, options.scheduling.spin));
-    if (options.interrupt && options.interrupt->load()) supervisor.Interrupt(t);
+    if (const int stop = options.interrupt ? options.interrupt->load() : 0; stop != 0) {
+      supervisor.Interrupt(t, StopSignalReason(stop));
+    }
     if (t > options.max_time && supervisor.outcome() == Outcome::kRunning) supervisor.Stop("the task's time limit (--max-time) was reached", t);
     StepReport report;
     command = supervisor.Step(t, reading, fresh, report);

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "brachio/control/voltage_source.h"
+#include "brachio/runtime/protocol.h"
 #include "brachio/sim/simulator.h"
 
 namespace brachio::runtime {
@@ -89,7 +90,7 @@ SensorReading SimulatedRobot::Sense() noexcept {
   r.gripper_closed[0] = held_[0] >= 0;
   r.gripper_closed[1] = held_[1] >= 0;
   r.echoed_command = last_command_;
-  r.status = fallen_ ? 1u : 0u;
+  r.status = fallen_ ? protocol::kStatusFallen : 0u;
   return r;
 }
 

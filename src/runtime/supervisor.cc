@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "brachio/common/error.h"
+#include "brachio/runtime/protocol.h"
 
 namespace brachio::runtime {
 
@@ -131,7 +132,11 @@ void Supervisor::ReadSensors(double t, const SensorReading& reading, bool fresh)
     last_counts_ = reading.elbow_counts;
     last_fresh_ = t;
     estimator_.Update(reading, predicted_elbow_accel_);
-    if (reading.status != 0) SafeStop("the robot reports a fault", Outcome::kSafeStop, t);
+    if (reading.status & protocol::kStatusStopping) {
+      SafeStop("the robot was stopped (its drive is disabled)", Outcome::kSafeStop, t);
+    } else if (reading.status != 0) {
+      SafeStop("the robot reports a fault", Outcome::kSafeStop, t);
+    }
     // Readings back after a silence: if their stamps are further apart than the watchdog, the
     // link was lost in the robot's own time, however the arrivals happened to fall.
     if (estimator_.last_interval() > watchdog_ + 1e-9) {

@@ -19,6 +19,9 @@ inline constexpr std::uint16_t kSensorType = 1;
 inline constexpr std::uint16_t kCommandType = 2;
 inline constexpr std::size_t kSensorSize = 56;
 inline constexpr std::size_t kCommandSize = 32;
+/// The reading's status bits (0: healthy).
+inline constexpr std::uint32_t kStatusFallen = 1u << 0;    ///< the robot has fallen / cannot be integrated
+inline constexpr std::uint32_t kStatusStopping = 1u << 1;  ///< the robot was stopped (its drive is disabled)
 
 using SensorPacket = std::array<std::uint8_t, kSensorSize>;
 using CommandPacket = std::array<std::uint8_t, kCommandSize>;

@@ -34,7 +34,10 @@ struct RunOptions {
   /// The manifest's config_hash: SHA-256 of the config file's bytes (as `sha256sum` prints it);
   /// empty: of the config's YAML text as ConfigToYaml writes it.
   std::string config_sha256;
-  const std::atomic<bool>* interrupt = nullptr;  ///< set → safe stop (Ctrl-C)
+  /// Non-zero → safe stop at the next tick, the reason StopSignalReason(value): a stop signal's
+  /// number (SIGINT, SIGTERM, SIGHUP: StopOnSignals::flag()), or any other value for an
+  /// operator's stop.
+  const std::atomic<int>* interrupt = nullptr;
 };
 
 /// One swing of a task, from its events: ladder swings from the open command of the rear

@@ -123,8 +123,11 @@ class Supervisor {
   /// One control tick at time t (s) with a fresh reading (`fresh` false: the link gave none).
   Command Step(double t, const SensorReading& reading, bool fresh, StepReport& report) noexcept;
 
-  /// An operator stop (Ctrl-C): the same safe stop, with that reason.
-  void Interrupt(double t) noexcept { SafeStop("interrupted by the operator", Outcome::kSafeStop, t); }
+  /// An operator stop (Ctrl-C, SIGTERM, SIGHUP): the same safe stop, with that reason (a static
+  /// string, e.g. StopSignalReason's).
+  void Interrupt(double t, const char* reason = "interrupted by the operator") noexcept {
+    SafeStop(reason, Outcome::kSafeStop, t);
+  }
   /// A safe stop for a reason of the caller's (a static string), e.g. the task's time limit.
   void Stop(const char* reason, double t) noexcept { SafeStop(reason, Outcome::kSafeStop, t); }
 
