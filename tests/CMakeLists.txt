@@ -82,6 +82,10 @@ brachio_test(udp_test udp_test.cc)
 add_dependencies(udp_test brachio brachio-emulator)
 target_compile_definitions(udp_test PRIVATE BRACHIO_EMULATOR="$<TARGET_FILE:brachio-emulator>")
 # The same in real time with faults: both processes paced on the wall clock, so one at a time.
+brachio_test(stop_signals_cli_test stop_signals_cli_test.cc)
+add_dependencies(stop_signals_cli_test brachio brachio-emulator)
+target_compile_definitions(stop_signals_cli_test PRIVATE BRACHIO_EMULATOR="$<TARGET_FILE:brachio-emulator>")
+
 brachio_test(realtime_hil_test realtime_hil_test.cc SERIAL)
 add_dependencies(realtime_hil_test brachio brachio-emulator)
 target_compile_definitions(realtime_hil_test PRIVATE BRACHIO_EMULATOR="$<TARGET_FILE:brachio-emulator>")

@@ -194,6 +194,7 @@ class Emulator {
     return e;
   }
   const std::string& url() const { return url_; }
+  pid_t pid() const { return pid_; }
   std::string err() const { return ReadText(err_); }
 
  private:
