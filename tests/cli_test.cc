@@ -82,9 +82,21 @@ class Cli : public brachio::testing::CliTest {
   }
 
   // A run that must succeed; returns the parsed JSON summary when `--json` is among the args.
-  nlohmann::json ExpectSuccess(const Args& args) {
+  nlohmann::json ExpectSuccess(const Args& args) { return ExpectExit(0, args); }
+
+  // A simulate run whose task failed (README, "Exit codes"): it missed its bar, exit 1, and
+  // its --json summary (among the args) says so.
+  nlohmann::json ExpectMissedBar(const Args& args) {
+    const nlohmann::json j = ExpectExit(1, args);
+    EXPECT_EQ(j.value("/task/outcome"_json_pointer, ""), "missed") << j.dump(2);
+    return j;
+  }
+
+  // A run that ends with `exit_code` and leaves no temporary file; returns the parsed JSON
+  // summary when `--json` is among the args.
+  nlohmann::json ExpectExit(int exit_code, const Args& args) {
     const RunResult r = Run(args);
-    EXPECT_EQ(r.exit_code, 0) << r;
+    EXPECT_EQ(r.exit_code, exit_code) << r;
     for (const auto& name : WorkFiles()) {
       EXPECT_EQ(name.find(".tmp-"), std::string::npos) << "temporary file left behind: " << name << "\n" << r;
     }
@@ -118,6 +130,14 @@ TEST_F(Cli, HelpAndVersionExitZero) {
     const RunResult r = Run(args);
     EXPECT_EQ(r.exit_code, 0) << r;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << r;
+  }
+  // Every help ends with the one exit status table (README, "Exit codes").
+  for (const Args& args : {Args{"--help"}, Args{"simulate", "--help"}, Args{"run", "--help"},
+                           Args{"design", "ladder", "--help"}, Args{"model", "show", "--help"}}) {
+    const RunResult r = Run(args);
+    EXPECT_NE(r.out.find("Exit status: 0 the task completed; 1 the task failed (a missed bar, a safe stop"),
+              std::string::npos) << r;
+    EXPECT_NE(r.out.find("2 bad input; 3 an internal error."), std::string::npos) << r;
   }
   const RunResult simulate_help = Run({"simulate", "--help"});
   for (const char* flag : {"--model", "--controller", "--omega", "--voltage", "--start", "--plot", "--json"}) {
@@ -331,10 +351,12 @@ TEST_F(Cli, OpenLoopVoltageTable) {
 }
 
 TEST_F(Cli, SwingUpWithElbowImpulse) {
+  // The table1 robot meets its elbow limit before the bar: the task fails, the trajectory is
+  // still written.
   const nlohmann::json j =
-      ExpectSuccess({"simulate", "--controller", "swingup", "--omega", "3.36", "--ke", "0.47", "--energy-ratio", "1.1",
-                     "--start", "hanging", "--kick-speed", "1", "--bar", "0.6,0", "--duration", "5", "-o", "run.csv",
-                     "--json"});
+      ExpectMissedBar({"simulate", "--controller", "swingup", "--omega", "3.36", "--ke", "0.47", "--energy-ratio", "1.1",
+                       "--start", "hanging", "--kick-speed", "1", "--bar", "0.6,0", "--duration", "5", "-o", "run.csv",
+                       "--json"});
   ASSERT_TRUE(j.is_object());
   EXPECT_TRUE(j.contains("status"));
   EXPECT_LE(j["t_end"].get<double>(), 5.0);
@@ -343,8 +365,8 @@ TEST_F(Cli, SwingUpWithElbowImpulse) {
 
 TEST_F(Cli, SwingUpWithVoltageKick) {
   const nlohmann::json j =
-      ExpectSuccess({"simulate", "--controller", "swingup", "--omega", "3.36", "--ke", "0.47", "--start", "hanging",
-                     "--kick-voltage", "2", "--kick-duration", "0.1", "--bar", "0.6,0", "--duration", "5", "--json"});
+      ExpectMissedBar({"simulate", "--controller", "swingup", "--omega", "3.36", "--ke", "0.47", "--start", "hanging",
+                       "--kick-voltage", "2", "--kick-duration", "0.1", "--bar", "0.6,0", "--duration", "5", "--json"});
   ASSERT_TRUE(j.is_object());
   EXPECT_NE(j["input"].get<std::string>().find("kick"), std::string::npos) << j.dump(2);
   EXPECT_GE(j["peak_voltage"].get<double>(), 2.0);
@@ -368,6 +390,30 @@ TEST_F(Cli, NumericalFailureExitsOneAndWritesNothing) {
   EXPECT_FALSE(r.err.empty()) << r;
   EXPECT_EQ(r.err.rfind("error: ", 0), std::string::npos) << "numerical failure reported as bad input\n" << r;
   EXPECT_TRUE(WorkFiles().empty()) << r;
+}
+
+// One exit status for a task (README, "Exit codes"): a run with a target bar that captures it
+// is exit 0, one that misses it exit 1 with the closest approach on its summary and its
+// trajectory still written (it shows why), a run with no bar exit 0.
+TEST_F(Cli, TaskVerdictIsTheExitStatus) {
+  const nlohmann::json captured = ExpectSuccess(With(kLadder, {"--json"}));
+  EXPECT_EQ(captured.value("/task/outcome"_json_pointer, ""), "captured") << captured.dump(2);
+  EXPECT_EQ(captured.value("/task/reason"_json_pointer, "").rfind("bar 0 captured at t = ", 0), 0u) << captured.dump(2);
+
+  // The 0.6 m swing at a wrong frequency (2.5 rad/s, not 3.36) does not reach the bar.
+  const RunResult missed = Run({"simulate", "--controller", "ladder", "--omega", "2.5", "--start", "ladder:0.6",
+                                "--duration", "1.5", "-o", "missed.csv"});
+  EXPECT_EQ(missed.exit_code, 1) << missed;
+  EXPECT_TRUE(missed.err.empty()) << "a missed bar is a result, not an error\n" << missed;
+  EXPECT_NE(missed.out.find("  task       missed: no bar captured (closest approach "), std::string::npos) << missed;
+  EXPECT_TRUE(fs::exists(work_ / "missed.csv")) << missed;
+  const nlohmann::json j = ExpectMissedBar({"simulate", "--controller", "ladder", "--omega", "2.5", "--start",
+                                            "ladder:0.6", "--duration", "1.5", "--json"});
+  ASSERT_TRUE(j.contains("bars") && j["bars"].size() == 1) << j.dump(2);
+  EXPECT_GT(j["bars"][0]["closest_approach"].get<double>(), 0.02) << j.dump(2);
+
+  const nlohmann::json free = ExpectSuccess({"simulate", "--voltage", "zero", "--duration", "0.5", "--json"});
+  EXPECT_EQ(free.value("/task/outcome"_json_pointer, ""), "no_target") << free.dump(2);
 }
 
 // --- simulate: bad input -------------------------------------------------------------------

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "brachio/common/error.h"
+#include "brachio/common/exit_status.h"
 #include "brachio/common/version.h"
 #include "cli_util.h"
 #include "brachio/study/distributed.h"
@@ -62,6 +63,12 @@ std::string DescribeParseError(const CLI::App& app, const CLI::ParseError& e) {
 
 namespace {
 
+// `text` as the footer of `app`'s help and of every subcommand's, however deep.
+void SetFooter(CLI::App& app, const char* text) {
+  app.footer(text);
+  for (CLI::App* sub : app.get_subcommands({})) SetFooter(*sub, text);
+}
+
 int Main(int argc, char** argv) {
   CLI::App app{"brachio: target-dynamics gait design for two-link brachiating robots", "brachio"};
   app.set_version_flag("--version", fmt::format("brachio {} ({})", brachio::Version(), brachio::GitRevision()));
@@ -83,6 +90,7 @@ int Main(int argc, char** argv) {
       {"crosscheck", brachio::cli::AddCrosscheckCommand(app)},
       {"formats", brachio::cli::AddFormatsCommand(app)},
   };
+  SetFooter(app, brachio::kExitStatusHelp);  // every --help ends with the exit status table
   const auto known = [&](const std::string& name) {
     for (const auto& c : commands) {
       if (c.first == name) return true;
@@ -131,7 +139,7 @@ int Main(int argc, char** argv) {
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: internal: %s\n", brachio::cli::Printable(e.what()).c_str());
-    return 1;
+    return brachio::kExitInternal;
   }
   return 2;
 }

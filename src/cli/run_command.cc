@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "brachio/common/error.h"
+#include "brachio/common/exit_status.h"
 #include "brachio/common/stop_signals.h"
 #include "brachio/config/controller_config.h"
 #include "brachio/runtime/run.h"
@@ -169,7 +170,7 @@ int Run(const RunCommandOptions& o) {
   } else {
     PrintTextSummary(o, r, link.get(), link_timeout, plant.name, so.rungs);
   }
-  return r.outcome == runtime::Outcome::kCompleted ? 0 : 1;
+  return r.outcome == runtime::Outcome::kCompleted ? kExitCompleted : kExitTaskFailed;
 }
 
 }  // namespace

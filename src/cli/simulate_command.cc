@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "brachio/common/error.h"
+#include "brachio/common/exit_status.h"
 #include "brachio/config/controller_config.h"
 #include "brachio/control/voltage_source.h"
 #include "brachio/io/csv.h"
@@ -278,11 +279,37 @@ void WriteOutputs(const SimulateOptions& o, const SimulateInputs& in, const Simu
   if (!o.output.empty()) io::WriteCsv(o.output, sim::TrajectoryTable(in.plant.parameters, result));
 }
 
-// The --json summary on stdout: the simulation's summary, the models, input, start and the
-// files written.
+// The task's verdict (README, "Exit codes"): with a target bar (from --bar, the config's rung or
+// a ladder start) the task is to capture one; without, only to run through.
+struct TaskVerdict {
+  const char* outcome = "";  // captured, missed, no_target or run_failed
+  std::string reason;
+  bool failed = false;       // kExitTaskFailed
+};
+
+TaskVerdict JudgeTask(const sim::SimulationOptions& options, const sim::SimulationResult& result) {
+  if (!result.ok()) return {"run_failed", fmt::format("the run failed: {}", result.message), true};
+  if (options.bars.empty()) return {"no_target", "no target bar (--bar, --config or --start ladder:D)", false};
+  if (const sim::Event* c = result.FirstCapture()) {
+    return {"captured", fmt::format("bar {} captured at t = {:.6f} s", c->index, c->t), false};
+  }
+  std::size_t closest = 0;
+  for (std::size_t b = 1; b < options.bars.size(); ++b) {
+    if (result.closest_approach[b] < result.closest_approach[closest]) closest = b;
+  }
+  return {"missed",
+          fmt::format("no bar captured (closest approach {:.6f} m to bar {}, tolerance {} m; the run ended at {})",
+                      result.closest_approach[closest], closest, FormatNumber(options.capture_tolerance),
+                      sim::SimulationStatusName(result.status)),
+          true};
+}
+
+// The --json summary on stdout: the simulation's summary, the task's verdict, the models, input,
+// start and the files written.
 void PrintJsonSummary(const SimulateOptions& o, const SimulateInputs& in, const Simulation& s,
-                      const sim::SimulationResult& result) {
+                      const sim::SimulationResult& result, const TaskVerdict& task) {
   nlohmann::json j = sim::SummaryJson(in.plant, result, s.options);
+  j["task"] = {{"outcome", task.outcome}, {"reason", task.reason}};
   j["model"] = in.plant.name;
   j["controller_model"] = in.controller_model.name;
   j["input"] = s.source->Describe();
@@ -295,7 +322,7 @@ void PrintJsonSummary(const SimulateOptions& o, const SimulateInputs& in, const 
 // The text summary on stdout: result, capture, closest approaches, final state, peaks against
 // the limits, energy, the integrator's work and the files written.
 void PrintTextSummary(const SimulateOptions& o, const SimulateInputs& in, const Simulation& s,
-                      const sim::SimulationResult& result) {
+                      const sim::SimulationResult& result, const TaskVerdict& task) {
   const model::RobotModel& plant = in.plant;
   const sim::SimulationOptions& options = s.options;
   std::cout << fmt::format("brachio simulate: {} on {} (controller model {})\n", s.source->Describe(), plant.name,
@@ -326,6 +353,7 @@ void PrintTextSummary(const SimulateOptions& o, const SimulateInputs& in, const 
                            sim::OdeMethodName(options.integrator.method), result.stats.steps, result.stats.rhs_evaluations, result.stats.resets,
                            1e3 * result.stats.wall_seconds,
                            result.stats.wall_seconds > 0 ? result.t_end / result.stats.wall_seconds : 0.0);
+  std::cout << fmt::format("  task       {}: {}\n", task.outcome, task.reason);
   if (result.ok()) {
     if (!o.output.empty()) std::cout << fmt::format("  wrote      {} ({} samples)\n", o.output, result.trajectory.size());
     if (!o.plot.empty()) std::cout << fmt::format("  wrote      {}\n", o.plot);
@@ -346,17 +374,15 @@ int Run(const SimulateOptions& o) {
 
   const sim::SimulationResult result = sim::Simulate(in.plant.parameters, *s.source, s.x0, s.options);
 
-  if (result.ok()) WriteOutputs(o, in, s, result);
+  if (result.ok()) WriteOutputs(o, in, s, result);  // a missed bar's trajectory too: it shows why
+  const TaskVerdict task = JudgeTask(s.options, result);
   if (o.json) {
-    PrintJsonSummary(o, in, s, result);
+    PrintJsonSummary(o, in, s, result, task);
   } else {
-    PrintTextSummary(o, in, s, result);
+    PrintTextSummary(o, in, s, result, task);
   }
-  if (!result.ok()) {
-    std::cerr << fmt::format("brachio simulate: run failed: {}\n", result.message);
-    return 1;
-  }
-  return 0;
+  if (!result.ok()) std::cerr << fmt::format("brachio simulate: run failed: {}\n", result.message);
+  return task.failed ? kExitTaskFailed : kExitCompleted;
 }
 
 }  // namespace

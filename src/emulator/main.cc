@@ -32,6 +32,7 @@
 #include <thread>
 
 #include "brachio/common/error.h"
+#include "brachio/common/exit_status.h"
 #include "brachio/common/stop_signals.h"
 #include "brachio/config/controller_config.h"
 #include "brachio/model/model_io.h"
@@ -289,8 +290,8 @@ int Serve(const Options& o) {
   std::fprintf(stderr, "brachio-emulator: last command applied #%u: drive %s\n", latest.sequence,
                latest.enable ? "enabled" : "disabled");
   std::fprintf(stderr, "brachio-emulator: done at robot time %.3f s%s\n", robot.time(), robot.fallen() ? " (fallen)" : "");
-  // The exit status of a task (README, "Exit codes"): 1 when it was stopped or the robot fell.
-  return stop.stopped() || robot.fallen() ? 1 : 0;
+  // The exit status of a task (README, "Exit codes"): it failed when it was stopped or the robot fell.
+  return stop.stopped() || robot.fallen() ? kExitTaskFailed : kExitCompleted;
 }
 
 }  // namespace
@@ -313,6 +314,8 @@ int main(int argc, char** argv) {
   app.add_option("--cpu", o.cpu, "real time: pin to this CPU (-1: no pinning)")->capture_default_str();
   app.add_flag("--allow-cpu-idle", o.allow_cpu_idle,
                "real time: let the CPUs enter idle states (by default they are held off while the robot runs)");
+  app.footer("Exit status: 0 served until the controller went quiet; 1 stopped by SIGINT, SIGTERM or SIGHUP\n"
+             "(the robot in its safe state) or the robot fell; 2 bad input; 3 an internal error.");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -321,15 +324,15 @@ int main(int argc, char** argv) {
       return 0;
     }
     std::fprintf(stderr, "error: %s\n", e.what());
-    return 2;
+    return kExitBadInput;
   }
   try {
     return Serve(o);
   } catch (const brachio::InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
-    return 2;
+    return kExitBadInput;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: internal: %s\n", e.what());
-    return 3;
+    return kExitInternal;
   }
 }
