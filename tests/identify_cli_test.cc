@@ -130,6 +130,45 @@ TEST_F(IdentifyCli, ReportsWhatTheLogsCannotDetermine) {
   }
 }
 
+// A run log with the default --fit: the model's overall scale is undetermined (K fitted, no
+// joint-1 torque), and every σ it leaves undetermined is said in words in every output (text,
+// JSON with a reason, the report's CSV, the model's provenance), never as "nan".
+TEST_F(IdentifyCli, AnUndeterminedSigmaIsSaidInWords) {
+  ASSERT_EQ(Run({"run", "ladder.yaml", "--robot", "sim", "--log", "run.csv"}).exit_code, 0);
+  const brachio::testing::CliResult text =
+      Run({"identify", "run.csv", "--model", "table1", "--report", "report", "-o", "identified.yaml"});
+  ASSERT_EQ(text.exit_code, 0) << text;
+  const brachio::testing::CliResult json = Run({"identify", "run.csv", "--model", "table1", "--json"});
+  ASSERT_EQ(json.exit_code, 0) << json;
+  const std::string csv = ReadText(work_ / "report/parameters.csv"), yaml = ReadText(work_ / "identified.yaml"),
+                    summary = ReadText(work_ / "report/summary.json");
+  for (const auto& [what, output] : std::vector<std::pair<std::string, std::string>>{
+           {"text", text.out}, {"json", json.out}, {"parameters.csv", csv}, {"identified.yaml", yaml}, {"summary.json", summary}}) {
+    std::smatch found;
+    EXPECT_FALSE(std::regex_search(output, found, std::regex("\\b-?(nan|inf)\\b", std::regex::icase)))
+        << what << ": '" << found.str() << "' at " << found.position() << ":\n" << output;
+    EXPECT_NE(output.find("undetermined"), std::string::npos) << what << ":\n" << output;
+  }
+  EXPECT_NE(text.out.find("the model's overall scale"), std::string::npos) << text;
+  const nlohmann::json j = Json(json);
+  int undetermined = 0;
+  for (const char* table : {"parameters", "base_parameters"}) {
+    for (const auto& p : j[table]) {
+      if (p["determined"].get<bool>()) {
+        EXPECT_TRUE(p["sigma"].is_number()) << p.dump();
+        continue;
+      }
+      ++undetermined;
+      EXPECT_TRUE(p["sigma"].is_null()) << p.dump();
+      EXPECT_NE(p.value("sigma_reason", "").find("undetermined"), std::string::npos) << p.dump();
+    }
+  }
+  // m2, I2 and lc2 carry the scale (and the base parameters they enter with m2 alone).
+  EXPECT_GE(undetermined, 3) << j.dump(2);
+  EXPECT_NE(csv.find("m2,1.232,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",undetermined,0\n"), std::string::npos) << csv;
+}
+
 TEST_F(IdentifyCli, TheShippedAcroMonkModelIsReproducedByItsCommand) {
   const fs::path data = fs::path(BRACHIO_SOURCE_DIR) / "../shared/data/acromonk/ZB_pd_1x.csv";
   if (!fs::exists(data)) GTEST_SKIP() << "the AcroMonk recordings are not at ../shared/data";

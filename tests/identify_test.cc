@@ -113,6 +113,10 @@ TEST(Identify, TheScaleIsUndeterminedWithKFittedAndNoJoint1Torque) {
   bool structural = false;
   for (const std::string& u : r.undetermined) structural = structural || u.find("cannot separate") != std::string::npos;
   EXPECT_TRUE(structural) << r.undetermined.front();
+  // It is named for what it is: the model's overall scale.
+  bool scale = false;
+  for (const std::string& u : r.undetermined) scale = scale || u.find("the model's overall scale") != std::string::npos;
+  EXPECT_TRUE(scale) << r.undetermined.front();
   // With K known (a voltage log and a motor constant measured on the bench) the same log
   // determines every parameter.
   o.fit.pop_back();

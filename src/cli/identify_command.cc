@@ -100,6 +100,21 @@ std::vector<ident::MotionLog> ReadLogs(const std::vector<std::string>& specs, co
 
 std::string Number(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : "-"; }
 
+// A parameter's standard deviation, or the word for one the logs do not determine (never "nan").
+bool HasSigma(const ident::FittedParameter& p) { return p.determined && std::isfinite(p.sigma); }
+std::string SigmaText(const ident::FittedParameter& p) { return HasSigma(p) ? fmt::format("{:.2g}", p.sigma) : "undetermined"; }
+
+// A parameter row as JSON: sigma null and said why when the logs do not determine it.
+nlohmann::json ParameterJson(const ident::FittedParameter& p) {
+  nlohmann::json j = {{"name", p.name}, {"base", p.base}, {"value", p.value},
+                      {"sigma", HasSigma(p) ? nlohmann::json(p.sigma) : nlohmann::json()}, {"determined", HasSigma(p)}};
+  if (!HasSigma(p)) {
+    j["sigma_reason"] = "undetermined: part of it lies along a direction the logs do not determine (see \"undetermined\"), "
+                        "held at the base model's value";
+  }
+  return j;
+}
+
 nlohmann::json ErrorsJson(const std::vector<ident::FitErrors>& errors) {
   nlohmann::json a = nlohmann::json::array();
   for (const ident::FitErrors& e : errors) {
@@ -130,8 +145,8 @@ void PrintErrors(const char* title, const std::vector<ident::FitErrors>& errors)
 void WriteParameterTables(const std::string& dir, const ident::IdentifyResult& r) {
   std::string params = "parameter,base,identified,sigma,determined\n";
   for (const ident::FittedParameter& p : r.table)
-    params += fmt::format("{},{},{},{},{}\n", p.name, p.base, p.value, std::isfinite(p.sigma) ? fmt::format("{}", p.sigma) : "",
-                          p.determined ? 1 : 0);
+    params += fmt::format("{},{},{},{},{}\n", p.name, p.base, p.value, HasSigma(p) ? fmt::format("{}", p.sigma) : "undetermined",
+                          HasSigma(p) ? 1 : 0);
   io::WriteFileAtomically(dir + "/parameters.csv", params);
   std::string corr = "parameter";
   for (const ident::FittedParameter& p : r.table) corr += "," + p.name;
@@ -273,8 +288,8 @@ model::RobotModel IdentifiedModel(const IdentifyFlags& o, const IdentifyInputs& 
   out.provenance.emplace_back("fitted", fmt::format("{}", fmt::join(options.fit, ",")));
   for (const ident::FittedParameter& p : r.table)
     out.provenance.emplace_back(
-        "fit " + p.name, p.determined ? fmt::format("{:.6g} +/- {:.2g} (base {:.6g})", p.value, p.sigma, p.base)
-                                      : fmt::format("not determined by the logs; kept along the undetermined direction (base {:.6g})", p.base));
+        "fit " + p.name, HasSigma(p) ? fmt::format("{:.6g} +/- {:.2g} (base {:.6g})", p.value, p.sigma, p.base)
+                                      : fmt::format("undetermined (not determined by the logs; kept along the undetermined direction, base {:.6g})", p.base));
   for (std::size_t i = 0; i < r.undetermined.size(); ++i) out.provenance.emplace_back(fmt::format("undetermined {}", i + 1), r.undetermined[i]);
   out.provenance.emplace_back("status", ident::IdentifyStatusName(r.status));
   out.provenance.emplace_back("tool", fmt::format("brachio {}", Version()));
@@ -292,14 +307,10 @@ nlohmann::json SummaryJson(const IdentifyFlags& o, const IdentifyInputs& in, con
   j["base_model"] = in.base.name;
   j["fitted"] = options.fit;
   nlohmann::json params = nlohmann::json::array();
-  for (const ident::FittedParameter& p : r.table)
-    params.push_back({{"name", p.name}, {"base", p.base}, {"value", p.value},
-                      {"sigma", std::isfinite(p.sigma) ? nlohmann::json(p.sigma) : nlohmann::json()},
-                      {"determined", p.determined}});
+  for (const ident::FittedParameter& p : r.table) params.push_back(ParameterJson(p));
   j["parameters"] = params;
   nlohmann::json base_params = nlohmann::json::array();
-  for (const ident::FittedParameter& p : r.base_table)
-    base_params.push_back({{"name", p.name}, {"base", p.base}, {"value", p.value}, {"sigma", p.sigma}});
+  for (const ident::FittedParameter& p : r.base_table) base_params.push_back(ParameterJson(p));
   j["base_parameters"] = base_params;
   j["undetermined"] = r.undetermined;
   j["fit_errors"] = ErrorsJson(r.fit_errors);
@@ -324,11 +335,11 @@ void PrintSummary(const IdentifyFlags& o, const IdentifyInputs& in, const ident:
     for (const std::string& note : log.notes) std::cout << "  log " << Printable(log.path) << ": " << note << "\n";
   std::cout << fmt::format("  {:<6} {:>12} {:>12} {:>10}\n", "param", "base", "identified", "sigma");
   for (const ident::FittedParameter& p : r.table)
-    std::cout << fmt::format("  {:<6} {:>12.6g} {:>12.6g} {:>10}\n", p.name, p.base, p.value,
-                             p.determined ? fmt::format("{:.2g}", p.sigma) : "undetermined");
+    std::cout << fmt::format("  {:<6} {:>12.6g} {:>12.6g} {:>10}\n", p.name, p.base, p.value, SigmaText(p));
   std::cout << "  base parameters (the combinations eq. 7 is linear in) the fit changes:\n";
   for (const ident::FittedParameter& p : r.base_table)
-    std::cout << fmt::format("    {:<20} {:>12.6g} -> {:>12.6g} +/- {:.2g}\n", p.name, p.base, p.value, p.sigma);
+    std::cout << fmt::format("    {:<20} {:>12.6g} -> {:>12.6g} {}\n", p.name, p.base, p.value,
+                             HasSigma(p) ? "+/- " + SigmaText(p) : "undetermined");
   for (const std::string& u : r.undetermined) std::cout << "  undetermined: " << u << "\n";
   for (const std::string& n : r.notes) std::cout << "  note: " << n << "\n";
   PrintErrors("fit errors (the identified model, window by window from the log's states):", r.fit_errors);

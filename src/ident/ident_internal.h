@@ -40,6 +40,9 @@ struct Stage1Result {
   Eigen::MatrixXd covariance;  ///< of the fitted parameters, SI
   std::vector<Eigen::VectorXd> null_directions;  ///< in scaled coordinates, unit length
   std::vector<bool> null_is_structural;
+  /// The structural direction that scales the whole model (every base parameter, K among them,
+  /// by one factor): what a log without a joint-1 torque cannot see when K is fitted.
+  std::vector<bool> null_is_scale;
   Eigen::Matrix<double, 10, Eigen::Dynamic> base_jacobian;  ///< ∂β/∂p (SI)
   std::size_t equations = 0;
   double effective = 0.0;
@@ -50,6 +53,9 @@ Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const
 /// Integrated autocorrelation time of the residuals, per segment and joint, averaged.
 double CorrelationTime(const Eigen::VectorXd& r, const std::vector<int>& joint, const std::vector<std::size_t>& segment_end);
 
-std::string DescribeDirection(const Eigen::VectorXd& direction, const std::vector<std::string>& fit, bool structural);
+/// One sentence for a direction the data did not determine: `structural` (the equations cannot
+/// separate it), `scale` (the model's overall scale, a structural one).
+std::string DescribeDirection(const Eigen::VectorXd& direction, const std::vector<std::string>& fit, bool structural,
+                              bool scale = false);
 
 }  // namespace brachio::ident::internal

@@ -315,6 +315,16 @@ void WeightByResidualRms(Stage1& s, const Eigen::VectorXd& z) {
   }
 }
 
+// The direction in z (unit length) that scales every base parameter by one common factor, when
+// the fitted parameters can do that (K among them); empty otherwise.
+Eigen::VectorXd ScalingDirection(const Stage1& s, const Eigen::VectorXd& z) {
+  const Eigen::Matrix<double, 10, Eigen::Dynamic> jacobian = s.BaseJacobian(z);
+  const BaseVector beta = BaseParameters(s.At(z));
+  const Eigen::VectorXd dz = jacobian.jacobiSvd(Eigen::ComputeThinU | Eigen::ComputeThinV).solve(beta);
+  if (!dz.allFinite() || dz.norm() == 0.0 || (jacobian * dz - beta).norm() > 1e-6 * beta.norm()) return {};
+  return dz.normalized();
+}
+
 // The result at the solution z: the covariance σ² V Σ⁻² Vᵀ over the directions the data
 // determine (singular value above the noise), the others as undetermined directions, and the
 // base parameters' Jacobian.
@@ -325,13 +335,16 @@ internal::Stage1Result Stage1At(const Stage1& s, const Eigen::VectorXd& z, doubl
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(j, Eigen::ComputeThinU | Eigen::ComputeThinV);
   const Eigen::VectorXd sv = svd.singularValues();
   Eigen::MatrixXd cov_z = Eigen::MatrixXd::Zero(n, n);
+  const Eigen::VectorXd scaling = ScalingDirection(s, z);
   for (Eigen::Index k = 0; k < sv.size(); ++k) {
     const Eigen::VectorXd v = svd.matrixV().col(k);
     if (sv[k] > 1e-9 * sv[0] && sv[k] > std::sqrt(sigma2)) {
       cov_z += sigma2 / (sv[k] * sv[k]) * v * v.transpose();
     } else {
+      const bool structural = sv[k] <= 1e-9 * sv[0];
       out.null_directions.push_back(v);
-      out.null_is_structural.push_back(sv[k] <= 1e-9 * sv[0]);
+      out.null_is_structural.push_back(structural);
+      out.null_is_scale.push_back(structural && scaling.size() == n && std::abs(v.dot(scaling)) > 0.99);
     }
   }
   out.parameters = s.At(z);
@@ -380,7 +393,8 @@ Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const
 }
 
 // One sentence for a direction the data did not determine, its largest component positive.
-std::string DescribeDirection(const Eigen::VectorXd& direction, const std::vector<std::string>& fit, bool structural) {
+std::string DescribeDirection(const Eigen::VectorXd& direction, const std::vector<std::string>& fit, bool structural,
+                              bool scale) {
   Eigen::Index largest = 0;
   direction.cwiseAbs().maxCoeff(&largest);
   const Eigen::VectorXd v = direction[largest] < 0 ? Eigen::VectorXd(-direction) : direction;
@@ -398,6 +412,13 @@ std::string DescribeDirection(const Eigen::VectorXd& direction, const std::vecto
     return structural ? fmt::format("{}: does not enter the equations of these logs; kept at the base model's value", name)
                       : fmt::format("{}: not determined by these logs (its standard deviation would exceed its size); "
                                     "kept at the base model's value", name);
+  }
+  if (scale) {
+    return fmt::format("{} (relative changes, the smaller ones left out): the model's overall scale (every parameter "
+                       "and K by one common factor), a combination the model's equations cannot separate without a "
+                       "measured joint-1 torque when K is fitted; kept at the base model's scale (fit without K, or "
+                       "with a joint-1 torque in the logs, to determine these parameters)",
+                       terms);
   }
   return fmt::format("{} (relative changes): {}; kept at the base model's values along it", terms,
                      structural ? "a combination the model's equations cannot separate"

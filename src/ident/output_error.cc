@@ -584,7 +584,7 @@ void ParameterTable(const FitState& f, IdentifyResult& result) {
   Eigen::VectorXd in_null = Eigen::VectorXd::Zero(n);
   for (std::size_t k = 0; k < s1.null_directions.size(); ++k) {
     in_null += s1.null_directions[k].cwiseAbs2();
-    result.undetermined.push_back(internal::DescribeDirection(s1.null_directions[k], f.fit, s1.null_is_structural[k]));
+    result.undetermined.push_back(internal::DescribeDirection(s1.null_directions[k], f.fit, s1.null_is_structural[k], s1.null_is_scale[k]));
   }
   for (Eigen::Index j = 0; j < n; ++j) determined[static_cast<std::size_t>(j)] = in_null[j] <= 0.01;
   result.correlation = Eigen::MatrixXd::Constant(n, n, kNaN);
