@@ -83,6 +83,8 @@ add_dependencies(udp_test brachio brachio-emulator)
 target_compile_definitions(udp_test PRIVATE BRACHIO_EMULATOR="$<TARGET_FILE:brachio-emulator>")
 # The same in real time with faults: both processes paced on the wall clock, so one at a time.
 brachio_test(stop_signals_cli_test stop_signals_cli_test.cc)
+brachio_test(no_nan_output_test no_nan_output_test.cc)
+add_dependencies(no_nan_output_test brachio)
 add_dependencies(stop_signals_cli_test brachio brachio-emulator)
 target_compile_definitions(stop_signals_cli_test PRIVATE BRACHIO_EMULATOR="$<TARGET_FILE:brachio-emulator>")
 
