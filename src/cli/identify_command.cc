@@ -102,7 +102,9 @@ std::string Number(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v
 
 // A parameter's standard deviation, or the word for one the logs do not determine (never "nan").
 bool HasSigma(const ident::FittedParameter& p) { return p.determined && std::isfinite(p.sigma); }
-std::string SigmaText(const ident::FittedParameter& p) { return HasSigma(p) ? fmt::format("{:.2g}", p.sigma) : "undetermined"; }
+std::string SigmaText(const ident::FittedParameter& p) {
+  return HasSigma(p) ? fmt::format("{:.2g}", p.sigma) : "undetermined";
+}
 
 // A parameter row as JSON: sigma null and said why when the logs do not determine it.
 nlohmann::json ParameterJson(const ident::FittedParameter& p) {
@@ -145,8 +147,8 @@ void PrintErrors(const char* title, const std::vector<ident::FitErrors>& errors)
 void WriteParameterTables(const std::string& dir, const ident::IdentifyResult& r) {
   std::string params = "parameter,base,identified,sigma,determined\n";
   for (const ident::FittedParameter& p : r.table)
-    params += fmt::format("{},{},{},{},{}\n", p.name, p.base, p.value, HasSigma(p) ? fmt::format("{}", p.sigma) : "undetermined",
-                          HasSigma(p) ? 1 : 0);
+    params += fmt::format("{},{},{},{},{}\n", p.name, p.base, p.value,
+                          HasSigma(p) ? fmt::format("{}", p.sigma) : "undetermined", HasSigma(p) ? 1 : 0);
   io::WriteFileAtomically(dir + "/parameters.csv", params);
   std::string corr = "parameter";
   for (const ident::FittedParameter& p : r.table) corr += "," + p.name;
