@@ -3,13 +3,18 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <optional>
 
 #include "brachio/common/error.h"
 #include "brachio/config/controller_config.h"
+#include "brachio/io/atomic_file.h"
 #include "brachio/control/voltage_source.h"
 #include "brachio/io/csv.h"
 #include "brachio/io/plot.h"
@@ -267,15 +272,64 @@ void SetRunOptions(const SimulateOptions& o, const SimulateInputs& in, sim::Simu
   flags.Translate([&] { sim::ValidateOptions(options); });
 }
 
-// Writes the figure (first: it is the output that can still fail, gnuplot, and then no CSV is
-// left) and the trajectory CSV, those asked for. Only for a run that succeeded.
-void WriteOutputs(const SimulateOptions& o, const SimulateInputs& in, const Simulation& s,
-                  const sim::SimulationResult& result) {
-  if (!o.plot.empty()) {
-    sim::PlotTrajectory(in.plant.parameters, result, o.plot,
-                        fmt::format("{} on {}: {}", s.source->Describe(), in.plant.name, s.start_description));
+// Where the run's samples go as it produces them, in bounded memory whatever --duration: the
+// -o CSV streamed into a temporary file beside it (sim::TrajectoryCsvWriter, one batch of rows
+// held), and the samples --plot draws (sim::DecimatedTrajectory, at most 20,000 kept). With
+// neither, the samples are counted and dropped. The temporary becomes the output only for a
+// run that succeeded; otherwise, or on an error, it is removed and nothing is written.
+class TrajectoryOutputs final : public sim::SampleSink {
+ public:
+  TrajectoryOutputs(const SimulateOptions& o, const model::Parameters& plant) : o_(o), plant_(plant) {
+    if (!o.plot.empty()) plot_.emplace();
+    if (o.output.empty()) return;
+    temporary_ = io::TemporaryPathFor(o.output);
+    file_.open(temporary_, std::ios::binary | std::ios::trunc);
+    if (!file_) throw InputError(o.output, "", "cannot write: " + std::string(std::strerror(errno)));
+    csv_.emplace(plant, file_, o.output);
   }
-  if (!o.output.empty()) io::WriteCsv(o.output, sim::TrajectoryTable(in.plant.parameters, result));
+  ~TrajectoryOutputs() override {
+    if (temporary_.empty()) return;
+    std::error_code ignored;
+    std::filesystem::remove(temporary_, ignored);
+  }
+  TrajectoryOutputs(const TrajectoryOutputs&) = delete;
+  TrajectoryOutputs& operator=(const TrajectoryOutputs&) = delete;
+
+  void Consume(const sim::Sample* samples, std::size_t count) override {
+    if (csv_) csv_->Consume(samples, count);
+    if (plot_) plot_->Consume(samples, count);
+  }
+
+  // The figure first (it is the output that can still fail, gnuplot, and then no CSV is left),
+  // then the CSV moved into place. Only for a run that succeeded.
+  void Write(const Simulation& s, const std::string& plant_name, const sim::SimulationResult& result) {
+    if (plot_) {
+      sim::PlotTrajectory(plant_, plot_->Samples(), result.events, o_.plot,
+                          fmt::format("{} on {}: {}", s.source->Describe(), plant_name, s.start_description));
+    }
+    if (!csv_) return;
+    file_.close();
+    if (!file_) throw InputError(o_.output, "", "write failed (disk full?)");
+    const std::string temporary = std::move(temporary_);
+    temporary_.clear();
+    io::CommitOutput(temporary, o_.output);
+  }
+
+ private:
+  const SimulateOptions& o_;
+  const model::Parameters& plant_;
+  std::string temporary_;  // the CSV being streamed, until it is moved into place
+  std::ofstream file_;
+  std::optional<sim::TrajectoryCsvWriter> csv_;
+  std::optional<sim::DecimatedTrajectory> plot_;
+};
+
+// A run that writes many rows says so before it starts, with the size it will take.
+void StateLongOutput(const SimulateOptions& o, const sim::SimulationOptions& options) {
+  const double rows = options.t_final * options.output_rate + 2.0;
+  if (o.output.empty() || rows < 1e6) return;
+  std::cerr << fmt::format("brachio simulate: {:.3g} rows streamed to {} (about {:.3g} MB of CSV)\n", rows, o.output,
+                           rows * sim::kTrajectoryCsvBytesPerRow * 1e-6);
 }
 
 // The --json summary on stdout: the simulation's summary, the models, input, start and the
@@ -327,7 +381,7 @@ void PrintTextSummary(const SimulateOptions& o, const SimulateInputs& in, const 
                            1e3 * result.stats.wall_seconds,
                            result.stats.wall_seconds > 0 ? result.t_end / result.stats.wall_seconds : 0.0);
   if (result.ok()) {
-    if (!o.output.empty()) std::cout << fmt::format("  wrote      {} ({} samples)\n", o.output, result.trajectory.size());
+    if (!o.output.empty()) std::cout << fmt::format("  wrote      {} ({} samples)\n", o.output, result.stats.samples);
     if (!o.plot.empty()) std::cout << fmt::format("  wrote      {}\n", o.plot);
   }
 }
@@ -344,9 +398,11 @@ int Run(const SimulateOptions& o) {
     if (!io::GnuplotAvailable()) throw InputError("--plot", "", "gnuplot is not installed (Debian package gnuplot-nox)");
   }
 
-  const sim::SimulationResult result = sim::Simulate(in.plant.parameters, *s.source, s.x0, s.options);
+  TrajectoryOutputs outputs(o, in.plant.parameters);
+  StateLongOutput(o, s.options);
+  const sim::SimulationResult result = sim::Simulate(in.plant.parameters, *s.source, s.x0, s.options, outputs);
 
-  if (result.ok()) WriteOutputs(o, in, s, result);
+  if (result.ok()) outputs.Write(s, in.plant.name, result);
   if (o.json) {
     PrintJsonSummary(o, in, s, result);
   } else {

@@ -1,5 +1,6 @@
 #include "brachio/io/csv.h"
 
+#include <fmt/compile.h>
 #include <fmt/format.h>
 
 #include <charconv>
@@ -18,14 +19,18 @@ std::string ToCsv(const Table& table) {
     out += (c ? "," : "") + table.columns[c];
   }
   out += '\n';
-  for (const auto& row : table.rows) {
-    for (std::size_t c = 0; c < row.size(); ++c) {
-      if (c) out += ',';
-      if (std::isfinite(row[c])) out += fmt::format("{}", row[c]);
-    }
-    out += '\n';
-  }
+  for (const auto& row : table.rows) AppendCsvRow(out, row.data(), row.size());
   return out;
+}
+
+void AppendCsvRow(std::string& out, const double* values, std::size_t count) {
+  for (std::size_t c = 0; c < count; ++c) {
+    if (c) out += ',';
+    if (!std::isfinite(values[c])) continue;
+    char cell[32];  // the shortest round-trip form of a double has at most 24 characters
+    out.append(cell, fmt::format_to(cell, FMT_COMPILE("{}"), values[c]));
+  }
+  out += '\n';
 }
 
 void WriteCsv(const std::string& path, const Table& table) { WriteFileAtomically(path, ToCsv(table)); }

@@ -5,24 +5,73 @@
 #include <cmath>
 #include <filesystem>
 
+#include "brachio/common/error.h"
 #include "brachio/io/atomic_file.h"
 #include "brachio/io/plot.h"
 #include "brachio/model/dynamics.h"
 
 namespace brachio::sim {
 
-io::Table TrajectoryTable(const model::Parameters& plant, const SimulationResult& result) {
+const std::array<const char*, kTrajectoryColumns>& TrajectoryColumnNames() {
+  static const std::array<const char*, kTrajectoryColumns> names = {
+      "t", "theta1", "theta2", "theta1_dot", "theta2_dot", "voltage", "r", "theta", "theta_dot", "gripper_x",
+      "gripper_y", "energy"};
+  return names;
+}
+
+std::array<double, kTrajectoryColumns> TrajectoryRow(const model::Parameters& plant, const Sample& s) {
+  const model::Polar polar = model::PolarCoordinates(plant, s.x);
+  const Vector2 p = model::GripperPosition(plant, s.x.head<2>());
+  return {s.t,     s.x[0],      s.x[1],          s.x[2], s.x[3], s.voltage, polar.r,
+          polar.theta, polar.theta_dot, p[0], p[1], model::MechanicalEnergy(plant, s.x)};
+}
+
+io::Table TrajectoryTable(const model::Parameters& plant, const std::vector<Sample>& samples) {
   io::Table table;
-  table.columns = {"t", "theta1", "theta2", "theta1_dot", "theta2_dot", "voltage", "r",
-                   "theta", "theta_dot", "gripper_x", "gripper_y", "energy"};
-  table.rows.reserve(result.trajectory.size());
-  for (const Sample& s : result.trajectory) {
-    const model::Polar polar = model::PolarCoordinates(plant, s.x);
-    const Vector2 p = model::GripperPosition(plant, s.x.head<2>());
-    table.rows.push_back({s.t, s.x[0], s.x[1], s.x[2], s.x[3], s.voltage, polar.r, polar.theta,
-                          polar.theta_dot, p[0], p[1], model::MechanicalEnergy(plant, s.x)});
+  table.columns.assign(TrajectoryColumnNames().begin(), TrajectoryColumnNames().end());
+  table.rows.reserve(samples.size());
+  for (const Sample& s : samples) {
+    const auto row = TrajectoryRow(plant, s);
+    table.rows.emplace_back(row.begin(), row.end());
   }
   return table;
+}
+
+TrajectoryCsvWriter::TrajectoryCsvWriter(const model::Parameters& plant, std::ostream& out, std::string path)
+    : plant_(plant), out_(out), path_(std::move(path)) {
+  for (const char* name : TrajectoryColumnNames()) text_ += (text_.empty() ? "" : ",") + std::string(name);
+  text_ += '\n';
+  out_ << text_;
+}
+
+void TrajectoryCsvWriter::Consume(const Sample* samples, std::size_t count) {
+  text_.clear();
+  for (std::size_t i = 0; i < count; ++i) {
+    const auto row = TrajectoryRow(plant_, samples[i]);
+    io::AppendCsvRow(text_, row.data(), row.size());
+  }
+  out_ << text_;
+  if (!out_) throw InputError(path_, "", "write failed (disk full?)");
+}
+
+void DecimatedTrajectory::Consume(const Sample* samples, std::size_t count) {
+  for (std::size_t i = 0; i < count; ++i, ++seen_) {
+    last_ = samples[i];
+    if (seen_ % stride_ != 0) continue;
+    kept_.push_back(samples[i]);
+    if (kept_.size() < kMaxPlotSamples) continue;
+    // Full: keep every second one, and from now on every second one of what arrives.
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < kept_.size(); k += 2) kept_[n++] = kept_[k];
+    kept_.resize(n);
+    stride_ *= 2;
+  }
+}
+
+std::vector<Sample> DecimatedTrajectory::Samples() const {
+  std::vector<Sample> out = kept_;
+  if (seen_ > 0 && (out.empty() || out.back().t != last_.t)) out.push_back(last_);
+  return out;
 }
 
 namespace {
@@ -68,7 +117,7 @@ nlohmann::json SummaryJson(const model::RobotModel& plant, const SimulationResul
                     {"closest_approach_time", r.closest_approach_time[b]}});
   }
   const double energy_change = model::MechanicalEnergy(plant.parameters, r.final_state) -
-                               (r.trajectory.empty() ? 0.0 : model::MechanicalEnergy(plant.parameters, r.trajectory.front().x));
+                               model::MechanicalEnergy(plant.parameters, r.start_state);
   nlohmann::json j = {
       {"status", SimulationStatusName(r.status)},
       {"message", r.message},
@@ -86,12 +135,13 @@ nlohmann::json SummaryJson(const model::RobotModel& plant, const SimulationResul
       {"actuator_work", r.actuator_work},
       {"friction_loss", r.friction_loss},
       {"energy_change", energy_change},
-      {"samples", r.trajectory.size()},
+      {"samples", r.stats.samples},
       {"method", OdeMethodName(options.integrator.method)},
       {"steps", r.stats.steps},
       {"rhs_evaluations", r.stats.rhs_evaluations},
       {"resets", r.stats.resets},
       {"wall_seconds", r.stats.wall_seconds},
+      {"output_seconds", r.stats.output_seconds},
       {"realtime_factor", r.stats.wall_seconds > 0.0 ? r.t_end / r.stats.wall_seconds : 0.0},
   };
   if (const Event* c = r.FirstCapture()) {
@@ -101,12 +151,12 @@ nlohmann::json SummaryJson(const model::RobotModel& plant, const SimulationResul
   return j;
 }
 
-void PlotTrajectory(const model::Parameters& plant, const SimulationResult& result,
-                    const std::string& output_path, const std::string& title) {
+void PlotTrajectory(const model::Parameters& plant, const std::vector<Sample>& samples,
+                    const std::vector<Event>& captures, const std::string& output_path, const std::string& title) {
   const std::string data_path = io::TemporaryPathFor(output_path) + ".csv";
-  io::WriteCsv(data_path, TrajectoryTable(plant, result));
+  io::WriteCsv(data_path, TrajectoryTable(plant, samples));
   std::string events;
-  for (const Event& e : result.events) {
+  for (const Event& e : captures) {
     if (e.kind == EventKind::kCapture) {
       events += fmt::format("set arrow from {0},graph 0 to {0},graph 1 nohead dt 2 lc rgb '#2a9d8f'\n", e.t);
       events += fmt::format("set label 'capture' at {},graph 0.95 right offset -0.5,0 tc rgb '#2a9d8f'\n", e.t);

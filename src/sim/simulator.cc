@@ -69,9 +69,13 @@ void ValidateOptions(const SimulationOptions& o) {
     throw InputError(source, "capture_tolerance", fmt::format("must be > 0 m, got {}", FormatNumber(o.capture_tolerance)));
   }
   if (!(o.theta2_limit >= 0.0)) throw InputError(source, "theta2_limit", "must be >= 0 rad");
-  if (o.t_final * o.output_rate > 1e7) {
-    throw InputError(source, "output_rate", fmt::format("{} s at {} Hz is more than 1e7 samples; lower the rate or the duration",
-                                                        FormatNumber(o.t_final), FormatNumber(o.output_rate)));
+  if (o.t_final * o.output_rate > kMaxSamples) {
+    const double samples = o.t_final * o.output_rate;
+    throw InputError(source, "output_rate",
+                     fmt::format("{} s at {} Hz is {:.3g} samples ({:.3g} GB in memory), more than the limit of "
+                                 "{:.0e}; lower the rate or the duration",
+                                 FormatNumber(o.t_final), FormatNumber(o.output_rate), samples,
+                                 samples * static_cast<double>(kSampleBytes) * 1e-9, kMaxSamples));
   }
   if (o.max_steps < 1) throw InputError(source, "max_steps", "must be >= 1");
   if (o.sensitivity_parameters.size() > static_cast<std::size_t>(Integrator::kMaxSensitivities)) {
@@ -95,8 +99,8 @@ State StateOf(const double* v) { return State(v[0], v[1], v[2], v[3]); }
 class HybridRun {
  public:
   HybridRun(const model::Parameters& plant, const control::VoltageSource& source, const State& x0,
-            const SimulationOptions& options)
-      : plant_(plant), source_(source), options_(options), relevant_(FrictionRelevantJoints(plant, source)),
+            const SimulationOptions& options, SampleSink* sink)
+      : plant_(plant), source_(source), options_(options), sink_(sink), relevant_(FrictionRelevantJoints(plant, source)),
         system_(plant, source, options, relevant_), n_bars_(static_cast<int>(options.bars.size())),
         n_sensitivities_(static_cast<int>(options.sensitivity_parameters.size())),
         flags_(system_.guards().size(), 0) {
@@ -126,7 +130,15 @@ class HybridRun {
     for (int b = 0; b < n_bars_; ++b) result_.closest_approach[static_cast<std::size_t>(b)] = DistanceTo(b, y_);
     if (!StartIntegrator()) return false;
     sample_period_ = options_.output_rate > 0.0 ? 1.0 / options_.output_rate : 0.0;
-    result_.trajectory.reserve(static_cast<std::size_t>(options_.t_final * options_.output_rate) + 2);
+    // In memory, room for the samples of a run to its end or for one batch, the smaller: a run
+    // that stops early does not hold its whole duration's worth, and a longer one grows.
+    if (sink_) {
+      batch_.reserve(kSampleBatch);
+    } else {
+      const double expected = options_.t_final * options_.output_rate + 2.0;
+      result_.trajectory.reserve(static_cast<std::size_t>(std::min(expected, static_cast<double>(kSampleBatch))));
+    }
+    result_.start_state = StateOf(y_);
     PushSample(0.0, y_);
     return true;
   }
@@ -355,11 +367,27 @@ class HybridRun {
   void PushSample(double t, const double* v) {
     Sample s;
     s.t = t;
+    last_sample_t_ = t;
     s.x = StateOf(v);
     s.voltage = system_.Voltage(t, v);
-    result_.trajectory.push_back(s);
     result_.peak_voltage = std::max(result_.peak_voltage, std::abs(s.voltage));
     result_.peak_elbow_speed = std::max(result_.peak_elbow_speed, std::abs(v[3]));
+    ++result_.stats.samples;
+    if (!sink_) {
+      result_.trajectory.push_back(s);
+      return;
+    }
+    batch_.push_back(s);
+    if (batch_.size() == kSampleBatch) FlushSamples();
+  }
+
+  // Hands the batched samples to the sink, timing it.
+  void FlushSamples() {
+    if (batch_.empty()) return;
+    const auto start = std::chrono::steady_clock::now();
+    sink_->Consume(batch_.data(), batch_.size());
+    batch_.clear();
+    result_.stats.output_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 
   double DistanceTo(int b, const double* v) const {
@@ -374,7 +402,8 @@ class HybridRun {
 
   // The last sample, the closest approaches at the end, the sensitivities and the counters.
   void Finish() {
-    if (result_.trajectory.empty() || result_.trajectory.back().t != t_) PushSample(t_, y_);
+    if (last_sample_t_ != t_) PushSample(t_, y_);
+    if (sink_) FlushSamples();
     result_.t_end = t_;
     result_.final_state = StateOf(y_);
     result_.actuator_work = y_[4];
@@ -412,6 +441,9 @@ class HybridRun {
   const model::Parameters& plant_;
   const control::VoltageSource& source_;
   const SimulationOptions& options_;
+  SampleSink* const sink_;  // null: the samples are kept in result_.trajectory
+  std::vector<Sample> batch_;  // the samples not yet given to the sink
+  double last_sample_t_ = -1.0;
   const std::array<bool, 2> relevant_;
   HybridSystem system_;
   const int n_bars_;
@@ -435,7 +467,13 @@ class HybridRun {
 SimulationResult Simulate(const model::Parameters& plant, const control::VoltageSource& source,
                           const State& x0, const SimulationOptions& options) {
   ValidateOptions(options);
-  return HybridRun(plant, source, x0, options).Execute();
+  return HybridRun(plant, source, x0, options, nullptr).Execute();
+}
+
+SimulationResult Simulate(const model::Parameters& plant, const control::VoltageSource& source,
+                          const State& x0, const SimulationOptions& options, SampleSink& sink) {
+  ValidateOptions(options);
+  return HybridRun(plant, source, x0, options, &sink).Execute();
 }
 
 }  // namespace brachio::sim

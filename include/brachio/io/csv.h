@@ -16,6 +16,9 @@ struct Table {
 /// happen) is an empty cell: no output ever holds "nan" or "inf".
 std::string ToCsv(const Table& table);
 
+/// Appends one row of `count` values to `out` as ToCsv writes it, newline included.
+void AppendCsvRow(std::string& out, const double* values, std::size_t count);
+
 /// Writes the table to `path` atomically.
 void WriteCsv(const std::string& path, const Table& table);
 

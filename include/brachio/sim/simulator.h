@@ -18,6 +18,7 @@
 /// ∫ K v θ̇2 dt and the friction loss ∫ (q̇ᵀ D q̇ + Σ c_i |q̇_i|) dt (J), so that
 /// E(t) − E(0) = work − loss can be checked.
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -105,13 +106,20 @@ struct SimulationStatistics {
   long failures = 0;         ///< rejected steps: error-test (and CVODES's nonlinear-solver) failures
   long resets = 0;           ///< re-initialisations (mode changes, breakpoints)
   long inconsistent_modes = 0;  ///< friction mode resolutions with no consistent choice
+  long samples = 0;          ///< trajectory samples produced (kept in `trajectory`, or given to the sink)
+  /// The run's wall time: the integration, the sampling and, for a run with a SampleSink, the
+  /// sink's handling of the samples (output_seconds of it). Not the reading of inputs before
+  /// the call or anything done with the result after it.
   double wall_seconds = 0.0;
+  double output_seconds = 0.0;  ///< of wall_seconds, the time spent in the SampleSink
 };
 
 struct SimulationResult {
   SimulationStatus status = SimulationStatus::kCompleted;
   std::string message;
-  std::vector<Sample> trajectory;  ///< first row at t = 0, last row at the end time exactly
+  /// First row at t = 0, last row at the end time exactly; empty for a run given a SampleSink.
+  std::vector<Sample> trajectory;
+  State start_state = State::Zero();  ///< the state at t = 0
   std::vector<Event> events;
   SimulationStatistics stats;
   double t_end = 0.0;
@@ -136,18 +144,40 @@ struct SimulationResult {
   const Event* FirstCapture() const noexcept;
 };
 
+/// The most trajectory samples a run may ask for (t_final × output_rate): 480 MB in memory,
+/// about 2.3 GB as a streamed CSV.
+inline constexpr double kMaxSamples = 1e7;
+
 /// What errors about SimulationOptions name as their source (fields: "t_final", "rtol", ...).
 inline constexpr const char* kSimulationOptionsSource = "simulation options";
 
 /// Checks the options: t_final finite > 0, 0 < rtol < 1, atol finite > 0, output_rate finite
-/// ≥ 0 (and at most 1e7 samples), capture_tolerance finite > 0, theta2_limit ≥ 0, a step budget,
+/// ≥ 0 (and at most kMaxSamples samples), capture_tolerance finite > 0, theta2_limit ≥ 0, a step budget,
 /// at most 4 sensitivities. Throws InputError(kSimulationOptionsSource, field).
 void ValidateOptions(const SimulationOptions& options);
 
 /// Simulates `plant` from x0 at t = 0 driven by `source`. Never throws for numerical trouble:
 /// failures are a status. Throws InputError for invalid options (t_final ≤ 0, tolerances ≤ 0).
+/// The samples are kept in SimulationResult::trajectory: t_final × output_rate + 2 of them at
+/// most, kSampleBytes each.
 SimulationResult Simulate(const model::Parameters& plant, const control::VoltageSource& source,
                           const State& x0, const SimulationOptions& options);
+
+/// Where a run's trajectory samples go as they are produced, instead of into memory: in time
+/// order (the first at t = 0, the last at the end time), in batches of at most kSampleBatch.
+/// A long run so holds one batch, whatever its duration.
+class SampleSink {
+ public:
+  virtual ~SampleSink() = default;
+  virtual void Consume(const Sample* samples, std::size_t count) = 0;
+};
+inline constexpr std::size_t kSampleBatch = 512;
+inline constexpr std::size_t kSampleBytes = sizeof(Sample);
+
+/// Simulate, each sample handed to `sink` (SimulationResult::trajectory stays empty;
+/// stats.samples counts them). An exception from the sink ends the run and propagates.
+SimulationResult Simulate(const model::Parameters& plant, const control::VoltageSource& source,
+                          const State& x0, const SimulationOptions& options, SampleSink& sink);
 
 /// The state after an ideal elbow impulse at x that sets θ̇ = θ̇1 + θ̇2/2 to `theta_dot`, the
 /// pose unchanged: Δq̇ = J M⁻¹ (0, 1)ᵀ with J = (θ̇* − θ̇)/(n12 + n22/2).
