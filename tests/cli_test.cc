@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "cli_harness.h"
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -368,6 +369,54 @@ TEST_F(Cli, NumericalFailureExitsOneAndWritesNothing) {
   EXPECT_FALSE(r.err.empty()) << r;
   EXPECT_EQ(r.err.rfind("error: ", 0), std::string::npos) << "numerical failure reported as bad input\n" << r;
   EXPECT_TRUE(WorkFiles().empty()) << r;
+}
+
+// --- simulate: output in bounded memory ---------------------------------------------------
+
+// The largest resident set, in MB, of the commands this test process has run so far.
+double PeakChildMegabytes() {
+  rusage usage{};
+  getrusage(RUSAGE_CHILDREN, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in kB
+}
+
+// A 200 s run at 1 kHz streams its 200,001 rows (about 44 MB of CSV) to -o as it goes: its peak
+// memory is within 16 MB of a 1 s run's. (Held whole, the samples, the table and the text took
+// about 110 MB.)
+TEST_F(Cli, LongRunStreamsItsCsvInBoundedMemory) {
+  const Args sine = {"simulate", "--voltage", "sin:1,0.5", "--start", "hanging", "--model", "table1"};
+  ExpectSuccess(With(sine, {"--duration", "1", "-o", "short.csv"}));
+  const double baseline = PeakChildMegabytes();
+  const nlohmann::json j = ExpectSuccess(With(sine, {"--duration", "200", "-o", "long.csv", "--json"}));
+  const double peak = PeakChildMegabytes();
+  EXPECT_LE(peak, baseline + 16.0) << "baseline " << baseline << " MB";
+  ASSERT_EQ(j.value("samples", 0L), 200001L) << j.dump(2);
+  const std::string text = ReadText(work_ / "long.csv");
+  EXPECT_EQ(static_cast<long>(std::count(text.begin(), text.end(), '\n')), 200002L);  // the header and the rows
+  EXPECT_GT(text.size(), 30u << 20);
+  EXPECT_EQ(text.compare(text.size() - 1, 1, "\n"), 0);
+  // The time spent writing rows is part of the run's wall time, and said.
+  EXPECT_GT(j.value("output_seconds", 0.0), 0.0);
+  EXPECT_LE(j.value("output_seconds", 1e9), j.value("wall_seconds", 0.0));
+}
+
+// A run of a million rows or more states their number and size before it starts; a run that
+// then fails leaves no output and no temporary behind.
+TEST_F(Cli, LongRunStatesItsEstimateAndAFailedOneLeavesNothing) {
+  const RunResult r = Run({"simulate", "--model", "table1", "--controller", "ladder", "--omega", "3.36", "--start",
+                           "ladder:0.6", "--duration", "2000", "--kick-voltage", "1e308", "--kick-duration", "0.1",
+                           "-o", "run.csv", "--plot", "run.svg"});
+  EXPECT_EQ(r.exit_code, 1) << r;
+  EXPECT_NE(r.err.find("up to 2000002 rows streamed to run.csv (about 440 MB of CSV)"), std::string::npos) << r;
+  EXPECT_TRUE(WorkFiles().empty()) << r;
+}
+
+// --plot draws from at most 20,000 samples: a 60 s run at 1 kHz still makes its figure.
+TEST_F(Cli, PlotOfALongRunIsDrawnFromDecimatedSamples) {
+  ExpectSuccess({"simulate", "--voltage", "sin:1,0.5", "--start", "hanging", "--duration", "60", "--plot", "run.svg"});
+  const std::string svg = ReadText(work_ / "run.svg");
+  EXPECT_NE(svg.find("</svg>"), std::string::npos);
+  EXPECT_EQ(WorkFiles(), std::vector<std::string>{"run.svg"});
 }
 
 // --- simulate: bad input -------------------------------------------------------------------

@@ -9,8 +9,10 @@
 #include <array>
 #include <cstdio>
 #include <random>
+#include <sstream>
 #include <cmath>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -22,6 +24,7 @@
 #include "brachio/model/model_io.h"
 #include "brachio/sim/friction.h"
 #include "brachio/sim/held_voltage_plant.h"
+#include "brachio/sim/report.h"
 #include "brachio/sim/simulator.h"
 
 namespace {
@@ -348,6 +351,141 @@ TEST(Simulate, TrajectoryStartsAtZeroEndsAtEndTimeAndSamplesAtOutputRate) {
   EXPECT_EQ(r.trajectory[1].t, 0.5);
 }
 
+// A sink that keeps what it is given, batch by batch.
+class RecordingSink final : public brachio::sim::SampleSink {
+ public:
+  void Consume(const brachio::sim::Sample* samples, std::size_t count) override {
+    batches.push_back(count);
+    received.insert(received.end(), samples, samples + count);
+  }
+  std::vector<std::size_t> batches;
+  std::vector<brachio::sim::Sample> received;
+};
+
+// A run given a sink produces exactly the samples the in-memory run keeps, in batches of at most
+// kSampleBatch, and keeps none itself; everything else about the run is the same.
+TEST(Simulate, SinkReceivesTheSamplesTheInMemoryRunKeeps) {
+  const Parameters p = Load("table1");
+  const LawVoltage law(TargetDynamicsLaw(p, TargetDynamics::Ladder(3.36)));
+  const State x0 = brachio::model::LadderStartState(p, 0.6);
+  SimulationOptions o;
+  o.t_final = 3.0;
+  o.output_rate = 1000.0;  // 3001 samples: several batches and a partial last one
+  o.stop_at_capture = false;
+  o.bars = {{0.6, 0.0}};
+  const SimulationResult kept = Simulate(p, law, x0, o);
+  RecordingSink sink;
+  const SimulationResult streamed = Simulate(p, law, x0, o, sink);
+  ASSERT_EQ(kept.status, SimulationStatus::kCompleted) << kept.message;
+  ASSERT_EQ(streamed.status, SimulationStatus::kCompleted) << streamed.message;
+  EXPECT_TRUE(streamed.trajectory.empty());
+  EXPECT_EQ(kept.stats.samples, static_cast<long>(kept.trajectory.size()));
+  EXPECT_EQ(streamed.stats.samples, static_cast<long>(sink.received.size()));
+  ASSERT_EQ(sink.received.size(), kept.trajectory.size());
+  ASSERT_EQ(kept.trajectory.size(), 3001u);
+  for (std::size_t k = 0; k < kept.trajectory.size(); ++k) {
+    ASSERT_EQ(sink.received[k].t, kept.trajectory[k].t) << k;
+    ASSERT_EQ(sink.received[k].x, kept.trajectory[k].x) << k;
+    ASSERT_EQ(sink.received[k].voltage, kept.trajectory[k].voltage) << k;
+  }
+  for (std::size_t b = 0; b < sink.batches.size(); ++b) {
+    EXPECT_GE(sink.batches[b], 1u);
+    EXPECT_LE(sink.batches[b], brachio::sim::kSampleBatch);
+  }
+  EXPECT_EQ(sink.batches.size(), (3001 + brachio::sim::kSampleBatch - 1) / brachio::sim::kSampleBatch);
+  EXPECT_EQ(streamed.final_state, kept.final_state);
+  EXPECT_EQ(streamed.events.size(), kept.events.size());
+  EXPECT_EQ(streamed.peak_voltage, kept.peak_voltage);
+  EXPECT_EQ(streamed.start_state, x0);
+  EXPECT_GE(streamed.stats.output_seconds, 0.0);
+  EXPECT_LE(streamed.stats.output_seconds, streamed.stats.wall_seconds);
+}
+
+// A run that stops early holds memory for the samples it made, not for its whole duration: a
+// 2000 s run at 1 kHz (2e6 samples, 96 MB) that captures its bar within 1.5 s.
+TEST(Simulate, RunThatStopsEarlyHoldsNoReservationForItsDuration) {
+  const Parameters p = Load("table1");
+  const LawVoltage law(TargetDynamicsLaw(p, TargetDynamics::Ladder(3.36)));
+  SimulationOptions o;
+  o.t_final = 2000.0;
+  o.output_rate = 1000.0;
+  o.bars = {{0.6, 0.0}};
+  const SimulationResult r = Simulate(p, law, brachio::model::LadderStartState(p, 0.6), o);
+  ASSERT_EQ(r.status, SimulationStatus::kCaptured) << r.message;
+  ASSERT_LT(r.t_end, 1.5);
+  EXPECT_EQ(r.trajectory.size(), static_cast<std::size_t>(r.stats.samples));
+  // Geometric growth: at most twice what is kept (and the first batch).
+  EXPECT_LE(r.trajectory.capacity(), std::max<std::size_t>(2 * r.trajectory.size(), brachio::sim::kSampleBatch));
+}
+
+// An exception from the sink (a full disk) ends the run and reaches the caller.
+TEST(Simulate, ExceptionFromTheSinkPropagates) {
+  struct Failing final : brachio::sim::SampleSink {
+    void Consume(const brachio::sim::Sample*, std::size_t) override { throw std::runtime_error("disk full"); }
+  } failing;
+  const Parameters p = Load("table1");
+  const brachio::control::ZeroVoltage zero;
+  SimulationOptions o;
+  o.t_final = 2.0;
+  EXPECT_THROW(Simulate(p, zero, MakeState(0.3, 0.0, 0.0, 0.0), o, failing), std::runtime_error);
+}
+
+// The streamed CSV is the text of the whole table written at once, batch after batch.
+TEST(TrajectoryCsvWriter, StreamsTheTextOfTheWholeTable) {
+  const Parameters p = Load("table1");
+  const brachio::control::SineVoltage sine(2.0, 0.7);
+  SimulationOptions o;
+  o.t_final = 2.0;
+  o.output_rate = 600.0;  // 1201 rows, three batches
+  const SimulationResult kept = Simulate(p, sine, MakeState(0.2, 0.1, 0.0, 0.0), o);
+  std::ostringstream text;
+  brachio::sim::TrajectoryCsvWriter writer(p, text, "run.csv");
+  const SimulationResult streamed = Simulate(p, sine, MakeState(0.2, 0.1, 0.0, 0.0), o, writer);
+  ASSERT_EQ(streamed.stats.samples, 1201);
+  EXPECT_EQ(text.str(), brachio::io::ToCsv(brachio::sim::TrajectoryTable(p, kept.trajectory)));
+}
+
+// A stream that fails (a full disk) is an error naming the output.
+TEST(TrajectoryCsvWriter, FailedStreamNamesTheOutput) {
+  const Parameters p = Load("table1");
+  std::ostringstream text;
+  brachio::sim::TrajectoryCsvWriter writer(p, text, "out/run.csv");
+  text.setstate(std::ios::badbit);
+  const brachio::sim::Sample sample;
+  try {
+    writer.Consume(&sample, 1);
+    ADD_FAILURE() << "a failed stream went unnoticed";
+  } catch (const brachio::InputError& e) {
+    EXPECT_EQ(e.source(), "out/run.csv");
+  }
+}
+
+// Decimation for a figure: every sample below the bound; beyond it evenly spaced samples, fewer
+// than the bound, the first and the last always among them.
+TEST(DecimatedTrajectory, KeepsEvenlySpacedSamplesUnderItsBoundAndTheLast) {
+  using brachio::sim::DecimatedTrajectory;
+  for (const std::size_t n : {std::size_t{10}, DecimatedTrajectory::kMaxPlotSamples - 1, std::size_t{20001},
+                              std::size_t{123457}, std::size_t{1000000}}) {
+    SCOPED_TRACE(n);
+    DecimatedTrajectory plot;
+    std::vector<brachio::sim::Sample> batch(brachio::sim::kSampleBatch);
+    for (std::size_t i = 0; i < n;) {
+      std::size_t count = 0;
+      for (; count < batch.size() && i < n; ++count, ++i) batch[count].t = static_cast<double>(i);
+      plot.Consume(batch.data(), count);
+    }
+    const std::vector<brachio::sim::Sample> kept = plot.Samples();
+    ASSERT_GE(kept.size(), 2u);
+    EXPECT_LE(kept.size(), DecimatedTrajectory::kMaxPlotSamples + 1);  // the last one besides
+    if (n >= DecimatedTrajectory::kMaxPlotSamples) EXPECT_GE(kept.size(), DecimatedTrajectory::kMaxPlotSamples / 2);
+    if (n < DecimatedTrajectory::kMaxPlotSamples) EXPECT_EQ(kept.size(), n);
+    EXPECT_EQ(kept.front().t, 0.0);
+    EXPECT_EQ(kept.back().t, static_cast<double>(n - 1));
+    const double stride = kept[1].t - kept[0].t;
+    for (std::size_t k = 1; k + 1 < kept.size(); ++k) ASSERT_EQ(kept[k].t - kept[k - 1].t, stride) << k;
+  }
+}
+
 TEST(ApplyElbowImpulse, KeepsPoseAndSetsPolarRate) {
   for (const std::string& name : Presets()) {
     SCOPED_TRACE(name);
@@ -599,6 +737,17 @@ TEST(Simulate, BadOptionsThrowInputError) {
   o = SimulationOptions();
   o.theta2_limit = -0.1;
   expect_throw(o, "theta2 limit < 0");
+  // More than kMaxSamples samples: refused with the count and the memory it would take.
+  o = SimulationOptions();
+  o.t_final = 3600.0;
+  o.output_rate = 1e4;
+  try {
+    Simulate(p, zero, x0, o);
+    ADD_FAILURE() << "3.6e7 samples accepted";
+  } catch (const brachio::InputError& e) {
+    EXPECT_EQ(e.field(), "output_rate");
+    EXPECT_NE(std::string(e.what()).find("3.6e+07 samples (2.3 GB in memory)"), std::string::npos) << e.what();
+  }
   // A valid run does not throw.
   o = SimulationOptions();
   o.t_final = 0.1;

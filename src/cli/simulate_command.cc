@@ -328,8 +328,8 @@ class TrajectoryOutputs final : public sim::SampleSink {
 void StateLongOutput(const SimulateOptions& o, const sim::SimulationOptions& options) {
   const double rows = options.t_final * options.output_rate + 2.0;
   if (o.output.empty() || rows < 1e6) return;
-  std::cerr << fmt::format("brachio simulate: {:.3g} rows streamed to {} (about {:.3g} MB of CSV)\n", rows, o.output,
-                           rows * sim::kTrajectoryCsvBytesPerRow * 1e-6);
+  std::cerr << fmt::format("brachio simulate: up to {} rows streamed to {} (about {:.3g} MB of CSV)\n",
+                           static_cast<long>(rows), o.output, rows * sim::kTrajectoryCsvBytesPerRow * 1e-6);
 }
 
 // The --json summary on stdout: the simulation's summary, the models, input, start and the

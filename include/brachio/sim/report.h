@@ -28,9 +28,10 @@ inline io::Table TrajectoryTable(const model::Parameters& plant, const Simulatio
   return TrajectoryTable(plant, result.trajectory);
 }
 
-/// About how many bytes one row of the trajectory CSV takes (12 numbers at full precision),
+/// About how many bytes one row of the trajectory CSV takes (12 numbers at full precision:
+/// 3.3 MB for the 15001 rows of a 15 s swing-up at 1 kHz),
 /// for the estimate a long run states.
-inline constexpr double kTrajectoryCsvBytesPerRow = 230.0;
+inline constexpr double kTrajectoryCsvBytesPerRow = 220.0;
 
 /// Streams the trajectory table as CSV into `out` as the run produces it: the header on
 /// construction, then each batch's rows in one write. Holds one batch's text, whatever the

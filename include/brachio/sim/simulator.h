@@ -144,8 +144,9 @@ struct SimulationResult {
   const Event* FirstCapture() const noexcept;
 };
 
-/// The most trajectory samples a run may ask for (t_final × output_rate): 480 MB in memory,
-/// about 2.3 GB as a streamed CSV.
+/// The most trajectory samples a run may ask for (t_final × output_rate): 640 MB in memory at
+/// kSampleBytes each (64 with Eigen's alignment), about 2.2 GB as a CSV (report.h,
+/// kTrajectoryCsvBytesPerRow).
 inline constexpr double kMaxSamples = 1e7;
 
 /// What errors about SimulationOptions name as their source (fields: "t_final", "rtol", ...).
