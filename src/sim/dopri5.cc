@@ -338,10 +338,13 @@ class Dopri5Engine final : public Integrator {
 };
 
 // The simulator's state with forward sensitivities appended: s_k' = J s_k + ∂f/∂p_k for the
-// parameters `which[k]` of the system, each term by centred differences with its own step,
-// as the CVODES adapter forms them (cvodes_adapter.cc): the state along s by
-// step·(1 + |y|∞)/|s|∞, the parameter by step·max(|p|, scale), step = sqrt(rtol) clamped to
-// [1e-8, 1e-3]. Guards see the state part.
+// parameters `which[k]` of the system. J s_k + ∂f/∂p_k is the derivative of f along the
+// direction (s_k, 1) in (state, parameter) space, formed by one centred difference along it:
+// (f(y + e s_k, p_k + e) − f(y − e s_k, p_k − e)) / 2e, two right-hand sides per sensitivity
+// (the state and parameter terms taken apart, as the CVODES adapter does, would take four).
+// The step e is the smaller of the two that suit each term: step·(1 + |y|∞)/|s_k|∞ for the
+// state, step·max(|p_k|, scale) for the parameter, step = sqrt(rtol) clamped to [1e-8, 1e-3].
+// Guards see the state part.
 class SensitivitySystem final : public OdeSystem {
  public:
   SensitivitySystem(OdeSystem& base, const int* which, int count, double rtol) : base_(base), count_(count) {
@@ -364,26 +367,19 @@ class SensitivitySystem final : public OdeSystem {
       double* out = ydot + n * (k + 1);
       double s_norm = 0.0;
       for (int i = 0; i < n; ++i) s_norm = std::max(s_norm, std::abs(s[i]));
-      for (int i = 0; i < n; ++i) out[i] = 0.0;
-      if (s_norm > 0.0) {
-        const double e = step_ * (1.0 + y_norm) / s_norm;
-        for (int i = 0; i < n; ++i) z[i] = y[i] + e * s[i];
-        flag = base_.Rhs(t, z, a);
-        for (int i = 0; i < n; ++i) z[i] = y[i] - e * s[i];
-        flag = flag ? flag : base_.Rhs(t, z, b);
-        if (flag) return flag;
-        for (int i = 0; i < n; ++i) out[i] = (a[i] - b[i]) / (2.0 * e);
-      }
       double& p = base_.parameters()[which_[k]];
       const double p0 = p;
-      const double e = step_ * std::max(std::abs(p0), scale_[k]);
+      double e = step_ * std::max(std::abs(p0), scale_[k]);
+      if (s_norm > 0.0) e = std::min(e, step_ * (1.0 + y_norm) / s_norm);
+      for (int i = 0; i < n; ++i) z[i] = y[i] + e * s[i];
       p = p0 + e;
-      flag = base_.Rhs(t, y, a);
+      flag = base_.Rhs(t, z, a);
+      for (int i = 0; i < n; ++i) z[i] = y[i] - e * s[i];
       p = p0 - e;
-      flag = flag ? flag : base_.Rhs(t, y, b);
+      flag = flag ? flag : base_.Rhs(t, z, b);
       p = p0;
       if (flag) return flag;
-      for (int i = 0; i < n; ++i) out[i] += (a[i] - b[i]) / (2.0 * e);
+      for (int i = 0; i < n; ++i) out[i] = (a[i] - b[i]) / (2.0 * e);
     }
     return 0;
   }

@@ -48,7 +48,8 @@ struct SimulationOptions {
   /// all integrated with the state in one solve, by dopri5 (the default) or CVODES; a run with
   /// an ARKODE method integrates with CVODES Adams instead. Empty: none. Each sensitivity
   /// right-hand side is formed by centred differences, perturbing the parameter by
-  /// h·|p| (h when p = 0), h = sqrt(rtol) clamped to [1e-8, 1e-3].
+  /// h·|p| (h when p = 0), h = sqrt(rtol) clamped to [1e-8, 1e-3]: dopri5 along the state and
+  /// the parameter at once (two right-hand sides, src/sim/dopri5.cc), CVODES each apart (four).
   std::vector<int> sensitivity_parameters;
 };
 
