@@ -3,10 +3,13 @@
 //   ./build/bench/brachio_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include <sstream>
+
 #include "brachio/control/target_dynamics.h"
 #include "brachio/control/voltage_source.h"
 #include "brachio/model/dynamics.h"
 #include "brachio/model/model_io.h"
+#include "brachio/sim/report.h"
 #include "brachio/sim/simulator.h"
 #include "sim/hybrid_system_internal.h"
 #include "swingup_rollout.h"
@@ -84,6 +87,34 @@ void BM_SwingUp15s(benchmark::State& state) {
 BENCHMARK(BM_SwingUp15s)
     ->ArgsProduct({{0, 500}, {0, 2, 3, 4, 5}})
     ->ArgNames({"output_hz", "method"})
+    ->Unit(benchmark::kMillisecond);
+
+// The same 15 s swing-up (dopri5) at an output rate (range 0), its samples going where
+// `brachio simulate` sends them (range 1): 0 kept in memory (SimulationResult::trajectory), 1
+// handed to a sink that drops them (simulate without -o or --plot), 2 streamed as CSV text
+// (simulate -o, into memory here rather than a file).
+void BM_SwingUp15sOutput(benchmark::State& state) {
+  struct Dropping final : brachio::sim::SampleSink {
+    void Consume(const brachio::sim::Sample*, std::size_t) override {}
+  };
+  brachio::bench::SwingUpRollout rollout;
+  rollout.options.output_rate = static_cast<double>(state.range(0));
+  const int where = static_cast<int>(state.range(1));
+  state.SetLabel(where == 0 ? "in memory" : where == 1 ? "dropped" : "CSV text");
+  for (auto _ : state) {
+    Dropping dropping;
+    std::ostringstream text;
+    brachio::sim::TrajectoryCsvWriter csv(rollout.model.parameters, text, "bench");
+    brachio::sim::SampleSink* sink = where == 1 ? static_cast<brachio::sim::SampleSink*>(&dropping) : &csv;
+    const auto result = where == 0 ? rollout.Run()
+                                   : brachio::sim::Simulate(rollout.model.parameters, rollout.source, rollout.x0,
+                                                            rollout.options, *sink);
+    benchmark::DoNotOptimize(result.final_state);
+  }
+}
+BENCHMARK(BM_SwingUp15sOutput)
+    ->ArgsProduct({{0, 100, 1000}, {0, 1, 2}})
+    ->ArgNames({"output_hz", "to"})
     ->Unit(benchmark::kMillisecond);
 
 // The paper's ladder swing on table1 from the 0.6 m start until capture.
