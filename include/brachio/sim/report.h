@@ -78,5 +78,10 @@ nlohmann::json SummaryJson(const model::RobotModel& plant, const SimulationResul
 /// .svg or .png through gnuplot. `title` heads the figure.
 void PlotTrajectory(const model::Parameters& plant, const std::vector<Sample>& samples,
                     const std::vector<Event>& events, const std::string& output_path, const std::string& title);
+/// The figure of a run whose samples were kept (SimulationResult::trajectory).
+inline void PlotTrajectory(const model::Parameters& plant, const SimulationResult& result,
+                           const std::string& output_path, const std::string& title) {
+  PlotTrajectory(plant, result.trajectory, result.events, output_path, title);
+}
 
 }  // namespace brachio::sim
