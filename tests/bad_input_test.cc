@@ -195,6 +195,10 @@ TEST_F(BadInput, NumbersThatAreNotNumbersOrNotPlausible) {
       {"emulator_idle_negative", config, {"--config", "c.yaml", "--idle-exit", "-1"}, {"--idle-exit"}, 2, true},
       {"emulator_idle_nan", config, {"--config", "c.yaml", "--idle-exit", "nan"}, {"--idle-exit"}, 2, true},
       {"emulator_seed_negative", config, {"--config", "c.yaml", "--seed", "-3"}, {"--seed"}, 2, true},
+      // Figures and bounded output: a run asking for more than 1e7 samples names the count and
+      // the memory it would take.
+      {"simulate_samples_beyond_limit", {}, {"simulate", "--voltage", "zero", "--duration", "3600", "--output-rate", "1e4", "-o", "t.csv"},
+       {"--output-rate", "3.6e+07 samples", "GB in memory"}},
   };
   for (const Case& c : cases) Check(c);
 }
