@@ -130,13 +130,15 @@ class HybridRun {
     for (int b = 0; b < n_bars_; ++b) result_.closest_approach[static_cast<std::size_t>(b)] = DistanceTo(b, y_);
     if (!StartIntegrator()) return false;
     sample_period_ = options_.output_rate > 0.0 ? 1.0 / options_.output_rate : 0.0;
-    // In memory, room for the samples of a run to its end or for one batch, the smaller: a run
-    // that stops early does not hold its whole duration's worth, and a longer one grows.
+    // Room for the samples of a run to its end or for one batch, the smaller: a run that stops
+    // early does not hold its whole duration's worth, and a longer one grows its trajectory (in
+    // memory) or reuses the batch (with a sink).
+    const double expected = options_.t_final * options_.output_rate + 2.0;
+    const auto room = static_cast<std::size_t>(std::min(expected, static_cast<double>(kSampleBatch)));
     if (sink_) {
-      batch_.reserve(kSampleBatch);
+      batch_.reserve(room);
     } else {
-      const double expected = options_.t_final * options_.output_rate + 2.0;
-      result_.trajectory.reserve(static_cast<std::size_t>(std::min(expected, static_cast<double>(kSampleBatch))));
+      result_.trajectory.reserve(room);
     }
     result_.start_state = StateOf(y_);
     PushSample(0.0, y_);

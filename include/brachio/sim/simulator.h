@@ -173,7 +173,7 @@ class SampleSink {
   virtual ~SampleSink() = default;
   virtual void Consume(const Sample* samples, std::size_t count) = 0;
 };
-inline constexpr std::size_t kSampleBatch = 512;
+inline constexpr std::size_t kSampleBatch = 256;
 inline constexpr std::size_t kSampleBytes = sizeof(Sample);
 
 /// Simulate, each sample handed to `sink` (SimulationResult::trajectory stays empty;
