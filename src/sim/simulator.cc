@@ -73,7 +73,7 @@ void ValidateOptions(const SimulationOptions& o) {
     const double samples = o.t_final * o.output_rate;
     throw InputError(source, "output_rate",
                      fmt::format("{} s at {} Hz is {:.3g} samples ({:.3g} GB in memory), more than the limit of "
-                                 "{:.0e}; lower the rate or the duration",
+                                 "{:.3g}; lower the rate or the duration",
                                  FormatNumber(o.t_final), FormatNumber(o.output_rate), samples,
                                  samples * static_cast<double>(kSampleBytes) * 1e-9, kMaxSamples));
   }
