@@ -3,7 +3,11 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -11,6 +15,7 @@
 #include "brachio/common/error.h"
 #include "brachio/common/exit_status.h"
 #include "brachio/config/controller_config.h"
+#include "brachio/io/atomic_file.h"
 #include "brachio/control/voltage_source.h"
 #include "brachio/io/csv.h"
 #include "brachio/io/plot.h"
@@ -268,15 +273,66 @@ void SetRunOptions(const SimulateOptions& o, const SimulateInputs& in, sim::Simu
   flags.Translate([&] { sim::ValidateOptions(options); });
 }
 
-// Writes the figure (first: it is the output that can still fail, gnuplot, and then no CSV is
-// left) and the trajectory CSV, those asked for. Only for a run that succeeded.
-void WriteOutputs(const SimulateOptions& o, const SimulateInputs& in, const Simulation& s,
-                  const sim::SimulationResult& result) {
-  if (!o.plot.empty()) {
-    sim::PlotTrajectory(in.plant.parameters, result, o.plot,
-                        fmt::format("{} on {}: {}", s.source->Describe(), in.plant.name, s.start_description));
+// Where the run's samples go as it produces them, in bounded memory whatever --duration: the
+// -o CSV streamed into a temporary file beside it (sim::TrajectoryCsvWriter, one batch of rows
+// held), and the samples --plot draws (sim::DecimatedTrajectory, at most 20,000 kept). With
+// neither, the samples are counted and dropped. The temporary becomes the output only for a
+// run that succeeded; otherwise, or on an error, it is removed and nothing is written.
+class TrajectoryOutputs final : public sim::SampleSink {
+ public:
+  TrajectoryOutputs(const SimulateOptions& o, const model::Parameters& plant) : o_(o), plant_(plant) {
+    if (!o.plot.empty()) plot_.emplace();
+    if (o.output.empty()) return;
+    lock_ = io::OutputLock(o.output);  // held from the first row to the rename
+    temporary_ = io::TemporaryPathFor(o.output);
+    file_.open(temporary_, std::ios::binary | std::ios::trunc);
+    if (!file_) throw InputError(o.output, "", "cannot write: " + std::string(std::strerror(errno)));
+    csv_.emplace(plant, file_, o.output);
   }
-  if (!o.output.empty()) io::WriteCsv(o.output, sim::TrajectoryTable(in.plant.parameters, result));
+  ~TrajectoryOutputs() override {
+    if (temporary_.empty()) return;
+    std::error_code ignored;
+    std::filesystem::remove(temporary_, ignored);
+  }
+  TrajectoryOutputs(const TrajectoryOutputs&) = delete;
+  TrajectoryOutputs& operator=(const TrajectoryOutputs&) = delete;
+
+  void Consume(const sim::Sample* samples, std::size_t count) override {
+    if (csv_) csv_->Consume(samples, count);
+    if (plot_) plot_->Consume(samples, count);
+  }
+
+  // The figure first (it is the output that can still fail, gnuplot, and then no CSV is left),
+  // then the CSV moved into place. Only for a run that succeeded.
+  void Write(const Simulation& s, const std::string& plant_name, const sim::SimulationResult& result) {
+    if (plot_) {
+      sim::PlotTrajectory(plant_, plot_->Samples(), result.events, o_.plot,
+                          fmt::format("{} on {}: {}", s.source->Describe(), plant_name, s.start_description));
+    }
+    if (!csv_) return;
+    file_.close();
+    if (!file_) throw InputError(o_.output, "", "write failed (disk full?)");
+    const std::string temporary = std::move(temporary_);
+    temporary_.clear();
+    io::CommitOutput(temporary, o_.output);
+  }
+
+ private:
+  const SimulateOptions& o_;
+  const model::Parameters& plant_;
+  io::OutputLock lock_;
+  std::string temporary_;  // the CSV being streamed, until it is moved into place
+  std::ofstream file_;
+  std::optional<sim::TrajectoryCsvWriter> csv_;
+  std::optional<sim::DecimatedTrajectory> plot_;
+};
+
+// A run that writes many rows says so before it starts, with the size it will take.
+void StateLongOutput(const SimulateOptions& o, const sim::SimulationOptions& options) {
+  const double rows = options.t_final * options.output_rate + 2.0;
+  if (o.output.empty() || rows < 1e6) return;
+  std::cerr << fmt::format("brachio simulate: up to {} rows streamed to {} (about {:.3g} MB of CSV)\n",
+                           static_cast<long>(rows), o.output, rows * sim::kTrajectoryCsvBytesPerRow * 1e-6);
 }
 
 // The task's verdict (README, "Exit codes"): with a target bar (from --bar, the config's rung or
@@ -355,7 +411,7 @@ void PrintTextSummary(const SimulateOptions& o, const SimulateInputs& in, const 
                            result.stats.wall_seconds > 0 ? result.t_end / result.stats.wall_seconds : 0.0);
   std::cout << fmt::format("  task       {}: {}\n", task.outcome, task.reason);
   if (result.ok()) {
-    if (!o.output.empty()) std::cout << fmt::format("  wrote      {} ({} samples)\n", o.output, result.trajectory.size());
+    if (!o.output.empty()) std::cout << fmt::format("  wrote      {} ({} samples)\n", o.output, result.stats.samples);
     if (!o.plot.empty()) std::cout << fmt::format("  wrote      {}\n", o.plot);
   }
 }
@@ -372,9 +428,11 @@ int Run(const SimulateOptions& o) {
     if (!io::GnuplotAvailable()) throw InputError("--plot", "", "gnuplot is not installed (Debian package gnuplot-nox)");
   }
 
-  const sim::SimulationResult result = sim::Simulate(in.plant.parameters, *s.source, s.x0, s.options);
+  TrajectoryOutputs outputs(o, in.plant.parameters);
+  StateLongOutput(o, s.options);
+  const sim::SimulationResult result = sim::Simulate(in.plant.parameters, *s.source, s.x0, s.options, outputs);
 
-  if (result.ok()) WriteOutputs(o, in, s, result);  // a missed bar's trajectory too: it shows why
+  if (result.ok()) outputs.Write(s, in.plant.name, result);  // a missed bar's trajectory too: it shows why
   const TaskVerdict task = JudgeTask(s.options, result);
   if (o.json) {
     PrintJsonSummary(o, in, s, result, task);
