@@ -48,15 +48,25 @@ add_dependencies(formats_test brachio)
 # Outputs never destroy: files replaced whole, links written through, devices and FIFOs written directly.
 brachio_test(output_policy_test output_policy_test.cc)
 add_dependencies(output_policy_test brachio)
+# Records that never mix or tear: two writers into one log or study folder, links, FIFOs, `-o -`
+# and a full disk, end to end.
+brachio_test(records_test records_test.cc)
+add_dependencies(records_test brachio brachio-emulator)
+target_compile_definitions(records_test PRIVATE BRACHIO_EMULATOR="$<TARGET_FILE:brachio-emulator>")
 brachio_test(problem_test problem_test.cc)
 # Enum names: every enum's table against the spellings files, logs and messages use.
 brachio_test(enum_names_test enum_names_test.cc)
+brachio_test(stop_signals_test stop_signals_test.cc)
 brachio_test(design_cli_test design_cli_test.cc)
 add_dependencies(design_cli_test brachio)
 # `brachio study` on MPI ranks and threads, killed and resumed, a changed study refused.
 brachio_test(study_cli_test study_cli_test.cc)
 add_dependencies(study_cli_test brachio)
 brachio_test(study_runner_test study_runner_test.cc)
+# Bounded work and safe stops: items in bounded memory and index order, stop flags, verify, map
+# and study stopped by signals and resumed, `verify --samples 10000000` under 100 MB.
+brachio_test(bounded_work_test bounded_work_test.cc)
+add_dependencies(bounded_work_test brachio)
 
 # The malloc guard replaces the global allocator, so it gets a process of its own.
 brachio_test(no_allocation_test no_allocation_test.cc malloc_guard.cc)
@@ -81,6 +91,12 @@ brachio_test(udp_test udp_test.cc)
 add_dependencies(udp_test brachio brachio-emulator)
 target_compile_definitions(udp_test PRIVATE BRACHIO_EMULATOR="$<TARGET_FILE:brachio-emulator>")
 # The same in real time with faults: both processes paced on the wall clock, so one at a time.
+brachio_test(stop_signals_cli_test stop_signals_cli_test.cc)
+brachio_test(no_nan_output_test no_nan_output_test.cc)
+add_dependencies(no_nan_output_test brachio)
+add_dependencies(stop_signals_cli_test brachio brachio-emulator)
+target_compile_definitions(stop_signals_cli_test PRIVATE BRACHIO_EMULATOR="$<TARGET_FILE:brachio-emulator>")
+
 brachio_test(realtime_hil_test realtime_hil_test.cc SERIAL)
 add_dependencies(realtime_hil_test brachio brachio-emulator)
 target_compile_definitions(realtime_hil_test PRIVATE BRACHIO_EMULATOR="$<TARGET_FILE:brachio-emulator>")

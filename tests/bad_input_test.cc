@@ -195,6 +195,10 @@ TEST_F(BadInput, NumbersThatAreNotNumbersOrNotPlausible) {
       {"emulator_idle_negative", config, {"--config", "c.yaml", "--idle-exit", "-1"}, {"--idle-exit"}, 2, true},
       {"emulator_idle_nan", config, {"--config", "c.yaml", "--idle-exit", "nan"}, {"--idle-exit"}, 2, true},
       {"emulator_seed_negative", config, {"--config", "c.yaml", "--seed", "-3"}, {"--seed"}, 2, true},
+      // Figures and bounded output: a run asking for more than 1e7 samples names the count and
+      // the memory it would take.
+      {"simulate_samples_beyond_limit", {}, {"simulate", "--voltage", "zero", "--duration", "3600", "--output-rate", "1e4", "-o", "t.csv"},
+       {"--output-rate", "3.6e+07 samples", "GB in memory"}},
   };
   for (const Case& c : cases) Check(c);
 }
@@ -239,6 +243,9 @@ TEST_F(BadInput, MessagesNameTheUsersPathAndTheReason) {
       {"output_under_a_file", {{"f", "x"}}, {"simulate", "--voltage", "zero", "-o", "f/run.csv"}, {"--output", "not a directory"}},
       {"output_dir_missing", {}, {"simulate", "--voltage", "zero", "-o", "no/run.csv"}, {"--output", "does not exist"}},
       {"missing_file", {}, {"config", "check", "none.yaml"}, {"none.yaml", "No such file"}},
+      // Records: `-` (the standard output) names at most one output, and never a figure.
+      {"dash_twice", {}, {"simulate", "--voltage", "zero", "-o", "-", "--plot", "-"}, {"--plot", "already taken by --output"}},
+      {"dash_figure", {}, {"simulate", "--voltage", "zero", "--plot", "-"}, {"--plot", "'-'", ".svg or .png"}},
   };
   for (const Case& c : cases) Check(c);
 }

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "cli_harness.h"
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -82,9 +83,21 @@ class Cli : public brachio::testing::CliTest {
   }
 
   // A run that must succeed; returns the parsed JSON summary when `--json` is among the args.
-  nlohmann::json ExpectSuccess(const Args& args) {
+  nlohmann::json ExpectSuccess(const Args& args) { return ExpectExit(0, args); }
+
+  // A simulate run whose task failed (README, "Exit codes"): it missed its bar, exit 1, and
+  // its --json summary (among the args) says so.
+  nlohmann::json ExpectMissedBar(const Args& args) {
+    const nlohmann::json j = ExpectExit(1, args);
+    EXPECT_EQ(j.value("/task/outcome"_json_pointer, ""), "missed") << j.dump(2);
+    return j;
+  }
+
+  // A run that ends with `exit_code` and leaves no temporary file; returns the parsed JSON
+  // summary when `--json` is among the args.
+  nlohmann::json ExpectExit(int exit_code, const Args& args) {
     const RunResult r = Run(args);
-    EXPECT_EQ(r.exit_code, 0) << r;
+    EXPECT_EQ(r.exit_code, exit_code) << r;
     for (const auto& name : WorkFiles()) {
       EXPECT_EQ(name.find(".tmp-"), std::string::npos) << "temporary file left behind: " << name << "\n" << r;
     }
@@ -118,6 +131,14 @@ TEST_F(Cli, HelpAndVersionExitZero) {
     const RunResult r = Run(args);
     EXPECT_EQ(r.exit_code, 0) << r;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << r;
+  }
+  // Every help ends with the one exit status table (README, "Exit codes").
+  for (const Args& args : {Args{"--help"}, Args{"simulate", "--help"}, Args{"run", "--help"},
+                           Args{"design", "ladder", "--help"}, Args{"model", "show", "--help"}}) {
+    const RunResult r = Run(args);
+    EXPECT_NE(r.out.find("Exit status: 0 the task completed; 1 the task failed (a missed bar, a safe stop"),
+              std::string::npos) << r;
+    EXPECT_NE(r.out.find("3 an internal error."), std::string::npos) << r;
   }
   const RunResult simulate_help = Run({"simulate", "--help"});
   for (const char* flag : {"--model", "--controller", "--omega", "--voltage", "--start", "--plot", "--json"}) {
@@ -331,10 +352,12 @@ TEST_F(Cli, OpenLoopVoltageTable) {
 }
 
 TEST_F(Cli, SwingUpWithElbowImpulse) {
+  // The table1 robot meets its elbow limit before the bar: the task fails, the trajectory is
+  // still written.
   const nlohmann::json j =
-      ExpectSuccess({"simulate", "--controller", "swingup", "--omega", "3.36", "--ke", "0.47", "--energy-ratio", "1.1",
-                     "--start", "hanging", "--kick-speed", "1", "--bar", "0.6,0", "--duration", "5", "-o", "run.csv",
-                     "--json"});
+      ExpectMissedBar({"simulate", "--controller", "swingup", "--omega", "3.36", "--ke", "0.47", "--energy-ratio", "1.1",
+                       "--start", "hanging", "--kick-speed", "1", "--bar", "0.6,0", "--duration", "5", "-o", "run.csv",
+                       "--json"});
   ASSERT_TRUE(j.is_object());
   EXPECT_TRUE(j.contains("status"));
   EXPECT_LE(j["t_end"].get<double>(), 5.0);
@@ -343,8 +366,8 @@ TEST_F(Cli, SwingUpWithElbowImpulse) {
 
 TEST_F(Cli, SwingUpWithVoltageKick) {
   const nlohmann::json j =
-      ExpectSuccess({"simulate", "--controller", "swingup", "--omega", "3.36", "--ke", "0.47", "--start", "hanging",
-                     "--kick-voltage", "2", "--kick-duration", "0.1", "--bar", "0.6,0", "--duration", "5", "--json"});
+      ExpectMissedBar({"simulate", "--controller", "swingup", "--omega", "3.36", "--ke", "0.47", "--start", "hanging",
+                       "--kick-voltage", "2", "--kick-duration", "0.1", "--bar", "0.6,0", "--duration", "5", "--json"});
   ASSERT_TRUE(j.is_object());
   EXPECT_NE(j["input"].get<std::string>().find("kick"), std::string::npos) << j.dump(2);
   EXPECT_GE(j["peak_voltage"].get<double>(), 2.0);
@@ -368,6 +391,78 @@ TEST_F(Cli, NumericalFailureExitsOneAndWritesNothing) {
   EXPECT_FALSE(r.err.empty()) << r;
   EXPECT_EQ(r.err.rfind("error: ", 0), std::string::npos) << "numerical failure reported as bad input\n" << r;
   EXPECT_TRUE(WorkFiles().empty()) << r;
+}
+
+// One exit status for a task (README, "Exit codes"): a run with a target bar that captures it
+// is exit 0, one that misses it exit 1 with the closest approach on its summary and its
+// trajectory still written (it shows why), a run with no bar exit 0.
+TEST_F(Cli, TaskVerdictIsTheExitStatus) {
+  const nlohmann::json captured = ExpectSuccess(With(kLadder, {"--json"}));
+  EXPECT_EQ(captured.value("/task/outcome"_json_pointer, ""), "captured") << captured.dump(2);
+  EXPECT_EQ(captured.value("/task/reason"_json_pointer, "").rfind("bar 0 captured at t = ", 0), 0u) << captured.dump(2);
+
+  // The 0.6 m swing at a wrong frequency (2.5 rad/s, not 3.36) does not reach the bar.
+  const RunResult missed = Run({"simulate", "--controller", "ladder", "--omega", "2.5", "--start", "ladder:0.6",
+                                "--duration", "1.5", "-o", "missed.csv"});
+  EXPECT_EQ(missed.exit_code, 1) << missed;
+  EXPECT_TRUE(missed.err.empty()) << "a missed bar is a result, not an error\n" << missed;
+  EXPECT_NE(missed.out.find("  task       missed: no bar captured (closest approach "), std::string::npos) << missed;
+  EXPECT_TRUE(fs::exists(work_ / "missed.csv")) << missed;
+  const nlohmann::json j = ExpectMissedBar({"simulate", "--controller", "ladder", "--omega", "2.5", "--start",
+                                            "ladder:0.6", "--duration", "1.5", "--json"});
+  ASSERT_TRUE(j.contains("bars") && j["bars"].size() == 1) << j.dump(2);
+  EXPECT_GT(j["bars"][0]["closest_approach"].get<double>(), 0.02) << j.dump(2);
+
+  const nlohmann::json free = ExpectSuccess({"simulate", "--voltage", "zero", "--duration", "0.5", "--json"});
+  EXPECT_EQ(free.value("/task/outcome"_json_pointer, ""), "no_target") << free.dump(2);
+}
+
+// --- simulate: output in bounded memory ---------------------------------------------------
+
+// The largest resident set, in MB, of the commands this test process has run so far.
+double PeakChildMegabytes() {
+  rusage usage{};
+  getrusage(RUSAGE_CHILDREN, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in kB
+}
+
+// A 200 s run at 1 kHz streams its 200,001 rows (about 44 MB of CSV) to -o as it goes: its peak
+// memory is within 16 MB of a 1 s run's. (Held whole, the samples, the table and the text took
+// about 110 MB.)
+TEST_F(Cli, LongRunStreamsItsCsvInBoundedMemory) {
+  const Args sine = {"simulate", "--voltage", "sin:1,0.5", "--start", "hanging", "--model", "table1"};
+  ExpectSuccess(With(sine, {"--duration", "1", "-o", "short.csv"}));
+  const double baseline = PeakChildMegabytes();
+  const nlohmann::json j = ExpectSuccess(With(sine, {"--duration", "200", "-o", "long.csv", "--json"}));
+  const double peak = PeakChildMegabytes();
+  EXPECT_LE(peak, baseline + 16.0) << "baseline " << baseline << " MB";
+  ASSERT_EQ(j.value("samples", 0L), 200001L) << j.dump(2);
+  const std::string text = ReadText(work_ / "long.csv");
+  EXPECT_EQ(static_cast<long>(std::count(text.begin(), text.end(), '\n')), 200002L);  // the header and the rows
+  EXPECT_GT(text.size(), 30u << 20);
+  EXPECT_EQ(text.compare(text.size() - 1, 1, "\n"), 0);
+  // The time spent writing rows is part of the run's wall time, and said.
+  EXPECT_GT(j.value("output_seconds", 0.0), 0.0);
+  EXPECT_LE(j.value("output_seconds", 1e9), j.value("wall_seconds", 0.0));
+}
+
+// A run of a million rows or more states their number and size before it starts; a run that
+// then fails leaves no output and no temporary behind.
+TEST_F(Cli, LongRunStatesItsEstimateAndAFailedOneLeavesNothing) {
+  const RunResult r = Run({"simulate", "--model", "table1", "--controller", "ladder", "--omega", "3.36", "--start",
+                           "ladder:0.6", "--duration", "2000", "--kick-voltage", "1e308", "--kick-duration", "0.1",
+                           "-o", "run.csv", "--plot", "run.svg"});
+  EXPECT_EQ(r.exit_code, 1) << r;
+  EXPECT_NE(r.err.find("up to 2000002 rows streamed to run.csv (about 440 MB of CSV)"), std::string::npos) << r;
+  EXPECT_TRUE(WorkFiles().empty()) << r;
+}
+
+// --plot draws from at most 20,000 samples: a 60 s run at 1 kHz still makes its figure.
+TEST_F(Cli, PlotOfALongRunIsDrawnFromDecimatedSamples) {
+  ExpectSuccess({"simulate", "--voltage", "sin:1,0.5", "--start", "hanging", "--duration", "60", "--plot", "run.svg"});
+  const std::string svg = ReadText(work_ / "run.svg");
+  EXPECT_NE(svg.find("</svg>"), std::string::npos);
+  EXPECT_EQ(WorkFiles(), std::vector<std::string>{"run.svg"});
 }
 
 // --- simulate: bad input -------------------------------------------------------------------

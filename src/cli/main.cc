@@ -10,14 +10,46 @@
 #include <vector>
 
 #include "brachio/common/error.h"
+#include "brachio/common/exit_status.h"
 #include "brachio/common/suggest.h"
 #include "brachio/common/version.h"
+#include "brachio/io/atomic_file.h"
 #include "cli_util.h"
 #include "brachio/study/distributed.h"
 #include "commands.h"
 
+namespace {
+
+// The options that name a file a command writes: given as `-`, it goes to the standard output.
+constexpr const char* kFileOutputs[] = {"output", "plot", "table", "log", "results", "mjcf", "urdf"};
+
+// The file outputs of the command line given as `-`, by flag ("--output"), deepest command first.
+std::vector<std::string> OutputsToStdout(const CLI::App& app) {
+  std::vector<std::string> flags;
+  for (const CLI::App* sub : app.get_subcommands()) {
+    for (const std::string& f : OutputsToStdout(*sub)) flags.push_back(f);
+  }
+  for (const CLI::Option* o : app.get_options()) {
+    if (o->count() == 0) continue;
+    for (const char* name : kFileOutputs) {
+      if (!o->check_lname(name)) continue;
+      for (const std::string& value : o->results()) {
+        if (value == "-") flags.push_back(std::string("--") + name);
+      }
+    }
+  }
+  return flags;
+}
+
+}  // namespace
 
 namespace {
+
+// `text` as the footer of `app`'s help and of every subcommand's, however deep.
+void SetFooter(CLI::App& app, const char* text) {
+  app.footer(text);
+  for (CLI::App* sub : app.get_subcommands({})) SetFooter(*sub, text);
+}
 
 int Main(int argc, char** argv) {
   CLI::App app{"brachio: target-dynamics gait design for two-link brachiating robots", "brachio"};
@@ -40,6 +72,7 @@ int Main(int argc, char** argv) {
       {"crosscheck", brachio::cli::AddCrosscheckCommand(app)},
       {"formats", brachio::cli::AddFormatsCommand(app)},
   };
+  SetFooter(app, brachio::kExitStatusHelp);  // every --help ends with the exit status table
   const auto known = [&](const std::string& name) {
     for (const auto& c : commands) {
       if (c.first == name) return true;
@@ -84,6 +117,14 @@ int Main(int argc, char** argv) {
     std::fprintf(stderr, "error: %s\n", brachio::cli::Printable(brachio::cli::DescribeParseError(app, e)).c_str());
     return 2;
   }
+  // `-o -`: the output's data alone on stdout, the command's own messages on stderr.
+  const std::vector<std::string> to_stdout = OutputsToStdout(app);
+  if (to_stdout.size() > 1) {
+    std::fprintf(stderr, "error: %s: '-' (the standard output) is already taken by %s; name a file\n", to_stdout[1].c_str(),
+                 to_stdout[0].c_str());
+    return 2;
+  }
+  if (!to_stdout.empty()) brachio::io::SendSummaryToStderr();
   try {
     for (const CLI::App* sub : app.get_subcommands()) {
       for (const auto& c : commands) {
@@ -95,7 +136,7 @@ int Main(int argc, char** argv) {
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: internal: %s\n", brachio::cli::Printable(e.what()).c_str());
-    return 1;
+    return brachio::kExitInternal;
   }
   return 2;
 }

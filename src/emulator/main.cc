@@ -21,6 +21,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cerrno>
 #include <chrono>
@@ -29,9 +30,13 @@
 #include <limits>
 #include <optional>
 #include <random>
+#include <string_view>
 #include <thread>
 
 #include "brachio/common/error.h"
+#include "brachio/common/exit_status.h"
+#include "brachio/common/stop_signals.h"
+#include "brachio/io/atomic_file.h"
 #include "brachio/config/controller_config.h"
 #include "brachio/model/model_io.h"
 #include "brachio/runtime/protocol.h"
@@ -99,6 +104,22 @@ struct Options {
   bool allow_cpu_idle = false;
 };
 
+// The robot's safe state on a stop signal: the drive zeroed and disabled for a tick, the grippers
+// holding, and that reading sent to the controller (if one is connected) flagged kStatusStopping,
+// so that it stops safely at once rather than at its watchdog.
+void SafeStateOnSignal(runtime::SimulatedRobot& robot, int signal, const sockaddr_in* peer, int fd) {
+  runtime::SensorReading reading;
+  robot.Exchange(runtime::Command{}, reading);  // zero volts, grippers holding, drive disabled
+  reading.status |= runtime::protocol::kStatusStopping;
+  if (peer) {
+    runtime::protocol::SensorPacket packet;
+    runtime::protocol::Encode(reading, packet);
+    ::sendto(fd, packet.data(), packet.size(), 0, reinterpret_cast<const sockaddr*>(peer), sizeof *peer);
+  }
+  std::fprintf(stderr, "brachio-emulator: stopped by %s: drive disabled, grippers holding%s\n", StopSignalName(signal),
+               peer ? ", the controller told (status bit 1)" : "");
+}
+
 // What became of each reading (the fault log): sent, or why not.
 enum class Fate : char { kSent = 's', kDropped = 'd', kCorrupted = 'c', kHeld = 'h', kStalled = 'x' };
 
@@ -131,15 +152,17 @@ int Serve(const Options& o) {
   if (o.seed < 0) throw InputError("--seed", "", fmt::format("{}: expected an integer >= 0", o.seed));
   const double period = 1.0 / cfg.control_rate;
   if (!(o.spin >= 0.0 && o.spin < period)) throw InputError("--spin", "", "expected 0 <= spin < the control period");
-  std::FILE* fault_log = nullptr;
-  if (!o.fault_log.empty()) {
-    fault_log = std::fopen(o.fault_log.c_str(), "w");
-    if (!fault_log) throw InputError(o.fault_log, "", fmt::format("cannot write the fault log ({})", std::strerror(errno)));
-    std::fprintf(fault_log, "sequence,robot_time,fate\n");
-  }
   const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
   if (fd < 0 || ::bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
     throw InputError("--listen", "", fmt::format("'{}': cannot bind: {}", o.listen, std::strerror(errno)));
+  }
+  // A streamed record output (io/atomic_file.h): locked, in place, whole rows; a full disk ends
+  // it on its last whole row, said at the end.
+  io::RecordStream fault_log;
+  double fault_log_end = 0.0;  // robot time of its last row written whole
+  if (!o.fault_log.empty()) {
+    fault_log.Open(o.fault_log, io::RecordStream::Start::kNew);
+    fault_log.Write("sequence,robot_time,fate\n");
   }
   runtime::RealtimeOptions rt_options;
   rt_options.spin = o.spin;
@@ -148,6 +171,9 @@ int Serve(const Options& o) {
   runtime::RealtimeSetup realtime;  // held while the robot runs
   if (!o.lockstep) realtime = runtime::PrepareRealtime(rt_options);
   const std::string scheduling = o.lockstep ? "lock-step" : "real time, " + realtime.note;
+  // SIGINT, SIGTERM, SIGHUP: the robot goes to its safe state (SafeStateOnSignal) and the logs
+  // are completed, as when the controller goes quiet.
+  const StopOnSignals stop;
   std::fprintf(stderr, "brachio-emulator: %s on %s (%s)\n", plant.name.c_str(), o.listen.c_str(), scheduling.c_str());
   std::mt19937_64 rng(static_cast<std::uint64_t>(o.seed) ^ 0x5eedULL);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
@@ -167,9 +193,12 @@ int Serve(const Options& o) {
   std::uint8_t buffer[512];
   const auto note = [&](std::uint32_t sequence, double robot_time, Fate fate) {
     ++counts[fate == Fate::kSent ? 0 : fate == Fate::kDropped ? 1 : fate == Fate::kCorrupted ? 2 : fate == Fate::kHeld ? 3 : 4];
-    if (fault_log) std::fprintf(fault_log, "%u,%.6f,%c\n", sequence, robot_time, static_cast<char>(fate));
+    if (!fault_log.open()) return;
+    char row[64];
+    const int n = std::snprintf(row, sizeof row, "%u,%.6f,%c\n", sequence, robot_time, static_cast<char>(fate));
+    if (fault_log.Write(std::string_view(row, static_cast<std::size_t>(n)))) fault_log_end = robot_time;
   };
-  for (;;) {
+  while (!stop.stopped()) {
     // Receive: lock-step blocks for a command; real time drains what has arrived.
     bool got = false;
     const int wait_ms = o.lockstep ? static_cast<int>(o.idle_exit * 1000.0) : 0;
@@ -261,13 +290,25 @@ int Serve(const Options& o) {
     }
     if (uniform(rng) < faults.dup) send(packet);
   }
-  if (fault_log) std::fclose(fault_log);
+  if (stop.stopped()) SafeStateOnSignal(robot, stop.signal(), have_peer ? &peer : nullptr, fd);
+  fault_log.Close();
   std::fprintf(stderr, "brachio-emulator: readings %ld sent, %ld dropped, %ld corrupted, %ld held back (reordered), "
                        "%ld not sent in a stall; %ld stale commands ignored\n",
                counts[0], counts[1], counts[2], counts[3], counts[4], commands_stale);
   ::close(fd);
+  std::fprintf(stderr, "brachio-emulator: last command applied #%u: drive %s\n", latest.sequence,
+               latest.enable ? "enabled" : "disabled");
   std::fprintf(stderr, "brachio-emulator: done at robot time %.3f s%s\n", robot.time(), robot.fallen() ? " (fallen)" : "");
-  return 0;
+  if (fault_log.failed()) {  // an output not written whole: as an unwritable output, exit 2
+    const long rows = std::max(fault_log.rows() - 1, 0L);  // the header is no row
+    const std::string where = rows > 0 ? fmt::format("the fault log ends at robot time {} s", FormatNumber(fault_log_end))
+                                       : "the fault log holds no row";
+    const std::string lost = fault_log.Lost(rows, "rows", where).text();
+    std::fprintf(stderr, "error: %s\n", lost.c_str());
+    return kExitBadInput;
+  }
+  // The exit status of a task (README, "Exit codes"): it failed when it was stopped or the robot fell.
+  return stop.stopped() || robot.fallen() ? kExitTaskFailed : kExitCompleted;
 }
 
 }  // namespace
@@ -291,6 +332,8 @@ int main(int argc, char** argv) {
   app.add_option("--cpu", o.cpu, "real time: pin to this CPU (-1: no pinning)")->capture_default_str();
   app.add_flag("--allow-cpu-idle", o.allow_cpu_idle,
                "real time: let the CPUs enter idle states (by default they are held off while the robot runs)");
+  app.footer("Exit status: 0 served until the controller went quiet; 1 stopped by SIGINT, SIGTERM or SIGHUP\n"
+             "(the robot in its safe state) or the robot fell; 2 bad input or an output not written whole; 3 an internal error.");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -299,18 +342,18 @@ int main(int argc, char** argv) {
       return 0;
     }
     std::fprintf(stderr, "error: %s\n", brachio::cli::Printable(brachio::cli::DescribeParseError(app, e)).c_str());
-    return 2;
+    return kExitBadInput;
   } catch (const brachio::InputError& e) {
     std::fprintf(stderr, "error: %s\n", brachio::cli::Printable(e.text()).c_str());
-    return 2;
+    return kExitBadInput;
   }
   try {
     return Serve(o);
   } catch (const brachio::InputError& e) {
     std::fprintf(stderr, "error: %s\n", brachio::cli::Printable(e.text()).c_str());
-    return 2;
+    return kExitBadInput;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: internal: %s\n", e.what());
-    return 1;
+    return kExitInternal;
   }
 }

@@ -34,7 +34,10 @@ struct RunOptions {
   /// The manifest's config_hash: SHA-256 of the config file's bytes (as `sha256sum` prints it);
   /// empty: of the config's YAML text as ConfigToYaml writes it.
   std::string config_sha256;
-  const std::atomic<bool>* interrupt = nullptr;  ///< set → safe stop (Ctrl-C)
+  /// Non-zero → safe stop at the next tick, the reason StopSignalReason(value): a stop signal's
+  /// number (SIGINT, SIGTERM, SIGHUP: StopOnSignals::flag()), or any other value for an
+  /// operator's stop.
+  const std::atomic<int>* interrupt = nullptr;
 };
 
 /// One swing of a task, from its events: ladder swings from the open command of the rear
@@ -65,10 +68,14 @@ struct RunResult {
   std::string scheduling_note;
   std::vector<SwingRecord> swings;  ///< in order, the unfinished last one included
   bool fallen = false;        ///< the simulated robot lost both grips (RunSimulatedTask only)
+  /// What the log lost when a write failed ("run.csv: disk full after 1234 rows; the log ends at
+  /// t = 2.468 s"); "" when the log is whole (or there is none).
+  std::string log_lost;
 };
 
 /// Runs the configured supervisor against the robot until done, safe stop or max_time.
-/// Throws InputError only for an unwritable log path (checked before anything moves).
+/// Throws InputError only for an unwritable log path, or one another process is writing
+/// (checked before anything moves).
 RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config, RobotInterface& robot,
                   const RunOptions& options);
 
