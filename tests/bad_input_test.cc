@@ -519,6 +519,7 @@ TEST_F(BadInput, UnitsOfTheWrongDimensionAndTyposAreNamed) {
       {"duration_junk", {}, {"simulate", "--voltage", "zero", "--duration", "long"}, {"--duration", "'long' is not a quantity"}},
       {"omega_wrong_dimension", {}, {"simulate", "--controller", "ladder", "--omega", "3 Hz"}, {"--omega", "an angular speed"}},
       {"bar_wrong_dimension", {}, {"simulate", "--voltage", "zero", "--bar", "0.6,0 deg"}, {"--bar", "unit 'deg'"}},
+      {"voltage_step_wrong_dimension", {}, {"simulate", "--voltage", "step:2 s"}, {"--voltage", "unit 's' is wrong", "a voltage"}},
       {"samples_junk", with_u, {"verify", "c.yaml", "--uncertainty", "u.yaml", "--samples", "ten"}, {"--samples", "an integer"}},
       {"model_unit_wrong_dimension", {{"m.yaml", Replace(Model(), "m1: 3.499 kg", "m1: 3.499 m")}}, {"model", "show", "m.yaml"},
        {"m.yaml", "parameters.m1", "unit 'm' is wrong", "a mass"}},

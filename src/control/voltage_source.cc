@@ -10,6 +10,7 @@
 #include <limits>
 
 #include "brachio/common/error.h"
+#include "brachio/common/quantity.h"
 #include "brachio/io/read_file.h"
 
 namespace brachio::control {
@@ -24,6 +25,19 @@ bool ParseDouble(const std::string& text, double& out) {
   while (last > first && (last[-1] == ' ' || last[-1] == '\r')) --last;
   const auto [ptr, ec] = std::from_chars(first, last, out);
   return ec == std::errc() && ptr == last && ptr != first && std::isfinite(out);
+}
+
+// `text` as a flag's quantity of `unit` (a bare number in that unit, or with a unit of its
+// dimension: "500mV"); false when it is no number. A unit of another dimension throws
+// InputError(flag) saying so.
+bool ParseFlagQuantity(const std::string& text, Unit unit, const std::string& flag, double& out) {
+  try {
+    out = ParseQuantity(text, unit, flag, "", BareNumber::kAllowed);
+    return true;
+  } catch (const InputError& e) {
+    if (e.message().rfind("unit '", 0) == 0) throw;
+    return false;
+  }
 }
 
 }  // namespace
@@ -140,7 +154,7 @@ std::unique_ptr<VoltageSource> ParseVoltageSpec(const std::string& spec, const s
   };
   if (spec.rfind("step:", 0) == 0) {
     double v = 0.0;
-    if (!ParseDouble(spec.substr(5), v)) {
+    if (!ParseFlagQuantity(spec.substr(5), Unit::kVolt, flag, v)) {
       throw InputError(flag, "", fmt::format("'{}': expected step:V with V in volts", spec));
     }
     plausible_volts(v);
@@ -150,8 +164,8 @@ std::unique_ptr<VoltageSource> ParseVoltageSpec(const std::string& spec, const s
     const std::string rest = spec.substr(4);
     const auto comma = rest.find(',');
     double amplitude = 0.0, hz = 0.0;
-    if (comma == std::string::npos || !ParseDouble(rest.substr(0, comma), amplitude) ||
-        !ParseDouble(rest.substr(comma + 1), hz) || !(hz > 0.0 && hz <= 1e4)) {
+    if (comma == std::string::npos || !ParseFlagQuantity(rest.substr(0, comma), Unit::kVolt, flag, amplitude) ||
+        !ParseFlagQuantity(rest.substr(comma + 1), Unit::kHertz, flag, hz) || !(hz > 0.0 && hz <= 1e4)) {
       throw InputError(flag, "",
                        fmt::format("'{}': expected sin:V,HZ (amplitude in volts, frequency in (0, 10000] Hz)", spec));
     }
