@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
+#include "brachio/common/exit_status.h"
 #include "brachio/control/voltage_source.h"
 #include "brachio/interop/crosscheck.h"
 #include "brachio/model/dynamics.h"
@@ -164,8 +165,8 @@ int Run(const CrosscheckCliOptions& o) {
   } else {
     PrintText(m, o, r, met);
   }
-  if (!r.ok) return 1;
-  return met ? 0 : 1;
+  if (!r.ok) return kExitTaskFailed;
+  return met ? kExitCompleted : kExitTaskFailed;
 }
 
 }  // namespace

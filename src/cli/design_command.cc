@@ -8,6 +8,7 @@
 #include <map>
 #include <optional>
 
+#include "brachio/common/exit_status.h"
 #include "brachio/common/error.h"
 #include "brachio/config/controller_config.h"
 #include "brachio/design/ladder_report.h"
@@ -84,7 +85,7 @@ int PrintLadder(const design::DesignProblem& p, const design::ProblemModels& m, 
       if (!f.table.empty()) std::cout << fmt::format("  wrote {}\n", f.table);
       if (!f.plot.empty()) std::cout << fmt::format("  wrote {}\n", f.plot);
     }
-    return converged ? 0 : 1;
+    return converged ? kExitCompleted : kExitTaskFailed;
   }
 
   if (f.json) {
@@ -101,7 +102,7 @@ int PrintLadder(const design::DesignProblem& p, const design::ProblemModels& m, 
       }
       std::cout << nlohmann::json({{"model", m.plant.name}, {"converged", converged}, {"rungs", rows}}).dump(2) << "\n";
     }
-    return converged ? 0 : 1;
+    return converged ? kExitCompleted : kExitTaskFailed;
   }
   for (std::size_t i = 0; i < r.designs.size(); ++i) {
     const design::LadderDesign& d = r.designs[i];
@@ -129,7 +130,7 @@ int PrintLadder(const design::DesignProblem& p, const design::ProblemModels& m, 
       }
     }
   }
-  return converged ? 0 : 1;
+  return converged ? kExitCompleted : kExitTaskFailed;
 }
 
 // The robust designs' own flags, checked, and the uncertainty file they name. A robust design
@@ -409,7 +410,7 @@ int RunSwingUp(design::DesignProblem p, const design::ProblemModels& m, const De
   }
   const design::SwingUpSolution s = design::SolveSwingUp(p, m);
   PrintSwingUp(p, m, s, f);
-  if (!s.converged()) return 1;
+  if (!s.converged()) return kExitTaskFailed;
   if (!f.output.empty()) {
     config::SaveConfig(f.output, design::ToControllerConfig(p, m, s, f.command_line));
     if (!f.json) std::cout << fmt::format("  wrote            {}\n", f.output);

@@ -7,6 +7,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "brachio/common/exit_status.h"
 #include "brachio/common/error.h"
 #include "brachio/common/version.h"
 #include "brachio/ident/identify.h"
@@ -373,9 +374,9 @@ int RunIdentify(const IdentifyFlags& o, const std::string& command_line) {
   if (!o.json) PrintSummary(o, in, options, r, validation_errors, failed);
   if (failed) {
     std::cerr << "error: identify: " << r.message << "\n";
-    return 1;
+    return kExitTaskFailed;
   }
-  return r.status == ident::IdentifyStatus::kConverged ? 0 : 1;
+  return r.status == ident::IdentifyStatus::kConverged ? kExitCompleted : kExitTaskFailed;
 }
 
 }  // namespace

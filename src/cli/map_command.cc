@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "brachio/common/exit_status.h"
 #include "brachio/common/error.h"
 #include "brachio/common/stop_signals.h"
 #include "brachio/design/problem.h"
@@ -55,7 +56,7 @@ int RunMap(const MapFlags& o) {
   p.energy_ratio = ratio.front();
   FieldFlags flags(p.Origin());
   p = ApplyFlags(p, f, flags);
-  return flags.Translate([&] {
+  return flags.Translate([&]() -> int {
     design::Validate(p);
     const design::ProblemModels m = design::LoadModels(p);
     double ladder_omega = 0.0;
@@ -81,10 +82,10 @@ int RunMap(const MapFlags& o) {
     study::WorkEnd work;
     const design::CaptureMap map =
         study::EvaluateCaptureMapDistributed(base, ke, ratio, o.threads, progress, o.results, hooks, &work);
-    if (!work.here) return 0;  // an MPI rank other than 0: its cells went to rank 0
+    if (!work.here) return kExitCompleted;  // an MPI rank other than 0: its cells went to rank 0
     if (work.stopped()) {
       PrintStopped({"rollout", "rollouts"}, work, rollouts, o.results);
-      return 1;
+      return kExitTaskFailed;
     }
     const long resumed = work.resumed;
     if (!f.plot.empty()) {
@@ -113,7 +114,7 @@ int RunMap(const MapFlags& o) {
                                o.threads, f.output);
       if (!f.plot.empty()) std::cout << fmt::format("  wrote {}\n", f.plot);
     }
-    return 0;
+    return kExitCompleted;
   });
 }
 

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "brachio/common/exit_status.h"
 #include "brachio/common/error.h"
 #include "brachio/common/stop_signals.h"
 #include "brachio/design/swingup.h"
@@ -47,7 +48,7 @@ int Run(const StudyOptions& o) {
   if (!r.work.here) return 0;  // an MPI rank other than 0: its items went to rank 0
   if (r.work.stopped()) {
     PrintStopped({"work item", "work items"}, r.work, r.items, dir + "/" + study::kResultsName);
-    return 1;
+    return kExitTaskFailed;
   }
   std::cout << fmt::format("brachio study {}: {} points, {} converged, {:.2f} s on {} rank{}", s.name, r.points, r.converged,
                            r.wall_seconds, study::Place().size, study::Place().size == 1 ? "" : "s");
@@ -56,7 +57,7 @@ int Run(const StudyOptions& o) {
   }
   std::cout << "\n";
   for (const auto& w : r.written) std::cout << fmt::format("  wrote {}\n", w);
-  return r.converged == r.points ? 0 : 1;
+  return r.converged == r.points ? kExitCompleted : kExitTaskFailed;
 }
 }  // namespace
 

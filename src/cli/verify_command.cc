@@ -8,6 +8,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "brachio/common/exit_status.h"
 #include "brachio/common/error.h"
 #include "brachio/common/stop_signals.h"
 #include "brachio/config/controller_config.h"
@@ -104,7 +105,7 @@ int RunVerify(const VerifyFlags& o) {
   if (!r.work.here) return 0;  // an MPI rank other than 0: its samples went to rank 0
   if (r.work.stopped()) {
     PrintStopped({"sample", "samples"}, r.work, o.samples, o.results);
-    return 1;
+    return kExitTaskFailed;
   }
   const std::string percentiles_from =
       r.percentile_samples == r.samples ? "every sample" : fmt::format("a subsample of {} chosen by index", r.percentile_samples);
