@@ -435,7 +435,7 @@ TEST(ParseVoltageSpec, ReadsCsvTable) {
 
 TEST(ParseVoltageSpec, RejectsBadSpecsWithInputError) {
   using brachio::control::ParseVoltageSpec;
-  for (const char* bad : {"", "zeros", "step", "step:", "step:abc", "step:1V", "step:1,2", "sin:",
+  for (const char* bad : {"", "zeros", "step", "step:", "step:abc", "step:1 s", "step:1,2", "sin:",
                           "sin:1", "sin:1,", "sin:,1", "sin:1,0", "sin:1,-2", "sin:a,b", "sine:1,1",
                           "ramp:1", "step:nan", "step:inf"}) {
     SCOPED_TRACE(bad);
@@ -447,6 +447,13 @@ TEST(ParseVoltageSpec, RejectsBadSpecsWithInputError) {
   } catch (const brachio::InputError& e) {
     EXPECT_EQ(e.source(), "--voltage");  // the flag is named in the error
   }
+}
+
+// A voltage and a frequency may carry their unit, as every numeric flag does: the same source.
+TEST(ParseVoltageSpec, UnitsReadAsTheirSiValue) {
+  using brachio::control::ParseVoltageSpec;
+  EXPECT_EQ(ParseVoltageSpec("step:500mV", "--voltage")->Describe(), ParseVoltageSpec("step:0.5", "--voltage")->Describe());
+  EXPECT_EQ(ParseVoltageSpec("sin:1 V,0.5 kHz", "--voltage")->Describe(), ParseVoltageSpec("sin:1,500", "--voltage")->Describe());
 }
 
 TEST(LinearisationAtRest, OscillatesBelowTwoOmegaAndRunsAwayAbove) {

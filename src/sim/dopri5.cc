@@ -355,6 +355,10 @@ class SensitivitySystem final : public OdeSystem {
       scale_[k] = p[which[k]] != 0.0 ? std::abs(p[which[k]]) : 1.0;
     }
   }
+  // GCC speculatively inlines base_.Rhs as this very function (base_ is an OdeSystem&, never a
+  // SensitivitySystem) and then warns that the inlined copy reads sensitivities past `z`.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Warray-bounds"
   int Rhs(double t, const double* y, double* ydot) noexcept override {
     constexpr int n = kErrorSize;
     int flag = base_.Rhs(t, y, ydot);
@@ -383,6 +387,7 @@ class SensitivitySystem final : public OdeSystem {
     }
     return 0;
   }
+#pragma GCC diagnostic pop
   void Guards(double t, const double* y, double* g) noexcept override { base_.Guards(t, y, g); }
 
  private:
