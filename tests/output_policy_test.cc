@@ -178,6 +178,30 @@ TEST_F(OutputPolicy, SimulateIntoADeviceAndThroughALinkKeepsThem) {
   EXPECT_NE(brachio::testing::ReadText(dir_ / "elsewhere/plot.svg").find("<svg"), std::string::npos);
 }
 
+// An output into a folder that takes no file (/proc, on every Linux) is refused with one line that
+// names the user's path, never a temporary of ours, for the trajectory CSV, a figure and an
+// animation alike; nothing is written.
+TEST_F(OutputPolicy, AnUnwritableFolderIsNamedByTheUsersPath) {
+  const std::string trajectory = (dir_ / "trajectory.csv").string();
+  ASSERT_EQ(brachio::testing::RunBrachio(dir_, dir_, {"simulate", "--voltage", "sin:1,1", "--duration", "0.5", "-o", trajectory})
+                .exit_code,
+            0);
+  const std::vector<std::vector<std::string>> commands = {
+      {"simulate", "--voltage", "zero", "--duration", "0.1", "-o", "/proc/brachio-out.csv"},
+      {"simulate", "--voltage", "zero", "--duration", "0.1", "--plot", "/proc/brachio-out.svg"},
+      {"animate", trajectory, "-o", "/proc/brachio-out.gif"},
+      {"animate", trajectory, "-o", "/proc/brachio-out.svg"},
+  };
+  for (const auto& args : commands) {
+    const std::string output = args.back();
+    const brachio::testing::CliResult r = brachio::testing::RunBrachio(dir_, dir_, args);
+    EXPECT_EQ(r.exit_code, 2) << r;
+    EXPECT_EQ(r.err.rfind("error: " + output + ": ", 0), 0u) << r;
+    EXPECT_EQ(r.err.find(".tmp-"), std::string::npos) << r;
+    EXPECT_FALSE(fs::exists(output)) << r;
+  }
+}
+
 // One writer at a time: while another process holds a regular file's lock, a whole-file write to
 // it and a streamed one are refused naming the user's path, and the file is left untouched; a
 // holder that ended without releasing it (as a killed one) leaves nothing behind and stops no

@@ -233,8 +233,19 @@ std::string TemporaryPathFor(const std::string& path) {
     target = ResolveOutput(path);
   } catch (const InputError&) {
     // Refused when the output itself is written (CommitOutput), with the same reason.
+    return TemporaryFor(target, path);
   }
-  return TemporaryFor(target, path);
+  // The work's files (a figure's data, a streamed CSV) go where this temporary goes: a folder
+  // that takes no file is said now, naming the user's output, not a temporary of ours.
+  const std::string temporary = TemporaryFor(target, path);
+  const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+  if (fd < 0) {
+    const std::string folder = fs::path(temporary).parent_path().string();
+    throw InputError(path, "", fmt::format("cannot write into '{}': {}", folder.empty() ? "." : folder, Reason(errno)));
+  }
+  ::close(fd);
+  ::unlink(temporary.c_str());
+  return temporary;
 }
 
 void CommitOutput(const std::string& temporary, const std::string& path) {

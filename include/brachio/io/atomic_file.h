@@ -145,6 +145,7 @@ void WriteFileAtomically(const std::string& path, const std::function<void(std::
 
 /// A temporary path for work towards the output `path`: beside the file it resolves to (same
 /// folder, so a rename is atomic), or in the system's temporary folder for a device or FIFO.
+/// Throws InputError(path, ...) naming the user's output when that folder takes no file.
 std::string TemporaryPathFor(const std::string& path);
 
 /// Moves a finished `temporary` (from TemporaryPathFor) to the output `path` by the policy
