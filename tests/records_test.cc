@@ -241,12 +241,21 @@ TEST_F(Records, ARunLogOnASmallFilesystemEndsOnAWholeRow) {
   EXPECT_EQ(LastLine(r.err).substr(0, said.size()), said) << r;
 }
 
-// `verify --results` under a file size limit: exit 2 naming how many results the file holds,
-// which are whole lines; run again with room, it resumes from them and completes.
-TEST_F(Records, VerifyResultsOnAFullDiskKeepWholeLinesAndResume) {
+// `verify --results` under a file size limit: the run stops as soon as the file fails (no more
+// samples handed out), exits 2 naming how many results the file holds, which are whole lines;
+// run again with room, it resumes from them and completes with the statistics of an
+// uninterrupted run.
+TEST_F(Records, VerifyResultsOnAFullDiskStopAtOnceKeepWholeLinesAndResume) {
   const std::string u = std::string(BRACHIO_SOURCE_DIR) + "/problems/uncertainty-paper.yaml";
-  const brachio::testing::Args args = {"verify", "l.yaml", "--uncertainty", u, "--samples", "60", "--results", "r.txt", "-j", "1"};
-  const CliResult full = RunLimited(2, BRACHIO_CLI, args);
+  const brachio::testing::Args args = {"verify", "l.yaml", "--uncertainty", u, "--samples", "400", "-j", "1"};
+  const auto with = [&](brachio::testing::Args more) {
+    brachio::testing::Args all = args;
+    all.insert(all.end(), more.begin(), more.end());
+    return all;
+  };
+  const CliResult whole_run = Run(with({"--json"}));  // uninterrupted, no results file
+  ASSERT_EQ(whole_run.exit_code, 0) << whole_run;
+  const CliResult full = RunLimited(4, BRACHIO_CLI, with({"--results", "r.txt"}));  // room for about 20 results
   EXPECT_EQ(full.exit_code, 2) << full;
   const std::string text = ReadText(work_ / "r.txt");
   ASSERT_FALSE(text.empty());
@@ -254,14 +263,22 @@ TEST_F(Records, VerifyResultsOnAFullDiskKeepWholeLinesAndResume) {
   const long stored = static_cast<long>(std::count(text.begin(), text.end(), '\n')) - 1;
   ASSERT_GT(stored, 0);
   ASSERT_LT(stored, 60);
-  EXPECT_EQ(LastLine(full.err), fmt::format("error: r.txt: the file size limit was reached: {} of 60 results are stored in it; "
+  EXPECT_EQ(LastLine(full.err), fmt::format("error: r.txt: the file size limit was reached: {} of 400 results are stored in it; "
                                             "run again with room to resume from them", stored))
       << full;
-  const CliResult again = Run({"verify", "l.yaml", "--uncertainty", u, "--samples", "60", "--results", "r.txt", "-j", "1", "--json"});
+  // Stopped at once: about 20 of 400 samples run (measured 0.05 s against 0.63 s for all of them).
+  EXPECT_LT(full.seconds, 0.25 * whole_run.seconds) << full.seconds << " s against " << whole_run.seconds << " s for all";
+  const CliResult again = Run(with({"--results", "r.txt", "--json"}));
   ASSERT_EQ(again.exit_code, 0) << again;
-  EXPECT_EQ(nlohmann::json::parse(again.out).at("resumed").get<long>(), stored);
+  auto resumed = nlohmann::json::parse(again.out), uninterrupted = nlohmann::json::parse(whole_run.out);
+  EXPECT_EQ(resumed.at("resumed").get<long>(), stored);
+  for (auto* j : {&resumed, &uninterrupted}) {
+    j->erase("resumed");
+    j->erase("wall_seconds");
+  }
+  EXPECT_EQ(resumed, uninterrupted);
   const std::string whole = ReadText(work_ / "r.txt");
-  EXPECT_EQ(std::count(whole.begin(), whole.end(), '\n'), 61);
+  EXPECT_EQ(std::count(whole.begin(), whole.end(), '\n'), 401);
 }
 
 // The emulator's fault log on a full device: the emulator serves the run, then says the log

@@ -56,7 +56,7 @@ class Dispenser {
     if (failure_) std::rethrow_exception(failure_);
   }
   // The stop flag's value if it ended the handing out before the last item, else 0.
-  int StoppedBy() {
+  int StoppedBy() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return stopped_by_;
   }
@@ -71,7 +71,7 @@ class Dispenser {
     return stop == 0;
   }
 
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
   const long count_;
   const std::vector<bool>& done_;
   const std::atomic<int>* const stop_;
@@ -117,15 +117,23 @@ class Finished {
   int workers_ = 0;
 };
 
-// Counts what rank 0 collected, shows the progress and makes the estimate once.
+// Hands each result to rank 0's collector, counts them, shows the progress and makes the
+// estimate once; closes the handing out once the collector is done (WorkHooks::collector_done).
 class Tally {
  public:
-  Tally(long count, long todo, int threads, const std::function<void(long, long)>& progress, const WorkHooks& hooks)
-      : count_(count), todo_(todo), threads_(threads), progress_(progress), hooks_(hooks),
-        measure_at_(std::min<long>(64, std::max<long>(1, todo / 10))), start_(std::chrono::steady_clock::now()) {}
+  Tally(long count, long todo, int threads, const std::function<void(long, const std::string&)>& collect,
+        const std::function<void(long, long)>& progress, const WorkHooks& hooks, Dispenser& dispenser)
+      : count_(count), todo_(todo), threads_(threads), collect_(collect), progress_(progress), hooks_(hooks),
+        dispenser_(dispenser), measure_at_(std::min<long>(64, std::max<long>(1, todo / 10))),
+        start_(std::chrono::steady_clock::now()) {}
 
-  void Collected() {
+  void Collect(long i, const std::string& result) {
+    collect_(i, result);
     ++run_;
+    if (!collector_ended_ && hooks_.collector_done && hooks_.collector_done()) {
+      collector_ended_ = true;
+      dispenser_.Close();
+    }
     if (run_ == measure_at_ && run_ < todo_ && hooks_.estimate) {
       WorkEstimate e;
       e.total = count_;
@@ -145,23 +153,27 @@ class Tally {
     shown_ = now;
     progress_(count_ - todo_ + run_, count_);
   }
-  WorkEnd End(Dispenser& dispenser) const {
+  WorkEnd End() const {
     WorkEnd end;
     end.resumed = count_ - todo_;
     end.run = run_;
-    end.stopped_by = dispenser.StoppedBy();
+    end.stopped_by = dispenser_.StoppedBy();
+    end.collector_ended = collector_ended_;
     return end;
   }
 
  private:
   const long count_, todo_;
   const int threads_;
+  const std::function<void(long, const std::string&)>& collect_;
   const std::function<void(long, long)>& progress_;
   const WorkHooks& hooks_;
+  Dispenser& dispenser_;
   const long measure_at_;
   const std::chrono::steady_clock::time_point start_;
   std::chrono::steady_clock::time_point shown_{};
   long run_ = 0;
+  bool collector_ended_ = false;
 };
 
 // `threads` workers taking items one at a time from `dispenser` into `finished`; a failing item
@@ -284,7 +296,7 @@ WorkEnd RunAcrossRanks(long count, const std::vector<bool>& done, int threads, c
   const long chunk = std::clamp<long>(todo / (static_cast<long>(size) * threads * 64), 1, 64);
   Dispenser dispenser(count, done, hooks.stop);
   Finished finished;
-  Tally tally(count, todo, threads, progress, hooks);
+  Tally tally(count, todo, threads, collect, progress, hooks, dispenser);
   Workers workers(threads, dispenser, finished, run);
   int stopped = 0;
   bool local = true;
@@ -299,25 +311,19 @@ WorkEnd RunAcrossRanks(long count, const std::vector<bool>& done, int threads, c
       MPI_Get_count(&status, MPI_BYTE, &bytes);
       std::string payload(static_cast<std::size_t>(bytes), '\0');
       MPI_Recv(payload.data(), bytes, MPI_BYTE, status.MPI_SOURCE, kTagRequest, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-      ForEachItem(payload, [&](long i, const std::string& r) {
-        collect(i, r);
-        tally.Collected();
-      });
+      ForEachItem(payload, [&](long i, const std::string& r) { tally.Collect(i, r); });
       if (!dispenser.Take(chunk, items)) ++stopped;  // none: that rank stops
       MPI_Send(items.data(), static_cast<int>(items.size()), MPI_LONG, status.MPI_SOURCE, kTagWork, MPI_COMM_WORLD);
     }
     local = finished.Take(batch, std::chrono::milliseconds(flag ? 0 : 1));
-    for (const auto& [i, r] : batch) {
-      collect(i, r);
-      tally.Collected();
-    }
+    for (const auto& [i, r] : batch) tally.Collect(i, r);
     tally.Show();
     if (!flag && !local) std::this_thread::sleep_for(std::chrono::microseconds(200));  // only the other ranks work
   }
   workers.Join();
   tally.Show(true);
   dispenser.RethrowFailure();
-  return tally.End(dispenser);
+  return tally.End();
 }
 #endif
 
@@ -380,20 +386,17 @@ WorkEnd RunItems(long count, const std::vector<bool>& done, int threads, const s
 #endif
   Dispenser dispenser(count, done, hooks.stop);
   Finished finished;
-  Tally tally(count, Remaining(count, done), threads, progress, hooks);
+  Tally tally(count, Remaining(count, done), threads, collect, progress, hooks, dispenser);
   Workers workers(threads, dispenser, finished, run);
   Finished::Batch batch;
   while (finished.Take(batch, std::chrono::milliseconds(50))) {
-    for (const auto& [i, r] : batch) {
-      collect(i, r);
-      tally.Collected();
-    }
+    for (const auto& [i, r] : batch) tally.Collect(i, r);
     tally.Show();
   }
   workers.Join();
   tally.Show(true);
   dispenser.RethrowFailure();
-  return tally.End(dispenser);
+  return tally.End();
 }
 
 }  // namespace brachio::study

@@ -174,13 +174,17 @@ WorkEnd RunResumable(long count, int threads, const ResultsSpec& file, const std
                          });
     results = ResultsFile::OpenOnRank0(file.path, file.header);
   }
+  WorkHooks stop_when_lost = hooks;  // a failed file takes no more: the work stops at once
+  stop_when_lost.collector_done = [&] {
+    return (results && results->failed()) || (hooks.collector_done && hooks.collector_done());
+  };
   const WorkEnd end = RunItems(
       count, done, threads, run,
       [&](long i, const std::string& text) {
         if (results) results->Append(i, text);
         in_order.Add(i, text);
       },
-      progress, hooks);
+      progress, stop_when_lost);
   if (results && results->failed()) throw results->Lost(results->appended() + from_file, count);
   return end;
 }

@@ -60,6 +60,11 @@ struct WorkHooks {
   /// Called once on rank 0's calling thread, when the first items have finished (64, or a
   /// tenth of the work when that is less) and items are still left.
   std::function<void(const WorkEstimate&)> estimate;
+  /// Asked on rank 0's calling thread after each result is collected: once it returns true
+  /// (the collector can keep no more, e.g. its results file failed), no more items are handed
+  /// out, on any rank (the other ranks are sent no more chunks and end); those in flight finish
+  /// and are collected, then the run returns with `collector_ended` set.
+  std::function<bool()> collector_done;
 };
 
 /// How a run of items ended on this process.
@@ -68,6 +73,7 @@ struct WorkEnd {
   long resumed = 0;    ///< items done before this run (taken from a results file)
   long run = 0;        ///< items this run finished and collected (rank 0)
   int stopped_by = 0;  ///< the stop flag's value when the run stopped before its end, else 0
+  bool collector_ended = false;  ///< WorkHooks::collector_done ended the handing out (rank 0)
   bool stopped() const noexcept { return stopped_by != 0; }
   long done() const noexcept { return resumed + run; }
 };
@@ -80,7 +86,9 @@ struct WorkEnd {
 /// (`done` counts the items `done` marks). `threads` per rank. Memory stays bounded: an item's
 /// bytes are held only from its end until collected, and each rank holds at most a chunk of
 /// 64 items. An exception thrown by `run` stops the handing out; once the items in flight
-/// are in, it is rethrown on the rank it was thrown on.
+/// are in, it is rethrown on the rank it was thrown on. A stop signal (`hooks.stop`) or the
+/// collector's end (`hooks.collector_done`) stops it the same way, on every rank, and the run
+/// returns.
 WorkEnd RunItems(long count, const std::vector<bool>& done, int threads, const std::function<std::string(long)>& run,
                  const std::function<void(long, const std::string&)>& collect,
                  const std::function<void(long, long)>& progress = {}, const WorkHooks& hooks = {});

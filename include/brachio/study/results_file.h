@@ -84,9 +84,11 @@ struct ResultsSpec {
 /// stopped, the items in flight are appended and the run returns with `stopped_by` set (the
 /// items after the first missing one are then in the file, not used). Returns `here` true on
 /// rank 0. Throws InputError(file.path) as ResultsFile::ForEach and OpenOnRank0 do. Under MPI
-/// every rank must call it at the same point. On rank 0, throws io::OutputLost(file.path) after
-/// the items ran when the file could not take them all (a full disk: it holds whole lines, and a
-/// run with room resumes from it).
+/// every rank must call it at the same point. When the file fails (a full disk or a file size
+/// limit), the work stops at once (WorkHooks::collector_done): no more items are handed out on
+/// any rank, those in flight finish but their results are lost with the file, and rank 0 throws
+/// io::OutputLost(file.path) saying how many results the file holds (whole lines: a run with
+/// room resumes from them).
 WorkEnd RunResumable(long count, int threads, const ResultsSpec& file, const std::function<std::string(long)>& run,
                      const std::function<void(long, const std::string&)>& use,
                      const std::function<void(long, long)>& progress = {}, const WorkHooks& hooks = {});
