@@ -160,6 +160,30 @@ TEST_F(Items, AStopBeforeTheWorkRunsNothing) {
   EXPECT_EQ(ran, 0);
 }
 
+// A collector that is done (its results file failed) ends the handing out at once: the items in
+// flight on the other thread finish and are collected, no more start, and the run says the
+// collector ended it (not a stop signal).
+TEST_F(Items, ACollectorThatIsDoneEndsTheHandingOut) {
+  std::atomic<long> ran{0};
+  long collected = 0;
+  WorkHooks hooks;
+  hooks.collector_done = [&] { return collected >= 10; };
+  const auto end = brachio::study::RunItems(
+      200, {}, 2,
+      [&](long i) {
+        ++ran;
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        return std::to_string(i);
+      },
+      [&](long, const std::string&) { ++collected; }, {}, hooks);
+  EXPECT_TRUE(end.collector_ended);
+  EXPECT_FALSE(end.stopped());
+  EXPECT_GE(end.run, 10);
+  EXPECT_LE(end.run, 10 + 2);  // the items in flight on the two threads at most
+  EXPECT_EQ(ran.load(), end.run);
+  EXPECT_EQ(collected, end.run);
+}
+
 // An item that throws stops the handing out; the error reaches the caller (no crash), the
 // items that finished are in the file.
 TEST_F(Items, AnItemsErrorReachesTheCaller) {
@@ -450,6 +474,46 @@ TEST_F(BoundedCli, TwoMpiRanksStopOnSigtermAndResume) {
   ASSERT_EQ(uninterrupted.exit_code, 0) << uninterrupted;
   const auto a = nlohmann::json::parse(uninterrupted.out), b = nlohmann::json::parse(finished.out);
   EXPECT_EQ(b["resumed"], Lines(partial) - 1);
+  for (const char* key : {"successes", "failures", "worst_miss", "peak_voltage", "peak_elbow_speed"}) {
+    EXPECT_EQ(a[key], b[key]) << key;
+  }
+}
+
+// Under `mpirun -np 2`, a results file at rank 0's file size limit stops every rank at once:
+// rank 1 is sent no more chunks and ends (the job does not hang), the job exits 2 saying how
+// many results the file holds, whole lines; one process with room resumes from them to the
+// uninterrupted statistics.
+TEST_F(BoundedCli, TwoMpiRanksStopWhenTheResultsFileFillsAndResume) {
+  ::setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1);
+  ::setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
+  const Args verify = {"verify", "ladder.yaml", "--uncertainty", kPaperFile, "--samples", "400", "-j", "1", "--json"};
+  // The limit on rank 0 alone (Open MPI's own files elsewhere need room), over TCP between the
+  // ranks (the shared-memory transport's backing file would be cut by the limit too).
+  std::string rank = "trap '' XFSZ; [ \"$OMPI_COMM_WORLD_RANK\" = 0 ] && ulimit -f 4; exec " + brachio::testing::Quote(BRACHIO_CLI);
+  for (const auto& a : verify) rank += " " + brachio::testing::Quote(a);
+  rank += " --results r.txt";
+  const auto r = brachio::testing::RunProgram("mpirun", work_, capture_,
+                                              {"--oversubscribe", "--mca", "btl", "self,tcp", "-np", "2", "bash", "-c", rank});
+  EXPECT_FALSE(r.signaled) << r;
+  EXPECT_EQ(r.exit_code, 2) << r;
+  const std::string partial = ReadText(work_ / "r.txt");
+  const long stored = Lines(partial) - 1;
+  ASSERT_GT(stored, 0) << r;
+  ASSERT_LT(stored, 60) << r;
+  ExpectWholeRecords(partial, 400);
+  EXPECT_NE(r.err.find(fmt::format("error: r.txt: the file size limit was reached: {} of 400 results are stored in it; "
+                                   "run again with room to resume from them",
+                                   stored)),
+            std::string::npos)
+      << r;
+  Args resumable = verify;
+  for (const char* a : {"--results", "r.txt"}) resumable.push_back(a);
+  const auto finished = Run(resumable);
+  ASSERT_EQ(finished.exit_code, 0) << finished;
+  const auto uninterrupted = Run(verify);
+  ASSERT_EQ(uninterrupted.exit_code, 0) << uninterrupted;
+  const auto a = nlohmann::json::parse(uninterrupted.out), b = nlohmann::json::parse(finished.out);
+  EXPECT_EQ(b["resumed"], stored);
   for (const char* key : {"successes", "failures", "worst_miss", "peak_voltage", "peak_elbow_speed"}) {
     EXPECT_EQ(a[key], b[key]) << key;
   }
