@@ -85,6 +85,9 @@ TEST_F(NoNan, DesignSimulateAndRunOnTheirFailingPaths) {
       // One sample: no spread to speak of.
       {{"verify", "l.yaml", "--uncertainty", std::string(BRACHIO_SOURCE_DIR) + "/problems/uncertainty-paper.yaml",
         "--samples", "1", "-o", "verify.csv"}, 0},
+      // A resumable results file: a completed sample has no miss.
+      {{"verify", "l.yaml", "--uncertainty", std::string(BRACHIO_SOURCE_DIR) + "/problems/uncertainty-paper.yaml",
+        "--samples", "2", "--results", "verify-results.txt"}, 0},
       {{"verify", "l.yaml", "--uncertainty", std::string(BRACHIO_SOURCE_DIR) + "/problems/uncertainty-paper.yaml",
         "--samples", "1", "--json"}, 0},
       // Undetermined parameters (the default fit's scale), from a run log and a trajectory.

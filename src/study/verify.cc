@@ -84,10 +84,12 @@ class ObservedRobot final : public runtime::RobotInterface {
   double peak_elbow_speed_ = 0.0;
 };
 
-// A sample's outcome as one line of text, numbers with round-trip precision, and back.
+// A sample's outcome as one line of text, numbers with round-trip precision, and back. A task
+// that completed has no miss: written "-" (files of earlier versions hold "nan"; both read back).
 std::string Serialize(const SampleOutcome& o) {
-  std::string out = fmt::format("{} {} {} {} {:.17g} {:.17g} {:.17g} {:.17g} {} {}", o.index, o.seed, static_cast<int>(o.outcome),
-                                o.rungs_completed, o.miss, o.peak_voltage, o.peak_elbow_speed, o.duration, o.packets_lost,
+  const std::string miss = std::isfinite(o.miss) ? fmt::format("{:.17g}", o.miss) : std::string("-");
+  std::string out = fmt::format("{} {} {} {} {} {:.17g} {:.17g} {:.17g} {} {}", o.index, o.seed, static_cast<int>(o.outcome),
+                                o.rungs_completed, miss, o.peak_voltage, o.peak_elbow_speed, o.duration, o.packets_lost,
                                 o.values.size());
   for (double v : o.values) out += fmt::format(" {:.17g}", v);
   return out + " " + o.reason;
@@ -101,7 +103,7 @@ SampleOutcome Deserialize(const std::string& text) {
   std::string miss;
   in >> o.index >> o.seed >> outcome >> o.rungs_completed >> miss >> o.peak_voltage >> o.peak_elbow_speed >> o.duration >>
       o.packets_lost >> n;
-  o.miss = std::strtod(miss.c_str(), nullptr);  // "nan" for a completed task
+  o.miss = miss == "-" ? kNaN : std::strtod(miss.c_str(), nullptr);  // none for a completed task
   o.outcome = static_cast<runtime::Outcome>(outcome);
   o.values.resize(n);
   for (double& v : o.values) in >> v;
