@@ -498,6 +498,9 @@ TEST_F(BadInput, IdentifyRefusesBadLogsMapsAndRequests) {
       {"identify_report_is_file", with({{"afile", "x"}}), {"identify", "log.csv", "--model", "table1", "--report", "afile", "-o", "m.yaml"},
        {"--report", "not a folder"}},
       {"identify_output_dir", log, {"identify", "log.csv", "--model", "table1", "-o", "no/such/dir/m.yaml"}, {"--output"}},
+      // --report `-`: the standard output takes one file and a report is a folder of several.
+      {"identify_report_stdout", log, {"identify", "log.csv", "--model", "table1", "--report", "-"},
+       {"error: --report: '-': a report is a folder of files; name a folder"}},
   };
   for (const Case& c : cases) Check(c);
   // A log with motion but too short for one smoothing window holds no information: exit 1 with

@@ -240,9 +240,11 @@ ident::IdentifyOptions OptionsFromFlags(const IdentifyFlags& o) {
   return options;
 }
 
-// Throws InputError when --output's folder or --report cannot be written.
+// Throws InputError when --output's folder or --report cannot be written, or --report is `-`
+// (the standard output takes one file, a report is several).
 void RequireOutputs(const IdentifyFlags& o) {
   RequireOutputDirectory(o.output, "--output");
+  if (o.report == "-") throw InputError("--report", "", "'-': a report is a folder of files; name a folder");
   if (!o.report.empty()) {
     std::error_code ec;
     if (std::filesystem::exists(o.report, ec) && !std::filesystem::is_directory(o.report, ec))
