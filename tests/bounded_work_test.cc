@@ -455,4 +455,28 @@ TEST_F(BoundedCli, TwoMpiRanksStopOnSigtermAndResume) {
   }
 }
 
+// `design ladder --robust` verifies each candidate on the samples; sent SIGTERM while it
+// works, it stops: exit 1, the line naming the signal, and no config written.
+TEST_F(BoundedCli, RobustDesignStoppedBySigtermWritesNothing) {
+  Child child(work_, capture_,
+              {"design", "ladder", "--spacing", "0.6", "--robust", kPaperFile, "--robust-samples", "200", "-j", "1", "-o",
+               "c.yaml"});
+  ASSERT_GT(child.pid(), 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(800));  // under way: the nominal design's samples
+  ASSERT_EQ(::kill(child.pid(), SIGTERM), 0);
+  const auto signalled = std::chrono::steady_clock::now();
+  const int status = child.Wait();
+  const double after = std::chrono::duration<double>(std::chrono::steady_clock::now() - signalled).count();
+  if (status == 0 && fs::exists(work_ / "c.yaml")) GTEST_SKIP() << "the design finished before the signal";
+  std::cout << fmt::format("[measured] robust design ended {:.2f} s after SIGTERM\n", after);
+  const std::string err = ReadText(capture_ / "stderr");
+  EXPECT_EQ(status, 1) << err;
+  EXPECT_NE(err.find("brachio design ladder --robust: stopped by SIGTERM before the search ended; no config written\n"),
+            std::string::npos)
+      << err;
+  EXPECT_LT(after, 10.0) << "the samples in flight finish, no more candidates start";
+  EXPECT_FALSE(fs::exists(work_ / "c.yaml")) << "a stopped design writes no config";
+  for (const auto& name : WorkFiles()) EXPECT_EQ(name.find(".tmp-"), std::string::npos) << name;
+}
+
 }  // namespace

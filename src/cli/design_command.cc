@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "brachio/common/exit_status.h"
+#include "brachio/common/stop_signals.h"
 #include "brachio/common/error.h"
 #include "brachio/config/controller_config.h"
 #include "brachio/design/ladder_report.h"
@@ -162,6 +163,13 @@ void StampRobust(config::ControllerConfig& cfg, const design::DesignProblem& p, 
       nominal.success_probability, nominal.interval.low, nominal.interval.high);
 }
 
+// How a robust design stopped by `signal` (SIGINT, SIGTERM, SIGHUP) ends: one line on stderr,
+// nothing written, exit 1.
+int RobustStopped(const char* command, int signal) {
+  std::cerr << fmt::format("{}: stopped by {} before the search ended; no config written\n", command, StopSignalName(signal));
+  return kExitTaskFailed;
+}
+
 // The JSON both robust designs print, before their own fields.
 nlohmann::json RobustJson(const DesignFlags& f, const study::Uncertainty& u, const study::VerifyResult& robust,
                           const study::VerifyResult& nominal, double wall_seconds) {
@@ -188,7 +196,10 @@ int RunRobustLadder(const design::DesignProblem& p, const design::ProblemModels&
   study::RobustLadderOptions o;
   o.samples = f.robust_samples;
   o.threads = f.threads;
+  StopOnSignals stop;
+  o.stop = &stop.flag();
   const study::RobustLadderResult r = study::DesignRobustLadder(p, m, u, o, f.command_line);
+  if (r.stopped()) return RobustStopped("brachio design ladder --robust", r.stopped_by);
   config::ControllerConfig cfg = r.config;
   StampRobust(cfg, p, f, u, r.robust, r.nominal, fmt::format("completed {} rungs from the ceiling", o.rungs));
   nlohmann::json candidates = nlohmann::json::array();
@@ -358,7 +369,10 @@ int RunRobustSwingUp(const design::DesignProblem& p, const design::ProblemModels
   study::RobustSwingUpOptions o;
   o.samples = f.robust_samples;
   o.threads = f.threads;
+  StopOnSignals stop;
+  o.stop = &stop.flag();
   const study::RobustSwingUpResult r = study::DesignRobustSwingUp(p, m, u, o, f.command_line);
+  if (r.stopped()) return RobustStopped("brachio design swingup --robust", r.stopped_by);
   config::ControllerConfig cfg = r.config;
   StampRobust(cfg, p, f, u, r.robust, r.nominal, fmt::format("completed the swing-up and {} rungs from hanging", o.rungs));
   cfg.provenance.limits = fmt::format("margin {:g} of the voltage and elbow-speed limits in each candidate's nominal rollout",

@@ -14,6 +14,9 @@
 namespace brachio::study {
 namespace {
 
+// The stop flag's value: 0 when none is set or no stop was asked.
+int StopAsked(const std::atomic<int>* stop) { return stop ? stop->load() : 0; }
+
 // The models a candidate is designed on: the elbow friction compensated as scale × the
 // controller model's, and the orbit designed on that model as the plant too, so the law assumes
 // the friction it compensates.
@@ -44,12 +47,18 @@ class Search {
     verify_.start = options.start;
     verify_.rungs = options.rungs;
     verify_.threads = options.threads;
+    verify_.hooks.stop = options.stop;
   }
 
-  // The design with the elbow's compensated Coulomb friction s·c2, verified on the samples.
+  // The stop signal's number once a stop was asked, else 0.
+  int Stopped() const { return StopAsked(options_.stop); }
+
+  // The design with the elbow's compensated Coulomb friction s·c2, verified on the samples
+  // (nothing once a stop was asked: not designed, and not kept as a candidate).
   Evaluated Evaluate(double scale) {
     Evaluated e;
     e.candidate.scale = scale;
+    if (Stopped()) return e;
     const design::ProblemModels m = Compensated(models_, scale);
     const design::LadderSolution s = design::SolveLadder(problem_, m, design::LadderOptions{});
     if (!s.converged()) {
@@ -81,11 +90,13 @@ class Search {
 struct NloptData {
   Search* search;
   std::vector<Evaluated>* evaluated;
+  nlopt_opt opt;
 };
 
 double Objective(unsigned, const double* x, double*, void* data) {
   auto* d = static_cast<NloptData*>(data);
   d->evaluated->push_back(d->search->Evaluate(x[0]));
+  if (d->search->Stopped()) nlopt_force_stop(d->opt);
   const Evaluated& e = d->evaluated->back();
   // Maximise successes; a design that did not converge is the worst.
   return e.candidate.designed ? -static_cast<double>(e.candidate.successes) : 1.0;
@@ -103,14 +114,20 @@ RobustLadderResult DesignRobustLadder(const design::DesignProblem& problem, cons
   const auto start = std::chrono::steady_clock::now();
   Search search(problem, models, u, options, command);
   RobustLadderResult result;
+  const auto stopped = [&] {
+    result.stopped_by = search.Stopped();
+    result.candidates = search.candidates_;
+    return result.stopped();
+  };
   Evaluated nominal = search.Evaluate(1.0);
+  if (stopped()) return result;
   if (!nominal.config) throw InputError(problem.Origin(), "spacing", "the nominal ladder design did not converge");
   result.nominal = nominal.verified;
 
   std::vector<Evaluated> evaluated;
   evaluated.push_back(nominal);
-  NloptData data{&search, &evaluated};
   nlopt_opt opt = nlopt_create(NLOPT_GN_DIRECT_L, 1);
+  NloptData data{&search, &evaluated, opt};
   const double lo = options.scale_min, hi = options.scale_max;
   nlopt_set_lower_bounds(opt, &lo);
   nlopt_set_upper_bounds(opt, &hi);
@@ -120,6 +137,7 @@ RobustLadderResult DesignRobustLadder(const design::DesignProblem& problem, cons
   double x = 0.5 * (lo + hi), f = 0.0;
   nlopt_optimize(opt, &x, &f);  // its status does not matter: the candidates are kept
   nlopt_destroy(opt);
+  if (stopped()) return result;
 
   // The best count, and the middle of the scales that reached it (a margin both ways).
   long best = -1;
@@ -139,6 +157,7 @@ RobustLadderResult DesignRobustLadder(const design::DesignProblem& problem, cons
   const Evaluated* chosen = nullptr;
   if (plateau_hi > plateau_lo) {
     evaluated.push_back(search.Evaluate(0.5 * (plateau_lo + plateau_hi)));
+    if (stopped()) return result;
     if (evaluated.back().candidate.designed && evaluated.back().candidate.successes >= best - slack) chosen = &evaluated.back();
   }
   if (!chosen) {
@@ -184,15 +203,20 @@ RobustSwingUpResult DesignRobustSwingUp(const design::DesignProblem& problem_giv
   full.start = runtime::TaskStart::kHanging;
   full.rungs = options.rungs;
   full.threads = options.threads;
+  full.hooks.stop = options.stop;
   VerifyOptions screen = full;
   screen.samples = std::max(10, options.samples / 2);  // the first half of the same samples
 
+  RobustSwingUpResult result;
+  const auto stopped = [&] { return (result.stopped_by = StopAsked(options.stop)) != 0; };
+  // A candidate's design verified on the samples (nothing once a stop was asked).
   const auto evaluate = [&](const design::ProblemModels& m, double scale, double ke, double ratio,
                             const VerifyOptions& v) {
     GainsEvaluated e;
     e.gains.ke = ke;
     e.gains.energy_ratio = ratio;
     e.gains.scale = scale;
+    if (stopped()) return e;
     design::DesignProblem p = problem;
     p.search = false;
     p.ke = ke;
@@ -207,12 +231,12 @@ RobustSwingUpResult DesignRobustSwingUp(const design::DesignProblem& problem_giv
     return e;
   };
 
-  RobustSwingUpResult result;
   // The problem's own design (its search, or its gains) on the samples.
   const design::SwingUpSolution nominal = design::SolveSwingUp(problem, models);
   if (!nominal.converged()) throw InputError(problem.Origin(), "swingup", "the nominal swing-up design did not converge");
   const config::ControllerConfig nominal_config = design::ToControllerConfig(problem, models, nominal, command);
   result.nominal = Verify(nominal_config, models.plant.parameters, u, full);
+  if (stopped()) return result;
   GainsEvaluated own;
   own.gains = {nominal.design.ke, nominal.design.energy_ratio, 1.0, true, result.nominal.successes,
                result.nominal.success_probability};
@@ -228,6 +252,7 @@ RobustSwingUpResult DesignRobustSwingUp(const design::DesignProblem& problem_giv
   for (int j = 0; j < options.grid_ratio; ++j) ratio_grid.push_back(lo[1] + (hi[1] - lo[1]) * j / (options.grid_ratio - 1));
   std::vector<GainsEvaluated> screened;
   for (const double scale : options.scales) {
+    if (stopped()) return result;
     const design::ProblemModels m = Compensated(models, scale);
     double ladder_omega = 0.0;
     const design::SwingUpProblem base = design::SwingUpProblemOf(problem, m, ladder_omega);
@@ -252,6 +277,7 @@ RobustSwingUpResult DesignRobustSwingUp(const design::DesignProblem& problem_giv
     const RobustGains& g = screened[k].gains;
     finalists.push_back(evaluate(Compensated(models, g.scale), g.scale, g.ke, g.energy_ratio, full));
   }
+  if (stopped()) return result;
   for (const GainsEvaluated& e : screened) result.candidates.push_back(e.gains);
   for (const GainsEvaluated& e : finalists) {
     if (!e.gains.designed) continue;

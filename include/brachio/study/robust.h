@@ -13,6 +13,7 @@
 /// successes are within 1 % of the samples of the best form the plateau, and its middle (or
 /// the plateau's candidate nearest it) is the design, so it keeps a margin on both sides.
 
+#include <atomic>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,9 @@ struct RobustLadderOptions {
   int threads = 1;
   runtime::TaskStart start = runtime::TaskStart::kCeiling;
   int rungs = 3;
+  /// When it holds a non-zero value (a stop signal's number, common/stop_signals.h), the
+  /// search stops: no more candidates, and the verification in flight ends early.
+  const std::atomic<int>* stop = nullptr;
 };
 
 struct RobustCandidate {
@@ -48,6 +52,8 @@ struct RobustLadderResult {
   VerifyResult robust;                ///< the chosen design on the same samples
   std::vector<RobustCandidate> candidates;  ///< every candidate tried, in the order tried
   double wall_seconds = 0.0;
+  int stopped_by = 0;  ///< the stop flag's value when the search stopped before its end (no design then), else 0
+  bool stopped() const noexcept { return stopped_by != 0; }
 };
 
 /// Designs the ladder problem `problem` (kind ladder, one ladder of rungs) robustly over `u`.
@@ -75,6 +81,8 @@ struct RobustSwingUpOptions {
   int finalists = 5;
   int threads = 1;
   int rungs = 3;
+  /// As RobustLadderOptions::stop.
+  const std::atomic<int>* stop = nullptr;
 };
 
 struct RobustGains {
@@ -94,6 +102,8 @@ struct RobustSwingUpResult {
   std::vector<RobustGains> candidates;  ///< the problem's own design first, then each screened cell (half the samples)
   long screened = 0;                    ///< grid cells screened by one nominal rollout
   double wall_seconds = 0.0;
+  int stopped_by = 0;  ///< as RobustLadderResult::stopped_by
+  bool stopped() const noexcept { return stopped_by != 0; }
 };
 
 RobustSwingUpResult DesignRobustSwingUp(const design::DesignProblem& problem, const design::ProblemModels& models,
