@@ -501,6 +501,11 @@ TEST_F(BadInput, IdentifyRefusesBadLogsMapsAndRequests) {
       // --report `-`: the standard output takes one file and a report is a folder of several.
       {"identify_report_stdout", log, {"identify", "log.csv", "--model", "table1", "--report", "-"},
        {"error: --report: '-': a report is a folder of files; name a folder"}},
+      // A column map's unit: any spelling of the column's dimension, refused in another one.
+      {"identify_map_unit_wrong_dimension",
+       with({{"map.yaml", Replace(ColumnMap("theta1"), "column: theta1, unit: rad", "column: theta1, unit: ms")}}),
+       {"identify", "log.csv", "--columns", "map.yaml", "--model", "table1"},
+       {"map.yaml", "columns.theta1.unit", "unit 'ms' is wrong", "an angle: rad, mrad or deg"}},
   };
   for (const Case& c : cases) Check(c);
   // A log with motion but too short for one smoothing window holds no information: exit 1 with

@@ -101,8 +101,10 @@ TEST(ColumnMap, RefusesEachBadField) {
   };
   const std::string map = kMap;
   refuses(std::string(kMap).replace(map.find("unit: deg"), 9, "unit: grad"), "columns.theta1.unit", "'grad'");
-  refuses(std::string(kMap).replace(map.find("unit: N*m"), 9, "unit: A"), "columns.input.unit", "V or N*m");
-  refuses(std::string(kMap).replace(map.find("unit: ms"), 8, "unit: rad"), "columns.time.unit", "s or ms");
+  refuses(std::string(kMap).replace(map.find("unit: N*m"), 9, "unit: A"), "columns.input.unit",
+          "unit 'A' is wrong (expected a voltage: V or mV, or a torque: N*m");
+  refuses(std::string(kMap).replace(map.find("unit: ms"), 8, "unit: rad"), "columns.time.unit",
+          "unit 'rad' is wrong (expected a time: s, ms, us or min)");
   refuses(std::string(kMap).replace(map.find("sign: -1"), 8, "sign: 2"), "columns.theta1.sign", "1 or -1");
   refuses(std::string(kMap).replace(map.find("0.1 rad"), 7, "0.1 m"), "columns.theta1.offset", "unit 'm'");
   refuses(std::string(kMap).replace(map.find("nan: skip"), 9, "nan: keep"), "nan", "expected skip");
@@ -119,7 +121,8 @@ TEST(ColumnMap, DescribesEachColumnsUnitsAndOffset) {
                            "  theta2: {column: b, unit: deg}\n";
   for (const char* spelling : {"N*m", "N m", "Nm", "N\xC2\xB7m"}) {
     const ColumnMap map = ReadColumnMap(dir.Write("torque.yaml", base + "  input: {column: u, unit: " + spelling + "}\n"));
-    EXPECT_EQ(map.input.unit, ColumnUnit::kNewtonMetre) << spelling;
+    EXPECT_EQ(map.input.unit, spelling);
+    EXPECT_DOUBLE_EQ(map.input.scale(), 1.0) << spelling;
     EXPECT_EQ(map.input_unit(), InputUnit::kNewtonMetre) << spelling;
   }
   const ColumnMap volts = ReadColumnMap(dir.Write("volts.yaml", base +
@@ -127,16 +130,15 @@ TEST(ColumnMap, DescribesEachColumnsUnitsAndOffset) {
                                                   "  theta2_dot: {column: r, unit: deg/s, offset: 0.5 rad/s}\n"
                                                   "  joint1_torque: {column: j, unit: N m, sign: -1}\n"));
   EXPECT_EQ(volts.input_unit(), InputUnit::kVolt);
-  EXPECT_EQ(volts.theta2.unit, ColumnUnit::kDegree);
-  EXPECT_EQ(volts.theta2_dot.unit, ColumnUnit::kDegreePerSecond);
+  EXPECT_EQ(volts.theta2.unit, "deg");
+  EXPECT_DOUBLE_EQ(volts.theta2.scale(), M_PI / 180);
+  EXPECT_EQ(volts.theta2_dot.unit, "deg/s");
   EXPECT_DOUBLE_EQ(volts.theta2_dot.scale(), M_PI / 180);
   EXPECT_DOUBLE_EQ(volts.theta2_dot.offset, 0.5);
   EXPECT_EQ(volts.joint1_torque.column, "j");
   EXPECT_EQ(volts.joint1_torque.sign, -1.0);
   EXPECT_DOUBLE_EQ(volts.joint1_torque.scale(), 1.0);
   EXPECT_FALSE(volts.theta1_dot.present());
-  EXPECT_DOUBLE_EQ(ColumnUnitScale(ColumnUnit::kMillisecond), 1e-3);
-  EXPECT_DOUBLE_EQ(ColumnUnitScale(ColumnUnit::kDegree), M_PI / 180);
 
   const auto refuses = [&](const std::string& text, const std::string& field, const std::string& fragment) {
     const std::string p = dir.Write("bad.yaml", text);
@@ -148,13 +150,63 @@ TEST(ColumnMap, DescribesEachColumnsUnitsAndOffset) {
   refuses(base + "  input: {column: u, unit: V}\n  joint1_torque: {column: j, unit: V}\n", "columns.joint1_torque.unit",
           "'V'");
   refuses(base + "  input: {column: u, unit: V}\n  theta1_dot: {column: r, unit: rad}\n", "columns.theta1_dot.unit",
-          "rad/s or deg/s");
+          "unit 'rad' is wrong (expected an angular speed: rad/s");
   // A missing required column states its units once each; a column without its header name.
   refuses(base, "columns.input", "missing (expected {column: <header name>, unit: V or N*m})");
   refuses(base + "  input: {unit: V}\n", "columns.input.column", "missing");
   refuses(base + "  input: {column: \"\", unit: V}\n", "columns.input.column", "empty");
   refuses(base + "  input: [u, V]\n", "columns.input", "expected a map");
   refuses(base + "  input: {column: u, unit: V, sign: 0.5}\n", "columns.input.sign", "1 or -1");
+}
+
+// A column map's units are every spelling of the column's dimension that quantities take
+// (common/quantity.h): the same motion logged in ms, mrad, rpm and mN*m reads as in s, rad,
+// rad/s and N*m.
+TEST(ColumnMap, TakesEverySpellingOfTheColumnsDimension) {
+  TempDir dir;
+  std::string si = "t,a,b,r,u\n", milli = "t,a,b,r,u\n";
+  for (int i = 0; i < 200; ++i) {
+    const double t = 0.002 * i, a = 0.3 * std::sin(3 * t), b = 0.5 * std::cos(3 * t), r = 0.9 * std::cos(3 * t),
+                 u = 0.1 * std::sin(5 * t);
+    si += fmt::format("{},{},{},{},{}\n", t, a, b, r, u);
+    milli += fmt::format("{},{},{},{},{}\n", 1e3 * t, 1e3 * a, 1e3 * b, r * 30 / M_PI, 1e3 * u);
+  }
+  const auto read = [&](const std::string& name, const std::string& csv, const char* time, const char* angle,
+                        const char* rate, const char* torque) {
+    const ColumnMap map = ReadColumnMap(dir.Write(name + ".yaml",
+        fmt::format("columns:\n  time: {{column: t, unit: {}}}\n  theta1: {{column: a, unit: {}}}\n"
+                    "  theta2: {{column: b, unit: {}}}\n  theta1_dot: {{column: r, unit: {}}}\n"
+                    "  input: {{column: u, unit: {}}}\n",
+                    time, angle, angle, rate, torque)));
+    return ReadMotionLog(dir.Write(name + ".csv", csv), &map);
+  };
+  const MotionLog a = read("si", si, "s", "rad", "rad/s", "N*m"), b = read("milli", milli, "ms", "mrad", "rpm", "mN*m");
+  EXPECT_EQ(b.input_unit, InputUnit::kNewtonMetre);
+  ASSERT_EQ(a.size(), 200u);
+  ASSERT_EQ(b.size(), a.size());
+  // The conversions differ from the SI file only by the rounding of the decimal text: 1e-12.
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_NEAR(b.t[i], a.t[i], 1e-12) << i;
+    EXPECT_NEAR(b.theta1[i], a.theta1[i], 1e-12) << i;
+    EXPECT_NEAR(b.theta2[i], a.theta2[i], 1e-12) << i;
+    EXPECT_NEAR(b.theta1_dot[i], a.theta1_dot[i], 1e-12) << i;
+    EXPECT_NEAR(b.input[i], a.input[i], 1e-12) << i;
+  }
+  EXPECT_NEAR(b.theta1[100], 0.3 * std::sin(3 * 0.2), 1e-12);
+  // Microseconds and minutes are times too, millivolts a voltage; minutes are not an angle.
+  const auto map = [&](const char* time, const char* angle) {
+    return fmt::format("columns:\n  time: {{column: t, unit: {}}}\n  theta1: {{column: a, unit: {}}}\n"
+                       "  theta2: {{column: b, unit: deg}}\n  input: {{column: u, unit: mV}}\n",
+                       time, angle);
+  };
+  const ColumnMap us = ReadColumnMap(dir.Write("us.yaml", map("us", "mrad")));
+  EXPECT_DOUBLE_EQ(us.time.scale(), 1e-6);
+  EXPECT_DOUBLE_EQ(us.theta1.scale(), 1e-3);
+  EXPECT_EQ(us.input_unit(), InputUnit::kVolt);
+  EXPECT_DOUBLE_EQ(us.input.scale(), 1e-3);
+  EXPECT_DOUBLE_EQ(ReadColumnMap(dir.Write("min.yaml", map("min", "rad"))).time.scale(), 60.0);
+  const std::string wrong = dir.Write("wrong.yaml", map("s", "min"));
+  ExpectInputError([&] { ReadColumnMap(wrong); }, "columns.theta1.unit", "unit 'min' is wrong (expected an angle: rad, mrad or deg)");
 }
 
 TEST(MotionLog, ColumnMapConvertsAndNotesNanRows) {

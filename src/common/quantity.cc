@@ -111,6 +111,11 @@ const Spelling* FindSpelling(const std::string& spelled, Unit unit) {
   return nullptr;
 }
 
+// The message for a unit of the wrong dimension (or none known): what was given, what is taken.
+std::string WrongUnit(const std::string& spelled, const std::string& expected) {
+  return fmt::format("unit '{}' is wrong (expected {})", spelled, expected);
+}
+
 // The number `digits` (as from_chars read it) times 10^shift, rounded once: the shift is added
 // to the exponent written in the text. False when the result is out of range.
 bool ShiftedNumber(std::string_view digits, int shift, double& value) {
@@ -165,6 +170,23 @@ std::string UnitExpectation(Unit unit) {
   return out;
 }
 
+std::string UnitExpectation(const std::vector<Unit>& units) {
+  std::string out;
+  for (const Unit unit : units) out += (out.empty() ? "" : ", or ") + UnitExpectation(unit);
+  return out;
+}
+
+SpelledUnit ParseUnit(std::string_view spelled, const std::vector<Unit>& units, const std::string& source,
+                      const std::string& field) {
+  const std::string normal = Normalise(spelled);
+  for (const Unit unit : units) {
+    const Spelling* s = normal.empty() ? nullptr : FindSpelling(normal, unit);
+    if (s) return {unit, std::pow(10.0, s->exponent) * s->factor};
+  }
+  if (normal.empty()) throw InputError(source, field, fmt::format("empty (expected {})", UnitExpectation(units)));
+  throw InputError(source, field, WrongUnit(normal, UnitExpectation(units)));
+}
+
 double ParseFraction(std::string_view text, const std::string& source, const std::string& field) {
   while (!text.empty() && text.back() == ' ') text.remove_suffix(1);
   const bool percent = !text.empty() && text.back() == '%';
@@ -191,7 +213,7 @@ double ParseQuantity(std::string_view text, Unit unit, const std::string& source
     if (spelled.empty()) {
       throw InputError(source, field, fmt::format("'{}' has no unit (expected {})", text, UnitExpectation(unit)));
     }
-    throw InputError(source, field, fmt::format("unit '{}' is wrong (expected {})", spelled, UnitExpectation(unit)));
+    throw InputError(source, field, WrongUnit(spelled, UnitExpectation(unit)));
   }
   const std::string_view digits(first, static_cast<std::size_t>(ptr - first));
   if (!ShiftedNumber(digits, spelling->exponent, value) || !std::isfinite(value * spelling->factor)) {

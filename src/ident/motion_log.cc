@@ -19,28 +19,6 @@ constexpr std::size_t kMinSamples = 20;
 constexpr double kGapFactor = 5.0;     // a step longer than this many median steps is a gap
 constexpr double kMinMotion = 1e-3;    // rad: θ1 and θ2 both moving less than this is no motion
 
-// The unit names a column's `unit` field takes, each once ("V or N*m"; the other spellings of
-// N*m are left out): the expectation a missing column's message states.
-class UnitNames {
- public:
-  void Text(const char*, const std::string&, const char*, bool = false) {}
-  void Quantity(const char*, double, Unit, const Bounds&, const char*, bool = false) {}
-  template <class E>
-  void Choice(const char* name, const E&, typename NameList<E>::Self names, const char*, bool = false) {
-    if (std::string(name) != "unit") return;
-    std::vector<E> seen;
-    for (const auto& n : names) {
-      if (std::find(seen.begin(), seen.end(), n.value) != seen.end()) continue;
-      seen.push_back(n.value);
-      list_ += (list_.empty() ? "" : " or ") + std::string(n.name);
-    }
-  }
-  const std::string& list() const noexcept { return list_; }
-
- private:
-  std::string list_;
-};
-
 // Reads one column of a map, `columns.<name>`, through ColumnSpec's description; the empty
 // column and the sign's two values are checked here, beside it.
 void ReadColumnSpec(const YAML::Node& columns, const char* name, bool required, ColumnSpec& spec,
@@ -49,9 +27,9 @@ void ReadColumnSpec(const YAML::Node& columns, const char* name, bool required, 
   const YAML::Node node = columns[name];
   if (!node) {
     if (required) {
-      UnitNames units;
-      ColumnSpec::VisitFields(spec, units);
-      throw InputError(source, where, fmt::format("missing (expected {{column: <header name>, unit: {}}})", units.list()));
+      std::string units;
+      for (const Unit unit : ColumnUnits(spec.quantity)) units += (units.empty() ? "" : " or ") + std::string(UnitName(unit));
+      throw InputError(source, where, fmt::format("missing (expected {{column: <header name>, unit: {}}})", units));
     }
     return;
   }
@@ -60,6 +38,7 @@ void ReadColumnSpec(const YAML::Node& columns, const char* name, bool required, 
   ColumnSpec::VisitFields(spec, reader);
   reader.Finish();
   if (spec.column.empty()) throw InputError(source, where + ".column", "empty (expected a column name of the CSV header)");
+  spec.ReadUnit(source, where + ".unit");
   if (spec.sign != 1.0 && spec.sign != -1.0) throw InputError(source, where + ".sign", "expected 1 or -1");
   yaml::FieldChecker check(source, where + ".");
   ColumnSpec::VisitFields(spec, check);
@@ -117,14 +96,17 @@ RawLog RowsThroughMap(const io::TextTable& table, const ColumnMap& map, const st
             cd1 = column(map.theta1_dot, "theta1_dot"), cd2 = column(map.theta2_dot, "theta2_dot"),
             cu = column(map.input, "input"), cj = column(map.joint1_torque, "joint1_torque");
   raw.has_joint1_torque = cj >= 0;
-  const auto value = [&](std::size_t r, int c, const ColumnSpec& s) {
-    return c < 0 ? NAN : s.sign * s.scale() * Cell(table, r, c, path) + s.offset;
+  const auto scale = [](const ColumnSpec& s) { return s.present() ? s.scale() : 0.0; };
+  const double scales[] = {scale(map.time),       scale(map.theta1), scale(map.theta2),         scale(map.theta1_dot),
+                           scale(map.theta2_dot), scale(map.input),  scale(map.joint1_torque)};
+  const auto value = [&](std::size_t r, int c, const ColumnSpec& s, int k) {
+    return c < 0 ? NAN : s.sign * scales[k] * Cell(table, r, c, path) + s.offset;
   };
   raw.rows.resize(table.rows.size());
   for (std::size_t r = 0; r < raw.rows.size(); ++r) {
-    raw.rows[r] = {value(r, ct, map.time),        value(r, c1, map.theta1), value(r, c2, map.theta2),
-                   value(r, cd1, map.theta1_dot), value(r, cd2, map.theta2_dot), value(r, cu, map.input),
-                   value(r, cj, map.joint1_torque), 0};
+    raw.rows[r] = {value(r, ct, map.time, 0),        value(r, c1, map.theta1, 1),         value(r, c2, map.theta2, 2),
+                   value(r, cd1, map.theta1_dot, 3), value(r, cd2, map.theta2_dot, 4), value(r, cu, map.input, 5),
+                   value(r, cj, map.joint1_torque, 6), 0};
   }
   return raw;
 }
@@ -304,22 +286,22 @@ std::pair<std::size_t, std::size_t> WindowSamples(const MotionLog& log, double f
 }  // namespace
 
 
-double ColumnUnitScale(ColumnUnit unit) noexcept {
-  // The factors of the one table of unit spellings (common/quantity.h), looked up once.
-  static const double millisecond = UnitScale("ms", Unit::kSecond);
-  static const double degree = UnitScale("deg", Unit::kRadian);
-  static const double degree_per_second = UnitScale("deg/s", Unit::kRadianPerSecond);
-  switch (unit) {
-    case ColumnUnit::kMillisecond: return millisecond;
-    case ColumnUnit::kDegree: return degree;
-    case ColumnUnit::kDegreePerSecond: return degree_per_second;
-    case ColumnUnit::kSecond:
-    case ColumnUnit::kRadian:
-    case ColumnUnit::kRadianPerSecond:
-    case ColumnUnit::kVolt:
-    case ColumnUnit::kNewtonMetre: return 1.0;
+std::vector<Unit> ColumnUnits(ColumnQuantity quantity) {
+  switch (quantity) {
+    case ColumnQuantity::kTime: return {Unit::kSecond};
+    case ColumnQuantity::kAngle: return {Unit::kRadian};
+    case ColumnQuantity::kRate: return {Unit::kRadianPerSecond};
+    case ColumnQuantity::kInput: return {Unit::kVolt, Unit::kNewtonMeter};
+    case ColumnQuantity::kTorque: return {Unit::kNewtonMeter};
   }
-  return 1.0;
+  return {};
+}
+
+const char* ColumnUnitDoc(ColumnQuantity quantity) {
+  static const auto doc = [](ColumnQuantity q) { return "the column's unit, any spelling of " + UnitExpectation(ColumnUnits(q)); };
+  static const std::string docs[] = {doc(ColumnQuantity::kTime), doc(ColumnQuantity::kAngle), doc(ColumnQuantity::kRate),
+                                     doc(ColumnQuantity::kInput), doc(ColumnQuantity::kTorque)};
+  return docs[static_cast<int>(quantity)].c_str();
 }
 
 ColumnMap ReadColumnMap(const std::string& path) {

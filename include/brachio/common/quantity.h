@@ -12,6 +12,7 @@
 
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace brachio {
 
@@ -52,6 +53,20 @@ double UnitScale(std::string_view spelling, Unit unit);
 
 /// What a field of `unit` takes, for messages: "a length: m, km, cm, mm or um".
 std::string UnitExpectation(Unit unit);
+/// What a field that takes any of `units` takes: "a voltage: V or mV, or a torque: N*m, ...".
+std::string UnitExpectation(const std::vector<Unit>& units);
+
+/// A unit as spelled in a file, read: the SI unit of its dimension and the factor to it.
+struct SpelledUnit {
+  Unit unit = Unit::kDimensionless;
+  double factor = 1.0;
+};
+/// Reads a unit alone ("ms", "deg/s", "N m"), spelled as ParseQuantity takes it, as a unit of the
+/// first of `units` whose dimension it spells. Throws InputError(source, field) as ParseQuantity
+/// does for a unit of another dimension ("unit 'kg' is wrong (expected a time: s, ms, us or min)")
+/// or none.
+SpelledUnit ParseUnit(std::string_view spelled, const std::vector<Unit>& units, const std::string& source,
+                      const std::string& field);
 
 /// Parses a fraction written as a percentage ("30 %") or bare ("0.3") and returns it (0.3).
 /// Throws InputError(source, field) when the text is neither; the range is the caller's.

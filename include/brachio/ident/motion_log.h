@@ -43,26 +43,13 @@ inline const char* InputUnitName(InputUnit unit) noexcept { return NameOf(unit, 
 /// offset (the angles and their rates do).
 enum class ColumnQuantity { kTime, kAngle, kRate, kInput, kTorque };
 
-/// A unit a column of a column map may be written in.
-enum class ColumnUnit { kSecond, kMillisecond, kRadian, kDegree, kRadianPerSecond, kDegreePerSecond, kVolt, kNewtonMetre };
+/// The units a kind of column may be written in, by dimension (an input: a voltage or a torque);
+/// each takes every spelling of its dimension that quantities take (common/quantity.h).
+std::vector<Unit> ColumnUnits(ColumnQuantity quantity);
 
-/// The factor from `unit` to SI (deg → rad: π/180).
-double ColumnUnitScale(ColumnUnit unit) noexcept;
-
-/// The spellings each kind of column takes for its unit (N*m also as "N m", "N·m" and "Nm").
-inline constexpr ChoiceName<ColumnUnit> kTimeUnitNames[] = {{"s", ColumnUnit::kSecond}, {"ms", ColumnUnit::kMillisecond}};
-inline constexpr ChoiceName<ColumnUnit> kAngleUnitNames[] = {{"rad", ColumnUnit::kRadian}, {"deg", ColumnUnit::kDegree}};
-inline constexpr ChoiceName<ColumnUnit> kRateUnitNames[] = {{"rad/s", ColumnUnit::kRadianPerSecond},
-                                                            {"deg/s", ColumnUnit::kDegreePerSecond}};
-inline constexpr ChoiceName<ColumnUnit> kInputColumnUnitNames[] = {{"V", ColumnUnit::kVolt},
-                                                                   {"N*m", ColumnUnit::kNewtonMetre},
-                                                                   {"N m", ColumnUnit::kNewtonMetre},
-                                                                   {"N\xC2\xB7m", ColumnUnit::kNewtonMetre},
-                                                                   {"Nm", ColumnUnit::kNewtonMetre}};
-inline constexpr ChoiceName<ColumnUnit> kTorqueUnitNames[] = {{"N*m", ColumnUnit::kNewtonMetre},
-                                                              {"N m", ColumnUnit::kNewtonMetre},
-                                                              {"N\xC2\xB7m", ColumnUnit::kNewtonMetre},
-                                                              {"Nm", ColumnUnit::kNewtonMetre}};
+/// The description of a kind of column's `unit` field: "the column's unit, any spelling of a
+/// time: s, ms, us or min" (a static string).
+const char* ColumnUnitDoc(ColumnQuantity quantity);
 
 /// One column of a column map: value_SI = sign · scale(unit) · raw + offset.
 struct ColumnSpec {
@@ -70,26 +57,24 @@ struct ColumnSpec {
 
   ColumnQuantity quantity;  ///< what it holds (set by ColumnMap, not read)
   std::string column;   ///< header name in the CSV; empty: the quantity is absent
-  ColumnUnit unit = ColumnUnit::kSecond;  ///< as the file names it; scale() converts to SI
+  std::string unit;     ///< as the file spells it, a unit of one of ColumnUnits(quantity)
   double sign = 1.0;    ///< +1 or −1
   double offset = 0.0;  ///< SI, added after scaling and the sign
   bool present() const noexcept { return !column.empty(); }
+  /// `unit` read: its SI unit and the factor to it. Throws InputError(source, field) for a unit
+  /// none of ColumnUnits(quantity) takes.
+  SpelledUnit ReadUnit(const std::string& source = "", const std::string& field = "unit") const {
+    return ParseUnit(unit, ColumnUnits(quantity), source, field);
+  }
   /// The unit conversion to SI.
-  double scale() const noexcept { return ColumnUnitScale(unit); }
+  double scale() const { return ReadUnit().factor; }
 
   /// The fields of one column, `columns.<name>` in the file. The sign's two values are checked
   /// beside this description (Bounds holds an interval, not a set).
   template <class Self, class V>
   static void VisitFields(Self& self, V& v) {
     v.Text("column", self.column, "header name in the CSV");
-    const char* unit = "the column's unit";
-    switch (self.quantity) {
-      case ColumnQuantity::kTime: v.Choice("unit", self.unit, kTimeUnitNames, unit); break;
-      case ColumnQuantity::kAngle: v.Choice("unit", self.unit, kAngleUnitNames, unit); break;
-      case ColumnQuantity::kRate: v.Choice("unit", self.unit, kRateUnitNames, unit); break;
-      case ColumnQuantity::kInput: v.Choice("unit", self.unit, kInputColumnUnitNames, unit); break;
-      case ColumnQuantity::kTorque: v.Choice("unit", self.unit, kTorqueUnitNames, unit); break;
-    }
+    v.Text("unit", self.unit, ColumnUnitDoc(self.quantity));
     v.Quantity("sign", self.sign, Unit::kDimensionless, Bounds::Any(), "1 or -1, applied after the unit", true);
     if (self.quantity == ColumnQuantity::kAngle) {
       v.Quantity("offset", self.offset, Unit::kRadian, Bounds::Any(), "added after the unit and the sign", true);
@@ -112,9 +97,7 @@ struct ColumnMap {
   NanRows nan = NanRows::kSkip;
 
   /// The elbow input's unit, from the input column's.
-  InputUnit input_unit() const noexcept {
-    return input.unit == ColumnUnit::kVolt ? InputUnit::kVolt : InputUnit::kNewtonMetre;
-  }
+  InputUnit input_unit() const { return input.ReadUnit().unit == Unit::kVolt ? InputUnit::kVolt : InputUnit::kNewtonMetre; }
 
   /// The top-level fields beside `columns`.
   template <class Self, class V>
