@@ -477,8 +477,11 @@ TEST(DecimatedTrajectory, KeepsEvenlySpacedSamplesUnderItsBoundAndTheLast) {
     const std::vector<brachio::sim::Sample> kept = plot.Samples();
     ASSERT_GE(kept.size(), 2u);
     EXPECT_LE(kept.size(), DecimatedTrajectory::kMaxPlotSamples + 1);  // the last one besides
-    if (n >= DecimatedTrajectory::kMaxPlotSamples) EXPECT_GE(kept.size(), DecimatedTrajectory::kMaxPlotSamples / 2);
-    if (n < DecimatedTrajectory::kMaxPlotSamples) EXPECT_EQ(kept.size(), n);
+    if (n >= DecimatedTrajectory::kMaxPlotSamples) {
+      EXPECT_GE(kept.size(), DecimatedTrajectory::kMaxPlotSamples / 2);
+    } else {
+      EXPECT_EQ(kept.size(), n);
+    }
     EXPECT_EQ(kept.front().t, 0.0);
     EXPECT_EQ(kept.back().t, static_cast<double>(n - 1));
     const double stride = kept[1].t - kept[0].t;
