@@ -51,22 +51,30 @@ std::string QuantityTypeName(Unit unit) {
   return fmt::format("{} [{}]", DimensionWord(unit), UnitName(unit));
 }
 
-CLI::Option* AddQuantityOption(CLI::App* cmd, const std::string& name, double& target, Unit unit,
-                               const std::string& description) {
-  const std::string flag = LongName(name);
-  CLI::Option* o = cmd->add_option_function<std::string>(
-      name, [&target, unit, flag](const std::string& text) { target = ParseQuantity(text, unit, flag, "", BareNumber::kAllowed); },
-      description);
-  return o->type_name(QuantityTypeName(unit))->default_str(FormatNumber(target));
-}
+namespace {
 
-CLI::Option* AddQuantityOption(CLI::App* cmd, const std::string& name, std::optional<double>& target, Unit unit,
+// The option `name` whose value the quantity parser reads into `target` (a double or an
+// optional one), errors naming the flag.
+template <class Target>
+CLI::Option* AddParsedQuantity(CLI::App* cmd, const std::string& name, Target& target, Unit unit,
                                const std::string& description) {
   const std::string flag = LongName(name);
   CLI::Option* o = cmd->add_option_function<std::string>(
       name, [&target, unit, flag](const std::string& text) { target = ParseQuantity(text, unit, flag, "", BareNumber::kAllowed); },
       description);
   return o->type_name(QuantityTypeName(unit));
+}
+
+}  // namespace
+
+CLI::Option* AddQuantityOption(CLI::App* cmd, const std::string& name, double& target, Unit unit,
+                               const std::string& description) {
+  return AddParsedQuantity(cmd, name, target, unit, description)->default_str(FormatNumber(target));
+}
+
+CLI::Option* AddQuantityOption(CLI::App* cmd, const std::string& name, std::optional<double>& target, Unit unit,
+                               const std::string& description) {
+  return AddParsedQuantity(cmd, name, target, unit, description);
 }
 
 std::vector<double> ParseQuantityList(const std::string& text, char separator, const std::string& flag,
