@@ -91,6 +91,8 @@ add_library(brachio_core
   src/common/stop_signals.cc
   src/common/suggest.cc
   src/common/yaml_io.cc
+  src/world/ladder.cc
+  src/world/ladder_yaml.cc
   src/model/parameters.cc
   src/model/dynamics.cc
   src/model/model_io.cc

@@ -25,7 +25,8 @@ brachio::config::ControllerConfig LadderConfig() {
   const auto m = brachio::model::LoadModel("table1");
   brachio::config::ControllerConfig c;
   c.model = m;
-  c.rungs.push_back({0.6, 3.3587702432});  // the ladder design for 0.6 m on table1
+  c.ladder = brachio::world::Ladder::Regular(0.6);
+  c.rungs.push_back({3.3587702432, brachio::config::RungArm::kEither});  // the ladder design for 0.6 m on table1
   c.provenance.tool = "bench";
   return c;
 }

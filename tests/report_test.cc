@@ -130,7 +130,8 @@ TEST(Report, LadderNumbersAreTheLibrarys) {
   // The locomotion time: the runtime controller and the simulated robot, the report's seeds.
   config::ControllerConfig cfg;
   cfg.model = model::LoadModel("table1");
-  cfg.rungs = {{0.6, omega}};
+  cfg.ladder = brachio::world::Ladder::Regular(0.6);
+  cfg.rungs = {{omega, brachio::config::RungArm::kEither}};
   runtime::SupervisorOptions task;
   task.start = runtime::TaskStart::kCeiling;
   task.rungs = 1;
@@ -173,7 +174,8 @@ TEST(Report, LocomotionNumbersAreTheLibrarys) {
   const auto rows = ComparisonTable();
   config::ControllerConfig cfg;
   cfg.model = model::LoadModel("table1");
-  cfg.rungs = {{0.6, Ladder("table1", 0.6)}};
+  cfg.ladder = brachio::world::Ladder::Regular(0.6);
+  cfg.rungs = {{Ladder("table1", 0.6), brachio::config::RungArm::kEither}};
   runtime::SupervisorOptions task;
   task.start = runtime::TaskStart::kCeiling;
   task.rungs = 3;

@@ -43,7 +43,8 @@ double LadderOmega(const brachio::model::RobotModel& m) {
 cfg::ControllerConfig Config(const brachio::model::RobotModel& m, double omega) {
   cfg::ControllerConfig c;
   c.model = m;
-  c.rungs.push_back({kSpacing, omega});
+  c.ladder = brachio::world::Ladder::Regular(kSpacing);
+  c.rungs.push_back({omega, cfg::RungArm::kEither});
   c.provenance = cfg::MakeProvenance("runtime_no_allocation_test");
   return c;
 }

@@ -260,7 +260,7 @@ TEST_F(SwingUpCli, SearchWritesACheckedConfig) {
   EXPECT_EQ(gains.energy_ratio, ratio);
   EXPECT_NEAR(gains.omega, kLadderOmega, 1e-6);
   ASSERT_EQ(c.rungs.size(), 1u);
-  EXPECT_EQ(c.rungs[0].spacing, 0.6);
+  EXPECT_EQ(c.ladder.spacing(), 0.6);
 
   EXPECT_EQ(gains.kick.voltage, 3.0);  // the kick the design used travels with the gains
   EXPECT_EQ(gains.kick.duration, 0.1);

@@ -18,11 +18,19 @@ int Check(const ConfigCheckOptions& o) {
   const config::ControllerConfig c = config::LoadConfig(o.file);
   if (o.json) {
     nlohmann::json rungs = nlohmann::json::array();
-    for (const auto& r : c.rungs) rungs.push_back({{"spacing", r.spacing}, {"omega", r.omega}});
+    for (std::size_t i = 0; i < c.rungs.size(); ++i) {
+      nlohmann::json rung = {{"omega", c.rungs[i].omega}, {"arm", NameOf(c.rungs[i].arm)}};
+      if (!c.ladder.regular()) {
+        const world::Swing s = world::RungSwing(c.ladder, i);
+        rung["target"] = {{"x", s.target.x}, {"y", s.target.y}};
+        rung["center"] = world::SwingCenter(s);
+      }
+      rungs.push_back(rung);
+    }
     nlohmann::json j = {{"valid", true}, {"file", o.file}, {"schema_version", c.schema_version},
-                        {"law", c.LawKind()}, {"rungs", rungs}, {"model", c.model.name},
+                        {"law", c.LawKind()}, {"ladder", world::Describe(c.ladder)}, {"rungs", rungs}, {"model", c.model.name},
                         {"control_rate", c.control_rate}, {"gripper_open_lead", c.gripper_open_lead},
-                        {"capture_tolerance", c.capture_tolerance}, {"tool", c.provenance.tool},
+                        {"capture_tolerance", c.capture_tolerance}, {"capture_max_speed", c.capture_max_speed}, {"tool", c.provenance.tool},
                         {"git_revision", c.provenance.git_revision}, {"created", c.provenance.created}};
     if (c.swingup) j[c.LawKind()] = config::LawFieldsJson(*c.swingup);
     if (!c.provenance.problem.empty()) j["problem"] = {{"file", c.provenance.problem}, {"sha256", c.provenance.problem_sha256}};

@@ -209,7 +209,7 @@ int RunRobustLadder(const design::DesignProblem& p, const design::ProblemModels&
   }
   if (f.json) {
     nlohmann::json j = RobustJson(f, u, r.robust, r.nominal, r.wall_seconds);
-    j["spacing"] = cfg.rungs.front().spacing;
+    j["spacing"] = cfg.ladder.Gap(0);
     j["omega"] = cfg.rungs.front().omega;
     j["c2_scale"] = r.scale;
     j["compensated_c2"] = cfg.model.parameters.c2;
@@ -217,7 +217,7 @@ int RunRobustLadder(const design::DesignProblem& p, const design::ProblemModels&
     std::cout << j.dump(2) << "\n";
   } else {
     std::cout << fmt::format("brachio design ladder --robust: d = {} m on {}, over {} ({} samples per candidate, {} candidates)\n",
-                             cfg.rungs.front().spacing, m.plant.name, f.robust, o.samples, r.candidates.size());
+                             cfg.ladder.Gap(0), m.plant.name, f.robust, o.samples, r.candidates.size());
     std::cout << fmt::format("  nominal          omega {:.6f} rad/s, c2 compensated as modelled: p = {:.3f} [{:.3f}, {:.3f}]\n",
                              r.candidates.front().omega, r.nominal.success_probability, r.nominal.interval.low,
                              r.nominal.interval.high);

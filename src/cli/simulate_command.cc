@@ -230,16 +230,24 @@ Simulation BuildSimulation(const SimulateOptions& o, const SimulateInputs& in) {
     s.options.bars.emplace_back(v[0], v[1]);
   }
   SimulateOptions resolved = o;
-  if (in.cfg && o.start.empty() && o.initial.empty()) {
-    const double spacing = in.cfg->rungs[static_cast<std::size_t>(o.rung - 1)].spacing;
-    if (in.cfg->swingup) {
-      resolved.start = "hanging";  // a swing-up starts hanging and swings toward the bar ahead
-      if (s.options.bars.empty()) s.options.bars.emplace_back(spacing, 0.0);
-    } else {
-      resolved.start = fmt::format("ladder:{}", spacing);
-    }
+  const bool config_start = in.cfg && o.start.empty() && o.initial.empty();
+  if (config_start && in.cfg->swingup) {
+    resolved.start = "hanging";  // a swing-up starts hanging and swings toward bar 1
+    const world::Point bar = world::SwingUpSwing(in.cfg->ladder).TargetOffset();
+    if (s.options.bars.empty()) s.options.bars.emplace_back(bar.x, bar.y);
   }
-  s.x0 = MakeStart(resolved, in.plant.parameters, s.options.bars, s.start_description);
+  if (config_start && !in.cfg->swingup) {
+    // Rung I starts from the pose the robot has there: its hands on bars I - 1 and I, aiming at I + 1.
+    const world::Swing swing = world::RungSwing(in.cfg->ladder, static_cast<std::size_t>(o.rung - 1));
+    const world::Point rear = swing.RearOffset(), target = swing.TargetOffset();
+    model::RequireReachable(in.plant.parameters, world::Distance(swing.rear, swing.pivot), o.config, "ladder");
+    s.x0 = model::TwoBarPose(in.plant.parameters, model::Vector2(rear.x, rear.y));
+    if (s.options.bars.empty()) s.options.bars.emplace_back(target.x, target.y);
+    s.start_description = fmt::format("rung {} of the config: on bars {:.4g} m apart, the next {:.4g} m ahead, {:+.4g} m up",
+                                      o.rung, world::Distance(swing.rear, swing.pivot), target.x, target.y);
+  } else {
+    s.x0 = MakeStart(resolved, in.plant.parameters, s.options.bars, s.start_description);
+  }
   if (std::abs(s.x0[1]) >= in.plant.limits.theta2) {
     throw InputError(o.initial.empty() ? "--start" : "--initial", "",
                      fmt::format("theta2 = {} rad starts at or beyond the model's limit of {} rad", FormatNumber(s.x0[1]),

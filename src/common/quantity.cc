@@ -39,6 +39,7 @@ const Dimension& DimensionOf(Unit unit) {
       "a viscous friction", {{"N*m*s/rad"}, {"N*m*s"}, {"mN*m*s/rad", -3}, {"mN*m*s", -3}}};
   static const Dimension kNewtonMeter{"a torque", {{"N*m"}, {"Nm"}, {"mN*m", -3}, {"mNm", -3}}};
   static const Dimension kNewtonMeterPerVolt{"a torque constant", {{"N*m/V"}, {"Nm/V"}, {"mN*m/V", -3}, {"mNm/V", -3}}};
+  static const Dimension kMeterPerSecond{"a speed", {{"m/s"}, {"cm/s", -2}, {"mm/s", -3}}};
   static const Dimension kMeterPerSecond2{"an acceleration", {{"m/s^2"}, {"cm/s^2", -2}, {"mm/s^2", -3}}};
   static const Dimension kVolt{"a voltage", {{"V"}, {"mV", -3}}};
   static const Dimension kRadian{"an angle", {{"rad"}, {"mrad", -3}, {"deg", 0, kDegree}}};
@@ -55,6 +56,7 @@ const Dimension& DimensionOf(Unit unit) {
     case Unit::kNewtonMeterSecond: return kNewtonMeterSecond;
     case Unit::kNewtonMeter: return kNewtonMeter;
     case Unit::kNewtonMeterPerVolt: return kNewtonMeterPerVolt;
+    case Unit::kMeterPerSecond: return kMeterPerSecond;
     case Unit::kMeterPerSecond2: return kMeterPerSecond2;
     case Unit::kVolt: return kVolt;
     case Unit::kRadian: return kRadian;
@@ -143,6 +145,7 @@ std::string_view UnitName(Unit unit) noexcept {
     case Unit::kNewtonMeterSecond: return "N*m*s/rad";
     case Unit::kNewtonMeter: return "N*m";
     case Unit::kNewtonMeterPerVolt: return "N*m/V";
+    case Unit::kMeterPerSecond: return "m/s";
     case Unit::kMeterPerSecond2: return "m/s^2";
     case Unit::kVolt: return "V";
     case Unit::kRadian: return "rad";

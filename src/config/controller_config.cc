@@ -15,6 +15,7 @@
 #include "brachio/model/model_io.h"
 #include "common/yaml_io.h"
 #include "config/law_yaml.h"
+#include "world/ladder_yaml.h"
 
 namespace brachio::config {
 
@@ -25,9 +26,27 @@ const char* ControllerConfig::LawKind() const noexcept {
 bool ControllerConfig::operator==(const ControllerConfig& o) const noexcept {
   return schema_version == o.schema_version && model.name == o.model.name &&
          model.description == o.model.description && model.parameters == o.model.parameters &&
-         model.limits == o.model.limits && swingup == o.swingup && rungs == o.rungs &&
+         model.limits == o.model.limits && swingup == o.swingup && ladder == o.ladder && rungs == o.rungs &&
          control_rate == o.control_rate && gripper_open_lead == o.gripper_open_lead &&
-         capture_tolerance == o.capture_tolerance && watchdog == o.watchdog && provenance == o.provenance;
+         capture_tolerance == o.capture_tolerance && capture_max_speed == o.capture_max_speed &&
+         watchdog == o.watchdog && robot == o.robot && link == o.link && validation == o.validation &&
+         provenance == o.provenance;
+}
+
+std::size_t ControllerConfig::RungFor(std::size_t swing, int pivot_arm) const noexcept {
+  if (!ladder.regular()) return std::min(swing, rungs.size() - 1);
+  const RungArm wanted = pivot_arm == 0 ? RungArm::kA : RungArm::kB;
+  for (std::size_t i = 0; i < rungs.size(); ++i) {
+    if (rungs[i].arm == wanted) return i;
+  }
+  return 0;
+}
+
+LawConfig ControllerConfig::RungLaw(std::size_t swing, int pivot_arm) const {
+  LadderLawConfig law;
+  law.omega = rungs.at(RungFor(swing, pivot_arm)).omega;
+  law.center = world::SwingCenter(world::RungSwing(ladder, swing));
+  return law;
 }
 
 namespace {
@@ -37,7 +56,8 @@ namespace {
 // existed; its lower bound (two control periods) depends on the rate and is checked in Validate.
 template <class Self, class V>
 void VisitConfigBody(Self& c, V& v) {
-  v.List("rungs", c.rungs, 1, kMaxRungs, "spacing to the next bar and the ladder omega designed for it");
+  v.Custom("ladder", "a map: spacing or bars (the rows below)", "the bars the config was designed for");
+  v.List("rungs", c.rungs, 1, kMaxRungs, "the ladder omega of each swing (a regular ladder: one, or one per arm)");
   v.Group("timing", ReferenceOnly("the control loop and the grippers"), [&] {
     v.Quantity("control_rate", c.control_rate, Unit::kHertz, Bounds::Between(50.0, 20000.0), ReferenceOnly("ticks of the controller"));
     v.Quantity("gripper_open_lead", c.gripper_open_lead, Unit::kSecond, Bounds::Between(0.0, 1.0),
@@ -48,13 +68,54 @@ void VisitConfigBody(Self& c, V& v) {
   v.Group("capture", ReferenceOnly("when the free gripper has the bar"), [&] {
     v.Quantity("tolerance", c.capture_tolerance, Unit::kMeter, Bounds::Between(0.0, 0.2, true, false),
                ReferenceOnly("gripper-to-bar distance that counts as a capture"));
+    v.Quantity("max_speed", c.capture_max_speed, Unit::kMeterPerSecond, Bounds::Between(0.0, 20.0, true, false),
+               "the fastest arrival the gripper catches", /*optional=*/true);
   });
   v.Group("model", "the controller's model: what the law cancels", [&] {
     v.Text("name", c.model.name, ReferenceOnly("the model's name"));
     v.Text("description", c.model.description, ReferenceOnly("what the model is"), /*optional=*/true);
     model::VisitParametersAndLimits(c.model, v);
   });
+  v.Custom("robot", "a map (the rows below)", "the robot description the config was designed for", /*optional=*/true);
+  v.Custom("link", "a map (the rows below)", "how the link to the robot authenticates", /*optional=*/true);
+  v.Custom("validation", "a map (the rows below)", "the success probability measured on fresh samples", /*optional=*/true);
   v.Group("provenance", ReferenceOnly("what made this config"), [&] { Provenance::VisitFields(c.provenance, v); });
+}
+
+// The optional sections, each a struct with its own description.
+template <class T>
+void ReadOptionalSection(const YAML::Node& root, const char* key, std::optional<T>& out, const std::string& source) {
+  if (!root[key]) return;
+  const YAML::Node node = yaml::RequireMap(root, key, source, "");
+  T value;
+  yaml::ReadFields(node, value, source, std::string(key) + ".");
+  out = value;
+}
+template <class T>
+std::string OptionalSectionYaml(const char* key, const std::optional<T>& value) {
+  if (!value) return "";
+  yaml::FieldWriter writer(2);
+  T::VisitFields(*value, writer);
+  return std::string(key) + ":\n" + writer.text();
+}
+
+// A version 1 file's rungs are {spacing, omega}: the spacings become the ladder's spacing list,
+// read here, and are removed from the rungs read by the body's description.
+world::Ladder ReadVersion1Rungs(YAML::Node& root, const std::string& source) {
+  if (root["ladder"]) throw InputError(source, "ladder", "only in version 2 files (this file is schema_version 1)");
+  const YAML::Node rungs = root["rungs"];
+  if (!rungs || !rungs.IsSequence() || rungs.size() == 0) {
+    throw InputError(source, "rungs", "missing (expected a list of {spacing, omega})");
+  }
+  std::vector<double> spacings;
+  for (std::size_t i = 0; i < rungs.size(); ++i) {
+    const std::string where = fmt::format("rungs[{}].", i);
+    if (!rungs[i].IsMap()) throw InputError(source, where.substr(0, where.size() - 1), "expected {spacing, omega}");
+    spacings.push_back(yaml::ReadQuantity(rungs[i], "spacing", Unit::kMeter, source, where));
+    YAML::Node rung = rungs[i];
+    rung.remove("spacing");
+  }
+  return world::Ladder::FromSpacings(spacings);
 }
 
 constexpr auto kConfigBody = [](auto& c, auto& v) { VisitConfigBody(c, v); };
@@ -90,8 +151,40 @@ int ReadSchemaVersion(const YAML::Node& root, const std::string& source) {
     throw InputError(source, "schema_version",
                      fmt::format("{} is newer than this brachio reads ({}); upgrade brachio", v, kSchemaVersion));
   }
-  if (v < 1) throw InputError(source, "schema_version", fmt::format("{} is not a valid version (expected 1)", v));
+  if (v < 1) {
+    throw InputError(source, "schema_version", fmt::format("{} is not a valid version (expected 1 to {})", v, kSchemaVersion));
+  }
   return v;
+}
+
+}  // namespace
+
+namespace {
+
+// A listed ladder: one rung per swing. A regular one: one rung, or one per arm (A and B).
+void ValidateRungs(const ControllerConfig& c, const std::string& source) {
+  if (!c.ladder.regular()) {
+    if (c.rungs.size() != c.ladder.rungs()) {
+      throw InputError(source, "rungs",
+                       fmt::format("{} rungs for {} bars: expected one per ladder swing ({}: the bars less the two "
+                                   "the robot starts on)",
+                                   c.rungs.size(), c.ladder.bars().size(), c.ladder.rungs()));
+    }
+    return;
+  }
+  if (c.rungs.size() == 1) {
+    if (c.rungs[0].arm != RungArm::kEither) {
+      throw InputError(source, "rungs[0].arm", "a regular ladder's single rung serves both arms (expected either)");
+    }
+    return;
+  }
+  const bool per_arm = c.rungs.size() == 2 && ((c.rungs[0].arm == RungArm::kA && c.rungs[1].arm == RungArm::kB) ||
+                                               (c.rungs[0].arm == RungArm::kB && c.rungs[1].arm == RungArm::kA));
+  if (!per_arm) {
+    throw InputError(source, "rungs",
+                     fmt::format("{} rungs on a regular ladder: expected one, or two with arm A and arm B",
+                                 c.rungs.size()));
+  }
 }
 
 }  // namespace
@@ -101,11 +194,16 @@ void Validate(const ControllerConfig& c, const std::string& source) {
   model::ValidateForTargetDynamics(c.model.parameters, source, "model.parameters.");
   model::Validate(c.model.limits, source, "model.limits.");
   yaml::CheckFields(c, kConfigBody, source, "");
-  for (std::size_t i = 0; i < c.rungs.size(); ++i) {
-    if (!model::Reachable(c.model.parameters, c.rungs[i].spacing)) {
-      throw InputError(source, fmt::format("rungs[{}].spacing", i),
-                       fmt::format("{} is out of range (expected 0 < d < l1 + l2 = {} m)", FormatNumber(c.rungs[i].spacing),
-                                   FormatNumber(c.model.parameters.l1 + c.model.parameters.l2)));
+  world::Validate(c.ladder, c.model.parameters.l1 + c.model.parameters.l2, source, "ladder.");
+  ValidateRungs(c, source);
+  if (c.robot) yaml::CheckFields(*c.robot, [](auto& o, auto& v) { RobotReference::VisitFields(o, v); }, source, "robot.");
+  if (c.validation) {
+    const Validation& val = *c.validation;
+    yaml::CheckFields(val, [](auto& o, auto& v) { Validation::VisitFields(o, v); }, source, "validation.");
+    if (!(val.lower <= val.success && val.success <= val.upper)) {
+      throw InputError(source, "validation.success",
+                       fmt::format("{} is outside its interval [{}, {}]", FormatNumber(val.success),
+                                   FormatNumber(val.lower), FormatNumber(val.upper)));
     }
   }
   if (c.swingup) {
@@ -127,7 +225,23 @@ ControllerConfig ParseConfig(const std::string& text, const std::string& source)
   c.schema_version = ReadSchemaVersion(root, source);
   c.swingup = ReadLawSection(root, source);
   c.model.source = source + " (model)";
-  yaml::FieldReader reader(root, source, "");
+  YAML::Node body = YAML::Clone(root);
+  if (c.schema_version == 1) {
+    c.ladder = ReadVersion1Rungs(body, source);
+    for (const char* key : {"robot", "link", "validation"}) {
+      if (body[key]) throw InputError(source, key, "only in version 2 files (this file is schema_version 1)");
+    }
+    if (body["capture"] && body["capture"]["max_speed"]) {
+      throw InputError(source, "capture.max_speed", "only in version 2 files (this file is schema_version 1)");
+    }
+  } else {
+    c.ladder = world::ReadLadder(yaml::RequireMap(body, "ladder", source, ""), source, "ladder.");
+    yaml::RejectUnknownKeys(body["ladder"], world::LadderKeys(), source, "ladder.");
+  }
+  ReadOptionalSection(body, "robot", c.robot, source);
+  ReadOptionalSection(body, "link", c.link, source);
+  ReadOptionalSection(body, "validation", c.validation, source);
+  yaml::FieldReader reader(body, source, "");
   for (const char* key : {"schema", "schema_version", "law"}) reader.Allow(key);
   VisitConfigBody(c, reader);
   reader.Finish();
@@ -144,7 +258,7 @@ ControllerConfig LoadConfig(const std::string& path, std::string* sha256) {
 std::string ConfigToYaml(const ControllerConfig& c) {
   std::string out;
   out += "# brachio controller config: what the runtime controller executes. Units on every number.\n";
-  out += fmt::format("schema: {}\nschema_version: {}\n", kSchemaName, c.schema_version);
+  out += fmt::format("schema: {}\nschema_version: {}\n", kSchemaName, kSchemaVersion);
   out += fmt::format("law:\n  kind: {}\n", c.LawKind());
   if (c.swingup) {
     const std::string summary = std::visit([](const auto& l) { return std::string(std::decay_t<decltype(l)>::kSummary); },
@@ -152,7 +266,14 @@ std::string ConfigToYaml(const ControllerConfig& c) {
     out += fmt::format("  {}:  # {}\n", LawKindName(*c.swingup), summary);
     out += LawFieldsYaml(*c.swingup, 4);
   }
-  return out + yaml::WriteFields(c, kConfigBody, 0);
+  out += "ladder:  # the bars it was designed for (x ahead, y up, bar 0 at the origin)\n" + world::LadderYaml(c.ladder, 2);
+  std::string body = yaml::WriteFields(c, kConfigBody, 0);
+  // The optional sections go before the provenance, as the description lists them.
+  const std::size_t provenance = body.find("\nprovenance:");
+  const std::string optional = OptionalSectionYaml("robot", c.robot) + OptionalSectionYaml("link", c.link) +
+                               OptionalSectionYaml("validation", c.validation);
+  if (provenance != std::string::npos) body.insert(provenance + 1, optional);
+  return out + body;
 }
 
 nlohmann::json ConfigToJson(const ControllerConfig& c) {
@@ -160,7 +281,11 @@ nlohmann::json ConfigToJson(const ControllerConfig& c) {
   VisitConfigBody(c, json);
   nlohmann::json out = json.json();
   out["schema"] = kSchemaName;
-  out["schema_version"] = c.schema_version;
+  out["schema_version"] = kSchemaVersion;
+  out["ladder"] = world::LadderJson(c.ladder);
+  if (c.robot) out["robot"] = yaml::FieldsToJson(*c.robot);
+  if (c.link) out["link"] = yaml::FieldsToJson(*c.link);
+  if (c.validation) out["validation"] = yaml::FieldsToJson(*c.validation);
   out["law"] = {{"kind", c.LawKind()}};
   if (c.swingup) out["law"][LawKindName(*c.swingup)] = LawFieldsJson(*c.swingup);
   return out;
@@ -170,7 +295,9 @@ std::string ConfigFormatReference() {
   std::string rows = fmt::format("| `schema` |  | `{}` | required | what the file is |\n", kSchemaName);
   rows += fmt::format("| `schema_version` |  | 1 to {} | required | the format's version |\n", kSchemaVersion);
   rows += "| `law.kind` |  | `ladder` or a swing-up law's kind | required | the law before the rungs |\n";
-  return yaml::ReferenceTable(rows + LawsFormatReference() + yaml::FieldsReference<ControllerConfig>(kConfigBody));
+  return yaml::ReferenceTable(rows + LawsFormatReference() + yaml::FieldsReference<ControllerConfig>(kConfigBody) +
+                              world::LadderReferenceRows("ladder.") + yaml::SelfReference<RobotReference>("robot.") +
+                              yaml::SelfReference<LinkSettings>("link.") + yaml::SelfReference<Validation>("validation."));
 }
 
 void SaveConfig(const std::string& path, const ControllerConfig& config) {
@@ -199,16 +326,38 @@ std::string Describe(const ControllerConfig& c) {
     out += fmt::format("kick {} V for {} s, {}; then ", kick ? kick->voltage : 0.0, kick ? kick->duration : 0.0,
                        DescribeLaw(*c.swingup));
   }
-  out += fmt::format("ladder law (eq. 8) over {} rung{}:\n", c.rungs.size(), c.rungs.size() == 1 ? "" : "s");
-  for (std::size_t i = 0; i < c.rungs.size(); ++i) {
-    out += fmt::format("  rung {}: spacing {} m, omega {} rad/s (locomotion time pi/omega = {:.4f} s)\n", i + 1,
-                       c.rungs[i].spacing, c.rungs[i].omega, M_PI / c.rungs[i].omega);
+  out += fmt::format("ladder: {}\n", world::Describe(c.ladder));
+  if (c.ladder.regular()) {
+    for (const Rung& r : c.rungs) {
+      out += fmt::format("  every swing{}: ladder law (eq. 8), omega {} rad/s (locomotion time pi/omega = {:.4f} s)\n",
+                         r.arm == RungArm::kEither ? "" : fmt::format(" pivoting on arm {}", NameOf(r.arm)), r.omega,
+                         M_PI / r.omega);
+    }
+  } else {
+    for (std::size_t i = 0; i < c.rungs.size(); ++i) {
+      const world::Swing s = world::RungSwing(c.ladder, i);
+      const world::Point to = s.TargetOffset();
+      out += fmt::format("  rung {}: to a bar {:.4g} m ahead, {:+.4g} m up; omega {} rad/s about theta_c {:.4g} rad "
+                         "(pi/omega = {:.4f} s)\n",
+                         i + 1, to.x, to.y, c.rungs[i].omega, world::SwingCenter(s), M_PI / c.rungs[i].omega);
+    }
   }
   out += fmt::format("controller model {} ({} kg + {} kg, K = {} N*m/V); limits {} V, {:.4g} rad/s elbow, |theta2| <= {:.4g} rad\n",
                      c.model.name, c.model.parameters.m1, c.model.parameters.m2, c.model.parameters.K,
                      c.model.limits.voltage, c.model.limits.elbow_speed, c.model.limits.theta2);
-  out += fmt::format("control at {} Hz; gripper opens {} s before the law starts; capture within {} m; watchdog {} s\n",
-                     c.control_rate, c.gripper_open_lead, c.capture_tolerance, c.watchdog);
+  out += fmt::format("control at {} Hz; gripper opens {} s before the law starts; capture within {} m at up to {} m/s; "
+                     "watchdog {} s\n",
+                     c.control_rate, c.gripper_open_lead, c.capture_tolerance, c.capture_max_speed, c.watchdog);
+  if (c.robot) out += fmt::format("robot: {} (sha256 {})\n", c.robot->description, c.robot->description_sha256);
+  if (c.link) {
+    out += fmt::format("link: authentication {}{}\n", NameOf(c.link->authentication),
+                       c.link->key_id.empty() ? "" : ", key " + c.link->key_id);
+  }
+  if (c.validation) {
+    const Validation& v = *c.validation;
+    out += fmt::format("validated: p = {:.4g}, 95 % interval [{:.4g}, {:.4g}], on {} fresh samples ({}) of {}\n",
+                       v.success, v.lower, v.upper, v.samples, v.mode, v.uncertainty);
+  }
   out += fmt::format("written by {} ({}) on {}: {}", c.provenance.tool, c.provenance.git_revision, c.provenance.created,
                      c.provenance.command);
   if (!c.provenance.problem.empty()) {

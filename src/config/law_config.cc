@@ -14,7 +14,7 @@
 namespace brachio::config {
 
 std::unique_ptr<control::Law> LadderLawConfig::Make(const model::Parameters& controller) const {
-  return std::make_unique<control::TargetDynamicsLaw>(controller, control::TargetDynamics::Ladder(omega));
+  return std::make_unique<control::TargetDynamicsLaw>(controller, control::TargetDynamics::Ladder(omega, center));
 }
 
 std::unique_ptr<control::Law> SwingUpLawConfig::Make(const model::Parameters& controller) const {

@@ -26,9 +26,10 @@ double NominalPseudoEnergy(double omega) noexcept {
   return 0.5 * omega * omega * half_pi * half_pi;
 }
 
-TargetDynamics TargetDynamics::Ladder(double omega) noexcept {
+TargetDynamics TargetDynamics::Ladder(double omega, double center) noexcept {
   TargetDynamics t;
   t.omega = omega;
+  t.center = center;
   return t;
 }
 
@@ -43,10 +44,11 @@ TargetDynamics TargetDynamics::SwingUp(double omega, double ke, double energy_ra
 }
 
 double TargetDynamics::Acceleration(double theta, double theta_dot) const noexcept {
-  double accel = -omega * omega * theta;
+  const double deviation = theta - center;
+  double accel = -omega * omega * deviation;
   if (ke != 0.0) {
-    const double excess = PseudoEnergy(omega, theta, theta_dot) - energy_target;
-    accel -= ke * excess * (pumping == EnergyPumping::kVelocity ? theta_dot : theta);
+    const double excess = PseudoEnergy(omega, deviation, theta_dot) - energy_target;
+    accel -= ke * excess * (pumping == EnergyPumping::kVelocity ? theta_dot : deviation);
   }
   return accel;
 }
@@ -65,10 +67,11 @@ double VoltageForPolarAcceleration(const model::Parameters& p, const State& x,
 TargetDynamicsLaw::TargetDynamicsLaw(const model::Parameters& controller_model,
                                      const TargetDynamics& target)
     : model_(controller_model), target_(target) {
-  parameters_.size = 3;
+  parameters_.size = 4;
   parameters_[kOmega] = target.omega;
   parameters_[kKe] = target.ke;
   parameters_[kEnergyTarget] = target.energy_target;
+  parameters_[kCenter] = target.center;
 }
 
 const char* TargetDynamicsLaw::ParameterName(int i) const noexcept {
@@ -76,13 +79,17 @@ const char* TargetDynamicsLaw::ParameterName(int i) const noexcept {
     case kOmega: return "omega";
     case kKe: return "ke";
     case kEnergyTarget: return "energy_target";
+    case kCenter: return "center";
     default: return "";
   }
 }
 
 std::string TargetDynamicsLaw::Describe() const {
   const TargetDynamics& t = target_;
-  if (t.ke == 0.0) return fmt::format("ladder law, omega = {} rad/s", t.omega);
+  if (t.ke == 0.0) {
+    return t.center == 0.0 ? fmt::format("ladder law, omega = {} rad/s", t.omega)
+                           : fmt::format("ladder law, omega = {} rad/s about theta_c = {} rad", t.omega, t.center);
+  }
   return fmt::format("swing-up law, omega = {} rad/s, K_e = {}, E* = {} rad^2/s^2{}", t.omega, t.ke, t.energy_target,
                      t.pumping == EnergyPumping::kPrintedEq10 ? " (printed eq. 10 form)" : "");
 }

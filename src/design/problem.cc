@@ -486,7 +486,8 @@ config::ControllerConfig ToControllerConfig(const DesignProblem& p, const Proble
   RequireConfigurable(p);
   if (!s.converged()) throw InputError(p.Origin(), "ladder.spacing", "no config: the design did not converge");
   config::ControllerConfig c = ConfigBase(p, m, command);
-  for (std::size_t i = 0; i < s.rungs.designs.size(); ++i) c.rungs.push_back({s.rungs.spacings[i], s.rungs.designs[i].omega});
+  c.ladder = world::Ladder::FromSpacings(s.rungs.spacings);
+  for (const LadderDesign& d : s.rungs.designs) c.rungs.push_back({d.omega, config::RungArm::kEither});
   c.provenance.solver_status = SolverStatusName(s.rungs.designs.back().report.status);
   for (const auto& d : s.rungs.designs) c.provenance.residual = std::max(c.provenance.residual, std::abs(d.report.residual));
   c.provenance.condition = LadderConditionName(s.rungs.conditions.front());
@@ -512,7 +513,8 @@ config::ControllerConfig ToControllerConfig(const DesignProblem& p, const Proble
   law.pumping = s.problem.pumping;
   law.kick = {s.problem.kick.voltage, s.problem.kick.duration};
   c.swingup = law;
-  c.rungs.push_back({s.problem.spacing, s.ladder_omega});
+  c.ladder = world::Ladder::Regular(s.problem.spacing);
+  c.rungs.push_back({s.ladder_omega, config::RungArm::kEither});
   c.provenance.solver_status = SolverStatusName(s.design.report.status);
   c.provenance.residual = s.design.report.residual;
   c.provenance.limits = fmt::format("margin {:g}: peak |v_r| {:.4g} V of {:g} V, peak |theta2_dot| {:.4g} rad/s of {:g} rad/s",

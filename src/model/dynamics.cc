@@ -148,6 +148,10 @@ bool Reachable(const Parameters& p, double spacing) noexcept {
   return spacing > 0.0 && spacing < p.l1 + p.l2 && std::isfinite(spacing);
 }
 
+bool Reachable(const Parameters& p, const Vector2& offset) noexcept {
+  return offset.allFinite() && Reachable(p, offset.norm());
+}
+
 void RequireReachable(const Parameters& p, double spacing, const std::string& source, const std::string& field) {
   if (Reachable(p, spacing)) return;
   throw InputError(source, field,
@@ -189,16 +193,19 @@ double StraightArmPendulumFrequency(const Parameters& p) noexcept {
   return std::sqrt(p.g * (p.m1 * p.lc1 + p.m2 * (p.l1 + p.lc2)) / MassMatrix(p, 0.0)(0, 0));
 }
 
-State TwoBarPose(const Parameters& p, double offset) noexcept {
-  const double a = std::acos(std::min(1.0, std::abs(offset) / (p.l1 + p.l2)));
+State TwoBarPose(const Parameters& p, const Vector2& offset) noexcept {
+  const double a = std::acos(std::min(1.0, offset.norm() / (p.l1 + p.l2)));
+  const double theta = std::atan2(offset[0], -offset[1]);  // the output θ = θ1 + θ2/2 at the bar
   State x;
-  if (offset >= 0.0) {
-    x << 0.5 * M_PI - a, 2.0 * a, 0.0, 0.0;
+  if (offset[0] >= 0.0) {
+    x << theta - a, 2.0 * a, 0.0, 0.0;
   } else {
-    x << -0.5 * M_PI + a, -2.0 * a, 0.0, 0.0;
+    x << theta + a, -2.0 * a, 0.0, 0.0;
   }
   return x;
 }
+
+State TwoBarPose(const Parameters& p, double offset) noexcept { return TwoBarPose(p, Vector2(offset, 0.0)); }
 
 State LadderStartState(const Parameters& p, double spacing) noexcept { return TwoBarPose(p, -spacing); }
 

@@ -10,17 +10,9 @@
 
 namespace brachio::runtime {
 
-std::vector<double> TaskBars(const config::ControllerConfig& config, TaskStart start, int rungs) {
-  const auto spacing = [&](int rung) {
-    return config.rungs[std::min<std::size_t>(static_cast<std::size_t>(std::max(rung, 0)), config.rungs.size() - 1)].spacing;
-  };
-  std::vector<double> bars = {0.0};
-  if (start == TaskStart::kCeiling) {
-    bars.push_back(spacing(0));  // the rear and the pivot bar
-    for (int k = 0; k < rungs; ++k) bars.push_back(bars.back() + spacing(k));
-  } else {
-    for (int k = 0; k <= rungs; ++k) bars.push_back(bars.back() + spacing(k));  // swing-up, then rungs
-  }
+std::vector<double> TaskBars(const config::ControllerConfig& config, TaskStart, int rungs) {
+  std::vector<double> bars;
+  for (const world::Point& p : config.ladder.TaskBars(static_cast<std::size_t>(std::max(rungs, 0)))) bars.push_back(p.x);
   return bars;
 }
 
@@ -83,7 +75,9 @@ std::size_t Supervisor::RungIndex(int rung) const noexcept {
   return std::min<std::size_t>(static_cast<std::size_t>(rung), config_.rungs.size() - 1);
 }
 
-double Supervisor::Spacing(int rung) const noexcept { return config_.rungs[RungIndex(rung)].spacing; }
+double Supervisor::Spacing(int rung) const noexcept {
+  return config_.ladder.Bar(static_cast<std::size_t>(rung) + 2).x - config_.ladder.Bar(static_cast<std::size_t>(rung) + 1).x;
+}
 
 model::State Supervisor::TwoBarPose(double rear_distance) const noexcept {
   return model::LadderStartState(config_.model.parameters, rear_distance);

@@ -24,6 +24,7 @@ enum class Unit {
   kNewtonMeterSecond, ///< N*m*s/rad (viscous friction)
   kNewtonMeter,       ///< N*m
   kNewtonMeterPerVolt,///< N*m/V
+  kMeterPerSecond,    ///< m/s
   kMeterPerSecond2,   ///< m/s^2
   kVolt,              ///< V
   kRadian,            ///< rad (also deg)

@@ -46,23 +46,28 @@ inline constexpr double kMaxOmega = 1000.0;
 inline constexpr double kMaxKe = 1000.0;
 inline constexpr double kMaxEnergyRatio = 100.0;
 
-/// The ladder law (eq. 8 with the target θ̈ = −ω²θ of eq. 2).
+/// The ladder law (eq. 8 with the target θ̈ = −ω²(θ − θc) of eq. 2).
 struct LadderLawConfig {
   static constexpr const char* kKind = "ladder";
   static constexpr LawRole kRole = LawRole::kRung;
   static constexpr const char* kTitle = "ladder law";
-  static constexpr const char* kSummary = "eq. (8): theta'' = -omega^2 theta";
+  static constexpr const char* kSummary = "eq. (8): theta'' = -omega^2 (theta - theta_c)";
 
-  double omega = 0.0;  ///< rad/s
+  double omega = 0.0;   ///< rad/s
+  /// θc, rad: 0 between bars at one height; a config's rung takes it from its bars
+  /// (world::SwingCenter), so configs do not record it.
+  double center = 0.0;
 
   template <class Self, class V>
   static void VisitFields(Self& self, V& v) {
     v.Quantity("omega", self.omega, Unit::kRadianPerSecond, Bounds::PositiveUpTo(kMaxOmega), "target frequency of theta");
+    v.Quantity("center", self.center, Unit::kRadian, Bounds::Between(-M_PI, M_PI),
+               "theta_c, the centre theta swings about (from the bars, for a config's rungs)", /*optional=*/true);
   }
   /// Checks against the controller's model beyond the fields' own bounds (nothing here).
   void Check(const model::RobotModel&, const std::string&, const std::string&) const {}
   std::unique_ptr<control::Law> Make(const model::Parameters& controller) const;
-  bool operator==(const LadderLawConfig& o) const noexcept { return omega == o.omega; }
+  bool operator==(const LadderLawConfig& o) const noexcept { return omega == o.omega && center == o.center; }
 };
 
 /// The swing-up law (eq. 9): θ̈* = −ω²θ − K_e (Ē − R·Ē*_nom) θ̇, after a kick.

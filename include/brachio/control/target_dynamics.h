@@ -16,7 +16,10 @@
 /// model**, which may differ from the plant's.
 ///
 /// Targets:
-///  - ladder:   θ̈* = −ω² θ                                                          (2)
+///  - ladder:   θ̈* = −ω² (θ − θc)                                                    (2)
+///    θc = 0 for bars at the pivot's height; a bar at another height, or a start pose that is not
+///    the target's mirror, swings θ from the start's angle θs to the bar's θt about the centre
+///    θc = (θs + θt)/2 (docs/conventions.md, "Bars at other heights").
 ///  - swing-up: θ̈* = −ω² θ − K_e (Ē − Ē*) θ̇,  Ē = ½θ̇² + ½ω²θ²                       (9)
 ///    so dĒ/dt = −K_e (Ē − Ē*) θ̇² and Ē → Ē*. Eq. (10) as printed multiplies the K_e term by θ
 ///    instead of θ̇ (a misprint: docs/conventions.md, "The swing-up law"); that form does not pump energy toward Ē*. It is kept
@@ -70,9 +73,10 @@ struct TargetDynamics {
   double ke = 0.0;             ///< energy-pumping gain K_e (0 for the ladder law), s/rad²
   double energy_target = 0.0;  ///< desired pseudo-energy Ē*, rad²/s²
   EnergyPumping pumping = EnergyPumping::kVelocity;
+  double center = 0.0;         ///< θc, the oscillator's centre, rad (0 for the swing-up)
 
-  /// θ̈* = −ω²θ (eq. 2).
-  static TargetDynamics Ladder(double omega) noexcept;
+  /// θ̈* = −ω²(θ − θc) (eq. 2).
+  static TargetDynamics Ladder(double omega, double center = 0.0) noexcept;
   /// θ̈* = −ω²θ − K_e(Ē − R·Ē*_nom)θ̇ (eq. 9).
   static TargetDynamics SwingUp(double omega, double ke, double energy_ratio,
                                 EnergyPumping pumping = EnergyPumping::kVelocity) noexcept;
@@ -81,7 +85,8 @@ struct TargetDynamics {
   double Acceleration(double theta, double theta_dot) const noexcept;
 
   bool operator==(const TargetDynamics& o) const noexcept {
-    return omega == o.omega && ke == o.ke && energy_target == o.energy_target && pumping == o.pumping;
+    return omega == o.omega && ke == o.ke && energy_target == o.energy_target && pumping == o.pumping &&
+           center == o.center;
   }
 };
 
@@ -92,8 +97,9 @@ double VoltageForPolarAcceleration(const model::Parameters& p, const State& x,
                                    const Vector2& friction_sign, double theta_ddot) noexcept;
 
 /// A target-dynamics control law bound to the controller's model: eq. (8) with the target
-/// (eq. 2 for the ladder, eq. 9 for the swing-up). Its parameter vector is (ω, K_e, Ē*), rad/s,
-/// s/rad², rad²/s²; the ladder target has K_e = 0. The pumping form is fixed at construction.
+/// (eq. 2 for the ladder, eq. 9 for the swing-up). Its parameter vector is (ω, K_e, Ē*, θc),
+/// rad/s, s/rad², rad²/s², rad; the ladder target has K_e = 0. The pumping form is fixed at
+/// construction.
 class TargetDynamicsLaw final : public Law {
  public:
   /// @param controller_model the model the law cancels (may differ from the plant's).
@@ -104,6 +110,7 @@ class TargetDynamicsLaw final : public Law {
     t.omega = p[kOmega];
     t.ke = p[kKe];
     t.energy_target = p[kEnergyTarget];
+    t.center = p[kCenter];
     return VoltageForPolarAcceleration(model_, x, sign, t.Acceleration(model::PolarAngle(x), model::PolarRate(x)));
   }
   const LawParameters& parameters() const noexcept override { return parameters_; }
@@ -117,7 +124,7 @@ class TargetDynamicsLaw final : public Law {
   const TargetDynamics& target() const noexcept { return target_; }
 
   /// Indices into the parameter vector.
-  static constexpr int kOmega = 0, kKe = 1, kEnergyTarget = 2;
+  static constexpr int kOmega = 0, kKe = 1, kEnergyTarget = 2, kCenter = 3;
 
  private:
   model::Parameters model_;

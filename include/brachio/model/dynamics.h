@@ -110,6 +110,8 @@ double PolarControlGain(const Parameters& p, double theta2) noexcept;
 
 /// True when a bar a distance d from the pivot, at its height, is within reach: 0 < d < l1 + l2.
 bool Reachable(const Parameters& p, double spacing) noexcept;
+/// A bar at `offset` from the pivot (m) is within reach: 0 < |offset| < l1 + l2.
+bool Reachable(const Parameters& p, const Vector2& offset) noexcept;
 /// Throws InputError(source, field) unless Reachable(p, d): the one message for an unreachable bar.
 void RequireReachable(const Parameters& p, double spacing, const std::string& source, const std::string& field);
 
@@ -144,6 +146,11 @@ DerivedQuantities Derive(const Parameters& p) noexcept;
 /// ahead; 0 < |offset| < l1 + l2). With a = acos(|offset|/(2l)): behind, θ1 = −π/2 + a,
 /// θ2 = −2a; ahead, the mirror θ1 = π/2 − a, θ2 = 2a (docs/conventions.md).
 State TwoBarPose(const Parameters& p, double offset) noexcept;
+/// The same for a bar anywhere: the free gripper on the bar at `offset` (x ahead, y up) from the
+/// pivot, 0 < |offset| < l1 + l2, the elbow on the lower side of the line between the bars. With
+/// θ = atan2(x, −y) the bar's polar angle: ahead (x ≥ 0) θ1 = θ − a, θ2 = 2a; behind θ1 = θ + a,
+/// θ2 = −2a, a = acos(|offset|/(2l)) (docs/conventions.md, "The two-bar pose").
+State TwoBarPose(const Parameters& p, const Vector2& offset) noexcept;
 
 /// The ladder start: the two-bar pose with the free gripper on the bar `spacing` behind,
 /// TwoBarPose(p, −spacing). For d = 0.6 m, l = 0.5 m: θ1 = −0.6435, θ2 = −1.8546 rad.

@@ -109,8 +109,10 @@ struct StepReport {
   model::State estimate = model::State::Zero();
   double gripper_distance = 0.0;  ///< estimated free gripper to the target bar, m
   int pivot_arm = 0;              ///< the arm the controller takes to hang from the pivot (0 = A, 1 = B)
-  double pivot_x = 0.0;           ///< world x of the bar it hangs from, m (the task's first bar is x = 0)
-  double target_x = 0.0;          ///< world x of the bar it is going for, m
+  double pivot_x = 0.0;           ///< world position of the bar it hangs from, m (world/ladder.h: bar 0 at the origin)
+  double pivot_y = 0.0;
+  double target_x = 0.0;          ///< world position of the bar it is going for, m
+  double target_y = 0.0;
   TaskEvent event = TaskEvent::kNone;
 };
 
