@@ -52,7 +52,7 @@ LadderProblem Problem(const std::string& plant, double spacing, LadderCondition 
   p.plant = m.parameters;
   p.controller = controller.empty() ? m.parameters : brachio::model::LoadModel(controller).parameters;
   p.limits = m.limits;
-  p.spacing = spacing;
+  p.SetLevel(spacing);
   p.condition = condition;
   return p;
 }
@@ -76,7 +76,7 @@ brachio::sim::SimulationResult Swing(const LadderProblem& p, double omega, doubl
   o.integrator.atol = tol;
   o.stop_at_capture = false;
   o.stop_at_joint_limit = false;
-  return brachio::sim::Simulate(p.plant, law, brachio::model::LadderStartState(p.plant, p.spacing), o);
+  return brachio::sim::Simulate(p.plant, law, brachio::model::TwoBarPose(p.plant, p.rear), o);
 }
 
 // --- the published number --------------------------------------------------------------------
@@ -227,8 +227,10 @@ TEST(LadderDesign, OmegaOfSpacingIsSmoothForEveryPreset) {
     EXPECT_LT(max_second, 0.01);
     for (const std::size_t i : {std::size_t{0}, std::size_t{30}, std::size_t{65}}) {
       LadderProblem cold = p;
-      cold.spacing = spacings[i];
-      const LadderDesign d = DesignLadder(cold, LadderOptions{});
+      cold.SetLevel(spacings[i]);
+      LadderOptions flagged;  // as the family solves: designs beyond the limits are flagged, not dropped
+      flagged.require_within_limits = false;
+      const LadderDesign d = DesignLadder(cold, flagged);
       ASSERT_TRUE(d.report.converged()) << d.report.message;
       EXPECT_NEAR(family[i].omega, d.omega, 1e-6) << "d = " << spacings[i];
     }
@@ -272,12 +274,14 @@ TEST(LadderDesign, SolveMatchesIndependentBisection) {
       SCOPED_TRACE(model + " d = " + std::to_string(d));
       const LadderProblem p = Problem(model, d, LadderCondition::kSymmetric);
       const double root = BisectSymmetricRoot(p, 2.4, 3.6);
-      const LadderDesign cold = DesignLadder(p, LadderOptions{});
+      LadderOptions options;  // the numerics, beyond the drive's limits too (0.31 m on the tuned models)
+      options.require_within_limits = false;
+      const LadderDesign cold = DesignLadder(p, options);
       ASSERT_TRUE(cold.report.converged()) << cold.report.message;
       EXPECT_NEAR(cold.omega, root, 1e-6) << "cold solve";
-      const LadderDesign neighbour = DesignLadder(Problem(model, d - 0.01, LadderCondition::kSymmetric), LadderOptions{});
+      const LadderDesign neighbour = DesignLadder(Problem(model, d - 0.01, LadderCondition::kSymmetric), options);
       ASSERT_TRUE(neighbour.report.converged());
-      LadderOptions warm_options;
+      LadderOptions warm_options = options;
       warm_options.omega_guess = neighbour.omega;
       const LadderDesign warm = DesignLadder(p, warm_options);
       ASSERT_TRUE(warm.report.converged()) << warm.report.message;
@@ -428,7 +432,9 @@ TEST(LadderDesign, CaptureWithLargeFrictionMismatchIsNoSolution) {
   ASSERT_NO_THROW(d = DesignLadder(p, LadderOptions{}));
   std::printf("ladder-tuned plant / table1 controller, capture: %s\n", d.report.message.c_str());
   EXPECT_FALSE(d.report.converged());
-  EXPECT_EQ(d.report.status, SolverStatus::kNoSolution);
+  // No root is physical: each is rejected outright, or (a reach root slow enough to be caught)
+  // its capture refinement finds no (omega, t_c), the gripper never coming within 0.3 m.
+  EXPECT_EQ(d.report.status, SolverStatus::kNoSolution) << SolverStatusName(d.report.status);
   for (const auto& r : d.roots) EXPECT_FALSE(r.rejection.empty()) << r.omega;
 }
 

@@ -318,7 +318,8 @@ TEST(ProblemSolve, PaperLadderGivesThePapersOmegaAndAConfigThatNamesTheProblem) 
 TEST(ProblemSolve, IrregularLadderRungsStartFromTheBarBehind) {
   const brachio::model::RobotModel table1 = brachio::model::LoadModel("table1");
   const design::LadderRungs r =
-      design::DesignLadderRungs(design::LadderProblemFor(table1, 0.5), {0.5, 0.6, 0.55}, design::LadderOptions{});
+      design::DesignLadderRungs(design::LadderProblemFor(table1, 0.5), brachio::world::Ladder::FromSpacings({0.5, 0.6, 0.55}),
+                                design::LadderOptions{});
   ASSERT_TRUE(r.converged());
   EXPECT_EQ(r.conditions[0], design::LadderCondition::kSymmetric);
   EXPECT_EQ(r.conditions[1], design::LadderCondition::kReach);

@@ -1,4 +1,5 @@
 // `brachio config check FILE`: validate a controller config and say what it would run.
+#include <cmath>
 #include <fmt/format.h>
 
 #include <iostream>
@@ -19,9 +20,11 @@ int Check(const ConfigCheckOptions& o) {
   if (o.json) {
     nlohmann::json rungs = nlohmann::json::array();
     for (std::size_t i = 0; i < c.rungs.size(); ++i) {
-      nlohmann::json rung = {{"omega", c.rungs[i].omega}, {"arm", NameOf(c.rungs[i].arm)}};
+      const world::Swing s = world::RungSwing(c.ladder, i);
+      const world::Point to = s.TargetOffset();
+      nlohmann::json rung = {{"omega", c.rungs[i].omega}, {"arm", NameOf(c.rungs[i].arm)},
+                             {"spacing", std::hypot(to.x, to.y)}};  // the distance to its bar
       if (!c.ladder.regular()) {
-        const world::Swing s = world::RungSwing(c.ladder, i);
         rung["target"] = {{"x", s.target.x}, {"y", s.target.y}};
         rung["center"] = world::SwingCenter(s);
       }

@@ -52,7 +52,6 @@ int PrintLadder(const design::DesignProblem& p, const design::ProblemModels& m, 
                 const DesignFlags& f) {
   const design::LadderRungs& r = s.rungs;
   const bool converged = s.converged();
-  design::LadderProblem shown = design::LadderProblemFor(m.plant, 0.0, p.condition);
   const std::string condition = design::LadderConditionName(p.condition);
   if (s.family) {
     io::Table table;
@@ -70,8 +69,7 @@ int PrintLadder(const design::DesignProblem& p, const design::ProblemModels& m, 
     if (f.json) {
       nlohmann::json rows = nlohmann::json::array();
       for (std::size_t i = 0; i < r.designs.size(); ++i) {
-        shown.spacing = r.spacings[i];
-        rows.push_back(design::LadderDesignJson(r.designs[i], shown, m.plant.name));
+        rows.push_back(design::LadderDesignJson(r.designs[i], r.problems[i], m.plant.name));
       }
       std::cout << nlohmann::json({{"model", m.plant.name}, {"condition", condition}, {"spacings", r.spacings.size()},
                                    {"converged", converged}, {"solve_seconds", total}, {"designs", rows}})
@@ -90,29 +88,42 @@ int PrintLadder(const design::DesignProblem& p, const design::ProblemModels& m, 
   }
 
   if (f.json) {
-    if (r.designs.size() == 1) {
-      shown.spacing = r.spacings[0];
-      nlohmann::json j = design::LadderDesignJson(r.designs[0], shown, m.plant.name);
+    if (r.designs.size() == 1 && r.ladder.regular()) {
+      nlohmann::json j = design::LadderDesignJson(r.designs[0], r.problems[0], m.plant.name);
       if (!f.output.empty() && converged) j["config"] = f.output;
       std::cout << j.dump(2) << "\n";
     } else {
       nlohmann::json rows = nlohmann::json::array();
       for (std::size_t i = 0; i < r.designs.size(); ++i) {
-        shown.spacing = r.spacings[i];
-        rows.push_back(design::LadderDesignJson(r.designs[i], shown, m.plant.name));
+        rows.push_back(design::LadderDesignJson(r.designs[i], r.problems[i], m.plant.name));
       }
-      std::cout << nlohmann::json({{"model", m.plant.name}, {"converged", converged}, {"rungs", rows}}).dump(2) << "\n";
+      nlohmann::json bars = nlohmann::json::array();
+      for (const world::Point& b : r.ladder.bars()) bars.push_back({{"x", b.x}, {"y", b.y}});
+      nlohmann::json j = {{"model", m.plant.name}, {"converged", converged}, {"bars", bars}, {"rungs", rows},
+                          {"rungs_designed", converged ? r.designs.size() : r.designs.size() - 1},
+                          {"rungs_asked", r.ladder.rungs()}};
+      j["stopped"] = r.stopped.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.stopped);
+      if (!f.output.empty() && converged) j["config"] = f.output;
+      std::cout << j.dump(2) << "\n";
     }
     return converged ? kExitCompleted : kExitTaskFailed;
   }
   for (std::size_t i = 0; i < r.designs.size(); ++i) {
     const design::LadderDesign& d = r.designs[i];
-    std::cout << fmt::format("brachio design ladder: d = {} m{} on {} ({} condition, controller model {})\n", r.spacings[i],
-                             i > 0 && r.spacings[i - 1] != r.spacings[i] ? fmt::format(" after {} m", r.spacings[i - 1]) : "",
-                             m.plant.name, design::LadderConditionName(r.conditions[i]), m.controller.name);
+    const design::LadderProblem& rung = r.problems[i];
+    const std::string bars =
+        rung.Mirrored() && rung.target[1] == 0.0
+            ? fmt::format("d = {:.6g} m", r.spacings[i])
+            : rung.target[1] == 0.0 && rung.rear[1] == 0.0
+                  ? fmt::format("d = {:.6g} m after {:.6g} m", r.spacings[i], -rung.rear[0])
+                  : fmt::format("rung {}: the bar ({:.4g}, {:+.4g}) m from the pivot, from the bar ({:.4g}, {:+.4g}) m",
+                                i + 1, rung.target[0], rung.target[1], rung.rear[0], rung.rear[1]);
+    std::cout << fmt::format("brachio design ladder: {} on {} ({} condition, controller model {})\n", bars, m.plant.name,
+                             design::LadderConditionName(r.conditions[i]), m.controller.name);
     if (d.report.converged()) {
-      std::cout << fmt::format("  omega            {:.6f} rad/s (locomotion time pi/omega = {:.4f} s)\n", d.omega,
-                               d.locomotion_time);
+      std::cout << fmt::format("  omega            {:.6f} rad/s (locomotion time pi/omega = {:.4f} s){}\n", d.omega,
+                               d.locomotion_time,
+                               rung.Center() == 0.0 ? "" : fmt::format(", theta about theta_c = {:.4f} rad", rung.Center()));
       std::cout << fmt::format("  arrival          miss {:.3g} m, gripper speed {:.3g} m/s at t = {:.4f} s\n",
                                d.capture_error, d.arrival_speed, d.arrival_time);
       std::cout << fmt::format("  peaks            |v_r| {:.3f} V (limit {} V), |theta2_dot| {:.3f} rad/s (limit {:.3f}){}\n",
@@ -130,6 +141,10 @@ int PrintLadder(const design::DesignProblem& p, const design::ProblemModels& m, 
                                  root.physical ? "physical" : root.rejection);
       }
     }
+  }
+  if (!r.stopped.empty()) {
+    std::cout << fmt::format("brachio design ladder: stopped after {} of {} rungs: {}\n", r.designs.size() - 1,
+                             r.ladder.rungs(), r.stopped);
   }
   return converged ? kExitCompleted : kExitTaskFailed;
 }

@@ -10,6 +10,7 @@
 #include "brachio/common/error.h"
 #include "brachio/control/voltage_source.h"
 #include "brachio/sim/simulator.h"
+#include "brachio/world/ladder.h"
 
 namespace brachio::design {
 
@@ -31,11 +32,12 @@ struct Shot {
 class Shooter {
  public:
   Shooter(const LadderProblem& problem, SolverReport& report)
-      : problem_(problem), report_(report), x0_(model::LadderStartState(problem.plant, problem.StartSpacing())) {}
+      : problem_(problem), report_(report), x0_(model::TwoBarPose(problem.plant, problem.rear)),
+        center_(problem.Center()) {}
 
   Shot Run(double omega, double t_end, double rtol, double atol, bool sensitivity, double output_rate) {
     control::LawVoltage source(
-        control::TargetDynamicsLaw(problem_.controller, control::TargetDynamics::Ladder(omega)));
+        control::TargetDynamicsLaw(problem_.controller, control::TargetDynamics::Ladder(omega, center_)));
     sim::SimulationOptions o;
     o.t_final = t_end;
     o.output_rate = output_rate;
@@ -56,12 +58,13 @@ class Shooter {
     return shot;
   }
 
-  Vector2 Bar() const { return Vector2(problem_.spacing, 0.0); }
+  Vector2 Bar() const { return problem_.target; }
 
  private:
   const LadderProblem& problem_;
   SolverReport& report_;
   State x0_;
+  double center_ = 0.0;
 };
 
 // Time of the scalar conditions and the residual with its ω-derivative.
@@ -93,7 +96,7 @@ Residual EvaluateResidual(Shooter& shooter, const LadderProblem& p, double omega
       r.derivative = derivative_ok ? dtheta2 : kNaN;
       break;
     case LadderCondition::kReach:
-      r.value = model::PolarRadius(p.plant, shot.x[1]) - p.spacing;
+      r.value = model::PolarRadius(p.plant, shot.x[1]) - p.Distance();
       r.derivative = derivative_ok ? model::PolarRadiusSlope(p.plant, shot.x[1]) * dtheta2 : kNaN;
       break;
     case LadderCondition::kCapture: {
@@ -336,11 +339,17 @@ LadderRoot CheckRoot(Shooter& shooter, const LadderProblem& p, const LadderOptio
   } else if (!(shot.x[1] > 0.0)) {
     root.verdict = RootVerdict::kNotMirrored;
     root.rejection = "the swing does not end with the elbow mirrored (theta2 <= 0)";
-  } else if (root.arrival_speed > o.max_arrival_speed_ratio * omega * p.spacing) {
+  } else if (root.arrival_speed > p.max_arrival_speed) {
     root.verdict = RootVerdict::kFastArrival;
-    root.rejection = fmt::format("the gripper arrives at {:.3f} m/s (more than {} x omega*d = {:.3f} m/s)",
-                                 root.arrival_speed, o.max_arrival_speed_ratio,
-                                 o.max_arrival_speed_ratio * omega * p.spacing);
+    root.rejection = fmt::format("the gripper arrives at {:.3f} m/s, faster than it catches (capture.max_speed {} m/s)",
+                                 root.arrival_speed, p.max_arrival_speed);
+  } else if (o.require_within_limits &&
+             (shot.result.peak_voltage > p.limits.voltage || shot.result.peak_elbow_speed > p.limits.elbow_speed)) {
+    root.verdict = RootVerdict::kBeyondLimits;
+    root.rejection = fmt::format("the swing needs |v_r| {:.3g} V and |theta2_dot| {:.3g} rad/s, beyond the drive's limits "
+                                 "({} V, {:.4g} rad/s)",
+                                 shot.result.peak_voltage, shot.result.peak_elbow_speed, p.limits.voltage,
+                                 p.limits.elbow_speed);
   } else {
     root.verdict = RootVerdict::kPhysical;
     root.physical = true;
@@ -369,12 +378,23 @@ LadderProblem LadderProblemFor(const model::RobotModel& robot, double spacing, L
   LadderProblem p;
   p.plant = p.controller = robot.parameters;
   p.limits = robot.limits;
-  p.spacing = spacing;
+  p.SetLevel(spacing);
   p.condition = condition;
   return p;
 }
 
+double LadderProblem::Center() const noexcept {
+  return world::SwingCenter(world::Swing::FromOffsets({}, {rear[0], rear[1]}, {target[0], target[1]}));
+}
+
 namespace {
+
+// "d = 0.6 m" for the paper's ladder, else both bars relative to the pivot.
+std::string DescribeBars(const LadderProblem& p) {
+  if (p.Mirrored() && p.target[1] == 0.0) return fmt::format("d = {} m", FormatNumber(p.target[0]));
+  return fmt::format("the bar at ({:.4g}, {:+.4g}) m from the pivot, starting from the bar at ({:.4g}, {:+.4g}) m",
+                     p.target[0], p.target[1], p.rear[0], p.rear[1]);
+}
 
 // One solve of DesignLadder: a scan of a geometric ω grid, outward from the expected root (or
 // across it all), each bracket pre-checked for being physical and refined, the best physical
@@ -483,8 +503,8 @@ class LadderSolver {
       if (!capture.converged) {
         LadderRoot failed;
         failed.omega = omega;
-        failed.verdict = RootVerdict::kRefinementFailed;
-        failed.rejection = "the capture refinement of (omega, t_c) did not converge from this root";
+        failed.verdict = RootVerdict::kNoCapture;
+        failed.rejection = "the capture refinement of (omega, t_c) found no capture near this root";
         return failed;
       }
       omega = capture.omega;
@@ -499,7 +519,7 @@ class LadderSolver {
 
   // How far a root is from an ideal catch: the arrival miss and speed, scaled by d and ω·d.
   double Score(const LadderRoot& r) const {
-    return r.capture_error / problem_.spacing + r.arrival_speed / (r.omega * problem_.spacing);
+    return r.capture_error / problem_.Distance() + r.arrival_speed / (r.omega * problem_.Distance());
   }
 
   void Consider(const Bracket& b) {
@@ -541,9 +561,9 @@ class LadderSolver {
     design_.closest_omega = closest_omega_;
     design_.closest_residual = closest_residual_;
     design_.report.message = fmt::format(
-        "no physical solution for d = {} m with omega in [{:.4g}, {:.4g}] rad/s ({} roots, none physical); "
+        "no physical solution for {} with omega in [{:.4g}, {:.4g}] rad/s ({} roots, none physical); "
         "the scan came closest at omega = {:.4g} rad/s with residual {:.3g}",
-        problem_.spacing, omega_min_, omega_max_, design_.roots.size(), closest_omega_, closest_residual_);
+        DescribeBars(problem_), omega_min_, omega_max_, design_.roots.size(), closest_omega_, closest_residual_);
   }
 
   const LadderProblem& problem_;
@@ -564,11 +584,24 @@ class LadderSolver {
 }  // namespace
 
 LadderDesign DesignLadder(const LadderProblem& problem, const LadderOptions& options) {
-  model::RequireReachable(problem.plant, problem.spacing, kLadderProblemSource, "spacing");
-  model::RequireReachable(problem.plant, problem.StartSpacing(), kLadderProblemSource, "rear_spacing");
-  if (problem.condition == LadderCondition::kSymmetric && problem.StartSpacing() != problem.spacing) {
+  if (!model::Reachable(problem.plant, problem.target) || !(problem.target[0] > 0.0)) {
+    throw InputError(kLadderProblemSource, "target",
+                     fmt::format("({}, {}) m: expected a bar ahead (x > 0) within l1 + l2 = {} m of the pivot",
+                                 FormatNumber(problem.target[0]), FormatNumber(problem.target[1]),
+                                 FormatNumber(problem.plant.l1 + problem.plant.l2)));
+  }
+  if (!model::Reachable(problem.plant, problem.rear) || !(problem.rear[0] < 0.0)) {
+    throw InputError(kLadderProblemSource, "rear",
+                     fmt::format("({}, {}) m: expected a bar behind (x < 0) within l1 + l2 = {} m of the pivot",
+                                 FormatNumber(problem.rear[0]), FormatNumber(problem.rear[1]),
+                                 FormatNumber(problem.plant.l1 + problem.plant.l2)));
+  }
+  if (problem.condition == LadderCondition::kSymmetric && !problem.Mirrored()) {
     throw InputError(kLadderProblemSource, "condition",
-                     "the symmetric orbit needs equal spacings behind and ahead; use reach or capture");
+                     "the symmetric orbit needs the rear bar to mirror the bar ahead; use reach or capture");
+  }
+  if (!(problem.max_arrival_speed > 0.0)) {
+    throw InputError(kLadderProblemSource, "max_arrival_speed", "must be > 0 m/s");
   }
   if (!(options.rtol > 0.0) || !(options.atol > 0.0) || !(options.scan_rtol > 0.0) || options.scan_points < 2 ||
       options.max_iterations < 1) {
@@ -586,8 +619,9 @@ std::vector<LadderDesign> DesignLadderFamily(const LadderProblem& problem, const
   out.reserve(spacings.size());
   LadderProblem p = problem;
   LadderOptions o = options;
+  o.require_within_limits = false;  // a curve of ω(d): designs beyond the limits are flagged, not dropped
   for (const double d : spacings) {
-    p.spacing = d;
+    p.SetLevel(d);
     out.push_back(DesignLadder(p, o));
     if (out.back().report.converged()) o.omega_guess = out.back().omega;
     if (progress) progress(out.size() - 1, out.back());

@@ -17,6 +17,7 @@ nlohmann::json LadderDesignJson(const LadderDesign& d, const LadderProblem& p, c
   nlohmann::json roots = nlohmann::json::array();
   for (const LadderRoot& r : d.roots) {
     roots.push_back({{"omega", r.omega}, {"converged", r.converged}, {"physical", r.physical},
+                     {"verdict", RootVerdictName(r.verdict)},
                      {"rejection", r.rejection}, {"capture_error", r.capture_error},
                      {"arrival_speed", r.arrival_speed}});
   }
@@ -24,7 +25,11 @@ nlohmann::json LadderDesignJson(const LadderDesign& d, const LadderProblem& p, c
       {"omega", number(d.omega)},
       {"locomotion_time", number(d.locomotion_time)},
       {"arrival_time", number(d.arrival_time)},
-      {"spacing", p.spacing},
+      {"spacing", p.Distance()},
+      {"target", {{"x", p.target[0]}, {"y", p.target[1]}}},
+      {"rear", {{"x", p.rear[0]}, {"y", p.rear[1]}}},
+      {"center", p.Center()},
+      {"max_arrival_speed", p.max_arrival_speed},
       {"model", model_name},
       {"condition", LadderConditionName(p.condition)},
       {"converged", ok},

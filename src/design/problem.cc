@@ -9,6 +9,7 @@
 #include "brachio/io/hash.h"
 #include "brachio/model/model_io.h"
 #include "common/yaml_io.h"
+#include "world/ladder_yaml.h"
 
 namespace brachio::design {
 
@@ -21,6 +22,11 @@ Spacings Spacings::Family(double from, double to, int count) {
   for (int i = 0; i + 1 < count; ++i) s.values.push_back(from + (to - from) * i / (count - 1));
   s.values.push_back(to);
   return s;
+}
+
+world::Ladder Spacings::Ladder() const {
+  if (form == Form::kBars) return world::Ladder::FromBars(bars);
+  return world::Ladder::FromSpacings(values);
 }
 
 namespace {
@@ -77,6 +83,8 @@ template <class Self, class V>
 void VisitCapture(Self& p, V& v) {
   v.Quantity("tolerance", p.capture_tolerance, Unit::kMeter, Bounds::Between(0.0, 0.2, true, false),
              "capture radius around the bar", true);
+  v.Quantity("max_speed", p.capture_max_speed, Unit::kMeterPerSecond, Bounds::Between(0.0, 20.0, true, false),
+             "the fastest arrival the gripper catches", true);
 }
 
 template <class Self, class V>
@@ -223,11 +231,22 @@ DesignProblem ParseProblem(const std::string& text, const std::string& source) {
   const std::string where = std::string(section) + ".";
   if (p.kind == ProblemKind::kLadder) {
     yaml::FieldReader reader(body, source, where);
-    reader.Allow("spacing");
+    for (const std::string& key : world::LadderKeys()) reader.Allow(key.c_str());
     VisitLadder(p, reader);
     reader.Finish();
-    if (!body["spacing"]) throw InputError(source, where + "spacing", "missing (expected a spacing with its unit)");
-    p.spacings = ReadSpacings(body["spacing"], source, where + "spacing");
+    if (body["spacing"] && body["spacing"].IsMap()) {
+      if (body["bars"]) throw InputError(source, where + "bars", "give either spacing or bars, not both");
+      p.spacings = ReadSpacings(body["spacing"], source, where + "spacing");
+    } else {
+      const world::Ladder ladder = world::ReadLadder(body, source, where);
+      if (body["bars"]) {
+        p.spacings.form = Spacings::Form::kBars;
+        p.spacings.values.clear();
+        p.spacings.bars = ladder.bars();
+      } else {
+        p.spacings = ReadSpacings(body["spacing"], source, where + "spacing");
+      }
+    }
   } else {
     yaml::RejectUnknownKeys(body, {"spacing", "omega", "kick", "gains", "search", "horizon", "side", "limit_margin"},
                             source, where);
@@ -268,7 +287,9 @@ std::string ProblemToYaml(const DesignProblem& p) {
   out += fmt::format("kind: {}\n", ProblemKindName(p.kind));
   out += WriteSection("models", p, kModels);
   if (p.kind == ProblemKind::kLadder) {
-    out += WriteSection("ladder", p, kLadder, "  spacing: " + SpacingYaml(p.spacings) + "\n");
+    out += WriteSection("ladder", p, kLadder,
+                        p.spacings.form == Spacings::Form::kBars ? world::LadderYaml(p.spacings.Ladder(), 2)
+                                                                  : "  spacing: " + SpacingYaml(p.spacings) + "\n");
   } else {
     std::string head = "  spacing: " + FormatQuantity(p.spacings.values.front(), Unit::kMeter) + "\n";
     if (p.omega) head += "  omega: " + FormatQuantity(*p.omega, Unit::kRadianPerSecond) + "\n";
@@ -297,6 +318,12 @@ void Validate(const DesignProblem& p) {
   if (p.plant.empty()) throw InputError(source, "models.plant", "missing (expected a preset or a model file)");
   const std::string section = ProblemKindName(p.kind);
   const std::string spacing = section + ".spacing";
+  if (p.spacings.form == Spacings::Form::kBars) {
+    if (p.kind != ProblemKind::kLadder) throw InputError(source, section + ".bars", "only for kind: ladder");
+    world::Validate(p.spacings.Ladder(), 0.0, source, section + ".");
+    check(kLadder, "ladder.");
+    return;
+  }
   if (p.spacings.values.empty()) throw InputError(source, spacing, "missing (expected a spacing with its unit)");
   if (p.spacings.values.size() > static_cast<std::size_t>(kMaxSpacings)) {
     throw InputError(source, spacing, fmt::format("{} spacings: expected at most {}", p.spacings.values.size(), kMaxSpacings));
@@ -345,8 +372,12 @@ ProblemModels LoadModels(const DesignProblem& p) {
   // The laws' own conditions (l1 = l2, eq. 6), checked where a law is designed, not at loading.
   model::ValidateForTargetDynamics(m.plant.parameters, m.plant.source);
   model::ValidateForTargetDynamics(m.controller.parameters, m.controller.source);
-  const std::string field = std::string(ProblemKindName(p.kind)) + ".spacing";
-  for (const double d : p.spacings.values) model::RequireReachable(m.plant.parameters, d, p.Origin(), field);
+  const std::string section = std::string(ProblemKindName(p.kind)) + ".";
+  if (p.spacings.form == Spacings::Form::kBars) {
+    world::Validate(p.spacings.Ladder(), m.plant.parameters.l1 + m.plant.parameters.l2, p.Origin(), section);
+    return m;
+  }
+  for (const double d : p.spacings.values) model::RequireReachable(m.plant.parameters, d, p.Origin(), section + "spacing");
   return m;
 }
 
@@ -357,19 +388,66 @@ bool LadderRungs::converged() const noexcept {
   return !designs.empty();
 }
 
-LadderRungs DesignLadderRungs(const LadderProblem& base, const std::vector<double>& spacings, LadderOptions options) {
+namespace {
+
+model::Vector2 Offset(const world::Point& p) { return model::Vector2(p.x, p.y); }
+
+// "bar 4 at (2.4, 0.08) m": the bar a rung aims at, in the world frame.
+std::string BarName(const world::Ladder& ladder, std::size_t bar) {
+  const world::Point p = ladder.Bar(bar);
+  return fmt::format("bar {} at ({:.4g}, {:+.4g}) m", bar, p.x, p.y);
+}
+
+}  // namespace
+
+std::string UnreachableReason(const LadderProblem& p, const LadderDesign& d) {
+  bool fast = false, limits = false;
+  std::string verdicts;
+  for (const LadderRoot& r : d.roots) {
+    fast = fast || r.verdict == RootVerdict::kFastArrival;
+    limits = limits || r.verdict == RootVerdict::kBeyondLimits;
+    if (!r.physical) verdicts += fmt::format("{}omega {:.4g} rad/s: {}", verdicts.empty() ? "" : "; ", r.omega, r.rejection);
+  }
+  std::string why =
+      d.roots.empty()
+          ? fmt::format("no omega in the scanned range brings the gripper to the bar (closest: {:.3g} m {} at omega = "
+                        "{:.4g} rad/s)",
+                        std::abs(d.closest_residual), d.closest_residual < 0.0 ? "short" : "beyond", d.closest_omega)
+          : fmt::format("no physical root ({})", verdicts);
+  std::string remedy;
+  if (limits) {
+    remedy = "more energy than one swing gets within the drive's limits: a swing-up (pumping over several swings) or an "
+             "intermediate bar would reach it";
+  } else if (fast) {
+    remedy = fmt::format("every root arrives faster than the gripper catches ({} m/s): an intermediate bar would reach it",
+                         p.max_arrival_speed);
+  } else {
+    remedy = "an intermediate bar would reach it";
+  }
+  return why + "; " + remedy;
+}
+
+LadderRungs DesignLadderRungs(const LadderProblem& base, const world::Ladder& ladder, LadderOptions options) {
   LadderRungs out;
-  out.spacings = spacings;
-  for (std::size_t i = 0; i < spacings.size(); ++i) {
+  out.ladder = ladder;
+  const std::size_t rungs = ladder.regular() ? 1 : ladder.rungs();
+  for (std::size_t k = 0; k < rungs; ++k) {
+    const world::Swing swing = world::RungSwing(ladder, k);
     LadderProblem rung = base;
-    rung.spacing = spacings[i];
-    rung.rear_spacing = spacings[i == 0 ? 0 : i - 1];
-    if (rung.rear_spacing != rung.spacing && rung.condition == LadderCondition::kSymmetric) {
-      rung.condition = LadderCondition::kReach;
-    }
+    rung.rear = Offset(swing.RearOffset());
+    rung.target = Offset(swing.TargetOffset());
+    if (!rung.Mirrored() && rung.condition == LadderCondition::kSymmetric) rung.condition = LadderCondition::kReach;
+    out.spacings.push_back(rung.Distance());
+    out.problems.push_back(rung);
     out.conditions.push_back(rung.condition);
     out.designs.push_back(DesignLadder(rung, options));
-    if (out.designs.back().report.converged()) options.omega_guess = out.designs.back().omega;
+    const LadderDesign& d = out.designs.back();
+    if (!d.report.converged()) {
+      out.stopped = fmt::format("rung {} cannot take {} from {}: {}", k + 1, BarName(ladder, k + 2), BarName(ladder, k + 1),
+                                UnreachableReason(rung, d));
+      break;
+    }
+    options.omega_guess = d.omega;
   }
   return out;
 }
@@ -381,8 +459,9 @@ LadderDesign DesignSwingUpLadder(const model::RobotModel& plant, const model::Ro
 }
 
 LadderSolution SolveLadder(const DesignProblem& p, const ProblemModels& m, const LadderOptions& options) {
-  LadderProblem base = LadderProblemFor(m.plant, p.spacings.values.front(), p.condition);
+  LadderProblem base = LadderProblemFor(m.plant, p.spacings.Ladder().Gap(0), p.condition);
   base.controller = m.controller.parameters;
+  base.max_arrival_speed = p.capture_max_speed;
   LadderOptions o = options;
   o.rtol = o.atol = p.rtol;
   LadderSolution s;
@@ -391,8 +470,12 @@ LadderSolution SolveLadder(const DesignProblem& p, const ProblemModels& m, const
     s.rungs.spacings = p.spacings.values;
     s.rungs.designs = DesignLadderFamily(base, p.spacings.values, o);
     s.rungs.conditions.assign(s.rungs.designs.size(), p.condition);
+    for (const double d : p.spacings.values) {
+      s.rungs.problems.push_back(base);
+      s.rungs.problems.back().SetLevel(d);
+    }
   } else {
-    s.rungs = DesignLadderRungs(base, p.spacings.values, o);
+    s.rungs = DesignLadderRungs(base, p.spacings.Ladder(), o);
   }
   return s;
 }
@@ -416,6 +499,7 @@ SwingUpProblem SwingUpProblemOf(const DesignProblem& p, const ProblemModels& m, 
   s.energy_ratio = p.energy_ratio;
   s.kick = p.kick;
   s.tolerance = p.capture_tolerance;
+  s.max_capture_speed = p.capture_max_speed;
   s.horizon = p.horizon;
   s.side = p.side;
   s.rtol = p.rtol;
@@ -447,6 +531,7 @@ config::ControllerConfig ConfigBase(const DesignProblem& p, const ProblemModels&
   config::ControllerConfig c;
   c.model = m.controller;
   c.capture_tolerance = p.capture_tolerance;
+  c.capture_max_speed = p.capture_max_speed;
   c.provenance = config::MakeProvenance(command);
   if (!p.source.empty()) {
     c.provenance.problem = p.source;
@@ -486,7 +571,7 @@ config::ControllerConfig ToControllerConfig(const DesignProblem& p, const Proble
   RequireConfigurable(p);
   if (!s.converged()) throw InputError(p.Origin(), "ladder.spacing", "no config: the design did not converge");
   config::ControllerConfig c = ConfigBase(p, m, command);
-  c.ladder = world::Ladder::FromSpacings(s.rungs.spacings);
+  c.ladder = s.rungs.ladder;
   for (const LadderDesign& d : s.rungs.designs) c.rungs.push_back({d.omega, config::RungArm::kEither});
   c.provenance.solver_status = SolverStatusName(s.rungs.designs.back().report.status);
   for (const auto& d : s.rungs.designs) c.provenance.residual = std::max(c.provenance.residual, std::abs(d.report.residual));
@@ -537,7 +622,12 @@ std::string ProblemFormatReference() {
   doc.Choice("kind", p.kind, kProblemKindNames, "what is designed: omega for a ladder, or K_e and R for a swing-up");
   doc.Group("models", "", [&] { VisitModels(p, doc); });
   doc.Group("ladder", "kind ladder", [&] {
-    doc.Custom("spacing", "a spacing (0.6 m), a list of them, or {from, to, count}", "the bar spacings, one design each");
+    doc.Custom("spacing", "a spacing (0.6 m), a list of them, or {from, to, count}",
+               "a regular ladder, bars at one height (rung k takes a bar d_k ahead, the start bars d_0 apart), or a "
+               "family (one design each)",
+               /*optional=*/true);
+    doc.Custom("bars", "a list of {x: X m, y: Y m}", "the bars as points in the order of travel, bar 0 at the origin "
+               "(instead of spacing)", /*optional=*/true);
     VisitLadder(p, doc);
   }, /*optional=*/true);
   doc.Group("swingup", "kind swingup", [&] {

@@ -121,7 +121,8 @@ SwingUpEvaluation EvaluateSwingUp(const SwingUpProblem& p) {
   e.voltage_exceeded = r.peak_voltage > p.limit_margin * p.limits.voltage;
   e.elbow_speed_exceeded = r.peak_elbow_speed > p.limit_margin * p.limits.elbow_speed;
   e.joint_limit_reached = r.status == sim::SimulationStatus::kJointLimit;
-  e.capture_consistent = e.ok && e.captured && !e.voltage_exceeded && !e.elbow_speed_exceeded;
+  e.too_fast = e.captured && e.capture_speed > p.max_capture_speed;
+  e.capture_consistent = e.ok && e.captured && !e.voltage_exceeded && !e.elbow_speed_exceeded && !e.too_fast;
   return e;
 }
 

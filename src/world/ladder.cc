@@ -25,7 +25,15 @@ Ladder Ladder::FromSpacings(const std::vector<double>& spacings) {
   bars.push_back({0.0, 0.0});
   bars.push_back({spacings.front(), 0.0});
   for (const double d : spacings) bars.push_back({bars.back().x + d, 0.0});
-  return FromBars(std::move(bars));
+  Ladder l = FromBars(std::move(bars));
+  l.spacings_ = spacings;
+  return l;
+}
+
+double Ladder::Gap(std::size_t i) const noexcept {
+  if (regular()) return spacing_;
+  if (!spacings_.empty()) return spacings_[std::min(i == 0 ? 0 : i - 1, spacings_.size() - 1)];
+  return Distance(Bar(i + 1), Bar(i));
 }
 
 Ladder Ladder::FromBars(std::vector<Point> bars) {
@@ -52,26 +60,24 @@ std::vector<Point> Ladder::TaskBars(std::size_t rungs) const {
   return out;
 }
 
-std::vector<double> Ladder::AsSpacings() const {
-  if (regular()) return {spacing_};
-  if (bars_.size() < 3 || !level() || bars_[0].x != 0.0) return {};
-  std::vector<double> spacings;
-  for (std::size_t i = 1; i + 1 < bars_.size(); ++i) spacings.push_back(bars_[i + 1].x - bars_[i].x);
-  // The list must give these bars back exactly, the start pair included.
-  if (FromSpacings(spacings) != *this) return {};
-  return spacings;
-}
-
 Swing RungSwing(const Ladder& ladder, std::size_t rung) noexcept {
-  return {ladder.Bar(rung), ladder.Bar(rung + 1), ladder.Bar(rung + 2)};
+  const Point pivot = ladder.Bar(rung + 1);
+  if (ladder.regular() || !ladder.spacings().empty()) {
+    return Swing::FromOffsets(pivot, {-ladder.Gap(rung), 0.0}, {ladder.Gap(rung + 1), 0.0});
+  }
+  return Swing::FromOffsets(pivot, ladder.Bar(rung) - pivot, ladder.Bar(rung + 2) - pivot);
 }
 
-Swing SwingUpSwing(const Ladder& ladder) noexcept { return {ladder.Bar(0), ladder.Bar(0), ladder.Bar(1)}; }
+Swing SwingUpSwing(const Ladder& ladder) noexcept {
+  const Point pivot = ladder.Bar(0);
+  const Point target = ladder.regular() || !ladder.spacings().empty() ? Point{ladder.Gap(0), 0.0} : ladder.Bar(1) - pivot;
+  return Swing::FromOffsets(pivot, {0.0, 0.0}, target);
+}
 
 double PolarAngleOf(const Point& offset) noexcept { return std::atan2(offset.x, -offset.y); }
 
 double SwingCenter(const Swing& swing) noexcept {
-  if (swing.rear == swing.pivot) return 0.0;
+  if (swing.rear_offset == Point{}) return 0.0;
   return 0.5 * (PolarAngleOf(swing.RearOffset()) + PolarAngleOf(swing.TargetOffset()));
 }
 

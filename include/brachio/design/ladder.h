@@ -1,15 +1,19 @@
 #pragma once
 /// @file Shooting for the ladder frequency ω (sec. 4.1.1 of the paper; docs/conventions.md, "The ladder orbit").
 ///
-/// The robot starts at rest with both hands on bars a distance d apart (model::
-/// LadderStartState), the rear gripper opens and the ladder law drives θ = θ1 + θ2/2 along
-/// θ(t) = −(π/2) cos ωt. The elbow's other degree of freedom, r, is not controlled: ω must be
-/// chosen so that the free gripper arrives at the front bar. Conditions:
+/// The robot starts at rest with both hands on bars (model::TwoBarPose on the rear bar), the rear
+/// gripper opens and the ladder law drives θ = θ1 + θ2/2 along θ(t) = θc − A cos ωt, from the
+/// rear bar's polar angle θs to the target's θt (θc = (θs + θt)/2, A = (θt − θs)/2; for bars at
+/// the pivot's height θ(t) = −(π/2) cos ωt). The elbow's other degree of freedom, r, is not
+/// controlled: ω must be chosen so that the free gripper arrives at the front bar
+/// (docs/conventions.md, "Bars at other heights"). Conditions:
 ///
-///  - symmetric: θ2(π/(2ω); ω) = 0. The arm passes straight at the midpoint; for a model whose
+///  - symmetric: θ2(π/(2ω); ω) = 0, for a rear bar that mirrors the target (the paper's ladder).
+///    The arm passes straight at the midpoint; for a model whose
 ///    closed loop is time-reversible (no uncancelled joint-1 friction) the orbit is then the
 ///    "neutral orbit" of [8] and ends at rest at the mirror pose.
-///  - reach:     r(π/ω; ω) = d. The gripper is at the bar's distance when θ reaches π/2.
+///  - reach:     r(π/ω; ω) = |target|. The gripper is at the bar's distance when θ reaches the
+///    bar's angle.
 ///  - capture:   p(t_c; ω) = bar for unknowns (ω, t_c): the gripper position meets the bar
 ///    exactly, for models where joint-1 friction breaks the symmetry (sec. 3.2.3).
 ///
@@ -19,8 +23,9 @@
 /// the fallback. Residuals at a time that depends on ω carry the event-time term:
 /// d/dω x(T(ω); ω) = S(T) + ẋ(T) dT/dω. Every converged root is checked for being physical: the
 /// elbow passes straight exactly once over the swing, θ2 never wraps (|θ2| < π), and the swing
-/// ends with the elbow mirrored (θ2 > 0), and the gripper arrives slowly (below a fraction of
-/// ω·d). Brackets are pre-checked at the scan's tolerance and only physical ones refined. Of the
+/// ends with the elbow mirrored (θ2 > 0), the gripper arrives no faster than it can catch
+/// (max_arrival_speed), and the swing stays within the drive's voltage and elbow-speed limits.
+/// Brackets are pre-checked at the scan's tolerance and only physical ones refined. Of the
 /// physical roots the one with the smallest arrival miss plus speed (each scaled by d and ω·d)
 /// is returned; the others are reported.
 
@@ -54,17 +59,33 @@ struct LadderProblem {
   model::Parameters plant;       ///< the robot simulated
   model::Parameters controller;  ///< the model the ladder law cancels (usually the plant's)
   model::Limits limits;          ///< drive limits the design is checked against
-  double spacing = 0.6;          ///< bar spacing d, m (bars at the pivot's height): the bar ahead
-  /// Distance to the bar behind, where the swing starts, m (0: the same as `spacing`). On an
-  /// irregular ladder the two differ and the symmetric orbit does not exist; use reach or capture.
-  double rear_spacing = 0.0;
+  /// The swing's bars as offsets from the pivot bar, m (x ahead, y up): the free gripper starts
+  /// on `rear` (behind, x < 0) in the two-bar pose and must take `target` (ahead, x > 0). The
+  /// paper's ladder: (−d, 0) and (d, 0). The law swings θ from the rear bar's polar angle to the
+  /// target's about their midpoint θc (world::SwingCenter).
+  model::Vector2 rear{-0.6, 0.0};
+  model::Vector2 target{0.6, 0.0};
   LadderCondition condition = LadderCondition::kSymmetric;
+  /// The fastest arrival the gripper catches, m/s (config::kDefaultCaptureMaxSpeed, the config's
+  /// capture.max_speed): a root arriving faster is not physical.
+  double max_arrival_speed = 2.0;
 
-  double StartSpacing() const noexcept { return rear_spacing > 0.0 ? rear_spacing : spacing; }
+  /// Bars at the pivot's height: `ahead` in front, `behind` behind (0: the same as ahead).
+  void SetLevel(double ahead, double behind = 0.0) noexcept {
+    target = model::Vector2(ahead, 0.0);
+    rear = model::Vector2(-(behind > 0.0 ? behind : ahead), 0.0);
+  }
+  /// The distance to the bar ahead, m.
+  double Distance() const noexcept { return target.norm(); }
+  /// The rear bar is the target's mirror image about the vertical through the pivot: the
+  /// symmetric orbit can exist.
+  bool Mirrored() const noexcept { return rear[0] == -target[0] && rear[1] == target[1]; }
+  /// θc of the law, rad: 0 for a mirrored swing.
+  double Center() const noexcept;
 };
 
-/// The problem for one robot on bars `spacing` apart: its model is both the plant and the
-/// controller's, its limits are what the design is checked against.
+/// The problem for one robot on bars `spacing` apart at one height: its model is both the plant
+/// and the controller's, its limits are what the design is checked against.
 LadderProblem LadderProblemFor(const model::RobotModel& robot, double spacing,
                                LadderCondition condition = LadderCondition::kSymmetric);
 
@@ -87,11 +108,11 @@ struct LadderOptions {
   /// floor (|residual| below 100 rtol and no longer halving).
   double omega_tolerance = 1e-9;
   double residual_tolerance = 1e-9;  ///< |residual| tolerance (rad, m)
-  /// A root is physical only if the gripper arrives slower than this fraction of ω·d (the
-  /// swing's speed scale, about 2 m/s at 0.6 m); the spurious roots cross the bar at 4–5 m/s, an
-  /// irregular ladder's reach roots arrive at 0.2–0.5 m/s.
-  double max_arrival_speed_ratio = 0.3;
   int max_iterations = 30;
+  /// true: a root whose swing exceeds the drive's voltage or elbow-speed limit is not physical
+  /// (kBeyondLimits): what a config flies. false: it is kept and flagged (within_limits), for
+  /// curves of ω against the spacing (DesignLadderFamily's callers choose).
+  bool require_within_limits = true;
   /// Warm start (continuation): the outward search starts here when > 0.
   double omega_guess = 0.0;
 };
@@ -103,9 +124,20 @@ enum class RootVerdict {
   kElbowWraps,        ///< |θ2| reaches π
   kElbowCrossings,    ///< the elbow passes straight more or less than once
   kNotMirrored,       ///< the swing ends with θ2 ≤ 0
-  kFastArrival,       ///< the gripper arrives faster than max_arrival_speed_ratio · ω·d
-  kRefinementFailed,  ///< Newton/Brent (or the capture Newton) did not converge from the bracket
+  kFastArrival,       ///< the gripper arrives faster than the problem's max_arrival_speed
+  kBeyondLimits,      ///< the swing needs more voltage or elbow speed than the drive's limits
+  kRefinementFailed,  ///< Newton/Brent did not converge from the bracket
+  kNoCapture,         ///< the capture Newton on (ω, t_c) found no meeting of gripper and bar near the root
 };
+
+inline constexpr ChoiceName<RootVerdict> kRootVerdictNames[] = {
+    {"physical", RootVerdict::kPhysical},           {"simulation_failed", RootVerdict::kSimulationFailed},
+    {"elbow_wraps", RootVerdict::kElbowWraps},      {"elbow_crossings", RootVerdict::kElbowCrossings},
+    {"not_mirrored", RootVerdict::kNotMirrored},    {"fast_arrival", RootVerdict::kFastArrival},
+    {"beyond_limits", RootVerdict::kBeyondLimits},  {"refinement_failed", RootVerdict::kRefinementFailed},
+    {"no_capture", RootVerdict::kNoCapture}};
+constexpr NameList<RootVerdict> Names(RootVerdict) noexcept { return kRootVerdictNames; }
+inline const char* RootVerdictName(RootVerdict verdict) noexcept { return NameOf(verdict); }
 
 /// One root of the shooting condition and how it fares.
 struct LadderRoot {
@@ -137,15 +169,16 @@ struct LadderDesign {
   double closest_residual = 0.0;
 };
 
-/// Solves the ladder problem. Throws InputError for an unreachable spacing (d ≤ 0 or
-/// d ≥ l1 + l2) or invalid options; everything numerical is a status in the report.
+/// Solves the ladder problem. Throws InputError for an unreachable bar (|offset| ≥ l1 + l2, or
+/// not behind / ahead) or invalid options; everything numerical is a status in the report.
 LadderDesign DesignLadder(const LadderProblem& problem, const LadderOptions& options);
 
 /// Called after each design of a family with its index and the design (for progress).
 using FamilyProgress = std::function<void(std::size_t index, const LadderDesign& design)>;
 
 /// Designs ω for each spacing in turn, warm-starting each solve from its neighbour's ω
-/// (continuation); a solve that fails falls back to the full search by itself.
+/// (continuation); a solve that fails falls back to the full search by itself. A family is a
+/// curve: designs beyond the drive's limits are kept and flagged (require_within_limits false).
 std::vector<LadderDesign> DesignLadderFamily(const LadderProblem& problem, const std::vector<double>& spacings,
                                              const LadderOptions& options, const FamilyProgress& progress = nullptr);
 

@@ -10,6 +10,7 @@
 ///     ladder:                           # kind ladder
 ///       spacing: 0.6 m                  # one; [0.5 m, 0.6 m] an irregular ladder;
 ///                                       # {from: 0.3 m, to: 0.95 m, count: 66} a family
+///       bars: [{x: 0 m, y: 0 m}, ...]   # or the bars as points (world/ladder.h), instead
 ///       condition: symmetric            # symmetric | reach | capture
 ///     swingup:                          # kind swingup
 ///       spacing: 0.6 m
@@ -26,6 +27,7 @@
 ///       limit_margin: 0.9               # peaks must stay within this fraction of the limits
 ///     capture:
 ///       tolerance: 0.02 m
+///       max_speed: 2 m/s                # the fastest arrival the gripper catches
 ///     integrator:
 ///       rtol: 1e-9
 ///
@@ -54,11 +56,15 @@ constexpr NameList<ProblemKind> Names(ProblemKind) noexcept { return kProblemKin
 /// The file's `kind` and the section it names: "ladder" or "swingup".
 inline const char* ProblemKindName(ProblemKind kind) noexcept { return NameOf(kind, "swingup"); }
 
-/// The bar spacings of a ladder problem.
+/// The bars of a ladder problem: one spacing (a regular ladder), a spacing list (bars at one
+/// height, world/ladder.h), a family of spacings (one independent design each) or bars as points.
 struct Spacings {
-  enum class Form { kOne, kList, kFamily };
+  enum class Form { kOne, kList, kFamily, kBars };
   Form form = Form::kOne;
-  std::vector<double> values = {0.6};  ///< m, in order (a family's N evenly spaced values)
+  std::vector<double> values = {0.6};  ///< m, in order (a family's N evenly spaced values; empty for kBars)
+  std::vector<world::Point> bars;      ///< kBars: the bars, in the order of travel
+  /// The ladder of a form other than a family.
+  world::Ladder Ladder() const;
   /// The spacings `from` to `to`, `count` evenly spaced (a family); the first is `from` and the
   /// last `to`, exactly.
   static Spacings Family(double from, double to, int count);
@@ -99,6 +105,7 @@ struct DesignProblem {
   double limit_margin = 0.9;     ///< fraction of the voltage and elbow-speed limits a design may use
 
   double capture_tolerance = 0.02;  ///< m
+  double capture_max_speed = config::kDefaultCaptureMaxSpeed;  ///< m/s
   double rtol = 1e-9;               ///< tolerances (relative and absolute) of the design's integrator, dopri5
 
   /// The name errors give the problem: its file, or "design problem" for one built from flags.
@@ -129,17 +136,25 @@ struct ProblemModels {
 };
 ProblemModels LoadModels(const DesignProblem& problem);
 
-/// The rungs of a ladder, each designed from the bar behind it: rung i starts with its rear
-/// gripper on the bar spacings[i − 1] behind (the first on spacings[0]) and aims at the bar
-/// spacings[i] ahead; where the two differ the symmetric orbit does not exist and the rung is
-/// designed for `reach` instead. Each solve is warm-started from the previous rung's ω.
+/// The rungs of a ladder, each designed from the pose the robot has there: rung k starts with its
+/// hands on bars k and k + 1 (world/ladder.h) and aims at bar k + 2. Where the rear bar does not
+/// mirror the one ahead the symmetric orbit does not exist and the rung is designed for `reach`
+/// instead. Each solve is warm-started from the previous rung's ω. The design stops at the first
+/// rung with no physical root (`stopped` says which bar and why, and what would reach it).
 struct LadderRungs {
-  std::vector<double> spacings;
+  world::Ladder ladder;                      ///< the bars designed for
+  std::vector<double> spacings;              ///< each rung's distance to its bar (a family: the spacings)
+  std::vector<LadderProblem> problems;       ///< each rung's problem (its bars)
   std::vector<LadderDesign> designs;
-  std::vector<LadderCondition> conditions;  ///< what each rung was designed for
+  std::vector<LadderCondition> conditions;   ///< what each rung was designed for
+  std::string stopped;                       ///< why the design stopped early ("" when it did not)
   bool converged() const noexcept;
 };
-LadderRungs DesignLadderRungs(const LadderProblem& base, const std::vector<double>& spacings, LadderOptions options);
+LadderRungs DesignLadderRungs(const LadderProblem& base, const world::Ladder& ladder, LadderOptions options);
+
+/// Why a swing has no one-swing design, in words, with what would reach the bar: the roots'
+/// verdicts (too fast to catch, beyond the drive's limits, ...) for a design that did not converge.
+std::string UnreachableReason(const LadderProblem& problem, const LadderDesign& design);
 
 /// The ladder design whose ω a swing-up on bars `spacing` away takes, and then continues with:
 /// the symmetric orbit for the spacing on the plant, cancelling the controller's model.

@@ -57,6 +57,9 @@ struct SwingUpProblem {
   control::EnergyPumping pumping = control::EnergyPumping::kVelocity;
   Kick kick;
   double tolerance = 0.02;   ///< capture tolerance, m
+  /// The fastest arrival the gripper catches, m/s (config::kDefaultCaptureMaxSpeed): a faster
+  /// capture is not capture-consistent.
+  double max_capture_speed = 2.0;
   double horizon = 15.0;     ///< s
   CaptureSide side = CaptureSide::kEither;
   double rtol = 1e-9;        ///< integrator tolerances, relative and absolute (dopri5, the default)
@@ -88,6 +91,7 @@ struct SwingUpEvaluation {
   double peak_elbow_speed = 0.0; ///< rad/s
   bool voltage_exceeded = false;
   bool elbow_speed_exceeded = false;
+  bool too_fast = false;         ///< captured faster than max_capture_speed
   bool joint_limit_reached = false;
   double t_end = 0.0;
   long steps = 0;

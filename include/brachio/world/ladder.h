@@ -69,32 +69,44 @@ class Ladder {
   std::size_t rungs() const noexcept { return regular() ? kUnbounded : (bars_.size() >= 2 ? bars_.size() - 2 : 0); }
   /// All bars at y = 0.
   bool level() const noexcept;
-  /// The distance from bar i to bar i + 1, m.
-  double Gap(std::size_t i) const noexcept { return Distance(Bar(i + 1), Bar(i)); }
+  /// The distance from bar i to bar i + 1, m (a spacing list's own value, exactly).
+  double Gap(std::size_t i) const noexcept;
   /// The bars a task of `rungs` ladder swings touches (bars 0 to rungs + 1), listed.
   std::vector<Point> TaskBars(std::size_t rungs) const;
 
-  /// When every listed bar is at y = 0 and the bars are those of a spacing list, that list
-  /// (for writing the shorthand back); empty otherwise.
-  std::vector<double> AsSpacings() const;
+  /// The spacing list a ladder was made from (FromSpacings; one spacing for a regular ladder),
+  /// kept exactly for writing the shorthand back and for the swings' offsets; empty otherwise.
+  const std::vector<double>& spacings() const noexcept { return spacings_; }
+  std::vector<double> AsSpacings() const { return regular() ? std::vector<double>{spacing_} : spacings_; }
 
-  bool operator==(const Ladder& o) const noexcept { return spacing_ == o.spacing_ && bars_ == o.bars_; }
+  bool operator==(const Ladder& o) const noexcept {
+    return spacing_ == o.spacing_ && bars_ == o.bars_ && spacings_ == o.spacings_;
+  }
   bool operator!=(const Ladder& o) const noexcept { return !(*this == o); }
 
  private:
   double spacing_ = 0.6;
   std::vector<Point> bars_;
+  std::vector<double> spacings_;  // FromSpacings' list (rung k takes a bar spacings_[k] ahead)
 };
 
 /// One ladder swing's bars, in the world frame: the robot hangs from `pivot`, its free gripper
-/// starts on `rear` (or hangs, for a swing-up: rear == pivot) and takes `target`.
+/// starts on `rear` (or hangs, for a swing-up: rear == pivot) and takes `target`. The offsets
+/// from the pivot are kept as the ladder gives them (a spacing list's spacings exactly, not the
+/// difference of two sums).
 struct Swing {
   Point rear;
   Point pivot;
   Point target;
+  Point rear_offset;
+  Point target_offset;
   /// The offsets from the pivot, m.
-  Point RearOffset() const noexcept { return rear - pivot; }
-  Point TargetOffset() const noexcept { return target - pivot; }
+  Point RearOffset() const noexcept { return rear_offset; }
+  Point TargetOffset() const noexcept { return target_offset; }
+  /// A swing from offsets relative to a pivot at `pivot`.
+  static Swing FromOffsets(Point pivot, Point rear_offset, Point target_offset) noexcept {
+    return {pivot + rear_offset, pivot, pivot + target_offset, rear_offset, target_offset};
+  }
 };
 /// Rung k: bars k, k + 1, k + 2.
 Swing RungSwing(const Ladder& ladder, std::size_t rung) noexcept;
