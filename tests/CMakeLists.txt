@@ -155,6 +155,8 @@ endforeach()
 # ladder design, and `brachio verify` end to end.
 brachio_test(robust_test robust_test.cc)
 add_dependencies(robust_test brachio)
+# Ladder uncertainty: bar displacements read, drawn and flown by verify.
+brachio_test(ladder_uncertainty_test ladder_uncertainty_test.cc)
 
 # Motion logs for identification: run logs, trajectories, column maps, windows, bad input.
 brachio_test(motion_log_test motion_log_test.cc)

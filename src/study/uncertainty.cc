@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <stdexcept>
 #include <type_traits>
 
 #include "brachio/common/error.h"
@@ -18,7 +19,8 @@ namespace {
 
 // A quantity the file may name: where it lives, its unit, what it must stay above, and where
 // a sample holds it. The plant's are the model's parameters (model::ParameterFields).
-enum class Sign { kPositive, kNonNegative };
+// (kSigned: a displacement, a nominal of 0 and either sign, within ±limit.)
+enum class Sign { kPositive, kNonNegative, kSigned };
 struct Known {
   std::string group;
   std::string name;
@@ -76,6 +78,19 @@ const std::vector<Known>& KnownQuantities() {
   return known;
 }
 
+// A bar's displacement in x or y under `group` ("ladder.each", "ladder.whole", "ladder.bars.J").
+constexpr double kMaxDisplacement = 1.0;  // m: farther is another ladder
+Known LadderCoordinate(const std::string& group, const char* name) {
+  return {group, name, Unit::kMeter, Sign::kSigned, kMaxDisplacement, nullptr, nullptr};
+}
+
+// The values an entry of quantity k may hold: from 0 (exclusive for a positive one), or from
+// -limit for a displacement, to its limit.
+Bounds ValueRange(const Known& k) {
+  if (k.sign == Sign::kSigned) return Bounds::Between(-k.limit, k.limit);
+  return Bounds::Between(0.0, k.limit, /*lower_open=*/k.sign == Sign::kPositive);
+}
+
 const Known* Find(const std::string& group, const std::string& name) {
   for (const Known& k : KnownQuantities()) {
     if (group == k.group && name == k.name) return &k;
@@ -105,6 +120,21 @@ struct FileFields {
     v.Custom("plant", "a map: parameter name to an entry {distribution, relative | absolute | from, to} or {fixed}", "the model parameters drawn", /*optional=*/true);
     v.Custom("robot", "a map: quantity name to an entry, as for plant", "the robot's sensor, gripper, link and kick quantities drawn", /*optional=*/true);
     v.Custom("groups", "a list of {name, members, correlation}", "correlated quantities", /*optional=*/true);
+    v.Custom("ladder", "a map with each, whole and bars", "the bars' displacements (m), drawn per sample", /*optional=*/true);
+  }
+};
+
+// The file's `ladder` and a named bar's entries (read as maps of entries).
+struct LadderFields {
+  template <class Self, class V>
+  static void VisitFields(Self&, V& v) {
+    v.Custom("each", "a map {x: entry, y: entry} (either optional)",
+             "every bar the robot is not placed on displaced independently", /*optional=*/true);
+    v.Custom("whole", "a map {x: entry, y: entry} (either optional)",
+             "one displacement per sample shared by every bar the robot is not placed on: the ladder ahead "
+             "mounted off", /*optional=*/true);
+    v.Custom("bars", "a map: bar index (1 or more) to {x: entry, y: entry}",
+             "a named bar's own displacement, on top of each and whole", /*optional=*/true);
   }
 };
 
@@ -115,9 +145,7 @@ struct FixedFields {
 
   template <class Self, class V>
   static void VisitFields(Self& f, V& v) {
-    v.Quantity("fixed", f.fixed, f.known->unit,
-               Bounds::Between(0.0, f.known->limit, /*lower_open=*/f.known->sign == Sign::kPositive),
-               "the value, in the quantity's unit");
+    v.Quantity("fixed", f.fixed, f.known->unit, ValueRange(*f.known), "the value, in the quantity's unit");
   }
 };
 
@@ -134,10 +162,11 @@ struct DrawnFields {
   template <class Self, class V>
   static void VisitFields(Self& f, V& v) {
     const Unit unit = f.known->unit;
-    const Bounds range = Bounds::Between(0.0, f.known->limit);
+    const Bounds spread = Bounds::Between(0.0, f.known->limit);
+    const Bounds range = f.known->sign == Sign::kSigned ? ValueRange(*f.known) : spread;
     v.Choice("distribution", f.distribution, kDrawnNames, "the distribution");
     v.Text("relative", f.relative, "the spread as a fraction of the nominal value: 30 % or 0.3", /*optional=*/true);
-    v.Quantity("absolute", f.absolute, unit, range, "the spread in the quantity's unit", /*optional=*/true);
+    v.Quantity("absolute", f.absolute, unit, spread, "the spread in the quantity's unit", /*optional=*/true);
     v.Quantity("from", f.from, unit, range, "a uniform range's lower end", /*optional=*/true);
     v.Quantity("to", f.to, unit, range, "a uniform range's upper end", /*optional=*/true);
   }
@@ -187,6 +216,12 @@ UncertainQuantity ReadEntry(const YAML::Node& node, const Known& k, const std::s
   if (forms != 1) {
     throw InputError(source, where, "give exactly one of relative: X %, absolute: Q, or from: A, to: B");
   }
+  if (k.sign == Sign::kSigned && node["relative"]) {
+    throw InputError(source, where + ".relative", "a displacement has no nominal to be relative to: use absolute: Q or from: A, to: B");
+  }
+  if (k.sign == Sign::kSigned && q.distribution == Distribution::kLogNormal) {
+    throw InputError(source, where + ".distribution", "lognormal: a displacement is drawn uniform or normal");
+  }
   if (node["absolute"] && q.distribution == Distribution::kLogNormal) {
     throw InputError(source, where + ".absolute", "a lognormal spread is relative: use relative: X %");
   }
@@ -204,10 +239,59 @@ UncertainQuantity ReadEntry(const YAML::Node& node, const Known& k, const std::s
     q.from = f.from;
     q.to = f.to;
     if (!(q.from <= q.to)) {
-      throw InputError(source, where, fmt::format("expected 0 <= from <= to <= {}", FormatNumber(k.limit)));
+      throw InputError(source, where, fmt::format("expected {} <= from <= to <= {}",
+                                                  FormatNumber(k.sign == Sign::kSigned ? -k.limit : 0.0), FormatNumber(k.limit)));
     }
   }
   return q;
+}
+
+// A bar's entries {x: entry, y: entry} under `group` (ladder.each, ladder.whole, ladder.bars.J).
+BarDisplacement ReadDisplacement(const YAML::Node& node, const std::string& group, const std::string& source) {
+  if (!node.IsMap()) throw InputError(source, group, "expected a map {x: entry, y: entry}, such as {y: {distribution: normal, absolute: 1 cm}}");
+  yaml::RejectUnknownKeys(node, {"x", "y"}, source, group + ".");
+  BarDisplacement d;
+  if (node["x"]) d.x = ReadEntry(node["x"], LadderCoordinate(group, "x"), source);
+  if (node["y"]) d.y = ReadEntry(node["y"], LadderCoordinate(group, "y"), source);
+  return d;
+}
+
+// A named bar's index: an integer from 1 (bar 0 is the frame's origin, where the robot is placed).
+std::size_t ReadBarIndex(const YAML::Node& key, const std::string& source) {
+  const std::string text = key.IsScalar() ? key.Scalar() : "";
+  const std::string field = "ladder.bars." + text;
+  std::size_t used = 0;
+  long index = -1;
+  try {
+    index = std::stol(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size()) throw InputError(source, field, "expected a bar index, an integer such as 3");
+  if (index == 0) throw InputError(source, field, "bar 0 does not move: the robot is placed on it (the frame's origin)");
+  if (index < 1 || static_cast<std::size_t>(index) >= world::kMaxBars) {
+    throw InputError(source, field, fmt::format("expected a bar index from 1 to {}", world::kMaxBars - 1));
+  }
+  return static_cast<std::size_t>(index);
+}
+
+LadderUncertainty ReadLadder(const YAML::Node& node, const std::string& source) {
+  if (!node.IsMap()) throw InputError(source, "ladder", "expected a map with each, whole or bars");
+  LadderFields f;
+  yaml::ReadFields(node, f, source, "ladder.");
+  LadderUncertainty l;
+  if (node["each"]) l.each = ReadDisplacement(node["each"], "ladder.each", source);
+  if (node["whole"]) l.whole = ReadDisplacement(node["whole"], "ladder.whole", source);
+  if (const YAML::Node bars = node["bars"]) {
+    if (!bars.IsMap()) throw InputError(source, "ladder.bars", "expected a map: bar index to {x: entry, y: entry}, such as {3: {y: {fixed: 1 cm}}}");
+    for (const auto& entry : bars) {
+      const std::size_t index = ReadBarIndex(entry.first, source);
+      if (l.bars.count(index) != 0) throw InputError(source, fmt::format("ladder.bars.{}", index), "bar given twice");
+      l.bars[index] = ReadDisplacement(entry.second, fmt::format("ladder.bars.{}", index), source);
+    }
+  }
+  if (l.empty()) throw InputError(source, "ladder", "no displacement: give each, whole or bars, or leave ladder out");
+  return l;
 }
 
 // L with L Lᵀ = c (lower-triangular); false when c is not positive definite.
@@ -324,6 +408,43 @@ std::uint64_t Mix(std::uint64_t x) noexcept {
 // Where a quantity's value lives in a sample.
 double* Field(Sample& s, const Known& k) { return k.plant ? &(s.plant.*k.plant) : k.robot(s); }
 
+// A quantity's value around `nominal` from one uniform number a in [−1, 1) and one standard
+// normal z.
+double Drawn(const UncertainQuantity& q, double nominal, double a, double z) {
+  switch (q.distribution) {
+    case Distribution::kUniform: return q.relative ? nominal * (1.0 + q.spread * a) : nominal + q.spread * a;
+    case Distribution::kNormal: return q.relative ? nominal * (1.0 + q.spread * z) : nominal + q.spread * z;
+    case Distribution::kLogNormal: return nominal * std::exp(q.spread * z);
+    case Distribution::kRange: return q.from + 0.5 * (a + 1.0) * (q.to - q.from);
+    case Distribution::kFixed: return q.value;
+  }
+  return nominal;
+}
+
+// The ladder's draws: a stream per bar and one for the whole ladder, apart from the sample's.
+// Every coordinate's draw takes one uniform and one normal number whether or not the file
+// gives it, so that an entry added or removed leaves the others' draws alone.
+class LadderStream {
+ public:
+  explicit LadderStream(std::uint64_t seed) : rng_(seed) {}
+  double Displacement(const std::optional<UncertainQuantity>& q) {
+    const double a = unit_(rng_), z = normal_(rng_);
+    return q ? Drawn(*q, 0.0, a, z) : 0.0;
+  }
+  world::Point Displacement(const BarDisplacement& d) {
+    const double x = Displacement(d.x);
+    return {x, Displacement(d.y)};
+  }
+
+ private:
+  std::mt19937_64 rng_;
+  std::uniform_real_distribution<double> unit_{-1.0, 1.0};
+  std::normal_distribution<double> normal_{0.0, 1.0};
+};
+
+constexpr std::uint64_t kWholeLadderTag = 0x77686f6c65ULL;  // "whole"
+constexpr std::uint64_t kBarTag = 0x6261727300000000ULL;    // "bars"
+
 }  // namespace
 
 Uncertainty ParseUncertainty(const std::string& text, const std::string& source) {
@@ -353,7 +474,10 @@ Uncertainty ParseUncertainty(const std::string& text, const std::string& source)
       u.quantities.push_back(ReadEntry(entry.second, *Find(group, name), source));
     }
   }
-  if (u.quantities.empty()) throw InputError(source, "plant", "no uncertain quantity: name at least one under plant or robot");
+  if (const YAML::Node ladder = root["ladder"]; ladder && !ladder.IsNull()) u.ladder = ReadLadder(ladder, source);
+  if (u.quantities.empty() && u.ladder.empty()) {
+    throw InputError(source, "plant", "no uncertain quantity: name at least one under plant, robot or ladder");
+  }
   if (const YAML::Node groups = root["groups"]; groups && !groups.IsNull()) {
     if (!groups.IsSequence()) throw InputError(source, "groups", "expected a list of {name, members, correlation}");
     std::vector<bool> grouped(u.quantities.size(), false);
@@ -389,7 +513,19 @@ std::string UncertaintyFormatReference() {
   yaml::FieldDoc groups("groups[].");
   const GroupFields group;
   GroupFields::VisitFields(group, groups);
-  return yaml::ReferenceTable(doc.Rows() + entries.Rows() + groups.Rows());
+  yaml::FieldDoc ladder("ladder.");
+  const LadderFields ladder_fields;
+  LadderFields::VisitFields(ladder_fields, ladder);
+  const Known coordinate = LadderCoordinate("ladder.<each | whole | bars.J>", "x");
+  const std::string form = fmt::format("an entry, as for plant, absolute: its numbers in m (from/to and fixed {}, "
+                                       "absolute 0 to {} m)", ValueRange(coordinate).Describe(Unit::kMeter),
+                                       FormatNumber(coordinate.limit));
+  for (const char* axis : {"x", "y"}) {
+    const std::string name = std::string("<each | whole | bars.J>.") + axis;
+    const char* meaning = axis[0] == 'x' ? "the displacement along the ladder (ahead positive)" : "the displacement up";
+    ladder.Custom(name.c_str(), form.c_str(), meaning, /*optional=*/true);
+  }
+  return yaml::ReferenceTable(doc.Rows() + entries.Rows() + groups.Rows() + ladder.Rows());
 }
 
 Uncertainty LoadUncertainty(const std::string& path) {
@@ -449,13 +585,7 @@ Sample DrawSample(const Uncertainty& u, std::uint64_t index, const model::Parame
         z = attempt == 0 ? latent[qi] : group_normal(group_rng);
         a = std::erf(z / std::sqrt(2.0));
       }
-      switch (q.distribution) {
-        case Distribution::kUniform: v = q.relative ? nominal * (1.0 + q.spread * a) : nominal + q.spread * a; break;
-        case Distribution::kNormal: v = q.relative ? nominal * (1.0 + q.spread * z) : nominal + q.spread * z; break;
-        case Distribution::kLogNormal: v = nominal * std::exp(q.spread * z); break;
-        case Distribution::kRange: v = q.from + 0.5 * (a + 1.0) * (q.to - q.from); break;
-        case Distribution::kFixed: v = q.value; break;
-      }
+      v = Drawn(q, nominal, a, z);
       if (k.sign == Sign::kNonNegative) v = std::max(v, 0.0);
       const bool positive_ok = k.sign != Sign::kPositive || v > 0.0;
       *target = v;
@@ -468,7 +598,37 @@ Sample DrawSample(const Uncertainty& u, std::uint64_t index, const model::Parame
     *target = v;
     if (delay) s.robot.release_delay_max = v;  // a draw is a fixed delay
   }
+  s.ladder = u.ladder;
+  if (!u.ladder.empty()) s.ladder_shift = LadderStream(Mix(s.seed ^ kWholeLadderTag)).Displacement(u.ladder.whole);
   return s;
+}
+
+std::vector<world::Point> PerturbBars(const Sample& s, std::vector<world::Point> bars, runtime::TaskStart start) {
+  if (s.ladder.empty()) return bars;
+  const std::size_t placed = start == runtime::TaskStart::kCeiling ? 2 : 1;  // the bars the robot is placed on
+  const BarDisplacement none;
+  for (std::size_t j = placed; j < bars.size(); ++j) {
+    LadderStream stream(Mix(s.seed ^ Mix(kBarTag + j)));
+    const world::Point own = stream.Displacement(s.ladder.each);
+    const auto named = s.ladder.bars.find(j);
+    const world::Point extra = stream.Displacement(named != s.ladder.bars.end() ? named->second : none);
+    bars[j] = bars[j] + s.ladder_shift + own + extra;
+  }
+  return bars;
+}
+
+std::string DrawnLadderProblem(const std::vector<world::Point>& bars, double reach) {
+  for (std::size_t i = 1; i < bars.size(); ++i) {
+    const world::Point& a = bars[i - 1];
+    const world::Point& b = bars[i];
+    if (!(std::isfinite(b.x) && std::isfinite(b.y) && b.x > a.x)) {
+      return "the drawn bars are out of order: a bar is not ahead of the one before";
+    }
+    const double gap = world::Distance(a, b);
+    if (gap < world::kMinBarSeparation) return "the drawn bars are out of order: two bars at one point";
+    if (gap > reach) return "a drawn bar is out of reach: farther from the one before than l1 + l2";
+  }
+  return "";
 }
 
 Interval WilsonInterval(long successes, long trials) noexcept {

@@ -37,7 +37,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // swings for, the true elbow speed), tracked each tick.
 class ObservedRobot final : public runtime::RobotInterface {
  public:
-  ObservedRobot(runtime::SimulatedRobot& robot, std::vector<double> bars, double loss, std::uint64_t seed)
+  ObservedRobot(runtime::SimulatedRobot& robot, std::vector<world::Point> bars, double loss, std::uint64_t seed)
       : robot_(robot), bars_(std::move(bars)), loss_(loss), rng_(seed ^ 0x6c6f737370616b74ULL) {}
 
   bool Exchange(const runtime::Command& command, runtime::SensorReading& reading) noexcept override {
@@ -70,12 +70,12 @@ class ObservedRobot final : public runtime::RobotInterface {
     peak_elbow_speed_ = std::max(peak_elbow_speed_, std::abs(robot_.state()[3]));
     const auto target = static_cast<std::size_t>(pivot_bar + 1);
     if (target >= bars_.size()) return;
-    const double d = (robot_.FreeGripperPosition() - model::Vector2(bars_[target], 0.0)).norm();
+    const double d = (robot_.FreeGripperPosition() - model::Vector2(bars_[target].x, bars_[target].y)).norm();
     if (!(d >= swing_min_)) swing_min_ = d;  // also replaces NaN
   }
 
   runtime::SimulatedRobot& robot_;
-  std::vector<double> bars_;
+  std::vector<world::Point> bars_;  // where the robot's bars really are
   double loss_;
   std::mt19937_64 rng_;
   long lost_ = 0;
@@ -210,23 +210,49 @@ bool PercentileSketch::ByKey(const std::pair<std::uint64_t, double>& a, const st
   return a.first < b.first;
 }
 
+namespace {
+
+// The task's bars as points: the config's bars the controller flies for (the simulated robot
+// is given them displaced by the sample, PerturbBars).
+std::vector<world::Point> NominalBars(const config::ControllerConfig& config, const runtime::SupervisorOptions& t) {
+  std::vector<world::Point> bars;
+  for (const double x : runtime::TaskBars(config, t.start, t.rungs)) bars.push_back({x, 0.0});
+  return bars;
+}
+
+// The simulated robot's bars (x positions, the robot's world at y = 0).
+std::vector<double> SimulatedBars(const std::vector<world::Point>& bars) {
+  std::vector<double> x;
+  for (const world::Point& p : bars) x.push_back(p.x);
+  return x;
+}
+
+}  // namespace
+
 SampleOutcome RunSample(const config::ControllerConfig& config, const runtime::SupervisorOptions& task,
                         const Sample& sample) {
   runtime::SupervisorOptions t = task;
   if (sample.has_kick) t.kick = sample.kick;
   runtime::Supervisor supervisor;
   supervisor.Configure(config, t);
-  const std::vector<double> bars = runtime::TaskBars(config, t.start, t.rungs);
-  runtime::SimulatedRobot robot(sample.plant, bars, t.start, sample.robot);
+  SampleOutcome out;
+  out.index = sample.index;
+  out.seed = sample.seed;
+  out.values = sample.values;
+  // The bars where this sample's ladder really is; a draw that cannot be flown fails unrun.
+  const std::vector<world::Point> bars = PerturbBars(sample, NominalBars(config, t), t.start);
+  if (const std::string problem = DrawnLadderProblem(bars, sample.plant.l1 + sample.plant.l2); !problem.empty()) {
+    out.outcome = runtime::Outcome::kMissedBar;
+    out.reason = problem;
+    out.miss = kNaN;
+    return out;
+  }
+  runtime::SimulatedRobot robot(sample.plant, SimulatedBars(bars), t.start, sample.robot);
   ObservedRobot observed(robot, bars, sample.packet_loss, sample.seed);
   runtime::RunOptions run;
   run.max_time = t.start == runtime::TaskStart::kHanging ? 60.0 : 30.0;
   run.seed = sample.seed;
   const runtime::RunResult r = runtime::RunTask(supervisor, config, observed, run);
-  SampleOutcome out;
-  out.index = sample.index;
-  out.seed = sample.seed;
-  out.values = sample.values;
   out.outcome = r.outcome;
   out.reason = r.reason;
   out.rungs_completed = r.rungs_completed;

@@ -55,8 +55,39 @@
 /// and every quantity still takes its draws from the sample's stream as without groups, so the
 /// ungrouped quantities draw the same values with or without the groups. A member's redraw (a
 /// draw outside its bounds, above) is independent of the other members.
+///
+/// The bars may be displaced from where the config says they are (the optional `ladder`): the
+/// simulated robot of a sample swings for the displaced bars while its controller keeps the
+/// config's, as a real ladder is not where its drawing says.
+///
+///     ladder:
+///       each:                                  # every bar independently
+///         x: {distribution: normal, absolute: 5 mm}
+///         y: {distribution: uniform, from: -1 cm, to: 1 cm}
+///       whole:                                 # one draw per sample, shared by every bar
+///         y: {distribution: normal, absolute: 1 cm}
+///       bars:                                  # a named bar, on top of each and whole
+///         3: {x: {fixed: 2 cm}}
+///
+/// Each entry is a displacement in m of the bar's x (along the ladder) or y (up), in the form of
+/// the entries above with a nominal of 0: {distribution: uniform|normal, absolute: Q} (U(−Q, Q),
+/// N(0, Q)), {distribution: uniform, from: A, to: B} (A and B may be negative) or {fixed: Q};
+/// a displacement has no nominal to be relative to, so relative and lognormal are refused.
+/// The frame is the robot's: the bars it is placed on do not move (bars 0 and 1 from the
+/// ceiling, bar 0 hanging, where bar 1 is the swing-up's target and moves), and the others move
+/// relative to them. `whole` is the ladder ahead of the start mounted off by one offset: every
+/// moving bar shifted by the same draw (its x: the first gap ahead of the start longer or
+/// shorter and the rest unchanged; its y: the ladder ahead higher or lower). `each` draws every
+/// moving bar apart (uneven gaps and heights). A bar named under `bars` that the task does not
+/// reach, or that does not move, is left alone. The draws are seeded by (seed, i) and the bar's
+/// index alone: bar j of sample i is displaced the same whatever the task's length and the
+/// other entries. A sample whose displaced bars are not in the order of travel, are closer than
+/// 1 mm or farther apart than the sampled robot's reach (l1 + l2) fails without being run,
+/// with that reason.
 
 #include <cstdint>
+#include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -64,6 +95,8 @@
 #include "brachio/config/controller_config.h"
 #include "brachio/model/parameters.h"
 #include "brachio/runtime/simulated_robot.h"
+#include "brachio/runtime/start_pose.h"
+#include "brachio/world/ladder.h"
 
 namespace brachio::study {
 
@@ -94,12 +127,29 @@ struct CorrelatedGroup {
   std::vector<std::vector<double>> cholesky;     ///< lower-triangular L with L Lᵀ = correlation
 };
 
+/// A bar's displacement (the file's ladder entries): an entry per coordinate, absent for none.
+/// Each is an UncertainQuantity of group "ladder.each", "ladder.whole" or "ladder.bars.J" and
+/// name "x" or "y", absolute (a nominal of 0), in m.
+struct BarDisplacement {
+  std::optional<UncertainQuantity> x, y;
+  bool empty() const noexcept { return !x && !y; }
+};
+
+/// The file's `ladder`: how the bars' positions are drawn.
+struct LadderUncertainty {
+  BarDisplacement each;                          ///< every moving bar independently
+  BarDisplacement whole;                         ///< one draw shared by every moving bar
+  std::map<std::size_t, BarDisplacement> bars;   ///< by bar index, on top of each and whole
+  bool empty() const noexcept { return each.empty() && whole.empty() && bars.empty(); }
+};
+
 struct Uncertainty {
   std::string name;
   std::string description;
   std::uint64_t seed = 1;
   std::vector<UncertainQuantity> quantities;  ///< in file order (the sampling order)
   std::vector<CorrelatedGroup> groups;        ///< empty: every quantity independent
+  LadderUncertainty ladder;                   ///< empty: the bars are where the config says
   std::string source;  ///< the file it was read from ("" when built in code)
   std::string sha256;  ///< of the file's bytes
 };
@@ -122,6 +172,8 @@ struct Sample {
   bool has_kick = false;
   config::Kick kick;
   std::vector<double> values;              ///< each quantity's drawn value, in file order (SI)
+  LadderUncertainty ladder;                ///< the file's bar displacements (PerturbBars draws each bar's)
+  world::Point ladder_shift;               ///< the whole ladder's draw, m (0 without one)
 };
 
 /// The sample for index i: plant and robot drawn from `u` around the nominal ones, seeded by
@@ -129,6 +181,18 @@ struct Sample {
 /// InputError(u.source, field) if a quantity cannot be drawn within its bounds.
 Sample DrawSample(const Uncertainty& u, std::uint64_t index, const model::Parameters& plant,
                   const runtime::SimulatedRobotOptions& robot, const config::Kick* kick);
+
+/// The bars where sample `s` puts them: `bars` (the task's, in the world frame, bar 0 first)
+/// with every bar the robot is not placed on at `start` displaced by the sample's ladder draws
+/// (its whole-ladder shift, then its own draw and its named entry, seeded by (s.seed, bar)).
+/// Without a ladder section, `bars` unchanged.
+std::vector<world::Point> PerturbBars(const Sample& s, std::vector<world::Point> bars, runtime::TaskStart start);
+
+/// Why a sample's drawn bars cannot be flown ("" when they can): bars not in the order of travel
+/// (x increasing), two bars closer than world::kMinBarSeparation, or a bar farther from the one
+/// before than `reach` (m, the sampled robot's l1 + l2). Bars at non-finite coordinates count
+/// as out of order.
+std::string DrawnLadderProblem(const std::vector<world::Point>& bars, double reach);
 
 /// The 95 % Wilson score interval of k successes in n trials.
 struct Interval {
