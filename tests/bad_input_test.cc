@@ -339,6 +339,25 @@ TEST_F(BadInput, EveryFileTypeRefusesBadContentNamingTheField) {
        {"animate", "log.csv", "-o", "a.gif"}, {"log.csv", "event", "jump"}},
       {"runlog_missing_column", {{"log.csv", Replace(RunLog(), "t,phase,", "t,")}}, {"animate", "log.csv", "-o", "a.gif"},
        {"log.csv"}},
+      // --- ladder uncertainty: the `ladder` section's entries, named down to the field
+      {"ladder_uncertainty_relative",
+       {{"c.yaml", Config()}, {"u.yaml", "uncertainty: u\nladder:\n  each: {x: {distribution: normal, relative: 5 %}}\n"}},
+       {"verify", "c.yaml", "--uncertainty", "u.yaml", "-o", "s.csv"}, {"u.yaml", "ladder.each.x.relative", "absolute"}},
+      {"ladder_uncertainty_wrong_unit",
+       {{"c.yaml", Config()}, {"u.yaml", "uncertainty: u\nladder:\n  each: {y: {distribution: normal, absolute: 1 kg}}\n"}},
+       {"verify", "c.yaml", "--uncertainty", "u.yaml", "-o", "s.csv"}, {"u.yaml", "ladder.each.y.absolute", "length"}},
+      {"ladder_uncertainty_range_reversed",
+       {{"c.yaml", Config()}, {"u.yaml", "uncertainty: u\nladder:\n  whole: {x: {distribution: uniform, from: 1 cm, to: -1 cm}}\n"}},
+       {"verify", "c.yaml", "--uncertainty", "u.yaml", "-o", "s.csv"}, {"u.yaml", "ladder.whole.x", "from <= to"}},
+      {"ladder_uncertainty_unknown_coordinate",
+       {{"c.yaml", Config()}, {"u.yaml", "uncertainty: u\nladder:\n  each: {z: {fixed: 1 cm}}\n"}},
+       {"verify", "c.yaml", "--uncertainty", "u.yaml", "-o", "s.csv"}, {"u.yaml", "ladder.each.z", "unknown key"}},
+      {"ladder_uncertainty_start_bar",
+       {{"c.yaml", Config()}, {"u.yaml", "uncertainty: u\nladder:\n  bars:\n    0: {y: {fixed: 1 cm}}\n"}},
+       {"verify", "c.yaml", "--uncertainty", "u.yaml", "-o", "s.csv"}, {"u.yaml", "ladder.bars.0", "does not move"}},
+      {"ladder_uncertainty_bar_not_an_index",
+       {{"u.yaml", "uncertainty: u\nladder:\n  bars:\n    third: {y: {fixed: 1 cm}}\n"}},
+       {"design", "ladder", "--spacing", "0.6", "--robust", "u.yaml", "-o", "r.yaml"}, {"u.yaml", "ladder.bars.third", "bar index"}},
   };
   for (const Case& c : cases) Check(c);
 }

@@ -30,7 +30,8 @@ const Format kFormats[] = {
     {"Design problem", "What `brachio design FILE` designs: `problems/paper-ladder-0.6.yaml`.",
      design::ProblemFormatReference},
     {"Study", "A sweep run by `brachio study`: `studies/`.", study::StudyFormatReference},
-    {"Uncertainty", "The robot's uncertainty for robust design and verification: `problems/uncertainty-paper.yaml`.",
+    {"Uncertainty", "The robot's uncertainty for robust design and verification: `problems/uncertainty-paper.yaml`; bars "
+                     "displaced from where the config says (the `ladder` section): `problems/uncertainty-ladder.yaml`.",
      study::UncertaintyFormatReference},
     {"Column map", "How `brachio identify` reads a foreign CSV log: `problems/acromonk-columns.yaml`.",
      ident::ColumnMapFormatReference},

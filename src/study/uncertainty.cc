@@ -129,12 +129,14 @@ struct LadderFields {
   template <class Self, class V>
   static void VisitFields(Self&, V& v) {
     v.Custom("each", "a map {x: entry, y: entry} (either optional)",
-             "every bar the robot is not placed on displaced independently", /*optional=*/true);
+             "every bar the robot is not placed on (bars 0 and 1 from the ceiling, bar 0 hanging) displaced "
+             "independently, relative to those", /*optional=*/true);
     v.Custom("whole", "a map {x: entry, y: entry} (either optional)",
              "one displacement per sample shared by every bar the robot is not placed on: the ladder ahead "
              "mounted off", /*optional=*/true);
     v.Custom("bars", "a map: bar index (1 or more) to {x: entry, y: entry}",
-             "a named bar's own displacement, on top of each and whole", /*optional=*/true);
+             "a named bar's own displacement, on top of each and whole (none for a bar the robot is placed on or "
+             "the task does not reach)", /*optional=*/true);
   }
 };
 
@@ -516,12 +518,12 @@ std::string UncertaintyFormatReference() {
   yaml::FieldDoc ladder("ladder.");
   const LadderFields ladder_fields;
   LadderFields::VisitFields(ladder_fields, ladder);
-  const Known coordinate = LadderCoordinate("ladder.<each | whole | bars.J>", "x");
-  const std::string form = fmt::format("an entry, as for plant, absolute: its numbers in m (from/to and fixed {}, "
-                                       "absolute 0 to {} m)", ValueRange(coordinate).Describe(Unit::kMeter),
-                                       FormatNumber(coordinate.limit));
+  const Known coordinate = LadderCoordinate("ladder", "x");
+  const std::string form = fmt::format("an entry as for plant, but absolute (no relative, no lognormal); its numbers in m: "
+                                       "from, to and fixed {}, absolute 0 to {} m",
+                                       ValueRange(coordinate).Describe(Unit::kMeter), FormatNumber(coordinate.limit));
   for (const char* axis : {"x", "y"}) {
-    const std::string name = std::string("<each | whole | bars.J>.") + axis;
+    const std::string name = std::string("<each, whole or bars.J>.") + axis;
     const char* meaning = axis[0] == 'x' ? "the displacement along the ladder (ahead positive)" : "the displacement up";
     ladder.Custom(name.c_str(), form.c_str(), meaning, /*optional=*/true);
   }
