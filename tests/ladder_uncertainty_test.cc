@@ -84,8 +84,11 @@ TEST(LadderUncertainty, ShippedFileReadsItsEntries) {
   EXPECT_TRUE(named.ladder.bars.at(5).y && !named.ladder.bars.at(5).x);
   // A fixed displacement of a named bar moves it, and only it.
   const std::vector<Point> bars = PerturbBars(DrawSample(named, 4, Table1(), {}, nullptr), Regular(5), TaskStart::kCeiling);
-  const double shift = DrawSample(named, 4, Table1(), {}, nullptr).ladder_shift.y;
+  const brachio::study::Sample drawn = DrawSample(named, 4, Table1(), {}, nullptr);
+  const double shift = drawn.ladder_shift.y;
   EXPECT_NE(shift, 0.0);
+  EXPECT_EQ(drawn.values, std::vector<double>{shift});  // the whole ladder's draw, as the samples CSV has it
+  EXPECT_EQ(brachio::study::DrawnNames(named), std::vector<std::string>{"ladder.whole.y"});
   EXPECT_DOUBLE_EQ(bars[3].x, 1.8 - 0.02);
   EXPECT_DOUBLE_EQ(bars[2].x, 1.2);
   for (std::size_t j = 2; j < 5; ++j) EXPECT_DOUBLE_EQ(bars[j].y, shift);
@@ -234,22 +237,30 @@ void ExpectConsistent(const brachio::study::VerifyResult& r, long samples) {
   EXPECT_GE(r.interval.high, r.success_probability);
 }
 
-// Bar heights drawn normal 1 cm: a success probability, counts consistent, the same on 1 and 2
-// threads; a zero displacement gives the nominal verification's figures exactly.
+// Bar heights drawn normal 1 cm: a success probability, counts consistent. Bars drawn normal
+// 1 cm in x and y: some samples fail (about one in five over 400), and the figures are the same
+// on 1 and 2 threads. A zero displacement gives the nominal verification's figures exactly.
 TEST(LadderUncertaintyVerify, PaperLadderWithBarHeightsDrawn) {
   const auto config = brachio::testing::PaperLadderConfig("table1", "ladder_uncertainty_test");
   const auto plant = config.model.parameters;
   brachio::study::VerifyOptions o;
-  o.samples = 16;
+  o.samples = 24;
   const Uncertainty heights =
       ParseUncertainty("uncertainty: t\nseed: 3\nladder:\n  each: {y: {distribution: normal, absolute: 1 cm}}\n", "u");
-  const auto one = brachio::study::Verify(config, plant, heights, o);
-  ExpectConsistent(one, 16);
+  ExpectConsistent(brachio::study::Verify(config, plant, heights, o), 24);
+  const Uncertainty both = ParseUncertainty(
+      "uncertainty: t\nseed: 3\nladder:\n  each: {x: {distribution: normal, absolute: 1 cm}, y: {distribution: normal, absolute: 1 cm}}\n",
+      "u");
+  const auto one = brachio::study::Verify(config, plant, both, o);
+  ExpectConsistent(one, 24);
+  EXPECT_GT(one.successes, 0);
+  EXPECT_LT(one.successes, 24);
   o.threads = 2;
-  const auto two = brachio::study::Verify(config, plant, heights, o);
-  ExpectConsistent(two, 16);
+  const auto two = brachio::study::Verify(config, plant, both, o);
+  ExpectConsistent(two, 24);
   EXPECT_EQ(one.successes, two.successes);
   EXPECT_EQ(one.failures, two.failures);
+  EXPECT_EQ(one.worst_miss, two.worst_miss);
   EXPECT_EQ(one.peak_voltage.p95, two.peak_voltage.p95);
   EXPECT_EQ(one.peak_elbow_speed.max, two.peak_elbow_speed.max);
 
@@ -261,8 +272,8 @@ TEST(LadderUncertaintyVerify, PaperLadderWithBarHeightsDrawn) {
   const Uncertainty nominal = ParseUncertainty("uncertainty: t\nplant:\n  c2: {distribution: uniform, relative: 0 %}\n", "u");
   const auto z = brachio::study::Verify(config, plant, zero, o);
   const auto n = brachio::study::Verify(config, plant, nominal, o);
-  ExpectConsistent(z, 16);
-  EXPECT_EQ(n.successes, 16);
+  ExpectConsistent(z, 24);
+  EXPECT_EQ(n.successes, 24);
   EXPECT_EQ(z.successes, n.successes);
   EXPECT_EQ(z.failures, n.failures);
   EXPECT_EQ(z.peak_voltage.p95, n.peak_voltage.p95);

@@ -42,7 +42,7 @@ std::string Cell(double v) { return std::isfinite(v) ? fmt::format("{}", v) : ""
 // The samples CSV, one row per sample in index order: what was drawn, what happened.
 std::string SamplesCsvHeader(const study::Uncertainty& u) {
   std::string text = "index,seed";
-  for (const study::UncertainQuantity& q : u.quantities) text += fmt::format(",{}.{}", q.group, q.name);
+  for (const std::string& name : study::DrawnNames(u)) text += "," + name;
   return text + ",outcome,reason,rungs_completed,miss,peak_voltage,peak_elbow_speed,duration,packets_lost\n";
 }
 

@@ -602,7 +602,17 @@ Sample DrawSample(const Uncertainty& u, std::uint64_t index, const model::Parame
   }
   s.ladder = u.ladder;
   if (!u.ladder.empty()) s.ladder_shift = LadderStream(Mix(s.seed ^ kWholeLadderTag)).Displacement(u.ladder.whole);
+  if (u.ladder.whole.x) s.values.push_back(s.ladder_shift.x);
+  if (u.ladder.whole.y) s.values.push_back(s.ladder_shift.y);
   return s;
+}
+
+std::vector<std::string> DrawnNames(const Uncertainty& u) {
+  std::vector<std::string> names;
+  for (const UncertainQuantity& q : u.quantities) names.push_back(q.group + "." + q.name);
+  if (u.ladder.whole.x) names.push_back("ladder.whole.x");
+  if (u.ladder.whole.y) names.push_back("ladder.whole.y");
+  return names;
 }
 
 std::vector<world::Point> PerturbBars(const Sample& s, std::vector<world::Point> bars, runtime::TaskStart start) {

@@ -171,7 +171,9 @@ struct Sample {
   double packet_loss = 0.0;
   bool has_kick = false;
   config::Kick kick;
-  std::vector<double> values;              ///< each quantity's drawn value, in file order (SI)
+  /// Each quantity's drawn value, in file order (SI), then the whole ladder's x and y shifts (m)
+  /// those the file draws (DrawnNames).
+  std::vector<double> values;
   LadderUncertainty ladder;                ///< the file's bar displacements (PerturbBars draws each bar's)
   world::Point ladder_shift;               ///< the whole ladder's draw, m (0 without one)
 };
@@ -181,6 +183,10 @@ struct Sample {
 /// InputError(u.source, field) if a quantity cannot be drawn within its bounds.
 Sample DrawSample(const Uncertainty& u, std::uint64_t index, const model::Parameters& plant,
                   const runtime::SimulatedRobotOptions& robot, const config::Kick* kick);
+
+/// What Sample::values holds, in its order: "group.name" of each quantity, then
+/// "ladder.whole.x" and "ladder.whole.y" when the file gives them.
+std::vector<std::string> DrawnNames(const Uncertainty& u);
 
 /// The bars where sample `s` puts them: `bars` (the task's, in the world frame, bar 0 first)
 /// with every bar the robot is not placed on at `start` displaced by the sample's ladder draws

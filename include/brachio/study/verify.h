@@ -51,7 +51,7 @@ struct VerifyOptions {
 struct SampleOutcome {
   std::uint64_t index = 0;
   std::uint64_t seed = 0;
-  std::vector<double> values;  ///< the sampled quantities, in the uncertainty file's order (SI)
+  std::vector<double> values;  ///< the drawn values (Sample::values: the quantities in the file's order, SI)
   runtime::Outcome outcome = runtime::Outcome::kRunning;
   std::string reason;
   int rungs_completed = 0;
