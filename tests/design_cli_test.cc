@@ -256,7 +256,7 @@ TEST_F(DesignCli, DesignBadInput) {
 
 TEST_F(DesignCli, ConfigCheckBadInput) {
   ExpectBadInput({"config", "check", "missing.yaml"}, {"missing.yaml"});
-  ExpectBadInput({"config", "check", Data("config_schema_v2.yaml")}, {"config_schema_v2.yaml", "schema_version", "upgrade"});
+  ExpectBadInput({"config", "check", Data("config_schema_v3.yaml")}, {"config_schema_v3.yaml", "schema_version", "upgrade"});
   ExpectBadInput({"config", "check", Data("config_unknown_key.yaml"), "--json"},
                  {"config_unknown_key.yaml", "capture.radius", "unknown key"});
   // A model file is not a controller config.
@@ -270,7 +270,7 @@ TEST_F(DesignCli, ConfigCheckBadInput) {
 TEST_F(DesignCli, SimulateConfigBadInput) {
   ExpectBadInput({"simulate", "--config", Data("config_valid.yaml"), "--rung", "5", "-o", "run.csv"}, {"--rung", "5"});
   ExpectBadInput({"simulate", "--config", Data("config_valid.yaml"), "--rung", "0", "-o", "run.csv"}, {"--rung"});
-  ExpectBadInput({"simulate", "--config", Data("config_schema_v2.yaml"), "-o", "run.csv"}, {"schema_version"});
+  ExpectBadInput({"simulate", "--config", Data("config_schema_v3.yaml"), "-o", "run.csv"}, {"schema_version"});
   ExpectBadInput({"simulate", "--config", Data("config_valid.yaml"), "--omega", "3", "-o", "run.csv"}, {"--config"});
   // The valid fixture (ω = 3.36 rad/s, the paper's rounded value) drives a capturing run.
   const nlohmann::json sim = ExpectSuccess({"simulate", "--config", Data("config_valid.yaml"), "--json"});

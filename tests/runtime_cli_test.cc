@@ -6,7 +6,7 @@
 // safe stop) is exit 1; a completed task is exit 0.
 //
 // The configs are written once per process by `brachio design ladder` / `design swingup`, the
-// way a user gets them; the bad ones are fixtures in tests/data (run_*.yaml, config_schema_v2.yaml).
+// way a user gets them; the bad ones are fixtures in tests/data (run_*.yaml, config_schema_v3.yaml).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -236,7 +236,7 @@ TEST_F(RunCli, MissedBarExitsOne) {
 
 // Bad configs: exit 2, one error line naming the problem, and no log file.
 TEST_F(RunCli, NewerSchemaVersionIsBadInput) {
-  ExpectBadInput({"run", Data("config_schema_v2.yaml"), "--robot", "sim", "--log", "run.csv"}, {"schema_version"});
+  ExpectBadInput({"run", Data("config_schema_v3.yaml"), "--robot", "sim", "--log", "run.csv"}, {"schema_version"});
 }
 
 TEST_F(RunCli, MissingFieldIsBadInput) {

@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <string>
@@ -73,6 +74,17 @@ const Dimension& DimensionOf(Unit unit) {
 unsigned Utf8Pair(std::string_view unit, std::size_t i) {
   if (i + 1 >= unit.size()) return 0;
   return static_cast<unsigned>(static_cast<unsigned char>(unit[i])) << 8 | static_cast<unsigned char>(unit[i + 1]);
+}
+
+// YAML's spellings of infinity and not-a-number (.inf, -.inf, +.inf, .nan, in any case), which
+// from_chars does not read: a YAML reader takes them for numbers, so they are refused as
+// non-finite, not as text.
+bool IsYamlNonFinite(std::string_view number) {
+  std::string lower;
+  for (const char c : number.substr(0, number.find_first_of(" \t"))) {
+    lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  }
+  return lower == ".inf" || lower == "-.inf" || lower == "+.inf" || lower == ".nan";
 }
 
 // Normalises a unit spelling: drops spaces, maps '·' and ' ' products to '*', '²' to '^2',
@@ -205,6 +217,9 @@ double ParseQuantity(std::string_view text, Unit unit, const std::string& source
   const char* first = text.data() + begin;
   const char* last = text.data() + text.size();
   const auto [ptr, ec] = std::from_chars(first, last, value);
+  if (IsYamlNonFinite(std::string_view(first, static_cast<std::size_t>(last - first)))) {
+    throw InputError(source, field, fmt::format("'{}' is not finite", text));
+  }
   if (ec != std::errc() || ptr == first) {
     throw InputError(source, field, fmt::format("'{}' is not a quantity (expected {})", text, UnitExpectation(unit)));
   }

@@ -101,7 +101,7 @@ std::string OptionalSectionYaml(const char* key, const std::optional<T>& value) 
 
 // A version 1 file's rungs are {spacing, omega}: the spacings become the ladder's spacing list,
 // read here, and are removed from the rungs read by the body's description.
-world::Ladder ReadVersion1Rungs(YAML::Node& root, const std::string& source) {
+std::vector<double> ReadVersion1Spacings(YAML::Node& root, const std::string& source) {
   if (root["ladder"]) throw InputError(source, "ladder", "only in version 2 files (this file is schema_version 1)");
   const YAML::Node rungs = root["rungs"];
   if (!rungs || !rungs.IsSequence() || rungs.size() == 0) {
@@ -115,7 +115,15 @@ world::Ladder ReadVersion1Rungs(YAML::Node& root, const std::string& source) {
     YAML::Node rung = rungs[i];
     rung.remove("spacing");
   }
-  return world::Ladder::FromSpacings(spacings);
+  return spacings;
+}
+
+// Each version 1 spacing checked as the rung field the file names (rungs[i].spacing), before the
+// ladder they become is.
+void CheckVersion1Spacings(const std::vector<double>& spacings, const model::Parameters& p, const std::string& source) {
+  for (std::size_t i = 0; i < spacings.size(); ++i) {
+    world::Validate(world::Ladder::Regular(spacings[i]), p.l1 + p.l2, source, fmt::format("rungs[{}].", i));
+  }
 }
 
 constexpr auto kConfigBody = [](auto& c, auto& v) { VisitConfigBody(c, v); };
@@ -226,8 +234,10 @@ ControllerConfig ParseConfig(const std::string& text, const std::string& source)
   c.swingup = ReadLawSection(root, source);
   c.model.source = source + " (model)";
   YAML::Node body = YAML::Clone(root);
+  std::vector<double> version1_spacings;
   if (c.schema_version == 1) {
-    c.ladder = ReadVersion1Rungs(body, source);
+    version1_spacings = ReadVersion1Spacings(body, source);
+    c.ladder = world::Ladder::FromSpacings(version1_spacings);
     for (const char* key : {"robot", "link", "validation"}) {
       if (body[key]) throw InputError(source, key, "only in version 2 files (this file is schema_version 1)");
     }
@@ -245,6 +255,10 @@ ControllerConfig ParseConfig(const std::string& text, const std::string& source)
   for (const char* key : {"schema", "schema_version", "law"}) reader.Allow(key);
   VisitConfigBody(c, reader);
   reader.Finish();
+  if (c.schema_version == 1) {
+    model::Validate(c.model.parameters, source, "model.parameters.");
+    CheckVersion1Spacings(version1_spacings, c.model.parameters, source);
+  }
   Validate(c, source);
   return c;
 }

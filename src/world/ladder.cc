@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 
 #include "brachio/common/error.h"
@@ -55,11 +56,19 @@ std::vector<Point> Ladder::TaskBars(std::size_t rungs) const {
 std::vector<double> Ladder::AsSpacings() const {
   if (regular()) return {spacing_};
   if (bars_.size() < 3 || !level() || bars_[0].x != 0.0) return {};
-  std::vector<double> spacings;
-  for (std::size_t i = 1; i + 1 < bars_.size(); ++i) spacings.push_back(bars_[i + 1].x - bars_[i].x);
-  // The list must give these bars back exactly, the start pair included.
-  if (FromSpacings(spacings) != *this) return {};
-  return spacings;
+  // The bars' differences, each in the fewest digits that give these bars back exactly, the start
+  // pair included: the list 0.55, 0.7, 0.6 sums to bars whose last difference is 0.5999999999999999.
+  for (const int digits : {15, 16, 17}) {
+    std::vector<double> spacings;
+    for (std::size_t i = 1; i + 1 < bars_.size(); ++i) {
+      const std::string text = fmt::format("{:.{}g}", bars_[i + 1].x - bars_[i].x, digits);
+      double d = 0.0;
+      std::from_chars(text.data(), text.data() + text.size(), d);
+      spacings.push_back(d);
+    }
+    if (FromSpacings(spacings) == *this) return spacings;
+  }
+  return {};
 }
 
 Swing RungSwing(const Ladder& ladder, std::size_t rung) noexcept {

@@ -1,16 +1,18 @@
-# A controller config from a newer brachio (schema_version 2): must be rejected with "upgrade".
+# A controller config from a newer brachio (schema_version 3): must be rejected with "upgrade".
 schema: brachio.controller-config
-schema_version: 2
+schema_version: 3
 law:
   kind: ladder
+ladder:
+  spacing: 0.6 m
 rungs:
-  - spacing: 0.6 m
-    omega: 3.36 rad/s
+  - omega: 3.36 rad/s
 timing:
   control_rate: 500 Hz
   gripper_open_lead: 0.08 s
 capture:
   tolerance: 0.02 m
+  max_speed: 2 m/s
 model:
   name: "table1"
   description: "Table 1 of the paper"
