@@ -153,7 +153,9 @@ TEST_F(DesignCli, ConfigCheckAndSimulate) {
   const nlohmann::json cj = ExpectSuccess({"config", "check", "c.yaml", "--json"});
   ASSERT_EQ(cj["rungs"].size(), 1u);
   EXPECT_EQ(cj["rungs"][0]["omega"].get<double>(), omega);  // written with round-trip precision
-  EXPECT_EQ(cj["rungs"][0]["spacing"].get<double>(), 0.6);
+  EXPECT_EQ(cj["config"]["ladder"]["spacing"].get<double>(), 0.6);
+  EXPECT_EQ(cj.value("schema_version", 0), 2);
+  EXPECT_EQ(cj.value("ladder", ""), "regular, bars 0.6 m apart at one height");
   EXPECT_EQ(cj.value("law", ""), "ladder");
   EXPECT_EQ(cj.value("valid", false), true);
 
@@ -208,10 +210,18 @@ TEST_F(DesignCli, IrregularLadderConfigHasThreeRungs) {
   const nlohmann::json j = ExpectSuccess({"config", "check", "c.yaml", "--json"});
   ASSERT_TRUE(j["rungs"].is_array());
   ASSERT_EQ(j["rungs"].size(), 3u);
-  // The rungs in the order given.
-  EXPECT_EQ(j["rungs"][0]["spacing"].get<double>(), 0.5);
-  EXPECT_EQ(j["rungs"][1]["spacing"].get<double>(), 0.6);
-  EXPECT_EQ(j["rungs"][2]["spacing"].get<double>(), 0.55);
+  // The rungs in the order given: rung k takes bar k + 2, d_k ahead of its pivot (bar k + 1); the
+  // start bars are d_0 apart, all at one height (1e-12: the bars are sums of the spacings).
+  const nlohmann::json& bars = j["config"]["ladder"]["bars"];
+  ASSERT_EQ(bars.size(), 5u) << j.dump(2);
+  const double spacings[] = {0.5, 0.6, 0.55};
+  EXPECT_NEAR(bars[1]["x"].get<double>() - bars[0]["x"].get<double>(), 0.5, 1e-12);
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_NEAR(j["rungs"][k]["target"]["x"].get<double>() - bars[k + 1]["x"].get<double>(), spacings[k], 1e-12) << k;
+    EXPECT_EQ(j["rungs"][k]["target"]["y"].get<double>(), 0.0) << k;
+    EXPECT_EQ(j["rungs"][k]["center"].get<double>(), 0.0) << k;  // bars at one height: the symmetric swing
+  }
+  EXPECT_EQ(j.value("ladder", ""), "5 bars, 0.5, 0.5, 0.6, 0.55 m apart");
   // Rung 1 starts on a regular span (0.5 m behind, 0.5 m ahead): the symmetric design for 0.5 m.
   const nlohmann::json regular = ExpectSuccess({"design", "ladder", "--spacing", "0.5", "--json"});
   EXPECT_NEAR(j["rungs"][0]["omega"].get<double>(), regular["omega"].get<double>(), 1e-9);  // same solve, same tolerances

@@ -129,14 +129,19 @@ TEST(FormatsCommand, ConfigCheckJsonHasEveryFieldOfTheFile) {
   ASSERT_EQ(r.exit_code, 0) << r;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   const nlohmann::json& c = j["config"];
-  // The fixture's values as written there (0.6 m, 3.36 rad/s, 500 Hz, 3.499 kg, 170 deg).
-  EXPECT_EQ(c["rungs"][0]["spacing"].get<double>(), 0.6);
+  // The fixture's values as written there (0.6 m, 3.36 rad/s, 500 Hz, 3.499 kg, 170 deg): a
+  // version 1 file, its rung's spacing the ladder's.
+  EXPECT_EQ(c["ladder"]["spacing"].get<double>(), 0.6);
   EXPECT_EQ(c["rungs"][0]["omega"].get<double>(), 3.36);
+  EXPECT_EQ(c["rungs"][0]["arm"], "either");
+  EXPECT_EQ(c["capture"]["max_speed"].get<double>(), 2.0);  // the default: version 1 has none
   EXPECT_EQ(c["timing"]["control_rate"].get<double>(), 500.0);
   EXPECT_EQ(c["model"]["parameters"]["m1"].get<double>(), 3.499);
   EXPECT_NEAR(c["model"]["limits"]["theta2"].get<double>(), 170.0 * M_PI / 180.0, 1e-12);
   EXPECT_EQ(c["law"]["kind"], "ladder");
-  EXPECT_EQ(c["schema_version"].get<int>(), 1);
+  // The file's version is 1; the config as brachio holds it (and writes it) is version 2.
+  EXPECT_EQ(j["schema_version"].get<int>(), 1);
+  EXPECT_EQ(c["schema_version"].get<int>(), 2);
   fs::remove_all(work);
 }
 

@@ -306,10 +306,19 @@ nlohmann::json ConfigToJson(const ControllerConfig& c) {
 }
 
 std::string ConfigFormatReference() {
+  const std::string notes =
+      world::LadderReferenceNotes("ladder") +
+      "\n**The rungs**: a listed ladder (a spacing list or bars) has one rung per swing, its bars less the two it\n"
+      "starts on; a regular ladder one rung, or two, one with `arm: A` and one with `arm: B`. Each rung's centre\n"
+      "theta_c comes from its bars (0 for bars at one height).\n"
+      "\n**Version 1** files (`schema_version: 1`: no `ladder`, a `spacing` in every rung) still load: one rung's\n"
+      "spacing becomes the regular ladder, several rungs' spacings the spacing list; `ladder`, `capture.max_speed`,\n"
+      "`robot`, `link` and `validation` are refused in them. brachio always writes version 2: a version 1 file\n"
+      "saved again is written as version 2.\n\n";
   std::string rows = fmt::format("| `schema` |  | `{}` | required | what the file is |\n", kSchemaName);
   rows += fmt::format("| `schema_version` |  | 1 to {} | required | the format's version |\n", kSchemaVersion);
   rows += "| `law.kind` |  | `ladder` or a swing-up law's kind | required | the law before the rungs |\n";
-  return yaml::ReferenceTable(rows + LawsFormatReference() + yaml::FieldsReference<ControllerConfig>(kConfigBody) +
+  return notes + yaml::ReferenceTable(rows + LawsFormatReference() + yaml::FieldsReference<ControllerConfig>(kConfigBody) +
                               world::LadderReferenceRows("ladder.") + yaml::SelfReference<RobotReference>("robot.") +
                               yaml::SelfReference<LinkSettings>("link.") + yaml::SelfReference<Validation>("validation."));
 }

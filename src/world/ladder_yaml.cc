@@ -83,16 +83,30 @@ nlohmann::json LadderJson(const Ladder& ladder) {
 
 std::string LadderReferenceRows(const std::string& where) {
   std::string rows;
-  rows += fmt::format("| `{}spacing` | m | {} | one of spacing, bars | a regular ladder (one spacing, unbounded) or "
+  rows += fmt::format("| `{}spacing` | `m` | {} | one of spacing, bars | a regular ladder (one spacing, unbounded) or "
                       "bars at one height, rung k taking a bar d_k ahead, the start bars d_0 apart |\n",
                       where, kSpacingForm);
   rows += fmt::format("| `{}bars[]` |  | 2 to {} points | one of spacing, bars | the bars in the order of travel, "
                       "bar 0 at the origin, x ahead, y up |\n",
                       where, kMaxBars);
-  rows += fmt::format("| `{}bars[].x` | m | finite, increasing | required | ahead |\n", where);
-  rows += fmt::format("| `{}bars[].y` | m | finite | required | up |\n", where);
+  rows += fmt::format("| `{}bars[].x` | `m` | finite, increasing | required | ahead |\n", where);
+  rows += fmt::format("| `{}bars[].y` | `m` | finite | required | up |\n", where);
   rows += fmt::format("| `{}lines` |  | reserved | - | handholds along a line (a rope): not read by this version |\n", where);
   return rows;
+}
+
+std::string LadderReferenceNotes(const std::string& key) {
+  return fmt::format(
+      "**The ladder** (`{0}`): where the bars are, in metres, in one frame: bar 0 at the origin, x ahead (the\n"
+      "direction of travel), y up. From the ceiling the robot starts holding bars 0 and 1 (the rear gripper on bar 0,\n"
+      "the pivot on bar 1); hanging, it hangs from bar 0 and its swing-up takes bar 1. Rung k (k = 0, 1, ...) pivots\n"
+      "on bar k + 1 and takes bar k + 2. Two forms: `spacing: 0.6 m` is a regular ladder, every bar 0.6 m ahead of\n"
+      "the last at y = 0, as long as the task needs; a list `spacing: [0.55 m, 0.7 m, 0.6 m]` puts bars at one\n"
+      "height, the start bars d_0 apart and rung k's bar d_k ahead of its pivot: (0, 0), (0.55, 0), (1.1, 0),\n"
+      "(1.8, 0), (2.4, 0). `bars:` lists the bars as points `{{x: 0.55 m, y: 0.08 m}}` in the order of travel: each\n"
+      "ahead of the one before (x increasing), no two within {1} mm, each less than l1 + l2 from the one before.\n"
+      "The key `{0}.lines` is reserved for handholds along a line (a rope).\n",
+      key, FormatNumber(kMinBarSeparation * 1000.0));
 }
 
 }  // namespace brachio::world

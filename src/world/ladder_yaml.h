@@ -33,5 +33,7 @@ nlohmann::json LadderJson(const Ladder& ladder);
 
 /// The format reference rows of a ladder section at `where` ("ladder.").
 std::string LadderReferenceRows(const std::string& where);
+/// The prose the reference puts before a format with a ladder section `key`: the frame, the forms.
+std::string LadderReferenceNotes(const std::string& key);
 
 }  // namespace brachio::world
