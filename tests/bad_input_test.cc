@@ -563,3 +563,64 @@ TEST_F(BadInput, UnitsOfTheWrongDimensionAndTyposAreNamed) {
   };
   for (const Case& c : cases) Check(c);
 }
+
+// --- bars as points: the ladder of a version 2 config ----------------------------------------------
+
+// The version 2 fixture with its four bars listed at different heights, and one bar changed: each
+// refused by `config check`, `run` and the emulator with the bar and its field named.
+namespace {
+constexpr const char* kListedBar2 = "    - {x: 1.2 m, y: 0.08 m}\n";
+std::string ListedConfig() {
+  return Replace(ReadText(Data("config_valid_v2.yaml")), "ladder:\n  spacing: 0.6 m\nrungs:\n  - omega: 3.36 rad/s\n",
+                 std::string("ladder:\n  bars:\n    - {x: 0 m, y: 0 m}\n    - {x: 0.55 m, y: 0 m}\n") + kListedBar2 +
+                     "    - {x: 1.75 m, y: -0.04 m}\nrungs:\n  - omega: 3.4 rad/s\n  - omega: 3.3 rad/s\n");
+}
+std::map<std::string, std::string> WithBar2(const std::string& bar) {
+  return {{"c.yaml", Replace(ListedConfig(), kListedBar2, "    - " + bar + "\n")}};
+}
+}  // namespace
+
+TEST_F(BadInput, BarsAsPointsAreCheckedNamingTheBarAndTheField) {
+  const Args check = {"config", "check", "c.yaml"};
+  const std::string v2 = ReadText(Data("config_valid_v2.yaml"));
+  const std::vector<Case> cases = {
+      {"bars_not_in_order", WithBar2("{x: 0.5 m, y: 0.08 m}"), check,
+       {"error: c.yaml: ladder.bars[2].x: 0.5 m is not ahead of bar 1", "order of travel"}},
+      {"bars_at_one_point", WithBar2("{x: 0.55 m, y: 0 m}"), check,
+       {"error: c.yaml: ladder.bars[2]: at the same point as bar 1"}},
+      {"bar_out_of_reach", WithBar2("{x: 1.55 m, y: 0 m}"), check,
+       {"error: c.yaml: ladder.bars[2]: 1 m from bar 1: out of reach", "l1 + l2 = 1 m"}},
+      {"bar_x_nan", WithBar2("{x: nan m, y: 0.08 m}"), check, {"error: c.yaml: ladder.bars[2].x: 'nan m' is not finite"}},
+      {"bar_y_yaml_inf", WithBar2("{x: 1.2 m, y: .inf m}"), check, {"error: c.yaml: ladder.bars[2].y: '.inf m' is not finite"}},
+      {"bar_x_wrong_unit", WithBar2("{x: 1.2 s, y: 0.08 m}"), check, {"error: c.yaml: ladder.bars[2].x: unit 's' is wrong"}},
+      {"bar_unknown_key", WithBar2("{x: 1.2 m, y: 0.08 m, z: 0 m}"), check, {"error: c.yaml: ladder.bars[2].z: unknown key"}},
+      {"bar_out_of_reach_run", WithBar2("{x: 1.55 m, y: 0 m}"), {"run", "c.yaml", "--robot", "sim"},
+       {"error: c.yaml: ladder.bars[2]:", "out of reach"}},
+      {"bar_not_in_order_emulator", WithBar2("{x: 0.5 m, y: 0.08 m}"), {"--config", "c.yaml", "--lockstep"},
+       {"c.yaml: ladder.bars[2].x", "not ahead"}, 2, true},
+      {"rungs_for_listed_bars", {{"c.yaml", Replace(ListedConfig(), "  - omega: 3.3 rad/s\n", "")}}, check,
+       {"error: c.yaml: rungs: 1 rungs for 4 bars: expected one per ladder swing"}},
+      {"two_rungs_no_arms", {{"c.yaml", Replace(v2, "  - omega: 3.36 rad/s\n", "  - omega: 3.36 rad/s\n  - omega: 3.4 rad/s\n")}},
+       check, {"error: c.yaml: rungs: 2 rungs on a regular ladder", "arm A and arm B"}},
+      {"ladder_lines", {{"c.yaml", Replace(v2, "  spacing: 0.6 m\n", "  spacing: 0.6 m\n  lines: []\n")}}, check,
+       {"error: c.yaml: ladder.lines:", "not read by this version"}},
+      {"spacing_and_bars", {{"c.yaml", Replace(ListedConfig(), "ladder:\n", "ladder:\n  spacing: 0.6 m\n")}}, check,
+       {"error: c.yaml: ladder.bars: give either spacing or bars, not both"}},
+      {"ladder_in_version_1", {{"c.yaml", Replace(Config(), "rungs:\n", "ladder:\n  spacing: 0.6 m\nrungs:\n")}}, check,
+       {"error: c.yaml: ladder: only in version 2 files (this file is schema_version 1)"}},
+      {"version_1_spacing_out_of_reach", {{"c.yaml", Replace(Config(), "spacing: 0.6 m", "spacing: 1.2 m")}}, check,
+       {"error: c.yaml: rungs[0].spacing: 1.2 m is out of reach"}},
+      {"validation_outside_interval",
+       {{"c.yaml", Replace(v2, "provenance:\n",
+                           "validation:\n  success: 0.995\n  lower: 0.93\n  upper: 0.99\n  samples: 200\n  seed: 1\n"
+                           "  mode: \"lock-step\"\n  uncertainty: \"u.yaml\"\n  uncertainty_sha256: \"00\"\nprovenance:\n")}},
+       check, {"error: c.yaml: validation.success: 0.995 is outside its interval [0.93, 0.99]"}},
+      {"capture_max_speed_out_of_range", {{"c.yaml", Replace(v2, "max_speed: 2 m/s", "max_speed: 25 m/s")}}, check,
+       {"error: c.yaml: capture.max_speed:", "out of range"}},
+      {"capture_max_speed_wrong_unit", {{"c.yaml", Replace(v2, "max_speed: 2 m/s", "max_speed: 2 m")}}, check,
+       {"error: c.yaml: capture.max_speed: unit 'm' is wrong"}},
+      {"schema_version_3", {{"c.yaml", Replace(v2, "schema_version: 2", "schema_version: 3")}}, check,
+       {"error: c.yaml: schema_version: 3 is newer than this brachio reads (2); upgrade brachio"}},
+  };
+  for (const Case& c : cases) Check(c);
+}
