@@ -54,6 +54,7 @@ brachio_test(records_test records_test.cc)
 add_dependencies(records_test brachio brachio-emulator)
 target_compile_definitions(records_test PRIVATE BRACHIO_EMULATOR="$<TARGET_FILE:brachio-emulator>")
 brachio_test(problem_test problem_test.cc)
+brachio_test(uneven_ladder_test uneven_ladder_test.cc)
 # Enum names: every enum's table against the spellings files, logs and messages use.
 brachio_test(enum_names_test enum_names_test.cc)
 brachio_test(stop_signals_test stop_signals_test.cc)

@@ -101,7 +101,7 @@ std::string OptionalSectionYaml(const char* key, const std::optional<T>& value) 
 
 // A version 1 file's rungs are {spacing, omega}: the spacings become the ladder's spacing list,
 // read here, and are removed from the rungs read by the body's description.
-world::Ladder ReadVersion1Rungs(YAML::Node& root, const std::string& source) {
+std::vector<double> ReadVersion1Spacings(YAML::Node& root, const std::string& source) {
   if (root["ladder"]) throw InputError(source, "ladder", "only in version 2 files (this file is schema_version 1)");
   const YAML::Node rungs = root["rungs"];
   if (!rungs || !rungs.IsSequence() || rungs.size() == 0) {
@@ -115,7 +115,15 @@ world::Ladder ReadVersion1Rungs(YAML::Node& root, const std::string& source) {
     YAML::Node rung = rungs[i];
     rung.remove("spacing");
   }
-  return world::Ladder::FromSpacings(spacings);
+  return spacings;
+}
+
+// Each version 1 spacing checked as the rung field the file names (rungs[i].spacing), before the
+// ladder they become is.
+void CheckVersion1Spacings(const std::vector<double>& spacings, const model::Parameters& p, const std::string& source) {
+  for (std::size_t i = 0; i < spacings.size(); ++i) {
+    world::Validate(world::Ladder::Regular(spacings[i]), p.l1 + p.l2, source, fmt::format("rungs[{}].", i));
+  }
 }
 
 constexpr auto kConfigBody = [](auto& c, auto& v) { VisitConfigBody(c, v); };
@@ -226,8 +234,10 @@ ControllerConfig ParseConfig(const std::string& text, const std::string& source)
   c.swingup = ReadLawSection(root, source);
   c.model.source = source + " (model)";
   YAML::Node body = YAML::Clone(root);
+  std::vector<double> version1_spacings;
   if (c.schema_version == 1) {
-    c.ladder = ReadVersion1Rungs(body, source);
+    version1_spacings = ReadVersion1Spacings(body, source);
+    c.ladder = world::Ladder::FromSpacings(version1_spacings);
     for (const char* key : {"robot", "link", "validation"}) {
       if (body[key]) throw InputError(source, key, "only in version 2 files (this file is schema_version 1)");
     }
@@ -245,6 +255,10 @@ ControllerConfig ParseConfig(const std::string& text, const std::string& source)
   for (const char* key : {"schema", "schema_version", "law"}) reader.Allow(key);
   VisitConfigBody(c, reader);
   reader.Finish();
+  if (c.schema_version == 1) {
+    model::Validate(c.model.parameters, source, "model.parameters.");
+    CheckVersion1Spacings(version1_spacings, c.model.parameters, source);
+  }
   Validate(c, source);
   return c;
 }
@@ -292,10 +306,19 @@ nlohmann::json ConfigToJson(const ControllerConfig& c) {
 }
 
 std::string ConfigFormatReference() {
+  const std::string notes =
+      world::LadderReferenceNotes("ladder") +
+      "\n**The rungs**: a listed ladder (a spacing list or bars) has one rung per swing, its bars less the two it\n"
+      "starts on; a regular ladder one rung, or two, one with `arm: A` and one with `arm: B`. Each rung's centre\n"
+      "theta_c comes from its bars (0 for bars at one height).\n"
+      "\n**Version 1** files (`schema_version: 1`: no `ladder`, a `spacing` in every rung) still load: one rung's\n"
+      "spacing becomes the regular ladder, several rungs' spacings the spacing list; `ladder`, `capture.max_speed`,\n"
+      "`robot`, `link` and `validation` are refused in them. brachio always writes version 2: a version 1 file\n"
+      "saved again is written as version 2.\n\n";
   std::string rows = fmt::format("| `schema` |  | `{}` | required | what the file is |\n", kSchemaName);
   rows += fmt::format("| `schema_version` |  | 1 to {} | required | the format's version |\n", kSchemaVersion);
   rows += "| `law.kind` |  | `ladder` or a swing-up law's kind | required | the law before the rungs |\n";
-  return yaml::ReferenceTable(rows + LawsFormatReference() + yaml::FieldsReference<ControllerConfig>(kConfigBody) +
+  return notes + yaml::ReferenceTable(rows + LawsFormatReference() + yaml::FieldsReference<ControllerConfig>(kConfigBody) +
                               world::LadderReferenceRows("ladder.") + yaml::SelfReference<RobotReference>("robot.") +
                               yaml::SelfReference<LinkSettings>("link.") + yaml::SelfReference<Validation>("validation."));
 }

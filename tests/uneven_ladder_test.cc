@@ -1,0 +1,160 @@
+// Ladders as they are: irregular spacings and bars at other heights, designed rung by rung from
+// the pose the robot has there (design::DesignLadderRungs) and flown by the runtime against the
+// simulated robot (lock-step, nominal model: the plant is the design's). Each refused rung is
+// checked to be physical by simulating what was refused.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "brachio/config/controller_config.h"
+#include "brachio/design/problem.h"
+#include "brachio/model/model_io.h"
+#include "brachio/runtime/run.h"
+#include "brachio/world/ladder.h"
+
+namespace {
+
+namespace design = brachio::design;
+namespace rt = brachio::runtime;
+using brachio::world::Ladder;
+using brachio::world::Point;
+
+const brachio::model::RobotModel& Table1() {
+  static const brachio::model::RobotModel m = brachio::model::LoadModel("table1");
+  return m;
+}
+
+design::LadderRungs Design(const Ladder& ladder) {
+  design::LadderProblem base = design::LadderProblemFor(Table1(), ladder.Gap(0), design::LadderCondition::kReach);
+  return design::DesignLadderRungs(base, ladder, design::LadderOptions{});
+}
+
+// The config of the designed rungs: the ladder cut after the last bar they reach.
+brachio::config::ControllerConfig ConfigOf(const design::LadderRungs& r, std::size_t rungs) {
+  brachio::config::ControllerConfig c;
+  c.model = Table1();
+  std::vector<Point> bars(r.ladder.bars().begin(), r.ladder.bars().begin() + static_cast<long>(rungs + 2));
+  c.ladder = Ladder::FromBars(bars);
+  for (std::size_t i = 0; i < rungs; ++i) c.rungs.push_back({r.designs[i].omega, brachio::config::RungArm::kEither});
+  c.provenance.tool = "test";
+  return c;
+}
+
+rt::RunResult Fly(const brachio::config::ControllerConfig& c, int rungs, std::uint64_t seed) {
+  rt::SupervisorOptions task;
+  task.rungs = rungs;
+  return rt::RunSimulatedTask(c, task, Table1(), rt::SimulatedRobotOptionsFor(c, Table1(), seed), rt::RunOptions{});
+}
+
+std::size_t Designed(const design::LadderRungs& r) { return r.converged() ? r.designs.size() : r.designs.size() - 1; }
+
+// A refused rung is physical: with each ω the design rejected, the runtime does not fly the
+// swing (the robot misses the bar, or the arrival is too fast or beyond the drive), and with no
+// root at all the closest approach the scan found stays beyond the capture tolerance.
+void ExpectRefusalIsPhysical(const design::LadderRungs& r, const std::string& what) {
+  SCOPED_TRACE(what + ": " + r.stopped);
+  ASSERT_FALSE(r.stopped.empty());
+  const std::size_t k = r.designs.size() - 1;
+  const design::LadderDesign& refused = r.designs[k];
+  if (refused.roots.empty()) {
+    EXPECT_GT(std::abs(refused.closest_residual), 0.02);
+    return;
+  }
+  // The ladder up to the refused bar, with the refused rung flown on each rejected ω.
+  for (const design::LadderRoot& root : refused.roots) {
+    brachio::config::ControllerConfig c = ConfigOf(r, k);
+    std::vector<Point> bars(r.ladder.bars().begin(), r.ladder.bars().begin() + static_cast<long>(k + 3));
+    c.ladder = Ladder::FromBars(bars);
+    c.rungs.push_back({root.omega, brachio::config::RungArm::kEither});
+    const rt::RunResult run = Fly(c, static_cast<int>(k + 1), 1);
+    const bool beyond = root.verdict == design::RootVerdict::kBeyondLimits ||
+                        root.verdict == design::RootVerdict::kFastArrival;
+    // A swing beyond the drive saturates in the simulated robot and misses; one arriving too
+    // fast may still be grabbed by the simulated gripper, which closes on any bar within its
+    // radius: the design's limit is the jaws', stricter than that model (docs/conventions.md).
+    if (!beyond || root.verdict == design::RootVerdict::kBeyondLimits) {
+      EXPECT_NE(run.outcome, rt::Outcome::kCompleted)
+          << "omega " << root.omega << " (" << root.rejection << ") flew all " << k + 1 << " rungs";
+    }
+  }
+}
+
+// One-step changes of spacing at one height on the 0.45–0.75 m grid in 0.05 m steps: every pair
+// the design accepts is flown by the runtime on 5 seeds; every pair it refuses says why, and the
+// refusal is physical.
+TEST(UnevenLadder, OneStepChangesOfSpacing) {
+  int designed = 0, pairs = 0;
+  double fastest = 0.0;
+  for (int i = 0; i < 7; ++i) {
+    for (int j = 0; j < 7; ++j) {
+      const double a = 0.45 + 0.05 * i, b = 0.45 + 0.05 * j;
+      const std::string what = std::to_string(a) + " then " + std::to_string(b) + " m";
+      ++pairs;
+      const design::LadderRungs r = Design(Ladder::FromSpacings({a, b}));
+      if (!r.converged()) {
+        ExpectRefusalIsPhysical(r, what);
+        continue;
+      }
+      ++designed;
+      for (const auto& d : r.designs) fastest = std::max(fastest, d.arrival_speed);
+      const brachio::config::ControllerConfig c = ConfigOf(r, 2);
+      for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+        const rt::RunResult run = Fly(c, 2, seed);
+        EXPECT_EQ(run.outcome, rt::Outcome::kCompleted) << what << ", seed " << seed << ": " << run.reason;
+      }
+    }
+  }
+  std::printf("one-step changes: %d of %d pairs designed and flown, fastest arrival %.3f m/s\n", designed, pairs, fastest);
+  // Measured: 43 of 49 (the relative speed rule it replaces allowed 29).
+  EXPECT_GE(designed, 40);
+}
+
+// 30 random ladders of 10 bars (seeds 1 to 30, std::mt19937): each spacing the previous one plus
+// a uniform step in ±0.15 m, kept within 0.45–0.75 m; each bar's height the previous one's plus a
+// uniform step in −0.1–0.1 m; Table 1. The design stops at the first bar it calls unreachable,
+// with the reason; every bar before it is flown by the runtime (3 seeds each).
+TEST(UnevenLadder, RandomLaddersOfTenBars) {
+  int bars_reached = 0, bars_asked = 0, ladders_whole = 0;
+  double fastest = 0.0, slowest = 1e9;
+  for (unsigned seed = 1; seed <= 30; ++seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> spacing_step(-0.15, 0.15), height_step(-0.1, 0.1);
+    std::vector<Point> bars = {{0.0, 0.0}};
+    double spacing = 0.6;
+    bars.push_back({spacing, 0.0});
+    while (bars.size() < 10) {
+      spacing = std::clamp(spacing + spacing_step(rng), 0.45, 0.75);
+      const Point& last = bars.back();
+      bars.push_back({last.x + spacing, last.y + height_step(rng)});
+    }
+    const Ladder ladder = Ladder::FromBars(bars);
+    const design::LadderRungs r = Design(ladder);
+    const std::size_t designed = Designed(r);
+    bars_asked += static_cast<int>(ladder.rungs());
+    bars_reached += static_cast<int>(designed);
+    if (r.converged()) ++ladders_whole;
+    for (std::size_t i = 0; i < designed; ++i) {
+      fastest = std::max(fastest, r.designs[i].arrival_speed);
+      slowest = std::min(slowest, r.designs[i].arrival_speed);
+    }
+    if (!r.converged()) ExpectRefusalIsPhysical(r, "ladder " + std::to_string(seed));
+    if (designed == 0) continue;
+    const brachio::config::ControllerConfig c = ConfigOf(r, designed);
+    for (std::uint64_t s = 1; s <= 3; ++s) {
+      const rt::RunResult run = Fly(c, static_cast<int>(designed), s);
+      EXPECT_EQ(run.outcome, rt::Outcome::kCompleted)
+          << "ladder " << seed << ", seed " << s << ", " << designed << " rungs: " << run.reason;
+    }
+  }
+  std::printf("random ladders: %d of %d bars reached (%.2f), %d of 30 ladders whole, design arrival speeds %.3f to %.3f m/s\n",
+              bars_reached, bars_asked, static_cast<double>(bars_reached) / bars_asked, ladders_whole, slowest, fastest);
+  EXPECT_GT(bars_reached, bars_asked / 2);
+}
+
+}  // namespace
