@@ -54,42 +54,47 @@ rt::RunResult Fly(const brachio::config::ControllerConfig& c, int rungs, std::ui
 
 std::size_t Designed(const design::LadderRungs& r) { return r.converged() ? r.designs.size() : r.designs.size() - 1; }
 
-// A refused rung is physical: with each ω the design rejected, the runtime does not fly the
-// swing (the robot misses the bar, or the arrival is too fast or beyond the drive), and with no
-// root at all the closest approach the scan found stays beyond the capture tolerance.
-void ExpectRefusalIsPhysical(const design::LadderRungs& r, const std::string& what) {
+// The ladder up to and including rung k, rung k flown on `omega`.
+brachio::config::ControllerConfig WithRung(const design::LadderRungs& r, std::size_t k, double omega) {
+  brachio::config::ControllerConfig c = ConfigOf(r, k);
+  std::vector<Point> bars(r.ladder.bars().begin(), r.ladder.bars().begin() + static_cast<long>(k + 3));
+  c.ladder = Ladder::FromBars(bars);
+  c.rungs.push_back({omega, brachio::config::RungArm::kEither});
+  return c;
+}
+
+// A refused rung is physical: flown by the runtime on the ω the scan found closest (no root at
+// all) or on each root rejected for how the swing goes (it misses, or the elbow wraps), the robot
+// does not take the bar. Roots rejected against the drive's limits are flown too and counted:
+// the simulated drive only stops adding torque at its speed limit and can coast past it, so it
+// may take a bar the design refuses (docs/conventions.md, "Bars at other heights").
+int ExpectRefusalIsPhysical(const design::LadderRungs& r, const std::string& what) {
   SCOPED_TRACE(what + ": " + r.stopped);
-  ASSERT_FALSE(r.stopped.empty());
+  EXPECT_FALSE(r.stopped.empty());
   const std::size_t k = r.designs.size() - 1;
   const design::LadderDesign& refused = r.designs[k];
+  int flown_beyond_limits = 0;
   if (refused.roots.empty()) {
-    EXPECT_GT(std::abs(refused.closest_residual), 0.02);
-    return;
+    const rt::RunResult run = Fly(WithRung(r, k, refused.closest_omega), static_cast<int>(k + 1), 1);
+    EXPECT_NE(run.outcome, rt::Outcome::kCompleted) << "the closest omega " << refused.closest_omega << " flew";
   }
-  // The ladder up to the refused bar, with the refused rung flown on each rejected ω.
   for (const design::LadderRoot& root : refused.roots) {
-    brachio::config::ControllerConfig c = ConfigOf(r, k);
-    std::vector<Point> bars(r.ladder.bars().begin(), r.ladder.bars().begin() + static_cast<long>(k + 3));
-    c.ladder = Ladder::FromBars(bars);
-    c.rungs.push_back({root.omega, brachio::config::RungArm::kEither});
-    const rt::RunResult run = Fly(c, static_cast<int>(k + 1), 1);
-    const bool beyond = root.verdict == design::RootVerdict::kBeyondLimits ||
-                        root.verdict == design::RootVerdict::kFastArrival;
-    // A swing beyond the drive saturates in the simulated robot and misses; one arriving too
-    // fast may still be grabbed by the simulated gripper, which closes on any bar within its
-    // radius: the design's limit is the jaws', stricter than that model (docs/conventions.md).
-    if (!beyond || root.verdict == design::RootVerdict::kBeyondLimits) {
-      EXPECT_NE(run.outcome, rt::Outcome::kCompleted)
-          << "omega " << root.omega << " (" << root.rejection << ") flew all " << k + 1 << " rungs";
+    const rt::RunResult run = Fly(WithRung(r, k, root.omega), static_cast<int>(k + 1), 1);
+    if (root.verdict == design::RootVerdict::kBeyondLimits || root.verdict == design::RootVerdict::kFastArrival) {
+      if (run.outcome == rt::Outcome::kCompleted) ++flown_beyond_limits;
+      continue;
     }
+    EXPECT_NE(run.outcome, rt::Outcome::kCompleted)
+        << "omega " << root.omega << " (" << root.rejection << ") flew all " << k + 1 << " rungs";
   }
+  return flown_beyond_limits;
 }
 
 // One-step changes of spacing at one height on the 0.45–0.75 m grid in 0.05 m steps: every pair
 // the design accepts is flown by the runtime on 5 seeds; every pair it refuses says why, and the
 // refusal is physical.
 TEST(UnevenLadder, OneStepChangesOfSpacing) {
-  int designed = 0, pairs = 0;
+  int designed = 0, pairs = 0, flown_beyond = 0;
   double fastest = 0.0;
   for (int i = 0; i < 7; ++i) {
     for (int j = 0; j < 7; ++j) {
@@ -98,7 +103,7 @@ TEST(UnevenLadder, OneStepChangesOfSpacing) {
       ++pairs;
       const design::LadderRungs r = Design(Ladder::FromSpacings({a, b}));
       if (!r.converged()) {
-        ExpectRefusalIsPhysical(r, what);
+        flown_beyond += ExpectRefusalIsPhysical(r, what);
         continue;
       }
       ++designed;
@@ -110,7 +115,9 @@ TEST(UnevenLadder, OneStepChangesOfSpacing) {
       }
     }
   }
-  std::printf("one-step changes: %d of %d pairs designed and flown, fastest arrival %.3f m/s\n", designed, pairs, fastest);
+  std::printf("one-step changes: %d of %d pairs designed and flown, fastest arrival %.3f m/s; %d refused roots "
+              "(beyond the drive's limits or too fast) the simulated robot flies anyway\n",
+              designed, pairs, fastest, flown_beyond);
   // Measured: 43 of 49 (the relative speed rule it replaces allowed 29).
   EXPECT_GE(designed, 40);
 }
@@ -120,7 +127,7 @@ TEST(UnevenLadder, OneStepChangesOfSpacing) {
 // uniform step in −0.1–0.1 m; Table 1. The design stops at the first bar it calls unreachable,
 // with the reason; every bar before it is flown by the runtime (3 seeds each).
 TEST(UnevenLadder, RandomLaddersOfTenBars) {
-  int bars_reached = 0, bars_asked = 0, ladders_whole = 0;
+  int bars_reached = 0, bars_asked = 0, ladders_whole = 0, flown_beyond = 0;
   double fastest = 0.0, slowest = 1e9;
   for (unsigned seed = 1; seed <= 30; ++seed) {
     std::mt19937 rng(seed);
@@ -143,7 +150,7 @@ TEST(UnevenLadder, RandomLaddersOfTenBars) {
       fastest = std::max(fastest, r.designs[i].arrival_speed);
       slowest = std::min(slowest, r.designs[i].arrival_speed);
     }
-    if (!r.converged()) ExpectRefusalIsPhysical(r, "ladder " + std::to_string(seed));
+    if (!r.converged()) flown_beyond += ExpectRefusalIsPhysical(r, "ladder " + std::to_string(seed));
     if (designed == 0) continue;
     const brachio::config::ControllerConfig c = ConfigOf(r, designed);
     for (std::uint64_t s = 1; s <= 3; ++s) {
@@ -152,8 +159,10 @@ TEST(UnevenLadder, RandomLaddersOfTenBars) {
           << "ladder " << seed << ", seed " << s << ", " << designed << " rungs: " << run.reason;
     }
   }
-  std::printf("random ladders: %d of %d bars reached (%.2f), %d of 30 ladders whole, design arrival speeds %.3f to %.3f m/s\n",
-              bars_reached, bars_asked, static_cast<double>(bars_reached) / bars_asked, ladders_whole, slowest, fastest);
+  std::printf("random ladders: %d of %d bars reached (%.2f), %d of 30 ladders whole, design arrival speeds %.3f to %.3f "
+              "m/s; %d refused roots the simulated robot flies anyway\n",
+              bars_reached, bars_asked, static_cast<double>(bars_reached) / bars_asked, ladders_whole, slowest, fastest,
+              flown_beyond);
   EXPECT_GT(bars_reached, bars_asked / 2);
 }
 
