@@ -16,6 +16,7 @@ set(BRACHIO_NOTEBOOKS
   fig07_09_swingup
   fig10_11_locomotion
   omega_vs_spacing
+  uneven_ladder
   swingup_capture_map
   robustness
   identification
@@ -28,7 +29,7 @@ foreach(nb IN LISTS BRACHIO_NOTEBOOKS)
   target_compile_options(notebook_${nb} PRIVATE ${BRACHIO_WARNINGS})
   target_compile_definitions(notebook_${nb} PRIVATE ${BRACHIO_DEFINITIONS})
   list(APPEND _notebook_targets notebook_${nb})
-  if(nb STREQUAL "robustness" OR nb STREQUAL "identification")  # they read problems/ (and ../shared/data/)
+  if(nb STREQUAL "robustness" OR nb STREQUAL "identification" OR nb STREQUAL "uneven_ladder")  # they read problems/ (and ../shared/data/)
     target_compile_definitions(notebook_${nb} PRIVATE BRACHIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endif()
   list(APPEND _notebook_sources ${CMAKE_CURRENT_SOURCE_DIR}/${nb}.cc)
