@@ -6,6 +6,7 @@
 #include <cmath>
 #include <ctime>
 #include <optional>
+#include <stdexcept>
 
 #include "brachio/common/error.h"
 #include "brachio/common/quantity.h"
@@ -43,6 +44,9 @@ std::size_t ControllerConfig::RungFor(std::size_t swing, int pivot_arm) const no
 }
 
 LawConfig ControllerConfig::RungLaw(std::size_t swing, int pivot_arm) const {
+  if (swing >= SwingCount()) {
+    throw std::out_of_range(fmt::format("swing {} of a ladder with {} ladder swings", swing, SwingCount()));
+  }
   LadderLawConfig law;
   law.omega = rungs.at(RungFor(swing, pivot_arm)).omega;
   law.center = world::SwingCenter(world::RungSwing(ladder, swing));

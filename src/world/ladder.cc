@@ -104,7 +104,15 @@ void Validate(const Ladder& ladder, double reach, const std::string& source, con
     const std::string at = fmt::format("{}bars[{}]", where, i);
     if (!std::isfinite(bars[i].x)) throw InputError(source, at + ".x", fmt::format("{} is not a finite number (m)", FormatNumber(bars[i].x)));
     if (!std::isfinite(bars[i].y)) throw InputError(source, at + ".y", fmt::format("{} is not a finite number (m)", FormatNumber(bars[i].y)));
-    if (i == 0) continue;
+    if (i == 0) {
+      if (bars[0] != Point{}) {
+        throw InputError(source, at,
+                         fmt::format("({}, {}) m: expected bar 0 at the origin (0 m, 0 m), the frame's origin; give the "
+                                     "others relative to it",
+                                     FormatNumber(bars[0].x), FormatNumber(bars[0].y)));
+      }
+      continue;
+    }
     const double gap = Distance(bars[i], bars[i - 1]);
     if (gap < kMinBarSeparation) {
       throw InputError(source, at, fmt::format("at the same point as bar {} (expected bars at least {} m apart)", i - 1,
