@@ -35,7 +35,7 @@ brachio::config::ControllerConfig LadderConfig() {
 struct LadderTask {
   LadderTask() : config(LadderConfig()) {
     options.rungs = 10000;  // does not finish within a benchmark
-    for (int i = 0; i < 200; ++i) bars.push_back(0.6 * i);
+    for (int i = 0; i < 200; ++i) bars.push_back({0.6 * i, 0.0});
     Restart();
   }
   void Restart() {
@@ -54,7 +54,7 @@ struct LadderTask {
 
   brachio::config::ControllerConfig config;
   brachio::runtime::SupervisorOptions options;
-  std::vector<double> bars;
+  std::vector<brachio::world::Point> bars;
   brachio::runtime::Supervisor supervisor;
   std::unique_ptr<brachio::runtime::SimulatedRobot> robot;
   brachio::runtime::Command command;
@@ -157,8 +157,8 @@ void BM_RealtimeJitter(benchmark::State& state) {
     so.rungs = 10000;
     brachio::runtime::Supervisor supervisor;
     supervisor.Configure(c, so);
-    std::vector<double> bars;
-    for (int i = 0; i < 400; ++i) bars.push_back(0.6 * i);
+    std::vector<brachio::world::Point> bars;
+    for (int i = 0; i < 400; ++i) bars.push_back({0.6 * i, 0.0});
     brachio::runtime::SimulatedRobot robot(c.model.parameters, bars, brachio::runtime::StartPose::kCeiling, {});
     brachio::runtime::RunOptions run;
     run.realtime = true;

@@ -65,8 +65,8 @@ Guarded GuardedRun(const cfg::ControllerConfig& c, rt::TaskStart start, long int
   so.rungs = 3;
   rt::Supervisor sup;
   sup.Configure(c, so);
-  std::vector<double> bars = {0.0};
-  for (int k = 0; k < 4; ++k) bars.push_back(bars.back() + kSpacing);
+  std::vector<brachio::world::Point> bars = {{0.0, 0.0}};
+  for (int k = 0; k < 4; ++k) bars.push_back({bars.back().x + kSpacing, 0.0});
   rt::SimulatedRobotOptions ro;
   ro.control_period = 1.0 / c.control_rate;
   ro.seed = 11;

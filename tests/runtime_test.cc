@@ -92,11 +92,11 @@ const SwingUpDesign& GetSwingUp() {
 
 // Bars for a task: ceiling starts on bars 0 and 1 and swings to 3 more; hanging starts on bar 0,
 // swings up to bar 1, then swings to 3 more (as `brachio run` lays them out).
-std::vector<double> Bars(int rungs, rt::TaskStart start) {
-  std::vector<double> bars = {0.0};
+std::vector<brachio::world::Point> Bars(int rungs, rt::TaskStart start) {
+  std::vector<brachio::world::Point> bars = {{0.0, 0.0}};
   const int swings = rungs + 1;
   (void)start;  // both starts need rungs + 1 bars beyond the first
-  for (int k = 0; k < swings; ++k) bars.push_back(bars.back() + kSpacing);
+  for (int k = 0; k < swings; ++k) bars.push_back({bars.back().x + kSpacing, 0.0});
   return bars;
 }
 
@@ -389,9 +389,10 @@ struct WorldPoints {
   Vector2 pivot_gripper, elbow, free_gripper;
 };
 
-WorldPoints PointsOf(const rt::SimulatedRobot& sim, const std::vector<double>& bars,
+WorldPoints PointsOf(const rt::SimulatedRobot& sim, const std::vector<brachio::world::Point>& bars,
                      const brachio::model::Parameters& p) {
-  const Vector2 pivot(bars[static_cast<std::size_t>(sim.pivot_bar())], 0.0);
+  const brachio::world::Point& bar = bars[static_cast<std::size_t>(sim.pivot_bar())];
+  const Vector2 pivot(bar.x, bar.y);
   const Vector2 q = sim.state().head<2>();
   return {pivot, pivot + brachio::model::ElbowPosition(p, q), pivot + brachio::model::GripperPosition(p, q)};
 }
@@ -403,7 +404,7 @@ WorldPoints PointsOf(const rt::SimulatedRobot& sim, const std::vector<double>& b
 TEST(RuntimeFlip, PivotReleaseKeepsEveryPointOfTheArm) {
   const cfg::ControllerConfig& c = GetLadder().config;
   const brachio::model::Parameters& p = c.model.parameters;
-  const std::vector<double> bars = {0.0, 0.6, 1.2};
+  const std::vector<brachio::world::Point> bars = {{0.0, 0.0}, {0.6, 0.0}, {1.2, 0.0}};
   rt::SimulatedRobot sim(p, bars, rt::StartPose::kCeiling, RobotOptions(c, 7));
   ASSERT_EQ(sim.pivot_arm(), 0);
   ASSERT_EQ(sim.held_bar(0), 1);
@@ -411,7 +412,7 @@ TEST(RuntimeFlip, PivotReleaseKeepsEveryPointOfTheArm) {
   const WorldPoints before = PointsOf(sim, bars, p);
   const State x_before = sim.state();
   // Independent check of the start pose: arm B's gripper is on bar 0 (geometry, 1e-12 m).
-  EXPECT_NEAR(before.free_gripper.x(), bars[0], 1e-12);
+  EXPECT_NEAR(before.free_gripper.x(), bars[0].x, 1e-12);
   EXPECT_NEAR(before.free_gripper.y(), 0.0, 1e-12);
 
   rt::Command open_pivot;
@@ -448,7 +449,7 @@ TEST(RuntimeFlip, PivotReleaseKeepsEveryPointOfTheArm) {
 TEST(RuntimeFlip, EverySwapInASupervisedRunKeepsThePoints) {
   const cfg::ControllerConfig& c = GetLadder().config;
   const brachio::model::Parameters& p = c.model.parameters;
-  const std::vector<double> bars = Bars(kRungs, rt::TaskStart::kCeiling);
+  const std::vector<brachio::world::Point> bars = Bars(kRungs, rt::TaskStart::kCeiling);
   rt::SupervisorOptions so;
   so.rungs = kRungs;
   rt::Supervisor sup;
@@ -657,15 +658,15 @@ TEST(RuntimeMissedBar, SlowOmegaEndsAsMissedBarSafely) {
   so.rungs = kRungs;
   rt::Supervisor sup;
   sup.Configure(c, so);
-  const std::vector<double> bars = Bars(kRungs, rt::TaskStart::kCeiling);
+  const std::vector<brachio::world::Point> bars = Bars(kRungs, rt::TaskStart::kCeiling);
   rt::SimulatedRobot sim(c.model.parameters, bars, rt::StartPose::kCeiling, RobotOptions(c, 1));
   const Trace t = Drive(sup, sim, sim, 1.0 / c.control_rate, 60.0);
   double swing_start = -1.0, miss_at_arrival = -1.0, stop_after_arrival = -1.0;
   for (const TickRecord& r : t.ticks) {
     if (swing_start < 0.0 && r.phase == rt::Phase::kSwing) swing_start = r.t;
     if (swing_start >= 0.0 && miss_at_arrival < 0.0 && r.t >= swing_start + M_PI / 3.0) {
-      const Vector2 g = Vector2(bars[1], 0.0) + brachio::model::GripperPosition(c.model.parameters, r.truth.head<2>());
-      miss_at_arrival = (g - Vector2(bars[2], 0.0)).norm();
+      const Vector2 g = Vector2(bars[1].x, 0.0) + brachio::model::GripperPosition(c.model.parameters, r.truth.head<2>());
+      miss_at_arrival = (g - Vector2(bars[2].x, 0.0)).norm();
     }
   }
   if (swing_start >= 0.0) stop_after_arrival = t.ticks.back().t - (swing_start + M_PI / 3.0);

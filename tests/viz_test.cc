@@ -422,7 +422,7 @@ struct RunLog {
   cfg::ControllerConfig config;
   rt::RunResult result;
   std::string path;              // the log RunTask wrote
-  std::vector<double> task_bars; // runtime::TaskBars for the task
+  std::vector<brachio::world::Point> task_bars; // runtime::TaskBars for the task
   fs::path dir;
   bool ok = false;
 };
@@ -440,7 +440,7 @@ const RunLog& GetRunLog() {
     so.rungs = kRungs;
     rt::Supervisor supervisor;
     supervisor.Configure(c, so);
-    out.task_bars = rt::TaskBars(c, so.start, so.rungs);
+    out.task_bars = rt::TaskBars(c, so.rungs);
     rt::SimulatedRobot robot(c.model.parameters, out.task_bars, rt::StartPose::kCeiling,
                              rt::SimulatedRobotOptionsFor(c, c.model, 11));
     out.dir = fs::temp_directory_path() / ("brachio_viz_runlog_" + std::to_string(::getpid()));
@@ -474,9 +474,9 @@ class VizRunLog : public ::testing::Test {
     GetRunLogDir() = log.dir;
     return log;
   }
-  static std::vector<Vector2> BarsOf(const std::vector<double>& xs) {
+  static std::vector<Vector2> BarsOf(const std::vector<brachio::world::Point>& bars) {
     std::vector<Vector2> out;
-    for (const double x : xs) out.emplace_back(x, 0.0);
+    for (const brachio::world::Point& b : bars) out.emplace_back(b.x, b.y);
     return out;
   }
   // The pivot gripper and the free gripper of a drawn pose.
@@ -496,7 +496,7 @@ TEST_F(VizRunLog, BarsAreTheTasks) {
   ASSERT_EQ(log.task_bars.size(), static_cast<std::size_t>(kRungs + 2));
   const viz::RobotScene scene = viz::LoadScene(log.path, log.config.model.parameters, {});
   ExpectSameBars(scene.bars, BarsOf(log.task_bars), 1e-9);
-  EXPECT_GT(NearestBar(Vector2(log.task_bars.back() + kSpacing, 0.0), scene.bars), 0.5 * kSpacing)
+  EXPECT_GT(NearestBar(Vector2(log.task_bars.back().x + kSpacing, 0.0), scene.bars), 0.5 * kSpacing)
       << "a bar after the last rung";
 }
 
@@ -654,7 +654,7 @@ TEST_F(VizRunLog, RunWithoutTruthLogsEmptyCellsAndDrawsTheEstimate) {
   so.rungs = 1;
   rt::Supervisor supervisor;
   supervisor.Configure(c, so);
-  const std::vector<double> task_bars = rt::TaskBars(c, so.start, so.rungs);
+  const std::vector<brachio::world::Point> task_bars = rt::TaskBars(c, so.rungs);
   rt::SimulatedRobot sim(c.model.parameters, task_bars, rt::StartPose::kCeiling,
                          rt::SimulatedRobotOptionsFor(c, c.model, 5));
   NoTruthRobot robot(sim);
@@ -703,7 +703,7 @@ TEST_F(VizRunLog, SwingUpFromHanging) {
   so.rungs = kRungs;
   rt::Supervisor supervisor;
   supervisor.Configure(c, so);
-  const std::vector<double> task_bars = rt::TaskBars(c, so.start, so.rungs);
+  const std::vector<brachio::world::Point> task_bars = rt::TaskBars(c, so.rungs);
   ASSERT_EQ(task_bars.size(), static_cast<std::size_t>(kRungs + 2));
   rt::SimulatedRobot robot(c.model.parameters, task_bars, rt::StartPose::kHanging,
                            rt::SimulatedRobotOptionsFor(c, c.model, 3));

@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 
 #include <atomic>
+#include <cmath>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <memory>
@@ -43,8 +44,41 @@ struct RunCommandOptions {
   std::string command_line;
 };
 
+// Every grasp of the task, in order: which swing, the free gripper's speed as it closed on the bar
+// (the simulated robot's; null for a robot that does not report it) and as the controller
+// estimated it at the capture call, m/s.
+nlohmann::json GraspsJson(const runtime::RunResult& r) {
+  nlohmann::json grasps = nlohmann::json::array();
+  int rung = 0;
+  for (const runtime::SwingRecord& w : r.swings) {
+    if (!w.swingup) ++rung;
+    if (!std::isfinite(w.grasped)) continue;
+    grasps.push_back({{"swing", w.swingup ? nlohmann::json("swingup") : nlohmann::json(rung)},
+                      {"capture_speed", std::isfinite(w.capture_speed) ? nlohmann::json(w.capture_speed) : nlohmann::json(nullptr)},
+                      {"estimated_speed", std::isfinite(w.close_speed) ? nlohmann::json(w.close_speed) : nlohmann::json(nullptr)}});
+  }
+  return grasps;
+}
+
+// The grasps as one line: "rung 1 0.844 m/s, rung 2 0.816 m/s; estimated at the capture call
+// 1.251, 1.252 m/s" (a speed the robot does not report: "not measured").
+std::string GraspsText(const runtime::RunResult& r) {
+  std::string measured, estimated;
+  int rung = 0;
+  for (const runtime::SwingRecord& w : r.swings) {
+    if (!w.swingup) ++rung;
+    if (!std::isfinite(w.grasped)) continue;
+    if (!measured.empty()) measured += ", ";
+    measured += w.swingup ? std::string("swing-up") : fmt::format("rung {}", rung);
+    measured += std::isfinite(w.capture_speed) ? fmt::format(" {:.3f} m/s", w.capture_speed) : std::string(" not measured");
+    if (std::isfinite(w.close_speed)) estimated += fmt::format("{}{:.3f}", estimated.empty() ? "" : ", ", w.close_speed);
+  }
+  if (measured.empty()) return "none";
+  return estimated.empty() ? measured : fmt::format("{}; estimated at the capture call {} m/s", measured, estimated);
+}
+
 // The --json summary on stdout: the outcome, the loop's timing, the link's counts (null in
-// process; `link_timeout` in s) and what ran.
+// process; `link_timeout` in s), every grasp's speed and what ran.
 void PrintJsonSummary(const RunCommandOptions& o, const runtime::RunResult& r, const runtime::UdpRobot* link,
                       double link_timeout) {
   std::cout << nlohmann::json({{"rungs_completed", r.rungs_completed}, {"outcome", runtime::OutcomeName(r.outcome)},
@@ -66,7 +100,7 @@ void PrintJsonSummary(const RunCommandOptions& o, const runtime::RunResult& r, c
                                {"packets_rejected", r.packets_rejected}, {"peak_voltage", r.peak_voltage},
                                {"duration", r.duration}, {"wall_seconds", r.wall_seconds}, {"seed", o.seed},
                                {"robot", o.robot}, {"start", o.start}, {"scheduling", r.scheduling_note},
-                               {"fallen", r.fallen}})
+                               {"fallen", r.fallen}, {"grasps", GraspsJson(r)}})
                    .dump(2)
             << "\n";
 }
@@ -80,6 +114,7 @@ void PrintTextSummary(const RunCommandOptions& o, const runtime::RunResult& r, c
   std::cout << fmt::format("  outcome    {}: {} after {:.3f} s ({} ticks)\n", runtime::OutcomeName(r.outcome), r.reason,
                            r.duration, r.ticks);
   std::cout << fmt::format("  rungs      {} completed; peak |v_r| {:.3f} V\n", r.rungs_completed, r.peak_voltage);
+  std::cout << fmt::format("  grasps     speed as the gripper closed on the bar: {}\n", GraspsText(r));
   std::cout << fmt::format("  loop       {}; {} overruns; jitter p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us\n",
                            r.scheduling_note, r.overruns, r.jitter_p50_us, r.jitter_p99_us, r.jitter_max_us);
   if (link) {
@@ -97,7 +132,8 @@ int Run(const RunCommandOptions& o) {
   const config::ControllerConfig cfg = config::LoadConfig(o.config, &config_sha256);
   runtime::SupervisorOptions so;
   so.start = runtime::ParseStartPose(o.start, "--start");
-  so.rungs = o.rungs ? *o.rungs : static_cast<int>(std::max<std::size_t>(cfg.rungs.size(), 3));
+  // By default every swing of a listed ladder, 3 of a regular one.
+  so.rungs = o.rungs ? *o.rungs : (cfg.ladder.regular() ? 3 : static_cast<int>(cfg.ladder.rungs()));
   // The kick the swing-up was designed with, unless overridden (checked as the config's own).
   FieldFlags flags(runtime::kTaskSource);
   if (o.rungs) flags.Map("rungs", "--rungs");  // a default rung count is no flag of the user's
@@ -161,7 +197,8 @@ int Run(const RunCommandOptions& o) {
     // disable command goes out and the manifest is completed with the signal as the reason.
     const StopOnSignals stop;
     run.interrupt = &stop.flag();
-    r = link ? runtime::RunTask(supervisor, cfg, *link, run) : runtime::RunSimulatedTask(cfg, so, plant, ro, run);
+    r = link ? runtime::RunTask(supervisor, cfg, *link, run)
+             : runtime::RunSimulatedTask(cfg, so, plant, ro, run, o.model.empty() ? o.config : "--model");
   }
   if (link) r.packets_rejected = link->statistics().rejected + link->statistics().out_of_order;
 
@@ -189,7 +226,7 @@ Runner AddRunCommand(CLI::App& app, const std::string& command_line) {
                   "udp: wait at most this long for a reply, s (default: half the control period in real time, 0.02 in lock-step)");
   cmd->add_option("--model", o->model, "plant model of the simulated robot (default: the config's model)");
   cmd->add_option("--start", o->start, "ceiling (both hands on) or hanging (one hand on)")->capture_default_str();
-  cmd->add_option("--rungs", o->rungs, "ladder swings to complete (default: the config's rungs, at least 3)");
+  cmd->add_option("--rungs", o->rungs, "ladder swings to complete (default: every swing of a listed ladder, 3 of a regular one)");
   cmd->add_option("--log", o->log, "write the per-tick log (CSV) here, and a manifest beside it");
   cmd->add_option("--seed", o->seed, "seed of the simulated sensors and grippers")->capture_default_str();
   AddQuantityOption(cmd, "--kick-voltage", o->kick_voltage, Unit::kVolt, "from hanging: kick pulse voltage, V (default: the config's)");

@@ -14,6 +14,7 @@
 #include "brachio/config/controller_config.h"
 #include "brachio/io/atomic_file.h"
 #include "brachio/runtime/start_pose.h"
+#include "brachio/runtime/supervisor.h"
 #include "brachio/study/distributed.h"
 #include "brachio/study/verify.h"
 #include "bounded_work.h"
@@ -101,6 +102,12 @@ int RunVerify(const VerifyFlags& o) {
     plant = LoadModelFor(o.config + ": provenance.nominal_robot", cfg.provenance.nominal_robot);
     plant_from = "the config's provenance.nominal_robot";
   }
+  // The robot stands on the config's bars: a plant that cannot hold the start pose or reach them
+  // is refused before any sample moves.
+  runtime::RequirePlantFits(cfg, v.start, v.rungs, plant,
+                            !o.model.empty() ? "--model"
+                            : cfg.provenance.nominal_robot.empty() ? o.config
+                                                                   : o.config + ": provenance.nominal_robot");
   const study::VerifyResult r = RunStreamed(o, cfg, plant.parameters, u, v);
   if (!r.work.here) return 0;  // an MPI rank other than 0: its samples went to rank 0
   if (r.work.stopped()) {

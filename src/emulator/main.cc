@@ -137,7 +137,10 @@ int Serve(const Options& o) {
   const runtime::StartPose start = runtime::ParseStartPose(o.start, "--start");
   if (o.rungs < 0 || o.rungs > 10000) throw InputError("--rungs", "", "expected 0 to 10000");
   const model::RobotModel plant = o.model.empty() ? cfg.model : model::LoadModel(o.model);
-  runtime::SimulatedRobot robot(plant.parameters, runtime::TaskBars(cfg, start, o.rungs), start,
+  // The robot stands on the config's bars: a plant that cannot hold its start pose or reach them
+  // is refused before anything moves.
+  runtime::RequirePlantFits(cfg, start, o.rungs, plant, o.model.empty() ? o.config : "--model");
+  runtime::SimulatedRobot robot(plant.parameters, runtime::TaskBars(cfg, o.rungs), start,
                                 [&] {
                                   if (!(o.cable_drag >= 0.0 && o.cable_drag <= 10.0)) {
                                     throw InputError("--cable-drag", "", "must be in [0, 10] N*m*s/rad");

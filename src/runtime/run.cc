@@ -156,9 +156,11 @@ class SwingRecorder {
  public:
   explicit SwingRecorder(std::vector<SwingRecord>& swings) : swings_(swings) {}
 
-  // The tick at t (s) reported `event`; `running`: the task goes on after it.
-  void Record(TaskEvent event, double t, bool running) noexcept {
+  // The tick at t (s) reported `report`; `running`: the task goes on after it. A grasp's speed is
+  // the robot's, when it reports its truth.
+  void Record(const StepReport& report, double t, bool running, const RobotInterface& robot) noexcept {
     const double nan = std::numeric_limits<double>::quiet_NaN();
+    const TaskEvent event = report.event;
     switch (event) {
       case TaskEvent::kOpenRearGripper:
       case TaskEvent::kKick:
@@ -170,14 +172,24 @@ class SwingRecorder {
       case TaskEvent::kLadderLawOn:
       case TaskEvent::kSwingUpLawOn:
         if (swings_.size() < swings_.capacity()) {
-          swings_.push_back({event == TaskEvent::kSwingUpLawOn, open_time_, t, nan, nan});
+          swings_.push_back({event == TaskEvent::kSwingUpLawOn, open_time_, t, nan, nan, nan, nan});
         }
         break;
       case TaskEvent::kCaptureCloseGripper:
-        if (!swings_.empty()) swings_.back().close = t;
+        if (!swings_.empty()) {
+          swings_.back().close = t;
+          swings_.back().close_speed = report.gripper_speed;
+        }
         break;
       case TaskEvent::kGrasped:
-        if (!swings_.empty()) swings_.back().grasped = t;
+        if (!swings_.empty()) {
+          swings_.back().grasped = t;
+          RobotTruth truth;
+          if (robot.Truth(truth) && truth.grasps > grasps_) {
+            swings_.back().capture_speed = truth.grasp_speed;
+            grasps_ = truth.grasps;
+          }
+        }
         break;
       case TaskEvent::kNone:
         break;
@@ -187,6 +199,7 @@ class SwingRecorder {
  private:
   std::vector<SwingRecord>& swings_;
   double open_time_ = 0.0;  // s, the current swing's open command or kick start
+  int grasps_ = 0;          // the robot's grasps already recorded
 };
 
 // The tick's row into the log's buffer, with the robot's truth when it has one; the buffered
@@ -225,7 +238,7 @@ void RunLoop(Supervisor& supervisor, RobotInterface& robot, const RunOptions& op
     command = supervisor.Step(t, reading, fresh, report);
     result.ticks = tick + 1;
     if (!fresh) ++result.ticks_without_reading;
-    swings.Record(report.event, t, supervisor.outcome() == Outcome::kRunning);
+    swings.Record(report, t, supervisor.outcome() == Outcome::kRunning, robot);
     if (log.open()) LogTick(log, robot, tick, {t, report, command, reading, fresh, nullptr});
     if (supervisor.outcome() != Outcome::kRunning) {
       robot.Exchange(command, reading);  // deliver the final (zero, disabled) command
@@ -296,10 +309,12 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
 }
 
 RunResult RunSimulatedTask(const config::ControllerConfig& config, const SupervisorOptions& task,
-                           const model::RobotModel& plant, const SimulatedRobotOptions& robot, const RunOptions& options) {
+                           const model::RobotModel& plant, const SimulatedRobotOptions& robot, const RunOptions& options,
+                           const std::string& plant_source) {
   Supervisor supervisor;
   supervisor.Configure(config, task);
-  SimulatedRobot simulated(plant.parameters, TaskBars(config, task.start, task.rungs), task.start, robot);
+  RequirePlantFits(config, task.start, task.rungs, plant, plant_source);
+  SimulatedRobot simulated(plant.parameters, TaskBars(config, task.rungs), task.start, robot);
   RunResult result = RunTask(supervisor, config, simulated, options);
   result.fallen = simulated.fallen();
   return result;

@@ -20,6 +20,8 @@ SimulatedRobotOptions SimulatedRobotOptionsFor(const config::ControllerConfig& c
 
 namespace {
 
+model::Vector2 AsVector(const world::Point& p) noexcept { return model::Vector2(p.x, p.y); }
+
 // The drag acts as extra viscous friction at the pivot.
 model::Parameters WithCableDrag(model::Parameters p, double drag) {
   p.d1 += drag;
@@ -34,7 +36,7 @@ sim::IntegratorOptions IntegratorFor(const SimulatedRobotOptions& o) {
 
 }  // namespace
 
-SimulatedRobot::SimulatedRobot(const model::Parameters& plant, std::vector<double> bars, StartPose start,
+SimulatedRobot::SimulatedRobot(const model::Parameters& plant, std::vector<world::Point> bars, StartPose start,
                                const SimulatedRobotOptions& options)
     : plant_(WithCableDrag(plant, options.cable_drag)), swing_(plant_, IntegratorFor(options)), bars_(std::move(bars)),
       o_(options), rng_(options.seed) {
@@ -44,7 +46,7 @@ SimulatedRobot::SimulatedRobot(const model::Parameters& plant, std::vector<doubl
     pivot_bar_ = 1;
     held_[0] = 1;
     held_[1] = 0;
-    x_ = model::LadderStartState(plant_, bars_[1] - bars_[0]);
+    Settle(0);
   } else {
     pivot_ = 0;
     pivot_bar_ = 0;
@@ -55,19 +57,22 @@ SimulatedRobot::SimulatedRobot(const model::Parameters& plant, std::vector<doubl
 }
 
 model::Vector2 SimulatedRobot::FreeGripperPosition() const noexcept {
-  return model::Vector2(bars_[static_cast<std::size_t>(pivot_bar_)], 0.0) + model::GripperPosition(plant_, x_.head<2>());
+  return AsVector(bars_[static_cast<std::size_t>(pivot_bar_)]) + model::GripperPosition(plant_, x_.head<2>());
 }
 
 bool SimulatedRobot::Truth(RobotTruth& truth) const noexcept {
   for (int i = 0; i < 4; ++i) truth.q[i] = x_[i];
   truth.pivot_arm = pivot_;
-  truth.pivot_x = bars_[static_cast<std::size_t>(pivot_bar_)];
+  truth.pivot_x = bars_[static_cast<std::size_t>(pivot_bar_)].x;
+  truth.pivot_y = bars_[static_cast<std::size_t>(pivot_bar_)].y;
+  truth.grasps = grasps_;
+  truth.grasp_speed = last_grasp_speed_;
   return true;
 }
 
 void SimulatedRobot::Settle(int free_bar) noexcept {
   // Both grippers on bars: the arm is held at the two-bar pose, elbow below, at rest.
-  x_ = model::TwoBarPose(plant_, bars_[static_cast<std::size_t>(free_bar)] - bars_[static_cast<std::size_t>(pivot_bar_)]);
+  x_ = model::TwoBarPose(plant_, AsVector(bars_[static_cast<std::size_t>(free_bar)] - bars_[static_cast<std::size_t>(pivot_bar_)]));
 }
 
 void SimulatedRobot::Flip() noexcept {
@@ -142,13 +147,15 @@ bool SimulatedRobot::Exchange(const Command& command, SensorReading& reading) no
         int nearest = -1;
         double best = o_.grab_radius;
         for (std::size_t k = 0; k < bars_.size(); ++k) {
-          const double d = (g - model::Vector2(bars_[k], 0.0)).norm();
+          const double d = (g - AsVector(bars_[k])).norm();
           if (d <= best && static_cast<int>(k) != pivot_bar_) {
             best = d;
             nearest = static_cast<int>(k);
           }
         }
         if (nearest >= 0) {
+          ++grasps_;
+          last_grasp_speed_ = model::GripperVelocity(plant_, x_).norm();  // before the bar stops it
           held_[arm] = nearest;
           Settle(nearest);
         }

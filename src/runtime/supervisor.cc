@@ -10,11 +10,80 @@
 
 namespace brachio::runtime {
 
-std::vector<double> TaskBars(const config::ControllerConfig& config, TaskStart, int rungs) {
-  std::vector<double> bars;
-  for (const world::Point& p : config.ladder.TaskBars(static_cast<std::size_t>(std::max(rungs, 0)))) bars.push_back(p.x);
-  return bars;
+std::vector<world::Point> TaskBars(const config::ControllerConfig& config, int rungs) {
+  return config.ladder.TaskBars(static_cast<std::size_t>(std::max(rungs, 0)));
 }
+
+int PivotArmOf(TaskStart start, std::size_t swing) noexcept {
+  return static_cast<int>((swing + (start == TaskStart::kHanging ? 1 : 0)) % 2);
+}
+
+namespace {
+
+model::Vector2 AsVector(const world::Point& p) noexcept { return model::Vector2(p.x, p.y); }
+
+}  // namespace
+
+void RequirePlantFits(const config::ControllerConfig& config, TaskStart, int rungs, const model::RobotModel& plant,
+                      const std::string& source) {
+  const model::Parameters& p = plant.parameters;
+  const double reach = p.l1 + p.l2;
+  const std::vector<world::Point> bars = TaskBars(config, rungs);
+  // The same pair of bars, one gap apart, recurs on a regular ladder: each distinct gap is checked once.
+  const std::size_t pairs = config.ladder.regular() ? 1 : bars.size() - 1;
+  for (std::size_t i = 0; i < pairs && i + 1 < bars.size(); ++i) {
+    const double gap = world::Distance(bars[i], bars[i + 1]);
+    const std::string which = config.ladder.regular() ? fmt::format("the bars {} m apart", FormatNumber(gap))
+                                                      : fmt::format("bars {} and {}, {} m apart,", i, i + 1, FormatNumber(gap));
+    if (!model::Reachable(p, AsVector(bars[i + 1] - bars[i]))) {
+      throw InputError(source, plant.name,
+                       fmt::format("{} are out of its reach (l1 + l2 = {} m)", which, FormatNumber(reach)));
+    }
+    // Both hands on the pair: the pivot on bar i + 1, the free gripper on bar i behind it.
+    const double theta2 = model::TwoBarPose(p, AsVector(bars[i] - bars[i + 1]))[1];
+    if (!(std::abs(theta2) < plant.limits.theta2)) {
+      throw InputError(source, plant.name,
+                       fmt::format("on {} its two-bar pose has theta2 = {} rad, at or beyond its limit of {} rad",
+                                   which.substr(0, which.size() - (which.back() == ',' ? 1 : 0)), FormatNumber(theta2),
+                                   FormatNumber(plant.limits.theta2)));
+    }
+  }
+}
+
+namespace {
+
+// The ladder laws of a task: one per task swing on a listed ladder (the swing's rung, its centre
+// from its bars), one per config rung an arm uses on a regular one. Refuses a rung for an arm
+// that does not pivot in its swing.
+std::vector<std::unique_ptr<control::Law>> LadderLaws(const config::ControllerConfig& config,
+                                                      const SupervisorOptions& options) {
+  std::vector<std::unique_ptr<control::Law>> laws;
+  if (config.ladder.regular()) {
+    // One law per config rung an arm uses (ValidateRungs: one for both arms, or one per arm).
+    laws.resize(config.rungs.size());
+    for (int arm = 0; arm < 2; ++arm) {
+      const std::size_t i = config.RungFor(0, arm);
+      if (!laws[i]) laws[i] = config::MakeLaw(config.RungLaw(0, arm), config.model.parameters);
+    }
+    return laws;
+  }
+  // A listed ladder: swing s is the config's rung s, for the arm that pivots in it.
+  const std::size_t swings = static_cast<std::size_t>(std::max(options.rungs, 1));
+  for (std::size_t s = 0; s < swings; ++s) {
+    const int arm = PivotArmOf(options.start, s);
+    const config::RungArm rung_arm = config.rungs[config.RungFor(s, arm)].arm;
+    if (rung_arm != config::RungArm::kEither && rung_arm != (arm == 0 ? config::RungArm::kA : config::RungArm::kB)) {
+      throw InputError(kTaskSource, "start",
+                       fmt::format("from {} arm {} pivots in swing {}, but the config's rungs[{}] is for arm {}",
+                                   options.start == TaskStart::kCeiling ? "the ceiling" : "hanging", arm == 0 ? "A" : "B",
+                                   s + 1, config.RungFor(s, arm), NameOf(rung_arm)));
+    }
+    laws.push_back(config::MakeLaw(config.RungLaw(s, arm), config.model.parameters));
+  }
+  return laws;
+}
+
+}  // namespace
 
 void Supervisor::Configure(const config::ControllerConfig& config, const SupervisorOptions& options) {
   config::Validate(config, "config");
@@ -27,13 +96,17 @@ void Supervisor::Configure(const config::ControllerConfig& config, const Supervi
   if (options.start == TaskStart::kHanging && !config.swingup) {
     throw InputError(kTaskSource, "start", "hanging needs a swing-up config (law kind swingup, from brachio design swingup -o)");
   }
+  if (!config.ladder.regular() && static_cast<std::size_t>(options.rungs) > config.ladder.rungs()) {
+    throw InputError(kTaskSource, "rungs",
+                     fmt::format("{}: the config's ladder has {} bars, {} ladder swings from its start (expected at most "
+                                 "{}; only a regular ladder goes on without end)",
+                                 options.rungs, config.ladder.bars().size(), config.ladder.rungs(), config.ladder.rungs()));
+  }
+  std::vector<std::unique_ptr<control::Law>> laws = LadderLaws(config, options);
   config_ = config;
   o_ = options;
   watchdog_ = config.watchdog;  // the config's watchdog is the one that runs
-  rung_laws_.clear();
-  for (std::size_t i = 0; i < config.rungs.size(); ++i) {
-    rung_laws_.push_back(config::MakeLaw(config.RungLaw(i), config.model.parameters));
-  }
+  rung_laws_ = std::move(laws);
   swingup_law_.reset();
   kick_ = config::Kick{};
   if (config.swingup) {
@@ -52,8 +125,7 @@ void Supervisor::Configure(const config::ControllerConfig& config, const Supervi
 
   estimator_ = StateEstimator(eo);
   pivot_ = 0;
-  rung_ = 0;
-  pivot_x_ = o_.start == TaskStart::kCeiling ? Spacing(0) : 0.0;  // as TaskBars lays the bars out
+  bar_ = o_.start == TaskStart::kCeiling ? 1 : 0;  // from the ceiling the pivot holds bar 1
   rungs_completed_ = 0;
   swingup_done_ = false;
   outcome_ = Outcome::kRunning;
@@ -66,21 +138,23 @@ void Supervisor::Configure(const config::ControllerConfig& config, const Supervi
   frozen_ = false;
   grippers_open_[0] = false;
   grippers_open_[1] = options.start == TaskStart::kHanging;  // the free hand stays open
-  estimator_.Reset(options.start == TaskStart::kCeiling ? TwoBarPose(Spacing(0)) : model::State::Zero(), 0);
+  estimator_.Reset(options.start == TaskStart::kCeiling ? TwoBarPose(bar_) : model::State::Zero(), 0);
   Enter(Phase::kCalibrate, 0.0);
   estimator_.BeginStill();
 }
 
-std::size_t Supervisor::RungIndex(int rung) const noexcept {
-  return std::min<std::size_t>(static_cast<std::size_t>(rung), config_.rungs.size() - 1);
+const control::Law* Supervisor::LadderLaw() const noexcept {
+  const std::size_t i = config_.ladder.regular() ? config_.RungFor(LadderSwing(), pivot_) : LadderSwing();
+  return rung_laws_[std::min(i, rung_laws_.size() - 1)].get();
 }
 
-double Supervisor::Spacing(int rung) const noexcept {
-  return config_.ladder.Bar(static_cast<std::size_t>(rung) + 2).x - config_.ladder.Bar(static_cast<std::size_t>(rung) + 1).x;
+const config::Rung& Supervisor::LadderRung() const noexcept {
+  return config_.rungs[config_.RungFor(LadderSwing(), pivot_)];
 }
 
-model::State Supervisor::TwoBarPose(double rear_distance) const noexcept {
-  return model::LadderStartState(config_.model.parameters, rear_distance);
+model::State Supervisor::TwoBarPose(std::size_t pivot) const noexcept {
+  const world::Point rear = config_.ladder.Bar(pivot - 1), at = config_.ladder.Bar(pivot);
+  return model::TwoBarPose(config_.model.parameters, AsVector(rear - at));
 }
 
 model::Vector2 Supervisor::SignOf(const model::State& x) const noexcept {
@@ -168,7 +242,7 @@ void Supervisor::MonitorSafety(const Tick& k) noexcept {
 
 double Supervisor::OnCalibrate(const Tick& k, StepReport& report) noexcept {
   if (!k.Lasted(o_.calibration_time)) return 0.0;
-  estimator_.Rezero(o_.start == TaskStart::kCeiling ? TwoBarPose(Spacing(0)) : model::State::Zero());
+  estimator_.Rezero(o_.start == TaskStart::kCeiling ? TwoBarPose(bar_) : model::State::Zero());
   if (o_.start == TaskStart::kCeiling) {
     grippers_open_[k.free_arm] = true;
     Enter(Phase::kRelease, k.t);
@@ -223,18 +297,16 @@ double Supervisor::OnClosing(const Tick& k, const SensorReading& reading, StepRe
 
 double Supervisor::OnSettle(const Tick& k, StepReport& report) noexcept {
   if (!k.Lasted(o_.settle_time)) return 0.0;
-  // The arm that caught is the new pivot; the old pivot, now behind, is the free hand.
-  const double rear = Spacing(rung_);
+  // The arm that caught is the new pivot, on the bar ahead; the old pivot, now behind, is the free hand.
   pivot_ = k.free_arm;
-  pivot_x_ += rear;
+  ++bar_;
   estimator_.SetPivot(pivot_);
-  estimator_.Rezero(TwoBarPose(rear));
+  estimator_.Rezero(TwoBarPose(bar_));
   if (k.in_swingup) {
     swingup_done_ = true;
   } else {
     ++rungs_completed_;
   }
-  ++rung_;
   report.event = TaskEvent::kSwapArms;
   if (rungs_completed_ >= o_.rungs) {
     outcome_ = Outcome::kCompleted;
@@ -273,8 +345,11 @@ Command Supervisor::Finish(const Tick& k, double voltage, const SensorReading& r
   report.phase = phase_;
   report.estimate = k.x;
   report.pivot_arm = pivot_;
-  report.pivot_x = pivot_x_;
-  report.target_x = pivot_x_ + Spacing(rung_);
+  const world::Point pivot = config_.ladder.Bar(bar_), target = config_.ladder.Bar(bar_ + 1);
+  report.pivot_x = pivot.x;
+  report.pivot_y = pivot.y;
+  report.target_x = target.x;
+  report.target_y = target.y;
   return c;
 }
 
@@ -287,19 +362,19 @@ Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, Ste
   k.elapsed = t - phase_start_;
   k.x = estimator_.estimate();
   k.sign = SignOf(k.x);
-  const std::size_t rung = RungIndex(rung_);
-  k.ladder = rung_laws_[rung].get();
-  k.rung_omega = config_.rungs[rung].omega;
+  k.ladder = LadderLaw();
+  k.rung_omega = LadderRung().omega;
   k.free_arm = 1 - pivot_;
   k.in_swingup = o_.start == TaskStart::kHanging && !swingup_done_;
   MonitorSafety(k);
   // Capture: the estimated gripper, moved on by its estimated velocity over the gripper's
-  // closing time, within the capture tolerance of the bar ahead.
-  const model::Vector2 target(Spacing(rung_), 0.0);
+  // closing time, within the capture tolerance of the bar ahead (its offset from the pivot).
+  const model::Vector2 target = AsVector(config_.ladder.Bar(bar_ + 1) - config_.ladder.Bar(bar_));
   const model::Vector2 gripper = model::GripperPosition(config_.model.parameters, k.x.head<2>());
+  const model::Vector2 velocity = model::GripperVelocity(config_.model.parameters, k.x);
   report.gripper_distance = (gripper - target).norm();
-  k.closing_distance =
-      (gripper + o_.gripper_close_time * model::GripperVelocity(config_.model.parameters, k.x) - target).norm();
+  report.gripper_speed = velocity.norm();
+  k.closing_distance = (gripper + o_.gripper_close_time * velocity - target).norm();
 
   double voltage = 0.0;
   switch (phase_) {

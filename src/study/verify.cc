@@ -37,7 +37,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // swings for, the true elbow speed), tracked each tick.
 class ObservedRobot final : public runtime::RobotInterface {
  public:
-  ObservedRobot(runtime::SimulatedRobot& robot, std::vector<double> bars, double loss, std::uint64_t seed)
+  ObservedRobot(runtime::SimulatedRobot& robot, std::vector<world::Point> bars, double loss, std::uint64_t seed)
       : robot_(robot), bars_(std::move(bars)), loss_(loss), rng_(seed ^ 0x6c6f737370616b74ULL) {}
 
   bool Exchange(const runtime::Command& command, runtime::SensorReading& reading) noexcept override {
@@ -70,12 +70,12 @@ class ObservedRobot final : public runtime::RobotInterface {
     peak_elbow_speed_ = std::max(peak_elbow_speed_, std::abs(robot_.state()[3]));
     const auto target = static_cast<std::size_t>(pivot_bar + 1);
     if (target >= bars_.size()) return;
-    const double d = (robot_.FreeGripperPosition() - model::Vector2(bars_[target], 0.0)).norm();
+    const double d = (robot_.FreeGripperPosition() - model::Vector2(bars_[target].x, bars_[target].y)).norm();
     if (!(d >= swing_min_)) swing_min_ = d;  // also replaces NaN
   }
 
   runtime::SimulatedRobot& robot_;
-  std::vector<double> bars_;
+  std::vector<world::Point> bars_;
   double loss_;
   std::mt19937_64 rng_;
   long lost_ = 0;
@@ -216,7 +216,7 @@ SampleOutcome RunSample(const config::ControllerConfig& config, const runtime::S
   if (sample.has_kick) t.kick = sample.kick;
   runtime::Supervisor supervisor;
   supervisor.Configure(config, t);
-  const std::vector<double> bars = runtime::TaskBars(config, t.start, t.rungs);
+  const std::vector<world::Point> bars = runtime::TaskBars(config, t.rungs);
   runtime::SimulatedRobot robot(sample.plant, bars, t.start, sample.robot);
   ObservedRobot observed(robot, bars, sample.packet_loss, sample.seed);
   runtime::RunOptions run;

@@ -49,6 +49,11 @@ struct SwingRecord {
   double law_on = 0.0;     ///< the law starts
   double close = 0.0;      ///< capture called: the close command goes out
   double grasped = 0.0;    ///< the gripper's switch reports it closed on the bar
+  /// The free gripper's speed, m/s: as the controller estimated it when it called the capture,
+  /// and as the robot measured it when the gripper closed on the bar (a simulated robot's truth;
+  /// NaN for a robot that does not report it, or a grasp that did not happen).
+  double close_speed = 0.0;
+  double capture_speed = 0.0;
 };
 
 struct RunResult {
@@ -81,8 +86,10 @@ RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config
 
 /// The whole task in simulation: a Supervisor configured with `config` and `task`, against a
 /// SimulatedRobot of `plant` on the task's bars (TaskBars) with `robot` options. Throws
-/// InputError for a config the task cannot run.
+/// InputError for a config the task cannot run, or a plant that cannot stand in its start pose
+/// or reach its bars (RequirePlantFits, naming `plant_source`).
 RunResult RunSimulatedTask(const config::ControllerConfig& config, const SupervisorOptions& task,
-                           const model::RobotModel& plant, const SimulatedRobotOptions& robot, const RunOptions& options);
+                           const model::RobotModel& plant, const SimulatedRobotOptions& robot, const RunOptions& options,
+                           const std::string& plant_source = "plant");
 
 }  // namespace brachio::runtime

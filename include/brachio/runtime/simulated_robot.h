@@ -1,7 +1,7 @@
 #pragma once
 /// @file The robot in simulation: the plant of sim/ behind RobotInterface, one tick at a time.
 ///
-/// World: bars at the pivot's height (y = 0) at the given x positions. The arm whose gripper
+/// World: bars as points (x ahead, y up, m) in the frame of world/ladder.h. The arm whose gripper
 /// holds the pivot bar is link 1 of the model; when the pivot releases while the other gripper
 /// holds, the roles swap ("flipped over", the same model, sec. 4.3), with the coordinate map
 ///   θ1' = θ1 + θ2 + π (wrapped to (−π, π]),  θ2' = −θ2,  θ̇1' = θ̇1 + θ̇2,  θ̇2' = −θ̇2,
@@ -26,6 +26,7 @@
 #include "brachio/runtime/robot_interface.h"
 #include "brachio/runtime/start_pose.h"
 #include "brachio/sim/held_voltage_plant.h"
+#include "brachio/world/ladder.h"
 
 namespace brachio::runtime {
 
@@ -61,8 +62,9 @@ SimulatedRobotOptions SimulatedRobotOptionsFor(const config::ControllerConfig& c
 
 class SimulatedRobot final : public RobotInterface {
  public:
-  /// `bars`: x positions (m) in increasing order.
-  SimulatedRobot(const model::Parameters& plant, std::vector<double> bars, StartPose start,
+  /// `bars`: in the order of travel (TaskBars): from the ceiling the robot holds bars 0 and 1
+  /// (the pivot on bar 1), hanging it hangs from bar 0.
+  SimulatedRobot(const model::Parameters& plant, std::vector<world::Point> bars, StartPose start,
                  const SimulatedRobotOptions& options);
 
   bool Exchange(const Command& command, SensorReading& reading) noexcept override;
@@ -77,6 +79,10 @@ class SimulatedRobot final : public RobotInterface {
   const model::State& state() const noexcept { return x_; }
   /// World position of the free gripper (the non-pivot arm's end), m.
   model::Vector2 FreeGripperPosition() const noexcept;
+  /// Grasps so far: each time a closing gripper took a bar.
+  int grasps() const noexcept { return grasps_; }
+  /// The free gripper's speed when the last grasp closed on its bar, m/s (0 before any).
+  double last_grasp_speed() const noexcept { return last_grasp_speed_; }
 
  private:
   void Settle(int free_bar) noexcept;
@@ -85,7 +91,7 @@ class SimulatedRobot final : public RobotInterface {
 
   model::Parameters plant_;
   sim::HeldVoltagePlant swing_;  ///< the plant between commands (after plant_: it is built from it)
-  std::vector<double> bars_;
+  std::vector<world::Point> bars_;
   SimulatedRobotOptions o_;
   model::State x_ = model::State::Zero();
   int pivot_ = 0;        // arm whose gripper is the pivot
@@ -94,6 +100,8 @@ class SimulatedRobot final : public RobotInterface {
   double release_at_[2] = {-1.0, -1.0};
   double closed_at_[2] = {-1.0, -1.0};
   bool fallen_ = false;
+  int grasps_ = 0;
+  double last_grasp_speed_ = 0.0;
   double t_ = 0.0;
   double gyro_bias_ = 0.0;
   std::uint32_t sequence_ = 0;

@@ -99,15 +99,29 @@ constexpr NameList<TaskEvent> Names(TaskEvent) noexcept { return kTaskEventNames
 /// The event's name in logs ("open_rear_gripper", ...; "" for kNone).
 inline const char* TaskEventName(TaskEvent event) noexcept { return NameOf(event, ""); }
 
-/// Bar positions (x, m) for a task: the bars held at the start (two from the ceiling, one
-/// hanging), then one per swing, each the config rung's spacing ahead (the last rung repeats).
-std::vector<double> TaskBars(const config::ControllerConfig& config, TaskStart start, int rungs);
+/// The bars a task touches, in the world frame (world/ladder.h), the same for both starts: from
+/// the ceiling the robot holds bars 0 and 1, hanging it hangs from bar 0 and its swing-up takes
+/// bar 1; rung k takes bar k + 2. Bars 0 to rungs + 1 of the config's ladder (a listed ladder's
+/// bars run out at its last).
+std::vector<world::Point> TaskBars(const config::ControllerConfig& config, int rungs);
+
+/// The arm (0 = A, 1 = B) that pivots in ladder swing `swing` (0-based): from the ceiling arm A
+/// pivots first; hanging, arm B, which takes bar 1 in the swing-up.
+int PivotArmOf(TaskStart start, std::size_t swing) noexcept;
+
+/// Refuses a plant that cannot stand in the task's start pose or reach its bars: every gap
+/// between consecutive bars of the task (TaskBars) within the plant's reach (l1 + l2), and the
+/// two-bar pose on each such pair within its theta2 limit. Throws InputError(source, plant.name,
+/// "the bars 0.72 m apart are out of its reach (l1 + l2 = 0.629 m)") naming the geometry.
+void RequirePlantFits(const config::ControllerConfig& config, TaskStart start, int rungs, const model::RobotModel& plant,
+                      const std::string& source);
 
 /// What Step() reports for the log, besides the command.
 struct StepReport {
   Phase phase = Phase::kCalibrate;
   model::State estimate = model::State::Zero();
   double gripper_distance = 0.0;  ///< estimated free gripper to the target bar, m
+  double gripper_speed = 0.0;     ///< estimated free gripper speed, m/s
   int pivot_arm = 0;              ///< the arm the controller takes to hang from the pivot (0 = A, 1 = B)
   double pivot_x = 0.0;           ///< world position of the bar it hangs from, m (world/ladder.h: bar 0 at the origin)
   double pivot_y = 0.0;
@@ -175,24 +189,28 @@ class Supervisor {
 
   void Enter(Phase phase, double t) noexcept;
   void SafeStop(const char* reason, Outcome outcome, double t) noexcept;
-  double Spacing(int rung) const noexcept;
-  std::size_t RungIndex(int rung) const noexcept;
-  model::State TwoBarPose(double rear_distance) const noexcept;
+  // The ladder swing under way (0-based): the pivot bar less one (0 during a swing-up).
+  std::size_t LadderSwing() const noexcept { return bar_ > 0 ? bar_ - 1 : 0; }
+  // The law of the ladder swing under way, and its config rung.
+  const control::Law* LadderLaw() const noexcept;
+  const config::Rung& LadderRung() const noexcept;
+  // The two-bar pose with the pivot on bar `pivot` and the free gripper on bar `pivot` - 1.
+  model::State TwoBarPose(std::size_t pivot) const noexcept;
   model::Vector2 SignOf(const model::State& x) const noexcept;
 
   config::ControllerConfig config_;
   SupervisorOptions o_;
   config::Kick kick_;
   double watchdog_ = 0.05;  // the config's
-  std::vector<std::unique_ptr<control::Law>> rung_laws_;  // one per config rung
+  // A listed ladder: one per task swing; a regular one: indexed as the config's rungs.
+  std::vector<std::unique_ptr<control::Law>> rung_laws_;
   std::unique_ptr<control::Law> swingup_law_;             // from hanging
   StateEstimator estimator_;
   Phase phase_ = Phase::kCalibrate;
   double phase_start_ = 0.0;
   double last_fresh_ = 0.0;
   int pivot_ = 0;
-  double pivot_x_ = 0.0;      // world x of the pivot bar (TaskBars' frame)
-  int rung_ = 0;              // index of the swing under way (0-based over the task)
+  std::size_t bar_ = 0;       // the bar the pivot holds (TaskBars' index); the target is bar_ + 1
   int rungs_completed_ = 0;
   bool swingup_done_ = false;
   Outcome outcome_ = Outcome::kRunning;
