@@ -83,6 +83,11 @@ brachio_test(realtime_test realtime_test.cc)
 brachio_test(runtime_cli_test runtime_cli_test.cc)
 add_dependencies(runtime_cli_test brachio)
 brachio_test(runtime_no_allocation_test runtime_no_allocation_test.cc malloc_guard.cc)
+# The runtime on the config's bars as points: an irregular ladder flown, the simulated robot on
+# bars at different heights, plants that cannot reach the bars refused by run, verify, emulator.
+brachio_test(uneven_runtime_test uneven_runtime_test.cc)
+add_dependencies(uneven_runtime_test brachio brachio-emulator)
+target_compile_definitions(uneven_runtime_test PRIVATE BRACHIO_EMULATOR="$<TARGET_FILE:brachio-emulator>")
 
 # UDP hardware link: the wire protocol (CRC32, layout, round trips, rejection); UdpRobot in
 # process; brachio-emulator + `brachio run --robot udp://` end to end over loopback.

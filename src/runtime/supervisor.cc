@@ -33,19 +33,22 @@ void RequirePlantFits(const config::ControllerConfig& config, TaskStart, int run
   const std::size_t pairs = config.ladder.regular() ? 1 : bars.size() - 1;
   for (std::size_t i = 0; i < pairs && i + 1 < bars.size(); ++i) {
     const double gap = world::Distance(bars[i], bars[i + 1]);
-    const std::string which = config.ladder.regular() ? fmt::format("the bars {} m apart", FormatNumber(gap))
-                                                      : fmt::format("bars {} and {}, {} m apart,", i, i + 1, FormatNumber(gap));
+    const bool regular = config.ladder.regular();
     if (!model::Reachable(p, AsVector(bars[i + 1] - bars[i]))) {
       throw InputError(source, plant.name,
-                       fmt::format("{} are out of its reach (l1 + l2 = {} m)", which, FormatNumber(reach)));
+                       fmt::format("{} out of its reach (l1 + l2 = {} m)",
+                                   regular ? fmt::format("the bars {} m apart are", FormatNumber(gap))
+                                           : fmt::format("bars {} and {}, {} m apart, are", i, i + 1, FormatNumber(gap)),
+                                   FormatNumber(reach)));
     }
     // Both hands on the pair: the pivot on bar i + 1, the free gripper on bar i behind it.
     const double theta2 = model::TwoBarPose(p, AsVector(bars[i] - bars[i + 1]))[1];
     if (!(std::abs(theta2) < plant.limits.theta2)) {
       throw InputError(source, plant.name,
                        fmt::format("on {} its two-bar pose has theta2 = {} rad, at or beyond its limit of {} rad",
-                                   which.substr(0, which.size() - (which.back() == ',' ? 1 : 0)), FormatNumber(theta2),
-                                   FormatNumber(plant.limits.theta2)));
+                                   regular ? fmt::format("bars {} m apart", FormatNumber(gap))
+                                           : fmt::format("bars {} and {} ({} m apart)", i, i + 1, FormatNumber(gap)),
+                                   FormatNumber(theta2), FormatNumber(plant.limits.theta2)));
     }
   }
 }
