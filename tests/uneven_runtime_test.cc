@@ -152,6 +152,43 @@ TEST(UnevenRuntime, RungsBeyondAListedLadderAndWrongArmsAreRefused) {
   }
 }
 
+// Hanging on a listed ladder: the swing-up takes bar 1, then rung k pivots on bar k + 1; the
+// ladder's swings are still its bars less two, so a fourth rung on 5 bars is refused.
+TEST(UnevenRuntime, HangingStartOnAListedLadderSwingsUpToBarOneThenFliesItsRungs) {
+  cfg::ControllerConfig c = brachio::testing::PaperSwingUpConfig("table1", "uneven_runtime_test");
+  const double omega = c.rungs.front().omega;
+  c.ladder = world::Ladder::FromBars({{0.0, 0.0}, {0.6, 0.0}, {1.2, 0.0}, {1.8, 0.0}, {2.4, 0.0}});
+  c.rungs.assign(3, {omega, cfg::RungArm::kEither});
+  rt::SupervisorOptions so;
+  so.start = rt::TaskStart::kHanging;
+  so.rungs = 4;
+  rt::Supervisor sup;
+  EXPECT_THROW(sup.Configure(c, so), InputError);
+  so.rungs = 3;
+  sup.Configure(c, so);
+  rt::SimulatedRobot robot(c.model.parameters, rt::TaskBars(c, so.rungs), so.start, rt::SimulatedRobotOptionsFor(c, c.model, 2));
+  rt::Command command;
+  rt::SensorReading reading;
+  bool fresh = robot.Exchange(command, reading);
+  std::vector<double> law_pivots;
+  for (long tick = 0; tick < 40000 && sup.outcome() == rt::Outcome::kRunning; ++tick) {
+    rt::StepReport report;
+    command = sup.Step(static_cast<double>(tick) / c.control_rate, reading, fresh, report);
+    if (report.event == rt::TaskEvent::kSwingUpLawOn || report.event == rt::TaskEvent::kLadderLawOn) {
+      law_pivots.push_back(report.pivot_x);
+      EXPECT_NEAR(report.target_x, report.pivot_x + 0.6, 1e-12);
+    }
+    fresh = robot.Exchange(command, reading);
+  }
+  ASSERT_EQ(sup.outcome(), rt::Outcome::kCompleted) << sup.reason();
+  EXPECT_EQ(sup.rungs_completed(), 3);
+  ASSERT_EQ(law_pivots.size(), 4u);  // the swing-up and 3 rungs
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(law_pivots[i], c.ladder.Bar(i).x) << "swing " << i;
+  // It ends on the last two bars: the pivot still on bar 3, the gripper that caught on bar 4.
+  EXPECT_EQ(robot.pivot_bar(), 3);
+  EXPECT_EQ(robot.held_bar(1 - robot.pivot_arm()), 4);
+}
+
 // Bars at different heights: the simulated robot in its two-bar pose holds both, its free
 // gripper released and closed again takes the bar where it really is (behind a pivot 0.1 m up),
 // and the grasp records the gripper's speed.
