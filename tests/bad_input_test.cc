@@ -563,3 +563,31 @@ TEST_F(BadInput, UnitsOfTheWrongDimensionAndTyposAreNamed) {
   };
   for (const Case& c : cases) Check(c);
 }
+
+// --- the runtime on the config's bars: a task beyond a listed ladder, a plant that cannot reach
+// or stand on the bars (run, verify and the emulator, before anything moves) --------------------
+
+TEST_F(BadInput, TasksBeyondTheBarsAndPlantsThatCannotReachThemAreRefused) {
+  const std::string irregular = Replace(Config(), "  - spacing: 0.6 m\n    omega: 3.36 rad/s\n",
+                                        "  - spacing: 0.55 m\n    omega: 3.33 rad/s\n  - spacing: 0.7 m\n"
+                                        "    omega: 3.64 rad/s\n  - spacing: 0.6 m\n    omega: 3.30 rad/s\n");
+  const std::map<std::string, std::string> wide = {{"c.yaml", Replace(Config(), "spacing: 0.6 m", "spacing: 0.72 m")}};
+  const std::string uncertainty = std::string(BRACHIO_SOURCE_DIR) + "/problems/uncertainty-paper.yaml";
+  const std::vector<std::string> out_of_reach = {"--model", "acromonk", "the bars 0.72 m apart are out of its reach",
+                                                 "l1 + l2 = 0.629293 m"};
+  const std::vector<Case> cases = {
+      {"run_rungs_beyond_a_listed_ladder", {{"c.yaml", irregular}}, {"run", "c.yaml", "--rungs", "4", "--log", "x.csv"},
+       {"--rungs", "5 bars", "3 ladder swings"}},
+      {"run_plant_out_of_reach", wide, {"run", "c.yaml", "--model", "acromonk", "--log", "x.csv"}, out_of_reach},
+      {"verify_plant_out_of_reach", wide, {"verify", "c.yaml", "--uncertainty", uncertainty, "--model", "acromonk"},
+       out_of_reach},
+      {"emulator_plant_out_of_reach", wide, {"--config", "c.yaml", "--model", "acromonk", "--lockstep"}, out_of_reach, 2,
+       true},
+      // table1 on bars 0.6 m apart folds its elbow to |theta2| = 106.3 deg.
+      {"run_plant_two_bar_pose_beyond_theta2",
+       {{"c.yaml", Config()}, {"m.yaml", Replace(Model(), "theta2: 170 deg", "theta2: 100 deg")}},
+       {"run", "c.yaml", "--model", "m.yaml", "--log", "x.csv"},
+       {"--model", "on bars 0.6 m apart its two-bar pose has theta2 = -1.85459 rad", "limit of 1.74533 rad"}},
+  };
+  for (const Case& c : cases) Check(c);
+}
