@@ -240,24 +240,24 @@ TEST(UnevenRuntime, SimulatedRobotHoldsAndRegraspsBarsAtDifferentHeights) {
 TEST(UnevenRuntime, PlantThatCannotReachOrStandOnTheBarsIsRefused) {
   const cfg::ControllerConfig& c = IrregularConfig();
   brachio::model::RobotModel plant = c.model;
-  EXPECT_NO_THROW(rt::RequirePlantFits(c, rt::TaskStart::kCeiling, 3, plant, "--model"));
+  EXPECT_NO_THROW(rt::RequirePlantFits(c, 3, plant, "--model"));
   plant.name = "short";
   plant.parameters.l1 = plant.parameters.l2 = 0.34;  // reach 0.68 m: the 0.7 m gap is too far
   try {
-    rt::RequirePlantFits(c, rt::TaskStart::kCeiling, 3, plant, "--model");
+    rt::RequirePlantFits(c, 3, plant, "--model");
     FAIL() << "a 0.68 m reach on a 0.7 m gap was accepted";
   } catch (const InputError& e) {
     EXPECT_EQ(e.text(), "--model: short: bars 2 and 3, 0.7 m apart, are out of its reach (l1 + l2 = 0.68 m)");
   }
   // Two rungs stop at bar 3: the first bars that gap spans are bars 2 and 3, still in the task.
-  EXPECT_THROW(rt::RequirePlantFits(c, rt::TaskStart::kCeiling, 2, plant, "--model"), InputError);
-  EXPECT_NO_THROW(rt::RequirePlantFits(c, rt::TaskStart::kCeiling, 1, plant, "--model"));
+  EXPECT_THROW(rt::RequirePlantFits(c, 2, plant, "--model"), InputError);
+  EXPECT_NO_THROW(rt::RequirePlantFits(c, 1, plant, "--model"));
 
   // On 0.55 m bars table1's two-bar pose has |theta2| = 2 acos(0.55 m / (l1 + l2)) = 1.97686 rad.
   plant = c.model;
   plant.limits.theta2 = 1.9;
   try {
-    rt::RequirePlantFits(c, rt::TaskStart::kCeiling, 3, plant, "plant");
+    rt::RequirePlantFits(c, 3, plant, "plant");
     FAIL() << "a two-bar pose beyond the theta2 limit was accepted";
   } catch (const InputError& e) {
     EXPECT_NE(e.message().find("on bars 0 and 1 (0.55 m apart) its two-bar pose has theta2 = -1.97686 rad"), std::string::npos)

@@ -104,7 +104,7 @@ int RunVerify(const VerifyFlags& o) {
   }
   // The robot stands on the config's bars: a plant that cannot hold the start pose or reach them
   // is refused before any sample moves.
-  runtime::RequirePlantFits(cfg, v.start, v.rungs, plant,
+  runtime::RequirePlantFits(cfg, v.rungs, plant,
                             !o.model.empty() ? "--model"
                             : cfg.provenance.nominal_robot.empty() ? o.config
                                                                    : o.config + ": provenance.nominal_robot");

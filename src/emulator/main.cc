@@ -139,7 +139,7 @@ int Serve(const Options& o) {
   const model::RobotModel plant = o.model.empty() ? cfg.model : model::LoadModel(o.model);
   // The robot stands on the config's bars: a plant that cannot hold its start pose or reach them
   // is refused before anything moves.
-  runtime::RequirePlantFits(cfg, start, o.rungs, plant, o.model.empty() ? o.config : "--model");
+  runtime::RequirePlantFits(cfg, o.rungs, plant, o.model.empty() ? o.config : "--model");
   runtime::SimulatedRobot robot(plant.parameters, runtime::TaskBars(cfg, o.rungs), start,
                                 [&] {
                                   if (!(o.cable_drag >= 0.0 && o.cable_drag <= 10.0)) {

@@ -313,7 +313,7 @@ RunResult RunSimulatedTask(const config::ControllerConfig& config, const Supervi
                            const std::string& plant_source) {
   Supervisor supervisor;
   supervisor.Configure(config, task);
-  RequirePlantFits(config, task.start, task.rungs, plant, plant_source);
+  RequirePlantFits(config, task.rungs, plant, plant_source);
   SimulatedRobot simulated(plant.parameters, TaskBars(config, task.rungs), task.start, robot);
   RunResult result = RunTask(supervisor, config, simulated, options);
   result.fallen = simulated.fallen();

@@ -24,7 +24,7 @@ model::Vector2 AsVector(const world::Point& p) noexcept { return model::Vector2(
 
 }  // namespace
 
-void RequirePlantFits(const config::ControllerConfig& config, TaskStart, int rungs, const model::RobotModel& plant,
+void RequirePlantFits(const config::ControllerConfig& config, int rungs, const model::RobotModel& plant,
                       const std::string& source) {
   const model::Parameters& p = plant.parameters;
   const double reach = p.l1 + p.l2;

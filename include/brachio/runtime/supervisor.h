@@ -110,10 +110,11 @@ std::vector<world::Point> TaskBars(const config::ControllerConfig& config, int r
 int PivotArmOf(TaskStart start, std::size_t swing) noexcept;
 
 /// Refuses a plant that cannot stand in the task's start pose or reach its bars: every gap
-/// between consecutive bars of the task (TaskBars) within the plant's reach (l1 + l2), and the
-/// two-bar pose on each such pair within its theta2 limit. Throws InputError(source, plant.name,
-/// "the bars 0.72 m apart are out of its reach (l1 + l2 = 0.629 m)") naming the geometry.
-void RequirePlantFits(const config::ControllerConfig& config, TaskStart start, int rungs, const model::RobotModel& plant,
+/// between consecutive bars of a task of `rungs` (TaskBars, the same for both starts) within the
+/// plant's reach (l1 + l2), and the two-bar pose on each such pair, where it starts or settles,
+/// within its theta2 limit. Throws InputError(source, plant.name, "the bars 0.72 m apart are out
+/// of its reach (l1 + l2 = 0.629293 m)"), naming the bars on a listed ladder.
+void RequirePlantFits(const config::ControllerConfig& config, int rungs, const model::RobotModel& plant,
                       const std::string& source);
 
 /// What Step() reports for the log, besides the command.
