@@ -578,6 +578,10 @@ TEST_F(BadInput, TasksBeyondTheBarsAndPlantsThatCannotReachThemAreRefused) {
   const std::vector<Case> cases = {
       {"run_rungs_beyond_a_listed_ladder", {{"c.yaml", irregular}}, {"run", "c.yaml", "--rungs", "4", "--log", "x.csv"},
        {"--rungs", "5 bars", "3 ladder swings"}},
+      {"verify_rungs_beyond_a_listed_ladder", {{"c.yaml", irregular}},
+       {"verify", "c.yaml", "--uncertainty", uncertainty, "--rungs", "4"}, {"--rungs", "5 bars", "3 ladder swings"}},
+      {"emulator_rungs_beyond_a_listed_ladder", {{"c.yaml", irregular}}, {"--config", "c.yaml", "--rungs", "4", "--lockstep"},
+       {"--rungs", "5 bars", "3 ladder swings"}, 2, true},
       {"run_plant_out_of_reach", wide, {"run", "c.yaml", "--model", "acromonk", "--log", "x.csv"}, out_of_reach},
       {"verify_plant_out_of_reach", wide, {"verify", "c.yaml", "--uncertainty", uncertainty, "--model", "acromonk"},
        out_of_reach},

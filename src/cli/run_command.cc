@@ -132,8 +132,7 @@ int Run(const RunCommandOptions& o) {
   const config::ControllerConfig cfg = config::LoadConfig(o.config, &config_sha256);
   runtime::SupervisorOptions so;
   so.start = runtime::ParseStartPose(o.start, "--start");
-  // By default every swing of a listed ladder, 3 of a regular one.
-  so.rungs = o.rungs ? *o.rungs : (cfg.ladder.regular() ? 3 : static_cast<int>(cfg.ladder.rungs()));
+  so.rungs = o.rungs ? *o.rungs : runtime::DefaultRungs(cfg);
   // The kick the swing-up was designed with, unless overridden (checked as the config's own).
   FieldFlags flags(runtime::kTaskSource);
   if (o.rungs) flags.Map("rungs", "--rungs");  // a default rung count is no flag of the user's

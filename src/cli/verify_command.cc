@@ -102,8 +102,18 @@ int RunVerify(const VerifyFlags& o) {
     plant = LoadModelFor(o.config + ": provenance.nominal_robot", cfg.provenance.nominal_robot);
     plant_from = "the config's provenance.nominal_robot";
   }
-  // The robot stands on the config's bars: a plant that cannot hold the start pose or reach them
-  // is refused before any sample moves.
+  // A task the config cannot fly (--rungs beyond a listed ladder, --start hanging without a
+  // swing-up) is refused naming the flags, and a plant that cannot hold the start pose or reach
+  // the bars, before any sample moves.
+  FieldFlags flags(runtime::kTaskSource);
+  flags.Map("rungs", "--rungs");
+  flags.Map("start", "--start");
+  flags.Translate([&] {
+    runtime::SupervisorOptions task;
+    task.start = v.start;
+    task.rungs = v.rungs;
+    runtime::Supervisor().Configure(cfg, task);
+  });
   runtime::RequirePlantFits(cfg, v.rungs, plant,
                             !o.model.empty() ? "--model"
                             : cfg.provenance.nominal_robot.empty() ? o.config

@@ -94,7 +94,7 @@ Faults ParseFaults(const std::string& spec) {
 
 struct Options {
   std::string listen, config, start = "ceiling", model, faults, fault_log;
-  int rungs = 3;
+  std::optional<int> rungs;  // default: runtime::DefaultRungs of the config, as `brachio run`
   std::int64_t seed = 1;
   bool lockstep = false;
   double idle_exit = 5.0;
@@ -135,12 +135,16 @@ int Serve(const Options& o) {
   const config::ControllerConfig cfg = config::LoadConfig(o.config);
   const Faults faults = ParseFaults(o.faults);
   const runtime::StartPose start = runtime::ParseStartPose(o.start, "--start");
-  if (o.rungs < 0 || o.rungs > 10000) throw InputError("--rungs", "", "expected 0 to 10000");
+  const int rungs = o.rungs ? *o.rungs : runtime::DefaultRungs(cfg);
+  if (rungs < 0 || rungs > 10000) throw InputError("--rungs", "", "expected 0 to 10000");
+  cli::FieldFlags flags(runtime::kTaskSource);
+  flags.Map("rungs", "--rungs");
+  flags.Translate([&] { runtime::RequireRungsWithinLadder(cfg, rungs); });
   const model::RobotModel plant = o.model.empty() ? cfg.model : model::LoadModel(o.model);
   // The robot stands on the config's bars: a plant that cannot hold its start pose or reach them
   // is refused before anything moves.
-  runtime::RequirePlantFits(cfg, o.rungs, plant, o.model.empty() ? o.config : "--model");
-  runtime::SimulatedRobot robot(plant.parameters, runtime::TaskBars(cfg, o.rungs), start,
+  runtime::RequirePlantFits(cfg, rungs, plant, o.model.empty() ? o.config : "--model");
+  runtime::SimulatedRobot robot(plant.parameters, runtime::TaskBars(cfg, rungs), start,
                                 [&] {
                                   if (!(o.cable_drag >= 0.0 && o.cable_drag <= 10.0)) {
                                     throw InputError("--cable-drag", "", "must be in [0, 10] N*m*s/rad");
@@ -322,7 +326,7 @@ int main(int argc, char** argv) {
   app.add_option("--listen", o.listen, "udp://HOST:PORT to listen on")->required();
   app.add_option("--config", o.config, "the controller config (task geometry, control rate, model)")->required();
   app.add_option("--start", o.start, "ceiling or hanging")->capture_default_str();
-  app.add_option("--rungs", o.rungs, "rungs of the task (bars ahead)")->capture_default_str();
+  app.add_option("--rungs", o.rungs, "rungs of the task (bars ahead; default: every swing of a listed ladder, 3 of a regular one)");
   app.add_option("--model", o.model, "plant model (default: the config's)");
   app.add_option("--seed", o.seed, "seed of sensors, grippers and faults")->capture_default_str();
   app.add_flag("--lockstep", o.lockstep, "advance one tick per command, as fast as the link allows");

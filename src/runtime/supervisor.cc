@@ -14,6 +14,18 @@ std::vector<world::Point> TaskBars(const config::ControllerConfig& config, int r
   return config.ladder.TaskBars(static_cast<std::size_t>(std::max(rungs, 0)));
 }
 
+int DefaultRungs(const config::ControllerConfig& config) noexcept {
+  return config.ladder.regular() ? 3 : static_cast<int>(std::min<std::size_t>(config.ladder.rungs(), config::kMaxRungs));
+}
+
+void RequireRungsWithinLadder(const config::ControllerConfig& config, int rungs) {
+  if (config.ladder.regular() || rungs < 0 || static_cast<std::size_t>(rungs) <= config.ladder.rungs()) return;
+  throw InputError(kTaskSource, "rungs",
+                   fmt::format("{}: the config's ladder has {} bars, {} ladder swings from its start (expected at most "
+                               "{}; only a regular ladder goes on without end)",
+                               rungs, config.ladder.bars().size(), config.ladder.rungs(), config.ladder.rungs()));
+}
+
 int PivotArmOf(TaskStart start, std::size_t swing) noexcept {
   return static_cast<int>((swing + (start == TaskStart::kHanging ? 1 : 0)) % 2);
 }
@@ -99,12 +111,7 @@ void Supervisor::Configure(const config::ControllerConfig& config, const Supervi
   if (options.start == TaskStart::kHanging && !config.swingup) {
     throw InputError(kTaskSource, "start", "hanging needs a swing-up config (law kind swingup, from brachio design swingup -o)");
   }
-  if (!config.ladder.regular() && static_cast<std::size_t>(options.rungs) > config.ladder.rungs()) {
-    throw InputError(kTaskSource, "rungs",
-                     fmt::format("{}: the config's ladder has {} bars, {} ladder swings from its start (expected at most "
-                                 "{}; only a regular ladder goes on without end)",
-                                 options.rungs, config.ladder.bars().size(), config.ladder.rungs(), config.ladder.rungs()));
-  }
+  RequireRungsWithinLadder(config, options.rungs);
   std::vector<std::unique_ptr<control::Law>> laws = LadderLaws(config, options);
   config_ = config;
   o_ = options;

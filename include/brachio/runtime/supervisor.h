@@ -105,6 +105,12 @@ inline const char* TaskEventName(TaskEvent event) noexcept { return NameOf(event
 /// bars run out at its last).
 std::vector<world::Point> TaskBars(const config::ControllerConfig& config, int rungs);
 
+/// The ladder swings a task flies by default: every swing of a listed ladder, 3 of a regular one.
+int DefaultRungs(const config::ControllerConfig& config) noexcept;
+/// Throws InputError(kTaskSource, "rungs", ...) for more ladder swings than a listed ladder has
+/// (naming its bars and swings); a regular ladder goes on without end.
+void RequireRungsWithinLadder(const config::ControllerConfig& config, int rungs);
+
 /// The arm (0 = A, 1 = B) that pivots in ladder swing `swing` (0-based): from the ceiling arm A
 /// pivots first; hanging, arm B, which takes bar 1 in the swing-up.
 int PivotArmOf(TaskStart start, std::size_t swing) noexcept;
