@@ -12,7 +12,7 @@ brachio::design::LadderProblem Problem(const char* model, double spacing) {
   brachio::design::LadderProblem p;
   p.plant = p.controller = m.parameters;
   p.limits = m.limits;
-  p.spacing = spacing;
+  p.SetLevel(spacing);
   return p;
 }
 

@@ -210,25 +210,6 @@ bool PercentileSketch::ByKey(const std::pair<std::uint64_t, double>& a, const st
   return a.first < b.first;
 }
 
-namespace {
-
-// The task's bars as points: the config's bars the controller flies for (the simulated robot
-// is given them displaced by the sample, PerturbBars).
-std::vector<world::Point> NominalBars(const config::ControllerConfig& config, const runtime::SupervisorOptions& t) {
-  std::vector<world::Point> bars;
-  for (const double x : runtime::TaskBars(config, t.start, t.rungs)) bars.push_back({x, 0.0});
-  return bars;
-}
-
-// The simulated robot's bars (x positions, the robot's world at y = 0).
-std::vector<double> SimulatedBars(const std::vector<world::Point>& bars) {
-  std::vector<double> x;
-  for (const world::Point& p : bars) x.push_back(p.x);
-  return x;
-}
-
-}  // namespace
-
 SampleOutcome RunSample(const config::ControllerConfig& config, const runtime::SupervisorOptions& task,
                         const Sample& sample) {
   runtime::SupervisorOptions t = task;
@@ -240,14 +221,14 @@ SampleOutcome RunSample(const config::ControllerConfig& config, const runtime::S
   out.seed = sample.seed;
   out.values = sample.values;
   // The bars where this sample's ladder really is; a draw that cannot be flown fails unrun.
-  const std::vector<world::Point> bars = PerturbBars(sample, NominalBars(config, t), t.start);
+  const std::vector<world::Point> bars = PerturbBars(sample, runtime::TaskBars(config, t.rungs), t.start);
   if (const std::string problem = DrawnLadderProblem(bars, sample.plant.l1 + sample.plant.l2); !problem.empty()) {
     out.outcome = runtime::Outcome::kMissedBar;
     out.reason = problem;
     out.miss = kNaN;
     return out;
   }
-  runtime::SimulatedRobot robot(sample.plant, SimulatedBars(bars), t.start, sample.robot);
+  runtime::SimulatedRobot robot(sample.plant, bars, t.start, sample.robot);
   ObservedRobot observed(robot, bars, sample.packet_loss, sample.seed);
   runtime::RunOptions run;
   run.max_time = t.start == runtime::TaskStart::kHanging ? 60.0 : 30.0;
