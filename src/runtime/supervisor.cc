@@ -282,7 +282,11 @@ double Supervisor::OnKick(const Tick& k, StepReport& report) noexcept {
 double Supervisor::OnSwing(const Tick& k, StepReport& report) noexcept {
   const bool swingup = phase_ == Phase::kSwingUp;
   const double voltage = (swingup ? *swingup_law_ : *k.ladder).Voltage(k.x, k.sign);
-  if (k.closing_distance <= config_.capture_tolerance) {
+  if (k.closing_distance <= config_.capture_tolerance && k.gripper_speed > config_.capture_max_speed) {
+    // The one capture-speed check (docs/conventions.md, "The capture speed"): a faster arrival
+    // is not caught, so the gripper is not closed on it.
+    SafeStop("the gripper arrived faster than it catches (capture.max_speed)", Outcome::kMissedBar, k.t);
+  } else if (k.closing_distance <= config_.capture_tolerance) {
     grippers_open_[k.free_arm] = false;
     Enter(Phase::kClosing, k.t);
     report.event = TaskEvent::kCaptureCloseGripper;
@@ -383,7 +387,7 @@ Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, Ste
   const model::Vector2 gripper = model::GripperPosition(config_.model.parameters, k.x.head<2>());
   const model::Vector2 velocity = model::GripperVelocity(config_.model.parameters, k.x);
   report.gripper_distance = (gripper - target).norm();
-  report.gripper_speed = velocity.norm();
+  report.gripper_speed = k.gripper_speed = velocity.norm();
   k.closing_distance = (gripper + o_.gripper_close_time * velocity - target).norm();
 
   double voltage = 0.0;

@@ -4,7 +4,8 @@
 /// From the ceiling (both hands on bars): calibrate (the arm is still: estimate the gyro bias),
 /// open the rear gripper, start the ladder law the config's lead (0.08 s) later, swing, detect
 /// capture from the *sensed* state (the estimated gripper, moved on by its estimated velocity
-/// over the gripper's closing time, within the capture tolerance of the bar ahead), close the
+/// over the gripper's closing time, within the capture tolerance of the bar ahead, no faster than
+/// the config's capture.max_speed: a faster arrival is a missed bar), close the
 /// front gripper, wait for its switch, settle (zero voltage, re-zero the
 /// gyro from the two-bar geometry), swap the arms' roles, and go on to the next rung.
 /// From hanging (one hand on): calibrate, kick (a voltage pulse), swing-up law until capture of
@@ -173,6 +174,7 @@ class Supervisor {
     const control::Law* ladder = nullptr;  // the current rung's law
     double rung_omega = 0.0;     // its ω
     double closing_distance = 0.0;  // where the free gripper will be once closed, to the bar
+    double gripper_speed = 0.0;     // the free gripper's estimated speed, m/s
     int free_arm = 1;
     bool in_swingup = false;
     // Phases that last a given time end when `elapsed` reaches it to within 1 ns: times are
