@@ -1064,7 +1064,9 @@ struct KnownTick {
     report.gripper_distance = 0.0625;
     report.pivot_arm = 1;
     report.pivot_x = 0.6;
+    report.pivot_y = 0.125;
     report.target_x = 1.2;
+    report.target_y = -0.0625;
     command.voltage = -1.5;
     command.gripper_open[0] = true;
     reading.gyro_rate = 0.125;
@@ -1076,6 +1078,7 @@ struct KnownTick {
     truth.q[3] = 4.0;
     truth.pivot_arm = 0;
     truth.pivot_x = 0.6;
+    truth.pivot_y = 0.125;
   }
 };
 
@@ -1083,10 +1086,12 @@ struct KnownTick {
 TEST(RuntimeLog, HeaderIsTheDocumentedColumnList) {
   EXPECT_EQ(rt::LogHeader(),
             "t,phase,event,voltage,open_a,open_b,gyro_rate,elbow_counts,closed_a,closed_b,fresh,"
-            "theta1_est,theta2_est,theta1_dot_est,theta2_dot_est,gripper_distance,pivot_arm,pivot_x,target_x,"
-            "theta1_true,theta2_true,theta1_dot_true,theta2_dot_true,pivot_arm_true,pivot_x_true");
+            "theta1_est,theta2_est,theta1_dot_est,theta2_dot_est,gripper_distance,pivot_arm,pivot_x,pivot_y,target_x,"
+            "target_y,theta1_true,theta2_true,theta1_dot_true,theta2_dot_true,pivot_arm_true,pivot_x_true,pivot_y_true");
   EXPECT_STREQ(rt::LogColumnName(rt::LogColumn::kFresh), "fresh");
   EXPECT_STREQ(rt::LogColumnName(rt::LogColumn::kPivotXTrue), "pivot_x_true");
+  EXPECT_STREQ(rt::LogColumnName(rt::LogColumn::kTargetY), "target_y");
+  EXPECT_STREQ(rt::LogColumnName(rt::LogColumn::kPivotYTrue), "pivot_y_true");
 }
 
 // A simulated robot's tick: every cell in the header's order; flags 0/1, the NaN estimate an
@@ -1095,15 +1100,17 @@ TEST(RuntimeLog, RowOfASimulatedTickHasEveryCellInTheHeadersOrder) {
   const KnownTick k;
   std::string row;
   rt::AppendLogRow({0.25, k.report, k.command, k.reading, false, &k.truth}, row);
-  EXPECT_EQ(row, "0.25,swing,ladder_law_on,-1.5,1,0,0.125,-42,0,1,0,0.5,-0.25,,2,0.0625,1,0.6,1.2,1,-2,0.75,4,0,0.6\n");
+  EXPECT_EQ(row, "0.25,swing,ladder_law_on,-1.5,1,0,0.125,-42,0,1,0,0.5,-0.25,,2,0.0625,1,0.6,0.125,1.2,-0.0625,1,-2,0.75,4,0,0.6,"
+                 "0.125\n");
 }
 
-// A real robot's tick: the six truth cells are empty; the row is appended to what is there.
+// A real robot's tick: the seven truth cells are empty; the row is appended to what is there.
 TEST(RuntimeLog, RowOfARealRobotsTickHasEmptyTruthCells) {
   const KnownTick k;
   std::string row = "earlier row\n";
   rt::AppendLogRow({0.002, k.report, k.command, k.reading, true, nullptr}, row);
-  EXPECT_EQ(row, "earlier row\n0.002,swing,ladder_law_on,-1.5,1,0,0.125,-42,0,1,1,0.5,-0.25,,2,0.0625,1,0.6,1.2,,,,,,\n");
+  EXPECT_EQ(row,
+            "earlier row\n0.002,swing,ladder_law_on,-1.5,1,0,0.125,-42,0,1,1,0.5,-0.25,,2,0.0625,1,0.6,0.125,1.2,-0.0625,,,,,,,\n");
 }
 
 // A row appended to a buffer with room stays in that buffer (no reallocation), as the loop needs.

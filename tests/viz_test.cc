@@ -32,6 +32,7 @@
 #include "brachio/model/dynamics.h"
 #include "brachio/model/model_io.h"
 #include "brachio/runtime/run.h"
+#include "brachio/runtime/run_log.h"
 #include "brachio/runtime/simulated_robot.h"
 #include "brachio/runtime/supervisor.h"
 #include "brachio/sim/report.h"
@@ -418,6 +419,12 @@ TEST(VizLoadScene, MalformedFilesAreRejected) {
 
 constexpr int kRungs = 2;
 
+// The columns a brachio run log had before bars at different heights, and before it named its
+// bars at all (git history: the pivot columns came with brachio animate).
+const std::vector<std::string> kYColumns = {"pivot_y", "target_y", "pivot_y_true"};
+const std::vector<std::string> kPivotColumns = {"pivot_arm", "pivot_x", "pivot_y", "target_x", "target_y",
+                                                "pivot_arm_true", "pivot_x_true", "pivot_y_true"};
+
 struct RunLog {
   cfg::ControllerConfig config;
   rt::RunResult result;
@@ -479,6 +486,22 @@ class VizRunLog : public ::testing::Test {
     for (const double x : xs) out.emplace_back(x, 0.0);
     return out;
   }
+  // The log at `path` without the columns `names` (each must be there), written to `out`, as a
+  // brachio of before those columns wrote it.
+  static void WriteWithoutColumns(const std::string& path, const std::vector<std::string>& names,
+                                  const std::string& out) {
+    auto lines = SplitCsv(ReadText(path));
+    std::vector<int> drop;
+    for (const std::string& name : names) {
+      drop.push_back(Index(lines[0], name));
+      ASSERT_GE(drop.back(), 0) << name;
+    }
+    std::sort(drop.rbegin(), drop.rend());
+    for (auto& cells : lines) {
+      for (const int c : drop) cells.erase(cells.begin() + c);
+    }
+    WriteText(out, JoinCsv(lines));
+  }
   // The pivot gripper and the free gripper of a drawn pose.
   static Vector2 Pivot(const viz::ArmPoints& a, const viz::RobotPose& pose) {
     return pose.pivot_arm == 0 ? a.gripper_a : a.gripper_b;
@@ -514,9 +537,9 @@ TEST_F(VizRunLog, TruthIsDrawnGrippersOnBars) {
   const auto& h = lines[0];
   const int t = Index(h, "t"), phase = Index(h, "phase"), event = Index(h, "event");
   const int th1 = Index(h, "theta1_true"), th2 = Index(h, "theta2_true"), arm = Index(h, "pivot_arm_true"),
-            px = Index(h, "pivot_x_true"), th1_est = Index(h, "theta1_est"), ca = Index(h, "closed_a"),
-            cb = Index(h, "closed_b");
-  ASSERT_GE(std::min({t, phase, event, th1, th2, arm, px, th1_est, ca, cb}), 0);
+            px = Index(h, "pivot_x_true"), py = Index(h, "pivot_y_true"), th1_est = Index(h, "theta1_est"),
+            ca = Index(h, "closed_a"), cb = Index(h, "closed_b");
+  ASSERT_GE(std::min({t, phase, event, th1, th2, arm, px, py, th1_est, ca, cb}), 0);
   const std::vector<Vector2> bars = BarsOf(log.task_bars);
 
   int grasps = 0, arm_b_pivot = 0;
@@ -532,7 +555,7 @@ TEST_F(VizRunLog, TruthIsDrawnGrippersOnBars) {
     EXPECT_EQ(pose.theta2, std::stod(cell(th2)));
     EXPECT_EQ(pose.pivot_arm, std::stoi(cell(arm)));
     EXPECT_EQ(pose.pivot.x(), std::stod(cell(px)));
-    EXPECT_EQ(pose.pivot.y(), 0.0);
+    EXPECT_EQ(pose.pivot.y(), std::stod(cell(py)));
     EXPECT_EQ(pose.closed[0], cell(ca) == "1");
     EXPECT_EQ(pose.closed[1], cell(cb) == "1");
     largest_est_gap = std::max(largest_est_gap, std::abs(pose.theta1 - std::stod(cell(th1_est))));
@@ -552,6 +575,7 @@ TEST_F(VizRunLog, TruthIsDrawnGrippersOnBars) {
     }
   }
   EXPECT_EQ(grasps, kRungs);
+  EXPECT_EQ(scene.note, "") << "a log of this version needs no assumption";
   EXPECT_GT(arm_b_pivot, 0) << "the arms swap after the first rung";
   EXPECT_LT(worst_pivot, 1e-12);
   EXPECT_LT(worst_closed, 1e-9);
@@ -570,8 +594,8 @@ TEST_F(VizRunLog, WithoutTruthTheEstimateIsDrawn) {
   const Parameters& p = log.config.model.parameters;
   auto lines = SplitCsv(ReadText(log.path));
   const auto& h = lines[0];
-  const std::vector<std::string> truth_columns = {"theta1_true",     "theta2_true",    "theta1_dot_true",
-                                                  "theta2_dot_true", "pivot_arm_true", "pivot_x_true"};
+  const std::vector<std::string> truth_columns = {"theta1_true",    "theta2_true",  "theta1_dot_true", "theta2_dot_true",
+                                                  "pivot_arm_true", "pivot_x_true", "pivot_y_true"};
   for (std::size_t r = 1; r < lines.size(); ++r) {
     for (const std::string& name : truth_columns) {
       const int c = Index(h, name);
@@ -581,8 +605,8 @@ TEST_F(VizRunLog, WithoutTruthTheEstimateIsDrawn) {
   }
   const std::string path = (log.dir / "run_no_truth.csv").string();
   WriteText(path, JoinCsv(lines));
-  // The last columns of every row are empty: the file ends each line in ",,,,,,".
-  ASSERT_NE(ReadText(path).find(",,,,,,\n"), std::string::npos);
+  // The last columns of every row are empty: the file ends each line in ",,,,,,,".
+  ASSERT_NE(ReadText(path).find(",,,,,,,\n"), std::string::npos);
 
   const viz::RobotScene scene = viz::LoadScene(path, p, {});
   ASSERT_EQ(scene.poses.size(), lines.size() - 1);
@@ -715,6 +739,13 @@ TEST_F(VizRunLog, SwingUpFromHanging) {
 
   const viz::RobotScene scene = viz::LoadScene(run.log_path, c.model.parameters, {});
   ExpectSameBars(scene.bars, BarsOf(task_bars), 1e-9);
+  // The same log as brachio wrote it before the pivot columns: the start is told from the
+  // hanging estimate, the bars reconstructed.
+  const std::string oldest = (log.dir / "hanging_oldest.csv").string();
+  WriteWithoutColumns(run.log_path, kPivotColumns, oldest);
+  const viz::RobotScene old = viz::LoadScene(oldest, c.model.parameters, {});
+  EXPECT_NE(old.note.find("hanging from bar 0"), std::string::npos) << old.note;
+  ExpectSameBars(old.bars, BarsOf(task_bars), 1e-9);
   const auto lines = SplitCsv(ReadText(run.log_path));
   ASSERT_EQ(scene.poses.size(), lines.size() - 1);
   const int event = Index(lines[0], "event");
@@ -741,30 +772,163 @@ TEST_F(VizRunLog, SwingUpFromHanging) {
               scene.poses.size(), grasps, worst_grasp);
 }
 
-// A run log of another version (no pivot columns) is refused, naming the missing column.
-TEST_F(VizRunLog, OldLogWithoutPivotColumnsIsRejected) {
+// A log written before the y columns reads as bars at y = 0: the same scene as the full log's
+// (this ladder's bars are all at y = 0), with a note saying so.
+TEST_F(VizRunLog, LogWithoutYColumnsReadsBarsAtHeightZero) {
   const RunLog& log = Log();
   ASSERT_TRUE(log.ok);
-  auto lines = SplitCsv(ReadText(log.path));
-  std::vector<int> drop;
-  for (const char* name : {"pivot_arm", "pivot_x", "target_x", "pivot_arm_true", "pivot_x_true"}) {
-    drop.push_back(Index(lines[0], name));
-    ASSERT_GE(drop.back(), 0) << name;
+  const std::string path = (log.dir / "run_no_y.csv").string();
+  WriteWithoutColumns(log.path, kYColumns, path);
+  const viz::RobotScene full = viz::LoadScene(log.path, log.config.model.parameters, {});
+  const viz::RobotScene old = viz::LoadScene(path, log.config.model.parameters, {});
+  EXPECT_NE(old.note.find("no pivot_y column"), std::string::npos) << old.note;
+  EXPECT_NE(old.note.find("y = 0"), std::string::npos) << old.note;
+  ExpectSameBars(old.bars, BarsOf(log.task_bars), 1e-9);
+  ASSERT_EQ(old.poses.size(), full.poses.size());
+  for (std::size_t i = 0; i < old.poses.size(); ++i) {
+    EXPECT_EQ(old.poses[i].pivot, full.poses[i].pivot) << "row " << i;
+    EXPECT_EQ(old.poses[i].pivot_arm, full.poses[i].pivot_arm) << "row " << i;
+    EXPECT_EQ(old.poses[i].theta1, full.poses[i].theta1) << "row " << i;
   }
-  std::sort(drop.rbegin(), drop.rend());
-  for (auto& cells : lines) {
-    for (const int c : drop) cells.erase(cells.begin() + c);
+}
+
+// The oldest log (no pivot columns at all) is drawn, not refused: the controller's estimate on
+// the pivot it believed in, the bars reconstructed from its gripper distances. Every pose's
+// pivot and arm are the ones the full log names (the row of a swap still on the old pivot,
+// where the estimate logged is), and the bars are the task's.
+TEST_F(VizRunLog, OldestLogWithoutPivotColumnsIsDrawnFromTheEstimate) {
+  const RunLog& log = Log();
+  ASSERT_TRUE(log.ok);
+  const Parameters& p = log.config.model.parameters;
+  const std::string path = (log.dir / "run_oldest.csv").string();
+  WriteWithoutColumns(log.path, kPivotColumns, path);
+  const viz::RobotScene scene = viz::LoadScene(path, p, {});
+  EXPECT_EQ(scene.note.rfind("this log has no pivot_x column", 0), 0u) << scene.note;
+  EXPECT_NE(scene.note.find("from the ceiling"), std::string::npos) << scene.note;
+  ExpectSameBars(scene.bars, BarsOf(log.task_bars), 1e-9);
+  double worst_bar = 0.0;
+  for (const Vector2& b : scene.bars) worst_bar = std::max(worst_bar, NearestBar(b, BarsOf(log.task_bars)));
+
+  const auto lines = SplitCsv(ReadText(log.path));
+  ASSERT_EQ(scene.poses.size(), lines.size() - 1);
+  const auto& h = lines[0];
+  const int event = Index(h, "event"), th1 = Index(h, "theta1_est"), th2 = Index(h, "theta2_est"),
+            arm = Index(h, "pivot_arm"), px = Index(h, "pivot_x");
+  ASSERT_GE(std::min({event, th1, th2, arm, px}), 0);
+  double worst_pivot = 0.0;
+  int swaps = 0;
+  for (std::size_t i = 0; i < scene.poses.size(); ++i) {
+    const auto& row = lines[i + 1];
+    // The full log names the new pivot on the swap's row; the estimate there is the old one's.
+    const auto& named = row[static_cast<std::size_t>(event)] == "swap_arms" ? lines[i] : row;
+    if (row[static_cast<std::size_t>(event)] == "swap_arms") ++swaps;
+    const viz::RobotPose& pose = scene.poses[i];
+    EXPECT_EQ(pose.theta1, std::stod(row[static_cast<std::size_t>(th1)])) << "row " << i;
+    EXPECT_EQ(pose.theta2, std::stod(row[static_cast<std::size_t>(th2)])) << "row " << i;
+    EXPECT_EQ(pose.pivot_arm, std::stoi(named[static_cast<std::size_t>(arm)])) << "row " << i;
+    EXPECT_EQ(pose.pivot.y(), 0.0) << "row " << i;
+    worst_pivot = std::max(worst_pivot, std::abs(pose.pivot.x() - std::stod(named[static_cast<std::size_t>(px)])));
   }
-  const std::string path = (log.dir / "run_old.csv").string();
-  WriteText(path, JoinCsv(lines));
+  EXPECT_EQ(swaps, kRungs);
+  EXPECT_LT(worst_pivot, 1e-9);
+  std::printf("[ measured ] log without pivot columns: bars reconstructed within %.2e m, pivots within %.2e m\n",
+              worst_bar, worst_pivot);
+
+  // Its gripper distances still tell the model: read with 0.6 m links it is refused.
+  Parameters other = p;
+  other.l1 = other.l2 = 0.6;
   try {
-    viz::LoadScene(path, log.config.model.parameters, {});
-    FAIL() << "an old run log was accepted";
+    viz::LoadScene(path, other, {});
+    ADD_FAILURE() << "a log of 0.5 m links was accepted with 0.6 m links";
   } catch (const InputError& e) {
     EXPECT_EQ(e.source(), path);
-    EXPECT_EQ(e.field(), "pivot_arm") << e.what();
-    EXPECT_NE(e.message().find("missing column"), std::string::npos) << e.what();
+    EXPECT_NE(e.field().find("column gripper_distance"), std::string::npos) << e.what();
   }
+}
+
+// --- LoadScene: bars at different heights --------------------------------------------------------
+
+// A log of a task on bars at different heights, its rows written by the run log's own writer
+// (AppendLogRow) from reports the test makes up: bar 0 at the origin, then (0.55, 0.08),
+// (1.2, -0.05), (1.8, 0.04). On the first rung the controller hangs from bar 1 on arm A and
+// goes for bar 2, on the second from bar 2 on arm B for bar 3; the simulated robot's truth is on
+// the first rows, none (a real robot) on the last. The scene's bars are those points, each
+// pose's pivot the truth's or the controller's point, the pivot gripper drawn on it.
+TEST(VizRunLogHeights, BarsAtDifferentHeightsAreDrawnWhereTheLogPutsThem) {
+  const Parameters p = Table1();
+  const std::vector<Vector2> bars = {{0.0, 0.0}, {0.55, 0.08}, {1.2, -0.05}, {1.8, 0.04}};
+  // The free gripper from the pivot (docs/conventions.md), by hand.
+  const auto gripper = [&](double th1, double th2) {
+    return Vector2(p.l1 * std::sin(th1) + p.l2 * std::sin(th1 + th2), -p.l1 * std::cos(th1) - p.l2 * std::cos(th1 + th2));
+  };
+  struct Row {
+    double t;
+    rt::Phase phase;
+    rt::TaskEvent event;
+    int rung;  // pivot bar rung + 1, target rung + 2, arm rung % 2
+    double th1, th2;
+    bool truth;
+  };
+  const std::vector<Row> rows = {
+      {0.0, rt::Phase::kCalibrate, rt::TaskEvent::kNone, 0, -0.7, -1.7, true},
+      {0.1, rt::Phase::kSwing, rt::TaskEvent::kLadderLawOn, 0, -0.5, -1.2, true},
+      {0.2, rt::Phase::kSwing, rt::TaskEvent::kNone, 0, 0.1, -0.4, true},
+      {0.3, rt::Phase::kClosing, rt::TaskEvent::kNone, 0, 0.6, 0.3, true},
+      {0.4, rt::Phase::kSwing, rt::TaskEvent::kNone, 1, -0.6, -1.5, false},
+      {0.5, rt::Phase::kSwing, rt::TaskEvent::kNone, 1, 0.4, -0.2, false},
+  };
+  std::string text = rt::LogHeader() + "\n";
+  for (const Row& r : rows) {
+    const Vector2 pivot = bars[static_cast<std::size_t>(r.rung + 1)], target = bars[static_cast<std::size_t>(r.rung + 2)];
+    rt::StepReport report;
+    report.phase = r.phase;
+    report.event = r.event;
+    report.estimate << r.th1, r.th2, 0.0, 0.0;
+    report.gripper_distance = (gripper(r.th1, r.th2) - (target - pivot)).norm();
+    report.pivot_arm = r.rung % 2;
+    report.pivot_x = pivot.x();
+    report.pivot_y = pivot.y();
+    report.target_x = target.x();
+    report.target_y = target.y();
+    rt::RobotTruth truth;
+    truth.q[0] = r.th1 + 0.01;  // the truth a little off the estimate
+    truth.q[1] = r.th2 - 0.02;
+    truth.pivot_arm = r.rung % 2;
+    truth.pivot_x = pivot.x();
+    truth.pivot_y = pivot.y();
+    const rt::Command command;
+    const rt::SensorReading reading;
+    rt::AppendLogRow({r.t, report, command, reading, true, r.truth ? &truth : nullptr}, text);
+  }
+  TempDir dir;
+  const std::string path = dir.File("heights.csv");
+  WriteText(path, text);
+
+  const viz::RobotScene scene = viz::LoadScene(path, p, {});
+  EXPECT_EQ(scene.note, "");
+  ExpectSameBars(scene.bars, bars, 1e-12);
+  ASSERT_EQ(scene.poses.size(), rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    SCOPED_TRACE(i);
+    const Row& r = rows[i];
+    const viz::RobotPose& pose = scene.poses[i];
+    const Vector2 pivot = bars[static_cast<std::size_t>(r.rung + 1)];
+    ExpectPoint(pose.pivot, pivot.x(), pivot.y(), 0.0, "pivot");
+    EXPECT_EQ(pose.pivot_arm, r.rung % 2);
+    EXPECT_EQ(pose.theta1, r.truth ? r.th1 + 0.01 : r.th1);
+    EXPECT_EQ(pose.theta2, r.truth ? r.th2 - 0.02 : r.th2);
+    const viz::ArmPoints a = viz::PointsOf(p, pose);
+    ExpectPoint(pose.pivot_arm == 0 ? a.gripper_a : a.gripper_b, pivot.x(), pivot.y(), 1e-12, "pivot gripper");
+    const Vector2 free = pose.pivot_arm == 0 ? a.gripper_b : a.gripper_a;
+    const Vector2 g = pivot + gripper(pose.theta1, pose.theta2);
+    ExpectPoint(free, g.x(), g.y(), 1e-12, "free gripper");
+  }
+
+  // The same log read with 0.6 m links: the controller's distances to the raised and lowered
+  // bars say it was another model.
+  Parameters other = p;
+  other.l1 = other.l2 = 0.6;
+  EXPECT_THROW(viz::LoadScene(path, other, {}), InputError);
 }
 
 // --- io::ReadCsvText, io::ParseCsvNumber ---------------------------------------------------------

@@ -28,6 +28,11 @@ struct AnimateOptions {
   int height = 0;
 };
 
+// What was assumed to draw an older run log, once the figure is written.
+void PrintNote(const std::string& log, const viz::RobotScene& scene) {
+  if (!scene.note.empty()) std::cout << fmt::format("brachio animate: {}: {}\n", log, scene.note);
+}
+
 int Animate(const AnimateOptions& o) {
   const model::RobotModel m = LoadModelFor("--model", o.model);
   std::vector<viz::Vector2> bars;
@@ -60,6 +65,7 @@ int Animate(const AnimateOptions& o) {
     if (o.width > 0) a.width = std::max(o.width, 100);
     if (o.height > 0) a.height = std::max(o.height, 100);
     const viz::AnimationSummary s = flags.Translate([&] { return viz::Animate(scene, o.output, a, "-o"); });
+    PrintNote(o.log, scene);
     std::cout << fmt::format("brachio animate: {} -> {}: {} frames at {:.4g} fps, {:.3f} s of the run at {}x speed\n",
                              o.log, o.output, s.frames, s.fps, s.duration, o.speed);
   } else {
@@ -69,6 +75,7 @@ int Animate(const AnimateOptions& o) {
     if (o.width > 0) st.width = std::max(o.width, 100);
     if (o.height > 0) st.height = std::max(o.height, 100);
     const int n = flags.Translate([&] { return viz::PlotStroboscope(scene, o.output, st, "-o"); });
+    PrintNote(o.log, scene);
     std::cout << fmt::format("brachio animate: {} -> {}: {} stick figures, {:.3g} s apart\n", o.log, o.output, n, o.interval);
   }
   return 0;

@@ -23,6 +23,7 @@
 #include "brachio/io/hash.h"
 #include "brachio/runtime/realtime.h"
 #include "brachio/runtime/run_log.h"
+#include "brachio/world/ladder.h"
 
 namespace brachio::runtime {
 namespace {
@@ -122,15 +123,27 @@ class RunLog {
   double last_t_ = 0.0; // s, the last row written whole
 };
 
+// The task's bars, each [x, y] in the world frame (world/ladder.h: bar 0 at the origin), m:
+// the config's ladder as far as the task goes (bars 0 to rungs + 1).
+nlohmann::json TaskBarsJson(const config::ControllerConfig& config, const SupervisorOptions& task) {
+  nlohmann::json bars = nlohmann::json::array();
+  for (const world::Point& bar : config.ladder.TaskBars(static_cast<std::size_t>(std::max(task.rungs, 0)))) {
+    bars.push_back({bar.x, bar.y});
+  }
+  return bars;
+}
+
 // The manifest's fields known before the first tick: the tool, its revision, the command, the
-// seed, the config's hash and the mode.
-nlohmann::json StartManifest(const config::ControllerConfig& config, const RunOptions& options) {
+// seed, the config's hash, the mode, and the task (its start, rungs and bars).
+nlohmann::json StartManifest(const config::ControllerConfig& config, const SupervisorOptions& task,
+                             const RunOptions& options) {
   const std::string config_sha256 =
       options.config_sha256.empty() ? io::Sha256Hex(config::ConfigToYaml(config)) : options.config_sha256;
   return {{"tool", fmt::format("brachio {}", Version())}, {"git_revision", GitRevision()},
           {"command", options.command_line}, {"seed", options.seed},
           {"config_hash", config_sha256}, {"config_hash_algorithm", "sha256"},
-          {"realtime", options.realtime}};
+          {"realtime", options.realtime}, {"start", NameOf(task.start)}, {"rungs", task.rungs},
+          {"bars", TaskBarsJson(config, task)}};
 }
 
 // The loop's scheduling (real time: SCHED_FIFO and the rest, said in the result's note; the
@@ -287,7 +300,7 @@ void AppendLogRow(const TickRecord& tick, std::string& row) {
 RunResult RunTask(Supervisor& supervisor, const config::ControllerConfig& config, RobotInterface& robot,
                   const RunOptions& options) {
   RunResult result;
-  RunLog log(options.log_path, StartManifest(config, options));
+  RunLog log(options.log_path, StartManifest(config, supervisor.options(), options));
   std::vector<double> jitter;
   const RealtimeSetup setup = PrepareLoop(config, options, result, jitter);  // held for the whole loop
   RunLoop(supervisor, robot, options, 1.0 / config.control_rate, log, jitter, result);

@@ -48,30 +48,143 @@ void Append(RobotScene& scene, RobotPose pose, int line) {
   scene.poses.push_back(std::move(pose));
 }
 
-RobotScene LoadRunLog(const io::TextTable& table, const model::Parameters& p, const std::string& path) {
-  const std::string kind = "brachio run log of this version; re-run the task to get one";
-  const std::size_t t = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kTime), path, kind);
-  const std::size_t phase = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kPhase), path, kind);
-  const std::size_t closed_a = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kClosedA), path, kind);
-  const std::size_t closed_b = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kClosedB), path, kind);
-  const std::size_t event = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kEvent), path, kind);
-  const std::size_t th1 = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kTheta1Estimate), path, kind);
-  const std::size_t th2 = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kTheta2Estimate), path, kind);
-  const std::size_t distance = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kGripperDistance), path, kind);
-  const std::size_t arm = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kPivotArm), path, kind);
-  const std::size_t pivot = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kPivotX), path, kind);
-  const std::size_t target = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kTargetX), path, kind);
-  const std::size_t th1_true = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kTheta1True), path, kind);
-  const std::size_t th2_true = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kTheta2True), path, kind);
-  const std::size_t arm_true = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kPivotArmTrue), path, kind);
-  const std::size_t pivot_true = RequireColumn(table, runtime::LogColumnName(runtime::LogColumn::kPivotXTrue), path, kind);
+// The columns of a run log a scene is read from. A log of this version names the bars the
+// controller hangs from and goes for as points (pivot_x, pivot_y, target_x, target_y) and the
+// simulated robot's pivot (pivot_x_true, pivot_y_true); a log written before bars at different
+// heights has no y columns (its bars are at y = 0); one written before the pivot columns has no
+// pivot_arm, pivot_x, target_x or their truth (ControllerViewsFromDistances). -1: absent.
+struct RunLogColumns {
+  std::size_t t, phase, event, closed_a, closed_b, th1, th2, distance, th1_true, th2_true;
+  int arm = -1, pivot_x = -1, pivot_y = -1, target_x = -1, target_y = -1;
+  int arm_true = -1, pivot_x_true = -1, pivot_y_true = -1;
+};
 
-  RobotScene scene = EmptyScene(p, path, table.rows.size());
+RunLogColumns RunLogColumnsOf(const io::TextTable& table, const std::string& path) {
+  const std::string kind = "brachio run log";
+  const auto required = [&](runtime::LogColumn c) {
+    return RequireColumn(table, runtime::LogColumnName(c), path, kind);
+  };
+  const auto optional = [&](runtime::LogColumn c) { return table.Column(runtime::LogColumnName(c)); };
+  using runtime::LogColumn;
+  RunLogColumns c{required(LogColumn::kTime),          required(LogColumn::kPhase),
+                  required(LogColumn::kEvent),         required(LogColumn::kClosedA),
+                  required(LogColumn::kClosedB),       required(LogColumn::kTheta1Estimate),
+                  required(LogColumn::kTheta2Estimate), required(LogColumn::kGripperDistance),
+                  required(LogColumn::kTheta1True),    required(LogColumn::kTheta2True)};
+  if (optional(LogColumn::kPivotX) < 0) return c;  // written before the pivot columns
+  const auto group = [&](std::initializer_list<LogColumn> columns) {
+    for (const LogColumn column : columns) required(column);
+  };
+  group({LogColumn::kPivotArm, LogColumn::kTargetX, LogColumn::kPivotArmTrue, LogColumn::kPivotXTrue});
+  c.arm = optional(LogColumn::kPivotArm);
+  c.pivot_x = optional(LogColumn::kPivotX);
+  c.target_x = optional(LogColumn::kTargetX);
+  c.arm_true = optional(LogColumn::kPivotArmTrue);
+  c.pivot_x_true = optional(LogColumn::kPivotXTrue);
+  if (optional(LogColumn::kPivotY) < 0) return c;  // written before bars at different heights
+  group({LogColumn::kTargetY, LogColumn::kPivotYTrue});
+  c.pivot_y = optional(LogColumn::kPivotY);
+  c.target_y = optional(LogColumn::kTargetY);
+  c.pivot_y_true = optional(LogColumn::kPivotYTrue);
+  return c;
+}
+
+// Where the controller hangs and what it goes for on one row.
+struct ControllerView {
+  Vector2 pivot = Vector2::Zero();
+  Vector2 target = Vector2::Zero();
+  int arm = 0;
+};
+
+// A point of two columns, the y one absent (-1) in logs of bars at one height: y = 0.
+Vector2 PointOf(const io::TextTable& table, std::size_t row, int x, int y, const std::string& path) {
+  return Vector2(io::ParseCsvNumber(table, row, static_cast<std::size_t>(x), path, true),
+                 y < 0 ? 0.0 : io::ParseCsvNumber(table, row, static_cast<std::size_t>(y), path, true));
+}
+
+// The controller's view on every row of a log written before the pivot columns, from what it
+// did log. It started on arm A, hanging from bar 0, or, its estimated free gripper starting at
+// the pivot's height behind it, from the ceiling, on bar 1 one rung spacing ahead of bar 0
+// (the two-bar pose it was given); it swapped arms at each swap_arms, its estimate in the new
+// pivot's frame from the next row on. Its bars were at y = 0 and each target one spacing ahead
+// of the pivot: the first row on a pivot gives that spacing, the free gripper g with the logged
+// distance D to the target putting it at g.x + sqrt(D² − g.y²) (ahead of the gripper).
+std::vector<ControllerView> ControllerViewsFromDistances(const io::TextTable& table, const RunLogColumns& c,
+                                                         const model::Parameters& p, const std::string& path,
+                                                         bool& ceiling) {
+  const std::size_t rows = table.rows.size();
+  const auto gripper = [&](std::size_t r) {
+    return model::GripperPosition(p, Vector2(io::ParseCsvNumber(table, r, c.th1, path, true),
+                                             io::ParseCsvNumber(table, r, c.th2, path, true)));
+  };
+  // The spacing from the first row of the segment that starts at `first`, preferring one without
+  // an event.
+  const auto spacing_from = [&](std::size_t first) {
+    std::size_t r = first;
+    for (std::size_t k = first; k < rows; ++k) {
+      const std::string& event = table.rows[k][c.event];
+      if (event.empty()) {
+        r = k;
+        break;
+      }
+      if (event == "swap_arms") break;  // the segment's end
+    }
+    const Vector2 g = gripper(r);
+    const double d = io::ParseCsvNumber(table, r, c.distance, path, true);
+    return g.x() + std::sqrt(std::max(d * d - g.y() * g.y(), 0.0));
+  };
+  const Vector2 g0 = gripper(0);
+  ceiling = std::abs(g0.y()) < 0.01 && g0.x() < -0.01;
+  std::vector<ControllerView> views(rows);
+  ControllerView view;
+  double spacing = spacing_from(0);
+  view.pivot = ceiling ? Vector2(spacing, 0.0) : Vector2::Zero();
+  for (std::size_t r = 0; r < rows; ++r) {
+    view.target = view.pivot + Vector2(spacing, 0.0);
+    views[r] = view;
+    if (table.rows[r][c.event] == "swap_arms" && r + 1 < rows) {
+      view.pivot = view.target;
+      view.arm = 1 - view.arm;
+      spacing = spacing_from(r + 1);
+    }
+  }
+  return views;
+}
+
+// The controller's view on every row, as the log names it or (an older log) reconstructed, and
+// the note saying what was assumed ("" for a log of this version).
+std::vector<ControllerView> ControllerViews(const io::TextTable& table, const RunLogColumns& c,
+                                            const model::Parameters& p, const std::string& path, std::string& note) {
+  if (c.pivot_x < 0) {
+    bool ceiling = false;
+    std::vector<ControllerView> views = ControllerViewsFromDistances(table, c, p, path, ceiling);
+    note = fmt::format("this log has no pivot_x column (written before run logs named their bars): bars assumed at "
+                       "y = 0, each one rung spacing ahead as the logged gripper distances give it{}, and the "
+                       "controller's estimate drawn",
+                       ceiling ? ", the first from the ceiling one spacing behind the pivot" : ", hanging from bar 0");
+    return views;
+  }
+  if (c.pivot_y < 0) note = "this log has no pivot_y column (written before bars at different heights): bars read at y = 0";
+  std::vector<ControllerView> views(table.rows.size());
   for (std::size_t r = 0; r < table.rows.size(); ++r) {
-    const auto number = [&](std::size_t c) { return io::ParseCsvNumber(table, r, c, path, true); };
+    views[r].pivot = PointOf(table, r, c.pivot_x, c.pivot_y, path);
+    views[r].target = PointOf(table, r, c.target_x, c.target_y, path);
+    views[r].arm = io::ParseCsvNumber(table, r, static_cast<std::size_t>(c.arm), path, true) != 0.0 ? 1 : 0;
+  }
+  return views;
+}
+
+RobotScene LoadRunLog(const io::TextTable& table, const model::Parameters& p, const std::string& path) {
+  const RunLogColumns c = RunLogColumnsOf(table, path);
+  RobotScene scene = EmptyScene(p, path, table.rows.size());
+  const std::vector<ControllerView> views = ControllerViews(table, c, p, path, scene.note);
+  const bool has_truth_pivot = c.pivot_x_true >= 0;
+  for (std::size_t r = 0; r < table.rows.size(); ++r) {
+    const auto number = [&](std::size_t col) { return io::ParseCsvNumber(table, r, col, path, true); };
+    const ControllerView& view = views[r];
     RobotPose pose;
-    pose.t = number(t);
-    pose.phase = table.rows[r][phase];
+    pose.t = number(c.t);
+    pose.phase = table.rows[r][c.phase];
     runtime::Phase known_phase{};
     if (!ParseName(pose.phase, known_phase)) {
       throw InputError(path, fmt::format("line {}, column phase", table.line_numbers[r]),
@@ -79,23 +192,25 @@ RobotScene LoadRunLog(const io::TextTable& table, const model::Parameters& p, co
                                    ChoiceList<runtime::Phase>(", ")));
     }
     runtime::TaskEvent known_event{};
-    if (!ParseName(table.rows[r][event], known_event)) {
+    if (!ParseName(table.rows[r][c.event], known_event)) {
       throw InputError(path, fmt::format("line {}, column event", table.line_numbers[r]),
-                       fmt::format("'{}' is not an event of a brachio run", table.rows[r][event]));
+                       fmt::format("'{}' is not an event of a brachio run", table.rows[r][c.event]));
     }
-    pose.closed[0] = number(closed_a) != 0.0;
-    pose.closed[1] = number(closed_b) != 0.0;
-    const bool truth = !table.rows[r][th1_true].empty();
-    pose.theta1 = number(truth ? th1_true : th1);
-    pose.theta2 = number(truth ? th2_true : th2);
-    pose.pivot_arm = number(truth ? arm_true : arm) != 0.0 ? 1 : 0;
-    pose.pivot = Vector2(number(truth ? pivot_true : pivot), 0.0);
+    pose.closed[0] = number(c.closed_a) != 0.0;
+    pose.closed[1] = number(c.closed_b) != 0.0;
+    // The simulated robot's truth where the log has it on its own pivot, else the controller's
+    // estimate on the pivot it believes in.
+    const bool truth = has_truth_pivot && !table.rows[r][c.th1_true].empty();
+    pose.theta1 = number(truth ? c.th1_true : c.th1);
+    pose.theta2 = number(truth ? c.th2_true : c.th2);
+    pose.pivot_arm = truth ? (number(static_cast<std::size_t>(c.arm_true)) != 0.0 ? 1 : 0) : view.arm;
+    pose.pivot = truth ? PointOf(table, r, c.pivot_x_true, c.pivot_y_true, path) : view.pivot;
     // The controller's distance from its estimated gripper to the target, with its model's links
     // (on a row without an event, where the estimate, pivot and target logged are the ones it used).
-    if (table.rows[r][event].empty()) {
-      const Vector2 gripper = model::GripperPosition(p, Vector2(number(th1), number(th2)));
-      const double drawn = (gripper - Vector2(number(target) - number(pivot), 0.0)).norm();
-      const double logged = number(distance);
+    if (table.rows[r][c.event].empty()) {
+      const Vector2 gripper = model::GripperPosition(p, Vector2(number(c.th1), number(c.th2)));
+      const double drawn = (gripper - (view.target - view.pivot)).norm();
+      const double logged = number(c.distance);
       if (std::abs(drawn - logged) > 1e-6) {
         throw InputError(path, fmt::format("line {}, column gripper_distance", table.line_numbers[r]),
                          fmt::format("the logged gripper distance {:.6g} m is not the {:.6g} m that links of l1 = {} m, "
@@ -104,12 +219,10 @@ RobotScene LoadRunLog(const io::TextTable& table, const model::Parameters& p, co
       }
     }
     AddBar(scene.bars, pose.pivot);
-    AddBar(scene.bars, Vector2(number(pivot), 0.0));
+    AddBar(scene.bars, view.pivot);
     // The bar it goes for, while it goes for it (after the last rung the supervisor's next
     // target is a bar the task does not have).
-    if (pose.phase == "swing" || pose.phase == "swingup" || pose.phase == "closing") {
-      AddBar(scene.bars, Vector2(number(target), 0.0));
-    }
+    if (pose.phase == "swing" || pose.phase == "swingup" || pose.phase == "closing") AddBar(scene.bars, view.target);
     Append(scene, std::move(pose), table.line_numbers[r]);
   }
   return scene;

@@ -4,8 +4,10 @@
 /// The controller's side first (time, phase, event, command, the sensors as read, whether the
 /// reading was fresh, the estimate, the estimated gripper distance, the pivot and target bars),
 /// then the simulated robot's truth (empty cells when the robot is real). Units: s, V, rad,
-/// rad/s, m; gripper and freshness flags 0/1; the arm indices 0 = A, 1 = B; x of a bar in the
-/// task's frame (its first bar at x = 0). A number is written as fmt's "{}" (the shortest text
+/// rad/s, m; gripper and freshness flags 0/1; the arm indices 0 = A, 1 = B; a bar as its x and y
+/// in the world frame (world/ladder.h: bar 0 at the origin, y up). Logs written before the y
+/// columns read as bars at y = 0; the oldest, before the pivot columns, have none of them
+/// (viz::LoadScene draws both). A number is written as fmt's "{}" (the shortest text
 /// that reads back to the same double); a value that is not finite (a NaN reading) is an empty
 /// cell, never "nan". README.md, "The runtime controller" (its paragraph "The per-tick log"),
 /// describes the log for its readers.
@@ -27,8 +29,8 @@ namespace brachio::runtime {
 enum class LogColumn : int {
   kTime, kPhase, kEvent, kVoltage, kOpenA, kOpenB, kGyroRate, kElbowCounts, kClosedA, kClosedB, kFresh,
   kTheta1Estimate, kTheta2Estimate, kTheta1RateEstimate, kTheta2RateEstimate, kGripperDistance,
-  kPivotArm, kPivotX, kTargetX,
-  kTheta1True, kTheta2True, kTheta1RateTrue, kTheta2RateTrue, kPivotArmTrue, kPivotXTrue,
+  kPivotArm, kPivotX, kPivotY, kTargetX, kTargetY,
+  kTheta1True, kTheta2True, kTheta1RateTrue, kTheta2RateTrue, kPivotArmTrue, kPivotXTrue, kPivotYTrue,
   kCount,
 };
 
@@ -97,7 +99,9 @@ inline constexpr std::array<LogColumnSpec, kLogColumnCount> kLogTable = {{
      [](const TickRecord& k) { return LogCell::Number(k.report.gripper_distance); }},
     {LogColumn::kPivotArm, "pivot_arm", [](const TickRecord& k) { return LogCell::Integer(k.report.pivot_arm); }},
     {LogColumn::kPivotX, "pivot_x", [](const TickRecord& k) { return LogCell::Number(k.report.pivot_x); }},
+    {LogColumn::kPivotY, "pivot_y", [](const TickRecord& k) { return LogCell::Number(k.report.pivot_y); }},
     {LogColumn::kTargetX, "target_x", [](const TickRecord& k) { return LogCell::Number(k.report.target_x); }},
+    {LogColumn::kTargetY, "target_y", [](const TickRecord& k) { return LogCell::Number(k.report.target_y); }},
     {LogColumn::kTheta1True, "theta1_true", log_cells::TrueState<0>},
     {LogColumn::kTheta2True, "theta2_true", log_cells::TrueState<1>},
     {LogColumn::kTheta1RateTrue, "theta1_dot_true", log_cells::TrueState<2>},
@@ -106,6 +110,8 @@ inline constexpr std::array<LogColumnSpec, kLogColumnCount> kLogTable = {{
      [](const TickRecord& k) { return k.truth ? LogCell::Integer(k.truth->pivot_arm) : LogCell{}; }},
     {LogColumn::kPivotXTrue, "pivot_x_true",
      [](const TickRecord& k) { return k.truth ? LogCell::Number(k.truth->pivot_x) : LogCell{}; }},
+    {LogColumn::kPivotYTrue, "pivot_y_true",
+     [](const TickRecord& k) { return k.truth ? LogCell::Number(k.truth->pivot_y) : LogCell{}; }},
 }};
 
 namespace log_cells {

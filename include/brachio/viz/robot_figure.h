@@ -49,6 +49,10 @@ struct RobotScene {
   std::vector<Vector2> bars;      ///< world positions, m
   std::vector<RobotPose> poses;   ///< in increasing time
   std::string source;             ///< where it came from (a file name, "simulation")
+  /// What was assumed to draw an older run log, one line ("" when nothing was): a log without
+  /// pivot_y (written before bars at different heights) or without pivot_x (before run logs
+  /// named their bars).
+  std::string note;
 };
 
 /// A simulation's trajectory (pivot at the origin, gripper A on it, gripper B free) with the
@@ -58,8 +62,12 @@ RobotScene SceneFromSimulation(const model::Parameters& p, const sim::Simulation
 
 /// Reads a `brachio simulate` trajectory CSV or a `brachio run` log, told apart by their
 /// columns. A run log's poses are the simulated robot's true state when the log has it, else the
-/// controller's estimate on the pivot it believes in; its bars are every bar the log names
-/// (x = 0 is the task's first bar). A simulate CSV has the pivot at the origin; its bars are
+/// controller's estimate on the pivot it believes in; its bars are every bar the log names, as
+/// points in the world frame (world/ladder.h: the task's first bar at the origin). Older run logs
+/// load too, with `note` saying what was assumed: without the y columns every bar is at y = 0;
+/// without the pivot columns (pivot_arm, pivot_x, target_x and their truth) the controller's
+/// estimate is drawn on bars at y = 0 spaced as its logged gripper distances give them.
+/// A simulate CSV has the pivot at the origin; its bars are
 /// the pivot's, and, when the gripper starts on the pivot's level (a ladder start), the start
 /// bar and its mirror image (the bar ahead). `extra_bars` are added to either. The log's
 /// gripper columns are checked against `p`'s link lengths (a log of another model is an
