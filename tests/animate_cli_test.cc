@@ -397,35 +397,65 @@ TEST_F(AnimateCli, ModelOfOtherLinkLengthsIsBadInputForARunLog) {
   ExpectBadInput({"animate", RunLog(), "-o", "out.gif", "--model", LongLinksModel()}, {"run.csv", "--model"});
 }
 
-// A run log of the format before the pivot columns (pivot_arm, pivot_x, target_x and their truth)
-// is refused, naming the missing column.
-TEST_F(AnimateCli, OldRunLogWithoutPivotColumnsIsBadInput) {
-  std::istringstream in(ReadText(RunLog()));
-  std::string line, out;
-  std::vector<bool> keep;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells(1);
-    for (const char c : line) {
-      if (c == ',') cells.emplace_back();
-      else cells.back() += c;
-    }
-    if (keep.empty()) {
-      for (const std::string& name : cells) {
-        keep.push_back(name != "pivot_arm" && name != "pivot_x" && name != "target_x" && name != "pivot_arm_true" &&
-                       name != "pivot_x_true");
+// Older run logs animate: one written before the y columns (pivot_y, target_y, pivot_y_true)
+// as bars at y = 0, the oldest, before the pivot columns (pivot_arm, pivot_x, target_x and their
+// truth), from the controller's estimate; each GIF has the full log's frames, and stdout says in
+// one line what was assumed.
+TEST_F(AnimateCli, OldRunLogsAnimateSayingWhatWasAssumed) {
+  SKIP_WITHOUT_GNUPLOT();
+  // The log without the named columns, as a brachio of before them wrote it.
+  const auto without = [&](const std::vector<std::string>& names, const std::string& file) {
+    std::istringstream in(ReadText(RunLog()));
+    std::string line, out;
+    std::vector<bool> keep;
+    while (std::getline(in, line)) {
+      std::vector<std::string> cells(1);
+      for (const char c : line) {
+        if (c == ',') cells.emplace_back();
+        else cells.back() += c;
       }
-      ASSERT_EQ(std::count(keep.begin(), keep.end(), false), 5);
+      if (keep.empty()) {
+        for (const std::string& name : cells) keep.push_back(std::find(names.begin(), names.end(), name) == names.end());
+        EXPECT_EQ(static_cast<std::size_t>(std::count(keep.begin(), keep.end(), false)), names.size());
+      }
+      EXPECT_EQ(cells.size(), keep.size());
+      std::string kept;
+      for (std::size_t c = 0; c < cells.size() && c < keep.size(); ++c) {
+        if (keep[c]) kept += (kept.empty() ? "" : ",") + cells[c];
+      }
+      out += kept + "\n";
     }
-    ASSERT_EQ(cells.size(), keep.size());
-    std::string kept;
-    for (std::size_t c = 0; c < cells.size(); ++c) {
-      if (keep[c]) kept += (kept.empty() ? "" : ",") + cells[c];
-    }
-    out += kept + "\n";
+    const std::string path = (inputs_ / file).string();
+    WriteText(path, out);
+    return path;
+  };
+  const Result full = Run({"animate", RunLog(), "-o", "full.gif", "--fps", "10", "--speed", "4"});
+  ASSERT_EQ(full.exit_code, 0) << full;
+  EXPECT_EQ(full.out.find("assumed"), std::string::npos) << full;
+  const int frames = WalkGif(ReadText(work_ / "full.gif")).images;
+  ASSERT_GT(frames, 1);
+  struct OldLog {
+    std::vector<std::string> dropped;
+    std::string file, says;
+  };
+  const std::vector<OldLog> logs = {
+      {{"pivot_y", "target_y", "pivot_y_true"}, "no_y.csv", "no pivot_y column"},
+      {{"pivot_arm", "pivot_x", "pivot_y", "target_x", "target_y", "pivot_arm_true", "pivot_x_true", "pivot_y_true"},
+       "oldest.csv", "no pivot_x column"}};
+  for (const OldLog& old : logs) {
+    SCOPED_TRACE(old.file);
+    const std::string path = without(old.dropped, old.file);
+    const Result r = Run({"animate", path, "-o", "old.gif", "--fps", "10", "--speed", "4"});
+    ASSERT_EQ(r.exit_code, 0) << r;
+    EXPECT_TRUE(r.err.empty()) << r;
+    EXPECT_NE(r.out.find(old.file + ": this log has " + old.says), std::string::npos) << r;
+    EXPECT_NE(r.out.find("y = 0"), std::string::npos) << r;
+    EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 2) << "the note and the summary, one line each\n" << r;
+    const GifInfo g = WalkGif(ReadText(work_ / "old.gif"));
+    ASSERT_TRUE(g.error.empty()) << g.error;
+    EXPECT_EQ(g.images, frames);
+    fs::remove(work_ / "old.gif");
   }
-  const std::string path = (inputs_ / "old_run.csv").string();
-  WriteText(path, out);
-  ExpectBadInput({"animate", path, "-o", "out.gif"}, {"old_run.csv", "pivot_arm", "missing column"});
 }
 
 // Sizes are 100 to 4000 pixels (0, the default, means the figure's own).

@@ -158,10 +158,10 @@ std::vector<ControllerView> ControllerViews(const io::TextTable& table, const Ru
   if (c.pivot_x < 0) {
     bool ceiling = false;
     std::vector<ControllerView> views = ControllerViewsFromDistances(table, c, p, path, ceiling);
-    note = fmt::format("this log has no pivot_x column (written before run logs named their bars): bars assumed at "
-                       "y = 0, each one rung spacing ahead as the logged gripper distances give it{}, and the "
-                       "controller's estimate drawn",
-                       ceiling ? ", the first from the ceiling one spacing behind the pivot" : ", hanging from bar 0");
+    note = fmt::format("this log has no pivot_x column (written before run logs named their bars): the controller's "
+                       "estimate is drawn, on bars assumed at y = 0, each the rung spacing its logged gripper "
+                       "distances give ahead of the last ({})",
+                       ceiling ? "from the ceiling: bar 0 one spacing behind the pivot" : "hanging from bar 0");
     return views;
   }
   if (c.pivot_y < 0) note = "this log has no pivot_y column (written before bars at different heights): bars read at y = 0";
