@@ -563,3 +563,18 @@ TEST_F(BadInput, UnitsOfTheWrongDimensionAndTyposAreNamed) {
   };
   for (const Case& c : cases) Check(c);
 }
+
+// --- the model export of a config's bars (issue 22: run logs, figures and the MJCF export) --------
+
+TEST_F(BadInput, ExportOfAConfigsBarsRefusesWhatItCannotExport) {
+  const std::vector<Case> cases = {
+      {"export_spacing_and_config", {{"c.yaml", Config()}},
+       {"model", "export", "table1", "--mjcf", "a.xml", "--spacing", "0.6", "--config", "c.yaml"},
+       {"--spacing", "--config", "not both"}},
+      {"export_config_bars_out_of_reach", {{"c.yaml", Replace(Config(), "spacing: 0.6 m", "spacing: 0.7 m")}},
+       {"model", "export", "acromonk", "--mjcf", "a.xml", "--config", "c.yaml"},
+       {"c.yaml", "ladder.spacing", "out of reach", "l1 + l2"}},
+      {"export_config_missing", {}, {"model", "export", "table1", "--mjcf", "a.xml", "--config", "c.yaml"}, {"c.yaml"}},
+  };
+  for (const Case& c : cases) Check(c);
+}

@@ -65,6 +65,36 @@ TEST_F(InteropCli, ExportThenImportGivesTheSameModel) {
   }
 }
 
+// --config C exports the bars of C's ladder, here listed at different heights (a designed
+// config with its spacing list replaced by bars): every bar a site at its point less the
+// pivot bar's (bar 1); --spacing keeps its three bars at one height.
+TEST_F(InteropCli, ExportOfAConfigsLadderHasItsBarsAtTheirPoints) {
+  auto r = Run({"design", "ladder", "--spacing", "0.5,0.6,0.55", "-o", "c.yaml"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  std::string text = ReadText(work_ / "c.yaml");
+  const std::size_t at = text.find("  spacing: [");
+  ASSERT_NE(at, std::string::npos) << text;
+  text.replace(at, text.find('\n', at) - at,
+               "  bars:\n    - {x: 0 m, y: 0 m}\n    - {x: 0.5 m, y: 0.125 m}\n    - {x: 1.125 m, y: -0.0625 m}\n"
+               "    - {x: 1.75 m, y: 0 m}\n    - {x: 2.25 m, y: 0.0625 m}");
+  brachio::testing::WriteText(work_ / "h.yaml", text);
+  r = Run({"model", "export", "table1", "--mjcf", "h.xml", "--config", "h.yaml"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_NE(r.out.find("5 bars"), std::string::npos) << r;
+  const std::string xml = ReadText(work_ / "h.xml");
+  for (const char* site : {"name=\"bar_pivot\" pos=\"0 0 0\"", "name=\"bar_behind\" pos=\"0 -0.5 -0.125\"",
+                           "name=\"bar_ahead\" pos=\"0 0.625 -0.1875\"", "name=\"bar_3\" pos=\"0 1.25 -0.125\"",
+                           "name=\"bar_4\" pos=\"0 1.75 -0.0625\""}) {
+    EXPECT_NE(xml.find(site), std::string::npos) << site << "\n" << xml;
+  }
+  r = Run({"model", "export", "table1", "--urdf", "s.urdf", "--spacing", "0.6"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  const std::string urdf = ReadText(work_ / "s.urdf");
+  EXPECT_NE(urdf.find("<origin xyz=\"0 -0.6 0\""), std::string::npos) << urdf;
+  EXPECT_NE(urdf.find("<origin xyz=\"0 0.6 0\""), std::string::npos) << urdf;
+  EXPECT_EQ(urdf.find("bar_3"), std::string::npos) << urdf;
+}
+
 TEST_F(InteropCli, CrosscheckJsonHasTheDifferenceTheVersionAndTheStep) {
   const auto r = Run({"crosscheck", "point-mass", "--duration", "1", "--goal", "1e-5", "--json"});
   ASSERT_EQ(r.exit_code, 0) << r;

@@ -16,6 +16,7 @@
 #include "brachio/io/read_file.h"
 #include "brachio/model/model_io.h"
 #include "brachio/sim/simulator.h"
+#include "interop/mujoco_adapter_internal.h"
 #include "test_models.h"
 
 namespace {
@@ -197,7 +198,7 @@ TEST(Export, UrdfRoundTripGivesTheSameParametersForEveryPreset) {
     SCOPED_TRACE(name);
     const model::RobotModel m = model::LoadModel(name);
     interop::ExportOptions eo;
-    eo.bar_spacing = 0.3;
+    eo.bars = interop::ExportBars(brachio::world::Ladder::Regular(0.3));
     const std::string urdf = interop::ToUrdf(m, eo);
     interop::UrdfImportOptions o;
     o.pivot_link = "link1";
@@ -224,7 +225,7 @@ TEST(Export, UrdfRoundTripGivesTheSameParametersForEveryPreset) {
 TEST(Export, MjcfNamesEveryPartAndLoadsInMujoco) {
   const model::RobotModel m = model::LoadModel("table1");
   interop::ExportOptions eo;
-  eo.bar_spacing = 0.6;
+  eo.bars = interop::ExportBars(brachio::world::Ladder::Regular(0.6));
   const std::string xml = interop::ToMjcf(m, eo);
   for (const char* part : {"integrator=\"RK4\"", "name=\"pivot\"", "name=\"elbow\"", "damping=\"0.14\"",
                            "frictionloss=\"0.45\"", "gear=\"1.752\"", "ctrlrange=\"-10 10\"", "name=\"bar_ahead\"",
@@ -236,6 +237,48 @@ TEST(Export, MjcfNamesEveryPartAndLoadsInMujoco) {
   o.duration = 0.1;
   o.timing = false;
   EXPECT_TRUE(interop::Crosscheck(m, o).ok);
+}
+
+// A ladder of bars at different heights (dyadic coordinates, so every offset is exact): each bar
+// a site (MJCF) or a fixed link (URDF) at (0, x, y) less the pivot bar's (bar 1) point, the
+// robot hanging from the pivot at the origin; a regular ladder exports its bars 0 to 2.
+TEST(Export, BarsOfALadderAtDifferentHeightsAreWhereItPutsThem) {
+  const model::RobotModel m = model::LoadModel("table1");
+  const world::Ladder ladder =
+      world::Ladder::FromBars({{0.0, 0.0}, {0.5, 0.125}, {1.25, -0.0625}, {1.875, 0.0625}});
+  interop::ExportOptions eo;
+  eo.bars = interop::ExportBars(ladder);
+  ASSERT_EQ(eo.bars.size(), 4u);
+  const std::string xml = interop::ToMjcf(m, eo);
+  for (const char* site : {"<site name=\"bar_pivot\" pos=\"0 0 0\"", "<site name=\"bar_behind\" pos=\"0 -0.5 -0.125\"",
+                           "<site name=\"bar_ahead\" pos=\"0 0.75 -0.1875\"", "<site name=\"bar_3\" pos=\"0 1.375 -0.0625\""}) {
+    EXPECT_NE(xml.find(site), std::string::npos) << site << "\n" << xml;
+  }
+  const std::string urdf = interop::ToUrdf(m, eo);
+  for (const char* origin : {"<child link=\"bar_behind\"/>\n    <origin xyz=\"0 -0.5 -0.125\"",
+                             "<child link=\"bar_ahead\"/>\n    <origin xyz=\"0 0.75 -0.1875\"",
+                             "<child link=\"bar_3\"/>\n    <origin xyz=\"0 1.375 -0.0625\""}) {
+    EXPECT_NE(urdf.find(origin), std::string::npos) << origin << "\n" << urdf;
+  }
+  // The bars are no part of the robot: the URDF reads back as the same model, the bars ignored.
+  interop::UrdfImportOptions o;
+  o.pivot_link = "link1";
+  o.elbow_joint = "elbow";
+  o.tip_frame = "gripper";
+  o.K = m.parameters.K;
+  const interop::UrdfImport r = interop::ImportUrdfText(urdf, "heights.urdf", o);
+  EXPECT_EQ(r.ignored, (std::vector<std::string>{"bar", "bar_3", "bar_ahead", "bar_behind"}));
+  EXPECT_NEAR(r.model.parameters.l1, m.parameters.l1, 1e-15);
+
+  const std::vector<world::Point> regular = interop::ExportBars(world::Ladder::Regular(0.6));
+  ASSERT_EQ(regular.size(), 3u);
+  EXPECT_EQ(regular[0], (world::Point{0.0, 0.0}));
+  EXPECT_EQ(regular[1], (world::Point{0.6, 0.0}));
+  EXPECT_NEAR(regular[2].x, 1.2, 1e-15);
+  interop::ExportOptions none;
+  EXPECT_EQ(interop::ToMjcf(m, none).find("bar_ahead"), std::string::npos) << "no bars: the pivot bar only";
+  // MuJoCo loads the model with its bars.
+  EXPECT_NO_THROW(interop::internal::MujocoPlant plant(xml));
 }
 
 // --- the cross-check ------------------------------------------------------------------------------------

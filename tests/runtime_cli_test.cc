@@ -179,7 +179,7 @@ TEST_F(RunCli, LogAndManifest) {
   EXPECT_EQ(m["seed"].get<long>(), 17);
   EXPECT_EQ(m["outcome"].get<std::string>(), "completed");
   EXPECT_EQ(m.value("ticks", 0L), j.value("ticks", -1L));
-  // The task's bars as points [x, y]: from the ceiling, 3 rungs (the default) on the 0.6 m
+  // The task's bars as points {x, y}: from the ceiling, 3 rungs (the default) on the 0.6 m
   // ladder touch bars 0 to 4, bar i at (0.6 i, 0).
   EXPECT_EQ(m.value("start", ""), "ceiling");
   EXPECT_EQ(m.value("rungs", 0), 3);
@@ -187,8 +187,8 @@ TEST_F(RunCli, LogAndManifest) {
   ASSERT_EQ(m["bars"].size(), 5u) << m["bars"].dump();
   for (std::size_t i = 0; i < 5; ++i) {
     ASSERT_EQ(m["bars"][i].size(), 2u) << m["bars"].dump();
-    EXPECT_NEAR(m["bars"][i][0].get<double>(), 0.6 * static_cast<double>(i), 1e-12) << "bar " << i;
-    EXPECT_EQ(m["bars"][i][1].get<double>(), 0.0) << "bar " << i;
+    EXPECT_NEAR(m["bars"][i].value("x", -1.0), 0.6 * static_cast<double>(i), 1e-12) << "bar " << i;
+    EXPECT_EQ(m["bars"][i].value("y", -1.0), 0.0) << "bar " << i;
   }
 
   // The same config hashes the same on another run; a different config differently.

@@ -11,6 +11,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "brachio/config/controller_config.h"
 #include "brachio/interop/export.h"
 #include "brachio/interop/urdf_import.h"
 #include "brachio/io/atomic_file.h"
@@ -232,8 +233,23 @@ struct ModelExportOptions {
   std::string mjcf;
   std::string urdf;
   std::optional<double> spacing;
+  std::string config;
   std::optional<double> timestep;
 };
+
+// The bars to export: a regular ladder of --spacing, or the ladder of --config's file, each
+// within the model's reach; none without either.
+std::vector<world::Point> ExportedBars(const ModelExportOptions& o, const model::RobotModel& m) {
+  if (o.spacing && !o.config.empty()) throw InputError("--spacing", "", "give --spacing or --config, not both");
+  if (o.spacing) {
+    model::RequireReachable(m.parameters, *o.spacing, "--spacing", "");
+    return interop::ExportBars(world::Ladder::Regular(*o.spacing));
+  }
+  if (o.config.empty()) return {};
+  const config::ControllerConfig c = config::LoadConfig(o.config);
+  world::Validate(c.ladder, m.parameters.l1 + m.parameters.l2, o.config, "ladder.");
+  return interop::ExportBars(c.ladder);
+}
 
 int Export(const ModelExportOptions& o) {
   if (o.mjcf.empty() == o.urdf.empty()) {
@@ -241,10 +257,7 @@ int Export(const ModelExportOptions& o) {
   }
   const model::RobotModel m = LoadModelFor("MODEL", o.model);
   interop::ExportOptions opt;
-  if (o.spacing) {
-    model::RequireReachable(m.parameters, *o.spacing, "--spacing", "");
-    opt.bar_spacing = *o.spacing;
-  }
+  opt.bars = ExportedBars(o, m);
   if (o.timestep) {
     if (!(*o.timestep > 0.0) || *o.timestep > 0.1) {
       throw InputError("--timestep", "", fmt::format("must be > 0 and <= 0.1 s, got {}", FormatNumber(*o.timestep)));
@@ -255,7 +268,8 @@ int Export(const ModelExportOptions& o) {
   const char* flag = o.mjcf.empty() ? "--urdf" : "--mjcf";
   RequireOutputDirectory(path, flag);
   io::WriteFileAtomically(path, o.mjcf.empty() ? interop::ToUrdf(m, opt) : interop::ToMjcf(m, opt));
-  std::cout << fmt::format("wrote {} ({} of model {})\n", path, o.mjcf.empty() ? "URDF" : "MJCF", m.name);
+  std::cout << fmt::format("wrote {} ({} of model {}{})\n", path, o.mjcf.empty() ? "URDF" : "MJCF", m.name,
+                           opt.bars.empty() ? "" : fmt::format(", {} bars", opt.bars.size()));
   return 0;
 }
 
@@ -294,6 +308,7 @@ Runner AddModelCommand(CLI::App& app, const std::string& command_line) {
   exporter->add_option("--mjcf", exp->mjcf, "the MJCF file to write");
   exporter->add_option("--urdf", exp->urdf, "the URDF file to write");
   AddQuantityOption(exporter, "--spacing", exp->spacing, Unit::kMeter, "bars at +-D m from the pivot bar, as sites (default: the pivot bar only)");
+  exporter->add_option("--config", exp->config, "the bars of this config's ladder (its pivot bar, bar 1, at the origin)");
   AddQuantityOption(exporter, "--timestep", exp->timestep, Unit::kSecond, "MJCF: the integrator step, s (default 1e-4, RK4)");
   return [options, imp, exp, model, show, import, exporter] {
     if (import->parsed()) return Import(*imp);

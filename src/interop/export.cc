@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <utility>
+#include <vector>
 
 #include "brachio/common/version.h"
 
@@ -32,7 +34,28 @@ std::string CommentText(std::string text) {
   return text;
 }
 
+// A bar's name (include/brachio/interop/export.h): bar 0 behind the pivot, bar 2 ahead.
+std::string BarName(std::size_t i) {
+  if (i == 0) return "bar_behind";
+  if (i == 1) return "bar_pivot";
+  if (i == 2) return "bar_ahead";
+  return fmt::format("bar_{}", i);
+}
+
+// Each bar but the pivot as its name and its offset from the pivot bar, m.
+std::vector<std::pair<std::string, world::Point>> BarOffsets(const std::vector<world::Point>& bars) {
+  std::vector<std::pair<std::string, world::Point>> out;
+  for (std::size_t i = 0; i < bars.size() && bars.size() > 1; ++i) {
+    if (i != 1) out.emplace_back(BarName(i), bars[i] - bars[1]);
+  }
+  return out;
+}
+
 }  // namespace
+
+std::vector<world::Point> ExportBars(const world::Ladder& ladder) {
+  return ladder.TaskBars(ladder.regular() ? 1 : ladder.rungs());
+}
 
 std::string ToMjcf(const model::RobotModel& m, const ExportOptions& o) {
   const model::Parameters& p = m.parameters;
@@ -42,10 +65,8 @@ std::string ToMjcf(const model::RobotModel& m, const ExportOptions& o) {
     return fmt::format("{} {} {}", N(std::max(I, kMinExportInertia)), N(other), N(other));
   };
   std::string bars;
-  if (o.bar_spacing) {
-    bars = fmt::format("    <site name=\"bar_behind\" pos=\"0 {} 0\" size=\"0.015\"/>\n"
-                       "    <site name=\"bar_ahead\" pos=\"0 {} 0\" size=\"0.015\"/>\n",
-                       N(-*o.bar_spacing), N(*o.bar_spacing));
+  for (const auto& [name, at] : BarOffsets(o.bars)) {
+    bars += fmt::format("    <site name=\"{}\" pos=\"0 {} {}\" size=\"0.015\"/>\n", name, N(at.x), N(at.y));
   }
   return fmt::format(
       R"(<!-- {comment}
@@ -100,12 +121,10 @@ std::string ToUrdf(const model::RobotModel& m, const ExportOptions& o) {
         N(-lc), N(mass), N(I), N(other), N(other));
   };
   std::string bars;
-  if (o.bar_spacing) {
-    for (const auto& [name, y] : {std::pair<const char*, double>{"bar_behind", -*o.bar_spacing}, {"bar_ahead", *o.bar_spacing}}) {
-      bars += fmt::format("  <link name=\"{0}\"/>\n  <joint name=\"{0}\" type=\"fixed\">\n    <parent link=\"bar\"/>\n"
-                          "    <child link=\"{0}\"/>\n    <origin xyz=\"0 {1} 0\" rpy=\"0 0 0\"/>\n  </joint>\n",
-                          name, N(y));
-    }
+  for (const auto& [name, at] : BarOffsets(o.bars)) {
+    bars += fmt::format("  <link name=\"{0}\"/>\n  <joint name=\"{0}\" type=\"fixed\">\n    <parent link=\"bar\"/>\n"
+                        "    <child link=\"{0}\"/>\n    <origin xyz=\"0 {1} {2}\" rpy=\"0 0 0\"/>\n  </joint>\n",
+                        name, N(at.x), N(at.y));
   }
   return fmt::format(
       R"(<?xml version="1.0"?>

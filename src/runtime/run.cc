@@ -24,6 +24,7 @@
 #include "brachio/runtime/realtime.h"
 #include "brachio/runtime/run_log.h"
 #include "brachio/world/ladder.h"
+#include "world/ladder_yaml.h"
 
 namespace brachio::runtime {
 namespace {
@@ -123,14 +124,11 @@ class RunLog {
   double last_t_ = 0.0; // s, the last row written whole
 };
 
-// The task's bars, each [x, y] in the world frame (world/ladder.h: bar 0 at the origin), m:
-// the config's ladder as far as the task goes (bars 0 to rungs + 1).
+// The task's bars as points {x, y} in the world frame (world/ladder.h: bar 0 at the origin), m,
+// as configs write listed bars: the config's ladder as far as the task goes (bars 0 to rungs + 1).
 nlohmann::json TaskBarsJson(const config::ControllerConfig& config, const SupervisorOptions& task) {
-  nlohmann::json bars = nlohmann::json::array();
-  for (const world::Point& bar : config.ladder.TaskBars(static_cast<std::size_t>(std::max(task.rungs, 0)))) {
-    bars.push_back({bar.x, bar.y});
-  }
-  return bars;
+  const std::size_t rungs = static_cast<std::size_t>(std::max(task.rungs, 0));
+  return world::LadderJson(world::Ladder::FromBars(config.ladder.TaskBars(rungs)))["bars"];
 }
 
 // The manifest's fields known before the first tick: the tool, its revision, the command, the

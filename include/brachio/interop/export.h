@@ -7,7 +7,10 @@
 /// pivot bar at the origin along −z (its frame's −z is the pivot→elbow axis), link 2 from the
 /// elbow; each link's centre of mass is on its axis at lc, its inertia about x is I (about the
 /// other axes, which a planar motion never exercises, the same value), each at least 1e-14 kg·m² (MuJoCo
-/// refuses a moving body with less than its mjMINVAL = 1e-15). Bars are sites (MJCF) or fixed links (URDF) at (0, ±d, 0).
+/// refuses a moving body with less than its mjMINVAL = 1e-15). Bars are sites (MJCF) or fixed
+/// links (URDF) at (0, x, y), their world points (world/ladder.h) less the pivot bar's, bar 1,
+/// the robot hanging from it as it does from the ceiling: bar 0 is `bar_behind`, bar 1 the pivot
+/// (the MJCF site `bar_pivot`, the URDF root link `bar`), bar 2 `bar_ahead`, bar k > 2 `bar_k`.
 ///
 /// MJCF: hinge joints with `damping` (d_i) and `frictionloss` (c_i), the elbow with its range
 /// ±θ2 limit, a `motor` on the elbow with gear K and ctrlrange ±voltage limit (the control is
@@ -17,15 +20,18 @@
 /// friction>`, a fixed joint to a massless link `gripper`; `brachio model import` reads it back
 /// with `--pivot-link link1 --elbow-joint elbow --tip-frame gripper --torque-constant K`.
 
-#include <optional>
 #include <string>
+#include <vector>
 
 #include "brachio/model/parameters.h"
+#include "brachio/world/ladder.h"
 
 namespace brachio::interop {
 
 struct ExportOptions {
-  std::optional<double> bar_spacing;  ///< bars at ±d beside the pivot bar, m
+  /// The bars as world points, m (ExportBars of a ladder); empty: the pivot bar only. With
+  /// bars, bars[1] is the pivot bar, at the model's origin.
+  std::vector<world::Point> bars;
   double timestep = 1e-4;             ///< MJCF: the integrator's fixed step, s
   bool coulomb = true;                ///< false: Coulomb friction left out (frictionloss 0)
   /// false: no elbow stop and no clamp on the control (the cross-check: brachio's simulator
@@ -36,6 +42,10 @@ struct ExportOptions {
   /// cross-check's --com-offsets measures what leaving it out costs).
   double com_offset1 = 0.0, com_offset2 = 0.0;
 };
+
+/// The bars an export shows of `ladder`: a regular ladder's bars 0, 1 and 2 (the two-bar start
+/// and the first rung's target), every bar of a listed one.
+std::vector<world::Point> ExportBars(const world::Ladder& ladder);
 
 /// The smallest inertia written about any axis, kg·m² (MuJoCo refuses a moving body without).
 inline constexpr double kMinExportInertia = 1e-14;
