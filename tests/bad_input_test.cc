@@ -564,10 +564,24 @@ TEST_F(BadInput, UnitsOfTheWrongDimensionAndTyposAreNamed) {
   for (const Case& c : cases) Check(c);
 }
 
-// --- the model export of a config's bars (issue 22: run logs, figures and the MJCF export) --------
+// --- bars as points in run logs and the model export (issue 22: run logs, figures, MJCF export) ---
 
-TEST_F(BadInput, ExportOfAConfigsBarsRefusesWhatItCannotExport) {
+// RunLog() as this version writes it: the y columns beside the x ones, `pivot_y` its pivot's y.
+std::string RunLogWithY(const std::string& pivot_y) {
+  std::string log = Replace(RunLog(), "pivot_x,target_x,", "pivot_x,pivot_y,target_x,target_y,");
+  log = Replace(log, "pivot_x_true\n", "pivot_x_true,pivot_y_true\n");
+  log = Replace(log, ",0,0.6,1.2,", ",0,0.6," + pivot_y + ",1.2,0,");
+  return Replace(log, ",0,0,0,0.6\n", ",0,0,0,0.6,0\n");
+}
+
+TEST_F(BadInput, BarsAsPointsInLogsAndExportsRefuseWhatIsIncompleteOrOutOfReach) {
+  ASSERT_NE(RunLogWithY("0"), RunLog());
   const std::vector<Case> cases = {
+      {"runlog_pivot_y_without_target_y",
+       {{"log.csv", Replace(Replace(RunLogWithY("0"), "target_x,target_y,", "target_x,"), ",1.2,0,", ",1.2,")}},
+       {"animate", "log.csv", "-o", "a.gif"}, {"log.csv", "target_y", "missing column"}},
+      {"runlog_pivot_y_not_finite", {{"log.csv", RunLogWithY("nan")}}, {"animate", "log.csv", "-o", "a.gif"},
+       {"log.csv", "line 2", "pivot_y"}},
       {"export_spacing_and_config", {{"c.yaml", Config()}},
        {"model", "export", "table1", "--mjcf", "a.xml", "--spacing", "0.6", "--config", "c.yaml"},
        {"--spacing", "--config", "not both"}},
