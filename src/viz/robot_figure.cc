@@ -71,21 +71,18 @@ RunLogColumns RunLogColumnsOf(const io::TextTable& table, const std::string& pat
                   required(LogColumn::kClosedB),       required(LogColumn::kTheta1Estimate),
                   required(LogColumn::kTheta2Estimate), required(LogColumn::kGripperDistance),
                   required(LogColumn::kTheta1True),    required(LogColumn::kTheta2True)};
+  // The pivot columns come together, and so do their y columns.
+  const auto with = [&](runtime::LogColumn column) { return static_cast<int>(required(column)); };
   if (optional(LogColumn::kPivotX) < 0) return c;  // written before the pivot columns
-  const auto group = [&](std::initializer_list<LogColumn> columns) {
-    for (const LogColumn column : columns) required(column);
-  };
-  group({LogColumn::kPivotArm, LogColumn::kTargetX, LogColumn::kPivotArmTrue, LogColumn::kPivotXTrue});
-  c.arm = optional(LogColumn::kPivotArm);
-  c.pivot_x = optional(LogColumn::kPivotX);
-  c.target_x = optional(LogColumn::kTargetX);
-  c.arm_true = optional(LogColumn::kPivotArmTrue);
-  c.pivot_x_true = optional(LogColumn::kPivotXTrue);
+  c.pivot_x = with(LogColumn::kPivotX);
+  c.arm = with(LogColumn::kPivotArm);
+  c.target_x = with(LogColumn::kTargetX);
+  c.arm_true = with(LogColumn::kPivotArmTrue);
+  c.pivot_x_true = with(LogColumn::kPivotXTrue);
   if (optional(LogColumn::kPivotY) < 0) return c;  // written before bars at different heights
-  group({LogColumn::kTargetY, LogColumn::kPivotYTrue});
-  c.pivot_y = optional(LogColumn::kPivotY);
-  c.target_y = optional(LogColumn::kTargetY);
-  c.pivot_y_true = optional(LogColumn::kPivotYTrue);
+  c.pivot_y = with(LogColumn::kPivotY);
+  c.target_y = with(LogColumn::kTargetY);
+  c.pivot_y_true = with(LogColumn::kPivotYTrue);
   return c;
 }
 
