@@ -422,6 +422,35 @@ TEST_F(BadInput, UrdfImportRefusesWhatIsNotAPlanarTwoLinkChain) {
   for (const Case& c : cases) Check(c);
 }
 
+// --- bars as points in run logs and the model export (issue 22: run logs, figures, MJCF export) ---
+
+// RunLog() as this version writes it: the y columns beside the x ones, `pivot_y` its pivot's y.
+std::string RunLogWithY(const std::string& pivot_y) {
+  std::string log = Replace(RunLog(), "pivot_x,target_x,", "pivot_x,pivot_y,target_x,target_y,");
+  log = Replace(log, "pivot_x_true\n", "pivot_x_true,pivot_y_true\n");
+  log = Replace(log, ",0,0.6,1.2,", ",0,0.6," + pivot_y + ",1.2,0,");
+  return Replace(log, ",0,0,0,0.6\n", ",0,0,0,0.6,0\n");
+}
+
+TEST_F(BadInput, BarsAsPointsInLogsAndExportsRefuseWhatIsIncompleteOrOutOfReach) {
+  ASSERT_NE(RunLogWithY("0"), RunLog());
+  const std::vector<Case> cases = {
+      {"runlog_pivot_y_without_target_y",
+       {{"log.csv", Replace(Replace(RunLogWithY("0"), "target_x,target_y,", "target_x,"), ",1.2,0,", ",1.2,")}},
+       {"animate", "log.csv", "-o", "a.gif"}, {"log.csv", "target_y", "missing column"}},
+      {"runlog_pivot_y_not_finite", {{"log.csv", RunLogWithY("nan")}}, {"animate", "log.csv", "-o", "a.gif"},
+       {"log.csv", "line 2", "pivot_y"}},
+      {"export_spacing_and_config", {{"c.yaml", Config()}},
+       {"model", "export", "table1", "--mjcf", "a.xml", "--spacing", "0.6", "--config", "c.yaml"},
+       {"--spacing", "--config", "not both"}},
+      {"export_config_bars_out_of_reach", {{"c.yaml", Replace(Config(), "spacing: 0.6 m", "spacing: 0.7 m")}},
+       {"model", "export", "acromonk", "--mjcf", "a.xml", "--config", "c.yaml"},
+       {"c.yaml", "ladder.spacing", "out of reach", "l1 + l2"}},
+      {"export_config_missing", {}, {"model", "export", "table1", "--mjcf", "a.xml", "--config", "c.yaml"}, {"c.yaml"}},
+  };
+  for (const Case& c : cases) Check(c);
+}
+
 }  // namespace
 
 // --- the target-dynamics laws' conditions: refused where a law is designed, not at loading -------
@@ -560,35 +589,6 @@ TEST_F(BadInput, UnitsOfTheWrongDimensionAndTyposAreNamed) {
       {"emulator_spin_wrong_dimension", {{"c.yaml", Config()}}, {"--config", "c.yaml", "--spin", "3 V"}, {"--spin", "unit 'V'"}, 2, true},
       {"file_choice_did_you_mean", {{"p.yaml", Replace(Problem(), "condition: symmetric", "condition: symetric")}},
        {"design", "p.yaml"}, {"p.yaml", "ladder.condition", "did you mean symmetric?"}},
-  };
-  for (const Case& c : cases) Check(c);
-}
-
-// --- bars as points in run logs and the model export (issue 22: run logs, figures, MJCF export) ---
-
-// RunLog() as this version writes it: the y columns beside the x ones, `pivot_y` its pivot's y.
-std::string RunLogWithY(const std::string& pivot_y) {
-  std::string log = Replace(RunLog(), "pivot_x,target_x,", "pivot_x,pivot_y,target_x,target_y,");
-  log = Replace(log, "pivot_x_true\n", "pivot_x_true,pivot_y_true\n");
-  log = Replace(log, ",0,0.6,1.2,", ",0,0.6," + pivot_y + ",1.2,0,");
-  return Replace(log, ",0,0,0,0.6\n", ",0,0,0,0.6,0\n");
-}
-
-TEST_F(BadInput, BarsAsPointsInLogsAndExportsRefuseWhatIsIncompleteOrOutOfReach) {
-  ASSERT_NE(RunLogWithY("0"), RunLog());
-  const std::vector<Case> cases = {
-      {"runlog_pivot_y_without_target_y",
-       {{"log.csv", Replace(Replace(RunLogWithY("0"), "target_x,target_y,", "target_x,"), ",1.2,0,", ",1.2,")}},
-       {"animate", "log.csv", "-o", "a.gif"}, {"log.csv", "target_y", "missing column"}},
-      {"runlog_pivot_y_not_finite", {{"log.csv", RunLogWithY("nan")}}, {"animate", "log.csv", "-o", "a.gif"},
-       {"log.csv", "line 2", "pivot_y"}},
-      {"export_spacing_and_config", {{"c.yaml", Config()}},
-       {"model", "export", "table1", "--mjcf", "a.xml", "--spacing", "0.6", "--config", "c.yaml"},
-       {"--spacing", "--config", "not both"}},
-      {"export_config_bars_out_of_reach", {{"c.yaml", Replace(Config(), "spacing: 0.6 m", "spacing: 0.7 m")}},
-       {"model", "export", "acromonk", "--mjcf", "a.xml", "--config", "c.yaml"},
-       {"c.yaml", "ladder.spacing", "out of reach", "l1 + l2"}},
-      {"export_config_missing", {}, {"model", "export", "table1", "--mjcf", "a.xml", "--config", "c.yaml"}, {"c.yaml"}},
   };
   for (const Case& c : cases) Check(c);
 }

@@ -37,7 +37,7 @@ struct Command {
 struct RobotTruth {
   double q[4] = {0, 0, 0, 0};  ///< θ1, θ2 (rad), θ̇1, θ̇2 (rad/s) in the frame of the arm on the pivot
   int pivot_arm = 0;           ///< the arm whose gripper is the pivot: 0 = A, 1 = B
-  double pivot_x = 0.0;        ///< world position of the pivot bar, m (world/ladder.h: bar 0 at the origin)
+  double pivot_x = 0.0;        ///< world position of the pivot bar, m (world/ladder.h's frame)
   double pivot_y = 0.0;
 };
 
