@@ -332,7 +332,7 @@ TEST(MotionLog, RunLogSegmentsAreOneGripperRuns) {
     for (int i = 0; i < n; ++i, ++tick) {
       const double t = 0.005 * tick;
       // The estimates move; the truth columns are empty as from a real robot.
-      csv += fmt::format("{},{},,{},0,0,0.01,0,{},{},1,{},{},{},{},0.5,{},0.6,1.2,,,,,,\n", t, phase, 0.5 * std::sin(t),
+      csv += fmt::format("{},{},,{},0,0,0.01,0,{},{},1,{},{},{},{},0.5,{},0.6,0,1.2,0,,,,,,,\n", t, phase, 0.5 * std::sin(t),
                          closed_a, closed_b, 0.3 * std::sin(2 * t), -0.2 * t, 0.6 * std::cos(2 * t), -0.2, pivot);
     }
   };
