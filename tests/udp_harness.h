@@ -329,12 +329,14 @@ class UdpLink : public ::testing::Test {
   static std::string Ladder() { return (shared_ / "l.yaml").string(); }
 
   // One task over UDP: an emulator (lock-step unless `realtime`) with `faults`, and `brachio
-  // run` against it, both with `seed` and `rungs`; the emulator is reaped before returning.
+  // run` against it, both with `seed` and `rungs` and the config `config` (default: the shared
+  // 0.6 m ladder); the emulator is reaped before returning.
   UdpRun RunUdp(const std::string& faults, std::uint64_t seed, int rungs, const Args& extra,
                 const std::string& log_name, bool realtime = false, double idle_exit = 1.5,
-                const Args& emulator_extra = {}, double connect_delay = 0.0) {
+                const Args& emulator_extra = {}, double connect_delay = 0.0, const std::string& config = "") {
     UdpRun run;
-    Args emulator_args = {"--config", Ladder(), "--seed", std::to_string(seed), "--rungs", std::to_string(rungs),
+    const std::string cfg = config.empty() ? Ladder() : config;
+    Args emulator_args = {"--config", cfg, "--seed", std::to_string(seed), "--rungs", std::to_string(rungs),
                           "--idle-exit", std::to_string(idle_exit)};
     emulator_args.insert(emulator_args.end(), emulator_extra.begin(), emulator_extra.end());
     if (!realtime) emulator_args.push_back("--lockstep");
@@ -350,7 +352,7 @@ class UdpLink : public ::testing::Test {
     }
     // A controller that connects late (in real time the emulator's robot runs from its start).
     if (connect_delay > 0.0) std::this_thread::sleep_for(std::chrono::duration<double>(connect_delay));
-    Args args = {"run", Ladder(), "--robot", emulator.url(), "--seed", std::to_string(seed), "--rungs",
+    Args args = {"run", cfg, "--robot", emulator.url(), "--seed", std::to_string(seed), "--rungs",
                  std::to_string(rungs), "--json", "--log", log_name, "--max-time", "20"};
     args.insert(args.end(), extra.begin(), extra.end());
     run.cli = RunBrachio(work_, args);

@@ -376,6 +376,37 @@ TEST_F(UdpLink, LockstepMatchesTheInProcessSimulation) {
   }
 }
 
+// problems/uneven-ladder.yaml (bars at different heights, 0.5–0.65 m apart): designed, then
+// flown over UDP against the emulator in lock-step on 3 seeds; every rung completes, each grasp
+// on its bar's point, and the run matches the in-process simulation tick for tick.
+TEST_F(UdpLink, UnevenLadderInLockstep) {
+  const Cli design = RunBrachio(work_, {"design", std::string(BRACHIO_SOURCE_DIR) + "/problems/uneven-ladder.yaml", "-o",
+                                        "uneven.yaml"});
+  ASSERT_TRUE(design.exit.exited && design.exit.code == 0) << design;
+  const std::string config = (work_ / "uneven.yaml").string();
+  for (const std::uint64_t seed : {1u, 2u, 3u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const UdpRun udp = RunUdp("", seed, 5, {"--link-timeout", "0.5"}, "uneven.csv", false, 1.5, {}, 0.0, config);
+    ExpectCleanEnd(udp);
+    ASSERT_TRUE(udp.ok);
+    EXPECT_EQ(udp.summary.value("outcome", ""), "completed") << udp;
+    EXPECT_EQ(udp.summary.value("rungs_completed", -1), 5) << udp;
+    const Cli sim = RunBrachio(work_, {"run", config, "--robot", "sim", "--seed", std::to_string(seed), "--json"});
+    ASSERT_TRUE(sim.exit.exited && sim.exit.code == 0) << sim;
+    EXPECT_EQ(nlohmann::json::parse(sim.out).value("ticks", -1L), udp.summary.value("ticks", -2L));
+    // The target bar at each grasp is the ladder's: bar k + 2 for rung k.
+    const int target_y = udp.log.Col("target_y"), event = udp.log.Col("event");
+    ASSERT_GE(target_y, 0);
+    std::vector<double> grasped_y;
+    for (std::size_t i = 0; i < udp.log.rows.size(); ++i) {
+      if (udp.log.Cell(i, event) == "grasped") grasped_y.push_back(udp.log.Num(i, target_y));
+    }
+    const std::vector<double> expected = {0.08, 0.0, -0.1, -0.05, 0.05};
+    ASSERT_EQ(grasped_y.size(), expected.size());
+    for (std::size_t k = 0; k < expected.size(); ++k) EXPECT_NEAR(grasped_y[k], expected[k], 1e-12) << "rung " << k;
+  }
+}
+
 // 5 % of the replies dropped: the estimator predicts through the lost ticks; the task completes
 // or stops safely, never misses a bar or crashes.
 TEST_F(UdpLink, DroppedRepliesCompleteOrStopSafely) {

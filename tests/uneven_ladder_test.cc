@@ -91,6 +91,29 @@ int ExpectRefusalIsPhysical(const design::LadderRungs& r, const std::string& wha
   return flown_beyond_limits;
 }
 
+// problems/uneven-ladder.yaml: bars 0.5–0.65 m apart, each within 0.1 m of the one before in
+// height; designed from the file, then flown from the ceiling on 20 seeds, every grasp within the
+// capture speed limit.
+TEST(UnevenLadder, ProblemFileIsDesignedAndFlownOnTwentySeeds) {
+  const design::DesignProblem p = design::LoadProblem(std::string(BRACHIO_SOURCE_DIR) + "/problems/uneven-ladder.yaml");
+  const design::ProblemModels m = design::LoadModels(p);
+  const design::LadderSolution s = design::SolveLadder(p, m, design::LadderOptions{});
+  ASSERT_TRUE(s.converged()) << s.rungs.stopped;
+  const brachio::config::ControllerConfig c = design::ToControllerConfig(p, m, s, "uneven_ladder_test");
+  ASSERT_EQ(c.ladder.rungs(), 5u);
+  double fastest = 0.0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    const rt::RunResult run = Fly(c, 5, seed);
+    EXPECT_EQ(run.outcome, rt::Outcome::kCompleted) << "seed " << seed << ": " << run.reason;
+    for (const rt::SwingRecord& w : run.swings) {
+      ASSERT_TRUE(std::isfinite(w.capture_speed));
+      fastest = std::max(fastest, w.capture_speed);
+    }
+  }
+  EXPECT_LE(fastest, c.capture_max_speed);
+  std::printf("problems/uneven-ladder.yaml: 20 seeds, fastest grasp %.3f m/s\n", fastest);
+}
+
 // One-step changes of spacing at one height on the 0.45–0.75 m grid in 0.05 m steps: every pair
 // the design accepts is flown by the runtime on 5 seeds; every pair it refuses says why, and the
 // refusal is physical.
