@@ -203,3 +203,53 @@ TEST(UnevenLadder, RandomLaddersOfTenBars) {
 }
 
 }  // namespace
+
+namespace {
+
+// The runtime's capture-speed check: the paper's ladder (capture called at ~1.1 m/s estimated)
+// with capture.max_speed half that is a missed bar with the reason. The fast root the design
+// refuses for 0.5 then 0.7 m (arriving at 2.6 m/s) is not flown either with the limit, nor with
+// it lifted to 20 m/s (measured: the swing never brings the predicted gripper within the
+// tolerance; printed).
+TEST(UnevenLadder, CaptureSpeedLimitIsCheckedByTheRuntime) {
+  const design::LadderRungs paper = Design(Ladder::Regular(0.6));
+  ASSERT_TRUE(paper.converged());
+  brachio::config::ControllerConfig c;
+  c.model = Table1();
+  c.provenance.tool = "test";
+  c.ladder = Ladder::Regular(0.6);
+  c.rungs = {{paper.designs[0].omega, brachio::config::RungArm::kEither}};
+  const rt::RunResult nominal = Fly(c, 3, 1);
+  ASSERT_EQ(nominal.outcome, rt::Outcome::kCompleted) << nominal.reason;
+  double estimated = 0.0;
+  for (const rt::SwingRecord& w : nominal.swings) estimated = std::max(estimated, w.close_speed);
+  c.capture_max_speed = 0.5 * estimated;
+  const rt::RunResult refused = Fly(c, 3, 1);
+  EXPECT_EQ(refused.outcome, rt::Outcome::kMissedBar);
+  EXPECT_NE(refused.reason.find("faster than it catches"), std::string::npos) << refused.reason;
+  EXPECT_EQ(refused.rungs_completed, 0);
+
+  const design::LadderRungs step = Design(Ladder::FromSpacings({0.5, 0.7}));
+  ASSERT_FALSE(step.converged());
+  const design::LadderDesign& refused_rung = step.designs.back();
+  int fast_roots = 0;
+  for (const design::LadderRoot& root : refused_rung.roots) {
+    if (root.verdict != design::RootVerdict::kFastArrival) continue;
+    ++fast_roots;
+    brachio::config::ControllerConfig fast = ConfigOf(step, 1);
+    std::vector<Point> bars(step.ladder.bars().begin(), step.ladder.bars().begin() + 4);
+    fast.ladder = Ladder::FromBars(bars);
+    fast.rungs.push_back({root.omega, brachio::config::RungArm::kEither});
+    const rt::RunResult with_limit = Fly(fast, 2, 1);
+    EXPECT_NE(with_limit.outcome, rt::Outcome::kCompleted) << "omega " << root.omega;
+    fast.capture_max_speed = 20.0;
+    const rt::RunResult lifted = Fly(fast, 2, 1);
+    std::printf("fast root omega %.4f rad/s (design arrival %.3f m/s): with capture.max_speed 2 m/s %s; lifted to 20 m/s "
+                "%s (%s)\n",
+                root.omega, root.arrival_speed, rt::OutcomeName(with_limit.outcome), rt::OutcomeName(lifted.outcome),
+                lifted.reason.c_str());
+  }
+  EXPECT_GE(fast_roots, 1);
+}
+
+}  // namespace
