@@ -12,13 +12,20 @@
 //!
 //! {{table:height}}
 //!
-//! At h = 0 this is the paper's ladder, and ω is its {{omega_level}} (θc = 0). A higher bar takes
+//! Every point is shot for reach (the gripper at the bar's distance when θ reaches the bar's
+//! angle). At h = 0 this is the paper's ladder: reach gives {{omega_level}}, and the symmetric
+//! condition, which exists only there, the paper's {{omega_symmetric}} (the pivot's friction makes
+//! the symmetric orbit arrive a few millimetres short; docs/conventions.md). A higher bar takes
 //! {{higher_omega}}; the gripper then arrives {{higher_speed}}.
 //!
 //! The uneven ladder of `problems/uneven-ladder.yaml` ({{uneven_ladder}}) is designed rung by rung
 //! from the pose the robot has on each pair of bars, and flown by the runtime against the simulated
 //! robot (lock-step, nominal model) on {{seeds}} seeds: {{completed}} completed all {{uneven_rungs}}
 //! rungs, with grasp speeds from {{grasp_min}} to {{grasp_max}}.
+//!
+//! {{figure:uneven_run}}
+//!
+//! {{figure:uneven_run_animation}}
 
 #include <algorithm>
 #include <cmath>
@@ -28,6 +35,7 @@
 #include "brachio/design/problem.h"
 #include "brachio/model/model_io.h"
 #include "brachio/runtime/run.h"
+#include "brachio/viz/robot_figure.h"
 #include "brachio/world/ladder.h"
 #include "notebook.h"
 
@@ -50,7 +58,6 @@ int main(int argc, char** argv) {
       const double h = h_min + k * step;
       design::LadderProblem p = design::LadderProblemFor(table1, 0.6, design::LadderCondition::kReach);
       p.target = model::Vector2(0.6, h);
-      if (std::abs(h) < 1e-12) p.condition = design::LadderCondition::kSymmetric;
       const design::LadderDesign d = design::DesignLadder(p, o);
       ++heights;
       if (!d.report.converged()) continue;
@@ -67,6 +74,9 @@ int main(int argc, char** argv) {
                         notebook::Fixed(d.arrival_speed, 3), notebook::Fixed(d.peak_elbow_speed, 2)});
       }
     }
+    const design::LadderDesign symmetric =
+        design::DesignLadder(design::LadderProblemFor(table1, 0.6, design::LadderCondition::kSymmetric), {});
+    nb.Number("omega_symmetric", symmetric.omega, "rad/s", 6);
     nb.Number("designed", designed, "", 0);
     nb.Number("heights", heights, "", 0);
     nb.Number("omega_level", omega_level, "rad/s", 6);
@@ -114,6 +124,30 @@ int main(int argc, char** argv) {
       }
     }
     nb.Number("completed", completed, "", 0);
+
+    // Seed 1 logged, drawn and animated: the bars where the config puts them.
+    runtime::SupervisorOptions task;
+    task.rungs = rungs;
+    runtime::RunOptions logged;
+    logged.log_path = nb.Path("run.csv");
+    runtime::RunSimulatedTask(c, task, models.plant, runtime::SimulatedRobotOptionsFor(c, models.plant, 1), logged);
+    const viz::RobotScene scene = viz::LoadScene(logged.log_path, models.plant.parameters, {});
+    viz::StroboscopeOptions strobe;
+    strobe.interval = 0.12;
+    strobe.title = "problems/uneven-ladder.yaml through the runtime (every 0.12 s)";
+    strobe.width = 1300;
+    strobe.height = 460;
+    nb.Figure("uneven_run",
+              "The uneven ladder flown by the runtime (seed 1): stick figures every 0.12 s, coloured by time; the "
+              "bars at their heights.",
+              [&](const std::string& path) { viz::PlotStroboscope(scene, path, strobe); }, "uneven-ladder.png");
+    viz::AnimationOptions a;
+    a.fps = 20.0;
+    a.width = 720;
+    a.height = 300;
+    a.title = "uneven ladder";
+    nb.Animation("uneven_run_animation", "The same run, animated (real time).",
+                 [&](const std::string& path) { viz::Animate(scene, path, a); });
     nb.Number("grasp_min", grasp_min, "m/s", 3);
     nb.Number("grasp_max", grasp_max, "m/s", 3);
     nb.Finish();
