@@ -243,8 +243,10 @@ Simulation BuildSimulation(const SimulateOptions& o, const SimulateInputs& in) {
     model::RequireReachable(in.plant.parameters, world::Distance(swing.rear, swing.pivot), o.config, "ladder");
     s.x0 = model::TwoBarPose(in.plant.parameters, model::Vector2(rear.x, rear.y));
     if (s.options.bars.empty()) s.options.bars.emplace_back(target.x, target.y);
-    s.start_description = fmt::format("rung {} of the config: on bars {:.4g} m apart, the next {:.4g} m ahead, {:+.4g} m up",
-                                      o.rung, world::Distance(swing.rear, swing.pivot), target.x, target.y);
+    s.start_description =
+        fmt::format("rung {} of the config: on bars {:.4g} m apart, the next {:.4g} m ahead{}", o.rung,
+                    std::hypot(rear.x, rear.y), target.x,
+                    target.y == 0.0 ? std::string(" at the same height") : fmt::format(", {:+.4g} m up", target.y));
   } else {
     s.x0 = MakeStart(resolved, in.plant.parameters, s.options.bars, s.start_description);
   }
