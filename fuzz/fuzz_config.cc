@@ -29,10 +29,13 @@ void RequireFiniteJson(const nlohmann::json& j, const std::string& where) {
 void RequireFiniteConfig(const config::ControllerConfig& c) {
   for (const auto& f : model::ParameterFields()) fuzz::RequireFinite(c.model.parameters.*f.member, f.name);
   for (const auto& f : model::LimitFields()) fuzz::RequireFinite(c.model.limits.*f.member, f.name);
-  for (const auto& r : c.rungs) {
-    fuzz::RequireFinite(r.spacing, "rungs[].spacing");
-    fuzz::RequireFinite(r.omega, "rungs[].omega");
+  for (const auto& r : c.rungs) fuzz::RequireFinite(r.omega, "rungs[].omega");
+  fuzz::RequireFinite(c.ladder.spacing(), "ladder.spacing");
+  for (const auto& b : c.ladder.bars()) {
+    fuzz::RequireFinite(b.x, "ladder.bars[].x");
+    fuzz::RequireFinite(b.y, "ladder.bars[].y");
   }
+  fuzz::RequireFinite(c.capture_max_speed, "capture.max_speed");
   fuzz::RequireFinite(c.control_rate, "timing.control_rate");
   fuzz::RequireFinite(c.gripper_open_lead, "timing.gripper_open_lead");
   fuzz::RequireFinite(c.watchdog, "timing.watchdog");
