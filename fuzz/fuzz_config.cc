@@ -68,7 +68,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   fuzz::MustNotThrow([&] { yaml = config::ConfigToYaml(c); }, "ConfigToYaml of an accepted config");
   std::optional<config::ControllerConfig> again;
   fuzz::MustNotThrow([&] { again = config::ParseConfig(yaml, source); }, "ParseConfig(ConfigToYaml(config))");
-  fuzz::Require(*again == c, "config round trip: ParseConfig(ConfigToYaml(c)) == c", yaml);
+  // A version 1 file is written back as version 2; everything else is the same.
+  config::ControllerConfig expected = c;
+  expected.schema_version = config::kSchemaVersion;
+  fuzz::Require(*again == expected, "config round trip: ParseConfig(ConfigToYaml(c)) == c", yaml);
   fuzz::Require(config::ConfigToYaml(*again) == yaml, "ConfigToYaml is a fixed point", yaml);
   return 0;
 }

@@ -18,7 +18,7 @@ using design::DesignProblem;
 bool Same(const DesignProblem& a, const DesignProblem& b) {
   return a.kind == b.kind && a.name == b.name && a.description == b.description && a.plant == b.plant &&
          a.controller == b.controller && a.spacings.form == b.spacings.form && a.spacings.values == b.spacings.values &&
-         a.condition == b.condition && a.omega == b.omega && a.kick.speed == b.kick.speed &&
+         a.spacings.bars == b.spacings.bars && a.capture_max_speed == b.capture_max_speed && a.condition == b.condition && a.omega == b.omega && a.kick.speed == b.kick.speed &&
          a.kick.voltage == b.kick.voltage && a.kick.duration == b.kick.duration && a.search == b.search &&
          a.ke == b.ke && a.energy_ratio == b.energy_ratio && a.box.ke_min == b.box.ke_min &&
          a.box.ke_max == b.box.ke_max && a.box.ratio_min == b.box.ratio_min && a.box.ratio_max == b.box.ratio_max &&
@@ -29,6 +29,11 @@ bool Same(const DesignProblem& a, const DesignProblem& b) {
 
 void RequireFiniteProblem(const DesignProblem& p) {
   for (const double d : p.spacings.values) fuzz::RequireFinite(d, "spacing");
+  for (const auto& b : p.spacings.bars) {
+    fuzz::RequireFinite(b.x, "ladder.bars[].x");
+    fuzz::RequireFinite(b.y, "ladder.bars[].y");
+  }
+  fuzz::RequireFinite(p.capture_max_speed, "capture.max_speed");
   if (p.omega) fuzz::RequireFinite(*p.omega, "swingup.omega");
   fuzz::RequireFinite(p.kick.speed, "kick.speed");
   fuzz::RequireFinite(p.kick.voltage, "kick.voltage");
@@ -55,7 +60,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (!fuzz::ParsesOrRefuses([&] { parsed = design::ParseProblem(text, source); }, "ParseProblem")) return 0;
   const DesignProblem& p = *parsed;
 
-  fuzz::Require(!p.spacings.values.empty(), "an accepted problem has a spacing");
+  fuzz::Require(!p.spacings.values.empty() || p.spacings.bars.size() >= 2, "an accepted problem has a spacing or bars");
   RequireFiniteProblem(p);
   fuzz::MustNotThrow([&] { design::Validate(p); }, "Validate of an accepted problem");
   fuzz::MustNotThrow([&] { (void)design::ForConfig(p); }, "ForConfig of an accepted problem");
