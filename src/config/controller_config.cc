@@ -245,7 +245,7 @@ ControllerConfig ParseConfig(const std::string& text, const std::string& source)
     for (const char* key : {"robot", "link", "validation"}) {
       if (body[key]) throw InputError(source, key, "only in version 2 files (this file is schema_version 1)");
     }
-    if (body["capture"] && body["capture"]["max_speed"]) {
+    if (body["capture"] && body["capture"].IsMap() && body["capture"]["max_speed"]) {
       throw InputError(source, "capture.max_speed", "only in version 2 files (this file is schema_version 1)");
     }
   } else {
