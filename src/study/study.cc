@@ -718,6 +718,7 @@ VerifyRun::Prepared VerifyRun::PrepareConfig(std::size_t c) const {
   try {
     runtime::Supervisor check;  // a config the task cannot run is refused before any sample runs
     check.Configure(p.config, p.task);
+    runtime::RequirePlantFits(p.config, p.task.rungs, plant, plant.name);  // nor a robot that cannot reach its bars
   } catch (const InputError& e) {
     throw InputError(study_.source, field, e.what());
   }
