@@ -193,13 +193,11 @@ TEST(UnevenLadder, RandomLaddersOfTenBars) {
               bars_reached, bars_asked, static_cast<double>(bars_reached) / bars_asked, ladders_whole, slowest, fastest,
               flown_beyond);
   std::printf("the runtime flew %d of %d designed rungs (3 seeds each)\n", bars_flown, bars_to_fly);
-  // Measured: 190 of 240 bars designed (0.79), 21 of 30 ladders whole; the runtime flies 552 of
-  // 570 designed rungs. Those it misses (ladder 26 from rung 3 on, every seed) start from rest with
-  // a bar above the pivot: the runtime compensates no Coulomb friction below its 0.05 rad/s
-  // friction-sign deadband, the arm sticks for ~0.25 s, and the swing passes 3 cm from the bar
-  // (with a 0.01 rad/s deadband it flies all 8 rungs).
+  // Measured: 190 of 240 bars designed (0.79), 21 of 30 ladders whole; the runtime flies all 570
+  // designed rungs. (Before the runtime compensated friction in the direction a swing breaks away
+  // from rest, ladder 26 stuck from rung 3 on: 552 of 570.)
   EXPECT_GT(bars_reached, bars_asked * 7 / 10);
-  EXPECT_GE(bars_flown, bars_to_fly * 95 / 100);
+  EXPECT_EQ(bars_flown, bars_to_fly);
 }
 
 }  // namespace

@@ -174,6 +174,17 @@ model::Vector2 Supervisor::SignOf(const model::State& x) const noexcept {
   return model::Vector2(sgn(x[2]), sgn(x[3]));
 }
 
+model::Vector2 Supervisor::BreakawaySign(const Tick& k) const noexcept {
+  // A ladder swing starts from rest: both joints within the deadband, so SignOf compensates no
+  // Coulomb friction and the arm can stick (a rung whose start is far from the law's centre
+  // needs a breakaway). The sign is then the direction each joint is about to move: that of its
+  // acceleration under the law's command without friction compensation.
+  const double voltage = k.ladder->Voltage(k.x, model::Vector2::Zero());
+  const model::Vector2 a = model::ForwardDynamics(config_.model.parameters, k.x, voltage, model::Vector2::Zero());
+  const auto sgn = [](double v) { return v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0); };
+  return model::Vector2(sgn(a[0]), sgn(a[1]));
+}
+
 void Supervisor::Enter(Phase phase, double t) noexcept {
   phase_ = phase;
   phase_start_ = t;
@@ -380,6 +391,7 @@ Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, Ste
   k.rung_omega = LadderRung().omega;
   k.free_arm = 1 - pivot_;
   k.in_swingup = o_.start == TaskStart::kHanging && !swingup_done_;
+  if ((phase_ == Phase::kRelease || phase_ == Phase::kSwing) && k.sign.isZero()) k.sign = BreakawaySign(k);
   MonitorSafety(k);
   // Capture: the estimated gripper, moved on by its estimated velocity over the gripper's
   // closing time, within the capture tolerance of the bar ahead (its offset from the pivot).

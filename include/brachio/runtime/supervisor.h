@@ -53,7 +53,10 @@ struct SupervisorOptions {
   /// The kick from hanging; empty: the one the config's swing-up law was designed with.
   std::optional<config::Kick> kick;
   double swingup_horizon = 15.0;    ///< s
-  double sign_deadband = 0.05;      ///< rad/s: |q̇_i| below this compensates no Coulomb friction
+  /// rad/s: |q̇_i| below this compensates no Coulomb friction, except when a ladder swing breaks
+  /// away from rest (both joints within it): then each joint's sign is that of its acceleration
+  /// under the law's command without friction compensation, the direction it is about to move.
+  double sign_deadband = 0.05;
   double encoder_resolution = kElbowEncoderResolution;  ///< rad per count
 };
 
@@ -206,6 +209,7 @@ class Supervisor {
   // The two-bar pose with the pivot on bar `pivot` and the free gripper on bar `pivot` - 1.
   model::State TwoBarPose(std::size_t pivot) const noexcept;
   model::Vector2 SignOf(const model::State& x) const noexcept;
+  model::Vector2 BreakawaySign(const Tick& k) const noexcept;
 
   config::ControllerConfig config_;
   SupervisorOptions o_;
