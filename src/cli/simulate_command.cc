@@ -241,7 +241,7 @@ Simulation BuildSimulation(const SimulateOptions& o, const SimulateInputs& in) {
     const world::Swing swing = world::RungSwing(in.cfg->ladder, static_cast<std::size_t>(o.rung - 1));
     const world::Point rear = swing.RearOffset(), target = swing.TargetOffset();
     model::RequireReachable(in.plant.parameters, world::Distance(swing.rear, swing.pivot), o.config, "ladder");
-    s.x0 = model::TwoBarPose(in.plant.parameters, model::Vector2(rear.x, rear.y));
+    s.x0 = model::TwoBarPose(in.plant.parameters, model::AsVector(rear));
     if (s.options.bars.empty()) s.options.bars.emplace_back(target.x, target.y);
     s.start_description =
         fmt::format("rung {} of the config: on bars {:.4g} m apart, the next {:.4g} m ahead{}", o.rung,

@@ -390,8 +390,6 @@ bool LadderRungs::converged() const noexcept {
 
 namespace {
 
-model::Vector2 Offset(const world::Point& p) { return model::Vector2(p.x, p.y); }
-
 // "bar 4 at (2.4, 0.08) m": the bar a rung aims at, in the world frame.
 std::string BarName(const world::Ladder& ladder, std::size_t bar) {
   const world::Point p = ladder.Bar(bar);
@@ -434,8 +432,8 @@ LadderRungs DesignLadderRungs(const LadderProblem& base, const world::Ladder& la
   for (std::size_t k = 0; k < rungs; ++k) {
     const world::Swing swing = world::RungSwing(ladder, k);
     LadderProblem rung = base;
-    rung.rear = Offset(swing.RearOffset());
-    rung.target = Offset(swing.TargetOffset());
+    rung.rear = model::AsVector(swing.RearOffset());
+    rung.target = model::AsVector(swing.TargetOffset());
     if (!rung.Mirrored() && rung.condition == LadderCondition::kSymmetric) rung.condition = LadderCondition::kReach;
     out.spacings.push_back(rung.Distance());
     out.problems.push_back(rung);

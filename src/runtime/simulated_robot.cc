@@ -20,8 +20,6 @@ SimulatedRobotOptions SimulatedRobotOptionsFor(const config::ControllerConfig& c
 
 namespace {
 
-model::Vector2 AsVector(const world::Point& p) noexcept { return model::Vector2(p.x, p.y); }
-
 // The drag acts as extra viscous friction at the pivot.
 model::Parameters WithCableDrag(model::Parameters p, double drag) {
   p.d1 += drag;
@@ -57,7 +55,7 @@ SimulatedRobot::SimulatedRobot(const model::Parameters& plant, std::vector<world
 }
 
 model::Vector2 SimulatedRobot::FreeGripperPosition() const noexcept {
-  return AsVector(bars_[static_cast<std::size_t>(pivot_bar_)]) + model::GripperPosition(plant_, x_.head<2>());
+  return model::AsVector(bars_[static_cast<std::size_t>(pivot_bar_)]) + model::GripperPosition(plant_, x_.head<2>());
 }
 
 bool SimulatedRobot::Truth(RobotTruth& truth) const noexcept {
@@ -72,7 +70,7 @@ bool SimulatedRobot::Truth(RobotTruth& truth) const noexcept {
 
 void SimulatedRobot::Settle(int free_bar) noexcept {
   // Both grippers on bars: the arm is held at the two-bar pose, elbow below, at rest.
-  x_ = model::TwoBarPose(plant_, AsVector(bars_[static_cast<std::size_t>(free_bar)] - bars_[static_cast<std::size_t>(pivot_bar_)]));
+  x_ = model::TwoBarPose(plant_, model::AsVector(bars_[static_cast<std::size_t>(free_bar)] - bars_[static_cast<std::size_t>(pivot_bar_)]));
 }
 
 void SimulatedRobot::Flip() noexcept {
@@ -147,7 +145,7 @@ bool SimulatedRobot::Exchange(const Command& command, SensorReading& reading) no
         int nearest = -1;
         double best = o_.grab_radius;
         for (std::size_t k = 0; k < bars_.size(); ++k) {
-          const double d = (g - AsVector(bars_[k])).norm();
+          const double d = (g - model::AsVector(bars_[k])).norm();
           if (d <= best && static_cast<int>(k) != pivot_bar_) {
             best = d;
             nearest = static_cast<int>(k);

@@ -30,12 +30,6 @@ int PivotArmOf(TaskStart start, std::size_t swing) noexcept {
   return static_cast<int>((swing + (start == TaskStart::kHanging ? 1 : 0)) % 2);
 }
 
-namespace {
-
-model::Vector2 AsVector(const world::Point& p) noexcept { return model::Vector2(p.x, p.y); }
-
-}  // namespace
-
 void RequirePlantFits(const config::ControllerConfig& config, int rungs, const model::RobotModel& plant,
                       const std::string& source) {
   const model::Parameters& p = plant.parameters;
@@ -46,7 +40,7 @@ void RequirePlantFits(const config::ControllerConfig& config, int rungs, const m
   for (std::size_t i = 0; i < pairs && i + 1 < bars.size(); ++i) {
     const double gap = world::Distance(bars[i], bars[i + 1]);
     const bool regular = config.ladder.regular();
-    if (!model::Reachable(p, AsVector(bars[i + 1] - bars[i]))) {
+    if (!model::Reachable(p, model::AsVector(bars[i + 1] - bars[i]))) {
       throw InputError(source, plant.name,
                        fmt::format("{} out of its reach (l1 + l2 = {} m)",
                                    regular ? fmt::format("the bars {} m apart are", FormatNumber(gap))
@@ -54,7 +48,7 @@ void RequirePlantFits(const config::ControllerConfig& config, int rungs, const m
                                    FormatNumber(reach)));
     }
     // Both hands on the pair: the pivot on bar i + 1, the free gripper on bar i behind it.
-    const double theta2 = model::TwoBarPose(p, AsVector(bars[i] - bars[i + 1]))[1];
+    const double theta2 = model::TwoBarPose(p, model::AsVector(bars[i] - bars[i + 1]))[1];
     if (!(std::abs(theta2) < plant.limits.theta2)) {
       throw InputError(source, plant.name,
                        fmt::format("on {} its two-bar pose has theta2 = {} rad, at or beyond its limit of {} rad",
@@ -163,8 +157,9 @@ const config::Rung& Supervisor::LadderRung() const noexcept {
 }
 
 model::State Supervisor::TwoBarPose(std::size_t pivot) const noexcept {
-  const world::Point rear = config_.ladder.Bar(pivot - 1), at = config_.ladder.Bar(pivot);
-  return model::TwoBarPose(config_.model.parameters, AsVector(rear - at));
+  // The pose the design started the swing from: the same offsets (world::RungSwing).
+  const world::Point rear = world::RungSwing(config_.ladder, pivot - 1).RearOffset();
+  return model::TwoBarPose(config_.model.parameters, model::AsVector(rear));
 }
 
 model::Vector2 Supervisor::SignOf(const model::State& x) const noexcept {
@@ -395,7 +390,7 @@ Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, Ste
   MonitorSafety(k);
   // Capture: the estimated gripper, moved on by its estimated velocity over the gripper's
   // closing time, within the capture tolerance of the bar ahead (its offset from the pivot).
-  const model::Vector2 target = AsVector(config_.ladder.Bar(bar_ + 1) - config_.ladder.Bar(bar_));
+  const model::Vector2 target = model::AsVector(world::SwingFrom(config_.ladder, bar_).TargetOffset());
   const model::Vector2 gripper = model::GripperPosition(config_.model.parameters, k.x.head<2>());
   const model::Vector2 velocity = model::GripperVelocity(config_.model.parameters, k.x);
   report.gripper_distance = (gripper - target).norm();

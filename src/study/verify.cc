@@ -70,7 +70,7 @@ class ObservedRobot final : public runtime::RobotInterface {
     peak_elbow_speed_ = std::max(peak_elbow_speed_, std::abs(robot_.state()[3]));
     const auto target = static_cast<std::size_t>(pivot_bar + 1);
     if (target >= bars_.size()) return;
-    const double d = (robot_.FreeGripperPosition() - model::Vector2(bars_[target].x, bars_[target].y)).norm();
+    const double d = (robot_.FreeGripperPosition() - model::AsVector(bars_[target])).norm();
     if (!(d >= swing_min_)) swing_min_ = d;  // also replaces NaN
   }
 

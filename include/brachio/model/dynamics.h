@@ -18,6 +18,7 @@
 #include <string>
 
 #include "brachio/model/parameters.h"
+#include "brachio/world/ladder.h"
 
 namespace brachio::model {
 
@@ -25,6 +26,9 @@ using Vector2 = Eigen::Vector2d;
 using Matrix2 = Eigen::Matrix2d;
 /// (θ1, θ2, θ̇1, θ̇2), rad and rad/s.
 using State = Eigen::Matrix<double, 4, 1>;
+
+/// A point or offset of the world frame (world/ladder.h: x ahead, y up, m) as a model vector.
+inline Vector2 AsVector(const world::Point& p) noexcept { return Vector2(p.x, p.y); }
 
 /// Inertia matrix M(θ2), kg·m². Symmetric positive definite for valid parameters.
 Matrix2 MassMatrix(const Parameters& p, double theta2) noexcept;

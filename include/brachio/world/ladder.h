@@ -112,6 +112,11 @@ struct Swing {
 Swing RungSwing(const Ladder& ladder, std::size_t rung) noexcept;
 /// The swing-up: hanging from bar 0, taking bar 1.
 Swing SwingUpSwing(const Ladder& ladder) noexcept;
+/// The swing of a robot hanging from bar `pivot`: the swing-up from bar 0, rung pivot − 1 from
+/// any other.
+inline Swing SwingFrom(const Ladder& ladder, std::size_t pivot) noexcept {
+  return pivot == 0 ? SwingUpSwing(ladder) : RungSwing(ladder, pivot - 1);
+}
 
 /// The polar angle of an offset from the pivot as the output θ = θ1 + θ2/2 measures it: from the
 /// downward vertical, counter-clockwise positive (docs/conventions.md): atan2(x, −y). A bar at the
