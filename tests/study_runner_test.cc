@@ -188,7 +188,7 @@ TEST(UncertaintyPlant, EveryModelParameterButGravityInItsOwnUnit) {
       EXPECT_EQ(e.field(), field + ".fixed") << e.what();
     }
   }
-  EXPECT_EQ(named, 13);
+  EXPECT_EQ(named, static_cast<int>(model::ParameterFields().size()) - 1);  // all but g
 }
 
 }  // namespace

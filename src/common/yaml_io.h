@@ -8,6 +8,7 @@
 
 #include <cstdint>
 
+#include <optional>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -93,6 +94,10 @@ class FieldNames {
     Add(name);
   }
   template <class T>
+  void OptionalGroup(const char* name, Doc, const std::optional<T>&) {
+    Add(name);
+  }
+  template <class T>
   void List(const char* name, const std::vector<T>&, std::size_t, std::size_t, Doc) {
     Add(name);
   }
@@ -155,6 +160,22 @@ class FieldReader {
     levels_.push_back({node, Where() + name + ".", {}, {}, {}});
     fields();
     EndLevel();
+  }
+  /// A map of T's fields that a file may leave out (then `value` is empty).
+  template <class T>
+  void OptionalGroup(const char* name, Doc, std::optional<T>& value) {
+    Known(name);
+    const YAML::Node node = Current()[name];
+    if (!node) {
+      value.reset();
+      return;
+    }
+    if (!node.IsMap()) throw InputError(source_, Where() + name, "expected a map " + BracedFieldNames<T>());
+    T element{};
+    levels_.push_back({node, Where() + name + ".", {}, {}, {}});
+    T::VisitFields(element, *this);
+    EndLevel();
+    value = element;
   }
   /// A list of at most `most` maps, each read into a default-constructed T (the least count is
   /// FieldChecker's).
@@ -223,6 +244,10 @@ class FieldChecker {
     where_.pop_back();
   }
   template <class T>
+  void OptionalGroup(const char* name, Doc doc, const std::optional<T>& value) {
+    if (value) Group(name, doc, [&] { T::VisitFields(*value, *this); });
+  }
+  template <class T>
   void List(const char* name, const std::vector<T>& items, std::size_t least, std::size_t most, Doc) {
     CheckCount(name, items.size(), least, most, BracedFieldNames<T>());
     for (std::size_t i = 0; i < items.size(); ++i) {
@@ -242,6 +267,7 @@ class FieldChecker {
 /// with its doc line as a comment.
 class FieldWriter {
  public:
+  static constexpr bool kOmitsZeroOptional = true;
   explicit FieldWriter(int indent) : pad_(static_cast<std::size_t>(indent), ' ') {}
   void Quantity(const char* name, double value, Unit unit, const Bounds&, Doc meaning, bool = false);
   template <class E>
@@ -259,6 +285,11 @@ class FieldWriter {
     pad_ += "  ";
     fields();
     pad_.resize(pad_.size() - 2);
+  }
+  /// Written only when present.
+  template <class T>
+  void OptionalGroup(const char* name, Doc meaning, const std::optional<T>& value) {
+    if (value) Group(name, meaning, [&] { T::VisitFields(*value, *this); });
   }
   /// "name:  # meaning", then each element as "  - first: ...", "    second: ...".
   template <class T>
@@ -283,6 +314,7 @@ class FieldWriter {
 /// One line naming every field with its value: "omega 3.36 rad/s, ke 0.47 s/rad^2, kick.voltage 3 V".
 class FieldSummary {
  public:
+  static constexpr bool kOmitsZeroOptional = true;
   void Quantity(const char* name, double value, Unit unit, const Bounds&, Doc, bool = false);
   template <class E>
   void Choice(const char* name, const E& value, typename NameList<E>::Self names, Doc, bool = false) {
@@ -296,6 +328,10 @@ class FieldSummary {
     prefix_.push_back(Prefix() + name + ".");
     fields();
     prefix_.pop_back();
+  }
+  template <class T>
+  void OptionalGroup(const char* name, Doc doc, const std::optional<T>& value) {
+    if (value) Group(name, doc, [&] { T::VisitFields(*value, *this); });
   }
   template <class T>
   void List(const char* name, const std::vector<T>& items, std::size_t, std::size_t, Doc) {
@@ -332,6 +368,10 @@ class FieldJson {
     stack_.push_back(&group);
     fields();
     stack_.pop_back();
+  }
+  template <class T>
+  void OptionalGroup(const char* name, Doc doc, const std::optional<T>& value) {
+    if (value) Group(name, doc, [&] { T::VisitFields(*value, *this); });
   }
   template <class T>
   void List(const char* name, const std::vector<T>& items, std::size_t, std::size_t, Doc) {
@@ -375,6 +415,12 @@ class FieldDoc {
     prefix_.push_back(prefix_.back() + name + ".");
     fields();
     prefix_.pop_back();
+  }
+  /// Its fields as a default-constructed T's.
+  template <class T>
+  void OptionalGroup(const char* name, Doc meaning, const std::optional<T>&) {
+    const T element{};
+    Group(name, meaning, [&] { T::VisitFields(element, *this); }, true);
   }
   template <class T>
   void List(const char* name, const std::vector<T>&, std::size_t least, std::size_t most, Doc meaning) {

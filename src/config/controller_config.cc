@@ -202,9 +202,7 @@ void ValidateRungs(const ControllerConfig& c, const std::string& source) {
 }  // namespace
 
 void Validate(const ControllerConfig& c, const std::string& source) {
-  model::Validate(c.model.parameters, source, "model.parameters.");
-  model::ValidateForTargetDynamics(c.model.parameters, source, "model.parameters.");
-  model::Validate(c.model.limits, source, "model.limits.");
+  model::Validate(c.model, source, "model.", /*for_laws=*/true);
   yaml::CheckFields(c, kConfigBody, source, "");
   world::Validate(c.ladder, c.model.parameters.l1 + c.model.parameters.l2, source, "ladder.");
   ValidateRungs(c, source);

@@ -10,11 +10,15 @@
 namespace brachio::model {
 
 Matrix2 MassMatrix(const Parameters& p, double theta2) noexcept {
-  const double c2 = std::cos(theta2);
-  const double m22 = p.m2 * p.lc2 * p.lc2 + p.I2;
-  const double m12 = p.m2 * (p.lc2 * p.lc2 + p.l1 * p.lc2 * c2) + p.I2;
-  const double m11 = p.m1 * p.lc1 * p.lc1 + p.I1 +
-                     p.m2 * (p.l1 * p.l1 + 2.0 * p.l1 * p.lc2 * c2 + p.lc2 * p.lc2) + p.I2;
+  // With the offsets e off (0), every product they enter is an exact 0 and the sums are those of
+  // the on-axis model, bit for bit.
+  const double c2 = std::cos(theta2), s2 = std::sin(theta2);
+  const double rc2_squared = p.lc2 * p.lc2 + p.e2 * p.e2;
+  const double coupling = p.l1 * p.lc2 * c2 - p.l1 * p.e2 * s2;  // l1 rc2 cos(θ2 + δ2)
+  const double m22 = p.m2 * p.lc2 * p.lc2 + p.m2 * p.e2 * p.e2 + p.I2 + p.Ia;
+  const double m12 = p.m2 * (rc2_squared + coupling) + p.I2;
+  const double m11 = p.m1 * p.lc1 * p.lc1 + p.m1 * p.e1 * p.e1 + p.I1 +
+                     p.m2 * (p.l1 * p.l1 + 2.0 * coupling + rc2_squared) + p.I2;
   Matrix2 m;
   m << m11, m12, m12, m22;
   return m;
@@ -29,15 +33,17 @@ Matrix2 InverseMassMatrix(const Parameters& p, double theta2) noexcept {
 }
 
 Vector2 CoriolisCentrifugal(const Parameters& p, const State& x) noexcept {
-  const double h = -p.m2 * p.l1 * p.lc2 * std::sin(x[1]);
+  // −m2 l1 rc2 sin(θ2 + δ2)
+  const double h = -p.m2 * p.l1 * p.lc2 * std::sin(x[1]) - p.m2 * p.l1 * p.e2 * std::cos(x[1]);
   return Vector2(h * (2.0 * x[2] * x[3] + x[3] * x[3]), -h * x[2] * x[2]);
 }
 
 Vector2 Gravity(const Parameters& p, const Vector2& q) noexcept {
-  const double s1 = std::sin(q[0]);
-  const double s12 = std::sin(q[0] + q[1]);
-  return Vector2(p.m1 * p.g * p.lc1 * s1 + p.m2 * p.g * (p.l1 * s1 + p.lc2 * s12),
-                 p.m2 * p.g * p.lc2 * s12);
+  const double s1 = std::sin(q[0]), c1 = std::cos(q[0]);
+  const double s12 = std::sin(q[0] + q[1]), c12 = std::cos(q[0] + q[1]);
+  return Vector2(p.m1 * p.g * p.lc1 * s1 + p.m2 * p.g * (p.l1 * s1 + p.lc2 * s12) + p.m1 * p.g * p.e1 * c1 +
+                     p.m2 * p.g * p.e2 * c12,
+                 p.m2 * p.g * p.lc2 * s12 + p.m2 * p.g * p.e2 * c12);
 }
 
 Vector2 ViscousFriction(const Parameters& p, const Vector2& qdot) noexcept {
@@ -63,15 +69,27 @@ DynamicsTerms Terms(const Parameters& p, const State& x) noexcept {
   const double s2 = std::sin(x[1]), c2 = std::cos(x[1]);
   const double s1 = std::sin(x[0]), s12 = std::sin(x[0] + x[1]);
   DynamicsTerms t;
-  const double m22 = p.m2 * p.lc2 * p.lc2 + p.I2;
-  const double m12 = p.m2 * (p.lc2 * p.lc2 + p.l1 * p.lc2 * c2) + p.I2;
-  const double m11 = p.m1 * p.lc1 * p.lc1 + p.I1 + p.m2 * (p.l1 * p.l1 + 2.0 * p.l1 * p.lc2 * c2 + p.lc2 * p.lc2) + p.I2;
+  // The on-axis model's expressions; a centre-of-mass offset e adds its own terms (an exact 0
+  // when it is 0, so the sums stay bit for bit those of the model without it), the armature Ia
+  // adds to m22.
+  const double rc2_squared = p.lc2 * p.lc2 + p.e2 * p.e2;
+  const double coupling = p.l1 * p.lc2 * c2 - p.l1 * p.e2 * s2;  // l1 rc2 cos(θ2 + δ2)
+  const double m22 = p.m2 * p.lc2 * p.lc2 + p.m2 * p.e2 * p.e2 + p.I2 + p.Ia;
+  const double m12 = p.m2 * (rc2_squared + coupling) + p.I2;
+  const double m11 = p.m1 * p.lc1 * p.lc1 + p.m1 * p.e1 * p.e1 + p.I1 +
+                     p.m2 * (p.l1 * p.l1 + 2.0 * coupling + rc2_squared) + p.I2;
   t.mass << m11, m12, m12, m22;
   const double det = m11 * m22 - m12 * m12;
   t.inverse_mass << m22 / det, -m12 / det, -m12 / det, m11 / det;
-  const double h = -p.m2 * p.l1 * p.lc2 * s2;
-  const double gravity1 = p.m1 * p.g * p.lc1 * s1 + p.m2 * p.g * (p.l1 * s1 + p.lc2 * s12);
-  const double gravity2 = p.m2 * p.g * p.lc2 * s12;
+  double h = -p.m2 * p.l1 * p.lc2 * s2;  // −m2 l1 rc2 sin(θ2 + δ2)
+  double gravity1 = p.m1 * p.g * p.lc1 * s1 + p.m2 * p.g * (p.l1 * s1 + p.lc2 * s12);
+  double gravity2 = p.m2 * p.g * p.lc2 * s12;
+  if (p.e1 != 0.0 || p.e2 != 0.0) {
+    const double c1 = std::cos(x[0]), c12 = std::cos(x[0] + x[1]);
+    h -= p.m2 * p.l1 * p.e2 * c2;
+    gravity1 += p.m1 * p.g * p.e1 * c1 + p.m2 * p.g * p.e2 * c12;
+    gravity2 += p.m2 * p.g * p.e2 * c12;
+  }
   t.passive_force[0] = -h * (2.0 * x[2] * x[3] + x[3] * x[3]) - gravity1 - p.d1 * x[2];
   t.passive_force[1] = h * x[2] * x[2] - gravity2 - p.d2 * x[3];
   return t;
@@ -91,7 +109,8 @@ double KineticEnergy(const Parameters& p, const State& x) noexcept {
 double PotentialEnergy(const Parameters& p, const Vector2& q) noexcept {
   const double c1 = std::cos(q[0]);
   const double c12 = std::cos(q[0] + q[1]);
-  return -p.m1 * p.g * p.lc1 * c1 - p.m2 * p.g * (p.l1 * c1 + p.lc2 * c12);
+  return -p.m1 * p.g * p.lc1 * c1 - p.m2 * p.g * (p.l1 * c1 + p.lc2 * c12) + p.m1 * p.g * p.e1 * std::sin(q[0]) +
+         p.m2 * p.g * p.e2 * std::sin(q[0] + q[1]);
 }
 
 double MechanicalEnergy(const Parameters& p, const State& x) noexcept {
@@ -190,7 +209,29 @@ DerivedQuantities Derive(const Parameters& p) noexcept {
 }
 
 double StraightArmPendulumFrequency(const Parameters& p) noexcept {
-  return std::sqrt(p.g * (p.m1 * p.lc1 + p.m2 * (p.l1 + p.lc2)) / MassMatrix(p, 0.0)(0, 0));
+  // The arm's first moment about the pivot, |m1 c1 + m2 (l1 u + c2)| with the offsets across it.
+  const double along = p.m1 * p.lc1 + p.m2 * (p.l1 + p.lc2), across = p.m1 * p.e1 + p.m2 * p.e2;
+  return std::sqrt(p.g * std::hypot(along, across) / MassMatrix(p, 0.0)(0, 0));
+}
+
+Parameters Flipped(const Parameters& p) noexcept {
+  Parameters f = p;
+  f.m1 = p.m2;
+  f.m2 = p.m1;
+  f.I1 = p.I2;
+  f.I2 = p.I1;
+  f.l1 = p.l2;
+  f.l2 = p.l1;
+  // Link 2's centre of mass seen from its own end (the new pivot), and link 1's from the elbow;
+  // the axis reverses, and so does the side the offset is on.
+  f.lc1 = p.l2 - p.lc2;
+  f.lc2 = p.l1 - p.lc1;
+  f.e1 = -p.e2;
+  f.e2 = -p.e1;
+  // The sensors measure the new angles θ1' = θ1 + θ2 + π and θ2' = −θ2 (SwapArms).
+  f.o1 = p.o1 + p.o2;
+  f.o2 = -p.o2;
+  return f;
 }
 
 State TwoBarPose(const Parameters& p, const Vector2& offset) noexcept {

@@ -39,8 +39,7 @@ RobotModel ParseModel(std::string_view yaml_text, const std::string& source) {
   yaml::ReadFields(root, model, [](auto& m, auto& v) { VisitModelFile(m, v); }, source, "");
   if (model.name.empty()) throw InputError(source, "model", "missing (expected the model's name)");
   model.source = source;
-  Validate(model.parameters, source, "parameters.");
-  Validate(model.limits, source, "limits.");
+  Validate(model, source, "", /*for_laws=*/false);
   return model;
 }
 

@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include "brachio/common/error.h"
 #include "common/yaml_io.h"
@@ -10,17 +12,17 @@
 namespace brachio::model {
 
 double Parameters::ControllabilityNumerator() const noexcept {
-  return 0.5 * (m1 * lc1 * lc1 + I1 + m2 * l1 * l1 - m2 * lc2 * lc2 - I2);
+  return 0.5 * (m1 * lc1 * lc1 + m1 * e1 * e1 + I1 + m2 * l1 * l1 - m2 * lc2 * lc2 - m2 * e2 * e2 - I2);
 }
 
 bool Parameters::operator==(const Parameters& o) const noexcept {
   return m1 == o.m1 && m2 == o.m2 && I1 == o.I1 && I2 == o.I2 && l1 == o.l1 && l2 == o.l2 &&
          lc1 == o.lc1 && lc2 == o.lc2 && d1 == o.d1 && d2 == o.d2 && c1 == o.c1 && c2 == o.c2 &&
-         K == o.K && g == o.g;
+         K == o.K && g == o.g && Ia == o.Ia && e1 == o.e1 && e2 == o.e2 && Td == o.Td && o1 == o.o1 && o2 == o.o2;
 }
 
 bool Limits::operator==(const Limits& o) const noexcept {
-  return voltage == o.voltage && elbow_speed == o.elbow_speed && theta2 == o.theta2;
+  return voltage == o.voltage && elbow_speed == o.elbow_speed && theta2 == o.theta2 && no_load_speed == o.no_load_speed;
 }
 
 void Validate(const Parameters& p, const std::string& source, const std::string& where) {
@@ -35,14 +37,24 @@ void Validate(const Parameters& p, const std::string& source, const std::string&
                      fmt::format("lc2 = {} m exceeds l2 = {} m (the centre of mass lies on the link)",
                                  FormatNumber(p.lc2), FormatNumber(p.l2)));
   }
-  // Mass matrix positive definite for every θ2: m22 > 0 and det M > 0. With A = m1 lc1² + I1 and
-  // k = m2 l1 lc2, det M = A m22 + m2 l1² I2 + k² sin²θ2 (l2 does not enter), least at θ2 = 0.
-  const double m22 = p.m2 * p.lc2 * p.lc2 + p.I2;
+  for (const auto& [e, l, name] : {std::tuple{p.e1, p.l1, "e1"}, std::tuple{p.e2, p.l2, "e2"}}) {
+    if (std::abs(e) > l) {
+      throw InputError(source, where + name,
+                       fmt::format("|{}| = {} m exceeds the link's length {} m (a centre of mass that far off the axis is "
+                                   "a typo or a wrong unit)",
+                                   name, FormatNumber(std::abs(e)), FormatNumber(l)));
+    }
+  }
+  // Mass matrix positive definite for every θ2: m22 > 0 and det M > 0. With A = m1 rc1² + I1,
+  // B = m2 rc2² + I2 (rc the centre of mass's distance, the offsets e included), k = m2 l1 rc2 and
+  // δ2 = atan2(e2, lc2), det M = A B + m2 l1² I2 + k² sin²(θ2 + δ2) + Ia m11 (l2 does not enter),
+  // at least A B + m2 l1² I2.
+  const double m22 = p.m2 * p.lc2 * p.lc2 + p.m2 * p.e2 * p.e2 + p.I2;
   if (!(m22 > 0.0)) {
     throw InputError(source, where + "I2",
                      "m2*lc2^2 + I2 must be > 0 (link 2 needs inertia about the elbow)");
   }
-  const double det_least = (p.m1 * p.lc1 * p.lc1 + p.I1) * m22 + p.m2 * p.l1 * p.l1 * p.I2;
+  const double det_least = (p.m1 * p.lc1 * p.lc1 + p.m1 * p.e1 * p.e1 + p.I1) * m22 + p.m2 * p.l1 * p.l1 * p.I2;
   if (!(det_least > 0.0)) {
     throw InputError(source, where + "I1",
                      "the mass matrix is singular at theta2 = 0 ((m1*lc1^2 + I1)(m2*lc2^2 + I2) + m2*l1^2*I2 = 0): "
@@ -76,6 +88,46 @@ std::string TargetDynamicsProblem(const Parameters& p) {
     return e.field() + ": " + e.message();
   }
   return "";
+}
+
+void ValidatePivotPair(const Parameters& a, const Parameters& b, const std::string& source, const std::string& where) {
+  const auto same = [](double x, double y) { return std::abs(x - y) <= 1e-9 * std::max(std::abs(x), std::abs(y)); };
+  const struct {
+    const char* field;
+    double value, expected;
+    const char* what;
+  } checks[] = {{"l1", b.l1, a.l2, "parameters.l2 (arm B's length)"},
+                {"l2", b.l2, a.l1, "parameters.l1 (arm A's length)"},
+                {"K", b.K, a.K, "parameters.K (one drive)"},
+                {"g", b.g, a.g, "parameters.g"},
+                {"Td", b.Td, a.Td, "parameters.Td (one drive)"}};
+  for (const auto& c : checks) {
+    if (!same(c.value, c.expected)) {
+      throw InputError(source, where + c.field,
+                       fmt::format("{} differs from {} = {} (the same robot held by its other arm)", FormatNumber(c.value),
+                                   c.what, FormatNumber(c.expected)));
+    }
+  }
+}
+
+void Validate(const RobotModel& model, const std::string& source, const std::string& where, bool for_laws) {
+  Validate(model.parameters, source, where + "parameters.");
+  if (for_laws) ValidateForTargetDynamics(model.parameters, source, where + "parameters.");
+  if (model.pivot_b) {
+    Validate(*model.pivot_b, source, where + "pivot_b.");
+    ValidatePivotPair(model.parameters, *model.pivot_b, source, where + "pivot_b.");
+    if (for_laws) ValidateForTargetDynamics(*model.pivot_b, source, where + "pivot_b.");
+  }
+  Validate(model.limits, source, where + "limits.");
+}
+
+std::string ParametersKey(const Parameters& p) {
+  std::string key = fmt::format("{:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g}",
+                                p.m1, p.m2, p.I1, p.I2, p.l1, p.l2, p.lc1, p.lc2, p.d1, p.d2, p.c1, p.c2, p.K, p.g);
+  for (const ParameterField& f : kParameterFields) {
+    if (f.optional && p.*f.member != 0.0) key += fmt::format(" {}={:.17g}", f.name, p.*f.member);
+  }
+  return key;
 }
 
 void Validate(const Limits& limits, const std::string& source, const std::string& where) {

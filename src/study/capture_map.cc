@@ -54,10 +54,7 @@ design::SwingUpEvaluation DeserializeCell(const std::string& text) {
   return e;
 }
 
-std::string Parameters(const model::Parameters& p) {
-  return fmt::format("{:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g}",
-                     p.m1, p.m2, p.I1, p.I2, p.l1, p.l2, p.lc1, p.lc2, p.d1, p.d2, p.c1, p.c2, p.K, p.g);
-}
+std::string Parameters(const model::Parameters& p) { return model::ParametersKey(p); }
 
 // What a map's results file hashes: every field of the problem a cell's evaluation reads, and the grids.
 std::string Key(const design::SwingUpProblem& b, const std::vector<double>& ke, const std::vector<double>& ratio) {

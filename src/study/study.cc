@@ -350,10 +350,7 @@ Study ParseStudy(const std::string& text, const std::string& path) {
 
 namespace {
 
-std::string ParametersText(const model::Parameters& p) {
-  return fmt::format("{:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g}",
-                     p.m1, p.m2, p.I1, p.I2, p.l1, p.l2, p.lc1, p.lc2, p.d1, p.d2, p.c1, p.c2, p.K, p.g);
-}
+std::string ParametersText(const model::Parameters& p) { return model::ParametersKey(p); }
 
 // A number as text that reads back to the same double ("nan" included).
 double Number(std::istringstream& in) {

@@ -52,7 +52,15 @@ const std::vector<Known>& KnownQuantities() {
     for (const model::ParameterField& f : model::ParameterFields()) {
       Sign sign = Sign::kPositive;
       double limit = 0.0;
-      if (PlantBound(f.unit, sign, limit)) k.push_back({"plant", f.name, f.unit, sign, limit, f.member, nullptr});
+      if (f.optional) {
+        // A term a real robot adds (armature, offsets, lag): its own bounds say how it may vary.
+        sign = f.bounds.lower < 0.0 ? Sign::kSigned : (f.bounds.lower_open ? Sign::kPositive : Sign::kNonNegative);
+        limit = std::isfinite(f.bounds.plausible) ? f.bounds.plausible : f.bounds.upper;
+        if (sign == Sign::kSigned && std::isfinite(f.bounds.upper)) limit = std::min(limit, f.bounds.upper);
+        k.push_back({"plant", f.name, f.unit, sign, limit, f.member, nullptr});
+      } else if (PlantBound(f.unit, sign, limit)) {
+        k.push_back({"plant", f.name, f.unit, sign, limit, f.member, nullptr});
+      }
     }
     const auto robot = [&k](const char* name, Unit unit, Sign sign, double limit, double* (*at)(Sample&)) {
       k.push_back({"robot", name, unit, sign, limit, nullptr, at});

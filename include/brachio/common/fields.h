@@ -27,6 +27,7 @@
 #include <initializer_list>
 #include <limits>
 #include <string>
+#include <type_traits>
 
 #include "brachio/common/enum_names.h"
 #include "brachio/common/error.h"
@@ -102,6 +103,14 @@ struct Doc {
   const char* text;
   bool in_files = true;
 };
+
+/// True for a visitor that writes files (it declares `static constexpr bool kOmitsZeroOptional =
+/// true`): an optional field whose default is 0 and whose value is 0 is then left out, so that a
+/// term added to a format later changes none of the files written before it.
+template <class V, class = void>
+struct OmitsZeroOptional : std::false_type {};
+template <class V>
+struct OmitsZeroOptional<V, std::void_t<decltype(V::kOmitsZeroOptional)>> : std::bool_constant<V::kOmitsZeroOptional> {};
 
 /// A doc line for the reference only, not written into files as a comment.
 constexpr Doc ReferenceOnly(const char* line) {

@@ -10,6 +10,14 @@
 ///   B   = −m2 l1 lc2 sin θ2 (2 θ̇1 θ̇2 + θ̇2², −θ̇1²)
 ///   k   = (m1 g lc1 sin θ1 + m2 g (l1 sin θ1 + lc2 sin(θ1+θ2)),  m2 g lc2 sin(θ1+θ2))
 ///
+/// with the optional terms of Parameters (each 0 by default, and then these are the formulas
+/// above bit for bit): a centre of mass off its link's axis by e_i (rc_i² = lc_i² + e_i² in
+/// place of lc_i², lc2 cos θ2 → lc2 cos θ2 − e2 sin θ2 in m11, m12; lc2 sin θ2 → lc2 sin θ2 +
+/// e2 cos θ2 in B; lc_i sin φ → lc_i sin φ + e_i cos φ in k), and the armature Ia added to m22
+/// (the rotor turns n θ̇2 relative to its stator: ½ I_m n² θ̇2²; the rotor's smaller terms,
+/// I_m n θ̇1 θ̇2 and ½ I_m θ̇1², belong to the links' inertias). The drive's lag Td is a state of
+/// the drive, not of eq. (7): sim::HeldVoltagePlant carries it (docs/model.md).
+///
 /// Coulomb friction enters through an explicit sign vector s ∈ {−1, 0, +1}²: the simulator holds
 /// s constant between friction events so that the right-hand side stays smooth, and a stuck
 /// joint (s_i = 0) is handled by the constrained dynamics in sim/friction.h.
@@ -165,6 +173,15 @@ State LadderStartState(const Parameters& p, double spacing) noexcept;
 ///   θ1' = θ1 + θ2 + π (wrapped to (−π, π]),  θ2' = −θ2,  θ̇1' = θ̇1 + θ̇2,  θ̇2' = −θ̇2.
 /// Every point of the arm stays where it is; applying it twice gives the state back.
 State SwapArms(const State& x) noexcept;
+
+/// The same physical robot held by its other arm: the links exchange their masses, inertias and
+/// lengths, each centre of mass is measured from the other end (lc1' = l2 − lc2, lc2' = l1 − lc1)
+/// and its offset changes side (e1' = −e2, e2' = −e1); friction at the pivot, the elbow, the
+/// drive and g stay. The sensor offsets follow SwapArms's angles: o1' = o1 + o2, o2' = −o2.
+/// Flipped(Flipped(p)) == p up to rounding. The paper (and brachio by default, for a model
+/// without `pivot_b`) uses the same parameters for both pivots, which is this only for a robot
+/// symmetric about its elbow (docs/model.md, "Two arms").
+Parameters Flipped(const Parameters& p) noexcept;
 
 /// An angle wrapped to (−π, π], rad.
 double WrapAngle(double angle) noexcept;

@@ -29,8 +29,8 @@
 namespace brachio::model {
 
 /// The parameters' and limits' fields in file order (kParameterFields, kLimitFields).
-inline const std::array<ParameterField, 14>& ParameterFields() noexcept { return kParameterFields; }
-inline const std::array<LimitField, 3>& LimitFields() noexcept { return kLimitFields; }
+inline const decltype(kParameterFields)& ParameterFields() noexcept { return kParameterFields; }
+inline const decltype(kLimitFields)& LimitFields() noexcept { return kLimitFields; }
 
 /// The model file format as a Markdown table, from its one description (docs/formats.md).
 std::string ModelFormatReference();
