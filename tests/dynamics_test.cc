@@ -47,14 +47,16 @@ struct Vec2 {
 
 // Centre-of-mass positions of the two links (pivot at the origin, angles from the downward
 // vertical, counter-clockwise positive).
+// A centre of mass lc along its link's axis u = (sin φ, −cos φ) and e across it, on the
+// counter-clockwise side n = (cos φ, sin φ).
 template <typename T>
 Vec2<T> CentreOfMass1(const Parameters& p, T th1, T /*th2*/) {
-  return {p.lc1 * std::sin(th1), -p.lc1 * std::cos(th1)};
+  return {p.lc1 * std::sin(th1) + p.e1 * std::cos(th1), -p.lc1 * std::cos(th1) + p.e1 * std::sin(th1)};
 }
 template <typename T>
 Vec2<T> CentreOfMass2(const Parameters& p, T th1, T th2) {
-  return {p.l1 * std::sin(th1) + p.lc2 * std::sin(th1 + th2),
-          -p.l1 * std::cos(th1) - p.lc2 * std::cos(th1 + th2)};
+  return {p.l1 * std::sin(th1) + p.lc2 * std::sin(th1 + th2) + p.e2 * std::cos(th1 + th2),
+          -p.l1 * std::cos(th1) - p.lc2 * std::cos(th1 + th2) + p.e2 * std::sin(th1 + th2)};
 }
 template <typename T>
 Vec2<T> Gripper(const Parameters& p, T th1, T th2) {
@@ -66,17 +68,19 @@ Vec2<T> Gripper(const Parameters& p, T th1, T th2) {
 // hand from the positions above. ReferenceJacobiansMatchComplexStep checks them by complex step.
 template <typename T>
 std::array<std::array<T, 2>, 2> Jacobian1(const Parameters& p, T th1, T /*th2*/) {
-  return {{{p.lc1 * std::cos(th1), T(0.0)}, {p.lc1 * std::sin(th1), T(0.0)}}};
+  const T c1 = std::cos(th1), s1 = std::sin(th1);
+  return {{{p.lc1 * c1 - p.e1 * s1, T(0.0)}, {p.lc1 * s1 + p.e1 * c1, T(0.0)}}};
 }
 template <typename T>
 std::array<std::array<T, 2>, 2> Jacobian2(const Parameters& p, T th1, T th2) {
   const T c12 = std::cos(th1 + th2), s12 = std::sin(th1 + th2);
-  return {{{p.l1 * std::cos(th1) + p.lc2 * c12, p.lc2 * c12},
-           {p.l1 * std::sin(th1) + p.lc2 * s12, p.lc2 * s12}}};
+  const T x2 = p.lc2 * c12 - p.e2 * s12, y2 = p.lc2 * s12 + p.e2 * c12;
+  return {{{p.l1 * std::cos(th1) + x2, x2}, {p.l1 * std::sin(th1) + y2, y2}}};
 }
 
-// Kinetic energy T = Σ ½ m_i |v_ci|² + ½ I_i ω_i² with ω1 = θ̇1, ω2 = θ̇1 + θ̇2 is ½ q̇ᵀ M q̇ with
-// M = Σ m_i J_iᵀ J_i + I1 e1 e1ᵀ + I2 (1,1)(1,1)ᵀ.
+// Kinetic energy T = Σ ½ m_i |v_ci|² + ½ I_i ω_i² + ½ Ia θ̇2² with ω1 = θ̇1, ω2 = θ̇1 + θ̇2 (the
+// last term the drive's rotor turning n θ̇2 against its stator, reflected: the armature) is
+// ½ q̇ᵀ M q̇ with M = Σ m_i J_iᵀ J_i + I1 e1 e1ᵀ + I2 (1,1)(1,1)ᵀ + Ia e2 e2ᵀ.
 template <typename T>
 std::array<std::array<T, 2>, 2> Inertia(const Parameters& p, T th1, T th2) {
   const auto j1 = Jacobian1(p, th1, th2);
@@ -93,6 +97,7 @@ std::array<std::array<T, 2>, 2> Inertia(const Parameters& p, T th1, T th2) {
   for (int a = 0; a < 2; ++a) {
     for (int b = 0; b < 2; ++b) m[a][b] += p.I1 * w1[a] * w1[b] + p.I2 * w2[a] * w2[b];
   }
+  m[1][1] += p.Ia;
   return m;
 }
 
@@ -104,7 +109,7 @@ double Kinetic(const Parameters& p, const State& x) {
   const double v2x = j2[0][0] * x[2] + j2[0][1] * x[3], v2y = j2[1][0] * x[2] + j2[1][1] * x[3];
   const double w1 = x[2], w2 = x[2] + x[3];
   return 0.5 * p.m1 * (v1x * v1x + v1y * v1y) + 0.5 * p.m2 * (v2x * v2x + v2y * v2y) +
-         0.5 * p.I1 * w1 * w1 + 0.5 * p.I2 * w2 * w2;
+         0.5 * p.I1 * w1 * w1 + 0.5 * p.I2 * w2 * w2 + 0.5 * p.Ia * x[3] * x[3];
 }
 
 // Potential V = g (m1 y_c1 + m2 y_c2): zero with both centres of mass at the pivot height.
@@ -163,12 +168,30 @@ std::array<double, 2> Acceleration(const Parameters& p, const State& x, double v
 
 double MaxAbs(const Matrix2& m) { return m.cwiseAbs().maxCoeff(); }
 
+// Every preset, and two with the optional terms of a real robot on: the paper's robot with its
+// centres of mass off their links (2 cm, −3 cm) and an armature of a fifth of its m22, and
+// AcroMonk with the offsets its URDF has (5.8 and 8.8 mm) and an armature.
+std::vector<std::pair<std::string, Parameters>> Cases() {
+  std::vector<std::pair<std::string, Parameters>> cases;
+  for (const std::string& name : Presets()) cases.emplace_back(name, Load(name));
+  Parameters table1 = Load("table1");
+  table1.e1 = 0.02;
+  table1.e2 = -0.03;
+  table1.Ia = 0.2 * (table1.m2 * table1.lc2 * table1.lc2 + table1.I2);
+  cases.emplace_back("table1 with offsets and armature", table1);
+  Parameters acromonk = Load("acromonk");
+  acromonk.e1 = 0.0058;
+  acromonk.e2 = 0.0088;
+  acromonk.Ia = 0.003;
+  cases.emplace_back("acromonk with offsets and armature", acromonk);
+  return cases;
+}
+
 // ---------------------------------------------------------------------------------------------
 
 TEST(MassMatrix, SymmetricPositiveDefiniteAtRandomStatesForEveryPreset) {
-  for (const std::string& name : Presets()) {
+  for (const auto& [name, p] : Cases()) {
     SCOPED_TRACE(name);
-    const Parameters p = Load(name);
     StateSampler sampler(12345);
     for (int n = 0; n < 1000; ++n) {
       const State x = sampler.Next();
@@ -210,9 +233,8 @@ TEST(ReferenceDerivation, HandWrittenJacobiansMatchComplexStepOfPositions) {
 }
 
 TEST(Dynamics, AgreesWithIndependentLagrangianDerivationAtRandomStates) {
-  for (const std::string& name : Presets()) {
+  for (const auto& [name, p] : Cases()) {
     SCOPED_TRACE(name);
-    const Parameters p = Load(name);
     StateSampler sampler(2024);
     for (int n = 0; n < 1000; ++n) {
       const State x = sampler.Next();
@@ -261,9 +283,8 @@ TEST(Dynamics, AgreesWithIndependentLagrangianDerivationAtRandomStates) {
 
 TEST(Dynamics, NonCoulombForceAndFrictionTermsComposeTheEquationOfMotion) {
   // M q̈ + B + k + D q̇ + C s = (0, K v): the library's pieces satisfy eq. (7) with its own q̈.
-  for (const std::string& name : Presets()) {
+  for (const auto& [name, p] : Cases()) {
     SCOPED_TRACE(name);
-    const Parameters p = Load(name);
     StateSampler sampler(99);
     for (int n = 0; n < 200; ++n) {
       const State x = sampler.Next();
@@ -291,9 +312,8 @@ TEST(Dynamics, NonCoulombForceAndFrictionTermsComposeTheEquationOfMotion) {
 }
 
 TEST(MassMatrix, InverseIsTheInverse) {
-  for (const std::string& name : Presets()) {
+  for (const auto& [name, p] : Cases()) {
     SCOPED_TRACE(name);
-    const Parameters p = Load(name);
     StateSampler sampler(3);
     for (int n = 0; n < 200; ++n) {
       const double th2 = sampler.Next()[1];
@@ -308,9 +328,8 @@ TEST(MassMatrix, InverseIsTheInverse) {
 // The fused terms the right-hand side uses are the separate functions' values: M exactly (the
 // same expressions), M⁻¹ and the passive force to rounding.
 TEST(Dynamics, FusedTermsEqualTheSeparateFunctions) {
-  for (const std::string& name : Presets()) {
+  for (const auto& [name, p] : Cases()) {
     SCOPED_TRACE(name);
-    const Parameters p = Load(name);
     StateSampler sampler(77);
     for (int n = 0; n < 500; ++n) {
       const State x = sampler.Next();
@@ -325,9 +344,8 @@ TEST(Dynamics, FusedTermsEqualTheSeparateFunctions) {
 }
 
 TEST(Controllability, NumeratorIsConfigurationIndependentAndGivesTheGain) {
-  for (const std::string& name : Presets()) {
+  for (const auto& [name, p] : Cases()) {
     SCOPED_TRACE(name);
-    const Parameters p = Load(name);
     const double numerator = p.ControllabilityNumerator();
     StateSampler sampler(11);
     double lo = 1e300, hi = -1e300;
@@ -354,9 +372,8 @@ TEST(Controllability, NumeratorIsConfigurationIndependentAndGivesTheGain) {
 
 TEST(Controllability, NumeratorMatchesIndependentInertia) {
   // Same statement with the reference M, so the closed form is checked independently.
-  for (const std::string& name : Presets()) {
+  for (const auto& [name, p] : Cases()) {
     SCOPED_TRACE(name);
-    const Parameters p = Load(name);
     StateSampler sampler(5);
     for (int n = 0; n < 100; ++n) {
       const State x = sampler.Next();
@@ -368,9 +385,8 @@ TEST(Controllability, NumeratorMatchesIndependentInertia) {
 }
 
 TEST(Kinematics, GripperDistanceAndAngleArePolarCoordinates) {
-  for (const std::string& name : Presets()) {
+  for (const auto& [name, p] : Cases()) {
     SCOPED_TRACE(name);
-    const Parameters p = Load(name);
     StateSampler sampler(21);
     for (int n = 0; n < 1000; ++n) {
       State x = sampler.Next();
@@ -414,9 +430,8 @@ TEST(Kinematics, ElbowPositionIsEndOfLinkOne) {
 }
 
 TEST(Kinematics, GripperVelocityIsCentralDifferenceAlongTheMotion) {
-  for (const std::string& name : Presets()) {
+  for (const auto& [name, p] : Cases()) {
     SCOPED_TRACE(name);
-    const Parameters p = Load(name);
     StateSampler sampler(31);
     const double h = 1e-5;  // s, along the straight-line motion q(t) = q + t q̇
     for (int n = 0; n < 1000; ++n) {
@@ -438,9 +453,8 @@ TEST(Kinematics, GripperVelocityIsCentralDifferenceAlongTheMotion) {
 }
 
 TEST(Kinematics, PolarRatesMatchFiniteDifferences) {
-  for (const std::string& name : Presets()) {
+  for (const auto& [name, p] : Cases()) {
     SCOPED_TRACE(name);
-    const Parameters p = Load(name);
     StateSampler sampler(41);
     const double h = 1e-6;  // s
     for (int n = 0; n < 1000; ++n) {
@@ -578,9 +592,8 @@ TEST(PolarRadius, IsTheGripperDistanceAndItsSlopeTheDerivative) {
 // n12 + n22/2 from the inverse mass matrix, and (m11/2 − m12)/det M, for every preset; it is
 // how much an elbow impulse changes θ̇.
 TEST(PolarControlGain, IsNTwelvePlusHalfNTwentyTwo) {
-  for (const std::string& name : Presets()) {
+  for (const auto& [name, p] : Cases()) {
     SCOPED_TRACE(name);
-    const Parameters p = Load(name);
     for (double th2 = -3.0; th2 <= 3.0; th2 += 0.25) {
       const Matrix2 n = brachio::model::InverseMassMatrix(p, th2);
       const Matrix2 m = brachio::model::MassMatrix(p, th2);
@@ -606,6 +619,60 @@ TEST(Reach, BarsStrictlyWithinTheArmsLengthAreReachable) {
       EXPECT_NE(e.message().find("unreachable"), std::string::npos) << e.what();
     }
   }
+}
+
+// The same robot held by its other arm (model::Flipped): with the arm swap's coordinates
+// (SwapArms) every point of the arm stays where it is and moves as before relative to the new
+// pivot (the old free gripper), so the kinetic energy is the old one seen from a frame moving
+// with the old gripper, T − M v_cm·v_g + ½ M |v_g|², and the potential energy (zero at the
+// pivot's height) differs by the whole weight times the new pivot's height. Checked against the
+// independent reference, offsets and armature included.
+TEST(Flipped, IsTheSameRobotHeldByItsOtherArm) {
+  for (const auto& [name, p] : Cases()) {
+    SCOPED_TRACE(name);
+    const Parameters f = brachio::model::Flipped(p);
+    const double mass = p.m1 + p.m2;
+    StateSampler sampler(31);
+    for (int n = 0; n < 500; ++n) {
+      const State x = sampler.Next();
+      const State y = brachio::model::SwapArms(x);
+      const auto j1 = reference::Jacobian1(p, x[0], x[1]);
+      const auto j2 = reference::Jacobian2(p, x[0], x[1]);
+      Vector2 momentum = Vector2::Zero();  // M v_cm
+      for (int r = 0; r < 2; ++r) {
+        momentum[r] = p.m1 * (j1[r][0] * x[2] + j1[r][1] * x[3]) + p.m2 * (j2[r][0] * x[2] + j2[r][1] * x[3]);
+      }
+      const Vector2 vg = brachio::model::GripperVelocity(p, x);
+      const double t = reference::Kinetic(p, x) - momentum.dot(vg) + 0.5 * mass * vg.squaredNorm();
+      // Rounding of energies up to a few hundred J: 1e-12 relative.
+      ASSERT_NEAR(reference::Kinetic(f, y), t, 1e-12 * (1.0 + t));
+      ASSERT_NEAR(brachio::model::KineticEnergy(f, y), t, 1e-11 * (1.0 + t));
+      const double height = brachio::model::GripperPosition(p, x.head<2>())[1];  // the new pivot
+      const double v = reference::Potential(p, x[0], x[1]);
+      ASSERT_NEAR(reference::Potential(f, y[0], y[1]), v - mass * p.g * height, 1e-12 * (1.0 + std::abs(v)));
+      ASSERT_NEAR(brachio::model::PotentialEnergy(f, y.head<2>()), v - mass * p.g * height, 1e-11 * (1.0 + std::abs(v)));
+    }
+    const Parameters back = brachio::model::Flipped(f);
+    for (const auto& field : brachio::model::ParameterFields()) {
+      EXPECT_NEAR(back.*field.member, p.*field.member, 1e-15 * (1.0 + std::abs(p.*field.member))) << field.name;
+    }
+  }
+}
+
+// The armature adds to m22 alone, so the controllability numerator m11/2 − m12 is unchanged and
+// the elbow drives θ less (det M grows).
+TEST(Armature, AddsToM22AloneAndWeakensTheElbowsHoldOnTheOutput) {
+  Parameters p = Load("table1");
+  const double numerator = p.ControllabilityNumerator();
+  const double gain = brachio::model::PolarControlGain(p, 0.3);
+  const Matrix2 m = brachio::model::MassMatrix(p, 0.3);
+  p.Ia = 0.05;
+  const Matrix2 with = brachio::model::MassMatrix(p, 0.3);
+  EXPECT_EQ(with(0, 0), m(0, 0));
+  EXPECT_EQ(with(0, 1), m(0, 1));
+  EXPECT_NEAR(with(1, 1) - m(1, 1), 0.05, 1e-15);
+  EXPECT_EQ(p.ControllabilityNumerator(), numerator);
+  EXPECT_LT(std::abs(brachio::model::PolarControlGain(p, 0.3)), std::abs(gain));
 }
 
 }  // namespace

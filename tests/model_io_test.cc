@@ -283,6 +283,8 @@ void ExpectRoundTrip(const RobotModel& m) {
     EXPECT_EQ(back.limits.*f.member, m.limits.*f.member) << "limit " << f.name << "\n" << yaml;
   }
   EXPECT_TRUE(back.parameters == m.parameters);
+  EXPECT_EQ(back.pivot_b.has_value(), m.pivot_b.has_value());
+  if (m.pivot_b) EXPECT_TRUE(*back.pivot_b == *m.pivot_b);
   EXPECT_TRUE(back.limits == m.limits);
   EXPECT_EQ(back.name, m.name);
   EXPECT_EQ(back.description, m.description);
@@ -324,6 +326,53 @@ RobotModel AwkwardModel() {
 }
 
 TEST(RoundTrip, AwkwardValuesAreExact) { ExpectRoundTrip(AwkwardModel()); }
+
+// The optional terms of a real robot and the other arm's pivot: read back exactly, and a model
+// without them writes none of their keys (files written before they existed stay as they were).
+TEST(RoundTrip, OptionalTermsAndTheOtherPivot) {
+  RobotModel m = LoadModel("table1");
+  const std::string plain = model::ModelToYaml(m);
+  for (const char* key : {"Ia:", "e1:", "e2:", "Td:", "o1:", "o2:", "pivot_b:", "no_load_speed:"}) {
+    EXPECT_EQ(plain.find(key), std::string::npos) << key << " written for a model without it:\n" << plain;
+  }
+  m.parameters.Ia = 0.0123;
+  m.parameters.e1 = -0.004;
+  m.parameters.e2 = 0.0088;
+  m.parameters.Td = 0.005;
+  m.parameters.o1 = 0.01;
+  m.parameters.o2 = -0.02;
+  m.limits.no_load_speed = 30.0;
+  m.pivot_b = model::Flipped(m.parameters);
+  ExpectRoundTrip(m);
+  const std::string yaml = model::ModelToYaml(m);
+  EXPECT_NE(yaml.find("pivot_b:"), std::string::npos) << yaml;
+  EXPECT_NE(yaml.find("  Ia: 0.0123 kg*m^2"), std::string::npos) << yaml;
+  EXPECT_EQ(LoadModel("table1").ForPivot(1), LoadModel("table1").parameters);  // no pivot_b: one model
+  EXPECT_EQ(m.ForPivot(1), *m.pivot_b);
+  EXPECT_FALSE(m.SharesOnePivotModel());
+}
+
+// A pivot_b that cannot be the same robot held by its other arm is refused by its field.
+TEST(BadModel, OtherPivotOfAnotherRobot) {
+  RobotModel m = LoadModel("table1");
+  m.pivot_b = model::Flipped(m.parameters);
+  m.pivot_b->l1 = 0.45;
+  try {
+    model::ParseModel(model::ModelToYaml(m), "two.yaml");
+    ADD_FAILURE() << "a pivot_b with another length accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "pivot_b.l1") << e.what();
+    EXPECT_NE(std::string(e.what()).find("other arm"), std::string::npos) << e.what();
+  }
+  m.pivot_b = model::Flipped(m.parameters);
+  m.pivot_b->K = 2.0;
+  try {
+    model::ParseModel(model::ModelToYaml(m), "two.yaml");
+    ADD_FAILURE() << "a pivot_b with another drive accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "pivot_b.K") << e.what();
+  }
+}
 
 // A name is any YAML string; ModelToYaml must quote it when YAML needs quotes.
 TEST(RoundTrip, NameNeedingQuotes) {

@@ -90,6 +90,26 @@ std::string TargetDynamicsProblem(const Parameters& p) {
   return "";
 }
 
+Parameters Flipped(const Parameters& p) noexcept {
+  Parameters f = p;
+  f.m1 = p.m2;
+  f.m2 = p.m1;
+  f.I1 = p.I2;
+  f.I2 = p.I1;
+  f.l1 = p.l2;
+  f.l2 = p.l1;
+  // Link 2's centre of mass seen from its own end (the new pivot), and link 1's from the elbow;
+  // the axis reverses, and so does the side the offset is on.
+  f.lc1 = p.l2 - p.lc2;
+  f.lc2 = p.l1 - p.lc1;
+  f.e1 = -p.e2;
+  f.e2 = -p.e1;
+  // The sensors measure the new angles θ1' = θ1 + θ2 + π and θ2' = −θ2 (SwapArms).
+  f.o1 = p.o1 + p.o2;
+  f.o2 = -p.o2;
+  return f;
+}
+
 void ValidatePivotPair(const Parameters& a, const Parameters& b, const std::string& source, const std::string& where) {
   const auto same = [](double x, double y) { return std::abs(x - y) <= 1e-9 * std::max(std::abs(x), std::abs(y)); };
   const struct {

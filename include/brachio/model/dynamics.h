@@ -174,15 +174,6 @@ State LadderStartState(const Parameters& p, double spacing) noexcept;
 /// Every point of the arm stays where it is; applying it twice gives the state back.
 State SwapArms(const State& x) noexcept;
 
-/// The same physical robot held by its other arm: the links exchange their masses, inertias and
-/// lengths, each centre of mass is measured from the other end (lc1' = l2 − lc2, lc2' = l1 − lc1)
-/// and its offset changes side (e1' = −e2, e2' = −e1); friction at the pivot, the elbow, the
-/// drive and g stay. The sensor offsets follow SwapArms's angles: o1' = o1 + o2, o2' = −o2.
-/// Flipped(Flipped(p)) == p up to rounding. The paper (and brachio by default, for a model
-/// without `pivot_b`) uses the same parameters for both pivots, which is this only for a robot
-/// symmetric about its elbow (docs/model.md, "Two arms").
-Parameters Flipped(const Parameters& p) noexcept;
-
 /// An angle wrapped to (−π, π], rad.
 double WrapAngle(double angle) noexcept;
 

@@ -240,6 +240,15 @@ void ValidateForTargetDynamics(const Parameters& p, const std::string& source,
 /// What keeps the target-dynamics laws from using `p` ("l2: l2 = ... differs ..."), or "".
 std::string TargetDynamicsProblem(const Parameters& p);
 
+/// The same physical robot held by its other arm: the links exchange their masses, inertias and
+/// lengths, each centre of mass is measured from the other end (lc1' = l2 − lc2, lc2' = l1 − lc1)
+/// and its offset changes side (e1' = −e2, e2' = −e1); friction at the pivot, the elbow, the
+/// drive and g stay. The sensor offsets follow SwapArms's angles: o1' = o1 + o2, o2' = −o2.
+/// Flipped(Flipped(p)) == p up to rounding. The paper (and brachio by default, for a model
+/// without `pivot_b`) uses the same parameters for both pivots, which is this only for a robot
+/// symmetric about its elbow (docs/model.md, "Two arms").
+Parameters Flipped(const Parameters& p) noexcept;
+
 /// Checks that `b` can be the same robot as `a` held by its other arm: lengths exchanged (l1 of
 /// one is l2 of the other), the same K, g and drive lag. Throws InputError(source, where + field).
 void ValidatePivotPair(const Parameters& a, const Parameters& b, const std::string& source,
