@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "cli_harness.h"
+#include "brachio/model/model_io.h"
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -196,6 +197,30 @@ TEST_F(Cli, ModelShowJson) {
   EXPECT_EQ(j["limits"]["voltage"].get<double>(), 10.0);
   EXPECT_EQ(j["units"]["m1"], "kg");
   EXPECT_DOUBLE_EQ(j["derived"]["total_mass"].get<double>(), 3.499 + 1.232);
+}
+
+// A robot whose arms differ: both pivots side by side, the terms that are on, and in JSON the
+// other pivot's parameters and derived quantities; a symmetric model says it has one.
+TEST_F(Cli, ModelShowBothPivotsAndTheTermsThatAreOn) {
+  brachio::model::RobotModel m = brachio::model::LoadModel("table1");
+  m.name = "two-arms";
+  m.parameters.Ia = 0.02;
+  m.pivot_b = brachio::model::Flipped(m.parameters);
+  WriteText(work_ / "two.yaml", brachio::model::ModelToYaml(m));
+  const RunResult r = Run({"model", "show", "two.yaml"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  for (const char* text : {"arm A holds   arm B holds", "derived (arm B holds):", "(e1, e2, Td, o1, o2: off)"}) {
+    EXPECT_NE(r.out.find(text), std::string::npos) << text << "\n" << r;
+  }
+  EXPECT_NE(r.out.find("  Ia         0.02         0.02"), std::string::npos) << r;
+  const nlohmann::json j = ExpectSuccess({"model", "show", "two.yaml", "--json"});
+  EXPECT_EQ(j["pivot_b"]["parameters"]["m1"].get<double>(), 1.232);
+  EXPECT_EQ(j["pivot_b"]["parameters"]["m2"].get<double>(), 3.499);
+  EXPECT_NEAR(j["pivot_b"]["parameters"]["lc1"].get<double>(), 0.5 - 0.333, 1e-15);
+  EXPECT_DOUBLE_EQ(j["pivot_b"]["derived"]["total_mass"].get<double>(), 3.499 + 1.232);
+  const nlohmann::json one = ExpectSuccess({"model", "show", "table1", "--json"});
+  EXPECT_TRUE(one["pivot_b"].is_null());
+  EXPECT_NE(Run({"model", "show", "table1"}).out.find("(with arm B on the pivot: the same parameters"), std::string::npos);
 }
 
 TEST_F(Cli, ModelShowEveryPresetAndAFile) {

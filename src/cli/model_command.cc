@@ -29,8 +29,8 @@ struct ModelShowOptions {
   bool json = false;
 };
 
-nlohmann::json Derived(const model::RobotModel& m) {
-  const model::DerivedQuantities d = model::Derive(m.parameters);
+nlohmann::json Derived(const model::Parameters& p) {
+  const model::DerivedQuantities d = model::Derive(p);
   return {
       {"total_mass", d.total_mass},
       {"mass_ratio", d.mass_ratio},
@@ -46,12 +46,34 @@ nlohmann::json Derived(const model::RobotModel& m) {
   };
 }
 
+nlohmann::json ParametersJson(const model::Parameters& p) {
+  nlohmann::json params = nlohmann::json::object();
+  for (const auto& f : model::ParameterFields()) params[f.name] = p.*f.member;
+  return params;
+}
+
+std::string LawsVerdict(const model::Parameters& p) {
+  const std::string problem = model::TargetDynamicsProblem(p);
+  return problem.empty() ? "usable" : problem;
+}
+
+void PrintDerived(const nlohmann::json& derived, const std::string& indent) {
+  std::cout << fmt::format("{}total mass            {:.6g} kg (m1/m2 = {:.4g})\n", indent, derived["total_mass"].get<double>(),
+                           derived["mass_ratio"].get<double>());
+  std::cout << fmt::format("{}reach l1 + l2         {:.6g} m\n", indent, derived["reach"].get<double>());
+  std::cout << fmt::format("{}det M over theta2     [{:.6g}, {:.6g}] kg^2*m^4 (positive: M is SPD)\n", indent,
+                           derived["det_M_min"].get<double>(), derived["det_M_max"].get<double>());
+  std::cout << fmt::format("{}m11/2 - m12           {:.6g} kg*m^2, constant in theta2 (eq. 6 needs != 0)\n", indent,
+                           derived["controllability_m11_half_minus_m12"].get<double>());
+  std::cout << fmt::format("{}n12 + n22/2 hanging   {:.6g} 1/(kg*m^2)\n", indent,
+                           derived["controllability_gain_hanging"].get<double>());
+  std::cout << fmt::format("{}straight-arm pendulum {:.6g} rad/s\n", indent, derived["pendulum_frequency_straight"].get<double>());
+}
+
 int Show(const ModelShowOptions& o) {
   const model::RobotModel m = LoadModelFor("MODEL", o.model);
-  const nlohmann::json derived = Derived(m);
+  const nlohmann::json derived = Derived(m.parameters);
   if (o.json) {
-    nlohmann::json params = nlohmann::json::object();
-    for (const auto& f : model::ParameterFields()) params[f.name] = m.parameters.*f.member;
     nlohmann::json limits = nlohmann::json::object();
     for (const auto& f : model::LimitFields()) limits[f.name] = m.limits.*f.member;
     nlohmann::json units = nlohmann::json::object();
@@ -59,13 +81,17 @@ int Show(const ModelShowOptions& o) {
     for (const auto& f : model::LimitFields()) units[std::string("limits.") + f.name] = std::string(UnitName(f.unit));
     nlohmann::json provenance = nlohmann::json::object();
     for (const auto& [key, text] : m.provenance) provenance[key] = text;
-    const nlohmann::json out = {{"model", m.name}, {"source", m.source}, {"description", m.description},
-                                {"provenance", provenance},
-                                {"parameters", params}, {"limits", limits}, {"units", units},
-                                {"derived", derived},
-                                {"target_dynamics_laws", model::TargetDynamicsProblem(m.parameters).empty()
-                                                             ? "usable"
-                                                             : model::TargetDynamicsProblem(m.parameters)}};
+    nlohmann::json out = {{"model", m.name}, {"source", m.source}, {"description", m.description},
+                          {"provenance", provenance},
+                          {"parameters", ParametersJson(m.parameters)}, {"limits", limits}, {"units", units},
+                          {"derived", derived},
+                          {"target_dynamics_laws", LawsVerdict(m.parameters)}};
+    // The other arm on the pivot: its own parameters, or (null) the same ones.
+    out["pivot_b"] = nullptr;
+    if (m.pivot_b) {
+      out["pivot_b"] = {{"parameters", ParametersJson(*m.pivot_b)}, {"derived", Derived(*m.pivot_b)},
+                        {"target_dynamics_laws", LawsVerdict(*m.pivot_b)}};
+    }
     std::cout << out.dump(2) << "\n";
     return 0;
   }
@@ -75,26 +101,38 @@ int Show(const ModelShowOptions& o) {
     std::cout << "provenance:\n";
     for (const auto& [key, text] : m.provenance) std::cout << fmt::format("  {}: {}\n", key, text);
   }
-  std::cout << "parameters:\n";
+  // The optional terms only when one of the pivots has them; arm B's column only when it differs.
+  const auto any_on = [&](const model::ParameterField& f) {
+    return m.parameters.*f.member != 0.0 || (m.pivot_b && *m.pivot_b.*f.member != 0.0);
+  };
+  std::vector<std::string> off;
+  std::cout << (m.pivot_b ? "parameters:   arm A holds   arm B holds\n" : "parameters:\n");
   for (const auto& f : model::ParameterFields()) {
-    std::cout << fmt::format("  {:<4} {:>10.6g} {:<10} {}\n", f.name, m.parameters.*f.member, UnitName(f.unit), f.meaning);
+    if (f.optional && !any_on(f)) {
+      off.emplace_back(f.name);
+      continue;
+    }
+    const std::string b = m.pivot_b ? fmt::format(" {:>12.6g}", *m.pivot_b.*f.member) : "";
+    std::cout << fmt::format("  {:<4} {:>10.6g}{} {:<10} {}\n", f.name, m.parameters.*f.member, b, UnitName(f.unit), f.meaning);
   }
+  if (!off.empty()) std::cout << fmt::format("  ({}: off)\n", fmt::join(off, ", "));
+  if (!m.pivot_b) std::cout << "  (with arm B on the pivot: the same parameters, as for a robot symmetric about its elbow)\n";
   std::cout << "limits:\n";
   for (const auto& f : model::LimitFields()) {
+    if (f.optional && m.limits.*f.member == 0.0) continue;
     std::cout << fmt::format("  {:<12} {:>10.6g} {:<6} {}\n", f.name, m.limits.*f.member, UnitName(f.unit), f.meaning);
   }
-  std::cout << "derived:\n";
-  std::cout << fmt::format("  total mass            {:.6g} kg (m1/m2 = {:.4g})\n", derived["total_mass"].get<double>(),
-                           derived["mass_ratio"].get<double>());
-  std::cout << fmt::format("  reach l1 + l2         {:.6g} m\n", derived["reach"].get<double>());
-  std::cout << fmt::format("  det M over theta2     [{:.6g}, {:.6g}] kg^2*m^4 (positive: M is SPD)\n",
-                           derived["det_M_min"].get<double>(), derived["det_M_max"].get<double>());
-  std::cout << fmt::format("  m11/2 - m12           {:.6g} kg*m^2, constant in theta2 (eq. 6 needs != 0)\n",
-                           derived["controllability_m11_half_minus_m12"].get<double>());
-  std::cout << fmt::format("  n12 + n22/2 hanging   {:.6g} 1/(kg*m^2)\n", derived["controllability_gain_hanging"].get<double>());
-  std::cout << fmt::format("  straight-arm pendulum {:.6g} rad/s\n", derived["pendulum_frequency_straight"].get<double>());
-  if (const std::string problem = model::TargetDynamicsProblem(m.parameters); !problem.empty()) {
-    std::cout << fmt::format("the target-dynamics laws (ladder, swing-up) cannot use this model: {}\n", problem);
+  std::cout << (m.pivot_b ? "derived (arm A holds):\n" : "derived:\n");
+  PrintDerived(derived, "  ");
+  if (m.pivot_b) {
+    std::cout << "derived (arm B holds):\n";
+    PrintDerived(Derived(*m.pivot_b), "  ");
+  }
+  for (const auto& [arm, p] : {std::pair{"", &m.parameters}, std::pair{" with arm B on the pivot", m.pivot_b ? &*m.pivot_b : nullptr}}) {
+    if (!p) continue;
+    if (const std::string problem = model::TargetDynamicsProblem(*p); !problem.empty()) {
+      std::cout << fmt::format("the target-dynamics laws (ladder, swing-up) cannot use this model{}: {}\n", arm, problem);
+    }
   }
   return 0;
 }

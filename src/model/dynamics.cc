@@ -190,9 +190,18 @@ void RequirePlausibleState(const State& x, const std::string& source, const std:
 
 DerivedQuantities Derive(const Parameters& p) noexcept {
   const Matrix2 hanging = MassMatrix(p, 0.0);
-  const Matrix2 folded = MassMatrix(p, 0.5 * M_PI);  // det M = A m22 − (m2 l1 lc2 cos θ2)² is largest here
-  const double det0 = hanging(0, 0) * hanging(1, 1) - hanging(0, 1) * hanging(1, 0);
-  const double det_folded = folded(0, 0) * folded(1, 1) - folded(0, 1) * folded(1, 0);
+  const auto det = [](const Matrix2& m) { return m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0); };
+  // det M = A B + m2 l1² I2 + k² sin²(θ2 + δ2) + Ia m11(θ2): without an offset or an armature its
+  // extremes are at θ2 = 0 and π/2; with them, found on a grid of 0.1° (a report, not a bound).
+  double det_min = std::min(det(hanging), det(MassMatrix(p, 0.5 * M_PI)));
+  double det_max = std::max(det(hanging), det(MassMatrix(p, 0.5 * M_PI)));
+  if (p.e2 != 0.0 || p.Ia != 0.0) {
+    for (int i = 0; i < 3600; ++i) {
+      const double d = det(MassMatrix(p, -M_PI + i * (2.0 * M_PI / 3600.0)));
+      det_min = std::min(det_min, d);
+      det_max = std::max(det_max, d);
+    }
+  }
   DerivedQuantities d;
   d.total_mass = p.m1 + p.m2;
   d.mass_ratio = p.m1 / p.m2;
@@ -200,10 +209,10 @@ DerivedQuantities Derive(const Parameters& p) noexcept {
   d.m22 = hanging(1, 1);
   d.m11_hanging = hanging(0, 0);
   d.m12_hanging = hanging(0, 1);
-  d.det_min = std::min(det0, det_folded);
-  d.det_max = std::max(det0, det_folded);
+  d.det_min = det_min;
+  d.det_max = det_max;
   d.controllability_numerator = p.ControllabilityNumerator();
-  d.controllability_gain_hanging = d.controllability_numerator / det0;
+  d.controllability_gain_hanging = d.controllability_numerator / det(hanging);
   d.pendulum_frequency_straight = StraightArmPendulumFrequency(p);
   return d;
 }

@@ -143,7 +143,8 @@ struct DerivedQuantities {
   double m22 = 0.0;                  ///< kg·m² (constant)
   double m11_hanging = 0.0;          ///< m11 at θ2 = 0, kg·m²
   double m12_hanging = 0.0;          ///< m12 at θ2 = 0, kg·m²
-  /// The range of det M = m11 m22 − m12² over θ2 (its extremes are at θ2 = 0 and π/2), kg²·m⁴
+  /// The range of det M = m11 m22 − m12² over θ2 (at θ2 = 0 and π/2 for a model without offsets
+  /// or armature, else over a 0.1° grid), kg²·m⁴
   double det_min = 0.0, det_max = 0.0;
   double controllability_numerator = 0.0;  ///< m11/2 − m12, constant in θ2 (eq. 6), kg·m²
   double controllability_gain_hanging = 0.0;  ///< n12 + n22/2 at θ2 = 0, 1/(kg·m²)
