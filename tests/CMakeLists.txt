@@ -171,3 +171,6 @@ brachio_test(identify_test identify_test.cc)
 add_dependencies(identify_test brachio)
 brachio_test(identify_cli_test identify_cli_test.cc)
 add_dependencies(identify_cli_test brachio)
+
+# The drive's lag and torque–speed line, the sensor offsets, in the plant and the runtime.
+brachio_test(drive_terms_test drive_terms_test.cc malloc_guard.cc)

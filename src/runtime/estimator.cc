@@ -36,7 +36,7 @@ const model::State& StateEstimator::Update(const SensorReading& r, double theta2
   }
   last_interval_ = dt;
   since_reading_ = 0.0;
-  const double elbow = o_.encoder_resolution * static_cast<double>(r.elbow_counts);
+  const double elbow = o_.encoder_resolution * static_cast<double>(r.elbow_counts) - o_.encoder_offset;
   // e = θ2 with arm A as the pivot, −θ2 with arm B.
   const double accel = pivot_ == 0 ? theta2_accel : -theta2_accel;
   if (have_previous_) {

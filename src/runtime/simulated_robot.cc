@@ -14,6 +14,8 @@ SimulatedRobotOptions SimulatedRobotOptionsFor(const config::ControllerConfig& c
   o.control_period = 1.0 / config.control_rate;
   o.voltage_limit = plant.limits.voltage;
   o.elbow_speed_limit = plant.limits.elbow_speed;
+  o.no_load_speed = plant.limits.no_load_speed;
+  o.encoder_offset = plant.parameters.o2;
   o.seed = seed;
   return o;
 }
@@ -25,6 +27,18 @@ model::Parameters WithCableDrag(model::Parameters p, double drag) {
   p.d1 += drag;
   return p;
 }
+
+}  // namespace
+
+model::Limits SimulatedRobot::DriveLimits() const noexcept {
+  model::Limits l;
+  l.voltage = o_.voltage_limit;
+  l.elbow_speed = o_.elbow_speed_limit;
+  l.no_load_speed = o_.no_load_speed;
+  return l;
+}
+
+namespace {
 
 sim::IntegratorOptions IntegratorFor(const SimulatedRobotOptions& o) {
   sim::IntegratorOptions i;
@@ -75,6 +89,7 @@ void SimulatedRobot::Settle(int free_bar) noexcept {
 
 void SimulatedRobot::Flip() noexcept {
   x_ = model::SwapArms(x_);
+  swing_.SetDrive(-swing_.drive_voltage());  // θ2' = −θ2: the elbow torque changes sign with it
   pivot_ = 1 - pivot_;
   pivot_bar_ = held_[pivot_];
 }
@@ -89,7 +104,7 @@ SensorReading SimulatedRobot::Sense() noexcept {
   std::normal_distribution<double> noise(0.0, 1.0);
   gyro_bias_ += o_.gyro_drift * std::sqrt(o_.control_period) * noise(rng_);
   r.gyro_rate = rate_a + gyro_bias_ + o_.gyro_noise * noise(rng_);
-  r.elbow_counts = static_cast<std::int32_t>(std::lround(elbow / o_.encoder_resolution));
+  r.elbow_counts = static_cast<std::int32_t>(std::lround((elbow + o_.encoder_offset) / o_.encoder_resolution));
   r.gripper_closed[0] = held_[0] >= 0;
   r.gripper_closed[1] = held_[1] >= 0;
   r.echoed_command = last_command_;
@@ -113,16 +128,20 @@ bool SimulatedRobot::Exchange(const Command& command, SensorReading& reading) no
       if (held_[arm] < 0 && closed_at_[arm] < 0.0) closed_at_[arm] = t_ + o_.close_time;
     }
   }
-  // The drive: e-stop, saturation, and no torque past the speed limit in the direction of motion.
+  // The drive: e-stop, saturation along its torque–speed line, and no torque past the speed
+  // limit in the direction of motion; its lagged torque follows the command even while the arm
+  // cannot move.
   double v = command.enable && std::isfinite(command.voltage) ? command.voltage : 0.0;
-  v = std::clamp(v, -o_.voltage_limit, o_.voltage_limit);
+  const double elbow_rate = x_[3];
+  v = std::clamp(v, -DriveLimits().Available(-1.0, elbow_rate), DriveLimits().Available(1.0, elbow_rate));
   const bool free_swing = !fallen_ && held_[pivot_] >= 0 && held_[1 - pivot_] < 0;
   if (free_swing) {
-    const double elbow_rate = x_[3];
     if (std::abs(elbow_rate) >= o_.elbow_speed_limit && v * elbow_rate > 0.0) v = 0.0;
     model::State x = x_;
     if (swing_.Advance(x, v, dt)) x_ = x;
     else fallen_ = true;  // the plant could not be integrated: report a fault
+  } else {
+    swing_.AdvanceDrive(v, dt);
   }
   t_ += dt;
   // Releases and closings that complete within this tick.

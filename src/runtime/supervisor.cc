@@ -126,6 +126,7 @@ void Supervisor::Configure(const config::ControllerConfig& config, const Supervi
   EstimatorOptions eo;
   eo.control_period = 1.0 / config.control_rate;
   eo.encoder_resolution = options.encoder_resolution;
+  eo.encoder_offset = config.model.parameters.o2;  // arm A's model: the encoder reads θ2 + o2 with arm A on the pivot
 
   estimator_ = StateEstimator(eo);
   pivot_ = 0;
@@ -346,7 +347,8 @@ Command Supervisor::Finish(const Tick& k, double voltage, const SensorReading& r
     SafeStop("the law produced a non-finite voltage", Outcome::kSafeStop, k.t);
   }
   if (phase_ == Phase::kSafeStop || phase_ == Phase::kDone) voltage = 0.0;
-  voltage = std::clamp(voltage, -limits.voltage, limits.voltage);
+  // The drive's torque–speed line, as the plant's actuator applies it (Limits::Available).
+  voltage = std::clamp(voltage, -limits.Available(-1.0, k.x[3]), limits.Available(1.0, k.x[3]));
   peak_voltage_ = std::max(peak_voltage_, std::abs(voltage));
 
   // The elbow acceleration the controller's model expects under this command, for the next

@@ -1,5 +1,7 @@
 #include "brachio/sim/held_voltage_plant.h"
 
+#include <cmath>
+
 #include "brachio/control/voltage_source.h"
 #include "brachio/sim/friction.h"
 #include "hybrid_system_internal.h"
@@ -7,19 +9,29 @@
 namespace brachio::sim {
 namespace {
 
-// A step voltage whose level the plant sets before each interval.
+// The voltage the drive applies over an interval: the held level, or with a lag (Td > 0) the
+// first-order response to it from the carried start, u(t) = v + (u0 − v) e^{−t/Td}.
 class HeldVoltage final : public control::VoltageSource {
  public:
-  double Voltage(double, const State&, const Vector2&) const noexcept override { return volts; }
+  explicit HeldVoltage(double lag) : lag_(lag) {}
+  double Voltage(double t, const State&, const Vector2&) const noexcept override { return At(t); }
   std::string Describe() const override { return "held voltage"; }
-  double volts = 0.0;
+  double At(double t) const noexcept {
+    if (!(lag_ > 0.0)) return volts;
+    return volts + (start - volts) * std::exp(-t / lag_);
+  }
+  double volts = 0.0;  // the level held over the interval
+  double start = 0.0;  // the drive's effective voltage τ/K at the interval's start (with a lag)
+
+ private:
+  double lag_;
 };
 
 }  // namespace
 
 struct HeldVoltagePlant::Impl {
   Impl(const model::Parameters& p, const IntegratorOptions& integrator_options)
-      : plant(p), relevant(FrictionRelevantJoints(plant, source)), system(plant, source, options, relevant),
+      : plant(p), source(p.Td), relevant(FrictionRelevantJoints(plant, source)), system(plant, source, options, relevant),
         integrator(MakeIntegrator(internal::kStateSize, static_cast<int>(system.guards().size()), system,
                                   integrator_options)) {}
 
@@ -40,6 +52,24 @@ HeldVoltagePlant::~HeldVoltagePlant() = default;
 bool HeldVoltagePlant::Advance(model::State& x, double volts, double dt) noexcept {
   Impl& s = *impl_;
   s.source.volts = volts;
+  const bool ok = Integrate(s, x, dt);
+  s.source.start = s.source.At(dt);  // the drive's torque carries on, whatever the arm did
+  return ok;
+}
+
+void HeldVoltagePlant::AdvanceDrive(double volts, double dt) noexcept {
+  impl_->source.volts = volts;
+  impl_->source.start = impl_->source.At(dt);
+}
+
+void HeldVoltagePlant::SetDrive(double u) noexcept {
+  impl_->source.volts = u;
+  impl_->source.start = u;
+}
+
+double HeldVoltagePlant::drive_voltage() const noexcept { return impl_->source.start; }
+
+bool HeldVoltagePlant::Integrate(Impl& s, model::State& x, double dt) noexcept {
   double y[internal::kStateSize] = {x[0], x[1], x[2], x[3], 0.0, 0.0};
   // As Simulate starts: joints at rest are undecided, the others slip with sgn q̇.
   std::array<bool, 2> undecided{{false, false}}, no_stick{{false, false}};

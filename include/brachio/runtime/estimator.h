@@ -3,7 +3,7 @@
 ///
 /// φ_A, the absolute angle of arm A, is the trapezoidal integral of the gyro rate less its
 /// estimated bias, over the real interval between two readings: their robot_time stamps, not an
-/// assumed control period. e = φ_B − φ_A comes from the elbow encoder. With arm A as the pivot,
+/// assumed control period. e = φ_B − φ_A comes from the elbow encoder, less its known offset. With arm A as the pivot,
 /// θ1 = φ_A and θ2 = e; with arm B as the pivot, θ1 = φ_A + e and θ2 = −e (the flipped model).
 /// Rates: φ̇_A is the gyro less the bias, ė an α-β tracker of the encoder angle driven by the
 /// model's predicted acceleration (a plain low-pass would lag: with arm B as the pivot that lag
@@ -25,6 +25,9 @@ namespace brachio::runtime {
 struct EstimatorOptions {
   double control_period = 0.002;       ///< s
   double encoder_resolution = kElbowEncoderResolution;  ///< rad per count
+  /// rad, the elbow encoder's zero as the controller's model knows it (arm A's o2): it reads
+  /// φ_B − φ_A + this, and the estimator subtracts it
+  double encoder_offset = 0.0;
   double alpha = 0.4;                  ///< α-β tracker gains (Benedict–Bordner: β = α²/(2 − α))
   double beta = 0.1;
 };

@@ -11,9 +11,12 @@
 /// sim::HeldVoltagePlant (the simulator's hybrid ODE and exact friction, one integrator kept
 /// across ticks, allocation-free); with none, it has fallen (status fault).
 ///
-/// Actuator: the voltage saturates at the model's limit; at the elbow-speed limit the drive
-/// gives no more torque in the direction of motion. Sensors: gyro rate with a constant bias, a
-/// random-walk drift and white noise; elbow encoder quantised; gripper switches. Grippers
+/// Actuator: the voltage saturates at the model's limit, less the torque–speed line's share in
+/// the direction the elbow turns (model::Limits::Available, when the model has a no-load
+/// speed); at the elbow-speed limit the drive gives no more torque in the direction of motion;
+/// a drive with a lag (Td > 0) carries its torque from tick to tick (sim::HeldVoltagePlant).
+/// Sensors: gyro rate with a constant bias, a random-walk drift and white noise; elbow encoder
+/// quantised, reading φ_B − φ_A + its offset; gripper switches. Grippers
 /// release a random 0.08–0.1 s after the open command and take a closing time to close, when
 /// they grab a bar within the grab radius. An optional cable drag on the pivot joint is a
 /// disturbance the controller does not model. Everything random is seeded.
@@ -38,6 +41,11 @@ struct SimulatedRobotOptions {
   double grab_radius = 0.03;         ///< m, a closing gripper grabs a bar this near
   double voltage_limit = 10.0;       ///< V, drive saturation
   double elbow_speed_limit = 12.566; ///< rad/s, drive speed limit
+  /// rad/s, the torque–speed line's no-load speed (model::Limits::no_load_speed; 0: none)
+  double no_load_speed = 0.0;
+  /// rad, the elbow encoder's zero: it reads φ_B − φ_A + this (arm A's model's o2: with arm A
+  /// on the pivot the encoder reads θ2 + o2, with arm B −θ2' + o2, i.e. θ2' + o2' with o2' = −o2)
+  double encoder_offset = 0.0;
   double gyro_bias = 0.005;          ///< rad/s
   double gyro_noise = 0.002;         ///< rad/s, standard deviation per sample
   double gyro_drift = 0.0005;        ///< rad/s per sqrt(s), bias random walk
@@ -88,6 +96,8 @@ class SimulatedRobot final : public RobotInterface {
   void Settle(int free_bar) noexcept;
   void Flip() noexcept;
   SensorReading Sense() noexcept;
+  /// The drive's limits from the options (model::Limits::Available applies its torque–speed line).
+  model::Limits DriveLimits() const noexcept;
 
   model::Parameters plant_;
   sim::HeldVoltagePlant swing_;  ///< the plant between commands (after plant_: it is built from it)
