@@ -307,3 +307,69 @@ TEST(DriveOffsets, TheEstimatorSubtractsTheEncoderOffsetItKnows) {
 }
 
 }  // namespace
+
+namespace {
+
+// --- 4. what the laws can and cannot do ----------------------------------------------------------
+
+model::RobotModel WithArmatureAndOffsets() {
+  model::RobotModel m = model::LoadModel("table1");
+  model::Parameters& p = m.parameters;
+  p.Ia = 0.3 * (p.m2 * p.lc2 * p.lc2 + p.I2);  // 30 % of m22
+  p.e1 = 0.0058;                               // AcroMonk's centres of mass off the axes (model import)
+  p.e2 = 0.0088;
+  return m;
+}
+
+// The ladder's ω for `m` at 0.6 m, as a config for a controller whose model is `m`.
+cfg::ControllerConfig RedesignedFor(const model::RobotModel& m) {
+  cfg::ControllerConfig c = Table1Config();
+  const brachio::design::LadderDesign d =
+      brachio::design::DesignLadder(brachio::design::LadderProblemFor(m, kSpacing), {});
+  EXPECT_TRUE(d.report.converged()) << d.report.message;
+  c.model = m;
+  for (cfg::Rung& r : c.rungs) r.omega = d.omega;
+  return c;
+}
+
+// The laws take M and N from model::Terms: a controller model with the plant's armature (30 % of
+// m22) and centre-of-mass offsets (5.8, 8.8 mm) cancels them, and the ladder redesigned on it
+// (ω 3.3233 rad/s against table1's 3.3588) completes three rungs for seeds 1–3; the nominal design
+// on the same plant does not reach its first bar (closest approach measured ~101 mm; asserted
+// > 50 mm).
+TEST(DriveLaws, ALawThatKnowsTheArmatureAndOffsetsCancelsThem) {
+  const model::RobotModel plant = WithArmatureAndOffsets();
+  const cfg::ControllerConfig knows = RedesignedFor(plant);
+  for (std::uint64_t seed : {1, 2, 3}) {
+    const Observed k = RunTaskObserved(knows, plant, 3, seed);
+    const Observed u = RunTaskObserved(Table1Config(), plant, 3, seed);
+    std::printf("[measured] Ia 30 %% of m22, e 5.8/8.8 mm, seed %d: redesigned (omega %.6f) %s, %d rungs, closest %s; "
+                "nominal (omega %.6f) %s, %d rungs, closest %s\n",
+                static_cast<int>(seed), knows.rungs[0].omega, k.reason.c_str(), k.rungs, Misses(k).c_str(),
+                Table1Config().rungs[0].omega, u.reason.c_str(), u.rungs, Misses(u).c_str());
+    EXPECT_EQ(k.outcome, rt::Outcome::kCompleted) << k.reason;
+    EXPECT_EQ(k.rungs, 3);
+    EXPECT_NE(u.outcome, rt::Outcome::kCompleted);
+    EXPECT_EQ(u.rungs, 0);
+    EXPECT_GT(u.worst_miss, 0.05);
+  }
+}
+
+// The laws command v, not τ: a lag they do not know is not compensated. On table1 (a swing of
+// π/ω ≈ 0.94 s) the ladder still completes three rungs with Td = 5 and 20 ms; the 30 and 40 ms
+// results are printed (measured: 30 ms times out on its second swing).
+TEST(DriveLaws, TheLadderCapturesThroughAnUncompensatedLagOf5And20ms) {
+  for (double lag : {0.005, 0.02, 0.03, 0.04}) {
+    model::RobotModel plant = model::LoadModel("table1");
+    plant.parameters.Td = lag;
+    const Observed o = RunTaskObserved(Table1Config(), plant, 3);
+    std::printf("[measured] Td %g ms, no compensation: %s, %d rungs, closest %s\n", lag * 1e3, o.reason.c_str(), o.rungs,
+                Misses(o).c_str());
+    if (lag <= 0.02) {
+      EXPECT_EQ(o.outcome, rt::Outcome::kCompleted) << lag << ": " << o.reason;
+      EXPECT_EQ(o.rungs, 3);
+    }
+  }
+}
+
+}  // namespace
