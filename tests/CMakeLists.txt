@@ -174,3 +174,5 @@ add_dependencies(identify_cli_test brachio)
 
 # The drive's lag and torque–speed line, the sensor offsets, in the plant and the runtime.
 brachio_test(drive_terms_test drive_terms_test.cc malloc_guard.cc)
+# The drive's terms and the centre-of-mass offsets in the export, the cross-check and the import.
+brachio_test(drive_interop_test drive_interop_test.cc)

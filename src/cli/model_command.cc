@@ -113,6 +113,7 @@ struct ModelImportOptions {
   std::string name;
   std::string notice;
   std::string output;
+  bool model_com_offsets = false;
   bool json = false;
   std::string command_line;
 };
@@ -184,6 +185,7 @@ int Import(const ModelImportOptions& o) {
   }
   if (!o.base.empty()) opt.base = LoadModelFor("--base", o.base);
   opt.name = o.name;
+  opt.model_com_offsets = o.model_com_offsets;
   opt.command_line = o.command_line;
   RequireOutputDirectory(o.output, "-o");
   const std::string notice = o.notice.empty() ? std::string() : NoticeComments(o.notice, o.urdf);
@@ -217,7 +219,8 @@ int Import(const ModelImportOptions& o) {
   for (const auto* l : {&r.link1, &r.link2}) {
     std::cout << fmt::format("  link {}: {} kg, length {:.6f} m, lc {:.6f} m, inertia {:.6g} kg*m^2 ({})\n",
                              l == &r.link1 ? 1 : 2, l->mass, l->length, l->lc, l->inertia, fmt::join(l->links, " + "));
-    std::cout << fmt::format("          centre of mass {:+.6f} m off the link axis (not modelled)\n", l->com_offset);
+    std::cout << fmt::format("          centre of mass {:+.6f} m off the link axis ({})\n", l->com_offset,
+                             o.model_com_offsets ? "modelled: e1, e2" : "not modelled: --model-com-offsets models it");
   }
   std::cout << fmt::format("  the offsets leave out up to {:.4f} N*m of gravity torque ({:.2f} % of the largest) and "
                            "change the coupling m2*l1*lc2 by up to {:.2f} %\n",
@@ -300,6 +303,8 @@ Runner AddModelCommand(CLI::App& app, const std::string& command_line) {
   import->add_option("--name", imp->name, "the model's name (default: the URDF robot's)");
   import->add_option("--notice", imp->notice, "a licence file copied as comments at the top of the model file");
   import->add_option("-o,--output", imp->output, "the model file to write (YAML)")->required();
+  import->add_flag("--model-com-offsets", imp->model_com_offsets,
+                   "model each centre of mass off its link axis (e1, e2) instead of reporting it and leaving it out");
   import->add_flag("--json", imp->json, "print the reduction as JSON");
 
   auto exp = std::make_shared<ModelExportOptions>();

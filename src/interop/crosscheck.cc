@@ -167,6 +167,9 @@ Setup PrepareSetup(const model::RobotModel& model, const CrosscheckOptions& o) {
   s.count = SampleCount(o);
   s.model = model;
   if (!o.coulomb) s.model.parameters.c1 = s.model.parameters.c2 = 0.0;
+  // Both engines compare eq. (7), armature and centre-of-mass offsets included; the drive's lag
+  // is a state of the runtime's plant (sim::HeldVoltagePlant), not of brachio's simulator.
+  s.model.parameters.Td = 0.0;
   const model::Parameters& p = s.model.parameters;
   s.source = o.voltage ? o.voltage : std::make_shared<control::ZeroVoltage>();
   s.initial = o.initial.empty() ? DefaultCrosscheckStates(p) : o.initial;
@@ -180,7 +183,7 @@ Setup PrepareSetup(const model::RobotModel& model, const CrosscheckOptions& o) {
 }
 
 // MuJoCo's plant of the model exported to MJCF at the step, without limits, with the options'
-// centre-of-mass offsets. Throws what MuJoCo's loader throws.
+// centre-of-mass offsets added to the model's own. Throws what MuJoCo's loader throws.
 std::unique_ptr<MujocoPlant> LoadMujoco(const model::RobotModel& m, const CrosscheckOptions& o) {
   ExportOptions eo;
   eo.timestep = o.step;

@@ -448,6 +448,10 @@ void SetParameters(const Chain& c, const UrdfImportOptions& o, UrdfImport& out) 
   p.l2 = out.link2.length;
   p.lc1 = out.link1.lc;
   p.lc2 = out.link2.lc;
+  if (o.model_com_offsets) {
+    p.e1 = out.link1.com_offset;
+    p.e2 = out.link2.com_offset;
+  }
   // Equal links computed through different transforms differ in the last bits; brachio's laws
   // need l1 = l2 (docs/conventions.md), so a difference of rounding is rounding.
   const bool equal_lengths = std::abs(p.l1 - p.l2) <= 1e-12 * p.l1 && p.l1 != p.l2;
@@ -533,7 +537,8 @@ void SetLimits(const urdf::Joint& elbow, const UrdfImportOptions& o, const std::
 // absolute and relative, and the relative error of the coupling term.
 void MeasureLeftOutOffsets(UrdfImport& out) {
   const model::Parameters& p = out.model.parameters;
-  const double o1 = out.link1.com_offset, o2 = out.link2.com_offset;
+  // What the model has of each offset is not left out.
+  const double o1 = out.link1.com_offset - p.e1, o2 = out.link2.com_offset - p.e2;
   out.offset_gravity_torque = p.g * (p.m1 * std::abs(o1) + p.m2 * std::abs(o2));
   const double gravity_scale = p.g * (p.m1 * std::abs(p.lc1) + p.m2 * (p.l1 + std::abs(p.lc2)));
   out.offset_gravity_fraction = gravity_scale > 0.0 ? out.offset_gravity_torque / gravity_scale : 0.0;
@@ -568,11 +573,17 @@ void WriteProvenance(const Chain& c, const UrdfImportOptions& o, const std::stri
                                           c.pivot->name, out.theta1_offset < 0 ? "-" : "+",
                                           std::abs(out.theta1_offset), out.theta2_sign < 0 ? "-" : "", c.elbow->name,
                                           out.theta2_offset < 0 ? "-" : "+", std::abs(out.theta2_offset)));
-  prov.emplace_back("com_offsets",
-                    fmt::format("{:.6f} m (link 1), {:.6f} m (link 2) perpendicular to the link axes, not modelled: "
-                                "up to {:.4f} N*m of gravity torque ({:.2f} % of the largest)",
-                                out.link1.com_offset, out.link2.com_offset, out.offset_gravity_torque,
-                                100.0 * out.offset_gravity_fraction));
+  if (o.model_com_offsets) {
+    prov.emplace_back("com_offsets", fmt::format("{:.6f} m (link 1), {:.6f} m (link 2) perpendicular to the link axes, "
+                                                 "modelled as e1, e2 (--model-com-offsets)",
+                                                 out.link1.com_offset, out.link2.com_offset));
+  } else {
+    prov.emplace_back("com_offsets",
+                      fmt::format("{:.6f} m (link 1), {:.6f} m (link 2) perpendicular to the link axes, not modelled: "
+                                  "up to {:.4f} N*m of gravity torque ({:.2f} % of the largest)",
+                                  out.link1.com_offset, out.link2.com_offset, out.offset_gravity_torque,
+                                  100.0 * out.offset_gravity_fraction));
+  }
   for (const auto& [field, where] : out.sources) {
     if (field.rfind("limits.", 0) == 0 || field.size() <= 2) prov.emplace_back("source " + field, where);
   }

@@ -5,7 +5,9 @@
 /// clamp, which brachio's simulator does not apply either) and integrated by MuJoCo's RK4 at a
 /// fixed step; the voltage source is evaluated at every RK4 stage (MuJoCo's control callback),
 /// so a time-varying input costs MuJoCo no order. brachio's reference run uses CVODES Adams at
-/// rtol = atol = 1e-12. Both are sampled at the same instants; the figure is the largest |Δθ1|, |Δθ2|.
+/// rtol = atol = 1e-12. The model's armature (the elbow joint's MJCF `armature`) and centres of
+/// mass off the link axes (the inertial `pos`) are in both; its drive lag Td in neither (brachio's
+/// simulator has none: the lag is the runtime plant's). Both are sampled at the same instants; the figure is the largest |Δθ1|, |Δθ2|.
 /// Coulomb friction is where the engines differ by construction: MuJoCo's `frictionloss` is a
 /// soft constraint (a friction force that grows over a velocity scale set by its solver
 /// impedance), brachio's stick-slip is exact (a stuck joint does not move).
@@ -36,8 +38,8 @@ struct CrosscheckOptions {
   std::shared_ptr<const control::VoltageSource> voltage;  ///< null: zero
   bool coulomb = true;              ///< false: both engines without Coulomb friction
   bool timing = true;
-  /// MuJoCo's model only: the links' centres of mass this far off their axes (m, CCW side
-  /// positive), to measure what an import's projection onto the axes costs.
+  /// MuJoCo's model only: the links' centres of mass this far further off their axes than the
+  /// model's own e1, e2 (m, CCW side positive), to measure what leaving them out costs.
   double com_offset1 = 0.0, com_offset2 = 0.0;
 };
 

@@ -13,8 +13,9 @@
 ///  - l1 is the in-plane distance from the pivot joint to the elbow joint, l2 from the elbow to
 ///    the tip (offsets along n do not enter planar dynamics);
 ///  - each centre of mass is projected onto its link's axis (pivot→elbow, elbow→tip): lc is the
-///    component along it, and the perpendicular component (brachio's model has none) is reported
-///    with the gravity torque it leaves out. It cannot be folded into an angle offset exactly:
+///    component along it; the perpendicular component is the model's e1, e2 with
+///    model_com_offsets, and otherwise left out and reported with the gravity torque it leaves
+///    out. It cannot be folded into an angle offset exactly:
 ///    brachio ties the centre of mass and the gripper of a link to one axis, and a rotation that
 ///    puts the centre of mass on it moves the gripper off it.
 ///  - the angles: θ1 = q1 + θ1_offset, θ2 = s·q2 + θ2_offset, with q the URDF joint positions,
@@ -52,6 +53,9 @@ struct UrdfImportOptions {
   /// URDF has is taken from it unless given here, in which case this one wins.
   std::optional<double> d1, d2, c1, c2, K;
   std::optional<model::RobotModel> base;  ///< fills what neither the URDF nor the above give
+  /// Model the centres of mass off the link axes (Parameters::e1, e2) instead of leaving them
+  /// out and reporting them; off by default (the reduction onto the axes, as before).
+  bool model_com_offsets = false;
   std::string name;                       ///< the model's name (default: the URDF robot's name)
   std::string command_line;               ///< recorded in the provenance
 };
@@ -80,7 +84,7 @@ struct UrdfImport {
   double theta2_offset = 0.0;  ///< θ2 = s q2 + θ2_offset, rad
   double theta2_sign = 1.0;    ///< s
   ReducedLink link1, link2;
-  /// The largest gravity torque the centre-of-mass offsets leave out, g (m1 |o1| + m2 |o2|), N·m,
+  /// The largest gravity torque the centre-of-mass offsets leave out (0 with model_com_offsets), g (m1 |o1| + m2 |o2|), N·m,
   /// and as a fraction of the largest gravity torque about the pivot, g (m1 lc1 + m2 (l1 + lc2)).
   double offset_gravity_torque = 0.0;
   double offset_gravity_fraction = 0.0;
