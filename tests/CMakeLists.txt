@@ -176,3 +176,4 @@ add_dependencies(identify_cli_test brachio)
 brachio_test(drive_terms_test drive_terms_test.cc malloc_guard.cc)
 # The drive's terms and the centre-of-mass offsets in the export, the cross-check and the import.
 brachio_test(drive_interop_test drive_interop_test.cc)
+add_dependencies(drive_interop_test brachio)

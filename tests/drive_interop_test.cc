@@ -14,7 +14,10 @@
 #include "brachio/interop/export.h"
 #include "brachio/interop/urdf_import.h"
 #include "brachio/model/model_io.h"
+#include "cli_harness.h"
 #include "interop/mujoco_adapter_internal.h"
+
+#include <nlohmann/json.hpp>
 
 namespace {
 
@@ -124,6 +127,34 @@ TEST(DriveExport, UrdfOffsetsReadBackWithModelComOffsets) {
   EXPECT_NEAR(modelled.model.parameters.lc1, m.parameters.lc1, 1e-15);
   EXPECT_NEAR(modelled.offset_gravity_torque, 0.0, 1e-15);
   EXPECT_EQ(modelled.model.parameters.Ia, 0.0);  // URDF has none to read
+}
+
+// `brachio model import --model-com-offsets` on AcroMonk's URDF: e1, e2 are its centres of mass
+// off the link axes (−5.815 and +8.817 mm, reported without the flag) and every other parameter is
+// the preset's (the default import, which is unchanged); the cross-check of the imported model
+// against MuJoCo's, whose links carry the same offsets, agrees to 1e-8 rad (measured 1.2e-9 rad;
+// leaving them out of brachio's model differs by 1.06 rad: README, "The centres of mass off the
+// link axes").
+class DriveCli : public brachio::testing::CliTest {};
+
+TEST_F(DriveCli, ImportModelComOffsetsThenCrosscheck) {
+  const std::string urdf = std::string(BRACHIO_SOURCE_DIR) + "/tests/data/acromonk/acromonk.urdf";
+  const auto r = Run({"model", "import", urdf, "--pivot-link", "hook_1", "--elbow-joint", "joint_1", "--tip-frame",
+                      "hook_2", "--model-com-offsets", "-o", "a.yaml"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_NE(r.out.find("modelled: e1, e2"), std::string::npos) << r;
+  const model::RobotModel imported = model::LoadModel((work_ / "a.yaml").string());
+  model::Parameters preset = model::LoadModel("acromonk").parameters;
+  EXPECT_NEAR(imported.parameters.e1, -0.005815, 1e-6);
+  EXPECT_NEAR(imported.parameters.e2, 0.008817, 1e-6);
+  preset.e1 = imported.parameters.e1;
+  preset.e2 = imported.parameters.e2;
+  EXPECT_TRUE(imported.parameters == preset);
+  const auto c = Run({"crosscheck", "a.yaml", "--no-timing", "--json"});
+  ASSERT_EQ(c.exit_code, 0) << c;
+  const double difference = nlohmann::json::parse(c.out)["max_angle_difference"].get<double>();
+  std::printf("[measured] acromonk imported with --model-com-offsets, crosscheck: %.3g rad\n", difference);
+  EXPECT_LT(difference, 1e-8);
 }
 
 }  // namespace

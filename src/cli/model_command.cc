@@ -222,10 +222,12 @@ int Import(const ModelImportOptions& o) {
     std::cout << fmt::format("          centre of mass {:+.6f} m off the link axis ({})\n", l->com_offset,
                              o.model_com_offsets ? "modelled: e1, e2" : "not modelled: --model-com-offsets models it");
   }
-  std::cout << fmt::format("  the offsets leave out up to {:.4f} N*m of gravity torque ({:.2f} % of the largest) and "
-                           "change the coupling m2*l1*lc2 by up to {:.2f} %\n",
-                           r.offset_gravity_torque, 100.0 * r.offset_gravity_fraction,
-                           100.0 * r.offset_coupling_fraction);
+  if (!o.model_com_offsets) {
+    std::cout << fmt::format("  the offsets leave out up to {:.4f} N*m of gravity torque ({:.2f} % of the largest) and "
+                             "change the coupling m2*l1*lc2 by up to {:.2f} %\n",
+                             r.offset_gravity_torque, 100.0 * r.offset_gravity_fraction,
+                             100.0 * r.offset_coupling_fraction);
+  }
   for (const auto& [field, where] : r.sources) std::cout << fmt::format("  {}: {}\n", field, where);
   if (!r.ignored.empty()) std::cout << fmt::format("  not part of the robot: {}\n", fmt::join(r.ignored, ", "));
   return 0;
