@@ -372,4 +372,37 @@ TEST(DriveLaws, TheLadderCapturesThroughAnUncompensatedLagOf5And20ms) {
   }
 }
 
+// A whole ceiling task on a plant with every drive term on (a 10 ms lag, a 12 rad/s no-load speed,
+// a 0.02 rad encoder offset the controller knows): Supervisor::Step and SimulatedRobot::Exchange
+// allocate nothing, as without them (runtime_no_allocation_test), and the task completes.
+TEST(DriveTerms, AWholeTaskWithEveryDriveTermAllocatesNothing) {
+  cfg::ControllerConfig c = Table1Config();
+  c.model.parameters.o2 = 0.02;
+  c.model.limits.no_load_speed = 12.0;
+  model::RobotModel plant = c.model;
+  plant.parameters.Td = 0.01;
+  rt::SupervisorOptions so;
+  so.start = rt::TaskStart::kCeiling;
+  so.rungs = 3;
+  rt::Supervisor sup;
+  sup.Configure(c, so);
+  std::vector<brachio::world::Point> bars = {{0.0, 0.0}};
+  for (int k = 0; k <= 3; ++k) bars.push_back({bars.back().x + kSpacing, 0.0});
+  rt::SimulatedRobot robot(plant.parameters, bars, rt::StartPose::kCeiling, rt::SimulatedRobotOptionsFor(c, plant, 5));
+  rt::Command command;
+  rt::SensorReading reading;
+  bool fresh = robot.Exchange(command, reading);
+  long allocations = 0, ticks = 0;
+  for (; ticks < 30000 && sup.outcome() == rt::Outcome::kRunning; ++ticks) {
+    rt::StepReport report;
+    brachio::testing::AllocationCounter counter;
+    command = sup.Step(static_cast<double>(ticks) * kTick, reading, fresh, report);
+    fresh = robot.Exchange(command, reading);
+    allocations += counter.Stop();
+  }
+  EXPECT_EQ(sup.outcome(), rt::Outcome::kCompleted) << sup.reason();
+  EXPECT_GT(ticks, 1500);
+  EXPECT_EQ(allocations, 0);
+}
+
 }  // namespace
