@@ -108,6 +108,7 @@ TEST(DriveExport, UrdfOffsetsReadBackWithModelComOffsets) {
   EXPECT_NE(urdf.find("<origin xyz=\"0 0.0058 -0.414\""), std::string::npos) << urdf;
   EXPECT_NE(urdf.find("URDF has no armature"), std::string::npos) << urdf;
   EXPECT_NE(urdf.find("Td = 0.005 s"), std::string::npos) << urdf;
+  EXPECT_NE(urdf.find("--torque-constant 1.752 --model-com-offsets"), std::string::npos) << urdf;  // how to read it back
   EXPECT_EQ(interop::ToUrdf(model::LoadModel("table1"), {}).find("armature"), std::string::npos);
   interop::UrdfImportOptions o;
   o.pivot_link = "link1";

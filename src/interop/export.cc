@@ -165,7 +165,7 @@ std::string ToUrdf(const model::RobotModel& m, const ExportOptions& o) {
      hinge axes are x); the joint positions are brachio's theta1 (pivot) and theta2 (elbow), rad.
      The elbow torque constant is K = {K} N*m/V: the effort limit is K times the voltage limit.
      Read back with: brachio model import FILE.urdf --pivot-link link1 --elbow-joint elbow
-       --tip-frame gripper --torque-constant {K}{omissions} -->
+       --tip-frame gripper --torque-constant {K}{com_flag}{omissions} -->
 <robot name="{name}">
   <link name="bar"/>
 {bars}  <link name="link1">
@@ -199,6 +199,7 @@ std::string ToUrdf(const model::RobotModel& m, const ExportOptions& o) {
       fmt::arg("version", Version()), fmt::arg("name", XmlEscaped(m.name)), fmt::arg("bars", bars),
       fmt::arg("inertial1", inertial(p.m1, p.lc1, p.e1, p.I1)),
       fmt::arg("inertial2", inertial(p.m2, p.lc2, p.e2, p.I2)), fmt::arg("omissions", UrdfOmissions(m)),
+      fmt::arg("com_flag", p.e1 != 0.0 || p.e2 != 0.0 ? " --model-com-offsets" : ""),
       fmt::arg("d1", N(p.d1)), fmt::arg("c1", N(c1)), fmt::arg("d2", N(p.d2)), fmt::arg("c2", N(c2)),
       fmt::arg("ml1", N(-p.l1)), fmt::arg("ml2", N(-p.l2)), fmt::arg("lo", N(-m.limits.theta2)),
       fmt::arg("hi", N(m.limits.theta2)), fmt::arg("effort", N(p.K * m.limits.voltage)),

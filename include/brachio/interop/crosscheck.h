@@ -6,8 +6,9 @@
 /// fixed step; the voltage source is evaluated at every RK4 stage (MuJoCo's control callback),
 /// so a time-varying input costs MuJoCo no order. brachio's reference run uses CVODES Adams at
 /// rtol = atol = 1e-12. The model's armature (the elbow joint's MJCF `armature`) and centres of
-/// mass off the link axes (the inertial `pos`) are in both; its drive lag Td in neither (brachio's
-/// simulator has none: the lag is the runtime plant's). Both are sampled at the same instants; the figure is the largest |Δθ1|, |Δθ2|.
+/// mass off the link axes (the inertial `pos`) are in both; its drive lag Td in neither
+/// (brachio's simulator has none: the lag is the runtime plant's). Both are sampled at the same
+/// instants; the figure is the largest |Δθ1|, |Δθ2|.
 /// Coulomb friction is where the engines differ by construction: MuJoCo's `frictionloss` is a
 /// soft constraint (a friction force that grows over a velocity scale set by its solver
 /// impedance), brachio's stick-slip is exact (a stuck joint does not move).

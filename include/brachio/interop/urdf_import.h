@@ -84,8 +84,9 @@ struct UrdfImport {
   double theta2_offset = 0.0;  ///< θ2 = s q2 + θ2_offset, rad
   double theta2_sign = 1.0;    ///< s
   ReducedLink link1, link2;
-  /// The largest gravity torque the centre-of-mass offsets leave out (0 with model_com_offsets), g (m1 |o1| + m2 |o2|), N·m,
-  /// and as a fraction of the largest gravity torque about the pivot, g (m1 lc1 + m2 (l1 + lc2)).
+  /// The largest gravity torque the centre-of-mass offsets leave out, g (m1 |o1| + m2 |o2|), N·m
+  /// (0 with model_com_offsets), and as a fraction of the largest gravity torque about the
+  /// pivot, g (m1 lc1 + m2 (l1 + lc2)).
   double offset_gravity_torque = 0.0;
   double offset_gravity_fraction = 0.0;
   /// The coupling term m2 l1 lc2 cos θ2 of M and B becomes m2 l1 |c2| cos(θ2 + β2) with

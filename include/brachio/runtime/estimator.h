@@ -3,8 +3,9 @@
 ///
 /// φ_A, the absolute angle of arm A, is the trapezoidal integral of the gyro rate less its
 /// estimated bias, over the real interval between two readings: their robot_time stamps, not an
-/// assumed control period. e = φ_B − φ_A comes from the elbow encoder, less its known offset. With arm A as the pivot,
-/// θ1 = φ_A and θ2 = e; with arm B as the pivot, θ1 = φ_A + e and θ2 = −e (the flipped model).
+/// assumed control period. e = φ_B − φ_A comes from the elbow encoder, less its known offset.
+/// With arm A as the pivot, θ1 = φ_A and θ2 = e; with arm B as the pivot, θ1 = φ_A + e and
+/// θ2 = −e (the flipped model).
 /// Rates: φ̇_A is the gyro less the bias, ė an α-β tracker of the encoder angle driven by the
 /// model's predicted acceleration (a plain low-pass would lag: with arm B as the pivot that lag
 /// enters θ̇1 too). Whenever both hands hold bars the geometry fixes the pose, so the integral is
