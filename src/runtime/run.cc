@@ -325,7 +325,7 @@ RunResult RunSimulatedTask(const config::ControllerConfig& config, const Supervi
   Supervisor supervisor;
   supervisor.Configure(config, task);
   RequirePlantFits(config, task.rungs, plant, plant_source);
-  SimulatedRobot simulated(plant.parameters, TaskBars(config, task.rungs), task.start, robot);
+  SimulatedRobot simulated(plant, TaskBars(config, task.rungs), task.start, robot);
   RunResult result = RunTask(supervisor, config, simulated, options);
   result.fallen = simulated.fallen();
   return result;

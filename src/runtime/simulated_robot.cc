@@ -34,10 +34,13 @@ sim::IntegratorOptions IntegratorFor(const SimulatedRobotOptions& o) {
 
 }  // namespace
 
-SimulatedRobot::SimulatedRobot(const model::Parameters& plant, std::vector<world::Point> bars, StartPose start,
-                               const SimulatedRobotOptions& options)
-    : plant_(WithCableDrag(plant, options.cable_drag)), swing_(plant_, IntegratorFor(options)), bars_(std::move(bars)),
-      o_(options), rng_(options.seed) {
+SimulatedRobot::SimulatedRobot(const model::Parameters& pivot_a, const model::Parameters& pivot_b,
+                               std::vector<world::Point> bars, StartPose start, const SimulatedRobotOptions& options)
+    : plants_{WithCableDrag(pivot_a, options.cable_drag), WithCableDrag(pivot_b, options.cable_drag)},
+      swing_a_(plants_[0], IntegratorFor(options)),
+      swing_b_(plants_[1] == plants_[0] ? nullptr
+                                        : std::make_unique<sim::HeldVoltagePlant>(plants_[1], IntegratorFor(options))),
+      bars_(std::move(bars)), o_(options), rng_(options.seed) {
   gyro_bias_ = o_.gyro_bias;
   if (start == StartPose::kCeiling) {
     pivot_ = 0;
@@ -55,7 +58,7 @@ SimulatedRobot::SimulatedRobot(const model::Parameters& plant, std::vector<world
 }
 
 model::Vector2 SimulatedRobot::FreeGripperPosition() const noexcept {
-  return model::AsVector(bars_[static_cast<std::size_t>(pivot_bar_)]) + model::GripperPosition(plant_, x_.head<2>());
+  return model::AsVector(bars_[static_cast<std::size_t>(pivot_bar_)]) + model::GripperPosition(Plant(), x_.head<2>());
 }
 
 bool SimulatedRobot::Truth(RobotTruth& truth) const noexcept {
@@ -70,7 +73,7 @@ bool SimulatedRobot::Truth(RobotTruth& truth) const noexcept {
 
 void SimulatedRobot::Settle(int free_bar) noexcept {
   // Both grippers on bars: the arm is held at the two-bar pose, elbow below, at rest.
-  x_ = model::TwoBarPose(plant_, model::AsVector(bars_[static_cast<std::size_t>(free_bar)] - bars_[static_cast<std::size_t>(pivot_bar_)]));
+  x_ = model::TwoBarPose(Plant(), model::AsVector(bars_[static_cast<std::size_t>(free_bar)] - bars_[static_cast<std::size_t>(pivot_bar_)]));
 }
 
 void SimulatedRobot::Flip() noexcept {
@@ -121,7 +124,7 @@ bool SimulatedRobot::Exchange(const Command& command, SensorReading& reading) no
     const double elbow_rate = x_[3];
     if (std::abs(elbow_rate) >= o_.elbow_speed_limit && v * elbow_rate > 0.0) v = 0.0;
     model::State x = x_;
-    if (swing_.Advance(x, v, dt)) x_ = x;
+    if (Swing().Advance(x, v, dt)) x_ = x;
     else fallen_ = true;  // the plant could not be integrated: report a fault
   }
   t_ += dt;
@@ -153,7 +156,7 @@ bool SimulatedRobot::Exchange(const Command& command, SensorReading& reading) no
         }
         if (nearest >= 0) {
           ++grasps_;
-          last_grasp_speed_ = model::GripperVelocity(plant_, x_).norm();  // before the bar stops it
+          last_grasp_speed_ = model::GripperVelocity(Plant(), x_).norm();  // before the bar stops it
           held_[arm] = nearest;
           Settle(nearest);
         }

@@ -61,18 +61,17 @@ void RequirePlantFits(const config::ControllerConfig& config, int rungs, const m
 
 namespace {
 
-// The ladder laws of a task: one per task swing on a listed ladder (the swing's rung, its centre
-// from its bars), one per config rung an arm uses on a regular one. Refuses a rung for an arm
-// that does not pivot in its swing.
+// The ladder laws of a task, each cancelling the model of the arm that pivots in its swing: one
+// per task swing on a listed ladder (the swing's rung, its centre from its bars), one per arm on
+// a regular one. Refuses a rung for an arm that does not pivot in its swing.
 std::vector<std::unique_ptr<control::Law>> LadderLaws(const config::ControllerConfig& config,
                                                       const SupervisorOptions& options) {
   std::vector<std::unique_ptr<control::Law>> laws;
   if (config.ladder.regular()) {
-    // One law per config rung an arm uses (ValidateRungs: one for both arms, or one per arm).
-    laws.resize(config.rungs.size());
+    // One law per arm: its config rung (ValidateRungs: one for both arms, or one per arm) with
+    // the model of that arm on the pivot.
     for (int arm = 0; arm < 2; ++arm) {
-      const std::size_t i = config.RungFor(0, arm);
-      if (!laws[i]) laws[i] = config::MakeLaw(config.RungLaw(0, arm), config.model.parameters);
+      laws.push_back(config::MakeLaw(config.RungLaw(0, arm), config.model.ForPivot(arm)));
     }
     return laws;
   }
@@ -87,7 +86,7 @@ std::vector<std::unique_ptr<control::Law>> LadderLaws(const config::ControllerCo
                                    options.start == TaskStart::kCeiling ? "the ceiling" : "hanging", arm == 0 ? "A" : "B",
                                    s + 1, config.RungFor(s, arm), NameOf(rung_arm)));
     }
-    laws.push_back(config::MakeLaw(config.RungLaw(s, arm), config.model.parameters));
+    laws.push_back(config::MakeLaw(config.RungLaw(s, arm), config.model.ForPivot(arm)));
   }
   return laws;
 }
@@ -121,7 +120,7 @@ void Supervisor::Configure(const config::ControllerConfig& config, const Supervi
       config::Validate(law, config.model, kTaskSource, fmt::format("law.{}.", config::LawKindName(law)));
     }
     if (const config::Kick* k = config::KickOf(law)) kick_ = *k;
-    swingup_law_ = config::MakeLaw(law, config.model.parameters);
+    swingup_law_ = config::MakeLaw(law, config.model.ForPivot(PivotArmOfSwingUp()));
   }
   EstimatorOptions eo;
   eo.control_period = 1.0 / config.control_rate;
@@ -148,7 +147,7 @@ void Supervisor::Configure(const config::ControllerConfig& config, const Supervi
 }
 
 const control::Law* Supervisor::LadderLaw() const noexcept {
-  const std::size_t i = config_.ladder.regular() ? config_.RungFor(LadderSwing(), pivot_) : LadderSwing();
+  const std::size_t i = config_.ladder.regular() ? static_cast<std::size_t>(pivot_) : LadderSwing();
   return rung_laws_[std::min(i, rung_laws_.size() - 1)].get();
 }
 
@@ -159,7 +158,7 @@ const config::Rung& Supervisor::LadderRung() const noexcept {
 model::State Supervisor::TwoBarPose(std::size_t pivot) const noexcept {
   // The pose the design started the swing from: the same offsets (world::RungSwing).
   const world::Point rear = world::RungSwing(config_.ladder, pivot - 1).RearOffset();
-  return model::TwoBarPose(config_.model.parameters, model::AsVector(rear));
+  return model::TwoBarPose(PivotModel(), model::AsVector(rear));
 }
 
 model::Vector2 Supervisor::SignOf(const model::State& x) const noexcept {
@@ -175,7 +174,7 @@ model::Vector2 Supervisor::BreakawaySign(const Tick& k) const noexcept {
   // needs a breakaway). The sign is then the direction each joint is about to move: that of its
   // acceleration under the law's command without friction compensation.
   const double voltage = k.ladder->Voltage(k.x, model::Vector2::Zero());
-  const model::Vector2 a = model::ForwardDynamics(config_.model.parameters, k.x, voltage, model::Vector2::Zero());
+  const model::Vector2 a = model::ForwardDynamics(PivotModel(), k.x, voltage, model::Vector2::Zero());
   const auto sgn = [](double v) { return v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0); };
   return model::Vector2(sgn(a[0]), sgn(a[1]));
 }
@@ -352,7 +351,7 @@ Command Supervisor::Finish(const Tick& k, double voltage, const SensorReading& r
   // The elbow acceleration the controller's model expects under this command, for the next
   // estimator update (zero while both hands hold: the arm cannot move).
   predicted_elbow_accel_ =
-      Swinging(phase_) ? model::ForwardDynamics(config_.model.parameters, k.x, voltage, k.sign)[1] : 0.0;
+      Swinging(phase_) ? model::ForwardDynamics(PivotModel(), k.x, voltage, k.sign)[1] : 0.0;
   if (!std::isfinite(predicted_elbow_accel_)) predicted_elbow_accel_ = 0.0;
 
   Command c;
@@ -391,8 +390,8 @@ Command Supervisor::Step(double t, const SensorReading& reading, bool fresh, Ste
   // Capture: the estimated gripper, moved on by its estimated velocity over the gripper's
   // closing time, within the capture tolerance of the bar ahead (its offset from the pivot).
   const model::Vector2 target = model::AsVector(world::SwingFrom(config_.ladder, bar_).TargetOffset());
-  const model::Vector2 gripper = model::GripperPosition(config_.model.parameters, k.x.head<2>());
-  const model::Vector2 velocity = model::GripperVelocity(config_.model.parameters, k.x);
+  const model::Vector2 gripper = model::GripperPosition(PivotModel(), k.x.head<2>());
+  const model::Vector2 velocity = model::GripperVelocity(PivotModel(), k.x);
   report.gripper_distance = (gripper - target).norm();
   report.gripper_speed = k.gripper_speed = velocity.norm();
   k.closing_distance = (gripper + o_.gripper_close_time * velocity - target).norm();

@@ -3,7 +3,9 @@
 ///
 /// World: bars as points (x ahead, y up, m) in the frame of world/ladder.h. The arm whose gripper
 /// holds the pivot bar is link 1 of the model; when the pivot releases while the other gripper
-/// holds, the roles swap ("flipped over", the same model, sec. 4.3), with the coordinate map
+/// holds, the roles swap and the plant goes on with the parameters of the arm now on the pivot
+/// (model::RobotModel::ForPivot: the same ones for both, the paper's "flipped over" robot of
+/// sec. 4.3, unless the model has a pivot_b), with the coordinate map
 ///   θ1' = θ1 + θ2 + π (wrapped to (−π, π]),  θ2' = −θ2,  θ̇1' = θ̇1 + θ̇2,  θ̇2' = −θ̇2,
 /// which keeps every point of the arm where it is (derived: the new link 1 is the old link 2
 /// reversed). With both grippers on bars the arm cannot move and is held at the two-bar pose;
@@ -19,6 +21,7 @@
 /// disturbance the controller does not model. Everything random is seeded.
 
 #include <cstdint>
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -63,9 +66,19 @@ SimulatedRobotOptions SimulatedRobotOptionsFor(const config::ControllerConfig& c
 class SimulatedRobot final : public RobotInterface {
  public:
   /// `bars`: in the order of travel (TaskBars): from the ceiling the robot holds bars 0 and 1
-  /// (the pivot on bar 1), hanging it hangs from bar 0.
+  /// (the pivot on bar 1), hanging it hangs from bar 0. `pivot_a`, `pivot_b`: the plant's
+  /// two-link parameters with arm A, arm B on the pivot (model::RobotModel::ForPivot). Both
+  /// plants are built here, so an arm swap allocates nothing; equal parameters share one.
+  SimulatedRobot(const model::Parameters& pivot_a, const model::Parameters& pivot_b, std::vector<world::Point> bars,
+                 StartPose start, const SimulatedRobotOptions& options);
+  /// The same robot for both pivots (the paper's "flipped over" robot).
   SimulatedRobot(const model::Parameters& plant, std::vector<world::Point> bars, StartPose start,
-                 const SimulatedRobotOptions& options);
+                 const SimulatedRobotOptions& options)
+      : SimulatedRobot(plant, plant, std::move(bars), start, options) {}
+  /// Both pivots of a robot model (its parameters and its pivot_b).
+  SimulatedRobot(const model::RobotModel& plant, std::vector<world::Point> bars, StartPose start,
+                 const SimulatedRobotOptions& options)
+      : SimulatedRobot(plant.ForPivot(0), plant.ForPivot(1), std::move(bars), start, options) {}
 
   bool Exchange(const Command& command, SensorReading& reading) noexcept override;
   bool Truth(RobotTruth& truth) const noexcept override;
@@ -88,9 +101,13 @@ class SimulatedRobot final : public RobotInterface {
   void Settle(int free_bar) noexcept;
   void Flip() noexcept;
   SensorReading Sense() noexcept;
+  // The parameters and the plant of the arm on the pivot.
+  const model::Parameters& Plant() const noexcept { return plants_[pivot_]; }
+  sim::HeldVoltagePlant& Swing() noexcept { return pivot_ == 1 && swing_b_ ? *swing_b_ : swing_a_; }
 
-  model::Parameters plant_;
-  sim::HeldVoltagePlant swing_;  ///< the plant between commands (after plant_: it is built from it)
+  model::Parameters plants_[2];  ///< with arm A, arm B on the pivot
+  sim::HeldVoltagePlant swing_a_;  ///< the plant between commands with arm A on the pivot (after plants_: built from it)
+  std::unique_ptr<sim::HeldVoltagePlant> swing_b_;  ///< with arm B on it; empty when both pivots are the same
   std::vector<world::Point> bars_;
   SimulatedRobotOptions o_;
   model::State x_ = model::State::Zero();

@@ -208,6 +208,11 @@ class Supervisor {
   const config::Rung& LadderRung() const noexcept;
   // The two-bar pose with the pivot on bar `pivot` and the free gripper on bar `pivot` - 1.
   model::State TwoBarPose(std::size_t pivot) const noexcept;
+  // The controller's two-link parameters with the current pivot arm on the bar: what the law,
+  // the estimator's prediction, the two-bar pose and the capture prediction take this swing.
+  const model::Parameters& PivotModel() const noexcept { return config_.model.ForPivot(pivot_); }
+  // The arm on the pivot during a swing-up from hanging: arm A holds bar 0.
+  static constexpr int PivotArmOfSwingUp() noexcept { return 0; }
   model::Vector2 SignOf(const model::State& x) const noexcept;
   model::Vector2 BreakawaySign(const Tick& k) const noexcept;
 
@@ -215,7 +220,7 @@ class Supervisor {
   SupervisorOptions o_;
   config::Kick kick_;
   double watchdog_ = 0.05;  // the config's
-  // A listed ladder: one per task swing; a regular one: indexed as the config's rungs.
+  // A listed ladder: one per task swing; a regular one: one per pivot arm (0 = A, 1 = B).
   std::vector<std::unique_ptr<control::Law>> rung_laws_;
   std::unique_ptr<control::Law> swingup_law_;             // from hanging
   StateEstimator estimator_;
