@@ -89,6 +89,7 @@ brachio_test(runtime_no_allocation_test runtime_no_allocation_test.cc malloc_gua
 brachio_test(uneven_runtime_test uneven_runtime_test.cc)
 add_dependencies(uneven_runtime_test brachio brachio-emulator)
 target_compile_definitions(uneven_runtime_test PRIVATE BRACHIO_EMULATOR="$<TARGET_FILE:brachio-emulator>")
+brachio_test(two_arms_test two_arms_test.cc)
 
 # UDP hardware link: the wire protocol (CRC32, layout, round trips, rejection); UdpRobot in
 # process; brachio-emulator + `brachio run --robot udp://` end to end over loopback.

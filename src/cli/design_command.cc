@@ -96,6 +96,7 @@ int PrintLadder(const design::DesignProblem& p, const design::ProblemModels& m, 
       nlohmann::json rows = nlohmann::json::array();
       for (std::size_t i = 0; i < r.designs.size(); ++i) {
         rows.push_back(design::LadderDesignJson(r.designs[i], r.problems[i], m.plant.name));
+        if (i < r.arms.size() && r.arms[i] != config::RungArm::kEither) rows.back()["arm"] = NameOf(r.arms[i]);
       }
       nlohmann::json bars = nlohmann::json::array();
       for (const world::Point& b : r.ladder.bars()) bars.push_back({{"x", b.x}, {"y", b.y}});
@@ -118,7 +119,9 @@ int PrintLadder(const design::DesignProblem& p, const design::ProblemModels& m, 
                   ? fmt::format("d = {:.6g} m after {:.6g} m", r.spacings[i], -rung.rear[0])
                   : fmt::format("rung {}: the bar ({:.4g}, {:+.4g}) m from the pivot, from the bar ({:.4g}, {:+.4g}) m",
                                 i + 1, rung.target[0], rung.target[1], rung.rear[0], rung.rear[1]);
-    std::cout << fmt::format("brachio design ladder: {} on {} ({} condition, controller model {})\n", bars, m.plant.name,
+    const config::RungArm arm = i < r.arms.size() ? r.arms[i] : config::RungArm::kEither;
+    std::cout << fmt::format("brachio design ladder: {} on {}{} ({} condition, controller model {})\n", bars, m.plant.name,
+                             arm == config::RungArm::kEither ? "" : fmt::format(", arm {} on the pivot", NameOf(arm)),
                              design::LadderConditionName(r.conditions[i]), m.controller.name);
     if (d.report.converged()) {
       std::cout << fmt::format("  omega            {:.6f} rad/s (locomotion time pi/omega = {:.4f} s){}\n", d.omega,
@@ -317,6 +320,7 @@ void PrintSwingUp(const design::DesignProblem& p, const design::ProblemModels& m
     j["energy_ratio"] = d.energy_ratio;
     j["omega"] = sp.omega;
     j["ladder_omega"] = s.ladder_omega;
+    if (design::ArmsDiffer(m)) j["ladder_omega_b"] = s.ladder_omega_b;
     j["spacing"] = sp.spacing;
     j["model"] = m.plant.name;
     j["status"] = design::SolverStatusName(d.report.status);
@@ -352,6 +356,10 @@ void PrintSwingUp(const design::DesignProblem& p, const design::ProblemModels& m
                                              : fmt::format("theta_dot = {} rad/s", sp.kick.speed));
   std::cout << fmt::format("  gains            K_e = {:.6g} s/rad^2, R = {:.6g} (E* = {:.4f} rad^2/s^2)\n", d.ke, d.energy_ratio,
                            d.energy_ratio * control::NominalPseudoEnergy(sp.omega));
+  if (design::ArmsDiffer(m)) {
+    std::cout << fmt::format("  ladder           omega {:.6f} rad/s with arm A on the pivot, {:.6f} rad/s with arm B\n",
+                             s.ladder_omega, s.ladder_omega_b);
+  }
   PrintEvaluation(d.evaluation, m.plant.limits);
   PrintLimitMargins(d.evaluation, sp);
   if (p.search) {

@@ -114,6 +114,7 @@ struct ModelImportOptions {
   std::string notice;
   std::string output;
   bool json = false;
+  bool both_arms = false;
   std::string command_line;
 };
 
@@ -184,6 +185,7 @@ int Import(const ModelImportOptions& o) {
   }
   if (!o.base.empty()) opt.base = LoadModelFor("--base", o.base);
   opt.name = o.name;
+  opt.both_arms = o.both_arms;
   opt.command_line = o.command_line;
   RequireOutputDirectory(o.output, "-o");
   const std::string notice = o.notice.empty() ? std::string() : NoticeComments(o.notice, o.urdf);
@@ -197,7 +199,7 @@ int Import(const ModelImportOptions& o) {
     for (const auto& f : model::LimitFields()) limits[f.name] = r.model.limits.*f.member;
     nlohmann::json sources = nlohmann::json::object();
     for (const auto& [field, where] : r.sources) sources[field] = where;
-    const nlohmann::json out = {
+    nlohmann::json out = {
         {"model", r.model.name}, {"output", o.output}, {"urdf", r.urdf_path}, {"urdf_sha256", r.urdf_sha256},
         {"robot", r.robot_name}, {"pivot_joint", r.pivot_joint}, {"elbow_joint", o.elbow_joint}, {"tip", r.tip},
         {"plane", r.plane}, {"normal", {r.normal.x(), r.normal.y(), r.normal.z()}},
@@ -206,6 +208,14 @@ int Import(const ModelImportOptions& o) {
         {"offset_gravity_torque", r.offset_gravity_torque}, {"offset_gravity_fraction", r.offset_gravity_fraction},
         {"offset_coupling_fraction", r.offset_coupling_fraction},
         {"parameters", params}, {"limits", limits}, {"sources", sources}, {"ignored_links", r.ignored}};
+    if (r.model.pivot_b) {
+      nlohmann::json pivot_b = nlohmann::json::object();
+      for (const auto& f : model::ParameterFields()) pivot_b[f.name] = (*r.model.pivot_b).*f.member;
+      out["pivot_b"] = pivot_b;
+      out["pivot_b_link1"] = LinkJson(r.pivot_b_link1);
+      out["pivot_b_link2"] = LinkJson(r.pivot_b_link2);
+      out["pivot_b_flipped_difference"] = r.flipped_difference;
+    }
     std::cout << out.dump(2) << "\n";
     return 0;
   }
@@ -225,6 +235,18 @@ int Import(const ModelImportOptions& o) {
                            100.0 * r.offset_coupling_fraction);
   for (const auto& [field, where] : r.sources) std::cout << fmt::format("  {}: {}\n", field, where);
   if (!r.ignored.empty()) std::cout << fmt::format("  not part of the robot: {}\n", fmt::join(r.ignored, ", "));
+  if (r.model.pivot_b) {
+    for (const auto* l : {&r.pivot_b_link1, &r.pivot_b_link2}) {
+      std::cout << fmt::format("  pivot B link {}: {} kg, length {:.6f} m, lc {:.6f} m, inertia {:.6g} kg*m^2, centre of "
+                               "mass {:+.6f} m off its axis\n",
+                               l == &r.pivot_b_link1 ? 1 : 2, l->mass, l->length, l->lc, l->inertia, l->com_offset);
+    }
+    std::cout << fmt::format("  pivot B against Flipped(pivot A): {}\n",
+                             r.flipped_difference_field.empty()
+                                 ? std::string("equal in every field")
+                                 : fmt::format("largest relative difference {:.2g} ({})", r.flipped_difference,
+                                               r.flipped_difference_field));
+  }
   return 0;
 }
 
@@ -300,6 +322,8 @@ Runner AddModelCommand(CLI::App& app, const std::string& command_line) {
   import->add_option("--name", imp->name, "the model's name (default: the URDF robot's)");
   import->add_option("--notice", imp->notice, "a licence file copied as comments at the top of the model file");
   import->add_option("-o,--output", imp->output, "the model file to write (YAML)")->required();
+  import->add_flag("--both-arms", imp->both_arms,
+                   "also import the robot held by its other arm's gripper (the tip) as the model's pivot_b");
   import->add_flag("--json", imp->json, "print the reduction as JSON");
 
   auto exp = std::make_shared<ModelExportOptions>();

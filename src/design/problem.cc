@@ -372,6 +372,8 @@ ProblemModels LoadModels(const DesignProblem& p) {
   // The laws' own conditions (l1 = l2, eq. 6), checked where a law is designed, not at loading.
   model::ValidateForTargetDynamics(m.plant.parameters, m.plant.source);
   model::ValidateForTargetDynamics(m.controller.parameters, m.controller.source);
+  if (m.plant.pivot_b) model::ValidateForTargetDynamics(*m.plant.pivot_b, m.plant.source, "pivot_b.");
+  if (m.controller.pivot_b) model::ValidateForTargetDynamics(*m.controller.pivot_b, m.controller.source, "pivot_b.");
   const std::string section = std::string(ProblemKindName(p.kind)) + ".";
   if (p.spacings.form == Spacings::Form::kBars) {
     world::Validate(p.spacings.Ladder(), m.plant.parameters.l1 + m.plant.parameters.l2, p.Origin(), section);
@@ -425,13 +427,24 @@ std::string UnreachableReason(const LadderProblem& p, const LadderDesign& d) {
   return why + "; " + remedy;
 }
 
-LadderRungs DesignLadderRungs(const LadderProblem& base, const world::Ladder& ladder, LadderOptions options) {
+namespace {
+
+// DesignLadderRungs for one model (`models` null) or for the arm that pivots in each rung.
+LadderRungs DesignRungs(const LadderProblem& base, const world::Ladder& ladder, LadderOptions options,
+                        const ProblemModels* models) {
   LadderRungs out;
   out.ladder = ladder;
-  const std::size_t rungs = ladder.regular() ? 1 : ladder.rungs();
+  const bool per_arm = models && ArmsDiffer(*models);
+  const std::size_t rungs = ladder.regular() ? (per_arm ? 2 : 1) : ladder.rungs();
   for (std::size_t k = 0; k < rungs; ++k) {
     const world::Swing swing = world::RungSwing(ladder, k);
     LadderProblem rung = base;
+    const int arm = RungPivotArm(k);
+    if (per_arm) {
+      rung.plant = models->plant.ForPivot(arm);
+      rung.controller = models->controller.ForPivot(arm);
+    }
+    out.arms.push_back(!per_arm ? config::RungArm::kEither : arm == 0 ? config::RungArm::kA : config::RungArm::kB);
     rung.rear = model::AsVector(swing.RearOffset());
     rung.target = model::AsVector(swing.TargetOffset());
     if (!rung.Mirrored() && rung.condition == LadderCondition::kSymmetric) rung.condition = LadderCondition::kReach;
@@ -450,9 +463,26 @@ LadderRungs DesignLadderRungs(const LadderProblem& base, const world::Ladder& la
   return out;
 }
 
+}  // namespace
+
+LadderRungs DesignLadderRungs(const LadderProblem& base, const world::Ladder& ladder, LadderOptions options) {
+  return DesignRungs(base, ladder, std::move(options), nullptr);
+}
+
+LadderRungs DesignLadderRungs(const LadderProblem& base, const world::Ladder& ladder, LadderOptions options,
+                              const ProblemModels& models) {
+  return DesignRungs(base, ladder, std::move(options), &models);
+}
+
 LadderDesign DesignSwingUpLadder(const model::RobotModel& plant, const model::RobotModel& controller, double spacing) {
+  return DesignSwingUpLadder(plant, controller, spacing, 0);
+}
+
+LadderDesign DesignSwingUpLadder(const model::RobotModel& plant, const model::RobotModel& controller, double spacing,
+                                 int arm) {
   LadderProblem ladder = LadderProblemFor(plant, spacing);
-  ladder.controller = controller.parameters;
+  ladder.plant = plant.ForPivot(arm);
+  ladder.controller = controller.ForPivot(arm);
   return DesignLadder(ladder, {});
 }
 
@@ -473,7 +503,7 @@ LadderSolution SolveLadder(const DesignProblem& p, const ProblemModels& m, const
       s.rungs.problems.back().SetLevel(d);
     }
   } else {
-    s.rungs = DesignLadderRungs(base, p.spacings.Ladder(), o);
+    s.rungs = DesignLadderRungs(base, p.spacings.Ladder(), o, m);
   }
   return s;
 }
@@ -519,6 +549,11 @@ SwingUpSolution SolveSwingUp(const DesignProblem& p, const ProblemModels& m) {
     out.design = SearchSwingUp(out.problem, so);
   } else {
     out.design = EvaluateSwingUpDesign(out.problem);
+  }
+  if (ArmsDiffer(m)) {
+    // The swing-up hangs from arm A; the ladder swings after it start with arm B on the pivot.
+    const LadderDesign b = DesignSwingUpLadder(m.plant, m.controller, p.spacings.values.front(), 1);
+    out.ladder_omega_b = b.report.converged() ? b.omega : 0.0;
   }
   return out;
 }
@@ -570,7 +605,10 @@ config::ControllerConfig ToControllerConfig(const DesignProblem& p, const Proble
   if (!s.converged()) throw InputError(p.Origin(), "ladder.spacing", "no config: the design did not converge");
   config::ControllerConfig c = ConfigBase(p, m, command);
   c.ladder = s.rungs.ladder;
-  for (const LadderDesign& d : s.rungs.designs) c.rungs.push_back({d.omega, config::RungArm::kEither});
+  for (std::size_t i = 0; i < s.rungs.designs.size(); ++i) {
+    const config::RungArm arm = i < s.rungs.arms.size() ? s.rungs.arms[i] : config::RungArm::kEither;
+    c.rungs.push_back({s.rungs.designs[i].omega, arm});
+  }
   c.provenance.solver_status = SolverStatusName(s.rungs.designs.back().report.status);
   for (const auto& d : s.rungs.designs) c.provenance.residual = std::max(c.provenance.residual, std::abs(d.report.residual));
   c.provenance.condition = LadderConditionName(s.rungs.conditions.front());
@@ -597,7 +635,15 @@ config::ControllerConfig ToControllerConfig(const DesignProblem& p, const Proble
   law.kick = {s.problem.kick.voltage, s.problem.kick.duration};
   c.swingup = law;
   c.ladder = world::Ladder::Regular(s.problem.spacing);
-  c.rungs.push_back({s.ladder_omega, config::RungArm::kEither});
+  if (ArmsDiffer(m)) {
+    if (!(s.ladder_omega_b > 0.0)) {
+      throw InputError(p.Origin(), "swingup.spacing", "no ladder omega with arm B on the pivot to continue with for this spacing");
+    }
+    c.rungs.push_back({s.ladder_omega, config::RungArm::kA});
+    c.rungs.push_back({s.ladder_omega_b, config::RungArm::kB});
+  } else {
+    c.rungs.push_back({s.ladder_omega, config::RungArm::kEither});
+  }
   c.provenance.solver_status = SolverStatusName(s.design.report.status);
   c.provenance.residual = s.design.report.residual;
   c.provenance.limits = fmt::format("margin {:g}: peak |v_r| {:.4g} V of {:g} V, peak |theta2_dot| {:.4g} rad/s of {:g} rad/s",

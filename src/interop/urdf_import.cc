@@ -18,6 +18,7 @@
 #include "brachio/common/version.h"
 #include "brachio/io/hash.h"
 #include "brachio/io/read_file.h"
+#include "brachio/model/dynamics.h"
 #include "common/yaml_io.h"
 #include "interop/urdf_import_internal.h"
 
@@ -480,6 +481,49 @@ void SetParameters(const Chain& c, const UrdfImportOptions& o, UrdfImport& out) 
   sources.emplace_back("g", o.base ? "base model " + o.base->name : std::string("9.81 m/s^2 (project convention)"));
 }
 
+// With both_arms: pivot_b from the other pivot's links, the joints' friction, K and g as for the
+// first pivot (the tip has no joint of its own in the URDF: its gripper on the bar is taken to
+// grip as the first arm's does), and how far it is from Flipped(parameters).
+void SetPivotB(UrdfImport& out) {
+  const model::Parameters& a = out.model.parameters;
+  model::Parameters b = a;
+  b.m1 = out.pivot_b_link1.mass;
+  b.m2 = out.pivot_b_link2.mass;
+  b.I1 = out.pivot_b_link1.inertia;
+  b.I2 = out.pivot_b_link2.inertia;
+  b.l1 = out.pivot_b_link1.length;
+  b.l2 = out.pivot_b_link2.length;
+  b.lc1 = out.pivot_b_link1.lc;
+  b.lc2 = out.pivot_b_link2.lc;
+  const model::Parameters flipped = model::Flipped(a);
+  for (const model::ParameterField& f : model::kParameterFields) {
+    const double x = b.*f.member, y = flipped.*f.member;
+    const double scale = std::max(std::abs(x), std::abs(y));
+    const double relative = scale > 0.0 ? std::abs(x - y) / scale : 0.0;
+    if (relative > out.flipped_difference) {
+      out.flipped_difference = relative;
+      out.flipped_difference_field = f.name;
+    }
+  }
+  // The offsets the model leaves out, as Flipped would have them: the axis reverses.
+  const double mine[2] = {out.pivot_b_link1.com_offset, out.pivot_b_link2.com_offset};
+  const double flipped_offset[2] = {-out.link2.com_offset, -out.link1.com_offset};
+  for (int i = 0; i < 2; ++i) {
+    const double scale = std::max(std::abs(mine[i]), std::abs(flipped_offset[i]));
+    const double relative = scale > 0.0 ? std::abs(mine[i] - flipped_offset[i]) / scale : 0.0;
+    if (relative > out.flipped_difference) {
+      out.flipped_difference = relative;
+      out.flipped_difference_field = i == 0 ? "com offset of link 1" : "com offset of link 2";
+    }
+  }
+  // The same lengths through other transforms differ in the last bits; the pivots' lengths are
+  // exchanged (ValidatePivotPair), so a difference of rounding is rounding.
+  const auto rounding = [](double x, double y) { return std::abs(x - y) <= 1e-12 * std::abs(y); };
+  if (rounding(b.l1, a.l2)) b.l1 = a.l2;
+  if (rounding(b.l2, a.l1)) b.l2 = a.l1;
+  out.model.pivot_b = b;
+}
+
 // The model's limits from the elbow's `<limit>`, else the base model; throws InputError for a
 // voltage or speed limit neither gives, or a position range that does not contain theta2 = 0.
 void SetLimits(const urdf::Joint& elbow, const UrdfImportOptions& o, const std::string& source, UrdfImport& out) {
@@ -575,6 +619,19 @@ void WriteProvenance(const Chain& c, const UrdfImportOptions& o, const std::stri
                                 100.0 * out.offset_gravity_fraction));
   for (const auto& [field, where] : out.sources) {
     if (field.rfind("limits.", 0) == 0 || field.size() <= 2) prov.emplace_back("source " + field, where);
+  }
+  if (out.model.pivot_b) {
+    prov.emplace_back("pivot_b", fmt::format("held by {}: link 1 = {} from {} to joint {}; link 2 = {} from joint {} to "
+                                             "joint {}'s origin; d1, c1, d2, c2, K, g as for the first pivot",
+                                             out.tip, merged(out.pivot_b_link1), out.tip, c.elbow->name,
+                                             merged(out.pivot_b_link2), c.elbow->name, c.pivot->name));
+    prov.emplace_back("pivot_b com_offsets", fmt::format("{:.6f} m (link 1), {:.6f} m (link 2), not modelled",
+                                                         out.pivot_b_link1.com_offset, out.pivot_b_link2.com_offset));
+    prov.emplace_back("pivot_b against Flipped(parameters)",
+                      out.flipped_difference_field.empty()
+                          ? std::string("equal in every field")
+                          : fmt::format("largest relative difference {:.2g} ({})", out.flipped_difference,
+                                        out.flipped_difference_field));
   }
   for (const auto& note : notes) prov.emplace_back("note", note);
   prov.emplace_back("tool", fmt::format("brachio {}", Version()));
@@ -717,6 +774,33 @@ ReducedLink ReduceLink2(const Body& body2, const Frame& link2_in_1, const Vector
   return link;
 }
 
+namespace {
+
+// `body` measured along the axis from `from` to `to` (plane coordinates, m), its centre of mass at `com`.
+ReducedLink AlongAxis(const ReducedLink& body, const Eigen::Vector2d& com, const Eigen::Vector2d& from,
+                      const Eigen::Vector2d& to) {
+  ReducedLink link = body;
+  link.length = (to - from).norm();
+  const Eigen::Vector2d u = (to - from) / link.length;
+  const Eigen::Vector2d p(-u.y(), u.x());
+  link.lc = (com - from).dot(u);
+  link.com_offset = (com - from).dot(p);
+  return link;
+}
+
+}  // namespace
+
+void ReduceOtherPivot(const Body& body1, const Body& body2, const ReducedLink& link1, const ReducedLink& link2,
+                      const Frame& link2_in_1, const Vector3d& tip_in_2, const PlaneOfMotion& plane,
+                      ReducedLink& other1, ReducedLink& other2) {
+  // Everything in link 1's frame at q2 = 0, in the plane's coordinates.
+  const Eigen::Vector2d pivot = Eigen::Vector2d::Zero();
+  const Eigen::Vector2d elbow = plane.Planar(link2_in_1.t);
+  const Eigen::Vector2d tip = plane.Planar(link2_in_1.t + link2_in_1.R * tip_in_2);
+  other1 = AlongAxis(link2, plane.Planar(link2_in_1.t + link2_in_1.R * body2.com), tip, elbow);
+  other2 = AlongAxis(link1, plane.Planar(body1.com), elbow, pivot);
+}
+
 AngleOffsets ComputeAngleOffsets(const Frame& link2_in_1, const Vector3d& tip_in_2, const PlaneOfMotion& plane) {
   const auto from_down = [](const Eigen::Vector2d& v) { return std::atan2(v.x(), -v.y()); };
   AngleOffsets a;
@@ -778,12 +862,16 @@ UrdfImport ImportUrdfText(std::string_view text, const std::string& source, cons
   out.theta2_offset = angles.theta2;
 
   SetParameters(chain, o, out);
+  if (o.both_arms) {
+    ReduceOtherPivot(bodies.body1, bodies.body2, out.link1, out.link2, bodies.link2_in_1, tip.in_link2, plane,
+                     out.pivot_b_link1, out.pivot_b_link2);
+    SetPivotB(out);
+  }
   SetLimits(*chain.elbow, o, source, out);
   MeasureLeftOutOffsets(out);
   WriteProvenance(chain, o, source, notes, out);
   try {
-    model::Validate(out.model.parameters, source);
-    model::Validate(out.model.limits, source);
+    model::Validate(out.model, source, "", false);
   } catch (const InputError& e) {
     throw InputError(source, "reduced model " + e.field(), e.message());
   }

@@ -84,6 +84,15 @@ ReducedLink ReduceLink1(const Body& body1, const Frame& link2_in_1, const PlaneO
 ReducedLink ReduceLink2(const Body& body2, const Frame& link2_in_1, const Eigen::Vector3d& tip_in_2,
                         const PlaneOfMotion& plane, const std::string& tip, const std::string& tip_flag);
 
+/// The robot held by its other arm: its link 1 is `body2` (reduced as link 2) from the tip
+/// `tip_in_2` to the elbow, its link 2 is `body1` (reduced as link 1) from the elbow to link 1's
+/// pivot (the origin of its frame), with the same plane normal (the counter-clockwise side is the
+/// same). Mass, inertia and the links merged are the bodies'; length, lc and the offset are
+/// measured along the new axes.
+void ReduceOtherPivot(const Body& body1, const Body& body2, const ReducedLink& link1, const ReducedLink& link2,
+                      const Frame& link2_in_1, const Eigen::Vector3d& tip_in_2, const PlaneOfMotion& plane,
+                      ReducedLink& other1, ReducedLink& other2);
+
 /// θ1 = q1 + theta1, θ2 = s q2 + theta2 (rad).
 struct AngleOffsets {
   double theta1 = 0.0;  ///< the pivot→elbow line from the downward vertical at q = 0, rad

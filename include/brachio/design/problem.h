@@ -147,10 +147,25 @@ struct LadderRungs {
   std::vector<LadderProblem> problems;       ///< each rung's problem (its bars)
   std::vector<LadderDesign> designs;
   std::vector<LadderCondition> conditions;   ///< what each rung was designed for
+  /// The arm each rung was designed for (either: one model for both pivots).
+  std::vector<config::RungArm> arms;
   std::string stopped;                       ///< why the design stopped early ("" when it did not)
   bool converged() const noexcept;
 };
 LadderRungs DesignLadderRungs(const LadderProblem& base, const world::Ladder& ladder, LadderOptions options);
+/// The same for the problem's models, each rung designed for the arm that pivots in it: rung k
+/// with the plant's and the controller's parameters of arm RungPivotArm(k) on the pivot
+/// (RobotModel::ForPivot), and a regular ladder one rung per arm (A, then B). With both models
+/// sharing one pivot model, exactly the one-model design above (rungs for either arm).
+LadderRungs DesignLadderRungs(const LadderProblem& base, const world::Ladder& ladder, LadderOptions options,
+                              const ProblemModels& models);
+/// The arm (0 = A, 1 = B) that pivots in ladder swing `rung` of a ladder flown from the ceiling:
+/// arm A first (runtime::PivotArmOf(kCeiling, rung)).
+inline int RungPivotArm(std::size_t rung) noexcept { return static_cast<int>(rung % 2); }
+/// True when the plant or the controller describes its arms by two different pivot models.
+inline bool ArmsDiffer(const ProblemModels& models) noexcept {
+  return !models.plant.SharesOnePivotModel() || !models.controller.SharesOnePivotModel();
+}
 
 /// Why a swing has no one-swing design, in words, with what would reach the bar: the roots'
 /// verdicts (too fast to catch, beyond the drive's limits, ...) for a design that did not converge.
@@ -159,6 +174,9 @@ std::string UnreachableReason(const LadderProblem& problem, const LadderDesign& 
 /// The ladder design whose ω a swing-up on bars `spacing` away takes, and then continues with:
 /// the symmetric orbit for the spacing on the plant, cancelling the controller's model.
 LadderDesign DesignSwingUpLadder(const model::RobotModel& plant, const model::RobotModel& controller, double spacing);
+/// The same with arm `arm` (0 = A, 1 = B) on the pivot (RobotModel::ForPivot of both models).
+LadderDesign DesignSwingUpLadder(const model::RobotModel& plant, const model::RobotModel& controller, double spacing,
+                                 int arm);
 
 /// A solved ladder problem: the rungs of one ladder, or the designs of a family.
 struct LadderSolution {
@@ -173,6 +191,10 @@ struct SwingUpSolution {
   SwingUpProblem problem;      ///< what was evaluated or searched (ω resolved)
   SwingUpDesign design;
   double ladder_omega = 0.0;   ///< the ladder ω to continue with (0: no ladder design)
+  /// For arms that differ (ArmsDiffer): the ladder ω with arm B on the pivot, the first ladder
+  /// swing after a swing-up from hanging (arm A holds bar 0, arm B takes bar 1); 0 otherwise or
+  /// when it has no design.
+  double ladder_omega_b = 0.0;
   bool converged() const noexcept { return design.report.converged(); }
 };
 /// The SwingUpProblem a design problem describes, its ω resolved (the ladder design's, unless

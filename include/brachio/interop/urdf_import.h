@@ -52,6 +52,10 @@ struct UrdfImportOptions {
   /// URDF has is taken from it unless given here, in which case this one wins.
   std::optional<double> d1, d2, c1, c2, K;
   std::optional<model::RobotModel> base;  ///< fills what neither the URDF nor the above give
+  /// Also reduce the robot held by its other arm's gripper (the tip) into the model's pivot_b:
+  /// link 1 is then link 2's body from the tip to the elbow, link 2 link 1's body from the elbow
+  /// to the pivot joint's origin (the first arm's gripper), in the same plane and sense.
+  bool both_arms = false;
   std::string name;                       ///< the model's name (default: the URDF robot's name)
   std::string command_line;               ///< recorded in the provenance
 };
@@ -80,6 +84,12 @@ struct UrdfImport {
   double theta2_offset = 0.0;  ///< θ2 = s q2 + θ2_offset, rad
   double theta2_sign = 1.0;    ///< s
   ReducedLink link1, link2;
+  /// With both_arms: the links of the robot held by its other arm (pivot_b), and how far its
+  /// parameters are from model::Flipped(parameters): the largest relative difference over the
+  /// fields (0 when both agree to rounding) and the field it is in.
+  ReducedLink pivot_b_link1, pivot_b_link2;
+  double flipped_difference = 0.0;
+  std::string flipped_difference_field;
   /// The largest gravity torque the centre-of-mass offsets leave out, g (m1 |o1| + m2 |o2|), N·m,
   /// and as a fraction of the largest gravity torque about the pivot, g (m1 lc1 + m2 (l1 + lc2)).
   double offset_gravity_torque = 0.0;
