@@ -214,6 +214,43 @@ TEST(TwoArms, RuntimeFliesTenRungsWithEachPivotsModelAndTheFlippedOverDesignMiss
   }
 }
 
+// From hanging: the swing-up hangs from arm A and cancels pivot A's model; the first ladder swing
+// after it has arm B on the pivot. The two-arm swing-up config carries both arms' rungs and flies
+// the swing-up and 10 rungs; the one-pivot AcroMonk swing-up config on the two-arm robot catches
+// the swing-up's bar (arm A, as designed) and misses the first ladder rung (arm B).
+TEST(TwoArms, SwingUpConfigCarriesBothArmsAndFliesTenRungsFromHanging) {
+  const auto solve = [](design::DesignProblem p) {
+    p = design::ForConfig(p);
+    const design::ProblemModels m = design::LoadModels(p);
+    const design::SwingUpSolution s = design::SolveSwingUp(p, m);
+    EXPECT_TRUE(s.converged()) << s.design.report.message;
+    return design::ToControllerConfig(p, m, s, "two_arms_test");
+  };
+  const cfg::ControllerConfig c = solve(design::LoadProblem(Source("problems/acromonk-arms-swingup-0.34.yaml")));
+  ASSERT_EQ(c.rungs.size(), 2u);
+  EXPECT_EQ(c.rungs[0].arm, cfg::RungArm::kA);
+  EXPECT_EQ(c.rungs[1].arm, cfg::RungArm::kB);
+  EXPECT_NEAR(c.rungs[0].omega, 4.638993, 1e-6);
+  EXPECT_NEAR(c.rungs[1].omega, 4.841985, 1e-6);
+  ASSERT_TRUE(c.swingup.has_value());
+  const cfg::ControllerConfig one = solve(design::LoadProblem(Source("problems/acromonk-swingup-0.34.yaml")));
+  ASSERT_EQ(one.rungs.size(), 1u);
+  rt::SupervisorOptions so;
+  so.start = rt::TaskStart::kHanging;
+  so.rungs = 10;
+  rt::RunOptions run;
+  run.max_time = 60.0;
+  const rt::RunResult r = rt::RunSimulatedTask(c, so, Arms(), rt::SimulatedRobotOptionsFor(c, Arms(), 1), run);
+  EXPECT_EQ(r.outcome, rt::Outcome::kCompleted) << r.reason;
+  EXPECT_EQ(r.rungs_completed, 10);
+  const rt::RunResult f = rt::RunSimulatedTask(one, so, Arms(), rt::SimulatedRobotOptionsFor(one, Arms(), 1), run);
+  EXPECT_EQ(f.outcome, rt::Outcome::kMissedBar) << f.reason;
+  EXPECT_EQ(f.rungs_completed, 0);
+  std::printf("[measured] from hanging: two-arm config %s, %d rungs; one-pivot config %s, %d rungs (%s)\n",
+              rt::OutcomeName(r.outcome), r.rungs_completed, rt::OutcomeName(f.outcome), f.rungs_completed,
+              f.reason.c_str());
+}
+
 // A symmetric robot: a model whose pivot_b is its parameters flies bit for bit as the model
 // without one (the simulated robot shares one plant, the supervisor the same laws), and designs
 // the one rung for either arm.
