@@ -70,7 +70,7 @@ Guarded GuardedRun(const cfg::ControllerConfig& c, rt::TaskStart start, long int
   rt::SimulatedRobotOptions ro;
   ro.control_period = 1.0 / c.control_rate;
   ro.seed = 11;
-  rt::SimulatedRobot robot(c.model.parameters, bars,
+  rt::SimulatedRobot robot(c.model, bars,
                            start == rt::TaskStart::kCeiling ? rt::StartPose::kCeiling : rt::StartPose::kHanging, ro);
   Guarded g;
   rt::Command command;
@@ -149,6 +149,25 @@ TEST(RuntimeNoAllocation, StepOnTheSafeStopPaths) {
   const Guarded m = GuardedRun(off, rt::TaskStart::kCeiling);
   EXPECT_EQ(m.outcome, rt::Outcome::kMissedBar);
   EXPECT_EQ(m.allocations, 0);
+}
+
+// Two arms: a model whose pivots differ (Table 1 and its flip), one rung per arm; each arm swap
+// changes the plant the simulated robot integrates and the law and model the supervisor uses,
+// all built before the first tick.
+TEST(RuntimeNoAllocation, StepOverATaskWithTwoDifferentArms) {
+  const auto arms = brachio::model::LoadModel(std::string(BRACHIO_SOURCE_DIR) + "/problems/models/table1-arms.yaml");
+  ASSERT_FALSE(arms.SharesOnePivotModel());
+  brachio::model::RobotModel b = arms;
+  b.parameters = *arms.pivot_b;
+  b.pivot_b.reset();
+  cfg::ControllerConfig c = Config(arms, LadderOmega(arms));
+  c.rungs = {{c.rungs[0].omega, cfg::RungArm::kA}, {LadderOmega(b), cfg::RungArm::kB}};
+  const Guarded g = GuardedRun(c, rt::TaskStart::kCeiling);
+  EXPECT_EQ(g.outcome, rt::Outcome::kCompleted);
+  EXPECT_EQ(g.rungs, 3);
+  EXPECT_GT(g.steps, 1500);
+  EXPECT_EQ(g.allocations, 0);
+  EXPECT_EQ(g.robot_allocations, 0);
 }
 
 }  // namespace

@@ -144,7 +144,7 @@ int Serve(const Options& o) {
   // The robot stands on the config's bars: a plant that cannot hold its start pose or reach them
   // is refused before anything moves.
   runtime::RequirePlantFits(cfg, rungs, plant, o.model.empty() ? o.config : "--model");
-  runtime::SimulatedRobot robot(plant.parameters, runtime::TaskBars(cfg, rungs), start,
+  runtime::SimulatedRobot robot(plant, runtime::TaskBars(cfg, rungs), start,
                                 [&] {
                                   if (!(o.cable_drag >= 0.0 && o.cable_drag <= 10.0)) {
                                     throw InputError("--cable-drag", "", "must be in [0, 10] N*m*s/rad");

@@ -7,7 +7,9 @@
 /// over the gripper's closing time, within the capture tolerance of the bar ahead, no faster than
 /// the config's capture.max_speed: a faster arrival is a missed bar), close the
 /// front gripper, wait for its switch, settle (zero voltage, re-zero the
-/// gyro from the two-bar geometry), swap the arms' roles, and go on to the next rung.
+/// gyro from the two-bar geometry), swap the arms' roles, and go on to the next rung. Each swing's
+/// law, predicted elbow acceleration, two-bar pose and capture check take the controller's model
+/// of the arm on the pivot (RobotModel::ForPivot; one model for both unless it has a pivot_b).
 /// From hanging (one hand on): calibrate, kick (a voltage pulse), swing-up law until capture of
 /// the bar ahead, then ladder swings for the following rungs.
 /// A missed bar (a swing longer than 1.5 π/ω + 0.5 s, or a swing-up past its horizon, or a
