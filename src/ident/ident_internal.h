@@ -21,16 +21,31 @@ std::pair<double, double> Bounds(const model::Parameters& p, const std::string& 
 /// when it moved.
 void Clamp(model::Parameters& p, const std::string& name, std::vector<std::string>* notes);
 
-/// Stage 1's equations: row · β(p) = rhs, one per joint and usable sample.
+using BaseJacobianMatrix = Eigen::Matrix<double, BaseVector::RowsAtCompileTime, Eigen::Dynamic>;
+
+/// Stage 1's equations: row · β(ForArm(p, arm)) = rhs, one per joint and usable sample.
 struct Equations {
-  std::vector<BaseVector> rows;
+  std::vector<BaseVector> rows;         ///< at `built_at`'s sensor offsets and drive lag
   std::vector<double> rhs;
   std::vector<int> joint;               ///< 0: joint 1's equation, 1: the elbow's
+  std::vector<int> arm;                 ///< the arm holding the bar (0: A, 1: B)
   std::vector<double> t;                ///< the sample's time, s
   std::vector<std::size_t> segment_end; ///< one past each segment's last equation
+  // What the rows are made of, to make them again at other sensor offsets or drive lag: the
+  // smoothed segments, and each equation's segment and sample.
+  std::vector<SmoothedSegment> segments;
+  std::vector<int> segment_arm;
+  std::vector<std::size_t> segment, sample;
+  model::Parameters built_at;
 };
-/// Equation i's residual at β, divided by K (the input's unit).
+/// Equation i's residual at β (of the equation's arm), divided by K (the input's unit).
 double EquationResidual(const Equations& eq, std::size_t i, const BaseVector& beta);
+/// The same for `row` in place of eq.rows[i] (rows made at other offsets or lag, RowsAt).
+double EquationResidual(const Equations& eq, std::size_t i, const BaseVector& row, const BaseVector& beta);
+/// True when the rows at `p` are eq.rows (the same sensor offsets and drive lag).
+bool SameRows(const Equations& eq, const model::Parameters& p) noexcept;
+/// The equations' rows at `p`'s sensor offsets and drive lag (each arm's, ForArm).
+std::vector<BaseVector> RowsAt(const Equations& eq, const model::Parameters& p);
 Equations BuildEquations(const std::vector<MotionLog>& logs, const model::Parameters& base,
                          const std::vector<std::string>& fit, const IdentifyOptions& options);
 
@@ -43,7 +58,7 @@ struct Stage1Result {
   /// The structural direction that scales the whole model (every base parameter, K among them,
   /// by one factor): what a log without a joint-1 torque cannot see when K is fitted.
   std::vector<bool> null_is_scale;
-  Eigen::Matrix<double, 10, Eigen::Dynamic> base_jacobian;  ///< ∂β/∂p (SI)
+  BaseJacobianMatrix base_jacobian;  ///< ∂β/∂p (SI)
   std::size_t equations = 0;
   double effective = 0.0;
   std::vector<std::string> notes;

@@ -12,35 +12,66 @@
 #include <fmt/format.h>
 
 #include "brachio/common/error.h"
+#include "brachio/model/dynamics.h"
 #include "brachio/model/model_io.h"
 #include "ident_internal.h"
 
 namespace brachio::ident {
 
+const std::vector<std::string>& AddedTerms() {
+  static const std::vector<std::string> names = {"Ia", "e1", "e2", "Td", "o1", "o2"};
+  return names;
+}
+
 const std::vector<std::string>& FittableParameters() {
-  static const std::vector<std::string> names = {"m1", "m2", "I1", "I2", "lc1", "lc2", "d1", "d2", "c1", "c2", "K"};
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n = {"m1", "m2", "I1", "I2", "lc1", "lc2", "d1", "d2", "c1", "c2", "K"};
+    n.insert(n.end(), AddedTerms().begin(), AddedTerms().end());
+    return n;
+  }();
   return names;
 }
 
 const std::vector<std::string>& BaseParameterNames() {
   static const std::vector<std::string> names = {
-      "m1*lc1^2+I1+m2*l1^2", "m2*lc2^2+I2", "m2*l1*lc2", "g*(m1*lc1+m2*l1)", "g*m2*lc2", "d1", "d2", "c1", "c2", "K"};
+      "m1*rc1^2+I1+m2*l1^2", "m2*rc2^2+I2", "m2*l1*lc2", "g*(m1*lc1+m2*l1)", "g*m2*lc2", "d1", "d2", "c1", "c2", "K",
+      "Ia", "g*m1*e1", "g*m2*e2", "m2*l1*e2"};
   return names;
 }
 
 BaseVector BaseParameters(const model::Parameters& p) noexcept {
+  // The offsets' products are exact zeros without them: the first ten stay the on-axis model's.
   BaseVector b;
-  b << p.m1 * p.lc1 * p.lc1 + p.I1 + p.m2 * p.l1 * p.l1, p.m2 * p.lc2 * p.lc2 + p.I2, p.m2 * p.l1 * p.lc2,
-      p.g * (p.m1 * p.lc1 + p.m2 * p.l1), p.g * p.m2 * p.lc2, p.d1, p.d2, p.c1, p.c2, p.K;
+  b << p.m1 * p.lc1 * p.lc1 + p.m1 * p.e1 * p.e1 + p.I1 + p.m2 * p.l1 * p.l1,
+      p.m2 * p.lc2 * p.lc2 + p.m2 * p.e2 * p.e2 + p.I2, p.m2 * p.l1 * p.lc2, p.g * (p.m1 * p.lc1 + p.m2 * p.l1),
+      p.g * p.m2 * p.lc2, p.d1, p.d2, p.c1, p.c2, p.K, p.Ia, p.g * p.m1 * p.e1, p.g * p.m2 * p.e2, p.m2 * p.l1 * p.e2;
   return b;
+}
+
+model::Parameters ForArm(const model::Parameters& p, int arm) noexcept { return arm == 1 ? model::Flipped(p) : p; }
+
+std::vector<double> LaggedInput(const std::vector<double>& t, const std::vector<double>& u, double Td) {
+  if (!(Td > 0.0) || u.empty()) return u;
+  std::vector<double> y(u.size());
+  y[0] = u[0];
+  for (std::size_t i = 1; i < u.size(); ++i) {
+    // Exact for u linear on [t[i-1], t[i]]: y = u − slope·Td + (y0 − u0 + slope·Td) e^(−h/Td).
+    const double h = t[i] - t[i - 1];
+    const double decay = std::exp(-h / Td), rise = -std::expm1(-h / Td);
+    const double ramp = h > 0.0 ? (u[i] - u[i - 1]) * Td / h * rise : u[i] - u[i - 1];
+    y[i] = u[i] + (y[i - 1] - u[i - 1]) * decay - ramp;
+  }
+  return y;
 }
 
 std::vector<std::string> ResolveFit(const std::vector<std::string>& requested, InputUnit input) {
   std::vector<std::string> fit;
   for (const std::string& name : requested) {
-    if (name == "all") {
+    if (name == "all") {  // eq. (7)'s parameters; the optional terms only when named
       for (const std::string& n : FittableParameters())
-        if (!(n == "K" && input == InputUnit::kNewtonMetre)) fit.push_back(n);
+        if (!(n == "K" && input == InputUnit::kNewtonMetre) &&
+            std::find(AddedTerms().begin(), AddedTerms().end(), n) == AddedTerms().end())
+          fit.push_back(n);
       continue;
     }
     if (std::find(FittableParameters().begin(), FittableParameters().end(), name) == FittableParameters().end())
@@ -59,13 +90,19 @@ std::vector<std::string> ResolveFit(const std::vector<std::string>& requested, I
 
 namespace internal {
 
-double EquationResidual(const Equations& eq, std::size_t i, const BaseVector& beta) {
+double EquationResidual(const Equations& eq, std::size_t i, const BaseVector& row, const BaseVector& beta) {
   // Both equations are divided by K, so that they are in the input's unit and scaling every
   // parameter together (the one direction a log without a joint-1 torque cannot see when K is
-  // fitted) leaves them unchanged instead of shrinking them towards a trivial fit.
-  if (eq.joint[i] == 0) return (eq.rows[i].dot(beta) - eq.rhs[i]) / beta[9];
+  // fitted) leaves them unchanged instead of shrinking them towards a trivial fit. The optional
+  // terms' four are added apart: an exact 0 without them.
+  const double added = row.tail<4>().dot(beta.tail<4>());
+  if (eq.joint[i] == 0) return (row.head<10>().dot(beta.head<10>()) + added - eq.rhs[i]) / beta[9];
   // The elbow: (dynamics − K u)/K = dynamics/K − u.
-  return eq.rows[i].head<9>().dot(beta.head<9>()) / beta[9] + eq.rows[i][9];
+  return (row.head<9>().dot(beta.head<9>()) + added) / beta[9] + row[9];
+}
+
+double EquationResidual(const Equations& eq, std::size_t i, const BaseVector& beta) {
+  return EquationResidual(eq, i, eq.rows[i], beta);
 }
 
 double& Member(model::Parameters& p, const std::string& name) {
@@ -91,6 +128,10 @@ double Scale(const model::Parameters& base, const std::string& name) {
   if (name == "d1" || name == "d2") floor = 0.005;
   if (name == "c1" || name == "c2") floor = 0.01;
   if (name == "K") floor = 0.01;
+  if (name == "Ia") floor = 1e-4;
+  if (name == "e1" || name == "e2") floor = 0.005;
+  if (name == "Td") floor = 0.005;
+  if (name == "o1" || name == "o2") floor = 0.01;
   return std::max(v, floor);
 }
 
@@ -99,6 +140,10 @@ std::pair<double, double> Bounds(const model::Parameters& p, const std::string& 
   if (name == "m1" || name == "m2" || name == "K") lo = 1e-6;
   if (name == "lc1") hi = p.l1;
   if (name == "lc2") hi = p.l2;
+  if (name == "e1") lo = -(hi = p.l1);
+  if (name == "e2") lo = -(hi = p.l2);
+  if (name == "Td") hi = 1.0;
+  if (name == "o1" || name == "o2") lo = -(hi = M_PI);
   return {lo, hi};
 }
 
@@ -111,9 +156,53 @@ void Clamp(model::Parameters& p, const std::string& name, std::vector<std::strin
   v = clamped;
 }
 
+namespace {
+
+// Joint `joint`'s row at sample k of a smoothed segment, the angles less the sensor offsets
+// (o1, o2) and `input` the elbow input (lagged): see identify.h for β.
+BaseVector Row(const SmoothedSegment& s, std::size_t k, int joint, double o1, double o2, double input) {
+  const double q1 = s.q[k][0] - o1, q2 = s.q[k][1] - o2;
+  const double v1 = s.qd[k][0], v2 = s.qd[k][1];
+  const double a1 = s.qdd[k][0], a2 = s.qdd[k][1];
+  const double c2 = std::cos(q2), s2 = std::sin(q2);
+  const double s1 = std::sin(q1), s12 = std::sin(q1 + q2), c1 = std::cos(q1), c12 = std::cos(q1 + q2);
+  const double sgn1 = v1 > 0 ? 1.0 : (v1 < 0 ? -1.0 : 0.0);
+  const double sgn2 = v2 > 0 ? 1.0 : (v2 < 0 ? -1.0 : 0.0);
+  BaseVector row;
+  if (joint == 0) {
+    const double coriolis = 2.0 * v1 * v2 + v2 * v2;
+    row << a1, a1 + a2, 2.0 * c2 * a1 + c2 * a2 - s2 * coriolis, s1, s12, v1, 0.0, sgn1, 0.0, 0.0,
+        0.0, c1, c12, -2.0 * s2 * a1 - s2 * a2 - c2 * coriolis;
+  } else {
+    row << 0.0, a1 + a2, c2 * a1 + s2 * v1 * v1, 0.0, s12, 0.0, v2, 0.0, sgn2, -input,
+        a2, 0.0, c12, -s2 * a1 + c2 * v1 * v1;
+  }
+  return row;
+}
+
+}  // namespace
+
+bool SameRows(const Equations& eq, const model::Parameters& p) noexcept {
+  return p.o1 == eq.built_at.o1 && p.o2 == eq.built_at.o2 && p.Td == eq.built_at.Td;
+}
+
+std::vector<BaseVector> RowsAt(const Equations& eq, const model::Parameters& p) {
+  std::vector<std::vector<double>> inputs;
+  for (const SmoothedSegment& s : eq.segments) inputs.push_back(LaggedInput(s.t, s.input, p.Td));
+  const model::Parameters arms[2] = {p, ForArm(p, 1)};
+  std::vector<BaseVector> rows(eq.rhs.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const std::size_t g = eq.segment[i], k = eq.sample[i];
+    const model::Parameters& a = arms[eq.arm[i]];
+    rows[i] = Row(eq.segments[g], k, eq.joint[i], a.o1, a.o2, inputs[g][k]);
+  }
+  return rows;
+}
+
 Equations BuildEquations(const std::vector<MotionLog>& logs, const model::Parameters& base,
                          const std::vector<std::string>& fit, const IdentifyOptions& options) {
   Equations eq;
+  eq.built_at = base;
   const auto fitted = [&](const char* n) { return std::find(fit.begin(), fit.end(), n) != fit.end(); };
   // A joint's equation at a sample inside its friction cone is skipped only where Coulomb
   // friction matters: fitted or present in the base model.
@@ -122,36 +211,28 @@ Equations BuildEquations(const std::vector<MotionLog>& logs, const model::Parame
   for (std::size_t li = 0; li < logs.size(); ++li) {
     const MotionLog& log = logs[li];
     for (const auto& [begin, end] : log.segments) {
-      const SmoothedSegment s = Smooth(log, begin, end, options.smoothing);
+      const std::size_t g = eq.segments.size();
+      eq.segments.push_back(Smooth(log, begin, end, options.smoothing));
+      eq.segment_arm.push_back(SegmentArm(log, begin));
+      const SmoothedSegment& s = eq.segments.back();
+      const int arm = eq.segment_arm.back();
+      const auto add = [&](std::size_t k, int joint, double rhs) {
+        eq.rhs.push_back(rhs);
+        eq.joint.push_back(joint);
+        eq.arm.push_back(arm);
+        eq.t.push_back(s.t[k]);
+        eq.segment.push_back(g);
+        eq.sample.push_back(k);
+      };
       for (std::size_t k = 0; k < s.t.size(); ++k) {
-        const double q1 = s.q[k][0], q2 = s.q[k][1];
-        const double v1 = s.qd[k][0], v2 = s.qd[k][1];
-        const double a1 = s.qdd[k][0], a2 = s.qdd[k][1];
-        const double c2 = std::cos(q2), s2 = std::sin(q2);
-        const double s1 = std::sin(q1), s12 = std::sin(q1 + q2);
-        const double sgn1 = v1 > 0 ? 1.0 : (v1 < 0 ? -1.0 : 0.0);
-        const double sgn2 = v2 > 0 ? 1.0 : (v2 < 0 ? -1.0 : 0.0);
-        if (!(coulomb1 && std::abs(v1) < options.stick_speed)) {
-          BaseVector row;
-          row << a1, a1 + a2, 2.0 * c2 * a1 + c2 * a2 - s2 * (2.0 * v1 * v2 + v2 * v2), s1, s12, v1, 0.0, sgn1, 0.0, 0.0;
-          eq.rows.push_back(row);
-          eq.rhs.push_back(s.joint1_torque[k]);
-          eq.joint.push_back(0);
-          eq.t.push_back(s.t[k]);
-        }
-        if (!(coulomb2 && std::abs(v2) < options.stick_speed)) {
-          BaseVector row;
-          row << 0.0, a1 + a2, c2 * a1 + s2 * v1 * v1, 0.0, s12, 0.0, v2, 0.0, sgn2, -s.input[k];
-          eq.rows.push_back(row);
-          eq.rhs.push_back(0.0);
-          eq.joint.push_back(1);
-          eq.t.push_back(s.t[k]);
-        }
+        if (!(coulomb1 && std::abs(s.qd[k][0]) < options.stick_speed)) add(k, 0, s.joint1_torque[k]);
+        if (!(coulomb2 && std::abs(s.qd[k][1]) < options.stick_speed)) add(k, 1, 0.0);
       }
       // Equations of one segment, in time order, for the residual autocorrelation.
-      eq.segment_end.push_back(eq.rows.size());
+      eq.segment_end.push_back(eq.rhs.size());
     }
   }
+  eq.rows = RowsAt(eq, base);
   return eq;
 }
 
@@ -175,15 +256,20 @@ struct Stage1 {
     return p;
   }
   // Unweighted residuals.
+  // The rows are made again only when the sensor offsets or the drive lag differ from eq's.
   Eigen::VectorXd Residuals(const model::Parameters& p) const {
-    const BaseVector beta = BaseParameters(p);
+    const BaseVector beta[2] = {BaseParameters(p), BaseParameters(ForArm(p, 1))};
+    const bool same = internal::SameRows(eq, p);
+    const std::vector<BaseVector> rows = same ? std::vector<BaseVector>{} : internal::RowsAt(eq, p);
     Eigen::VectorXd r(static_cast<Eigen::Index>(eq.rows.size()));
-    for (std::size_t i = 0; i < eq.rows.size(); ++i) r[static_cast<Eigen::Index>(i)] = EquationResidual(eq, i, beta);
+    for (std::size_t i = 0; i < eq.rows.size(); ++i)
+      r[static_cast<Eigen::Index>(i)] = same ? EquationResidual(eq, i, beta[eq.arm[i]])
+                                             : EquationResidual(eq, i, rows[i], beta[eq.arm[i]]);
     return r;
   }
   // ∂β/∂z by centred differences (β is at most quadratic in each parameter: exact up to rounding).
-  Eigen::Matrix<double, 10, Eigen::Dynamic> BaseJacobian(const Eigen::VectorXd& z) const {
-    Eigen::Matrix<double, 10, Eigen::Dynamic> d(10, static_cast<Eigen::Index>(fit.size()));
+  internal::BaseJacobianMatrix BaseJacobian(const Eigen::VectorXd& z) const {
+    internal::BaseJacobianMatrix d(BaseVector::RowsAtCompileTime, static_cast<Eigen::Index>(fit.size()));
     for (Eigen::Index j = 0; j < z.size(); ++j) {
       Eigen::VectorXd zp = z, zm = z;
       const double h = 1e-4 * std::max(1.0, std::abs(z[j]));
@@ -318,7 +404,7 @@ void WeightByResidualRms(Stage1& s, const Eigen::VectorXd& z) {
 // The direction in z (unit length) that scales every base parameter by one common factor, when
 // the fitted parameters can do that (K among them); empty otherwise.
 Eigen::VectorXd ScalingDirection(const Stage1& s, const Eigen::VectorXd& z) {
-  const Eigen::Matrix<double, 10, Eigen::Dynamic> jacobian = s.BaseJacobian(z);
+  const internal::BaseJacobianMatrix jacobian = s.BaseJacobian(z);
   const BaseVector beta = BaseParameters(s.At(z));
   const Eigen::VectorXd dz = jacobian.jacobiSvd(Eigen::ComputeThinU | Eigen::ComputeThinV).solve(beta);
   if (!dz.allFinite() || dz.norm() == 0.0 || (jacobian * dz - beta).norm() > 1e-6 * beta.norm()) return {};

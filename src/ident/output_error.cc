@@ -29,8 +29,19 @@ struct ShootingWindow {
   const MotionLog* log = nullptr;
   std::size_t first = 0, last = 0;  // log samples [first, last] compared (first: the start)
   double t0 = 0.0, t1 = 0.0;        // s
-  model::State x0 = model::State::Zero();  // from the smoothed log
+  model::State x0 = model::State::Zero();  // from the smoothed log: as the sensors read it
+  int arm = 0;                      // the arm holding the bar (ForArm)
 };
+
+// The window's initial state for the robot `p`: the smoothed log's less the sensor offsets of
+// the arm that holds the bar.
+model::State InitialState(const ShootingWindow& w, const model::Parameters& p) {
+  const model::Parameters a = ForArm(p, w.arm);
+  model::State x = w.x0;
+  x[0] -= a.o1;
+  x[1] -= a.o2;
+  return x;
+}
 
 // Windows of about `length` s tiling each segment's smoothed interior; at most `max_windows`
 // (longer windows when there would be more).
@@ -55,6 +66,7 @@ std::vector<ShootingWindow> MakeWindows(const std::vector<MotionLog>& logs, doub
         while (k + 1 < s.t.size() && s.t[k] < ta - 1e-12) ++k;
         ShootingWindow win;
         win.log = &log;
+        win.arm = SegmentArm(log, b);
         win.t0 = s.t[k];
         win.x0 << s.q[k][0], s.q[k][1], s.qd[k][0], s.qd[k][1];
         win.first = static_cast<std::size_t>(std::lower_bound(log.t.begin(), log.t.end(), win.t0) - log.t.begin());
@@ -74,13 +86,14 @@ struct WindowOutput {
   std::vector<double> angles;  // θ1, θ2 at log samples first..last
 };
 
-WindowOutput SimulateWindow(const ShootingWindow& w, const model::Parameters& plant, const model::State& x0) {
-  WindowOutput out;
+// The window's input table, times from its start: the log's input held (a command) or linear (a
+// measurement) between its samples, NaN inputs bridged by their neighbours, through the drive's
+// lag Td (LaggedInput, from rest 10 Td or more before the window; exact at the table's times).
+void InputTable(const ShootingWindow& w, double Td, std::vector<double>& times, std::vector<double>& inputs) {
   const MotionLog& log = *w.log;
-  std::vector<double> times, inputs;
-  // The input between the log's samples: held (a command) or linear (a measurement); NaN inputs
-  // are bridged by their neighbours.
-  const std::size_t from = w.first > 0 ? w.first - 1 : 0;
+  std::size_t from = w.first > 0 ? w.first - 1 : 0;
+  if (Td > 0.0)
+    from = static_cast<std::size_t>(std::lower_bound(log.t.begin(), log.t.end(), log.t[from] - 10.0 * Td) - log.t.begin());
   const std::size_t to = std::min(log.size() - 1, w.last + 1);
   for (std::size_t i = from; i <= to; ++i) {
     if (!std::isfinite(log.input[i])) continue;
@@ -92,6 +105,23 @@ WindowOutput SimulateWindow(const ShootingWindow& w, const model::Parameters& pl
     times.push_back(log.t[i] - w.t0);
     inputs.push_back(log.input[i]);
   }
+  if (!(Td > 0.0)) return;
+  inputs = LaggedInput(times, inputs, Td);
+  // The lag's run-in before the window is not needed by the simulation.
+  const double start = log.t[w.first > 0 ? w.first - 1 : 0] - w.t0 - 1e-6;
+  const std::size_t keep = static_cast<std::size_t>(std::lower_bound(times.begin(), times.end(), start) - times.begin());
+  times.erase(times.begin(), times.begin() + static_cast<std::ptrdiff_t>(keep));
+  inputs.erase(inputs.begin(), inputs.begin() + static_cast<std::ptrdiff_t>(keep));
+}
+
+// The robot `p` over the window from its physical state x0 (InitialState), held by the window's
+// arm (ForArm): the angles as its sensors read them (θ + o) at the log's samples.
+WindowOutput SimulateWindow(const ShootingWindow& w, const model::Parameters& p, const model::State& x0) {
+  WindowOutput out;
+  const MotionLog& log = *w.log;
+  const model::Parameters plant = ForArm(p, w.arm);
+  std::vector<double> times, inputs;
+  InputTable(w, plant.Td, times, inputs);
   if (times.size() < 2) return out;
   std::shared_ptr<control::TableVoltage> source;
   try {
@@ -107,12 +137,15 @@ WindowOutput SimulateWindow(const ShootingWindow& w, const model::Parameters& pl
   options.stop_at_joint_limit = false;
   options.theta2_limit = 0.0;
   out.angles.reserve(2 * (w.last - w.first + 1));
-  out.angles.push_back(x0[0]);
-  out.angles.push_back(x0[1]);
+  out.angles.push_back(x0[0] + plant.o1);
+  out.angles.push_back(x0[1] + plant.o2);
   // One simulation over the window with dense samples (0.25 ms), interpolated at the log's own
   // times by cubic Hermite interpolation of each angle with its rate.
   options.output_rate = 4000.0;
-  const sim::SimulationResult r = sim::Simulate(plant, *source, x0, options);
+  // The table already carries the lag: the simulated plant takes it as its torque.
+  model::Parameters rigid = plant;
+  rigid.Td = 0.0;
+  const sim::SimulationResult r = sim::Simulate(rigid, *source, x0, options);
   if (!r.ok() || r.trajectory.size() < 2) return out;
   std::size_t k = 0;
   for (std::size_t i = w.first + 1; i <= w.last; ++i) {
@@ -124,8 +157,9 @@ WindowOutput SimulateWindow(const ShootingWindow& w, const model::Parameters& pl
     const double s = h > 0 ? std::clamp((t - a.t) / h, 0.0, 1.0) : 0.0;
     const double h00 = 2 * s * s * s - 3 * s * s + 1, h10 = s * s * s - 2 * s * s + s;
     const double h01 = -2 * s * s * s + 3 * s * s, h11 = s * s * s - s * s;
+    const double offset[2] = {plant.o1, plant.o2};
     for (int j = 0; j < 2; ++j)
-      out.angles.push_back(h00 * a.x[j] + h10 * h * a.x[j + 2] + h01 * b.x[j] + h11 * h * b.x[j + 2]);
+      out.angles.push_back(h00 * a.x[j] + h10 * h * a.x[j + 2] + h01 * b.x[j] + h11 * h * b.x[j + 2] + offset[j]);
   }
   out.ok = true;
   for (double v : out.angles) out.ok = out.ok && std::isfinite(v);
@@ -363,7 +397,7 @@ std::vector<ComparisonSample> Comparison(const MotionLog& log, const model::Para
   all_ok = true;
   const std::vector<MotionLog> one = {log};  // the windows point into it: it must outlive them
   for (const ShootingWindow& w : MakeWindows(one, options.smoothing, options.window, 1000000)) {
-    const WindowOutput o = SimulateWindow(w, p, w.x0);
+    const WindowOutput o = SimulateWindow(w, p, InitialState(w, p));
     if (!o.ok) {
       all_ok = false;
       continue;
@@ -390,16 +424,17 @@ std::vector<TorqueSample> TorqueComparison(const MotionLog& log, const model::Pa
                                            const IdentifyOptions& options) {
   const model::Parameters p = WithTorqueInput(p_in, options.input);
   const internal::Equations eq = internal::BuildEquations({log}, p, {}, options);
-  const BaseVector beta = BaseParameters(p);
+  const BaseVector betas[2] = {BaseParameters(p), BaseParameters(ForArm(p, 1))};
   std::vector<TorqueSample> out;
   for (std::size_t i = 0; i < eq.rows.size(); ++i) {
+    const BaseVector& beta = betas[eq.arm[i]];
     if (eq.joint[i] == 0) {
       if (!out.empty() && out.back().t == eq.t[i]) continue;
       out.push_back({eq.t[i], std::nan(""), std::nan(""), internal::EquationResidual(eq, i, beta) * beta[9]});
       continue;
     }
     const double applied = -eq.rows[i][9] * beta[9];
-    const double needed = eq.rows[i].head<9>().dot(beta.head<9>());
+    const double needed = eq.rows[i].head<9>().dot(beta.head<9>()) + eq.rows[i].tail<4>().dot(beta.tail<4>());
     if (!out.empty() && out.back().t == eq.t[i]) {
       out.back().elbow_log = applied;
       out.back().elbow_model = needed;
@@ -499,7 +534,7 @@ Stage2Start StartAtStage1(const OutputErrorProblem& problem, const std::vector<S
   for (std::size_t w = 0; w < windows.size(); ++w)
     for (int i = 0; i < 4; ++i) {
       const std::size_t k = static_cast<std::size_t>(n) + 4 * w + static_cast<std::size_t>(i);
-      start.x[k] = windows[w].x0[i];
+      start.x[k] = InitialState(windows[w], f.s1.parameters)[i];
       start.lower[k] = -1e19;
       start.upper[k] = 1e19;
     }
@@ -608,7 +643,7 @@ void BaseParameterTable(const FitState& f, IdentifyResult& result) {
   const internal::Stage1Result& s1 = f.s1;
   const BaseVector beta0 = BaseParameters(f.base), beta = BaseParameters(result.parameters);
   const Eigen::MatrixXd base_cov = s1.base_jacobian * f.covariance * s1.base_jacobian.transpose();
-  for (int k = 0; k < 10; ++k) {
+  for (int k = 0; k < BaseVector::RowsAtCompileTime; ++k) {
     if (s1.base_jacobian.row(k).norm() == 0.0) continue;
     FittedParameter row;
     row.name = BaseParameterNames()[static_cast<std::size_t>(k)];

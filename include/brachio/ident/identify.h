@@ -6,8 +6,18 @@
 /// elbow input (V, or N·m with K = 1 for a torque-controlled drive). It is linear in the base
 /// parameters (l1 is measured and fixed)
 ///
-///     β = (m1 lc1² + I1 + m2 l1²,  m2 lc2² + I2,  m2 l1 lc2,  g(m1 lc1 + m2 l1),  g m2 lc2,
-///          d1, d2, c1, c2, K)
+///     β = (m1 rc1² + I1 + m2 l1²,  m2 rc2² + I2,  m2 l1 lc2,  g(m1 lc1 + m2 l1),  g m2 lc2,
+///          d1, d2, c1, c2, K,  Ia,  g m1 e1,  g m2 e2,  m2 l1 e2)
+///
+/// (rc_i² = lc_i² + e_i²; the last four are the optional terms' — armature and centre-of-mass
+/// offsets across the links — and 0 without them, when the first ten are the on-axis model's).
+/// The drive's lag Td and the sensor offsets o1, o2 do not enter β: the elbow's equation takes
+/// the logged input through the lag (LaggedInput), and the angles are the logged ones less the
+/// offsets, so the equations' rows depend on them and are rebuilt when they are fitted (in both
+/// stages; stage 1's Gauss–Newton sees them through its finite differences). A log window held
+/// by arm B (MotionLog::arm) is modelled with ForArm(p, 1) = model::Flipped(p): one physical
+/// robot, so arm B's swings constrain the same parameters (and separate m1 from lc1, which one
+/// arm's swings cannot).
 ///
 /// and m1, lc1, I1 (and m2, lc2, I2) appear only through them: from motion alone, m1 and lc1
 /// are known only as m1·lc1 and m1·lc1² + I1, and with K fitted and no joint-1 torque the whole
@@ -54,13 +64,24 @@
 
 namespace brachio::ident {
 
-/// The parameters `--fit` may name, in the order reports list them.
+/// The parameters `--fit` may name, in the order reports list them: eq. (7)'s, then the
+/// optional terms of a real robot (AddedTerms()).
 const std::vector<std::string>& FittableParameters();
-/// The base-parameter names, in the order of β above.
+/// The optional terms (model/parameters.h) `--fit` may name: Ia, e1, e2, Td, o1, o2. Each is
+/// fitted only when named (`all` means eq. (7)'s parameters without them).
+const std::vector<std::string>& AddedTerms();
+/// The base-parameter names, in the order of β above, then the optional terms' four.
 const std::vector<std::string>& BaseParameterNames();
-using BaseVector = Eigen::Matrix<double, 10, 1>;
-/// β(p), in the order of BaseParameterNames().
+using BaseVector = Eigen::Matrix<double, 14, 1>;
+/// β(p), in the order of BaseParameterNames(). With Ia = e1 = e2 = 0 the first ten are the
+/// on-axis model's, bit for bit, and the last four are 0.
 BaseVector BaseParameters(const model::Parameters& p) noexcept;
+/// The two-link parameters of the same robot held by `arm` (0: arm A, the parameters as they
+/// are; 1: arm B, model::Flipped). A log window marked as held by arm B is modelled with them.
+model::Parameters ForArm(const model::Parameters& p, int arm) noexcept;
+/// The first-order lag τ̇ = (u − τ)/Td of a piecewise-linear input (values u at times t),
+/// solved exactly on each interval, from rest at u[0]: τ at each time. Td = 0: u itself.
+std::vector<double> LaggedInput(const std::vector<double>& t, const std::vector<double>& u, double Td);
 
 /// A `--fit` list resolved (`all` expanded), in FittableParameters() order. Throws
 /// InputError("--fit", name) for a name that is not fittable, or K with a torque input.

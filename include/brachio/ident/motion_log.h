@@ -145,11 +145,20 @@ struct MotionLog {
   /// the runs of ticks with exactly one gripper closed and the same pivot arm (the two-link model
   /// holds only then); for other formats, the whole log. Always non-empty for a valid log.
   std::vector<std::pair<std::size_t, std::size_t>> segments;
+  /// The arm holding the bar at each sample (0: arm A, the model's `parameters`; 1: arm B,
+  /// modelled as model::Flipped of them), from a column map's `windows`; empty: arm A
+  /// throughout. A segment never spans both arms.
+  std::vector<int> arm;
   /// What reading assumed or dropped, one line each ("12 rows with nan in theta1 dropped").
   std::vector<std::string> notes;
 
   std::size_t size() const noexcept { return t.size(); }
 };
+
+/// The arm holding the bar over the segment that starts at sample `begin` (0: A, 1: B).
+inline int SegmentArm(const MotionLog& log, std::size_t begin) noexcept {
+  return log.arm.empty() ? 0 : log.arm[begin];
+}
 
 /// Reads `path`. With `map` null the format is recognised from the header (a run log or a
 /// trajectory); otherwise the map's columns are read. Throws InputError(path, field): missing
