@@ -168,6 +168,7 @@ brachio_test(ladder_uncertainty_test ladder_uncertainty_test.cc)
 brachio_test(motion_log_test motion_log_test.cc)
 # Identification on synthetic logs with a known answer, and brachio identify end to end.
 brachio_test(identify_test identify_test.cc)
+brachio_test(identify_terms_test identify_terms_test.cc)
 add_dependencies(identify_test brachio)
 brachio_test(identify_cli_test identify_cli_test.cc)
 add_dependencies(identify_cli_test brachio)

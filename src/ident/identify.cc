@@ -128,7 +128,9 @@ double Scale(const model::Parameters& base, const std::string& name) {
   if (name == "d1" || name == "d2") floor = 0.005;
   if (name == "c1" || name == "c2") floor = 0.01;
   if (name == "K") floor = 0.01;
-  if (name == "Ia") floor = 1e-4;
+  // The armature against a tenth of the elbow's own inertia m2 rc2² + I2 (a geared drive's is
+  // often that large), so that one of that size is seen as determined, not as noise about 0.
+  if (name == "Ia") floor = std::max(1e-5, 0.1 * (base.m2 * (base.lc2 * base.lc2 + base.e2 * base.e2) + base.I2));
   if (name == "e1" || name == "e2") floor = 0.005;
   if (name == "Td") floor = 0.005;
   if (name == "o1" || name == "o2") floor = 0.01;
