@@ -1,8 +1,10 @@
 # Column map for the AcroMonk recordings (../shared/data/acromonk/*.csv, BSD 3-Clause, LICENSE
-# beside the data) while hook_1 holds the bar: all of ZB_pd_1x.csv, and swings 1, 3 and 5 of
-# BF_pd_5x.csv. While hook_2 holds (BF swings 2 and 4) the pivot link is AcroMonk's other link
-# (0.63 kg, not the 1.04 kg link with the motor): a different two-link model, which
-# scripts/identify-acromonk leaves out; in brachio's angles it would read theta2 = -elbow_meas_pos.
+# beside the data). The columns below read the rows while hook_1 holds the bar (arm A): all of
+# ZB_pd_1x.csv, and swings 1, 3 and 5 of BF_pd_5x.csv. While hook_2 holds (BF swings 2 and 4,
+# the `windows` at the end) the pivot link is AcroMonk's other link (0.63 kg, not the 1.04 kg
+# link with the motor): the same robot held by its other arm (arm B), which brachio models as
+# model::Flipped of arm A's parameters, with theta2 = -elbow_meas_pos (and its rate and the
+# elbow torque negated: the motor keeps its own sign), theta1 as the map reads it.
 #
 # brachio: theta = sign * (column * unit) + offset (docs/conventions.md: theta1 of link 1 from
 # the downward vertical, theta2 of link 2 relative to link 1, both counter-clockwise positive).
@@ -39,7 +41,7 @@
 #     end: at t = 3.6957 s the shoulder rate jumps from -1.87 to -3.68 rad/s and back (the hook
 #     strikes the bar); the last sample before it is 3.68945 s (the window ends are rounded outwards to 0.1 ms).
 #   BF_pd_5x.csv@0.2455:2.0688,4.7257:6.5460,9.3778:11.1118   (this map: hook_1 holds)
-#   BF_pd_5x.csv@2.4295:4.3086,7.1246:8.8138                  (hook_2 holds: not used, see above)
+#   BF_pd_5x.csv@2.4295:4.3086,7.1246:8.8138                  (hook_2 holds: the windows below)
 #     state_machine_flag: 0 = release (both hooks on bars, feed-forward +-2.5 N*m), 1 = swing
 #     (1.944 s of trajectory tracking each time), 2 = catch (both hooks on bars, +-0.8 N*m).
 #     Flags 0 and 2 are excluded: the passive joint's equation of motion with the URDF model
@@ -51,6 +53,10 @@
 #     the caught pose), while elbow_meas_pos keeps the motor's sign, so brachio's theta2 is
 #     -elbow_meas_pos while hook_2 holds (the ten two-bar poses confirm it; the planned
 #     elbow_des_pos_store also flips sign between swings while the shoulder's does not).
+#     The same jump fixes theta1 while hook_2 holds: at t = 2.25 s (hook_1, caught) brachio's
+#     theta1 + theta2 + pi is 0.5668 - 0.0636 + 2.0254 + pi = -0.6131 rad (wrapped), and at
+#     t = 2.30 s (hook_2) shoulder_meas_pos - 0.0636 = -0.6135 rad: the map's own offset; theta2
+#     2.0254 then -(2.0185) rad. So arm B needs only the elbow's signs.
 columns:
   time: {column: meas_time, unit: s}
   theta1: {column: shoulder_meas_pos, unit: rad, sign: 1, offset: -0.063606 rad}
@@ -59,3 +65,8 @@ columns:
   theta2_dot: {column: elbow_meas_vel, unit: rad/s, sign: 1}
   input: {column: elbow_meas_tau, unit: N*m, sign: 1}
 nan: skip
+# While hook_2 holds (arm B): from the 2 -> 0 flag change at which the shoulder jumps to the new
+# holding hook (t = 2.2870, 6.7645 s) to the next (4.5164, 9.0218 s), the window ends between rows.
+windows:
+  - {log: BF_pd_5x.csv, from: 2.2850 s, to: 4.5140 s, arm: B, theta2: {sign: -1}, theta2_dot: {sign: -1}, input: {sign: -1}}
+  - {log: BF_pd_5x.csv, from: 6.7620 s, to: 9.0195 s, arm: B, theta2: {sign: -1}, theta2_dot: {sign: -1}, input: {sign: -1}}

@@ -554,6 +554,32 @@ TEST_F(BadInput, IdentifyRefusesBadLogsMapsAndRequests) {
        with({{"map.yaml", Replace(ColumnMap("theta1"), "column: theta1, unit: rad", "column: theta1, unit: ms")}}),
        {"identify", "log.csv", "--columns", "map.yaml", "--model", "table1"},
        {"map.yaml", "columns.theta1.unit", "unit 'ms' is wrong", "an angle: rad, mrad or deg"}},
+      // --- a column map's windows (stretches held by the other arm) and the optional terms ---
+      {"identify_map_window_backwards",
+       with({{"map.yaml", ColumnMap("theta1") + "windows:\n  - {from: 1 s, to: 0.5 s, arm: B}\n"}}),
+       {"identify", "log.csv", "--columns", "map.yaml", "--model", "table1"},
+       {"map.yaml", "windows[0].to", "not after the window's start"}},
+      {"identify_map_window_arm",
+       with({{"map.yaml", ColumnMap("theta1") + "windows:\n  - {from: 0.1 s, to: 0.5 s, arm: C}\n"}}),
+       {"identify", "log.csv", "--columns", "map.yaml", "--model", "table1"}, {"map.yaml", "windows[0].arm", "'C'"}},
+      {"identify_map_window_sign",
+       with({{"map.yaml", ColumnMap("theta1") + "windows:\n  - {from: 0.1 s, to: 0.5 s, arm: B, theta2: {sign: 2}}\n"}}),
+       {"identify", "log.csv", "--columns", "map.yaml", "--model", "table1"},
+       {"map.yaml", "windows[0].theta2.sign", "expected 1 or -1"}},
+      {"identify_map_window_overlap",
+       with({{"map.yaml", ColumnMap("theta1") + "windows:\n  - {from: 0.1 s, to: 0.5 s, arm: B}\n"
+                                                "  - {from: 0.4 s, to: 0.9 s, arm: B}\n"}}),
+       {"identify", "log.csv", "--columns", "map.yaml", "--model", "table1"},
+       {"map.yaml", "windows[1].from", "overlaps windows[0]"}},
+      {"identify_map_window_unknown_key",
+       with({{"map.yaml", ColumnMap("theta1") + "windows:\n  - {from: 0.1 s, to: 0.5 s, arm: B, theta3: {sign: -1}}\n"}}),
+       {"identify", "log.csv", "--columns", "map.yaml", "--model", "table1"}, {"map.yaml", "windows[0]", "theta3"}},
+      {"identify_map_window_absent_column",
+       with({{"map.yaml", ColumnMap("theta1") + "windows:\n  - {from: 0.1 s, to: 0.5 s, theta1_dot: {sign: -1}}\n"}}),
+       {"identify", "log.csv", "--columns", "map.yaml", "--model", "table1"},
+       {"map.yaml", "windows[0].theta1_dot", "no theta1_dot column"}},
+      {"identify_fit_term_unknown", log, {"identify", "log.csv", "--model", "table1", "--fit", "m2,Tdd"},
+       {"--fit", "Tdd", "no such parameter"}},
   };
   for (const Case& c : cases) Check(c);
   // A log with motion but too short for one smoothing window holds no information: exit 1 with

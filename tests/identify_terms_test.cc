@@ -4,10 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <random>
 
 #include "brachio/control/voltage_source.h"
 #include "brachio/ident/identify.h"
+#include "brachio/ident/motion_log.h"
 #include "brachio/model/dynamics.h"
 #include "brachio/sim/simulator.h"
 #include "ident/ident_internal.h"
@@ -243,6 +246,40 @@ TEST(IdentifyTerms, ArmBsSwingsSeparateWhatArmAsCannot) {
   // by the base model.
   ASSERT_EQ(r.fit_errors.size(), 2u);
   for (std::size_t i = 0; i < 2; ++i) EXPECT_LT(r.fit_errors[i].theta2_rms, 0.2 * r.base_errors[i].theta2_rms) << i;
+}
+
+TEST(IdentifyTerms, AColumnMapsWindowIsReadWithItsArmSignsAndOffsets) {
+  // Rows 2 ms apart; from 0.4 to 0.8 s the window reads theta2 and the input negated and marks
+  // arm B: those rows form their own segment, the others are read as the map's columns say.
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "identify_terms_windows";
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream csv(dir / "log.csv");
+    csv << "t,a,b,u\n";
+    for (int i = 0; i < 600; ++i) csv << 0.002 * i << "," << 0.1 * std::sin(0.01 * i) << "," << 0.3 << "," << 1.5 << "\n";
+    std::ofstream map(dir / "map.yaml");
+    map << "columns:\n  time: {column: t, unit: s}\n  theta1: {column: a, unit: rad}\n"
+           "  theta2: {column: b, unit: rad, offset: 0.1 rad}\n  input: {column: u, unit: V}\n"
+           "windows:\n  - {log: log.csv, from: 0.4 s, to: 0.8 s, arm: B, theta2: {sign: -1}, input: {sign: -1}}\n"
+           "  - {log: other.csv, from: 0.0 s, to: 1.0 s, arm: B}\n";
+  }
+  const ident::ColumnMap map = ident::ReadColumnMap((dir / "map.yaml").string());
+  ASSERT_EQ(map.windows.size(), 2u);
+  const ident::MotionLog log = ident::ReadMotionLog((dir / "log.csv").string(), &map);
+  ASSERT_EQ(log.arm.size(), log.size());
+  ASSERT_EQ(log.segments.size(), 3u);
+  for (std::size_t s = 0; s < 3; ++s) EXPECT_EQ(ident::SegmentArm(log, log.segments[s].first), s == 1 ? 1 : 0) << s;
+  for (std::size_t i = 0; i < log.size(); ++i) {
+    const bool inside = log.t[i] >= 0.4 && log.t[i] <= 0.8;
+    EXPECT_DOUBLE_EQ(log.theta2[i], inside ? -0.3 + 0.1 : 0.3 + 0.1) << log.t[i];  // the window keeps the map's offset
+    EXPECT_DOUBLE_EQ(log.input[i], inside ? -1.5 : 1.5) << log.t[i];
+    EXPECT_EQ(log.arm[i], inside ? 1 : 0) << log.t[i];
+  }
+  // A window keeps its arm through ident::Window.
+  const ident::MotionLog w = ident::Window(log, 0.5, 0.7);
+  ASSERT_EQ(w.segments.size(), 1u);
+  EXPECT_EQ(ident::SegmentArm(w, w.segments[0].first), 1);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

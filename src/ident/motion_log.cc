@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 
 #include "brachio/common/error.h"
 #include "brachio/io/csv.h"
@@ -74,6 +75,7 @@ struct RawLog {
   InputUnit input_unit = InputUnit::kVolt;
   bool input_held = false;
   bool has_joint1_torque = false;
+  bool arms = false;  // the keys are the holding arm (MotionLog::arm)
 };
 
 bool IsRunLog(const io::TextTable& table) {
@@ -83,7 +85,24 @@ bool IsRunLog(const io::TextTable& table) {
   return true;
 }
 
+// The columns' conversions of one stretch of a log: the map's, or a window's.
+struct Conversions {
+  const ColumnSpec *theta1, *theta2, *theta1_dot, *theta2_dot, *input;
+  int arm;
+};
+
+// The map's windows that apply to the log at `path` (by file name).
+std::vector<const ColumnWindow*> WindowsOf(const ColumnMap& map, const std::string& path) {
+  const std::string name = std::filesystem::path(path).filename().string();
+  std::vector<const ColumnWindow*> out;
+  for (const ColumnWindow& w : map.windows)
+    if (w.log.empty() || w.log == name) out.push_back(&w);
+  return out;
+}
+
 // The rows of a CSV read through a column map: every mapped column must exist (the map's error).
+// A row inside one of the map's windows is read with the window's conversions and keyed by its
+// arm (its own segments).
 RawLog RowsThroughMap(const io::TextTable& table, const ColumnMap& map, const std::string& path) {
   RawLog raw;
   raw.format = "column map " + map.source;
@@ -102,12 +121,25 @@ RawLog RowsThroughMap(const io::TextTable& table, const ColumnMap& map, const st
   const auto value = [&](std::size_t r, int c, const ColumnSpec& s, int k) {
     return c < 0 ? NAN : s.sign * scales[k] * Cell(table, r, c, path) + s.offset;
   };
+  const std::vector<const ColumnWindow*> windows = WindowsOf(map, path);
+  const Conversions outside{&map.theta1, &map.theta2, &map.theta1_dot, &map.theta2_dot, &map.input, 0};
   raw.rows.resize(table.rows.size());
   for (std::size_t r = 0; r < raw.rows.size(); ++r) {
-    raw.rows[r] = {value(r, ct, map.time, 0),        value(r, c1, map.theta1, 1),         value(r, c2, map.theta2, 2),
-                   value(r, cd1, map.theta1_dot, 3), value(r, cd2, map.theta2_dot, 4), value(r, cu, map.input, 5),
-                   value(r, cj, map.joint1_torque, 6), 0};
+    const double t = value(r, ct, map.time, 0);
+    Conversions c = outside;
+    for (const ColumnWindow* w : windows)
+      if (t >= w->from && t <= w->to)
+        c = {&w->theta1, &w->theta2, &w->theta1_dot, &w->theta2_dot, &w->input, w->arm == HoldingArm::kB ? 1 : 0};
+    raw.rows[r] = {t,
+                   value(r, c1, *c.theta1, 1),
+                   value(r, c2, *c.theta2, 2),
+                   value(r, cd1, *c.theta1_dot, 3),
+                   value(r, cd2, *c.theta2_dot, 4),
+                   value(r, cu, *c.input, 5),
+                   value(r, cj, map.joint1_torque, 6),
+                   c.arm};
   }
+  raw.arms = !windows.empty();
   return raw;
 }
 
@@ -283,6 +315,47 @@ std::pair<std::size_t, std::size_t> WindowSamples(const MotionLog& log, double f
   return {first, last};
 }
 
+// Reads the map's optional `windows`: each starts from the map's columns and sets the signs and
+// offsets it names. Throws InputError(path, "windows[i].<field>") for a bad window, and for two
+// windows of one log that overlap.
+void ReadWindows(const YAML::Node& root, const std::string& path, ColumnMap& map) {
+  const YAML::Node node = root["windows"];
+  if (!node) return;
+  if (!node.IsSequence()) throw InputError(path, "windows", "expected a list of maps {log, from, to, arm, ...}");
+  for (std::size_t i = 0; i < node.size(); ++i) {
+    const std::string where = fmt::format("windows[{}].", i);
+    if (!node[i].IsMap()) throw InputError(path, where.substr(0, where.size() - 1), "expected a map {log, from, to, arm, ...}");
+    ColumnWindow w;
+    w.theta1 = map.theta1;
+    w.theta2 = map.theta2;
+    w.theta1_dot = map.theta1_dot;
+    w.theta2_dot = map.theta2_dot;
+    w.input = map.input;
+    yaml::FieldReader reader(node[i], path, where);
+    ColumnWindow::VisitFields(w, reader);
+    reader.Finish();
+    yaml::FieldChecker check(path, where);
+    ColumnWindow::VisitFields(w, check);
+    if (!(w.to > w.from))
+      throw InputError(path, where + "to", fmt::format("{} s is not after the window's start {} s", FormatNumber(w.to), FormatNumber(w.from)));
+    const std::pair<const char*, const ColumnSpec*> specs[] = {
+        {"theta1", &w.theta1}, {"theta2", &w.theta2}, {"theta1_dot", &w.theta1_dot}, {"theta2_dot", &w.theta2_dot}, {"input", &w.input}};
+    for (const auto& [name, spec] : specs) {
+      if (spec->sign != 1.0 && spec->sign != -1.0) throw InputError(path, where + name + ".sign", "expected 1 or -1");
+      if (!spec->present() && node[i][name])
+        throw InputError(path, where + name, fmt::format("the map has no {} column (columns.{}) to read otherwise here", name, name));
+    }
+    for (std::size_t j = 0; j < map.windows.size(); ++j) {
+      const ColumnWindow& o = map.windows[j];
+      const bool same_logs = o.log.empty() || w.log.empty() || o.log == w.log;
+      if (same_logs && w.from <= o.to && o.from <= w.to)
+        throw InputError(path, where + "from", fmt::format("the window {} to {} s overlaps windows[{}] ({} to {} s) of the same log",
+                                                           FormatNumber(w.from), FormatNumber(w.to), j, FormatNumber(o.from), FormatNumber(o.to)));
+    }
+    map.windows.push_back(w);
+  }
+}
+
 }  // namespace
 
 
@@ -321,6 +394,7 @@ ColumnMap ReadColumnMap(const std::string& path) {
   ColumnMap::VisitColumns(map, [&](const char* name, ColumnSpec& spec, bool required) {
     ReadColumnSpec(columns, name, required, spec, path);
   });
+  ReadWindows(root, path, map);
   return map;
 }
 
@@ -335,6 +409,10 @@ std::string ColumnMapFormatReference() {
                 /*optional=*/!required);
     rows += group.Rows();
   });
+  const ColumnWindow window;
+  yaml::FieldDoc windows("windows[].");
+  ColumnWindow::VisitFields(window, windows);
+  rows += windows.Rows();
   return yaml::ReferenceTable(rows);
 }
 
@@ -349,6 +427,7 @@ MotionLog ReadMotionLog(const std::string& path, const ColumnMap* map) {
   log.input_unit = raw.input_unit;
   log.input_held = raw.input_held;
   const std::vector<int> keys = KeepUsableRows(raw, log);
+  if (raw.arms) log.arm = keys;
   RequireSamplesAndMotion(log, path);
   Segment(log, keys, path);
   return log;
@@ -375,6 +454,7 @@ MotionLog Window(const MotionLog& log, double from, double to, const std::string
   out.theta2_dot = slice(log.theta2_dot);
   out.input = slice(log.input);
   out.joint1_torque = slice(log.joint1_torque);
+  if (!log.arm.empty()) out.arm.assign(log.arm.begin() + static_cast<std::ptrdiff_t>(first), log.arm.begin() + static_cast<std::ptrdiff_t>(last));
   std::size_t short_segments = 0;
   for (const auto& [a, b] : log.segments) {
     const std::size_t lo = std::max(a, first), hi = std::min(b, last);

@@ -19,8 +19,18 @@
 ///       input:    {column: elbow_meas_tau, unit: N*m}             # or unit: V
 ///       joint1_torque: {column: ..., unit: N*m}                   # optional
 ///     nan: skip            # skip: a row with nan in a required column is dropped (counted)
+///     windows:             # optional: stretches of a log held by the other arm, or read otherwise
+///       - {log: BF_pd_5x.csv, from: 2.4295 s, to: 4.3086 s, arm: B,
+///          theta2: {sign: -1}, theta2_dot: {sign: -1}, input: {sign: -1}}
 ///
 /// brachio's angle convention (docs/conventions.md) is θ = sign·(column·unit) + offset.
+///
+/// A window's rows (from ≤ time ≤ to, in the time column's own values, of the logs named `log`:
+/// a file name, or every log read through the map when it has none) are read with the window's
+/// signs and offsets in place of the map's for the columns it names (the others as the map says),
+/// and are held by the window's `arm`: A (the model's `parameters`), or B (the same robot held
+/// by its other arm, modelled as model::Flipped of them). A window's rows form their own
+/// segments. Windows of one log may not overlap.
 
 #include <cstddef>
 #include <string>
@@ -75,12 +85,49 @@ struct ColumnSpec {
   static void VisitFields(Self& self, V& v) {
     v.Text("column", self.column, "header name in the CSV");
     v.Text("unit", self.unit, ColumnUnitDoc(self.quantity));
+    VisitConversion(self, v);
+  }
+  /// The sign and the offset: what a column map's `windows` may set for a stretch of the log.
+  template <class Self, class V>
+  static void VisitConversion(Self& self, V& v) {
     v.Quantity("sign", self.sign, Unit::kDimensionless, Bounds::Any(), "1 or -1, applied after the unit", true);
     if (self.quantity == ColumnQuantity::kAngle) {
       v.Quantity("offset", self.offset, Unit::kRadian, Bounds::Any(), "added after the unit and the sign", true);
     } else if (self.quantity == ColumnQuantity::kRate) {
       v.Quantity("offset", self.offset, Unit::kRadianPerSecond, Bounds::Any(), "added after the unit and the sign", true);
     }
+  }
+};
+
+/// The arm holding the bar: A (the model's parameters) or B (model::Flipped of them).
+enum class HoldingArm { kA, kB };
+inline constexpr ChoiceName<HoldingArm> kHoldingArmNames[] = {{"A", HoldingArm::kA}, {"B", HoldingArm::kB}};
+constexpr NameList<HoldingArm> Names(HoldingArm) noexcept { return kHoldingArmNames; }
+
+/// A stretch of a log read with its own arm, signs and offsets (a column map's `windows`).
+struct ColumnWindow {
+  std::string log;           ///< the file name it applies to; empty: every log
+  double from = 0.0, to = 0.0;  ///< s, in the time column's values
+  HoldingArm arm = HoldingArm::kA;
+  /// The map's columns with this window's signs and offsets (ColumnMap::ReadColumnMap fills them).
+  ColumnSpec theta1{ColumnQuantity::kAngle}, theta2{ColumnQuantity::kAngle}, theta1_dot{ColumnQuantity::kRate},
+      theta2_dot{ColumnQuantity::kRate}, input{ColumnQuantity::kInput};
+
+  template <class Self, class V>
+  static void VisitFields(Self& self, V& v) {
+    v.Text("log", self.log, "the file name (no folder) of the logs it applies to; absent: every log read through the map", true);
+    v.Quantity("from", self.from, Unit::kSecond, Bounds::Any(), "the window's first time (the time column's value)");
+    v.Quantity("to", self.to, Unit::kSecond, Bounds::Any(), "its last time");
+    v.Choice("arm", self.arm, kHoldingArmNames,
+             "the arm holding the bar: A (the model's parameters) or B (the same robot held by its other arm)", true);
+    const auto conversion = [&](const char* name, auto& spec) {
+      v.Group(name, "the column's sign and offset in this window (one it leaves out is the map's, not the default below)", [&] { ColumnSpec::VisitConversion(spec, v); }, true);
+    };
+    conversion("theta1", self.theta1);
+    conversion("theta2", self.theta2);
+    conversion("theta1_dot", self.theta1_dot);
+    conversion("theta2_dot", self.theta2_dot);
+    conversion("input", self.input);
   }
 };
 
@@ -95,6 +142,7 @@ struct ColumnMap {
       theta1_dot{ColumnQuantity::kRate}, theta2_dot{ColumnQuantity::kRate}, input{ColumnQuantity::kInput},
       joint1_torque{ColumnQuantity::kTorque};
   NanRows nan = NanRows::kSkip;
+  std::vector<ColumnWindow> windows;  ///< optional, in file order
 
   /// The elbow input's unit, from the input column's.
   InputUnit input_unit() const { return input.ReadUnit().unit == Unit::kVolt ? InputUnit::kVolt : InputUnit::kNewtonMetre; }
@@ -104,6 +152,8 @@ struct ColumnMap {
   static void VisitFields(Self& self, V& v) {
     v.Choice("nan", self.nan, kNanRowsNames, "a row with nan in a required column is dropped (counted)",
              true);
+    v.Custom("windows", "a list of maps (windows[] below)",
+             "stretches of a log held by the other arm or read with other signs and offsets", true);
   }
   /// The columns under `columns`, each as f(name, spec, required): a map of ColumnSpec's fields,
   /// read beside the field mechanism (its Group has no optional form).
