@@ -145,6 +145,7 @@ add_library(brachio_core
   src/ident/identify.cc
   src/ident/output_error.cc
   src/ident/synthetic_log.cc
+  src/ident/term_support.cc
   ${PROJECT_BINARY_DIR}/generated/presets.cc
   ${PROJECT_BINARY_DIR}/generated/version.cc
 )

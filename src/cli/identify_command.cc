@@ -302,10 +302,34 @@ model::RobotModel IdentifiedModel(const IdentifyFlags& o, const IdentifyInputs& 
   return out;
 }
 
+// Whether held-out data supports each added term, as JSON (null for a number that could not be had).
+nlohmann::json SupportJson(const ident::TermSupportReport& support) {
+  nlohmann::json terms = nlohmann::json::array();
+  const auto number = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+  for (const ident::TermSupport& t : support.terms)
+    terms.push_back({{"term", t.term},
+                     {"theta2_rms_with", number(t.theta2_with)},
+                     {"theta2_rms_without", number(t.theta2_without)},
+                     {"elbow_torque_rms_with", number(t.torque_with)},
+                     {"elbow_torque_rms_without", number(t.torque_without)},
+                     {"supported", t.supported}});
+  return {{"held_out", support.held_out}, {"terms", terms}};
+}
+
+// The same as text: one line per added term.
+void PrintSupport(const ident::TermSupportReport& support) {
+  if (support.terms.empty()) return;
+  std::cout << fmt::format("held-out support of the added terms ({}): errors with the term / without it\n", support.held_out);
+  for (const ident::TermSupport& t : support.terms)
+    std::cout << fmt::format("  {:<3} θ2 RMS {} / {} rad, elbow torque residual {} / {} N*m: {}\n", t.term,
+                             Number(t.theta2_with), Number(t.theta2_without), Number(t.torque_with),
+                             Number(t.torque_without), t.supported ? "supported" : "not supported");
+}
+
 // The fit as JSON (--json, and the report's summary.json); "model" when one was written.
 nlohmann::json SummaryJson(const IdentifyFlags& o, const IdentifyInputs& in, const ident::IdentifyOptions& options,
                            const ident::IdentifyResult& r, const std::vector<ident::FitErrors>& validation_errors,
-                           bool failed) {
+                           const ident::TermSupportReport& support, bool failed) {
   nlohmann::json j;
   j["status"] = ident::IdentifyStatusName(r.status);
   j["message"] = r.message;
@@ -321,6 +345,7 @@ nlohmann::json SummaryJson(const IdentifyFlags& o, const IdentifyInputs& in, con
   j["fit_errors"] = ErrorsJson(r.fit_errors);
   j["base_errors"] = ErrorsJson(r.base_errors);
   j["validation_errors"] = ErrorsJson(validation_errors);
+  j["term_support"] = SupportJson(support);
   j["equations"] = r.equations;
   j["effective_samples"] = r.effective_samples;
   j["refined"] = r.refined;
@@ -333,7 +358,8 @@ nlohmann::json SummaryJson(const IdentifyFlags& o, const IdentifyInputs& in, con
 // The fit as text on standard output: the logs' notes, the parameter tables, the undetermined
 // directions, the notes and the fit errors.
 void PrintSummary(const IdentifyFlags& o, const IdentifyInputs& in, const ident::IdentifyOptions& options,
-                  const ident::IdentifyResult& r, const std::vector<ident::FitErrors>& validation_errors, bool failed) {
+                  const ident::IdentifyResult& r, const std::vector<ident::FitErrors>& validation_errors,
+                  const ident::TermSupportReport& support, bool failed) {
   std::cout << fmt::format("identify: {} from {} log window(s), base {}: {}\n", fmt::join(options.fit, ","), in.logs.size(),
                            in.base.name, ident::IdentifyStatusName(r.status));
   for (const ident::MotionLog& log : in.logs)
@@ -350,6 +376,7 @@ void PrintSummary(const IdentifyFlags& o, const IdentifyInputs& in, const ident:
   PrintErrors("fit errors (the identified model, window by window from the log's states):", r.fit_errors);
   PrintErrors("the base model on the same logs:", r.base_errors);
   if (!validation_errors.empty()) PrintErrors("validation (logs not used in the fit):", validation_errors);
+  PrintSupport(support);
   if (!r.message.empty()) std::cout << "  " << r.message << "\n";
   if (!o.output.empty() && !failed) std::cout << "wrote " << o.output << "\n";
 }
@@ -365,15 +392,17 @@ int RunIdentify(const IdentifyFlags& o, const std::string& command_line) {
 
   const model::RobotModel out = IdentifiedModel(o, in, options, r, command_line);
   const bool failed = r.status == ident::IdentifyStatus::kNoInformation || r.status == ident::IdentifyStatus::kNumericalFailure;
+  const ident::TermSupportReport support =
+      failed ? ident::TermSupportReport{} : ident::AssessAddedTerms(in.logs, in.validation, in.base.parameters, options, r);
   if (!failed) {
     model::Validate(out.parameters, o.output.empty() ? std::string("identified model") : o.output);
     if (!o.report.empty()) WriteReport(o.report, r, in.logs, in.validation, options);
     if (!o.output.empty()) io::WriteFileAtomically(o.output, model::ModelToYaml(out));
   }
-  const nlohmann::json summary = SummaryJson(o, in, options, r, validation_errors, failed);
+  const nlohmann::json summary = SummaryJson(o, in, options, r, validation_errors, support, failed);
   if (!o.report.empty() && !failed) io::WriteFileAtomically(o.report + "/summary.json", summary.dump(2) + "\n");
   if (o.json) std::cout << summary.dump(2) << "\n";
-  if (!o.json) PrintSummary(o, in, options, r, validation_errors, failed);
+  if (!o.json) PrintSummary(o, in, options, r, validation_errors, support, failed);
   if (failed) {
     std::cerr << "error: identify: " << r.message << "\n";
     return kExitTaskFailed;
@@ -388,7 +417,8 @@ Runner AddIdentifyCommand(CLI::App& app, const std::string& command_line) {
   CLI::App* cmd = app.add_subcommand("identify", "fit the robot's model to its logs (run logs, trajectories, CSV)");
   cmd->add_option("LOG", o->logs, "logs to fit: FILE or FILE@T0:T1[,T0:T1...] (windows in s)")->required();
   cmd->add_option("--model", o->model, "base model: preset or YAML (the parameters not fitted keep its values)")->required();
-  cmd->add_option("--fit", o->fit, "parameters to fit, comma-separated, or all (default m2,lc2,I1,I2,d1,d2,c1,c2,K; without K for --input torque)")
+  cmd->add_option("--fit", o->fit, "parameters to fit, comma-separated, or all (default m2,lc2,I1,I2,d1,d2,c1,c2,K; without K for --input torque); "
+                  "the optional terms Ia,e1,e2,Td,o1,o2 only when named, each with whether held-out data supports it")
       ->each([o](const std::string&) { o->fit_given = true; });
   cmd->add_option("--input", o->input, "the elbow input: voltage (fits K) or torque (K = 1)")->capture_default_str();
   cmd->add_option("--columns", o->columns, "column map (YAML) for a foreign CSV log");

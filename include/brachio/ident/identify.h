@@ -163,6 +163,29 @@ IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Paramet
 std::vector<FitErrors> Evaluate(const std::vector<MotionLog>& logs, const model::Parameters& p,
                                 const IdentifyOptions& options);
 
+/// Whether data the fit did not use supports one added term (AddedTerms()) named in the fit: the
+/// held-out errors of the fit with it and of the same fit without it (the term held at the base
+/// model's value). Supported: with the term neither the held-out θ2 RMS nor the held-out
+/// elbow-torque residual is higher, and one of them is lower by 1 % or more.
+struct TermSupport {
+  std::string term;
+  double theta2_with = 0.0, theta2_without = 0.0;  ///< held-out θ2 RMS, pooled over the held-out logs, rad
+  double torque_with = 0.0, torque_without = 0.0;  ///< held-out elbow-torque residual RMS, pooled, N·m
+  bool supported = false;
+};
+struct TermSupportReport {
+  /// What was held out: "the --validate logs", or "alternate windows (fitted on windows 1, 3, ...,
+  /// held out 2, 4, ...)" when there are none; empty when nothing could be held out.
+  std::string held_out;
+  std::vector<TermSupport> terms;  ///< one per added term in options.fit
+};
+/// The report for the added terms in options.fit: held out `validation` when it is not empty
+/// (`fitted` is then the fit on `logs` with every term), else every second window of `logs`
+/// (each fit on the others, with and without the term).
+TermSupportReport AssessAddedTerms(const std::vector<MotionLog>& logs, const std::vector<MotionLog>& validation,
+                                   const model::Parameters& base, const IdentifyOptions& options,
+                                   const IdentifyResult& fitted);
+
 /// The log beside the model: at each sample the logged angles and the model's, simulated window
 /// by window (IdentifyOptions::window) from the smoothed log's state at each window's start. The
 /// first and last `smoothing` s of each segment are left out (no symmetric smoothing window there).
