@@ -282,5 +282,33 @@ TEST(IdentifyTerms, AColumnMapsWindowIsReadWithItsArmSignsAndOffsets) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(IdentifyTerms, HeldOutDataSupportsATermTheRobotHasAndNotOneItLacks) {
+  // The robot has an armature and no drive lag. Fitted with both, on one log and held out on
+  // another: the armature lowers the held-out errors (supported), the lag does not (measured:
+  // the printed errors with / without each).
+  model::Parameters truth = testing::Load("table1");
+  truth.m2 *= 1.08;
+  truth.Ia = 0.03;
+  const std::vector<ident::MotionLog> train = {TermsLog(truth, 0, 6.0, 1e-3, 31)};
+  const std::vector<ident::MotionLog> held_out = {TermsLog(truth, 0, 4.0, 1e-3, 32)};
+  ident::IdentifyOptions o;
+  o.fit = {"m2", "I2", "Ia", "Td"};
+  const model::Parameters base = testing::Load("table1");
+  const ident::IdentifyResult r = ident::Identify(train, base, o);
+  const ident::TermSupportReport report = ident::AssessAddedTerms(train, held_out, base, o, r);
+  EXPECT_EQ(report.held_out, "the --validate logs");
+  ASSERT_EQ(report.terms.size(), 2u);
+  for (const ident::TermSupport& t : report.terms)
+    std::cout << t.term << ": theta2 " << t.theta2_with << " / " << t.theta2_without << " rad, torque " << t.torque_with
+              << " / " << t.torque_without << " N*m\n";
+  EXPECT_EQ(report.terms[0].term, "Ia");
+  EXPECT_TRUE(report.terms[0].supported);
+  EXPECT_LT(report.terms[0].theta2_with, 0.5 * report.terms[0].theta2_without);
+  EXPECT_EQ(report.terms[1].term, "Td");
+  EXPECT_FALSE(report.terms[1].supported);
+  // Without held-out logs and with one window there is nothing to hold out: no verdict.
+  EXPECT_TRUE(ident::AssessAddedTerms(train, {}, base, o, r).terms.empty());
+}
+
 }  // namespace
 }  // namespace brachio
