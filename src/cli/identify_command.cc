@@ -281,6 +281,11 @@ model::RobotModel IdentifiedModel(const IdentifyFlags& o, const IdentifyInputs& 
   const model::RobotModel& base = in.base;
   model::RobotModel out = base;
   out.parameters = r.parameters;
+  // Swings held by arm B were fitted as the same robot held by its other arm: the model says so.
+  bool arm_b = false;
+  for (const ident::MotionLog& log : in.logs)
+    for (const auto& segment : log.segments) arm_b = arm_b || ident::SegmentArm(log, segment.first) == 1;
+  if (arm_b) out.pivot_b = ident::ForArm(r.parameters, 1);
   out.name = o.output.empty() ? base.name + "-identified" : std::filesystem::path(o.output).stem().string();
   out.description = fmt::format("{} identified from {} log window(s) (brachio identify)", base.name, in.logs.size());
   out.provenance.clear();
