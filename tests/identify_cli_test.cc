@@ -181,6 +181,19 @@ TEST_F(IdentifyCli, TheShippedAcroMonkModelIsReproducedByItsCommand) {
   EXPECT_EQ(parameters(ReadText(work_ / "acromonk-identified.yaml")),
             parameters(ReadText(fs::path(BRACHIO_SOURCE_DIR) / "problems/models/acromonk-identified.yaml")));
   EXPECT_TRUE(fs::exists(work_ / "report/fit-1.csv"));
+  // The added terms, each with the held-out errors with and without it: every second window held
+  // out, both the armature and link 2's offset lower them (measured: θ2 0.047 vs 0.053 and 0.048
+  // rad, elbow torque 0.181 vs 0.189 and 0.184 N*m).
+  const nlohmann::json summary = nlohmann::json::parse(ReadText(work_ / "report/summary.json"));
+  const nlohmann::json& terms = summary["term_support"]["terms"];
+  ASSERT_EQ(terms.size(), 2u) << summary["term_support"].dump(2);
+  EXPECT_EQ(terms[0]["term"], "Ia");
+  EXPECT_EQ(terms[1]["term"], "e2");
+  for (const nlohmann::json& t : terms) {
+    EXPECT_LT(t["theta2_rms_with"].get<double>(), t["theta2_rms_without"].get<double>()) << t.dump();
+    EXPECT_LT(t["elbow_torque_rms_with"].get<double>(), t["elbow_torque_rms_without"].get<double>()) << t.dump();
+    EXPECT_TRUE(t["supported"].get<bool>()) << t.dump();
+  }
 }
 
 }  // namespace
