@@ -179,3 +179,6 @@ brachio_test(drive_terms_test drive_terms_test.cc malloc_guard.cc)
 # The drive's terms and the centre-of-mass offsets in the export, the cross-check and the import.
 brachio_test(drive_interop_test drive_interop_test.cc)
 add_dependencies(drive_interop_test brachio)
+# The optional model terms recovered from `brachio run` logs, and the identify-and-redesign loop.
+brachio_test(identify_runtime_terms_test identify_runtime_terms_test.cc)
+add_dependencies(identify_runtime_terms_test brachio)

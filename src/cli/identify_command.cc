@@ -267,6 +267,12 @@ IdentifyInputs ReadInputs(const IdentifyFlags& o, const ident::IdentifyOptions& 
   if (!o.columns.empty()) in.map = std::make_unique<ident::ColumnMap>(ident::ReadColumnMap(o.columns));
   in.logs = ReadLogs(o.logs, in.map.get(), o.from, o.to, "LOG");
   in.validation = ReadLogs(o.validate, in.map.get(), o.from, o.to, "--validate");
+  for (auto* logs : {&in.logs, &in.validation}) {
+    for (ident::MotionLog& log : *logs) {
+      if (std::string note = ident::FollowBaseModelsArms(log, in.base.pivot_b.has_value()); !note.empty())
+        log.notes.push_back(std::move(note));
+    }
+  }
   for (const ident::MotionLog& log : in.logs)
     if ((log.input_unit == ident::InputUnit::kNewtonMetre) != (options.input == ident::InputUnit::kNewtonMetre))
       throw InputError(log.path, "input", fmt::format("the log's elbow input is in {}, but --input is {}",

@@ -169,6 +169,7 @@ RawLog RowsOfRunLog(const io::TextTable& table, const std::string& path) {
                    NAN,
                    key};
   }
+  raw.arms = true;  // the key is the pivot arm (MotionLog::arm; FollowBaseModelsArms)
   return raw;
 }
 
@@ -475,6 +476,20 @@ MotionLog Window(const MotionLog& log, double from, double to, const std::string
                                                      FormatNumber(from), FormatNumber(to), kMinSamples));
   }
   return out;
+}
+
+std::string FollowBaseModelsArms(MotionLog& log, bool base_has_pivot_b) {
+  if (log.format != "brachio run log" || log.arm.empty()) return "";
+  bool arm_b = false;
+  for (const auto& segment : log.segments) arm_b = arm_b || SegmentArm(log, segment.first) == 1;
+  if (!arm_b) return "";
+  if (base_has_pivot_b) {
+    return std::string("its swings with arm B on the pivot are modelled as the same robot held by its other arm "
+                      "(model::Flipped of the fitted parameters; the base model has a pivot_b)";
+  }
+  log.arm.clear();
+  return std::string("its swings with arm B on the pivot are modelled with the same parameters as arm A's (the base "
+                    "model has no pivot_b: a robot symmetric about its elbow)";
 }
 
 }  // namespace brachio::ident

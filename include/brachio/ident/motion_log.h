@@ -205,6 +205,14 @@ struct MotionLog {
   std::size_t size() const noexcept { return t.size(); }
 };
 
+/// A `brachio run` log's segments with arm B on the pivot (its `pivot_arm` column) are modelled
+/// as the base model models that pivot: with a `pivot_b`, as model::Flipped of the fitted
+/// parameters (one physical robot); without one, with the same parameters as arm A's (the
+/// robot symmetric about its elbow the base model describes, as the simulated robot flies it).
+/// For the second, the log's arms are cleared; returns a note saying which was assumed, or ""
+/// for a log that is not a run log or has no segment held by arm B.
+std::string FollowBaseModelsArms(MotionLog& log, bool base_has_pivot_b);
+
 /// The arm holding the bar over the segment that starts at sample `begin` (0: A, 1: B).
 inline int SegmentArm(const MotionLog& log, std::size_t begin) noexcept {
   return log.arm.empty() ? 0 : log.arm[begin];
