@@ -143,6 +143,7 @@ add_library(brachio_core
   src/interop/crosscheck.cc
   src/ident/smoothing.cc
   src/ident/identify.cc
+  src/ident/levenberg_marquardt.cc
   src/ident/output_error.cc
   src/ident/synthetic_log.cc
   ${PROJECT_BINARY_DIR}/generated/presets.cc

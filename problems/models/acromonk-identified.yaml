@@ -43,16 +43,16 @@ provenance:
   "log 4 sha256": "fd12b5c23be7d226d0ae32cffc08a9c47bf647437002dfc7603c38775081a059"
   "columns": "problems/acromonk-columns.yaml"
   "fitted": "m2,I1,I2,lc2,d1,d2,c1,c2"
-  "fit m2": "0.351791 +/- 0.056 (base 0.631065)"
-  "fit I1": "not determined by the logs; kept along the undetermined direction (base 0.0017085)"
-  "fit I2": "not determined by the logs; kept along the undetermined direction (base 0.00412075)"
-  "fit lc2": "0.286417 +/- 0.046 (base 0.124468)"
-  "fit d1": "not determined by the logs; kept along the undetermined direction (base 0)"
-  "fit d2": "not determined by the logs; kept along the undetermined direction (base 0)"
-  "fit c1": "not determined by the logs; kept along the undetermined direction (base 0)"
-  "fit c2": "not determined by the logs; kept along the undetermined direction (base 0)"
+  "fit m2": "0.371144 +/- 0.056 (base 0.631065)"
+  "fit I1": "undetermined (not determined by the logs; kept along the undetermined direction, base 0.0017085)"
+  "fit I2": "undetermined (not determined by the logs; kept along the undetermined direction, base 0.00412075)"
+  "fit lc2": "0.276145 +/- 0.043 (base 0.124468)"
+  "fit d1": "undetermined (not determined by the logs; kept along the undetermined direction, base 0)"
+  "fit d2": "undetermined (not determined by the logs; kept along the undetermined direction, base 0)"
+  "fit c1": "undetermined (not determined by the logs; kept along the undetermined direction, base 0)"
+  "fit c2": "undetermined (not determined by the logs; kept along the undetermined direction, base 0)"
   "undetermined 1": "0.91 d2 + 0.40 c2 (relative changes): a combination these logs do not determine (its standard deviation would exceed the parameters' size); kept at the base model's values along it"
-  "undetermined 2": "0.98 I1 - 0.14 I2 (relative changes): a combination these logs do not determine (its standard deviation would exceed the parameters' size); kept at the base model's values along it"
+  "undetermined 2": "0.98 I1 - 0.15 I2 (relative changes): a combination these logs do not determine (its standard deviation would exceed the parameters' size); kept at the base model's values along it"
   "undetermined 3": "0.73 d1 + 0.67 c1 (relative changes): a combination these logs do not determine (its standard deviation would exceed the parameters' size); kept at the base model's values along it"
   "undetermined 4": "-0.40 d2 + 0.92 c2 (relative changes): a combination these logs do not determine (its standard deviation would exceed the parameters' size); kept at the base model's values along it"
   "undetermined 5": "-0.68 d1 + 0.73 c1 (relative changes): a combination these logs do not determine (its standard deviation would exceed the parameters' size); kept at the base model's values along it"
@@ -61,17 +61,17 @@ provenance:
   "command": "brachio identify ../shared/data/acromonk/ZB_pd_1x.csv@0.1025:3.6895 ../shared/data/acromonk/BF_pd_5x.csv@0.2455:2.0688,4.7257:6.5460,9.3778:11.1118 --columns problems/acromonk-columns.yaml --model acromonk --input torque --fit m2,lc2,I1,I2,d1,d2,c1,c2 --window 0.15 -o problems/models/acromonk-identified.yaml"
 parameters:
   m1: 1.0419 kg  # mass of link 1 (pivot side, with the elbow motors)
-  m2: 0.351790808499598 kg  # mass of link 2
-  I1: 0.0017025137963149013 kg*m^2  # inertia of link 1 about its centre of mass
-  I2: 0.00707766032675528 kg*m^2  # inertia of link 2 about its centre of mass
+  m2: 0.3711442850192799 kg  # mass of link 2
+  I1: 0.0016758902313126784 kg*m^2  # inertia of link 1 about its centre of mass
+  I2: 0.006276586545779768 kg*m^2  # inertia of link 2 about its centre of mass
   l1: 0.314646277746933 m  # length of link 1 (pivot to elbow)
   l2: 0.314646277746933 m  # length of link 2 (elbow to free gripper)
   lc1: 0.23431344946434446 m  # pivot to centre of mass of link 1
-  lc2: 0.28641718803037197 m  # elbow to centre of mass of link 2
+  lc2: 0.2761450828193571 m  # elbow to centre of mass of link 2
   d1: 0 N*m*s/rad  # viscous friction at the pivot
-  d2: 5.085117612679028e-05 N*m*s/rad  # viscous friction at the elbow
+  d2: 4.600460009406087e-05 N*m*s/rad  # viscous friction at the elbow
   c1: 0 N*m  # Coulomb friction at the pivot
-  c2: 4.251722937241121e-05 N*m  # Coulomb friction at the elbow
+  c2: 3.848265009536534e-05 N*m  # Coulomb friction at the elbow
   K: 1 N*m/V  # elbow torque constant (tau = K v_r)
   g: 9.81 m/s^2  # gravitational acceleration
 limits:

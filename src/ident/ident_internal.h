@@ -46,6 +46,8 @@ struct Stage1Result {
   Eigen::Matrix<double, 10, Eigen::Dynamic> base_jacobian;  ///< ∂β/∂p (SI)
   std::size_t equations = 0;
   double effective = 0.0;
+  int iterations = 0;      ///< of the final pass's Levenberg–Marquardt
+  bool converged = false;  ///< the final pass converged
   std::vector<std::string> notes;
 };
 Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const std::vector<std::string>& fit);

@@ -14,6 +14,7 @@
 #include "brachio/common/error.h"
 #include "brachio/model/model_io.h"
 #include "ident_internal.h"
+#include "levenberg_marquardt.h"
 
 namespace brachio::ident {
 
@@ -252,53 +253,39 @@ double CorrelationTime(const Eigen::VectorXd& r, const std::vector<int>& joint, 
 
 namespace {
 
-// Levenberg–Marquardt on the stage-1 equations from z0, on the directions whose singular value
-// is above `relative_cutoff` times the largest and above `absolute_cutoff`; a step is taken only
-// when it lowers the residual, and the parameters are clamped to their physical bounds after
-// each step. Leaves the solution in `z`; `notes` (may be null) gets the bounds reached.
-void SolveStage1(const Stage1& s, const Eigen::VectorXd& z0, double relative_cutoff, double absolute_cutoff,
+// Levenberg–Marquardt (levenberg_marquardt.h) on the stage-1 equations from z0, on the directions
+// whose singular value is above `relative_cutoff` times the largest and above `absolute_cutoff`,
+// within the parameters' physical bounds. Leaves the solution in `z`; `notes` (may be null) gets
+// the bounds reached.
+internal::LmReport SolveStage1(const Stage1& s, const Eigen::VectorXd& z0, double relative_cutoff, double absolute_cutoff,
                  Eigen::VectorXd& z, std::vector<std::string>* notes) {
   const std::vector<std::string>& fit = s.fit;
   const Eigen::Index n = s.scale.size();
-  z = z0;
-  const auto clamped = [&](const Eigen::VectorXd& zz) {
-    model::Parameters p = s.At(zz);
-    for (const std::string& name : fit) internal::Clamp(p, name, nullptr);
-    Eigen::VectorXd projected(n);
-    for (Eigen::Index k = 0; k < n; ++k) projected[k] = internal::Get(p, fit[static_cast<std::size_t>(k)]) / s.scale[k];
-    return projected;
+  internal::LeastSquares problem;
+  problem.residuals = [&](const Eigen::VectorXd& at, Eigen::VectorXd& r) {
+    r = s.Weighted(s.Residuals(s.At(at)));
+    return r.allFinite();
   };
-  double lambda = 1e-3;
-  Eigen::VectorXd r = s.Weighted(s.Residuals(s.At(z)));
-  for (int iteration = 0; iteration < 100; ++iteration) {
-    const Eigen::MatrixXd j = s.WeightedJacobian(z);
-    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(j, Eigen::ComputeThinU | Eigen::ComputeThinV);
-    const Eigen::VectorXd sv = svd.singularValues();
-    const Eigen::VectorXd ur = svd.matrixU().transpose() * r;
-    bool taken = false;
-    double step_norm = 0.0;
-    const double previous = r.norm();
-    for (int attempt = 0; attempt < 30 && !taken; ++attempt) {
-      Eigen::VectorXd step = Eigen::VectorXd::Zero(n);
-      for (Eigen::Index k = 0; k < sv.size(); ++k)
-        if (sv[k] > relative_cutoff * sv[0] && sv[k] > absolute_cutoff)
-          step -= svd.matrixV().col(k) * (sv[k] * ur[k] / (sv[k] * sv[k] + lambda * sv[0] * sv[0]));
-      const Eigen::VectorXd trial = clamped(z + step);
-      const Eigen::VectorXd r_trial = s.Weighted(s.Residuals(s.At(trial)));
-      if (r_trial.allFinite() && r_trial.squaredNorm() <= r.squaredNorm()) {
-        step_norm = (trial - z).norm();
-        z = trial;
-        r = r_trial;
-        lambda = std::max(lambda / 10.0, 1e-12);
-        taken = true;
-      } else {
-        lambda *= 10.0;
-      }
-    }
-    if (!taken || step_norm < 1e-10 * (1.0 + z.norm()) || (previous - r.norm()) < 1e-9 * previous) break;
+  problem.jacobian = [&](const Eigen::VectorXd& at, Eigen::MatrixXd& j) {
+    j = s.WeightedJacobian(at);
+    return j.allFinite();
+  };
+  problem.lower.resize(n);
+  problem.upper.resize(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const auto [lo, hi] = internal::Bounds(s.base, fit[static_cast<std::size_t>(k)]);
+    problem.lower[k] = lo / s.scale[k];
+    problem.upper[k] = hi / s.scale[k];
   }
+  internal::LmOptions options;
+  options.relative_cutoff = relative_cutoff;
+  options.absolute_cutoff = absolute_cutoff;
+  options.decrease_tolerance = 2e-9;  // the residual norm by 1e-9 of it
+  z = z0.cwiseMax(problem.lower).cwiseMin(problem.upper);
+  const internal::LmReport report = internal::LevenbergMarquardt(problem, z, options);
   model::Parameters p = s.At(z);
   for (const std::string& name : fit) internal::Clamp(p, name, notes);
+  return report;
 }
 
 // Each joint's equations weighted by 1 / their residual RMS at z.
@@ -384,11 +371,15 @@ Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const
   const double tau = CorrelationTime(r, eq.joint, eq.segment_end);
   double sigma2 = r.squaredNorm() / dof * tau;
   std::vector<std::string> notes;
-  SolveStage1(s, z0, 1e-9, std::sqrt(sigma2), z, &notes);
+  const internal::LmReport report = SolveStage1(s, z0, 1e-9, std::sqrt(sigma2), z, &notes);
+  if (!report.converged)
+    notes.push_back(fmt::format("stage 1 (inverse dynamics) stopped after {} iterations without converging", report.iterations));
   r = s.Weighted(s.Residuals(s.At(z)));
   sigma2 = r.squaredNorm() / dof * tau;
   Stage1Result out = Stage1At(s, z, sigma2, tau);
   out.notes = std::move(notes);
+  out.iterations = report.iterations;
+  out.converged = report.converged;
   return out;
 }
 

@@ -14,6 +14,7 @@
 #include "brachio/ident/identify.h"
 #include "brachio/sim/simulator.h"
 #include "ident_internal.h"
+#include "levenberg_marquardt.h"
 
 namespace brachio::ident {
 
@@ -174,8 +175,8 @@ class OutputErrorProblem {
     for (const ShootingWindow& w : windows) residuals_ += static_cast<int>(2 * (w.last - w.first + 1));
   }
   int variables() const { return np_ + 4 * static_cast<int>(windows_.size()); }
-  /// The centred differences' relative step (in scaled units). The fit takes 1e-5; the
-  /// covariance takes 1e-3, a secant across the friction events (stick–slip switches make the
+  /// The centred differences' relative step (in scaled units). The fit takes 1e-3, then 1e-5;
+  /// the covariance takes 1e-3, a secant across the friction events (stick–slip switches make the
   /// simulated angles kinked in the parameters, and a tiny step can see a kink's slope only).
   void SetStep(double step) {
     step_ = step;
@@ -281,73 +282,41 @@ class OutputErrorProblem {
 };
 
 
-// Levenberg–Marquardt on the stage-2 least squares with the bounds as a projection: a step is
-// taken only when it lowers the objective (iterations −1: the model could not be evaluated at
-// the start).
-struct LmReport {
-  int iterations = 0;
-  bool converged = false;
-  double f_start = 0.0, f_end = 0.0;
-};
-LmReport SolveLeastSquares(OutputErrorProblem& problem, std::vector<double>& x, const std::vector<double>& lower,
-                           const std::vector<double>& upper, int max_iterations) {
-  LmReport report;
-  const int n = problem.variables();
-  const auto objective = [&](const std::vector<double>& at, double& f) {
-    if (!problem.Linearise(at.data(), /*jacobian=*/false)) return false;
-    f = 0.5 * problem.Residuals().squaredNorm() + 0.5 * problem.Penalty().squaredNorm();
-    return std::isfinite(f);
+// Levenberg–Marquardt (levenberg_marquardt.h) on the stage-2 least squares: the angle residuals
+// and the penalty rows stacked, each variable scaled by its Jacobian column (parameters beside
+// initial states). Converged: the last step, or the last five together, lowered the objective by
+// less than 1e-6, or 1e-3, of it (with a model error the objective flattens into a long shallow
+// valley that further iterations cross by fractions of a per mille).
+internal::LmReport SolveLeastSquares(OutputErrorProblem& problem, std::vector<double>& x, const std::vector<double>& lower,
+                                     const std::vector<double>& upper, int max_iterations) {
+  const auto stacked = [](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+    Eigen::VectorXd out(a.size() + b.size());
+    out << a, b;
+    return out;
   };
-  double f = 0.0;
-  if (!objective(x, f)) {
-    report.iterations = -1;
-    return report;
-  }
-  report.f_start = f;
-  if (problem.Residuals().size() == 0) return report;  // nothing to fit: not converged
-  double lambda = 1e-3;
-  std::vector<double> history;
-  for (int it = 0; it < max_iterations; ++it) {
-    report.iterations = it + 1;
-    if (!problem.Linearise(x.data())) break;
-    const Eigen::MatrixXd h = problem.Jacobian().transpose() * problem.Jacobian() + problem.PenaltyJacobian().transpose() * problem.PenaltyJacobian();
-    const Eigen::VectorXd g = problem.Jacobian().transpose() * problem.Residuals() + problem.PenaltyJacobian().transpose() * problem.Penalty();
-    bool taken = false;
-    double decrease = 0.0;
-    for (int attempt = 0; attempt < 20 && !taken; ++attempt) {
-      Eigen::MatrixXd damped = h;
-      damped.diagonal() += lambda * h.diagonal().cwiseMax(1e-12 * h.diagonal().maxCoeff());
-      const Eigen::VectorXd step = -damped.ldlt().solve(g);
-      std::vector<double> trial(x);
-      for (int i = 0; i < n; ++i)
-        trial[static_cast<std::size_t>(i)] =
-            std::clamp(x[static_cast<std::size_t>(i)] + step[i], lower[static_cast<std::size_t>(i)], upper[static_cast<std::size_t>(i)]);
-      double f_trial = 0.0;
-      if (step.allFinite() && objective(trial, f_trial) && f_trial < f) {
-        decrease = f - f_trial;
-        x = trial;
-        f = f_trial;
-        lambda = std::max(lambda / 5.0, 1e-9);
-        taken = true;
-      } else {
-        lambda *= 8.0;
-      }
-    }
-    if (!taken) {
-      report.converged = true;  // no step lowers the objective: a (local) minimum to rounding
-      break;
-    }
-    // Converged: the last step, or the last five together, lowered the objective by less than
-    // 1e-6, or 1e-3, of it (with a model error the objective flattens into a long shallow valley
-    // that further iterations cross by fractions of a per mille).
-    history.push_back(f);
-    const bool stalled = history.size() > 5 && history[history.size() - 6] - f < 1e-3 * f;
-    if (decrease < 1e-6 * f || stalled) {
-      report.converged = true;
-      break;
-    }
-  }
-  report.f_end = f;
+  internal::LeastSquares ls;
+  ls.residuals = [&](const Eigen::VectorXd& at, Eigen::VectorXd& r) {
+    if (!problem.Linearise(at.data(), /*jacobian=*/false)) return false;
+    r = stacked(problem.Residuals(), problem.Penalty());
+    return true;
+  };
+  ls.jacobian = [&](const Eigen::VectorXd& at, Eigen::MatrixXd& j) {
+    if (!problem.Linearise(at.data())) return false;
+    j.resize(problem.Jacobian().rows() + problem.PenaltyJacobian().rows(), problem.variables());
+    j << problem.Jacobian(), problem.PenaltyJacobian();
+    return true;
+  };
+  ls.lower = Eigen::Map<const Eigen::VectorXd>(lower.data(), static_cast<Eigen::Index>(lower.size()));
+  ls.upper = Eigen::Map<const Eigen::VectorXd>(upper.data(), static_cast<Eigen::Index>(upper.size()));
+  internal::LmOptions options;
+  options.max_iterations = max_iterations;
+  options.scale_columns = true;
+  options.decrease_tolerance = 1e-6;
+  options.stall_iterations = 5;
+  options.stall_tolerance = 1e-3;
+  Eigen::VectorXd xv = Eigen::Map<const Eigen::VectorXd>(x.data(), static_cast<Eigen::Index>(x.size()));
+  const internal::LmReport report = internal::LevenbergMarquardt(ls, xv, options);
+  x.assign(xv.data(), xv.data() + xv.size());
   return report;
 }
 
@@ -553,8 +522,21 @@ void RefineByOutputError(const std::vector<MotionLog>& logs, const std::vector<S
   OutputErrorProblem problem(windows, f.base, f.fit, f.s1.scale, noise, f.s1.null_directions, z1);
   Stage2Start start = StartAtStage1(problem, windows, f, z1);
   std::vector<double>& x = start.x;
-  const LmReport report = SolveLeastSquares(problem, x, start.lower, start.upper, options.max_iterations);
-  result.stage2_iterations = report.iterations;
+  // Two passes: the first with the derivatives' secant step (1e-3), which sees across the
+  // stick–slip kinks of the simulated angles, the second with the fine step from there. With the
+  // fine step alone the fit can stop at a kink: on tests/identify_test's synthetic log it stopped
+  // after 4 iterations at 1421 (a step the fine derivatives promise is refused by the simulation)
+  // where the two passes reach 1396.
+  problem.SetStep(1e-3);
+  internal::LmReport report = SolveLeastSquares(problem, x, start.lower, start.upper, options.max_iterations);
+  problem.SetStep(1e-5);
+  if (report.evaluated) {
+    const internal::LmReport fine = SolveLeastSquares(problem, x, start.lower, start.upper, options.max_iterations);
+    report.iterations += fine.iterations;
+    report.converged = fine.converged;
+    report.f_end = fine.f_end;
+  }
+  result.stage2_iterations = report.evaluated ? report.iterations : -1;
   const double f_start = report.f_start, f_end = report.f_end;
   if (report.converged && std::isfinite(f_end) && !(f_end > f_start)) {
     result.refined = true;

@@ -36,8 +36,11 @@
 ///     ≥ 0, lc ≤ l). The windows are not joined by continuity constraints: over a whole swing
 ///     the double pendulum's sensitivity to its state makes a joined fit ill-conditioned.
 ///     Derivatives with respect to the parameters and initial states are centred differences of
-///     whole window simulations (rtol 1e-9). The directions stage 1 left undetermined are held
-///     by a stiff penalty.
+///     whole window simulations (rtol 1e-9), first with a secant step (1e-3 in scaled units, across
+///     the stick–slip kinks) and then a fine one (1e-5). The directions stage 1 left undetermined
+///     are held by a stiff penalty.
+///  Both stages use one Levenberg–Marquardt (one damping schedule); a parameter on a bound the
+///  gradient pushes it through is held there for the step, the others are stepped and clipped.
 ///
 /// Standard deviations are the Gauss–Newton covariance σ² (JᵀJ)⁻¹ of the stage that produced
 /// the estimate, with σ² the residual variance; neighbouring residuals of a smoothed log are
