@@ -189,7 +189,8 @@ TEST(EnumNames, SimulationIdentificationAndStudyNames) {
   ExpectNames<IdentifyStatus>({{IdentifyStatus::kConverged, "converged"},
                                {IdentifyStatus::kNotConverged, "not converged"},
                                {IdentifyStatus::kNoInformation, "no information"},
-                               {IdentifyStatus::kNumericalFailure, "numerical failure"}});
+                               {IdentifyStatus::kNumericalFailure, "numerical failure"},
+                               {IdentifyStatus::kAtBound, "at bound"}});
   using ident::InputUnit;
   ExpectNames<InputUnit>({{InputUnit::kVolt, "V"}, {InputUnit::kNewtonMetre, "N*m"}});
   using study::Distribution;

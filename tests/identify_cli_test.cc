@@ -71,7 +71,13 @@ TEST_F(IdentifyCli, RecoversAPerturbedPlantFromRunLogsAndTheRedesignCompletes) {
     EXPECT_LT(run["rungs_completed"].get<int>(), 10) << run.dump();
     logs.push_back(log);
     const nlohmann::json fit = Json(Run({"identify", log, "--model", "table1", "--fit", "m2,lc2,I1,I2,d1,d2,c1,c2", "--json"}));
-    ASSERT_EQ(fit["status"], "converged") << fit.dump(2);
+    // "at bound" when a friction the logs hardly see ends on 0 (c1 for seed 2): the row says which.
+    ASSERT_TRUE(fit["status"] == "converged" || fit["status"] == "at bound") << fit.dump(2);
+    if (fit["status"] == "at bound") {
+      int flagged = 0;
+      for (const auto& p : fit["parameters"]) flagged += p["at_bound"].get<bool>() || p["implausible"].get<bool>();
+      EXPECT_GE(flagged, 1) << fit.dump(2);
+    }
     for (const auto& p : fit["parameters"]) {
       if (!p["determined"].get<bool>()) continue;
       const std::string name = p["name"];
@@ -166,7 +172,7 @@ TEST_F(IdentifyCli, AnUndeterminedSigmaIsSaidInWords) {
   // m2, I2 and lc2 carry the scale (and the base parameters they enter with m2 alone).
   EXPECT_GE(undetermined, 3) << j.dump(2);
   EXPECT_NE(csv.find("m2,1.232,"), std::string::npos) << csv;
-  EXPECT_NE(csv.find(",undetermined,0\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",undetermined,0,\n"), std::string::npos) << csv;
 }
 
 TEST_F(IdentifyCli, TheShippedAcroMonkModelIsReproducedByItsCommand) {
@@ -181,6 +187,18 @@ TEST_F(IdentifyCli, TheShippedAcroMonkModelIsReproducedByItsCommand) {
   EXPECT_EQ(parameters(ReadText(work_ / "acromonk-identified.yaml")),
             parameters(ReadText(fs::path(BRACHIO_SOURCE_DIR) / "problems/models/acromonk-identified.yaml")));
   EXPECT_TRUE(fs::exists(work_ / "report/fit-1.csv"));
+  // d1 and c1 end on their bound 0, and I2 above what link 2's mass and centre of mass allow: the
+  // file says so, and does not say "converged".
+  const std::string shipped = ReadText(fs::path(BRACHIO_SOURCE_DIR) / "problems/models/acromonk-identified.yaml");
+  EXPECT_NE(shipped.find("\"status\": \"at bound\""), std::string::npos);
+  EXPECT_NE(shipped.find("at bound: d1 = 0 N*m*s/rad is on its lower bound"), std::string::npos);
+  EXPECT_NE(shipped.find("at bound: c1 = 0 N*m is on its lower bound"), std::string::npos);
+  EXPECT_NE(shipped.find("implausible: I2 = "), std::string::npos);
+  const nlohmann::json summary = nlohmann::json::parse(ReadText(work_ / "report/summary.json"), nullptr, false);
+  ASSERT_TRUE(summary.is_object());
+  EXPECT_EQ(summary["status"], "at bound");
+  for (const auto& p : summary["parameters"])
+    EXPECT_EQ(p["at_bound"].get<bool>(), p["name"] == "d1" || p["name"] == "c1") << p.dump();
 }
 
 }  // namespace

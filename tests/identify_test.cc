@@ -92,6 +92,7 @@ TEST(Identify, RecoversPerturbedParametersFromNoisyLogs) {
     if (p.name == "c2") truth_value = truth.c2;
     if (p.name == "K") truth_value = truth.K;
     ASSERT_TRUE(p.determined) << p.name;
+    EXPECT_TRUE(p.bound.empty()) << p.bound;
     EXPECT_LE(std::abs(p.value - truth_value), 3.0 * p.sigma) << p.name << " = " << p.value << " ± " << p.sigma << ", truth " << truth_value;
   }
   // The identified model reproduces the log to about its noise, the base model does not.
@@ -121,6 +122,45 @@ TEST(Identify, TheScaleIsUndeterminedWithKFittedAndNoJoint1Torque) {
   // determines every parameter.
   o.fit.pop_back();
   EXPECT_TRUE(ident::Identify(logs, testing::Load("table1"), o).undetermined.empty());
+}
+
+TEST(Identify, AParameterPushedOntoItsBoundIsReportedAtBound) {
+  // A plant whose link-2 centre of mass lies 6 cm beyond the link's end (a mass hung past the
+  // gripper): the fit pushes lc2 to its bound l2 and must say so, not "converged".
+  model::Parameters plant = testing::Load("table1");
+  plant.lc2 = plant.l2 + 0.06;
+  std::vector<ident::MotionLog> logs = {ident::SyntheticSwingLog(plant, 6.0, 2e-4, 4)};
+  ASSERT_GT(logs[0].size(), 1000u);
+  ident::IdentifyOptions o;
+  o.fit = {"m2", "lc2", "I2"};
+  const ident::IdentifyResult r = ident::Identify(logs, testing::Load("table1"), o);
+  EXPECT_EQ(r.status, ident::IdentifyStatus::kAtBound) << r.message;
+  EXPECT_NE(r.message.find("lc2 = 0.5 m is on its upper bound 0.5 m"), std::string::npos) << r.message;
+  for (const ident::FittedParameter& p : r.table) {
+    if (p.name == "lc2") {
+      EXPECT_EQ(p.value, plant.l2);
+      EXPECT_NE(p.bound.find("upper bound"), std::string::npos) << p.bound;
+    } else {
+      EXPECT_TRUE(p.bound.empty()) << p.bound;
+    }
+  }
+}
+
+TEST(Identify, AnInertiaNoLinkCanHaveIsReported) {
+  // I2 = 0.1 kg*m^2 with m2 = 1.232 kg, lc2 = 0.333 m on a 0.5 m link: above m2 lc2 (l2 - lc2) =
+  // 0.0685 kg*m^2, the most a mass between the elbow and the link's end can have. The fit
+  // recovers it (inside its bounds, I2 >= 0; measured 0.09997) and reports it as outside the
+  // physically possible.
+  model::Parameters plant = testing::Load("table1");
+  plant.I2 = 0.1;
+  std::vector<ident::MotionLog> logs = {ident::SyntheticSwingLog(plant, 6.0, 2e-4, 5)};
+  ident::IdentifyOptions o;
+  o.fit = {"I2"};
+  const ident::IdentifyResult r = ident::Identify(logs, testing::Load("table1"), o);
+  ASSERT_EQ(r.table.size(), 1u);
+  EXPECT_NEAR(r.table[0].value, 0.1, 1e-3);
+  EXPECT_EQ(r.status, ident::IdentifyStatus::kAtBound) << r.message;
+  EXPECT_NE(r.table[0].bound.find("exceeds m2*lc2*(l2 - lc2) = 0.06851 kg*m^2"), std::string::npos) << r.table[0].bound;
 }
 
 }  // namespace brachio

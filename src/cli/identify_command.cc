@@ -107,6 +107,13 @@ std::string SigmaText(const ident::FittedParameter& p) {
   return HasSigma(p) ? fmt::format("{:.2g}", p.sigma) : "undetermined";
 }
 
+// A parameter's flag beside its row: "at bound", "implausible" (outside the physically possible
+// inside its bounds), or empty.
+std::string LimitFlag(const ident::FittedParameter& p) {
+  if (p.bound.empty()) return {};
+  return p.on_bound ? "at bound" : "implausible";
+}
+
 // A parameter row as JSON: sigma null and said why when the logs do not determine it.
 nlohmann::json ParameterJson(const ident::FittedParameter& p) {
   nlohmann::json j = {{"name", p.name}, {"base", p.base}, {"value", p.value},
@@ -115,6 +122,9 @@ nlohmann::json ParameterJson(const ident::FittedParameter& p) {
     j["sigma_reason"] = "undetermined: part of it lies along a direction the logs do not determine (see \"undetermined\"), "
                         "held at the base model's value";
   }
+  j["at_bound"] = !p.bound.empty() && p.on_bound;
+  j["implausible"] = !p.bound.empty() && !p.on_bound;
+  if (!p.bound.empty()) j["bound"] = p.bound;
   return j;
 }
 
@@ -146,10 +156,10 @@ void PrintErrors(const char* title, const std::vector<ident::FitErrors>& errors)
 
 // The report's parameter table and correlation matrix (parameters.csv, correlation.csv).
 void WriteParameterTables(const std::string& dir, const ident::IdentifyResult& r) {
-  std::string params = "parameter,base,identified,sigma,determined\n";
+  std::string params = "parameter,base,identified,sigma,determined,limit\n";
   for (const ident::FittedParameter& p : r.table)
-    params += fmt::format("{},{},{},{},{}\n", p.name, p.base, p.value,
-                          HasSigma(p) ? fmt::format("{}", p.sigma) : "undetermined", HasSigma(p) ? 1 : 0);
+    params += fmt::format("{},{},{},{},{},{}\n", p.name, p.base, p.value,
+                          HasSigma(p) ? fmt::format("{}", p.sigma) : "undetermined", HasSigma(p) ? 1 : 0, LimitFlag(p));
   io::WriteFileAtomically(dir + "/parameters.csv", params);
   std::string corr = "parameter";
   for (const ident::FittedParameter& p : r.table) corr += "," + p.name;
@@ -293,8 +303,9 @@ model::RobotModel IdentifiedModel(const IdentifyFlags& o, const IdentifyInputs& 
   out.provenance.emplace_back("fitted", fmt::format("{}", fmt::join(options.fit, ",")));
   for (const ident::FittedParameter& p : r.table)
     out.provenance.emplace_back(
-        "fit " + p.name, HasSigma(p) ? fmt::format("{:.6g} +/- {:.2g} (base {:.6g})", p.value, p.sigma, p.base)
-                                      : fmt::format("undetermined (not determined by the logs; kept along the undetermined direction, base {:.6g})", p.base));
+        "fit " + p.name, (HasSigma(p) ? fmt::format("{:.6g} +/- {:.2g} (base {:.6g})", p.value, p.sigma, p.base)
+                                       : fmt::format("undetermined (not determined by the logs; kept along the undetermined direction, base {:.6g})", p.base)) +
+                             (p.bound.empty() ? "" : "; " + LimitFlag(p) + ": " + p.bound));
   for (std::size_t i = 0; i < r.undetermined.size(); ++i) out.provenance.emplace_back(fmt::format("undetermined {}", i + 1), r.undetermined[i]);
   out.provenance.emplace_back("status", ident::IdentifyStatusName(r.status));
   out.provenance.emplace_back("tool", fmt::format("brachio {}", Version()));
@@ -340,7 +351,10 @@ void PrintSummary(const IdentifyFlags& o, const IdentifyInputs& in, const ident:
     for (const std::string& note : log.notes) std::cout << "  log " << Printable(log.path) << ": " << note << "\n";
   std::cout << fmt::format("  {:<6} {:>12} {:>12} {:>10}\n", "param", "base", "identified", "sigma");
   for (const ident::FittedParameter& p : r.table)
-    std::cout << fmt::format("  {:<6} {:>12.6g} {:>12.6g} {:>10}\n", p.name, p.base, p.value, SigmaText(p));
+    std::cout << fmt::format("  {:<6} {:>12.6g} {:>12.6g} {:>10}{}\n", p.name, p.base, p.value, SigmaText(p),
+                             LimitFlag(p).empty() ? "" : "  " + LimitFlag(p));
+  for (const ident::FittedParameter& p : r.table)
+    if (!p.bound.empty()) std::cout << "  " << LimitFlag(p) << ": " << p.bound << "\n";
   std::cout << "  base parameters (the combinations eq. 7 is linear in) the fit changes:\n";
   for (const ident::FittedParameter& p : r.base_table)
     std::cout << fmt::format("    {:<20} {:>12.6g} -> {:>12.6g} {}\n", p.name, p.base, p.value,
@@ -378,7 +392,10 @@ int RunIdentify(const IdentifyFlags& o, const std::string& command_line) {
     std::cerr << "error: identify: " << r.message << "\n";
     return kExitTaskFailed;
   }
-  return r.status == ident::IdentifyStatus::kConverged ? kExitCompleted : kExitTaskFailed;
+  // At bound: the fit converged to the best model inside the physical bounds, written with its
+  // status; the task completed, and the report says which parameter is on which bound.
+  const bool completed = r.status == ident::IdentifyStatus::kConverged || r.status == ident::IdentifyStatus::kAtBound;
+  return completed ? kExitCompleted : kExitTaskFailed;
 }
 
 }  // namespace

@@ -20,6 +20,11 @@ std::pair<double, double> Bounds(const model::Parameters& p, const std::string& 
 /// Clamps a parameter to its physical bounds (masses and K > 0, the rest ≥ 0, lc ≤ l); a note
 /// when it moved.
 void Clamp(model::Parameters& p, const std::string& name, std::vector<std::string>* notes);
+/// One sentence when `name`'s value in `p` is on its physical bound (within 1e-6 of its scale) or
+/// outside the physically possible (FittedParameter::bound); empty otherwise.
+/// `on_bound` (may be null) tells which.
+std::string PhysicalLimit(const model::Parameters& p, const model::Parameters& base, const std::string& name,
+                          bool* on_bound = nullptr);
 
 /// Stage 1's equations: row · β(p) = rhs, one per joint and usable sample.
 struct Equations {

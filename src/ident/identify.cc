@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "brachio/common/error.h"
+#include "brachio/common/quantity.h"
 #include "brachio/model/model_io.h"
 #include "ident_internal.h"
 #include "levenberg_marquardt.h"
@@ -110,6 +111,55 @@ void Clamp(model::Parameters& p, const std::string& name, std::vector<std::strin
   if (clamped != v && notes != nullptr)
     notes->push_back(fmt::format("{} reached its physical bound {} (from {})", name, FormatNumber(clamped), FormatNumber(v)));
   v = clamped;
+}
+
+namespace {
+
+// A parameter's value with its unit, for sentences ("0.0125 kg*m^2").
+std::string WithUnit(double value, const std::string& name) {
+  for (const model::ParameterField& f : model::ParameterFields())
+    if (name == f.name) return fmt::format("{:.4g} {}", value, UnitName(f.unit));
+  return fmt::format("{:.4g}", value);
+}
+
+// Why a parameter's lower bound is where it is.
+const char* LowerBoundReason(const std::string& name) {
+  const char c = name.empty() ? ' ' : name[0];
+  if (name == "K" || c == 'm') return "it is kept positive";
+  if (c == 'I') return "an inertia cannot be negative";
+  if (c == 'd' || c == 'c') return "friction cannot be negative";
+  if (name.rfind("lc", 0) == 0) return "the centre of mass on the joint's axis";
+  return "its physical bound";
+}
+
+}  // namespace
+
+std::string PhysicalLimit(const model::Parameters& p, const model::Parameters& base, const std::string& name,
+                          bool* on_bound) {
+  const double v = Get(p, name);
+  const double tolerance = 1e-6 * Scale(base, name);
+  const auto [lo, hi] = Bounds(p, name);
+  if (on_bound != nullptr) *on_bound = v <= lo + tolerance || v >= hi - tolerance;
+  if (v <= lo + tolerance)
+    return fmt::format("{} = {} is on its lower bound {} ({})", name, WithUnit(v, name), WithUnit(lo, name), LowerBoundReason(name));
+  if (v >= hi - tolerance)
+    return fmt::format("{} = {} is on its upper bound {} (the centre of mass at the link's end)", name, WithUnit(v, name),
+                       WithUnit(hi, name));
+  if (name == "I1" || name == "I2") {
+    // Bhatia–Davis: mass on [0, l] with its mean at lc has a second moment about the mean of at most lc (l − lc).
+    const bool first = name == "I1";
+    const double m = first ? p.m1 : p.m2, lc = first ? p.lc1 : p.lc2, l = first ? p.l1 : p.l2;
+    const double most = m * lc * (l - lc);
+    // With lc on a bound its own row says so; the limit then is 0.
+    const double lc_tolerance = 1e-6 * Scale(base, first ? "lc1" : "lc2");
+    if (lc <= lc_tolerance || lc >= l - lc_tolerance) return {};
+    const std::string formula = first ? "m1*lc1*(l1 - lc1)" : "m2*lc2*(l2 - lc2)";
+    if (v > most)
+      return fmt::format("{} = {} exceeds {} = {}, the most a link whose mass lies on its axis between its joint and "
+                         "its end can have",
+                         name, WithUnit(v, name), formula, WithUnit(most, name));
+  }
+  return {};
 }
 
 Equations BuildEquations(const std::vector<MotionLog>& logs, const model::Parameters& base,

@@ -607,6 +607,21 @@ void BaseParameterTable(const FitState& f, IdentifyResult& result) {
   }
 }
 
+// Each fitted parameter on a physical bound or outside the physically possible: its row says so,
+// and a fit that converged says "at bound" and names them.
+void ReportPhysicalLimits(const FitState& f, IdentifyResult& result) {
+  std::vector<std::string> limits;
+  for (FittedParameter& row : result.table) {
+    row.bound = internal::PhysicalLimit(result.parameters, f.base, row.name, &row.on_bound);
+    if (!row.bound.empty()) limits.push_back(row.bound);
+  }
+  if (limits.empty() || result.status != IdentifyStatus::kConverged) return;
+  result.status = IdentifyStatus::kAtBound;
+  result.message = fmt::format("converged, but {} fitted parameter(s) end on a physical bound or outside the physically "
+                               "possible: {}",
+                               limits.size(), fmt::join(limits, "; "));
+}
+
 }  // namespace
 
 IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Parameters& base_in,
@@ -646,6 +661,7 @@ IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Paramet
   // The report: the tables and the fit errors of the identified and the base model.
   ParameterTable(f, result);
   BaseParameterTable(f, result);
+  ReportPhysicalLimits(f, result);
   result.fit_errors = Evaluate(logs, result.parameters, options);
   result.base_errors = Evaluate(logs, f.base, options);
   if (options.input == InputUnit::kNewtonMetre) result.parameters.K = 1.0;

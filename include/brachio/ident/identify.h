@@ -42,11 +42,24 @@
 ///  Both stages use one Levenberg–Marquardt (one damping schedule); a parameter on a bound the
 ///  gradient pushes it through is held there for the step, the others are stepped and clipped.
 ///
+/// Priors and fixed parameters: a prior (value ± σ) on a fitted parameter enters both stages as
+/// one more residual row, (p − value)/σ, weighted as a measurement beside the data's own rows
+/// (scaled by the stage's residual standard deviation, so that the covariance below is that of
+/// the data and the prior together); the reported σ then reflects it, and a direction the data
+/// alone leave undetermined (m1 with lc1 and I1) is determined by the prior. A fixed parameter
+/// is held at its value (the base model's by default), not fitted, listed in the table as fixed
+/// with σ 0, and never reported at a bound.
+///
+/// A fitted parameter that ends on its physical bound (within 1e-6 of its size) or outside the
+/// physically possible (an inertia above m·lc·(l − lc)) is flagged in its row and the status is
+/// "at bound", not "converged".
+///
 /// Standard deviations are the Gauss–Newton covariance σ² (JᵀJ)⁻¹ of the stage that produced
 /// the estimate, with σ² the residual variance; neighbouring residuals of a smoothed log are
 /// correlated, so σ² is multiplied by their integrated autocorrelation time (an effective
 /// sample count; tests/identify_cli_test.cc checks the coverage over seeds).
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -69,8 +82,25 @@ BaseVector BaseParameters(const model::Parameters& p) noexcept;
 /// InputError("--fit", name) for a name that is not fittable, or K with a torque input.
 std::vector<std::string> ResolveFit(const std::vector<std::string>& requested, InputUnit input);
 
+/// What is known of a fitted parameter before the fit (a weighed mass, a datasheet inertia): the
+/// estimate is pulled towards `value` with the weight of a measurement of standard deviation
+/// `sigma` (both SI).
+struct Prior {
+  std::string name;  ///< one of the fitted parameters
+  double value = 0.0;
+  double sigma = 0.0;  ///< > 0
+};
+
+/// A parameter held at a value and not fitted.
+struct FixedParameter {
+  std::string name;             ///< one of FittableParameters()
+  std::optional<double> value;  ///< SI; empty: the base model's value
+};
+
 struct IdentifyOptions {
   std::vector<std::string> fit;  ///< names from FittableParameters()
+  std::vector<Prior> priors;     ///< on fitted parameters (not on fixed ones)
+  std::vector<FixedParameter> fixed;  ///< removed from `fit` and held; reported as fixed
   InputUnit input = InputUnit::kVolt;  ///< kNewtonMetre: K is 1 N·m per unit and cannot be fitted
   double smoothing = 0.05;       ///< half-width of the smoothing window, s
   double stick_speed = 0.05;     ///< joint equations skipped below this |q̇_i|, rad/s
@@ -100,6 +130,15 @@ struct FittedParameter {
   /// false: more than 1 % of it (in scaled units) lies in directions the data could not
   /// determine (`undetermined`), which are held at the base model's values.
   bool determined = true;
+  /// Empty when the value is inside the physically possible; else one sentence naming the bound
+  /// it ends on (a mass at its floor, friction or an inertia at 0, lc at 0 or at l) or the limit it
+  /// exceeds (an inertia about the centre of mass above m·lc·(l − lc), the most a link whose mass
+  /// lies on its axis between its joint and its end can have).
+  std::string bound;
+  /// Which: on its bound (true) or outside the physically possible inside its bounds (false).
+  bool on_bound = false;
+  bool fixed = false;      ///< held at `value` (IdentifyOptions::fixed), not fitted: sigma 0
+  bool has_prior = false;  ///< a prior entered its fit (IdentifyOptions::priors)
 };
 
 enum class IdentifyStatus {
@@ -107,12 +146,17 @@ enum class IdentifyStatus {
   kNotConverged,       ///< stage 2 stopped without converging (the stage-1 result is kept)
   kNoInformation,      ///< nothing fitted could be determined from the data
   kNumericalFailure,
+  /// The fit converged, but a fitted parameter ends on a physical bound or outside the physically
+  /// possible (FittedParameter::bound): the data pull it past what a robot can be, so the model
+  /// structure or the logs, not the number, is what to question.
+  kAtBound,
 };
 inline constexpr ChoiceName<IdentifyStatus> kIdentifyStatusNames[] = {
     {"converged", IdentifyStatus::kConverged},
     {"not converged", IdentifyStatus::kNotConverged},
     {"no information", IdentifyStatus::kNoInformation},
-    {"numerical failure", IdentifyStatus::kNumericalFailure}};
+    {"numerical failure", IdentifyStatus::kNumericalFailure},
+    {"at bound", IdentifyStatus::kAtBound}};
 constexpr NameList<IdentifyStatus> Names(IdentifyStatus) noexcept { return kIdentifyStatusNames; }
 inline const char* IdentifyStatusName(IdentifyStatus status) noexcept { return NameOf(status, "?"); }
 
