@@ -554,6 +554,25 @@ TEST_F(BadInput, IdentifyRefusesBadLogsMapsAndRequests) {
        with({{"map.yaml", Replace(ColumnMap("theta1"), "column: theta1, unit: rad", "column: theta1, unit: ms")}}),
        {"identify", "log.csv", "--columns", "map.yaml", "--model", "table1"},
        {"map.yaml", "columns.theta1.unit", "unit 'ms' is wrong", "an angle: rad, mrad or deg"}},
+      // Identification's priors and fixed parameters (--prior, --fix).
+      {"identify_prior_no_sigma", log, {"identify", "log.csv", "--model", "table1", "--prior", "m2=1.2kg"},
+       {"error: --prior: m2: '1.2kg': expected VALUE±SIGMA (or VALUE+-SIGMA)"}},
+      {"identify_prior_unit", log, {"identify", "log.csv", "--model", "table1", "--prior", "m2=1.2kg+-5s"},
+       {"--prior", "m2", "unit 's' is wrong"}},
+      {"identify_prior_sigma_zero", log, {"identify", "log.csv", "--model", "table1", "--prior", "m2=1.2kg±0g"},
+       {"error: --prior: m2: expected a standard deviation above 0"}},
+      {"identify_prior_not_fitted", log, {"identify", "log.csv", "--model", "table1", "--fit", "m2", "--prior", "lc2=0.3m+-1cm"},
+       {"error: --prior: lc2: is not fitted (--fit m2)"}},
+      {"identify_prior_unknown", log, {"identify", "log.csv", "--model", "table1", "--prior", "m3=1+-1"},
+       {"error: --prior: m3: no such parameter"}},
+      {"identify_prior_on_fixed", log, {"identify", "log.csv", "--model", "table1", "--fix", "m2", "--prior", "m2=1.2kg+-5g"},
+       {"error: --prior: m2: is fixed (--fix)"}},
+      {"identify_fix_unknown", log, {"identify", "log.csv", "--model", "table1", "--fix", "q=1"}, {"error: --fix: q: no such parameter"}},
+      {"identify_fix_bad_value", log, {"identify", "log.csv", "--model", "table1", "--fix", "d1=fast"}, {"--fix", "d1", "'fast'"}},
+      {"identify_fix_outside_bounds", log, {"identify", "log.csv", "--model", "table1", "--fix", "d1=-1"},
+       {"error: --fix: d1: -1: expected 0 to"}},
+      {"identify_fix_everything", log, {"identify", "log.csv", "--model", "table1", "--fit", "m2", "--fix", "m2"},
+       {"error: --fix: fixes every fitted parameter"}},
   };
   for (const Case& c : cases) Check(c);
   // A log with motion but too short for one smoothing window holds no information: exit 1 with

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "brachio/common/error.h"
 #include "brachio/control/voltage_source.h"
 #include "brachio/ident/identify.h"
 #include "brachio/model/dynamics.h"
@@ -161,6 +162,77 @@ TEST(Identify, AnInertiaNoLinkCanHaveIsReported) {
   EXPECT_NEAR(r.table[0].value, 0.1, 1e-3);
   EXPECT_EQ(r.status, ident::IdentifyStatus::kAtBound) << r.message;
   EXPECT_NE(r.table[0].bound.find("exceeds m2*lc2*(l2 - lc2) = 0.06851 kg*m^2"), std::string::npos) << r.table[0].bound;
+}
+
+// The row of `name` in a result's table (a test failure when there is none).
+const ident::FittedParameter& Row(const ident::IdentifyResult& r, const std::string& name) {
+  for (const ident::FittedParameter& p : r.table)
+    if (p.name == name) return p;
+  ADD_FAILURE() << "no row " << name;
+  static const ident::FittedParameter none;
+  return none;
+}
+
+TEST(Identify, APriorOnTheMassSeparatesItFromTheCentreOfMass) {
+  // m1, lc1 and I1 enter the equations only as m1*lc1 and m1*lc1^2 + I1: motion alone cannot
+  // separate them. A weighed m1 (its true value, sigma 10 g) determines lc1 and I1 too.
+  // The base model is the truth but for link 1's mass, centre of mass and inertia.
+  model::Parameters truth = Perturbed();
+  truth.m1 *= 1.05;
+  truth.lc1 *= 0.97;
+  truth.I1 *= 1.1;
+  model::Parameters base = truth;
+  base.m1 = testing::Load("table1").m1;
+  base.lc1 = testing::Load("table1").lc1;
+  base.I1 = testing::Load("table1").I1;
+  std::vector<ident::MotionLog> logs = {ident::SyntheticSwingLog(truth, 8.0, 2e-4, 6)};
+  ident::IdentifyOptions o;
+  o.fit = {"m1", "lc1", "I1"};
+  o.refine = false;
+  const ident::IdentifyResult without = ident::Identify(logs, base, o);
+  EXPECT_FALSE(Row(without, "lc1").determined);
+  EXPECT_FALSE(without.undetermined.empty());
+
+  o.priors = {{"m1", truth.m1, 0.01}};
+  for (const bool refine : {false, true}) {
+    o.refine = refine;
+    const ident::IdentifyResult r = ident::Identify(logs, base, o);
+    EXPECT_EQ(r.status, ident::IdentifyStatus::kConverged) << r.message;
+    EXPECT_TRUE(r.undetermined.empty()) << r.undetermined.front();
+    const ident::FittedParameter& lc1 = Row(r, "lc1");
+    ASSERT_TRUE(lc1.determined);
+    EXPECT_TRUE(lc1.has_prior == false && Row(r, "m1").has_prior);
+    EXPECT_LE(std::abs(lc1.value - truth.lc1), 2.0 * lc1.sigma) << "refine " << refine << ": lc1 = " << lc1.value << " ± "
+                                                                 << lc1.sigma << ", truth " << truth.lc1;
+    // The prior's σ bounds m1's: the data add to it, never remove.
+    EXPECT_LE(Row(r, "m1").sigma, 0.01 * (1 + 1e-9));
+    EXPECT_LE(std::abs(Row(r, "m1").value - truth.m1), 2.0 * Row(r, "m1").sigma);
+  }
+}
+
+TEST(Identify, AFixedParameterStaysExactlyAtItsValueAndIsNotReportedAtABound) {
+  const model::Parameters truth = Perturbed();
+  std::vector<ident::MotionLog> logs = {ident::SyntheticSwingLog(truth, 6.0, 2e-4, 7)};
+  ident::IdentifyOptions o;
+  o.fit = {"m2", "lc2", "I2", "d1", "d2", "c1", "c2"};
+  o.fixed = {{"d1", 0.03}, {"c1", 0.0}};  // d1 at the truth, c1 on its bound 0 (the truth is 0.02)
+  const ident::IdentifyResult r = ident::Identify(logs, testing::Load("table1"), o);
+  EXPECT_EQ(r.parameters.d1, 0.03);
+  EXPECT_EQ(r.parameters.c1, 0.0);
+  const ident::FittedParameter& c1 = Row(r, "c1");
+  EXPECT_TRUE(c1.fixed);
+  EXPECT_EQ(c1.value, 0.0);
+  EXPECT_EQ(c1.sigma, 0.0);
+  EXPECT_TRUE(c1.bound.empty()) << c1.bound;
+  EXPECT_TRUE(Row(r, "d1").fixed);
+  EXPECT_FALSE(Row(r, "m2").fixed);
+  EXPECT_EQ(r.correlation.rows(), 5);  // the fitted ones only
+  // Fixing every fitted parameter, or a name that is not a parameter, is refused.
+  o.fit = {"d1"};
+  EXPECT_THROW(ident::Identify(logs, testing::Load("table1"), o), InputError);
+  o.fit = {"m2"};
+  o.fixed = {{"m3", std::nullopt}};
+  EXPECT_THROW(ident::Identify(logs, testing::Load("table1"), o), InputError);
 }
 
 }  // namespace brachio

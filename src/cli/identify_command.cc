@@ -37,6 +37,8 @@ struct IdentifyFlags {
   double smoothing = 0.05;
   double window = 0.5;
   bool no_refine = false;
+  std::vector<std::string> priors;  // --prior NAME=VALUE±SIGMA
+  std::vector<std::string> fixed;   // --fix NAME[=VALUE]
 };
 
 // `text` cut at every comma ("a,,b" gives "a", "", "b").
@@ -48,6 +50,49 @@ std::vector<std::string> SplitAtCommas(const std::string& text) {
     pos = comma + 1;
   }
   return parts;
+}
+
+// The unit of fittable parameter `name`; throws InputError(flag, name) for another name.
+Unit ParameterUnit(const std::string& name, const char* flag) {
+  const auto& fittable = ident::FittableParameters();
+  if (std::find(fittable.begin(), fittable.end(), name) != fittable.end())
+    for (const model::ParameterField& f : model::ParameterFields())
+      if (name == f.name) return f.unit;
+  throw InputError(flag, name, fmt::format("no such parameter; expected one of {}", fmt::join(fittable, ",")));
+}
+
+// "NAME=VALUE±SIGMA" (or "+-"), each number in the parameter's unit or with a unit of its
+// dimension ("m1=1.0419kg±5g").
+ident::Prior ParsePrior(const std::string& text) {
+  const std::size_t eq = text.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw InputError("--prior", Printable(text), "expected NAME=VALUE±SIGMA (or NAME=VALUE+-SIGMA)");
+  ident::Prior prior;
+  prior.name = text.substr(0, eq);
+  const Unit unit = ParameterUnit(prior.name, "--prior");
+  const std::string rest = text.substr(eq + 1);
+  std::size_t pm = rest.find("\u00b1");
+  std::size_t width = 2;  // "±" in UTF-8, as "+-"
+  if (pm == std::string::npos) pm = rest.find("+-");
+  if (pm == std::string::npos)
+    throw InputError("--prior", prior.name, fmt::format("'{}': expected VALUE±SIGMA (or VALUE+-SIGMA)", Printable(rest)));
+  prior.value = ParseQuantity(rest.substr(0, pm), unit, "--prior", prior.name, BareNumber::kAllowed);
+  prior.sigma = ParseQuantity(rest.substr(pm + width), unit, "--prior", prior.name, BareNumber::kAllowed);
+  if (!std::isfinite(prior.value)) throw InputError("--prior", prior.name, "expected a finite value");
+  if (!(prior.sigma > 0.0) || !std::isfinite(prior.sigma))
+    throw InputError("--prior", prior.name, "expected a standard deviation above 0");
+  return prior;
+}
+
+// "NAME" (held at the base model's value) or "NAME=VALUE".
+ident::FixedParameter ParseFix(const std::string& text) {
+  const std::size_t eq = text.find('=');
+  ident::FixedParameter fixed;
+  fixed.name = text.substr(0, eq);
+  const Unit unit = ParameterUnit(fixed.name, "--fix");
+  if (eq != std::string::npos) fixed.value = ParseQuantity(text.substr(eq + 1), unit, "--fix", fixed.name, BareNumber::kAllowed);
+  if (fixed.value && !std::isfinite(*fixed.value)) throw InputError("--fix", fixed.name, "expected a finite value");
+  return fixed;
 }
 
 // "FILE" or "FILE@T0:T1,T2:T3": the log and its windows (s).
@@ -104,13 +149,14 @@ std::string Number(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v
 // A parameter's standard deviation, or the word for one the logs do not determine (never "nan").
 bool HasSigma(const ident::FittedParameter& p) { return p.determined && std::isfinite(p.sigma); }
 std::string SigmaText(const ident::FittedParameter& p) {
+  if (p.fixed) return "fixed";
   return HasSigma(p) ? fmt::format("{:.2g}", p.sigma) : "undetermined";
 }
 
 // A parameter's flag beside its row: "at bound", "implausible" (outside the physically possible
 // inside its bounds), or empty.
 std::string LimitFlag(const ident::FittedParameter& p) {
-  if (p.bound.empty()) return {};
+  if (p.bound.empty()) return p.has_prior ? "prior" : "";
   return p.on_bound ? "at bound" : "implausible";
 }
 
@@ -122,6 +168,8 @@ nlohmann::json ParameterJson(const ident::FittedParameter& p) {
     j["sigma_reason"] = "undetermined: part of it lies along a direction the logs do not determine (see \"undetermined\"), "
                         "held at the base model's value";
   }
+  j["fixed"] = p.fixed;
+  j["prior"] = p.has_prior;
   j["at_bound"] = !p.bound.empty() && p.on_bound;
   j["implausible"] = !p.bound.empty() && !p.on_bound;
   if (!p.bound.empty()) j["bound"] = p.bound;
@@ -159,7 +207,7 @@ void WriteParameterTables(const std::string& dir, const ident::IdentifyResult& r
   std::string params = "parameter,base,identified,sigma,determined,limit\n";
   for (const ident::FittedParameter& p : r.table)
     params += fmt::format("{},{},{},{},{},{}\n", p.name, p.base, p.value,
-                          HasSigma(p) ? fmt::format("{}", p.sigma) : "undetermined", HasSigma(p) ? 1 : 0, LimitFlag(p));
+                          HasSigma(p) ? fmt::format("{}", p.sigma) : "undetermined", HasSigma(p) ? 1 : 0, p.bound.empty() ? "" : LimitFlag(p));
   io::WriteFileAtomically(dir + "/parameters.csv", params);
   std::string corr = "parameter";
   for (const ident::FittedParameter& p : r.table) corr += "," + p.name;
@@ -220,6 +268,30 @@ void WriteReport(const std::string& dir, const ident::IdentifyResult& r, const s
     WriteComparison(fmt::format("{}/validate-{}", dir, i + 1), validation[i], r, options);
 }
 
+// Throws InputError for a prior on a parameter that is not fitted or is fixed, a parameter fixed
+// twice or given two priors, or a fixed parameter that is not fitted: what Identify would refuse,
+// refused before any log is read.
+void RequireFitted(const ident::IdentifyOptions& options) {
+  const auto fitted = [&](const std::string& n) { return std::find(options.fit.begin(), options.fit.end(), n) != options.fit.end(); };
+  std::vector<std::string> fixed;
+  for (const ident::FixedParameter& f : options.fixed) {
+    if (!fitted(f.name))
+      throw InputError("--fix", f.name, fmt::format("is not fitted (--fit {}): only a fitted parameter can be held",
+                                                    fmt::join(options.fit, ",")));
+    if (std::find(fixed.begin(), fixed.end(), f.name) != fixed.end()) throw InputError("--fix", f.name, "given twice");
+    fixed.push_back(f.name);
+  }
+  std::vector<std::string> with_prior;
+  for (const ident::Prior& p : options.priors) {
+    if (!fitted(p.name))
+      throw InputError("--prior", p.name, fmt::format("is not fitted (--fit {})", fmt::join(options.fit, ",")));
+    if (std::find(fixed.begin(), fixed.end(), p.name) != fixed.end())
+      throw InputError("--prior", p.name, "is fixed (--fix): a prior is on a fitted parameter");
+    if (std::find(with_prior.begin(), with_prior.end(), p.name) != with_prior.end()) throw InputError("--prior", p.name, "given twice");
+    with_prior.push_back(p.name);
+  }
+}
+
 // The identification's options from the flags, checked in the order the flags' errors are
 // reported; throws InputError naming the flag.
 ident::IdentifyOptions OptionsFromFlags(const IdentifyFlags& o) {
@@ -247,6 +319,9 @@ ident::IdentifyOptions OptionsFromFlags(const IdentifyFlags& o) {
   options.smoothing = o.smoothing;
   options.window = o.window;
   options.refine = !o.no_refine;
+  for (const std::string& text : o.fixed) options.fixed.push_back(ParseFix(text));
+  for (const std::string& text : o.priors) options.priors.push_back(ParsePrior(text));
+  RequireFitted(options);
   return options;
 }
 
@@ -301,11 +376,18 @@ model::RobotModel IdentifiedModel(const IdentifyFlags& o, const IdentifyInputs& 
   }
   if (in.map) out.provenance.emplace_back("columns", o.columns);
   out.provenance.emplace_back("fitted", fmt::format("{}", fmt::join(options.fit, ",")));
-  for (const ident::FittedParameter& p : r.table)
+  for (const ident::Prior& p : options.priors)
+    out.provenance.emplace_back("prior " + p.name, fmt::format("{:.6g} +/- {:.2g} (SI)", p.value, p.sigma));
+  for (const ident::FittedParameter& p : r.table) {
+    if (p.fixed) {
+      out.provenance.emplace_back("fixed " + p.name, fmt::format("{:.6g} (base {:.6g})", p.value, p.base));
+      continue;
+    }
     out.provenance.emplace_back(
         "fit " + p.name, (HasSigma(p) ? fmt::format("{:.6g} +/- {:.2g} (base {:.6g})", p.value, p.sigma, p.base)
                                        : fmt::format("undetermined (not determined by the logs; kept along the undetermined direction, base {:.6g})", p.base)) +
                              (p.bound.empty() ? "" : "; " + LimitFlag(p) + ": " + p.bound));
+  }
   for (std::size_t i = 0; i < r.undetermined.size(); ++i) out.provenance.emplace_back(fmt::format("undetermined {}", i + 1), r.undetermined[i]);
   out.provenance.emplace_back("status", ident::IdentifyStatusName(r.status));
   out.provenance.emplace_back("tool", fmt::format("brachio {}", Version()));
@@ -355,6 +437,8 @@ void PrintSummary(const IdentifyFlags& o, const IdentifyInputs& in, const ident:
                              LimitFlag(p).empty() ? "" : "  " + LimitFlag(p));
   for (const ident::FittedParameter& p : r.table)
     if (!p.bound.empty()) std::cout << "  " << LimitFlag(p) << ": " << p.bound << "\n";
+  for (const ident::FittedParameter& p : r.table)
+    if (p.fixed) std::cout << fmt::format("  fixed: {} held at {:.6g} (not fitted)\n", p.name, p.value);
   std::cout << "  base parameters (the combinations eq. 7 is linear in) the fit changes:\n";
   for (const ident::FittedParameter& p : r.base_table)
     std::cout << fmt::format("    {:<20} {:>12.6g} -> {:>12.6g} {}\n", p.name, p.base, p.value,
@@ -416,6 +500,9 @@ Runner AddIdentifyCommand(CLI::App& app, const std::string& command_line) {
   cmd->add_option("--report", o->report, "write the fit's tables, comparisons and figures into this folder");
   AddQuantityOption(cmd, "--smoothing", o->smoothing, Unit::kSecond, "half-width of the zero-phase smoothing window, s");
   AddQuantityOption(cmd, "--window", o->window, Unit::kSecond, "output-error window length, s");
+  cmd->add_option("--prior", o->priors,
+                  "a prior on a fitted parameter, NAME=VALUE±SIGMA (or +-), with units (m1=1.0419kg±5g); repeatable");
+  cmd->add_option("--fix", o->fixed, "hold a parameter, NAME[=VALUE] (default the base model's value), not fitted; repeatable");
   cmd->add_flag("--no-refine", o->no_refine, "stop after stage 1 (inverse dynamics), no output-error refinement");
   cmd->add_flag("--json", o->json, "print a JSON summary");
   return [o, command_line] { return RunIdentify(*o, command_line); };

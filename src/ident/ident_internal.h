@@ -51,11 +51,18 @@ struct Stage1Result {
   Eigen::Matrix<double, 10, Eigen::Dynamic> base_jacobian;  ///< ∂β/∂p (SI)
   std::size_t equations = 0;
   double effective = 0.0;
+  double prior_weight = 0.0;  ///< the priors' rows were multiplied by this (the residual standard deviation)
   int iterations = 0;      ///< of the final pass's Levenberg–Marquardt
   bool converged = false;  ///< the final pass converged
   std::vector<std::string> notes;
 };
-Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const std::vector<std::string>& fit);
+/// A prior on fitted parameter `index` (in `fit`), SI.
+struct PriorRow {
+  Eigen::Index index = 0;
+  double value = 0.0, sigma = 1.0;
+};
+Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const std::vector<std::string>& fit,
+                       const std::vector<PriorRow>& priors = {});
 
 /// Integrated autocorrelation time of the residuals, per segment and joint, averaged.
 double CorrelationTime(const Eigen::VectorXd& r, const std::vector<int>& joint, const std::vector<std::size_t>& segment_end);

@@ -219,6 +219,8 @@ struct Stage1 {
   const std::vector<std::string>& fit;
   Eigen::VectorXd scale;
   Eigen::Vector2d weight = Eigen::Vector2d::Ones();  // per joint equation: 1 / residual RMS
+  std::vector<internal::PriorRow> priors = {};
+  double prior_weight = 0.0;  // the priors' rows' factor (the residual standard deviation); 0: left out
 
   model::Parameters At(const Eigen::VectorXd& z) const {
     model::Parameters p = base;
@@ -244,18 +246,37 @@ struct Stage1 {
     }
     return d;
   }
-  // ∂r/∂z of the weighted residuals, by centred differences.
+  // ∂r/∂z of the weighted residuals, by centred differences, then the priors' rows (exact).
   Eigen::MatrixXd WeightedJacobian(const Eigen::VectorXd& z) const {
-    Eigen::MatrixXd j(static_cast<Eigen::Index>(eq.rows.size()), z.size());
+    const Eigen::Index m = static_cast<Eigen::Index>(eq.rows.size());
+    Eigen::MatrixXd j = Eigen::MatrixXd::Zero(m + PriorCount(), z.size());
     for (Eigen::Index k = 0; k < z.size(); ++k) {
       Eigen::VectorXd zp = z, zm = z;
       const double h = 1e-5 * std::max(1.0, std::abs(z[k]));
       zp[k] += h;
       zm[k] -= h;
-      j.col(k) = Weighted(Residuals(At(zp)) - Residuals(At(zm))) / (2.0 * h);
+      j.col(k).head(m) = Weighted(Residuals(At(zp)) - Residuals(At(zm))) / (2.0 * h);
+    }
+    for (Eigen::Index i = 0; i < PriorCount(); ++i) {
+      const internal::PriorRow& prior = priors[static_cast<std::size_t>(i)];
+      j(m + i, prior.index) = prior_weight * scale[prior.index] / prior.sigma;
     }
     return j;
   }
+  // The weighted equation residuals, then the priors' rows: weight (p − value)/σ.
+  Eigen::VectorXd Rows(const Eigen::VectorXd& z) const {
+    const Eigen::VectorXd w = Weighted(Residuals(At(z)));
+    if (PriorCount() == 0) return w;
+    Eigen::VectorXd out(w.size() + PriorCount());
+    out.head(w.size()) = w;
+    for (Eigen::Index i = 0; i < PriorCount(); ++i) {
+      const internal::PriorRow& prior = priors[static_cast<std::size_t>(i)];
+      out[w.size() + i] = prior_weight * (z[prior.index] * scale[prior.index] - prior.value) / prior.sigma;
+    }
+    return out;
+  }
+  // The priors' rows are there when they are weighted (the final pass, the covariance).
+  Eigen::Index PriorCount() const { return prior_weight > 0.0 ? static_cast<Eigen::Index>(priors.size()) : 0; }
   Eigen::VectorXd Weighted(const Eigen::VectorXd& r) const {
     Eigen::VectorXd w = r;
     for (std::size_t i = 0; i < eq.rows.size(); ++i) w[static_cast<Eigen::Index>(i)] *= weight[eq.joint[i]];
@@ -313,7 +334,7 @@ internal::LmReport SolveStage1(const Stage1& s, const Eigen::VectorXd& z0, doubl
   const Eigen::Index n = s.scale.size();
   internal::LeastSquares problem;
   problem.residuals = [&](const Eigen::VectorXd& at, Eigen::VectorXd& r) {
-    r = s.Weighted(s.Residuals(s.At(at)));
+    r = s.Rows(at);
     return r.allFinite();
   };
   problem.jacobian = [&](const Eigen::VectorXd& at, Eigen::MatrixXd& j) {
@@ -397,8 +418,10 @@ internal::Stage1Result Stage1At(const Stage1& s, const Eigen::VectorXd& z, doubl
 
 namespace internal {
 
-Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const std::vector<std::string>& fit) {
+Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const std::vector<std::string>& fit,
+                       const std::vector<PriorRow>& priors) {
   Stage1 s{eq, base, fit, Eigen::VectorXd(static_cast<Eigen::Index>(fit.size()))};
+  s.priors = priors;
   for (std::size_t j = 0; j < fit.size(); ++j) s.scale[static_cast<Eigen::Index>(j)] = Scale(base, fit[j]);
   const Eigen::Index n = s.scale.size();
   Eigen::VectorXd z0(n);
@@ -421,12 +444,16 @@ Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const
   const double tau = CorrelationTime(r, eq.joint, eq.segment_end);
   double sigma2 = r.squaredNorm() / dof * tau;
   std::vector<std::string> notes;
+  // The priors weigh as measurements beside equations of variance σ² (the covariance is σ² (JᵀJ)⁻¹).
+  s.prior_weight = std::sqrt(sigma2);
   const internal::LmReport report = SolveStage1(s, z0, 1e-9, std::sqrt(sigma2), z, &notes);
   if (!report.converged)
     notes.push_back(fmt::format("stage 1 (inverse dynamics) stopped after {} iterations without converging", report.iterations));
   r = s.Weighted(s.Residuals(s.At(z)));
   sigma2 = r.squaredNorm() / dof * tau;
+  s.prior_weight = std::sqrt(sigma2);
   Stage1Result out = Stage1At(s, z, sigma2, tau);
+  out.prior_weight = s.prior_weight;
   out.notes = std::move(notes);
   out.iterations = report.iterations;
   out.converged = report.converged;

@@ -182,6 +182,12 @@ class OutputErrorProblem {
     step_ = step;
     valid_ = false;
   }
+  /// The priors' rows, weight (p − value)/σ, among the penalty rows.
+  void SetPriors(const std::vector<internal::PriorRow>& priors, double weight) {
+    priors_ = priors;
+    prior_weight_ = weight;
+    valid_ = false;
+  }
 
   model::Parameters At(const double* x) const {
     model::Parameters p = base_;
@@ -252,10 +258,19 @@ class OutputErrorProblem {
       }
       row += m;
     }
-    // The undetermined directions stay where stage 1 left them (a stiff quadratic penalty).
+    // The undetermined directions stay where stage 1 left them (a stiff quadratic penalty); then
+    // the priors' rows.
     const double stiffness = 1e4 * std::sqrt(static_cast<double>(std::max(1, residuals_)));
-    penalty_.setZero(static_cast<int>(null_.size()));
-    jp_.setZero(static_cast<int>(null_.size()), n);
+    const int penalties = static_cast<int>(null_.size() + priors_.size());
+    penalty_.setZero(penalties);
+    jp_.setZero(penalties, n);
+    for (std::size_t k = 0; k < priors_.size(); ++k) {
+      const internal::PriorRow& prior = priors_[k];
+      const int row_k = static_cast<int>(null_.size() + k);
+      const double per_unit = prior_weight_ * scale_[prior.index] / prior.sigma;
+      penalty_[row_k] = per_unit * x[prior.index] - prior_weight_ * prior.value / prior.sigma;
+      jp_(row_k, prior.index) = per_unit;
+    }
     for (std::size_t k = 0; k < null_.size(); ++k) {
       Eigen::VectorXd dz(np_);
       for (int j = 0; j < np_; ++j) dz[j] = x[j] - z1_[j];
@@ -276,6 +291,8 @@ class OutputErrorProblem {
   Eigen::VectorXd z1_;
   int np_ = 0, residuals_ = 0, simulations_ = 0;
   double step_ = 1e-5;
+  std::vector<internal::PriorRow> priors_;
+  double prior_weight_ = 0.0;
   Eigen::VectorXd cached_, r_, penalty_;
   Eigen::MatrixXd j_, jp_;
   bool valid_ = false, has_jacobian_ = false, ok_ = false;
@@ -429,6 +446,8 @@ struct FitState {
   model::Parameters base;  // with K = 1 for a torque input
   internal::Stage1Result s1;
   Eigen::MatrixXd covariance;
+  std::vector<internal::PriorRow> priors;  // on f.fit's parameters
+  std::vector<FittedParameter> fixed;      // the rows of the fixed parameters
 };
 
 // Stage 2's windows, none when it is not asked for or cannot run (each reason a note).
@@ -475,25 +494,34 @@ Stage2Start StartAtStage1(const OutputErrorProblem& problem, const std::vector<S
   return start;
 }
 
-// The covariance of the output-error fit at x: σ² (JᵀJ)⁻¹ on the parameters (SI), with the
-// windows' initial states as nuisance parameters, inflated by the residuals' correlation time
-// (returned in `tau`). Linearises `problem` with the covariance's step.
-Eigen::MatrixXd OutputErrorCovariance(OutputErrorProblem& problem, const std::vector<double>& x,
-                                      const std::vector<ShootingWindow>& windows, const internal::Stage1Result& s1,
-                                      Eigen::Index n, double& tau) {
-  problem.SetStep(1e-3);
-  problem.Linearise(x.data());
-  const Eigen::MatrixXd& j = problem.Jacobian();
+// The variance of the angle residuals of a linearised `problem`: ‖r‖² / dof times their
+// correlation time (returned in `tau`).
+double ResidualVariance(const OutputErrorProblem& problem, const std::vector<ShootingWindow>& windows, double& tau) {
   const Eigen::VectorXd& r = problem.Residuals();
-  const double dof = std::max(1.0, static_cast<double>(r.size() - j.cols()));
+  const double dof = std::max(1.0, static_cast<double>(r.size() - problem.variables()));
   std::vector<int> joint(static_cast<std::size_t>(r.size()));
   for (std::size_t i = 0; i < joint.size(); ++i) joint[i] = static_cast<int>(i % 2);
   std::vector<std::size_t> ends;
   std::size_t row = 0;
   for (const ShootingWindow& w : windows) ends.push_back(row += 2 * (w.last - w.first + 1));
   tau = internal::CorrelationTime(r, joint, ends);
-  const double sigma2 = r.squaredNorm() / dof * tau;
+  return r.squaredNorm() / dof * tau;
+}
+
+// The covariance of the output-error fit at x: σ² (JᵀJ + σ² P)⁻¹ on the parameters (SI), with the
+// windows' initial states as nuisance parameters, σ² inflated by the residuals' correlation time
+// (returned in `tau`), and P the priors' information (in scaled units). Linearises `problem` with
+// the covariance's step.
+Eigen::MatrixXd OutputErrorCovariance(OutputErrorProblem& problem, const std::vector<double>& x,
+                                      const std::vector<ShootingWindow>& windows, const internal::Stage1Result& s1,
+                                      const std::vector<internal::PriorRow>& priors, Eigen::Index n, double& tau) {
+  problem.SetStep(1e-3);
+  problem.Linearise(x.data());
+  const Eigen::MatrixXd& j = problem.Jacobian();
+  const double sigma2 = ResidualVariance(problem, windows, tau);
   Eigen::MatrixXd info = j.transpose() * j;
+  for (const internal::PriorRow& prior : priors)
+    info(prior.index, prior.index) += sigma2 * std::pow(s1.scale[prior.index] / prior.sigma, 2);
   // Remove the undetermined directions before inverting.
   Eigen::MatrixXd project = Eigen::MatrixXd::Identity(j.cols(), j.cols());
   for (const Eigen::VectorXd& v : s1.null_directions) {
@@ -515,6 +543,7 @@ Eigen::MatrixXd OutputErrorCovariance(OutputErrorProblem& problem, const std::ve
 // parameters, `f.covariance` and a note; otherwise the status says so and stage 1's estimate stays.
 void RefineByOutputError(const std::vector<MotionLog>& logs, const std::vector<ShootingWindow>& windows,
                          const IdentifyOptions& options, FitState& f, IdentifyResult& result) {
+  const std::vector<internal::PriorRow>& priors = f.priors;
   const Eigen::Index n = static_cast<Eigen::Index>(f.fit.size());
   const Eigen::Vector2d noise = AngleNoise(logs, options.smoothing);
   Eigen::VectorXd z1(n);
@@ -522,6 +551,12 @@ void RefineByOutputError(const std::vector<MotionLog>& logs, const std::vector<S
   OutputErrorProblem problem(windows, f.base, f.fit, f.s1.scale, noise, f.s1.null_directions, z1);
   Stage2Start start = StartAtStage1(problem, windows, f, z1);
   std::vector<double>& x = start.x;
+  // The priors weigh as measurements beside angle residuals of the variance they have at the
+  // start (stage 1's estimate).
+  if (!priors.empty() && problem.Linearise(x.data(), /*jacobian=*/false)) {
+    double tau = 1.0;
+    problem.SetPriors(priors, std::sqrt(ResidualVariance(problem, windows, tau)));
+  }
   // Two passes: the first with the derivatives' secant step (1e-3), which sees across the
   // stick–slip kinks of the simulated angles, the second with the fine step from there. With the
   // fine step alone the fit can stop at a kink: on tests/identify_test's synthetic log it stopped
@@ -542,7 +577,7 @@ void RefineByOutputError(const std::vector<MotionLog>& logs, const std::vector<S
     result.refined = true;
     result.parameters = problem.At(x.data());
     double tau = 1.0;
-    f.covariance = OutputErrorCovariance(problem, x, windows, f.s1, n, tau);
+    f.covariance = OutputErrorCovariance(problem, x, windows, f.s1, priors, n, tau);
     result.notes.push_back(fmt::format("stage 2: {} windows, {} iterations, {} window simulations; angle noise "
                                        "{:.3g} / {:.3g} rad, residual correlation time {:.3g} samples",
                                        windows.size(), report.iterations, problem.simulations(), noise[0], noise[1], tau));
@@ -607,6 +642,48 @@ void BaseParameterTable(const FitState& f, IdentifyResult& result) {
   }
 }
 
+// The fixed parameters: each held at its value in f.base, taken out of f.fit, and its row for the
+// table. Throws InputError("--fix", name) for a name that is not fittable, or a value outside its
+// physical bounds, and when nothing is left to fit.
+void HoldFixed(const IdentifyOptions& options, FitState& f) {
+  for (const FixedParameter& fixed : options.fixed) {
+    const auto& fittable = FittableParameters();
+    if (std::find(fittable.begin(), fittable.end(), fixed.name) == fittable.end())
+      throw InputError("--fix", fixed.name, fmt::format("no such parameter; expected one of {}", fmt::join(fittable, ",")));
+    double& member = Member(f.base, fixed.name);
+    const double value = fixed.value.value_or(member);
+    const auto [lo, hi] = internal::Bounds(f.base, fixed.name);
+    if (!(value >= lo && value <= hi))
+      throw InputError("--fix", fixed.name, fmt::format("{}: expected {} to {} (SI)", FormatNumber(value), FormatNumber(lo), FormatNumber(hi)));
+    FittedParameter row;
+    row.name = fixed.name;
+    row.base = member;
+    row.value = value;
+    row.sigma = 0.0;
+    row.fixed = true;
+    member = value;
+    f.fixed.push_back(row);
+    f.fit.erase(std::remove(f.fit.begin(), f.fit.end(), fixed.name), f.fit.end());
+  }
+  if (f.fit.empty()) throw InputError("--fix", "", "fixes every fitted parameter: nothing is left to fit");
+}
+
+// The priors as rows on f.fit's parameters. Throws InputError("--prior", name) for a parameter
+// that is not fitted (or fixed) or a standard deviation that is not positive.
+std::vector<internal::PriorRow> PriorRows(const IdentifyOptions& options, const FitState& f) {
+  std::vector<internal::PriorRow> rows;
+  for (const Prior& p : options.priors) {
+    const auto it = std::find(f.fit.begin(), f.fit.end(), p.name);
+    if (it == f.fit.end())
+      throw InputError("--prior", p.name, fmt::format("is not fitted (fitted: {}): a prior is on a fitted parameter",
+                                                      fmt::join(f.fit, ",")));
+    if (!(p.sigma > 0.0) || !std::isfinite(p.sigma) || !std::isfinite(p.value))
+      throw InputError("--prior", p.name, "expected a finite value and a standard deviation above 0");
+    rows.push_back({static_cast<Eigen::Index>(it - f.fit.begin()), p.value, p.sigma});
+  }
+  return rows;
+}
+
 // Each fitted parameter on a physical bound or outside the physically possible: its row says so,
 // and a fit that converged says "at bound" and names them.
 void ReportPhysicalLimits(const FitState& f, IdentifyResult& result) {
@@ -630,6 +707,10 @@ IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Paramet
   f.fit = ResolveFit(options.fit, options.input);
   IdentifyResult result;
   f.base = WithTorqueInput(base_in, options.input);
+  HoldFixed(options, f);
+  f.priors = PriorRows(options, f);
+  for (const Prior& p : options.priors)
+    result.notes.push_back(fmt::format("prior: {} = {} +/- {} (SI)", p.name, FormatNumber(p.value), FormatNumber(p.sigma)));
   if (options.input == InputUnit::kNewtonMetre && base_in.K != 1.0)
     result.notes.push_back(fmt::format("the input is a torque: K = 1 N*m per N*m (the base model has {})", FormatNumber(base_in.K)));
 
@@ -643,7 +724,7 @@ IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Paramet
     result.parameters = f.base;
     return result;
   }
-  f.s1 = internal::RunStage1(eq, f.base, f.fit);
+  f.s1 = internal::RunStage1(eq, f.base, f.fit, f.priors);
   result.notes.insert(result.notes.end(), f.s1.notes.begin(), f.s1.notes.end());
   result.equations = f.s1.equations;
   result.effective_samples = f.s1.effective;
@@ -662,6 +743,9 @@ IdentifyResult Identify(const std::vector<MotionLog>& logs, const model::Paramet
   ParameterTable(f, result);
   BaseParameterTable(f, result);
   ReportPhysicalLimits(f, result);
+  for (FittedParameter& row : result.table)
+    for (const internal::PriorRow& p : f.priors) row.has_prior = row.has_prior || f.fit[static_cast<std::size_t>(p.index)] == row.name;
+  result.table.insert(result.table.end(), f.fixed.begin(), f.fixed.end());
   result.fit_errors = Evaluate(logs, result.parameters, options);
   result.base_errors = Evaluate(logs, f.base, options);
   if (options.input == InputUnit::kNewtonMetre) result.parameters.K = 1.0;
