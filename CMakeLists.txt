@@ -145,6 +145,7 @@ add_library(brachio_core
   src/ident/identify.cc
   src/ident/levenberg_marquardt.cc
   src/ident/output_error.cc
+  src/ident/priors_file.cc
   src/ident/synthetic_log.cc
   ${PROJECT_BINARY_DIR}/generated/presets.cc
   ${PROJECT_BINARY_DIR}/generated/version.cc

@@ -573,6 +573,15 @@ TEST_F(BadInput, IdentifyRefusesBadLogsMapsAndRequests) {
        {"error: --fix: d1: -1: expected 0 to"}},
       {"identify_fix_everything", log, {"identify", "log.csv", "--model", "table1", "--fit", "m2", "--fix", "m2"},
        {"error: --fix: fixes every fitted parameter"}},
+      {"identify_priors_no_sigma", with({{"p.yaml", "priors:\n  m2: {value: 1 kg}\n"}}),
+       {"identify", "log.csv", "--model", "table1", "--priors", "p.yaml"}, {"error: p.yaml: priors.m2.sigma: missing"}},
+      {"identify_priors_unknown", with({{"p.yaml", "priors:\n  m3: {value: 1 kg, sigma: 1 g}\n"}}),
+       {"identify", "log.csv", "--model", "table1", "--priors", "p.yaml"}, {"error: p.yaml: priors.m3: unknown key"}},
+      {"identify_priors_sigma_zero", with({{"p.yaml", "priors:\n  m2: {value: 1 kg, sigma: 0 g}\n"}}),
+       {"identify", "log.csv", "--model", "table1", "--priors", "p.yaml"},
+       {"error: p.yaml: priors.m2.sigma: expected a standard deviation above 0"}},
+      {"identify_priors_fixed_unit", with({{"p.yaml", "fixed:\n  d1: 2 kg\n"}}),
+       {"identify", "log.csv", "--model", "table1", "--priors", "p.yaml"}, {"error: p.yaml: fixed.d1: unit 'kg' is wrong"}},
   };
   for (const Case& c : cases) Check(c);
   // A log with motion but too short for one smoothing window holds no information: exit 1 with

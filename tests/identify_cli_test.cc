@@ -175,6 +175,29 @@ TEST_F(IdentifyCli, AnUndeterminedSigmaIsSaidInWords) {
   EXPECT_NE(csv.find(",undetermined,0,\n"), std::string::npos) << csv;
 }
 
+// A priors file and the same priors as flags give the same fit: the prior's parameter flagged,
+// the fixed ones held exactly and named in the text, the JSON and the model's provenance.
+TEST_F(IdentifyCli, APriorsFileIsTheFlagsInAFile) {
+  ASSERT_EQ(Run({"run", "ladder.yaml", "--robot", "sim", "--model", "perturbed.yaml", "--log", "run.csv"}).exit_code, 1);
+  WriteText(work_ / "priors.yaml", "priors:\n  m2: {value: 1330 g, sigma: 10 g}\nfixed:\n  d1: 0.03 N*m*s/rad\n");
+  const brachio::testing::Args fit = {"identify", "run.csv", "--model", "table1", "--fit", "m2,lc2,I2,d1,d2,c2", "--json"};
+  brachio::testing::Args with_file = fit, with_flags = fit;
+  for (const char* a : {"--priors", "priors.yaml", "-o", "identified.yaml"}) with_file.push_back(a);
+  for (const char* a : {"--prior", "m2=1.33kg±0.01kg", "--fix", "d1=0.03"}) with_flags.push_back(a);
+  const nlohmann::json a = Json(Run(with_file)), b = Json(Run(with_flags));
+  ASSERT_TRUE(a.is_object() && b.is_object());
+  EXPECT_EQ(a["parameters"], b["parameters"]);
+  for (const auto& p : a["parameters"]) {
+    EXPECT_EQ(p["fixed"].get<bool>(), p["name"] == "d1") << p.dump();
+    EXPECT_EQ(p["prior"].get<bool>(), p["name"] == "m2") << p.dump();
+    if (p["name"] == "d1") EXPECT_EQ(p["value"].get<double>(), 0.03);
+    if (p["name"] == "m2") EXPECT_LE(p["sigma"].get<double>(), 0.01);
+  }
+  const std::string model = ReadText(work_ / "identified.yaml");
+  EXPECT_NE(model.find("\"fixed d1\": \"0.03 (base 0.02)\""), std::string::npos) << model;
+  EXPECT_NE(model.find("\"prior m2\": \"1.33 +/- 0.01 (SI)\""), std::string::npos) << model;
+}
+
 TEST_F(IdentifyCli, TheShippedAcroMonkModelIsReproducedByItsCommand) {
   const fs::path data = fs::path(BRACHIO_SOURCE_DIR) / "../shared/data/acromonk/ZB_pd_1x.csv";
   if (!fs::exists(data)) GTEST_SKIP() << "the AcroMonk recordings are not at ../shared/data";

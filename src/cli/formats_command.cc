@@ -5,6 +5,7 @@
 
 #include "brachio/config/controller_config.h"
 #include "brachio/design/problem.h"
+#include "brachio/ident/identify.h"
 #include "brachio/ident/motion_log.h"
 #include "brachio/model/model_io.h"
 #include "brachio/study/study.h"
@@ -35,6 +36,9 @@ const Format kFormats[] = {
      study::UncertaintyFormatReference},
     {"Column map", "How `brachio identify` reads a foreign CSV log: `problems/acromonk-columns.yaml`.",
      ident::ColumnMapFormatReference},
+    {"Priors", "What is known of a robot's parameters before `brachio identify` fits them (`--priors FILE`): priors "
+               "with their standard deviations and fixed parameters.",
+     ident::PriorsFormatReference},
 };
 
 std::string Reference() {

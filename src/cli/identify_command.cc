@@ -39,6 +39,7 @@ struct IdentifyFlags {
   bool no_refine = false;
   std::vector<std::string> priors;  // --prior NAME=VALUE±SIGMA
   std::vector<std::string> fixed;   // --fix NAME[=VALUE]
+  std::string priors_file;          // --priors FILE
 };
 
 // `text` cut at every comma ("a,,b" gives "a", "", "b").
@@ -319,6 +320,11 @@ ident::IdentifyOptions OptionsFromFlags(const IdentifyFlags& o) {
   options.smoothing = o.smoothing;
   options.window = o.window;
   options.refine = !o.no_refine;
+  if (!o.priors_file.empty()) {
+    const ident::PriorsFile file = ident::ReadPriorsFile(o.priors_file);
+    options.priors = file.priors;
+    options.fixed = file.fixed;
+  }
   for (const std::string& text : o.fixed) options.fixed.push_back(ParseFix(text));
   for (const std::string& text : o.priors) options.priors.push_back(ParsePrior(text));
   RequireFitted(options);
@@ -502,6 +508,7 @@ Runner AddIdentifyCommand(CLI::App& app, const std::string& command_line) {
   AddQuantityOption(cmd, "--window", o->window, Unit::kSecond, "output-error window length, s");
   cmd->add_option("--prior", o->priors,
                   "a prior on a fitted parameter, NAME=VALUE±SIGMA (or +-), with units (m1=1.0419kg±5g); repeatable");
+  cmd->add_option("--priors", o->priors_file, "priors and fixed parameters from a YAML file (docs/formats.md, \"Priors\")");
   cmd->add_option("--fix", o->fixed, "hold a parameter, NAME[=VALUE] (default the base model's value), not fitted; repeatable");
   cmd->add_flag("--no-refine", o->no_refine, "stop after stage 1 (inverse dynamics), no output-error refinement");
   cmd->add_flag("--json", o->json, "print a JSON summary");

@@ -97,6 +97,17 @@ struct FixedParameter {
   std::optional<double> value;  ///< SI; empty: the base model's value
 };
 
+/// A priors file (`brachio identify --priors FILE`): priors and fixed parameters with units, e.g.
+/// `priors: {m1: {value: 1.0419 kg, sigma: 5 g}}` and `fixed: {d1: 0 N*m*s/rad}`.
+struct PriorsFile {
+  std::vector<Prior> priors;
+  std::vector<FixedParameter> fixed;
+};
+/// Reads one. Throws InputError(path, field) naming the field.
+PriorsFile ReadPriorsFile(const std::string& path);
+/// The format as a Markdown table, from its description (docs/formats.md).
+std::string PriorsFormatReference();
+
 struct IdentifyOptions {
   std::vector<std::string> fit;  ///< names from FittableParameters()
   std::vector<Prior> priors;     ///< on fitted parameters (not on fixed ones)
