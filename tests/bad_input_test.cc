@@ -580,6 +580,8 @@ TEST_F(BadInput, IdentifyRefusesBadLogsMapsAndRequests) {
       {"identify_priors_sigma_zero", with({{"p.yaml", "priors:\n  m2: {value: 1 kg, sigma: 0 g}\n"}}),
        {"identify", "log.csv", "--model", "table1", "--priors", "p.yaml"},
        {"error: p.yaml: priors.m2.sigma: expected a standard deviation above 0"}},
+      {"identify_priors_not_fitted", with({{"p.yaml", "priors:\n  m1: {value: 1 kg, sigma: 1 g}\n"}}),
+       {"identify", "log.csv", "--model", "table1", "--priors", "p.yaml"}, {"error: p.yaml: priors.m1: is not fitted"}},
       {"identify_priors_fixed_unit", with({{"p.yaml", "fixed:\n  d1: 2 kg\n"}}),
        {"identify", "log.csv", "--model", "table1", "--priors", "p.yaml"}, {"error: p.yaml: fixed.d1: unit 'kg' is wrong"}},
   };

@@ -269,27 +269,41 @@ void WriteReport(const std::string& dir, const ident::IdentifyResult& r, const s
     WriteComparison(fmt::format("{}/validate-{}", dir, i + 1), validation[i], r, options);
 }
 
+// Where a prior or a fixed parameter was given, for its error: the priors file and its field
+// (the first `from_file` entries), else the flag and the name.
+struct Origin {
+  std::string file;
+  std::size_t from_file = 0;
+  std::pair<std::string, std::string> Of(std::size_t i, const char* flag, const char* section, const std::string& name) const {
+    if (i < from_file) return {file, std::string(section) + "." + name};
+    return {flag, name};
+  }
+};
+
 // Throws InputError for a prior on a parameter that is not fitted or is fixed, a parameter fixed
 // twice or given two priors, or a fixed parameter that is not fitted: what Identify would refuse,
 // refused before any log is read.
-void RequireFitted(const ident::IdentifyOptions& options) {
+void RequireFitted(const ident::IdentifyOptions& options, const Origin& priors_from, const Origin& fixed_from) {
   const auto fitted = [&](const std::string& n) { return std::find(options.fit.begin(), options.fit.end(), n) != options.fit.end(); };
   std::vector<std::string> fixed;
-  for (const ident::FixedParameter& f : options.fixed) {
-    if (!fitted(f.name))
-      throw InputError("--fix", f.name, fmt::format("is not fitted (--fit {}): only a fitted parameter can be held",
-                                                    fmt::join(options.fit, ",")));
-    if (std::find(fixed.begin(), fixed.end(), f.name) != fixed.end()) throw InputError("--fix", f.name, "given twice");
-    fixed.push_back(f.name);
+  for (std::size_t i = 0; i < options.fixed.size(); ++i) {
+    const std::string& name = options.fixed[i].name;
+    const auto [source, field] = fixed_from.Of(i, "--fix", "fixed", name);
+    if (!fitted(name))
+      throw InputError(source, field, fmt::format("is not fitted (--fit {}): only a fitted parameter can be held",
+                                                  fmt::join(options.fit, ",")));
+    if (std::find(fixed.begin(), fixed.end(), name) != fixed.end()) throw InputError(source, field, "given twice");
+    fixed.push_back(name);
   }
   std::vector<std::string> with_prior;
-  for (const ident::Prior& p : options.priors) {
-    if (!fitted(p.name))
-      throw InputError("--prior", p.name, fmt::format("is not fitted (--fit {})", fmt::join(options.fit, ",")));
-    if (std::find(fixed.begin(), fixed.end(), p.name) != fixed.end())
-      throw InputError("--prior", p.name, "is fixed (--fix): a prior is on a fitted parameter");
-    if (std::find(with_prior.begin(), with_prior.end(), p.name) != with_prior.end()) throw InputError("--prior", p.name, "given twice");
-    with_prior.push_back(p.name);
+  for (std::size_t i = 0; i < options.priors.size(); ++i) {
+    const std::string& name = options.priors[i].name;
+    const auto [source, field] = priors_from.Of(i, "--prior", "priors", name);
+    if (!fitted(name)) throw InputError(source, field, fmt::format("is not fitted (--fit {})", fmt::join(options.fit, ",")));
+    if (std::find(fixed.begin(), fixed.end(), name) != fixed.end())
+      throw InputError(source, field, "is fixed (--fix): a prior is on a fitted parameter");
+    if (std::find(with_prior.begin(), with_prior.end(), name) != with_prior.end()) throw InputError(source, field, "given twice");
+    with_prior.push_back(name);
   }
 }
 
@@ -320,14 +334,17 @@ ident::IdentifyOptions OptionsFromFlags(const IdentifyFlags& o) {
   options.smoothing = o.smoothing;
   options.window = o.window;
   options.refine = !o.no_refine;
+  Origin priors_from{o.priors_file}, fixed_from{o.priors_file};
   if (!o.priors_file.empty()) {
     const ident::PriorsFile file = ident::ReadPriorsFile(o.priors_file);
     options.priors = file.priors;
     options.fixed = file.fixed;
+    priors_from.from_file = file.priors.size();
+    fixed_from.from_file = file.fixed.size();
   }
   for (const std::string& text : o.fixed) options.fixed.push_back(ParseFix(text));
   for (const std::string& text : o.priors) options.priors.push_back(ParsePrior(text));
-  RequireFitted(options);
+  RequireFitted(options, priors_from, fixed_from);
   return options;
 }
 
@@ -365,6 +382,17 @@ IdentifyInputs ReadInputs(const IdentifyFlags& o, const ident::IdentifyOptions& 
   return in;
 }
 
+// The parameters fitted: --fit without the fixed ones.
+std::vector<std::string> FittedNames(const ident::IdentifyOptions& options) {
+  std::vector<std::string> names;
+  for (const std::string& n : options.fit) {
+    bool fixed = false;
+    for (const ident::FixedParameter& f : options.fixed) fixed = fixed || f.name == n;
+    if (!fixed) names.push_back(n);
+  }
+  return names;
+}
+
 // The identified model: the base model with the fitted parameters, named after --output, with
 // the fit's provenance (logs and their hashes, the fitted values, the status, the command).
 model::RobotModel IdentifiedModel(const IdentifyFlags& o, const IdentifyInputs& in, const ident::IdentifyOptions& options,
@@ -381,7 +409,7 @@ model::RobotModel IdentifiedModel(const IdentifyFlags& o, const IdentifyInputs& 
     out.provenance.emplace_back(fmt::format("log {} sha256", i + 1), in.logs[i].sha256);
   }
   if (in.map) out.provenance.emplace_back("columns", o.columns);
-  out.provenance.emplace_back("fitted", fmt::format("{}", fmt::join(options.fit, ",")));
+  out.provenance.emplace_back("fitted", fmt::format("{}", fmt::join(FittedNames(options), ",")));
   for (const ident::Prior& p : options.priors)
     out.provenance.emplace_back("prior " + p.name, fmt::format("{:.6g} +/- {:.2g} (SI)", p.value, p.sigma));
   for (const ident::FittedParameter& p : r.table) {
@@ -409,7 +437,7 @@ nlohmann::json SummaryJson(const IdentifyFlags& o, const IdentifyInputs& in, con
   j["status"] = ident::IdentifyStatusName(r.status);
   j["message"] = r.message;
   j["base_model"] = in.base.name;
-  j["fitted"] = options.fit;
+  j["fitted"] = FittedNames(options);
   nlohmann::json params = nlohmann::json::array();
   for (const ident::FittedParameter& p : r.table) params.push_back(ParameterJson(p));
   j["parameters"] = params;
@@ -433,7 +461,7 @@ nlohmann::json SummaryJson(const IdentifyFlags& o, const IdentifyInputs& in, con
 // directions, the notes and the fit errors.
 void PrintSummary(const IdentifyFlags& o, const IdentifyInputs& in, const ident::IdentifyOptions& options,
                   const ident::IdentifyResult& r, const std::vector<ident::FitErrors>& validation_errors, bool failed) {
-  std::cout << fmt::format("identify: {} from {} log window(s), base {}: {}\n", fmt::join(options.fit, ","), in.logs.size(),
+  std::cout << fmt::format("identify: {} from {} log window(s), base {}: {}\n", fmt::join(FittedNames(options), ","), in.logs.size(),
                            in.base.name, ident::IdentifyStatusName(r.status));
   for (const ident::MotionLog& log : in.logs)
     for (const std::string& note : log.notes) std::cout << "  log " << Printable(log.path) << ": " << note << "\n";
