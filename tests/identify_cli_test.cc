@@ -91,7 +91,8 @@ TEST_F(IdentifyCli, RecoversAPerturbedPlantFromRunLogsAndTheRedesignCompletes) {
       }
     }
   }
-  // Coverage over these six seeds: 37 of 44 determined estimates within 2 σ, 44 within 3 σ
+  // Coverage over these six seeds: 35 of 44 determined estimates within 2 σ, 44 within 3 σ (37
+  // and 44 with the two stages' former separate solvers)
   // (a Gaussian gives 95 and 99.7 %; over ten seeds 79 and 96 %: the pivot's I1, d1 and c1 are
   // biased by the estimator's gyro drift).
   ASSERT_GE(estimates, 36);
