@@ -71,7 +71,13 @@ TEST_F(IdentifyCli, RecoversAPerturbedPlantFromRunLogsAndTheRedesignCompletes) {
     EXPECT_LT(run["rungs_completed"].get<int>(), 10) << run.dump();
     logs.push_back(log);
     const nlohmann::json fit = Json(Run({"identify", log, "--model", "table1", "--fit", "m2,lc2,I1,I2,d1,d2,c1,c2", "--json"}));
-    ASSERT_EQ(fit["status"], "converged") << fit.dump(2);
+    // "at bound" when a friction the logs hardly see ends on 0 (c1 for seed 2): the row says which.
+    ASSERT_TRUE(fit["status"] == "converged" || fit["status"] == "at bound") << fit.dump(2);
+    if (fit["status"] == "at bound") {
+      int flagged = 0;
+      for (const auto& p : fit["parameters"]) flagged += p["at_bound"].get<bool>() || p["implausible"].get<bool>();
+      EXPECT_GE(flagged, 1) << fit.dump(2);
+    }
     for (const auto& p : fit["parameters"]) {
       if (!p["determined"].get<bool>()) continue;
       const std::string name = p["name"];
@@ -85,7 +91,8 @@ TEST_F(IdentifyCli, RecoversAPerturbedPlantFromRunLogsAndTheRedesignCompletes) {
       }
     }
   }
-  // Coverage over these six seeds: 37 of 44 determined estimates within 2 σ, 44 within 3 σ
+  // Coverage over these six seeds: 35 of 44 determined estimates within 2 σ, 44 within 3 σ (37
+  // and 44 with the two stages' former separate solvers)
   // (a Gaussian gives 95 and 99.7 %; over ten seeds 79 and 96 %: the pivot's I1, d1 and c1 are
   // biased by the estimator's gyro drift).
   ASSERT_GE(estimates, 36);
@@ -166,7 +173,30 @@ TEST_F(IdentifyCli, AnUndeterminedSigmaIsSaidInWords) {
   // m2, I2 and lc2 carry the scale (and the base parameters they enter with m2 alone).
   EXPECT_GE(undetermined, 3) << j.dump(2);
   EXPECT_NE(csv.find("m2,1.232,"), std::string::npos) << csv;
-  EXPECT_NE(csv.find(",undetermined,0\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",undetermined,0,\n"), std::string::npos) << csv;
+}
+
+// A priors file and the same priors as flags give the same fit: the prior's parameter flagged,
+// the fixed ones held exactly and named in the text, the JSON and the model's provenance.
+TEST_F(IdentifyCli, APriorsFileIsTheFlagsInAFile) {
+  ASSERT_EQ(Run({"run", "ladder.yaml", "--robot", "sim", "--model", "perturbed.yaml", "--log", "run.csv"}).exit_code, 1);
+  WriteText(work_ / "priors.yaml", "priors:\n  m2: {value: 1330 g, sigma: 10 g}\nfixed:\n  d1: 0.03 N*m*s/rad\n");
+  const brachio::testing::Args fit = {"identify", "run.csv", "--model", "table1", "--fit", "m2,lc2,I2,d1,d2,c2", "--json"};
+  brachio::testing::Args with_file = fit, with_flags = fit;
+  for (const char* a : {"--priors", "priors.yaml", "-o", "identified.yaml"}) with_file.push_back(a);
+  for (const char* a : {"--prior", "m2=1.33kg±0.01kg", "--fix", "d1=0.03"}) with_flags.push_back(a);
+  const nlohmann::json a = Json(Run(with_file)), b = Json(Run(with_flags));
+  ASSERT_TRUE(a.is_object() && b.is_object());
+  EXPECT_EQ(a["parameters"], b["parameters"]);
+  for (const auto& p : a["parameters"]) {
+    EXPECT_EQ(p["fixed"].get<bool>(), p["name"] == "d1") << p.dump();
+    EXPECT_EQ(p["prior"].get<bool>(), p["name"] == "m2") << p.dump();
+    if (p["name"] == "d1") EXPECT_EQ(p["value"].get<double>(), 0.03);
+    if (p["name"] == "m2") EXPECT_LE(p["sigma"].get<double>(), 0.01);
+  }
+  const std::string model = ReadText(work_ / "identified.yaml");
+  EXPECT_NE(model.find("\"fixed d1\": \"0.03 (base 0.02)\""), std::string::npos) << model;
+  EXPECT_NE(model.find("\"prior m2\": \"1.33 +/- 0.01 (SI)\""), std::string::npos) << model;
 }
 
 TEST_F(IdentifyCli, TheShippedAcroMonkModelIsReproducedByItsCommand) {
@@ -194,6 +224,13 @@ TEST_F(IdentifyCli, TheShippedAcroMonkModelIsReproducedByItsCommand) {
     EXPECT_LT(t["elbow_torque_rms_with"].get<double>(), t["elbow_torque_rms_without"].get<double>()) << t.dump();
     EXPECT_TRUE(t["supported"].get<bool>()) << t.dump();
   }
+  // d1 ends on its bound 0: the file says so, and does not say "converged".
+  const std::string shipped = ReadText(fs::path(BRACHIO_SOURCE_DIR) / "problems/models/acromonk-identified.yaml");
+  EXPECT_NE(shipped.find("\"status\": \"at bound\""), std::string::npos);
+  EXPECT_NE(shipped.find("at bound: d1 = 0 N*m*s/rad is on its lower bound"), std::string::npos);
+  EXPECT_EQ(summary["status"], "at bound");
+  for (const auto& p : summary["parameters"])
+    EXPECT_EQ(p["at_bound"].get<bool>(), p["name"] == "d1") << p.dump();
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "brachio/common/error.h"
 #include "brachio/control/voltage_source.h"
 #include "brachio/ident/identify.h"
 #include "brachio/model/dynamics.h"
@@ -92,6 +93,7 @@ TEST(Identify, RecoversPerturbedParametersFromNoisyLogs) {
     if (p.name == "c2") truth_value = truth.c2;
     if (p.name == "K") truth_value = truth.K;
     ASSERT_TRUE(p.determined) << p.name;
+    EXPECT_TRUE(p.bound.empty()) << p.bound;
     EXPECT_LE(std::abs(p.value - truth_value), 3.0 * p.sigma) << p.name << " = " << p.value << " ± " << p.sigma << ", truth " << truth_value;
   }
   // The identified model reproduces the log to about its noise, the base model does not.
@@ -121,6 +123,116 @@ TEST(Identify, TheScaleIsUndeterminedWithKFittedAndNoJoint1Torque) {
   // determines every parameter.
   o.fit.pop_back();
   EXPECT_TRUE(ident::Identify(logs, testing::Load("table1"), o).undetermined.empty());
+}
+
+TEST(Identify, AParameterPushedOntoItsBoundIsReportedAtBound) {
+  // A plant whose link-2 centre of mass lies 6 cm beyond the link's end (a mass hung past the
+  // gripper): the fit pushes lc2 to its bound l2 and must say so, not "converged".
+  model::Parameters plant = testing::Load("table1");
+  plant.lc2 = plant.l2 + 0.06;
+  std::vector<ident::MotionLog> logs = {ident::SyntheticSwingLog(plant, 6.0, 2e-4, 4)};
+  ASSERT_GT(logs[0].size(), 1000u);
+  ident::IdentifyOptions o;
+  o.fit = {"m2", "lc2", "I2"};
+  const ident::IdentifyResult r = ident::Identify(logs, testing::Load("table1"), o);
+  EXPECT_EQ(r.status, ident::IdentifyStatus::kAtBound) << r.message;
+  EXPECT_NE(r.message.find("lc2 = 0.5 m is on its upper bound 0.5 m"), std::string::npos) << r.message;
+  for (const ident::FittedParameter& p : r.table) {
+    if (p.name == "lc2") {
+      EXPECT_EQ(p.value, plant.l2);
+      EXPECT_NE(p.bound.find("upper bound"), std::string::npos) << p.bound;
+    } else {
+      EXPECT_TRUE(p.bound.empty()) << p.bound;
+    }
+  }
+}
+
+TEST(Identify, AnInertiaNoLinkCanHaveIsReported) {
+  // I2 = 0.1 kg*m^2 with m2 = 1.232 kg, lc2 = 0.333 m on a 0.5 m link: above m2 lc2 (l2 - lc2) =
+  // 0.0685 kg*m^2, the most a mass between the elbow and the link's end can have. The fit
+  // recovers it (inside its bounds, I2 >= 0; measured 0.09997) and reports it as outside the
+  // physically possible.
+  model::Parameters plant = testing::Load("table1");
+  plant.I2 = 0.1;
+  std::vector<ident::MotionLog> logs = {ident::SyntheticSwingLog(plant, 6.0, 2e-4, 5)};
+  ident::IdentifyOptions o;
+  o.fit = {"I2"};
+  const ident::IdentifyResult r = ident::Identify(logs, testing::Load("table1"), o);
+  ASSERT_EQ(r.table.size(), 1u);
+  EXPECT_NEAR(r.table[0].value, 0.1, 1e-3);
+  EXPECT_EQ(r.status, ident::IdentifyStatus::kAtBound) << r.message;
+  EXPECT_NE(r.table[0].bound.find("exceeds m2*lc2*(l2 - lc2) = 0.06851 kg*m^2"), std::string::npos) << r.table[0].bound;
+}
+
+// The row of `name` in a result's table (a test failure when there is none).
+const ident::FittedParameter& Row(const ident::IdentifyResult& r, const std::string& name) {
+  for (const ident::FittedParameter& p : r.table)
+    if (p.name == name) return p;
+  ADD_FAILURE() << "no row " << name;
+  static const ident::FittedParameter none;
+  return none;
+}
+
+TEST(Identify, APriorOnTheMassSeparatesItFromTheCentreOfMass) {
+  // m1, lc1 and I1 enter the equations only as m1*lc1 and m1*lc1^2 + I1: motion alone cannot
+  // separate them. A weighed m1 (its true value, sigma 10 g) determines lc1 and I1 too.
+  // The base model is the truth but for link 1's mass, centre of mass and inertia.
+  model::Parameters truth = Perturbed();
+  truth.m1 *= 1.05;
+  truth.lc1 *= 0.97;
+  truth.I1 *= 1.1;
+  model::Parameters base = truth;
+  base.m1 = testing::Load("table1").m1;
+  base.lc1 = testing::Load("table1").lc1;
+  base.I1 = testing::Load("table1").I1;
+  std::vector<ident::MotionLog> logs = {ident::SyntheticSwingLog(truth, 8.0, 2e-4, 6)};
+  ident::IdentifyOptions o;
+  o.fit = {"m1", "lc1", "I1"};
+  o.refine = false;
+  const ident::IdentifyResult without = ident::Identify(logs, base, o);
+  EXPECT_FALSE(Row(without, "lc1").determined);
+  EXPECT_FALSE(without.undetermined.empty());
+
+  o.priors = {{"m1", truth.m1, 0.01}};
+  for (const bool refine : {false, true}) {
+    o.refine = refine;
+    const ident::IdentifyResult r = ident::Identify(logs, base, o);
+    EXPECT_EQ(r.status, ident::IdentifyStatus::kConverged) << r.message;
+    EXPECT_TRUE(r.undetermined.empty()) << r.undetermined.front();
+    const ident::FittedParameter& lc1 = Row(r, "lc1");
+    ASSERT_TRUE(lc1.determined);
+    EXPECT_TRUE(lc1.has_prior == false && Row(r, "m1").has_prior);
+    EXPECT_LE(std::abs(lc1.value - truth.lc1), 2.0 * lc1.sigma) << "refine " << refine << ": lc1 = " << lc1.value << " ± "
+                                                                 << lc1.sigma << ", truth " << truth.lc1;
+    // The prior's σ bounds m1's: the data add to it, never remove.
+    EXPECT_LE(Row(r, "m1").sigma, 0.01 * (1 + 1e-9));
+    EXPECT_LE(std::abs(Row(r, "m1").value - truth.m1), 2.0 * Row(r, "m1").sigma);
+  }
+}
+
+TEST(Identify, AFixedParameterStaysExactlyAtItsValueAndIsNotReportedAtABound) {
+  const model::Parameters truth = Perturbed();
+  std::vector<ident::MotionLog> logs = {ident::SyntheticSwingLog(truth, 6.0, 2e-4, 7)};
+  ident::IdentifyOptions o;
+  o.fit = {"m2", "lc2", "I2", "d1", "d2", "c1", "c2"};
+  o.fixed = {{"d1", 0.03}, {"c1", 0.0}};  // d1 at the truth, c1 on its bound 0 (the truth is 0.02)
+  const ident::IdentifyResult r = ident::Identify(logs, testing::Load("table1"), o);
+  EXPECT_EQ(r.parameters.d1, 0.03);
+  EXPECT_EQ(r.parameters.c1, 0.0);
+  const ident::FittedParameter& c1 = Row(r, "c1");
+  EXPECT_TRUE(c1.fixed);
+  EXPECT_EQ(c1.value, 0.0);
+  EXPECT_EQ(c1.sigma, 0.0);
+  EXPECT_TRUE(c1.bound.empty()) << c1.bound;
+  EXPECT_TRUE(Row(r, "d1").fixed);
+  EXPECT_FALSE(Row(r, "m2").fixed);
+  EXPECT_EQ(r.correlation.rows(), 5);  // the fitted ones only
+  // Fixing every fitted parameter, or a name that is not a parameter, is refused.
+  o.fit = {"d1"};
+  EXPECT_THROW(ident::Identify(logs, testing::Load("table1"), o), InputError);
+  o.fit = {"m2"};
+  o.fixed = {{"m3", std::nullopt}};
+  EXPECT_THROW(ident::Identify(logs, testing::Load("table1"), o), InputError);
 }
 
 }  // namespace brachio

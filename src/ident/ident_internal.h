@@ -20,6 +20,11 @@ std::pair<double, double> Bounds(const model::Parameters& p, const std::string& 
 /// Clamps a parameter to its physical bounds (masses and K > 0, the rest ≥ 0, lc ≤ l); a note
 /// when it moved.
 void Clamp(model::Parameters& p, const std::string& name, std::vector<std::string>* notes);
+/// One sentence when `name`'s value in `p` is on its physical bound (within 1e-6 of its scale) or
+/// outside the physically possible (FittedParameter::bound); empty otherwise.
+/// `on_bound` (may be null) tells which.
+std::string PhysicalLimit(const model::Parameters& p, const model::Parameters& base, const std::string& name,
+                          bool* on_bound = nullptr);
 
 using BaseJacobianMatrix = Eigen::Matrix<double, BaseVector::RowsAtCompileTime, Eigen::Dynamic>;
 
@@ -61,9 +66,18 @@ struct Stage1Result {
   BaseJacobianMatrix base_jacobian;  ///< ∂β/∂p (SI)
   std::size_t equations = 0;
   double effective = 0.0;
+  double prior_weight = 0.0;  ///< the priors' rows were multiplied by this (the residual standard deviation)
+  int iterations = 0;      ///< of the final pass's Levenberg–Marquardt
+  bool converged = false;  ///< the final pass converged
   std::vector<std::string> notes;
 };
-Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const std::vector<std::string>& fit);
+/// A prior on fitted parameter `index` (in `fit`), SI.
+struct PriorRow {
+  Eigen::Index index = 0;
+  double value = 0.0, sigma = 1.0;
+};
+Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const std::vector<std::string>& fit,
+                       const std::vector<PriorRow>& priors = {});
 
 /// Integrated autocorrelation time of the residuals, per segment and joint, averaged.
 double CorrelationTime(const Eigen::VectorXd& r, const std::vector<int>& joint, const std::vector<std::size_t>& segment_end);

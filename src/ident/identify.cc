@@ -13,8 +13,10 @@
 
 #include "brachio/common/error.h"
 #include "brachio/model/dynamics.h"
+#include "brachio/common/quantity.h"
 #include "brachio/model/model_io.h"
 #include "ident_internal.h"
+#include "levenberg_marquardt.h"
 
 namespace brachio::ident {
 
@@ -182,6 +184,23 @@ BaseVector Row(const SmoothedSegment& s, std::size_t k, int joint, double o1, do
   return row;
 }
 
+// A parameter's value with its unit, for sentences ("0.0125 kg*m^2").
+std::string WithUnit(double value, const std::string& name) {
+  for (const model::ParameterField& f : model::ParameterFields())
+    if (name == f.name) return fmt::format("{:.4g} {}", value, UnitName(f.unit));
+  return fmt::format("{:.4g}", value);
+}
+
+// Why a parameter's lower bound is where it is.
+const char* LowerBoundReason(const std::string& name) {
+  const char c = name.empty() ? ' ' : name[0];
+  if (name == "K" || c == 'm') return "it is kept positive";
+  if (c == 'I') return "an inertia cannot be negative";
+  if (c == 'd' || c == 'c') return "friction cannot be negative";
+  if (name.rfind("lc", 0) == 0) return "the centre of mass on the joint's axis";
+  return "its physical bound";
+}
+
 }  // namespace
 
 bool SameRows(const Equations& eq, const model::Parameters& p) noexcept {
@@ -199,6 +218,34 @@ std::vector<BaseVector> RowsAt(const Equations& eq, const model::Parameters& p) 
     rows[i] = Row(eq.segments[g], k, eq.joint[i], a.o1, a.o2, inputs[g][k]);
   }
   return rows;
+}
+
+std::string PhysicalLimit(const model::Parameters& p, const model::Parameters& base, const std::string& name,
+                          bool* on_bound) {
+  const double v = Get(p, name);
+  const double tolerance = 1e-6 * Scale(base, name);
+  const auto [lo, hi] = Bounds(p, name);
+  if (on_bound != nullptr) *on_bound = v <= lo + tolerance || v >= hi - tolerance;
+  if (v <= lo + tolerance)
+    return fmt::format("{} = {} is on its lower bound {} ({})", name, WithUnit(v, name), WithUnit(lo, name), LowerBoundReason(name));
+  if (v >= hi - tolerance)
+    return fmt::format("{} = {} is on its upper bound {} (the centre of mass at the link's end)", name, WithUnit(v, name),
+                       WithUnit(hi, name));
+  if (name == "I1" || name == "I2") {
+    // Bhatia–Davis: mass on [0, l] with its mean at lc has a second moment about the mean of at most lc (l − lc).
+    const bool first = name == "I1";
+    const double m = first ? p.m1 : p.m2, lc = first ? p.lc1 : p.lc2, l = first ? p.l1 : p.l2;
+    const double most = m * lc * (l - lc);
+    // With lc on a bound its own row says so; the limit then is 0.
+    const double lc_tolerance = 1e-6 * Scale(base, first ? "lc1" : "lc2");
+    if (lc <= lc_tolerance || lc >= l - lc_tolerance) return {};
+    const std::string formula = first ? "m1*lc1*(l1 - lc1)" : "m2*lc2*(l2 - lc2)";
+    if (v > most)
+      return fmt::format("{} = {} exceeds {} = {}, the most a link whose mass lies on its axis between its joint and "
+                         "its end can have",
+                         name, WithUnit(v, name), formula, WithUnit(most, name));
+  }
+  return {};
 }
 
 Equations BuildEquations(const std::vector<MotionLog>& logs, const model::Parameters& base,
@@ -251,6 +298,8 @@ struct Stage1 {
   const std::vector<std::string>& fit;
   Eigen::VectorXd scale;
   Eigen::Vector2d weight = Eigen::Vector2d::Ones();  // per joint equation: 1 / residual RMS
+  std::vector<internal::PriorRow> priors = {};
+  double prior_weight = 0.0;  // the priors' rows' factor (the residual standard deviation); 0: left out
 
   model::Parameters At(const Eigen::VectorXd& z) const {
     model::Parameters p = base;
@@ -281,18 +330,37 @@ struct Stage1 {
     }
     return d;
   }
-  // ∂r/∂z of the weighted residuals, by centred differences.
+  // ∂r/∂z of the weighted residuals, by centred differences, then the priors' rows (exact).
   Eigen::MatrixXd WeightedJacobian(const Eigen::VectorXd& z) const {
-    Eigen::MatrixXd j(static_cast<Eigen::Index>(eq.rows.size()), z.size());
+    const Eigen::Index m = static_cast<Eigen::Index>(eq.rows.size());
+    Eigen::MatrixXd j = Eigen::MatrixXd::Zero(m + PriorCount(), z.size());
     for (Eigen::Index k = 0; k < z.size(); ++k) {
       Eigen::VectorXd zp = z, zm = z;
       const double h = 1e-5 * std::max(1.0, std::abs(z[k]));
       zp[k] += h;
       zm[k] -= h;
-      j.col(k) = Weighted(Residuals(At(zp)) - Residuals(At(zm))) / (2.0 * h);
+      j.col(k).head(m) = Weighted(Residuals(At(zp)) - Residuals(At(zm))) / (2.0 * h);
+    }
+    for (Eigen::Index i = 0; i < PriorCount(); ++i) {
+      const internal::PriorRow& prior = priors[static_cast<std::size_t>(i)];
+      j(m + i, prior.index) = prior_weight * scale[prior.index] / prior.sigma;
     }
     return j;
   }
+  // The weighted equation residuals, then the priors' rows: weight (p − value)/σ.
+  Eigen::VectorXd Rows(const Eigen::VectorXd& z) const {
+    const Eigen::VectorXd w = Weighted(Residuals(At(z)));
+    if (PriorCount() == 0) return w;
+    Eigen::VectorXd out(w.size() + PriorCount());
+    out.head(w.size()) = w;
+    for (Eigen::Index i = 0; i < PriorCount(); ++i) {
+      const internal::PriorRow& prior = priors[static_cast<std::size_t>(i)];
+      out[w.size() + i] = prior_weight * (z[prior.index] * scale[prior.index] - prior.value) / prior.sigma;
+    }
+    return out;
+  }
+  // The priors' rows are there when they are weighted (the final pass, the covariance).
+  Eigen::Index PriorCount() const { return prior_weight > 0.0 ? static_cast<Eigen::Index>(priors.size()) : 0; }
   Eigen::VectorXd Weighted(const Eigen::VectorXd& r) const {
     Eigen::VectorXd w = r;
     for (std::size_t i = 0; i < eq.rows.size(); ++i) w[static_cast<Eigen::Index>(i)] *= weight[eq.joint[i]];
@@ -340,53 +408,39 @@ double CorrelationTime(const Eigen::VectorXd& r, const std::vector<int>& joint, 
 
 namespace {
 
-// Levenberg–Marquardt on the stage-1 equations from z0, on the directions whose singular value
-// is above `relative_cutoff` times the largest and above `absolute_cutoff`; a step is taken only
-// when it lowers the residual, and the parameters are clamped to their physical bounds after
-// each step. Leaves the solution in `z`; `notes` (may be null) gets the bounds reached.
-void SolveStage1(const Stage1& s, const Eigen::VectorXd& z0, double relative_cutoff, double absolute_cutoff,
+// Levenberg–Marquardt (levenberg_marquardt.h) on the stage-1 equations from z0, on the directions
+// whose singular value is above `relative_cutoff` times the largest and above `absolute_cutoff`,
+// within the parameters' physical bounds. Leaves the solution in `z`; `notes` (may be null) gets
+// the bounds reached.
+internal::LmReport SolveStage1(const Stage1& s, const Eigen::VectorXd& z0, double relative_cutoff, double absolute_cutoff,
                  Eigen::VectorXd& z, std::vector<std::string>* notes) {
   const std::vector<std::string>& fit = s.fit;
   const Eigen::Index n = s.scale.size();
-  z = z0;
-  const auto clamped = [&](const Eigen::VectorXd& zz) {
-    model::Parameters p = s.At(zz);
-    for (const std::string& name : fit) internal::Clamp(p, name, nullptr);
-    Eigen::VectorXd projected(n);
-    for (Eigen::Index k = 0; k < n; ++k) projected[k] = internal::Get(p, fit[static_cast<std::size_t>(k)]) / s.scale[k];
-    return projected;
+  internal::LeastSquares problem;
+  problem.residuals = [&](const Eigen::VectorXd& at, Eigen::VectorXd& r) {
+    r = s.Rows(at);
+    return r.allFinite();
   };
-  double lambda = 1e-3;
-  Eigen::VectorXd r = s.Weighted(s.Residuals(s.At(z)));
-  for (int iteration = 0; iteration < 100; ++iteration) {
-    const Eigen::MatrixXd j = s.WeightedJacobian(z);
-    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(j, Eigen::ComputeThinU | Eigen::ComputeThinV);
-    const Eigen::VectorXd sv = svd.singularValues();
-    const Eigen::VectorXd ur = svd.matrixU().transpose() * r;
-    bool taken = false;
-    double step_norm = 0.0;
-    const double previous = r.norm();
-    for (int attempt = 0; attempt < 30 && !taken; ++attempt) {
-      Eigen::VectorXd step = Eigen::VectorXd::Zero(n);
-      for (Eigen::Index k = 0; k < sv.size(); ++k)
-        if (sv[k] > relative_cutoff * sv[0] && sv[k] > absolute_cutoff)
-          step -= svd.matrixV().col(k) * (sv[k] * ur[k] / (sv[k] * sv[k] + lambda * sv[0] * sv[0]));
-      const Eigen::VectorXd trial = clamped(z + step);
-      const Eigen::VectorXd r_trial = s.Weighted(s.Residuals(s.At(trial)));
-      if (r_trial.allFinite() && r_trial.squaredNorm() <= r.squaredNorm()) {
-        step_norm = (trial - z).norm();
-        z = trial;
-        r = r_trial;
-        lambda = std::max(lambda / 10.0, 1e-12);
-        taken = true;
-      } else {
-        lambda *= 10.0;
-      }
-    }
-    if (!taken || step_norm < 1e-10 * (1.0 + z.norm()) || (previous - r.norm()) < 1e-9 * previous) break;
+  problem.jacobian = [&](const Eigen::VectorXd& at, Eigen::MatrixXd& j) {
+    j = s.WeightedJacobian(at);
+    return j.allFinite();
+  };
+  problem.lower.resize(n);
+  problem.upper.resize(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const auto [lo, hi] = internal::Bounds(s.base, fit[static_cast<std::size_t>(k)]);
+    problem.lower[k] = lo / s.scale[k];
+    problem.upper[k] = hi / s.scale[k];
   }
+  internal::LmOptions options;
+  options.relative_cutoff = relative_cutoff;
+  options.absolute_cutoff = absolute_cutoff;
+  options.decrease_tolerance = 2e-9;  // the residual norm by 1e-9 of it
+  z = z0.cwiseMax(problem.lower).cwiseMin(problem.upper);
+  const internal::LmReport report = internal::LevenbergMarquardt(problem, z, options);
   model::Parameters p = s.At(z);
   for (const std::string& name : fit) internal::Clamp(p, name, notes);
+  return report;
 }
 
 // Each joint's equations weighted by 1 / their residual RMS at z.
@@ -448,8 +502,10 @@ internal::Stage1Result Stage1At(const Stage1& s, const Eigen::VectorXd& z, doubl
 
 namespace internal {
 
-Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const std::vector<std::string>& fit) {
+Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const std::vector<std::string>& fit,
+                       const std::vector<PriorRow>& priors) {
   Stage1 s{eq, base, fit, Eigen::VectorXd(static_cast<Eigen::Index>(fit.size()))};
+  s.priors = priors;
   for (std::size_t j = 0; j < fit.size(); ++j) s.scale[static_cast<Eigen::Index>(j)] = Scale(base, fit[j]);
   const Eigen::Index n = s.scale.size();
   Eigen::VectorXd z0(n);
@@ -472,11 +528,19 @@ Stage1Result RunStage1(const Equations& eq, const model::Parameters& base, const
   const double tau = CorrelationTime(r, eq.joint, eq.segment_end);
   double sigma2 = r.squaredNorm() / dof * tau;
   std::vector<std::string> notes;
-  SolveStage1(s, z0, 1e-9, std::sqrt(sigma2), z, &notes);
+  // The priors weigh as measurements beside equations of variance σ² (the covariance is σ² (JᵀJ)⁻¹).
+  s.prior_weight = std::sqrt(sigma2);
+  const internal::LmReport report = SolveStage1(s, z0, 1e-9, std::sqrt(sigma2), z, &notes);
+  if (!report.converged)
+    notes.push_back(fmt::format("stage 1 (inverse dynamics) stopped after {} iterations without converging", report.iterations));
   r = s.Weighted(s.Residuals(s.At(z)));
   sigma2 = r.squaredNorm() / dof * tau;
+  s.prior_weight = std::sqrt(sigma2);
   Stage1Result out = Stage1At(s, z, sigma2, tau);
+  out.prior_weight = s.prior_weight;
   out.notes = std::move(notes);
+  out.iterations = report.iterations;
+  out.converged = report.converged;
   return out;
 }
 

@@ -485,11 +485,11 @@ std::string FollowBaseModelsArms(MotionLog& log, bool base_has_pivot_b) {
   if (!arm_b) return "";
   if (base_has_pivot_b) {
     return std::string("its swings with arm B on the pivot are modelled as the same robot held by its other arm "
-                      "(model::Flipped of the fitted parameters; the base model has a pivot_b)";
+                      "(model::Flipped of the fitted parameters; the base model has a pivot_b)");
   }
   log.arm.clear();
   return std::string("its swings with arm B on the pivot are modelled with the same parameters as arm A's (the base "
-                    "model has no pivot_b: a robot symmetric about its elbow)";
+                    "model has no pivot_b: a robot symmetric about its elbow)");
 }
 
 }  // namespace brachio::ident
