@@ -147,11 +147,11 @@ TEST(Identify, AParameterPushedOntoItsBoundIsReportedAtBound) {
   }
 }
 
-TEST(Identify, AnInertiaNoLinkCanHaveIsReported) {
+TEST(Identify, AnInertiaNoOnAxisLinkCanHaveIsReported) {
   // I2 = 0.1 kg*m^2 with m2 = 1.232 kg, lc2 = 0.333 m on a 0.5 m link: above m2 lc2 (l2 - lc2) =
   // 0.0685 kg*m^2, the most a mass between the elbow and the link's end can have. The fit
-  // recovers it (inside its bounds, I2 >= 0; measured 0.09997) and reports it as outside the
-  // physically possible.
+  // recovers it (inside its bounds, I2 >= 0; measured 0.09997) and flags it implausible with a
+  // note; a motor or a hook past the link's end can give it, so the fit stays converged.
   model::Parameters plant = testing::Load("table1");
   plant.I2 = 0.1;
   std::vector<ident::MotionLog> logs = {ident::SyntheticSwingLog(plant, 6.0, 2e-4, 5)};
@@ -160,8 +160,12 @@ TEST(Identify, AnInertiaNoLinkCanHaveIsReported) {
   const ident::IdentifyResult r = ident::Identify(logs, testing::Load("table1"), o);
   ASSERT_EQ(r.table.size(), 1u);
   EXPECT_NEAR(r.table[0].value, 0.1, 1e-3);
-  EXPECT_EQ(r.status, ident::IdentifyStatus::kAtBound) << r.message;
+  EXPECT_EQ(r.status, ident::IdentifyStatus::kConverged) << r.message;
+  EXPECT_FALSE(r.table[0].on_bound);
   EXPECT_NE(r.table[0].bound.find("exceeds m2*lc2*(l2 - lc2) = 0.06851 kg*m^2"), std::string::npos) << r.table[0].bound;
+  bool noted = false;
+  for (const std::string& n : r.notes) noted = noted || n.find("possible only with mass past the joint") != std::string::npos;
+  EXPECT_TRUE(noted);
 }
 
 // The row of `name` in a result's table (a test failure when there is none).

@@ -20,6 +20,8 @@
 #include "brachio/runtime/run.h"
 #include "brachio/runtime/simulated_robot.h"
 #include "brachio/runtime/supervisor.h"
+#include "brachio/study/uncertainty.h"
+#include "brachio/study/verify.h"
 
 namespace {
 
@@ -212,6 +214,35 @@ TEST(TwoArms, RuntimeFliesTenRungsWithEachPivotsModelAndTheFlippedOverDesignMiss
     std::printf("[measured] flipped-over design, seed %d: rung 1 closest %.4f m, rung 2 closest %.4f m (%s)\n",
                 static_cast<int>(seed), f.miss[0], f.miss[1], f.reason.c_str());
   }
+}
+
+// `verify` flies each sample's two pivots: the drawn robot held by arm B is model::Flipped of the
+// drawn arm-A parameters (one body). The flipped-over config, which the one-pivot verification
+// would pass, fails every sample on the rung arm B pivots; the two-arm design completes the
+// samples whose arm A is not much heavier than nominal (measured, 40 samples of the paper's
+// uncertainty, masses +-5 %: 20 of 40, every failure with m1 above +1.4 % and on rung 2: the
+// swings arm B pivots, with the heavier arm A free, are the sensitive ones).
+TEST(TwoArms, VerifyDrawsBothPivotsOfOneRobot) {
+  const brachio::study::Uncertainty u = brachio::study::LoadUncertainty(Source("problems/uncertainty-paper.yaml"));
+  brachio::study::VerifyOptions o;
+  o.samples = 40;
+  o.threads = 2;
+  o.rungs = 3;
+  const brachio::study::Sample s = brachio::study::DrawSample(u, 3, Arms().parameters, rt::SimulatedRobotOptions{}, nullptr,
+                                                             &*Arms().pivot_b);
+  const model::Parameters expected = model::Flipped(s.plant);
+  EXPECT_NEAR(s.plant_b.m1, expected.m1, 1e-12);
+  EXPECT_NEAR(s.plant_b.m2, expected.m2, 1e-12);
+  EXPECT_NE(s.plant_b.m2, Arms().pivot_b->m2);  // arm A's drawn mass moved pivot B's link 2
+
+  const brachio::study::VerifyResult arms = brachio::study::Verify(Design(ArmsProblem()), Arms(), u, o);
+  design::DesignProblem one = ArmsProblem();
+  one.plant = "acromonk";
+  const brachio::study::VerifyResult flipped = brachio::study::Verify(Design(one), Arms(), u, o);
+  std::printf("[measured] verify on the two-arm robot: two-arm design %ld of %ld, flipped-over design %ld of %ld\n",
+              arms.successes, arms.samples, flipped.successes, flipped.samples);
+  EXPECT_EQ(flipped.successes, 0);
+  EXPECT_GE(arms.successes, 12);
 }
 
 // From hanging: the swing-up hangs from arm A and cancels pivot A's model; the first ladder swing

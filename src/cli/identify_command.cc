@@ -489,6 +489,14 @@ nlohmann::json SummaryJson(const IdentifyFlags& o, const IdentifyInputs& in, con
   j["refined"] = r.refined;
   j["stage2_iterations"] = r.stage2_iterations;
   j["notes"] = r.notes;
+  // What reading each log assumed or dropped, as "path: note".
+  nlohmann::json log_notes = nlohmann::json::array();
+  for (const auto* logs : {&in.logs, &in.validation}) {
+    for (const ident::MotionLog& log : *logs) {
+      for (const std::string& note : log.notes) log_notes.push_back(log.path + ": " + note);
+    }
+  }
+  j["log_notes"] = log_notes;
   if (!o.output.empty() && !failed) j["model"] = o.output;
   return j;
 }

@@ -56,7 +56,7 @@ std::string SamplesCsvRow(const study::SampleOutcome& s) {
 
 // Runs the verification, streaming the samples CSV into --output (on rank 0) as the samples
 // come; stopped, the CSV is not written. Stops on SIGINT, SIGTERM and SIGHUP.
-study::VerifyResult RunStreamed(const VerifyFlags& o, const config::ControllerConfig& cfg, const model::Parameters& plant,
+study::VerifyResult RunStreamed(const VerifyFlags& o, const config::ControllerConfig& cfg, const model::RobotModel& plant,
                                 const study::Uncertainty& u, study::VerifyOptions v) {
   StopOnSignals stop;
   v.hooks.stop = &stop.flag();
@@ -118,7 +118,7 @@ int RunVerify(const VerifyFlags& o) {
                             !o.model.empty() ? "--model"
                             : cfg.provenance.nominal_robot.empty() ? o.config
                                                                    : o.config + ": provenance.nominal_robot");
-  const study::VerifyResult r = RunStreamed(o, cfg, plant.parameters, u, v);
+  const study::VerifyResult r = RunStreamed(o, cfg, plant, u, v);
   if (!r.work.here) return 0;  // an MPI rank other than 0: its samples went to rank 0
   if (r.work.stopped()) {
     PrintStopped({"sample", "samples"}, r.work, o.samples, o.results);

@@ -719,19 +719,25 @@ std::vector<internal::PriorRow> PriorRows(const IdentifyOptions& options, const 
   return rows;
 }
 
-// Each fitted parameter on a physical bound or outside the physically possible: its row says so,
-// and a fit that converged says "at bound" and names them.
+// Each fitted parameter on a physical bound or outside what a link whose mass lies on its axis
+// can be: its row says so. A parameter on a bound makes a fit that converged "at bound"; an
+// inertia above the on-axis most is a note (a motor or a hook past the joint or the link's end
+// can give it), the status stays.
 void ReportPhysicalLimits(const FitState& f, IdentifyResult& result) {
   std::vector<std::string> limits;
   for (FittedParameter& row : result.table) {
     row.bound = internal::PhysicalLimit(result.parameters, f.base, row.name, &row.on_bound);
-    if (!row.bound.empty()) limits.push_back(row.bound);
+    if (row.bound.empty()) continue;
+    if (row.on_bound) {
+      limits.push_back(row.bound);
+    } else {
+      result.notes.push_back(row.bound + " (possible only with mass past the joint or the link's end, a motor or a hook)");
+    }
   }
   if (limits.empty() || result.status != IdentifyStatus::kConverged) return;
   result.status = IdentifyStatus::kAtBound;
-  result.message = fmt::format("converged, but {} fitted parameter(s) end on a physical bound or outside the physically "
-                               "possible: {}",
-                               limits.size(), fmt::join(limits, "; "));
+  result.message = fmt::format("converged, but {} fitted parameter(s) end on a physical bound: {}", limits.size(),
+                               fmt::join(limits, "; "));
 }
 
 }  // namespace

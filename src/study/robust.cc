@@ -69,7 +69,7 @@ class Search {
     e.config = design::ToControllerConfig(problem_, m, s, command_);
     e.candidate.designed = true;
     e.candidate.omega = e.config->rungs.front().omega;
-    e.verified = Verify(*e.config, models_.plant.parameters, u_, verify_);
+    e.verified = Verify(*e.config, models_.plant, u_, verify_);
     e.candidate.successes = e.verified.successes;
     e.candidate.probability = e.verified.success_probability;
     candidates_.push_back(e.candidate);
@@ -225,7 +225,7 @@ RobustSwingUpResult DesignRobustSwingUp(const design::DesignProblem& problem_giv
     if (!s.converged()) return e;
     e.config = design::ToControllerConfig(p, m, s, command);
     e.gains.designed = true;
-    e.verified = Verify(*e.config, models.plant.parameters, u, v);
+    e.verified = Verify(*e.config, models.plant, u, v);
     e.gains.successes = e.verified.successes;
     e.gains.probability = e.verified.success_probability;
     return e;
@@ -235,7 +235,7 @@ RobustSwingUpResult DesignRobustSwingUp(const design::DesignProblem& problem_giv
   const design::SwingUpSolution nominal = design::SolveSwingUp(problem, models);
   if (!nominal.converged()) throw InputError(problem.Origin(), "swingup", "the nominal swing-up design did not converge");
   const config::ControllerConfig nominal_config = design::ToControllerConfig(problem, models, nominal, command);
-  result.nominal = Verify(nominal_config, models.plant.parameters, u, full);
+  result.nominal = Verify(nominal_config, models.plant, u, full);
   if (stopped()) return result;
   GainsEvaluated own;
   own.gains = {nominal.design.ke, nominal.design.energy_ratio, 1.0, true, result.nominal.successes,

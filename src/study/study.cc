@@ -665,6 +665,7 @@ class VerifyRun final : public StudyRun {
   struct Prepared {
     config::ControllerConfig config;
     model::Parameters plant;
+    std::optional<model::Parameters> plant_b;  // the robot with arm B on the pivot, for arms that differ
     std::string plant_name;
     runtime::SupervisorOptions task;
     runtime::SimulatedRobotOptions robot;
@@ -685,7 +686,8 @@ class VerifyRun final : public StudyRun {
     const Prepared& p = configs_[static_cast<std::size_t>(k / per_config_)];
     const Uncertainty& u = cells_[static_cast<std::size_t>((k % per_config_) / v.samples)];
     const config::Kick* kick = p.config.swingup ? config::KickOf(*p.config.swingup) : nullptr;
-    return DrawSample(u, v.first_sample + static_cast<std::uint64_t>(k % v.samples), p.plant, p.robot, kick);
+    return DrawSample(u, v.first_sample + static_cast<std::uint64_t>(k % v.samples), p.plant, p.robot, kick,
+                      p.plant_b ? &*p.plant_b : nullptr);
   }
 
   std::vector<Prepared> configs_;
@@ -709,6 +711,7 @@ VerifyRun::Prepared VerifyRun::PrepareConfig(std::size_t c) const {
     plant = LoadStudyModel(p.config.provenance.nominal_robot, study_.source, field);
   }
   p.plant = plant.parameters;
+  p.plant_b = plant.pivot_b;
   p.plant_name = plant.name;
   p.task.start = v.configs[c].start;
   p.task.rungs = v.rungs;

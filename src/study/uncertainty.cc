@@ -542,7 +542,10 @@ Uncertainty LoadUncertainty(const std::string& path) {
   return ParseUncertainty(yaml::ReadFileText(path, "uncertainty file"), path);
 }
 
-Sample DrawSample(const Uncertainty& u, std::uint64_t index, const model::Parameters& plant,
+namespace {
+
+// The sample with arm A's parameters drawn (DrawSample fills plant_b).
+Sample DrawPivotA(const Uncertainty& u, std::uint64_t index, const model::Parameters& plant,
                   const runtime::SimulatedRobotOptions& robot, const config::Kick* kick) {
   Sample s;
   s.index = index;
@@ -614,6 +617,25 @@ Sample DrawSample(const Uncertainty& u, std::uint64_t index, const model::Parame
   if (u.ladder.whole.y) s.values.push_back(s.ladder_shift.y);
   return s;
 }
+
+}  // namespace
+
+Sample DrawSample(const Uncertainty& u, std::uint64_t index, const model::Parameters& plant,
+                  const runtime::SimulatedRobotOptions& robot, const config::Kick* kick, const model::Parameters* plant_b) {
+  Sample s = DrawPivotA(u, index, plant, robot, kick);
+  s.plant_b = s.plant;
+  if (plant_b != nullptr) {
+    // One body: the drawn robot held by its other arm, with the nominal pivot B's own departure
+    // from Flipped (0 for a consistent pair) kept.
+    const model::Parameters nominal_flipped = model::Flipped(plant);
+    s.plant_b = model::Flipped(s.plant);
+    for (const model::ParameterField& f : model::ParameterFields()) {
+      s.plant_b.*f.member += (*plant_b).*f.member - nominal_flipped.*f.member;
+    }
+  }
+  return s;
+}
+
 
 std::vector<std::string> DrawnNames(const Uncertainty& u) {
   std::vector<std::string> names;

@@ -114,13 +114,13 @@ SampleOutcome Deserialize(const std::string& text) {
 
 // What a results file's header hashes: the config as written, the uncertainty file's bytes,
 // the robot's model, the task and the sample range.
-std::string ResultsKey(const config::ControllerConfig& config, const model::Parameters& p, const Uncertainty& u,
+std::string ResultsKey(const config::ControllerConfig& config, const model::RobotModel& plant, const Uncertainty& u,
                        const VerifyOptions& o) {
-  return fmt::format(
-      "{}\n{}\n{:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g}\n"
-      "{} {} {} {} {:.17g}",
-      config::ConfigToYaml(config), u.sha256, p.m1, p.m2, p.I1, p.I2, p.l1, p.l2, p.lc1, p.lc2, p.d1, p.d2, p.c1, p.c2, p.K,
-      p.g, o.samples, o.first_sample, NameOf(o.start), o.rungs, o.max_time);
+  // The pivot-B line only for a robot that has one: a results file of a one-pivot robot keeps its key.
+  return fmt::format("{}\n{}\n{}\n{}{} {} {} {} {:.17g}", config::ConfigToYaml(config), u.sha256,
+                     model::ParametersKey(plant.parameters),
+                     plant.pivot_b ? "pivot_b " + model::ParametersKey(*plant.pivot_b) + "\n" : std::string(), o.samples,
+                     o.first_sample, NameOf(o.start), o.rungs, o.max_time);
 }
 
 // The percentiles of `v` (sorted in place), interpolated between neighbours.
@@ -228,7 +228,7 @@ SampleOutcome RunSample(const config::ControllerConfig& config, const runtime::S
     out.miss = kNaN;
     return out;
   }
-  runtime::SimulatedRobot robot(sample.plant, bars, t.start, sample.robot);
+  runtime::SimulatedRobot robot(sample.plant, sample.plant_b, bars, t.start, sample.robot);
   ObservedRobot observed(robot, bars, sample.packet_loss, sample.seed);
   runtime::RunOptions run;
   run.max_time = t.start == runtime::TaskStart::kHanging ? 60.0 : 30.0;
@@ -245,7 +245,7 @@ SampleOutcome RunSample(const config::ControllerConfig& config, const runtime::S
   return out;
 }
 
-VerifyResult Verify(const config::ControllerConfig& config, const model::Parameters& plant, const Uncertainty& u,
+VerifyResult Verify(const config::ControllerConfig& config, const model::RobotModel& plant, const Uncertainty& u,
                     const VerifyOptions& options, const std::function<void(long, long)>& progress) {
   if (options.samples < 1 || options.samples > 10000000) {
     throw InputError("verify options", "samples", "expected 1 to 10,000,000 samples");
@@ -259,11 +259,13 @@ VerifyResult Verify(const config::ControllerConfig& config, const model::Paramet
     check.Configure(config, task);
   }
   model::RobotModel nominal_model = config.model;
-  nominal_model.parameters = plant;
+  nominal_model.parameters = plant.parameters;
+  nominal_model.pivot_b = plant.pivot_b;
   const runtime::SimulatedRobotOptions nominal_robot = runtime::SimulatedRobotOptionsFor(config, nominal_model, 1);
   const config::Kick* kick = config.swingup ? config::KickOf(*config.swingup) : nullptr;
   const auto draw = [&](long i) {
-    return DrawSample(u, options.first_sample + static_cast<std::uint64_t>(i), plant, nominal_robot, kick);
+    return DrawSample(u, options.first_sample + static_cast<std::uint64_t>(i), plant.parameters, nominal_robot, kick,
+                      plant.pivot_b ? &*plant.pivot_b : nullptr);
   };
   // A distribution that cannot be drawn is an input error before anything runs: the first
   // samples are drawn here (each sample is drawn again, from its own seed, when a thread takes it).

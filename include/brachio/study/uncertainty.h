@@ -167,6 +167,11 @@ struct Sample {
   std::uint64_t index = 0;
   std::uint64_t seed = 0;                  ///< the sample's own seed (its robot's noise too)
   model::Parameters plant;
+  /// The drawn robot with arm B on the pivot: the same parameters for a nominal robot without a
+  /// pivot_b; else model::Flipped of the drawn `plant` (one body: a drawn mass of arm B is link 2
+  /// of one pivot and link 1 of the other), plus whatever the nominal pivot_b differs from
+  /// Flipped of the nominal parameters.
+  model::Parameters plant_b;
   runtime::SimulatedRobotOptions robot;
   double packet_loss = 0.0;
   bool has_kick = false;
@@ -181,8 +186,10 @@ struct Sample {
 /// The sample for index i: plant and robot drawn from `u` around the nominal ones, seeded by
 /// (u.seed, i) alone. `kick` is the nominal kick (a swing-up config's), or null. Throws
 /// InputError(u.source, field) if a quantity cannot be drawn within its bounds.
+/// `plant_b` is the nominal robot's pivot_b (null: none, the same parameters for both pivots).
 Sample DrawSample(const Uncertainty& u, std::uint64_t index, const model::Parameters& plant,
-                  const runtime::SimulatedRobotOptions& robot, const config::Kick* kick);
+                  const runtime::SimulatedRobotOptions& robot, const config::Kick* kick,
+                  const model::Parameters* plant_b = nullptr);
 
 /// What Sample::values holds, in its order: "group.name" of each quantity, then
 /// "ladder.whole.x" and "ladder.whole.y" when the file gives them.

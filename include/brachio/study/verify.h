@@ -109,13 +109,21 @@ class PercentileSketch {
   double max_ = -std::numeric_limits<double>::infinity();
 };
 
-/// Runs `options.samples` samples of `u` around `plant` (the robot's nominal model; the
+/// Runs `options.samples` samples of `u` around `plant` (the robot's nominal model, both its
+/// pivots when it has a pivot_b: Sample::plant_b; the
 /// controller runs `config` unchanged), on `options.threads` threads, and across MPI ranks when
 /// launched by mpirun (study/distributed.h; the result is on rank 0). `progress(done, total)` is called from the calling
 /// thread as samples finish (may be empty). Throws InputError for a config the task cannot run
 /// or a distribution that cannot be drawn.
-VerifyResult Verify(const config::ControllerConfig& config, const model::Parameters& plant, const Uncertainty& u,
+VerifyResult Verify(const config::ControllerConfig& config, const model::RobotModel& plant, const Uncertainty& u,
                     const VerifyOptions& options, const std::function<void(long, long)>& progress = {});
+/// The same for a robot with one set of parameters for both pivots.
+inline VerifyResult Verify(const config::ControllerConfig& config, const model::Parameters& plant, const Uncertainty& u,
+                           const VerifyOptions& options, const std::function<void(long, long)>& progress = {}) {
+  model::RobotModel robot;
+  robot.parameters = plant;
+  return Verify(config, robot, u, options, progress);
+}
 
 /// Runs one sample (what Verify runs for each index).
 SampleOutcome RunSample(const config::ControllerConfig& config, const runtime::SupervisorOptions& task,
