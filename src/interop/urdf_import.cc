@@ -436,23 +436,27 @@ double TakeFriction(const char* field, const std::optional<double>& flag, const 
   return 0.0;
 }
 
+// A pivot's link fields from its two reduced links; the centres of mass off the axes only when
+// they are modelled.
+void SetLinks(const ReducedLink& link1, const ReducedLink& link2, bool com_offsets, model::Parameters& p) {
+  p.m1 = link1.mass;
+  p.m2 = link2.mass;
+  p.I1 = link1.inertia;
+  p.I2 = link2.inertia;
+  p.l1 = link1.length;
+  p.l2 = link2.length;
+  p.lc1 = link1.lc;
+  p.lc2 = link2.lc;
+  p.e1 = com_offsets ? link1.com_offset : 0.0;
+  p.e2 = com_offsets ? link2.com_offset : 0.0;
+}
+
 // The model's parameters from the reduced links, the joints' friction, the options and the base
 // model, each with its source.
 void SetParameters(const Chain& c, const UrdfImportOptions& o, UrdfImport& out) {
   model::Parameters& p = out.model.parameters;
   Sources& sources = out.sources;
-  p.m1 = out.link1.mass;
-  p.m2 = out.link2.mass;
-  p.I1 = out.link1.inertia;
-  p.I2 = out.link2.inertia;
-  p.l1 = out.link1.length;
-  p.l2 = out.link2.length;
-  p.lc1 = out.link1.lc;
-  p.lc2 = out.link2.lc;
-  if (o.model_com_offsets) {
-    p.e1 = out.link1.com_offset;
-    p.e2 = out.link2.com_offset;
-  }
+  SetLinks(out.link1, out.link2, o.model_com_offsets, p);
   // Equal links computed through different transforms differ in the last bits; brachio's laws
   // need l1 = l2 (docs/conventions.md), so a difference of rounding is rounding.
   const bool equal_lengths = std::abs(p.l1 - p.l2) <= 1e-12 * p.l1 && p.l1 != p.l2;
@@ -488,17 +492,10 @@ void SetParameters(const Chain& c, const UrdfImportOptions& o, UrdfImport& out) 
 // With both_arms: pivot_b from the other pivot's links, the joints' friction, K and g as for the
 // first pivot (the tip has no joint of its own in the URDF: its gripper on the bar is taken to
 // grip as the first arm's does), and how far it is from Flipped(parameters).
-void SetPivotB(UrdfImport& out) {
+void SetPivotB(const UrdfImportOptions& o, UrdfImport& out) {
   const model::Parameters& a = out.model.parameters;
   model::Parameters b = a;
-  b.m1 = out.pivot_b_link1.mass;
-  b.m2 = out.pivot_b_link2.mass;
-  b.I1 = out.pivot_b_link1.inertia;
-  b.I2 = out.pivot_b_link2.inertia;
-  b.l1 = out.pivot_b_link1.length;
-  b.l2 = out.pivot_b_link2.length;
-  b.lc1 = out.pivot_b_link1.lc;
-  b.lc2 = out.pivot_b_link2.lc;
+  SetLinks(out.pivot_b_link1, out.pivot_b_link2, o.model_com_offsets, b);
   const model::Parameters flipped = model::Flipped(a);
   for (const model::ParameterField& f : model::kParameterFields) {
     const double x = b.*f.member, y = flipped.*f.member;
@@ -876,7 +873,7 @@ UrdfImport ImportUrdfText(std::string_view text, const std::string& source, cons
   if (o.both_arms) {
     ReduceOtherPivot(bodies.body1, bodies.body2, out.link1, out.link2, bodies.link2_in_1, tip.in_link2, plane,
                      out.pivot_b_link1, out.pivot_b_link2);
-    SetPivotB(out);
+    SetPivotB(o, out);
   }
   SetLimits(*chain.elbow, o, source, out);
   MeasureLeftOutOffsets(out);

@@ -9,10 +9,11 @@
 
 namespace brachio::model {
 
-Matrix2 MassMatrix(const Parameters& p, double theta2) noexcept {
-  // With the offsets e off (0), every product they enter is an exact 0 and the sums are those of
-  // the on-axis model, bit for bit.
-  const double c2 = std::cos(theta2), s2 = std::sin(theta2);
+namespace {
+
+// M(θ2) from cos θ2 and sin θ2. With the offsets e off (0), every product they enter is an exact
+// 0 and the sums are those of the on-axis model, bit for bit; the armature Ia adds to m22.
+Matrix2 MassFrom(const Parameters& p, double c2, double s2) noexcept {
   const double rc2_squared = p.lc2 * p.lc2 + p.e2 * p.e2;
   const double coupling = p.l1 * p.lc2 * c2 - p.l1 * p.e2 * s2;  // l1 rc2 cos(θ2 + δ2)
   const double m22 = p.m2 * p.lc2 * p.lc2 + p.m2 * p.e2 * p.e2 + p.I2 + p.Ia;
@@ -22,6 +23,12 @@ Matrix2 MassMatrix(const Parameters& p, double theta2) noexcept {
   Matrix2 m;
   m << m11, m12, m12, m22;
   return m;
+}
+
+}  // namespace
+
+Matrix2 MassMatrix(const Parameters& p, double theta2) noexcept {
+  return MassFrom(p, std::cos(theta2), std::sin(theta2));
 }
 
 Matrix2 InverseMassMatrix(const Parameters& p, double theta2) noexcept {
@@ -70,15 +77,9 @@ DynamicsTerms Terms(const Parameters& p, const State& x) noexcept {
   const double s1 = std::sin(x[0]), s12 = std::sin(x[0] + x[1]);
   DynamicsTerms t;
   // The on-axis model's expressions; a centre-of-mass offset e adds its own terms (an exact 0
-  // when it is 0, so the sums stay bit for bit those of the model without it), the armature Ia
-  // adds to m22.
-  const double rc2_squared = p.lc2 * p.lc2 + p.e2 * p.e2;
-  const double coupling = p.l1 * p.lc2 * c2 - p.l1 * p.e2 * s2;  // l1 rc2 cos(θ2 + δ2)
-  const double m22 = p.m2 * p.lc2 * p.lc2 + p.m2 * p.e2 * p.e2 + p.I2 + p.Ia;
-  const double m12 = p.m2 * (rc2_squared + coupling) + p.I2;
-  const double m11 = p.m1 * p.lc1 * p.lc1 + p.m1 * p.e1 * p.e1 + p.I1 +
-                     p.m2 * (p.l1 * p.l1 + 2.0 * coupling + rc2_squared) + p.I2;
-  t.mass << m11, m12, m12, m22;
+  // when it is 0, so the sums stay bit for bit those of the model without it).
+  t.mass = MassFrom(p, c2, s2);
+  const double m11 = t.mass(0, 0), m12 = t.mass(0, 1), m22 = t.mass(1, 1);
   const double det = m11 * m22 - m12 * m12;
   t.inverse_mass << m22 / det, -m12 / det, -m12 / det, m11 / det;
   double h = -p.m2 * p.l1 * p.lc2 * s2;  // −m2 l1 rc2 sin(θ2 + δ2)
