@@ -6,8 +6,11 @@
 //! squares; then output error, the hybrid simulator replaying the logged input over short windows,
 //! each from the log's own state at its start, and Levenberg–Marquardt moving the parameters until
 //! the simulated angles match the logged ones. It reports a standard deviation σ for every fitted
-//! parameter and names the combinations the data does not determine instead of returning numbers
-//! for them (those stay at the base model's values).
+//! parameter, names the combinations the data does not determine instead of returning numbers
+//! for them (those stay at the base model's values), flags a parameter that ends on a physical
+//! bound (the status is then "at bound", not "converged"), and says for each added term of a real
+//! robot (the drive's armature, a centre of mass off its link's axis, ...) whether data the fit
+//! did not use supports it.
 //!
 //! ### AcroMonk, a real brachiator
 //!
@@ -17,11 +20,14 @@
 //! so K = 1 and is not fitted); the shoulder angle is estimated from an IMU, not measured by an
 //! encoder. The fit is the one `scripts/identify-acromonk` runs: the column map
 //! `problems/acromonk-columns.yaml`, the base model `acromonk` (the lab's URDF,
-//! `problems/models/acromonk.yaml`), the free swings while hook_1 holds the bar
-//! (`ZB_pd_1x.csv@0.1026:3.6894`, `BF_pd_5x.csv@0.2455:2.0687,4.7258:6.5459,9.3779:11.1117`),
-//! `--fit m2,lc2,I1,I2,d1,d2,c1,c2` and output-error windows of 0.15 s (the elbow is under the
-//! driver's stiff PD loop, so its torque replayed open loop drifts within a few tenths of a
-//! second; short windows keep the error about the model).
+//! `problems/models/acromonk.yaml`), the free swings of both recordings ({{acromonk_windows}}),
+//! `--fit {{acromonk_fit}}` and output-error windows of 0.15 s (the elbow is under the driver's
+//! stiff PD loop, so its torque replayed open loop drifts within a few tenths of a second; short
+//! windows keep the error about the model). The URDF's masses and centres of mass are kept (weighed
+//! and measured parts); the inertias, the friction, the drive's armature Ia and link 2's centre of
+//! mass off its axis e2 are fitted. The column map marks the BF swings that hang from hook_2
+//! (`windows: [... arm: B ...]`); those are modelled as the same robot held by its other arm
+//! (`model::Flipped` of the fitted parameters), so every swing constrains the one robot.
 //!
 //! {{acromonk}}
 //!
@@ -32,7 +38,7 @@
 //! at 0.7, 1.9 and 3.3 Hz) for {{synthetic_duration}}, simulated by the hybrid simulator, sampled
 //! irregularly (every 3 to 5 ms) with noise of {{angle_noise}} on the angles and 20 times that
 //! on the rates, as `tests/identify_test.cc` does. The input is a voltage and K is known (measured
-//! on a bench), so `m2,lc2,I1,I2,d1,d2,c1,c2` are fitted on the base `table1`. z is the
+//! on a bench), so `{{synthetic_fit}}` are fitted on the base `table1`. z is the
 //! estimate's error in units of its σ:
 //!
 //! {{table:synthetic}}
@@ -41,16 +47,19 @@
 //! (window by window, 0.5 s windows); the identified model with {{synthetic_fit_theta2}}.
 //! {{computing}}
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
 
+#include "brachio/common/quantity.h"
 #include "brachio/control/voltage_source.h"
 #include "brachio/ident/identify.h"
 #include "brachio/ident/motion_log.h"
@@ -63,30 +72,18 @@ using namespace brachio;
 namespace {
 
 constexpr double kDeg = 180.0 / M_PI;
-const std::vector<std::string> kFit = {"m2", "lc2", "I1", "I2", "d1", "d2", "c1", "c2"};
+// What scripts/identify-acromonk fits: the URDF's masses and centres of mass kept.
+const std::vector<std::string> kAcroMonkFit = {"I1", "I2", "d1", "d2", "c1", "c2", "Ia", "e2"};
+// The synthetic known answer: eq. (7)'s parameters of link 2's gravity, the inertias, the friction.
+const std::vector<std::string> kSyntheticFit = {"m2", "lc2", "I1", "I2", "d1", "d2", "c1", "c2"};
 
-std::string Unit(const std::string& name) {
-  if (name == "m1" || name == "m2") return "kg";
-  if (name == "lc1" || name == "lc2") return "m";
-  if (name == "I1" || name == "I2") return "kg·m²";
-  if (name == "d1" || name == "d2") return "N·m·s/rad";
-  if (name == "c1" || name == "c2") return "N·m";
-  if (name == "K") return "N·m/V";
-  return "";
-}
-
-double Value(const model::Parameters& p, const std::string& name) {
-  if (name == "m2") return p.m2;
-  if (name == "lc2") return p.lc2;
-  if (name == "I1") return p.I1;
-  if (name == "I2") return p.I2;
-  if (name == "d1") return p.d1;
-  if (name == "d2") return p.d2;
-  if (name == "c1") return p.c1;
-  if (name == "c2") return p.c2;
-  if (name == "K") return p.K;
+const model::ParameterField& Field(const std::string& name) {
+  for (const model::ParameterField& f : model::ParameterFields())
+    if (name == f.name) return f;
   throw std::logic_error("no parameter " + name);
 }
+std::string Unit(const std::string& name) { return std::string(UnitName(Field(name).unit)); }
+double Value(const model::Parameters& p, const std::string& name) { return p.*Field(name).member; }
 
 std::string G4(double v) { return std::isfinite(v) ? fmt::format("{:.4g}", v) : "–"; }
 
@@ -96,23 +93,33 @@ const ident::FittedParameter& Row(const ident::IdentifyResult& r, const std::str
   throw std::runtime_error("the fit reported no " + name);
 }
 
-// Several logs' errors pooled by their sample counts (RMS of all their samples together).
+// The arm holding the bar over a window (0: A, 1: B); a window never spans both.
+int ArmOf(const ident::MotionLog& log) { return ident::SegmentArm(log, log.segments.front().first); }
+const char* ArmName(int arm) { return arm == 1 ? "B" : "A"; }
+
+// Several logs' errors pooled by their sample counts (RMS of all their samples together), over
+// the logs held by `arm` (-1: every log). `logs` are the logs the errors are of, in their order.
 struct Pooled {
   double theta1 = 0, theta2 = 0, torque = 0, measured = 0, joint1 = 0;
+  std::size_t logs = 0;
 };
-Pooled Pool(const std::vector<ident::FitErrors>& errors) {
+Pooled Pool(const std::vector<ident::FitErrors>& errors, const std::vector<ident::MotionLog>& logs, int arm = -1) {
+  if (errors.size() != logs.size()) throw std::runtime_error("the errors are not one per log");
   Pooled s;
   double n = 0;
-  for (const ident::FitErrors& e : errors) {
+  for (std::size_t i = 0; i < errors.size(); ++i) {
+    if (arm >= 0 && ArmOf(logs[i]) != arm) continue;
+    const ident::FitErrors& e = errors[i];
     const double w = static_cast<double>(e.samples);
     n += w;
+    ++s.logs;
     s.theta1 += w * e.theta1_rms * e.theta1_rms;
     s.theta2 += w * e.theta2_rms * e.theta2_rms;
     s.torque += w * e.torque_rms * e.torque_rms;
     s.measured += w * e.torque_rms_measured * e.torque_rms_measured;
     s.joint1 += w * e.joint1_rms * e.joint1_rms;
   }
-  if (n <= 0) throw std::runtime_error("no samples to evaluate");
+  if (n <= 0) return s;
   for (double* v : {&s.theta1, &s.theta2, &s.torque, &s.measured, &s.joint1}) *v = std::sqrt(*v / n);
   return s;
 }
@@ -122,133 +129,140 @@ void RequireFit(const ident::IdentifyResult& r, const std::string& what) {
     throw std::runtime_error(what + ": " + ident::IdentifyStatusName(r.status) + ": " + r.message);
 }
 
-// The AcroMonk part; returns the text for {{acromonk}} (plain text with placeholders).
-std::string AcroMonk(notebook::Notebook& nb, const std::string& data) {
-  const ident::ColumnMap map = ident::ReadColumnMap(BRACHIO_SOURCE_DIR "/problems/acromonk-columns.yaml");
-  const auto windows = [&](const std::string& file, const std::vector<std::pair<double, double>>& spans) {
-    const ident::MotionLog log = ident::ReadMotionLog(data + "/" + file, &map);
-    std::vector<ident::MotionLog> out;
-    for (const auto& [a, b] : spans) {
-      out.push_back(ident::Window(log, a, b));
-      out.back().path = fmt::format("{}@{}:{}", file, a, b);
-    }
-    return out;
-  };
-  const std::vector<ident::MotionLog> zb = windows("ZB_pd_1x.csv", {{0.1026, 3.6894}});
-  const std::vector<ident::MotionLog> bf =
-      windows("BF_pd_5x.csv", {{0.2455, 2.0687}, {4.7258, 6.5459}, {9.3779, 11.1117}});
-  std::vector<ident::MotionLog> all = zb;
-  all.insert(all.end(), bf.begin(), bf.end());
+std::string Joined(const std::vector<std::string>& items, const std::string& separator) {
+  std::string out;
+  for (const std::string& s : items) out += (out.empty() ? "" : separator) + s;
+  return out;
+}
 
-  const model::Parameters urdf = model::LoadModel("acromonk").parameters;
-  ident::IdentifyOptions o;
-  o.fit = kFit;
-  o.input = ident::InputUnit::kNewtonMetre;
-  o.window = 0.15;
+// A log's windows as `brachio identify LOG@T0:T1,...` reads them: each keeps the arm the column
+// map's `windows` give it, and is modelled as the base model models that pivot.
+std::vector<ident::MotionLog> Windows(const std::string& data, const std::string& file, const ident::ColumnMap& map,
+                                      bool base_has_pivot_b, const std::vector<std::pair<double, double>>& spans) {
+  const ident::MotionLog log = ident::ReadMotionLog(data + "/" + file, &map);
+  std::vector<ident::MotionLog> out;
+  for (const auto& [a, b] : spans) {
+    const std::string field = fmt::format("window {}:{}", a, b);
+    ident::MotionLog w = ident::Window(log, a, b, field, field);
+    w.path = fmt::format("{}@{}:{}", file, a, b);
+    ident::FollowBaseModelsArms(w, base_has_pivot_b);
+    out.push_back(std::move(w));
+  }
+  return out;
+}
 
-  // All four windows: the model scripts/identify-acromonk ships.
-  const ident::IdentifyResult r = ident::Identify(all, urdf, o);
-  RequireFit(r, "AcroMonk, all windows");
-  nb.Words("acromonk_status", ident::IdentifyStatusName(r.status));
+std::string Comparison(double urdf_value, double id_value) {
+  if (id_value < 0.9 * urdf_value) return "better than";
+  if (id_value > 1.1 * urdf_value) return "worse than";
+  return "about as good as";
+}
+
+// The fitted parameters, what the logs leave open, and the bounds reached.
+void ParameterTables(notebook::Notebook& nb, const ident::IdentifyResult& r) {
   std::vector<std::vector<std::string>> rows;
-  for (const ident::FittedParameter& p : r.table)
+  std::vector<std::string> bounds;
+  int n_undetermined = 0;
+  for (const ident::FittedParameter& p : r.table) {
+    const std::string flag = p.bound.empty() ? "" : (p.on_bound ? "at bound" : "implausible");
     rows.push_back({p.name + " (" + Unit(p.name) + ")", G4(p.base), G4(p.value), p.determined ? G4(p.sigma) : "–",
-                    p.determined ? "yes" : "no"});
-  nb.Table("acromonk_parameters", {"parameter", "URDF", "identified", "σ", "determined"}, rows);
+                    p.determined ? "yes" : "no", flag});
+    if (!p.bound.empty()) bounds.push_back(p.bound);
+    n_undetermined += p.determined ? 0 : 1;
+  }
+  nb.Table("acromonk_parameters", {"parameter", "URDF", "identified", "σ", "determined", "bound"}, rows);
   std::vector<std::vector<std::string>> undetermined;
   for (const std::string& u : r.undetermined) undetermined.push_back({u});
   if (undetermined.empty()) undetermined.push_back({"none: every fitted parameter is determined"});
-  nb.Table("acromonk_undetermined", {"what the four windows do not determine"}, undetermined);
-
-  const ident::FittedParameter &m2 = Row(r, "m2"), &lc2 = Row(r, "lc2");
-  nb.Number("m2_urdf", m2.base, "kg", 3);
-  nb.Number("m2_id", m2.value, "kg", 3);
-  nb.Number("m2_sigma", m2.sigma, "kg", 3);
-  nb.Number("lc2_urdf", lc2.base, "m", 3);
-  nb.Number("lc2_id", lc2.value, "m", 3);
-  nb.Number("lc2_sigma", lc2.sigma, "m", 3);
-  nb.Number("moment_urdf", urdf.m2 * urdf.lc2, "kg·m", 4);
-  nb.Number("moment_id", r.parameters.m2 * r.parameters.lc2, "kg·m", 4);
-  const double moment_ratio = nb.Number("moment_ratio", r.parameters.m2 * r.parameters.lc2 / (urdf.m2 * urdf.lc2), "", 2);
-  nb.Words("moment_verdict", moment_ratio > 1.0 ? "larger" : "smaller");
-  int n_undetermined = 0;
-  for (const ident::FittedParameter& p : r.table) n_undetermined += p.determined ? 0 : 1;
+  nb.Table("acromonk_undetermined", {"what the windows do not determine"}, undetermined);
   nb.Number("n_undetermined", n_undetermined, "", 0);
   nb.Number("n_fitted", static_cast<double>(r.table.size()), "", 0);
+  nb.Words("acromonk_bounds", bounds.empty() ? "No fitted parameter ends on a physical bound."
+                                             : "On or past a physical bound: " + Joined(bounds, "; ") + ".");
+}
 
-  // Cross-validation: one recording's fit on the other's windows.
-  const ident::IdentifyResult on_zb = ident::Identify(zb, urdf, o);
-  RequireFit(on_zb, "AcroMonk, ZB_pd_1x.csv");
-  const ident::IdentifyResult on_bf = ident::Identify(bf, urdf, o);
-  RequireFit(on_bf, "AcroMonk, BF_pd_5x.csv");
-  struct Case {
-    std::string name;
-    Pooled urdf, identified;
-  };
-  const std::vector<Case> cases = {
-      {"all four windows, in the fit", Pool(r.base_errors), Pool(r.fit_errors)},
-      {"fit on ZB, evaluated on the 3 BF windows", Pool(ident::Evaluate(bf, urdf, o)),
-       Pool(ident::Evaluate(bf, on_zb.parameters, o))},
-      {"fit on BF, evaluated on ZB", Pool(ident::Evaluate(zb, urdf, o)), Pool(ident::Evaluate(zb, on_bf.parameters, o))},
-  };
+// Whether held-out windows support each added term (the report `brachio identify` prints).
+void TermSupport(notebook::Notebook& nb, const std::vector<ident::MotionLog>& all, const model::Parameters& urdf,
+                 const ident::IdentifyOptions& o, const ident::IdentifyResult& r) {
+  const ident::TermSupportReport support = ident::AssessAddedTerms(all, {}, urdf, o, r);
+  if (support.terms.empty()) throw std::runtime_error("the fit assessed no added term");
+  std::vector<std::vector<std::string>> rows;
+  std::vector<std::string> supported, unsupported;
+  for (const ident::TermSupport& t : support.terms) {
+    rows.push_back({t.term, G4(kDeg * t.theta2_with), G4(kDeg * t.theta2_without), G4(t.torque_with),
+                    G4(t.torque_without), t.supported ? "yes" : "no"});
+    (t.supported ? supported : unsupported).push_back(t.term);
+  }
+  nb.Table("acromonk_support",
+           {"added term", "held-out θ2 RMS with it (deg)", "without it (deg)", "held-out elbow torque residual with it (N·m)",
+            "without it (N·m)", "supported"},
+           rows);
+  nb.Words("support_held_out", support.held_out);
+  std::string verdict;
+  if (!supported.empty()) verdict += "The held-out windows support " + Joined(supported, " and ") + ".";
+  if (!unsupported.empty())
+    verdict += (verdict.empty() ? "" : " ") + std::string("They do not support ") + Joined(unsupported, " and ") +
+               ": with it a held-out error is higher, or neither is lower by 1 %.";
+  nb.Words("support_verdict", verdict);
+}
+
+// One fit judged on windows: the URDF's errors and the identified model's, on the same logs.
+struct Case {
+  std::string name, tag;
+  std::vector<ident::MotionLog> logs;
+  std::vector<ident::FitErrors> urdf, identified;
+  bool held_out;
+};
+
+// The cross-validation table per arm; returns the sentences comparing the held-out cases with the URDF.
+std::string CrossValidation(notebook::Notebook& nb, const std::vector<Case>& cases) {
   std::vector<std::vector<std::string>> cv;
-  const char* tags[] = {"all", "zb_to_bf", "bf_to_zb"};
-  for (std::size_t i = 0; i < cases.size(); ++i) {
-    const Case& c = cases[i];
-    const auto row = [&](const std::string& model, const Pooled& e) {
-      cv.push_back({c.name, model, notebook::Fixed(kDeg * e.theta1, 2), notebook::Fixed(kDeg * e.theta2, 2),
-                    notebook::Fixed(e.torque, 3), notebook::Fixed(e.measured, 3), notebook::Fixed(e.joint1, 3)});
-    };
-    row("URDF", c.urdf);
-    row("identified", c.identified);
-    const std::string t = tags[i];
-    nb.Number("theta1_urdf_" + t, kDeg * c.urdf.theta1, "deg", 2);
-    nb.Number("theta1_id_" + t, kDeg * c.identified.theta1, "deg", 2);
-    nb.Number("theta2_urdf_" + t, kDeg * c.urdf.theta2, "deg", 2);
-    nb.Number("theta2_id_" + t, kDeg * c.identified.theta2, "deg", 2);
-    nb.Number("torque_urdf_" + t, c.urdf.torque, "N·m", 3);
-    nb.Number("torque_id_" + t, c.identified.torque, "N·m", 3);
-    nb.Number("measured_" + t, c.urdf.measured, "N·m", 3);
-    nb.Number("joint1_urdf_" + t, c.urdf.joint1, "N·m", 3);
-    nb.Number("joint1_id_" + t, c.identified.joint1, "N·m", 3);
+  std::vector<std::string> sentences, met, missed;
+  for (const Case& c : cases) {
+    for (const int arm : {0, 1}) {
+      const Pooled u = Pool(c.urdf, c.logs, arm), id = Pool(c.identified, c.logs, arm);
+      if (u.logs == 0) continue;
+      const auto row = [&](const std::string& model, const Pooled& e) {
+        cv.push_back({c.name, fmt::format("{} ({})", ArmName(arm), e.logs), model, notebook::Fixed(kDeg * e.theta1, 2),
+                      notebook::Fixed(kDeg * e.theta2, 2), notebook::Fixed(e.torque, 3), notebook::Fixed(e.measured, 3),
+                      notebook::Fixed(e.joint1, 3)});
+      };
+      row("URDF", u);
+      row("identified", id);
+      const std::string t = c.tag + "_" + ArmName(arm);
+      nb.Number("theta2_urdf_" + t, kDeg * u.theta2, "deg", 2);
+      nb.Number("theta2_id_" + t, kDeg * id.theta2, "deg", 2);
+      nb.Number("torque_urdf_" + t, u.torque, "N·m", 3);
+      nb.Number("torque_id_" + t, id.torque, "N·m", 3);
+      nb.Number("measured_" + t, u.measured, "N·m", 3);
+      if (!c.held_out) continue;
+      sentences.push_back(fmt::format(
+          "{}, arm {}'s swings: {} the URDF in θ2 ({{{{theta2_id_{}}}}} against {{{{theta2_urdf_{}}}}}) and {} it in the "
+          "elbow torque residual ({{{{torque_id_{}}}}} against {{{{torque_urdf_{}}}}}, of a torque of "
+          "{{{{measured_{}}}}} RMS).",
+          c.name, ArmName(arm), Comparison(u.theta2, id.theta2), t, t, Comparison(u.torque, id.torque), t, t, t));
+      (id.theta2 < u.theta2 && id.torque < u.torque ? met : missed).push_back(c.name + ", arm " + ArmName(arm));
+    }
   }
   nb.Table("acromonk_cross_validation",
-           {"windows", "model", "θ1 RMS (deg)", "θ2 RMS (deg)", "elbow torque residual RMS (N·m)",
+           {"windows", "arm (windows)", "model", "θ1 RMS (deg)", "θ2 RMS (deg)", "elbow torque residual RMS (N·m)",
             "elbow torque RMS (N·m)", "joint-1 residual RMS (N·m)"},
            cv);
-  nb.Number("zb_m2", on_zb.parameters.m2, "kg", 3);
-  nb.Number("zb_lc2", on_zb.parameters.lc2, "m", 3);
-  nb.Number("bf_m2", on_bf.parameters.m2, "kg", 3);
-  nb.Number("bf_lc2", on_bf.parameters.lc2, "m", 3);
-  const auto better = [](double urdf_value, double id_value) {
-    if (id_value < 0.9 * urdf_value) return std::string("better than");
-    if (id_value > 1.1 * urdf_value) return std::string("worse than");
-    return std::string("about as good as");
-  };
-  nb.Words("zb_to_bf_theta2", better(cases[1].urdf.theta2, cases[1].identified.theta2));
-  nb.Words("bf_to_zb_theta2", better(cases[2].urdf.theta2, cases[2].identified.theta2));
-  nb.Words("zb_to_bf_torque", better(cases[1].urdf.torque, cases[1].identified.torque));
-  nb.Words("bf_to_zb_torque", better(cases[2].urdf.torque, cases[2].identified.torque));
-  const double joint1_share = nb.Number("joint1_share", cases[0].identified.joint1 / cases[0].urdf.joint1, "", 2);
-  nb.Words("joint1_verdict", joint1_share > 1.1   ? "the identified model makes it larger, not smaller"
-                            : joint1_share > 0.9 ? "the identification hardly changes it"
-                                                 : "the identification reduces it, but it stays large");
-  nb.Words("all_torque", better(cases[0].urdf.torque, cases[0].identified.torque));
-  nb.Words("all_theta1", better(cases[0].urdf.theta1, cases[0].identified.theta1));
-  nb.Words("all_theta2", better(cases[0].urdf.theta2, cases[0].identified.theta2));
-  nb.Words("all_torque_note", cases[0].identified.torque > 1.1 * cases[0].urdf.torque
-                                  ? ": the output-error stage fits the angles, not the torque equation"
-                                  : "");
-  nb.Number("zb_moment", on_zb.parameters.m2 * on_zb.parameters.lc2, "kg·m", 4);
-  nb.Number("bf_moment", on_bf.parameters.m2 * on_bf.parameters.lc2, "kg·m", 4);
-  nb.Number("I2_urdf", urdf.I2, "kg·m²", 5);
-  nb.Number("I2_id", r.parameters.I2, "kg·m²", 5);
+  std::string goal = missed.empty()
+                         ? "Held out, the identified model has both a lower θ2 error and a lower elbow-torque residual "
+                           "than the URDF in every case and on both arms' swings (" + Joined(met, "; ") + ")."
+                         : "Held out, the identified model does not beat the URDF in both θ2 and the elbow-torque "
+                           "residual in every case: it does not in " + Joined(missed, "; ") +
+                               (met.empty() ? "." : "; it does in " + Joined(met, "; ") + ".");
+  return Joined(sentences, " ") + "\n\n" + goal;
+}
 
-  // Fig. 4 for AcroMonk: a BF swing the ZB fit never saw, log against both models.
-  const ident::MotionLog& shown = bf[1];
+// Fig. 4 for AcroMonk: a swing the ZB fit never saw, log against both models.
+void ResponseFigure(notebook::Notebook& nb, const ident::MotionLog& shown, const model::Parameters& urdf,
+                    const model::Parameters& on_zb, const ident::IdentifyOptions& o) {
   nb.Words("figure_window", shown.path);
+  nb.Words("figure_arm", ArmName(ArmOf(shown)));
   const std::vector<ident::ComparisonSample> a = ident::Compare(shown, urdf, o);
-  const std::vector<ident::ComparisonSample> b = ident::Compare(shown, on_zb.parameters, o);
+  const std::vector<ident::ComparisonSample> b = ident::Compare(shown, on_zb, o);
   if (a.size() != b.size() || a.empty()) throw std::runtime_error("the comparisons are not sampled alike");
   io::Table table;
   table.columns = {"t", "theta1_log", "theta2_log", "theta1_urdf", "theta2_urdf", "theta1_id", "theta2_id", "input"};
@@ -258,7 +272,7 @@ std::string AcroMonk(notebook::Notebook& nb, const std::string& data) {
   std::string plot = "@TERMINAL@\nset output '@OUTPUT@'\n" + nb.Data("response", table);
   std::string title;  // gnuplot's enhanced text reads _ as a subscript and @ as an overprint
   for (const char c : shown.path) title += (c == '_' || c == '@' ? "\\" : "") + std::string(1, c);
-  plot += "set multiplot layout 3,1 title 'AcroMonk, " + title +
+  plot += "set multiplot layout 3,1 title 'AcroMonk, " + title + ", arm " + ArmName(ArmOf(shown)) +
           " (not in the fit): simulated from the log state every 0.15 s' margins 0.09,0.98,0.07,0.88 spacing 0.05,0.06\n"
           "set grid lc rgb '#dddddd'\nset key at screen 0.5, screen 0.925 center horizontal maxrows 1\n"
           "set format x ''\n";
@@ -272,46 +286,109 @@ std::string AcroMonk(notebook::Notebook& nb, const std::string& data) {
           "plot $response using 1:8 with lines lw 1.5 lc rgb '#555555' notitle\n";
   plot += "unset multiplot\n";
   nb.GnuplotFigure("response",
-                   "AcroMonk's logged joint angles on a BF_pd_5x.csv swing against the URDF model and the model "
-                   "identified on ZB_pd_1x.csv, each simulated window by window (0.15 s) from the log's state under "
-                   "the logged elbow torque (bottom).",
+                   "AcroMonk's logged joint angles on a BF_pd_5x.csv swing held by arm " + std::string(ArmName(ArmOf(shown))) +
+                       " against the URDF model and the model identified on ZB_pd_1x.csv, each simulated window by "
+                       "window (0.15 s) from the log's state under the logged elbow torque (bottom).",
                    plot, 1000, 760);
-
-  return "The recordings were found: the fit on all four windows ends {{acromonk_status}}.\n\n"
-         "{{table:acromonk_parameters}}\n\n"
-         "Of the {{n_fitted}} fitted parameters {{n_undetermined}} are not determined by these swings (more than "
-         "1 % of each lies in directions the data does not fix; the fit holds those directions at the URDF's "
-         "values). What the logs leave open:\n\n{{table:acromonk_undetermined}}\n\n"
-         "A parameter marked not determined can still move: the fit holds only the undetermined directions, and "
-         "I2 also takes part in determined ones, so it goes from {{I2_urdf}} to {{I2_id}}; its value in the table "
-         "follows from the others and is not a measurement of I2. "
-         "What the swings do determine is link 2's gravity: m2 = {{m2_id}} ± {{m2_sigma}} against the URDF's "
-         "{{m2_urdf}}, lc2 = {{lc2_id}} ± {{lc2_sigma}} against {{lc2_urdf}}. The two move together (a lighter "
-         "link with its mass farther out), and their product m2·lc2, the elbow's gravity moment divided by g, is "
-         "{{moment_id}} against the URDF's {{moment_urdf}}: {{moment_ratio}} times it, {{moment_verdict}}. The "
-         "product is what the recordings pin down; the split between m2 and lc2 much less: fitted on ZB alone "
-         "they are {{zb_m2}} and {{zb_lc2}} (product {{zb_moment}}), on BF alone {{bf_m2}} and {{bf_lc2}} "
-         "(product {{bf_moment}}). Fitted on one recording and run on the other (θ RMS in degrees, residuals in "
-         "N·m; the first two rows are the fit on all four windows, judged on its own data):\n\n"
-         "{{table:acromonk_cross_validation}}\n\n"
-         "On all four windows the identified model is {{all_theta2}} the URDF in θ2 ({{theta2_id_all}} against "
-         "{{theta2_urdf_all}}) and {{all_theta1}} it in θ1 ({{theta1_id_all}} against {{theta1_urdf_all}}); its "
-         "elbow torque residual is {{all_torque}} the URDF's ({{torque_id_all}} against {{torque_urdf_all}})"
-         "{{all_torque_note}}. Fitted on ZB, the model is {{zb_to_bf_theta2}} the URDF on the BF "
-         "swings in θ2 ({{theta2_id_zb_to_bf}} against {{theta2_urdf_zb_to_bf}}) and {{zb_to_bf_torque}} it in "
-         "the elbow torque residual ({{torque_id_zb_to_bf}} against {{torque_urdf_zb_to_bf}}, of a torque of "
-         "{{measured_zb_to_bf}} RMS). Fitted on BF, it is {{bf_to_zb_theta2}} "
-         "the URDF on ZB in θ2 ({{theta2_id_bf_to_zb}} against {{theta2_urdf_bf_to_zb}}) and {{bf_to_zb_torque}} "
-         "it in the torque residual ({{torque_id_bf_to_zb}} against {{torque_urdf_bf_to_zb}}). The joint-1 "
-         "equation, which a passive shoulder should satisfy with zero torque, leaves {{joint1_id_all}} RMS with "
-         "the identified model against {{joint1_urdf_all}} with the URDF: {{joint1_verdict}} "
-         "(a ratio of {{joint1_share}}). The shoulder angle comes from an IMU, which drifts (the column map "
-         "puts it at about ±0.05 rad), so joint 1's equation and θ1's "
-         "error say as much about that estimate as about the model; the elbow's encoder and torque are the "
-         "motor's own. The figure, in the manner of the paper's Fig. 4, is the swing {{figure_window}}, which "
-         "the ZB fit never saw:\n\n{{figure:response}}";
 }
 
+// The AcroMonk part; returns the text for {{acromonk}} (plain text with placeholders).
+std::string AcroMonk(notebook::Notebook& nb, const std::string& data) {
+  const ident::ColumnMap map = ident::ReadColumnMap(BRACHIO_SOURCE_DIR "/problems/acromonk-columns.yaml");
+  const model::RobotModel base = model::LoadModel("acromonk");
+  const bool pivot_b = base.pivot_b.has_value();
+  // The windows of scripts/identify-acromonk.
+  const std::vector<ident::MotionLog> zb = Windows(data, "ZB_pd_1x.csv", map, pivot_b, {{0.1025, 3.6895}});
+  const std::vector<ident::MotionLog> bf = Windows(
+      data, "BF_pd_5x.csv", map, pivot_b,
+      {{0.2455, 2.0688}, {2.4295, 4.3086}, {4.7257, 6.5460}, {7.1246, 8.8138}, {9.3778, 11.1118}});
+  std::vector<ident::MotionLog> all = zb;
+  all.insert(all.end(), bf.begin(), bf.end());
+  std::vector<std::string> names;
+  int arm_b = 0;
+  for (const ident::MotionLog& w : all) {
+    names.push_back(fmt::format("{} (arm {})", w.path, ArmName(ArmOf(w))));
+    arm_b += ArmOf(w);
+  }
+  if (arm_b == 0) throw std::runtime_error("the column map marks no window as held by arm B");
+  nb.Words("acromonk_windows", Joined(names, ", "));
+  nb.Words("acromonk_fit", Joined(kAcroMonkFit, ","));
+  nb.Number("n_windows", static_cast<double>(all.size()), "", 0);
+  nb.Number("n_arm_b", arm_b, "", 0);
+
+  const model::Parameters& urdf = base.parameters;
+  ident::IdentifyOptions o;
+  o.fit = kAcroMonkFit;
+  o.input = ident::InputUnit::kNewtonMetre;
+  o.window = 0.15;
+
+  // Every window: the model scripts/identify-acromonk ships.
+  const ident::IdentifyResult r = ident::Identify(all, urdf, o);
+  RequireFit(r, "AcroMonk, all windows");
+  nb.Words("acromonk_status", ident::IdentifyStatusName(r.status));
+  ParameterTables(nb, r);
+  const ident::FittedParameter &ia = Row(r, "Ia"), &e2 = Row(r, "e2");
+  nb.Number("Ia_id", ia.value, "kg·m²", 5);
+  nb.Number("e2_id", 1000.0 * e2.value, "mm", 1);
+  nb.Number("I2_urdf", urdf.I2, "kg·m²", 5);
+  nb.Number("I2_id", r.parameters.I2, "kg·m²", 5);
+  nb.Number("Ia_share", ia.value / r.parameters.I2, "", 2);
+  TermSupport(nb, all, urdf, o, r);
+
+  // Cross-validation: one recording's fit on the other's windows.
+  const ident::IdentifyResult on_zb = ident::Identify(zb, urdf, o);
+  RequireFit(on_zb, "AcroMonk, ZB_pd_1x.csv");
+  const ident::IdentifyResult on_bf = ident::Identify(bf, urdf, o);
+  RequireFit(on_bf, "AcroMonk, BF_pd_5x.csv");
+  nb.Words("zb_status", ident::IdentifyStatusName(on_zb.status));
+  nb.Words("bf_status", ident::IdentifyStatusName(on_bf.status));
+  const std::vector<Case> cases = {
+      {"Every window, in the fit", "all", all, r.base_errors, r.fit_errors, false},
+      {"Fitted on ZB, evaluated on BF", "zb_to_bf", bf, ident::Evaluate(bf, urdf, o), ident::Evaluate(bf, on_zb.parameters, o),
+       true},
+      {"Fitted on BF, evaluated on ZB", "bf_to_zb", zb, ident::Evaluate(zb, urdf, o), ident::Evaluate(zb, on_bf.parameters, o),
+       true},
+  };
+  const std::string cross_validation = CrossValidation(nb, cases);
+  const Pooled joint1_urdf = Pool(r.base_errors, all), joint1_id = Pool(r.fit_errors, all);
+  nb.Number("joint1_urdf_all", joint1_urdf.joint1, "N·m", 3);
+  nb.Number("joint1_id_all", joint1_id.joint1, "N·m", 3);
+  const double joint1_share = nb.Number("joint1_share", joint1_id.joint1 / joint1_urdf.joint1, "", 2);
+  nb.Words("joint1_verdict", joint1_share > 1.1   ? "the identified model makes it larger, not smaller"
+                            : joint1_share > 0.9 ? "the identification hardly changes it"
+                                                 : "the identification reduces it, but it stays large");
+
+  // The figure: the first swing held by arm B, which the ZB fit never saw.
+  const auto shown = std::find_if(bf.begin(), bf.end(), [](const ident::MotionLog& w) { return ArmOf(w) == 1; });
+  ResponseFigure(nb, *shown, urdf, on_zb.parameters, o);
+
+  return "The recordings were found: the fit on all {{n_windows}} windows ({{n_arm_b}} of them held by arm B) ends "
+         "{{acromonk_status}}.\n\n"
+         "{{table:acromonk_parameters}}\n\n"
+         "{{acromonk_bounds}} Of the {{n_fitted}} fitted parameters {{n_undetermined}} are not determined by these "
+         "swings (more than 1 % of each lies in directions the data does not fix; the fit holds those directions at "
+         "the URDF's values, so a parameter marked not determined can still move along the determined ones, and its "
+         "value follows from the others rather than being a measurement of it). What the logs leave open:\n\n"
+         "{{table:acromonk_undetermined}}\n\n"
+         "The drive's armature comes out at Ia = {{Ia_id}} ({{Ia_share}} times the fitted I2 of {{I2_id}}; the URDF "
+         "has no rotor and I2 = {{I2_urdf}}), and link 2's centre of mass sits e2 = {{e2_id}} off its axis (the URDF "
+         "import reports its offsets in the model's provenance but does not model them). Whether data the fit did "
+         "not use supports each added term, judged as brachio identify judges it (held out: {{support_held_out}}; "
+         "the fit with the term against the same fit with it held at the URDF's value):\n\n"
+         "{{table:acromonk_support}}\n\n{{support_verdict}}\n\n"
+         "Fitted on one recording and run on the other, per arm (θ RMS in degrees, residuals in N·m; the first rows "
+         "are the fit on every window, judged on its own data; the ZB fit ends {{zb_status}}, the BF fit "
+         "{{bf_status}}):\n\n"
+         "{{table:acromonk_cross_validation}}\n\n" +
+         cross_validation +
+         "\n\nThe joint-1 equation, which a passive shoulder should satisfy with zero torque, leaves {{joint1_id_all}} "
+         "RMS with the identified model against {{joint1_urdf_all}} with the URDF on every window: {{joint1_verdict}} "
+         "(a ratio of {{joint1_share}}). The shoulder angle comes from an IMU, which drifts (the column map puts it "
+         "at about ±0.05 rad), so joint 1's equation and θ1's error say as much about that estimate as about the "
+         "model; the elbow's encoder and torque are the motor's own. The figure, in the manner of the paper's "
+         "Fig. 4, is the swing {{figure_window}}, held by arm {{figure_arm}}, which the ZB fit never saw:\n\n"
+         "{{figure:response}}";
+}
 
 void Synthetic(notebook::Notebook& nb) {
   const model::Parameters table1 = model::LoadModel("table1").parameters;
@@ -322,12 +399,13 @@ void Synthetic(notebook::Notebook& nb) {
   truth.d1 = 0.03;
   nb.Number("truth_c2", truth.c2, "N·m", 2);
   nb.Number("truth_d1", truth.d1, "N·m·s/rad", 2);
+  nb.Words("synthetic_fit", Joined(kSyntheticFit, ","));
   const double duration = nb.Number("synthetic_duration", nb.fast() ? 4.0 : 8.0, "s", 0);
   const double noise = 2e-4;
   nb.Number("angle_noise", 1000.0 * noise, "mrad", 1);
   const std::vector<ident::MotionLog> logs = {ident::SyntheticSwingLog(truth, duration, noise, 1)};
   ident::IdentifyOptions o;
-  o.fit = kFit;
+  o.fit = kSyntheticFit;
   const ident::IdentifyResult r = ident::Identify(logs, table1, o);
   RequireFit(r, "synthetic");
   std::vector<std::vector<std::string>> rows;
