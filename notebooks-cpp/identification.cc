@@ -51,7 +51,6 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <random>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -60,11 +59,9 @@
 #include <fmt/format.h>
 
 #include "brachio/common/quantity.h"
-#include "brachio/control/voltage_source.h"
 #include "brachio/ident/identify.h"
 #include "brachio/ident/motion_log.h"
 #include "brachio/model/model_io.h"
-#include "brachio/sim/simulator.h"
 #include "notebook.h"
 
 using namespace brachio;
