@@ -289,6 +289,20 @@ void ResponseFigure(notebook::Notebook& nb, const ident::MotionLog& shown, const
                    plot, 1000, 760);
 }
 
+// Whether the fit is the model shipped as problems/models/acromonk-identified.yaml (which
+// scripts/identify-acromonk writes): the largest relative difference of a fitted parameter.
+void ShippedModel(notebook::Notebook& nb, const ident::IdentifyResult& r) {
+  const model::Parameters shipped = model::LoadModel(BRACHIO_SOURCE_DIR "/problems/models/acromonk-identified.yaml").parameters;
+  double largest = 0.0;
+  for (const ident::FittedParameter& p : r.table) {
+    const double s = Value(shipped, p.name);
+    largest = std::max(largest, std::abs(p.value - s) / std::max(std::abs(s), 1e-12));
+  }
+  nb.Number("shipped_difference", 100.0 * largest, "%", 4);
+  nb.Words("shipped_verdict", largest <= 1e-6 ? "is the model shipped as problems/models/acromonk-identified.yaml"
+                                              : "differs from the model shipped as problems/models/acromonk-identified.yaml");
+}
+
 // The AcroMonk part; returns the text for {{acromonk}} (plain text with placeholders).
 std::string AcroMonk(notebook::Notebook& nb, const std::string& data) {
   const ident::ColumnMap map = ident::ReadColumnMap(BRACHIO_SOURCE_DIR "/problems/acromonk-columns.yaml");
@@ -331,6 +345,7 @@ std::string AcroMonk(notebook::Notebook& nb, const std::string& data) {
   nb.Number("I2_id", r.parameters.I2, "kg·m²", 5);
   nb.Number("Ia_share", ia.value / r.parameters.I2, "", 2);
   TermSupport(nb, all, urdf, o, r);
+  ShippedModel(nb, r);
 
   // Cross-validation: one recording's fit on the other's windows.
   const ident::IdentifyResult on_zb = ident::Identify(zb, urdf, o);
@@ -360,7 +375,8 @@ std::string AcroMonk(notebook::Notebook& nb, const std::string& data) {
   ResponseFigure(nb, *shown, urdf, on_zb.parameters, o);
 
   return "The recordings were found: the fit on all {{n_windows}} windows ({{n_arm_b}} of them held by arm B) ends "
-         "{{acromonk_status}}.\n\n"
+         "{{acromonk_status}}; it {{shipped_verdict}} (the largest difference of a fitted parameter is "
+         "{{shipped_difference}}).\n\n"
          "{{table:acromonk_parameters}}\n\n"
          "{{acromonk_bounds}} Of the {{n_fitted}} fitted parameters {{n_undetermined}} are not determined by these "
          "swings (more than 1 % of each lies in directions the data does not fix; the fit holds those directions at "
