@@ -151,6 +151,12 @@ TEST_F(IdentifyRuntimeTerms, BothArmsSwingsIdentifyOneRobot) {
   std::cout << "[measured] m2 = " << value << " +- " << sigma << " (z " << z << "), truth " << truth.parameters.m2 << "\n";
   EXPECT_LE(std::abs(z), 3.0);
   EXPECT_NE(both.dump().find("model::Flipped of the fitted parameters"), std::string::npos) << both.dump(2);
+  // The model written keeps a pivot_b that follows the fit: arm B's mass is link 1 with arm B on the pivot.
+  ASSERT_EQ(Run({"identify", "two.csv", "--model", base, "--fit", "m2", "-o", "two-identified.yaml"}).exit_code, 0);
+  const brachio::model::RobotModel identified = brachio::model::LoadModel((work_ / "two-identified.yaml").string());
+  ASSERT_TRUE(identified.pivot_b.has_value());
+  EXPECT_NEAR(identified.pivot_b->m1, value, 1e-12 * value);
+  EXPECT_EQ(identified.pivot_b->m2, identified.parameters.m1);
   const nlohmann::json one = Identify("two.csv", "table1", "m2");
   const auto [flipped_over, flipped_sigma] = Estimate(one, "m2");
   const double z_one = (flipped_over - truth.parameters.m2) / flipped_sigma;

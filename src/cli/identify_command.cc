@@ -2,6 +2,7 @@
 // (include/brachio/ident/identify.h), written as a model file with the fit's provenance.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -54,13 +55,7 @@ std::vector<std::string> SplitAtCommas(const std::string& text) {
 }
 
 // The unit of fittable parameter `name`; throws InputError(flag, name) for another name.
-Unit ParameterUnit(const std::string& name, const char* flag) {
-  const auto& fittable = ident::FittableParameters();
-  if (std::find(fittable.begin(), fittable.end(), name) != fittable.end())
-    for (const model::ParameterField& f : model::ParameterFields())
-      if (name == f.name) return f.unit;
-  throw InputError(flag, name, fmt::format("no such parameter; expected one of {}", fmt::join(fittable, ",")));
-}
+Unit ParameterUnit(const std::string& name, const char* flag) { return ident::FittableField(name, flag).unit; }
 
 // "NAME=VALUE±SIGMA" (or "+-"), each number in the parameter's unit or with a unit of its
 // dimension ("m1=1.0419kg±5g").
@@ -407,10 +402,12 @@ model::RobotModel IdentifiedModel(const IdentifyFlags& o, const IdentifyInputs& 
   model::RobotModel out = base;
   out.parameters = r.parameters;
   // Swings held by arm B were fitted as the same robot held by its other arm: the model says so.
-  bool arm_b = false;
-  for (const ident::MotionLog& log : in.logs)
-    for (const auto& segment : log.segments) arm_b = arm_b || ident::SegmentArm(log, segment.first) == 1;
-  if (arm_b) out.pivot_b = ident::ForArm(r.parameters, 1);
+  // A base with a pivot_b keeps one, following the fitted parameters.
+  if (base.pivot_b) {
+    out.pivot_b = model::PivotBAfter(base.parameters, *base.pivot_b, r.parameters);
+  } else if (std::any_of(in.logs.begin(), in.logs.end(), ident::HasArmBSegment)) {
+    out.pivot_b = ident::ForArm(r.parameters, 1);
+  }
   out.name = o.output.empty() ? base.name + "-identified" : std::filesystem::path(o.output).stem().string();
   out.description = fmt::format("{} identified from {} log window(s) (brachio identify)", base.name, in.logs.size());
   out.provenance.clear();

@@ -66,6 +66,14 @@ std::vector<double> LaggedInput(const std::vector<double>& t, const std::vector<
   return y;
 }
 
+const model::ParameterField& FittableField(const std::string& name, const std::string& flag) {
+  const auto& fittable = FittableParameters();
+  const model::ParameterField* f = model::FindParameterField(name);
+  if (f == nullptr || std::find(fittable.begin(), fittable.end(), name) == fittable.end())
+    throw InputError(flag, name, fmt::format("no such parameter; expected one of {}", fmt::join(fittable, ",")));
+  return *f;
+}
+
 std::vector<std::string> ResolveFit(const std::vector<std::string>& requested, InputUnit input) {
   std::vector<std::string> fit;
   for (const std::string& name : requested) {
@@ -107,13 +115,7 @@ double EquationResidual(const Equations& eq, std::size_t i, const BaseVector& be
   return EquationResidual(eq, i, eq.rows[i], beta);
 }
 
-double& Member(model::Parameters& p, const std::string& name) {
-  const auto& fittable = FittableParameters();
-  if (std::find(fittable.begin(), fittable.end(), name) != fittable.end())
-    for (const model::ParameterField& f : model::ParameterFields())
-      if (name == f.name) return p.*f.member;
-  throw InputError("--fit", name, "unknown parameter");
-}
+double& Member(model::Parameters& p, const std::string& name) { return p.*FittableField(name, "--fit").member; }
 
 double Get(const model::Parameters& p, const std::string& name) {
   return Member(const_cast<model::Parameters&>(p), name);
@@ -186,9 +188,8 @@ BaseVector Row(const SmoothedSegment& s, std::size_t k, int joint, double o1, do
 
 // A parameter's value with its unit, for sentences ("0.0125 kg*m^2").
 std::string WithUnit(double value, const std::string& name) {
-  for (const model::ParameterField& f : model::ParameterFields())
-    if (name == f.name) return fmt::format("{:.4g} {}", value, UnitName(f.unit));
-  return fmt::format("{:.4g}", value);
+  const model::ParameterField* f = model::FindParameterField(name);
+  return f ? fmt::format("{:.4g} {}", value, UnitName(f->unit)) : fmt::format("{:.4g}", value);
 }
 
 // Why a parameter's lower bound is where it is.

@@ -332,11 +332,8 @@ void ReadWindows(const YAML::Node& root, const std::string& path, ColumnMap& map
     w.theta1_dot = map.theta1_dot;
     w.theta2_dot = map.theta2_dot;
     w.input = map.input;
-    yaml::FieldReader reader(node[i], path, where);
-    ColumnWindow::VisitFields(w, reader);
-    reader.Finish();
-    yaml::FieldChecker check(path, where);
-    ColumnWindow::VisitFields(w, check);
+    yaml::ReadFields(node[i], w, path, where);
+    yaml::CheckFields(w, path, where);
     if (!(w.to > w.from))
       throw InputError(path, where + "to", fmt::format("{} s is not after the window's start {} s", FormatNumber(w.to), FormatNumber(w.from)));
     const std::pair<const char*, const ColumnSpec*> specs[] = {
@@ -478,11 +475,14 @@ MotionLog Window(const MotionLog& log, double from, double to, const std::string
   return out;
 }
 
+bool HasArmBSegment(const MotionLog& log) {
+  for (const auto& segment : log.segments)
+    if (SegmentArm(log, segment.first) == 1) return true;
+  return false;
+}
+
 std::string FollowBaseModelsArms(MotionLog& log, bool base_has_pivot_b) {
-  if (log.format != "brachio run log" || log.arm.empty()) return "";
-  bool arm_b = false;
-  for (const auto& segment : log.segments) arm_b = arm_b || SegmentArm(log, segment.first) == 1;
-  if (!arm_b) return "";
+  if (log.format != "brachio run log" || !HasArmBSegment(log)) return "";
   if (base_has_pivot_b) {
     return std::string("its swings with arm B on the pivot are modelled as the same robot held by its other arm "
                       "(model::Flipped of the fitted parameters; the base model has a pivot_b)");

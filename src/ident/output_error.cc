@@ -682,10 +682,7 @@ void BaseParameterTable(const FitState& f, IdentifyResult& result) {
 // physical bounds, and when nothing is left to fit.
 void HoldFixed(const IdentifyOptions& options, FitState& f) {
   for (const FixedParameter& fixed : options.fixed) {
-    const auto& fittable = FittableParameters();
-    if (std::find(fittable.begin(), fittable.end(), fixed.name) == fittable.end())
-      throw InputError("--fix", fixed.name, fmt::format("no such parameter; expected one of {}", fmt::join(fittable, ",")));
-    double& member = Member(f.base, fixed.name);
+    double& member = f.base.*FittableField(fixed.name, "--fix").member;
     const double value = fixed.value.value_or(member);
     const auto [lo, hi] = internal::Bounds(f.base, fixed.name);
     if (!(value >= lo && value <= hi))

@@ -17,9 +17,8 @@ namespace {
 constexpr double kNotGiven = std::numeric_limits<double>::quiet_NaN();
 
 Unit UnitOf(const std::string& name) {
-  for (const model::ParameterField& f : model::ParameterFields())
-    if (name == f.name) return f.unit;
-  return Unit::kDimensionless;
+  const model::ParameterField* f = model::FindParameterField(name);
+  return f ? f->unit : Unit::kDimensionless;
 }
 
 // The file's one description: per fittable parameter a prior {value, sigma} under `priors` and a

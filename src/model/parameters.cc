@@ -110,6 +110,13 @@ Parameters Flipped(const Parameters& p) noexcept {
   return f;
 }
 
+Parameters PivotBAfter(const Parameters& a_nominal, const Parameters& b_nominal, const Parameters& a) noexcept {
+  const Parameters nominal_flipped = Flipped(a_nominal);
+  Parameters b = Flipped(a);
+  for (const ParameterField& f : kParameterFields) b.*f.member += b_nominal.*f.member - nominal_flipped.*f.member;
+  return b;
+}
+
 void ValidatePivotPair(const Parameters& a, const Parameters& b, const std::string& source, const std::string& where) {
   const auto same = [](double x, double y) { return std::abs(x - y) <= 1e-9 * std::max(std::abs(x), std::abs(y)); };
   const struct {

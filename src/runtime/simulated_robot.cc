@@ -138,7 +138,8 @@ bool SimulatedRobot::Exchange(const Command& command, SensorReading& reading) no
   // cannot move.
   double v = command.enable && std::isfinite(command.voltage) ? command.voltage : 0.0;
   const double elbow_rate = x_[3];
-  v = std::clamp(v, -DriveLimits().Available(-1.0, elbow_rate), DriveLimits().Available(1.0, elbow_rate));
+  const model::Limits drive = DriveLimits();
+  v = std::clamp(v, -drive.Available(-1.0, elbow_rate), drive.Available(1.0, elbow_rate));
   const bool free_swing = !fallen_ && held_[pivot_] >= 0 && held_[1 - pivot_] < 0;
   if (free_swing) {
     if (std::abs(elbow_rate) >= o_.elbow_speed_limit && v * elbow_rate > 0.0) v = 0.0;

@@ -623,16 +623,7 @@ Sample DrawPivotA(const Uncertainty& u, std::uint64_t index, const model::Parame
 Sample DrawSample(const Uncertainty& u, std::uint64_t index, const model::Parameters& plant,
                   const runtime::SimulatedRobotOptions& robot, const config::Kick* kick, const model::Parameters* plant_b) {
   Sample s = DrawPivotA(u, index, plant, robot, kick);
-  s.plant_b = s.plant;
-  if (plant_b != nullptr) {
-    // One body: the drawn robot held by its other arm, with the nominal pivot B's own departure
-    // from Flipped (0 for a consistent pair) kept.
-    const model::Parameters nominal_flipped = model::Flipped(plant);
-    s.plant_b = model::Flipped(s.plant);
-    for (const model::ParameterField& f : model::ParameterFields()) {
-      s.plant_b.*f.member += (*plant_b).*f.member - nominal_flipped.*f.member;
-    }
-  }
+  s.plant_b = plant_b != nullptr ? model::PivotBAfter(plant, *plant_b, s.plant) : s.plant;
   return s;
 }
 

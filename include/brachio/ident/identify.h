@@ -86,6 +86,9 @@ const std::vector<std::string>& FittableParameters();
 /// The optional terms (model/parameters.h) `--fit` may name: Ia, e1, e2, Td, o1, o2. Each is
 /// fitted only when named (`all` means eq. (7)'s parameters without them).
 const std::vector<std::string>& AddedTerms();
+/// The field (unit, bounds, meaning) of fittable parameter `name`. Throws InputError(flag, name)
+/// naming the fittable parameters for another name.
+const model::ParameterField& FittableField(const std::string& name, const std::string& flag);
 /// The base-parameter names, in the order of β above, then the optional terms' four.
 const std::vector<std::string>& BaseParameterNames();
 using BaseVector = Eigen::Matrix<double, 14, 1>;

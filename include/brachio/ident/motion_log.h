@@ -205,6 +205,9 @@ struct MotionLog {
   std::size_t size() const noexcept { return t.size(); }
 };
 
+/// True when a segment of `log` is held by arm B.
+bool HasArmBSegment(const MotionLog& log);
+
 /// A `brachio run` log's segments with arm B on the pivot (its `pivot_arm` column) are modelled
 /// as the base model models that pivot: with a `pivot_b`, as model::Flipped of the fitted
 /// parameters (one physical robot); without one, with the same parameters as arm A's (the

@@ -15,6 +15,7 @@
 #include <optional>
 #include <cmath>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -224,6 +225,13 @@ void Limits::VisitFields(Self& self, V& v) {
   }
 }
 
+/// The field of Parameters called `name` in files ("m1", "Ia"), or null for another name.
+inline const ParameterField* FindParameterField(std::string_view name) noexcept {
+  for (const ParameterField& f : kParameterFields)
+    if (name == f.name) return &f;
+  return nullptr;
+}
+
 /// Checks that `p` describes a physical robot: positive masses, lengths and K, non-negative
 /// inertias and friction, each within its plausible range (above), lc ≤ l, g > 0, and a mass
 /// matrix positive definite for every θ2 (links of unequal length included). Throws InputError
@@ -248,6 +256,12 @@ std::string TargetDynamicsProblem(const Parameters& p);
 /// without `pivot_b`) uses the same parameters for both pivots, which is this only for a robot
 /// symmetric about its elbow (docs/model.md, "Two arms").
 Parameters Flipped(const Parameters& p) noexcept;
+
+/// The parameters with arm B on the pivot of a robot whose arm-A parameters `a_nominal` (with
+/// `b_nominal` its pivot B) became `a` (drawn, identified): model::Flipped(a), plus whatever
+/// b_nominal differs from Flipped(a_nominal) by (0 for a consistent pair), field by field. One
+/// body: a changed mass of arm B is link 2 of one pivot and link 1 of the other.
+Parameters PivotBAfter(const Parameters& a_nominal, const Parameters& b_nominal, const Parameters& a) noexcept;
 
 /// Checks that `b` can be the same robot as `a` held by its other arm: lengths exchanged (l1 of
 /// one is l2 of the other), the same K, g and drive lag. Throws InputError(source, where + field).
