@@ -462,6 +462,9 @@ int main(int argc, char** argv) {
                "The recordings are not on this machine (../shared/data/acromonk/ZB_pd_1x.csv and BF_pd_5x.csv, "
                "beside the repository), so this part was skipped: no AcroMonk parameters, cross-validation or "
                "figure in this report.");
+      // The introduction names the fit's inputs: without the recordings, where they are listed.
+      nb.Words("acromonk_windows", "the windows scripts/identify-acromonk lists");
+      nb.Words("acromonk_fit", Joined(kAcroMonkFit, ","));
     }
     Synthetic(nb);
     nb.Words("computing", fmt::format("The notebook took {:.1f} s of computing.",
